@@ -1,0 +1,71 @@
+/* gelos command line: shared helpers. The CLI is the only code of gelos
+ * that prints or chooses an exit code: 0 ok, 1 failed, 2 usage. */
+#ifndef GELOS_CLI_H
+#define GELOS_CLI_H
+
+#include <stddef.h>
+
+#include "gelos_core.h"
+
+enum { CLI_OK = 0, CLI_FAILED = 1, CLI_USAGE = 2 };
+
+/* One option of a subcommand, for parsing and for --help. */
+typedef struct cli_opt {
+    const char *name;   /* long name without "--" */
+    char short_name;    /* 0 if none */
+    const char *arg;    /* argument name shown in help, NULL for a flag */
+    const char *help;   /* one line; the default is given separately */
+    const char *def;    /* default shown in help, NULL if none */
+    const char *value;  /* parsed value ("1" for a flag), or def */
+    int given;
+} cli_opt;
+
+typedef struct cli_cmd {
+    const char *name;
+    const char *usage;    /* "synth [options]" */
+    const char *summary;  /* one line */
+    const char *details;  /* paragraph for --help, may be NULL */
+    int (*run)(int argc, char **argv);
+} cli_cmd;
+
+/* Parse argv[1..] against opts (terminated by name == NULL). Positional
+ * arguments are gathered in pos (up to max_pos) and counted in *n_pos.
+ * `--help`/`-h` prints help and returns -1 (the caller exits 0); a usage
+ * error prints a message and returns CLI_USAGE; otherwise 0. */
+int cli_parse(const cli_cmd *cmd, cli_opt *opts, int argc, char **argv, const char **pos,
+              int max_pos, int *n_pos);
+void cli_print_help(const cli_cmd *cmd, const cli_opt *opts);
+const char *cli_get(const cli_opt *opts, const char *name);
+int cli_flag(const cli_opt *opts, const char *name);
+/* Parse an option as an unsigned integer; prints a usage error on failure. */
+int cli_get_u64(const cli_cmd *cmd, const cli_opt *opts, const char *name, unsigned long long *out);
+
+/* Print "gelos <cmd>: <diag>" to stderr, plus its warnings when verbose. */
+void cli_report(const char *cmd, gelos_status st, const gelos_diag *d);
+void cli_print_warnings(const char *cmd, const gelos_diag *d);
+int cli_usage_error(const cli_cmd *cmd, const char *fmt, ...) GELOS_PRINTF(2, 3);
+
+/* Progress on stderr when it is a terminal and the work has run for more
+ * than a second; silent otherwise. Pass as a gelos_progress_fn with a
+ * cli_progress as user data. */
+typedef struct cli_progress {
+    int enabled;
+    double t0;
+    int shown;
+} cli_progress;
+void cli_progress_init(cli_progress *p);
+int cli_progress_cb(void *ud, const char *what, size_t done, size_t total);
+void cli_progress_end(cli_progress *p);
+double cli_now(void);
+
+extern int cli_verbose;
+
+int cmd_synth(int argc, char **argv);
+int cmd_info(int argc, char **argv);
+int cmd_ingest(int argc, char **argv);
+int cmd_pipeline(int argc, char **argv);
+int cmd_demo(int argc, char **argv);
+
+extern const cli_cmd cli_cmd_synth, cli_cmd_info, cli_cmd_ingest, cli_cmd_pipeline, cli_cmd_demo;
+
+#endif

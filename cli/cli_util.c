@@ -1,0 +1,216 @@
+/* Option parsing, help, error reporting and progress for every subcommand. */
+#include <stdarg.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "cli.h"
+
+int cli_verbose = 0;
+
+static cli_opt *find_long(cli_opt *opts, const char *name, size_t len)
+{
+    for (; opts->name; opts++)
+        if (strlen(opts->name) == len && strncmp(opts->name, name, len) == 0)
+            return opts;
+    return NULL;
+}
+
+static cli_opt *find_short(cli_opt *opts, char c)
+{
+    for (; opts->name; opts++)
+        if (opts->short_name == c)
+            return opts;
+    return NULL;
+}
+
+void cli_print_help(const cli_cmd *cmd, const cli_opt *opts)
+{
+    printf("usage: gelos %s\n\n%s\n", cmd->usage, cmd->summary);
+    if (cmd->details)
+        printf("\n%s\n", cmd->details);
+    printf("\noptions:\n");
+    for (; opts && opts->name; opts++) {
+        char left[64];
+        if (opts->short_name)
+            snprintf(left, sizeof left, "-%c, --%s%s%s", opts->short_name, opts->name,
+                     opts->arg ? " " : "", opts->arg ? opts->arg : "");
+        else
+            snprintf(left, sizeof left, "    --%s%s%s", opts->name, opts->arg ? " " : "",
+                     opts->arg ? opts->arg : "");
+        printf("  %-28s %s", left, opts->help);
+        if (opts->def)
+            printf(" (default: %s)", opts->def);
+        printf("\n");
+    }
+    printf("  %-28s %s\n", "-v, --verbose", "show warnings and details");
+    printf("  %-28s %s\n", "-h, --help", "show this help");
+}
+
+int cli_usage_error(const cli_cmd *cmd, const char *fmt, ...)
+{
+    va_list ap;
+    fprintf(stderr, "gelos %s: ", cmd->name);
+    va_start(ap, fmt);
+    vfprintf(stderr, fmt, ap);
+    va_end(ap);
+    fprintf(stderr, "\nusage: gelos %s (see 'gelos %s --help')\n", cmd->usage, cmd->name);
+    return CLI_USAGE;
+}
+
+int cli_parse(const cli_cmd *cmd, cli_opt *opts, int argc, char **argv, const char **pos,
+              int max_pos, int *n_pos)
+{
+    int i, only_pos = 0;
+    cli_opt *o;
+    *n_pos = 0;
+    for (o = opts; o->name; o++) {
+        o->value = o->def;
+        o->given = 0;
+    }
+    for (i = 1; i < argc; i++) {
+        const char *a = argv[i];
+        const char *val = NULL;
+        if (!only_pos && strcmp(a, "--") == 0) {
+            only_pos = 1;
+            continue;
+        }
+        if (!only_pos && (strcmp(a, "--help") == 0 || strcmp(a, "-h") == 0)) {
+            cli_print_help(cmd, opts);
+            return -1;
+        }
+        if (!only_pos && (strcmp(a, "--verbose") == 0 || strcmp(a, "-v") == 0)) {
+            cli_verbose = 1;
+            continue;
+        }
+        if (!only_pos && a[0] == '-' && a[1] == '-') {
+            const char *eq = strchr(a + 2, '=');
+            size_t len = eq ? (size_t)(eq - a - 2) : strlen(a + 2);
+            o = find_long(opts, a + 2, len);
+            if (!o)
+                return cli_usage_error(cmd, "unknown option '%.*s'", (int)len + 2, a);
+            if (o->arg) {
+                if (eq)
+                    val = eq + 1;
+                else if (i + 1 < argc)
+                    val = argv[++i];
+                else
+                    return cli_usage_error(cmd, "option '--%s' needs a value (%s)", o->name, o->arg);
+            } else if (eq) {
+                return cli_usage_error(cmd, "option '--%s' takes no value", o->name);
+            }
+        } else if (!only_pos && a[0] == '-' && a[1] && a[2] == '\0') {
+            o = find_short(opts, a[1]);
+            if (!o)
+                return cli_usage_error(cmd, "unknown option '%s'", a);
+            if (o->arg) {
+                if (i + 1 >= argc)
+                    return cli_usage_error(cmd, "option '-%c' needs a value (%s)", a[1], o->arg);
+                val = argv[++i];
+            }
+        } else {
+            if (*n_pos >= max_pos)
+                return cli_usage_error(cmd, "too many arguments ('%s')", a);
+            pos[(*n_pos)++] = a;
+            continue;
+        }
+        o->value = o->arg ? val : "1";
+        o->given = 1;
+    }
+    return 0;
+}
+
+const char *cli_get(const cli_opt *opts, const char *name)
+{
+    for (; opts->name; opts++)
+        if (strcmp(opts->name, name) == 0)
+            return opts->value;
+    return NULL;
+}
+
+int cli_flag(const cli_opt *opts, const char *name)
+{
+    const char *v = cli_get(opts, name);
+    return v && strcmp(v, "1") == 0;
+}
+
+int cli_get_u64(const cli_cmd *cmd, const cli_opt *opts, const char *name, unsigned long long *out)
+{
+    const char *v = cli_get(opts, name);
+    char *end;
+    unsigned long long x;
+    if (!v || !*v || *v == '-')
+        return cli_usage_error(cmd, "--%s expects a non-negative integer, found '%s'", name, v ? v : "");
+    x = strtoull(v, &end, 10);
+    if (*end)
+        return cli_usage_error(cmd, "--%s expects a non-negative integer, found '%s'", name, v);
+    *out = x;
+    return 0;
+}
+
+void cli_print_warnings(const char *cmd, const gelos_diag *d)
+{
+    unsigned i, kept;
+    if (!d || !d->n_warn)
+        return;
+    kept = d->n_warn < GELOS_DIAG_MAX_WARN ? d->n_warn : GELOS_DIAG_MAX_WARN;
+    if (!cli_verbose) {
+        fprintf(stderr, "gelos %s: %u warning%s (--verbose shows them)\n", cmd, d->n_warn,
+                d->n_warn == 1 ? "" : "s");
+        return;
+    }
+    for (i = 0; i < kept; i++)
+        fprintf(stderr, "gelos %s: warning: %s\n", cmd, d->warn[i]);
+    if (d->n_warn > kept)
+        fprintf(stderr, "gelos %s: ... and %u more warnings\n", cmd, d->n_warn - kept);
+}
+
+void cli_report(const char *cmd, gelos_status st, const gelos_diag *d)
+{
+    char buf[2048];
+    if (d && d->message[0])
+        gelos_diag_format(d, buf, sizeof buf);
+    else
+        snprintf(buf, sizeof buf, "%s", gelos_status_str(st));
+    fprintf(stderr, "gelos %s: error: %s\n", cmd, buf);
+}
+
+double cli_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+void cli_progress_init(cli_progress *p)
+{
+    p->enabled = isatty(STDERR_FILENO);
+    p->t0 = cli_now();
+    p->shown = 0;
+}
+
+int cli_progress_cb(void *ud, const char *what, size_t done, size_t total)
+{
+    cli_progress *p = ud;
+    if (!p || !p->enabled)
+        return 0;
+    if (!p->shown && cli_now() - p->t0 < 1.0)
+        return 0;
+    p->shown = 1;
+    if (total)
+        fprintf(stderr, "\r\033[K%s %zu/%zu (%3.0f%%)", what ? what : "", done, total,
+                100.0 * (double)done / (double)total);
+    else
+        fprintf(stderr, "\r\033[K%s %zu", what ? what : "", done);
+    fflush(stderr);
+    return 0;
+}
+
+void cli_progress_end(cli_progress *p)
+{
+    if (p->enabled && p->shown)
+        fprintf(stderr, "\r\033[K");
+    p->shown = 0;
+}

@@ -1,0 +1,4 @@
+gelos_library(core
+  SOURCES status.c diag.c alloc.c src.c afile.c take.c rotation.c text.c
+  PUBLIC_HEADERS gelos_core.h gelos_take.h gelos_text.h
+  DEPS m)

@@ -1,0 +1,146 @@
+/* Atomic output files: write to a temporary name beside the target, then
+ * rename over it. A failure at any point removes the temporary file and
+ * leaves whatever was at the target untouched. */
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+#include <unistd.h>
+
+#include "gelos_core.h"
+
+struct gelos_afile {
+    FILE *f;
+    char *path;
+    char *tmp;
+};
+
+gelos_status gelos_afile_open(gelos_afile **out, const char *path, gelos_diag *d)
+{
+    gelos_afile *af = NULL;
+    int fd = -1;
+    mode_t um;
+    *out = NULL;
+    af = gelos_calloc(1, sizeof *af);
+    if (!af)
+        goto nomem;
+    af->path = gelos_strdup(path);
+    af->tmp = gelos_asprintf("%s.tmp-XXXXXX", path);
+    if (!af->path || !af->tmp)
+        goto nomem;
+    fd = mkstemp(af->tmp);
+    if (fd < 0) {
+        int e = errno;
+        gelos_free(af->tmp);
+        af->tmp = NULL;
+        gelos_afile_abort(af);
+        return gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "cannot create a file here: %s",
+                              strerror(e));
+    }
+    /* mkstemp creates 0600; give the file the permissions a plain fopen would. */
+    um = umask(0);
+    umask(um);
+    if (fchmod(fd, 0666 & ~um) != 0) {
+        /* not fatal: the file is still ours */
+    }
+    af->f = fdopen(fd, "wb");
+    if (!af->f) {
+        int e = errno;
+        close(fd);
+        gelos_afile_abort(af);
+        return gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "cannot open for writing: %s",
+                              strerror(e));
+    }
+    *out = af;
+    return GELOS_OK;
+nomem:
+    gelos_afile_abort(af);
+    return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory opening for writing");
+}
+
+FILE *gelos_afile_stream(gelos_afile *af) { return af->f; }
+
+gelos_status gelos_afile_commit(gelos_afile *af, gelos_diag *d)
+{
+    gelos_status st = GELOS_OK;
+    int e = 0;
+    if (fflush(af->f) != 0 || ferror(af->f) || fsync(fileno(af->f)) != 0) {
+        e = errno;
+        st = GELOS_ERR_IO;
+    }
+    if (fclose(af->f) != 0 && st == GELOS_OK) {
+        e = errno;
+        st = GELOS_ERR_IO;
+    }
+    af->f = NULL;
+    if (st == GELOS_OK && rename(af->tmp, af->path) != 0) {
+        e = errno;
+        st = GELOS_ERR_IO;
+    }
+    if (st != GELOS_OK) {
+        gelos_diag_set(d, st, af->path, 0, 0, -1, "writing failed: %s; the previous file, if any, is unchanged",
+                       strerror(e));
+        gelos_afile_abort(af);
+        return st;
+    }
+    gelos_free(af->tmp);
+    gelos_free(af->path);
+    gelos_free(af);
+    return GELOS_OK;
+}
+
+void gelos_afile_abort(gelos_afile *af)
+{
+    if (!af)
+        return;
+    if (af->f)
+        fclose(af->f);
+    if (af->tmp)
+        remove(af->tmp);
+    gelos_free(af->tmp);
+    gelos_free(af->path);
+    gelos_free(af);
+}
+
+gelos_status gelos_write_file_atomic(const char *path, const void *data, size_t n, gelos_diag *d)
+{
+    gelos_afile *af;
+    gelos_status st = gelos_afile_open(&af, path, d);
+    if (st)
+        return st;
+    if (n && fwrite(data, 1, n, gelos_afile_stream(af)) != n) {
+        int e = errno;
+        gelos_afile_abort(af);
+        return gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "writing failed: %s", strerror(e));
+    }
+    return gelos_afile_commit(af, d);
+}
+
+gelos_status gelos_mkdirs(const char *path, gelos_diag *d)
+{
+    char *p = gelos_strdup(path);
+    size_t i, len;
+    struct stat sb;
+    if (!p)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
+    len = strlen(p);
+    for (i = 1; i <= len; i++) {
+        if (p[i] == '/' || p[i] == '\0') {
+            char c = p[i];
+            p[i] = '\0';
+            if (mkdir(p, 0777) != 0 && errno != EEXIST) {
+                int e = errno;
+                gelos_diag_set(d, GELOS_ERR_IO, p, 0, 0, -1, "cannot create folder: %s", strerror(e));
+                gelos_free(p);
+                return GELOS_ERR_IO;
+            }
+            p[i] = c;
+        }
+    }
+    gelos_free(p);
+    if (stat(path, &sb) != 0 || !S_ISDIR(sb.st_mode))
+        return gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "exists and is not a folder");
+    return GELOS_OK;
+}

@@ -1,0 +1,8 @@
+# libFuzzer targets (configure with clang and -DGELOS_FUZZ=ON). Each reads
+# one input through a reader's memory door.
+function(gelos_fuzzer name)
+  cmake_parse_arguments(A "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${A_SOURCES})
+  target_link_libraries(${name} PRIVATE ${A_LIBS})
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+endfunction()

@@ -1,0 +1,74 @@
+/* gelos — ingest: turn capture files (Motive CSV, C3D) and their WAVs into
+ * one canonical take per utterance in a corpus folder.
+ *
+ *   CORPUS/takes/<name>.c3d   the take (gelos C3D: markers, head pose, flags)
+ *   CORPUS/manifest.json      takes, sessions, rates, markers, dropouts
+ *   CORPUS/ingest_report.txt  the same for a person
+ */
+#ifndef GELOS_INGEST_H
+#define GELOS_INGEST_H
+
+#include "gelos_take.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum gelos_capture_format {
+    GELOS_FORMAT_UNKNOWN = 0,
+    GELOS_FORMAT_MOTIVE_CSV,
+    GELOS_FORMAT_C3D
+} gelos_capture_format;
+
+/* Format of a file from its first bytes (C3D: byte 1 is 0x50), falling
+ * back on its extension. */
+GELOS_API gelos_capture_format gelos_ingest_detect(const char *path);
+GELOS_API const char *gelos_capture_format_name(gelos_capture_format f);
+
+/* Load one capture file as a take (lab frame). The take's name is the file
+ * name without extension unless the file names itself. */
+GELOS_API gelos_status gelos_ingest_load(const char *path, gelos_take *t, gelos_diag *d);
+
+/* A capture file found among the inputs. */
+typedef struct gelos_ingest_item {
+    char *path;         /* capture file */
+    char *stem;         /* utterance name */
+    char *audio;        /* WAV with the same stem, or NULL */
+    char *duplicate;    /* same stem in another format (not used), or NULL */
+    gelos_capture_format format;
+} gelos_ingest_item;
+
+typedef struct gelos_ingest_list {
+    size_t n;
+    gelos_ingest_item *items; /* sorted by stem */
+} gelos_ingest_list;
+
+/* Gather capture files from files and folders (folders are searched
+ * recursively, skipping folders named "truth" and hidden ones). When one
+ * utterance exists as both Motive CSV and C3D, the CSV is used (it carries
+ * the rigid body) and the other recorded as a duplicate. */
+GELOS_API gelos_status gelos_ingest_scan(const char *const *inputs, size_t n_inputs,
+                                         gelos_ingest_list *out, gelos_diag *d);
+GELOS_API void gelos_ingest_list_free(gelos_ingest_list *l);
+
+typedef struct gelos_ingest_summary {
+    size_t n_takes;
+    size_t n_sessions;
+    size_t n_frames;      /* over all takes */
+    double seconds;       /* over all takes */
+    size_t n_missing;     /* missing marker samples over all takes */
+    size_t n_samples;     /* marker samples over all takes */
+    size_t n_with_audio;
+} gelos_ingest_summary;
+
+/* Ingest every item into `corpus_dir`. Stops at the first file that cannot
+ * be read, leaving the takes already written (each written atomically) and
+ * no manifest. `summary` may be NULL. */
+GELOS_API gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir,
+                                        gelos_progress_fn progress, void *ud,
+                                        gelos_ingest_summary *summary, gelos_diag *d);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,540 @@
+/* Ingest: find capture files, read them, write canonical takes and a
+ * manifest. Sessions are taken from the utterance name: the part before the
+ * first '_' ("s1_u003" -> session "s1"); a name without '_' has session "". */
+#include <dirent.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
+
+#include "gelos_c3d.h"
+#include "gelos_ingest.h"
+#include "gelos_json.h"
+#include "gelos_motive.h"
+
+const char *gelos_capture_format_name(gelos_capture_format f)
+{
+    switch (f) {
+    case GELOS_FORMAT_UNKNOWN:
+        return "unknown";
+    case GELOS_FORMAT_MOTIVE_CSV:
+        return "Motive CSV";
+    case GELOS_FORMAT_C3D:
+        return "C3D";
+    }
+    return "unknown";
+}
+
+static int has_ext(const char *path, const char *ext)
+{
+    size_t n = strlen(path), e = strlen(ext);
+    return n > e && strcasecmp(path + n - e, ext) == 0;
+}
+
+gelos_capture_format gelos_ingest_detect(const char *path)
+{
+    unsigned char b[2] = {0, 0};
+    FILE *f = fopen(path, "rb");
+    if (f) {
+        size_t got = fread(b, 1, 2, f);
+        fclose(f);
+        /* C3D: word 1 holds the parameter block (usually 2) and 0x50. */
+        if (got == 2 && b[1] == 0x50)
+            return GELOS_FORMAT_C3D;
+    }
+    if (has_ext(path, ".c3d"))
+        return GELOS_FORMAT_C3D;
+    if (has_ext(path, ".csv"))
+        return GELOS_FORMAT_MOTIVE_CSV;
+    return GELOS_FORMAT_UNKNOWN;
+}
+
+static char *stem_of(const char *path)
+{
+    const char *base = strrchr(path, '/');
+    const char *dot;
+    base = base ? base + 1 : path;
+    dot = strrchr(base, '.');
+    return gelos_strndup(base, dot && dot != base ? (size_t)(dot - base) : strlen(base));
+}
+
+gelos_status gelos_ingest_load(const char *path, gelos_take *t, gelos_diag *d)
+{
+    gelos_status st;
+    gelos_capture_format fmt = gelos_ingest_detect(path);
+    char *stem;
+    memset(t, 0, sizeof *t);
+    switch (fmt) {
+    case GELOS_FORMAT_C3D:
+        st = gelos_c3d_load_take(path, t, d);
+        break;
+    case GELOS_FORMAT_MOTIVE_CSV:
+        st = gelos_motive_load_take(path, t, d);
+        break;
+    case GELOS_FORMAT_UNKNOWN:
+    default:
+        return gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, path, 0, 0, -1,
+                              "not a capture file gelos reads (expected a Motive CSV export or a C3D file)");
+    }
+    if (st)
+        return st;
+    /* The file name is the utterance id: Motive's "Take Name" is often the
+     * session's name, shared by many exports. */
+    stem = stem_of(path);
+    if (!stem) {
+        gelos_take_free(t);
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
+    }
+    gelos_free(t->name);
+    t->name = stem;
+    if (!t->session || !t->session[0]) {
+        const char *us = strchr(stem, '_');
+        char *sess = gelos_strndup(stem, us ? (size_t)(us - stem) : 0);
+        if (!sess) {
+            gelos_take_free(t);
+            return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
+        }
+        gelos_free(t->session);
+        t->session = sess;
+    }
+    return GELOS_OK;
+}
+
+/* ---- scanning ---------------------------------------------------------- */
+
+typedef struct found {
+    char *path;
+    char *stem;
+    int kind; /* 0 csv, 1 c3d, 2 wav */
+} found;
+
+typedef struct found_list {
+    found *v;
+    size_t n, cap;
+} found_list;
+
+static gelos_status found_add(found_list *l, const char *path, int kind)
+{
+    if (l->n == l->cap) {
+        size_t nc = l->cap ? l->cap * 2 : 64;
+        found *nv = gelos_reallocarray(l->v, nc, sizeof *nv);
+        if (!nv)
+            return GELOS_ERR_NOMEM;
+        l->v = nv;
+        l->cap = nc;
+    }
+    l->v[l->n].path = gelos_strdup(path);
+    l->v[l->n].stem = stem_of(path);
+    l->v[l->n].kind = kind;
+    if (!l->v[l->n].path || !l->v[l->n].stem) {
+        gelos_free(l->v[l->n].path);
+        gelos_free(l->v[l->n].stem);
+        return GELOS_ERR_NOMEM;
+    }
+    l->n++;
+    return GELOS_OK;
+}
+
+static int kind_of(const char *path)
+{
+    if (has_ext(path, ".csv"))
+        return 0;
+    if (has_ext(path, ".c3d"))
+        return 1;
+    if (has_ext(path, ".wav"))
+        return 2;
+    return -1;
+}
+
+static gelos_status scan_dir(found_list *l, const char *dir, int depth, gelos_diag *d)
+{
+    DIR *dp;
+    struct dirent *e;
+    gelos_status st = GELOS_OK;
+    if (depth > 16)
+        return GELOS_OK;
+    dp = opendir(dir);
+    if (!dp)
+        return gelos_diag_set(d, GELOS_ERR_IO, dir, 0, 0, -1, "cannot read folder");
+    while ((e = readdir(dp)) != NULL && st == GELOS_OK) {
+        char *p;
+        struct stat sb;
+        if (e->d_name[0] == '.' || strcmp(e->d_name, "truth") == 0)
+            continue;
+        p = gelos_asprintf("%s/%s", dir, e->d_name);
+        if (!p) {
+            st = GELOS_ERR_NOMEM;
+            break;
+        }
+        if (stat(p, &sb) == 0) {
+            if (S_ISDIR(sb.st_mode))
+                st = scan_dir(l, p, depth + 1, d);
+            else if (S_ISREG(sb.st_mode) && kind_of(p) >= 0)
+                st = found_add(l, p, kind_of(p));
+        }
+        gelos_free(p);
+    }
+    closedir(dp);
+    if (st == GELOS_ERR_NOMEM)
+        gelos_diag_set(d, st, dir, 0, 0, -1, "out of memory listing the folder");
+    return st;
+}
+
+static int cmp_found(const void *a, const void *b)
+{
+    const found *x = a, *y = b;
+    int c = strcmp(x->stem, y->stem);
+    if (c)
+        return c;
+    if (x->kind != y->kind)
+        return x->kind - y->kind;
+    return strcmp(x->path, y->path);
+}
+
+void gelos_ingest_list_free(gelos_ingest_list *l)
+{
+    size_t i;
+    if (!l)
+        return;
+    for (i = 0; i < l->n; i++) {
+        gelos_free(l->items[i].path);
+        gelos_free(l->items[i].stem);
+        gelos_free(l->items[i].audio);
+        gelos_free(l->items[i].duplicate);
+    }
+    gelos_free(l->items);
+    l->items = NULL;
+    l->n = 0;
+}
+
+gelos_status gelos_ingest_scan(const char *const *inputs, size_t n_inputs, gelos_ingest_list *out,
+                               gelos_diag *d)
+{
+    found_list fl = {0};
+    gelos_status st = GELOS_OK;
+    size_t i, j;
+    out->n = 0;
+    out->items = NULL;
+    for (i = 0; i < n_inputs && st == GELOS_OK; i++) {
+        struct stat sb;
+        if (stat(inputs[i], &sb) != 0) {
+            st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, inputs[i], 0, 0, -1, "no such file or folder");
+        } else if (S_ISDIR(sb.st_mode)) {
+            st = scan_dir(&fl, inputs[i], 0, d);
+        } else if (kind_of(inputs[i]) >= 0 || gelos_ingest_detect(inputs[i]) != GELOS_FORMAT_UNKNOWN) {
+            int k = kind_of(inputs[i]);
+            st = found_add(&fl, inputs[i], k >= 0 ? k : 1);
+            if (st)
+                gelos_diag_set(d, st, inputs[i], 0, 0, -1, "out of memory");
+        } else {
+            st = gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, inputs[i], 0, 0, -1,
+                                "not a capture file gelos reads (expected .csv, .c3d or .wav)");
+        }
+    }
+    if (st)
+        goto done;
+    qsort(fl.v, fl.n, sizeof *fl.v, cmp_found);
+    out->items = gelos_calloc(fl.n ? fl.n : 1, sizeof *out->items);
+    if (!out->items) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+        goto done;
+    }
+    for (i = 0; i < fl.n; i = j) {
+        gelos_ingest_item *it = NULL;
+        for (j = i; j < fl.n && strcmp(fl.v[j].stem, fl.v[i].stem) == 0; j++) {
+            found *f = &fl.v[j];
+            if (f->kind == 2) {
+                if (!it) /* audio before its capture: sorted by kind, so none yet */
+                    continue;
+                if (!it->audio && !(it->audio = gelos_strdup(f->path)))
+                    st = GELOS_ERR_NOMEM;
+            } else if (!it) {
+                it = &out->items[out->n++];
+                it->path = f->path;
+                f->path = NULL;
+                it->stem = f->stem;
+                f->stem = NULL;
+                it->format = f->kind == 0 ? GELOS_FORMAT_MOTIVE_CSV : GELOS_FORMAT_C3D;
+            } else if (!it->duplicate && !(it->duplicate = gelos_strdup(f->path))) {
+                st = GELOS_ERR_NOMEM;
+            }
+        }
+        if (st) {
+            gelos_diag_set(d, st, "", 0, 0, -1, "out of memory");
+            break;
+        }
+    }
+done:
+    for (i = 0; i < fl.n; i++) {
+        gelos_free(fl.v[i].path);
+        gelos_free(fl.v[i].stem);
+    }
+    gelos_free(fl.v);
+    if (st)
+        gelos_ingest_list_free(out);
+    return st;
+}
+
+/* ---- running ------------------------------------------------------------ */
+
+typedef struct take_info {
+    char *name, *session, *source, *audio, *duplicate;
+    const char *format;
+    double rate, duration;
+    size_t frames, markers, missing;
+    int has_head;
+    char **marker_names;  /* owned */
+    size_t *missing_per_marker;
+} take_info;
+
+static void info_free(take_info *ti)
+{
+    size_t m;
+    gelos_free(ti->name);
+    gelos_free(ti->session);
+    gelos_free(ti->source);
+    gelos_free(ti->audio);
+    gelos_free(ti->duplicate);
+    if (ti->marker_names)
+        for (m = 0; m < ti->markers; m++)
+            gelos_free(ti->marker_names[m]);
+    gelos_free(ti->marker_names);
+    gelos_free(ti->missing_per_marker);
+}
+
+static gelos_status info_fill(take_info *ti, const gelos_take *t, const gelos_ingest_item *it)
+{
+    size_t f, m;
+    memset(ti, 0, sizeof *ti);
+    ti->name = gelos_strdup(t->name);
+    ti->session = gelos_strdup(t->session ? t->session : "");
+    ti->source = gelos_strdup(it->path);
+    ti->audio = it->audio ? gelos_strdup(it->audio) : NULL;
+    ti->duplicate = it->duplicate ? gelos_strdup(it->duplicate) : NULL;
+    ti->format = gelos_capture_format_name(it->format);
+    ti->rate = t->rate;
+    ti->frames = t->n_frames;
+    ti->markers = t->n_markers;
+    ti->duration = t->rate > 0 ? (double)t->n_frames / t->rate : 0;
+    ti->has_head = t->has_head;
+    ti->marker_names = gelos_calloc(t->n_markers ? t->n_markers : 1, sizeof(char *));
+    ti->missing_per_marker = gelos_calloc(t->n_markers ? t->n_markers : 1, sizeof(size_t));
+    if (!ti->name || !ti->session || !ti->source || !ti->marker_names || !ti->missing_per_marker ||
+        (it->audio && !ti->audio) || (it->duplicate && !ti->duplicate))
+        return GELOS_ERR_NOMEM;
+    for (m = 0; m < t->n_markers; m++)
+        if (!(ti->marker_names[m] = gelos_strdup(t->marker_names[m])))
+            return GELOS_ERR_NOMEM;
+    for (f = 0; f < t->n_frames; f++)
+        for (m = 0; m < t->n_markers; m++)
+            if (!t->mask[f * t->n_markers + m]) {
+                ti->missing_per_marker[m]++;
+                ti->missing++;
+            }
+    return GELOS_OK;
+}
+
+static gelos_status write_manifest(const char *path, const take_info *tis, size_t n, gelos_diag *d)
+{
+    gelos_afile *af;
+    gelos_json j;
+    size_t i, m, k;
+    gelos_status st = gelos_afile_open(&af, path, d);
+    if (st)
+        return st;
+    gelos_json_init(&j, gelos_afile_stream(af), 1);
+    gelos_json_begin_object(&j, NULL);
+    gelos_json_str(&j, "generator", "gelos " GELOS_VERSION_STRING);
+    gelos_json_str(&j, "stage", "ingest");
+    gelos_json_begin_array(&j, "sessions");
+    for (i = 0; i < n; i++) {
+        int seen = 0;
+        size_t nt = 0;
+        double secs = 0;
+        for (k = 0; k < i; k++)
+            seen |= strcmp(tis[k].session, tis[i].session) == 0;
+        if (seen)
+            continue;
+        for (k = i; k < n; k++)
+            if (strcmp(tis[k].session, tis[i].session) == 0) {
+                nt++;
+                secs += tis[k].duration;
+            }
+        gelos_json_begin_object(&j, NULL);
+        gelos_json_str(&j, "id", tis[i].session);
+        gelos_json_int(&j, "takes", (long long)nt);
+        gelos_json_numf(&j, "seconds", secs, 6);
+        gelos_json_end_object(&j);
+    }
+    gelos_json_end_array(&j);
+    gelos_json_begin_array(&j, "takes");
+    for (i = 0; i < n; i++) {
+        const take_info *ti = &tis[i];
+        gelos_json_begin_object(&j, NULL);
+        gelos_json_str(&j, "name", ti->name);
+        gelos_json_str(&j, "session", ti->session);
+        gelos_json_str(&j, "source", ti->source);
+        gelos_json_str(&j, "format", ti->format);
+        if (ti->duplicate)
+            gelos_json_str(&j, "also_found", ti->duplicate);
+        gelos_json_str(&j, "audio", ti->audio);
+        gelos_json_numf(&j, "rate", ti->rate, 10);
+        gelos_json_int(&j, "frames", (long long)ti->frames);
+        gelos_json_numf(&j, "seconds", ti->duration, 6);
+        gelos_json_bool(&j, "head_pose", ti->has_head);
+        gelos_json_int(&j, "missing_samples", (long long)ti->missing);
+        gelos_json_begin_array(&j, "markers");
+        for (m = 0; m < ti->markers; m++) {
+            gelos_json_begin_object(&j, NULL);
+            gelos_json_str(&j, "name", ti->marker_names[m]);
+            gelos_json_int(&j, "missing", (long long)ti->missing_per_marker[m]);
+            gelos_json_end_object(&j);
+        }
+        gelos_json_end_array(&j);
+        gelos_json_end_object(&j);
+    }
+    gelos_json_end_array(&j);
+    gelos_json_end_object(&j);
+    st = gelos_json_finish(&j);
+    if (st) {
+        gelos_afile_abort(af);
+        return gelos_diag_set(d, st, path, 0, 0, -1, "writing the manifest failed");
+    }
+    return gelos_afile_commit(af, d);
+}
+
+static gelos_status write_report(const char *path, const take_info *tis, size_t n, gelos_diag *d)
+{
+    gelos_afile *af;
+    FILE *f;
+    size_t i, m;
+    gelos_status st = gelos_afile_open(&af, path, d);
+    if (st)
+        return st;
+    f = gelos_afile_stream(af);
+    fprintf(f, "gelos ingest report\n\n%-16s %-8s %-10s %7s %8s %8s %8s %s\n", "take", "session",
+            "format", "rate", "frames", "markers", "missing", "worst marker");
+    for (i = 0; i < n; i++) {
+        const take_info *ti = &tis[i];
+        size_t worst = 0;
+        for (m = 1; m < ti->markers; m++)
+            if (ti->missing_per_marker[m] > ti->missing_per_marker[worst])
+                worst = m;
+        fprintf(f, "%-16s %-8s %-10s %7.2f %8zu %8zu %7.2f%% ", ti->name, ti->session, ti->format,
+                ti->rate, ti->frames, ti->markers,
+                ti->frames && ti->markers ? 100.0 * (double)ti->missing / (double)(ti->frames * ti->markers) : 0.0);
+        if (ti->markers && ti->missing_per_marker[worst])
+            fprintf(f, "%s (%zu frames)\n", ti->marker_names[worst], ti->missing_per_marker[worst]);
+        else
+            fprintf(f, "-\n");
+    }
+    if (ferror(f)) {
+        gelos_afile_abort(af);
+        return gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "writing the report failed");
+    }
+    return gelos_afile_commit(af, d);
+}
+
+gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir,
+                              gelos_progress_fn progress, void *ud,
+                              gelos_ingest_summary *summary, gelos_diag *d)
+{
+    take_info *tis = NULL;
+    size_t i, n_done = 0;
+    char *dir = NULL, *path = NULL;
+    gelos_status st;
+    gelos_take t;
+    gelos_ingest_summary sum;
+    memset(&t, 0, sizeof t);
+    memset(&sum, 0, sizeof sum);
+    if (l->n == 0)
+        return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, corpus_dir, 0, 0, -1,
+                              "no capture files (.csv, .c3d) among the inputs");
+    dir = gelos_asprintf("%s/takes", corpus_dir);
+    tis = gelos_calloc(l->n, sizeof *tis);
+    if (!dir || !tis) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    st = gelos_mkdirs(dir, d);
+    if (st)
+        goto done;
+    for (i = 0; i < l->n; i++) {
+        const gelos_ingest_item *it = &l->items[i];
+        if (progress && progress(ud, "ingest", i, l->n)) {
+            st = gelos_diag_set(d, GELOS_ERR_CANCELLED, it->path, 0, 0, -1, "cancelled");
+            goto done;
+        }
+        st = gelos_ingest_load(it->path, &t, d);
+        if (st)
+            goto done;
+        if (it->audio && (st = gelos_take_set_str(&t.audio_path, it->audio)) != GELOS_OK) {
+            gelos_diag_set(d, st, it->path, 0, 0, -1, "out of memory");
+            goto done;
+        }
+        st = gelos_take_validate(&t, d);
+        if (st) {
+            gelos_diag_prefix(d, "%s: ", it->path);
+            goto done;
+        }
+        gelos_free(path);
+        path = gelos_asprintf("%s/%s.c3d", dir, t.name);
+        if (!path) {
+            st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
+            goto done;
+        }
+        st = gelos_c3d_write_take_path(path, &t, d);
+        if (st)
+            goto done;
+        st = info_fill(&tis[n_done++], &t, it);
+        if (st) {
+            gelos_diag_set(d, st, it->path, 0, 0, -1, "out of memory");
+            goto done;
+        }
+        sum.n_takes++;
+        sum.n_frames += t.n_frames;
+        sum.seconds += (double)t.n_frames / t.rate;
+        sum.n_missing += tis[n_done - 1].missing;
+        sum.n_samples += t.n_frames * t.n_markers;
+        sum.n_with_audio += it->audio != NULL;
+        gelos_take_free(&t);
+    }
+    for (i = 0; i < n_done; i++) {
+        size_t k;
+        int seen = 0;
+        for (k = 0; k < i; k++)
+            seen |= strcmp(tis[k].session, tis[i].session) == 0;
+        sum.n_sessions += !seen;
+    }
+    gelos_free(path);
+    path = gelos_asprintf("%s/manifest.json", corpus_dir);
+    if (!path) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    st = write_manifest(path, tis, n_done, d);
+    if (st)
+        goto done;
+    gelos_free(path);
+    path = gelos_asprintf("%s/ingest_report.txt", corpus_dir);
+    if (!path) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    st = write_report(path, tis, n_done, d);
+    if (progress)
+        progress(ud, "ingest", l->n, l->n);
+done:
+    gelos_take_free(&t);
+    if (tis)
+        for (i = 0; i < n_done; i++)
+            info_free(&tis[i]);
+    gelos_free(tis);
+    gelos_free(dir);
+    gelos_free(path);
+    if (st == GELOS_OK && summary)
+        *summary = sum;
+    return st;
+}

@@ -1,0 +1,4 @@
+gelos_library(synth
+  SOURCES synth.c face_model.c sequence.c artefacts.c synth_write.c
+  PUBLIC_HEADERS gelos_synth.h
+  DEPS gelos::io)

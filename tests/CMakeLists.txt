@@ -1,0 +1,21 @@
+# One executable per module. Real-file tests read ../shared/data in place and
+# exit 77 (reported as skipped) when it is absent.
+get_filename_component(GELOS_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+
+function(gelos_test name)
+  cmake_parse_arguments(A "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${A_SOURCES})
+  gelos_target_setup(${name})
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE
+    GELOS_SHARED_DATA="${GELOS_SHARED_DATA}"
+    GELOS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    GELOS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+  target_link_libraries(${name} PRIVATE ${A_LIBS})
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77)
+endfunction()
+file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+
+gelos_test(test_core SOURCES test_core.c LIBS gelos::core)
+gelos_test(test_json SOURCES test_json.c LIBS gelos::io)
