@@ -19,3 +19,4 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
 gelos_test(test_core SOURCES test_core.c LIBS gelos::core)
 gelos_test(test_json SOURCES test_json.c LIBS gelos::io)
+gelos_test(test_text SOURCES test_text.c LIBS gelos::core)
