@@ -65,6 +65,8 @@ int cmd_info(int argc, char **argv);
 int cmd_ingest(int argc, char **argv);
 int cmd_pipeline(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
+int cli_run_ingest(const char *cmd, const char *const *inputs, size_t n, const char *out,
+                   const char *markerset, int quiet);
 
 extern const cli_cmd cli_cmd_synth, cli_cmd_info, cli_cmd_ingest, cli_cmd_pipeline, cli_cmd_demo;
 

@@ -13,9 +13,6 @@ const cli_cmd cli_cmd_demo = {
     cmd_demo,
 };
 
-int cli_run_ingest(const char *cmd, const char *const *inputs, size_t n, const char *out,
-                   int quiet);
-
 int cmd_demo(int argc, char **argv)
 {
     cli_opt opts[] = {
@@ -60,7 +57,7 @@ int cmd_demo(int argc, char **argv)
 
     printf("[2] ingest: reading the captures into takes\n");
     inputs[0] = raw;
-    r = cli_run_ingest("demo", inputs, 1, corpus, 0);
+    r = cli_run_ingest("demo", inputs, 1, corpus, "avlasyn33", 0);
     if (r)
         return r;
     printf("\ndemo finished; outputs are under %s/\n", dir);

@@ -4,6 +4,7 @@
 
 #include "cli.h"
 #include "gelos_ingest.h"
+#include "gelos_markerset.h"
 
 const cli_cmd cli_cmd_ingest = {
     "ingest", "ingest [options] FILE|FOLDER... -o CORPUS",
@@ -11,7 +12,9 @@ const cli_cmd cli_cmd_ingest = {
     "Folders are searched recursively (folders named 'truth' and hidden ones are\n"
     "skipped). Writes CORPUS/takes/<utt>.c3d, CORPUS/manifest.json and\n"
     "CORPUS/ingest_report.txt. The session of a take is the part of its file\n"
-    "name before the first '_'.",
+    "name before the first '_'. Each take holds the marker set's face markers in\n"
+    "the head frame, and the head pose from the file's rigid body or solved from\n"
+    "the head markers.",
     cmd_ingest,
 };
 
@@ -25,25 +28,31 @@ const cli_cmd cli_cmd_pipeline = {
 
 /* Shared by ingest, pipeline and demo: returns a CLI exit code. */
 int cli_run_ingest(const char *cmd, const char *const *inputs, size_t n, const char *out,
-                   int quiet);
-
-int cli_run_ingest(const char *cmd, const char *const *inputs, size_t n, const char *out, int quiet)
+                   const char *markerset, int quiet)
 {
+    gelos_markerset ms;
     gelos_ingest_list l;
     gelos_ingest_summary s;
     gelos_diag d;
     gelos_status st;
     cli_progress pr;
     gelos_diag_init(&d);
-    st = gelos_ingest_scan(inputs, n, &l, &d);
-    if (st) {
+    memset(&ms, 0, sizeof ms);
+    if (markerset && (st = gelos_markerset_load(markerset, &ms, &d)) != GELOS_OK) {
         cli_report(cmd, st, &d);
         return CLI_FAILED;
     }
+    st = gelos_ingest_scan(inputs, n, &l, &d);
+    if (st) {
+        cli_report(cmd, st, &d);
+        gelos_markerset_free(&ms);
+        return CLI_FAILED;
+    }
     cli_progress_init(&pr);
-    st = gelos_ingest_run(&l, out, cli_progress_cb, &pr, &s, &d);
+    st = gelos_ingest_run(&l, out, markerset ? &ms : NULL, cli_progress_cb, &pr, &s, &d);
     cli_progress_end(&pr);
     gelos_ingest_list_free(&l);
+    gelos_markerset_free(&ms);
     if (st) {
         cli_report(cmd, st, &d);
         return CLI_FAILED;
@@ -62,6 +71,8 @@ int cmd_ingest(int argc, char **argv)
 {
     cli_opt opts[] = {
         {"output", 'o', "CORPUS", "corpus folder to write (created)", NULL, NULL, 0},
+        {"markerset", 'm', "NAME|FILE", "marker set: 'avlasyn33', 'arena-facial' or a marker-set file", "avlasyn33", NULL, 0},
+        {"raw", 0, NULL, "keep every marker in the lab frame (no marker set, no head frame)", NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
     const char *pos[4096];
@@ -73,13 +84,16 @@ int cmd_ingest(int argc, char **argv)
         return cli_usage_error(&cli_cmd_ingest, "a corpus folder is needed (-o CORPUS)");
     if (n_pos == 0)
         return cli_usage_error(&cli_cmd_ingest, "no input file or folder given");
-    return cli_run_ingest("ingest", pos, (size_t)n_pos, cli_get(opts, "output"), 0);
+    return cli_run_ingest("ingest", pos, (size_t)n_pos, cli_get(opts, "output"),
+                          cli_flag(opts, "raw") ? NULL : cli_get(opts, "markerset"), 0);
 }
 
 int cmd_pipeline(int argc, char **argv)
 {
     cli_opt opts[] = {
         {"output", 'o', "CORPUS", "corpus folder to write (created)", NULL, NULL, 0},
+        {"markerset", 'm', "NAME|FILE", "marker set: 'avlasyn33', 'arena-facial' or a marker-set file", "avlasyn33", NULL, 0},
+        {"raw", 0, NULL, "keep every marker in the lab frame (no marker set, no head frame)", NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
     const char *pos[1];
@@ -91,5 +105,6 @@ int cmd_pipeline(int argc, char **argv)
         return cli_usage_error(&cli_cmd_pipeline, "exactly one RAW_DIR is needed");
     if (!cli_get(opts, "output"))
         return cli_usage_error(&cli_cmd_pipeline, "a corpus folder is needed (-o CORPUS)");
-    return cli_run_ingest("pipeline", pos, 1, cli_get(opts, "output"), 0);
+    return cli_run_ingest("pipeline", pos, 1, cli_get(opts, "output"),
+                          cli_flag(opts, "raw") ? NULL : cli_get(opts, "markerset"), 0);
 }

@@ -8,6 +8,7 @@
 #ifndef GELOS_INGEST_H
 #define GELOS_INGEST_H
 
+#include "gelos_headpose.h"
 #include "gelos_take.h"
 
 #ifdef __cplusplus
@@ -61,10 +62,14 @@ typedef struct gelos_ingest_summary {
     size_t n_with_audio;
 } gelos_ingest_summary;
 
-/* Ingest every item into `corpus_dir`. Stops at the first file that cannot
- * be read, leaving the takes already written (each written atomically) and
- * no manifest. `summary` may be NULL. */
+/* Ingest every item into `corpus_dir`: each capture is mapped onto the
+ * marker set `ms` and written as a canonical take (face markers in the head
+ * frame, head pose per frame); with ms NULL, takes keep every marker in the
+ * lab frame. Stops at the first file that cannot be read or mapped, leaving
+ * the takes already written (each written atomically) and no manifest.
+ * `summary` may be NULL. */
 GELOS_API gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir,
+                                        const gelos_markerset *ms,
                                         gelos_progress_fn progress, void *ud,
                                         gelos_ingest_summary *summary, gelos_diag *d);
 

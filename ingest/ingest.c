@@ -283,8 +283,9 @@ typedef struct take_info {
     char *name, *session, *source, *audio, *duplicate;
     const char *format;
     double rate, duration;
-    size_t frames, markers, missing;
+    size_t frames, markers, missing, head_lost;
     int has_head;
+    const char *coords;
     char **marker_names;  /* owned */
     size_t *missing_per_marker;
 } take_info;
@@ -319,6 +320,10 @@ static gelos_status info_fill(take_info *ti, const gelos_take *t, const gelos_in
     ti->markers = t->n_markers;
     ti->duration = t->rate > 0 ? (double)t->n_frames / t->rate : 0;
     ti->has_head = t->has_head;
+    ti->coords = t->coords == GELOS_COORDS_HEAD ? "head" : "lab";
+    if (t->has_head)
+        for (f = 0; f < t->n_frames; f++)
+            ti->head_lost += !t->head_mask[f];
     ti->marker_names = gelos_calloc(t->n_markers ? t->n_markers : 1, sizeof(char *));
     ti->missing_per_marker = gelos_calloc(t->n_markers ? t->n_markers : 1, sizeof(size_t));
     if (!ti->name || !ti->session || !ti->source || !ti->marker_names || !ti->missing_per_marker ||
@@ -336,7 +341,8 @@ static gelos_status info_fill(take_info *ti, const gelos_take *t, const gelos_in
     return GELOS_OK;
 }
 
-static gelos_status write_manifest(const char *path, const take_info *tis, size_t n, gelos_diag *d)
+static gelos_status write_manifest(const char *path, const take_info *tis, size_t n,
+                                   const gelos_markerset *ms, gelos_diag *d)
 {
     gelos_afile *af;
     gelos_json j;
@@ -348,6 +354,7 @@ static gelos_status write_manifest(const char *path, const take_info *tis, size_
     gelos_json_begin_object(&j, NULL);
     gelos_json_str(&j, "generator", "gelos " GELOS_VERSION_STRING);
     gelos_json_str(&j, "stage", "ingest");
+    gelos_json_str(&j, "markerset", ms ? ms->name : NULL);
     gelos_json_begin_array(&j, "sessions");
     for (i = 0; i < n; i++) {
         int seen = 0;
@@ -384,6 +391,8 @@ static gelos_status write_manifest(const char *path, const take_info *tis, size_
         gelos_json_int(&j, "frames", (long long)ti->frames);
         gelos_json_numf(&j, "seconds", ti->duration, 6);
         gelos_json_bool(&j, "head_pose", ti->has_head);
+        gelos_json_int(&j, "frames_without_head_pose", (long long)ti->head_lost);
+        gelos_json_str(&j, "coordinates", ti->coords);
         gelos_json_int(&j, "missing_samples", (long long)ti->missing);
         gelos_json_begin_array(&j, "markers");
         for (m = 0; m < ti->markers; m++) {
@@ -438,7 +447,7 @@ static gelos_status write_report(const char *path, const take_info *tis, size_t 
 }
 
 gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir,
-                              gelos_progress_fn progress, void *ud,
+                              const gelos_markerset *ms, gelos_progress_fn progress, void *ud,
                               gelos_ingest_summary *summary, gelos_diag *d)
 {
     take_info *tis = NULL;
@@ -470,6 +479,20 @@ gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir
         st = gelos_ingest_load(it->path, &t, d);
         if (st)
             goto done;
+        if (ms) {
+            gelos_take c;
+            gelos_headpose_stats hs;
+            st = gelos_ingest_canonical(ms, &t, &c, &hs, d);
+            if (st) {
+                gelos_diag_prefix(d, "%s: ", it->path);
+                goto done;
+            }
+            gelos_take_free(&t);
+            t = c;
+            if (hs.n_lost)
+                gelos_diag_warn(d, "%s: %zu frames without a head pose (their face samples are missing)",
+                                it->path, hs.n_lost);
+        }
         if (it->audio && (st = gelos_take_set_str(&t.audio_path, it->audio)) != GELOS_OK) {
             gelos_diag_set(d, st, it->path, 0, 0, -1, "out of memory");
             goto done;
@@ -514,7 +537,7 @@ gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
         goto done;
     }
-    st = write_manifest(path, tis, n_done, d);
+    st = write_manifest(path, tis, n_done, ms, d);
     if (st)
         goto done;
     gelos_free(path);

@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# The gelos command as a person uses it: help, exit codes, errors that say
+# where, no progress when piped, the demo's outputs.
+# Usage: test_cli.sh GELOS TMPDIR
+set -u
+gelos=$1
+tmp=$2/cli
+rm -rf "$tmp"; mkdir -p "$tmp"
+fails=0; checks=0
+check() { # check DESCRIPTION COMMAND...
+  local what=$1; shift
+  checks=$((checks + 1))
+  if ! "$@"; then echo "FAILED: $what" >&2; fails=$((fails + 1)); fi
+}
+status() { "$@" > "$tmp/out" 2> "$tmp/err"; echo $?; }
+
+check "no arguments is a usage error" test "$(status "$gelos")" = 2
+check "help exits 0" test "$(status "$gelos" help)" = 0
+check "help lists the commands" grep -q "synth" "$tmp/out"
+check "version" test "$(status "$gelos" --version)" = 0
+check "unknown command exits 2" test "$(status "$gelos" frobnicate)" = 2
+check "unknown command is named" grep -q "frobnicate" "$tmp/err"
+for c in demo synth info ingest pipeline; do
+  check "$c --help exits 0" test "$(status "$gelos" "$c" --help)" = 0
+  check "$c --help shows usage" grep -q "usage: gelos $c" "$tmp/out"
+  check "help $c is the same" test "$(status "$gelos" help "$c")" = 0
+  check "$c: unknown option exits 2" test "$(status "$gelos" "$c" --no-such-option)" = 2
+done
+"$gelos" synth --help > "$tmp/out"
+check "synth --help shows defaults" grep -q "(default: small)" "$tmp/out"
+check "synth --help shows the seed default" grep -q "(default: 1)" "$tmp/out"
+check "synth without output is a usage error" test "$(status "$gelos" synth)" = 2
+check "bad preset is a usage error" test "$(status "$gelos" synth --preset huge -o "$tmp/x")" = 2
+check "bad seed is a usage error" test "$(status "$gelos" synth --seed abc -o "$tmp/x")" = 2
+check "info on a missing file fails with 1" test "$(status "$gelos" info "$tmp/none.c3d")" = 1
+check "the error names the file" grep -q "none.c3d" "$tmp/err"
+printf 'garbage\x01\x02' > "$tmp/bad.c3d"
+check "info on a corrupt C3D fails with 1" test "$(status "$gelos" info "$tmp/bad.c3d")" = 1
+check "the error gives a byte offset" grep -q "byte" "$tmp/err"
+printf 'Format Version,1.23,Take Name,x\n\nType,Marker\nName,A\nID,1\n,Position\nFrame,Time (Seconds),X\n0,0,1.2.3\n' > "$tmp/bad.csv"
+check "info on a corrupt CSV fails with 1" test "$(status "$gelos" info "$tmp/bad.csv")" = 1
+check "the CSV error gives line:column" grep -qE "bad.csv:[0-9]+:[0-9]+:" "$tmp/err"
+
+# The demo, piped: no progress escape codes, every output where it says.
+check "demo runs" test "$(status "$gelos" demo --dir "$tmp/demo")" = 0
+check "demo prints no terminal escapes when piped" bash -c "! grep -q $'\033' '$tmp/out' '$tmp/err'"
+check "demo says where the takes are" grep -q "$tmp/demo/corpus/takes/" "$tmp/out"
+check "demo wrote the manifest" test -s "$tmp/demo/corpus/manifest.json"
+check "demo wrote takes" bash -c "ls '$tmp/demo/corpus/takes/'*.c3d > /dev/null"
+check "demo wrote the truth" test -s "$tmp/demo/raw/truth/manifest.json"
+n_csv=$(ls "$tmp/demo/raw/"*.csv | wc -l)
+n_take=$(ls "$tmp/demo/corpus/takes/"*.c3d | wc -l)
+check "one take per utterance ($n_csv csv, $n_take takes)" test "$n_csv" = "$n_take"
+first=$(ls "$tmp/demo/corpus/takes/"*.c3d | head -1)
+check "info reads an ingested take" test "$(status "$gelos" info --json "$first")" = 0
+if command -v python3 > /dev/null; then
+  check "info --json is JSON" python3 -c "import json,sys; d=json.load(open('$tmp/out')); sys.exit(0 if d['frames'] > 0 else 1)"
+  check "the manifest is JSON with every take" python3 -c "
+import json,sys; m=json.load(open('$tmp/demo/corpus/manifest.json')); sys.exit(0 if len(m['takes']) == $n_csv else 1)"
+fi
+
+# Nothing half-written: ingest into a folder where a take cannot be written.
+mkdir -p "$tmp/ro/takes"; touch "$tmp/ro/takes/keep"
+chmod 555 "$tmp/ro/takes"
+if [ "$(id -u)" != 0 ]; then
+  check "ingest into a read-only folder fails" test "$(status "$gelos" ingest "$tmp/demo/raw" -o "$tmp/ro")" = 1
+  check "and leaves no manifest" test ! -e "$tmp/ro/manifest.json"
+fi
+chmod 755 "$tmp/ro/takes"
+
+echo "test_cli: $checks checks, $fails failed"
+[ "$fails" = 0 ]
