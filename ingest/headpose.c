@@ -119,8 +119,8 @@ gelos_status gelos_rigid_fit_robust(const double *src, const double *dst, const 
                                     double *rms, long *dropped)
 {
     uint8_t use[GELOS_HEADPOSE_MAX_MARKERS] = {0};
-    size_t i, k = 0, which = 0;
-    double best_rms, worst;
+    size_t i, j, k = 0, which = 0;
+    double best_rms;
     gelos_status st;
     if (n > GELOS_HEADPOSE_MAX_MARKERS)
         return GELOS_ERR_RANGE;
@@ -132,22 +132,38 @@ gelos_status gelos_rigid_fit_robust(const double *src, const double *dst, const 
     st = gelos_rigid_fit(src, dst, use, n, r, t, &best_rms);
     if (st)
         return st;
-    worst = worst_residual(src, dst, use, n, r, t, &which);
-    if (worst > tol_mm && k >= 4) {
-        double r2[9], t2[3], rms2;
-        size_t j;
+    /* A bad marker can hide in a fit of all of them (the rotation absorbs
+     * part of its error), so each one is predicted from the others. Among
+     * the markers predicted beyond tol_mm while the others agree within it,
+     * the one whose removal leaves the tightest fit is left out (with four
+     * markers, leaving out a good one can also leave a fit within tol_mm). */
+    if (k >= 4) {
+        double r2[9], t2[3], rms2, br[9], bt[3], b_rms = 0;
+        long b_j = -1;
         for (j = 0; j < n; j++) {
+            double pred;
+            uint8_t one[GELOS_HEADPOSE_MAX_MARKERS] = {0};
             if (!use[j])
                 continue;
             use[j] = 0;
-            if (gelos_rigid_fit(src, dst, use, n, r2, t2, &rms2) == GELOS_OK && rms2 < best_rms &&
+            if (gelos_rigid_fit(src, dst, use, n, r2, t2, &rms2) == GELOS_OK &&
                 worst_residual(src, dst, use, n, r2, t2, &which) <= tol_mm) {
-                best_rms = rms2;
-                memcpy(r, r2, sizeof r2);
-                memcpy(t, t2, sizeof t2);
-                *dropped = (long)j;
+                one[j] = 1;
+                pred = worst_residual(src, dst, one, n, r2, t2, &which);
+                if (pred > tol_mm && (b_j < 0 || rms2 < b_rms)) {
+                    memcpy(br, r2, sizeof br);
+                    memcpy(bt, t2, sizeof bt);
+                    b_rms = rms2;
+                    b_j = (long)j;
+                }
             }
             use[j] = 1;
+        }
+        if (b_j >= 0) {
+            memcpy(r, br, sizeof br);
+            memcpy(t, bt, sizeof bt);
+            best_rms = b_rms;
+            *dropped = b_j;
         }
     }
     if (rms)

@@ -141,9 +141,11 @@ gelos_status gelos_markerset_read_mem(const char *text, size_t n, const char *na
                         goto fail;
                     }
                     for (k = 0; k < 3; k++) {
+                        unsigned long col;
                         gelos_cursor_skip_blanks(&c);
+                        col = gelos_cursor_column(&c, line.p);
                         if (gelos_cursor_word(&c, &w, 64) || gelos_span_to_double(w, &def->ref[k])) {
-                            st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno, gelos_cursor_column(&c, line.p), -1,
+                            st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno, col, -1,
                                                 "expected three numbers (mm) after '@'");
                             goto fail;
                         }
