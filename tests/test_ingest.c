@@ -171,7 +171,7 @@ static void test_rigid_fit(void)
             apply(rf, tf, src + (trial % n) * 3, pf);
             apply(r, t, src + (trial % n) * 3, pt);
             for (a = 0; a < 3; a++)
-                CHECK_NEAR(pf[a], pt[a], 1.0);
+                CHECK_NEAR(pf[a], pt[a], 2.0); /* three random points may lie close to a line */
         }
     }
     {
