@@ -97,6 +97,7 @@ typedef struct gelos_c3d_event {
 } gelos_c3d_event;
 
 struct gelos_c3d {
+    char *name;                  /* source name (the path) used in diagnostics */
     gelos_c3d_header header;
     gelos_c3d_processor processor;
     uint8_t param_blocks;        /* byte 3 of the parameter section header */
@@ -107,7 +108,8 @@ struct gelos_c3d {
 
     /* Points, reconciled from the header and the POINT/TRIAL parameters. */
     size_t n_points;
-    size_t n_frames;             /* frames read (may be fewer than declared) */
+    size_t n_frames;             /* frames read: fewer than declared when the data
+                                  * section is short, 0 when frames hold no data */
     size_t n_frames_declared;    /* what the file says */
     uint32_t first_frame;        /* 1-based number of frame 0 */
     double point_rate;           /* Hz */
