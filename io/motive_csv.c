@@ -1,0 +1,1939 @@
+/* gelos — OptiTrack Motive CSV exports: reader (format 1.1 legacy rows and
+ * 1.2x), conversion to a take, writer (format 1.23).
+ *
+ * ---- Format 1.2x (Motive 1.x, 2.x, 3.x; versions 1.21 .. 1.25) ----------
+ *
+ *   line 1   key,value,key,value,...      e.g.
+ *            Format Version,1.23,Take Name,test,Take Notes,,
+ *            Capture Frame Rate,360.000000,Export Frame Rate,360.000000,
+ *            Capture Start Time,2023-11-28 10.27.58.765 DU.,
+ *            Capture Start Frame,78593,Total Frames in Take,1353,
+ *            Total Exported Frames,1353,Rotation Type,Quaternion,
+ *            Length Units,Millimeters,Coordinate Space,Global
+ *            Keys come and go between versions ("Capture Start Frame",
+ *            "Take Notes" are not always there), so they are read by name.
+ *            Capture Start Time is localised: the AM/PM marker may be "PM",
+ *            "DU." (Hungarian), "下午" (Chinese), "오후" (Korean): kept as
+ *            text. Rotation Type: Quaternion, or an Euler order XYZ, XZY,
+ *            YXZ, YZX, ZXY, ZYX (angles in degrees). Length Units: Meters,
+ *            Centimeters, Millimeters.
+ *   line 2   empty
+ *   rows     ,Type,<kind per column>        Rigid Body | Rigid Body Marker |
+ *                                           Marker | Bone | Bone Marker
+ *            ,Name,<asset name per column>  "Head", "Head:Marker1",
+ *                                           "Unlabeled 1036"
+ *            ,ID,<id per column>            integers, or quoted hex GUIDs
+ *            ,Parent,<parent per column>    1.25 skeleton exports only
+ *            ,,<quantity per column>        Rotation | Position |
+ *                                           Mean Marker Error | Marker Quality
+ *            Frame,Time (Seconds),<axis per column>   X | Y | Z | W | (empty)
+ *   data     <frame>,<time>,<value per column>
+ *            An empty cell is a dropout. A rigid body has 4 (quaternion X,Y,
+ *            Z,W) or 3 (Euler X,Y,Z) rotation columns, 3 position columns and
+ *            a Mean Marker Error column whose axis cell is empty; a rigid
+ *            body marker has position + Marker Quality; a marker has
+ *            position only. The Time column is rounded (NMotive writes
+ *            0.003, 0.006, 0.008 for 360 Hz), so time is computed from the
+ *            frame number and the rate and the column is only checked.
+ *            With every data export option off, the Type/Name/ID rows hold
+ *            just ",Type" and the data rows "Frame,Time".
+ *   Lines end in LF (NMotive) or CRLF (files re-saved on Windows); a UTF-8
+ *   byte order mark may precede line 1.
+ *
+ * ---- Format 1.1 (legacy row format, Motive 1.0-era "OptiTrack Export") --
+ *
+ *   comment,"..."                       free text
+ *   righthanded | lefthanded
+ *   info,version,1.1 / info,framecount,<n> / info,rigidbodycount,<n>
+ *   rigidbody,"<name>",<id>,<n markers>,<x,y,z per marker>   (definitions)
+ *   frame,<index>,<time>,<n rb>,<per rb: id,x,y,z,qx,qy,qz,qw,yaw,pitch,roll>,
+ *         <n markers>,<per marker: x,y,z,id,name>
+ *   rigidbody,<index>,<time>,"<name>",<id>,<frames since tracked>,<n>,
+ *         <n x (x,y,z,id) solved marker>,<n x (x,y,z) point-cloud marker,
+ *         NAN when missing>,<n x tracked 0|1>,<n x quality>,<mean error>
+ *   Lengths are metres. The per-frame marker list of `frame` rows repeats
+ *   the point-cloud markers (or unlabeled points whose id changes from frame
+ *   to frame); it is checked but not kept.
+ *
+ * Memory: lines are streamed through gelos_src_getline; only the header
+ * rows (until the columns are built) and the numeric arrays are kept.
+ */
+#include <locale.h>
+#include <math.h>
+#include <string.h>
+
+#include "gelos_motive.h"
+#include "gelos_text.h"
+
+#define SHOW_MAX 64
+#define RATE_MAX 1e6
+#define GELOS_PI 3.14159265358979323846
+
+/* ---- small helpers ------------------------------------------------------- */
+
+typedef struct cellvec {
+    gelos_span *v;
+    unsigned char *quoted; /* 0, 1 quoted, 2 quoted with "" inside */
+    size_t n, cap;
+} cellvec;
+
+static void cellvec_free(cellvec *c)
+{
+    gelos_free(c->v);
+    gelos_free(c->quoted);
+    memset(c, 0, sizeof *c);
+}
+
+static int cellvec_push(cellvec *c, gelos_span s, int q)
+{
+    if (c->n == c->cap) {
+        size_t ncap = c->cap ? c->cap * 2 : 64;
+        gelos_span *nv;
+        unsigned char *nq;
+        if (ncap < c->cap)
+            return -1;
+        nv = gelos_reallocarray(c->v, ncap, sizeof *nv);
+        if (!nv)
+            return -1;
+        c->v = nv;
+        nq = gelos_reallocarray(c->quoted, ncap, 1);
+        if (!nq)
+            return -1;
+        c->quoted = nq;
+        c->cap = ncap;
+    }
+    c->v[c->n] = s;
+    c->quoted[c->n] = (unsigned char)q;
+    c->n++;
+    return 0;
+}
+
+/* String set (FNV-1a, linear probing) for unique names. Keys not owned. */
+typedef struct nameset {
+    const char **k;
+    size_t cap, n;
+} nameset;
+
+static uint64_t fnv1a(const char *s)
+{
+    uint64_t h = 1469598103934665603ull;
+    for (; *s; s++) {
+        h ^= (unsigned char)*s;
+        h *= 1099511628211ull;
+    }
+    return h;
+}
+
+static int nameset_init(nameset *ns, size_t expect)
+{
+    size_t cap = 16;
+    while (cap < expect * 2 + 2) {
+        if (cap > SIZE_MAX / 4)
+            return -1;
+        cap *= 2;
+    }
+    ns->k = gelos_calloc(cap, sizeof *ns->k);
+    ns->cap = cap;
+    ns->n = 0;
+    return ns->k ? 0 : -1;
+}
+
+/* 1 if s is in the set. */
+static int nameset_has(const nameset *ns, const char *s)
+{
+    size_t i = (size_t)(fnv1a(s) & (ns->cap - 1));
+    while (ns->k[i]) {
+        if (strcmp(ns->k[i], s) == 0)
+            return 1;
+        i = (i + 1) & (ns->cap - 1);
+    }
+    return 0;
+}
+
+/* Insert s (must not be present, and the set sized for it). */
+static void nameset_add(nameset *ns, const char *s)
+{
+    size_t i = (size_t)(fnv1a(s) & (ns->cap - 1));
+    while (ns->k[i])
+        i = (i + 1) & (ns->cap - 1);
+    ns->k[i] = s;
+    ns->n++;
+}
+
+/* "%.6f" with '.' whatever the locale, and without "-0.000000". */
+static void fmt6(double v, char *buf, size_t n)
+{
+    const struct lconv *lc = localeconv();
+    const char *dp = (lc && lc->decimal_point && lc->decimal_point[0]) ? lc->decimal_point : ".";
+    size_t dpn = strlen(dp);
+    snprintf(buf, n, "%.6f", v);
+    if (dpn != 1 || dp[0] != '.') {
+        char *hit = strstr(buf, dp);
+        if (hit) {
+            *hit = '.';
+            memmove(hit + 1, hit + dpn, strlen(hit + dpn) + 1);
+        }
+    }
+    if (strcmp(buf, "-0.000000") == 0)
+        memmove(buf, buf + 1, strlen(buf));
+}
+
+/* ---- reader state -------------------------------------------------------- */
+
+enum { ROW_TYPE, ROW_NAME, ROW_ID, ROW_PARENT, ROW_QUANTITY, ROW_AXIS, ROW_COUNT };
+
+typedef struct hdrrow {
+    char *text;           /* copy of the line; cells point into it */
+    cellvec cells;
+    unsigned long line_no;
+} hdrrow;
+
+typedef struct rd {
+    gelos_src *src;
+    gelos_motive *m;
+    gelos_diag *d;
+    const char *name;
+    const char *line;
+    size_t len;
+    unsigned long line_no;
+    cellvec cells;        /* cells of the current line (legacy rows) */
+    hdrrow rows[ROW_COUNT];
+    size_t cap_rows;      /* capacity of m->frame / time / data */
+    size_t time_mismatch;
+    unsigned long time_first_line;
+} rd;
+
+static gelos_status nomem(rd *r)
+{
+    return gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->name, r->line_no, 0, -1,
+                          "out of memory");
+}
+
+/* 1: a line, 0: end of input, -1: failure (diagnostic set). */
+static int next_line(rd *r)
+{
+    int got = gelos_src_getline(r->src, &r->line, &r->len);
+    if (got < 0) {
+        if (gelos_src_error(r->src))
+            gelos_diag_set(r->d, GELOS_ERR_IO, r->name, r->line_no + 1, 0, -1,
+                           "read error");
+        else
+            nomem(r);
+        return -1;
+    }
+    if (got == 0)
+        return 0;
+    r->line_no++;
+    return 1;
+}
+
+static unsigned long col_of(const rd *r, const char *p, int quoted)
+{
+    return (unsigned long)(p - r->line) + 1 - (quoted ? 1u : 0u);
+}
+
+/* Split the current line into r->cells. */
+static gelos_status split_line(rd *r, const char *text, size_t len, cellvec *cv)
+{
+    gelos_cursor c;
+    int more = 1, q;
+    gelos_span cell;
+    cv->n = 0;
+    gelos_cursor_init(&c, text, len);
+    while (more) {
+        if (gelos_cursor_csv_cell(&c, &cell, ',', &q, &more))
+            return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no,
+                                  (unsigned long)(c.p - text) + 1, -1,
+                                  "a quoted cell is not closed properly");
+        if (cellvec_push(cv, cell, q))
+            return nomem(r);
+    }
+    return GELOS_OK;
+}
+
+static gelos_status bad_number(rd *r, const char *what, gelos_span cell, unsigned long col)
+{
+    char shown[SHOW_MAX];
+    return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, col, -1,
+                          "expected %s, found \"%s\"", what,
+                          gelos_span_show(cell, shown, sizeof shown));
+}
+
+static gelos_status header_add(gelos_motive *m, gelos_span key, int kq, gelos_span val, int vq)
+{
+    gelos_meta *nh;
+    char *k = kq == 2 ? gelos_span_dup_csv(key) : gelos_span_dup(key);
+    char *v = vq == 2 ? gelos_span_dup_csv(val) : gelos_span_dup(val);
+    if (!k || !v)
+        goto fail;
+    for (size_t i = 0; i < m->n_header; i++) {
+        if (strcmp(m->header[i].key, k) == 0) {
+            gelos_free(m->header[i].value);
+            m->header[i].value = v;
+            gelos_free(k);
+            return GELOS_OK;
+        }
+    }
+    nh = gelos_reallocarray(m->header, m->n_header + 1, sizeof *nh);
+    if (!nh)
+        goto fail;
+    m->header = nh;
+    m->header[m->n_header].key = k;
+    m->header[m->n_header].value = v;
+    m->n_header++;
+    return GELOS_OK;
+fail:
+    gelos_free(k);
+    gelos_free(v);
+    return GELOS_ERR_NOMEM;
+}
+
+static gelos_status rows_reserve(rd *r, size_t need)
+{
+    gelos_motive *m = r->m;
+    size_t ncap, cells;
+    long *nf;
+    double *nt, *nd;
+    if (need <= r->cap_rows)
+        return GELOS_OK;
+    ncap = r->cap_rows ? r->cap_rows : 256;
+    while (ncap < need) {
+        if (ncap > SIZE_MAX / 2)
+            return gelos_diag_set(r->d, GELOS_ERR_OVERFLOW, r->name, r->line_no, 0, -1,
+                                  "too many rows");
+        ncap *= 2;
+    }
+    if (gelos_mul_overflow(ncap, m->n_columns ? m->n_columns : 1, &cells))
+        return gelos_diag_set(r->d, GELOS_ERR_OVERFLOW, r->name, r->line_no, 0, -1,
+                              "too many rows");
+    nf = gelos_reallocarray(m->frame, ncap, sizeof *nf);
+    if (!nf)
+        return nomem(r);
+    m->frame = nf;
+    nt = gelos_reallocarray(m->time, ncap, sizeof *nt);
+    if (!nt)
+        return nomem(r);
+    m->time = nt;
+    nd = gelos_reallocarray(m->data, cells, sizeof *nd);
+    if (!nd)
+        return nomem(r);
+    m->data = nd;
+    r->cap_rows = ncap;
+    return GELOS_OK;
+}
+
+/* Append a row of NaN with its frame number and time; returns its values. */
+static gelos_status row_new(rd *r, long frame, double time, double **vals)
+{
+    gelos_motive *m = r->m;
+    gelos_status st = rows_reserve(r, m->n_frames + 1);
+    double *v;
+    if (st)
+        return st;
+    m->frame[m->n_frames] = frame;
+    m->time[m->n_frames] = time;
+    v = m->data + m->n_frames * m->n_columns;
+    for (size_t i = 0; i < m->n_columns; i++)
+        v[i] = NAN;
+    m->n_frames++;
+    *vals = v;
+    return GELOS_OK;
+}
+
+static void column_label(const gelos_motive *m, size_t c, char *buf, size_t n)
+{
+    const gelos_motive_column *col = &m->columns[c];
+    const char *an = m->assets[col->asset].name;
+    static const char *qn[] = {"Rotation", "Position", "Mean Marker Error", "Marker Quality",
+                               "value"};
+    if (col->axis && (col->quantity == GELOS_MOTIVE_Q_POSITION))
+        snprintf(buf, n, "%s %c", an, col->axis);
+    else if (col->axis)
+        snprintf(buf, n, "%s %s %c", an, qn[col->quantity], col->axis);
+    else
+        snprintf(buf, n, "%s %s", an, qn[col->quantity]);
+}
+
+/* ---- assets and columns -------------------------------------------------- */
+
+static gelos_motive_kind kind_of(gelos_span s)
+{
+    if (gelos_span_ieq(s, "Rigid Body"))
+        return GELOS_MOTIVE_RIGID_BODY;
+    if (gelos_span_ieq(s, "Rigid Body Marker"))
+        return GELOS_MOTIVE_RIGID_BODY_MARKER;
+    if (gelos_span_ieq(s, "Marker"))
+        return GELOS_MOTIVE_MARKER;
+    if (gelos_span_ieq(s, "Bone"))
+        return GELOS_MOTIVE_BONE;
+    if (gelos_span_ieq(s, "Bone Marker"))
+        return GELOS_MOTIVE_BONE_MARKER;
+    return GELOS_MOTIVE_OTHER;
+}
+
+static gelos_motive_quantity quantity_of(gelos_span s)
+{
+    if (gelos_span_ieq(s, "Rotation"))
+        return GELOS_MOTIVE_Q_ROTATION;
+    if (gelos_span_ieq(s, "Position"))
+        return GELOS_MOTIVE_Q_POSITION;
+    if (gelos_span_ieq(s, "Mean Marker Error") || gelos_span_ieq(s, "Mean Error"))
+        return GELOS_MOTIVE_Q_MEAN_ERROR;
+    if (gelos_span_ieq(s, "Marker Quality"))
+        return GELOS_MOTIVE_Q_QUALITY;
+    return GELOS_MOTIVE_Q_OTHER;
+}
+
+static char axis_of(gelos_span s)
+{
+    if (s.n == 1 && (s.p[0] == 'X' || s.p[0] == 'Y' || s.p[0] == 'Z' || s.p[0] == 'W'))
+        return s.p[0];
+    if (s.n == 1 && (s.p[0] == 'x' || s.p[0] == 'y' || s.p[0] == 'z' || s.p[0] == 'w'))
+        return (char)(s.p[0] - 'a' + 'A');
+    return 0;
+}
+
+/* Slot of a column inside its asset: 0..3 rotation, 4..6 position, 7 mean
+ * error, 8 quality, -1 none. */
+static int slot_of(gelos_motive_quantity q, char axis)
+{
+    int a = axis == 'X' ? 0 : axis == 'Y' ? 1 : axis == 'Z' ? 2 : axis == 'W' ? 3 : -1;
+    switch (q) {
+    case GELOS_MOTIVE_Q_ROTATION:
+        return a;
+    case GELOS_MOTIVE_Q_POSITION:
+        return a >= 0 && a < 3 ? 4 + a : -1;
+    case GELOS_MOTIVE_Q_MEAN_ERROR:
+        return 7;
+    case GELOS_MOTIVE_Q_QUALITY:
+        return 8;
+    case GELOS_MOTIVE_Q_OTHER:
+        return -1;
+    }
+    return -1;
+}
+
+static long *slot_ptr(gelos_motive_asset *a, int slot)
+{
+    if (slot < 0)
+        return NULL;
+    if (slot < 4)
+        return &a->rot[slot];
+    if (slot < 7)
+        return &a->pos[slot - 4];
+    return slot == 7 ? &a->mean_error : &a->quality;
+}
+
+static gelos_status asset_new(gelos_motive *m, size_t *cap, gelos_motive_kind kind,
+                              const char *type, const char *name, const char *id,
+                              const char *parent)
+{
+    gelos_motive_asset *a;
+    if (m->n_assets == *cap) {
+        size_t ncap = *cap ? *cap * 2 : 16;
+        gelos_motive_asset *na = gelos_reallocarray(m->assets, ncap, sizeof *na);
+        if (!na)
+            return GELOS_ERR_NOMEM;
+        m->assets = na;
+        *cap = ncap;
+    }
+    a = &m->assets[m->n_assets];
+    memset(a, 0, sizeof *a);
+    a->kind = kind;
+    a->type = gelos_strdup(type);
+    a->name = gelos_strdup(name);
+    a->id = gelos_strdup(id);
+    a->parent = gelos_strdup(parent);
+    for (int i = 0; i < 4; i++)
+        a->rot[i] = -1;
+    for (int i = 0; i < 3; i++)
+        a->pos[i] = -1;
+    a->mean_error = a->quality = -1;
+    a->first_column = m->n_columns;
+    a->unlabeled = kind == GELOS_MOTIVE_MARKER &&
+                   (gelos_span_istarts(gelos_span_cstr(name), "Unlabeled") ||
+                    gelos_span_istarts(gelos_span_cstr(name), "Marker-"));
+    m->n_assets++;
+    if (!a->type || !a->name || !a->id || !a->parent)
+        return GELOS_ERR_NOMEM;
+    return GELOS_OK;
+}
+
+static gelos_span hdr_cell(const rd *r, int row, size_t i, int *q)
+{
+    const cellvec *cv = &r->rows[row].cells;
+    *q = 0;
+    if (!r->rows[row].text || i >= cv->n)
+        return gelos_span_make("", 0);
+    *q = cv->quoted[i];
+    return gelos_span_trim(cv->v[i]);
+}
+
+static int span_same(gelos_span a, gelos_span b)
+{
+    return a.n == b.n && (a.n == 0 || memcmp(a.p, b.p, a.n) == 0);
+}
+
+static char *cell_dup(gelos_span s, int q)
+{
+    return q == 2 ? gelos_span_dup_csv(s) : gelos_span_dup(s);
+}
+
+/* Build assets and columns from the stored Type/Name/ID/Parent/quantity/
+ * axis rows. */
+static gelos_status build_columns(rd *r)
+{
+    gelos_motive *m = r->m;
+    size_t ncols = 0, asset_cap = 0;
+    int warned_type = 0, warned_qty = 0;
+    gelos_status st = GELOS_OK;
+    char *ty = NULL, *na = NULL, *id = NULL, *pa = NULL;
+
+    for (int k = 0; k < ROW_COUNT; k++) {
+        const cellvec *cv = &r->rows[k].cells;
+        size_t last = 0;
+        if (!r->rows[k].text)
+            continue;
+        for (size_t i = 2; i < cv->n; i++)
+            if (gelos_span_trim(cv->v[i]).n)
+                last = i - 1;
+        if (last > ncols)
+            ncols = last;
+    }
+    m->columns = gelos_calloc(ncols ? ncols : 1, sizeof *m->columns);
+    if (!m->columns)
+        return nomem(r);
+    if (!r->rows[ROW_QUANTITY].text && ncols)
+        gelos_diag_warn(r->d, "%s: no Rotation/Position row above the Frame,Time row; "
+                              "columns taken as positions", r->name);
+    for (size_t i = 0; i < ncols; i++) {
+        int qt, qn, qi, qp, qq, qa, slot;
+        gelos_span t = hdr_cell(r, ROW_TYPE, i + 2, &qt);
+        gelos_span n = hdr_cell(r, ROW_NAME, i + 2, &qn);
+        gelos_span d = hdr_cell(r, ROW_ID, i + 2, &qi);
+        gelos_span p = hdr_cell(r, ROW_PARENT, i + 2, &qp);
+        gelos_span qs = hdr_cell(r, ROW_QUANTITY, i + 2, &qq);
+        gelos_span ax = hdr_cell(r, ROW_AXIS, i + 2, &qa);
+        gelos_motive_quantity quant = r->rows[ROW_QUANTITY].text ? quantity_of(qs)
+                                                                 : GELOS_MOTIVE_Q_POSITION;
+        char axis = axis_of(ax);
+        gelos_motive_kind kind = kind_of(t);
+        gelos_motive_asset *cur = m->n_assets ? &m->assets[m->n_assets - 1] : NULL;
+        int fresh = 1;
+
+        if (quant == GELOS_MOTIVE_Q_OTHER && qs.n && !warned_qty) {
+            char shown[SHOW_MAX];
+            gelos_diag_warn(r->d, "%s:%lu: column %zu holds '%s', which gelos keeps but does "
+                                  "not interpret",
+                            r->name, r->rows[ROW_QUANTITY].line_no, i + 3,
+                            gelos_span_show(qs, shown, sizeof shown));
+            warned_qty = 1;
+        }
+        if (kind == GELOS_MOTIVE_OTHER && t.n && !warned_type) {
+            char shown[SHOW_MAX];
+            gelos_diag_warn(r->d, "%s:%lu: column %zu is of type '%s', which gelos keeps but "
+                                  "does not interpret",
+                            r->name, r->rows[ROW_TYPE].line_no, i + 3,
+                            gelos_span_show(t, shown, sizeof shown));
+            warned_type = 1;
+        }
+        slot = slot_of(quant, axis);
+        if (cur && i > 0) {
+            int pq;
+            long *sp = slot_ptr(cur, slot);
+            fresh = !span_same(t, hdr_cell(r, ROW_TYPE, i + 1, &pq)) ||
+                    !span_same(n, hdr_cell(r, ROW_NAME, i + 1, &pq)) ||
+                    !span_same(d, hdr_cell(r, ROW_ID, i + 1, &pq)) ||
+                    !span_same(p, hdr_cell(r, ROW_PARENT, i + 1, &pq)) ||
+                    (sp && *sp >= 0);
+        }
+        if (fresh) {
+            ty = cell_dup(t, qt);
+            na = cell_dup(n, qn);
+            id = cell_dup(d, qi);
+            pa = cell_dup(p, qp);
+            if (!ty || !na || !id || !pa) {
+                st = nomem(r);
+                goto done;
+            }
+            st = asset_new(m, &asset_cap, kind, ty, na, id, pa);
+            gelos_free(ty);
+            gelos_free(na);
+            gelos_free(id);
+            gelos_free(pa);
+            ty = na = id = pa = NULL;
+            if (st) {
+                st = nomem(r);
+                goto done;
+            }
+            cur = &m->assets[m->n_assets - 1];
+        }
+        m->columns[i].asset = m->n_assets - 1;
+        m->columns[i].quantity = quant;
+        m->columns[i].axis = axis;
+        if (slot >= 0)
+            *slot_ptr(cur, slot) = (long)i;
+        cur->n_columns++;
+        m->n_columns = i + 1;
+    }
+    m->n_columns = ncols;
+done:
+    gelos_free(ty);
+    gelos_free(na);
+    gelos_free(id);
+    gelos_free(pa);
+    return st;
+}
+
+/* ---- format 1.2x --------------------------------------------------------- */
+
+static gelos_status parse_rate(rd *r, gelos_span v, unsigned long col, double *out)
+{
+    double x;
+    if (gelos_span_to_double(v, &x) || !(x > 0) || x > RATE_MAX)
+        return bad_number(r, "a frame rate in frames per second (0 < rate <= 1000000)", v,
+                          col);
+    *out = x;
+    return GELOS_OK;
+}
+
+static gelos_status parse_count(rd *r, gelos_span v, unsigned long col, long *out)
+{
+    if (gelos_span_to_long(v, out, 0, 2147483647L))
+        return bad_number(r, "a frame count or number (0 .. 2147483647)", v, col);
+    return GELOS_OK;
+}
+
+static gelos_status parse_kv_header(rd *r)
+{
+    gelos_motive *m = r->m;
+    gelos_cursor c;
+    gelos_span key, val;
+    int more = 1, kq, vq;
+    gelos_status st;
+
+    gelos_cursor_init(&c, r->line, r->len);
+    gelos_cursor_skip_bom(&c);
+    while (more) {
+        const char *kp, *vp;
+        unsigned long vcol;
+        kp = c.p;
+        if (gelos_cursor_csv_cell(&c, &key, ',', &kq, &more))
+            return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no,
+                                  (unsigned long)(c.p - r->line) + 1, -1,
+                                  "a quoted cell is not closed properly");
+        key = gelos_span_trim(key);
+        val = gelos_span_make("", 0);
+        vq = 0;
+        vp = c.p;
+        if (more && gelos_cursor_csv_cell(&c, &val, ',', &vq, &more))
+            return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no,
+                                  (unsigned long)(c.p - r->line) + 1, -1,
+                                  "a quoted cell is not closed properly");
+        val = gelos_span_trim(val);
+        vcol = (unsigned long)(vp - r->line) + 1;
+        (void)kp;
+        if (key.n == 0) {
+            if (val.n)
+                gelos_diag_warn(r->d, "%s:%lu:%lu: a header value without a key is ignored",
+                                r->name, r->line_no, vcol);
+            continue;
+        }
+        if (header_add(m, key, kq, val, vq))
+            return nomem(r);
+        if (gelos_span_ieq(key, "Format Version")) {
+            if (gelos_span_to_double(val, &m->format_version))
+                return bad_number(r, "a format version such as 1.23", val, vcol);
+            if (m->format_version < 1.2 - 1e-9 || m->format_version > 1.25 + 1e-9)
+                gelos_diag_warn(r->d, "%s:1: format version %g is outside 1.2-1.25, which "
+                                      "gelos knows; reading it as 1.2x",
+                                r->name, m->format_version);
+        } else if (gelos_span_ieq(key, "Take Name")) {
+            char *tn = cell_dup(val, vq);
+            if (!tn)
+                return nomem(r);
+            gelos_free(m->take_name);
+            m->take_name = tn;
+        } else if (gelos_span_ieq(key, "Capture Frame Rate")) {
+            if ((st = parse_rate(r, val, vcol, &m->capture_rate)))
+                return st;
+        } else if (gelos_span_ieq(key, "Export Frame Rate")) {
+            if ((st = parse_rate(r, val, vcol, &m->export_rate)))
+                return st;
+        } else if (gelos_span_ieq(key, "Capture Start Frame")) {
+            if ((st = parse_count(r, val, vcol, &m->capture_start_frame)))
+                return st;
+        } else if (gelos_span_ieq(key, "Total Frames in Take")) {
+            if ((st = parse_count(r, val, vcol, &m->total_frames)))
+                return st;
+        } else if (gelos_span_ieq(key, "Total Exported Frames")) {
+            if ((st = parse_count(r, val, vcol, &m->total_exported)))
+                return st;
+        } else if (gelos_span_ieq(key, "Rotation Type")) {
+            static const char *names[] = {"Quaternion", "XYZ", "XZY", "YXZ",
+                                          "YZX",        "ZXY", "ZYX"};
+            int found = -1;
+            for (int i = 0; i < 7; i++)
+                if (gelos_span_ieq(val, names[i]))
+                    found = i;
+            if (found < 0) {
+                char shown[SHOW_MAX];
+                return gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->name, r->line_no, vcol,
+                                      -1, "expected a Rotation Type (Quaternion, XYZ, XZY, "
+                                          "YXZ, YZX, ZXY, ZYX), found \"%s\"",
+                                      gelos_span_show(val, shown, sizeof shown));
+            }
+            m->rotation = (gelos_motive_rotation)found;
+        } else if (gelos_span_ieq(key, "Length Units")) {
+            if (gelos_span_ieq(val, "Meters") || gelos_span_ieq(val, "Metres"))
+                m->unit_mm = 1000.0;
+            else if (gelos_span_ieq(val, "Centimeters") || gelos_span_ieq(val, "Centimetres"))
+                m->unit_mm = 10.0;
+            else if (gelos_span_ieq(val, "Millimeters") || gelos_span_ieq(val, "Millimetres"))
+                m->unit_mm = 1.0;
+            else {
+                char shown[SHOW_MAX];
+                return gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->name, r->line_no, vcol,
+                                      -1, "expected Length Units Meters, Centimeters or "
+                                          "Millimeters, found \"%s\"",
+                                      gelos_span_show(val, shown, sizeof shown));
+            }
+        } else if (gelos_span_ieq(key, "Coordinate Space")) {
+            if (gelos_span_ieq(val, "Local"))
+                m->local = 1;
+            else if (!gelos_span_ieq(val, "Global"))
+                gelos_diag_warn(r->d, "%s:1:%lu: unknown Coordinate Space; taken as Global",
+                                r->name, vcol);
+        }
+    }
+    if (m->local)
+        gelos_diag_warn(r->d, "%s: Coordinate Space is Local: positions are relative to each "
+                              "asset's parent, not the lab", r->name);
+    return GELOS_OK;
+}
+
+static int is_blank_line(const char *p, size_t n)
+{
+    for (size_t i = 0; i < n; i++)
+        if (p[i] != ' ' && p[i] != '\t' && p[i] != '\r')
+            return 0;
+    return 1;
+}
+
+static gelos_status keep_row(rd *r, int k)
+{
+    hdrrow *h = &r->rows[k];
+    if (h->text) {
+        gelos_diag_warn(r->d, "%s:%lu: a second description row of the same kind replaces "
+                              "the one on line %lu",
+                        r->name, r->line_no, h->line_no);
+        gelos_free(h->text);
+        h->text = NULL;
+    }
+    /* not strndup: a NUL inside the line is kept */
+    h->text = gelos_malloc(r->len + 1);
+    if (!h->text)
+        return nomem(r);
+    if (r->len)
+        memcpy(h->text, r->line, r->len);
+    h->text[r->len] = '\0';
+    h->line_no = r->line_no;
+    return split_line(r, h->text, r->len, &h->cells);
+}
+
+/* Description rows up to and including "Frame,Time". */
+static gelos_status read_description(rd *r)
+{
+    gelos_status st;
+    for (;;) {
+        int got = next_line(r), q0, q1;
+        gelos_span c0, c1;
+        if (got < 0)
+            return r->d ? r->d->status : GELOS_ERR_IO;
+        if (got == 0)
+            return gelos_diag_set(r->d, GELOS_ERR_TRUNCATED, r->name, r->line_no + 1, 1, -1,
+                                  "the file ends before the \"Frame,Time\" row that "
+                                  "starts the data");
+        if (is_blank_line(r->line, r->len))
+            continue;
+        if ((st = split_line(r, r->line, r->len, &r->cells)))
+            return st;
+        c0 = gelos_span_trim(r->cells.v[0]);
+        q0 = r->cells.quoted[0];
+        c1 = r->cells.n > 1 ? gelos_span_trim(r->cells.v[1]) : gelos_span_make("", 0);
+        q1 = r->cells.n > 1 ? r->cells.quoted[1] : 0;
+        (void)q0;
+        (void)q1;
+        if (gelos_span_ieq(c0, "Frame")) {
+            return keep_row(r, ROW_AXIS);
+        } else if (c0.n == 0) {
+            int k = gelos_span_ieq(c1, "Type")     ? ROW_TYPE
+                    : gelos_span_ieq(c1, "Name")   ? ROW_NAME
+                    : gelos_span_ieq(c1, "ID")     ? ROW_ID
+                    : gelos_span_ieq(c1, "Parent") ? ROW_PARENT
+                    : c1.n == 0                    ? ROW_QUANTITY
+                                                   : -1;
+            if (k < 0) {
+                char shown[SHOW_MAX];
+                gelos_diag_warn(r->d, "%s:%lu: unknown description row \"%s\" ignored",
+                                r->name, r->line_no, gelos_span_show(c1, shown, sizeof shown));
+                continue;
+            }
+            if ((st = keep_row(r, k)))
+                return st;
+        } else {
+            char shown[SHOW_MAX];
+            return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
+                                  "expected a column description row (\",Type\", \",Name\", "
+                                  "\",ID\", \",Parent\", \",,Rotation...\") or the "
+                                  "\"Frame,Time\" row, found \"%s\"",
+                                  gelos_span_show(c0, shown, sizeof shown));
+        }
+    }
+}
+
+static gelos_status read_data_row(rd *r, size_t row_index)
+{
+    gelos_motive *m = r->m;
+    gelos_cursor c;
+    gelos_span cell;
+    int more = 1, q;
+    size_t i = 0, want = m->n_columns + 2;
+    long frame = 0;
+    double time = 0, *vals = NULL;
+    gelos_status st;
+    (void)row_index;
+
+    gelos_cursor_init(&c, r->line, r->len);
+    while (more) {
+        if (gelos_cursor_csv_cell(&c, &cell, ',', &q, &more))
+            return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no,
+                                  (unsigned long)(c.p - r->line) + 1, -1,
+                                  "a quoted cell is not closed properly");
+        cell = gelos_span_trim(cell);
+        if (i == 0) {
+            if (gelos_span_to_long(cell, &frame, -2147483647L, 2147483647L))
+                return bad_number(r, "a frame number in column 'Frame' (column 1)", cell,
+                                  col_of(r, cell.p ? cell.p : r->line, q));
+            if (m->n_frames && frame <= m->frame[m->n_frames - 1])
+                return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
+                                      "frame number %ld does not follow %ld: frame numbers "
+                                      "must increase",
+                                      frame, m->frame[m->n_frames - 1]);
+        } else if (i == 1) {
+            if (gelos_span_to_double(cell, &time))
+                return bad_number(r, "a time in seconds in column 'Time' (column 2)", cell,
+                                  col_of(r, cell.p ? cell.p : r->line, q));
+            if ((st = row_new(r, frame, time, &vals)))
+                return st;
+        } else if (i < want) {
+            size_t k = i - 2;
+            double x;
+            if (cell.n == 0) {
+                m->n_empty++;
+            } else if (gelos_span_ieq(cell, "nan")) {
+                /* missing, as some converters write it */
+            } else if (gelos_span_to_double(cell, &x)) {
+                char label[300], what[400];
+                column_label(m, k, label, sizeof label);
+                snprintf(what, sizeof what, "a number in column '%s' (column %zu)", label,
+                         i + 1);
+                return bad_number(r, what, cell, col_of(r, cell.p, q));
+            } else {
+                gelos_motive_quantity qt = m->columns[k].quantity;
+                if (qt == GELOS_MOTIVE_Q_POSITION || qt == GELOS_MOTIVE_Q_MEAN_ERROR)
+                    x *= m->unit_mm;
+                vals[k] = x;
+            }
+        } else if (cell.n) {
+            char shown[SHOW_MAX];
+            return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no,
+                                  col_of(r, cell.p, q), -1,
+                                  "the header describes %zu columns, but column %zu holds "
+                                  "\"%s\"",
+                                  want, i + 1, gelos_span_show(cell, shown, sizeof shown));
+        }
+        i++;
+    }
+    if (i < want)
+        return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, r->len + 1, -1,
+                              "expected %zu cells (Frame, Time and the %zu columns of the "
+                              "header), found %zu",
+                              want, m->n_columns, i);
+    /* The Time column is rounded (to 1 ms by NMotive): only a consistency
+     * check against frame / rate. */
+    {
+        double rate = m->export_rate > 0 ? m->export_rate : m->capture_rate;
+        if (rate > 0) {
+            double expect = (double)frame / rate;
+            if (fabs(time - expect) > 0.0011 + 1e-6 * fabs(expect)) {
+                if (!r->time_mismatch)
+                    r->time_first_line = r->line_no;
+                r->time_mismatch++;
+            }
+        }
+    }
+    return GELOS_OK;
+}
+
+static gelos_status read_v12(rd *r, int have_kv)
+{
+    gelos_motive *m = r->m;
+    gelos_status st;
+    int got;
+
+    if (have_kv && (st = parse_kv_header(r)))
+        return st;
+    if ((st = read_description(r)))
+        return st;
+    if ((st = build_columns(r)))
+        return st;
+    for (int k = 0; k < ROW_COUNT; k++) {
+        gelos_free(r->rows[k].text);
+        r->rows[k].text = NULL;
+        cellvec_free(&r->rows[k].cells);
+    }
+    while ((got = next_line(r)) > 0) {
+        if (is_blank_line(r->line, r->len))
+            continue;
+        if ((st = read_data_row(r, m->n_frames)))
+            return st;
+    }
+    if (got < 0)
+        return r->d ? r->d->status : GELOS_ERR_IO;
+    if (r->time_mismatch)
+        gelos_diag_warn(r->d, "%s:%lu: the Time column disagrees with frame / rate on %zu "
+                              "rows; time is taken from the frame numbers",
+                        r->name, r->time_first_line, r->time_mismatch);
+    if (m->total_exported >= 0 && (size_t)m->total_exported != m->n_frames)
+        gelos_diag_warn(r->d, "%s: the header says %ld exported frames, the file holds %zu",
+                        r->name, m->total_exported, m->n_frames);
+    return GELOS_OK;
+}
+
+/* ---- format 1.1 (legacy rows) -------------------------------------------- */
+
+typedef struct legacy_rb {
+    long id;
+    size_t n_markers;
+    size_t rb;        /* asset index of the rigid body */
+    size_t first_rbm; /* asset index of its first Rigid Body Marker */
+    size_t first_mk;  /* asset index of its first Marker (point cloud) */
+} legacy_rb;
+
+static gelos_status legacy_number(rd *r, size_t i, const char *what, double *out)
+{
+    gelos_span s = gelos_span_trim(r->cells.v[i]);
+    if (gelos_span_ieq(s, "nan")) {
+        *out = NAN;
+        return GELOS_OK;
+    }
+    if (gelos_span_to_double(s, out))
+        return bad_number(r, what, s, col_of(r, r->cells.v[i].p, r->cells.quoted[i]));
+    return GELOS_OK;
+}
+
+static gelos_status legacy_count(rd *r, size_t i, const char *what, size_t max, size_t *out)
+{
+    gelos_span s = gelos_span_trim(r->cells.v[i]);
+    if (gelos_span_to_size(s, out, max))
+        return bad_number(r, what, s, col_of(r, r->cells.v[i].p, r->cells.quoted[i]));
+    return GELOS_OK;
+}
+
+static gelos_status legacy_cells(rd *r, size_t want)
+{
+    if (r->cells.n != want)
+        return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
+                              "expected %zu cells on this row (from its counts), found %zu",
+                              want, r->cells.n);
+    return GELOS_OK;
+}
+
+/* Columns for every defined rigid body: RB (quaternion, position, mean
+ * error), then per marker a Rigid Body Marker (position, quality) and a
+ * Marker (point-cloud position). */
+static gelos_status legacy_build(rd *r, legacy_rb *rbs, size_t n_rbs, char **names)
+{
+    gelos_motive *m = r->m;
+    size_t total = 0, cap = 0, col = 0;
+    for (size_t i = 0; i < n_rbs; i++) {
+        size_t add;
+        if (gelos_mul_overflow(rbs[i].n_markers, 7, &add) || gelos_add_overflow(add, 8, &add) ||
+            gelos_add_overflow(total, add, &total))
+            return gelos_diag_set(r->d, GELOS_ERR_OVERFLOW, r->name, r->line_no, 0, -1,
+                                  "too many rigid body markers");
+    }
+    m->columns = gelos_calloc(total ? total : 1, sizeof *m->columns);
+    if (!m->columns)
+        return nomem(r);
+    for (size_t i = 0; i < n_rbs; i++) {
+        char id[32];
+        snprintf(id, sizeof id, "%ld", rbs[i].id);
+        if (asset_new(m, &cap, GELOS_MOTIVE_RIGID_BODY, "Rigid Body", names[i], id, ""))
+            return nomem(r);
+        rbs[i].rb = m->n_assets - 1;
+        for (int k = 0; k < 8; k++) {
+            gelos_motive_asset *a = &m->assets[rbs[i].rb];
+            m->columns[col].asset = rbs[i].rb;
+            m->columns[col].quantity = k < 4 ? GELOS_MOTIVE_Q_ROTATION
+                                       : k < 7 ? GELOS_MOTIVE_Q_POSITION
+                                               : GELOS_MOTIVE_Q_MEAN_ERROR;
+            m->columns[col].axis = k == 7 ? 0 : "XYZWXYZ"[k];
+            *slot_ptr(a, k) = (long)col;
+            a->n_columns++;
+            col++;
+            m->n_columns = col;
+        }
+        for (int pass = 0; pass < 2; pass++) {
+            for (size_t k = 0; k < rbs[i].n_markers; k++) {
+                char *nm = gelos_asprintf("%s:Marker%zu", names[i], k + 1);
+                gelos_motive_asset *a;
+                gelos_status st;
+                if (!nm)
+                    return nomem(r);
+                st = asset_new(m, &cap,
+                               pass == 0 ? GELOS_MOTIVE_RIGID_BODY_MARKER : GELOS_MOTIVE_MARKER,
+                               pass == 0 ? "Rigid Body Marker" : "Marker", nm, "", "");
+                gelos_free(nm);
+                if (st)
+                    return nomem(r);
+                if (k == 0) {
+                    if (pass == 0)
+                        rbs[i].first_rbm = m->n_assets - 1;
+                    else
+                        rbs[i].first_mk = m->n_assets - 1;
+                }
+                a = &m->assets[m->n_assets - 1];
+                for (int j = 0; j < (pass == 0 ? 4 : 3); j++) {
+                    m->columns[col].asset = m->n_assets - 1;
+                    m->columns[col].quantity = j < 3 ? GELOS_MOTIVE_Q_POSITION
+                                                     : GELOS_MOTIVE_Q_QUALITY;
+                    m->columns[col].axis = j < 3 ? "XYZ"[j] : 0;
+                    *slot_ptr(a, j < 3 ? 4 + j : 8) = (long)col;
+                    a->n_columns++;
+                    col++;
+                    m->n_columns = col;
+                }
+            }
+        }
+    }
+    m->n_columns = total;
+    return GELOS_OK;
+}
+
+static gelos_status read_legacy(rd *r)
+{
+    gelos_motive *m = r->m;
+    legacy_rb *rbs = NULL;
+    char **names = NULL;
+    size_t n_rbs = 0;
+    int built = 0, got;
+    gelos_status st = GELOS_OK;
+    double *vals = NULL;
+    int first = 1;
+
+    m->legacy = 1;
+    m->unit_mm = 1000.0;
+    m->format_version = 1.1;
+    for (;;) {
+        gelos_span c0;
+        if (!first) {
+            got = next_line(r);
+            if (got < 0) {
+                st = r->d ? r->d->status : GELOS_ERR_IO;
+                goto done;
+            }
+            if (got == 0)
+                break;
+        }
+        if (is_blank_line(r->line, r->len) && !first)
+            continue;
+        if ((st = split_line(r, r->line, r->len, &r->cells)))
+            goto done;
+        if (first) {
+            gelos_cursor bc;
+            gelos_cursor_init(&bc, r->cells.v[0].p, r->cells.v[0].n);
+            if (gelos_cursor_skip_bom(&bc))
+                r->cells.v[0] = gelos_cursor_rest(&bc);
+            first = 0;
+        }
+        c0 = gelos_span_trim(r->cells.v[0]);
+        if (gelos_span_ieq(c0, "comment")) {
+            continue;
+        } else if (gelos_span_ieq(c0, "righthanded") || gelos_span_ieq(c0, "lefthanded")) {
+            if (header_add(m, gelos_span_cstr("Handedness"), 0, c0, 0)) {
+                st = nomem(r);
+                goto done;
+            }
+            if (gelos_span_ieq(c0, "lefthanded"))
+                gelos_diag_warn(r->d, "%s:%lu: left-handed coordinates are kept as written",
+                                r->name, r->line_no);
+        } else if (gelos_span_ieq(c0, "info")) {
+            gelos_span k, v;
+            if (r->cells.n < 3) {
+                st = legacy_cells(r, 3);
+                goto done;
+            }
+            k = gelos_span_trim(r->cells.v[1]);
+            v = gelos_span_trim(r->cells.v[2]);
+            if (header_add(m, k, r->cells.quoted[1], v, r->cells.quoted[2])) {
+                st = nomem(r);
+                goto done;
+            }
+            if (gelos_span_ieq(k, "framecount") &&
+                (st = parse_count(r, v, col_of(r, r->cells.v[2].p, 0), &m->total_exported)))
+                goto done;
+            if (gelos_span_ieq(k, "version") && gelos_span_to_double(v, &m->format_version)) {
+                st = bad_number(r, "a version number", v, col_of(r, r->cells.v[2].p, 0));
+                goto done;
+            }
+        } else if (gelos_span_ieq(c0, "rigidbody") && !built) {
+            /* definition: rigidbody,"name",id,n,x,y,z... */
+            size_t n;
+            long id;
+            void *p;
+            gelos_span s;
+            if (r->cells.n < 4) {
+                st = legacy_cells(r, 4);
+                goto done;
+            }
+            s = gelos_span_trim(r->cells.v[2]);
+            if (gelos_span_to_long(s, &id, -2147483647L, 2147483647L)) {
+                st = bad_number(r, "a rigid body id", s, col_of(r, r->cells.v[2].p, 0));
+                goto done;
+            }
+            if ((st = legacy_count(r, 3, "a marker count", r->cells.n, &n)))
+                goto done;
+            if ((st = legacy_cells(r, 4 + 3 * n)))
+                goto done;
+            p = gelos_reallocarray(rbs, n_rbs + 1, sizeof *rbs);
+            if (!p) {
+                st = nomem(r);
+                goto done;
+            }
+            rbs = p;
+            p = gelos_reallocarray(names, n_rbs + 1, sizeof *names);
+            if (!p) {
+                st = nomem(r);
+                goto done;
+            }
+            names = p;
+            names[n_rbs] = cell_dup(gelos_span_trim(r->cells.v[1]), r->cells.quoted[1]);
+            if (!names[n_rbs]) {
+                st = nomem(r);
+                goto done;
+            }
+            rbs[n_rbs].id = id;
+            rbs[n_rbs].n_markers = n;
+            n_rbs++;
+        } else if (gelos_span_ieq(c0, "frame")) {
+            size_t nrb, nmk, at, want;
+            long frame;
+            double time;
+            gelos_span s;
+            if (!built) {
+                if ((st = legacy_build(r, rbs, n_rbs, names)))
+                    goto done;
+                built = 1;
+            }
+            if (r->cells.n < 5) {
+                st = legacy_cells(r, 5);
+                goto done;
+            }
+            s = gelos_span_trim(r->cells.v[1]);
+            if (gelos_span_to_long(s, &frame, -2147483647L, 2147483647L)) {
+                st = bad_number(r, "a frame number", s, col_of(r, r->cells.v[1].p, 0));
+                goto done;
+            }
+            if (m->n_frames && frame <= m->frame[m->n_frames - 1]) {
+                st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
+                                    "frame number %ld does not follow %ld: frame numbers "
+                                    "must increase",
+                                    frame, m->frame[m->n_frames - 1]);
+                goto done;
+            }
+            if ((st = legacy_number(r, 2, "a time in seconds", &time)))
+                goto done;
+            if ((st = legacy_count(r, 3, "a rigid body count", r->cells.n / 11, &nrb)))
+                goto done;
+            at = 4 + 11 * nrb;
+            if (at >= r->cells.n) {
+                st = legacy_cells(r, at + 1);
+                goto done;
+            }
+            if ((st = legacy_count(r, at, "a marker count", r->cells.n / 5, &nmk)))
+                goto done;
+            want = at + 1 + 5 * nmk;
+            if ((st = legacy_cells(r, want)))
+                goto done;
+            if ((st = row_new(r, frame, time, &vals)))
+                goto done;
+            for (size_t b = 0; b < nrb; b++) {
+                size_t base = 4 + 11 * b;
+                long id;
+                double v[7];
+                size_t which = n_rbs;
+                s = gelos_span_trim(r->cells.v[base]);
+                if (gelos_span_to_long(s, &id, -2147483647L, 2147483647L)) {
+                    st = bad_number(r, "a rigid body id", s, col_of(r, r->cells.v[base].p, 0));
+                    goto done;
+                }
+                for (int k = 0; k < 7; k++)
+                    if ((st = legacy_number(r, base + 1 + (size_t)k, "a number", &v[k])))
+                        goto done;
+                for (size_t j = 0; j < n_rbs; j++)
+                    if (rbs[j].id == id)
+                        which = j;
+                if (which == n_rbs) {
+                    gelos_diag_warn(r->d, "%s:%lu: rigid body id %ld has no definition; "
+                                          "ignored", r->name, r->line_no, id);
+                    continue;
+                }
+                {
+                    const gelos_motive_asset *a = &m->assets[rbs[which].rb];
+                    /* file order x,y,z,qx,qy,qz,qw */
+                    vals[a->pos[0]] = v[0] * m->unit_mm;
+                    vals[a->pos[1]] = v[1] * m->unit_mm;
+                    vals[a->pos[2]] = v[2] * m->unit_mm;
+                    vals[a->rot[0]] = v[3];
+                    vals[a->rot[1]] = v[4];
+                    vals[a->rot[2]] = v[5];
+                    vals[a->rot[3]] = v[6];
+                }
+            }
+            for (size_t k = 0; k < nmk; k++) {
+                double v;
+                for (int j = 0; j < 3; j++)
+                    if ((st = legacy_number(r, at + 1 + 5 * k + (size_t)j, "a number", &v)))
+                        goto done;
+            }
+        } else if (gelos_span_ieq(c0, "rigidbody")) {
+            /* per-frame extension of the rigid body */
+            size_t nm, which = n_rbs, since;
+            long frame, id;
+            gelos_span s;
+            const gelos_motive_asset *a;
+            if (r->cells.n < 8) {
+                st = legacy_cells(r, 8);
+                goto done;
+            }
+            s = gelos_span_trim(r->cells.v[1]);
+            if (gelos_span_to_long(s, &frame, -2147483647L, 2147483647L)) {
+                st = bad_number(r, "a frame number", s, col_of(r, r->cells.v[1].p, 0));
+                goto done;
+            }
+            if (!m->n_frames || m->frame[m->n_frames - 1] != frame) {
+                st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
+                                    "a rigidbody row for frame %ld that does not follow its "
+                                    "frame row", frame);
+                goto done;
+            }
+            s = gelos_span_trim(r->cells.v[4]);
+            if (gelos_span_to_long(s, &id, -2147483647L, 2147483647L)) {
+                st = bad_number(r, "a rigid body id", s, col_of(r, r->cells.v[4].p, 0));
+                goto done;
+            }
+            if ((st = legacy_count(r, 5, "a frame count", (size_t)-1, &since)) ||
+                (st = legacy_count(r, 6, "a marker count", r->cells.n / 9, &nm)) ||
+                (st = legacy_cells(r, 8 + 9 * nm)))
+                goto done;
+            for (size_t j = 0; j < n_rbs; j++)
+                if (rbs[j].id == id)
+                    which = j;
+            if (which == n_rbs || rbs[which].n_markers != nm) {
+                gelos_diag_warn(r->d, "%s:%lu: rigidbody row does not match a definition "
+                                      "(id %ld, %zu markers); ignored",
+                                r->name, r->line_no, id, nm);
+                continue;
+            }
+            a = &m->assets[rbs[which].rb];
+            {
+                double me;
+                if ((st = legacy_number(r, 7 + 9 * nm, "a mean error", &me)))
+                    goto done;
+                /* Documented as mm/marker, but written in metres like every
+                 * other length of the file (values ~0.002). */
+                if (since == 0)
+                    vals[a->mean_error] = me * m->unit_mm;
+            }
+            for (size_t k = 0; k < nm; k++) {
+                const gelos_motive_asset *rbm = &m->assets[rbs[which].first_rbm + k];
+                const gelos_motive_asset *mk = &m->assets[rbs[which].first_mk + k];
+                double p[3], pc[3], tracked, quality;
+                for (int j = 0; j < 3; j++) {
+                    if ((st = legacy_number(r, 7 + 4 * k + (size_t)j, "a number", &p[j])) ||
+                        (st = legacy_number(r, 7 + 4 * nm + 3 * k + (size_t)j, "a number",
+                                            &pc[j])))
+                        goto done;
+                }
+                if ((st = legacy_number(r, 7 + 7 * nm + k, "0 or 1", &tracked)) ||
+                    (st = legacy_number(r, 7 + 8 * nm + k, "a marker quality", &quality)))
+                    goto done;
+                if (since == 0)
+                    for (int j = 0; j < 3; j++)
+                        vals[rbm->pos[j]] = p[j] * m->unit_mm;
+                vals[rbm->quality] = quality;
+                if (tracked != 0 && !isnan(pc[0]) && !isnan(pc[1]) && !isnan(pc[2]))
+                    for (int j = 0; j < 3; j++)
+                        vals[mk->pos[j]] = pc[j] * m->unit_mm;
+            }
+        } else {
+            char shown[SHOW_MAX];
+            st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
+                                "expected a comment, info, rigidbody or frame row, found \"%s\"",
+                                gelos_span_show(c0, shown, sizeof shown));
+            goto done;
+        }
+    }
+    if (!built && (st = legacy_build(r, rbs, n_rbs, names)))
+        goto done;
+    /* No rate in this format: estimate it from the time stamps, rounded to
+     * 1/1000 fps when that is what it is (0.00833333 s -> 120). */
+    if (m->n_frames >= 2) {
+        double dt = m->time[m->n_frames - 1] - m->time[0];
+        double df = (double)(m->frame[m->n_frames - 1] - m->frame[0]);
+        if (dt > 0 && df > 0) {
+            double rate = df / dt, rr = floor(rate * 1000 + 0.5) / 1000;
+            if (fabs(rate - rr) < 1e-4 * rate)
+                rate = rr;
+            if (rate > 0 && rate <= RATE_MAX)
+                m->export_rate = rate;
+        }
+    }
+    if (m->total_exported >= 0 && (size_t)m->total_exported != m->n_frames)
+        gelos_diag_warn(r->d, "%s: the header says %ld frames, the file holds %zu", r->name,
+                        m->total_exported, m->n_frames);
+done:
+    for (size_t i = 0; i < n_rbs; i++)
+        gelos_free(names[i]);
+    gelos_free(names);
+    gelos_free(rbs);
+    return st;
+}
+
+/* ---- entry points -------------------------------------------------------- */
+
+void gelos_motive_free(gelos_motive *m)
+{
+    if (!m)
+        return;
+    for (size_t i = 0; i < m->n_header; i++) {
+        gelos_free(m->header[i].key);
+        gelos_free(m->header[i].value);
+    }
+    for (size_t i = 0; i < m->n_assets; i++) {
+        gelos_free(m->assets[i].type);
+        gelos_free(m->assets[i].name);
+        gelos_free(m->assets[i].id);
+        gelos_free(m->assets[i].parent);
+    }
+    gelos_free(m->header);
+    gelos_free(m->assets);
+    gelos_free(m->columns);
+    gelos_free(m->take_name);
+    gelos_free(m->frame);
+    gelos_free(m->time);
+    gelos_free(m->data);
+    gelos_free(m);
+}
+
+/* The key/value first line: a known key in a key position. Keys come in
+ * any order, so "Format Version" need not be first. */
+static int is_kv_header(const cellvec *cv)
+{
+    static const char *keys[] = {"Format Version",     "Take Name",         "Export Frame Rate",
+                                 "Capture Frame Rate", "Capture Start Time", "Rotation Type",
+                                 "Length Units",       "Total Exported Frames"};
+    for (size_t i = 0; i + 1 < cv->n; i += 2)
+        for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++)
+            if (gelos_span_ieq(gelos_span_trim(cv->v[i]), keys[k]))
+                return 1;
+    return 0;
+}
+
+static gelos_status motive_read(gelos_src *src, gelos_motive **out, gelos_diag *d)
+{
+    rd r;
+    gelos_motive *m;
+    gelos_status st;
+    int got;
+    gelos_span c0, c1;
+    gelos_cursor c;
+
+    *out = NULL;
+    memset(&r, 0, sizeof r);
+    r.src = src;
+    r.d = d;
+    r.name = gelos_src_name(src);
+    m = r.m = gelos_calloc(1, sizeof *m);
+    if (!m)
+        return nomem(&r);
+    m->capture_start_frame = m->total_frames = m->total_exported = -1;
+    m->unit_mm = 1.0;
+    m->take_name = gelos_strdup("");
+    if (!m->take_name) {
+        st = nomem(&r);
+        goto fail;
+    }
+    /* first non-blank line decides the format */
+    do {
+        got = next_line(&r);
+        if (got < 0) {
+            st = d ? d->status : GELOS_ERR_IO;
+            goto fail;
+        }
+        if (got == 0) {
+            st = gelos_diag_set(d, GELOS_ERR_TRUNCATED, r.name, 0, 0, 0, "the file is empty");
+            goto fail;
+        }
+    } while (is_blank_line(r.line, r.len) && r.line_no < 2);
+    gelos_cursor_init(&c, r.line, r.len);
+    gelos_cursor_skip_bom(&c);
+    if ((st = split_line(&r, c.p, gelos_cursor_left(&c), &r.cells)))
+        goto fail;
+    c0 = gelos_span_trim(r.cells.v[0]);
+    c1 = r.cells.n > 1 ? gelos_span_trim(r.cells.v[1]) : gelos_span_make("", 0);
+    if (is_kv_header(&r.cells)) {
+        st = read_v12(&r, 1);
+    } else if (gelos_span_ieq(c0, "comment") || gelos_span_ieq(c0, "info") ||
+               gelos_span_ieq(c0, "righthanded") || gelos_span_ieq(c0, "lefthanded")) {
+        st = read_legacy(&r);
+    } else if (c0.n == 0 && (gelos_span_ieq(c1, "Type") || gelos_span_ieq(c1, "Name"))) {
+        /* exported with the header option off: no key/value line */
+        gelos_diag_warn(d, "%s:1: no \"Format Version\" header line; frame rate and units "
+                           "unknown (taken as millimetres)", r.name);
+        if ((st = keep_row(&r, gelos_span_ieq(c1, "Type") ? ROW_TYPE : ROW_NAME)))
+            goto fail;
+        st = read_v12(&r, 0);
+    } else {
+        char shown[SHOW_MAX];
+        st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, r.line_no, 1, -1,
+                            "expected a Motive CSV export (\"Format Version,...\" or the "
+                            "legacy \"info,version,1.1\" rows), found \"%s\"",
+                            gelos_span_show(c0, shown, sizeof shown));
+    }
+    if (st)
+        goto fail;
+    cellvec_free(&r.cells);
+    *out = m;
+    return GELOS_OK;
+fail:
+    if (d && d->status == GELOS_OK)
+        gelos_diag_set(d, st, r.name, r.line_no, 0, -1, "%s", gelos_status_str(st));
+    for (int k = 0; k < ROW_COUNT; k++) {
+        gelos_free(r.rows[k].text);
+        cellvec_free(&r.rows[k].cells);
+    }
+    cellvec_free(&r.cells);
+    gelos_motive_free(m);
+    return st;
+}
+
+gelos_status gelos_motive_read_path(const char *path, gelos_motive **out, gelos_diag *d)
+{
+    gelos_src *s = NULL;
+    gelos_status st = gelos_src_open_path(&s, path, d);
+    if (st)
+        return st;
+    st = motive_read(s, out, d);
+    gelos_src_close(s);
+    return st;
+}
+
+gelos_status gelos_motive_read_file(FILE *f, const char *name, gelos_motive **out,
+                                    gelos_diag *d)
+{
+    gelos_src *s = NULL;
+    gelos_status st = gelos_src_open_file(&s, f, name, d);
+    if (st)
+        return st;
+    st = motive_read(s, out, d);
+    gelos_src_close(s);
+    return st;
+}
+
+gelos_status gelos_motive_read_mem(const void *data, size_t n, const char *name,
+                                   gelos_motive **out, gelos_diag *d)
+{
+    gelos_src *s = NULL;
+    gelos_status st = gelos_src_open_mem(&s, data, n, name, d);
+    if (st)
+        return st;
+    st = motive_read(s, out, d);
+    gelos_src_close(s);
+    return st;
+}
+
+long gelos_motive_find_asset(const gelos_motive *m, gelos_motive_kind kind, const char *name)
+{
+    for (size_t i = 0; i < m->n_assets; i++)
+        if (m->assets[i].kind == kind && strcmp(m->assets[i].name, name) == 0)
+            return (long)i;
+    return -1;
+}
+
+double gelos_motive_rate(const gelos_motive *m)
+{
+    if (m->export_rate > 0)
+        return m->export_rate;
+    if (m->capture_rate > 0)
+        return m->capture_rate;
+    if (m->n_frames >= 2) {
+        double dt = m->time[m->n_frames - 1] - m->time[0];
+        double df = (double)m->frame[m->n_frames - 1] - (double)m->frame[0];
+        if (dt > 0 && df > 0 && df / dt <= RATE_MAX)
+            return df / dt;
+    }
+    return 0;
+}
+
+/* ---- to a take ----------------------------------------------------------- */
+
+static int asset_has_pos(const gelos_motive_asset *a)
+{
+    return a->pos[0] >= 0 && a->pos[1] >= 0 && a->pos[2] >= 0;
+}
+
+static int asset_has_rot(const gelos_motive *m, const gelos_motive_asset *a)
+{
+    if (a->rot[0] < 0 || a->rot[1] < 0 || a->rot[2] < 0)
+        return 0;
+    return a->rot[3] >= 0 || m->rotation != GELOS_MOTIVE_ROT_QUATERNION;
+}
+
+static int row_has_pos(const gelos_motive *m, size_t row, const gelos_motive_asset *a)
+{
+    for (int j = 0; j < 3; j++)
+        if (isnan(gelos_motive_value(m, row, (size_t)a->pos[j])))
+            return 0;
+    return 1;
+}
+
+/* Rotation of an asset at a row as a quaternion (w, x, y, z); 0 if
+ * missing or unusable. */
+static int row_quat(const gelos_motive *m, size_t row, const gelos_motive_asset *a, double q[4])
+{
+    double v[4];
+    int n = a->rot[3] >= 0 ? 4 : 3;
+    for (int j = 0; j < n; j++) {
+        v[j] = gelos_motive_value(m, row, (size_t)a->rot[j]);
+        if (!isfinite(v[j]))
+            return 0;
+    }
+    if (n == 4) {
+        double nn;
+        q[0] = v[3];
+        q[1] = v[0];
+        q[2] = v[1];
+        q[3] = v[2];
+        nn = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+        return nn > 1e-12 && isfinite(nn);
+    }
+    {
+        /* Euler: R = R_a(θa) R_b(θb) R_c(θc) for the order "abc". */
+        static const char *orders[] = {"XYZ", "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"};
+        const char *o = orders[m->rotation];
+        double acc[4] = {1, 0, 0, 0};
+        for (int k = 0; k < 3; k++) {
+            int ax = o[k] - 'X';
+            double h = v[ax] * (GELOS_PI / 180.0) / 2, e[4] = {cos(h), 0, 0, 0}, t[4];
+            if (fabs(v[ax]) > 1e6)
+                return 0;
+            e[1 + ax] = sin(h);
+            gelos_quat_mul(acc, e, t);
+            memcpy(acc, t, sizeof acc);
+        }
+        memcpy(q, acc, sizeof acc);
+        return 1;
+    }
+}
+
+gelos_status gelos_motive_to_take(const gelos_motive *m, const char *rigid_body, gelos_take *t,
+                                  gelos_diag *d)
+{
+    size_t *sel = NULL, n_sel = 0, n_out_frames = 0;
+    char **names = NULL;
+    nameset ns = {0};
+    long head = -1;
+    long f0 = 0;
+    double rate = gelos_motive_rate(m);
+    gelos_status st = GELOS_OK;
+    const char *src = "Motive CSV";
+
+    memset(t, 0, sizeof *t);
+    t->neutral_frame = -1;
+    if (!(rate > 0))
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, src, 0, 0, -1,
+                              "the file gives no frame rate (no Export/Capture Frame Rate and "
+                              "no usable Time column)");
+    if (m->n_frames) {
+        f0 = m->frame[0];
+        n_out_frames = (size_t)(m->frame[m->n_frames - 1] - f0) + 1;
+    }
+    if (rigid_body) {
+        head = gelos_motive_find_asset(m, GELOS_MOTIVE_RIGID_BODY, rigid_body);
+        if (head < 0)
+            return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, src, 0, 0, -1,
+                                  "no rigid body named '%s'", rigid_body);
+        if (!asset_has_rot(m, &m->assets[head]) || !asset_has_pos(&m->assets[head]))
+            return gelos_diag_set(d, GELOS_ERR_FORMAT, src, 0, 0, -1,
+                                  "rigid body '%s' lacks rotation or position columns",
+                                  rigid_body);
+    } else {
+        for (size_t i = 0; i < m->n_assets && head < 0; i++)
+            if (m->assets[i].kind == GELOS_MOTIVE_RIGID_BODY &&
+                asset_has_rot(m, &m->assets[i]) && asset_has_pos(&m->assets[i]))
+                head = (long)i;
+    }
+
+    /* marker selection: labelled, rigid body markers, bone markers,
+     * unlabeled with data */
+    sel = gelos_calloc(m->n_assets ? m->n_assets : 1, sizeof *sel);
+    names = gelos_calloc(m->n_assets ? m->n_assets : 1, sizeof *names);
+    if (!sel || !names || nameset_init(&ns, m->n_assets)) {
+        st = GELOS_ERR_NOMEM;
+        goto fail;
+    }
+    for (int pass = 0; pass < 4; pass++) {
+        for (size_t i = 0; i < m->n_assets; i++) {
+            const gelos_motive_asset *a = &m->assets[i];
+            int take_it = 0;
+            if (!asset_has_pos(a))
+                continue;
+            switch (pass) {
+            case 0:
+                take_it = a->kind == GELOS_MOTIVE_MARKER && !a->unlabeled;
+                break;
+            case 1:
+                take_it = a->kind == GELOS_MOTIVE_RIGID_BODY_MARKER;
+                break;
+            case 2:
+                take_it = a->kind == GELOS_MOTIVE_BONE_MARKER;
+                break;
+            default:
+                if (a->kind == GELOS_MOTIVE_MARKER && a->unlabeled)
+                    for (size_t f = 0; f < m->n_frames && !take_it; f++)
+                        take_it = row_has_pos(m, f, a);
+                break;
+            }
+            if (take_it)
+                sel[n_sel++] = i;
+        }
+    }
+    for (size_t k = 0; k < n_sel; k++) {
+        const char *base = m->assets[sel[k]].name;
+        char *nm = gelos_strdup(base[0] ? base : "Marker");
+        for (unsigned dup = 2; nm && nameset_has(&ns, nm); dup++) {
+            gelos_free(nm);
+            nm = gelos_asprintf("%s (%u)", base[0] ? base : "Marker", dup);
+        }
+        if (!nm) {
+            st = GELOS_ERR_NOMEM;
+            goto fail;
+        }
+        names[k] = nm;
+        nameset_add(&ns, nm);
+    }
+
+    /* Missing frame numbers become missing frames, but not at any cost: a
+     * take mostly made of invented frames is refused. */
+    {
+        double per = (double)n_sel + 1, cost = (double)n_out_frames * per;
+        double limit = 64.0 * (double)m->n_frames * per;
+        if (cost > limit && cost > 4194304.0) {
+            st = gelos_diag_set(d, GELOS_ERR_RANGE, src, 0, 0, -1,
+                                "frame numbers run from %ld to %ld over only %zu rows", f0,
+                                m->frame[m->n_frames - 1], m->n_frames);
+            goto fail_quiet;
+        }
+    }
+    if ((st = gelos_take_alloc(t, n_out_frames, n_sel, head >= 0)))
+        goto fail;
+    for (size_t k = 0; k < n_sel; k++) {
+        t->marker_names[k] = names[k];
+        names[k] = NULL;
+    }
+    t->rate = rate;
+    t->start_time = (double)f0 / rate;
+    t->coords = GELOS_COORDS_LAB;
+    for (size_t row = 0; row < m->n_frames; row++) {
+        size_t f = (size_t)(m->frame[row] - f0);
+        for (size_t k = 0; k < n_sel; k++) {
+            const gelos_motive_asset *a = &m->assets[sel[k]];
+            double p[3];
+            if (!row_has_pos(m, row, a))
+                continue;
+            for (int j = 0; j < 3; j++)
+                p[j] = gelos_motive_value(m, row, (size_t)a->pos[j]);
+            gelos_take_set_sample(t, f, k, p, GELOS_SAMPLE_OBSERVED);
+        }
+        if (head >= 0) {
+            const gelos_motive_asset *a = &m->assets[head];
+            double q[4], p[3];
+            if (row_has_pos(m, row, a) && row_quat(m, row, a, q)) {
+                for (int j = 0; j < 3; j++)
+                    p[j] = gelos_motive_value(m, row, (size_t)a->pos[j]);
+                gelos_take_set_head(t, f, q, p);
+            }
+        }
+    }
+    {
+        const char *tn = m->take_name && m->take_name[0] ? m->take_name : "take";
+        if ((st = gelos_take_set_str(&t->name, tn)))
+            goto fail;
+    }
+    for (size_t i = 0; i < m->n_header; i++)
+        if ((st = gelos_take_set_meta(t, m->header[i].key, m->header[i].value)))
+            goto fail;
+    if (head >= 0 && (st = gelos_take_set_meta(t, "gelos.head_rigid_body", m->assets[head].name)))
+        goto fail;
+    gelos_free(ns.k);
+    gelos_free(sel);
+    gelos_free(names);
+    return GELOS_OK;
+fail:
+    gelos_diag_set(d, st, src, 0, 0, -1, "converting to a take: %s", gelos_status_str(st));
+fail_quiet:
+    if (names)
+        for (size_t k = 0; k < n_sel; k++)
+            gelos_free(names[k]);
+    gelos_free(names);
+    gelos_free(sel);
+    gelos_free(ns.k);
+    gelos_take_free(t);
+    return st;
+}
+
+gelos_status gelos_motive_load_take(const char *path, gelos_take *t, gelos_diag *d)
+{
+    gelos_motive *m = NULL;
+    gelos_status st = gelos_motive_read_path(path, &m, d);
+    if (st) {
+        memset(t, 0, sizeof *t);
+        t->neutral_frame = -1;
+        return st;
+    }
+    st = gelos_motive_to_take(m, NULL, t, d);
+    if (st && d)
+        snprintf(d->path, sizeof d->path, "%s", path);
+    gelos_motive_free(m);
+    return st;
+}
+
+/* ---- writer (format 1.23) ------------------------------------------------ */
+
+typedef struct wr {
+    FILE *f;
+    const char *eol;
+} wr;
+
+static void put_text(wr *w, const char *s)
+{
+    int quote = strpbrk(s, ",\"\r\n") != NULL;
+    if (!quote) {
+        fputs(s, w->f);
+        return;
+    }
+    fputc('"', w->f);
+    for (; *s; s++) {
+        if (*s == '"')
+            fputc('"', w->f);
+        fputc(*s, w->f);
+    }
+    fputc('"', w->f);
+}
+
+static void put_num(wr *w, double v)
+{
+    char buf[64];
+    fputc(',', w->f);
+    if (isnan(v))
+        return;
+    fmt6(v, buf, sizeof buf);
+    fputs(buf, w->f);
+}
+
+static void put_kv(wr *w, const char *k, const char *v, int first)
+{
+    if (!first)
+        fputc(',', w->f);
+    put_text(w, k);
+    fputc(',', w->f);
+    put_text(w, v);
+}
+
+gelos_status gelos_motive_write_take_file(FILE *f, const gelos_take *t,
+                                          const gelos_motive_write_opts *o, gelos_diag *d)
+{
+    gelos_motive_write_opts def = {0};
+    const char *rb, *tn, *cs;
+    double scale;
+    size_t n_rbm, n_face;
+    char num[64];
+    wr w;
+    long f0;
+    int has_head;
+
+    if (!o) {
+        def.meters = 1;
+        o = &def;
+    }
+    if (!f || !t || !(t->rate > 0) || !isfinite(t->rate))
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                              "writing Motive CSV: no stream, no take or no frame rate");
+    if (t->coords != GELOS_COORDS_LAB)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                              "writing Motive CSV: the take is not in the lab frame");
+    if (o->n_rigid_body_markers > t->n_markers)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                              "writing Motive CSV: %zu rigid body markers asked for a take of "
+                              "%zu markers", o->n_rigid_body_markers, t->n_markers);
+    rb = o->rigid_body_name && o->rigid_body_name[0] ? o->rigid_body_name : "Head";
+    tn = o->take_name ? o->take_name : t->name ? t->name : "take";
+    cs = o->capture_start ? o->capture_start : "2000-01-01 12.00.00.000 PM";
+    scale = o->meters ? 0.001 : 1.0;
+    n_rbm = o->n_rigid_body_markers;
+    n_face = t->n_markers - n_rbm;
+    has_head = t->has_head && t->head_quat && t->head_pos;
+    w.f = f;
+    w.eol = o->crlf ? "\r\n" : "\n";
+    f0 = (long)floor(t->start_time * t->rate + 0.5);
+
+    /* key/value line */
+    put_kv(&w, "Format Version", "1.23", 1);
+    put_kv(&w, "Take Name", tn, 0);
+    put_kv(&w, "Take Notes", "", 0);
+    fmt6(t->rate, num, sizeof num);
+    put_kv(&w, "Capture Frame Rate", num, 0);
+    put_kv(&w, "Export Frame Rate", num, 0);
+    put_kv(&w, "Capture Start Time", cs, 0);
+    snprintf(num, sizeof num, "%zu", t->n_frames);
+    put_kv(&w, "Total Frames in Take", num, 0);
+    put_kv(&w, "Total Exported Frames", num, 0);
+    put_kv(&w, "Rotation Type", "Quaternion", 0);
+    put_kv(&w, "Length Units", o->meters ? "Meters" : "Millimeters", 0);
+    put_kv(&w, "Coordinate Space", "Global", 0);
+    fputs(w.eol, f);
+    fputs(w.eol, f);
+
+    /* Type, Name, ID rows */
+    for (int row = 0; row < 3; row++) {
+        static const char *heads[] = {",Type", ",Name", ",ID"};
+        size_t idn = 1;
+        fputs(heads[row], f);
+        if (has_head) {
+            for (int k = 0; k < 8; k++) {
+                fputc(',', f);
+                if (row == 0)
+                    fputs("Rigid Body", f);
+                else if (row == 1)
+                    put_text(&w, rb);
+                else
+                    fprintf(f, "%zu", idn);
+            }
+            idn++;
+        }
+        for (size_t mk = n_face; mk < t->n_markers; mk++, idn++)
+            for (int k = 0; k < 4; k++) {
+                fputc(',', f);
+                if (row == 0)
+                    fputs("Rigid Body Marker", f);
+                else if (row == 1)
+                    put_text(&w, t->marker_names[mk] ? t->marker_names[mk] : "");
+                else
+                    fprintf(f, "%zu", idn);
+            }
+        for (size_t mk = 0; mk < n_face; mk++, idn++)
+            for (int k = 0; k < 3; k++) {
+                fputc(',', f);
+                if (row == 0)
+                    fputs("Marker", f);
+                else if (row == 1)
+                    put_text(&w, t->marker_names[mk] ? t->marker_names[mk] : "");
+                else
+                    fprintf(f, "%zu", idn);
+            }
+        fputs(w.eol, f);
+    }
+    /* quantity and axis rows */
+    fputs(",", f);
+    if (has_head)
+        fputs(",Rotation,Rotation,Rotation,Rotation,Position,Position,Position,"
+              "Mean Marker Error", f);
+    for (size_t mk = 0; mk < n_rbm; mk++)
+        fputs(",Position,Position,Position,Marker Quality", f);
+    for (size_t mk = 0; mk < n_face; mk++)
+        fputs(",Position,Position,Position", f);
+    fputs(w.eol, f);
+    fputs("Frame,Time (Seconds)", f);
+    if (has_head)
+        fputs(",X,Y,Z,W,X,Y,Z,", f);
+    for (size_t mk = 0; mk < n_rbm; mk++)
+        fputs(",X,Y,Z,", f);
+    for (size_t mk = 0; mk < n_face; mk++)
+        fputs(",X,Y,Z", f);
+    fputs(w.eol, f);
+
+    for (size_t fr = 0; fr < t->n_frames; fr++) {
+        long frame = f0 + (long)fr;
+        fprintf(f, "%ld", frame);
+        put_num(&w, (double)frame / t->rate);
+        if (has_head) {
+            if (t->head_mask && t->head_mask[fr]) {
+                const double *q = t->head_quat + fr * 4, *p = t->head_pos + fr * 3;
+                put_num(&w, q[1]);
+                put_num(&w, q[2]);
+                put_num(&w, q[3]);
+                put_num(&w, q[0]);
+                for (int j = 0; j < 3; j++)
+                    put_num(&w, p[j] * scale);
+            } else {
+                fputs(",,,,,,,", f);
+            }
+            fputc(',', f); /* Mean Marker Error: not known to a take */
+        }
+        for (size_t mk = n_face; mk < t->n_markers; mk++) {
+            size_t s = fr * t->n_markers + mk;
+            if (t->mask[s]) {
+                const double *p = t->xyz + s * 3;
+                for (int j = 0; j < 3; j++)
+                    put_num(&w, p[j] * scale);
+                put_num(&w, 1.0);
+            } else {
+                fputs(",,,,", f);
+            }
+        }
+        for (size_t mk = 0; mk < n_face; mk++) {
+            size_t s = fr * t->n_markers + mk;
+            if (t->mask[s]) {
+                const double *p = t->xyz + s * 3;
+                for (int j = 0; j < 3; j++)
+                    put_num(&w, p[j] * scale);
+            } else {
+                fputs(",,,", f);
+            }
+        }
+        fputs(w.eol, f);
+    }
+    if (fflush(f) != 0 || ferror(f))
+        return gelos_diag_set(d, GELOS_ERR_IO, "", 0, 0, -1, "writing Motive CSV failed");
+    return GELOS_OK;
+}
+
+gelos_status gelos_motive_write_take_path(const char *path, const gelos_take *t,
+                                          const gelos_motive_write_opts *o, gelos_diag *d)
+{
+    gelos_afile *af = NULL;
+    gelos_status st = gelos_afile_open(&af, path, d);
+    if (st)
+        return st;
+    st = gelos_motive_write_take_file(gelos_afile_stream(af), t, o, d);
+    if (st) {
+        gelos_afile_abort(af);
+        if (d)
+            snprintf(d->path, sizeof d->path, "%s", path);
+        return st;
+    }
+    return gelos_afile_commit(af, d);
+}
