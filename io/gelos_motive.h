@@ -88,6 +88,9 @@ typedef struct gelos_motive {
     long total_exported;         /* "Total Exported Frames" (legacy framecount), -1 */
     gelos_motive_rotation rotation;
     double unit_mm;              /* millimetres per file length unit (1000 for Meters) */
+    char capture_start_iso[32];  /* Capture Start Time as "2023-11-28T22:27:58.765"
+                                  * (24 h clock, localised AM/PM resolved), "" when
+                                  * absent or not understood */
     int local;                   /* "Coordinate Space" Local */
     size_t n_assets;
     gelos_motive_asset *assets;
@@ -134,7 +137,8 @@ GELOS_API void gelos_motive_free(gelos_motive *m);
  * take spans the Frame numbers from the first to the last row: missing
  * frame numbers become missing frames. rate = gelos_motive_rate(), start
  * time = first frame number / rate, every present sample flagged OBSERVED,
- * header key/values as metadata, name = Take Name.
+ * header key/values as metadata (plus "gelos.capture_start" = the ISO
+ * capture start time and "gelos.head_rigid_body"), name = Take Name.
  * Errors: GELOS_ERR_FORMAT no frame rate; GELOS_ERR_RANGE frame numbers
  * that jump so far the take would be mostly invented; GELOS_ERR_NOT_FOUND
  * `rigid_body` absent; GELOS_ERR_NOMEM. */

@@ -67,6 +67,7 @@
 
 #define SHOW_MAX 64
 #define RATE_MAX 1e6
+#define HEADER_MAX 256
 #define GELOS_PI 3.14159265358979323846
 
 /* ---- small helpers ------------------------------------------------------- */
@@ -273,6 +274,12 @@ static gelos_status header_add(gelos_motive *m, gelos_span key, int kq, gelos_sp
             gelos_free(k);
             return GELOS_OK;
         }
+    }
+    if (m->n_header >= HEADER_MAX) {
+        /* Real exports have about a dozen keys; more is noise, not data. */
+        gelos_free(k);
+        gelos_free(v);
+        return GELOS_OK;
     }
     nh = gelos_reallocarray(m->header, m->n_header + 1, sizeof *nh);
     if (!nh)
@@ -604,6 +611,62 @@ static gelos_status parse_count(rd *r, gelos_span v, unsigned long col, long *ou
     return GELOS_OK;
 }
 
+/* "2023-11-28 10.27.58.765 DU." -> "2023-11-28T10:27:58.765". Motive
+ * writes the time with dots and the Windows locale's AM/PM designator:
+ * PM, 下午 (Chinese), 오후 (Korean), 午後 (Japanese), DU. (Hungarian
+ * délután); AM, 上午, 오전, 午前, DE. Without a designator the clock is
+ * taken as 24 h. Returns 0, or -1 when the text is not of that form. */
+static int capture_start_iso(gelos_span s, char out[32])
+{
+    static const char *pm[] = {"PM", "P.M.", "\xE4\xB8\x8B\xE5\x8D\x88", "\xEC\x98\xA4\xED\x9B\x84",
+                               "\xE5\x8D\x88\xE5\xBE\x8C", "DU."};
+    static const char *am[] = {"AM", "A.M.", "\xE4\xB8\x8A\xE5\x8D\x88", "\xEC\x98\xA4\xEC\xA0\x84",
+                               "\xE5\x8D\x88\xE5\x89\x8D", "DE."};
+    gelos_cursor c;
+    gelos_span f[6], ms = gelos_span_make("", 0), des;
+    long v[6];
+    static const long lo[6] = {1900, 1, 1, 0, 0, 0}, hi[6] = {2999, 12, 31, 23, 59, 60};
+    static const char seps[6] = {'-', '-', ' ', '.', '.', '.'};
+    int half = 0;
+
+    gelos_cursor_init(&c, s.p, s.n);
+    for (int i = 0; i < 6; i++) {
+        const char *st = c.p;
+        while (c.p < c.end && *c.p >= '0' && *c.p <= '9')
+            c.p++;
+        f[i] = gelos_span_make(st, (size_t)(c.p - st));
+        if (gelos_span_to_long(f[i], &v[i], lo[i], hi[i]))
+            return -1;
+        if (i < 5 && gelos_cursor_char(&c, seps[i]))
+            return -1;
+    }
+    if (gelos_cursor_char(&c, '.') == 0) {
+        const char *st = c.p;
+        while (c.p < c.end && *c.p >= '0' && *c.p <= '9' && c.p - st < 6)
+            c.p++;
+        ms = gelos_span_make(st, (size_t)(c.p - st));
+    }
+    gelos_cursor_skip_blanks(&c);
+    des = gelos_span_trim(gelos_cursor_rest(&c));
+    for (int i = 0; i < 6 && des.n; i++) {
+        if (gelos_span_ieq(des, pm[i]))
+            half = 2;
+        else if (gelos_span_ieq(des, am[i]))
+            half = 1;
+    }
+    if (des.n && !half)
+        return -1;
+    if (half && (v[3] < 1 || v[3] > 12))
+        return -1;
+    if (half == 2 && v[3] < 12)
+        v[3] += 12;
+    else if (half == 1 && v[3] == 12)
+        v[3] = 0;
+    snprintf(out, 32, "%04ld-%02ld-%02ldT%02ld:%02ld:%02ld%s%.*s", v[0], v[1], v[2], v[3],
+             v[4], v[5], ms.n ? "." : "", (int)ms.n, ms.n ? ms.p : "");
+    return 0;
+}
+
 static gelos_status parse_kv_header(rd *r)
 {
     gelos_motive *m = r->m;
@@ -697,6 +760,12 @@ static gelos_status parse_kv_header(rd *r)
                                       -1, "expected Length Units Meters, Centimeters or "
                                           "Millimeters, found \"%s\"",
                                       gelos_span_show(val, shown, sizeof shown));
+            }
+        } else if (gelos_span_ieq(key, "Capture Start Time")) {
+            if (capture_start_iso(val, m->capture_start_iso)) {
+                m->capture_start_iso[0] = '\0';
+                gelos_diag_warn(r->d, "%s:1:%lu: Capture Start Time not understood; kept as "
+                                      "text only", r->name, vcol);
             }
         } else if (gelos_span_ieq(key, "Coordinate Space")) {
             if (gelos_span_ieq(val, "Local"))
@@ -1639,9 +1708,9 @@ gelos_status gelos_motive_to_take(const gelos_motive *m, const char *rigid_body,
     /* Missing frame numbers become missing frames, but not at any cost: a
      * take mostly made of invented frames is refused. */
     {
-        double per = (double)n_sel + 1, cost = (double)n_out_frames * per;
-        double limit = 64.0 * (double)m->n_frames * per;
-        if (cost > limit && cost > 4194304.0) {
+        double per = 3.0 * (double)n_sel + (head >= 0 ? 10.0 : 1.0);
+        double cost = (double)n_out_frames * per, limit = 64.0 * (double)m->n_frames * per;
+        if (cost > limit && cost > 1048576.0) {
             st = gelos_diag_set(d, GELOS_ERR_RANGE, src, 0, 0, -1,
                                 "frame numbers run from %ld to %ld over only %zu rows", f0,
                                 m->frame[m->n_frames - 1], m->n_frames);
@@ -1687,6 +1756,9 @@ gelos_status gelos_motive_to_take(const gelos_motive *m, const char *rigid_body,
         if ((st = gelos_take_set_meta(t, m->header[i].key, m->header[i].value)))
             goto fail;
     if (head >= 0 && (st = gelos_take_set_meta(t, "gelos.head_rigid_body", m->assets[head].name)))
+        goto fail;
+    if (m->capture_start_iso[0] &&
+        (st = gelos_take_set_meta(t, "gelos.capture_start", m->capture_start_iso)))
         goto fail;
     gelos_free(ns.k);
     gelos_free(sel);
@@ -1746,7 +1818,7 @@ static void put_text(wr *w, const char *s)
 
 static void put_num(wr *w, double v)
 {
-    char buf[64];
+    char buf[400]; /* "%.6f" of DBL_MAX needs 316 bytes */
     fputc(',', w->f);
     if (isnan(v))
         return;

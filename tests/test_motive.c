@@ -205,6 +205,8 @@ static int test_markers_enabled(void)
     CHECK(meta(m, "Capture Start Time") &&
           strcmp(meta(m, "Capture Start Time"), "2023-11-28 10.27.58.765 DU.") == 0);
     CHECK(meta(m, "Take Notes") && strcmp(meta(m, "Take Notes"), "") == 0);
+    /* "DU." is Hungarian for p.m. */
+    CHECK(strcmp(m->capture_start_iso, "2023-11-28T22:27:58.765") == 0);
     CHECK(m->n_columns == 54);
     CHECK(m->n_assets == 18);
     for (size_t i = 0; i < m->n_assets && i < 18; i++) {
@@ -296,6 +298,7 @@ static int test_pathviewr(void)
     CHECK(m->total_frames == 190951 && m->total_exported == 190951);
     CHECK(m->capture_start_frame == -1); /* key absent in this export */
     CHECK(strcmp(meta(m, "Capture Start Time"), "2019-09-18 04.30.02.695 PM") == 0);
+    CHECK(strcmp(m->capture_start_iso, "2019-09-18T16:30:02.695") == 0);
     CHECK(m->n_columns == 24 && m->n_assets == 3);
     for (size_t i = 0; i < 3 && i < m->n_assets; i++) {
         const gelos_motive_asset *a = &m->assets[i];
@@ -542,6 +545,7 @@ static void test_variants(void)
             continue;
         CHECK(strcmp(m->header[0].key, "Format Version") == 0);
         CHECK(strcmp(meta(m, "Capture Start Time"), "2024-03-05 02.15.00.000 오후") == 0);
+        CHECK(strcmp(m->capture_start_iso, "2024-03-05T14:15:00.000") == 0);
         CHECK(m->n_frames == 3 && m->n_empty == 3);
         CHECK_OK(gelos_motive_to_take(m, NULL, &t, &d), &d);
         CHECK(t.n_markers == 1 && strcmp(t.marker_names[0], "Face:LipUpper") == 0);
@@ -613,6 +617,38 @@ static void test_variants(void)
             gelos_take_free(&t);
             gelos_motive_free(m);
         }
+    }
+}
+
+static void test_start_times(void)
+{
+    static const char *in[] = {"2019-09-18 12.05.00.100 AM", "2019-09-18 12.05.00.100 下午",
+                               "2019-09-18 07.05.00 上午",    "2019-09-18 11.59.59.999 午後",
+                               "2019-09-18 23.05.00.000",     "2019-09-18 01.00.00.000 오전",
+                               "18/09/2019 1:00 PM"};
+    static const char *want[] = {"2019-09-18T00:05:00.100", "2019-09-18T12:05:00.100",
+                                 "2019-09-18T07:05:00",     "2019-09-18T23:59:59.999",
+                                 "2019-09-18T23:05:00.000", "2019-09-18T01:00:00.000", ""};
+    for (int i = 0; i < 7; i++) {
+        char txt[512];
+        gelos_motive *m = NULL;
+        gelos_diag d;
+        gelos_take t;
+        snprintf(txt, sizeof txt,
+                 "Format Version,1.23,Export Frame Rate,100,Capture Start Time,%s\n\n,Type\n"
+                 ",Name\n,ID\n,\nFrame,Time (Seconds)\n0,0\n", in[i]);
+        gelos_diag_init(&d);
+        CHECK_OK(gelos_motive_read_mem(txt, strlen(txt), "st.csv", &m, &d), &d);
+        if (!m)
+            continue;
+        CHECK_MSG(strcmp(m->capture_start_iso, want[i]) == 0, "%s -> %s", in[i],
+                  m->capture_start_iso);
+        CHECK((d.n_warn > 0) == (want[i][0] == 0));
+        CHECK_OK(gelos_motive_to_take(m, NULL, &t, &d), &d);
+        if (want[i][0])
+            CHECK(strcmp(gelos_take_get_meta(&t, "gelos.capture_start"), want[i]) == 0);
+        gelos_take_free(&t);
+        gelos_motive_free(m);
     }
 }
 
@@ -991,6 +1027,7 @@ int main(void)
     test_round_trip();
     test_variants();
     test_euler();
+    test_start_times();
     test_corrupt();
     test_writer_layout();
     test_alloc_failures();
