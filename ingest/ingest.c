@@ -235,7 +235,8 @@ gelos_status gelos_ingest_scan(const char *const *inputs, size_t n_inputs, gelos
     }
     if (st)
         goto done;
-    qsort(fl.v, fl.n, sizeof *fl.v, cmp_found);
+    if (fl.n)
+        qsort(fl.v, fl.n, sizeof *fl.v, cmp_found);
     out->items = gelos_calloc(fl.n ? fl.n : 1, sizeof *out->items);
     if (!out->items) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
@@ -243,8 +244,11 @@ gelos_status gelos_ingest_scan(const char *const *inputs, size_t n_inputs, gelos
     }
     for (i = 0; i < fl.n; i = j) {
         gelos_ingest_item *it = NULL;
-        for (j = i; j < fl.n && strcmp(fl.v[j].stem, fl.v[i].stem) == 0; j++) {
-            found *f = &fl.v[j];
+        size_t end = i + 1, k;
+        while (end < fl.n && strcmp(fl.v[end].stem, fl.v[i].stem) == 0)
+            end++;
+        for (k = i; k < end; k++) {
+            found *f = &fl.v[k];
             if (f->kind == 2) {
                 if (!it) /* audio before its capture: sorted by kind, so none yet */
                     continue;
@@ -261,6 +265,7 @@ gelos_status gelos_ingest_scan(const char *const *inputs, size_t n_inputs, gelos
                 st = GELOS_ERR_NOMEM;
             }
         }
+        j = end;
         if (st) {
             gelos_diag_set(d, st, "", 0, 0, -1, "out of memory");
             break;
