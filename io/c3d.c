@@ -511,6 +511,7 @@ static gelos_status parse_param_record(c3d_reader *r, const unsigned char *sec, 
 {
     gelos_c3d_param p;
     size_t nd, i, elems = 1, bytes, at;
+    gelos_status st;
     int type;
     memset(&p, 0, sizeof p);
     p.name = name;
@@ -518,21 +519,21 @@ static gelos_status parse_param_record(c3d_reader *r, const unsigned char *sec, 
     p.locked = locked;
     p.offset = base + pos;
     if (b + 2 > len) {
-        rfail(r, GELOS_ERR_TRUNCATED, base + b,
+        st = rfail(r, GELOS_ERR_TRUNCATED, base + b,
               "parameter %s: expected its type and dimension count, the parameter section "
               "ends at byte %llu", name, (unsigned long long)(base + len));
         goto fail;
     }
     type = (int8_t)sec[b];
     if (type != -1 && type != 1 && type != 2 && type != 4) {
-        rfail(r, GELOS_ERR_FORMAT, base + b,
+        st = rfail(r, GELOS_ERR_FORMAT, base + b,
               "parameter %s: expected data type -1, 1, 2 or 4, found %d", name, type);
         goto fail;
     }
     p.type = (gelos_c3d_type)type;
     nd = sec[b + 1];
     if (b + 2 + nd > len) {
-        rfail(r, GELOS_ERR_TRUNCATED, base + b + 1,
+        st = rfail(r, GELOS_ERR_TRUNCATED, base + b + 1,
               "parameter %s: expected %zu dimensions, the parameter section ends at byte %llu",
               name, nd, (unsigned long long)(base + len));
         goto fail;
@@ -540,7 +541,7 @@ static gelos_status parse_param_record(c3d_reader *r, const unsigned char *sec, 
     if (nd) {
         p.dims = gelos_mallocarray(nd, sizeof *p.dims);
         if (!p.dims) {
-            rnomem(r, base + b);
+            st = rnomem(r, base + b);
             goto fail;
         }
     }
@@ -548,7 +549,7 @@ static gelos_status parse_param_record(c3d_reader *r, const unsigned char *sec, 
         p.dims[i] = sec[b + 2 + i];
         if (gelos_mul_overflow(elems, p.dims[i], &elems) || elems > len) {
             /* An element count beyond the section length cannot fit. */
-            rfail(r, GELOS_ERR_FORMAT, base + b + 2 + i,
+            st = rfail(r, GELOS_ERR_FORMAT, base + b + 2 + i,
                   "parameter %s: its dimensions ask for more data than the %zu-byte "
                   "parameter section holds", name, len);
             goto fail;
@@ -558,7 +559,7 @@ static gelos_status parse_param_record(c3d_reader *r, const unsigned char *sec, 
     at = b + 2 + nd;
     bytes = elems * (size_t)abs(type);
     if (bytes > len - at) {
-        rfail(r, GELOS_ERR_TRUNCATED, base + at,
+        st = rfail(r, GELOS_ERR_TRUNCATED, base + at,
               "parameter %s: expected %zu bytes of data, the parameter section ends at "
               "byte %llu", name, bytes, (unsigned long long)(base + len));
         goto fail;
@@ -566,7 +567,7 @@ static gelos_status parse_param_record(c3d_reader *r, const unsigned char *sec, 
     p.n_elems = elems;
     p.data = decode_param_data(type, sec + at, elems, r->proc);
     if (!p.data) {
-        rnomem(r, base + at);
+        st = rnomem(r, base + at);
         goto fail;
     }
     at += bytes;
@@ -582,14 +583,14 @@ static gelos_status parse_param_record(c3d_reader *r, const unsigned char *sec, 
         p.description = gelos_strdup("");
     }
     if (!p.description) {
-        rnomem(r, base + at);
+        st = rnomem(r, base + at);
         goto fail;
     }
     if (tmp->n == tmp->cap) {
         size_t nc = tmp->cap ? tmp->cap * 2 : 32;
         gelos_c3d_param *nv = gelos_reallocarray(tmp->v, nc, sizeof *nv);
         if (!nv) {
-            rnomem(r, base + pos);
+            st = rnomem(r, base + pos);
             goto fail;
         }
         tmp->v = nv;
@@ -599,7 +600,7 @@ static gelos_status parse_param_record(c3d_reader *r, const unsigned char *sec, 
     return GELOS_OK;
 fail:
     param_clear(&p);
-    return r->d ? r->d->status : GELOS_ERR_FORMAT;
+    return st;
 }
 
 static gelos_status parse_group_record(c3d_reader *r, const unsigned char *sec, size_t len,
@@ -2087,7 +2088,7 @@ static gelos_status build_params(psec *ps, const gelos_take *t, size_t n_flag_ch
     const char **descs = NULL;
     gelos_status st = GELOS_OK;
     size_t i, n_ev = t->n_events < 255 ? t->n_events : 255, nblocks, ds_at;
-    uint32_t last = first + (uint32_t)(t->n_frames ? t->n_frames - 1 : 0);
+    uint32_t last = first + (uint32_t)t->n_frames - 1u; /* first - 1 when empty */
 
     if (t->n_events > 255)
         gelos_diag_warn(d, "%zu events: the EVENT group holds the first 255 (all are in "
@@ -2269,7 +2270,7 @@ gelos_status gelos_c3d_write_take_file(FILE *f, const gelos_take *t, gelos_diag 
     put_u16le(hdr + 4, (unsigned)n_analog);
     put_u16le(hdr + 6, first > 65535 ? 65535u : first);
     {
-        uint64_t last = (uint64_t)first + (t->n_frames ? t->n_frames - 1 : 0);
+        uint64_t last = (uint64_t)first + t->n_frames - 1u; /* first - 1 when empty */
         put_u16le(hdr + 8, last > 65535 ? 65535u : (unsigned)last);
     }
     put_u16le(hdr + 10, 0);
