@@ -5,3 +5,10 @@ add_custom_target(bench_synth
   DEPENDS gelos_cli
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
   USES_TERMINAL)
+
+add_executable(bench_io bench_io.c)
+gelos_target_setup(bench_io)
+target_link_libraries(bench_io PRIVATE gelos::io)
+add_custom_target(bench_io_run
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_io.sh ${PROJECT_BINARY_DIR}
+  DEPENDS bench_io gelos_cli USES_TERMINAL)

@@ -290,19 +290,22 @@ int gelos_markerset_match(const gelos_marker_def *def, const char *label)
     return 0;
 }
 
-/* Append to a bounded message buffer. */
+/* Append to a bounded message buffer; once full, the list ends in "...". */
 static void msg_add(char *buf, size_t cap, size_t *len, const char *s)
 {
-    size_t n = strlen(s);
-    if (*len + n + 1 >= cap) {
-        if (*len + 4 < cap && !strstr(buf, "...")) {
-            memcpy(buf + *len, "...", 4);
-            *len += 3;
-        }
+    size_t n = strlen(s), i;
+    if (*len >= cap - 4)
+        return;
+    if (n > cap - 4 - *len) {
+        for (i = 0; i < 3; i++)
+            buf[(*len)++] = '.';
+        buf[*len] = '\0';
+        *len = cap; /* nothing more fits */
         return;
     }
-    memcpy(buf + *len, s, n + 1);
+    memcpy(buf + *len, s, n);
     *len += n;
+    buf[*len] = '\0';
 }
 
 gelos_status gelos_markerset_map(const gelos_markerset *ms, const gelos_take *t, long *face_idx,

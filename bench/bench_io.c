@@ -1,0 +1,133 @@
+/* Reading throughput of gelos's capture readers.
+ *
+ *   bench_io csv DIR   parse every *.csv (Motive) in DIR into memory
+ *   bench_io c3d DIR   read every *.c3d in DIR (points decoded to floats)
+ *   bench_io raw DIR   only read the bytes of every *.c3d in DIR
+ *
+ * Prints one line: files, bytes, seconds, MB/s, and a checksum of the values
+ * read (sum of finite data cells, count of empty cells) so a peer reading
+ * the same files can show it got the same numbers.
+ */
+#include <dirent.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
+#include <time.h>
+
+#include "gelos_c3d.h"
+#include "gelos_motive.h"
+
+static double now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static int cmp_str(const void *a, const void *b)
+{
+    return strcmp(*(const char *const *)a, *(const char *const *)b);
+}
+
+static char **list_files(const char *dir, const char *ext, size_t *n)
+{
+    DIR *dp = opendir(dir);
+    struct dirent *e;
+    char **v = NULL;
+    size_t cap = 0;
+    *n = 0;
+    if (!dp)
+        return NULL;
+    while ((e = readdir(dp)) != NULL) {
+        size_t len = strlen(e->d_name);
+        if (len <= strlen(ext) || strcasecmp(e->d_name + len - strlen(ext), ext) != 0)
+            continue;
+        if (*n == cap) {
+            cap = cap ? cap * 2 : 256;
+            v = realloc(v, cap * sizeof *v);
+        }
+        v[*n] = malloc(strlen(dir) + len + 2);
+        sprintf(v[*n], "%s/%s", dir, e->d_name);
+        (*n)++;
+    }
+    closedir(dp);
+    qsort(v, *n, sizeof *v, cmp_str);
+    return v;
+}
+
+int main(int argc, char **argv)
+{
+    size_t n = 0, i, bytes = 0, empty = 0;
+    double sum = 0, t0, t;
+    char **files;
+    const char *mode;
+    if (argc != 3) {
+        fprintf(stderr, "usage: bench_io csv|c3d|raw DIR\n");
+        return 2;
+    }
+    mode = argv[1];
+    files = list_files(argv[2], strcmp(mode, "csv") == 0 ? ".csv" : ".c3d", &n);
+    if (!files || !n) {
+        fprintf(stderr, "bench_io: no files in %s\n", argv[2]);
+        return 1;
+    }
+    t0 = now();
+    for (i = 0; i < n; i++) {
+        gelos_diag d;
+        struct stat sb;
+        gelos_diag_init(&d);
+        if (stat(files[i], &sb) == 0)
+            bytes += (size_t)sb.st_size;
+        if (strcmp(mode, "csv") == 0) {
+            gelos_motive *m;
+            size_t k, nc;
+            if (gelos_motive_read_path(files[i], &m, &d)) {
+                fprintf(stderr, "bench_io: %s: %s\n", files[i], d.message);
+                return 1;
+            }
+            nc = m->n_frames * m->n_columns;
+            for (k = 0; k < nc; k++) {
+                if (isnan(m->data[k]))
+                    empty++;
+                else
+                    sum += m->data[k];
+            }
+            gelos_motive_free(m);
+        } else if (strcmp(mode, "c3d") == 0) {
+            gelos_c3d *c;
+            size_t k, np;
+            if (gelos_c3d_read_path(files[i], &c, &d)) {
+                fprintf(stderr, "bench_io: %s: %s\n", files[i], d.message);
+                return 1;
+            }
+            np = c->n_frames * c->n_points;
+            for (k = 0; k < np; k++) {
+                if (c->points[k * 4 + 3] < 0)
+                    empty++;
+                else
+                    sum += (double)c->points[k * 4] + c->points[k * 4 + 1] + c->points[k * 4 + 2];
+            }
+            gelos_c3d_free(c);
+        } else {
+            FILE *f = fopen(files[i], "rb");
+            char *buf = malloc((size_t)sb.st_size + 1);
+            size_t got = f ? fread(buf, 1, (size_t)sb.st_size, f) : 0;
+            size_t k;
+            for (k = 0; k < got; k += 4096)
+                sum += (unsigned char)buf[k];
+            if (f)
+                fclose(f);
+            free(buf);
+        }
+    }
+    t = now() - t0;
+    printf("%s files=%zu bytes=%zu seconds=%.4f MBps=%.1f sum=%.6e empty=%zu\n", mode, n, bytes, t,
+           (double)bytes / 1e6 / t, sum, empty);
+    for (i = 0; i < n; i++)
+        free(files[i]);
+    free(files);
+    return 0;
+}
