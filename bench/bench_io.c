@@ -124,7 +124,7 @@ int main(int argc, char **argv)
         }
     }
     t = now() - t0;
-    printf("%s files=%zu bytes=%zu seconds=%.4f MBps=%.1f sum=%.6e empty=%zu\n", mode, n, bytes, t,
+    printf("%s files=%zu bytes=%zu seconds=%.4f MBps=%.1f sum=%.10e empty=%zu\n", mode, n, bytes, t,
            (double)bytes / 1e6 / t, sum, empty);
     for (i = 0; i < n; i++)
         free(files[i]);

@@ -25,7 +25,7 @@ sync
 # warm the page cache so every reader sees the same state
 cat "$corpus"/*.csv "$corpus"/c3d/*.c3d > /dev/null
 g_csv=$(run "$build/bench/bench_io" csv "$corpus")
-p_csv=$(run python3 "$here/csv_pandas.py" "$corpus")
+p_csv=$(run "${PYTHON:-/usr/bin/python3}" "$here/csv_pandas.py" "$corpus")
 g_c3d=$(run "$build/bench/bench_io" c3d "$corpus/c3d")
 raw=$(run "$build/bench/bench_io" raw "$corpus/c3d")
 sec() { sed -E 's/.*seconds=([0-9.]+).*/\1/' <<< "$1"; }

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """The peer of `bench_io csv DIR`: parse every Motive CSV in DIR with
 pandas.read_csv and print the same checksum (lengths in mm, rotations and
 qualities as written, empty cells counted)."""
@@ -32,7 +32,7 @@ def main():
             s = float(col[~pd.isna(col)].sum())
             total += s * (scale if q in ("Position", "Mean Marker Error") else 1.0)
     t = time.perf_counter() - t0
-    print("pandas files=%d bytes=%d seconds=%.4f MBps=%.1f sum=%.6e empty=%d"
+    print("pandas files=%d bytes=%d seconds=%.4f MBps=%.1f sum=%.10e empty=%d"
           % (len(files), nbytes, t, nbytes / 1e6 / t, total, empty))
 
 
