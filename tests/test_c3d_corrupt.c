@@ -772,6 +772,171 @@ static void alloc_failures(const unsigned char *b, size_t n, const char *what, i
     printf("%s: %ld allocation failures injected\n", what, k - 2);
 }
 
+
+/* ---- a hand-built big-endian integer file -------------------------------- */
+
+typedef struct be_buf {
+    unsigned char b[4096];
+    size_t n;
+    size_t last_next;
+} be_buf;
+
+static void be16(unsigned char *p, unsigned v)
+{
+    p[0] = (unsigned char)(v >> 8);
+    p[1] = (unsigned char)v;
+}
+
+static void be_f32(unsigned char *p, float f)
+{
+    uint32_t u;
+    memcpy(&u, &f, sizeof u);
+    p[0] = (unsigned char)(u >> 24);
+    p[1] = (unsigned char)(u >> 16);
+    p[2] = (unsigned char)(u >> 8);
+    p[3] = (unsigned char)u;
+}
+
+/* One record; `nc` may be negative (locked). 'next' of the previous record
+ * is patched to point here. */
+static void be_record(be_buf *w, int nc, int gid, const char *name, int type, int nd,
+                      const unsigned *dims, const void *data, size_t bytes)
+{
+    size_t n = strlen(name), i;
+    if (w->last_next)
+        be16(w->b + w->last_next, (unsigned)(w->n - w->last_next));
+    w->b[w->n++] = (unsigned char)(int8_t)nc;
+    w->b[w->n++] = (unsigned char)(int8_t)gid;
+    memcpy(w->b + w->n, name, n);
+    w->n += n;
+    w->last_next = w->n;
+    w->b[w->n++] = 0;
+    w->b[w->n++] = 0;
+    if (gid < 0) {
+        w->b[w->n++] = 0;
+        return;
+    }
+    w->b[w->n++] = (unsigned char)(int8_t)type;
+    w->b[w->n++] = (unsigned char)nd;
+    for (i = 0; i < (size_t)nd; i++)
+        w->b[w->n++] = (unsigned char)dims[i];
+    memcpy(w->b + w->n, data, bytes);
+    w->n += bytes;
+    w->b[w->n++] = 0;
+}
+
+static void hand_built(void)
+{
+    static unsigned char file[512 * 4];
+    be_buf w;
+    unsigned char v[8];
+    unsigned d2[2];
+    unsigned char *data;
+    gelos_c3d *c = NULL;
+    gelos_diag d;
+    memset(file, 0, sizeof file);
+    memset(&w, 0, sizeof w);
+    file[0] = 2;
+    file[1] = 0x50;
+    be16(file + 2, 2);      /* points */
+    be16(file + 4, 2);      /* analog per frame: 1 channel x 2 */
+    be16(file + 6, 1);
+    be16(file + 8, 2);      /* frames 1..2 */
+    be_f32(file + 12, 0.5f);
+    be16(file + 16, 3);     /* data at block 3 */
+    be16(file + 18, 2);
+    be_f32(file + 20, 10.0f);
+    w.b[0] = 1;
+    w.b[1] = 0x50;
+    w.b[2] = 1;
+    w.b[3] = 86;
+    w.n = 4;
+    /* a parameter before its group, a locked one, LABELS2 */
+    be16(v, 2);
+    be_record(&w, 4, 1, "USED", 2, 0, NULL, v, 2);
+    be_record(&w, -5, -1, "POINT", 0, 0, NULL, NULL, 0);
+    be_f32(v, 0.5f);
+    be_record(&w, -5, 1, "SCALE", 4, 0, NULL, v, 4);
+    be_f32(v, 10.0f);
+    be_record(&w, 4, 1, "RATE", 4, 0, NULL, v, 4);
+    be16(v, 2);
+    be_record(&w, 6, 1, "FRAMES", 2, 0, NULL, v, 2);
+    d2[0] = 2;
+    d2[1] = 1;
+    be_record(&w, 6, 1, "LABELS", -1, 2, d2, "A1", 2);
+    d2[0] = 4;
+    be_record(&w, 7, 1, "LABELS2", -1, 2, d2, "B2  ", 4);
+    d2[0] = 1;
+    be_record(&w, 5, 1, "UNITS", -1, 1, d2, "m", 1);
+    be_record(&w, 6, -2, "ANALOG", 0, 0, NULL, NULL, 0);
+    be16(v, 1);
+    be_record(&w, 4, 2, "USED", 2, 0, NULL, v, 2);
+    d2[0] = 8;
+    be_record(&w, 6, 2, "FORMAT", -1, 1, d2, "UNSIGNED", 8);
+    be16(v, 32768);
+    d2[0] = 1;
+    be_record(&w, 6, 2, "OFFSET", 2, 1, d2, v, 2);
+    be_f32(v, 0.01f);
+    be_record(&w, 5, 2, "SCALE", 4, 1, d2, v, 4);
+    be_f32(v, 2.0f);
+    be_record(&w, 9, 2, "GEN_SCALE", 4, 0, NULL, v, 4);
+    memcpy(file + 512, w.b, w.n);
+    CHECK(w.n <= 512);
+    /* frame 1: point A (10, -20, 30) residual byte 3 cameras 0x41; point B
+     * invalid; analog 40000, 32768. Frame 2: A (1,2,3) valid, B (4,5,6). */
+    data = file + 1024;
+    be16(data + 0, 10);
+    be16(data + 2, (unsigned)(65536 - 20));
+    be16(data + 4, 30);
+    be16(data + 6, 0x4103);
+    be16(data + 8, 7);
+    be16(data + 10, 7);
+    be16(data + 12, 7);
+    be16(data + 14, 0xffff);
+    be16(data + 16, 40000);
+    be16(data + 18, 32768);
+    be16(data + 20, 1);
+    be16(data + 22, 2);
+    be16(data + 24, 3);
+    be16(data + 28, 4);
+    be16(data + 30, 5);
+    be16(data + 32, 6);
+    be16(data + 36, 0);
+    be16(data + 38, 65535);
+    gelos_diag_init(&d);
+    CHECK_OK(gelos_c3d_read_mem(file, sizeof file, "hand.c3d", &c, &d), &d);
+    if (!c)
+        return;
+    CHECK(c->processor == GELOS_C3D_MIPS && !c->float_data);
+    CHECK(c->n_points == 2 && c->n_frames == 2 && c->n_analog == 1 && c->analog_per_frame == 2);
+    CHECK(strcmp(c->point_labels[0], "A1") == 0 && strcmp(c->point_labels[1], "B2") == 0);
+    CHECK(c->groups[0].locked && gelos_c3d_find_group(c, "POINT") == &c->groups[0]);
+    CHECK(gelos_c3d_find_param(c, "POINT", "SCALE")->locked);
+    CHECK(!gelos_c3d_find_param(c, "POINT", "RATE")->locked);
+    CHECK(gelos_c3d_find_param(c, "point", "used") != NULL);
+    CHECK(c->points[0] == 5.0f && c->points[1] == -10.0f && c->points[2] == 15.0f);
+    CHECK(c->points[3] == 1.5f && c->cameras[0] == 0x41);
+    CHECK(c->points[7] == -1.0f && c->cameras[1] == 0xff);
+    CHECK(c->analog_unsigned && c->analog_offset[0] == 32768.0);
+    CHECK_NEAR(c->analog[0], (40000 - 32768) * 0.01 * 2.0, 1e-4);
+    CHECK_NEAR(c->analog[1], 0.0, 0);
+    CHECK_NEAR(c->analog[3], (65535 - 32768) * 0.01 * 2.0, 1e-3);
+    {
+        gelos_take t;
+        gelos_diag_init(&d);
+        CHECK_OK(gelos_c3d_to_take(c, &t, &d), &d);
+        if (t.xyz) {
+            /* metres to millimetres */
+            CHECK(t.xyz[0] == 5000.0 && t.xyz[1] == -10000.0 && t.mask[0] == 1);
+            CHECK(isnan(t.xyz[3]) && t.mask[1] == 0 && t.flags[1] == 0);
+            CHECK(t.xyz[3 * 3] == 2000.0 && t.mask[3] == 1);
+            CHECK_NEAR(t.rate, 10, 0);
+        }
+        gelos_take_free(&t);
+    }
+    gelos_c3d_free(c);
+}
+
 int main(void)
 {
     char path[1024], buf[1024];
@@ -785,6 +950,7 @@ int main(void)
     round_trip("rt_long.c3d", 70000, 1, 0, 0);
     round_trip("rt_many.c3d", 3, 300, 0, 1);
     writer_errors();
+    hand_built();
 
     tmp_path(path, sizeof path, "rt_rich.c3d");
     b = slurp(path, &n);
