@@ -23,3 +23,17 @@ gelos_test(test_text SOURCES test_text.c LIBS gelos::core)
 gelos_test(test_motive SOURCES test_motive.c LIBS gelos::io)
 gelos_test(test_c3d SOURCES test_c3d.c LIBS gelos::io)
 gelos_test(test_c3d_corrupt SOURCES test_c3d_corrupt.c LIBS gelos::io)
+
+# Synthetic corpus and its formats. synth_check runs the full preset (about
+# 1 GB written, then removed) and checks it with numpy; it needs Debian's
+# python3-numpy and is reported as skipped without it.
+gelos_test(test_wav_htk SOURCES test_wav_htk.c LIBS gelos::io)
+gelos_test(test_synth SOURCES test_synth.c LIBS gelos::synth)
+find_program(GELOS_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+find_program(GELOS_PYTHON3 python3)
+if(GELOS_PYTHON3)
+  add_test(NAME synth_check
+           COMMAND ${GELOS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/synth_check.py
+                   $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp --preset full)
+  set_tests_properties(synth_check PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
+endif()
