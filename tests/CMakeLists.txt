@@ -19,10 +19,17 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
 gelos_test(test_core SOURCES test_core.c LIBS gelos::core)
 gelos_test(test_json SOURCES test_json.c LIBS gelos::io)
+gelos_test(test_ingest SOURCES test_ingest.c LIBS gelos::ingest)
+gelos_test(test_roundtrip SOURCES test_roundtrip.c LIBS gelos::synth)
+
+add_test(NAME test_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+string(REPLACE ";" " " _san "${GELOS_SAN_FLAGS}")
+add_test(NAME test_install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${PROJECT_BINARY_DIR}
+         ${CMAKE_CURRENT_BINARY_DIR}/tmp ${PROJECT_VERSION} "${_san}")
 gelos_test(test_text SOURCES test_text.c LIBS gelos::core)
-gelos_test(test_motive SOURCES test_motive.c LIBS gelos::io)
 gelos_test(test_c3d SOURCES test_c3d.c LIBS gelos::io)
 gelos_test(test_c3d_corrupt SOURCES test_c3d_corrupt.c LIBS gelos::io)
+gelos_test(test_motive SOURCES test_motive.c LIBS gelos::io)
 
 # Synthetic corpus and its formats. synth_check runs the full preset (about
 # 1 GB written, then removed) and checks it with numpy; it needs Debian's
