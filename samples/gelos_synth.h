@@ -18,7 +18,12 @@
  *   DIR/truth/<utt>.face.lab face classes A/B/C (HTK label, 100 ns units)
  *   DIR/truth/<utt>.head.lab head units: "neutral" / "osc" (HTK label)
  *   DIR/truth/<utt>.clean.c3d clean trajectories (no artefacts, no noise)
+ *   DIR/truth/face.mlf, head.mlf  the same labels as master label files
  *   DIR/truth/blinks.csv     every blink: utterance, onset, duration
+ * Utterances are named s<session>_u<NNN>. Writing uses up to 4 threads;
+ * each utterance has its own random stream, so the bytes do not depend on
+ * scheduling. The progress callback is called once per utterance, in
+ * order, from the calling thread.
  */
 #ifndef GELOS_SYNTH_H
 #define GELOS_SYNTH_H
