@@ -1517,12 +1517,53 @@ static int text_has_events(const unsigned char *txt, size_t len)
     return 0;
 }
 
+/* An open-addressing set of marker names (indices into names), so making
+ * names unique stays linear for 65535 markers. */
+typedef struct name_set {
+    size_t *slot; /* index + 1, 0 = empty */
+    size_t mask;
+    char **names;
+} name_set;
+
+static size_t name_hash(const char *s)
+{
+    size_t h = 1469598103934665603ull & SIZE_MAX;
+    for (; *s; s++)
+        h = (h ^ (unsigned char)*s) * (size_t)1099511628211ull;
+    return h;
+}
+
+static int name_set_has(const name_set *ns, const char *s)
+{
+    size_t i = name_hash(s) & ns->mask;
+    for (; ns->slot[i]; i = (i + 1) & ns->mask)
+        if (strcmp(ns->names[ns->slot[i] - 1], s) == 0)
+            return 1;
+    return 0;
+}
+
+static void name_set_add(name_set *ns, size_t idx)
+{
+    size_t i = name_hash(ns->names[idx]) & ns->mask;
+    while (ns->slot[i])
+        i = (i + 1) & ns->mask;
+    ns->slot[i] = idx + 1;
+}
+
 /* Name of marker i: its label, or "M<i+1>" when empty; duplicates get
  * "_2", "_3", ... */
 static gelos_status set_marker_names(const gelos_c3d *c, gelos_take *t, gelos_diag *d)
 {
-    size_t i, j;
+    size_t i, cap = 16;
     const char *nm = c->name ? c->name : "<c3d>";
+    name_set ns;
+    while (cap < 2 * t->n_markers)
+        cap *= 2;
+    ns.slot = gelos_calloc(cap, sizeof *ns.slot);
+    ns.mask = cap - 1;
+    ns.names = t->marker_names;
+    if (!ns.slot)
+        return GELOS_ERR_NOMEM;
     for (i = 0; i < t->n_markers; i++) {
         const char *lab = c->point_labels ? c->point_labels[i] : "";
         char *s;
@@ -1531,25 +1572,21 @@ static gelos_status set_marker_names(const gelos_c3d *c, gelos_take *t, gelos_di
             s = gelos_strdup(lab);
         else
             s = gelos_asprintf("M%03zu", i + 1);
-        for (;;) {
-            int dup = 0;
-            if (!s)
-                return GELOS_ERR_NOMEM;
-            for (j = 0; j < i; j++)
-                if (strcmp(t->marker_names[j], s) == 0) {
-                    dup = 1;
-                    break;
-                }
-            if (!dup)
-                break;
+        while (s && name_set_has(&ns, s)) {
             gelos_free(s);
             s = lab[0] ? gelos_asprintf("%s_%u", lab, k) : gelos_asprintf("M%03zu_%u", i + 1, k);
             k++;
         }
+        if (!s) {
+            gelos_free(ns.slot);
+            return GELOS_ERR_NOMEM;
+        }
         if (k > 2)
             gelos_diag_warn(d, "%s: marker label \"%s\" used twice; renamed \"%s\"", nm, lab, s);
         t->marker_names[i] = s;
+        name_set_add(&ns, i);
     }
+    gelos_free(ns.slot);
     return GELOS_OK;
 }
 

@@ -865,7 +865,7 @@ static void hand_built(void)
     d2[1] = 1;
     be_record(&w, 6, 1, "LABELS", -1, 2, d2, "A1", 2);
     d2[0] = 4;
-    be_record(&w, 7, 1, "LABELS2", -1, 2, d2, "B2  ", 4);
+    be_record(&w, 7, 1, "LABELS2", -1, 2, d2, "A1  ", 4);
     d2[0] = 1;
     be_record(&w, 5, 1, "UNITS", -1, 1, d2, "m", 1);
     be_record(&w, 6, -2, "ANALOG", 0, 0, NULL, NULL, 0);
@@ -909,7 +909,7 @@ static void hand_built(void)
         return;
     CHECK(c->processor == GELOS_C3D_MIPS && !c->float_data);
     CHECK(c->n_points == 2 && c->n_frames == 2 && c->n_analog == 1 && c->analog_per_frame == 2);
-    CHECK(strcmp(c->point_labels[0], "A1") == 0 && strcmp(c->point_labels[1], "B2") == 0);
+    CHECK(strcmp(c->point_labels[0], "A1") == 0 && strcmp(c->point_labels[1], "A1") == 0);
     CHECK(c->groups[0].locked && gelos_c3d_find_group(c, "POINT") == &c->groups[0]);
     CHECK(gelos_c3d_find_param(c, "POINT", "SCALE")->locked);
     CHECK(!gelos_c3d_find_param(c, "POINT", "RATE")->locked);
@@ -931,6 +931,9 @@ static void hand_built(void)
             CHECK(isnan(t.xyz[3]) && t.mask[1] == 0 && t.flags[1] == 0);
             CHECK(t.xyz[3 * 3] == 2000.0 && t.mask[3] == 1);
             CHECK_NEAR(t.rate, 10, 0);
+            /* a label used twice is made unique, with a warning */
+            CHECK(strcmp(t.marker_names[0], "A1") == 0 && strcmp(t.marker_names[1], "A1_2") == 0);
+            CHECK(d.n_warn >= 1);
         }
         gelos_take_free(&t);
     }
