@@ -44,3 +44,22 @@ if(GELOS_PYTHON3)
                    $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp --preset full)
   set_tests_properties(synth_check PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900)
 endif()
+
+# Smoke runs of the fuzz targets: seeds from the sample corpus the suite
+# writes (tests/tmp/seeds) and from the shared real files when present.
+set(_seed ${CMAKE_CURRENT_BINARY_DIR}/tmp/seeds)
+add_test(NAME fuzz_seeds COMMAND $<TARGET_FILE:gelos_cli> synth --preset small --seed 7 --no-audio -n 2 -o ${_seed})
+set_tests_properties(fuzz_seeds PROPERTIES FIXTURES_SETUP fuzz_seeds)
+foreach(target c3d motive)
+  add_executable(fuzz_smoke_${target} fuzz_smoke.c ${PROJECT_SOURCE_DIR}/fuzz/fuzz_${target}.c)
+  gelos_target_setup(fuzz_smoke_${target})
+  target_link_libraries(fuzz_smoke_${target} PRIVATE gelos::io)
+endforeach()
+add_test(NAME fuzz_smoke_c3d COMMAND fuzz_smoke_c3d ${_seed}/c3d/s1_u001.c3d
+  ${GELOS_SHARED_DATA}/c3d/s02_pc_int.c3d ${GELOS_SHARED_DATA}/c3d/s02_dec_real.c3d
+  ${GELOS_SHARED_DATA}/c3d/s02_sgi_int.c3d ${GELOS_SHARED_DATA}/c3d/s16_basketball.c3d)
+add_test(NAME fuzz_smoke_motive COMMAND fuzz_smoke_motive ${_seed}/s1_u001.csv
+  ${GELOS_SHARED_DATA}/optitrack/olin_legacy_rowformat_v1.1.csv
+  ${GELOS_SHARED_DATA}/optitrack/ha5dzs_test_markers_enabled_v1.23.csv
+  ${GELOS_SHARED_DATA}/optitrack/pathviewr_motive_example_rigidbodies_v1.23.csv)
+set_tests_properties(fuzz_smoke_c3d fuzz_smoke_motive PROPERTIES FIXTURES_REQUIRED fuzz_seeds SKIP_RETURN_CODE 77)
