@@ -63,3 +63,7 @@ add_test(NAME fuzz_smoke_motive COMMAND fuzz_smoke_motive ${_seed}/s1_u001.csv
   ${GELOS_SHARED_DATA}/optitrack/ha5dzs_test_markers_enabled_v1.23.csv
   ${GELOS_SHARED_DATA}/optitrack/pathviewr_motive_example_rigidbodies_v1.23.csv)
 set_tests_properties(fuzz_smoke_c3d fuzz_smoke_motive PROPERTIES FIXTURES_REQUIRED fuzz_seeds SKIP_RETURN_CODE 77)
+
+# The sample takes committed in samples/data are exactly what the generator
+# writes (scripts/regen-samples rewrites them after a change to the model).
+add_test(NAME samples_data COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/tmp/samples_data' && '$<TARGET_FILE:gelos_cli>' synth --preset small -n 3 --seed 1 -o '${CMAKE_CURRENT_BINARY_DIR}/tmp/samples_data' > /dev/null && diff -r '${PROJECT_SOURCE_DIR}/samples/data' '${CMAKE_CURRENT_BINARY_DIR}/tmp/samples_data' && echo 'samples/data matches the generator'")
