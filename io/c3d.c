@@ -1684,6 +1684,16 @@ gelos_status gelos_c3d_to_take(const gelos_c3d *c, gelos_take *t, gelos_diag *d)
             gelos_take_set_head(t, f, q, pos);
         }
     }
+    if (c->name && c->name[0] != '<') {
+        /* A plain file's take is named after the file: "dir/s1_u003.c3d" ->
+         * "s1_u003"; the GELOS group, when present, overrides it. */
+        const char *base = strrchr(c->name, '/'), *dot;
+        base = base ? base + 1 : c->name;
+        dot = strrchr(base, '.');
+        t->name = gelos_strndup(base, dot && dot != base ? (size_t)(dot - base) : strlen(base));
+        if (!t->name)
+            goto nomem;
+    }
     if (txt) {
         if ((st = restore_text(c, t, txt, txt_len, ver->offset, d)) != GELOS_OK)
             goto fail;

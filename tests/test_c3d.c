@@ -459,6 +459,7 @@ static void test_sample29(void)
         CHECK(t.mask[0] == 1 && t.flags[0] == GELOS_SAMPLE_OBSERVED);
         CHECK_NEAR(gelos_take_xyz(&t, 0, 0)[0], 114.795, 1e-3);
         CHECK(strcmp(t.marker_names[37], "Unlabeled1") == 0);
+        CHECK(t.name && strcmp(t.name, "s29_Facial-Sing") == 0);
         gelos_diag_init(&d);
         CHECK_OK(gelos_take_validate(&t, &d), &d);
     }
