@@ -50,5 +50,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/gelosConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/gelosConfigVersion.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/gelos)
 
+file(RELATIVE_PATH GELOS_PC_RELPREFIX ${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig ${CMAKE_INSTALL_PREFIX})
+string(REGEX REPLACE "/$" "" GELOS_PC_RELPREFIX "${GELOS_PC_RELPREFIX}")
 configure_file(cmake/gelos.pc.in ${CMAKE_CURRENT_BINARY_DIR}/gelos.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/gelos.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
