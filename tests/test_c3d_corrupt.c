@@ -940,6 +940,55 @@ static void hand_built(void)
     gelos_c3d_free(c);
 }
 
+/* 65535 points in no frames (found by fuzz_c3d: naming them was quadratic):
+ * reads, and converts in linear time. */
+static void many_points_no_frames(void)
+{
+    char path[1024];
+    unsigned char *b;
+    size_t n, pos = 4;
+    int patched = 0;
+    tmp_path(path, sizeof path, "rt_empty.c3d");
+    b = slurp(path, &n);
+    CHECK(b != NULL);
+    if (!b)
+        return;
+    while (pos + 4 <= (size_t)b[514] * 512) {
+        const unsigned char *r = b + 512 + pos;
+        int nc = (int8_t)r[0];
+        size_t nl = (size_t)abs(nc);
+        unsigned next = u16(r + 2 + nl);
+        if (nc == 0)
+            break;
+        if ((int8_t)r[1] == 1 && nl == 4 && memcmp(r + 2, "USED", 4) == 0) {
+            b[512 + pos + 4 + nl + 2] = 0xff;
+            b[512 + pos + 4 + nl + 3] = 0xff;
+            patched = 1;
+        }
+        if (next == 0)
+            break;
+        pos += 2 + nl + next;
+    }
+    CHECK(patched);
+    {
+        gelos_c3d *c = NULL;
+        gelos_take t;
+        gelos_diag d;
+        gelos_diag_init(&d);
+        CHECK_OK(gelos_c3d_read_mem(b, n, "x.c3d", &c, &d), &d);
+        if (c) {
+            CHECK(c->n_points == 65535 && c->n_frames == 0);
+            CHECK(gelos_c3d_to_take(c, &t, NULL) == GELOS_OK);
+            if (t.marker_names) {
+                CHECK(t.n_markers == 65535 && strcmp(t.marker_names[65534], "M65535") == 0);
+                gelos_take_free(&t);
+            }
+        }
+        gelos_c3d_free(c);
+    }
+    free(b);
+}
+
 int main(void)
 {
     char path[1024], buf[1024];
@@ -954,6 +1003,7 @@ int main(void)
     round_trip("rt_many.c3d", 3, 300, 0, 1);
     writer_errors();
     hand_built();
+    many_points_no_frames();
 
     tmp_path(path, sizeof path, "rt_rich.c3d");
     b = slurp(path, &n);
