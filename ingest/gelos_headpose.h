@@ -39,7 +39,16 @@ typedef struct gelos_headpose_stats {
 
 /* The canonical take of a raw capture: the set's face markers in its order,
  * in the head frame, with the head pose per frame — from the file's rigid
- * body when it has one, else solved from the head markers. Frames without a
+ * body when it has one (its local axes are the head frame: a Motive rigid
+ * body created on a subject facing +Z, Y up), else solved from the head
+ * markers. Their head-frame positions come from the marker set, or are set
+ * at the first frame that shows them all: origin at their centroid, Y the
+ * lab's vertical (the take's "lab_up" metadata, e.g. "+Z", else the axis the
+ * head is furthest along), Z forward towards the face markers, X = Y x Z.
+ * The head pose is then given in the capture's lab turned to match that
+ * frame (Y up, the subject facing +Z at that first frame), so a Z-up Vicon
+ * or ARENA lab and a Y-up Motive lab give comparable Euler angles, and a
+ * head held as at the start has angles near zero. Frames without a
  * pose keep their face samples missing. `out` is overwritten; `stats` may
  * be NULL. Errors list the markers that could not be found. */
 GELOS_API gelos_status gelos_ingest_canonical(const gelos_markerset *ms, const gelos_take *raw,

@@ -171,14 +171,72 @@ gelos_status gelos_rigid_fit_robust(const double *src, const double *dst, const 
     return GELOS_OK;
 }
 
-/* Reference positions of the head markers: from the marker set when it
- * gives them, else the first frame where all are seen, about their centroid
- * and in the lab's orientation. */
-static gelos_status head_reference(const gelos_markerset *ms, const gelos_take *raw,
-                                   const long *head_idx, double *ref, gelos_diag *d)
+/* The lab's vertical axis: the take's "lab_up" metadata ("+Y", "-Z", ...)
+ * when a reader or the user set it, else the axis along which the head
+ * markers lie furthest from the origin on average — capture volumes put
+ * their origin on the floor, so a head is metres up and a few decimetres
+ * aside. axis 0..2, sign +1/-1. */
+static void lab_up(const gelos_take *raw, const long *head_idx, size_t n_head, int *axis, double *sign)
 {
-    size_t j, f;
-    int all_ref = 1;
+    const char *m = gelos_take_get_meta(raw, "lab_up");
+    double sum[3] = {0, 0, 0};
+    size_t f, j, n = 0;
+    int a;
+    if (m && (m[0] == '+' || m[0] == '-') && m[1] >= 'X' && m[1] <= 'Z' && !m[2]) {
+        *axis = m[1] - 'X';
+        *sign = m[0] == '-' ? -1.0 : 1.0;
+        return;
+    }
+    for (f = 0; f < raw->n_frames; f += 10)
+        for (j = 0; j < n_head; j++) {
+            size_t k;
+            if (head_idx[j] < 0)
+                continue;
+            k = f * raw->n_markers + (size_t)head_idx[j];
+            if (!raw->mask[k])
+                continue;
+            for (a = 0; a < 3; a++)
+                sum[a] += raw->xyz[k * 3 + a];
+            n++;
+        }
+    *axis = 1;
+    for (a = 0; a < 3; a++)
+        if (fabs(sum[a]) > fabs(sum[*axis]))
+            *axis = a;
+    *sign = sum[*axis] < 0 ? -1.0 : 1.0;
+    (void)n;
+}
+
+static void cross(const double a[3], const double b[3], double o[3])
+{
+    o[0] = a[1] * b[2] - a[2] * b[1];
+    o[1] = a[2] * b[0] - a[0] * b[2];
+    o[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+static int normalize(double v[3])
+{
+    double n = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    if (!(n > 1e-9))
+        return -1;
+    v[0] /= n;
+    v[1] /= n;
+    v[2] /= n;
+    return 0;
+}
+
+/* Reference positions of the head markers in the head frame: from the
+ * marker set when it gives them all; else from the first frame where every
+ * head marker is seen: origin at their centroid, Y along the lab's up axis,
+ * Z forward (the horizontal direction from the head markers' centroid to
+ * the visible face markers' centroid), X = Y x Z (the subject's left). */
+static gelos_status head_reference(const gelos_markerset *ms, const gelos_take *raw,
+                                   const long *head_idx, const long *face_idx, double *ref,
+                                   double level[9], gelos_diag *d)
+{
+    size_t j, f, i;
+    int all_ref = 1, up_axis;
+    double up_sign;
     for (j = 0; j < ms->n_head; j++)
         all_ref &= ms->head[j].has_ref;
     if (all_ref) {
@@ -186,30 +244,55 @@ static gelos_status head_reference(const gelos_markerset *ms, const gelos_take *
             memcpy(ref + j * 3, ms->head[j].ref, 3 * sizeof(double));
         return GELOS_OK;
     }
+    lab_up(raw, head_idx, ms->n_head, &up_axis, &up_sign);
+    /* left as the identity when the set gives the positions: its lab is gelos's */
     for (f = 0; f < raw->n_frames; f++) {
-        double c[3] = {0, 0, 0};
-        int ok = 1;
+        double c[3] = {0, 0, 0}, fc[3] = {0, 0, 0}, x[3], y[3] = {0, 0, 0}, z[3];
+        size_t nf = 0;
+        int ok = 1, a;
         for (j = 0; j < ms->n_head && ok; j++)
             ok = head_idx[j] >= 0 && raw->mask[f * raw->n_markers + (size_t)head_idx[j]];
         if (!ok)
             continue;
         for (j = 0; j < ms->n_head; j++) {
             const double *p = gelos_take_xyz(raw, f, (size_t)head_idx[j]);
-            memcpy(ref + j * 3, p, 3 * sizeof(double));
-            c[0] += p[0] / (double)ms->n_head;
-            c[1] += p[1] / (double)ms->n_head;
-            c[2] += p[2] / (double)ms->n_head;
+            for (a = 0; a < 3; a++)
+                c[a] += p[a] / (double)ms->n_head;
         }
+        for (i = 0; i < ms->n_face; i++) {
+            size_t k = f * raw->n_markers + (size_t)face_idx[i];
+            if (!raw->mask[k])
+                continue;
+            for (a = 0; a < 3; a++)
+                fc[a] += raw->xyz[k * 3 + a];
+            nf++;
+        }
+        if (nf == 0)
+            continue;
+        y[up_axis] = up_sign;
+        for (a = 0; a < 3; a++)
+            z[a] = fc[a] / (double)nf - c[a];
+        z[up_axis] = 0; /* forward is horizontal */
+        if (normalize(z) != 0)
+            continue;
+        cross(y, z, x);
+        /* rows of `level`: the level, facing-forward frame in lab axes */
+        memcpy(level, x, sizeof x);
+        memcpy(level + 3, y, sizeof y);
+        memcpy(level + 6, z, sizeof z);
+        /* ref_j = [x y z]^T (p_j - c) */
         for (j = 0; j < ms->n_head; j++) {
-            ref[j * 3] -= c[0];
-            ref[j * 3 + 1] -= c[1];
-            ref[j * 3 + 2] -= c[2];
+            const double *p = gelos_take_xyz(raw, f, (size_t)head_idx[j]);
+            double v[3] = {p[0] - c[0], p[1] - c[1], p[2] - c[2]};
+            ref[j * 3] = x[0] * v[0] + x[1] * v[1] + x[2] * v[2];
+            ref[j * 3 + 1] = y[0] * v[0] + y[1] * v[1] + y[2] * v[2];
+            ref[j * 3 + 2] = z[0] * v[0] + z[1] * v[1] + z[2] * v[2];
         }
         return GELOS_OK;
     }
     return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, raw->name, 0, 0, -1,
-                          "no frame shows every head marker, so the head frame cannot be set "
-                          "(give their positions in the marker set with '@ X Y Z')");
+                          "no frame shows every head marker together with the face, so the head "
+                          "frame cannot be set (give their positions in the marker set with '@ X Y Z')");
 }
 
 gelos_status gelos_ingest_canonical(const gelos_markerset *ms, const gelos_take *raw,
@@ -222,6 +305,9 @@ gelos_status gelos_ingest_canonical(const gelos_markerset *ms, const gelos_take 
     gelos_status st;
     gelos_headpose_stats hs;
     int from_rigid_body;
+    /* The capture's lab turned so that Y is up and the subject faces +Z at
+     * the reference frame (the identity when the lab already is gelos's). */
+    double level[9] = {1, 0, 0, 0, 1, 0, 0, 0, 1};
     memset(out, 0, sizeof *out);
     memset(&hs, 0, sizeof hs);
     if (ms->n_head > GELOS_HEADPOSE_MAX_MARKERS)
@@ -250,7 +336,7 @@ gelos_status gelos_ingest_canonical(const gelos_markerset *ms, const gelos_take 
                                 n_head_seen, ms->n_head, ms->name);
             goto fail;
         }
-        st = head_reference(ms, raw, head_idx, ref, d);
+        st = head_reference(ms, raw, head_idx, face_idx, ref, level, d);
         if (st)
             goto fail;
     }
@@ -314,7 +400,19 @@ gelos_status gelos_ingest_canonical(const gelos_markerset *ms, const gelos_take 
             hs.n_lost++;
             continue; /* pose unknown: the face cannot be put in the head frame */
         }
-        gelos_take_set_head(out, f, q, t);
+        {
+            /* pose in the levelled lab: R' = L R, t' = L t */
+            double rl[9], tl[3];
+            int a, b;
+            for (a = 0; a < 3; a++) {
+                tl[a] = level[a * 3] * t[0] + level[a * 3 + 1] * t[1] + level[a * 3 + 2] * t[2];
+                for (b = 0; b < 3; b++)
+                    rl[a * 3 + b] = level[a * 3] * r[b] + level[a * 3 + 1] * r[3 + b] +
+                                    level[a * 3 + 2] * r[6 + b];
+            }
+            gelos_matrix_to_quat(rl, q);
+            gelos_take_set_head(out, f, q, tl);
+        }
         for (i = 0; i < ms->n_face; i++) {
             size_t k = f * raw->n_markers + (size_t)face_idx[i];
             const double *p;

@@ -276,6 +276,27 @@ static void test_arena_file(void)
             miss += !out.mask[f * out.n_markers + (size_t)m];
         CHECK_MSG(miss == 254, "section5-1 missing %zu", miss);
     }
+    /* The head frame is Y up, Z forward whatever the lab (this one is
+     * Z up): the face lies in front of the head markers' centroid (+Z),
+     * the chin below the brows (section14 is the lowest row), and the
+     * subject's left (+X) is where the lab's X x Z... is checked through
+     * handedness: the frame is right-handed by construction. */
+    {
+        long top = gelos_take_find_marker(&out, "section1-1"), chin = gelos_take_find_marker(&out, "section14-3");
+        const double *pt = gelos_take_xyz(&out, 0, (size_t)top), *pc = gelos_take_xyz(&out, 0, (size_t)chin);
+        size_t m;
+        double zmean = 0;
+        for (m = 0; m < out.n_markers; m++)
+            if (out.mask[m])
+                zmean += gelos_take_xyz(&out, 0, m)[2];
+        CHECK_MSG(zmean > 0, "face markers behind the head centre (mean Z %g)", zmean);
+        CHECK_MSG(pc[1] < pt[1] - 50, "section14-3 (y %g) not below section1-1 (y %g)", pc[1], pt[1]);
+        /* head motion: a singer's head stays within a few tens of degrees */
+        for (m = 0; m < out.n_frames; m++)
+            if (fabs(out.head_euler[m * 3 + 1]) > 60 || fabs(out.head_euler[m * 3]) > 60)
+                break;
+        CHECK_MSG(m == out.n_frames, "head angle beyond 60 degrees at frame %zu", m);
+    }
     gelos_take_free(&out);
     gelos_take_free(&raw);
     gelos_markerset_free(&ms);
