@@ -1,5 +1,7 @@
 # clean/: gap filling (Ceres behind one C++ adapter, FLANN donor frames),
-# spikes, swaps, neutral face, head normalisation. Its dependencies are
-# checked at configure time so a build machine is complete from the start.
-add_library(gelos_clean INTERFACE)
-target_link_libraries(gelos_clean INTERFACE gelos::io Ceres::ceres gelos_dep_flann)
+# spikes, swaps, neutral face, head normalisation.
+gelos_library(clean
+  SOURCES fill.c spline.c model.c donor.c artefacts.c take.c corpus.c ceres_adapter.cc
+  PUBLIC_HEADERS gelos_clean.h
+  DEPS gelos::io
+  PRIVATE_DEPS Ceres::ceres gelos_dep_flann gelos_dep_lapack Threads::Threads m)

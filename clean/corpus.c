@@ -1,0 +1,1022 @@
+/* gelos_clean_corpus: every take of a corpus, session by session, and the
+ * reports.
+ *
+ * Order of work: load every take; per session, learn a model from the
+ * complete frames of its takes, repair swaps and spikes in each take with
+ * it, learn the model again from the repaired takes, fill each take's gaps,
+ * and choose the session's neutral; then the rotation scale over the whole
+ * corpus; then normalise and write each take, the neutral file and the
+ * reports. Per-take work runs on a small pool of threads; each take's
+ * result depends only on the take and its session's model, so the output
+ * does not depend on the number of threads or their timing.
+ *
+ * The automatic neutral: the mode of the session's frames in the space of
+ * the model's first principal components (mean shift from the median), as
+ * a neutral face is the state a face returns to between expressions; then
+ * the stretch of neutral_window_s whose frames are nearest that mode and
+ * move least (score = RMS distance to the mode + 10 x RMS speed per frame,
+ * both in mm: the speed weighs as the distance covered in 0.1 s at 100 fps).
+ * The neutral face is the mean of that stretch; its centre frame is
+ * recorded.
+ */
+#include <dirent.h>
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "clean_internal.h"
+#include "gelos_c3d.h"
+#include "gelos_json.h"
+
+#define MODE_PCS 4
+#define MODE_ITER 40
+
+typedef struct take_job {
+    char *path;
+    gelos_take t;
+    gelos_gap *gaps;          /* before any repair */
+    size_t n_gaps;
+    gelos_clean_take_report rep;
+    size_t sess;
+    gelos_status st;
+    gelos_diag d;
+} take_job;
+
+typedef struct run {
+    const gelos_clean_opts *o;
+    take_job *jobs;
+    size_t n_jobs;
+    size_t *order;            /* jobs of the current phase */
+    size_t n_order;
+    int phase;                /* 0 load, 1 swaps + spikes, 2 fill */
+    gelos_face_model **models;/* per session */
+    size_t next, done_count, total;
+    int cancel;
+    gelos_progress_fn progress;
+    void *ud;
+    pthread_mutex_t mu;
+} run;
+
+static int cmp_str(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+static void do_job(run *r, take_job *j, cl_donor_cache *cache)
+{
+    const gelos_clean_opts *o = r->o;
+    gelos_diag_init(&j->d);
+    if (r->phase == 0) {
+        j->st = gelos_c3d_load_take(j->path, &j->t, &j->d);
+        if (j->st == GELOS_OK)
+            j->st = gelos_gaps_find(&j->t, &j->gaps, &j->n_gaps, &j->d);
+        return;
+    }
+    if (r->phase == 1) {
+        const gelos_face_model *m = r->models[j->sess];
+        size_t f, s, n = 0, miss = 0;
+        for (f = 0; f < j->t.n_frames; f++)
+            for (s = 0; s < m->n_mod; s++) {
+                n++;
+                miss += !j->t.mask[cl_idx(&j->t, f, m->mod[s])];
+            }
+        j->rep.missing_before = n ? (double)miss / (double)n : 0;
+        j->st = GELOS_OK;
+        if (o->detect_swaps)
+            j->st = gelos_swaps_repair(&j->t, m, o, &j->rep.swaps, &j->d);
+        if (j->st == GELOS_OK && o->detect_spikes)
+            j->st = gelos_spikes_remove(&j->t, o, &j->rep.spikes, &j->d);
+        return;
+    }
+    {
+        const gelos_face_model *m = r->models[j->sess];
+        size_t i, f, s, n = 0, miss = 0;
+        j->st = cl_fill(&j->t, o, GELOS_FILL_AUTO, m, cache, &j->rep.fill, &j->d);
+        if (j->st)
+            return;
+        for (i = 0; i < j->t.n_frames * j->t.n_markers; i++)
+            if (!j->t.mask[i] && (j->t.flags[i] & GELOS_SAMPLE_SPIKE))
+                j->t.flags[i] = GELOS_SAMPLE_REVIEW;
+        for (f = 0; f < j->t.n_frames; f++)
+            for (s = 0; s < m->n_mod; s++) {
+                n++;
+                miss += !j->t.mask[cl_idx(&j->t, f, m->mod[s])];
+            }
+        j->rep.missing_after = n ? (double)miss / (double)n : 0;
+        if (j->rep.missing_before > o->review_missing) {
+            j->rep.review = 1;
+            snprintf(j->rep.review_reason, sizeof j->rep.review_reason,
+                     "%.1f%% of the face samples were missing", 100.0 * j->rep.missing_before);
+        } else if (j->rep.missing_after > o->review_left) {
+            j->rep.review = 1;
+            snprintf(j->rep.review_reason, sizeof j->rep.review_reason,
+                     "%.1f%% of the face samples are still missing", 100.0 * j->rep.missing_after);
+        }
+        if (j->rep.review && gelos_take_set_meta(&j->t, "clean.review", j->rep.review_reason))
+            j->st = gelos_diag_set(&j->d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    }
+}
+
+static void *worker(void *arg)
+{
+    run *r = arg;
+    cl_donor_cache *cache = NULL;
+    if (cl_donor_cache_new(&cache) != GELOS_OK)
+        cache = NULL;
+    for (;;) {
+        size_t k;
+        take_job *j;
+        pthread_mutex_lock(&r->mu);
+        if (r->cancel || r->next >= r->n_order) {
+            pthread_mutex_unlock(&r->mu);
+            break;
+        }
+        k = r->next++;
+        pthread_mutex_unlock(&r->mu);
+        j = &r->jobs[r->order[k]];
+        if (r->phase == 2 && !cache) {
+            j->st = gelos_diag_set(&j->d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+        } else {
+            do_job(r, j, cache);
+        }
+        pthread_mutex_lock(&r->mu);
+        r->done_count++;
+        if (r->progress && !r->cancel &&
+            r->progress(r->ud, r->phase == 0 ? "loading takes" : "cleaning takes", r->done_count,
+                        r->total))
+            r->cancel = 1;
+        pthread_mutex_unlock(&r->mu);
+    }
+    cl_donor_cache_free(cache);
+    return NULL;
+}
+
+/* Run the current phase over r->order with n_threads workers. */
+static void run_phase(run *r, unsigned n_threads)
+{
+    pthread_t th[16];
+    unsigned i, started = 0;
+    r->next = 0;
+    if (n_threads > 16)
+        n_threads = 16;
+    for (i = 1; i < n_threads; i++)
+        if (pthread_create(&th[started], NULL, worker, r) == 0)
+            started++;
+    worker(r);
+    for (i = 0; i < started; i++)
+        pthread_join(th[i], NULL);
+}
+
+/* ---- neutral ------------------------------------------------------------------ */
+
+static int frame_full(const gelos_take *t, const gelos_face_model *m, size_t f)
+{
+    size_t s;
+    for (s = 0; s < m->n_mod; s++)
+        if (!t->mask[cl_idx(t, f, m->mod[s])])
+            return 0;
+    return !t->has_head || t->head_mask[f];
+}
+
+static gelos_status neutral_fill(gelos_neutral *nt, const gelos_take *t, const gelos_face_model *m,
+                                 size_t f0, size_t f1)
+{
+    size_t f, mk, k, cnt = 0, hc = 0;
+    nt->n_markers = t->n_markers;
+    nt->face = gelos_calloc(t->n_markers * 3, sizeof *nt->face);
+    if (!nt->face)
+        return GELOS_ERR_NOMEM;
+    memset(nt->head_pos, 0, sizeof nt->head_pos);
+    for (f = f0; f < f1; f++) {
+        if (!frame_full(t, m, f))
+            continue;
+        cnt++;
+        for (mk = 0; mk < t->n_markers; mk++)
+            for (k = 0; k < 3; k++)
+                if (t->mask[cl_idx(t, f, mk)])
+                    nt->face[mk * 3 + k] += gelos_take_xyz(t, f, mk)[k];
+        if (t->has_head && t->head_mask[f]) {
+            for (k = 0; k < 3; k++)
+                nt->head_pos[k] += t->head_pos[f * 3 + k];
+            hc++;
+        }
+    }
+    if (!cnt)
+        return GELOS_ERR_NOT_FOUND;
+    for (mk = 0; mk < t->n_markers; mk++)
+        for (k = 0; k < 3; k++)
+            nt->face[mk * 3 + k] /= (double)cnt;
+    if (hc)
+        for (k = 0; k < 3; k++)
+            nt->head_pos[k] /= (double)hc;
+    /* unmodelled markers have no neutral value: leave them unchanged (0) */
+    for (mk = 0; mk < t->n_markers; mk++)
+        if (m->slot[mk] < 0)
+            nt->face[mk * 3] = nt->face[mk * 3 + 1] = nt->face[mk * 3 + 2] = 0;
+    return GELOS_OK;
+}
+
+static int cmp_dbl(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : (x > y ? 1 : 0);
+}
+
+/* Automatic neutral of the takes jobs[idx[0..n)] (one session). */
+static gelos_status neutral_auto(take_job *jobs, const size_t *idx, size_t n,
+                                 const gelos_face_model *m, const gelos_clean_opts *o,
+                                 gelos_neutral *nt, gelos_diag *d)
+{
+    size_t P = m->rank < MODE_PCS ? m->rank : MODE_PCS, i, f, p, c, n_s = 0, cap = 0, it;
+    double *sc = NULL, mode[MODE_PCS] = {0}, *tmp = NULL, *modex = NULL, h2 = 0;
+    double best = HUGE_VAL;
+    size_t best_j = 0, best_f = 0, win;
+    gelos_status st = GELOS_OK;
+    const size_t step = 5;
+
+    for (i = 0; i < n; i++)
+        cap += jobs[idx[i]].t.n_frames / step + 1;
+    sc = gelos_mallocarray(cap, MODE_PCS * sizeof *sc);
+    tmp = gelos_mallocarray(cap, sizeof *tmp);
+    modex = gelos_mallocarray(m->dim, sizeof *modex);
+    if (!sc || !tmp || !modex) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+        goto done;
+    }
+    /* scores on the first P components */
+    for (i = 0; i < n; i++) {
+        const gelos_take *t = &jobs[idx[i]].t;
+        for (f = 0; f < t->n_frames; f += step) {
+            if (!frame_full(t, m, f))
+                continue;
+            for (p = 0; p < P; p++) {
+                double z = 0;
+                for (c = 0; c < m->dim; c++)
+                    z += m->w[c * m->rank + p] *
+                         (gelos_take_xyz(t, f, m->mod[c / 3])[c % 3] - m->mean[c]);
+                sc[n_s * MODE_PCS + p] = z;
+            }
+            n_s++;
+        }
+    }
+    if (n_s == 0) {
+        st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, "", 0, 0, -1,
+                            "session %s has no complete frame for a neutral face", nt->session);
+        goto done;
+    }
+    for (p = 0; p < P; p++) {
+        for (i = 0; i < n_s; i++)
+            tmp[i] = sc[i * MODE_PCS + p];
+        qsort(tmp, n_s, sizeof *tmp, cmp_dbl);
+        mode[p] = tmp[n_s / 2];
+    }
+    /* bandwidth: a quarter of the spread of PC1 */
+    h2 = P ? 0.0625 * (m->lam[0] + m->sigma2) : 1.0;
+    for (it = 0; it < MODE_ITER && P; it++) {
+        double acc[MODE_PCS] = {0}, ws = 0;
+        for (i = 0; i < n_s; i++) {
+            double e = 0, w;
+            for (p = 0; p < P; p++) {
+                double v = sc[i * MODE_PCS + p] - mode[p];
+                e += v * v;
+            }
+            w = exp(-0.5 * e / h2);
+            ws += w;
+            for (p = 0; p < P; p++)
+                acc[p] += w * sc[i * MODE_PCS + p];
+        }
+        if (!(ws > 0))
+            break;
+        for (p = 0; p < P; p++)
+            mode[p] = acc[p] / ws;
+    }
+    for (c = 0; c < m->dim; c++) {
+        modex[c] = m->mean[c];
+        for (p = 0; p < P; p++)
+            modex[c] += m->w[c * m->rank + p] * mode[p];
+    }
+    /* the quietest stretch nearest the mode */
+    win = (size_t)(o->neutral_window_s * jobs[idx[0]].t.rate + 0.5);
+    if (win < 1)
+        win = 1;
+    for (i = 0; i < n; i++) {
+        const gelos_take *t = &jobs[idx[i]].t;
+        double *dev = NULL, *spd = NULL;
+        size_t s, k;
+        if (t->n_frames < win)
+            continue;
+        dev = gelos_mallocarray(t->n_frames, sizeof *dev);
+        spd = gelos_mallocarray(t->n_frames, sizeof *spd);
+        if (!dev || !spd) {
+            gelos_free(dev);
+            gelos_free(spd);
+            st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+            goto done;
+        }
+        for (f = 0; f < t->n_frames; f++) {
+            double e = 0, v = 0;
+            if (!frame_full(t, m, f)) {
+                dev[f] = NAN;
+                spd[f] = NAN;
+                continue;
+            }
+            for (s = 0; s < m->n_mod; s++)
+                for (k = 0; k < 3; k++) {
+                    double x = gelos_take_xyz(t, f, m->mod[s])[k];
+                    double q = x - modex[s * 3 + k];
+                    e += q * q;
+                    if (f > 0 && t->mask[cl_idx(t, f - 1, m->mod[s])]) {
+                        double u = x - gelos_take_xyz(t, f - 1, m->mod[s])[k];
+                        v += u * u;
+                    }
+                }
+            dev[f] = e / (double)m->n_mod;
+            spd[f] = f > 0 ? v / (double)m->n_mod : 0;
+        }
+        for (f = 0; f + win <= t->n_frames; f += 2) {
+            double sd = 0, ss = 0, score;
+            int ok = 1;
+            for (k = f; k < f + win; k++) {
+                if (dev[k] != dev[k]) {
+                    ok = 0;
+                    break;
+                }
+                sd += dev[k];
+                ss += spd[k];
+            }
+            if (!ok)
+                continue;
+            score = sqrt(sd / (double)win) + 10.0 * sqrt(ss / (double)win);
+            if (score < best) {
+                best = score;
+                best_j = idx[i];
+                best_f = f;
+            }
+        }
+        gelos_free(dev);
+        gelos_free(spd);
+    }
+    if (!(best < HUGE_VAL)) {
+        st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, "", 0, 0, -1,
+                            "session %s has no complete stretch of %zu frames for a neutral face",
+                            nt->session, win);
+        goto done;
+    }
+    nt->automatic = 1;
+    nt->score = best;
+    nt->frame = (long)(best_f + win / 2);
+    nt->take = gelos_strdup(jobs[best_j].t.name ? jobs[best_j].t.name : "");
+    if (!nt->take || neutral_fill(nt, &jobs[best_j].t, m, best_f, best_f + win) != GELOS_OK)
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    else
+        jobs[best_j].t.neutral_frame = nt->frame;
+done:
+    gelos_free(sc);
+    gelos_free(tmp);
+    gelos_free(modex);
+    return st;
+}
+
+/* "SESSION=UTT:FRAME,..." entry for `session`: 1 found, 0 not, -1 malformed. */
+static int neutral_spec(const char *spec, const char *session, char *utt, size_t n_utt,
+                        long *frame)
+{
+    const char *p = spec;
+    size_t sl = strlen(session);
+    while (p && *p) {
+        const char *end = strchr(p, ','), *eq = strchr(p, '='), *colon;
+        size_t len = end ? (size_t)(end - p) : strlen(p);
+        if (!eq || eq >= p + len)
+            return -1;
+        colon = memchr(eq, ':', len - (size_t)(eq - p));
+        if (!colon)
+            return -1;
+        if ((size_t)(eq - p) == sl && strncmp(p, session, sl) == 0) {
+            size_t ul = (size_t)(colon - eq - 1);
+            char num[32];
+            size_t nl = len - (size_t)(colon - p) - 1;
+            char *e2;
+            if (ul + 1 > n_utt || nl == 0 || nl >= sizeof num)
+                return -1;
+            memcpy(utt, eq + 1, ul);
+            utt[ul] = '\0';
+            memcpy(num, colon + 1, nl);
+            num[nl] = '\0';
+            *frame = strtol(num, &e2, 10);
+            if (*e2 || *frame < 0)
+                return -1;
+            return 1;
+        }
+        p = end ? end + 1 : NULL;
+    }
+    return 0;
+}
+
+/* ---- reports ------------------------------------------------------------------ */
+
+static void json_hist(gelos_json *j, const char *key, const size_t *h)
+{
+    size_t b;
+    gelos_json_begin_array(j, key);
+    for (b = 0; b < GELOS_GAP_BINS; b++) {
+        gelos_json_begin_object(j, NULL);
+        gelos_json_str(j, "frames", gelos_gap_bin_label(b));
+        gelos_json_int(j, "gaps", (long long)h[b]);
+        gelos_json_end_object(j);
+    }
+    gelos_json_end_array(j);
+}
+
+static gelos_status write_reports(const char *dir, take_job *jobs, size_t n,
+                                  gelos_neutral *neu, size_t n_sess, double rot_scale,
+                                  double trange, double rrange, const gelos_clean_summary *sum,
+                                  const size_t *hist, const gelos_clean_opts *o, gelos_diag *d)
+{
+    char *path = NULL;
+    gelos_afile *af = NULL;
+    gelos_json j;
+    gelos_status st;
+    FILE *fp;
+    size_t i, k, s, q;
+
+    /* neutral.json */
+    path = gelos_asprintf("%s/neutral.json", dir);
+    if (!path)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    if ((st = gelos_afile_open(&af, path, d)) != GELOS_OK)
+        goto done;
+    gelos_json_init(&j, gelos_afile_stream(af), 1);
+    gelos_json_begin_object(&j, NULL);
+    gelos_json_str(&j, "generator", "gelos clean");
+    gelos_json_num(&j, "head_rotation_scale", rot_scale);
+    gelos_json_num(&j, "translation_range_mm", trange);
+    gelos_json_num(&j, "rotation_range_deg", rrange);
+    gelos_json_str(&j, "note", "clean face = face - neutral face; clean head translation = "
+                               "translation - neutral head position; clean Euler angles = "
+                               "angles x head_rotation_scale (divide to undo)");
+    gelos_json_begin_array(&j, "sessions");
+    for (s = 0; s < n_sess; s++) {
+        const gelos_neutral *nt = &neu[s];
+        gelos_json_begin_object(&j, NULL);
+        gelos_json_str(&j, "id", nt->session);
+        gelos_json_str(&j, "take", nt->take);
+        gelos_json_int(&j, "frame", nt->frame);
+        gelos_json_bool(&j, "automatic", nt->automatic);
+        if (nt->automatic)
+            gelos_json_numf(&j, "score_mm", nt->score, 6);
+        gelos_json_num(&j, "head_rotation_scale", rot_scale);
+        gelos_json_begin_array(&j, "head_position_mm");
+        for (k = 0; k < 3; k++)
+            gelos_json_numf(&j, NULL, nt->head_pos[k], 9);
+        gelos_json_end_array(&j);
+        gelos_json_begin_array(&j, "face");
+        for (i = 0; i < nt->n_markers; i++) {
+            gelos_json_begin_object(&j, NULL);
+            gelos_json_str(&j, "name", jobs[0].t.marker_names[i]);
+            gelos_json_begin_array(&j, "position_mm");
+            for (k = 0; k < 3; k++)
+                gelos_json_numf(&j, NULL, nt->face[i * 3 + k], 9);
+            gelos_json_end_array(&j);
+            gelos_json_end_object(&j);
+        }
+        gelos_json_end_array(&j);
+        gelos_json_end_object(&j);
+    }
+    gelos_json_end_array(&j);
+    gelos_json_end_object(&j);
+    st = gelos_json_finish(&j);
+    if (st == GELOS_OK && fputc('\n', gelos_afile_stream(af)) == EOF)
+        st = GELOS_ERR_IO;
+    if (st) {
+        gelos_afile_abort(af);
+        st = gelos_diag_set(d, st, path, 0, 0, -1, "cannot write the neutral file");
+        goto done;
+    }
+    if ((st = gelos_afile_commit(af, d)) != GELOS_OK)
+        goto done;
+    gelos_free(path);
+
+    /* report.json */
+    path = gelos_asprintf("%s/report.json", dir);
+    if (!path)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    if ((st = gelos_afile_open(&af, path, d)) != GELOS_OK)
+        goto done;
+    gelos_json_init(&j, gelos_afile_stream(af), 1);
+    gelos_json_begin_object(&j, NULL);
+    gelos_json_str(&j, "generator", "gelos clean");
+    gelos_json_begin_object(&j, "options");
+    gelos_json_num(&j, "max_gap_s", o->max_gap_s);
+    gelos_json_int(&j, "short_gap", (long long)o->short_gap);
+    gelos_json_num(&j, "review_missing", o->review_missing);
+    gelos_json_num(&j, "review_left", o->review_left);
+    gelos_json_bool(&j, "spikes", o->detect_spikes);
+    gelos_json_bool(&j, "swaps", o->detect_swaps);
+    gelos_json_str(&j, "neutral", o->neutral ? o->neutral : "automatic");
+    gelos_json_end_object(&j);
+    gelos_json_begin_object(&j, "totals");
+    gelos_json_int(&j, "takes", (long long)sum->n_takes);
+    gelos_json_int(&j, "sessions", (long long)sum->n_sessions);
+    gelos_json_int(&j, "frames", (long long)sum->n_frames);
+    gelos_json_int(&j, "samples", (long long)sum->n_samples);
+    gelos_json_int(&j, "missing", (long long)sum->n_missing);
+    gelos_json_int(&j, "filled", (long long)sum->n_filled);
+    gelos_json_int(&j, "left", (long long)sum->n_left);
+    gelos_json_int(&j, "spikes", (long long)sum->n_spikes);
+    gelos_json_int(&j, "swaps", (long long)sum->n_swaps);
+    gelos_json_int(&j, "takes_for_review", (long long)sum->n_review);
+    gelos_json_end_object(&j);
+    json_hist(&j, "gap_lengths", hist);
+    gelos_json_begin_array(&j, "review");
+    for (i = 0; i < n; i++)
+        if (jobs[i].rep.review) {
+            gelos_json_begin_object(&j, NULL);
+            gelos_json_str(&j, "take", jobs[i].t.name);
+            gelos_json_str(&j, "reason", jobs[i].rep.review_reason);
+            gelos_json_end_object(&j);
+        }
+    gelos_json_end_array(&j);
+    gelos_json_begin_array(&j, "takes");
+    for (i = 0; i < n; i++) {
+        const take_job *jb = &jobs[i];
+        const gelos_fill_stats *fs = &jb->rep.fill;
+        size_t th[GELOS_GAP_BINS] = {0};
+        gelos_json_begin_object(&j, NULL);
+        gelos_json_str(&j, "name", jb->t.name);
+        gelos_json_str(&j, "session", jb->t.session);
+        gelos_json_int(&j, "frames", (long long)jb->t.n_frames);
+        gelos_json_numf(&j, "missing_share", jb->rep.missing_before, 6);
+        gelos_json_numf(&j, "left_share", jb->rep.missing_after, 6);
+        gelos_json_int(&j, "gaps", (long long)jb->n_gaps);
+        for (k = 0; k < jb->n_gaps; k++)
+            th[gelos_gap_bin(jb->gaps[k].len)]++;
+        json_hist(&j, "gap_lengths", th);
+        gelos_json_int(&j, "to_fill", (long long)fs->n_missing);
+        gelos_json_int(&j, "filled", (long long)fs->n_filled);
+        gelos_json_int(&j, "filled_spline", (long long)fs->n_filled_spline);
+        gelos_json_int(&j, "filled_solve", (long long)fs->n_filled_solve);
+        gelos_json_int(&j, "windows", (long long)fs->n_windows);
+        gelos_json_int(&j, "left", (long long)fs->n_left);
+        gelos_json_int(&j, "left_long", (long long)fs->n_left_long);
+        gelos_json_int(&j, "left_face_lost", (long long)fs->n_left_face_lost);
+        gelos_json_int(&j, "left_other", (long long)fs->n_left_other);
+        gelos_json_bool(&j, "review", jb->rep.review);
+        if (jb->rep.review)
+            gelos_json_str(&j, "review_reason", jb->rep.review_reason);
+        gelos_json_begin_array(&j, "markers");
+        for (k = 0; k < jb->t.n_markers; k++) {
+            size_t ng = 0, miss = 0, longest = 0, left = 0, f;
+            for (q = 0; q < jb->n_gaps; q++)
+                if (jb->gaps[q].marker == k) {
+                    ng++;
+                    miss += jb->gaps[q].len;
+                    if (jb->gaps[q].len > longest)
+                        longest = jb->gaps[q].len;
+                }
+            if (!ng)
+                continue;
+            for (f = 0; f < jb->t.n_frames; f++)
+                left += !jb->t.mask[cl_idx(&jb->t, f, k)];
+            gelos_json_begin_object(&j, NULL);
+            gelos_json_str(&j, "marker", jb->t.marker_names[k]);
+            gelos_json_int(&j, "gaps", (long long)ng);
+            gelos_json_int(&j, "missing", (long long)miss);
+            gelos_json_int(&j, "longest", (long long)longest);
+            gelos_json_int(&j, "left", (long long)left);
+            gelos_json_end_object(&j);
+        }
+        gelos_json_end_array(&j);
+        gelos_json_begin_array(&j, "spikes");
+        for (k = 0; k < jb->rep.spikes.n; k++) {
+            const gelos_artefact_hit *h = &jb->rep.spikes.v[k];
+            gelos_json_begin_object(&j, NULL);
+            gelos_json_str(&j, "marker", jb->t.marker_names[h->marker]);
+            gelos_json_int(&j, "first", (long long)h->first);
+            gelos_json_int(&j, "length", (long long)h->len);
+            gelos_json_numf(&j, "magnitude_mm", h->magnitude, 4);
+            gelos_json_end_object(&j);
+        }
+        gelos_json_end_array(&j);
+        gelos_json_begin_array(&j, "swaps");
+        for (k = 0; k < jb->rep.swaps.n; k++) {
+            const gelos_artefact_hit *h = &jb->rep.swaps.v[k];
+            gelos_json_begin_object(&j, NULL);
+            gelos_json_begin_array(&j, "markers");
+            gelos_json_str(&j, NULL, jb->t.marker_names[h->marker]);
+            gelos_json_str(&j, NULL, jb->t.marker_names[h->marker2]);
+            gelos_json_end_array(&j);
+            gelos_json_int(&j, "first", (long long)h->first);
+            gelos_json_int(&j, "length", (long long)h->len);
+            gelos_json_numf(&j, "distance_mm", h->magnitude, 4);
+            gelos_json_end_object(&j);
+        }
+        gelos_json_end_array(&j);
+        gelos_json_end_object(&j);
+    }
+    gelos_json_end_array(&j);
+    gelos_json_end_object(&j);
+    st = gelos_json_finish(&j);
+    if (st == GELOS_OK && fputc('\n', gelos_afile_stream(af)) == EOF)
+        st = GELOS_ERR_IO;
+    if (st) {
+        gelos_afile_abort(af);
+        st = gelos_diag_set(d, st, path, 0, 0, -1, "cannot write the report");
+        goto done;
+    }
+    if ((st = gelos_afile_commit(af, d)) != GELOS_OK)
+        goto done;
+    gelos_free(path);
+
+    /* report.txt */
+    path = gelos_asprintf("%s/report.txt", dir);
+    if (!path)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    if ((st = gelos_afile_open(&af, path, d)) != GELOS_OK)
+        goto done;
+    fp = gelos_afile_stream(af);
+    fprintf(fp, "gelos clean report\n\n");
+    fprintf(fp, "takes %zu, sessions %zu, frames %zu\n", sum->n_takes, sum->n_sessions,
+            sum->n_frames);
+    fprintf(fp, "face samples %zu: missing %zu (%.3f%%), filled %zu, left missing %zu\n",
+            sum->n_samples, sum->n_missing,
+            sum->n_samples ? 100.0 * (double)sum->n_missing / (double)sum->n_samples : 0.0,
+            sum->n_filled, sum->n_left);
+    fprintf(fp, "spikes repaired %zu, swaps repaired %zu, takes for review %zu\n", sum->n_spikes,
+            sum->n_swaps, sum->n_review);
+    fprintf(fp, "head rotation scale %.6g (translation range %.3f mm, rotation range %.3f deg)\n\n",
+            rot_scale, trange, rrange);
+    fprintf(fp, "gap lengths (frames)  gaps\n");
+    for (k = 0; k < GELOS_GAP_BINS; k++)
+        fprintf(fp, "  %-18s %6zu\n", gelos_gap_bin_label(k), hist[k]);
+    fprintf(fp, "\nneutral faces\n");
+    for (s = 0; s < n_sess; s++)
+        fprintf(fp, "  session %-8s %s frame %ld (%s)\n", neu[s].session, neu[s].take,
+                neu[s].frame, neu[s].automatic ? "automatic" : "given");
+    fprintf(fp, "\ntakes for review\n");
+    for (i = 0; i < n; i++)
+        if (jobs[i].rep.review)
+            fprintf(fp, "  %-16s %s\n", jobs[i].t.name, jobs[i].rep.review_reason);
+    if (!sum->n_review)
+        fprintf(fp, "  none\n");
+    fprintf(fp, "\n%-16s %-8s %7s %6s %8s %8s %6s %6s %5s\n", "take", "session", "frames", "gaps",
+            "missing", "filled", "left", "spikes", "swaps");
+    for (i = 0; i < n; i++)
+        fprintf(fp, "%-16s %-8s %7zu %6zu %7.3f%% %8zu %6zu %6zu %5zu%s\n", jobs[i].t.name,
+                jobs[i].t.session, jobs[i].t.n_frames, jobs[i].n_gaps,
+                100.0 * jobs[i].rep.missing_before, jobs[i].rep.fill.n_filled,
+                jobs[i].rep.fill.n_left, jobs[i].rep.spikes.n, jobs[i].rep.swaps.n,
+                jobs[i].rep.review ? "  review" : "");
+    st = ferror(fp) ? GELOS_ERR_IO : GELOS_OK;
+    if (st) {
+        gelos_afile_abort(af);
+        st = gelos_diag_set(d, st, path, 0, 0, -1, "cannot write the report");
+        goto done;
+    }
+    st = gelos_afile_commit(af, d);
+done:
+    gelos_free(path);
+    return st;
+}
+
+/* ---- the corpus ---------------------------------------------------------------- */
+
+static double now_s(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* The failure of the lowest-numbered job, if any. */
+static gelos_status first_failure(take_job *jobs, const size_t *order, size_t n, gelos_diag *d)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        take_job *j = &jobs[order[i]];
+        if (j->st != GELOS_OK) {
+            if (d) {
+                *d = j->d;
+                gelos_diag_prefix(d, "take %s: ", j->t.name ? j->t.name : j->path);
+            }
+            return j->st;
+        }
+    }
+    return GELOS_OK;
+}
+
+gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *o,
+                                gelos_progress_fn progress, void *ud,
+                                gelos_clean_summary *summary, gelos_diag *d)
+{
+    gelos_clean_opts def;
+    gelos_clean_summary sum;
+    char *takes_dir = NULL, *out_dir = NULL, **names = NULL, **sessions = NULL;
+    size_t n_names = 0, cap_names = 0, i, k, s, n_sess = 0;
+    size_t hist[GELOS_GAP_BINS] = {0};
+    take_job *jobs = NULL;
+    gelos_neutral *neu = NULL;
+    size_t *order = NULL;
+    run r;
+    DIR *dp = NULL;
+    struct dirent *de;
+    gelos_status st = GELOS_OK;
+    unsigned n_threads;
+    double t0 = now_s(), rot_scale = 1, tr_lo[3], tr_hi[3], ro_lo[3], ro_hi[3], trange = 0,
+           rrange = 0;
+    int mutex_ok = 0;
+
+    memset(&sum, 0, sizeof sum);
+    memset(&r, 0, sizeof r);
+    if (!o) {
+        gelos_clean_opts_default(&def);
+        o = &def;
+    }
+    if (!corpus_dir)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "no corpus folder given");
+    n_threads = o->threads ? o->threads : 2;
+    takes_dir = gelos_asprintf("%s/takes", corpus_dir);
+    out_dir = gelos_asprintf("%s/clean", corpus_dir);
+    if (!takes_dir || !out_dir)
+        goto nomem;
+    dp = opendir(takes_dir);
+    if (!dp) {
+        st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, takes_dir, 0, 0, -1,
+                            "no takes folder (run 'gelos ingest' first)");
+        goto done;
+    }
+    while ((de = readdir(dp)) != NULL) {
+        size_t len = strlen(de->d_name);
+        if (de->d_name[0] == '.' || len < 5 || strcmp(de->d_name + len - 4, ".c3d") != 0)
+            continue;
+        if (n_names == cap_names) {
+            size_t nc = cap_names ? 2 * cap_names : 64;
+            char **nn = gelos_reallocarray(names, nc, sizeof *nn);
+            if (!nn)
+                goto nomem;
+            names = nn;
+            cap_names = nc;
+        }
+        if (!(names[n_names] = gelos_strdup(de->d_name)))
+            goto nomem;
+        n_names++;
+    }
+    closedir(dp);
+    dp = NULL;
+    if (n_names == 0) {
+        st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, takes_dir, 0, 0, -1, "no .c3d take found");
+        goto done;
+    }
+    qsort(names, n_names, sizeof *names, cmp_str);
+    jobs = gelos_calloc(n_names, sizeof *jobs);
+    order = gelos_mallocarray(n_names, sizeof *order);
+    sessions = gelos_calloc(n_names, sizeof *sessions);
+    if (!jobs || !order || !sessions)
+        goto nomem;
+    for (i = 0; i < n_names; i++) {
+        if (!(jobs[i].path = gelos_asprintf("%s/%s", takes_dir, names[i])))
+            goto nomem;
+        order[i] = i;
+    }
+    if (pthread_mutex_init(&r.mu, NULL) != 0) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "cannot create a mutex");
+        goto done;
+    }
+    mutex_ok = 1;
+    r.o = o;
+    r.jobs = jobs;
+    r.n_jobs = n_names;
+    r.progress = progress;
+    r.ud = ud;
+    r.total = 4 * n_names;
+
+    /* load */
+    r.phase = 0;
+    r.order = order;
+    r.n_order = n_names;
+    run_phase(&r, n_threads);
+    if (r.cancel) {
+        st = gelos_diag_set(d, GELOS_ERR_CANCELLED, "", 0, 0, -1, "cancelled");
+        goto done;
+    }
+    if ((st = first_failure(jobs, order, n_names, d)) != GELOS_OK)
+        goto done;
+    for (i = 1; i < n_names; i++)
+        if (jobs[i].t.n_markers != jobs[0].t.n_markers) {
+            st = gelos_diag_set(d, GELOS_ERR_INVALID, jobs[i].path, 0, 0, -1,
+                                "%zu markers where %s has %zu: the takes of a corpus share "
+                                "one marker set",
+                                jobs[i].t.n_markers, jobs[0].path, jobs[0].t.n_markers);
+            goto done;
+        }
+    /* sessions, in order of first appearance */
+    for (i = 0; i < n_names; i++) {
+        const char *sid = jobs[i].t.session ? jobs[i].t.session : "";
+        for (s = 0; s < n_sess; s++)
+            if (strcmp(sessions[s], sid) == 0)
+                break;
+        if (s == n_sess && !(sessions[n_sess++] = gelos_strdup(sid)))
+            goto nomem;
+        jobs[i].sess = s;
+    }
+    r.models = gelos_calloc(n_sess, sizeof *r.models);
+    neu = gelos_calloc(n_sess, sizeof *neu);
+    if (!r.models || !neu)
+        goto nomem;
+
+    for (s = 0; s < n_sess; s++) {
+        const gelos_take **tk = NULL;
+        size_t n_in = 0;
+        int pass;
+        for (i = 0; i < n_names; i++)
+            if (jobs[i].sess == s)
+                order[n_in++] = i;
+        tk = gelos_mallocarray(n_in, sizeof *tk);
+        if (!tk)
+            goto nomem;
+        for (pass = 1; pass <= 2; pass++) {
+            for (i = 0; i < n_in; i++)
+                tk[i] = &jobs[order[i]].t;
+            gelos_face_model_free(r.models[s]);
+            r.models[s] = NULL;
+            st = gelos_face_model_learn(tk, n_in, o, &r.models[s], d);
+            if (st) {
+                gelos_diag_prefix(d, "session %s: ", sessions[s]);
+                gelos_free(tk);
+                goto done;
+            }
+            r.phase = pass;
+            r.n_order = n_in;
+            run_phase(&r, n_threads);
+            if (r.cancel) {
+                gelos_free(tk);
+                st = gelos_diag_set(d, GELOS_ERR_CANCELLED, "", 0, 0, -1, "cancelled");
+                goto done;
+            }
+            if ((st = first_failure(jobs, order, n_in, d)) != GELOS_OK) {
+                gelos_free(tk);
+                goto done;
+            }
+        }
+        gelos_free(tk);
+        /* neutral */
+        if (!(neu[s].session = gelos_strdup(sessions[s])))
+            goto nomem;
+        if (o->neutral) {
+            char utt[256];
+            long fr = -1;
+            int got = neutral_spec(o->neutral, sessions[s], utt, sizeof utt, &fr);
+            if (got < 0) {
+                st = gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                                    "neutral \"%s\": expected SESSION=UTT:FRAME[,...]", o->neutral);
+                goto done;
+            }
+            if (got) {
+                size_t q;
+                for (q = 0; q < n_in; q++)
+                    if (jobs[order[q]].t.name && strcmp(jobs[order[q]].t.name, utt) == 0)
+                        break;
+                if (q == n_in || (size_t)fr >= jobs[order[q]].t.n_frames) {
+                    st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, "", 0, 0, -1,
+                                        "neutral of session %s: no frame %ld in a take %s",
+                                        sessions[s], fr, utt);
+                    goto done;
+                }
+                neu[s].take = gelos_strdup(utt);
+                neu[s].frame = fr;
+                if (!neu[s].take)
+                    goto nomem;
+                if (neutral_fill(&neu[s], &jobs[order[q]].t, r.models[s], (size_t)fr,
+                                 (size_t)fr + 1) != GELOS_OK) {
+                    st = gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                                        "neutral of session %s: frame %ld of %s is not complete",
+                                        sessions[s], fr, utt);
+                    goto done;
+                }
+                jobs[order[q]].t.neutral_frame = fr;
+                continue;
+            }
+        }
+        st = neutral_auto(jobs, order, n_in, r.models[s], o, &neu[s], d);
+        if (st)
+            goto done;
+    }
+
+    /* the rotation scale, once for the corpus */
+    for (k = 0; k < 3; k++) {
+        tr_lo[k] = ro_lo[k] = HUGE_VAL;
+        tr_hi[k] = ro_hi[k] = -HUGE_VAL;
+    }
+    for (i = 0; i < n_names; i++) {
+        const gelos_take *t = &jobs[i].t;
+        size_t f;
+        if (!t->has_head)
+            continue;
+        for (f = 0; f < t->n_frames; f++) {
+            if (!t->head_mask[f])
+                continue;
+            for (k = 0; k < 3; k++) {
+                double p = t->head_pos[f * 3 + k] - neu[jobs[i].sess].head_pos[k];
+                double e = t->head_euler[f * 3 + k];
+                if (p < tr_lo[k])
+                    tr_lo[k] = p;
+                if (p > tr_hi[k])
+                    tr_hi[k] = p;
+                if (e < ro_lo[k])
+                    ro_lo[k] = e;
+                if (e > ro_hi[k])
+                    ro_hi[k] = e;
+            }
+        }
+    }
+    for (k = 0; k < 3; k++) {
+        if (tr_hi[k] >= tr_lo[k] && tr_hi[k] - tr_lo[k] > trange)
+            trange = tr_hi[k] - tr_lo[k];
+        if (ro_hi[k] >= ro_lo[k] && ro_hi[k] - ro_lo[k] > rrange)
+            rrange = ro_hi[k] - ro_lo[k];
+    }
+    rot_scale = trange > 0 && rrange > 0 ? trange / rrange : 1.0;
+
+    if ((st = gelos_mkdirs(out_dir, d)) != GELOS_OK)
+        goto done;
+    for (i = 0; i < n_names; i++) {
+        take_job *j = &jobs[i];
+        char *path;
+        size_t f, mk;
+        sum.n_frames += j->t.n_frames;
+        for (f = 0; f < j->t.n_frames; f++)
+            for (mk = 0; mk < j->t.n_markers; mk++)
+                sum.n_samples++;
+        for (k = 0; k < j->n_gaps; k++) {
+            sum.n_missing += j->gaps[k].len;
+            hist[gelos_gap_bin(j->gaps[k].len)]++;
+        }
+        sum.n_filled += j->rep.fill.n_filled;
+        sum.n_left += gelos_take_count_missing(&j->t);
+        sum.n_spikes += j->rep.spikes.n;
+        sum.n_swaps += j->rep.swaps.n;
+        sum.n_review += (size_t)j->rep.review;
+        if (o->normalize) {
+            st = gelos_clean_normalize_take(&j->t, &neu[j->sess], rot_scale, d);
+            if (st) {
+                gelos_diag_prefix(d, "take %s: ", j->t.name ? j->t.name : "");
+                goto done;
+            }
+        }
+        path = gelos_asprintf("%s/%s", out_dir, names[i]);
+        if (!path)
+            goto nomem;
+        st = gelos_c3d_write_take_path(path, &j->t, d);
+        gelos_free(path);
+        if (st)
+            goto done;
+        if (progress && progress(ud, "writing takes", 3 * n_names + i + 1, 4 * n_names)) {
+            st = gelos_diag_set(d, GELOS_ERR_CANCELLED, "", 0, 0, -1, "cancelled");
+            goto done;
+        }
+    }
+    sum.n_takes = n_names;
+    sum.n_sessions = n_sess;
+    sum.rot_scale = rot_scale;
+    sum.seconds = now_s() - t0;
+    st = write_reports(out_dir, jobs, n_names, neu, n_sess, rot_scale, trange, rrange, &sum, hist,
+                       o, d);
+    if (st)
+        goto done;
+    sum.seconds = now_s() - t0;
+    if (summary)
+        *summary = sum;
+    goto done;
+nomem:
+    st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory cleaning the corpus");
+done:
+    if (dp)
+        closedir(dp);
+    if (mutex_ok)
+        pthread_mutex_destroy(&r.mu);
+    for (i = 0; jobs && i < n_names; i++) {
+        gelos_free(jobs[i].path);
+        gelos_take_free(&jobs[i].t);
+        gelos_free(jobs[i].gaps);
+        gelos_clean_take_report_free(&jobs[i].rep);
+    }
+    for (s = 0; s < n_sess; s++) {
+        if (r.models)
+            gelos_face_model_free(r.models[s]);
+        if (neu)
+            gelos_neutral_free(&neu[s]);
+        gelos_free(sessions[s]);
+    }
+    for (i = 0; i < n_names; i++)
+        gelos_free(names[i]);
+    gelos_free(names);
+    gelos_free(sessions);
+    gelos_free(r.models);
+    gelos_free(neu);
+    gelos_free(jobs);
+    gelos_free(order);
+    gelos_free(takes_dir);
+    gelos_free(out_dir);
+    return st;
+}

@@ -1,0 +1,891 @@
+/* Gap detection and filling: the policy of gelos_clean.h.
+ *
+ * A gap (a run of missing samples of one marker) is cut at face-lost
+ * frames into pieces. Pieces are classified (leave / spline / solve); the
+ * spline pieces are computed from the take as it came in, then written;
+ * the solve pieces are grouped into windows of pieces overlapping in time,
+ * and each window is solved on its own (cs_solve_window), from a start the
+ * donor frames give.
+ *
+ * The model's conditional estimate is corrected near the gap by its own
+ * error on the observed side(s): at the frames next to a piece the marker
+ * is seen, the estimate from the markers visible in the gap is compared
+ * with it, and that error is carried into the gap — interpolated between
+ * the two sides, or decaying with a time constant of FILL_TAU_S from the one
+ * side of an edge gap. The donor fill gets the same correction.
+ */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "ceres_adapter.h"
+#include "clean_internal.h"
+
+#define FILL_TAU_S 0.3       /* decay of a one-sided correction */
+#define FILL_BORDER 3        /* observed frames averaged for a border error */
+#define FILL_CONTEXT 3       /* observed frames each side in a window (3rd differences) */
+#define SPLINE_SIDE_MAX 32
+
+void gelos_clean_opts_default(gelos_clean_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    o->max_gap_s = 2.0;
+    o->short_gap = 4;
+    o->spline_context = 10;
+    o->review_missing = 0.2;
+    o->review_left = 0.01;
+    o->model_variance = 0.999;
+    o->model_max_rank = 40;
+    o->model_min_present = 0.5;
+    o->donor_k = 6;
+    o->donor_markers = 10;
+    o->donor_pool = 6000;
+    o->rigid_neighbours = 3;
+    o->w_model = 1.0;
+    o->w_rigid = 1.0;
+    o->w_smooth = 1.0;
+    o->huber = 3.0;
+    o->max_iterations = 30;
+    o->detect_spikes = 1;
+    o->spike_sigma = 8.0;
+    o->spike_min_mm = 3.0;
+    o->spike_max_len = 5;
+    o->detect_swaps = 1;
+    o->swap_min_mm = 3.0;
+    o->swap_min_len = 2;
+    o->neutral = NULL;
+    o->neutral_window_s = 0.5;
+    o->normalize = 1;
+    o->threads = 0;
+}
+
+static const char *const bin_labels[GELOS_GAP_BINS] = {"1", "2-4", "5-9", "10-24", "25-49",
+                                                       "50-99", "100-199", "200-499", "500+"};
+
+const char *gelos_gap_bin_label(size_t bin)
+{
+    return bin < GELOS_GAP_BINS ? bin_labels[bin] : "?";
+}
+
+size_t gelos_gap_bin(size_t len)
+{
+    static const size_t lim[GELOS_GAP_BINS - 1] = {1, 4, 9, 24, 49, 99, 199, 499};
+    size_t b;
+    for (b = 0; b < GELOS_GAP_BINS - 1; b++)
+        if (len <= lim[b])
+            return b;
+    return GELOS_GAP_BINS - 1;
+}
+
+static gelos_status check_take(const gelos_take *t, gelos_diag *d)
+{
+    if (!t || (t->n_frames && t->n_markers && (!t->xyz || !t->mask || !t->flags)))
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                              "the take has no sample arrays");
+    return GELOS_OK;
+}
+
+gelos_status gelos_gaps_find(const gelos_take *t, gelos_gap **gaps, size_t *n_gaps, gelos_diag *d)
+{
+    size_t m, f, n = 0, cap = 0;
+    gelos_gap *v = NULL;
+    gelos_status st;
+    if (!gaps || !n_gaps)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "gelos_gaps_find: NULL argument");
+    *gaps = NULL;
+    *n_gaps = 0;
+    if ((st = check_take(t, d)) != GELOS_OK)
+        return st;
+    for (m = 0; m < t->n_markers; m++) {
+        f = 0;
+        while (f < t->n_frames) {
+            size_t g0;
+            if (t->mask[cl_idx(t, f, m)]) {
+                f++;
+                continue;
+            }
+            g0 = f;
+            while (f < t->n_frames && !t->mask[cl_idx(t, f, m)])
+                f++;
+            if (n == cap) {
+                size_t nc = cap ? 2 * cap : 64;
+                gelos_gap *nv = gelos_reallocarray(v, nc, sizeof *nv);
+                if (!nv) {
+                    gelos_free(v);
+                    return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+                }
+                v = nv;
+                cap = nc;
+            }
+            v[n].marker = m;
+            v[n].first = g0;
+            v[n].len = f - g0;
+            n++;
+        }
+    }
+    *gaps = v;
+    *n_gaps = n;
+    return GELOS_OK;
+}
+
+/* ---- pieces ------------------------------------------------------------------ */
+
+enum { P_LEAVE_LONG, P_LEAVE_OTHER, P_SPLINE, P_SOLVE, P_LINEAR, P_HOLD };
+
+typedef struct piece {
+    size_t m, a, b;   /* marker, frames [a, b) */
+    int left, right;  /* observed sample at a-1 / b */
+    int kind;
+} piece;
+
+typedef struct piece_list {
+    size_t n, cap;
+    piece *v;
+} piece_list;
+
+static int push_piece(piece_list *l, size_t m, size_t a, size_t b, int left, int right, int kind)
+{
+    if (l->n == l->cap) {
+        size_t nc = l->cap ? 2 * l->cap : 64;
+        piece *nv = gelos_reallocarray(l->v, nc, sizeof *nv);
+        if (!nv)
+            return -1;
+        l->v = nv;
+        l->cap = nc;
+    }
+    l->v[l->n].m = m;
+    l->v[l->n].a = a;
+    l->v[l->n].b = b;
+    l->v[l->n].left = left;
+    l->v[l->n].right = right;
+    l->v[l->n].kind = kind;
+    l->n++;
+    return 0;
+}
+
+static void write_sample(gelos_take *t, size_t f, size_t m, const double p[3])
+{
+    size_t i = cl_idx(t, f, m);
+    unsigned fl = (unsigned)(t->flags[i] & (GELOS_SAMPLE_SPIKE | GELOS_SAMPLE_SWAP));
+    gelos_take_set_sample(t, f, m, p, fl | GELOS_SAMPLE_FILLED);
+}
+
+/* Spline / linear / hold values of one piece into out[(b-a)][3], from the
+ * observed samples around it (mask0: the mask before any filling). */
+static int interp_piece(const gelos_take *t, const uint8_t *mask0, const piece *p, int kind,
+                        size_t side_max, double *out)
+{
+    double xs[2 * SPLINE_SIDE_MAX], ys[2 * SPLINE_SIDE_MAX], xq[1];
+    size_t n = 0, f, c, q, nl = 0, len = p->b - p->a;
+    if (side_max > SPLINE_SIDE_MAX)
+        side_max = SPLINE_SIDE_MAX;
+    if (side_max < 1)
+        side_max = 1;
+    if (kind == P_HOLD || !p->left || !p->right) {
+        size_t src = p->left ? p->a - 1 : p->b;
+        for (q = 0; q < len; q++)
+            memcpy(out + q * 3, gelos_take_xyz(t, src, p->m), 3 * sizeof *out);
+        return 0;
+    }
+    if (kind == P_LINEAR)
+        side_max = 1;
+    /* xs: frames before (ascending), then after */
+    for (f = p->a; f-- > 0 && nl < side_max && mask0[cl_idx(t, f, p->m)];)
+        nl++;
+    for (q = 0; q < nl; q++)
+        xs[q] = (double)(p->a - nl + q);
+    n = nl;
+    for (f = p->b; f < t->n_frames && n - nl < side_max && mask0[cl_idx(t, f, p->m)]; f++)
+        xs[n++] = (double)f;
+    for (c = 0; c < 3; c++) {
+        for (q = 0; q < n; q++)
+            ys[q] = gelos_take_xyz(t, (size_t)xs[q], p->m)[c];
+        for (q = 0; q < len; q++) {
+            xq[0] = (double)(p->a + q);
+            if (cl_spline_eval(xs, ys, n, xq, 1, out + q * 3 + c, NULL))
+                return -1;
+        }
+    }
+    return 0;
+}
+
+/* ---- windows ------------------------------------------------------------------- */
+
+typedef struct fill_ctx {
+    gelos_take *t;
+    const gelos_clean_opts *o;
+    const gelos_face_model *m;
+    cl_donor_cache *cache;
+    gelos_fill_method method;
+    double *work;      /* k*k + 2k + dim */
+    double *xm, *rec, *var; /* [dim], [dim], [n_mod] */
+    uint8_t *vis;      /* [n_mod] */
+} fill_ctx;
+
+/* Visible set of frame f in model slots, as `vis`; with `except` (NULL or
+ * [n_markers]) set samples counted as not visible. Returns their count. */
+static size_t frame_vis(const fill_ctx *c, size_t f, const uint8_t *also_missing_frame,
+                        uint8_t *vis, double *x)
+{
+    const gelos_take *t = c->t;
+    size_t s, n = 0;
+    for (s = 0; s < c->m->n_mod; s++) {
+        size_t mk = c->m->mod[s];
+        vis[s] = t->mask[cl_idx(t, f, mk)] != 0;
+        if (vis[s] && also_missing_frame)
+            vis[s] = also_missing_frame[s];
+        if (vis[s]) {
+            memcpy(x + s * 3, gelos_take_xyz(t, f, mk), 3 * sizeof *x);
+            n++;
+        } else {
+            x[s * 3] = x[s * 3 + 1] = x[s * 3 + 2] = 0;
+        }
+    }
+    return n;
+}
+
+/* Error of the estimate of marker slot s at the observed frames next to a
+ * piece, conditioned on the markers visible in the piece's border frame g. */
+static int border_error(fill_ctx *c, size_t s, size_t g, long dir, double err[3])
+{
+    const gelos_take *t = c->t;
+    size_t mk = c->m->mod[s], q, k, got = 0;
+    uint8_t gap_vis[1024];
+    long f;
+    err[0] = err[1] = err[2] = 0;
+    if (c->m->n_mod > sizeof gap_vis)
+        return 0;
+    for (k = 0; k < c->m->n_mod; k++)
+        gap_vis[k] = t->mask[cl_idx(t, g, c->m->mod[k])] != 0;
+    gap_vis[s] = 0;
+    for (q = 1, f = (long)g + dir; q <= FILL_BORDER && f >= 0 && (size_t)f < t->n_frames;
+         q++, f += dir) {
+        if (!t->mask[cl_idx(t, (size_t)f, mk)])
+            break;
+        if (frame_vis(c, (size_t)f, gap_vis, c->vis, c->xm) == 0)
+            break;
+        if (cl_model_posterior(c->m, c->xm, c->vis, c->rec, NULL, c->work))
+            break;
+        for (k = 0; k < 3; k++)
+            err[k] += gelos_take_xyz(t, (size_t)f, mk)[k] - c->rec[s * 3 + k];
+        got++;
+    }
+    if (!got)
+        return 0;
+    for (k = 0; k < 3; k++)
+        err[k] /= (double)got;
+    return 1;
+}
+
+/* Weight of the left/right border error at frame f of piece p. */
+static void correction_weights(const piece *p, size_t f, double rate, int has_l, int has_r,
+                               double *wl, double *wr)
+{
+    double tau = FILL_TAU_S * rate;
+    *wl = *wr = 0;
+    if (has_l && has_r) {
+        double u = (double)(f - p->a + 1) / (double)(p->b - p->a + 1);
+        *wl = 1 - u;
+        *wr = u;
+    } else if (has_l) {
+        *wl = exp(-(double)(f - p->a + 1) / tau);
+    } else if (has_r) {
+        *wr = exp(-(double)(p->b - f) / tau);
+    }
+}
+
+typedef struct window {
+    size_t w0, w1;          /* frames of the pieces [w0, w1) */
+    size_t f0, f1;          /* with context */
+    size_t n_loc;           /* local markers */
+    size_t loc[256];        /* take marker of each local marker */
+    size_t n_unk_mk;        /* the first n_unk_mk local markers have unknowns */
+} window;
+
+static long loc_of(const window *w, size_t mk)
+{
+    size_t i;
+    for (i = 0; i < w->n_loc; i++)
+        if (w->loc[i] == mk)
+            return (long)i;
+    return -1;
+}
+
+static gelos_status solve_window(fill_ctx *c, const piece *pcs, size_t n_pcs, gelos_fill_stats *stats,
+                                 gelos_diag *d)
+{
+    gelos_take *t = c->t;
+    const gelos_face_model *m = c->m;
+    const gelos_clean_opts *o = c->o;
+    window w;
+    size_t i, f, s, q, k, T, L;
+    double *x = NULL, *target = NULL, *tw = NULL, *donor = NULL;
+    uint8_t *state = NULL;
+    cs_pair *pairs = NULL;
+    size_t n_pairs = 0;
+    float *qry = NULL, *dist2 = NULL;
+    int *idx = NULL;
+    gelos_status st = GELOS_OK;
+    int have_donor = 0;
+    char err[512];
+
+    memset(&w, 0, sizeof w);
+    w.w0 = pcs[0].a;
+    w.w1 = pcs[0].b;
+    for (i = 0; i < n_pcs; i++) {
+        if (pcs[i].a < w.w0)
+            w.w0 = pcs[i].a;
+        if (pcs[i].b > w.w1)
+            w.w1 = pcs[i].b;
+        if (loc_of(&w, pcs[i].m) < 0) {
+            if (w.n_loc == sizeof w.loc / sizeof w.loc[0])
+                return gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, "", 0, 0, -1,
+                                      "more than %zu markers missing together at frame %zu",
+                                      w.n_loc, pcs[i].a);
+            w.loc[w.n_loc++] = pcs[i].m;
+        }
+    }
+    w.n_unk_mk = w.n_loc;
+    /* quasi-rigid neighbours join as fixed context */
+    if (c->method == GELOS_FILL_AUTO)
+        for (i = 0; i < w.n_unk_mk; i++) {
+            long sl = m->slot[w.loc[i]];
+            size_t nn = o->rigid_neighbours < m->n_nb ? o->rigid_neighbours : m->n_nb;
+            for (q = 0; q < nn; q++) {
+                size_t mk = m->mod[m->nb[(size_t)sl * m->n_nb + q]];
+                if (loc_of(&w, mk) < 0 && w.n_loc < sizeof w.loc / sizeof w.loc[0])
+                    w.loc[w.n_loc++] = mk;
+            }
+        }
+    w.f0 = w.w0 >= FILL_CONTEXT ? w.w0 - FILL_CONTEXT : 0;
+    w.f1 = w.w1 + FILL_CONTEXT <= t->n_frames ? w.w1 + FILL_CONTEXT : t->n_frames;
+    T = w.f1 - w.f0;
+    L = w.n_loc;
+
+    x = gelos_calloc(T * L * 3, sizeof *x);
+    target = gelos_calloc(T * L * 3, sizeof *target);
+    donor = gelos_calloc(T * L * 3, sizeof *donor);
+    tw = gelos_calloc(T * L, sizeof *tw);
+    state = gelos_calloc(T * L, sizeof *state);
+    if (!x || !target || !tw || !state || !donor) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory for a gap window");
+        goto done;
+    }
+    for (f = 0; f < T; f++)
+        for (i = 0; i < L; i++) {
+            size_t mk = w.loc[i];
+            if (t->mask[cl_idx(t, w.f0 + f, mk)]) {
+                state[f * L + i] = CS_FIXED;
+                memcpy(x + (f * L + i) * 3, gelos_take_xyz(t, w.f0 + f, mk), 3 * sizeof *x);
+            }
+        }
+    for (i = 0; i < n_pcs; i++)
+        for (f = pcs[i].a; f < pcs[i].b; f++)
+            state[(f - w.f0) * L + (size_t)loc_of(&w, pcs[i].m)] = CS_UNKNOWN;
+
+    /* model estimate in every frame of the window */
+    for (f = w.w0; f < w.w1; f++) {
+        int any = 0;
+        for (i = 0; i < w.n_unk_mk; i++)
+            any |= state[(f - w.f0) * L + i] == CS_UNKNOWN;
+        if (!any)
+            continue;
+        frame_vis(c, f, NULL, c->vis, c->xm);
+        if (cl_model_posterior(m, c->xm, c->vis, c->rec, c->var, c->work)) {
+            /* nothing visible: the mean face (cannot happen after the
+             * face-lost cut, kept for safety) */
+            memcpy(c->rec, m->mean, m->dim * sizeof *c->rec);
+            for (s = 0; s < m->n_mod; s++)
+                c->var[s] = 1e6;
+        }
+        for (i = 0; i < w.n_unk_mk; i++) {
+            size_t sl;
+            if (state[(f - w.f0) * L + i] != CS_UNKNOWN)
+                continue;
+            sl = (size_t)m->slot[w.loc[i]];
+            memcpy(target + ((f - w.f0) * L + i) * 3, c->rec + sl * 3, 3 * sizeof *target);
+            tw[(f - w.f0) * L + i] = o->w_model / sqrt(c->var[sl]);
+        }
+    }
+
+    /* donor frames: search markers visible throughout, nearest the gaps */
+    if (c->method != GELOS_FILL_MODEL) {
+        size_t search[32], n_search = 0, cand[1024], n_cand = 0, nk = o->donor_k ? o->donor_k : 6;
+        double dist_c[1024];
+        size_t qf0 = w.w0 > 0 ? w.w0 - 1 : 0, qf1 = w.w1 < t->n_frames ? w.w1 + 1 : w.w1, nq;
+        for (s = 0; s < m->n_mod && n_cand < 1024; s++) {
+            size_t mk = m->mod[s];
+            int ok = 1;
+            double best = HUGE_VAL;
+            for (f = w.w0; f < w.w1 && ok; f++)
+                ok = t->mask[cl_idx(t, f, mk)] != 0;
+            if (!ok)
+                continue;
+            for (i = 0; i < w.n_unk_mk; i++) {
+                size_t su = (size_t)m->slot[w.loc[i]];
+                double dd = 0;
+                for (k = 0; k < 3; k++) {
+                    double e = m->mean[s * 3 + k] - m->mean[su * 3 + k];
+                    dd += e * e;
+                }
+                if (dd < best)
+                    best = dd;
+            }
+            cand[n_cand] = s;
+            dist_c[n_cand++] = best;
+        }
+        {
+            size_t lim = o->donor_markers ? o->donor_markers : 10;
+            if (lim > 32)
+                lim = 32;
+            while (n_search < lim && n_search < n_cand) {
+                size_t bi = 0;
+                for (i = 1; i < n_cand; i++)
+                    if (dist_c[i] < dist_c[bi])
+                        bi = i;
+                search[n_search++] = cand[bi];
+                dist_c[bi] = HUGE_VAL;
+            }
+            /* sorted so the cache key does not depend on distances */
+            for (i = 1; i < n_search; i++)
+                for (q = i; q > 0 && search[q - 1] > search[q]; q--) {
+                    size_t tmp = search[q];
+                    search[q] = search[q - 1];
+                    search[q - 1] = tmp;
+                }
+        }
+        if (n_search > 0 && m->n_pool >= nk) {
+            nq = qf1 - qf0;
+            qry = gelos_mallocarray(nq, 3 * n_search * sizeof *qry);
+            idx = gelos_mallocarray(nq, nk * sizeof *idx);
+            dist2 = gelos_mallocarray(nq, nk * sizeof *dist2);
+            if (!qry || !idx || !dist2) {
+                st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+                goto done;
+            }
+            for (f = qf0; f < qf1; f++)
+                for (q = 0; q < n_search; q++) {
+                    size_t mk = m->mod[search[q]];
+                    /* a border frame may lack a search marker: its row is
+                     * searched with the first gap frame's values and its
+                     * result ignored below */
+                    const double *p = gelos_take_xyz(t, t->mask[cl_idx(t, f, mk)] ? f : w.w0, mk);
+                    for (k = 0; k < 3; k++)
+                        qry[((f - qf0) * n_search + q) * 3 + k] = (float)p[k];
+                }
+            st = cl_donor_knn(c->cache, m, search, n_search, qry, nq, nk, idx, dist2, d);
+            if (st)
+                goto done;
+            have_donor = 1;
+            /* donor estimate for every local marker at every window frame */
+            for (f = qf0; f < qf1; f++) {
+                size_t r = f - qf0;
+                double wsum = 0;
+                int row_ok = 1;
+                for (q = 0; q < n_search; q++)
+                    if (!t->mask[cl_idx(t, f, m->mod[search[q]])])
+                        row_ok = 0;
+                if (!row_ok || f < w.f0 || f >= w.f1)
+                    continue;
+                for (i = 0; i < w.n_unk_mk; i++) {
+                    size_t sl = (size_t)m->slot[w.loc[i]];
+                    double acc[3] = {0, 0, 0};
+                    wsum = 0;
+                    for (q = 0; q < nk; q++) {
+                        int id = idx[r * nk + q];
+                        double wt;
+                        if (id < 0 || (size_t)id >= m->n_pool)
+                            continue;
+                        wt = 1.0 / (sqrt((double)dist2[r * nk + q]) + 1e-3);
+                        for (k = 0; k < 3; k++)
+                            acc[k] += wt * (double)m->pool[(size_t)id * m->dim + sl * 3 + k];
+                        wsum += wt;
+                    }
+                    if (wsum > 0)
+                        for (k = 0; k < 3; k++)
+                            donor[((f - w.f0) * L + i) * 3 + k] = acc[k] / wsum;
+                    else
+                        for (k = 0; k < 3; k++)
+                            donor[((f - w.f0) * L + i) * 3 + k] = NAN;
+                }
+            }
+        }
+    }
+
+    /* border corrections of the model estimate and of the donor fill */
+    for (i = 0; i < n_pcs; i++) {
+        const piece *p = &pcs[i];
+        size_t li = (size_t)loc_of(&w, p->m), sl = (size_t)m->slot[p->m];
+        double el[3], er[3], dl[3] = {0, 0, 0}, dr[3] = {0, 0, 0};
+        int hl = p->left && border_error(c, sl, p->a, -1, el);
+        int hr = p->right && border_error(c, sl, p->b - 1, +1, er);
+        int dhl = 0, dhr = 0;
+        if (have_donor) {
+            if (p->left && p->a - 1 >= w.f0) {
+                const double *dv = donor + ((p->a - 1 - w.f0) * L + li) * 3;
+                if (dv[0] == dv[0]) {
+                    for (k = 0; k < 3; k++)
+                        dl[k] = gelos_take_xyz(t, p->a - 1, p->m)[k] - dv[k];
+                    dhl = 1;
+                }
+            }
+            if (p->right && p->b < w.f1) {
+                const double *dv = donor + ((p->b - w.f0) * L + li) * 3;
+                if (dv[0] == dv[0]) {
+                    for (k = 0; k < 3; k++)
+                        dr[k] = gelos_take_xyz(t, p->b, p->m)[k] - dv[k];
+                    dhr = 1;
+                }
+            }
+        }
+        for (f = p->a; f < p->b; f++) {
+            double wl, wr;
+            double *tg = target + ((f - w.f0) * L + li) * 3;
+            double *dv = donor + ((f - w.f0) * L + li) * 3;
+            correction_weights(p, f, t->rate, hl, hr, &wl, &wr);
+            for (k = 0; k < 3; k++)
+                tg[k] += wl * (hl ? el[k] : 0) + wr * (hr ? er[k] : 0);
+            if (have_donor && dv[0] == dv[0]) {
+                correction_weights(p, f, t->rate, dhl, dhr, &wl, &wr);
+                for (k = 0; k < 3; k++)
+                    dv[k] += wl * dl[k] + wr * dr[k];
+            }
+        }
+    }
+
+    /* start values */
+    for (f = w.w0; f < w.w1; f++)
+        for (i = 0; i < w.n_unk_mk; i++) {
+            size_t j = (f - w.f0) * L + i;
+            if (state[j] != CS_UNKNOWN)
+                continue;
+            if (c->method == GELOS_FILL_DONOR || (c->method == GELOS_FILL_AUTO && have_donor)) {
+                if (have_donor && donor[j * 3] == donor[j * 3])
+                    memcpy(x + j * 3, donor + j * 3, 3 * sizeof *x);
+                else
+                    memcpy(x + j * 3, target + j * 3, 3 * sizeof *x);
+            } else {
+                memcpy(x + j * 3, target + j * 3, 3 * sizeof *x);
+            }
+        }
+
+    if (c->method == GELOS_FILL_AUTO) {
+        clock_t c0 = clock();
+        cs_window cw;
+        if (m->n_nb > 0 && o->w_rigid > 0) {
+            pairs = gelos_calloc(w.n_unk_mk * CL_MAX_NEIGHBOURS + 1, sizeof *pairs);
+            if (!pairs) {
+                st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+                goto done;
+            }
+            for (i = 0; i < w.n_unk_mk; i++) {
+                size_t sl = (size_t)m->slot[w.loc[i]];
+                size_t nn = o->rigid_neighbours < m->n_nb ? o->rigid_neighbours : m->n_nb;
+                for (q = 0; q < nn; q++) {
+                    long lb = loc_of(&w, m->mod[m->nb[sl * m->n_nb + q]]);
+                    if (lb < 0)
+                        continue;
+                    pairs[n_pairs].a = i;
+                    pairs[n_pairs].b = (size_t)lb;
+                    pairs[n_pairs].lo = m->nb_lo[sl * m->n_nb + q];
+                    pairs[n_pairs].hi = m->nb_hi[sl * m->n_nb + q];
+                    pairs[n_pairs].weight = o->w_rigid / sqrt(m->sigma2);
+                    n_pairs++;
+                }
+            }
+        }
+        memset(&cw, 0, sizeof cw);
+        cw.n_frames = T;
+        cw.n_markers = L;
+        cw.x = x;
+        cw.state = state;
+        cw.target = target;
+        cw.target_w = tw;
+        cw.huber = o->huber;
+        cw.w_d2 = 0.25 * o->w_smooth / m->d2_rms;
+        cw.w_d3 = o->w_smooth / m->d3_rms;
+        cw.n_pairs = n_pairs;
+        cw.pairs = pairs;
+        cw.max_iterations = o->max_iterations;
+        st = cs_solve_window(&cw, err, sizeof err);
+        if (st) {
+            st = gelos_diag_set(d, st, "", 0, 0, -1, "gap window at frames %zu-%zu: %s", w.w0,
+                                w.w1 - 1, err);
+            goto done;
+        }
+        if (stats)
+            stats->solve_seconds += (double)(clock() - c0) / CLOCKS_PER_SEC;
+    }
+
+    for (f = w.w0; f < w.w1; f++)
+        for (i = 0; i < w.n_unk_mk; i++) {
+            size_t j = (f - w.f0) * L + i;
+            if (state[j] != CS_UNKNOWN)
+                continue;
+            if (!(isfinite(x[j * 3]) && isfinite(x[j * 3 + 1]) && isfinite(x[j * 3 + 2]))) {
+                st = gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
+                                    "non-finite fill at frame %zu, marker %zu", f, w.loc[i]);
+                goto done;
+            }
+            write_sample(t, f, w.loc[i], x + j * 3);
+            if (stats) {
+                stats->n_filled++;
+                stats->n_filled_solve++;
+            }
+        }
+    if (stats)
+        stats->n_windows++;
+done:
+    gelos_free(x);
+    gelos_free(target);
+    gelos_free(donor);
+    gelos_free(tw);
+    gelos_free(state);
+    gelos_free(pairs);
+    gelos_free(qry);
+    gelos_free(idx);
+    gelos_free(dist2);
+    return st;
+}
+
+static int cmp_piece_start(const void *a, const void *b)
+{
+    const piece *x = a, *y = b;
+    if (x->a != y->a)
+        return x->a < y->a ? -1 : 1;
+    if (x->m != y->m)
+        return x->m < y->m ? -1 : 1;
+    return 0;
+}
+
+gelos_status cl_fill(gelos_take *t, const gelos_clean_opts *o, gelos_fill_method method,
+                     const gelos_face_model *model, cl_donor_cache *cache,
+                     gelos_fill_stats *stats, gelos_diag *d)
+{
+    gelos_clean_opts def;
+    gelos_fill_stats local;
+    gelos_face_model *own = NULL;
+    cl_donor_cache *own_cache = NULL;
+    gelos_gap *gaps = NULL;
+    size_t n_gaps = 0, i, f, s, max_gap;
+    uint8_t *lost = NULL, *mask0 = NULL;
+    piece_list pl = {0, 0, NULL};
+    double *buf = NULL;
+    fill_ctx c;
+    gelos_status st;
+    int need_model;
+
+    memset(&c, 0, sizeof c);
+    if (!o) {
+        gelos_clean_opts_default(&def);
+        o = &def;
+    }
+    if (!stats)
+        stats = &local;
+    memset(stats, 0, sizeof *stats);
+    if ((st = check_take(t, d)) != GELOS_OK)
+        return st;
+    if (!(t->rate > 0))
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "the take has no frame rate");
+    if ((st = gelos_gaps_find(t, &gaps, &n_gaps, d)) != GELOS_OK)
+        return st;
+    stats->n_gaps = n_gaps;
+    for (i = 0; i < n_gaps; i++) {
+        stats->n_missing += gaps[i].len;
+        stats->hist[gelos_gap_bin(gaps[i].len)]++;
+    }
+    if (n_gaps == 0)
+        goto done;
+
+    need_model = method == GELOS_FILL_AUTO || method == GELOS_FILL_DONOR ||
+                 method == GELOS_FILL_MODEL;
+    if (need_model && !model) {
+        const gelos_take *one = t;
+        st = gelos_face_model_learn(&one, 1, o, &own, d);
+        if (st)
+            goto done;
+        model = own;
+    }
+    if (model && model->n_markers != t->n_markers) {
+        st = gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                            "the face model has %zu markers, the take %zu", model->n_markers,
+                            t->n_markers);
+        goto done;
+    }
+    max_gap = (size_t)floor(o->max_gap_s * t->rate + 1e-9);
+    lost = gelos_calloc(t->n_frames, 1);
+    mask0 = gelos_mallocarray(t->n_frames * t->n_markers, 1);
+    if (!lost || !mask0)
+        goto nomem;
+    memcpy(mask0, t->mask, t->n_frames * t->n_markers);
+    for (f = 0; f < t->n_frames; f++) {
+        int any = 0;
+        if (model) {
+            for (s = 0; s < model->n_mod && !any; s++)
+                any = t->mask[cl_idx(t, f, model->mod[s])] != 0;
+        } else {
+            for (s = 0; s < t->n_markers && !any; s++)
+                any = t->mask[cl_idx(t, f, s)] != 0;
+        }
+        lost[f] = !any;
+    }
+
+    /* classify the pieces */
+    for (i = 0; i < n_gaps; i++) {
+        const gelos_gap *g = &gaps[i];
+        int modelled = model && model->slot[g->marker] >= 0;
+        size_t a = g->first, end = g->first + g->len;
+        while (a < end) {
+            size_t b;
+            int left, right, kind;
+            if (lost[a]) {
+                stats->n_left_face_lost++;
+                t->flags[cl_idx(t, a, g->marker)] |= GELOS_SAMPLE_REVIEW;
+                a++;
+                continue;
+            }
+            for (b = a; b < end && !lost[b]; b++)
+                ;
+            left = a > 0 && mask0[cl_idx(t, a - 1, g->marker)];
+            right = b < t->n_frames && mask0[cl_idx(t, b, g->marker)];
+            if (g->len > max_gap)
+                kind = P_LEAVE_LONG;
+            else if (!left && !right)
+                kind = P_LEAVE_OTHER;
+            else if (method == GELOS_FILL_LINEAR)
+                kind = left && right ? P_LINEAR : P_HOLD;
+            else if (method == GELOS_FILL_CUBIC)
+                kind = left && right ? P_SPLINE : P_HOLD;
+            else if (method == GELOS_FILL_AUTO && b - a <= o->short_gap && left && right)
+                kind = P_SPLINE;
+            else if (modelled)
+                kind = P_SOLVE;
+            else
+                kind = P_LEAVE_OTHER;
+            if (push_piece(&pl, g->marker, a, b, left, right, kind))
+                goto nomem;
+            a = b;
+        }
+    }
+
+    /* interpolated pieces, all computed from the incoming samples */
+    {
+        size_t total = 0, off = 0;
+        for (i = 0; i < pl.n; i++)
+            if (pl.v[i].kind == P_SPLINE || pl.v[i].kind == P_LINEAR || pl.v[i].kind == P_HOLD)
+                total += pl.v[i].b - pl.v[i].a;
+        if (total) {
+            buf = gelos_mallocarray(total, 3 * sizeof *buf);
+            if (!buf)
+                goto nomem;
+            for (i = 0; i < pl.n; i++) {
+                piece *p = &pl.v[i];
+                if (p->kind != P_SPLINE && p->kind != P_LINEAR && p->kind != P_HOLD)
+                    continue;
+                if (interp_piece(t, mask0, p, p->kind, o->spline_context, buf + off * 3)) {
+                    st = gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
+                                        "spline failed for marker %zu at frame %zu", p->m, p->a);
+                    goto done;
+                }
+                off += p->b - p->a;
+            }
+            off = 0;
+            for (i = 0; i < pl.n; i++) {
+                piece *p = &pl.v[i];
+                if (p->kind != P_SPLINE && p->kind != P_LINEAR && p->kind != P_HOLD)
+                    continue;
+                for (f = p->a; f < p->b; f++, off++) {
+                    write_sample(t, f, p->m, buf + off * 3);
+                    stats->n_filled++;
+                    if (method == GELOS_FILL_AUTO)
+                        stats->n_filled_spline++;
+                    else
+                        stats->n_filled_solve++;
+                }
+            }
+        }
+    }
+
+    /* windows of overlapping solve pieces */
+    {
+        piece *sv;
+        size_t n_sv = 0, j;
+        for (i = 0; i < pl.n; i++)
+            if (pl.v[i].kind == P_SOLVE)
+                pl.v[n_sv++] = pl.v[i];
+        /* the leave kinds are counted before the list is compacted */
+        sv = pl.v;
+        qsort(sv, n_sv, sizeof *sv, cmp_piece_start);
+        if (n_sv) {
+            if (!cache) {
+                if ((st = cl_donor_cache_new(&own_cache)) != GELOS_OK)
+                    goto nomem;
+                cache = own_cache;
+            }
+            c.t = t;
+            c.o = o;
+            c.m = model;
+            c.cache = cache;
+            c.method = method;
+            c.work = gelos_mallocarray(model->rank * model->rank + 2 * model->rank + model->dim + 4,
+                                       sizeof *c.work);
+            c.xm = gelos_mallocarray(model->dim, sizeof *c.xm);
+            c.rec = gelos_mallocarray(model->dim, sizeof *c.rec);
+            c.var = gelos_mallocarray(model->n_mod, sizeof *c.var);
+            c.vis = gelos_mallocarray(model->n_mod, 1);
+            if (!c.work || !c.xm || !c.rec || !c.var || !c.vis)
+                goto nomem;
+        }
+        for (i = 0; i < n_sv; i = j) {
+            size_t end = sv[i].b;
+            for (j = i + 1; j < n_sv && sv[j].a < end; j++)
+                if (sv[j].b > end)
+                    end = sv[j].b;
+            st = solve_window(&c, sv + i, j - i, stats, d);
+            if (st)
+                goto done;
+        }
+    }
+
+    /* what is left missing */
+    for (i = 0; i < n_gaps; i++) {
+        const gelos_gap *g = &gaps[i];
+        for (f = g->first; f < g->first + g->len; f++) {
+            size_t ix = cl_idx(t, f, g->marker);
+            if (t->mask[ix])
+                continue;
+            t->flags[ix] |= GELOS_SAMPLE_REVIEW;
+            if (lost[f])
+                continue; /* counted above */
+            if (g->len > max_gap)
+                stats->n_left_long++;
+            else
+                stats->n_left_other++;
+        }
+    }
+    stats->n_left = stats->n_missing - stats->n_filled;
+    goto done;
+nomem:
+    st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory filling gaps");
+done:
+    gelos_free(c.work);
+    gelos_free(c.xm);
+    gelos_free(c.rec);
+    gelos_free(c.var);
+    gelos_free(c.vis);
+    gelos_free(pl.v);
+    gelos_free(buf);
+    gelos_free(lost);
+    gelos_free(mask0);
+    gelos_free(gaps);
+    gelos_face_model_free(own);
+    cl_donor_cache_free(own_cache);
+    return st;
+}
+
+gelos_status gelos_fill_take(gelos_take *t, const gelos_clean_opts *o, gelos_fill_method method,
+                             const gelos_face_model *model, gelos_fill_stats *stats, gelos_diag *d)
+{
+    return cl_fill(t, o, method, model, NULL, stats, d);
+}

@@ -1,0 +1,528 @@
+/* The low-rank face model: probabilistic PCA of complete frames.
+ *
+ * With x = mu + W z + e, z ~ N(0, L) (L diagonal), e ~ N(0, s2 I), the
+ * conditional mean of the hidden coordinates given the visible ones is
+ * mu_H + W_H z*, z* = (W_V'W_V + s2 L^-1)^-1 W_V'(x_V - mu_V) (Tipping &
+ * Bishop 1999). W and L + s2 come from the eigen-decomposition of the
+ * covariance of complete frames (LAPACK dsyevr); s2 is the mean of the
+ * eigenvalues left out.
+ *
+ * The model also keeps what the filler needs from the same frames: for
+ * each marker its most rigid neighbours (smallest spread of distance) with
+ * the range of that distance, the RMS of 2nd and 3rd differences of
+ * observed runs (the smoothness scales), and a pool of donor frames.
+ */
+#include <lapacke.h>
+#include <math.h>
+#include <string.h>
+
+#include "clean_internal.h"
+
+#define LEARN_CAP 20000u  /* complete frames used for the covariance */
+#define RIGID_CAP 4000u   /* frames used for distance ranges */
+#define S2_FLOOR 1e-4     /* mm^2: the model is never more certain than this */
+
+void gelos_face_model_free(gelos_face_model *m)
+{
+    if (!m)
+        return;
+    gelos_free(m->mod);
+    gelos_free(m->slot);
+    gelos_free(m->mean);
+    gelos_free(m->w);
+    gelos_free(m->lam);
+    gelos_free(m->nb);
+    gelos_free(m->nb_lo);
+    gelos_free(m->nb_hi);
+    gelos_free(m->pool);
+    gelos_free(m);
+}
+
+size_t gelos_face_model_rank(const gelos_face_model *m)
+{
+    return m ? m->rank : 0;
+}
+
+size_t gelos_face_model_frames(const gelos_face_model *m)
+{
+    return m ? m->n_frames : 0;
+}
+
+/* In-place Cholesky of the k x k SPD matrix a (lower); -1 if not SPD. */
+static int chol(double *a, size_t k)
+{
+    size_t i, j, p;
+    for (j = 0; j < k; j++) {
+        double s = a[j * k + j];
+        for (p = 0; p < j; p++)
+            s -= a[j * k + p] * a[j * k + p];
+        if (!(s > 0))
+            return -1;
+        s = sqrt(s);
+        a[j * k + j] = s;
+        for (i = j + 1; i < k; i++) {
+            double v = a[i * k + j];
+            for (p = 0; p < j; p++)
+                v -= a[i * k + p] * a[j * k + p];
+            a[i * k + j] = v / s;
+        }
+    }
+    return 0;
+}
+
+/* Solve (L L') y = b in place. */
+static void chol_solve(const double *l, size_t k, double *b)
+{
+    size_t i, p;
+    for (i = 0; i < k; i++) {
+        double v = b[i];
+        for (p = 0; p < i; p++)
+            v -= l[i * k + p] * b[p];
+        b[i] = v / l[i * k + i];
+    }
+    for (i = k; i-- > 0;) {
+        double v = b[i];
+        for (p = i + 1; p < k; p++)
+            v -= l[p * k + i] * b[p];
+        b[i] = v / l[i * k + i];
+    }
+}
+
+/* A = W_V'W_V + s2 L^-1 factored into work[0..k*k), z into work[k*k..). */
+static int posterior_z(const gelos_face_model *m, const double *x, const uint8_t *vis,
+                       double *work)
+{
+    size_t k = m->rank, s, c, i, j, n_vis = 0;
+    double *a = work, *z = work + k * k;
+    int all;
+    memset(z, 0, k * sizeof *z);
+    for (s = 0; s < m->n_mod; s++)
+        n_vis += vis[s] != 0;
+    all = n_vis == m->n_mod;
+    if (!all)
+        memset(a, 0, k * k * sizeof *a);
+    for (s = 0; s < m->n_mod; s++) {
+        if (!vis[s])
+            continue;
+        for (c = 0; c < 3; c++) {
+            const double *wr = m->w + (s * 3 + c) * k;
+            double r = x[s * 3 + c] - m->mean[s * 3 + c];
+            for (i = 0; i < k; i++)
+                z[i] += wr[i] * r;
+            if (!all)
+                for (i = 0; i < k; i++)
+                    for (j = 0; j <= i; j++)
+                        a[i * k + j] += wr[i] * wr[j];
+        }
+    }
+    if (n_vis == 0)
+        return -1;
+    if (n_vis == m->n_mod) {
+        /* every marker visible: W'W = I, so A is diagonal */
+        memset(a, 0, k * k * sizeof *a);
+        for (i = 0; i < k; i++) {
+            double aii = 1.0 + m->sigma2 / m->lam[i];
+            a[i * k + i] = sqrt(aii);
+            z[i] /= aii;
+        }
+        return 0;
+    }
+    for (i = 0; i < k; i++)
+        a[i * k + i] += m->sigma2 / m->lam[i];
+    if (chol(a, k))
+        return -1;
+    chol_solve(a, k, z);
+    return 0;
+}
+
+int cl_model_posterior(const gelos_face_model *m, const double *x, const uint8_t *vis,
+                       double *rec, double *var, double *work)
+{
+    size_t k = m->rank, d, s, c, i;
+    double *a = work, *z = work + k * k, *y = work + k * k + k;
+    if (k == 0) {
+        memcpy(rec, m->mean, m->dim * sizeof *rec);
+        if (var)
+            for (s = 0; s < m->n_mod; s++)
+                var[s] = m->sigma2;
+        return 0;
+    }
+    if (posterior_z(m, x, vis, work))
+        return -1;
+    for (d = 0; d < m->dim; d++) {
+        const double *wr = m->w + d * k;
+        double v = m->mean[d];
+        for (i = 0; i < k; i++)
+            v += wr[i] * z[i];
+        rec[d] = v;
+    }
+    if (var) {
+        for (s = 0; s < m->n_mod; s++) {
+            double acc = 0;
+            for (c = 0; c < 3; c++) {
+                const double *wr = m->w + (s * 3 + c) * k;
+                double q = 0;
+                memcpy(y, wr, k * sizeof *y);
+                chol_solve(a, k, y);
+                for (i = 0; i < k; i++)
+                    q += wr[i] * y[i];
+                acc += m->sigma2 * (1.0 + q);
+            }
+            var[s] = acc / 3.0;
+        }
+    }
+    return 0;
+}
+
+double cl_model_cost(const gelos_face_model *m, const double *x, const uint8_t *vis,
+                     double *rec, double *work)
+{
+    size_t k = m->rank, s, c, i;
+    double cost = 0, *z = work + k * k;
+    if (cl_model_posterior(m, x, vis, rec, NULL, work))
+        return HUGE_VAL;
+    for (s = 0; s < m->n_mod; s++)
+        if (vis[s])
+            for (c = 0; c < 3; c++) {
+                double r = x[s * 3 + c] - rec[s * 3 + c];
+                cost += r * r / m->sigma2;
+            }
+    for (i = 0; i < k; i++)
+        cost += z[i] * z[i] / m->lam[i];
+    return cost;
+}
+
+static int frame_complete(const gelos_take *t, const gelos_face_model *m, size_t f)
+{
+    size_t s;
+    for (s = 0; s < m->n_mod; s++)
+        if (!t->mask[cl_idx(t, f, m->mod[s])])
+            return 0;
+    return 1;
+}
+
+/* Neighbours of each slot: the n_nb others with the smallest spread of
+ * distance over the frames of x ([n][dim]), with its [min, max]. */
+static gelos_status learn_neighbours(gelos_face_model *m, const double *x, size_t n)
+{
+    size_t S = m->n_mod, a, b, f, q, step = n > RIGID_CAP ? (n + RIGID_CAP - 1) / RIGID_CAP : 1;
+    double *sd = NULL, *lo = NULL, *hi = NULL;
+    gelos_status st = GELOS_ERR_NOMEM;
+    m->n_nb = S > 1 ? (S - 1 < CL_MAX_NEIGHBOURS ? S - 1 : CL_MAX_NEIGHBOURS) : 0;
+    if (m->n_nb == 0)
+        return GELOS_OK;
+    sd = gelos_calloc(S * S, sizeof *sd);
+    lo = gelos_mallocarray(S * S, sizeof *lo);
+    hi = gelos_mallocarray(S * S, sizeof *hi);
+    m->nb = gelos_calloc(S * m->n_nb, sizeof *m->nb);
+    m->nb_lo = gelos_calloc(S * m->n_nb, sizeof *m->nb_lo);
+    m->nb_hi = gelos_calloc(S * m->n_nb, sizeof *m->nb_hi);
+    if (!sd || !lo || !hi || !m->nb || !m->nb_lo || !m->nb_hi)
+        goto fail;
+    for (a = 0; a < S * S; a++) {
+        lo[a] = HUGE_VAL;
+        hi[a] = -HUGE_VAL;
+    }
+    {
+        /* Welford per pair: mean in sd's lower triangle, M2 upper. */
+        size_t cnt = 0;
+        for (f = 0; f < n; f += step) {
+            const double *xf = x + f * m->dim;
+            cnt++;
+            for (a = 0; a < S; a++)
+                for (b = a + 1; b < S; b++) {
+                    double dx = xf[a * 3] - xf[b * 3], dy = xf[a * 3 + 1] - xf[b * 3 + 1],
+                           dz = xf[a * 3 + 2] - xf[b * 3 + 2];
+                    double dist = sqrt(dx * dx + dy * dy + dz * dz);
+                    double mean = sd[b * S + a], delta = dist - mean;
+                    mean += delta / (double)cnt;
+                    sd[b * S + a] = mean;
+                    sd[a * S + b] += delta * (dist - mean);
+                    if (dist < lo[a * S + b])
+                        lo[a * S + b] = dist;
+                    if (dist > hi[a * S + b])
+                        hi[a * S + b] = dist;
+                }
+        }
+        for (a = 0; a < S; a++)
+            for (b = a + 1; b < S; b++) {
+                double v = cnt > 1 ? sqrt(sd[a * S + b] / (double)(cnt - 1)) : 0.0;
+                sd[a * S + b] = sd[b * S + a] = v;
+                lo[b * S + a] = lo[a * S + b];
+                hi[b * S + a] = hi[a * S + b];
+            }
+    }
+    for (a = 0; a < S; a++) {
+        /* selection of the n_nb smallest spreads; ties by index */
+        uint8_t used[1024];
+        size_t lim = S < sizeof used ? S : sizeof used;
+        memset(used, 0, sizeof used);
+        for (q = 0; q < m->n_nb; q++) {
+            size_t best = S;
+            for (b = 0; b < lim; b++)
+                if (b != a && !used[b] && (best == S || sd[a * S + b] < sd[a * S + best]))
+                    best = b;
+            if (best == S)
+                best = a == 0 ? 1 : 0;
+            used[best] = 1;
+            m->nb[a * m->n_nb + q] = best;
+            /* half a millimetre of slack for what the frames did not show */
+            m->nb_lo[a * m->n_nb + q] = lo[a * S + best] - 0.5;
+            m->nb_hi[a * m->n_nb + q] = hi[a * S + best] + 0.5;
+        }
+    }
+    st = GELOS_OK;
+fail:
+    gelos_free(sd);
+    gelos_free(lo);
+    gelos_free(hi);
+    return st;
+}
+
+static void learn_smoothness(gelos_face_model *m, const gelos_take *const *takes, size_t n_takes)
+{
+    double s2 = 0, s3 = 0;
+    size_t n2 = 0, n3 = 0, i, s, f, c;
+    for (i = 0; i < n_takes; i++) {
+        const gelos_take *t = takes[i];
+        for (s = 0; s < m->n_mod; s++) {
+            size_t mk = m->mod[s];
+            for (f = 0; f + 3 < t->n_frames; f++) {
+                const uint8_t *mask = t->mask;
+                if (!mask[cl_idx(t, f, mk)] || !mask[cl_idx(t, f + 1, mk)] ||
+                    !mask[cl_idx(t, f + 2, mk)])
+                    continue;
+                for (c = 0; c < 3; c++) {
+                    double a = gelos_take_xyz(t, f, mk)[c], b = gelos_take_xyz(t, f + 1, mk)[c],
+                           e = gelos_take_xyz(t, f + 2, mk)[c];
+                    double v = a - 2 * b + e;
+                    s2 += v * v;
+                    n2++;
+                    if (mask[cl_idx(t, f + 3, mk)]) {
+                        double g = gelos_take_xyz(t, f + 3, mk)[c];
+                        double w = -a + 3 * b - 3 * e + g;
+                        s3 += w * w;
+                        n3++;
+                    }
+                }
+            }
+        }
+    }
+    m->d2_rms = n2 ? sqrt(s2 / (double)n2) : 1.0;
+    m->d3_rms = n3 ? sqrt(s3 / (double)n3) : 1.0;
+    if (m->d2_rms < 1e-3)
+        m->d2_rms = 1e-3;
+    if (m->d3_rms < 1e-3)
+        m->d3_rms = 1e-3;
+}
+
+gelos_status gelos_face_model_learn(const gelos_take *const *takes, size_t n_takes,
+                                    const gelos_clean_opts *o, gelos_face_model **out,
+                                    gelos_diag *d)
+{
+    gelos_clean_opts def;
+    gelos_face_model *m = NULL;
+    size_t M, i, f, s, c, n_complete = 0, n_total = 0, step, n, dim, k, r;
+    size_t *present = NULL;
+    double *x = NULL, *cov = NULL, *ev = NULL, *evec = NULL;
+    lapack_int *isuppz = NULL, n_found = 0;
+    gelos_status st = GELOS_ERR_NOMEM;
+
+    if (!out || !takes || n_takes == 0 || !takes[0])
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                              "gelos_face_model_learn: no take given");
+    *out = NULL;
+    if (!o) {
+        gelos_clean_opts_default(&def);
+        o = &def;
+    }
+    M = takes[0]->n_markers;
+    for (i = 0; i < n_takes; i++)
+        if (!takes[i] || takes[i]->n_markers != M || (takes[i]->n_frames && !takes[i]->mask))
+            return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                                  "take %zu has %zu markers where the first has %zu", i,
+                                  takes[i] ? takes[i]->n_markers : 0, M);
+    if (M == 0)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "the take has no marker");
+
+    m = gelos_calloc(1, sizeof *m);
+    present = gelos_calloc(M, sizeof *present);
+    if (!m || !present)
+        goto nomem;
+    m->n_markers = M;
+    m->slot = gelos_mallocarray(M, sizeof *m->slot);
+    m->mod = gelos_mallocarray(M, sizeof *m->mod);
+    if (!m->slot || !m->mod)
+        goto nomem;
+    for (i = 0; i < n_takes; i++) {
+        const gelos_take *t = takes[i];
+        n_total += t->n_frames;
+        for (f = 0; f < t->n_frames; f++)
+            for (s = 0; s < M; s++)
+                present[s] += t->mask[cl_idx(t, f, s)] != 0;
+    }
+    for (s = 0; s < M; s++) {
+        m->slot[s] = -1;
+        if (n_total && (double)present[s] >= o->model_min_present * (double)n_total &&
+            present[s] > 0) {
+            m->slot[s] = (long)m->n_mod;
+            m->mod[m->n_mod++] = s;
+        }
+    }
+    if (m->n_mod == 0) {
+        st = gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
+                            "no marker is present in %.0f%% of the frames: nothing to model",
+                            100.0 * o->model_min_present);
+        goto fail;
+    }
+    dim = m->dim = 3 * m->n_mod;
+    for (i = 0; i < n_takes; i++)
+        for (f = 0; f < takes[i]->n_frames; f++)
+            n_complete += (size_t)frame_complete(takes[i], m, f);
+    if (n_complete < 2) {
+        st = gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
+                            "no complete frame: %s%s has %zu frame%s with all %zu modelled "
+                            "markers present (2 needed to learn the face model)",
+                            n_takes == 1 ? "take " : "these takes",
+                            n_takes == 1 && takes[0]->name ? takes[0]->name : "", n_complete,
+                            n_complete == 1 ? "" : "s", m->n_mod);
+        goto fail;
+    }
+    step = (n_complete + LEARN_CAP - 1) / LEARN_CAP;
+    if (step == 0)
+        step = 1;
+    x = gelos_mallocarray(n_complete / step + 1, dim * sizeof *x);
+    if (!x)
+        goto nomem;
+    n = 0;
+    {
+        size_t seen = 0;
+        for (i = 0; i < n_takes; i++) {
+            const gelos_take *t = takes[i];
+            for (f = 0; f < t->n_frames; f++) {
+                if (!frame_complete(t, m, f))
+                    continue;
+                if (seen++ % step)
+                    continue;
+                for (s = 0; s < m->n_mod; s++)
+                    memcpy(x + n * dim + s * 3, gelos_take_xyz(t, f, m->mod[s]), 3 * sizeof *x);
+                n++;
+            }
+        }
+    }
+    m->n_frames = n;
+
+    /* mean and covariance */
+    m->mean = gelos_calloc(dim, sizeof *m->mean);
+    cov = gelos_calloc(dim * dim, sizeof *cov);
+    ev = gelos_mallocarray(dim, sizeof *ev);
+    evec = gelos_mallocarray(dim * dim, sizeof *evec);
+    isuppz = gelos_mallocarray(2 * dim, sizeof *isuppz);
+    if (!m->mean || !cov || !ev || !evec || !isuppz)
+        goto nomem;
+    for (f = 0; f < n; f++)
+        for (c = 0; c < dim; c++)
+            m->mean[c] += x[f * dim + c];
+    for (c = 0; c < dim; c++)
+        m->mean[c] /= (double)n;
+    {
+        double *row = gelos_mallocarray(dim, sizeof *row);
+        size_t a, b;
+        if (!row)
+            goto nomem;
+        for (f = 0; f < n; f++) {
+            for (c = 0; c < dim; c++)
+                row[c] = x[f * dim + c] - m->mean[c];
+            for (a = 0; a < dim; a++) {
+                double ra = row[a];
+                double *ca = cov + a * dim;
+                for (b = 0; b <= a; b++)
+                    ca[b] += ra * row[b];
+            }
+        }
+        gelos_free(row);
+        for (a = 0; a < dim; a++)
+            for (b = 0; b <= a; b++) {
+                cov[a * dim + b] /= (double)(n - 1);
+                cov[b * dim + a] = cov[a * dim + b];
+            }
+    }
+    if (LAPACKE_dsyevr(LAPACK_ROW_MAJOR, 'V', 'A', 'L', (lapack_int)dim, cov, (lapack_int)dim, 0,
+                       0, 0, 0, 0.0, &n_found, ev, evec, (lapack_int)dim, isuppz) != 0 ||
+        (size_t)n_found != dim) {
+        st = gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
+                            "the eigen-decomposition of the face covariance failed");
+        goto fail;
+    }
+    {
+        /* dsyevr sorts ascending; the model wants the largest first */
+        double total = 0, cum = 0, rest = 0;
+        size_t max_k = o->model_max_rank ? o->model_max_rank : 40;
+        for (c = 0; c < dim; c++)
+            total += ev[c] > 0 ? ev[c] : 0;
+        if (max_k > n - 1)
+            max_k = n - 1;
+        if (max_k > dim)
+            max_k = dim;
+        k = 0;
+        while (k < max_k && (total <= 0 || cum < o->model_variance * total)) {
+            double e = ev[dim - 1 - k];
+            if (!(e > S2_FLOOR))
+                break;
+            cum += e;
+            k++;
+        }
+        for (c = k; c < dim; c++)
+            rest += ev[dim - 1 - c] > 0 ? ev[dim - 1 - c] : 0;
+        m->sigma2 = dim > k ? rest / (double)(dim - k) : S2_FLOOR;
+        if (m->sigma2 < S2_FLOOR)
+            m->sigma2 = S2_FLOOR;
+        m->rank = k;
+        m->w = gelos_calloc(dim * (k ? k : 1), sizeof *m->w);
+        m->lam = gelos_calloc(k ? k : 1, sizeof *m->lam);
+        if (!m->w || !m->lam)
+            goto nomem;
+        for (r = 0; r < k; r++) {
+            size_t col = dim - 1 - r;
+            double l = ev[col] - m->sigma2;
+            m->lam[r] = l > S2_FLOOR ? l : S2_FLOOR;
+            for (c = 0; c < dim; c++)
+                m->w[c * k + r] = evec[c * dim + col];
+        }
+    }
+    st = learn_neighbours(m, x, n);
+    if (st)
+        goto nomem;
+    learn_smoothness(m, takes, n_takes);
+    {
+        size_t cap = o->donor_pool ? o->donor_pool : 6000, np = n < cap ? n : cap, p;
+        m->pool = gelos_mallocarray(np, dim * sizeof *m->pool);
+        if (!m->pool)
+            goto nomem;
+        for (p = 0; p < np; p++) {
+            size_t src = (size_t)((double)p * (double)n / (double)np);
+            for (c = 0; c < dim; c++)
+                m->pool[p * dim + c] = (float)x[src * dim + c];
+        }
+        m->n_pool = np;
+    }
+    gelos_free(present);
+    gelos_free(x);
+    gelos_free(cov);
+    gelos_free(ev);
+    gelos_free(evec);
+    gelos_free(isuppz);
+    *out = m;
+    return GELOS_OK;
+nomem:
+    st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory learning the face model");
+fail:
+    gelos_free(present);
+    gelos_free(x);
+    gelos_free(cov);
+    gelos_free(ev);
+    gelos_free(evec);
+    gelos_free(isuppz);
+    gelos_face_model_free(m);
+    return st;
+}
