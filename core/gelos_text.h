@@ -73,7 +73,8 @@ GELOS_API int gelos_span_istarts(gelos_span s, const char *lit);
  * with at least one digit before or after the point. Returns
  * GELOS_TEXT_EMPTY for an empty span, GELOS_TEXT_SYNTAX for anything else
  * that is not of that form (blanks included: trim first), GELOS_TEXT_RANGE
- * when the value overflows a double. Underflow gives 0 or a subnormal.
+ * when the value overflows a double, GELOS_TEXT_TOOLONG above 400 bytes.
+ * Underflow gives 0 or a subnormal.
  * *out is set only on success. Locale independent. */
 GELOS_API int gelos_span_to_double(gelos_span s, double *out);
 

@@ -202,6 +202,7 @@ typedef struct rd {
     size_t cap_rows;      /* capacity of m->frame / time / data */
     size_t time_mismatch;
     unsigned long time_first_line;
+    gelos_status line_st; /* why next_line failed */
 } rd;
 
 static gelos_status nomem(rd *r)
@@ -216,10 +217,10 @@ static int next_line(rd *r)
     int got = gelos_src_getline(r->src, &r->line, &r->len);
     if (got < 0) {
         if (gelos_src_error(r->src))
-            gelos_diag_set(r->d, GELOS_ERR_IO, r->name, r->line_no + 1, 0, -1,
-                           "read error");
+            r->line_st = gelos_diag_set(r->d, GELOS_ERR_IO, r->name, r->line_no + 1, 0, -1,
+                                        "read error");
         else
-            nomem(r);
+            r->line_st = nomem(r);
         return -1;
     }
     if (got == 0)
@@ -818,7 +819,7 @@ static gelos_status read_description(rd *r)
         int got = next_line(r), q0, q1;
         gelos_span c0, c1;
         if (got < 0)
-            return r->d ? r->d->status : GELOS_ERR_IO;
+            return r->line_st;
         if (got == 0)
             return gelos_diag_set(r->d, GELOS_ERR_TRUNCATED, r->name, r->line_no + 1, 1, -1,
                                   "the file ends before the \"Frame,Time\" row that "
@@ -969,7 +970,7 @@ static gelos_status read_v12(rd *r, int have_kv)
             return st;
     }
     if (got < 0)
-        return r->d ? r->d->status : GELOS_ERR_IO;
+        return r->line_st;
     if (r->time_mismatch)
         gelos_diag_warn(r->d, "%s:%lu: the Time column disagrees with frame / rate on %zu "
                               "rows; time is taken from the frame numbers",
@@ -1110,7 +1111,7 @@ static gelos_status read_legacy(rd *r)
         if (!first) {
             got = next_line(r);
             if (got < 0) {
-                st = r->d ? r->d->status : GELOS_ERR_IO;
+                st = r->line_st;
                 goto done;
             }
             if (got == 0)
@@ -1449,7 +1450,7 @@ static gelos_status motive_read(gelos_src *src, gelos_motive **out, gelos_diag *
     do {
         got = next_line(&r);
         if (got < 0) {
-            st = d ? d->status : GELOS_ERR_IO;
+            st = r.line_st;
             goto fail;
         }
         if (got == 0) {

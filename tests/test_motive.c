@@ -804,6 +804,31 @@ static void test_corrupt(void)
     expect_error(t, GELOS_ERR_FORMAT, 7, 1, "expected a column description row", __LINE__);
     free(t);
     expect_error("", GELOS_ERR_TRUNCATED, 0, 0, "empty", __LINE__);
+    /* a NULL diagnostic is allowed */
+    {
+        gelos_motive *m = NULL;
+        CHECK(gelos_motive_read_mem("x", 1, NULL, &m, NULL) == GELOS_ERR_FORMAT && !m);
+        CHECK(gelos_motive_read_mem(small_csv, 60, NULL, &m, NULL) == GELOS_ERR_TRUNCATED);
+    }
+    /* an unknown column type and quantity are kept with a warning */
+    {
+        const char *txt = "Format Version,1.23,Export Frame Rate,10\n\n,Type,Force Plate,Marker,"
+                          "Marker,Marker,Marker\n,Name,FP,M,M,M,M\n,,Fz,Position,Position,"
+                          "Position,Size\nFrame,Time (Seconds),,X,Y,Z,\n0,0,5,1,2,3,0.01\n";
+        gelos_motive *m = NULL;
+        gelos_diag d;
+        gelos_take tk;
+        gelos_diag_init(&d);
+        CHECK_OK(gelos_motive_read_mem(txt, strlen(txt), "other.csv", &m, &d), &d);
+        if (m) {
+            CHECK(d.n_warn == 2 && m->n_assets == 2 && m->assets[0].kind == GELOS_MOTIVE_OTHER);
+            CHECK(m->columns[4].quantity == GELOS_MOTIVE_Q_OTHER);
+            CHECK_OK(gelos_motive_to_take(m, NULL, &tk, &d), &d);
+            CHECK(tk.n_markers == 1);
+            gelos_take_free(&tk);
+            gelos_motive_free(m);
+        }
+    }
     expect_error("hello,world\n", GELOS_ERR_FORMAT, 1, 1, "expected a Motive CSV export",
                  __LINE__);
     expect_error("Format Version,1.23\n\n,Type,Marker\n", GELOS_ERR_TRUNCATED, 4, 0, "Frame,Time",
