@@ -86,7 +86,8 @@ GELOS_API gelos_status gelos_diag_set(gelos_diag *d, gelos_status st, const char
     GELOS_PRINTF(7, 8);
 GELOS_API gelos_status gelos_diag_vset(gelos_diag *d, gelos_status st, const char *path,
                                        unsigned long line, unsigned long column,
-                                       long long offset, const char *fmt, va_list ap);
+                                       long long offset, const char *fmt, va_list ap)
+    GELOS_PRINTF(7, 0);
 
 /* Prefix the existing message with context ("take s1_u03: "), keeping the
  * location. Used when a lower layer's error passes up through a higher one. */
