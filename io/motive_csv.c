@@ -1485,6 +1485,17 @@ static gelos_status motive_read(gelos_src *src, gelos_motive **out, gelos_diag *
     }
     if (st)
         goto fail;
+    /* frames with a complete position, per asset */
+    for (size_t a = 0; a < m->n_assets; a++) {
+        gelos_motive_asset *as = &m->assets[a];
+        as->n_present = 0;
+        if (as->pos[0] < 0 || as->pos[1] < 0 || as->pos[2] < 0)
+            continue;
+        for (size_t f = 0; f < m->n_frames; f++)
+            as->n_present += !isnan(gelos_motive_value(m, f, (size_t)as->pos[0])) &&
+                             !isnan(gelos_motive_value(m, f, (size_t)as->pos[1])) &&
+                             !isnan(gelos_motive_value(m, f, (size_t)as->pos[2]));
+    }
     cellvec_free(&r.cells);
     *out = m;
     return GELOS_OK;

@@ -79,6 +79,13 @@ int main(void)
         fclose(f);
         CHECK_OK(gelos_motive_read_mem(buf, len, "rt.csv", &m, &d), &d);
         CHECK_OK(gelos_motive_to_take(m, "Head", &from_csv, &d), &d);
+        {
+            long rb = gelos_motive_find_asset(m, GELOS_MOTIVE_RIGID_BODY, "Head");
+            size_t fr, with_pose = 0;
+            for (fr = 0; fr < x.observed.n_frames; fr++)
+                with_pose += x.observed.head_mask[fr];
+            CHECK(rb >= 0 && m->assets[rb].n_present == with_pose);
+        }
         gelos_motive_free(m);
         free(buf);
         CHECK(from_csv.n_frames == x.observed.n_frames && from_csv.n_markers == x.observed.n_markers);
