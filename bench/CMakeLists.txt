@@ -12,3 +12,10 @@ target_link_libraries(bench_io PRIVATE gelos::io)
 add_custom_target(bench_io_run
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_io.sh ${PROJECT_BINARY_DIR}
   DEPENDS bench_io gelos_cli USES_TERMINAL)
+
+# Gap filling: bench_fill [--sets N] [--out FILE]; results in bench/results/fill.txt.
+get_filename_component(GELOS_BENCH_SHARED "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
+add_executable(bench_fill bench_fill.c)
+gelos_target_setup(bench_fill)
+target_compile_definitions(bench_fill PRIVATE GELOS_SHARED_DATA="${GELOS_BENCH_SHARED}")
+target_link_libraries(bench_fill PRIVATE gelos::clean gelos::ingest gelos::synth gelos_dep_lapack m)

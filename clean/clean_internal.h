@@ -27,6 +27,8 @@ struct gelos_face_model {
     double *nb_lo, *nb_hi; /* [n_mod][n_nb] mm */
     /* smoothness scales (RMS of the 2nd / 3rd differences of observed runs) */
     double d2_rms, d3_rms;
+    /* length scale of local trust: 0.35 x the median inter-marker distance */
+    double local_h;
     /* donor frames */
     size_t n_pool;
     float *pool;           /* [n_pool][dim] */
@@ -40,6 +42,16 @@ struct gelos_face_model {
  * system is singular (no visible sample). */
 int cl_model_posterior(const gelos_face_model *m, const double *x, const uint8_t *vis,
                        double *rec, double *var, double *work);
+/* The same with per-slot weights wv (NULL: all 1) on the visible samples:
+ * a weight w divides that sample's noise variance by w, so markers near the
+ * gap are trusted more than distant ones (as the distance weighting of
+ * Gloersen & Federolf 2016 does for its regression). */
+int cl_model_posterior_w(const gelos_face_model *m, const double *x, const uint8_t *vis,
+                         const double *wv, double *rec, double *var, double *work);
+/* Weights of the visible slots for the slots with miss[s] != 0: exp(-d^2 /
+ * (2 local_h^2)), d the distance in the mean face to the nearest missing
+ * slot, at least `floor`. */
+void cl_model_weights(const gelos_face_model *m, const uint8_t *miss, double floor, double *wv);
 
 /* Sum over visible coordinates of (x - rec)^2 / sigma2 plus the latent
  * prior z'L^-1 z: the frame's cost under the model (swap detection). */

@@ -26,6 +26,7 @@
 #define FILL_BORDER 3        /* observed frames averaged for a border error */
 #define FILL_CONTEXT 3       /* observed frames each side in a window (3rd differences) */
 #define SPLINE_SIDE_MAX 32
+#define FILL_W_FLOOR 0.05    /* least trust in a distant visible marker */
 
 void gelos_clean_opts_default(gelos_clean_opts *o)
 {
@@ -35,9 +36,9 @@ void gelos_clean_opts_default(gelos_clean_opts *o)
     o->spline_context = 10;
     o->review_missing = 0.2;
     o->review_left = 0.01;
-    o->model_variance = 0.999;
-    o->model_max_rank = 40;
-    o->model_min_present = 0.5;
+    o->model_variance = 0.9999;
+    o->model_max_rank = 60;
+    o->model_min_present = 0.25;
     o->donor_k = 6;
     o->donor_markers = 10;
     o->donor_pool = 6000;
@@ -221,6 +222,8 @@ typedef struct fill_ctx {
     double *work;      /* k*k + 2k + dim */
     double *xm, *rec, *var; /* [dim], [dim], [n_mod] */
     uint8_t *vis;      /* [n_mod] */
+    uint8_t *miss;     /* [n_mod] */
+    double *wv;        /* [n_mod] */
 } fill_ctx;
 
 /* Visible set of frame f in model slots, as `vis`; with `except` (NULL or
@@ -265,7 +268,10 @@ static int border_error(fill_ctx *c, size_t s, size_t g, long dir, double err[3]
             break;
         if (frame_vis(c, (size_t)f, gap_vis, c->vis, c->xm) == 0)
             break;
-        if (cl_model_posterior(c->m, c->xm, c->vis, c->rec, NULL, c->work))
+        for (k = 0; k < c->m->n_mod; k++)
+            c->miss[k] = !c->vis[k];
+        cl_model_weights(c->m, c->miss, FILL_W_FLOOR, c->wv);
+        if (cl_model_posterior_w(c->m, c->xm, c->vis, c->wv, c->rec, NULL, c->work))
             break;
         for (k = 0; k < 3; k++)
             err[k] += gelos_take_xyz(t, (size_t)f, mk)[k] - c->rec[s * 3 + k];
@@ -392,7 +398,10 @@ static gelos_status solve_window(fill_ctx *c, const piece *pcs, size_t n_pcs, ge
         if (!any)
             continue;
         frame_vis(c, f, NULL, c->vis, c->xm);
-        if (cl_model_posterior(m, c->xm, c->vis, c->rec, c->var, c->work)) {
+        for (s = 0; s < m->n_mod; s++)
+            c->miss[s] = !c->vis[s];
+        cl_model_weights(m, c->miss, FILL_W_FLOOR, c->wv);
+        if (cl_model_posterior_w(m, c->xm, c->vis, c->wv, c->rec, c->var, c->work)) {
             /* nothing visible: the mean face (cannot happen after the
              * face-lost cut, kept for safety) */
             memcpy(c->rec, m->mean, m->dim * sizeof *c->rec);
@@ -517,7 +526,7 @@ static gelos_status solve_window(fill_ctx *c, const piece *pcs, size_t n_pcs, ge
     for (i = 0; i < n_pcs; i++) {
         const piece *p = &pcs[i];
         size_t li = (size_t)loc_of(&w, p->m), sl = (size_t)m->slot[p->m];
-        double el[3], er[3], dl[3] = {0, 0, 0}, dr[3] = {0, 0, 0};
+        double el[3] = {0, 0, 0}, er[3] = {0, 0, 0}, dl[3] = {0, 0, 0}, dr[3] = {0, 0, 0};
         int hl = p->left && border_error(c, sl, p->a, -1, el);
         int hr = p->right && border_error(c, sl, p->b - 1, +1, er);
         int dhl = 0, dhr = 0;
@@ -713,7 +722,8 @@ gelos_status cl_fill(gelos_take *t, const gelos_clean_opts *o, gelos_fill_method
                             t->n_markers);
         goto done;
     }
-    max_gap = (size_t)floor(o->max_gap_s * t->rate + 1e-9);
+    /* rounded: a rate read back from a float is not exactly 100 */
+    max_gap = (size_t)floor(o->max_gap_s * t->rate + 0.5);
     lost = gelos_calloc(t->n_frames, 1);
     mask0 = gelos_mallocarray(t->n_frames * t->n_markers, 1);
     if (!lost || !mask0)
@@ -834,7 +844,9 @@ gelos_status cl_fill(gelos_take *t, const gelos_clean_opts *o, gelos_fill_method
             c.rec = gelos_mallocarray(model->dim, sizeof *c.rec);
             c.var = gelos_mallocarray(model->n_mod, sizeof *c.var);
             c.vis = gelos_mallocarray(model->n_mod, 1);
-            if (!c.work || !c.xm || !c.rec || !c.var || !c.vis)
+            c.miss = gelos_mallocarray(model->n_mod, 1);
+            c.wv = gelos_mallocarray(model->n_mod, sizeof *c.wv);
+            if (!c.work || !c.xm || !c.rec || !c.var || !c.vis || !c.miss || !c.wv)
                 goto nomem;
         }
         for (i = 0; i < n_sv; i = j) {
@@ -874,6 +886,8 @@ done:
     gelos_free(c.rec);
     gelos_free(c.var);
     gelos_free(c.vis);
+    gelos_free(c.miss);
+    gelos_free(c.wv);
     gelos_free(pl.v);
     gelos_free(buf);
     gelos_free(lost);

@@ -68,10 +68,10 @@ typedef struct gelos_clean_opts {
     double review_missing;   /* take flagged for review above this fraction of
                               * missing face samples before filling; default 0.2 */
     double review_left;      /* ... or above this fraction left missing; default 0.01 */
-    double model_variance;   /* variance share the low-rank model keeps; default 0.999 */
-    size_t model_max_rank;   /* default 40 */
+    double model_variance;   /* variance share the low-rank model keeps; default 0.9999 */
+    size_t model_max_rank;   /* default 60 */
     double model_min_present;/* a marker present in fewer frames than this share
-                              * is not modelled; default 0.5 */
+                              * is not modelled; default 0.25 */
     size_t donor_k;          /* nearest complete frames averaged; default 6 */
     size_t donor_markers;    /* visible markers nearest the gap in the search
                               * space; default 10 */

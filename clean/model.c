@@ -90,7 +90,7 @@ static void chol_solve(const double *l, size_t k, double *b)
 
 /* A = W_V'W_V + s2 L^-1 factored into work[0..k*k), z into work[k*k..). */
 static int posterior_z(const gelos_face_model *m, const double *x, const uint8_t *vis,
-                       double *work)
+                       const double *wv, double *work)
 {
     size_t k = m->rank, s, c, i, j, n_vis = 0;
     double *a = work, *z = work + k * k;
@@ -98,7 +98,7 @@ static int posterior_z(const gelos_face_model *m, const double *x, const uint8_t
     memset(z, 0, k * sizeof *z);
     for (s = 0; s < m->n_mod; s++)
         n_vis += vis[s] != 0;
-    all = n_vis == m->n_mod;
+    all = n_vis == m->n_mod && !wv;
     if (!all)
         memset(a, 0, k * k * sizeof *a);
     for (s = 0; s < m->n_mod; s++) {
@@ -106,13 +106,14 @@ static int posterior_z(const gelos_face_model *m, const double *x, const uint8_t
             continue;
         for (c = 0; c < 3; c++) {
             const double *wr = m->w + (s * 3 + c) * k;
-            double r = x[s * 3 + c] - m->mean[s * 3 + c];
+            double ws = wv ? wv[s] : 1.0;
+            double r = ws * (x[s * 3 + c] - m->mean[s * 3 + c]);
             for (i = 0; i < k; i++)
                 z[i] += wr[i] * r;
             if (!all)
                 for (i = 0; i < k; i++)
                     for (j = 0; j <= i; j++)
-                        a[i * k + j] += wr[i] * wr[j];
+                        a[i * k + j] += ws * wr[i] * wr[j];
         }
     }
     if (n_vis == 0)
@@ -138,6 +139,34 @@ static int posterior_z(const gelos_face_model *m, const double *x, const uint8_t
 int cl_model_posterior(const gelos_face_model *m, const double *x, const uint8_t *vis,
                        double *rec, double *var, double *work)
 {
+    return cl_model_posterior_w(m, x, vis, NULL, rec, var, work);
+}
+
+void cl_model_weights(const gelos_face_model *m, const uint8_t *miss, double floor, double *wv)
+{
+    size_t s, q, k;
+    double h2 = 2.0 * m->local_h * m->local_h;
+    for (s = 0; s < m->n_mod; s++) {
+        double best = HUGE_VAL, w;
+        for (q = 0; q < m->n_mod; q++) {
+            double e = 0;
+            if (!miss[q])
+                continue;
+            for (k = 0; k < 3; k++) {
+                double v = m->mean[s * 3 + k] - m->mean[q * 3 + k];
+                e += v * v;
+            }
+            if (e < best)
+                best = e;
+        }
+        w = best < HUGE_VAL && h2 > 0 ? exp(-best / h2) : 1.0;
+        wv[s] = w > floor ? w : floor;
+    }
+}
+
+int cl_model_posterior_w(const gelos_face_model *m, const double *x, const uint8_t *vis,
+                         const double *wv, double *rec, double *var, double *work)
+{
     size_t k = m->rank, d, s, c, i;
     double *a = work, *z = work + k * k, *y = work + k * k + k;
     if (k == 0) {
@@ -147,7 +176,7 @@ int cl_model_posterior(const gelos_face_model *m, const double *x, const uint8_t
                 var[s] = m->sigma2;
         return 0;
     }
-    if (posterior_z(m, x, vis, work))
+    if (posterior_z(m, x, vis, wv, work))
         return -1;
     for (d = 0; d < m->dim; d++) {
         const double *wr = m->w + d * k;
@@ -494,6 +523,35 @@ gelos_status gelos_face_model_learn(const gelos_take *const *takes, size_t n_tak
     if (st)
         goto nomem;
     learn_smoothness(m, takes, n_takes);
+    {
+        /* median distance between mean positions */
+        size_t a, b, nd = 0, S = m->n_mod;
+        double *dd = gelos_mallocarray(S * S / 2 + 1, sizeof *dd);
+        if (!dd)
+            goto nomem;
+        for (a = 0; a < S; a++)
+            for (b = a + 1; b < S; b++) {
+                double e = 0;
+                for (c = 0; c < 3; c++) {
+                    double v = m->mean[a * 3 + c] - m->mean[b * 3 + c];
+                    e += v * v;
+                }
+                dd[nd++] = sqrt(e);
+            }
+        m->local_h = 0;
+        if (nd) {
+            /* a partial selection would do; the sets are small */
+            size_t i2, j2;
+            for (i2 = 1; i2 < nd; i2++)
+                for (j2 = i2; j2 > 0 && dd[j2 - 1] > dd[j2]; j2--) {
+                    double tmp = dd[j2];
+                    dd[j2] = dd[j2 - 1];
+                    dd[j2 - 1] = tmp;
+                }
+            m->local_h = 0.35 * dd[nd / 2];
+        }
+        gelos_free(dd);
+    }
     {
         size_t cap = o->donor_pool ? o->donor_pool : 6000, np = n < cap ? n : cap, p;
         m->pool = gelos_mallocarray(np, dim * sizeof *m->pool);

@@ -70,4 +70,11 @@ int cli_run_ingest(const char *cmd, const char *const *inputs, size_t n, const c
 
 extern const cli_cmd cli_cmd_synth, cli_cmd_info, cli_cmd_ingest, cli_cmd_pipeline, cli_cmd_demo;
 
+extern const cli_cmd cli_cmd_clean, cli_cmd_fill;
+int cmd_clean(int argc, char **argv);
+int cmd_fill(int argc, char **argv);
+struct gelos_clean_opts;
+int cli_run_clean(const char *cmd, const char *corpus, const struct gelos_clean_opts *o, int quiet,
+                  int json);
+
 #endif

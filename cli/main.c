@@ -6,7 +6,8 @@
 #include "cli.h"
 
 static const cli_cmd *const commands[] = {
-    &cli_cmd_demo, &cli_cmd_synth, &cli_cmd_info, &cli_cmd_ingest, &cli_cmd_pipeline, NULL,
+    &cli_cmd_demo, &cli_cmd_synth, &cli_cmd_info, &cli_cmd_ingest, &cli_cmd_pipeline,
+    &cli_cmd_clean, &cli_cmd_fill, NULL,
 };
 
 static void print_overview(FILE *f)

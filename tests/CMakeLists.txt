@@ -68,3 +68,5 @@ set_tests_properties(fuzz_smoke_c3d fuzz_smoke_motive PROPERTIES FIXTURES_REQUIR
 # writes (scripts/regen-samples rewrites them after a change to the model).
 add_test(NAME samples_data COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/tmp/samples_data' && '$<TARGET_FILE:gelos_cli>' synth --preset small -n 3 --seed 1 -o '${CMAKE_CURRENT_BINARY_DIR}/tmp/samples_data' > /dev/null && diff -r '${PROJECT_SOURCE_DIR}/samples/data' '${CMAKE_CURRENT_BINARY_DIR}/tmp/samples_data' && echo 'samples/data matches the generator'")
 gelos_test(test_clean SOURCES test_clean.c LIBS gelos::clean m)
+gelos_test(test_clean_spline SOURCES test_clean_spline.c LIBS gelos::clean m)
+gelos_test(test_clean_corpus SOURCES test_clean_corpus.c LIBS gelos::clean gelos::ingest gelos::synth m)

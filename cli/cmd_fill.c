@@ -1,0 +1,201 @@
+/* gelos fill: the gap filler on any marker file, changing nothing else. */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+#include "gelos_c3d.h"
+#include "gelos_clean.h"
+#include "gelos_ingest.h"
+#include "gelos_markerset.h"
+#include "gelos_motive.h"
+#include "gelos_text.h"
+
+const cli_cmd cli_cmd_fill = {
+    "fill", "fill [options] IN.c3d|IN.csv -o OUT.c3d|OUT.csv",
+    "fill the gaps of a marker file (C3D or Motive CSV) and change nothing else",
+    "Same markers, frames and coordinate frame out as in; only missing samples get\n"
+    "values, each flagged as filled (in gelos's C3D group). Gaps longer than\n"
+    "--max-gap and frames with every marker lost stay missing. With --markerset the\n"
+    "face markers are filled in the head frame (the head pose solved from the head\n"
+    "markers or the rigid body), and missing head markers are placed rigidly; without\n"
+    "it every marker is filled in the file's frame. OUT ending in .csv is written as\n"
+    "Motive CSV, anything else as C3D.",
+    cmd_fill,
+};
+
+static int ends_with(const char *s, const char *suf)
+{
+    size_t a = strlen(s), b = strlen(suf), i;
+    if (a < b)
+        return 0;
+    for (i = 0; i < b; i++) {
+        char c = s[a - b + i];
+        if (c >= 'A' && c <= 'Z')
+            c = (char)(c - 'A' + 'a');
+        if (c != suf[i])
+            return 0;
+    }
+    return 1;
+}
+
+/* Fill `raw` (lab frame) through the head frame of marker set `ms`. */
+static gelos_status fill_with_markerset(gelos_take *raw, const gelos_markerset *ms,
+                                        const gelos_clean_opts *o, gelos_fill_method method,
+                                        gelos_fill_stats *fs, size_t *n_head_filled, gelos_diag *d)
+{
+    gelos_take can;
+    long face_idx[512], head_idx[64];
+    size_t i, f, k;
+    gelos_status st;
+    memset(&can, 0, sizeof can);
+    *n_head_filled = 0;
+    if (ms->n_face > 512 || ms->n_head > 64)
+        return gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, "", 0, 0, -1, "marker set too large");
+    if ((st = gelos_markerset_map(ms, raw, face_idx, head_idx, d)) != GELOS_OK)
+        return st;
+    if ((st = gelos_ingest_canonical(ms, raw, &can, NULL, d)) != GELOS_OK)
+        return st;
+    if ((st = gelos_fill_take(&can, o, method, NULL, fs, d)) != GELOS_OK)
+        goto done;
+    for (i = 0; i < ms->n_face; i++) {
+        size_t rm;
+        if (face_idx[i] < 0)
+            continue;
+        rm = (size_t)face_idx[i];
+        for (f = 0; f < raw->n_frames && f < can.n_frames; f++) {
+            double p[3];
+            size_t ci = f * can.n_markers + i;
+            if (raw->mask[f * raw->n_markers + rm] || !can.mask[ci] || !can.head_mask[f])
+                continue;
+            gelos_quat_rotate(can.head_quat + f * 4, gelos_take_xyz(&can, f, i), p);
+            for (k = 0; k < 3; k++)
+                p[k] += can.head_pos[f * 3 + k];
+            gelos_take_set_sample(raw, f, rm, p, GELOS_SAMPLE_FILLED);
+        }
+    }
+    /* head markers: rigid in the head frame, so placed from the pose */
+    for (i = 0; i < ms->n_head; i++) {
+        size_t rm, n = 0;
+        double ref[3] = {0, 0, 0};
+        if (head_idx[i] < 0)
+            continue;
+        rm = (size_t)head_idx[i];
+        for (f = 0; f < raw->n_frames && f < can.n_frames; f++) {
+            double v[3], qi[4], loc[3];
+            if (!raw->mask[f * raw->n_markers + rm] || !can.head_mask[f])
+                continue;
+            for (k = 0; k < 3; k++)
+                v[k] = gelos_take_xyz(raw, f, rm)[k] - can.head_pos[f * 3 + k];
+            qi[0] = can.head_quat[f * 4];
+            for (k = 1; k < 4; k++)
+                qi[k] = -can.head_quat[f * 4 + k];
+            gelos_quat_rotate(qi, v, loc);
+            for (k = 0; k < 3; k++)
+                ref[k] += loc[k];
+            n++;
+        }
+        if (!n)
+            continue;
+        for (k = 0; k < 3; k++)
+            ref[k] /= (double)n;
+        for (f = 0; f < raw->n_frames && f < can.n_frames; f++) {
+            double p[3];
+            if (raw->mask[f * raw->n_markers + rm] || !can.head_mask[f])
+                continue;
+            gelos_quat_rotate(can.head_quat + f * 4, ref, p);
+            for (k = 0; k < 3; k++)
+                p[k] += can.head_pos[f * 3 + k];
+            gelos_take_set_sample(raw, f, rm, p, GELOS_SAMPLE_FILLED);
+            (*n_head_filled)++;
+        }
+    }
+done:
+    gelos_take_free(&can);
+    return st;
+}
+
+int cmd_fill(int argc, char **argv)
+{
+    cli_opt opts[] = {
+        {"output", 'o', "OUT", "file to write (.c3d or .csv)", NULL, NULL, 0},
+        {"markerset", 'm', "NAME|FILE", "fill face markers in the head frame of this marker set", NULL, NULL, 0},
+        {"max-gap", 0, "SECONDS", "longest gap filled", "2", NULL, 0},
+        {"method", 0, "NAME", "auto, linear, cubic, donor or model", "auto", NULL, 0},
+        {NULL, 0, NULL, NULL, NULL, NULL, 0},
+    };
+    const char *pos[1], *out, *meth;
+    int n_pos, r;
+    gelos_take t;
+    gelos_markerset ms;
+    gelos_clean_opts o;
+    gelos_fill_stats fs;
+    gelos_fill_method method = GELOS_FILL_AUTO;
+    gelos_diag d;
+    gelos_status st;
+    size_t before, after, head_filled = 0;
+    double v;
+
+    r = cli_parse(&cli_cmd_fill, opts, argc, argv, pos, 1, &n_pos);
+    if (r)
+        return r < 0 ? CLI_OK : r;
+    if (n_pos != 1)
+        return cli_usage_error(&cli_cmd_fill, "exactly one input file is needed");
+    out = cli_get(opts, "output");
+    if (!out)
+        return cli_usage_error(&cli_cmd_fill, "an output file is needed (-o OUT)");
+    gelos_clean_opts_default(&o);
+    if (gelos_span_to_double(gelos_span_cstr(cli_get(opts, "max-gap")), &v) != 0 || !(v >= 0))
+        return cli_usage_error(&cli_cmd_fill, "--max-gap expects seconds >= 0");
+    o.max_gap_s = v;
+    meth = cli_get(opts, "method");
+    if (strcmp(meth, "auto") == 0)
+        method = GELOS_FILL_AUTO;
+    else if (strcmp(meth, "linear") == 0)
+        method = GELOS_FILL_LINEAR;
+    else if (strcmp(meth, "cubic") == 0)
+        method = GELOS_FILL_CUBIC;
+    else if (strcmp(meth, "donor") == 0)
+        method = GELOS_FILL_DONOR;
+    else if (strcmp(meth, "model") == 0)
+        method = GELOS_FILL_MODEL;
+    else
+        return cli_usage_error(&cli_cmd_fill, "unknown --method \"%s\"", meth);
+
+    gelos_diag_init(&d);
+    memset(&t, 0, sizeof t);
+    memset(&ms, 0, sizeof ms);
+    if ((st = gelos_ingest_load(pos[0], &t, &d)) != GELOS_OK)
+        goto fail;
+    before = gelos_take_count_missing(&t);
+    if (cli_get(opts, "markerset")) {
+        if ((st = gelos_markerset_load(cli_get(opts, "markerset"), &ms, &d)) != GELOS_OK)
+            goto fail;
+        st = fill_with_markerset(&t, &ms, &o, method, &fs, &head_filled, &d);
+    } else {
+        st = gelos_fill_take(&t, &o, method, NULL, &fs, &d);
+    }
+    if (st)
+        goto fail;
+    after = gelos_take_count_missing(&t);
+    if (ends_with(out, ".csv"))
+        st = gelos_motive_write_take_path(out, &t, NULL, &d);
+    else
+        st = gelos_c3d_write_take_path(out, &t, &d);
+    if (st)
+        goto fail;
+    cli_print_warnings("fill", &d);
+    printf("fill: %s -> %s: %zu of %zu missing samples filled (%zu by spline, %zu in %zu "
+           "window%s%s), %zu left missing (%zu in gaps over %.3g s, %zu in frames with the "
+           "face lost, %zu other)\n",
+           pos[0], out, before - after, before, fs.n_filled_spline, fs.n_filled_solve,
+           fs.n_windows, fs.n_windows == 1 ? "" : "s", head_filled ? ", head markers placed rigidly" : "",
+           after, fs.n_left_long, o.max_gap_s, fs.n_left_face_lost, fs.n_left_other);
+    gelos_markerset_free(&ms);
+    gelos_take_free(&t);
+    return CLI_OK;
+fail:
+    cli_report("fill", st, &d);
+    gelos_markerset_free(&ms);
+    gelos_take_free(&t);
+    return CLI_FAILED;
+}
