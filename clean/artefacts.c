@@ -30,7 +30,7 @@
 #include "clean_internal.h"
 
 #define SPIKE_SIDE 4
-#define SWAP_NEAR 4
+#define SWAP_NEAR 6
 
 void gelos_artefact_list_free(gelos_artefact_list *l)
 {

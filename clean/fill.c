@@ -51,7 +51,7 @@ void gelos_clean_opts_default(gelos_clean_opts *o)
     o->detect_spikes = 1;
     o->spike_sigma = 8.0;
     o->spike_min_mm = 3.0;
-    o->spike_max_len = 5;
+    o->spike_max_len = 3;
     o->detect_swaps = 1;
     o->swap_min_mm = 3.0;
     o->swap_min_len = 2;

@@ -83,7 +83,7 @@ typedef struct gelos_clean_opts {
     int detect_spikes;       /* default 1 */
     double spike_sigma;      /* threshold in robust standard deviations; default 8 */
     double spike_min_mm;     /* and at least this jump; default 3 mm */
-    size_t spike_max_len;    /* longest spike, frames; default 5 */
+    size_t spike_max_len;    /* longest spike, frames; default 3 (a blink is longer) */
     int detect_swaps;        /* default 1 */
     double swap_min_mm;      /* least jump of a swap onset; default 3 mm */
     size_t swap_min_len;     /* shortest swap run, frames; default 2 */
