@@ -65,8 +65,9 @@ typedef struct gelos_ingest_summary {
 /* Ingest every item into `corpus_dir`: each capture is mapped onto the
  * marker set `ms` and written as a canonical take (face markers in the head
  * frame, head pose per frame); with ms NULL, takes keep every marker in the
- * lab frame. Stops at the first file that cannot be read or mapped, leaving
- * the takes already written (each written atomically) and no manifest.
+ * lab frame. Stops at the first file that cannot be read or mapped, and then
+ * leaves the corpus folder as it was: takes are staged in a hidden folder
+ * and moved into takes/ only once every input has been read.
  * `summary` may be NULL. */
 GELOS_API gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir,
                                         const gelos_markerset *ms,

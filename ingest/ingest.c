@@ -2,12 +2,14 @@
  * manifest. Sessions are taken from the utterance name: the part before the
  * first '_' ("s1_u003" -> session "s1"); a name without '_' has session "". */
 #include <dirent.h>
+#include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <strings.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include "gelos_c3d.h"
 #include "gelos_ingest.h"
@@ -457,7 +459,7 @@ gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir
 {
     take_info *tis = NULL;
     size_t i, n_done = 0;
-    char *dir = NULL, *path = NULL;
+    char *dir = NULL, *path = NULL, *stage = NULL;
     gelos_status st;
     gelos_take t;
     gelos_ingest_summary sum;
@@ -472,9 +474,23 @@ gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
         goto done;
     }
-    st = gelos_mkdirs(dir, d);
+    /* Takes are written to a staging folder and moved into takes/ only when
+     * every input has been read: a bad file leaves the corpus as it was. */
+    st = gelos_mkdirs(corpus_dir, d);
     if (st)
         goto done;
+    stage = gelos_asprintf("%s/.ingest-XXXXXX", corpus_dir);
+    if (!stage) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    if (!mkdtemp(stage)) {
+        st = gelos_diag_set(d, GELOS_ERR_IO, corpus_dir, 0, 0, -1, "cannot create a folder here: %s",
+                            strerror(errno));
+        gelos_free(stage);
+        stage = NULL;
+        goto done;
+    }
     for (i = 0; i < l->n; i++) {
         const gelos_ingest_item *it = &l->items[i];
         if (progress && progress(ud, "ingest", i, l->n)) {
@@ -508,7 +524,7 @@ gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir
             goto done;
         }
         gelos_free(path);
-        path = gelos_asprintf("%s/%s.c3d", dir, t.name);
+        path = gelos_asprintf("%s/%s.c3d", stage, t.name);
         if (!path) {
             st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
             goto done;
@@ -536,6 +552,23 @@ gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir
             seen |= strcmp(tis[k].session, tis[i].session) == 0;
         sum.n_sessions += !seen;
     }
+    st = gelos_mkdirs(dir, d);
+    if (st)
+        goto done;
+    for (i = 0; i < n_done; i++) {
+        char *from = gelos_asprintf("%s/%s.c3d", stage, tis[i].name);
+        char *to = gelos_asprintf("%s/%s.c3d", dir, tis[i].name);
+        int e = from && to && rename(from, to) != 0 ? errno : 0;
+        if (!from || !to || e) {
+            st = from && to ? gelos_diag_set(d, GELOS_ERR_IO, to, 0, 0, -1, "cannot move the take into place: %s", strerror(e))
+                            : gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
+            gelos_free(from);
+            gelos_free(to);
+            goto done;
+        }
+        gelos_free(from);
+        gelos_free(to);
+    }
     gelos_free(path);
     path = gelos_asprintf("%s/manifest.json", corpus_dir);
     if (!path) {
@@ -556,6 +589,17 @@ gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir
         progress(ud, "ingest", l->n, l->n);
 done:
     gelos_take_free(&t);
+    if (stage) {
+        /* whatever is still staged was not moved: remove it */
+        for (i = 0; i < n_done; i++) {
+            char *p = tis[i].name ? gelos_asprintf("%s/%s.c3d", stage, tis[i].name) : NULL;
+            if (p)
+                remove(p);
+            gelos_free(p);
+        }
+        rmdir(stage);
+        gelos_free(stage);
+    }
     if (tis)
         for (i = 0; i < n_done; i++)
             info_free(&tis[i]);

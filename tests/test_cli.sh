@@ -59,6 +59,22 @@ if command -v python3 > /dev/null; then
 import json,sys; m=json.load(open('$tmp/demo/corpus/manifest.json')); sys.exit(0 if len(m['takes']) == $n_csv else 1)"
 fi
 
+# A corrupt capture among good ones: exit 1, the file named, the corpus as it was.
+mkdir -p "$tmp/mixed"
+cp "$tmp/demo/raw/s1_u001.csv" "$tmp/demo/raw/s1_u002.csv" "$tmp/mixed/"
+head -c 3000 "$tmp/demo/raw/s1_u003.csv" > "$tmp/mixed/s1_u003.csv"
+printf '\n12,0.12,1.0,zz\n' >> "$tmp/mixed/s1_u003.csv"
+check "ingest with a corrupt file fails with 1" test "$(status "$gelos" ingest "$tmp/mixed" -o "$tmp/mixedout")" = 1
+check "the error names the corrupt file and line" grep -qE "s1_u003.csv:[0-9]+" "$tmp/err"
+check "no take written" bash -c "! ls '$tmp/mixedout/takes/'*.c3d 2> /dev/null"
+check "no manifest written" test ! -e "$tmp/mixedout/manifest.json"
+check "no staging left behind" bash -c "! ls -d '$tmp/mixedout/'.ingest-* 2> /dev/null"
+cp -r "$tmp/demo/corpus" "$tmp/kept"
+before=$(cd "$tmp/kept" && find . -type f | sort | xargs sha256sum)
+check "ingest over an existing corpus fails with 1" test "$(status "$gelos" ingest "$tmp/mixed" -o "$tmp/kept")" = 1
+after=$(cd "$tmp/kept" && find . -type f | sort | xargs sha256sum)
+check "and leaves the existing corpus byte for byte" test "$before" = "$after"
+
 # Nothing half-written: ingest into a folder where a take cannot be written.
 mkdir -p "$tmp/ro/takes"; touch "$tmp/ro/takes/keep"
 chmod 555 "$tmp/ro/takes"
