@@ -104,6 +104,22 @@ void gelos_afile_abort(gelos_afile *af)
     gelos_free(af);
 }
 
+gelos_status gelos_write_atomic(const char *path, gelos_write_fn fn, const void *ctx, gelos_diag *d)
+{
+    gelos_afile *af;
+    gelos_status st = gelos_afile_open(&af, path, d);
+    if (st)
+        return st;
+    st = fn(gelos_afile_stream(af), ctx, d);
+    if (st) {
+        gelos_afile_abort(af);
+        if (d)
+            snprintf(d->path, sizeof d->path, "%s", path);
+        return st;
+    }
+    return gelos_afile_commit(af, d);
+}
+
 gelos_status gelos_write_file_atomic(const char *path, const void *data, size_t n, gelos_diag *d)
 {
     gelos_afile *af;

@@ -198,6 +198,14 @@ GELOS_API gelos_status gelos_afile_commit(gelos_afile *af, gelos_diag *d);
 /* Close and remove the temporary file; frees af. NULL is accepted. */
 GELOS_API void gelos_afile_abort(gelos_afile *af);
 
+/* Run `fn` on the stream of an atomic file for `path` and commit it when
+ * `fn` returns GELOS_OK; otherwise the temporary file is removed and fn's
+ * status returned, with `path` as the diagnostic's file. Every writer's path
+ * variant is this call around its FILE* variant. */
+typedef gelos_status (*gelos_write_fn)(FILE *f, const void *ctx, gelos_diag *d);
+GELOS_API gelos_status gelos_write_atomic(const char *path, gelos_write_fn fn, const void *ctx,
+                                          gelos_diag *d);
+
 /* Write `n` bytes to `path` atomically. */
 GELOS_API gelos_status gelos_write_file_atomic(const char *path, const void *data, size_t n,
                                                gelos_diag *d);

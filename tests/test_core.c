@@ -361,6 +361,13 @@ static void test_src(void)
     }
 }
 
+static gelos_status write_hello(FILE *f, const void *ctx, gelos_diag *d)
+{
+    const int *fail = ctx;
+    fputs("hello", f);
+    return *fail ? gelos_diag_set(d, GELOS_ERR_RANGE, NULL, 0, 0, -1, "refused") : GELOS_OK;
+}
+
 static void test_afile(void)
 {
     char path[512], buf[64];
@@ -393,6 +400,21 @@ static void test_afile(void)
     fclose(f);
     CHECK(n == 6 && memcmp(buf, "second", 6) == 0);
     CHECK(stat(path, &sb) == 0 && (sb.st_mode & 0044) != 0); /* not left 0600 */
+    {
+        int fail = 1;
+        CHECK(gelos_write_atomic(path, write_hello, &fail, &d) == GELOS_ERR_RANGE);
+        CHECK(strcmp(d.path, path) == 0 && strcmp(d.message, "refused") == 0);
+        f = fopen(path, "rb");
+        n = fread(buf, 1, sizeof buf, f);
+        fclose(f);
+        CHECK(n == 6 && memcmp(buf, "second", 6) == 0); /* untouched */
+        fail = 0;
+        CHECK_OK(gelos_write_atomic(path, write_hello, &fail, &d), &d);
+        f = fopen(path, "rb");
+        n = fread(buf, 1, sizeof buf, f);
+        fclose(f);
+        CHECK(n == 5 && memcmp(buf, "hello", 5) == 0);
+    }
     CHECK(gelos_afile_open(&af, "/nonexistent-dir/x", &d) == GELOS_ERR_IO);
     CHECK(strstr(d.message, "cannot create") != NULL);
     snprintf(path, sizeof path, "%s/a/b/c", GELOS_TEST_TMP);
