@@ -2388,18 +2388,12 @@ done:
     return st;
 }
 
+static gelos_status write_take_cb(FILE *f, const void *ctx, gelos_diag *d)
+{
+    return gelos_c3d_write_take_file(f, ctx, d);
+}
+
 gelos_status gelos_c3d_write_take_path(const char *path, const gelos_take *t, gelos_diag *d)
 {
-    gelos_afile *af = NULL;
-    gelos_status st;
-    if ((st = gelos_afile_open(&af, path, d)) != GELOS_OK)
-        return st;
-    st = gelos_c3d_write_take_file(gelos_afile_stream(af), t, d);
-    if (st != GELOS_OK) {
-        gelos_afile_abort(af);
-        if (d)
-            snprintf(d->path, sizeof d->path, "%s", path);
-        return st;
-    }
-    return gelos_afile_commit(af, d);
+    return gelos_write_atomic(path, write_take_cb, t, d);
 }

@@ -308,21 +308,15 @@ gelos_status gelos_htk_lab_write_file(FILE *f, const gelos_htk_lab *lab, gelos_d
     return write_segs(f, lab, d);
 }
 
+static gelos_status lab_write_cb(FILE *f, const void *ctx, gelos_diag *d)
+{
+    return write_segs(f, ctx, d);
+}
+
 gelos_status gelos_htk_lab_write_path(const char *path, const gelos_htk_lab *lab,
                                       gelos_diag *d)
 {
-    gelos_afile *af = NULL;
-    gelos_status st = gelos_afile_open(&af, path, d);
-    if (st != GELOS_OK)
-        return st;
-    st = write_segs(gelos_afile_stream(af), lab, d);
-    if (st != GELOS_OK) {
-        gelos_afile_abort(af);
-        if (d)
-            snprintf(d->path, sizeof d->path, "%s", path);
-        return st;
-    }
-    return gelos_afile_commit(af, d);
+    return gelos_write_atomic(path, lab_write_cb, lab, d);
 }
 
 gelos_status gelos_htk_mlf_write_file(FILE *f, const char *const *names,
@@ -347,19 +341,21 @@ gelos_status gelos_htk_mlf_write_file(FILE *f, const char *const *names,
     return GELOS_OK;
 }
 
+typedef struct mlf_args {
+    const char *const *names;
+    const gelos_htk_lab *labs;
+    size_t n;
+} mlf_args;
+
+static gelos_status mlf_write_cb(FILE *f, const void *ctx, gelos_diag *d)
+{
+    const mlf_args *a = ctx;
+    return gelos_htk_mlf_write_file(f, a->names, a->labs, a->n, d);
+}
+
 gelos_status gelos_htk_mlf_write_path(const char *path, const char *const *names,
                                       const gelos_htk_lab *labs, size_t n, gelos_diag *d)
 {
-    gelos_afile *af = NULL;
-    gelos_status st = gelos_afile_open(&af, path, d);
-    if (st != GELOS_OK)
-        return st;
-    st = gelos_htk_mlf_write_file(gelos_afile_stream(af), names, labs, n, d);
-    if (st != GELOS_OK) {
-        gelos_afile_abort(af);
-        if (d)
-            snprintf(d->path, sizeof d->path, "%s", path);
-        return st;
-    }
-    return gelos_afile_commit(af, d);
+    mlf_args a = {names, labs, n};
+    return gelos_write_atomic(path, mlf_write_cb, &a, d);
 }

@@ -2005,19 +2005,20 @@ gelos_status gelos_motive_write_take_file(FILE *f, const gelos_take *t,
     return GELOS_OK;
 }
 
+typedef struct write_args {
+    const gelos_take *t;
+    const gelos_motive_write_opts *o;
+} write_args;
+
+static gelos_status write_take_cb(FILE *f, const void *ctx, gelos_diag *d)
+{
+    const write_args *a = ctx;
+    return gelos_motive_write_take_file(f, a->t, a->o, d);
+}
+
 gelos_status gelos_motive_write_take_path(const char *path, const gelos_take *t,
                                           const gelos_motive_write_opts *o, gelos_diag *d)
 {
-    gelos_afile *af = NULL;
-    gelos_status st = gelos_afile_open(&af, path, d);
-    if (st)
-        return st;
-    st = gelos_motive_write_take_file(gelos_afile_stream(af), t, o, d);
-    if (st) {
-        gelos_afile_abort(af);
-        if (d)
-            snprintf(d->path, sizeof d->path, "%s", path);
-        return st;
-    }
-    return gelos_afile_commit(af, d);
+    write_args a = {t, o};
+    return gelos_write_atomic(path, write_take_cb, &a, d);
 }

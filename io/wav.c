@@ -335,19 +335,21 @@ gelos_status gelos_wav_write_file(FILE *f, const int16_t *samples, size_t n_fram
     return GELOS_OK;
 }
 
+typedef struct wav_args {
+    const int16_t *samples;
+    size_t n_frames;
+    unsigned channels, rate;
+} wav_args;
+
+static gelos_status wav_write_cb(FILE *f, const void *ctx, gelos_diag *d)
+{
+    const wav_args *a = ctx;
+    return gelos_wav_write_file(f, a->samples, a->n_frames, a->channels, a->rate, d);
+}
+
 gelos_status gelos_wav_write_path(const char *path, const int16_t *samples, size_t n_frames,
                                   unsigned channels, unsigned rate, gelos_diag *d)
 {
-    gelos_afile *af = NULL;
-    gelos_status st = gelos_afile_open(&af, path, d);
-    if (st != GELOS_OK)
-        return st;
-    st = gelos_wav_write_file(gelos_afile_stream(af), samples, n_frames, channels, rate, d);
-    if (st != GELOS_OK) {
-        gelos_afile_abort(af);
-        if (d)
-            snprintf(d->path, sizeof d->path, "%s", path);
-        return st;
-    }
-    return gelos_afile_commit(af, d);
+    wav_args a = {samples, n_frames, channels, rate};
+    return gelos_write_atomic(path, wav_write_cb, &a, d);
 }
