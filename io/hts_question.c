@@ -1,0 +1,437 @@
+/* HTS question files, model lists and window files.
+ *
+ * Question files (HTK Book 10.5, HHEd "QS"; hts_engine API HTS_model.c,
+ * HTS_Question_load): a question is
+ *
+ *   QS name { pattern, pattern, ... }
+ *
+ * where name and patterns may be written in double quotes. hts_engine's
+ * tokenizer takes a quoted token whole and otherwise stops at blanks, ','
+ * and '}', so gelos quotes every name and pattern and keeps '"', ',', '}'
+ * and blanks out of them. HTK patterns use '*' (any run) and '?' (one
+ * character) and must match the whole label.
+ *
+ * List files (HTS demo data/lists/mono.list, full.list, full_all.list):
+ * one model name per line.
+ *
+ * Window files (HTS demo data/win/): "n c_1 ... c_n" on one line, the
+ * coefficients of a dynamic-feature window centred on the current frame
+ * (static "1 1", delta "3 -0.5 0 0.5", delta-delta "3 1 -2 1"). */
+#include <string.h>
+
+#include "gelos_hts.h"
+#include "gelos_text.h"
+
+void gelos_hts_qset_init(gelos_hts_qset *qs)
+{
+    memset(qs, 0, sizeof *qs);
+}
+
+static void question_free(gelos_hts_question *q)
+{
+    size_t i;
+    for (i = 0; i < q->n; i++)
+        gelos_free(q->patterns[i]);
+    gelos_free(q->patterns);
+    gelos_free(q->name);
+}
+
+void gelos_hts_qset_free(gelos_hts_qset *qs)
+{
+    size_t i;
+    if (!qs)
+        return;
+    for (i = 0; i < qs->n; i++)
+        question_free(&qs->q[i]);
+    gelos_free(qs->q);
+    memset(qs, 0, sizeof *qs);
+}
+
+static int token_ok(const char *s, size_t n)
+{
+    size_t i;
+    if (n == 0)
+        return 0;
+    for (i = 0; i < n; i++)
+        if (s[i] == '"' || s[i] == ',' || s[i] == '}' || s[i] == '{' || s[i] == ' ' ||
+            s[i] == '\t' || s[i] == '\n' || s[i] == '\r')
+            return 0;
+    return 1;
+}
+
+static gelos_status qset_push(gelos_hts_qset *qs, gelos_hts_question *q)
+{
+    if (qs->n == qs->cap) {
+        size_t cap = qs->cap ? 2 * qs->cap : 32;
+        gelos_hts_question *nq = gelos_reallocarray(qs->q, cap, sizeof *nq);
+        if (!nq)
+            return GELOS_ERR_NOMEM;
+        qs->q = nq;
+        qs->cap = cap;
+    }
+    qs->q[qs->n++] = *q;
+    return GELOS_OK;
+}
+
+gelos_status gelos_hts_qset_add(gelos_hts_qset *qs, const char *name,
+                                const char *const *patterns, size_t n)
+{
+    gelos_hts_question q;
+    size_t i;
+    gelos_status st = GELOS_ERR_NOMEM;
+    if (n == 0 || !token_ok(name, strlen(name)))
+        return GELOS_ERR_INVALID;
+    for (i = 0; i < n; i++)
+        if (!token_ok(patterns[i], strlen(patterns[i])))
+            return GELOS_ERR_INVALID;
+    memset(&q, 0, sizeof q);
+    if (!(q.name = gelos_strdup(name)) || !(q.patterns = gelos_calloc(n, sizeof *q.patterns)))
+        goto fail;
+    for (q.n = 0; q.n < n; q.n++)
+        if (!(q.patterns[q.n] = gelos_strdup(patterns[q.n])))
+            goto fail;
+    if ((st = qset_push(qs, &q)) != GELOS_OK)
+        goto fail;
+    return GELOS_OK;
+fail:
+    question_free(&q);
+    return st;
+}
+
+int gelos_hts_pattern_match(const char *p, const char *s)
+{
+    const char *star = NULL, *resume = NULL;
+    while (*s) {
+        if (*p == '*') {
+            star = p++;
+            resume = s;
+        } else if (*p == '?' || *p == *s) {
+            p++;
+            s++;
+        } else if (star) {
+            p = star + 1;
+            s = ++resume;
+        } else {
+            return 0;
+        }
+    }
+    while (*p == '*')
+        p++;
+    return *p == 0;
+}
+
+int gelos_hts_question_match(const gelos_hts_question *q, const char *label)
+{
+    size_t i;
+    for (i = 0; i < q->n; i++)
+        if (gelos_hts_pattern_match(q->patterns[i], label))
+            return 1;
+    return 0;
+}
+
+/* ---- reading ------------------------------------------------------------------ */
+
+typedef struct qlex {
+    const char *p, *end, *ls;
+    unsigned long line;
+} qlex;
+
+static void q_space(qlex *x)
+{
+    while (x->p < x->end && (*x->p == ' ' || *x->p == '\t' || *x->p == '\r' || *x->p == '\n')) {
+        if (*x->p == '\n') {
+            x->line++;
+            x->ls = x->p + 1;
+        }
+        x->p++;
+    }
+}
+
+/* A name or pattern: quoted, or up to a blank, ',' or '}'. */
+static int q_token(qlex *x, gelos_span *t)
+{
+    q_space(x);
+    if (x->p >= x->end)
+        return 0;
+    if (*x->p == '"') {
+        const char *q = ++x->p;
+        while (x->p < x->end && *x->p != '"' && *x->p != '\n')
+            x->p++;
+        if (x->p >= x->end || *x->p != '"')
+            return 0;
+        *t = gelos_span_make(q, (size_t)(x->p - q));
+        x->p++;
+        return 1;
+    }
+    {
+        const char *q = x->p;
+        while (x->p < x->end && *x->p != ' ' && *x->p != '\t' && *x->p != '\r' &&
+               *x->p != '\n' && *x->p != ',' && *x->p != '}' && *x->p != '{')
+            x->p++;
+        *t = gelos_span_make(q, (size_t)(x->p - q));
+        return t->n > 0;
+    }
+}
+
+static unsigned long q_col(const qlex *x)
+{
+    return (unsigned long)(x->p - x->ls) + 1;
+}
+
+gelos_status gelos_hts_qset_read_mem(const void *data, size_t n, const char *name,
+                                     gelos_hts_qset *qs, gelos_diag *d)
+{
+    qlex x;
+    gelos_hts_question q;
+    gelos_status st = GELOS_OK;
+
+    gelos_hts_qset_init(qs);
+    memset(&q, 0, sizeof q);
+    x.p = x.ls = data;
+    x.end = x.p + n;
+    x.line = 1;
+    for (;;) {
+        gelos_span w;
+        size_t cap = 0;
+        q_space(&x);
+        if (x.p >= x.end)
+            break;
+        if (!(x.end - x.p >= 2 && x.p[0] == 'Q' && x.p[1] == 'S' &&
+              (x.end - x.p == 2 || x.p[2] == ' ' || x.p[2] == '\t'))) {
+            while (x.p < x.end && *x.p != '\n') /* another HHEd command: skipped */
+                x.p++;
+            continue;
+        }
+        x.p += 2;
+        memset(&q, 0, sizeof q);
+        if (!q_token(&x, &w) || !token_ok(w.p, w.n)) {
+            st = gelos_diag_set(d, GELOS_ERR_FORMAT, name, x.line, q_col(&x), -1,
+                                "expected a question name after QS");
+            goto fail;
+        }
+        if (!(q.name = gelos_span_dup(w))) {
+            st = gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1, "out of memory");
+            goto fail;
+        }
+        q_space(&x);
+        if (x.p >= x.end || *x.p != '{') {
+            st = gelos_diag_set(d, GELOS_ERR_FORMAT, name, x.line, q_col(&x), -1,
+                                "expected '{' after the name of question \"%s\"", q.name);
+            goto fail;
+        }
+        x.p++;
+        for (;;) {
+            if (!q_token(&x, &w) || !token_ok(w.p, w.n)) {
+                st = gelos_diag_set(d, x.p >= x.end ? GELOS_ERR_TRUNCATED : GELOS_ERR_FORMAT,
+                                    name, x.line, q_col(&x), -1,
+                                    "expected a pattern in question \"%s\"", q.name);
+                goto fail;
+            }
+            if (q.n == cap) {
+                size_t nc = cap ? 2 * cap : 8;
+                char **np = gelos_reallocarray(q.patterns, nc, sizeof *np);
+                if (!np) {
+                    st = gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1, "out of memory");
+                    goto fail;
+                }
+                q.patterns = np;
+                cap = nc;
+            }
+            if (!(q.patterns[q.n] = gelos_span_dup(w))) {
+                st = gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1, "out of memory");
+                goto fail;
+            }
+            q.n++;
+            q_space(&x);
+            if (x.p < x.end && *x.p == ',') {
+                x.p++;
+                continue;
+            }
+            if (x.p < x.end && *x.p == '}') {
+                x.p++;
+                break;
+            }
+            st = gelos_diag_set(d, x.p >= x.end ? GELOS_ERR_TRUNCATED : GELOS_ERR_FORMAT, name,
+                                x.line, q_col(&x), -1,
+                                "expected ',' or '}' in question \"%s\"", q.name);
+            goto fail;
+        }
+        if ((st = qset_push(qs, &q)) != GELOS_OK) {
+            gelos_diag_set(d, st, name, 0, 0, -1, "out of memory");
+            goto fail;
+        }
+        memset(&q, 0, sizeof q);
+    }
+    return GELOS_OK;
+fail:
+    question_free(&q);
+    gelos_hts_qset_free(qs);
+    return st;
+}
+
+gelos_status gelos_hts_qset_read_path(const char *path, gelos_hts_qset *qs, gelos_diag *d)
+{
+    gelos_src *s = NULL;
+    gelos_status st;
+    uint64_t size;
+    char *buf;
+    gelos_hts_qset_init(qs);
+    if ((st = gelos_src_open_path(&s, path, d)) != GELOS_OK)
+        return st;
+    size = gelos_src_size(s);
+    buf = size < ((uint64_t)1 << 30) ? gelos_malloc((size_t)size + 1) : NULL;
+    if (!buf) {
+        gelos_src_close(s);
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
+    }
+    if (gelos_src_read(s, buf, (size_t)size) != (size_t)size)
+        st = gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "read error");
+    else
+        st = gelos_hts_qset_read_mem(buf, (size_t)size, path, qs, d);
+    gelos_free(buf);
+    gelos_src_close(s);
+    return st;
+}
+
+/* ---- writing ------------------------------------------------------------------ */
+
+gelos_status gelos_hts_qset_write_file(FILE *f, const gelos_hts_qset *qs, gelos_diag *d)
+{
+    size_t i, k;
+    for (i = 0; i < qs->n; i++) {
+        fprintf(f, "QS \"%s\" { ", qs->q[i].name);
+        for (k = 0; k < qs->q[i].n; k++)
+            fprintf(f, "%s\"%s\"", k ? "," : "", qs->q[i].patterns[k]);
+        fputs(" }\n", f);
+    }
+    if (ferror(f))
+        return gelos_diag_set(d, GELOS_ERR_IO, NULL, 0, 0, -1, "write error");
+    return GELOS_OK;
+}
+
+typedef gelos_status (*write_fn)(FILE *f, const void *ud, gelos_diag *d);
+
+static gelos_status write_atomic(const char *path, write_fn fn, const void *ud, gelos_diag *d)
+{
+    gelos_afile *af = NULL;
+    gelos_status st = gelos_afile_open(&af, path, d);
+    if (st != GELOS_OK)
+        return st;
+    st = fn(gelos_afile_stream(af), ud, d);
+    if (st != GELOS_OK) {
+        gelos_afile_abort(af);
+        if (d)
+            snprintf(d->path, sizeof d->path, "%s", path);
+        return st;
+    }
+    return gelos_afile_commit(af, d);
+}
+
+static gelos_status qset_fn(FILE *f, const void *ud, gelos_diag *d)
+{
+    return gelos_hts_qset_write_file(f, ud, d);
+}
+
+gelos_status gelos_hts_qset_write_path(const char *path, const gelos_hts_qset *qs, gelos_diag *d)
+{
+    return write_atomic(path, qset_fn, qs, d);
+}
+
+typedef struct list_ud {
+    const char *const *names;
+    size_t n;
+} list_ud;
+
+static gelos_status list_fn(FILE *f, const void *ud, gelos_diag *d)
+{
+    const list_ud *l = ud;
+    size_t i;
+    for (i = 0; i < l->n; i++) {
+        if (!l->names[i][0] || strpbrk(l->names[i], " \t\r\n"))
+            return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
+                                  "model name \"%s\" is empty or holds a blank", l->names[i]);
+        fprintf(f, "%s\n", l->names[i]);
+    }
+    if (ferror(f))
+        return gelos_diag_set(d, GELOS_ERR_IO, NULL, 0, 0, -1, "write error");
+    return GELOS_OK;
+}
+
+gelos_status gelos_hts_list_write_path(const char *path, const char *const *names, size_t n,
+                                       gelos_diag *d)
+{
+    list_ud l;
+    l.names = names;
+    l.n = n;
+    return write_atomic(path, list_fn, &l, d);
+}
+
+gelos_status gelos_hts_list_read_path(const char *path, char ***names, size_t *n, gelos_diag *d)
+{
+    gelos_src *s = NULL;
+    const char *line;
+    size_t len, cap = 0;
+    int r;
+    gelos_status st;
+    *names = NULL;
+    *n = 0;
+    if ((st = gelos_src_open_path(&s, path, d)) != GELOS_OK)
+        return st;
+    while ((r = gelos_src_getline(s, &line, &len)) == 1) {
+        gelos_span w = gelos_span_trim(gelos_span_make(line, len));
+        if (w.n == 0)
+            continue;
+        if (*n == cap) {
+            size_t nc = cap ? 2 * cap : 64;
+            char **nn = gelos_reallocarray(*names, nc, sizeof *nn);
+            if (!nn)
+                break;
+            *names = nn;
+            cap = nc;
+        }
+        if (!((*names)[*n] = gelos_span_dup(w)))
+            break;
+        (*n)++;
+    }
+    gelos_src_close(s);
+    if (r != 0) {
+        size_t i;
+        for (i = 0; i < *n; i++)
+            gelos_free((*names)[i]);
+        gelos_free(*names);
+        *names = NULL;
+        *n = 0;
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory or read error");
+    }
+    return GELOS_OK;
+}
+
+typedef struct win_ud {
+    const double *c;
+    size_t n;
+} win_ud;
+
+static gelos_status win_fn(FILE *f, const void *ud, gelos_diag *d)
+{
+    const win_ud *w = ud;
+    size_t i;
+    fprintf(f, "%zu", w->n);
+    for (i = 0; i < w->n; i++)
+        fprintf(f, " %g", w->c[i]);
+    fputc('\n', f);
+    if (ferror(f))
+        return gelos_diag_set(d, GELOS_ERR_IO, NULL, 0, 0, -1, "write error");
+    return GELOS_OK;
+}
+
+gelos_status gelos_hts_win_write_path(const char *path, const double *coef, size_t n,
+                                      gelos_diag *d)
+{
+    win_ud w;
+    if (n == 0 || n % 2 == 0)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, path, 0, 0, -1,
+                              "a window needs an odd number of coefficients, got %zu", n);
+    w.c = coef;
+    w.n = n;
+    return write_atomic(path, win_fn, &w, d);
+}
