@@ -69,6 +69,8 @@ int cli_run_ingest(const char *cmd, const char *const *inputs, size_t n, const c
                    const char *markerset, int quiet);
 
 extern const cli_cmd cli_cmd_synth, cli_cmd_info, cli_cmd_ingest, cli_cmd_pipeline, cli_cmd_demo;
+extern const cli_cmd cli_cmd_segment;
+int cmd_segment(int argc, char **argv);
 
 extern const cli_cmd cli_cmd_clean, cli_cmd_fill;
 int cmd_clean(int argc, char **argv);
@@ -76,5 +78,9 @@ int cmd_fill(int argc, char **argv);
 struct gelos_clean_opts;
 int cli_run_clean(const char *cmd, const char *corpus, const struct gelos_clean_opts *o, int quiet,
                   int json);
+struct gelos_segment_opts;
+/* Run the segment stage and print its summary (Table 2 analogue); a CLI exit code. */
+int cli_run_segment(const char *cmd, const char *corpus, const struct gelos_segment_opts *o,
+                    int json, int quiet);
 
 #endif

@@ -7,7 +7,7 @@
 
 static const cli_cmd *const commands[] = {
     &cli_cmd_demo, &cli_cmd_synth, &cli_cmd_info, &cli_cmd_ingest, &cli_cmd_pipeline,
-    &cli_cmd_clean, &cli_cmd_fill, NULL,
+    &cli_cmd_segment, &cli_cmd_clean, &cli_cmd_fill, NULL,
 };
 
 static void print_overview(FILE *f)

@@ -1,3 +1,7 @@
-# segment/: PCA and GMM segmentation (LAPACK/BLAS).
-add_library(gelos_segment INTERFACE)
-target_link_libraries(gelos_segment INTERFACE gelos::io gelos_dep_lapack)
+# segment/: PCA of face and head, GMM segmentation, sequence statistics
+# (LAPACK/BLAS), with its report pictures drawn through render/.
+gelos_library(segment
+  SOURCES data.c pca.c gmm.c labels.c corpus.c report.c pictures.c
+  PUBLIC_HEADERS gelos_segment.h
+  DEPS gelos::io gelos_render
+  PRIVATE_DEPS gelos_dep_lapack m)

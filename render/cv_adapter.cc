@@ -1,0 +1,271 @@
+// The canvas of gelos_render.h on OpenCV: the only file of gelos that
+// includes OpenCV. Every OpenCV call is made inside a try block, so an
+// exception (cv::Exception, std::bad_alloc) becomes a gelos_status and
+// never crosses into C.
+//
+// OpenCV stores pixels as BGR; the canvas API speaks RGB.
+#include <opencv2/core.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "gelos_render.h"
+
+struct gelos_canvas {
+    cv::Mat img; // CV_8UC3, BGR
+};
+
+namespace {
+
+// Sub-pixel precision of the drawing calls (cv::LINE_AA with shift bits).
+constexpr int kShift = 4;
+constexpr double kScale = 1 << kShift;
+
+cv::Scalar bgr(gelos_rgb c) { return cv::Scalar(c.b, c.g, c.r); }
+
+bool finite2(double x, double y) { return std::isfinite(x) && std::isfinite(y); }
+
+// Coordinates far outside the canvas are clamped so the fixed-point
+// conversion cannot overflow; the drawing is clipped by OpenCV anyway.
+int fix(double v)
+{
+    const double lim = 1e6;
+    if (v > lim)
+        v = lim;
+    if (v < -lim)
+        v = -lim;
+    return static_cast<int>(std::lround(v * kScale));
+}
+
+cv::Point pt(double x, double y) { return cv::Point(fix(x), fix(y)); }
+
+// Hershey simplex font: scale 1 is about 22 pixels high for capitals.
+double font_scale(double size) { return size / 22.0; }
+int font_thickness(double size) { return size >= 20 ? 2 : 1; }
+
+} // namespace
+
+extern "C" {
+
+gelos_status gelos_canvas_new(gelos_canvas **out, int width, int height, gelos_rgb bg,
+                              gelos_diag *d)
+{
+    *out = nullptr;
+    if (width < 1 || height < 1 || width > 16384 || height > 16384)
+        return gelos_diag_set(d, GELOS_ERR_RANGE, "", 0, 0, -1,
+                              "canvas of %d x %d pixels: each side must be 1..16384", width,
+                              height);
+    gelos_canvas *c = static_cast<gelos_canvas *>(gelos_calloc(1, sizeof *c));
+    if (!c)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    try {
+        new (&c->img) cv::Mat(height, width, CV_8UC3, bgr(bg));
+    } catch (const std::exception &e) {
+        gelos_free(c);
+        return gelos_diag_set(d, GELOS_ERR_DEPENDENCY, "", 0, 0, -1, "OpenCV: %s", e.what());
+    }
+    *out = c;
+    return GELOS_OK;
+}
+
+void gelos_canvas_free(gelos_canvas *c)
+{
+    if (!c)
+        return;
+    c->img.~Mat();
+    gelos_free(c);
+}
+
+int gelos_canvas_width(const gelos_canvas *c) { return c->img.cols; }
+int gelos_canvas_height(const gelos_canvas *c) { return c->img.rows; }
+
+gelos_rgb gelos_canvas_pixel(const gelos_canvas *c, int x, int y)
+{
+    gelos_rgb k = {0, 0, 0};
+    if (x < 0 || y < 0 || x >= c->img.cols || y >= c->img.rows)
+        return k;
+    const cv::Vec3b &v = c->img.at<cv::Vec3b>(y, x);
+    k.r = v[2];
+    k.g = v[1];
+    k.b = v[0];
+    return k;
+}
+
+void gelos_canvas_line(gelos_canvas *c, double x0, double y0, double x1, double y1,
+                       gelos_rgb col, int thickness)
+{
+    if (!finite2(x0, y0) || !finite2(x1, y1))
+        return;
+    try {
+        cv::line(c->img, pt(x0, y0), pt(x1, y1), bgr(col), thickness < 1 ? 1 : thickness,
+                 cv::LINE_AA, kShift);
+    } catch (const std::exception &) {
+    }
+}
+
+void gelos_canvas_polyline(gelos_canvas *c, const double *xy, size_t n, gelos_rgb col,
+                           int thickness)
+{
+    try {
+        std::vector<cv::Point> run;
+        auto flush = [&]() {
+            if (run.size() >= 2)
+                cv::polylines(c->img, run, false, bgr(col), thickness < 1 ? 1 : thickness,
+                              cv::LINE_AA, kShift);
+            run.clear();
+        };
+        for (size_t i = 0; i < n; i++) {
+            if (!finite2(xy[2 * i], xy[2 * i + 1])) {
+                flush();
+                continue;
+            }
+            run.push_back(pt(xy[2 * i], xy[2 * i + 1]));
+        }
+        flush();
+    } catch (const std::exception &) {
+    }
+}
+
+void gelos_canvas_circle(gelos_canvas *c, double x, double y, double radius, gelos_rgb col,
+                         int filled)
+{
+    if (!finite2(x, y) || !(radius > 0))
+        return;
+    try {
+        cv::circle(c->img, pt(x, y), fix(radius), bgr(col), filled ? cv::FILLED : 1, cv::LINE_AA,
+                   kShift);
+    } catch (const std::exception &) {
+    }
+}
+
+void gelos_canvas_rect(gelos_canvas *c, double x0, double y0, double x1, double y1,
+                       gelos_rgb col, double alpha, int filled)
+{
+    if (!finite2(x0, y0) || !finite2(x1, y1))
+        return;
+    try {
+        if (!filled) {
+            cv::rectangle(c->img, cv::Point((int)std::lround(x0), (int)std::lround(y0)),
+                          cv::Point((int)std::lround(x1), (int)std::lround(y1)), bgr(col), 1,
+                          cv::LINE_8);
+            return;
+        }
+        int ax = (int)std::floor(std::fmin(x0, x1)), bx = (int)std::ceil(std::fmax(x0, x1));
+        int ay = (int)std::floor(std::fmin(y0, y1)), by = (int)std::ceil(std::fmax(y0, y1));
+        cv::Rect r = cv::Rect(ax, ay, bx - ax, by - ay) & cv::Rect(0, 0, c->img.cols, c->img.rows);
+        if (r.width <= 0 || r.height <= 0)
+            return;
+        if (alpha >= 1.0) {
+            c->img(r).setTo(bgr(col));
+            return;
+        }
+        if (alpha <= 0)
+            return;
+        cv::Mat roi = c->img(r);
+        cv::Mat fill(roi.size(), roi.type(), bgr(col));
+        cv::addWeighted(fill, alpha, roi, 1.0 - alpha, 0.0, roi);
+    } catch (const std::exception &) {
+    }
+}
+
+void gelos_canvas_text_extent(const char *text, double size, int *w, int *h)
+{
+    int base = 0;
+    *w = *h = 0;
+    try {
+        cv::Size s = cv::getTextSize(text ? text : "", cv::FONT_HERSHEY_SIMPLEX, font_scale(size),
+                                     font_thickness(size), &base);
+        *w = s.width;
+        *h = s.height + base;
+    } catch (const std::exception &) {
+    }
+}
+
+void gelos_canvas_text(gelos_canvas *c, double x, double y, const char *text, double size,
+                       gelos_rgb col, int anchor)
+{
+    if (!text || !*text || !finite2(x, y))
+        return;
+    try {
+        int base = 0;
+        double fs = font_scale(size);
+        int th = font_thickness(size);
+        cv::Size s = cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, fs, th, &base);
+        int w = s.width, h = s.height + base + 2;
+        int hx = anchor & 3, vy = anchor & 12;
+        if (anchor & GELOS_TEXT_VERTICAL) {
+            // Draw horizontally on a patch copied from the canvas turned a
+            // quarter clockwise, then turn it back: the text reads upwards.
+            int pw = w + 2, ph = h;
+            double ox = hx == GELOS_TEXT_CENTER ? -ph / 2.0 : hx == GELOS_TEXT_RIGHT ? -ph : 0;
+            double oy = vy == GELOS_TEXT_MIDDLE ? -pw / 2.0 : vy == GELOS_TEXT_BOTTOM ? -pw : 0;
+            cv::Rect dst((int)std::lround(x + ox), (int)std::lround(y + oy), ph, pw);
+            cv::Rect clip = dst & cv::Rect(0, 0, c->img.cols, c->img.rows);
+            if (clip != dst || dst.width <= 0)
+                return; // a clipped vertical label is not worth drawing
+            cv::Mat turned;
+            cv::rotate(c->img(dst), turned, cv::ROTATE_90_CLOCKWISE);
+            cv::putText(turned, text, cv::Point(1, s.height + 1), cv::FONT_HERSHEY_SIMPLEX, fs,
+                        bgr(col), th, cv::LINE_AA);
+            cv::Mat back;
+            cv::rotate(turned, back, cv::ROTATE_90_COUNTERCLOCKWISE);
+            back.copyTo(c->img(dst));
+            return;
+        }
+        double ox = hx == GELOS_TEXT_CENTER ? -w / 2.0 : hx == GELOS_TEXT_RIGHT ? -w : 0;
+        double oy = vy == GELOS_TEXT_MIDDLE ? s.height / 2.0
+                    : vy == GELOS_TEXT_BOTTOM ? -base
+                                              : s.height;
+        cv::putText(c->img, text, cv::Point((int)std::lround(x + ox), (int)std::lround(y + oy)),
+                    cv::FONT_HERSHEY_SIMPLEX, fs, bgr(col), th, cv::LINE_AA);
+    } catch (const std::exception &) {
+    }
+}
+
+gelos_status gelos_canvas_encode_png(const gelos_canvas *c, unsigned char **buf, size_t *n,
+                                     gelos_diag *d)
+{
+    *buf = nullptr;
+    *n = 0;
+    try {
+        std::vector<uchar> out;
+        std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, 6};
+        if (!cv::imencode(".png", c->img, out, params))
+            return gelos_diag_set(d, GELOS_ERR_DEPENDENCY, "", 0, 0, -1,
+                                  "OpenCV could not encode the PNG");
+        unsigned char *p = static_cast<unsigned char *>(gelos_malloc(out.size() ? out.size() : 1));
+        if (!p)
+            return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+        std::memcpy(p, out.data(), out.size());
+        *buf = p;
+        *n = out.size();
+        return GELOS_OK;
+    } catch (const std::bad_alloc &) {
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    } catch (const std::exception &e) {
+        return gelos_diag_set(d, GELOS_ERR_DEPENDENCY, "", 0, 0, -1, "OpenCV: %s", e.what());
+    }
+}
+
+gelos_status gelos_canvas_write_png(const gelos_canvas *c, const char *path, gelos_diag *d)
+{
+    unsigned char *buf;
+    size_t n;
+    gelos_status st = gelos_canvas_encode_png(c, &buf, &n, d);
+    if (st) {
+        if (d && !d->path[0]) {
+            char msg[sizeof d->message];
+            std::memcpy(msg, d->message, sizeof msg);
+            gelos_diag_set(d, st, path, 0, 0, -1, "%s", msg);
+        }
+        return st;
+    }
+    st = gelos_write_file_atomic(path, buf, n, d);
+    gelos_free(buf);
+    return st;
+}
+
+} // extern "C"

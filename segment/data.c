@@ -1,0 +1,488 @@
+/* The corpus as matrices: every frame of every take, face deltas from the
+ * session's neutral face and head pose, concatenated in take order.
+ *
+ * Until every corpus has a clean/ folder, takes/ is accepted too: the
+ * neutral face is then removed here (neutral_from_session) and missing
+ * samples interpolated (fill_gaps) — both deliberately simple, and kept
+ * apart so that clean/ data bypasses them. */
+#include <dirent.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "gelos_c3d.h"
+#include "gelos_segment.h"
+
+void gelos_segment_data_free(gelos_segment_data *sd)
+{
+    size_t i;
+    if (!sd)
+        return;
+    for (i = 0; i < sd->n_takes; i++) {
+        if (sd->names)
+            gelos_free(sd->names[i]);
+        if (sd->sessions)
+            gelos_free(sd->sessions[i]);
+    }
+    for (i = 0; i < sd->n_markers && sd->marker_names; i++)
+        gelos_free(sd->marker_names[i]);
+    gelos_free(sd->names);
+    gelos_free(sd->sessions);
+    gelos_free(sd->rates);
+    gelos_free(sd->offset);
+    gelos_free(sd->marker_names);
+    gelos_free(sd->face);
+    gelos_free(sd->head);
+    gelos_free(sd->neutral);
+    memset(sd, 0, sizeof *sd);
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* Median of the finite values of v[n] (reordered); NaN when none. */
+static double median_of(double *v, size_t n)
+{
+    size_t m = 0, i;
+    for (i = 0; i < n; i++)
+        if (isfinite(v[i]))
+            v[m++] = v[i];
+    if (m == 0)
+        return NAN;
+    qsort(v, m, sizeof *v, cmp_double);
+    return m % 2 ? v[m / 2] : 0.5 * (v[m / 2 - 1] + v[m / 2]);
+}
+
+/* Linear interpolation over the NaN samples of one series x[i * stride]
+ * (n samples), held at the ends; a series with no value becomes `fallback`.
+ * Returns how many samples were filled. */
+static size_t fill_series(double *x, size_t n, size_t stride, double fallback)
+{
+    size_t i, filled = 0, last = (size_t)-1;
+    for (i = 0; i < n; i++) {
+        if (!isfinite(x[i * stride]))
+            continue;
+        if (last == (size_t)-1) {
+            size_t j;
+            for (j = 0; j < i; j++)
+                x[j * stride] = x[i * stride];
+            filled += i;
+        } else if (i > last + 1) {
+            size_t j;
+            double a = x[last * stride], b = x[i * stride];
+            for (j = last + 1; j < i; j++)
+                x[j * stride] = a + (b - a) * (double)(j - last) / (double)(i - last);
+            filled += i - last - 1;
+        }
+        last = i;
+    }
+    if (last == (size_t)-1) {
+        for (i = 0; i < n; i++)
+            x[i * stride] = fallback;
+        return n;
+    }
+    for (i = last + 1; i < n; i++)
+        x[i * stride] = x[last * stride];
+    return filled + (n - 1 - last);
+}
+
+/* The matrices are built take by take (so a corpus never has to be in
+ * memory twice), then the neutral is removed and the gaps filled. */
+typedef struct builder {
+    gelos_segment_data *sd;
+    size_t cap_takes, cap_frames;
+    long *neutral_frame; /* [n_takes] */
+} builder;
+
+static gelos_status builder_add(builder *b, const gelos_take *t, gelos_diag *d)
+{
+    gelos_segment_data *sd = b->sd;
+    size_t j, f, nm, fd, need, i = sd->n_takes;
+    if (sd->n_takes == 0) {
+        nm = t->n_markers;
+        if (nm == 0)
+            return gelos_diag_set(d, GELOS_ERR_INVALID, t->name ? t->name : "", 0, 0, -1,
+                                  "take has no face markers");
+        sd->n_markers = nm;
+        sd->face_dim = 3 * nm;
+        sd->marker_names = gelos_calloc(nm, sizeof *sd->marker_names);
+        sd->neutral = gelos_calloc(3 * nm, sizeof *sd->neutral);
+        sd->offset = gelos_calloc(1, sizeof *sd->offset);
+        if (!sd->marker_names || !sd->neutral || !sd->offset)
+            return GELOS_ERR_NOMEM;
+        for (j = 0; j < nm; j++)
+            if (!(sd->marker_names[j] = gelos_strdup(t->marker_names[j] ? t->marker_names[j] : "")))
+                return GELOS_ERR_NOMEM;
+    }
+    nm = sd->n_markers;
+    fd = sd->face_dim;
+    if (t->n_markers != nm)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, t->name ? t->name : "", 0, 0, -1,
+                              "take has %zu face markers, the first take has %zu", t->n_markers,
+                              nm);
+    for (j = 0; j < nm; j++)
+        if (strcmp(t->marker_names[j] ? t->marker_names[j] : "", sd->marker_names[j]) != 0)
+            return gelos_diag_set(d, GELOS_ERR_INVALID, t->name ? t->name : "", 0, 0, -1,
+                                  "face marker %zu is '%s', the first take's is '%s'", j + 1,
+                                  t->marker_names[j], sd->marker_names[j]);
+    if (i == b->cap_takes) {
+        size_t nc = b->cap_takes ? b->cap_takes * 2 : 64;
+        char **nn = gelos_reallocarray(sd->names, nc, sizeof *nn);
+        if (!nn)
+            return GELOS_ERR_NOMEM;
+        sd->names = nn;
+        nn = gelos_reallocarray(sd->sessions, nc, sizeof *nn);
+        if (!nn)
+            return GELOS_ERR_NOMEM;
+        sd->sessions = nn;
+        {
+            double *nr = gelos_reallocarray(sd->rates, nc, sizeof *nr);
+            size_t *no;
+            long *nf;
+            if (!nr)
+                return GELOS_ERR_NOMEM;
+            sd->rates = nr;
+            no = gelos_reallocarray(sd->offset, nc + 1, sizeof *no);
+            if (!no)
+                return GELOS_ERR_NOMEM;
+            sd->offset = no;
+            nf = gelos_reallocarray(b->neutral_frame, nc, sizeof *nf);
+            if (!nf)
+                return GELOS_ERR_NOMEM;
+            b->neutral_frame = nf;
+        }
+        b->cap_takes = nc;
+    }
+    if (gelos_add_overflow(sd->n, t->n_frames, &need))
+        return GELOS_ERR_OVERFLOW;
+    if (need > b->cap_frames) {
+        size_t nc = b->cap_frames ? b->cap_frames : 4096, tmp;
+        double *nf, *nh;
+        while (nc < need)
+            nc *= 2;
+        if (gelos_mul_overflow(nc, fd, &tmp) || gelos_mul_overflow(nc, 6, &tmp))
+            return GELOS_ERR_OVERFLOW;
+        nf = gelos_reallocarray(sd->face, nc * fd, sizeof *nf);
+        if (!nf)
+            return GELOS_ERR_NOMEM;
+        sd->face = nf;
+        nh = gelos_reallocarray(sd->head, nc * 6, sizeof *nh);
+        if (!nh)
+            return GELOS_ERR_NOMEM;
+        sd->head = nh;
+        b->cap_frames = nc;
+    }
+    sd->names[i] = gelos_strdup(t->name ? t->name : "");
+    sd->sessions[i] = gelos_strdup(t->session ? t->session : "");
+    if (!sd->names[i] || !sd->sessions[i]) {
+        gelos_free(sd->names[i]);
+        gelos_free(sd->sessions[i]);
+        return GELOS_ERR_NOMEM;
+    }
+    sd->rates[i] = t->rate;
+    b->neutral_frame[i] = t->neutral_frame;
+    memcpy(sd->face + sd->n * fd, t->xyz, t->n_frames * fd * sizeof(double));
+    for (f = 0; f < t->n_frames; f++) {
+        double *h = sd->head + (sd->n + f) * 6;
+        if (t->has_head && t->head_mask[f]) {
+            memcpy(h, t->head_pos + f * 3, 3 * sizeof(double));
+            memcpy(h + 3, t->head_euler + f * 3, 3 * sizeof(double));
+        } else {
+            for (j = 0; j < 6; j++)
+                h[j] = t->has_head ? NAN : 0.0;
+        }
+    }
+    sd->n = need;
+    sd->n_takes = i + 1;
+    sd->offset[i + 1] = need;
+    return GELOS_OK;
+}
+
+/* Neutral face and head position of one session: the named neutral frame
+ * of a take when there is one with every marker present, else the
+ * per-coordinate median of the session's frames (most frames of a laughter
+ * corpus are neutral or near it). */
+static gelos_status neutral_of_session(const builder *b, const char *session, double *col,
+                                       double *face_neutral, double head_neutral[3])
+{
+    const gelos_segment_data *sd = b->sd;
+    size_t i, f, j, k, fd = sd->face_dim;
+    for (i = 0; i < sd->n_takes; i++) {
+        const double *p;
+        long nf = b->neutral_frame[i];
+        if (strcmp(sd->sessions[i], session) != 0 || nf < 0 ||
+            (size_t)nf >= sd->offset[i + 1] - sd->offset[i])
+            continue;
+        p = sd->face + (sd->offset[i] + (size_t)nf) * fd;
+        for (j = 0; j < fd && isfinite(p[j]); j++)
+            ;
+        if (j < fd)
+            continue;
+        memcpy(face_neutral, p, fd * sizeof *p);
+        for (j = 0; j < 3; j++)
+            head_neutral[j] = sd->head[(sd->offset[i] + (size_t)nf) * 6 + j];
+        return GELOS_OK;
+    }
+    for (j = 0; j < fd + 3; j++) {
+        k = 0;
+        for (i = 0; i < sd->n_takes; i++) {
+            if (strcmp(sd->sessions[i], session) != 0)
+                continue;
+            for (f = sd->offset[i]; f < sd->offset[i + 1]; f++)
+                col[k++] = j < fd ? sd->face[f * fd + j] : sd->head[f * 6 + (j - fd)];
+        }
+        if (j < fd)
+            face_neutral[j] = median_of(col, k);
+        else
+            head_neutral[j - fd] = median_of(col, k);
+    }
+    for (j = 0; j < fd; j++)
+        if (!isfinite(face_neutral[j]))
+            face_neutral[j] = 0; /* a marker never seen in the session */
+    for (j = 0; j < 3; j++)
+        if (!isfinite(head_neutral[j]))
+            head_neutral[j] = 0;
+    return GELOS_OK;
+}
+
+static gelos_status builder_finish(builder *b, int neutral_removed)
+{
+    gelos_segment_data *sd = b->sd;
+    size_t i, j, f, q, fd = sd->face_dim, n_sess = 0;
+    double *fneu = NULL, *col = NULL;
+    double hneu[3];
+    gelos_status st = GELOS_OK;
+    sd->from_clean = neutral_removed;
+    if (!neutral_removed) {
+        fneu = gelos_mallocarray(fd, sizeof *fneu);
+        col = gelos_mallocarray(sd->n ? sd->n : 1, sizeof *col);
+        if (!fneu || !col) {
+            st = GELOS_ERR_NOMEM;
+            goto done;
+        }
+        for (i = 0; i < sd->n_takes; i++) {
+            const char *s = sd->sessions[i];
+            for (q = 0; q < i && strcmp(sd->sessions[q], s) != 0; q++)
+                ;
+            if (q < i)
+                continue; /* session done already */
+            neutral_of_session(b, s, col, fneu, hneu);
+            for (j = 0; j < fd; j++)
+                sd->neutral[j] += fneu[j];
+            n_sess++;
+            for (q = i; q < sd->n_takes; q++) {
+                if (strcmp(sd->sessions[q], s) != 0)
+                    continue;
+                for (f = sd->offset[q]; f < sd->offset[q + 1]; f++) {
+                    double *x = sd->face + f * fd, *h = sd->head + f * 6;
+                    for (j = 0; j < fd; j++)
+                        x[j] -= fneu[j];
+                    for (j = 0; j < 3; j++)
+                        h[j] -= hneu[j];
+                }
+            }
+        }
+        for (j = 0; j < fd; j++)
+            sd->neutral[j] /= (double)n_sess;
+    }
+    /* gaps: per take and coordinate, linear in time; a marker never seen in
+     * a take is the neutral face itself (delta 0) */
+    for (i = 0; i < sd->n_takes; i++) {
+        size_t len = sd->offset[i + 1] - sd->offset[i];
+        if (len == 0)
+            continue;
+        for (j = 0; j < fd; j++)
+            sd->n_filled += fill_series(sd->face + sd->offset[i] * fd + j, len, fd, 0.0);
+        for (j = 0; j < 6; j++)
+            (void)fill_series(sd->head + sd->offset[i] * 6 + j, len, 6, 0.0);
+    }
+    sd->n_filled /= 3;
+done:
+    gelos_free(fneu);
+    gelos_free(col);
+    return st;
+}
+
+gelos_status gelos_segment_data_from_takes(const gelos_take *takes, size_t n,
+                                           int neutral_removed, gelos_segment_data *sd,
+                                           gelos_diag *d)
+{
+    builder b;
+    size_t i;
+    gelos_status st = GELOS_OK;
+    memset(sd, 0, sizeof *sd);
+    memset(&b, 0, sizeof b);
+    b.sd = sd;
+    if (n == 0)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "no takes to segment");
+    for (i = 0; i < n && !st; i++)
+        st = builder_add(&b, &takes[i], d);
+    if (!st)
+        st = builder_finish(&b, neutral_removed);
+    gelos_free(b.neutral_frame);
+    if (st) {
+        if (st == GELOS_ERR_NOMEM || st == GELOS_ERR_OVERFLOW)
+            gelos_diag_set(d, st, "", 0, 0, -1, "out of memory assembling the corpus matrix");
+        gelos_segment_data_free(sd);
+    }
+    return st;
+}
+
+/* ---- reading a corpus folder --------------------------------------------- */
+
+static int cmp_str(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+static int ends_with(const char *s, const char *suffix)
+{
+    size_t a = strlen(s), b = strlen(suffix);
+    return a >= b && strcmp(s + a - b, suffix) == 0;
+}
+
+/* Sorted .c3d file stems of a folder; *n = 0 when the folder is absent. */
+static gelos_status list_c3d(const char *dir, char ***out, size_t *n)
+{
+    DIR *dp;
+    struct dirent *e;
+    char **v = NULL;
+    size_t cap = 0, m = 0;
+    *out = NULL;
+    *n = 0;
+    dp = opendir(dir);
+    if (!dp)
+        return GELOS_OK;
+    while ((e = readdir(dp)) != NULL) {
+        if (e->d_name[0] == '.' || !ends_with(e->d_name, ".c3d"))
+            continue;
+        if (m == cap) {
+            size_t nc = cap ? cap * 2 : 64;
+            char **nv = gelos_reallocarray(v, nc, sizeof *nv);
+            if (!nv)
+                goto nomem;
+            v = nv;
+            cap = nc;
+        }
+        if (!(v[m] = gelos_strndup(e->d_name, strlen(e->d_name) - 4)))
+            goto nomem;
+        m++;
+    }
+    closedir(dp);
+    if (m)
+        qsort(v, m, sizeof *v, cmp_str);
+    *out = v;
+    *n = m;
+    return GELOS_OK;
+nomem:
+    closedir(dp);
+    while (m)
+        gelos_free(v[--m]);
+    gelos_free(v);
+    return GELOS_ERR_NOMEM;
+}
+
+gelos_status gelos_segment_load_corpus(const char *corpus_dir, gelos_segment_source source,
+                                       const char *const *subset, size_t n_subset,
+                                       gelos_progress_fn progress, void *ud,
+                                       gelos_segment_data *sd, gelos_diag *d)
+{
+    char *dir = NULL, *path = NULL;
+    char **stems = NULL;
+    size_t n_stems = 0, i, k;
+    gelos_take take;
+    builder b;
+    gelos_status st = GELOS_OK;
+    int clean = 0;
+
+    memset(sd, 0, sizeof *sd);
+    memset(&b, 0, sizeof b);
+    memset(&take, 0, sizeof take);
+    b.sd = sd;
+    if (source != GELOS_SEGMENT_SOURCE_TAKES) {
+        if (!(dir = gelos_asprintf("%s/clean", corpus_dir)))
+            goto nomem;
+        if ((st = list_c3d(dir, &stems, &n_stems)))
+            goto nomem;
+        clean = n_stems > 0;
+        if (!clean && source == GELOS_SEGMENT_SOURCE_CLEAN) {
+            st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, dir, 0, 0, -1,
+                                "no clean takes (*.c3d); run 'gelos clean' first");
+            goto done;
+        }
+    }
+    if (!clean) {
+        gelos_free(dir);
+        if (!(dir = gelos_asprintf("%s/takes", corpus_dir)))
+            goto nomem;
+        if ((st = list_c3d(dir, &stems, &n_stems)))
+            goto nomem;
+        if (n_stems == 0) {
+            st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, dir, 0, 0, -1,
+                                "no takes (*.c3d); run 'gelos ingest' first");
+            goto done;
+        }
+    }
+    for (k = 0; subset && k < n_subset; k++) {
+        for (i = 0; i < n_stems && strcmp(subset[k], stems[i]) != 0; i++)
+            ;
+        if (i == n_stems) {
+            st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, dir, 0, 0, -1, "no take named '%s'",
+                                subset[k]);
+            goto done;
+        }
+    }
+    for (i = 0; i < n_stems; i++) {
+        if (subset) {
+            int found = 0;
+            for (k = 0; k < n_subset && !found; k++)
+                found = strcmp(subset[k], stems[i]) == 0;
+            if (!found)
+                continue;
+        }
+        gelos_free(path);
+        if (!(path = gelos_asprintf("%s/%s.c3d", dir, stems[i])))
+            goto nomem;
+        st = gelos_c3d_load_take(path, &take, d);
+        if (st)
+            goto done;
+        if (!take.name && (st = gelos_take_set_str(&take.name, stems[i])))
+            goto nomem;
+        st = builder_add(&b, &take, d);
+        gelos_take_free(&take);
+        if (st) {
+            if (st == GELOS_ERR_NOMEM || st == GELOS_ERR_OVERFLOW)
+                goto nomem;
+            gelos_diag_prefix(d, "%s: ", path);
+            goto done;
+        }
+        if (progress && progress(ud, "loading takes", i + 1, n_stems)) {
+            st = gelos_diag_set(d, GELOS_ERR_CANCELLED, "", 0, 0, -1, "cancelled");
+            goto done;
+        }
+    }
+    if (sd->n_takes == 0) {
+        st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, dir, 0, 0, -1, "no takes selected");
+        goto done;
+    }
+    if ((st = builder_finish(&b, clean)))
+        goto nomem;
+    goto done;
+nomem:
+    st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
+done:
+    gelos_take_free(&take);
+    gelos_free(b.neutral_frame);
+    if (st)
+        gelos_segment_data_free(sd);
+    for (i = 0; i < n_stems; i++)
+        gelos_free(stems[i]);
+    gelos_free(stems);
+    gelos_free(dir);
+    gelos_free(path);
+    return st;
+}

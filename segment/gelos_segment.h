@@ -1,0 +1,329 @@
+/* gelos — segment: PCA of face and head, GMM clustering of the face into
+ * the classes A (neutral), B (laugh) and C ("shaky" neutral), label files,
+ * sequence statistics and the test split (Çakmak & Dutoit, sections 3 and
+ * 4.1).
+ *
+ * Numerics come as stages that can be called one by one, each with its
+ * intermediate result in a plain struct:
+ *
+ *   gelos_segment_load_corpus   takes -> face/head matrices (neutral removed)
+ *   gelos_pca_fit               matrix -> gelos_pca_model (io/gelos_pca.h)
+ *   gelos_pca_rmse              reconstruction error RMSE(k), paper Eq. (1)
+ *   gelos_pca_marker_std        per-marker variability with one PC (Fig. 8)
+ *   gelos_gmm_fit               PC1-PC2 -> Gaussian mixture (k-means++, EM)
+ *   gelos_gmm_log_joint         log w_k N(x | mu_k, S_k) per frame
+ *   gelos_gmm_map_classes       components -> A/B/C
+ *   gelos_seg_viterbi           frame classes with a switching penalty
+ *   gelos_seg_min_duration      no run shorter than a minimum
+ *   gelos_seg_runs / _sequence  runs of frames -> "A-B-A"
+ *
+ * and one corpus-level call, gelos_segment_corpus, that runs them all and
+ * writes CORPUS/segment/.
+ */
+#ifndef GELOS_SEGMENT_H
+#define GELOS_SEGMENT_H
+
+#include "gelos_htk.h"
+#include "gelos_pca.h"
+#include "gelos_take.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ---- data: the corpus as matrices ---------------------------------------- */
+
+/* Where face and head values come from. */
+typedef enum gelos_segment_source {
+    GELOS_SEGMENT_SOURCE_AUTO = 0,  /* clean/ when it holds takes, else takes/ */
+    GELOS_SEGMENT_SOURCE_CLEAN = 1, /* CORPUS/clean/: neutral already removed */
+    GELOS_SEGMENT_SOURCE_TAKES = 2  /* CORPUS/takes/: neutral removed here */
+} gelos_segment_source;
+
+/* Every frame of every take, concatenated in take order. Plain struct the
+ * caller owns; release with gelos_segment_data_free. */
+typedef struct gelos_segment_data {
+    size_t n_takes;
+    char **names;          /* [n_takes] utterance ids */
+    char **sessions;       /* [n_takes] session ids */
+    double *rates;         /* [n_takes] frames per second */
+    size_t *offset;        /* [n_takes + 1] first frame of each take; offset[n_takes] = n */
+    size_t n;              /* frames */
+    size_t n_markers;      /* face markers */
+    char **marker_names;   /* [n_markers] */
+    size_t face_dim;       /* 3 * n_markers */
+    double *face;          /* [n][face_dim] mm, deltas from the session's neutral face */
+    double *head;          /* [n][6] tx, ty, tz (mm, minus the neutral's), yaw, pitch, roll (deg) */
+    double *neutral;       /* [n_markers][3] mean neutral face (head frame, mm), for pictures */
+    size_t n_filled;       /* face samples that were missing and interpolated here */
+    int from_clean;        /* 1 when read from clean/ */
+} gelos_segment_data;
+
+GELOS_API void gelos_segment_data_free(gelos_segment_data *sd);
+
+/* Matrices of `n` canonical takes (face markers in the head frame, head
+ * pose). The neutral face of each session is the frame a take of that
+ * session names (neutral_frame >= 0), else the per-coordinate median of the
+ * session's frames. Missing samples are interpolated linearly in time
+ * within their take (held at the ends; the neutral when a marker is never
+ * seen) and counted in n_filled. All takes must have the same face
+ * markers. `sd` is overwritten. */
+GELOS_API gelos_status gelos_segment_data_from_takes(const gelos_take *takes, size_t n,
+                                                     int neutral_removed,
+                                                     gelos_segment_data *sd, gelos_diag *d);
+
+/* Load CORPUS/clean/ or CORPUS/takes/ (every .c3d, sorted by name; with
+ * `subset` only the takes named there). */
+GELOS_API gelos_status gelos_segment_load_corpus(const char *corpus_dir,
+                                                 gelos_segment_source source,
+                                                 const char *const *subset, size_t n_subset,
+                                                 gelos_progress_fn progress, void *ud,
+                                                 gelos_segment_data *sd, gelos_diag *d);
+
+/* ---- PCA --------------------------------------------------------------- */
+
+/* Principal components of the n x dim row-major matrix X (rows with
+ * use[i] == 0 left out; use may be NULL): every column multiplied by
+ * scale[j] (NULL: 1), centred, covariance with 1/(n-1) by a BLAS rank-k
+ * update, eigen-decomposition by LAPACK dsyevr, components in decreasing
+ * variance, each pointing from the origin of the data (the neutral face of
+ * neutral-removed data) towards their mean, so deformation scores positive
+ * (the largest loading positive when the mean is orthogonal to it). All dim
+ * components are kept. `m` is overwritten (kind copied, names "d1".."dN"). */
+GELOS_API gelos_status gelos_pca_fit(const double *X, size_t n, size_t dim, const uint8_t *use,
+                                     const double *scale, const char *kind, gelos_pca_model *m,
+                                     gelos_diag *d);
+
+/* Scores of the first k components for every row: pc[n][k] (dgemm). */
+GELOS_API gelos_status gelos_pca_scores(const gelos_pca_model *m, const double *X, size_t n,
+                                        size_t k, double *pc);
+
+/* RMSE(k) of paper Eq. (1) for k = 0..kmax by reconstructing X with the
+ * first k components: rmse[kmax + 1], in the units of X. */
+GELOS_API gelos_status gelos_pca_rmse(const gelos_pca_model *m, const double *X, size_t n,
+                                      size_t kmax, double *rmse);
+
+/* Paper Fig. 8: reconstruct with component c alone (x = mean + s_c v_c,
+ * unscaled), take the norm of each marker's 3 values at every frame and
+ * its standard deviation over frames: std_out[dim / 3]. dim must be a
+ * multiple of 3. */
+GELOS_API gelos_status gelos_pca_marker_std(const gelos_pca_model *m, const double *X, size_t n,
+                                            size_t c, double *std_out);
+
+/* The paper's head scaling: rotations (columns 3..5) multiplied by
+ * (largest max-min range of the translations) / (largest range of the
+ * rotations). scale[6] receives 1, 1, 1, s, s, s. */
+GELOS_API void gelos_head_rotation_scale(const double *head, size_t n, double scale[6]);
+
+/* ---- GMM ----------------------------------------------------------------- */
+
+typedef struct gelos_gmm_opts {
+    size_t k;           /* components, default 3 */
+    unsigned n_init;    /* restarts, default 10; the best lower bound is kept */
+    unsigned max_iter;  /* EM iterations per restart, default 500 */
+    double tol;         /* stop when the mean log-likelihood gains less, default 1e-6 */
+    double reg_covar;   /* added to covariance diagonals, default 1e-6 */
+    uint64_t seed;      /* default 1 */
+} gelos_gmm_opts;
+
+GELOS_API void gelos_gmm_opts_default(gelos_gmm_opts *o);
+
+/* A fitted mixture with full covariances. Plain struct; release with
+ * gelos_gmm_free. */
+typedef struct gelos_gmm {
+    size_t k, dim;
+    double *weights;     /* [k] */
+    double *means;       /* [k][dim] */
+    double *covs;        /* [k][dim][dim] */
+    double *chol;        /* [k][dim][dim] lower Cholesky factors of covs */
+    double lower_bound;  /* mean log-likelihood per frame of the kept fit */
+    unsigned n_iter;     /* EM iterations of the kept fit */
+    int converged;
+    unsigned best_init;  /* restart that was kept, 0-based */
+} gelos_gmm;
+
+GELOS_API void gelos_gmm_free(gelos_gmm *g);
+
+/* k-means++ seeding as scikit-learn does it (2 + floor(ln k) candidates
+ * per centre, the one lowering the potential most kept): centres[k][dim]. */
+GELOS_API gelos_status gelos_kmeanspp(const double *X, size_t n, size_t dim, size_t k,
+                                      uint64_t seed, double *centres);
+
+/* Fit on X[n][dim]: per restart, k-means++ centres with covariance
+ * reg_covar * I and equal weights (scikit-learn's 'k-means++' start), then
+ * EM to tol. Deterministic for a given seed. `g` is overwritten. */
+GELOS_API gelos_status gelos_gmm_fit(const double *X, size_t n, size_t dim,
+                                     const gelos_gmm_opts *o, gelos_gmm *g, gelos_diag *d);
+
+/* log(w_k) + log N(x_i | mu_k, S_k): out[n][k]. */
+GELOS_API void gelos_gmm_log_joint(const gelos_gmm *g, const double *X, size_t n, double *out);
+
+/* Posteriors from log joints, in place, per row (log-sum-exp); returns the
+ * mean log-likelihood. */
+GELOS_API double gelos_gmm_posteriors(double *logp, size_t n, size_t k);
+
+/* ---- classes ------------------------------------------------------------- */
+
+enum { GELOS_CLASS_A = 0, GELOS_CLASS_B = 1, GELOS_CLASS_C = 2, GELOS_N_CLASSES = 3 };
+GELOS_API const char *gelos_class_name(int cls); /* "A", "B", "C" */
+
+/* Name 3 components: B = the mean furthest from `neutral` (the PC1-PC2
+ * point of the neutral face); of the other two, A = the smaller
+ * generalised variance (covariance determinant), C = the other.
+ * cls_of[k] receives the class of component k. */
+GELOS_API gelos_status gelos_gmm_map_classes(const gelos_gmm *g, const double *neutral,
+                                             int cls_of[3]);
+
+/* Name k >= 2 components (the refined segmentation's rule): A = the
+ * smallest covariance determinant; C = every other component within whose
+ * 2.5-sd ellipse A's mean lies ("near A in mean, more variance"); B = the
+ * rest. cls_of[k]. */
+GELOS_API gelos_status gelos_gmm_map_classes_near(const gelos_gmm *g, int *cls_of);
+
+/* Class scores from component log joints: score[n][3] = log-sum-exp of
+ * joint[n][k] over the components of each class (-1e300 for a class with
+ * no component). */
+GELOS_API void gelos_gmm_class_scores(const double *joint, size_t n, size_t k,
+                                      const int *cls_of, double *score);
+
+/* Most probable class path with a penalty (nats) for every change of
+ * class: maximises sum_t score[t][cls_t] - penalty * #changes. score is
+ * [n][3] (log joints per class). path[n]. */
+GELOS_API gelos_status gelos_seg_viterbi(const double *score, size_t n, double penalty,
+                                         uint8_t *path);
+
+/* Minimum run length: repeatedly the shortest run under min_frames is
+ * given to the neighbour whose class scores it best (score [n][3] of log
+ * joints, NULL: the longer neighbour), until none is left or the take is one
+ * run. */
+GELOS_API void gelos_seg_min_duration(uint8_t *cls, size_t n, const double *score,
+                                      size_t min_frames);
+
+typedef struct gelos_seg_run {
+    uint8_t cls;
+    size_t start, end; /* frames [start, end) */
+} gelos_seg_run;
+
+/* Runs of equal classes: up to max runs into runs[]; returns how many
+ * runs there are (may exceed max). */
+GELOS_API size_t gelos_seg_runs(const uint8_t *cls, size_t n, gelos_seg_run *runs, size_t max);
+/* "A-B-A" of a frame class sequence into buf (cut at n - 1 bytes). */
+GELOS_API void gelos_seg_sequence(const uint8_t *cls, size_t n, char *buf, size_t size);
+/* HTK label file of the runs at `rate` frames per second. */
+GELOS_API gelos_status gelos_seg_to_lab(const uint8_t *cls, size_t n, double rate,
+                                        gelos_htk_lab *lab);
+/* Frame classes from an HTK label file (labels A, B, C; a frame belongs
+ * to the segment holding its centre; frames outside every segment take
+ * the nearest one). cls[n]. */
+GELOS_API gelos_status gelos_seg_from_lab(const gelos_htk_lab *lab, double rate, uint8_t *cls,
+                                          size_t n, gelos_diag *d);
+
+/* Paper Table 2 rows. */
+enum {
+    GELOS_SEQ_A = 0, GELOS_SEQ_ABA, GELOS_SEQ_C, GELOS_SEQ_CBC, GELOS_SEQ_OTHER, GELOS_N_SEQ
+};
+GELOS_API int gelos_seq_category(const char *seq);
+GELOS_API const char *gelos_seq_category_name(int cat); /* "A", "A-B-A", ..., "other" */
+
+/* ---- scoring against ground truth ----------------------------------------- */
+
+typedef struct gelos_segment_score_result {
+    size_t n_takes;        /* takes scored (present in both folders) */
+    size_t n_missing;      /* takes of the labels folder with no truth file */
+    size_t n_frames;
+    size_t n_frames_agree;
+    size_t n_seq_correct;  /* takes whose class sequence equals the truth's */
+    double frame_agreement;   /* n_frames_agree / n_frames */
+    double sequence_accuracy; /* n_seq_correct / n_takes */
+    size_t confusion[3][3];   /* [truth][found] frames */
+} gelos_segment_score_result;
+
+/* Compare frame classes cls[n] with a truth label list: adds to r. */
+GELOS_API gelos_status gelos_segment_score_take(const uint8_t *cls, size_t n, double rate,
+                                                const gelos_htk_lab *truth,
+                                                gelos_segment_score_result *r, gelos_diag *d);
+/* Every <utt>.face.lab of labels_dir against truth_dir/<utt>.face.lab, at
+ * `rate` frames per second. */
+GELOS_API gelos_status gelos_segment_score(const char *labels_dir, const char *truth_dir,
+                                           double rate, gelos_segment_score_result *r,
+                                           gelos_diag *d);
+
+/* ---- the corpus stage --------------------------------------------------- */
+
+typedef enum gelos_smoothing {
+    GELOS_SMOOTH_NONE = 0,    /* the paper: frame-wise GMM classes */
+    GELOS_SMOOTH_VITERBI = 1, /* best path with a switching penalty */
+    GELOS_SMOOTH_REFINED = 2  /* a GMM of refine_k components named by
+                               * gelos_gmm_map_classes_near, then Viterbi */
+} gelos_smoothing;
+
+typedef struct gelos_segment_opts {
+    gelos_segment_source source;
+    const char *const *subset;  /* fit PCA and GMM on these takes only (NULL: all) */
+    size_t n_subset;
+    gelos_gmm_opts gmm;
+    gelos_smoothing smoothing;  /* default refined */
+    double switch_penalty;      /* nats per class change, default 300 */
+    double min_duration;        /* seconds, default 0.3 (0: no minimum) */
+    size_t refine_k;            /* components of the refined GMM, default 4 (0: off) */
+    double uncertain_posterior; /* a frame is uncertain below this posterior, default 0.9 */
+    double uncertain_fraction;  /* a take is flagged above this share of them, default 0.15 */
+    size_t rare_count;          /* sequences seen fewer times are rare, default 10 */
+    size_t n_test;              /* takes of the test split, default 19 */
+    uint64_t split_seed;        /* default 1 */
+    int pictures;               /* write PNGs, default 1 */
+    const char *truth_dir;      /* score against DIR/<utt>.face.lab when set */
+    const char *dump_dir;       /* write the matrices (see gelos_segment_dump) when set */
+} gelos_segment_opts;
+
+GELOS_API void gelos_segment_opts_default(gelos_segment_opts *o);
+
+/* One way of turning GMM classes into labels, scored when truth is given. */
+typedef struct gelos_segment_variant_score {
+    const char *name;            /* "gmm", "gmm+min", "viterbi", "viterbi+min", "refined" */
+    double frame_agreement;
+    double sequence_accuracy;
+    size_t n_seq_correct;
+} gelos_segment_variant_score;
+
+typedef struct gelos_segment_summary {
+    size_t n_takes, n_frames, face_dim;
+    double face_cumvar[10];      /* cumulative explained variance, PCs 1..10 */
+    double head_cumvar[6];
+    double head_rot_scale;
+    double rmse_face[11];        /* RMSE(0..10), mm */
+    double gmm_lower_bound;
+    unsigned gmm_iter;
+    int cls_of[3];               /* class of each GMM component */
+    size_t seq_count[GELOS_N_SEQ];
+    size_t n_flagged;
+    size_t n_test;
+    int scored;                  /* truth was given */
+    gelos_segment_variant_score variants[5];
+    int chosen_variant;          /* the variant written to labels/ */
+    double seconds_load, seconds_pca, seconds_gmm, seconds_label, seconds_report;
+} gelos_segment_summary;
+
+/* Run the stage on a corpus folder and write CORPUS/segment/:
+ *   pca_face.txt, pca_head.txt   models (io/gelos_pca.h)
+ *   labels/<utt>.face.lab        face classes (HTK labels, 100 ns units)
+ *   report.json, report.txt      variance tables, RMSE, GMM, Table 2,
+ *                                flagged takes, scores against truth
+ *   split.json                   the test takes (seeded draw of n_test
+ *                                among the A-B-A and C-B-C takes)
+ *   *.png                        the pictures listed in report.txt
+ * `summary` and `progress` may be NULL. */
+GELOS_API gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_opts *o,
+                                            gelos_progress_fn progress, void *ud,
+                                            gelos_segment_summary *summary, gelos_diag *d);
+
+/* Matrix dump, for comparisons with other tools: a file of
+ * "GELOSMAT" (8 bytes), rows and cols as little-endian uint64, then
+ * rows * cols little-endian IEEE doubles, row-major. */
+GELOS_API gelos_status gelos_segment_dump(const char *path, const double *X, size_t rows,
+                                          size_t cols, gelos_diag *d);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

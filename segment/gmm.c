@@ -1,0 +1,461 @@
+/* Gaussian mixtures with full covariances, fitted by EM from k-means++
+ * starts (paper section 4.1: 3 clusters on face PC1-PC2).
+ *
+ * The procedure follows scikit-learn's GaussianMixture(init_params=
+ * 'k-means++') so the two can be compared on the same matrix: each start
+ * puts one component on each k-means++ centre with covariance reg_covar*I;
+ * EM runs until the mean log-likelihood gains less than tol; of n_init
+ * starts the one with the best final lower bound is kept. The random
+ * numbers differ (xoshiro256** here), so the starts differ, but the kept
+ * optimum is the same on well-separated data. Covariances are factored by
+ * LAPACK dpotrf. */
+#include <float.h>
+#include <lapacke.h>
+#include <math.h>
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
+#include <string.h>
+
+#include "gelos_segment.h"
+
+/* ---- random numbers: xoshiro256** seeded through splitmix64 ------------- */
+
+typedef struct rng {
+    uint64_t s[4];
+} rng;
+
+static uint64_t splitmix64(uint64_t *x)
+{
+    uint64_t z = (*x += 0x9e3779b97f4a7c15ULL);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+static void rng_seed(rng *r, uint64_t seed, uint64_t stream)
+{
+    uint64_t x = seed ^ (stream * 0xd1342543de82ef95ULL);
+    int i;
+    for (i = 0; i < 4; i++)
+        r->s[i] = splitmix64(&x);
+}
+
+static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+
+static uint64_t rng_next(rng *r)
+{
+    uint64_t *s = r->s, res = rotl(s[1] * 5, 7) * 9, t = s[1] << 17;
+    s[2] ^= s[0];
+    s[3] ^= s[1];
+    s[1] ^= s[2];
+    s[0] ^= s[3];
+    s[2] ^= t;
+    s[3] = rotl(s[3], 45);
+    return res;
+}
+
+static double rng_uniform(rng *r) { return (double)(rng_next(r) >> 11) * 0x1.0p-53; }
+
+/* ---- k-means++ ----------------------------------------------------------- */
+
+static double sqdist(const double *a, const double *b, size_t dim)
+{
+    double s = 0;
+    size_t j;
+    for (j = 0; j < dim; j++) {
+        double e = a[j] - b[j];
+        s += e * e;
+    }
+    return s;
+}
+
+/* Index i with cum[i-1] <= v < cum[i] (cum ascending), clipped to n - 1. */
+static size_t search_cum(const double *cum, size_t n, double v)
+{
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (cum[mid] <= v)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo < n ? lo : n - 1;
+}
+
+gelos_status gelos_kmeanspp(const double *X, size_t n, size_t dim, size_t k, uint64_t seed,
+                            double *centres)
+{
+    double *closest = NULL, *cum = NULL, *cand_d = NULL, pot = 0;
+    size_t trials, c, i, t;
+    rng r;
+    gelos_status st = GELOS_OK;
+    if (n < k || k == 0)
+        return GELOS_ERR_INVALID;
+    trials = 2 + (size_t)floor(log((double)k));
+    closest = gelos_mallocarray(n, sizeof *closest);
+    cum = gelos_mallocarray(n, sizeof *cum);
+    cand_d = gelos_mallocarray(n * trials, sizeof *cand_d);
+    if (!closest || !cum || !cand_d) {
+        st = GELOS_ERR_NOMEM;
+        goto done;
+    }
+    rng_seed(&r, seed, 0x6b6d70707070ULL);
+    i = (size_t)(rng_uniform(&r) * (double)n);
+    if (i >= n)
+        i = n - 1;
+    memcpy(centres, X + i * dim, dim * sizeof *X);
+    for (i = 0; i < n; i++) {
+        closest[i] = sqdist(X + i * dim, centres, dim);
+        pot += closest[i];
+    }
+    for (c = 1; c < k; c++) {
+        double acc = 0, best_pot = INFINITY;
+        size_t best = 0, cand[16];
+        for (i = 0; i < n; i++) {
+            acc += closest[i];
+            cum[i] = acc;
+        }
+        for (t = 0; t < trials && t < 16; t++)
+            cand[t] = search_cum(cum, n, rng_uniform(&r) * pot);
+        for (t = 0; t < trials && t < 16; t++) {
+            double p = 0;
+            for (i = 0; i < n; i++) {
+                double dd = sqdist(X + i * dim, X + cand[t] * dim, dim);
+                cand_d[t * n + i] = dd < closest[i] ? dd : closest[i];
+                p += cand_d[t * n + i];
+            }
+            if (p < best_pot) {
+                best_pot = p;
+                best = t;
+            }
+        }
+        memcpy(centres + c * dim, X + cand[best] * dim, dim * sizeof *X);
+        memcpy(closest, cand_d + best * n, n * sizeof *closest);
+        pot = best_pot;
+    }
+done:
+    gelos_free(closest);
+    gelos_free(cum);
+    gelos_free(cand_d);
+    return st;
+}
+
+/* ---- the mixture --------------------------------------------------------- */
+
+void gelos_gmm_opts_default(gelos_gmm_opts *o)
+{
+    o->k = 3;
+    o->n_init = 10;
+    o->max_iter = 500;
+    o->tol = 1e-6;
+    o->reg_covar = 1e-6;
+    o->seed = 1;
+}
+
+void gelos_gmm_free(gelos_gmm *g)
+{
+    if (!g)
+        return;
+    gelos_free(g->weights);
+    gelos_free(g->means);
+    gelos_free(g->covs);
+    gelos_free(g->chol);
+    memset(g, 0, sizeof *g);
+}
+
+static gelos_status gmm_alloc(gelos_gmm *g, size_t k, size_t dim)
+{
+    memset(g, 0, sizeof *g);
+    g->k = k;
+    g->dim = dim;
+    g->weights = gelos_calloc(k, sizeof *g->weights);
+    g->means = gelos_calloc(k * dim, sizeof *g->means);
+    g->covs = gelos_calloc(k * dim * dim, sizeof *g->covs);
+    g->chol = gelos_calloc(k * dim * dim, sizeof *g->chol);
+    if (!g->weights || !g->means || !g->covs || !g->chol) {
+        gelos_gmm_free(g);
+        return GELOS_ERR_NOMEM;
+    }
+    return GELOS_OK;
+}
+
+static void gmm_copy(gelos_gmm *dst, const gelos_gmm *src)
+{
+    size_t k = src->k, dim = src->dim;
+    memcpy(dst->weights, src->weights, k * sizeof *dst->weights);
+    memcpy(dst->means, src->means, k * dim * sizeof *dst->means);
+    memcpy(dst->covs, src->covs, k * dim * dim * sizeof *dst->covs);
+    memcpy(dst->chol, src->chol, k * dim * dim * sizeof *dst->chol);
+    dst->lower_bound = src->lower_bound;
+    dst->n_iter = src->n_iter;
+    dst->converged = src->converged;
+}
+
+/* Lower Cholesky factors of every covariance (row-major, upper part 0). */
+static gelos_status gmm_factor(gelos_gmm *g)
+{
+    size_t c, i, j, dim = g->dim;
+    for (c = 0; c < g->k; c++) {
+        double *L = g->chol + c * dim * dim;
+        memcpy(L, g->covs + c * dim * dim, dim * dim * sizeof *L);
+        if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'L', (lapack_int)dim, L, (lapack_int)dim) != 0)
+            return GELOS_ERR_NUMERIC;
+        for (i = 0; i < dim; i++)
+            for (j = i + 1; j < dim; j++)
+                L[i * dim + j] = 0;
+    }
+    return GELOS_OK;
+}
+
+void gelos_gmm_log_joint(const gelos_gmm *g, const double *X, size_t n, double *out)
+{
+    size_t c, i, j, q, dim = g->dim, k = g->k;
+    double y[64];
+    const double log2pi = log(2.0 * M_PI);
+    for (c = 0; c < k; c++) {
+        const double *L = g->chol + c * dim * dim, *mu = g->means + c * dim;
+        double logdet = 0, base;
+        for (j = 0; j < dim; j++)
+            logdet += log(L[j * dim + j]);
+        base = log(g->weights[c]) - 0.5 * (double)dim * log2pi - logdet;
+        if (dim == 2) {
+            /* the segmentation's case, unrolled */
+            double l00 = L[0], l10 = L[2], l11 = L[3];
+            for (i = 0; i < n; i++) {
+                double a = (X[2 * i] - mu[0]) / l00;
+                double b = (X[2 * i + 1] - mu[1] - l10 * a) / l11;
+                out[i * k + c] = base - 0.5 * (a * a + b * b);
+            }
+            continue;
+        }
+        for (i = 0; i < n; i++) {
+            const double *x = X + i * dim;
+            double m2 = 0;
+            /* forward substitution L y = x - mu */
+            for (j = 0; j < dim && j < 64; j++) {
+                double s = x[j] - mu[j];
+                for (q = 0; q < j; q++)
+                    s -= L[j * dim + q] * y[q];
+                y[j] = s / L[j * dim + j];
+                m2 += y[j] * y[j];
+            }
+            out[i * k + c] = base - 0.5 * m2;
+        }
+    }
+}
+
+double gelos_gmm_posteriors(double *logp, size_t n, size_t k)
+{
+    size_t i, c;
+    double total = 0;
+    for (i = 0; i < n; i++) {
+        double *r = logp + i * k, mx = r[0], s = 0, lse;
+        for (c = 1; c < k; c++)
+            if (r[c] > mx)
+                mx = r[c];
+        for (c = 0; c < k; c++)
+            s += exp(r[c] - mx);
+        lse = mx + log(s);
+        total += lse;
+        for (c = 0; c < k; c++)
+            r[c] = exp(r[c] - lse);
+    }
+    return total / (double)n;
+}
+
+/* One EM iteration in a single pass over the data: the E-step's log
+ * joints, log-sum-exp and responsibilities, accumulated straight into the
+ * M-step's sufficient statistics (sum of r, r x, r x x^T), so nothing of
+ * size n is stored. Returns the mean log-likelihood under the parameters
+ * before the update (scikit-learn's lower_bound_), or -inf when a
+ * covariance stops being positive definite. */
+static double em_iteration(gelos_gmm *g, const double *X, size_t n, double reg, double *stats)
+{
+    size_t c, i, a, b, dim = g->dim, k = g->k, per = 1 + dim + dim * dim;
+    double lp[64], base[64], total = 0;
+    const double log2pi = log(2.0 * M_PI);
+    memset(stats, 0, k * per * sizeof *stats);
+    for (c = 0; c < k; c++) {
+        const double *L = g->chol + c * dim * dim;
+        double logdet = 0;
+        for (a = 0; a < dim; a++)
+            logdet += log(L[a * dim + a]);
+        base[c] = log(g->weights[c]) - 0.5 * (double)dim * log2pi - logdet;
+    }
+    if (dim == 2 && k <= 64) {
+        /* the segmentation's case: whitening by the Cholesky factor
+         * unrolled, one exp per component and frame */
+        double il00[64], l10[64], il11[64];
+        for (c = 0; c < k; c++) {
+            const double *L = g->chol + c * 4;
+            il00[c] = 1.0 / L[0];
+            l10[c] = L[2];
+            il11[c] = 1.0 / L[3];
+        }
+        for (i = 0; i < n; i++) {
+            const double x0 = X[2 * i], x1 = X[2 * i + 1];
+            double mx = -INFINITY, sum = 0, inv;
+            for (c = 0; c < k; c++) {
+                double u = (x0 - g->means[2 * c]) * il00[c];
+                double w = (x1 - g->means[2 * c + 1] - l10[c] * u) * il11[c];
+                lp[c] = base[c] - 0.5 * (u * u + w * w);
+                if (lp[c] > mx)
+                    mx = lp[c];
+            }
+            for (c = 0; c < k; c++) {
+                lp[c] = exp(lp[c] - mx);
+                sum += lp[c];
+            }
+            total += mx + log(sum);
+            inv = 1.0 / sum;
+            for (c = 0; c < k; c++) {
+                double r = lp[c] * inv, *st = stats + c * per; /* per = 7 */
+                double rx0 = r * x0, rx1 = r * x1;
+                st[0] += r;
+                st[1] += rx0;
+                st[2] += rx1;
+                st[3] += rx0 * x0; /* [1 + dim + a * dim + b] for b <= a */
+                st[5] += rx1 * x0;
+                st[6] += rx1 * x1;
+            }
+        }
+    } else {
+        for (i = 0; i < n; i++) {
+            const double *x = X + i * dim;
+            double mx = -INFINITY, sum = 0, inv;
+            for (c = 0; c < k; c++) {
+                const double *L = g->chol + c * dim * dim, *mu = g->means + c * dim;
+                double m2 = 0, y[64];
+                for (a = 0; a < dim; a++) {
+                    double v = x[a] - mu[a];
+                    for (b = 0; b < a; b++)
+                        v -= L[a * dim + b] * y[b];
+                    y[a] = v / L[a * dim + a];
+                    m2 += y[a] * y[a];
+                }
+                lp[c] = base[c] - 0.5 * m2;
+                if (lp[c] > mx)
+                    mx = lp[c];
+            }
+            for (c = 0; c < k; c++) {
+                lp[c] = exp(lp[c] - mx);
+                sum += lp[c];
+            }
+            total += mx + log(sum);
+            inv = 1.0 / sum;
+            for (c = 0; c < k; c++) {
+                double r = lp[c] * inv, *st = stats + c * per;
+                if (r == 0)
+                    continue;
+                st[0] += r;
+                for (a = 0; a < dim; a++) {
+                    double rx = r * x[a];
+                    st[1 + a] += rx;
+                    for (b = 0; b <= a; b++)
+                        st[1 + dim + a * dim + b] += rx * x[b];
+                }
+            }
+        }
+    }
+    for (c = 0; c < k; c++) {
+        const double *st = stats + c * per;
+        double nk = st[0] + 10 * DBL_EPSILON, *mu = g->means + c * dim, *S = g->covs + c * dim * dim;
+        for (a = 0; a < dim; a++)
+            mu[a] = st[1 + a] / nk;
+        for (a = 0; a < dim; a++) {
+            for (b = 0; b <= a; b++) {
+                S[a * dim + b] = st[1 + dim + a * dim + b] / nk - mu[a] * mu[b];
+                S[b * dim + a] = S[a * dim + b];
+            }
+            S[a * dim + a] += reg;
+        }
+        g->weights[c] = nk / (double)n;
+    }
+    {
+        double ws = 0;
+        for (c = 0; c < k; c++)
+            ws += g->weights[c];
+        for (c = 0; c < k; c++)
+            g->weights[c] /= ws;
+    }
+    if (gmm_factor(g))
+        return -INFINITY;
+    return total / (double)n;
+}
+
+gelos_status gelos_gmm_fit(const double *X, size_t n, size_t dim, const gelos_gmm_opts *o,
+                           gelos_gmm *g, gelos_diag *d)
+{
+    gelos_gmm cur;
+    gelos_gmm_opts def;
+    double *work = NULL, best = -INFINITY;
+    unsigned init;
+    size_t c, j, k;
+    gelos_status st;
+    int have = 0;
+
+    memset(g, 0, sizeof *g);
+    memset(&cur, 0, sizeof cur);
+    if (!o) {
+        gelos_gmm_opts_default(&def);
+        o = &def;
+    }
+    k = o->k;
+    if (k == 0 || k > 64 || dim == 0 || dim > 64 || n < k || o->n_init == 0 || o->max_iter == 0)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                              "GMM of %zu components in %zu dimensions on %zu frames", k, dim, n);
+    if ((st = gmm_alloc(g, k, dim)) || (st = gmm_alloc(&cur, k, dim)))
+        goto nomem;
+    work = gelos_mallocarray(k * (1 + dim + dim * dim), sizeof *work);
+    if (!work)
+        goto nomem;
+    for (init = 0; init < o->n_init; init++) {
+        double lb = -INFINITY;
+        unsigned it;
+        st = gelos_kmeanspp(X, n, dim, k, o->seed + 0x9e37ULL * init, cur.means);
+        if (st)
+            goto nomem;
+        memset(cur.covs, 0, k * dim * dim * sizeof *cur.covs);
+        for (c = 0; c < k; c++) {
+            cur.weights[c] = 1.0 / (double)k;
+            for (j = 0; j < dim; j++)
+                cur.covs[c * dim * dim + j * dim + j] = o->reg_covar;
+        }
+        if (gmm_factor(&cur))
+            continue;
+        cur.converged = 0;
+        for (it = 1; it <= o->max_iter; it++) {
+            double prev = lb;
+            lb = em_iteration(&cur, X, n, o->reg_covar, work);
+            if (!isfinite(lb))
+                break; /* a collapsed component: this start is lost */
+            cur.n_iter = it;
+            if (fabs(lb - prev) < o->tol) {
+                cur.converged = 1;
+                break;
+            }
+        }
+        cur.lower_bound = lb;
+        if (isfinite(lb) && (!have || lb > best)) {
+            best = lb;
+            gmm_copy(g, &cur);
+            g->best_init = init;
+            have = 1;
+        }
+    }
+    gelos_free(work);
+    gelos_gmm_free(&cur);
+    if (!have) {
+        gelos_gmm_free(g);
+        return gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
+                              "GMM: every start collapsed (a covariance not positive definite)");
+    }
+    return GELOS_OK;
+nomem:
+    gelos_free(work);
+    gelos_gmm_free(&cur);
+    gelos_gmm_free(g);
+    return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+}

@@ -1,0 +1,460 @@
+/* From GMM components to labels: naming the classes, temporal smoothing
+ * (Viterbi with a switching penalty), the minimum class duration, runs,
+ * sequences, HTK label files and scoring against ground truth. */
+#include <dirent.h>
+#include <math.h>
+#include <string.h>
+
+#include "gelos_segment.h"
+
+const char *gelos_class_name(int cls)
+{
+    switch (cls) {
+    case GELOS_CLASS_A:
+        return "A";
+    case GELOS_CLASS_B:
+        return "B";
+    case GELOS_CLASS_C:
+        return "C";
+    }
+    return "?";
+}
+
+static double det_of(const double *S, size_t dim)
+{
+    /* the determinant from the Cholesky factor would need the factor; the
+     * covariances here are small, so expand directly for 1-3 dims and use
+     * the product of the Cholesky diagonal otherwise */
+    if (dim == 1)
+        return S[0];
+    if (dim == 2)
+        return S[0] * S[3] - S[1] * S[2];
+    return NAN;
+}
+
+gelos_status gelos_gmm_map_classes(const gelos_gmm *g, const double *neutral, int cls_of[3])
+{
+    size_t c, j, b = 0, dim = g->dim;
+    double best = -1, gv[3];
+    int rest[2], nr = 0;
+    if (g->k != 3)
+        return GELOS_ERR_INVALID;
+    for (c = 0; c < 3; c++) {
+        double dd = 0;
+        for (j = 0; j < dim; j++) {
+            double e = g->means[c * dim + j] - (neutral ? neutral[j] : 0.0);
+            dd += e * e;
+        }
+        if (dd > best) {
+            best = dd;
+            b = c;
+        }
+        gv[c] = det_of(g->covs + c * dim * dim, dim);
+        if (!isfinite(gv[c])) {
+            const double *L = g->chol + c * dim * dim;
+            double p = 1;
+            for (j = 0; j < dim; j++)
+                p *= L[j * dim + j] * L[j * dim + j];
+            gv[c] = p;
+        }
+    }
+    for (c = 0; c < 3; c++)
+        if (c != b)
+            rest[nr++] = (int)c;
+    cls_of[b] = GELOS_CLASS_B;
+    if (gv[rest[0]] <= gv[rest[1]]) {
+        cls_of[rest[0]] = GELOS_CLASS_A;
+        cls_of[rest[1]] = GELOS_CLASS_C;
+    } else {
+        cls_of[rest[1]] = GELOS_CLASS_A;
+        cls_of[rest[0]] = GELOS_CLASS_C;
+    }
+    return GELOS_OK;
+}
+
+gelos_status gelos_gmm_map_classes_near(const gelos_gmm *g, int *cls_of)
+{
+    size_t c, a = 0, i, j, dim = g->dim;
+    double best = INFINITY, y[64];
+    if (g->k < 2 || dim > 64)
+        return GELOS_ERR_INVALID;
+    for (c = 0; c < g->k; c++) {
+        const double *L = g->chol + c * dim * dim;
+        double ld = 0;
+        for (j = 0; j < dim; j++)
+            ld += 2 * log(L[j * dim + j]);
+        if (ld < best) {
+            best = ld;
+            a = c;
+        }
+    }
+    for (c = 0; c < g->k; c++) {
+        const double *L = g->chol + c * dim * dim, *mu = g->means + c * dim;
+        const double *ma = g->means + a * dim;
+        double m2 = 0;
+        if (c == a) {
+            cls_of[c] = GELOS_CLASS_A;
+            continue;
+        }
+        /* Mahalanobis distance of A's mean under component c */
+        for (i = 0; i < dim; i++) {
+            double v = ma[i] - mu[i];
+            for (j = 0; j < i; j++)
+                v -= L[i * dim + j] * y[j];
+            y[i] = v / L[i * dim + i];
+            m2 += y[i] * y[i];
+        }
+        cls_of[c] = sqrt(m2) < 2.5 ? GELOS_CLASS_C : GELOS_CLASS_B;
+    }
+    return GELOS_OK;
+}
+
+void gelos_gmm_class_scores(const double *joint, size_t n, size_t k, const int *cls_of,
+                            double *score)
+{
+    size_t i, c;
+    int q;
+    for (i = 0; i < n; i++) {
+        const double *jr = joint + i * k;
+        for (q = 0; q < 3; q++) {
+            double mx = -INFINITY, s = 0;
+            for (c = 0; c < k; c++)
+                if (cls_of[c] == q && jr[c] > mx)
+                    mx = jr[c];
+            if (mx == -INFINITY) {
+                score[i * 3 + q] = -1e300;
+                continue;
+            }
+            for (c = 0; c < k; c++)
+                if (cls_of[c] == q)
+                    s += exp(jr[c] - mx);
+            score[i * 3 + q] = mx + log(s);
+        }
+    }
+}
+
+gelos_status gelos_seg_viterbi(const double *score, size_t n, double penalty, uint8_t *path)
+{
+    uint8_t *back;
+    double v[3], nv[3];
+    size_t t;
+    int s, p;
+    if (n == 0)
+        return GELOS_OK;
+    back = gelos_mallocarray(n * 3, sizeof *back);
+    if (!back)
+        return GELOS_ERR_NOMEM;
+    for (s = 0; s < 3; s++) {
+        v[s] = score[s];
+        back[s] = (uint8_t)s;
+    }
+    for (t = 1; t < n; t++) {
+        for (s = 0; s < 3; s++) {
+            double bestv = -INFINITY;
+            int bp = s;
+            for (p = 0; p < 3; p++) {
+                double c = v[p] - (p == s ? 0.0 : penalty);
+                if (c > bestv) {
+                    bestv = c;
+                    bp = p;
+                }
+            }
+            nv[s] = bestv + score[t * 3 + s];
+            back[t * 3 + s] = (uint8_t)bp;
+        }
+        for (s = 0; s < 3; s++)
+            v[s] = nv[s];
+    }
+    s = 0;
+    for (p = 1; p < 3; p++)
+        if (v[p] > v[s])
+            s = p;
+    for (t = n; t-- > 0;) {
+        path[t] = (uint8_t)s;
+        s = back[t * 3 + s];
+    }
+    gelos_free(back);
+    return GELOS_OK;
+}
+
+size_t gelos_seg_runs(const uint8_t *cls, size_t n, gelos_seg_run *runs, size_t max)
+{
+    size_t i, nr = 0, start = 0;
+    for (i = 1; i <= n; i++) {
+        if (i < n && cls[i] == cls[start])
+            continue;
+        if (n == 0)
+            break;
+        if (nr < max) {
+            runs[nr].cls = cls[start];
+            runs[nr].start = start;
+            runs[nr].end = i;
+        }
+        nr++;
+        start = i;
+    }
+    return nr;
+}
+
+void gelos_seg_min_duration(uint8_t *cls, size_t n, const double *score, size_t min_frames)
+{
+    /* Each pass finds the shortest run below the minimum and relabels it
+     * as one of its neighbours; runs only grow, so this ends. The number of
+     * runs is at most n, but in practice a few dozen. */
+    for (;;) {
+        size_t i, start = 0, best_s = 0, best_e = 0, best_len = (size_t)-1;
+        uint8_t left = 0, right = 0;
+        int has_l = 0, has_r = 0, bl = 0, br = 0;
+        uint8_t bcl = 0, bcr = 0;
+        size_t len_l = 0, len_r = 0, bll = 0, blr = 0, prev_len = 0;
+        if (n == 0)
+            return;
+        for (i = 1; i <= n; i++) {
+            size_t len;
+            if (i < n && cls[i] == cls[start])
+                continue;
+            len = i - start;
+            has_l = start > 0;
+            has_r = i < n;
+            left = has_l ? cls[start - 1] : 0;
+            right = has_r ? cls[i] : 0;
+            len_l = prev_len;
+            if (has_r) {
+                size_t e = i;
+                while (e < n && cls[e] == cls[i])
+                    e++;
+                len_r = e - i;
+            }
+            if (len < min_frames && (has_l || has_r) && len < best_len) {
+                best_len = len;
+                best_s = start;
+                best_e = i;
+                bl = has_l;
+                br = has_r;
+                bcl = left;
+                bcr = right;
+                bll = len_l;
+                blr = len_r;
+            }
+            prev_len = len;
+            start = i;
+        }
+        if (best_len == (size_t)-1)
+            return;
+        {
+            uint8_t to;
+            if (bl && br && bcl != bcr) {
+                if (score) {
+                    double sl = 0, sr = 0;
+                    for (i = best_s; i < best_e; i++) {
+                        sl += score[i * 3 + bcl];
+                        sr += score[i * 3 + bcr];
+                    }
+                    to = sl >= sr ? bcl : bcr;
+                } else {
+                    to = bll >= blr ? bcl : bcr;
+                }
+            } else {
+                to = bl ? bcl : bcr;
+            }
+            for (i = best_s; i < best_e; i++)
+                cls[i] = to;
+        }
+    }
+}
+
+void gelos_seg_sequence(const uint8_t *cls, size_t n, char *buf, size_t size)
+{
+    size_t i, k = 0;
+    if (size == 0)
+        return;
+    buf[0] = '\0';
+    for (i = 0; i < n; i++) {
+        if (i > 0 && cls[i] == cls[i - 1])
+            continue;
+        if (k > 0 && k + 1 < size)
+            buf[k++] = '-';
+        if (k + 1 < size)
+            buf[k++] = gelos_class_name(cls[i])[0];
+    }
+    buf[k < size ? k : size - 1] = '\0';
+}
+
+gelos_status gelos_seg_to_lab(const uint8_t *cls, size_t n, double rate, gelos_htk_lab *lab)
+{
+    size_t i, start = 0;
+    gelos_htk_lab_init(lab);
+    if (!(rate > 0))
+        return GELOS_ERR_INVALID;
+    for (i = 1; i <= n; i++) {
+        gelos_status st;
+        long long a, b;
+        if (i < n && cls[i] == cls[start])
+            continue;
+        a = llround((double)start / rate * (double)GELOS_HTK_UNITS_PER_SECOND);
+        b = llround((double)i / rate * (double)GELOS_HTK_UNITS_PER_SECOND);
+        st = gelos_htk_lab_add(lab, a, b, gelos_class_name(cls[start]));
+        if (st) {
+            gelos_htk_lab_free(lab);
+            return st;
+        }
+        start = i;
+    }
+    return GELOS_OK;
+}
+
+static int class_of_label(const char *s)
+{
+    if (strcmp(s, "A") == 0)
+        return GELOS_CLASS_A;
+    if (strcmp(s, "B") == 0)
+        return GELOS_CLASS_B;
+    if (strcmp(s, "C") == 0)
+        return GELOS_CLASS_C;
+    return -1;
+}
+
+gelos_status gelos_seg_from_lab(const gelos_htk_lab *lab, double rate, uint8_t *cls, size_t n,
+                                gelos_diag *d)
+{
+    size_t i, s = 0;
+    if (lab->n == 0)
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, "", 0, 0, -1, "label file has no segment");
+    for (i = 0; i < lab->n; i++)
+        if (class_of_label(lab->segs[i].label) < 0 || lab->segs[i].start < 0)
+            return gelos_diag_set(d, GELOS_ERR_FORMAT, "", i + 1, 0, -1,
+                                  "expected a timed segment labelled A, B or C, found '%s'",
+                                  lab->segs[i].label);
+    for (i = 0; i < n; i++) {
+        long long t = llround(((double)i + 0.5) / rate * (double)GELOS_HTK_UNITS_PER_SECOND);
+        while (s + 1 < lab->n && t >= lab->segs[s].end)
+            s++;
+        cls[i] = (uint8_t)class_of_label(lab->segs[s].label);
+    }
+    return GELOS_OK;
+}
+
+int gelos_seq_category(const char *seq)
+{
+    if (strcmp(seq, "A") == 0)
+        return GELOS_SEQ_A;
+    if (strcmp(seq, "A-B-A") == 0)
+        return GELOS_SEQ_ABA;
+    if (strcmp(seq, "C") == 0)
+        return GELOS_SEQ_C;
+    if (strcmp(seq, "C-B-C") == 0)
+        return GELOS_SEQ_CBC;
+    return GELOS_SEQ_OTHER;
+}
+
+const char *gelos_seq_category_name(int cat)
+{
+    switch (cat) {
+    case GELOS_SEQ_A:
+        return "A";
+    case GELOS_SEQ_ABA:
+        return "A-B-A";
+    case GELOS_SEQ_C:
+        return "C";
+    case GELOS_SEQ_CBC:
+        return "C-B-C";
+    case GELOS_SEQ_OTHER:
+        return "other";
+    }
+    return "?";
+}
+
+/* ---- scoring ---------------------------------------------------------------- */
+
+gelos_status gelos_segment_score_take(const uint8_t *cls, size_t n, double rate,
+                                      const gelos_htk_lab *truth, gelos_segment_score_result *r,
+                                      gelos_diag *d)
+{
+    uint8_t *tc;
+    size_t i, agree = 0;
+    char s1[256], s2[256];
+    gelos_status st;
+    if (n == 0)
+        return GELOS_OK;
+    tc = gelos_mallocarray(n, 1);
+    if (!tc)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    st = gelos_seg_from_lab(truth, rate, tc, n, d);
+    if (st) {
+        gelos_free(tc);
+        return st;
+    }
+    for (i = 0; i < n; i++) {
+        agree += tc[i] == cls[i];
+        r->confusion[tc[i]][cls[i] < 3 ? cls[i] : 0]++;
+    }
+    gelos_seg_sequence(tc, n, s1, sizeof s1);
+    gelos_seg_sequence(cls, n, s2, sizeof s2);
+    r->n_takes++;
+    r->n_frames += n;
+    r->n_frames_agree += agree;
+    r->n_seq_correct += strcmp(s1, s2) == 0;
+    r->frame_agreement = r->n_frames ? (double)r->n_frames_agree / (double)r->n_frames : 0;
+    r->sequence_accuracy = r->n_takes ? (double)r->n_seq_correct / (double)r->n_takes : 0;
+    gelos_free(tc);
+    return GELOS_OK;
+}
+
+static int ends_with(const char *s, const char *suffix)
+{
+    size_t a = strlen(s), b = strlen(suffix);
+    return a >= b && strcmp(s + a - b, suffix) == 0;
+}
+
+gelos_status gelos_segment_score(const char *labels_dir, const char *truth_dir, double rate,
+                                 gelos_segment_score_result *r, gelos_diag *d)
+{
+    DIR *dp;
+    struct dirent *e;
+    gelos_status st = GELOS_OK;
+    memset(r, 0, sizeof *r);
+    dp = opendir(labels_dir);
+    if (!dp)
+        return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, labels_dir, 0, 0, -1,
+                              "cannot read the labels folder");
+    while (st == GELOS_OK && (e = readdir(dp)) != NULL) {
+        char *pl = NULL, *pt = NULL;
+        gelos_htk_lab found, truth;
+        uint8_t *cls = NULL;
+        size_t n;
+        if (e->d_name[0] == '.' || !ends_with(e->d_name, ".face.lab"))
+            continue;
+        gelos_htk_lab_init(&found);
+        gelos_htk_lab_init(&truth);
+        pl = gelos_asprintf("%s/%s", labels_dir, e->d_name);
+        pt = gelos_asprintf("%s/%s", truth_dir, e->d_name);
+        if (!pl || !pt) {
+            st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+        } else if ((st = gelos_htk_lab_read_path(pl, &found, d)) == GELOS_OK) {
+            gelos_diag td;
+            gelos_diag_init(&td);
+            if (gelos_htk_lab_read_path(pt, &truth, &td) != GELOS_OK) {
+                r->n_missing++;
+            } else if (found.n == 0 || found.segs[found.n - 1].end <= 0) {
+                st = gelos_diag_set(d, GELOS_ERR_FORMAT, pl, 0, 0, -1, "no timed segment");
+            } else {
+                n = (size_t)llround((double)found.segs[found.n - 1].end * rate /
+                                    (double)GELOS_HTK_UNITS_PER_SECOND);
+                cls = gelos_mallocarray(n ? n : 1, 1);
+                if (!cls)
+                    st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+                else if ((st = gelos_seg_from_lab(&found, rate, cls, n, d)) != GELOS_OK)
+                    gelos_diag_prefix(d, "%s: ", pl);
+                else if ((st = gelos_segment_score_take(cls, n, rate, &truth, r, d)) != GELOS_OK)
+                    gelos_diag_prefix(d, "%s: ", pt);
+            }
+        }
+        gelos_free(cls);
+        gelos_free(pl);
+        gelos_free(pt);
+        gelos_htk_lab_free(&found);
+        gelos_htk_lab_free(&truth);
+    }
+    closedir(dp);
+    return st;
+}

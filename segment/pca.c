@@ -1,0 +1,286 @@
+/* PCA by eigen-decomposition of the covariance matrix (paper section 3).
+ *
+ * The covariance is accumulated block by block of centred rows with a BLAS
+ * rank-k update (dsyrk), so no centred copy of the whole corpus is made;
+ * LAPACK's dsyevr (MRRR) gives every eigenpair. scikit-learn's PCA takes
+ * the SVD of the centred data instead; its explained_variance_ are the
+ * same eigenvalues (tests/segment_sklearn.py checks it). */
+#include <cblas.h>
+#include <lapacke.h>
+#include <math.h>
+#include <string.h>
+
+#include "gelos_segment.h"
+
+#define BLOCK_ROWS 4096
+
+/* Rows [r0, r0 + nr) of X, scaled and centred, into Y[nr][dim]; rows with
+ * use == 0 are skipped. Returns how many rows were written. */
+static size_t centred_block(const double *X, size_t r0, size_t nr, size_t dim,
+                            const uint8_t *use, const double *scale, const double *mean,
+                            double *Y)
+{
+    size_t i, j, m = 0;
+    for (i = r0; i < r0 + nr; i++) {
+        const double *x = X + i * dim;
+        double *y = Y + m * dim;
+        if (use && !use[i])
+            continue;
+        for (j = 0; j < dim; j++)
+            y[j] = x[j] * (scale ? scale[j] : 1.0) - mean[j];
+        m++;
+    }
+    return m;
+}
+
+gelos_status gelos_pca_fit(const double *X, size_t n, size_t dim, const uint8_t *use,
+                           const double *scale, const char *kind, gelos_pca_model *m,
+                           gelos_diag *d)
+{
+    double *cov = NULL, *Y = NULL, *w = NULL, *z = NULL;
+    lapack_int *isuppz = NULL, found = 0, info;
+    size_t i, j, nu = 0, r0, nb;
+    gelos_status st;
+
+    memset(m, 0, sizeof *m);
+    if (dim == 0 || dim > 20000)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "PCA of %zu dimensions", dim);
+    for (i = 0; i < n; i++)
+        nu += !use || use[i];
+    if (nu < 2)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                              "PCA needs at least 2 frames, got %zu", nu);
+    st = gelos_pca_model_alloc(m, kind, dim, dim);
+    if (st)
+        return gelos_diag_set(d, st, "", 0, 0, -1, "out of memory");
+    m->n_frames = nu;
+    cov = gelos_calloc(dim * dim, sizeof *cov);
+    Y = gelos_mallocarray((size_t)BLOCK_ROWS * dim, sizeof *Y);
+    w = gelos_mallocarray(dim, sizeof *w);
+    z = gelos_mallocarray(dim * dim, sizeof *z);
+    isuppz = gelos_mallocarray(2 * dim, sizeof *isuppz);
+    if (!cov || !Y || !w || !z || !isuppz) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+        goto fail;
+    }
+    for (j = 0; j < dim; j++)
+        m->scale[j] = scale ? scale[j] : 1.0;
+    /* mean (Kahan-free two-pass: the sums are of moderate size) */
+    for (i = 0; i < n; i++) {
+        if (use && !use[i])
+            continue;
+        for (j = 0; j < dim; j++)
+            m->mean[j] += X[i * dim + j] * m->scale[j];
+    }
+    for (j = 0; j < dim; j++)
+        m->mean[j] /= (double)nu;
+    for (j = 0; j < dim; j++)
+        if (!isfinite(m->mean[j])) {
+            st = gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
+                                "PCA: column %zu holds a non-finite value", j + 1);
+            goto fail;
+        }
+    for (r0 = 0; r0 < n; r0 += BLOCK_ROWS) {
+        size_t nr = n - r0 < BLOCK_ROWS ? n - r0 : BLOCK_ROWS;
+        nb = centred_block(X, r0, nr, dim, use, m->scale, m->mean, Y);
+        if (nb)
+            cblas_dsyrk(CblasRowMajor, CblasUpper, CblasTrans, (int)dim, (int)nb, 1.0, Y,
+                        (int)dim, 1.0, cov, (int)dim);
+    }
+    for (i = 0; i < dim; i++)
+        for (j = i; j < dim; j++)
+            cov[i * dim + j] /= (double)(nu - 1);
+
+    info = LAPACKE_dsyevr(LAPACK_ROW_MAJOR, 'V', 'A', 'U', (lapack_int)dim, cov, (lapack_int)dim,
+                          0.0, 0.0, 0, 0, 0.0, &found, w, z, (lapack_int)dim, isuppz);
+    if (info != 0 || (size_t)found != dim) {
+        st = gelos_diag_set(d, GELOS_ERR_DEPENDENCY, "", 0, 0, -1,
+                            "LAPACK dsyevr failed (info %d, %d of %zu eigenvalues)", (int)info,
+                            (int)found, dim);
+        goto fail;
+    }
+    /* ascending -> descending; columns of z are the eigenvectors */
+    m->total_variance = 0;
+    for (i = 0; i < dim; i++) {
+        size_t src = dim - 1 - i, big = 0;
+        double *row = m->components + i * dim;
+        double v = w[src] < 0 ? 0.0 : w[src]; /* round-off below zero */
+        double along = 0, mnorm = 0;
+        m->variance[i] = v;
+        m->total_variance += v;
+        for (j = 0; j < dim; j++) {
+            row[j] = z[j * dim + src];
+            if (fabs(row[j]) > fabs(row[big]))
+                big = j;
+            along += row[j] * m->mean[j];
+            mnorm += m->mean[j] * m->mean[j];
+        }
+        /* Sign: the data are deltas from a reference (the neutral face), so
+         * the component points from the reference towards the mean of the
+         * data: positive scores are deformation, the reference scores
+         * negative. When the mean lies (almost) on the component's null
+         * space, the largest loading is made positive instead. */
+        if (fabs(along) > 1e-9 * sqrt(mnorm) && fabs(along) > 1e-12) {
+            if (along < 0)
+                for (j = 0; j < dim; j++)
+                    row[j] = -row[j];
+        } else if (row[big] < 0) {
+            for (j = 0; j < dim; j++)
+                row[j] = -row[j];
+        }
+    }
+    st = GELOS_OK;
+    goto done;
+fail:
+    gelos_pca_model_free(m);
+done:
+    gelos_free(cov);
+    gelos_free(Y);
+    gelos_free(w);
+    gelos_free(z);
+    gelos_free(isuppz);
+    return st;
+}
+
+gelos_status gelos_pca_scores(const gelos_pca_model *m, const double *X, size_t n, size_t k,
+                              double *pc)
+{
+    double *Y;
+    size_t r0, dim = m->dim;
+    if (k == 0 || k > m->n_comp)
+        return GELOS_ERR_INVALID;
+    Y = gelos_mallocarray((size_t)BLOCK_ROWS * dim, sizeof *Y);
+    if (!Y)
+        return GELOS_ERR_NOMEM;
+    for (r0 = 0; r0 < n; r0 += BLOCK_ROWS) {
+        size_t nr = n - r0 < BLOCK_ROWS ? n - r0 : BLOCK_ROWS;
+        centred_block(X, r0, nr, dim, NULL, m->scale, m->mean, Y);
+        /* pc[r0..][k] = Y (nr x dim) * components^T (dim x k) */
+        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasTrans, (int)nr, (int)k, (int)dim, 1.0, Y,
+                    (int)dim, m->components, (int)dim, 0.0, pc + r0 * k, (int)k);
+    }
+    gelos_free(Y);
+    return GELOS_OK;
+}
+
+gelos_status gelos_pca_rmse(const gelos_pca_model *m, const double *X, size_t n, size_t kmax,
+                            double *rmse)
+{
+    double *Y = NULL, *S = NULL, *ss = NULL;
+    size_t r0, i, j, k, dim = m->dim;
+    gelos_status st = GELOS_OK;
+    if (kmax > m->n_comp || n == 0)
+        return GELOS_ERR_INVALID;
+    Y = gelos_mallocarray((size_t)BLOCK_ROWS * dim, sizeof *Y);
+    S = gelos_mallocarray((size_t)BLOCK_ROWS * (kmax ? kmax : 1), sizeof *S);
+    ss = gelos_calloc(kmax + 1, sizeof *ss);
+    if (!Y || !S || !ss) {
+        st = GELOS_ERR_NOMEM;
+        goto done;
+    }
+    for (r0 = 0; r0 < n; r0 += BLOCK_ROWS) {
+        size_t nr = n - r0 < BLOCK_ROWS ? n - r0 : BLOCK_ROWS;
+        centred_block(X, r0, nr, dim, NULL, m->scale, m->mean, Y);
+        if (kmax)
+            cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasTrans, (int)nr, (int)kmax, (int)dim,
+                        1.0, Y, (int)dim, m->components, (int)dim, 0.0, S, (int)kmax);
+        /* Y becomes the residual of reconstructing with k components; the
+         * error is measured in the units of X (unscaled) */
+        for (k = 0; k <= kmax; k++) {
+            double acc = 0;
+            if (k > 0) {
+                const double *v = m->components + (k - 1) * dim;
+                for (i = 0; i < nr; i++) {
+                    double s = S[i * kmax + (k - 1)];
+                    double *y = Y + i * dim;
+                    for (j = 0; j < dim; j++)
+                        y[j] -= s * v[j];
+                }
+            }
+            for (i = 0; i < nr; i++)
+                for (j = 0; j < dim; j++) {
+                    double e = Y[i * dim + j] / m->scale[j];
+                    acc += e * e;
+                }
+            ss[k] += acc;
+        }
+    }
+    for (k = 0; k <= kmax; k++)
+        rmse[k] = sqrt(ss[k] / ((double)dim * (double)n));
+done:
+    gelos_free(Y);
+    gelos_free(S);
+    gelos_free(ss);
+    return st;
+}
+
+gelos_status gelos_pca_marker_std(const gelos_pca_model *m, const double *X, size_t n, size_t c,
+                                  double *std_out)
+{
+    double *sum = NULL, *sum2 = NULL;
+    size_t i, j, q, dim = m->dim, nm = dim / 3;
+    const double *v;
+    if (dim % 3 || c >= m->n_comp || n == 0)
+        return GELOS_ERR_INVALID;
+    sum = gelos_calloc(nm, sizeof *sum);
+    sum2 = gelos_calloc(nm, sizeof *sum2);
+    if (!sum || !sum2) {
+        gelos_free(sum);
+        gelos_free(sum2);
+        return GELOS_ERR_NOMEM;
+    }
+    v = m->components + c * dim;
+    for (i = 0; i < n; i++) {
+        const double *x = X + i * dim;
+        double s = 0;
+        for (j = 0; j < dim; j++)
+            s += v[j] * (x[j] * m->scale[j] - m->mean[j]);
+        for (q = 0; q < nm; q++) {
+            double nn = 0;
+            for (j = 3 * q; j < 3 * q + 3; j++) {
+                double r = (m->mean[j] + s * v[j]) / m->scale[j];
+                nn += r * r;
+            }
+            nn = sqrt(nn);
+            sum[q] += nn;
+            sum2[q] += nn * nn;
+        }
+    }
+    for (q = 0; q < nm; q++) {
+        double mu = sum[q] / (double)n, var = sum2[q] / (double)n - mu * mu;
+        std_out[q] = var > 0 ? sqrt(var) : 0.0;
+    }
+    gelos_free(sum);
+    gelos_free(sum2);
+    return GELOS_OK;
+}
+
+void gelos_head_rotation_scale(const double *head, size_t n, double scale[6])
+{
+    double lo[6], hi[6], rt = 0, rr = 0;
+    size_t i, j;
+    for (j = 0; j < 6; j++) {
+        lo[j] = INFINITY;
+        hi[j] = -INFINITY;
+    }
+    for (i = 0; i < n; i++)
+        for (j = 0; j < 6; j++) {
+            double v = head[i * 6 + j];
+            if (!isfinite(v))
+                continue;
+            if (v < lo[j])
+                lo[j] = v;
+            if (v > hi[j])
+                hi[j] = v;
+        }
+    for (j = 0; j < 3; j++) {
+        if (hi[j] - lo[j] > rt)
+            rt = hi[j] - lo[j];
+        if (hi[j + 3] - lo[j + 3] > rr)
+            rr = hi[j + 3] - lo[j + 3];
+    }
+    for (j = 0; j < 3; j++) {
+        scale[j] = 1.0;
+        scale[j + 3] = rt > 0 && rr > 0 ? rt / rr : 1.0;
+    }
+}

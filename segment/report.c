@@ -1,0 +1,410 @@
+/* Reports of the segment stage: the PCA models, report.txt (for a person),
+ * report.json (for machines; the same facts) and split.json. */
+#include <math.h>
+#include <string.h>
+
+#include "gelos_json.h"
+#include "segment_internal.h"
+
+static const char *const variant_name[SEG_N_VARIANTS] = {"gmm", "gmm+min", "viterbi",
+                                                         "viterbi+min", "refined"};
+static const char *const variant_desc[SEG_N_VARIANTS] = {
+    "frame-wise GMM classes (the paper)", "GMM classes + minimum duration (the paper's rule)",
+    "Viterbi smoothing (switching penalty)", "Viterbi smoothing + minimum duration",
+    "refined GMM (more components, 'near A' naming) + Viterbi + minimum duration"};
+
+static double cumvar(const gelos_pca_model *m, size_t k)
+{
+    double s = 0;
+    size_t i;
+    for (i = 0; i < k && i < m->n_comp; i++)
+        s += m->variance[i];
+    return m->total_variance > 0 ? s / m->total_variance : 0;
+}
+
+/* ---- report.txt ---------------------------------------------------------------- */
+
+static void txt_report(FILE *f, const seg_result *r)
+{
+    const gelos_segment_data *sd = r->sd;
+    const gelos_segment_opts *o = r->o;
+    size_t i, k, v, kf = sd->face_dim < SEG_KMAX_FACE ? sd->face_dim : SEG_KMAX_FACE;
+    static const char *const cls = "ABC";
+
+    fprintf(f, "gelos segment report: %s\n\n", r->corpus_dir);
+    fprintf(f, "data: %zu takes, %zu frames (%.1f min), %zu face markers (%zu dims), from %s/\n",
+            sd->n_takes, sd->n, (double)sd->n / r->rate / 60.0, sd->n_markers, sd->face_dim,
+            sd->from_clean ? "clean" : "takes");
+    if (!sd->from_clean)
+        fprintf(f, "  neutral face removed here (per session: a named neutral frame, else the "
+                   "median frame); %zu missing face samples interpolated\n",
+                sd->n_filled);
+    fprintf(f, "  models fitted on %zu frames%s\n\n", r->n_fit,
+            o->subset ? " (the given subset)" : " (all)");
+
+    fprintf(f, "PCA of the face (Figs. 4-5): cumulative explained variance and RMSE(k), Eq. (1)\n");
+    fprintf(f, "  %3s %10s %10s %10s\n", "k", "var %", "cum %", "RMSE mm");
+    fprintf(f, "  %3d %10s %10s %10.4f\n", 0, "", "", r->face_rmse[0]);
+    for (k = 1; k <= kf; k++)
+        fprintf(f, "  %3zu %10.3f %10.3f %10.4f\n", k,
+                100.0 * r->face.variance[k - 1] / r->face.total_variance,
+                100.0 * cumvar(&r->face, k), r->face_rmse[k]);
+    fprintf(f, "  paper: PC1 ~75 %%, 4 PCs 92 %%, 10 PCs > 97 %%\n\n");
+
+    fprintf(f, "PCA of the head (Fig. 6): translations mm, rotations deg x %.4g (range "
+               "normalisation)\n",
+            r->head.scale[3]);
+    fprintf(f, "  %3s %10s %10s %10s\n", "k", "var %", "cum %", "RMSE");
+    for (k = 1; k <= 6; k++)
+        fprintf(f, "  %3zu %10.3f %10.3f %10.4f\n", k,
+                100.0 * r->head.variance[k - 1] / r->head.total_variance,
+                100.0 * cumvar(&r->head, k), r->head_rmse[k]);
+    fprintf(f, "  paper: 4 PCs ~99 %%\n\n");
+
+    if (sd->n_markers <= 341) {
+        fprintf(f, "Per-marker variability with one PC (Fig. 8): round(100 * std of the marker's "
+                   "norm), mm/100\n");
+        fprintf(f, "  %-18s %6s %6s %6s %6s\n", "marker", "PC1", "PC2", "PC3", "PC4");
+        for (i = 0; i < sd->n_markers; i++) {
+            fprintf(f, "  %-18s", sd->marker_names[i]);
+            for (k = 0; k < 4 && k < r->face.n_comp; k++)
+                fprintf(f, " %6.0f", floor(100.0 * r->marker_std[k][i] + 0.5));
+            fputc('\n', f);
+        }
+        fputc('\n', f);
+    }
+
+    fprintf(f, "GMM on face PC1-PC2 (%zu frames): %zu full-covariance components, k-means++, "
+               "%u restarts, tol %g\n",
+            r->n_fit, r->gmm.k, o->gmm.n_init, o->gmm.tol);
+    fprintf(f, "  kept restart %u: mean log-likelihood %.6f after %u EM iterations (%s)\n",
+            r->gmm.best_init + 1, r->gmm.lower_bound, r->gmm.n_iter,
+            r->gmm.converged ? "converged" : "not converged");
+    fprintf(f, "  neutral face at PC1 %.3f, PC2 %.3f\n", r->neutral_pc[0], r->neutral_pc[1]);
+    fprintf(f, "  %5s %6s %8s %10s %10s %10s %10s %10s\n", "comp", "class", "weight", "mean PC1",
+            "mean PC2", "sd PC1", "sd PC2", "corr");
+    for (k = 0; k < r->gmm.k; k++) {
+        const double *S = r->gmm.covs + k * 4;
+        fprintf(f, "  %5zu %6c %8.4f %10.3f %10.3f %10.3f %10.3f %10.3f\n", k + 1,
+                cls[r->cls_of[k]], r->gmm.weights[k], r->gmm.means[2 * k],
+                r->gmm.means[2 * k + 1], sqrt(S[0]), sqrt(S[3]), S[1] / sqrt(S[0] * S[3]));
+    }
+    fprintf(f, "  classes: B = the component furthest from the neutral face; of the others, A "
+               "= the smaller covariance determinant, C = the larger\n");
+    if (r->gmm_refined.k) {
+        fprintf(f, "  refined GMM (%zu components, same restarts): A = smallest determinant, C = "
+                   "components whose 2.5-sd ellipse holds A's mean, B = the rest\n",
+                r->gmm_refined.k);
+        for (k = 0; k < r->gmm_refined.k; k++) {
+            const double *S = r->gmm_refined.covs + k * 4;
+            fprintf(f, "  %5zu %6c %8.4f %10.3f %10.3f %10.3f %10.3f %10.3f\n", k + 1,
+                    cls[r->cls_refined[k]], r->gmm_refined.weights[k],
+                    r->gmm_refined.means[2 * k], r->gmm_refined.means[2 * k + 1], sqrt(S[0]),
+                    sqrt(S[3]), S[1] / sqrt(S[0] * S[3]));
+        }
+    }
+    fputc('\n', f);
+
+    fprintf(f, "Labelling: %s; minimum class duration %.3g s (%zu frames); switching penalty "
+               "%.3g nats\n",
+            variant_desc[r->chosen], o->min_duration, r->min_frames, o->switch_penalty);
+    fprintf(f, "  labels/<utt>.face.lab hold variant '%s'\n\n", variant_name[r->chosen]);
+
+    fprintf(f, "Sequences (Table 2 analogue, variant '%s'):\n", variant_name[r->chosen]);
+    {
+        static const size_t paper[GELOS_N_SEQ] = {36, 124, 21, 23, 46};
+        fprintf(f, "  %-8s %6s %8s\n", "sequence", "takes", "paper");
+        for (k = 0; k < GELOS_N_SEQ; k++)
+            fprintf(f, "  %-8s %6zu %8zu\n", gelos_seq_category_name((int)k), r->seq_count[k],
+                    paper[k]);
+        fprintf(f, "  %-8s %6zu %8d\n", "total", sd->n_takes, 250);
+    }
+    fprintf(f, "  every sequence found:");
+    for (k = 0; k < r->n_distinct; k++)
+        fprintf(f, "%s %s %zu", k ? "," : "", r->distinct[k].seq, r->distinct[k].count);
+    fprintf(f, "\n\n");
+
+    if (r->n_truth_takes) {
+        fprintf(f, "Against the ground truth in %s (%zu takes, %zu frames):\n", o->truth_dir,
+                r->n_truth_takes, r->score[0].n_frames);
+        fprintf(f, "  %-12s %16s %20s  %s\n", "variant", "frame agreement", "right sequence",
+                "");
+        for (v = 0; v < SEG_N_VARIANTS; v++)
+            fprintf(f, "  %-12s %15.2f%% %11zu = %5.1f%%  %s%s\n", variant_name[v],
+                    100.0 * r->score[v].frame_agreement, r->score[v].n_seq_correct,
+                    100.0 * r->score[v].sequence_accuracy, variant_desc[v],
+                    (int)v == r->chosen ? " [labels]" : "");
+        fprintf(f, "  paper: 92 %% of files right, 94.8 %% with a minimum class length\n");
+        {
+            const gelos_segment_score_result *s = &r->score[r->chosen];
+            fprintf(f, "  confusion of '%s' (rows truth, columns found, frames):\n",
+                    variant_name[r->chosen]);
+            fprintf(f, "  %6s %10s %10s %10s\n", "", "A", "B", "C");
+            for (k = 0; k < 3; k++)
+                fprintf(f, "  %6c %10zu %10zu %10zu\n", cls[k], s->confusion[k][0],
+                        s->confusion[k][1], s->confusion[k][2]);
+        }
+        fprintf(f, "  takes with a wrong sequence ('%s'):\n", variant_name[r->chosen]);
+        for (i = 0; i < sd->n_takes; i++) {
+            const seg_take *t = &r->takes[i];
+            if (t->has_truth && !t->correct[r->chosen])
+                fprintf(f, "    %-12s truth %-12s found %s\n", sd->names[i], t->truth_seq,
+                        t->seq[r->chosen]);
+        }
+        fputc('\n', f);
+    }
+
+    fprintf(f, "Flagged for review: %zu takes (rare sequence: seen fewer than %zu times; "
+               "uncertain: more than %.0f %% of frames below posterior %.2f)\n",
+            r->n_flagged, o->rare_count, 100.0 * o->uncertain_fraction, o->uncertain_posterior);
+    for (i = 0; i < sd->n_takes; i++) {
+        const seg_take *t = &r->takes[i];
+        if (!t->flag_rare && !t->flag_uncertain)
+            continue;
+        fprintf(f, "  %-12s %-14s %s%s%s (%.0f %% uncertain frames)\n", sd->names[i],
+                t->seq[r->chosen], t->flag_rare ? "rare" : "",
+                t->flag_rare && t->flag_uncertain ? ", " : "",
+                t->flag_uncertain ? "uncertain" : "", 100.0 * t->uncertain);
+    }
+    fputc('\n', f);
+
+    fprintf(f, "Test split (split.json): %zu takes drawn with seed %llu among the A-B-A and "
+               "C-B-C takes:\n ",
+            r->n_test, (unsigned long long)o->split_seed);
+    for (i = 0; i < sd->n_takes; i++)
+        if (r->takes[i].test)
+            fprintf(f, " %s", sd->names[i]);
+    fprintf(f, "\n\n");
+    if (o->pictures)
+        fprintf(f, "Pictures: face_variance.png (Figs. 4-5), head_variance.png (Fig. 6), "
+                   "face_pc_modes.png (Fig. 7), face_pc_markers.png (Fig. 8), gmm_pc12.png, "
+                   "segmentation_examples.png (Fig. 9)\n");
+    fprintf(f, "Time: load %.2f s, PCA %.2f s, GMM %.2f s, labels %.2f s\n", r->seconds[0],
+            r->seconds[1], r->seconds[2], r->seconds[3]);
+}
+
+/* ---- report.json ------------------------------------------------------------- */
+
+static void json_pca(gelos_json *j, const char *key, const gelos_pca_model *m, const double *rmse,
+                     size_t kmax)
+{
+    size_t k;
+    gelos_json_begin_object(j, key);
+    gelos_json_int(j, "dim", (long long)m->dim);
+    gelos_json_int(j, "frames", (long long)m->n_frames);
+    gelos_json_num(j, "total_variance", m->total_variance);
+    gelos_json_begin_array(j, "variance");
+    for (k = 0; k < m->n_comp; k++)
+        gelos_json_num(j, NULL, m->variance[k]);
+    gelos_json_end_array(j);
+    gelos_json_begin_array(j, "explained_variance_ratio");
+    for (k = 0; k < m->n_comp; k++)
+        gelos_json_num(j, NULL, m->variance[k] / m->total_variance);
+    gelos_json_end_array(j);
+    gelos_json_begin_array(j, "cumulative");
+    for (k = 1; k <= m->n_comp; k++)
+        gelos_json_num(j, NULL, cumvar(m, k));
+    gelos_json_end_array(j);
+    gelos_json_begin_array(j, "rmse");
+    for (k = 0; k <= kmax; k++)
+        gelos_json_num(j, NULL, rmse[k]);
+    gelos_json_end_array(j);
+    gelos_json_begin_array(j, "scale");
+    for (k = 0; k < m->dim; k++)
+        gelos_json_num(j, NULL, m->scale[k]);
+    gelos_json_end_array(j);
+    gelos_json_end_object(j);
+}
+
+static void json_report(FILE *f, const seg_result *r)
+{
+    const gelos_segment_data *sd = r->sd;
+    const gelos_segment_opts *o = r->o;
+    gelos_json j;
+    size_t i, k, v, kf = sd->face_dim < SEG_KMAX_FACE ? sd->face_dim : SEG_KMAX_FACE;
+
+    gelos_json_init(&j, f, 1);
+    gelos_json_begin_object(&j, NULL);
+    gelos_json_str(&j, "generator", "gelos " GELOS_VERSION_STRING);
+    gelos_json_str(&j, "stage", "segment");
+    gelos_json_str(&j, "corpus", r->corpus_dir);
+    gelos_json_str(&j, "source", sd->from_clean ? "clean" : "takes");
+    gelos_json_int(&j, "takes", (long long)sd->n_takes);
+    gelos_json_int(&j, "frames", (long long)sd->n);
+    gelos_json_int(&j, "fit_frames", (long long)r->n_fit);
+    gelos_json_int(&j, "face_markers", (long long)sd->n_markers);
+    gelos_json_int(&j, "filled_samples", (long long)sd->n_filled);
+    json_pca(&j, "pca_face", &r->face, r->face_rmse, kf);
+    json_pca(&j, "pca_head", &r->head, r->head_rmse, 6);
+    if (sd->n_markers <= 341) {
+        gelos_json_begin_array(&j, "marker_std");
+        for (i = 0; i < sd->n_markers; i++) {
+            gelos_json_begin_object(&j, NULL);
+            gelos_json_str(&j, "marker", sd->marker_names[i]);
+            gelos_json_begin_array(&j, "pc1_4");
+            for (k = 0; k < 4 && k < r->face.n_comp; k++)
+                gelos_json_num(&j, NULL, r->marker_std[k][i]);
+            gelos_json_end_array(&j);
+            gelos_json_end_object(&j);
+        }
+        gelos_json_end_array(&j);
+    }
+    gelos_json_begin_object(&j, "gmm");
+    gelos_json_int(&j, "components", (long long)r->gmm.k);
+    gelos_json_int(&j, "restarts", (long long)o->gmm.n_init);
+    gelos_json_num(&j, "tol", o->gmm.tol);
+    gelos_json_int(&j, "seed", (long long)o->gmm.seed);
+    gelos_json_int(&j, "kept_restart", (long long)r->gmm.best_init);
+    gelos_json_num(&j, "lower_bound", r->gmm.lower_bound);
+    gelos_json_int(&j, "iterations", (long long)r->gmm.n_iter);
+    gelos_json_bool(&j, "converged", r->gmm.converged);
+    gelos_json_begin_array(&j, "neutral_pc12");
+    gelos_json_num(&j, NULL, r->neutral_pc[0]);
+    gelos_json_num(&j, NULL, r->neutral_pc[1]);
+    gelos_json_end_array(&j);
+    gelos_json_begin_array(&j, "clusters");
+    for (k = 0; k < r->gmm.k; k++) {
+        gelos_json_begin_object(&j, NULL);
+        gelos_json_str(&j, "class", gelos_class_name(r->cls_of[k]));
+        gelos_json_num(&j, "weight", r->gmm.weights[k]);
+        gelos_json_begin_array(&j, "mean");
+        gelos_json_num(&j, NULL, r->gmm.means[2 * k]);
+        gelos_json_num(&j, NULL, r->gmm.means[2 * k + 1]);
+        gelos_json_end_array(&j);
+        gelos_json_begin_array(&j, "covariance");
+        for (i = 0; i < 4; i++)
+            gelos_json_num(&j, NULL, r->gmm.covs[4 * k + i]);
+        gelos_json_end_array(&j);
+        gelos_json_end_object(&j);
+    }
+    gelos_json_end_array(&j);
+    gelos_json_end_object(&j);
+
+    gelos_json_begin_object(&j, "labels");
+    gelos_json_str(&j, "variant", variant_name[r->chosen]);
+    gelos_json_num(&j, "min_duration_s", o->min_duration);
+    gelos_json_num(&j, "switch_penalty", o->switch_penalty);
+    gelos_json_end_object(&j);
+
+    gelos_json_begin_object(&j, "sequences");
+    for (k = 0; k < GELOS_N_SEQ; k++)
+        gelos_json_int(&j, gelos_seq_category_name((int)k), (long long)r->seq_count[k]);
+    gelos_json_end_object(&j);
+    gelos_json_begin_object(&j, "distinct_sequences");
+    for (k = 0; k < r->n_distinct; k++)
+        gelos_json_int(&j, r->distinct[k].seq, (long long)r->distinct[k].count);
+    gelos_json_end_object(&j);
+
+    if (r->n_truth_takes) {
+        gelos_json_begin_object(&j, "truth");
+        gelos_json_str(&j, "dir", o->truth_dir);
+        gelos_json_int(&j, "takes", (long long)r->n_truth_takes);
+        gelos_json_begin_object(&j, "variants");
+        for (v = 0; v < SEG_N_VARIANTS; v++) {
+            gelos_json_begin_object(&j, variant_name[v]);
+            gelos_json_num(&j, "frame_agreement", r->score[v].frame_agreement);
+            gelos_json_num(&j, "sequence_accuracy", r->score[v].sequence_accuracy);
+            gelos_json_int(&j, "sequences_right", (long long)r->score[v].n_seq_correct);
+            gelos_json_end_object(&j);
+        }
+        gelos_json_end_object(&j);
+        gelos_json_end_object(&j);
+    }
+
+    gelos_json_begin_array(&j, "takes");
+    for (i = 0; i < sd->n_takes; i++) {
+        const seg_take *t = &r->takes[i];
+        gelos_json_begin_object(&j, NULL);
+        gelos_json_str(&j, "name", sd->names[i]);
+        gelos_json_int(&j, "frames", (long long)(sd->offset[i + 1] - sd->offset[i]));
+        gelos_json_str(&j, "sequence", t->seq[r->chosen]);
+        gelos_json_begin_object(&j, "variants");
+        for (v = 0; v < SEG_N_VARIANTS; v++)
+            gelos_json_str(&j, variant_name[v], t->seq[v]);
+        gelos_json_end_object(&j);
+        if (t->has_truth)
+            gelos_json_str(&j, "truth", t->truth_seq);
+        gelos_json_numf(&j, "uncertain_frames", t->uncertain, 4);
+        gelos_json_numf(&j, "mean_posterior", t->mean_post, 4);
+        gelos_json_bool(&j, "flag_rare", t->flag_rare);
+        gelos_json_bool(&j, "flag_uncertain", t->flag_uncertain);
+        gelos_json_bool(&j, "test", t->test);
+        gelos_json_end_object(&j);
+    }
+    gelos_json_end_array(&j);
+    gelos_json_begin_object(&j, "seconds");
+    gelos_json_numf(&j, "load", r->seconds[0], 4);
+    gelos_json_numf(&j, "pca", r->seconds[1], 4);
+    gelos_json_numf(&j, "gmm", r->seconds[2], 4);
+    gelos_json_numf(&j, "labels", r->seconds[3], 4);
+    gelos_json_end_object(&j);
+    gelos_json_end_object(&j);
+    fputc('\n', f);
+}
+
+static void json_split(FILE *f, const seg_result *r)
+{
+    const gelos_segment_data *sd = r->sd;
+    gelos_json j;
+    size_t i;
+    gelos_json_init(&j, f, 1);
+    gelos_json_begin_object(&j, NULL);
+    gelos_json_str(&j, "generator", "gelos " GELOS_VERSION_STRING);
+    gelos_json_int(&j, "seed", (long long)r->o->split_seed);
+    gelos_json_str(&j, "drawn_from", "takes segmented as A-B-A or C-B-C");
+    gelos_json_begin_array(&j, "test");
+    for (i = 0; i < sd->n_takes; i++)
+        if (r->takes[i].test)
+            gelos_json_str(&j, NULL, sd->names[i]);
+    gelos_json_end_array(&j);
+    gelos_json_begin_array(&j, "train");
+    for (i = 0; i < sd->n_takes; i++)
+        if (!r->takes[i].test)
+            gelos_json_str(&j, NULL, sd->names[i]);
+    gelos_json_end_array(&j);
+    gelos_json_end_object(&j);
+    fputc('\n', f);
+}
+
+typedef void (*writer_fn)(FILE *f, const seg_result *r);
+
+static gelos_status write_with(const seg_result *r, const char *name, writer_fn fn,
+                               gelos_diag *d)
+{
+    gelos_afile *af;
+    gelos_status st;
+    char *path = gelos_asprintf("%s/%s", r->out_dir, name);
+    if (!path)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    st = gelos_afile_open(&af, path, d);
+    if (!st) {
+        fn(gelos_afile_stream(af), r);
+        st = gelos_afile_commit(af, d);
+    }
+    gelos_free(path);
+    return st;
+}
+
+gelos_status seg_write_reports(seg_result *r, gelos_diag *d)
+{
+    gelos_status st;
+    char *p = gelos_asprintf("%s/pca_face.txt", r->out_dir);
+    char *q = gelos_asprintf("%s/pca_head.txt", r->out_dir);
+    if (!p || !q) {
+        gelos_free(p);
+        gelos_free(q);
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    }
+    st = gelos_pca_model_write_path(p, &r->face, d);
+    if (!st)
+        st = gelos_pca_model_write_path(q, &r->head, d);
+    gelos_free(p);
+    gelos_free(q);
+    if (!st)
+        st = write_with(r, "report.txt", txt_report, d);
+    if (!st)
+        st = write_with(r, "report.json", json_report, d);
+    if (!st)
+        st = write_with(r, "split.json", json_split, d);
+    return st;
+}
