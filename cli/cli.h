@@ -83,4 +83,14 @@ struct gelos_segment_opts;
 int cli_run_segment(const char *cmd, const char *corpus, const struct gelos_segment_opts *o,
                     int json, int quiet);
 
+extern const cli_cmd cli_cmd_annotate, cli_cmd_review, cli_cmd_export, cli_cmd_import;
+int cmd_annotate(int argc, char **argv);
+int cmd_review(int argc, char **argv);
+int cmd_export(int argc, char **argv);
+int cmd_import(int argc, char **argv);
+struct gelos_annotate_opts;
+/* Run the annotate stage and print its summary (Table 3 analogue); a CLI exit code. */
+int cli_run_annotate(const char *cmd, const char *corpus, const struct gelos_annotate_opts *o,
+                     int json, int quiet);
+
 #endif

@@ -277,8 +277,9 @@ static gelos_status next_token(lexer *lx, token *t)
             while (lx->p < lx->end && *lx->p != '>' && *lx->p != '\n')
                 lx->p++;
             if (lx->p >= lx->end || *lx->p != '>')
-                return gelos_diag_set(lx->d, GELOS_ERR_FORMAT, lx->name, t->line, t->col, -1,
-                                      "flag not closed by '>'");
+                return gelos_diag_set(lx->d, lx->p >= lx->end ? GELOS_ERR_TRUNCATED
+                                                              : GELOS_ERR_FORMAT,
+                                      lx->name, t->line, t->col, -1, "flag not closed by '>'");
             lx->p++;
             t->kind = TOK_FLAG;
             t->p = q;

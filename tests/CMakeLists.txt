@@ -70,3 +70,19 @@ add_test(NAME samples_data COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/tm
 gelos_test(test_clean SOURCES test_clean.c LIBS gelos::clean m)
 gelos_test(test_clean_spline SOURCES test_clean_spline.c LIBS gelos::clean m)
 gelos_test(test_clean_corpus SOURCES test_clean_corpus.c LIBS gelos::clean gelos::ingest gelos::synth m)
+gelos_test(test_htkparam SOURCES test_htkparam.c LIBS gelos::io)
+gelos_test(test_textgrid SOURCES test_textgrid.c LIBS gelos::io)
+gelos_test(test_eaf SOURCES test_eaf.c LIBS gelos::io)
+gelos_test(test_annotate SOURCES test_annotate.c LIBS gelos::annotate m)
+# annotate: a small corpus annotated once (fixture), then read by the peers
+# that annotators and trainers use: Praat (TextGrid), xmllint (EAF), SPTK
+# (cmp deltas); each skips (77) when its tool is absent.
+set(_ann ${CMAKE_CURRENT_BINARY_DIR}/tmp/annotate)
+add_test(NAME annotate_corpus COMMAND sh -c "rm -rf '${_ann}' && '$<TARGET_FILE:gelos_cli>' synth --preset small -n 3 --seed 3 --no-c3d -o '${_ann}/raw' > /dev/null && '$<TARGET_FILE:gelos_cli>' ingest '${_ann}/raw' -o '${_ann}/corpus' > /dev/null && '$<TARGET_FILE:gelos_cli>' annotate '${_ann}/corpus' --face-labels '${_ann}/raw/truth' --truth '${_ann}/raw/truth'")
+set_tests_properties(annotate_corpus PROPERTIES FIXTURES_SETUP annotate_corpus)
+add_test(NAME praat_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/praat_check.sh ${_ann}/corpus)
+add_test(NAME eaf_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/eaf_check.sh ${_ann}/corpus)
+add_test(NAME sptk_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sptk_check.sh ${_ann}/corpus)
+set_tests_properties(praat_check eaf_check sptk_check PROPERTIES FIXTURES_REQUIRED annotate_corpus SKIP_RETURN_CODE 77)
+add_test(NAME annotate_roundtrip COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/annotate_roundtrip.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+set_tests_properties(annotate_roundtrip PROPERTIES SKIP_RETURN_CODE 77)

@@ -1,0 +1,982 @@
+/* The annotate stage over a corpus folder: face labels and head units per
+ * take, corrections, and the HTS-ready corpus (HTS demo layout, one tree
+ * per stream: CORPUS/hts/face and CORPUS/hts/head). */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "annotate_internal.h"
+#include "gelos_c3d.h"
+#include "gelos_htkparam.h"
+#include "gelos_json.h"
+#include "gelos_pca.h"
+#include "gelos_segment.h"
+#include "gelos_text.h"
+
+void gelos_annotate_opts_default(gelos_annotate_opts *o)
+{
+    memset(o, 0, sizeof *o);
+    gelos_osc_opts_default(&o->osc);
+    o->n_pcs = 4;
+    o->write_hts = 1;
+    o->review = 1;
+    o->exports = 1;
+    o->textgrid = 1;
+    o->eaf = 1;
+    o->n_test = 19;
+    o->split_seed = 1;
+}
+
+char *ann_path(const char *a, const char *b, const char *c)
+{
+    if (c)
+        return gelos_asprintf("%s/%s/%s", a, b, c);
+    return gelos_asprintf("%s/%s", a, b);
+}
+
+int ann_exists(const char *path)
+{
+    struct stat sb;
+    return path && stat(path, &sb) == 0;
+}
+
+gelos_status gelos_annotate_file_hash(const char *path, char hex[17], gelos_diag *d)
+{
+    gelos_src *s = NULL;
+    unsigned char buf[65536];
+    uint64_t h = 1469598103934665603ull;
+    size_t n, i;
+    gelos_status st = gelos_src_open_path(&s, path, d);
+    if (st != GELOS_OK)
+        return st;
+    while ((n = gelos_src_read(s, buf, sizeof buf)) > 0)
+        for (i = 0; i < n; i++) {
+            h ^= buf[i];
+            h *= 1099511628211ull;
+        }
+    if (gelos_src_error(s))
+        st = gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "read error");
+    gelos_src_close(s);
+    snprintf(hex, 17, "%016llx", (unsigned long long)h);
+    return st;
+}
+
+/* ---- inputs -------------------------------------------------------------------- */
+
+/* The "test" array of CORPUS/segment/split.json: 1 when found. */
+static int read_split(const char *corpus, ann_take *takes, size_t n, gelos_diag *d)
+{
+    char *path = ann_path(corpus, "segment/split.json", NULL);
+    gelos_src *s = NULL;
+    char *data = NULL;
+    size_t size = 0;
+    gelos_cursor c;
+    gelos_span w;
+    size_t i;
+    int found = 0;
+    if (!path || !ann_exists(path) || gelos_src_open_path(&s, path, NULL) != GELOS_OK) {
+        gelos_free(path);
+        return 0;
+    }
+    if (gelos_src_size(s) < ((uint64_t)1 << 28)) {
+        size = (size_t)gelos_src_size(s);
+        data = gelos_malloc(size + 1);
+    }
+    if (!data || gelos_src_read(s, data, size) != size) {
+        gelos_free(data);
+        gelos_src_close(s);
+        gelos_free(path);
+        return 0;
+    }
+    gelos_cursor_init(&c, data, size);
+    while (!gelos_cursor_eof(&c)) {
+        if (gelos_cursor_lit(&c, "\"test\"") == 0) {
+            found = 1;
+            break;
+        }
+        c.p++;
+    }
+    if (found) {
+        gelos_cursor_until(&c, &w, '[');
+        if (gelos_cursor_char(&c, '[') == 0) {
+            for (;;) {
+                gelos_cursor_skip_space(&c);
+                if (gelos_cursor_char(&c, '"'))
+                    break;
+                gelos_cursor_until(&c, &w, '"');
+                if (gelos_cursor_char(&c, '"'))
+                    break;
+                for (i = 0; i < n; i++)
+                    if (strlen(takes[i].name) == w.n && memcmp(takes[i].name, w.p, w.n) == 0)
+                        takes[i].test = 1;
+                gelos_cursor_skip_space(&c);
+                if (gelos_cursor_char(&c, ','))
+                    break;
+            }
+        }
+    }
+    if (!found)
+        gelos_diag_warn(d, "%s: no \"test\" list; drawing the test takes here", path);
+    gelos_src_close(s);
+    gelos_free(data);
+    gelos_free(path);
+    return found;
+}
+
+static uint64_t splitmix(uint64_t *x)
+{
+    uint64_t z = (*x += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+}
+
+/* Seeded draw of n_test among the A-B-A and C-B-C takes. */
+static gelos_status draw_split(ann_take *takes, size_t n, size_t n_test, uint64_t seed)
+{
+    size_t *cand = gelos_mallocarray(n + 1, sizeof *cand), m = 0, i;
+    uint64_t state = seed;
+    if (!cand)
+        return GELOS_ERR_NOMEM;
+    for (i = 0; i < n; i++) {
+        int cat = gelos_seq_category(takes[i].seq);
+        if (cat == GELOS_SEQ_ABA || cat == GELOS_SEQ_CBC)
+            cand[m++] = i;
+    }
+    for (i = m; i > 1; i--) {
+        size_t j = (size_t)(splitmix(&state) % i), t = cand[i - 1];
+        cand[i - 1] = cand[j];
+        cand[j] = t;
+    }
+    for (i = 0; i < m && i < n_test; i++)
+        takes[cand[i]].test = 1;
+    gelos_free(cand);
+    return GELOS_OK;
+}
+
+static gelos_status load_model(const char *corpus, const char *file, const double *X, size_t n,
+                               size_t dim, const double *scale, const char *kind, size_t k,
+                               gelos_pca_model *m, int *from_segment, gelos_diag *d)
+{
+    char *path = ann_path(corpus, "segment", file);
+    gelos_status st;
+    if (!path)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    *from_segment = 0;
+    if (ann_exists(path)) {
+        st = gelos_pca_model_read_path(path, m, d);
+        if (st == GELOS_OK && (m->dim != dim || m->n_comp < k)) {
+            gelos_diag_warn(d, "%s: %zu dimensions and %zu components, the data has %zu "
+                               "dimensions and %zu are needed; fitting a new model",
+                            path, m->dim, m->n_comp, dim, k);
+            gelos_pca_model_free(m);
+        } else if (st == GELOS_OK) {
+            *from_segment = 1;
+            gelos_free(path);
+            return GELOS_OK;
+        } else {
+            gelos_free(path);
+            return st;
+        }
+    }
+    gelos_free(path);
+    st = gelos_pca_fit(X, n, dim, NULL, scale, kind, m, d);
+    if (st == GELOS_OK && m->n_comp < k)
+        st = gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
+                            "%s PCA has %zu components, %zu are needed", kind, m->n_comp, k);
+    return st;
+}
+
+/* Labels of one stream for take t: corrections/<utt>.<kind>.lab when
+ * present (*corrected = 1), else `dir`/<utt>.<kind>.lab. NOT_FOUND when
+ * neither exists and `required`. */
+static gelos_status read_lab(const char *corr_dir, const char *dir, const char *utt,
+                             const char *kind, int required, gelos_htk_lab *lab, int *corrected,
+                             gelos_diag *d)
+{
+    char *cp = gelos_asprintf("%s/%s.%s.lab", corr_dir, utt, kind);
+    char *p = dir ? gelos_asprintf("%s/%s.%s.lab", dir, utt, kind) : NULL;
+    gelos_status st = GELOS_OK;
+    gelos_htk_lab_init(lab);
+    *corrected = 0;
+    if (!cp || (dir && !p)) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    } else if (ann_exists(cp)) {
+        *corrected = 1;
+        st = gelos_htk_lab_read_path(cp, lab, d);
+    } else if (p && ann_exists(p)) {
+        st = gelos_htk_lab_read_path(p, lab, d);
+    } else if (required) {
+        st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, p ? p : cp, 0, 0, -1,
+                            "no %s labels for take %s; run 'gelos segment' first or give "
+                            "the labels folder",
+                            kind, utt);
+    } else {
+        st = GELOS_ERR_NOT_FOUND;
+    }
+    gelos_free(cp);
+    gelos_free(p);
+    return st;
+}
+
+/* Read corrections/<utt>.meta's data_hash into hex (empty when absent). */
+static void read_meta_hash(const char *corr_dir, const char *utt, char hex[17])
+{
+    char *p = gelos_asprintf("%s/%s.meta", corr_dir, utt);
+    gelos_src *s = NULL;
+    const char *line;
+    size_t len;
+    hex[0] = 0;
+    if (!p || gelos_src_open_path(&s, p, NULL) != GELOS_OK) {
+        gelos_free(p);
+        return;
+    }
+    while (gelos_src_getline(s, &line, &len) == 1) {
+        gelos_span l = gelos_span_make(line, len);
+        if (gelos_span_istarts(l, "data_hash ") && len >= 10 + 16) {
+            memcpy(hex, line + 10, 16);
+            hex[16] = 0;
+        }
+    }
+    gelos_src_close(s);
+    gelos_free(p);
+}
+
+/* Per-frame flags and audio path from the take's C3D. */
+static gelos_status load_flags(ann_take *t, gelos_diag *d)
+{
+    gelos_take tk;
+    size_t f, m;
+    gelos_status st;
+    memset(&tk, 0, sizeof tk);
+    if ((st = gelos_c3d_load_take(t->data_path, &tk, d)) != GELOS_OK)
+        return st;
+    if (!(t->flags = gelos_calloc(t->n ? t->n : 1, 1))) {
+        gelos_take_free(&tk);
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    }
+    for (f = 0; f < t->n && f < tk.n_frames; f++) {
+        for (m = 0; m < tk.n_markers; m++) {
+            uint8_t fl = tk.flags[f * tk.n_markers + m];
+            if (fl & (GELOS_SAMPLE_FILLED | GELOS_SAMPLE_SPIKE | GELOS_SAMPLE_SWAP))
+                t->flags[f] |= ANN_FLAG_FILLED;
+            if ((fl & GELOS_SAMPLE_REVIEW) || !tk.mask[f * tk.n_markers + m])
+                t->flags[f] |= ANN_FLAG_REVIEW;
+        }
+        if (tk.has_head && !tk.head_mask[f])
+            t->flags[f] |= ANN_FLAG_REVIEW;
+        t->n_filled += (t->flags[f] & ANN_FLAG_FILLED) != 0;
+        t->n_review += (t->flags[f] & ANN_FLAG_REVIEW) != 0;
+    }
+    if (tk.audio_path && ann_exists(tk.audio_path) && !(t->audio = gelos_strdup(tk.audio_path)))
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    gelos_take_free(&tk);
+    return st;
+}
+
+/* ---- HTS corpus ---------------------------------------------------------------- */
+
+typedef struct strset {
+    size_t n, cap;
+    char **s;
+} strset;
+
+static gelos_status strset_add(strset *ss, const char *s)
+{
+    if (ss->n == ss->cap) {
+        size_t cap = ss->cap ? 2 * ss->cap : 256;
+        char **ns = gelos_reallocarray(ss->s, cap, sizeof *ns);
+        if (!ns)
+            return GELOS_ERR_NOMEM;
+        ss->s = ns;
+        ss->cap = cap;
+    }
+    if (!(ss->s[ss->n] = gelos_strdup(s)))
+        return GELOS_ERR_NOMEM;
+    ss->n++;
+    return GELOS_OK;
+}
+
+static int cmp_str(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+static void strset_unique(strset *ss)
+{
+    size_t i, k = 0;
+    if (!ss->n)
+        return;
+    qsort(ss->s, ss->n, sizeof *ss->s, cmp_str);
+    for (i = 1, k = 1; i < ss->n; i++) {
+        if (strcmp(ss->s[i], ss->s[k - 1]) == 0)
+            gelos_free(ss->s[i]);
+        else
+            ss->s[k++] = ss->s[i];
+    }
+    ss->n = k;
+}
+
+static void strset_free(strset *ss)
+{
+    size_t i;
+    for (i = 0; i < ss->n; i++)
+        gelos_free(ss->s[i]);
+    gelos_free(ss->s);
+    memset(ss, 0, sizeof *ss);
+}
+
+static gelos_status mkdir_under(const char *base, const char *sub, gelos_diag *d)
+{
+    char *p = ann_path(base, sub, NULL);
+    gelos_status st;
+    if (!p)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    st = gelos_mkdirs(p, d);
+    gelos_free(p);
+    return st;
+}
+
+/* One stream's tree: labels, cmp, lists, questions, windows, scp, manifest. */
+static gelos_status write_stream(const ann_corpus *c, int head, gelos_annotate_summary *sum,
+                                 gelos_diag *d)
+{
+    static const double w1[] = {1}, w2[] = {-0.5, 0, 0.5}, w3[] = {1, -2, 1};
+    static const char *const subs[] = {"labels/mono", "labels/full", "cmp", "lists",
+                                       "questions", "win", "scp"};
+    const char *kind = head ? "head" : "face";
+    char *root = gelos_asprintf("%s/hts/%s", c->dir, kind);
+    char *p = NULL;
+    gelos_htk_lab *mono = NULL, *full = NULL;
+    const char **names = NULL;
+    strset train_full, all_full, monos;
+    gelos_hts_qset qs;
+    gelos_htkparam prm;
+    size_t i, k = c->k, max_pos = 0;
+    double *stat = NULL;
+    gelos_status st = GELOS_OK;
+    FILE *f;
+    gelos_afile *af = NULL;
+    gelos_json j;
+
+    memset(&train_full, 0, sizeof train_full);
+    memset(&all_full, 0, sizeof all_full);
+    memset(&monos, 0, sizeof monos);
+    memset(&prm, 0, sizeof prm);
+    gelos_hts_qset_init(&qs);
+    if (!root)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    for (i = 0; i < sizeof subs / sizeof *subs; i++)
+        if ((st = mkdir_under(root, subs[i], d)) != GELOS_OK)
+            goto done;
+    mono = gelos_calloc(c->n_takes + 1, sizeof *mono);
+    full = gelos_calloc(c->n_takes + 1, sizeof *full);
+    names = gelos_calloc(c->n_takes + 1, sizeof *names);
+    if (!mono || !full || !names) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    for (i = 0; i < c->n_takes; i++) {
+        const ann_take *t = &c->takes[i];
+        const gelos_units *u = head ? &t->head : &t->face;
+        size_t s;
+        double *pc = head ? c->head_pc : c->face_pc;
+        names[i] = t->name;
+        if ((st = gelos_units_to_lab(u, head, 0, t->rate, &mono[i])) != GELOS_OK ||
+            (st = gelos_units_to_lab(u, head, 1, t->rate, &full[i])) != GELOS_OK) {
+            gelos_diag_set(d, st, NULL, 0, 0, -1, "%s: labels of take %s", kind, t->name);
+            goto done;
+        }
+        for (s = 0; s < u->n; s++)
+            if (u->u[s].pos > max_pos)
+                max_pos = u->u[s].pos;
+        for (s = 0; s < full[i].n; s++) {
+            if ((st = strset_add(&all_full, full[i].segs[s].label)) != GELOS_OK ||
+                (t->train && (st = strset_add(&train_full, full[i].segs[s].label)) != GELOS_OK) ||
+                (st = strset_add(&monos, mono[i].segs[s].label)) != GELOS_OK) {
+                gelos_diag_set(d, st, NULL, 0, 0, -1, "out of memory");
+                goto done;
+            }
+        }
+        gelos_free(p);
+        if (!(p = gelos_asprintf("%s/labels/mono/%s.lab", root, t->name)) ||
+            (st = gelos_htk_lab_write_path(p, &mono[i], d)) != GELOS_OK)
+            goto done;
+        gelos_free(p);
+        if (!(p = gelos_asprintf("%s/labels/full/%s.lab", root, t->name)) ||
+            (st = gelos_htk_lab_write_path(p, &full[i], d)) != GELOS_OK)
+            goto done;
+        /* cmp: k statics + delta + delta-delta, 32-bit big-endian floats */
+        stat = gelos_mallocarray(t->n * k + 1, sizeof *stat);
+        if (!stat || (st = gelos_htkparam_alloc(&prm, t->n, 3 * k,
+                                                (int32_t)floor(1e7 / t->rate + 0.5),
+                                                GELOS_HTK_USER)) != GELOS_OK) {
+            st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+            goto done;
+        }
+        memcpy(stat, pc + t->off * k, t->n * k * sizeof *stat);
+        gelos_dynamic_features(stat, t->n, k, prm.data);
+        gelos_free(p);
+        if (!(p = gelos_asprintf("%s/cmp/%s.cmp", root, t->name)) ||
+            (st = gelos_htkparam_write_path(p, &prm, d)) != GELOS_OK)
+            goto done;
+        gelos_htkparam_free(&prm);
+        gelos_free(stat);
+        stat = NULL;
+    }
+    strset_unique(&train_full);
+    strset_unique(&all_full);
+    strset_unique(&monos);
+    if (head) {
+        sum->n_full_head = all_full.n;
+    } else {
+        sum->n_full_face = all_full.n;
+    }
+#define WRITE(rel, call)                                                                  \
+    do {                                                                                  \
+        gelos_free(p);                                                                    \
+        if (!(p = gelos_asprintf("%s/%s", root, rel))) {                                  \
+            st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");     \
+            goto done;                                                                    \
+        }                                                                                 \
+        if ((st = (call)) != GELOS_OK)                                                    \
+            goto done;                                                                    \
+    } while (0)
+    WRITE("labels/mono.mlf", gelos_htk_mlf_write_path(p, names, mono, c->n_takes, d));
+    WRITE("labels/full.mlf", gelos_htk_mlf_write_path(p, names, full, c->n_takes, d));
+    WRITE("lists/mono.list",
+          gelos_hts_list_write_path(p, (const char *const *)monos.s, monos.n, d));
+    WRITE("lists/full.list",
+          gelos_hts_list_write_path(p, (const char *const *)train_full.s, train_full.n, d));
+    WRITE("lists/full_all.list",
+          gelos_hts_list_write_path(p, (const char *const *)all_full.s, all_full.n, d));
+    if ((st = head ? gelos_head_questions((unsigned)max_pos, &qs) : gelos_face_questions(&qs))) {
+        gelos_diag_set(d, st, NULL, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    WRITE("questions/questions_qst001.hed", gelos_hts_qset_write_path(p, &qs, d));
+    WRITE("win/pc.win1", gelos_hts_win_write_path(p, w1, 1, d));
+    WRITE("win/pc.win2", gelos_hts_win_write_path(p, w2, 3, d));
+    WRITE("win/pc.win3", gelos_hts_win_write_path(p, w3, 3, d));
+    for (i = 0; i < 2; i++) {
+        size_t t;
+        WRITE(i ? "scp/test.scp" : "scp/train.scp", gelos_afile_open(&af, p, d));
+        f = gelos_afile_stream(af);
+        for (t = 0; t < c->n_takes; t++)
+            if (i ? c->takes[t].test : c->takes[t].train)
+                fprintf(f, "cmp/%s.cmp\n", c->takes[t].name);
+        st = gelos_afile_commit(af, d);
+        af = NULL;
+        if (st != GELOS_OK)
+            goto done;
+    }
+    WRITE("manifest.json", gelos_afile_open(&af, p, d));
+    f = gelos_afile_stream(af);
+    gelos_json_init(&j, f, 1);
+    gelos_json_begin_object(&j, NULL);
+    gelos_json_str(&j, "generator", "gelos " GELOS_VERSION_STRING);
+    gelos_json_str(&j, "stream", kind);
+    gelos_json_str(&j, "layout", "HTS demo (data/): labels/{mono,full}/, labels/{mono,full}.mlf, "
+                                 "lists/, questions/, cmp/, win/, scp/");
+    gelos_json_str(&j, "label_format", head ? "LL^L-C+R=RR@P_N (annotate/gelos_annotate.h)"
+                                            : "L-C+R (annotate/gelos_annotate.h)");
+    gelos_json_str(&j, "label_time_units", "100 ns");
+    gelos_json_int(&j, "states", head ? 7 : 5);
+    gelos_json_begin_object(&j, "cmp");
+    gelos_json_str(&j, "byte_order", "big-endian");
+    gelos_json_str(&j, "parm_kind", "USER");
+    gelos_json_int(&j, "parm_kind_code", GELOS_HTK_USER);
+    gelos_json_int(&j, "samp_period", c->n_takes ? (long long)floor(1e7 / c->takes[0].rate + 0.5) : 0);
+    gelos_json_int(&j, "statics", (long long)k);
+    gelos_json_int(&j, "vector_size", (long long)(3 * k));
+    gelos_json_str(&j, "statics_are", head ? "head PC1..PCk (PC1 oriented with pitch)"
+                                           : "face PC1..PCk");
+    gelos_json_begin_array(&j, "windows");
+    gelos_json_str(&j, NULL, "win/pc.win1: 1");
+    gelos_json_str(&j, NULL, "win/pc.win2: -0.5 0 0.5");
+    gelos_json_str(&j, NULL, "win/pc.win3: 1 -2 1");
+    gelos_json_end_array(&j);
+    gelos_json_str(&j, "edges", "frames outside the take repeat the first / last frame "
+                                "(SPTK delta -d convention)");
+    gelos_json_end_object(&j);
+    gelos_json_int(&j, "n_takes", (long long)c->n_takes);
+    gelos_json_int(&j, "n_mono", (long long)monos.n);
+    gelos_json_int(&j, "n_full_train", (long long)train_full.n);
+    gelos_json_int(&j, "n_full_all", (long long)all_full.n);
+    gelos_json_int(&j, "n_questions", (long long)qs.n);
+    gelos_json_begin_array(&j, "takes");
+    for (i = 0; i < c->n_takes; i++) {
+        const ann_take *t = &c->takes[i];
+        gelos_json_begin_object(&j, NULL);
+        gelos_json_str(&j, "name", t->name);
+        gelos_json_str(&j, "sequence", t->seq);
+        gelos_json_str(&j, "set", t->test ? "test" : t->train ? "train" : "unused");
+        gelos_json_int(&j, "frames", (long long)t->n);
+        gelos_json_int(&j, "units", (long long)(head ? t->head.n : t->face.n));
+        gelos_json_bool(&j, "corrected", t->corrected);
+        gelos_json_str(&j, "data_hash", t->data_hash);
+        gelos_json_end_object(&j);
+    }
+    gelos_json_end_array(&j);
+    gelos_json_end_object(&j);
+    fputc('\n', f);
+    if ((st = gelos_json_finish(&j)) != GELOS_OK) {
+        gelos_afile_abort(af);
+        af = NULL;
+        st = gelos_diag_set(d, st, p, 0, 0, -1, "JSON writer failed");
+        goto done;
+    }
+    st = gelos_afile_commit(af, d);
+    af = NULL;
+#undef WRITE
+done:
+    if (af)
+        gelos_afile_abort(af);
+    if (mono)
+        for (i = 0; i < c->n_takes; i++) {
+            gelos_htk_lab_free(&mono[i]);
+            gelos_htk_lab_free(&full[i]);
+        }
+    gelos_free(mono);
+    gelos_free(full);
+    gelos_free(names);
+    gelos_free(stat);
+    gelos_htkparam_free(&prm);
+    gelos_hts_qset_free(&qs);
+    strset_free(&train_full);
+    strset_free(&all_full);
+    strset_free(&monos);
+    gelos_free(p);
+    gelos_free(root);
+    return st;
+}
+
+/* report.txt / report.json: oscillations per laugh (paper Table 3). */
+static gelos_status write_report(const ann_corpus *c, const gelos_annotate_summary *s,
+                                 gelos_diag *d)
+{
+    static const char *const rows[6] = {"0", "1", "2", "3", "4", ">=5"};
+    char *p = gelos_asprintf("%s/hts/report.txt", c->dir);
+    gelos_afile *af = NULL;
+    gelos_status st;
+    FILE *f;
+    size_t i, k;
+    gelos_json j;
+
+    if (!p)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    if ((st = gelos_afile_open(&af, p, d)) != GELOS_OK)
+        goto done;
+    f = gelos_afile_stream(af);
+    fprintf(f, "gelos annotate: %zu takes, %zu frames, %zu laughs, %zu oscillations\n\n",
+            s->n_takes, s->n_frames, s->n_laughs, s->n_osc);
+    fprintf(f, "Oscillations per laugh (paper Table 3: 1:13 2:24 3:23 4:39 >=5:164)\n");
+    fprintf(f, "  N_osc  N_occ\n");
+    for (i = 0; i < 6; i++)
+        fprintf(f, "  %5s  %5zu\n", rows[i], s->osc_table[i]);
+    fprintf(f, "\nHead PC1 sign applied: %+d (correlation with pitch %.3f)\n", s->head_sign,
+            s->head_pitch_corr);
+    fprintf(f, "Models: face %s, head %s\n", s->face_model_from_segment ? "segment/pca_face.txt" : "fitted here",
+            s->head_model_from_segment ? "segment/pca_head.txt" : "fitted here");
+    fprintf(f, "Split: %zu train, %zu test\n", s->n_train, s->n_test);
+    fprintf(f, "Corrections: %zu takes (%zu made on data that changed since)\n", s->n_corrected,
+            s->n_stale);
+    if (s->scored)
+        fprintf(f, "\nAgainst the truth: boundary F1 %.4f (precision %.4f, recall %.4f, %zu of "
+                   "%zu true boundaries within tolerance); exact oscillation count in %.1f %% "
+                   "of %zu laughs\n",
+                s->score.f1, s->score.precision, s->score.recall, s->score.n_match,
+                s->score.n_true, 100 * s->score.count_exact_rate, s->score.n_laughs);
+    fprintf(f, "\nPer laugh (take, first frame, frames, oscillations):\n");
+    for (i = 0; i < c->n_takes; i++) {
+        const gelos_units *u = &c->takes[i].head;
+        for (k = 0; k < u->n; k++)
+            if (u->u[k].cls == GELOS_HEAD_OSC && u->u[k].pos == 1)
+                fprintf(f, "  %s %zu %zu %u\n", c->takes[i].name, u->u[k].start,
+                        u->u[k + u->u[k].count - 1].end - u->u[k].start, u->u[k].count);
+    }
+    if ((st = gelos_afile_commit(af, d)) != GELOS_OK)
+        goto done;
+    af = NULL;
+    gelos_free(p);
+    if (!(p = gelos_asprintf("%s/hts/report.json", c->dir))) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    if ((st = gelos_afile_open(&af, p, d)) != GELOS_OK)
+        goto done;
+    f = gelos_afile_stream(af);
+    gelos_json_init(&j, f, 1);
+    gelos_json_begin_object(&j, NULL);
+    gelos_json_str(&j, "generator", "gelos " GELOS_VERSION_STRING);
+    gelos_json_int(&j, "n_takes", (long long)s->n_takes);
+    gelos_json_int(&j, "n_laughs", (long long)s->n_laughs);
+    gelos_json_int(&j, "n_osc", (long long)s->n_osc);
+    gelos_json_begin_object(&j, "osc_per_laugh");
+    for (i = 0; i < 6; i++)
+        gelos_json_int(&j, rows[i], (long long)s->osc_table[i]);
+    gelos_json_end_object(&j);
+    gelos_json_int(&j, "head_sign", s->head_sign);
+    gelos_json_num(&j, "head_pitch_corr", s->head_pitch_corr);
+    gelos_json_int(&j, "n_train", (long long)s->n_train);
+    gelos_json_int(&j, "n_test", (long long)s->n_test);
+    gelos_json_int(&j, "n_corrected", (long long)s->n_corrected);
+    gelos_json_int(&j, "n_stale", (long long)s->n_stale);
+    if (s->scored) {
+        gelos_json_begin_object(&j, "score");
+        gelos_json_num(&j, "f1", s->score.f1);
+        gelos_json_num(&j, "precision", s->score.precision);
+        gelos_json_num(&j, "recall", s->score.recall);
+        gelos_json_num(&j, "count_exact_rate", s->score.count_exact_rate);
+        gelos_json_int(&j, "n_laughs", (long long)s->score.n_laughs);
+        gelos_json_end_object(&j);
+    }
+    gelos_json_end_object(&j);
+    fputc('\n', f);
+    if ((st = gelos_json_finish(&j)) != GELOS_OK) {
+        st = gelos_diag_set(d, st, p, 0, 0, -1, "JSON writer failed");
+        goto done;
+    }
+    st = gelos_afile_commit(af, d);
+    af = NULL;
+done:
+    if (af)
+        gelos_afile_abort(af);
+    gelos_free(p);
+    return st;
+}
+
+/* ---- the stage ----------------------------------------------------------------- */
+
+static void free_corpus(ann_corpus *c)
+{
+    size_t i;
+    for (i = 0; c->takes && i < c->n_takes; i++) {
+        ann_take *t = &c->takes[i];
+        gelos_free(t->cls);
+        gelos_units_free(&t->face);
+        gelos_units_free(&t->head);
+        gelos_free(t->flags);
+        gelos_free(t->audio);
+        gelos_free(t->data_path);
+    }
+    gelos_free(c->takes);
+    gelos_free(c->face_pc);
+    gelos_free(c->head_pc);
+    gelos_free(c->pitch);
+}
+
+/* Labels of take t: face classes and head units, corrections first. */
+static gelos_status label_take(ann_corpus *c, ann_take *t, const char *corr_dir,
+                               const char *face_dir, gelos_annotate_summary *sum, gelos_diag *d)
+{
+    gelos_htk_lab lab;
+    int corr_face = 0, corr_head = 0;
+    double *s = c->head_pc; /* PC1 is column 0 of [N][k] */
+    double *pc1 = NULL, *pitch = NULL;
+    size_t f;
+    gelos_status st;
+
+    if ((st = read_lab(corr_dir, face_dir, t->name, "face", 1, &lab, &corr_face, d)) != GELOS_OK)
+        return st;
+    if (!(t->cls = gelos_malloc(t->n ? t->n : 1))) {
+        gelos_htk_lab_free(&lab);
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    }
+    st = gelos_seg_from_lab(&lab, t->rate, t->cls, t->n, d);
+    gelos_htk_lab_free(&lab);
+    if (st != GELOS_OK)
+        return st;
+    if ((st = gelos_face_units(t->cls, t->n, &t->face)) != GELOS_OK)
+        return gelos_diag_set(d, st, NULL, 0, 0, -1, "out of memory");
+    gelos_seg_sequence(t->cls, t->n, t->seq, sizeof t->seq);
+
+    st = read_lab(corr_dir, NULL, t->name, "head", 0, &lab, &corr_head, d);
+    if (st == GELOS_OK) {
+        st = gelos_units_from_lab(&lab, 1, t->rate, t->n, &t->head, d);
+        gelos_htk_lab_free(&lab);
+        if (st != GELOS_OK)
+            return st;
+    } else if (st == GELOS_ERR_NOT_FOUND) {
+        pc1 = gelos_mallocarray(t->n ? t->n : 1, sizeof *pc1);
+        pitch = gelos_mallocarray(t->n ? t->n : 1, sizeof *pitch);
+        if (!pc1 || !pitch) {
+            gelos_free(pc1);
+            gelos_free(pitch);
+            return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+        }
+        for (f = 0; f < t->n; f++) {
+            pc1[f] = s[(t->off + f) * c->k];
+            pitch[f] = c->pitch[t->off + f];
+        }
+        st = gelos_head_units(c->o->signal == GELOS_OSC_PITCH ? pitch : pc1,
+                              c->o->signal == GELOS_OSC_PC1_PITCH ? pitch : NULL, t->n, t->rate,
+                              t->cls, &c->o->osc, &t->head);
+        gelos_free(pc1);
+        gelos_free(pitch);
+        if (st != GELOS_OK)
+            return gelos_diag_set(d, st, NULL, 0, 0, -1, "head units");
+    } else {
+        return st;
+    }
+    t->corrected = corr_face || corr_head;
+    if (t->corrected) {
+        char recorded[17];
+        read_meta_hash(corr_dir, t->name, recorded);
+        sum->n_corrected++;
+        if (recorded[0] && strcmp(recorded, t->data_hash) != 0) {
+            t->stale = 1;
+            sum->n_stale++;
+            gelos_diag_warn(d, "take %s: its correction was made on data with hash %s, the data "
+                               "now has %s; the correction is still used, review it",
+                            t->name, recorded, t->data_hash);
+        }
+    }
+    return GELOS_OK;
+}
+
+gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_opts *o,
+                                   gelos_progress_fn progress, void *ud,
+                                   gelos_annotate_summary *summary, gelos_diag *d)
+{
+    gelos_annotate_opts def;
+    gelos_annotate_summary sum;
+    gelos_segment_data sd;
+    gelos_pca_model fm, hm;
+    ann_corpus c;
+    double hscale[6];
+    char *corr_dir = NULL, *face_dir = NULL;
+    size_t i, k, r;
+    double sxy = 0, sxx = 0, syy = 0, mx = 0, my = 0;
+    gelos_status st;
+
+    if (!o) {
+        gelos_annotate_opts_default(&def);
+        o = &def;
+    }
+    memset(&sum, 0, sizeof sum);
+    memset(&sd, 0, sizeof sd);
+    memset(&fm, 0, sizeof fm);
+    memset(&hm, 0, sizeof hm);
+    memset(&c, 0, sizeof c);
+    c.dir = corpus_dir;
+    c.o = o;
+    c.k = o->n_pcs ? o->n_pcs : 4;
+    if (c.k > 6)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
+                              "%zu principal components asked, the head has 6", c.k);
+
+    if ((st = gelos_segment_load_corpus(corpus_dir, GELOS_SEGMENT_SOURCE_AUTO, NULL, 0, progress,
+                                        ud, &sd, d)) != GELOS_OK)
+        goto done;
+    gelos_head_rotation_scale(sd.head, sd.n, hscale);
+    if ((st = load_model(corpus_dir, "pca_face.txt", sd.face, sd.n, sd.face_dim, NULL, "face",
+                         c.k, &fm, &sum.face_model_from_segment, d)) != GELOS_OK ||
+        (st = load_model(corpus_dir, "pca_head.txt", sd.head, sd.n, 6, hscale, "head", c.k, &hm,
+                         &sum.head_model_from_segment, d)) != GELOS_OK)
+        goto done;
+    c.face_pc = gelos_mallocarray(sd.n * c.k + 1, sizeof *c.face_pc);
+    c.head_pc = gelos_mallocarray(sd.n * c.k + 1, sizeof *c.head_pc);
+    c.takes = gelos_calloc(sd.n_takes + 1, sizeof *c.takes);
+    corr_dir = ann_path(corpus_dir, "corrections", NULL);
+    face_dir = o->face_labels_dir ? gelos_strdup(o->face_labels_dir)
+                                  : ann_path(corpus_dir, "segment/labels", NULL);
+    if (!c.face_pc || !c.head_pc || !c.takes || !corr_dir || !face_dir) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    for (r = 0; r < sd.n; r++) {
+        gelos_pca_model_project(&fm, sd.face + r * sd.face_dim, c.k, c.face_pc + r * c.k);
+        gelos_pca_model_project(&hm, sd.head + r * 6, c.k, c.head_pc + r * c.k);
+        mx += c.head_pc[r * c.k];
+        my += sd.head[r * 6 + 4];
+    }
+    /* orient head PC1 along pitch (see gelos_annotate.h) */
+    if (sd.n) {
+        mx /= (double)sd.n;
+        my /= (double)sd.n;
+    }
+    for (r = 0; r < sd.n; r++) {
+        double x = c.head_pc[r * c.k] - mx, y = sd.head[r * 6 + 4] - my;
+        sxy += x * y;
+        sxx += x * x;
+        syy += y * y;
+    }
+    c.head_sign = sxy < 0 ? -1 : 1;
+    sum.head_sign = c.head_sign;
+    sum.head_pitch_corr = sxx > 0 && syy > 0 ? fabs(sxy) / sqrt(sxx * syy) : 0;
+    if (c.head_sign < 0)
+        for (r = 0; r < sd.n; r++)
+            c.head_pc[r * c.k] = -c.head_pc[r * c.k];
+    if (!(c.pitch = gelos_mallocarray(sd.n + 1, sizeof *c.pitch))) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    for (r = 0; r < sd.n; r++)
+        c.pitch[r] = sd.head[r * 6 + 4];
+
+    c.n_takes = sd.n_takes;
+    for (i = 0; i < sd.n_takes; i++) {
+        ann_take *t = &c.takes[i];
+        char *clean = gelos_asprintf("%s/clean/%s.c3d", corpus_dir, sd.names[i]);
+        t->name = sd.names[i];
+        t->rate = sd.rates[i];
+        t->off = sd.offset[i];
+        t->n = sd.offset[i + 1] - sd.offset[i];
+        if (!clean) {
+            st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+            goto done;
+        }
+        if (sd.from_clean && ann_exists(clean)) {
+            t->data_path = clean;
+        } else {
+            gelos_free(clean);
+            if (!(t->data_path = gelos_asprintf("%s/takes/%s.c3d", corpus_dir, sd.names[i]))) {
+                st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+                goto done;
+            }
+        }
+        if ((st = gelos_annotate_file_hash(t->data_path, t->data_hash, d)) != GELOS_OK ||
+            (st = label_take(&c, t, corr_dir, face_dir, &sum, d)) != GELOS_OK) {
+            gelos_diag_prefix(d, "take %s: ", t->name);
+            goto done;
+        }
+        sum.n_frames += t->n;
+        for (k = 0; k < t->head.n; k++)
+            if (t->head.u[k].cls == GELOS_HEAD_OSC) {
+                sum.n_osc++;
+                if (t->head.u[k].pos == 1) {
+                    sum.n_laughs++;
+                    sum.osc_table[t->head.u[k].count < 5 ? t->head.u[k].count : 5]++;
+                }
+            }
+        /* B runs without any oscillation are laughs too (Table 3's row 0) */
+        for (k = 0; k < t->face.n; k++) {
+            const gelos_unit *fu = &t->face.u[k];
+            size_t h;
+            int any = 0;
+            if (fu->cls != 1)
+                continue;
+            for (h = 0; h < t->head.n && !any; h++)
+                any = t->head.u[h].cls == GELOS_HEAD_OSC && t->head.u[h].end > fu->start &&
+                      t->head.u[h].start < fu->end;
+            if (!any) {
+                sum.n_laughs++;
+                sum.osc_table[0]++;
+            }
+        }
+    }
+    if (!read_split(corpus_dir, c.takes, c.n_takes, d) &&
+        (st = draw_split(c.takes, c.n_takes, o->n_test, o->split_seed)) != GELOS_OK) {
+        gelos_diag_set(d, st, NULL, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    for (i = 0; i < c.n_takes; i++) {
+        int cat = gelos_seq_category(c.takes[i].seq);
+        c.takes[i].train = !c.takes[i].test && cat != GELOS_SEQ_OTHER;
+        sum.n_train += (size_t)c.takes[i].train;
+        sum.n_test += (size_t)c.takes[i].test;
+    }
+    sum.n_takes = c.n_takes;
+
+    if (o->truth_dir) {
+        for (i = 0; i < c.n_takes; i++) {
+            ann_take *t = &c.takes[i];
+            gelos_htk_lab th, tf;
+            gelos_units uh, uf;
+            char *ph = gelos_asprintf("%s/%s.head.lab", o->truth_dir, t->name);
+            char *pf = gelos_asprintf("%s/%s.face.lab", o->truth_dir, t->name);
+            gelos_htk_lab_init(&th);
+            gelos_htk_lab_init(&tf);
+            gelos_units_init(&uh);
+            gelos_units_init(&uf);
+            if (!ph || !pf) {
+                gelos_free(ph);
+                gelos_free(pf);
+                st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+                goto done;
+            }
+            if (ann_exists(ph) && ann_exists(pf)) {
+                if ((st = gelos_htk_lab_read_path(ph, &th, d)) == GELOS_OK &&
+                    (st = gelos_htk_lab_read_path(pf, &tf, d)) == GELOS_OK &&
+                    (st = gelos_units_from_lab(&th, 1, t->rate, t->n, &uh, d)) == GELOS_OK &&
+                    (st = gelos_units_from_lab(&tf, 0, t->rate, t->n, &uf, d)) == GELOS_OK)
+                    st = gelos_osc_score_take(&t->head, &uh, &uf, t->rate, 3, o->osc.margin,
+                                              &sum.score);
+            }
+            gelos_free(ph);
+            gelos_free(pf);
+            gelos_htk_lab_free(&th);
+            gelos_htk_lab_free(&tf);
+            gelos_units_free(&uh);
+            gelos_units_free(&uf);
+            if (st != GELOS_OK)
+                goto done;
+        }
+        gelos_osc_score_finish(&sum.score);
+        sum.scored = sum.score.n_takes > 0;
+    }
+
+    if (o->write_hts) {
+        if ((st = write_stream(&c, 0, &sum, d)) != GELOS_OK ||
+            (st = write_stream(&c, 1, &sum, d)) != GELOS_OK ||
+            (st = write_report(&c, &sum, d)) != GELOS_OK)
+            goto done;
+    }
+    if (o->review || o->exports) {
+        for (i = 0; i < c.n_takes; i++) {
+            ann_take *t = &c.takes[i];
+            size_t n_laugh_no_osc = 0;
+            if (o->only && strcmp(o->only, t->name) != 0)
+                continue;
+            if ((st = load_flags(t, d)) != GELOS_OK) {
+                gelos_diag_prefix(d, "take %s: ", t->name);
+                goto done;
+            }
+            for (k = 0; k < t->face.n; k++) {
+                size_t h;
+                int any = 0;
+                if (t->face.u[k].cls != 1)
+                    continue;
+                for (h = 0; h < t->head.n && !any; h++)
+                    any = t->head.u[h].cls == GELOS_HEAD_OSC &&
+                          t->head.u[h].end > t->face.u[k].start &&
+                          t->head.u[h].start < t->face.u[k].end;
+                n_laugh_no_osc += !any;
+            }
+            /* how much a person should look: repaired data, unreliable
+             * frames, laughs without oscillations, rare sequences, stale
+             * corrections; a take already corrected on its data last */
+            t->review_score = (double)t->n_filled / (double)(t->n ? t->n : 1) +
+                              2.0 * (double)t->n_review / (double)(t->n ? t->n : 1) +
+                              0.5 * (double)n_laugh_no_osc +
+                              (gelos_seq_category(t->seq) == GELOS_SEQ_OTHER ? 0.25 : 0) +
+                              (t->stale ? 1.0 : 0) - (t->corrected && !t->stale ? 10.0 : 0);
+            if (o->exports && (st = ann_export_take(&c, t, &sum.n_edited_kept, d)) != GELOS_OK) {
+                gelos_diag_prefix(d, "take %s: ", t->name);
+                goto done;
+            }
+            if (o->review && (st = ann_review_take(&c, t, d)) != GELOS_OK) {
+                gelos_diag_prefix(d, "take %s: ", t->name);
+                goto done;
+            }
+            if (progress && progress(ud, "annotate", i + 1, c.n_takes)) {
+                st = gelos_diag_set(d, GELOS_ERR_CANCELLED, NULL, 0, 0, -1, "cancelled");
+                goto done;
+            }
+        }
+        if (o->review && !o->only && (st = ann_review_index(&c, d)) != GELOS_OK)
+            goto done;
+    }
+    if (summary)
+        *summary = sum;
+done:
+    free_corpus(&c);
+    gelos_pca_model_free(&fm);
+    gelos_pca_model_free(&hm);
+    gelos_segment_data_free(&sd);
+    gelos_free(corr_dir);
+    gelos_free(face_dir);
+    return st;
+}

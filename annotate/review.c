@@ -1,0 +1,237 @@
+/* Review pictures and their index: CORPUS/review/<utt>.png shows face
+ * PC1 and PC2 over time on bands coloured by class (paper Fig. 9) and the
+ * oriented head PC1 and PC2 with the oscillation boundaries (Fig. 10);
+ * frames whose data was filled are dotted red and frames to review
+ * magenta on every curve. CORPUS/review/index.html lists the takes, the
+ * ones needing a look first. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "annotate_internal.h"
+#include "gelos_render.h"
+
+static gelos_rgb class_colour(int cls)
+{
+    switch (cls) {
+    case 0:
+        return gelos_rgb_make(160, 160, 160); /* A: grey */
+    case 1:
+        return gelos_rgb_make(255, 160, 60);  /* B: orange */
+    default:
+        return gelos_rgb_make(90, 150, 230);  /* C: blue */
+    }
+}
+
+static void range_of(const double *x, size_t stride, size_t n, double *lo, double *hi)
+{
+    size_t i;
+    *lo = INFINITY;
+    *hi = -INFINITY;
+    for (i = 0; i < n; i++) {
+        double v = x[i * stride];
+        if (v < *lo)
+            *lo = v;
+        if (v > *hi)
+            *hi = v;
+    }
+    if (!(*hi > *lo)) {
+        *lo -= 1;
+        *hi += 1;
+    }
+    {
+        double pad = 0.05 * (*hi - *lo);
+        *lo -= pad;
+        *hi += pad;
+    }
+}
+
+static void panel(gelos_plot *p, const ann_take *t, const double *pc, size_t stride, size_t comp,
+                  int row, int head, const char *title, double *xs, double *ys)
+{
+    double lo, hi, dur = (double)t->n / t->rate;
+    size_t i, nf = 0;
+    gelos_rgb line = gelos_rgb_make(20, 20, 20);
+    gelos_plot_panel(p, 0, row, 1, 4);
+    range_of(pc + comp, stride, t->n, &lo, &hi);
+    gelos_plot_axes(p, 0, dur, lo, hi, row == 3 ? "time (s)" : NULL, head ? "head" : "face", title,
+                    0);
+    if (!head) {
+        for (i = 0; i < t->face.n; i++)
+            gelos_plot_band(p, (double)t->face.u[i].start / t->rate,
+                            (double)t->face.u[i].end / t->rate, class_colour(t->face.u[i].cls), 0.35);
+    } else {
+        for (i = 0; i < t->head.n; i++)
+            if (t->head.u[i].cls == GELOS_HEAD_OSC)
+                gelos_plot_band(p, (double)t->head.u[i].start / t->rate,
+                                (double)t->head.u[i].end / t->rate,
+                                (t->head.u[i].pos % 2) ? gelos_rgb_make(255, 220, 180)
+                                                       : gelos_rgb_make(255, 240, 200),
+                                0.8);
+    }
+    gelos_plot_grid(p);
+    for (i = 0; i < t->n; i++) {
+        xs[i] = (double)i / t->rate;
+        ys[i] = pc[i * stride + comp];
+    }
+    gelos_plot_line(p, xs, ys, t->n, line, 1);
+    if (head)
+        for (i = 0; i < t->head.n; i++)
+            if (t->head.u[i].cls == GELOS_HEAD_OSC) {
+                gelos_plot_vline(p, (double)t->head.u[i].start / t->rate, gelos_rgb_make(210, 30, 30), 1);
+                if (i + 1 == t->head.n || t->head.u[i + 1].cls != GELOS_HEAD_OSC)
+                    gelos_plot_vline(p, (double)t->head.u[i].end / t->rate,
+                                     gelos_rgb_make(210, 30, 30), 1);
+            }
+    if (t->flags) {
+        int pass;
+        for (pass = 0; pass < 2; pass++) {
+            nf = 0;
+            for (i = 0; i < t->n; i++)
+                if (t->flags[i] & (pass ? ANN_FLAG_REVIEW : ANN_FLAG_FILLED)) {
+                    xs[nf] = (double)i / t->rate;
+                    ys[nf] = pc[i * stride + comp];
+                    nf++;
+                }
+            if (nf)
+                gelos_plot_scatter(p, xs, ys, nf, NULL,
+                                   pass ? gelos_rgb_make(200, 0, 200) : gelos_rgb_make(230, 0, 0),
+                                   pass ? 2.5 : 1.8);
+        }
+    }
+    if (row == 0) {
+        const char *names[] = {"A neutral", "B laugh", "C shaky", "filled", "review"};
+        gelos_rgb cols[5];
+        cols[0] = class_colour(0);
+        cols[1] = class_colour(1);
+        cols[2] = class_colour(2);
+        cols[3] = gelos_rgb_make(230, 0, 0);
+        cols[4] = gelos_rgb_make(200, 0, 200);
+        gelos_plot_legend(p, names, cols, 5, 0);
+    }
+}
+
+gelos_status ann_review_take(const ann_corpus *c, const ann_take *t, gelos_diag *d)
+{
+    char *dir = gelos_asprintf("%s/review", c->dir);
+    char *path = gelos_asprintf("%s/review/%s.png", c->dir, t->name);
+    double *xs = gelos_mallocarray(t->n + 1, sizeof *xs);
+    double *ys = gelos_mallocarray(t->n + 1, sizeof *ys);
+    gelos_plot *p = NULL;
+    char title[256];
+    gelos_status st;
+
+    if (!dir || !path || !xs || !ys) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    if ((st = gelos_mkdirs(dir, d)) != GELOS_OK ||
+        (st = gelos_plot_new(&p, 1400, 1000, d)) != GELOS_OK)
+        goto done;
+    snprintf(title, sizeof title, "%s  %s  (%zu frames, %.0f fps)%s%s", t->name, t->seq, t->n,
+             t->rate, t->corrected ? "  corrected" : "", t->stale ? " (data changed)" : "");
+    gelos_plot_suptitle(p, title);
+    panel(p, t, c->face_pc + t->off * c->k, c->k, 0, 0, 0, "face PC1 and classes", xs, ys);
+    panel(p, t, c->face_pc + t->off * c->k, c->k, 1, 1, 0, "face PC2", xs, ys);
+    panel(p, t, c->head_pc + t->off * c->k, c->k, 0, 2, 1,
+          "head PC1 (oriented with pitch) and oscillation boundaries", xs, ys);
+    panel(p, t, c->head_pc + t->off * c->k, c->k, 1, 3, 1, "head PC2", xs, ys);
+    st = gelos_plot_write_png(p, path, d);
+done:
+    gelos_plot_free(p);
+    gelos_free(dir);
+    gelos_free(path);
+    gelos_free(xs);
+    gelos_free(ys);
+    return st;
+}
+
+static const ann_corpus *g_sort; /* qsort has no user data */
+
+static int cmp_need(const void *a, const void *b)
+{
+    const ann_take *x = &g_sort->takes[*(const size_t *)a], *y = &g_sort->takes[*(const size_t *)b];
+    if (x->review_score != y->review_score)
+        return x->review_score > y->review_score ? -1 : 1;
+    return strcmp(x->name, y->name);
+}
+
+static void html_text(FILE *f, const char *s)
+{
+    for (; *s; s++) {
+        if (*s == '<')
+            fputs("&lt;", f);
+        else if (*s == '>')
+            fputs("&gt;", f);
+        else if (*s == '&')
+            fputs("&amp;", f);
+        else
+            fputc(*s, f);
+    }
+}
+
+gelos_status ann_review_index(const ann_corpus *c, gelos_diag *d)
+{
+    char *path = gelos_asprintf("%s/review/index.html", c->dir);
+    size_t *order = gelos_mallocarray(c->n_takes + 1, sizeof *order), i, k;
+    gelos_afile *af = NULL;
+    gelos_status st;
+    FILE *f;
+
+    if (!path || !order) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    for (i = 0; i < c->n_takes; i++)
+        order[i] = i;
+    g_sort = c;
+    qsort(order, c->n_takes, sizeof *order, cmp_need);
+    if ((st = gelos_afile_open(&af, path, d)) != GELOS_OK)
+        goto done;
+    f = gelos_afile_stream(af);
+    fputs("<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>gelos review</title>\n"
+          "<style>body{font-family:sans-serif}table{border-collapse:collapse}"
+          "td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}"
+          "td.l{text-align:left}img{width:700px}</style></head><body>\n"
+          "<h1>Takes to review</h1>\n<p>Most in need of a look first: the score adds the "
+          "share of frames with filled data, twice the share of frames flagged for review, "
+          "half a point per laugh without a head oscillation, a quarter for a rare sequence "
+          "and one for a correction whose data changed; takes corrected on their current "
+          "data come last. Open <code>annotations/&lt;take&gt;.TextGrid</code> in Praat or "
+          "<code>.eaf</code> in ELAN, correct the <i>face</i> and <i>head</i> tiers, then run "
+          "<code>gelos import CORPUS FILE</code>.</p>\n<table>\n<tr><th>#</th><th>take</th>"
+          "<th>sequence</th><th>frames</th><th>laughs</th><th>oscillations</th>"
+          "<th>filled %</th><th>review %</th><th>correction</th><th>score</th><th>picture</th>"
+          "</tr>\n",
+          f);
+    for (i = 0; i < c->n_takes; i++) {
+        const ann_take *t = &c->takes[order[i]];
+        size_t laughs = 0, osc = 0;
+        for (k = 0; k < t->face.n; k++)
+            laughs += t->face.u[k].cls == 1;
+        for (k = 0; k < t->head.n; k++)
+            osc += t->head.u[k].cls == GELOS_HEAD_OSC;
+        fprintf(f, "<tr><td>%zu</td><td class=\"l\">", i + 1);
+        html_text(f, t->name);
+        fputs("</td><td class=\"l\">", f);
+        html_text(f, t->seq);
+        fprintf(f, "</td><td>%zu</td><td>%zu</td><td>%zu</td><td>%.1f</td><td>%.1f</td>"
+                   "<td class=\"l\">%s</td><td>%.2f</td><td class=\"l\"><a href=\"",
+                t->n, laughs, osc, 100.0 * (double)t->n_filled / (double)(t->n ? t->n : 1),
+                100.0 * (double)t->n_review / (double)(t->n ? t->n : 1),
+                t->stale ? "data changed" : t->corrected ? "yes" : "", t->review_score);
+        html_text(f, t->name);
+        fputs(".png\">", f);
+        html_text(f, t->name);
+        fputs(".png</a></td></tr>\n", f);
+    }
+    fputs("</table>\n</body></html>\n", f);
+    st = gelos_afile_commit(af, d);
+    af = NULL;
+done:
+    if (af)
+        gelos_afile_abort(af);
+    gelos_free(path);
+    gelos_free(order);
+    return st;
+}

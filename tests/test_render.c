@@ -1,0 +1,125 @@
+/* render: canvas drawing and pixels, PNG encoding (signature, size, read
+ * back by the PNG chunk layout), atomic writes, plots and faces. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+
+#include "gelos_render.h"
+#include "testutil.h"
+
+static unsigned be32(const unsigned char *p)
+{
+    return (unsigned)p[0] << 24 | (unsigned)p[1] << 16 | (unsigned)p[2] << 8 | p[3];
+}
+
+static void test_canvas(void)
+{
+    gelos_canvas *c;
+    gelos_diag d;
+    gelos_rgb red = {255, 0, 0}, k;
+    unsigned char *png;
+    size_t n;
+    int w, h;
+    gelos_diag_init(&d);
+    CHECK(gelos_canvas_new(&c, 0, 10, red, &d) == GELOS_ERR_RANGE && c == NULL);
+    CHECK_OK(gelos_canvas_new(&c, 64, 48, gelos_rgb_make(255, 255, 255), &d), &d);
+    CHECK(gelos_canvas_width(c) == 64 && gelos_canvas_height(c) == 48);
+    k = gelos_canvas_pixel(c, 3, 3);
+    CHECK(k.r == 255 && k.g == 255 && k.b == 255);
+    gelos_canvas_rect(c, 10, 10, 20, 20, red, 1, 1);
+    k = gelos_canvas_pixel(c, 15, 15);
+    CHECK(k.r == 255 && k.g == 0 && k.b == 0); /* RGB, not OpenCV's BGR */
+    gelos_canvas_rect(c, 30, 10, 40, 20, gelos_rgb_make(0, 0, 0), 0.5, 1);
+    k = gelos_canvas_pixel(c, 35, 15);
+    CHECK(k.r > 120 && k.r < 135);
+    gelos_canvas_line(c, 0, 40, 63, 40, gelos_rgb_make(0, 0, 255), 1);
+    k = gelos_canvas_pixel(c, 30, 40);
+    CHECK(k.b > 200 && k.r < 100);
+    gelos_canvas_circle(c, 50, 30, 4, gelos_rgb_make(0, 200, 0), 1);
+    k = gelos_canvas_pixel(c, 50, 30);
+    CHECK(k.g > 150 && k.r < 60);
+    gelos_canvas_line(c, 0, 0, 1.0 / 0.0, 5, red, 1); /* ignored */
+    gelos_canvas_line(c, -1e12, 0, 1e12, 5, red, 1);  /* clipped */
+    gelos_canvas_text(c, 2, 2, "Ab", 14, gelos_rgb_make(0, 0, 0), 0);
+    gelos_canvas_text(c, 60, 47, "vertical", 10, gelos_rgb_make(0, 0, 0),
+                      GELOS_TEXT_VERTICAL | GELOS_TEXT_BOTTOM | GELOS_TEXT_RIGHT);
+    gelos_canvas_text_extent("Ab", 14, &w, &h);
+    CHECK(w > 5 && h > 5);
+    CHECK_OK(gelos_canvas_encode_png(c, &png, &n, &d), &d);
+    CHECK(n > 33 && memcmp(png, "\x89PNG\r\n\x1a\n", 8) == 0);
+    CHECK(memcmp(png + 12, "IHDR", 4) == 0 && be32(png + 16) == 64 && be32(png + 20) == 48);
+    CHECK(png[24] == 8 && png[25] == 2); /* 8-bit RGB */
+    gelos_free(png);
+    {
+        char path[512];
+        struct stat sb;
+        snprintf(path, sizeof path, "%s/render_canvas.png", GELOS_TEST_TMP);
+        CHECK_OK(gelos_canvas_write_png(c, path, &d), &d);
+        CHECK(stat(path, &sb) == 0 && sb.st_size > 33);
+        snprintf(path, sizeof path, "%s/no/such/dir/x.png", GELOS_TEST_TMP);
+        CHECK(gelos_canvas_write_png(c, path, &d) != GELOS_OK);
+    }
+    gelos_canvas_free(c);
+    gelos_canvas_free(NULL);
+}
+
+static void test_plot(void)
+{
+    gelos_plot *p;
+    gelos_diag d;
+    double x[200], y[200], px, py, face[4 * 3] = {0, 0, 0, 10, 0, 0, 0, 10, 0, 10, 10, 0};
+    size_t i, (*edges)[2], ne;
+    const char *names[2] = {"one", "two"};
+    gelos_rgb cols[2] = {{255, 0, 0}, {0, 0, 255}};
+    char path[512];
+    gelos_diag_init(&d);
+    CHECK_OK(gelos_plot_new(&p, 800, 600, &d), &d);
+    gelos_plot_suptitle(p, "test");
+    gelos_plot_panel(p, 0, 0, 2, 1);
+    for (i = 0; i < 200; i++) {
+        x[i] = (double)i / 10;
+        y[i] = (double)(i % 17);
+    }
+    gelos_plot_axes(p, 0, 20, 0, 17, "x", "y", "series", 0);
+    gelos_plot_grid(p);
+    gelos_plot_band(p, 5, 8, gelos_rgb_make(0, 255, 0), 0.3);
+    gelos_plot_line(p, x, y, 200, gelos_palette(0), 2);
+    gelos_plot_scatter(p, x, y, 200, NULL, gelos_palette(1), 2);
+    gelos_plot_vline(p, 10, gelos_rgb_make(0, 0, 0), 1);
+    gelos_plot_legend(p, names, cols, 2, 0);
+    gelos_plot_to_px(p, 0, 0, &px, &py);
+    {
+        double qx, qy;
+        gelos_plot_to_px(p, 20, 17, &qx, &qy);
+        CHECK(qx > px && qy < py && px >= 0 && qx <= 400);
+    }
+    gelos_plot_panel(p, 1, 0, 2, 1);
+    gelos_plot_axes_blank(p, -5, 15, -5, 15, "face", 1);
+    CHECK_OK(gelos_face_edges_nearest(face, 4, 2, &edges, &ne), &d);
+    CHECK(ne >= 4 && ne <= 6);
+    for (i = 0; i < ne; i++)
+        CHECK(edges[i][0] < edges[i][1] && edges[i][1] < 4);
+    {
+        const char *labels[4] = {"a", "b", "c", NULL};
+        gelos_plot_face(p, face, 4, (const size_t(*)[2])edges, ne, NULL, gelos_palette(2), 4,
+                        labels);
+    }
+    {
+        double ax, ay, bx, by;
+        gelos_plot_to_px(p, 0, 0, &ax, &ay);
+        gelos_plot_to_px(p, 10, 10, &bx, &by);
+        CHECK_NEAR(bx - ax, ay - by, 1.0); /* equal axes */
+    }
+    gelos_free(edges);
+    snprintf(path, sizeof path, "%s/render_plot.png", GELOS_TEST_TMP);
+    CHECK_OK(gelos_plot_write_png(p, path, &d), &d);
+    gelos_plot_free(p);
+}
+
+int main(void)
+{
+    test_canvas();
+    test_plot();
+    return tu_finish("test_render");
+}
