@@ -172,10 +172,13 @@ typedef struct gelos_artefact_list {
 
 GELOS_API void gelos_artefact_list_free(gelos_artefact_list *l);
 
-/* Marker swaps: runs of frames where exchanging two neighbouring markers
- * makes the frame far more likely under `model` (an assignment of the two
- * observed positions to the two predicted ones). Repaired in place (the
- * samples exchanged back, flagged SWAP) and appended to `found`. */
+/* Marker swaps: two neighbouring markers (the 6 nearest in the model's mean
+ * face) that trade labels. The first swapped frame is found by assigning
+ * the two observed positions to the two positions predicted from the
+ * frames before (constant velocity), the last by the same from the frames
+ * after; the run between them (at most 2 s) is kept when `model` also finds
+ * it more likely exchanged. Repaired in place (the samples exchanged back,
+ * flagged SWAP) and appended to `found`. */
 GELOS_API gelos_status gelos_swaps_repair(gelos_take *t, const gelos_face_model *model,
                                           const gelos_clean_opts *o, gelos_artefact_list *found,
                                           gelos_diag *d);
