@@ -231,7 +231,7 @@ gelos_status gelos_spikes_remove(gelos_take *t, const gelos_clean_opts *o,
         }
         if (n_dev < 10)
             continue;
-        qsort(devs, n_dev, sizeof *devs, cmp_double);
+        gelos_sort(devs, n_dev, sizeof *devs, cmp_double);
         scale = 1.4826 * devs[n_dev / 2];
         thr = o->spike_sigma * scale;
         if (thr < o->spike_min_mm)

@@ -269,7 +269,7 @@ static gelos_status neutral_auto(take_job *jobs, const size_t *idx, size_t n,
     for (p = 0; p < P; p++) {
         for (i = 0; i < n_s; i++)
             tmp[i] = sc[i * MODE_PCS + p];
-        qsort(tmp, n_s, sizeof *tmp, cmp_dbl);
+        gelos_sort(tmp, n_s, sizeof *tmp, cmp_dbl);
         mode[p] = tmp[n_s / 2];
     }
     /* bandwidth: a quarter of the spread of PC1 */
@@ -768,7 +768,7 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
         st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, takes_dir, 0, 0, -1, "no .c3d take found");
         goto done;
     }
-    qsort(names, n_names, sizeof *names, cmp_str);
+    gelos_sort(names, n_names, sizeof *names, cmp_str);
     jobs = gelos_calloc(n_names, sizeof *jobs);
     order = gelos_mallocarray(n_names, sizeof *order);
     sessions = gelos_calloc(n_names, sizeof *sessions);

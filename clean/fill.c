@@ -826,7 +826,7 @@ gelos_status cl_fill(gelos_take *t, const gelos_clean_opts *o, gelos_fill_method
                 pl.v[n_sv++] = pl.v[i];
         /* the leave kinds are counted before the list is compacted */
         sv = pl.v;
-        qsort(sv, n_sv, sizeof *sv, cmp_piece_start);
+        gelos_sort(sv, n_sv, sizeof *sv, cmp_piece_start);
         if (n_sv) {
             if (!cache) {
                 if ((st = cl_donor_cache_new(&own_cache)) != GELOS_OK)

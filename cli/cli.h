@@ -67,6 +67,11 @@ int cmd_pipeline(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
 int cli_run_ingest(const char *cmd, const char *const *inputs, size_t n, const char *out,
                    const char *markerset, int quiet);
+/* ingest -> clean -> segment -> annotate from raw_dir into corpus; with
+ * truth_dir (a synthetic corpus's truth/) the stages also score themselves.
+ * numbered > 0 prints "[n] stage" headings from that number. */
+int cli_run_pipeline(const char *cmd, const char *raw_dir, const char *corpus,
+                     const char *markerset, const char *truth_dir, int numbered);
 
 extern const cli_cmd cli_cmd_synth, cli_cmd_info, cli_cmd_ingest, cli_cmd_pipeline, cli_cmd_demo;
 extern const cli_cmd cli_cmd_segment;

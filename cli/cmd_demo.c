@@ -9,7 +9,8 @@ const cli_cmd cli_cmd_demo = {
     "demo", "demo [options]",
     "run the pipeline on the built-in sample corpus and say where each output is",
     "Synthesises the small sample corpus into DIR/raw, then runs the pipeline into\n"
-    "DIR/corpus.",
+    "DIR/corpus (ingest, clean, segment, annotate), scoring each stage against the\n"
+    "corpus's ground truth in DIR/raw/truth.",
     cmd_demo,
 };
 
@@ -23,8 +24,7 @@ int cmd_demo(int argc, char **argv)
     const char *pos[1];
     int n_pos, r;
     unsigned long long seed;
-    char raw[4096], corpus[4096];
-    const char *inputs[1];
+    char raw[4096], corpus[4096], truth[4200];
     gelos_synth_opts so;
     gelos_diag d;
     gelos_status st;
@@ -55,9 +55,8 @@ int cmd_demo(int argc, char **argv)
     }
     printf("  capture files and audio: %s/\n  ground truth:            %s/truth/\n\n", raw, raw);
 
-    printf("[2] ingest: reading the captures into takes\n");
-    inputs[0] = raw;
-    r = cli_run_ingest("demo", inputs, 1, corpus, "avlasyn33", 0);
+    snprintf(truth, sizeof truth, "%s/truth", raw);
+    r = cli_run_pipeline("demo", raw, corpus, "avlasyn33", truth, 2);
     if (r)
         return r;
     printf("\ndemo finished; outputs are under %s/\n", dir);

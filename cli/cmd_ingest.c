@@ -21,8 +21,10 @@ const cli_cmd cli_cmd_ingest = {
 const cli_cmd cli_cmd_pipeline = {
     "pipeline", "pipeline [options] RAW_DIR -o CORPUS",
     "run every stage on a folder of recordings",
-    "The stages run in order: ingest (more stages join as they are built).\n"
-    "RAW_DIR holds Motive CSV / C3D files and WAVs, as 'gelos synth' writes them.",
+    "The stages run in order: ingest, clean, segment, annotate (see each command's\n"
+    "help for what it writes into CORPUS). RAW_DIR holds Motive CSV / C3D files and\n"
+    "WAVs, as 'gelos synth' writes them; --truth RAW_DIR/truth scores the stages\n"
+    "against a synthetic corpus's ground truth.",
     cmd_pipeline,
 };
 
@@ -93,7 +95,7 @@ int cmd_pipeline(int argc, char **argv)
     cli_opt opts[] = {
         {"output", 'o', "CORPUS", "corpus folder to write (created)", NULL, NULL, 0},
         {"markerset", 'm', "NAME|FILE", "marker set: 'avlasyn33', 'arena-facial' or a marker-set file", "avlasyn33", NULL, 0},
-        {"raw", 0, NULL, "keep every marker in the lab frame (no marker set, no head frame)", NULL, NULL, 0},
+        {"truth", 't', "DIR", "ground truth of a synthetic corpus (RAW_DIR/truth) to score against", NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
     const char *pos[1];
@@ -105,6 +107,6 @@ int cmd_pipeline(int argc, char **argv)
         return cli_usage_error(&cli_cmd_pipeline, "exactly one RAW_DIR is needed");
     if (!cli_get(opts, "output"))
         return cli_usage_error(&cli_cmd_pipeline, "a corpus folder is needed (-o CORPUS)");
-    return cli_run_ingest("pipeline", pos, 1, cli_get(opts, "output"),
-                          cli_flag(opts, "raw") ? NULL : cli_get(opts, "markerset"), 0);
+    return cli_run_pipeline("pipeline", pos[0], cli_get(opts, "output"), cli_get(opts, "markerset"),
+                            cli_get(opts, "truth"), 1);
 }

@@ -14,6 +14,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -143,6 +144,15 @@ static inline int gelos_add_overflow(size_t a, size_t b, size_t *out)
         return 1;
     *out = a + b;
     return 0;
+}
+
+/* qsort that accepts an empty array with a NULL base (qsort itself must
+ * not be given NULL, even for zero elements). */
+static inline void gelos_sort(void *base, size_t n, size_t size,
+                              int (*cmp)(const void *, const void *))
+{
+    if (n > 1)
+        qsort(base, n, size, cmp);
 }
 
 /* ---- byte sources: the three doors of every reader ----------------------

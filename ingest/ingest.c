@@ -237,8 +237,7 @@ gelos_status gelos_ingest_scan(const char *const *inputs, size_t n_inputs, gelos
     }
     if (st)
         goto done;
-    if (fl.n)
-        qsort(fl.v, fl.n, sizeof *fl.v, cmp_found);
+    gelos_sort(fl.v, fl.n, sizeof *fl.v, cmp_found);
     out->items = gelos_calloc(fl.n ? fl.n : 1, sizeof *out->items);
     if (!out->items) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");

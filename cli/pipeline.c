@@ -1,0 +1,47 @@
+/* The pipeline: every stage in order on one corpus folder, shared by
+ * `gelos pipeline` and `gelos demo`. */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+#include "gelos_annotate.h"
+#include "gelos_clean.h"
+#include "gelos_segment.h"
+
+int cli_run_pipeline(const char *cmd, const char *raw_dir, const char *corpus,
+                     const char *markerset, const char *truth_dir, int numbered)
+{
+    const char *inputs[1];
+    gelos_clean_opts co;
+    gelos_segment_opts so;
+    gelos_annotate_opts ao;
+    int r, step = numbered;
+
+    if (step)
+        printf("[%d] ingest: reading the captures into takes\n", step++);
+    inputs[0] = raw_dir;
+    r = cli_run_ingest(cmd, inputs, 1, corpus, markerset, 0);
+    if (r)
+        return r;
+
+    if (step)
+        printf("\n[%d] clean: gaps, spikes, swaps, neutral face\n", step++);
+    gelos_clean_opts_default(&co);
+    r = cli_run_clean(cmd, corpus, &co, 0, 0);
+    if (r)
+        return r;
+
+    if (step)
+        printf("\n[%d] segment: PCA, GMM into A (neutral) / B (laugh) / C (shaky neutral)\n", step++);
+    gelos_segment_opts_default(&so);
+    so.truth_dir = truth_dir;
+    r = cli_run_segment(cmd, corpus, &so, 0, 0);
+    if (r)
+        return r;
+
+    if (step)
+        printf("\n[%d] annotate: head oscillations, full-context labels, HTS corpus, review\n", step++);
+    gelos_annotate_opts_default(&ao);
+    ao.truth_dir = truth_dir;
+    return cli_run_annotate(cmd, corpus, &ao, 0, 0);
+}
