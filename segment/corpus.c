@@ -561,6 +561,15 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
         gelos_gmm_opts ro = o->gmm;
         double *all12 = gelos_mallocarray(sd.n * 2, sizeof *all12), *rj;
         ro.k = o->refine_k;
+        /* its boundaries matter, not the last digits of its likelihood:
+         * a looser tolerance (1e-4, scikit-learn's default is 1e-3) keeps
+         * the slowly converging 4-component fit cheap */
+        if (ro.tol < 1e-4)
+            ro.tol = 1e-4;
+        if (ro.n_init > 3)
+            ro.n_init = 3;
+        if (ro.max_iter > 200)
+            ro.max_iter = 200;
         if (!all12)
             goto nomem;
         st = gelos_gmm_fit(pc12, n_use, 2, &ro, &r.gmm_refined, d);

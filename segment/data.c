@@ -38,23 +38,59 @@ void gelos_segment_data_free(gelos_segment_data *sd)
     memset(sd, 0, sizeof *sd);
 }
 
-static int cmp_double(const void *a, const void *b)
+/* The k-th smallest of v[0..n) (reordered): quickselect with a
+ * median-of-three pivot, O(n) on average. */
+static double select_kth(double *v, size_t n, size_t k)
 {
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
+    size_t lo = 0, hi = n - 1;
+    while (hi > lo) {
+        size_t mid = lo + (hi - lo) / 2, i = lo, j = hi;
+        double a = v[lo], b = v[mid], c = v[hi], piv, t;
+        piv = a < b ? (b < c ? b : a < c ? c : a) : (a < c ? a : b < c ? c : b);
+        while (i <= j) {
+            while (v[i] < piv)
+                i++;
+            while (v[j] > piv)
+                j--;
+            if (i <= j) {
+                t = v[i];
+                v[i] = v[j];
+                v[j] = t;
+                i++;
+                if (j == 0)
+                    break;
+                j--;
+            }
+        }
+        if (k <= j && j != (size_t)-1)
+            hi = j;
+        else if (k >= i)
+            lo = i;
+        else
+            return v[k];
+    }
+    return v[k];
 }
 
 /* Median of the finite values of v[n] (reordered); NaN when none. */
 static double median_of(double *v, size_t n)
 {
     size_t m = 0, i;
+    double hi, lo;
     for (i = 0; i < n; i++)
         if (isfinite(v[i]))
             v[m++] = v[i];
     if (m == 0)
         return NAN;
-    qsort(v, m, sizeof *v, cmp_double);
-    return m % 2 ? v[m / 2] : 0.5 * (v[m / 2 - 1] + v[m / 2]);
+    hi = select_kth(v, m, m / 2);
+    if (m % 2)
+        return hi;
+    /* the other middle value is the largest of the lower part */
+    lo = v[0];
+    for (i = 1; i < m / 2; i++)
+        if (v[i] > lo)
+            lo = v[i];
+    return 0.5 * (lo + hi);
 }
 
 /* Linear interpolation over the NaN samples of one series x[i * stride]

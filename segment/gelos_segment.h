@@ -265,7 +265,9 @@ typedef struct gelos_segment_opts {
     gelos_smoothing smoothing;  /* default refined */
     double switch_penalty;      /* nats per class change, default 300 */
     double min_duration;        /* seconds, default 0.3 (0: no minimum) */
-    size_t refine_k;            /* components of the refined GMM, default 4 (0: off) */
+    size_t refine_k;            /* components of the refined GMM, default 4 (0: off); it
+                                 * is fitted like gmm but with at most 3 restarts,
+                                 * 200 iterations and tol >= 1e-4 */
     double uncertain_posterior; /* a frame is uncertain below this posterior, default 0.9 */
     double uncertain_fraction;  /* a take is flagged above this share of them, default 0.15 */
     size_t rare_count;          /* sequences seen fewer times are rare, default 10 */

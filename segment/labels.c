@@ -198,69 +198,57 @@ size_t gelos_seg_runs(const uint8_t *cls, size_t n, gelos_seg_run *runs, size_t 
 
 void gelos_seg_min_duration(uint8_t *cls, size_t n, const double *score, size_t min_frames)
 {
-    /* Each pass finds the shortest run below the minimum and relabels it
-     * as one of its neighbours; runs only grow, so this ends. The number of
-     * runs is at most n, but in practice a few dozen. */
-    for (;;) {
-        size_t i, start = 0, best_s = 0, best_e = 0, best_len = (size_t)-1;
-        uint8_t left = 0, right = 0;
-        int has_l = 0, has_r = 0, bl = 0, br = 0;
-        uint8_t bcl = 0, bcr = 0;
-        size_t len_l = 0, len_r = 0, bll = 0, blr = 0, prev_len = 0;
-        if (n == 0)
-            return;
-        for (i = 1; i <= n; i++) {
-            size_t len;
-            if (i < n && cls[i] == cls[start])
-                continue;
-            len = i - start;
-            has_l = start > 0;
-            has_r = i < n;
-            left = has_l ? cls[start - 1] : 0;
-            right = has_r ? cls[i] : 0;
-            len_l = prev_len;
-            if (has_r) {
-                size_t e = i;
-                while (e < n && cls[e] == cls[i])
-                    e++;
-                len_r = e - i;
+    /* On the list of runs: the shortest run under the minimum is given to a
+     * neighbour, and equal neighbours are merged; repeat. Runs only grow, so
+     * this ends; it costs O(runs^2), not O(runs * frames). */
+    gelos_seg_run *r;
+    size_t nr, i, f;
+    if (n == 0 || min_frames < 2)
+        return;
+    nr = gelos_seg_runs(cls, n, NULL, 0);
+    r = gelos_mallocarray(nr, sizeof *r);
+    if (!r)
+        return; /* out of memory: the classes stay as they were */
+    gelos_seg_runs(cls, n, r, nr);
+    while (nr > 1) {
+        size_t j = nr, best = (size_t)-1, lo, hi;
+        uint8_t to;
+        for (i = 0; i < nr; i++) {
+            size_t len = r[i].end - r[i].start;
+            if (len < min_frames && len < best) {
+                best = len;
+                j = i;
             }
-            if (len < min_frames && (has_l || has_r) && len < best_len) {
-                best_len = len;
-                best_s = start;
-                best_e = i;
-                bl = has_l;
-                br = has_r;
-                bcl = left;
-                bcr = right;
-                bll = len_l;
-                blr = len_r;
-            }
-            prev_len = len;
-            start = i;
         }
-        if (best_len == (size_t)-1)
-            return;
-        {
-            uint8_t to;
-            if (bl && br && bcl != bcr) {
-                if (score) {
-                    double sl = 0, sr = 0;
-                    for (i = best_s; i < best_e; i++) {
-                        sl += score[i * 3 + bcl];
-                        sr += score[i * 3 + bcr];
-                    }
-                    to = sl >= sr ? bcl : bcr;
-                } else {
-                    to = bll >= blr ? bcl : bcr;
+        if (j == nr)
+            break;
+        if (j > 0 && j + 1 < nr && r[j - 1].cls != r[j + 1].cls) {
+            uint8_t cl = r[j - 1].cls, cr = r[j + 1].cls;
+            if (score) {
+                double sl = 0, sr = 0;
+                for (f = r[j].start; f < r[j].end; f++) {
+                    sl += score[f * 3 + cl];
+                    sr += score[f * 3 + cr];
                 }
+                to = sl >= sr ? cl : cr;
             } else {
-                to = bl ? bcl : bcr;
+                to = r[j - 1].end - r[j - 1].start >= r[j + 1].end - r[j + 1].start ? cl : cr;
             }
-            for (i = best_s; i < best_e; i++)
-                cls[i] = to;
+        } else {
+            to = j > 0 ? r[j - 1].cls : r[j + 1].cls;
         }
+        r[j].cls = to;
+        /* merge j with equal neighbours */
+        lo = j > 0 && r[j - 1].cls == to ? j - 1 : j;
+        hi = j + 1 < nr && r[j + 1].cls == to ? j + 1 : j;
+        r[lo].end = r[hi].end;
+        memmove(r + lo + 1, r + hi + 1, (nr - hi - 1) * sizeof *r);
+        nr -= hi - lo;
     }
+    for (i = 0; i < nr; i++)
+        for (f = r[i].start; f < r[i].end; f++)
+            cls[f] = r[i].cls;
+    gelos_free(r);
 }
 
 void gelos_seg_sequence(const uint8_t *cls, size_t n, char *buf, size_t size)
