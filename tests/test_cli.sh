@@ -51,6 +51,14 @@ check "demo wrote the truth" test -s "$tmp/demo/raw/truth/manifest.json"
 n_csv=$(ls "$tmp/demo/raw/"*.csv | wc -l)
 n_take=$(ls "$tmp/demo/corpus/takes/"*.c3d | wc -l)
 check "one take per utterance ($n_csv csv, $n_take takes)" test "$n_csv" = "$n_take"
+check "demo cleaned every take" test "$(ls "$tmp/demo/corpus/clean/"*.c3d | wc -l)" = "$n_csv"
+check "demo wrote the clean report" test -s "$tmp/demo/corpus/clean/report.txt"
+check "demo segmented every take" test "$(ls "$tmp/demo/corpus/segment/labels/"*.face.lab | wc -l)" = "$n_csv"
+check "demo wrote the PCA models" test -s "$tmp/demo/corpus/segment/pca_face.txt"
+check "demo shows the Table 2 analogue" grep -q "A-B-A" "$tmp/out"
+check "demo wrote the HTS corpus" test -d "$tmp/demo/corpus/hts/face" -a -d "$tmp/demo/corpus/hts/head"
+check "demo wrote the review index" test -s "$tmp/demo/corpus/review/index.html"
+check "demo wrote TextGrids" test "$(ls "$tmp/demo/corpus/annotations/"*.TextGrid | wc -l)" = "$n_csv"
 first=$(ls "$tmp/demo/corpus/takes/"*.c3d | head -1)
 check "info reads an ingested take" test "$(status "$gelos" info --json "$first")" = 0
 if command -v python3 > /dev/null; then
