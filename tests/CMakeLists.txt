@@ -2,6 +2,11 @@
 # exit 77 (reported as skipped) when it is absent.
 get_filename_component(GELOS_SHARED_DATA "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)
 
+# Debian's python3 first: its numpy, scipy, pandas and scikit-learn are the
+# peers of the numeric tests (another python3 on PATH may lack them).
+find_program(GELOS_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+find_program(GELOS_PYTHON3 python3)
+
 function(gelos_test name)
   cmake_parse_arguments(A "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${A_SOURCES})
@@ -10,7 +15,8 @@ function(gelos_test name)
   target_compile_definitions(${name} PRIVATE
     GELOS_SHARED_DATA="${GELOS_SHARED_DATA}"
     GELOS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-    GELOS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp")
+    GELOS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
+    GELOS_PYTHON="${GELOS_PYTHON3}")
   target_link_libraries(${name} PRIVATE ${A_LIBS})
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES SKIP_RETURN_CODE 77)
@@ -36,8 +42,6 @@ gelos_test(test_motive SOURCES test_motive.c LIBS gelos::io)
 # python3-numpy and is reported as skipped without it.
 gelos_test(test_wav_htk SOURCES test_wav_htk.c LIBS gelos::io)
 gelos_test(test_synth SOURCES test_synth.c LIBS gelos::synth)
-find_program(GELOS_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
-find_program(GELOS_PYTHON3 python3)
 if(GELOS_PYTHON3)
   add_test(NAME synth_check
            COMMAND ${GELOS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/synth_check.py
@@ -73,6 +77,8 @@ gelos_test(test_clean_corpus SOURCES test_clean_corpus.c LIBS gelos::clean gelos
 gelos_test(test_htkparam SOURCES test_htkparam.c LIBS gelos::io)
 gelos_test(test_textgrid SOURCES test_textgrid.c LIBS gelos::io)
 gelos_test(test_eaf SOURCES test_eaf.c LIBS gelos::io)
+gelos_test(test_segment SOURCES test_segment.c LIBS gelos::segment gelos::ingest gelos::synth m)
+gelos_test(test_render SOURCES test_render.c LIBS gelos::render)
 gelos_test(test_annotate SOURCES test_annotate.c LIBS gelos::annotate m)
 # annotate: a small corpus annotated once (fixture), then read by the peers
 # that annotators and trainers use: Praat (TextGrid), xmllint (EAF), SPTK
@@ -86,3 +92,6 @@ add_test(NAME sptk_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sptk_check.sh ${_an
 set_tests_properties(praat_check eaf_check sptk_check PROPERTIES FIXTURES_REQUIRED annotate_corpus SKIP_RETURN_CODE 77)
 add_test(NAME annotate_roundtrip COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/annotate_roundtrip.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(annotate_roundtrip PROPERTIES SKIP_RETURN_CODE 77)
+add_test(NAME test_segment_sklearn
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/segment_sklearn.py $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+set_tests_properties(test_segment_sklearn PROPERTIES SKIP_RETURN_CODE 77)

@@ -39,7 +39,7 @@ int main(void)
         }
         CHECK(cl_spline_eval(xs[c], ys, n, xq, nq, yq, NULL) == 0);
         len = (size_t)snprintf(cmd, sizeof cmd,
-                               "python3 -c \"import sys\ntry:\n from scipy.interpolate import "
+                               GELOS_PYTHON " -c \"import sys\ntry:\n from scipy.interpolate import "
                                "CubicSpline\nexcept Exception:\n sys.exit(77)\nx=[");
         for (i = 0; i < n; i++)
             len += (size_t)snprintf(cmd + len, sizeof cmd - len, "%.17g,", xs[c][i]);
