@@ -19,3 +19,10 @@ add_executable(bench_fill bench_fill.c)
 gelos_target_setup(bench_fill)
 target_compile_definitions(bench_fill PRIVATE GELOS_SHARED_DATA="${GELOS_BENCH_SHARED}")
 target_link_libraries(bench_fill PRIVATE gelos::clean gelos::ingest gelos::synth gelos_dep_lapack m)
+
+# Segmentation: gelos segment against scikit-learn (results/segment.txt).
+add_custom_target(bench_segment
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_segment.sh $<TARGET_FILE:gelos_cli>
+  DEPENDS gelos_cli
+  WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
+  USES_TERMINAL)

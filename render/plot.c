@@ -9,7 +9,7 @@
 #define TICK_SIZE 13.0
 #define LABEL_SIZE 15.0
 #define TITLE_SIZE 16.0
-#define SUPTITLE_SIZE 19.0
+#define SUPTITLE_SIZE 15.0
 #define MAX_TICKS 32
 
 struct gelos_plot {

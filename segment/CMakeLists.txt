@@ -4,4 +4,4 @@ gelos_library(segment
   SOURCES data.c pca.c gmm.c labels.c corpus.c report.c pictures.c
   PUBLIC_HEADERS gelos_segment.h
   DEPS gelos::io gelos_render
-  PRIVATE_DEPS gelos_dep_lapack m)
+  PRIVATE_DEPS gelos_dep_lapack Threads::Threads m)

@@ -124,7 +124,10 @@ typedef struct gelos_gmm_opts {
     double tol;         /* stop when the mean log-likelihood gains less, default 1e-6 */
     double reg_covar;   /* added to covariance diagonals, default 1e-6 */
     uint64_t seed;      /* default 1 */
+    unsigned threads;   /* restarts run in parallel; 0 = one per core (default) */
 } gelos_gmm_opts;
+
+#define GELOS_GMM_MAX_THREADS 16
 
 GELOS_API void gelos_gmm_opts_default(gelos_gmm_opts *o);
 
@@ -151,7 +154,8 @@ GELOS_API gelos_status gelos_kmeanspp(const double *X, size_t n, size_t dim, siz
 
 /* Fit on X[n][dim]: per restart, k-means++ centres with covariance
  * reg_covar * I and equal weights (scikit-learn's 'k-means++' start), then
- * EM to tol. Deterministic for a given seed. `g` is overwritten. */
+ * EM to tol. Deterministic for a given seed, whatever the number of
+ * threads. `g` is overwritten. */
 GELOS_API gelos_status gelos_gmm_fit(const double *X, size_t n, size_t dim,
                                      const gelos_gmm_opts *o, gelos_gmm *g, gelos_diag *d);
 

@@ -15,7 +15,9 @@
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
 #endif
+#include <pthread.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "gelos_segment.h"
 
@@ -152,6 +154,7 @@ void gelos_gmm_opts_default(gelos_gmm_opts *o)
     o->tol = 1e-6;
     o->reg_covar = 1e-6;
     o->seed = 1;
+    o->threads = 0;
 }
 
 void gelos_gmm_free(gelos_gmm *g)
@@ -385,38 +388,46 @@ static double em_iteration(gelos_gmm *g, const double *X, size_t n, double reg, 
     return total / (double)n;
 }
 
-gelos_status gelos_gmm_fit(const double *X, size_t n, size_t dim, const gelos_gmm_opts *o,
-                           gelos_gmm *g, gelos_diag *d)
-{
-    gelos_gmm cur;
-    gelos_gmm_opts def;
-    double *work = NULL, best = -INFINITY;
-    unsigned init;
-    size_t c, j, k;
+/* The restarts are independent, so they run on worker threads; each
+ * restart's result depends only on its seed, and the best is chosen in
+ * restart order (ties to the earlier restart), so the fit is the same
+ * whatever the number of threads. */
+typedef struct fit_job {
+    const double *X;
+    size_t n, dim;
+    const gelos_gmm_opts *o;
+    unsigned first, step;  /* restarts first, first + step, ... */
+    gelos_gmm best;        /* the best of this worker's restarts */
+    int have;
     gelos_status st;
-    int have = 0;
+} fit_job;
 
-    memset(g, 0, sizeof *g);
-    memset(&cur, 0, sizeof cur);
-    if (!o) {
-        gelos_gmm_opts_default(&def);
-        o = &def;
+static void *fit_worker(void *arg)
+{
+    fit_job *jb = arg;
+    const gelos_gmm_opts *o = jb->o;
+    size_t k = o->k, dim = jb->dim, c, j;
+    gelos_gmm cur;
+    double *work = NULL;
+    unsigned init;
+    jb->have = 0;
+    jb->st = GELOS_OK;
+    if (gmm_alloc(&cur, k, dim)) {
+        jb->st = GELOS_ERR_NOMEM;
+        return NULL;
     }
-    k = o->k;
-    if (k == 0 || k > 64 || dim == 0 || dim > 64 || n < k || o->n_init == 0 || o->max_iter == 0)
-        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                              "GMM of %zu components in %zu dimensions on %zu frames", k, dim, n);
-    if ((st = gmm_alloc(g, k, dim)) || (st = gmm_alloc(&cur, k, dim)))
-        goto nomem;
-    work = gelos_mallocarray(k * (1 + dim + dim * dim), sizeof *work);
-    if (!work)
-        goto nomem;
-    for (init = 0; init < o->n_init; init++) {
+    if (gmm_alloc(&jb->best, k, dim) ||
+        !(work = gelos_mallocarray(k * (1 + dim + dim * dim), sizeof *work))) {
+        jb->st = GELOS_ERR_NOMEM;
+        goto done;
+    }
+    for (init = jb->first; init < o->n_init; init += jb->step) {
         double lb = -INFINITY;
         unsigned it;
-        st = gelos_kmeanspp(X, n, dim, k, o->seed + 0x9e37ULL * init, cur.means);
-        if (st)
-            goto nomem;
+        if (gelos_kmeanspp(jb->X, jb->n, dim, k, o->seed + 0x9e37ULL * init, cur.means)) {
+            jb->st = GELOS_ERR_NOMEM;
+            goto done;
+        }
         memset(cur.covs, 0, k * dim * dim * sizeof *cur.covs);
         for (c = 0; c < k; c++) {
             cur.weights[c] = 1.0 / (double)k;
@@ -426,9 +437,10 @@ gelos_status gelos_gmm_fit(const double *X, size_t n, size_t dim, const gelos_gm
         if (gmm_factor(&cur))
             continue;
         cur.converged = 0;
+        cur.n_iter = 0;
         for (it = 1; it <= o->max_iter; it++) {
             double prev = lb;
-            lb = em_iteration(&cur, X, n, o->reg_covar, work);
+            lb = em_iteration(&cur, jb->X, jb->n, o->reg_covar, work);
             if (!isfinite(lb))
                 break; /* a collapsed component: this start is lost */
             cur.n_iter = it;
@@ -438,24 +450,83 @@ gelos_status gelos_gmm_fit(const double *X, size_t n, size_t dim, const gelos_gm
             }
         }
         cur.lower_bound = lb;
-        if (isfinite(lb) && (!have || lb > best)) {
-            best = lb;
-            gmm_copy(g, &cur);
-            g->best_init = init;
-            have = 1;
+        if (isfinite(lb) && (!jb->have || lb > jb->best.lower_bound)) {
+            gmm_copy(&jb->best, &cur);
+            jb->best.best_init = init;
+            jb->have = 1;
         }
     }
+done:
     gelos_free(work);
     gelos_gmm_free(&cur);
+    return NULL;
+}
+
+gelos_status gelos_gmm_fit(const double *X, size_t n, size_t dim, const gelos_gmm_opts *o,
+                           gelos_gmm *g, gelos_diag *d)
+{
+    gelos_gmm_opts def;
+    fit_job jobs[GELOS_GMM_MAX_THREADS];
+    pthread_t tid[GELOS_GMM_MAX_THREADS];
+    int started[GELOS_GMM_MAX_THREADS];
+    unsigned nt, t;
+    long ncpu;
+    size_t k;
+    gelos_status st = GELOS_OK;
+    int have = 0;
+
+    memset(g, 0, sizeof *g);
+    if (!o) {
+        gelos_gmm_opts_default(&def);
+        o = &def;
+    }
+    k = o->k;
+    if (k == 0 || k > 64 || dim == 0 || dim > 64 || n < k || o->n_init == 0 || o->max_iter == 0)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                              "GMM of %zu components in %zu dimensions on %zu frames", k, dim, n);
+    ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+    nt = o->threads ? o->threads : (ncpu > 0 ? (unsigned)ncpu : 1);
+    if (nt > GELOS_GMM_MAX_THREADS)
+        nt = GELOS_GMM_MAX_THREADS;
+    if (nt > o->n_init)
+        nt = o->n_init;
+    memset(jobs, 0, sizeof jobs);
+    for (t = 0; t < nt; t++) {
+        jobs[t].X = X;
+        jobs[t].n = n;
+        jobs[t].dim = dim;
+        jobs[t].o = o;
+        jobs[t].first = t;
+        jobs[t].step = nt;
+        started[t] = t > 0 && pthread_create(&tid[t], NULL, fit_worker, &jobs[t]) == 0;
+        if (t > 0 && !started[t])
+            fit_worker(&jobs[t]); /* no thread: run it here */
+    }
+    fit_worker(&jobs[0]);
+    for (t = 1; t < nt; t++)
+        if (started[t])
+            pthread_join(tid[t], NULL);
+    for (t = 0; t < nt; t++) {
+        if (jobs[t].st)
+            st = jobs[t].st;
+        if (jobs[t].have && (!have || jobs[t].best.lower_bound > g->lower_bound ||
+                             (jobs[t].best.lower_bound == g->lower_bound &&
+                              jobs[t].best.best_init < g->best_init))) {
+            gelos_gmm_free(g);
+            *g = jobs[t].best;
+            memset(&jobs[t].best, 0, sizeof jobs[t].best);
+            have = 1;
+        }
+        gelos_gmm_free(&jobs[t].best);
+    }
+    if (st) {
+        gelos_gmm_free(g);
+        return gelos_diag_set(d, st, "", 0, 0, -1, "out of memory");
+    }
     if (!have) {
         gelos_gmm_free(g);
         return gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
                               "GMM: every start collapsed (a covariance not positive definite)");
     }
     return GELOS_OK;
-nomem:
-    gelos_free(work);
-    gelos_gmm_free(&cur);
-    gelos_gmm_free(g);
-    return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
 }
