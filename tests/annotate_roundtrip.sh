@@ -70,6 +70,20 @@ for round in 1 2; do
         fail "round $round: the re-exported TextGrid lost the moved boundary"
 done
 grep -q "corrections: 1 takes (0 on changed data)" "$dir/out.txt" || fail "summary: $(cat "$dir/out.txt")"
+# the whole pipeline, twice (ingest, clean and segment rewrite their outputs;
+# the correction stays the truth of its take)
+for round in 1 2; do
+    "$gelos" pipeline "$dir/raw" -o "$dir/corpus" > "$dir/out.txt" 2> "$dir/err.txt" ||
+        { cat "$dir/err.txt"; fail "pipeline round $round"; }
+    got_b=$(sed -n '1p' "$dir/corpus/hts/face/labels/mono/$utt.lab" | cut -d' ' -f2)
+    [ "$got_b" = "$want_b" ] || fail "pipeline round $round: face boundary at $got_b, the correction says $want_b"
+    n_osc=$(grep -c ' osc$' "$dir/corpus/hts/head/labels/mono/$utt.lab")
+    [ "$n_osc" -lt "$n_osc_before" ] || fail "pipeline round $round: the relabelled unit is an oscillation again"
+    end=$(tail -n 1 "$dir/corpus/hts/face/labels/mono/$utt.lab" | cut -d' ' -f2)
+    size=$(wc -c < "$dir/corpus/hts/face/cmp/$utt.cmp")
+    [ "$size" -eq $((12 + end / 100000 * 48)) ] || fail "pipeline round $round: cmp of $size bytes, labels end at $end"
+done
+grep -q "corrections: 1 takes" "$dir/out.txt" || fail "pipeline summary: $(cat "$dir/out.txt")"
 # the data changes under the correction: still used, with a warning
 sed -i 's/^data_hash .*/data_hash 0123456789abcdef/' "$dir/corpus/corrections/$utt.meta"
 run
