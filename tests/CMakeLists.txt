@@ -52,7 +52,7 @@ endif()
 # Smoke runs of the fuzz targets: seeds from the sample corpus the suite
 # writes (tests/tmp/seeds) and from the shared real files when present.
 set(_seed ${CMAKE_CURRENT_BINARY_DIR}/tmp/seeds)
-add_test(NAME fuzz_seeds COMMAND $<TARGET_FILE:gelos_cli> synth --preset small --seed 7 --no-audio -n 2 -o ${_seed})
+add_test(NAME fuzz_seeds COMMAND sh -c "rm -rf '${_seed}' && '$<TARGET_FILE:gelos_cli>' synth --preset small --seed 7 --no-audio -n 3 -o '${_seed}' > /dev/null && '$<TARGET_FILE:gelos_cli>' ingest '${_seed}' -o '${_seed}-corpus' > /dev/null && '$<TARGET_FILE:gelos_cli>' segment --no-pictures '${_seed}-corpus' > /dev/null")
 set_tests_properties(fuzz_seeds PROPERTIES FIXTURES_SETUP fuzz_seeds)
 foreach(target c3d motive)
   add_executable(fuzz_smoke_${target} fuzz_smoke.c ${PROJECT_SOURCE_DIR}/fuzz/fuzz_${target}.c)
@@ -95,3 +95,23 @@ set_tests_properties(annotate_roundtrip PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME test_segment_sklearn
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/segment_sklearn.py $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(test_segment_sklearn PROPERTIES SKIP_RETURN_CODE 77)
+
+# Smoke runs of the other parsers' fuzz targets, seeded from the annotated
+# corpus of the annotate_corpus fixture and the shipped marker sets.
+foreach(f textgrid eaf htk_lab htkparam pca wav markerset)
+  add_executable(fuzz_smoke_${f} fuzz_smoke.c ${PROJECT_SOURCE_DIR}/fuzz/fuzz_${f}.c)
+  gelos_target_setup(fuzz_smoke_${f})
+  target_link_libraries(fuzz_smoke_${f} PRIVATE gelos::ingest)
+endforeach()
+set(_c ${_ann}/corpus)
+add_test(NAME fuzz_smoke_textgrid COMMAND fuzz_smoke_textgrid ${_c}/annotations/s1_u001.TextGrid ${_c}/annotations/s2_u003.TextGrid)
+add_test(NAME fuzz_smoke_eaf COMMAND fuzz_smoke_eaf ${_c}/annotations/s1_u001.eaf ${_c}/annotations/s2_u003.eaf)
+add_test(NAME fuzz_smoke_htk_lab COMMAND fuzz_smoke_htk_lab ${_c}/hts/face/labels/mono/s1_u001.lab ${_c}/hts/head/labels/full/s1_u001.lab)
+add_test(NAME fuzz_smoke_htkparam COMMAND fuzz_smoke_htkparam ${_c}/hts/face/cmp/s1_u001.cmp)
+add_test(NAME fuzz_smoke_wav COMMAND fuzz_smoke_wav ${_ann}/raw/s1_u001.wav)
+add_test(NAME fuzz_smoke_pca COMMAND fuzz_smoke_pca ${_seed}-corpus/segment/pca_face.txt ${_seed}-corpus/segment/pca_head.txt)
+add_test(NAME fuzz_smoke_markerset COMMAND fuzz_smoke_markerset
+  ${PROJECT_SOURCE_DIR}/ingest/markersets/avlasyn33.txt ${PROJECT_SOURCE_DIR}/ingest/markersets/arena-facial.txt)
+set_tests_properties(fuzz_smoke_textgrid fuzz_smoke_eaf fuzz_smoke_htk_lab fuzz_smoke_htkparam
+  fuzz_smoke_wav PROPERTIES FIXTURES_REQUIRED annotate_corpus SKIP_RETURN_CODE 77)
+set_tests_properties(fuzz_smoke_pca PROPERTIES FIXTURES_REQUIRED fuzz_seeds SKIP_RETURN_CODE 77)

@@ -1,0 +1,18 @@
+/* libFuzzer target: HTK label files through its reader's memory door, then free. */
+#include <stdint.h>
+#include <string.h>
+
+#include "gelos_htk.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    gelos_htk_lab x;
+    gelos_diag d;
+    memset(&x, 0, sizeof x);
+    gelos_diag_init(&d);
+    if (gelos_htk_lab_read_mem(data, size, "fuzz", &x, &d) == GELOS_OK)
+        gelos_htk_lab_free(&x);
+    return 0;
+}

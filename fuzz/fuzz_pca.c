@@ -1,0 +1,18 @@
+/* libFuzzer target: PCA model files through its reader's memory door, then free. */
+#include <stdint.h>
+#include <string.h>
+
+#include "gelos_pca.h"
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    gelos_pca_model x;
+    gelos_diag d;
+    memset(&x, 0, sizeof x);
+    gelos_diag_init(&d);
+    if (gelos_pca_model_read_mem(data, size, "fuzz", &x, &d) == GELOS_OK)
+        gelos_pca_model_free(&x);
+    return 0;
+}
