@@ -308,7 +308,7 @@ static void strset_unique(strset *ss)
     size_t i, k = 0;
     if (!ss->n)
         return;
-    qsort(ss->s, ss->n, sizeof *ss->s, cmp_str);
+    gelos_sort(ss->s, ss->n, sizeof *ss->s, cmp_str);
     for (i = 1, k = 1; i < ss->n; i++) {
         if (strcmp(ss->s[i], ss->s[k - 1]) == 0)
             gelos_free(ss->s[i]);

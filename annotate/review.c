@@ -185,7 +185,7 @@ gelos_status ann_review_index(const ann_corpus *c, gelos_diag *d)
     for (i = 0; i < c->n_takes; i++)
         order[i] = i;
     g_sort = c;
-    qsort(order, c->n_takes, sizeof *order, cmp_need);
+    gelos_sort(order, c->n_takes, sizeof *order, cmp_need);
     if ((st = gelos_afile_open(&af, path, d)) != GELOS_OK)
         goto done;
     f = gelos_afile_stream(af);

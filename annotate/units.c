@@ -106,7 +106,7 @@ gelos_status gelos_osc_minima(const double *s, size_t n, double rate, size_t b0,
         y[i] = acc / (double)(b - a);
     }
     memcpy(sorted, y, len * sizeof *y);
-    qsort(sorted, len, sizeof *sorted, cmp_double);
+    gelos_sort(sorted, len, sizeof *sorted, cmp_double);
     range = sorted[(size_t)(0.95 * (double)(len - 1))] - sorted[(size_t)(0.05 * (double)(len - 1))];
     thr = o->min_prominence * range;
 
@@ -135,7 +135,7 @@ gelos_status gelos_osc_minima(const double *s, size_t n, double rate, size_t b0,
         i = j;
     }
     /* deepest first; a minimum within min_period of a kept one is dropped */
-    qsort(c, n_cand, sizeof *c, cmp_cand_value);
+    gelos_sort(c, n_cand, sizeof *c, cmp_cand_value);
     min_gap = (size_t)floor(o->min_period * rate + 0.5);
     for (i = 0; i < n_cand; i++) {
         int ok = c[i].depth >= thr && c[i].depth > 0;
@@ -147,7 +147,7 @@ gelos_status gelos_osc_minima(const double *s, size_t n, double rate, size_t b0,
         if (ok)
             keep[n_keep++] = c[i].t;
     }
-    qsort(keep, n_keep, sizeof *keep, cmp_size);
+    gelos_sort(keep, n_keep, sizeof *keep, cmp_size);
     for (i = 0; i < n_keep && i < max; i++)
         minima[i] = w0 + keep[i];
     *n_min = n_keep;
@@ -622,7 +622,7 @@ gelos_status gelos_osc_score_take(const gelos_units *found, const gelos_units *t
                 np++;
             }
         }
-    qsort(pairs, np, sizeof *pairs, cmp_pair);
+    gelos_sort(pairs, np, sizeof *pairs, cmp_pair);
     for (i = 0; i < np; i++)
         if (!uf[pairs[i].a] && !ut[pairs[i].b]) {
             uf[pairs[i].a] = ut[pairs[i].b] = 1;

@@ -550,7 +550,7 @@ static const slot *find_slot(const reader *r, const char *id)
 {
     slot key;
     key.id = (char *)id;
-    return bsearch(&key, r->slots, r->n_slots, sizeof *r->slots, cmp_slot_id);
+    return r->n_slots == 0 ? NULL : bsearch(&key, r->slots, r->n_slots, sizeof *r->slots, cmp_slot_id);
 }
 
 typedef struct ann_ref {
@@ -585,7 +585,7 @@ static gelos_status resolve(reader *r)
     for (i = 0; i < r->n_slots; i++)
         if (isnan(r->slots[i].ms)) /* before the first or after the last valued slot */
             r->slots[i].ms = prev == (size_t)-1 ? 0 : r->slots[prev].ms;
-    qsort(r->slots, r->n_slots, sizeof *r->slots, cmp_slot_id);
+    gelos_sort(r->slots, r->n_slots, sizeof *r->slots, cmp_slot_id);
     for (i = 0; i + 1 < r->n_slots; i++)
         if (strcmp(r->slots[i].id, r->slots[i + 1].id) == 0)
             return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->x.name, 0, 0, -1,
@@ -614,7 +614,7 @@ static gelos_status resolve(reader *r)
             refs[i].id = r->e->tiers[r->pend[i].tier].a[r->pend[i].index].id;
             refs[i].pend = i;
         }
-        qsort(refs, r->n_pend, sizeof *refs, cmp_ann_ref);
+        gelos_sort(refs, r->n_pend, sizeof *refs, cmp_ann_ref);
     }
     for (i = 0; i < r->n_pend; i++) {
         size_t cur = i, depth;
@@ -1046,7 +1046,7 @@ gelos_status gelos_eaf_write_file(FILE *f, const gelos_eaf *e, gelos_diag *d)
             times[n_times++] = t;
         }
     if (n_times) {
-        qsort(times, n_times, sizeof *times, cmp_ll);
+        gelos_sort(times, n_times, sizeof *times, cmp_ll);
         for (i = 1, k = 1; i < n_times; i++)
             if (times[i] != times[k - 1])
                 times[k++] = times[i];

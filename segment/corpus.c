@@ -250,7 +250,7 @@ static gelos_status sequence_stats(seg_result *r)
         }
         r->distinct[k].count++;
     }
-    qsort(r->distinct, r->n_distinct, sizeof *r->distinct, cmp_distinct);
+    gelos_sort(r->distinct, r->n_distinct, sizeof *r->distinct, cmp_distinct);
     r->n_flagged = 0;
     for (i = 0; i < sd->n_takes; i++) {
         seg_take *t = &r->takes[i];

@@ -410,7 +410,7 @@ static gelos_status list_c3d(const char *dir, char ***out, size_t *n)
     }
     closedir(dp);
     if (m)
-        qsort(v, m, sizeof *v, cmp_str);
+        gelos_sort(v, m, sizeof *v, cmp_str);
     *out = v;
     *n = m;
     return GELOS_OK;

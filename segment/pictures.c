@@ -119,7 +119,7 @@ static gelos_status modes_picture(const seg_result *r, gelos_diag *d)
         double lo, hi;
         for (i = 0; i < n; i++)
             tmp[i] = r->pc[4 * i + c];
-        qsort(tmp, n, sizeof *tmp, cmp_d);
+        gelos_sort(tmp, n, sizeof *tmp, cmp_d);
         lo = tmp[(size_t)(0.005 * (double)(n - 1))];
         hi = tmp[(size_t)(0.995 * (double)(n - 1))];
         for (j = 0; j < 4; j++) {
@@ -264,11 +264,11 @@ static gelos_status gmm_picture(const seg_result *r, gelos_diag *d)
             goto done;
         }
         memcpy(t, x, m * sizeof *t);
-        qsort(t, m, sizeof *t, cmp_d);
+        gelos_sort(t, m, sizeof *t, cmp_d);
         xr[0] = t[(size_t)(0.001 * (double)(m - 1))];
         xr[1] = t[(size_t)(0.999 * (double)(m - 1))];
         memcpy(t, y, m * sizeof *t);
-        qsort(t, m, sizeof *t, cmp_d);
+        gelos_sort(t, m, sizeof *t, cmp_d);
         yr[0] = t[(size_t)(0.001 * (double)(m - 1))];
         yr[1] = t[(size_t)(0.999 * (double)(m - 1))];
         gelos_free(t);
