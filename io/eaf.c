@@ -1118,18 +1118,13 @@ gelos_status gelos_eaf_write_file(FILE *f, const gelos_eaf *e, gelos_diag *d)
     return GELOS_OK;
 }
 
+
+static gelos_status write_cb(FILE *f, const void *ctx, gelos_diag *d)
+{
+    return gelos_eaf_write_file(f, ctx, d);
+}
+
 gelos_status gelos_eaf_write_path(const char *path, const gelos_eaf *e, gelos_diag *d)
 {
-    gelos_afile *af = NULL;
-    gelos_status st = gelos_afile_open(&af, path, d);
-    if (st != GELOS_OK)
-        return st;
-    st = gelos_eaf_write_file(gelos_afile_stream(af), e, d);
-    if (st != GELOS_OK) {
-        gelos_afile_abort(af);
-        if (d)
-            snprintf(d->path, sizeof d->path, "%s", path);
-        return st;
-    }
-    return gelos_afile_commit(af, d);
+    return gelos_write_atomic(path, write_cb, e, d);
 }

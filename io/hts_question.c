@@ -309,23 +309,7 @@ gelos_status gelos_hts_qset_write_file(FILE *f, const gelos_hts_qset *qs, gelos_
     return GELOS_OK;
 }
 
-typedef gelos_status (*write_fn)(FILE *f, const void *ud, gelos_diag *d);
 
-static gelos_status write_atomic(const char *path, write_fn fn, const void *ud, gelos_diag *d)
-{
-    gelos_afile *af = NULL;
-    gelos_status st = gelos_afile_open(&af, path, d);
-    if (st != GELOS_OK)
-        return st;
-    st = fn(gelos_afile_stream(af), ud, d);
-    if (st != GELOS_OK) {
-        gelos_afile_abort(af);
-        if (d)
-            snprintf(d->path, sizeof d->path, "%s", path);
-        return st;
-    }
-    return gelos_afile_commit(af, d);
-}
 
 static gelos_status qset_fn(FILE *f, const void *ud, gelos_diag *d)
 {
@@ -334,7 +318,7 @@ static gelos_status qset_fn(FILE *f, const void *ud, gelos_diag *d)
 
 gelos_status gelos_hts_qset_write_path(const char *path, const gelos_hts_qset *qs, gelos_diag *d)
 {
-    return write_atomic(path, qset_fn, qs, d);
+    return gelos_write_atomic(path, qset_fn, qs, d);
 }
 
 typedef struct list_ud {
@@ -363,7 +347,7 @@ gelos_status gelos_hts_list_write_path(const char *path, const char *const *name
     list_ud l;
     l.names = names;
     l.n = n;
-    return write_atomic(path, list_fn, &l, d);
+    return gelos_write_atomic(path, list_fn, &l, d);
 }
 
 gelos_status gelos_hts_list_read_path(const char *path, char ***names, size_t *n, gelos_diag *d)
@@ -433,5 +417,5 @@ gelos_status gelos_hts_win_write_path(const char *path, const double *coef, size
                               "a window needs an odd number of coefficients, got %zu", n);
     w.c = coef;
     w.n = n;
-    return write_atomic(path, win_fn, &w, d);
+    return gelos_write_atomic(path, win_fn, &w, d);
 }

@@ -183,19 +183,16 @@ gelos_status gelos_pca_model_write_file(FILE *f, const gelos_pca_model *m, gelos
     return GELOS_OK;
 }
 
+
+static gelos_status write_cb(FILE *f, const void *ctx, gelos_diag *d)
+{
+    return gelos_pca_model_write_file(f, ctx, d);
+}
+
 gelos_status gelos_pca_model_write_path(const char *path, const gelos_pca_model *m,
                                         gelos_diag *d)
 {
-    gelos_afile *af;
-    gelos_status st = gelos_afile_open(&af, path, d);
-    if (st)
-        return st;
-    st = gelos_pca_model_write_file(gelos_afile_stream(af), m, d);
-    if (st) {
-        gelos_afile_abort(af);
-        return st;
-    }
-    return gelos_afile_commit(af, d);
+    return gelos_write_atomic(path, write_cb, m, d);
 }
 
 /* ---- reader ------------------------------------------------------------- */
