@@ -520,14 +520,7 @@ static gelos_status write_stream(const ann_corpus *c, int head, gelos_annotate_s
     }
     gelos_json_end_array(&j);
     gelos_json_end_object(&j);
-    fputc('\n', f);
-    if ((st = gelos_json_finish(&j)) != GELOS_OK) {
-        gelos_afile_abort(af);
-        af = NULL;
-        st = gelos_diag_set(d, st, p, 0, 0, -1, "JSON writer failed");
-        goto done;
-    }
-    st = gelos_afile_commit(af, d);
+    st = gelos_json_commit(&j, af, p, "the manifest", d);
     af = NULL;
 #undef WRITE
 done:
@@ -633,12 +626,7 @@ static gelos_status write_report(const ann_corpus *c, const gelos_annotate_summa
         gelos_json_end_object(&j);
     }
     gelos_json_end_object(&j);
-    fputc('\n', f);
-    if ((st = gelos_json_finish(&j)) != GELOS_OK) {
-        st = gelos_diag_set(d, st, p, 0, 0, -1, "JSON writer failed");
-        goto done;
-    }
-    st = gelos_afile_commit(af, d);
+    st = gelos_json_commit(&j, af, p, "the report", d);
     af = NULL;
 done:
     if (af)

@@ -486,15 +486,7 @@ static gelos_status write_reports(const char *dir, take_job *jobs, size_t n,
     }
     gelos_json_end_array(&j);
     gelos_json_end_object(&j);
-    st = gelos_json_finish(&j);
-    if (st == GELOS_OK && fputc('\n', gelos_afile_stream(af)) == EOF)
-        st = GELOS_ERR_IO;
-    if (st) {
-        gelos_afile_abort(af);
-        st = gelos_diag_set(d, st, path, 0, 0, -1, "cannot write the neutral file");
-        goto done;
-    }
-    if ((st = gelos_afile_commit(af, d)) != GELOS_OK)
+    if ((st = gelos_json_commit(&j, af, path, "the neutral file", d)) != GELOS_OK)
         goto done;
     gelos_free(path);
 
@@ -617,15 +609,7 @@ static gelos_status write_reports(const char *dir, take_job *jobs, size_t n,
     }
     gelos_json_end_array(&j);
     gelos_json_end_object(&j);
-    st = gelos_json_finish(&j);
-    if (st == GELOS_OK && fputc('\n', gelos_afile_stream(af)) == EOF)
-        st = GELOS_ERR_IO;
-    if (st) {
-        gelos_afile_abort(af);
-        st = gelos_diag_set(d, st, path, 0, 0, -1, "cannot write the report");
-        goto done;
-    }
-    if ((st = gelos_afile_commit(af, d)) != GELOS_OK)
+    if ((st = gelos_json_commit(&j, af, path, "the report", d)) != GELOS_OK)
         goto done;
     gelos_free(path);
 

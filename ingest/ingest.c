@@ -412,12 +412,7 @@ static gelos_status write_manifest(const char *path, const take_info *tis, size_
     }
     gelos_json_end_array(&j);
     gelos_json_end_object(&j);
-    st = gelos_json_finish(&j);
-    if (st) {
-        gelos_afile_abort(af);
-        return gelos_diag_set(d, st, path, 0, 0, -1, "writing the manifest failed");
-    }
-    return gelos_afile_commit(af, d);
+    return gelos_json_commit(&j, af, path, "the manifest", d);
 }
 
 static gelos_status write_report(const char *path, const take_info *tis, size_t n, gelos_diag *d)

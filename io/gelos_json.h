@@ -39,6 +39,12 @@ GELOS_API void gelos_json_null(gelos_json *j, const char *key);
 /* GELOS_OK when all writes succeeded and every object/array was closed. */
 GELOS_API gelos_status gelos_json_finish(gelos_json *j);
 
+/* Finish the document written to the atomic file `af` (opened for `path`)
+ * and commit it; on any failure remove it and report "cannot write <what>".
+ * af is released in every case. */
+GELOS_API gelos_status gelos_json_commit(gelos_json *j, gelos_afile *af, const char *path,
+                                         const char *what, gelos_diag *d);
+
 #ifdef __cplusplus
 }
 #endif

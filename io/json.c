@@ -142,6 +142,17 @@ void gelos_json_null(gelos_json *j, const char *key)
     fputs("null", j->f);
 }
 
+gelos_status gelos_json_commit(gelos_json *j, gelos_afile *af, const char *path, const char *what,
+                               gelos_diag *d)
+{
+    gelos_status st = gelos_json_finish(j);
+    if (st) {
+        gelos_afile_abort(af);
+        return gelos_diag_set(d, st, path, 0, 0, -1, "cannot write %s", what);
+    }
+    return gelos_afile_commit(af, d);
+}
+
 gelos_status gelos_json_finish(gelos_json *j)
 {
     if (j->err || j->depth != 0)

@@ -284,14 +284,7 @@ static gelos_status write_manifest(const char *path, const synth_plan *p,
     }
     gelos_json_end_array(&j);
     gelos_json_end_object(&j);
-    st = gelos_json_finish(&j);
-    if (st == GELOS_OK && fputc('\n', gelos_afile_stream(af)) == EOF)
-        st = GELOS_ERR_IO;
-    if (st != GELOS_OK) {
-        gelos_afile_abort(af);
-        return gelos_diag_set(d, st, path, 0, 0, -1, "cannot write the manifest");
-    }
-    return gelos_afile_commit(af, d);
+    return gelos_json_commit(&j, af, path, "the manifest", d);
 }
 
 static gelos_status write_artefacts(const char *path, const synth_plan *p,
@@ -331,14 +324,7 @@ static gelos_status write_artefacts(const char *path, const synth_plan *p,
         }
     gelos_json_end_array(&j);
     gelos_json_end_object(&j);
-    st = gelos_json_finish(&j);
-    if (st == GELOS_OK && fputc('\n', gelos_afile_stream(af)) == EOF)
-        st = GELOS_ERR_IO;
-    if (st != GELOS_OK) {
-        gelos_afile_abort(af);
-        return gelos_diag_set(d, st, path, 0, 0, -1, "cannot write the artefact list");
-    }
-    return gelos_afile_commit(af, d);
+    return gelos_json_commit(&j, af, path, "the artefact list", d);
 }
 
 static gelos_status write_blinks(const char *path, const synth_plan *p,
