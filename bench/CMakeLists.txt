@@ -26,3 +26,8 @@ add_custom_target(bench_segment
   DEPENDS gelos_cli
   WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}
   USES_TERMINAL)
+
+# The GMM alone on a dumped PC1-PC2 matrix: bench_gmm DUMP/pc12.f64 [RESTARTS [THREADS [TOL]]].
+add_executable(bench_gmm bench_gmm.c)
+gelos_target_setup(bench_gmm)
+target_link_libraries(bench_gmm PRIVATE gelos::segment)

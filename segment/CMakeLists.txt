@@ -5,3 +5,9 @@ gelos_library(segment
   PUBLIC_HEADERS gelos_segment.h
   DEPS gelos::io gelos_render
   PRIVATE_DEPS gelos_dep_lapack Threads::Threads m)
+# The EM loops of gmm.c vectorise only when comparisons may be evaluated
+# for both sides of a select; gelos never reads the floating-point
+# exception flags, so nothing observable changes.
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(gmm.c PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+endif()

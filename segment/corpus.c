@@ -479,7 +479,8 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
         gelos_pca_rmse(&r.head, sd.head, sd.n, 6, r.head_rmse))
         goto nomem;
     for (v = 0; v < 4 && v < r.face.n_comp; v++)
-        if (sd.n_markers <= 341 && gelos_pca_marker_std(&r.face, sd.face, sd.n, v, r.marker_std[v]))
+        if (sd.n_markers <= 341 &&
+            gelos_pca_marker_std_scores(&r.face, r.pc, sd.n, 4, v, r.marker_std[v]))
             goto nomem;
     {
         double zero_pc[4];

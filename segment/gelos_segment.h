@@ -109,6 +109,9 @@ GELOS_API gelos_status gelos_pca_rmse(const gelos_pca_model *m, const double *X,
  * multiple of 3. */
 GELOS_API gelos_status gelos_pca_marker_std(const gelos_pca_model *m, const double *X, size_t n,
                                             size_t c, double *std_out);
+/* The same from scores the caller has: pc[n][k] (gelos_pca_scores), c < k. */
+GELOS_API gelos_status gelos_pca_marker_std_scores(const gelos_pca_model *m, const double *pc,
+                                                   size_t n, size_t k, size_t c, double *std_out);
 
 /* The paper's head scaling: rotations (columns 3..5) multiplied by
  * (largest max-min range of the translations) / (largest range of the

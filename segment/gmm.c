@@ -7,10 +7,8 @@
  * EM runs until the mean log-likelihood gains less than tol; of n_init
  * starts the one with the best final lower bound is kept. The random
  * numbers differ (xoshiro256** here), so the starts differ, but the kept
- * optimum is the same on well-separated data. Covariances are factored by
- * LAPACK dpotrf. */
+ * optimum is the same on well-separated data. */
 #include <float.h>
-#include <lapacke.h>
 #include <math.h>
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
@@ -20,6 +18,7 @@
 #include <unistd.h>
 
 #include "gelos_segment.h"
+#include "segment_internal.h"
 
 /* ---- random numbers: xoshiro256** seeded through splitmix64 ------------- */
 
@@ -86,23 +85,20 @@ static size_t search_cum(const double *cum, size_t n, double v)
     return lo < n ? lo : n - 1;
 }
 
-gelos_status gelos_kmeanspp(const double *X, size_t n, size_t dim, size_t k, uint64_t seed,
-                            double *centres)
+static size_t kmeanspp_trials(size_t k) { return 2 + (size_t)floor(log((double)k)); }
+
+/* Doubles of work space kmeanspp_in needs. */
+static size_t kmeanspp_work_size(size_t n, size_t k) { return n * (2 + kmeanspp_trials(k)); }
+
+/* gelos_kmeanspp in the caller's work space (kmeanspp_work_size doubles),
+ * so that restarts do not map and unmap large blocks, whose TLB shootdowns
+ * stall the other restart threads. */
+static void kmeanspp_in(const double *X, size_t n, size_t dim, size_t k, uint64_t seed,
+                        double *centres, double *work)
 {
-    double *closest = NULL, *cum = NULL, *cand_d = NULL, pot = 0;
-    size_t trials, c, i, t;
+    double *closest = work, *cum = work + n, *cand_d = work + 2 * n, pot = 0;
+    size_t trials = kmeanspp_trials(k), c, i, t;
     rng r;
-    gelos_status st = GELOS_OK;
-    if (n < k || k == 0)
-        return GELOS_ERR_INVALID;
-    trials = 2 + (size_t)floor(log((double)k));
-    closest = gelos_mallocarray(n, sizeof *closest);
-    cum = gelos_mallocarray(n, sizeof *cum);
-    cand_d = gelos_mallocarray(n * trials, sizeof *cand_d);
-    if (!closest || !cum || !cand_d) {
-        st = GELOS_ERR_NOMEM;
-        goto done;
-    }
     rng_seed(&r, seed, 0x6b6d70707070ULL);
     i = (size_t)(rng_uniform(&r) * (double)n);
     if (i >= n)
@@ -137,11 +133,19 @@ gelos_status gelos_kmeanspp(const double *X, size_t n, size_t dim, size_t k, uin
         memcpy(closest, cand_d + best * n, n * sizeof *closest);
         pot = best_pot;
     }
-done:
-    gelos_free(closest);
-    gelos_free(cum);
-    gelos_free(cand_d);
-    return st;
+}
+
+gelos_status gelos_kmeanspp(const double *X, size_t n, size_t dim, size_t k, uint64_t seed,
+                            double *centres)
+{
+    double *work;
+    if (n < k || k == 0)
+        return GELOS_ERR_INVALID;
+    if (!(work = gelos_mallocarray(kmeanspp_work_size(n, k), sizeof *work)))
+        return GELOS_ERR_NOMEM;
+    kmeanspp_in(X, n, dim, k, seed, centres, work);
+    gelos_free(work);
+    return GELOS_OK;
 }
 
 /* ---- the mixture --------------------------------------------------------- */
@@ -196,18 +200,33 @@ static void gmm_copy(gelos_gmm *dst, const gelos_gmm *src)
     dst->converged = src->converged;
 }
 
-/* Lower Cholesky factors of every covariance (row-major, upper part 0). */
+/* Lower Cholesky factors of every covariance (row-major, upper part 0),
+ * by the Cholesky-Banachiewicz recurrence: the matrices are at most 64 x 64
+ * and usually 2 x 2, and a LAPACK call here would wake the BLAS's thread
+ * pool, which then spins against the EM's own restart threads.
+ * GELOS_ERR_NUMERIC when a matrix is not positive definite. */
 static gelos_status gmm_factor(gelos_gmm *g)
 {
-    size_t c, i, j, dim = g->dim;
+    size_t c, i, j, q, dim = g->dim;
     for (c = 0; c < g->k; c++) {
+        const double *S = g->covs + c * dim * dim;
         double *L = g->chol + c * dim * dim;
-        memcpy(L, g->covs + c * dim * dim, dim * dim * sizeof *L);
-        if (LAPACKE_dpotrf(LAPACK_ROW_MAJOR, 'L', (lapack_int)dim, L, (lapack_int)dim) != 0)
-            return GELOS_ERR_NUMERIC;
-        for (i = 0; i < dim; i++)
+        for (i = 0; i < dim; i++) {
+            for (j = 0; j <= i; j++) {
+                double v = S[i * dim + j];
+                for (q = 0; q < j; q++)
+                    v -= L[i * dim + q] * L[j * dim + q];
+                if (i == j) {
+                    if (!(v > 0))
+                        return GELOS_ERR_NUMERIC;
+                    L[i * dim + i] = sqrt(v);
+                } else {
+                    L[i * dim + j] = v / L[j * dim + j];
+                }
+            }
             for (j = i + 1; j < dim; j++)
                 L[i * dim + j] = 0;
+        }
     }
     return GELOS_OK;
 }
@@ -268,6 +287,150 @@ double gelos_gmm_posteriors(double *logp, size_t n, size_t k)
     return total / (double)n;
 }
 
+/* ---- the E-step of two-dimensional data ----------------------------------
+ *
+ * The segmentation fits 3 (and 4) components on PC1-PC2 of every frame of
+ * the corpus, hundreds of thousands of frames, tens of iterations, ten
+ * restarts: this loop is the stage's running time. It works on blocks of
+ * frames in arrays per component, so the compiler can vectorise each step,
+ * and uses an exp of its own that has no branches. */
+
+#define EM_BLOCK 256 /* frames per block; a multiple of 32 */
+#define EM_FAST_K 8  /* components the blocked path handles */
+
+/* x86-64 machines with AVX2 get a clone of the block loop 4 doubles wide
+ * (exp_nonpos is inlined into each); the results are the same bits, since
+ * no FMA is used and every reduction keeps its order. */
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(GELOS_NO_CLONES)
+#define EM_CLONES __attribute__((target_clones("avx2", "default")))
+#define EM_INLINE static inline __attribute__((always_inline))
+#else
+#define EM_CLONES
+#define EM_INLINE static inline
+#endif
+
+/* e^x for x <= 0, exactly 0 below -40: a term e^-40 (< 2^-57) relative
+ * to the largest term of a log-sum-exp changes neither the sum nor any
+ * statistic of the M-step in double precision. x = m ln 2 + r with
+ * |r| <= ln(2)/2 and e^x = 2^m e^r; e^r by the polynomial of degree 11
+ * interpolating it at the Chebyshev nodes of [-ln(2)/2, ln(2)/2]
+ * (coefficients computed in 80-digit arithmetic; within 0.72 ulp there),
+ * 2^m written as exponent bits. No branches and no table, so loops over
+ * it vectorise. Checked against libm's exp on [-40, 0] in test_segment. */
+EM_INLINE double exp_nonpos(double x)
+{
+    const double shift = 0x1.8p52, log2e = 0x1.71547652b82fep0;
+    const double ln2_hi = 0x1.62e42fefa0000p-1, ln2_lo = 0x1.cf79abc9e3b3ap-40;
+    double xc = isless(x, -40.0) ? -40.0 : x, m, r, p, scale;
+    uint64_t bits;
+    /* m = round(x / ln 2) in [-58, 0]: its 6 bits times ln2_hi's 36 are
+     * exact */
+    m = (xc * log2e + shift) - shift;
+    r = (xc - m * ln2_hi) - m * ln2_lo;
+    p = 0x1.af631d0059becp-26;
+    p = p * r + 0x1.28b4057f44145p-22;
+    p = p * r + 0x1.71ddf5749d126p-19;
+    p = p * r + 0x1.a01991ac8730ap-16;
+    p = p * r + 0x1.a01a01b14378fp-13;
+    p = p * r + 0x1.6c16c187fbe02p-10;
+    p = p * r + 0x1.111111110f225p-7;
+    p = p * r + 0x1.555555554f0cfp-5;
+    p = p * r + 0x1.555555555555ap-3;
+    p = p * r + 0x1.0000000000011p-1;
+    p = p * r + 1.0;
+    p = p * r + 1.0;
+    bits = (uint64_t)((int32_t)m + 1023) << 52;
+    memcpy(&scale, &bits, sizeof scale);
+    return isless(x, -40.0) ? 0.0 : p * scale;
+}
+
+double seg_exp_nonpos(double x) { return exp_nonpos(x); }
+
+typedef struct em2d {
+    size_t k;
+    double base[EM_FAST_K];               /* log w - log(2 pi) - log det L */
+    double mu0[EM_FAST_K], mu1[EM_FAST_K]; /* means */
+    double il00[EM_FAST_K], l10[EM_FAST_K], il11[EM_FAST_K]; /* Cholesky factor, diagonal inverted */
+} em2d;
+
+/* nb <= EM_BLOCK frames of X[nb][2]: adds each component's r, r x0, r x1,
+ * r x0^2, r x0 x1, r x1^2 to acc[c][0..5]; returns the frames' summed
+ * log-likelihood. */
+EM_CLONES
+static double em_block_2d(const em2d *p, const double *X, size_t nb, double acc[][6])
+{
+    double x0[EM_BLOCK], x1[EM_BLOCK], mx[EM_BLOCK], sum[EM_BLOCK];
+    double e[EM_FAST_K][EM_BLOCK];
+    double total = 0;
+    size_t c, i, j, k = p->k, nr = (nb + 3) & ~(size_t)3;
+    for (i = 0; i < nb; i++) {
+        x0[i] = X[2 * i];
+        x1[i] = X[2 * i + 1];
+        mx[i] = -INFINITY;
+    }
+    for (c = 0; c < k; c++) {
+        const double b = p->base[c], m0 = p->mu0[c], m1 = p->mu1[c];
+        const double a00 = p->il00[c], a10 = p->l10[c], a11 = p->il11[c];
+        double *ec = e[c];
+        for (i = 0; i < nb; i++) {
+            double u = (x0[i] - m0) * a00;
+            double w = (x1[i] - m1 - a10 * u) * a11;
+            double v = b - 0.5 * (u * u + w * w);
+            ec[i] = v;
+            mx[i] = v > mx[i] ? v : mx[i];
+        }
+    }
+    for (i = 0; i < nb; i++)
+        sum[i] = 0;
+    for (c = 0; c < k; c++) {
+        double *ec = e[c];
+        for (i = 0; i < nb; i++) {
+            double t = exp_nonpos(ec[i] - mx[i]);
+            ec[i] = t;
+            sum[i] += t;
+        }
+    }
+    for (i = 0; i < nb; i++)
+        total += mx[i];
+    /* one log per 32 frames: each sum is in [1, k], so a product of 32
+     * stays below 8^32 = 2^96 */
+    for (i = 0; i < nb; i += 32) {
+        double prod = 1.0;
+        for (j = i; j < i + 32 && j < nb; j++)
+            prod *= sum[j];
+        total += log(prod);
+    }
+    /* responsibilities; frames nb..nr-1 pad the block to whole lanes with
+     * r = 0 */
+    for (i = 0; i < nb; i++)
+        sum[i] = 1.0 / sum[i];
+    for (; i < nr; i++) {
+        sum[i] = 0;
+        x0[i] = x1[i] = 0;
+        for (c = 0; c < k; c++)
+            e[c][i] = 0;
+    }
+    for (c = 0; c < k; c++) {
+        const double *ec = e[c];
+        double s[6][4];
+        memset(s, 0, sizeof s);
+        for (i = 0; i < nr; i += 4)
+            for (j = 0; j < 4; j++) {
+                double r = ec[i + j] * sum[i + j];
+                double r0 = r * x0[i + j], r1 = r * x1[i + j];
+                s[0][j] += r;
+                s[1][j] += r0;
+                s[2][j] += r1;
+                s[3][j] += r0 * x0[i + j];
+                s[4][j] += r1 * x0[i + j];
+                s[5][j] += r1 * x1[i + j];
+            }
+        for (j = 0; j < 6; j++)
+            acc[c][j] += (s[j][0] + s[j][1]) + (s[j][2] + s[j][3]);
+    }
+    return total;
+}
+
 /* One EM iteration in a single pass over the data: the E-step's log
  * joints, log-sum-exp and responsibilities, accumulated straight into the
  * M-step's sufficient statistics (sum of r, r x, r x x^T), so nothing of
@@ -287,42 +450,32 @@ static double em_iteration(gelos_gmm *g, const double *X, size_t n, double reg, 
             logdet += log(L[a * dim + a]);
         base[c] = log(g->weights[c]) - 0.5 * (double)dim * log2pi - logdet;
     }
-    if (dim == 2 && k <= 64) {
-        /* the segmentation's case: whitening by the Cholesky factor
-         * unrolled, one exp per component and frame */
-        double il00[64], l10[64], il11[64];
+    if (dim == 2 && k <= EM_FAST_K) {
+        /* the segmentation's case, in blocks of frames */
+        em2d p;
+        size_t i0;
+        double acc[EM_FAST_K][6];
+        memset(acc, 0, sizeof acc);
+        p.k = k;
         for (c = 0; c < k; c++) {
             const double *L = g->chol + c * 4;
-            il00[c] = 1.0 / L[0];
-            l10[c] = L[2];
-            il11[c] = 1.0 / L[3];
+            p.base[c] = base[c];
+            p.mu0[c] = g->means[2 * c];
+            p.mu1[c] = g->means[2 * c + 1];
+            p.il00[c] = 1.0 / L[0];
+            p.l10[c] = L[2];
+            p.il11[c] = 1.0 / L[3];
         }
-        for (i = 0; i < n; i++) {
-            const double x0 = X[2 * i], x1 = X[2 * i + 1];
-            double mx = -INFINITY, sum = 0, inv;
-            for (c = 0; c < k; c++) {
-                double u = (x0 - g->means[2 * c]) * il00[c];
-                double w = (x1 - g->means[2 * c + 1] - l10[c] * u) * il11[c];
-                lp[c] = base[c] - 0.5 * (u * u + w * w);
-                if (lp[c] > mx)
-                    mx = lp[c];
-            }
-            for (c = 0; c < k; c++) {
-                lp[c] = exp(lp[c] - mx);
-                sum += lp[c];
-            }
-            total += mx + log(sum);
-            inv = 1.0 / sum;
-            for (c = 0; c < k; c++) {
-                double r = lp[c] * inv, *st = stats + c * per; /* per = 7 */
-                double rx0 = r * x0, rx1 = r * x1;
-                st[0] += r;
-                st[1] += rx0;
-                st[2] += rx1;
-                st[3] += rx0 * x0; /* [1 + dim + a * dim + b] for b <= a */
-                st[5] += rx1 * x0;
-                st[6] += rx1 * x1;
-            }
+        for (i0 = 0; i0 < n; i0 += EM_BLOCK)
+            total += em_block_2d(&p, X + 2 * i0, n - i0 < EM_BLOCK ? n - i0 : EM_BLOCK, acc);
+        for (c = 0; c < k; c++) {
+            double *st = stats + c * per; /* per = 7: r, r x (2), r x x^T (4, lower part used) */
+            st[0] = acc[c][0];
+            st[1] = acc[c][1];
+            st[2] = acc[c][2];
+            st[3] = acc[c][3];
+            st[5] = acc[c][4];
+            st[6] = acc[c][5];
         }
     } else {
         for (i = 0; i < n; i++) {
@@ -408,7 +561,7 @@ static void *fit_worker(void *arg)
     const gelos_gmm_opts *o = jb->o;
     size_t k = o->k, dim = jb->dim, c, j;
     gelos_gmm cur;
-    double *work = NULL;
+    double *work = NULL, *seed_work = NULL;
     unsigned init;
     jb->have = 0;
     jb->st = GELOS_OK;
@@ -417,17 +570,15 @@ static void *fit_worker(void *arg)
         return NULL;
     }
     if (gmm_alloc(&jb->best, k, dim) ||
-        !(work = gelos_mallocarray(k * (1 + dim + dim * dim), sizeof *work))) {
+        !(work = gelos_mallocarray(k * (1 + dim + dim * dim), sizeof *work)) ||
+        !(seed_work = gelos_mallocarray(kmeanspp_work_size(jb->n, k), sizeof *seed_work))) {
         jb->st = GELOS_ERR_NOMEM;
         goto done;
     }
     for (init = jb->first; init < o->n_init; init += jb->step) {
         double lb = -INFINITY;
         unsigned it;
-        if (gelos_kmeanspp(jb->X, jb->n, dim, k, o->seed + 0x9e37ULL * init, cur.means)) {
-            jb->st = GELOS_ERR_NOMEM;
-            goto done;
-        }
+        kmeanspp_in(jb->X, jb->n, dim, k, o->seed + 0x9e37ULL * init, cur.means, seed_work);
         memset(cur.covs, 0, k * dim * dim * sizeof *cur.covs);
         for (c = 0; c < k; c++) {
             cur.weights[c] = 1.0 / (double)k;
@@ -458,6 +609,7 @@ static void *fit_worker(void *arg)
     }
 done:
     gelos_free(work);
+    gelos_free(seed_work);
     gelos_gmm_free(&cur);
     return NULL;
 }

@@ -163,27 +163,74 @@ gelos_status gelos_pca_scores(const gelos_pca_model *m, const double *X, size_t 
     return GELOS_OK;
 }
 
-gelos_status gelos_pca_rmse(const gelos_pca_model *m, const double *X, size_t n, size_t kmax,
-                            double *rmse)
+/* Sum of squares of y[len] in 8 interleaved partial sums: one running
+ * sum would wait on each addition's latency, and the compiler may not
+ * reorder a floating-point sum itself. */
+static double sum_squares(const double *y, size_t len)
 {
-    double *Y = NULL, *S = NULL, *ss = NULL;
+    double part[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+    size_t i, j;
+    for (i = 0; i + 8 <= len; i += 8)
+        for (j = 0; j < 8; j++)
+            part[j] += y[i + j] * y[i + j];
+    for (; i < len; i++)
+        part[0] += y[i] * y[i];
+    return ((part[0] + part[1]) + (part[2] + part[3])) + ((part[4] + part[5]) + (part[6] + part[7]));
+}
+
+/* Rows per block of gelos_pca_rmse: its residual is swept up to kmax + 1
+ * times, so the block should stay in a core's L2 cache (512 x 99 doubles:
+ * 400 KB). */
+#define RMSE_BLOCK_ROWS 512
+
+/* Below this fraction of the total squared error, RMSE(k) is computed from
+ * the residual itself rather than by the Pythagorean identity. */
+#define RMSE_EXACT_BELOW 1e-6
+
+/* Squared residuals of reconstructing X with k = 0..kmax components,
+ * summed: ss[kmax + 1]. With unit scales the components are orthonormal in
+ * the units of X, so a row's residual with k components is |y|^2 minus
+ * the squares of its first k scores (one pass); with exact, or other
+ * scales, the residual is built and measured for every k (kmax + 1
+ * passes). */
+static gelos_status rmse_sums(const gelos_pca_model *m, const double *X, size_t n, size_t kmax,
+                              int exact, double *ss)
+{
+    double *Y = NULL, *S = NULL, *inv = NULL, *row = NULL;
     size_t r0, i, j, k, dim = m->dim;
+    int unit = 1;
     gelos_status st = GELOS_OK;
-    if (kmax > m->n_comp || n == 0)
-        return GELOS_ERR_INVALID;
-    Y = gelos_mallocarray((size_t)BLOCK_ROWS * dim, sizeof *Y);
-    S = gelos_mallocarray((size_t)BLOCK_ROWS * (kmax ? kmax : 1), sizeof *S);
-    ss = gelos_calloc(kmax + 1, sizeof *ss);
-    if (!Y || !S || !ss) {
+    Y = gelos_mallocarray((size_t)RMSE_BLOCK_ROWS * dim, sizeof *Y);
+    S = gelos_mallocarray((size_t)RMSE_BLOCK_ROWS * (kmax ? kmax : 1), sizeof *S);
+    inv = gelos_mallocarray(dim, sizeof *inv);
+    row = gelos_mallocarray(dim, sizeof *row);
+    if (!Y || !S || !inv || !row) {
         st = GELOS_ERR_NOMEM;
         goto done;
     }
-    for (r0 = 0; r0 < n; r0 += BLOCK_ROWS) {
-        size_t nr = n - r0 < BLOCK_ROWS ? n - r0 : BLOCK_ROWS;
+    for (j = 0; j < dim; j++) {
+        inv[j] = 1.0 / m->scale[j];
+        unit &= m->scale[j] == 1.0;
+    }
+    memset(ss, 0, (kmax + 1) * sizeof *ss);
+    for (r0 = 0; r0 < n; r0 += RMSE_BLOCK_ROWS) {
+        size_t nr = n - r0 < RMSE_BLOCK_ROWS ? n - r0 : RMSE_BLOCK_ROWS;
         centred_block(X, r0, nr, dim, NULL, m->scale, m->mean, Y);
         if (kmax)
             cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasTrans, (int)nr, (int)kmax, (int)dim,
                         1.0, Y, (int)dim, m->components, (int)dim, 0.0, S, (int)kmax);
+        if (unit && !exact) {
+            for (i = 0; i < nr; i++) {
+                double left = sum_squares(Y + i * dim, dim);
+                ss[0] += left;
+                for (k = 1; k <= kmax; k++) {
+                    double sc = S[i * kmax + (k - 1)];
+                    left -= sc * sc;
+                    ss[k] += left;
+                }
+            }
+            continue;
+        }
         /* Y becomes the residual of reconstructing with k components; the
          * error is measured in the units of X (unscaled) */
         for (k = 0; k <= kmax; k++) {
@@ -191,57 +238,85 @@ gelos_status gelos_pca_rmse(const gelos_pca_model *m, const double *X, size_t n,
             if (k > 0) {
                 const double *v = m->components + (k - 1) * dim;
                 for (i = 0; i < nr; i++) {
-                    double s = S[i * kmax + (k - 1)];
+                    double sc = S[i * kmax + (k - 1)];
                     double *y = Y + i * dim;
                     for (j = 0; j < dim; j++)
-                        y[j] -= s * v[j];
+                        y[j] -= sc * v[j];
                 }
             }
-            for (i = 0; i < nr; i++)
-                for (j = 0; j < dim; j++) {
-                    double e = Y[i * dim + j] / m->scale[j];
-                    acc += e * e;
+            if (unit) {
+                acc = sum_squares(Y, nr * dim);
+            } else {
+                for (i = 0; i < nr; i++) {
+                    for (j = 0; j < dim; j++)
+                        row[j] = Y[i * dim + j] * inv[j];
+                    acc += sum_squares(row, dim);
                 }
+            }
             ss[k] += acc;
         }
     }
-    for (k = 0; k <= kmax; k++)
-        rmse[k] = sqrt(ss[k] / ((double)dim * (double)n));
 done:
     gelos_free(Y);
     gelos_free(S);
+    gelos_free(inv);
+    gelos_free(row);
+    return st;
+}
+
+gelos_status gelos_pca_rmse(const gelos_pca_model *m, const double *X, size_t n, size_t kmax,
+                            double *rmse)
+{
+    double *ss;
+    size_t k;
+    gelos_status st;
+    if (kmax > m->n_comp || n == 0)
+        return GELOS_ERR_INVALID;
+    if (!(ss = gelos_calloc(kmax + 1, sizeof *ss)))
+        return GELOS_ERR_NOMEM;
+    st = rmse_sums(m, X, n, kmax, 0, ss);
+    /* the identity subtracts: where little is left, its rounding (about
+     * 1e-16 of the total) would show, so those k are measured */
+    if (!st)
+        for (k = 1; k <= kmax; k++)
+            if (ss[k] < RMSE_EXACT_BELOW * ss[0]) {
+                st = rmse_sums(m, X, n, kmax, 1, ss);
+                break;
+            }
+    for (k = 0; !st && k <= kmax; k++)
+        rmse[k] = sqrt((ss[k] > 0 ? ss[k] : 0) / ((double)m->dim * (double)n));
     gelos_free(ss);
     return st;
 }
 
-gelos_status gelos_pca_marker_std(const gelos_pca_model *m, const double *X, size_t n, size_t c,
-                                  double *std_out)
+gelos_status gelos_pca_marker_std_scores(const gelos_pca_model *m, const double *pc, size_t n,
+                                         size_t k, size_t c, double *std_out)
 {
-    double *sum = NULL, *sum2 = NULL;
+    double *sum = NULL, *sum2 = NULL, *base = NULL, *dir = NULL;
     size_t i, j, q, dim = m->dim, nm = dim / 3;
-    const double *v;
-    if (dim % 3 || c >= m->n_comp || n == 0)
+    gelos_status st = GELOS_OK;
+    if (dim % 3 || c >= m->n_comp || c >= k || n == 0)
         return GELOS_ERR_INVALID;
     sum = gelos_calloc(nm, sizeof *sum);
     sum2 = gelos_calloc(nm, sizeof *sum2);
-    if (!sum || !sum2) {
-        gelos_free(sum);
-        gelos_free(sum2);
-        return GELOS_ERR_NOMEM;
+    base = gelos_mallocarray(dim, sizeof *base);
+    dir = gelos_mallocarray(dim, sizeof *dir);
+    if (!sum || !sum2 || !base || !dir) {
+        st = GELOS_ERR_NOMEM;
+        goto done;
     }
-    v = m->components + c * dim;
+    /* the reconstruction (mean + s v) / scale as base + s dir */
+    for (j = 0; j < dim; j++) {
+        base[j] = m->mean[j] / m->scale[j];
+        dir[j] = m->components[c * dim + j] / m->scale[j];
+    }
     for (i = 0; i < n; i++) {
-        const double *x = X + i * dim;
-        double s = 0;
-        for (j = 0; j < dim; j++)
-            s += v[j] * (x[j] * m->scale[j] - m->mean[j]);
+        const double s = pc[i * k + c];
         for (q = 0; q < nm; q++) {
-            double nn = 0;
-            for (j = 3 * q; j < 3 * q + 3; j++) {
-                double r = (m->mean[j] + s * v[j]) / m->scale[j];
-                nn += r * r;
-            }
-            nn = sqrt(nn);
+            const double r0 = base[3 * q] + s * dir[3 * q];
+            const double r1 = base[3 * q + 1] + s * dir[3 * q + 1];
+            const double r2 = base[3 * q + 2] + s * dir[3 * q + 2];
+            double nn = sqrt(r0 * r0 + r1 * r1 + r2 * r2);
             sum[q] += nn;
             sum2[q] += nn * nn;
         }
@@ -250,9 +325,28 @@ gelos_status gelos_pca_marker_std(const gelos_pca_model *m, const double *X, siz
         double mu = sum[q] / (double)n, var = sum2[q] / (double)n - mu * mu;
         std_out[q] = var > 0 ? sqrt(var) : 0.0;
     }
+done:
     gelos_free(sum);
     gelos_free(sum2);
-    return GELOS_OK;
+    gelos_free(base);
+    gelos_free(dir);
+    return st;
+}
+
+gelos_status gelos_pca_marker_std(const gelos_pca_model *m, const double *X, size_t n, size_t c,
+                                  double *std_out)
+{
+    double *pc;
+    gelos_status st;
+    if (m->dim % 3 || c >= m->n_comp || n == 0)
+        return GELOS_ERR_INVALID;
+    if (!(pc = gelos_mallocarray(n, (c + 1) * sizeof *pc)))
+        return GELOS_ERR_NOMEM;
+    st = gelos_pca_scores(m, X, n, c + 1, pc);
+    if (!st)
+        st = gelos_pca_marker_std_scores(m, pc, n, c + 1, c, std_out);
+    gelos_free(pc);
+    return st;
 }
 
 void gelos_head_rotation_scale(const double *head, size_t n, double scale[6])

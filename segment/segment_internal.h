@@ -11,6 +11,9 @@
 
 enum { SEG_V_GMM = 0, SEG_V_GMM_MIN, SEG_V_VITERBI, SEG_V_VITERBI_MIN, SEG_V_REFINED };
 
+/* The EM's branch-free e^x for x <= 0 (0 below -40), for the tests. */
+double seg_exp_nonpos(double x);
+
 typedef struct seg_take {
     char seq[SEG_N_VARIANTS][SEG_SEQ_LEN]; /* class sequence of each variant */
     double uncertain;    /* share of frames whose best posterior is below the threshold */

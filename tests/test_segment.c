@@ -15,6 +15,7 @@
 #include "gelos_ingest.h"
 #include "gelos_markerset.h"
 #include "gelos_pca.h"
+#include "segment_internal.h"
 #include "gelos_segment.h"
 #include "gelos_synth.h"
 #include "testutil.h"
@@ -134,6 +135,61 @@ static void test_pca_rmse_identity(void)
     gelos_pca_model_free(&m);
     free(X);
     free(pc);
+}
+
+/* The EM's own exp against libm's over its whole range, and its cut-off. */
+static void test_exp_nonpos(void)
+{
+    double worst = 0;
+    int i;
+    CHECK(seg_exp_nonpos(0.0) == 1.0);
+    CHECK(seg_exp_nonpos(-40.5) == 0.0);
+    CHECK(seg_exp_nonpos(-1e300) == 0.0);
+    CHECK(seg_exp_nonpos(-INFINITY) == 0.0);
+    for (i = 0; i <= 400000; i++) {
+        double x = -40.0 * (double)i / 400000.0 - 1e-7 * (double)(i % 7);
+        double want = exp(x), got = seg_exp_nonpos(x);
+        double rel = fabs(got - want) / want;
+        if (x < -40.0)
+            continue;
+        if (rel > worst)
+            worst = rel;
+    }
+    /* 2 ulp of a double near 1 */
+    CHECK(worst <= 4.5e-16);
+    printf("# exp_nonpos: largest relative difference to libm on [-40, 0]: %.3g\n", worst);
+}
+
+/* RMSE(k) for k well below dim (the one-pass path) against reconstructing
+ * every row through the model's own project and reconstruct calls. */
+static void test_pca_rmse_direct(void)
+{
+    size_t n = 2000, dim = 9, i, j, k;
+    double *X = malloc(n * dim * sizeof *X), rmse[4], ss[4] = {0, 0, 0, 0};
+    gelos_pca_model m;
+    gelos_diag d;
+    gelos_diag_init(&d);
+    for (i = 0; i < n; i++) {
+        double f1 = 4 * nrand(), f2 = 1.5 * nrand();
+        for (j = 0; j < dim; j++)
+            X[i * dim + j] = f1 * cos(0.7 * (double)j) + f2 * sin((double)j) + 0.5 * nrand() + 3.0;
+    }
+    CHECK_OK(gelos_pca_fit(X, n, dim, NULL, NULL, "t", &m, &d), &d);
+    CHECK_OK(gelos_pca_rmse(&m, X, n, 3, rmse), &d);
+    for (i = 0; i < n; i++) {
+        double p[9], x[9];
+        gelos_pca_model_project(&m, X + i * dim, dim, p);
+        for (k = 0; k <= 3; k++) {
+            gelos_pca_model_reconstruct(&m, p, k, x);
+            for (j = 0; j < dim; j++)
+                ss[k] += (x[j] - X[i * dim + j]) * (x[j] - X[i * dim + j]);
+        }
+    }
+    for (k = 0; k <= 3; k++)
+        CHECK_NEAR(rmse[k], sqrt(ss[k] / (double)(n * dim)), 1e-10 * rmse[0]);
+    CHECK(rmse[3] > 0.3 && rmse[3] < rmse[2] && rmse[2] < rmse[1]);
+    gelos_pca_model_free(&m);
+    free(X);
 }
 
 static void test_pca_model_file(void)
@@ -538,6 +594,8 @@ int main(void)
 {
     test_pca_closed_form();
     test_pca_rmse_identity();
+    test_pca_rmse_direct();
+    test_exp_nonpos();
     test_pca_model_file();
     test_gmm();
     test_viterbi();
