@@ -184,6 +184,7 @@ int cmd_segment(int argc, char **argv)
         {"fit-on", 0, "FILE", "fit PCA and GMM on the takes named in FILE (one a line)", NULL, NULL, 0},
         {"smoothing", 0, "WHICH", "'refined', 'viterbi' or 'none' (frame-wise GMM classes, as the paper)", "refined", NULL, 0},
         {"penalty", 0, "NATS", "Viterbi cost of a class change", "300", NULL, 0},
+        {"neutral-penalty", 0, "NATS", "refined labels: cost of a change between A and C", "3000", NULL, 0},
         {"min-duration", 0, "SEC", "minimum class duration (0: none)", "0.3", NULL, 0},
         {"refine-k", 0, "N", "components of the refined GMM (2..64)", "4", NULL, 0},
         {"restarts", 0, "N", "GMM k-means++ restarts", "10", NULL, 0},
@@ -233,6 +234,7 @@ int cmd_segment(int argc, char **argv)
         return cli_usage_error(&cli_cmd_segment, "--refine-k: expected 2..64");
     o.refine_k = (size_t)u;
     if (get_double(opts, "penalty", 0, 1e9, &o.switch_penalty) ||
+        get_double(opts, "neutral-penalty", 0, 1e9, &o.neutral_penalty) ||
         get_double(opts, "min-duration", 0, 3600, &o.min_duration) ||
         get_double(opts, "tol", 0, 1, &o.gmm.tol))
         return CLI_USAGE;

@@ -17,6 +17,7 @@ void gelos_segment_opts_default(gelos_segment_opts *o)
     gelos_gmm_opts_default(&o->gmm);
     o->smoothing = GELOS_SMOOTH_REFINED;
     o->switch_penalty = 300.0;
+    o->neutral_penalty = 3000.0;
     o->min_duration = 0.3;
     o->refine_k = 4;
     o->uncertain_posterior = 0.9;
@@ -213,8 +214,9 @@ static gelos_status label_takes(seg_result *r, const double *score, const double
         if (minf > 1)
             gelos_seg_min_duration(r->cls[SEG_V_VITERBI_MIN] + a, n, score + a * 3, minf);
         if (rscore) {
-            st = gelos_seg_viterbi(rscore + a * 3, n, o->switch_penalty,
-                                   r->cls[SEG_V_REFINED] + a);
+            const double sp = o->switch_penalty, np = o->neutral_penalty;
+            const double pen[9] = {0, sp, np, sp, 0, sp, np, sp, 0};
+            st = gelos_seg_viterbi_pairs(rscore + a * 3, n, pen, r->cls[SEG_V_REFINED] + a);
             if (st)
                 return gelos_diag_set(d, st, "", 0, 0, -1, "out of memory");
             if (minf > 1)

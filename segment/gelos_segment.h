@@ -198,6 +198,10 @@ GELOS_API void gelos_gmm_class_scores(const double *joint, size_t n, size_t k,
  * [n][3] (log joints per class). path[n]. */
 GELOS_API gelos_status gelos_seg_viterbi(const double *score, size_t n, double penalty,
                                          uint8_t *path);
+/* The same with a penalty for each change of class: penalty[9], row-major
+ * penalty[from * 3 + to] (the diagonal is not used). */
+GELOS_API gelos_status gelos_seg_viterbi_pairs(const double *score, size_t n,
+                                               const double *penalty, uint8_t *path);
 
 /* Minimum run length: repeatedly the shortest run under min_frames is
  * given to the neighbour whose class scores it best (score [n][3] of log
@@ -271,6 +275,10 @@ typedef struct gelos_segment_opts {
     gelos_gmm_opts gmm;
     gelos_smoothing smoothing;  /* default refined */
     double switch_penalty;      /* nats per class change, default 300 */
+    double neutral_penalty;     /* nats per change between A and C in the refined
+                                 * labels, default 3000: both are neutral poses, and the
+                                 * paper's sequences (A-B-A, C-B-C, ...) change between
+                                 * them only across a laugh */
     double min_duration;        /* seconds, default 0.3 (0: no minimum) */
     size_t refine_k;            /* components of the refined GMM, default 4 (0: off); it
                                  * is fitted like gmm but with at most 3 restarts,

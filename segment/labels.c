@@ -133,7 +133,8 @@ void gelos_gmm_class_scores(const double *joint, size_t n, size_t k, const int *
     }
 }
 
-gelos_status gelos_seg_viterbi(const double *score, size_t n, double penalty, uint8_t *path)
+gelos_status gelos_seg_viterbi_pairs(const double *score, size_t n, const double *penalty,
+                                     uint8_t *path)
 {
     uint8_t *back;
     double v[3], nv[3];
@@ -153,7 +154,7 @@ gelos_status gelos_seg_viterbi(const double *score, size_t n, double penalty, ui
             double bestv = -INFINITY;
             int bp = s;
             for (p = 0; p < 3; p++) {
-                double c = v[p] - (p == s ? 0.0 : penalty);
+                double c = v[p] - (p == s ? 0.0 : penalty[p * 3 + s]);
                 if (c > bestv) {
                     bestv = c;
                     bp = p;
@@ -175,6 +176,12 @@ gelos_status gelos_seg_viterbi(const double *score, size_t n, double penalty, ui
     }
     gelos_free(back);
     return GELOS_OK;
+}
+
+gelos_status gelos_seg_viterbi(const double *score, size_t n, double penalty, uint8_t *path)
+{
+    const double pen[9] = {0, penalty, penalty, penalty, 0, penalty, penalty, penalty, 0};
+    return gelos_seg_viterbi_pairs(score, n, pen, path);
 }
 
 size_t gelos_seg_runs(const uint8_t *cls, size_t n, gelos_seg_run *runs, size_t max)

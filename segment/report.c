@@ -11,7 +11,7 @@ static const char *const variant_name[SEG_N_VARIANTS] = {"gmm", "gmm+min", "vite
 static const char *const variant_desc[SEG_N_VARIANTS] = {
     "frame-wise GMM classes (the paper)", "GMM classes + minimum duration (the paper's rule)",
     "Viterbi smoothing (switching penalty)", "Viterbi smoothing + minimum duration",
-    "refined GMM (more components, 'near A' naming) + Viterbi + minimum duration"};
+    "refined GMM (more components, 'near A' naming) + Viterbi (A-C changes dearer) + minimum duration"};
 
 static double cumvar(const gelos_pca_model *m, size_t k)
 {
@@ -106,8 +106,12 @@ static void txt_report(FILE *f, const seg_result *r)
     fputc('\n', f);
 
     fprintf(f, "Labelling: %s; minimum class duration %.3g s (%zu frames); switching penalty "
-               "%.3g nats\n",
-            variant_desc[r->chosen], o->min_duration, r->min_frames, o->switch_penalty);
+               "%.3g nats%s",
+            variant_desc[r->chosen], o->min_duration, r->min_frames, o->switch_penalty,
+            r->chosen == SEG_V_REFINED ? "" : "\n");
+    if (r->chosen == SEG_V_REFINED)
+        fprintf(f, ", %.3g between A and C (both neutral: a stretch between laughs keeps one)\n",
+                o->neutral_penalty);
     fprintf(f, "  labels/<utt>.face.lab hold variant '%s'\n\n", variant_name[r->chosen]);
 
     fprintf(f, "Sequences (Table 2 analogue, variant '%s'):\n", variant_name[r->chosen]);
@@ -284,6 +288,7 @@ static void json_report(FILE *f, const seg_result *r)
     gelos_json_str(&j, "variant", variant_name[r->chosen]);
     gelos_json_num(&j, "min_duration_s", o->min_duration);
     gelos_json_num(&j, "switch_penalty", o->switch_penalty);
+    gelos_json_num(&j, "neutral_penalty", o->neutral_penalty);
     gelos_json_end_object(&j);
 
     gelos_json_begin_object(&j, "sequences");

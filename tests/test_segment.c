@@ -329,38 +329,71 @@ static void test_gmm(void)
 }
 
 /* Viterbi against every path of a short sequence. */
-static void test_viterbi(void)
+/* The best path of N frames by trying all 3^N of them. */
+enum { VIT_N = 7 };
+static void viterbi_brute(const double *score, const double *pen, uint8_t *bp)
 {
-    enum { N = 7 };
-    double score[N * 3], pen = 1.7, best = -INFINITY;
-    uint8_t path[N], bp[N];
     size_t t, code, total = 1;
-    gelos_diag d;
-    gelos_diag_init(&d);
-    for (t = 0; t < N * 3; t++)
-        score[t] = 3 * nrand();
-    for (t = 0; t < N; t++)
+    double best = -INFINITY;
+    for (t = 0; t < VIT_N; t++)
         total *= 3;
     for (code = 0; code < total; code++) {
         size_t c = code;
         double s = 0;
-        uint8_t p[N];
-        for (t = 0; t < N; t++) {
+        uint8_t p[VIT_N];
+        for (t = 0; t < VIT_N; t++) {
             p[t] = (uint8_t)(c % 3);
             c /= 3;
-            s += score[t * 3 + p[t]] - (t && p[t] != p[t - 1] ? pen : 0);
+            s += score[t * 3 + p[t]] - (t && p[t] != p[t - 1] ? pen[p[t - 1] * 3 + p[t]] : 0);
         }
         if (s > best) {
             best = s;
-            memcpy(bp, p, N);
+            memcpy(bp, p, VIT_N);
         }
     }
-    CHECK_OK(gelos_seg_viterbi(score, N, pen, path), &d);
-    CHECK(memcmp(path, bp, N) == 0);
+}
+
+static void test_viterbi(void)
+{
+    double score[VIT_N * 3], pen = 1.7;
+    const double flat[9] = {0, 1.7, 1.7, 1.7, 0, 1.7, 1.7, 1.7, 0};
+    double pairs[9];
+    uint8_t path[VIT_N], bp[VIT_N];
+    size_t t, a, b, round;
+    gelos_diag d;
+    gelos_diag_init(&d);
+    for (t = 0; t < VIT_N * 3; t++)
+        score[t] = 3 * nrand();
+    viterbi_brute(score, flat, bp);
+    CHECK_OK(gelos_seg_viterbi(score, VIT_N, pen, path), &d);
+    CHECK(memcmp(path, bp, VIT_N) == 0);
     /* a huge penalty gives one class */
-    CHECK_OK(gelos_seg_viterbi(score, N, 1e9, path), &d);
-    for (t = 1; t < N; t++)
+    CHECK_OK(gelos_seg_viterbi(score, VIT_N, 1e9, path), &d);
+    for (t = 1; t < VIT_N; t++)
         CHECK(path[t] == path[0]);
+    /* a penalty for each pair of classes, asymmetric */
+    for (round = 0; round < 20; round++) {
+        for (t = 0; t < VIT_N * 3; t++)
+            score[t] = 3 * nrand();
+        for (a = 0; a < 3; a++)
+            for (b = 0; b < 3; b++)
+                pairs[a * 3 + b] = a == b ? 0 : 4 * fabs(nrand());
+        viterbi_brute(score, pairs, bp);
+        CHECK_OK(gelos_seg_viterbi_pairs(score, VIT_N, pairs, path), &d);
+        CHECK(memcmp(path, bp, VIT_N) == 0);
+    }
+    /* A <-> C forbidden, B free: A and C never touch */
+    for (a = 0; a < 3; a++)
+        for (b = 0; b < 3; b++)
+            pairs[a * 3 + b] = (a == 0 && b == 2) || (a == 2 && b == 0) ? 1e9 : 0.1;
+    for (t = 0; t < VIT_N; t++) {
+        score[t * 3 + 0] = t % 2 ? 0 : 5;
+        score[t * 3 + 1] = -1;
+        score[t * 3 + 2] = t % 2 ? 5 : 0;
+    }
+    CHECK_OK(gelos_seg_viterbi_pairs(score, VIT_N, pairs, path), &d);
+    for (t = 1; t < VIT_N; t++)
+        CHECK(!((path[t] == 0 && path[t - 1] == 2) || (path[t] == 2 && path[t - 1] == 0)));
 }
 
 static void test_runs_and_labels(void)
