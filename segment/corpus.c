@@ -21,8 +21,8 @@ void gelos_segment_opts_default(gelos_segment_opts *o)
     o->min_duration = 0.3;
     o->refine_k = 4;
     o->uncertain_posterior = 0.9;
-    o->uncertain_fraction = 0.15;
     o->rare_count = 10;
+    o->flag_margin = 3.0;
     o->n_test = 19;
     o->split_seed = 1;
     o->pictures = 1;
@@ -183,6 +183,30 @@ static gelos_status make_split(seg_result *r)
 }
 
 /* Frame classes of every variant, per take; sequences, flags, scores. */
+/* How surely each A or C run of a take is A rather than C (or the
+ * reverse): |mean over the run of score[A] - score[C]|, the smallest over
+ * the take's runs; INFINITY when it has none. */
+static double neutral_margin(const uint8_t *cls, size_t n, const double *score)
+{
+    double worst = INFINITY;
+    size_t s = 0, f;
+    for (f = 1; f <= n; f++) {
+        if (f < n && cls[f] == cls[s])
+            continue;
+        if (cls[s] != GELOS_CLASS_B) {
+            double llr = 0;
+            size_t q;
+            for (q = s; q < f; q++)
+                llr += score[q * 3 + GELOS_CLASS_A] - score[q * 3 + GELOS_CLASS_C];
+            llr = fabs(llr) / (double)(f - s);
+            if (llr < worst)
+                worst = llr;
+        }
+        s = f;
+    }
+    return worst;
+}
+
 static gelos_status label_takes(seg_result *r, const double *score, const double *rscore,
                                 const double *post, gelos_diag *d)
 {
@@ -221,6 +245,7 @@ static gelos_status label_takes(seg_result *r, const double *score, const double
                 return gelos_diag_set(d, st, "", 0, 0, -1, "out of memory");
             if (minf > 1)
                 gelos_seg_min_duration(r->cls[SEG_V_REFINED] + a, n, rscore + a * 3, minf);
+            t->neutral_margin = neutral_margin(r->cls[SEG_V_REFINED] + a, n, rscore + a * 3);
         } else {
             memcpy(r->cls[SEG_V_REFINED] + a, r->cls[SEG_V_VITERBI_MIN] + a, n);
         }
@@ -228,9 +253,26 @@ static gelos_status label_takes(seg_result *r, const double *score, const double
             gelos_seg_sequence(r->cls[v] + a, n, t->seq[v], sizeof t->seq[v]);
         t->mean_post = n ? mp / (double)n : 1;
         t->uncertain = n ? (double)unc / (double)n : 0;
-        t->flag_uncertain = t->uncertain > o->uncertain_fraction;
+        t->flag_uncertain = t->neutral_margin < o->flag_margin;
     }
     return GELOS_OK;
+}
+
+/* One neutral class alternating with B, neutral at both ends: "A",
+ * "A-B-A", "C-B-C-B-C". */
+static int seq_regular(const char *seq)
+{
+    char x = seq[0];
+    size_t i;
+    if (x != 'A' && x != 'C')
+        return 0;
+    for (i = 1; seq[i]; i += 2) {
+        if (seq[i] != '-' || !seq[i + 1])
+            return 0;
+        if (seq[i + 1] != ((i / 2) % 2 ? x : 'B'))
+            return 0;
+    }
+    return (i / 2) % 2 == 0;
 }
 
 static gelos_status sequence_stats(seg_result *r)
@@ -258,7 +300,7 @@ static gelos_status sequence_stats(seg_result *r)
         seg_take *t = &r->takes[i];
         for (k = 0; k < r->n_distinct && strcmp(r->distinct[k].seq, t->seq[r->chosen]) != 0; k++)
             ;
-        t->flag_rare = r->distinct[k].count < r->o->rare_count;
+        t->flag_rare = r->distinct[k].count < r->o->rare_count && !seq_regular(t->seq[r->chosen]);
         r->n_flagged += t->flag_rare || t->flag_uncertain;
     }
     return GELOS_OK;

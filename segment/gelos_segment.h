@@ -283,9 +283,17 @@ typedef struct gelos_segment_opts {
     size_t refine_k;            /* components of the refined GMM, default 4 (0: off); it
                                  * is fitted like gmm but with at most 3 restarts,
                                  * 200 iterations and tol >= 1e-4 */
-    double uncertain_posterior; /* a frame is uncertain below this posterior, default 0.9 */
-    double uncertain_fraction;  /* a take is flagged above this share of them, default 0.15 */
-    size_t rare_count;          /* sequences seen fewer times are rare, default 10 */
+    /* Review flags. A take is flagged when its sequence is unusual (not one
+     * neutral class alternating with B, as A, A-B-A, C-B-C-B-C, and seen
+     * fewer than rare_count times in the corpus) or when one of its
+     * refined A or C runs is unsure: its mean log-likelihood ratio of A to
+     * C below flag_margin nats per frame. On the full synthetic corpus
+     * these defaults flag about 1 take in 7 and catch nearly every wrong
+     * sequence (bench/README.md). */
+    size_t rare_count;          /* default 10 */
+    double flag_margin;         /* nats per frame, default 3 */
+    double uncertain_posterior; /* for the report: a frame is uncertain below this GMM
+                                 * posterior, default 0.9 */
     size_t n_test;              /* takes of the test split, default 19 */
     uint64_t split_seed;        /* default 1 */
     int pictures;               /* write PNGs, default 1 */

@@ -158,17 +158,42 @@ static void txt_report(FILE *f, const seg_result *r)
         fputc('\n', f);
     }
 
-    fprintf(f, "Flagged for review: %zu takes (rare sequence: seen fewer than %zu times; "
-               "uncertain: more than %.0f %% of frames below posterior %.2f)\n",
-            r->n_flagged, o->rare_count, 100.0 * o->uncertain_fraction, o->uncertain_posterior);
+    fprintf(f, "Flagged for review: %zu takes (unusual: a sequence other than one neutral class "
+               "alternating with B, seen fewer than %zu times; A/C unsure: an A or C run whose "
+               "mean log-likelihood ratio of A to C is below %.3g nats per frame)\n",
+            r->n_flagged, o->rare_count, o->flag_margin);
+    fprintf(f, "  take         sequence       why                  A/C margin  frames below "
+               "posterior %.2f\n",
+            o->uncertain_posterior);
     for (i = 0; i < sd->n_takes; i++) {
         const seg_take *t = &r->takes[i];
+        char why[64];
         if (!t->flag_rare && !t->flag_uncertain)
             continue;
-        fprintf(f, "  %-12s %-14s %s%s%s (%.0f %% uncertain frames)\n", sd->names[i],
-                t->seq[r->chosen], t->flag_rare ? "rare" : "",
-                t->flag_rare && t->flag_uncertain ? ", " : "",
-                t->flag_uncertain ? "uncertain" : "", 100.0 * t->uncertain);
+        snprintf(why, sizeof why, "%s%s%s", t->flag_rare ? "unusual" : "",
+                 t->flag_rare && t->flag_uncertain ? ", " : "",
+                 t->flag_uncertain ? "A/C unsure" : "");
+        fprintf(f, "  %-12s %-14s %-20s ", sd->names[i], t->seq[r->chosen], why);
+        if (isfinite(t->neutral_margin))
+            fprintf(f, "%10.2f", t->neutral_margin);
+        else
+            fprintf(f, "%10s", "-");
+        fprintf(f, "  %5.0f %%", 100.0 * t->uncertain);
+        if (t->has_truth && !t->correct[r->chosen])
+            fprintf(f, "  wrong: truth %s", t->truth_seq);
+        fputc('\n', f);
+    }
+    if (r->n_truth_takes) {
+        size_t wrong = 0, caught = 0;
+        for (i = 0; i < sd->n_takes; i++) {
+            const seg_take *t = &r->takes[i];
+            if (!t->has_truth || t->correct[r->chosen])
+                continue;
+            wrong++;
+            caught += t->flag_rare || t->flag_uncertain;
+        }
+        fprintf(f, "  against the truth: %zu of the %zu takes with a wrong sequence are flagged\n",
+                caught, wrong);
     }
     fputc('\n', f);
 
@@ -331,6 +356,7 @@ static void json_report(FILE *f, const seg_result *r)
             gelos_json_str(&j, "truth", t->truth_seq);
         gelos_json_numf(&j, "uncertain_frames", t->uncertain, 4);
         gelos_json_numf(&j, "mean_posterior", t->mean_post, 4);
+        gelos_json_numf(&j, "neutral_margin", t->neutral_margin, 4);
         gelos_json_bool(&j, "flag_rare", t->flag_rare);
         gelos_json_bool(&j, "flag_uncertain", t->flag_uncertain);
         gelos_json_bool(&j, "test", t->test);

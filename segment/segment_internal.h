@@ -18,6 +18,9 @@ typedef struct seg_take {
     char seq[SEG_N_VARIANTS][SEG_SEQ_LEN]; /* class sequence of each variant */
     double uncertain;    /* share of frames whose best posterior is below the threshold */
     double mean_post;    /* mean best posterior */
+    double neutral_margin; /* refined labels: the smallest |mean log-likelihood ratio of
+                            * A to C| (nats per frame) over the take's A and C runs;
+                            * INFINITY when it has none */
     int flag_rare, flag_uncertain;
     int has_truth;
     char truth_seq[SEG_SEQ_LEN];
