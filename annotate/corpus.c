@@ -10,6 +10,7 @@
 #include "gelos_c3d.h"
 #include "gelos_htkparam.h"
 #include "gelos_json.h"
+#include "gelos_manifest.h"
 #include "gelos_pca.h"
 #include "gelos_segment.h"
 #include "gelos_text.h"
@@ -64,95 +65,53 @@ gelos_status gelos_annotate_file_hash(const char *path, char hex[17], gelos_diag
 
 /* ---- inputs -------------------------------------------------------------------- */
 
-/* The "test" array of CORPUS/segment/split.json: 1 when found. */
-static int read_split(const char *corpus, ann_take *takes, size_t n, gelos_diag *d)
+/* The test split the segment stage recorded in CORPUS/manifest.json
+ * (takes it names that are not in the corpus are ignored).
+ * GELOS_ERR_NOT_FOUND with a warning in d when there is none; other
+ * errors (an unreadable manifest) with d set. */
+static gelos_status read_split(const char *corpus, ann_take *takes, size_t n, gelos_diag *d)
 {
-    char *path = ann_path(corpus, "segment/split.json", NULL);
-    gelos_src *s = NULL;
-    char *data = NULL;
-    size_t size = 0;
-    gelos_cursor c;
-    gelos_span w;
-    size_t i;
-    int found = 0;
-    if (!path || !ann_exists(path) || gelos_src_open_path(&s, path, NULL) != GELOS_OK) {
-        gelos_free(path);
-        return 0;
+    gelos_split sp;
+    gelos_diag md;
+    gelos_status st;
+    size_t i, j;
+    gelos_diag_init(&md);
+    st = gelos_manifest_get_split(corpus, &sp, &md);
+    if (st == GELOS_ERR_NOT_FOUND) {
+        char why[600];
+        gelos_diag_format(&md, why, sizeof why);
+        gelos_diag_warn(d, "%s; drawing the test takes here", why);
+        return st;
     }
-    if (gelos_src_size(s) < ((uint64_t)1 << 28)) {
-        size = (size_t)gelos_src_size(s);
-        data = gelos_malloc(size + 1);
+    if (st) {
+        if (d)
+            *d = md;
+        return st;
     }
-    if (!data || gelos_src_read(s, data, size) != size) {
-        gelos_free(data);
-        gelos_src_close(s);
-        gelos_free(path);
-        return 0;
-    }
-    gelos_cursor_init(&c, data, size);
-    while (!gelos_cursor_eof(&c)) {
-        if (gelos_cursor_lit(&c, "\"test\"") == 0) {
-            found = 1;
-            break;
-        }
-        c.p++;
-    }
-    if (found) {
-        gelos_cursor_until(&c, &w, '[');
-        if (gelos_cursor_char(&c, '[') == 0) {
-            for (;;) {
-                gelos_cursor_skip_space(&c);
-                if (gelos_cursor_char(&c, '"'))
-                    break;
-                gelos_cursor_until(&c, &w, '"');
-                if (gelos_cursor_char(&c, '"'))
-                    break;
-                for (i = 0; i < n; i++)
-                    if (strlen(takes[i].name) == w.n && memcmp(takes[i].name, w.p, w.n) == 0)
-                        takes[i].test = 1;
-                gelos_cursor_skip_space(&c);
-                if (gelos_cursor_char(&c, ','))
-                    break;
-            }
-        }
-    }
-    if (!found)
-        gelos_diag_warn(d, "%s: no \"test\" list; drawing the test takes here", path);
-    gelos_src_close(s);
-    gelos_free(data);
-    gelos_free(path);
-    return found;
+    for (i = 0; i < n; i++)
+        for (j = 0; j < sp.n_test && !takes[i].test; j++)
+            takes[i].test = strcmp(takes[i].name, sp.test[j]) == 0;
+    gelos_split_free(&sp);
+    return GELOS_OK;
 }
 
-static uint64_t splitmix(uint64_t *x)
-{
-    uint64_t z = (*x += 0x9E3779B97F4A7C15ull);
-    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-    return z ^ (z >> 31);
-}
-
-/* Seeded draw of n_test among the A-B-A and C-B-C takes. */
+/* The segment stage's draw, for a corpus whose manifest has no split. */
 static gelos_status draw_split(ann_take *takes, size_t n, size_t n_test, uint64_t seed)
 {
-    size_t *cand = gelos_mallocarray(n + 1, sizeof *cand), m = 0, i;
-    uint64_t state = seed;
-    if (!cand)
-        return GELOS_ERR_NOMEM;
-    for (i = 0; i < n; i++) {
-        int cat = gelos_seq_category(takes[i].seq);
-        if (cat == GELOS_SEQ_ABA || cat == GELOS_SEQ_CBC)
-            cand[m++] = i;
+    const char **seqs = gelos_mallocarray(n + 1, sizeof *seqs);
+    uint8_t *test = gelos_mallocarray(n + 1, 1);
+    gelos_status st = GELOS_ERR_NOMEM;
+    size_t i, drawn;
+    if (seqs && test) {
+        for (i = 0; i < n; i++)
+            seqs[i] = takes[i].seq;
+        st = gelos_segment_draw_split(seqs, n, n_test, seed, test, &drawn);
+        for (i = 0; !st && i < n; i++)
+            takes[i].test = test[i];
     }
-    for (i = m; i > 1; i--) {
-        size_t j = (size_t)(splitmix(&state) % i), t = cand[i - 1];
-        cand[i - 1] = cand[j];
-        cand[j] = t;
-    }
-    for (i = 0; i < m && i < n_test; i++)
-        takes[cand[i]].test = 1;
-    gelos_free(cand);
-    return GELOS_OK;
+    gelos_free(seqs);
+    gelos_free(test);
+    return st;
 }
 
 static gelos_status load_model(const char *corpus, const char *file, const double *X, size_t n,
@@ -855,11 +814,12 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
             }
         }
     }
-    if (!read_split(corpus_dir, c.takes, c.n_takes, d) &&
-        (st = draw_split(c.takes, c.n_takes, o->n_test, o->split_seed)) != GELOS_OK) {
+    st = read_split(corpus_dir, c.takes, c.n_takes, d);
+    if (st == GELOS_ERR_NOT_FOUND &&
+        (st = draw_split(c.takes, c.n_takes, o->n_test, o->split_seed)) != GELOS_OK)
         gelos_diag_set(d, st, NULL, 0, 0, -1, "out of memory");
+    if (st)
         goto done;
-    }
     for (i = 0; i < c.n_takes; i++) {
         int cat = gelos_seq_category(c.takes[i].seq);
         c.takes[i].train = !c.takes[i].test && cat != GELOS_SEQ_OTHER;

@@ -201,7 +201,7 @@ typedef struct gelos_annotate_opts {
     int review;                  /* CORPUS/review/, default 1 */
     int exports;                 /* CORPUS/annotations/, default 1 */
     int textgrid, eaf;           /* export formats, default 1 and 1 */
-    size_t n_test;               /* test takes when CORPUS/segment/split.json is absent, 19 */
+    size_t n_test;               /* test takes when the manifest has no test_split, 19 */
     uint64_t split_seed;         /* default 1 */
     const char *only;            /* one take, or NULL for all (exports and review) */
 } gelos_annotate_opts;
@@ -227,7 +227,8 @@ typedef struct gelos_annotate_summary {
 /* Run the stage on a corpus folder. Reads CORPUS/clean/ (or takes/), the
  * PCA models CORPUS/segment/pca_face.txt and pca_head.txt (fitted here when
  * absent), face labels (opts.face_labels_dir or CORPUS/segment/labels),
- * CORPUS/segment/split.json, and CORPUS/corrections/. Writes, as selected:
+ * the test split in CORPUS/manifest.json (drawn here like gelos segment
+ * does when absent), and CORPUS/corrections/. Writes, as selected:
  *   CORPUS/hts/{face,head}/     HTS demo layout: labels/{mono,full}/<utt>.lab,
  *                               labels/{mono,full}.mlf, lists/{mono,full,full_all}.list,
  *                               questions/questions_qst001.hed, cmp/<utt>.cmp,

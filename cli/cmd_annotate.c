@@ -171,7 +171,7 @@ static int cli_annotate_common(const cli_cmd *cmd, const cli_opt *opts, gelos_an
          "0.06", NULL, 0},                                                                      \
         {"margin", 0, "SEC", "minima this far outside a laugh still count", "0.3", NULL, 0},    \
         {"smooth", 0, "SEC", "moving average applied to head PC1 first", "0.05", NULL, 0},      \
-        {"test-takes", 0, "N", "test takes when segment/split.json is absent", "19", NULL, 0}, \
+        {"test-takes", 0, "N", "test takes when the manifest holds no test split", "19", NULL, 0}, \
         {"signal", 0, "WHICH", "boundaries on 'pc1+pitch' (PC1 minima placed at the pitch "   \
          "minimum), 'pc1' or 'pitch'", "pc1+pitch", NULL, 0},                                   \
         {"refine", 0, "SEC", "how far pc1+pitch may move a boundary", "0.08", NULL, 0}

@@ -13,14 +13,17 @@ const cli_cmd cli_cmd_segment = {
     "PCA of face and head, GMM segmentation into A/B/C, sequence statistics",
     "Reads CORPUS/clean/ (or CORPUS/takes/, removing a per-session neutral face)\n"
     "and writes CORPUS/segment/: pca_face.txt, pca_head.txt, labels/<utt>.face.lab,\n"
-    "report.txt, report.json, split.json and pictures. The GMM (3 full-covariance\n"
+    "report.txt, report.json and pictures; the test split goes into\n"
+    "CORPUS/manifest.json (\"test_split\"). The GMM (3 full-covariance\n"
     "components, k-means++ restarts) runs on face PC1-PC2 of every frame; its\n"
     "classes are named A (neutral), B (laugh), C (shaky neutral), smoothed over\n"
     "time with a switching penalty and held for a minimum duration.\n"
     "With --truth DIR the labels are scored against DIR/<utt>.face.lab for all four\n"
     "variants (frame-wise GMM, + minimum duration, Viterbi, Viterbi + minimum) and\n"
     "the refined model (default): a 4-component GMM on the same PC1-PC2, named by\n"
-    "the 'near A' rule (C = components around A's mean), Viterbi, minimum duration.",
+    "the 'near A' rule (C = components around A's mean), Viterbi (a change between\n"
+    "A and C costs --neutral-penalty), minimum duration. Takes are flagged for\n"
+    "review when their sequence is unusual or an A/C run is unsure.",
     cmd_segment,
 };
 

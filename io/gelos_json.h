@@ -1,6 +1,8 @@
-/* gelos — a small streaming JSON writer for manifests and reports.
+/* gelos — JSON: a small streaming writer for manifests and reports, and a
+ * reader that gives a document as a tree (to read a manifest, change a
+ * member and write it back).
  *
- * Usage: gelos_json_init(&j, f, 1); gelos_json_begin_object(&j, NULL);
+ * Writer usage: gelos_json_init(&j, f, 1); gelos_json_begin_object(&j, NULL);
  * gelos_json_str(&j, "name", "s1_u001"); ... gelos_json_end_object(&j);
  * then gelos_json_finish(&j) tells whether every write succeeded. Keys are
  * given inside objects and NULL inside arrays. Non-finite numbers are
@@ -44,6 +46,77 @@ GELOS_API gelos_status gelos_json_finish(gelos_json *j);
  * af is released in every case. */
 GELOS_API gelos_status gelos_json_commit(gelos_json *j, gelos_afile *af, const char *path,
                                          const char *what, gelos_diag *d);
+
+/* ---- reading: a document as a tree ---------------------------------------
+ *
+ * RFC 8259, strictly: one value (any type) with optional whitespace around
+ * it; no comments, trailing commas, single quotes, NaN or Infinity. A UTF-8
+ * byte-order mark at the very start is skipped. Strings must be valid UTF-8
+ * (no overlong forms, no surrogates); escapes, \u surrogate pairs
+ * included, are decoded to UTF-8 (a lone surrogate escape is an error).
+ * Duplicate keys in one object are an error. Nesting deeper than
+ * GELOS_JSON_MAX_DEPTH - 1 is an error, so every tree read can be written
+ * back. Errors name path:line:column, what was expected and what was found.
+ */
+
+typedef enum gelos_jtype {
+    GELOS_JSON_NULL = 0,
+    GELOS_JSON_FALSE,
+    GELOS_JSON_TRUE,
+    GELOS_JSON_NUMBER,
+    GELOS_JSON_STRING,
+    GELOS_JSON_ARRAY,
+    GELOS_JSON_OBJECT
+} gelos_jtype;
+
+/* One value. Plain struct; the tree below a root is released by
+ * gelos_jvalue_free on the root. */
+typedef struct gelos_jvalue {
+    gelos_jtype type;
+    double num;                 /* NUMBER */
+    char *text;                 /* NUMBER: its text as read (NULL for one made by
+                                 * gelos_jvalue_number), written back unchanged;
+                                 * STRING: the decoded bytes, NUL-terminated */
+    size_t len;                 /* STRING: bytes in text (an escaped NUL is kept) */
+    size_t n;                   /* ARRAY, OBJECT: members */
+    struct gelos_jvalue *items; /* ARRAY, OBJECT: [n] */
+    char **keys;                /* OBJECT: [n] decoded keys, NUL-terminated */
+    unsigned long line, column; /* where the value starts (1-based; 0 if made) */
+} gelos_jvalue;
+
+/* Parse the whole of `src` into `v` (overwritten). On error `v` is left
+ * empty (GELOS_JSON_NULL) and `d` says where. GELOS_ERR_FORMAT for bad
+ * input, GELOS_ERR_NOMEM, GELOS_ERR_IO. */
+GELOS_API gelos_status gelos_jvalue_read(gelos_src *src, gelos_jvalue *v, gelos_diag *d);
+GELOS_API gelos_status gelos_jvalue_read_path(const char *path, gelos_jvalue *v, gelos_diag *d);
+GELOS_API gelos_status gelos_jvalue_read_mem(const void *data, size_t n, const char *name,
+                                             gelos_jvalue *v, gelos_diag *d);
+/* Release everything below v and make it NULL-typed. NULL is accepted. */
+GELOS_API void gelos_jvalue_free(gelos_jvalue *v);
+
+/* The member `key` of an object; NULL when obj is not an object or has no
+ * such member. */
+GELOS_API const gelos_jvalue *gelos_jvalue_get(const gelos_jvalue *obj, const char *key);
+GELOS_API gelos_jvalue *gelos_jvalue_get_mut(gelos_jvalue *obj, const char *key);
+
+/* Building values: an empty value of a type; a copy of a NUL-terminated
+ * string; a number (written like gelos_json_num). */
+GELOS_API void gelos_jvalue_init(gelos_jvalue *v, gelos_jtype type);
+GELOS_API gelos_status gelos_jvalue_string(gelos_jvalue *v, const char *s);
+GELOS_API void gelos_jvalue_number(gelos_jvalue *v, double x);
+/* Append *val to an array, or set obj[key] = *val (replacing an existing
+ * member in place, else appending). Both take over val's content and leave
+ * *val NULL-typed; on failure (GELOS_ERR_NOMEM, GELOS_ERR_INVALID for the
+ * wrong type) *val is released. */
+GELOS_API gelos_status gelos_jvalue_push(gelos_jvalue *arr, gelos_jvalue *val);
+GELOS_API gelos_status gelos_jvalue_set(gelos_jvalue *obj, const char *key, gelos_jvalue *val);
+/* Remove obj[key] if present; returns 1 if it was. */
+GELOS_API int gelos_jvalue_remove(gelos_jvalue *obj, const char *key);
+
+/* Write a tree through the writer (key as for the other writer calls).
+ * Numbers read keep their text, so reading and writing back a document
+ * gelos wrote with the same `pretty` gives the same bytes. */
+GELOS_API void gelos_json_value(gelos_json *j, const char *key, const gelos_jvalue *v);
 
 #ifdef __cplusplus
 }

@@ -61,13 +61,23 @@ void gelos_plot_free(gelos_plot *p)
     gelos_free(p);
 }
 
+/* Text centred at x, in `size` or smaller so that it fits `width` pixels. */
+static void fitted_text(gelos_plot *p, double x, double y, const char *text, double size,
+                        double width)
+{
+    int w = 0, h = 0;
+    gelos_canvas_text_extent(text, size, &w, &h);
+    if (w > width && w > 0)
+        size *= width / (double)w;
+    gelos_canvas_text(p->c, x, y, text, size, INK, GELOS_TEXT_CENTER | GELOS_TEXT_TOP);
+}
+
 gelos_canvas *gelos_plot_canvas(gelos_plot *p) { return p->c; }
 
 void gelos_plot_suptitle(gelos_plot *p, const char *title)
 {
     p->top_band = 34;
-    gelos_canvas_text(p->c, p->width / 2.0, 8, title, SUPTITLE_SIZE, INK,
-                      GELOS_TEXT_CENTER | GELOS_TEXT_TOP);
+    fitted_text(p, p->width / 2.0, 8, title, SUPTITLE_SIZE, p->width - 16);
 }
 
 void gelos_plot_panel(gelos_plot *p, int col, int row, int cols, int rows)
@@ -179,9 +189,9 @@ static void set_range(gelos_plot *p, double xmin, double xmax, double ymin, doub
 
 static void draw_title(gelos_plot *p, const char *title)
 {
+    double cx = (p->ax0 + p->ax1) / 2, half = cx - p->ox0 < p->ox1 - cx ? cx - p->ox0 : p->ox1 - cx;
     if (title && *title)
-        gelos_canvas_text(p->c, (p->ax0 + p->ax1) / 2, p->oy0 + 8, title, TITLE_SIZE, INK,
-                          GELOS_TEXT_CENTER | GELOS_TEXT_TOP);
+        fitted_text(p, cx, p->oy0 + 8, title, TITLE_SIZE, 2 * half - 12);
 }
 
 void gelos_plot_axes_blank(gelos_plot *p, double xmin, double xmax, double ymin, double ymax,

@@ -148,7 +148,7 @@ static int cmp_distinct(const void *a, const void *b)
     return strcmp(x->seq, y->seq);
 }
 
-/* Fisher-Yates with a splitmix64 stream: the test split. */
+/* The test split's random stream: splitmix64. */
 static uint64_t split_next(uint64_t *x)
 {
     uint64_t z = (*x += 0x9e3779b97f4a7c15ULL);
@@ -157,29 +157,51 @@ static uint64_t split_next(uint64_t *x)
     return z ^ (z >> 31);
 }
 
-static gelos_status make_split(seg_result *r)
+gelos_status gelos_segment_draw_split(const char *const *seqs, size_t n, size_t n_test,
+                                      uint64_t seed, uint8_t *test, size_t *n_drawn)
 {
-    const gelos_segment_data *sd = r->sd;
     size_t *cand, nc = 0, i;
-    uint64_t state = r->o->split_seed;
-    cand = gelos_mallocarray(sd->n_takes ? sd->n_takes : 1, sizeof *cand);
+    uint64_t state = seed;
+    cand = gelos_mallocarray(n ? n : 1, sizeof *cand);
     if (!cand)
         return GELOS_ERR_NOMEM;
-    for (i = 0; i < sd->n_takes; i++) {
-        int cat = gelos_seq_category(r->takes[i].seq[r->chosen]);
+    memset(test, 0, n);
+    for (i = 0; i < n; i++) {
+        int cat = gelos_seq_category(seqs[i]);
         if (cat == GELOS_SEQ_ABA || cat == GELOS_SEQ_CBC)
             cand[nc++] = i;
     }
+    /* Fisher-Yates from the end; the first n_test candidates are drawn */
     for (i = nc; i > 1; i--) {
         size_t j = (size_t)(split_next(&state) % i), t = cand[i - 1];
         cand[i - 1] = cand[j];
         cand[j] = t;
     }
-    r->n_test = nc < r->o->n_test ? nc : r->o->n_test;
-    for (i = 0; i < r->n_test; i++)
-        r->takes[cand[i]].test = 1;
+    *n_drawn = nc < n_test ? nc : n_test;
+    for (i = 0; i < *n_drawn; i++)
+        test[cand[i]] = 1;
     gelos_free(cand);
     return GELOS_OK;
+}
+
+static gelos_status make_split(seg_result *r)
+{
+    const gelos_segment_data *sd = r->sd;
+    size_t nt = sd->n_takes ? sd->n_takes : 1, i;
+    const char **seqs = gelos_mallocarray(nt, sizeof *seqs);
+    uint8_t *test = gelos_mallocarray(nt, 1);
+    gelos_status st = GELOS_ERR_NOMEM;
+    if (seqs && test) {
+        for (i = 0; i < sd->n_takes; i++)
+            seqs[i] = r->takes[i].seq[r->chosen];
+        st = gelos_segment_draw_split(seqs, sd->n_takes, r->o->n_test, r->o->split_seed, test,
+                                      &r->n_test);
+        for (i = 0; !st && i < sd->n_takes; i++)
+            r->takes[i].test = test[i];
+    }
+    gelos_free(seqs);
+    gelos_free(test);
+    return st;
 }
 
 /* Frame classes of every variant, per take; sequences, flags, scores. */

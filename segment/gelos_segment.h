@@ -169,6 +169,13 @@ GELOS_API void gelos_gmm_log_joint(const gelos_gmm *g, const double *X, size_t n
  * mean log-likelihood. */
 GELOS_API double gelos_gmm_posteriors(double *logp, size_t n, size_t k);
 
+/* Bhattacharyya distance between components a and b:
+ * D = (mu_a - mu_b)^T S^-1 (mu_a - mu_b) / 8 + ln(det S / sqrt(det S_a det S_b)) / 2
+ * with S = (S_a + S_b) / 2; exp(-D) is the overlap coefficient of the two
+ * densities (1 for identical ones). dim <= 64; NAN when a factorisation
+ * fails. */
+GELOS_API double gelos_gmm_bhattacharyya(const gelos_gmm *g, size_t a, size_t b);
+
 /* ---- classes ------------------------------------------------------------- */
 
 enum { GELOS_CLASS_A = 0, GELOS_CLASS_B = 1, GELOS_CLASS_C = 2, GELOS_N_CLASSES = 3 };
@@ -228,6 +235,15 @@ GELOS_API gelos_status gelos_seg_to_lab(const uint8_t *cls, size_t n, double rat
  * the nearest one). cls[n]. */
 GELOS_API gelos_status gelos_seg_from_lab(const gelos_htk_lab *lab, double rate, uint8_t *cls,
                                           size_t n, gelos_diag *d);
+
+/* The test split (paper section 4.1: 19 takes kept out of training):
+ * n_test takes drawn with `seed` among those whose sequence seqs[i] is
+ * A-B-A or C-B-C (all of them when there are fewer): Fisher-Yates over the
+ * candidates in take order with a splitmix64 stream, the first n_test
+ * kept. test[n] receives 1 for a test take, *n_drawn how many. */
+GELOS_API gelos_status gelos_segment_draw_split(const char *const *seqs, size_t n,
+                                                size_t n_test, uint64_t seed, uint8_t *test,
+                                                size_t *n_drawn);
 
 /* Paper Table 2 rows. */
 enum {
@@ -334,10 +350,10 @@ typedef struct gelos_segment_summary {
  *   labels/<utt>.face.lab        face classes (HTK labels, 100 ns units)
  *   report.json, report.txt      variance tables, RMSE, GMM, Table 2,
  *                                flagged takes, scores against truth
- *   split.json                   the test takes (seeded draw of n_test
- *                                among the A-B-A and C-B-C takes)
  *   *.png                        the pictures listed in report.txt
- * `summary` and `progress` may be NULL. */
+ * and records the test split (gelos_segment_draw_split) as "test_split" in
+ * CORPUS/manifest.json (io/gelos_manifest.h); a corpus without a manifest
+ * gets a warning in `d` instead. `summary` and `progress` may be NULL. */
 GELOS_API gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_opts *o,
                                             gelos_progress_fn progress, void *ud,
                                             gelos_segment_summary *summary, gelos_diag *d);

@@ -682,3 +682,37 @@ gelos_status gelos_gmm_fit(const double *X, size_t n, size_t dim, const gelos_gm
     }
     return GELOS_OK;
 }
+
+double gelos_gmm_bhattacharyya(const gelos_gmm *g, size_t a, size_t b)
+{
+    size_t i, j, q, dim = g->dim;
+    double L[64 * 64], y[64], m2 = 0, logdet = 0, lda = 0, ldb = 0;
+    if (dim > 64 || a >= g->k || b >= g->k)
+        return NAN;
+    /* the Cholesky factor of the mean covariance */
+    for (i = 0; i < dim; i++)
+        for (j = 0; j <= i; j++) {
+            double v = 0.5 * (g->covs[a * dim * dim + i * dim + j] +
+                              g->covs[b * dim * dim + i * dim + j]);
+            for (q = 0; q < j; q++)
+                v -= L[i * dim + q] * L[j * dim + q];
+            if (i == j) {
+                if (!(v > 0))
+                    return NAN;
+                L[i * dim + i] = sqrt(v);
+            } else {
+                L[i * dim + j] = v / L[j * dim + j];
+            }
+        }
+    for (i = 0; i < dim; i++) {
+        double v = g->means[a * dim + i] - g->means[b * dim + i];
+        for (q = 0; q < i; q++)
+            v -= L[i * dim + q] * y[q];
+        y[i] = v / L[i * dim + i];
+        m2 += y[i] * y[i];
+        logdet += 2 * log(L[i * dim + i]);
+        lda += 2 * log(g->chol[a * dim * dim + i * dim + i]);
+        ldb += 2 * log(g->chol[b * dim * dim + i * dim + i]);
+    }
+    return m2 / 8 + 0.5 * (logdet - 0.5 * (lda + ldb));
+}

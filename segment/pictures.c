@@ -276,8 +276,12 @@ static gelos_status gmm_picture(const seg_result *r, gelos_diag *d)
     st = gelos_plot_new(&p, 1000, 800, d);
     if (st)
         goto done;
-    snprintf(title, sizeof title, "GMM on face PC1-PC2: %zu frames (every %zu-th shown), "
-             "frame-wise classes, 2-sd ellipses", n, step);
+    if (step > 1)
+        snprintf(title, sizeof title, "GMM on face PC1-PC2: %zu frames (every %zuth shown), "
+                 "frame-wise classes, 2-sd ellipses", n, step);
+    else
+        snprintf(title, sizeof title, "GMM on face PC1-PC2: %zu frames, frame-wise classes, "
+                 "2-sd ellipses", n);
     {
         double px = 0.05 * (xr[1] - xr[0]), py = 0.05 * (yr[1] - yr[0]);
         gelos_plot_axes(p, xr[0] - px, xr[1] + px, yr[0] - py, yr[1] + py, "face PC1",

@@ -1,9 +1,11 @@
 /* Reports of the segment stage: the PCA models, report.txt (for a person),
- * report.json (for machines; the same facts) and split.json. */
+ * report.json (for machines; the same facts) and the test split in the
+ * corpus manifest. */
 #include <math.h>
 #include <string.h>
 
 #include "gelos_json.h"
+#include "gelos_manifest.h"
 #include "segment_internal.h"
 
 static const char *const variant_name[SEG_N_VARIANTS] = {"gmm", "gmm+min", "viterbi",
@@ -23,6 +25,85 @@ static double cumvar(const gelos_pca_model *m, size_t k)
 }
 
 /* ---- report.txt ---------------------------------------------------------------- */
+
+/* The component of each class of the 3-component GMM. */
+static void class_components(const seg_result *r, size_t comp[3])
+{
+    size_t k;
+    for (k = 0; k < 3; k++)
+        comp[r->cls_of[k]] = k;
+}
+
+/* Separation of two classes, in words, by their Bhattacharyya distance
+ * D: the densities' overlap coefficient exp(-D) is below 0.14 from D = 2,
+ * above 0.6 below D = 0.5. */
+static const char *separation_words(double dist)
+{
+    return !(dist == dist) ? "unknown" : dist >= 2.0 ? "well apart" : dist >= 0.5 ? "overlapping"
+                                                                                 : "mixed";
+}
+
+/* The three markers PC1 moves most (Fig. 8's column), as "a, b, c". */
+static void pc1_markers(const seg_result *r, char *buf, size_t size)
+{
+    const gelos_segment_data *sd = r->sd;
+    size_t top[3] = {0, 0, 0}, nt = 0, i, q;
+    buf[0] = 0;
+    if (sd->n_markers > 341)
+        return;
+    for (i = 0; i < sd->n_markers; i++) {
+        for (q = nt < 3 ? nt : 3; q > 0 && r->marker_std[0][top[q - 1]] < r->marker_std[0][i]; q--)
+            if (q < 3)
+                top[q] = top[q - 1];
+        if (q < 3) {
+            top[q] = i;
+            if (nt < 3)
+                nt++;
+        }
+    }
+    for (q = 0; q < nt; q++) {
+        size_t used = strlen(buf);
+        snprintf(buf + used, size - used, "%s%s", q ? ", " : "", sd->marker_names[top[q]]);
+    }
+}
+
+/* What the GMM finds in the data, for a person: where the classes lie,
+ * how far apart (Bhattacharyya distance), and what that makes of B and C
+ * (the paper: B a laugh mode far from neutral, C a neutral with more
+ * variance, close to A). */
+static void finding(FILE *f, const seg_result *r)
+{
+    size_t c[3];
+    double ab, ac, bc;
+    char moves[256];
+    class_components(r, c);
+    ab = gelos_gmm_bhattacharyya(&r->gmm, c[GELOS_CLASS_A], c[GELOS_CLASS_B]);
+    ac = gelos_gmm_bhattacharyya(&r->gmm, c[GELOS_CLASS_A], c[GELOS_CLASS_C]);
+    bc = gelos_gmm_bhattacharyya(&r->gmm, c[GELOS_CLASS_B], c[GELOS_CLASS_C]);
+    pc1_markers(r, moves, sizeof moves);
+    fprintf(f, "  what it finds: B holds %.1f %% of the frames, centred at PC1 %.1f, PC2 %.1f%s%s%s; "
+               "A %.1f %% and C %.1f %% lie nearer the neutral face\n",
+            100.0 * r->gmm.weights[c[GELOS_CLASS_B]], r->gmm.means[2 * c[GELOS_CLASS_B]],
+            r->gmm.means[2 * c[GELOS_CLASS_B] + 1], moves[0] ? " (PC1 moves mostly " : "",
+            moves, moves[0] ? ")" : "", 100.0 * r->gmm.weights[c[GELOS_CLASS_A]],
+            100.0 * r->gmm.weights[c[GELOS_CLASS_C]]);
+    fprintf(f, "  Bhattacharyya distances: A-B %.2f (%s), C-B %.2f (%s), A-C %.2f (%s)\n", ab,
+            separation_words(ab), bc, separation_words(bc), ac, separation_words(ac));
+    if (ab >= 2.0 && bc >= 2.0)
+        fprintf(f, "  B is a deformation mode of its own, apart from both neutral classes;");
+    else if (ab >= 2.0)
+        fprintf(f, "  B is apart from A but overlaps C: C also holds intermediate deformations "
+                   "(onsets and offsets, small expressions);");
+    else
+        fprintf(f, "  no deformation mode stands apart: the classes divide one continuous spread "
+                   "of expressions, and B need not mean laughter here;");
+    if (ac < 0.5 * ab)
+        fprintf(f, " C lies much nearer A than B does: a neutral-like class, as the paper's "
+                   "shaky neutral\n");
+    else
+        fprintf(f, " C is about as far from A as B is: not a shaky neutral, an expression of "
+                   "its own\n");
+}
 
 static void txt_report(FILE *f, const seg_result *r)
 {
@@ -91,6 +172,8 @@ static void txt_report(FILE *f, const seg_result *r)
     }
     fprintf(f, "  classes: B = the component furthest from the neutral face; of the others, A "
                "= the smaller covariance determinant, C = the larger\n");
+    if (r->gmm.k == 3)
+        finding(f, r);
     if (r->gmm_refined.k) {
         fprintf(f, "  refined GMM (%zu components, same restarts): A = smallest determinant, C = "
                    "components whose 2.5-sd ellipse holds A's mean, B = the rest\n",
@@ -197,8 +280,8 @@ static void txt_report(FILE *f, const seg_result *r)
     }
     fputc('\n', f);
 
-    fprintf(f, "Test split (split.json): %zu takes drawn with seed %llu among the A-B-A and "
-               "C-B-C takes:\n ",
+    fprintf(f, "Test split (\"test_split\" in manifest.json): %zu takes drawn with seed %llu "
+               "among the A-B-A and C-B-C takes:\n ",
             r->n_test, (unsigned long long)o->split_seed);
     for (i = 0; i < sd->n_takes; i++)
         if (r->takes[i].test)
@@ -287,6 +370,15 @@ static void json_report(FILE *f, const seg_result *r)
     gelos_json_num(&j, "lower_bound", r->gmm.lower_bound);
     gelos_json_int(&j, "iterations", (long long)r->gmm.n_iter);
     gelos_json_bool(&j, "converged", r->gmm.converged);
+    if (r->gmm.k == 3) {
+        size_t c[3];
+        class_components(r, c);
+        gelos_json_begin_object(&j, "bhattacharyya");
+        gelos_json_num(&j, "A-B", gelos_gmm_bhattacharyya(&r->gmm, c[0], c[1]));
+        gelos_json_num(&j, "C-B", gelos_gmm_bhattacharyya(&r->gmm, c[2], c[1]));
+        gelos_json_num(&j, "A-C", gelos_gmm_bhattacharyya(&r->gmm, c[0], c[2]));
+        gelos_json_end_object(&j);
+    }
     gelos_json_begin_array(&j, "neutral_pc12");
     gelos_json_num(&j, NULL, r->neutral_pc[0]);
     gelos_json_num(&j, NULL, r->neutral_pc[1]);
@@ -373,28 +465,43 @@ static void json_report(FILE *f, const seg_result *r)
     fputc('\n', f);
 }
 
-static void json_split(FILE *f, const seg_result *r)
+/* The test split into the corpus manifest. */
+static gelos_status record_split(const seg_result *r, gelos_diag *d)
 {
     const gelos_segment_data *sd = r->sd;
-    gelos_json j;
+    gelos_split sp;
+    gelos_diag md;
+    gelos_status st;
     size_t i;
-    gelos_json_init(&j, f, 1);
-    gelos_json_begin_object(&j, NULL);
-    gelos_json_str(&j, "generator", "gelos " GELOS_VERSION_STRING);
-    gelos_json_int(&j, "seed", (long long)r->o->split_seed);
-    gelos_json_str(&j, "drawn_from", "takes segmented as A-B-A or C-B-C");
-    gelos_json_begin_array(&j, "test");
-    for (i = 0; i < sd->n_takes; i++)
+    memset(&sp, 0, sizeof sp);
+    sp.seed = r->o->split_seed;
+    sp.stage = (char *)"segment";
+    sp.drawn_from = (char *)"takes segmented as A-B-A or C-B-C";
+    sp.test = gelos_mallocarray(sd->n_takes + 1, sizeof *sp.test);
+    sp.train = gelos_mallocarray(sd->n_takes + 1, sizeof *sp.train);
+    if (!sp.test || !sp.train) {
+        gelos_free(sp.test);
+        gelos_free(sp.train);
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    }
+    for (i = 0; i < sd->n_takes; i++) {
         if (r->takes[i].test)
-            gelos_json_str(&j, NULL, sd->names[i]);
-    gelos_json_end_array(&j);
-    gelos_json_begin_array(&j, "train");
-    for (i = 0; i < sd->n_takes; i++)
-        if (!r->takes[i].test)
-            gelos_json_str(&j, NULL, sd->names[i]);
-    gelos_json_end_array(&j);
-    gelos_json_end_object(&j);
-    fputc('\n', f);
+            sp.test[sp.n_test++] = sd->names[i];
+        else
+            sp.train[sp.n_train++] = sd->names[i];
+    }
+    gelos_diag_init(&md);
+    st = gelos_manifest_set_split(r->corpus_dir, &sp, &md);
+    gelos_free(sp.test); /* the names are borrowed */
+    gelos_free(sp.train);
+    if (st == GELOS_ERR_NOT_FOUND) {
+        gelos_diag_warn(d, "%s/manifest.json: no manifest, so the test split is not recorded",
+                        r->corpus_dir);
+        return GELOS_OK;
+    }
+    if (st && d)
+        *d = md;
+    return st;
 }
 
 typedef void (*writer_fn)(FILE *f, const seg_result *r);
@@ -436,6 +543,6 @@ gelos_status seg_write_reports(seg_result *r, gelos_diag *d)
     if (!st)
         st = write_with(r, "report.json", json_report, d);
     if (!st)
-        st = write_with(r, "split.json", json_split, d);
+        st = record_split(r, d);
     return st;
 }

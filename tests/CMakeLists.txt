@@ -25,6 +25,7 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
 gelos_test(test_core SOURCES test_core.c LIBS gelos::core)
 gelos_test(test_json SOURCES test_json.c LIBS gelos::io)
+gelos_test(test_manifest SOURCES test_manifest.c LIBS gelos::io)
 gelos_test(test_ingest SOURCES test_ingest.c LIBS gelos::ingest)
 gelos_test(test_roundtrip SOURCES test_roundtrip.c LIBS gelos::synth)
 
@@ -115,3 +116,22 @@ add_test(NAME fuzz_smoke_markerset COMMAND fuzz_smoke_markerset
 set_tests_properties(fuzz_smoke_textgrid fuzz_smoke_eaf fuzz_smoke_htk_lab fuzz_smoke_htkparam
   fuzz_smoke_wav PROPERTIES FIXTURES_REQUIRED annotate_corpus SKIP_RETURN_CODE 77)
 set_tests_properties(fuzz_smoke_pca PROPERTIES FIXTURES_REQUIRED fuzz_seeds SKIP_RETURN_CODE 77)
+
+# JSON: the reader against Python's json module on random and invalid
+# documents (json_echo prints each document back compact; skipped, 77,
+# without Debian's python3), and a smoke run of its fuzz target seeded with
+# the manifests and reports of the fuzz_seeds and annotate_corpus fixtures.
+add_executable(json_echo json_echo.c)
+gelos_target_setup(json_echo)
+target_link_libraries(json_echo PRIVATE gelos::io)
+add_test(NAME json_python_check
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/json_python_check.py $<TARGET_FILE:json_echo> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+set_tests_properties(json_python_check PROPERTIES SKIP_RETURN_CODE 77)
+add_executable(fuzz_smoke_json fuzz_smoke.c ${PROJECT_SOURCE_DIR}/fuzz/fuzz_json.c)
+gelos_target_setup(fuzz_smoke_json)
+target_link_libraries(fuzz_smoke_json PRIVATE gelos::io)
+add_test(NAME fuzz_smoke_json COMMAND fuzz_smoke_json ${_seed}-corpus/manifest.json
+  ${_seed}-corpus/segment/report.json ${_seed}/truth/manifest.json ${_seed}/truth/artefacts.json
+  ${_c}/manifest.json ${_c}/hts/report.json)
+set_tests_properties(fuzz_smoke_json PROPERTIES FIXTURES_REQUIRED "fuzz_seeds;annotate_corpus"
+  SKIP_RETURN_CODE 77)

@@ -5,6 +5,9 @@
  * corpus stage on a small synthetic corpus scored against its truth, and
  * the real NaturalPoint facial capture. */
 #include <math.h>
+#ifndef M_PI
+#define M_PI 3.14159265358979323846
+#endif
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -13,6 +16,7 @@
 #include "gelos_c3d.h"
 #include "gelos_headpose.h"
 #include "gelos_ingest.h"
+#include "gelos_manifest.h"
 #include "gelos_markerset.h"
 #include "gelos_pca.h"
 #include "segment_internal.h"
@@ -396,6 +400,67 @@ static void test_viterbi(void)
         CHECK(!((path[t] == 0 && path[t - 1] == 2) || (path[t] == 2 && path[t - 1] == 0)));
 }
 
+/* The test split: only A-B-A and C-B-C takes, seeded, all of them when
+ * there are fewer than asked. */
+static void test_draw_split(void)
+{
+    const char *seqs[8] = {"A", "A-B-A", "C-B-C", "A-B-A-B-A", "C", "A-B-A", "B", "C-B-C"};
+    uint8_t t1[8], t2[8], t3[8];
+    size_t i, n1, n2, n3, same = 1;
+    CHECK(gelos_segment_draw_split(seqs, 8, 2, 5, t1, &n1) == GELOS_OK && n1 == 2);
+    CHECK(gelos_segment_draw_split(seqs, 8, 2, 5, t2, &n2) == GELOS_OK && n2 == 2);
+    for (i = 0; i < 8; i++) {
+        int cand = i == 1 || i == 2 || i == 5 || i == 7;
+        CHECK(!t1[i] || cand);
+        same &= t1[i] == t2[i];
+    }
+    CHECK(same);
+    CHECK(gelos_segment_draw_split(seqs, 8, 19, 5, t3, &n3) == GELOS_OK && n3 == 4);
+    CHECK(t3[1] && t3[2] && t3[5] && t3[7] && !t3[0] && !t3[3]);
+    CHECK(gelos_segment_draw_split(seqs, 0, 19, 5, t3, &n3) == GELOS_OK && n3 == 0);
+}
+
+/* The Bhattacharyya distance against -ln of the overlap integral
+ * (sqrt(p_a p_b) summed on a grid). */
+static void test_bhattacharyya(void)
+{
+    double w[2] = {0.5, 0.5}, mu[4] = {0.0, 0.0, 2.0, 1.0};
+    double cov[8] = {1.0, 0.3, 0.3, 0.5, 2.0, -0.4, -0.4, 1.5}, chol[8];
+    gelos_gmm g;
+    size_t c, i, j, n = 1200;
+    double lo = -10, hi = 12, h = (hi - lo) / (double)n, bc = 0;
+    for (c = 0; c < 2; c++) {
+        const double *S = cov + 4 * c;
+        double *L = chol + 4 * c;
+        L[0] = sqrt(S[0]);
+        L[1] = 0;
+        L[2] = S[2] / L[0];
+        L[3] = sqrt(S[3] - L[2] * L[2]);
+    }
+    memset(&g, 0, sizeof g);
+    g.k = 2;
+    g.dim = 2;
+    g.weights = w;
+    g.means = mu;
+    g.covs = cov;
+    g.chol = chol;
+    for (i = 0; i < n; i++)
+        for (j = 0; j < n; j++) {
+            double x[2] = {lo + h * ((double)i + 0.5), lo + h * ((double)j + 0.5)}, p[2];
+            for (c = 0; c < 2; c++) {
+                const double *S = cov + 4 * c, *m = mu + 2 * c;
+                double det = S[0] * S[3] - S[1] * S[2], dx = x[0] - m[0], dy = x[1] - m[1];
+                double q = (S[3] * dx * dx - 2 * S[1] * dx * dy + S[0] * dy * dy) / det;
+                p[c] = exp(-0.5 * q) / (2 * M_PI * sqrt(det));
+            }
+            bc += sqrt(p[0] * p[1]) * h * h;
+        }
+    CHECK_NEAR(gelos_gmm_bhattacharyya(&g, 0, 1), -log(bc), 1e-6);
+    CHECK_NEAR(gelos_gmm_bhattacharyya(&g, 1, 0), -log(bc), 1e-6);
+    CHECK_NEAR(gelos_gmm_bhattacharyya(&g, 0, 0), 0.0, 1e-12);
+    CHECK(isnan(gelos_gmm_bhattacharyya(&g, 0, 2)));
+}
+
 static void test_runs_and_labels(void)
 {
     uint8_t c[12] = {0, 0, 0, 1, 0, 0, 1, 1, 1, 1, 2, 2}, back[12];
@@ -552,7 +617,7 @@ static void test_corpus(void)
     CHECK(s.variants[2].frame_agreement > s.variants[0].frame_agreement);
     {
         static const char *const files[] = {"pca_face.txt", "pca_head.txt", "report.txt",
-                                             "report.json", "split.json", "face_variance.png",
+                                             "report.json", "face_variance.png",
                                              "head_variance.png", "face_pc_modes.png",
                                              "face_pc_markers.png", "gmm_pc12.png",
                                              "segmentation_examples.png",
@@ -563,6 +628,14 @@ static void test_corpus(void)
             snprintf(p, sizeof p, "%s/segment/%s", corpus, files[i]);
             CHECK_MSG(file_exists(p), "%s missing", p);
         }
+    }
+    {
+        /* the split is in the manifest */
+        gelos_split sp;
+        CHECK_OK(gelos_manifest_get_split(corpus, &sp, &d), &d);
+        CHECK(sp.n_test == s.n_test && sp.n_test + sp.n_train == 24 && sp.seed == 1);
+        CHECK(sp.stage && strcmp(sp.stage, "segment") == 0);
+        gelos_split_free(&sp);
     }
     {
         char p[900], labels[900];
@@ -632,6 +705,8 @@ int main(void)
     test_pca_model_file();
     test_gmm();
     test_viterbi();
+    test_draw_split();
+    test_bhattacharyya();
     test_runs_and_labels();
     test_data_from_takes();
     test_dump();
