@@ -54,7 +54,8 @@ GELOS_API gelos_status gelos_json_commit(gelos_json *j, gelos_afile *af, const c
  * byte-order mark at the very start is skipped. Strings must be valid UTF-8
  * (no overlong forms, no surrogates); escapes, \u surrogate pairs
  * included, are decoded to UTF-8 (a lone surrogate escape is an error).
- * Duplicate keys in one object are an error. Nesting deeper than
+ * Duplicate keys in one object are an error, and so is U+0000 in a key
+ * (keys are NUL-terminated). Nesting deeper than
  * GELOS_JSON_MAX_DEPTH - 1 is an error, so every tree read can be written
  * back. Errors name path:line:column, what was expected and what was found.
  */
