@@ -691,6 +691,20 @@ static void test_real_facial(void)
     CHECK(s.face_cumvar[0] > 0.2 && s.face_cumvar[9] > 0.9);
     snprintf(p, sizeof p, "%s/segment/face_pc_modes.png", root);
     CHECK(file_exists(p));
+    /* the report says what the GMM found in singing: a mouth-opening mode
+     * (the file's markers carry ARENA's "sectionN-M" names) well apart */
+    snprintf(p, sizeof p, "%s/segment/report.txt", root);
+    {
+        FILE *f = fopen(p, "rb");
+        char text[65536];
+        size_t n = f ? fread(text, 1, sizeof text - 1, f) : 0;
+        text[n] = 0;
+        if (f)
+            fclose(f);
+        CHECK(strstr(text, "what it finds: B holds") != NULL);
+        CHECK(strstr(text, "Bhattacharyya distances: A-B") != NULL);
+        CHECK(strstr(text, "PC1 moves mostly section") != NULL);
+    }
     gelos_take_free(&raw);
     gelos_take_free(&can);
     gelos_markerset_free(&ms);
