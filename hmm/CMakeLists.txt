@@ -1,3 +1,7 @@
-# hmm/: HSMM training, clustering, durations, MLPG, blinks.
-add_library(gelos_hmm INTERFACE)
-target_link_libraries(gelos_hmm INTERFACE gelos::io)
+# hmm/: parameter generation (MLPG) now; HSMM training, clustering,
+# durations and blinks to come.
+gelos_library(hmm
+  SOURCES mlpg.c
+  PUBLIC_HEADERS gelos_hmm.h
+  DEPS gelos::core
+  PRIVATE_DEPS m)

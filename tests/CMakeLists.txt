@@ -93,6 +93,17 @@ add_test(NAME sptk_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sptk_check.sh ${_an
 set_tests_properties(praat_check eaf_check sptk_check PROPERTIES FIXTURES_REQUIRED annotate_corpus SKIP_RETURN_CODE 77)
 add_test(NAME annotate_roundtrip COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/annotate_roundtrip.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(annotate_roundtrip PROPERTIES SKIP_RETURN_CODE 77)
+# hmm/: MLPG against numpy (dense solve, every frame) and SPTK's mlpg.
+gelos_test(test_hmm SOURCES test_hmm.c LIBS gelos::hmm m)
+add_executable(mlpg_tool mlpg_tool.c)
+gelos_target_setup(mlpg_tool)
+target_link_libraries(mlpg_tool PRIVATE gelos::hmm)
+if(GELOS_PYTHON3)
+  add_test(NAME mlpg_check
+           COMMAND ${GELOS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/mlpg_check.py
+                   $<TARGET_FILE:mlpg_tool> ${CMAKE_CURRENT_BINARY_DIR}/tmp/mlpg)
+  set_tests_properties(mlpg_check PROPERTIES SKIP_RETURN_CODE 77)
+endif()
 add_test(NAME test_segment_sklearn
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/segment_sklearn.py $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(test_segment_sklearn PROPERTIES SKIP_RETURN_CODE 77)
