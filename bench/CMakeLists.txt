@@ -31,3 +31,8 @@ add_custom_target(bench_segment
 add_executable(bench_gmm bench_gmm.c)
 gelos_target_setup(bench_gmm)
 target_link_libraries(bench_gmm PRIVATE gelos::segment)
+
+# MLPG against SPTK's mlpg: bench/bench_mlpg.sh BUILD_DIR [FRAMES [DIM]].
+add_executable(bench_mlpg bench_mlpg.c)
+gelos_target_setup(bench_mlpg)
+target_link_libraries(bench_mlpg PRIVATE gelos::hmm m)

@@ -70,6 +70,16 @@ GELOS_API gelos_status gelos_hts_list_read_path(const char *path, char ***names,
  * (as the HTS demo's data/win/mgc.win1, ...). */
 GELOS_API gelos_status gelos_hts_win_write_path(const char *path, const double *coef, size_t n,
                                                 gelos_diag *d);
+/* Read a window file: up to `max` coefficients into coef, their count in
+ * *n (odd, >= 1). GELOS_ERR_FORMAT with path:line:col when the count or a
+ * coefficient is not a number, the count is even, above max or larger
+ * than the numbers given, or anything follows them. */
+GELOS_API gelos_status gelos_hts_win_read_src(gelos_src *src, double *coef, size_t max, size_t *n,
+                                              gelos_diag *d);
+GELOS_API gelos_status gelos_hts_win_read_path(const char *path, double *coef, size_t max,
+                                               size_t *n, gelos_diag *d);
+GELOS_API gelos_status gelos_hts_win_read_mem(const void *data, size_t size, const char *name,
+                                              double *coef, size_t max, size_t *n, gelos_diag *d);
 
 #ifdef __cplusplus
 }

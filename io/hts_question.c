@@ -17,6 +17,7 @@
  * Window files (HTS demo data/win/): "n c_1 ... c_n" on one line, the
  * coefficients of a dynamic-feature window centred on the current frame
  * (static "1 1", delta "3 -0.5 0 0.5", delta-delta "3 1 -2 1"). */
+#include <stdlib.h>
 #include <string.h>
 
 #include "gelos_hts.h"
@@ -395,13 +396,31 @@ typedef struct win_ud {
     size_t n;
 } win_ud;
 
+/* The fewest significant digits that read back to x exactly ("-0.5",
+ * "0.3333333333333333"). */
+static void put_shortest(FILE *f, double x)
+{
+    char buf[40];
+    int p;
+    for (p = 1; p < 17; p++) {
+        snprintf(buf, sizeof buf, "%.*g", p, x);
+        if (strtod(buf, NULL) == x)
+            break;
+    }
+    if (p == 17)
+        snprintf(buf, sizeof buf, "%.17g", x);
+    fputs(buf, f);
+}
+
 static gelos_status win_fn(FILE *f, const void *ud, gelos_diag *d)
 {
     const win_ud *w = ud;
     size_t i;
     fprintf(f, "%zu", w->n);
-    for (i = 0; i < w->n; i++)
-        fprintf(f, " %g", w->c[i]);
+    for (i = 0; i < w->n; i++) {
+        fputc(' ', f);
+        put_shortest(f, w->c[i]);
+    }
     fputc('\n', f);
     if (ferror(f))
         return gelos_diag_set(d, GELOS_ERR_IO, NULL, 0, 0, -1, "write error");
@@ -418,4 +437,113 @@ gelos_status gelos_hts_win_write_path(const char *path, const double *coef, size
     w.c = coef;
     w.n = n;
     return gelos_write_atomic(path, win_fn, &w, d);
+}
+
+/* A window file: the count, then that many numbers, separated by any
+ * white space (HTS writes one line); nothing else but white space after
+ * them. */
+gelos_status gelos_hts_win_read_src(gelos_src *src, double *coef, size_t max, size_t *n,
+                                    gelos_diag *d)
+{
+    const char *name = gelos_src_name(src), *base, *line_start;
+    unsigned char *data = NULL;
+    uint64_t size = gelos_src_size(src);
+    unsigned long line = 1;
+    gelos_cursor c;
+    gelos_span w;
+    size_t count = 0, i;
+    char shown[64];
+    gelos_status st = GELOS_OK;
+    *n = 0;
+    if (size > (1u << 20))
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, name, 0, 0, -1,
+                              "a window file of %llu bytes: expected a few numbers",
+                              (unsigned long long)size);
+    if (!(data = gelos_malloc((size_t)size + 1)))
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1, "out of memory");
+    if (gelos_src_read(src, data, (size_t)size) != (size_t)size) {
+        gelos_free(data);
+        return gelos_diag_set(d, GELOS_ERR_IO, name, 0, 0, -1, "read error");
+    }
+    base = line_start = (const char *)data;
+    gelos_cursor_init(&c, base, (size_t)size);
+    gelos_cursor_skip_bom(&c);
+    for (i = 0;; i++) {
+        /* white space, counting lines */
+        while (!gelos_cursor_eof(&c) && (*c.p == ' ' || *c.p == '\t' || *c.p == '\r' ||
+                                         *c.p == '\n')) {
+            if (*c.p == '\n') {
+                line++;
+                line_start = c.p + 1;
+            }
+            c.p++;
+        }
+        if (i > count)
+            break;
+        if (gelos_cursor_word(&c, &w, 64) != GELOS_TEXT_OK) {
+            const char *what = gelos_cursor_eof(&c) ? "the end of the file" : "a word over 64 bytes";
+            unsigned long col = (unsigned long)(c.p - line_start) + 1;
+            if (i == 0)
+                st = gelos_diag_set(d, GELOS_ERR_FORMAT, name, line, col, (long long)(c.p - base),
+                                    "expected the number of coefficients, found %s", what);
+            else
+                st = gelos_diag_set(d, GELOS_ERR_FORMAT, name, line, col, (long long)(c.p - base),
+                                    "expected coefficient %zu of %zu, found %s", i, count, what);
+            break;
+        }
+        if (i == 0) {
+            if (gelos_span_to_size(w, &count, 1000) || count == 0 || count % 2 == 0 ||
+                count > max) {
+                st = gelos_diag_set(d, GELOS_ERR_FORMAT, name, line,
+                                    (unsigned long)(w.p - line_start) + 1,
+                                    (long long)(w.p - base),
+                                    "expected an odd number of coefficients up to %zu, found "
+                                    "'%s'",
+                                    max, gelos_span_show(w, shown, sizeof shown));
+                break;
+            }
+        } else if (gelos_span_to_double(w, &coef[i - 1])) {
+            st = gelos_diag_set(d, GELOS_ERR_FORMAT, name, line,
+                                (unsigned long)(w.p - line_start) + 1, (long long)(w.p - base),
+                                "expected coefficient %zu of %zu as a number, found '%s'", i,
+                                count, gelos_span_show(w, shown, sizeof shown));
+            break;
+        }
+    }
+    if (!st && !gelos_cursor_eof(&c)) {
+        st = gelos_diag_set(d, GELOS_ERR_FORMAT, name, line,
+                            (unsigned long)(c.p - line_start) + 1, (long long)(c.p - base),
+                            "expected the end of the file after %zu coefficients, found '%s'",
+                            count, gelos_span_show(gelos_cursor_rest(&c), shown, 16));
+    }
+    if (!st)
+        *n = count;
+    gelos_free(data);
+    return st;
+}
+
+gelos_status gelos_hts_win_read_path(const char *path, double *coef, size_t max, size_t *n,
+                                     gelos_diag *d)
+{
+    gelos_src *s;
+    gelos_status st = gelos_src_open_path(&s, path, d);
+    *n = 0;
+    if (st)
+        return st;
+    st = gelos_hts_win_read_src(s, coef, max, n, d);
+    gelos_src_close(s);
+    return st;
+}
+
+gelos_status gelos_hts_win_read_mem(const void *data, size_t size, const char *name,
+                                    double *coef, size_t max, size_t *n, gelos_diag *d)
+{
+    gelos_src *s;
+    gelos_status st = gelos_src_open_mem(&s, data, size, name, d);
+    *n = 0;
+    if (st)
+        return st;
+    st = gelos_hts_win_read_src(s, coef, max, n, d);
+    gelos_src_close(s);
+    return st;
 }

@@ -94,7 +94,7 @@ set_tests_properties(praat_check eaf_check sptk_check PROPERTIES FIXTURES_REQUIR
 add_test(NAME annotate_roundtrip COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/annotate_roundtrip.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(annotate_roundtrip PROPERTIES SKIP_RETURN_CODE 77)
 # hmm/: MLPG against numpy (dense solve, every frame) and SPTK's mlpg.
-gelos_test(test_hmm SOURCES test_hmm.c LIBS gelos::hmm m)
+gelos_test(test_hmm SOURCES test_hmm.c LIBS gelos::hmm gelos::io m)
 add_executable(mlpg_tool mlpg_tool.c)
 gelos_target_setup(mlpg_tool)
 target_link_libraries(mlpg_tool PRIVATE gelos::hmm)
@@ -110,7 +110,7 @@ set_tests_properties(test_segment_sklearn PROPERTIES SKIP_RETURN_CODE 77)
 
 # Smoke runs of the other parsers' fuzz targets, seeded from the annotated
 # corpus of the annotate_corpus fixture and the shipped marker sets.
-foreach(f textgrid eaf htk_lab htkparam pca wav markerset)
+foreach(f textgrid eaf htk_lab htkparam pca wav markerset hts_win)
   add_executable(fuzz_smoke_${f} fuzz_smoke.c ${PROJECT_SOURCE_DIR}/fuzz/fuzz_${f}.c)
   gelos_target_setup(fuzz_smoke_${f})
   target_link_libraries(fuzz_smoke_${f} PRIVATE gelos::ingest)
@@ -121,11 +121,12 @@ add_test(NAME fuzz_smoke_eaf COMMAND fuzz_smoke_eaf ${_c}/annotations/s1_u001.ea
 add_test(NAME fuzz_smoke_htk_lab COMMAND fuzz_smoke_htk_lab ${_c}/hts/face/labels/mono/s1_u001.lab ${_c}/hts/head/labels/full/s1_u001.lab)
 add_test(NAME fuzz_smoke_htkparam COMMAND fuzz_smoke_htkparam ${_c}/hts/face/cmp/s1_u001.cmp)
 add_test(NAME fuzz_smoke_wav COMMAND fuzz_smoke_wav ${_ann}/raw/s1_u001.wav)
+add_test(NAME fuzz_smoke_hts_win COMMAND fuzz_smoke_hts_win ${_c}/hts/face/win/pc.win1 ${_c}/hts/face/win/pc.win2 ${_c}/hts/face/win/pc.win3)
 add_test(NAME fuzz_smoke_pca COMMAND fuzz_smoke_pca ${_seed}-corpus/segment/pca_face.txt ${_seed}-corpus/segment/pca_head.txt)
 add_test(NAME fuzz_smoke_markerset COMMAND fuzz_smoke_markerset
   ${PROJECT_SOURCE_DIR}/ingest/markersets/avlasyn33.txt ${PROJECT_SOURCE_DIR}/ingest/markersets/arena-facial.txt)
 set_tests_properties(fuzz_smoke_textgrid fuzz_smoke_eaf fuzz_smoke_htk_lab fuzz_smoke_htkparam
-  fuzz_smoke_wav PROPERTIES FIXTURES_REQUIRED annotate_corpus SKIP_RETURN_CODE 77)
+  fuzz_smoke_wav fuzz_smoke_hts_win PROPERTIES FIXTURES_REQUIRED annotate_corpus SKIP_RETURN_CODE 77)
 set_tests_properties(fuzz_smoke_pca PROPERTIES FIXTURES_REQUIRED fuzz_seeds SKIP_RETURN_CODE 77)
 
 # JSON: the reader against Python's json module on random and invalid

@@ -1,10 +1,12 @@
 /* hmm/: windows and MLPG. The solution against numpy and SPTK is checked
  * by mlpg_check.py; here the exact cases and the errors. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "gelos_hmm.h"
+#include "gelos_hts.h"
 #include "testutil.h"
 
 static void test_windows(void)
@@ -99,10 +101,69 @@ static void test_edges_and_errors(void)
     CHECK(gelos_mlpg(&w, mean, ivar, 0, 1, out, &d) == GELOS_ERR_INVALID);
 }
 
+/* HTS window files: written with the fewest exact digits, read back, and
+ * bad ones refused with their line and column. */
+static void test_win_files(void)
+{
+    const double d1[3] = {-0.5, 0.0, 0.5}, third[3] = {1.0 / 3, -2.0 / 3, 1e-300};
+    double c[9];
+    size_t n;
+    char path[512];
+    gelos_windows w, def;
+    gelos_diag d;
+    FILE *f;
+    char text[128];
+    static const struct {
+        const char *text;
+        unsigned long line, col;
+        const char *why;
+    } bad[] = {
+        {"", 1, 1, "number of coefficients"},
+        {"2 -1 1\n", 1, 1, "odd"},
+        {"3 -0.5 0\n", 2, 1, "coefficient 3 of 3"},
+        {"3 -0.5 x 0.5\n", 1, 8, "coefficient 2 of 3 as a number"},
+        {"3 -0.5 0 0.5\n\n 7\n", 3, 2, "end of the file"},
+        {"11 0 0 0 0 0 0 0 0 0 0 0\n", 1, 1, "up to 9"},
+        {"-3 1 2 3\n", 1, 1, "odd"},
+    };
+    size_t i;
+    gelos_diag_init(&d);
+    snprintf(path, sizeof path, "%s/pc.win2", GELOS_TEST_TMP);
+    CHECK_OK(gelos_hts_win_write_path(path, d1, 3, &d), &d);
+    f = fopen(path, "rb");
+    n = f ? fread(text, 1, sizeof text - 1, f) : 0;
+    text[n] = 0;
+    if (f)
+        fclose(f);
+    CHECK_MSG(strcmp(text, "3 -0.5 0 0.5\n") == 0, "'%s'", text);
+    CHECK_OK(gelos_hts_win_read_path(path, c, 9, &n, &d), &d);
+    CHECK(n == 3 && c[0] == -0.5 && c[1] == 0 && c[2] == 0.5);
+    gelos_windows_default(&def);
+    w = def;
+    CHECK_OK(gelos_windows_set(&w, 1, c, n, &d), &d);
+    CHECK(memcmp(&w, &def, sizeof w) == 0);
+    CHECK_OK(gelos_hts_win_write_path(path, third, 3, &d), &d);
+    CHECK_OK(gelos_hts_win_read_path(path, c, 9, &n, &d), &d);
+    CHECK(n == 3 && c[0] == 1.0 / 3 && c[1] == -2.0 / 3 && c[2] == 1e-300);
+    CHECK_OK(gelos_hts_win_read_mem("\xef\xbb\xbf 1\r\n  1.0 \r\n", 15, "m.win", c, 9, &n, &d),
+             &d);
+    CHECK(n == 1 && c[0] == 1.0);
+    for (i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        gelos_status st = gelos_hts_win_read_mem(bad[i].text, strlen(bad[i].text), "b.win", c, 9,
+                                                 &n, &d);
+        CHECK_MSG(st == GELOS_ERR_FORMAT && n == 0, "case %zu: status %d", i, (int)st);
+        CHECK_MSG(d.line == bad[i].line && d.column == bad[i].col, "case %zu: %lu:%lu %s", i,
+                  d.line, d.column, d.message);
+        CHECK_MSG(strstr(d.message, bad[i].why) != NULL, "case %zu: %s", i, d.message);
+    }
+    CHECK(gelos_hts_win_read_path("/nonexistent/x.win", c, 9, &n, &d) == GELOS_ERR_NOT_FOUND);
+}
+
 int main(void)
 {
     test_windows();
     test_exact();
     test_edges_and_errors();
+    test_win_files();
     return tu_finish("test_hmm");
 }
