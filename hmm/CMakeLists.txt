@@ -1,7 +1,7 @@
-# hmm/: parameter generation (MLPG) now; HSMM training, clustering,
-# durations and blinks to come.
+# hmm/: parameter generation (MLPG) and eye blinks; HSMM training, clustering
+# and durations to come.
 gelos_library(hmm
-  SOURCES mlpg.c
+  SOURCES mlpg.c blink.c
   PUBLIC_HEADERS gelos_hmm.h
   DEPS gelos::core
   PRIVATE_DEPS m)

@@ -1,4 +1,5 @@
-/* gelos — hmm: parameter generation from HSMM state statistics.
+/* gelos — hmm: parameter generation from HSMM state statistics, and eye
+ * blinks.
  *
  * Generation (paper section 4.3) turns per-frame Gaussians over static and
  * dynamic features (the means and variances of the states a label
@@ -25,6 +26,7 @@
 #define GELOS_HMM_H
 
 #include "gelos_core.h"
+#include "gelos_take.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -82,6 +84,93 @@ GELOS_API void gelos_mlpg_solve_ldl(const double *wuw, size_t T, size_t band, co
  * normal equations are singular. */
 GELOS_API gelos_status gelos_mlpg(const gelos_windows *w, const double *mean, const double *ivar,
                                   size_t T, size_t dim, double *out, gelos_diag *d);
+
+/* ---- eye blinks (paper section 6) ----------------------------------------
+ *
+ * Blinks are added after generation, on the eyelids: a generic blink shape
+ * (the mean of the corpus's blinks, resampled to their mean length and
+ * scaled to [0, 1]: the factor applied to the distance between upper and
+ * lower eyelid), blink times from the distribution of the delays between
+ * blinks and blink lengths from the distribution of their durations, both
+ * Gaussian kernel density estimates of the corpus's values.
+ *
+ *   gelos_blink_opening    take -> eyelid opening per frame
+ *   gelos_blink_detect     opening -> blinks
+ *   gelos_blink_model_fit  the takes' openings and blinks -> model
+ *   gelos_blink_plan       model, length, seed -> blinks to add
+ *   gelos_blink_apply      blinks -> the upper eyelid markers moved
+ */
+
+/* One blink: frames [start, start + len). */
+typedef struct gelos_blink {
+    size_t start, len;
+} gelos_blink;
+
+/* The eyelid opening of every frame, mm: the mean over the eyes whose two
+ * markers are seen of |upper - lower|, NaN when neither eye is. The eyes
+ * are the markers EyelidUpperL/EyelidLowerL and EyelidUpperR/EyelidLowerR
+ * (the avlasyn33 names); GELOS_ERR_NOT_FOUND when a take has neither
+ * pair. open[t->n_frames]. */
+GELOS_API gelos_status gelos_blink_opening(const gelos_take *t, double *open, gelos_diag *d);
+
+typedef struct gelos_blink_detect_opts {
+    double window_s;  /* the open level: median opening over this window, default 1 s */
+    double close;     /* a blink closes the eye below this share of the level, default 0.5 */
+    double edge;      /* and runs while the opening is below this share, default 0.95 */
+    double min_s, max_s; /* blink length bounds, default 0.05 and 0.6 s */
+} gelos_blink_detect_opts;
+
+GELOS_API void gelos_blink_detect_opts_default(gelos_blink_detect_opts *o);
+
+/* Blinks of an opening signal at `rate` frames per second (o NULL:
+ * defaults). *out is a fresh array of *n_out blinks in time order (free
+ * with gelos_free; NULL when none). NaN frames never belong to a blink. */
+GELOS_API gelos_status gelos_blink_detect(const double *open, size_t n, double rate,
+                                          const gelos_blink_detect_opts *o, gelos_blink **out,
+                                          size_t *n_out);
+
+/* Gaussian kernel density estimate of n values: the bandwidth of
+ * Silverman's rule as scipy.stats.gaussian_kde(bw_method='silverman')
+ * computes it, (3 n / 4)^(-1/5) times the sample standard deviation, and
+ * the density at x. */
+GELOS_API double gelos_kde_bandwidth(const double *v, size_t n);
+GELOS_API double gelos_kde_pdf(const double *v, size_t n, double bw, double x);
+
+/* Blink model. Plain struct; release with gelos_blink_model_free. */
+typedef struct gelos_blink_model {
+    double rate;           /* frames per second */
+    size_t shape_len;      /* frames of the generic blink */
+    double *shape;         /* [shape_len] factor on the opening, 1 at the ends, 0 when shut */
+    size_t n_delay;        /* delays between successive blinks of a take, s */
+    double *delay;
+    double delay_bw;
+    size_t n_dur;          /* blink durations, s */
+    double *dur;
+    double dur_bw;
+} gelos_blink_model;
+
+GELOS_API void gelos_blink_model_free(gelos_blink_model *m);
+
+/* Fit on n_takes takes: open[i][len[i]] and their blinks blinks[i][nb[i]],
+ * all at `rate`. GELOS_ERR_INVALID (d says why) with fewer than 2 blinks or
+ * fewer than 2 delays. `m` is overwritten. */
+GELOS_API gelos_status gelos_blink_model_fit(const double *const *open, const size_t *len,
+                                             const gelos_blink *const *blinks, const size_t *nb,
+                                             size_t n_takes, double rate, gelos_blink_model *m,
+                                             gelos_diag *d);
+
+/* Blinks for n frames: delays and durations drawn from the model's
+ * densities (positive draws only), the first blink one delay after frame
+ * 0; deterministic for a seed. *out fresh (gelos_free), *n_out blinks. */
+GELOS_API gelos_status gelos_blink_plan(const gelos_blink_model *m, size_t n, uint64_t seed,
+                                        gelos_blink **out, size_t *n_out);
+
+/* Add the blinks to upper-eyelid trajectories: at frame f of a blink the
+ * upper marker moves to lower + s (upper - lower), s the generic shape
+ * resampled (linearly) to the blink's length. upper and lower are
+ * [n][3] with rows `stride` doubles apart (3 for packed arrays). */
+GELOS_API void gelos_blink_apply(const gelos_blink_model *m, const gelos_blink *b, size_t nb,
+                                 double *upper, const double *lower, size_t n, size_t stride);
 
 #ifdef __cplusplus
 }

@@ -104,6 +104,16 @@ if(GELOS_PYTHON3)
                    $<TARGET_FILE:mlpg_tool> ${CMAKE_CURRENT_BINARY_DIR}/tmp/mlpg)
   set_tests_properties(mlpg_check PROPERTIES SKIP_RETURN_CODE 77)
 endif()
+# Eye blinks: detection against a synthetic corpus's truth, densities
+# against scipy (on takes/: the blink code needs absolute positions).
+add_executable(blink_tool blink_tool.c)
+gelos_target_setup(blink_tool)
+target_link_libraries(blink_tool PRIVATE gelos::hmm gelos::io)
+if(GELOS_PYTHON3)
+  set(_bl ${CMAKE_CURRENT_BINARY_DIR}/tmp/blinks)
+  add_test(NAME blink_check COMMAND sh -c "rm -rf '${_bl}' && '$<TARGET_FILE:gelos_cli>' synth --preset small --seed 11 --no-audio -o '${_bl}/raw' > /dev/null && '$<TARGET_FILE:gelos_cli>' ingest '${_bl}/raw' -o '${_bl}/corpus' > /dev/null && '${GELOS_PYTHON3}' '${CMAKE_CURRENT_SOURCE_DIR}/blink_check.py' '$<TARGET_FILE:blink_tool>' '${_bl}/corpus/takes' '${_bl}/raw/truth'")
+  set_tests_properties(blink_check PROPERTIES SKIP_RETURN_CODE 77)
+endif()
 add_test(NAME test_segment_sklearn
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/segment_sklearn.py $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(test_segment_sklearn PROPERTIES SKIP_RETURN_CODE 77)

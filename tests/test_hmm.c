@@ -159,11 +159,77 @@ static void test_win_files(void)
     CHECK(gelos_hts_win_read_path("/nonexistent/x.win", c, 9, &n, &d) == GELOS_ERR_NOT_FOUND);
 }
 
+/* Blinks on a made-up opening: two dips are found where they are, a model
+ * fitted on them reproduces their shape, plans are seeded, and applying a
+ * blink closes the eye at the shape's zero. */
+static void test_blinks(void)
+{
+    enum { N = 1000 };
+    double open[N], upper[N * 3], lower[N * 3];
+    const double *op[1] = {open};
+    size_t len[1] = {N}, nb, np1, np2, f, k;
+    gelos_blink *b = NULL, *p1 = NULL, *p2 = NULL;
+    const gelos_blink *bl[1];
+    gelos_blink_model m;
+    gelos_diag d;
+    static const size_t starts[3] = {200, 480, 800};
+    gelos_diag_init(&d);
+    for (f = 0; f < N; f++)
+        open[f] = 10.0 + 0.01 * sin(0.3 * (double)f);
+    for (k = 0; k < 3; k++)
+        for (f = 0; f < 16; f++) /* a V: shut at frame 8 */
+            open[starts[k] + f] = 10.0 * fabs((double)f - 7.5) / 8.0;
+    open[600] = NAN;
+    CHECK(gelos_blink_detect(open, N, 100.0, NULL, &b, &nb) == GELOS_OK);
+    CHECK_MSG(nb == 3, "%zu blinks", nb);
+    for (k = 0; k < nb && k < 3; k++)
+        CHECK_MSG(b[k].start >= starts[k] && b[k].start <= starts[k] + 1 && b[k].len >= 14 &&
+                      b[k].len <= 16,
+                  "blink %zu at %zu for %zu", k, b[k].start, b[k].len);
+    bl[0] = b;
+    CHECK_OK(gelos_blink_model_fit(op, len, bl, &nb, 1, 100.0, &m, &d), &d);
+    CHECK(m.n_delay == 2 && m.n_dur == 3 && m.shape_len >= 14 && m.shape_len <= 16);
+    CHECK(m.shape[0] > 0.8 && m.shape[m.shape_len - 1] > 0.8);
+    CHECK(m.shape[m.shape_len / 2] < 0.2 || m.shape[m.shape_len / 2 - 1] < 0.2);
+    CHECK(gelos_blink_plan(&m, 6000, 5, &p1, &np1) == GELOS_OK && np1 > 5);
+    CHECK(gelos_blink_plan(&m, 6000, 5, &p2, &np2) == GELOS_OK && np2 == np1);
+    CHECK(p1 && p2 && memcmp(p1, p2, np1 * sizeof *p1) == 0);
+    for (k = 1; k < np1; k++)
+        CHECK(p1[k].start >= p1[k - 1].start + p1[k - 1].len);
+    for (f = 0; f < N; f++) {
+        upper[3 * f] = 1;
+        upper[3 * f + 1] = 12;
+        upper[3 * f + 2] = 0;
+        lower[3 * f] = 1;
+        lower[3 * f + 1] = 2;
+        lower[3 * f + 2] = 0;
+    }
+    {
+        gelos_blink one = {100, m.shape_len};
+        size_t zero = 0;
+        for (k = 1; k < m.shape_len; k++)
+            if (m.shape[k] < m.shape[zero])
+                zero = k;
+        gelos_blink_apply(&m, &one, 1, upper, lower, N, 3);
+        CHECK_NEAR(upper[3 * (100 + zero) + 1], 2.0, 1e-12);
+        CHECK_NEAR(upper[3 * 99 + 1], 12.0, 0);
+        CHECK(upper[3 * 100 + 1] > 9.0);
+    }
+    gelos_blink_model_free(&m);
+    gelos_blink_model_free(NULL);
+    nb = 1;
+    CHECK(gelos_blink_model_fit(op, len, bl, &nb, 1, 100.0, &m, &d) == GELOS_ERR_INVALID);
+    gelos_free(b);
+    gelos_free(p1);
+    gelos_free(p2);
+}
+
 int main(void)
 {
     test_windows();
     test_exact();
     test_edges_and_errors();
     test_win_files();
+    test_blinks();
     return tu_finish("test_hmm");
 }
