@@ -89,6 +89,8 @@ int cli_run_segment(const char *cmd, const char *corpus, const struct gelos_segm
                     int json, int quiet);
 
 extern const cli_cmd cli_cmd_annotate, cli_cmd_review, cli_cmd_export, cli_cmd_import;
+extern const cli_cmd cli_cmd_blinks;
+int cmd_blinks(int argc, char **argv);
 int cmd_annotate(int argc, char **argv);
 int cmd_review(int argc, char **argv);
 int cmd_export(int argc, char **argv);

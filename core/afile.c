@@ -1,6 +1,7 @@
 /* Atomic output files: write to a temporary name beside the target, then
  * rename over it. A failure at any point removes the temporary file and
  * leaves whatever was at the target untouched. */
+#include <dirent.h>
 #include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -159,4 +160,53 @@ gelos_status gelos_mkdirs(const char *path, gelos_diag *d)
     if (stat(path, &sb) != 0 || !S_ISDIR(sb.st_mode))
         return gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "exists and is not a folder");
     return GELOS_OK;
+}
+
+static int cmp_name(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+void gelos_list_free(char **names, size_t n)
+{
+    while (names && n)
+        gelos_free(names[--n]);
+    gelos_free(names);
+}
+
+gelos_status gelos_list_names(const char *dir, const char *suffix, char ***names, size_t *n)
+{
+    DIR *dp;
+    struct dirent *e;
+    char **v = NULL;
+    size_t cap = 0, m = 0, ls = strlen(suffix);
+    *names = NULL;
+    *n = 0;
+    if (!(dp = opendir(dir)))
+        return GELOS_OK;
+    while ((e = readdir(dp)) != NULL) {
+        size_t len = strlen(e->d_name);
+        if (e->d_name[0] == '.' || len <= ls || strcmp(e->d_name + len - ls, suffix) != 0)
+            continue;
+        if (m == cap) {
+            size_t nc = cap ? cap * 2 : 64;
+            char **nv = gelos_reallocarray(v, nc, sizeof *nv);
+            if (!nv)
+                goto nomem;
+            v = nv;
+            cap = nc;
+        }
+        if (!(v[m] = gelos_strndup(e->d_name, len - ls)))
+            goto nomem;
+        m++;
+    }
+    closedir(dp);
+    gelos_sort(v, m, sizeof *v, cmp_name);
+    *names = v;
+    *n = m;
+    return GELOS_OK;
+nomem:
+    closedir(dp);
+    gelos_list_free(v, m);
+    return GELOS_ERR_NOMEM;
 }

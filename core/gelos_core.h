@@ -223,6 +223,14 @@ GELOS_API gelos_status gelos_write_file_atomic(const char *path, const void *dat
 /* Create a folder and its parents (mkdir -p). */
 GELOS_API gelos_status gelos_mkdirs(const char *path, gelos_diag *d);
 
+/* The entries of folder `dir` whose names end in `suffix` (hidden ones,
+ * starting with '.', left out), the suffix cut off, sorted bytewise:
+ * *names is a fresh array of *n fresh strings (gelos_list_free). A folder
+ * that does not exist holds nothing (GELOS_OK, *n = 0); GELOS_ERR_NOMEM. */
+GELOS_API gelos_status gelos_list_names(const char *dir, const char *suffix, char ***names,
+                                        size_t *n);
+GELOS_API void gelos_list_free(char **names, size_t n);
+
 /* ---- progress -----------------------------------------------------------
  * Long calls take an optional progress callback; returning non-zero cancels
  * the call with GELOS_ERR_CANCELLED. `done` <= `total`. */

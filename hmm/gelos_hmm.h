@@ -172,6 +172,38 @@ GELOS_API gelos_status gelos_blink_plan(const gelos_blink_model *m, size_t n, ui
 GELOS_API void gelos_blink_apply(const gelos_blink_model *m, const gelos_blink *b, size_t nb,
                                  double *upper, const double *lower, size_t n, size_t stride);
 
+/* The model file, JSON:
+ *   {"generator": "gelos 0.1.0", "stage": "blinks", "rate": 100,
+ *    "shape": [...], "delays_s": [...], "delay_bandwidth_s": b,
+ *    "durations_s": [...], "duration_bandwidth_s": b}
+ * Written atomically; numbers with 17 digits, so a model reads back
+ * exactly. The reader names path:line:col of a missing or wrong member. */
+GELOS_API gelos_status gelos_blink_model_write_path(const char *path, const gelos_blink_model *m,
+                                                    gelos_diag *d);
+GELOS_API gelos_status gelos_blink_model_read_path(const char *path, gelos_blink_model *m,
+                                                   gelos_diag *d);
+GELOS_API gelos_status gelos_blink_model_read_mem(const void *data, size_t n, const char *name,
+                                                  gelos_blink_model *m, gelos_diag *d);
+
+/* The corpus stage: every CORPUS/takes/<utt>.c3d (absolute positions;
+ * clean/ holds deltas from the neutral face), blinks detected, the model
+ * fitted and written to CORPUS/models/blinks.json, with a report in
+ * CORPUS/models/blinks.txt. With truth_dir, the detection is scored
+ * against truth_dir/blinks.csv (utterance,onset_frame,frames,...; a true
+ * blink is found when a detected one starts within 5 frames of it). */
+typedef struct gelos_blink_corpus_summary {
+    size_t n_takes, n_frames, n_blinks;
+    double mean_delay_s, mean_duration_s;
+    size_t shape_len;
+    int scored;
+    size_t n_true, n_found_true; /* with truth */
+    double precision, recall, mean_onset_error, mean_length_error; /* frames */
+} gelos_blink_corpus_summary;
+
+GELOS_API gelos_status gelos_blink_corpus(const char *corpus_dir,
+                                          const gelos_blink_detect_opts *o, const char *truth_dir,
+                                          gelos_blink_corpus_summary *s, gelos_diag *d);
+
 #ifdef __cplusplus
 }
 #endif

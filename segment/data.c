@@ -5,7 +5,6 @@
  * neutral face is then removed here (neutral_from_session) and missing
  * samples interpolated (fill_gaps) — both deliberately simple, and kept
  * apart so that clean/ data bypasses them. */
-#include <dirent.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -370,58 +369,6 @@ gelos_status gelos_segment_data_from_takes(const gelos_take *takes, size_t n,
 
 /* ---- reading a corpus folder --------------------------------------------- */
 
-static int cmp_str(const void *a, const void *b)
-{
-    return strcmp(*(char *const *)a, *(char *const *)b);
-}
-
-static int ends_with(const char *s, const char *suffix)
-{
-    size_t a = strlen(s), b = strlen(suffix);
-    return a >= b && strcmp(s + a - b, suffix) == 0;
-}
-
-/* Sorted .c3d file stems of a folder; *n = 0 when the folder is absent. */
-static gelos_status list_c3d(const char *dir, char ***out, size_t *n)
-{
-    DIR *dp;
-    struct dirent *e;
-    char **v = NULL;
-    size_t cap = 0, m = 0;
-    *out = NULL;
-    *n = 0;
-    dp = opendir(dir);
-    if (!dp)
-        return GELOS_OK;
-    while ((e = readdir(dp)) != NULL) {
-        if (e->d_name[0] == '.' || !ends_with(e->d_name, ".c3d"))
-            continue;
-        if (m == cap) {
-            size_t nc = cap ? cap * 2 : 64;
-            char **nv = gelos_reallocarray(v, nc, sizeof *nv);
-            if (!nv)
-                goto nomem;
-            v = nv;
-            cap = nc;
-        }
-        if (!(v[m] = gelos_strndup(e->d_name, strlen(e->d_name) - 4)))
-            goto nomem;
-        m++;
-    }
-    closedir(dp);
-    if (m)
-        gelos_sort(v, m, sizeof *v, cmp_str);
-    *out = v;
-    *n = m;
-    return GELOS_OK;
-nomem:
-    closedir(dp);
-    while (m)
-        gelos_free(v[--m]);
-    gelos_free(v);
-    return GELOS_ERR_NOMEM;
-}
-
 gelos_status gelos_segment_load_corpus(const char *corpus_dir, gelos_segment_source source,
                                        const char *const *subset, size_t n_subset,
                                        gelos_progress_fn progress, void *ud,
@@ -442,7 +389,7 @@ gelos_status gelos_segment_load_corpus(const char *corpus_dir, gelos_segment_sou
     if (source != GELOS_SEGMENT_SOURCE_TAKES) {
         if (!(dir = gelos_asprintf("%s/clean", corpus_dir)))
             goto nomem;
-        if ((st = list_c3d(dir, &stems, &n_stems)))
+        if ((st = gelos_list_names(dir, ".c3d", &stems, &n_stems)))
             goto nomem;
         clean = n_stems > 0;
         if (!clean && source == GELOS_SEGMENT_SOURCE_CLEAN) {
@@ -455,7 +402,7 @@ gelos_status gelos_segment_load_corpus(const char *corpus_dir, gelos_segment_sou
         gelos_free(dir);
         if (!(dir = gelos_asprintf("%s/takes", corpus_dir)))
             goto nomem;
-        if ((st = list_c3d(dir, &stems, &n_stems)))
+        if ((st = gelos_list_names(dir, ".c3d", &stems, &n_stems)))
             goto nomem;
         if (n_stems == 0) {
             st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, dir, 0, 0, -1,

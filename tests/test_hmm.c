@@ -224,6 +224,48 @@ static void test_blinks(void)
     gelos_free(p2);
 }
 
+/* The blink model file: exact round trip; bad files named by line. */
+static void test_blink_file(void)
+{
+    double shape[4] = {1.0, 0.1, 0.0, 0.9}, delay[3] = {2.5, 3.25, 0.1 + 0.2}, dur[2] = {0.15, 0.2};
+    gelos_blink_model m = {100.0, 4, shape, 3, delay, 0.6, 2, dur, 0.01}, r;
+    char path[512];
+    gelos_diag d;
+    static const struct {
+        const char *text;
+        unsigned long line;
+        const char *why;
+    } bad[] = {
+        {"[1]", 1, "object"},
+        {"{\"stage\": \"segment\"}", 1, "stage"},
+        {"{\"stage\": \"blinks\",\n\"rate\": -1}", 2, "rate"},
+        {"{\"stage\": \"blinks\", \"rate\": 100,\n\"shape\": [1]}", 2, "shape"},
+        {"{\"stage\": \"blinks\", \"rate\": 100, \"shape\": [1, 0],\n\"delays_s\": [1, -2]}",
+         2, "delays_s"},
+        {"{\"stage\": \"blinks\", \"rate\": 100, \"shape\": [1, 0], \"delays_s\": [1],\n"
+         "\"delay_bandwidth_s\": 0.5, \"durations_s\": [0.2]}",
+         1, "duration_bandwidth_s"},
+        {"{\"stage\": \"blinks\",", 1, "expected"},
+    };
+    size_t i;
+    gelos_diag_init(&d);
+    snprintf(path, sizeof path, "%s/blinks.json", GELOS_TEST_TMP);
+    CHECK_OK(gelos_blink_model_write_path(path, &m, &d), &d);
+    CHECK_OK(gelos_blink_model_read_path(path, &r, &d), &d);
+    CHECK(r.rate == 100.0 && r.shape_len == 4 && r.n_delay == 3 && r.n_dur == 2);
+    CHECK(memcmp(r.shape, shape, sizeof shape) == 0 && memcmp(r.delay, delay, sizeof delay) == 0);
+    CHECK(memcmp(r.dur, dur, sizeof dur) == 0 && r.delay_bw == 0.6 && r.dur_bw == 0.01);
+    gelos_blink_model_free(&r);
+    for (i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        gelos_status st = gelos_blink_model_read_mem(bad[i].text, strlen(bad[i].text), "b.json",
+                                                     &r, &d);
+        CHECK_MSG(st == GELOS_ERR_FORMAT, "case %zu: status %d", i, (int)st);
+        CHECK_MSG(d.line == bad[i].line, "case %zu: line %lu: %s", i, d.line, d.message);
+        CHECK_MSG(strstr(d.message, bad[i].why) != NULL, "case %zu: %s", i, d.message);
+        CHECK(r.shape == NULL && r.delay == NULL);
+    }
+}
+
 int main(void)
 {
     test_windows();
@@ -231,5 +273,6 @@ int main(void)
     test_edges_and_errors();
     test_win_files();
     test_blinks();
+    test_blink_file();
     return tu_finish("test_hmm");
 }

@@ -1,0 +1,108 @@
+/* gelos blinks: the eye-blink model of a corpus (paper section 6). */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+#include "gelos_hmm.h"
+#include "gelos_json.h"
+#include "gelos_text.h"
+
+const cli_cmd cli_cmd_blinks = {
+    "blinks", "blinks [options] CORPUS",
+    "detect the eye blinks of a corpus and fit the blink model (CORPUS/models/blinks.json)",
+    "Reads CORPUS/takes/*.c3d (absolute marker positions, as 'gelos ingest' writes\n"
+    "them) and measures the eyelid opening (EyelidUpper/EyelidLower, both eyes).\n"
+    "A blink is where the opening falls below --close of its open level (the running\n"
+    "median over --window) and lasts --min to --max; it runs while the opening is\n"
+    "below 95 % of the level. The model is the generic blink shape (the mean blink\n"
+    "resampled to the mean length, scaled to 0..1: the factor on the opening) and\n"
+    "Gaussian kernel densities of the delays between blinks and of their durations;\n"
+    "generation draws from them. With --truth DIR the detection is scored against\n"
+    "DIR/blinks.csv.",
+    cmd_blinks,
+};
+
+static int get_seconds(const cli_opt *opts, const char *name, double lo, double hi, double *out)
+{
+    const char *v = cli_get(opts, name);
+    double x;
+    if (!v)
+        return 0;
+    if (gelos_span_to_double(gelos_span_cstr(v), &x) != 0 || !(x >= lo && x <= hi)) {
+        fprintf(stderr, "gelos blinks: --%s expects a number from %g to %g, found \"%s\"\n", name,
+                lo, hi, v);
+        return -1;
+    }
+    *out = x;
+    return 0;
+}
+
+int cmd_blinks(int argc, char **argv)
+{
+    cli_opt opts[] = {
+        {"truth", 't', "DIR", "score the detection against DIR/blinks.csv", NULL, NULL, 0},
+        {"close", 0, "SHARE", "a blink closes the eye below this share of its open level", "0.5", NULL, 0},
+        {"window", 0, "SECONDS", "the open level is the median opening over this window", "1", NULL, 0},
+        {"min", 0, "SECONDS", "shortest blink", "0.05", NULL, 0},
+        {"max", 0, "SECONDS", "longest blink", "0.6", NULL, 0},
+        {"json", 0, NULL, "print the summary as JSON", NULL, NULL, 0},
+        {NULL, 0, NULL, NULL, NULL, NULL, 0},
+    };
+    const char *pos[1];
+    int n_pos, r;
+    gelos_blink_detect_opts o;
+    gelos_blink_corpus_summary s;
+    gelos_diag d;
+    gelos_status st;
+    r = cli_parse(&cli_cmd_blinks, opts, argc, argv, pos, 1, &n_pos);
+    if (r)
+        return r < 0 ? CLI_OK : r;
+    if (n_pos != 1)
+        return cli_usage_error(&cli_cmd_blinks, "exactly one CORPUS folder is needed");
+    gelos_blink_detect_opts_default(&o);
+    if (get_seconds(opts, "close", 0.01, 0.99, &o.close) ||
+        get_seconds(opts, "window", 0.1, 60, &o.window_s) ||
+        get_seconds(opts, "min", 0.01, 5, &o.min_s) || get_seconds(opts, "max", 0.01, 5, &o.max_s))
+        return CLI_USAGE;
+    if (o.min_s > o.max_s)
+        return cli_usage_error(&cli_cmd_blinks, "--min is longer than --max");
+    gelos_diag_init(&d);
+    st = gelos_blink_corpus(pos[0], &o, cli_get(opts, "truth"), &s, &d);
+    if (st) {
+        cli_report("blinks", st, &d);
+        return CLI_FAILED;
+    }
+    cli_print_warnings("blinks", &d);
+    if (cli_flag(opts, "json")) {
+        gelos_json j;
+        gelos_json_init(&j, stdout, 1);
+        gelos_json_begin_object(&j, NULL);
+        gelos_json_str(&j, "corpus", pos[0]);
+        gelos_json_int(&j, "takes", (long long)s.n_takes);
+        gelos_json_int(&j, "frames", (long long)s.n_frames);
+        gelos_json_int(&j, "blinks", (long long)s.n_blinks);
+        gelos_json_num(&j, "mean_delay_s", s.mean_delay_s);
+        gelos_json_num(&j, "mean_duration_s", s.mean_duration_s);
+        gelos_json_int(&j, "shape_frames", (long long)s.shape_len);
+        if (s.scored) {
+            gelos_json_begin_object(&j, "truth");
+            gelos_json_int(&j, "blinks", (long long)s.n_true);
+            gelos_json_num(&j, "precision", s.precision);
+            gelos_json_num(&j, "recall", s.recall);
+            gelos_json_num(&j, "mean_onset_error_frames", s.mean_onset_error);
+            gelos_json_num(&j, "mean_length_error_frames", s.mean_length_error);
+            gelos_json_end_object(&j);
+        }
+        gelos_json_end_object(&j);
+        return gelos_json_finish(&j) ? CLI_FAILED : CLI_OK;
+    }
+    printf("blinks: %zu takes, %zu blinks; mean delay %.2f s, mean duration %.3f s; generic "
+           "blink %zu frames\n",
+           s.n_takes, s.n_blinks, s.mean_delay_s, s.mean_duration_s, s.shape_len);
+    if (s.scored)
+        printf("  against the truth: %zu blinks, precision %.3f, recall %.3f (onsets %+.2f, "
+               "lengths %+.2f frames)\n",
+               s.n_true, s.precision, s.recall, s.mean_onset_error, s.mean_length_error);
+    printf("  model:  %s/models/blinks.json\n  report: %s/models/blinks.txt\n", pos[0], pos[0]);
+    return CLI_OK;
+}
