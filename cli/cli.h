@@ -67,7 +67,7 @@ int cmd_pipeline(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
 int cli_run_ingest(const char *cmd, const char *const *inputs, size_t n, const char *out,
                    const char *markerset, int quiet);
-/* ingest -> clean -> segment -> annotate from raw_dir into corpus; with
+/* ingest -> clean -> segment -> annotate -> blinks from raw_dir into corpus; with
  * truth_dir (a synthetic corpus's truth/) the stages also score themselves.
  * numbered > 0 prints "[n] stage" headings from that number. */
 int cli_run_pipeline(const char *cmd, const char *raw_dir, const char *corpus,
@@ -91,6 +91,11 @@ int cli_run_segment(const char *cmd, const char *corpus, const struct gelos_segm
 extern const cli_cmd cli_cmd_annotate, cli_cmd_review, cli_cmd_export, cli_cmd_import;
 extern const cli_cmd cli_cmd_blinks;
 int cmd_blinks(int argc, char **argv);
+struct gelos_blink_detect_opts;
+/* Run the blink stage and print its summary; with `optional`, a corpus without
+ * eyelid markers or with too few blinks is skipped with a note. A CLI exit code. */
+int cli_run_blinks(const char *cmd, const char *corpus, const struct gelos_blink_detect_opts *o,
+                   const char *truth_dir, int json, int optional);
 int cmd_annotate(int argc, char **argv);
 int cmd_review(int argc, char **argv);
 int cmd_export(int argc, char **argv);

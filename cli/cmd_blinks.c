@@ -51,9 +51,6 @@ int cmd_blinks(int argc, char **argv)
     const char *pos[1];
     int n_pos, r;
     gelos_blink_detect_opts o;
-    gelos_blink_corpus_summary s;
-    gelos_diag d;
-    gelos_status st;
     r = cli_parse(&cli_cmd_blinks, opts, argc, argv, pos, 1, &n_pos);
     if (r)
         return r < 0 ? CLI_OK : r;
@@ -66,18 +63,33 @@ int cmd_blinks(int argc, char **argv)
         return CLI_USAGE;
     if (o.min_s > o.max_s)
         return cli_usage_error(&cli_cmd_blinks, "--min is longer than --max");
+    return cli_run_blinks("blinks", pos[0], &o, cli_get(opts, "truth"), cli_flag(opts, "json"), 0);
+}
+
+int cli_run_blinks(const char *cmd, const char *corpus, const gelos_blink_detect_opts *o,
+                   const char *truth_dir, int json, int optional)
+{
+    gelos_blink_corpus_summary s;
+    gelos_diag d;
+    gelos_status st;
     gelos_diag_init(&d);
-    st = gelos_blink_corpus(pos[0], &o, cli_get(opts, "truth"), &s, &d);
+    st = gelos_blink_corpus(corpus, o, truth_dir, &s, &d);
+    if (st && optional && (st == GELOS_ERR_NOT_FOUND || st == GELOS_ERR_INVALID)) {
+        char why[1600];
+        gelos_diag_format(&d, why, sizeof why);
+        printf("blinks: skipped (%s)\n", why);
+        return CLI_OK;
+    }
     if (st) {
-        cli_report("blinks", st, &d);
+        cli_report(cmd, st, &d);
         return CLI_FAILED;
     }
-    cli_print_warnings("blinks", &d);
-    if (cli_flag(opts, "json")) {
+    cli_print_warnings(cmd, &d);
+    if (json) {
         gelos_json j;
         gelos_json_init(&j, stdout, 1);
         gelos_json_begin_object(&j, NULL);
-        gelos_json_str(&j, "corpus", pos[0]);
+        gelos_json_str(&j, "corpus", corpus);
         gelos_json_int(&j, "takes", (long long)s.n_takes);
         gelos_json_int(&j, "frames", (long long)s.n_frames);
         gelos_json_int(&j, "blinks", (long long)s.n_blinks);
@@ -103,6 +115,6 @@ int cmd_blinks(int argc, char **argv)
         printf("  against the truth: %zu blinks, precision %.3f, recall %.3f (onsets %+.2f, "
                "lengths %+.2f frames)\n",
                s.n_true, s.precision, s.recall, s.mean_onset_error, s.mean_length_error);
-    printf("  model:  %s/models/blinks.json\n  report: %s/models/blinks.txt\n", pos[0], pos[0]);
+    printf("  model:  %s/models/blinks.json\n  report: %s/models/blinks.txt\n", corpus, corpus);
     return CLI_OK;
 }

@@ -43,5 +43,11 @@ int cli_run_pipeline(const char *cmd, const char *raw_dir, const char *corpus,
         printf("\n[%d] annotate: head oscillations, full-context labels, HTS corpus, review\n", step++);
     gelos_annotate_opts_default(&ao);
     ao.truth_dir = truth_dir;
-    return cli_run_annotate(cmd, corpus, &ao, 0, 0);
+    r = cli_run_annotate(cmd, corpus, &ao, 0, 0);
+    if (r)
+        return r;
+
+    if (step)
+        printf("\n[%d] blinks: eye blinks and the blink model\n", step++);
+    return cli_run_blinks(cmd, corpus, NULL, truth_dir, 0, 1);
 }
