@@ -921,6 +921,29 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
             rrange = ro_hi[k] - ro_lo[k];
     }
     rot_scale = trange > 0 && rrange > 0 ? trange / rrange : 1.0;
+    /* The scaled rotations are kept as rotations (through the quaternion),
+     * so no pitch may reach 90 degrees nor a yaw or roll 180. When the
+     * paper's factor would take one there (a capture with large head
+     * turns), a smaller factor is used: segment and annotate scale the
+     * rotations they read by their own range factor, so they still see the
+     * paper's normalisation. */
+    {
+        double cap = INFINITY;
+        for (k = 0; k < 3; k++) {
+            double a = fabs(ro_lo[k]) > fabs(ro_hi[k]) ? fabs(ro_lo[k]) : fabs(ro_hi[k]);
+            double lim = k == 1 ? 89.0 : 179.0;
+            if (ro_hi[k] >= ro_lo[k] && a > 0 && lim / a < cap)
+                cap = lim / a;
+        }
+        if (rot_scale > cap) {
+            gelos_diag_warn(d,
+                            "head rotations scaled by %.4g rather than the paper's %.4g (the "
+                            "translation range over the rotation range), so that every angle "
+                            "stays a rotation; segment and annotate rescale by their own ranges",
+                            cap, rot_scale);
+            rot_scale = cap;
+        }
+    }
 
     if ((st = gelos_mkdirs(out_dir, d)) != GELOS_OK)
         goto done;

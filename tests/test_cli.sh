@@ -92,5 +92,18 @@ if [ "$(id -u)" != 0 ]; then
 fi
 chmod 755 "$tmp/ro/takes"
 
+# The whole pipeline on the real NaturalPoint facial capture (large head
+# turns, no eyelid markers: the blinks stage says it skipped).
+real=$(cd "$(dirname "$0")/../.." && pwd)/shared/data/c3d/s29_Facial-Sing.c3d
+if [ -f "$real" ]; then
+  rm -rf "$tmp/s29raw" "$tmp/s29"; mkdir -p "$tmp/s29raw"; cp "$real" "$tmp/s29raw/"
+  out=$("$gelos" pipeline "$tmp/s29raw" -o "$tmp/s29" --markerset arena-facial 2>&1); rc=$?
+  check "pipeline on the real facial capture exits 0" test "$rc" = 0
+  check "and writes its HTS corpus" test -s "$tmp/s29/hts/face/cmp/s29_Facial-Sing.cmp"
+  check "and skips the blinks with a reason" sh -c "printf '%s' \"\$1\" | grep -q 'blinks: skipped (.*no eyelid markers'" sh "$out"
+else
+  echo "skipped: $real not found (the shared real-data folder is absent)"
+fi
+
 echo "test_cli: $checks checks, $fails failed"
 [ "$fails" = 0 ]
