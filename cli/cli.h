@@ -39,6 +39,10 @@ const char *cli_get(const cli_opt *opts, const char *name);
 int cli_flag(const cli_opt *opts, const char *name);
 /* Parse an option as an unsigned integer; prints a usage error on failure. */
 int cli_get_u64(const cli_cmd *cmd, const cli_opt *opts, const char *name, unsigned long long *out);
+/* --name as a number in [lo, hi] into *out (left alone when the option has
+ * no value); a usage error (exit code 2) otherwise. */
+int cli_get_double(const cli_cmd *cmd, const cli_opt *opts, const char *name, double lo, double hi,
+                   double *out);
 
 /* Print "gelos <cmd>: <diag>" to stderr, plus its warnings when verbose. */
 void cli_report(const char *cmd, gelos_status st, const gelos_diag *d);

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "gelos_text.h"
 
 int cli_verbose = 0;
 
@@ -146,6 +147,20 @@ int cli_get_u64(const cli_cmd *cmd, const cli_opt *opts, const char *name, unsig
     x = strtoull(v, &end, 10);
     if (*end)
         return cli_usage_error(cmd, "--%s expects a non-negative integer, found '%s'", name, v);
+    *out = x;
+    return 0;
+}
+
+int cli_get_double(const cli_cmd *cmd, const cli_opt *opts, const char *name, double lo, double hi,
+                   double *out)
+{
+    const char *v = cli_get(opts, name);
+    double x;
+    if (!v)
+        return 0;
+    if (gelos_span_to_double(gelos_span_cstr(v), &x) || !(x >= lo && x <= hi))
+        return cli_usage_error(cmd, "--%s: expected a number in [%g, %g], found '%s'", name, lo,
+                               hi, v);
     *out = x;
     return 0;
 }

@@ -6,7 +6,6 @@
 #include "cli.h"
 #include "gelos_annotate.h"
 #include "gelos_json.h"
-#include "gelos_text.h"
 
 const cli_cmd cli_cmd_annotate = {
     "annotate", "annotate [options] CORPUS",
@@ -119,18 +118,6 @@ int cli_run_annotate(const char *cmd, const char *corpus, const gelos_annotate_o
     return CLI_OK;
 }
 
-static int get_double(const cli_cmd *cmd, const cli_opt *opts, const char *name, double lo,
-                      double hi, double *out)
-{
-    const char *v = cli_get(opts, name);
-    double x;
-    if (!v || gelos_span_to_double(gelos_span_cstr(v), &x) || x < lo || x > hi)
-        return cli_usage_error(cmd, "--%s: expected a number in [%g, %g], got '%s'", name, lo,
-                               hi, v ? v : "");
-    *out = x;
-    return 0;
-}
-
 /* Options shared by annotate, review and export. */
 static int cli_annotate_common(const cli_cmd *cmd, const cli_opt *opts, gelos_annotate_opts *o)
 {
@@ -138,15 +125,15 @@ static int cli_annotate_common(const cli_cmd *cmd, const cli_opt *opts, gelos_an
     gelos_annotate_opts_default(o);
     o->face_labels_dir = cli_get(opts, "face-labels");
     o->truth_dir = cli_get(opts, "truth");
-    if (get_double(cmd, opts, "min-period", 0, 10, &o->osc.min_period) ||
-        get_double(cmd, opts, "prominence", 0, 1, &o->osc.min_prominence) ||
-        get_double(cmd, opts, "margin", 0, 10, &o->osc.margin) ||
-        get_double(cmd, opts, "smooth", 0, 2, &o->osc.smooth))
+    if (cli_get_double(cmd, opts, "min-period", 0, 10, &o->osc.min_period) ||
+        cli_get_double(cmd, opts, "prominence", 0, 1, &o->osc.min_prominence) ||
+        cli_get_double(cmd, opts, "margin", 0, 10, &o->osc.margin) ||
+        cli_get_double(cmd, opts, "smooth", 0, 2, &o->osc.smooth))
         return CLI_USAGE;
     if (cli_get_u64(cmd, opts, "test-takes", &u))
         return CLI_USAGE;
     o->n_test = (size_t)u;
-    if (get_double(cmd, opts, "refine", 0, 1, &o->osc.refine))
+    if (cli_get_double(cmd, opts, "refine", 0, 1, &o->osc.refine))
         return CLI_USAGE;
     {
         const char *sig = cli_get(opts, "signal");

@@ -5,7 +5,6 @@
 #include "cli.h"
 #include "gelos_hmm.h"
 #include "gelos_json.h"
-#include "gelos_text.h"
 
 const cli_cmd cli_cmd_blinks = {
     "blinks", "blinks [options] CORPUS",
@@ -21,21 +20,6 @@ const cli_cmd cli_cmd_blinks = {
     "DIR/blinks.csv.",
     cmd_blinks,
 };
-
-static int get_seconds(const cli_opt *opts, const char *name, double lo, double hi, double *out)
-{
-    const char *v = cli_get(opts, name);
-    double x;
-    if (!v)
-        return 0;
-    if (gelos_span_to_double(gelos_span_cstr(v), &x) != 0 || !(x >= lo && x <= hi)) {
-        fprintf(stderr, "gelos blinks: --%s expects a number from %g to %g, found \"%s\"\n", name,
-                lo, hi, v);
-        return -1;
-    }
-    *out = x;
-    return 0;
-}
 
 int cmd_blinks(int argc, char **argv)
 {
@@ -57,9 +41,10 @@ int cmd_blinks(int argc, char **argv)
     if (n_pos != 1)
         return cli_usage_error(&cli_cmd_blinks, "exactly one CORPUS folder is needed");
     gelos_blink_detect_opts_default(&o);
-    if (get_seconds(opts, "close", 0.01, 0.99, &o.close) ||
-        get_seconds(opts, "window", 0.1, 60, &o.window_s) ||
-        get_seconds(opts, "min", 0.01, 5, &o.min_s) || get_seconds(opts, "max", 0.01, 5, &o.max_s))
+    if (cli_get_double(&cli_cmd_blinks, opts, "close", 0.01, 0.99, &o.close) ||
+        cli_get_double(&cli_cmd_blinks, opts, "window", 0.1, 60, &o.window_s) ||
+        cli_get_double(&cli_cmd_blinks, opts, "min", 0.01, 5, &o.min_s) ||
+        cli_get_double(&cli_cmd_blinks, opts, "max", 0.01, 5, &o.max_s))
         return CLI_USAGE;
     if (o.min_s > o.max_s)
         return cli_usage_error(&cli_cmd_blinks, "--min is longer than --max");

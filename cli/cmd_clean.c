@@ -4,7 +4,6 @@
 
 #include "cli.h"
 #include "gelos_clean.h"
-#include "gelos_text.h"
 
 const cli_cmd cli_cmd_clean = {
     "clean", "clean [options] CORPUS",
@@ -58,20 +57,6 @@ int cli_run_clean(const char *cmd, const char *corpus, const gelos_clean_opts *o
     return CLI_OK;
 }
 
-static int get_double(const cli_opt *opts, const char *name, double *out)
-{
-    const char *v = cli_get(opts, name);
-    double x;
-    if (!v)
-        return 0;
-    if (gelos_span_to_double(gelos_span_cstr(v), &x) != 0 || !(x >= 0)) {
-        fprintf(stderr, "gelos: --%s expects a number >= 0, found \"%s\"\n", name, v);
-        return -1;
-    }
-    *out = x;
-    return 0;
-}
-
 int cmd_clean(int argc, char **argv)
 {
     cli_opt opts[] = {
@@ -95,7 +80,7 @@ int cmd_clean(int argc, char **argv)
     if (n_pos != 1)
         return cli_usage_error(&cli_cmd_clean, "exactly one CORPUS folder is needed");
     gelos_clean_opts_default(&o);
-    if (get_double(opts, "max-gap", &o.max_gap_s))
+    if (cli_get_double(&cli_cmd_clean, opts, "max-gap", 0, 1e6, &o.max_gap_s))
         return CLI_USAGE;
     if (cli_get_u64(&cli_cmd_clean, opts, "short-gap", &v))
         return CLI_USAGE;

@@ -27,17 +27,6 @@ const cli_cmd cli_cmd_segment = {
     cmd_segment,
 };
 
-static int get_double(const cli_opt *opts, const char *name, double lo, double hi, double *out)
-{
-    const char *v = cli_get(opts, name);
-    double x;
-    if (!v || gelos_span_to_double(gelos_span_cstr(v), &x) || x < lo || x > hi)
-        return cli_usage_error(&cli_cmd_segment, "--%s: expected a number in [%g, %g], got '%s'",
-                               name, lo, hi, v ? v : "");
-    *out = x;
-    return 0;
-}
-
 /* Take names from a file, one per line ('#' comments, blanks ignored). */
 static int read_subset(const char *path, char ***names, size_t *n)
 {
@@ -236,10 +225,10 @@ int cmd_segment(int argc, char **argv)
     if (u < 2 || u > 64)
         return cli_usage_error(&cli_cmd_segment, "--refine-k: expected 2..64");
     o.refine_k = (size_t)u;
-    if (get_double(opts, "penalty", 0, 1e9, &o.switch_penalty) ||
-        get_double(opts, "neutral-penalty", 0, 1e9, &o.neutral_penalty) ||
-        get_double(opts, "min-duration", 0, 3600, &o.min_duration) ||
-        get_double(opts, "tol", 0, 1, &o.gmm.tol))
+    if (cli_get_double(&cli_cmd_segment, opts, "penalty", 0, 1e9, &o.switch_penalty) ||
+        cli_get_double(&cli_cmd_segment, opts, "neutral-penalty", 0, 1e9, &o.neutral_penalty) ||
+        cli_get_double(&cli_cmd_segment, opts, "min-duration", 0, 3600, &o.min_duration) ||
+        cli_get_double(&cli_cmd_segment, opts, "tol", 0, 1, &o.gmm.tol))
         return CLI_USAGE;
     if (cli_get_u64(&cli_cmd_segment, opts, "restarts", &u))
         return CLI_USAGE;

@@ -16,21 +16,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 static char *written(const gelos_jvalue *v, int pretty, size_t *n)
 {
-    char *buf = NULL;
-    FILE *f = open_memstream(&buf, n);
-    gelos_json j;
-    gelos_status st;
-    if (!f)
-        return NULL;
-    gelos_json_init(&j, f, pretty);
-    gelos_json_value(&j, NULL, v);
-    st = gelos_json_finish(&j);
-    fclose(f);
-    if (st != GELOS_OK) {
-        free(buf);
-        return NULL;
-    }
-    return buf;
+    char *text;
+    return gelos_jvalue_write_mem(v, pretty, &text, n) == GELOS_OK ? text : NULL;
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
@@ -56,8 +43,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         if (!second || n1 != n2 || memcmp(first, second, n1) != 0)
             abort();
         gelos_jvalue_free(&back);
-        free(first);
-        free(second);
+        gelos_free(first);
+        gelos_free(second);
     }
     gelos_jvalue_free(&v);
     return 0;

@@ -119,6 +119,12 @@ GELOS_API int gelos_jvalue_remove(gelos_jvalue *obj, const char *key);
  * gelos wrote with the same `pretty` gives the same bytes. */
 GELOS_API void gelos_json_value(gelos_json *j, const char *key, const gelos_jvalue *v);
 
+/* The document v as text: *text a fresh NUL-terminated buffer of *n bytes
+ * (gelos_free), written by gelos_json_value with `pretty`. GELOS_ERR_NOMEM,
+ * GELOS_ERR_INVALID when the tree cannot be written (too deep). */
+GELOS_API gelos_status gelos_jvalue_write_mem(const gelos_jvalue *v, int pretty, char **text,
+                                              size_t *n);
+
 #ifdef __cplusplus
 }
 #endif

@@ -30,6 +30,7 @@
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "gelos_json.h"
@@ -1165,4 +1166,32 @@ void gelos_json_value(gelos_json *j, const char *key, const gelos_jvalue *v)
             gelos_json_end_object(j);
         break;
     }
+}
+
+gelos_status gelos_jvalue_write_mem(const gelos_jvalue *v, int pretty, char **text, size_t *n)
+{
+    char *buf = NULL;
+    size_t len = 0;
+    FILE *f = open_memstream(&buf, &len);
+    gelos_json j;
+    gelos_status st;
+    *text = NULL;
+    *n = 0;
+    if (!f)
+        return GELOS_ERR_NOMEM;
+    gelos_json_init(&j, f, pretty);
+    gelos_json_value(&j, NULL, v);
+    st = gelos_json_finish(&j);
+    if (fclose(f) != 0 && !st)
+        st = GELOS_ERR_NOMEM;
+    /* into gelos's allocator, so that the caller frees it like the rest */
+    if (!st && !(*text = gelos_malloc(len + 1)))
+        st = GELOS_ERR_NOMEM;
+    if (!st) {
+        memcpy(*text, buf, len);
+        (*text)[len] = 0;
+        *n = len;
+    }
+    free(buf);
+    return st == GELOS_OK ? GELOS_OK : st == GELOS_ERR_NOMEM ? st : GELOS_ERR_INVALID;
 }

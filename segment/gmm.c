@@ -200,34 +200,40 @@ static void gmm_copy(gelos_gmm *dst, const gelos_gmm *src)
     dst->converged = src->converged;
 }
 
-/* Lower Cholesky factors of every covariance (row-major, upper part 0),
- * by the Cholesky-Banachiewicz recurrence: the matrices are at most 64 x 64
- * and usually 2 x 2, and a LAPACK call here would wake the BLAS's thread
- * pool, which then spins against the EM's own restart threads.
- * GELOS_ERR_NUMERIC when a matrix is not positive definite. */
+/* Lower Cholesky factor L of the dim x dim matrix S (row-major, upper
+ * part 0), by the Cholesky-Banachiewicz recurrence. GELOS_ERR_NUMERIC when
+ * S is not positive definite. */
+static gelos_status chol_lower(const double *S, size_t dim, double *L)
+{
+    size_t i, j, q;
+    for (i = 0; i < dim; i++) {
+        for (j = 0; j <= i; j++) {
+            double v = S[i * dim + j];
+            for (q = 0; q < j; q++)
+                v -= L[i * dim + q] * L[j * dim + q];
+            if (i == j) {
+                if (!(v > 0))
+                    return GELOS_ERR_NUMERIC;
+                L[i * dim + i] = sqrt(v);
+            } else {
+                L[i * dim + j] = v / L[j * dim + j];
+            }
+        }
+        for (j = i + 1; j < dim; j++)
+            L[i * dim + j] = 0;
+    }
+    return GELOS_OK;
+}
+
+/* Every covariance's factor. The matrices are at most 64 x 64 and usually
+ * 2 x 2, and a LAPACK call here would wake the BLAS's thread pool, which
+ * then spins against the EM's own restart threads. */
 static gelos_status gmm_factor(gelos_gmm *g)
 {
-    size_t c, i, j, q, dim = g->dim;
-    for (c = 0; c < g->k; c++) {
-        const double *S = g->covs + c * dim * dim;
-        double *L = g->chol + c * dim * dim;
-        for (i = 0; i < dim; i++) {
-            for (j = 0; j <= i; j++) {
-                double v = S[i * dim + j];
-                for (q = 0; q < j; q++)
-                    v -= L[i * dim + q] * L[j * dim + q];
-                if (i == j) {
-                    if (!(v > 0))
-                        return GELOS_ERR_NUMERIC;
-                    L[i * dim + i] = sqrt(v);
-                } else {
-                    L[i * dim + j] = v / L[j * dim + j];
-                }
-            }
-            for (j = i + 1; j < dim; j++)
-                L[i * dim + j] = 0;
-        }
-    }
+    size_t c, dd = g->dim * g->dim;
+    for (c = 0; c < g->k; c++)
+        if (chol_lower(g->covs + c * dd, g->dim, g->chol + c * dd))
+            return GELOS_ERR_NUMERIC;
     return GELOS_OK;
 }
 
@@ -685,25 +691,14 @@ gelos_status gelos_gmm_fit(const double *X, size_t n, size_t dim, const gelos_gm
 
 double gelos_gmm_bhattacharyya(const gelos_gmm *g, size_t a, size_t b)
 {
-    size_t i, j, q, dim = g->dim;
-    double L[64 * 64], y[64], m2 = 0, logdet = 0, lda = 0, ldb = 0;
+    size_t i, q, dim = g->dim, dd = dim * dim;
+    double S[64 * 64], L[64 * 64], y[64], m2 = 0, logdet = 0, lda = 0, ldb = 0;
     if (dim > 64 || a >= g->k || b >= g->k)
         return NAN;
-    /* the Cholesky factor of the mean covariance */
-    for (i = 0; i < dim; i++)
-        for (j = 0; j <= i; j++) {
-            double v = 0.5 * (g->covs[a * dim * dim + i * dim + j] +
-                              g->covs[b * dim * dim + i * dim + j]);
-            for (q = 0; q < j; q++)
-                v -= L[i * dim + q] * L[j * dim + q];
-            if (i == j) {
-                if (!(v > 0))
-                    return NAN;
-                L[i * dim + i] = sqrt(v);
-            } else {
-                L[i * dim + j] = v / L[j * dim + j];
-            }
-        }
+    for (i = 0; i < dd; i++)
+        S[i] = 0.5 * (g->covs[a * dd + i] + g->covs[b * dd + i]);
+    if (chol_lower(S, dim, L))
+        return NAN;
     for (i = 0; i < dim; i++) {
         double v = g->means[a * dim + i] - g->means[b * dim + i];
         for (q = 0; q < i; q++)
@@ -711,8 +706,8 @@ double gelos_gmm_bhattacharyya(const gelos_gmm *g, size_t a, size_t b)
         y[i] = v / L[i * dim + i];
         m2 += y[i] * y[i];
         logdet += 2 * log(L[i * dim + i]);
-        lda += 2 * log(g->chol[a * dim * dim + i * dim + i]);
-        ldb += 2 * log(g->chol[b * dim * dim + i * dim + i]);
+        lda += 2 * log(g->chol[a * dd + i * dim + i]);
+        ldb += 2 * log(g->chol[b * dd + i * dim + i]);
     }
     return m2 / 8 + 0.5 * (logdet - 0.5 * (lda + ldb));
 }

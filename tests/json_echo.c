@@ -19,21 +19,8 @@
  * when the writer failed. */
 static char *written(const gelos_jvalue *v, int pretty, size_t *n)
 {
-    char *buf = NULL;
-    FILE *f = open_memstream(&buf, n);
-    gelos_json j;
-    gelos_status st;
-    if (!f)
-        return NULL;
-    gelos_json_init(&j, f, pretty);
-    gelos_json_value(&j, NULL, v);
-    st = gelos_json_finish(&j);
-    fclose(f);
-    if (st != GELOS_OK) {
-        free(buf);
-        return NULL;
-    }
-    return buf;
+    char *text;
+    return gelos_jvalue_write_mem(v, pretty, &text, n) == GELOS_OK ? text : NULL;
 }
 
 /* Pretty text read back and written compact again equals `compact`. */
@@ -50,8 +37,8 @@ static int pretty_agrees(const gelos_jvalue *v, const char *compact, size_t n)
         same = again && cn == n && memcmp(again, compact, n) == 0;
         gelos_jvalue_free(&back);
     }
-    free(again);
-    free(pretty);
+    gelos_free(again);
+    gelos_free(pretty);
     return same;
 }
 
@@ -79,7 +66,7 @@ int main(int argc, char **argv)
                 fputs(pretty_agrees(&v, compact, n) ? "ok\t" : "mismatch\t", stdout);
                 fwrite(compact, 1, n, stdout);
                 fputc('\n', stdout);
-                free(compact);
+                gelos_free(compact);
             }
             gelos_jvalue_free(&v);
         }

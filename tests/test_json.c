@@ -966,9 +966,30 @@ static void test_alloc_failures(void)
     free(doc);
 }
 
+/* gelos_jvalue_write_mem gives what the writer writes to a stream. */
+static void test_write_mem(void)
+{
+    static const char doc[] = "{\"a\": [1, 2.50, -0e3, \"x\\u00e9\"], \"b\": {\"c\": null}}";
+    gelos_jvalue v;
+    gelos_diag d;
+    int pretty;
+    gelos_diag_init(&d);
+    CHECK_OK(gelos_jvalue_read_mem(doc, sizeof doc - 1, "m", &v, &d), &d);
+    for (pretty = 0; pretty < 2; pretty++) {
+        char *ref = write_tree(&v, pretty), *text = NULL;
+        size_t n = 0;
+        CHECK(gelos_jvalue_write_mem(&v, pretty, &text, &n) == GELOS_OK);
+        CHECK(ref && text && n == strlen(ref) && strcmp(ref, text) == 0 && text[n] == 0);
+        free(ref);
+        gelos_free(text);
+    }
+    gelos_jvalue_free(&v);
+}
+
 int main(void)
 {
     test_writer();
+    test_write_mem();
     test_accept();
     test_values();
     test_reject();
