@@ -38,12 +38,6 @@ static const char *face_name(int cls)
 
 /* ---- oscillations -------------------------------------------------------------- */
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
 typedef struct cand {
     size_t t;
     double depth; /* prominence */
@@ -106,7 +100,7 @@ gelos_status gelos_osc_minima(const double *s, size_t n, double rate, size_t b0,
         y[i] = acc / (double)(b - a);
     }
     memcpy(sorted, y, len * sizeof *y);
-    gelos_sort(sorted, len, sizeof *sorted, cmp_double);
+    gelos_sort_doubles(sorted, len);
     range = sorted[(size_t)(0.95 * (double)(len - 1))] - sorted[(size_t)(0.05 * (double)(len - 1))];
     thr = o->min_prominence * range;
 

@@ -172,12 +172,6 @@ static double run_deviation(const gelos_take *t, const uint8_t *bad, size_t m, s
     return best;
 }
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : (x > y ? 1 : 0);
-}
-
 static double accel(const gelos_take *t, size_t m, size_t f)
 {
     const double *a, *b, *c;
@@ -231,7 +225,7 @@ gelos_status gelos_spikes_remove(gelos_take *t, const gelos_clean_opts *o,
         }
         if (n_dev < 10)
             continue;
-        gelos_sort(devs, n_dev, sizeof *devs, cmp_double);
+        gelos_sort_doubles(devs, n_dev);
         scale = 1.4826 * devs[n_dev / 2];
         thr = o->spike_sigma * scale;
         if (thr < o->spike_min_mm)

@@ -218,12 +218,6 @@ static gelos_status neutral_fill(gelos_neutral *nt, const gelos_take *t, const g
     return GELOS_OK;
 }
 
-static int cmp_dbl(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : (x > y ? 1 : 0);
-}
-
 /* Automatic neutral of the takes jobs[idx[0..n)] (one session). */
 static gelos_status neutral_auto(take_job *jobs, const size_t *idx, size_t n,
                                  const gelos_face_model *m, const gelos_clean_opts *o,
@@ -269,7 +263,7 @@ static gelos_status neutral_auto(take_job *jobs, const size_t *idx, size_t n,
     for (p = 0; p < P; p++) {
         for (i = 0; i < n_s; i++)
             tmp[i] = sc[i * MODE_PCS + p];
-        gelos_sort(tmp, n_s, sizeof *tmp, cmp_dbl);
+        gelos_sort_doubles(tmp, n_s);
         mode[p] = tmp[n_s / 2];
     }
     /* bandwidth: a quarter of the spread of PC1 */

@@ -155,6 +155,20 @@ static inline void gelos_sort(void *base, size_t n, size_t size,
         qsort(base, n, size, cmp);
 }
 
+/* Ascending order of doubles (NaN are not expected: callers sort finite
+ * values), for gelos_sort_doubles. */
+static inline int gelos_cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* Sort v[n] ascending. */
+static inline void gelos_sort_doubles(double *v, size_t n)
+{
+    gelos_sort(v, n, sizeof *v, gelos_cmp_double);
+}
+
 /* ---- byte sources: the three doors of every reader ----------------------
  * A reader takes a gelos_src and so reads a path, an open FILE* or a block
  * of memory through one code path. Sources are seekable; a FILE* that cannot

@@ -64,12 +64,6 @@ void gelos_blink_detect_opts_default(gelos_blink_detect_opts *o)
     o->max_s = 0.6;
 }
 
-static int cmp_double(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
 /* Median of the finite values of v[lo, hi) into buf; NaN when none. */
 static double window_median(const double *v, size_t lo, size_t hi, double *buf)
 {
@@ -79,7 +73,7 @@ static double window_median(const double *v, size_t lo, size_t hi, double *buf)
             buf[m++] = v[i];
     if (!m)
         return NAN;
-    gelos_sort(buf, m, sizeof *buf, cmp_double);
+    gelos_sort_doubles(buf, m);
     return m % 2 ? buf[m / 2] : 0.5 * (buf[m / 2 - 1] + buf[m / 2]);
 }
 

@@ -75,12 +75,6 @@ static gelos_status variance_picture(const seg_result *r, const gelos_pca_model 
     return st;
 }
 
-static int cmp_d(const void *a, const void *b)
-{
-    double x = *(const double *)a, y = *(const double *)b;
-    return x < y ? -1 : x > y;
-}
-
 /* Bounding box of the X-Y projection of a face, with a margin. */
 static void face_box(const double *xyz, size_t n, double box[4])
 {
@@ -119,7 +113,7 @@ static gelos_status modes_picture(const seg_result *r, gelos_diag *d)
         double lo, hi;
         for (i = 0; i < n; i++)
             tmp[i] = r->pc[4 * i + c];
-        gelos_sort(tmp, n, sizeof *tmp, cmp_d);
+        gelos_sort_doubles(tmp, n);
         lo = tmp[(size_t)(0.005 * (double)(n - 1))];
         hi = tmp[(size_t)(0.995 * (double)(n - 1))];
         for (j = 0; j < 4; j++) {
@@ -264,11 +258,11 @@ static gelos_status gmm_picture(const seg_result *r, gelos_diag *d)
             goto done;
         }
         memcpy(t, x, m * sizeof *t);
-        gelos_sort(t, m, sizeof *t, cmp_d);
+        gelos_sort_doubles(t, m);
         xr[0] = t[(size_t)(0.001 * (double)(m - 1))];
         xr[1] = t[(size_t)(0.999 * (double)(m - 1))];
         memcpy(t, y, m * sizeof *t);
-        gelos_sort(t, m, sizeof *t, cmp_d);
+        gelos_sort_doubles(t, m);
         yr[0] = t[(size_t)(0.001 * (double)(m - 1))];
         yr[1] = t[(size_t)(0.999 * (double)(m - 1))];
         gelos_free(t);
