@@ -19,7 +19,6 @@
  * The neutral face is the mean of that stretch; its centre frame is
  * recorded.
  */
-#include <dirent.h>
 #include <math.h>
 #include <pthread.h>
 #include <stdlib.h>
@@ -58,11 +57,6 @@ typedef struct run {
     void *ud;
     pthread_mutex_t mu;
 } run;
-
-static int cmp_str(const void *a, const void *b)
-{
-    return strcmp(*(char *const *)a, *(char *const *)b);
-}
 
 static void do_job(run *r, take_job *j, cl_donor_cache *cache)
 {
@@ -691,14 +685,12 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
     gelos_clean_opts def;
     gelos_clean_summary sum;
     char *takes_dir = NULL, *out_dir = NULL, **names = NULL, **sessions = NULL;
-    size_t n_names = 0, cap_names = 0, i, k, s, n_sess = 0;
+    size_t n_names = 0, i, k, s, n_sess = 0;
     size_t hist[GELOS_GAP_BINS] = {0};
     take_job *jobs = NULL;
     gelos_neutral *neu = NULL;
     size_t *order = NULL;
     run r;
-    DIR *dp = NULL;
-    struct dirent *de;
     gelos_status st = GELOS_OK;
     unsigned n_threads;
     double t0 = now_s(), rot_scale = 1, tr_lo[3], tr_hi[3], ro_lo[3], ro_hi[3], trange = 0,
@@ -718,42 +710,20 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
     out_dir = gelos_asprintf("%s/clean", corpus_dir);
     if (!takes_dir || !out_dir)
         goto nomem;
-    dp = opendir(takes_dir);
-    if (!dp) {
-        st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, takes_dir, 0, 0, -1,
-                            "no takes folder (run 'gelos ingest' first)");
-        goto done;
-    }
-    while ((de = readdir(dp)) != NULL) {
-        size_t len = strlen(de->d_name);
-        if (de->d_name[0] == '.' || len < 5 || strcmp(de->d_name + len - 4, ".c3d") != 0)
-            continue;
-        if (n_names == cap_names) {
-            size_t nc = cap_names ? 2 * cap_names : 64;
-            char **nn = gelos_reallocarray(names, nc, sizeof *nn);
-            if (!nn)
-                goto nomem;
-            names = nn;
-            cap_names = nc;
-        }
-        if (!(names[n_names] = gelos_strdup(de->d_name)))
-            goto nomem;
-        n_names++;
-    }
-    closedir(dp);
-    dp = NULL;
+    if (gelos_list_names(takes_dir, ".c3d", &names, &n_names))
+        goto nomem;
     if (n_names == 0) {
-        st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, takes_dir, 0, 0, -1, "no .c3d take found");
+        st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, takes_dir, 0, 0, -1,
+                            "no .c3d take found (run 'gelos ingest' first)");
         goto done;
     }
-    gelos_sort(names, n_names, sizeof *names, cmp_str);
     jobs = gelos_calloc(n_names, sizeof *jobs);
     order = gelos_mallocarray(n_names, sizeof *order);
     sessions = gelos_calloc(n_names, sizeof *sessions);
     if (!jobs || !order || !sessions)
         goto nomem;
     for (i = 0; i < n_names; i++) {
-        if (!(jobs[i].path = gelos_asprintf("%s/%s", takes_dir, names[i])))
+        if (!(jobs[i].path = gelos_asprintf("%s/%s.c3d", takes_dir, names[i])))
             goto nomem;
         order[i] = i;
     }
@@ -965,7 +935,7 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
                 goto done;
             }
         }
-        path = gelos_asprintf("%s/%s", out_dir, names[i]);
+        path = gelos_asprintf("%s/%s.c3d", out_dir, names[i]);
         if (!path)
             goto nomem;
         st = gelos_c3d_write_take_path(path, &j->t, d);
@@ -992,8 +962,6 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
 nomem:
     st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory cleaning the corpus");
 done:
-    if (dp)
-        closedir(dp);
     if (mutex_ok)
         pthread_mutex_destroy(&r.mu);
     for (i = 0; jobs && i < n_names; i++) {
@@ -1009,9 +977,7 @@ done:
             gelos_neutral_free(&neu[s]);
         gelos_free(sessions[s]);
     }
-    for (i = 0; i < n_names; i++)
-        gelos_free(names[i]);
-    gelos_free(names);
+    gelos_list_free(names, n_names);
     gelos_free(sessions);
     gelos_free(r.models);
     gelos_free(neu);
