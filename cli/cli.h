@@ -93,7 +93,8 @@ int cli_run_segment(const char *cmd, const char *corpus, const struct gelos_segm
                     int json, int quiet);
 
 extern const cli_cmd cli_cmd_annotate, cli_cmd_review, cli_cmd_export, cli_cmd_import;
-extern const cli_cmd cli_cmd_blinks;
+extern const cli_cmd cli_cmd_blinks, cli_cmd_render;
+int cmd_render(int argc, char **argv);
 int cmd_blinks(int argc, char **argv);
 struct gelos_blink_detect_opts;
 /* Run the blink stage and print its summary; with `optional`, a corpus without

@@ -7,8 +7,15 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+#include <sys/stat.h>
+#include <unistd.h>
 #include <cstring>
 #include <vector>
 
@@ -266,6 +273,144 @@ gelos_status gelos_canvas_write_png(const gelos_canvas *c, const char *path, gel
     st = gelos_write_file_atomic(path, buf, n, d);
     gelos_free(buf);
     return st;
+}
+
+struct gelos_video {
+    cv::VideoWriter writer;
+    std::string path, tmp;
+    int width, height;
+};
+
+gelos_status gelos_video_open(gelos_video **out, const char *path, int width, int height,
+                              double fps, gelos_diag *d)
+{
+    *out = nullptr;
+    if (width < 16 || height < 16 || width > 8192 || height > 8192 || !(fps > 0 && fps <= 1000))
+        return gelos_diag_set(d, GELOS_ERR_RANGE, path, 0, 0, -1,
+                              "a video of %d x %d pixels at %g fps: expected 16..8192 pixels a "
+                              "side and 0..1000 fps",
+                              width, height, fps);
+    gelos_video *v = nullptr;
+    try {
+        v = new gelos_video;
+        v->path = path;
+        v->width = width;
+        v->height = height;
+        // a unique name beside the target, ending in .avi so OpenCV picks
+        // the AVI container
+        std::string tmpl = v->path + ".tmp-XXXXXX.avi";
+        std::vector<char> name(tmpl.begin(), tmpl.end());
+        name.push_back('\0');
+        int fd = mkstemps(name.data(), 4);
+        if (fd < 0) {
+            int e = errno;
+            delete v;
+            return gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1,
+                                  "cannot create a file beside it: %s", std::strerror(e));
+        }
+        // mkstemps creates 0600: give the file the permissions a plain
+        // fopen would (as gelos_afile does)
+        mode_t um = umask(0);
+        umask(um);
+        (void)fchmod(fd, 0666 & ~um);
+        close(fd);
+        v->tmp = name.data();
+        // OpenCV's own Motion-JPEG writer: no codec library, the same file
+        // on every machine
+        if (!v->writer.open(v->tmp, cv::CAP_OPENCV_MJPEG,
+                            cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), fps,
+                            cv::Size(width, height), true)) {
+            std::remove(v->tmp.c_str());
+            delete v;
+            return gelos_diag_set(d, GELOS_ERR_DEPENDENCY, path, 0, 0, -1,
+                                  "OpenCV cannot write a Motion-JPEG AVI here");
+        }
+        *out = v;
+        return GELOS_OK;
+    } catch (const std::bad_alloc &) {
+        delete v;
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
+    } catch (const std::exception &e) {
+        if (v && !v->tmp.empty())
+            std::remove(v->tmp.c_str());
+        delete v;
+        return gelos_diag_set(d, GELOS_ERR_DEPENDENCY, path, 0, 0, -1, "OpenCV: %s", e.what());
+    }
+}
+
+gelos_status gelos_video_add(gelos_video *v, const gelos_canvas *c, gelos_diag *d)
+{
+    if (c->img.cols != v->width || c->img.rows != v->height)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, v->path.c_str(), 0, 0, -1,
+                              "a frame of %d x %d pixels in a video of %d x %d", c->img.cols,
+                              c->img.rows, v->width, v->height);
+    try {
+        v->writer.write(c->img);
+        return GELOS_OK;
+    } catch (const std::bad_alloc &) {
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, v->path.c_str(), 0, 0, -1, "out of memory");
+    } catch (const std::exception &e) {
+        return gelos_diag_set(d, GELOS_ERR_DEPENDENCY, v->path.c_str(), 0, 0, -1, "OpenCV: %s",
+                              e.what());
+    }
+}
+
+void gelos_video_abort(gelos_video *v)
+{
+    if (!v)
+        return;
+    try {
+        v->writer.release();
+    } catch (...) {
+    }
+    std::remove(v->tmp.c_str());
+    delete v;
+}
+
+gelos_status gelos_video_close(gelos_video *v, gelos_diag *d)
+{
+    gelos_status st = GELOS_OK;
+    try {
+        v->writer.release();
+    } catch (const std::exception &e) {
+        st = gelos_diag_set(d, GELOS_ERR_DEPENDENCY, v->path.c_str(), 0, 0, -1, "OpenCV: %s",
+                            e.what());
+    }
+    if (!st && std::rename(v->tmp.c_str(), v->path.c_str()) != 0)
+        st = gelos_diag_set(d, GELOS_ERR_IO, v->path.c_str(), 0, 0, -1, "cannot rename %s: %s",
+                            v->tmp.c_str(), std::strerror(errno));
+    if (st)
+        std::remove(v->tmp.c_str());
+    delete v;
+    return st;
+}
+
+gelos_status gelos_video_probe(const char *path, size_t *frames, int *width, int *height,
+                               double *fps, gelos_diag *d)
+{
+    *frames = 0;
+    *width = *height = 0;
+    *fps = 0;
+    try {
+        cv::VideoCapture cap(path, cv::CAP_OPENCV_MJPEG);
+        cv::Mat m;
+        if (!cap.isOpened())
+            return gelos_diag_set(d, GELOS_ERR_FORMAT, path, 0, 0, -1,
+                                  "OpenCV cannot open it as a video");
+        *fps = cap.get(cv::CAP_PROP_FPS);
+        while (cap.read(m)) {
+            if (!*frames) {
+                *width = m.cols;
+                *height = m.rows;
+            }
+            (*frames)++;
+        }
+        return GELOS_OK;
+    } catch (const std::bad_alloc &) {
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
+    } catch (const std::exception &e) {
+        return gelos_diag_set(d, GELOS_ERR_DEPENDENCY, path, 0, 0, -1, "OpenCV: %s", e.what());
+    }
 }
 
 } // extern "C"

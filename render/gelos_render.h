@@ -84,6 +84,29 @@ GELOS_API gelos_status gelos_canvas_encode_png(const gelos_canvas *c, unsigned c
 GELOS_API gelos_status gelos_canvas_write_png(const gelos_canvas *c, const char *path,
                                               gelos_diag *d);
 
+/* ---- video --------------------------------------------------------------
+ * Motion-JPEG AVI files through OpenCV's writer: they play in common
+ * players and browsers' tools, and every OpenCV build writes them. */
+
+typedef struct gelos_video gelos_video;
+
+/* Open a video of width x height pixels at fps frames per second for
+ * `path` (which should end in .avi). Frames go to a temporary file beside
+ * it; the video appears at path only when gelos_video_close succeeds. */
+GELOS_API gelos_status gelos_video_open(gelos_video **out, const char *path, int width, int height,
+                                        double fps, gelos_diag *d);
+/* Append a frame: a canvas of the video's size (GELOS_ERR_INVALID
+ * otherwise). */
+GELOS_API gelos_status gelos_video_add(gelos_video *v, const gelos_canvas *c, gelos_diag *d);
+/* Finish the file and move it to its path; v is released in every case. */
+GELOS_API gelos_status gelos_video_close(gelos_video *v, gelos_diag *d);
+/* Release v and remove its temporary file (NULL accepted). */
+GELOS_API void gelos_video_abort(gelos_video *v);
+/* What a video file holds, as OpenCV's reader sees it: frames decoded,
+ * their size and the rate in the file. */
+GELOS_API gelos_status gelos_video_probe(const char *path, size_t *frames, int *width,
+                                         int *height, double *fps, gelos_diag *d);
+
 /* ---- plot (data coordinates) -------------------------------------------- */
 
 typedef struct gelos_plot gelos_plot;

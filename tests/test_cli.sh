@@ -58,6 +58,15 @@ check "demo wrote the PCA models" test -s "$tmp/demo/corpus/segment/pca_face.txt
 check "demo shows the Table 2 analogue" grep -q "A-B-A" "$tmp/out"
 check "demo wrote the HTS corpus" test -d "$tmp/demo/corpus/hts/face" -a -d "$tmp/demo/corpus/hts/head"
 check "demo wrote the review index" test -s "$tmp/demo/corpus/review/index.html"
+check "demo wrote the blink model" test -s "$tmp/demo/corpus/models/blinks.json"
+take1=$(ls "$tmp/demo/corpus/takes/"*.c3d | head -1)
+check "render writes a video" test "$(status "$gelos" render "$take1" -o "$tmp/take1.avi" --fps 25)" = 0
+check "the video is an AVI" test "$(head -c 4 "$tmp/take1.avi")$(dd if="$tmp/take1.avi" bs=1 skip=8 count=3 2> /dev/null)" = RIFFAVI
+check "render writes one frame as PNG" test "$(status "$gelos" render "$take1" -o "$tmp/take1.png" --at 1)" = 0
+check "the frame is a PNG" sh -c "head -c 4 '$tmp/take1.png' | grep -q PNG"
+check "render of a missing take fails with 1" test "$(status "$gelos" render "$tmp/none.c3d" -o "$tmp/x.avi")" = 1
+check "and leaves no video" test ! -e "$tmp/x.avi"
+check "render without -o is a usage error" test "$(status "$gelos" render "$take1")" = 2
 check "demo wrote TextGrids" test "$(ls "$tmp/demo/corpus/annotations/"*.TextGrid | wc -l)" = "$n_csv"
 first=$(ls "$tmp/demo/corpus/takes/"*.c3d | head -1)
 check "info reads an ingested take" test "$(status "$gelos" info --json "$first")" = 0

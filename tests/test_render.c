@@ -3,6 +3,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
+#include <dirent.h>
 #include <sys/stat.h>
 
 #include "gelos_render.h"
@@ -117,9 +119,65 @@ static void test_plot(void)
     gelos_plot_free(p);
 }
 
+/* Videos: written frames are what OpenCV's reader finds; nothing is left
+ * behind by an abort or a failed open. */
+static void test_video(void)
+{
+    char path[512], dir[512];
+    gelos_video *v = NULL;
+    gelos_canvas *c = NULL, *wrong = NULL;
+    gelos_diag d;
+    size_t frames, i;
+    int w, h;
+    double fps;
+    gelos_diag_init(&d);
+    snprintf(path, sizeof path, "%s/render_video.avi", GELOS_TEST_TMP);
+    remove(path);
+    CHECK_OK(gelos_canvas_new(&c, 64, 48, gelos_rgb_make(255, 255, 255), &d), &d);
+    CHECK_OK(gelos_canvas_new(&wrong, 32, 48, gelos_rgb_make(0, 0, 0), &d), &d);
+    CHECK_OK(gelos_video_open(&v, path, 64, 48, 25.0, &d), &d);
+    CHECK(access(path, F_OK) != 0); /* only a temporary file so far */
+    for (i = 0; i < 12; i++) {
+        gelos_canvas_circle(c, 5.0 + 4.0 * (double)i, 24, 4, gelos_rgb_make(200, 0, 0), 1);
+        CHECK_OK(gelos_video_add(v, c, &d), &d);
+    }
+    CHECK(gelos_video_add(v, wrong, &d) == GELOS_ERR_INVALID);
+    CHECK_OK(gelos_video_close(v, &d), &d);
+    CHECK_OK(gelos_video_probe(path, &frames, &w, &h, &fps, &d), &d);
+    CHECK_MSG(frames == 12 && w == 64 && h == 48, "%zu frames of %d x %d", frames, w, h);
+    CHECK_NEAR(fps, 25.0, 1e-6);
+    /* an aborted video leaves nothing */
+    snprintf(path, sizeof path, "%s/render_aborted.avi", GELOS_TEST_TMP);
+    remove(path);
+    CHECK_OK(gelos_video_open(&v, path, 64, 48, 25.0, &d), &d);
+    CHECK_OK(gelos_video_add(v, c, &d), &d);
+    gelos_video_abort(v);
+    gelos_video_abort(NULL);
+    CHECK(access(path, F_OK) != 0);
+    {
+        /* and no temporary file either */
+        DIR *dp = opendir(GELOS_TEST_TMP);
+        struct dirent *e;
+        int left = 0;
+        while (dp && (e = readdir(dp)) != NULL)
+            left += strncmp(e->d_name, "render_aborted.avi.tmp-", 23) == 0;
+        if (dp)
+            closedir(dp);
+        CHECK(left == 0);
+    }
+    snprintf(dir, sizeof dir, "%s/no/such/dir/v.avi", GELOS_TEST_TMP);
+    CHECK(gelos_video_open(&v, dir, 64, 48, 25.0, &d) == GELOS_ERR_IO);
+    CHECK(strstr(d.path, "v.avi") != NULL);
+    CHECK(gelos_video_open(&v, path, 8, 48, 25.0, &d) == GELOS_ERR_RANGE);
+    CHECK(gelos_video_probe(dir, &frames, &w, &h, &fps, &d) == GELOS_ERR_FORMAT);
+    gelos_canvas_free(c);
+    gelos_canvas_free(wrong);
+}
+
 int main(void)
 {
     test_canvas();
     test_plot();
+    test_video();
     return tu_finish("test_render");
 }
