@@ -226,8 +226,8 @@ static gelos_status chol_lower(const double *S, size_t dim, double *L)
 }
 
 /* Every covariance's factor. The matrices are at most 64 x 64 and usually
- * 2 x 2, and a LAPACK call here would wake the BLAS's thread pool, which
- * then spins against the EM's own restart threads. */
+ * 2 x 2, and a LAPACK call here can wake the BLAS's thread pool to spin
+ * against the EM's own restart threads. */
 static gelos_status gmm_factor(gelos_gmm *g)
 {
     size_t c, dd = g->dim * g->dim;

@@ -691,8 +691,8 @@ static void test_real_facial(void)
     CHECK(s.face_cumvar[0] > 0.2 && s.face_cumvar[9] > 0.9);
     snprintf(p, sizeof p, "%s/segment/face_pc_modes.png", root);
     CHECK(file_exists(p));
-    /* the report says what the GMM found in singing: a mouth-opening mode
-     * (the file's markers carry ARENA's "sectionN-M" names) well apart */
+    /* the report says what the GMM found in singing, naming the markers PC1
+     * moves most (the file's markers carry ARENA's "sectionN-M" names) */
     snprintf(p, sizeof p, "%s/segment/report.txt", root);
     {
         FILE *f = fopen(p, "rb");
