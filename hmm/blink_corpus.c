@@ -17,29 +17,51 @@ typedef struct blink_take {
     size_t nb;
 } blink_take;
 
-/* truth_dir/blinks.csv rows of take `name`: onsets and lengths. */
-static gelos_status truth_blinks(const char *path, const char *name, gelos_blink **out,
-                                 size_t *n, gelos_diag *d)
+/* The take of `name` among the n takes (sorted by name, as listed), or n. */
+static size_t find_take(const blink_take *t, size_t n, gelos_span name)
+{
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        int c = strncmp(t[mid].name, name.p, name.n);
+        if (c == 0 && t[mid].name[name.n] != 0)
+            c = 1;
+        if (c == 0)
+            return mid;
+        if (c < 0)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return n;
+}
+
+/* truth_dir/blinks.csv, read once: the onsets and lengths of each take's
+ * true blinks into want[i][nw[i]] (rows of other takes skipped). */
+static gelos_status truth_blinks(const char *path, const blink_take *t, size_t n,
+                                 gelos_blink **want, size_t *nw, gelos_diag *d)
 {
     gelos_src *s;
     const char *line;
-    size_t len, cap = 0, lineno = 0;
+    size_t len, lineno = 0, *cap;
     gelos_status st;
     int r;
-    *out = NULL;
-    *n = 0;
-    if ((st = gelos_src_open_path(&s, path, d)))
+    if (!(cap = gelos_calloc(n, sizeof *cap)))
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
+    if ((st = gelos_src_open_path(&s, path, d))) {
+        gelos_free(cap);
         return st;
+    }
     while ((r = gelos_src_getline(s, &line, &len)) == 1) {
         gelos_cursor c;
         gelos_span utt, on, fr;
-        size_t onset, frames;
+        size_t onset, frames, i;
         lineno++;
         if (lineno == 1)
             continue; /* the header */
         gelos_cursor_init(&c, line, len);
         gelos_cursor_until(&c, &utt, ',');
-        if (!gelos_span_eq(utt, name))
+        if ((i = find_take(t, n, utt)) == n)
             continue;
         if (gelos_cursor_char(&c, ','))
             goto bad;
@@ -50,19 +72,19 @@ static gelos_status truth_blinks(const char *path, const char *name, gelos_blink
         if (gelos_span_to_size(on, &onset, (size_t)1 << 40) ||
             gelos_span_to_size(fr, &frames, (size_t)1 << 40))
             goto bad;
-        if (*n == cap) {
-            size_t nc = cap ? 2 * cap : 16;
-            gelos_blink *nb = gelos_reallocarray(*out, nc, sizeof *nb);
+        if (nw[i] == cap[i]) {
+            size_t nc = cap[i] ? 2 * cap[i] : 16;
+            gelos_blink *nb = gelos_reallocarray(want[i], nc, sizeof *nb);
             if (!nb) {
                 st = gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
                 goto done;
             }
-            *out = nb;
-            cap = nc;
+            want[i] = nb;
+            cap[i] = nc;
         }
-        (*out)[*n].start = onset;
-        (*out)[*n].len = frames;
-        (*n)++;
+        want[i][nw[i]].start = onset;
+        want[i][nw[i]].len = frames;
+        nw[i]++;
     }
     if (r < 0)
         st = gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "read error");
@@ -72,11 +94,7 @@ bad:
                         "expected utterance,onset_frame,frames,... with whole numbers");
 done:
     gelos_src_close(s);
-    if (st) {
-        gelos_free(*out);
-        *out = NULL;
-        *n = 0;
-    }
+    gelos_free(cap);
     return st;
 }
 
@@ -210,16 +228,23 @@ gelos_status gelos_blink_corpus(const char *corpus_dir, const gelos_blink_detect
     if (truth_dir) {
         if (!(truth = gelos_asprintf("%s/blinks.csv", truth_dir)))
             goto nomem;
-        for (i = 0; i < n; i++) {
-            gelos_blink *want;
-            size_t nw;
-            if ((st = truth_blinks(truth, t[i].name, &want, &nw, d)))
-                goto done;
-            s->n_true += nw;
+        gelos_blink **want = gelos_calloc(n, sizeof *want);
+        size_t *nw = gelos_calloc(n, sizeof *nw);
+        if (!want || !nw)
+            st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+        else
+            st = truth_blinks(truth, t, n, want, nw, d);
+        for (i = 0; !st && i < n; i++) {
+            s->n_true += nw[i];
             n_found += t[i].nb;
-            score(want, nw, t[i].b, t[i].nb, s, &onset_sum, &len_sum);
-            gelos_free(want);
+            score(want[i], nw[i], t[i].b, t[i].nb, s, &onset_sum, &len_sum);
         }
+        for (i = 0; want && i < n; i++)
+            gelos_free(want[i]);
+        gelos_free(want);
+        gelos_free(nw);
+        if (st)
+            goto done;
         s->scored = 1;
         s->precision = n_found ? (double)s->n_found_true / (double)n_found : 0;
         s->recall = s->n_true ? (double)s->n_found_true / (double)s->n_true : 0;
