@@ -103,6 +103,25 @@ GELOS_API char *gelos_span_dup_csv(gelos_span s);
  * when too long. Returns buf. */
 GELOS_API char *gelos_span_show(gelos_span s, char *buf, size_t n);
 
+/* ---- numbers out ---------------------------------------------------------
+ * Every number gelos writes to a file goes through these, so a host program
+ * that set a comma-decimal locale (setlocale(LC_ALL, "de_DE.UTF-8")) still
+ * gets '.' and text the readers above take back. */
+
+/* Room for any text gelos_fmt_double writes, with its NUL. */
+#define GELOS_FMT_DOUBLE_MAX 32
+
+/* The shortest decimal (%g style, at most 17 significant digits) that reads
+ * back as exactly x, '.' as the decimal point whatever the locale: "0.1",
+ * "1e+300", "-2.5". NaN gives "nan", infinities "inf" / "-inf". At most
+ * n - 1 bytes into buf (n >= GELOS_FMT_DOUBLE_MAX always suffices), always
+ * NUL-terminated when n > 0; returns the length of the text. */
+GELOS_API size_t gelos_fmt_double(char *buf, size_t n, double x);
+
+/* x as %.*g with `digits` significant digits (1..17), '.' as the decimal
+ * point whatever the locale. Same buffer rules and return value. */
+GELOS_API size_t gelos_fmt_double_g(char *buf, size_t n, double x, int digits);
+
 /* ---- cursors ------------------------------------------------------------- */
 
 static inline void gelos_cursor_init(gelos_cursor *c, const char *p, size_t n)

@@ -9,9 +9,11 @@
  * the current locale's decimal point.
  */
 #include <errno.h>
+#include <float.h>
 #include <limits.h>
 #include <locale.h>
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -479,4 +481,79 @@ int gelos_cursor_csv_cell(gelos_cursor *c, gelos_span *cell, char delim, int *qu
     if (more)
         *more = m;
     return 0;
+}
+
+/* ---- numbers out ----------------------------------------------------------- */
+
+/* snprintf's %g writes the locale's decimal point and nothing else that
+ * depends on the locale (no grouping without the ' flag): swap it for '.'. */
+static size_t fmt_g(char *buf, size_t n, double x, int digits)
+{
+    char tmp[64];
+    const char *dp = ".";
+    struct lconv *lc = localeconv();
+    size_t dpn, k = 0;
+    int len;
+
+    if (isnan(x))
+        len = snprintf(tmp, sizeof tmp, "nan");
+    else if (isinf(x))
+        len = snprintf(tmp, sizeof tmp, x < 0 ? "-inf" : "inf");
+    else
+        len = snprintf(tmp, sizeof tmp, "%.*g", digits, x);
+    if (len < 0)
+        len = 0;
+    if (lc && lc->decimal_point && lc->decimal_point[0])
+        dp = lc->decimal_point;
+    dpn = strlen(dp);
+    for (int i = 0; i < len && tmp[i];) {
+        char ch;
+        if (dpn && strncmp(tmp + i, dp, dpn) == 0) {
+            ch = '.';
+            i += (int)dpn;
+        } else {
+            ch = tmp[i++];
+        }
+        if (k + 1 < n)
+            buf[k] = ch;
+        k++;
+    }
+    if (n)
+        buf[k < n ? k : n - 1] = '\0';
+    return k;
+}
+
+size_t gelos_fmt_double_g(char *buf, size_t n, double x, int digits)
+{
+    if (digits < 1)
+        digits = 1;
+    if (digits > 17)
+        digits = 17;
+    return fmt_g(buf, n, x, digits);
+}
+
+size_t gelos_fmt_double(char *buf, size_t n, double x)
+{
+    char tmp[GELOS_FMT_DOUBLE_MAX];
+    size_t len = 0;
+
+    if (!isfinite(x))
+        return fmt_g(buf, n, x, 17);
+    /* A decimal of at most 15 digits that reads back as x is what %.15g
+     * gives (x lies within half an ulp of it, far inside half a unit of its
+     * 15th digit), so 15, 16 and 17 are the only counts to try. */
+    /* Subnormals carry fewer digits: try every count from 1 for them. */
+    for (int digits = fabs(x) < DBL_MIN ? 1 : 15; digits <= 17; digits++) {
+        double back;
+        len = fmt_g(tmp, sizeof tmp, x, digits);
+        if (digits == 17 ||
+            (gelos_span_to_double(gelos_span_make(tmp, len), &back) == 0 && back == x))
+            break;
+    }
+    if (n) {
+        size_t c = len < n ? len : n - 1;
+        memcpy(buf, tmp, c);
+        buf[c] = '\0';
+    }
+    return len;
 }

@@ -1,6 +1,8 @@
 /* Tests of the bounded text cursor (core/gelos_text.h). */
 #include <limits.h>
 #include <locale.h>
+#include <math.h>
+#include <string.h>
 
 #include "gelos_text.h"
 #include "testutil.h"
@@ -84,6 +86,47 @@ static void test_doubles(void)
         }
         CHECK_MSG(bad == 0, "%d numbers differ from strtod", bad);
     }
+}
+
+static void test_fmt_double(void)
+{
+    static const struct {
+        double x;
+        const char *text;
+    } known[] = {{0.1, "0.1"}, {-2.5, "-2.5"}, {1e300, "1e+300"}, {5e-324, "5e-324"},
+                 {0.30000000000000004, "0.30000000000000004"}, {100, "100"}, {0, "0"}};
+    char buf[GELOS_FMT_DOUBLE_MAX], ref[64];
+    uint64_t r = 0x9e3779b97f4a7c15ULL;
+
+    for (size_t i = 0; i < sizeof known / sizeof known[0]; i++) {
+        gelos_fmt_double(buf, sizeof buf, known[i].x);
+        CHECK(strcmp(buf, known[i].text) == 0);
+    }
+    /* random bit patterns: the text reads back exactly with strtod in the C
+     * locale, and no shorter %.*g text does */
+    for (int i = 0; i < 200000; i++) {
+        double x, back;
+        size_t len;
+        r ^= r << 13, r ^= r >> 7, r ^= r << 17;
+        memcpy(&x, &r, sizeof x);
+        if (!isfinite(x))
+            continue;
+        len = gelos_fmt_double(buf, sizeof buf, x);
+        CHECK(len < GELOS_FMT_DOUBLE_MAX && len == strlen(buf));
+        back = strtod(buf, NULL);
+        CHECK(back == x);
+        for (int dg = 1; dg < 17; dg++) {
+            snprintf(ref, sizeof ref, "%.*g", dg, x);
+            if (strtod(ref, NULL) == x) {
+                CHECK(strlen(ref) >= len);
+                break;
+            }
+        }
+    }
+    gelos_fmt_double_g(buf, sizeof buf, 3.14159, 3);
+    CHECK(strcmp(buf, "3.14") == 0);
+    gelos_fmt_double(buf, 4, 0.125); /* cut, still terminated */
+    CHECK(strcmp(buf, "0.1") == 0);
 }
 
 static void test_locale(void)
@@ -203,6 +246,7 @@ int main(void)
 {
     test_spans();
     test_doubles();
+    test_fmt_double();
     test_locale();
     test_integers();
     test_cursor();
