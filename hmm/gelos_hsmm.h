@@ -76,6 +76,40 @@ GELOS_API gelos_status gelos_cluster_tree(const char *const *labels, size_t n, s
                                           gelos_tree *tree, int32_t *leaf_of,
                                           gelos_cluster_info *info, gelos_diag *d);
 
+/* ---- one label's frames (hmm/hsmm.c) ---------------------------------------
+ *
+ * A label covers L frames that its S states share in order, each state at
+ * least one frame and at most dmax[s] frames (no skips). With e[s * L + t]
+ * the log density of frame t under state s and state s's duration density
+ * N(d; dur_mean[s], dur_var[s]) (the Gaussian density at integer d, as HTS
+ * uses it), a segmentation d_0 + ... + d_{S-1} = L has weight
+ *
+ *   prod_s N(d_s; mu_s, v_s) prod_{t in state s} exp(e[s][t]),
+ *
+ * and the label's log-likelihood is the log of their sum. Forward-backward
+ * over explicit durations, in log arithmetic, gives it and the posteriors:
+ *   gamma[s * L + t]  probability that frame t is in state s;
+ *   dpost[s * dcap + d - 1]  probability that state s lasts d frames
+ *                            (d = 1..dcap; durations beyond dcap are not stored).
+ * Cost O(L sum_s dmax[s]). GELOS_ERR_INVALID when S or L is 0, L < S or
+ * sum dmax < L (no segmentation fits); GELOS_ERR_NUMERIC when no
+ * segmentation has a finite weight; GELOS_ERR_NOMEM. gamma and dpost may
+ * be NULL. */
+GELOS_API gelos_status gelos_hsmm_segment_fb(const double *e, size_t S, size_t L,
+                                             const double *dur_mean, const double *dur_var,
+                                             const size_t *dmax, double *gamma, double *dpost,
+                                             size_t dcap, double *loglik);
+
+/* Log density of n frames under S diagonal Gaussians: e[s * n + t] =
+ * log N(obs[t * stride .. + dim]; mean[s * dim ..], var[s * dim ..]). */
+GELOS_API void gelos_hsmm_log_gauss(const double *mean, const double *var, size_t S,
+                                    size_t dim, const float *obs, size_t stride, size_t n,
+                                    double *e);
+
+/* The longest duration a state is given: max(5, mean + 10 sd) frames
+ * (HTS's MAXSTDDEVCOEF 10 and MINDUR 5), rounded up. */
+GELOS_API size_t gelos_hsmm_dmax(double dur_mean, double dur_var);
+
 #ifdef __cplusplus
 }
 #endif

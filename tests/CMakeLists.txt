@@ -93,6 +93,18 @@ add_test(NAME sptk_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sptk_check.sh ${_an
 set_tests_properties(praat_check eaf_check sptk_check PROPERTIES FIXTURES_REQUIRED annotate_corpus SKIP_RETURN_CODE 77)
 add_test(NAME annotate_roundtrip COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/annotate_roundtrip.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(annotate_roundtrip PROPERTIES SKIP_RETURN_CODE 77)
+# hmm/: the HSMM forward-backward of one label against a brute-force
+# enumeration of every segmentation (numpy).
+add_executable(hsmm_tool hsmm_tool.c)
+gelos_target_setup(hsmm_tool)
+target_link_libraries(hsmm_tool PRIVATE gelos::hmm)
+if(GELOS_PYTHON3)
+  add_test(NAME hsmm_check
+           COMMAND ${GELOS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/hsmm_check.py
+                   $<TARGET_FILE:hsmm_tool> ${CMAKE_CURRENT_BINARY_DIR}/tmp/hsmm)
+  set_tests_properties(hsmm_check PROPERTIES SKIP_RETURN_CODE 77)
+endif()
+
 # hmm/: MLPG against numpy (dense solve, every frame) and SPTK's mlpg.
 gelos_test(test_hmm SOURCES test_hmm.c LIBS gelos::hmm gelos::io m)
 add_executable(mlpg_tool mlpg_tool.c)
