@@ -77,6 +77,14 @@ int cli_run_ingest(const char *cmd, const char *const *inputs, size_t n, const c
 int cli_run_pipeline(const char *cmd, const char *raw_dir, const char *corpus,
                      const char *markerset, const char *truth_dir, int numbered);
 
+struct gelos_train_opts;
+/* gelos train on the given streams ("face", "head") of a corpus. */
+int cli_run_train(const char *cmd, const char *corpus, const char *const *streams, size_t n,
+                  const struct gelos_train_opts *o, int htsvoice, int json);
+int cmd_train(int argc, char **argv);
+int cmd_voice(int argc, char **argv);
+extern const cli_cmd cli_cmd_train, cli_cmd_voice;
+
 extern const cli_cmd cli_cmd_synth, cli_cmd_info, cli_cmd_ingest, cli_cmd_pipeline, cli_cmd_demo;
 extern const cli_cmd cli_cmd_segment;
 int cmd_segment(int argc, char **argv);

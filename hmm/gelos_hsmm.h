@@ -110,6 +110,163 @@ GELOS_API void gelos_hsmm_log_gauss(const double *mean, const double *var, size_
  * (HTS's MAXSTDDEVCOEF 10 and MINDUR 5), rounded up. */
 GELOS_API size_t gelos_hsmm_dmax(double dur_mean, double dur_var);
 
+/* ---- training (hmm/train.c) -------------------------------------------------
+ *
+ * The recipe of the HTS 2.3 demo (Training.pl), on data in memory:
+ *
+ *   global      mean and variance of every feature; variance floors
+ *               var_floor x the global variance (durations: var_floor x the
+ *               variance of the initial state durations, at least 0.01 frame^2)
+ *   init        per class (mono label), segmental k-means as HInit: states
+ *               cut uniformly, then Viterbi re-alignment until it stops
+ *               changing (at most init_iter passes); duration means and
+ *               variances from the alignment
+ *   rest        HSMM Baum-Welch of the monophones, as HRest (rest_iter passes)
+ *   embedded    n_reest HSMM re-estimations of the monophones
+ *   clone       every full-context label a copy of its monophone; one
+ *               statistics pass without floors
+ *   cluster     one MDL tree per state and one for the durations
+ *               (gelos_cluster_tree; min_occ and min_dur_occ)
+ *   tied        n_reest re-estimations of the clustered models
+ *   (second pass, as the demo: untie, statistics, re-cluster, n_reest
+ *   re-estimations)
+ *
+ * Each label's frames are given by its times: a label's states share
+ * exactly its frames (the segmentation of gelos segment and annotate is the
+ * definition of the classes), so an embedded re-estimation is the sum over
+ * labels of gelos_hsmm_segment_fb. An HSMM has no transition
+ * probabilities: the state-duration densities take their place.
+ *
+ * Statistics are kept per label occurrence and summed in corpus order, so
+ * the model does not depend on the number of threads, nor on how the takes
+ * are spread over processes: a process computes the records of its takes
+ * (`mine`), and `reduce` (when set) sums the record buffers of every
+ * process in place (MPI_Allreduce: the other processes' records are 0). */
+
+typedef struct gelos_train_seg {
+    size_t start, end; /* frames [start, end) of the take */
+    const char *mono;  /* class: the mono label */
+    const char *full;  /* full-context label */
+    unsigned long line; /* line in its label file, for messages (0: unknown) */
+} gelos_train_seg;
+
+typedef struct gelos_train_take {
+    const char *name;
+    size_t n_frames;
+    const float *obs; /* [n_frames][dim] */
+    size_t n_seg;
+    const gelos_train_seg *seg; /* in time order, covering [0, n_frames) */
+} gelos_train_take;
+
+typedef struct gelos_train_data {
+    const char *stream;      /* "face", "head" */
+    double rate;             /* frames per second */
+    size_t dim;              /* features per frame: statics x windows */
+    size_t n_windows;
+    size_t win_len[GELOS_VOICE_MAX_WINDOWS];
+    double win[GELOS_VOICE_MAX_WINDOWS][GELOS_VOICE_MAX_WIN_LEN];
+    const gelos_hts_qset *qs;
+    size_t n_takes;
+    const gelos_train_take *takes;
+} gelos_train_data;
+
+typedef int (*gelos_train_reduce_fn)(void *ud, double *buf, size_t n);
+
+typedef struct gelos_train_opts {
+    size_t n_states;     /* emitting states, default 5 */
+    double mdl_factor;   /* default 1 */
+    size_t n_reest;      /* re-estimations per stage, default 5 */
+    size_t init_iter;    /* HInit passes at most, default 20 */
+    size_t rest_iter;    /* HRest passes, default 5 */
+    double var_floor;    /* default 0.01 */
+    double min_occ;      /* default 10 */
+    double min_dur_occ;  /* default 5 */
+    int second_pass;     /* untie, re-cluster, re-estimate: default 1 */
+    size_t jobs;         /* threads, default 1 */
+    const uint8_t *mine; /* takes this process computes (NULL: all) */
+    gelos_train_reduce_fn reduce;
+    void *reduce_ud;
+    gelos_progress_fn progress;
+    void *progress_ud;
+    /* takes only scored, never trained on: the log gets their
+       log-likelihood per frame under the monophones and the final models */
+    const gelos_train_data *heldout;
+} gelos_train_opts;
+
+GELOS_API void gelos_train_opts_default(gelos_train_opts *o);
+
+/* One line of the training log: the log-likelihood per frame of the data
+ * under the model an E-step used. */
+typedef struct gelos_train_iter {
+    char stage[16]; /* "init", "rest", "embedded", "clone", "tied", "clone2", "tied2" */
+    unsigned iter;  /* 1-based within the stage */
+    double ll_per_frame;
+} gelos_train_iter;
+
+typedef struct gelos_train_tree {
+    unsigned pass;  /* 1 or 2 */
+    char name[16];  /* "state2".."stateN+1" (HTS numbering), "duration" */
+    size_t n_items; /* contexts */
+    gelos_cluster_info info;
+} gelos_train_tree;
+
+typedef struct gelos_train_log {
+    size_t n_iter, cap_iter;
+    gelos_train_iter *iter;
+    size_t n_tree, cap_tree;
+    gelos_train_tree *tree;
+    double seconds[8]; /* global, init, rest, embedded, cluster 1, tied, cluster 2, tied 2 */
+    size_t n_frames, n_labels, n_contexts, n_classes;
+    int has_heldout;
+    size_t heldout_frames;
+    double heldout_ll_mono, heldout_ll; /* per frame */
+} gelos_train_log;
+
+GELOS_API void gelos_train_log_free(gelos_train_log *log);
+
+/* Train on `data` with options o (NULL: defaults). `voice` is overwritten
+ * with the clustered models (one stream named data->stream, its trees,
+ * pdfs and the duration tree and pdfs; free with gelos_voice_free); `log`
+ * (may be NULL) receives the log. Errors (d names the take and label line):
+ * GELOS_ERR_INVALID for a label shorter than the states, a class without
+ * training frames, non-finite features, labels that do not cover their
+ * take; GELOS_ERR_NUMERIC; GELOS_ERR_NOMEM. */
+GELOS_API gelos_status gelos_train(const gelos_train_data *data, const gelos_train_opts *o,
+                                   gelos_voice *voice, gelos_train_log *log, gelos_diag *d);
+
+/* The corpus stage: CORPUS/hts/<stream>/ (as gelos annotate writes it:
+ * scp/train.scp, cmp/, labels/{full,mono}/, questions/, win/, manifest.json)
+ * trained into CORPUS/models/<stream>/:
+ *   voice.gelos     the models (gelos_voice_write_path)
+ *   trees.inf       the questions, the state trees and the duration tree, as HTS writes them
+ *   contexts.txt    every context of lists/full_all.list with its duration and state pdfs
+ *   log.txt, log.json  the training log
+ * and, with htsvoice set, CORPUS/models/<stream>.htsvoice (padded with a
+ * constant second stream so /usr/bin/hts_engine runs it). The folder is
+ * written in full under a temporary name and then put in place, so a
+ * failed run leaves the old models as they were. The takes of
+ * manifest.json's test_split are never trained on; those of scp/test.scp
+ * are scored as held-out data. o->n_states 0 takes the count of the
+ * corpus's hts manifest. */
+typedef struct gelos_train_corpus_summary {
+    char stream[16];
+    size_t n_states, dim, n_train, n_heldout, n_all_contexts;
+    gelos_train_log log; /* release with gelos_train_log_free */
+    size_t leaves[33];   /* per state tree, then the duration tree */
+    double seconds;
+    char out_dir[512];
+} gelos_train_corpus_summary;
+
+GELOS_API gelos_status gelos_train_corpus(const char *corpus, const char *stream,
+                                          const gelos_train_opts *o, int htsvoice,
+                                          gelos_train_corpus_summary *s, gelos_diag *d);
+
+/* Log-likelihood per frame of takes under a voice's first stream (labels
+ * through the trees, durations bounded as in training): for the held-out
+ * takes. */
+GELOS_API gelos_status gelos_voice_loglik(const gelos_voice *v, const gelos_train_data *data,
+                                          double *ll_per_frame, gelos_diag *d);
+
 #ifdef __cplusplus
 }
 #endif

@@ -93,6 +93,8 @@ add_test(NAME sptk_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sptk_check.sh ${_an
 set_tests_properties(praat_check eaf_check sptk_check PROPERTIES FIXTURES_REQUIRED annotate_corpus SKIP_RETURN_CODE 77)
 add_test(NAME annotate_roundtrip COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/annotate_roundtrip.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(annotate_roundtrip PROPERTIES SKIP_RETURN_CODE 77)
+gelos_test(test_train SOURCES test_train.c LIBS gelos::hmm)
+
 # hmm/: the HSMM forward-backward of one label against a brute-force
 # enumeration of every segmentation (numpy).
 add_executable(hsmm_tool hsmm_tool.c)

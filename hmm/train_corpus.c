@@ -1,0 +1,621 @@
+/* gelos train on a corpus: CORPUS/hts/<stream>/ in, CORPUS/models/<stream>/
+ * out (gelos_hsmm.h). Reading checks what the trainer relies on and names
+ * the file: every label file's end matches its .cmp's frame count, mono and
+ * full labels share their times, no feature is NaN or infinite. */
+#include <errno.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "gelos_hsmm.h"
+#include "gelos_htk.h"
+#include "gelos_htkparam.h"
+#include "gelos_json.h"
+#include "gelos_manifest.h"
+#include "gelos_text.h"
+
+typedef struct loaded {
+    gelos_train_data data;
+    gelos_train_take *takes;
+    gelos_htkparam *cmp;
+    gelos_htk_lab *full, *mono;
+    gelos_train_seg **segs;
+    char **names;
+    size_t n;
+} loaded;
+
+static void loaded_free(loaded *l)
+{
+    for (size_t i = 0; i < l->n; i++) {
+        if (l->cmp)
+            gelos_htkparam_free(&l->cmp[i]);
+        if (l->full)
+            gelos_htk_lab_free(&l->full[i]);
+        if (l->mono)
+            gelos_htk_lab_free(&l->mono[i]);
+        if (l->segs)
+            gelos_free(l->segs[i]);
+    }
+    gelos_free(l->takes);
+    gelos_free(l->cmp);
+    gelos_free(l->full);
+    gelos_free(l->mono);
+    gelos_free(l->segs);
+    gelos_list_free(l->names, l->n);
+    memset(l, 0, sizeof *l);
+}
+
+static int file_exists(const char *p)
+{
+    struct stat sb;
+    return stat(p, &sb) == 0;
+}
+
+/* Take names of an scp file of "cmp/<utt>.cmp" lines. */
+static gelos_status read_scp(const char *path, char ***names, size_t *n, gelos_diag *d)
+{
+    char **lines = NULL;
+    size_t nl = 0;
+    gelos_status st = gelos_hts_list_read_path(path, &lines, &nl, d);
+    if (st != GELOS_OK)
+        return st;
+    for (size_t i = 0; i < nl; i++) {
+        char *s = lines[i], *slash = strrchr(s, '/'), *dot;
+        char *base = slash ? slash + 1 : s;
+        dot = strrchr(base, '.');
+        if (!dot || strcmp(dot, ".cmp") != 0 || dot == base) {
+            st = gelos_diag_set(d, GELOS_ERR_FORMAT, path, (unsigned long)(i + 1), 1, -1,
+                                "expected a line 'cmp/<take>.cmp', found \"%s\"", s);
+            gelos_list_free(lines, nl);
+            return st;
+        }
+        *dot = '\0';
+        memmove(s, base, strlen(base) + 1);
+    }
+    *names = lines;
+    *n = nl;
+    return GELOS_OK;
+}
+
+/* Labels -> segments in frames, checked against the features. */
+static gelos_status make_segs(const char *take, const char *full_path, const gelos_htk_lab *full,
+                              const gelos_htk_lab *mono, const gelos_htkparam *cmp,
+                              gelos_train_seg **out, gelos_diag *d)
+{
+    const long long per = cmp->samp_period;
+    gelos_train_seg *sg;
+    if (full->n == 0)
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, full_path, 0, 0, -1, "no labels");
+    if (mono->n != full->n)
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, full_path, 0, 0, -1,
+                              "%zu full-context labels but %zu mono labels for take %s",
+                              full->n, mono->n, take);
+    sg = gelos_calloc(full->n, sizeof *sg);
+    if (!sg)
+        return GELOS_ERR_NOMEM;
+    for (size_t k = 0; k < full->n; k++) {
+        const gelos_htk_seg *f = &full->segs[k], *m = &mono->segs[k];
+        if (f->start < 0 || f->end < 0) {
+            gelos_free(sg);
+            return gelos_diag_set(d, GELOS_ERR_FORMAT, full_path, (unsigned long)(k + 1), 1, -1,
+                                  "expected a timed label 'start end label', found one without "
+                                  "times");
+        }
+        if (f->start != m->start || f->end != m->end) {
+            gelos_free(sg);
+            return gelos_diag_set(d, GELOS_ERR_FORMAT, full_path, (unsigned long)(k + 1), 1, -1,
+                                  "times %lld %lld differ from the mono label's %lld %lld",
+                                  f->start, f->end, m->start, m->end);
+        }
+        sg[k].start = (size_t)((f->start + per / 2) / per);
+        sg[k].end = (size_t)((f->end + per / 2) / per);
+        sg[k].full = f->label;
+        sg[k].mono = m->label;
+        sg[k].line = (unsigned long)(k + 1);
+    }
+    if (sg[full->n - 1].end != cmp->n_frames) {
+        size_t e = sg[full->n - 1].end;
+        gelos_free(sg);
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, full_path, (unsigned long)full->n, 1, -1,
+                              "the labels end at frame %zu but cmp/%s.cmp has %zu frames", e,
+                              take, cmp->n_frames);
+    }
+    *out = sg;
+    return GELOS_OK;
+}
+
+static gelos_status load_takes(const char *root, char **names, size_t n, size_t dim_expect,
+                               loaded *l, gelos_diag *d)
+{
+    gelos_status st = GELOS_ERR_NOMEM;
+    l->names = names;
+    l->n = n;
+    l->takes = gelos_calloc(n + 1, sizeof *l->takes);
+    l->cmp = gelos_calloc(n + 1, sizeof *l->cmp);
+    l->full = gelos_calloc(n + 1, sizeof *l->full);
+    l->mono = gelos_calloc(n + 1, sizeof *l->mono);
+    l->segs = gelos_calloc(n + 1, sizeof *l->segs);
+    if (!l->takes || !l->cmp || !l->full || !l->mono || !l->segs)
+        return GELOS_ERR_NOMEM;
+    for (size_t i = 0; i < n; i++) {
+        char *pc = gelos_asprintf("%s/cmp/%s.cmp", root, names[i]),
+             *pf = gelos_asprintf("%s/labels/full/%s.lab", root, names[i]),
+             *pm = gelos_asprintf("%s/labels/mono/%s.lab", root, names[i]);
+        st = !pc || !pf || !pm ? GELOS_ERR_NOMEM : GELOS_OK;
+        if (st == GELOS_OK)
+            st = gelos_htkparam_read_path(pc, &l->cmp[i], d);
+        if (st == GELOS_OK && (l->cmp[i].dim != dim_expect || l->cmp[i].samp_period <= 0))
+            st = gelos_diag_set(d, GELOS_ERR_FORMAT, pc, 0, 0, 0,
+                                "expected frames of %zu features, found %zu", dim_expect,
+                                l->cmp[i].dim);
+        for (size_t f = 0; st == GELOS_OK && f < l->cmp[i].n_frames * l->cmp[i].dim; f++)
+            if (!isfinite(l->cmp[i].data[f]))
+                st = gelos_diag_set(d, GELOS_ERR_FORMAT, pc, 0, 0,
+                                    12 + (long long)f * 4,
+                                    "frame %zu, feature %zu: expected a finite number, found %g",
+                                    f / l->cmp[i].dim, f % l->cmp[i].dim + 1,
+                                    (double)l->cmp[i].data[f]);
+        if (st == GELOS_OK)
+            st = gelos_htk_lab_read_path(pf, &l->full[i], d);
+        if (st == GELOS_OK)
+            st = gelos_htk_lab_read_path(pm, &l->mono[i], d);
+        if (st == GELOS_OK)
+            st = make_segs(names[i], pf, &l->full[i], &l->mono[i], &l->cmp[i], &l->segs[i], d);
+        gelos_free(pc);
+        gelos_free(pf);
+        gelos_free(pm);
+        if (st != GELOS_OK)
+            return st;
+        l->takes[i].name = names[i];
+        l->takes[i].n_frames = l->cmp[i].n_frames;
+        l->takes[i].obs = l->cmp[i].data;
+        l->takes[i].n_seg = l->full[i].n;
+        l->takes[i].seg = l->segs[i];
+    }
+    l->data.n_takes = n;
+    l->data.takes = l->takes;
+    return GELOS_OK;
+}
+
+/* The window files of win/ (pc.win1, pc.win2, pc.win3), in name order. */
+static gelos_status read_windows(const char *root, gelos_train_data *D, gelos_diag *d)
+{
+    char **names = NULL;
+    size_t n = 0;
+    char *dir = gelos_asprintf("%s/win", root);
+    gelos_status st;
+    if (!dir)
+        return GELOS_ERR_NOMEM;
+    st = gelos_list_names(dir, "", &names, &n);
+    if (st == GELOS_OK && (n < 1 || n > GELOS_VOICE_MAX_WINDOWS))
+        st = gelos_diag_set(d, GELOS_ERR_FORMAT, dir, 0, 0, -1,
+                            "expected 1 to %d window files, found %zu", GELOS_VOICE_MAX_WINDOWS,
+                            n);
+    for (size_t i = 0; st == GELOS_OK && i < n; i++) {
+        char *p = gelos_asprintf("%s/%s", dir, names[i]);
+        size_t k = 0;
+        st = p ? gelos_hts_win_read_path(p, D->win[i], GELOS_VOICE_MAX_WIN_LEN, &k, d)
+               : GELOS_ERR_NOMEM;
+        D->win_len[i] = k;
+        gelos_free(p);
+    }
+    D->n_windows = n;
+    gelos_list_free(names, n);
+    gelos_free(dir);
+    return st;
+}
+
+/* "states" and cmp "vector_size" of hts/<stream>/manifest.json. */
+static gelos_status read_hts_manifest(const char *root, size_t *states, size_t *dim,
+                                      gelos_diag *d)
+{
+    char *p = gelos_asprintf("%s/manifest.json", root);
+    gelos_jvalue v;
+    const gelos_jvalue *x, *cmp;
+    gelos_status st;
+    if (!p)
+        return GELOS_ERR_NOMEM;
+    st = gelos_jvalue_read_path(p, &v, d);
+    if (st != GELOS_OK) {
+        gelos_free(p);
+        return st;
+    }
+    x = gelos_jvalue_get(&v, "states");
+    cmp = gelos_jvalue_get(&v, "cmp");
+    if (x && x->type == GELOS_JSON_NUMBER && x->num >= 1 && x->num <= 32)
+        *states = (size_t)x->num;
+    x = cmp ? gelos_jvalue_get(cmp, "vector_size") : NULL;
+    if (!x || x->type != GELOS_JSON_NUMBER || !(x->num >= 1 && x->num <= 64))
+        st = gelos_diag_set(d, GELOS_ERR_FORMAT, p, 0, 0, -1,
+                            "expected \"cmp\": {\"vector_size\": 1..64}");
+    else
+        *dim = (size_t)x->num;
+    gelos_jvalue_free(&v);
+    gelos_free(p);
+    return st;
+}
+
+/* ---- writing -------------------------------------------------------------------- */
+
+typedef struct outputs {
+    const gelos_voice *v;
+    const gelos_train_log *log;
+    const char *stream;
+    char **all;
+    size_t n_all;
+} outputs;
+
+static gelos_status write_trees(FILE *f, const void *ctx, gelos_diag *d)
+{
+    const outputs *o = ctx;
+    const gelos_voice *v = o->v;
+    gelos_status st = gelos_hts_qset_write_file(f, &v->questions, d);
+    char pat[32], pre[64];
+    for (size_t s = 0; st == GELOS_OK && s < v->n_states; s++) {
+        snprintf(pat, sizeof pat, "{*}[%zu]", s + 2);
+        snprintf(pre, sizeof pre, "%s_s%zu", o->stream, s + 2);
+        fputc('\n', f);
+        st = gelos_tree_write_hts(f, &v->streams[0].trees[s], &v->questions, pat, pre, d);
+    }
+    if (st == GELOS_OK) {
+        fputc('\n', f);
+        st = gelos_tree_write_hts(f, &v->dur_tree, &v->questions, "{*}[2]", "dur_s2", d);
+    }
+    return st;
+}
+
+static gelos_status write_contexts(FILE *f, const void *ctx, gelos_diag *d)
+{
+    const outputs *o = ctx;
+    const gelos_voice *v = o->v;
+    (void)d;
+    fprintf(f, "# context  duration-pdf  state-pdfs (1-based, as the leaves of trees.inf)\n");
+    for (size_t i = 0; i < o->n_all; i++) {
+        fprintf(f, "%s %d", o->all[i], gelos_tree_lookup(&v->dur_tree, &v->questions, o->all[i]) + 1);
+        for (size_t s = 0; s < v->n_states; s++)
+            fprintf(f, " %d",
+                    gelos_tree_lookup(&v->streams[0].trees[s], &v->questions, o->all[i]) + 1);
+        fputc('\n', f);
+    }
+    return ferror(f) ? GELOS_ERR_IO : GELOS_OK;
+}
+
+static const char *const stage_names[8] = {"global", "init",     "rest",     "embedded",
+                                           "cluster", "tied",    "cluster2", "tied2"};
+
+static gelos_status write_log_txt(FILE *f, const void *ctx, gelos_diag *d)
+{
+    const outputs *o = ctx;
+    const gelos_train_log *l = o->log;
+    char a[GELOS_FMT_DOUBLE_MAX], b[GELOS_FMT_DOUBLE_MAX];
+    (void)d;
+    fprintf(f, "gelos %s: HSMM training of the %s stream\n", gelos_version(), o->stream);
+    fprintf(f, "%zu frames, %zu labels, %zu contexts, %zu classes, %zu states\n\n", l->n_frames,
+            l->n_labels, l->n_contexts, l->n_classes, o->v->n_states);
+    fprintf(f, "log-likelihood per frame\n");
+    for (size_t i = 0; i < l->n_iter; i++) {
+        gelos_fmt_double_g(a, sizeof a, l->iter[i].ll_per_frame, 10);
+        fprintf(f, "  %-9s %2u  %s\n", l->iter[i].stage, l->iter[i].iter, a);
+    }
+    fprintf(f, "\ntrees (MDL)\n");
+    for (size_t i = 0; i < l->n_tree; i++) {
+        gelos_fmt_double_g(a, sizeof a, l->tree[i].info.log_lik_root, 10);
+        gelos_fmt_double_g(b, sizeof b, l->tree[i].info.log_lik, 10);
+        fprintf(f, "  pass %u %-9s %4zu contexts -> %3zu leaves (log-likelihood %s -> %s)\n",
+                l->tree[i].pass, l->tree[i].name, l->tree[i].n_items, l->tree[i].info.n_leaves,
+                a, b);
+    }
+    if (l->has_heldout) {
+        gelos_fmt_double_g(a, sizeof a, l->heldout_ll_mono, 8);
+        gelos_fmt_double_g(b, sizeof b, l->heldout_ll, 8);
+        fprintf(f, "\nheld-out takes (%zu frames), log-likelihood per frame: monophones %s, "
+                   "clustered %s\n",
+                l->heldout_frames, a, b);
+    }
+    fprintf(f, "\nseconds per stage\n");
+    for (int i = 0; i < 8; i++) {
+        gelos_fmt_double_g(a, sizeof a, l->seconds[i], 3);
+        fprintf(f, "  %-9s %s\n", stage_names[i], a);
+    }
+    return ferror(f) ? GELOS_ERR_IO : GELOS_OK;
+}
+
+static gelos_status write_log_json(const char *path, const outputs *o, gelos_diag *d)
+{
+    const gelos_train_log *l = o->log;
+    gelos_afile *af;
+    gelos_json j;
+    gelos_status st = gelos_afile_open(&af, path, d);
+    if (st != GELOS_OK)
+        return st;
+    gelos_json_init(&j, gelos_afile_stream(af), 1);
+    gelos_json_begin_object(&j, NULL);
+    gelos_json_str(&j, "generator", "gelos " GELOS_VERSION_STRING);
+    gelos_json_str(&j, "stage", "train");
+    gelos_json_str(&j, "stream", o->stream);
+    gelos_json_int(&j, "states", (long long)o->v->n_states);
+    gelos_json_int(&j, "frames", (long long)l->n_frames);
+    gelos_json_int(&j, "labels", (long long)l->n_labels);
+    gelos_json_int(&j, "contexts", (long long)l->n_contexts);
+    gelos_json_int(&j, "classes", (long long)l->n_classes);
+    gelos_json_begin_array(&j, "iterations");
+    for (size_t i = 0; i < l->n_iter; i++) {
+        gelos_json_begin_object(&j, NULL);
+        gelos_json_str(&j, "stage", l->iter[i].stage);
+        gelos_json_int(&j, "iter", l->iter[i].iter);
+        gelos_json_num(&j, "ll_per_frame", l->iter[i].ll_per_frame);
+        gelos_json_end_object(&j);
+    }
+    gelos_json_end_array(&j);
+    gelos_json_begin_array(&j, "trees");
+    for (size_t i = 0; i < l->n_tree; i++) {
+        gelos_json_begin_object(&j, NULL);
+        gelos_json_int(&j, "pass", l->tree[i].pass);
+        gelos_json_str(&j, "tree", l->tree[i].name);
+        gelos_json_int(&j, "contexts", (long long)l->tree[i].n_items);
+        gelos_json_int(&j, "leaves", (long long)l->tree[i].info.n_leaves);
+        gelos_json_num(&j, "occupancy", l->tree[i].info.occ_root);
+        gelos_json_num(&j, "log_lik_root", l->tree[i].info.log_lik_root);
+        gelos_json_num(&j, "log_lik_leaves", l->tree[i].info.log_lik);
+        gelos_json_end_object(&j);
+    }
+    gelos_json_end_array(&j);
+    if (l->has_heldout) {
+        gelos_json_begin_object(&j, "heldout");
+        gelos_json_int(&j, "frames", (long long)l->heldout_frames);
+        gelos_json_num(&j, "ll_per_frame_mono", l->heldout_ll_mono);
+        gelos_json_num(&j, "ll_per_frame_clustered", l->heldout_ll);
+        gelos_json_end_object(&j);
+    }
+    gelos_json_begin_object(&j, "seconds");
+    for (int i = 0; i < 8; i++)
+        gelos_json_num(&j, stage_names[i], l->seconds[i]);
+    gelos_json_end_object(&j);
+    gelos_json_end_object(&j);
+    return gelos_json_commit(&j, af, path, "the training log", d);
+}
+
+/* Remove the known files of a models folder and the folder. */
+static void remove_models_dir(const char *dir)
+{
+    static const char *const files[] = {"voice.gelos", "trees.inf", "contexts.txt", "log.txt",
+                                        "log.json"};
+    for (size_t i = 0; i < sizeof files / sizeof files[0]; i++) {
+        char *p = gelos_asprintf("%s/%s", dir, files[i]);
+        if (p)
+            unlink(p);
+        gelos_free(p);
+    }
+    rmdir(dir);
+}
+
+static gelos_status write_outputs(const char *corpus, const outputs *o, int htsvoice,
+                                  char *out_dir, size_t out_n, gelos_diag *d)
+{
+    char *models = gelos_asprintf("%s/models", corpus),
+         *final = gelos_asprintf("%s/models/%s", corpus, o->stream),
+         *stage = gelos_asprintf("%s/models/.%s.tmp-XXXXXX", corpus, o->stream),
+         *old = gelos_asprintf("%s/models/.%s.old-XXXXXX", corpus, o->stream), *p = NULL;
+    gelos_status st = GELOS_ERR_NOMEM;
+    int staged = 0;
+
+    if (!models || !final || !stage || !old)
+        goto done;
+    if ((st = gelos_mkdirs(models, d)) != GELOS_OK)
+        goto done;
+    if (!mkdtemp(stage)) {
+        st = gelos_diag_set(d, GELOS_ERR_IO, models, 0, 0, -1, "cannot create a folder: %s",
+                            strerror(errno));
+        goto done;
+    }
+    staged = 1;
+#define OUT(name, call)                                                                      \
+    do {                                                                                     \
+        gelos_free(p);                                                                       \
+        if (!(p = gelos_asprintf("%s/%s", stage, name))) {                                   \
+            st = GELOS_ERR_NOMEM;                                                            \
+            goto done;                                                                       \
+        }                                                                                    \
+        if ((st = (call)) != GELOS_OK)                                                       \
+            goto done;                                                                       \
+    } while (0)
+    OUT("voice.gelos", gelos_voice_write_path(p, o->v, d));
+    OUT("trees.inf", gelos_write_atomic(p, write_trees, o, d));
+    OUT("contexts.txt", gelos_write_atomic(p, write_contexts, o, d));
+    OUT("log.txt", gelos_write_atomic(p, write_log_txt, o, d));
+    OUT("log.json", write_log_json(p, o, d));
+#undef OUT
+    /* put it in place: the old folder aside, the new one in, the old one gone */
+    if (file_exists(final)) {
+        if (!mkdtemp(old) || rmdir(old) != 0 || rename(final, old) != 0) {
+            st = gelos_diag_set(d, GELOS_ERR_IO, final, 0, 0, -1,
+                                "cannot replace the old models: %s", strerror(errno));
+            goto done;
+        }
+    } else {
+        old[0] = '\0';
+    }
+    if (rename(stage, final) != 0) {
+        st = gelos_diag_set(d, GELOS_ERR_IO, final, 0, 0, -1, "cannot put the models in place: %s",
+                            strerror(errno));
+        if (old[0])
+            rename(old, final);
+        goto done;
+    }
+    staged = 0;
+    if (old[0])
+        remove_models_dir(old);
+    if (htsvoice) {
+        gelos_free(p);
+        if (!(p = gelos_asprintf("%s/models/%s.htsvoice", corpus, o->stream))) {
+            st = GELOS_ERR_NOMEM;
+            goto done;
+        }
+        if ((st = gelos_htsvoice_write_path(p, o->v, 1, d)) != GELOS_OK)
+            goto done;
+    }
+    snprintf(out_dir, out_n, "%s", final);
+    st = GELOS_OK;
+done:
+    if (staged)
+        remove_models_dir(stage);
+    gelos_free(models);
+    gelos_free(final);
+    gelos_free(stage);
+    gelos_free(old);
+    gelos_free(p);
+    return st;
+}
+
+/* ---- the stage -------------------------------------------------------------------- */
+
+gelos_status gelos_train_corpus(const char *corpus, const char *stream, const gelos_train_opts *o,
+                                int htsvoice, gelos_train_corpus_summary *s, gelos_diag *d)
+{
+    char *root = gelos_asprintf("%s/hts/%s", corpus, stream), *p = NULL;
+    char **train = NULL, **test = NULL, **all = NULL;
+    size_t n_train = 0, n_test = 0, n_all = 0, states = 5, dim = 0;
+    loaded tr, ho;
+    gelos_hts_qset qs;
+    gelos_split split;
+    gelos_train_opts opts;
+    gelos_voice v;
+    gelos_status st = GELOS_ERR_NOMEM;
+    outputs out;
+    struct timespec t0, t1;
+
+    clock_gettime(CLOCK_MONOTONIC, &t0);
+    memset(s, 0, sizeof *s);
+    memset(&tr, 0, sizeof tr);
+    memset(&ho, 0, sizeof ho);
+    memset(&split, 0, sizeof split);
+    gelos_hts_qset_init(&qs);
+    gelos_voice_init(&v);
+    snprintf(s->stream, sizeof s->stream, "%s", stream);
+    if (!root)
+        goto done;
+    if (!file_exists(root)) {
+        st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, root, 0, 0, -1,
+                            "no HTS corpus for the %s stream here: run 'gelos annotate %s' first",
+                            stream, corpus);
+        goto done;
+    }
+    if ((st = read_hts_manifest(root, &states, &dim, d)) != GELOS_OK)
+        goto done;
+    if (o)
+        opts = *o;
+    else
+        gelos_train_opts_default(&opts);
+    if (opts.n_states == 0)
+        opts.n_states = states;
+    st = GELOS_ERR_NOMEM;
+    if (!(p = gelos_asprintf("%s/scp/train.scp", root)))
+        goto done;
+    if ((st = read_scp(p, &train, &n_train, d)) != GELOS_OK)
+        goto done;
+    /* the test split of the corpus manifest is never trained on */
+    if (gelos_manifest_get_split(corpus, &split, NULL) == GELOS_OK) {
+        size_t k = 0;
+        for (size_t i = 0; i < n_train; i++) {
+            int is_test = 0;
+            for (size_t j = 0; j < split.n_test && !is_test; j++)
+                is_test = strcmp(train[i], split.test[j]) == 0;
+            if (is_test)
+                gelos_free(train[i]);
+            else
+                train[k++] = train[i];
+        }
+        if (k != n_train)
+            gelos_diag_warn(d, "%zu takes of scp/train.scp are in the test split and were left out",
+                            n_train - k);
+        n_train = k;
+    }
+    if (n_train == 0) {
+        st = gelos_diag_set(d, GELOS_ERR_INVALID, p, 0, 0, -1,
+                            "no takes to train on (the list is empty or all of it is test data)");
+        goto done;
+    }
+    gelos_free(p);
+    if (!(p = gelos_asprintf("%s/questions/questions_qst001.hed", root))) {
+        st = GELOS_ERR_NOMEM;
+        goto done;
+    }
+    if ((st = gelos_hts_qset_read_path(p, &qs, d)) != GELOS_OK)
+        goto done;
+    tr.data.stream = stream;
+    if ((st = read_windows(root, &tr.data, d)) != GELOS_OK)
+        goto done;
+    {
+        char **names = train;
+        train = NULL;
+        if ((st = load_takes(root, names, n_train, dim, &tr, d)) != GELOS_OK)
+            goto done;
+    }
+    tr.data.dim = dim;
+    tr.data.qs = &qs;
+    tr.data.rate = 1e7 / (double)tr.cmp[0].samp_period;
+    gelos_free(p);
+    if (!(p = gelos_asprintf("%s/scp/test.scp", root))) {
+        st = GELOS_ERR_NOMEM;
+        goto done;
+    }
+    if (file_exists(p)) {
+        if ((st = read_scp(p, &test, &n_test, d)) != GELOS_OK)
+            goto done;
+        ho.data = tr.data;
+        {
+            char **names = test;
+            test = NULL;
+            if ((st = load_takes(root, names, n_test, dim, &ho, d)) != GELOS_OK)
+                goto done;
+        }
+        ho.data.n_takes = n_test;
+        ho.data.takes = ho.takes;
+        if (n_test)
+            opts.heldout = &ho.data;
+    }
+    st = gelos_train(&tr.data, &opts, &v, &s->log, d);
+    if (st != GELOS_OK)
+        goto done;
+    gelos_free(p);
+    if (!(p = gelos_asprintf("%s/lists/full_all.list", root))) {
+        st = GELOS_ERR_NOMEM;
+        goto done;
+    }
+    if (file_exists(p) && (st = gelos_hts_list_read_path(p, &all, &n_all, d)) != GELOS_OK)
+        goto done;
+    out.v = &v;
+    out.log = &s->log;
+    out.stream = stream;
+    out.all = all;
+    out.n_all = n_all;
+    if ((st = write_outputs(corpus, &out, htsvoice, s->out_dir, sizeof s->out_dir, d)) != GELOS_OK)
+        goto done;
+    s->n_states = v.n_states;
+    s->dim = dim;
+    s->n_train = n_train;
+    s->n_heldout = n_test;
+    s->n_all_contexts = n_all;
+    for (size_t k = 0; k < v.n_states && k < 32; k++)
+        s->leaves[k] = v.streams[0].trees[k].n_pdfs;
+    s->leaves[v.n_states < 32 ? v.n_states : 32] = v.dur_tree.n_pdfs;
+    clock_gettime(CLOCK_MONOTONIC, &t1);
+    s->seconds = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+done:
+    if (st != GELOS_OK)
+        gelos_train_log_free(&s->log);
+    gelos_voice_free(&v);
+    loaded_free(&tr);
+    loaded_free(&ho);
+    gelos_hts_qset_free(&qs);
+    gelos_split_free(&split);
+    gelos_list_free(train, n_train);
+    gelos_list_free(test, n_test);
+    gelos_list_free(all, n_all);
+    gelos_free(root);
+    gelos_free(p);
+    return st;
+}
