@@ -65,10 +65,12 @@ typedef struct gelos_cluster_info {
 
 /* Grow a tree over n items of dimension dim with the questions qs. `tree`
  * is overwritten (free with gelos_tree_free); leaf_of[n] receives each
- * item's 0-based leaf (pdf) index; info may be NULL. Items with occ 0
- * follow the questions without weighing on any split. GELOS_ERR_INVALID
- * (d says why) when n or dim is 0, every occupancy is 0, a sum is not
- * finite or an occupancy negative; GELOS_ERR_NOMEM. */
+ * item's 0-based leaf (pdf) index; info may be NULL; o NULL means the
+ * defaults. Items with occ 0 follow the questions without weighing on any
+ * split. GELOS_ERR_INVALID (d says why) when n or dim is 0, every
+ * occupancy is 0, a sum is not finite or an occupancy negative, a floor[k]
+ * is not positive and finite, or an option is negative or not finite;
+ * GELOS_ERR_NOMEM. On failure `tree` is left empty. */
 GELOS_API gelos_status gelos_cluster_tree(const char *const *labels, size_t n, size_t dim,
                                           const double *occ, const double *sum,
                                           const double *sumsq, const double *floor,

@@ -162,3 +162,11 @@ add_test(NAME fuzz_smoke_json COMMAND fuzz_smoke_json ${_seed}-corpus/manifest.j
   ${_c}/manifest.json ${_c}/hts/report.json)
 set_tests_properties(fuzz_smoke_json PROPERTIES FIXTURES_REQUIRED "fuzz_seeds;annotate_corpus"
   SKIP_RETURN_CODE 77)
+# Decision-tree clustering: planted splits, the MDL factor and min_occ,
+# errors, allocation failures; and (cluster_numpy) the trees and their
+# log-likelihoods against cluster_check.py's grower in numpy.
+gelos_test(test_cluster SOURCES test_cluster.c LIBS gelos::hmm)
+if(GELOS_PYTHON3)
+  add_test(NAME cluster_numpy COMMAND test_cluster --numpy)
+  set_tests_properties(cluster_numpy PROPERTIES SKIP_RETURN_CODE 77)
+endif()
