@@ -820,9 +820,10 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
         gelos_diag_set(d, st, NULL, 0, 0, -1, "out of memory");
     if (st)
         goto done;
+    /* every take outside the test split trains, as in the paper (19 of the
+     * 147 A-B-A / C-B-C takes held out, the other 231 of 250 trained on) */
     for (i = 0; i < c.n_takes; i++) {
-        int cat = gelos_seq_category(c.takes[i].seq);
-        c.takes[i].train = !c.takes[i].test && cat != GELOS_SEQ_OTHER;
+        c.takes[i].train = !c.takes[i].test;
         sum.n_train += (size_t)c.takes[i].train;
         sum.n_test += (size_t)c.takes[i].test;
     }

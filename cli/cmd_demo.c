@@ -9,7 +9,7 @@ const cli_cmd cli_cmd_demo = {
     "demo", "demo [options]",
     "run the pipeline on the built-in sample corpus and say where each output is",
     "Synthesises the small sample corpus into DIR/raw, then runs the pipeline into\n"
-    "DIR/corpus (ingest, clean, segment, annotate, blinks), scoring each stage\n"
+    "DIR/corpus (ingest, clean, segment, annotate, blinks, train), scoring each stage\n"
     "against the corpus's ground truth in DIR/raw/truth.",
     cmd_demo,
 };

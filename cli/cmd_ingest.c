@@ -21,7 +21,7 @@ const cli_cmd cli_cmd_ingest = {
 const cli_cmd cli_cmd_pipeline = {
     "pipeline", "pipeline [options] RAW_DIR -o CORPUS",
     "run every stage on a folder of recordings",
-    "The stages run in order: ingest, clean, segment, annotate, blinks (see each\n"
+    "The stages run in order: ingest, clean, segment, annotate, blinks, train (see each\n"
     "command's help for what it writes into CORPUS). RAW_DIR holds Motive CSV / C3D\n"
     "files and WAVs, as 'gelos synth' writes them; --truth RAW_DIR/truth scores the\n"
     "stages against a synthetic corpus's ground truth.",

@@ -139,7 +139,7 @@ int cmd_train(int argc, char **argv)
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
     const char *pos[1], *streams[2];
-    size_t n_streams;
+    size_t n_streams = 0;
     int n_pos, r;
     gelos_train_opts o;
     double states = 0, jobs = 2;
@@ -171,7 +171,7 @@ int cmd_voice(int argc, char **argv)
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
     const char *pos[1], *streams[2];
-    size_t n_streams;
+    size_t n_streams = 0;
     int n_pos, r;
 
     r = cli_parse(&cli_cmd_voice, opts, argc, argv, pos, 1, &n_pos);

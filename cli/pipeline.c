@@ -6,6 +6,7 @@
 #include "cli.h"
 #include "gelos_annotate.h"
 #include "gelos_clean.h"
+#include "gelos_hsmm.h"
 #include "gelos_segment.h"
 
 int cli_run_pipeline(const char *cmd, const char *raw_dir, const char *corpus,
@@ -49,5 +50,18 @@ int cli_run_pipeline(const char *cmd, const char *raw_dir, const char *corpus,
 
     if (step)
         printf("\n[%d] blinks: eye blinks and the blink model\n", step++);
-    return cli_run_blinks(cmd, corpus, NULL, truth_dir, 0, 1);
+    r = cli_run_blinks(cmd, corpus, NULL, truth_dir, 0, 1);
+    if (r)
+        return r;
+
+    if (step)
+        printf("\n[%d] train: face and head HSMMs, MDL trees, duration models, voices\n", step++);
+    {
+        static const char *const streams[2] = {"face", "head"};
+        gelos_train_opts to;
+        gelos_train_opts_default(&to);
+        to.n_states = 0; /* the corpus's: face 5, head 7 */
+        to.jobs = 2;
+        return cli_run_train(cmd, corpus, streams, 2, &to, 1, 0);
+    }
 }

@@ -177,7 +177,14 @@ gelos_status gelos_segment_draw_split(const char *const *seqs, size_t n, size_t 
         cand[i - 1] = cand[j];
         cand[j] = t;
     }
-    *n_drawn = nc < n_test ? nc : n_test;
+    /* never more than the paper's share of the candidates (19 of 147), so a
+     * small corpus keeps laughs to train on; at least one of two or more */
+    {
+        size_t cap = nc * 19 / 147;
+        if (cap == 0 && nc >= 2)
+            cap = 1;
+        *n_drawn = cap < n_test ? cap : n_test;
+    }
     for (i = 0; i < *n_drawn; i++)
         test[cand[i]] = 1;
     gelos_free(cand);

@@ -238,9 +238,10 @@ GELOS_API gelos_status gelos_seg_from_lab(const gelos_htk_lab *lab, double rate,
 
 /* The test split (paper section 4.1: 19 takes kept out of training):
  * n_test takes drawn with `seed` among those whose sequence seqs[i] is
- * A-B-A or C-B-C (all of them when there are fewer): Fisher-Yates over the
- * candidates in take order with a splitmix64 stream, the first n_test
- * kept. test[n] receives 1 for a test take, *n_drawn how many. */
+ * A-B-A or C-B-C, but never more than the paper's share of them (19 of
+ * 147, rounded down; one when there are 2 to 7), so a small corpus keeps
+ * laughs to train on: Fisher-Yates over the candidates in take order with
+ * a splitmix64 stream, the first ones kept. test[n] receives 1 for a test take, *n_drawn how many. */
 GELOS_API gelos_status gelos_segment_draw_split(const char *const *seqs, size_t n,
                                                 size_t n_test, uint64_t seed, uint8_t *test,
                                                 size_t *n_drawn);
