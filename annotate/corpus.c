@@ -424,7 +424,7 @@ static gelos_status write_stream(const ann_corpus *c, int head, gelos_annotate_s
         f = gelos_afile_stream(af);
         for (t = 0; t < c->n_takes; t++)
             if (i ? c->takes[t].test : c->takes[t].train)
-                fprintf(f, "cmp/%s.cmp\n", c->takes[t].name);
+                gelos_fprintf_c(f, "cmp/%s.cmp\n", c->takes[t].name);
         st = gelos_afile_commit(af, d);
         af = NULL;
         if (st != GELOS_OK)
@@ -521,32 +521,35 @@ static gelos_status write_report(const ann_corpus *c, const gelos_annotate_summa
     if ((st = gelos_afile_open(&af, p, d)) != GELOS_OK)
         goto done;
     f = gelos_afile_stream(af);
-    fprintf(f, "gelos annotate: %zu takes, %zu frames, %zu laughs, %zu oscillations\n\n",
-            s->n_takes, s->n_frames, s->n_laughs, s->n_osc);
-    fprintf(f, "Oscillations per laugh (paper Table 3: 1:13 2:24 3:23 4:39 >=5:164)\n");
-    fprintf(f, "  N_osc  N_occ\n");
+    gelos_fprintf_c(f, "gelos annotate: %zu takes, %zu frames, %zu laughs, %zu oscillations\n\n",
+                    s->n_takes, s->n_frames, s->n_laughs, s->n_osc);
+    gelos_fprintf_c(f, "Oscillations per laugh (paper Table 3: 1:13 2:24 3:23 4:39 >=5:164)\n");
+    gelos_fprintf_c(f, "  N_osc  N_occ\n");
     for (i = 0; i < 6; i++)
-        fprintf(f, "  %5s  %5zu\n", rows[i], s->osc_table[i]);
-    fprintf(f, "\nHead PC1 sign applied: %+d (correlation with pitch %.3f)\n", s->head_sign,
-            s->head_pitch_corr);
-    fprintf(f, "Models: face %s, head %s\n", s->face_model_from_segment ? "segment/pca_face.txt" : "fitted here",
-            s->head_model_from_segment ? "segment/pca_head.txt" : "fitted here");
-    fprintf(f, "Split: %zu train, %zu test\n", s->n_train, s->n_test);
-    fprintf(f, "Corrections: %zu takes (%zu made on data that changed since)\n", s->n_corrected,
-            s->n_stale);
+        gelos_fprintf_c(f, "  %5s  %5zu\n", rows[i], s->osc_table[i]);
+    gelos_fprintf_c(f, "\nHead PC1 sign applied: %+d (correlation with pitch %.3f)\n", s->head_sign,
+                    s->head_pitch_corr);
+    gelos_fprintf_c(f, "Models: face %s, head %s\n",
+                    s->face_model_from_segment ? "segment/pca_face.txt" : "fitted here",
+                    s->head_model_from_segment ? "segment/pca_head.txt" : "fitted here");
+    gelos_fprintf_c(f, "Split: %zu train, %zu test\n", s->n_train, s->n_test);
+    gelos_fprintf_c(f, "Corrections: %zu takes (%zu made on data that changed since)\n",
+                    s->n_corrected, s->n_stale);
     if (s->scored)
-        fprintf(f, "\nAgainst the truth: boundary F1 %.4f (precision %.4f, recall %.4f, %zu of "
-                   "%zu true boundaries within tolerance); exact oscillation count in %.1f %% "
-                   "of %zu laughs\n",
-                s->score.f1, s->score.precision, s->score.recall, s->score.n_match,
-                s->score.n_true, 100 * s->score.count_exact_rate, s->score.n_laughs);
-    fprintf(f, "\nPer laugh (take, first frame, frames, oscillations):\n");
+        gelos_fprintf_c(
+            f,
+            "\nAgainst the truth: boundary F1 %.4f (precision %.4f, recall %.4f, %zu of "
+            "%zu true boundaries within tolerance); exact oscillation count in %.1f %% "
+            "of %zu laughs\n",
+            s->score.f1, s->score.precision, s->score.recall, s->score.n_match, s->score.n_true,
+            100 * s->score.count_exact_rate, s->score.n_laughs);
+    gelos_fprintf_c(f, "\nPer laugh (take, first frame, frames, oscillations):\n");
     for (i = 0; i < c->n_takes; i++) {
         const gelos_units *u = &c->takes[i].head;
         for (k = 0; k < u->n; k++)
             if (u->u[k].cls == GELOS_HEAD_OSC && u->u[k].pos == 1)
-                fprintf(f, "  %s %zu %zu %u\n", c->takes[i].name, u->u[k].start,
-                        u->u[k + u->u[k].count - 1].end - u->u[k].start, u->u[k].count);
+                gelos_fprintf_c(f, "  %s %zu %zu %u\n", c->takes[i].name, u->u[k].start,
+                                u->u[k + u->u[k].count - 1].end - u->u[k].start, u->u[k].count);
     }
     if ((st = gelos_afile_commit(af, d)) != GELOS_OK)
         goto done;

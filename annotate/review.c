@@ -128,8 +128,9 @@ gelos_status ann_review_take(const ann_corpus *c, const ann_take *t, gelos_diag 
     if ((st = gelos_mkdirs(dir, d)) != GELOS_OK ||
         (st = gelos_plot_new(&p, 1400, 1000, d)) != GELOS_OK)
         goto done;
-    snprintf(title, sizeof title, "%s  %s  (%zu frames, %.0f fps)%s%s", t->name, t->seq, t->n,
-             t->rate, t->corrected ? "  corrected" : "", t->stale ? " (data changed)" : "");
+    gelos_snprintf_c(title, sizeof title, "%s  %s  (%zu frames, %.0f fps)%s%s", t->name, t->seq,
+                     t->n, t->rate, t->corrected ? "  corrected" : "",
+                     t->stale ? " (data changed)" : "");
     gelos_plot_suptitle(p, title);
     panel(p, t, c->face_pc + t->off * c->k, c->k, 0, 0, 0, "face PC1 and classes", xs, ys);
     panel(p, t, c->face_pc + t->off * c->k, c->k, 1, 1, 0, "face PC2", xs, ys);
@@ -211,15 +212,19 @@ gelos_status ann_review_index(const ann_corpus *c, gelos_diag *d)
             laughs += t->face.u[k].cls == 1;
         for (k = 0; k < t->head.n; k++)
             osc += t->head.u[k].cls == GELOS_HEAD_OSC;
-        fprintf(f, "<tr><td>%zu</td><td class=\"l\">", i + 1);
+        gelos_fprintf_c(f, "<tr><td>%zu</td><td class=\"l\">", i + 1);
         html_text(f, t->name);
         fputs("</td><td class=\"l\">", f);
         html_text(f, t->seq);
-        fprintf(f, "</td><td>%zu</td><td>%zu</td><td>%zu</td><td>%.1f</td><td>%.1f</td>"
-                   "<td class=\"l\">%s</td><td>%.2f</td><td class=\"l\"><a href=\"",
-                t->n, laughs, osc, 100.0 * (double)t->n_filled / (double)(t->n ? t->n : 1),
-                100.0 * (double)t->n_review / (double)(t->n ? t->n : 1),
-                t->stale ? "data changed" : t->corrected ? "yes" : "", t->review_score);
+        gelos_fprintf_c(f,
+                        "</td><td>%zu</td><td>%zu</td><td>%zu</td><td>%.1f</td><td>%.1f</td>"
+                        "<td class=\"l\">%s</td><td>%.2f</td><td class=\"l\"><a href=\"",
+                        t->n, laughs, osc, 100.0 * (double)t->n_filled / (double)(t->n ? t->n : 1),
+                        100.0 * (double)t->n_review / (double)(t->n ? t->n : 1),
+                        t->stale       ? "data changed"
+                        : t->corrected ? "yes"
+                                       : "",
+                        t->review_score);
         html_text(f, t->name);
         fputs(".png\">", f);
         html_text(f, t->name);

@@ -101,12 +101,14 @@ static void do_job(run *r, take_job *j, cl_donor_cache *cache)
         j->rep.missing_after = n ? (double)miss / (double)n : 0;
         if (j->rep.missing_before > o->review_missing) {
             j->rep.review = 1;
-            snprintf(j->rep.review_reason, sizeof j->rep.review_reason,
-                     "%.1f%% of the face samples were missing", 100.0 * j->rep.missing_before);
+            gelos_snprintf_c(j->rep.review_reason, sizeof j->rep.review_reason,
+                             "%.1f%% of the face samples were missing",
+                             100.0 * j->rep.missing_before);
         } else if (j->rep.missing_after > o->review_left) {
             j->rep.review = 1;
-            snprintf(j->rep.review_reason, sizeof j->rep.review_reason,
-                     "%.1f%% of the face samples are still missing", 100.0 * j->rep.missing_after);
+            gelos_snprintf_c(j->rep.review_reason, sizeof j->rep.review_reason,
+                             "%.1f%% of the face samples are still missing",
+                             100.0 * j->rep.missing_after);
         }
         if (j->rep.review && gelos_take_set_meta(&j->t, "clean.review", j->rep.review_reason))
             j->st = gelos_diag_set(&j->d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
@@ -608,38 +610,39 @@ static gelos_status write_reports(const char *dir, take_job *jobs, size_t n,
     if ((st = gelos_afile_open(&af, path, d)) != GELOS_OK)
         goto done;
     fp = gelos_afile_stream(af);
-    fprintf(fp, "gelos clean report\n\n");
-    fprintf(fp, "takes %zu, sessions %zu, frames %zu\n", sum->n_takes, sum->n_sessions,
-            sum->n_frames);
-    fprintf(fp, "face samples %zu: missing %zu (%.3f%%), filled %zu, left missing %zu\n",
-            sum->n_samples, sum->n_missing,
-            sum->n_samples ? 100.0 * (double)sum->n_missing / (double)sum->n_samples : 0.0,
-            sum->n_filled, sum->n_left);
-    fprintf(fp, "spikes repaired %zu, swaps repaired %zu, takes for review %zu\n", sum->n_spikes,
-            sum->n_swaps, sum->n_review);
-    fprintf(fp, "head rotation scale %.6g (translation range %.3f mm, rotation range %.3f deg)\n\n",
-            rot_scale, trange, rrange);
-    fprintf(fp, "gap lengths (frames)  gaps\n");
+    gelos_fprintf_c(fp, "gelos clean report\n\n");
+    gelos_fprintf_c(fp, "takes %zu, sessions %zu, frames %zu\n", sum->n_takes, sum->n_sessions,
+                    sum->n_frames);
+    gelos_fprintf_c(fp, "face samples %zu: missing %zu (%.3f%%), filled %zu, left missing %zu\n",
+                    sum->n_samples, sum->n_missing,
+                    sum->n_samples ? 100.0 * (double)sum->n_missing / (double)sum->n_samples : 0.0,
+                    sum->n_filled, sum->n_left);
+    gelos_fprintf_c(fp, "spikes repaired %zu, swaps repaired %zu, takes for review %zu\n",
+                    sum->n_spikes, sum->n_swaps, sum->n_review);
+    gelos_fprintf_c(
+        fp, "head rotation scale %.6g (translation range %.3f mm, rotation range %.3f deg)\n\n",
+        rot_scale, trange, rrange);
+    gelos_fprintf_c(fp, "gap lengths (frames)  gaps\n");
     for (k = 0; k < GELOS_GAP_BINS; k++)
-        fprintf(fp, "  %-18s %6zu\n", gelos_gap_bin_label(k), hist[k]);
-    fprintf(fp, "\nneutral faces\n");
+        gelos_fprintf_c(fp, "  %-18s %6zu\n", gelos_gap_bin_label(k), hist[k]);
+    gelos_fprintf_c(fp, "\nneutral faces\n");
     for (s = 0; s < n_sess; s++)
-        fprintf(fp, "  session %-8s %s frame %ld (%s)\n", neu[s].session, neu[s].take,
-                neu[s].frame, neu[s].automatic ? "automatic" : "given");
-    fprintf(fp, "\ntakes for review\n");
+        gelos_fprintf_c(fp, "  session %-8s %s frame %ld (%s)\n", neu[s].session, neu[s].take,
+                        neu[s].frame, neu[s].automatic ? "automatic" : "given");
+    gelos_fprintf_c(fp, "\ntakes for review\n");
     for (i = 0; i < n; i++)
         if (jobs[i].rep.review)
-            fprintf(fp, "  %-16s %s\n", jobs[i].t.name, jobs[i].rep.review_reason);
+            gelos_fprintf_c(fp, "  %-16s %s\n", jobs[i].t.name, jobs[i].rep.review_reason);
     if (!sum->n_review)
-        fprintf(fp, "  none\n");
-    fprintf(fp, "\n%-16s %-8s %7s %6s %8s %8s %6s %6s %5s\n", "take", "session", "frames", "gaps",
-            "missing", "filled", "left", "spikes", "swaps");
+        gelos_fprintf_c(fp, "  none\n");
+    gelos_fprintf_c(fp, "\n%-16s %-8s %7s %6s %8s %8s %6s %6s %5s\n", "take", "session", "frames",
+                    "gaps", "missing", "filled", "left", "spikes", "swaps");
     for (i = 0; i < n; i++)
-        fprintf(fp, "%-16s %-8s %7zu %6zu %7.3f%% %8zu %6zu %6zu %5zu%s\n", jobs[i].t.name,
-                jobs[i].t.session, jobs[i].t.n_frames, jobs[i].n_gaps,
-                100.0 * jobs[i].rep.missing_before, jobs[i].rep.fill.n_filled,
-                jobs[i].rep.fill.n_left, jobs[i].rep.spikes.n, jobs[i].rep.swaps.n,
-                jobs[i].rep.review ? "  review" : "");
+        gelos_fprintf_c(fp, "%-16s %-8s %7zu %6zu %7.3f%% %8zu %6zu %6zu %5zu%s\n", jobs[i].t.name,
+                        jobs[i].t.session, jobs[i].t.n_frames, jobs[i].n_gaps,
+                        100.0 * jobs[i].rep.missing_before, jobs[i].rep.fill.n_filled,
+                        jobs[i].rep.fill.n_left, jobs[i].rep.spikes.n, jobs[i].rep.swaps.n,
+                        jobs[i].rep.review ? "  review" : "");
     st = ferror(fp) ? GELOS_ERR_IO : GELOS_OK;
     if (st) {
         gelos_afile_abort(af);

@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include "clean_internal.h"
+#include "gelos_text.h"
 
 void gelos_clean_take_report_free(gelos_clean_take_report *r)
 {
@@ -91,12 +92,12 @@ gelos_status gelos_clean_take(gelos_take *t, const gelos_clean_opts *o,
     r->missing_after = missing_share(t, model);
     if (r->missing_before > o->review_missing) {
         r->review = 1;
-        snprintf(r->review_reason, sizeof r->review_reason,
-                 "%.1f%% of the face samples were missing", 100.0 * r->missing_before);
+        gelos_snprintf_c(r->review_reason, sizeof r->review_reason,
+                         "%.1f%% of the face samples were missing", 100.0 * r->missing_before);
     } else if (r->missing_after > o->review_left) {
         r->review = 1;
-        snprintf(r->review_reason, sizeof r->review_reason,
-                 "%.1f%% of the face samples are still missing", 100.0 * r->missing_after);
+        gelos_snprintf_c(r->review_reason, sizeof r->review_reason,
+                         "%.1f%% of the face samples are still missing", 100.0 * r->missing_after);
     }
     if (r->review && gelos_take_set_meta(t, "clean.review", r->review_reason) != GELOS_OK) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
@@ -156,7 +157,7 @@ gelos_status gelos_clean_normalize_take(gelos_take *t, const gelos_neutral *n, d
             gelos_euler_to_quat(e, q);
             gelos_take_set_head(t, f, q, pos);
         }
-    snprintf(buf, sizeof buf, "%.17g", rot_scale);
+    gelos_fmt_double_g(buf, sizeof buf, rot_scale, 17);
     if (gelos_take_set_meta(t, "clean.face", "delta") != GELOS_OK ||
         gelos_take_set_meta(t, "clean.rotation_scale", buf) != GELOS_OK ||
         gelos_take_set_meta(t, "clean.neutral_session", n->session ? n->session : "") != GELOS_OK)

@@ -1,4 +1,5 @@
 gelos_library(core
-  SOURCES status.c diag.c alloc.c src.c afile.c take.c rotation.c text.c
+  SOURCES status.c diag.c alloc.c src.c afile.c take.c rotation.c text.c clocale.c
   PUBLIC_HEADERS gelos_core.h gelos_take.h gelos_text.h
-  DEPS m)
+  DEPS m
+  PRIVATE_DEPS Threads::Threads)

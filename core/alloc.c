@@ -105,7 +105,7 @@ char *gelos_asprintf(const char *fmt, ...)
     int len;
     char *p;
     va_start(ap, fmt);
-    len = vsnprintf(NULL, 0, fmt, ap);
+    len = gelos_vsnprintf_c(NULL, 0, fmt, ap);
     va_end(ap);
     if (len < 0)
         return NULL;
@@ -113,7 +113,7 @@ char *gelos_asprintf(const char *fmt, ...)
     if (!p)
         return NULL;
     va_start(ap, fmt);
-    vsnprintf(p, (size_t)len + 1, fmt, ap);
+    gelos_vsnprintf_c(p, (size_t)len + 1, fmt, ap);
     va_end(ap);
     return p;
 }

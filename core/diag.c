@@ -24,7 +24,7 @@ gelos_status gelos_diag_vset(gelos_diag *d, gelos_status st, const char *path,
     d->column = column;
     d->offset = offset;
     if (fmt)
-        vsnprintf(d->message, sizeof d->message, fmt, ap);
+        gelos_vsnprintf_c(d->message, sizeof d->message, fmt, ap);
     else
         snprintf(d->message, sizeof d->message, "%s", gelos_status_str(st));
     return st;
@@ -49,7 +49,7 @@ void gelos_diag_prefix(gelos_diag *d, const char *fmt, ...)
     if (!d)
         return;
     va_start(ap, fmt);
-    vsnprintf(pre, sizeof pre, fmt, ap);
+    gelos_vsnprintf_c(pre, sizeof pre, fmt, ap);
     va_end(ap);
     size_t np = strlen(pre), room = sizeof d->message - 1;
     memcpy(old, d->message, sizeof old);
@@ -70,7 +70,7 @@ void gelos_diag_warn(gelos_diag *d, const char *fmt, ...)
         return;
     if (d->n_warn < GELOS_DIAG_MAX_WARN) {
         va_start(ap, fmt);
-        vsnprintf(d->warn[d->n_warn], sizeof d->warn[0], fmt, ap);
+        gelos_vsnprintf_c(d->warn[d->n_warn], sizeof d->warn[0], fmt, ap);
         va_end(ap);
     }
     if (d->n_warn < (unsigned)-1)

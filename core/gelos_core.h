@@ -126,8 +126,20 @@ GELOS_API void *gelos_reallocarray(void *ptr, size_t count, size_t size);
 GELOS_API void gelos_free(void *ptr);
 GELOS_API char *gelos_strdup(const char *s);
 GELOS_API char *gelos_strndup(const char *s, size_t n);
-/* printf into a fresh string, NULL on failure. */
+/* printf into a fresh string, NULL on failure. Formats in the C locale
+ * like gelos_snprintf_c. */
 GELOS_API char *gelos_asprintf(const char *fmt, ...) GELOS_PRINTF(1, 2);
+
+/* printf in the C locale whatever setlocale() the host program made ('.' in
+ * every %f, %g and %e; no other locale text), affecting no other thread: for
+ * reports, titles and messages. A number meant to be read back goes through
+ * gelos_fmt_double (gelos_text.h) instead. Return what vsnprintf / vfprintf
+ * return. Diagnostics (gelos_diag_set and friends) are formatted this way. */
+GELOS_API int gelos_vsnprintf_c(char *buf, size_t n, const char *fmt, va_list ap)
+    GELOS_PRINTF(3, 0);
+GELOS_API int gelos_snprintf_c(char *buf, size_t n, const char *fmt, ...) GELOS_PRINTF(3, 4);
+GELOS_API int gelos_vfprintf_c(FILE *f, const char *fmt, va_list ap) GELOS_PRINTF(2, 0);
+GELOS_API int gelos_fprintf_c(FILE *f, const char *fmt, ...) GELOS_PRINTF(2, 3);
 
 /* a*b into *out; returns 1 on overflow (then *out is untouched), else 0. */
 static inline int gelos_mul_overflow(size_t a, size_t b, size_t *out)

@@ -78,6 +78,12 @@ GELOS_API int gelos_span_istarts(gelos_span s, const char *lit);
  * *out is set only on success. Locale independent. */
 GELOS_API int gelos_span_to_double(gelos_span s, double *out);
 
+/* strtod(s, end) in the C locale of the calling thread, whatever setlocale()
+ * the host program made, here or in another thread. For a format whose own
+ * grammar has already checked the number and that allows any number of
+ * digits (JSON); everything else uses gelos_span_to_double. */
+GELOS_API double gelos_strtod_c(const char *s, char **end);
+
 /* Whole span as a decimal integer [+-]digits within [min, max]. Errors as
  * gelos_span_to_double; GELOS_TEXT_RANGE outside [min, max]. */
 GELOS_API int gelos_span_to_long(gelos_span s, long *out, long min, long max);

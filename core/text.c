@@ -5,8 +5,7 @@
  * significant digits and a small exponent is computed exactly (Clinger's
  * fast path: both the integer mantissa and the power of ten are exact
  * doubles, so one multiplication or division rounds correctly); anything
- * else goes to strtod on a private copy in which '.' has been replaced by
- * the current locale's decimal point.
+ * else goes to strtod in the C locale of the calling thread (clocale.c).
  */
 #include <errno.h>
 #include <float.h>
@@ -17,6 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "clocale.h"
 #include "gelos_text.h"
 
 /* Longest number text accepted; Motive writes at most ~20 bytes. */
@@ -156,20 +156,31 @@ static int scan_number(gelos_span s, int *neg, uint64_t *mant, int *exact, long 
     return 0;
 }
 
+/* strtod in the C locale of this thread (clocale.c), so a setlocale() made
+ * meanwhile by another thread cannot change what it reads. Should the C
+ * locale object be missing, '.' is swapped for the current locale's decimal
+ * point instead, which is right unless the locale changes in between. */
 static int slow_double(gelos_span s, double *out)
 {
     char buf[TEXT_NUM_MAX + 16];
     const char *dp = ".";
     size_t dpn, k = 0;
-    struct lconv *lc = localeconv();
     char *end = NULL;
+    locale_t old;
+    int in = gelos_clocale_enter(&old);
     double v;
 
-    if (lc && lc->decimal_point && lc->decimal_point[0])
-        dp = lc->decimal_point;
+    if (!in) {
+        struct lconv *lc = localeconv();
+        if (lc && lc->decimal_point && lc->decimal_point[0])
+            dp = lc->decimal_point;
+    }
     dpn = strlen(dp);
-    if (dpn > 8)
+    if (dpn > 8) {
+        if (in)
+            gelos_clocale_leave(old);
         return GELOS_TEXT_SYNTAX;
+    }
     for (size_t i = 0; i < s.n; i++) {
         if (s.p[i] == '.') {
             memcpy(buf + k, dp, dpn);
@@ -181,6 +192,8 @@ static int slow_double(gelos_span s, double *out)
     buf[k] = '\0';
     errno = 0;
     v = strtod(buf, &end);
+    if (in)
+        gelos_clocale_leave(old);
     if (end != buf + k)
         return GELOS_TEXT_SYNTAX;
     if (isinf(v) || isnan(v))
@@ -485,14 +498,16 @@ int gelos_cursor_csv_cell(gelos_cursor *c, gelos_span *cell, char delim, int *qu
 
 /* ---- numbers out ----------------------------------------------------------- */
 
-/* snprintf's %g writes the locale's decimal point and nothing else that
- * depends on the locale (no grouping without the ' flag): swap it for '.'. */
+/* snprintf in this thread's C locale (clocale.c). Without one, %g writes
+ * the locale's decimal point and nothing else that depends on the locale
+ * (no grouping without the ' flag), so it is swapped for '.'. */
 static size_t fmt_g(char *buf, size_t n, double x, int digits)
 {
     char tmp[64];
     const char *dp = ".";
-    struct lconv *lc = localeconv();
     size_t dpn, k = 0;
+    locale_t old;
+    int in = gelos_clocale_enter(&old);
     int len;
 
     if (isnan(x))
@@ -501,10 +516,15 @@ static size_t fmt_g(char *buf, size_t n, double x, int digits)
         len = snprintf(tmp, sizeof tmp, x < 0 ? "-inf" : "inf");
     else
         len = snprintf(tmp, sizeof tmp, "%.*g", digits, x);
+    if (in) {
+        gelos_clocale_leave(old);
+    } else {
+        struct lconv *lc = localeconv();
+        if (lc && lc->decimal_point && lc->decimal_point[0])
+            dp = lc->decimal_point;
+    }
     if (len < 0)
         len = 0;
-    if (lc && lc->decimal_point && lc->decimal_point[0])
-        dp = lc->decimal_point;
     dpn = strlen(dp);
     for (int i = 0; i < len && tmp[i];) {
         char ch;

@@ -123,22 +123,27 @@ static void write_report(FILE *f, const char *corpus_dir, const gelos_blink_mode
                          const gelos_blink_corpus_summary *s)
 {
     size_t k;
-    fprintf(f, "gelos blinks report: %s\n\n", corpus_dir);
-    fprintf(f, "data: %zu takes, %zu frames (%.1f min), from takes/\n", s->n_takes, s->n_frames,
-            (double)s->n_frames / m->rate / 60.0);
-    fprintf(f, "blinks found: %zu; mean delay between blinks %.2f s (%zu delays, KDE bandwidth "
-               "%.3f s); mean duration %.3f s (KDE bandwidth %.3f s)\n",
-            s->n_blinks, s->mean_delay_s, m->n_delay, m->delay_bw, s->mean_duration_s, m->dur_bw);
-    fprintf(f, "generic blink (paper Fig. 13): %zu frames, factor on the eyelid opening:\n ",
-            m->shape_len);
+    gelos_fprintf_c(f, "gelos blinks report: %s\n\n", corpus_dir);
+    gelos_fprintf_c(f, "data: %zu takes, %zu frames (%.1f min), from takes/\n", s->n_takes,
+                    s->n_frames, (double)s->n_frames / m->rate / 60.0);
+    gelos_fprintf_c(
+        f,
+        "blinks found: %zu; mean delay between blinks %.2f s (%zu delays, KDE bandwidth "
+        "%.3f s); mean duration %.3f s (KDE bandwidth %.3f s)\n",
+        s->n_blinks, s->mean_delay_s, m->n_delay, m->delay_bw, s->mean_duration_s, m->dur_bw);
+    gelos_fprintf_c(f,
+                    "generic blink (paper Fig. 13): %zu frames, factor on the eyelid opening:\n ",
+                    m->shape_len);
     for (k = 0; k < m->shape_len; k++)
-        fprintf(f, " %.2f", m->shape[k]);
+        gelos_fprintf_c(f, " %.2f", m->shape[k]);
     fputc('\n', f);
     if (s->scored)
-        fprintf(f, "against the truth: %zu true blinks, precision %.3f, recall %.3f; onsets "
-                   "%+.2f frames and lengths %+.2f frames off on average\n",
-                s->n_true, s->precision, s->recall, s->mean_onset_error, s->mean_length_error);
-    fprintf(f, "model: models/blinks.json\n");
+        gelos_fprintf_c(f,
+                        "against the truth: %zu true blinks, precision %.3f, recall %.3f; onsets "
+                        "%+.2f frames and lengths %+.2f frames off on average\n",
+                        s->n_true, s->precision, s->recall, s->mean_onset_error,
+                        s->mean_length_error);
+    gelos_fprintf_c(f, "model: models/blinks.json\n");
 }
 
 static gelos_status report_fn(FILE *f, const void *ud, gelos_diag *d)

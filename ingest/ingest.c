@@ -424,21 +424,24 @@ static gelos_status write_report(const char *path, const take_info *tis, size_t 
     if (st)
         return st;
     f = gelos_afile_stream(af);
-    fprintf(f, "gelos ingest report\n\n%-16s %-8s %-10s %7s %8s %8s %8s %s\n", "take", "session",
-            "format", "rate", "frames", "markers", "missing", "worst marker");
+    gelos_fprintf_c(f, "gelos ingest report\n\n%-16s %-8s %-10s %7s %8s %8s %8s %s\n", "take",
+                    "session", "format", "rate", "frames", "markers", "missing", "worst marker");
     for (i = 0; i < n; i++) {
         const take_info *ti = &tis[i];
         size_t worst = 0;
         for (m = 1; m < ti->markers; m++)
             if (ti->missing_per_marker[m] > ti->missing_per_marker[worst])
                 worst = m;
-        fprintf(f, "%-16s %-8s %-10s %7.2f %8zu %8zu %7.2f%% ", ti->name, ti->session, ti->format,
-                ti->rate, ti->frames, ti->markers,
-                ti->frames && ti->markers ? 100.0 * (double)ti->missing / (double)(ti->frames * ti->markers) : 0.0);
+        gelos_fprintf_c(f, "%-16s %-8s %-10s %7.2f %8zu %8zu %7.2f%% ", ti->name, ti->session,
+                        ti->format, ti->rate, ti->frames, ti->markers,
+                        ti->frames && ti->markers
+                            ? 100.0 * (double)ti->missing / (double)(ti->frames * ti->markers)
+                            : 0.0);
         if (ti->markers && ti->missing_per_marker[worst])
-            fprintf(f, "%s (%zu frames)\n", ti->marker_names[worst], ti->missing_per_marker[worst]);
+            gelos_fprintf_c(f, "%s (%zu frames)\n", ti->marker_names[worst],
+                            ti->missing_per_marker[worst]);
         else
-            fprintf(f, "-\n");
+            gelos_fprintf_c(f, "-\n");
     }
     if (ferror(f)) {
         gelos_afile_abort(af);

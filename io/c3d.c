@@ -94,11 +94,10 @@
  *    bytes its 'next' offset can span). Their bytes, concatenated, are a
  *    list of NUL-terminated strings: a tag, then its values:
  *      "name" v, "session" v, "audio" v (only when there is one), "rate"
- *      %.17g, "start" %.17g (start_time), "coords" "lab"|"head", "neutral"
- *      %ld, "meta" key value, "event" label context time duration
- *    and NUL padding after the last. Rate, start time and event times are
- *    so kept exactly (POINT:RATE and EVENT:TIMES are floats); events are
- *    also written to the EVENT group (at most 255, its dimension limit).
+ *      %.17g, "start" %.17g (start_time, both with '.' whatever the locale), "coords" "lab"|"head",
+ * "neutral" %ld, "meta" key value, "event" label context time duration and NUL padding after the
+ * last. Rate, start time and event times are so kept exactly (POINT:RATE and EVENT:TIMES are
+ * floats); events are also written to the EVENT group (at most 255, its dimension limit).
  *  - Per-sample flags and the head pose are per frame, far beyond what a
  *    parameter can hold, so they go in the data as analog channels at the
  *    point rate (one sample per frame, SCALE 1, OFFSET 0): GELOS_FLAGS_k
@@ -119,6 +118,7 @@
 #include <string.h>
 
 #include "gelos_c3d.h"
+#include "gelos_text.h"
 
 #define C3D_BLOCK 512u
 #define C3D_KEY 0x50
@@ -259,7 +259,7 @@ static void rwarn(c3d_reader *r, uint64_t off, const char *fmt, ...)
     char msg[224];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
+    gelos_vsnprintf_c(msg, sizeof msg, fmt, ap);
     va_end(ap);
     gelos_diag_warn(r->d, "%s: byte %llu: %s", r->name, (unsigned long long)off, msg);
 }
@@ -1418,14 +1418,10 @@ static const char *text_next(const unsigned char *t, size_t len, size_t *pos)
     return s;
 }
 
+/* The GELOS text holds what text_addg wrote: a plain decimal with '.'. */
 static int parse_double(const char *s, double *out)
 {
-    char *end;
-    double v = strtod(s, &end);
-    if (end == s || *end)
-        return 0;
-    *out = v;
-    return 1;
+    return gelos_span_to_double(gelos_span_cstr(s), out) == 0;
 }
 
 static gelos_status restore_text(const gelos_c3d *c, gelos_take *t, const unsigned char *txt,
@@ -1939,8 +1935,8 @@ static void text_add(wbuf *w, const char *s)
 
 static void text_addg(wbuf *w, double v)
 {
-    char b[64];
-    snprintf(b, sizeof b, "%.17g", v);
+    char b[GELOS_FMT_DOUBLE_MAX];
+    gelos_fmt_double_g(b, sizeof b, v, 17);
     text_add(w, b);
 }
 

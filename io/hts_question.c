@@ -397,18 +397,11 @@ typedef struct win_ud {
 } win_ud;
 
 /* The fewest significant digits that read back to x exactly ("-0.5",
- * "0.3333333333333333"). */
+ * "0.3333333333333333"), '.' whatever the locale. */
 static void put_shortest(FILE *f, double x)
 {
-    char buf[40];
-    int p;
-    for (p = 1; p < 17; p++) {
-        snprintf(buf, sizeof buf, "%.*g", p, x);
-        if (strtod(buf, NULL) == x)
-            break;
-    }
-    if (p == 17)
-        snprintf(buf, sizeof buf, "%.17g", x);
+    char buf[GELOS_FMT_DOUBLE_MAX];
+    gelos_fmt_double(buf, sizeof buf, x);
     fputs(buf, f);
 }
 

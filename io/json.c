@@ -21,7 +21,8 @@
  * UTF-8 is checked against RFC 3629 (no overlong forms, no surrogates, nothing
  * above U+10FFFF). Lines are counted at LF (CRLF is one line break); columns
  * are bytes from the start of the line, the BOM not counted. Numbers are kept
- * as their source text as well as converted with strtod, so what was read
+ * as their source text as well as converted with strtod in the C locale
+ * (whatever the host program set), so what was read
  * is written back unchanged. gelos's own limits: a key may not hold U+0000
  * (keys are NUL-terminated), and nesting stops at GELOS_JSON_MAX_DEPTH - 1
  * levels so that the writer can write every tree read. Duplicate keys are
@@ -34,6 +35,7 @@
 #include <string.h>
 
 #include "gelos_json.h"
+#include "gelos_text.h"
 
 void gelos_json_init(gelos_json *j, FILE *f, int pretty)
 {
@@ -150,10 +152,15 @@ void gelos_json_numf(gelos_json *j, const char *key, double value, int digits)
     begin_value(j, key);
     if (!isfinite(value))
         fputs("null", j->f);
-    else if (value == floor(value) && fabs(value) < 1e15)
-        fprintf(j->f, "%.0f", value);
-    else
-        fprintf(j->f, "%.*g", digits, value);
+    else {
+        /* a whole number below 1e15 has at most 15 digits, which %.17g
+         * writes in full, as "%.0f" would */
+        char buf[GELOS_FMT_DOUBLE_MAX];
+        if (value == floor(value) && fabs(value) < 1e15)
+            digits = 17;
+        gelos_fmt_double_g(buf, sizeof buf, value, digits);
+        fputs(buf, j->f);
+    }
 }
 
 void gelos_json_num(gelos_json *j, const char *key, double value) { gelos_json_numf(j, key, value, 17); }
@@ -569,8 +576,9 @@ static gelos_status parse_number(parser *ps, gelos_jvalue *v)
         return no_memory(ps);
     memcpy(text, start, n);
     text[n] = '\0';
-    /* the text is a JSON number, which strtod reads whole in the C locale */
-    x = strtod(text, NULL);
+    /* the text is a JSON number, which strtod reads whole in the C locale;
+     * JSON allows any number of digits, hence not gelos_span_to_double */
+    x = gelos_strtod_c(text, NULL);
     if (isinf(x)) {
         fail_at(ps, start, "number out of range: %.40s%s is beyond the largest double (%s1.8e308)",
                 text, n > 40 ? "..." : "", text[0] == '-' ? "-" : "");

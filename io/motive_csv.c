@@ -58,7 +58,6 @@
  * Memory: lines are streamed through gelos_src_getline; only the header
  * rows (until the columns are built) and the numeric arrays are kept.
  */
-#include <locale.h>
 #include <math.h>
 #include <string.h>
 
@@ -164,17 +163,7 @@ static void nameset_add(nameset *ns, const char *s)
 /* "%.6f" with '.' whatever the locale, and without "-0.000000". */
 static void fmt6(double v, char *buf, size_t n)
 {
-    const struct lconv *lc = localeconv();
-    const char *dp = (lc && lc->decimal_point && lc->decimal_point[0]) ? lc->decimal_point : ".";
-    size_t dpn = strlen(dp);
-    snprintf(buf, n, "%.6f", v);
-    if (dpn != 1 || dp[0] != '.') {
-        char *hit = strstr(buf, dp);
-        if (hit) {
-            *hit = '.';
-            memmove(hit + 1, hit + dpn, strlen(hit + dpn) + 1);
-        }
-    }
+    gelos_snprintf_c(buf, n, "%.6f", v);
     if (strcmp(buf, "-0.000000") == 0)
         memmove(buf, buf + 1, strlen(buf));
 }

@@ -17,8 +17,8 @@
  *   pc I C1 .. CN                  component I (1..K in order), unit norm
  *   end
  *
- * Numbers are written with %.17g (so they read back exactly) and parsed
- * locale-independently.
+ * Numbers are written as %.17g with '.' whatever the locale (so they read
+ * back exactly) and parsed locale-independently.
  */
 #include <math.h>
 #include <string.h>
@@ -140,15 +140,19 @@ gelos_status gelos_pca_model_validate(const gelos_pca_model *m, gelos_diag *d)
 
 static void put_vec(FILE *f, const char *key, const double *v, size_t n)
 {
+    char buf[GELOS_FMT_DOUBLE_MAX];
     size_t i;
     fputs(key, f);
-    for (i = 0; i < n; i++)
-        fprintf(f, " %.17g", v[i]);
+    for (i = 0; i < n; i++) {
+        gelos_fmt_double_g(buf, sizeof buf, v[i], 17);
+        fprintf(f, " %s", buf);
+    }
     fputc('\n', f);
 }
 
 gelos_status gelos_pca_model_write_file(FILE *f, const gelos_pca_model *m, gelos_diag *d)
 {
+    char num[GELOS_FMT_DOUBLE_MAX];
     size_t i;
     gelos_status st = gelos_pca_model_validate(m, d);
     if (st)
@@ -165,7 +169,8 @@ gelos_status gelos_pca_model_write_file(FILE *f, const gelos_pca_model *m, gelos
                "components^T pc) / scale\n");
     fprintf(f, "kind %s\ndim %zu\ncomponents %zu\nframes %zu\n", m->kind, m->dim, m->n_comp,
             m->n_frames);
-    fprintf(f, "total_variance %.17g\n", m->total_variance);
+    gelos_fmt_double_g(num, sizeof num, m->total_variance, 17);
+    fprintf(f, "total_variance %s\n", num);
     fputs("names", f);
     for (i = 0; i < m->dim; i++)
         fprintf(f, " %s", m->names[i]);

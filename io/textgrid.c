@@ -637,16 +637,11 @@ gelos_status gelos_textgrid_read_mem(const void *data, size_t n, const char *nam
 
 /* ---- writing --------------------------------------------------------------- */
 
-/* Shortest %g form that reads back to the same double. */
+/* Shortest %g form that reads back to the same double, '.' whatever the
+ * locale. */
 static void fmt_num(char *buf, size_t n, double v)
 {
-    int prec;
-    for (prec = 1; prec <= 17; prec++) {
-        double back;
-        snprintf(buf, n, "%.*g", prec, v);
-        if (gelos_span_to_double(gelos_span_cstr(buf), &back) == 0 && back == v)
-            return;
-    }
+    gelos_fmt_double(buf, n, v);
 }
 
 static void put_str(FILE *f, const char *s)

@@ -141,9 +141,9 @@ static void tick_label(double v, double step, char *buf, size_t n)
         dec++;
     }
     if (fabs(v) >= 1e5 || (v != 0 && fabs(v) < 1e-4))
-        snprintf(buf, n, "%.3g", v);
+        gelos_snprintf_c(buf, n, "%.3g", v);
     else
-        snprintf(buf, n, "%.*f", dec, v);
+        gelos_snprintf_c(buf, n, "%.*f", dec, v);
 }
 
 static void fix_range(double *lo, double *hi)

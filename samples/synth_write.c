@@ -344,8 +344,8 @@ static gelos_status write_blinks(const char *path, const synth_plan *p,
     for (i = 0; i < p->n_utt; i++)
         for (k = 0; k < sum[i].n_blink; k++) {
             const synth_blink *b = &sum[i].blink[k];
-            bad |= fprintf(f, "%s,%zu,%zu,%.2f,%.2f\n", p->utt[i].name, b->onset, b->len,
-                           (double)b->onset / SYN_RATE, (double)b->len / SYN_RATE) < 0;
+            bad |= gelos_fprintf_c(f, "%s,%zu,%zu,%.2f,%.2f\n", p->utt[i].name, b->onset, b->len,
+                                   (double)b->onset / SYN_RATE, (double)b->len / SYN_RATE) < 0;
         }
     if (bad) {
         gelos_afile_abort(af);

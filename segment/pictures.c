@@ -54,7 +54,7 @@ static gelos_status variance_picture(const seg_result *r, const gelos_pca_model 
     gelos_plot_line(p, x, y, kmax, gelos_palette(0), 2);
     gelos_plot_scatter(p, x, y, kmax, NULL, gelos_palette(0), 4);
     for (k = 0; k < kmax && k < 10; k++) {
-        snprintf(buf, sizeof buf, "%.1f", y[k]);
+        gelos_snprintf_c(buf, sizeof buf, "%.1f", y[k]);
         gelos_plot_text(p, x[k], y[k] - 0.02 * (100.5 - floor(ymin / 10) * 10), buf,
                         gelos_rgb_make(80, 80, 80), GELOS_TEXT_CENTER | GELOS_TEXT_TOP);
     }
@@ -150,7 +150,7 @@ static gelos_status modes_picture(const seg_result *r, gelos_diag *d)
         for (j = 0; j < 4; j++) {
             char title[96];
             double pad = 0.06 * (box[1] - box[0]);
-            snprintf(title, sizeof title, "PC%zu = %.1f", c + 1, q[c][j]);
+            gelos_snprintf_c(title, sizeof title, "PC%zu = %.1f", c + 1, q[c][j]);
             gelos_plot_panel(p, (int)j, (int)c, 4, (int)pcs);
             gelos_plot_axes_blank(p, box[0] - pad, box[1] + pad, box[2] - pad, box[3] + pad, title, 1);
             gelos_plot_face(p, sd->neutral, nm, NULL, 0, NULL, grey, 2.5, NULL);

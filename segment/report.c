@@ -81,28 +81,35 @@ static void finding(FILE *f, const seg_result *r)
     ac = gelos_gmm_bhattacharyya(&r->gmm, c[GELOS_CLASS_A], c[GELOS_CLASS_C]);
     bc = gelos_gmm_bhattacharyya(&r->gmm, c[GELOS_CLASS_B], c[GELOS_CLASS_C]);
     pc1_markers(r, moves, sizeof moves);
-    fprintf(f, "  what it finds: B holds %.1f %% of the frames, centred at PC1 %.1f, PC2 %.1f%s%s%s; "
-               "A %.1f %% and C %.1f %% lie nearer the neutral face\n",
-            100.0 * r->gmm.weights[c[GELOS_CLASS_B]], r->gmm.means[2 * c[GELOS_CLASS_B]],
-            r->gmm.means[2 * c[GELOS_CLASS_B] + 1], moves[0] ? " (PC1 moves mostly " : "",
-            moves, moves[0] ? ")" : "", 100.0 * r->gmm.weights[c[GELOS_CLASS_A]],
-            100.0 * r->gmm.weights[c[GELOS_CLASS_C]]);
-    fprintf(f, "  Bhattacharyya distances: A-B %.2f (%s), C-B %.2f (%s), A-C %.2f (%s)\n", ab,
-            separation_words(ab), bc, separation_words(bc), ac, separation_words(ac));
+    gelos_fprintf_c(
+        f,
+        "  what it finds: B holds %.1f %% of the frames, centred at PC1 %.1f, PC2 %.1f%s%s%s; "
+        "A %.1f %% and C %.1f %% lie nearer the neutral face\n",
+        100.0 * r->gmm.weights[c[GELOS_CLASS_B]], r->gmm.means[2 * c[GELOS_CLASS_B]],
+        r->gmm.means[2 * c[GELOS_CLASS_B] + 1], moves[0] ? " (PC1 moves mostly " : "", moves,
+        moves[0] ? ")" : "", 100.0 * r->gmm.weights[c[GELOS_CLASS_A]],
+        100.0 * r->gmm.weights[c[GELOS_CLASS_C]]);
+    gelos_fprintf_c(f, "  Bhattacharyya distances: A-B %.2f (%s), C-B %.2f (%s), A-C %.2f (%s)\n",
+                    ab, separation_words(ab), bc, separation_words(bc), ac, separation_words(ac));
     if (ab >= 2.0 && bc >= 2.0)
-        fprintf(f, "  B is a deformation mode of its own, apart from both neutral classes;");
+        gelos_fprintf_c(f,
+                        "  B is a deformation mode of its own, apart from both neutral classes;");
     else if (ab >= 2.0)
-        fprintf(f, "  B is apart from A but overlaps C: C also holds intermediate deformations "
-                   "(onsets and offsets, small expressions);");
+        gelos_fprintf_c(
+            f, "  B is apart from A but overlaps C: C also holds intermediate deformations "
+               "(onsets and offsets, small expressions);");
     else
-        fprintf(f, "  no deformation mode stands apart: the classes divide one continuous spread "
-                   "of expressions, and B need not mean laughter here;");
+        gelos_fprintf_c(
+            f, "  no deformation mode stands apart: the classes divide one continuous spread "
+               "of expressions, and B need not mean laughter here;");
     if (ac < 0.5 * ab)
-        fprintf(f, " C lies much nearer A than B does: a neutral-like class, as the paper's "
-                   "shaky neutral\n");
+        gelos_fprintf_c(f,
+                        " C lies much nearer A than B does: a neutral-like class, as the paper's "
+                        "shaky neutral\n");
     else
-        fprintf(f, " C is about as far from A as B is: not a shaky neutral, an expression of "
-                   "its own\n");
+        gelos_fprintf_c(f,
+                        " C is about as far from A as B is: not a shaky neutral, an expression of "
+                        "its own\n");
 }
 
 static void txt_report(FILE *f, const seg_result *r)
@@ -112,142 +119,157 @@ static void txt_report(FILE *f, const seg_result *r)
     size_t i, k, v, kf = sd->face_dim < SEG_KMAX_FACE ? sd->face_dim : SEG_KMAX_FACE;
     static const char *const cls = "ABC";
 
-    fprintf(f, "gelos segment report: %s\n\n", r->corpus_dir);
-    fprintf(f, "data: %zu takes, %zu frames (%.1f min), %zu face markers (%zu dims), from %s/\n",
-            sd->n_takes, sd->n, (double)sd->n / r->rate / 60.0, sd->n_markers, sd->face_dim,
-            sd->from_clean ? "clean" : "takes");
+    gelos_fprintf_c(f, "gelos segment report: %s\n\n", r->corpus_dir);
+    gelos_fprintf_c(
+        f, "data: %zu takes, %zu frames (%.1f min), %zu face markers (%zu dims), from %s/\n",
+        sd->n_takes, sd->n, (double)sd->n / r->rate / 60.0, sd->n_markers, sd->face_dim,
+        sd->from_clean ? "clean" : "takes");
     if (!sd->from_clean)
-        fprintf(f, "  neutral face removed here (per session: a named neutral frame, else the "
-                   "median frame); %zu missing face samples interpolated\n",
-                sd->n_filled);
-    fprintf(f, "  models fitted on %zu frames%s\n\n", r->n_fit,
-            o->subset ? " (the given subset)" : " (all)");
+        gelos_fprintf_c(f,
+                        "  neutral face removed here (per session: a named neutral frame, else the "
+                        "median frame); %zu missing face samples interpolated\n",
+                        sd->n_filled);
+    gelos_fprintf_c(f, "  models fitted on %zu frames%s\n\n", r->n_fit,
+                    o->subset ? " (the given subset)" : " (all)");
 
-    fprintf(f, "PCA of the face (Figs. 4-5): cumulative explained variance and RMSE(k), Eq. (1)\n");
-    fprintf(f, "  %3s %10s %10s %10s\n", "k", "var %", "cum %", "RMSE mm");
-    fprintf(f, "  %3d %10s %10s %10.4f\n", 0, "", "", r->face_rmse[0]);
+    gelos_fprintf_c(
+        f, "PCA of the face (Figs. 4-5): cumulative explained variance and RMSE(k), Eq. (1)\n");
+    gelos_fprintf_c(f, "  %3s %10s %10s %10s\n", "k", "var %", "cum %", "RMSE mm");
+    gelos_fprintf_c(f, "  %3d %10s %10s %10.4f\n", 0, "", "", r->face_rmse[0]);
     for (k = 1; k <= kf; k++)
-        fprintf(f, "  %3zu %10.3f %10.3f %10.4f\n", k,
-                100.0 * r->face.variance[k - 1] / r->face.total_variance,
-                100.0 * cumvar(&r->face, k), r->face_rmse[k]);
-    fprintf(f, "  paper: PC1 ~75 %%, 4 PCs 92 %%, 10 PCs > 97 %%\n\n");
+        gelos_fprintf_c(f, "  %3zu %10.3f %10.3f %10.4f\n", k,
+                        100.0 * r->face.variance[k - 1] / r->face.total_variance,
+                        100.0 * cumvar(&r->face, k), r->face_rmse[k]);
+    gelos_fprintf_c(f, "  paper: PC1 ~75 %%, 4 PCs 92 %%, 10 PCs > 97 %%\n\n");
 
-    fprintf(f, "PCA of the head (Fig. 6): translations mm, rotations deg x %.4g (range "
-               "normalisation)\n",
-            r->head.scale[3]);
-    fprintf(f, "  %3s %10s %10s %10s\n", "k", "var %", "cum %", "RMSE");
+    gelos_fprintf_c(f,
+                    "PCA of the head (Fig. 6): translations mm, rotations deg x %.4g (range "
+                    "normalisation)\n",
+                    r->head.scale[3]);
+    gelos_fprintf_c(f, "  %3s %10s %10s %10s\n", "k", "var %", "cum %", "RMSE");
     for (k = 1; k <= 6; k++)
-        fprintf(f, "  %3zu %10.3f %10.3f %10.4f\n", k,
-                100.0 * r->head.variance[k - 1] / r->head.total_variance,
-                100.0 * cumvar(&r->head, k), r->head_rmse[k]);
-    fprintf(f, "  paper: 4 PCs ~99 %%\n\n");
+        gelos_fprintf_c(f, "  %3zu %10.3f %10.3f %10.4f\n", k,
+                        100.0 * r->head.variance[k - 1] / r->head.total_variance,
+                        100.0 * cumvar(&r->head, k), r->head_rmse[k]);
+    gelos_fprintf_c(f, "  paper: 4 PCs ~99 %%\n\n");
 
     if (sd->n_markers <= 341) {
-        fprintf(f, "Per-marker variability with one PC (Fig. 8): round(100 * std of the marker's "
-                   "norm), mm/100\n");
-        fprintf(f, "  %-18s %6s %6s %6s %6s\n", "marker", "PC1", "PC2", "PC3", "PC4");
+        gelos_fprintf_c(
+            f, "Per-marker variability with one PC (Fig. 8): round(100 * std of the marker's "
+               "norm), mm/100\n");
+        gelos_fprintf_c(f, "  %-18s %6s %6s %6s %6s\n", "marker", "PC1", "PC2", "PC3", "PC4");
         for (i = 0; i < sd->n_markers; i++) {
-            fprintf(f, "  %-18s", sd->marker_names[i]);
+            gelos_fprintf_c(f, "  %-18s", sd->marker_names[i]);
             for (k = 0; k < 4 && k < r->face.n_comp; k++)
-                fprintf(f, " %6.0f", floor(100.0 * r->marker_std[k][i] + 0.5));
+                gelos_fprintf_c(f, " %6.0f", floor(100.0 * r->marker_std[k][i] + 0.5));
             fputc('\n', f);
         }
         fputc('\n', f);
     }
 
-    fprintf(f, "GMM on face PC1-PC2 (%zu frames): %zu full-covariance components, k-means++, "
-               "%u restarts, tol %g\n",
-            r->n_fit, r->gmm.k, o->gmm.n_init, o->gmm.tol);
-    fprintf(f, "  kept restart %u: mean log-likelihood %.6f after %u EM iterations (%s)\n",
-            r->gmm.best_init + 1, r->gmm.lower_bound, r->gmm.n_iter,
-            r->gmm.converged ? "converged" : "not converged");
-    fprintf(f, "  neutral face at PC1 %.3f, PC2 %.3f\n", r->neutral_pc[0], r->neutral_pc[1]);
-    fprintf(f, "  %5s %6s %8s %10s %10s %10s %10s %10s\n", "comp", "class", "weight", "mean PC1",
-            "mean PC2", "sd PC1", "sd PC2", "corr");
+    gelos_fprintf_c(f,
+                    "GMM on face PC1-PC2 (%zu frames): %zu full-covariance components, k-means++, "
+                    "%u restarts, tol %g\n",
+                    r->n_fit, r->gmm.k, o->gmm.n_init, o->gmm.tol);
+    gelos_fprintf_c(f, "  kept restart %u: mean log-likelihood %.6f after %u EM iterations (%s)\n",
+                    r->gmm.best_init + 1, r->gmm.lower_bound, r->gmm.n_iter,
+                    r->gmm.converged ? "converged" : "not converged");
+    gelos_fprintf_c(f, "  neutral face at PC1 %.3f, PC2 %.3f\n", r->neutral_pc[0],
+                    r->neutral_pc[1]);
+    gelos_fprintf_c(f, "  %5s %6s %8s %10s %10s %10s %10s %10s\n", "comp", "class", "weight",
+                    "mean PC1", "mean PC2", "sd PC1", "sd PC2", "corr");
     for (k = 0; k < r->gmm.k; k++) {
         const double *S = r->gmm.covs + k * 4;
-        fprintf(f, "  %5zu %6c %8.4f %10.3f %10.3f %10.3f %10.3f %10.3f\n", k + 1,
-                cls[r->cls_of[k]], r->gmm.weights[k], r->gmm.means[2 * k],
-                r->gmm.means[2 * k + 1], sqrt(S[0]), sqrt(S[3]), S[1] / sqrt(S[0] * S[3]));
+        gelos_fprintf_c(f, "  %5zu %6c %8.4f %10.3f %10.3f %10.3f %10.3f %10.3f\n", k + 1,
+                        cls[r->cls_of[k]], r->gmm.weights[k], r->gmm.means[2 * k],
+                        r->gmm.means[2 * k + 1], sqrt(S[0]), sqrt(S[3]), S[1] / sqrt(S[0] * S[3]));
     }
-    fprintf(f, "  classes: B = the component furthest from the neutral face; of the others, A "
-               "= the smaller covariance determinant, C = the larger\n");
+    gelos_fprintf_c(f,
+                    "  classes: B = the component furthest from the neutral face; of the others, A "
+                    "= the smaller covariance determinant, C = the larger\n");
     if (r->gmm.k == 3)
         finding(f, r);
     if (r->gmm_refined.k) {
-        fprintf(f, "  refined GMM (%zu components, same restarts): A = smallest determinant, C = "
-                   "components whose 2.5-sd ellipse holds A's mean, B = the rest\n",
-                r->gmm_refined.k);
+        gelos_fprintf_c(
+            f,
+            "  refined GMM (%zu components, same restarts): A = smallest determinant, C = "
+            "components whose 2.5-sd ellipse holds A's mean, B = the rest\n",
+            r->gmm_refined.k);
         for (k = 0; k < r->gmm_refined.k; k++) {
             const double *S = r->gmm_refined.covs + k * 4;
-            fprintf(f, "  %5zu %6c %8.4f %10.3f %10.3f %10.3f %10.3f %10.3f\n", k + 1,
-                    cls[r->cls_refined[k]], r->gmm_refined.weights[k],
-                    r->gmm_refined.means[2 * k], r->gmm_refined.means[2 * k + 1], sqrt(S[0]),
-                    sqrt(S[3]), S[1] / sqrt(S[0] * S[3]));
+            gelos_fprintf_c(f, "  %5zu %6c %8.4f %10.3f %10.3f %10.3f %10.3f %10.3f\n", k + 1,
+                            cls[r->cls_refined[k]], r->gmm_refined.weights[k],
+                            r->gmm_refined.means[2 * k], r->gmm_refined.means[2 * k + 1],
+                            sqrt(S[0]), sqrt(S[3]), S[1] / sqrt(S[0] * S[3]));
         }
     }
     fputc('\n', f);
 
-    fprintf(f, "Labelling: %s; minimum class duration %.3g s (%zu frames); switching penalty "
-               "%.3g nats%s",
-            variant_desc[r->chosen], o->min_duration, r->min_frames, o->switch_penalty,
-            r->chosen == SEG_V_REFINED ? "" : "\n");
+    gelos_fprintf_c(f,
+                    "Labelling: %s; minimum class duration %.3g s (%zu frames); switching penalty "
+                    "%.3g nats%s",
+                    variant_desc[r->chosen], o->min_duration, r->min_frames, o->switch_penalty,
+                    r->chosen == SEG_V_REFINED ? "" : "\n");
     if (r->chosen == SEG_V_REFINED)
-        fprintf(f, ", %.3g between A and C (both neutral: a stretch between laughs keeps one)\n",
-                o->neutral_penalty);
-    fprintf(f, "  labels/<utt>.face.lab hold variant '%s'\n\n", variant_name[r->chosen]);
+        gelos_fprintf_c(
+            f, ", %.3g between A and C (both neutral: a stretch between laughs keeps one)\n",
+            o->neutral_penalty);
+    gelos_fprintf_c(f, "  labels/<utt>.face.lab hold variant '%s'\n\n", variant_name[r->chosen]);
 
-    fprintf(f, "Sequences (Table 2 analogue, variant '%s'):\n", variant_name[r->chosen]);
+    gelos_fprintf_c(f, "Sequences (Table 2 analogue, variant '%s'):\n", variant_name[r->chosen]);
     {
         static const size_t paper[GELOS_N_SEQ] = {36, 124, 21, 23, 46};
-        fprintf(f, "  %-8s %6s %8s\n", "sequence", "takes", "paper");
+        gelos_fprintf_c(f, "  %-8s %6s %8s\n", "sequence", "takes", "paper");
         for (k = 0; k < GELOS_N_SEQ; k++)
-            fprintf(f, "  %-8s %6zu %8zu\n", gelos_seq_category_name((int)k), r->seq_count[k],
-                    paper[k]);
-        fprintf(f, "  %-8s %6zu %8d\n", "total", sd->n_takes, 250);
+            gelos_fprintf_c(f, "  %-8s %6zu %8zu\n", gelos_seq_category_name((int)k),
+                            r->seq_count[k], paper[k]);
+        gelos_fprintf_c(f, "  %-8s %6zu %8d\n", "total", sd->n_takes, 250);
     }
-    fprintf(f, "  every sequence found:");
+    gelos_fprintf_c(f, "  every sequence found:");
     for (k = 0; k < r->n_distinct; k++)
-        fprintf(f, "%s %s %zu", k ? "," : "", r->distinct[k].seq, r->distinct[k].count);
-    fprintf(f, "\n\n");
+        gelos_fprintf_c(f, "%s %s %zu", k ? "," : "", r->distinct[k].seq, r->distinct[k].count);
+    gelos_fprintf_c(f, "\n\n");
 
     if (r->n_truth_takes) {
-        fprintf(f, "Against the ground truth in %s (%zu takes, %zu frames):\n", o->truth_dir,
-                r->n_truth_takes, r->score[0].n_frames);
-        fprintf(f, "  %-12s %16s %20s  %s\n", "variant", "frame agreement", "right sequence",
-                "");
+        gelos_fprintf_c(f, "Against the ground truth in %s (%zu takes, %zu frames):\n",
+                        o->truth_dir, r->n_truth_takes, r->score[0].n_frames);
+        gelos_fprintf_c(f, "  %-12s %16s %20s  %s\n", "variant", "frame agreement",
+                        "right sequence", "");
         for (v = 0; v < SEG_N_VARIANTS; v++)
-            fprintf(f, "  %-12s %15.2f%% %11zu = %5.1f%%  %s%s\n", variant_name[v],
-                    100.0 * r->score[v].frame_agreement, r->score[v].n_seq_correct,
-                    100.0 * r->score[v].sequence_accuracy, variant_desc[v],
-                    (int)v == r->chosen ? " [labels]" : "");
-        fprintf(f, "  paper: 92 %% of files right, 94.8 %% with a minimum class length\n");
+            gelos_fprintf_c(f, "  %-12s %15.2f%% %11zu = %5.1f%%  %s%s\n", variant_name[v],
+                            100.0 * r->score[v].frame_agreement, r->score[v].n_seq_correct,
+                            100.0 * r->score[v].sequence_accuracy, variant_desc[v],
+                            (int)v == r->chosen ? " [labels]" : "");
+        gelos_fprintf_c(f, "  paper: 92 %% of files right, 94.8 %% with a minimum class length\n");
         {
             const gelos_segment_score_result *s = &r->score[r->chosen];
-            fprintf(f, "  confusion of '%s' (rows truth, columns found, frames):\n",
-                    variant_name[r->chosen]);
-            fprintf(f, "  %6s %10s %10s %10s\n", "", "A", "B", "C");
+            gelos_fprintf_c(f, "  confusion of '%s' (rows truth, columns found, frames):\n",
+                            variant_name[r->chosen]);
+            gelos_fprintf_c(f, "  %6s %10s %10s %10s\n", "", "A", "B", "C");
             for (k = 0; k < 3; k++)
-                fprintf(f, "  %6c %10zu %10zu %10zu\n", cls[k], s->confusion[k][0],
-                        s->confusion[k][1], s->confusion[k][2]);
+                gelos_fprintf_c(f, "  %6c %10zu %10zu %10zu\n", cls[k], s->confusion[k][0],
+                                s->confusion[k][1], s->confusion[k][2]);
         }
-        fprintf(f, "  takes with a wrong sequence ('%s'):\n", variant_name[r->chosen]);
+        gelos_fprintf_c(f, "  takes with a wrong sequence ('%s'):\n", variant_name[r->chosen]);
         for (i = 0; i < sd->n_takes; i++) {
             const seg_take *t = &r->takes[i];
             if (t->has_truth && !t->correct[r->chosen])
-                fprintf(f, "    %-12s truth %-12s found %s\n", sd->names[i], t->truth_seq,
-                        t->seq[r->chosen]);
+                gelos_fprintf_c(f, "    %-12s truth %-12s found %s\n", sd->names[i], t->truth_seq,
+                                t->seq[r->chosen]);
         }
         fputc('\n', f);
     }
 
-    fprintf(f, "Flagged for review: %zu takes (unusual: a sequence other than one neutral class "
-               "alternating with B, seen fewer than %zu times; A/C unsure: an A or C run whose "
-               "mean log-likelihood ratio of A to C is below %.3g nats per frame)\n",
-            r->n_flagged, o->rare_count, o->flag_margin);
-    fprintf(f, "  take         sequence       why                  A/C margin  frames below "
-               "posterior %.2f\n",
-            o->uncertain_posterior);
+    gelos_fprintf_c(
+        f,
+        "Flagged for review: %zu takes (unusual: a sequence other than one neutral class "
+        "alternating with B, seen fewer than %zu times; A/C unsure: an A or C run whose "
+        "mean log-likelihood ratio of A to C is below %.3g nats per frame)\n",
+        r->n_flagged, o->rare_count, o->flag_margin);
+    gelos_fprintf_c(f,
+                    "  take         sequence       why                  A/C margin  frames below "
+                    "posterior %.2f\n",
+                    o->uncertain_posterior);
     for (i = 0; i < sd->n_takes; i++) {
         const seg_take *t = &r->takes[i];
         char why[64];
@@ -256,14 +278,14 @@ static void txt_report(FILE *f, const seg_result *r)
         snprintf(why, sizeof why, "%s%s%s", t->flag_rare ? "unusual" : "",
                  t->flag_rare && t->flag_uncertain ? ", " : "",
                  t->flag_uncertain ? "A/C unsure" : "");
-        fprintf(f, "  %-12s %-14s %-20s ", sd->names[i], t->seq[r->chosen], why);
+        gelos_fprintf_c(f, "  %-12s %-14s %-20s ", sd->names[i], t->seq[r->chosen], why);
         if (isfinite(t->neutral_margin))
-            fprintf(f, "%10.2f", t->neutral_margin);
+            gelos_fprintf_c(f, "%10.2f", t->neutral_margin);
         else
-            fprintf(f, "%10s", "-");
-        fprintf(f, "  %5.0f %%", 100.0 * t->uncertain);
+            gelos_fprintf_c(f, "%10s", "-");
+        gelos_fprintf_c(f, "  %5.0f %%", 100.0 * t->uncertain);
         if (t->has_truth && !t->correct[r->chosen])
-            fprintf(f, "  wrong: truth %s", t->truth_seq);
+            gelos_fprintf_c(f, "  wrong: truth %s", t->truth_seq);
         fputc('\n', f);
     }
     if (r->n_truth_takes) {
@@ -275,24 +297,27 @@ static void txt_report(FILE *f, const seg_result *r)
             wrong++;
             caught += t->flag_rare || t->flag_uncertain;
         }
-        fprintf(f, "  against the truth: %zu of the %zu takes with a wrong sequence are flagged\n",
-                caught, wrong);
+        gelos_fprintf_c(
+            f, "  against the truth: %zu of the %zu takes with a wrong sequence are flagged\n",
+            caught, wrong);
     }
     fputc('\n', f);
 
-    fprintf(f, "Test split (\"test_split\" in manifest.json): %zu takes drawn with seed %llu "
-               "among the A-B-A and C-B-C takes:\n ",
-            r->n_test, (unsigned long long)o->split_seed);
+    gelos_fprintf_c(f,
+                    "Test split (\"test_split\" in manifest.json): %zu takes drawn with seed %llu "
+                    "among the A-B-A and C-B-C takes:\n ",
+                    r->n_test, (unsigned long long)o->split_seed);
     for (i = 0; i < sd->n_takes; i++)
         if (r->takes[i].test)
-            fprintf(f, " %s", sd->names[i]);
-    fprintf(f, "\n\n");
+            gelos_fprintf_c(f, " %s", sd->names[i]);
+    gelos_fprintf_c(f, "\n\n");
     if (o->pictures)
-        fprintf(f, "Pictures: face_variance.png (Figs. 4-5), head_variance.png (Fig. 6), "
-                   "face_pc_modes.png (Fig. 7), face_pc_markers.png (Fig. 8), gmm_pc12.png, "
-                   "segmentation_examples.png (Fig. 9)\n");
-    fprintf(f, "Time: load %.2f s, PCA %.2f s, GMM %.2f s, labels %.2f s\n", r->seconds[0],
-            r->seconds[1], r->seconds[2], r->seconds[3]);
+        gelos_fprintf_c(f,
+                        "Pictures: face_variance.png (Figs. 4-5), head_variance.png (Fig. 6), "
+                        "face_pc_modes.png (Fig. 7), face_pc_markers.png (Fig. 8), gmm_pc12.png, "
+                        "segmentation_examples.png (Fig. 9)\n");
+    gelos_fprintf_c(f, "Time: load %.2f s, PCA %.2f s, GMM %.2f s, labels %.2f s\n", r->seconds[0],
+                    r->seconds[1], r->seconds[2], r->seconds[3]);
 }
 
 /* ---- report.json ------------------------------------------------------------- */

@@ -95,6 +95,7 @@ add_test(NAME annotate_roundtrip COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/annotate_ro
 set_tests_properties(annotate_roundtrip PROPERTIES SKIP_RETURN_CODE 77)
 # hmm/: MLPG against numpy (dense solve, every frame) and SPTK's mlpg.
 gelos_test(test_hmm SOURCES test_hmm.c LIBS gelos::hmm gelos::io m)
+gelos_test(test_locale SOURCES test_locale.c LIBS gelos::hmm gelos::io m)
 add_executable(mlpg_tool mlpg_tool.c)
 gelos_target_setup(mlpg_tool)
 target_link_libraries(mlpg_tool PRIVATE gelos::hmm)
