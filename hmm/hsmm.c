@@ -7,9 +7,11 @@
  * s+1..S-1 covering [t, L) given state s ended at t; c[s][t] the sum of
  * e[s][0..t), so a state's frames [a, b) weigh c[s][b] - c[s][a]. */
 #include <math.h>
+#include <stddef.h>
 #include <string.h>
 
 #include "gelos_hsmm.h"
+#include "gelos_numeric.h"
 
 #define LOG_2PI 1.8378770664093454836
 
@@ -48,18 +50,43 @@ static double dur_logp(double d, double mean, double var)
     return -0.5 * (LOG_2PI + log(var) + x * x / var);
 }
 
-/* log(sum exp(x[i])) of n terms, -inf when all are. */
-static double log_sum(const double *x, size_t n)
+/* log(sum_d exp(a[-d] + b[d])) for d = 1..n: a points one past the
+ * newest term (a[-1] pairs with b[1]). tmp[n] is work space. -inf when
+ * every term is. Terms below e^-40 of the largest are dropped
+ * (gelos_exp_nonpos), which changes no sum in double precision. */
+static double lse_rev(const double *a, const double *b, size_t n, double *tmp)
 {
-    double m = -INFINITY, s = 0;
-    for (size_t i = 0; i < n; i++)
-        if (x[i] > m)
-            m = x[i];
+    double m = -INFINITY, sum = 0;
+    for (size_t d = 1; d <= n; d++) {
+        double x = a[-(ptrdiff_t)d] + b[d];
+        tmp[d - 1] = x;
+        m = x > m ? x : m;
+    }
     if (m == -INFINITY)
         return m;
     for (size_t i = 0; i < n; i++)
-        s += exp(x[i] - m);
-    return m + log(s);
+        tmp[i] = gelos_exp_nonpos(tmp[i] - m);
+    for (size_t i = 0; i < n; i++)
+        sum += tmp[i];
+    return m + log(sum);
+}
+
+/* The same with a[+d]: log(sum_d exp(a[d] + b[d])). */
+static double lse_fwd(const double *a, const double *b, size_t n, double *tmp)
+{
+    double m = -INFINITY, sum = 0;
+    for (size_t d = 1; d <= n; d++) {
+        double x = a[d] + b[d];
+        tmp[d - 1] = x;
+        m = x > m ? x : m;
+    }
+    if (m == -INFINITY)
+        return m;
+    for (size_t i = 0; i < n; i++)
+        tmp[i] = gelos_exp_nonpos(tmp[i] - m);
+    for (size_t i = 0; i < n; i++)
+        sum += tmp[i];
+    return m + log(sum);
 }
 
 /* Durations state s may take when it ends at t (forward) inside [0, L):
@@ -70,13 +97,24 @@ static size_t dlo_fwd(size_t s, size_t t, size_t dmax)
     return room < dmax ? room : dmax;
 }
 
+/* at[t'] = (weight of states 0..s-1 ending at t') - c[s][t'], the part of a
+ * forward term that depends on the state's start only. */
+static void fwd_base(const double *alpha, const double *cs, size_t s, size_t W, double *at)
+{
+    for (size_t t = 0; t < W; t++) {
+        double prev = s ? alpha[(s - 1) * W + t] : (t == 0 ? 0.0 : -INFINITY);
+        at[t] = prev - cs[t];
+    }
+}
+
 gelos_status gelos_hsmm_segment_fb(const double *e, size_t S, size_t L, const double *dur_mean,
                                    const double *dur_var, const size_t *dmax, double *gamma,
                                    double *dpost, size_t dcap, double *loglik)
 {
     gelos_status st = GELOS_ERR_NOMEM;
     size_t W = L + 1, dsum = 0, dmx = 0, cells;
-    double *alpha = NULL, *beta = NULL, *c = NULL, *lp = NULL, *tmp = NULL, *diff = NULL, ll;
+    double *alpha = NULL, *beta = NULL, *c = NULL, *lp = NULL, *tmp = NULL, *diff = NULL,
+           *at = NULL, ll;
 
     if (S == 0 || L == 0 || L < S)
         return GELOS_ERR_INVALID;
@@ -99,7 +137,8 @@ gelos_status gelos_hsmm_segment_fb(const double *e, size_t S, size_t L, const do
     lp = gelos_mallocarray(S * (dmx + 1), sizeof *lp);
     tmp = gelos_mallocarray(dmx + 1, sizeof *tmp);
     diff = gelos_mallocarray(W, sizeof *diff);
-    if (!alpha || !beta || !c || !lp || !tmp || !diff)
+    at = gelos_mallocarray(W, sizeof *at);
+    if (!alpha || !beta || !c || !lp || !tmp || !diff || !at)
         goto fail;
 
     for (size_t s = 0; s < S; s++) {
@@ -117,16 +156,12 @@ gelos_status gelos_hsmm_segment_fb(const double *e, size_t S, size_t L, const do
     for (size_t s = 0; s < S; s++) {
         const double *cs = c + s * W, *ls = lp + s * (dmx + 1);
         double *as = alpha + s * W;
+        size_t dm = dmax[s] < dmx ? dmax[s] : dmx;
+        fwd_base(alpha, cs, s, W, at);
         for (size_t t = 0; t < W; t++)
             as[t] = -INFINITY;
-        for (size_t t = s + 1; t + (S - 1 - s) <= L; t++) {
-            size_t dn = dlo_fwd(s, t, dmax[s] < dmx ? dmax[s] : dmx);
-            for (size_t d = 1; d <= dn; d++) {
-                double prev = s ? alpha[(s - 1) * W + t - d] : (t == d ? 0.0 : -INFINITY);
-                tmp[d - 1] = prev + ls[d] + cs[t] - cs[t - d];
-            }
-            as[t] = log_sum(tmp, dn);
-        }
+        for (size_t t = s + 1; t + (S - 1 - s) <= L; t++)
+            as[t] = cs[t] + lse_rev(at + t, ls, dlo_fwd(s, t, dm), tmp);
     }
     ll = alpha[(S - 1) * W + L];
     if (!isfinite(ll)) {
@@ -142,11 +177,11 @@ gelos_status gelos_hsmm_segment_fb(const double *e, size_t S, size_t L, const do
         const size_t n = s + 1; /* the next state */
         const double *cn = c + n * W, *ln = lp + n * (dmx + 1), *bn = beta + n * W;
         size_t dm = dmax[n] < dmx ? dmax[n] : dmx;
+        for (size_t t = 0; t < W; t++)
+            at[t] = cn[t] + bn[t];
         for (size_t t = s + 1; t + (S - 1 - s) <= L; t++) {
-            size_t k = 0;
-            for (size_t d = 1; d <= dm && t + d <= L; d++)
-                tmp[k++] = ln[d] + cn[t + d] - cn[t] + bn[t + d];
-            beta[s * W + t] = log_sum(tmp, k);
+            size_t k = L - t < dm ? L - t : dm;
+            beta[s * W + t] = lse_fwd(at + t, ln, k, tmp) - cn[t];
         }
     }
 
@@ -156,22 +191,26 @@ gelos_status gelos_hsmm_segment_fb(const double *e, size_t S, size_t L, const do
     for (size_t s = 0; s < S; s++) {
         const double *cs = c + s * W, *ls = lp + s * (dmx + 1), *bs = beta + s * W;
         size_t dm = dmax[s] < dmx ? dmax[s] : dmx;
+        double *dp = dpost ? dpost + s * dcap : NULL;
+        fwd_base(alpha, cs, s, W, at);
         memset(diff, 0, W * sizeof *diff);
         for (size_t t = s + 1; t + (S - 1 - s) <= L; t++) {
-            size_t dn = dlo_fwd(s, t, dm);
+            size_t dn = dlo_fwd(s, t, dm), dk;
+            double k = cs[t] + bs[t] - ll, tot = 0;
+            const double *a = at + t;
             if (bs[t] == -INFINITY)
                 continue;
+            for (size_t d = 1; d <= dn; d++)
+                tmp[d - 1] = gelos_exp_nonpos(a[-(ptrdiff_t)d] + ls[d] + k);
             for (size_t d = 1; d <= dn; d++) {
-                double prev = s ? alpha[(s - 1) * W + t - d] : (t == d ? 0.0 : -INFINITY);
-                double p;
-                if (prev == -INFINITY)
-                    continue;
-                p = exp(prev + ls[d] + cs[t] - cs[t - d] + bs[t] - ll);
-                if (dpost && d <= dcap)
-                    dpost[s * dcap + d - 1] += p;
-                diff[t - d] += p;
-                diff[t] -= p;
+                tot += tmp[d - 1];
+                diff[t - d] += tmp[d - 1];
             }
+            diff[t] -= tot;
+            dk = dn < dcap ? dn : dcap;
+            if (dp)
+                for (size_t d = 1; d <= dk; d++)
+                    dp[d - 1] += tmp[d - 1];
         }
         if (gamma) {
             double run = 0;
@@ -190,5 +229,6 @@ fail:
     gelos_free(lp);
     gelos_free(tmp);
     gelos_free(diff);
+    gelos_free(at);
     return st;
 }
