@@ -162,3 +162,34 @@ add_test(NAME fuzz_smoke_json COMMAND fuzz_smoke_json ${_seed}-corpus/manifest.j
   ${_c}/manifest.json ${_c}/hts/report.json)
 set_tests_properties(fuzz_smoke_json PROPERTIES FIXTURES_REQUIRED "fuzz_seeds;annotate_corpus"
   SKIP_RETURN_CODE 77)
+
+# Voices: gelos's model file and the .htsvoice (random voices, corrupt
+# inputs, allocation failures, Debian's slt voice when installed); the
+# .htsvoice against Debian's hts_engine API and program (skipped, 77,
+# without libhtsengine-dev or htsengine).
+gelos_test(test_voice SOURCES test_voice.c LIBS gelos::io m)
+set_tests_properties(test_voice PROPERTIES FIXTURES_SETUP voice_seeds)
+find_path(GELOS_HTS_ENGINE_INCLUDE HTS_engine.h)
+find_library(GELOS_HTS_ENGINE_LIB NAMES HTSEngine libHTSEngine.a)
+find_program(GELOS_HTS_ENGINE_PROGRAM hts_engine)
+gelos_test(test_htsvoice_engine SOURCES test_htsvoice_engine.c LIBS gelos::io m)
+if(GELOS_HTS_ENGINE_INCLUDE AND GELOS_HTS_ENGINE_LIB)
+  target_include_directories(test_htsvoice_engine SYSTEM PRIVATE ${GELOS_HTS_ENGINE_INCLUDE})
+  target_link_libraries(test_htsvoice_engine PRIVATE ${GELOS_HTS_ENGINE_LIB} m)
+  target_compile_definitions(test_htsvoice_engine PRIVATE GELOS_HAVE_HTS_ENGINE=1)
+endif()
+if(GELOS_HTS_ENGINE_PROGRAM)
+  target_compile_definitions(test_htsvoice_engine PRIVATE
+    GELOS_HTS_ENGINE_PROGRAM="${GELOS_HTS_ENGINE_PROGRAM}")
+endif()
+foreach(f voice htsvoice)
+  add_executable(fuzz_smoke_${f} fuzz_smoke.c ${PROJECT_SOURCE_DIR}/fuzz/fuzz_${f}.c)
+  gelos_target_setup(fuzz_smoke_${f})
+  target_link_libraries(fuzz_smoke_${f} PRIVATE gelos::io)
+endforeach()
+set(_vs ${CMAKE_CURRENT_BINARY_DIR}/tmp/voice_seeds)
+add_test(NAME fuzz_smoke_voice COMMAND fuzz_smoke_voice ${_vs}/small.gvoice ${_vs}/random.gvoice)
+add_test(NAME fuzz_smoke_htsvoice COMMAND fuzz_smoke_htsvoice ${_vs}/small.htsvoice
+  ${_vs}/random.htsvoice)
+set_tests_properties(fuzz_smoke_voice fuzz_smoke_htsvoice PROPERTIES
+  FIXTURES_REQUIRED voice_seeds SKIP_RETURN_CODE 77)

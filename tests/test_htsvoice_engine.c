@@ -1,0 +1,391 @@
+/* The .htsvoice writer against its peer, Debian's hts_engine API 1.10
+ * (libhtsengine-dev) and program (htsengine): a random 5-state voice of one
+ * 12-dimensional stream (4 statics x the windows "1", "-0.5 0 0.5",
+ * "1 -2 1") with random trees over face-style questions is written, loaded
+ * by HTS_Engine_load, and for many labels hts_engine must pick the pdfs
+ * gelos_tree_lookup picks, with the same means, variances and state
+ * durations (hts_engine's rule without a total length: each state
+ * max(1, floor(mean + 0.5)) of the float32 mean). Then /usr/bin/hts_engine
+ * runs the padded voice on a label file and its -ot trace must give the
+ * same durations. Exit 77 when the library is absent. */
+#include <math.h>
+#include <string.h>
+
+#include "gelos_voice.h"
+#include "testutil.h"
+
+#ifndef GELOS_HAVE_HTS_ENGINE
+int main(void)
+{
+    fprintf(stderr, "skipped: hts_engine API not found (Debian package libhtsengine-dev)\n");
+    return TU_SKIP;
+}
+#else
+#include <HTS_engine.h>
+
+/* Declared in hts_engine's HTS_hidden.h, not in its public header; the
+ * library exports it. */
+void HTS_ModelSet_get_parameter_index(HTS_ModelSet *ms, size_t voice_index, size_t stream_index,
+                                      size_t state_index, const char *string, size_t *tree_index,
+                                      size_t *pdf_index);
+void HTS_ModelSet_get_duration_index(HTS_ModelSet *ms, size_t voice_index, const char *string,
+                                     size_t *tree_index, size_t *pdf_index);
+
+#define N_STATES 5
+#define L 4
+#define W 3
+#define N_LABELS 400
+
+static uint64_t rng = 0x6a09e667f3bcc908ull;
+static uint64_t next(void)
+{
+    uint64_t z = (rng += 0x9e3779b97f4a7c15ull);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return z ^ (z >> 31);
+}
+static size_t rnd(size_t n)
+{
+    return (size_t)(next() % n);
+}
+static double uni(void)
+{
+    return (double)(next() >> 11) / 9007199254740992.0;
+}
+
+static const char *classes[] = {"A", "B", "C", "D", "E", "sil"};
+#define N_CLASSES 6
+
+/* Face questions: the current, left and right class. */
+static void questions(gelos_hts_qset *qs)
+{
+    size_t i;
+    gelos_hts_qset_init(qs);
+    for (i = 0; i < N_CLASSES; i++) {
+        char name[32], pat[32];
+        const char *p = pat;
+        snprintf(name, sizeof name, "C-%s", classes[i]);
+        snprintf(pat, sizeof pat, "*-%s+*", classes[i]);
+        gelos_hts_qset_add(qs, name, &p, 1);
+        snprintf(name, sizeof name, "L-%s", classes[i]);
+        snprintf(pat, sizeof pat, "%s-*", classes[i]);
+        gelos_hts_qset_add(qs, name, &p, 1);
+        snprintf(name, sizeof name, "R-%s", classes[i]);
+        snprintf(pat, sizeof pat, "*+%s", classes[i]);
+        gelos_hts_qset_add(qs, name, &p, 1);
+    }
+    {
+        const char *two[] = {"*-A+*", "*-B+*"};
+        gelos_hts_qset_add(qs, "C-AorB", two, 2);
+    }
+}
+
+/* A random tree of up to max_leaves leaves, leaves numbered in a shuffled
+ * order. */
+static void random_tree(gelos_tree *t, size_t n_questions, size_t max_leaves)
+{
+    size_t n = 1, leaves = 1, i, *perm;
+    t->nodes = gelos_calloc(2 * max_leaves, sizeof *t->nodes);
+    t->nodes[0].question = -1;
+    while (leaves < max_leaves && rnd(16) != 0) {
+        size_t k;
+        do
+            k = rnd(n);
+        while (t->nodes[k].question != -1);
+        t->nodes[k].question = (int32_t)rnd(n_questions);
+        t->nodes[k].no = (int32_t)n;
+        t->nodes[k].yes = (int32_t)n + 1;
+        t->nodes[n].question = t->nodes[n + 1].question = -1;
+        n += 2;
+        leaves++;
+    }
+    perm = gelos_calloc(leaves, sizeof *perm);
+    for (i = 0; i < leaves; i++)
+        perm[i] = i;
+    for (i = leaves - 1; i > 0; i--) {
+        size_t j = rnd(i + 1), x = perm[i];
+        perm[i] = perm[j];
+        perm[j] = x;
+    }
+    for (i = 0, leaves = 0; i < n; i++)
+        if (t->nodes[i].question == -1) {
+            t->nodes[i].pdf = (int32_t)perm[leaves++];
+            t->nodes[i].no = t->nodes[i].yes = -1;
+        }
+    t->n_nodes = n;
+    t->n_pdfs = leaves;
+    gelos_free(perm);
+}
+
+/* Values as float32 holds them, so the comparisons below are exact. */
+static double f32(double x)
+{
+    return (double)(float)x;
+}
+
+static void make_voice(gelos_voice *v)
+{
+    static const double win[3][3] = {{1, 0, 0}, {-0.5, 0, 0.5}, {1, -2, 1}};
+    gelos_vstream *s;
+    size_t i, k;
+    gelos_voice_init(v);
+    strcpy(v->format_version, "1.0");
+    strcpy(v->name, "face");
+    strcpy(v->comment, "test_htsvoice_engine");
+    v->sampling_frequency = 100;
+    v->frame_period = 1;
+    v->rate = 100;
+    v->n_states = N_STATES;
+    questions(&v->questions);
+    random_tree(&v->dur_tree, v->questions.n, 12);
+    v->dur_pdf = gelos_calloc(v->dur_tree.n_pdfs * 2 * N_STATES, sizeof *v->dur_pdf);
+    for (i = 0; i < v->dur_tree.n_pdfs; i++)
+        for (k = 0; k < N_STATES; k++) {
+            /* some means below 0.5 (hts_engine's floor of 1 frame), some on a .5 */
+            double m = rnd(8) == 0   ? 0.3 * uni()
+                       : rnd(8) == 0 ? 2.5 + (double)rnd(5)
+                                     : 1 + 25 * uni();
+            v->dur_pdf[i * 2 * N_STATES + k] = f32(m);
+            v->dur_pdf[i * 2 * N_STATES + N_STATES + k] = f32(0.5 + 10 * uni());
+        }
+    v->n_streams = 1;
+    v->streams = gelos_calloc(1, sizeof *v->streams);
+    s = &v->streams[0];
+    strcpy(s->name, "face");
+    s->vector_length = L;
+    s->n_windows = W;
+    for (i = 0; i < W; i++) {
+        s->win_len[i] = i ? 3 : 1;
+        for (k = 0; k < s->win_len[i]; k++)
+            s->win[i][k] = i ? win[i][k] : 1;
+    }
+    s->trees = gelos_calloc(N_STATES, sizeof *s->trees);
+    s->pdf = gelos_calloc(N_STATES, sizeof *s->pdf);
+    for (i = 0; i < N_STATES; i++) {
+        size_t size = gelos_vstream_pdf_size(s), p;
+        random_tree(&s->trees[i], v->questions.n, 16);
+        s->pdf[i] = gelos_calloc(s->trees[i].n_pdfs * size, sizeof *s->pdf[i]);
+        for (p = 0; p < s->trees[i].n_pdfs; p++)
+            for (k = 0; k < size; k++)
+                s->pdf[i][p * size + k] = k < L * W ? f32((uni() - 0.5) * 10) : f32(0.01 + uni());
+    }
+}
+
+/* hts_engine's durations when no total length is asked for. */
+static size_t expected_duration(const gelos_voice *v, const char *label, size_t state)
+{
+    int32_t p = gelos_tree_lookup(&v->dur_tree, &v->questions, label);
+    double m = v->dur_pdf[(size_t)p * 2 * N_STATES + state] + 0.5;
+    return m < 1 ? 1 : (size_t)m;
+}
+
+static void random_label(char *buf, size_t n)
+{
+    snprintf(buf, n, "%s-%s+%s", classes[rnd(N_CLASSES)], classes[rnd(N_CLASSES)],
+             classes[rnd(N_CLASSES)]);
+}
+
+static int run_program(const gelos_voice *v, char labels[][32], size_t n_labels, const char *dir)
+{
+#ifndef GELOS_HTS_ENGINE_PROGRAM
+    (void)v;
+    (void)labels;
+    (void)n_labels;
+    (void)dir;
+    printf("skipped: the hts_engine program was not found (Debian package htsengine)\n");
+    return 0;
+#else
+    char voice[600], lab[600], trace[600], dur[600], mgc[600], cmd[4096], line[1024];
+    gelos_diag d;
+    FILE *f;
+    size_t i, state = 0, frames = 0, bad = 0, total = 0, pdfs = 0;
+    int rc;
+    gelos_diag_init(&d);
+    snprintf(voice, sizeof voice, "%s/engine_padded.htsvoice", dir);
+    snprintf(lab, sizeof lab, "%s/engine.lab", dir);
+    snprintf(trace, sizeof trace, "%s/engine.trace", dir);
+    snprintf(dur, sizeof dur, "%s/engine.dur", dir);
+    snprintf(mgc, sizeof mgc, "%s/engine.mgc", dir);
+    CHECK_OK(gelos_htsvoice_write_path(voice, v, 1, &d), &d);
+    f = fopen(lab, "w");
+    for (i = 0; f && i < n_labels; i++)
+        fprintf(f, "%s\n", labels[i]);
+    if (f)
+        fclose(f);
+    remove(trace);
+    remove(mgc);
+    snprintf(cmd, sizeof cmd, "'%s' -m '%s' -ot '%s' -od '%s' -om '%s' '%s' > '%s/engine.out' 2>&1",
+             GELOS_HTS_ENGINE_PROGRAM, voice, trace, dur, mgc, lab, dir);
+    rc = system(cmd);
+    CHECK_MSG(rc == 0, "%s exited with %d", cmd, rc);
+    /* the trace: per label "HMM[ i]", its duration pdf ("PDF index" before
+     * the first state), then per state "State[ s]", "Length -> D(frames)"
+     * and per stream "Stream[ k]" ... "PDF index -> P" (1-based) */
+    f = fopen(trace, "r");
+    CHECK_MSG(f != NULL, "no trace file %s", trace);
+    if (!f)
+        return 1;
+    {
+        long hmm = -1, stream = -1;
+        int in_state = 0;
+        while (fgets(line, sizeof line, f)) {
+            const char *arrow = strstr(line, "->");
+            unsigned long x = arrow ? strtoul(arrow + 2, NULL, 10) : 0;
+            if (strstr(line, "HMM[")) {
+                hmm++;
+                in_state = 0;
+                stream = -1;
+            } else if (hmm >= 0 && (size_t)hmm < n_labels && strstr(line, "State[")) {
+                in_state = 1;
+                stream = -1;
+                state++;
+            } else if (in_state && strstr(line, "Length") && arrow) {
+                size_t want = expected_duration(v, labels[hmm], (state - 1) % N_STATES);
+                if (x != want && bad++ < 5)
+                    fprintf(stderr, "label %ld state %zu: hts_engine -ot %lu frames, gelos %zu\n",
+                            hmm, (state - 1) % N_STATES + 2, x, want);
+                frames += x;
+            } else if (in_state && strstr(line, "Stream[")) {
+                stream = strtol(strchr(line, '[') + 1, NULL, 10);
+            } else if (strstr(line, "PDF index") && arrow && hmm >= 0 && (size_t)hmm < n_labels) {
+                int32_t want;
+                if (!in_state)
+                    want = gelos_tree_lookup(&v->dur_tree, &v->questions, labels[hmm]);
+                else if (stream == 0)
+                    want = gelos_tree_lookup(&v->streams[0].trees[(state - 1) % N_STATES],
+                                             &v->questions, labels[hmm]);
+                else
+                    want = 0; /* the padding stream's one pdf */
+                pdfs++;
+                if ((long)x != (long)want + 1 && bad++ < 5)
+                    fprintf(stderr, "label %ld: hts_engine -ot pdf %lu, gelos %ld\n", hmm, x,
+                            (long)want + 1);
+            }
+        }
+    }
+    fclose(f);
+    for (i = 0; i < n_labels * N_STATES; i++)
+        total += expected_duration(v, labels[i / N_STATES], i % N_STATES);
+    CHECK_MSG(state == n_labels * N_STATES, "the trace has %zu states, expected %zu", state,
+              n_labels * N_STATES);
+    CHECK(bad == 0);
+    CHECK(pdfs == n_labels * (1 + 2 * N_STATES));
+    CHECK(frames == total);
+    f = fopen(mgc, "rb");
+    if (f) {
+        long size;
+        fseek(f, 0, SEEK_END);
+        size = ftell(f);
+        fclose(f);
+        CHECK_MSG(size == (long)(total * L * sizeof(float)), "-om has %ld bytes, expected %zu",
+                  size, total * L * sizeof(float));
+        printf("hts_engine program: %zu labels, %zu states, %zu frames: -ot's state lengths and "
+               "%zu pdf indices equal gelos's (%zu differ); -om holds %zu frames of %d\n",
+               n_labels, state, frames, pdfs, bad, (size_t)size / (L * sizeof(float)), L);
+    } else {
+        printf("hts_engine program: %zu labels, %zu states, %zu frames: -ot's state lengths and "
+               "%zu pdf indices equal gelos's (%zu differ); no -om (the vocoder step did not "
+               "run)\n",
+               n_labels, state, frames, pdfs, bad);
+    }
+    return 0;
+#endif
+}
+
+int main(void)
+{
+    gelos_voice v, r;
+    gelos_diag d;
+    HTS_Engine engine;
+    char path[600], *vp = path;
+    static char labels[N_LABELS][32];
+    char *lines[N_LABELS];
+    size_t i, j, k, pdf_bad = 0, dur_bad = 0, val_bad = 0, idx_bad = 0, floor1 = 0, halves = 0;
+    int round;
+
+    gelos_diag_init(&d);
+    for (round = 0; round < 3; round++) {
+        make_voice(&v);
+        CHECK_OK(gelos_voice_check(&v, &d), &d);
+        snprintf(path, sizeof path, "%s/engine_%d.htsvoice", GELOS_TEST_TMP, round);
+        CHECK_OK(gelos_htsvoice_write_path(path, &v, 0, &d), &d);
+        CHECK_OK(gelos_htsvoice_read_path(path, &r, &d), &d);
+        gelos_voice_free(&r);
+        HTS_Engine_initialize(&engine);
+        if (HTS_Engine_load(&engine, &vp, 1) != TRUE) {
+            CHECK_MSG(0, "HTS_Engine_load refused %s", path);
+            HTS_Engine_clear(&engine);
+            gelos_voice_free(&v);
+            continue;
+        }
+        CHECK(HTS_Engine_get_nstate(&engine) == N_STATES);
+        CHECK(HTS_Engine_get_nstream(&engine) == 1);
+        CHECK(HTS_Engine_get_sampling_frequency(&engine) == 100);
+        CHECK(HTS_Engine_get_fperiod(&engine) == 1);
+        CHECK(!strcmp(HTS_Engine_get_fullcontext_label_format(&engine), "face"));
+        for (i = 0; i < N_LABELS; i++) {
+            random_label(labels[i], sizeof labels[i]);
+            lines[i] = labels[i];
+        }
+        CHECK(HTS_Engine_generate_state_sequence_from_strings(&engine, lines, N_LABELS) == TRUE);
+        CHECK(HTS_Engine_get_total_state(&engine) == N_LABELS * N_STATES);
+        for (i = 0; i < N_LABELS; i++) {
+            size_t ti, pi;
+            int32_t gd = gelos_tree_lookup(&v.dur_tree, &v.questions, labels[i]);
+            HTS_ModelSet_get_duration_index(&engine.ms, 0, labels[i], &ti, &pi);
+            if ((int32_t)pi != gd + 1)
+                idx_bad++;
+            for (j = 0; j < N_STATES; j++) {
+                size_t st = i * N_STATES + j;
+                const gelos_vstream *s = &v.streams[0];
+                int32_t p = gelos_tree_lookup(&s->trees[j], &v.questions, labels[i]);
+                const double *pdf = s->pdf[j] + (size_t)p * gelos_vstream_pdf_size(s);
+                size_t size = gelos_vstream_pdf_size(s), q, match = (size_t)-1;
+                {
+                    double m = v.dur_pdf[(size_t)gd * 2 * N_STATES + j];
+                    floor1 += m < 0.5;
+                    halves += m - floor(m) == 0.5;
+                }
+                HTS_ModelSet_get_parameter_index(&engine.ms, 0, 0, j + 2, labels[i], &ti, &pi);
+                if ((int32_t)pi != p + 1 || ti != j + 2)
+                    idx_bad++;
+                if (HTS_Engine_get_state_duration(&engine, st) !=
+                    expected_duration(&v, labels[i], j)) {
+                    if (dur_bad++ < 5)
+                        fprintf(stderr, "%s state %zu: hts_engine %zu frames, gelos %zu\n",
+                                labels[i], j + 2, HTS_Engine_get_state_duration(&engine, st),
+                                expected_duration(&v, labels[i], j));
+                }
+                for (k = 0; k < L * W; k++)
+                    if (HTS_Engine_get_state_mean(&engine, 0, st, k) != pdf[k] ||
+                        engine.sss.sstream[0].vari[st][k] != pdf[L * W + k])
+                        val_bad++;
+                /* which pdf of the tree hts_engine's means are */
+                for (q = 0; q < s->trees[j].n_pdfs; q++) {
+                    for (k = 0; k < L * W; k++)
+                        if (HTS_Engine_get_state_mean(&engine, 0, st, k) != s->pdf[j][q * size + k])
+                            break;
+                    if (k == L * W)
+                        match = q;
+                }
+                if (match != (size_t)p)
+                    pdf_bad++;
+            }
+        }
+        CHECK(pdf_bad == 0 && idx_bad == 0 && dur_bad == 0 && val_bad == 0);
+        printf("round %d: %zu labels x %d states through HTS_Engine_load: pdfs differ %zu, tree "
+               "indices differ %zu, durations differ %zu, means/variances differ %zu (trees of "
+               "%zu duration and %zu..%zu stream leaves)\n",
+               round, (size_t)N_LABELS, N_STATES, pdf_bad, idx_bad, dur_bad, val_bad,
+               v.dur_tree.n_pdfs, v.streams[0].trees[0].n_pdfs, v.streams[0].trees[4].n_pdfs);
+        HTS_Engine_refresh(&engine);
+        HTS_Engine_clear(&engine);
+        if (round == 0)
+            run_program(&v, labels, 60, GELOS_TEST_TMP);
+        gelos_voice_free(&v);
+    }
+    printf("durations: %zu states with a mean below 0.5 (1 frame), %zu with a mean on .5\n", floor1,
+           halves);
+    return tu_finish("test_htsvoice_engine");
+}
+#endif
