@@ -15,6 +15,107 @@
 #include "testutil.h"
 
 #ifndef GELOS_HAVE_HTS_ENGINE
+#define SLT_VOICE                                                                                  \
+    "/usr/share/festival/voices/us/cmu_us_slt_arctic_hts/hts/cmu_us_slt_arctic_hts.htsvoice"
+
+/* Debian's slt voice (2 streams, MSD log F0, GV with trees, GV_OFF_CONTEXT)
+ * read by gelos and written again: hts_engine must give the rewritten voice
+ * the same state sequence as the original, value for value. */
+static void test_slt_rewritten(void)
+{
+    static const char *ph[] = {"aa", "ae", "ah", "b", "d", "iy", "k", "s", "t", "pau", "h#"};
+    gelos_voice v;
+    gelos_diag d;
+    HTS_Engine a, b;
+    char path[600], *pa = (char *)SLT_VOICE, *pb = path;
+    static char labels[200][160];
+    char *lines[200];
+    size_t i, s, st, k, n = 200, diff = 0, values = 0;
+    FILE *f = fopen(SLT_VOICE, "rb");
+    if (!f) {
+        printf("slt: %s absent (Debian package festvox-us-slt-hts), not compared\n", SLT_VOICE);
+        return;
+    }
+    fclose(f);
+    gelos_diag_init(&d);
+    CHECK_OK(gelos_htsvoice_read_path(SLT_VOICE, &v, &d), &d);
+    snprintf(path, sizeof path, "%s/slt_rewritten.htsvoice", GELOS_TEST_TMP);
+    CHECK_OK(gelos_htsvoice_write_path(path, &v, 0, &d), &d);
+    gelos_voice_free(&v);
+    /* labels in the voice's format (HTS_TTS_ENG), random phones and counts */
+    for (i = 0; i < n; i++) {
+        snprintf(labels[i], sizeof labels[i],
+                 "%s^%s-%s+%s=%s@%zu_%zu/A:%zu_%zu_%zu/B:%zu-%zu-%zu@%zu-%zu&%zu-%zu#%zu-%zu$%zu-"
+                 "%zu!%zu-%zu;%zu-%zu|%s/C:%zu+%zu+%zu/D:0_%zu/E:content+%zu@%zu+%zu&%zu+%zu#%zu+"
+                 "%zu/F:0_0/G:0_0/H:%zu=%zu^%zu=%zu|L-L%%/I:0=0/J:%zu+%zu-%zu",
+                 ph[rnd(11)], ph[rnd(11)], ph[rnd(11)], ph[rnd(11)], ph[rnd(11)], rnd(4), rnd(4),
+                 rnd(2), rnd(2), rnd(4), rnd(2), rnd(2), rnd(4), rnd(4), rnd(4), rnd(3), rnd(3),
+                 rnd(3), rnd(3), rnd(3), rnd(3), rnd(3), rnd(3), rnd(3), rnd(3), ph[rnd(11)],
+                 rnd(2), rnd(2), rnd(4), rnd(3), rnd(3), rnd(4), rnd(4), rnd(3), rnd(3), rnd(3),
+                 rnd(3), rnd(12), rnd(10), rnd(4), rnd(4), rnd(14), rnd(12), rnd(3));
+        lines[i] = labels[i];
+    }
+    HTS_Engine_initialize(&a);
+    HTS_Engine_initialize(&b);
+    CHECK(HTS_Engine_load(&a, &pa, 1) == TRUE);
+    CHECK(HTS_Engine_load(&b, &pb, 1) == TRUE);
+    if (HTS_Engine_get_nstream(&a) == 2 && HTS_Engine_get_nstream(&b) == 2 &&
+        HTS_Engine_generate_state_sequence_from_strings(&a, lines, n) == TRUE &&
+        HTS_Engine_generate_state_sequence_from_strings(&b, lines, n) == TRUE) {
+        const HTS_SStreamSet *x = &a.sss, *y = &b.sss;
+        CHECK(x->total_state == y->total_state && x->total_state == n * 5);
+        for (st = 0; st < x->total_state && st < y->total_state; st++) {
+            diff += x->duration[st] != y->duration[st];
+            values++;
+            for (s = 0; s < 2; s++) {
+                const HTS_SStream *p = &x->sstream[s], *q = &y->sstream[s];
+                for (k = 0; k < p->vector_length * p->win_size; k++) {
+                    diff += p->mean[st][k] != q->mean[st][k];
+                    diff += p->vari[st][k] != q->vari[st][k];
+                    values += 2;
+                }
+                if (s == 1) {
+                    diff += p->msd[st] != q->msd[st];
+                    values++;
+                }
+                if (p->gv_switch && q->gv_switch) {
+                    diff += p->gv_switch[st] != q->gv_switch[st];
+                    values++;
+                }
+            }
+        }
+        for (s = 0; s < 2; s++) {
+            const HTS_SStream *p = &x->sstream[s], *q = &y->sstream[s];
+            CHECK(p->gv_mean && q->gv_mean);
+            for (k = 0; p->gv_mean && q->gv_mean && k < p->vector_length; k++) {
+                diff += p->gv_mean[k] != q->gv_mean[k] || p->gv_vari[k] != q->gv_vari[k];
+                values += 2;
+            }
+        }
+        {
+            /* how much of the trees the labels reach */
+            static unsigned char seen[4096];
+            size_t distinct = 0, ti, pi;
+            for (i = 0; i < n; i++) {
+                HTS_ModelSet_get_duration_index(&b.ms, 0, labels[i], &ti, &pi);
+                if (pi < sizeof seen && !seen[pi]++)
+                    distinct++;
+            }
+            CHECK(diff == 0);
+            printf("slt rewritten by gelos: %zu labels (%zu distinct duration pdfs), %zu states "
+                   "through hts_engine, %zu values (durations, means, variances, MSD weights, "
+                   "GV switches and pdfs) compared with the original voice's, %zu differ\n",
+                   n, distinct, x->total_state, values, diff);
+        }
+    } else {
+        CHECK_MSG(0, "hts_engine did not run the original and the rewritten slt voice");
+    }
+    HTS_Engine_refresh(&a);
+    HTS_Engine_refresh(&b);
+    HTS_Engine_clear(&a);
+    HTS_Engine_clear(&b);
+}
+
 int main(void)
 {
     fprintf(stderr, "skipped: hts_engine API not found (Debian package libhtsengine-dev)\n");
@@ -292,6 +393,107 @@ static int run_program(const gelos_voice *v, char labels[][32], size_t n_labels,
 #endif
 }
 
+#define SLT_VOICE                                                                                  \
+    "/usr/share/festival/voices/us/cmu_us_slt_arctic_hts/hts/cmu_us_slt_arctic_hts.htsvoice"
+
+/* Debian's slt voice (2 streams, MSD log F0, GV with trees, GV_OFF_CONTEXT)
+ * read by gelos and written again: hts_engine must give the rewritten voice
+ * the same state sequence as the original, value for value. */
+static void test_slt_rewritten(void)
+{
+    static const char *ph[] = {"aa", "ae", "ah", "b", "d", "iy", "k", "s", "t", "pau", "h#"};
+    gelos_voice v;
+    gelos_diag d;
+    HTS_Engine a, b;
+    char path[600], *pa = (char *)SLT_VOICE, *pb = path;
+    static char labels[200][160];
+    char *lines[200];
+    size_t i, s, st, k, n = 200, diff = 0, values = 0;
+    FILE *f = fopen(SLT_VOICE, "rb");
+    if (!f) {
+        printf("slt: %s absent (Debian package festvox-us-slt-hts), not compared\n", SLT_VOICE);
+        return;
+    }
+    fclose(f);
+    gelos_diag_init(&d);
+    CHECK_OK(gelos_htsvoice_read_path(SLT_VOICE, &v, &d), &d);
+    snprintf(path, sizeof path, "%s/slt_rewritten.htsvoice", GELOS_TEST_TMP);
+    CHECK_OK(gelos_htsvoice_write_path(path, &v, 0, &d), &d);
+    gelos_voice_free(&v);
+    /* labels in the voice's format (HTS_TTS_ENG), random phones and counts */
+    for (i = 0; i < n; i++) {
+        snprintf(labels[i], sizeof labels[i],
+                 "%s^%s-%s+%s=%s@%zu_%zu/A:%zu_%zu_%zu/B:%zu-%zu-%zu@%zu-%zu&%zu-%zu#%zu-%zu$%zu-"
+                 "%zu!%zu-%zu;%zu-%zu|%s/C:%zu+%zu+%zu/D:0_%zu/E:content+%zu@%zu+%zu&%zu+%zu#%zu+"
+                 "%zu/F:0_0/G:0_0/H:%zu=%zu^%zu=%zu|L-L%%/I:0=0/J:%zu+%zu-%zu",
+                 ph[rnd(11)], ph[rnd(11)], ph[rnd(11)], ph[rnd(11)], ph[rnd(11)], rnd(4), rnd(4),
+                 rnd(2), rnd(2), rnd(4), rnd(2), rnd(2), rnd(4), rnd(4), rnd(4), rnd(3), rnd(3),
+                 rnd(3), rnd(3), rnd(3), rnd(3), rnd(3), rnd(3), rnd(3), rnd(3), ph[rnd(11)],
+                 rnd(2), rnd(2), rnd(4), rnd(3), rnd(3), rnd(4), rnd(4), rnd(3), rnd(3), rnd(3),
+                 rnd(3), rnd(12), rnd(10), rnd(4), rnd(4), rnd(14), rnd(12), rnd(3));
+        lines[i] = labels[i];
+    }
+    HTS_Engine_initialize(&a);
+    HTS_Engine_initialize(&b);
+    CHECK(HTS_Engine_load(&a, &pa, 1) == TRUE);
+    CHECK(HTS_Engine_load(&b, &pb, 1) == TRUE);
+    if (HTS_Engine_get_nstream(&a) == 2 && HTS_Engine_get_nstream(&b) == 2 &&
+        HTS_Engine_generate_state_sequence_from_strings(&a, lines, n) == TRUE &&
+        HTS_Engine_generate_state_sequence_from_strings(&b, lines, n) == TRUE) {
+        const HTS_SStreamSet *x = &a.sss, *y = &b.sss;
+        CHECK(x->total_state == y->total_state && x->total_state == n * 5);
+        for (st = 0; st < x->total_state && st < y->total_state; st++) {
+            diff += x->duration[st] != y->duration[st];
+            values++;
+            for (s = 0; s < 2; s++) {
+                const HTS_SStream *p = &x->sstream[s], *q = &y->sstream[s];
+                for (k = 0; k < p->vector_length * p->win_size; k++) {
+                    diff += p->mean[st][k] != q->mean[st][k];
+                    diff += p->vari[st][k] != q->vari[st][k];
+                    values += 2;
+                }
+                if (s == 1) {
+                    diff += p->msd[st] != q->msd[st];
+                    values++;
+                }
+                if (p->gv_switch && q->gv_switch) {
+                    diff += p->gv_switch[st] != q->gv_switch[st];
+                    values++;
+                }
+            }
+        }
+        for (s = 0; s < 2; s++) {
+            const HTS_SStream *p = &x->sstream[s], *q = &y->sstream[s];
+            CHECK(p->gv_mean && q->gv_mean);
+            for (k = 0; p->gv_mean && q->gv_mean && k < p->vector_length; k++) {
+                diff += p->gv_mean[k] != q->gv_mean[k] || p->gv_vari[k] != q->gv_vari[k];
+                values += 2;
+            }
+        }
+        {
+            /* how much of the trees the labels reach */
+            static unsigned char seen[4096];
+            size_t distinct = 0, ti, pi;
+            for (i = 0; i < n; i++) {
+                HTS_ModelSet_get_duration_index(&b.ms, 0, labels[i], &ti, &pi);
+                if (pi < sizeof seen && !seen[pi]++)
+                    distinct++;
+            }
+            CHECK(diff == 0);
+            printf("slt rewritten by gelos: %zu labels (%zu distinct duration pdfs), %zu states "
+                   "through hts_engine, %zu values (durations, means, variances, MSD weights, "
+                   "GV switches and pdfs) compared with the original voice's, %zu differ\n",
+                   n, distinct, x->total_state, values, diff);
+        }
+    } else {
+        CHECK_MSG(0, "hts_engine did not run the original and the rewritten slt voice");
+    }
+    HTS_Engine_refresh(&a);
+    HTS_Engine_refresh(&b);
+    HTS_Engine_clear(&a);
+    HTS_Engine_clear(&b);
+}
+
 int main(void)
 {
     gelos_voice v, r;
@@ -384,6 +586,7 @@ int main(void)
             run_program(&v, labels, 60, GELOS_TEST_TMP);
         gelos_voice_free(&v);
     }
+    test_slt_rewritten();
     printf("durations: %zu states with a mean below 0.5 (1 frame), %zu with a mean on .5\n", floor1,
            halves);
     return tu_finish("test_htsvoice_engine");
