@@ -400,24 +400,34 @@ static void test_viterbi(void)
         CHECK(!((path[t] == 0 && path[t - 1] == 2) || (path[t] == 2 && path[t - 1] == 0)));
 }
 
-/* The test split: only A-B-A and C-B-C takes, seeded, all of them when
- * there are fewer than asked. */
+/* The test split: only A-B-A and C-B-C takes, seeded, never more than
+ * the paper's share of them (19 of 147), one of a few. */
 static void test_draw_split(void)
 {
     const char *seqs[8] = {"A", "A-B-A", "C-B-C", "A-B-A-B-A", "C", "A-B-A", "B", "C-B-C"};
-    uint8_t t1[8], t2[8], t3[8];
-    size_t i, n1, n2, n3, same = 1;
-    CHECK(gelos_segment_draw_split(seqs, 8, 2, 5, t1, &n1) == GELOS_OK && n1 == 2);
-    CHECK(gelos_segment_draw_split(seqs, 8, 2, 5, t2, &n2) == GELOS_OK && n2 == 2);
+    const char **many = malloc(300 * sizeof *many);
+    uint8_t t1[8], t2[8], t3[8], *tm = malloc(300);
+    size_t i, n1, n2, n3, same = 1, drawn;
+    CHECK(gelos_segment_draw_split(seqs, 8, 2, 5, t1, &n1) == GELOS_OK && n1 == 1);
+    CHECK(gelos_segment_draw_split(seqs, 8, 2, 5, t2, &n2) == GELOS_OK && n2 == 1);
     for (i = 0; i < 8; i++) {
         int cand = i == 1 || i == 2 || i == 5 || i == 7;
         CHECK(!t1[i] || cand);
         same &= t1[i] == t2[i];
     }
     CHECK(same);
-    CHECK(gelos_segment_draw_split(seqs, 8, 19, 5, t3, &n3) == GELOS_OK && n3 == 4);
-    CHECK(t3[1] && t3[2] && t3[5] && t3[7] && !t3[0] && !t3[3]);
+    CHECK(gelos_segment_draw_split(seqs, 8, 19, 5, t3, &n3) == GELOS_OK && n3 == 1);
+    CHECK(t3[1] + t3[2] + t3[5] + t3[7] == 1 && !t3[0] && !t3[3]);
+    CHECK(gelos_segment_draw_split(seqs, 1, 19, 5, t3, &n3) == GELOS_OK && n3 == 0);
     CHECK(gelos_segment_draw_split(seqs, 0, 19, 5, t3, &n3) == GELOS_OK && n3 == 0);
+    /* the paper's corpus: 147 candidates among 250 takes give 19 */
+    for (i = 0; i < 250; i++)
+        many[i] = i < 147 ? (i % 2 ? "A-B-A" : "C-B-C") : "A";
+    CHECK(gelos_segment_draw_split(many, 250, 19, 5, tm, &drawn) == GELOS_OK && drawn == 19);
+    CHECK(gelos_segment_draw_split(many, 250, 5, 5, tm, &drawn) == GELOS_OK && drawn == 5);
+    CHECK(gelos_segment_draw_split(many, 100, 19, 5, tm, &drawn) == GELOS_OK && drawn == 12);
+    free(many);
+    free(tm);
 }
 
 /* The Bhattacharyya distance against -ln of the overlap integral
