@@ -294,6 +294,8 @@ typedef struct take_info {
     const char *coords;
     char **marker_names;  /* owned */
     size_t *missing_per_marker;
+    int head_from_markers;   /* the pose was solved from head markers: `head` says how */
+    gelos_headpose_stats head; /* owned */
 } take_info;
 
 static void info_free(take_info *ti)
@@ -309,6 +311,7 @@ static void info_free(take_info *ti)
             gelos_free(ti->marker_names[m]);
     gelos_free(ti->marker_names);
     gelos_free(ti->missing_per_marker);
+    gelos_headpose_stats_free(&ti->head);
 }
 
 static gelos_status info_fill(take_info *ti, const gelos_take *t, const gelos_ingest_item *it)
@@ -345,6 +348,43 @@ static gelos_status info_fill(take_info *ti, const gelos_take *t, const gelos_in
                 ti->missing++;
             }
     return GELOS_OK;
+}
+
+/* How the head markers were fitted: the set's own non-rigidity, and which
+ * markers were left out of which frames. */
+static void write_head_fit(gelos_json *j, const gelos_headpose_stats *hs, const gelos_markerset *ms)
+{
+    size_t m, r;
+    gelos_json_begin_object(j, "head_marker_fit");
+    gelos_json_numf(j, "residual_median_mm", hs->residual_median_mm, 6);
+    gelos_json_numf(j, "threshold_mm", hs->threshold_mm, 6);
+    gelos_json_numf(j, "rms_mean_mm", hs->n_solved ? hs->rms_sum / (double)hs->n_solved : 0.0, 6);
+    gelos_json_numf(j, "rms_max_mm", hs->rms_max, 6);
+    gelos_json_int(j, "frames_with_markers_left_out", (long long)hs->n_dropped_marker);
+    gelos_json_begin_array(j, "left_out");
+    for (m = 0; m < ms->n_head && m < GELOS_HEADPOSE_MAX_MARKERS; m++) {
+        if (!hs->n_left_out[m])
+            continue;
+        gelos_json_begin_object(j, NULL);
+        gelos_json_str(j, "name", ms->head[m].name);
+        gelos_json_int(j, "frames", (long long)hs->n_left_out[m]);
+        gelos_json_end_object(j);
+    }
+    gelos_json_end_array(j);
+    gelos_json_begin_array(j, "runs");
+    for (r = 0; r < hs->n_runs; r++) {
+        gelos_json_begin_object(j, NULL);
+        gelos_json_int(j, "first", (long long)hs->runs[r].first);
+        gelos_json_int(j, "length", (long long)hs->runs[r].length);
+        gelos_json_begin_array(j, "markers");
+        for (m = 0; m < ms->n_head && m < GELOS_HEADPOSE_MAX_MARKERS; m++)
+            if ((hs->runs[r].markers >> m) & 1u)
+                gelos_json_str(j, NULL, ms->head[m].name);
+        gelos_json_end_array(j);
+        gelos_json_end_object(j);
+    }
+    gelos_json_end_array(j);
+    gelos_json_end_object(j);
 }
 
 static gelos_status write_manifest(const char *path, const take_info *tis, size_t n,
@@ -398,6 +438,8 @@ static gelos_status write_manifest(const char *path, const take_info *tis, size_
         gelos_json_numf(&j, "seconds", ti->duration, 6);
         gelos_json_bool(&j, "head_pose", ti->has_head);
         gelos_json_int(&j, "frames_without_head_pose", (long long)ti->head_lost);
+        if (ti->head_from_markers && ms)
+            write_head_fit(&j, &ti->head, ms);
         gelos_json_str(&j, "coordinates", ti->coords);
         gelos_json_int(&j, "missing_samples", (long long)ti->missing);
         gelos_json_begin_array(&j, "markers");
@@ -415,11 +457,12 @@ static gelos_status write_manifest(const char *path, const take_info *tis, size_
     return gelos_json_commit(&j, af, path, "the manifest", d);
 }
 
-static gelos_status write_report(const char *path, const take_info *tis, size_t n, gelos_diag *d)
+static gelos_status write_report(const char *path, const take_info *tis, size_t n,
+                                 const gelos_markerset *ms, gelos_diag *d)
 {
     gelos_afile *af;
     FILE *f;
-    size_t i, m;
+    size_t i, m, r, n_left = 0;
     gelos_status st = gelos_afile_open(&af, path, d);
     if (st)
         return st;
@@ -440,11 +483,63 @@ static gelos_status write_report(const char *path, const take_info *tis, size_t 
         else
             fprintf(f, "-\n");
     }
+    for (i = 0; i < n; i++)
+        n_left += tis[i].head_from_markers && tis[i].head.n_dropped_marker;
+    if (ms && n_left) {
+        /* the head markers are never quite rigid: what the fit made of them */
+        gelos_headpose_opts ho;
+        gelos_headpose_opts_default(&ho);
+        fprintf(f, "\nhead markers left out of the pose (off by more than %g x the set's bound, the "
+                   "larger of %g mm and %g x its median residual over the take)\n",
+                ho.decisive, ho.floor_mm, ho.scale_k);
+        fprintf(f, "%-16s %9s %9s %8s  %s\n", "take", "median mm", "bound mm", "frames", "markers (frames), runs");
+        for (i = 0; i < n; i++) {
+            const gelos_headpose_stats *hs = &tis[i].head;
+            if (!tis[i].head_from_markers || !hs->n_dropped_marker)
+                continue;
+            fprintf(f, "%-16s %9.2f %9.2f %8zu ", tis[i].name, hs->residual_median_mm, hs->threshold_mm,
+                    hs->n_dropped_marker);
+            for (m = 0; m < ms->n_head && m < GELOS_HEADPOSE_MAX_MARKERS; m++)
+                if (hs->n_left_out[m])
+                    fprintf(f, " %s (%zu)", ms->head[m].name, hs->n_left_out[m]);
+            fprintf(f, ",");
+            for (r = 0; r < hs->n_runs && r < 8; r++)
+                fprintf(f, " %zu-%zu", hs->runs[r].first, hs->runs[r].first + hs->runs[r].length - 1);
+            if (hs->n_runs > 8)
+                fprintf(f, " and %zu more", hs->n_runs - 8);
+            fprintf(f, "\n");
+        }
+    }
     if (ferror(f)) {
         gelos_afile_abort(af);
         return gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "writing the report failed");
     }
     return gelos_afile_commit(af, d);
+}
+
+/* One warning per take whose head pose left markers out: how many frames,
+ * which markers, the first runs. */
+static void warn_left_out(gelos_diag *d, const char *path, const gelos_headpose_stats *hs,
+                          const gelos_markerset *ms)
+{
+    char buf[512];
+    size_t m, r, len = 0;
+    buf[0] = 0;
+    for (m = 0; m < ms->n_head && m < GELOS_HEADPOSE_MAX_MARKERS && len < sizeof buf; m++)
+        if (hs->n_left_out[m]) {
+            int k = snprintf(buf + len, sizeof buf - len, "%s%s %zu", len ? ", " : "", ms->head[m].name,
+                             hs->n_left_out[m]);
+            len += k > 0 ? (size_t)k : 0;
+        }
+    for (r = 0; r < hs->n_runs && r < 4 && len < sizeof buf; r++) {
+        int k = snprintf(buf + len, sizeof buf - len, "%s%zu-%zu", r ? " " : "; frames ", hs->runs[r].first,
+                         hs->runs[r].first + hs->runs[r].length - 1);
+        len += k > 0 ? (size_t)k : 0;
+    }
+    gelos_diag_warn(d, "%s: head markers left out of the pose in %zu frames, %zu runs (%s%s); the set's "
+                       "median residual is %.2f mm, its bound %.2f mm",
+                    path, hs->n_dropped_marker, hs->n_runs, buf, hs->n_runs > 4 ? " ..." : "",
+                    hs->residual_median_mm, hs->threshold_mm);
 }
 
 gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir,
@@ -457,7 +552,10 @@ gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir
     gelos_status st;
     gelos_take t;
     gelos_ingest_summary sum;
+    gelos_headpose_stats hs;
+    int head_from_markers = 0;
     memset(&t, 0, sizeof t);
+    memset(&hs, 0, sizeof hs);
     memset(&sum, 0, sizeof sum);
     if (l->n == 0)
         return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, corpus_dir, 0, 0, -1,
@@ -494,9 +592,10 @@ gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir
         st = gelos_ingest_load(it->path, &t, d);
         if (st)
             goto done;
+        head_from_markers = 0;
         if (ms) {
             gelos_take c;
-            gelos_headpose_stats hs;
+            head_from_markers = !t.has_head;
             st = gelos_ingest_canonical(ms, &t, &c, &hs, d);
             if (st) {
                 gelos_diag_prefix(d, "%s: ", it->path);
@@ -507,6 +606,8 @@ gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir
             if (hs.n_lost)
                 gelos_diag_warn(d, "%s: %zu frames without a head pose (their face samples are missing)",
                                 it->path, hs.n_lost);
+            if (hs.n_dropped_marker)
+                warn_left_out(d, it->path, &hs, ms);
         }
         if (it->audio && (st = gelos_take_set_str(&t.audio_path, it->audio)) != GELOS_OK) {
             gelos_diag_set(d, st, it->path, 0, 0, -1, "out of memory");
@@ -531,6 +632,9 @@ gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir
             gelos_diag_set(d, st, it->path, 0, 0, -1, "out of memory");
             goto done;
         }
+        tis[n_done - 1].head_from_markers = head_from_markers;
+        tis[n_done - 1].head = hs; /* the take's info owns the runs now */
+        memset(&hs, 0, sizeof hs);
         sum.n_takes++;
         sum.n_frames += t.n_frames;
         sum.seconds += (double)t.n_frames / t.rate;
@@ -578,11 +682,12 @@ gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
         goto done;
     }
-    st = write_report(path, tis, n_done, d);
+    st = write_report(path, tis, n_done, ms, d);
     if (progress)
         progress(ud, "ingest", l->n, l->n);
 done:
     gelos_take_free(&t);
+    gelos_headpose_stats_free(&hs);
     if (stage) {
         /* whatever is still staged was not moved: remove it */
         for (i = 0; i < n_done; i++) {

@@ -140,9 +140,9 @@ static void apply(const double r[9], const double t[3], const double *p, double 
 
 static void test_rigid_fit(void)
 {
-    int trial, a;
+    int trial, a, n_hidden = 0;
     for (trial = 0; trial < 200; trial++) {
-        double src[6 * 3], dst[6 * 3], r[9], t[3], rf[9], tf[3], rms;
+        double src[6 * 3], dst[6 * 3], r[9], t[3], rf[9], tf[3], rms, worst;
         long dropped;
         size_t i, n = 4 + (size_t)(trial % 3);
         random_rotation(r);
@@ -159,9 +159,23 @@ static void test_rigid_fit(void)
         CHECK(rms < 0.3);
         for (a = 0; a < 9; a++)
             CHECK_NEAR(rf[a], r[a], 5e-3);
-        /* one marker knocked 15 mm off: the robust fit leaves it out */
+        /* one marker knocked 15 mm off: the robust fit leaves it out, unless
+         * the fit of all of them absorbs it within the tolerance (random
+         * points can lie nearly in a plane): then that fit is kept */
         dst[(trial % n) * 3 + 1] += 15.0;
+        CHECK(gelos_rigid_fit(src, dst, NULL, n, rf, tf, NULL) == GELOS_OK);
+        for (i = 0, worst = 0; i < n; i++) {
+            double p[3];
+            apply(rf, tf, src + i * 3, p);
+            worst = fmax(worst, sqrt((p[0] - dst[i * 3]) * (p[0] - dst[i * 3]) + (p[1] - dst[i * 3 + 1]) * (p[1] - dst[i * 3 + 1]) +
+                                     (p[2] - dst[i * 3 + 2]) * (p[2] - dst[i * 3 + 2])));
+        }
         CHECK(gelos_rigid_fit_robust(src, dst, NULL, n, GELOS_HEADPOSE_TOL_MM, rf, tf, &rms, &dropped) == GELOS_OK);
+        if (worst <= GELOS_HEADPOSE_TOL_MM) {
+            CHECK_MSG(dropped == -1, "trial %d: dropped %ld from a fit within tolerance", trial, dropped);
+            n_hidden++;
+            continue;
+        }
         CHECK_MSG(dropped == (long)(trial % n), "trial %d: dropped %ld", trial, dropped);
         for (a = 0; a < 9; a++)
             CHECK_NEAR(rf[a], r[a], 1e-2);
@@ -173,6 +187,18 @@ static void test_rigid_fit(void)
             for (a = 0; a < 3; a++)
                 CHECK_NEAR(pf[a], pt[a], 2.0); /* three random points may lie close to a line */
         }
+    }
+    CHECK_MSG(n_hidden <= 4, "15 mm hidden in the fit of all markers in %d of 200 trials", n_hidden);
+    {
+        /* wobbling by 1.5 mm without a bad marker: all of them are kept */
+        double src[4 * 3] = {-8, 76, 84, 58, 70, 52, -60, 68, 48, 30, 88, 70}, dst[4 * 3], rf[9], tf[3], rms;
+        double wob[4 * 3] = {1.5, 0, 0, -1.5, 0.5, 0, 0, -1.5, 1, 0.5, 1.5, -1.5};
+        long dropped;
+        size_t i;
+        for (i = 0; i < 12; i++)
+            dst[i] = src[i] + wob[i];
+        CHECK(gelos_rigid_fit_robust(src, dst, NULL, 4, GELOS_HEADPOSE_TOL_MM, rf, tf, &rms, &dropped) == GELOS_OK);
+        CHECK(dropped == -1);
     }
     {
         double src[9] = {0, 0, 0, 1, 0, 0, 2, 0, 0}, r[9], t[3];
@@ -217,7 +243,8 @@ static void test_canonical(void)
     }
     CHECK_OK(gelos_ingest_canonical(&ms, &raw, &out, &hs, &d), &d);
     CHECK(out.n_markers == 3 && out.coords == GELOS_COORDS_HEAD && out.has_head);
-    CHECK(hs.n_solved == 99 && hs.n_lost == 1);
+    CHECK(hs.n_solved == 99 && hs.n_lost == 1 && hs.n_dropped_marker == 0);
+    gelos_headpose_stats_free(&hs);
     CHECK(!out.head_mask[9] && !out.mask[9 * 3]);
     CHECK_OK(gelos_take_validate(&out, &d), &d);
     for (f = 0; f < 100; f++) {
@@ -265,8 +292,9 @@ static void test_arena_file(void)
      * stays small on average and bounded at worst. */
     CHECK_MSG(hs.rms_sum / (double)hs.n_solved < 1.0 && hs.rms_max < 5.0,
               "head fit residual mean %g mm, max %g mm", hs.rms_sum / (double)hs.n_solved, hs.rms_max);
-    printf("arena head fit: mean RMS %.3f mm, max %.3f mm, one marker left out in %zu frames\n",
+    printf("arena head fit: mean RMS %.3f mm, max %.3f mm, head markers left out in %zu frames\n",
            hs.rms_sum / (double)hs.n_solved, hs.rms_max, hs.n_dropped_marker);
+    gelos_headpose_stats_free(&hs);
     /* dropouts of the face survive: section5-1 has 254 invalid frames */
     {
         long m = gelos_take_find_marker(&out, "section5-1");
