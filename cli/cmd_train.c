@@ -132,7 +132,7 @@ int cmd_train(int argc, char **argv)
     cli_opt opts[] = {
         {"stream", 's', "face|head|all", "which models to train", "all", NULL, 0},
         {"states", 0, "N", "emitting states per model (3..7); default: the corpus's (face 5, head 7)", NULL, NULL, 0},
-        {"mdl-factor", 0, "A", "MDL factor of the tree clustering", "1", NULL, 0},
+        {"mdl-factor", 0, "A", "MDL factor of the tree clustering; default 1 for the face, 4 for the head", NULL, NULL, 0},
         {"jobs", 'j', "N", "threads", "2", NULL, 0},
         {"no-htsvoice", 0, NULL, "do not write CORPUS/models/<stream>.htsvoice", NULL, NULL, 0},
         {"json", 0, NULL, "print the summary as JSON", NULL, NULL, 0},
@@ -152,7 +152,7 @@ int cmd_train(int argc, char **argv)
     gelos_train_opts_default(&o);
     if (parse_streams(&cli_cmd_train, cli_get(opts, "stream"), streams, &n_streams) ||
         cli_get_double(&cli_cmd_train, opts, "states", 3, 7, &states) ||
-        cli_get_double(&cli_cmd_train, opts, "mdl-factor", 0, 1000, &o.mdl_factor) ||
+        cli_get_double(&cli_cmd_train, opts, "mdl-factor", 0.001, 1000, &o.mdl_factor) ||
         cli_get_double(&cli_cmd_train, opts, "jobs", 1, 64, &jobs))
         return CLI_USAGE;
     if (states != (double)(size_t)states || jobs != (double)(size_t)jobs)

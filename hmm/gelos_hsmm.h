@@ -176,7 +176,7 @@ typedef int (*gelos_train_reduce_fn)(void *ud, double *buf, size_t n);
 
 typedef struct gelos_train_opts {
     size_t n_states;     /* emitting states, default 5 */
-    double mdl_factor;   /* default 1 */
+    double mdl_factor;   /* 0 (default): the stream's, gelos_train_mdl_default */
     size_t n_reest;      /* re-estimations per stage, default 5 */
     size_t init_iter;    /* HInit passes at most, default 20 */
     size_t rest_iter;    /* HRest passes, default 5 */
@@ -196,6 +196,14 @@ typedef struct gelos_train_opts {
 } gelos_train_opts;
 
 GELOS_API void gelos_train_opts_default(gelos_train_opts *o);
+
+/* The MDL factor a stream trains with by default: 1 (HTS's) for the face;
+ * 4 for the head, whose slow, strongly correlated frames make alpha = 1
+ * grow trees that fit the training takes and lose on held-out ones (full
+ * synthetic corpus, seed 1, held-out log-likelihood per frame: monophones
+ * -1.257, alpha 1 -1.348, 2 -1.271, 4 -1.109, 6 -1.085, 8 -1.116; the face
+ * is best at 1: -15.921 against -15.944 at 0.5 and -15.933 at 2). */
+GELOS_API double gelos_train_mdl_default(const char *stream);
 
 /* One line of the training log: the log-likelihood per frame of the data
  * under the model an E-step used. */
@@ -262,6 +270,36 @@ typedef struct gelos_train_corpus_summary {
 GELOS_API gelos_status gelos_train_corpus(const char *corpus, const char *stream,
                                           const gelos_train_opts *o, int htsvoice,
                                           gelos_train_corpus_summary *s, gelos_diag *d);
+
+/* The recipe pass by pass, for drivers that spread the takes over
+ * processes or machines (gelos train --accumulate / --merge, the MPI
+ * driver). gelos_train is
+ *
+ *   new; while (!done) { accumulate; update; } result; free
+ *
+ * A pass's records are doubles per take: gelos_trainer_records gives take
+ * i's slice of the current pass (filled by accumulate for the takes of
+ * o->mine, zero for the others, or written by the caller); update runs
+ * what follows the pass (M-step, floors, clustering) from the complete
+ * records and moves to the next. Records summed over processes in any
+ * order give the same model, since every take's records come from one
+ * process only. */
+typedef struct gelos_trainer gelos_trainer;
+
+GELOS_API gelos_status gelos_trainer_new(gelos_trainer **out, const gelos_train_data *data,
+                                         const gelos_train_opts *o, gelos_diag *d);
+GELOS_API void gelos_trainer_free(gelos_trainer *t);
+GELOS_API int gelos_trainer_done(const gelos_trainer *t);
+/* Name of the next pass ("global", "uniform", "init", "rest", "embedded",
+ * "clone", "tied", "clone2", "tied2"; "done") and its 1-based iteration. */
+GELOS_API const char *gelos_trainer_pass(const gelos_trainer *t, unsigned *iter);
+/* Take i's records of the current pass: *n doubles (NULL, 0 when done). */
+GELOS_API double *gelos_trainer_records(gelos_trainer *t, size_t take, size_t *n);
+GELOS_API gelos_status gelos_trainer_accumulate(gelos_trainer *t, gelos_diag *d);
+GELOS_API gelos_status gelos_trainer_update(gelos_trainer *t, gelos_diag *d);
+/* When done: the voice and the log (moved out; free both). */
+GELOS_API gelos_status gelos_trainer_result(gelos_trainer *t, gelos_voice *voice,
+                                            gelos_train_log *log, gelos_diag *d);
 
 /* Log-likelihood per frame of takes under a voice's first stream (labels
  * through the trees, durations bounded as in training): for the held-out

@@ -46,7 +46,13 @@ typedef struct trainer {
     double *vfloor;       /* [dim] */
     double dfloor;
     double *rec;          /* [n_seg][rec_size] */
-    gelos_train_log *log;
+    double *gbuf;         /* [n_takes][1 + 2 dim]: the records of the global pass */
+    gelos_tree trees[32], dtree;
+    int phase;            /* the pass the next records are for */
+    unsigned iter;        /* 1-based within the phase */
+    double prev_ll;
+    double t_phase;       /* when the phase started, for the log */
+    gelos_train_log own_log, *log;
     /* an E-step's shared state */
     int mode;
     pthread_mutex_t lock;
@@ -59,7 +65,7 @@ void gelos_train_opts_default(gelos_train_opts *o)
 {
     memset(o, 0, sizeof *o);
     o->n_states = 5;
-    o->mdl_factor = 1.0;
+    o->mdl_factor = 0;
     o->n_reest = 5;
     o->init_iter = 20;
     o->rest_iter = 5;
@@ -68,6 +74,11 @@ void gelos_train_opts_default(gelos_train_opts *o)
     o->min_dur_occ = 5;
     o->second_pass = 1;
     o->jobs = 1;
+}
+
+double gelos_train_mdl_default(const char *stream)
+{
+    return stream && strcmp(stream, "head") == 0 ? 4.0 : 1.0;
 }
 
 void gelos_train_log_free(gelos_train_log *log)
@@ -559,14 +570,12 @@ static void *estep_worker(void *arg)
     return NULL;
 }
 
-/* Fill every record (own takes computed, the others' through reduce) and
- * return the log-likelihood per frame. */
-static gelos_status estep(trainer *tr, int mode, double *ll_pf, gelos_diag *d)
+/* Fill the records of this process's takes (zeros elsewhere). */
+static gelos_status compute(trainer *tr, int mode, gelos_diag *d)
 {
     pthread_t tid[MAX_JOBS];
     int started[MAX_JOBS] = {0};
     size_t jobs = tr->o.jobs < 1 ? 1 : tr->o.jobs > MAX_JOBS ? MAX_JOBS : tr->o.jobs;
-    double ll = 0;
 
     tr->mode = mode;
     tr->next_take = 0;
@@ -584,13 +593,16 @@ static gelos_status estep(trainer *tr, int mode, double *ll_pf, gelos_diag *d)
             *d = tr->worker_diag;
         return tr->worker_st;
     }
-    if (tr->o.reduce && tr->o.reduce(tr->o.reduce_ud, tr->rec, tr->n_seg * tr->rec_size))
-        return gelos_diag_set(d, GELOS_ERR_IO, "", 0, 0, -1,
-                              "summing the statistics of the other processes failed");
+    return GELOS_OK;
+}
+
+/* Log-likelihood per frame of the complete records. */
+static double records_ll(const trainer *tr)
+{
+    double ll = 0;
     for (size_t g = 0; g < tr->n_seg; g++)
         ll += tr->rec[g * tr->rec_size + tr->rec_size - 1];
-    *ll_pf = ll / (double)tr->n_frames;
-    return GELOS_OK;
+    return ll / (double)tr->n_frames;
 }
 
 /* ---- M-step ---------------------------------------------------------------------- */
@@ -674,22 +686,6 @@ static gelos_status mstep(trainer *tr, int floors)
     return st;
 }
 
-/* An E-step and an M-step, logged. */
-static gelos_status reestimate(trainer *tr, const char *stage, unsigned iter, int mode,
-                               int floors, gelos_diag *d)
-{
-    double ll;
-    gelos_status st = estep(tr, mode, &ll, d);
-    if (st == GELOS_OK)
-        st = log_iter(tr, stage, iter, ll);
-    if (st == GELOS_OK)
-        st = mstep(tr, floors);
-    if (st == GELOS_OK && tr->o.progress &&
-        tr->o.progress(tr->o.progress_ud, stage, iter, iter))
-        st = GELOS_ERR_CANCELLED;
-    return st;
-}
-
 /* Log-likelihood of one label's frames under S states. */
 static gelos_status label_ll(const double *mean, const double *var, const double *dmean,
                              const double *dvar, size_t S, size_t dim, const float *obs, size_t L,
@@ -760,34 +756,35 @@ done:
 
 /* ---- stages ------------------------------------------------------------------------ */
 
+/* Per take: frames, sums and sums of squares of the features (the
+ * records of the first pass). */
+static void compute_global(trainer *tr)
+{
+    const size_t dim = tr->dim, K = 1 + 2 * dim, nt = tr->data->n_takes;
+    memset(tr->gbuf, 0, nt * K * sizeof *tr->gbuf);
+    for (size_t i = 0; i < nt; i++) {
+        const gelos_train_take *t = &tr->data->takes[i];
+        double *b = tr->gbuf + i * K;
+        if (tr->o.mine && !tr->o.mine[i])
+            continue;
+        b[0] = (double)t->n_frames;
+        for (size_t f = 0; f < t->n_frames; f++)
+            for (size_t q = 0; q < dim; q++) {
+                double x = (double)t->obs[f * dim + q];
+                b[1 + q] += x;
+                b[1 + dim + q] += x * x;
+            }
+    }
+}
+
 /* Global mean and variance of the features: the variance floors. */
 static gelos_status global_floors(trainer *tr, gelos_diag *d)
 {
     const size_t dim = tr->dim, K = 1 + 2 * dim, nt = tr->data->n_takes;
-    double *buf = gelos_calloc(nt * K + 1, sizeof *buf), tot[1 + 2 * 64] = {0};
-    if (!buf)
-        return GELOS_ERR_NOMEM;
-    for (size_t i = 0; i < nt; i++) {
-        const gelos_train_take *t = &tr->data->takes[i];
-        if (tr->o.mine && !tr->o.mine[i])
-            continue;
-        buf[i * K] = (double)t->n_frames;
-        for (size_t f = 0; f < t->n_frames; f++)
-            for (size_t q = 0; q < dim; q++) {
-                double x = (double)t->obs[f * dim + q];
-                buf[i * K + 1 + q] += x;
-                buf[i * K + 1 + dim + q] += x * x;
-            }
-    }
-    if (tr->o.reduce && tr->o.reduce(tr->o.reduce_ud, buf, nt * K)) {
-        gelos_free(buf);
-        return gelos_diag_set(d, GELOS_ERR_IO, "", 0, 0, -1,
-                              "summing the statistics of the other processes failed");
-    }
+    double tot[1 + 2 * 64] = {0};
     for (size_t i = 0; i < nt; i++)
         for (size_t q = 0; q < K; q++)
-            tot[q] += buf[i * K + q];
-    gelos_free(buf);
+            tot[q] += tr->gbuf[i * K + q];
     for (size_t q = 0; q < dim; q++) {
         double m = tot[1 + q] / tot[0], v = tot[1 + dim + q] / tot[0] - m * m;
         if (!(v > 0))
@@ -817,73 +814,55 @@ static void duration_floor(trainer *tr)
         tr->dfloor = 0.01;
 }
 
-/* Monophones: mapping context -> class. */
-static gelos_status mono_stage(trainer *tr, gelos_diag *d)
+/* Monophones: every context's pools are its class's. */
+static gelos_status set_mono(trainer *tr)
 {
     const size_t S = tr->S;
     size_t np[32];
     int32_t *map = gelos_mallocarray(tr->n_ctx * S + 1, sizeof *map),
             *dmap = gelos_mallocarray(tr->n_ctx + 1, sizeof *dmap);
     gelos_status st = GELOS_ERR_NOMEM;
-    double prev = -INFINITY, t0;
-    unsigned it;
-
-    if (!map || !dmap)
-        goto fail;
-    for (size_t c = 0; c < tr->n_ctx; c++) {
+    if (map && dmap) {
+        for (size_t c = 0; c < tr->n_ctx; c++) {
+            for (size_t s = 0; s < S; s++)
+                map[c * S + s] = (int32_t)tr->ctx_mono[c];
+            dmap[c] = (int32_t)tr->ctx_mono[c];
+        }
         for (size_t s = 0; s < S; s++)
-            map[c * S + s] = (int32_t)tr->ctx_mono[c];
-        dmap[c] = (int32_t)tr->ctx_mono[c];
+            np[s] = tr->n_mono;
+        st = remap(tr, np, tr->n_mono, map, dmap, 0);
     }
-    for (size_t s = 0; s < S; s++)
-        np[s] = tr->n_mono;
-    if ((st = remap(tr, np, tr->n_mono, map, dmap, 0)) != GELOS_OK)
-        goto fail;
-
-    /* init: uniform cut, then Viterbi re-alignment until it holds */
-    t0 = now_s();
-    {
-        double ll;
-        if ((st = estep(tr, E_UNIFORM, &ll, d)) != GELOS_OK)
-            goto fail;
-    }
-    duration_floor(tr);
-    if ((st = mstep(tr, 1)) != GELOS_OK)
-        goto fail;
-    for (it = 1; it <= tr->o.init_iter; it++) {
-        double ll;
-        if ((st = estep(tr, E_VITERBI, &ll, d)) != GELOS_OK ||
-            (st = log_iter(tr, "init", it, ll)) != GELOS_OK || (st = mstep(tr, 1)) != GELOS_OK)
-            goto fail;
-        if (ll - prev <= 1e-6 * fabs(ll))
-            break;
-        prev = ll;
-    }
-    if (tr->log)
-        tr->log->seconds[1] = now_s() - t0;
-    t0 = now_s();
-    for (it = 1; it <= tr->o.rest_iter; it++)
-        if ((st = reestimate(tr, "rest", it, E_FB, 1, d)) != GELOS_OK)
-            goto fail;
-    if (tr->log)
-        tr->log->seconds[2] = now_s() - t0;
-    t0 = now_s();
-    for (it = 1; it <= tr->o.n_reest; it++)
-        if ((st = reestimate(tr, "embedded", it, E_FB, 1, d)) != GELOS_OK)
-            goto fail;
-    if (tr->log)
-        tr->log->seconds[3] = now_s() - t0;
-    st = GELOS_OK;
-fail:
     gelos_free(map);
     gelos_free(dmap);
     return st;
 }
 
-/* Clone (or untie) to one model per context, one statistics pass without
- * floors, then the trees: per state and for the durations. */
-static gelos_status cluster_stage(trainer *tr, unsigned pass, gelos_tree *trees,
-                                  gelos_tree *dtree, gelos_diag *d)
+/* Clone (or untie): one model per context, a copy of what it had. */
+static gelos_status set_clone(trainer *tr)
+{
+    const size_t S = tr->S, n = tr->n_ctx;
+    size_t np[32];
+    int32_t *map = gelos_mallocarray(n * S + 1, sizeof *map),
+            *dmap = gelos_mallocarray(n + 1, sizeof *dmap);
+    gelos_status st = GELOS_ERR_NOMEM;
+    if (map && dmap) {
+        for (size_t c = 0; c < n; c++) {
+            for (size_t s = 0; s < S; s++)
+                map[c * S + s] = (int32_t)c;
+            dmap[c] = (int32_t)c;
+        }
+        for (size_t s = 0; s < S; s++)
+            np[s] = n;
+        st = remap(tr, np, n, map, dmap, 1);
+    }
+    gelos_free(map);
+    gelos_free(dmap);
+    return st;
+}
+
+/* From the records of the clones' statistics pass (no floors): the trees,
+ * per state and for the durations, and the tied models' parameters. */
+static gelos_status cluster_records(trainer *tr, unsigned pass, gelos_diag *d)
 {
     const size_t S = tr->S, dim = tr->dim, K = 1 + 2 * dim, n = tr->n_ctx;
     size_t np[32];
@@ -892,7 +871,8 @@ static gelos_status cluster_stage(trainer *tr, unsigned pass, gelos_tree *trees,
             *leaf = gelos_mallocarray(n + 1, sizeof *leaf);
     double *acc[32] = {0}, *dacc = NULL, *occ = gelos_mallocarray(n + 1, sizeof *occ),
            *sum = gelos_mallocarray(n * (dim > S ? dim : S) + 1, sizeof *sum),
-           *sq = gelos_mallocarray(n * (dim > S ? dim : S) + 1, sizeof *sq), *dfl = NULL, ll;
+           *sq = gelos_mallocarray(n * (dim > S ? dim : S) + 1, sizeof *sq), *dfl = NULL;
+    gelos_tree *trees = tr->trees, *dtree = &tr->dtree;
     gelos_cluster_opts co;
     gelos_cluster_info info;
     gelos_status st = GELOS_ERR_NOMEM;
@@ -901,20 +881,8 @@ static gelos_status cluster_stage(trainer *tr, unsigned pass, gelos_tree *trees,
     dfl = gelos_mallocarray(S, sizeof *dfl);
     if (!map || !dmap || !leaf || !occ || !sum || !sq || !dfl)
         goto fail;
-    for (size_t c = 0; c < n; c++) {
-        for (size_t s = 0; s < S; s++)
-            map[c * S + s] = (int32_t)c;
-        dmap[c] = (int32_t)c;
-    }
-    for (size_t s = 0; s < S; s++)
-        np[s] = n;
-    if ((st = remap(tr, np, n, map, dmap, 1)) != GELOS_OK)
+    if ((st = accumulate(tr, acc, &dacc)) != GELOS_OK)
         goto fail;
-    if ((st = estep(tr, E_FB, &ll, d)) != GELOS_OK ||
-        (st = log_iter(tr, pass == 1 ? "clone" : "clone2", 1, ll)) != GELOS_OK ||
-        (st = accumulate(tr, acc, &dacc)) != GELOS_OK)
-        goto fail;
-
     gelos_cluster_opts_default(&co);
     co.mdl_factor = tr->o.mdl_factor;
     co.min_occ = tr->o.min_occ;
@@ -987,9 +955,9 @@ static gelos_status copy_qset(gelos_hts_qset *to, const gelos_hts_qset *from)
 }
 
 /* The trained model as a voice: the trees move into it. */
-static gelos_status make_voice(trainer *tr, gelos_tree *trees, gelos_tree *dtree,
-                               gelos_voice *v)
+static gelos_status make_voice(trainer *tr, gelos_voice *v)
 {
+    gelos_tree *trees = tr->trees, *dtree = &tr->dtree;
     const gelos_train_data *D = tr->data;
     const size_t S = tr->S, dim = tr->dim;
     gelos_vstream *vs;
@@ -1042,110 +1010,332 @@ static gelos_status make_voice(trainer *tr, gelos_tree *trees, gelos_tree *dtree
     return GELOS_OK;
 }
 
+/* ---- the recipe as a sequence of passes ---------------------------------------------
+ *
+ * Each pass is an E-step (records) and what follows it (an M-step, floors,
+ * clustering, the next mapping). gelos_trainer_update runs what follows
+ * the current pass's records and moves on, so the same sequence runs in
+ * one process, over processes that sum their records, or pass by pass
+ * from records saved in files. */
+
+enum {
+    PH_GLOBAL,
+    PH_UNIFORM,
+    PH_INIT,
+    PH_REST,
+    PH_EMBED,
+    PH_CLONE1,
+    PH_TIED1,
+    PH_CLONE2,
+    PH_TIED2,
+    PH_DONE
+};
+
+static const char *const phase_names[PH_DONE + 1] = {
+    "global", "uniform", "init", "rest", "embedded", "clone", "tied", "clone2", "tied2", "done"};
+
+static int phase_mode(int ph)
+{
+    return ph == PH_UNIFORM ? E_UNIFORM : ph == PH_INIT ? E_VITERBI : E_FB;
+}
+
+/* Seconds of the log per phase group: global, init, rest, embedded,
+ * cluster 1, tied, cluster 2, tied 2. */
+static int phase_clock(int ph)
+{
+    static const int slot[PH_DONE] = {0, 1, 1, 2, 3, 4, 5, 6, 7};
+    return ph < PH_DONE ? slot[ph] : 0;
+}
+
+/* Into phase ph at iteration 1 (skipping empty stages). */
+static gelos_status enter(trainer *tr, int ph)
+{
+    gelos_status st = GELOS_OK;
+    if (tr->log && tr->phase < PH_DONE && phase_clock(ph) != phase_clock(tr->phase))
+        tr->t_phase = now_s();
+    if (ph == PH_REST && tr->o.rest_iter == 0)
+        ph = PH_EMBED;
+    if (ph == PH_EMBED && tr->o.n_reest == 0)
+        ph = PH_CLONE1;
+    if (ph == PH_TIED1 && tr->o.n_reest == 0)
+        ph = tr->o.second_pass ? PH_CLONE2 : PH_DONE;
+    if (ph == PH_CLONE2 && !tr->o.second_pass)
+        ph = PH_DONE;
+    if (ph == PH_TIED2 && tr->o.n_reest == 0)
+        ph = PH_DONE;
+    if (ph == PH_UNIFORM)
+        st = set_mono(tr);
+    else if (ph == PH_CLONE1 || ph == PH_CLONE2) {
+        if (ph == PH_CLONE1 && tr->log && tr->o.heldout)
+            st = heldout_mono(tr, tr->o.heldout, &tr->log->heldout_ll_mono,
+                              &tr->log->heldout_frames, NULL);
+        if (st == GELOS_OK)
+            st = set_clone(tr);
+    }
+    tr->phase = ph;
+    tr->iter = 1;
+    return st;
+}
+
+static void clock_phase(trainer *tr, int next)
+{
+    if (tr->log && phase_clock(next) != phase_clock(tr->phase))
+        tr->log->seconds[phase_clock(tr->phase)] += now_s() - tr->t_phase;
+}
+
+/* What follows the records of the current pass. */
+static gelos_status update_phase(trainer *tr, gelos_diag *d)
+{
+    gelos_status st = GELOS_OK;
+    const int ph = tr->phase;
+    double ll = ph == PH_GLOBAL ? 0 : records_ll(tr);
+    int next = ph;
+
+    if (ph != PH_GLOBAL && ph != PH_UNIFORM &&
+        (st = log_iter(tr, phase_names[ph], tr->iter, ll)) != GELOS_OK)
+        return st;
+    switch (ph) {
+    case PH_GLOBAL:
+        st = global_floors(tr, d);
+        next = PH_UNIFORM;
+        break;
+    case PH_UNIFORM:
+        duration_floor(tr);
+        st = mstep(tr, 1);
+        next = tr->o.init_iter ? PH_INIT : PH_REST;
+        break;
+    case PH_INIT:
+        st = mstep(tr, 1);
+        if (ll - tr->prev_ll <= 1e-6 * fabs(ll) || tr->iter >= tr->o.init_iter)
+            next = PH_REST;
+        tr->prev_ll = ll;
+        break;
+    case PH_REST:
+    case PH_EMBED:
+    case PH_TIED1:
+    case PH_TIED2:
+        st = mstep(tr, 1);
+        if (tr->iter >= (ph == PH_REST ? tr->o.rest_iter : tr->o.n_reest))
+            next = ph == PH_TIED1 ? PH_CLONE2 : ph + 1;
+        break;
+    case PH_CLONE1:
+    case PH_CLONE2:
+        st = cluster_records(tr, ph == PH_CLONE1 ? 1 : 2, d);
+        next = ph + 1;
+        break;
+    default:
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "training is complete");
+    }
+    if (st != GELOS_OK)
+        return st;
+    if (tr->o.progress &&
+        tr->o.progress(tr->o.progress_ud, phase_names[ph], tr->iter, tr->iter))
+        return GELOS_ERR_CANCELLED;
+    if (next == ph) {
+        tr->iter++;
+        return GELOS_OK;
+    }
+    clock_phase(tr, next);
+    return enter(tr, next);
+}
+
+struct gelos_trainer {
+    trainer tr;
+};
+
+void gelos_trainer_free(gelos_trainer *t)
+{
+    trainer *tr;
+    if (!t)
+        return;
+    tr = &t->tr;
+    for (size_t s = 0; s < 32; s++)
+        gelos_tree_free(&tr->trees[s]);
+    gelos_tree_free(&tr->dtree);
+    free_pools(tr);
+    gelos_free(tr->seg_base);
+    gelos_free(tr->seg_ctx);
+    gelos_free(tr->ctx);
+    gelos_free(tr->ctx_mono);
+    gelos_free(tr->mono);
+    gelos_free(tr->map);
+    gelos_free(tr->dmap);
+    gelos_free(tr->vfloor);
+    gelos_free(tr->rec);
+    gelos_free(tr->gbuf);
+    gelos_train_log_free(&tr->own_log);
+    pthread_mutex_destroy(&tr->lock);
+    gelos_free(t);
+}
+
+gelos_status gelos_trainer_new(gelos_trainer **out, const gelos_train_data *data,
+                               const gelos_train_opts *o, gelos_diag *d)
+{
+    gelos_trainer *t = gelos_calloc(1, sizeof *t);
+    trainer *tr;
+    gelos_status st;
+
+    *out = NULL;
+    if (!t)
+        return GELOS_ERR_NOMEM;
+    tr = &t->tr;
+    if (o)
+        tr->o = *o;
+    else
+        gelos_train_opts_default(&tr->o);
+    tr->data = data;
+    tr->log = &tr->own_log;
+    tr->S = tr->o.n_states;
+    if (!(tr->o.mdl_factor > 0))
+        tr->o.mdl_factor = gelos_train_mdl_default(data->stream);
+    tr->dim = data->dim;
+    if (pthread_mutex_init(&tr->lock, NULL) != 0) {
+        gelos_free(t);
+        return GELOS_ERR_NOMEM;
+    }
+    if (tr->S < 1 || tr->S > 32) {
+        st = gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "%zu states: expected 1 to 32",
+                            tr->S);
+        goto fail;
+    }
+    if (tr->dim < 1 || tr->dim > 64 || data->n_windows < 1 ||
+        data->n_windows > GELOS_VOICE_MAX_WINDOWS || tr->dim % data->n_windows) {
+        st = gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                            "%zu features in %zu windows: expected 1 to 64 features, a "
+                            "multiple of 1 to 3 windows",
+                            tr->dim, data->n_windows);
+        goto fail;
+    }
+    if (!data->qs) {
+        st = gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "no question set");
+        goto fail;
+    }
+    tr->rec_size = tr->S * (1 + 2 * tr->dim) + 3 * tr->S + 1;
+    if ((st = index_data(tr, d)) != GELOS_OK)
+        goto fail;
+    st = GELOS_ERR_NOMEM;
+    tr->map = gelos_mallocarray(tr->n_ctx * tr->S + 1, sizeof *tr->map);
+    tr->dmap = gelos_mallocarray(tr->n_ctx + 1, sizeof *tr->dmap);
+    tr->vfloor = gelos_calloc(tr->dim, sizeof *tr->vfloor);
+    tr->rec = gelos_calloc(tr->n_seg * tr->rec_size + 1, sizeof *tr->rec);
+    tr->gbuf = gelos_calloc(data->n_takes * (1 + 2 * tr->dim) + 1, sizeof *tr->gbuf);
+    if (!tr->map || !tr->dmap || !tr->vfloor || !tr->rec || !tr->gbuf)
+        goto fail;
+    tr->log->n_frames = tr->n_frames;
+    tr->log->n_labels = tr->n_seg;
+    tr->log->n_contexts = tr->n_ctx;
+    tr->log->n_classes = tr->n_mono;
+    tr->phase = PH_GLOBAL;
+    tr->iter = 1;
+    tr->prev_ll = -INFINITY;
+    tr->t_phase = now_s();
+    *out = t;
+    return GELOS_OK;
+fail:
+    gelos_trainer_free(t);
+    return st;
+}
+
+int gelos_trainer_done(const gelos_trainer *t)
+{
+    return t->tr.phase == PH_DONE;
+}
+
+const char *gelos_trainer_pass(const gelos_trainer *t, unsigned *iter)
+{
+    if (iter)
+        *iter = t->tr.iter;
+    return phase_names[t->tr.phase];
+}
+
+double *gelos_trainer_records(gelos_trainer *t, size_t take, size_t *n)
+{
+    trainer *tr = &t->tr;
+    if (take >= tr->data->n_takes || tr->phase == PH_DONE) {
+        *n = 0;
+        return NULL;
+    }
+    if (tr->phase == PH_GLOBAL) {
+        *n = 1 + 2 * tr->dim;
+        return tr->gbuf + take * *n;
+    }
+    *n = tr->data->takes[take].n_seg * tr->rec_size;
+    return tr->rec + tr->seg_base[take] * tr->rec_size;
+}
+
+gelos_status gelos_trainer_accumulate(gelos_trainer *t, gelos_diag *d)
+{
+    trainer *tr = &t->tr;
+    size_t n;
+    double *buf;
+    gelos_status st;
+    if (tr->phase == PH_DONE)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "training is complete");
+    if (tr->phase == PH_GLOBAL) {
+        compute_global(tr);
+        buf = tr->gbuf;
+        n = tr->data->n_takes * (1 + 2 * tr->dim);
+    } else {
+        if ((st = compute(tr, phase_mode(tr->phase), d)) != GELOS_OK)
+            return st;
+        buf = tr->rec;
+        n = tr->n_seg * tr->rec_size;
+    }
+    if (tr->o.reduce && tr->o.reduce(tr->o.reduce_ud, buf, n))
+        return gelos_diag_set(d, GELOS_ERR_IO, "", 0, 0, -1,
+                              "summing the statistics of the other processes failed");
+    return GELOS_OK;
+}
+
+gelos_status gelos_trainer_update(gelos_trainer *t, gelos_diag *d)
+{
+    return update_phase(&t->tr, d);
+}
+
+gelos_status gelos_trainer_result(gelos_trainer *t, gelos_voice *voice, gelos_train_log *log,
+                                  gelos_diag *d)
+{
+    trainer *tr = &t->tr;
+    gelos_status st;
+    gelos_voice_init(voice);
+    if (tr->phase != PH_DONE)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                              "training is not complete: next pass %s %u",
+                              phase_names[tr->phase], tr->iter);
+    if ((st = make_voice(tr, voice)) != GELOS_OK) {
+        gelos_voice_free(voice);
+        return st;
+    }
+    if (tr->o.heldout) {
+        if ((st = gelos_voice_loglik(voice, tr->o.heldout, &tr->log->heldout_ll, d)) != GELOS_OK) {
+            gelos_voice_free(voice);
+            return st;
+        }
+        tr->log->has_heldout = 1;
+    }
+    if (log) {
+        *log = tr->own_log;
+        memset(&tr->own_log, 0, sizeof tr->own_log);
+    }
+    return GELOS_OK;
+}
+
 gelos_status gelos_train(const gelos_train_data *data, const gelos_train_opts *o,
                          gelos_voice *voice, gelos_train_log *log, gelos_diag *d)
 {
-    trainer tr;
-    gelos_tree trees[32], dtree;
+    gelos_trainer *t;
     gelos_status st;
-    double t0;
-
-    memset(&tr, 0, sizeof tr);
-    memset(trees, 0, sizeof trees);
-    memset(&dtree, 0, sizeof dtree);
     gelos_voice_init(voice);
     if (log)
         memset(log, 0, sizeof *log);
-    if (o)
-        tr.o = *o;
-    else
-        gelos_train_opts_default(&tr.o);
-    tr.data = data;
-    tr.log = log;
-    tr.S = tr.o.n_states;
-    tr.dim = data->dim;
-    if (tr.S < 1 || tr.S > 32)
-        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                              "%zu states: expected 1 to 32", tr.S);
-    if (tr.dim < 1 || tr.dim > 64 || data->n_windows < 1 ||
-        data->n_windows > GELOS_VOICE_MAX_WINDOWS || tr.dim % data->n_windows)
-        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                              "%zu features in %zu windows: expected 1 to 64 features, a "
-                              "multiple of 1 to 3 windows",
-                              tr.dim, data->n_windows);
-    if (!data->qs)
-        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "no question set");
-    tr.rec_size = tr.S * (1 + 2 * tr.dim) + 3 * tr.S + 1;
-    if (pthread_mutex_init(&tr.lock, NULL) != 0)
-        return GELOS_ERR_NOMEM;
-    t0 = now_s();
-    st = index_data(&tr, d);
-    if (st != GELOS_OK)
-        goto fail;
-    st = GELOS_ERR_NOMEM;
-    tr.map = gelos_mallocarray(tr.n_ctx * tr.S + 1, sizeof *tr.map);
-    tr.dmap = gelos_mallocarray(tr.n_ctx + 1, sizeof *tr.dmap);
-    tr.vfloor = gelos_calloc(tr.dim, sizeof *tr.vfloor);
-    tr.rec = gelos_calloc(tr.n_seg * tr.rec_size + 1, sizeof *tr.rec);
-    if (!tr.map || !tr.dmap || !tr.vfloor || !tr.rec)
-        goto fail;
-    if (log) {
-        log->n_frames = tr.n_frames;
-        log->n_labels = tr.n_seg;
-        log->n_contexts = tr.n_ctx;
-        log->n_classes = tr.n_mono;
-    }
-    if ((st = global_floors(&tr, d)) != GELOS_OK)
-        goto fail;
-    if (log)
-        log->seconds[0] = now_s() - t0;
-    if ((st = mono_stage(&tr, d)) != GELOS_OK)
-        goto fail;
-    if (log && tr.o.heldout &&
-        (st = heldout_mono(&tr, tr.o.heldout, &log->heldout_ll_mono, &log->heldout_frames, d)) !=
-            GELOS_OK)
-        goto fail;
-    for (unsigned pass = 1; pass <= (tr.o.second_pass ? 2u : 1u); pass++) {
-        t0 = now_s();
-        if ((st = cluster_stage(&tr, pass, trees, &dtree, d)) != GELOS_OK)
-            goto fail;
-        if (log)
-            log->seconds[pass == 1 ? 4 : 6] = now_s() - t0;
-        t0 = now_s();
-        for (unsigned it = 1; it <= tr.o.n_reest; it++)
-            if ((st = reestimate(&tr, pass == 1 ? "tied" : "tied2", it, E_FB, 1, d)) !=
-                GELOS_OK)
-                goto fail;
-        if (log)
-            log->seconds[pass == 1 ? 5 : 7] = now_s() - t0;
-    }
-    if ((st = make_voice(&tr, trees, &dtree, voice)) != GELOS_OK)
-        goto fail;
-    if (log && tr.o.heldout) {
-        if ((st = gelos_voice_loglik(voice, tr.o.heldout, &log->heldout_ll, d)) != GELOS_OK)
-            goto fail;
-        log->has_heldout = 1;
-    }
-fail:
-    if (st != GELOS_OK) {
-        gelos_voice_free(voice);
-        if (log)
-            gelos_train_log_free(log);
-    }
-    for (size_t s = 0; s < 32; s++)
-        gelos_tree_free(&trees[s]);
-    gelos_tree_free(&dtree);
-    free_pools(&tr);
-    gelos_free(tr.seg_base);
-    gelos_free(tr.seg_ctx);
-    gelos_free(tr.ctx);
-    gelos_free(tr.ctx_mono);
-    gelos_free(tr.mono);
-    gelos_free(tr.map);
-    gelos_free(tr.dmap);
-    gelos_free(tr.vfloor);
-    gelos_free(tr.rec);
-    pthread_mutex_destroy(&tr.lock);
+    if ((st = gelos_trainer_new(&t, data, o, d)) != GELOS_OK)
+        return st;
+    while (st == GELOS_OK && !gelos_trainer_done(t))
+        if ((st = gelos_trainer_accumulate(t, d)) == GELOS_OK)
+            st = gelos_trainer_update(t, d);
+    if (st == GELOS_OK)
+        st = gelos_trainer_result(t, voice, log, d);
+    gelos_trainer_free(t);
     return st;
 }
 
