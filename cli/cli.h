@@ -78,9 +78,11 @@ int cli_run_pipeline(const char *cmd, const char *raw_dir, const char *corpus,
                      const char *markerset, const char *truth_dir, int numbered);
 
 struct gelos_train_opts;
+struct gelos_train_corpus_run;
 /* gelos train on the given streams ("face", "head") of a corpus. */
 int cli_run_train(const char *cmd, const char *corpus, const char *const *streams, size_t n,
-                  const struct gelos_train_opts *o, int htsvoice, int json);
+                  const struct gelos_train_opts *o, const struct gelos_train_corpus_run *run,
+                  int json);
 int cmd_train(int argc, char **argv);
 int cmd_voice(int argc, char **argv);
 extern const cli_cmd cli_cmd_train, cli_cmd_voice;

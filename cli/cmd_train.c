@@ -18,7 +18,12 @@ const cli_cmd cli_cmd_train = {
     "frames. The test takes of manifest.json's test_split are never trained on;\n"
     "those of scp/test.scp are scored as held-out data in the log. Writes\n"
     "CORPUS/models/<stream>/ (voice.gelos, trees.inf, contexts.txt, log.txt,\n"
-    "log.json) and CORPUS/models/<stream>.htsvoice for hts_engine.",
+    "log.json) and CORPUS/models/<stream>.htsvoice for hts_engine.\n\n"
+    "Sharded, for corpora larger than one machine (HERest -p style), one stream at a\n"
+    "time, pass by pass: each shard runs 'gelos train CORPUS -s face --accumulate\n"
+    "SHARD.scp -o STATS' (any machine that sees CORPUS); then 'gelos train CORPUS -s\n"
+    "face --merge STATS...' sums them and runs the pass; repeat until merge says\n"
+    "done. The model is byte for byte the one a single process trains.",
     cmd_train,
 };
 
@@ -51,7 +56,7 @@ static int parse_streams(const cli_cmd *cmd, const char *v, const char **out, si
 }
 
 int cli_run_train(const char *cmd, const char *corpus, const char *const *streams, size_t n,
-                  const gelos_train_opts *o, int htsvoice, int json)
+                  const gelos_train_opts *o, const gelos_train_corpus_run *run, int json)
 {
     gelos_json j;
     if (json) {
@@ -73,18 +78,39 @@ int cli_run_train(const char *cmd, const char *corpus, const char *const *stream
         cli_progress_init(&pr);
         opts.progress = cli_progress_cb;
         opts.progress_ud = &pr;
-        st = gelos_train_corpus(corpus, streams[i], &opts, htsvoice, &s, &d);
+        st = gelos_train_corpus(corpus, streams[i], &opts, run, &s, &d);
         cli_progress_end(&pr);
         if (st) {
             cli_report(cmd, st, &d);
             return CLI_FAILED;
         }
         cli_print_warnings(cmd, &d);
+        if (!s.done) {
+            if (json) {
+                gelos_json_begin_object(&j, NULL);
+                gelos_json_str(&j, "stream", s.stream);
+                gelos_json_bool(&j, "done", 0);
+                gelos_json_int(&j, "pass", (long long)s.pass);
+                gelos_json_int(&j, "takes", (long long)s.n_stats_takes);
+                gelos_json_str(&j, "next", s.next);
+                gelos_json_int(&j, "next_iter", s.next_iter);
+                gelos_json_end_object(&j);
+            } else if (run->accumulate) {
+                printf("train %s: pass %zu (%s %u): records of %zu takes in %s\n", s.stream,
+                       s.pass, s.next, s.next_iter, s.n_stats_takes, run->stats);
+            } else {
+                printf("train %s: pass %zu merged from %zu takes; next: %s %u\n", s.stream,
+                       s.pass, s.n_stats_takes, s.next, s.next_iter);
+            }
+            gelos_train_log_free(&s.log);
+            continue;
+        }
         if (l->n_iter)
             last = l->iter[l->n_iter - 1].ll_per_frame;
         if (json) {
             gelos_json_begin_object(&j, NULL);
             gelos_json_str(&j, "stream", s.stream);
+            gelos_json_bool(&j, "done", 1);
             gelos_json_int(&j, "states", (long long)s.n_states);
             gelos_json_int(&j, "features", (long long)s.dim);
             gelos_json_int(&j, "takes", (long long)s.n_train);
@@ -114,7 +140,7 @@ int cli_run_train(const char *cmd, const char *corpus, const char *const *stream
                 printf("  held-out (%zu frames): %.3f per frame clustered, %.3f monophones\n",
                        l->heldout_frames, l->heldout_ll, l->heldout_ll_mono);
             printf("  models: %s/ (%.1f s)\n", s.out_dir, s.seconds);
-            if (htsvoice)
+            if (run->htsvoice)
                 printf("  voice:  %s/models/%s.htsvoice\n", corpus, s.stream);
         }
         gelos_train_log_free(&s.log);
@@ -135,32 +161,51 @@ int cmd_train(int argc, char **argv)
         {"mdl-factor", 0, "A", "MDL factor of the tree clustering; default 1 for the face, 4 for the head", NULL, NULL, 0},
         {"jobs", 'j', "N", "threads", "2", NULL, 0},
         {"no-htsvoice", 0, NULL, "do not write CORPUS/models/<stream>.htsvoice", NULL, NULL, 0},
+        {"accumulate", 0, "SHARD.scp", "sharded: write the records of these takes for the next pass (-o)", NULL, NULL, 0},
+        {"output", 'o', "STATS", "where --accumulate writes", NULL, NULL, 0},
+        {"merge", 0, NULL, "sharded: sum the STATS files given after CORPUS and run the pass", NULL, NULL, 0},
         {"json", 0, NULL, "print the summary as JSON", NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
-    const char *pos[1], *streams[2];
+    const char *pos[257], *streams[2];
     size_t n_streams = 0;
     int n_pos, r;
     gelos_train_opts o;
+    gelos_train_corpus_run run;
     double states = 0, jobs = 2;
 
-    r = cli_parse(&cli_cmd_train, opts, argc, argv, pos, 1, &n_pos);
+    r = cli_parse(&cli_cmd_train, opts, argc, argv, pos, 257, &n_pos);
     if (r)
         return r < 0 ? CLI_OK : r;
-    if (n_pos != 1)
+    memset(&run, 0, sizeof run);
+    run.htsvoice = !cli_flag(opts, "no-htsvoice");
+    run.accumulate = cli_get(opts, "accumulate");
+    run.stats = cli_get(opts, "output");
+    if (cli_flag(opts, "merge")) {
+        if (n_pos < 2)
+            return cli_usage_error(&cli_cmd_train, "--merge needs CORPUS and the STATS files");
+        run.merge = pos + 1;
+        run.n_merge = (size_t)(n_pos - 1);
+    } else if (n_pos != 1) {
         return cli_usage_error(&cli_cmd_train, "exactly one CORPUS folder is needed");
+    }
+    if (run.accumulate && (!run.stats || run.n_merge))
+        return cli_usage_error(&cli_cmd_train, "--accumulate needs -o STATS and no --merge");
+    if (!run.accumulate && run.stats)
+        return cli_usage_error(&cli_cmd_train, "-o goes with --accumulate");
     gelos_train_opts_default(&o);
     if (parse_streams(&cli_cmd_train, cli_get(opts, "stream"), streams, &n_streams) ||
         cli_get_double(&cli_cmd_train, opts, "states", 3, 7, &states) ||
         cli_get_double(&cli_cmd_train, opts, "mdl-factor", 0.001, 1000, &o.mdl_factor) ||
         cli_get_double(&cli_cmd_train, opts, "jobs", 1, 64, &jobs))
         return CLI_USAGE;
+    if ((run.accumulate || run.n_merge) && n_streams != 1)
+        return cli_usage_error(&cli_cmd_train, "sharded training takes one --stream, face or head");
     if (states != (double)(size_t)states || jobs != (double)(size_t)jobs)
         return cli_usage_error(&cli_cmd_train, "--states and --jobs take whole numbers");
     o.n_states = (size_t)states;
     o.jobs = (size_t)jobs;
-    return cli_run_train("train", pos[0], streams, n_streams, &o, !cli_flag(opts, "no-htsvoice"),
-                         cli_flag(opts, "json"));
+    return cli_run_train("train", pos[0], streams, n_streams, &o, &run, cli_flag(opts, "json"));
 }
 
 int cmd_voice(int argc, char **argv)

@@ -59,9 +59,12 @@ int cli_run_pipeline(const char *cmd, const char *raw_dir, const char *corpus,
     {
         static const char *const streams[2] = {"face", "head"};
         gelos_train_opts to;
+        gelos_train_corpus_run run;
         gelos_train_opts_default(&to);
         to.n_states = 0; /* the corpus's: face 5, head 7 */
         to.jobs = 2;
-        return cli_run_train(cmd, corpus, streams, 2, &to, 1, 0);
+        memset(&run, 0, sizeof run);
+        run.htsvoice = 1;
+        return cli_run_train(cmd, corpus, streams, 2, &to, &run, 0);
     }
 }

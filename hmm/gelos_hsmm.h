@@ -265,10 +265,37 @@ typedef struct gelos_train_corpus_summary {
     size_t leaves[33];   /* per state tree, then the duration tree */
     double seconds;
     char out_dir[512];
+    /* sharded runs */
+    int done;            /* the models are written */
+    size_t pass;         /* the pass accumulated or merged, 1-based */
+    char next[16];       /* the next pass's name ("done" when done) and iteration */
+    unsigned next_iter;
+    size_t n_stats_takes; /* takes whose records were written or merged */
 } gelos_train_corpus_summary;
 
+/* How gelos_train_corpus runs. All zero: train in this process and write
+ * the models. Sharded (HERest -p style), pass by pass: `accumulate` names
+ * an scp file of the takes of one shard, whose records for the next pass
+ * are written to `stats`; `merge` lists the stats files of every shard of
+ * a pass: they are checked (same corpus, stream and pass; every take once)
+ * and summed, the pass is kept in CORPUS/models/.<stream>.passes/ and run,
+ * and once the last pass is merged the models are written as a plain run
+ * writes them (byte for byte the same) and the passes folder is removed.
+ * Each accumulate or merge replays the kept passes first (their M-steps
+ * and clustering, no E-step). no_write: train without writing anything
+ * (the MPI driver's ranks other than 0). */
+typedef struct gelos_train_corpus_run {
+    int htsvoice;
+    int no_write;
+    const char *accumulate;
+    const char *stats;
+    const char *const *merge;
+    size_t n_merge;
+} gelos_train_corpus_run;
+
 GELOS_API gelos_status gelos_train_corpus(const char *corpus, const char *stream,
-                                          const gelos_train_opts *o, int htsvoice,
+                                          const gelos_train_opts *o,
+                                          const gelos_train_corpus_run *run,
                                           gelos_train_corpus_summary *s, gelos_diag *d);
 
 /* The recipe pass by pass, for drivers that spread the takes over

@@ -472,9 +472,306 @@ done:
 
 /* ---- the stage -------------------------------------------------------------------- */
 
-gelos_status gelos_train_corpus(const char *corpus, const char *stream, const gelos_train_opts *o,
-                                int htsvoice, gelos_train_corpus_summary *s, gelos_diag *d)
+/* ---- records files: the stats of a shard, the passes kept ----------------------------
+ *
+ *   gelos-train-records 1 <stream> pass <k> <name> <iter> takes <n_takes>\n
+ *   then per take:  take <index> <name> <count>\n  and <count> little-endian doubles
+ *
+ * Doubles in binary, so records read back exactly. */
+
+static void put_le64(unsigned char *b, double x)
 {
+    uint64_t u;
+    memcpy(&u, &x, 8);
+    for (int i = 0; i < 8; i++)
+        b[i] = (unsigned char)(u >> (8 * i));
+}
+
+static double get_le64(const unsigned char *b)
+{
+    uint64_t u = 0;
+    double x;
+    for (int i = 0; i < 8; i++)
+        u |= (uint64_t)b[i] << (8 * i);
+    memcpy(&x, &u, 8);
+    return x;
+}
+
+typedef struct rec_file {
+    gelos_trainer *t;
+    const gelos_train_data *data;
+    const char *stream;
+    size_t pass;
+    const uint8_t *which; /* takes to write (NULL: all) */
+} rec_file;
+
+static gelos_status write_records(FILE *f, const void *ctx, gelos_diag *d)
+{
+    const rec_file *r = ctx;
+    unsigned it;
+    const char *name = gelos_trainer_pass(r->t, &it);
+    unsigned char b[8];
+    (void)d;
+    fprintf(f, "gelos-train-records 1 %s pass %zu %s %u takes %zu\n", r->stream, r->pass, name,
+            it, r->data->n_takes);
+    for (size_t i = 0; i < r->data->n_takes; i++) {
+        size_t n;
+        const double *x;
+        if (r->which && !r->which[i])
+            continue;
+        x = gelos_trainer_records(r->t, i, &n);
+        fprintf(f, "take %zu %s %zu\n", i, r->data->takes[i].name, n);
+        for (size_t k = 0; k < n; k++) {
+            put_le64(b, x[k]);
+            fwrite(b, 1, 8, f);
+        }
+    }
+    return ferror(f) ? GELOS_ERR_IO : GELOS_OK;
+}
+
+/* One header or take line at *at of buf[n] (up to '\n'). */
+static int next_line(const unsigned char *buf, size_t n, size_t *at, gelos_span *line)
+{
+    size_t i = *at;
+    while (i < n && buf[i] != '\n')
+        i++;
+    if (i >= n)
+        return 0;
+    *line = gelos_span_make((const char *)buf + *at, i - *at);
+    *at = i + 1;
+    return 1;
+}
+
+/* Read a records file for the trainer's current pass `pass`: every take
+ * block into the trainer (seen[] marks them; a take twice is an error). */
+static gelos_status read_records(const char *path, gelos_trainer *t, const gelos_train_data *D,
+                                 const char *stream, size_t pass, uint8_t *seen, size_t *n_read,
+                                 gelos_diag *d)
+{
+    gelos_src *src = NULL;
+    unsigned char *buf = NULL;
+    size_t n, at = 0, count = 0;
+    gelos_status st = gelos_src_open_path(&src, path, d);
+    gelos_span line, w;
+    gelos_cursor c;
+    char want[160];
+    unsigned it;
+    const char *name = gelos_trainer_pass(t, &it);
+
+    if (st != GELOS_OK)
+        return st;
+    n = (size_t)gelos_src_size(src);
+    buf = gelos_malloc(n + 1);
+    if (!buf) {
+        gelos_src_close(src);
+        return GELOS_ERR_NOMEM;
+    }
+    if (gelos_src_read(src, buf, n) != n) {
+        st = gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "cannot read the file");
+        goto done;
+    }
+    snprintf(want, sizeof want, "gelos-train-records 1 %s pass %zu %s %u takes %zu", stream, pass,
+             name, it, D->n_takes);
+    if (!next_line(buf, n, &at, &line) || !gelos_span_eq(line, want)) {
+        char shown[200];
+        st = gelos_diag_set(d, GELOS_ERR_FORMAT, path, 1, 1, 0,
+                            "expected \"%s\" (the records of this corpus's next pass), found "
+                            "\"%s\"",
+                            want, gelos_span_show(line, shown, sizeof shown));
+        goto done;
+    }
+    while (at < n) {
+        size_t line_at = at, idx = 0, cnt = 0, want_n;
+        double *x;
+        if (!next_line(buf, n, &at, &line)) {
+            st = gelos_diag_set(d, GELOS_ERR_TRUNCATED, path, 0, 0, (long long)line_at,
+                                "expected a line 'take <index> <name> <count>'");
+            goto done;
+        }
+        gelos_cursor_init(&c, line.p, line.n);
+        if (gelos_cursor_lit(&c, "take ") || gelos_cursor_word(&c, &w, 32) ||
+            gelos_span_to_size(w, &idx, SIZE_MAX) || gelos_cursor_char(&c, ' ')) {
+            st = gelos_diag_set(d, GELOS_ERR_FORMAT, path, 0, 0, (long long)line_at,
+                                "expected a line 'take <index> <name> <count>'");
+            goto done;
+        }
+        if (idx >= D->n_takes) {
+            st = gelos_diag_set(d, GELOS_ERR_RANGE, path, 0, 0, (long long)line_at,
+                                "take %zu: the corpus has %zu training takes", idx, D->n_takes);
+            goto done;
+        }
+        if (gelos_cursor_word(&c, &w, 4096) || !gelos_span_eq(w, D->takes[idx].name) ||
+            gelos_cursor_char(&c, ' ') || gelos_cursor_word(&c, &w, 32) ||
+            gelos_span_to_size(w, &cnt, SIZE_MAX)) {
+            st = gelos_diag_set(d, GELOS_ERR_FORMAT, path, 0, 0, (long long)line_at,
+                                "expected 'take %zu %s <count>'", idx, D->takes[idx].name);
+            goto done;
+        }
+        x = gelos_trainer_records(t, idx, &want_n);
+        if (cnt != want_n || n - at < cnt * 8) {
+            st = gelos_diag_set(d, cnt != want_n ? GELOS_ERR_FORMAT : GELOS_ERR_TRUNCATED, path,
+                                0, 0, (long long)line_at,
+                                "take %s: expected %zu records, found %zu%s", D->takes[idx].name,
+                                want_n, cnt, cnt == want_n ? " announced but cut short" : "");
+            goto done;
+        }
+        if (seen[idx]) {
+            st = gelos_diag_set(d, GELOS_ERR_INVALID, path, 0, 0, (long long)line_at,
+                                "take %s: its records were already given by another file",
+                                D->takes[idx].name);
+            goto done;
+        }
+        seen[idx] = 1;
+        for (size_t k = 0; k < cnt; k++)
+            x[k] = get_le64(buf + at + 8 * k);
+        at += cnt * 8;
+        count++;
+    }
+    *n_read += count;
+done:
+    gelos_free(buf);
+    gelos_src_close(src);
+    return st;
+}
+
+/* Replay the kept passes, then accumulate a shard or merge a pass. */
+static gelos_status run_sharded(const char *corpus, const char *stream, gelos_train_opts *opts,
+                                const gelos_train_data *D, const gelos_train_corpus_run *run,
+                                gelos_voice *v, gelos_train_corpus_summary *s, gelos_diag *d)
+{
+    char *dir = gelos_asprintf("%s/models/.%s.passes", corpus, stream), *p = NULL;
+    uint8_t *mine = gelos_calloc(D->n_takes + 1, 1), *seen = gelos_calloc(D->n_takes + 1, 1);
+    gelos_trainer *t = NULL;
+    gelos_status st = GELOS_ERR_NOMEM;
+    size_t k;
+    rec_file rf;
+
+    if (!dir || !mine || !seen)
+        goto done;
+    if (run->accumulate) {
+        char **names = NULL;
+        size_t nn = 0;
+        if ((st = read_scp(run->accumulate, &names, &nn, d)) != GELOS_OK)
+            goto done;
+        for (size_t i = 0; i < nn && st == GELOS_OK; i++) {
+            size_t j = 0;
+            while (j < D->n_takes && strcmp(D->takes[j].name, names[i]) != 0)
+                j++;
+            if (j == D->n_takes)
+                st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, run->accumulate,
+                                    (unsigned long)(i + 1), 1, -1,
+                                    "take %s is not a training take of the corpus", names[i]);
+            else
+                mine[j] = 1;
+        }
+        gelos_list_free(names, nn);
+        if (st != GELOS_OK)
+            goto done;
+        opts->mine = mine;
+    }
+    if ((st = gelos_trainer_new(&t, D, opts, d)) != GELOS_OK)
+        goto done;
+    for (k = 1;; k++) {
+        size_t got = 0;
+        gelos_free(p);
+        if (!(p = gelos_asprintf("%s/pass-%04zu.rec", dir, k))) {
+            st = GELOS_ERR_NOMEM;
+            goto done;
+        }
+        if (!file_exists(p))
+            break;
+        if (gelos_trainer_done(t)) {
+            st = gelos_diag_set(d, GELOS_ERR_INVALID, p, 0, 0, -1,
+                                "a pass after the last one of the recipe");
+            goto done;
+        }
+        memset(seen, 0, D->n_takes);
+        if ((st = read_records(p, t, D, stream, k, seen, &got, d)) != GELOS_OK ||
+            (st = gelos_trainer_update(t, d)) != GELOS_OK)
+            goto done;
+    }
+    s->pass = k;
+    if (gelos_trainer_done(t)) {
+        st = gelos_diag_set(d, GELOS_ERR_INVALID, dir, 0, 0, -1,
+                            "every pass is merged already; remove the folder to start again");
+        goto done;
+    }
+    rf.t = t;
+    rf.data = D;
+    rf.stream = stream;
+    rf.pass = k;
+    if (run->accumulate) {
+        if ((st = gelos_trainer_accumulate(t, d)) != GELOS_OK)
+            goto done;
+        rf.which = mine;
+        if ((st = gelos_write_atomic(run->stats, write_records, &rf, d)) != GELOS_OK)
+            goto done;
+        for (size_t i = 0; i < D->n_takes; i++)
+            s->n_stats_takes += mine[i];
+        snprintf(s->next, sizeof s->next, "%s", gelos_trainer_pass(t, &s->next_iter));
+        goto done;
+    }
+    memset(seen, 0, D->n_takes);
+    for (size_t i = 0; i < D->n_takes; i++) {
+        size_t n;
+        double *x = gelos_trainer_records(t, i, &n);
+        memset(x, 0, n * sizeof *x);
+    }
+    for (size_t i = 0; i < run->n_merge; i++)
+        if ((st = read_records(run->merge[i], t, D, stream, k, seen, &s->n_stats_takes, d)) !=
+            GELOS_OK)
+            goto done;
+    for (size_t i = 0; i < D->n_takes; i++)
+        if (!seen[i]) {
+            st = gelos_diag_set(d, GELOS_ERR_INVALID, run->merge[0], 0, 0, -1,
+                                "no records of take %s in the %zu files merged", D->takes[i].name,
+                                run->n_merge);
+            goto done;
+        }
+    rf.which = NULL;
+    if ((st = gelos_mkdirs(dir, d)) != GELOS_OK ||
+        (st = gelos_write_atomic(p, write_records, &rf, d)) != GELOS_OK)
+        goto done;
+    if ((st = gelos_trainer_update(t, d)) != GELOS_OK) {
+        unlink(p);
+        goto done;
+    }
+    snprintf(s->next, sizeof s->next, "%s", gelos_trainer_pass(t, &s->next_iter));
+    if (gelos_trainer_done(t)) {
+        if ((st = gelos_trainer_result(t, v, &s->log, d)) != GELOS_OK)
+            goto done;
+        s->done = 1;
+    }
+done:
+    opts->mine = NULL;
+    gelos_trainer_free(t);
+    gelos_free(dir);
+    gelos_free(p);
+    gelos_free(mine);
+    gelos_free(seen);
+    return st;
+}
+
+static void remove_passes(const char *corpus, const char *stream)
+{
+    char *dir = gelos_asprintf("%s/models/.%s.passes", corpus, stream);
+    for (size_t k = 1; dir; k++) {
+        char *p = gelos_asprintf("%s/pass-%04zu.rec", dir, k);
+        int gone = !p || unlink(p) != 0;
+        gelos_free(p);
+        if (gone)
+            break;
+    }
+    if (dir)
+        rmdir(dir);
+    gelos_free(dir);
+}
+
+gelos_status gelos_train_corpus(const char *corpus, const char *stream, const gelos_train_opts *o,
+                                const gelos_train_corpus_run *run, gelos_train_corpus_summary *s,
+                                gelos_diag *d)
+{
+    static const gelos_train_corpus_run plain = {1, 0, NULL, NULL, NULL, 0};
     char *root = gelos_asprintf("%s/hts/%s", corpus, stream), *p = NULL;
     char **train = NULL, **test = NULL, **all = NULL;
     size_t n_train = 0, n_test = 0, n_all = 0, states = 5, dim = 0;
@@ -577,9 +874,27 @@ gelos_status gelos_train_corpus(const char *corpus, const char *stream, const ge
         if (n_test)
             opts.heldout = &ho.data;
     }
-    st = gelos_train(&tr.data, &opts, &v, &s->log, d);
-    if (st != GELOS_OK)
-        goto done;
+    if (!run)
+        run = &plain;
+    if (run->accumulate || run->n_merge) {
+        if ((run->accumulate && (!run->stats || run->n_merge)) ||
+            (!run->accumulate && run->stats)) {
+            st = gelos_diag_set(d, GELOS_ERR_INVALID, corpus, 0, 0, -1,
+                                "accumulate takes a shard and a stats file to write; merge "
+                                "takes stats files");
+            goto done;
+        }
+        if ((st = run_sharded(corpus, stream, &opts, &tr.data, run, &v, s, d)) != GELOS_OK ||
+            !s->done)
+            goto done;
+    } else {
+        st = gelos_train(&tr.data, &opts, &v, &s->log, d);
+        if (st != GELOS_OK)
+            goto done;
+        s->done = 1;
+    }
+    if (run->no_write)
+        goto summary;
     gelos_free(p);
     if (!(p = gelos_asprintf("%s/lists/full_all.list", root))) {
         st = GELOS_ERR_NOMEM;
@@ -592,8 +907,12 @@ gelos_status gelos_train_corpus(const char *corpus, const char *stream, const ge
     out.stream = stream;
     out.all = all;
     out.n_all = n_all;
-    if ((st = write_outputs(corpus, &out, htsvoice, s->out_dir, sizeof s->out_dir, d)) != GELOS_OK)
+    if ((st = write_outputs(corpus, &out, run->htsvoice, s->out_dir, sizeof s->out_dir, d)) !=
+        GELOS_OK)
         goto done;
+    if (run->n_merge)
+        remove_passes(corpus, stream);
+summary:
     s->n_states = v.n_states;
     s->dim = dim;
     s->n_train = n_train;
