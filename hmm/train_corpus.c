@@ -1,7 +1,8 @@
 /* gelos train on a corpus: CORPUS/hts/<stream>/ in, CORPUS/models/<stream>/
  * out (gelos_hsmm.h). Reading checks what the trainer relies on and names
  * the file: every label file's end matches its .cmp's frame count, mono and
- * full labels share their times, no feature is NaN or infinite. */
+ * full labels share their times, every label lasts at least one frame per
+ * state, no feature is NaN or infinite. */
 #include <errno.h>
 #include <math.h>
 #include <stdlib.h>
@@ -80,9 +81,10 @@ static gelos_status read_scp(const char *path, char ***names, size_t *n, gelos_d
     return GELOS_OK;
 }
 
-/* Labels -> segments in frames, checked against the features. */
+/* Labels -> segments in frames, checked against the features and the
+ * model's n_states (gelos_train checks it too, but can name only the take). */
 static gelos_status make_segs(const char *take, const char *full_path, const gelos_htk_lab *full,
-                              const gelos_htk_lab *mono, const gelos_htkparam *cmp,
+                              const gelos_htk_lab *mono, const gelos_htkparam *cmp, size_t n_states,
                               gelos_train_seg **out, gelos_diag *d)
 {
     const long long per = cmp->samp_period;
@@ -115,6 +117,14 @@ static gelos_status make_segs(const char *take, const char *full_path, const gel
         sg[k].full = f->label;
         sg[k].mono = m->label;
         sg[k].line = (unsigned long)(k + 1);
+        if (sg[k].end < sg[k].start + n_states) {
+            size_t len = sg[k].end > sg[k].start ? sg[k].end - sg[k].start : 0;
+            gelos_free(sg);
+            return gelos_diag_set(d, GELOS_ERR_FORMAT, full_path, (unsigned long)(k + 1), 1, -1,
+                                  "take %s: label %zu (%s) lasts %zu frames, fewer than the %zu "
+                                  "states of its model",
+                                  take, k + 1, f->label, len, n_states);
+        }
     }
     if (sg[full->n - 1].end != cmp->n_frames) {
         size_t e = sg[full->n - 1].end;
@@ -128,7 +138,7 @@ static gelos_status make_segs(const char *take, const char *full_path, const gel
 }
 
 static gelos_status load_takes(const char *root, char **names, size_t n, size_t dim_expect,
-                               loaded *l, gelos_diag *d)
+                               size_t n_states, loaded *l, gelos_diag *d)
 {
     gelos_status st = GELOS_ERR_NOMEM;
     l->names = names;
@@ -163,7 +173,8 @@ static gelos_status load_takes(const char *root, char **names, size_t n, size_t 
         if (st == GELOS_OK)
             st = gelos_htk_lab_read_path(pm, &l->mono[i], d);
         if (st == GELOS_OK)
-            st = make_segs(names[i], pf, &l->full[i], &l->mono[i], &l->cmp[i], &l->segs[i], d);
+            st = make_segs(names[i], pf, &l->full[i], &l->mono[i], &l->cmp[i], n_states,
+                           &l->segs[i], d);
         gelos_free(pc);
         gelos_free(pf);
         gelos_free(pm);
@@ -551,7 +562,7 @@ gelos_status gelos_train_corpus(const char *corpus, const char *stream, const ge
     {
         char **names = train;
         train = NULL;
-        if ((st = load_takes(root, names, n_train, dim, &tr, d)) != GELOS_OK)
+        if ((st = load_takes(root, names, n_train, dim, opts.n_states, &tr, d)) != GELOS_OK)
             goto done;
     }
     tr.data.dim = dim;
@@ -569,7 +580,7 @@ gelos_status gelos_train_corpus(const char *corpus, const char *stream, const ge
         {
             char **names = test;
             test = NULL;
-            if ((st = load_takes(root, names, n_test, dim, &ho, d)) != GELOS_OK)
+            if ((st = load_takes(root, names, n_test, dim, opts.n_states, &ho, d)) != GELOS_OK)
                 goto done;
         }
         ho.data.n_takes = n_test;

@@ -97,6 +97,11 @@ set_tests_properties(praat_check eaf_check sptk_check PROPERTIES FIXTURES_REQUIR
 add_test(NAME annotate_roundtrip COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/annotate_roundtrip.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(annotate_roundtrip PROPERTIES SKIP_RETURN_CODE 77)
 gelos_test(test_train SOURCES test_train.c LIBS gelos::hmm)
+# gelos train on broken copies of the annotated corpus: exit 1, the file
+# named, models/ unchanged; --help and exit 2 for bad options.
+add_test(NAME train_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_cli.sh $<TARGET_FILE:gelos_cli>
+         ${CMAKE_CURRENT_BINARY_DIR}/tmp ${_ann}/corpus)
+set_tests_properties(train_cli PROPERTIES FIXTURES_REQUIRED annotate_corpus)
 
 # hmm/: the HSMM forward-backward of one label against a brute-force
 # enumeration of every segmentation (numpy).
@@ -208,6 +213,15 @@ if(GELOS_HTS_ENGINE_PROGRAM)
   target_compile_definitions(test_htsvoice_engine PRIVATE
     GELOS_HTS_ENGINE_PROGRAM="${GELOS_HTS_ENGINE_PROGRAM}")
 endif()
+# The voices gelos trains: a small corpus through every stage (fixture),
+# then every context of its full_all.list through gelos, libHTSEngine and
+# /usr/bin/hts_engine -ot, face and head (skipped, 77, without them).
+set(_ec ${CMAKE_CURRENT_BINARY_DIR}/tmp/engine_corpus)
+add_test(NAME engine_corpus COMMAND sh -c "rm -rf '${_ec}' && '$<TARGET_FILE:gelos_cli>' synth --preset small --seed 3 --no-audio -o '${_ec}/raw' > /dev/null && '$<TARGET_FILE:gelos_cli>' pipeline '${_ec}/raw' -o '${_ec}/corpus' > /dev/null")
+set_tests_properties(engine_corpus PROPERTIES FIXTURES_SETUP engine_corpus TIMEOUT 300)
+add_test(NAME test_htsvoice_engine_corpus COMMAND test_htsvoice_engine --corpus ${_ec}/corpus)
+set_tests_properties(test_htsvoice_engine_corpus PROPERTIES FIXTURES_REQUIRED engine_corpus
+  SKIP_RETURN_CODE 77)
 foreach(f voice htsvoice)
   add_executable(fuzz_smoke_${f} fuzz_smoke.c ${PROJECT_SOURCE_DIR}/fuzz/fuzz_${f}.c)
   gelos_target_setup(fuzz_smoke_${f})

@@ -7,7 +7,10 @@
  * durations (hts_engine's rule without a total length: each state
  * max(1, floor(mean + 0.5)) of the float32 mean). Then /usr/bin/hts_engine
  * runs the padded voice on a label file and its -ot trace must give the
- * same durations. Exit 77 when the library is absent. */
+ * same durations. Exit 77 when the library is absent.
+ *
+ * With --corpus CORPUS the voices are those gelos trained on CORPUS (see
+ * corpus_mode below): every context of full_all.list, 100 % agreement. */
 #include <math.h>
 #include <string.h>
 
@@ -15,107 +18,6 @@
 #include "testutil.h"
 
 #ifndef GELOS_HAVE_HTS_ENGINE
-#define SLT_VOICE                                                                                  \
-    "/usr/share/festival/voices/us/cmu_us_slt_arctic_hts/hts/cmu_us_slt_arctic_hts.htsvoice"
-
-/* Debian's slt voice (2 streams, MSD log F0, GV with trees, GV_OFF_CONTEXT)
- * read by gelos and written again: hts_engine must give the rewritten voice
- * the same state sequence as the original, value for value. */
-static void test_slt_rewritten(void)
-{
-    static const char *ph[] = {"aa", "ae", "ah", "b", "d", "iy", "k", "s", "t", "pau", "h#"};
-    gelos_voice v;
-    gelos_diag d;
-    HTS_Engine a, b;
-    char path[600], *pa = (char *)SLT_VOICE, *pb = path;
-    static char labels[200][160];
-    char *lines[200];
-    size_t i, s, st, k, n = 200, diff = 0, values = 0;
-    FILE *f = fopen(SLT_VOICE, "rb");
-    if (!f) {
-        printf("slt: %s absent (Debian package festvox-us-slt-hts), not compared\n", SLT_VOICE);
-        return;
-    }
-    fclose(f);
-    gelos_diag_init(&d);
-    CHECK_OK(gelos_htsvoice_read_path(SLT_VOICE, &v, &d), &d);
-    snprintf(path, sizeof path, "%s/slt_rewritten.htsvoice", GELOS_TEST_TMP);
-    CHECK_OK(gelos_htsvoice_write_path(path, &v, 0, &d), &d);
-    gelos_voice_free(&v);
-    /* labels in the voice's format (HTS_TTS_ENG), random phones and counts */
-    for (i = 0; i < n; i++) {
-        snprintf(labels[i], sizeof labels[i],
-                 "%s^%s-%s+%s=%s@%zu_%zu/A:%zu_%zu_%zu/B:%zu-%zu-%zu@%zu-%zu&%zu-%zu#%zu-%zu$%zu-"
-                 "%zu!%zu-%zu;%zu-%zu|%s/C:%zu+%zu+%zu/D:0_%zu/E:content+%zu@%zu+%zu&%zu+%zu#%zu+"
-                 "%zu/F:0_0/G:0_0/H:%zu=%zu^%zu=%zu|L-L%%/I:0=0/J:%zu+%zu-%zu",
-                 ph[rnd(11)], ph[rnd(11)], ph[rnd(11)], ph[rnd(11)], ph[rnd(11)], rnd(4), rnd(4),
-                 rnd(2), rnd(2), rnd(4), rnd(2), rnd(2), rnd(4), rnd(4), rnd(4), rnd(3), rnd(3),
-                 rnd(3), rnd(3), rnd(3), rnd(3), rnd(3), rnd(3), rnd(3), rnd(3), ph[rnd(11)],
-                 rnd(2), rnd(2), rnd(4), rnd(3), rnd(3), rnd(4), rnd(4), rnd(3), rnd(3), rnd(3),
-                 rnd(3), rnd(12), rnd(10), rnd(4), rnd(4), rnd(14), rnd(12), rnd(3));
-        lines[i] = labels[i];
-    }
-    HTS_Engine_initialize(&a);
-    HTS_Engine_initialize(&b);
-    CHECK(HTS_Engine_load(&a, &pa, 1) == TRUE);
-    CHECK(HTS_Engine_load(&b, &pb, 1) == TRUE);
-    if (HTS_Engine_get_nstream(&a) == 2 && HTS_Engine_get_nstream(&b) == 2 &&
-        HTS_Engine_generate_state_sequence_from_strings(&a, lines, n) == TRUE &&
-        HTS_Engine_generate_state_sequence_from_strings(&b, lines, n) == TRUE) {
-        const HTS_SStreamSet *x = &a.sss, *y = &b.sss;
-        CHECK(x->total_state == y->total_state && x->total_state == n * 5);
-        for (st = 0; st < x->total_state && st < y->total_state; st++) {
-            diff += x->duration[st] != y->duration[st];
-            values++;
-            for (s = 0; s < 2; s++) {
-                const HTS_SStream *p = &x->sstream[s], *q = &y->sstream[s];
-                for (k = 0; k < p->vector_length * p->win_size; k++) {
-                    diff += p->mean[st][k] != q->mean[st][k];
-                    diff += p->vari[st][k] != q->vari[st][k];
-                    values += 2;
-                }
-                if (s == 1) {
-                    diff += p->msd[st] != q->msd[st];
-                    values++;
-                }
-                if (p->gv_switch && q->gv_switch) {
-                    diff += p->gv_switch[st] != q->gv_switch[st];
-                    values++;
-                }
-            }
-        }
-        for (s = 0; s < 2; s++) {
-            const HTS_SStream *p = &x->sstream[s], *q = &y->sstream[s];
-            CHECK(p->gv_mean && q->gv_mean);
-            for (k = 0; p->gv_mean && q->gv_mean && k < p->vector_length; k++) {
-                diff += p->gv_mean[k] != q->gv_mean[k] || p->gv_vari[k] != q->gv_vari[k];
-                values += 2;
-            }
-        }
-        {
-            /* how much of the trees the labels reach */
-            static unsigned char seen[4096];
-            size_t distinct = 0, ti, pi;
-            for (i = 0; i < n; i++) {
-                HTS_ModelSet_get_duration_index(&b.ms, 0, labels[i], &ti, &pi);
-                if (pi < sizeof seen && !seen[pi]++)
-                    distinct++;
-            }
-            CHECK(diff == 0);
-            printf("slt rewritten by gelos: %zu labels (%zu distinct duration pdfs), %zu states "
-                   "through hts_engine, %zu values (durations, means, variances, MSD weights, "
-                   "GV switches and pdfs) compared with the original voice's, %zu differ\n",
-                   n, distinct, x->total_state, values, diff);
-        }
-    } else {
-        CHECK_MSG(0, "hts_engine did not run the original and the rewritten slt voice");
-    }
-    HTS_Engine_refresh(&a);
-    HTS_Engine_refresh(&b);
-    HTS_Engine_clear(&a);
-    HTS_Engine_clear(&b);
-}
-
 int main(void)
 {
     fprintf(stderr, "skipped: hts_engine API not found (Debian package libhtsengine-dev)\n");
@@ -494,7 +396,349 @@ static void test_slt_rewritten(void)
     HTS_Engine_clear(&b);
 }
 
-int main(void)
+/* ---- voices gelos trained: test_htsvoice_engine --corpus CORPUS -------------
+ * For face and head, CORPUS/models/<stream>/voice.gelos is gelos's model and
+ * CORPUS/models/<stream>.htsvoice its export (padded with a constant stream
+ * so the program runs it). Every context of hts/<stream>/lists/full_all.list
+ * goes through three deciders: gelos (gelos_tree_lookup on voice.gelos, the
+ * duration rule on its double means), libHTSEngine (HTS_Engine_load of the
+ * .htsvoice) and /usr/bin/hts_engine -ot. They must pick the same leaves and
+ * give the same state lengths; libHTSEngine's means and variances must be
+ * gelos's at float32 precision, and contexts.txt must list gelos's leaves. */
+
+/* What one decider chose for n labels of S states and n_str streams: leaf
+ * numbers are 1-based as hts_engine prints them, 0 for "not reported". */
+typedef struct choice {
+    size_t n, S, n_str;
+    long *dur_pdf; /* [n] */
+    long *pdf;     /* [n][S][n_str] */
+    long *len;     /* [n][S] frames */
+} choice;
+
+static int choice_alloc(choice *c, size_t n, size_t S, size_t n_str)
+{
+    c->n = n;
+    c->S = S;
+    c->n_str = n_str;
+    c->dur_pdf = calloc(n, sizeof *c->dur_pdf);
+    c->pdf = calloc(n * S * n_str, sizeof *c->pdf);
+    c->len = calloc(n * S, sizeof *c->len);
+    return c->dur_pdf && c->pdf && c->len ? 0 : -1;
+}
+
+static void choice_free(choice *c)
+{
+    free(c->dur_pdf);
+    free(c->pdf);
+    free(c->len);
+    memset(c, 0, sizeof *c);
+}
+
+/* gelos's own choice; stream 1 (the padding) has one pdf. Durations by
+ * hts_engine's rule, max(1, floor(mean + 0.5)), on the double mean. */
+static void choice_gelos(choice *c, const gelos_voice *v, char **labels)
+{
+    for (size_t i = 0; i < c->n; i++) {
+        int32_t p = gelos_tree_lookup(&v->dur_tree, &v->questions, labels[i]);
+        c->dur_pdf[i] = (long)p + 1;
+        for (size_t j = 0; j < c->S; j++) {
+            double m = p < 0 ? 0 : v->dur_pdf[(size_t)p * 2 * c->S + j] + 0.5;
+            c->len[i * c->S + j] = m < 1 ? 1 : (long)m;
+            c->pdf[(i * c->S + j) * c->n_str] =
+                (long)gelos_tree_lookup(&v->streams[0].trees[j], &v->questions, labels[i]) + 1;
+            for (size_t k = 1; k < c->n_str; k++)
+                c->pdf[(i * c->S + j) * c->n_str + k] = 1;
+        }
+    }
+}
+
+/* libHTSEngine's choice for the labels, in one state sequence. Also counts
+ * the means and variances that differ from gelos's voice in float32. */
+static int choice_library(choice *c, HTS_Engine *e, const gelos_voice *v, char **labels,
+                          size_t *values, size_t *values_bad)
+{
+    const gelos_vstream *s = &v->streams[0];
+    const size_t size = gelos_vstream_pdf_size(s), dim = s->vector_length * s->n_windows;
+    if (HTS_Engine_generate_state_sequence_from_strings(e, labels, c->n) != TRUE ||
+        HTS_Engine_get_total_state(e) != c->n * c->S)
+        return -1;
+    for (size_t i = 0; i < c->n; i++) {
+        size_t ti, pi;
+        HTS_ModelSet_get_duration_index(&e->ms, 0, labels[i], &ti, &pi);
+        c->dur_pdf[i] = (long)pi;
+        for (size_t j = 0; j < c->S; j++) {
+            const size_t st = i * c->S + j;
+            int32_t p = gelos_tree_lookup(&s->trees[j], &v->questions, labels[i]);
+            const double *pdf = s->pdf[j] + (size_t)(p < 0 ? 0 : p) * size;
+            c->len[st] = (long)HTS_Engine_get_state_duration(e, st);
+            for (size_t k = 0; k < c->n_str; k++) {
+                HTS_ModelSet_get_parameter_index(&e->ms, 0, k, j + 2, labels[i], &ti, &pi);
+                c->pdf[st * c->n_str + k] = (long)pi;
+            }
+            for (size_t k = 0; k < dim; k++) {
+                *values += 2;
+                *values_bad += HTS_Engine_get_state_mean(e, 0, st, k) != f32(pdf[k]);
+                *values_bad += e->sss.sstream[0].vari[st][k] != f32(pdf[dim + k]);
+            }
+        }
+    }
+    return 0;
+}
+
+/* The program's choice, from its -ot trace: per label "HMM[ i]", "Name ->
+ * label", the duration pdf ("PDF index" before the first state), then per
+ * state "State[ s]", "Length -> D(frames)" and per stream "Stream[ k]" ...
+ * "PDF index -> P". Returns the number of labels seen, and counts the
+ * names that differ from `labels`. */
+static size_t choice_trace(choice *c, FILE *f, char **labels, size_t *names_bad)
+{
+    char line[4096];
+    long hmm = -1, state = -1, stream = -1;
+    while (fgets(line, sizeof line, f)) {
+        const char *arrow = strstr(line, "->");
+        long x = arrow ? strtol(arrow + 2, NULL, 10) : 0;
+        if (strstr(line, "HMM[")) {
+            hmm++;
+            state = stream = -1;
+        } else if (hmm < 0 || (size_t)hmm >= c->n) {
+            continue;
+        } else if (strstr(line, "Name") && arrow) {
+            char *name = (char *)arrow + 2, *end;
+            while (*name == ' ')
+                name++;
+            end = name + strcspn(name, "\r\n");
+            *end = '\0';
+            *names_bad += strcmp(name, labels[hmm]) != 0;
+        } else if (strstr(line, "State[")) {
+            state = strtol(strchr(line, '[') + 1, NULL, 10) - 2;
+            stream = -1;
+            if (state < 0 || (size_t)state >= c->S)
+                state = -2;
+        } else if (state >= 0 && strstr(line, "Length") && arrow) {
+            c->len[(size_t)hmm * c->S + (size_t)state] = x;
+        } else if (state >= 0 && strstr(line, "Stream[")) {
+            stream = strtol(strchr(line, '[') + 1, NULL, 10);
+            if (stream < 0 || (size_t)stream >= c->n_str)
+                stream = -1;
+        } else if (strstr(line, "PDF index") && arrow) {
+            if (state == -1)
+                c->dur_pdf[hmm] = x;
+            else if (state >= 0 && stream >= 0)
+                c->pdf[((size_t)hmm * c->S + (size_t)state) * c->n_str + (size_t)stream] = x;
+        }
+    }
+    return hmm < 0 ? 0 : (size_t)hmm + 1;
+}
+
+/* Agreement of two choices: states with every stream's leaf the same,
+ * labels with the same duration leaf, states with the same length. */
+typedef struct agreement {
+    size_t leaf, dur_leaf, len;
+} agreement;
+
+static agreement compare_choices(const choice *a, const choice *b, const char *who, char **labels)
+{
+    agreement r = {0, 0, 0};
+    size_t shown = 0;
+    for (size_t i = 0; i < a->n; i++) {
+        r.dur_leaf += a->dur_pdf[i] == b->dur_pdf[i];
+        for (size_t j = 0; j < a->S; j++) {
+            const size_t st = i * a->S + j;
+            int same = 1;
+            for (size_t k = 0; k < a->n_str; k++)
+                same &= a->pdf[st * a->n_str + k] == b->pdf[st * a->n_str + k];
+            r.leaf += (size_t)same;
+            r.len += a->len[st] == b->len[st];
+            if ((!same || a->len[st] != b->len[st]) && shown++ < 5)
+                fprintf(stderr,
+                        "%s state %zu: gelos leaf %ld, %ld frames; %s leaf %ld, %ld frames\n",
+                        labels[i], j + 2, a->pdf[st * a->n_str], a->len[st], who,
+                        b->pdf[st * b->n_str], b->len[st]);
+        }
+    }
+    return r;
+}
+
+/* contexts.txt lines "context dur-pdf state-pdfs..." that differ from
+ * gelos's choice, or (size_t)-1 when the file is absent or a context is
+ * missing. */
+static size_t contexts_txt_differ(const char *path, const choice *g, char **labels)
+{
+    FILE *f = fopen(path, "r");
+    char line[4096];
+    size_t i = 0, bad = 0;
+    if (!f)
+        return (size_t)-1;
+    while (fgets(line, sizeof line, f)) {
+        char *p = line, *end;
+        size_t n = strcspn(p, " \r\n");
+        if (line[0] == '#' || n == 0)
+            continue;
+        if (i >= g->n || strlen(labels[i]) != n || strncmp(labels[i], p, n) != 0) {
+            bad++;
+            i++;
+            continue;
+        }
+        p += n;
+        bad += strtol(p, &end, 10) != g->dur_pdf[i];
+        for (size_t j = 0; j < g->S; j++) {
+            p = end;
+            bad += strtol(p, &end, 10) != g->pdf[(i * g->S + j) * g->n_str];
+        }
+        i++;
+    }
+    fclose(f);
+    return i == g->n ? bad : (size_t)-1;
+}
+
+static double pct(size_t a, size_t n)
+{
+    return n ? 100.0 * (double)a / (double)n : 100.0;
+}
+
+/* One stream of a trained corpus; returns 0 when it could be compared. */
+static int corpus_stream(const char *corpus, const char *stream)
+{
+    char gv[1024], hv[1024], list[1024], ctx[1024], lab[1024], trace[1024], cmd[8192];
+    char **labels = NULL, *vp = hv;
+    size_t n = 0, values = 0, values_bad = 0, S;
+    gelos_voice v;
+    gelos_diag d;
+    HTS_Engine e;
+    choice g, lib, prog;
+    agreement a;
+    int rc = -1;
+
+    memset(&g, 0, sizeof g);
+    memset(&lib, 0, sizeof lib);
+    memset(&prog, 0, sizeof prog);
+    gelos_diag_init(&d);
+    gelos_voice_init(&v);
+    snprintf(gv, sizeof gv, "%s/models/%s/voice.gelos", corpus, stream);
+    snprintf(hv, sizeof hv, "%s/models/%s.htsvoice", corpus, stream);
+    snprintf(ctx, sizeof ctx, "%s/models/%s/contexts.txt", corpus, stream);
+    snprintf(list, sizeof list, "%s/hts/%s/lists/full_all.list", corpus, stream);
+    CHECK_OK(gelos_voice_read_path(gv, &v, &d), &d);
+    CHECK_OK(gelos_hts_list_read_path(list, &labels, &n, &d), &d);
+    if (v.n_streams != 1 || n == 0) {
+        CHECK_MSG(0, "%s: expected a one-stream voice and contexts in %s", gv, list);
+        goto done;
+    }
+    S = v.n_states;
+    HTS_Engine_initialize(&e);
+    if (HTS_Engine_load(&e, &vp, 1) != TRUE) {
+        CHECK_MSG(0, "HTS_Engine_load refused %s", hv);
+        HTS_Engine_clear(&e);
+        goto done;
+    }
+    CHECK(HTS_Engine_get_nstate(&e) == S);
+    CHECK(HTS_Engine_get_nstream(&e) == 2);
+    if (choice_alloc(&g, n, S, 2) || choice_alloc(&lib, n, S, 2) || choice_alloc(&prog, n, S, 2)) {
+        CHECK_MSG(0, "out of memory");
+        HTS_Engine_clear(&e);
+        goto done;
+    }
+    choice_gelos(&g, &v, labels);
+    CHECK_MSG(choice_library(&lib, &e, &v, labels, &values, &values_bad) == 0,
+              "libHTSEngine made no state sequence of %zu labels from %s", n, hv);
+    HTS_Engine_refresh(&e);
+    HTS_Engine_clear(&e);
+    a = compare_choices(&g, &lib, "libHTSEngine", labels);
+    CHECK(a.leaf == n * S && a.dur_leaf == n && a.len == n * S && values_bad == 0);
+    {
+        /* how much of the trees the contexts reach */
+        size_t reached = 0, leaves = 0;
+        for (size_t j = 0; j <= S; j++) {
+            size_t np = j < S ? v.streams[0].trees[j].n_pdfs : v.dur_tree.n_pdfs;
+            for (long p = 1; p <= (long)np; p++)
+                for (size_t i = 0; i < n; i++)
+                    if ((j < S ? g.pdf[(i * S + j) * 2] : g.dur_pdf[i]) == p) {
+                        reached++;
+                        break;
+                    }
+            leaves += np;
+        }
+        printf("%s: %zu contexts x %zu states (reaching %zu of the %zu leaves of the state and "
+               "duration trees)\n",
+               stream, n, S, reached, leaves);
+    }
+    printf("%s: libHTSEngine: %.0f %% same leaf (%zu/%zu states, %zu/%zu duration leaves), "
+           "%.0f %% same durations (%zu/%zu); means and variances at float32: %zu of %zu "
+           "differ\n",
+           stream, pct(a.leaf, n * S), a.leaf, n * S, a.dur_leaf, n, pct(a.len, n * S), a.len,
+           n * S, values_bad, values);
+    {
+        size_t bad = contexts_txt_differ(ctx, &g, labels);
+        CHECK_MSG(bad == 0, "%s: %zu lines differ from voice.gelos's leaves", ctx, bad);
+    }
+#ifdef GELOS_HTS_ENGINE_PROGRAM
+    {
+        FILE *f;
+        size_t names_bad = 0, seen;
+        int r;
+        snprintf(lab, sizeof lab, "%s/engine_corpus_%s.lab", GELOS_TEST_TMP, stream);
+        snprintf(trace, sizeof trace, "%s/engine_corpus_%s.trace", GELOS_TEST_TMP, stream);
+        /* one label per line without times: hts_engine takes a line as timed
+         * only when its first token is an integer, and contexts never are */
+        f = fopen(lab, "w");
+        for (size_t i = 0; f && i < n; i++)
+            fprintf(f, "%s\n", labels[i]);
+        if (!f || fclose(f) != 0) {
+            CHECK_MSG(0, "cannot write %s", lab);
+            goto done;
+        }
+        remove(trace);
+        snprintf(cmd, sizeof cmd, "'%s' -m '%s' -ot '%s' '%s' > '%s.out' 2>&1",
+                 GELOS_HTS_ENGINE_PROGRAM, hv, trace, lab, trace);
+        r = system(cmd);
+        CHECK_MSG(r == 0, "%s exited with %d", cmd, r);
+        f = fopen(trace, "r");
+        if (!f) {
+            CHECK_MSG(0, "no trace file %s", trace);
+            goto done;
+        }
+        seen = choice_trace(&prog, f, labels, &names_bad);
+        fclose(f);
+        a = compare_choices(&g, &prog, "hts_engine -ot", labels);
+        CHECK_MSG(seen == n, "the trace has %zu labels, expected %zu", seen, n);
+        CHECK(names_bad == 0);
+        CHECK(a.leaf == n * S && a.dur_leaf == n && a.len == n * S);
+        printf("%s: /usr/bin/hts_engine -ot: %.0f %% same leaf (%zu/%zu states, %zu/%zu "
+               "duration leaves), %.0f %% same durations (%zu/%zu)\n",
+               stream, pct(a.leaf, n * S), a.leaf, n * S, a.dur_leaf, n, pct(a.len, n * S), a.len,
+               n * S);
+    }
+    rc = 0;
+#else
+    (void)lab;
+    (void)trace;
+    (void)cmd;
+    printf("%s: the hts_engine program was not found (Debian package htsengine)\n", stream);
+    rc = 1;
+#endif
+done:
+    choice_free(&g);
+    choice_free(&lib);
+    choice_free(&prog);
+    gelos_list_free(labels, n);
+    gelos_voice_free(&v);
+    return rc;
+}
+
+/* Returns the exit code: 77 when the program is absent and all else agreed. */
+static int corpus_mode(const char *corpus)
+{
+    int missing = 0;
+    missing |= corpus_stream(corpus, "face") > 0;
+    missing |= corpus_stream(corpus, "head") > 0;
+    if (tu_failures == 0 && missing) {
+        tu_finish("test_htsvoice_engine --corpus");
+        return TU_SKIP;
+    }
+    return tu_finish("test_htsvoice_engine --corpus");
+}
+
+int main(int argc, char **argv)
 {
     gelos_voice v, r;
     gelos_diag d;
@@ -505,6 +749,12 @@ int main(void)
     size_t i, j, k, pdf_bad = 0, dur_bad = 0, val_bad = 0, idx_bad = 0, floor1 = 0, halves = 0;
     int round;
 
+    if (argc == 3 && strcmp(argv[1], "--corpus") == 0)
+        return corpus_mode(argv[2]);
+    if (argc != 1) {
+        fprintf(stderr, "usage: test_htsvoice_engine [--corpus CORPUS]\n");
+        return 2;
+    }
     gelos_diag_init(&d);
     for (round = 0; round < 3; round++) {
         make_voice(&v);
