@@ -185,7 +185,9 @@ typedef struct gelos_train_opts {
     double min_dur_occ;  /* default 5 */
     int second_pass;     /* untie, re-cluster, re-estimate: default 1 */
     size_t jobs;         /* threads, default 1 */
-    const uint8_t *mine; /* takes this process computes (NULL: all) */
+    const uint8_t *mine; /* takes this process computes (NULL: all, or by shard) */
+    size_t shard_index, shard_count; /* without mine: take i is this process's when
+                                        i % shard_count == shard_index (count 0: all) */
     gelos_train_reduce_fn reduce;
     void *reduce_ud;
     gelos_progress_fn progress;

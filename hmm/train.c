@@ -53,6 +53,7 @@ typedef struct trainer {
     double prev_ll;
     double t_phase;       /* when the phase started, for the log */
     gelos_train_log own_log, *log;
+    uint8_t *own_mine;
     /* an E-step's shared state */
     int mode;
     pthread_mutex_t lock;
@@ -1163,6 +1164,7 @@ void gelos_trainer_free(gelos_trainer *t)
     gelos_free(tr->vfloor);
     gelos_free(tr->rec);
     gelos_free(tr->gbuf);
+    gelos_free(tr->own_mine);
     gelos_train_log_free(&tr->own_log);
     pthread_mutex_destroy(&tr->lock);
     gelos_free(t);
@@ -1221,6 +1223,18 @@ gelos_status gelos_trainer_new(gelos_trainer **out, const gelos_train_data *data
     tr->gbuf = gelos_calloc(data->n_takes * (1 + 2 * tr->dim) + 1, sizeof *tr->gbuf);
     if (!tr->map || !tr->dmap || !tr->vfloor || !tr->rec || !tr->gbuf)
         goto fail;
+    if (!tr->o.mine && tr->o.shard_count > 1) {
+        if (tr->o.shard_index >= tr->o.shard_count) {
+            st = gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "shard %zu of %zu",
+                                tr->o.shard_index, tr->o.shard_count);
+            goto fail;
+        }
+        if (!(tr->own_mine = gelos_calloc(data->n_takes + 1, 1)))
+            goto fail;
+        for (size_t i = 0; i < data->n_takes; i++)
+            tr->own_mine[i] = i % tr->o.shard_count == tr->o.shard_index;
+        tr->o.mine = tr->own_mine;
+    }
     tr->log->n_frames = tr->n_frames;
     tr->log->n_labels = tr->n_seg;
     tr->log->n_contexts = tr->n_ctx;
@@ -1281,6 +1295,10 @@ gelos_status gelos_trainer_accumulate(gelos_trainer *t, gelos_diag *d)
         buf = tr->rec;
         n = tr->n_seg * tr->rec_size;
     }
+    /* -0 as +0, so a sum with the other processes' zeros is the value itself */
+    for (size_t i = 0; i < n; i++)
+        if (buf[i] == 0)
+            buf[i] = 0.0;
     if (tr->o.reduce && tr->o.reduce(tr->o.reduce_ud, buf, n))
         return gelos_diag_set(d, GELOS_ERR_IO, "", 0, 0, -1,
                               "summing the statistics of the other processes failed");

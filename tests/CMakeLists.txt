@@ -102,6 +102,25 @@ gelos_test(test_train SOURCES test_train.c LIBS gelos::hmm)
 add_test(NAME train_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_cli.sh $<TARGET_FILE:gelos_cli>
          ${CMAKE_CURRENT_BINARY_DIR}/tmp ${_ann}/corpus)
 set_tests_properties(train_cli PROPERTIES FIXTURES_REQUIRED annotate_corpus)
+# The training figures of the README on a full corpus of an unused seed
+# (slow: ctest -L slow).
+add_test(NAME train_full COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_full.sh $<TARGET_FILE:gelos_cli>
+         ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+set_tests_properties(train_full PROPERTIES LABELS slow TIMEOUT 3000)
+
+# Training spread over shards (files, pass by pass) and over MPI ranks:
+# byte-identical models.
+if(TARGET gelos_train_mpi)
+  set(_mpi $<TARGET_FILE:gelos_train_mpi>)
+else()
+  set(_mpi /nonexistent)
+endif()
+foreach(mode files mpi)
+  add_test(NAME train_shards_${mode} COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_shards.sh ${mode}
+           $<TARGET_FILE:gelos_cli> ${_mpi} ${CMAKE_CURRENT_BINARY_DIR}/tmp ${_ann}/corpus)
+  set_tests_properties(train_shards_${mode} PROPERTIES FIXTURES_REQUIRED annotate_corpus
+                       SKIP_RETURN_CODE 77 TIMEOUT 900)
+endforeach()
 
 # hmm/: the HSMM forward-backward of one label against a brute-force
 # enumeration of every segmentation (numpy).
