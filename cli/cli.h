@@ -84,6 +84,8 @@ int cli_run_train(const char *cmd, const char *corpus, const char *const *stream
 int cmd_train(int argc, char **argv);
 int cmd_voice(int argc, char **argv);
 extern const cli_cmd cli_cmd_train, cli_cmd_voice;
+int cmd_generate(int argc, char **argv);
+extern const cli_cmd cli_cmd_generate;
 
 extern const cli_cmd cli_cmd_synth, cli_cmd_info, cli_cmd_ingest, cli_cmd_pipeline, cli_cmd_demo;
 extern const cli_cmd cli_cmd_segment;
