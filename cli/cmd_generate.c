@@ -8,7 +8,8 @@
 #include "gelos_text.h"
 
 const cli_cmd cli_cmd_generate = {
-    "generate", "generate --voice V.htsvoice [options] LABELS.lab",
+    "generate",
+    "generate --voice V.htsvoice [options] LABELS.lab",
     "generate state durations and stream parameters from a voice, as hts_engine does",
     "Reads a voice (.htsvoice, hts_engine API 1.10) and a label file (one full-context\n"
     "label a line, optionally 'start end label' in 100 ns) and generates as hts_engine\n"
@@ -70,9 +71,8 @@ static int take_stream_outs(int argc, char **argv, char **rest, int *n_rest, str
     return 0;
 }
 
-static int generate_and_write(const char *voice_path, const char *lab_path,
-                              const gelos_gen_opts *o, const char *dur_out,
-                              const stream_out *outs, size_t n_outs)
+static int generate_and_write(const char *voice_path, const char *lab_path, const gelos_gen_opts *o,
+                              const char *dur_out, const stream_out *outs, size_t n_outs)
 {
     gelos_voice v;
     gelos_htk_lab lab;
@@ -112,8 +112,7 @@ static int generate_and_write(const char *voice_path, const char *lab_path,
     for (s = 0; s < g.n_streams; s++) {
         const gelos_gen_stream *gs = &g.streams[s];
         printf("  stream %zu %-8s %3zu dimensions, %zu frames%s%s\n", s, v.streams[s].name,
-               gs->vector_length, gs->n_seq, gs->is_msd ? " voiced" : "",
-               gs->use_gv ? ", GV" : "");
+               gs->vector_length, gs->n_seq, gs->is_msd ? " voiced" : "", gs->use_gv ? ", GV" : "");
     }
     rc = CLI_OK;
     goto done;
@@ -130,10 +129,13 @@ int cmd_generate(int argc, char **argv)
 {
     cli_opt opts[] = {
         {"voice", 0, "V.htsvoice", "the voice (hts_engine API 1.10)", NULL, NULL, 0},
-        {"durations-out", 0, "FILE", "write 'start end label' per label (100 ns), as -od", NULL, NULL, 0},
-        {"stream-out", 0, "N:FILE", "write stream N as float32 frames, as -om/-of (repeatable)", NULL, NULL, 0},
+        {"durations-out", 0, "FILE", "write 'start end label' per label (100 ns), as -od", NULL,
+         NULL, 0},
+        {"stream-out", 0, "N:FILE", "write stream N as float32 frames, as -om/-of (repeatable)",
+         NULL, NULL, 0},
         {"gv", 0, "on|off", "global variance where the voice has it", "on", NULL, 0},
-        {"label-times", 0, NULL, "place each label's states in its own times, as -vp", NULL, NULL, 0},
+        {"label-times", 0, NULL, "place each label's states in its own times, as -vp", NULL, NULL,
+         0},
         {"speed", 0, "F", "speaking-rate factor, as -r", "1.0", NULL, 0},
         {"frames", 0, "N", "total length in frames (maximum-likelihood durations)", NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},

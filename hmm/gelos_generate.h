@@ -41,10 +41,10 @@
  * 1/var with hts_engine's guards (HTS_finv: 0 for |var| >= 1e19, 1e38 for
  * 0 <= var <= 1e-19). GV (Toda and Tokuda 2007, as HTS_pstream.c): per
  * dimension the MLPG trajectory is first scaled about its mean to the GV
- * mean (gv_weight x the pdf's mean), then 5 Newton-like steps (step 0.1,
- * from the second on x0.5 when the objective grew, x1.2 when it fell) over the frames whose
- * state has GV on; frames of GV_OFF_CONTEXT labels are left out of the
- * variance and never moved.
+ * mean (gv_weight x the pdf's mean), then 5 Newton-like steps (step 0.1;
+ * from the second step on x0.5 when the objective grew, x1.2 when it
+ * fell) over the frames whose state has GV on; frames of GV_OFF_CONTEXT
+ * labels are left out of the variance and never moved.
  */
 #ifndef GELOS_GENERATE_H
 #define GELOS_GENERATE_H
@@ -77,35 +77,36 @@ GELOS_API void gelos_gen_opts_default(gelos_gen_opts *o);
 typedef struct gelos_gen_stream {
     size_t vector_length; /* statics per frame */
     size_t n_windows;
-    size_t width;         /* vector_length * n_windows: one pdf's means */
+    size_t width; /* vector_length * n_windows: one pdf's means */
     int is_msd;
     gelos_windows win;
     /* stage 1 */
-    int32_t *pdf;         /* [states]: 0-based leaf of the state's tree */
-    double *mean, *var;   /* [states][width], the .cmp layout (statics, deltas, ...) */
-    double *msd;          /* [states] MSD weight; NULL when not MSD */
-    int use_gv;           /* GV on for this stream */
-    int32_t gv_pdf;       /* the GV leaf of the first label, -1 without GV */
-    double *gv_mean, *gv_var; /* [vector_length]; the pdf's values (gv_var is used as a precision) */
+    int32_t *pdf;       /* [states]: 0-based leaf of the state's tree */
+    double *mean, *var; /* [states][width], the .cmp layout (statics, deltas, ...) */
+    double *msd;        /* [states] MSD weight; NULL when not MSD */
+    int use_gv;         /* GV on for this stream */
+    int32_t gv_pdf;     /* the GV leaf of the first label, -1 without GV */
+    double *gv_mean,
+        *gv_var; /* [vector_length]; the pdf's values (gv_var is used as a precision) */
     unsigned char *gv_switch; /* [states]: 0 for a GV_OFF_CONTEXT label; NULL without GV */
     /* stage 3 */
-    unsigned char *voiced;    /* [n_frames]: 1 when the frame is in the sequence (always, non-MSD) */
-    size_t n_seq;             /* frames in the sequence */
+    unsigned char *voiced; /* [n_frames]: 1 when the frame is in the sequence (always, non-MSD) */
+    size_t n_seq;          /* frames in the sequence */
     double *frame_mean, *frame_ivar; /* [n_seq][width]; ivar 0 where a window is not used */
-    unsigned char *frame_gv;  /* [n_seq]: GV applies there; NULL without GV */
-    size_t n_gv;              /* frames with frame_gv set */
+    unsigned char *frame_gv;         /* [n_seq]: GV applies there; NULL without GV */
+    size_t n_gv;                     /* frames with frame_gv set */
     /* stage 4 */
-    double *par;              /* [n_seq][vector_length] generated statics */
+    double *par; /* [n_seq][vector_length] generated statics */
 } gelos_gen_stream;
 
 typedef struct gelos_gen {
     size_t n_labels, n_states; /* states per label (the voice's NUM_STATES) */
     size_t n_streams;
     /* stage 1 */
-    int32_t *dur_pdf;          /* [n_labels] leaf of the duration tree */
+    int32_t *dur_pdf;           /* [n_labels] leaf of the duration tree */
     double *dur_mean, *dur_var; /* [states], frames */
     /* stage 2 */
-    size_t *dur;               /* [states] frames */
+    size_t *dur; /* [states] frames */
     size_t n_frames;
     gelos_gen_stream *streams; /* [n_streams] */
 } gelos_gen;
@@ -170,10 +171,9 @@ GELOS_API gelos_status gelos_gen_write_durations(FILE *f, const gelos_voice *v,
                                                  const gelos_htk_lab *lab, const gelos_gen *g,
                                                  gelos_diag *d);
 GELOS_API gelos_status gelos_gen_write_durations_path(const char *path, const gelos_voice *v,
-                                                      const gelos_htk_lab *lab,
-                                                      const gelos_gen *g, gelos_diag *d);
-GELOS_API gelos_status gelos_gen_write_stream(FILE *f, const gelos_gen *g, size_t s,
-                                              gelos_diag *d);
+                                                      const gelos_htk_lab *lab, const gelos_gen *g,
+                                                      gelos_diag *d);
+GELOS_API gelos_status gelos_gen_write_stream(FILE *f, const gelos_gen *g, size_t s, gelos_diag *d);
 GELOS_API gelos_status gelos_gen_write_stream_path(const char *path, const gelos_gen *g, size_t s,
                                                    gelos_diag *d);
 

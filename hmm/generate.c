@@ -125,7 +125,8 @@ static gelos_status stream_states(const gelos_voice *v, const gelos_vstream *vs,
     gs->pdf = gelos_mallocarray(n, sizeof *gs->pdf);
     gs->mean = gelos_mallocarray(n, gs->width * sizeof *gs->mean);
     gs->var = gelos_mallocarray(n, gs->width * sizeof *gs->var);
-    if (!gs->pdf || !gs->mean || !gs->var || (vs->is_msd && !(gs->msd = gelos_mallocarray(n, sizeof *gs->msd))))
+    if (!gs->pdf || !gs->mean || !gs->var ||
+        (vs->is_msd && !(gs->msd = gelos_mallocarray(n, sizeof *gs->msd))))
         return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
     for (l = 0; l < lab->n; l++)
         for (j = 0; j < ns; j++) {
@@ -183,8 +184,7 @@ gelos_status gelos_gen_states(const gelos_voice *v, const gelos_htk_lab *lab,
         return gelos_diag_set(d, GELOS_ERR_OVERFLOW, "", 0, 0, -1, "%zu labels", lab->n);
     for (l = 0; l < lab->n; l++)
         if (!lab->segs[l].label || !lab->segs[l].label[0])
-            return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "label %zu is empty",
-                                  l + 1);
+            return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "label %zu is empty", l + 1);
     g->n_labels = lab->n;
     g->n_states = ns;
     g->dur_pdf = gelos_mallocarray(lab->n, sizeof *g->dur_pdf);
@@ -382,8 +382,8 @@ gelos_status gelos_gen_durations(const gelos_voice *v, const gelos_htk_lab *lab,
 
 /* ---- stage 3: per-frame pdfs --------------------------------------------- */
 
-static gelos_status stream_frames(const gelos_gen *g, const gelos_gen_opts *o,
-                                  gelos_gen_stream *gs, gelos_diag *d)
+static gelos_status stream_frames(const gelos_gen *g, const gelos_gen_opts *o, gelos_gen_stream *gs,
+                                  gelos_diag *d)
 {
     size_t n = g->n_labels * g->n_states, T = g->n_frames, x, f, t, k, q, j;
     const size_t W = gs->width, L = gs->vector_length;
@@ -482,9 +482,8 @@ static void gv_stats(const double *par, size_t T, size_t dim, size_t q, const un
  * log-likelihoods, scaled by the inverse of an approximate Hessian
  * diagonal), and the objective to minimise. */
 static double gv_direction(const double *wuw, const double *wum, size_t T, size_t band,
-                           size_t n_win, size_t dim, size_t q, const unsigned char *gv,
-                           size_t n_gv, double gv_mean, double gv_prec, const double *par,
-                           double *grad)
+                           size_t n_win, size_t dim, size_t q, const unsigned char *gv, size_t n_gv,
+                           double gv_mean, double gv_prec, const double *par, double *grad)
 {
     const double w = 1.0 / ((double)n_win * (double)T), fT = (double)T;
     double mean, var, dv, gvobj, hmmobj = 0;
@@ -533,8 +532,8 @@ void gelos_gen_gv(const gelos_windows *w, const double *frame_mean, const double
             par[t * dim + q] = ratio * (par[t * dim + q] - mean) + mean;
     gelos_mlpg_normal_eq(w, frame_mean + q, frame_ivar + q, T, w->n * dim, dim, wuw, wum);
     for (it = 0; it < GV_ITERATIONS; it++) {
-        double obj = gv_direction(wuw, wum, T, band, w->n, dim, q, gv, n_gv, gv_mean, gv_prec,
-                                  par, grad);
+        double obj =
+            gv_direction(wuw, wum, T, band, w->n, dim, q, gv, n_gv, gv_mean, gv_prec, par, grad);
         /* the step adapts from the second iteration on (hts_engine 1.10;
          * earlier versions compared the first objective with 1e10 too) */
         if (it > 0 && obj > prev)
@@ -565,21 +564,20 @@ static gelos_status stream_params(size_t s, const gelos_gen_opts *o, gelos_gen_s
         goto done;
     }
     for (q = 0; q < L; q++) {
-        gelos_mlpg_normal_eq(&gs->win, gs->frame_mean + q, gs->frame_ivar + q, T,
-                             gs->n_windows * L, L, wuw, wum);
+        gelos_mlpg_normal_eq(&gs->win, gs->frame_mean + q, gs->frame_ivar + q, T, gs->n_windows * L,
+                             L, wuw, wum);
         if (gelos_mlpg_ldl(wuw, T, band)) {
             st = gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
-                                "stream %zu, dimension %zu: the normal equations are singular",
-                                s, q + 1);
+                                "stream %zu, dimension %zu: the normal equations are singular", s,
+                                q + 1);
             goto done;
         }
         gelos_mlpg_solve_ldl(wuw, T, band, wum, wum);
         for (t = 0; t < T; t++)
             gs->par[t * L + q] = wum[t];
         if (gs->use_gv && gs->n_gv > 0)
-            gelos_gen_gv(&gs->win, gs->frame_mean, gs->frame_ivar, T, L, q, gs->frame_gv,
-                         gs->n_gv, gs->gv_mean[q] * o->gv_weight, gs->gv_var[q], gs->par, wuw,
-                         wum, grad);
+            gelos_gen_gv(&gs->win, gs->frame_mean, gs->frame_ivar, T, L, q, gs->frame_gv, gs->n_gv,
+                         gs->gv_mean[q] * o->gv_weight, gs->gv_var[q], gs->par, wuw, wum, grad);
     }
 done:
     gelos_free(wuw);
@@ -610,8 +608,8 @@ gelos_status gelos_gen_params(const gelos_gen_opts *o, gelos_gen *g, gelos_diag 
     return GELOS_OK;
 }
 
-gelos_status gelos_generate(const gelos_voice *v, const gelos_htk_lab *lab,
-                            const gelos_gen_opts *o, gelos_gen *g, gelos_diag *d)
+gelos_status gelos_generate(const gelos_voice *v, const gelos_htk_lab *lab, const gelos_gen_opts *o,
+                            gelos_gen *g, gelos_diag *d)
 {
     gelos_status st;
     if ((st = gelos_gen_states(v, lab, o, g, d)))
@@ -676,8 +674,8 @@ gelos_status gelos_gen_write_stream(FILE *f, const gelos_gen *g, size_t s, gelos
                               "stream %zu: no parameters to write", s);
     for (t = 0, k = 0; t < g->n_frames; t++) {
         for (q = 0; q < gs->vector_length; q++) {
-            float x = (float)(gs->voiced[t] ? gs->par[k * gs->vector_length + q]
-                                            : GELOS_GEN_UNVOICED);
+            float x =
+                (float)(gs->voiced[t] ? gs->par[k * gs->vector_length + q] : GELOS_GEN_UNVOICED);
             if (fwrite(&x, sizeof x, 1, f) != 1)
                 return gelos_diag_set(d, GELOS_ERR_IO, "", 0, 0, -1, "write failed");
         }

@@ -219,3 +219,12 @@ add_test(NAME fuzz_smoke_htsvoice COMMAND fuzz_smoke_htsvoice ${_vs}/small.htsvo
   ${_vs}/random.htsvoice)
 set_tests_properties(fuzz_smoke_voice fuzz_smoke_htsvoice PROPERTIES
   FIXTURES_REQUIRED voice_seeds SKIP_RETURN_CODE 77)
+
+# Generation: the stages on a small voice (durations, MSD, GV, errors,
+# allocation failures), and gelos generate against /usr/bin/hts_engine on labels festival
+# dumps for Debian's slt voice (skipped, 77, without festival, the voice or
+# hts_engine).
+gelos_test(test_generate SOURCES test_generate.c LIBS gelos::hmm gelos::io m)
+add_test(NAME gen_slt COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/gen_slt.sh $<TARGET_FILE:gelos_cli>
+         ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+set_tests_properties(gen_slt PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
