@@ -481,6 +481,36 @@ done:
     return st;
 }
 
+/* Every class of lists/mono.list has training frames: a model of a class
+ * that no training take shows could not be estimated. */
+static gelos_status check_classes(const char *root, const gelos_train_data *D, gelos_diag *d)
+{
+    char *p = gelos_asprintf("%s/lists/mono.list", root), **cls = NULL;
+    size_t n = 0;
+    gelos_status st;
+    if (!p)
+        return GELOS_ERR_NOMEM;
+    if (!file_exists(p)) {
+        gelos_free(p);
+        return GELOS_OK;
+    }
+    st = gelos_hts_list_read_path(p, &cls, &n, d);
+    for (size_t c = 0; st == GELOS_OK && c < n; c++) {
+        int seen = 0;
+        for (size_t i = 0; i < D->n_takes && !seen; i++)
+            for (size_t k = 0; k < D->takes[i].n_seg && !seen; k++)
+                seen = strcmp(D->takes[i].seg[k].mono, cls[c]) == 0;
+        if (!seen)
+            st = gelos_diag_set(d, GELOS_ERR_INVALID, p, (unsigned long)(c + 1), 1, -1,
+                                "class %s has no training frames: none of the %zu training "
+                                "takes of scp/train.scp has a label of it",
+                                cls[c], D->n_takes);
+    }
+    gelos_list_free(cls, n);
+    gelos_free(p);
+    return st;
+}
+
 /* ---- the stage -------------------------------------------------------------------- */
 
 /* ---- records files: the stats of a shard, the passes kept ----------------------------
@@ -865,6 +895,8 @@ gelos_status gelos_train_corpus(const char *corpus, const char *stream, const ge
     tr.data.dim = dim;
     tr.data.qs = &qs;
     tr.data.rate = 1e7 / (double)tr.cmp[0].samp_period;
+    if ((st = check_classes(root, &tr.data, d)) != GELOS_OK)
+        goto done;
     gelos_free(p);
     if (!(p = gelos_asprintf("%s/scp/test.scp", root))) {
         st = GELOS_ERR_NOMEM;

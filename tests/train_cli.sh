@@ -105,6 +105,10 @@ for kind in full mono; do
 done
 expect "labels/full/$take.lab:1" "take $take" "3 frames"
 
+case_start "a class in lists/mono.list that no training take shows"
+echo "Z" >> "$h/lists/mono.list"
+expect "lists/mono.list:" "class Z has no training frames"
+
 case_start "head: a NaN in a .cmp frame (--stream head)"
 f=$c/hts/head/cmp/$take.cmp
 printf '\177\300\000\000' | dd of="$f" bs=1 seek=$((12 + 2 * 4)) count=4 conv=notrunc 2> /dev/null
