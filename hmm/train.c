@@ -1049,7 +1049,7 @@ static int phase_clock(int ph)
 }
 
 /* Into phase ph at iteration 1 (skipping empty stages). */
-static gelos_status enter(trainer *tr, int ph)
+static gelos_status enter(trainer *tr, int ph, gelos_diag *d)
 {
     gelos_status st = GELOS_OK;
     if (tr->log && tr->phase < PH_DONE && phase_clock(ph) != phase_clock(tr->phase))
@@ -1069,7 +1069,7 @@ static gelos_status enter(trainer *tr, int ph)
     else if (ph == PH_CLONE1 || ph == PH_CLONE2) {
         if (ph == PH_CLONE1 && tr->log && tr->o.heldout)
             st = heldout_mono(tr, tr->o.heldout, &tr->log->heldout_ll_mono,
-                              &tr->log->heldout_frames, NULL);
+                              &tr->log->heldout_frames, d);
         if (st == GELOS_OK)
             st = set_clone(tr);
     }
@@ -1137,7 +1137,7 @@ static gelos_status update_phase(trainer *tr, gelos_diag *d)
         return GELOS_OK;
     }
     clock_phase(tr, next);
-    return enter(tr, next);
+    return enter(tr, next, d);
 }
 
 struct gelos_trainer {
