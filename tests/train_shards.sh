@@ -53,5 +53,9 @@ fi
 command -v mpirun > /dev/null 2>&1 || { echo "skipped: mpirun is not installed (Debian openmpi-bin)"; exit 77; }
 [ -x "$mpi" ] || { echo "skipped: gelos-train-mpi was not built (no libopenmpi-dev at configure time)"; exit 77; }
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_plm_rsh_agent=
+# OpenMPI's plugins keep allocations to the end, which LeakSanitizer reports
+# (from modules already unloaded); gelos's own leaks are checked by every
+# other test.
+export ASAN_OPTIONS="${ASAN_OPTIONS:+$ASAN_OPTIONS:}detect_leaks=0"
 mpirun --oversubscribe -n 2 "$mpi" "$dir/many" --stream face > "$dir/mpi.out" 2>&1 || { cat "$dir/mpi.out"; fail "mpirun -n 2"; }
 same "mpirun -n 2"
