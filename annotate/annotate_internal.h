@@ -36,6 +36,8 @@ typedef struct ann_corpus {
     double *face_pc;       /* [N][k] */
     double *head_pc;       /* [N][k], PC1 oriented (head_sign applied) */
     double *pitch;         /* [N] head pitch */
+    double *m2;            /* [N][k + 3]: Method 2 statics (face + head translation PCs,
+                              head rotations) */
     int head_sign;
 } ann_corpus;
 

@@ -297,14 +297,59 @@ static gelos_status mkdir_under(const char *base, const char *sub, gelos_diag *d
     return st;
 }
 
+/* The Method 2 features of the paper's Table 4: one PCA over the face and
+ * the head translations (c->k components), then the three head rotations
+ * as they are in the data. c->m2[N][k + 3]. */
+static gelos_status method2_features(ann_corpus *c, const gelos_segment_data *sd,
+                                     gelos_pca_model *m, gelos_diag *d)
+{
+    const size_t fd = sd->face_dim, D = fd + 3, K = c->k + 3;
+    double *X = gelos_mallocarray(sd->n * D + 1, sizeof *X);
+    gelos_status st;
+    if (!X || !(c->m2 = gelos_mallocarray(sd->n * K + 1, sizeof *c->m2))) {
+        gelos_free(X);
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    }
+    for (size_t r = 0; r < sd->n; r++) {
+        memcpy(X + r * D, sd->face + r * fd, fd * sizeof *X);
+        for (size_t q = 0; q < 3; q++)
+            X[r * D + fd + q] = sd->head[r * 6 + q];
+    }
+    st = gelos_pca_fit(X, sd->n, D, NULL, NULL, "method2", m, d);
+    if (st == GELOS_OK && m->n_comp < c->k)
+        st = gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
+                            "method 2 PCA has %zu components, %zu are needed", m->n_comp, c->k);
+    for (size_t r = 0; st == GELOS_OK && r < sd->n; r++) {
+        gelos_pca_model_project(m, X + r * D, c->k, c->m2 + r * K);
+        for (size_t q = 0; q < 3; q++)
+            c->m2[r * K + c->k + q] = sd->head[r * 6 + 3 + q];
+    }
+    gelos_free(X);
+    return st;
+}
+
+static gelos_status write_method2_pca(const ann_corpus *c, const gelos_pca_model *m,
+                                      gelos_diag *d)
+{
+    char *p = gelos_asprintf("%s/hts/method2/pca.txt", c->dir);
+    gelos_status st =
+        p ? gelos_pca_model_write_path(p, m, d) : gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0,
+                                                                 -1, "out of memory");
+    gelos_free(p);
+    return st;
+}
+
 /* One stream's tree: labels, cmp, lists, questions, windows, scp, manifest. */
-static gelos_status write_stream(const ann_corpus *c, int head, gelos_annotate_summary *sum,
+static gelos_status write_stream(const ann_corpus *c, int stream, gelos_annotate_summary *sum,
                                  gelos_diag *d)
 {
+    /* 0 face, 1 head, 2 the paper's Method 2 (face labels; one PCA over the
+     * face and the head translations, then the head rotations) */
+    const int head = stream == 1;
     static const double w1[] = {1}, w2[] = {-0.5, 0, 0.5}, w3[] = {1, -2, 1};
     static const char *const subs[] = {"labels/mono", "labels/full", "cmp", "lists",
                                        "questions", "win", "scp"};
-    const char *kind = head ? "head" : "face";
+    const char *kind = stream == 2 ? "method2" : head ? "head" : "face";
     char *root = gelos_asprintf("%s/hts/%s", c->dir, kind);
     char *p = NULL;
     gelos_htk_lab *mono = NULL, *full = NULL;
@@ -312,7 +357,7 @@ static gelos_status write_stream(const ann_corpus *c, int head, gelos_annotate_s
     strset train_full, all_full, monos;
     gelos_hts_qset qs;
     gelos_htkparam prm;
-    size_t i, k = c->k, max_pos = 0;
+    size_t i, k = stream == 2 ? c->k + 3 : c->k, max_pos = 0;
     double *stat = NULL;
     gelos_status st = GELOS_OK;
     FILE *f;
@@ -340,7 +385,7 @@ static gelos_status write_stream(const ann_corpus *c, int head, gelos_annotate_s
         const ann_take *t = &c->takes[i];
         const gelos_units *u = head ? &t->head : &t->face;
         size_t s;
-        double *pc = head ? c->head_pc : c->face_pc;
+        double *pc = stream == 2 ? c->m2 : head ? c->head_pc : c->face_pc;
         names[i] = t->name;
         if ((st = gelos_units_to_lab(u, head, 0, t->rate, &mono[i])) != GELOS_OK ||
             (st = gelos_units_to_lab(u, head, 1, t->rate, &full[i])) != GELOS_OK) {
@@ -449,8 +494,12 @@ static gelos_status write_stream(const ann_corpus *c, int head, gelos_annotate_s
     gelos_json_int(&j, "samp_period", c->n_takes ? (long long)floor(1e7 / c->takes[0].rate + 0.5) : 0);
     gelos_json_int(&j, "statics", (long long)k);
     gelos_json_int(&j, "vector_size", (long long)(3 * k));
-    gelos_json_str(&j, "statics_are", head ? "head PC1..PCk (PC1 oriented with pitch)"
-                                           : "face PC1..PCk");
+    gelos_json_str(&j, "statics_are",
+                   stream == 2 ? "PC1..PCk of the face and the head translations "
+                                 "(hts/method2/pca.txt), then head yaw, pitch, roll as clean "
+                                 "scales them"
+                   : head      ? "head PC1..PCk (PC1 oriented with pitch)"
+                               : "face PC1..PCk");
     gelos_json_begin_array(&j, "windows");
     gelos_json_str(&j, NULL, "win/pc.win1: 1");
     gelos_json_str(&j, NULL, "win/pc.win2: -0.5 0 0.5");
@@ -612,6 +661,7 @@ static void free_corpus(ann_corpus *c)
         gelos_free(t->data_path);
     }
     gelos_free(c->takes);
+    gelos_free(c->m2);
     gelos_free(c->face_pc);
     gelos_free(c->head_pc);
     gelos_free(c->pitch);
@@ -693,7 +743,7 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
     gelos_annotate_opts def;
     gelos_annotate_summary sum;
     gelos_segment_data sd;
-    gelos_pca_model fm, hm;
+    gelos_pca_model fm, hm, m2;
     ann_corpus c;
     double hscale[6];
     char *corr_dir = NULL, *face_dir = NULL;
@@ -709,6 +759,7 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
     memset(&sd, 0, sizeof sd);
     memset(&fm, 0, sizeof fm);
     memset(&hm, 0, sizeof hm);
+    memset(&m2, 0, sizeof m2);
     memset(&c, 0, sizeof c);
     c.dir = corpus_dir;
     c.o = o;
@@ -759,6 +810,8 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
     if (c.head_sign < 0)
         for (r = 0; r < sd.n; r++)
             c.head_pc[r * c.k] = -c.head_pc[r * c.k];
+    if ((st = method2_features(&c, &sd, &m2, d)) != GELOS_OK)
+        goto done;
     if (!(c.pitch = gelos_mallocarray(sd.n + 1, sizeof *c.pitch))) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
         goto done;
@@ -873,6 +926,8 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
     if (o->write_hts) {
         if ((st = write_stream(&c, 0, &sum, d)) != GELOS_OK ||
             (st = write_stream(&c, 1, &sum, d)) != GELOS_OK ||
+            (st = write_stream(&c, 2, &sum, d)) != GELOS_OK ||
+            (st = write_method2_pca(&c, &m2, d)) != GELOS_OK ||
             (st = write_report(&c, &sum, d)) != GELOS_OK)
             goto done;
     }
@@ -927,6 +982,7 @@ done:
     free_corpus(&c);
     gelos_pca_model_free(&fm);
     gelos_pca_model_free(&hm);
+    gelos_pca_model_free(&m2);
     gelos_segment_data_free(&sd);
     gelos_free(corr_dir);
     gelos_free(face_dir);

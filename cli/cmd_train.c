@@ -47,12 +47,12 @@ static int parse_streams(const cli_cmd *cmd, const char *v, const char **out, si
         *n = 2;
         return 0;
     }
-    if (strcmp(v, "face") == 0 || strcmp(v, "head") == 0) {
+    if (strcmp(v, "face") == 0 || strcmp(v, "head") == 0 || strcmp(v, "method2") == 0) {
         out[0] = v;
         *n = 1;
         return 0;
     }
-    return cli_usage_error(cmd, "--stream: expected face, head or all, found '%s'", v);
+    return cli_usage_error(cmd, "--stream: expected face, head, method2 or all, found '%s'", v);
 }
 
 int cli_run_train(const char *cmd, const char *corpus, const char *const *streams, size_t n,
@@ -156,7 +156,7 @@ int cli_run_train(const char *cmd, const char *corpus, const char *const *stream
 int cmd_train(int argc, char **argv)
 {
     cli_opt opts[] = {
-        {"stream", 's', "face|head|all", "which models to train", "all", NULL, 0},
+        {"stream", 's', "face|head|method2|all", "which models to train (all: face and head; method2: the paper's Method 2, one model of face and head)", "all", NULL, 0},
         {"states", 0, "N", "emitting states per model (3..7); default: the corpus's (face 5, head 7)", NULL, NULL, 0},
         {"mdl-factor", 0, "A", "MDL factor of the tree clustering; default 1 for the face, 4 for the head", NULL, NULL, 0},
         {"jobs", 'j', "N", "threads", "2", NULL, 0},
