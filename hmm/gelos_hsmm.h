@@ -133,6 +133,11 @@ GELOS_API size_t gelos_hsmm_dmax(double dur_mean, double dur_var);
  *   (second pass, as the demo: untie, statistics, re-cluster, n_reest
  *   re-estimations)
  *
+ * Each state's longest duration is max(5, mu + 10 sd) frames of the model
+ * an E-step uses, never less than an earlier E-step allowed that label
+ * (so the segmentations summed over only grow and no EM pass lowers the
+ * likelihood).
+ *
  * Each label's frames are given by its times: a label's states share
  * exactly its frames (the segmentation of gelos segment and annotate is the
  * definition of the classes), so an embedded re-estimation is the sum over

@@ -47,6 +47,12 @@ typedef struct trainer {
     double dfloor;
     double *rec;          /* [n_seg][rec_size] */
     double *gbuf;         /* [n_takes][1 + 2 dim]: the records of the global pass */
+    /* [n_seg][S]: the longest durations the E-steps have allowed each
+     * label's states so far. They never shrink, so the E-steps sum over a
+     * set of segmentations that only grows and EM's likelihood cannot fall
+     * (max(5, mu + 10 sd) follows the model and would cut off durations
+     * the last pass gave weight to). */
+    uint32_t *seg_dmax;
     gelos_tree trees[32], dtree;
     int phase;            /* the pass the next records are for */
     unsigned iter;        /* 1-based within the phase */
@@ -495,6 +501,9 @@ static gelos_status segment_stats(trainer *tr, work *w, size_t ti, size_t k, siz
     } else {
         label_dmax(dmean, dvar, S, L, w->dmax);
         for (size_t s = 0; s < S; s++)
+            if (w->dmax[s] < tr->seg_dmax[g * S + s])
+                w->dmax[s] = tr->seg_dmax[g * S + s];
+        for (size_t s = 0; s < S; s++)
             if (w->dmax[s] > dcap)
                 dcap = w->dmax[s];
         gelos_hsmm_log_gauss(w->mean, w->var, S, dim, obs, dim, L, w->e);
@@ -595,6 +604,29 @@ static gelos_status compute(trainer *tr, int mode, gelos_diag *d)
         return tr->worker_st;
     }
     return GELOS_OK;
+}
+
+/* After a pass: the longest durations its E-step allowed, from the model
+ * it used (the same rule as segment_stats, so every process and a replay
+ * agree). Called before the M-step changes the model. */
+static void keep_dmax(trainer *tr)
+{
+    const size_t S = tr->S;
+    size_t dmax[32];
+    for (size_t g = 0; g < tr->n_seg; g++) {
+        size_t c = tr->seg_ctx[g], ti, k, L;
+        const double *dm = tr->dmean + (size_t)tr->dmap[c] * S,
+                     *dv = tr->dvar + (size_t)tr->dmap[c] * S;
+        /* the segment's length from its take */
+        for (ti = 0; tr->seg_base[ti + 1] <= g; ti++)
+            ;
+        k = g - tr->seg_base[ti];
+        L = tr->data->takes[ti].seg[k].end - tr->data->takes[ti].seg[k].start;
+        label_dmax(dm, dv, S, L, dmax);
+        for (size_t s = 0; s < S; s++)
+            if (dmax[s] > tr->seg_dmax[g * S + s])
+                tr->seg_dmax[g * S + s] = (uint32_t)dmax[s];
+    }
 }
 
 /* Log-likelihood per frame of the complete records. */
@@ -1064,8 +1096,10 @@ static gelos_status enter(trainer *tr, int ph, gelos_diag *d)
         ph = PH_DONE;
     if (ph == PH_TIED2 && tr->o.n_reest == 0)
         ph = PH_DONE;
-    if (ph == PH_UNIFORM)
+    if (ph == PH_UNIFORM) {
+        memset(tr->seg_dmax, 0, tr->n_seg * tr->S * sizeof *tr->seg_dmax);
         st = set_mono(tr);
+    }
     else if (ph == PH_CLONE1 || ph == PH_CLONE2) {
         if (ph == PH_CLONE1 && tr->log && tr->o.heldout)
             st = heldout_mono(tr, tr->o.heldout, &tr->log->heldout_ll_mono,
@@ -1095,6 +1129,8 @@ static gelos_status update_phase(trainer *tr, gelos_diag *d)
     if (ph != PH_GLOBAL && ph != PH_UNIFORM &&
         (st = log_iter(tr, phase_names[ph], tr->iter, ll)) != GELOS_OK)
         return st;
+    if (phase_mode(ph) == E_FB && ph != PH_GLOBAL)
+        keep_dmax(tr);
     switch (ph) {
     case PH_GLOBAL:
         st = global_floors(tr, d);
@@ -1164,6 +1200,7 @@ void gelos_trainer_free(gelos_trainer *t)
     gelos_free(tr->vfloor);
     gelos_free(tr->rec);
     gelos_free(tr->gbuf);
+    gelos_free(tr->seg_dmax);
     gelos_free(tr->own_mine);
     gelos_train_log_free(&tr->own_log);
     pthread_mutex_destroy(&tr->lock);
@@ -1221,7 +1258,8 @@ gelos_status gelos_trainer_new(gelos_trainer **out, const gelos_train_data *data
     tr->vfloor = gelos_calloc(tr->dim, sizeof *tr->vfloor);
     tr->rec = gelos_calloc(tr->n_seg * tr->rec_size + 1, sizeof *tr->rec);
     tr->gbuf = gelos_calloc(data->n_takes * (1 + 2 * tr->dim) + 1, sizeof *tr->gbuf);
-    if (!tr->map || !tr->dmap || !tr->vfloor || !tr->rec || !tr->gbuf)
+    tr->seg_dmax = gelos_calloc(tr->n_seg * tr->S + 1, sizeof *tr->seg_dmax);
+    if (!tr->map || !tr->dmap || !tr->vfloor || !tr->rec || !tr->gbuf || !tr->seg_dmax)
         goto fail;
     if (!tr->o.mine && tr->o.shard_count > 1) {
         if (tr->o.shard_index >= tr->o.shard_count) {
