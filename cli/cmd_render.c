@@ -1,76 +1,59 @@
-/* gelos render: a video of a take's face, seen from the front. */
+/* gelos render: a take's face (or several side by side) as a video a
+ * browser plays, or as one picture. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "cli.h"
+#include "cli_render.h"
 #include "gelos_c3d.h"
-#include "gelos_htk.h"
-#include "gelos_render.h"
 
 const cli_cmd cli_cmd_render = {
-    "render", "render [options] TAKE.c3d -o OUT.avi|OUT.png",
-    "draw a take's face markers frame by frame into a video (Motion-JPEG AVI), or one frame",
-    "Each frame shows the face markers seen from the front (in the head frame for\n"
-    "the takes of a corpus, so head motion is taken out; as captured otherwise),\n"
-    "joined to their nearest neighbours, with the time, the head's yaw, pitch and\n"
-    "roll, and with --labels FILE (an HTK label file such as\n"
-    "CORPUS/segment/labels/<utt>.face.lab) the class of the frame. Missing\n"
-    "markers are left out. The video has the take's frame rate unless --fps says\n"
-    "otherwise (frames are then dropped or repeated). OUT ending in .png is one\n"
-    "picture: the frame at --at seconds.",
+    "render",
+    "render [options] TAKE.c3d -o OUT.mp4|OUT.webm|OUT.avi|OUT.png\n"
+    "       gelos render --side-by-side [options] A.c3d B.c3d ... -o OUT.mp4",
+    "draw a take's face as a shaded surface, front and profile, into a video or a picture",
+    "Each frame shows a surface over the face markers (a Delaunay triangulation of\n"
+    "the neutral face seen from the front, lit from the upper left), seen from the\n"
+    "front and from the subject's left, with the head's motion, the time, the\n"
+    "head pose and, when known, the class (A/B/C), the head oscillation and the\n"
+    "blinks of the frame, over a timeline of the take. A take of CORPUS/clean/\n"
+    "holds deltas from its session's neutral face: the neutral face of\n"
+    "CORPUS/clean/neutral.json is added back. Classes come from --labels or\n"
+    "CORPUS/segment/labels/<utt>.face.lab, oscillations from --head-labels or\n"
+    "CORPUS/hts/head/labels/mono/<utt>.lab, blinks from the eyelid markers.\n"
+    "\n"
+    "OUT.mp4 (H.264, with the take's WAV as AAC) and OUT.webm (VP9, Opus) are\n"
+    "written by ffmpeg (Debian ffmpeg), found on PATH; without it an .mp4 is\n"
+    "written as a Motion-JPEG .avi through OpenCV instead, and said so. The\n"
+    "100 fps capture is resampled to --fps: a take of T frames gives\n"
+    "round(T * fps / 100) video frames. OUT.png is the moment --at seconds.\n"
+    "With --side-by-side, the takes (same marker set, e.g. an original and a\n"
+    "generated laugh) play in columns with their titles; a shorter take holds\n"
+    "its last frame; the audio is the first take's.",
     cmd_render,
 };
 
-/* The label of the segment holding time t, or NULL. */
-static const char *label_at(const gelos_htk_lab *lab, double t)
-{
-    size_t i;
-    long long u = (long long)llround(t * (double)GELOS_HTK_UNITS_PER_SECOND);
-    for (i = 0; i < lab->n; i++)
-        if (lab->segs[i].start <= u && u < lab->segs[i].end)
-            return lab->segs[i].label;
-    return NULL;
-}
+#define MAX_TAKES 16
 
-/* Extent of the markers over every frame, x and y. */
-static int extent(const gelos_take *t, double lo[2], double hi[2])
+static int parse_style(const char *s, gelos_face_style *st)
 {
-    size_t f, m;
-    int any = 0;
-    lo[0] = lo[1] = INFINITY;
-    hi[0] = hi[1] = -INFINITY;
-    for (f = 0; f < t->n_frames; f++)
-        for (m = 0; m < t->n_markers; m++) {
-            const double *p = t->xyz + 3 * (f * t->n_markers + m);
-            int k;
-            if (!t->mask[f * t->n_markers + m])
-                continue;
-            for (k = 0; k < 2; k++) {
-                if (p[k] < lo[k])
-                    lo[k] = p[k];
-                if (p[k] > hi[k])
-                    hi[k] = p[k];
-            }
-            any = 1;
-        }
-    return any;
-}
-
-/* The frame with the most markers seen (for the wireframe). */
-static size_t fullest_frame(const gelos_take *t)
-{
-    size_t f, m, best = 0, best_n = 0;
-    for (f = 0; f < t->n_frames; f++) {
-        size_t n = 0;
-        for (m = 0; m < t->n_markers; m++)
-            n += t->mask[f * t->n_markers + m];
-        if (n > best_n) {
-            best_n = n;
-            best = f;
-        }
+    st->surface = st->wireframe = st->points = 0;
+    while (*s) {
+        size_t n = strcspn(s, ",+");
+        if (n == 7 && strncmp(s, "surface", 7) == 0)
+            st->surface = 1;
+        else if (n == 9 && strncmp(s, "wireframe", 9) == 0)
+            st->wireframe = 1;
+        else if (n == 6 && strncmp(s, "points", 6) == 0)
+            st->points = 1;
+        else
+            return -1;
+        s += n;
+        if (*s)
+            s++;
     }
-    return best;
+    return st->surface || st->wireframe || st->points ? 0 : -1;
 }
 
 static int ends_with_png(const char *s)
@@ -79,129 +62,218 @@ static int ends_with_png(const char *s)
     return n >= 4 && (strcmp(s + n - 4, ".png") == 0 || strcmp(s + n - 4, ".PNG") == 0);
 }
 
-static int render(const char *in, const char *out, int width, int height, double fps,
-                  const char *labels, double at)
+static const char *kind_name(gelos_video_kind k)
 {
-    gelos_take t;
-    gelos_htk_lab lab;
-    gelos_video *v = NULL;
-    gelos_plot *p = NULL;
+    switch (k) {
+    case GELOS_VIDEO_MP4:
+        return "H.264 MP4";
+    case GELOS_VIDEO_WEBM:
+        return "VP9 WebM";
+    case GELOS_VIDEO_AVI:
+        return "Motion-JPEG AVI";
+    case GELOS_VIDEO_UNKNOWN:
+        return "video";
+    }
+    return "video";
+}
+
+typedef struct render_job {
+    const char *const *inputs;
+    size_t n;
+    const char *out;
+    const char *titles; /* comma-separated, or NULL */
+    cli_render_take_opts take_opts;
+    gelos_faces_opts fo;
+    int audio;
+    double at;
+} render_job;
+
+/* Title i of a comma-separated list, into buf. */
+static const char *title_of(const char *titles, size_t i, char *buf, size_t size)
+{
+    const char *s = titles;
+    size_t k;
+    if (!titles)
+        return NULL;
+    for (k = 0; k < i && s; k++) {
+        s = strchr(s, ',');
+        if (s)
+            s++;
+    }
+    if (!s)
+        return NULL;
+    snprintf(buf, size, "%.*s", (int)strcspn(s, ","), s);
+    return buf;
+}
+
+static int render(render_job *j)
+{
+    cli_render_take takes[MAX_TAKES];
+    gelos_face_track tracks[MAX_TAKES];
+    char titles[MAX_TAKES][128];
+    gelos_face_mesh mesh;
+    gelos_faces *f = NULL;
     gelos_diag d;
     gelos_status st;
-    size_t (*edges)[2] = NULL, n_edges = 0, k, n_out;
-    double lo[2], hi[2], pad;
-    int r = CLI_FAILED, still = ends_with_png(out);
+    cli_progress prog;
+    char *fallback = NULL;
+    const char *out = j->out;
+    size_t i;
+    int r = CLI_FAILED;
     gelos_diag_init(&d);
-    gelos_htk_lab_init(&lab);
-    if ((st = gelos_c3d_load_take(in, &t, &d))) {
-        cli_report("render", st, &d);
-        return CLI_FAILED;
-    }
-    if (labels && (st = gelos_htk_lab_read_path(labels, &lab, &d))) {
-        cli_report("render", st, &d);
-        goto done;
-    }
-    if (!extent(&t, lo, hi)) {
-        fprintf(stderr, "gelos render: %s: no marker is seen in any frame\n", in);
-        goto done;
-    }
-    pad = 0.08 * fmax(hi[0] - lo[0], hi[1] - lo[1]) + 1.0;
-    if (gelos_face_edges_nearest(t.xyz + 3 * fullest_frame(&t) * t.n_markers, t.n_markers, 3,
-                                 &edges, &n_edges)) {
-        fprintf(stderr, "gelos render: out of memory\n");
-        goto done;
-    }
-    if (!(fps > 0))
-        fps = t.rate;
-    n_out = (size_t)floor((double)t.n_frames / t.rate * fps);
-    if (n_out == 0)
-        n_out = 1;
-    if (still) {
-        n_out = 1;
-    } else if ((st = gelos_video_open(&v, out, width, height, fps, &d))) {
-        cli_report("render", st, &d);
-        goto done;
-    }
-    for (k = 0; k < n_out; k++) {
-        double time = still ? at : (double)k / fps;
-        size_t f = (size_t)floor(time * t.rate + 1e-9);
-        char title[160];
-        const char *cls = labels ? label_at(&lab, time) : NULL;
-        if (f >= t.n_frames)
-            f = t.n_frames - 1;
-        if ((st = gelos_plot_new(&p, width, height, &d)))
-            break;
-        snprintf(title, sizeof title, "%s  %6.2f s%s%s", t.name ? t.name : "", time,
-                 cls ? "  class " : "", cls ? cls : "");
-        gelos_plot_axes_blank(p, lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad, title, 1);
-        gelos_plot_face(p, t.xyz + 3 * f * t.n_markers, t.n_markers, (const size_t(*)[2])edges,
-                        n_edges, NULL, gelos_rgb_make(40, 40, 40), 3.0, NULL);
-        if (t.has_head && t.head_mask[f]) {
-            char pose[96];
-            snprintf(pose, sizeof pose, "yaw %5.1f  pitch %5.1f  roll %5.1f deg",
-                     t.head_euler[3 * f], t.head_euler[3 * f + 1], t.head_euler[3 * f + 2]);
-            gelos_canvas_text(gelos_plot_canvas(p), 10, height - 10, pose, 14,
-                              gelos_rgb_make(90, 90, 90), GELOS_TEXT_LEFT | GELOS_TEXT_BOTTOM);
+    memset(&mesh, 0, sizeof mesh);
+    for (i = 0; i < j->n; i++)
+        cli_render_take_init(&takes[i]);
+    for (i = 0; i < j->n; i++) {
+        if (cli_render_take_load("render", j->inputs[i], &j->take_opts, &takes[i]))
+            goto done;
+        if (i > 0 && takes[i].t.n_markers != takes[0].t.n_markers) {
+            fprintf(stderr,
+                    "gelos render: %s has %zu markers and %s %zu: side by side needs "
+                    "one marker set\n",
+                    j->inputs[i], takes[i].t.n_markers, j->inputs[0], takes[0].t.n_markers);
+            goto done;
         }
-        st = still ? gelos_plot_write_png(p, out, &d) : gelos_video_add(v, gelos_plot_canvas(p), &d);
-        gelos_plot_free(p);
-        p = NULL;
-        if (st)
-            break;
+        cli_render_track(&takes[i], title_of(j->titles, i, titles[i], sizeof titles[i]),
+                         &tracks[i]);
     }
-    if (st) {
-        gelos_video_abort(v);
-        v = NULL;
+    if (cli_render_mesh("render", &takes[0], &mesh))
+        goto done;
+    if (j->audio && takes[0].audio)
+        j->fo.audio = takes[0].audio;
+    cli_progress_init(&prog);
+    j->fo.progress = cli_progress_cb;
+    j->fo.progress_ud = &prog;
+    if ((st = gelos_faces_new(&f, tracks, j->n, &mesh, &j->fo, &d))) {
         cli_report("render", st, &d);
         goto done;
     }
-    if (still) {
-        printf("render: %s: the frame at %.2f s, %d x %d\n", out, at, width, height);
+    if (ends_with_png(out)) {
+        if ((st = gelos_faces_write_png(f, out, j->at, &d))) {
+            cli_report("render", st, &d);
+            goto done;
+        }
+        printf("render: %s: the moment %.2f s, %d x %d, a surface of %zu triangles\n", out, j->at,
+               gelos_faces_width(f), gelos_faces_height(f), mesh.n_tri);
         r = CLI_OK;
         goto done;
     }
-    st = gelos_video_close(v, &d);
-    v = NULL;
+    if (gelos_video_kind_of(out) == GELOS_VIDEO_UNKNOWN) {
+        fprintf(stderr, "gelos render: %s: expected a name ending in .mp4, .webm, .avi or .png\n",
+                out);
+        goto done;
+    }
+    if (gelos_video_kind_of(out) != GELOS_VIDEO_AVI) {
+        char *ff = gelos_ffmpeg_find();
+        if (!ff) {
+            size_t n = strlen(out), dot = n;
+            while (dot > 0 && out[dot - 1] != '.' && out[dot - 1] != '/')
+                dot--;
+            fallback = gelos_asprintf("%.*savi", (int)dot, out);
+            if (!fallback) {
+                fprintf(stderr, "gelos render: out of memory\n");
+                goto done;
+            }
+            fprintf(stderr,
+                    "gelos render: ffmpeg (Debian ffmpeg) is not on PATH: writing %s "
+                    "(Motion-JPEG, no audio) instead of %s\n",
+                    fallback, out);
+            out = fallback;
+        }
+        gelos_free(ff);
+    }
+    st = gelos_faces_write_video(f, out, &d);
+    cli_progress_end(&prog);
     if (st) {
         cli_report("render", st, &d);
         goto done;
     }
-    printf("render: %s: %zu frames of %d x %d at %g fps\n", out, n_out, width, height, fps);
+    printf("render: %s: %zu frames of %d x %d at %g fps (%s%s%s), from %zu frames at %g fps", out,
+           gelos_faces_frame_count(f), gelos_faces_width(f), gelos_faces_height(f), j->fo.fps,
+           kind_name(gelos_video_kind_of(out)),
+           j->fo.audio && gelos_video_kind_of(out) != GELOS_VIDEO_AVI ? ", audio " : "",
+           j->fo.audio && gelos_video_kind_of(out) != GELOS_VIDEO_AVI ? j->fo.audio : "",
+           takes[0].t.n_frames, takes[0].t.rate);
+    if (j->n > 1)
+        printf(" and %zu more takes", j->n - 1);
+    printf("%s\n", takes[0].neutral_added ? "; the neutral face added back" : "");
     r = CLI_OK;
 done:
-    gelos_video_abort(v);
-    gelos_free(edges);
-    gelos_htk_lab_free(&lab);
-    gelos_take_free(&t);
+    gelos_faces_free(f);
+    gelos_face_mesh_free(&mesh);
+    for (i = 0; i < j->n; i++)
+        cli_render_take_free(&takes[i]);
+    gelos_free(fallback);
     return r;
 }
 
 int cmd_render(int argc, char **argv)
 {
     cli_opt opts[] = {
-        {"output", 'o', "OUT", "the video (.avi) or picture (.png) to write", NULL, NULL, 0},
-        {"labels", 'l', "FILE", "HTK labels of the take: the class is shown", NULL, NULL, 0},
-        {"fps", 0, "N", "frames per second of the video (default: the take's)", NULL, NULL, 0},
-        {"at", 0, "SECONDS", "the frame drawn into OUT.png", "0", NULL, 0},
-        {"width", 0, "PIXELS", "width of the video", "480", NULL, 0},
-        {"height", 0, "PIXELS", "height of the video", "600", NULL, 0},
+        {"output", 'o', "OUT", "the video (.mp4, .webm, .avi) or picture (.png) to write", NULL,
+         NULL, 0},
+        {"side-by-side", 0, NULL, "draw every TAKE given, in columns", NULL, NULL, 0},
+        {"titles", 0, "A,B,...", "titles of the takes (default: their names)", NULL, NULL, 0},
+        {"labels", 'l', "FILE", "face labels of the take (A/B/C): the class is shown", NULL, NULL,
+         0},
+        {"head-labels", 0, "FILE", "head labels of the take (neutral/osc)", NULL, NULL, 0},
+        {"no-labels", 0, NULL, "do not look for the take's labels in its corpus", NULL, NULL, 0},
+        {"neutral", 0, "FILE",
+         "the neutral faces of a clean take (default: neutral.json beside it)", NULL, NULL, 0},
+        {"fps", 0, "N", "frames per second of the video", "25", NULL, 0},
+        {"at", 0, "SECONDS", "the moment drawn into OUT.png", "0", NULL, 0},
+        {"style", 0, "LIST", "surface, wireframe, points, joined by commas", "surface", NULL, 0},
+        {"no-head-motion", 0, NULL, "keep the head still (the face in the head frame)", NULL, NULL,
+         0},
+        {"no-audio", 0, NULL, "leave the take's WAV out of the video", NULL, NULL, 0},
+        {"width", 0, "PIXELS", "width of the picture (default: 800 per take)", NULL, NULL, 0},
+        {"height", 0, "PIXELS", "height of the picture", "560", NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
-    const char *pos[1];
+    const char *pos[MAX_TAKES + 1];
     int n_pos, r;
-    double fps = 0, w = 480, h = 600, at = 0;
-    r = cli_parse(&cli_cmd_render, opts, argc, argv, pos, 1, &n_pos);
+    double fps = 25, w = 0, h = 0;
+    render_job j;
+    memset(&j, 0, sizeof j);
+    r = cli_parse(&cli_cmd_render, opts, argc, argv, pos, MAX_TAKES + 1, &n_pos);
     if (r)
         return r < 0 ? CLI_OK : r;
-    if (n_pos != 1)
-        return cli_usage_error(&cli_cmd_render, "exactly one TAKE.c3d is needed");
+    if (n_pos < 1)
+        return cli_usage_error(&cli_cmd_render, "a TAKE.c3d is needed");
+    if (n_pos > 1 && !cli_flag(opts, "side-by-side"))
+        return cli_usage_error(&cli_cmd_render, "%d takes given: several takes need --side-by-side",
+                               n_pos);
+    if (n_pos > MAX_TAKES)
+        return cli_usage_error(&cli_cmd_render, "at most %d takes side by side", MAX_TAKES);
     if (!cli_get(opts, "output"))
-        return cli_usage_error(&cli_cmd_render, "-o OUT.avi is needed");
-    if (cli_get_double(&cli_cmd_render, opts, "fps", 1, 1000, &fps) ||
-        cli_get_double(&cli_cmd_render, opts, "width", 64, 4096, &w) ||
-        cli_get_double(&cli_cmd_render, opts, "height", 64, 4096, &h) ||
-        cli_get_double(&cli_cmd_render, opts, "at", 0, 1e6, &at))
+        return cli_usage_error(&cli_cmd_render, "-o OUT.mp4 is needed");
+    gelos_faces_opts_default(&j.fo);
+    if (cli_get_double(&cli_cmd_render, opts, "fps", 1, 240, &fps) ||
+        cli_get_double(&cli_cmd_render, opts, "width", 64, 8192, &w) ||
+        cli_get_double(&cli_cmd_render, opts, "height", 64, 8192, &h) ||
+        cli_get_double(&cli_cmd_render, opts, "at", 0, 1e6, &j.at))
         return CLI_USAGE;
-    return render(pos[0], cli_get(opts, "output"), (int)w & ~1, (int)h & ~1, fps,
-                  cli_get(opts, "labels"), at);
+    if (cli_get(opts, "style") && parse_style(cli_get(opts, "style"), &j.fo.style))
+        return cli_usage_error(&cli_cmd_render,
+                               "--style %s: expected surface, wireframe and points, joined by "
+                               "commas",
+                               cli_get(opts, "style"));
+    if (n_pos > 1 && (cli_get(opts, "labels") || cli_get(opts, "head-labels")))
+        return cli_usage_error(&cli_cmd_render,
+                               "--labels and --head-labels name one take's files; side by side, "
+                               "each take's are found in its corpus");
+    j.inputs = pos;
+    j.n = (size_t)n_pos;
+    j.out = cli_get(opts, "output");
+    j.titles = cli_get(opts, "titles");
+    j.take_opts.labels = cli_get(opts, "labels");
+    j.take_opts.head_labels = cli_get(opts, "head-labels");
+    j.take_opts.neutral = cli_get(opts, "neutral");
+    j.take_opts.no_labels = cli_flag(opts, "no-labels");
+    j.fo.fps = fps;
+    j.fo.width = (int)w;
+    j.fo.height = (int)h;
+    j.fo.head_motion = !cli_flag(opts, "no-head-motion");
+    j.audio = !cli_flag(opts, "no-audio");
+    return render(&j);
 }

@@ -14,26 +14,31 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
-#include <sys/stat.h>
-#include <unistd.h>
 #include <cstring>
 #include <vector>
 
-#include "gelos_render.h"
+#include "render_internal.h"
 
 struct gelos_canvas {
     cv::Mat img; // CV_8UC3, BGR
 };
 
-namespace {
+namespace
+{
 
 // Sub-pixel precision of the drawing calls (cv::LINE_AA with shift bits).
 constexpr int kShift = 4;
 constexpr double kScale = 1 << kShift;
 
-cv::Scalar bgr(gelos_rgb c) { return cv::Scalar(c.b, c.g, c.r); }
+cv::Scalar bgr(gelos_rgb c)
+{
+    return cv::Scalar(c.b, c.g, c.r);
+}
 
-bool finite2(double x, double y) { return std::isfinite(x) && std::isfinite(y); }
+bool finite2(double x, double y)
+{
+    return std::isfinite(x) && std::isfinite(y);
+}
 
 // Coordinates far outside the canvas are clamped so the fixed-point
 // conversion cannot overflow; the drawing is clipped by OpenCV anyway.
@@ -47,11 +52,20 @@ int fix(double v)
     return static_cast<int>(std::lround(v * kScale));
 }
 
-cv::Point pt(double x, double y) { return cv::Point(fix(x), fix(y)); }
+cv::Point pt(double x, double y)
+{
+    return cv::Point(fix(x), fix(y));
+}
 
 // Hershey simplex font: scale 1 is about 22 pixels high for capitals.
-double font_scale(double size) { return size / 22.0; }
-int font_thickness(double size) { return size >= 20 ? 2 : 1; }
+double font_scale(double size)
+{
+    return size / 22.0;
+}
+int font_thickness(double size)
+{
+    return size >= 20 ? 2 : 1;
+}
 
 } // namespace
 
@@ -86,8 +100,14 @@ void gelos_canvas_free(gelos_canvas *c)
     gelos_free(c);
 }
 
-int gelos_canvas_width(const gelos_canvas *c) { return c->img.cols; }
-int gelos_canvas_height(const gelos_canvas *c) { return c->img.rows; }
+int gelos_canvas_width(const gelos_canvas *c)
+{
+    return c->img.cols;
+}
+int gelos_canvas_height(const gelos_canvas *c)
+{
+    return c->img.rows;
+}
 
 gelos_rgb gelos_canvas_pixel(const gelos_canvas *c, int x, int y)
 {
@@ -101,8 +121,8 @@ gelos_rgb gelos_canvas_pixel(const gelos_canvas *c, int x, int y)
     return k;
 }
 
-void gelos_canvas_line(gelos_canvas *c, double x0, double y0, double x1, double y1,
-                       gelos_rgb col, int thickness)
+void gelos_canvas_line(gelos_canvas *c, double x0, double y0, double x1, double y1, gelos_rgb col,
+                       int thickness)
 {
     if (!finite2(x0, y0) || !finite2(x1, y1))
         return;
@@ -148,8 +168,8 @@ void gelos_canvas_circle(gelos_canvas *c, double x, double y, double radius, gel
     }
 }
 
-void gelos_canvas_rect(gelos_canvas *c, double x0, double y0, double x1, double y1,
-                       gelos_rgb col, double alpha, int filled)
+void gelos_canvas_rect(gelos_canvas *c, double x0, double y0, double x1, double y1, gelos_rgb col,
+                       double alpha, int filled)
 {
     if (!finite2(x0, y0) || !finite2(x1, y1))
         return;
@@ -223,7 +243,7 @@ void gelos_canvas_text(gelos_canvas *c, double x, double y, const char *text, do
             return;
         }
         double ox = hx == GELOS_TEXT_CENTER ? -w / 2.0 : hx == GELOS_TEXT_RIGHT ? -w : 0;
-        double oy = vy == GELOS_TEXT_MIDDLE ? s.height / 2.0
+        double oy = vy == GELOS_TEXT_MIDDLE   ? s.height / 2.0
                     : vy == GELOS_TEXT_BOTTOM ? -base
                                               : s.height;
         cv::putText(c->img, text, cv::Point((int)std::lround(x + ox), (int)std::lround(y + oy)),
@@ -275,142 +295,179 @@ gelos_status gelos_canvas_write_png(const gelos_canvas *c, const char *path, gel
     return st;
 }
 
-struct gelos_video {
+const unsigned char *rnd_canvas_bgr(const gelos_canvas *c)
+{
+    return c->img.data;
+}
+
+void gelos_canvas_triangle(gelos_canvas *c, const double xy[6], gelos_rgb col)
+{
+    if (!finite2(xy[0], xy[1]) || !finite2(xy[2], xy[3]) || !finite2(xy[4], xy[5]))
+        return;
+    try {
+        cv::Point p[3] = {pt(xy[0], xy[1]), pt(xy[2], xy[3]), pt(xy[4], xy[5])};
+        cv::fillConvexPoly(c->img, p, 3, bgr(col), cv::LINE_AA, kShift);
+    } catch (const std::exception &) {
+    }
+}
+
+gelos_status gelos_canvas_paste(gelos_canvas *dst, const gelos_canvas *src, int x, int y)
+{
+    try {
+        cv::Rect to(x, y, src->img.cols, src->img.rows);
+        cv::Rect clip = to & cv::Rect(0, 0, dst->img.cols, dst->img.rows);
+        if (clip.width <= 0 || clip.height <= 0)
+            return GELOS_OK;
+        src->img(cv::Rect(clip.x - x, clip.y - y, clip.width, clip.height)).copyTo(dst->img(clip));
+        return GELOS_OK;
+    } catch (const std::bad_alloc &) {
+        return GELOS_ERR_NOMEM;
+    } catch (const std::exception &) {
+        return GELOS_ERR_DEPENDENCY;
+    }
+}
+
+struct rnd_mjpeg {
     cv::VideoWriter writer;
-    std::string path, tmp;
-    int width, height;
 };
 
-gelos_status gelos_video_open(gelos_video **out, const char *path, int width, int height,
-                              double fps, gelos_diag *d)
+gelos_status rnd_mjpeg_open(rnd_mjpeg **out, const char *tmp, const char *path, int width,
+                            int height, double fps, gelos_diag *d)
 {
     *out = nullptr;
-    if (width < 16 || height < 16 || width > 8192 || height > 8192 || !(fps > 0 && fps <= 1000))
-        return gelos_diag_set(d, GELOS_ERR_RANGE, path, 0, 0, -1,
-                              "a video of %d x %d pixels at %g fps: expected 16..8192 pixels a "
-                              "side and 0..1000 fps",
-                              width, height, fps);
-    gelos_video *v = nullptr;
+    rnd_mjpeg *w = nullptr;
     try {
-        v = new gelos_video;
-        v->path = path;
-        v->width = width;
-        v->height = height;
-        // a unique name beside the target, ending in .avi so OpenCV picks
-        // the AVI container
-        std::string tmpl = v->path + ".tmp-XXXXXX.avi";
-        std::vector<char> name(tmpl.begin(), tmpl.end());
-        name.push_back('\0');
-        int fd = mkstemps(name.data(), 4);
-        if (fd < 0) {
-            int e = errno;
-            delete v;
-            return gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1,
-                                  "cannot create a file beside it: %s", std::strerror(e));
-        }
-        // mkstemps creates 0600: give the file the permissions a plain
-        // fopen would (as gelos_afile does)
-        mode_t um = umask(0);
-        umask(um);
-        (void)fchmod(fd, 0666 & ~um);
-        close(fd);
-        v->tmp = name.data();
+        w = new rnd_mjpeg;
         // OpenCV's own Motion-JPEG writer: no codec library, the same file
         // on every machine
-        if (!v->writer.open(v->tmp, cv::CAP_OPENCV_MJPEG,
-                            cv::VideoWriter::fourcc('M', 'J', 'P', 'G'), fps,
-                            cv::Size(width, height), true)) {
-            std::remove(v->tmp.c_str());
-            delete v;
+        if (!w->writer.open(tmp, cv::CAP_OPENCV_MJPEG, cv::VideoWriter::fourcc('M', 'J', 'P', 'G'),
+                            fps, cv::Size(width, height), true)) {
+            delete w;
             return gelos_diag_set(d, GELOS_ERR_DEPENDENCY, path, 0, 0, -1,
                                   "OpenCV cannot write a Motion-JPEG AVI here");
         }
-        *out = v;
+        *out = w;
         return GELOS_OK;
     } catch (const std::bad_alloc &) {
-        delete v;
+        delete w;
         return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
     } catch (const std::exception &e) {
-        if (v && !v->tmp.empty())
-            std::remove(v->tmp.c_str());
-        delete v;
+        delete w;
         return gelos_diag_set(d, GELOS_ERR_DEPENDENCY, path, 0, 0, -1, "OpenCV: %s", e.what());
     }
 }
 
-gelos_status gelos_video_add(gelos_video *v, const gelos_canvas *c, gelos_diag *d)
+gelos_status rnd_mjpeg_write(rnd_mjpeg *w, const gelos_canvas *c, const char *path, gelos_diag *d)
 {
-    if (c->img.cols != v->width || c->img.rows != v->height)
-        return gelos_diag_set(d, GELOS_ERR_INVALID, v->path.c_str(), 0, 0, -1,
-                              "a frame of %d x %d pixels in a video of %d x %d", c->img.cols,
-                              c->img.rows, v->width, v->height);
     try {
-        v->writer.write(c->img);
+        w->writer.write(c->img);
         return GELOS_OK;
     } catch (const std::bad_alloc &) {
-        return gelos_diag_set(d, GELOS_ERR_NOMEM, v->path.c_str(), 0, 0, -1, "out of memory");
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
     } catch (const std::exception &e) {
-        return gelos_diag_set(d, GELOS_ERR_DEPENDENCY, v->path.c_str(), 0, 0, -1, "OpenCV: %s",
-                              e.what());
+        return gelos_diag_set(d, GELOS_ERR_DEPENDENCY, path, 0, 0, -1, "OpenCV: %s", e.what());
     }
 }
 
-void gelos_video_abort(gelos_video *v)
-{
-    if (!v)
-        return;
-    try {
-        v->writer.release();
-    } catch (...) {
-    }
-    std::remove(v->tmp.c_str());
-    delete v;
-}
-
-gelos_status gelos_video_close(gelos_video *v, gelos_diag *d)
+gelos_status rnd_mjpeg_close(rnd_mjpeg *w, const char *path, gelos_diag *d)
 {
     gelos_status st = GELOS_OK;
+    if (!w)
+        return GELOS_OK;
     try {
-        v->writer.release();
+        w->writer.release();
     } catch (const std::exception &e) {
-        st = gelos_diag_set(d, GELOS_ERR_DEPENDENCY, v->path.c_str(), 0, 0, -1, "OpenCV: %s",
-                            e.what());
+        st = gelos_diag_set(d, GELOS_ERR_DEPENDENCY, path, 0, 0, -1, "OpenCV: %s", e.what());
     }
-    if (!st && std::rename(v->tmp.c_str(), v->path.c_str()) != 0)
-        st = gelos_diag_set(d, GELOS_ERR_IO, v->path.c_str(), 0, 0, -1, "cannot rename %s: %s",
-                            v->tmp.c_str(), std::strerror(errno));
-    if (st)
-        std::remove(v->tmp.c_str());
-    delete v;
+    delete w;
     return st;
+}
+
+struct gelos_video_reader {
+    cv::VideoCapture cap;
+    gelos_canvas frame;
+};
+
+gelos_status gelos_video_reader_open(gelos_video_reader **out, const char *path, double *fps,
+                                     gelos_diag *d)
+{
+    *out = nullptr;
+    gelos_video_reader *r = nullptr;
+    try {
+        r = new gelos_video_reader;
+        // a Motion-JPEG AVI through OpenCV's own reader (every build has
+        // it), anything else through the backends this OpenCV was built
+        // with (Debian's: ffmpeg)
+        if (gelos_video_kind_of(path) == GELOS_VIDEO_AVI)
+            r->cap.open(path, cv::CAP_OPENCV_MJPEG);
+        else
+            r->cap.open(path, cv::CAP_ANY);
+        if (!r->cap.isOpened()) {
+            delete r;
+            return gelos_diag_set(d, GELOS_ERR_FORMAT, path, 0, 0, -1,
+                                  "OpenCV cannot open it as a video");
+        }
+        if (fps)
+            *fps = r->cap.get(cv::CAP_PROP_FPS);
+        *out = r;
+        return GELOS_OK;
+    } catch (const std::bad_alloc &) {
+        delete r;
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
+    } catch (const std::exception &e) {
+        delete r;
+        return gelos_diag_set(d, GELOS_ERR_DEPENDENCY, path, 0, 0, -1, "OpenCV: %s", e.what());
+    }
+}
+
+gelos_status gelos_video_reader_next(gelos_video_reader *r, const gelos_canvas **frame,
+                                     gelos_diag *d)
+{
+    *frame = nullptr;
+    try {
+        cv::Mat m;
+        if (!r->cap.read(m) || m.empty())
+            return GELOS_ERR_NOT_FOUND;
+        if (m.type() != CV_8UC3)
+            return gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, "", 0, 0, -1,
+                                  "a frame of OpenCV type %d, expected 8-bit BGR", m.type());
+        r->frame.img = m;
+        *frame = &r->frame;
+        return GELOS_OK;
+    } catch (const std::bad_alloc &) {
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    } catch (const std::exception &e) {
+        return gelos_diag_set(d, GELOS_ERR_DEPENDENCY, "", 0, 0, -1, "OpenCV: %s", e.what());
+    }
+}
+
+void gelos_video_reader_close(gelos_video_reader *r)
+{
+    try {
+        delete r;
+    } catch (...) {
+    }
 }
 
 gelos_status gelos_video_probe(const char *path, size_t *frames, int *width, int *height,
                                double *fps, gelos_diag *d)
 {
+    gelos_video_reader *r;
+    const gelos_canvas *f;
+    gelos_status st;
     *frames = 0;
     *width = *height = 0;
-    *fps = 0;
-    try {
-        cv::VideoCapture cap(path, cv::CAP_OPENCV_MJPEG);
-        cv::Mat m;
-        if (!cap.isOpened())
-            return gelos_diag_set(d, GELOS_ERR_FORMAT, path, 0, 0, -1,
-                                  "OpenCV cannot open it as a video");
-        *fps = cap.get(cv::CAP_PROP_FPS);
-        while (cap.read(m)) {
-            if (!*frames) {
-                *width = m.cols;
-                *height = m.rows;
-            }
-            (*frames)++;
+    if ((st = gelos_video_reader_open(&r, path, fps, d)))
+        return st;
+    while ((st = gelos_video_reader_next(r, &f, d)) == GELOS_OK) {
+        if (!*frames) {
+            *width = f->img.cols;
+            *height = f->img.rows;
         }
-        return GELOS_OK;
-    } catch (const std::bad_alloc &) {
-        return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
-    } catch (const std::exception &e) {
-        return gelos_diag_set(d, GELOS_ERR_DEPENDENCY, path, 0, 0, -1, "OpenCV: %s", e.what());
+        (*frames)++;
     }
+    gelos_video_reader_close(r);
+    return st == GELOS_ERR_NOT_FOUND ? GELOS_OK : st;
 }
 
 } // extern "C"
