@@ -311,6 +311,18 @@ void gelos_canvas_triangle(gelos_canvas *c, const double xy[6], gelos_rgb col)
     }
 }
 
+void gelos_canvas_ellipse(gelos_canvas *c, double x, double y, double rx, double ry,
+                          double angle_deg, gelos_rgb col, int filled)
+{
+    if (!finite2(x, y) || !finite2(rx, ry) || !std::isfinite(angle_deg) || rx < 0 || ry < 0)
+        return;
+    try {
+        cv::ellipse(c->img, pt(x, y), cv::Size(fix(rx), fix(ry)), angle_deg, 0, 360, bgr(col),
+                    filled ? cv::FILLED : 1, cv::LINE_AA, kShift);
+    } catch (const std::exception &) {
+    }
+}
+
 gelos_status gelos_canvas_paste(gelos_canvas *dst, const gelos_canvas *src, int x, int y)
 {
     try {

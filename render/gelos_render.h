@@ -91,6 +91,10 @@ GELOS_API gelos_status gelos_canvas_write_png(const gelos_canvas *c, const char 
 /* Filled anti-aliased triangle xy[3][2] (the corners in pixels); nothing
  * when a corner is not finite. */
 GELOS_API void gelos_canvas_triangle(gelos_canvas *c, const double xy[6], gelos_rgb col);
+/* Ellipse centred at (x, y) with half-axes rx, ry, turned by angle_deg
+ * (clockwise on the picture), filled or a 1-pixel outline. */
+GELOS_API void gelos_canvas_ellipse(gelos_canvas *c, double x, double y, double rx, double ry,
+                                    double angle_deg, gelos_rgb col, int filled);
 /* Copy src into dst with its top-left corner at (x, y), clipped. */
 GELOS_API gelos_status gelos_canvas_paste(gelos_canvas *dst, const gelos_canvas *src, int x, int y);
 
@@ -251,6 +255,9 @@ typedef struct gelos_face_mesh {
     size_t n_tri;
     size_t (*tri)[3]; /* marker indices, counter-clockwise seen from the front */
     uint8_t *part;    /* [n_tri] GELOS_FACE_SKIN or GELOS_FACE_MOUTH */
+    size_t n_eyes;    /* eyes drawn between an upper and a lower eyelid marker */
+    size_t eyes[4][2];
+    double eye_width; /* mm, the eyes' length */
 } gelos_face_mesh;
 
 /* The mesh of n markers xyz[n][3] (a neutral face, head frame): Delaunay
@@ -258,7 +265,8 @@ typedef struct gelos_face_mesh {
  * without a finite position take no part. With names (may be NULL),
  * triangles of lip markers joining the upper lip to the lower ("Lip",
  * "MouthCorner", "Upper", "Lower" in the names, as in gelos's default set)
- * are the mouth's opening. GELOS_ERR_INVALID for fewer than 3 usable
+ * are the mouth's opening, and markers EyelidUpper<X> and EyelidLower<X>
+ * frame an eye that opens and closes with them. GELOS_ERR_INVALID for fewer than 3 usable
  * markers, GELOS_ERR_NOMEM; out is released with gelos_face_mesh_free. */
 GELOS_API gelos_status gelos_face_mesh_build(const double *xyz, size_t n, const char *const *names,
                                              gelos_face_mesh *out);

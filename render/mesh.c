@@ -247,6 +247,30 @@ gelos_status gelos_face_mesh_build(const double *xyz, size_t n, const char *cons
         out->part[k] = names && lips && upper && lower ? GELOS_FACE_MOUTH : GELOS_FACE_SKIN;
     }
     out->n_tri = nt;
+    /* eyes: EyelidUpper<X> with EyelidLower<X> */
+    for (i = 0; names && i < n && out->n_eyes < 4; i++) {
+        const char *u = names[i];
+        if (u && strncmp(u, "EyelidUpper", 11) == 0 && isfinite(xyz[3 * i]))
+            for (k = 0; k < n; k++) {
+                const char *l = names[k];
+                if (l && strncmp(l, "EyelidLower", 11) == 0 && strcmp(u + 11, l + 11) == 0 &&
+                    isfinite(xyz[3 * k])) {
+                    out->eyes[out->n_eyes][0] = i;
+                    out->eyes[out->n_eyes][1] = k;
+                    out->n_eyes++;
+                    break;
+                }
+            }
+    }
+    out->eye_width = 24.0;
+    if (out->n_eyes == 2) {
+        /* an eye is about half as long as the eyes are apart */
+        const size_t *a = out->eyes[0], *b = out->eyes[1];
+        double dx = 0.5 * (xyz[3 * a[0]] + xyz[3 * a[1]] - xyz[3 * b[0]] - xyz[3 * b[1]]);
+        double dy =
+            0.5 * (xyz[3 * a[0] + 1] + xyz[3 * a[1] + 1] - xyz[3 * b[0] + 1] - xyz[3 * b[1] + 1]);
+        out->eye_width = 0.42 * sqrt(dx * dx + dy * dy);
+    }
     st = GELOS_OK;
 done:
     gelos_free(pts);
@@ -320,6 +344,55 @@ static gelos_rgb shade(gelos_rgb c, double k)
                           (unsigned char)fmin(255, b));
 }
 
+/* Eyes: an almond between the eyelid markers, its height their distance,
+ * so a blink closes it; the far eye of a profile is hidden by the face. */
+static void draw_eyes(gelos_canvas *c, const gelos_face_mesh *m, const double *xyz,
+                      const uint8_t *mask, int view, const double centre[3], double scale,
+                      double ox, double oy, const double v[3])
+{
+    double mid[4][3], across[3] = {1, 0, 0}, best = -INFINITY;
+    size_t e, k, near = 0;
+    for (e = 0; e < m->n_eyes; e++) {
+        const size_t *p = m->eyes[e];
+        for (k = 0; k < 3; k++)
+            mid[e][k] = 0.5 * (xyz[3 * p[0] + k] + xyz[3 * p[1] + k]);
+        if (dot3(mid[e], v) > best) {
+            best = dot3(mid[e], v);
+            near = e;
+        }
+    }
+    if (m->n_eyes == 2) {
+        double len;
+        for (k = 0; k < 3; k++)
+            across[k] = mid[0][k] - mid[1][k];
+        len = sqrt(dot3(across, across));
+        for (k = 0; k < 3; k++)
+            across[k] = len > 0 ? across[k] / len : (double)(k == 0);
+    }
+    for (e = 0; e < m->n_eyes; e++) {
+        const size_t *p = m->eyes[e];
+        double cx, cy, ax, ay, ux, uy, lx, ly, tip[3], rx, ry, ang, open;
+        if ((mask && (!mask[p[0]] || !mask[p[1]])) || !isfinite(mid[e][0]))
+            continue;
+        if (view == GELOS_VIEW_PROFILE && e != near)
+            continue;
+        for (k = 0; k < 3; k++)
+            tip[k] = mid[e][k] + 0.5 * m->eye_width * across[k];
+        gelos_face_project(view, mid[e], centre, scale, ox, oy, &cx, &cy);
+        gelos_face_project(view, tip, centre, scale, ox, oy, &ax, &ay);
+        gelos_face_project(view, xyz + 3 * p[0], centre, scale, ox, oy, &ux, &uy);
+        gelos_face_project(view, xyz + 3 * p[1], centre, scale, ox, oy, &lx, &ly);
+        rx = fmax(hypot(ax - cx, ay - cy), 0.3 * 0.5 * m->eye_width * scale);
+        open = hypot(ux - lx, uy - ly);
+        ry = fmax(0.5 * open, 0.6);
+        ang = atan2(ay - cy, ax - cx) * 57.29577951308232;
+        gelos_canvas_ellipse(c, cx, cy, rx, ry, ang, gelos_rgb_make(246, 244, 238), 1);
+        if (ry > 1.5)
+            gelos_canvas_circle(c, cx, cy, fmin(ry, 0.45 * rx), gelos_rgb_make(70, 50, 40), 1);
+        gelos_canvas_ellipse(c, cx, cy, rx, ry, ang, gelos_rgb_make(90, 60, 50), 0);
+    }
+}
+
 gelos_status gelos_face_draw(gelos_canvas *c, const gelos_face_mesh *m, const double *xyz,
                              const uint8_t *mask, int view, const double centre[3], double scale,
                              double ox, double oy, const gelos_face_style *style)
@@ -389,6 +462,8 @@ gelos_status gelos_face_draw(gelos_canvas *c, const gelos_face_mesh *m, const do
                 shade(m->part[order[i].k] == GELOS_FACE_MOUTH ? style->mouth : style->skin,
                       0.38 + 0.62 * fmax(0.0, lam)));
         }
+    if (style->surface)
+        draw_eyes(c, m, xyz, mask, view, centre, scale, ox, oy, v);
     if (style->wireframe)
         for (i = 0; i < no; i++) {
             const size_t *t = m->tri[order[i].k];
