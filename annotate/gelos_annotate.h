@@ -204,6 +204,8 @@ typedef struct gelos_annotate_opts {
     size_t n_test;               /* test takes when the manifest has no test_split, 19 */
     uint64_t split_seed;         /* default 1 */
     const char *only;            /* one take, or NULL for all (exports and review) */
+    const char *video_ext;       /* the index shows review/<utt>.<ext>: "mp4" or "webm" played
+                                    in the page, "avi" linked; NULL: no videos (default) */
 } gelos_annotate_opts;
 
 GELOS_API void gelos_annotate_opts_default(gelos_annotate_opts *o);

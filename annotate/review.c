@@ -17,9 +17,9 @@ static gelos_rgb class_colour(int cls)
     case 0:
         return gelos_rgb_make(160, 160, 160); /* A: grey */
     case 1:
-        return gelos_rgb_make(255, 160, 60);  /* B: orange */
+        return gelos_rgb_make(255, 160, 60); /* B: orange */
     default:
-        return gelos_rgb_make(90, 150, 230);  /* C: blue */
+        return gelos_rgb_make(90, 150, 230); /* C: blue */
     }
 }
 
@@ -59,7 +59,8 @@ static void panel(gelos_plot *p, const ann_take *t, const double *pc, size_t str
     if (!head) {
         for (i = 0; i < t->face.n; i++)
             gelos_plot_band(p, (double)t->face.u[i].start / t->rate,
-                            (double)t->face.u[i].end / t->rate, class_colour(t->face.u[i].cls), 0.35);
+                            (double)t->face.u[i].end / t->rate, class_colour(t->face.u[i].cls),
+                            0.35);
     } else {
         for (i = 0; i < t->head.n; i++)
             if (t->head.u[i].cls == GELOS_HEAD_OSC)
@@ -78,7 +79,8 @@ static void panel(gelos_plot *p, const ann_take *t, const double *pc, size_t str
     if (head)
         for (i = 0; i < t->head.n; i++)
             if (t->head.u[i].cls == GELOS_HEAD_OSC) {
-                gelos_plot_vline(p, (double)t->head.u[i].start / t->rate, gelos_rgb_make(210, 30, 30), 1);
+                gelos_plot_vline(p, (double)t->head.u[i].start / t->rate,
+                                 gelos_rgb_make(210, 30, 30), 1);
                 if (i + 1 == t->head.n || t->head.u[i + 1].cls != GELOS_HEAD_OSC)
                     gelos_plot_vline(p, (double)t->head.u[i].end / t->rate,
                                      gelos_rgb_make(210, 30, 30), 1);
@@ -193,7 +195,8 @@ gelos_status ann_review_index(const ann_corpus *c, gelos_diag *d)
     fputs("<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>gelos review</title>\n"
           "<style>body{font-family:sans-serif}table{border-collapse:collapse}"
           "td,th{border:1px solid #ccc;padding:3px 8px;text-align:right}"
-          "td.l{text-align:left}img{width:700px}</style></head><body>\n"
+          "td.l{text-align:left}img{width:560px}video{width:400px;display:block}"
+          "td.m{vertical-align:top}</style></head><body>\n"
           "<h1>Takes to review</h1>\n<p>Most in need of a look first: the score adds the "
           "share of frames with filled data, twice the share of frames flagged for review, "
           "half a point per laugh without a head oscillation, a quarter for a rare sequence "
@@ -202,9 +205,11 @@ gelos_status ann_review_index(const ann_corpus *c, gelos_diag *d)
           "<code>.eaf</code> in ELAN, correct the <i>face</i> and <i>head</i> tiers, then run "
           "<code>gelos import CORPUS FILE</code>.</p>\n<table>\n<tr><th>#</th><th>take</th>"
           "<th>sequence</th><th>frames</th><th>laughs</th><th>oscillations</th>"
-          "<th>filled %</th><th>review %</th><th>correction</th><th>score</th><th>picture</th>"
-          "</tr>\n",
+          "<th>filled %</th><th>review %</th><th>correction</th><th>score</th><th>picture</th>",
           f);
+    if (c->o->video_ext)
+        fputs("<th>video</th>", f);
+    fputs("</tr>\n", f);
     for (i = 0; i < c->n_takes; i++) {
         const ann_take *t = &c->takes[order[i]];
         size_t laughs = 0, osc = 0;
@@ -218,7 +223,7 @@ gelos_status ann_review_index(const ann_corpus *c, gelos_diag *d)
         html_text(f, t->seq);
         gelos_fprintf_c(f,
                         "</td><td>%zu</td><td>%zu</td><td>%zu</td><td>%.1f</td><td>%.1f</td>"
-                        "<td class=\"l\">%s</td><td>%.2f</td><td class=\"l\"><a href=\"",
+                        "<td class=\"l\">%s</td><td>%.2f</td><td class=\"l m\"><a href=\"",
                         t->n, laughs, osc, 100.0 * (double)t->n_filled / (double)(t->n ? t->n : 1),
                         100.0 * (double)t->n_review / (double)(t->n ? t->n : 1),
                         t->stale       ? "data changed"
@@ -226,9 +231,29 @@ gelos_status ann_review_index(const ann_corpus *c, gelos_diag *d)
                                        : "",
                         t->review_score);
         html_text(f, t->name);
-        fputs(".png\">", f);
+        fputs(".png\"><img loading=\"lazy\" alt=\"review picture of ", f);
         html_text(f, t->name);
-        fputs(".png</a></td></tr>\n", f);
+        fputs("\" src=\"", f);
+        html_text(f, t->name);
+        fputs(".png\"></a></td>", f);
+        if (c->o->video_ext && strcmp(c->o->video_ext, "avi") == 0) {
+            /* browsers do not play Motion-JPEG AVI: a link for a player */
+            fputs("<td class=\"l m\"><a href=\"", f);
+            html_text(f, t->name);
+            fputs(".avi\">", f);
+            html_text(f, t->name);
+            fputs(".avi</a> (Motion-JPEG)</td>", f);
+        } else if (c->o->video_ext) {
+            fputs("<td class=\"l m\"><video controls preload=\"auto\" src=\"", f);
+            html_text(f, t->name);
+            gelos_fprintf_c(f, ".%s\" type=\"video/%s\"></video><a href=\"", c->o->video_ext,
+                            c->o->video_ext);
+            html_text(f, t->name);
+            gelos_fprintf_c(f, ".%s\">", c->o->video_ext);
+            html_text(f, t->name);
+            gelos_fprintf_c(f, ".%s</a></td>", c->o->video_ext);
+        }
+        fputs("</tr>\n", f);
     }
     fputs("</table>\n</body></html>\n", f);
     st = gelos_afile_commit(af, d);

@@ -40,4 +40,11 @@ void cli_render_track(const cli_render_take *r, const char *title, gelos_face_tr
  * complete frame). A CLI exit code. */
 int cli_render_mesh(const char *cmd, const cli_render_take *r, gelos_face_mesh *mesh);
 
+/* "mp4" when ffmpeg is on PATH, else "avi". */
+const char *cli_render_review_ext(void);
+/* CORPUS/review/<utt>.<ext> for every take of CORPUS/clean/ (or `only`),
+ * at fps. A CLI exit code. */
+int cli_render_review_videos(const char *cmd, const char *corpus, const char *only, double fps,
+                             const char *ext);
+
 #endif

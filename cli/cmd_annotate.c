@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "cli_render.h"
 #include "gelos_annotate.h"
 #include "gelos_json.h"
 
@@ -170,6 +171,7 @@ int cmd_annotate(int argc, char **argv)
         {"json", 0, NULL, "print the summary as JSON", NULL, NULL, 0},
         {"no-review", 0, NULL, "do not draw the review pictures", NULL, NULL, 0},
         {"no-export", 0, NULL, "do not write TextGrid / EAF exports", NULL, NULL, 0},
+        {"videos", 0, NULL, "render each take's video into the review page", NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
     const char *pos[1];
@@ -184,5 +186,11 @@ int cmd_annotate(int argc, char **argv)
         return r;
     o.review = !cli_flag(opts, "no-review");
     o.exports = !cli_flag(opts, "no-export");
+    if (cli_flag(opts, "videos") && o.review) {
+        o.video_ext = cli_render_review_ext();
+        if ((r = cli_run_annotate("annotate", pos[0], &o, cli_flag(opts, "json"), 0)) != CLI_OK)
+            return r;
+        return cli_render_review_videos("annotate", pos[0], NULL, 25, o.video_ext);
+    }
     return cli_run_annotate("annotate", pos[0], &o, cli_flag(opts, "json"), 0);
 }

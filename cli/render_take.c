@@ -406,3 +406,77 @@ int cli_render_mesh(const char *cmd, const cli_render_take *r, gelos_face_mesh *
     }
     return CLI_OK;
 }
+
+const char *cli_render_review_ext(void)
+{
+    char *ff = gelos_ffmpeg_find();
+    gelos_free(ff);
+    return ff ? "mp4" : "avi";
+}
+
+int cli_render_review_videos(const char *cmd, const char *corpus, const char *only, double fps,
+                             const char *ext)
+{
+    char *clean = gelos_asprintf("%s/clean", corpus), **names = NULL;
+    size_t n = 0, i, done = 0;
+    int r = CLI_OK;
+    if (!clean || gelos_list_names(clean, ".c3d", &names, &n)) {
+        gelos_free(clean);
+        fprintf(stderr, "gelos %s: out of memory\n", cmd);
+        return CLI_FAILED;
+    }
+    for (i = 0; i < n && r == CLI_OK; i++) {
+        cli_render_take t;
+        cli_render_take_opts to;
+        gelos_face_track tr;
+        gelos_face_mesh mesh;
+        gelos_faces_opts fo;
+        gelos_faces *f = NULL;
+        gelos_diag d;
+        gelos_status st;
+        cli_progress prog;
+        char *in, *out;
+        if (only && strcmp(only, names[i]) != 0)
+            continue;
+        in = gelos_asprintf("%s/%s.c3d", clean, names[i]);
+        out = gelos_asprintf("%s/review/%s.%s", corpus, names[i], ext);
+        memset(&to, 0, sizeof to);
+        memset(&mesh, 0, sizeof mesh);
+        cli_render_take_init(&t);
+        gelos_diag_init(&d);
+        gelos_faces_opts_default(&fo);
+        fo.fps = fps;
+        cli_progress_init(&prog);
+        fo.progress = cli_progress_cb;
+        fo.progress_ud = &prog;
+        if (!in || !out) {
+            fprintf(stderr, "gelos %s: out of memory\n", cmd);
+            r = CLI_FAILED;
+        } else if (cli_render_take_load(cmd, in, &to, &t) || cli_render_mesh(cmd, &t, &mesh)) {
+            r = CLI_FAILED;
+        } else {
+            cli_render_track(&t, NULL, &tr);
+            fo.audio = t.audio;
+            if ((st = gelos_faces_new(&f, &tr, 1, &mesh, &fo, &d)) ||
+                (st = gelos_faces_write_video(f, out, &d))) {
+                cli_progress_end(&prog);
+                cli_report(cmd, st, &d);
+                r = CLI_FAILED;
+            } else {
+                cli_progress_end(&prog);
+                done++;
+            }
+        }
+        gelos_faces_free(f);
+        gelos_face_mesh_free(&mesh);
+        cli_render_take_free(&t);
+        gelos_free(in);
+        gelos_free(out);
+    }
+    if (r == CLI_OK)
+        printf("  videos:     %zu in %s/review/ (%s, %g fps)\n", done, corpus,
+               strcmp(ext, "avi") == 0 ? "Motion-JPEG AVI: ffmpeg is not on PATH" : ext, fps);
+    gelos_list_free(names, n);
+    gelos_free(clean);
+    return r;
+}

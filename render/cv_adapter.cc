@@ -300,6 +300,15 @@ const unsigned char *rnd_canvas_bgr(const gelos_canvas *c)
     return c->img.data;
 }
 
+void gelos_canvas_copy_rgb(const gelos_canvas *c, unsigned char *rgb)
+{
+    try {
+        cv::Mat dst(c->img.rows, c->img.cols, CV_8UC3, rgb);
+        cv::cvtColor(c->img, dst, cv::COLOR_BGR2RGB);
+    } catch (const std::exception &) {
+    }
+}
+
 void gelos_canvas_triangle(gelos_canvas *c, const double xy[6], gelos_rgb col)
 {
     if (!finite2(xy[0], xy[1]) || !finite2(xy[2], xy[3]) || !finite2(xy[4], xy[5]))

@@ -88,6 +88,10 @@ GELOS_API gelos_status gelos_canvas_encode_png(const gelos_canvas *c, unsigned c
 GELOS_API gelos_status gelos_canvas_write_png(const gelos_canvas *c, const char *path,
                                               gelos_diag *d);
 
+/* The pixels as rows of red, green, blue bytes into rgb, which must hold
+ * width * height * 3 bytes. */
+GELOS_API void gelos_canvas_copy_rgb(const gelos_canvas *c, unsigned char *rgb);
+
 /* Filled anti-aliased triangle xy[3][2] (the corners in pixels); nothing
  * when a corner is not finite. */
 GELOS_API void gelos_canvas_triangle(gelos_canvas *c, const double xy[6], gelos_rgb col);

@@ -83,6 +83,15 @@ gelos_test(test_textgrid SOURCES test_textgrid.c LIBS gelos::io)
 gelos_test(test_eaf SOURCES test_eaf.c LIBS gelos::io)
 gelos_test(test_segment SOURCES test_segment.c LIBS gelos::segment gelos::ingest gelos::synth m)
 gelos_test(test_render SOURCES test_render.c LIBS gelos::render)
+# videos decoded by OpenCV and ffprobe; the review page in headless Chromium
+add_executable(render_probe render_probe.c)
+gelos_target_setup(render_probe)
+target_link_libraries(render_probe PRIVATE gelos::render)
+add_test(NAME render_videos COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/render_video_check.sh
+  $<TARGET_FILE:gelos_cli> $<TARGET_FILE:render_probe> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+add_test(NAME review_page COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/review_page_check.sh
+  $<TARGET_FILE:gelos_cli> ${GELOS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+set_tests_properties(render_videos review_page PROPERTIES SKIP_RETURN_CODE 77)
 gelos_test(test_annotate SOURCES test_annotate.c LIBS gelos::annotate m)
 # annotate: a small corpus annotated once (fixture), then read by the peers
 # that annotators and trainers use: Praat (TextGrid), xmllint (EAF), SPTK
