@@ -6,8 +6,9 @@
 #include <string.h>
 
 #include "gelos_annotate.h"
+#include "gelos_fullctx.h"
 
-#define MAX_LABEL 1024
+#define MAX_LABEL GELOS_FULLCTX_MAX
 
 void gelos_osc_opts_default(gelos_osc_opts *o)
 {
@@ -21,19 +22,6 @@ void gelos_osc_opts_default(gelos_osc_opts *o)
 const char *gelos_head_unit_name(int cls)
 {
     return cls == GELOS_HEAD_OSC ? "osc" : "neutral";
-}
-
-static const char *face_name(int cls)
-{
-    switch (cls) {
-    case 0:
-        return "A";
-    case 1:
-        return "B";
-    case 2:
-        return "C";
-    }
-    return "x";
 }
 
 /* ---- oscillations -------------------------------------------------------------- */
@@ -314,8 +302,8 @@ static size_t to_frame(long long t, double rate)
     return f <= 0 ? 0 : (size_t)floor(f + 0.5);
 }
 
-gelos_status gelos_units_from_lab(const gelos_htk_lab *lab, int head, double rate,
-                                  size_t n_frames, gelos_units *out, gelos_diag *d)
+gelos_status gelos_units_from_lab(const gelos_htk_lab *lab, int head, double rate, size_t n_frames,
+                                  gelos_units *out, gelos_diag *d)
 {
     size_t i, prev_end = 0;
     gelos_status st;
@@ -326,7 +314,9 @@ gelos_status gelos_units_from_lab(const gelos_htk_lab *lab, int head, double rat
         int cls;
         size_t a, b;
         if (head)
-            cls = strcmp(l, "osc") == 0 ? GELOS_HEAD_OSC : strcmp(l, "neutral") == 0 ? GELOS_HEAD_NEUTRAL : -1;
+            cls = strcmp(l, "osc") == 0       ? GELOS_HEAD_OSC
+                  : strcmp(l, "neutral") == 0 ? GELOS_HEAD_NEUTRAL
+                                              : -1;
         else
             cls = strcmp(l, "A") == 0 ? 0 : strcmp(l, "B") == 0 ? 1 : strcmp(l, "C") == 0 ? 2 : -1;
         if (cls < 0) {
@@ -366,34 +356,21 @@ gelos_status gelos_units_from_lab(const gelos_htk_lab *lab, int head, double rat
 
 size_t gelos_face_full_label(const gelos_units *u, size_t i, char *buf, size_t size)
 {
-    int n = snprintf(buf, size, "%s-%s+%s", i ? face_name(u->u[i - 1].cls) : "x",
-                     face_name(u->u[i].cls), i + 1 < u->n ? face_name(u->u[i + 1].cls) : "x");
-    return n < 0 ? 0 : (size_t)n;
-}
-
-static const char *head_ctx(const gelos_units *u, long i)
-{
-    if (i < 0 || (size_t)i >= u->n)
-        return "x";
-    return gelos_head_unit_name(u->u[i].cls);
+    return gelos_fullctx_face(i ? u->u[i - 1].cls : GELOS_CTX_NONE, u->u[i].cls,
+                              i + 1 < u->n ? u->u[i + 1].cls : GELOS_CTX_NONE, buf, size);
 }
 
 size_t gelos_head_full_label(const gelos_units *u, size_t i, char *buf, size_t size)
 {
-    const gelos_unit *x = &u->u[i];
-    char pos[24], num[24];
-    int n;
-    long li = (long)i;
-    if (x->cls == GELOS_HEAD_OSC) {
-        snprintf(pos, sizeof pos, "%u", x->pos);
-        snprintf(num, sizeof num, "%u", x->count >= 5 ? 5u : x->count);
-    } else {
-        strcpy(pos, "x");
-        strcpy(num, "x");
+    int ctx[5];
+    long k;
+    for (k = 0; k < 5; k++) {
+        long j = (long)i + k - 2;
+        ctx[k] = j < 0 || (size_t)j >= u->n      ? GELOS_CTX_NONE
+                 : u->u[j].cls == GELOS_HEAD_OSC ? GELOS_HEAD_OSC
+                                                 : GELOS_HEAD_NEUTRAL;
     }
-    n = snprintf(buf, size, "%s^%s-%s+%s=%s@%s_%s", head_ctx(u, li - 2), head_ctx(u, li - 1),
-                 head_ctx(u, li), head_ctx(u, li + 1), head_ctx(u, li + 2), pos, num);
-    return n < 0 ? 0 : (size_t)n;
+    return gelos_fullctx_head(ctx, u->u[i].pos, u->u[i].count, buf, size);
 }
 
 static long long to_htk(size_t frame, double rate)
@@ -419,7 +396,7 @@ gelos_status gelos_units_to_lab(const gelos_units *u, int head, int full, double
             }
             l = buf;
         } else {
-            l = head ? gelos_head_unit_name(u->u[i].cls) : face_name(u->u[i].cls);
+            l = head ? gelos_head_unit_name(u->u[i].cls) : gelos_face_class_name(u->u[i].cls);
         }
         if ((st = gelos_htk_lab_add(lab, to_htk(u->u[i].start, rate), to_htk(u->u[i].end, rate),
                                     l)) != GELOS_OK) {
@@ -662,5 +639,6 @@ void gelos_osc_score_finish(gelos_osc_score *acc)
     acc->f1 = acc->precision + acc->recall > 0
                   ? 2 * acc->precision * acc->recall / (acc->precision + acc->recall)
                   : 0;
-    acc->count_exact_rate = acc->n_laughs ? (double)acc->n_count_exact / (double)acc->n_laughs : 1.0;
+    acc->count_exact_rate =
+        acc->n_laughs ? (double)acc->n_count_exact / (double)acc->n_laughs : 1.0;
 }

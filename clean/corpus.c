@@ -28,6 +28,7 @@
 #include "clean_internal.h"
 #include "gelos_c3d.h"
 #include "gelos_json.h"
+#include "gelos_neutral.h"
 
 #define MODE_PCS 4
 #define MODE_ITER 40
@@ -35,7 +36,7 @@
 typedef struct take_job {
     char *path;
     gelos_take t;
-    gelos_gap *gaps;          /* before any repair */
+    gelos_gap *gaps; /* before any repair */
     size_t n_gaps;
     gelos_clean_take_report rep;
     size_t sess;
@@ -47,10 +48,10 @@ typedef struct run {
     const gelos_clean_opts *o;
     take_job *jobs;
     size_t n_jobs;
-    size_t *order;            /* jobs of the current phase */
+    size_t *order; /* jobs of the current phase */
     size_t n_order;
-    int phase;                /* 0 load, 1 swaps + spikes, 2 fill */
-    gelos_face_model **models;/* per session */
+    int phase;                 /* 0 load, 1 swaps + spikes, 2 fill */
+    gelos_face_model **models; /* per session */
     size_t next, done_count, total;
     int cancel;
     gelos_progress_fn progress;
@@ -370,8 +371,7 @@ done:
 }
 
 /* "SESSION=UTT:FRAME,..." entry for `session`: 1 found, 0 not, -1 malformed. */
-static int neutral_spec(const char *spec, const char *session, char *utt, size_t n_utt,
-                        long *frame)
+static int neutral_spec(const char *spec, const char *session, char *utt, size_t n_utt, long *frame)
 {
     const char *p = spec;
     size_t sl = strlen(session);
@@ -419,64 +419,49 @@ static void json_hist(gelos_json *j, const char *key, const size_t *h)
     gelos_json_end_array(j);
 }
 
-static gelos_status write_reports(const char *dir, take_job *jobs, size_t n,
-                                  gelos_neutral *neu, size_t n_sess, double rot_scale,
-                                  double trange, double rrange, const gelos_clean_summary *sum,
-                                  const size_t *hist, const gelos_clean_opts *o, gelos_diag *d)
+static gelos_status write_reports(const char *dir, take_job *jobs, size_t n, gelos_neutral *neu,
+                                  size_t n_sess, double rot_scale, double trange, double rrange,
+                                  const gelos_clean_summary *sum, const size_t *hist,
+                                  const gelos_clean_opts *o, gelos_diag *d)
 {
     char *path = NULL;
     gelos_afile *af = NULL;
     gelos_json j;
+    gelos_neutral_file nf;
     gelos_status st;
     FILE *fp;
     size_t i, k, s, q;
 
+    memset(&nf, 0, sizeof nf);
     /* neutral.json */
     path = gelos_asprintf("%s/neutral.json", dir);
-    if (!path)
+    nf.sessions = gelos_calloc(n_sess ? n_sess : 1, sizeof *nf.sessions);
+    if (!path || !nf.sessions) {
+        gelos_free(nf.sessions);
+        gelos_free(path);
         return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
-    if ((st = gelos_afile_open(&af, path, d)) != GELOS_OK)
-        goto done;
-    gelos_json_init(&j, gelos_afile_stream(af), 1);
-    gelos_json_begin_object(&j, NULL);
-    gelos_json_str(&j, "generator", "gelos clean");
-    gelos_json_num(&j, "head_rotation_scale", rot_scale);
-    gelos_json_num(&j, "translation_range_mm", trange);
-    gelos_json_num(&j, "rotation_range_deg", rrange);
-    gelos_json_str(&j, "note", "clean face = face - neutral face; clean head translation = "
-                               "translation - neutral head position; clean Euler angles = "
-                               "angles x head_rotation_scale (divide to undo)");
-    gelos_json_begin_array(&j, "sessions");
-    for (s = 0; s < n_sess; s++) {
-        const gelos_neutral *nt = &neu[s];
-        gelos_json_begin_object(&j, NULL);
-        gelos_json_str(&j, "id", nt->session);
-        gelos_json_str(&j, "take", nt->take);
-        gelos_json_int(&j, "frame", nt->frame);
-        gelos_json_bool(&j, "automatic", nt->automatic);
-        if (nt->automatic)
-            gelos_json_numf(&j, "score_mm", nt->score, 6);
-        gelos_json_num(&j, "head_rotation_scale", rot_scale);
-        gelos_json_begin_array(&j, "head_position_mm");
-        for (k = 0; k < 3; k++)
-            gelos_json_numf(&j, NULL, nt->head_pos[k], 9);
-        gelos_json_end_array(&j);
-        gelos_json_begin_array(&j, "face");
-        for (i = 0; i < nt->n_markers; i++) {
-            gelos_json_begin_object(&j, NULL);
-            gelos_json_str(&j, "name", jobs[0].t.marker_names[i]);
-            gelos_json_begin_array(&j, "position_mm");
-            for (k = 0; k < 3; k++)
-                gelos_json_numf(&j, NULL, nt->face[i * 3 + k], 9);
-            gelos_json_end_array(&j);
-            gelos_json_end_object(&j);
-        }
-        gelos_json_end_array(&j);
-        gelos_json_end_object(&j);
     }
-    gelos_json_end_array(&j);
-    gelos_json_end_object(&j);
-    if ((st = gelos_json_commit(&j, af, path, "the neutral file", d)) != GELOS_OK)
+    nf.head_rotation_scale = rot_scale;
+    nf.translation_range_mm = trange;
+    nf.rotation_range_deg = rrange;
+    nf.n_sessions = n_sess;
+    for (s = 0; s < n_sess; s++) {
+        gelos_neutral_session *ns = &nf.sessions[s];
+        ns->id = neu[s].session;
+        ns->take = neu[s].take;
+        ns->frame = neu[s].frame;
+        ns->automatic = neu[s].automatic;
+        ns->score_mm = neu[s].score;
+        ns->head_rotation_scale = rot_scale;
+        memcpy(ns->head_pos, neu[s].head_pos, sizeof ns->head_pos);
+        ns->n_markers = neu[s].n_markers;
+        ns->names = jobs[0].t.marker_names;
+        ns->face = neu[s].face;
+    }
+    /* the sessions lend their strings and arrays: only the array is ours */
+    st = gelos_neutral_file_write_path(path, &nf, d);
+    gelos_free(nf.sessions);
+    if (st != GELOS_OK)
         goto done;
     gelos_free(path);
 
@@ -682,8 +667,8 @@ static gelos_status first_failure(take_job *jobs, const size_t *order, size_t n,
 }
 
 gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *o,
-                                gelos_progress_fn progress, void *ud,
-                                gelos_clean_summary *summary, gelos_diag *d)
+                                gelos_progress_fn progress, void *ud, gelos_clean_summary *summary,
+                                gelos_diag *d)
 {
     gelos_clean_opts def;
     gelos_clean_summary sum;

@@ -1,17 +1,36 @@
-/* gelos generate: parameter trajectories from a voice and full-context
- * labels, as /usr/bin/hts_engine generates them (-od, -om, -of, -ol). */
+/* gelos generate: laughter from a trained corpus (face markers, head
+ * motion, blinks as C3D or Motive CSV), or parameter trajectories from a
+ * voice and full-context labels, as /usr/bin/hts_engine generates them
+ * (-od, -om, -of, -ol). */
 #include <stdio.h>
 #include <string.h>
 
 #include "cli.h"
+#include "gelos_c3d.h"
 #include "gelos_generate.h"
+#include "gelos_json.h"
+#include "gelos_laugh.h"
+#include "gelos_motive.h"
 #include "gelos_text.h"
 
 const cli_cmd cli_cmd_generate = {
     "generate",
-    "generate --voice V.htsvoice [options] LABELS.lab",
-    "generate state durations and stream parameters from a voice, as hts_engine does",
-    "Reads a voice (.htsvoice, hts_engine API 1.10) and a label file (one full-context\n"
+    "generate MODELS --face A-B-A [options] -o OUT.c3d|OUT.csv\n"
+    "       gelos generate --voice V.htsvoice [options] LABELS.lab",
+    "generate a laugh from a trained corpus, or stream parameters from a voice as hts_engine does",
+    "With MODELS (a corpus folder after 'gelos pipeline': models/, segment/pca_*.txt,\n"
+    "clean/neutral.json), generates the face sequence given by --face (classes A, B, C):\n"
+    "face durations from the face model (or --duration, --speed as hts_engine -r, or\n"
+    "--label-times FILE with 'start end class' lines), head oscillation units inside\n"
+    "every B (--oscillations N each, or --head LABELS: a label file of neutral/osc or\n"
+    "full-context head labels), their lengths the head model's means scaled to fill B,\n"
+    "MLPG, inverse PCA, the neutral face added back, blinks drawn from\n"
+    "models/blinks.json with --seed, the face carried by the head into the lab frame.\n"
+    "Writes OUT.c3d or OUT.csv (Motive), OUT.json (labels, state durations, blinks, seed)\n"
+    "and, with --head-frame-out, the face in the head frame. 'gelos generate MODELS\n"
+    "--help' lists these options. Nothing is written when generation fails.\n\n"
+    "With --voice: reads a voice (.htsvoice, hts_engine API 1.10) and a label file (one "
+    "full-context\n"
     "label a line, optionally 'start end label' in 100 ns) and generates as hts_engine\n"
     "1.10 does: the decision trees give each label's state pdfs, the durations are the\n"
     "rounded means (or, with --speed or --frames, the maximum-likelihood durations for\n"
@@ -125,6 +144,253 @@ done:
     return rc;
 }
 
+/* ---- a laugh from a corpus ------------------------------------------------------ */
+
+/* OUT with its extension replaced by .json (fresh; gelos_free). */
+static char *summary_path(const char *out)
+{
+    const char *slash = strrchr(out, '/'), *dot = strrchr(out, '.');
+    size_t stem = dot && (!slash || dot > slash) ? (size_t)(dot - out) : strlen(out);
+    return gelos_asprintf("%.*s.json", (int)stem, out);
+}
+
+static int ends_with(const char *s, const char *ext)
+{
+    size_t n = strlen(s), m = strlen(ext);
+    return n > m && gelos_span_ieq(gelos_span_make(s + n - m, m), ext);
+}
+
+static void json_labels(gelos_json *j, const char *key, const gelos_htk_lab *lab,
+                        const gelos_gen *g)
+{
+    size_t l, s, at = 0;
+    gelos_json_begin_array(j, key);
+    for (l = 0; l < lab->n; l++) {
+        size_t n = gelos_gen_label_frames(g, l);
+        gelos_json_begin_object(j, NULL);
+        gelos_json_str(j, "label", lab->segs[l].label);
+        gelos_json_int(j, "start_frame", (long long)at);
+        gelos_json_int(j, "end_frame", (long long)(at + n));
+        gelos_json_begin_array(j, "state_frames");
+        for (s = 0; s < g->n_states; s++)
+            gelos_json_int(j, NULL, (long long)g->dur[l * g->n_states + s]);
+        gelos_json_end_array(j);
+        gelos_json_end_object(j);
+        at += n;
+    }
+    gelos_json_end_array(j);
+}
+
+static gelos_status write_summary(const char *path, const char *models, const char *face,
+                                  const gelos_laugh_opts *o, const gelos_laugh_models *m,
+                                  const gelos_laugh *g, const char *out, const char *head_out,
+                                  gelos_diag *d)
+{
+    gelos_afile *af;
+    gelos_json j;
+    size_t i, run = 0;
+    gelos_status st = gelos_afile_open(&af, path, d);
+    if (st)
+        return st;
+    gelos_json_init(&j, gelos_afile_stream(af), 1);
+    gelos_json_begin_object(&j, NULL);
+    gelos_json_str(&j, "generator", "gelos " GELOS_VERSION_STRING);
+    gelos_json_str(&j, "stage", "generate");
+    gelos_json_str(&j, "models", models);
+    gelos_json_str(&j, "face", face);
+    gelos_json_str(&j, "session", g->take.session);
+    gelos_json_int(&j, "seed", (long long)o->seed);
+    gelos_json_bool(&j, "gv", o->use_gv);
+    gelos_json_bool(&j, "blinks_on", o->blinks);
+    gelos_json_num(&j, "rate", m->face.rate);
+    gelos_json_int(&j, "frames", (long long)g->face.n_frames);
+    gelos_json_num(&j, "duration_s", (double)g->face.n_frames / m->face.rate);
+    gelos_json_int(&j, "head_sign", m->head_sign);
+    gelos_json_begin_array(&j, "oscillations");
+    for (i = 0; i < g->head_lab.n; i++) {
+        int osc = strstr(g->head_lab.segs[i].label, "-osc+") != NULL;
+        if (osc)
+            run++;
+        if (run && (!osc || i + 1 == g->head_lab.n)) {
+            gelos_json_int(&j, NULL, (long long)run);
+            run = 0;
+        }
+    }
+    gelos_json_end_array(&j);
+    json_labels(&j, "face_labels", &g->face_lab, &g->face);
+    json_labels(&j, "head_labels", &g->head_lab, &g->head);
+    gelos_json_begin_array(&j, "blinks");
+    for (i = 0; i < g->n_blinks; i++) {
+        gelos_json_begin_object(&j, NULL);
+        gelos_json_int(&j, "start_frame", (long long)g->blinks[i].start);
+        gelos_json_int(&j, "frames", (long long)g->blinks[i].len);
+        gelos_json_end_object(&j);
+    }
+    gelos_json_end_array(&j);
+    gelos_json_str(&j, "output", out);
+    gelos_json_str(&j, "head_frame_output", head_out);
+    gelos_json_end_object(&j);
+    return gelos_json_commit(&j, af, path, "the generation summary", d);
+}
+
+static gelos_status write_take(const char *path, const gelos_take *t, gelos_diag *d)
+{
+    if (ends_with(path, ".csv"))
+        return gelos_motive_write_take_path(path, t, NULL, d);
+    return gelos_c3d_write_take_path(path, t, d);
+}
+
+static int generate_laugh(int argc, char **argv)
+{
+    cli_opt opts[] = {
+        {"face", 0, "SEQ", "face sequence of classes A, B, C, e.g. A-B-A", NULL, NULL, 0},
+        {"oscillations", 0, "N", "head oscillations in every laugh (B); 0: from the model", "0",
+         NULL, 0},
+        {"head", 0, "LABELS", "head labels (neutral/osc or full-context) instead", NULL, NULL, 0},
+        {"duration", 0, "SECONDS", "total length (maximum-likelihood durations)", NULL, NULL, 0},
+        {"label-times", 0, "FILE", "face label times: 'start end class' (100 ns) per label", NULL,
+         NULL, 0},
+        {"speed", 0, "F", "speed factor, as hts_engine -r", "1.0", NULL, 0},
+        {"blinks", 0, "on|off", "eye blinks from models/blinks.json", "on", NULL, 0},
+        {"gv", 0, "on|off", "global variance", "on", NULL, 0},
+        {"seed", 0, "N", "seed of the blink draw", "1", NULL, 0},
+        {"session", 0, "NAME", "the neutral face of this session", "the first", NULL, 0},
+        {"head-frame-out", 0, "FILE", "also write the face in the head frame (.c3d or .csv)", NULL,
+         NULL, 0},
+        {"output", 'o', "OUT", "OUT.c3d or OUT.csv; OUT.json beside it", NULL, NULL, 0},
+        {NULL, 0, NULL, NULL, NULL, NULL, 0},
+    };
+    const char *pos[1], *out, *head_out, *v;
+    char *json = NULL;
+    int n_pos, r, rc = CLI_FAILED, n_excl;
+    unsigned long long u;
+    gelos_laugh_opts o;
+    gelos_laugh_models m;
+    gelos_laugh g;
+    gelos_htk_lab times, head;
+    gelos_diag d;
+    gelos_status st = GELOS_OK;
+    int wrote_out = 0, wrote_head = 0;
+
+    r = cli_parse(&cli_cmd_generate, opts, argc, argv, pos, 1, &n_pos);
+    if (r)
+        return r < 0 ? CLI_OK : r;
+    if (n_pos != 1)
+        return cli_usage_error(&cli_cmd_generate, "exactly one MODELS folder is needed");
+    if (!cli_get(opts, "face"))
+        return cli_usage_error(&cli_cmd_generate, "--face is needed, e.g. --face A-B-A");
+    if (!(out = cli_get(opts, "output")))
+        return cli_usage_error(&cli_cmd_generate, "-o OUT.c3d or -o OUT.csv is needed");
+    head_out = cli_get(opts, "head-frame-out");
+    if (!ends_with(out, ".c3d") && !ends_with(out, ".csv"))
+        return cli_usage_error(&cli_cmd_generate, "-o: expected a .c3d or .csv file, found '%s'",
+                               out);
+    if (head_out && !ends_with(head_out, ".c3d") && !ends_with(head_out, ".csv"))
+        return cli_usage_error(&cli_cmd_generate,
+                               "--head-frame-out: expected a .c3d or .csv file, found '%s'",
+                               head_out);
+    gelos_laugh_opts_default(&o);
+    n_excl = (cli_get(opts, "duration") != NULL) + (cli_get(opts, "label-times") != NULL) +
+             (opts[5].given != 0);
+    if (n_excl > 1)
+        return cli_usage_error(&cli_cmd_generate,
+                               "give one of --duration, --label-times and --speed");
+    if (opts[1].given && cli_get(opts, "head"))
+        return cli_usage_error(&cli_cmd_generate, "give --oscillations or --head, not both");
+    if (cli_get_u64(&cli_cmd_generate, opts, "oscillations", &u))
+        return CLI_USAGE;
+    if (u > 1000)
+        return cli_usage_error(&cli_cmd_generate, "--oscillations: at most 1000");
+    o.n_osc = (unsigned)u;
+    if (cli_get(opts, "duration") &&
+        cli_get_double(&cli_cmd_generate, opts, "duration", 0.01, 86400, &o.duration_s))
+        return CLI_USAGE;
+    if (cli_get_double(&cli_cmd_generate, opts, "speed", 0.01, 100, &o.speed))
+        return CLI_USAGE;
+    v = cli_get(opts, "blinks");
+    if (strcmp(v, "on") != 0 && strcmp(v, "off") != 0)
+        return cli_usage_error(&cli_cmd_generate, "--blinks: expected on or off, found '%s'", v);
+    o.blinks = strcmp(v, "on") == 0;
+    v = cli_get(opts, "gv");
+    if (strcmp(v, "on") != 0 && strcmp(v, "off") != 0)
+        return cli_usage_error(&cli_cmd_generate, "--gv: expected on or off, found '%s'", v);
+    o.use_gv = strcmp(v, "on") == 0;
+    if (cli_get_u64(&cli_cmd_generate, opts, "seed", &u))
+        return CLI_USAGE;
+    o.seed = (uint64_t)u;
+    o.session = opts[9].given ? cli_get(opts, "session") : NULL;
+    o.head_frame = head_out != NULL;
+
+    gelos_diag_init(&d);
+    gelos_laugh_models_init(&m);
+    gelos_laugh_init(&g);
+    gelos_htk_lab_init(&times);
+    gelos_htk_lab_init(&head);
+    if (!(json = summary_path(out))) {
+        st = gelos_diag_set(&d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+        goto fail;
+    }
+    if (cli_get(opts, "label-times")) {
+        if ((st = gelos_htk_lab_read_path(cli_get(opts, "label-times"), &times, &d)))
+            goto fail;
+        o.face_times = &times;
+    }
+    if (cli_get(opts, "head")) {
+        if ((st = gelos_htk_lab_read_path(cli_get(opts, "head"), &head, &d)))
+            goto fail;
+        o.head = &head;
+    }
+    if ((st = gelos_laugh_models_load(pos[0], &m, &d)))
+        goto fail;
+    if ((st = gelos_laugh_generate(&m, cli_get(opts, "face"), &o, &g, &d))) {
+        if (!d.path[0] && o.face_times && strstr(d.message, "label times"))
+            gelos_diag_prefix(&d, "%s: ", cli_get(opts, "label-times"));
+        else if (!d.path[0] && o.head && strncmp(d.message, "head: ", 6) == 0)
+            gelos_diag_prefix(&d, "%s: ", cli_get(opts, "head"));
+        goto fail;
+    }
+    if ((st = write_take(out, &g.take, &d)))
+        goto fail;
+    wrote_out = 1;
+    if (head_out) {
+        if ((st = write_take(head_out, &g.head_take, &d)))
+            goto fail;
+        wrote_head = 1;
+    }
+    if ((st = write_summary(json, pos[0], cli_get(opts, "face"), &o, &m, &g, out, head_out, &d)))
+        goto fail;
+    cli_print_warnings("generate", &d);
+    {
+        char secs[32];
+        size_t i, n_osc = 0;
+        for (i = 0; i < g.head_lab.n; i++)
+            n_osc += strstr(g.head_lab.segs[i].label, "-osc+") != NULL;
+        gelos_fmt_double_g(secs, sizeof secs, (double)g.face.n_frames / m.face.rate, 6);
+        printf("generate: %s, %zu frames (%s s), %zu face labels, %zu head units (%zu "
+               "oscillations), %zu blinks\n",
+               cli_get(opts, "face"), g.face.n_frames, secs, g.face_lab.n, g.head_lab.n, n_osc,
+               g.n_blinks);
+        printf("  %s\n  %s\n", out, json);
+        if (head_out)
+            printf("  %s (head frame)\n", head_out);
+    }
+    rc = CLI_OK;
+    goto done;
+fail:
+    if (wrote_out)
+        remove(out);
+    if (wrote_head)
+        remove(head_out);
+    cli_report("generate", st, &d);
+done:
+    gelos_free(json);
+    gelos_laugh_free(&g);
+    gelos_laugh_models_free(&m);
+    gelos_htk_lab_free(&times);
+    gelos_htk_lab_free(&head);
+    return rc;
+}
+
 int cmd_generate(int argc, char **argv)
 {
     cli_opt opts[] = {
@@ -146,6 +412,14 @@ int cmd_generate(int argc, char **argv)
     const char *pos[1], *gv;
     int n_rest, n_pos, r;
     gelos_gen_opts o;
+    int i, voice = 0, face = 0;
+    /* two forms: a voice and labels (as hts_engine), or a corpus and a face sequence */
+    for (i = 1; i < argc; i++) {
+        voice |= strcmp(argv[i], "--voice") == 0 || strncmp(argv[i], "--voice=", 8) == 0;
+        face |= strcmp(argv[i], "--face") == 0 || strncmp(argv[i], "--face=", 7) == 0;
+    }
+    if (!voice && (face || (argc > 1 && argv[1][0] != '-')))
+        return generate_laugh(argc, argv);
     if (argc >= (int)(sizeof rest / sizeof *rest))
         return cli_usage_error(&cli_cmd_generate, "too many arguments");
     if ((r = take_stream_outs(argc, argv, rest, &n_rest, outs, &n_outs)))

@@ -261,3 +261,23 @@ gelos_test(test_generate SOURCES test_generate.c LIBS gelos::hmm gelos::io m)
 add_test(NAME gen_slt COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/gen_slt.sh $<TARGET_FILE:gelos_cli>
          ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(gen_slt PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# Laughter from a trained corpus (the engine_corpus fixture): lengths, -r,
+# label times, oscillations counted with annotate's detector, blinks, the
+# face against the neutral face, errors; gelos generate's files and exit
+# codes; the neutral-file fuzz target on the corpus's clean/neutral.json.
+add_executable(test_laugh test_laugh.c)
+gelos_target_setup(test_laugh)
+target_include_directories(test_laugh PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(test_laugh PRIVATE GELOS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp"
+  GELOS_SHARED_DATA="${GELOS_SHARED_DATA}")
+target_link_libraries(test_laugh PRIVATE gelos::hmm gelos::annotate gelos::io m)
+add_test(NAME test_laugh COMMAND test_laugh ${_ec}/corpus)
+add_test(NAME laugh_cli COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/laugh_cli.sh $<TARGET_FILE:gelos_cli>
+         $<TARGET_FILE:test_laugh> ${_ec}/corpus ${CMAKE_CURRENT_BINARY_DIR}/tmp/laugh_cli)
+add_executable(fuzz_smoke_neutral fuzz_smoke.c ${PROJECT_SOURCE_DIR}/fuzz/fuzz_neutral.c)
+gelos_target_setup(fuzz_smoke_neutral)
+target_link_libraries(fuzz_smoke_neutral PRIVATE gelos::io)
+add_test(NAME fuzz_smoke_neutral COMMAND fuzz_smoke_neutral ${_ec}/corpus/clean/neutral.json)
+set_tests_properties(test_laugh laugh_cli fuzz_smoke_neutral PROPERTIES
+  FIXTURES_REQUIRED engine_corpus SKIP_RETURN_CODE 77)
