@@ -233,8 +233,6 @@ static void test_oscillations(const gelos_laugh_models *m)
     size_t all = 0, all_exact = 0;
     gelos_laugh_opts_default(&o);
     o.blinks = 0;
-    if (getenv("TEST_LAUGH_GV"))
-        o.use_gv = atoi(getenv("TEST_LAUGH_GV"));
     for (n = 1; n <= 7; n++) {
         size_t laughs = 0, exact = 0, s, t, hist[10] = {0};
         o.n_osc = n;
