@@ -11,7 +11,7 @@
 #include "gelos_c3d.h"
 #include "gelos_hmm.h"
 #include "gelos_htk.h"
-#include "gelos_json.h"
+#include "gelos_neutral.h"
 
 static int file_exists(const char *p)
 {
@@ -30,71 +30,46 @@ static char *dir_of(const char *path)
     return gelos_asprintf("%.*s", (int)(s - path), path);
 }
 
-/* The neutral face of `session` from a neutral.json written by gelos clean:
- * face[n][3] in the take's marker order (by name), the head position and
- * the rotation scale. This reads the file with the JSON tree reader; it is
- * the one place that knows the file's layout, so an io/ reader of it can
- * take its place. */
+/* The neutral face of `session` from a neutral.json written by gelos clean
+ * (io/gelos_neutral.h): face[n][3] in the take's marker order (by name),
+ * the head position and the rotation scale. An empty session name takes
+ * the file's only session. */
 static gelos_status neutral_read(const char *path, const char *session, const gelos_take *t,
                                  double *face, double head_pos[3], double *rot_scale, gelos_diag *d)
 {
-    gelos_jvalue doc;
-    const gelos_jvalue *sessions, *s = NULL, *v, *fc;
+    gelos_neutral_file nf;
+    const gelos_neutral_session *s = NULL;
     gelos_status st;
-    size_t i, m, k;
-    gelos_jvalue_init(&doc, GELOS_JSON_NULL);
-    if ((st = gelos_jvalue_read_path(path, &doc, d)))
+    memset(&nf, 0, sizeof nf);
+    if ((st = gelos_neutral_file_read_path(path, &nf, d)))
         return st;
-    sessions = gelos_jvalue_get(&doc, "sessions");
-    if (!sessions || sessions->type != GELOS_JSON_ARRAY) {
-        st = gelos_diag_set(d, GELOS_ERR_FORMAT, path, 0, 0, -1, "no \"sessions\" array");
-        goto done;
-    }
-    for (i = 0; i < sessions->n && !s; i++) {
-        const gelos_jvalue *id = gelos_jvalue_get(&sessions->items[i], "id");
-        if (id && id->type == GELOS_JSON_STRING && strcmp(id->text, session) == 0)
-            s = &sessions->items[i];
-    }
-    if (!s && sessions->n == 1 && !session[0])
-        s = &sessions->items[0];
+    s = gelos_neutral_file_session(&nf, session);
+    if (!s && nf.n_sessions == 1 && !session[0])
+        s = &nf.sessions[0];
     if (!s) {
         st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, path, 0, 0, -1,
                             "no neutral face of session \"%s\"", session);
         goto done;
     }
-    v = gelos_jvalue_get(s, "head_rotation_scale");
-    *rot_scale = v && v->type == GELOS_JSON_NUMBER && v->num > 0 ? v->num : 1.0;
-    v = gelos_jvalue_get(s, "head_position_mm");
-    for (k = 0; k < 3; k++)
-        head_pos[k] =
-            v && v->type == GELOS_JSON_ARRAY && v->n == 3 && v->items[k].type == GELOS_JSON_NUMBER
-                ? v->items[k].num
-                : 0.0;
-    fc = gelos_jvalue_get(s, "face");
-    if (!fc || fc->type != GELOS_JSON_ARRAY) {
-        st = gelos_diag_set(d, GELOS_ERR_FORMAT, path, s->line, s->column, -1,
-                            "session \"%s\" has no \"face\" array", session);
-        goto done;
-    }
-    for (m = 0; m < t->n_markers; m++) {
-        const gelos_jvalue *hit = NULL;
-        for (i = 0; i < fc->n && !hit; i++) {
-            const gelos_jvalue *nm = gelos_jvalue_get(&fc->items[i], "name");
-            if (nm && nm->type == GELOS_JSON_STRING && strcmp(nm->text, t->marker_names[m]) == 0)
-                hit = gelos_jvalue_get(&fc->items[i], "position_mm");
-        }
-        if (!hit || hit->type != GELOS_JSON_ARRAY || hit->n != 3) {
-            st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, path, fc->line, fc->column, -1,
+    *rot_scale = s->head_rotation_scale > 0 ? s->head_rotation_scale : 1.0;
+    for (size_t k = 0; k < 3; k++)
+        head_pos[k] = s->head_pos[k];
+    for (size_t m = 0; m < t->n_markers; m++) {
+        size_t i = 0;
+        while (i < s->n_markers && strcmp(s->names[i], t->marker_names[m]) != 0)
+            i++;
+        if (i == s->n_markers) {
+            st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, path, 0, 0, -1,
                                 "the neutral face of session \"%s\" has no position of marker %s",
                                 session, t->marker_names[m]);
             goto done;
         }
-        for (k = 0; k < 3; k++)
-            face[3 * m + k] = hit->items[k].type == GELOS_JSON_NUMBER ? hit->items[k].num : NAN;
+        for (size_t k = 0; k < 3; k++)
+            face[3 * m + k] = s->face[3 * i + k];
     }
     st = GELOS_OK;
 done:
-    gelos_jvalue_free(&doc);
+    gelos_neutral_file_free(&nf);
     return st;
 }
 
@@ -259,7 +234,7 @@ int cli_render_take_load(const char *cmd, const char *path, const cli_render_tak
     kind = gelos_take_get_meta(&r->t, "clean.face");
     if (kind && strcmp(kind, "delta") == 0) {
         /* gelos clean wrote deltas from the session's neutral face */
-        double head_pos[3], scale = 1;
+        double head_pos[3] = {0, 0, 0}, scale = 1;
         const char *session = gelos_take_get_meta(&r->t, "clean.neutral_session");
         if (!session)
             session = r->t.session ? r->t.session : "";
