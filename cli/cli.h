@@ -88,6 +88,8 @@ int cmd_voice(int argc, char **argv);
 extern const cli_cmd cli_cmd_train, cli_cmd_voice;
 int cmd_generate(int argc, char **argv);
 extern const cli_cmd cli_cmd_generate;
+int cmd_serve(int argc, char **argv);
+extern const cli_cmd cli_cmd_serve;
 
 extern const cli_cmd cli_cmd_synth, cli_cmd_info, cli_cmd_ingest, cli_cmd_pipeline, cli_cmd_demo;
 extern const cli_cmd cli_cmd_segment;

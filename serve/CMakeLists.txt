@@ -1,3 +1,7 @@
-# serve/: Modbus TCP server for live generation (libmodbus).
-add_library(gelos_serve INTERFACE)
-target_link_libraries(gelos_serve INTERFACE gelos::io PkgConfig::MODBUS)
+# serve/: the Modbus TCP server for live generation (libmodbus), and the
+# take replayer, a frame source that plays a corpus's takes.
+gelos_library(serve
+  SOURCES serve.c take_source.c
+  PUBLIC_HEADERS gelos_serve.h
+  DEPS gelos::io
+  PRIVATE_DEPS PkgConfig::MODBUS Threads::Threads m)
