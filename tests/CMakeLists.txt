@@ -261,3 +261,23 @@ gelos_test(test_generate SOURCES test_generate.c LIBS gelos::hmm gelos::io m)
 add_test(NAME gen_slt COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/gen_slt.sh $<TARGET_FILE:gelos_cli>
          ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(gen_slt PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# serve/: the Modbus TCP server. test_serve checks the encoding and, on a
+# small corpus (fixture), every published register against a second take
+# replayer; the peers (Debian mbpoll, python3-pymodbus; skipped, 77, when
+# absent) talk to `gelos serve --port 0` on 127.0.0.1.
+set(_sv ${CMAKE_CURRENT_BINARY_DIR}/tmp/serve)
+add_test(NAME serve_corpus COMMAND sh -c "rm -rf '${_sv}' && '$<TARGET_FILE:gelos_cli>' synth --preset small --seed 3 --no-audio -n 3 -o '${_sv}/raw' > /dev/null && '$<TARGET_FILE:gelos_cli>' ingest '${_sv}/raw' -o '${_sv}/corpus' > /dev/null")
+set_tests_properties(serve_corpus PROPERTIES FIXTURES_SETUP serve_corpus)
+gelos_test(test_serve SOURCES test_serve.c LIBS gelos::serve PkgConfig::MODBUS Threads::Threads m)
+add_test(NAME test_serve_corpus COMMAND test_serve ${_sv}/corpus)
+add_test(NAME serve_mbpoll COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/serve_mbpoll.sh
+         $<TARGET_FILE:gelos_cli> ${_sv}/corpus ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+if(GELOS_PYTHON3)
+  add_test(NAME serve_pymodbus COMMAND ${GELOS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/serve_pymodbus.py
+           $<TARGET_FILE:gelos_cli> ${_sv}/corpus)
+  set_tests_properties(serve_pymodbus PROPERTIES FIXTURES_REQUIRED serve_corpus
+                       SKIP_RETURN_CODE 77 TIMEOUT 120 RUN_SERIAL ON)
+endif()
+set_tests_properties(test_serve_corpus serve_mbpoll PROPERTIES FIXTURES_REQUIRED serve_corpus
+                     SKIP_RETURN_CODE 77 TIMEOUT 120)
