@@ -36,3 +36,8 @@ target_link_libraries(bench_gmm PRIVATE gelos::segment)
 add_executable(bench_mlpg bench_mlpg.c)
 gelos_target_setup(bench_mlpg)
 target_link_libraries(bench_mlpg PRIVATE gelos::hmm m)
+
+# The Modbus server under 8 clients: bench/bench_serve.sh BUILD_DIR [CLIENTS [SECONDS]].
+add_executable(bench_serve bench_serve.c)
+gelos_target_setup(bench_serve)
+target_link_libraries(bench_serve PRIVATE gelos::serve PkgConfig::MODBUS Threads::Threads m)
