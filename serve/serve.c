@@ -667,7 +667,16 @@ gelos_status gelos_serve_open(gelos_serve **out, const gelos_serve_opts *o,
     s->src = *src;
     s->have_src = 1;
     s->listen_fd = s->wake[0] = s->wake[1] = -1;
-    pthread_mutex_init(&s->lock, NULL);
+    {
+        /* Priority inheritance: the server loop (normal priority) holding
+         * the lock while the machine is busy must not hold up a real-time
+         * publisher waiting for it. */
+        pthread_mutexattr_t ma;
+        pthread_mutexattr_init(&ma);
+        (void)pthread_mutexattr_setprotocol(&ma, PTHREAD_PRIO_INHERIT);
+        pthread_mutex_init(&s->lock, &ma);
+        pthread_mutexattr_destroy(&ma);
+    }
     atomic_init(&s->stopping, 0);
     s->max_clients = o && o->max_clients ? o->max_clients : 32;
     if (s->max_clients > FD_SETSIZE - 16)

@@ -204,8 +204,8 @@ static void check_laugh(modbus_t *mb, gelos_serve_source *ref, uint16_t seq, uin
     gelos_serve_laugh p;
     gelos_serve_frame *fr = gelos_calloc(want, sizeof *fr);
     uint16_t st[GELOS_SERVE_IR_STATUS_COUNT], r[GELOS_SERVE_FRAME_REGS];
-    size_t n_ref = 0, got = 0, n = 0, i;
-    uint32_t last = 0;
+    size_t n_ref = 0, got = 0, n = 0, i, top = 0;
+    uint32_t last = 0, first;
     gelos_diag d;
     gelos_diag_init(&d);
     memset(&p, 0, sizeof p);
@@ -224,29 +224,39 @@ static void check_laugh(modbus_t *mb, gelos_serve_source *ref, uint16_t seq, uin
         sleep_ms(2);
     }
     CHECK(st[GELOS_SERVE_IR_ACK] == seq);
-    for (i = 0; i < 400 && got < want; i++) {
+    first = last + 1; /* the laugh's frame 0 */
+    /* Each laugh frame is compared with the reference frame of the same
+     * index; a frame the test thread was too slow to read from the ring (a
+     * loaded machine) is counted, not compared (serve_pymodbus checks that
+     * none is lost). */
+    for (i = 0; i < 400 && top + 1 < want; i++) {
         uint32_t c = status_counter(mb, st), k;
-        for (k = last + 1; k <= c && got < want; k++) {
+        for (k = last + 1; k <= c; k++) {
             int slot = GELOS_SERVE_IR_RING + GELOS_SERVE_RING_STRIDE * (int)(k % 32);
+            size_t lf;
             if (modbus_read_input_registers(mb, slot, GELOS_SERVE_FRAME_REGS, r) !=
                     GELOS_SERVE_FRAME_REGS ||
                 gelos_serve_u32(r) != k)
                 continue;
-            if (!(r[GELOS_SERVE_FR_FLAGS] & GELOS_SERVE_FLAG_LAUGHING))
-                continue; /* neutral frames before the command was acted on */
-            CHECK(r[GELOS_SERVE_FR_LAUGH_FRAME] == got);
-            compare(r, &fr[got], ref->n_markers, __LINE__);
+            CHECK(r[GELOS_SERVE_FR_FLAGS] & GELOS_SERVE_FLAG_LAUGHING);
+            lf = r[GELOS_SERVE_FR_LAUGH_FRAME];
+            CHECK(lf == k - first);
+            if (lf >= want)
+                continue;
+            compare(r, &fr[lf], ref->n_markers, __LINE__);
             got++;
+            if (lf > top)
+                top = lf;
         }
         if (c)
             last = c;
-        sleep_ms(50);
+        sleep_ms(20);
     }
-    CHECK_MSG(got == want, "%zu of %zu laugh frames read", got, want);
+    CHECK_MSG(top + 1 == want && got >= want / 2, "%zu of %zu laugh frames read", got, want);
     CHECK(st[GELOS_SERVE_IR_ACK] == seq);
     CHECK(gelos_serve_u32(st + GELOS_SERVE_IR_LAUGH_LENGTH_MS) == n_ref * 10);
-    printf("laugh seed %u speed %.2f: %zu frames of %zu compared\n", (unsigned)seed, p.speed, got,
-           n_ref);
+    printf("laugh seed %u speed %.2f: %zu of its first %zu frames (of %zu) compared\n",
+           (unsigned)seed, p.speed, got, want, n_ref);
     gelos_free(fr);
 }
 
