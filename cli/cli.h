@@ -44,9 +44,14 @@ int cli_get_u64(const cli_cmd *cmd, const cli_opt *opts, const char *name, unsig
 int cli_get_double(const cli_cmd *cmd, const cli_opt *opts, const char *name, double lo, double hi,
                    double *out);
 
-/* Print "gelos <cmd>: <diag>" to stderr, plus its warnings when verbose. */
+/* Print "gelos <cmd>: <diag>" to stderr. */
 void cli_report(const char *cmd, gelos_status st, const gelos_diag *d);
+/* Every kept warning of d on stderr, one line each with its repeat count,
+ * and how many more were issued than kept. */
 void cli_print_warnings(const char *cmd, const gelos_diag *d);
+struct gelos_json;
+/* The same as a JSON array `key` of {text, times} and "warnings_not_kept". */
+void cli_json_warnings(struct gelos_json *j, const char *key, const gelos_diag *d);
 int cli_usage_error(const cli_cmd *cmd, const char *fmt, ...) GELOS_PRINTF(2, 3);
 
 /* Progress on stderr when it is a terminal and the work has run for more

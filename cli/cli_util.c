@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "gelos_json.h"
 #include "gelos_text.h"
 
 int cli_verbose = 0;
@@ -167,19 +168,39 @@ int cli_get_double(const cli_cmd *cmd, const cli_opt *opts, const char *name, do
 
 void cli_print_warnings(const char *cmd, const gelos_diag *d)
 {
-    unsigned i, kept;
+    unsigned i, shown = 0;
     if (!d || !d->n_warn)
         return;
-    kept = d->n_warn < GELOS_DIAG_MAX_WARN ? d->n_warn : GELOS_DIAG_MAX_WARN;
-    if (!cli_verbose) {
-        fprintf(stderr, "gelos %s: %u warning%s (--verbose shows them)\n", cmd, d->n_warn,
-                d->n_warn == 1 ? "" : "s");
-        return;
+    /* One line per distinct warning, its repeats counted: a person sees what
+     * the file did without -v, and a flood of one kind stays one line. */
+    for (i = 0; i < d->n_kept && i < GELOS_DIAG_MAX_WARN; i++) {
+        unsigned times = d->warn_times[i] ? d->warn_times[i] : 1;
+        if (times > 1)
+            fprintf(stderr, "gelos %s: warning: %s (%u times)\n", cmd, d->warn[i], times);
+        else
+            fprintf(stderr, "gelos %s: warning: %s\n", cmd, d->warn[i]);
+        shown += times;
     }
-    for (i = 0; i < kept; i++)
-        fprintf(stderr, "gelos %s: warning: %s\n", cmd, d->warn[i]);
-    if (d->n_warn > kept)
-        fprintf(stderr, "gelos %s: ... and %u more warnings\n", cmd, d->n_warn - kept);
+    if (d->n_warn > shown)
+        fprintf(stderr, "gelos %s: ... and %u more warning%s\n", cmd, d->n_warn - shown,
+                d->n_warn - shown == 1 ? "" : "s");
+}
+
+void cli_json_warnings(struct gelos_json *j, const char *key, const gelos_diag *d)
+{
+    unsigned i, shown = 0;
+    gelos_json_begin_array(j, key);
+    for (i = 0; d && i < d->n_kept && i < GELOS_DIAG_MAX_WARN; i++) {
+        unsigned times = d->warn_times[i] ? d->warn_times[i] : 1;
+        gelos_json_begin_object(j, NULL);
+        gelos_json_str(j, "text", d->warn[i]);
+        gelos_json_int(j, "times", (long long)times);
+        gelos_json_end_object(j);
+        shown += times;
+    }
+    gelos_json_end_array(j);
+    gelos_json_int(j, "warnings_not_kept",
+                   d && d->n_warn > shown ? (long long)(d->n_warn - shown) : 0);
 }
 
 void cli_report(const char *cmd, gelos_status st, const gelos_diag *d)

@@ -63,18 +63,48 @@ void gelos_diag_prefix(gelos_diag *d, const char *fmt, ...)
     d->message[np + no] = '\0';
 }
 
+/* Keep `text` issued `times` times: a repeat of a kept text, a new slot,
+ * or only counted when every slot is taken. */
+static void warn_keep(gelos_diag *d, const char *text, unsigned times)
+{
+    unsigned i;
+    for (i = 0; i < d->n_kept && i < GELOS_DIAG_MAX_WARN; i++)
+        if (strcmp(d->warn[i], text) == 0) {
+            d->warn_times[i] += d->warn_times[i] <= (unsigned)-1 - times ? times : 0;
+            break;
+        }
+    if (i == d->n_kept && i < GELOS_DIAG_MAX_WARN) {
+        snprintf(d->warn[i], sizeof d->warn[0], "%s", text);
+        d->warn_times[i] = times;
+        d->n_kept++;
+    }
+    d->n_warn += d->n_warn <= (unsigned)-1 - times ? times : 0;
+}
+
 void gelos_diag_warn(gelos_diag *d, const char *fmt, ...)
 {
+    char text[sizeof d->warn[0]];
     va_list ap;
     if (!d)
         return;
-    if (d->n_warn < GELOS_DIAG_MAX_WARN) {
-        va_start(ap, fmt);
-        gelos_vsnprintf_c(d->warn[d->n_warn], sizeof d->warn[0], fmt, ap);
-        va_end(ap);
+    va_start(ap, fmt);
+    gelos_vsnprintf_c(text, sizeof text, fmt, ap);
+    va_end(ap);
+    warn_keep(d, text, 1);
+}
+
+void gelos_diag_take_warnings(gelos_diag *to, const gelos_diag *from)
+{
+    unsigned i, kept = 0;
+    if (!to || !from || to == from)
+        return;
+    for (i = 0; i < from->n_kept && i < GELOS_DIAG_MAX_WARN; i++) {
+        unsigned times = from->warn_times[i] ? from->warn_times[i] : 1;
+        warn_keep(to, from->warn[i], times);
+        kept += times;
     }
-    if (d->n_warn < (unsigned)-1)
-        d->n_warn++;
+    if (from->n_warn > kept)
+        to->n_warn += to->n_warn <= (unsigned)-1 - (from->n_warn - kept) ? from->n_warn - kept : 0;
 }
 
 size_t gelos_diag_format(const gelos_diag *d, char *buf, size_t n)

@@ -73,6 +73,8 @@ typedef struct gelos_diag {
     char message[1024];    /* what was expected and what was found */
     unsigned n_warn;       /* warnings issued (may exceed what is kept) */
     char warn[GELOS_DIAG_MAX_WARN][256];
+    unsigned n_kept;                          /* distinct texts kept in warn[] */
+    unsigned warn_times[GELOS_DIAG_MAX_WARN]; /* issues of each kept text */
 } gelos_diag;
 
 /* Empty diagnostic: status OK, no location, no warnings. NULL is accepted. */
@@ -94,8 +96,13 @@ GELOS_API gelos_status gelos_diag_vset(gelos_diag *d, gelos_status st, const cha
  * location. Used when a lower layer's error passes up through a higher one. */
 GELOS_API void gelos_diag_prefix(gelos_diag *d, const char *fmt, ...) GELOS_PRINTF(2, 3);
 
-/* Append a non-fatal warning. */
+/* Append a non-fatal warning. A text equal to one already kept counts as a
+ * repeat of it (warn_times) rather than taking a new slot. */
 GELOS_API void gelos_diag_warn(gelos_diag *d, const char *fmt, ...) GELOS_PRINTF(2, 3);
+
+/* Copy the warnings of `from` into `to` (repeats added up, the count of
+ * those that did not fit kept in n_warn). Either may be NULL. */
+GELOS_API void gelos_diag_take_warnings(gelos_diag *to, const gelos_diag *from);
 
 /* "path:line:col: message", "path: byte N: message" or "path: message" into
  * buf (always NUL-terminated when n > 0). Returns the length it needed. */

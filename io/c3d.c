@@ -126,6 +126,10 @@
 #define C3D_MAX_LABEL 255u    /* a dimension is one byte */
 #define C3D_MAX_RECORD 32767u /* the 'next' offset is an int16 */
 #define GELOS_TEXT_ROWS 120u
+#define C3D_SCALE_MAX 1000.0 /* a 16-bit word times 1000 mm is 32 m; beyond is garbage */
+#define C3D_RATE_MIN 1e-3    /* Hz: one frame in 1000 s */
+#define C3D_RATE_MAX 1e6
+#define C3D_PLAUSIBLE_MM 1e4 /* a capture volume: coordinates within 10 m */
 #define GELOS_GROUP_VERSION 1
 
 /* ---- byte order ---------------------------------------------------------- */
@@ -235,6 +239,15 @@ typedef struct c3d_reader {
     uint64_t size;
     int proc;
     gelos_c3d *c;
+    const gelos_c3d_read_opts *o;
+    size_t declared_len; /* parameter section length byte 3 of its header gives */
+    size_t used_end;     /* furthest byte (from the section start) a record used */
+    long max_raw;        /* largest |integer coordinate| of a valid sample */
+    double hdr_scale;    /* header words 7-8 */
+    double par_scale;    /* POINT:SCALE, when have_par */
+    int have_par;
+    uint64_t par_off;  /* byte of POINT:SCALE */
+    int scale_settled; /* a disagreement of the two was decided */
 } c3d_reader;
 
 static gelos_status rfail(c3d_reader *r, gelos_status st, uint64_t off, const char *fmt, ...)
@@ -579,9 +592,12 @@ static gelos_status parse_param_record(c3d_reader *r, const unsigned char *sec, 
             dl = len - at - 1;
         }
         p.description = dup_trimmed((const char *)sec + at + 1, dl);
+        at += 1 + dl;
     } else {
         p.description = gelos_strdup("");
     }
+    if (at > r->used_end)
+        r->used_end = at;
     if (!p.description) {
         st = rnomem(r, base + at);
         goto fail;
@@ -624,6 +640,8 @@ static gelos_status parse_group_record(c3d_reader *r, const unsigned char *sec, 
             dl = len - b - 1;
         }
     }
+    if (b + 1 + dl > r->used_end)
+        r->used_end = b + 1 + dl;
     desc = dl ? dup_trimmed((const char *)sec + b + 1, dl) : gelos_strdup("");
     if (!desc || (!g && !(g = group_add(r->c, id)))) {
         gelos_free(desc);
@@ -696,8 +714,26 @@ done:
     return st;
 }
 
+/* A record that starts beyond the blocks the section header declares is a
+ * guess (the section may run on, or that is padding after a garbage 'next'):
+ * when it does not parse, the parameters end before it, with a warning. */
+static void demote_error(c3d_reader *r)
+{
+    char buf[1400];
+    if (!r->d)
+        return;
+    gelos_diag_format(r->d, buf, sizeof buf);
+    r->d->status = GELOS_OK;
+    r->d->message[0] = '\0';
+    r->d->path[0] = '\0';
+    r->d->line = r->d->column = 0;
+    r->d->offset = -1;
+    gelos_diag_warn(r->d, "%.200s; the parameters are taken to end before it", buf);
+}
+
 /* Walk the records of the parameter section `sec` (len bytes, starting at
- * file offset base, 4-byte header included). */
+ * file offset base, 4-byte header included; the header declared
+ * r->declared_len of them, len may run on to the data). */
 static gelos_status parse_params(c3d_reader *r, const unsigned char *sec, size_t len,
                                  uint64_t base)
 {
@@ -714,6 +750,8 @@ static gelos_status parse_params(c3d_reader *r, const unsigned char *sec, size_t
             break; /* end of the records */
         locked = nc < 0;
         n = (size_t)abs(nc);
+        if (pos + 4 + n > len && pos >= r->declared_len)
+            break; /* a cut record in the run-on: the parameters ended before */
         if (pos + 4 + n > len) {
             st = rfail(r, GELOS_ERR_TRUNCATED, base + pos,
                        "parameter record: expected a %zu-character name and a 'next' offset, "
@@ -733,6 +771,11 @@ static gelos_status parse_params(c3d_reader *r, const unsigned char *sec, size_t
             st = parse_group_record(r, sec, len, base, pos, b, -gid, name, locked);
         else
             st = parse_param_record(r, sec, len, base, pos, b, gid, name, locked, &tmp);
+        if (st != GELOS_OK && st != GELOS_ERR_NOMEM && pos >= r->declared_len) {
+            demote_error(r);
+            st = GELOS_OK;
+            break;
+        }
         if (st != GELOS_OK)
             goto done;
         if (next == 0)
@@ -884,11 +927,165 @@ static void reconcile_frames(c3d_reader *r, uint32_t *first, size_t *count)
     *count = n;
 }
 
+static int scale_usable(double s)
+{
+    return isfinite(s) && fabs(s) <= C3D_SCALE_MAX;
+}
+
+/* Header and POINT:SCALE agree when they are the same float. */
+static int scale_same(double a, double b)
+{
+    return (float)a == (float)b;
+}
+
+/* The point scale the data are read with, before the data are seen. A
+ * disagreement leaves the header's scale, settled later on the evidence
+ * (settle_scale_sign, settle_scale_size). */
+static gelos_status reconcile_scale(c3d_reader *r)
+{
+    gelos_c3d *c = r->c;
+    const gelos_c3d_param *p = cfind(c, "POINT", "SCALE");
+    int hdr_ok;
+    r->hdr_scale = c->header.scale;
+    r->have_par = p && p->type != GELOS_C3D_CHAR && p->n_elems > 0;
+    if (r->have_par) {
+        r->par_scale = gelos_c3d_param_num(p, 0);
+        r->par_off = p->offset;
+        if (!scale_usable(r->par_scale))
+            return rfail(r, GELOS_ERR_RANGE, p->offset,
+                         "POINT:SCALE: expected a finite scale within +-%g (its sign choosing "
+                         "integer or float data), found %g",
+                         C3D_SCALE_MAX, r->par_scale);
+    }
+    hdr_ok = scale_usable(r->hdr_scale);
+    if (r->o && r->o->point_scale != 0) {
+        if (!scale_usable(r->o->point_scale))
+            return rfail(r, GELOS_ERR_INVALID, 12,
+                         "point scale given: expected a finite scale within +-%g, found %g",
+                         C3D_SCALE_MAX, r->o->point_scale);
+        c->point_scale = r->o->point_scale;
+        c->point_scale_from = GELOS_C3D_SCALE_CALLER;
+        if (r->have_par)
+            rwarn(r, 12,
+                  "point scale %g given, used instead of the file's (header %g, "
+                  "POINT:SCALE %g)",
+                  c->point_scale, r->hdr_scale, r->par_scale);
+        else
+            rwarn(r, 12, "point scale %g given, used instead of the header's %g", c->point_scale,
+                  r->hdr_scale);
+        return GELOS_OK;
+    }
+    if (!r->have_par) {
+        if (!hdr_ok)
+            return rfail(r, GELOS_ERR_RANGE, 12,
+                         "header words 7-8 (scale): expected a finite scale within +-%g and "
+                         "no POINT:SCALE holds one, found %g",
+                         C3D_SCALE_MAX, r->hdr_scale);
+        c->point_scale = r->hdr_scale;
+        c->point_scale_from = GELOS_C3D_SCALE_HEADER;
+    } else if (!hdr_ok || scale_same(r->hdr_scale, r->par_scale)) {
+        if (!hdr_ok)
+            rwarn(r, 12, "header words 7-8: scale %g is not usable; POINT:SCALE %g used",
+                  r->hdr_scale, r->par_scale);
+        c->point_scale = r->par_scale;
+        c->point_scale_from = GELOS_C3D_SCALE_PARAMETER;
+    } else {
+        c->point_scale = r->hdr_scale;
+        c->point_scale_from = GELOS_C3D_SCALE_HEADER;
+    }
+    return GELOS_OK;
+}
+
+static int scale_in_conflict(const c3d_reader *r)
+{
+    return r->have_par && !r->scale_settled && r->c->point_scale_from == GELOS_C3D_SCALE_HEADER &&
+           !scale_same(r->hdr_scale, r->par_scale);
+}
+
+/* Header and POINT:SCALE of opposite signs: integer or float words. The
+ * data section's length says which: the one whose frames fill it. */
+static void settle_scale_sign(c3d_reader *r, uint64_t data_off, size_t total)
+{
+    gelos_c3d *c = r->c;
+    double words, n = (double)c->n_frames_declared, have, need_i, need_f;
+    int use_float;
+    if (!scale_in_conflict(r) || (r->hdr_scale < 0) == (r->par_scale < 0))
+        return;
+    words = 4.0 * (double)c->n_points + (double)total;
+    have = data_off < r->size ? (double)(r->size - data_off) : 0.0;
+    need_i = n * words * 2.0;
+    need_f = n * words * 4.0;
+    use_float = fabs(have - need_f) < fabs(have - need_i);
+    c->point_scale = (r->hdr_scale < 0) == use_float ? r->hdr_scale : r->par_scale;
+    c->point_scale_from =
+        c->point_scale == r->hdr_scale ? GELOS_C3D_SCALE_HEADER : GELOS_C3D_SCALE_EVIDENCE_PARAM;
+    c->float_data = use_float;
+    r->scale_settled = 1;
+    rwarn(r, 12,
+          "header scale %g and POINT:SCALE %g differ in sign; the %.0f data bytes fit "
+          "%s words, so %s %g is used (--point-scale overrides)",
+          r->hdr_scale, r->par_scale, have, use_float ? "float" : "integer",
+          c->point_scale_from == GELOS_C3D_SCALE_HEADER ? "the header's" : "POINT:SCALE",
+          c->point_scale);
+}
+
+/* Millimetres per unit of POINT:UNITS, 0 when unknown. */
+static double units_to_mm(const char *u);
+
+/* Header and POINT:SCALE of one sign and different sizes, the data read
+ * with the header's. Integer data: a scale that puts the largest
+ * coordinate beyond 10 m in POINT:UNITS loses to one that does not;
+ * otherwise the header stays (as btk keeps it; ezc3d would take the
+ * parameter), since no evidence favours either. Float data: the scale only
+ * sizes the residuals, and the header stays. */
+static void settle_scale_size(c3d_reader *r)
+{
+    gelos_c3d *c = r->c;
+    const gelos_c3d_param *u = cfind(c, "POINT", "UNITS");
+    double unit = 1.0, ext_h, ext_p, k;
+    char ubuf[64];
+    size_t i, n;
+    if (!scale_in_conflict(r))
+        return;
+    if (c->float_data) {
+        rwarn(r, 12,
+              "header scale %g and POINT:SCALE %g disagree; the header's sizes the "
+              "residuals (float coordinates do not depend on it; --point-scale overrides)",
+              r->hdr_scale, r->par_scale);
+        return;
+    }
+    if (u && gelos_c3d_param_str(u, 0, ubuf, sizeof ubuf) == 0 && units_to_mm(ubuf) > 0)
+        unit = units_to_mm(ubuf);
+    ext_h = (double)r->max_raw * fabs(r->hdr_scale) * unit;
+    ext_p = (double)r->max_raw * fabs(r->par_scale) * unit;
+    if (ext_h > C3D_PLAUSIBLE_MM && ext_p <= C3D_PLAUSIBLE_MM) {
+        c->point_scale = r->par_scale;
+        c->point_scale_from = GELOS_C3D_SCALE_EVIDENCE_PARAM;
+        k = r->par_scale / r->hdr_scale;
+        n = c->n_frames * c->n_points;
+        for (i = 0; i < n; i++) {
+            float *pt = c->points + 4 * i;
+            pt[0] = (float)(pt[0] * k);
+            pt[1] = (float)(pt[1] * k);
+            pt[2] = (float)(pt[2] * k);
+            if (pt[3] >= 0)
+                pt[3] = (float)(pt[3] * fabs(k));
+        }
+    }
+    rwarn(r, 12,
+          "header scale %g and POINT:SCALE %g disagree; %s used: the coordinates reach "
+          "%.0f mm with the header's, %.0f mm with POINT:SCALE (--point-scale overrides)",
+          r->hdr_scale, r->par_scale,
+          c->point_scale_from == GELOS_C3D_SCALE_HEADER ? "the header's" : "POINT:SCALE", ext_h,
+          ext_p);
+}
+
 static gelos_status reconcile(c3d_reader *r, uint64_t *data_off, size_t *n_analog_total)
 {
     gelos_c3d *c = r->c;
     const gelos_c3d_header *H = &c->header;
     const gelos_c3d_param *p;
+    gelos_status st;
     uint32_t v;
     double x;
     size_t total;
@@ -901,22 +1098,23 @@ static gelos_status reconcile(c3d_reader *r, uint64_t *data_off, size_t *n_analo
                   (unsigned long)v, H->n_points);
         c->n_points = v;
     }
-    c->point_scale = H->scale;
-    p = cfind(c, "POINT", "SCALE");
-    x = gelos_c3d_param_num(p, 0);
-    if (p && isfinite(x))
-        c->point_scale = x;
-    if (!isfinite(c->point_scale))
-        return rfail(r, GELOS_ERR_FORMAT, param_off(p, 12),
-                     "POINT:SCALE: expected a finite number, found %g", c->point_scale);
+    if ((st = reconcile_scale(r)) != GELOS_OK)
+        return st;
     c->float_data = c->point_scale < 0;
     if (c->point_scale == 0)
-        rwarn(r, param_off(p, 12), "POINT:SCALE is 0: integer coordinates read as 0");
+        rwarn(r, r->have_par ? r->par_off : 12, "POINT:SCALE is 0: integer coordinates read as 0");
     c->point_rate = H->frame_rate;
     p = cfind(c, "POINT", "RATE");
     x = gelos_c3d_param_num(p, 0);
     if (p && isfinite(x) && x > 0)
         c->point_rate = x;
+    else
+        p = NULL;
+    if (c->point_rate > 0 && !(c->point_rate >= C3D_RATE_MIN && c->point_rate <= C3D_RATE_MAX))
+        return rfail(r, GELOS_ERR_RANGE, param_off(p, 20),
+                     "%s: expected a frame rate of %g to %g Hz, found %g",
+                     p ? "POINT:RATE" : "header words 11-12 (frame rate)", C3D_RATE_MIN,
+                     C3D_RATE_MAX, c->point_rate);
 
     reconcile_frames(r, &c->first_frame, &c->n_frames_declared);
 
@@ -1067,7 +1265,7 @@ done:
 /* ---- data section -------------------------------------------------------- */
 
 static void decode_frame(gelos_c3d *c, const unsigned char *buf, size_t frame, size_t total,
-                         int proc)
+                         int proc, long *max_raw)
 {
     size_t i, k, np = c->n_points;
     float *pt = c->points + frame * np * 4;
@@ -1088,10 +1286,17 @@ static void decode_frame(gelos_c3d *c, const unsigned char *buf, size_t frame, s
             else
                 w = f3 >= 65535.0f ? 65535 : (long)f3;
         } else {
-            pt[4 * i] = (float)(get_i16(q, proc) * c->point_scale);
-            pt[4 * i + 1] = (float)(get_i16(q + 2, proc) * c->point_scale);
-            pt[4 * i + 2] = (float)(get_i16(q + 4, proc) * c->point_scale);
+            long ix = get_i16(q, proc), iy = get_i16(q + 2, proc), iz = get_i16(q + 4, proc);
+            pt[4 * i] = (float)(ix * c->point_scale);
+            pt[4 * i + 1] = (float)(iy * c->point_scale);
+            pt[4 * i + 2] = (float)(iz * c->point_scale);
             w = get_i16(q + 6, proc);
+            if (w >= 0) {
+                long m = labs(ix) > labs(iy) ? labs(ix) : labs(iy);
+                m = labs(iz) > m ? labs(iz) : m;
+                if (m > *max_raw)
+                    *max_raw = m;
+            }
             cam[i] = (uint8_t)((get_u16(q + 6, proc) >> 8) & 0xffu);
             q += 8;
         }
@@ -1166,7 +1371,7 @@ static gelos_status read_data(c3d_reader *r, uint64_t data_off, size_t total)
         st = read_at(r, data_off + (uint64_t)f * frame_bytes, buf, frame_bytes, "frame");
         if (st != GELOS_OK)
             goto done;
-        decode_frame(c, buf, f, total, r->proc);
+        decode_frame(c, buf, f, total, r->proc, &r->max_raw);
     }
     c->n_frames = n;
 done:
@@ -1177,6 +1382,12 @@ done:
 /* ---- the reader ---------------------------------------------------------- */
 
 gelos_status gelos_c3d_read_src(gelos_src *s, gelos_c3d **out, gelos_diag *d)
+{
+    return gelos_c3d_read_src_opts(s, NULL, out, d);
+}
+
+gelos_status gelos_c3d_read_src_opts(gelos_src *s, const gelos_c3d_read_opts *o, gelos_c3d **out,
+                                     gelos_diag *d)
 {
     c3d_reader r;
     unsigned char hdr[C3D_BLOCK], ph[4];
@@ -1191,6 +1402,7 @@ gelos_status gelos_c3d_read_src(gelos_src *s, gelos_c3d **out, gelos_diag *d)
     memset(&r, 0, sizeof r);
     r.s = s;
     r.d = d;
+    r.o = o;
     r.name = s ? gelos_src_name(s) : "<c3d>";
     if (!s || !out)
         return gelos_diag_set(d, GELOS_ERR_INVALID, r.name, 0, 0, -1,
@@ -1243,6 +1455,19 @@ gelos_status gelos_c3d_read_src(gelos_src *s, gelos_c3d **out, gelos_diag *d)
               (unsigned long long)sec_len, (unsigned long long)(r.size - pb_off));
         sec_len = r.size - pb_off;
     }
+    r.declared_len = (size_t)sec_len;
+    {
+        /* Writers that miscount the blocks (a '3-block' section whose
+         * parameters run on to block 7) are read as btk reads them: the
+         * records may continue up to the data section, and the blocks
+         * actually used count. */
+        uint64_t ds = c->header.data_start ? ((uint64_t)c->header.data_start - 1) * C3D_BLOCK : 0;
+        if (ds > pb_off + sec_len) {
+            uint64_t ext = (ds < r.size ? ds : r.size) - pb_off;
+            if (ext > sec_len && ext <= (uint64_t)SIZE_MAX)
+                sec_len = ext;
+        }
+    }
     sec = gelos_malloc((size_t)sec_len);
     if (!sec) {
         st = rnomem(&r, pb_off);
@@ -1253,14 +1478,24 @@ gelos_status gelos_c3d_read_src(gelos_src *s, gelos_c3d **out, gelos_diag *d)
         goto fail;
     if (c->n_groups == 0)
         rwarn(&r, pb_off + 4, "no parameters; counts, scale and rate from the header");
+    if (r.used_end > r.declared_len)
+        rwarn(&r, pb_off + 2,
+              "parameter section header: %u blocks declared, the parameters "
+              "run on to block %llu (byte %llu); read as %llu blocks",
+              ph[2], (unsigned long long)((pb_off + r.used_end - 1) / C3D_BLOCK + 1),
+              (unsigned long long)(pb_off + r.used_end),
+              (unsigned long long)((r.used_end + C3D_BLOCK - 1) / C3D_BLOCK));
     if ((st = reconcile(&r, &data_off, &total)) != GELOS_OK)
         goto fail;
-    if (data_off < pb_off + sec_len && data_off + C3D_BLOCK > pb_off)
+    if (data_off < pb_off + (r.used_end > r.declared_len ? r.used_end : r.declared_len) &&
+        data_off + C3D_BLOCK > pb_off)
         rwarn(&r, data_off, "DATA_START block %llu lies inside the parameter section",
               (unsigned long long)(data_off / C3D_BLOCK + 1));
+    settle_scale_sign(&r, data_off, total);
     if ((st = read_analog_params(&r)) != GELOS_OK ||
         (st = read_data(&r, data_off, total)) != GELOS_OK)
         goto fail;
+    settle_scale_size(&r);
     {
         const gelos_c3d_param *u = cfind(c, "POINT", "UNITS");
         char buf[64];
@@ -1288,13 +1523,19 @@ fail:
 
 gelos_status gelos_c3d_read_path(const char *path, gelos_c3d **out, gelos_diag *d)
 {
+    return gelos_c3d_read_path_opts(path, NULL, out, d);
+}
+
+gelos_status gelos_c3d_read_path_opts(const char *path, const gelos_c3d_read_opts *o,
+                                      gelos_c3d **out, gelos_diag *d)
+{
     gelos_src *s = NULL;
     gelos_status st;
     if (out)
         *out = NULL;
     if ((st = gelos_src_open_path(&s, path, d)) != GELOS_OK)
         return st;
-    st = gelos_c3d_read_src(s, out, d);
+    st = gelos_c3d_read_src_opts(s, o, out, d);
     gelos_src_close(s);
     return st;
 }
@@ -1315,13 +1556,19 @@ gelos_status gelos_c3d_read_file(FILE *f, const char *name, gelos_c3d **out, gel
 gelos_status gelos_c3d_read_mem(const void *data, size_t n, const char *name, gelos_c3d **out,
                                 gelos_diag *d)
 {
+    return gelos_c3d_read_mem_opts(data, n, name, NULL, out, d);
+}
+
+gelos_status gelos_c3d_read_mem_opts(const void *data, size_t n, const char *name,
+                                     const gelos_c3d_read_opts *o, gelos_c3d **out, gelos_diag *d)
+{
     gelos_src *s = NULL;
     gelos_status st;
     if (out)
         *out = NULL;
     if ((st = gelos_src_open_mem(&s, data, n, name, d)) != GELOS_OK)
         return st;
-    st = gelos_c3d_read_src(s, out, d);
+    st = gelos_c3d_read_src_opts(s, o, out, d);
     gelos_src_close(s);
     return st;
 }
@@ -1734,8 +1981,14 @@ fail:
 
 gelos_status gelos_c3d_load_take(const char *path, gelos_take *t, gelos_diag *d)
 {
+    return gelos_c3d_load_take_opts(path, NULL, t, d);
+}
+
+gelos_status gelos_c3d_load_take_opts(const char *path, const gelos_c3d_read_opts *o, gelos_take *t,
+                                      gelos_diag *d)
+{
     gelos_c3d *c = NULL;
-    gelos_status st = gelos_c3d_read_path(path, &c, d);
+    gelos_status st = gelos_c3d_read_path_opts(path, o, &c, d);
     if (st != GELOS_OK) {
         if (t)
             memset(t, 0, sizeof *t);

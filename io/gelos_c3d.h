@@ -113,7 +113,9 @@ struct gelos_c3d {
     size_t n_frames_declared;    /* what the file says */
     uint32_t first_frame;        /* 1-based number of frame 0 */
     double point_rate;           /* Hz */
-    double point_scale;          /* POINT:SCALE */
+    double point_scale;          /* the scale the data were read with (see
+                                  * point_scale_from); < 0 means float data */
+    int point_scale_from;        /* gelos_c3d_scale_from */
     char *point_units;           /* POINT:UNITS, NULL when absent */
     char **point_labels;         /* n_points, LABELS + LABELS2 + ..., "" when absent */
     char **point_descriptions;   /* n_points, "" when absent */
@@ -144,6 +146,26 @@ struct gelos_c3d {
 
 typedef struct gelos_c3d gelos_c3d;
 
+/* Where gelos_c3d.point_scale came from. Header words 7-8 and POINT:SCALE
+ * should agree; real files do not always (ezc3d reads the parameter, btk
+ * keeps the header), so when they differ the reader weighs the data: the
+ * word size the data section's length fits (sign), and, for integer data,
+ * whether either scale puts the coordinates beyond 10 m in POINT:UNITS;
+ * with no evidence either way the header wins. Always with a warning. */
+typedef enum gelos_c3d_scale_from {
+    GELOS_C3D_SCALE_PARAMETER = 0,  /* POINT:SCALE, the header agreeing */
+    GELOS_C3D_SCALE_HEADER,         /* header words 7-8 (no POINT:SCALE, or it lost) */
+    GELOS_C3D_SCALE_EVIDENCE_PARAM, /* POINT:SCALE, the header disagreeing */
+    GELOS_C3D_SCALE_CALLER          /* gelos_c3d_read_opts.point_scale */
+} gelos_c3d_scale_from;
+
+/* Reader options; all-zero (or a NULL pointer) reads the file as it says. */
+typedef struct gelos_c3d_read_opts {
+    double point_scale; /* != 0: read the data with this scale (its sign chooses
+                         * integer > 0 or float < 0 words), whatever header and
+                         * POINT:SCALE say */
+} gelos_c3d_read_opts;
+
 /* The three doors. *out is NULL on failure; the diagnostic gives the byte
  * offset and what was expected and found. Non-fatal oddities (a data
  * section shorter than POINT:FRAMES, a garbage 'next' pointer on the last
@@ -155,6 +177,16 @@ GELOS_API gelos_status gelos_c3d_read_mem(const void *data, size_t n, const char
                                           gelos_c3d **out, gelos_diag *d);
 /* Read from an open source (the three doors above share this). */
 GELOS_API gelos_status gelos_c3d_read_src(gelos_src *s, gelos_c3d **out, gelos_diag *d);
+/* The same with options (NULL = none). Refused with GELOS_ERR_RANGE and the
+ * byte of the value: a scale that is not finite or beyond +-1000 (a 16-bit
+ * word times 1000 is 32 km), a frame rate outside 0.001 .. 1e6 Hz. */
+GELOS_API gelos_status gelos_c3d_read_src_opts(gelos_src *s, const gelos_c3d_read_opts *o,
+                                               gelos_c3d **out, gelos_diag *d);
+GELOS_API gelos_status gelos_c3d_read_path_opts(const char *path, const gelos_c3d_read_opts *o,
+                                                gelos_c3d **out, gelos_diag *d);
+GELOS_API gelos_status gelos_c3d_read_mem_opts(const void *data, size_t n, const char *name,
+                                               const gelos_c3d_read_opts *o, gelos_c3d **out,
+                                               gelos_diag *d);
 GELOS_API void gelos_c3d_free(gelos_c3d *c);
 
 /* Group by name (ASCII case-insensitive), or NULL. */
@@ -184,6 +216,8 @@ GELOS_API gelos_status gelos_c3d_write_take_file(FILE *f, const gelos_take *t, g
 
 /* Read a C3D straight into a take (read + to_take). */
 GELOS_API gelos_status gelos_c3d_load_take(const char *path, gelos_take *t, gelos_diag *d);
+GELOS_API gelos_status gelos_c3d_load_take_opts(const char *path, const gelos_c3d_read_opts *o,
+                                                gelos_take *t, gelos_diag *d);
 
 #ifdef __cplusplus
 }

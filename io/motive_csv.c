@@ -66,6 +66,7 @@
 
 #define SHOW_MAX 64
 #define RATE_MAX 1e6
+#define RATE_MIN 1e-3 /* one frame in 1000 s; below, durations run to hundreds of digits */
 #define HEADER_MAX 256
 #define GELOS_PI 3.14159265358979323846
 
@@ -191,6 +192,11 @@ typedef struct rd {
     size_t cap_rows;      /* capacity of m->frame / time / data */
     size_t time_mismatch;
     unsigned long time_first_line;
+    size_t n_jumps;          /* rows whose frame number skips some */
+    unsigned long jump_line; /* the first such row */
+    long jump_from, jump_to; /* its frame numbers */
+    double jump_missing;     /* frame numbers skipped over all jumps */
+    int row_short;           /* the last data row failed for having too few cells */
     gelos_status line_st; /* why next_line failed */
 } rd;
 
@@ -536,13 +542,24 @@ static gelos_status build_columns(rd *r)
         }
         slot = slot_of(quant, axis);
         if (cur && i > 0) {
-            int pq;
+            int pq, same;
             long *sp = slot_ptr(cur, slot);
-            fresh = !span_same(t, hdr_cell(r, ROW_TYPE, i + 1, &pq)) ||
-                    !span_same(n, hdr_cell(r, ROW_NAME, i + 1, &pq)) ||
-                    !span_same(d, hdr_cell(r, ROW_ID, i + 1, &pq)) ||
-                    !span_same(p, hdr_cell(r, ROW_PARENT, i + 1, &pq)) ||
-                    (sp && *sp >= 0);
+            same = span_same(t, hdr_cell(r, ROW_TYPE, i + 1, &pq)) &&
+                   span_same(n, hdr_cell(r, ROW_NAME, i + 1, &pq)) &&
+                   span_same(d, hdr_cell(r, ROW_ID, i + 1, &pq)) &&
+                   span_same(p, hdr_cell(r, ROW_PARENT, i + 1, &pq));
+            /* One asset's Position X, X, X (an axis row that is all X):
+             * read as three assets, none would have a position. */
+            if (same && sp && *sp >= 0 && quant == GELOS_MOTIVE_Q_POSITION && n.n) {
+                char shown[SHOW_MAX];
+                st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->rows[ROW_AXIS].line_no,
+                                    (unsigned long)i + 3, -1,
+                                    "column %zu: expected the next axis of '%s' (X, Y, Z), "
+                                    "found %c again",
+                                    i + 3, gelos_span_show(n, shown, sizeof shown), axis);
+                goto done;
+            }
+            fresh = !same || (sp && *sp >= 0);
         }
         if (fresh) {
             ty = cell_dup(t, qt);
@@ -587,8 +604,8 @@ done:
 static gelos_status parse_rate(rd *r, gelos_span v, unsigned long col, double *out)
 {
     double x;
-    if (gelos_span_to_double(v, &x) || !(x > 0) || x > RATE_MAX)
-        return bad_number(r, "a frame rate in frames per second (0 < rate <= 1000000)", v,
+    if (gelos_span_to_double(v, &x) || !(x >= RATE_MIN) || x > RATE_MAX)
+        return bad_number(r, "a frame rate in frames per second (0.001 <= rate <= 1000000)", v,
                           col);
     *out = x;
     return GELOS_OK;
@@ -797,6 +814,16 @@ static gelos_status keep_row(rd *r, int k)
         memcpy(h->text, r->line, r->len);
     h->text[r->len] = '\0';
     h->line_no = r->line_no;
+    {
+        /* A NUL inside a description row cuts every name after it in
+         * whatever reads it as a C string: the markers would be lost. */
+        const char *z = memchr(h->text, '\0', r->len);
+        if (z)
+            return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no,
+                                  (unsigned long)(z - h->text) + 1, -1,
+                                  "expected text in this description row, found a NUL byte "
+                                  "(the export is damaged)");
+    }
     return split_line(r, h->text, r->len, &h->cells);
 }
 
@@ -851,6 +878,27 @@ static gelos_status read_description(rd *r)
     }
 }
 
+static void note_jump(rd *r, long from, long to)
+{
+    if (!r->n_jumps) {
+        r->jump_line = r->line_no;
+        r->jump_from = from;
+        r->jump_to = to;
+    }
+    r->n_jumps++;
+    r->jump_missing += (double)to - (double)from - 1.0;
+}
+
+static void warn_jumps(rd *r)
+{
+    if (r->n_jumps)
+        gelos_diag_warn(r->d,
+                        "%s:%lu: frame numbers jump from %ld to %ld (%zu jump%s, %.0f frame "
+                        "numbers absent); the absent frames are left missing",
+                        r->name, r->jump_line, r->jump_from, r->jump_to, r->n_jumps,
+                        r->n_jumps == 1 ? "" : "s", r->jump_missing);
+}
+
 static gelos_status read_data_row(rd *r, size_t row_index)
 {
     gelos_motive *m = r->m;
@@ -879,6 +927,8 @@ static gelos_status read_data_row(rd *r, size_t row_index)
                                       "frame number %ld does not follow %ld: frame numbers "
                                       "must increase",
                                       frame, m->frame[m->n_frames - 1]);
+            if (m->n_frames && frame > m->frame[m->n_frames - 1] + 1)
+                note_jump(r, m->frame[m->n_frames - 1], frame);
         } else if (i == 1) {
             if (gelos_span_to_double(cell, &time))
                 return bad_number(r, "a time in seconds in column 'Time' (column 2)", cell,
@@ -914,6 +964,7 @@ static gelos_status read_data_row(rd *r, size_t row_index)
         }
         i++;
     }
+    r->row_short = i < want;
     if (i < want)
         return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, r->len + 1, -1,
                               "expected %zu cells (Frame, Time and the %zu columns of the "
@@ -935,6 +986,67 @@ static gelos_status read_data_row(rd *r, size_t row_index)
     return GELOS_OK;
 }
 
+/* 1 when the input's last byte is a line end: a row cut by the end of the
+ * file has none after it. */
+static int ends_in_newline(rd *r)
+{
+    uint64_t n = gelos_src_size(r->src), at = gelos_src_tell(r->src);
+    unsigned char b = 0;
+    int ok;
+    if (n == 0)
+        return 1;
+    ok = gelos_src_seek(r->src, n - 1) == GELOS_OK && gelos_src_read(r->src, &b, 1) == 1;
+    gelos_src_seek(r->src, at);
+    return ok && (b == '\n' || b == '\r');
+}
+
+/* After a bad data row: 1 when nothing but blank lines follows it. */
+static int rest_is_blank(rd *r)
+{
+    int got;
+    while ((got = next_line(r)) > 0)
+        if (!is_blank_line(r->line, r->len))
+            return 0;
+    return got == 0;
+}
+
+/* The description rows must describe columns gelos can read: a Type row
+ * when there are data columns, and markers with X, Y, Z positions when the
+ * Type row names markers. */
+static gelos_status check_columns(rd *r)
+{
+    gelos_motive *m = r->m;
+    size_t n_mk = 0, n_pos = 0;
+    unsigned long line = r->rows[ROW_AXIS].line_no;
+    if (m->n_columns && !r->rows[ROW_TYPE].text)
+        return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name,
+                              r->rows[ROW_NAME].text ? r->rows[ROW_NAME].line_no : line, 1, -1,
+                              "expected a \",Type,...\" row naming what each of the %zu columns "
+                              "holds (Marker, Rigid Body, ...), found none: no column can be "
+                              "read as a marker",
+                              m->n_columns);
+    for (size_t a = 0; a < m->n_assets; a++) {
+        const gelos_motive_asset *as = &m->assets[a];
+        if (as->kind != GELOS_MOTIVE_MARKER && as->kind != GELOS_MOTIVE_RIGID_BODY_MARKER &&
+            as->kind != GELOS_MOTIVE_BONE_MARKER)
+            continue;
+        n_mk++;
+        n_pos += as->pos[0] >= 0 && as->pos[1] >= 0 && as->pos[2] >= 0;
+    }
+    if (n_mk && !n_pos)
+        return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, line, 1, -1,
+                              "the Type row names %zu marker column groups, but the axis row "
+                              "gives none of them X, Y and Z positions: the take would hold no "
+                              "marker",
+                              n_mk);
+    if (n_pos < n_mk)
+        gelos_diag_warn(r->d,
+                        "%s:%lu: %zu of %zu markers lack an X, Y or Z position column; "
+                        "they are left out",
+                        r->name, line, n_mk - n_pos, n_mk);
+    return GELOS_OK;
+}
+
 static gelos_status read_v12(rd *r, int have_kv)
 {
     gelos_motive *m = r->m;
@@ -945,7 +1057,7 @@ static gelos_status read_v12(rd *r, int have_kv)
         return st;
     if ((st = read_description(r)))
         return st;
-    if ((st = build_columns(r)))
+    if ((st = build_columns(r)) || (st = check_columns(r)))
         return st;
     for (int k = 0; k < ROW_COUNT; k++) {
         gelos_free(r->rows[k].text);
@@ -953,13 +1065,42 @@ static gelos_status read_v12(rd *r, int have_kv)
         cellvec_free(&r->rows[k].cells);
     }
     while ((got = next_line(r)) > 0) {
+        size_t rows = m->n_frames, empty = m->n_empty, jumps = r->n_jumps;
+        double jm = r->jump_missing;
+        unsigned long bad_line = r->line_no;
         if (is_blank_line(r->line, r->len))
             continue;
-        if ((st = read_data_row(r, m->n_frames)))
+        if ((st = read_data_row(r, m->n_frames)) == GELOS_OK)
+            continue;
+        if (st != GELOS_ERR_FORMAT || !(r->row_short || !ends_in_newline(r)) || !rest_is_blank(r))
             return st;
+        /* The last row is cut (an export or a copy that stopped early): the
+         * complete rows before it are the take, as for a C3D cut inside
+         * its data. */
+        {
+            char why[300];
+            gelos_diag_format(r->d, why, sizeof why);
+            m->n_frames = rows;
+            m->n_empty = empty;
+            r->n_jumps = jumps;
+            r->jump_missing = jm;
+            if (r->d) {
+                r->d->status = GELOS_OK;
+                r->d->message[0] = '\0';
+                r->d->path[0] = '\0';
+                r->d->line = r->d->column = 0;
+            }
+            gelos_diag_warn(r->d,
+                            "%s:%lu: the file ends inside a data row; the %zu complete "
+                            "rows before it are read (%.120s)",
+                            r->name, bad_line, rows, why);
+        }
+        got = 0;
+        break;
     }
     if (got < 0)
         return r->line_st;
+    warn_jumps(r);
     if (r->time_mismatch)
         gelos_diag_warn(r->d, "%s:%lu: the Time column disagrees with frame / rate on %zu "
                               "rows; time is taken from the frame numbers",
@@ -1212,6 +1353,8 @@ static gelos_status read_legacy(rd *r)
                                     frame, m->frame[m->n_frames - 1]);
                 goto done;
             }
+            if (m->n_frames && frame > m->frame[m->n_frames - 1] + 1)
+                note_jump(r, m->frame[m->n_frames - 1], frame);
             if ((st = legacy_number(r, 2, "a time in seconds", &time)))
                 goto done;
             if ((st = legacy_count(r, 3, "a rigid body count", r->cells.n / 11, &nrb)))
@@ -1356,10 +1499,11 @@ static gelos_status read_legacy(rd *r)
             double rate = df / dt, rr = floor(rate * 1000 + 0.5) / 1000;
             if (fabs(rate - rr) < 1e-4 * rate)
                 rate = rr;
-            if (rate > 0 && rate <= RATE_MAX)
+            if (rate >= RATE_MIN && rate <= RATE_MAX)
                 m->export_rate = rate;
         }
     }
+    warn_jumps(r);
     if (m->total_exported >= 0 && (size_t)m->total_exported != m->n_frames)
         gelos_diag_warn(r->d, "%s: the header says %ld frames, the file holds %zu", r->name,
                         m->total_exported, m->n_frames);
@@ -1552,7 +1696,7 @@ double gelos_motive_rate(const gelos_motive *m)
     if (m->n_frames >= 2) {
         double dt = m->time[m->n_frames - 1] - m->time[0];
         double df = (double)m->frame[m->n_frames - 1] - (double)m->frame[0];
-        if (dt > 0 && df > 0 && df / dt <= RATE_MAX)
+        if (dt > 0 && df > 0 && df / dt <= RATE_MAX && df / dt >= RATE_MIN)
             return df / dt;
     }
     return 0;

@@ -79,6 +79,22 @@ static void test_diag(void)
         gelos_diag_warn(&d, "w%d", i);
     CHECK(d.n_warn == 20);
     CHECK(strcmp(d.warn[15], "w15") == 0);
+    /* a repeated text is counted on its first slot, not kept again */
+    {
+        gelos_diag r, all;
+        gelos_diag_init(&r);
+        gelos_diag_init(&all);
+        for (int i = 0; i < 5; i++)
+            gelos_diag_warn(&r, "frame %d jumps", 7);
+        gelos_diag_warn(&r, "other");
+        CHECK(r.n_warn == 6 && r.n_kept == 2 && r.warn_times[0] == 5 && r.warn_times[1] == 1);
+        CHECK(strcmp(r.warn[1], "other") == 0);
+        gelos_diag_take_warnings(&all, &r);
+        gelos_diag_take_warnings(&all, &r);
+        CHECK(all.n_warn == 12 && all.n_kept == 2 && all.warn_times[0] == 10);
+        gelos_diag_take_warnings(&all, &d); /* 20 distinct, 14 fit */
+        CHECK(all.n_warn == 32 && all.n_kept == GELOS_DIAG_MAX_WARN);
+    }
     /* NULL diagnostics are accepted everywhere */
     CHECK(gelos_diag_set(NULL, GELOS_ERR_IO, "p", 0, 0, -1, "x") == GELOS_ERR_IO);
     gelos_diag_warn(NULL, "x");
