@@ -76,6 +76,17 @@ int cmd_pipeline(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
 int cli_run_ingest(const char *cmd, const char *const *inputs, size_t n, const char *out,
                    const char *markerset, int quiet);
+typedef struct cli_ingest_opts {
+    const char *out;
+    const char *markerset; /* NULL: raw takes */
+    int quiet, keep_going, json;
+    double point_scale; /* 0: the files' own */
+} cli_ingest_opts;
+int cli_run_ingest_opts(const char *cmd, const char *const *inputs, size_t n,
+                        const cli_ingest_opts *o);
+/* --point-scale as a non-zero number within +-1000 into *out (0 when not
+ * given); a usage error (exit code 2) otherwise. */
+int cli_get_point_scale(const cli_cmd *cmd, const cli_opt *opts, double *out);
 /* ingest -> clean -> segment -> annotate -> blinks from raw_dir into corpus; with
  * truth_dir (a synthetic corpus's truth/) the stages also score themselves.
  * numbered > 0 prints "[n] stage" headings from that number. */

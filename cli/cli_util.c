@@ -166,6 +166,22 @@ int cli_get_double(const cli_cmd *cmd, const cli_opt *opts, const char *name, do
     return 0;
 }
 
+int cli_get_point_scale(const cli_cmd *cmd, const cli_opt *opts, double *out)
+{
+    double x = 0;
+    int r;
+    *out = 0;
+    if (!cli_get(opts, "point-scale"))
+        return 0;
+    if ((r = cli_get_double(cmd, opts, "point-scale", -1000, 1000, &x)) != 0)
+        return r;
+    if (x == 0)
+        return cli_usage_error(cmd, "--point-scale: expected a non-zero scale (> 0 integer data, "
+                                    "< 0 float data), found 0");
+    *out = x;
+    return 0;
+}
+
 void cli_print_warnings(const char *cmd, const gelos_diag *d)
 {
     unsigned i, shown = 0;

@@ -118,9 +118,13 @@ int cmd_fill(int argc, char **argv)
 {
     cli_opt opts[] = {
         {"output", 'o', "OUT", "file to write (.c3d or .csv)", NULL, NULL, 0},
-        {"markerset", 'm', "NAME|FILE", "fill face markers in the head frame of this marker set", NULL, NULL, 0},
+        {"markerset", 'm', "NAME|FILE", "fill face markers in the head frame of this marker set",
+         NULL, NULL, 0},
         {"max-gap", 0, "SECONDS", "longest gap filled", "2", NULL, 0},
         {"method", 0, "NAME", "auto, linear, cubic, donor or model", "auto", NULL, 0},
+        {"point-scale", 0, "S",
+         "C3D: read coordinates with this scale instead of the file's (< 0: float data)", NULL,
+         NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
     const char *pos[1], *out, *meth;
@@ -128,6 +132,7 @@ int cmd_fill(int argc, char **argv)
     gelos_take t;
     gelos_markerset ms;
     gelos_clean_opts o;
+    gelos_ingest_opts io;
     gelos_fill_stats fs;
     gelos_fill_method method = GELOS_FILL_AUTO;
     gelos_diag d;
@@ -161,10 +166,13 @@ int cmd_fill(int argc, char **argv)
     else
         return cli_usage_error(&cli_cmd_fill, "unknown --method \"%s\"", meth);
 
+    memset(&io, 0, sizeof io);
+    if ((r = cli_get_point_scale(&cli_cmd_fill, opts, &io.point_scale)) != 0)
+        return r;
     gelos_diag_init(&d);
     memset(&t, 0, sizeof t);
     memset(&ms, 0, sizeof ms);
-    if ((st = gelos_ingest_load(pos[0], &t, &d)) != GELOS_OK)
+    if ((st = gelos_ingest_load_opts(pos[0], &io, &t, &d)) != GELOS_OK)
         goto fail;
     before = gelos_take_count_missing(&t);
     if (cli_get(opts, "markerset")) {

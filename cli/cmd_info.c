@@ -144,7 +144,7 @@ static void json_c3d(gelos_json *j, const gelos_c3d *c)
 }
 
 static void print_json(FILE *out, const char *path, gelos_capture_format fmt, const gelos_take *t,
-                       const gelos_motive *mo, const gelos_c3d *c)
+                       const gelos_motive *mo, const gelos_c3d *c, const gelos_diag *d)
 {
     gelos_json j;
     size_t m;
@@ -179,6 +179,7 @@ static void print_json(FILE *out, const char *path, gelos_capture_format fmt, co
         gelos_json_end_object(&j);
     }
     gelos_json_end_array(&j);
+    cli_json_warnings(&j, "warnings", d);
     gelos_json_end_object(&j);
     gelos_json_finish(&j);
 }
@@ -194,7 +195,12 @@ static void text_motive(FILE *out, const gelos_motive *m)
         fprintf(out, "  version    %.2f\n", m->format_version);
     if (m->take_name && m->take_name[0])
         fprintf(out, "  take name  %s\n", m->take_name);
-    fprintf(out, "  rates      capture %g Hz, export %g Hz\n", m->capture_rate, m->export_rate);
+    if (m->legacy)
+        /* the row format states no rate: what the time stamps give */
+        fprintf(out, "  rates      %g Hz, from the time stamps (the format states none)\n",
+                gelos_motive_rate(m));
+    else
+        fprintf(out, "  rates      capture %g Hz, export %g Hz\n", m->capture_rate, m->export_rate);
     fprintf(out, "  units      %g mm per unit; rotation %s\n", m->unit_mm, rotation_name(m->rotation));
     fprintf(out, "  assets     %zu rigid bodies, %zu labelled markers, %zu unlabeled, %zu rigid-body markers, %zu bones\n",
             count_kind(m, GELOS_MOTIVE_RIGID_BODY, -1), count_kind(m, GELOS_MOTIVE_MARKER, 0),
@@ -255,15 +261,18 @@ static void print_text(FILE *out, const char *path, gelos_capture_format fmt, co
     }
 }
 
-static gelos_status load(const char *path, gelos_capture_format fmt, gelos_take *t,
-                         gelos_motive **mo, gelos_c3d **c, gelos_diag *d)
+static gelos_status load(const char *path, gelos_capture_format fmt, double point_scale,
+                         gelos_take *t, gelos_motive **mo, gelos_c3d **c, gelos_diag *d)
 {
     gelos_status st;
+    gelos_c3d_read_opts co;
     memset(t, 0, sizeof *t);
+    memset(&co, 0, sizeof co);
+    co.point_scale = point_scale;
     *mo = NULL;
     *c = NULL;
     if (fmt == GELOS_FORMAT_C3D) {
-        st = gelos_c3d_read_path(path, c, d);
+        st = gelos_c3d_read_path_opts(path, &co, c, d);
         return st ? st : gelos_c3d_to_take(*c, t, d);
     }
     if (fmt == GELOS_FORMAT_MOTIVE_CSV) {
@@ -277,14 +286,20 @@ static gelos_status load(const char *path, gelos_capture_format fmt, gelos_take 
 int cmd_info(int argc, char **argv)
 {
     cli_opt opts[] = {
-        {"json", 0, NULL, "print JSON instead of text", NULL, NULL, 0},
+        {"json", 0, NULL, "print JSON instead of text (warnings included)", NULL, NULL, 0},
+        {"point-scale", 0, "S",
+         "C3D: read coordinates with this scale instead of the file's (< 0: float data)", NULL,
+         NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
     const char *pos[256];
     int n_pos, r, i, failed = 0;
+    double scale = 0;
     r = cli_parse(&cli_cmd_info, opts, argc, argv, pos, 256, &n_pos);
     if (r)
         return r < 0 ? CLI_OK : r;
+    if ((r = cli_get_point_scale(&cli_cmd_info, opts, &scale)) != 0)
+        return r;
     if (n_pos == 0)
         return cli_usage_error(&cli_cmd_info, "no file given");
     for (i = 0; i < n_pos; i++) {
@@ -295,16 +310,16 @@ int cmd_info(int argc, char **argv)
         gelos_status st;
         gelos_capture_format fmt = gelos_ingest_detect(pos[i]);
         gelos_diag_init(&d);
-        st = load(pos[i], fmt, &t, &mo, &c, &d);
+        st = load(pos[i], fmt, scale, &t, &mo, &c, &d);
         if (st) {
             cli_report("info", st, &d);
             failed = 1;
         } else if (cli_flag(opts, "json")) {
-            print_json(stdout, pos[i], fmt, &t, mo, c);
+            print_json(stdout, pos[i], fmt, &t, mo, c, &d);
         } else {
             print_text(stdout, pos[i], fmt, &t, mo, c);
         }
-        if (!st)
+        if (!st || !cli_flag(opts, "json"))
             cli_print_warnings("info", &d);
         gelos_take_free(&t);
         gelos_motive_free(mo);

@@ -126,6 +126,9 @@ GELOS_API void gelos_take_set_head(gelos_take *t, size_t frame, const double q[4
  * quaternions agreeing with the Euler angles; neutral frame in range; events
  * inside the take. The diagnostic names the first broken one. */
 GELOS_API gelos_status gelos_take_validate(const gelos_take *t, gelos_diag *d);
+/* gelos_take_validate with another bound on |coordinate| (mm) than its 1e4
+ * (10 m); INFINITY checks only that coordinates are finite. */
+GELOS_API gelos_status gelos_take_validate_range(const gelos_take *t, double max_mm, gelos_diag *d);
 
 /* Number of missing samples in the take (all markers). */
 GELOS_API size_t gelos_take_count_missing(const gelos_take *t);

@@ -242,6 +242,11 @@ static double angle_diff(double a, double b)
 
 gelos_status gelos_take_validate(const gelos_take *t, gelos_diag *d)
 {
+    return gelos_take_validate_range(t, 1e4, d);
+}
+
+gelos_status gelos_take_validate_range(const gelos_take *t, double max_mm, gelos_diag *d)
+{
     const char *who = t->name ? t->name : "take";
     size_t f, m, i, j;
     if (!(t->rate > 0) || !isfinite(t->rate))
@@ -276,10 +281,11 @@ gelos_status gelos_take_validate(const gelos_take *t, gelos_diag *d)
                                       t->marker_names[m]);
             if (t->mask[k]) {
                 for (i = 0; i < 3; i++)
-                    if (!isfinite(p[i]) || fabs(p[i]) > 1e4)
-                        return gelos_diag_set(d, GELOS_ERR_RANGE, who, 0, 0, -1,
-                                              "frame %zu marker '%s': coordinate %g mm is not finite or beyond 10 m",
-                                              f, t->marker_names[m], p[i]);
+                    if (!isfinite(p[i]) || fabs(p[i]) > max_mm)
+                        return gelos_diag_set(
+                            d, GELOS_ERR_RANGE, who, 0, 0, -1,
+                            "frame %zu marker '%s': coordinate %g mm is not finite or beyond %g m",
+                            f, t->marker_names[m], p[i], max_mm / 1000.0);
             } else if (t->flags[k] & ~(unsigned)(GELOS_SAMPLE_FILLED | GELOS_SAMPLE_REVIEW)) {
                 return gelos_diag_set(d, GELOS_ERR_INVALID, who, 0, 0, -1,
                                       "frame %zu marker '%s': missing sample carries flags 0x%02x", f,

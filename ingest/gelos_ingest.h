@@ -30,6 +30,27 @@ GELOS_API const char *gelos_capture_format_name(gelos_capture_format f);
  * name without extension unless the file names itself. */
 GELOS_API gelos_status gelos_ingest_load(const char *path, gelos_take *t, gelos_diag *d);
 
+/* What one input file came to: called by gelos_ingest_run_opts once per
+ * file, in order, with its own diagnostic (its error with the file's
+ * location when st != GELOS_OK, and its warnings either way). */
+typedef void (*gelos_ingest_file_fn)(void *ud, const char *path, gelos_status st,
+                                     const gelos_diag *d);
+
+typedef struct gelos_ingest_opts {
+    const gelos_markerset *ms; /* map onto this set; NULL: raw takes, every marker
+                                * in the lab frame (coordinates beyond 10 m are
+                                * then a warning, not an error) */
+    int keep_going;            /* write the takes that read even when others fail */
+    double point_scale;        /* C3D: read the data with this scale, 0 = the file's
+                                * (gelos_c3d_read_opts) */
+    gelos_ingest_file_fn on_file;
+    void *on_file_ud;
+} gelos_ingest_opts;
+
+/* gelos_ingest_load with options (NULL = defaults; only point_scale is used). */
+GELOS_API gelos_status gelos_ingest_load_opts(const char *path, const gelos_ingest_opts *o,
+                                              gelos_take *t, gelos_diag *d);
+
 /* A capture file found among the inputs. */
 typedef struct gelos_ingest_item {
     char *path;         /* capture file */
@@ -60,19 +81,33 @@ typedef struct gelos_ingest_summary {
     size_t n_missing;     /* missing marker samples over all takes */
     size_t n_samples;     /* marker samples over all takes */
     size_t n_with_audio;
+    size_t n_failed; /* input files that could not be read or mapped */
 } gelos_ingest_summary;
 
 /* Ingest every item into `corpus_dir`: each capture is mapped onto the
  * marker set `ms` and written as a canonical take (face markers in the head
  * frame, head pose per frame); with ms NULL, takes keep every marker in the
- * lab frame. Stops at the first file that cannot be read or mapped, and then
- * leaves the corpus folder as it was: takes are staged in a hidden folder
- * and moved into takes/ only once every input has been read.
+ * lab frame. When a file cannot be read or mapped (every input is still
+ * tried, see gelos_ingest_run_opts), the corpus folder is left as it was:
+ * takes are staged in a hidden folder and moved into takes/ only once every
+ * input has been read.
  * `summary` may be NULL. */
 GELOS_API gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir,
                                         const gelos_markerset *ms,
                                         gelos_progress_fn progress, void *ud,
                                         gelos_ingest_summary *summary, gelos_diag *d);
+
+/* The same with options. Every input is read, whatever fails: each file's
+ * outcome goes to o->on_file, and d gets every file's warnings and, when
+ * some failed, "K of N capture files failed" with the first failure.
+ * Without keep_going a failure leaves the corpus folder as it was (a folder
+ * this call created is removed again); with it the takes that read are
+ * written, with their manifest and report, and the call still returns the
+ * first failure's status. `summary` (may be NULL) is filled either way. */
+GELOS_API gelos_status gelos_ingest_run_opts(const gelos_ingest_list *l, const char *corpus_dir,
+                                             const gelos_ingest_opts *o, gelos_progress_fn progress,
+                                             void *ud, gelos_ingest_summary *summary,
+                                             gelos_diag *d);
 
 #ifdef __cplusplus
 }

@@ -64,13 +64,22 @@ static char *stem_of(const char *path)
 
 gelos_status gelos_ingest_load(const char *path, gelos_take *t, gelos_diag *d)
 {
+    return gelos_ingest_load_opts(path, NULL, t, d);
+}
+
+gelos_status gelos_ingest_load_opts(const char *path, const gelos_ingest_opts *o, gelos_take *t,
+                                    gelos_diag *d)
+{
     gelos_status st;
     gelos_capture_format fmt = gelos_ingest_detect(path);
+    gelos_c3d_read_opts co;
     char *stem;
     memset(t, 0, sizeof *t);
+    memset(&co, 0, sizeof co);
+    co.point_scale = o ? o->point_scale : 0;
     switch (fmt) {
     case GELOS_FORMAT_C3D:
-        st = gelos_c3d_load_take(path, t, d);
+        st = gelos_c3d_load_take_opts(path, &co, t, d);
         break;
     case GELOS_FORMAT_MOTIVE_CSV:
         st = gelos_motive_load_take(path, t, d);
@@ -545,32 +554,160 @@ static void warn_left_out(gelos_diag *d, const char *path, const gelos_headpose_
                     hs->residual_median_mm, hs->threshold_mm);
 }
 
+/* Raw takes keep what the file holds: coordinates beyond 10 m (court-scale
+ * captures, model outputs stored as points) are told, not refused. */
+static void warn_far(gelos_diag *d, const char *path, const gelos_take *t)
+{
+    size_t k, n = t->n_frames * t->n_markers, far = 0, first = 0;
+    double worst = 0;
+    for (k = 0; k < n; k++) {
+        const double *p = t->xyz + 3 * k;
+        double a;
+        if (!t->mask[k])
+            continue;
+        a = fmax(fabs(p[0]), fmax(fabs(p[1]), fabs(p[2])));
+        if (a > 1e4) {
+            if (!far)
+                first = k;
+            far++;
+            worst = fmax(worst, a);
+        }
+    }
+    if (far)
+        gelos_diag_warn(d,
+                        "%s: %zu samples lie beyond 10 m (the first in frame %zu, marker '%s'; "
+                        "the farthest at %.0f mm); kept as read",
+                        path, far, first / t->n_markers, t->marker_names[first % t->n_markers],
+                        worst);
+}
+
+/* Read, map, check and stage one input as <stage>/<name>.c3d. On success
+ * *ti holds the take's summary (owned by the caller). */
+static gelos_status ingest_one(const gelos_ingest_item *it, const char *stage,
+                               const gelos_ingest_opts *o, take_info *ti, gelos_diag *d)
+{
+    const gelos_markerset *ms = o->ms;
+    gelos_take t;
+    gelos_headpose_stats hs;
+    int head_from_markers = 0;
+    char *path = NULL;
+    gelos_status st;
+    memset(&t, 0, sizeof t);
+    memset(&hs, 0, sizeof hs);
+    st = gelos_ingest_load_opts(it->path, o, &t, d);
+    if (st)
+        goto done;
+    if (ms) {
+        gelos_take c;
+        head_from_markers = !t.has_head;
+        st = gelos_ingest_canonical(ms, &t, &c, &hs, d);
+        if (st) {
+            gelos_diag_prefix(d, "%s: ", it->path);
+            goto done;
+        }
+        gelos_take_free(&t);
+        t = c;
+        if (hs.n_lost)
+            gelos_diag_warn(d,
+                            "%s: %zu frames without a head pose (their face samples are missing)",
+                            it->path, hs.n_lost);
+        if (hs.n_dropped_marker)
+            warn_left_out(d, it->path, &hs, ms);
+    } else {
+        warn_far(d, it->path, &t);
+    }
+    if (it->audio && (st = gelos_take_set_str(&t.audio_path, it->audio)) != GELOS_OK) {
+        gelos_diag_set(d, st, it->path, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    st = gelos_take_validate_range(&t, ms ? 1e4 : INFINITY, d);
+    if (st) {
+        gelos_diag_prefix(d, "%s: ", it->path);
+        goto done;
+    }
+    path = gelos_asprintf("%s/%s.c3d", stage, t.name);
+    if (!path) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, it->path, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    st = gelos_c3d_write_take_path(path, &t, d);
+    if (st)
+        goto done;
+    st = info_fill(ti, &t, it);
+    if (st) {
+        remove(path);
+        info_free(ti);
+        memset(ti, 0, sizeof *ti);
+        gelos_diag_set(d, st, it->path, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    ti->head_from_markers = head_from_markers;
+    ti->head = hs; /* the take's info owns the runs now */
+    memset(&hs, 0, sizeof hs);
+done:
+    gelos_free(path);
+    gelos_take_free(&t);
+    gelos_headpose_stats_free(&hs);
+    return st;
+}
+
 gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir,
                               const gelos_markerset *ms, gelos_progress_fn progress, void *ud,
                               gelos_ingest_summary *summary, gelos_diag *d)
 {
+    gelos_ingest_opts o;
+    memset(&o, 0, sizeof o);
+    o.ms = ms;
+    return gelos_ingest_run_opts(l, corpus_dir, &o, progress, ud, summary, d);
+}
+
+/* Copy where and why of `from` into `to`, keeping to's warnings. */
+static void diag_copy_error(gelos_diag *to, const gelos_diag *from)
+{
+    if (!to)
+        return;
+    to->status = from->status;
+    memcpy(to->path, from->path, sizeof to->path);
+    to->line = from->line;
+    to->column = from->column;
+    to->offset = from->offset;
+    memcpy(to->message, from->message, sizeof to->message);
+}
+
+gelos_status gelos_ingest_run_opts(const gelos_ingest_list *l, const char *corpus_dir,
+                                   const gelos_ingest_opts *o, gelos_progress_fn progress, void *ud,
+                                   gelos_ingest_summary *summary, gelos_diag *d)
+{
     take_info *tis = NULL;
-    size_t i, n_done = 0;
+    size_t i, n_done = 0, n_moved = 0;
     char *dir = NULL, *path = NULL, *stage = NULL;
-    gelos_status st;
-    gelos_take t;
+    gelos_status st = GELOS_OK, first_st = GELOS_OK;
     gelos_ingest_summary sum;
-    gelos_headpose_stats hs;
-    int head_from_markers = 0;
-    memset(&t, 0, sizeof t);
-    memset(&hs, 0, sizeof hs);
+    gelos_ingest_opts defaults;
+    gelos_diag *fd = NULL, *first = NULL;
+    struct stat sb;
+    int created = 0, wrote = 0;
     memset(&sum, 0, sizeof sum);
+    if (!o) {
+        memset(&defaults, 0, sizeof defaults);
+        o = &defaults;
+    }
     if (l->n == 0)
         return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, corpus_dir, 0, 0, -1,
                               "no capture files (.csv, .c3d) among the inputs");
     dir = gelos_asprintf("%s/takes", corpus_dir);
     tis = gelos_calloc(l->n, sizeof *tis);
-    if (!dir || !tis) {
+    fd = gelos_malloc(sizeof *fd);
+    first = gelos_malloc(sizeof *first);
+    if (!dir || !tis || !fd || !first) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
         goto done;
     }
+    gelos_diag_init(first);
     /* Takes are written to a staging folder and moved into takes/ only when
-     * every input has been read: a bad file leaves the corpus as it was. */
+     * every input has been read: a bad file leaves the corpus as it was (a
+     * corpus folder made here is removed again). */
+    created = stat(corpus_dir, &sb) != 0;
     st = gelos_mkdirs(corpus_dir, d);
     if (st)
         goto done;
@@ -588,63 +725,42 @@ gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir
     }
     for (i = 0; i < l->n; i++) {
         const gelos_ingest_item *it = &l->items[i];
+        gelos_status fst;
         if (progress && progress(ud, "ingest", i, l->n)) {
             st = gelos_diag_set(d, GELOS_ERR_CANCELLED, it->path, 0, 0, -1, "cancelled");
             goto done;
         }
-        st = gelos_ingest_load(it->path, &t, d);
-        if (st)
+        gelos_diag_init(fd);
+        fst = ingest_one(it, stage, o, &tis[n_done], fd);
+        gelos_diag_take_warnings(d, fd);
+        if (o->on_file)
+            o->on_file(o->on_file_ud, it->path, fst, fd);
+        if (fst == GELOS_ERR_NOMEM) {
+            diag_copy_error(d, fd);
+            st = fst;
             goto done;
-        head_from_markers = 0;
-        if (ms) {
-            gelos_take c;
-            head_from_markers = !t.has_head;
-            st = gelos_ingest_canonical(ms, &t, &c, &hs, d);
-            if (st) {
-                gelos_diag_prefix(d, "%s: ", it->path);
-                goto done;
+        }
+        if (fst) {
+            /* every bad file is reported; the first decides the status */
+            if (!sum.n_failed) {
+                first_st = fst;
+                diag_copy_error(first, fd);
             }
-            gelos_take_free(&t);
-            t = c;
-            if (hs.n_lost)
-                gelos_diag_warn(d, "%s: %zu frames without a head pose (their face samples are missing)",
-                                it->path, hs.n_lost);
-            if (hs.n_dropped_marker)
-                warn_left_out(d, it->path, &hs, ms);
+            sum.n_failed++;
+            continue;
         }
-        if (it->audio && (st = gelos_take_set_str(&t.audio_path, it->audio)) != GELOS_OK) {
-            gelos_diag_set(d, st, it->path, 0, 0, -1, "out of memory");
-            goto done;
-        }
-        st = gelos_take_validate(&t, d);
-        if (st) {
-            gelos_diag_prefix(d, "%s: ", it->path);
-            goto done;
-        }
-        gelos_free(path);
-        path = gelos_asprintf("%s/%s.c3d", stage, t.name);
-        if (!path) {
-            st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
-            goto done;
-        }
-        st = gelos_c3d_write_take_path(path, &t, d);
-        if (st)
-            goto done;
-        st = info_fill(&tis[n_done++], &t, it);
-        if (st) {
-            gelos_diag_set(d, st, it->path, 0, 0, -1, "out of memory");
-            goto done;
-        }
-        tis[n_done - 1].head_from_markers = head_from_markers;
-        tis[n_done - 1].head = hs; /* the take's info owns the runs now */
-        memset(&hs, 0, sizeof hs);
         sum.n_takes++;
-        sum.n_frames += t.n_frames;
-        sum.seconds += (double)t.n_frames / t.rate;
-        sum.n_missing += tis[n_done - 1].missing;
-        sum.n_samples += t.n_frames * t.n_markers;
+        sum.n_frames += tis[n_done].frames;
+        sum.seconds += tis[n_done].duration;
+        sum.n_missing += tis[n_done].missing;
+        sum.n_samples += tis[n_done].frames * tis[n_done].markers;
         sum.n_with_audio += it->audio != NULL;
-        gelos_take_free(&t);
+        n_done++;
+    }
+    if (sum.n_failed && (!o->keep_going || n_done == 0)) {
+        st = first_st;
+        diag_copy_error(d, first);
+        goto done;
     }
     for (i = 0; i < n_done; i++) {
         size_t k;
@@ -667,16 +783,17 @@ gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir
             gelos_free(to);
             goto done;
         }
+        wrote = 1;
+        n_moved = i + 1;
         gelos_free(from);
         gelos_free(to);
     }
-    gelos_free(path);
     path = gelos_asprintf("%s/manifest.json", corpus_dir);
     if (!path) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
         goto done;
     }
-    st = write_manifest(path, tis, n_done, ms, d);
+    st = write_manifest(path, tis, n_done, o->ms, d);
     if (st)
         goto done;
     gelos_free(path);
@@ -685,15 +802,18 @@ gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
         goto done;
     }
-    st = write_report(path, tis, n_done, ms, d);
+    st = write_report(path, tis, n_done, o->ms, d);
     if (progress)
         progress(ud, "ingest", l->n, l->n);
+    if (st == GELOS_OK && sum.n_failed) {
+        /* --keep-going: the good takes are in place, the run still failed */
+        st = first_st;
+        diag_copy_error(d, first);
+    }
 done:
-    gelos_take_free(&t);
-    gelos_headpose_stats_free(&hs);
     if (stage) {
         /* whatever is still staged was not moved: remove it */
-        for (i = 0; i < n_done; i++) {
+        for (i = n_moved; i < n_done; i++) {
             char *p = tis[i].name ? gelos_asprintf("%s/%s.c3d", stage, tis[i].name) : NULL;
             if (p)
                 remove(p);
@@ -702,13 +822,20 @@ done:
         rmdir(stage);
         gelos_free(stage);
     }
+    if (created && !wrote && dir) {
+        /* only ever empty here: nothing was moved into them */
+        rmdir(dir);
+        rmdir(corpus_dir);
+    }
     if (tis)
         for (i = 0; i < n_done; i++)
             info_free(&tis[i]);
     gelos_free(tis);
     gelos_free(dir);
     gelos_free(path);
-    if (st == GELOS_OK && summary)
+    gelos_free(fd);
+    gelos_free(first);
+    if (summary)
         *summary = sum;
     return st;
 }

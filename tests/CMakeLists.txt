@@ -27,6 +27,11 @@ gelos_test(test_core SOURCES test_core.c LIBS gelos::core)
 gelos_test(test_json SOURCES test_json.c LIBS gelos::io)
 gelos_test(test_manifest SOURCES test_manifest.c LIBS gelos::io)
 gelos_test(test_ingest SOURCES test_ingest.c LIBS gelos::ingest)
+gelos_test(test_captures SOURCES test_captures.c LIBS gelos::ingest m)
+add_test(NAME captures_seeds COMMAND sh -c "rm -rf '${CMAKE_CURRENT_BINARY_DIR}/tmp/captures_seeds' && mkdir -p '${CMAKE_CURRENT_BINARY_DIR}/tmp/captures_seeds' && '$<TARGET_FILE:test_captures>' --seeds '${CMAKE_CURRENT_BINARY_DIR}/tmp/captures_seeds'")
+set_tests_properties(captures_seeds PROPERTIES FIXTURES_SETUP captures_seeds)
+add_test(NAME captures_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/captures_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp ${GELOS_SHARED_DATA})
+set_tests_properties(captures_cli PROPERTIES FIXTURES_REQUIRED captures_seeds)
 gelos_test(test_headpose SOURCES test_headpose.c LIBS gelos::ingest m)
 add_test(NAME test_headpose_arena COMMAND test_headpose arena)
 set_tests_properties(test_headpose_arena PROPERTIES SKIP_RETURN_CODE 77)
@@ -64,13 +69,16 @@ foreach(target c3d motive)
   target_link_libraries(fuzz_smoke_${target} PRIVATE gelos::io)
 endforeach()
 add_test(NAME fuzz_smoke_c3d COMMAND fuzz_smoke_c3d ${_seed}/c3d/s1_u001.c3d
+  ${CMAKE_CURRENT_BINARY_DIR}/tmp/captures_seeds/scale_disagree.c3d
+  ${CMAKE_CURRENT_BINARY_DIR}/tmp/captures_seeds/param_overrun.c3d
   ${GELOS_SHARED_DATA}/c3d/s02_pc_int.c3d ${GELOS_SHARED_DATA}/c3d/s02_dec_real.c3d
   ${GELOS_SHARED_DATA}/c3d/s02_sgi_int.c3d ${GELOS_SHARED_DATA}/c3d/s16_basketball.c3d)
 add_test(NAME fuzz_smoke_motive COMMAND fuzz_smoke_motive ${_seed}/s1_u001.csv
   ${GELOS_SHARED_DATA}/optitrack/olin_legacy_rowformat_v1.1.csv
   ${GELOS_SHARED_DATA}/optitrack/ha5dzs_test_markers_enabled_v1.23.csv
-  ${GELOS_SHARED_DATA}/optitrack/pathviewr_motive_example_rigidbodies_v1.23.csv)
-set_tests_properties(fuzz_smoke_c3d fuzz_smoke_motive PROPERTIES FIXTURES_REQUIRED fuzz_seeds SKIP_RETURN_CODE 77)
+  ${GELOS_SHARED_DATA}/optitrack/pathviewr_motive_example_rigidbodies_v1.23.csv
+  ${CMAKE_CURRENT_BINARY_DIR}/tmp/captures_seeds/jump_cut.csv)
+set_tests_properties(fuzz_smoke_c3d fuzz_smoke_motive PROPERTIES FIXTURES_REQUIRED "fuzz_seeds;captures_seeds" SKIP_RETURN_CODE 77)
 
 # The sample takes committed in samples/data are exactly what the generator
 # writes (scripts/regen-samples rewrites them after a change to the model).
