@@ -80,6 +80,15 @@
  *  - A data section shorter than the frame count loads the frames that are
  *    complete, with a warning; not even one complete frame is an error.
  *  - A file without parameters falls back on the header's counts and rate.
+ *  - Header scale and POINT:SCALE that disagree (a vendor sample: 0.0551
+ *    against 0.0215): see gelos_c3d_scale_from; settled on the data with a
+ *    warning, the header winning when the data do not tell.
+ *  - A section header giving fewer blocks than the parameters use (records
+ *    running on to block 7 of a '3-block' section): read up to the data
+ *    section, as btk does; a record beyond the declared blocks that does not
+ *    parse ends the parameters with a warning instead of failing.
+ *  - A scale beyond +-1000 or a rate outside 0.001..1e6 Hz is refused at its
+ *    byte rather than read into 1e26 mm values or a 300-digit duration.
  *  - Every size comes from the file and is checked against the file's size
  *    before anything is allocated for it.
  *

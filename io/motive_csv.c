@@ -55,6 +55,13 @@
  *   the point-cloud markers (or unlabeled points whose id changes from frame
  *   to frame); it is checked but not kept.
  *
+ * Broken exports seen in the wild, and what the reader does: no Type row
+ * (every column unreadable), an axis row of X only, NUL bytes in a
+ * description row, markers none of which has X, Y, Z columns: refused at
+ * the line and column; a last row cut by the end of the file: the complete
+ * rows, with a warning; frame numbers that jump: a warning at the first
+ * jump; a rate below 0.001 Hz: refused.
+ *
  * Memory: lines are streamed through gelos_src_getline; only the header
  * rows (until the columns are built) and the numeric arrays are kept.
  */
