@@ -44,9 +44,14 @@ int cli_get_u64(const cli_cmd *cmd, const cli_opt *opts, const char *name, unsig
 int cli_get_double(const cli_cmd *cmd, const cli_opt *opts, const char *name, double lo, double hi,
                    double *out);
 
-/* Print "gelos <cmd>: <diag>" to stderr, plus its warnings when verbose. */
+/* Print "gelos <cmd>: <diag>" to stderr. */
 void cli_report(const char *cmd, gelos_status st, const gelos_diag *d);
+/* Every kept warning of d on stderr, one line each with its repeat count,
+ * and how many more were issued than kept. */
 void cli_print_warnings(const char *cmd, const gelos_diag *d);
+struct gelos_json;
+/* The same as a JSON array `key` of {text, times} and "warnings_not_kept". */
+void cli_json_warnings(struct gelos_json *j, const char *key, const gelos_diag *d);
 int cli_usage_error(const cli_cmd *cmd, const char *fmt, ...) GELOS_PRINTF(2, 3);
 
 /* Progress on stderr when it is a terminal and the work has run for more
@@ -71,6 +76,17 @@ int cmd_pipeline(int argc, char **argv);
 int cmd_demo(int argc, char **argv);
 int cli_run_ingest(const char *cmd, const char *const *inputs, size_t n, const char *out,
                    const char *markerset, int quiet);
+typedef struct cli_ingest_opts {
+    const char *out;
+    const char *markerset; /* NULL: raw takes */
+    int quiet, keep_going, json;
+    double point_scale; /* 0: the files' own */
+} cli_ingest_opts;
+int cli_run_ingest_opts(const char *cmd, const char *const *inputs, size_t n,
+                        const cli_ingest_opts *o);
+/* --point-scale as a non-zero number within +-1000 into *out (0 when not
+ * given); a usage error (exit code 2) otherwise. */
+int cli_get_point_scale(const cli_cmd *cmd, const cli_opt *opts, double *out);
 /* ingest -> clean -> segment -> annotate -> blinks from raw_dir into corpus; with
  * truth_dir (a synthetic corpus's truth/) the stages also score themselves.
  * numbered > 0 prints "[n] stage" headings from that number. */
