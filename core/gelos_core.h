@@ -224,6 +224,22 @@ GELOS_API const unsigned char *gelos_src_data(const gelos_src *s);
  * input; -1 on an allocation or read failure. A NUL inside a line is kept. */
 GELOS_API int gelos_src_getline(gelos_src *s, const char **line, size_t *len);
 
+/* The path, FILE* and memory doors of a reader written once over its
+ * gelos_src function: `fn(src, out, d)` reads into `out`. The source is
+ * opened (failures reported in d) and closed here; a reader's door is
+ *
+ *   gelos_status gelos_x_read_path(const char *path, gelos_x *x, gelos_diag *d)
+ *   { gelos_x_init(x); return gelos_read_path(path, x_read_src, x, d); }
+ *
+ * with x_read_src a static adapter of the reader's own type. */
+typedef gelos_status (*gelos_read_fn)(gelos_src *s, void *out, gelos_diag *d);
+GELOS_API gelos_status gelos_read_path(const char *path, gelos_read_fn fn, void *out,
+                                       gelos_diag *d);
+GELOS_API gelos_status gelos_read_file(FILE *f, const char *name, gelos_read_fn fn, void *out,
+                                       gelos_diag *d);
+GELOS_API gelos_status gelos_read_mem(const void *data, size_t n, const char *name,
+                                      gelos_read_fn fn, void *out, gelos_diag *d);
+
 /* ---- atomic output ------------------------------------------------------
  * Every writer writes to "<path>.tmp-XXXXXX" in the destination folder and
  * renames it over <path> only when everything succeeded, so a failed or

@@ -50,33 +50,15 @@ static double dur_logp(double d, double mean, double var)
     return -0.5 * (LOG_2PI + log(var) + x * x / var);
 }
 
-/* log(sum_d exp(a[-d] + b[d])) for d = 1..n: a points one past the
- * newest term (a[-1] pairs with b[1]). tmp[n] is work space. -inf when
- * every term is. Terms below e^-40 of the largest are dropped
- * (gelos_exp_nonpos), which changes no sum in double precision. */
-static double lse_rev(const double *a, const double *b, size_t n, double *tmp)
+/* log(sum_d exp(a[step * d] + b[d])) for d = 1..n, step -1 (a points one
+ * past the newest term: a[-1] pairs with b[1]) or +1. tmp[n] is work
+ * space. -inf when every term is. Terms below e^-40 of the largest are
+ * dropped (gelos_exp_nonpos), which changes no sum in double precision. */
+static double log_sum(const double *a, ptrdiff_t step, const double *b, size_t n, double *tmp)
 {
     double m = -INFINITY, sum = 0;
     for (size_t d = 1; d <= n; d++) {
-        double x = a[-(ptrdiff_t)d] + b[d];
-        tmp[d - 1] = x;
-        m = x > m ? x : m;
-    }
-    if (m == -INFINITY)
-        return m;
-    for (size_t i = 0; i < n; i++)
-        tmp[i] = gelos_exp_nonpos(tmp[i] - m);
-    for (size_t i = 0; i < n; i++)
-        sum += tmp[i];
-    return m + log(sum);
-}
-
-/* The same with a[+d]: log(sum_d exp(a[d] + b[d])). */
-static double lse_fwd(const double *a, const double *b, size_t n, double *tmp)
-{
-    double m = -INFINITY, sum = 0;
-    for (size_t d = 1; d <= n; d++) {
-        double x = a[d] + b[d];
+        double x = a[step * (ptrdiff_t)d] + b[d];
         tmp[d - 1] = x;
         m = x > m ? x : m;
     }
@@ -161,7 +143,7 @@ gelos_status gelos_hsmm_segment_fb(const double *e, size_t S, size_t L, const do
         for (size_t t = 0; t < W; t++)
             as[t] = -INFINITY;
         for (size_t t = s + 1; t + (S - 1 - s) <= L; t++)
-            as[t] = cs[t] + lse_rev(at + t, ls, dlo_fwd(s, t, dm), tmp);
+            as[t] = cs[t] + log_sum(at + t, -1, ls, dlo_fwd(s, t, dm), tmp);
     }
     ll = alpha[(S - 1) * W + L];
     if (!isfinite(ll)) {
@@ -181,7 +163,7 @@ gelos_status gelos_hsmm_segment_fb(const double *e, size_t S, size_t L, const do
             at[t] = cn[t] + bn[t];
         for (size_t t = s + 1; t + (S - 1 - s) <= L; t++) {
             size_t k = L - t < dm ? L - t : dm;
-            beta[s * W + t] = lse_fwd(at + t, ln, k, tmp) - cn[t];
+            beta[s * W + t] = log_sum(at + t, 1, ln, k, tmp) - cn[t];
         }
     }
 

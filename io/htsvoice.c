@@ -1501,39 +1501,26 @@ gelos_status gelos_htsvoice_read_src(gelos_src *s, gelos_voice *v, gelos_diag *d
     return st;
 }
 
+static gelos_status gelos_htsvoice_src_door(gelos_src *s, void *out, gelos_diag *d)
+{
+    return gelos_htsvoice_read_src(s, out, d);
+}
+
 gelos_status gelos_htsvoice_read_path(const char *path, gelos_voice *v, gelos_diag *d)
 {
-    gelos_src *s = NULL;
-    gelos_status st;
     gelos_voice_init(v);
-    if ((st = gelos_src_open_path(&s, path, d)) != GELOS_OK)
-        return st;
-    st = gelos_htsvoice_read_src(s, v, d);
-    gelos_src_close(s);
-    return st;
+    return gelos_read_path(path, gelos_htsvoice_src_door, v, d);
 }
 
 gelos_status gelos_htsvoice_read_file(FILE *f, const char *name, gelos_voice *v, gelos_diag *d)
 {
-    gelos_src *s = NULL;
-    gelos_status st;
     gelos_voice_init(v);
-    if ((st = gelos_src_open_file(&s, f, name, d)) != GELOS_OK)
-        return st;
-    st = gelos_htsvoice_read_src(s, v, d);
-    gelos_src_close(s);
-    return st;
+    return gelos_read_file(f, name, gelos_htsvoice_src_door, v, d);
 }
 
 gelos_status gelos_htsvoice_read_mem(const void *data, size_t n, const char *name, gelos_voice *v,
-                                     gelos_diag *d)
+    gelos_diag *d)
 {
-    gelos_src *s = NULL;
-    gelos_status st;
     gelos_voice_init(v);
-    if ((st = gelos_src_open_mem(&s, data, n, name, d)) != GELOS_OK)
-        return st;
-    st = gelos_htsvoice_read_src(s, v, d);
-    gelos_src_close(s);
-    return st;
+    return gelos_read_mem(data, n, name, gelos_htsvoice_src_door, v, d);
 }
