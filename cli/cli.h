@@ -124,4 +124,18 @@ struct gelos_annotate_opts;
 int cli_run_annotate(const char *cmd, const char *corpus, const struct gelos_annotate_opts *o,
                      int json, int quiet);
 
+
+/* gelos eval (cli/cmd_eval.c): the Table 4 methods scored on the held-out takes. */
+typedef struct cli_eval_opts {
+    size_t resamples; /* bootstrap resamples, default 2000 */
+    unsigned long long seed; /* default 1 */
+    size_t n_plots;   /* test takes drawn and written as C3D, default 3 */
+    int quiet;        /* 1: print nothing but errors */
+} cli_eval_opts;
+void cli_eval_opts_default(cli_eval_opts *o);
+/* Evaluate CORPUS into CORPUS/eval/; a CLI exit code. */
+int cli_run_eval(const char *cmd, const char *corpus, const cli_eval_opts *o);
+int cmd_eval(int argc, char **argv);
+extern const cli_cmd cli_cmd_eval;
+
 #endif

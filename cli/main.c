@@ -8,7 +8,7 @@
 static const cli_cmd *const commands[] = {
     &cli_cmd_demo, &cli_cmd_synth, &cli_cmd_info, &cli_cmd_ingest, &cli_cmd_pipeline,
     &cli_cmd_segment, &cli_cmd_clean, &cli_cmd_fill,
-    &cli_cmd_annotate, &cli_cmd_review, &cli_cmd_export, &cli_cmd_import, &cli_cmd_blinks, &cli_cmd_train, &cli_cmd_voice, &cli_cmd_generate, &cli_cmd_render, &cli_cmd_serve, NULL,
+    &cli_cmd_annotate, &cli_cmd_review, &cli_cmd_export, &cli_cmd_import, &cli_cmd_blinks, &cli_cmd_train, &cli_cmd_voice, &cli_cmd_generate, &cli_cmd_render, &cli_cmd_eval, &cli_cmd_serve, NULL,
 };
 
 static void print_overview(FILE *f)

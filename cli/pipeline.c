@@ -65,6 +65,18 @@ int cli_run_pipeline(const char *cmd, const char *raw_dir, const char *corpus,
         to.jobs = 2;
         memset(&run, 0, sizeof run);
         run.htsvoice = 1;
-        return cli_run_train(cmd, corpus, streams, 2, &to, &run, 0);
+        r = cli_run_train(cmd, corpus, streams, 2, &to, &run, 0);
+        if (r)
+            return r;
+    }
+
+    if (step)
+        printf("\n[%d] eval: Table 4's methods on the held-out takes\n", step++);
+    {
+        cli_eval_opts eo;
+        cli_eval_opts_default(&eo);
+        if (numbered) /* the demo: a short run */
+            eo.resamples = 200, eo.n_plots = 1;
+        return cli_run_eval(cmd, corpus, &eo);
     }
 }

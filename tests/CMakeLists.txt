@@ -310,3 +310,11 @@ if(GELOS_PYTHON3)
 endif()
 set_tests_properties(test_serve_corpus serve_mbpoll PROPERTIES FIXTURES_REQUIRED serve_corpus
                      SKIP_RETURN_CODE 77 TIMEOUT 120)
+
+# gelos eval on the engine_corpus fixture (the pipeline ends by evaluating;
+# this runs it again): the report's structure, finite numbers, intervals
+# around their estimates, one take's face RMSE and PC correlations
+# recomputed with numpy from the C3D files; a corpus without models or
+# test takes fails with exit 1 and writes nothing.
+add_test(NAME eval_cli COMMAND sh -c "'$<TARGET_FILE:gelos_cli>' eval '${_ec}/corpus' --resamples 500 > /dev/null && '${GELOS_PYTHON3}' '${CMAKE_CURRENT_SOURCE_DIR}/eval_check.py' '${_ec}/corpus' && rm -rf '${_ec}/empty' && mkdir -p '${_ec}/empty' && { '$<TARGET_FILE:gelos_cli>' eval '${_ec}/empty' 2>/dev/null; test $? -eq 1; } && test ! -e '${_ec}/empty/eval'")
+set_tests_properties(eval_cli PROPERTIES FIXTURES_REQUIRED engine_corpus TIMEOUT 300)
