@@ -10,10 +10,14 @@
  *   gelos_laugh_face_parse    "A-B-A" -> face classes
  *   gelos_laugh_face_labels   classes (+ times) -> face full-context labels
  *   gelos_laugh_head_labels   the face's classes and generated lengths ->
- *                             head full-context labels with times: neutral
- *                             outside the laughs, N oscillation units inside
- *                             each B, their lengths the head model's
- *                             duration means scaled to fill B exactly
+ *                             head full-context labels with times: N
+ *                             oscillation units per B at the head model's
+ *                             duration means, from the B's onset (as
+ *                             annotate found them in the corpus), neutral
+ *                             units around them
+ *   gelos_laugh_head_ramps    the head's state durations -> the neutral's
+ *                             states next to a laugh long enough to carry
+ *                             the head into and out of it
  *   gelos_laugh_synthesize    generated face and head PCs -> takes: inverse
  *                             PCA, head rotations un-scaled, the session's
  *                             neutral face and head position added back,
@@ -23,8 +27,8 @@
  * gelos_laugh_generate runs them with gelos_generate (hmm/gelos_generate.h)
  * for the face and the head; the face's durations follow the request (the
  * model's means, a total length, hts_engine's -r speed, or label times),
- * the head's are always imposed as label times (-vp) so its laughs line
- * up with the face's B segments to the frame.
+ * the head's are always imposed as label times (-vp): its laughs are
+ * placed by the face's B segments.
  *
  * Head PC1: annotate orients it along head pitch before training (the
  * sign is in CORPUS/hts/report.json, "head_sign"), so the head model's
@@ -99,9 +103,16 @@ GELOS_API gelos_status gelos_laugh_face_labels(const int *cls, size_t n, const g
  *    must be the face's end), without times the oscillation runs are placed
  *    into the B labels in order, which must match (a neutral unit per
  *    non-B stretch, at least one osc per B).
- * An oscillation's length: the sum of its states' duration means, all of a
- * B's oscillations scaled together to fill it exactly (rounded at the
- * cumulated boundaries, at least one frame per state). Errors:
+ * Placement, as annotate labelled the corpus (its units start about where
+ * the face's B does and stop well before its end; the B does not bound
+ * them): a B's oscillations last their model length (each state its
+ * duration mean, rounded, at least a frame) from the B's onset on. When
+ * that is longer than the B they are centred on it and reach up to 0.15 s
+ * into the neutral on either side (half of a neutral between two laughs
+ * each, leaving it its states), and only past that are they squeezed
+ * together to fit (rounded at the cumulated boundaries, at least one frame
+ * per state). A B at the start or the end of the sequence, with no
+ * neutral on that side, is filled from that side. Errors:
  * GELOS_ERR_FORMAT naming a given label that is neither; GELOS_ERR_INVALID
  * for given units that do not match the face; GELOS_ERR_RANGE when a B or a
  * neutral stretch is shorter than its units' states. */
@@ -109,6 +120,28 @@ GELOS_API gelos_status gelos_laugh_head_labels(const gelos_voice *head, const in
                                                const size_t *face_frames, size_t n_face,
                                                unsigned n_osc, const gelos_htk_lab *given,
                                                gelos_htk_lab *lab, gelos_diag *d);
+
+/* Between gelos_gen_durations and gelos_gen_frames of the head, before
+ * gelos_laugh_head_warp. The states of a neutral label that carry PC1
+ * into a following laugh (its last ones) or out of a preceding one (its
+ * first ones) are those, from that edge inwards, whose Δ mean is more than
+ * one standard deviation from 0, all of one sign. When their Δ means times
+ * their frames fall short of the step between the statics they join (the
+ * state past them, the oscillation's edge state), they are lengthened by
+ * that ratio, up to leaving the label's other states a frame each, and
+ * those share the rest as gelos_gen_durations shares a label's frames.
+ *
+ * Why: with too short a ramp MLPG starts the return early and the
+ * minimum where the last oscillation meets the neutral (or the first one
+ * its neutral) is smoothed away. On a corpus whose tree gives the neutral
+ * one model before and after laughs (the 12-take fixture: x^x-neutral+osc
+ * and osc^osc-neutral+x share every leaf) the ramp states' durations
+ * blend the fall into a laugh with the flat end of a take: 12.7 frames at
+ * -1.2 per frame for a step of 39.6 there. lab: the labels of the state
+ * stage. Only g->dur changes; label lengths stay. GELOS_ERR_INVALID
+ * without the duration stage, GELOS_ERR_NOMEM. */
+GELOS_API gelos_status gelos_laugh_head_ramps(const gelos_htk_lab *lab, gelos_gen *g,
+                                              gelos_diag *d);
 
 /* Between gelos_gen_durations and gelos_gen_frames of the head: an
  * oscillation stretched to k times its mean length (to fill its B) gets

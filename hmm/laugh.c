@@ -11,6 +11,12 @@
 #define CLS_B 1 /* segment's GELOS_CLASS_B */
 #define HEAD_NEUTRAL 0
 #define HEAD_OSC 1
+/* How far a laugh's oscillations may reach outside the face's B. annotate
+ * looks for their boundaries within the B widened by 0.3 s on each side
+ * (gelos_osc_opts.margin), so the corpus's units reach as far; half of
+ * that keeps an outer boundary far enough inside the window that the
+ * neutral's rise beside it is seen there too. */
+#define HEAD_REACH_S 0.15
 
 /* ---- models --------------------------------------------------------------------- */
 
@@ -324,9 +330,11 @@ static gelos_status units_labels(const hunit *u, size_t n, gelos_htk_lab *lab)
     return GELOS_OK;
 }
 
-/* The sum of the state duration means of each label. */
+/* The sum of the state duration means of each label; with `model`, also
+ * the label's frames under the model's own durations (each state
+ * max(1, floor(mean + 0.5)), gelos_gen_durations' default rule). */
 static gelos_status label_means(const gelos_voice *v, const gelos_htk_lab *lab, double *mean,
-                                gelos_diag *d)
+                                size_t *model, gelos_diag *d)
 {
     gelos_gen g;
     gelos_gen_opts o;
@@ -336,9 +344,16 @@ static gelos_status label_means(const gelos_voice *v, const gelos_htk_lab *lab, 
     gelos_gen_opts_default(&o);
     if ((st = gelos_gen_states(v, lab, &o, &g, d)))
         return st;
-    for (l = 0; l < lab->n; l++)
-        for (mean[l] = 0, s = 0; s < g.n_states; s++)
-            mean[l] += g.dur_mean[l * g.n_states + s];
+    for (l = 0; l < lab->n; l++) {
+        if (model)
+            model[l] = 0;
+        for (mean[l] = 0, s = 0; s < g.n_states; s++) {
+            double mu = g.dur_mean[l * g.n_states + s];
+            mean[l] += mu;
+            if (model)
+                model[l] += mu >= 1.5 ? (size_t)floor(mu + 0.5) : 1;
+        }
+    }
     gelos_gen_free(&g);
     return GELOS_OK;
 }
@@ -358,7 +373,7 @@ static gelos_status mean_osc(const gelos_voice *v, double *out, gelos_diag *d)
         gelos_htk_lab_free(&lab);
         return gelos_diag_set(d, st, "", 0, 0, -1, "out of memory");
     }
-    st = label_means(v, &lab, mean, d);
+    st = label_means(v, &lab, mean, NULL, d);
     gelos_htk_lab_free(&lab);
     if (st)
         return st;
@@ -450,6 +465,71 @@ static gelos_status fill_span(hunit *u, const double *mean, size_t a, size_t b, 
     return GELOS_OK;
 }
 
+/* Where each span's units go (pl[n_sp], from the face's spans sp[n_sp]):
+ * a laugh's oscillations last their model lengths (model[], the units'
+ * frames at their duration means), from the B's onset on; ones longer
+ * than the B reach into the neutral around it by up to HEAD_REACH_S on
+ * either side, centred on it, and only beyond that are squeezed. The
+ * neutral units take what is left between the laughs. */
+static void place_runs(const hunit *u, size_t n, const size_t *model, const span *sp, size_t n_sp,
+                       size_t ns, double rate, span *pl)
+{
+    size_t reach = (size_t)floor(HEAD_REACH_S * rate + 0.5), i, s;
+    for (s = 0; s < n_sp; s++)
+        pl[s] = sp[s];
+    for (s = 0; s < n_sp; s++) {
+        size_t len = sp[s].end - sp[s].start, run = 0, eb = 0, ea = 0, m = 0;
+        int before = s > 0 && !sp[s - 1].laugh, after = s + 1 < n_sp && !sp[s + 1].laugh;
+        if (!sp[s].laugh)
+            continue;
+        for (i = 0; i < n; i++)
+            if (u[i].span == s) {
+                run += model[i];
+                m++;
+            }
+        if (run < m * ns)
+            run = m * ns;
+        /* a neutral between two laughs is shared: half of it each */
+        if (before) {
+            size_t room = sp[s - 1].end - sp[s - 1].start;
+            room = room > ns ? (room - ns) / (s > 1 ? 2 : 1) : 0;
+            eb = room < reach ? room : reach;
+        }
+        if (after) {
+            size_t room = sp[s + 1].end - sp[s + 1].start;
+            room = room > ns ? (room - ns) / (s + 2 < n_sp ? 2 : 1) : 0;
+            ea = room < reach ? room : reach;
+        }
+        if (run <= len) {
+            if (after || !before) {
+                pl[s].end = pl[s].start + (after ? run : len);
+            } else {
+                pl[s].start = pl[s].end - run;
+            }
+        } else if (run <= len + eb + ea) {
+            size_t extra = run - len, b = extra / 2, a;
+            if (b > eb)
+                b = eb;
+            a = extra - b;
+            if (a > ea) {
+                a = ea;
+                b = extra - a;
+            }
+            pl[s].start -= b;
+            pl[s].end += a;
+        } else {
+            pl[s].start -= eb;
+            pl[s].end += ea;
+        }
+    }
+    for (s = 0; s < n_sp; s++)
+        if (!sp[s].laugh) {
+            pl[s].start = s > 0 ? pl[s - 1].end : 0;
+            if (s + 1 < n_sp)
+                pl[s].end = pl[s + 1].start;
+        }
+}
+
 gelos_status gelos_laugh_head_labels(const gelos_voice *head, const int *face_cls,
                                      const size_t *face_frames, size_t n_face, unsigned n_osc,
                                      const gelos_htk_lab *given, gelos_htk_lab *lab, gelos_diag *d)
@@ -457,6 +537,8 @@ gelos_status gelos_laugh_head_labels(const gelos_voice *head, const int *face_cl
     span *sp = NULL;
     hunit *u = NULL;
     double *mean = NULL, osc_len = 0;
+    size_t *model = NULL;
+    span *pl = NULL;
     size_t n_sp, n = 0, cap = 0, i, s, total = 0, ns = head->n_states;
     int timed = 0;
     gelos_status st = GELOS_OK;
@@ -559,17 +641,20 @@ gelos_status gelos_laugh_head_labels(const gelos_voice *head, const int *face_cl
         }
         goto done;
     }
-    if (!(mean = gelos_mallocarray(n, sizeof *mean))) {
+    if (!(mean = gelos_mallocarray(n, sizeof *mean)) ||
+        !(model = gelos_mallocarray(n, sizeof *model)) ||
+        !(pl = gelos_mallocarray(n_sp, sizeof *pl))) {
         st = GELOS_ERR_NOMEM;
         goto nomem;
     }
-    if ((st = label_means(head, lab, mean, d)))
+    if ((st = label_means(head, lab, mean, model, d)))
         goto done;
+    place_runs(u, n, model, sp, n_sp, ns, head->rate, pl);
     for (i = 0; i < n;) {
         size_t j = i;
         while (j < n && u[j].span == u[i].span)
             j++;
-        if ((st = fill_span(u, mean, i, j, &sp[u[i].span], ns, d)))
+        if ((st = fill_span(u, mean, i, j, &pl[u[i].span], ns, d)))
             goto done;
         i = j;
     }
@@ -586,6 +671,8 @@ done:
     gelos_free(sp);
     gelos_free(u);
     gelos_free(mean);
+    gelos_free(model);
+    gelos_free(pl);
     return st;
 }
 
@@ -622,6 +709,124 @@ gelos_status gelos_laugh_head_warp(const gelos_htk_lab *lab, gelos_gen *g, gelos
         }
     }
     return GELOS_OK;
+}
+
+/* The states of neutral label l that carry the head into or out of the
+ * laugh next to it, on PC1: from the edge facing the laugh (edge 1: its
+ * last state, towards a following oscillation; 0: its first, from a
+ * preceding one) inwards, the states whose Δ mean is more than one
+ * standard deviation away from 0 and of the same sign. *from and *to: the
+ * statics the ramp joins (the state past it, the oscillation's edge
+ * state), *covered: Σ |Δ| x frames. Returns the number of states (0: no
+ * ramp, or every state is one). */
+static size_t ramp(const gelos_gen *g, size_t l, int edge, double *need, double *covered)
+{
+    const gelos_gen_stream *gs = &g->streams[0];
+    size_t ns = g->n_states, L = gs->vector_length, k, x;
+    double sign = 0, from, to;
+    *covered = 0;
+    for (k = 0; k < ns; k++) {
+        size_t s = edge ? ns - 1 - k : k;
+        double dm, dsd;
+        x = l * ns + s;
+        dm = gs->mean[x * gs->width + L];
+        dsd = sqrt(gs->var[x * gs->width + L]);
+        if (!(fabs(dm) > dsd) || (sign && dm * sign < 0))
+            break;
+        sign = dm > 0 ? 1 : -1;
+        *covered += fabs(dm) * (double)g->dur[x];
+    }
+    if (!k || k == ns)
+        return 0;
+    from = gs->mean[(l * ns + (edge ? ns - 1 - k : k)) * gs->width];
+    to = gs->mean[(edge ? (l + 1) * ns : l * ns - 1) * gs->width];
+    /* a ramp that heads the other way is not one */
+    if ((edge ? to - from : from - to) * sign <= 0)
+        return 0;
+    *need = fabs(to - from);
+    return k;
+}
+
+gelos_status gelos_laugh_head_ramps(const gelos_htk_lab *lab, gelos_gen *g, gelos_diag *d)
+{
+    size_t l, s, ns = g->n_states, *dur = NULL, *rest = NULL;
+    double *mean = NULL, *var = NULL;
+    gelos_status st = GELOS_OK;
+    if (!lab || lab->n != g->n_labels || !g->dur || !g->n_streams || !g->streams[0].mean)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                              "the ramps need the labels of the state and duration stages");
+    dur = gelos_mallocarray(ns, sizeof *dur);
+    rest = gelos_mallocarray(ns, sizeof *rest);
+    mean = gelos_mallocarray(ns, sizeof *mean);
+    var = gelos_mallocarray(ns, sizeof *var);
+    if (!dur || !rest || !mean || !var) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+        goto done;
+    }
+    for (l = 0; l < g->n_labels; l++) {
+        gelos_fullctx_head_label h;
+        size_t total = gelos_gen_label_frames(g, l), fixed = 0, n_rest = 0, k, e;
+        unsigned char on[64] = {0};
+        int any = 0;
+        if (ns > sizeof on || gelos_fullctx_head_parse(lab->segs[l].label, &h) != GELOS_OK ||
+            h.ctx[2] != HEAD_NEUTRAL)
+            continue;
+        for (s = 0; s < ns; s++)
+            dur[s] = g->dur[l * ns + s];
+        for (e = 0; e < 2; e++) {
+            double need = 0, covered = 0, f;
+            size_t n_r;
+            if (e ? !(h.ctx[3] == HEAD_OSC && l + 1 < g->n_labels) : !(h.ctx[1] == HEAD_OSC && l))
+                continue;
+            n_r = ramp(g, l, (int)e, &need, &covered);
+            if (!n_r || !(covered > 0) || covered >= need)
+                continue;
+            f = need / covered;
+            for (k = 0; k < n_r; k++) {
+                s = e ? ns - 1 - k : k;
+                if (!on[s])
+                    dur[s] = (size_t)floor((double)dur[s] * f + 0.5);
+                on[s] = 1;
+            }
+            any = 1;
+        }
+        if (!any)
+            continue;
+        /* the other states share what is left, as gelos_gen_durations
+         * shares a label's frames; a ramp that would leave them less than
+         * a frame each is cut to fit, in proportion */
+        for (s = 0; s < ns; s++) {
+            if (on[s]) {
+                fixed += dur[s];
+            } else {
+                mean[n_rest] = g->dur_mean[l * ns + s];
+                var[n_rest] = g->dur_var[l * ns + s];
+                n_rest++;
+            }
+        }
+        if (fixed + n_rest > total) {
+            size_t room = total - n_rest, acc = 0, last = 0;
+            for (s = 0; s < ns; s++)
+                if (on[s]) {
+                    size_t v = (size_t)floor((double)dur[s] * (double)room / (double)fixed);
+                    dur[s] = v ? v : 1;
+                    acc += dur[s];
+                    last = s;
+                }
+            dur[last] += room - acc; /* room >= the ramp's states: acc never passes it */
+            fixed = room;
+        }
+        if (n_rest && gelos_gen_dur_total(mean, var, n_rest, (double)(total - fixed), rest))
+            continue; /* cannot happen: total - fixed >= n_rest */
+        for (s = 0, k = 0; s < ns; s++)
+            g->dur[l * ns + s] = on[s] ? dur[s] : rest[k++];
+    }
+done:
+    gelos_free(dur);
+    gelos_free(rest);
+    gelos_free(mean);
+    gelos_free(var);
+    return st;
 }
 
 /* ---- synthesis ------------------------------------------------------------------ */
@@ -856,6 +1061,7 @@ gelos_status gelos_laugh_generate(const gelos_laugh_models *m, const char *seq,
     ho.label_times = 1;
     if ((st = gelos_gen_states(&m->head, &out->head_lab, &ho, &out->head, d)) ||
         (st = gelos_gen_durations(&m->head, &out->head_lab, &ho, &out->head, d)) ||
+        (st = gelos_laugh_head_ramps(&out->head_lab, &out->head, d)) ||
         (st = gelos_laugh_head_warp(&out->head_lab, &out->head, d)) ||
         (st = gelos_gen_frames(&ho, &out->head, d)) ||
         (st = gelos_gen_params(&ho, &out->head, d))) {

@@ -176,15 +176,20 @@ static void test_lengths(const gelos_laugh_models *m)
                 ok &= at == want[l];
             }
             CHECK_MSG(ok && g.face.n_frames == 555, "label times: %zu frames", g.face.n_frames);
-            /* the head's laugh spans the face's B to the frame */
+            /* the head's oscillations last their model lengths from the
+             * face's B onset, reaching at most 0.15 s outside the B */
             at = 0;
             for (l = 0; l < g.head.n_labels; l++) {
                 if (l == 0)
-                    CHECK(gelos_gen_label_frames(&g.head, 0) == 120);
+                    CHECK(gelos_gen_label_frames(&g.head, 0) <= 120 &&
+                          gelos_gen_label_frames(&g.head, 0) >= 120 - 15);
                 at += gelos_gen_label_frames(&g.head, l);
             }
             CHECK(at == 555 && g.head.n_labels >= 3 &&
-                  gelos_gen_label_frames(&g.head, g.head.n_labels - 1) == 555 - 401);
+                  gelos_gen_label_frames(&g.head, g.head.n_labels - 1) >= 555 - 401 - 15);
+            printf("label times 120/401/555: head oscillations over frames %zu to %zu\n",
+                   gelos_gen_label_frames(&g.head, 0),
+                   555 - gelos_gen_label_frames(&g.head, g.head.n_labels - 1));
             printf("label times 120/401/555: face %zu %zu %zu frames\n",
                    gelos_gen_label_frames(&g.face, 0), gelos_gen_label_frames(&g.face, 1),
                    gelos_gen_label_frames(&g.face, 2));
@@ -262,6 +267,61 @@ static void test_oscillations(const gelos_laugh_models *m)
     }
     printf("oscillations 1..6: %zu of %zu laughs (%.1f %%)\n", all_exact, all,
            all ? 100.0 * (double)all_exact / (double)all : 0.0);
+}
+
+/* The ramp stage on its own: label lengths kept, the neutral's states
+ * next to the laugh lengthened (the fixture's neutral has one model before
+ * and after laughs, its ramps too short), nothing else touched. */
+static void test_ramps(const gelos_laugh_models *m)
+{
+    gelos_laugh_opts o;
+    gelos_laugh g;
+    gelos_gen h;
+    gelos_gen_opts ho;
+    gelos_diag d;
+    size_t l, s, ns, longer = 0, *before = NULL;
+    gelos_laugh_opts_default(&o);
+    o.blinks = 0;
+    o.n_osc = 3;
+    gelos_diag_init(&d);
+    gelos_gen_init(&h);
+    gelos_gen_opts_default(&ho);
+    ho.label_times = 1;
+    if (gen(m, "A-B-A", &o, &g) != GELOS_OK)
+        return;
+    CHECK(gelos_laugh_head_ramps(&g.head_lab, &h, &d) == GELOS_ERR_INVALID);
+    CHECK_OK(gelos_gen_states(&m->head, &g.head_lab, &ho, &h, &d), &d);
+    CHECK_OK(gelos_gen_durations(&m->head, &g.head_lab, &ho, &h, &d), &d);
+    ns = h.n_states;
+    before = malloc(h.n_labels * ns * sizeof *before);
+    memcpy(before, h.dur, h.n_labels * ns * sizeof *before);
+    CHECK_OK(gelos_laugh_head_ramps(&g.head_lab, &h, &d), &d);
+    for (l = 0; l < h.n_labels; l++) {
+        size_t a = 0, b = 0;
+        int neutral = strstr(g.head_lab.segs[l].label, "-neutral+") != NULL;
+        for (s = 0; s < ns; s++) {
+            a += before[l * ns + s];
+            b += h.dur[l * ns + s];
+            if (!neutral)
+                CHECK(h.dur[l * ns + s] == before[l * ns + s]);
+        }
+        CHECK(a == b && b == gelos_gen_label_frames(&g.head, l));
+        if (neutral && l + 1 < h.n_labels && h.dur[l * ns + ns - 1] > before[l * ns + ns - 1])
+            longer++;
+        if (neutral && l > 0 && h.dur[l * ns] > before[l * ns])
+            longer++;
+        /* what gelos_laugh_generate used */
+        for (s = 0; s < ns; s++)
+            CHECK(h.dur[l * ns + s] == g.head.dur[l * ns + s]);
+    }
+    printf("ramps: %zu of the laugh's 2 neutral edges lengthened (into it %zu -> %zu frames, "
+           "out of it %zu -> %zu)\n",
+           longer, before[ns - 1], h.dur[ns - 1], before[(h.n_labels - 1) * ns],
+           h.dur[(h.n_labels - 1) * ns]);
+    CHECK(longer >= 1);
+    free(before);
+    gelos_gen_free(&h);
+    gelos_laugh_free(&g);
 }
 
 /* ---- blinks ---------------------------------------------------------------------- */
@@ -556,6 +616,7 @@ int main(int argc, char **argv)
         return tu_finish("test_laugh");
     printf("head PC1 sign %+d\n", m.head_sign);
     test_lengths(&m);
+    test_ramps(&m);
     test_oscillations(&m);
     test_blinks(&m);
     test_face_head(&m);
