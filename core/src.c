@@ -310,6 +310,9 @@ int gelos_src_getline(gelos_src *s, const char **line, size_t *len)
 
 /* ---- the three doors over one reader ---------------------------------------------- */
 
+/* The opening status comes in as a value, not as the call: the order in
+ * which a call's arguments are evaluated is unspecified, and `s` read
+ * before the open ran is NULL (UBSan found it under GCC). */
 static gelos_status read_with(gelos_status st, gelos_src *s, gelos_read_fn fn, void *out,
                               gelos_diag *d)
 {
@@ -323,19 +326,22 @@ static gelos_status read_with(gelos_status st, gelos_src *s, gelos_read_fn fn, v
 gelos_status gelos_read_path(const char *path, gelos_read_fn fn, void *out, gelos_diag *d)
 {
     gelos_src *s = NULL;
-    return read_with(gelos_src_open_path(&s, path, d), s, fn, out, d);
+    gelos_status st = gelos_src_open_path(&s, path, d);
+    return read_with(st, s, fn, out, d);
 }
 
 gelos_status gelos_read_file(FILE *f, const char *name, gelos_read_fn fn, void *out,
                              gelos_diag *d)
 {
     gelos_src *s = NULL;
-    return read_with(gelos_src_open_file(&s, f, name, d), s, fn, out, d);
+    gelos_status st = gelos_src_open_file(&s, f, name, d);
+    return read_with(st, s, fn, out, d);
 }
 
 gelos_status gelos_read_mem(const void *data, size_t n, const char *name, gelos_read_fn fn,
                             void *out, gelos_diag *d)
 {
     gelos_src *s = NULL;
-    return read_with(gelos_src_open_mem(&s, data, n, name, d), s, fn, out, d);
+    gelos_status st = gelos_src_open_mem(&s, data, n, name, d);
+    return read_with(st, s, fn, out, d);
 }
