@@ -13,8 +13,13 @@ const cli_cmd cli_cmd_serve = {
     "Publishes a frame every 10 ms (head pose, the markers in the head frame, the PCs)\n"
     "in Modbus input registers and starts a laugh when a client writes the control\n"
     "holding registers; the register map is in the README and serve/gelos_serve.h.\n"
-    "The frames come from the take replayer: laughs played from CORPUS/takes/*.c3d,\n"
-    "the take chosen by the seed register. --port 0 picks a free port; the line\n"
+    "The frames come from the generator when CORPUS has trained models\n"
+    "(CORPUS/models/face/voice.gelos and models/head/voice.gelos): every laugh is made\n"
+    "on the spot as 'gelos generate' makes it, its face sequence from the preset\n"
+    "register (1 A-B-A, 2 C-B-C, 0 A-B-A), oscillations, duration or speed, blinks and\n"
+    "seed from theirs. Without models, or with --source takes, the take replayer plays\n"
+    "laughs from CORPUS/takes/*.c3d, the take chosen by the seed register.\n"
+    "--port 0 picks a free port; the line\n"
     "'serve: listening on ADDRESS:PORT' tells which. SIGINT or SIGTERM stop it\n"
     "(exit 0) with a summary of what was served.",
     cmd_serve,
@@ -31,6 +36,22 @@ static void on_signal(int sig)
         gelos_serve_stop(the_server);
 }
 
+/* Both voices of a trained corpus. */
+static int has_models(const char *corpus)
+{
+    static const char *const parts[] = {"models/face/voice.gelos", "models/head/voice.gelos"};
+    size_t i;
+    for (i = 0; i < 2; i++) {
+        char *p = gelos_asprintf("%s/%s", corpus, parts[i]);
+        FILE *f = p ? fopen(p, "rb") : NULL;
+        gelos_free(p);
+        if (!f)
+            return 0;
+        fclose(f);
+    }
+    return 1;
+}
+
 int cmd_serve(int argc, char **argv)
 {
     cli_opt opts[] = {
@@ -38,6 +59,9 @@ int cmd_serve(int argc, char **argv)
          NULL, 0},
         {"port", 'p', "N", "TCP port, 0 = a free one", "1502", NULL, 0},
         {"max-clients", 0, "N", "connections served at once", "32", NULL, 0},
+        {"source", 0, "takes|models",
+         "where laughs come from: the corpus's takes or its trained models",
+         "models when CORPUS/models/ has both voices", NULL, 0},
         {"realtime", 0, "on|off", "publish from a SCHED_FIFO thread when the system allows", "on",
          NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
@@ -52,6 +76,8 @@ int cmd_serve(int argc, char **argv)
     gelos_diag d;
     gelos_status st;
     struct sigaction sa;
+    const char *source;
+    int models;
     r = cli_parse(&cli_cmd_serve, opts, argc, argv, pos, 1, &n_pos);
     if (r)
         return r < 0 ? CLI_OK : r;
@@ -74,6 +100,14 @@ int cmd_serve(int argc, char **argv)
     else if (strcmp(cli_get(opts, "realtime"), "off") != 0)
         return cli_usage_error(&cli_cmd_serve, "--realtime: expected on or off, found '%s'",
                                cli_get(opts, "realtime"));
+    source = cli_get(opts, "source");
+    if (opts[3].given && strcmp(source, "takes") != 0 && strcmp(source, "models") != 0)
+        return cli_usage_error(&cli_cmd_serve, "--source: expected takes or models, found '%s'",
+                               source);
+    if (opts[3].given)
+        models = strcmp(source, "models") == 0;
+    else
+        models = has_models(pos[0]);
     /* Handlers first, so a SIGTERM while the corpus loads also ends cleanly. */
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;
@@ -82,10 +116,18 @@ int cmd_serve(int argc, char **argv)
     sigaction(SIGTERM, &sa, NULL);
     signal(SIGPIPE, SIG_IGN);
     gelos_diag_init(&d);
-    if ((st = gelos_serve_take_source_open(&src, pos[0], &d)))
-        goto fail;
-    printf("serve: %zu takes, %zu markers, %zu PCs from %s/takes\n",
-           gelos_serve_take_source_count(&src), src.n_markers, src.n_pcs, pos[0]);
+    if (models) {
+        if ((st = gelos_serve_gen_source_open(&src, pos[0], &d)))
+            goto fail;
+        printf("serve: laughs generated from the models of %s, %zu markers, %zu PCs\n", pos[0],
+               src.n_markers, src.n_pcs);
+    } else {
+        if ((st = gelos_serve_take_source_open(&src, pos[0], &d)))
+            goto fail;
+        printf("serve: %zu takes, %zu markers, %zu PCs from %s/takes%s\n",
+               gelos_serve_take_source_count(&src), src.n_markers, src.n_pcs, pos[0],
+               opts[3].given ? "" : " (no trained models in models/: replaying takes)");
+    }
     if ((st = gelos_serve_open(&s, &o, &src, &d)))
         goto fail;
     the_server = s;

@@ -4,8 +4,8 @@
  * into Modbus registers and starts laughs when a client writes the control
  * registers. Where the frames come from is a plain callback struct
  * (gelos_serve_source): the take replayer below plays laughs cut from a
- * corpus's takes; a generator from trained models plugs in the same way
- * (see "Writing a source").
+ * corpus's takes; the generator makes them from its trained models (see
+ * "Writing a source").
  *
  * Two threads: the publisher wakes on absolute CLOCK_MONOTONIC deadlines
  * (clock_nanosleep), copies the frame it prepared ahead into the registers
@@ -221,6 +221,26 @@ GELOS_API gelos_status gelos_serve_take_source_open(gelos_serve_source *src, con
 /* Number of takes and the name of take i (valid until close), for messages. */
 GELOS_API size_t gelos_serve_take_source_count(const gelos_serve_source *src);
 GELOS_API const char *gelos_serve_take_source_name(const gelos_serve_source *src, size_t i);
+
+/* The generator: every laugh made on the spot from the trained models of
+ * CORPUS (models/{face,head}/voice.gelos, segment/pca_*.txt,
+ * clean/neutral.json, models/blinks.json when present; see
+ * hmm/gelos_laugh.h) exactly as `gelos generate CORPUS` makes it, in the
+ * head frame, with the face PCs. Registers to options: preset 1 A-B-A,
+ * 2 C-B-C, 0 (any) A-B-A, the commonest sequence of the paper's corpus;
+ * oscillations per laugh (0: the model's); duration (total length,
+ * maximum-likelihood durations) or else speed (as `--speed`, hts_engine
+ * -r); blinks (off when the corpus has no blink model); the seed of the
+ * blink draw. The whole laugh is generated when it is asked for (MLPG
+ * over its frames, a few ms for seconds of laughter), so it runs ahead of
+ * real time and frames are copied out as the server pulls them. Neutral
+ * frames are the first frame of the last laugh, before any laugh that of
+ * A-B-A with seed 1, generated at open. Errors: those of
+ * gelos_laugh_models_load (GELOS_ERR_NOT_FOUND naming the missing file)
+ * and gelos_laugh_generate. `src` is filled; release with
+ * src->close(src->ud). */
+GELOS_API gelos_status gelos_serve_gen_source_open(gelos_serve_source *src, const char *corpus,
+                                                   gelos_diag *d);
 
 /* ---- encoding ----------------------------------------------------------- */
 

@@ -318,6 +318,12 @@ if(GELOS_PYTHON3)
 endif()
 set_tests_properties(test_serve_corpus serve_mbpoll PROPERTIES FIXTURES_REQUIRED serve_corpus
                      SKIP_RETURN_CODE 77 TIMEOUT 120)
+# The generator on the trained engine_corpus against the laugh gelos
+# generate writes with the same parameters (test_serve sends them).
+set(_sg ${CMAKE_CURRENT_BINARY_DIR}/tmp/serve_gen)
+add_test(NAME test_serve_models COMMAND sh -c "rm -rf '${_sg}' && mkdir -p '${_sg}' && '$<TARGET_FILE:gelos_cli>' generate '${_ec}/corpus' --face C-B-C --oscillations 2 --speed 0.8 --seed 42 --head-frame-out '${_sg}/head.c3d' -o '${_sg}/laugh.c3d' > /dev/null && '$<TARGET_FILE:test_serve>' '${_sv}/corpus' '${_ec}/corpus' '${_sg}/head.c3d'")
+set_tests_properties(test_serve_models PROPERTIES FIXTURES_REQUIRED "serve_corpus;engine_corpus"
+                     TIMEOUT 300)
 
 # gelos eval on the engine_corpus fixture (the pipeline ends by evaluating;
 # this runs it again): the report's structure, finite numbers, intervals

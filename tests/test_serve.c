@@ -3,14 +3,17 @@
  * server publishes against the frames a second take replayer over the same
  * corpus produces for the same commands: every value within half a unit of
  * the last place (0.005 mm, 0.005 deg), laughs at natural speed and at
- * half speed, and the neutral frame after a stop.
- * Usage: test_serve [CORPUS] */
+ * half speed, and the neutral frame after a stop. Given a trained corpus
+ * and a laugh `gelos generate` wrote from it (head frame), a server over
+ * the generator triggered with the same parameters publishes that laugh.
+ * Usage: test_serve [CORPUS [MODELS GENERATED.c3d]] */
 #include <math.h>
 #include <modbus.h>
 #include <pthread.h>
 #include <stdint.h>
 #include <time.h>
 
+#include "gelos_c3d.h"
 #include "gelos_serve.h"
 #include "testutil.h"
 
@@ -141,6 +144,15 @@ static void *run_thread(void *arg)
 
 static double worst_err;
 static size_t n_values;
+/* Beyond half a unit: nothing against frames in doubles; against a C3D
+ * file, the rounding of the float it stores (half an ulp, 2^-24 |v|: 6e-5
+ * mm for a head 1 m from the lab's origin). */
+static double tol_rel = 0;
+/* 1: the laugh starts with the frame after the acknowledgement (a source
+ * whose start is quick); 0: the generator's start runs MLPG for the laugh
+ * and the publisher catches up the frames it delayed, so the first frame
+ * may be out before the acknowledgement is read: it is found in the ring. */
+static int strict_start = 1;
 
 /* Registers of a published frame against the reference frame. */
 static void compare(const uint16_t *r, const gelos_serve_frame *f, size_t n_markers, int line)
@@ -158,7 +170,7 @@ static void compare(const uint16_t *r, const gelos_serve_frame *f, size_t n_mark
             double e_ = fabs(x_ / 100.0 - v_);                                                     \
             if (e_ > worst_err)                                                                    \
                 worst_err = e_;                                                                    \
-            bad |= e_ > 0.005 + 1e-9;                                                              \
+            bad |= e_ > 0.005 + 1e-9 + tol_rel * fabs(v_);                                         \
         }                                                                                          \
     } while (0)
     for (a = 0; a < 3; a++) {
@@ -168,7 +180,7 @@ static void compare(const uint16_t *r, const gelos_serve_frame *f, size_t n_mark
         n_values++;
         if (e > worst_err)
             worst_err = e;
-        bad |= e > 0.005 + 1e-9;
+        bad |= e > 0.005 + 1e-9 + tol_rel * fabs(f->head_pos[a]);
     }
     for (i = 0; i < n_markers; i++)
         for (a = 0; a < 3; a++)
@@ -181,10 +193,12 @@ static void compare(const uint16_t *r, const gelos_serve_frame *f, size_t n_mark
 }
 
 /* Write a command (parameters and sequence number in one request). */
+static uint16_t cmd_osc, cmd_preset; /* the other parameters, the same for a run */
+
 static void command(modbus_t *mb, uint16_t seq, uint16_t cmd, uint16_t speed, uint32_t seed)
 {
     uint16_t hr[GELOS_SERVE_HR_COUNT] = {
-        seq, cmd, 0, 0, speed, 0, 1, (uint16_t)(seed >> 16), (uint16_t)seed};
+        seq, cmd, cmd_osc, 0, speed, cmd_preset, 1, (uint16_t)(seed >> 16), (uint16_t)seed};
     CHECK(modbus_write_registers(mb, 0, GELOS_SERVE_HR_COUNT, hr) == GELOS_SERVE_HR_COUNT);
 }
 
@@ -240,6 +254,10 @@ static void check_laugh(modbus_t *mb, gelos_serve_source *ref, uint16_t seq, uin
                 continue;
             CHECK(r[GELOS_SERVE_FR_FLAGS] & GELOS_SERVE_FLAG_LAUGHING);
             lf = r[GELOS_SERVE_FR_LAUGH_FRAME];
+            if (!strict_start && !got) {
+                CHECK(lf <= k && k - lf <= first);
+                first = k - (uint32_t)lf;
+            }
             CHECK(lf == k - first);
             if (lf >= want)
                 continue;
@@ -317,11 +335,128 @@ done:
     ref.close(ref.ud);
 }
 
+/* ---- the generator against gelos generate's file ------------------------ */
+
+/* A source over one take: the reference laugh, whatever is asked. */
+typedef struct take_ref {
+    gelos_take t;
+    size_t done;
+    int laughing;
+} take_ref;
+
+static void take_ref_frame(const take_ref *r, size_t f, gelos_serve_frame *out)
+{
+    size_t m, j, n = r->t.n_markers;
+    memset(out, 0, sizeof *out);
+    for (j = 0; j < 3; j++) {
+        out->head_pos[j] = r->t.head_pos[3 * f + j];
+        out->head_euler[j] = r->t.head_euler[3 * f + j];
+    }
+    for (m = 0; m < n; m++)
+        for (j = 0; j < 3; j++)
+            out->markers[m][j] = r->t.mask[f * n + m] ? r->t.xyz[(f * n + m) * 3 + j] : NAN;
+}
+
+static gelos_status take_ref_start(void *ud, const gelos_serve_laugh *p, size_t *n, gelos_diag *d)
+{
+    take_ref *r = ud;
+    (void)p, (void)d;
+    r->done = 0;
+    r->laughing = 1;
+    *n = r->t.n_frames;
+    return GELOS_OK;
+}
+
+static gelos_status take_ref_pull(void *ud, gelos_serve_frame *out, size_t max, size_t *n,
+                                  gelos_diag *d)
+{
+    take_ref *r = ud;
+    size_t i;
+    (void)d;
+    for (i = 0; i < max; i++) {
+        if (r->laughing && r->done < r->t.n_frames) {
+            take_ref_frame(r, r->done, &out[i]);
+            out[i].laughing = 1;
+            out[i].laugh_frame = (uint32_t)r->done++;
+        } else {
+            r->laughing = 0;
+            take_ref_frame(r, 0, &out[i]);
+        }
+    }
+    *n = max;
+    return GELOS_OK;
+}
+
+/* tests/CMakeLists.txt generates the file with --face C-B-C --oscillations
+ * 2 --speed 0.8 --seed 42: the registers 2, 2, 80 and 42 ask the same. */
+static void test_generator(const char *serve_corpus, const char *models, const char *c3d)
+{
+    gelos_serve_source src, ref;
+    gelos_serve_opts o;
+    take_ref tr;
+    runner run;
+    pthread_t th;
+    modbus_t *mb = NULL;
+    gelos_diag d;
+    gelos_diag_init(&d);
+    memset(&run, 0, sizeof run);
+    memset(&tr, 0, sizeof tr);
+    /* a corpus without models says which file is missing */
+    CHECK(gelos_serve_gen_source_open(&src, serve_corpus, &d) == GELOS_ERR_NOT_FOUND);
+    CHECK(strstr(d.path, "models") != NULL || strstr(d.message, "models") != NULL);
+    CHECK_OK(gelos_c3d_load_take(c3d, &tr.t, &d), &d);
+    CHECK(tr.t.has_head && tr.t.coords == GELOS_COORDS_HEAD);
+    CHECK_OK(gelos_serve_gen_source_open(&src, models, &d), &d);
+    if (tu_failures)
+        goto done;
+    CHECK(src.n_markers == tr.t.n_markers && src.n_pcs >= 1);
+    memset(&ref, 0, sizeof ref);
+    ref.ud = &tr;
+    ref.n_markers = tr.t.n_markers;
+    ref.start = take_ref_start;
+    ref.pull = take_ref_pull;
+    memset(&o, 0, sizeof o);
+    CHECK_OK(gelos_serve_open(&run.s, &o, &src, &d), &d);
+    if (!run.s)
+        goto done;
+    CHECK(pthread_create(&th, NULL, run_thread, &run) == 0);
+    mb = modbus_new_tcp("127.0.0.1", (int)gelos_serve_port(run.s));
+    CHECK(mb && modbus_connect(mb) == 0);
+    sleep_ms(100);
+    cmd_osc = 2;
+    cmd_preset = GELOS_SERVE_PRESET_CBC;
+    tol_rel = 1.0 / (1 << 24);
+    strict_start = 0;
+    worst_err = 0;
+    n_values = 0;
+    check_laugh(mb, &ref, 1, 80, 42, tr.t.n_frames < 300 ? tr.t.n_frames : 300);
+    printf("generator: %zu values compared with %s, largest error %.6f (half a unit: 0.005)\n",
+           n_values, c3d, worst_err);
+    {
+        gelos_serve_stats ss;
+        gelos_serve_get_stats(run.s, &ss);
+        printf("generator: %llu of %llu frames published late (start runs MLPG)\n",
+               (unsigned long long)ss.late, (unsigned long long)ss.frames);
+    }
+    gelos_serve_stop(run.s);
+    pthread_join(th, NULL);
+    CHECK(run.st == GELOS_OK);
+done:
+    if (mb) {
+        modbus_close(mb);
+        modbus_free(mb);
+    }
+    gelos_serve_close(run.s);
+    gelos_take_free(&tr.t);
+}
+
 int main(int argc, char **argv)
 {
     test_encode();
     test_errors();
     if (argc > 1)
         test_corpus(argv[1]);
+    if (argc > 3)
+        test_generator(argv[1], argv[2], argv[3]);
     return tu_finish("test_serve");
 }
