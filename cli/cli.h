@@ -147,6 +147,7 @@ typedef struct cli_eval_opts {
     unsigned long long seed; /* default 1 */
     size_t n_plots;   /* test takes drawn and written as C3D, default 3 */
     int quiet;        /* 1: print nothing but errors */
+    int videos;       /* 1 (default): CORPUS/eval/<take>.mp4, original and Methods 2-4 */
 } cli_eval_opts;
 void cli_eval_opts_default(cli_eval_opts *o);
 /* Evaluate CORPUS into CORPUS/eval/; a CLI exit code. */

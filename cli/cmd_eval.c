@@ -19,6 +19,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "cli_render.h"
 #include "gelos_annotate.h"
 #include "gelos_c3d.h"
 #include "gelos_eval.h"
@@ -45,7 +46,9 @@ const cli_cmd cli_cmd_eval = {
     "blink rate and durations (Method 4 against the original, gelos_blink_detect). Means\n"
     "over takes with 95 % bootstrap intervals. Writes CORPUS/eval/report.txt,\n"
     "report.json, pcs_<take>.png and c3d/<take>.{original,method3}.c3d for the plotted\n"
-    "takes. A corpus without models or without test takes is an error; nothing is\n"
+    "takes, and per test take <take>.mp4 (.avi without ffmpeg): the original and the\n"
+    "laughs of Methods 2-4 side by side, as the paper's test videos (not with\n"
+    "--no-videos). A corpus without models or without test takes is an error; nothing is\n"
     "written then.",
     cmd_eval,
 };
@@ -602,6 +605,108 @@ static void plot_take(const eval_ctx *c, const char *path, const char *name, dou
     gelos_free(tt);
 }
 
+/* A take of the lab frame from face deltas [n][fd] and head values [n][6]
+ * (translations from the neutral head position, rotations scaled), as
+ * gelos_laugh_synthesize builds a generated laugh: the session's neutral
+ * face added back and carried by the head. */
+static gelos_status lab_take(const eval_ctx *c, size_t ti, const double *face, const double *head,
+                             size_t n, double rate, gelos_take *t, gelos_diag *d)
+{
+    const gelos_neutral_session *ns =
+        gelos_neutral_file_session(&c->m.neutral, c->sd.sessions[c->test_take[ti]]);
+    size_t f, i, k, nm = c->fd / 3;
+    gelos_status st;
+    memset(t, 0, sizeof *t);
+    if (!ns || ns->n_markers != nm)
+        return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, NULL, 0, 0, -1,
+                              "no neutral face of %zu markers for session %s", nm,
+                              c->sd.sessions[c->test_take[ti]]);
+    if ((st = gelos_take_alloc(t, n, nm, 1)))
+        return nomem(d);
+    t->rate = rate;
+    t->coords = GELOS_COORDS_LAB;
+    st = gelos_take_set_str(&t->name, c->test[ti]);
+    for (i = 0; st == GELOS_OK && i < nm; i++)
+        st = gelos_take_set_marker_name(t, i, ns->names[i]);
+    if (st) {
+        gelos_take_free(t);
+        return nomem(d);
+    }
+    for (f = 0; f < n; f++) {
+        double e[3], q[4], pos[3];
+        for (k = 0; k < 3; k++) {
+            pos[k] = head[f * 6 + k] + ns->head_pos[k];
+            e[k] = head[f * 6 + 3 + k] / ns->head_rotation_scale;
+        }
+        gelos_euler_to_quat(e, q);
+        gelos_take_set_head(t, f, q, pos);
+        for (i = 0; i < nm; i++) {
+            double p[3], r[3];
+            for (k = 0; k < 3; k++)
+                p[k] = face[f * c->fd + 3 * i + k] + ns->face[3 * i + k];
+            gelos_quat_rotate(q, p, r);
+            for (k = 0; k < 3; k++)
+                r[k] += pos[k];
+            gelos_take_set_sample(t, f, i, r, 0);
+        }
+    }
+    return GELOS_OK;
+}
+
+/* CORPUS/eval/<take>.mp4 (.avi without ffmpeg): the original and Methods
+ * 2-4 side by side, as the paper's test videos, drawn by gelos render from
+ * C3D files beside the video that are removed after. */
+static int write_video(const eval_ctx *c, size_t ti, const gen_out *g, const gelos_take *m4,
+                       double rate, size_t n, gelos_diag *d)
+{
+    static const char *const tag[4] = {"original", "method2", "method3", "method4"};
+    char *paths[4] = {NULL, NULL, NULL, NULL}, *out, *argv[16];
+    const int ms[3] = {M_ORIG, M_2, M_3};
+    size_t i;
+    int argc = 0, r = CLI_FAILED;
+    gelos_status st = GELOS_OK;
+    out = gelos_asprintf("%s/eval/%s.%s", c->corpus, c->test[ti], cli_render_review_ext());
+    for (i = 0; i < 4; i++)
+        if (!(paths[i] = gelos_asprintf("%s/eval/%s.tmp-%s.c3d", c->corpus, c->test[ti], tag[i])))
+            st = GELOS_ERR_NOMEM;
+    if (!out || st) {
+        nomem(d);
+        goto done;
+    }
+    for (i = 0; i < 4 && st == GELOS_OK; i++) {
+        gelos_take t;
+        if (i == 3) {
+            st = gelos_c3d_write_take_path(paths[i], m4, d);
+            continue;
+        }
+        if ((st = lab_take(c, ti, g[ms[i]].face, g[ms[i]].head, n, rate, &t, d)) == GELOS_OK)
+            st = gelos_c3d_write_take_path(paths[i], &t, d);
+        gelos_take_free(&t);
+    }
+    if (st)
+        goto done;
+    argv[argc++] = "render";
+    argv[argc++] = "--side-by-side";
+    argv[argc++] = "--no-labels";
+    argv[argc++] = "--no-audio";
+    argv[argc++] = "--titles";
+    argv[argc++] = "original,Method 2,Method 3,Method 4";
+    for (i = 0; i < 4; i++)
+        argv[argc++] = paths[i];
+    argv[argc++] = "-o";
+    argv[argc++] = out;
+    argv[argc] = NULL;
+    r = cmd_render(argc, argv);
+done:
+    for (i = 0; i < 4; i++) {
+        if (paths[i])
+            remove(paths[i]);
+        gelos_free(paths[i]);
+    }
+    gelos_free(out);
+    return st ? CLI_FAILED : r;
+}
+
 static gelos_status eval_take(eval_ctx *c, size_t ti, gelos_diag *d)
 {
     const size_t si = c->test_take[ti], off = c->sd.offset[si], n = c->sd.offset[si + 1] - off;
@@ -671,6 +776,10 @@ static gelos_status eval_take(eval_ctx *c, size_t ti, gelos_diag *d)
         gelos_free(pp);
         gelos_free(c1);
         gelos_free(c3);
+    }
+    if (st == GELOS_OK && c->o->videos && write_video(c, ti, g, &world, rate, n, d) != CLI_OK) {
+        /* render has said why */
+        st = gelos_diag_set(d, GELOS_ERR_IO, NULL, 0, 0, -1, "the side-by-side video failed");
     }
 done:
     if (st)
@@ -916,6 +1025,7 @@ void cli_eval_opts_default(cli_eval_opts *o)
     o->seed = 1;
     o->n_plots = 3;
     o->quiet = 0;
+    o->videos = 1;
 }
 
 int cli_run_eval(const char *cmd, const char *corpus, const cli_eval_opts *o)
@@ -988,7 +1098,8 @@ int cli_run_eval(const char *cmd, const char *corpus, const cli_eval_opts *o)
             fputs(line, stdout);
         if (f)
             fclose(f);
-        printf("  %s/eval/report.txt, report.json, pcs_*.png, c3d/\n", corpus);
+        printf("  %s/eval/report.txt, report.json, pcs_*.png, c3d/%s\n", corpus,
+               o->videos ? ", <take>.mp4|avi: original and Methods 2-4 side by side" : "");
         gelos_free(tp);
     }
     rc = CLI_OK;
@@ -1019,6 +1130,7 @@ int cmd_eval(int argc, char **argv)
         {"resamples", 0, "N", "bootstrap resamples over the test takes", "2000", NULL, 0},
         {"seed", 's', "N", "seed of the bootstrap and of the blink draw", "1", NULL, 0},
         {"plots", 0, "N", "test takes drawn (pcs_<take>.png) and written as C3D", "3", NULL, 0},
+        {"no-videos", 0, NULL, "no side-by-side video per test take", NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
     const char *pos[1];
@@ -1042,5 +1154,6 @@ int cmd_eval(int argc, char **argv)
     if (cli_get_u64(&cli_cmd_eval, opts, "plots", &u))
         return CLI_USAGE;
     o.n_plots = (size_t)(u > 1000 ? 1000 : u);
+    o.videos = !cli_flag(opts, "no-videos");
     return cli_run_eval("eval", pos[0], &o);
 }

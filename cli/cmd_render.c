@@ -7,11 +7,13 @@
 #include "cli.h"
 #include "cli_render.h"
 #include "gelos_c3d.h"
+#include "gelos_laugh.h"
 
 const cli_cmd cli_cmd_render = {
     "render",
     "render [options] TAKE.c3d -o OUT.mp4|OUT.webm|OUT.avi|OUT.png\n"
-    "       gelos render --side-by-side [options] A.c3d B.c3d ... -o OUT.mp4",
+    "       gelos render --side-by-side [options] A.c3d B.c3d ... -o OUT.mp4\n"
+    "       gelos render --generated CORPUS --face A-B-A [options] [TAKE.c3d ...] -o OUT.mp4",
     "draw a take's face as a shaded surface, front and profile, into a video or a picture",
     "Each frame shows a surface over the face markers (a Delaunay triangulation of\n"
     "the neutral face seen from the front, lit from the upper left), seen from the\n"
@@ -30,7 +32,10 @@ const cli_cmd cli_cmd_render = {
     "round(T * fps / 100) video frames. OUT.png is the moment --at seconds.\n"
     "With --side-by-side, the takes (same marker set, e.g. an original and a\n"
     "generated laugh) play in columns with their titles; a shorter take holds\n"
-    "its last frame; the audio is the first take's.",
+    "its last frame; the audio is the first take's. With --generated CORPUS, a laugh\n"
+    "is generated from CORPUS's trained models as 'gelos generate' makes it (--face,\n"
+    "--oscillations, --duration, --speed, --blinks, --seed) and drawn, after the\n"
+    "TAKEs given, if any, side by side.",
     cmd_render,
 };
 
@@ -86,6 +91,7 @@ typedef struct render_job {
     gelos_faces_opts fo;
     int audio;
     double at;
+    const char *last_title; /* title of the last take when titles has none for it */
 } render_job;
 
 /* Title i of a comma-separated list, into buf. */
@@ -134,8 +140,12 @@ static int render(render_job *j)
                     j->inputs[i], takes[i].t.n_markers, j->inputs[0], takes[0].t.n_markers);
             goto done;
         }
-        cli_render_track(&takes[i], title_of(j->titles, i, titles[i], sizeof titles[i]),
-                         &tracks[i]);
+        {
+            const char *title = title_of(j->titles, i, titles[i], sizeof titles[i]);
+            if (!title && i + 1 == j->n)
+                title = j->last_title;
+            cli_render_track(&takes[i], title, &tracks[i]);
+        }
     }
     if (cli_render_mesh("render", &takes[0], &mesh))
         goto done;
@@ -207,6 +217,27 @@ done:
     return r;
 }
 
+/* A laugh from CORPUS's models written to `path` (C3D, lab frame). */
+static int generate_take(const char *corpus, const char *face, const gelos_laugh_opts *o,
+                         const char *path)
+{
+    gelos_laugh_models m;
+    gelos_laugh g;
+    gelos_diag d;
+    gelos_status st;
+    gelos_laugh_models_init(&m);
+    gelos_laugh_init(&g);
+    gelos_diag_init(&d);
+    if (!(st = gelos_laugh_models_load(corpus, &m, &d)) &&
+        !(st = gelos_laugh_generate(&m, face, o, &g, &d)))
+        st = gelos_c3d_write_take_path(path, &g.take, &d);
+    if (st)
+        cli_report("render", st, &d);
+    gelos_laugh_free(&g);
+    gelos_laugh_models_free(&m);
+    return st ? CLI_FAILED : CLI_OK;
+}
+
 int cmd_render(int argc, char **argv)
 {
     cli_opt opts[] = {
@@ -228,23 +259,57 @@ int cmd_render(int argc, char **argv)
         {"no-audio", 0, NULL, "leave the take's WAV out of the video", NULL, NULL, 0},
         {"width", 0, "PIXELS", "width of the picture (default: 800 per take)", NULL, NULL, 0},
         {"height", 0, "PIXELS", "height of the picture", "560", NULL, 0},
+        {"generated", 0, "CORPUS", "draw a laugh generated from CORPUS's trained models", NULL,
+         NULL, 0},
+        {"face", 0, "SEQ", "the generated laugh's face sequence", "A-B-A", NULL, 0},
+        {"oscillations", 0, "N", "its head oscillations per laugh; 0: from the model", "0", NULL,
+         0},
+        {"duration", 0, "SECONDS", "its total length", NULL, NULL, 0},
+        {"speed", 0, "F", "its speed factor, as hts_engine -r", "1.0", NULL, 0},
+        {"blinks", 0, "on|off", "its eye blinks", "on", NULL, 0},
+        {"seed", 0, "N", "seed of its blink draw", "1", NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
-    const char *pos[MAX_TAKES + 1];
+    const char *pos[MAX_TAKES + 2];
     int n_pos, r;
     double fps = 25, w = 0, h = 0;
     render_job j;
+    const char *gen = NULL;
+    char *gen_path = NULL, gen_title[160];
+    gelos_laugh_opts lo;
     memset(&j, 0, sizeof j);
     r = cli_parse(&cli_cmd_render, opts, argc, argv, pos, MAX_TAKES + 1, &n_pos);
     if (r)
         return r < 0 ? CLI_OK : r;
-    if (n_pos < 1)
-        return cli_usage_error(&cli_cmd_render, "a TAKE.c3d is needed");
-    if (n_pos > 1 && !cli_flag(opts, "side-by-side"))
+    gen = cli_get(opts, "generated");
+    if (n_pos < 1 && !gen)
+        return cli_usage_error(&cli_cmd_render, "a TAKE.c3d (or --generated CORPUS) is needed");
+    if (n_pos > 1 && !gen && !cli_flag(opts, "side-by-side"))
         return cli_usage_error(&cli_cmd_render, "%d takes given: several takes need --side-by-side",
                                n_pos);
-    if (n_pos > MAX_TAKES)
+    if (n_pos + (gen != NULL) > MAX_TAKES)
         return cli_usage_error(&cli_cmd_render, "at most %d takes side by side", MAX_TAKES);
+    gelos_laugh_opts_default(&lo);
+    if (gen) {
+        unsigned long long u;
+        const char *b = cli_get(opts, "blinks");
+        if (cli_get_u64(&cli_cmd_render, opts, "oscillations", &u))
+            return CLI_USAGE;
+        if (u > 1000)
+            return cli_usage_error(&cli_cmd_render, "--oscillations: at most 1000");
+        lo.n_osc = (unsigned)u;
+        if (cli_get(opts, "duration") &&
+            cli_get_double(&cli_cmd_render, opts, "duration", 0.01, 86400, &lo.duration_s))
+            return CLI_USAGE;
+        if (cli_get_double(&cli_cmd_render, opts, "speed", 0.01, 100, &lo.speed))
+            return CLI_USAGE;
+        if (strcmp(b, "on") != 0 && strcmp(b, "off") != 0)
+            return cli_usage_error(&cli_cmd_render, "--blinks: expected on or off, found '%s'", b);
+        lo.blinks = strcmp(b, "on") == 0;
+        if (cli_get_u64(&cli_cmd_render, opts, "seed", &u))
+            return CLI_USAGE;
+        lo.seed = (uint64_t)u;
+    }
     if (!cli_get(opts, "output"))
         return cli_usage_error(&cli_cmd_render, "-o OUT.mp4 is needed");
     gelos_faces_opts_default(&j.fo);
@@ -275,5 +340,22 @@ int cmd_render(int argc, char **argv)
     j.fo.height = (int)h;
     j.fo.head_motion = !cli_flag(opts, "no-head-motion");
     j.audio = !cli_flag(opts, "no-audio");
-    return render(&j);
+    if (!gen)
+        return render(&j);
+    /* the generated laugh goes through a C3D file beside OUT, as any take */
+    if (!(gen_path = gelos_asprintf("%s.tmp-generated.c3d", j.out))) {
+        fprintf(stderr, "gelos render: out of memory\n");
+        return CLI_FAILED;
+    }
+    if ((r = generate_take(gen, cli_get(opts, "face"), &lo, gen_path)) == CLI_OK) {
+        pos[n_pos] = gen_path;
+        j.n = (size_t)n_pos + 1;
+        j.take_opts.no_labels = 1;
+        snprintf(gen_title, sizeof gen_title, "generated %s", cli_get(opts, "face"));
+        j.last_title = gen_title;
+        r = render(&j);
+    }
+    remove(gen_path);
+    gelos_free(gen_path);
+    return r;
 }

@@ -75,8 +75,8 @@ int cli_run_pipeline(const char *cmd, const char *raw_dir, const char *corpus,
     {
         cli_eval_opts eo;
         cli_eval_opts_default(&eo);
-        if (numbered) /* the demo: a short run */
-            eo.resamples = 200, eo.n_plots = 1;
+        if (numbered) /* the demo: a short run, its video drawn after */
+            eo.resamples = 200, eo.n_plots = 1, eo.videos = 0;
         return cli_run_eval(cmd, corpus, &eo);
     }
 }

@@ -331,4 +331,13 @@ set_tests_properties(test_serve_models PROPERTIES FIXTURES_REQUIRED "serve_corpu
 # recomputed with numpy from the C3D files; a corpus without models or
 # test takes fails with exit 1 and writes nothing.
 add_test(NAME eval_cli COMMAND sh -c "'$<TARGET_FILE:gelos_cli>' eval '${_ec}/corpus' --resamples 500 > /dev/null && '${GELOS_PYTHON3}' '${CMAKE_CURRENT_SOURCE_DIR}/eval_check.py' '${_ec}/corpus' && rm -rf '${_ec}/empty' && mkdir -p '${_ec}/empty' && { '$<TARGET_FILE:gelos_cli>' eval '${_ec}/empty' 2>/dev/null; test $? -eq 1; } && test ! -e '${_ec}/empty/eval'")
-set_tests_properties(eval_cli PROPERTIES FIXTURES_REQUIRED engine_corpus TIMEOUT 300)
+set_tests_properties(eval_cli PROPERTIES FIXTURES_REQUIRED engine_corpus TIMEOUT 300
+                     RESOURCE_LOCK engine_corpus_eval)
+# Videos of generated laughs on the same corpus: gelos render --generated
+# (MP4, and AVI without ffmpeg) and gelos eval's side-by-side video per
+# test take, decoded by OpenCV with round(T * fps / 100) frames.
+add_test(NAME generated_videos COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/generated_video_check.sh
+         $<TARGET_FILE:gelos_cli> $<TARGET_FILE:render_probe> ${_ec}/corpus
+         ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+set_tests_properties(generated_videos PROPERTIES FIXTURES_REQUIRED engine_corpus TIMEOUT 300
+                     RESOURCE_LOCK engine_corpus_eval SKIP_RETURN_CODE 77)

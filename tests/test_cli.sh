@@ -59,6 +59,7 @@ check "demo shows the Table 2 analogue" grep -q "A-B-A" "$tmp/out"
 check "demo wrote the HTS corpus" test -d "$tmp/demo/corpus/hts/face" -a -d "$tmp/demo/corpus/hts/head"
 check "demo wrote the review index" test -s "$tmp/demo/corpus/review/index.html"
 check "demo wrote the blink model" test -s "$tmp/demo/corpus/models/blinks.json"
+check "demo ends with a generated laugh beside a take" bash -c "test -s '$tmp/demo/laugh.mp4' || test -s '$tmp/demo/laugh.avi'"
 take1=$(ls "$tmp/demo/corpus/takes/"*.c3d | head -1)
 check "render writes a video" test "$(status "$gelos" render "$take1" -o "$tmp/take1.avi" --fps 25)" = 0
 check "the video is an AVI" test "$(head -c 4 "$tmp/take1.avi")$(dd if="$tmp/take1.avi" bs=1 skip=8 count=3 2> /dev/null)" = RIFFAVI
