@@ -310,32 +310,35 @@ int gelos_src_getline(gelos_src *s, const char **line, size_t *len)
 
 /* ---- the three doors over one reader ---------------------------------------------- */
 
-static gelos_status read_with(gelos_status st, gelos_src *s, gelos_read_fn fn, void *out,
+/* Takes the source by address: the opening call is an argument beside it,
+ * and C leaves the order in which arguments are evaluated open, so the
+ * source must be read only after the call has stored it. */
+static gelos_status read_with(gelos_status st, gelos_src **s, gelos_read_fn fn, void *out,
                               gelos_diag *d)
 {
     if (st != GELOS_OK)
         return st;
-    st = fn(s, out, d);
-    gelos_src_close(s);
+    st = fn(*s, out, d);
+    gelos_src_close(*s);
     return st;
 }
 
 gelos_status gelos_read_path(const char *path, gelos_read_fn fn, void *out, gelos_diag *d)
 {
     gelos_src *s = NULL;
-    return read_with(gelos_src_open_path(&s, path, d), s, fn, out, d);
+    return read_with(gelos_src_open_path(&s, path, d), &s, fn, out, d);
 }
 
 gelos_status gelos_read_file(FILE *f, const char *name, gelos_read_fn fn, void *out,
                              gelos_diag *d)
 {
     gelos_src *s = NULL;
-    return read_with(gelos_src_open_file(&s, f, name, d), s, fn, out, d);
+    return read_with(gelos_src_open_file(&s, f, name, d), &s, fn, out, d);
 }
 
 gelos_status gelos_read_mem(const void *data, size_t n, const char *name, gelos_read_fn fn,
                             void *out, gelos_diag *d)
 {
     gelos_src *s = NULL;
-    return read_with(gelos_src_open_mem(&s, data, n, name, d), s, fn, out, d);
+    return read_with(gelos_src_open_mem(&s, data, n, name, d), &s, fn, out, d);
 }

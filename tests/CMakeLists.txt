@@ -45,6 +45,9 @@ gelos_test(test_text SOURCES test_text.c LIBS gelos::core)
 gelos_test(test_c3d SOURCES test_c3d.c LIBS gelos::io)
 gelos_test(test_c3d_corrupt SOURCES test_c3d_corrupt.c LIBS gelos::io)
 gelos_test(test_motive SOURCES test_motive.c LIBS gelos::io)
+gelos_test(test_trc SOURCES test_trc.c LIBS gelos::io m)
+gelos_test(test_qtm SOURCES test_qtm.c LIBS gelos::io m)
+gelos_test(test_columns SOURCES test_columns.c LIBS gelos::io m)
 
 # Synthetic corpus and its formats. synth_check runs the full preset (about
 # 1 GB written, then removed) and checks it with numpy; it needs Debian's
@@ -63,7 +66,7 @@ endif()
 set(_seed ${CMAKE_CURRENT_BINARY_DIR}/tmp/seeds)
 add_test(NAME fuzz_seeds COMMAND sh -c "rm -rf '${_seed}' && '$<TARGET_FILE:gelos_cli>' synth --preset small --seed 7 --no-audio -n 3 -o '${_seed}' > /dev/null && '$<TARGET_FILE:gelos_cli>' ingest '${_seed}' -o '${_seed}-corpus' > /dev/null && '$<TARGET_FILE:gelos_cli>' segment --no-pictures '${_seed}-corpus' > /dev/null")
 set_tests_properties(fuzz_seeds PROPERTIES FIXTURES_SETUP fuzz_seeds)
-foreach(target c3d motive)
+foreach(target c3d motive trc qtm columns)
   add_executable(fuzz_smoke_${target} fuzz_smoke.c ${PROJECT_SOURCE_DIR}/fuzz/fuzz_${target}.c)
   gelos_target_setup(fuzz_smoke_${target})
   target_link_libraries(fuzz_smoke_${target} PRIVATE gelos::io)
@@ -78,6 +81,14 @@ add_test(NAME fuzz_smoke_motive COMMAND fuzz_smoke_motive ${_seed}/s1_u001.csv
   ${GELOS_SHARED_DATA}/optitrack/ha5dzs_test_markers_enabled_v1.23.csv
   ${GELOS_SHARED_DATA}/optitrack/pathviewr_motive_example_rigidbodies_v1.23.csv
   ${CMAKE_CURRENT_BINARY_DIR}/tmp/captures_seeds/jump_cut.csv)
+set(_fix ${CMAKE_CURRENT_SOURCE_DIR}/fixtures)
+add_test(NAME fuzz_smoke_trc COMMAND fuzz_smoke_trc ${_fix}/laugh_s2_u014.trc
+  ${GELOS_SHARED_DATA}/trc/btkdata_Knee.trc ${GELOS_SHARED_DATA}/trc/pyomeca_markers.trc)
+add_test(NAME fuzz_smoke_qtm COMMAND fuzz_smoke_qtm ${_fix}/laugh_s2_u015.tsv
+  ${GELOS_SHARED_DATA}/qtm/imusim_stand_3D.tsv ${GELOS_SHARED_DATA}/qtm/reiv27_Measurement2.tsv)
+add_test(NAME fuzz_smoke_columns COMMAND fuzz_smoke_columns ${_fix}/laugh_s2_u016.csv
+  ${_fix}/laugh_s2_u017.txt)
+set_tests_properties(fuzz_smoke_trc fuzz_smoke_qtm fuzz_smoke_columns PROPERTIES SKIP_RETURN_CODE 77)
 set_tests_properties(fuzz_smoke_c3d fuzz_smoke_motive PROPERTIES FIXTURES_REQUIRED "fuzz_seeds;captures_seeds" SKIP_RETURN_CODE 77)
 
 # The sample takes committed in samples/data are exactly what the generator

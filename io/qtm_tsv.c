@@ -1,0 +1,363 @@
+/* gelos — QTM TSV 3D exports: reader.
+ *
+ * The format (Qualisys Track Manager, File > Export > TSV, 3D data). Text,
+ * tab-separated, one record per line:
+ *
+ *   NO_OF_FRAMES     <n>
+ *   NO_OF_CAMERAS    <n>
+ *   NO_OF_MARKERS    <n>
+ *   FREQUENCY        <Hz>
+ *   NO_OF_ANALOG     <n>
+ *   ANALOG_FREQUENCY <Hz>
+ *   DESCRIPTION      <text>
+ *   TIME_STAMP       <date, time>  <seconds since the computer started>
+ *   DATA_INCLUDED    3D
+ *   EVENT            <label>  <frame>  <time s>      (zero or more)
+ *   MARKER_NAMES     <name 1>  <name 2>  ...
+ *   TRAJECTORY_TYPES Measured|Mixed|...              (newer QTM only)
+ *   Frame  Time  <name 1> X  <name 1> Y  <name 1> Z  ...  (newer QTM only)
+ *   <frame>  <time>  x1 y1 z1  x2 y2 z2 ...           (Frame, Time: newer only)
+ *
+ * Coordinates are in mm. An unmeasured marker is written as 0 0 0 (older
+ * exports) or as empty cells.
+ *
+ * Quirks of real files, and where they come from (the shared QTM folder's
+ * SOURCES.md):
+ *  - reiv27 Measurement2.tsv (QTM, 2026): 11 header lines, TIME_STAMP with
+ *    two values and a comma inside the first, the column-header row with a
+ *    trailing tab (one cell more than the data rows), CRLF.
+ *  - imusim stand_3D.tsv (QTM, 2010): 10 header lines, no
+ *    TRAJECTORY_TYPES, no column-header row and no Frame/Time columns: the
+ *    data start right after MARKER_NAMES, and frame times come from
+ *    FREQUENCY.
+ * So the header is read as KEY<TAB>... lines (an upper-case key) until the
+ * first line that is not one, whatever the keys and their number.
+ */
+#include "gelos_qtm.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "capture_rows.h"
+#include "gelos_text.h"
+
+typedef struct qtm_rd {
+    gelos_src *src;
+    gelos_diag *d;
+    const char *name;
+    const char *line;
+    size_t len;
+    unsigned long line_no;
+    capture_cells cells;
+} qtm_rd;
+
+static unsigned long col_of(const qtm_rd *r, gelos_span cell)
+{
+    return cell.p ? (unsigned long)(cell.p - r->line) + 1 : 1;
+}
+
+static int next_line(qtm_rd *r, gelos_status *st)
+{
+    int got = gelos_src_getline(r->src, &r->line, &r->len);
+    if (got < 0) {
+        *st = gelos_src_error(r->src) ? GELOS_ERR_IO : GELOS_ERR_NOMEM;
+        gelos_diag_set(r->d, *st, r->name, r->line_no + 1, 0, -1,
+                       *st == GELOS_ERR_IO ? "read error" : "out of memory reading a line");
+        return -1;
+    }
+    if (got > 0) {
+        r->line_no++;
+        if (capture_split(&r->cells, r->line, r->len, '\t')) {
+            *st =
+                gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->name, r->line_no, 0, -1, "out of memory");
+            return -1;
+        }
+    }
+    return got;
+}
+
+/* A header key: an upper-case letter, then upper-case letters, digits and
+ * '_'. "Frame" and numbers are not. */
+static int is_key(gelos_span s)
+{
+    size_t i;
+    if (s.n < 2 || s.p[0] < 'A' || s.p[0] > 'Z')
+        return 0;
+    for (i = 1; i < s.n; i++)
+        if (!((s.p[i] >= 'A' && s.p[i] <= 'Z') || (s.p[i] >= '0' && s.p[i] <= '9') ||
+              s.p[i] == '_'))
+            return 0;
+    return 1;
+}
+
+static gelos_status nomem(qtm_rd *r)
+{
+    return gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->name, r->line_no, 0, -1, "out of memory");
+}
+
+/* One row of coordinates starting at cell `first`. */
+static gelos_status read_row(qtm_rd *r, capture_rows *rows, size_t first, int has_time)
+{
+    double *xyz = capture_rows_add(rows);
+    size_t per = rows->n_markers * 3, i, m;
+    char buf[64];
+    if (!xyz)
+        return nomem(r);
+    if (has_time) {
+        double v;
+        if (r->cells.n < 2 || capture_cell_value(r->cells.v[1], NULL, &v) || !isfinite(v))
+            return gelos_diag_set(
+                r->d, GELOS_ERR_FORMAT, r->name, r->line_no,
+                r->cells.n < 2 ? (unsigned long)r->len + 1 : col_of(r, r->cells.v[1]), -1,
+                "expected a time in seconds in the Time column, found \"%s\"",
+                r->cells.n < 2 ? "" : gelos_span_show(r->cells.v[1], buf, sizeof buf));
+        rows->time[rows->n_rows - 1] = v;
+    }
+    for (i = 0; i < per && first + i < r->cells.n; i++) {
+        gelos_span c = r->cells.v[first + i];
+        if (capture_cell_value(c, NULL, &xyz[i]))
+            return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, col_of(r, c), -1,
+                                  "expected a number or an empty cell for %c of '%s', found "
+                                  "\"%s\"",
+                                  "XYZ"[i % 3], rows -> names[i / 3],
+                                  gelos_span_show(c, buf, sizeof buf));
+    }
+    for (m = 0; m < rows->n_markers; m++) {
+        double *p = xyz + 3 * m;
+        int k = isfinite(p[0]) + isfinite(p[1]) + isfinite(p[2]);
+        if (k == 3 && p[0] == 0 && p[1] == 0 && p[2] == 0)
+            p[0] = p[1] = p[2] = NAN;
+        else if (k == 1 || k == 2)
+            rows->n_partial++;
+    }
+    return GELOS_OK;
+}
+
+static gelos_status qtm_read(gelos_src *src, void *out, gelos_diag *d)
+{
+    gelos_take *t = out, meta;
+    qtm_rd r;
+    capture_rows rows;
+    gelos_status st = GELOS_OK;
+    double rate = 0;
+    long n_frames = -1, n_markers = -1;
+    int got, have_names = 0, has_frame = 0, has_time = 0;
+    size_t first = 0, i;
+    char buf[64];
+    typedef struct ev {
+        char *label;
+        double time;
+    } ev;
+    ev *evs = NULL;
+    size_t n_ev = 0;
+
+    memset(&r, 0, sizeof r);
+    memset(&rows, 0, sizeof rows);
+    memset(&meta, 0, sizeof meta);
+    memset(t, 0, sizeof *t);
+    t->neutral_frame = -1;
+    r.src = src;
+    r.d = d;
+    r.name = gelos_src_name(src);
+    for (;;) {
+        gelos_span key, rest;
+        got = next_line(&r, &st);
+        if (got < 0)
+            goto fail;
+        if (got == 0) {
+            st = gelos_diag_set(d, have_names ? GELOS_ERR_FORMAT : GELOS_ERR_TRUNCATED, r.name,
+                                r.line_no + 1, 1, -1, "expected %s, found the end of the file",
+                                have_names ? "frames of data" : "a MARKER_NAMES line");
+            goto fail;
+        }
+        key = r.cells.v[0];
+        if (r.line_no == 1 && key.n >= 3 && (unsigned char)key.p[0] == 0xEF)
+            key = gelos_span_make(key.p + 3, key.n - 3); /* BOM */
+        if (!is_key(key))
+            break;
+        rest = r.cells.n > 1
+                   ? gelos_span_make(r.cells.v[1].p, (size_t)(r.line + r.len - r.cells.v[1].p))
+                   : gelos_span_make(NULL, 0);
+        if (gelos_span_eq(key, "MARKER_NAMES")) {
+            size_t n = r.cells.n - 1;
+            while (n > 0 && gelos_span_trim(r.cells.v[n]).n == 0)
+                n--; /* trailing tabs */
+            capture_rows_free(&rows);
+            if ((st = capture_rows_init(&rows, n)) != GELOS_OK) {
+                st = nomem(&r);
+                goto fail;
+            }
+            for (i = 0; i < n; i++)
+                if (!(rows.names[i] = gelos_span_dup(r.cells.v[i + 1]))) {
+                    st = nomem(&r);
+                    goto fail;
+                }
+            have_names = 1;
+            continue;
+        }
+        if (gelos_span_eq(key, "EVENT")) {
+            double tm;
+            ev *nv;
+            if (r.cells.n < 4 || capture_cell_value(r.cells.v[3], NULL, &tm) || !isfinite(tm)) {
+                st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, r.line_no,
+                                    r.cells.n < 4 ? (unsigned long)r.len + 1
+                                                  : col_of(&r, r.cells.v[3]),
+                                    -1, "expected EVENT <label> <frame> <time>, found \"%s\"",
+                                    gelos_span_show(rest, buf, sizeof buf));
+                goto fail;
+            }
+            nv = gelos_reallocarray(evs, n_ev + 1, sizeof *evs);
+            if (!nv) {
+                st = nomem(&r);
+                goto fail;
+            }
+            evs = nv;
+            evs[n_ev].time = tm;
+            if (!(evs[n_ev].label = gelos_span_dup(r.cells.v[1]))) {
+                st = nomem(&r);
+                goto fail;
+            }
+            n_ev++;
+            continue;
+        }
+        if (gelos_span_eq(key, "FREQUENCY")) {
+            if (r.cells.n < 2 || gelos_span_to_double(gelos_span_trim(r.cells.v[1]), &rate) ||
+                !(rate > 0)) {
+                st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, r.line_no,
+                                    r.cells.n < 2 ? (unsigned long)r.len + 1
+                                                  : col_of(&r, r.cells.v[1]),
+                                    -1, "expected a positive FREQUENCY in Hz, found \"%s\"",
+                                    gelos_span_show(rest, buf, sizeof buf));
+                goto fail;
+            }
+        } else if (gelos_span_eq(key, "NO_OF_FRAMES") || gelos_span_eq(key, "NO_OF_MARKERS")) {
+            long v;
+            if (r.cells.n < 2 ||
+                gelos_span_to_long(gelos_span_trim(r.cells.v[1]), &v, 0, 1000000000L)) {
+                st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, r.line_no,
+                                    r.cells.n < 2 ? (unsigned long)r.len + 1
+                                                  : col_of(&r, r.cells.v[1]),
+                                    -1, "expected a count after %s, found \"%s\"",
+                                    key.p[6] == 'F' ? "NO_OF_FRAMES" : "NO_OF_MARKERS",
+                                    gelos_span_show(rest, buf, sizeof buf));
+                goto fail;
+            }
+            if (key.p[6] == 'F')
+                n_frames = v;
+            else
+                n_markers = v;
+        } else if (gelos_span_eq(key, "DATA_INCLUDED")) {
+            if (r.cells.n < 2 || !gelos_span_ieq(gelos_span_trim(r.cells.v[1]), "3D")) {
+                st = gelos_diag_set(
+                    d, GELOS_ERR_UNSUPPORTED, r.name, r.line_no,
+                    r.cells.n < 2 ? (unsigned long)r.len + 1 : col_of(&r, r.cells.v[1]), -1,
+                    "expected DATA_INCLUDED 3D (marker positions), found \"%s\"",
+                    gelos_span_show(rest, buf, sizeof buf));
+                goto fail;
+            }
+        }
+        if (!gelos_span_eq(key, "TRAJECTORY_TYPES")) {
+            char *k = gelos_asprintf("qtm.%.*s", (int)key.n, key.p);
+            char *v = gelos_span_dup(gelos_span_trim(rest));
+            if (!k || !v || gelos_take_set_meta(&meta, k, v)) {
+                gelos_free(k);
+                gelos_free(v);
+                st = nomem(&r);
+                goto fail;
+            }
+            gelos_free(k);
+            gelos_free(v);
+        }
+    }
+    if (!have_names) {
+        st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, r.line_no, 1, -1,
+                            "expected a MARKER_NAMES line before the data, found \"%s\"",
+                            gelos_span_show(r.cells.v[0], buf, sizeof buf));
+        goto fail;
+    }
+    if (!(rate > 0)) {
+        st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, r.line_no, 1, -1,
+                            "expected a FREQUENCY line in the header, found none");
+        goto fail;
+    }
+    if (n_markers >= 0 && (size_t)n_markers != rows.n_markers)
+        gelos_diag_warn(d, "%s: NO_OF_MARKERS says %ld, MARKER_NAMES names %zu; using the names",
+                        r.name, n_markers, rows.n_markers);
+    /* the column-header row of newer exports */
+    if (gelos_span_eq(gelos_span_trim(r.cells.v[0]), "Frame")) {
+        has_frame = 1;
+        first = 1;
+        if (r.cells.n > 1 && gelos_span_eq(gelos_span_trim(r.cells.v[1]), "Time")) {
+            has_time = 1;
+            first = 2;
+        }
+        for (i = 0; i < rows.n_markers; i++) {
+            size_t c = first + 3 * i;
+            gelos_span h = c < r.cells.n ? gelos_span_trim(r.cells.v[c]) : gelos_span_make(NULL, 0);
+            gelos_span nm = gelos_span_cstr(rows.names[i]);
+            if (!(h.n == nm.n + 2 && memcmp(h.p, nm.p, nm.n) == 0 && h.p[nm.n] == ' ' &&
+                  h.p[nm.n + 1] == 'X')) {
+                st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, r.line_no,
+                                    c < r.cells.n ? col_of(&r, r.cells.v[c])
+                                                  : (unsigned long)r.len + 1,
+                                    -1, "expected the column \"%s X\", found \"%s\"", rows.names[i],
+                                    gelos_span_show(h, buf, sizeof buf));
+                goto fail;
+            }
+        }
+        got = next_line(&r, &st);
+        if (got < 0)
+            goto fail;
+    }
+    while (got > 0) {
+        if (!capture_cells_blank(&r.cells) &&
+            (st = read_row(&r, &rows, first, has_time)) != GELOS_OK)
+            goto fail;
+        got = next_line(&r, &st);
+        if (got < 0)
+            goto fail;
+    }
+    (void)has_frame;
+    if (n_frames >= 0 && (size_t)n_frames != rows.n_rows)
+        gelos_diag_warn(d, "%s: NO_OF_FRAMES says %ld, the file holds %zu rows; using the rows",
+                        r.name, n_frames, rows.n_rows);
+    if ((st = capture_rows_to_take(&rows, rate, 1.0, r.name, t, d)) != GELOS_OK)
+        goto fail;
+    for (i = 0; i < n_ev; i++)
+        if (gelos_take_add_event(t, evs[i].label, "", evs[i].time - t->start_time, 0)) {
+            gelos_take_free(t);
+            st = nomem(&r);
+            goto fail;
+        }
+    t->meta = meta.meta;
+    t->n_meta = meta.n_meta;
+    meta.meta = NULL;
+    meta.n_meta = 0;
+fail:
+    for (i = 0; i < n_ev; i++)
+        gelos_free(evs[i].label);
+    gelos_free(evs);
+    capture_rows_free(&rows);
+    capture_cells_free(&r.cells);
+    gelos_take_free(&meta);
+    return st;
+}
+
+gelos_status gelos_qtm_read_path(const char *path, gelos_take *t, gelos_diag *d)
+{
+    memset(t, 0, sizeof *t);
+    return gelos_read_path(path, qtm_read, t, d);
+}
+
+gelos_status gelos_qtm_read_file(FILE *f, const char *name, gelos_take *t, gelos_diag *d)
+{
+    memset(t, 0, sizeof *t);
+    return gelos_read_file(f, name, qtm_read, t, d);
+}
+
+gelos_status gelos_qtm_read_mem(const void *data, size_t n, const char *name, gelos_take *t,
+                                gelos_diag *d)
+{
+    memset(t, 0, sizeof *t);
+    return gelos_read_mem(data, n, name, qtm_read, t, d);
+}
