@@ -81,12 +81,21 @@ typedef struct cli_ingest_opts {
     const char *markerset; /* NULL: raw takes */
     int quiet, keep_going, json;
     double point_scale; /* 0: the files' own */
+    const char *columns; /* --columns SPEC, or NULL */
 } cli_ingest_opts;
 int cli_run_ingest_opts(const char *cmd, const char *const *inputs, size_t n,
                         const cli_ingest_opts *o);
 /* --point-scale as a non-zero number within +-1000 into *out (0 when not
  * given); a usage error (exit code 2) otherwise. */
 int cli_get_point_scale(const cli_cmd *cmd, const cli_opt *opts, double *out);
+/* --columns SPEC checked with gelos_columns_opts_parse into *out (NULL when
+ * not given); a usage error (exit code 2) naming the bad item otherwise. */
+int cli_get_columns(const cli_cmd *cmd, const cli_opt *opts, const char **out);
+/* The help line of --columns, shared by the commands that read captures. */
+#define CLI_COLUMNS_HELP                                                                        \
+    "read .csv/.txt/.tsv as plain marker columns (Name_x, Name.X or 'Name X' headers) with "    \
+    "these options: rate=HZ,units=mm|cm|m,missing=TOKEN,delim=comma|tab|semicolon,time=COLUMN " \
+    "(defaults: rate from the time column, mm, NA)"
 /* ingest -> clean -> segment -> annotate -> blinks from raw_dir into corpus; with
  * truth_dir (a synthetic corpus's truth/) the stages also score themselves.
  * numbered > 0 prints "[n] stage" headings from that number. */

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include "cli.h"
+#include "gelos_columns.h"
 #include "gelos_json.h"
 #include "gelos_text.h"
 
@@ -179,6 +180,22 @@ int cli_get_point_scale(const cli_cmd *cmd, const cli_opt *opts, double *out)
         return cli_usage_error(cmd, "--point-scale: expected a non-zero scale (> 0 integer data, "
                                     "< 0 float data), found 0");
     *out = x;
+    return 0;
+}
+
+int cli_get_columns(const cli_cmd *cmd, const cli_opt *opts, const char **out)
+{
+    gelos_columns_opts o;
+    gelos_diag d;
+    char buf[1200];
+    *out = cli_get(opts, "columns");
+    if (!*out)
+        return 0;
+    gelos_diag_init(&d);
+    if (gelos_columns_opts_parse(*out, &o, &d) != GELOS_OK) {
+        gelos_diag_format(&d, buf, sizeof buf);
+        return cli_usage_error(cmd, "%s", buf);
+    }
     return 0;
 }
 

@@ -8,10 +8,11 @@
 #include "gelos_ingest.h"
 #include "gelos_markerset.h"
 #include "gelos_motive.h"
+#include "gelos_trc.h"
 #include "gelos_text.h"
 
 const cli_cmd cli_cmd_fill = {
-    "fill", "fill [options] IN.c3d|IN.csv -o OUT.c3d|OUT.csv",
+    "fill", "fill [options] IN.c3d|IN.csv|IN.trc|IN.tsv -o OUT.c3d|OUT.csv|OUT.trc",
     "fill the gaps of a marker file (C3D or Motive CSV) and change nothing else",
     "Same markers, frames and coordinate frame out as in; only missing samples get\n"
     "values, each flagged as filled (in gelos's C3D group). Gaps longer than\n"
@@ -117,7 +118,8 @@ done:
 int cmd_fill(int argc, char **argv)
 {
     cli_opt opts[] = {
-        {"output", 'o', "OUT", "file to write (.c3d or .csv)", NULL, NULL, 0},
+        {"output", 'o', "OUT", "file to write (.c3d, .csv or .trc)", NULL, NULL, 0},
+        {"columns", 0, "SPEC", CLI_COLUMNS_HELP, NULL, NULL, 0},
         {"markerset", 'm', "NAME|FILE", "fill face markers in the head frame of this marker set",
          NULL, NULL, 0},
         {"max-gap", 0, "SECONDS", "longest gap filled", "2", NULL, 0},
@@ -169,6 +171,8 @@ int cmd_fill(int argc, char **argv)
     memset(&io, 0, sizeof io);
     if ((r = cli_get_point_scale(&cli_cmd_fill, opts, &io.point_scale)) != 0)
         return r;
+    if ((r = cli_get_columns(&cli_cmd_fill, opts, &io.columns)) != 0)
+        return r;
     gelos_diag_init(&d);
     memset(&t, 0, sizeof t);
     memset(&ms, 0, sizeof ms);
@@ -187,6 +191,8 @@ int cmd_fill(int argc, char **argv)
     after = gelos_take_count_missing(&t);
     if (ends_with(out, ".csv"))
         st = gelos_motive_write_take_path(out, &t, NULL, &d);
+    else if (ends_with(out, ".trc"))
+        st = gelos_trc_write_take_path(out, &t, NULL, &d);
     else
         st = gelos_c3d_write_take_path(out, &t, &d);
     if (st)

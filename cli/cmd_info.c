@@ -13,8 +13,10 @@ const cli_cmd cli_cmd_info = {
     "info", "info [options] FILE...",
     "say what a capture file holds (format, version, rate, frames, markers, rigid bodies, "
     "analog, events, dropouts)",
-    "Reads Motive CSV exports (format 1.1 legacy and 1.2x) and C3D files (Intel, DEC,\n"
-    "SGI/MIPS; integer and float). With --json the same facts as one JSON object per file.",
+    "Reads Motive CSV exports (format 1.1 legacy and 1.2x), C3D files (Intel, DEC,\n"
+    "SGI/MIPS; integer and float), TRC files (.trc), QTM TSV exports (.tsv) and plain\n"
+    "marker columns (.txt, another .tsv, or .csv with --columns). With --json the same facts as "
+    "one JSON object per file.",
     cmd_info,
 };
 
@@ -246,6 +248,10 @@ static void print_text(FILE *out, const char *path, gelos_capture_format fmt, co
         text_motive(out, mo);
     if (c)
         text_c3d(out, c);
+    /* TRC and QTM headers, as the readers keep them */
+    for (m = 0; m < t->n_meta; m++)
+        if (!strncmp(t->meta[m].key, "trc.", 4) || !strncmp(t->meta[m].key, "qtm.", 4))
+            fprintf(out, "  %-10s %s\n", t->meta[m].key + 4, t->meta[m].value);
     fprintf(out, "  rate       %g Hz\n  frames     %zu (%.2f s, first at %.3f s)\n", t->rate,
             t->n_frames, (double)t->n_frames / t->rate, t->start_time);
     fprintf(out, "  head pose  %s\n  markers    %zu\n  dropouts   %zu samples (%.2f%%)\n",
@@ -262,7 +268,8 @@ static void print_text(FILE *out, const char *path, gelos_capture_format fmt, co
 }
 
 static gelos_status load(const char *path, gelos_capture_format fmt, double point_scale,
-                         gelos_take *t, gelos_motive **mo, gelos_c3d **c, gelos_diag *d)
+                         const char *columns, gelos_take *t, gelos_motive **mo, gelos_c3d **c,
+                         gelos_diag *d)
 {
     gelos_status st;
     gelos_c3d_read_opts co;
@@ -279,8 +286,15 @@ static gelos_status load(const char *path, gelos_capture_format fmt, double poin
         st = gelos_motive_read_path(path, mo, d);
         return st ? st : gelos_motive_to_take(*mo, NULL, t, d);
     }
+    if (fmt != GELOS_FORMAT_UNKNOWN) {
+        gelos_ingest_opts o;
+        memset(&o, 0, sizeof o);
+        o.columns = columns;
+        return gelos_ingest_load_opts(path, &o, t, d);
+    }
     return gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, path, 0, 0, -1,
-                          "not a capture file gelos reads (expected a Motive CSV export or a C3D file)");
+                          "not a capture file gelos reads (expected a Motive CSV export, a C3D, "
+                          "TRC or QTM TSV file, or columns)");
 }
 
 int cmd_info(int argc, char **argv)
@@ -290,8 +304,10 @@ int cmd_info(int argc, char **argv)
         {"point-scale", 0, "S",
          "C3D: read coordinates with this scale instead of the file's (< 0: float data)", NULL,
          NULL, 0},
+        {"columns", 0, "SPEC", CLI_COLUMNS_HELP, NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
+    const char *columns = NULL;
     const char *pos[256];
     int n_pos, r, i, failed = 0;
     double scale = 0;
@@ -299,6 +315,8 @@ int cmd_info(int argc, char **argv)
     if (r)
         return r < 0 ? CLI_OK : r;
     if ((r = cli_get_point_scale(&cli_cmd_info, opts, &scale)) != 0)
+        return r;
+    if ((r = cli_get_columns(&cli_cmd_info, opts, &columns)) != 0)
         return r;
     if (n_pos == 0)
         return cli_usage_error(&cli_cmd_info, "no file given");
@@ -310,7 +328,9 @@ int cmd_info(int argc, char **argv)
         gelos_status st;
         gelos_capture_format fmt = gelos_ingest_detect(pos[i]);
         gelos_diag_init(&d);
-        st = load(pos[i], fmt, scale, &t, &mo, &c, &d);
+        if (columns && fmt == GELOS_FORMAT_MOTIVE_CSV)
+            fmt = GELOS_FORMAT_COLUMNS;
+        st = load(pos[i], fmt, scale, columns, &t, &mo, &c, &d);
         if (st) {
             cli_report("info", st, &d);
             failed = 1;

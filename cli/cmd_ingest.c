@@ -98,6 +98,7 @@ int cli_run_ingest_opts(const char *cmd, const char *const *inputs, size_t n,
     o.ms = co->markerset ? &ms : NULL;
     o.keep_going = co->keep_going;
     o.point_scale = co->point_scale;
+    o.columns = co->columns;
     o.on_file = on_file;
     o.on_file_ud = &fr;
     cli_progress_init(&pr);
@@ -177,6 +178,7 @@ int cmd_ingest(int argc, char **argv)
         {"point-scale", 0, "S",
          "C3D: read coordinates with this scale instead of the file's (< 0: float data)", NULL,
          NULL, 0},
+        {"columns", 0, "SPEC", CLI_COLUMNS_HELP, NULL, NULL, 0},
         {"json", 0, NULL, "print each file's outcome and the summary as JSON", NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
@@ -192,6 +194,8 @@ int cmd_ingest(int argc, char **argv)
         return cli_usage_error(&cli_cmd_ingest, "no input file or folder given");
     memset(&co, 0, sizeof co);
     if ((r = cli_get_point_scale(&cli_cmd_ingest, opts, &co.point_scale)) != 0)
+        return r;
+    if ((r = cli_get_columns(&cli_cmd_ingest, opts, &co.columns)) != 0)
         return r;
     co.out = cli_get(opts, "output");
     co.markerset = cli_flag(opts, "raw") ? NULL : cli_get(opts, "markerset");

@@ -1,4 +1,5 @@
-/* gelos — ingest: turn capture files (Motive CSV, C3D) and their WAVs into
+/* gelos — ingest: turn capture files (Motive CSV, C3D, TRC, QTM TSV, plain
+ * marker columns) and their WAVs into
  * one canonical take per utterance in a corpus folder.
  *
  *   CORPUS/takes/<name>.c3d   the take (gelos C3D: markers, head pose, flags)
@@ -18,11 +19,14 @@ extern "C" {
 typedef enum gelos_capture_format {
     GELOS_FORMAT_UNKNOWN = 0,
     GELOS_FORMAT_MOTIVE_CSV,
-    GELOS_FORMAT_C3D
+    GELOS_FORMAT_C3D,
+    GELOS_FORMAT_TRC,     /* .trc, or a file starting "PathFileType" */
+    GELOS_FORMAT_QTM_TSV, /* .tsv starting "NO_OF_" */
+    GELOS_FORMAT_COLUMNS  /* another .tsv, a .txt, or a .csv with opts->columns */
 } gelos_capture_format;
 
-/* Format of a file from its first bytes (C3D: byte 1 is 0x50), falling
- * back on its extension. */
+/* Format of a file from its first bytes (C3D: byte 1 is 0x50; TRC:
+ * "PathFileType"), falling back on its extension. */
 GELOS_API gelos_capture_format gelos_ingest_detect(const char *path);
 GELOS_API const char *gelos_capture_format_name(gelos_capture_format f);
 
@@ -45,9 +49,14 @@ typedef struct gelos_ingest_opts {
                                 * (gelos_c3d_read_opts) */
     gelos_ingest_file_fn on_file;
     void *on_file_ud;
+    const char *columns;       /* plain columns: the options text of
+                                * gelos_columns_opts_parse ("rate=120,units=m");
+                                * given, .csv files are read as columns, not as
+                                * Motive exports. NULL: not given */
 } gelos_ingest_opts;
 
-/* gelos_ingest_load with options (NULL = defaults; only point_scale is used). */
+/* gelos_ingest_load with options (NULL = defaults; point_scale and columns
+ * are used). */
 GELOS_API gelos_status gelos_ingest_load_opts(const char *path, const gelos_ingest_opts *o,
                                               gelos_take *t, gelos_diag *d);
 

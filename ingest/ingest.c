@@ -15,6 +15,9 @@
 #include "gelos_ingest.h"
 #include "gelos_json.h"
 #include "gelos_motive.h"
+#include "gelos_qtm.h"
+#include "gelos_trc.h"
+#include "gelos_columns.h"
 
 const char *gelos_capture_format_name(gelos_capture_format f)
 {
@@ -25,6 +28,12 @@ const char *gelos_capture_format_name(gelos_capture_format f)
         return "Motive CSV";
     case GELOS_FORMAT_C3D:
         return "C3D";
+    case GELOS_FORMAT_TRC:
+        return "TRC";
+    case GELOS_FORMAT_QTM_TSV:
+        return "QTM TSV";
+    case GELOS_FORMAT_COLUMNS:
+        return "columns";
     }
     return "unknown";
 }
@@ -37,19 +46,31 @@ static int has_ext(const char *path, const char *ext)
 
 gelos_capture_format gelos_ingest_detect(const char *path)
 {
-    unsigned char b[2] = {0, 0};
+    unsigned char b[16];
+    size_t got = 0;
     FILE *f = fopen(path, "rb");
+    memset(b, 0, sizeof b);
     if (f) {
-        size_t got = fread(b, 1, 2, f);
+        got = fread(b, 1, sizeof b, f);
         fclose(f);
         /* C3D: word 1 holds the parameter block (usually 2) and 0x50. */
-        if (got == 2 && b[1] == 0x50)
+        if (got >= 2 && b[1] == 0x50)
             return GELOS_FORMAT_C3D;
+        if (got >= 12 && memcmp(b, "PathFileType", 12) == 0)
+            return GELOS_FORMAT_TRC;
     }
     if (has_ext(path, ".c3d"))
         return GELOS_FORMAT_C3D;
     if (has_ext(path, ".csv"))
         return GELOS_FORMAT_MOTIVE_CSV;
+    if (has_ext(path, ".trc"))
+        return GELOS_FORMAT_TRC;
+    /* QTM's exports open with NO_OF_FRAMES (NO_OF_CAMERAS in some
+     * versions); any other .tsv is taken as plain columns. */
+    if (has_ext(path, ".tsv"))
+        return got >= 6 && memcmp(b, "NO_OF_", 6) == 0 ? GELOS_FORMAT_QTM_TSV : GELOS_FORMAT_COLUMNS;
+    if (has_ext(path, ".txt"))
+        return GELOS_FORMAT_COLUMNS;
     return GELOS_FORMAT_UNKNOWN;
 }
 
@@ -73,10 +94,14 @@ gelos_status gelos_ingest_load_opts(const char *path, const gelos_ingest_opts *o
     gelos_status st;
     gelos_capture_format fmt = gelos_ingest_detect(path);
     gelos_c3d_read_opts co;
+    gelos_columns_opts cols;
     char *stem;
     memset(t, 0, sizeof *t);
     memset(&co, 0, sizeof co);
     co.point_scale = o ? o->point_scale : 0;
+    /* --columns: a .csv is a plain table, not a Motive export */
+    if (o && o->columns && fmt == GELOS_FORMAT_MOTIVE_CSV)
+        fmt = GELOS_FORMAT_COLUMNS;
     switch (fmt) {
     case GELOS_FORMAT_C3D:
         st = gelos_c3d_load_take_opts(path, &co, t, d);
@@ -84,10 +109,22 @@ gelos_status gelos_ingest_load_opts(const char *path, const gelos_ingest_opts *o
     case GELOS_FORMAT_MOTIVE_CSV:
         st = gelos_motive_load_take(path, t, d);
         break;
+    case GELOS_FORMAT_TRC:
+        st = gelos_trc_read_path(path, t, d);
+        break;
+    case GELOS_FORMAT_QTM_TSV:
+        st = gelos_qtm_read_path(path, t, d);
+        break;
+    case GELOS_FORMAT_COLUMNS:
+        st = gelos_columns_opts_parse(o ? o->columns : NULL, &cols, d);
+        if (!st)
+            st = gelos_columns_read_path(path, &cols, t, d);
+        break;
     case GELOS_FORMAT_UNKNOWN:
     default:
         return gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, path, 0, 0, -1,
-                              "not a capture file gelos reads (expected a Motive CSV export or a C3D file)");
+                              "not a capture file gelos reads (expected a Motive CSV export, a C3D, TRC or "
+                              "QTM TSV file, or columns)");
     }
     if (st)
         return st;
@@ -118,7 +155,7 @@ gelos_status gelos_ingest_load_opts(const char *path, const gelos_ingest_opts *o
 typedef struct found {
     char *path;
     char *stem;
-    int kind; /* 0 csv, 1 c3d, 2 wav */
+    int kind; /* KIND_*: captures in order of preference, audio last */
 } found;
 
 typedef struct found_list {
@@ -148,14 +185,24 @@ static gelos_status found_add(found_list *l, const char *path, int kind)
     return GELOS_OK;
 }
 
+enum { KIND_CSV = 0, KIND_C3D, KIND_TRC, KIND_TSV, KIND_TXT, KIND_WAV };
+
+/* .txt is a capture only when named as an input: a folder's .txt files are
+ * more often notes than columns (scan_dir skips them). */
 static int kind_of(const char *path)
 {
     if (has_ext(path, ".csv"))
-        return 0;
+        return KIND_CSV;
     if (has_ext(path, ".c3d"))
-        return 1;
+        return KIND_C3D;
+    if (has_ext(path, ".trc"))
+        return KIND_TRC;
+    if (has_ext(path, ".tsv"))
+        return KIND_TSV;
+    if (has_ext(path, ".txt"))
+        return KIND_TXT;
     if (has_ext(path, ".wav"))
-        return 2;
+        return KIND_WAV;
     return -1;
 }
 
@@ -182,7 +229,7 @@ static gelos_status scan_dir(found_list *l, const char *dir, int depth, gelos_di
         if (stat(p, &sb) == 0) {
             if (S_ISDIR(sb.st_mode))
                 st = scan_dir(l, p, depth + 1, d);
-            else if (S_ISREG(sb.st_mode) && kind_of(p) >= 0)
+            else if (S_ISREG(sb.st_mode) && kind_of(p) >= 0 && kind_of(p) != KIND_TXT)
                 st = found_add(l, p, kind_of(p));
         }
         gelos_free(p);
@@ -236,12 +283,13 @@ gelos_status gelos_ingest_scan(const char *const *inputs, size_t n_inputs, gelos
             st = scan_dir(&fl, inputs[i], 0, d);
         } else if (kind_of(inputs[i]) >= 0 || gelos_ingest_detect(inputs[i]) != GELOS_FORMAT_UNKNOWN) {
             int k = kind_of(inputs[i]);
-            st = found_add(&fl, inputs[i], k >= 0 ? k : 1);
+            st = found_add(&fl, inputs[i], k >= 0 ? k : KIND_C3D);
             if (st)
                 gelos_diag_set(d, st, inputs[i], 0, 0, -1, "out of memory");
         } else {
             st = gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, inputs[i], 0, 0, -1,
-                                "not a capture file gelos reads (expected .csv, .c3d or .wav)");
+                                "not a capture file gelos reads (expected .csv, .c3d, .trc, .tsv, "
+                                ".txt or .wav)");
         }
     }
     if (st)
@@ -259,7 +307,7 @@ gelos_status gelos_ingest_scan(const char *const *inputs, size_t n_inputs, gelos
             end++;
         for (k = i; k < end; k++) {
             found *f = &fl.v[k];
-            if (f->kind == 2) {
+            if (f->kind == KIND_WAV) {
                 if (!it) /* audio before its capture: sorted by kind, so none yet */
                     continue;
                 if (!it->audio && !(it->audio = gelos_strdup(f->path)))
@@ -270,7 +318,7 @@ gelos_status gelos_ingest_scan(const char *const *inputs, size_t n_inputs, gelos
                 f->path = NULL;
                 it->stem = f->stem;
                 f->stem = NULL;
-                it->format = f->kind == 0 ? GELOS_FORMAT_MOTIVE_CSV : GELOS_FORMAT_C3D;
+                it->format = f->kind == KIND_C3D ? GELOS_FORMAT_C3D : gelos_ingest_detect(it->path);
             } else if (!it->duplicate && !(it->duplicate = gelos_strdup(f->path))) {
                 st = GELOS_ERR_NOMEM;
             }
@@ -694,7 +742,7 @@ gelos_status gelos_ingest_run_opts(const gelos_ingest_list *l, const char *corpu
     }
     if (l->n == 0)
         return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, corpus_dir, 0, 0, -1,
-                              "no capture files (.csv, .c3d) among the inputs");
+                              "no capture files (.csv, .c3d, .trc, .tsv) among the inputs");
     dir = gelos_asprintf("%s/takes", corpus_dir);
     tis = gelos_calloc(l->n, sizeof *tis);
     fd = gelos_malloc(sizeof *fd);

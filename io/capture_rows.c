@@ -147,6 +147,11 @@ double capture_rows_rate_from_time(const capture_rows *r)
     gelos_sort(dt, n, sizeof *dt, cmp_dbl);
     if (n)
         med = dt[n / 2];
+    /* Times written with few decimals (0.016667) make each step a little
+     * off; when the steps agree to 1 %, the span over all of them is the
+     * better estimate. */
+    if (n == r->n_rows - 1 && dt[0] > 0.99 * med && dt[n - 1] < 1.01 * med)
+        med = (r->time[r->n_rows - 1] - r->time[0]) / (double)n;
     gelos_free(dt);
     return med > 0 ? 1.0 / med : 0;
 }

@@ -114,5 +114,26 @@ else
   echo "skipped: $real not found (the shared real-data folder is absent)"
 fi
 
+# TRC, QTM TSV and plain columns: info, ingest and fill take them.
+fx=$(cd "$(dirname "$0")" && pwd)/fixtures
+check "info reads a TRC file" test "$(status "$gelos" info "$fx/laugh_s2_u014.trc")" = 0
+check "info names the format TRC" grep -q "format     TRC" "$tmp/out"
+check "info shows the TRC Units" grep -q "Units      mm" "$tmp/out"
+check "info reads a QTM TSV export" test "$(status "$gelos" info --json "$fx/laugh_s2_u015.tsv")" = 0
+check "with its 4 missing samples" grep -q '"missing_samples": 4' "$tmp/out"
+check "info --columns reads a .csv as columns" test "$(status "$gelos" info --columns rate=120,units=m "$fx/laugh_s2_u016.csv")" = 0
+check "in mm" grep -q "format     columns" "$tmp/out"
+check "a bad --columns is a usage error" test "$(status "$gelos" info --columns rate=fast "$fx/laugh_s2_u016.csv")" = 2
+check "which names the item" grep -q "rate=fast" "$tmp/err"
+mkdir -p "$tmp/fmt"
+cp "$fx/laugh_s2_u014.trc" "$fx/laugh_s2_u015.tsv" "$tmp/fmt/"
+check "ingest takes .trc and .tsv from a folder" test "$(status "$gelos" ingest --raw "$tmp/fmt" -o "$tmp/fmt-corpus")" = 0
+check "both takes written" test -s "$tmp/fmt-corpus/takes/laugh_s2_u014.c3d" -a -s "$tmp/fmt-corpus/takes/laugh_s2_u015.c3d"
+check "ingest --columns takes a .csv" test "$(status "$gelos" ingest --raw --columns rate=120,units=m "$fx/laugh_s2_u016.csv" -o "$tmp/col-corpus")" = 0
+check "the columns take written" test -s "$tmp/col-corpus/takes/laugh_s2_u016.c3d"
+check "fill reads a TRC and writes a TRC" test "$(status "$gelos" fill --method linear "$fx/laugh_s2_u014.trc" -o "$tmp/filled.trc")" = 0
+check "the filled TRC has no missing sample" bash -c "'$gelos' info --json '$tmp/filled.trc' | grep -q '\"missing_samples\": 0'"
+check "fill reads a QTM export" test "$(status "$gelos" fill --method linear "$fx/laugh_s2_u015.tsv" -o "$tmp/filled.c3d")" = 0
+
 echo "test_cli: $checks checks, $fails failed"
 [ "$fails" = 0 ]
