@@ -101,6 +101,11 @@ int cli_get_columns(const cli_cmd *cmd, const cli_opt *opts, const char **out);
  * numbered > 0 prints "[n] stage" headings from that number. */
 int cli_run_pipeline(const char *cmd, const char *raw_dir, const char *corpus,
                      const char *markerset, const char *truth_dir, int numbered);
+/* The same, reading plain marker columns with `columns` (--columns SPEC, or
+ * NULL). */
+int cli_run_pipeline_columns(const char *cmd, const char *raw_dir, const char *corpus,
+                             const char *markerset, const char *truth_dir, int numbered,
+                             const char *columns);
 
 struct gelos_train_opts;
 struct gelos_train_corpus_run;

@@ -210,9 +210,11 @@ int cmd_pipeline(int argc, char **argv)
         {"output", 'o', "CORPUS", "corpus folder to write (created)", NULL, NULL, 0},
         {"markerset", 'm', "NAME|FILE", "marker set: 'avlasyn33', 'arena-facial' or a marker-set file", "avlasyn33", NULL, 0},
         {"truth", 't', "DIR", "ground truth of a synthetic corpus (RAW_DIR/truth) to score against", NULL, NULL, 0},
+        {"columns", 0, "SPEC", CLI_COLUMNS_HELP, NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
     const char *pos[1];
+    const char *columns = NULL;
     int n_pos, r;
     r = cli_parse(&cli_cmd_pipeline, opts, argc, argv, pos, 1, &n_pos);
     if (r)
@@ -221,6 +223,9 @@ int cmd_pipeline(int argc, char **argv)
         return cli_usage_error(&cli_cmd_pipeline, "exactly one RAW_DIR is needed");
     if (!cli_get(opts, "output"))
         return cli_usage_error(&cli_cmd_pipeline, "a corpus folder is needed (-o CORPUS)");
-    return cli_run_pipeline("pipeline", pos[0], cli_get(opts, "output"), cli_get(opts, "markerset"),
-                            cli_get(opts, "truth"), 1);
+    if ((r = cli_get_columns(&cli_cmd_pipeline, opts, &columns)) != 0)
+        return r;
+    return cli_run_pipeline_columns("pipeline", pos[0], cli_get(opts, "output"),
+                                    cli_get(opts, "markerset"), cli_get(opts, "truth"), 1,
+                                    columns);
 }

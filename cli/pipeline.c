@@ -12,7 +12,15 @@
 int cli_run_pipeline(const char *cmd, const char *raw_dir, const char *corpus,
                      const char *markerset, const char *truth_dir, int numbered)
 {
+    return cli_run_pipeline_columns(cmd, raw_dir, corpus, markerset, truth_dir, numbered, NULL);
+}
+
+int cli_run_pipeline_columns(const char *cmd, const char *raw_dir, const char *corpus,
+                             const char *markerset, const char *truth_dir, int numbered,
+                             const char *columns)
+{
     const char *inputs[1];
+    cli_ingest_opts io;
     gelos_clean_opts co;
     gelos_segment_opts so;
     gelos_annotate_opts ao;
@@ -21,7 +29,11 @@ int cli_run_pipeline(const char *cmd, const char *raw_dir, const char *corpus,
     if (step)
         printf("[%d] ingest: reading the captures into takes\n", step++);
     inputs[0] = raw_dir;
-    r = cli_run_ingest(cmd, inputs, 1, corpus, markerset, 0);
+    memset(&io, 0, sizeof io);
+    io.out = corpus;
+    io.markerset = markerset;
+    io.columns = columns;
+    r = cli_run_ingest_opts(cmd, inputs, 1, &io);
     if (r)
         return r;
 

@@ -133,6 +133,7 @@ check "ingest --columns takes a .csv" test "$(status "$gelos" ingest --raw --col
 check "the columns take written" test -s "$tmp/col-corpus/takes/laugh_s2_u016.c3d"
 check "fill reads a TRC and writes a TRC" test "$(status "$gelos" fill --method linear "$fx/laugh_s2_u014.trc" -o "$tmp/filled.trc")" = 0
 check "the filled TRC has no missing sample" bash -c "'$gelos' info --json '$tmp/filled.trc' | grep -q '\"missing_samples\": 0'"
+check "pipeline checks --columns too" test "$(status "$gelos" pipeline --columns units=inch "$tmp/fmt" -o "$tmp/fmt-p")" = 2
 check "fill reads a QTM export" test "$(status "$gelos" fill --method linear "$fx/laugh_s2_u015.tsv" -o "$tmp/filled.c3d")" = 0
 
 echo "test_cli: $checks checks, $fails failed"
