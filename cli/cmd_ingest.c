@@ -98,6 +98,7 @@ int cli_run_ingest_opts(const char *cmd, const char *const *inputs, size_t n,
     o.ms = co->markerset ? &ms : NULL;
     o.keep_going = co->keep_going;
     o.point_scale = co->point_scale;
+    o.columns = co->columns;
     o.on_file = on_file;
     o.on_file_ud = &fr;
     cli_progress_init(&pr);
@@ -177,6 +178,7 @@ int cmd_ingest(int argc, char **argv)
         {"point-scale", 0, "S",
          "C3D: read coordinates with this scale instead of the file's (< 0: float data)", NULL,
          NULL, 0},
+        {"columns", 0, "SPEC", CLI_COLUMNS_HELP, NULL, NULL, 0},
         {"json", 0, NULL, "print each file's outcome and the summary as JSON", NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
@@ -193,6 +195,8 @@ int cmd_ingest(int argc, char **argv)
     memset(&co, 0, sizeof co);
     if ((r = cli_get_point_scale(&cli_cmd_ingest, opts, &co.point_scale)) != 0)
         return r;
+    if ((r = cli_get_columns(&cli_cmd_ingest, opts, &co.columns)) != 0)
+        return r;
     co.out = cli_get(opts, "output");
     co.markerset = cli_flag(opts, "raw") ? NULL : cli_get(opts, "markerset");
     co.keep_going = cli_flag(opts, "keep-going");
@@ -206,9 +210,11 @@ int cmd_pipeline(int argc, char **argv)
         {"output", 'o', "CORPUS", "corpus folder to write (created)", NULL, NULL, 0},
         {"markerset", 'm', "NAME|FILE", "marker set: 'avlasyn33', 'arena-facial' or a marker-set file", "avlasyn33", NULL, 0},
         {"truth", 't', "DIR", "ground truth of a synthetic corpus (RAW_DIR/truth) to score against", NULL, NULL, 0},
+        {"columns", 0, "SPEC", CLI_COLUMNS_HELP, NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
     const char *pos[1];
+    const char *columns = NULL;
     int n_pos, r;
     r = cli_parse(&cli_cmd_pipeline, opts, argc, argv, pos, 1, &n_pos);
     if (r)
@@ -217,6 +223,9 @@ int cmd_pipeline(int argc, char **argv)
         return cli_usage_error(&cli_cmd_pipeline, "exactly one RAW_DIR is needed");
     if (!cli_get(opts, "output"))
         return cli_usage_error(&cli_cmd_pipeline, "a corpus folder is needed (-o CORPUS)");
-    return cli_run_pipeline("pipeline", pos[0], cli_get(opts, "output"), cli_get(opts, "markerset"),
-                            cli_get(opts, "truth"), 1);
+    if ((r = cli_get_columns(&cli_cmd_pipeline, opts, &columns)) != 0)
+        return r;
+    return cli_run_pipeline_columns("pipeline", pos[0], cli_get(opts, "output"),
+                                    cli_get(opts, "markerset"), cli_get(opts, "truth"), 1,
+                                    columns);
 }
