@@ -145,6 +145,22 @@ def main():
         cdp = Cdp(tab["webSocketDebuggerUrl"])
         cdp.call("Page.enable")
         cdp.call("Page.navigate", url="file://" + page)
+        # Page.navigate answers before the new document replaces about:blank:
+        # wait until the page itself has loaded, or the probe would look at
+        # the empty document.
+        t0 = time.time()
+        while True:
+            try:
+                r = cdp.call("Runtime.evaluate", returnByValue=True,
+                             expression="location.protocol + ' ' + document.readyState")
+                if r["result"].get("value") == "file: complete":
+                    break
+            except RuntimeError:
+                pass  # the context went away with the navigation
+            if time.time() - t0 > 30:
+                print("review_page_check: the page did not load within 30 s")
+                return 1
+            time.sleep(0.1)
         res = cdp.call("Runtime.evaluate", expression=PROBE, awaitPromise=True,
                        returnByValue=True, timeout=30000)
         state = json.loads(res["result"]["value"])
