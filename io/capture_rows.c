@@ -195,3 +195,28 @@ int capture_cells_blank(const capture_cells *c)
             return 0;
     return 1;
 }
+
+int capture_next_line(capture_lines *r, gelos_status *st)
+{
+    int got = gelos_src_getline(r->src, &r->line, &r->len);
+    if (got < 0) {
+        *st = gelos_src_error(r->src) ? GELOS_ERR_IO : GELOS_ERR_NOMEM;
+        gelos_diag_set(r->d, *st, r->name, r->line_no + 1, 0, -1,
+                       *st == GELOS_ERR_IO ? "read error" : "out of memory reading a line");
+        return -1;
+    }
+    if (got > 0) {
+        r->line_no++;
+        if (r->split_delim && capture_split(&r->cells, r->line, r->len, r->split_delim)) {
+            *st =
+                gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->name, r->line_no, 0, -1, "out of memory");
+            return -1;
+        }
+    }
+    return got;
+}
+
+unsigned long capture_col(const capture_lines *r, gelos_span cell)
+{
+    return cell.p ? (unsigned long)(cell.p - r->line) + 1 : 1;
+}

@@ -59,4 +59,24 @@ void capture_cells_free(capture_cells *c);
 /* 1 when every cell is blank (an empty line, or separators only). */
 int capture_cells_blank(const capture_cells *c);
 
+/* Line by line through a source, as the TRC and QTM readers read: the
+ * current line, its 1-based number and (with split_delim set) its cells. */
+typedef struct capture_lines {
+    gelos_src *src;
+    gelos_diag *d;
+    const char *name;
+    const char *line;
+    size_t len;
+    unsigned long line_no;
+    char split_delim; /* 0: lines are not split by capture_next_line */
+    capture_cells cells;
+} capture_lines;
+
+/* 1 a line read (and split when split_delim is set), 0 the end of input,
+ * -1 a read or memory failure, reported in r->d and *st. */
+int capture_next_line(capture_lines *r, gelos_status *st);
+
+/* 1-based column of a cell of the current line. */
+unsigned long capture_col(const capture_lines *r, gelos_span cell);
+
 #endif

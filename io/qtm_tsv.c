@@ -42,39 +42,8 @@
 #include "gelos_text.h"
 
 typedef struct qtm_rd {
-    gelos_src *src;
-    gelos_diag *d;
-    const char *name;
-    const char *line;
-    size_t len;
-    unsigned long line_no;
-    capture_cells cells;
+    capture_lines in;
 } qtm_rd;
-
-static unsigned long col_of(const qtm_rd *r, gelos_span cell)
-{
-    return cell.p ? (unsigned long)(cell.p - r->line) + 1 : 1;
-}
-
-static int next_line(qtm_rd *r, gelos_status *st)
-{
-    int got = gelos_src_getline(r->src, &r->line, &r->len);
-    if (got < 0) {
-        *st = gelos_src_error(r->src) ? GELOS_ERR_IO : GELOS_ERR_NOMEM;
-        gelos_diag_set(r->d, *st, r->name, r->line_no + 1, 0, -1,
-                       *st == GELOS_ERR_IO ? "read error" : "out of memory reading a line");
-        return -1;
-    }
-    if (got > 0) {
-        r->line_no++;
-        if (capture_split(&r->cells, r->line, r->len, '\t')) {
-            *st =
-                gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->name, r->line_no, 0, -1, "out of memory");
-            return -1;
-        }
-    }
-    return got;
-}
 
 /* A header key: an upper-case letter, then upper-case letters, digits and
  * '_'. "Frame" and numbers are not. */
@@ -92,7 +61,8 @@ static int is_key(gelos_span s)
 
 static gelos_status nomem(qtm_rd *r)
 {
-    return gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->name, r->line_no, 0, -1, "out of memory");
+    return gelos_diag_set(r->in.d, GELOS_ERR_NOMEM, r->in.name, r->in.line_no, 0, -1,
+                          "out of memory");
 }
 
 /* One row of coordinates starting at cell `first`. */
@@ -105,22 +75,23 @@ static gelos_status read_row(qtm_rd *r, capture_rows *rows, size_t first, int ha
         return nomem(r);
     if (has_time) {
         double v;
-        if (r->cells.n < 2 || capture_cell_value(r->cells.v[1], NULL, &v) || !isfinite(v))
+        if (r->in.cells.n < 2 || capture_cell_value(r->in.cells.v[1], NULL, &v) || !isfinite(v))
             return gelos_diag_set(
-                r->d, GELOS_ERR_FORMAT, r->name, r->line_no,
-                r->cells.n < 2 ? (unsigned long)r->len + 1 : col_of(r, r->cells.v[1]), -1,
-                "expected a time in seconds in the Time column, found \"%s\"",
-                r->cells.n < 2 ? "" : gelos_span_show(r->cells.v[1], buf, sizeof buf));
+                r->in.d, GELOS_ERR_FORMAT, r->in.name, r->in.line_no,
+                r->in.cells.n < 2 ? (unsigned long)r->in.len + 1
+                                  : capture_col(&r->in, r->in.cells.v[1]),
+                -1, "expected a time in seconds in the Time column, found \"%s\"",
+                r->in.cells.n < 2 ? "" : gelos_span_show(r->in.cells.v[1], buf, sizeof buf));
         rows->time[rows->n_rows - 1] = v;
     }
-    for (i = 0; i < per && first + i < r->cells.n; i++) {
-        gelos_span c = r->cells.v[first + i];
+    for (i = 0; i < per && first + i < r->in.cells.n; i++) {
+        gelos_span c = r->in.cells.v[first + i];
         if (capture_cell_value(c, NULL, &xyz[i]))
-            return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, col_of(r, c), -1,
-                                  "expected a number or an empty cell for %c of '%s', found "
-                                  "\"%s\"",
-                                  "XYZ"[i % 3], rows -> names[i / 3],
-                                  gelos_span_show(c, buf, sizeof buf));
+            return gelos_diag_set(
+                r->in.d, GELOS_ERR_FORMAT, r->in.name, r->in.line_no, capture_col(&r->in, c), -1,
+                "expected a number or an empty cell for %c of '%s', found "
+                "\"%s\"",
+                "XYZ"[i % 3], rows -> names[i / 3], gelos_span_show(c, buf, sizeof buf));
     }
     for (m = 0; m < rows->n_markers; m++) {
         double *p = xyz + 3 * m;
@@ -152,35 +123,37 @@ static gelos_status qtm_read(gelos_src *src, void *out, gelos_diag *d)
     size_t n_ev = 0;
 
     memset(&r, 0, sizeof r);
+    r.in.split_delim = '\t';
     memset(&rows, 0, sizeof rows);
     memset(&meta, 0, sizeof meta);
     memset(t, 0, sizeof *t);
     t->neutral_frame = -1;
-    r.src = src;
-    r.d = d;
-    r.name = gelos_src_name(src);
+    r.in.src = src;
+    r.in.d = d;
+    r.in.name = gelos_src_name(src);
     for (;;) {
         gelos_span key, rest;
-        got = next_line(&r, &st);
+        got = capture_next_line(&r.in, &st);
         if (got < 0)
             goto fail;
         if (got == 0) {
-            st = gelos_diag_set(d, have_names ? GELOS_ERR_FORMAT : GELOS_ERR_TRUNCATED, r.name,
-                                r.line_no + 1, 1, -1, "expected %s, found the end of the file",
+            st = gelos_diag_set(d, have_names ? GELOS_ERR_FORMAT : GELOS_ERR_TRUNCATED, r.in.name,
+                                r.in.line_no + 1, 1, -1, "expected %s, found the end of the file",
                                 have_names ? "frames of data" : "a MARKER_NAMES line");
             goto fail;
         }
-        key = r.cells.v[0];
-        if (r.line_no == 1 && key.n >= 3 && (unsigned char)key.p[0] == 0xEF)
+        key = r.in.cells.v[0];
+        if (r.in.line_no == 1 && key.n >= 3 && (unsigned char)key.p[0] == 0xEF)
             key = gelos_span_make(key.p + 3, key.n - 3); /* BOM */
         if (!is_key(key))
             break;
-        rest = r.cells.n > 1
-                   ? gelos_span_make(r.cells.v[1].p, (size_t)(r.line + r.len - r.cells.v[1].p))
+        rest = r.in.cells.n > 1
+                   ? gelos_span_make(r.in.cells.v[1].p,
+                                     (size_t)(r.in.line + r.in.len - r.in.cells.v[1].p))
                    : gelos_span_make(NULL, 0);
         if (gelos_span_eq(key, "MARKER_NAMES")) {
-            size_t n = r.cells.n - 1;
-            while (n > 0 && gelos_span_trim(r.cells.v[n]).n == 0)
+            size_t n = r.in.cells.n - 1;
+            while (n > 0 && gelos_span_trim(r.in.cells.v[n]).n == 0)
                 n--; /* trailing tabs */
             capture_rows_free(&rows);
             if ((st = capture_rows_init(&rows, n)) != GELOS_OK) {
@@ -188,7 +161,7 @@ static gelos_status qtm_read(gelos_src *src, void *out, gelos_diag *d)
                 goto fail;
             }
             for (i = 0; i < n; i++)
-                if (!(rows.names[i] = gelos_span_dup(r.cells.v[i + 1]))) {
+                if (!(rows.names[i] = gelos_span_dup(r.in.cells.v[i + 1]))) {
                     st = nomem(&r);
                     goto fail;
                 }
@@ -198,10 +171,11 @@ static gelos_status qtm_read(gelos_src *src, void *out, gelos_diag *d)
         if (gelos_span_eq(key, "EVENT")) {
             double tm;
             ev *nv;
-            if (r.cells.n < 4 || capture_cell_value(r.cells.v[3], NULL, &tm) || !isfinite(tm)) {
-                st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, r.line_no,
-                                    r.cells.n < 4 ? (unsigned long)r.len + 1
-                                                  : col_of(&r, r.cells.v[3]),
+            if (r.in.cells.n < 4 || capture_cell_value(r.in.cells.v[3], NULL, &tm) ||
+                !isfinite(tm)) {
+                st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.in.name, r.in.line_no,
+                                    r.in.cells.n < 4 ? (unsigned long)r.in.len + 1
+                                                     : capture_col(&r.in, r.in.cells.v[3]),
                                     -1, "expected EVENT <label> <frame> <time>, found \"%s\"",
                                     gelos_span_show(rest, buf, sizeof buf));
                 goto fail;
@@ -213,7 +187,7 @@ static gelos_status qtm_read(gelos_src *src, void *out, gelos_diag *d)
             }
             evs = nv;
             evs[n_ev].time = tm;
-            if (!(evs[n_ev].label = gelos_span_dup(r.cells.v[1]))) {
+            if (!(evs[n_ev].label = gelos_span_dup(r.in.cells.v[1]))) {
                 st = nomem(&r);
                 goto fail;
             }
@@ -221,22 +195,22 @@ static gelos_status qtm_read(gelos_src *src, void *out, gelos_diag *d)
             continue;
         }
         if (gelos_span_eq(key, "FREQUENCY")) {
-            if (r.cells.n < 2 || gelos_span_to_double(gelos_span_trim(r.cells.v[1]), &rate) ||
+            if (r.in.cells.n < 2 || gelos_span_to_double(gelos_span_trim(r.in.cells.v[1]), &rate) ||
                 !(rate > 0)) {
-                st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, r.line_no,
-                                    r.cells.n < 2 ? (unsigned long)r.len + 1
-                                                  : col_of(&r, r.cells.v[1]),
+                st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.in.name, r.in.line_no,
+                                    r.in.cells.n < 2 ? (unsigned long)r.in.len + 1
+                                                     : capture_col(&r.in, r.in.cells.v[1]),
                                     -1, "expected a positive FREQUENCY in Hz, found \"%s\"",
                                     gelos_span_show(rest, buf, sizeof buf));
                 goto fail;
             }
         } else if (gelos_span_eq(key, "NO_OF_FRAMES") || gelos_span_eq(key, "NO_OF_MARKERS")) {
             long v;
-            if (r.cells.n < 2 ||
-                gelos_span_to_long(gelos_span_trim(r.cells.v[1]), &v, 0, 1000000000L)) {
-                st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, r.line_no,
-                                    r.cells.n < 2 ? (unsigned long)r.len + 1
-                                                  : col_of(&r, r.cells.v[1]),
+            if (r.in.cells.n < 2 ||
+                gelos_span_to_long(gelos_span_trim(r.in.cells.v[1]), &v, 0, 1000000000L)) {
+                st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.in.name, r.in.line_no,
+                                    r.in.cells.n < 2 ? (unsigned long)r.in.len + 1
+                                                     : capture_col(&r.in, r.in.cells.v[1]),
                                     -1, "expected a count after %s, found \"%s\"",
                                     key.p[6] == 'F' ? "NO_OF_FRAMES" : "NO_OF_MARKERS",
                                     gelos_span_show(rest, buf, sizeof buf));
@@ -247,12 +221,13 @@ static gelos_status qtm_read(gelos_src *src, void *out, gelos_diag *d)
             else
                 n_markers = v;
         } else if (gelos_span_eq(key, "DATA_INCLUDED")) {
-            if (r.cells.n < 2 || !gelos_span_ieq(gelos_span_trim(r.cells.v[1]), "3D")) {
-                st = gelos_diag_set(
-                    d, GELOS_ERR_UNSUPPORTED, r.name, r.line_no,
-                    r.cells.n < 2 ? (unsigned long)r.len + 1 : col_of(&r, r.cells.v[1]), -1,
-                    "expected DATA_INCLUDED 3D (marker positions), found \"%s\"",
-                    gelos_span_show(rest, buf, sizeof buf));
+            if (r.in.cells.n < 2 || !gelos_span_ieq(gelos_span_trim(r.in.cells.v[1]), "3D")) {
+                st =
+                    gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, r.in.name, r.in.line_no,
+                                   r.in.cells.n < 2 ? (unsigned long)r.in.len + 1
+                                                    : capture_col(&r.in, r.in.cells.v[1]),
+                                   -1, "expected DATA_INCLUDED 3D (marker positions), found \"%s\"",
+                                   gelos_span_show(rest, buf, sizeof buf));
                 goto fail;
             }
         }
@@ -270,58 +245,59 @@ static gelos_status qtm_read(gelos_src *src, void *out, gelos_diag *d)
         }
     }
     if (!have_names) {
-        st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, r.line_no, 1, -1,
+        st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.in.name, r.in.line_no, 1, -1,
                             "expected a MARKER_NAMES line before the data, found \"%s\"",
-                            gelos_span_show(r.cells.v[0], buf, sizeof buf));
+                            gelos_span_show(r.in.cells.v[0], buf, sizeof buf));
         goto fail;
     }
     if (!(rate > 0)) {
-        st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, r.line_no, 1, -1,
+        st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.in.name, r.in.line_no, 1, -1,
                             "expected a FREQUENCY line in the header, found none");
         goto fail;
     }
     if (n_markers >= 0 && (size_t)n_markers != rows.n_markers)
         gelos_diag_warn(d, "%s: NO_OF_MARKERS says %ld, MARKER_NAMES names %zu; using the names",
-                        r.name, n_markers, rows.n_markers);
+                        r.in.name, n_markers, rows.n_markers);
     /* the column-header row of newer exports */
-    if (gelos_span_eq(gelos_span_trim(r.cells.v[0]), "Frame")) {
+    if (gelos_span_eq(gelos_span_trim(r.in.cells.v[0]), "Frame")) {
         has_frame = 1;
         first = 1;
-        if (r.cells.n > 1 && gelos_span_eq(gelos_span_trim(r.cells.v[1]), "Time")) {
+        if (r.in.cells.n > 1 && gelos_span_eq(gelos_span_trim(r.in.cells.v[1]), "Time")) {
             has_time = 1;
             first = 2;
         }
         for (i = 0; i < rows.n_markers; i++) {
             size_t c = first + 3 * i;
-            gelos_span h = c < r.cells.n ? gelos_span_trim(r.cells.v[c]) : gelos_span_make(NULL, 0);
+            gelos_span h =
+                c < r.in.cells.n ? gelos_span_trim(r.in.cells.v[c]) : gelos_span_make(NULL, 0);
             gelos_span nm = gelos_span_cstr(rows.names[i]);
             if (!(h.n == nm.n + 2 && memcmp(h.p, nm.p, nm.n) == 0 && h.p[nm.n] == ' ' &&
                   h.p[nm.n + 1] == 'X')) {
-                st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, r.line_no,
-                                    c < r.cells.n ? col_of(&r, r.cells.v[c])
-                                                  : (unsigned long)r.len + 1,
+                st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.in.name, r.in.line_no,
+                                    c < r.in.cells.n ? capture_col(&r.in, r.in.cells.v[c])
+                                                     : (unsigned long)r.in.len + 1,
                                     -1, "expected the column \"%s X\", found \"%s\"", rows.names[i],
                                     gelos_span_show(h, buf, sizeof buf));
                 goto fail;
             }
         }
-        got = next_line(&r, &st);
+        got = capture_next_line(&r.in, &st);
         if (got < 0)
             goto fail;
     }
     while (got > 0) {
-        if (!capture_cells_blank(&r.cells) &&
+        if (!capture_cells_blank(&r.in.cells) &&
             (st = read_row(&r, &rows, first, has_time)) != GELOS_OK)
             goto fail;
-        got = next_line(&r, &st);
+        got = capture_next_line(&r.in, &st);
         if (got < 0)
             goto fail;
     }
     (void)has_frame;
     if (n_frames >= 0 && (size_t)n_frames != rows.n_rows)
         gelos_diag_warn(d, "%s: NO_OF_FRAMES says %ld, the file holds %zu rows; using the rows",
-                        r.name, n_frames, rows.n_rows);
-    if ((st = capture_rows_to_take(&rows, rate, 1.0, r.name, t, d)) != GELOS_OK)
+                        r.in.name, n_frames, rows.n_rows);
+    if ((st = capture_rows_to_take(&rows, rate, 1.0, r.in.name, t, d)) != GELOS_OK)
         goto fail;
     for (i = 0; i < n_ev; i++)
         if (gelos_take_add_event(t, evs[i].label, "", evs[i].time - t->start_time, 0)) {
@@ -338,7 +314,7 @@ fail:
         gelos_free(evs[i].label);
     gelos_free(evs);
     capture_rows_free(&rows);
-    capture_cells_free(&r.cells);
+    capture_cells_free(&r.in.cells);
     gelos_take_free(&meta);
     return st;
 }

@@ -45,51 +45,26 @@ static const char *const trc_keys[] = {"DataRate",           "CameraRate",   "Nu
 #define TRC_N_KEYS (sizeof trc_keys / sizeof trc_keys[0])
 
 typedef struct trc_rd {
-    gelos_src *src;
-    gelos_diag *d;
-    const char *name;
-    const char *line;
-    size_t len;
-    unsigned long line_no;
+    capture_lines in;
     char delim;
-    capture_cells cells;
 } trc_rd;
-
-static unsigned long col_of(const trc_rd *r, gelos_span cell)
-{
-    return cell.p ? (unsigned long)(cell.p - r->line) + 1 : 1;
-}
-
-/* 1 line read, 0 end of input, or a failure status < 0 reported in d. */
-static int next_line(trc_rd *r, gelos_status *st)
-{
-    int got = gelos_src_getline(r->src, &r->line, &r->len);
-    if (got < 0) {
-        *st = gelos_src_error(r->src) ? GELOS_ERR_IO : GELOS_ERR_NOMEM;
-        gelos_diag_set(r->d, *st, r->name, r->line_no + 1, 0, -1,
-                       *st == GELOS_ERR_IO ? "read error" : "out of memory reading a line");
-        return -1;
-    }
-    if (got > 0)
-        r->line_no++;
-    return got;
-}
 
 static gelos_status split(trc_rd *r)
 {
-    if (capture_split(&r->cells, r->line, r->len, r->delim))
-        return gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->name, r->line_no, 0, -1, "out of memory");
+    if (capture_split(&r->in.cells, r->in.line, r->in.len, r->delim))
+        return gelos_diag_set(r->in.d, GELOS_ERR_NOMEM, r->in.name, r->in.line_no, 0, -1,
+                              "out of memory");
     return GELOS_OK;
 }
 
 static gelos_status need_line(trc_rd *r, const char *what)
 {
     gelos_status st = GELOS_OK;
-    int got = next_line(r, &st);
+    int got = capture_next_line(&r->in, &st);
     if (got < 0)
         return st;
     if (got == 0)
-        return gelos_diag_set(r->d, GELOS_ERR_TRUNCATED, r->name, r->line_no + 1, 1, -1,
+        return gelos_diag_set(r->in.d, GELOS_ERR_TRUNCATED, r->in.name, r->in.line_no + 1, 1, -1,
                               "expected %s, found the end of the file", what);
     return split(r);
 }
@@ -122,25 +97,26 @@ static gelos_status read_header(trc_rd *r, gelos_take *meta, trc_head *h)
     h->rate = h->camera_rate = 0;
     h->unit_mm = 1;
     h->num_frames = h->num_markers = -1;
-    for (i = 0; i < r->cells.n && n_keys < 32; i++) {
-        gelos_span k = gelos_span_trim(r->cells.v[i]);
+    for (i = 0; i < r->in.cells.n && n_keys < 32; i++) {
+        gelos_span k = gelos_span_trim(r->in.cells.v[i]);
         if (!k.n)
             continue;
         if (i != n_keys) {
-            st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no,
-                                col_of(r, r->cells.v[i]), -1,
+            st = gelos_diag_set(r->in.d, GELOS_ERR_FORMAT, r->in.name, r->in.line_no,
+                                capture_col(&r->in, r->in.cells.v[i]), -1,
                                 "expected header key names without gaps, found \"%s\" after an "
                                 "empty cell",
                                 gelos_span_show(k, buf, sizeof buf));
             goto done;
         }
         if (!(keys[n_keys++] = gelos_span_dup(k))) {
-            st = gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->name, r->line_no, 0, -1, "out of memory");
+            st = gelos_diag_set(r->in.d, GELOS_ERR_NOMEM, r->in.name, r->in.line_no, 0, -1,
+                                "out of memory");
             goto done;
         }
     }
     if (n_keys == 0 || strcmp(keys[0], "DataRate") != 0) {
-        st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
+        st = gelos_diag_set(r->in.d, GELOS_ERR_FORMAT, r->in.name, r->in.line_no, 1, -1,
                             "expected \"DataRate\" as the first key of line 2, found \"%s\"",
                             n_keys ? keys[0] : "");
         goto done;
@@ -148,14 +124,17 @@ static gelos_status read_header(trc_rd *r, gelos_take *meta, trc_head *h)
     if ((st = need_line(r, "the header values")) != GELOS_OK)
         goto done;
     for (i = 0; i < n_keys; i++) {
-        gelos_span v = i < r->cells.n ? gelos_span_trim(r->cells.v[i]) : gelos_span_make(NULL, 0);
-        gelos_span cell = i < r->cells.n ? r->cells.v[i] : gelos_span_make(r->line + r->len, 0);
+        gelos_span v =
+            i < r->in.cells.n ? gelos_span_trim(r->in.cells.v[i]) : gelos_span_make(NULL, 0);
+        gelos_span cell =
+            i < r->in.cells.n ? r->in.cells.v[i] : gelos_span_make(r->in.line + r->in.len, 0);
         char *key = gelos_asprintf("trc.%s", keys[i]), *val = gelos_span_dup(v);
         int bad = 0;
         if (!key || !val || gelos_take_set_meta(meta, key, val)) {
             gelos_free(key);
             gelos_free(val);
-            st = gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->name, r->line_no, 0, -1, "out of memory");
+            st = gelos_diag_set(r->in.d, GELOS_ERR_NOMEM, r->in.name, r->in.line_no, 0, -1,
+                                "out of memory");
             goto done;
         }
         gelos_free(key);
@@ -171,15 +150,16 @@ static gelos_status read_header(trc_rd *r, gelos_take *meta, trc_head *h)
         else if (!strcmp(keys[i], "Units")) {
             h->unit_mm = unit_mm_of(v);
             if (!h->unit_mm) {
-                st = gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->name, r->line_no,
-                                    col_of(r, cell), -1, "expected Units mm, cm or m, found \"%s\"",
+                st = gelos_diag_set(r->in.d, GELOS_ERR_UNSUPPORTED, r->in.name, r->in.line_no,
+                                    capture_col(&r->in, cell), -1,
+                                    "expected Units mm, cm or m, found \"%s\"",
                                     gelos_span_show(v, buf, sizeof buf));
                 goto done;
             }
         }
         if (bad) {
-            st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, col_of(r, cell), -1,
-                                "expected a %s for %s, found \"%s\"",
+            st = gelos_diag_set(r->in.d, GELOS_ERR_FORMAT, r->in.name, r->in.line_no,
+                                capture_col(&r->in, cell), -1, "expected a %s for %s, found \"%s\"",
                                 strcmp(keys[i], "DataRate") && strcmp(keys[i], "CameraRate")
                                     ? "count"
                                     : "positive rate",
@@ -201,35 +181,36 @@ static gelos_status read_names(trc_rd *r, const trc_head *h, capture_rows *rows)
     char buf[64];
     if ((st = need_line(r, "the marker names row (Frame#, Time, names)")) != GELOS_OK)
         return st;
-    if (!gelos_span_ieq(gelos_span_trim(r->cells.v[0]), "Frame#"))
-        return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
+    if (!gelos_span_ieq(gelos_span_trim(r->in.cells.v[0]), "Frame#"))
+        return gelos_diag_set(r->in.d, GELOS_ERR_FORMAT, r->in.name, r->in.line_no, 1, -1,
                               "expected \"Frame#\" at the start of the names row, found \"%s\"",
-                              gelos_span_show(r->cells.v[0], buf, sizeof buf));
-    for (m = 2; m < r->cells.n; m++)
-        if (gelos_span_trim(r->cells.v[m]).n)
+                              gelos_span_show(r->in.cells.v[0], buf, sizeof buf));
+    for (m = 2; m < r->in.cells.n; m++)
+        if (gelos_span_trim(r->in.cells.v[m]).n)
             last = m;
     n = last >= 2 ? (last - 2) / 3 + 1 : 0;
     if (h->num_markers >= 0 && (size_t)h->num_markers != n) {
-        gelos_diag_warn(r->d, "%s:%lu: NumMarkers says %ld, the names row names %zu; using %zu",
-                        r->name, r->line_no, h->num_markers, n,
+        gelos_diag_warn(r->in.d, "%s:%lu: NumMarkers says %ld, the names row names %zu; using %zu",
+                        r->in.name, r->in.line_no, h->num_markers, n,
                         n > (size_t)h->num_markers ? n : (size_t)h->num_markers);
         if ((size_t)h->num_markers > n)
             n = (size_t)h->num_markers;
     }
     if ((st = capture_rows_init(rows, n)) != GELOS_OK)
-        return gelos_diag_set(r->d, st, r->name, r->line_no, 0, -1, "out of memory");
+        return gelos_diag_set(r->in.d, st, r->in.name, r->in.line_no, 0, -1, "out of memory");
     for (m = 0; m < n; m++) {
         size_t c = 2 + 3 * m;
-        gelos_span s = c < r->cells.n ? r->cells.v[c] : gelos_span_make(NULL, 0);
+        gelos_span s = c < r->in.cells.n ? r->in.cells.v[c] : gelos_span_make(NULL, 0);
         /* names keep their inner spaces; the ends are trimmed at to_take */
         if (!(rows->names[m] = gelos_span_dup(s)))
-            return gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->name, r->line_no, 0, -1,
+            return gelos_diag_set(r->in.d, GELOS_ERR_NOMEM, r->in.name, r->in.line_no, 0, -1,
                                   "out of memory");
-        if (c + 1 < r->cells.n && gelos_span_trim(r->cells.v[c + 1]).n)
-            return gelos_diag_set(
-                r->d, GELOS_ERR_FORMAT, r->name, r->line_no, col_of(r, r->cells.v[c + 1]), -1,
-                "expected two empty cells after the name \"%s\", found \"%s\"", rows->names[m],
-                gelos_span_show(r->cells.v[c + 1], buf, sizeof buf));
+        if (c + 1 < r->in.cells.n && gelos_span_trim(r->in.cells.v[c + 1]).n)
+            return gelos_diag_set(r->in.d, GELOS_ERR_FORMAT, r->in.name, r->in.line_no,
+                                  capture_col(&r->in, r->in.cells.v[c + 1]), -1,
+                                  "expected two empty cells after the name \"%s\", found \"%s\"",
+                                  rows->names[m],
+                                  gelos_span_show(r->in.cells.v[c + 1], buf, sizeof buf));
     }
     return GELOS_OK;
 }
@@ -240,25 +221,27 @@ static gelos_status read_row(trc_rd *r, capture_rows *rows, size_t *extra)
     size_t i, per = rows->n_markers * 3, m;
     char buf[64];
     if (!xyz)
-        return gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->name, r->line_no, 0, -1, "out of memory");
-    if (r->cells.n < 2 || capture_cell_value(r->cells.v[1], NULL, &v) || !isfinite(v))
-        return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no,
-                              r->cells.n < 2 ? (unsigned long)r->len + 1 : col_of(r, r->cells.v[1]),
-                              -1, "expected a time in seconds in column 2, found \"%s\"",
-                              r->cells.n < 2 ? ""
-                                             : gelos_span_show(r->cells.v[1], buf, sizeof buf));
+        return gelos_diag_set(r->in.d, GELOS_ERR_NOMEM, r->in.name, r->in.line_no, 0, -1,
+                              "out of memory");
+    if (r->in.cells.n < 2 || capture_cell_value(r->in.cells.v[1], NULL, &v) || !isfinite(v))
+        return gelos_diag_set(
+            r->in.d, GELOS_ERR_FORMAT, r->in.name, r->in.line_no,
+            r->in.cells.n < 2 ? (unsigned long)r->in.len + 1
+                              : capture_col(&r->in, r->in.cells.v[1]),
+            -1, "expected a time in seconds in column 2, found \"%s\"",
+            r->in.cells.n < 2 ? "" : gelos_span_show(r->in.cells.v[1], buf, sizeof buf));
     rows->time[rows->n_rows - 1] = v;
-    for (i = 0; i < per && 2 + i < r->cells.n; i++) {
-        gelos_span c = r->cells.v[2 + i];
+    for (i = 0; i < per && 2 + i < r->in.cells.n; i++) {
+        gelos_span c = r->in.cells.v[2 + i];
         if (capture_cell_value(c, NULL, &xyz[i]))
-            return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, col_of(r, c), -1,
-                                  "expected a number or an empty cell for %c%zu of '%s', found "
-                                  "\"%s\"",
-                                  "XYZ"[i % 3], i / 3 + 1, rows->names[i / 3],
-                                  gelos_span_show(c, buf, sizeof buf));
+            return gelos_diag_set(
+                r->in.d, GELOS_ERR_FORMAT, r->in.name, r->in.line_no, capture_col(&r->in, c), -1,
+                "expected a number or an empty cell for %c%zu of '%s', found "
+                "\"%s\"",
+                "XYZ"[i % 3], i / 3 + 1, rows->names[i / 3], gelos_span_show(c, buf, sizeof buf));
     }
-    for (i = 2 + per; i < r->cells.n; i++)
-        if (gelos_span_trim(r->cells.v[i]).n)
+    for (i = 2 + per; i < r->in.cells.n; i++)
+        if (gelos_span_trim(r->in.cells.v[i]).n)
             (*extra)++;
     for (m = 0; m < rows->n_markers; m++) {
         int k = isfinite(xyz[3 * m]) + isfinite(xyz[3 * m + 1]) + isfinite(xyz[3 * m + 2]);
@@ -286,20 +269,20 @@ static gelos_status trc_read(gelos_src *src, void *out, gelos_diag *d)
     memset(&meta, 0, sizeof meta);
     memset(t, 0, sizeof *t);
     t->neutral_frame = -1;
-    r.src = src;
-    r.d = d;
-    r.name = gelos_src_name(src);
-    got = next_line(&r, &st);
+    r.in.src = src;
+    r.in.d = d;
+    r.in.name = gelos_src_name(src);
+    got = capture_next_line(&r.in, &st);
     if (got <= 0) {
         if (got == 0)
-            st = gelos_diag_set(d, GELOS_ERR_TRUNCATED, r.name, 0, 0, 0, "the file is empty");
+            st = gelos_diag_set(d, GELOS_ERR_TRUNCATED, r.in.name, 0, 0, 0, "the file is empty");
         goto fail;
     }
-    gelos_cursor_init(&c, r.line, r.len);
+    gelos_cursor_init(&c, r.in.line, r.in.len);
     gelos_cursor_skip_bom(&c);
     if (gelos_cursor_lit(&c, "PathFileType")) {
-        st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, 1, gelos_cursor_column(&c, r.line), -1,
-                            "expected a TRC file starting with \"PathFileType\", found \"%s\"",
+        st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.in.name, 1, gelos_cursor_column(&c, r.in.line),
+                            -1, "expected a TRC file starting with \"PathFileType\", found \"%s\"",
                             gelos_span_show(gelos_cursor_rest(&c), buf, 24));
         goto fail;
     }
@@ -309,30 +292,30 @@ static gelos_status trc_read(gelos_src *src, void *out, gelos_diag *d)
         char sep = gelos_cursor_char(&c, '\t') == 0  ? '\t'
                    : gelos_cursor_char(&c, ',') == 0 ? ','
                                                      : 0;
-        unsigned long col = gelos_cursor_column(&c, r.line);
+        unsigned long col = gelos_cursor_column(&c, r.in.line);
         if (!sep) {
-            st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, 1, col, -1,
+            st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.in.name, 1, col, -1,
                                 "expected a tab or comma after PathFileType, found \"%s\"",
                                 gelos_span_show(gelos_cursor_rest(&c), buf, 8));
             goto fail;
         }
         gelos_cursor_until(&c, &w, sep);
         if (!gelos_span_eq(gelos_span_trim(w), "4")) {
-            st = gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, r.name, 1, col, -1,
+            st = gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, r.in.name, 1, col, -1,
                                 "expected PathFileType 4 (X/Y/Z), found \"%s\"",
                                 gelos_span_show(w, buf, sizeof buf));
             goto fail;
         }
     }
     /* line 2: tab-separated if it holds a tab, else comma (pyomeca) */
-    got = next_line(&r, &st);
+    got = capture_next_line(&r.in, &st);
     if (got <= 0) {
         if (got == 0)
-            st = gelos_diag_set(d, GELOS_ERR_TRUNCATED, r.name, 2, 1, -1,
+            st = gelos_diag_set(d, GELOS_ERR_TRUNCATED, r.in.name, 2, 1, -1,
                                 "expected the header key names, found the end of the file");
         goto fail;
     }
-    r.delim = memchr(r.line, '\t', r.len) ? '\t' : ',';
+    r.delim = memchr(r.in.line, '\t', r.in.len) ? '\t' : ',';
     if ((st = split(&r)) != GELOS_OK || (st = read_header(&r, &meta, &h)) != GELOS_OK ||
         (st = read_names(&r, &h, &rows)) != GELOS_OK)
         goto fail;
@@ -340,14 +323,14 @@ static gelos_status trc_read(gelos_src *src, void *out, gelos_diag *d)
     if ((st = need_line(&r, "the X1 Y1 Z1 row")) != GELOS_OK)
         goto fail;
     for (;;) {
-        if (capture_cells_blank(&r.cells) ||
-            (r.cells.n > 2 && gelos_span_trim(r.cells.v[0]).n == 0 &&
-             gelos_span_istarts(gelos_span_trim(r.cells.v[2]), "X"))) {
+        if (capture_cells_blank(&r.in.cells) ||
+            (r.in.cells.n > 2 && gelos_span_trim(r.in.cells.v[0]).n == 0 &&
+             gelos_span_istarts(gelos_span_trim(r.in.cells.v[2]), "X"))) {
             /* axes row or a line of separators */
         } else if ((st = read_row(&r, &rows, &extra)) != GELOS_OK) {
             goto fail;
         }
-        got = next_line(&r, &st);
+        got = capture_next_line(&r.in, &st);
         if (got < 0)
             goto fail;
         if (got == 0)
@@ -357,11 +340,12 @@ static gelos_status trc_read(gelos_src *src, void *out, gelos_diag *d)
     }
     if (h.num_frames >= 0 && (size_t)h.num_frames != rows.n_rows)
         gelos_diag_warn(d, "%s: NumFrames says %ld, the file holds %zu data rows; using the rows",
-                        r.name, h.num_frames, rows.n_rows);
+                        r.in.name, h.num_frames, rows.n_rows);
     if (extra)
-        gelos_diag_warn(d, "%s: %zu cells beyond the %zu markers' columns ignored", r.name, extra,
-                        rows.n_markers);
-    st = capture_rows_to_take(&rows, h.rate > 0 ? h.rate : h.camera_rate, h.unit_mm, r.name, t, d);
+        gelos_diag_warn(d, "%s: %zu cells beyond the %zu markers' columns ignored", r.in.name,
+                        extra, rows.n_markers);
+    st = capture_rows_to_take(&rows, h.rate > 0 ? h.rate : h.camera_rate, h.unit_mm, r.in.name, t,
+                              d);
     if (st)
         goto fail;
     /* metadata moves over */
@@ -372,7 +356,7 @@ static gelos_status trc_read(gelos_src *src, void *out, gelos_diag *d)
     (void)i;
 fail:
     capture_rows_free(&rows);
-    capture_cells_free(&r.cells);
+    capture_cells_free(&r.in.cells);
     gelos_take_free(&meta);
     return st;
 }
