@@ -750,7 +750,7 @@ static gelos_status eval_take(eval_ctx *c, size_t ti, gelos_diag *d)
         *X(c, (int)m, X_OSC, ti) = fabs((double)no - (double)c->osc_orig[ti]);
     }
     if (c->has_blinks) {
-        char *cp = gelos_asprintf("%s/clean/%s.c3d", c->corpus, name);
+        char *cp = gelos_asprintf("%s/takes/%s.c3d", c->corpus, name);
         if (!cp)
             st = nomem(d);
         else if ((st = gelos_c3d_load_take(cp, &orig, d)) == GELOS_OK &&

@@ -129,21 +129,37 @@ GELOS_API gelos_status gelos_blink_detect(const double *open, size_t n, double r
                                           const gelos_blink_detect_opts *o, gelos_blink **out,
                                           size_t *n_out);
 
-/* Gaussian kernel density estimate of n values: the bandwidth of
- * Silverman's rule as scipy.stats.gaussian_kde(bw_method='silverman')
- * computes it, (3 n / 4)^(-1/5) times the sample standard deviation, and
- * the density at x. */
-GELOS_API double gelos_kde_bandwidth(const double *v, size_t n);
-GELOS_API double gelos_kde_pdf(const double *v, size_t n, double bw, double x);
+/* Gaussian kernel density estimate of n values v with weights w (NULL:
+ * all equal; otherwise positive, any scale): the bandwidth of Silverman's
+ * rule as scipy.stats.gaussian_kde(v, bw_method='silverman', weights=w)
+ * computes it, (3 n_eff / 4)^(-1/5) times the weighted standard deviation
+ * (n_eff = (sum w)^2 / sum w^2; with equal weights n and the sample
+ * standard deviation), and the density at x. NaN when it is undefined
+ * (fewer than 2 values, zero spread). */
+GELOS_API double gelos_kde_bandwidth(const double *v, const double *w, size_t n);
+GELOS_API double gelos_kde_pdf(const double *v, const double *w, size_t n, double bw, double x);
 
 /* Blink model. Plain struct; release with gelos_blink_model_free. */
 typedef struct gelos_blink_model {
     double rate;           /* frames per second */
     size_t shape_len;      /* frames of the generic blink */
-    double *shape;         /* [shape_len] factor on the opening, 1 at the ends, 0 when shut */
+    double *shape;         /* [shape_len] factor on the opening: 1 the eye's open level
+                              (the detector's), 0 shut; the ends a little below 1 */
     size_t n_delay;        /* delays between successive blinks of a take, s */
     double *delay;
+    double *delay_w;       /* [n_delay] their weights, summing to 1 (NULL: equal): a delay
+                              of x s fits whole in a take of L s with odds (L - x), so long
+                              delays are under-seen in short takes; the weight undoes that */
     double delay_bw;
+    int delay_log;         /* the delay and onset kernels are normal in log seconds (their
+                              bandwidths too): delays are positive and skewed; 0 in files
+                              of gelos 0.1, whose kernels are in seconds */
+    size_t n_onset;        /* a take's start to its first blink, s (0: none known; the
+                              first blink then as in a process already running) */
+    double *onset;
+    double *onset_w;       /* [n_onset] their weights, summing to 1: an onset of x s is
+                              seen only in takes longer than x, the weight undoes that */
+    double onset_bw;
     size_t n_dur;          /* blink durations, s */
     double *dur;
     double dur_bw;
@@ -152,16 +168,29 @@ typedef struct gelos_blink_model {
 GELOS_API void gelos_blink_model_free(gelos_blink_model *m);
 
 /* Fit on n_takes takes: open[i][len[i]] and their blinks blinks[i][nb[i]],
- * all at `rate`. GELOS_ERR_INVALID (d says why) with fewer than 2 blinks or
- * fewer than 2 delays. `m` is overwritten. */
+ * all at `rate`. The shape is the mean of the blinks' openings over the
+ * open level around each (the median over 1 s, as the detector's), each
+ * resampled to the mean length, then scaled so its lowest point is 0 and
+ * the open level stays 1 (paper Fig. 13; so a blink added over len frames
+ * is found again by the detector as len frames). The delays and onsets are
+ * weighted against the takes' lengths (delay_w, onset_w), their kernels
+ * log-normal (delay_log). GELOS_ERR_INVALID (d says why) with
+ * fewer than 2 blinks or fewer than 2 delays. `m` is overwritten. */
 GELOS_API gelos_status gelos_blink_model_fit(const double *const *open, const size_t *len,
                                              const gelos_blink *const *blinks, const size_t *nb,
                                              size_t n_takes, double rate, gelos_blink_model *m,
                                              gelos_diag *d);
 
-/* Blinks for n frames: delays and durations drawn from the model's
- * densities (positive draws only), the first blink one delay after frame
- * 0; deterministic for a seed. *out fresh (gelos_free), *n_out blinks. */
+/* The model's density of delays (which 'd') at x s: 'd' delays, 'o' onsets,
+ * 'l' durations; NaN for a density the model does not have. */
+GELOS_API double gelos_blink_density(const gelos_blink_model *m, char which, double x);
+
+/* Blinks for n frames: the first at an onset drawn from the model's onset
+ * density (without one, as in a renewal process already running when
+ * frame 0 starts: a delay drawn in proportion to its length, times a
+ * uniform phase), then delays and durations drawn from the model's
+ * densities (positive draws only); deterministic for a seed. *out fresh
+ * (gelos_free), *n_out blinks. */
 GELOS_API gelos_status gelos_blink_plan(const gelos_blink_model *m, size_t n, uint64_t seed,
                                         gelos_blink **out, size_t *n_out);
 
@@ -174,8 +203,14 @@ GELOS_API void gelos_blink_apply(const gelos_blink_model *m, const gelos_blink *
 
 /* The model file, JSON:
  *   {"generator": "gelos 0.1.0", "stage": "blinks", "rate": 100,
- *    "shape": [...], "delays_s": [...], "delay_bandwidth_s": b,
- *    "durations_s": [...], "duration_bandwidth_s": b}
+ *    "shape": [...], "delays_s": [...], "delay_weights": [...],
+ *    "delay_bandwidth_s": b, "delay_kernels": "log", "onsets_s": [...],
+ *    "onset_weights": [...], "onset_bandwidth_s": b, "durations_s": [...],
+ *    "duration_bandwidth_s": b}
+ * "delay_kernels" is "log" (delay_log) or absent (kernels in seconds).
+ * The weights are optional (absent: equal weights); when present they have
+ * one positive number per value, and the reader scales them to sum 1. The
+ * onsets are optional as a group (files of gelos 0.1 have none).
  * Written atomically; numbers with 17 digits, so a model reads back
  * exactly. The reader names path:line:col of a missing or wrong member. */
 GELOS_API gelos_status gelos_blink_model_write_path(const char *path, const gelos_blink_model *m,

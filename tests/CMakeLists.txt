@@ -132,8 +132,11 @@ add_test(NAME train_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_cli.sh $<TARGE
 set_tests_properties(train_cli PROPERTIES FIXTURES_REQUIRED annotate_corpus)
 # The training figures of the README on a full corpus of an unused seed
 # (slow: ctest -L slow).
+add_executable(laugh_batch laugh_batch.c)
+gelos_target_setup(laugh_batch)
+target_link_libraries(laugh_batch PRIVATE gelos::hmm gelos::io)
 add_test(NAME train_full COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_full.sh $<TARGET_FILE:gelos_cli>
-         ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+         ${CMAKE_CURRENT_BINARY_DIR}/tmp $<TARGET_FILE:laugh_batch> $<TARGET_FILE:test_laugh>)
 set_tests_properties(train_full PROPERTIES LABELS slow TIMEOUT 3000)
 
 # Training spread over shards (files, pass by pass) and over MPI ranks:

@@ -61,24 +61,41 @@ except ImportError:
 out = dict(l.split(" ", 1) for l in subprocess.run([tool, "model", *files], capture_output=True,
                                                    text=True, check=True).stdout.splitlines())
 vals = {k: np.array([float(x) for x in v.split()]) for k, v in out.items() if k != "plan"}
-for key, grid, pdf in (("delays", np.arange(101) * 0.1, "delay_pdf"),
-                       ("durations", np.arange(101) * 0.005, "dur_pdf")):
-    k = gaussian_kde(vals[key], bw_method="silverman")
-    ref = k(grid)
+# the delays' weights: the inverse of the odds that a delay fits whole in a take
+lengths = vals["lengths"] / 100.0
+x = vals["delays"]
+room = np.clip(lengths[None, :] - x[:, None], 0, None).sum(axis=1)
+w = 1 / np.maximum(room, 0.01)
+w /= w.sum()
+err = np.abs(w - vals["delay_weights"]).max() / w.max()
+ok = err < 1e-12
+failures += not ok
+print(f"delay weights over {len(lengths)} takes: largest difference {err:.2g} relative "
+      f"{'ok' if ok else 'FAILED'}")
+for key, weights, grid, pdf, in_log in (
+        ("delays", vals["delay_weights"], np.arange(101) * 0.1, "delay_pdf", True),
+        ("durations", None, np.arange(101) * 0.005, "dur_pdf", False)):
+    if in_log:  # kernels normal in log seconds: the density of x is that of log x over x
+        k = gaussian_kde(np.log(vals[key]), bw_method="silverman", weights=weights)
+        ref = np.zeros(len(grid))
+        ref[1:] = k(np.log(grid[1:])) / grid[1:]
+    else:
+        ref = gaussian_kde(vals[key], bw_method="silverman", weights=weights)(grid)
     err = np.abs(ref - vals[pdf]).max() / ref.max()
     ok = err < 1e-9
     failures += not ok
-    print(f"KDE of {len(vals[key])} {key}: largest difference to scipy {err:.2g} relative "
-          f"{'ok' if ok else 'FAILED'}")
+    print(f"KDE of {len(vals[key])} {key}{' (weighted, log kernels)' if in_log else ''}: largest "
+          f"difference to scipy {err:.2g} relative {'ok' if ok else 'FAILED'}")
 shape = vals["shape"]
-ok = abs(shape.min()) < 1e-12 and abs(shape.max() - 1) < 1e-12 and shape[0] > 0.5 and shape[-1] > 0.5
+ok = abs(shape.min()) < 1e-12 and shape.max() <= 1 and 0.5 < shape[0] < 0.999 and 0.5 < shape[-1] < 0.999
 failures += not ok
 print(f"shape: {len(shape)} frames, from {shape[0]:.2f} down to 0 at frame {int(np.argmin(shape))} "
-      f"and back to {shape[-1]:.2f} {'ok' if ok else 'FAILED'}")
+      f"and back to {shape[-1]:.2f} (1 = the open level) {'ok' if ok else 'FAILED'}")
 plan = [tuple(map(int, x.split(":"))) for x in out.get("plan", "").split()]
 gaps = np.diff([s for s, _ in plan]) / 100.0
+true_mean = float((vals["delay_weights"] * x).sum())
 print(f"plan of 600 s: {len(plan)} blinks, mean delay {gaps.mean():.2f} s "
-      f"(corpus {vals['delays'].mean():.2f} s)")
-ok = len(plan) > 10 and abs(gaps.mean() - vals["delays"].mean()) < 0.25 * vals["delays"].mean()
+      f"(the corpus's {x.mean():.2f} s as seen in its takes, {true_mean:.2f} s weighted)")
+ok = len(plan) > 10 and abs(gaps.mean() - true_mean) < 0.25 * true_mean
 failures += not ok
 sys.exit(1 if failures else 0)

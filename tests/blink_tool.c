@@ -54,15 +54,21 @@ int main(int argc, char **argv)
         printf("delays");
         for (k = 0; k < m.n_delay; k++)
             printf(" %.17g", m.delay[k]);
+        printf("\ndelay_weights");
+        for (k = 0; k < m.n_delay; k++)
+            printf(" %.17g", m.delay_w[k]);
+        printf("\nlengths");
+        for (k = 0; k < n; k++)
+            printf(" %zu", len[k]);
         printf("\ndurations");
         for (k = 0; k < m.n_dur; k++)
             printf(" %.17g", m.dur[k]);
         printf("\nbandwidths %.17g %.17g\ndelay_pdf", m.delay_bw, m.dur_bw);
         for (k = 0; k <= 100; k++)
-            printf(" %.17g", gelos_kde_pdf(m.delay, m.n_delay, m.delay_bw, 0.1 * (double)k));
+            printf(" %.17g", gelos_blink_density(&m, 'd', 0.1 * (double)k));
         printf("\ndur_pdf");
         for (k = 0; k <= 100; k++)
-            printf(" %.17g", gelos_kde_pdf(m.dur, m.n_dur, m.dur_bw, 0.005 * (double)k));
+            printf(" %.17g", gelos_blink_density(&m, 'l', 0.005 * (double)k));
         printf("\nshape");
         for (k = 0; k < m.shape_len; k++)
             printf(" %.6f", m.shape[k]);

@@ -228,7 +228,12 @@ static void test_blinks(void)
 static void test_blink_file(void)
 {
     double shape[4] = {1.0, 0.1, 0.0, 0.9}, delay[3] = {2.5, 3.25, 0.1 + 0.2}, dur[2] = {0.15, 0.2};
-    gelos_blink_model m = {100.0, 4, shape, 3, delay, 0.6, 2, dur, 0.01}, r;
+    double w[3] = {0.25, 0.5, 0.25};
+    double onset[2] = {0.5, 1.25}, ow[2] = {0.75, 0.25};
+    gelos_blink_model m = {.rate = 100.0, .shape_len = 4, .shape = shape, .n_delay = 3,
+                           .delay = delay, .delay_w = w, .delay_bw = 0.6, .n_onset = 2,
+                           .onset = onset, .onset_w = ow, .onset_bw = 0.2, .n_dur = 2,
+                           .dur = dur, .dur_bw = 0.01}, r;
     char path[512];
     gelos_diag d;
     static const struct {
@@ -246,6 +251,18 @@ static void test_blink_file(void)
          "\"delay_bandwidth_s\": 0.5, \"durations_s\": [0.2]}",
          1, "duration_bandwidth_s"},
         {"{\"stage\": \"blinks\",", 1, "expected"},
+        {"{\"stage\": \"blinks\", \"rate\": 100, \"shape\": [1, 0], \"delays_s\": [1, 2],\n"
+         "\"delay_bandwidth_s\": 0.5, \"durations_s\": [0.2], \"duration_bandwidth_s\": 0.1,\n"
+         "\"delay_weights\": [1]}",
+         3, "one per value"},
+        {"{\"stage\": \"blinks\", \"rate\": 100, \"shape\": [1, 0], \"delays_s\": [1, 2],\n"
+         "\"delay_bandwidth_s\": 0.5, \"durations_s\": [0.2], \"duration_bandwidth_s\": 0.1,\n"
+         "\"delay_weights\": [1,\n0]}",
+         4, "positive"},
+        {"{\"stage\": \"blinks\", \"rate\": 100, \"shape\": [1, 0], \"delays_s\": [1, 2],\n"
+         "\"delay_bandwidth_s\": 0.5, \"durations_s\": [0.2], \"duration_bandwidth_s\": 0.1,\n"
+         "\"onsets_s\": [1]}",
+         1, "onset_bandwidth_s"},
     };
     size_t i;
     gelos_diag_init(&d);
@@ -255,6 +272,9 @@ static void test_blink_file(void)
     CHECK(r.rate == 100.0 && r.shape_len == 4 && r.n_delay == 3 && r.n_dur == 2);
     CHECK(memcmp(r.shape, shape, sizeof shape) == 0 && memcmp(r.delay, delay, sizeof delay) == 0);
     CHECK(memcmp(r.dur, dur, sizeof dur) == 0 && r.delay_bw == 0.6 && r.dur_bw == 0.01);
+    CHECK(r.delay_w && memcmp(r.delay_w, w, sizeof w) == 0);
+    CHECK(r.n_onset == 2 && r.onset_bw == 0.2 && memcmp(r.onset, onset, sizeof onset) == 0 &&
+          r.onset_w && memcmp(r.onset_w, ow, sizeof ow) == 0);
     gelos_blink_model_free(&r);
     for (i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         gelos_status st = gelos_blink_model_read_mem(bad[i].text, strlen(bad[i].text), "b.json",

@@ -469,23 +469,31 @@ static void test_face_head(const gelos_laugh_models *m)
                da, db, pmax, world);
         CHECK(db > 2.0 && db > 4 * da && da < 1.0);
         CHECK(world < 1e-9);
-        /* rotations un-scaled: as large as the captured takes', not x the scale */
+        /* rotations un-scaled: as large as the captured takes', not x the scale
+         * (the largest pitch of up to 40 takes of the corpus) */
         {
-            char *p = gelos_asprintf("%s/takes/s1_u001.c3d", corpus);
-            gelos_take t;
-            gelos_diag d;
+            char *dir = gelos_asprintf("%s/takes", corpus), **names = NULL;
+            size_t nn = 0, j;
             double tmax = 0;
+            gelos_diag d;
             gelos_diag_init(&d);
-            CHECK_OK(gelos_c3d_load_take(p, &t, &d), &d);
-            for (f = 0; f < t.n_frames; f++)
-                if (t.head_mask && t.head_mask[f] && fabs(t.head_euler[f * 3 + 1]) > tmax)
-                    tmax = fabs(t.head_euler[f * 3 + 1]);
-            printf("head: captured pitch up to %.2f deg, generated %.2f deg (rotation scale "
-                   "%.3f)\n",
-                   tmax, pmax, ns->head_rotation_scale);
+            CHECK(dir && gelos_list_names(dir, ".c3d", &names, &nn) == GELOS_OK && nn > 0);
+            for (j = 0; j < nn && j < 40; j++) {
+                char *p = gelos_asprintf("%s/%s.c3d", dir, names[j]);
+                gelos_take t;
+                CHECK_OK(gelos_c3d_load_take(p, &t, &d), &d);
+                for (f = 0; f < t.n_frames; f++)
+                    if (t.head_mask && t.head_mask[f] && fabs(t.head_euler[f * 3 + 1]) > tmax)
+                        tmax = fabs(t.head_euler[f * 3 + 1]);
+                gelos_take_free(&t);
+                gelos_free(p);
+            }
+            printf("head: captured pitch up to %.2f deg in %zu takes, generated %.2f deg "
+                   "(rotation scale %.3f)\n",
+                   tmax, nn < 40 ? nn : 40, pmax, ns->head_rotation_scale);
             CHECK(pmax > 0.2 * tmax && pmax < 1.5 * tmax);
-            gelos_take_free(&t);
-            gelos_free(p);
+            gelos_list_free(names, nn);
+            gelos_free(dir);
         }
         (void)pa;
         /* the C3D written reads back with the corpus's markers and frames */

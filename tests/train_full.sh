@@ -2,14 +2,20 @@
 # The training figures the README gives, on a full synthetic corpus of a
 # seed used nowhere else (250 takes): every stage's log-likelihood per
 # frame never decreases within an EM stage, and the clustered models beat
-# the monophones on the held-out test takes, face and head.
-# usage: train_full.sh GELOS TMPDIR
+# the monophones on the held-out test takes, face and head. Then, on the
+# trained corpus: laughs generated for every take's labels and times
+# (laugh_batch) blink as the corpus does (blink_gen_check.py), and
+# test_laugh's checks (oscillation counts N = 1..7, lengths, blinks) on
+# these models.
+# usage: train_full.sh GELOS TMPDIR LAUGH_BATCH TEST_LAUGH
 set -u
 gelos=$1
 dir=$2/train_full
 py=/usr/bin/python3
 [ -x "$py" ] || py=python3
 fail() { echo "FAIL: $*"; exit 1; }
+batch=$3
+tlaugh=$4
 rm -rf "$dir"
 "$gelos" synth --preset full --seed 23 --no-audio -o "$dir/raw" > /dev/null || fail synth
 "$gelos" pipeline "$dir/raw" -o "$dir/corpus" > "$dir/pipeline.txt" 2>&1 || { tail -20 "$dir/pipeline.txt"; fail pipeline; }
@@ -32,4 +38,12 @@ for s in ("face", "head"):
         bad += 1
 sys.exit(1 if bad else 0)
 PY
+"$batch" "$dir/corpus" "$dir/gen" || fail "laughs for the corpus's takes"
+"$gelos" blinks "$dir/gen" > /dev/null || fail "the generated laughs' blinks"
+"$py" "$(dirname "$0")/blink_gen_check.py" "$dir/corpus/models/blinks.json" \
+    "$dir/gen/models/blinks.json" || fail "the generated blinks against the corpus's"
+"$tlaugh" "$dir/corpus" > "$dir/laugh.txt" 2>&1
+rc=$?
+grep -v '^  ' "$dir/laugh.txt"
+[ $rc -eq 0 ] || fail "test_laugh on the full corpus's models"
 rm -rf "$dir"
