@@ -41,3 +41,13 @@ target_link_libraries(bench_mlpg PRIVATE gelos::hmm m)
 add_executable(bench_serve bench_serve.c)
 gelos_target_setup(bench_serve)
 target_link_libraries(bench_serve PRIVATE gelos::serve PkgConfig::MODBUS Threads::Threads m)
+
+# Parameter generation against libHTSEngine: bench/bench_generate.sh
+# BUILD_DIR CORPUS [RUNS] (hts_gen_peer needs Debian libhtsengine-dev).
+find_library(GELOS_BENCH_HTS_ENGINE NAMES HTSEngine)
+find_path(GELOS_BENCH_HTS_ENGINE_INCLUDE HTS_engine.h)
+if(GELOS_BENCH_HTS_ENGINE AND GELOS_BENCH_HTS_ENGINE_INCLUDE)
+  add_executable(hts_gen_peer hts_gen_peer.c)
+  target_include_directories(hts_gen_peer PRIVATE ${GELOS_BENCH_HTS_ENGINE_INCLUDE})
+  target_link_libraries(hts_gen_peer PRIVATE ${GELOS_BENCH_HTS_ENGINE} m)
+endif()

@@ -17,6 +17,7 @@
  * Window files (HTS demo data/win/): "n c_1 ... c_n" on one line, the
  * coefficients of a dynamic-feature window centred on the current frame
  * (static "1 1", delta "3 -0.5 0 0.5", delta-delta "3 1 -2 1"). */
+#define _GNU_SOURCE /* memmem */
 #include <stdlib.h>
 #include <string.h>
 
@@ -102,6 +103,11 @@ fail:
 int gelos_hts_pattern_match(const char *p, const char *s)
 {
     const char *star = NULL, *resume = NULL;
+    if (p[0] == '*') { /* "*text*", most questions' form: a substring search */
+        size_t n = strcspn(p + 1, "*?");
+        if (n && p[1 + n] == '*' && p[2 + n] == 0)
+            return memmem(s, strlen(s), p + 1, n) != NULL;
+    }
     while (*s) {
         if (*p == '*') {
             star = p++;

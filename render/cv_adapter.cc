@@ -1,7 +1,9 @@
 // The canvas of gelos_render.h on OpenCV: the only file of gelos that
 // includes OpenCV. Every OpenCV call is made inside a try block, so an
 // exception (cv::Exception, std::bad_alloc) becomes a gelos_status and
-// never crosses into C.
+// never crosses into C. Built as the module gelos-opencv.so, which render
+// loads on first use (cv_backend.h); its one exported symbol is the table
+// at the end of this file.
 //
 // OpenCV stores pixels as BGR; the canvas API speaks RGB.
 #include <opencv2/core.hpp>
@@ -17,7 +19,7 @@
 #include <cstring>
 #include <vector>
 
-#include "render_internal.h"
+#include "cv_backend.h"
 
 struct gelos_canvas {
     cv::Mat img; // CV_8UC3, BGR
@@ -489,6 +491,28 @@ gelos_status gelos_video_probe(const char *path, size_t *frames, int *width, int
     }
     gelos_video_reader_close(r);
     return st == GELOS_ERR_NOT_FOUND ? GELOS_OK : st;
+}
+
+void rnd_cv_host_set(const rnd_cv_host *h);
+
+static const rnd_cv_backend kBackend = {
+    GELOS_CV_BACKEND_VERSION, sizeof(rnd_cv_backend), gelos_canvas_new, gelos_canvas_free,
+    gelos_canvas_width, gelos_canvas_height, gelos_canvas_pixel, gelos_canvas_line,
+    gelos_canvas_polyline, gelos_canvas_circle, gelos_canvas_rect, gelos_canvas_text,
+    gelos_canvas_text_extent, gelos_canvas_encode_png, gelos_canvas_write_png,
+    gelos_canvas_copy_rgb, gelos_canvas_triangle, gelos_canvas_ellipse, gelos_canvas_paste,
+    rnd_canvas_bgr, rnd_mjpeg_open, rnd_mjpeg_write, rnd_mjpeg_close, gelos_video_reader_open,
+    gelos_video_reader_next, gelos_video_reader_close, gelos_video_probe};
+
+__attribute__((visibility("default"))) const rnd_cv_backend *
+gelos_opencv_backend(const rnd_cv_host *host);
+
+const rnd_cv_backend *gelos_opencv_backend(const rnd_cv_host *host)
+{
+    if (!host || host->version != GELOS_CV_BACKEND_VERSION)
+        return nullptr;
+    rnd_cv_host_set(host);
+    return &kBackend;
 }
 
 } // extern "C"
