@@ -7,10 +7,13 @@
  * corpus's takes; the generator makes them from its trained models (see
  * "Writing a source").
  *
- * Two threads: the publisher wakes on absolute CLOCK_MONOTONIC deadlines
- * (clock_nanosleep), copies the frame it prepared ahead into the registers
- * under a mutex, then pulls the next frames from the source; the caller's
- * thread runs gelos_serve_run, a select() loop over the listening socket and
+ * Three threads: the publisher wakes on absolute CLOCK_MONOTONIC deadlines
+ * (clock_nanosleep) and copies the next prepared frame into the registers
+ * under a mutex; the preparer acts on commands (a laugh's generation may
+ * take longer than a frame) and keeps a few frames from the source queued
+ * ahead, so the publisher never waits for the source (a frame it finds
+ * missing is the last one again, counted late); the caller's thread runs
+ * gelos_serve_run, a select() loop over the listening socket and
  * every client that hands complete requests to libmodbus's modbus_receive /
  * modbus_reply. Client sockets are non-blocking: a client that stops reading
  * is closed when its replies no longer fit in its socket buffer, and a
@@ -270,7 +273,8 @@ typedef struct gelos_serve_opts {
 
 typedef struct gelos_serve_stats {
     uint64_t frames;     /* frames published */
-    uint64_t late;       /* frames published more than 2 ms after their deadline */
+    uint64_t late;       /* frames published more than 2 ms after their deadline, and
+                          * ticks that passed with no frame prepared */
     uint64_t requests;   /* requests answered (exceptions included) */
     uint64_t exceptions; /* of which exceptions */
     uint64_t clients;    /* connections accepted */

@@ -35,7 +35,7 @@
 
 #define MBAP_LEN 7
 #define MAX_ADU 260
-#define AHEAD 5      /* frames prepared before they are due */
+#define AHEAD 40     /* frames prepared before they are due (a command replaces them) */
 #define QUEUE_LEN 64 /* frames a pull may deliver at once, plus AHEAD */
 #define PERIOD_NS (1000000000L / GELOS_SERVE_RATE)
 #define LATE_NS 2000000L
@@ -71,13 +71,14 @@ struct gelos_serve {
 
     gelos_serve_stats stats;
 
-    /* publisher */
-    pthread_t thread;
-    int thread_started;
+    /* publisher and preparer; the queue between them under lock */
+    pthread_t thread, prep_thread;
+    int thread_started, prep_started;
     gelos_status pub_status;
     gelos_diag pub_diag;
     gelos_serve_frame queue[QUEUE_LEN];
     size_t q_head, q_count;
+    gelos_serve_frame pulled[QUEUE_LEN]; /* the preparer's, outside the lock */
     uint32_t laugh_len_ms;
 };
 
@@ -174,35 +175,51 @@ int gelos_serve_encode_frame(const gelos_serve_frame *f, size_t n_markers, size_
     return clipped;
 }
 
-/* ---- publisher ----------------------------------------------------------- */
+/* ---- publisher and preparer ----------------------------------------------- */
 
+/* The preparer: pull frames from the source until AHEAD are queued, the
+ * pull itself made outside the lock (into s->pulled), so the publisher is
+ * never held up by the source. The preparer's thread only. */
 static gelos_status refill(gelos_serve *s)
 {
-    while (s->q_count < AHEAD) {
-        size_t tail = (s->q_head + s->q_count) % QUEUE_LEN, room = QUEUE_LEN - s->q_count, n = 0;
+    for (;;) {
+        size_t want, n = 0, i;
         gelos_status st;
-        /* a pull writes contiguous frames: stop at the end of the array */
-        if (room > QUEUE_LEN - tail)
-            room = QUEUE_LEN - tail;
-        st = s->src.pull(s->src.ud, s->queue + tail, room, &n, &s->pub_diag);
+        pthread_mutex_lock(&s->lock);
+        want = s->q_count < AHEAD ? QUEUE_LEN - s->q_count : 0;
+        pthread_mutex_unlock(&s->lock);
+        if (!want || atomic_load(&s->stopping))
+            return GELOS_OK;
+        st = s->src.pull(s->src.ud, s->pulled, want, &n, &s->pub_diag);
         if (st)
             return st;
-        if (n == 0 || n > room)
+        if (n == 0 || n > want)
             return gelos_diag_set(&s->pub_diag, GELOS_ERR_INVALID, NULL, 0, 0, -1,
-                                  "the frame source gave %zu frames for a block of %zu", n, room);
-        s->q_count += n;
+                                  "the frame source gave %zu frames for a block of %zu", n, want);
+        pthread_mutex_lock(&s->lock);
+        for (i = 0; i < n && s->q_count < QUEUE_LEN; i++, s->q_count++)
+            s->queue[(s->q_head + s->q_count) % QUEUE_LEN] = s->pulled[i];
+        pthread_mutex_unlock(&s->lock);
     }
-    return GELOS_OK;
 }
 
-static void publish(gelos_serve *s, const gelos_serve_frame *f, uint32_t counter,
-                    const struct timespec *at)
+/* Publish the next queued frame as frame `counter`: taken from the queue
+ * and written into the registers in one step under the lock, so a command
+ * acknowledged (take_command) is never followed by a frame it replaced.
+ * 0 when the queue is empty. */
+static int publish_next(gelos_serve *s, uint32_t counter, const struct timespec *at)
 {
     uint16_t regs[GELOS_SERVE_FRAME_REGS];
     uint16_t *ir = s->map->tab_input_registers;
     int64_t us = ts_diff_ns(at, &s->t0) / 1000;
-    gelos_serve_encode_frame(f, s->src.n_markers, s->src.n_pcs, counter, (uint32_t)us, regs);
+    const gelos_serve_frame *f;
     pthread_mutex_lock(&s->lock);
+    if (!s->q_count) {
+        pthread_mutex_unlock(&s->lock);
+        return 0;
+    }
+    f = &s->queue[s->q_head];
+    gelos_serve_encode_frame(f, s->src.n_markers, s->src.n_pcs, counter, (uint32_t)us, regs);
     memcpy(ir + GELOS_SERVE_IR_CURRENT, regs, sizeof regs);
     memcpy(ir + GELOS_SERVE_IR_RING + GELOS_SERVE_RING_STRIDE * (counter % GELOS_SERVE_RING_LENGTH),
            regs, sizeof regs);
@@ -211,18 +228,25 @@ static void publish(gelos_serve *s, const gelos_serve_frame *f, uint32_t counter
     put32(ir + GELOS_SERVE_IR_LAUGH_TIME_MS,
           f->laughing ? f->laugh_frame * (1000u / GELOS_SERVE_RATE) : 0);
     put32(ir + GELOS_SERVE_IR_LAUGH_LENGTH_MS, f->laughing ? s->laugh_len_ms : 0);
+    s->q_head = (s->q_head + 1) % QUEUE_LEN;
+    s->q_count--;
     s->stats.frames++;
     pthread_mutex_unlock(&s->lock);
+    return 1;
 }
 
-/* Act on a command the server loop handed over: start or stop a laugh, then
- * acknowledge its sequence number. */
-static void take_command(gelos_serve *s)
+/* Act on a command the server loop handed over: start or stop a laugh,
+ * pull its first frames, then, in one step under the lock, replace the
+ * frames queued ahead with them and acknowledge the sequence number, so
+ * the first frame published after the acknowledgement is the new one's
+ * first. The preparer's thread only; an error is the source's. */
+static gelos_status take_command(gelos_serve *s)
 {
-    int pending;
+    int pending, swap = 0;
     uint16_t seq, cmd, result = GELOS_SERVE_RESULT_OK;
     gelos_serve_laugh p;
-    size_t n = 0;
+    size_t n = 0, n0 = 0, i;
+    gelos_status st = GELOS_OK;
     pthread_mutex_lock(&s->lock);
     pending = s->cmd_pending;
     seq = s->cmd_seq;
@@ -231,24 +255,36 @@ static void take_command(gelos_serve *s)
     s->cmd_pending = 0;
     pthread_mutex_unlock(&s->lock);
     if (!pending)
-        return;
+        return GELOS_OK;
     if (cmd == GELOS_SERVE_CMD_LAUGH) {
         gelos_diag d;
         gelos_diag_init(&d);
-        if (s->src.start(s->src.ud, &p, &n, &d) == GELOS_OK) {
-            s->q_count = 0; /* the neutral frames prepared ahead are dropped */
-            s->laugh_len_ms = (uint32_t)(n > UINT32_MAX / 10 ? UINT32_MAX : n * 10);
-        } else {
+        if (s->src.start(s->src.ud, &p, &n, &d) == GELOS_OK)
+            swap = 1;
+        else
             result = GELOS_SERVE_RESULT_REFUSED;
-        }
     } else if (cmd == GELOS_SERVE_CMD_STOP) {
         if (s->src.stop)
             s->src.stop(s->src.ud);
-        s->q_count = 0;
+        swap = 1;
     } else if (cmd != GELOS_SERVE_CMD_NONE) {
         result = GELOS_SERVE_RESULT_UNKNOWN;
     }
+    if (swap && (st = s->src.pull(s->src.ud, s->pulled, AHEAD, &n0, &s->pub_diag)) == GELOS_OK &&
+        (n0 == 0 || n0 > AHEAD))
+        st = gelos_diag_set(&s->pub_diag, GELOS_ERR_INVALID, NULL, 0, 0, -1,
+                            "the frame source gave %zu frames for a block of %d", n0, AHEAD);
+    if (st)
+        return st;
     pthread_mutex_lock(&s->lock);
+    if (swap) { /* the frames prepared ahead are dropped */
+        s->q_head = 0;
+        s->q_count = n0;
+        for (i = 0; i < n0; i++)
+            s->queue[i] = s->pulled[i];
+        if (cmd == GELOS_SERVE_CMD_LAUGH)
+            s->laugh_len_ms = (uint32_t)(n > UINT32_MAX / 10 ? UINT32_MAX : n * 10);
+    }
     s->map->tab_input_registers[GELOS_SERVE_IR_ACK] = seq;
     s->map->tab_input_registers[GELOS_SERVE_IR_RESULT] = result;
     if (cmd == GELOS_SERVE_CMD_LAUGH && result == GELOS_SERVE_RESULT_OK) {
@@ -256,14 +292,40 @@ static void take_command(gelos_serve *s)
         s->map->tab_input_registers[GELOS_SERVE_IR_LAUGHS] = (uint16_t)s->stats.laughs;
     }
     pthread_mutex_unlock(&s->lock);
+    return GELOS_OK;
 }
 
+/* The preparer's thread: commands (a laugh's generation may take longer
+ * than a frame) and the source's frames, polled every millisecond; it
+ * stops the server when the source fails. */
+static void *preparer(void *arg)
+{
+    gelos_serve *s = arg;
+    gelos_status st = GELOS_OK;
+    while (!st && !atomic_load(&s->stopping)) {
+        struct timespec nap = {0, 1000000L};
+        if (!(st = take_command(s)))
+            st = refill(s);
+        if (!st)
+            nanosleep(&nap, NULL);
+    }
+    if (st) {
+        s->pub_status = st;
+        gelos_serve_stop(s);
+    }
+    return NULL;
+}
+
+/* The publisher's thread: one frame every 10 ms on absolute deadlines,
+ * taken from the queue; when the preparer has none ready, the tick passes
+ * without a frame (counted late), so a frame counter always names one
+ * frame of the source. */
 static void *publisher(void *arg)
 {
     gelos_serve *s = arg;
     struct timespec next, at;
     uint32_t counter = 0;
-    gelos_status st;
+    int started = 0;
     if (s->want_realtime) {
         struct sched_param sp;
         memset(&sp, 0, sizeof sp);
@@ -274,33 +336,30 @@ static void *publisher(void *arg)
             pthread_mutex_unlock(&s->lock);
         }
     }
-    st = refill(s);
     clock_gettime(CLOCK_MONOTONIC, &next);
-    while (!st && !atomic_load(&s->stopping)) {
-        int rc;
+    while (!atomic_load(&s->stopping)) {
+        int rc, ready, late;
         ts_add_ns(&next, PERIOD_NS);
         do
             rc = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL);
         while (rc == EINTR && !atomic_load(&s->stopping));
         clock_gettime(CLOCK_MONOTONIC, &at);
-        publish(s, &s->queue[s->q_head], ++counter, &at);
-        s->q_head = (s->q_head + 1) % QUEUE_LEN;
-        s->q_count--;
-        if (ts_diff_ns(&at, &next) > LATE_NS) {
+        ready = publish_next(s, counter + 1, &at);
+        if (!ready && !started)
+            continue; /* nothing prepared yet: the first frame is not due */
+        started = 1;
+        if (ready)
+            counter++;
+        late = ts_diff_ns(&at, &next) > LATE_NS;
+        if (late || !ready) {
             pthread_mutex_lock(&s->lock);
             s->stats.late++;
             pthread_mutex_unlock(&s->lock);
-            /* After a long stall (a suspended process) restart the clock
-             * rather than publishing a burst of frames. */
-            if (ts_diff_ns(&at, &next) > 10 * PERIOD_NS)
-                next = at;
         }
-        take_command(s);
-        st = refill(s);
-    }
-    if (st) {
-        s->pub_status = st;
-        gelos_serve_stop(s);
+        /* After a long stall (a suspended process) restart the clock
+         * rather than publishing a burst of frames. */
+        if (late && ts_diff_ns(&at, &next) > 10 * PERIOD_NS)
+            next = at;
     }
     return NULL;
 }
@@ -530,11 +589,21 @@ gelos_status gelos_serve_run(gelos_serve *s, gelos_diag *d)
     /* Signals go to the caller's thread, where its handler runs. */
     sigfillset(&all);
     pthread_sigmask(SIG_BLOCK, &all, &old);
-    rc = pthread_create(&s->thread, NULL, publisher, s);
+    rc = pthread_create(&s->prep_thread, NULL, preparer, s);
+    if (!rc) {
+        s->prep_started = 1;
+        rc = pthread_create(&s->thread, NULL, publisher, s);
+    }
     pthread_sigmask(SIG_SETMASK, &old, NULL);
-    if (rc)
+    if (rc) {
+        if (s->prep_started) {
+            atomic_store(&s->stopping, 1);
+            pthread_join(s->prep_thread, NULL);
+            s->prep_started = 0;
+        }
         return gelos_diag_set(d, GELOS_ERR_IO, NULL, 0, 0, -1,
                               "cannot start the publisher thread: %s", strerror(rc));
+    }
     s->thread_started = 1;
     while (!atomic_load(&s->stopping)) {
         fd_set rs;
@@ -577,6 +646,7 @@ gelos_status gelos_serve_run(gelos_serve *s, gelos_diag *d)
     }
     atomic_store(&s->stopping, 1);
     pthread_join(s->thread, NULL);
+    pthread_join(s->prep_thread, NULL);
     if (s->pub_status) {
         if (d) {
             *d = s->pub_diag;

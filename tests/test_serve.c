@@ -238,7 +238,10 @@ static void check_laugh(modbus_t *mb, gelos_serve_source *ref, uint16_t seq, uin
         sleep_ms(2);
     }
     CHECK(st[GELOS_SERVE_IR_ACK] == seq);
-    first = last + 1; /* the laugh's frame 0 */
+    /* the laugh's frame 0 is the first frame published after the
+     * acknowledgement, which the status read that showed it may already
+     * count: last or last + 1 */
+    first = last + 1;
     /* Each laugh frame is compared with the reference frame of the same
      * index; a frame the test thread was too slow to read from the ring (a
      * loaded machine) is counted, not compared (serve_pymodbus checks that
@@ -254,8 +257,13 @@ static void check_laugh(modbus_t *mb, gelos_serve_source *ref, uint16_t seq, uin
                 continue;
             CHECK(r[GELOS_SERVE_FR_FLAGS] & GELOS_SERVE_FLAG_LAUGHING);
             lf = r[GELOS_SERVE_FR_LAUGH_FRAME];
-            if (!strict_start && !got) {
-                CHECK(lf <= k && k - lf <= first);
+            if (!got) {
+                if (strict_start)
+                    CHECK_MSG(lf <= k && (k - lf == first || k - lf + 1 == first),
+                              "laugh frame %zu at frame %u, acknowledged at frame %u", lf, k,
+                              last);
+                else
+                    CHECK(lf <= k && k - lf <= first);
                 first = k - (uint32_t)lf;
             }
             CHECK(lf == k - first);
@@ -435,7 +443,8 @@ static void test_generator(const char *serve_corpus, const char *models, const c
     {
         gelos_serve_stats ss;
         gelos_serve_get_stats(run.s, &ss);
-        printf("generator: %llu of %llu frames published late (start runs MLPG)\n",
+        printf("generator: %llu of %llu frames published late (the laugh's generation runs "
+               "beside the publisher)\n",
                (unsigned long long)ss.late, (unsigned long long)ss.frames);
     }
     gelos_serve_stop(run.s);
