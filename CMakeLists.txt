@@ -32,6 +32,7 @@ set(GELOS_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/gelos)
 
 add_subdirectory(core)
 add_subdirectory(io)
+add_subdirectory(corpus)
 add_subdirectory(ingest)
 add_subdirectory(clean)
 add_subdirectory(segment)

@@ -12,7 +12,7 @@
 #include "gelos_json.h"
 #include "gelos_manifest.h"
 #include "gelos_pca.h"
-#include "gelos_segment.h"
+#include "gelos_corpus.h"
 #include "gelos_text.h"
 
 void gelos_annotate_opts_default(gelos_annotate_opts *o)
@@ -105,7 +105,7 @@ static gelos_status draw_split(ann_take *takes, size_t n, size_t n_test, uint64_
     if (seqs && test) {
         for (i = 0; i < n; i++)
             seqs[i] = takes[i].seq;
-        st = gelos_segment_draw_split(seqs, n, n_test, seed, test, &drawn);
+        st = gelos_corpus_draw_split(seqs, n, n_test, seed, test, &drawn);
         for (i = 0; !st && i < n; i++)
             takes[i].test = test[i];
     }
@@ -300,8 +300,8 @@ static gelos_status mkdir_under(const char *base, const char *sub, gelos_diag *d
 /* The Method 2 features of the paper's Table 4: one PCA over the face and
  * the head translations (c->k components), then the three head rotations
  * as they are in the data. c->m2[N][k + 3]. */
-static gelos_status method2_features(ann_corpus *c, const gelos_segment_data *sd,
-                                     gelos_pca_model *m, gelos_diag *d)
+static gelos_status method2_features(ann_corpus *c, const gelos_corpus_data *sd, gelos_pca_model *m,
+                                     gelos_diag *d)
 {
     const size_t fd = sd->face_dim, D = fd + 3, K = c->k + 3;
     double *X = gelos_mallocarray(sd->n * D + 1, sizeof *X);
@@ -742,7 +742,7 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
 {
     gelos_annotate_opts def;
     gelos_annotate_summary sum;
-    gelos_segment_data sd;
+    gelos_corpus_data sd;
     gelos_pca_model fm, hm, m2;
     ann_corpus c;
     double hscale[6];
@@ -768,8 +768,8 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
         return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
                               "%zu principal components asked, the head has 6", c.k);
 
-    if ((st = gelos_segment_load_corpus(corpus_dir, GELOS_SEGMENT_SOURCE_AUTO, NULL, 0, progress,
-                                        ud, &sd, d)) != GELOS_OK)
+    if ((st = gelos_corpus_load(corpus_dir, GELOS_CORPUS_SOURCE_AUTO, NULL, 0, progress, ud, &sd,
+                                d)) != GELOS_OK)
         goto done;
     gelos_head_rotation_scale(sd.head, sd.n, hscale);
     if ((st = load_model(corpus_dir, "pca_face.txt", sd.face, sd.n, sd.face_dim, NULL, "face",
@@ -964,7 +964,7 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
                 gelos_diag_prefix(d, "take %s: ", t->name);
                 goto done;
             }
-            if (o->review && (st = ann_review_take(&c, t, d)) != GELOS_OK) {
+            if (o->review && o->figure_sink && (st = ann_review_take(&c, t, d)) != GELOS_OK) {
                 gelos_diag_prefix(d, "take %s: ", t->name);
                 goto done;
             }
@@ -983,7 +983,7 @@ done:
     gelos_pca_model_free(&fm);
     gelos_pca_model_free(&hm);
     gelos_pca_model_free(&m2);
-    gelos_segment_data_free(&sd);
+    gelos_corpus_data_free(&sd);
     gelos_free(corr_dir);
     gelos_free(face_dir);
     return st;

@@ -51,6 +51,7 @@
 #ifndef GELOS_ANNOTATE_H
 #define GELOS_ANNOTATE_H
 
+#include "gelos_figure.h"
 #include "gelos_hts.h"
 #include "gelos_htk.h"
 
@@ -199,6 +200,10 @@ typedef struct gelos_annotate_opts {
     size_t n_pcs;                /* statics per stream, default 4 */
     int write_hts;               /* CORPUS/hts/, default 1 */
     int review;                  /* CORPUS/review/, default 1 */
+    gelos_figure_sink figure_sink; /* draws the review pictures (render's
+                                    * gelos_figure_sink_png); NULL, the default: only
+                                    * the index is written */
+    void *figure_ud;
     int exports;                 /* CORPUS/annotations/, default 1 */
     int textgrid, eaf;           /* export formats, default 1 and 1 */
     size_t n_test;               /* test takes when the manifest has no test_split, 19 */

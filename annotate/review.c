@@ -2,26 +2,15 @@
  * PC1 and PC2 over time on bands coloured by class (paper Fig. 9) and the
  * oriented head PC1 and PC2 with the oscillation boundaries (Fig. 10);
  * frames whose data was filled are dotted red and frames to review
- * magenta on every curve. CORPUS/review/index.html lists the takes, the
+ * magenta on every curve, described as figures (core/gelos_figure.h) for
+ * the caller's sink to draw. CORPUS/review/index.html lists the takes, the
  * ones needing a look first. */
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "annotate_internal.h"
-#include "gelos_render.h"
-
-static gelos_rgb class_colour(int cls)
-{
-    switch (cls) {
-    case 0:
-        return gelos_rgb_make(160, 160, 160); /* A: grey */
-    case 1:
-        return gelos_rgb_make(255, 160, 60); /* B: orange */
-    default:
-        return gelos_rgb_make(90, 150, 230); /* C: blue */
-    }
-}
+#include "gelos_figure.h"
 
 static void range_of(const double *x, size_t stride, size_t n, double *lo, double *hi)
 {
@@ -46,44 +35,44 @@ static void range_of(const double *x, size_t stride, size_t n, double *lo, doubl
     }
 }
 
-static void panel(gelos_plot *p, const ann_take *t, const double *pc, size_t stride, size_t comp,
+static void panel(gelos_figure *f, const ann_take *t, const double *pc, size_t stride, size_t comp,
                   int row, int head, const char *title, double *xs, double *ys)
 {
     double lo, hi, dur = (double)t->n / t->rate;
     size_t i, nf = 0;
-    gelos_rgb line = gelos_rgb_make(20, 20, 20);
-    gelos_plot_panel(p, 0, row, 1, 4);
+    gelos_rgb line = gelos_ink();
+    gelos_fig_panel(f, 0, row, 1, 4);
     range_of(pc + comp, stride, t->n, &lo, &hi);
-    gelos_plot_axes(p, 0, dur, lo, hi, row == 3 ? "time (s)" : NULL, head ? "head" : "face", title,
-                    0);
+    gelos_fig_axes(f, 0, dur, lo, hi, row == 3 ? "time (s)" : NULL, head ? "head" : "face", title,
+                   0);
     if (!head) {
         for (i = 0; i < t->face.n; i++)
-            gelos_plot_band(p, (double)t->face.u[i].start / t->rate,
-                            (double)t->face.u[i].end / t->rate, class_colour(t->face.u[i].cls),
-                            0.35);
+            gelos_fig_band(f, (double)t->face.u[i].start / t->rate,
+                           (double)t->face.u[i].end / t->rate,
+                           gelos_class_colour_index(t->face.u[i].cls), 0.35);
     } else {
         for (i = 0; i < t->head.n; i++)
             if (t->head.u[i].cls == GELOS_HEAD_OSC)
-                gelos_plot_band(p, (double)t->head.u[i].start / t->rate,
-                                (double)t->head.u[i].end / t->rate,
-                                (t->head.u[i].pos % 2) ? gelos_rgb_make(255, 220, 180)
-                                                       : gelos_rgb_make(255, 240, 200),
-                                0.8);
+                gelos_fig_band(f, (double)t->head.u[i].start / t->rate,
+                               (double)t->head.u[i].end / t->rate,
+                               (t->head.u[i].pos % 2) ? gelos_rgb_make(255, 220, 180)
+                                                      : gelos_rgb_make(255, 240, 200),
+                               0.8);
     }
-    gelos_plot_grid(p);
+    gelos_fig_grid(f);
     for (i = 0; i < t->n; i++) {
         xs[i] = (double)i / t->rate;
         ys[i] = pc[i * stride + comp];
     }
-    gelos_plot_line(p, xs, ys, t->n, line, 1);
+    gelos_fig_line(f, xs, ys, t->n, line, 1);
     if (head)
         for (i = 0; i < t->head.n; i++)
             if (t->head.u[i].cls == GELOS_HEAD_OSC) {
-                gelos_plot_vline(p, (double)t->head.u[i].start / t->rate,
-                                 gelos_rgb_make(210, 30, 30), 1);
+                gelos_fig_vline(f, (double)t->head.u[i].start / t->rate,
+                                gelos_mark_colour(GELOS_MARK_BOUNDARY), 1);
                 if (i + 1 == t->head.n || t->head.u[i + 1].cls != GELOS_HEAD_OSC)
-                    gelos_plot_vline(p, (double)t->head.u[i].end / t->rate,
-                                     gelos_rgb_make(210, 30, 30), 1);
+                    gelos_fig_vline(f, (double)t->head.u[i].end / t->rate,
+                                    gelos_mark_colour(GELOS_MARK_BOUNDARY), 1);
             }
     if (t->flags) {
         int pass;
@@ -96,20 +85,17 @@ static void panel(gelos_plot *p, const ann_take *t, const double *pc, size_t str
                     nf++;
                 }
             if (nf)
-                gelos_plot_scatter(p, xs, ys, nf, NULL,
-                                   pass ? gelos_rgb_make(200, 0, 200) : gelos_rgb_make(230, 0, 0),
-                                   pass ? 2.5 : 1.8);
+                gelos_fig_scatter(f, xs, ys, nf, NULL,
+                                  gelos_mark_colour(pass ? GELOS_MARK_REVIEW : GELOS_MARK_FILLED),
+                                  pass ? 2.5 : 1.8);
         }
     }
     if (row == 0) {
-        const char *names[] = {"A neutral", "B laugh", "C shaky", "filled", "review"};
-        gelos_rgb cols[5];
-        cols[0] = class_colour(0);
-        cols[1] = class_colour(1);
-        cols[2] = class_colour(2);
-        cols[3] = gelos_rgb_make(230, 0, 0);
-        cols[4] = gelos_rgb_make(200, 0, 200);
-        gelos_plot_legend(p, names, cols, 5, 0);
+        const char *names[] = {"filled", "review"};
+        gelos_rgb cols[2];
+        cols[0] = gelos_mark_colour(GELOS_MARK_FILLED);
+        cols[1] = gelos_mark_colour(GELOS_MARK_REVIEW);
+        gelos_fig_class_legend(f, names, cols, 2, GELOS_LEGEND_TOP_RIGHT);
     }
 }
 
@@ -119,29 +105,30 @@ gelos_status ann_review_take(const ann_corpus *c, const ann_take *t, gelos_diag 
     char *path = gelos_asprintf("%s/review/%s.png", c->dir, t->name);
     double *xs = gelos_mallocarray(t->n + 1, sizeof *xs);
     double *ys = gelos_mallocarray(t->n + 1, sizeof *ys);
-    gelos_plot *p = NULL;
+    gelos_figure fig;
     char title[256];
     gelos_status st;
 
+    gelos_figure_init(&fig, 1400, 1000);
     if (!dir || !path || !xs || !ys) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
         goto done;
     }
-    if ((st = gelos_mkdirs(dir, d)) != GELOS_OK ||
-        (st = gelos_plot_new(&p, 1400, 1000, d)) != GELOS_OK)
+    if ((st = gelos_mkdirs(dir, d)) != GELOS_OK)
         goto done;
     gelos_snprintf_c(title, sizeof title, "%s  %s  (%zu frames, %.0f fps)%s%s", t->name, t->seq,
                      t->n, t->rate, t->corrected ? "  corrected" : "",
                      t->stale ? " (data changed)" : "");
-    gelos_plot_suptitle(p, title);
-    panel(p, t, c->face_pc + t->off * c->k, c->k, 0, 0, 0, "face PC1 and classes", xs, ys);
-    panel(p, t, c->face_pc + t->off * c->k, c->k, 1, 1, 0, "face PC2", xs, ys);
-    panel(p, t, c->head_pc + t->off * c->k, c->k, 0, 2, 1,
+    gelos_fig_suptitle(&fig, title);
+    panel(&fig, t, c->face_pc + t->off * c->k, c->k, 0, 0, 0, "face PC1 and classes", xs, ys);
+    panel(&fig, t, c->face_pc + t->off * c->k, c->k, 1, 1, 0, "face PC2", xs, ys);
+    panel(&fig, t, c->head_pc + t->off * c->k, c->k, 0, 2, 1,
           "head PC1 (oriented with pitch) and oscillation boundaries", xs, ys);
-    panel(p, t, c->head_pc + t->off * c->k, c->k, 1, 3, 1, "head PC2", xs, ys);
-    st = gelos_plot_write_png(p, path, d);
+    panel(&fig, t, c->head_pc + t->off * c->k, c->k, 1, 3, 1, "head PC2", xs, ys);
+    st = fig.status ? gelos_diag_set(d, fig.status, NULL, 0, 0, -1, "out of memory")
+                    : c->o->figure_sink(c->o->figure_ud, path, &fig, d);
 done:
-    gelos_plot_free(p);
+    gelos_figure_free(&fig);
     gelos_free(dir);
     gelos_free(path);
     gelos_free(xs);
@@ -175,16 +162,19 @@ static void html_text(FILE *f, const char *s)
 
 gelos_status ann_review_index(const ann_corpus *c, gelos_diag *d)
 {
+    char *dir = gelos_asprintf("%s/review", c->dir);
     char *path = gelos_asprintf("%s/review/index.html", c->dir);
     size_t *order = gelos_mallocarray(c->n_takes + 1, sizeof *order), i, k;
     gelos_afile *af = NULL;
     gelos_status st;
     FILE *f;
 
-    if (!path || !order) {
+    if (!dir || !path || !order) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
         goto done;
     }
+    if ((st = gelos_mkdirs(dir, d)) != GELOS_OK)
+        goto done;
     for (i = 0; i < c->n_takes; i++)
         order[i] = i;
     g_sort = c;
@@ -261,6 +251,7 @@ gelos_status ann_review_index(const ann_corpus *c, gelos_diag *d)
 done:
     if (af)
         gelos_afile_abort(af);
+    gelos_free(dir);
     gelos_free(path);
     gelos_free(order);
     return st;

@@ -4,7 +4,7 @@ add_executable(gelos_cli main.c cli_util.c pipeline.c cmd_synth.c cmd_info.c cmd
 gelos_target_setup(gelos_cli)
 set_target_properties(gelos_cli PROPERTIES OUTPUT_NAME gelos)
 target_link_libraries(gelos_cli PRIVATE gelos::synth gelos::ingest gelos::io gelos::core
-  gelos_clean gelos_segment gelos_annotate gelos_hmm gelos_render gelos_serve)
+  gelos_corpus gelos_clean gelos_segment gelos_annotate gelos_hmm gelos_render gelos_serve)
 
 # The MPI driver of training, built when an MPI (Debian libopenmpi-dev) is found.
 find_package(MPI COMPONENTS C QUIET)

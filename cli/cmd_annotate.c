@@ -7,6 +7,7 @@
 #include "cli_render.h"
 #include "gelos_annotate.h"
 #include "gelos_json.h"
+#include "gelos_render.h"
 
 const cli_cmd cli_cmd_annotate = {
     "annotate", "annotate [options] CORPUS",
@@ -71,13 +72,17 @@ int cli_run_annotate(const char *cmd, const char *corpus, const gelos_annotate_o
     static const char *const rows[6] = {"0", "1", "2", "3", "4", ">=5"};
     static const int paper[6] = {0, 13, 24, 23, 39, 164};
     gelos_annotate_summary s;
+    gelos_annotate_opts ao = *o;
     gelos_diag d;
     gelos_status st;
     cli_progress pr;
     size_t k;
     gelos_diag_init(&d);
     cli_progress_init(&pr);
-    st = gelos_annotate_corpus(corpus, o, quiet || json ? NULL : cli_progress_cb, &pr, &s, &d);
+    /* the stage describes its review pictures; render draws them */
+    if (!ao.figure_sink)
+        ao.figure_sink = gelos_figure_sink_png;
+    st = gelos_annotate_corpus(corpus, &ao, quiet || json ? NULL : cli_progress_cb, &pr, &s, &d);
     cli_progress_end(&pr);
     if (st) {
         cli_report(cmd, st, &d);

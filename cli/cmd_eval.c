@@ -82,7 +82,7 @@ typedef struct eval_ctx {
     gelos_laugh_models m;
     gelos_voice v2;
     gelos_pca_model pca2;
-    gelos_segment_data sd;
+    gelos_corpus_data sd;
     size_t fd, n_test;
     char **test;       /* [n_test] names */
     size_t *test_take; /* [n_test] index into sd */
@@ -227,7 +227,7 @@ done:
     return st;
 }
 
-static size_t take_index(const gelos_segment_data *sd, const char *name)
+static size_t take_index(const gelos_corpus_data *sd, const char *name)
 {
     size_t i;
     for (i = 0; i < sd->n_takes; i++)
@@ -552,30 +552,31 @@ static gelos_status write_face_c3d(const eval_ctx *c, const char *path, const ch
     return st;
 }
 
+/* pcs_<take>.png (the paper's Fig. 12 for the held-out takes): the first
+ * face and head PCs of the original and of Methods 2 and 3, label times
+ * imposed; a figure drawn by render like every other picture. */
 static void plot_take(const eval_ctx *c, const char *path, const char *name, double rate, size_t n,
                       const double *orig[2], const gen_out *g2, const gen_out *g3, gelos_diag *d)
 {
-    gelos_plot *p = NULL;
+    gelos_figure f;
     double *tt = gelos_mallocarray(n * 7 + 1, sizeof *tt), *y[3];
     const double *face[3] = {orig[0], g2->face, g3->face}, *hd[3] = {orig[1], g2->head, g3->head};
     static const char *const names[3] = {"original", "Method 2", "Method 3"};
     gelos_rgb col[3];
     size_t t, q, s;
     char title[256];
-    if (!tt || gelos_plot_new(&p, 1400, 1000, d)) {
-        gelos_free(tt);
+    if (!tt)
         return;
-    }
-    col[0] = (gelos_rgb){0, 0, 0};
-    col[1] = gelos_palette(1);
-    col[2] = gelos_palette(0);
+    gelos_figure_init(&f, 1400, 1000);
+    for (s = 0; s < 3; s++)
+        col[s] = gelos_method_colour((int)s + 1);
     for (s = 0; s < 3; s++)
         y[s] = tt + n * (1 + 2 * s);
     for (t = 0; t < n; t++)
         tt[t] = (double)t / rate;
     snprintf(title, sizeof title,
              "%s: principal components, original and generated (label times imposed)", name);
-    gelos_plot_suptitle(p, title);
+    gelos_fig_suptitle(&f, title);
     for (q = 0; q < 2 * K; q++) {
         double lo = INFINITY, hi = -INFINITY, pc[K];
         int head = q >= K;
@@ -594,17 +595,19 @@ static void plot_take(const eval_ctx *c, const char *path, const char *name, dou
             }
         if (!(hi > lo))
             hi = lo + 1;
-        gelos_plot_panel(p, head, (int)(q % K), 2, K);
+        gelos_fig_panel(&f, head, (int)(q % K), 2, K);
         snprintf(pt, sizeof pt, "%s PC%zu", head ? "head" : "face", q % K + 1);
-        gelos_plot_axes(p, 0, (double)n / rate, lo, hi, q % K == K - 1 ? "s" : NULL, NULL, pt, 0);
-        gelos_plot_grid(p);
-        for (s = 0; s < 3; s++)
-            gelos_plot_line(p, tt, y[s], n, col[s], s ? 2 : 3);
+        gelos_fig_axes(&f, 0, (double)n / rate, lo, hi, q % K == K - 1 ? "time (s)" : NULL, NULL,
+                       pt, 0);
+        gelos_fig_grid(&f);
+        gelos_fig_line(&f, tt, y[0], n, col[0], 3);
+        gelos_fig_line_dashed(&f, tt, y[1], n, col[1], 2);
+        gelos_fig_line(&f, tt, y[2], n, col[2], 2);
         if (q == 0)
-            gelos_plot_legend(p, names, col, 3, 0);
+            gelos_fig_legend(&f, names, col, 3, GELOS_LEGEND_TOP_RIGHT);
     }
-    gelos_plot_write_png(p, path, d);
-    gelos_plot_free(p);
+    gelos_figure_write_png(&f, path, d);
+    gelos_figure_free(&f);
     gelos_free(tt);
 }
 
@@ -1048,8 +1051,7 @@ int cli_run_eval(const char *cmd, const char *corpus, const cli_eval_opts *o)
     gelos_voice_init(&c.v2);
     /* everything that can be missing is checked before anything is written */
     if ((st = gelos_laugh_models_load(corpus, &c.m, &d)) || (st = read_test(&c, &d)) ||
-        (st = gelos_segment_load_corpus(corpus, GELOS_SEGMENT_SOURCE_AUTO, NULL, 0, NULL, NULL,
-                                        &c.sd, &d)))
+        (st = gelos_corpus_load(corpus, GELOS_CORPUS_SOURCE_AUTO, NULL, 0, NULL, NULL, &c.sd, &d)))
         goto fail;
     c.fd = c.sd.face_dim;
     if (c.m.pca_face.dim != c.fd || c.m.pca_face.n_comp < K || c.m.pca_head.n_comp < K) {
@@ -1128,7 +1130,7 @@ done:
     gelos_free(c.bdur[1]);
     gelos_free(c.osc_orig);
     gelos_free(dir);
-    gelos_segment_data_free(&c.sd);
+    gelos_corpus_data_free(&c.sd);
     gelos_pca_model_free(&c.pca2);
     gelos_voice_free(&c.v2);
     gelos_laugh_models_free(&c.m);

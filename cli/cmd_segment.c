@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "gelos_render.h"
 #include "gelos_json.h"
 #include "gelos_segment.h"
 #include "gelos_text.h"
@@ -124,6 +125,7 @@ int cli_run_segment(const char *cmd, const char *corpus, const gelos_segment_opt
                     int quiet)
 {
     gelos_segment_summary s;
+    gelos_segment_opts so = *o;
     gelos_diag d;
     gelos_status st;
     cli_progress pr;
@@ -131,7 +133,10 @@ int cli_run_segment(const char *cmd, const char *corpus, const gelos_segment_opt
     static const size_t paper[GELOS_N_SEQ] = {36, 124, 21, 23, 46};
     gelos_diag_init(&d);
     cli_progress_init(&pr);
-    st = gelos_segment_corpus(corpus, o, cli_progress_cb, &pr, &s, &d);
+    /* the stage describes its pictures; render draws them */
+    if (!so.figure_sink)
+        so.figure_sink = gelos_figure_sink_png;
+    st = gelos_segment_corpus(corpus, &so, cli_progress_cb, &pr, &s, &d);
     cli_progress_end(&pr);
     if (st) {
         cli_report(cmd, st, &d);
@@ -204,11 +209,11 @@ int cmd_segment(int argc, char **argv)
     gelos_segment_opts_default(&o);
     v = cli_get(opts, "source");
     if (strcmp(v, "auto") == 0)
-        o.source = GELOS_SEGMENT_SOURCE_AUTO;
+        o.source = GELOS_CORPUS_SOURCE_AUTO;
     else if (strcmp(v, "clean") == 0)
-        o.source = GELOS_SEGMENT_SOURCE_CLEAN;
+        o.source = GELOS_CORPUS_SOURCE_CLEAN;
     else if (strcmp(v, "takes") == 0)
-        o.source = GELOS_SEGMENT_SOURCE_TAKES;
+        o.source = GELOS_CORPUS_SOURCE_TAKES;
     else
         return cli_usage_error(&cli_cmd_segment, "--source: expected auto, clean or takes");
     v = cli_get(opts, "smoothing");

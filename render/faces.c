@@ -244,20 +244,6 @@ size_t gelos_faces_frame_count(const gelos_faces *f)
     return most ? most : 1;
 }
 
-gelos_rgb gelos_class_colour(char cls)
-{
-    switch (cls) {
-    case 'A':
-        return gelos_rgb_make(160, 160, 160);
-    case 'B':
-        return gelos_rgb_make(255, 160, 60);
-    case 'C':
-        return gelos_rgb_make(90, 150, 230);
-    default:
-        return gelos_rgb_make(220, 220, 220);
-    }
-}
-
 static const char *class_name(char cls)
 {
     switch (cls) {

@@ -1,13 +1,15 @@
 /* gelos — render: pictures for reports and reviews.
  *
- * Two layers:
+ * Three layers:
  *  - a canvas (gelos_canvas): an RGB raster with lines, circles, rectangles
  *    and text in pixel coordinates, and PNG output. It is the only part
  *    that touches OpenCV (render/cv_adapter.cc).
  *  - a plot (gelos_plot): one canvas holding one or more panels, each with
  *    data ranges, axes with ticks and labels, line series, scatters, class
  *    bands, vertical markers, text and a legend, in data coordinates; and a
- *    face drawing (markers seen from the front).
+ *    face drawing (markers seen from the front);
+ *  - figures: the pictures the stages describe as data (core/gelos_figure.h),
+ *    drawn onto a plot, so every picture has the same look.
  *
  * Drawing calls never fail (they are clipped to the canvas); only creation
  * and output return a status. Colours are 8-bit sRGB.
@@ -15,42 +17,15 @@
 #ifndef GELOS_RENDER_H
 #define GELOS_RENDER_H
 
-#include "gelos_core.h"
+#include "gelos_figure.h"
 
 #ifdef __cplusplus
 extern "C" {
 #endif
 
-typedef struct gelos_rgb {
-    unsigned char r, g, b;
-} gelos_rgb;
-
-static inline gelos_rgb gelos_rgb_make(unsigned char r, unsigned char g, unsigned char b)
-{
-    gelos_rgb c;
-    c.r = r;
-    c.g = g;
-    c.b = b;
-    return c;
-}
-
-/* A qualitative palette of 10 colours (Tableau 10), i modulo 10. */
-GELOS_API gelos_rgb gelos_palette(size_t i);
-
 /* ---- canvas (pixel coordinates, origin top-left, y down) ---------------- */
 
 typedef struct gelos_canvas gelos_canvas;
-
-/* Text anchors: horizontal and vertical placement relative to (x, y). */
-enum {
-    GELOS_TEXT_LEFT = 0,
-    GELOS_TEXT_CENTER = 1,
-    GELOS_TEXT_RIGHT = 2,
-    GELOS_TEXT_TOP = 0,
-    GELOS_TEXT_MIDDLE = 4,
-    GELOS_TEXT_BOTTOM = 8,
-    GELOS_TEXT_VERTICAL = 16 /* read bottom to top (a y-axis label) */
-};
 
 /* A width x height canvas (1..16384 each) filled with `bg`. */
 GELOS_API gelos_status gelos_canvas_new(gelos_canvas **out, int width, int height, gelos_rgb bg,
@@ -362,8 +337,22 @@ GELOS_API gelos_status gelos_faces_write_png(gelos_faces *f, const char *path, d
  * left at path). */
 GELOS_API gelos_status gelos_faces_write_video(gelos_faces *f, const char *path, gelos_diag *d);
 
-/* The colour of a face class ('A', 'B', 'C'), as on the review pictures. */
-GELOS_API gelos_rgb gelos_class_colour(char cls);
+/* ---- figures ---------------------------------------------------------------
+ * A figure (core/gelos_figure.h) drawn with the look every picture of
+ * gelos shares: the fonts, margins, ticks and title line of gelos_plot, the
+ * class colours of gelos_class_colour. */
+
+/* The figure on a fresh plot (gelos_plot_free). GELOS_ERR_NOMEM when the
+ * figure's own status says a builder failed; GELOS_ERR_RANGE for a size
+ * outside 1..16384. */
+GELOS_API gelos_status gelos_figure_draw(const gelos_figure *f, gelos_plot **out, gelos_diag *d);
+/* Drawn and written as a PNG, atomically. */
+GELOS_API gelos_status gelos_figure_write_png(const gelos_figure *f, const char *path,
+                                              gelos_diag *d);
+/* gelos_figure_write_png as a gelos_figure_sink (ud unused), for the
+ * stages' options. */
+GELOS_API gelos_status gelos_figure_sink_png(void *ud, const char *path, const gelos_figure *f,
+                                             gelos_diag *d);
 
 #ifdef __cplusplus
 }

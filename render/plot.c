@@ -25,14 +25,6 @@ struct gelos_plot {
 static const gelos_rgb INK = {40, 40, 40};
 static const gelos_rgb GRID = {225, 225, 225};
 
-gelos_rgb gelos_palette(size_t i)
-{
-    static const gelos_rgb tab10[10] = {
-        {31, 119, 180}, {255, 127, 14}, {44, 160, 44},  {214, 39, 40},  {148, 103, 189},
-        {140, 86, 75},  {227, 119, 194}, {127, 127, 127}, {188, 189, 34}, {23, 190, 207}};
-    return tab10[i % 10];
-}
-
 gelos_status gelos_plot_new(gelos_plot **out, int width, int height, gelos_diag *d)
 {
     gelos_plot *p;
@@ -93,7 +85,7 @@ void gelos_plot_panel(gelos_plot *p, int col, int row, int cols, int rows)
     p->ox1 = (col + 1) * w;
     p->oy0 = p->top_band + row * h;
     p->oy1 = p->top_band + (row + 1) * h;
-    p->ax0 = p->ox0 + 72;
+    p->ax0 = p->ox0 + 80;
     p->ax1 = p->ox1 - 18;
     p->ay0 = p->oy0 + 30;
     p->ay1 = p->oy1 - 48;

@@ -1,9 +1,10 @@
 # segment/: PCA of face and head, GMM segmentation, sequence statistics
-# (LAPACK/BLAS), with its report pictures drawn through render/.
+# (LAPACK/BLAS); its report pictures are figures (core/gelos_figure.h)
+# handed to the caller, who draws them (render/).
 gelos_library(segment
-  SOURCES data.c pca.c gmm.c labels.c corpus.c report.c pictures.c
+  SOURCES gmm.c labels.c corpus.c report.c pictures.c
   PUBLIC_HEADERS gelos_segment.h
-  DEPS gelos::io gelos_render
+  DEPS gelos::corpus
   PRIVATE_DEPS gelos_dep_lapack Threads::Threads m)
 # The EM loops of gmm.c vectorise only when comparisons may be evaluated
 # for both sides of a select; gelos never reads the floating-point

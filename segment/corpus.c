@@ -13,7 +13,7 @@
 void gelos_segment_opts_default(gelos_segment_opts *o)
 {
     memset(o, 0, sizeof *o);
-    o->source = GELOS_SEGMENT_SOURCE_AUTO;
+    o->source = GELOS_CORPUS_SOURCE_AUTO;
     gelos_gmm_opts_default(&o->gmm);
     o->smoothing = GELOS_SMOOTH_REFINED;
     o->switch_penalty = 300.0;
@@ -90,7 +90,7 @@ static void result_free(seg_result *r)
 }
 
 /* Rows the models are fitted on: every frame, or the subset's takes. */
-static gelos_status fit_mask(const gelos_segment_data *sd, const gelos_segment_opts *o,
+static gelos_status fit_mask(const gelos_corpus_data *sd, const gelos_segment_opts *o,
                              uint8_t **use, size_t *n_use, gelos_diag *d)
 {
     size_t i, k, f;
@@ -121,7 +121,7 @@ static gelos_status fit_mask(const gelos_segment_data *sd, const gelos_segment_o
     return GELOS_OK;
 }
 
-static void name_dims(gelos_pca_model *m, const gelos_segment_data *sd, int head)
+static void name_dims(gelos_pca_model *m, const gelos_corpus_data *sd, int head)
 {
     static const char *const hn[6] = {"head.tx", "head.ty", "head.tz",
                                       "head.yaw", "head.pitch", "head.roll"};
@@ -149,51 +149,9 @@ static int cmp_distinct(const void *a, const void *b)
 }
 
 /* The test split's random stream: splitmix64. */
-static uint64_t split_next(uint64_t *x)
-{
-    uint64_t z = (*x += 0x9e3779b97f4a7c15ULL);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-    return z ^ (z >> 31);
-}
-
-gelos_status gelos_segment_draw_split(const char *const *seqs, size_t n, size_t n_test,
-                                      uint64_t seed, uint8_t *test, size_t *n_drawn)
-{
-    size_t *cand, nc = 0, i;
-    uint64_t state = seed;
-    cand = gelos_mallocarray(n ? n : 1, sizeof *cand);
-    if (!cand)
-        return GELOS_ERR_NOMEM;
-    memset(test, 0, n);
-    for (i = 0; i < n; i++) {
-        int cat = gelos_seq_category(seqs[i]);
-        if (cat == GELOS_SEQ_ABA || cat == GELOS_SEQ_CBC)
-            cand[nc++] = i;
-    }
-    /* Fisher-Yates from the end; the first n_test candidates are drawn */
-    for (i = nc; i > 1; i--) {
-        size_t j = (size_t)(split_next(&state) % i), t = cand[i - 1];
-        cand[i - 1] = cand[j];
-        cand[j] = t;
-    }
-    /* never more than the paper's share of the candidates (19 of 147), so a
-     * small corpus keeps laughs to train on; at least one of two or more */
-    {
-        size_t cap = nc * 19 / 147;
-        if (cap == 0 && nc >= 2)
-            cap = 1;
-        *n_drawn = cap < n_test ? cap : n_test;
-    }
-    for (i = 0; i < *n_drawn; i++)
-        test[cand[i]] = 1;
-    gelos_free(cand);
-    return GELOS_OK;
-}
-
 static gelos_status make_split(seg_result *r)
 {
-    const gelos_segment_data *sd = r->sd;
+    const gelos_corpus_data *sd = r->sd;
     size_t nt = sd->n_takes ? sd->n_takes : 1, i;
     const char **seqs = gelos_mallocarray(nt, sizeof *seqs);
     uint8_t *test = gelos_mallocarray(nt, 1);
@@ -201,8 +159,8 @@ static gelos_status make_split(seg_result *r)
     if (seqs && test) {
         for (i = 0; i < sd->n_takes; i++)
             seqs[i] = r->takes[i].seq[r->chosen];
-        st = gelos_segment_draw_split(seqs, sd->n_takes, r->o->n_test, r->o->split_seed, test,
-                                      &r->n_test);
+        st = gelos_corpus_draw_split(seqs, sd->n_takes, r->o->n_test, r->o->split_seed, test,
+                                     &r->n_test);
         for (i = 0; !st && i < sd->n_takes; i++)
             r->takes[i].test = test[i];
     }
@@ -239,7 +197,7 @@ static double neutral_margin(const uint8_t *cls, size_t n, const double *score)
 static gelos_status label_takes(seg_result *r, const double *score, const double *rscore,
                                 const double *post, gelos_diag *d)
 {
-    const gelos_segment_data *sd = r->sd;
+    const gelos_corpus_data *sd = r->sd;
     const gelos_segment_opts *o = r->o;
     size_t i, f, v;
     gelos_status st = GELOS_OK;
@@ -306,7 +264,7 @@ static int seq_regular(const char *seq)
 
 static gelos_status sequence_stats(seg_result *r)
 {
-    const gelos_segment_data *sd = r->sd;
+    const gelos_corpus_data *sd = r->sd;
     size_t i, k;
     r->distinct = gelos_calloc(sd->n_takes ? sd->n_takes : 1, sizeof *r->distinct);
     if (!r->distinct)
@@ -337,7 +295,7 @@ static gelos_status sequence_stats(seg_result *r)
 
 static gelos_status score_truth(seg_result *r, gelos_diag *d)
 {
-    const gelos_segment_data *sd = r->sd;
+    const gelos_corpus_data *sd = r->sd;
     size_t i, v, f;
     gelos_status st = GELOS_OK;
     r->truth = gelos_mallocarray(sd->n ? sd->n : 1, 1);
@@ -382,7 +340,7 @@ static gelos_status score_truth(seg_result *r, gelos_diag *d)
 
 static gelos_status write_labels(seg_result *r, gelos_diag *d)
 {
-    const gelos_segment_data *sd = r->sd;
+    const gelos_corpus_data *sd = r->sd;
     char *dir = gelos_asprintf("%s/labels", r->out_dir);
     size_t i;
     gelos_status st;
@@ -415,7 +373,7 @@ static gelos_status write_labels(seg_result *r, gelos_diag *d)
 static gelos_status write_dumps(seg_result *r, const double *pc12, const uint8_t *comp,
                                 gelos_diag *d)
 {
-    const gelos_segment_data *sd = r->sd;
+    const gelos_corpus_data *sd = r->sd;
     const char *dir = r->o->dump_dir;
     char *p = NULL;
     double *tmp = NULL;
@@ -469,7 +427,7 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
                                   gelos_segment_summary *summary, gelos_diag *d)
 {
     gelos_segment_opts def;
-    gelos_segment_data sd;
+    gelos_corpus_data sd;
     seg_result r;
     uint8_t *use = NULL, *comp = NULL;
     double *pc12 = NULL, *joint = NULL, *score = NULL, *post = NULL, *pc_all6 = NULL;
@@ -495,7 +453,7 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
         return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
 
     t0 = now_s();
-    st = gelos_segment_load_corpus(corpus_dir, o->source, NULL, 0, progress, ud, &sd, d);
+    st = gelos_corpus_load(corpus_dir, o->source, NULL, 0, progress, ud, &sd, d);
     if (st)
         goto done;
     r.rate = sd.rates[0];
@@ -759,6 +717,6 @@ done:
     gelos_free(rscore);
     gelos_free(pc_all6);
     result_free(&r);
-    gelos_segment_data_free(&sd);
+    gelos_corpus_data_free(&sd);
     return st;
 }

@@ -1,5 +1,6 @@
-/* Pictures of the segment stage (render/gelos_render.h): the analogues of
- * the paper's Figs. 4-9. */
+/* Pictures of the segment stage, the analogues of the paper's Figs. 4-9,
+ * described as figures (core/gelos_figure.h) and handed to the caller's
+ * sink, which draws them (render/). */
 #include <math.h>
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
@@ -7,19 +8,22 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "gelos_render.h"
+#include "gelos_figure.h"
 #include "segment_internal.h"
 
-static const gelos_rgb CLS_COL[3] = {{44, 160, 44}, {214, 39, 40}, {31, 119, 180}};
-static const char *const CLS_NAME[3] = {"A neutral", "B laugh", "C shaky neutral"};
+#define CLS_COL(c) gelos_class_colour_index((c) % 3)
 
-static gelos_status save(gelos_plot *p, const seg_result *r, const char *name, gelos_diag *d)
+/* Hand figure f, named CORPUS/segment/<name>, to the caller's sink. */
+static gelos_status save(const gelos_figure *f, const seg_result *r, const char *name,
+                         gelos_diag *d)
 {
     gelos_status st;
-    char *path = gelos_asprintf("%s/%s", r->out_dir, name);
-    if (!path)
+    char *path;
+    if (f->status)
+        return gelos_diag_set(d, f->status, "", 0, 0, -1, "out of memory");
+    if (!(path = gelos_asprintf("%s/%s", r->out_dir, name)))
         return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
-    st = gelos_plot_write_png(p, path, d);
+    st = r->o->figure_sink(r->o->figure_ud, path, f, d);
     gelos_free(path);
     return st;
 }
@@ -29,16 +33,15 @@ static gelos_status variance_picture(const seg_result *r, const gelos_pca_model 
                                      const double *rmse, size_t kmax, const char *what,
                                      const char *unit, const char *file, gelos_diag *d)
 {
-    gelos_plot *p;
+    gelos_figure f;
     double x[SEG_KMAX_FACE + 1], y[SEG_KMAX_FACE + 1], acc = 0, ymin = 100;
     size_t k;
     char title[160], buf[32];
-    gelos_status st = gelos_plot_new(&p, 1200, 480, d);
-    if (st)
-        return st;
+    gelos_status st;
+    gelos_figure_init(&f, 1200, 480);
     snprintf(title, sizeof title, "PCA of the %s: %zu dimensions, %zu frames", what, m->dim,
              m->n_frames);
-    gelos_plot_suptitle(p, title);
+    gelos_fig_suptitle(&f, title);
     for (k = 0; k < kmax; k++) {
         acc += m->variance[k];
         x[k] = (double)(k + 1);
@@ -46,32 +49,32 @@ static gelos_status variance_picture(const seg_result *r, const gelos_pca_model 
         if (y[k] < ymin)
             ymin = y[k];
     }
-    gelos_plot_panel(p, 0, 0, 2, 1);
-    gelos_plot_axes(p, 0.5, (double)kmax + 0.5, floor(ymin / 10) * 10, 100.5,
-                    "number of principal components", "cumulative variance (%)",
-                    "cumulative explained variance", 0);
-    gelos_plot_grid(p);
-    gelos_plot_line(p, x, y, kmax, gelos_palette(0), 2);
-    gelos_plot_scatter(p, x, y, kmax, NULL, gelos_palette(0), 4);
+    gelos_fig_panel(&f, 0, 0, 2, 1);
+    gelos_fig_axes(&f, 0.5, (double)kmax + 0.5, floor(ymin / 10) * 10, 100.5,
+                   "number of principal components", "cumulative variance (%)",
+                   "cumulative explained variance", 0);
+    gelos_fig_grid(&f);
+    gelos_fig_line(&f, x, y, kmax, gelos_palette(0), 2);
+    gelos_fig_scatter(&f, x, y, kmax, NULL, gelos_palette(0), 4);
     for (k = 0; k < kmax && k < 10; k++) {
         gelos_snprintf_c(buf, sizeof buf, "%.1f", y[k]);
-        gelos_plot_text(p, x[k], y[k] - 0.02 * (100.5 - floor(ymin / 10) * 10), buf,
-                        gelos_rgb_make(80, 80, 80), GELOS_TEXT_CENTER | GELOS_TEXT_TOP);
+        gelos_fig_text(&f, x[k], y[k] - 0.02 * (100.5 - floor(ymin / 10) * 10), buf,
+                       gelos_rgb_make(80, 80, 80), GELOS_TEXT_CENTER | GELOS_TEXT_TOP);
     }
     for (k = 0; k <= kmax; k++) {
         x[k] = (double)k;
         y[k] = rmse[k];
     }
-    gelos_plot_panel(p, 1, 0, 2, 1);
+    gelos_fig_panel(&f, 1, 0, 2, 1);
     snprintf(title, sizeof title, "RMSE of reconstruction (%s)", unit);
-    gelos_plot_axes(p, -0.5, (double)kmax + 0.5, 0, rmse[0] * 1.05,
-                    "number of principal components", title, "reconstruction error, Eq. (1)", 0);
-    gelos_plot_grid(p);
-    gelos_plot_line(p, x, y, kmax + 1, gelos_palette(1), 2);
-    gelos_plot_scatter(p, x, y, kmax + 1, NULL, gelos_palette(1), 4);
+    gelos_fig_axes(&f, -0.5, (double)kmax + 0.5, 0, rmse[0] * 1.05,
+                   "number of principal components", title, "reconstruction error, Eq. (1)", 0);
+    gelos_fig_grid(&f);
+    gelos_fig_line(&f, x, y, kmax + 1, gelos_palette(1), 2);
+    gelos_fig_scatter(&f, x, y, kmax + 1, NULL, gelos_palette(1), 4);
     (void)r;
-    st = save(p, r, file, d);
-    gelos_plot_free(p);
+    st = save(&f, r, file, d);
+    gelos_figure_free(&f);
     return st;
 }
 
@@ -94,14 +97,15 @@ static void face_box(const double *xyz, size_t n, double box[4])
  * between, over the neutral face drawn in grey. */
 static gelos_status modes_picture(const seg_result *r, gelos_diag *d)
 {
-    const gelos_segment_data *sd = r->sd;
+    const gelos_corpus_data *sd = r->sd;
     size_t nm = sd->n_markers, fd = sd->face_dim, n = sd->n, pcs = r->face.n_comp < 4 ? r->face.n_comp : 4;
     double *tmp = NULL, *faces = NULL, *delta = NULL, q[4][4], box[4] = {INFINITY, -INFINITY, INFINITY, -INFINITY};
-    size_t c, j, i, (*edges)[2] = NULL, n_edges = 0;
-    gelos_plot *p = NULL;
+    size_t c, j, i;
+    gelos_figure f;
     gelos_status st;
     gelos_rgb grey = {200, 200, 200};
 
+    gelos_figure_init(&f, 1100, 300 * (int)pcs + 40);
     tmp = gelos_mallocarray(n, sizeof *tmp);
     faces = gelos_mallocarray(16 * fd, sizeof *faces);
     delta = gelos_mallocarray(fd, sizeof *delta);
@@ -136,31 +140,22 @@ static gelos_status modes_picture(const seg_result *r, gelos_diag *d)
             }
         }
     }
-    st = gelos_face_edges_nearest(sd->neutral, nm, 3, &edges, &n_edges);
-    if (st) {
-        st = gelos_diag_set(d, st, "", 0, 0, -1, "out of memory");
-        goto done;
-    }
-    st = gelos_plot_new(&p, 1100, 300 * (int)pcs + 40, d);
-    if (st)
-        goto done;
-    gelos_plot_suptitle(p, "Each of the first PCs alone (Fig. 7): 0.5 %, 1/3, 2/3, 99.5 % of its "
+    gelos_fig_suptitle(&f, "Each of the first PCs alone (Fig. 7): 0.5 %, 1/3, 2/3, 99.5 % of its "
                            "range; neutral face in grey");
     for (c = 0; c < pcs; c++)
         for (j = 0; j < 4; j++) {
             char title[96];
             double pad = 0.06 * (box[1] - box[0]);
             gelos_snprintf_c(title, sizeof title, "PC%zu = %.1f", c + 1, q[c][j]);
-            gelos_plot_panel(p, (int)j, (int)c, 4, (int)pcs);
-            gelos_plot_axes_blank(p, box[0] - pad, box[1] + pad, box[2] - pad, box[3] + pad, title, 1);
-            gelos_plot_face(p, sd->neutral, nm, NULL, 0, NULL, grey, 2.5, NULL);
-            gelos_plot_face(p, faces + (c * 4 + j) * fd, nm, (const size_t(*)[2])edges, n_edges,
-                            NULL, gelos_palette(c), 3.5, NULL);
+            gelos_fig_panel(&f, (int)j, (int)c, 4, (int)pcs);
+            gelos_fig_axes_blank(&f, box[0] - pad, box[1] + pad, box[2] - pad, box[3] + pad, title,
+                                 1);
+            gelos_fig_face(&f, sd->neutral, nm, 0, NULL, grey, 2.5, NULL);
+            gelos_fig_face(&f, faces + (c * 4 + j) * fd, nm, 3, NULL, gelos_palette(c), 3.5, NULL);
         }
-    st = save(p, r, "face_pc_modes.png", d);
+    st = save(&f, r, "face_pc_modes.png", d);
 done:
-    gelos_plot_free(p);
-    gelos_free(edges);
+    gelos_figure_free(&f);
     gelos_free(tmp);
     gelos_free(faces);
     gelos_free(delta);
@@ -172,27 +167,24 @@ done:
  * 20 %), labelled with round(100 * std). */
 static gelos_status markers_picture(const seg_result *r, gelos_diag *d)
 {
-    const gelos_segment_data *sd = r->sd;
+    const gelos_corpus_data *sd = r->sd;
     size_t nm = sd->n_markers, c, i, pcs = r->face.n_comp < 4 ? r->face.n_comp : 4;
     gelos_rgb *col = NULL;
     char **lab = NULL;
     double box[4];
-    gelos_plot *p = NULL;
+    gelos_figure f;
     gelos_status st;
-    size_t (*edges)[2] = NULL, n_edges = 0;
     static const gelos_rgb green = {30, 170, 60}, blue = {40, 90, 220}, red = {220, 30, 30};
 
+    gelos_figure_init(&f, 1200, 1140);
     col = gelos_calloc(nm, sizeof *col);
     lab = gelos_calloc(nm, sizeof *lab);
-    if (!col || !lab || gelos_face_edges_nearest(sd->neutral, nm, 3, &edges, &n_edges)) {
+    if (!col || !lab) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
         goto done;
     }
     face_box(sd->neutral, nm, box);
-    st = gelos_plot_new(&p, 1200, 1140, d);
-    if (st)
-        goto done;
-    gelos_plot_suptitle(p, "Marker variability with one PC (Fig. 8): round(100 x std of the "
+    gelos_fig_suptitle(&f, "Marker variability with one PC (Fig. 8): round(100 x std of the "
                            "marker norm); green low, blue middle, red high");
     for (c = 0; c < pcs; c++) {
         double lo = INFINITY, hi = -INFINITY, pad = 0.08 * (box[1] - box[0]);
@@ -208,21 +200,19 @@ static gelos_status markers_picture(const seg_result *r, gelos_diag *d)
             lab[i] = gelos_asprintf("%.0f", floor(100.0 * s + 0.5));
         }
         snprintf(title, sizeof title, "PC%zu", c + 1);
-        gelos_plot_panel(p, (int)(c % 2), (int)(c / 2), 2, 2);
-        gelos_plot_axes_blank(p, box[0] - pad, box[1] + 2 * pad, box[2] - pad, box[3] + pad,
-                              title, 1);
-        gelos_plot_face(p, sd->neutral, nm, (const size_t(*)[2])edges, n_edges, col, col[0], 6,
-                        (const char *const *)lab);
+        gelos_fig_panel(&f, (int)(c % 2), (int)(c / 2), 2, 2);
+        gelos_fig_axes_blank(&f, box[0] - pad, box[1] + 2 * pad, box[2] - pad, box[3] + pad, title,
+                             1);
+        gelos_fig_face(&f, sd->neutral, nm, 3, col, col[0], 6, (const char *const *)lab);
     }
-    st = save(p, r, "face_pc_markers.png", d);
+    st = save(&f, r, "face_pc_markers.png", d);
 done:
     if (lab)
         for (i = 0; i < nm; i++)
             gelos_free(lab[i]);
     gelos_free(lab);
     gelos_free(col);
-    gelos_free(edges);
-    gelos_plot_free(p);
+    gelos_figure_free(&f);
     return st;
 }
 
@@ -230,13 +220,14 @@ done:
  * ellipse of each GMM component. */
 static gelos_status gmm_picture(const seg_result *r, gelos_diag *d)
 {
-    const gelos_segment_data *sd = r->sd;
+    const gelos_corpus_data *sd = r->sd;
     size_t n = sd->n, step = n / 40000 + 1, m = 0, i, k;
     double *x = NULL, *y = NULL, xr[2] = {INFINITY, -INFINITY}, yr[2] = {INFINITY, -INFINITY};
     gelos_rgb *col = NULL;
-    gelos_plot *p = NULL;
+    gelos_figure f;
     gelos_status st;
     char title[160];
+    gelos_figure_init(&f, 1000, 800);
     x = gelos_mallocarray(n / step + 1, sizeof *x);
     y = gelos_mallocarray(n / step + 1, sizeof *y);
     col = gelos_mallocarray(n / step + 1, sizeof *col);
@@ -247,7 +238,7 @@ static gelos_status gmm_picture(const seg_result *r, gelos_diag *d)
     for (i = 0; i < n; i += step) {
         x[m] = r->pc[4 * i];
         y[m] = r->pc[4 * i + 1];
-        col[m] = CLS_COL[r->cls[SEG_V_GMM][i] % 3];
+        col[m] = CLS_COL(r->cls[SEG_V_GMM][i]);
         m++;
     }
     {
@@ -267,9 +258,6 @@ static gelos_status gmm_picture(const seg_result *r, gelos_diag *d)
         yr[1] = t[(size_t)(0.999 * (double)(m - 1))];
         gelos_free(t);
     }
-    st = gelos_plot_new(&p, 1000, 800, d);
-    if (st)
-        goto done;
     if (step > 1)
         snprintf(title, sizeof title, "GMM on face PC1-PC2: %zu frames (every %zuth shown), "
                  "frame-wise classes, 2-sd ellipses", n, step);
@@ -278,11 +266,11 @@ static gelos_status gmm_picture(const seg_result *r, gelos_diag *d)
                  "2-sd ellipses", n);
     {
         double px = 0.05 * (xr[1] - xr[0]), py = 0.05 * (yr[1] - yr[0]);
-        gelos_plot_axes(p, xr[0] - px, xr[1] + px, yr[0] - py, yr[1] + py, "face PC1",
-                        "face PC2", title, 0);
+        gelos_fig_axes(&f, xr[0] - px, xr[1] + px, yr[0] - py, yr[1] + py, "face PC1", "face PC2",
+                       title, 0);
     }
-    gelos_plot_grid(p);
-    gelos_plot_scatter(p, x, y, m, col, col[0], 0.5);
+    gelos_fig_grid(&f);
+    gelos_fig_scatter(&f, x, y, m, col, col[0], 0.5);
     for (k = 0; k < r->gmm.k; k++) {
         const double *S = r->gmm.covs + 4 * k, *mu = r->gmm.means + 2 * k;
         double tr = S[0] + S[3], det = S[0] * S[3] - S[1] * S[2];
@@ -295,27 +283,22 @@ static gelos_status gmm_picture(const seg_result *r, gelos_diag *d)
             ex[q] = mu[0] + a * cos(ang) - b * sin(ang);
             ey[q] = mu[1] + a * sin(ang) + b * cos(ang);
         }
-        gelos_plot_line(p, ex, ey, 73, gelos_rgb_make(0, 0, 0), 2);
-        gelos_plot_text(p, mu[0], mu[1], gelos_class_name(r->cls_of[k]), gelos_rgb_make(0, 0, 0),
-                        GELOS_TEXT_CENTER | GELOS_TEXT_MIDDLE);
+        gelos_fig_line(&f, ex, ey, 73, gelos_rgb_make(0, 0, 0), 2);
+        gelos_fig_text(&f, mu[0], mu[1], gelos_class_name(r->cls_of[k]), gelos_rgb_make(0, 0, 0),
+                       GELOS_TEXT_CENTER | GELOS_TEXT_MIDDLE);
     }
+    gelos_fig_cross(&f, r->neutral_pc[0], r->neutral_pc[1], gelos_rgb_make(0, 0, 0), 7);
     {
-        double nx = r->neutral_pc[0], ny = r->neutral_pc[1], pxn, pyn;
-        gelos_plot_to_px(p, nx, ny, &pxn, &pyn);
-        gelos_canvas_line(gelos_plot_canvas(p), pxn - 7, pyn, pxn + 7, pyn, gelos_rgb_make(0, 0, 0), 2);
-        gelos_canvas_line(gelos_plot_canvas(p), pxn, pyn - 7, pxn, pyn + 7, gelos_rgb_make(0, 0, 0), 2);
+        const char *names[1] = {"+ neutral face"};
+        gelos_rgb cols[1] = {{0, 0, 0}};
+        gelos_fig_class_legend(&f, names, cols, 1, GELOS_LEGEND_TOP_RIGHT);
     }
-    {
-        const char *names[4] = {CLS_NAME[0], CLS_NAME[1], CLS_NAME[2], "+ neutral face"};
-        gelos_rgb cols[4] = {CLS_COL[0], CLS_COL[1], CLS_COL[2], {0, 0, 0}};
-        gelos_plot_legend(p, names, cols, 4, 0);
-    }
-    st = save(p, r, "gmm_pc12.png", d);
+    st = save(&f, r, "gmm_pc12.png", d);
 done:
     gelos_free(x);
     gelos_free(y);
     gelos_free(col);
-    gelos_plot_free(p);
+    gelos_figure_free(&f);
     return st;
 }
 
@@ -325,9 +308,9 @@ done:
  * rare. */
 static gelos_status examples_picture(const seg_result *r, gelos_diag *d)
 {
-    const gelos_segment_data *sd = r->sd;
-    size_t pick[4], np = 0, i, f;
-    gelos_plot *p = NULL;
+    const gelos_corpus_data *sd = r->sd;
+    size_t pick[4], np = 0, i, fr;
+    gelos_figure f;
     gelos_status st;
     int pass;
     for (pass = 0; pass < 4 && np < 4; pass++)
@@ -348,10 +331,8 @@ static gelos_status examples_picture(const seg_result *r, gelos_diag *d)
         }
     if (np == 0)
         return GELOS_OK;
-    st = gelos_plot_new(&p, 1200, 330 * (int)np + 40, d);
-    if (st)
-        return st;
-    gelos_plot_suptitle(p, "Segmentation examples (Fig. 9): face PC1 (dark) and PC2 (light) with "
+    gelos_figure_init(&f, 1200, 330 * (int)np + 40);
+    gelos_fig_suptitle(&f, "Segmentation examples (Fig. 9): face PC1 (dark) and PC2 (light) with "
                            "the label classes; truth in the top strip");
     for (i = 0; i < np; i++) {
         size_t a = sd->offset[pick[i]], n = sd->offset[pick[i] + 1] - a, s;
@@ -364,30 +345,30 @@ static gelos_status examples_picture(const seg_result *r, gelos_diag *d)
             gelos_free(tx);
             gelos_free(y1);
             gelos_free(y2);
-            gelos_plot_free(p);
+            gelos_figure_free(&f);
             return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
         }
-        for (f = 0; f < n; f++) {
-            tx[f] = (double)f / rate;
-            y1[f] = r->pc[4 * (a + f)];
-            y2[f] = r->pc[4 * (a + f) + 1];
-            lo = fmin(lo, fmin(y1[f], y2[f]));
-            hi = fmax(hi, fmax(y1[f], y2[f]));
+        for (fr = 0; fr < n; fr++) {
+            tx[fr] = (double)fr / rate;
+            y1[fr] = r->pc[4 * (a + fr)];
+            y2[fr] = r->pc[4 * (a + fr) + 1];
+            lo = fmin(lo, fmin(y1[fr], y2[fr]));
+            hi = fmax(hi, fmax(y1[fr], y2[fr]));
         }
         if (t->has_truth)
             snprintf(title, sizeof title, "%s: found %s, truth %s", sd->names[pick[i]],
                      t->seq[r->chosen], t->truth_seq);
         else
             snprintf(title, sizeof title, "%s: %s", sd->names[pick[i]], t->seq[r->chosen]);
-        gelos_plot_panel(p, 0, (int)i, 1, (int)np);
+        gelos_fig_panel(&f, 0, (int)i, 1, (int)np);
         hi += 0.12 * (hi - lo + 1e-9);
-        gelos_plot_axes(p, 0, (double)n / rate, lo, hi, "time (s)", "face PC", title, 0);
+        gelos_fig_axes(&f, 0, (double)n / rate, lo, hi, "time (s)", "face PC", title, 0);
         for (s = 0; s < n;) {
             size_t e = s;
             while (e < n && r->cls[r->chosen][a + e] == r->cls[r->chosen][a + s])
                 e++;
-            gelos_plot_band(p, (double)s / rate, (double)e / rate,
-                            CLS_COL[r->cls[r->chosen][a + s] % 3], 0.22);
+            gelos_fig_band(&f, (double)s / rate, (double)e / rate,
+                           CLS_COL(r->cls[r->chosen][a + s]), 0.35);
             s = e;
         }
         if (r->truth && t->has_truth)
@@ -395,20 +376,20 @@ static gelos_status examples_picture(const seg_result *r, gelos_diag *d)
                 size_t e = s;
                 while (e < n && r->truth[a + e] == r->truth[a + s])
                     e++;
-                gelos_plot_rect(p, (double)s / rate, hi - 0.06 * (hi - lo), (double)e / rate, hi,
-                                CLS_COL[r->truth[a + s] % 3], 1.0);
+                gelos_fig_rect(&f, (double)s / rate, hi - 0.06 * (hi - lo), (double)e / rate, hi,
+                               CLS_COL(r->truth[a + s]), 1.0);
                 s = e;
             }
-        gelos_plot_line(p, tx, y2, n, gelos_rgb_make(150, 150, 150), 1);
-        gelos_plot_line(p, tx, y1, n, gelos_rgb_make(30, 30, 30), 1);
+        gelos_fig_line(&f, tx, y2, n, gelos_rgb_make(150, 150, 150), 1);
+        gelos_fig_line(&f, tx, y1, n, gelos_rgb_make(30, 30, 30), 1);
         if (i == 0)
-            gelos_plot_legend(p, CLS_NAME, CLS_COL, 3, 1);
+            gelos_fig_class_legend(&f, NULL, NULL, 0, GELOS_LEGEND_TOP_LEFT);
         gelos_free(tx);
         gelos_free(y1);
         gelos_free(y2);
     }
-    st = save(p, r, "segmentation_examples.png", d);
-    gelos_plot_free(p);
+    st = save(&f, r, "segmentation_examples.png", d);
+    gelos_figure_free(&f);
     return st;
 }
 
@@ -416,6 +397,8 @@ gelos_status seg_write_pictures(seg_result *r, gelos_diag *d)
 {
     gelos_status st;
     size_t kf = r->face.n_comp < SEG_KMAX_FACE ? r->face.n_comp : SEG_KMAX_FACE;
+    if (!r->o->figure_sink)
+        return GELOS_OK;
     st = variance_picture(r, &r->face, r->face_rmse, kf, "face", "mm", "face_variance.png", d);
     if (!st)
         st = variance_picture(r, &r->head, r->head_rmse, 6, "head", "mm and deg",

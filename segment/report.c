@@ -46,7 +46,7 @@ static const char *separation_words(double dist)
 /* The three markers PC1 moves most (Fig. 8's column), as "a, b, c". */
 static void pc1_markers(const seg_result *r, char *buf, size_t size)
 {
-    const gelos_segment_data *sd = r->sd;
+    const gelos_corpus_data *sd = r->sd;
     size_t top[3] = {0, 0, 0}, nt = 0, i, q;
     buf[0] = 0;
     if (sd->n_markers > 341)
@@ -114,7 +114,7 @@ static void finding(FILE *f, const seg_result *r)
 
 static void txt_report(FILE *f, const seg_result *r)
 {
-    const gelos_segment_data *sd = r->sd;
+    const gelos_corpus_data *sd = r->sd;
     const gelos_segment_opts *o = r->o;
     size_t i, k, v, kf = sd->face_dim < SEG_KMAX_FACE ? sd->face_dim : SEG_KMAX_FACE;
     static const char *const cls = "ABC";
@@ -311,7 +311,7 @@ static void txt_report(FILE *f, const seg_result *r)
         if (r->takes[i].test)
             gelos_fprintf_c(f, " %s", sd->names[i]);
     gelos_fprintf_c(f, "\n\n");
-    if (o->pictures)
+    if (o->pictures && o->figure_sink)
         gelos_fprintf_c(f,
                         "Pictures: face_variance.png (Figs. 4-5), head_variance.png (Fig. 6), "
                         "face_pc_modes.png (Fig. 7), face_pc_markers.png (Fig. 8), gmm_pc12.png, "
@@ -355,7 +355,7 @@ static void json_pca(gelos_json *j, const char *key, const gelos_pca_model *m, c
 
 static void json_report(FILE *f, const seg_result *r)
 {
-    const gelos_segment_data *sd = r->sd;
+    const gelos_corpus_data *sd = r->sd;
     const gelos_segment_opts *o = r->o;
     gelos_json j;
     size_t i, k, v, kf = sd->face_dim < SEG_KMAX_FACE ? sd->face_dim : SEG_KMAX_FACE;
@@ -493,7 +493,7 @@ static void json_report(FILE *f, const seg_result *r)
 /* The test split into the corpus manifest. */
 static gelos_status record_split(const seg_result *r, gelos_diag *d)
 {
-    const gelos_segment_data *sd = r->sd;
+    const gelos_corpus_data *sd = r->sd;
     gelos_split sp;
     gelos_diag md;
     gelos_status st;

@@ -38,7 +38,7 @@ typedef struct seg_result {
     const gelos_segment_opts *o;
     const char *corpus_dir;
     char *out_dir;
-    gelos_segment_data *sd;
+    gelos_corpus_data *sd;
     size_t n_fit;            /* frames the models were fitted on */
     gelos_pca_model face, head;
     double face_rmse[SEG_KMAX_FACE + 1];

@@ -23,6 +23,11 @@ function(gelos_test name)
 endfunction()
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
+# The layering of DESIGN.md on the sources (includes and library links);
+# layering_check_catches shows the check fails on a tree that breaks it.
+add_test(NAME layering_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering_check.sh ${PROJECT_SOURCE_DIR})
+set(_lay ${CMAKE_CURRENT_BINARY_DIR}/tmp/layering_bad)
+add_test(NAME layering_check_catches COMMAND sh -c "rm -rf '${_lay}' && mkdir -p '${_lay}/core' '${_lay}/io' '${_lay}/segment' '${_lay}/annotate' '${_lay}/render' && echo '#include \"gelos_core.h\"' > '${_lay}/core/gelos_core.h' && echo '#include \"gelos_segment.h\"' > '${_lay}/io/gelos_c3d.h' && echo '#include \"gelos_render.h\"' > '${_lay}/segment/gelos_segment.h' && echo '#include \"gelos_segment.h\"' > '${_lay}/annotate/corpus.c' && : > '${_lay}/render/gelos_render.h' && out=$('${CMAKE_CURRENT_SOURCE_DIR}/layering_check.sh' '${_lay}') ; rc=$? ; echo \"$out\" ; [ $rc = 1 ] && echo \"$out\" | grep -q 'io/gelos_c3d.h:1: includes gelos_segment.h' && echo \"$out\" | grep -q 'segment/gelos_segment.h:1: includes gelos_render.h' && echo \"$out\" | grep -q 'annotate/corpus.c:1: includes gelos_segment.h' && echo \"$out\" | grep -q '3 includes'")
 gelos_test(test_core SOURCES test_core.c LIBS gelos::core)
 gelos_test(test_json SOURCES test_json.c LIBS gelos::io)
 gelos_test(test_manifest SOURCES test_manifest.c LIBS gelos::io)
@@ -100,7 +105,7 @@ gelos_test(test_clean_corpus SOURCES test_clean_corpus.c LIBS gelos::clean gelos
 gelos_test(test_htkparam SOURCES test_htkparam.c LIBS gelos::io)
 gelos_test(test_textgrid SOURCES test_textgrid.c LIBS gelos::io)
 gelos_test(test_eaf SOURCES test_eaf.c LIBS gelos::io)
-gelos_test(test_segment SOURCES test_segment.c LIBS gelos::segment gelos::ingest gelos::synth m)
+gelos_test(test_segment SOURCES test_segment.c LIBS gelos::segment gelos::render gelos::ingest gelos::synth m)
 gelos_test(test_render SOURCES test_render.c LIBS gelos::render)
 # videos decoded by OpenCV and ffprobe; the review page in headless Chromium
 add_executable(render_probe render_probe.c)

@@ -1,5 +1,6 @@
 /* render: canvas drawing and pixels, PNG encoding (signature, size, read
- * back by the PNG chunk layout), atomic writes, plots and faces. */
+ * back by the PNG chunk layout), atomic writes, plots and faces, figures
+ * (core/gelos_figure.h) drawn as the plot calls they describe. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -119,6 +120,166 @@ static void test_plot(void)
     gelos_plot_free(p);
 }
 
+/* A figure is drawn exactly as the plot calls it records, from its own
+ * copies of the data; dashed lines have dashes and gaps; a builder that
+ * runs out of memory leaves the figure marked incomplete, and nothing
+ * leaks (ASan). */
+static int fail_after = -1;
+static void *failing_malloc(size_t n, void *ud)
+{
+    (void)ud;
+    if (fail_after == 0)
+        return NULL;
+    if (fail_after > 0)
+        fail_after--;
+    return malloc(n);
+}
+static void *failing_realloc(void *p, size_t n, void *ud)
+{
+    (void)ud;
+    if (fail_after == 0)
+        return NULL;
+    if (fail_after > 0)
+        fail_after--;
+    return realloc(p, n);
+}
+static void plain_free(void *p, void *ud)
+{
+    (void)ud;
+    free(p);
+}
+
+static void build(gelos_figure *f, double *x, double *y, size_t n)
+{
+    const char *names[2] = {"one", "two"};
+    gelos_rgb cols[2] = {{255, 0, 0}, {0, 0, 255}};
+    double face[4 * 3] = {0, 0, 0, 10, 0, 0, 0, 10, 0, 10, 10, 0};
+    const char *labels[4] = {"a", "b", "c", NULL};
+    gelos_figure_init(f, 800, 600);
+    gelos_fig_suptitle(f, "test");
+    gelos_fig_panel(f, 0, 0, 2, 1);
+    gelos_fig_axes(f, 0, 20, 0, 17, "x", "y", "series", 0);
+    gelos_fig_grid(f);
+    gelos_fig_band(f, 5, 8, gelos_class_colour('B'), 0.35);
+    gelos_fig_line(f, x, y, n, gelos_palette(0), 2);
+    gelos_fig_scatter(f, x, y, n, NULL, gelos_palette(1), 2);
+    gelos_fig_vline(f, 10, gelos_rgb_make(0, 0, 0), 1);
+    gelos_fig_legend(f, names, cols, 2, GELOS_LEGEND_TOP_RIGHT);
+    gelos_fig_panel(f, 1, 0, 2, 1);
+    gelos_fig_axes_blank(f, -5, 15, -5, 15, "face", 1);
+    gelos_fig_face(f, face, 4, 2, NULL, gelos_palette(2), 4, labels);
+    gelos_fig_cross(f, 5, 5, gelos_rgb_make(0, 0, 0), 7);
+}
+
+static void test_figure(void)
+{
+    gelos_figure f;
+    gelos_plot *p, *q;
+    gelos_diag d;
+    double x[200], y[200], face[4 * 3] = {0, 0, 0, 10, 0, 0, 0, 10, 0, 10, 10, 0};
+    size_t i, (*edges)[2], ne;
+    const char *names[2] = {"one", "two"};
+    gelos_rgb cols[2] = {{255, 0, 0}, {0, 0, 255}};
+    int w, h, same = 1;
+    gelos_diag_init(&d);
+    for (i = 0; i < 200; i++) {
+        x[i] = (double)i / 10;
+        y[i] = (double)(i % 17);
+    }
+    build(&f, x, y, 200);
+    CHECK(f.status == GELOS_OK);
+    /* the reference, by hand */
+    CHECK_OK(gelos_plot_new(&p, 800, 600, &d), &d);
+    gelos_plot_suptitle(p, "test");
+    gelos_plot_panel(p, 0, 0, 2, 1);
+    gelos_plot_axes(p, 0, 20, 0, 17, "x", "y", "series", 0);
+    gelos_plot_grid(p);
+    gelos_plot_band(p, 5, 8, gelos_rgb_make(255, 160, 60), 0.35);
+    gelos_plot_line(p, x, y, 200, gelos_palette(0), 2);
+    gelos_plot_scatter(p, x, y, 200, NULL, gelos_palette(1), 2);
+    gelos_plot_vline(p, 10, gelos_rgb_make(0, 0, 0), 1);
+    gelos_plot_legend(p, names, cols, 2, 0);
+    gelos_plot_panel(p, 1, 0, 2, 1);
+    gelos_plot_axes_blank(p, -5, 15, -5, 15, "face", 1);
+    CHECK_OK(gelos_face_edges_nearest(face, 4, 2, &edges, &ne), &d);
+    {
+        const char *labels[4] = {"a", "b", "c", NULL};
+        double px, py;
+        gelos_plot_face(p, face, 4, (const size_t(*)[2])edges, ne, NULL, gelos_palette(2), 4,
+                        labels);
+        gelos_plot_to_px(p, 5, 5, &px, &py);
+        gelos_canvas_line(gelos_plot_canvas(p), px - 7, py, px + 7, py, gelos_rgb_make(0, 0, 0), 2);
+        gelos_canvas_line(gelos_plot_canvas(p), px, py - 7, px, py + 7, gelos_rgb_make(0, 0, 0), 2);
+    }
+    gelos_free(edges);
+    /* the figure holds its own copies */
+    for (i = 0; i < 200; i++)
+        y[i] = -1;
+    CHECK_OK(gelos_figure_draw(&f, &q, &d), &d);
+    w = gelos_canvas_width(gelos_plot_canvas(q));
+    h = gelos_canvas_height(gelos_plot_canvas(q));
+    CHECK(w == 800 && h == 600);
+    for (i = 0; i < (size_t)w * (size_t)h && same; i++) {
+        gelos_rgb a = gelos_canvas_pixel(gelos_plot_canvas(p), (int)(i % (size_t)w), (int)(i / (size_t)w));
+        gelos_rgb b = gelos_canvas_pixel(gelos_plot_canvas(q), (int)(i % (size_t)w), (int)(i / (size_t)w));
+        same = a.r == b.r && a.g == b.g && a.b == b.b;
+    }
+    CHECK_MSG(same, "figure and plot differ at pixel (%zu, %zu)", (i - 1) % (size_t)w,
+              (i - 1) / (size_t)w);
+    gelos_plot_free(p);
+    gelos_plot_free(q);
+    gelos_figure_free(&f);
+
+    /* one class palette: the videos' and the figures' */
+    CHECK(gelos_class_colour('A').r == 160 && gelos_class_colour('B').g == 160 &&
+          gelos_class_colour('C').b == 230);
+    CHECK(gelos_class_colour_index(1).r == gelos_class_colour('B').r &&
+          gelos_class_colour_index(2).g == gelos_class_colour('C').g);
+
+    /* dashes: along a horizontal dashed line some pixels are ink, some white */
+    {
+        double lx[2] = {0, 10}, ly[2] = {5, 5}, px, py;
+        int on = 0, off = 0, k;
+        gelos_figure_init(&f, 400, 300);
+        gelos_fig_axes(&f, 0, 10, 0, 10, NULL, NULL, NULL, 0);
+        gelos_fig_line_dashed(&f, lx, ly, 2, gelos_rgb_make(0, 0, 0), 1);
+        CHECK_OK(gelos_figure_draw(&f, &q, &d), &d);
+        gelos_plot_to_px(q, 5, 5, &px, &py);
+        for (k = 100; k < 300; k++) {
+            gelos_rgb c = gelos_canvas_pixel(gelos_plot_canvas(q), k, (int)py);
+            if (c.r < 128)
+                on++;
+            else if (c.r == 255)
+                off++;
+        }
+        CHECK_MSG(on > 60 && off > 30, "dashes: %d dark, %d white pixels", on, off);
+        gelos_plot_free(q);
+        gelos_figure_free(&f);
+    }
+
+    /* out of memory at every allocation of the builders in turn */
+    {
+        gelos_allocator a = {failing_malloc, failing_realloc, plain_free, NULL};
+        int k, failed = 0, completed = 0;
+        for (k = 0; k < 200 && !completed; k++) {
+            gelos_set_allocator(&a);
+            fail_after = k;
+            build(&f, x, y, 200);
+            fail_after = -1;
+            gelos_set_allocator(NULL);
+            if (f.status == GELOS_OK) {
+                completed = 1;
+            } else {
+                CHECK(f.status == GELOS_ERR_NOMEM);
+                CHECK(gelos_figure_draw(&f, &q, &d) == GELOS_ERR_NOMEM && q == NULL);
+                failed++;
+            }
+            gelos_figure_free(&f);
+        }
+        CHECK_MSG(completed && failed > 10, "%d failures before a complete figure", failed);
+    }
+}
+
 /* Videos: written frames are what OpenCV's reader finds; nothing is left
  * behind by an abort or a failed open. */
 static void test_video(void)
@@ -178,6 +339,7 @@ int main(void)
 {
     test_canvas();
     test_plot();
+    test_figure();
     test_video();
     return tu_finish("test_render");
 }

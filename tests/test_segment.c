@@ -19,6 +19,7 @@
 #include "gelos_manifest.h"
 #include "gelos_markerset.h"
 #include "gelos_pca.h"
+#include "gelos_render.h"
 #include "segment_internal.h"
 #include "gelos_segment.h"
 #include "gelos_synth.h"
@@ -408,24 +409,24 @@ static void test_draw_split(void)
     const char **many = malloc(300 * sizeof *many);
     uint8_t t1[8], t2[8], t3[8], *tm = malloc(300);
     size_t i, n1, n2, n3, same = 1, drawn;
-    CHECK(gelos_segment_draw_split(seqs, 8, 2, 5, t1, &n1) == GELOS_OK && n1 == 1);
-    CHECK(gelos_segment_draw_split(seqs, 8, 2, 5, t2, &n2) == GELOS_OK && n2 == 1);
+    CHECK(gelos_corpus_draw_split(seqs, 8, 2, 5, t1, &n1) == GELOS_OK && n1 == 1);
+    CHECK(gelos_corpus_draw_split(seqs, 8, 2, 5, t2, &n2) == GELOS_OK && n2 == 1);
     for (i = 0; i < 8; i++) {
         int cand = i == 1 || i == 2 || i == 5 || i == 7;
         CHECK(!t1[i] || cand);
         same &= t1[i] == t2[i];
     }
     CHECK(same);
-    CHECK(gelos_segment_draw_split(seqs, 8, 19, 5, t3, &n3) == GELOS_OK && n3 == 1);
+    CHECK(gelos_corpus_draw_split(seqs, 8, 19, 5, t3, &n3) == GELOS_OK && n3 == 1);
     CHECK(t3[1] + t3[2] + t3[5] + t3[7] == 1 && !t3[0] && !t3[3]);
-    CHECK(gelos_segment_draw_split(seqs, 1, 19, 5, t3, &n3) == GELOS_OK && n3 == 0);
-    CHECK(gelos_segment_draw_split(seqs, 0, 19, 5, t3, &n3) == GELOS_OK && n3 == 0);
+    CHECK(gelos_corpus_draw_split(seqs, 1, 19, 5, t3, &n3) == GELOS_OK && n3 == 0);
+    CHECK(gelos_corpus_draw_split(seqs, 0, 19, 5, t3, &n3) == GELOS_OK && n3 == 0);
     /* the paper's corpus: 147 candidates among 250 takes give 19 */
     for (i = 0; i < 250; i++)
         many[i] = i < 147 ? (i % 2 ? "A-B-A" : "C-B-C") : "A";
-    CHECK(gelos_segment_draw_split(many, 250, 19, 5, tm, &drawn) == GELOS_OK && drawn == 19);
-    CHECK(gelos_segment_draw_split(many, 250, 5, 5, tm, &drawn) == GELOS_OK && drawn == 5);
-    CHECK(gelos_segment_draw_split(many, 100, 19, 5, tm, &drawn) == GELOS_OK && drawn == 12);
+    CHECK(gelos_corpus_draw_split(many, 250, 19, 5, tm, &drawn) == GELOS_OK && drawn == 19);
+    CHECK(gelos_corpus_draw_split(many, 250, 5, 5, tm, &drawn) == GELOS_OK && drawn == 5);
+    CHECK(gelos_corpus_draw_split(many, 100, 19, 5, tm, &drawn) == GELOS_OK && drawn == 12);
     free(many);
     free(tm);
 }
@@ -516,7 +517,7 @@ static void test_runs_and_labels(void)
 static void test_data_from_takes(void)
 {
     gelos_take t[2];
-    gelos_segment_data sd;
+    gelos_corpus_data sd;
     gelos_diag d;
     size_t i, f;
     gelos_diag_init(&d);
@@ -540,16 +541,16 @@ static void test_data_from_takes(void)
         gelos_take_set_sample(&t[1], 0, 1, a, GELOS_SAMPLE_OBSERVED);
         gelos_take_set_sample(&t[1], 3, 1, b, GELOS_SAMPLE_OBSERVED);
     }
-    CHECK_OK(gelos_segment_data_from_takes(t, 2, 0, &sd, &d), &d);
+    CHECK_OK(gelos_corpus_data_from_takes(t, 2, 0, &sd, &d), &d);
     CHECK(sd.n == 10 && sd.face_dim == 6 && sd.offset[1] == 5 && sd.n_filled == 2);
     CHECK_NEAR(sd.face[0], 0.0, 1e-12);          /* median neutral x of M1 is 10 */
     CHECK_NEAR(sd.face[2 * 6 + 0], 4.0, 1e-12);  /* the deformation at frame 2 */
     CHECK_NEAR(sd.face[(5 + 1) * 6 + 3], 1.0, 1e-12); /* gap: 1 -> 4 over 3 frames, minus 1 */
     CHECK_NEAR(sd.face[(5 + 2) * 6 + 3], 2.0, 1e-12);
     CHECK_NEAR(sd.neutral[0], 10.0, 1e-12);
-    gelos_segment_data_free(&sd);
+    gelos_corpus_data_free(&sd);
     gelos_take_set_marker_name(&t[1], 1, "Other");
-    CHECK(gelos_segment_data_from_takes(t, 2, 0, &sd, &d) == GELOS_ERR_INVALID);
+    CHECK(gelos_corpus_data_from_takes(t, 2, 0, &sd, &d) == GELOS_ERR_INVALID);
     CHECK(strstr(d.message, "Other") != NULL);
     gelos_take_free(&t[0]);
     gelos_take_free(&t[1]);
@@ -613,11 +614,12 @@ static void test_corpus(void)
     gelos_markerset_free(&ms);
 
     gelos_segment_opts_default(&o);
-    o.source = GELOS_SEGMENT_SOURCE_TAKES;
+    o.source = GELOS_CORPUS_SOURCE_TAKES;
     o.gmm.n_init = 3;
     snprintf(path, sizeof path, "%s/truth", raw);
     o.truth_dir = path;
     o.n_test = 5;
+    o.figure_sink = gelos_figure_sink_png;
     CHECK_OK(gelos_segment_corpus(corpus, &o, NULL, NULL, &s, &d), &d);
     CHECK(s.n_takes == 24 && s.face_dim == 99 && s.scored);
     CHECK(s.face_cumvar[0] > 0.5 && s.face_cumvar[9] > s.face_cumvar[3]);
@@ -695,7 +697,8 @@ static void test_real_facial(void)
     snprintf(p, sizeof p, "%s/takes/s29_Facial-Sing.c3d", root);
     CHECK_OK(gelos_c3d_write_take_path(p, &can, &d), &d);
     gelos_segment_opts_default(&o);
-    o.source = GELOS_SEGMENT_SOURCE_TAKES;
+    o.source = GELOS_CORPUS_SOURCE_TAKES;
+    o.figure_sink = gelos_figure_sink_png;
     CHECK_OK(gelos_segment_corpus(root, &o, NULL, NULL, &s, &d), &d);
     CHECK(s.n_takes == 1 && s.n_frames == 3000 && s.face_dim == 93);
     CHECK(s.face_cumvar[0] > 0.2 && s.face_cumvar[9] > 0.9);

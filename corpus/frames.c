@@ -11,9 +11,9 @@
 #include <sys/stat.h>
 
 #include "gelos_c3d.h"
-#include "gelos_segment.h"
+#include "gelos_corpus.h"
 
-void gelos_segment_data_free(gelos_segment_data *sd)
+void gelos_corpus_data_free(gelos_corpus_data *sd)
 {
     size_t i;
     if (!sd)
@@ -128,14 +128,14 @@ static size_t fill_series(double *x, size_t n, size_t stride, double fallback)
 /* The matrices are built take by take (so a corpus never has to be in
  * memory twice), then the neutral is removed and the gaps filled. */
 typedef struct builder {
-    gelos_segment_data *sd;
+    gelos_corpus_data *sd;
     size_t cap_takes, cap_frames;
     long *neutral_frame; /* [n_takes] */
 } builder;
 
 static gelos_status builder_add(builder *b, const gelos_take *t, gelos_diag *d)
 {
-    gelos_segment_data *sd = b->sd;
+    gelos_corpus_data *sd = b->sd;
     size_t j, f, nm, fd, need, i = sd->n_takes;
     if (sd->n_takes == 0) {
         nm = t->n_markers;
@@ -244,7 +244,7 @@ static gelos_status builder_add(builder *b, const gelos_take *t, gelos_diag *d)
 static gelos_status neutral_of_session(const builder *b, const char *session, double *col,
                                        double *face_neutral, double head_neutral[3])
 {
-    const gelos_segment_data *sd = b->sd;
+    const gelos_corpus_data *sd = b->sd;
     size_t i, f, j, k, fd = sd->face_dim;
     for (i = 0; i < sd->n_takes; i++) {
         const double *p;
@@ -286,7 +286,7 @@ static gelos_status neutral_of_session(const builder *b, const char *session, do
 
 static gelos_status builder_finish(builder *b, int neutral_removed)
 {
-    gelos_segment_data *sd = b->sd;
+    gelos_corpus_data *sd = b->sd;
     size_t i, j, f, q, fd = sd->face_dim, n_sess = 0;
     double *fneu = NULL, *col = NULL;
     double hneu[3];
@@ -342,9 +342,8 @@ done:
     return st;
 }
 
-gelos_status gelos_segment_data_from_takes(const gelos_take *takes, size_t n,
-                                           int neutral_removed, gelos_segment_data *sd,
-                                           gelos_diag *d)
+gelos_status gelos_corpus_data_from_takes(const gelos_take *takes, size_t n, int neutral_removed,
+                                          gelos_corpus_data *sd, gelos_diag *d)
 {
     builder b;
     size_t i;
@@ -362,17 +361,17 @@ gelos_status gelos_segment_data_from_takes(const gelos_take *takes, size_t n,
     if (st) {
         if (st == GELOS_ERR_NOMEM || st == GELOS_ERR_OVERFLOW)
             gelos_diag_set(d, st, "", 0, 0, -1, "out of memory assembling the corpus matrix");
-        gelos_segment_data_free(sd);
+        gelos_corpus_data_free(sd);
     }
     return st;
 }
 
 /* ---- reading a corpus folder --------------------------------------------- */
 
-gelos_status gelos_segment_load_corpus(const char *corpus_dir, gelos_segment_source source,
-                                       const char *const *subset, size_t n_subset,
-                                       gelos_progress_fn progress, void *ud,
-                                       gelos_segment_data *sd, gelos_diag *d)
+gelos_status gelos_corpus_load(const char *corpus_dir, gelos_corpus_source source,
+                               const char *const *subset, size_t n_subset,
+                               gelos_progress_fn progress, void *ud, gelos_corpus_data *sd,
+                               gelos_diag *d)
 {
     char *dir = NULL, *path = NULL;
     char **stems = NULL;
@@ -386,13 +385,13 @@ gelos_status gelos_segment_load_corpus(const char *corpus_dir, gelos_segment_sou
     memset(&b, 0, sizeof b);
     memset(&take, 0, sizeof take);
     b.sd = sd;
-    if (source != GELOS_SEGMENT_SOURCE_TAKES) {
+    if (source != GELOS_CORPUS_SOURCE_TAKES) {
         if (!(dir = gelos_asprintf("%s/clean", corpus_dir)))
             goto nomem;
         if ((st = gelos_list_names(dir, ".c3d", &stems, &n_stems)))
             goto nomem;
         clean = n_stems > 0;
-        if (!clean && source == GELOS_SEGMENT_SOURCE_CLEAN) {
+        if (!clean && source == GELOS_CORPUS_SOURCE_CLEAN) {
             st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, dir, 0, 0, -1,
                                 "no clean takes (*.c3d); run 'gelos clean' first");
             goto done;
@@ -461,7 +460,7 @@ done:
     gelos_take_free(&take);
     gelos_free(b.neutral_frame);
     if (st)
-        gelos_segment_data_free(sd);
+        gelos_corpus_data_free(sd);
     for (i = 0; i < n_stems; i++)
         gelos_free(stems[i]);
     gelos_free(stems);

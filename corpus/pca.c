@@ -10,7 +10,7 @@
 #include <math.h>
 #include <string.h>
 
-#include "gelos_segment.h"
+#include "gelos_corpus.h"
 
 #define BLOCK_ROWS 4096
 
