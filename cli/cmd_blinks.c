@@ -5,6 +5,7 @@
 #include "cli.h"
 #include "gelos_hmm.h"
 #include "gelos_json.h"
+#include "gelos_render.h"
 
 const cli_cmd cli_cmd_blinks = {
     "blinks", "blinks [options] CORPUS",
@@ -17,7 +18,8 @@ const cli_cmd cli_cmd_blinks = {
     "resampled to the mean length, scaled to 0..1: the factor on the opening) and\n"
     "Gaussian kernel densities of the delays between blinks and of their durations;\n"
     "generation draws from them. With --truth DIR the detection is scored against\n"
-    "DIR/blinks.csv.",
+    "DIR/blinks.csv. CORPUS/models/blinks.png shows the shape and the two densities\n"
+    "over the corpus's histograms (the paper's Figs. 13-15).",
     cmd_blinks,
 };
 
@@ -51,6 +53,33 @@ int cmd_blinks(int argc, char **argv)
     return cli_run_blinks("blinks", pos[0], &o, cli_get(opts, "truth"), cli_flag(opts, "json"), 0);
 }
 
+/* CORPUS/models/blinks.png from the model just written. */
+static gelos_status blinks_picture(const char *corpus, gelos_diag *d)
+{
+    char *model = gelos_asprintf("%s/models/blinks.json", corpus);
+    char *png = gelos_asprintf("%s/models/blinks.png", corpus);
+    gelos_blink_model m;
+    gelos_figure f;
+    gelos_status st;
+    memset(&m, 0, sizeof m);
+    gelos_figure_init(&f, 0, 0);
+    if (!model || !png)
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    else if ((st = gelos_blink_model_read_path(model, &m, d)) == GELOS_OK) {
+        st = gelos_blink_model_figure(&m, &f);
+        if (st)
+            gelos_diag_set(d, st, model, 0, 0, -1, "cannot draw the blink model: %s",
+                           gelos_status_str(st));
+        else
+            st = gelos_figure_write_png(&f, png, d);
+    }
+    gelos_figure_free(&f);
+    gelos_blink_model_free(&m);
+    gelos_free(model);
+    gelos_free(png);
+    return st;
+}
+
 int cli_run_blinks(const char *cmd, const char *corpus, const gelos_blink_detect_opts *o,
                    const char *truth_dir, int json, int optional)
 {
@@ -70,6 +99,10 @@ int cli_run_blinks(const char *cmd, const char *corpus, const gelos_blink_detect
         return CLI_FAILED;
     }
     cli_print_warnings(cmd, &d);
+    if ((st = blinks_picture(corpus, &d))) {
+        cli_report(cmd, st, &d);
+        return CLI_FAILED;
+    }
     if (json) {
         gelos_json j;
         gelos_json_init(&j, stdout, 1);
@@ -100,6 +133,8 @@ int cli_run_blinks(const char *cmd, const char *corpus, const gelos_blink_detect
         printf("  against the truth: %zu blinks, precision %.3f, recall %.3f (onsets %+.2f, "
                "lengths %+.2f frames)\n",
                s.n_true, s.precision, s.recall, s.mean_onset_error, s.mean_length_error);
-    printf("  model:  %s/models/blinks.json\n  report: %s/models/blinks.txt\n", corpus, corpus);
+    printf("  model:  %s/models/blinks.json\n  report: %s/models/blinks.txt\n"
+           "  picture: %s/models/blinks.png\n",
+           corpus, corpus, corpus);
     return CLI_OK;
 }

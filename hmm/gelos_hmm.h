@@ -26,6 +26,7 @@
 #define GELOS_HMM_H
 
 #include "gelos_core.h"
+#include "gelos_figure.h"
 #include "gelos_take.h"
 
 #ifdef __cplusplus
@@ -184,6 +185,14 @@ GELOS_API gelos_status gelos_blink_model_read_path(const char *path, gelos_blink
                                                    gelos_diag *d);
 GELOS_API gelos_status gelos_blink_model_read_mem(const void *data, size_t n, const char *name,
                                                   gelos_blink_model *m, gelos_diag *d);
+
+/* The model as a picture (the paper's Figs. 13-15, one panel each): the
+ * generic blink shape, and the delays and durations as histograms under
+ * their fitted densities. `f` is overwritten (gelos_figure_free it in
+ * every case); draw it with render's gelos_figure_write_png.
+ * GELOS_ERR_INVALID for a model without a shape or with fewer than 2
+ * delays or durations, GELOS_ERR_NOMEM. */
+GELOS_API gelos_status gelos_blink_model_figure(const gelos_blink_model *m, gelos_figure *f);
 
 /* The corpus stage: every CORPUS/takes/<utt>.c3d (absolute positions;
  * clean/ holds deltas from the neutral face), blinks detected, the model

@@ -8,6 +8,7 @@
 #include <dirent.h>
 #include <sys/stat.h>
 
+#include "gelos_hmm.h"
 #include "gelos_render.h"
 #include "testutil.h"
 
@@ -280,6 +281,68 @@ static void test_figure(void)
     }
 }
 
+/* The blink model's picture (hmm's figure, drawn here): each histogram
+ * holds every value once as a density (its bars' area is 1, the counts
+ * those of a brute-force binning), the density curves hold nearly all
+ * their mass over the axis, and the figure draws. */
+static void test_blink_figure(void)
+{
+    double shape[5] = {1, 0.5, 0, 0.5, 1}, delay[7] = {1, 1.5, 2, 2.1, 2.5, 3.5, 4},
+           dur[5] = {0.1, 0.12, 0.15, 0.2, 0.3};
+    gelos_blink_model m;
+    gelos_figure f;
+    gelos_plot *p;
+    gelos_diag d;
+    size_t i, bars = 0, lines = 0;
+    gelos_diag_init(&d);
+    memset(&m, 0, sizeof m);
+    m.rate = 100;
+    m.shape_len = 5;
+    m.shape = shape;
+    m.n_delay = 7;
+    m.delay = delay;
+    m.delay_bw = gelos_kde_bandwidth(delay, 7);
+    m.n_dur = 5;
+    m.dur = dur;
+    m.dur_bw = gelos_kde_bandwidth(dur, 5);
+    CHECK_OK(gelos_blink_model_figure(&m, &f), &d);
+    for (i = 0; i < f.n; i++) {
+        const gelos_fig_item *it = &f.items[i];
+        if (it->kind == GELOS_FIG_BARS) {
+            /* the durations' axis is in ms: values times 1000 */
+            const double *v = bars == 0 ? delay : dur, unit = bars == 0 ? 1 : 1000;
+            size_t nv = bars == 0 ? 7 : 5, k, q, all = 0;
+            double area = 0, w = it->r[0];
+            for (k = 0; k < it->n; k++) {
+                size_t count = 0;
+                for (q = 0; q < nv; q++)
+                    count += v[q] * unit >= it->x[k] - 1e-9 && v[q] * unit < it->x[k] + w - 1e-9;
+                all += count;
+                /* density per second: count / (n * width in s) */
+                CHECK_NEAR(it->y[k], (double)count / ((double)nv * w / unit), 1e-9);
+                area += it->y[k] * w / unit;
+            }
+            CHECK(all == nv);
+            CHECK_NEAR(area, 1.0, 1e-9);
+            bars++;
+        } else if (it->kind == GELOS_FIG_LINE && it->n == 200) {
+            double area = 0, unit = lines == 0 ? 1 : 1000;
+            size_t k;
+            for (k = 1; k < it->n; k++)
+                area += 0.5 * (it->y[k] + it->y[k - 1]) * (it->x[k] - it->x[k - 1]) / unit;
+            CHECK_MSG(area > 0.9 && area <= 1.0 + 1e-6, "density %zu holds %.4f", lines, area);
+            lines++;
+        }
+    }
+    CHECK(bars == 2 && lines == 2);
+    CHECK_OK(gelos_figure_draw(&f, &p, &d), &d);
+    gelos_plot_free(p);
+    gelos_figure_free(&f);
+    m.n_dur = 1;
+    CHECK(gelos_blink_model_figure(&m, &f) == GELOS_ERR_INVALID);
+    gelos_figure_free(&f);
+}
+
 /* Videos: written frames are what OpenCV's reader finds; nothing is left
  * behind by an abort or a failed open. */
 static void test_video(void)
@@ -340,6 +403,7 @@ int main(void)
     test_canvas();
     test_plot();
     test_figure();
+    test_blink_figure();
     test_video();
     return tu_finish("test_render");
 }
