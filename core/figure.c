@@ -209,6 +209,11 @@ void gelos_fig_axes_blank(gelos_figure *f, double xmin, double xmax, double ymin
     axes(f, GELOS_FIG_AXES_BLANK, xmin, xmax, ymin, ymax, NULL, NULL, title, equal);
 }
 
+void gelos_fig_integer_x(gelos_figure *f)
+{
+    (void)add(f, GELOS_FIG_INTEGER_X);
+}
+
 void gelos_fig_grid(gelos_figure *f)
 {
     (void)add(f, GELOS_FIG_GRID);

@@ -96,7 +96,8 @@ typedef enum gelos_fig_kind {
                         * or col; size: radius; names [n] or NULL: labels beside the
                         * markers; i[0] > 0: a wireframe joining each marker to its
                         * i[0] nearest neighbours */
-    GELOS_FIG_CROSS    /* r[0..1]: x, y; col; size: half-length in pixels */
+    GELOS_FIG_CROSS,   /* r[0..1]: x, y; col; size: half-length in pixels */
+    GELOS_FIG_INTEGER_X /* the next axes tick x at whole numbers only */
 } gelos_fig_kind;
 
 typedef struct gelos_fig_item {
@@ -133,6 +134,8 @@ GELOS_API void gelos_fig_panel(gelos_figure *f, int col, int row, int cols, int 
  * same length on both axes (the range is widened to fill the panel). */
 GELOS_API void gelos_fig_axes(gelos_figure *f, double xmin, double xmax, double ymin, double ymax,
                               const char *xlabel, const char *ylabel, const char *title, int equal);
+/* Before gelos_fig_axes: x ticks at whole numbers only (counts). */
+GELOS_API void gelos_fig_integer_x(gelos_figure *f);
 GELOS_API void gelos_fig_axes_blank(gelos_figure *f, double xmin, double xmax, double ymin,
                                     double ymax, const char *title, int equal);
 GELOS_API void gelos_fig_grid(gelos_figure *f);

@@ -64,6 +64,9 @@ static void draw_item(gelos_plot *p, const gelos_fig_item *it)
     case GELOS_FIG_GRID:
         gelos_plot_grid(p);
         break;
+    case GELOS_FIG_INTEGER_X:
+        gelos_plot_integer_x(p);
+        break;
     case GELOS_FIG_LINE:
         if (!it->y)
             break;

@@ -170,6 +170,9 @@ GELOS_API void gelos_plot_suptitle(gelos_plot *p, const char *title);
 GELOS_API void gelos_plot_axes(gelos_plot *p, double xmin, double xmax, double ymin, double ymax,
                                const char *xlabel, const char *ylabel, const char *title,
                                int equal);
+/* The next axes of the current panel tick x at whole numbers only (a
+ * count of components, of oscillations). */
+GELOS_API void gelos_plot_integer_x(gelos_plot *p);
 /* Axes without ticks and numbers (face drawings). */
 GELOS_API void gelos_plot_axes_blank(gelos_plot *p, double xmin, double xmax, double ymin,
                                      double ymax, const char *title, int equal);

@@ -20,6 +20,7 @@ struct gelos_plot {
     double ax0, ay0, ax1, ay1;  /* its plotting area, pixels */
     double xmin, xmax, ymin, ymax;
     int has_axes;
+    int integer_x;              /* x ticks at whole numbers only (counts) */
 };
 
 static const gelos_rgb INK = {40, 40, 40};
@@ -94,6 +95,7 @@ void gelos_plot_panel(gelos_plot *p, int col, int row, int cols, int rows)
     if (p->ay1 < p->ay0 + 10)
         p->ay1 = p->ay0 + 10;
     p->has_axes = 0;
+    p->integer_x = 0;
     p->xmin = p->ymin = 0;
     p->xmax = p->ymax = 1;
 }
@@ -115,13 +117,28 @@ static double nice_step(double lo, double hi, int target)
     return (f < 1.5 ? 1 : f < 2.25 ? 2 : f < 3.5 ? 2.5 : f < 7.5 ? 5 : 10) * mag;
 }
 
-static size_t ticks(double lo, double hi, int target, double *t)
+/* The x step: nice_step, or with integer_x the whole number at or below
+ * it, at least 1 (2.5 components is no tick). */
+static double x_step(const gelos_plot *p, double lo, double hi, int target)
 {
-    double step = nice_step(lo, hi, target), v;
+    double step = nice_step(lo, hi, target);
+    if (p->integer_x)
+        step = step < 1 ? 1 : floor(step);
+    return step;
+}
+
+static size_t ticks_step(double lo, double hi, double step, double *t)
+{
+    double v;
     size_t n = 0;
     for (v = ceil(lo / step - 1e-9) * step; v <= hi + step * 1e-9 && n < MAX_TICKS; v += step)
         t[n++] = fabs(v) < step * 1e-9 ? 0.0 : v;
     return n;
+}
+
+static size_t ticks(double lo, double hi, int target, double *t)
+{
+    return ticks_step(lo, hi, nice_step(lo, hi, target), t);
 }
 
 static void tick_label(double v, double step, char *buf, size_t n)
@@ -205,8 +222,8 @@ void gelos_plot_axes(gelos_plot *p, double xmin, double xmax, double ymin, doubl
     char buf[64];
     set_range(p, xmin, xmax, ymin, ymax, equal);
     gelos_canvas_rect(p->c, p->ax0, p->ay0, p->ax1, p->ay1, INK, 1, 0);
-    step = nice_step(p->xmin, p->xmax, 6);
-    n = ticks(p->xmin, p->xmax, 6, t);
+    step = x_step(p, p->xmin, p->xmax, 6);
+    n = ticks_step(p->xmin, p->xmax, step, t);
     for (i = 0; i < n; i++) {
         gelos_plot_to_px(p, t[i], p->ymin, &px, &py);
         gelos_canvas_line(p->c, px, p->ay1, px, p->ay1 + 5, INK, 1);
@@ -226,17 +243,26 @@ void gelos_plot_axes(gelos_plot *p, double xmin, double xmax, double ymin, doubl
     if (xlabel)
         gelos_canvas_text(p->c, (p->ax0 + p->ax1) / 2, p->ay1 + 28, xlabel, LABEL_SIZE, INK,
                           GELOS_TEXT_CENTER | GELOS_TEXT_TOP);
-    if (ylabel)
-        gelos_canvas_text(p->c, p->ox0 + 4, (p->ay0 + p->ay1) / 2, ylabel, LABEL_SIZE, INK,
+    if (ylabel) {
+        /* smaller when longer than the axis, so it never leaves the panel */
+        int w = 0, h = 0;
+        double size = LABEL_SIZE, room = p->ay1 - p->ay0 + 20;
+        gelos_canvas_text_extent(ylabel, size, &w, &h);
+        if (w > room && w > 0)
+            size *= room / (double)w;
+        gelos_canvas_text(p->c, p->ox0 + 4, (p->ay0 + p->ay1) / 2, ylabel, size, INK,
                           GELOS_TEXT_LEFT | GELOS_TEXT_MIDDLE | GELOS_TEXT_VERTICAL);
+    }
     draw_title(p, title);
 }
+
+void gelos_plot_integer_x(gelos_plot *p) { p->integer_x = 1; }
 
 void gelos_plot_grid(gelos_plot *p)
 {
     double t[MAX_TICKS], px, py;
     size_t n, i;
-    n = ticks(p->xmin, p->xmax, 6, t);
+    n = ticks_step(p->xmin, p->xmax, x_step(p, p->xmin, p->xmax, 6), t);
     for (i = 0; i < n; i++) {
         gelos_plot_to_px(p, t[i], p->ymin, &px, &py);
         if (px > p->ax0 + 1 && px < p->ax1 - 1)

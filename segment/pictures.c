@@ -50,23 +50,29 @@ static gelos_status variance_picture(const seg_result *r, const gelos_pca_model 
             ymin = y[k];
     }
     gelos_fig_panel(&f, 0, 0, 2, 1);
+    gelos_fig_integer_x(&f);
     gelos_fig_axes(&f, 0.5, (double)kmax + 0.5, floor(ymin / 10) * 10, 100.5,
                    "number of principal components", "cumulative variance (%)",
                    "cumulative explained variance", 0);
     gelos_fig_grid(&f);
     gelos_fig_line(&f, x, y, kmax, gelos_palette(0), 2);
     gelos_fig_scatter(&f, x, y, kmax, NULL, gelos_palette(0), 4);
+    /* the values the paper quotes (1, 4 and 10 PCs) and those between the
+     * first four, below and right of their points, clear of the rising curve */
     for (k = 0; k < kmax && k < 10; k++) {
+        if (k > 3 && k != 9)
+            continue;
         gelos_snprintf_c(buf, sizeof buf, "%.1f", y[k]);
-        gelos_fig_text(&f, x[k], y[k] - 0.02 * (100.5 - floor(ymin / 10) * 10), buf,
-                       gelos_rgb_make(80, 80, 80), GELOS_TEXT_CENTER | GELOS_TEXT_TOP);
+        gelos_fig_text(&f, x[k] + 0.15, y[k] - 0.015 * (100.5 - floor(ymin / 10) * 10), buf,
+                       gelos_rgb_make(80, 80, 80), GELOS_TEXT_LEFT | GELOS_TEXT_TOP);
     }
     for (k = 0; k <= kmax; k++) {
         x[k] = (double)k;
         y[k] = rmse[k];
     }
     gelos_fig_panel(&f, 1, 0, 2, 1);
-    snprintf(title, sizeof title, "RMSE of reconstruction (%s)", unit);
+    gelos_fig_integer_x(&f);
+    snprintf(title, sizeof title, "RMSE (%s)", unit);
     gelos_fig_axes(&f, -0.5, (double)kmax + 0.5, 0, rmse[0] * 1.05,
                    "number of principal components", title, "reconstruction error, Eq. (1)", 0);
     gelos_fig_grid(&f);
