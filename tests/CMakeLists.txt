@@ -46,6 +46,11 @@ add_test(NAME test_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_
 string(REPLACE ";" " " _san "${GELOS_SAN_FLAGS}")
 add_test(NAME test_install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${PROJECT_BINARY_DIR}
          ${CMAKE_CURRENT_BINARY_DIR}/tmp ${PROJECT_VERSION} "${_san}")
+# gelos-io alone: its pkg-config file and CMake component, no C++ runtime or
+# OpenCV in what it links
+add_test(NAME test_install_io COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install_io.sh ${PROJECT_BINARY_DIR}
+         ${CMAKE_CURRENT_BINARY_DIR}/tmp ${PROJECT_VERSION} "${_san}")
+set_tests_properties(test_install_io PROPERTIES SKIP_RETURN_CODE 77)
 gelos_test(test_text SOURCES test_text.c LIBS gelos::core)
 gelos_test(test_c3d SOURCES test_c3d.c LIBS gelos::io)
 gelos_test(test_c3d_corrupt SOURCES test_c3d_corrupt.c LIBS gelos::io)
