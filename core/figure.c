@@ -370,9 +370,9 @@ void gelos_fig_class_legend(gelos_figure *f, const char *const *extra,
     gelos_fig_legend(f, names, cols, n, corner);
 }
 
-void gelos_fig_face(gelos_figure *f, const double *xyz, size_t n, size_t nearest,
-                    const gelos_rgb *colours, gelos_rgb col, double radius,
-                    const char *const *labels)
+void gelos_fig_face_on(gelos_figure *f, const double *xyz, const double *ref, size_t n,
+                       size_t nearest, const gelos_rgb *colours, gelos_rgb col, double radius,
+                       const char *const *labels)
 {
     gelos_fig_item *it = series(f, GELOS_FIG_FACE, NULL, NULL, n, colours, col, radius);
     int bad = 0;
@@ -380,6 +380,14 @@ void gelos_fig_face(gelos_figure *f, const double *xyz, size_t n, size_t nearest
         return;
     it->i[0] = (int)(nearest < 16 ? nearest : 16);
     it->x = dup_mem(xyz, n, 3 * sizeof *xyz, &bad);
+    it->y = dup_mem(ref, n, 3 * sizeof *ref, &bad);
     if (bad || copy_names(it, labels, n))
         drop(f);
+}
+
+void gelos_fig_face(gelos_figure *f, const double *xyz, size_t n, size_t nearest,
+                    const gelos_rgb *colours, gelos_rgb col, double radius,
+                    const char *const *labels)
+{
+    gelos_fig_face_on(f, xyz, NULL, n, nearest, colours, col, radius, labels);
 }

@@ -95,7 +95,7 @@ typedef enum gelos_fig_kind {
     GELOS_FIG_FACE,    /* x: xyz [n][3] (mm, head frame, seen from the front); colours [n]
                         * or col; size: radius; names [n] or NULL: labels beside the
                         * markers; i[0] > 0: a wireframe joining each marker to its
-                        * i[0] nearest neighbours */
+                        * i[0] nearest neighbours (in y [n][3] when set, else in x) */
     GELOS_FIG_CROSS,   /* r[0..1]: x, y; col; size: half-length in pixels */
     GELOS_FIG_INTEGER_X /* the next axes tick x at whole numbers only */
 } gelos_fig_kind;
@@ -165,6 +165,11 @@ GELOS_API void gelos_fig_class_legend(gelos_figure *f, const char *const *extra,
 GELOS_API void gelos_fig_face(gelos_figure *f, const double *xyz, size_t n, size_t nearest,
                               const gelos_rgb *colours, gelos_rgb col, double radius,
                               const char *const *labels);
+/* The same with the wireframe of another pose of the same markers,
+ * ref[n][3] (a face moved by a PC, joined as its neutral face is). */
+GELOS_API void gelos_fig_face_on(gelos_figure *f, const double *xyz, const double *ref, size_t n,
+                                 size_t nearest, const gelos_rgb *colours, gelos_rgb col,
+                                 double radius, const char *const *labels);
 GELOS_API void gelos_fig_cross(gelos_figure *f, double x, double y, gelos_rgb col, double half_px);
 
 /* Where figures go: the stage names the file (a path in the corpus) and

@@ -12,6 +12,7 @@
 
 #include "gelos_c3d.h"
 #include "gelos_corpus.h"
+#include "gelos_neutral.h"
 
 void gelos_corpus_data_free(gelos_corpus_data *sd)
 {
@@ -368,6 +369,29 @@ gelos_status gelos_corpus_data_from_takes(const gelos_take *takes, size_t n, int
 
 /* ---- reading a corpus folder --------------------------------------------- */
 
+/* Data from clean/ are deltas: the neutral face the pictures draw them on
+ * is the mean of the sessions' faces in clean/neutral.json. Without that
+ * file, or with other markers, it stays at the origin. */
+static void neutral_from_clean(const char *dir, gelos_corpus_data *sd)
+{
+    gelos_neutral_file nf;
+    gelos_diag d;
+    char *path = gelos_asprintf("%s/neutral.json", dir);
+    size_t i, j, used = 0;
+    memset(&nf, 0, sizeof nf);
+    gelos_diag_init(&d);
+    if (path && gelos_neutral_file_read_path(path, &nf, &d) == GELOS_OK) {
+        for (i = 0; i < nf.n_sessions; i++)
+            used += nf.sessions[i].n_markers == sd->n_markers && nf.sessions[i].face;
+        for (i = 0; used && i < nf.n_sessions; i++)
+            if (nf.sessions[i].n_markers == sd->n_markers && nf.sessions[i].face)
+                for (j = 0; j < sd->face_dim; j++)
+                    sd->neutral[j] += nf.sessions[i].face[j] / (double)used;
+    }
+    gelos_neutral_file_free(&nf);
+    gelos_free(path);
+}
+
 gelos_status gelos_corpus_load(const char *corpus_dir, gelos_corpus_source source,
                                const char *const *subset, size_t n_subset,
                                gelos_progress_fn progress, void *ud, gelos_corpus_data *sd,
@@ -453,6 +477,8 @@ gelos_status gelos_corpus_load(const char *corpus_dir, gelos_corpus_source sourc
     }
     if ((st = builder_finish(&b, clean)))
         goto nomem;
+    if (clean)
+        neutral_from_clean(dir, sd);
     goto done;
 nomem:
     st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");

@@ -157,7 +157,8 @@ static gelos_status modes_picture(const seg_result *r, gelos_diag *d)
             gelos_fig_axes_blank(&f, box[0] - pad, box[1] + pad, box[2] - pad, box[3] + pad, title,
                                  1);
             gelos_fig_face(&f, sd->neutral, nm, 0, NULL, grey, 2.5, NULL);
-            gelos_fig_face(&f, faces + (c * 4 + j) * fd, nm, 3, NULL, gelos_palette(c), 3.5, NULL);
+            gelos_fig_face_on(&f, faces + (c * 4 + j) * fd, sd->neutral, nm, 3, NULL,
+                              gelos_palette(c), 3.5, NULL);
         }
     st = save(&f, r, "face_pc_modes.png", d);
 done:
