@@ -23,6 +23,11 @@ function(gelos_test name)
 endfunction()
 file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
+# The layering of DESIGN.md on the sources (includes and library links);
+# layering_check_catches shows the check fails on a tree that breaks it.
+add_test(NAME layering_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering_check.sh ${PROJECT_SOURCE_DIR})
+set(_lay ${CMAKE_CURRENT_BINARY_DIR}/tmp/layering_bad)
+add_test(NAME layering_check_catches COMMAND sh -c "rm -rf '${_lay}' && mkdir -p '${_lay}/core' '${_lay}/io' '${_lay}/segment' '${_lay}/annotate' '${_lay}/render' && echo '#include \"gelos_core.h\"' > '${_lay}/core/gelos_core.h' && echo '#include \"gelos_segment.h\"' > '${_lay}/io/gelos_c3d.h' && echo '#include \"gelos_render.h\"' > '${_lay}/segment/gelos_segment.h' && echo '#include \"gelos_segment.h\"' > '${_lay}/annotate/corpus.c' && : > '${_lay}/render/gelos_render.h' && out=$('${CMAKE_CURRENT_SOURCE_DIR}/layering_check.sh' '${_lay}') ; rc=$? ; echo \"$out\" ; [ $rc = 1 ] && echo \"$out\" | grep -q 'io/gelos_c3d.h:1: includes gelos_segment.h' && echo \"$out\" | grep -q 'segment/gelos_segment.h:1: includes gelos_render.h' && echo \"$out\" | grep -q 'annotate/corpus.c:1: includes gelos_segment.h' && echo \"$out\" | grep -q '3 includes'")
 gelos_test(test_core SOURCES test_core.c LIBS gelos::core)
 gelos_test(test_json SOURCES test_json.c LIBS gelos::io)
 gelos_test(test_manifest SOURCES test_manifest.c LIBS gelos::io)
@@ -41,6 +46,11 @@ add_test(NAME test_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_
 string(REPLACE ";" " " _san "${GELOS_SAN_FLAGS}")
 add_test(NAME test_install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${PROJECT_BINARY_DIR}
          ${CMAKE_CURRENT_BINARY_DIR}/tmp ${PROJECT_VERSION} "${_san}")
+# gelos-io alone: its pkg-config file and CMake component, no C++ runtime or
+# OpenCV in what it links
+add_test(NAME test_install_io COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install_io.sh ${PROJECT_BINARY_DIR}
+         ${CMAKE_CURRENT_BINARY_DIR}/tmp ${PROJECT_VERSION} "${_san}")
+set_tests_properties(test_install_io PROPERTIES SKIP_RETURN_CODE 77)
 gelos_test(test_text SOURCES test_text.c LIBS gelos::core)
 gelos_test(test_c3d SOURCES test_c3d.c LIBS gelos::io)
 gelos_test(test_c3d_corrupt SOURCES test_c3d_corrupt.c LIBS gelos::io)
@@ -100,8 +110,8 @@ gelos_test(test_clean_corpus SOURCES test_clean_corpus.c LIBS gelos::clean gelos
 gelos_test(test_htkparam SOURCES test_htkparam.c LIBS gelos::io)
 gelos_test(test_textgrid SOURCES test_textgrid.c LIBS gelos::io)
 gelos_test(test_eaf SOURCES test_eaf.c LIBS gelos::io)
-gelos_test(test_segment SOURCES test_segment.c LIBS gelos::segment gelos::ingest gelos::synth m)
-gelos_test(test_render SOURCES test_render.c LIBS gelos::render)
+gelos_test(test_segment SOURCES test_segment.c LIBS gelos::segment gelos::render gelos::ingest gelos::synth m)
+gelos_test(test_render SOURCES test_render.c LIBS gelos::render gelos::hmm)
 # videos decoded by OpenCV and ffprobe; the review page in headless Chromium
 add_executable(render_probe render_probe.c)
 gelos_target_setup(render_probe)
@@ -184,7 +194,7 @@ gelos_target_setup(blink_tool)
 target_link_libraries(blink_tool PRIVATE gelos::hmm gelos::io)
 if(GELOS_PYTHON3)
   set(_bl ${CMAKE_CURRENT_BINARY_DIR}/tmp/blinks)
-  add_test(NAME blink_check COMMAND sh -c "rm -rf '${_bl}' && '$<TARGET_FILE:gelos_cli>' synth --preset small --seed 11 --no-audio -o '${_bl}/raw' > /dev/null && '$<TARGET_FILE:gelos_cli>' ingest '${_bl}/raw' -o '${_bl}/corpus' > /dev/null && '${GELOS_PYTHON3}' '${CMAKE_CURRENT_SOURCE_DIR}/blink_check.py' '$<TARGET_FILE:blink_tool>' '${_bl}/corpus/takes' '${_bl}/raw/truth' && '$<TARGET_FILE:gelos_cli>' blinks '${_bl}/corpus' --truth '${_bl}/raw/truth' && test -s '${_bl}/corpus/models/blinks.json'")
+  add_test(NAME blink_check COMMAND sh -c "rm -rf '${_bl}' && '$<TARGET_FILE:gelos_cli>' synth --preset small --seed 11 --no-audio -o '${_bl}/raw' > /dev/null && '$<TARGET_FILE:gelos_cli>' ingest '${_bl}/raw' -o '${_bl}/corpus' > /dev/null && '${GELOS_PYTHON3}' '${CMAKE_CURRENT_SOURCE_DIR}/blink_check.py' '$<TARGET_FILE:blink_tool>' '${_bl}/corpus/takes' '${_bl}/raw/truth' && '$<TARGET_FILE:gelos_cli>' blinks '${_bl}/corpus' --truth '${_bl}/raw/truth' && test -s '${_bl}/corpus/models/blinks.json' && test -s '${_bl}/corpus/models/blinks.png'")
   set_tests_properties(blink_check PROPERTIES SKIP_RETURN_CODE 77 FIXTURES_SETUP blink_corpus)
   add_executable(fuzz_smoke_blink_model fuzz_smoke.c ${PROJECT_SOURCE_DIR}/fuzz/fuzz_blink_model.c)
   gelos_target_setup(fuzz_smoke_blink_model)
