@@ -1,12 +1,14 @@
 /* Reading throughput of gelos's capture readers.
  *
- *   bench_io csv DIR   parse every *.csv (Motive) in DIR into memory
- *   bench_io c3d DIR   read every *.c3d in DIR (points decoded to floats)
- *   bench_io raw DIR   only read the bytes of every *.c3d in DIR
+ *   bench_io [--threads N] csv DIR   parse every *.csv (Motive) in DIR into memory
+ *                                    (N threads per file, default 1; 0 = one per CPU)
+ *   bench_io c3d DIR                 read every *.c3d in DIR (points decoded to floats)
+ *   bench_io raw DIR                 only read the bytes of every *.c3d in DIR
  *
- * Prints one line: files, bytes, seconds, MB/s, and a checksum of the values
- * read (sum of finite data cells, count of empty cells) so a peer reading
- * the same files can show it got the same numbers.
+ * Prints one line: files, bytes, seconds (wall and CPU of the process), MB/s,
+ * and a checksum of the values read (sum of finite data cells, count of
+ * empty cells) so a peer reading the same files can show it got the same
+ * numbers.
  */
 #include <dirent.h>
 #include <math.h>
@@ -24,6 +26,13 @@ static double now(void)
 {
     struct timespec ts;
     clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static double cpu_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
 }
 
@@ -61,11 +70,17 @@ static char **list_files(const char *dir, const char *ext, size_t *n)
 int main(int argc, char **argv)
 {
     size_t n = 0, i, bytes = 0, empty = 0;
-    double sum = 0, t0, t;
+    double sum = 0, t0, t, c0, ct;
     char **files;
     const char *mode;
+    gelos_motive_read_opts mo = {1};
+    if (argc == 5 && strcmp(argv[1], "--threads") == 0) {
+        mo.threads = (unsigned)strtoul(argv[2], NULL, 10);
+        argv += 2;
+        argc -= 2;
+    }
     if (argc != 3) {
-        fprintf(stderr, "usage: bench_io csv|c3d|raw DIR\n");
+        fprintf(stderr, "usage: bench_io [--threads N] csv|c3d|raw DIR\n");
         return 2;
     }
     mode = argv[1];
@@ -75,6 +90,7 @@ int main(int argc, char **argv)
         return 1;
     }
     t0 = now();
+    c0 = cpu_now();
     for (i = 0; i < n; i++) {
         gelos_diag d;
         struct stat sb;
@@ -84,7 +100,7 @@ int main(int argc, char **argv)
         if (strcmp(mode, "csv") == 0) {
             gelos_motive *m;
             size_t k, nc;
-            if (gelos_motive_read_path(files[i], &m, &d)) {
+            if (gelos_motive_read_path_opts(files[i], &mo, &m, &d)) {
                 fprintf(stderr, "bench_io: %s: %s\n", files[i], d.message);
                 return 1;
             }
@@ -124,8 +140,9 @@ int main(int argc, char **argv)
         }
     }
     t = now() - t0;
-    printf("%s files=%zu bytes=%zu seconds=%.4f MBps=%.1f sum=%.10e empty=%zu\n", mode, n, bytes, t,
-           (double)bytes / 1e6 / t, sum, empty);
+    ct = cpu_now() - c0;
+    printf("%s files=%zu bytes=%zu seconds=%.4f cpu=%.4f MBps=%.1f sum=%.10e empty=%zu\n", mode,
+           n, bytes, t, ct, (double)bytes / 1e6 / t, sum, empty);
     for (i = 0; i < n; i++)
         free(files[i]);
     free(files);

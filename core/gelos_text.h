@@ -78,6 +78,15 @@ GELOS_API int gelos_span_istarts(gelos_span s, const char *lit);
  * *out is set only on success. Locale independent. */
 GELOS_API int gelos_span_to_double(gelos_span s, double *out);
 
+/* The same number, read faster and exactly: the double nearest to the
+ * decimal value of [s, s + n), ties to even (strtod's result in the C
+ * locale), with gelos_span_to_double's grammar and return codes.
+ * `readable` (>= n) is how many bytes from s may be read, not used: a
+ * parser that knows more bytes follow its cell (a CSV line) passes more,
+ * so digits are read eight at a time. Locale independent, thread-safe.
+ * core/numparse.c says how. */
+GELOS_API int gelos_decimal_to_double(const char *s, size_t n, size_t readable, double *out);
+
 /* strtod(s, end) in the C locale of the calling thread, whatever setlocale()
  * the host program made, here or in another thread. For a format whose own
  * grammar has already checked the number and that allows any number of

@@ -5,4 +5,5 @@ gelos_library(io
   PUBLIC_HEADERS gelos_c3d.h gelos_motive.h gelos_trc.h gelos_qtm.h gelos_columns.h gelos_wav.h gelos_htk.h gelos_json.h gelos_pca.h
                  gelos_htkparam.h gelos_textgrid.h gelos_eaf.h gelos_hts.h gelos_manifest.h
                  gelos_voice.h gelos_fullctx.h gelos_neutral.h
-  DEPS gelos::core)
+  DEPS gelos::core
+  PRIVATE_DEPS Threads::Threads)

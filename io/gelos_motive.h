@@ -126,6 +126,25 @@ GELOS_API gelos_status gelos_motive_read_mem(const void *data, size_t n, const c
                                              gelos_motive **out, gelos_diag *d);
 GELOS_API void gelos_motive_free(gelos_motive *m);
 
+/* How to read. */
+typedef struct gelos_motive_read_opts {
+    unsigned threads; /* threads reading the data rows of a large file (parts of at least
+                       * 256 KiB each): 0 = one per CPU this process may run on (at most 8),
+                       * 1 = the calling thread only. The result, warnings and errors
+                       * included, does not depend on it. */
+} gelos_motive_read_opts;
+
+/* The three doors with options; NULL opts = defaults (the calls above). */
+GELOS_API gelos_status gelos_motive_read_path_opts(const char *path,
+                                                   const gelos_motive_read_opts *o,
+                                                   gelos_motive **out, gelos_diag *d);
+GELOS_API gelos_status gelos_motive_read_file_opts(FILE *f, const char *name,
+                                                   const gelos_motive_read_opts *o,
+                                                   gelos_motive **out, gelos_diag *d);
+GELOS_API gelos_status gelos_motive_read_mem_opts(const void *data, size_t n, const char *name,
+                                                  const gelos_motive_read_opts *o,
+                                                  gelos_motive **out, gelos_diag *d);
+
 /* Markers (labelled markers first, then rigid-body markers) as a take in
  * the lab frame in mm; the first rigid body (or the one named `rigid_body`,
  * if not NULL) as the head pose. `t` is overwritten.

@@ -62,11 +62,21 @@
  * rows, with a warning; frame numbers that jump: a warning at the first
  * jump; a rate below 0.001 Hz: refused.
  *
- * Memory: lines are streamed through gelos_src_getline; only the header
- * rows (until the columns are built) and the numeric arrays are kept.
+ * Memory: the header lines are streamed through gelos_src_getline, the data
+ * rows read in blocks of 8 MiB (see "data rows" below); only the header
+ * rows (until the columns are built), one block and the numeric arrays are
+ * kept.
  */
+#define _GNU_SOURCE /* sched_getaffinity */
 #include <math.h>
+#include <pthread.h>
+#include <sched.h>
 #include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "gelos_motive.h"
 #include "gelos_text.h"
@@ -203,7 +213,7 @@ typedef struct rd {
     unsigned long jump_line; /* the first such row */
     long jump_from, jump_to; /* its frame numbers */
     double jump_missing;     /* frame numbers skipped over all jumps */
-    int row_short;           /* the last data row failed for having too few cells */
+    unsigned threads;        /* gelos_motive_read_opts.threads */
     gelos_status line_st; /* why next_line failed */
 } rd;
 
@@ -298,37 +308,50 @@ fail:
     return GELOS_ERR_NOMEM;
 }
 
-static gelos_status rows_reserve(rd *r, size_t need)
+/* Room for `need` rows in the three row arrays (each grown by doubling,
+ * from 256). GELOS_OK, GELOS_ERR_OVERFLOW or GELOS_ERR_NOMEM (the arrays
+ * that were grown stay valid). */
+static gelos_status grow_rows(long **frame, double **time, double **data, size_t *cap,
+                              size_t need, size_t n_columns)
 {
-    gelos_motive *m = r->m;
     size_t ncap, cells;
     long *nf;
     double *nt, *nd;
-    if (need <= r->cap_rows)
+    if (need <= *cap)
         return GELOS_OK;
-    ncap = r->cap_rows ? r->cap_rows : 256;
+    ncap = *cap ? *cap : 256;
     while (ncap < need) {
         if (ncap > SIZE_MAX / 2)
-            return gelos_diag_set(r->d, GELOS_ERR_OVERFLOW, r->name, r->line_no, 0, -1,
-                                  "too many rows");
+            return GELOS_ERR_OVERFLOW;
         ncap *= 2;
     }
-    if (gelos_mul_overflow(ncap, m->n_columns ? m->n_columns : 1, &cells))
+    if (gelos_mul_overflow(ncap, n_columns ? n_columns : 1, &cells))
+        return GELOS_ERR_OVERFLOW;
+    nf = gelos_reallocarray(*frame, ncap, sizeof *nf);
+    if (!nf)
+        return GELOS_ERR_NOMEM;
+    *frame = nf;
+    nt = gelos_reallocarray(*time, ncap, sizeof *nt);
+    if (!nt)
+        return GELOS_ERR_NOMEM;
+    *time = nt;
+    nd = gelos_reallocarray(*data, cells, sizeof *nd);
+    if (!nd)
+        return GELOS_ERR_NOMEM;
+    *data = nd;
+    *cap = ncap;
+    return GELOS_OK;
+}
+
+static gelos_status rows_reserve(rd *r, size_t need)
+{
+    gelos_motive *m = r->m;
+    gelos_status st = grow_rows(&m->frame, &m->time, &m->data, &r->cap_rows, need, m->n_columns);
+    if (st == GELOS_ERR_OVERFLOW)
         return gelos_diag_set(r->d, GELOS_ERR_OVERFLOW, r->name, r->line_no, 0, -1,
                               "too many rows");
-    nf = gelos_reallocarray(m->frame, ncap, sizeof *nf);
-    if (!nf)
+    if (st)
         return nomem(r);
-    m->frame = nf;
-    nt = gelos_reallocarray(m->time, ncap, sizeof *nt);
-    if (!nt)
-        return nomem(r);
-    m->time = nt;
-    nd = gelos_reallocarray(m->data, cells, sizeof *nd);
-    if (!nd)
-        return nomem(r);
-    m->data = nd;
-    r->cap_rows = ncap;
     return GELOS_OK;
 }
 
@@ -906,93 +929,6 @@ static void warn_jumps(rd *r)
                         r->n_jumps == 1 ? "" : "s", r->jump_missing);
 }
 
-static gelos_status read_data_row(rd *r, size_t row_index)
-{
-    gelos_motive *m = r->m;
-    gelos_cursor c;
-    gelos_span cell;
-    int more = 1, q;
-    size_t i = 0, want = m->n_columns + 2;
-    long frame = 0;
-    double time = 0, *vals = NULL;
-    gelos_status st;
-    (void)row_index;
-
-    gelos_cursor_init(&c, r->line, r->len);
-    while (more) {
-        if (gelos_cursor_csv_cell(&c, &cell, ',', &q, &more))
-            return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no,
-                                  (unsigned long)(c.p - r->line) + 1, -1,
-                                  "a quoted cell is not closed properly");
-        cell = gelos_span_trim(cell);
-        if (i == 0) {
-            if (gelos_span_to_long(cell, &frame, -2147483647L, 2147483647L))
-                return bad_number(r, "a frame number in column 'Frame' (column 1)", cell,
-                                  col_of(r, cell.p ? cell.p : r->line, q));
-            if (m->n_frames && frame <= m->frame[m->n_frames - 1])
-                return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
-                                      "frame number %ld does not follow %ld: frame numbers "
-                                      "must increase",
-                                      frame, m->frame[m->n_frames - 1]);
-            if (m->n_frames && frame > m->frame[m->n_frames - 1] + 1)
-                note_jump(r, m->frame[m->n_frames - 1], frame);
-        } else if (i == 1) {
-            if (gelos_span_to_double(cell, &time))
-                return bad_number(r, "a time in seconds in column 'Time' (column 2)", cell,
-                                  col_of(r, cell.p ? cell.p : r->line, q));
-            if ((st = row_new(r, frame, time, &vals)))
-                return st;
-        } else if (i < want) {
-            size_t k = i - 2;
-            double x;
-            if (cell.n == 0) {
-                m->n_empty++;
-            } else if (gelos_span_ieq(cell, "nan")) {
-                /* missing, as some converters write it */
-            } else if (gelos_span_to_double(cell, &x)) {
-                char label[300], what[400];
-                column_label(m, k, label, sizeof label);
-                snprintf(what, sizeof what, "a number in column '%s' (column %zu)", label,
-                         i + 1);
-                return bad_number(r, what, cell, col_of(r, cell.p, q));
-            } else {
-                gelos_motive_quantity qt = m->columns[k].quantity;
-                if (qt == GELOS_MOTIVE_Q_POSITION || qt == GELOS_MOTIVE_Q_MEAN_ERROR)
-                    x *= m->unit_mm;
-                vals[k] = x;
-            }
-        } else if (cell.n) {
-            char shown[SHOW_MAX];
-            return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no,
-                                  col_of(r, cell.p, q), -1,
-                                  "the header describes %zu columns, but column %zu holds "
-                                  "\"%s\"",
-                                  want, i + 1, gelos_span_show(cell, shown, sizeof shown));
-        }
-        i++;
-    }
-    r->row_short = i < want;
-    if (i < want)
-        return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, r->len + 1, -1,
-                              "expected %zu cells (Frame, Time and the %zu columns of the "
-                              "header), found %zu",
-                              want, m->n_columns, i);
-    /* The Time column is rounded (to 1 ms by NMotive): only a consistency
-     * check against frame / rate. */
-    {
-        double rate = m->export_rate > 0 ? m->export_rate : m->capture_rate;
-        if (rate > 0) {
-            double expect = (double)frame / rate;
-            if (fabs(time - expect) > 0.0011 + 1e-6 * fabs(expect)) {
-                if (!r->time_mismatch)
-                    r->time_first_line = r->line_no;
-                r->time_mismatch++;
-            }
-        }
-    }
-    return GELOS_OK;
-}
-
 /* 1 when the input's last byte is a line end: a row cut by the end of the
  * file has none after it. */
 static int ends_in_newline(rd *r)
@@ -1015,6 +951,718 @@ static int rest_is_blank(rd *r)
         if (!is_blank_line(r->line, r->len))
             return 0;
     return got == 0;
+}
+
+/* ---- data rows ------------------------------------------------------------
+ *
+ * The rows after "Frame,Time" are most of the file and all of its reading
+ * time. They are read in blocks of whole lines (ROWS_BLOCK bytes from a
+ * file; a memory source in one block, in place), and a block of at least
+ * two ROWS_PART_MIN is cut at line ends into parts that threads read at
+ * once, each into rows of its own (the first part straight into the
+ * take's), joined in file order afterwards. Only what a row needs of the
+ * rows before it -- that its frame number increases, whether it jumps --
+ * is settled at the joins; counts add up; the first failure in file order
+ * is the one reported, with the line it would have had read alone.
+ *
+ * A line is split at its commas by a scan of 64 bytes at a time (SSE2, or
+ * eight bytes at a time elsewhere) for ',' and '\n', and each cell read by
+ * gelos_decimal_to_double. Anything this fast path does not take as it
+ * is -- quotes, blanks around a number, "nan", a missing or extra cell, a
+ * bad number, a frame number that does not increase -- sends the whole line
+ * to row_slow, the reader's original cell-by-cell code, which reads it or
+ * says what is wrong exactly as before. */
+
+#define ROWS_BLOCK ((size_t)8 << 20)
+#define ROWS_PART_MIN ((size_t)256 << 10)
+#define ROWS_THREADS_MAX 8
+#define ROWS_PAD 64
+#define PATH_WHOLE ((uint64_t)64 << 20)
+
+typedef struct rowctx {
+    const gelos_motive *m;
+    const char *name;
+    const double *scale; /* [n_columns]: unit_mm for lengths, else 1 */
+    double rate;         /* frame rate the Time column is checked against, 0: none */
+    size_t want;         /* cells per row: Frame, Time and the columns */
+} rowctx;
+
+/* One part of a block and what reading it gave. Line numbers are counted
+ * from the part's start (1 = its first line). */
+typedef struct rowpart {
+    const rowctx *cx;
+    const char *p, *end, *lim; /* whole lines [p, end); bytes up to lim may be read */
+    long *frame;
+    double *time, *data;
+    size_t n, cap;            /* rows held, room */
+    unsigned long lines;      /* lines read, a failing one included */
+    size_t n_empty;
+    size_t n_jumps;
+    unsigned long jump_line;
+    long jump_from, jump_to;
+    double jump_missing;
+    size_t time_mismatch;
+    unsigned long time_first_line;
+    int have_first;           /* the first row's frame number was read */
+    long first_frame;
+    unsigned long first_line;
+    gelos_status st;          /* the part stopped at this failure */
+    int row_short;
+    const char *bad_end;      /* just after the failing line */
+    gelos_diag diag;
+} rowpart;
+
+static void part_jump(rowpart *pt, unsigned long line, long from, long to)
+{
+    if (!pt->n_jumps) {
+        pt->jump_line = line;
+        pt->jump_from = from;
+        pt->jump_to = to;
+    }
+    pt->n_jumps++;
+    pt->jump_missing += (double)to - (double)from - 1.0;
+}
+
+static void part_time(const rowctx *cx, rowpart *pt, long frame, double time,
+                      unsigned long line)
+{
+    /* The Time column is rounded (to 1 ms by NMotive): only a consistency
+     * check against frame / rate. */
+    if (cx->rate > 0) {
+        double expect = (double)frame / cx->rate;
+        if (fabs(time - expect) > 0.0011 + 1e-6 * fabs(expect)) {
+            if (!pt->time_mismatch)
+                pt->time_first_line = line;
+            pt->time_mismatch++;
+        }
+    }
+}
+
+static gelos_status part_nomem(const rowctx *cx, rowpart *pt, unsigned long line,
+                               gelos_status st)
+{
+    if (st == GELOS_ERR_OVERFLOW)
+        return gelos_diag_set(&pt->diag, st, cx->name, line, 0, -1, "too many rows");
+    return gelos_diag_set(&pt->diag, GELOS_ERR_NOMEM, cx->name, line, 0, -1, "out of memory");
+}
+
+static gelos_status part_bad_number(const rowctx *cx, rowpart *pt, unsigned long line,
+                                    const char *what, gelos_span cell, unsigned long col)
+{
+    char shown[SHOW_MAX];
+    return gelos_diag_set(&pt->diag, GELOS_ERR_FORMAT, cx->name, line, col, -1,
+                          "expected %s, found \"%s\"", what,
+                          gelos_span_show(cell, shown, sizeof shown));
+}
+
+/* One line, cell by cell, as the reader always read it: a blank line is
+ * skipped, a row appended, or the failure set in pt->diag and returned.
+ * Nothing of a failing row is kept. */
+static gelos_status row_slow(const rowctx *cx, rowpart *pt, const char *line, size_t len,
+                             unsigned long line_no)
+{
+    const gelos_motive *m = cx->m;
+    gelos_cursor c;
+    gelos_span cell;
+    int more = 1, q;
+    size_t i = 0, want = cx->want, n_empty = 0;
+    long frame = 0;
+    double time = 0, *vals = NULL;
+    gelos_status st;
+#define COL(p_) ((unsigned long)((p_) - line) + 1 - (q ? 1u : 0u))
+
+    pt->row_short = 0;
+    if (is_blank_line(line, len))
+        return GELOS_OK;
+    if ((st = grow_rows(&pt->frame, &pt->time, &pt->data, &pt->cap, pt->n + 1,
+                        m->n_columns)))
+        return part_nomem(cx, pt, line_no, st);
+    gelos_cursor_init(&c, line, len);
+    while (more) {
+        if (gelos_cursor_csv_cell(&c, &cell, ',', &q, &more))
+            return gelos_diag_set(&pt->diag, GELOS_ERR_FORMAT, cx->name, line_no,
+                                  (unsigned long)(c.p - line) + 1, -1,
+                                  "a quoted cell is not closed properly");
+        cell = gelos_span_trim(cell);
+        if (i == 0) {
+            if (gelos_span_to_long(cell, &frame, -2147483647L, 2147483647L))
+                return part_bad_number(cx, pt, line_no,
+                                       "a frame number in column 'Frame' (column 1)", cell,
+                                       COL(cell.p ? cell.p : line));
+            if (!pt->n && !pt->have_first) {
+                pt->have_first = 1;
+                pt->first_frame = frame;
+                pt->first_line = line_no;
+            }
+            if (pt->n && frame <= pt->frame[pt->n - 1])
+                return gelos_diag_set(&pt->diag, GELOS_ERR_FORMAT, cx->name, line_no, 1, -1,
+                                      "frame number %ld does not follow %ld: frame numbers "
+                                      "must increase",
+                                      frame, pt->frame[pt->n - 1]);
+        } else if (i == 1) {
+            if (gelos_span_to_double(cell, &time))
+                return part_bad_number(cx, pt, line_no,
+                                       "a time in seconds in column 'Time' (column 2)", cell,
+                                       COL(cell.p ? cell.p : line));
+            vals = pt->data + pt->n * m->n_columns;
+            for (size_t k = 0; k < m->n_columns; k++)
+                vals[k] = NAN;
+        } else if (i < want) {
+            size_t k = i - 2;
+            double x;
+            if (cell.n == 0) {
+                n_empty++;
+            } else if (gelos_span_ieq(cell, "nan")) {
+                /* missing, as some converters write it */
+            } else if (gelos_span_to_double(cell, &x)) {
+                char label[300], what[400];
+                column_label(m, k, label, sizeof label);
+                snprintf(what, sizeof what, "a number in column '%s' (column %zu)", label,
+                         i + 1);
+                return part_bad_number(cx, pt, line_no, what, cell, COL(cell.p));
+            } else {
+                vals[k] = x * cx->scale[k];
+            }
+        } else if (cell.n) {
+            char shown[SHOW_MAX];
+            return gelos_diag_set(&pt->diag, GELOS_ERR_FORMAT, cx->name, line_no, COL(cell.p),
+                                  -1,
+                                  "the header describes %zu columns, but column %zu holds "
+                                  "\"%s\"",
+                                  want, i + 1, gelos_span_show(cell, shown, sizeof shown));
+        }
+        i++;
+    }
+#undef COL
+    pt->row_short = i < want;
+    if (i < want)
+        return gelos_diag_set(&pt->diag, GELOS_ERR_FORMAT, cx->name, line_no, len + 1, -1,
+                              "expected %zu cells (Frame, Time and the %zu columns of the "
+                              "header), found %zu",
+                              want, m->n_columns, i);
+    if (pt->n && frame > pt->frame[pt->n - 1] + 1)
+        part_jump(pt, line_no, pt->frame[pt->n - 1], frame);
+    part_time(cx, pt, frame, time, line_no);
+    pt->frame[pt->n] = frame;
+    pt->time[pt->n] = time;
+    pt->n++;
+    pt->n_empty += n_empty;
+    return GELOS_OK;
+}
+
+/* ---- the separator scan ---- */
+
+typedef struct sepscan {
+    const char *base; /* the 64 bytes `mask` describes start here */
+    uint64_t mask;    /* bit i: base[i] is ',' or '\n' (and before end) */
+    const char *end, *lim;
+} sepscan;
+
+static uint64_t sep_bits64(const char *p)
+{
+#if defined(__SSE2__)
+    const __m128i comma = _mm_set1_epi8(','), nl = _mm_set1_epi8('\n');
+    uint64_t m = 0;
+    for (int j = 0; j < 4; j++) {
+        __m128i v = _mm_loadu_si128((const __m128i *)(const void *)(p + 16 * j));
+        __m128i e = _mm_or_si128(_mm_cmpeq_epi8(v, comma), _mm_cmpeq_epi8(v, nl));
+        m |= (uint64_t)(unsigned)_mm_movemask_epi8(e) << (16 * j);
+    }
+    return m;
+#else
+    uint64_t m = 0;
+    for (int j = 0; j < 64; j++)
+        m |= (uint64_t)(p[j] == ',' || p[j] == '\n') << j;
+    return m;
+#endif
+}
+
+static uint64_t sep_mask(const char *p, const char *end, const char *lim)
+{
+    uint64_t m;
+    if (lim - p >= 64) {
+        m = sep_bits64(p);
+    } else {
+        char tmp[64];
+        memset(tmp, 0, sizeof tmp);
+        memcpy(tmp, p, (size_t)(lim - p));
+        m = sep_bits64(tmp);
+    }
+    if (end - p < 64)
+        m &= ((uint64_t)1 << (end - p)) - 1u;
+    return m;
+}
+
+static void sep_start(sepscan *sc, const char *p, const char *end, const char *lim)
+{
+    sc->base = p;
+    sc->end = end;
+    sc->lim = lim;
+    sc->mask = p < end ? sep_mask(p, end, lim) : 0;
+}
+
+/* The next ',' or '\n', or end. */
+static inline const char *sep_next(sepscan *sc)
+{
+    int i;
+    while (!sc->mask) {
+        if (sc->end - sc->base <= 64)
+            return sc->end;
+        sc->base += 64;
+        sc->mask = sep_mask(sc->base, sc->end, sc->lim);
+    }
+#if defined(__GNUC__)
+    i = __builtin_ctzll(sc->mask);
+#else
+    for (i = 0; !((sc->mask >> i) & 1u); i++)
+        ;
+#endif
+    sc->mask &= sc->mask - 1u;
+    return sc->base + i;
+}
+
+/* A frame number as the slow path reads it, when it is plain: optional
+ * sign, 1 to 10 digits, within +-2147483647. */
+static inline int fast_frame(const char *s, size_t n, long *out)
+{
+    size_t i = 0;
+    int neg = 0;
+    long v = 0;
+    if (n && (s[0] == '-' || s[0] == '+')) {
+        neg = s[0] == '-';
+        i = 1;
+    }
+    if (i == n || n - i > 10)
+        return -1;
+    for (; i < n; i++) {
+        if (s[i] < '0' || s[i] > '9')
+            return -1;
+        v = v * 10 + (s[i] - '0');
+    }
+    if (v > 2147483647L)
+        return -1;
+    *out = neg ? -v : v;
+    return 0;
+}
+
+/* One line the fast way; on success *pp moves past it. -1: not taken as it
+ * is (the scan is then out of step; the caller restarts it). */
+static int row_fast(const rowctx *cx, rowpart *pt, sepscan *sc, const char **pp,
+                    unsigned long line_no)
+{
+    const gelos_motive *m = cx->m;
+    const char *cs = *pp, *end = sc->end, *lim = sc->lim;
+    size_t i = 0, want = cx->want, n_empty = 0, nc = m->n_columns;
+    long frame = 0;
+    double time = 0, *vals;
+
+    if (pt->n == pt->cap && grow_rows(&pt->frame, &pt->time, &pt->data, &pt->cap, pt->n + 1,
+                                      nc))
+        return -1;
+    vals = pt->data + pt->n * nc;
+    for (;;) {
+        const char *s = sep_next(sc), *ce = s;
+        int eol = s == end || *s == '\n';
+        size_t len;
+        if (eol && ce > cs && ce[-1] == '\r')
+            ce--;
+        len = (size_t)(ce - cs);
+        if (i >= 2 && i < want) {
+            size_t k = i - 2;
+            double x;
+            if (len == 0) {
+                vals[k] = NAN;
+                n_empty++;
+            } else if (gelos_decimal_to_double(cs, len, (size_t)(lim - cs), &x) == 0) {
+                vals[k] = x * cx->scale[k];
+            } else if (len == 3 && (cs[0] | 0x20) == 'n' && (cs[1] | 0x20) == 'a' &&
+                       (cs[2] | 0x20) == 'n') {
+                vals[k] = NAN;
+            } else {
+                return -1;
+            }
+        } else if (i == 0) {
+            if (fast_frame(cs, len, &frame))
+                return -1;
+            if (!pt->n && !pt->have_first) {
+                pt->have_first = 1;
+                pt->first_frame = frame;
+                pt->first_line = line_no;
+            }
+            if (pt->n && frame <= pt->frame[pt->n - 1])
+                return -1;
+        } else if (i == 1) {
+            if (gelos_decimal_to_double(cs, len, (size_t)(lim - cs), &time))
+                return -1;
+        } else if (len) {
+            return -1;
+        }
+        i++;
+        if (eol) {
+            *pp = s < end ? s + 1 : end;
+            break;
+        }
+        cs = s + 1;
+    }
+    if (i < want)
+        return -1;
+    if (pt->n && frame > pt->frame[pt->n - 1] + 1)
+        part_jump(pt, line_no, pt->frame[pt->n - 1], frame);
+    part_time(cx, pt, frame, time, line_no);
+    pt->frame[pt->n] = frame;
+    pt->time[pt->n] = time;
+    pt->n++;
+    pt->n_empty += n_empty;
+    return 0;
+}
+
+/* Read every line of a part, stopping at the first failure. */
+static void part_run(const rowctx *cx, rowpart *pt)
+{
+    const char *p = pt->p, *end = pt->end;
+    sepscan sc;
+    sep_start(&sc, p, end, pt->lim);
+    while (p < end) {
+        const char *line = p;
+        pt->lines++;
+        if (row_fast(cx, pt, &sc, &p, pt->lines) != 0) {
+            const char *nl = memchr(line, '\n', (size_t)(end - line));
+            size_t len = (size_t)((nl ? nl : end) - line);
+            if (len && line[len - 1] == '\r')
+                len--;
+            p = nl ? nl + 1 : end;
+            if ((pt->st = row_slow(cx, pt, line, len, pt->lines)) != GELOS_OK) {
+                pt->bad_end = p;
+                return;
+            }
+            sep_start(&sc, p, end, pt->lim);
+        }
+    }
+}
+
+static void *part_thread(void *arg)
+{
+    rowpart *pt = arg;
+    part_run(pt->cx, pt);
+    return NULL;
+}
+
+/* Threads for the rows: `want`, or with 0 one per CPU this process may
+ * run on; at most ROWS_THREADS_MAX. */
+static unsigned rows_threads(unsigned want)
+{
+    long n = want;
+    if (n == 0) {
+#if defined(__linux__)
+        cpu_set_t set;
+        n = sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set) : 1;
+#else
+        n = sysconf(_SC_NPROCESSORS_ONLN);
+#endif
+    }
+    if (n < 1)
+        n = 1;
+    return n > ROWS_THREADS_MAX ? ROWS_THREADS_MAX : (unsigned)n;
+}
+
+/* The end of the `line`-th line (1-based) of [p, end), just after its '\n'. */
+static const char *line_end_at(const char *p, const char *end, unsigned long line)
+{
+    while (p < end) {
+        const char *nl = memchr(p, '\n', (size_t)(end - p));
+        p = nl ? nl + 1 : end;
+        if (--line == 0)
+            break;
+    }
+    return p;
+}
+
+/* Read the whole lines [b, be) (bytes up to lim may be read), which start
+ * at byte `off` of the source, into r->m. On a failure r->d says where (its
+ * line counted on from r->line_no), *bad_off is the source offset just
+ * after the failing line and *row_short whether it had too few cells. */
+static gelos_status rows_block(rd *r, const rowctx *cx, const char *b, const char *be,
+                               const char *lim, unsigned threads, uint64_t off,
+                               uint64_t *bad_off, int *row_short)
+{
+    gelos_motive *m = r->m;
+    size_t len = (size_t)(be - b), np = threads, k;
+    rowpart *pts;
+    pthread_t tid[ROWS_THREADS_MAX];
+    int started[ROWS_THREADS_MAX] = {0};
+    unsigned long base = r->line_no;
+    gelos_status st = GELOS_OK;
+    const char *at = b;
+
+    if (len / ROWS_PART_MIN < np)
+        np = len / ROWS_PART_MIN;
+    if (np < 1)
+        np = 1;
+    pts = gelos_calloc(np, sizeof *pts);
+    if (!pts)
+        return nomem(r);
+    for (k = 0; k < np; k++) {
+        rowpart *pt = &pts[k];
+        const char *e = be;
+        if (k + 1 < np) {
+            const char *t = b + len / np * (k + 1), *nl;
+            if (t < at)
+                t = at;
+            nl = memchr(t, '\n', (size_t)(be - t));
+            e = nl ? nl + 1 : be;
+        }
+        pt->cx = cx;
+        pt->p = at;
+        pt->end = e;
+        pt->lim = lim;
+        gelos_diag_init(&pt->diag);
+        at = e;
+    }
+    /* the first part appends to the take's rows */
+    pts[0].frame = m->frame;
+    pts[0].time = m->time;
+    pts[0].data = m->data;
+    pts[0].n = m->n_frames;
+    pts[0].cap = r->cap_rows;
+    for (k = 1; k < np; k++)
+        started[k] = pthread_create(&tid[k], NULL, part_thread, &pts[k]) == 0;
+    part_run(cx, &pts[0]);
+    for (k = 1; k < np; k++) {
+        if (started[k])
+            pthread_join(tid[k], NULL);
+        else
+            part_run(cx, &pts[k]);
+    }
+    m->frame = pts[0].frame;
+    m->time = pts[0].time;
+    m->data = pts[0].data;
+    m->n_frames = pts[0].n;
+    r->cap_rows = pts[0].cap;
+
+    for (k = 0; k < np; k++) {
+        rowpart *pt = &pts[k];
+        if (k > 0 && pt->have_first && m->n_frames) {
+            long prev = m->frame[m->n_frames - 1];
+            if (pt->first_frame <= prev) {
+                st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, base + pt->first_line, 1,
+                                    -1,
+                                    "frame number %ld does not follow %ld: frame numbers "
+                                    "must increase",
+                                    pt->first_frame, prev);
+                *row_short = 0;
+                *bad_off = off + (uint64_t)(line_end_at(pt->p, pt->end, pt->first_line) - b);
+                r->line_no = base + pt->first_line;
+                break;
+            }
+            if (pt->n && pt->first_frame > prev + 1) {
+                if (!r->n_jumps) {
+                    r->jump_line = base + pt->first_line;
+                    r->jump_from = prev;
+                    r->jump_to = pt->first_frame;
+                }
+                r->n_jumps++;
+                r->jump_missing += (double)pt->first_frame - (double)prev - 1.0;
+            }
+        }
+        if (k > 0 && pt->n) {
+            size_t nc = m->n_columns;
+            r->line_no = base + pt->lines;
+            if ((st = rows_reserve(r, m->n_frames + pt->n)))
+                break;
+            memcpy(m->frame + m->n_frames, pt->frame, pt->n * sizeof *m->frame);
+            memcpy(m->time + m->n_frames, pt->time, pt->n * sizeof *m->time);
+            if (nc)
+                memcpy(m->data + m->n_frames * nc, pt->data, pt->n * nc * sizeof *m->data);
+            m->n_frames += pt->n;
+        }
+        m->n_empty += pt->n_empty;
+        if (pt->n_jumps) {
+            if (!r->n_jumps) {
+                r->jump_line = base + pt->jump_line;
+                r->jump_from = pt->jump_from;
+                r->jump_to = pt->jump_to;
+            }
+            r->n_jumps += pt->n_jumps;
+            r->jump_missing += pt->jump_missing;
+        }
+        if (pt->time_mismatch) {
+            if (!r->time_mismatch)
+                r->time_first_line = base + pt->time_first_line;
+            r->time_mismatch += pt->time_mismatch;
+        }
+        if (pt->st) {
+            const gelos_diag *pd = &pt->diag;
+            st = gelos_diag_set(r->d, pd->status, r->name, pd->line ? base + pd->line : 0,
+                                pd->column, pd->offset, "%s", pd->message);
+            *row_short = pt->row_short;
+            *bad_off = off + (uint64_t)(pt->bad_end - b);
+            r->line_no = base + pt->lines;
+            break;
+        }
+        base += pt->lines;
+        r->line_no = base;
+    }
+    for (k = 1; k < np; k++) {
+        gelos_free(pts[k].frame);
+        gelos_free(pts[k].time);
+        gelos_free(pts[k].data);
+    }
+    gelos_free(pts);
+    return st;
+}
+
+/* The last '\n' of [p, p + n), or NULL. */
+static const char *last_newline(const char *p, size_t n)
+{
+    while (n--)
+        if (p[n] == '\n')
+            return p + n;
+    return NULL;
+}
+
+/* Every data row, from the source's position to its end. */
+static gelos_status read_rows(rd *r)
+{
+    gelos_motive *m = r->m;
+    size_t nc = m->n_columns, have = 0, cap = ROWS_BLOCK;
+    unsigned threads = rows_threads(r->threads);
+    uint64_t size = gelos_src_size(r->src), off = gelos_src_tell(r->src), bad_off = 0;
+    const unsigned char *mem = gelos_src_data(r->src);
+    unsigned long bad_line;
+    double *scale;
+    char *buf = NULL;
+    int row_short = 0;
+    rowctx cx;
+    gelos_status st = GELOS_OK;
+
+    scale = gelos_mallocarray(nc ? nc : 1, sizeof *scale);
+    if (!scale)
+        return nomem(r);
+    for (size_t k = 0; k < nc; k++) {
+        gelos_motive_quantity qt = m->columns[k].quantity;
+        scale[k] = qt == GELOS_MOTIVE_Q_POSITION || qt == GELOS_MOTIVE_Q_MEAN_ERROR ? m->unit_mm
+                                                                                    : 1.0;
+    }
+    cx.m = m;
+    cx.name = r->name;
+    cx.scale = scale;
+    cx.rate = m->export_rate > 0 ? m->export_rate : m->capture_rate;
+    cx.want = nc + 2;
+    if (mem && size > off) {
+        /* room for as many rows as lines like the first fit in the rest */
+        const char *b = (const char *)mem + off, *nl = memchr(b, '\n', (size_t)(size - off));
+        size_t first = nl ? (size_t)(nl - b) + 1 : (size_t)(size - off);
+        if (first < nc + 4)
+            first = nc + 4; /* the shortest row that reads */
+        if ((st = rows_reserve(r, m->n_frames + (size_t)(size - off) / first + 1)))
+            goto done;
+    }
+    if (mem) {
+        const char *b = (const char *)mem + off, *e = (const char *)mem + size;
+        st = rows_block(r, &cx, b, e, e, threads, off, &bad_off, &row_short);
+    } else {
+        uint64_t buf_off = off;
+        if (size - off < cap)
+            cap = (size_t)(size - off);
+        buf = gelos_malloc(cap + ROWS_PAD);
+        if (!buf) {
+            st = nomem(r);
+            goto done;
+        }
+        for (;;) {
+            size_t got = gelos_src_read(r->src, buf + have, cap - have);
+            const char *be;
+            int eof;
+            if (gelos_src_error(r->src)) {
+                st = gelos_diag_set(r->d, GELOS_ERR_IO, r->name, r->line_no + 1, 0, -1,
+                                    "read error");
+                goto done;
+            }
+            have += got;
+            eof = gelos_src_tell(r->src) >= size || got == 0;
+            be = buf + have;
+            if (!eof) {
+                const char *nl = last_newline(buf, have);
+                if (!nl) {
+                    /* a line longer than the buffer */
+                    char *nb;
+                    if (cap > SIZE_MAX / 4) {
+                        st = gelos_diag_set(r->d, GELOS_ERR_OVERFLOW, r->name, r->line_no + 1,
+                                            0, -1, "line too long");
+                        goto done;
+                    }
+                    nb = gelos_reallocarray(buf, cap * 2 + ROWS_PAD, 1);
+                    if (!nb) {
+                        st = nomem(r);
+                        goto done;
+                    }
+                    buf = nb;
+                    cap *= 2;
+                    continue;
+                }
+                be = nl + 1;
+            }
+            memset(buf + have, 0, ROWS_PAD);
+            if (!r->cap_rows) {
+                const char *nl = memchr(buf, '\n', have);
+                size_t first = nl ? (size_t)(nl - buf) + 1 : have ? have : 1;
+                if (first < nc + 4)
+                    first = nc + 4;
+                if ((st = rows_reserve(r, (size_t)(size - off) / first + 1)))
+                    goto done;
+            }
+            st = rows_block(r, &cx, buf, be, buf + have + ROWS_PAD, threads, buf_off, &bad_off,
+                            &row_short);
+            if (st || eof)
+                break;
+            have = (size_t)(buf + have - be);
+            buf_off += (uint64_t)(be - buf);
+            memmove(buf, be, have);
+        }
+    }
+    if (st == GELOS_OK)
+        goto done;
+    bad_line = r->line_no;
+    if (st != GELOS_ERR_FORMAT || !(row_short || !ends_in_newline(r)) ||
+        gelos_src_seek(r->src, bad_off) != GELOS_OK || !rest_is_blank(r))
+        goto done;
+    /* The last row is cut (an export or a copy that stopped early): the
+     * complete rows before it are the take, as for a C3D cut inside its
+     * data. */
+    {
+        char why[300];
+        gelos_diag_format(r->d, why, sizeof why);
+        if (r->d) {
+            r->d->status = GELOS_OK;
+            r->d->message[0] = '\0';
+            r->d->path[0] = '\0';
+            r->d->line = r->d->column = 0;
+        }
+        gelos_diag_warn(r->d,
+                        "%s:%lu: the file ends inside a data row; the %zu complete "
+                        "rows before it are read (%.120s)",
+                        r->name, bad_line, m->n_frames, why);
+        st = GELOS_OK;
+    }
+done:
+    if (st == GELOS_OK && r->cap_rows > m->n_frames + m->n_frames / 8 + 256) {
+        /* an estimate too generous: give the room back (shrinking cannot fail
+         * in a way that loses rows: on failure the larger arrays stay) */
+        size_t n = m->n_frames ? m->n_frames : 1;
+        long *nf = gelos_reallocarray(m->frame, n, sizeof *nf);
+        double *nt, *nd;
+        if (nf)
+            m->frame = nf;
+        nt = gelos_reallocarray(m->time, n, sizeof *nt);
+        if (nt)
+            m->time = nt;
+        nd = gelos_reallocarray(m->data, n * (nc ? nc : 1), sizeof *nd);
+        if (nd)
+            m->data = nd;
+    }
+    gelos_free(buf);
+    gelos_free(scale);
+    return st;
 }
 
 /* The description rows must describe columns gelos can read: a Type row
@@ -1058,7 +1706,6 @@ static gelos_status read_v12(rd *r, int have_kv)
 {
     gelos_motive *m = r->m;
     gelos_status st;
-    int got;
 
     if (have_kv && (st = parse_kv_header(r)))
         return st;
@@ -1071,42 +1718,8 @@ static gelos_status read_v12(rd *r, int have_kv)
         r->rows[k].text = NULL;
         cellvec_free(&r->rows[k].cells);
     }
-    while ((got = next_line(r)) > 0) {
-        size_t rows = m->n_frames, empty = m->n_empty, jumps = r->n_jumps;
-        double jm = r->jump_missing;
-        unsigned long bad_line = r->line_no;
-        if (is_blank_line(r->line, r->len))
-            continue;
-        if ((st = read_data_row(r, m->n_frames)) == GELOS_OK)
-            continue;
-        if (st != GELOS_ERR_FORMAT || !(r->row_short || !ends_in_newline(r)) || !rest_is_blank(r))
-            return st;
-        /* The last row is cut (an export or a copy that stopped early): the
-         * complete rows before it are the take, as for a C3D cut inside
-         * its data. */
-        {
-            char why[300];
-            gelos_diag_format(r->d, why, sizeof why);
-            m->n_frames = rows;
-            m->n_empty = empty;
-            r->n_jumps = jumps;
-            r->jump_missing = jm;
-            if (r->d) {
-                r->d->status = GELOS_OK;
-                r->d->message[0] = '\0';
-                r->d->path[0] = '\0';
-                r->d->line = r->d->column = 0;
-            }
-            gelos_diag_warn(r->d,
-                            "%s:%lu: the file ends inside a data row; the %zu complete "
-                            "rows before it are read (%.120s)",
-                            r->name, bad_line, rows, why);
-        }
-        got = 0;
-        break;
-    }
-    if (got < 0)
-        return r->line_st;
+    if ((st = read_rows(r)))
+        return st;
     warn_jumps(r);
     if (r->time_mismatch)
         gelos_diag_warn(r->d, "%s:%lu: the Time column disagrees with frame / rate on %zu "
@@ -1562,7 +2175,8 @@ static int is_kv_header(const cellvec *cv)
     return 0;
 }
 
-static gelos_status motive_read(gelos_src *src, gelos_motive **out, gelos_diag *d)
+static gelos_status motive_read(gelos_src *src, const gelos_motive_read_opts *o,
+                               gelos_motive **out, gelos_diag *d)
 {
     rd r;
     gelos_motive *m;
@@ -1575,6 +2189,7 @@ static gelos_status motive_read(gelos_src *src, gelos_motive **out, gelos_diag *
     memset(&r, 0, sizeof r);
     r.src = src;
     r.d = d;
+    r.threads = o ? o->threads : 0;
     r.name = gelos_src_name(src);
     m = r.m = gelos_calloc(1, sizeof *m);
     if (!m)
@@ -1651,39 +2266,83 @@ fail:
     return st;
 }
 
-gelos_status gelos_motive_read_path(const char *path, gelos_motive **out, gelos_diag *d)
+gelos_status gelos_motive_read_path_opts(const char *path, const gelos_motive_read_opts *o,
+                                         gelos_motive **out, gelos_diag *d)
 {
     gelos_src *s = NULL;
-    gelos_status st = gelos_src_open_path(&s, path, d);
+    gelos_status st;
+    FILE *f = fopen(path, "rb");
+    /* A file of a take or a few (up to PATH_WHOLE) is read whole with one
+     * fread and parsed in place, saving the copy through the source's
+     * window; a larger one streams in blocks. */
+    if (f) {
+        struct stat sb;
+        if (fstat(fileno(f), &sb) == 0 && S_ISREG(sb.st_mode) && sb.st_size > 0 &&
+            (uint64_t)sb.st_size <= PATH_WHOLE) {
+            size_t n = (size_t)sb.st_size;
+            char *buf = gelos_malloc(n);
+            if (buf && fread(buf, 1, n, f) == n && getc(f) == EOF && !ferror(f)) {
+                fclose(f);
+                st = gelos_src_open_mem(&s, buf, n, path, d);
+                if (!st)
+                    st = motive_read(s, o, out, d);
+                gelos_src_close(s);
+                gelos_free(buf);
+                return st;
+            }
+            gelos_free(buf);
+        }
+        fclose(f);
+    }
+    st = gelos_src_open_path(&s, path, d);
     if (st)
         return st;
-    st = motive_read(s, out, d);
+    st = motive_read(s, o, out, d);
     gelos_src_close(s);
     return st;
 }
 
-gelos_status gelos_motive_read_file(FILE *f, const char *name, gelos_motive **out,
-                                    gelos_diag *d)
+gelos_status gelos_motive_read_file_opts(FILE *f, const char *name,
+                                         const gelos_motive_read_opts *o, gelos_motive **out,
+                                         gelos_diag *d)
 {
     gelos_src *s = NULL;
     gelos_status st = gelos_src_open_file(&s, f, name, d);
     if (st)
         return st;
-    st = motive_read(s, out, d);
+    st = motive_read(s, o, out, d);
     gelos_src_close(s);
     return st;
 }
 
-gelos_status gelos_motive_read_mem(const void *data, size_t n, const char *name,
-                                   gelos_motive **out, gelos_diag *d)
+gelos_status gelos_motive_read_mem_opts(const void *data, size_t n, const char *name,
+                                        const gelos_motive_read_opts *o, gelos_motive **out,
+                                        gelos_diag *d)
 {
     gelos_src *s = NULL;
     gelos_status st = gelos_src_open_mem(&s, data, n, name, d);
     if (st)
         return st;
-    st = motive_read(s, out, d);
+    st = motive_read(s, o, out, d);
     gelos_src_close(s);
     return st;
+}
+
+gelos_status gelos_motive_read_path(const char *path, gelos_motive **out, gelos_diag *d)
+{
+    return gelos_motive_read_path_opts(path, NULL, out, d);
+}
+
+gelos_status gelos_motive_read_file(FILE *f, const char *name, gelos_motive **out,
+                                    gelos_diag *d)
+{
+    return gelos_motive_read_file_opts(f, name, NULL, out, d);
+}
+
+gelos_status gelos_motive_read_mem(const void *data, size_t n, const char *name,
+                                   gelos_motive **out, gelos_diag *d)
+{
+    return gelos_motive_read_mem_opts(data, n, name, NULL, out, d);
 }
 
 long gelos_motive_find_asset(const gelos_motive *m, gelos_motive_kind kind, const char *name)

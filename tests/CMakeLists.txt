@@ -42,9 +42,27 @@ string(REPLACE ";" " " _san "${GELOS_SAN_FLAGS}")
 add_test(NAME test_install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${PROJECT_BINARY_DIR}
          ${CMAKE_CURRENT_BINARY_DIR}/tmp ${PROJECT_VERSION} "${_san}")
 gelos_test(test_text SOURCES test_text.c LIBS gelos::core)
+# The number parser against strtod: 3 million strings in test_numparse (as
+# the tree is built, sanitizers included); 100 million in numparse_slow, by
+# the same program built optimised and without sanitizers from the parser's
+# own sources (under ASan it took 5 min, optimised 1-2 min).
+gelos_test(test_numparse SOURCES test_numparse.c LIBS gelos::core)
+set(_np ${PROJECT_SOURCE_DIR}/core)
+add_executable(test_numparse_opt test_numparse.c ${_np}/numparse.c ${_np}/text.c ${_np}/clocale.c
+               ${_np}/alloc.c ${_np}/diag.c ${_np}/status.c)
+target_include_directories(test_numparse_opt PRIVATE ${_np} ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_options(test_numparse_opt PRIVATE -O2 -fno-sanitize=all)
+target_link_options(test_numparse_opt PRIVATE -fno-sanitize=all)
+target_compile_definitions(test_numparse_opt PRIVATE _POSIX_C_SOURCE=200809L
+  GELOS_SHARED_DATA="${GELOS_SHARED_DATA}" GELOS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  GELOS_TEST_TMP="${CMAKE_CURRENT_BINARY_DIR}/tmp" GELOS_PYTHON="${GELOS_PYTHON3}")
+target_link_libraries(test_numparse_opt PRIVATE Threads::Threads m)
+add_test(NAME numparse_slow COMMAND test_numparse_opt 100000000 2)
+set_tests_properties(numparse_slow PROPERTIES LABELS slow)
 gelos_test(test_c3d SOURCES test_c3d.c LIBS gelos::io)
 gelos_test(test_c3d_corrupt SOURCES test_c3d_corrupt.c LIBS gelos::io)
 gelos_test(test_motive SOURCES test_motive.c LIBS gelos::io)
+gelos_test(test_motive_threads SOURCES test_motive_threads.c LIBS gelos::io m)
 gelos_test(test_trc SOURCES test_trc.c LIBS gelos::io m)
 gelos_test(test_qtm SOURCES test_qtm.c LIBS gelos::io m)
 gelos_test(test_columns SOURCES test_columns.c LIBS gelos::io m)
