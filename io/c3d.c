@@ -125,6 +125,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "gelos_c3d.h"
 #include "gelos_text.h"
@@ -140,6 +141,7 @@
 #define C3D_RATE_MAX 1e6
 #define C3D_PLAUSIBLE_MM 1e4 /* a capture volume: coordinates within 10 m */
 #define GELOS_GROUP_VERSION 1
+#define C3D_PATH_WHOLE ((uint64_t)256 << 20)
 
 /* ---- byte order ---------------------------------------------------------- */
 
@@ -1273,46 +1275,117 @@ done:
 
 /* ---- data section -------------------------------------------------------- */
 
+/* The residual word of a float point, as the spec asks: its integer part
+ * (negative: no sample), cameras in the high byte, the residual in the low
+ * byte times the point scale. */
+static inline void float_residual(float f3, double ascale, float *res, uint8_t *cam)
+{
+    long w;
+    if (!(f3 >= 0.0f))
+        w = -1;
+    else
+        w = f3 >= 65535.0f ? 65535 : (long)f3;
+    *cam = w < 0 ? 0xffu : (uint8_t)((w >> 8) & 0xff);
+    *res = w < 0 ? -1.0f : (float)((double)(w & 0xff) * ascale);
+}
+
+/* A VAX F float: the IEEE single with the exponent 2 lower, except zero
+ * and the two lowest exponents (IEEE subnormals, left to vax_f_to_float). */
+static inline float vax_f_fast(const unsigned char *p)
+{
+    uint32_t bits = ((uint32_t)p[0] << 16) | ((uint32_t)p[1] << 24) | p[2] | ((uint32_t)p[3] << 8);
+    uint32_t e = (bits >> 23) & 0xffu;
+    float f;
+    if (e <= 2)
+        return vax_f_to_float(p);
+    bits -= (uint32_t)2 << 23;
+    memcpy(&f, &bits, sizeof f);
+    return f;
+}
+
+static inline uint32_t load_u32le(const unsigned char *p)
+{
+    return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+
+/* The points of one frame: one loop per storage form, so the byte order
+ * and the processor's float format are not decided per value. */
+static void decode_points(gelos_c3d *c, const unsigned char *q, float *pt, uint8_t *cam,
+                          int proc, long *max_raw)
+{
+    size_t i, np = c->n_points;
+    double ascale = fabs(c->point_scale);
+    if (c->float_data && proc == GELOS_C3D_INTEL) {
+        for (i = 0; i < np; i++, q += 16) {
+            uint32_t u[4];
+            float f[4];
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+            memcpy(f, q, 16);
+            (void)u;
+#else
+            for (int k = 0; k < 4; k++)
+                u[k] = load_u32le(q + 4 * k);
+            memcpy(f, u, 16);
+#endif
+            pt[4 * i] = f[0];
+            pt[4 * i + 1] = f[1];
+            pt[4 * i + 2] = f[2];
+            float_residual(f[3], ascale, &pt[4 * i + 3], &cam[i]);
+        }
+    } else if (c->float_data && proc == GELOS_C3D_MIPS) {
+        for (i = 0; i < np; i++, q += 16) {
+            float f[4];
+            for (int k = 0; k < 4; k++) {
+                uint32_t u = ((uint32_t)q[4 * k] << 24) | ((uint32_t)q[4 * k + 1] << 16) |
+                             ((uint32_t)q[4 * k + 2] << 8) | q[4 * k + 3];
+                memcpy(&f[k], &u, sizeof u);
+            }
+            pt[4 * i] = f[0];
+            pt[4 * i + 1] = f[1];
+            pt[4 * i + 2] = f[2];
+            float_residual(f[3], ascale, &pt[4 * i + 3], &cam[i]);
+        }
+    } else if (c->float_data) {
+        for (i = 0; i < np; i++, q += 16) {
+            pt[4 * i] = vax_f_fast(q);
+            pt[4 * i + 1] = vax_f_fast(q + 4);
+            pt[4 * i + 2] = vax_f_fast(q + 8);
+            float_residual(vax_f_fast(q + 12), ascale, &pt[4 * i + 3], &cam[i]);
+        }
+    } else {
+        int be = proc == GELOS_C3D_MIPS;
+        double scale = c->point_scale;
+        long mr = *max_raw;
+        for (i = 0; i < np; i++, q += 8) {
+            uint16_t u[4];
+            long v[4];
+            for (int k = 0; k < 4; k++) {
+                u[k] = be ? (uint16_t)((q[2 * k] << 8) | q[2 * k + 1])
+                          : (uint16_t)(q[2 * k] | (q[2 * k + 1] << 8));
+                v[k] = u[k] < 0x8000u ? (long)u[k] : (long)u[k] - 65536;
+            }
+            pt[4 * i] = (float)(v[0] * scale);
+            pt[4 * i + 1] = (float)(v[1] * scale);
+            pt[4 * i + 2] = (float)(v[2] * scale);
+            if (v[3] >= 0) {
+                long m = labs(v[0]) > labs(v[1]) ? labs(v[0]) : labs(v[1]);
+                m = labs(v[2]) > m ? labs(v[2]) : m;
+                if (m > mr)
+                    mr = m;
+            }
+            cam[i] = (uint8_t)((u[3] >> 8) & 0xffu);
+            pt[4 * i + 3] = v[3] < 0 ? -1.0f : (float)((double)(v[3] & 0xff) * ascale);
+        }
+        *max_raw = mr;
+    }
+}
+
 static void decode_frame(gelos_c3d *c, const unsigned char *buf, size_t frame, size_t total,
                          int proc, long *max_raw)
 {
-    size_t i, k, np = c->n_points;
-    float *pt = c->points + frame * np * 4;
-    uint8_t *cam = c->cameras + frame * np;
-    double ascale = fabs(c->point_scale);
-    const unsigned char *q = buf;
-    for (i = 0; i < np; i++) {
-        long w;
-        if (c->float_data) {
-            float f3 = get_f32(q + 12, proc);
-            pt[4 * i] = get_f32(q, proc);
-            pt[4 * i + 1] = get_f32(q + 4, proc);
-            pt[4 * i + 2] = get_f32(q + 8, proc);
-            q += 16;
-            /* The residual word's integer part, as the spec asks. */
-            if (!(f3 >= 0.0f))
-                w = -1;
-            else
-                w = f3 >= 65535.0f ? 65535 : (long)f3;
-        } else {
-            long ix = get_i16(q, proc), iy = get_i16(q + 2, proc), iz = get_i16(q + 4, proc);
-            pt[4 * i] = (float)(ix * c->point_scale);
-            pt[4 * i + 1] = (float)(iy * c->point_scale);
-            pt[4 * i + 2] = (float)(iz * c->point_scale);
-            w = get_i16(q + 6, proc);
-            if (w >= 0) {
-                long m = labs(ix) > labs(iy) ? labs(ix) : labs(iy);
-                m = labs(iz) > m ? labs(iz) : m;
-                if (m > *max_raw)
-                    *max_raw = m;
-            }
-            cam[i] = (uint8_t)((get_u16(q + 6, proc) >> 8) & 0xffu);
-            q += 8;
-        }
-        if (c->float_data)
-            cam[i] = w < 0 ? 0xffu : (uint8_t)((w >> 8) & 0xff);
-        pt[4 * i + 3] = w < 0 ? -1.0f : (float)((double)(w & 0xff) * ascale);
-    }
+    size_t k, np = c->n_points;
+    const unsigned char *q = buf + np * (c->float_data ? 16 : 8);
+    decode_points(c, buf, c->points + frame * np * 4, c->cameras + frame * np, proc, max_raw);
     if (c->n_analog && c->analog_per_frame) {
         double *a = c->analog + frame * total;
         for (k = 0; k < total; k++) {
@@ -1330,12 +1403,17 @@ static void decode_frame(gelos_c3d *c, const unsigned char *buf, size_t frame, s
     }
 }
 
+/* Frames are decoded from the source's memory when it is in memory, else
+ * read about 1 MiB at a time. */
+#define C3D_READ_CHUNK ((size_t)1 << 20)
+
 static gelos_status read_data(c3d_reader *r, uint64_t data_off, size_t total)
 {
     gelos_c3d *c = r->c;
-    size_t words, wsize = c->float_data ? 4 : 2, frame_bytes, n, f, n_vals;
+    size_t words, wsize = c->float_data ? 4 : 2, frame_bytes, n, f, n_vals, chunk;
     uint64_t avail;
     unsigned char *buf = NULL;
+    const unsigned char *mem = gelos_src_data(r->s);
     gelos_status st = GELOS_OK;
 
     if (gelos_mul_overflow(c->n_points, 4, &words) || gelos_add_overflow(words, total, &words) ||
@@ -1367,20 +1445,27 @@ static gelos_status read_data(c3d_reader *r, uint64_t data_off, size_t total)
         n = (size_t)avail;
     }
     /* n * frame_bytes <= file size, so these products cannot overflow. */
+    chunk = frame_bytes >= C3D_READ_CHUNK ? 1 : C3D_READ_CHUNK / frame_bytes;
+    if (chunk > n)
+        chunk = n;
     c->points = gelos_mallocarray(n * c->n_points * 4 + 1, sizeof *c->points);
     c->cameras = gelos_malloc(n * c->n_points + 1);
     n_vals = c->n_analog && c->analog_per_frame ? n * total : 0;
     c->analog = gelos_mallocarray(n_vals + 1, sizeof *c->analog);
-    buf = gelos_malloc(frame_bytes);
-    if (!c->points || !c->cameras || !c->analog || !buf) {
+    if (!mem)
+        buf = gelos_malloc(chunk * frame_bytes);
+    if (!c->points || !c->cameras || !c->analog || (!mem && !buf)) {
         st = rnomem(r, data_off);
         goto done;
     }
-    for (f = 0; f < n; f++) {
-        st = read_at(r, data_off + (uint64_t)f * frame_bytes, buf, frame_bytes, "frame");
-        if (st != GELOS_OK)
+    for (f = 0; f < n; f += chunk) {
+        size_t k = n - f < chunk ? n - f : chunk, j;
+        uint64_t at = data_off + (uint64_t)f * frame_bytes;
+        const unsigned char *src = mem ? mem + at : buf;
+        if (!mem && (st = read_at(r, at, buf, k * frame_bytes, "frame")) != GELOS_OK)
             goto done;
-        decode_frame(c, buf, f, total, r->proc, &r->max_raw);
+        for (j = 0; j < k; j++)
+            decode_frame(c, src + j * frame_bytes, f + j, total, r->proc, &r->max_raw);
     }
     c->n_frames = n;
 done:
@@ -1540,8 +1625,31 @@ gelos_status gelos_c3d_read_path_opts(const char *path, const gelos_c3d_read_opt
 {
     gelos_src *s = NULL;
     gelos_status st;
+    FILE *f;
     if (out)
         *out = NULL;
+    /* A file up to C3D_PATH_WHOLE is read whole with one fread and decoded
+     * in place, saving the copy through the source's window. */
+    f = fopen(path, "rb");
+    if (f) {
+        struct stat sb;
+        if (fstat(fileno(f), &sb) == 0 && S_ISREG(sb.st_mode) && sb.st_size > 0 &&
+            (uint64_t)sb.st_size <= C3D_PATH_WHOLE) {
+            size_t n = (size_t)sb.st_size;
+            unsigned char *buf = gelos_malloc(n);
+            if (buf && fread(buf, 1, n, f) == n && getc(f) == EOF && !ferror(f)) {
+                fclose(f);
+                st = gelos_src_open_mem(&s, buf, n, path, d);
+                if (st == GELOS_OK)
+                    st = gelos_c3d_read_src_opts(s, o, out, d);
+                gelos_src_close(s);
+                gelos_free(buf);
+                return st;
+            }
+            gelos_free(buf);
+        }
+        fclose(f);
+    }
     if ((st = gelos_src_open_path(&s, path, d)) != GELOS_OK)
         return st;
     st = gelos_c3d_read_src_opts(s, o, out, d);
