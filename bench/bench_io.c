@@ -4,6 +4,13 @@
  *                                    (N threads per file, default 1; 0 = one per CPU)
  *   bench_io c3d DIR                 read every *.c3d in DIR (points decoded to floats)
  *   bench_io raw DIR                 only read the bytes of every *.c3d in DIR
+ *   bench_io c3dwrite DIR OUT        every *.c3d of DIR read as a take (not timed),
+ *                                    then written by the C3D writer to the file OUT
+ *                                    (each take over the last; /dev/shm/... keeps it in
+ *                                    memory); the checksum is an FNV-1a hash of the
+ *                                    bytes written
+ *   bench_io rawwrite DIR OUT        the bytes of every *.c3d (read first, not timed)
+ *                                    written to OUT the same way
  *
  * Prints one line: files, bytes, seconds (wall and CPU of the process), MB/s,
  * and a checksum of the values read (sum of finite data cells, count of
@@ -34,6 +41,87 @@ static double cpu_now(void)
     struct timespec ts;
     clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
     return (double)ts.tv_sec + ts.tv_nsec * 1e-9;
+}
+
+static uint64_t fnv(uint64_t h, const unsigned char *p, size_t n)
+{
+    for (size_t i = 0; i < n; i++) {
+        h ^= p[i];
+        h *= 1099511628211ull;
+    }
+    return h;
+}
+
+/* Writing: takes or bytes prepared untimed, then written to /dev/null. */
+static int bench_write(char **files, size_t n, int raw, const char *out)
+{
+    gelos_take *takes = calloc(n, sizeof *takes);
+    unsigned char **bufs = calloc(n, sizeof *bufs);
+    size_t *lens = calloc(n, sizeof *lens), bytes = 0, i;
+    uint64_t h = 1469598103934665603ull;
+    double t0, t, c0, ct;
+    for (i = 0; i < n; i++) {
+        gelos_diag d;
+        gelos_diag_init(&d);
+        if (raw) {
+            FILE *f = fopen(files[i], "rb");
+            struct stat sb;
+            stat(files[i], &sb);
+            bufs[i] = malloc((size_t)sb.st_size + 1);
+            lens[i] = f ? fread(bufs[i], 1, (size_t)sb.st_size, f) : 0;
+            if (f)
+                fclose(f);
+        } else if (gelos_c3d_load_take(files[i], &takes[i], &d)) {
+            fprintf(stderr, "bench_io: %s: %s\n", files[i], d.message);
+            return 1;
+        }
+    }
+    t0 = now();
+    c0 = cpu_now();
+    for (i = 0; i < n; i++) {
+        gelos_diag d;
+        FILE *dn = fopen(out, "wb");
+        gelos_diag_init(&d);
+        if (!dn) {
+            fprintf(stderr, "bench_io: cannot write %s\n", out);
+            return 1;
+        }
+        if (raw) {
+            fwrite(bufs[i], 1, lens[i], dn);
+            bytes += lens[i];
+        } else if (gelos_c3d_write_take_file(dn, &takes[i], &d)) {
+            fprintf(stderr, "bench_io: writing %s: %s\n", files[i], d.message);
+            return 1;
+        }
+        fclose(dn);
+    }
+    t = now() - t0;
+    ct = cpu_now() - c0;
+    for (i = 0; i < n; i++) {
+        if (raw) {
+            h = fnv(h, bufs[i], lens[i]);
+        } else {
+            char *mb = NULL;
+            size_t ml = 0;
+            FILE *ms = open_memstream(&mb, &ml);
+            gelos_diag d;
+            gelos_diag_init(&d);
+            gelos_c3d_write_take_file(ms, &takes[i], &d);
+            fclose(ms);
+            h = fnv(h, (const unsigned char *)mb, ml);
+            bytes += ml;
+            free(mb);
+        }
+        free(bufs[i]);
+        gelos_take_free(&takes[i]);
+    }
+    printf("%s files=%zu bytes=%zu seconds=%.4f cpu=%.4f MBps=%.1f sum=%016llx empty=0\n",
+           raw ? "rawwrite" : "c3dwrite", n, bytes, t, ct, (double)bytes / 1e6 / t,
+           (unsigned long long)h);
+    free(takes);
+    free(bufs);
+    free(lens);
+    return 0;
 }
 
 static int cmp_str(const void *a, const void *b)
@@ -79,8 +167,8 @@ int main(int argc, char **argv)
         argv += 2;
         argc -= 2;
     }
-    if (argc != 3) {
-        fprintf(stderr, "usage: bench_io [--threads N] csv|c3d|raw DIR\n");
+    if (argc != 3 && !(argc == 4 && strstr(argv[1], "write"))) {
+        fprintf(stderr, "usage: bench_io [--threads N] csv|c3d|raw DIR | c3dwrite|rawwrite DIR [OUT]\n");
         return 2;
     }
     mode = argv[1];
@@ -89,6 +177,9 @@ int main(int argc, char **argv)
         fprintf(stderr, "bench_io: no files in %s\n", argv[2]);
         return 1;
     }
+    if (strcmp(mode, "c3dwrite") == 0 || strcmp(mode, "rawwrite") == 0)
+        return bench_write(files, n, strcmp(mode, "rawwrite") == 0,
+                           argc == 4 ? argv[3] : "/dev/null");
     t0 = now();
     c0 = cpu_now();
     for (i = 0; i < n; i++) {

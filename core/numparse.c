@@ -948,7 +948,23 @@ static inline int short_decimal(const char *s, const char *end, const char *lim,
 }
 #endif
 
+/* Everything but the common shape; kept out of line so that the common
+ * shape's caller does not pay for this one's registers. */
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static int general_decimal(const char *s, size_t n, size_t readable, double *out);
+
 int gelos_decimal_to_double(const char *s, size_t n, size_t readable, double *out)
+{
+#if defined(NUM_SWAR) && FLT_EVAL_METHOD == 0
+    if (n && n <= NUM_TEXT_MAX && short_decimal(s, s + n, s + (readable > n ? readable : n), out) == 0)
+        return GELOS_TEXT_OK;
+#endif
+    return general_decimal(s, n, readable, out);
+}
+
+static int general_decimal(const char *s, size_t n, size_t readable, double *out)
 {
     const char *p = s, *end = s + n, *lim = s + (readable > n ? readable : n), *ip, *fp = NULL;
     uint64_t w = 0, bits;
@@ -959,10 +975,6 @@ int gelos_decimal_to_double(const char *s, size_t n, size_t readable, double *ou
         return GELOS_TEXT_EMPTY;
     if (n > NUM_TEXT_MAX)
         return GELOS_TEXT_TOOLONG;
-#if defined(NUM_SWAR) && FLT_EVAL_METHOD == 0
-    if (short_decimal(s, end, lim, out) == 0)
-        return GELOS_TEXT_OK;
-#endif
     if (*p == '-' || *p == '+') {
         neg = *p == '-';
         p++;

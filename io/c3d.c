@@ -193,14 +193,18 @@ static void put_u16le(unsigned char *p, unsigned v)
     p[1] = (unsigned char)((v >> 8) & 0xffu);
 }
 
-static void put_f32le(unsigned char *p, float f)
+static inline void put_f32le(unsigned char *p, float f)
 {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    memcpy(p, &f, sizeof f);
+#else
     uint32_t u;
     memcpy(&u, &f, sizeof u);
     p[0] = (unsigned char)(u & 0xffu);
     p[1] = (unsigned char)((u >> 8) & 0xffu);
     p[2] = (unsigned char)((u >> 16) & 0xffu);
     p[3] = (unsigned char)(u >> 24);
+#endif
 }
 
 /* ---- small helpers ------------------------------------------------------- */
@@ -2652,7 +2656,7 @@ gelos_status gelos_c3d_write_take_file(FILE *f, const gelos_take *t, gelos_diag 
     psec ps;
     unsigned char hdr[C3D_BLOCK];
     unsigned char *frame = NULL;
-    size_t n_flag_ch, n_analog, fr, i, frame_bytes;
+    size_t n_flag_ch, n_analog, fr, i, frame_bytes, per_write;
     unsigned data_start = 3;
     uint32_t first = 1;
     double fs;
@@ -2696,14 +2700,18 @@ gelos_status gelos_c3d_write_take_file(FILE *f, const gelos_take *t, gelos_diag 
         (st = wr(f, ps.w.b, ps.w.len, d)) != GELOS_OK)
         goto done;
 
+    /* frames are written about 1 MiB at a time */
     frame_bytes = (4 * t->n_markers + n_analog) * 4;
-    frame = gelos_malloc(frame_bytes ? frame_bytes : 1);
+    per_write = frame_bytes && frame_bytes < C3D_READ_CHUNK ? C3D_READ_CHUNK / frame_bytes : 1;
+    if (per_write > t->n_frames)
+        per_write = t->n_frames ? t->n_frames : 1;
+    frame = gelos_mallocarray(per_write, frame_bytes ? frame_bytes : 1);
     if (!frame) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory writing C3D");
         goto done;
     }
     for (fr = 0; fr < t->n_frames; fr++) {
-        unsigned char *q = frame;
+        unsigned char *q = frame + (fr % per_write) * frame_bytes;
         for (i = 0; i < t->n_markers; i++) {
             size_t s = fr * t->n_markers + i;
             const double *p = t->xyz + s * 3;
@@ -2735,7 +2743,8 @@ gelos_status gelos_c3d_write_take_file(FILE *f, const gelos_take *t, gelos_diag 
                 q += 4;
             }
         }
-        if ((st = wr(f, frame, frame_bytes, d)) != GELOS_OK)
+        if ((fr % per_write == per_write - 1 || fr + 1 == t->n_frames) &&
+            (st = wr(f, frame, (fr % per_write + 1) * frame_bytes, d)) != GELOS_OK)
             goto done;
     }
     /* Many readers expect whole blocks. */
