@@ -1,41 +1,110 @@
 #!/usr/bin/env bash
-# Capture-file reading benchmarks on the full synthetic corpus, side by side
-# with the peer in one run:
-#   Motive CSV: gelos's reader vs pandas.read_csv (target: gelos >= 5x faster)
-#   C3D (float): gelos's reader vs only reading the bytes (target: within 2x)
-# Usage: bench/bench_io.sh BUILD_DIR [CORPUS_DIR]
+# Capture-file reading and writing on the full synthetic corpus, each against
+# its peer in the same hyperfine invocation (--warmup 1), the invocations
+# repeated in ROUNDS rounds so that every peer meets the same machine:
+#   Motive CSV: bench_io csv, one thread and one per CPU, vs pandas.read_csv
+#               (bench/csv_pandas.py); targets >= 10x pandas, >= 1 GB/s on one core
+#   C3D read:   bench_io c3d vs bench_io raw (the bytes into memory) and
+#               cat > /dev/null; target <= 1.5x the byte read
+#   C3D write:  bench_io c3dwrite vs rawwrite (the same bytes, to a file in
+#               /dev/shm), their own timers (loading the takes is not timed);
+#               target <= 1.5x
+# Every command prints its checksum; the script stops when gelos's and the
+# peer's differ. Ratios: per round, then min-max and median over the rounds.
+# Usage: bench/bench_io.sh BUILD_DIR [CORPUS_DIR [ROUNDS]]
 # Appends to bench/results/io.txt.
 set -euo pipefail
-build=${1:?usage: bench_io.sh BUILD_DIR [CORPUS_DIR]}
+build=${1:?usage: bench_io.sh BUILD_DIR [CORPUS_DIR [ROUNDS]]}
 here=$(cd "$(dirname "$0")" && pwd)
 corpus=${2:-}
+rounds=${3:-3}
+py=/usr/bin/python3
+[ -x "$py" ] || py=python3
+command -v hyperfine > /dev/null || { echo "bench_io.sh: hyperfine is not installed" >&2; exit 1; }
 if [ -z "$corpus" ]; then
   corpus=$(mktemp -d)/full
   "$build/cli/gelos" synth --preset full --seed 1 --no-audio -o "$corpus" > /dev/null
   made=1
 fi
+bio="$build/bench/bench_io"
+work=$(mktemp -d)
+out=/dev/shm/bench_io_$$.c3d
 mkdir -p "$here/results"
-run() { # run NAME COMMAND... -> "line peakKiB"
-  local log; log=$(mktemp)
-  /usr/bin/time -v "$@" > "$log.out" 2> "$log"
-  echo "$(cat "$log.out") peak_kib=$(awk -F': ' '/Maximum resident/ {print $2}' "$log")"
-  rm -f "$log" "$log.out"
-}
-sync
-# warm the page cache so every reader sees the same state
+field() { sed -E "s/.* $1=([^ ]+).*/\1/" <<< "$2"; }
+
+# checksums, and a warm page cache
 cat "$corpus"/*.csv "$corpus"/c3d/*.c3d > /dev/null
-g_csv=$(run "$build/bench/bench_io" csv "$corpus")
-p_csv=$(run "${PYTHON:-/usr/bin/python3}" "$here/csv_pandas.py" "$corpus")
-g_c3d=$(run "$build/bench/bench_io" c3d "$corpus/c3d")
-raw=$(run "$build/bench/bench_io" raw "$corpus/c3d")
-sec() { sed -E 's/.*seconds=([0-9.]+).*/\1/' <<< "$1"; }
-sum() { sed -E 's/.*sum=([-0-9.e+]+).*/\1/' <<< "$1"; }
+g1=$("$bio" --threads 1 csv "$corpus"); gt=$("$bio" --threads 0 csv "$corpus")
+pd=$("$py" "$here/csv_pandas.py" "$corpus")
+for a in "$gt" "$pd"; do
+  if [ "$(field sum "$a") $(field empty "$a")" != "$(field sum "$g1") $(field empty "$g1")" ]; then
+    echo "bench_io.sh: checksums differ: $g1 / $a" >&2; exit 1
+  fi
+done
+gc=$("$bio" c3d "$corpus/c3d"); gw=$("$bio" c3dwrite "$corpus/c3d" "$out")
+
+for i in $(seq "$rounds"); do
+  hyperfine --warmup 1 --runs 2 --export-json "$work/csv_$i.json" \
+    "$bio --threads 1 csv $corpus" "$bio --threads 0 csv $corpus" \
+    "$py $here/csv_pandas.py $corpus" > /dev/null
+  hyperfine --warmup 1 --runs 5 --export-json "$work/c3d_$i.json" \
+    "$bio c3d $corpus/c3d" "$bio raw $corpus/c3d" "cat $corpus/c3d/*.c3d > /dev/null" > /dev/null
+  # in-process timers of one run each, in turn
+  for c in "--threads 1 csv $corpus" "--threads 0 csv $corpus" "c3d $corpus/c3d" \
+           "raw $corpus/c3d" "c3dwrite $corpus/c3d $out" "rawwrite $corpus/c3d $out"; do
+    "$bio" $c >> "$work/own_$i.txt"
+  done
+  "$py" "$here/csv_pandas.py" "$corpus" >> "$work/own_$i.txt"
+done
+rm -f "$out"
+
 {
-  echo "== $(date -u +%Y-%m-%d) bench_io.sh ($(nproc) cores), corpus: $(ls "$corpus"/*.csv | wc -l) takes"
-  echo "$g_csv"; echo "$p_csv"
-  echo "csv: pandas / gelos time = $(awk "BEGIN {printf \"%.1f\", $(sec "$p_csv") / $(sec "$g_csv")}")x; checksums gelos $(sum "$g_csv") pandas $(sum "$p_csv")"
-  echo "$g_c3d"; echo "$raw"
-  echo "c3d: gelos / raw bytes time = $(awk "BEGIN {printf \"%.2f\", $(sec "$g_c3d") / $(sec "$raw")}")x"
+  echo "== $(date -u +%Y-%m-%d) bench_io.sh ($(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)), corpus: $(ls "$corpus"/*.csv | wc -l) takes, $rounds rounds"
+  echo "$g1"; echo "$gt"; echo "$pd"; echo "$gc"; echo "$gw"
+  "$py" - "$work" "$rounds" <<'PY'
+import json, re, statistics, sys
+work, rounds = sys.argv[1], int(sys.argv[2])
+def spread(v, fmt="%.2f"):
+    return (fmt + "-" + fmt + " (median " + fmt + ")") % (min(v), max(v), statistics.median(v))
+hf = {"csv": [], "c3d": []}
+own = []
+for i in range(1, rounds + 1):
+    for k in hf:
+        r = json.load(open(f"{work}/{k}_{i}.json"))["results"]
+        hf[k].append([x["mean"] for x in r])
+    d = {}
+    for line in open(f"{work}/own_{i}.txt"):
+        f = dict(re.findall(r"(\w+)=(\S+)", line))
+        name = line.split()[0]
+        if name == "csv":
+            name = "csv1" if "csv1" not in d else "csvT"
+        d[name] = f
+    own.append(d)
+c = hf["csv"]
+print("hyperfine, whole commands (process start, python and pandas import included):")
+print("  csv: pandas / gelos 1 thread  " + spread([r[2] / r[0] for r in c]) + "x;"
+      " pandas / gelos threads " + spread([r[2] / r[1] for r in c]) + "x;"
+      " gelos 1 thread " + spread([r[0] for r in c], "%.3f") + " s, pandas "
+      + spread([r[2] for r in c], "%.2f") + " s")
+c = hf["c3d"]
+print("  c3d: gelos / raw read " + spread([r[0] / r[1] for r in c]) + "x;"
+      " gelos / cat " + spread([r[0] / r[2] for r in c]) + "x;"
+      " gelos " + spread([r[0] for r in c], "%.3f") + " s, raw " + spread([r[1] for r in c], "%.3f")
+      + " s, cat " + spread([r[2] for r in c], "%.3f") + " s")
+s = lambda d, k: float(d[k]["seconds"])
+mb = lambda d, k: float(d[k]["bytes"]) / 1e6
+print("in-process timers (the reading or writing only):")
+print("  csv: pandas / gelos 1 thread " + spread([s(d, "pandas") / s(d, "csv1") for d in own]) + "x;"
+      " pandas / gelos threads " + spread([s(d, "pandas") / s(d, "csvT") for d in own]) + "x")
+print("  csv MB/s: gelos 1 thread " + spread([mb(d, "csv1") / s(d, "csv1") for d in own], "%.0f")
+      + " (per CPU second " + spread([mb(d, "csv1") / float(d["csv1"]["cpu"]) for d in own], "%.0f")
+      + "), threads " + spread([mb(d, "csvT") / s(d, "csvT") for d in own], "%.0f")
+      + ", pandas " + spread([mb(d, "pandas") / s(d, "pandas") for d in own], "%.0f"))
+print("  c3d read: gelos / raw " + spread([s(d, "c3d") / s(d, "raw") for d in own]) + "x;"
+      " write: gelos / raw " + spread([s(d, "c3dwrite") / s(d, "rawwrite") for d in own]) + "x"
+      " (CPU " + spread([float(d["c3dwrite"]["cpu"]) / float(d["rawwrite"]["cpu"]) for d in own]) + "x)")
+PY
 } | tee -a "$here/results/io.txt"
+rm -rf "$work"
 [ -n "${made:-}" ] && rm -rf "$corpus"
 exit 0

@@ -1,5 +1,5 @@
 gelos_library(core
   SOURCES status.c diag.c alloc.c src.c afile.c take.c rotation.c text.c numparse.c clocale.c
-  PUBLIC_HEADERS gelos_core.h gelos_take.h gelos_text.h gelos_numeric.h
+  PUBLIC_HEADERS gelos_core.h gelos_take.h gelos_text.h gelos_numeric.h gelos_numparse.h
   DEPS m
   PRIVATE_DEPS Threads::Threads)

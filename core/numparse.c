@@ -32,6 +32,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "gelos_numparse.h"
 #include "gelos_text.h"
 
 #define NUM_TEXT_MAX 400 /* as gelos_span_to_double */
@@ -812,35 +813,11 @@ static int slow(const char *s, size_t n, double *out)
 
 /* ---- digits, eight at a time ------------------------------------------- */
 
-#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+#ifdef GELOS_DECIMAL_SWAR
 #define NUM_SWAR 1
-static inline uint64_t load8(const char *p)
-{
-    uint64_t v;
-    memcpy(&v, p, sizeof v);
-    return v;
-}
-
-/* How many of the 8 bytes (first byte in the low bits) are leading ASCII
- * digits. A byte is a digit when its high nibble is 3 and adding 6 leaves it
- * 3; a carry out of a non-digit byte can only spoil the bytes after it. */
-static inline int digit_run8(uint64_t v)
-{
-    uint64_t x = ((v & 0xf0f0f0f0f0f0f0f0u) ^ 0x3030303030303030u) |
-                 (((v + 0x0606060606060606u) & 0xf0f0f0f0f0f0f0f0u) ^ 0x3030303030303030u);
-    uint64_t nz = (((x & 0x7f7f7f7f7f7f7f7fu) + 0x7f7f7f7f7f7f7f7fu) | x) & 0x8080808080808080u;
-    return nz ? __builtin_ctzll(nz) >> 3 : 8;
-}
-
-/* The value of the first `run` (1..8) digit bytes of v. */
-static inline uint64_t digits8(uint64_t v, int run)
-{
-    v -= 0x3030303030303030u;
-    v <<= 8 * (8 - run); /* the digits to the high bytes, zeros before them */
-    v = (v * 10 + (v >> 8)) & 0x00ff00ff00ff00ffu;
-    v = (v * 100 + (v >> 16)) & 0x0000ffff0000ffffu;
-    return (v * 10000 + (v >> 32)) & 0xffffffffu;
-}
+#define load8 gelos_decimal_load8
+#define digit_run8 gelos_decimal_run8
+#define digits8 gelos_decimal_digits8
 #endif
 
 /* ---- the parser -------------------------------------------------------- */
@@ -907,46 +884,6 @@ static void many_digits(const char *p, const char *end, uint64_t *w, long *q, in
     *q = e;
 }
 
-#if defined(NUM_SWAR) && FLT_EVAL_METHOD == 0
-/* The common shape, [+-]digits[.digits] with 1-8 digits on each side, in
- * a few branches: 0 and *out, or -1 for the general parser. Needs 8
- * readable bytes after the integer part. */
-static inline int short_decimal(const char *s, const char *end, const char *lim, double *out)
-{
-    static const uint64_t p10u[9] = {1, 10, 100, 1000, 10000, 100000, 1000000, 10000000,
-                                     100000000};
-    const char *p = s + (*s == '-' || *s == '+'), *f;
-    uint64_t a, b, w;
-    int ri, rf;
-    double v;
-    if (p + 8 > lim)
-        return -1;
-    a = load8(p);
-    ri = digit_run8(a);
-    if (ri == 0 || ri == 8 || p + ri > end)
-        return -1;
-    w = digits8(a, ri);
-    f = p + ri;
-    if (f == end) {
-        v = (double)w;
-    } else {
-        if (*f != '.' || ++f + 8 > lim)
-            return -1;
-        b = load8(f);
-        rf = digit_run8(b);
-        if (f + rf != end || rf == 8)
-            return -1;
-        if (rf) {
-            w = w * p10u[rf] + digits8(b, rf);
-            v = (double)w / exact_p10[rf];
-        } else {
-            v = (double)w;
-        }
-    }
-    *out = *s == '-' ? -v : v;
-    return 0;
-}
-#endif
 
 /* Everything but the common shape; kept out of line so that the common
  * shape's caller does not pay for this one's registers. */
@@ -958,7 +895,8 @@ static int general_decimal(const char *s, size_t n, size_t readable, double *out
 int gelos_decimal_to_double(const char *s, size_t n, size_t readable, double *out)
 {
 #if defined(NUM_SWAR) && FLT_EVAL_METHOD == 0
-    if (n && n <= NUM_TEXT_MAX && short_decimal(s, s + n, s + (readable > n ? readable : n), out) == 0)
+    if (n && n <= NUM_TEXT_MAX &&
+        gelos_decimal_short(s, s + n, s + (readable > n ? readable : n), out) == 0)
         return GELOS_TEXT_OK;
 #endif
     return general_decimal(s, n, readable, out);

@@ -79,6 +79,7 @@
 #endif
 
 #include "gelos_motive.h"
+#include "gelos_numparse.h"
 #include "gelos_text.h"
 
 #define SHOW_MAX 64
@@ -1273,7 +1274,8 @@ static int row_fast(const rowctx *cx, rowpart *pt, sepscan *sc, const char **pp,
             if (len == 0) {
                 vals[k] = NAN;
                 n_empty++;
-            } else if (gelos_decimal_to_double(cs, len, (size_t)(lim - cs), &x) == 0) {
+            } else if (gelos_decimal_short(cs, ce, lim, &x) == 0 ||
+                       gelos_decimal_to_double(cs, len, (size_t)(lim - cs), &x) == 0) {
                 vals[k] = x * cx->scale[k];
             } else if (len == 3 && (cs[0] | 0x20) == 'n' && (cs[1] | 0x20) == 'a' &&
                        (cs[2] | 0x20) == 'n') {
@@ -1292,7 +1294,8 @@ static int row_fast(const rowctx *cx, rowpart *pt, sepscan *sc, const char **pp,
             if (pt->n && frame <= pt->frame[pt->n - 1])
                 return -1;
         } else if (i == 1) {
-            if (gelos_decimal_to_double(cs, len, (size_t)(lim - cs), &time))
+            if (len == 0 || (gelos_decimal_short(cs, ce, lim, &time) != 0 &&
+                             gelos_decimal_to_double(cs, len, (size_t)(lim - cs), &time) != 0))
                 return -1;
         } else if (len) {
             return -1;

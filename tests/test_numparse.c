@@ -6,7 +6,8 @@
  * The program never calls setlocale, so strtod reads in the C locale. Every
  * string is parsed twice: with readable == n and with readable == n + 16,
  * the 16 bytes after it being digits or random bytes (so the eight-at-a-
- * time digit reader must stop at n). Strings outside the grammar are
+ * time digit reader must stop at n); those gelos_decimal_short takes are
+ * checked through it too. Strings outside the grammar are
  * checked against gelos_span_to_double's return code.
  *
  * Kinds of strings (the share of each is fixed):
@@ -31,6 +32,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "gelos_numparse.h"
 #include "gelos_text.h"
 #include "testutil.h"
 
@@ -60,7 +62,7 @@ static double rnd_double(void)
     }
 }
 
-static unsigned long n_checked, n_bad;
+static unsigned long n_checked, n_bad, n_short;
 
 static void report(const char *s, size_t n, const char *why)
 {
@@ -113,6 +115,13 @@ static void check_valid(const char *s)
     memcpy(&bv, &v2, 8);
     if (br != bv)
         report(s, n, "differs when more bytes follow");
+    /* the inline common shape, where it takes the text */
+    if (gelos_decimal_short(pad, pad + n, pad + n + 16, &v2) == 0) {
+        n_short++;
+        memcpy(&bv, &v2, 8);
+        if (br != bv)
+            report(s, n, "gelos_decimal_short differs");
+    }
 }
 
 /* A string that may be outside the grammar: same return code as
@@ -306,8 +315,9 @@ int main(int argc, char **argv)
         if ((t & 7) == 0)
             check_any(buf, strlen(buf));
     }
-    printf("test_numparse: %lu strings checked (seed %lu), %lu mismatches\n", n_checked, seed,
-           n_bad);
+    printf("test_numparse: %lu strings checked (seed %lu, %lu of them also by "
+           "gelos_decimal_short), %lu mismatches\n",
+           n_checked, seed, n_short, n_bad);
     CHECK(n_bad == 0);
     return tu_failures ? 1 : 0;
 }
