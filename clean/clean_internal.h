@@ -72,6 +72,12 @@ gelos_status cl_donor_knn(cl_donor_cache *c, const gelos_face_model *m, const si
                           size_t n_search, const float *q, size_t n_q, size_t k, int *idx,
                           float *dist2, gelos_diag *d);
 
+/* gelos_face_model_learn with only the markers with use[m] != 0 (NULL: all)
+ * candidates for the model. */
+gelos_status cl_model_learn_use(const gelos_take *const *takes, size_t n_takes,
+                                const gelos_clean_opts *o, const uint8_t *use,
+                                gelos_face_model **out, gelos_diag *d);
+
 /* Fill with a model and a cache; gelos_fill_take wraps it. */
 gelos_status cl_fill(gelos_take *t, const gelos_clean_opts *o, gelos_fill_method method,
                      const gelos_face_model *model, cl_donor_cache *cache,

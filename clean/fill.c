@@ -668,6 +668,129 @@ static int cmp_piece_start(const void *a, const void *b)
     return 0;
 }
 
+/* Complete frames wanted of a marker subset before falling back: enough for
+ * a covariance of a few dimensions, and no more than a quarter of the take. */
+#define FALLBACK_FRAMES_MAX 100
+
+/* The model of `t`'s own complete frames. When too few frames have every
+ * candidate marker (a marker lost for half the take, another for the other
+ * half), markers are kept from the most present down, each only if the
+ * frames complete with it stay at least max(2, min(100, frames / 4)); the
+ * markers so left out get *spline_only[m] = 1 (their gaps are filled by the
+ * spline through the samples around them) and a warning names them. With
+ * no subset learnable, every marker is spline only and *out stays NULL. */
+static gelos_status learn_or_fall_back(const gelos_take *t, const gelos_clean_opts *o,
+                                       gelos_face_model **out, uint8_t **spline_only,
+                                       gelos_diag *d)
+{
+    const gelos_take *one = t;
+    gelos_diag ld;
+    size_t M = t->n_markers, F = t->n_frames, m, f, k, n_out = 0, n_complete, want, n_all = 0;
+    size_t *present = NULL, *order = NULL;
+    uint8_t *use = NULL, *complete = NULL, *so = NULL;
+    gelos_status st;
+    char names[200];
+
+    *out = NULL;
+    *spline_only = NULL;
+    gelos_diag_init(&ld);
+    st = gelos_face_model_learn(&one, 1, o, out, &ld);
+    if (st != GELOS_ERR_NUMERIC) {
+        if (st)
+            gelos_diag_set(d, st, ld.path, ld.line, ld.column, ld.offset, "%s", ld.message);
+        return st;
+    }
+    present = gelos_calloc(M + 1, sizeof *present);
+    order = gelos_calloc(M + 1, sizeof *order);
+    use = gelos_calloc(M + 1, 1);
+    so = gelos_calloc(M + 1, 1);
+    complete = gelos_mallocarray(F + 1, 1);
+    if (!present || !order || !use || !so || !complete) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+        goto done;
+    }
+    for (f = 0; f < F; f++)
+        for (m = 0; m < M; m++)
+            present[m] += t->mask[cl_idx(t, f, m)] != 0;
+    /* most present first (insertion sort: marker counts are small) */
+    for (m = 0; m < M; m++) {
+        k = m;
+        while (k > 0 && present[order[k - 1]] < present[m]) {
+            order[k] = order[k - 1];
+            k--;
+        }
+        order[k] = m;
+    }
+    want = F / 4 < FALLBACK_FRAMES_MAX ? F / 4 : FALLBACK_FRAMES_MAX;
+    if (want < 2)
+        want = 2;
+    for (f = 0; f < F; f++) {
+        int all = 1;
+        for (m = 0; m < M && all; m++)
+            if (present[m] && (double)present[m] >= o->model_min_present * (double)F)
+                all = t->mask[cl_idx(t, f, m)] != 0;
+        n_all += (size_t)all;
+    }
+    memset(complete, 1, F);
+    n_complete = F;
+    for (k = 0; k < M; k++) {
+        size_t mk = order[k], n_with = 0;
+        if (!present[mk] || (double)present[mk] < o->model_min_present * (double)F)
+            continue; /* not modelled anyway: the policy's short splines apply */
+        for (f = 0; f < F; f++)
+            n_with += complete[f] && t->mask[cl_idx(t, f, mk)];
+        if (n_with >= want) {
+            use[mk] = 1;
+            for (f = 0; f < F; f++)
+                complete[f] = complete[f] && t->mask[cl_idx(t, f, mk)];
+            n_complete = n_with;
+        } else {
+            so[mk] = 1;
+        }
+    }
+    names[0] = '\0';
+    for (m = 0; m < M; m++)
+        if (so[m]) {
+            size_t len = strlen(names);
+            if (n_out < 4 && len + 40 < sizeof names)
+                gelos_snprintf_c(names + len, sizeof names - len, "%s\"%.32s\"",
+                                 n_out ? ", " : "", t->marker_names && t->marker_names[m]
+                                                       ? t->marker_names[m] : "?");
+            else if (n_out == 4 && len + 6 < sizeof names)
+                gelos_snprintf_c(names + len, sizeof names - len, ", ...");
+            n_out++;
+        }
+    gelos_diag_init(&ld);
+    st = n_complete >= 2 ? cl_model_learn_use(&one, 1, o, use, out, &ld) : GELOS_ERR_NUMERIC;
+    if (st == GELOS_ERR_NUMERIC) {
+        /* nothing learnable: every marker by spline */
+        for (m = 0; m < M; m++)
+            so[m] = present[m] > 0;
+        gelos_diag_warn(d, "%s: too few frames with markers present for the marker model; "
+                           "every marker's gaps filled by spline instead",
+                        t->name ? t->name : "take");
+        st = GELOS_OK;
+    } else if (st) {
+        gelos_diag_set(d, st, ld.path, ld.line, ld.column, ld.offset, "%s", ld.message);
+        goto done;
+    } else {
+        gelos_diag_warn(d, "%s: %zu frames with every marker, too few for the marker model; "
+                           "%zu marker%s (%s) filled by spline instead, the rest modelled "
+                           "from %zu frames",
+                        t->name ? t->name : "take", n_all, n_out, n_out == 1 ? "" : "s", names,
+                        n_complete);
+    }
+    *spline_only = so;
+    so = NULL;
+done:
+    gelos_free(present);
+    gelos_free(order);
+    gelos_free(use);
+    gelos_free(so);
+    gelos_free(complete);
+    return st;
+}
+
 gelos_status cl_fill(gelos_take *t, const gelos_clean_opts *o, gelos_fill_method method,
                      const gelos_face_model *model, cl_donor_cache *cache,
                      gelos_fill_stats *stats, gelos_diag *d)
@@ -678,7 +801,7 @@ gelos_status cl_fill(gelos_take *t, const gelos_clean_opts *o, gelos_fill_method
     cl_donor_cache *own_cache = NULL;
     gelos_gap *gaps = NULL;
     size_t n_gaps = 0, i, f, s, max_gap;
-    uint8_t *lost = NULL, *mask0 = NULL;
+    uint8_t *lost = NULL, *mask0 = NULL, *spline_only = NULL;
     piece_list pl = {0, 0, NULL};
     double *buf = NULL;
     fill_ctx c;
@@ -710,15 +833,13 @@ gelos_status cl_fill(gelos_take *t, const gelos_clean_opts *o, gelos_fill_method
     need_model = method == GELOS_FILL_AUTO || method == GELOS_FILL_DONOR ||
                  method == GELOS_FILL_MODEL;
     if (need_model && !model) {
-        const gelos_take *one = t;
-        st = gelos_face_model_learn(&one, 1, o, &own, d);
-        if (st)
+        if ((st = learn_or_fall_back(t, o, &own, &spline_only, d)) != GELOS_OK)
             goto done;
         model = own;
     }
     if (model && model->n_markers != t->n_markers) {
         st = gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                            "the face model has %zu markers, the take %zu", model->n_markers,
+                            "the marker model has %zu markers, the take %zu", model->n_markers,
                             t->n_markers);
         goto done;
     }
@@ -771,6 +892,8 @@ gelos_status cl_fill(gelos_take *t, const gelos_clean_opts *o, gelos_fill_method
                 kind = P_SPLINE;
             else if (modelled)
                 kind = P_SOLVE;
+            else if (spline_only && spline_only[g->marker] && left && right)
+                kind = P_SPLINE;
             else
                 kind = P_LEAVE_OTHER;
             if (push_piece(&pl, g->marker, a, b, left, right, kind))
@@ -892,6 +1015,7 @@ done:
     gelos_free(buf);
     gelos_free(lost);
     gelos_free(mask0);
+    gelos_free(spline_only);
     gelos_free(gaps);
     gelos_face_model_free(own);
     cl_donor_cache_free(own_cache);

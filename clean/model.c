@@ -349,6 +349,13 @@ gelos_status gelos_face_model_learn(const gelos_take *const *takes, size_t n_tak
                                     const gelos_clean_opts *o, gelos_face_model **out,
                                     gelos_diag *d)
 {
+    return cl_model_learn_use(takes, n_takes, o, NULL, out, d);
+}
+
+gelos_status cl_model_learn_use(const gelos_take *const *takes, size_t n_takes,
+                                const gelos_clean_opts *o, const uint8_t *use,
+                                gelos_face_model **out, gelos_diag *d)
+{
     gelos_clean_opts def;
     gelos_face_model *m = NULL;
     size_t M, i, f, s, c, n_complete = 0, n_total = 0, step, n, dim, k, r;
@@ -393,7 +400,7 @@ gelos_status gelos_face_model_learn(const gelos_take *const *takes, size_t n_tak
     for (s = 0; s < M; s++) {
         m->slot[s] = -1;
         if (n_total && (double)present[s] >= o->model_min_present * (double)n_total &&
-            present[s] > 0) {
+            present[s] > 0 && (!use || use[s])) {
             m->slot[s] = (long)m->n_mod;
             m->mod[m->n_mod++] = s;
         }
@@ -411,7 +418,7 @@ gelos_status gelos_face_model_learn(const gelos_take *const *takes, size_t n_tak
     if (n_complete < 2) {
         st = gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
                             "no complete frame: %s%s has %zu frame%s with all %zu modelled "
-                            "markers present (2 needed to learn the face model)",
+                            "markers present (2 needed to learn the marker model)",
                             n_takes == 1 ? "take " : "these takes",
                             n_takes == 1 && takes[0]->name ? takes[0]->name : "", n_complete,
                             n_complete == 1 ? "" : "s", m->n_mod);
@@ -480,7 +487,7 @@ gelos_status gelos_face_model_learn(const gelos_take *const *takes, size_t n_tak
                        0, 0, 0, 0.0, &n_found, ev, evec, (lapack_int)dim, isuppz) != 0 ||
         (size_t)n_found != dim) {
         st = gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
-                            "the eigen-decomposition of the face covariance failed");
+                            "the eigen-decomposition of the marker covariance failed");
         goto fail;
     }
     {
@@ -573,7 +580,7 @@ gelos_status gelos_face_model_learn(const gelos_take *const *takes, size_t n_tak
     *out = m;
     return GELOS_OK;
 nomem:
-    st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory learning the face model");
+    st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory learning the marker model");
 fail:
     gelos_free(present);
     gelos_free(x);

@@ -13,14 +13,21 @@
 
 const cli_cmd cli_cmd_fill = {
     "fill", "fill [options] IN.c3d|IN.csv|IN.trc|IN.tsv -o OUT.c3d|OUT.csv|OUT.trc",
-    "fill the gaps of a marker file (C3D or Motive CSV) and change nothing else",
-    "Same markers, frames and coordinate frame out as in; only missing samples get\n"
-    "values, each flagged as filled (in gelos's C3D group). Gaps longer than\n"
-    "--max-gap and frames with every marker lost stay missing. With --markerset the\n"
-    "face markers are filled in the head frame (the head pose solved from the head\n"
-    "markers or the rigid body), and missing head markers are placed rigidly; without\n"
-    "it every marker is filled in the file's frame. OUT ending in .csv is written as\n"
-    "Motive CSV, anything else as C3D.",
+    "fill the gaps of a marker file and change nothing else",
+    "A Motive CSV into a .csv, or a C3D into a .c3d, comes out as the input file with\n"
+    "only its missing marker samples filled and every other byte copied: Motive's\n"
+    "empty or NaN X, Y, Z cells of Marker columns get numbers in their column's\n"
+    "style (header, rigid bodies, rigid-body markers, IDs, units, line ends and\n"
+    "frame numbers untouched); a C3D's invalid point records get the values in the\n"
+    "file's own encoding, residual 0 (analog data, events and parameters untouched).\n"
+    "Other pairs (TRC, QTM TSV, columns, or another output format) are written anew\n"
+    "with the same markers and frames (a C3D in gelos's layout, filled samples\n"
+    "flagged in its GELOS group). Gaps longer than --max-gap and frames with every\n"
+    "marker lost stay missing; markers the model cannot be learned with are filled by\n"
+    "a spline, with a warning. With --markerset the face markers are filled in the\n"
+    "head frame (the head pose solved from the head markers or the rigid body), and\n"
+    "missing head markers are placed rigidly; without it every marker is filled in\n"
+    "the file's frame.",
     cmd_fill,
 };
 
@@ -139,7 +146,9 @@ int cmd_fill(int argc, char **argv)
     gelos_fill_method method = GELOS_FILL_AUTO;
     gelos_diag d;
     gelos_status st;
-    size_t before, after, head_filled = 0;
+    size_t before, after, head_filled = 0, p_missing = 0, p_written = 0;
+    gelos_capture_format fmt;
+    int patched = 0;
     double v;
 
     r = cli_parse(&cli_cmd_fill, opts, argc, argv, pos, 1, &n_pos);
@@ -189,21 +198,52 @@ int cmd_fill(int argc, char **argv)
     if (st)
         goto fail;
     after = gelos_take_count_missing(&t);
-    if (ends_with(out, ".csv"))
+    fmt = io.columns ? GELOS_FORMAT_COLUMNS : gelos_ingest_detect(pos[0]);
+    if (fmt == GELOS_FORMAT_MOTIVE_CSV && ends_with(out, ".csv")) {
+        gelos_motive_patch_stats ps;
+        if ((st = gelos_motive_patch_path(pos[0], &t, out, &ps, &d)) != GELOS_OK)
+            goto fail;
+        patched = 1;
+        p_missing = ps.n_missing;
+        p_written = ps.n_written;
+    } else if (fmt == GELOS_FORMAT_C3D && !ends_with(out, ".csv") && !ends_with(out, ".trc")) {
+        gelos_c3d_patch_stats ps;
+        gelos_c3d_read_opts co;
+        memset(&co, 0, sizeof co);
+        co.point_scale = io.point_scale;
+        if ((st = gelos_c3d_patch_path(pos[0], &co, &t, out, &ps, &d)) != GELOS_OK)
+            goto fail;
+        patched = 1;
+        p_missing = ps.n_missing;
+        p_written = ps.n_written;
+    } else if (ends_with(out, ".csv")) {
         st = gelos_motive_write_take_path(out, &t, NULL, &d);
-    else if (ends_with(out, ".trc"))
+    } else if (ends_with(out, ".trc")) {
         st = gelos_trc_write_take_path(out, &t, NULL, &d);
-    else
+    } else {
         st = gelos_c3d_write_take_path(out, &t, &d);
+    }
     if (st)
         goto fail;
     cli_print_warnings("fill", &d);
-    printf("fill: %s -> %s: %zu of %zu missing samples filled (%zu by spline, %zu in %zu "
-           "window%s%s), %zu left missing (%zu in gaps over %.3g s, %zu in frames with the "
-           "face lost, %zu other)\n",
-           pos[0], out, before - after, before, fs.n_filled_spline, fs.n_filled_solve,
-           fs.n_windows, fs.n_windows == 1 ? "" : "s", head_filled ? ", head markers placed rigidly" : "",
-           after, fs.n_left_long, o.max_gap_s, fs.n_left_face_lost, fs.n_left_other);
+    if (patched)
+        /* the file's own samples: a Motive take also holds rigid-body
+         * markers and the frames of absent frame numbers, never written */
+        printf("fill: %s -> %s: %zu of %zu missing marker samples filled, %zu left missing "
+               "(filler: %zu by spline, %zu in %zu window%s%s; left %zu in gaps over %.3g s, "
+               "%zu in frames with every marker lost, %zu other); nothing else changed\n",
+               pos[0], out, p_written, p_missing, p_missing - p_written, fs.n_filled_spline,
+               fs.n_filled_solve, fs.n_windows, fs.n_windows == 1 ? "" : "s",
+               head_filled ? ", head markers placed rigidly" : "", fs.n_left_long,
+               o.max_gap_s, fs.n_left_face_lost, fs.n_left_other);
+    else
+        printf("fill: %s -> %s: %zu of %zu missing samples filled (%zu by spline, %zu in %zu "
+               "window%s%s), %zu left missing (%zu in gaps over %.3g s, %zu in frames with "
+               "every marker lost, %zu other)\n",
+               pos[0], out, before - after, before, fs.n_filled_spline, fs.n_filled_solve,
+               fs.n_windows, fs.n_windows == 1 ? "" : "s",
+               head_filled ? ", head markers placed rigidly" : "", after, fs.n_left_long,
+               o.max_gap_s, fs.n_left_face_lost, fs.n_left_other);
     gelos_markerset_free(&ms);
     gelos_take_free(&t);
     return CLI_OK;

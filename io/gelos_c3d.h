@@ -214,6 +214,36 @@ GELOS_API gelos_status gelos_c3d_write_take_path(const char *path, const gelos_t
                                                  gelos_diag *d);
 GELOS_API gelos_status gelos_c3d_write_take_file(FILE *f, const gelos_take *t, gelos_diag *d);
 
+/* ---- patching (io/c3d_patch.c) ------------------------------------------
+ * The original file with only its missing samples filled: what gelos fill
+ * writes for a C3D. */
+
+typedef struct gelos_c3d_patch_stats {
+    size_t n_missing; /* samples of the frames read that the file marks invalid */
+    size_t n_written; /* of them given a value */
+} gelos_c3d_patch_stats;
+
+/* Copy the C3D `data` (n bytes, read with options `o`, NULL = none) into a
+ * fresh buffer of the same size (*out, *out_n; free with gelos_free) in
+ * which the point record (x, y, z, residual/camera word) of every sample
+ * the file marks invalid and `t` holds is overwritten with t's value in
+ * the file's encoding (processor type, float or scaled int16, POINT:UNITS),
+ * residual word 0 (a calculated point). Every other byte is copied: header,
+ * parameters, analog data, events. `t` is the take gelos_c3d_to_take()
+ * makes of the file (same points and frames, observed samples unchanged).
+ * `stats` may be NULL. Errors: GELOS_ERR_INVALID when `t` is not this
+ * file's take; GELOS_ERR_RANGE (with the byte) when a value does not fit
+ * the file's 16-bit words; the reader's errors; GELOS_ERR_NOMEM. */
+GELOS_API gelos_status gelos_c3d_patch_mem(const void *data, size_t n, const char *name,
+                                           const gelos_c3d_read_opts *o, const gelos_take *t,
+                                           unsigned char **out, size_t *out_n,
+                                           gelos_c3d_patch_stats *stats, gelos_diag *d);
+/* The same from the file `in_path` into `out_path`, written atomically (may
+ * be in_path itself: the input is read whole first). */
+GELOS_API gelos_status gelos_c3d_patch_path(const char *in_path, const gelos_c3d_read_opts *o,
+                                            const gelos_take *t, const char *out_path,
+                                            gelos_c3d_patch_stats *stats, gelos_diag *d);
+
 /* Read a C3D straight into a take (read + to_take). */
 GELOS_API gelos_status gelos_c3d_load_take(const char *path, gelos_take *t, gelos_diag *d);
 GELOS_API gelos_status gelos_c3d_load_take_opts(const char *path, const gelos_c3d_read_opts *o,

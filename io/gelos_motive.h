@@ -165,6 +165,38 @@ GELOS_API gelos_status gelos_motive_write_take_file(FILE *f, const gelos_take *t
                                                     const gelos_motive_write_opts *o,
                                                     gelos_diag *d);
 
+/* ---- patching (io/motive_patch.c) ----------------------------------------
+ * The original file with only its missing marker cells filled: what gelos
+ * fill writes for a Motive CSV. */
+
+typedef struct gelos_motive_patch_stats {
+    size_t n_missing;  /* marker samples (Marker columns, rows of the file) missing */
+    size_t n_written;  /* of them given a value */
+    size_t n_cells;    /* cells replaced */
+} gelos_motive_patch_stats;
+
+/* Copy the Motive CSV `data` (n bytes) into a fresh buffer (*out, *out_n;
+ * free with gelos_free) with the empty or NaN X, Y, Z cells of its "Marker"
+ * columns replaced by the values `t` holds for them, every other byte as it
+ * was (rigid bodies, rigid-body and bone markers, IDs, units, line ends,
+ * frame-number jumps). `t` is the take gelos_motive_to_take() makes of the
+ * file (same markers and frames, observed samples unchanged), some missing
+ * samples since given values; its flags are not looked at. Numbers are
+ * written in the style of their column (io/motive_patch.c). `stats` may be
+ * NULL. Errors: GELOS_ERR_INVALID when `t` is not this file's take; the
+ * reader's errors; GELOS_ERR_FORMAT with the line when the scanner does
+ * not find the rows the reader read; GELOS_ERR_NOMEM. *out is NULL on
+ * failure. */
+GELOS_API gelos_status gelos_motive_patch_mem(const void *data, size_t n, const char *name,
+                                              const gelos_take *t, unsigned char **out,
+                                              size_t *out_n, gelos_motive_patch_stats *stats,
+                                              gelos_diag *d);
+/* The same from the file `in_path` into `out_path`, written atomically (may
+ * be in_path itself: the input is read whole first). */
+GELOS_API gelos_status gelos_motive_patch_path(const char *in_path, const gelos_take *t,
+                                               const char *out_path,
+                                               gelos_motive_patch_stats *stats, gelos_diag *d);
+
 /* Read straight into a take (read + to_take with the first rigid body). */
 GELOS_API gelos_status gelos_motive_load_take(const char *path, gelos_take *t, gelos_diag *d);
 

@@ -216,10 +216,44 @@ static void test_no_complete_frame(void)
     make_take(&t, 200);
     for (f = 0; f < 200; f++)
         gelos_take_clear_sample(&t, f, f % NM);
-    st = gelos_fill_take(&t, NULL, GELOS_FILL_AUTO, NULL, NULL, &d);
-    CHECK(st == GELOS_ERR_NUMERIC);
-    CHECK_MSG(strstr(d.message, "no complete frame") != NULL, "message: %s", d.message);
+    /* the model alone refuses ... */
+    {
+        const gelos_take *one = &t;
+        gelos_face_model *fm = NULL;
+        st = gelos_face_model_learn(&one, 1, NULL, &fm, &d);
+        CHECK(st == GELOS_ERR_NUMERIC);
+        CHECK_MSG(strstr(d.message, "no complete frame") != NULL, "message: %s", d.message);
+        CHECK_MSG(strstr(d.message, "face") == NULL, "message: %s", d.message);
+        gelos_face_model_free(fm);
+    }
+    /* ... the filler leaves the markers that break every frame out of the
+     * model, fills them by spline and says so, in terms of markers */
+    {
+        gelos_take u;
+        gelos_fill_stats fs;
+        CHECK_OK(gelos_take_copy(&u, &t), &d);
+        gelos_diag_init(&d);
+        CHECK_OK(gelos_fill_take(&u, NULL, GELOS_FILL_AUTO, NULL, &fs, &d), &d);
+        /* all but the gaps at the take's two ends of markers filled by spline */
+        CHECK_MSG(gelos_take_count_missing(&u) <= 2, "%zu left", gelos_take_count_missing(&u));
+        CHECK(fs.n_filled_spline > 0);
+        CHECK(d.n_warn == 1);
+        CHECK_MSG(strstr(d.warn[0], "filled by spline instead") != NULL &&
+                      strstr(d.warn[0], "marker model") != NULL &&
+                      strstr(d.warn[0], "face") == NULL,
+                  "warning: %s", d.warn[0]);
+        /* a marker not in the model changes only where it was missing */
+        for (f = 0; f < 200; f++) {
+            size_t m;
+            for (m = 0; m < NM; m++)
+                if (t.mask[f * NM + m])
+                    CHECK(memcmp(gelos_take_xyz(&u, f, m), gelos_take_xyz(&t, f, m),
+                                 3 * sizeof(double)) == 0);
+        }
+        gelos_take_free(&u);
+    }
     /* linear needs no model */
+    gelos_diag_init(&d);
     CHECK_OK(gelos_fill_take(&t, NULL, GELOS_FILL_LINEAR, NULL, NULL, &d), &d);
     gelos_take_free(&t);
 
@@ -232,8 +266,8 @@ static void test_no_complete_frame(void)
     }
     gelos_diag_init(&d);
     st = gelos_fill_take(&t, NULL, GELOS_FILL_AUTO, NULL, NULL, &d);
-    CHECK(st == GELOS_ERR_NUMERIC);
-    CHECK(d.message[0] != '\0');
+    CHECK_OK(st, &d); /* nothing to fill from: a warning, nothing invented */
+    CHECK(d.n_warn == 1);
     CHECK(gelos_take_count_missing(&t) == 50 * NM);
     gelos_take_free(&t);
 }

@@ -1,0 +1,222 @@
+/* gelos — C3D: the original bytes with only the missing point samples
+ * filled (gelos fill).
+ *
+ * The file is read with the C3D reader (c3d.c) for its layout (processor
+ * type, word size and POINT:SCALE as the reader settled them, points per
+ * frame, analog words per frame, first data block) and for which samples
+ * are missing (a negative residual word, or coordinates that are not
+ * finite). The output is a copy of the input in which only the point
+ * records of the samples filled are overwritten, in the file's own
+ * encoding:
+ *
+ *   record of point i in frame f, at
+ *     (DATA_START - 1) * 512 + f * frame_bytes + i * 4 * word
+ *   frame_bytes = (points * 4 + analog words per frame) * word
+ *   word = 4 (float, POINT:SCALE < 0) or 2 (int16, coordinates / SCALE)
+ *   x, y, z in POINT:UNITS, then the residual/camera word, written 0: no
+ *   camera, residual 0, which C3D readers take as an interpolated
+ *   (calculated) point rather than a measured one.
+ *   Intel: little-endian, IEEE floats; MIPS: big-endian, IEEE; DEC:
+ *   little-endian integers and VAX F floats (exponent bias 2 above IEEE's,
+ *   the two 16-bit halves in the order sign/exponent first).
+ *
+ * Header, parameter blocks (every group, events, extra vendor groups),
+ * analog samples, and frames the reader did not load (a short data
+ * section) are copied byte for byte.
+ */
+#include <math.h>
+#include <string.h>
+
+#include "gelos_c3d.h"
+#include "patch_internal.h"
+
+#define C3D_BLOCK 512u
+
+/* Millimetres per unit of POINT:UNITS, as the reader converts them; 1 for
+ * an absent or unknown unit (the reader keeps those as stored). */
+static double unit_mm(const char *u)
+{
+    static const struct { const char *name; double mm; } units[] = {
+        {"mm", 1.0}, {"m", 1000.0}, {"cm", 10.0}, {"dm", 100.0},
+        {"in", 25.4}, {"inch", 25.4}, {"inches", 25.4}};
+    size_t i, k;
+    if (!u)
+        return 1.0;
+    for (i = 0; i < sizeof units / sizeof units[0]; i++) {
+        const char *a = u, *b = units[i].name;
+        for (k = 0; a[k] && b[k]; k++) {
+            char x = a[k] >= 'A' && a[k] <= 'Z' ? (char)(a[k] - 'A' + 'a') : a[k];
+            if (x != b[k])
+                break;
+        }
+        if (!a[k] && !b[k])
+            return units[i].mm;
+    }
+    return 1.0;
+}
+
+static void put16(unsigned char *p, uint16_t v, int proc)
+{
+    if (proc == GELOS_C3D_MIPS) {
+        p[0] = (unsigned char)(v >> 8);
+        p[1] = (unsigned char)(v & 0xffu);
+    } else {
+        p[0] = (unsigned char)(v & 0xffu);
+        p[1] = (unsigned char)(v >> 8);
+    }
+}
+
+static void put_float(unsigned char *p, float f, int proc)
+{
+    uint32_t u;
+    memcpy(&u, &f, sizeof u);
+    if (proc == GELOS_C3D_DEC) {
+        /* VAX F: value = (1 + f/2^23) 2^(e - 129), IEEE's (1 + f/2^23)
+         * 2^(E - 127): e = E + 2 (E = 0, a zero or a denormal, is a zero) */
+        uint32_t e = (u >> 23) & 0xffu;
+        if (e == 0)
+            u = 0;
+        else
+            u = (u & 0x807fffffu) | ((e + 2u) << 23);
+        put16(p, (uint16_t)(u >> 16), GELOS_C3D_INTEL);
+        put16(p + 2, (uint16_t)(u & 0xffffu), GELOS_C3D_INTEL);
+    } else if (proc == GELOS_C3D_MIPS) {
+        put16(p, (uint16_t)(u >> 16), proc);
+        put16(p + 2, (uint16_t)(u & 0xffffu), proc);
+    } else {
+        put16(p, (uint16_t)(u & 0xffffu), proc);
+        put16(p + 2, (uint16_t)(u >> 16), proc);
+    }
+}
+
+gelos_status gelos_c3d_patch_mem(const void *data, size_t n, const char *name,
+                                 const gelos_c3d_read_opts *o, const gelos_take *t,
+                                 unsigned char **out, size_t *out_n,
+                                 gelos_c3d_patch_stats *stats, gelos_diag *d)
+{
+    gelos_c3d *c = NULL;
+    gelos_c3d_patch_stats local;
+    gelos_diag rd;
+    unsigned char *buf = NULL;
+    uint64_t data_off, frame_bytes, word;
+    size_t f, i, j;
+    double unit;
+    gelos_status st;
+
+    if (!stats)
+        stats = &local;
+    memset(stats, 0, sizeof *stats);
+    if (!name)
+        name = "<c3d>";
+    if (!t || !out || !out_n || (n && !data))
+        return gelos_diag_set(d, GELOS_ERR_INVALID, name, 0, 0, -1,
+                              "gelos_c3d_patch_mem: NULL argument");
+    *out = NULL;
+    *out_n = 0;
+    gelos_diag_init(&rd); /* the caller read the file already and saw its warnings */
+    if ((st = gelos_c3d_read_mem_opts(data, n, name, o, &c, &rd)) != GELOS_OK) {
+        gelos_diag_set(d, st, name, 0, 0, -1, "%s", rd.message);
+        return st;
+    }
+    if (t->n_markers != c->n_points || t->n_frames != c->n_frames) {
+        st = gelos_diag_set(d, GELOS_ERR_INVALID, name, 0, 0, -1,
+                            "the take (%zu markers, %zu frames) is not this file's (%zu points, "
+                            "%zu frames)",
+                            t->n_markers, t->n_frames, c->n_points, c->n_frames);
+        goto done;
+    }
+    {
+        /* the reader's DATA_START: header word 9, else POINT:DATA_START */
+        uint32_t v = c->header.data_start;
+        if (v == 0) {
+            const gelos_c3d_param *p = gelos_c3d_find_param(c, "POINT", "DATA_START");
+            double x = gelos_c3d_param_num(p, 0);
+            if (p && x == x)
+                v = (uint16_t)(int16_t)x;
+        }
+        data_off = ((uint64_t)v - 1u) * C3D_BLOCK;
+    }
+    word = c->float_data ? 4u : 2u;
+    frame_bytes = ((uint64_t)c->n_points * 4u + c->header.n_analog) * word;
+    if (c->n_frames && (data_off > n || (uint64_t)c->n_frames * frame_bytes > n - data_off)) {
+        st = gelos_diag_set(d, GELOS_ERR_INVALID, name, 0, 0, (long long)data_off,
+                            "the data section does not hold the %zu frames read", c->n_frames);
+        goto done;
+    }
+    unit = unit_mm(c->point_units);
+    buf = gelos_malloc(n ? n : 1);
+    if (!buf) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    if (n)
+        memcpy(buf, data, n);
+    for (f = 0; f < c->n_frames; f++)
+        for (i = 0; i < c->n_points; i++) {
+            const float *pt = c->points + (f * c->n_points + i) * 4;
+            const double *v = gelos_take_xyz(t, f, i);
+            unsigned char *rec = buf + data_off + f * frame_bytes + i * 4u * word;
+            int missing = pt[3] < 0 || !isfinite(pt[0]) || !isfinite(pt[1]) || !isfinite(pt[2]);
+            if (!missing) {
+                for (j = 0; j < 3 && t->mask[f * t->n_markers + i]; j++)
+                    if (v[j] != (double)pt[j] * unit)
+                        break;
+                if (!t->mask[f * t->n_markers + i] || j < 3) {
+                    st = gelos_diag_set(d, GELOS_ERR_INVALID, name, 0, 0, -1,
+                                        "the take's marker %zu at frame %zu differs from the "
+                                        "file's sample", i, f);
+                    goto done;
+                }
+                continue;
+            }
+            stats->n_missing++;
+            if (!t->mask[f * t->n_markers + i])
+                continue;
+            if (c->float_data) {
+                for (j = 0; j < 3; j++)
+                    put_float(rec + 4 * j, (float)(v[j] / unit), c->processor);
+                put_float(rec + 12, 0.0f, c->processor);
+            } else {
+                for (j = 0; j < 3; j++) {
+                    double raw = floor(v[j] / unit / c->point_scale + 0.5);
+                    if (!(raw >= -32768.0 && raw <= 32767.0)) {
+                        st = gelos_diag_set(d, GELOS_ERR_RANGE, name, 0, 0,
+                                            (long long)(rec - buf),
+                                            "the value filled for point %zu at frame %zu "
+                                            "(%g %s) does not fit the file's 16-bit words "
+                                            "with scale %g",
+                                            i, f, v[j] / unit,
+                                            c->point_units ? c->point_units : "", c->point_scale);
+                        goto done;
+                    }
+                    put16(rec + 2 * j, (uint16_t)(int16_t)raw, c->processor);
+                }
+                put16(rec + 6, 0, c->processor);
+            }
+            stats->n_written++;
+        }
+    *out = buf;
+    *out_n = n;
+    buf = NULL;
+done:
+    gelos_free(buf);
+    gelos_c3d_free(c);
+    return st;
+}
+
+gelos_status gelos_c3d_patch_path(const char *in_path, const gelos_c3d_read_opts *o,
+                                  const gelos_take *t, const char *out_path,
+                                  gelos_c3d_patch_stats *stats, gelos_diag *d)
+{
+    unsigned char *in = NULL, *out = NULL;
+    size_t n = 0, out_n = 0;
+    gelos_status st;
+    if ((st = gelos_patch_slurp(in_path, &in, &n, d)) != GELOS_OK)
+        return st;
+    st = gelos_c3d_patch_mem(in, n, in_path, o, t, &out, &out_n, stats, d);
+    gelos_free(in);
+    if (st == GELOS_OK)
+        st = gelos_write_file_atomic(out_path, out, out_n, d);
+    gelos_free(out);
+    return st;
+}
