@@ -352,3 +352,10 @@ add_test(NAME generated_videos COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/generated_
          ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(generated_videos PROPERTIES FIXTURES_REQUIRED engine_corpus TIMEOUT 300
                      RESOURCE_LOCK engine_corpus_eval SKIP_RETURN_CODE 77)
+
+# gelos fill changes nothing but the gaps: Motive CSV 1.23 and 1.1 and C3D
+# fixtures of every encoding, and the shared real files (skipped when
+# absent), through the library and through the gelos binary.
+gelos_test(test_fill_patch SOURCES test_fill_patch.c LIBS gelos::clean gelos::io m)
+add_test(NAME fill_patch_cli COMMAND test_fill_patch $<TARGET_FILE:gelos_cli>)
+set_tests_properties(fill_patch_cli PROPERTIES SKIP_RETURN_CODE 77)
