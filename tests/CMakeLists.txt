@@ -358,4 +358,6 @@ set_tests_properties(generated_videos PROPERTIES FIXTURES_REQUIRED engine_corpus
 # absent), through the library and through the gelos binary.
 gelos_test(test_fill_patch SOURCES test_fill_patch.c LIBS gelos::clean gelos::io m)
 add_test(NAME fill_patch_cli COMMAND test_fill_patch $<TARGET_FILE:gelos_cli>)
-set_tests_properties(fill_patch_cli PROPERTIES SKIP_RETURN_CODE 77)
+add_test(NAME fill_patch_real COMMAND test_fill_patch --real)
+add_test(NAME fill_patch_real_cli COMMAND test_fill_patch --real $<TARGET_FILE:gelos_cli>)
+set_tests_properties(fill_patch_cli fill_patch_real fill_patch_real_cli PROPERTIES SKIP_RETURN_CODE 77)

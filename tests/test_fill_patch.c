@@ -1348,23 +1348,35 @@ static void test_cli_messages(int *ran)
     CHECK_MSG(strstr(text, "face") == NULL && strstr(text, "Face") == NULL, "%s", text);
 }
 
+/* test_fill_patch [--real] [GELOS]: the fixtures, or (--real) the shared
+ * real files (exit 77 when absent); through `gelos fill` when the binary is
+ * given. */
 int main(int argc, char **argv)
 {
-    int ran = 0;
-    if (argc > 1) {
-        gelos_bin = argv[1];
-        pfx = "cli";
+    int ran = 0, real = 0, i;
+    for (i = 1; i < argc; i++) {
+        if (strcmp(argv[i], "--real") == 0) {
+            real = 1;
+        } else {
+            gelos_bin = argv[i];
+            pfx = "cli";
+        }
     }
-    test_v12("\n");
-    test_v12("\r\n");
-    test_legacy();
-    test_c3d_fixtures();
-    test_real_c3d(&ran);
-    test_real_c3d_holes(&ran);
-    test_real_motive(&ran);
-    test_cli_messages(&ran);
-    if (!ran)
-        printf("../shared/data absent: the real-file cases were skipped\n");
+    if (!real) {
+        test_v12("\n");
+        test_v12("\r\n");
+        test_legacy();
+        test_c3d_fixtures();
+    } else {
+        test_real_c3d(&ran);
+        test_real_c3d_holes(&ran);
+        test_real_motive(&ran);
+        test_cli_messages(&ran);
+        if (!ran) {
+            printf("%s absent: the real-file cases are skipped\n", GELOS_SHARED_DATA);
+            return TU_SKIP;
+        }
+    }
     printf("test_fill_patch: %d checks, %d failed\n", tu_checks, tu_failures);
     return tu_failures ? 1 : 0;
 }
