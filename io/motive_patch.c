@@ -295,10 +295,16 @@ static gelos_status scan_legacy(pscan *s, const gelos_motive *m, const patch_wan
     int built = 0, first = 1;
     gelos_status st = GELOS_OK;
 
+    /* the reader's first line: the first, or the second when the first is
+     * blank (processed even when blank) */
+    if (!next_line(s))
+        return disagree(s, "an empty file");
+    if (is_blank(s) && s->pos < s->size)
+        next_line(s);
     for (;;) {
         gelos_span c0;
         size_t skip = 0;
-        if (!next_line(s))
+        if (!first && !next_line(s))
             break;
         if (is_blank(s) && !first)
             continue;

@@ -81,6 +81,19 @@ add_test(NAME fuzz_smoke_motive COMMAND fuzz_smoke_motive ${_seed}/s1_u001.csv
   ${GELOS_SHARED_DATA}/optitrack/ha5dzs_test_markers_enabled_v1.23.csv
   ${GELOS_SHARED_DATA}/optitrack/pathviewr_motive_example_rigidbodies_v1.23.csv
   ${CMAKE_CURRENT_BINARY_DIR}/tmp/captures_seeds/jump_cut.csv)
+# the patch scanner of gelos fill, seeded like the reader and with the
+# fixtures test_fill_patch writes
+add_executable(fuzz_smoke_motive_patch fuzz_smoke.c ${PROJECT_SOURCE_DIR}/fuzz/fuzz_motive_patch.c)
+gelos_target_setup(fuzz_smoke_motive_patch)
+target_link_libraries(fuzz_smoke_motive_patch PRIVATE gelos::io)
+add_test(NAME fuzz_smoke_motive_patch COMMAND fuzz_smoke_motive_patch
+  ${CMAKE_CURRENT_BINARY_DIR}/tmp/lib_patch_v12.csv ${CMAKE_CURRENT_BINARY_DIR}/tmp/lib_patch_v12_crlf.csv
+  ${CMAKE_CURRENT_BINARY_DIR}/tmp/lib_patch_legacy.csv
+  ${GELOS_SHARED_DATA}/optitrack/olin_legacy_rowformat_v1.1.csv
+  ${GELOS_SHARED_DATA}/optitrack/ha5dzs_test_markers_enabled_v1.23.csv
+  ${GELOS_SHARED_DATA}/optitrack/pathviewr_motive_example_rigidbodies_v1.23.csv
+  ${CMAKE_CURRENT_BINARY_DIR}/tmp/captures_seeds/jump_cut.csv)
+set_tests_properties(fuzz_smoke_motive_patch PROPERTIES FIXTURES_REQUIRED "captures_seeds;fill_patch_fixtures" SKIP_RETURN_CODE 77)
 set(_fix ${CMAKE_CURRENT_SOURCE_DIR}/fixtures)
 add_test(NAME fuzz_smoke_trc COMMAND fuzz_smoke_trc ${_fix}/laugh_s2_u014.trc
   ${GELOS_SHARED_DATA}/trc/btkdata_Knee.trc ${GELOS_SHARED_DATA}/trc/pyomeca_markers.trc)
@@ -357,6 +370,7 @@ set_tests_properties(generated_videos PROPERTIES FIXTURES_REQUIRED engine_corpus
 # fixtures of every encoding, and the shared real files (skipped when
 # absent), through the library and through the gelos binary.
 gelos_test(test_fill_patch SOURCES test_fill_patch.c LIBS gelos::clean gelos::io m)
+set_tests_properties(test_fill_patch PROPERTIES FIXTURES_SETUP fill_patch_fixtures)
 add_test(NAME fill_patch_cli COMMAND test_fill_patch $<TARGET_FILE:gelos_cli>)
 add_test(NAME fill_patch_real COMMAND test_fill_patch --real)
 add_test(NAME fill_patch_real_cli COMMAND test_fill_patch --real $<TARGET_FILE:gelos_cli>)
