@@ -577,6 +577,18 @@ gelos_status gelos_motive_patch_mem(const void *data, size_t n, const char *name
     if (st)
         goto done;
     {
+        /* samples written: distinct (row, marker) among the replacements */
+        size_t i, *ids = gelos_mallocarray(s.n_reps + 1, sizeof *ids);
+        if (!ids)
+            goto nomem;
+        for (i = 0; i < s.n_reps; i++)
+            ids[i] = s.reps[i].sample;
+        gelos_sort(ids, s.n_reps, sizeof *ids, cmp_size);
+        for (i = 0; i < s.n_reps; i++)
+            stats->n_written += i == 0 || ids[i] != ids[i - 1];
+        gelos_free(ids);
+    }
+    {
         /* replacements are in file order (rows, then cells left to right;
          * a legacy row's cells in the order wanted, so sorted here) */
         size_t i, from = 0, len = n, at = 0;
@@ -608,21 +620,9 @@ gelos_status gelos_motive_patch_mem(const void *data, size_t n, const char *name
             memcpy(buf + at, (const unsigned char *)data + from, n - from);
         at += n - from;
         stats->n_cells = s.n_reps;
-        *out = buf;
+        *out = buf; /* nothing fails after this */
         *out_n = at;
         buf = NULL;
-    }
-    {
-        /* samples written: distinct (row, marker) among the replacements */
-        size_t i, *ids = gelos_mallocarray(s.n_reps + 1, sizeof *ids);
-        if (!ids)
-            goto nomem;
-        for (i = 0; i < s.n_reps; i++)
-            ids[i] = s.reps[i].sample;
-        gelos_sort(ids, s.n_reps, sizeof *ids, cmp_size);
-        for (i = 0; i < s.n_reps; i++)
-            stats->n_written += i == 0 || ids[i] != ids[i - 1];
-        gelos_free(ids);
     }
     goto done;
 nomem:
