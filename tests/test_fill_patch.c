@@ -1348,6 +1348,67 @@ static void test_cli_messages(int *ran)
     CHECK_MSG(strstr(text, "face") == NULL && strstr(text, "Face") == NULL, "%s", text);
 }
 
+/* A patch that cannot be made writes nothing: a take that is not the
+ * file's, a value beyond the file's 16-bit words. */
+static void test_refusals(void)
+{
+    buf csv = {0};
+    gelos_motive *m = NULL;
+    gelos_take t;
+    gelos_diag d;
+    gelos_status st;
+    char in_path[512], out_path[512];
+    unsigned char *c3;
+    size_t n, f;
+    FILE *probe;
+
+    build_v12(&csv, 1, "\r\n");
+    snprintf(in_path, sizeof in_path, "%s/%s_refuse.csv", GELOS_TEST_TMP, pfx);
+    snprintf(out_path, sizeof out_path, "%s/%s_refuse_out.csv", GELOS_TEST_TMP, pfx);
+    CHECK(write_file(in_path, csv.p, csv.n) == 0);
+    remove(out_path);
+    gelos_diag_init(&d);
+    CHECK_OK(gelos_motive_read_mem(csv.p, csv.n, "x", &m, &d), &d);
+    CHECK_OK(gelos_motive_to_take(m, NULL, &t, &d), &d);
+    /* an observed sample moved: not this file's take */
+    gelos_take_xyz(&t, 0, 0)[1] += 1.0;
+    st = gelos_motive_patch_path(in_path, &t, out_path, NULL, &d);
+    CHECK(st == GELOS_ERR_INVALID);
+    CHECK_MSG(strstr(d.message, "differs") != NULL, "%s", d.message);
+    CHECK((probe = fopen(out_path, "rb")) == NULL);
+    if (probe)
+        fclose(probe);
+    gelos_take_free(&t);
+    gelos_motive_free(m);
+    free(csv.p);
+
+    c3 = build_c3d(GELOS_C3D_INTEL, 0.05, 1, 0, &n);
+    snprintf(in_path, sizeof in_path, "%s/%s_refuse.c3d", GELOS_TEST_TMP, pfx);
+    snprintf(out_path, sizeof out_path, "%s/%s_refuse_out.c3d", GELOS_TEST_TMP, pfx);
+    CHECK(write_file(in_path, c3, n) == 0);
+    remove(out_path);
+    {
+        gelos_c3d *c = NULL;
+        gelos_diag_init(&d);
+        CHECK_OK(gelos_c3d_read_mem(c3, n, "x", &c, &d), &d);
+        CHECK_OK(gelos_c3d_to_take(c, &t, &d), &d);
+        gelos_c3d_free(c);
+    }
+    for (f = 0; f < C3_FRAMES; f++)
+        if (c3_missing(1, 1, f)) {
+            const double far[3] = {5000.0, 0, 0}; /* 5 m: 100000 quanta of 0.05 mm */
+            gelos_take_set_sample(&t, f, 1, far, GELOS_SAMPLE_FILLED);
+        }
+    st = gelos_c3d_patch_path(in_path, NULL, &t, out_path, NULL, &d);
+    CHECK(st == GELOS_ERR_RANGE);
+    CHECK_MSG(strstr(d.message, "16-bit") != NULL, "%s", d.message);
+    CHECK((probe = fopen(out_path, "rb")) == NULL);
+    if (probe)
+        fclose(probe);
+    gelos_take_free(&t);
+    free(c3);
+}
+
 /* test_fill_patch [--real] [GELOS]: the fixtures, or (--real) the shared
  * real files (exit 77 when absent); through `gelos fill` when the binary is
  * given. */
@@ -1367,6 +1428,7 @@ int main(int argc, char **argv)
         test_v12("\r\n");
         test_legacy();
         test_c3d_fixtures();
+        test_refusals();
     } else {
         test_real_c3d(&ran);
         test_real_c3d_holes(&ran);
