@@ -22,9 +22,13 @@
  *
  * Header, parameter blocks (every group, events, extra vendor groups),
  * analog samples, and frames the reader did not load (a short data
- * section) are copied byte for byte.
+ * section) are copied byte for byte. One exception, gelos's own files: when
+ * the GELOS group keeps per-sample flags in GELOS_FLAGS_k analog channels
+ * (c3d.c), the flag byte of each sample filled is set to the take's (FILLED)
+ * in its channel, so gelos still tells filled from measured.
  */
 #include <math.h>
+#include <stdio.h>
 #include <string.h>
 
 #include "gelos_c3d.h"
@@ -53,6 +57,29 @@ static double unit_mm(const char *u)
             return units[i].mm;
     }
     return 1.0;
+}
+
+/* Channel index of each GELOS_FLAGS_k (k < (points + 2) / 3) when the file
+ * keeps gelos's flags as it writes them (Intel floats, one sample per frame,
+ * SCALE 1, OFFSET 0), else 0 with ch untouched. ch: [(points + 2) / 3]. */
+static int gelos_flag_channels(const gelos_c3d *c, size_t *ch)
+{
+    size_t k, j, n = (c->n_points + 2) / 3;
+    if (!gelos_c3d_find_param(c, "GELOS", "VERSION") || !c->float_data ||
+        c->processor != GELOS_C3D_INTEL || c->analog_per_frame != 1 || !c->analog_labels ||
+        c->analog_gen_scale != 1.0)
+        return 0;
+    for (k = 0; k < n; k++) {
+        char lab[48];
+        snprintf(lab, sizeof lab, "GELOS_FLAGS_%zu", k);
+        for (j = 0; j < c->n_analog; j++)
+            if (strcmp(c->analog_labels[j], lab) == 0)
+                break;
+        if (j == c->n_analog || c->analog_scale[j] != 1.0 || c->analog_offset[j] != 0.0)
+            return 0;
+        ch[k] = j;
+    }
+    return n > 0;
 }
 
 static void put16(unsigned char *p, uint16_t v, int proc)
@@ -99,7 +126,8 @@ gelos_status gelos_c3d_patch_mem(const void *data, size_t n, const char *name,
     gelos_diag rd;
     unsigned char *buf = NULL;
     uint64_t data_off, frame_bytes, word;
-    size_t f, i, j;
+    size_t f, i, j, *flag_ch = NULL;
+    int with_flags = 0;
     double unit;
     gelos_status st;
 
@@ -145,12 +173,14 @@ gelos_status gelos_c3d_patch_mem(const void *data, size_t n, const char *name,
     }
     unit = unit_mm(c->point_units);
     buf = gelos_malloc(n ? n : 1);
-    if (!buf) {
+    flag_ch = gelos_calloc(c->n_points / 3 + 2, sizeof *flag_ch);
+    if (!buf || !flag_ch) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1, "out of memory");
         goto done;
     }
     if (n)
         memcpy(buf, data, n);
+    with_flags = gelos_flag_channels(c, flag_ch);
     for (f = 0; f < c->n_frames; f++)
         for (i = 0; i < c->n_points; i++) {
             const float *pt = c->points + (f * c->n_points + i) * 4;
@@ -193,6 +223,19 @@ gelos_status gelos_c3d_patch_mem(const void *data, size_t n, const char *name,
                 }
                 put16(rec + 6, 0, c->processor);
             }
+            if (with_flags) {
+                /* the packed flags of points 3k..3k+2, an Intel float */
+                unsigned char *q = buf + data_off + f * frame_bytes +
+                                   ((uint64_t)c->n_points * 4u + flag_ch[i / 3]) * word;
+                uint32_t u = (uint32_t)q[0] | (uint32_t)q[1] << 8 | (uint32_t)q[2] << 16 |
+                             (uint32_t)q[3] << 24, bits;
+                float fv;
+                unsigned sh = 8u * (unsigned)(i % 3);
+                memcpy(&fv, &u, sizeof fv);
+                bits = fv >= 0 && fv < 16777216.0f ? (uint32_t)fv : 0;
+                bits = (bits & ~(0xffu << sh)) | ((uint32_t)t->flags[f * t->n_markers + i] << sh);
+                put_float(q, (float)bits, GELOS_C3D_INTEL);
+            }
             stats->n_written++;
         }
     *out = buf;
@@ -200,6 +243,7 @@ gelos_status gelos_c3d_patch_mem(const void *data, size_t n, const char *name,
     buf = NULL;
 done:
     gelos_free(buf);
+    gelos_free(flag_ch);
     gelos_c3d_free(c);
     return st;
 }

@@ -1348,6 +1348,68 @@ static void test_cli_messages(int *ran)
     CHECK_MSG(strstr(text, "face") == NULL && strstr(text, "Face") == NULL, "%s", text);
 }
 
+/* gelos's own C3D (its GELOS group, flags in GELOS_FLAGS_k channels): the
+ * filled samples come back flagged FILLED, every other flag as it was. */
+static void test_gelos_c3d_flags(void)
+{
+    gelos_take t, back;
+    gelos_diag d;
+    char path[512];
+    unsigned char *in, *out;
+    size_t n, out_n = 0, f, m, n_filled = 0;
+    gelos_c3d_patch_stats ps;
+    gelos_c3d *c = NULL;
+    gelos_diag_init(&d);
+    CHECK_OK(gelos_take_alloc(&t, 300, 6, 0), &d);
+    t.rate = RATE;
+    for (m = 0; m < 6; m++) {
+        char nm[16];
+        snprintf(nm, sizeof nm, "P%zu", m);
+        CHECK_OK(gelos_take_set_marker_name(&t, m, nm), &d);
+    }
+    for (f = 0; f < 300; f++)
+        for (m = 0; m < 6; m++) {
+            double p[3];
+            truth(m, (double)f / RATE, p);
+            if (!((m == 2 && f >= 40 && f < 52) || (m == 4 && f >= 100 && f < 103)))
+                gelos_take_set_sample(&t, f, m, p,
+                                      GELOS_SAMPLE_OBSERVED |
+                                          (f == 7 && m == 1 ? GELOS_SAMPLE_SPIKE : 0u));
+        }
+    snprintf(path, sizeof path, "%s/%s_gelos_flags.c3d", GELOS_TEST_TMP, pfx);
+    CHECK_OK(gelos_c3d_write_take_path(path, &t, &d), &d);
+    in = read_file(path, &n);
+    CHECK(in != NULL);
+    if (!in) {
+        gelos_take_free(&t);
+        return;
+    }
+    out = lib_fill_c3d(in, n, &out_n, &ps);
+    CHECK(out && out_n == n && ps.n_written == 15);
+    if (out) {
+        CHECK_OK(gelos_c3d_read_mem(out, out_n, "back", &c, &d), &d);
+        if (c) {
+            CHECK_OK(gelos_c3d_to_take(c, &back, &d), &d);
+            for (f = 0; f < 300; f++)
+                for (m = 0; m < 6; m++) {
+                    size_t ix = f * 6 + m;
+                    if (t.mask[ix]) {
+                        CHECK(back.flags[ix] == t.flags[ix]);
+                    } else {
+                        CHECK(back.mask[ix] && (back.flags[ix] & GELOS_SAMPLE_FILLED));
+                        n_filled++;
+                    }
+                }
+            CHECK(n_filled == 15);
+            gelos_take_free(&back);
+        }
+        gelos_c3d_free(c);
+    }
+    free(out);
+    free(in);
+    gelos_take_free(&t);
+}
+
 /* A patch that cannot be made writes nothing: a take that is not the
  * file's, a value beyond the file's 16-bit words. */
 static void test_refusals(void)
@@ -1429,6 +1491,7 @@ int main(int argc, char **argv)
         test_legacy();
         test_c3d_fixtures();
         test_refusals();
+        test_gelos_c3d_flags();
     } else {
         test_real_c3d(&ran);
         test_real_c3d_holes(&ran);
