@@ -1,4 +1,4 @@
-add_executable(gelos_cli main.c cli_util.c pipeline.c cmd_synth.c cmd_info.c cmd_ingest.c cmd_demo.c cmd_segment.c cmd_clean.c cmd_fill.c
+add_executable(gelos_cli main.c cli_util.c cli_guard.c pipeline.c cmd_synth.c cmd_info.c cmd_ingest.c cmd_demo.c cmd_segment.c cmd_clean.c cmd_fill.c
   cmd_annotate.c cmd_review.c cmd_export.c cmd_import.c cmd_blinks.c cmd_train.c cmd_render.c render_take.c
   cmd_generate.c cmd_eval.c cmd_serve.c)
 gelos_target_setup(gelos_cli)

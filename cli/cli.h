@@ -69,6 +69,22 @@ double cli_now(void);
 
 extern int cli_verbose;
 
+/* cli/cli_guard.c. SIGINT and SIGTERM handlers (the run's temporaries
+ * removed, one line saying what was left complete, exit 130 / 143) and the
+ * tests' kill point GELOS_TEST_KILL_AFTER=N; main calls it once. */
+void cli_guard_install(const char *cmd);
+/* Take the writer lock of `corpus` for `stage` (with `create`, the folder is
+ * made when missing) and remove what interrupted runs left in it. Held per
+ * process: a stage inside the pipeline takes it again for free. Prints why
+ * and returns CLI_FAILED when another process holds it; else CLI_OK. */
+int cli_corpus_begin(const char *cmd, const char *corpus, const char *stage, int create);
+/* Release what cli_corpus_begin took; `ok`: the stage is complete. A folder
+ * made by cli_corpus_begin for a run that failed is removed when empty. */
+void cli_corpus_end(const char *corpus, const char *stage, int ok);
+/* The stage's name as a person reads it: `stage` inside the pipeline and
+ * the demo, else the command (export and review run the annotate stage). */
+const char *cli_stage_name(const char *cmd, const char *stage);
+
 int cmd_synth(int argc, char **argv);
 int cmd_info(int argc, char **argv);
 int cmd_ingest(int argc, char **argv);

@@ -65,8 +65,8 @@ static void print_json(const char *corpus, const gelos_annotate_summary *s)
     fputc('\n', stdout);
 }
 
-int cli_run_annotate(const char *cmd, const char *corpus, const gelos_annotate_opts *o, int json,
-                     int quiet)
+static int run_annotate(const char *cmd, const char *corpus, const gelos_annotate_opts *o, int json,
+                        int quiet)
 {
     static const char *const rows[6] = {"0", "1", "2", "3", "4", ">=5"};
     static const int paper[6] = {0, 13, 24, 23, 39, 164};
@@ -193,4 +193,17 @@ int cmd_annotate(int argc, char **argv)
         return cli_render_review_videos("annotate", pos[0], NULL, 25, o.video_ext);
     }
     return cli_run_annotate("annotate", pos[0], &o, cli_flag(opts, "json"), 0);
+}
+
+/* The stage under the corpus's writer lock (cli_corpus_begin). */
+int cli_run_annotate(const char *cmd, const char *corpus, const gelos_annotate_opts *o, int json,
+                     int quiet)
+{
+    const char *stage = cli_stage_name(cmd, "annotate");
+    int r = cli_corpus_begin(cmd, corpus, stage, 0);
+    if (r)
+        return r;
+    r = run_annotate(cmd, corpus, o, json, quiet);
+    cli_corpus_end(corpus, stage, r == CLI_OK);
+    return r;
 }

@@ -51,8 +51,8 @@ int cmd_blinks(int argc, char **argv)
     return cli_run_blinks("blinks", pos[0], &o, cli_get(opts, "truth"), cli_flag(opts, "json"), 0);
 }
 
-int cli_run_blinks(const char *cmd, const char *corpus, const gelos_blink_detect_opts *o,
-                   const char *truth_dir, int json, int optional)
+static int run_blinks(const char *cmd, const char *corpus, const gelos_blink_detect_opts *o,
+                      const char *truth_dir, int json, int optional)
 {
     gelos_blink_corpus_summary s;
     gelos_diag d;
@@ -102,4 +102,17 @@ int cli_run_blinks(const char *cmd, const char *corpus, const gelos_blink_detect
                s.n_true, s.precision, s.recall, s.mean_onset_error, s.mean_length_error);
     printf("  model:  %s/models/blinks.json\n  report: %s/models/blinks.txt\n", corpus, corpus);
     return CLI_OK;
+}
+
+/* The stage under the corpus's writer lock (cli_corpus_begin). */
+int cli_run_blinks(const char *cmd, const char *corpus, const gelos_blink_detect_opts *o,
+                   const char *truth_dir, int json, int optional)
+{
+    const char *stage = cli_stage_name(cmd, "blinks");
+    int r = cli_corpus_begin(cmd, corpus, stage, 0);
+    if (r)
+        return r;
+    r = run_blinks(cmd, corpus, o, truth_dir, json, optional);
+    cli_corpus_end(corpus, stage, r == CLI_OK);
+    return r;
 }

@@ -20,8 +20,8 @@ const cli_cmd cli_cmd_clean = {
 };
 
 /* Shared by clean, pipeline and demo: returns a CLI exit code. */
-int cli_run_clean(const char *cmd, const char *corpus, const gelos_clean_opts *o, int quiet,
-                  int json)
+static int run_clean(const char *cmd, const char *corpus, const gelos_clean_opts *o, int quiet,
+                     int json)
 {
     gelos_clean_summary s;
     gelos_diag d;
@@ -93,4 +93,17 @@ int cmd_clean(int argc, char **argv)
     o.detect_swaps = !cli_flag(opts, "no-swaps");
     o.normalize = !cli_flag(opts, "no-normalize");
     return cli_run_clean("clean", pos[0], &o, 0, cli_flag(opts, "json"));
+}
+
+/* The stage under the corpus's writer lock (cli_corpus_begin). */
+int cli_run_clean(const char *cmd, const char *corpus, const gelos_clean_opts *o, int quiet,
+                  int json)
+{
+    const char *stage = cli_stage_name(cmd, "clean");
+    int r = cli_corpus_begin(cmd, corpus, stage, 0);
+    if (r)
+        return r;
+    r = run_clean(cmd, corpus, o, quiet, json);
+    cli_corpus_end(corpus, stage, r == CLI_OK);
+    return r;
 }

@@ -1032,7 +1032,7 @@ void cli_eval_opts_default(cli_eval_opts *o)
     o->optional = 0;
 }
 
-int cli_run_eval(const char *cmd, const char *corpus, const cli_eval_opts *o)
+static int run_eval(const char *cmd, const char *corpus, const cli_eval_opts *o)
 {
     eval_ctx c;
     gelos_diag d;
@@ -1167,4 +1167,16 @@ int cmd_eval(int argc, char **argv)
     o.n_plots = (size_t)(u > 1000 ? 1000 : u);
     o.videos = !cli_flag(opts, "no-videos");
     return cli_run_eval("eval", pos[0], &o);
+}
+
+/* The stage under the corpus's writer lock (cli_corpus_begin). */
+int cli_run_eval(const char *cmd, const char *corpus, const cli_eval_opts *o)
+{
+    const char *stage = cli_stage_name(cmd, "eval");
+    int r = cli_corpus_begin(cmd, corpus, stage, 0);
+    if (r)
+        return r;
+    r = run_eval(cmd, corpus, o);
+    cli_corpus_end(corpus, stage, r == CLI_OK);
+    return r;
 }

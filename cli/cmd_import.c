@@ -32,6 +32,8 @@ int cmd_import(int argc, char **argv)
         return cli_usage_error(&cli_cmd_import, "expected CORPUS and at least one FILE");
     if (cli_get(opts, "take") && n_pos != 2)
         return cli_usage_error(&cli_cmd_import, "--take needs exactly one FILE");
+    if ((r = cli_corpus_begin("import", pos[0], "import", 0)) != CLI_OK)
+        return r;
     for (i = 1; i < n_pos; i++) {
         gelos_diag d;
         int tiers = 0;
@@ -47,5 +49,6 @@ int cmd_import(int argc, char **argv)
         printf("import: %s -> %s/corrections/ (%s)\n", pos[i], pos[0],
                tiers == 3 ? "face and head" : tiers == 1 ? "face" : "head");
     }
+    cli_corpus_end(pos[0], "import", !failed);
     return failed ? CLI_FAILED : CLI_OK;
 }

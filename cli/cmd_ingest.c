@@ -61,8 +61,8 @@ static void on_file(void *ud, const char *path, gelos_status st, const gelos_dia
     cli_print_warnings(fr->cmd, d);
 }
 
-int cli_run_ingest_opts(const char *cmd, const char *const *inputs, size_t n,
-                        const cli_ingest_opts *co)
+static int run_ingest(const char *cmd, const char *const *inputs, size_t n,
+                      const cli_ingest_opts *co)
 {
     gelos_markerset ms;
     gelos_ingest_list l;
@@ -81,12 +81,15 @@ int cli_run_ingest_opts(const char *cmd, const char *const *inputs, size_t n,
         cli_report(cmd, st, &d);
         return CLI_FAILED;
     }
-    st = gelos_ingest_scan(inputs, n, &l, &d);
+    st = gelos_ingest_scan_excluding(inputs, n, out, &l, &d);
     if (st) {
         cli_report(cmd, st, &d);
         gelos_markerset_free(&ms);
         return CLI_FAILED;
     }
+    if (!co->json)
+        cli_print_warnings(cmd, &d);
+    gelos_diag_init(&d);
     fr.cmd = cmd;
     fr.j = co->json ? &j : NULL;
     if (co->json) {
@@ -151,6 +154,19 @@ int cli_run_ingest_opts(const char *cmd, const char *const *inputs, size_t n,
                s.n_takes, s.n_sessions, s.n_sessions == 1 ? "" : "s", s.seconds, s.n_with_audio,
                s.n_samples ? 100.0 * (double)s.n_missing / (double)s.n_samples : 0.0, out, out, out);
     return s.n_failed ? CLI_FAILED : CLI_OK;
+}
+
+/* Ingest under the corpus's writer lock, the corpus folder made first. */
+int cli_run_ingest_opts(const char *cmd, const char *const *inputs, size_t n,
+                        const cli_ingest_opts *co)
+{
+    const char *stage = cli_stage_name(cmd, "ingest");
+    int r = cli_corpus_begin(cmd, co->out, stage, 1);
+    if (r)
+        return r;
+    r = run_ingest(cmd, inputs, n, co);
+    cli_corpus_end(co->out, stage, r == CLI_OK);
+    return r;
 }
 
 /* Shared by pipeline and demo: returns a CLI exit code. */

@@ -120,8 +120,8 @@ static void print_json(const char *corpus, const gelos_segment_opts *o,
 
 /* Shared with the demo and the pipeline: prints the Table 2 analogue.
  * Returns a CLI exit code. */
-int cli_run_segment(const char *cmd, const char *corpus, const gelos_segment_opts *o, int json,
-                    int quiet)
+static int run_segment(const char *cmd, const char *corpus, const gelos_segment_opts *o, int json,
+                       int quiet)
 {
     gelos_segment_summary s;
     gelos_diag d;
@@ -258,5 +258,18 @@ done:
     for (i = 0; i < n_subset; i++)
         gelos_free(subset[i]);
     gelos_free(subset);
+    return r;
+}
+
+/* The stage under the corpus's writer lock (cli_corpus_begin). */
+int cli_run_segment(const char *cmd, const char *corpus, const gelos_segment_opts *o, int json,
+                    int quiet)
+{
+    const char *stage = cli_stage_name(cmd, "segment");
+    int r = cli_corpus_begin(cmd, corpus, stage, 0);
+    if (r)
+        return r;
+    r = run_segment(cmd, corpus, o, json, quiet);
+    cli_corpus_end(corpus, stage, r == CLI_OK);
     return r;
 }

@@ -55,8 +55,8 @@ static int parse_streams(const cli_cmd *cmd, const char *v, const char **out, si
     return cli_usage_error(cmd, "--stream: expected face, head, method2 or all, found '%s'", v);
 }
 
-int cli_run_train(const char *cmd, const char *corpus, const char *const *streams, size_t n,
-                  const gelos_train_opts *o, const gelos_train_corpus_run *run, int json)
+static int run_train(const char *cmd, const char *corpus, const char *const *streams, size_t n,
+                     const gelos_train_opts *o, const gelos_train_corpus_run *run, int json)
 {
     gelos_json j;
     if (json) {
@@ -226,6 +226,8 @@ int cmd_voice(int argc, char **argv)
         return cli_usage_error(&cli_cmd_voice, "exactly one CORPUS folder is needed");
     if (parse_streams(&cli_cmd_voice, cli_get(opts, "stream"), streams, &n_streams))
         return CLI_USAGE;
+    if ((r = cli_corpus_begin("voice", pos[0], "voice", 0)) != CLI_OK)
+        return r;
     for (size_t i = 0; i < n_streams; i++) {
         gelos_voice v;
         gelos_diag d;
@@ -244,8 +246,23 @@ int cmd_voice(int argc, char **argv)
         gelos_free(out);
         if (st) {
             cli_report("voice", st, &d);
+            cli_corpus_end(pos[0], "voice", 0);
             return CLI_FAILED;
         }
     }
+    cli_corpus_end(pos[0], "voice", 1);
     return CLI_OK;
+}
+
+/* The stage under the corpus's writer lock (cli_corpus_begin). */
+int cli_run_train(const char *cmd, const char *corpus, const char *const *streams, size_t n,
+                  const gelos_train_opts *o, const gelos_train_corpus_run *run, int json)
+{
+    const char *stage = cli_stage_name(cmd, "train");
+    int r = cli_corpus_begin(cmd, corpus, stage, 0);
+    if (r)
+        return r;
+    r = run_train(cmd, corpus, streams, n, o, run, json);
+    cli_corpus_end(corpus, stage, r == CLI_OK);
+    return r;
 }

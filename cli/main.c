@@ -65,5 +65,6 @@ int main(int argc, char **argv)
         fprintf(stderr, "gelos: unknown command '%s' (see 'gelos help')\n", argv[1]);
         return CLI_USAGE;
     }
+    cli_guard_install(c->name);
     return c->run(argc - 1, argv + 1);
 }

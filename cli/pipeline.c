@@ -15,9 +15,9 @@ int cli_run_pipeline(const char *cmd, const char *raw_dir, const char *corpus,
     return cli_run_pipeline_columns(cmd, raw_dir, corpus, markerset, truth_dir, numbered, NULL);
 }
 
-int cli_run_pipeline_columns(const char *cmd, const char *raw_dir, const char *corpus,
-                             const char *markerset, const char *truth_dir, int numbered,
-                             const char *columns)
+static int run_pipeline(const char *cmd, const char *raw_dir, const char *corpus,
+                        const char *markerset, const char *truth_dir, int numbered,
+                        const char *columns)
 {
     const char *inputs[1];
     cli_ingest_opts io;
@@ -92,4 +92,18 @@ int cli_run_pipeline_columns(const char *cmd, const char *raw_dir, const char *c
             eo.resamples = 200, eo.n_plots = 1, eo.videos = 0;
         return cli_run_eval(cmd, corpus, &eo);
     }
+}
+
+/* Every stage under one hold of the corpus's writer lock: no other writer
+ * comes in between two stages. */
+int cli_run_pipeline_columns(const char *cmd, const char *raw_dir, const char *corpus,
+                             const char *markerset, const char *truth_dir, int numbered,
+                             const char *columns)
+{
+    int r = cli_corpus_begin(cmd, corpus, "ingest", 1);
+    if (r)
+        return r;
+    r = run_pipeline(cmd, raw_dir, corpus, markerset, truth_dir, numbered, columns);
+    cli_corpus_end(corpus, "", r == CLI_OK);
+    return r;
 }

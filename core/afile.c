@@ -11,11 +11,13 @@
 #include <unistd.h>
 
 #include "gelos_core.h"
+#include "gelos_guard.h"
 
 struct gelos_afile {
     FILE *f;
     char *path;
     char *tmp;
+    int slot; /* in the cleanup registry, -1 if not kept there */
 };
 
 gelos_status gelos_afile_open(gelos_afile **out, const char *path, gelos_diag *d)
@@ -27,8 +29,10 @@ gelos_status gelos_afile_open(gelos_afile **out, const char *path, gelos_diag *d
     af = gelos_calloc(1, sizeof *af);
     if (!af)
         goto nomem;
+    af->slot = -1;
     af->path = gelos_strdup(path);
-    af->tmp = gelos_asprintf("%s.tmp-XXXXXX", path);
+    /* the pid tells a later run whether the writer is gone (gelos_sweep_leftovers) */
+    af->tmp = gelos_asprintf("%s.tmp-%ld-XXXXXX", path, (long)getpid());
     if (!af->path || !af->tmp)
         goto nomem;
     fd = mkstemp(af->tmp);
@@ -46,6 +50,7 @@ gelos_status gelos_afile_open(gelos_afile **out, const char *path, gelos_diag *d
     if (fchmod(fd, 0666 & ~um) != 0) {
         /* not fatal: the file is still ours */
     }
+    af->slot = gelos_cleanup_add(af->tmp, 0);
     af->f = fdopen(fd, "wb");
     if (!af->f) {
         int e = errno;
@@ -86,6 +91,8 @@ gelos_status gelos_afile_commit(gelos_afile *af, gelos_diag *d)
         gelos_afile_abort(af);
         return st;
     }
+    gelos_cleanup_remove(af->slot);
+    gelos_commit_note(af->path);
     gelos_free(af->tmp);
     gelos_free(af->path);
     gelos_free(af);
@@ -100,6 +107,7 @@ void gelos_afile_abort(gelos_afile *af)
         fclose(af->f);
     if (af->tmp)
         remove(af->tmp);
+    gelos_cleanup_remove(af->slot);
     gelos_free(af->tmp);
     gelos_free(af->path);
     gelos_free(af);

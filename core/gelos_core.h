@@ -46,11 +46,12 @@ typedef enum gelos_status {
     GELOS_ERR_INVALID,     /* an argument or a data structure is inconsistent */
     GELOS_ERR_NUMERIC,     /* a numerical method failed (singular, non-finite) */
     GELOS_ERR_DEPENDENCY,  /* a third-party library reported a failure */
-    GELOS_ERR_CANCELLED    /* a progress callback asked to stop */
+    GELOS_ERR_CANCELLED,   /* a progress callback asked to stop */
+    GELOS_ERR_BUSY         /* another process holds the corpus's writer lock */
 } gelos_status;
 
 /* Number of codes, for tests that walk them all. */
-#define GELOS_STATUS_COUNT 13
+#define GELOS_STATUS_COUNT 14
 
 /* Short English text for a status; never NULL. An out-of-range value gives
  * "unknown status", which the status test treats as a failure. */
@@ -241,7 +242,7 @@ GELOS_API gelos_status gelos_read_mem(const void *data, size_t n, const char *na
                                       gelos_read_fn fn, void *out, gelos_diag *d);
 
 /* ---- atomic output ------------------------------------------------------
- * Every writer writes to "<path>.tmp-XXXXXX" in the destination folder and
+ * Every writer writes to "<path>.tmp-<pid>-XXXXXX" in the destination folder and
  * renames it over <path> only when everything succeeded, so a failed or
  * interrupted write never leaves a half-written file nor destroys the old
  * one. */

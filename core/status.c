@@ -31,6 +31,8 @@ const char *gelos_status_str(gelos_status st)
         return "third-party library failure";
     case GELOS_ERR_CANCELLED:
         return "cancelled";
+    case GELOS_ERR_BUSY:
+        return "in use by another process";
     }
     return "unknown status";
 }

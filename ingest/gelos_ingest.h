@@ -75,11 +75,21 @@ typedef struct gelos_ingest_list {
 } gelos_ingest_list;
 
 /* Gather capture files from files and folders (folders are searched
- * recursively, skipping folders named "truth" and hidden ones). When one
+ * recursively, skipping folders named "truth" and hidden ones, see
+ * gelos_ingest_scan_excluding). When one
  * utterance exists as both Motive CSV and C3D, the CSV is used (it carries
  * the rigid body) and the other recorded as a duplicate. */
 GELOS_API gelos_status gelos_ingest_scan(const char *const *inputs, size_t n_inputs,
                                          gelos_ingest_list *out, gelos_diag *d);
+/* The same, leaving out folder `exclude` (the corpus being written; NULL:
+ * none) wherever it is among the inputs. In every folder given, entries are
+ * taken in name order, each real folder is read once (device and inode), a
+ * symbolic link is followed only when it leads inside that folder, another
+ * gelos corpus (manifest.json beside takes/) is skipped, and a file reached
+ * under two names is read once; each skip is a warning in d. */
+GELOS_API gelos_status gelos_ingest_scan_excluding(const char *const *inputs, size_t n_inputs,
+                                                   const char *exclude, gelos_ingest_list *out,
+                                                   gelos_diag *d);
 GELOS_API void gelos_ingest_list_free(gelos_ingest_list *l);
 
 typedef struct gelos_ingest_summary {

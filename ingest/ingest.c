@@ -1,6 +1,7 @@
 /* Ingest: find capture files, read them, write canonical takes and a
  * manifest. Sessions are taken from the utterance name: the part before the
  * first '_' ("s1_u003" -> session "s1"); a name without '_' has session "". */
+#define _DEFAULT_SOURCE /* realpath */
 #include <dirent.h>
 #include <errno.h>
 #include <math.h>
@@ -18,6 +19,7 @@
 #include "gelos_qtm.h"
 #include "gelos_trc.h"
 #include "gelos_columns.h"
+#include "gelos_guard.h"
 
 const char *gelos_capture_format_name(gelos_capture_format f)
 {
@@ -150,12 +152,30 @@ gelos_status gelos_ingest_load_opts(const char *path, const gelos_ingest_opts *o
     return GELOS_OK;
 }
 
-/* ---- scanning ---------------------------------------------------------- */
+static int cmp_name_ptr(const void *a, const void *b)
+{
+    return strcmp(*(char *const *)a, *(char *const *)b);
+}
+
+/* ---- scanning ----------------------------------------------------------
+ * A folder is walked so that its captures are what it holds and nothing
+ * else: entries in name order (the same files win whatever order the file
+ * system lists them in); each real folder read once, by device and inode (a
+ * link back up, "loop -> .", no longer reads a folder again and again); a
+ * symbolic link followed only when it leads to a place inside the folder
+ * given ("up -> .." took takes from a sibling folder); the corpus being
+ * written, and any other gelos corpus (manifest.json beside takes/), left
+ * out (with C3D input, a second run read the corpus's clean takes as raw
+ * captures); a
+ * file reached under two names taken once. */
 
 typedef struct found {
     char *path;
     char *stem;
     int kind; /* KIND_*: captures in order of preference, audio last */
+    dev_t dev;
+    ino_t ino;
+    int via_link; /* reached through a symbolic link */
 } found;
 
 typedef struct found_list {
@@ -163,7 +183,8 @@ typedef struct found_list {
     size_t n, cap;
 } found_list;
 
-static gelos_status found_add(found_list *l, const char *path, int kind)
+static gelos_status found_add(found_list *l, const char *path, int kind, const struct stat *sb,
+                              int via_link)
 {
     if (l->n == l->cap) {
         size_t nc = l->cap ? l->cap * 2 : 64;
@@ -176,6 +197,9 @@ static gelos_status found_add(found_list *l, const char *path, int kind)
     l->v[l->n].path = gelos_strdup(path);
     l->v[l->n].stem = stem_of(path);
     l->v[l->n].kind = kind;
+    l->v[l->n].dev = sb ? sb->st_dev : 0;
+    l->v[l->n].ino = sb ? sb->st_ino : 0;
+    l->v[l->n].via_link = via_link;
     if (!l->v[l->n].path || !l->v[l->n].stem) {
         gelos_free(l->v[l->n].path);
         gelos_free(l->v[l->n].stem);
@@ -206,38 +230,188 @@ static int kind_of(const char *path)
     return -1;
 }
 
-static gelos_status scan_dir(found_list *l, const char *dir, int depth, gelos_diag *d)
+typedef struct dev_ino {
+    dev_t dev;
+    ino_t ino;
+} dev_ino;
+
+typedef struct scan_ctx {
+    found_list *l;
+    const char *root; /* real path of the folder given, no trailing '/' */
+    dev_ino *seen;    /* folders read so far */
+    size_t n_seen, cap_seen;
+    dev_ino out;      /* the corpus being written */
+    int has_out;
+    gelos_diag *d;
+} scan_ctx;
+
+static int seen_has(const scan_ctx *c, const struct stat *sb)
+{
+    size_t i;
+    for (i = 0; i < c->n_seen; i++)
+        if (c->seen[i].dev == sb->st_dev && c->seen[i].ino == sb->st_ino)
+            return 1;
+    return 0;
+}
+
+static gelos_status seen_add(scan_ctx *c, const struct stat *sb)
+{
+    if (c->n_seen == c->cap_seen) {
+        size_t nc = c->cap_seen ? c->cap_seen * 2 : 32;
+        dev_ino *nv = gelos_reallocarray(c->seen, nc, sizeof *nv);
+        if (!nv)
+            return GELOS_ERR_NOMEM;
+        c->seen = nv;
+        c->cap_seen = nc;
+    }
+    c->seen[c->n_seen].dev = sb->st_dev;
+    c->seen[c->n_seen].ino = sb->st_ino;
+    c->n_seen++;
+    return GELOS_OK;
+}
+
+/* 1 when real path `rp` is `root` or inside it. */
+static int inside(const char *root, const char *rp)
+{
+    size_t n = strlen(root);
+    if (n == 1 && root[0] == '/')
+        return 1;
+    return strncmp(rp, root, n) == 0 && (rp[n] == '\0' || rp[n] == '/');
+}
+
+/* 1 when folder `p` holds a gelos corpus. */
+static int is_corpus(const char *p)
+{
+    char *m = gelos_asprintf("%s/manifest.json", p), *t = gelos_asprintf("%s/takes", p);
+    struct stat a, b;
+    int r = m && t && stat(m, &a) == 0 && S_ISREG(a.st_mode) && stat(t, &b) == 0 &&
+            S_ISDIR(b.st_mode);
+    gelos_free(m);
+    gelos_free(t);
+    return r;
+}
+
+static gelos_status scan_dir(scan_ctx *c, const char *dir, int depth)
 {
     DIR *dp;
     struct dirent *e;
+    char **names = NULL;
+    size_t n = 0, cap = 0, i;
     gelos_status st = GELOS_OK;
     if (depth > 16)
         return GELOS_OK;
     dp = opendir(dir);
     if (!dp)
-        return gelos_diag_set(d, GELOS_ERR_IO, dir, 0, 0, -1, "cannot read folder");
-    while ((e = readdir(dp)) != NULL && st == GELOS_OK) {
-        char *p;
-        struct stat sb;
+        return gelos_diag_set(c->d, GELOS_ERR_IO, dir, 0, 0, -1, "cannot read folder");
+    while ((e = readdir(dp)) != NULL) {
         if (e->d_name[0] == '.' || strcmp(e->d_name, "truth") == 0)
             continue;
-        p = gelos_asprintf("%s/%s", dir, e->d_name);
+        if (n == cap) {
+            size_t nc = cap ? cap * 2 : 64;
+            char **nv = gelos_reallocarray(names, nc, sizeof *nv);
+            if (!nv) {
+                st = GELOS_ERR_NOMEM;
+                break;
+            }
+            names = nv;
+            cap = nc;
+        }
+        if (!(names[n] = gelos_strdup(e->d_name))) {
+            st = GELOS_ERR_NOMEM;
+            break;
+        }
+        n++;
+    }
+    closedir(dp);
+    gelos_sort(names, n, sizeof *names, cmp_name_ptr);
+    for (i = 0; i < n && st == GELOS_OK; i++) {
+        char *p = gelos_asprintf("%s/%s", dir, names[i]);
+        struct stat lb, sb;
+        int link = 0;
         if (!p) {
             st = GELOS_ERR_NOMEM;
             break;
         }
+        if (lstat(p, &lb) == 0 && S_ISLNK(lb.st_mode)) {
+            char *rp = realpath(p, NULL);
+            link = 1;
+            if (!rp) {
+                gelos_diag_warn(c->d, "%s: a symbolic link to nothing: skipped", p);
+                gelos_free(p);
+                continue;
+            }
+            if (!inside(c->root, rp)) {
+                gelos_diag_warn(c->d, "%s: a symbolic link leading out of %s (to %s): skipped", p,
+                                c->root, rp);
+                free(rp);
+                gelos_free(p);
+                continue;
+            }
+            free(rp);
+        }
         if (stat(p, &sb) == 0) {
-            if (S_ISDIR(sb.st_mode))
-                st = scan_dir(l, p, depth + 1, d);
-            else if (S_ISREG(sb.st_mode) && kind_of(p) >= 0 && kind_of(p) != KIND_TXT)
-                st = found_add(l, p, kind_of(p));
+            if (S_ISDIR(sb.st_mode)) {
+                if (c->has_out && sb.st_dev == c->out.dev && sb.st_ino == c->out.ino) {
+                    /* the corpus being written: never its own input */
+                } else if (seen_has(c, &sb)) {
+                    if (link)
+                        gelos_diag_warn(c->d, "%s: a symbolic link to a folder already read: "
+                                              "skipped",
+                                        p);
+                } else if (is_corpus(p)) {
+                    gelos_diag_warn(c->d, "%s: a gelos corpus (manifest.json and takes/), not "
+                                          "captures: skipped",
+                                    p);
+                    st = seen_add(c, &sb);
+                } else if ((st = seen_add(c, &sb)) == GELOS_OK) {
+                    st = scan_dir(c, p, depth + 1);
+                }
+            } else if (S_ISREG(sb.st_mode) && kind_of(p) >= 0 && kind_of(p) != KIND_TXT) {
+                st = found_add(c->l, p, kind_of(p), &sb, link);
+            }
         }
         gelos_free(p);
     }
-    closedir(dp);
+    for (i = 0; i < n; i++)
+        gelos_free(names[i]);
+    gelos_free(names);
     if (st == GELOS_ERR_NOMEM)
-        gelos_diag_set(d, st, dir, 0, 0, -1, "out of memory listing the folder");
+        gelos_diag_set(c->d, st, dir, 0, 0, -1, "out of memory listing the folder");
     return st;
+}
+
+/* Order of a file's names: by file, the one not reached through a link
+ * first, then by path. */
+static int cmp_file(const void *a, const void *b)
+{
+    const found *x = a, *y = b;
+    if (x->dev != y->dev)
+        return x->dev < y->dev ? -1 : 1;
+    if (x->ino != y->ino)
+        return x->ino < y->ino ? -1 : 1;
+    if (x->via_link != y->via_link)
+        return x->via_link - y->via_link;
+    return strcmp(x->path, y->path);
+}
+
+/* Keep one name of each file (files of explicit inputs have no inode and
+ * are all kept). */
+static void drop_same_files(found_list *l, gelos_diag *d)
+{
+    size_t i, k = 0;
+    gelos_sort(l->v, l->n, sizeof *l->v, cmp_file);
+    for (i = 0; i < l->n; i++) {
+        if (k > 0 && l->v[i].ino && l->v[k - 1].dev == l->v[i].dev &&
+            l->v[k - 1].ino == l->v[i].ino) {
+            gelos_diag_warn(d, "%s: the same file as %s: read once", l->v[i].path,
+                            l->v[k - 1].path);
+            gelos_free(l->v[i].path);
+            gelos_free(l->v[i].stem);
+            continue;
+        }
+        l->v[k++] = l->v[i];
+    }
+    l->n = k;
 }
 
 static int cmp_found(const void *a, const void *b)
@@ -270,20 +444,52 @@ void gelos_ingest_list_free(gelos_ingest_list *l)
 gelos_status gelos_ingest_scan(const char *const *inputs, size_t n_inputs, gelos_ingest_list *out,
                                gelos_diag *d)
 {
+    return gelos_ingest_scan_excluding(inputs, n_inputs, NULL, out, d);
+}
+
+gelos_status gelos_ingest_scan_excluding(const char *const *inputs, size_t n_inputs,
+                                         const char *exclude, gelos_ingest_list *out,
+                                         gelos_diag *d)
+{
     found_list fl = {0};
     gelos_status st = GELOS_OK;
+    scan_ctx sc;
+    struct stat xb;
     size_t i, j;
     out->n = 0;
     out->items = NULL;
+    memset(&sc, 0, sizeof sc);
+    sc.l = &fl;
+    sc.d = d;
+    if (exclude && stat(exclude, &xb) == 0) {
+        sc.out.dev = xb.st_dev;
+        sc.out.ino = xb.st_ino;
+        sc.has_out = 1;
+    }
     for (i = 0; i < n_inputs && st == GELOS_OK; i++) {
         struct stat sb;
         if (stat(inputs[i], &sb) != 0) {
             st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, inputs[i], 0, 0, -1, "no such file or folder");
         } else if (S_ISDIR(sb.st_mode)) {
-            st = scan_dir(&fl, inputs[i], 0, d);
+            char *root = realpath(inputs[i], NULL);
+            if (!root) {
+                st = gelos_diag_set(d, GELOS_ERR_IO, inputs[i], 0, 0, -1, "cannot resolve: %s",
+                                    strerror(errno));
+                break;
+            }
+            sc.root = root;
+            if (seen_has(&sc, &sb) ||
+                (sc.has_out && sb.st_dev == sc.out.dev && sb.st_ino == sc.out.ino))
+                st = GELOS_OK; /* given twice, or the corpus itself */
+            else if ((st = seen_add(&sc, &sb)) == GELOS_OK)
+                st = scan_dir(&sc, inputs[i], 0);
+            else
+                gelos_diag_set(d, st, inputs[i], 0, 0, -1, "out of memory");
+            sc.root = NULL;
+            free(root);
         } else if (kind_of(inputs[i]) >= 0 || gelos_ingest_detect(inputs[i]) != GELOS_FORMAT_UNKNOWN) {
             int k = kind_of(inputs[i]);
-            st = found_add(&fl, inputs[i], k >= 0 ? k : KIND_C3D);
+            st = found_add(&fl, inputs[i], k >= 0 ? k : KIND_C3D, &sb, 0);
             if (st)
                 gelos_diag_set(d, st, inputs[i], 0, 0, -1, "out of memory");
         } else {
@@ -292,8 +498,10 @@ gelos_status gelos_ingest_scan(const char *const *inputs, size_t n_inputs, gelos
                                 ".txt or .wav)");
         }
     }
+    gelos_free(sc.seen);
     if (st)
         goto done;
+    drop_same_files(&fl, d);
     gelos_sort(fl.v, fl.n, sizeof *fl.v, cmp_found);
     out->items = gelos_calloc(fl.n ? fl.n : 1, sizeof *out->items);
     if (!out->items) {
@@ -734,7 +942,7 @@ gelos_status gelos_ingest_run_opts(const gelos_ingest_list *l, const char *corpu
     gelos_ingest_opts defaults;
     gelos_diag *fd = NULL, *first = NULL;
     struct stat sb;
-    int created = 0, wrote = 0;
+    int created = 0, wrote = 0, stage_slot = -1;
     memset(&sum, 0, sizeof sum);
     if (!o) {
         memset(&defaults, 0, sizeof defaults);
@@ -759,7 +967,8 @@ gelos_status gelos_ingest_run_opts(const gelos_ingest_list *l, const char *corpu
     st = gelos_mkdirs(corpus_dir, d);
     if (st)
         goto done;
-    stage = gelos_asprintf("%s/.ingest-XXXXXX", corpus_dir);
+    /* the pid tells a later run whether this one is gone (gelos_sweep_leftovers) */
+    stage = gelos_asprintf("%s/.ingest-%ld-XXXXXX", corpus_dir, (long)getpid());
     if (!stage) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
         goto done;
@@ -771,6 +980,7 @@ gelos_status gelos_ingest_run_opts(const gelos_ingest_list *l, const char *corpu
         stage = NULL;
         goto done;
     }
+    stage_slot = gelos_cleanup_add(stage, 1);
     for (i = 0; i < l->n; i++) {
         const gelos_ingest_item *it = &l->items[i];
         gelos_status fst;
@@ -833,6 +1043,7 @@ gelos_status gelos_ingest_run_opts(const gelos_ingest_list *l, const char *corpu
         }
         wrote = 1;
         n_moved = i + 1;
+        gelos_commit_note(to);
         gelos_free(from);
         gelos_free(to);
     }
@@ -868,6 +1079,7 @@ done:
             gelos_free(p);
         }
         rmdir(stage);
+        gelos_cleanup_remove(stage_slot);
         gelos_free(stage);
     }
     if (created && !wrote && dir) {

@@ -38,6 +38,10 @@ set_tests_properties(test_headpose_arena PROPERTIES SKIP_RETURN_CODE 77)
 gelos_test(test_roundtrip SOURCES test_roundtrip.c LIBS gelos::synth)
 
 add_test(NAME test_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+# The writer lock, kill points, signals and leftovers (tests/guard_cli.sh).
+add_test(NAME guard_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/guard_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+set_tests_properties(guard_cli PROPERTIES SKIP_RETURN_CODE 77)
+add_test(NAME scan_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scan_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 string(REPLACE ";" " " _san "${GELOS_SAN_FLAGS}")
 add_test(NAME test_install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${PROJECT_BINARY_DIR}
          ${CMAKE_CURRENT_BINARY_DIR}/tmp ${PROJECT_VERSION} "${_san}")

@@ -88,9 +88,9 @@ check "no take written" bash -c "! ls '$tmp/mixedout/takes/'*.c3d 2> /dev/null"
 check "no manifest written" test ! -e "$tmp/mixedout/manifest.json"
 check "no staging left behind" bash -c "! ls -d '$tmp/mixedout/'.ingest-* 2> /dev/null"
 cp -r "$tmp/demo/corpus" "$tmp/kept"
-before=$(cd "$tmp/kept" && find . -type f | sort | xargs sha256sum)
+before=$(cd "$tmp/kept" && find . -type f ! -name .lock | sort | xargs sha256sum)
 check "ingest over an existing corpus fails with 1" test "$(status "$gelos" ingest "$tmp/mixed" -o "$tmp/kept")" = 1
-after=$(cd "$tmp/kept" && find . -type f | sort | xargs sha256sum)
+after=$(cd "$tmp/kept" && find . -type f ! -name .lock | sort | xargs sha256sum)
 check "and leaves the existing corpus byte for byte" test "$before" = "$after"
 
 # Nothing half-written: ingest into a folder where a take cannot be written.
