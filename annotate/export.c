@@ -6,9 +6,28 @@
  * So that a re-run never destroys edits that were not imported yet, gelos
  * records the hash of each file it writes in annotations/.gelos/<file>.fnv
  * and leaves a file alone when its bytes differ both from what gelos wrote
- * and from the last import of that take. */
+ * and from the last import of that take.
+ *
+ * The file and its record are one commit: the record is written first and
+ * names both the new bytes and the ones they replace (which gelos was free
+ * to overwrite), then the file is committed. A run killed between the two
+ * leaves the old file, which the record still names, so the next run takes
+ * it for gelos's own and writes it again rather than freezing it as an
+ * annotator's correction.
+ *
+ * The WAV is a copy (a reflink where the file system can), never a hard
+ * link: a corpus shares no storage with RAW, and an edit of one is never an
+ * edit of the other. Its source's identity (device, inode, size, times) is
+ * recorded in annotations/.gelos/<utt>.wav.src, so a changed WAV is copied
+ * again. */
+#define _GNU_SOURCE
 #include <errno.h>
+#include <fcntl.h>
+#include <linux/fs.h>
+#include <stdint.h>
 #include <string.h>
+#include <sys/ioctl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "annotate_internal.h"
@@ -75,28 +94,43 @@ static gelos_status eaf_add(void *ud, size_t tier, double t0, double t1, const c
     return gelos_eaf_add_annotation(ud, tier, t0, t1, text);
 }
 
-/* 1 when `path` may be (re)written: absent, unchanged since gelos wrote it,
- * or identical to what was last imported for the take. */
-static int may_write(const char *corpus, const char *path, const char *rec, const char *utt)
+/* The hashes a record names, one per line (at most 2). */
+static size_t read_record(const char *rec, char was[2][17])
 {
-    char now[17], was[17] = "", imported[17] = "";
+    gelos_src *s = NULL;
+    const char *line;
+    size_t len, n = 0;
+    if (gelos_src_open_path(&s, rec, NULL) != GELOS_OK)
+        return 0;
+    while (n < 2 && gelos_src_getline(s, &line, &len) == 1)
+        if (len >= 16) {
+            memcpy(was[n], line, 16);
+            was[n++][16] = 0;
+        }
+    gelos_src_close(s);
+    return n;
+}
+
+/* 1 when `path` may be (re)written: absent, one of the versions its record
+ * names, or identical to what was last imported for the take. *now gets the
+ * file's hash ("" when absent). */
+static int may_write(const char *corpus, const char *path, const char *rec, const char *utt,
+                     char now[17])
+{
+    char was[2][17], imported[17] = "";
     gelos_src *s = NULL;
     char *meta;
     const char *line;
-    size_t len;
+    size_t len, n, i;
+    now[0] = 0;
     if (!ann_exists(path))
         return 1;
     if (gelos_annotate_file_hash(path, now, NULL) != GELOS_OK)
         return 0;
-    if (gelos_src_open_path(&s, rec, NULL) == GELOS_OK) {
-        if (gelos_src_getline(s, &line, &len) == 1 && len >= 16) {
-            memcpy(was, line, 16);
-            was[16] = 0;
-        }
-        gelos_src_close(s);
-    }
-    if (strcmp(now, was) == 0)
-        return 1;
+    n = read_record(rec, was);
+    for (i = 0; i < n; i++)
+        if (strcmp(now, was[i]) == 0)
+            return 1;
     meta = gelos_asprintf("%s/corrections/%s.meta", corpus, utt);
     if (meta && gelos_src_open_path(&s, meta, NULL) == GELOS_OK) {
         while (gelos_src_getline(s, &line, &len) == 1)
@@ -110,41 +144,133 @@ static int may_write(const char *corpus, const char *path, const char *rec, cons
     return strcmp(now, imported) == 0;
 }
 
-static gelos_status record(const char *path, const char *rec, gelos_diag *d)
+/* FNV-1a of n bytes, as gelos_annotate_file_hash computes it for a file. */
+static void hash_mem(const unsigned char *p, size_t n, char hex[17])
 {
-    char h[18];
-    gelos_status st = gelos_annotate_file_hash(path, h, d);
-    if (st != GELOS_OK)
-        return st;
-    h[16] = '\n';
-    return gelos_write_file_atomic(rec, h, 17, d);
+    uint64_t h = 1469598103934665603ull;
+    size_t i;
+    for (i = 0; i < n; i++) {
+        h ^= p[i];
+        h *= 1099511628211ull;
+    }
+    snprintf(hex, 17, "%016llx", (unsigned long long)h);
 }
 
-/* The take's WAV as annotations/<utt>.wav: a hard link, else a copy. */
-static gelos_status place_wav(const char *src, const char *dst, gelos_diag *d)
+typedef gelos_status (*doc_write_fn)(FILE *f, const void *doc, gelos_diag *d);
+
+static gelos_status tg_write(FILE *f, const void *doc, gelos_diag *d)
 {
-    gelos_src *s = NULL;
-    unsigned char *buf;
-    size_t n;
+    return gelos_textgrid_write_file(f, doc, d);
+}
+
+static gelos_status eaf_write(FILE *f, const void *doc, gelos_diag *d)
+{
+    return gelos_eaf_write_file(f, doc, d);
+}
+
+/* Write `doc` to `path` and its record `rec` as one commit (see the top of
+ * this file); `now` is the hash of what `path` holds, "" if nothing. */
+static gelos_status write_recorded(const char *path, const char *rec, const char *now,
+                                   doc_write_fn fn, const void *doc, gelos_diag *d)
+{
+    char *buf = NULL, line[40];
+    size_t n = 0, k;
     gelos_status st;
-    if (ann_exists(dst))
-        return GELOS_OK;
-    if (link(src, dst) == 0)
-        return GELOS_OK;
-    if ((st = gelos_src_open_path(&s, src, d)) != GELOS_OK)
-        return st;
-    n = (size_t)gelos_src_size(s);
-    if (!(buf = gelos_malloc(n ? n : 1))) {
-        gelos_src_close(s);
-        return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    FILE *m = open_memstream(&buf, &n);
+    if (!m)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
+    st = fn(m, doc, d);
+    if (fclose(m) != 0 && st == GELOS_OK)
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
+    if (st == GELOS_OK) {
+        hash_mem((const unsigned char *)buf, n, line);
+        line[16] = '\n';
+        k = 17;
+        if (now[0] && strcmp(now, line) != 0) {
+            memcpy(line + 17, now, 16);
+            line[33] = '\n';
+            k = 34;
+        }
+        if ((st = gelos_write_file_atomic(rec, line, k, d)) == GELOS_OK)
+            st = gelos_write_file_atomic(path, buf, n, d);
     }
-    if (gelos_src_read(s, buf, n) != n)
-        st = gelos_diag_set(d, GELOS_ERR_IO, src, 0, 0, -1, "read error");
-    else
-        st = gelos_write_file_atomic(dst, buf, n, d);
-    gelos_free(buf);
-    gelos_src_close(s);
+    free(buf); /* open_memstream's buffer comes from malloc */
     return st;
+}
+
+/* The identity of a WAV as annotations/.gelos/<utt>.wav.src records it. */
+static void wav_identity(const struct stat *sb, char *out, size_t n)
+{
+    snprintf(out, n, "%llu %llu %lld %lld.%09ld %lld.%09ld\n", (unsigned long long)sb->st_dev,
+             (unsigned long long)sb->st_ino, (long long)sb->st_size, (long long)sb->st_mtim.tv_sec,
+             (long)sb->st_mtim.tv_nsec, (long long)sb->st_ctim.tv_sec, (long)sb->st_ctim.tv_nsec);
+}
+
+/* Copy src to dst atomically: a reflink (FICLONE) where the file system
+ * shares blocks copy-on-write, else the bytes. */
+static gelos_status copy_file(const char *src, const char *dst, gelos_diag *d)
+{
+    gelos_afile *af = NULL;
+    gelos_status st;
+    char buf[65536];
+    ssize_t got;
+    int in = open(src, O_RDONLY | O_CLOEXEC);
+    if (in < 0)
+        return gelos_diag_set(d, GELOS_ERR_IO, src, 0, 0, -1, "cannot read: %s", strerror(errno));
+    if ((st = gelos_afile_open(&af, dst, d)) != GELOS_OK) {
+        close(in);
+        return st;
+    }
+#ifdef FICLONE
+    if (ioctl(fileno(gelos_afile_stream(af)), FICLONE, in) == 0) {
+        close(in);
+        return gelos_afile_commit(af, d);
+    }
+#endif
+    while ((got = read(in, buf, sizeof buf)) > 0)
+        if (fwrite(buf, 1, (size_t)got, gelos_afile_stream(af)) != (size_t)got) {
+            got = -1;
+            break;
+        }
+    if (got < 0) {
+        int e = errno;
+        close(in);
+        gelos_afile_abort(af);
+        return gelos_diag_set(d, GELOS_ERR_IO, dst, 0, 0, -1, "copying %s failed: %s", src,
+                              strerror(e));
+    }
+    close(in);
+    return gelos_afile_commit(af, d);
+}
+
+/* The take's WAV as annotations/<utt>.wav, a copy of its own; copied again
+ * when the source changed (its record differs) or when dst is the source
+ * itself (a hard link made by an earlier gelos). */
+static gelos_status place_wav(const char *src, const char *dst, const char *rec, gelos_diag *d)
+{
+    struct stat sb, db;
+    char id[160], was[160] = "";
+    gelos_src *s = NULL;
+    const char *line;
+    size_t len;
+    gelos_status st;
+    if (stat(src, &sb) != 0)
+        return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, src, 0, 0, -1, "the take's audio is missing");
+    wav_identity(&sb, id, sizeof id);
+    if (gelos_src_open_path(&s, rec, NULL) == GELOS_OK) {
+        if (gelos_src_getline(s, &line, &len) == 1 && len + 2 < sizeof was) {
+            memcpy(was, line, len);
+            was[len] = '\n';
+            was[len + 1] = 0;
+        }
+        gelos_src_close(s);
+    }
+    if (stat(dst, &db) == 0 && !(db.st_dev == sb.st_dev && db.st_ino == sb.st_ino) &&
+        db.st_size == sb.st_size && strcmp(id, was) == 0)
+        return GELOS_OK;
+    if ((st = copy_file(src, dst, d)) != GELOS_OK)
+        return st;
+    return gelos_write_file_atomic(rec, id, strlen(id), d);
 }
 
 /* Absolute form of a path (cwd prefixed when relative, not normalised). */
@@ -167,6 +293,8 @@ gelos_status ann_export_take(const ann_corpus *c, ann_take *t, size_t *n_kept, g
     char *tgr = gelos_asprintf("%s/annotations/.gelos/%s.TextGrid.fnv", c->dir, t->name);
     char *eafr = gelos_asprintf("%s/annotations/.gelos/%s.eaf.fnv", c->dir, t->name);
     char *wav = gelos_asprintf("%s/annotations/%s.wav", c->dir, t->name);
+    char *wavr = gelos_asprintf("%s/annotations/.gelos/%s.wav.src", c->dir, t->name);
+    char now[17];
     char *wavrel = gelos_asprintf("./%s.wav", t->name);
     char *abswav = NULL;
     gelos_textgrid tg;
@@ -175,16 +303,16 @@ gelos_status ann_export_take(const ann_corpus *c, ann_take *t, size_t *n_kept, g
 
     gelos_textgrid_init(&tg, 0, (double)t->n / t->rate);
     gelos_eaf_init(&e);
-    if (!dir || !recdir || !tgp || !eafp || !tgr || !eafr || !wav || !wavrel) {
+    if (!dir || !recdir || !tgp || !eafp || !tgr || !eafr || !wav || !wavr || !wavrel) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
         goto done;
     }
     if ((st = gelos_mkdirs(recdir, d)) != GELOS_OK)
         goto done;
-    if (t->audio && (st = place_wav(t->audio, wav, d)) != GELOS_OK)
+    if (t->audio && (st = place_wav(t->audio, wav, wavr, d)) != GELOS_OK)
         goto done;
     if (c->o->textgrid) {
-        if (!may_write(c->dir, tgp, tgr, t->name)) {
+        if (!may_write(c->dir, tgp, tgr, t->name, now)) {
             (*n_kept)++;
             gelos_diag_warn(d, "%s was edited since gelos wrote it and is not imported: left "
                                "as it is (run 'gelos import' to use it)",
@@ -197,13 +325,12 @@ gelos_status ann_export_take(const ann_corpus *c, ann_take *t, size_t *n_kept, g
                 st = gelos_diag_set(d, st, tgp, 0, 0, -1, "building the TextGrid");
                 goto done;
             }
-            if ((st = gelos_textgrid_write_path(tgp, &tg, d)) != GELOS_OK ||
-                (st = record(tgp, tgr, d)) != GELOS_OK)
+            if ((st = write_recorded(tgp, tgr, now, tg_write, &tg, d)) != GELOS_OK)
                 goto done;
         }
     }
     if (c->o->eaf) {
-        if (!may_write(c->dir, eafp, eafr, t->name)) {
+        if (!may_write(c->dir, eafp, eafr, t->name, now)) {
             (*n_kept)++;
             gelos_diag_warn(d, "%s was edited since gelos wrote it and is not imported: left "
                                "as it is (run 'gelos import' to use it)",
@@ -227,8 +354,7 @@ gelos_status ann_export_take(const ann_corpus *c, ann_take *t, size_t *n_kept, g
                 st = gelos_diag_set(d, st, eafp, 0, 0, -1, "building the EAF document");
                 goto done;
             }
-            if ((st = gelos_eaf_write_path(eafp, &e, d)) != GELOS_OK ||
-                (st = record(eafp, eafr, d)) != GELOS_OK)
+            if ((st = write_recorded(eafp, eafr, now, eaf_write, &e, d)) != GELOS_OK)
                 goto done;
         }
     }
@@ -242,6 +368,7 @@ done:
     gelos_free(tgr);
     gelos_free(eafr);
     gelos_free(wav);
+    gelos_free(wavr);
     gelos_free(wavrel);
     gelos_free(abswav);
     return st;
