@@ -42,6 +42,8 @@ add_test(NAME test_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_
 add_test(NAME guard_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/guard_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(guard_cli PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME annotations_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/annotations_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+add_test(NAME determinism_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/determinism_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+set_tests_properties(determinism_cli annotations_cli PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME scan_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scan_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 string(REPLACE ";" " " _san "${GELOS_SAN_FLAGS}")
 add_test(NAME test_install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${PROJECT_BINARY_DIR}
