@@ -151,9 +151,11 @@ static gelos_status load_model(const char *corpus, const char *file, const doubl
  * present (*corrected = 1), else `dir`/<utt>.<kind>.lab. NOT_FOUND when
  * neither exists and `required`. */
 static gelos_status read_lab(const char *corr_dir, const char *dir, const char *utt,
-                             const char *kind, int required, gelos_htk_lab *lab, int *corrected,
-                             gelos_diag *d)
+                             const char *kind, int required, const ann_take *t,
+                             gelos_htk_lab *lab, int *corrected, gelos_diag *d)
 {
+    static const char *const face_names[] = {"A", "B", "C", NULL};
+    static const char *const head_names[] = {"neutral", "osc", NULL};
     char *cp = gelos_asprintf("%s/%s.%s.lab", corr_dir, utt, kind);
     char *p = dir ? gelos_asprintf("%s/%s.%s.lab", dir, utt, kind) : NULL;
     gelos_status st = GELOS_OK;
@@ -161,11 +163,19 @@ static gelos_status read_lab(const char *corr_dir, const char *dir, const char *
     *corrected = 0;
     if (!cp || (dir && !p)) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
-    } else if (ann_exists(cp)) {
-        *corrected = 1;
-        st = gelos_htk_lab_read_path(cp, lab, d);
-    } else if (p && ann_exists(p)) {
-        st = gelos_htk_lab_read_path(p, lab, d);
+    } else if (ann_exists(cp) || (p && ann_exists(p))) {
+        /* a file that does not tile the take is an error where it goes wrong,
+         * not a silent repair (half a frame of rounding allowed) */
+        const char *use = ann_exists(cp) ? cp : p;
+        double frame = (double)GELOS_HTK_UNITS_PER_SECOND / t->rate;
+        *corrected = use == cp;
+        st = gelos_htk_lab_read_path(use, lab, d);
+        if (st == GELOS_OK &&
+            (st = gelos_htk_lab_check_tiling(lab, use, (long long)llround((double)t->n * frame),
+                                             (long long)llround(0.5 * frame),
+                                             strcmp(kind, "head") == 0 ? head_names : face_names,
+                                             d)) != GELOS_OK)
+            gelos_htk_lab_free(lab);
     } else if (required) {
         st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, p ? p : cp, 0, 0, -1,
                             "no %s labels for take %s; run 'gelos segment' first or give "
@@ -678,7 +688,7 @@ static gelos_status label_take(ann_corpus *c, ann_take *t, const char *corr_dir,
     size_t f;
     gelos_status st;
 
-    if ((st = read_lab(corr_dir, face_dir, t->name, "face", 1, &lab, &corr_face, d)) != GELOS_OK)
+    if ((st = read_lab(corr_dir, face_dir, t->name, "face", 1, t, &lab, &corr_face, d)) != GELOS_OK)
         return st;
     if (!(t->cls = gelos_malloc(t->n ? t->n : 1))) {
         gelos_htk_lab_free(&lab);
@@ -692,7 +702,7 @@ static gelos_status label_take(ann_corpus *c, ann_take *t, const char *corr_dir,
         return gelos_diag_set(d, st, NULL, 0, 0, -1, "out of memory");
     gelos_seg_sequence(t->cls, t->n, t->seq, sizeof t->seq);
 
-    st = read_lab(corr_dir, NULL, t->name, "head", 0, &lab, &corr_head, d);
+    st = read_lab(corr_dir, NULL, t->name, "head", 0, t, &lab, &corr_head, d);
     if (st == GELOS_OK) {
         st = gelos_units_from_lab(&lab, 1, t->rate, t->n, &t->head, d);
         gelos_htk_lab_free(&lab);

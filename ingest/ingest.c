@@ -837,6 +837,50 @@ static void warn_far(gelos_diag *d, const char *path, const gelos_take *t)
                         worst);
 }
 
+/* Longest take name: it becomes HTK/HTS file names and MLF entries (an MLF
+ * entry is the name after "*" and a slash, and paths are built on it),
+ * which HTK keeps in 256-byte strings. */
+#define TAKE_NAME_MAX 200
+
+/* A take name the HTS corpus can carry: HTK splits label and script lines
+ * at blanks, quotes names with '"' and takes '*' as a pattern in MLFs, and
+ * a '/' would make a folder. GELOS_ERR_FORMAT naming the character. */
+static gelos_status check_take_name(const char *name, const char *path, gelos_diag *d)
+{
+    size_t i, n = strlen(name);
+    if (n == 0)
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, path, 0, 0, -1, "the take has an empty name");
+    if (n > TAKE_NAME_MAX)
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, path, 0, 0, -1,
+                              "take name of %zu bytes: HTS files carry at most %d", n,
+                              TAKE_NAME_MAX);
+    for (i = 0; i < n; i++) {
+        unsigned char ch = (unsigned char)name[i];
+        const char *what = ch == ' '    ? "a space"
+                           : ch == '\t' ? "a tab"
+                           : ch == '\n' ? "a newline"
+                           : ch == '\r' ? "a carriage return"
+                           : ch == '"'  ? "a '\"'"
+                           : ch == '*'  ? "a '*'"
+                           : ch == '/'  ? "a '/'"
+                           : ch < 0x20 || ch == 0x7f ? "a control character"
+                                                     : NULL;
+        if (what) {
+            char shown[TAKE_NAME_MAX + 1];
+            size_t k;
+            /* the name on one line, whatever it holds */
+            for (k = 0; k < n; k++)
+                shown[k] = (unsigned char)name[k] < 0x20 || name[k] == 0x7f ? '?' : name[k];
+            shown[n] = '\0';
+            return gelos_diag_set(d, GELOS_ERR_FORMAT, path, 0, 0, -1,
+                                  "take name \"%s\" holds %s (byte %zu), which HTS label and "
+                                  "script files cannot carry; rename the file",
+                                  shown, what, i + 1);
+        }
+    }
+    return GELOS_OK;
+}
+
 /* Read, map, check and stage one input as <stage>/<name>.c3d. On success
  * *ti holds the take's summary (owned by the caller). */
 static gelos_status ingest_one(const gelos_ingest_item *it, const char *stage,
@@ -852,6 +896,8 @@ static gelos_status ingest_one(const gelos_ingest_item *it, const char *stage,
     memset(&hs, 0, sizeof hs);
     st = gelos_ingest_load_opts(it->path, o, &t, d);
     if (st)
+        goto done;
+    if ((st = check_take_name(t.name ? t.name : "", it->path, d)) != GELOS_OK)
         goto done;
     if (ms) {
         gelos_take c;

@@ -24,6 +24,7 @@ typedef struct gelos_htk_seg {
     char *label;     /* owned, non-empty, no blanks */
     double score;    /* optional 4th field, 0 when absent */
     int has_score;
+    unsigned long line; /* 1-based line it was read from, 0 when not read */
 } gelos_htk_seg;
 
 typedef struct gelos_htk_lab {
@@ -56,6 +57,18 @@ GELOS_API gelos_status gelos_htk_lab_read_file(FILE *f, const char *name, gelos_
                                                gelos_diag *d);
 GELOS_API gelos_status gelos_htk_lab_read_mem(const void *data, size_t n, const char *name,
                                               gelos_htk_lab *lab, gelos_diag *d);
+
+/* Check that the segments of a file `name` tile a take of `end` (100 ns
+ * units) as a label file of its frames must: every segment timed, each
+ * starting where the one before ended (not before its start: unsorted; not
+ * before its end: overlap; not after it: gap) and the first at 0, none
+ * ending past `end`, within `tol` (100 ns units, e.g. half a frame) each;
+ * and, when `allowed` (NULL-terminated) is given, every label one of them.
+ * GELOS_ERR_FORMAT at name:line of the first segment that does not, saying
+ * what was expected and found; GELOS_OK otherwise. */
+GELOS_API gelos_status gelos_htk_lab_check_tiling(const gelos_htk_lab *lab, const char *name,
+                                                  long long end, long long tol,
+                                                  const char *const *allowed, gelos_diag *d);
 
 /* Write one "start end label\n" line per segment (only "label\n" when the
  * segment has no times). The path variant writes atomically. */

@@ -64,6 +64,7 @@ static gelos_status lab_push(gelos_htk_lab *lab, long long start, long long end,
     lab->segs[lab->n].label = label;
     lab->segs[lab->n].score = 0;
     lab->segs[lab->n].has_score = 0;
+    lab->segs[lab->n].line = 0;
     lab->n++;
     return GELOS_OK;
 }
@@ -189,6 +190,7 @@ static gelos_status parse_line(const char *line, size_t len, unsigned long linen
         gelos_free(label);
         return gelos_diag_set(d, st, name, lineno, 0, -1, "out of memory");
     }
+    lab->segs[lab->n - 1].line = lineno;
     if (nw > k + 1) {
         double score;
         if (gelos_span_to_double(w[k + 1], &score))
@@ -358,4 +360,64 @@ gelos_status gelos_htk_mlf_write_path(const char *path, const char *const *names
 {
     mlf_args a = {names, labs, n};
     return gelos_write_atomic(path, mlf_write_cb, &a, d);
+}
+
+/* Seconds of a time in 100 ns units, for messages. */
+static double secs(long long t) { return (double)t / (double)GELOS_HTK_UNITS_PER_SECOND; }
+
+gelos_status gelos_htk_lab_check_tiling(const gelos_htk_lab *lab, const char *name,
+                                        long long end, long long tol, const char *const *allowed,
+                                        gelos_diag *d)
+{
+    size_t i, k;
+    long long prev_start = 0, prev_end = 0;
+    for (i = 0; i < lab->n; i++) {
+        const gelos_htk_seg *sg = &lab->segs[i];
+        unsigned long ln = sg->line;
+        if (allowed) {
+            for (k = 0; allowed[k] && strcmp(allowed[k], sg->label) != 0; k++)
+                ;
+            if (!allowed[k]) {
+                char list[256] = "";
+                size_t len = 0;
+                for (k = 0; allowed[k] && len < sizeof list; k++)
+                    len += (size_t)snprintf(list + len, sizeof list - len, "%s%s",
+                                            k ? (allowed[k + 1] ? ", " : " or ") : "", allowed[k]);
+                return gelos_diag_set(d, GELOS_ERR_FORMAT, name, ln, 0, -1,
+                                      "expected the label %s, found \"%s\"", list, sg->label);
+            }
+        }
+        if (sg->start < 0)
+            return gelos_diag_set(d, GELOS_ERR_FORMAT, name, ln, 0, -1,
+                                  "expected start and end times before the label \"%s\"",
+                                  sg->label);
+        if (i > 0 && sg->start < prev_start)
+            return gelos_diag_set(d, GELOS_ERR_FORMAT, name, ln, 0, -1,
+                                  "segments not in time order: this one starts at %.7g s, before "
+                                  "the one above (%.7g s)",
+                                  secs(sg->start), secs(prev_start));
+        prev_start = sg->start;
+    }
+    /* in order: now each must start where the one above ended */
+    for (i = 0; i < lab->n; i++) {
+        const gelos_htk_seg *sg = &lab->segs[i];
+        unsigned long ln = sg->line;
+        if (sg->start < prev_end - tol)
+            return gelos_diag_set(d, GELOS_ERR_FORMAT, name, ln, 0, -1,
+                                  "segments overlap: this one starts at %.7g s, before the one "
+                                  "above ends (%.7g s)",
+                                  secs(sg->start), secs(prev_end));
+        if (sg->start > prev_end + tol)
+            return gelos_diag_set(d, GELOS_ERR_FORMAT, name, ln, 0, -1,
+                                  i ? "a gap: this segment starts at %.7g s, the one above ends "
+                                      "at %.7g s"
+                                    : "a gap: the first segment starts at %.7g s, expected %.7g s",
+                                  secs(sg->start), secs(prev_end));
+        if (sg->end > end + tol)
+            return gelos_diag_set(d, GELOS_ERR_FORMAT, name, ln, 0, -1,
+                                  "segment ends at %.7g s, past the take's end (%.7g s)",
+                                  secs(sg->end), secs(end));
+        prev_end = sg->end;
+    }
+    return GELOS_OK;
 }

@@ -44,6 +44,7 @@ set_tests_properties(guard_cli PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME annotations_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/annotations_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 add_test(NAME determinism_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/determinism_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(determinism_cli annotations_cli PROPERTIES SKIP_RETURN_CODE 77)
+add_test(NAME labels_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/labels_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 add_test(NAME scan_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scan_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 string(REPLACE ";" " " _san "${GELOS_SAN_FLAGS}")
 add_test(NAME test_install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${PROJECT_BINARY_DIR}
