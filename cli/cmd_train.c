@@ -259,7 +259,12 @@ int cli_run_train(const char *cmd, const char *corpus, const char *const *stream
                   const gelos_train_opts *o, const gelos_train_corpus_run *run, int json)
 {
     const char *stage = cli_stage_name(cmd, "train");
-    int r = cli_corpus_begin(cmd, corpus, stage, 0);
+    int r;
+    /* a shard's accumulation reads the corpus and writes its STATS elsewhere:
+     * many run at once, and a pass's --merge is the writer */
+    if (run && run->accumulate)
+        return run_train(cmd, corpus, streams, n, o, run, json);
+    r = cli_corpus_begin(cmd, corpus, stage, 0);
     if (r)
         return r;
     r = run_train(cmd, corpus, streams, n, o, run, json);
