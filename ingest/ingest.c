@@ -844,7 +844,8 @@ static void warn_far(gelos_diag *d, const char *path, const gelos_take *t)
 
 /* A take name the HTS corpus can carry: HTK splits label and script lines
  * at blanks, quotes names with '"' and takes '*' as a pattern in MLFs, and
- * a '/' would make a folder. GELOS_ERR_FORMAT naming the character. */
+ * a '/' would make a folder; nor one that looks like gelos's own hidden or
+ * temporary files. GELOS_ERR_FORMAT naming the character. */
 static gelos_status check_take_name(const char *name, const char *path, gelos_diag *d)
 {
     size_t i, n = strlen(name);
@@ -878,6 +879,14 @@ static gelos_status check_take_name(const char *name, const char *path, gelos_di
                                   shown, what, i + 1);
         }
     }
+    /* hidden files are not listed, and ".tmp-" marks the temporaries a
+     * later run removes (gelos_sweep_leftovers) */
+    if (name[0] == '.' || strstr(name, ".tmp-"))
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, path, 0, 0, -1,
+                              "take name \"%.*s\" %s, which gelos keeps for its own files; "
+                              "rename the file",
+                              (int)(n < 64 ? n : 64), name,
+                              name[0] == '.' ? "starts with '.'" : "holds \".tmp-\"");
     return GELOS_OK;
 }
 

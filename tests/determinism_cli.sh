@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# The same corpus segmented on one core with one BLAS thread and on two
-# cores with two BLAS threads: every output byte for byte the same (the
-# reports but for their timings).
+# The same corpus segmented and annotated on one core with one BLAS thread
+# and on two cores with two BLAS threads: every output byte for byte the
+# same (the reports but for their timings).
 # Usage: determinism_cli.sh GELOS TMPDIR
 set -u
 gelos=$1
@@ -22,10 +22,12 @@ c=$tmp/corpus
 "$gelos" ingest "$tmp/raw" -o "$c" > /dev/null 2>&1 || exit 1
 "$gelos" clean "$c" > /dev/null 2>&1 || exit 1
 
-run() { # run NAME CORES THREADS: segment, its outputs kept in $tmp/NAME
+run() { # run NAME CORES THREADS: segment and annotate, outputs kept in $tmp/NAME
   OPENBLAS_NUM_THREADS=$3 OMP_NUM_THREADS=$3 taskset -c "$2" \
     "$gelos" segment --no-pictures "$c" > /dev/null 2>&1 || return 1
-  rm -rf "$tmp/$1"; cp -r "$c/segment" "$tmp/$1"
+  OPENBLAS_NUM_THREADS=$3 OMP_NUM_THREADS=$3 taskset -c "$2" \
+    "$gelos" annotate --no-review --no-export "$c" > /dev/null 2>&1 || return 1
+  rm -rf "$tmp/$1"; cp -r "$c/segment" "$tmp/$1"; cp -r "$c/hts" "$tmp/$1/hts"
   # the timings are the one part that may differ
   sed -i '/^Time: /d' "$tmp/$1/report.txt"
   sed -i '/"seconds": {/,/}/d' "$tmp/$1/report.json"
@@ -38,6 +40,9 @@ for f in pca_face.txt pca_head.txt report.txt report.json; do
   check "$f: the same bytes with the default threads" cmp "$tmp/one/$f" "$tmp/dflt/$f"
 done
 check "the same face labels on 1 and 2 cores" diff -r "$tmp/one/labels" "$tmp/two/labels"
+check "the same HTS corpus (labels, features, PCA of Method 2) on 1 and 2 cores" \
+  diff -r "$tmp/one/hts" "$tmp/two/hts"
+check "and with the default threads" diff -r "$tmp/one/hts" "$tmp/dflt/hts"
 check "the face PCA has its 99 dimensions" grep -q "^dim 99" "$tmp/one/pca_face.txt"
 
 echo "$((checks - fails)) of $checks checks passed"

@@ -56,7 +56,7 @@ rm -f "$c/corrections/$u.head.lab"
 
 # Take names HTS label, script and MLF files cannot carry.
 n=0
-for name in "s1 u001" $'s1\tu001' $'s1\nu001' 's1"u001' 's1*u001' "s1_$(printf 'x%.0s' $(seq 1 200))"; do
+for name in "s1 u001" 's1.tmp-u001' $'s1\tu001' $'s1\nu001' 's1"u001' 's1*u001' "s1_$(printf 'x%.0s' $(seq 1 200))"; do
   n=$((n + 1))
   r=$tmp/names$n; mkdir -p "$r"
   cp "$tmp/raw/s2_u002.csv" "$r/"
