@@ -80,8 +80,8 @@ static gelos_status blinks_picture(const char *corpus, gelos_diag *d)
     return st;
 }
 
-int cli_run_blinks(const char *cmd, const char *corpus, const gelos_blink_detect_opts *o,
-                   const char *truth_dir, int json, int optional)
+static int run_blinks(const char *cmd, const char *corpus, const gelos_blink_detect_opts *o,
+                      const char *truth_dir, int json, int optional)
 {
     gelos_blink_corpus_summary s;
     gelos_diag d;
@@ -137,4 +137,17 @@ int cli_run_blinks(const char *cmd, const char *corpus, const gelos_blink_detect
            "  picture: %s/models/blinks.png\n",
            corpus, corpus, corpus);
     return CLI_OK;
+}
+
+/* The stage under the corpus's writer lock (cli_corpus_begin). */
+int cli_run_blinks(const char *cmd, const char *corpus, const gelos_blink_detect_opts *o,
+                   const char *truth_dir, int json, int optional)
+{
+    const char *stage = cli_stage_name(cmd, "blinks");
+    int r = cli_corpus_begin(cmd, corpus, stage, 0);
+    if (r)
+        return r;
+    r = run_blinks(cmd, corpus, o, truth_dir, json, optional);
+    cli_corpus_end(corpus, stage, r == CLI_OK);
+    return r;
 }

@@ -5,4 +5,4 @@ gelos_library(corpus
   SOURCES frames.c pca.c classes.c split.c
   PUBLIC_HEADERS gelos_corpus.h
   DEPS gelos::io
-  PRIVATE_DEPS gelos_dep_lapack m)
+  PRIVATE_DEPS gelos_dep_lapack m ${CMAKE_DL_LIBS})
