@@ -34,11 +34,15 @@ static double histogram(const double *v, size_t n, double lo, double hi, size_t 
 }
 
 /* One panel: the histogram of v[n] (values in s, drawn times `unit`, in
- * `uname`) and the density with bandwidth bw over it, per second whatever
- * the unit of the axis, so both panels read alike. */
-static void density_panel(gelos_figure *f, int col, const double *v, size_t n, double bw,
-                          double unit, const char *uname, const char *xlabel, const char *title)
+ * `uname`) and the model's density `which` (gelos_blink_density: 'd' the
+ * delays, weighted against the takes' lengths, log-normal kernels of
+ * bandwidth bw in log s when m->delay_log; 'l' the durations) over it, per
+ * second whatever the unit of the axis, so both panels read alike. */
+static void density_panel(gelos_figure *f, int col, const gelos_blink_model *m, char which,
+                          const double *v, size_t n, double bw, double unit, const char *uname,
+                          const char *xlabel, const char *title)
 {
+    const int in_log = which == 'd' && m->delay_log;
     double lo = INFINITY, hi = -INFINITY, top, hx[40], hy[40], kx[KDE_POINTS], ky[KDE_POINTS];
     size_t i, k;
     char t[160];
@@ -51,22 +55,32 @@ static void density_panel(gelos_figure *f, int col, const double *v, size_t n, d
         hi += 0.05;
     }
     /* the density's tails, not below 0 (a delay or a duration is positive) */
-    lo = fmax(0, lo - 2 * bw);
-    hi += 2 * bw;
+    if (in_log) {
+        lo = fmax(0, lo) * exp(-2 * bw);
+        hi *= exp(2 * bw);
+    } else {
+        lo = fmax(0, lo - 2 * bw);
+        hi += 2 * bw;
+    }
     k = (size_t)ceil(sqrt((double)n)) + 2;
     if (k > 40)
         k = 40;
     top = histogram(v, n, lo, hi, k, hx, hy);
     for (i = 0; i < KDE_POINTS; i++) {
         kx[i] = lo + (hi - lo) * (double)i / (KDE_POINTS - 1);
-        ky[i] = gelos_kde_pdf(v, n, bw, kx[i]);
+        ky[i] = gelos_blink_density(m, which, kx[i]);
         top = fmax(top, ky[i]);
     }
     for (i = 0; i < k; i++)
         hx[i] *= unit;
     for (i = 0; i < KDE_POINTS; i++)
         kx[i] *= unit;
-    gelos_snprintf_c(t, sizeof t, "%s: %zu values, bandwidth %.3g %s", title, n, bw * unit, uname);
+    if (in_log)
+        gelos_snprintf_c(t, sizeof t, "%s: %zu values, log-normal kernels of %.3g (log s)", title,
+                         n, bw);
+    else
+        gelos_snprintf_c(t, sizeof t, "%s: %zu values, bandwidth %.3g %s", title, n, bw * unit,
+                         uname);
     gelos_fig_panel(f, col, 0, 3, 1);
     gelos_fig_axes(f, lo * unit, hi * unit, 0, 1.1 * top, xlabel, "density (1/s)", t, 0);
     gelos_fig_grid(f);
@@ -98,9 +112,9 @@ gelos_status gelos_blink_model_figure(const gelos_blink_model *m, gelos_figure *
     gelos_fig_grid(f);
     gelos_fig_line(f, x, m->shape, n, gelos_ink(), 2);
     gelos_fig_scatter(f, x, m->shape, n, NULL, gelos_ink(), 3);
-    density_panel(f, 1, m->delay, m->n_delay, m->delay_bw, 1, "s", "delay between blinks (s)",
-                  "delays");
-    density_panel(f, 2, m->dur, m->n_dur, m->dur_bw, 1000, "ms", "blink duration (ms)",
+    density_panel(f, 1, m, 'd', m->delay, m->n_delay, m->delay_bw, 1, "s",
+                  "delay between blinks (s)", "delays");
+    density_panel(f, 2, m, 'l', m->dur, m->n_dur, m->dur_bw, 1000, "ms", "blink duration (ms)",
                   "durations");
     return f->status;
 }

@@ -301,10 +301,10 @@ static void test_blink_figure(void)
     m.shape = shape;
     m.n_delay = 7;
     m.delay = delay;
-    m.delay_bw = gelos_kde_bandwidth(delay, 7);
+    m.delay_bw = gelos_kde_bandwidth(delay, NULL, 7);
     m.n_dur = 5;
     m.dur = dur;
-    m.dur_bw = gelos_kde_bandwidth(dur, 5);
+    m.dur_bw = gelos_kde_bandwidth(dur, NULL, 5);
     CHECK_OK(gelos_blink_model_figure(&m, &f), &d);
     for (i = 0; i < f.n; i++) {
         const gelos_fig_item *it = &f.items[i];
@@ -338,6 +338,30 @@ static void test_blink_figure(void)
     CHECK_OK(gelos_figure_draw(&f, &p, &d), &d);
     gelos_plot_free(p);
     gelos_figure_free(&f);
+    /* the delays as gelos blinks fits them: weighted, log-normal kernels */
+    {
+        double w[7] = {1, 1, 1, 1, 2, 3, 4}, ld[7];
+        for (i = 0; i < 7; i++)
+            ld[i] = log(delay[i]);
+        m.delay_w = w;
+        m.delay_log = 1;
+        m.delay_bw = gelos_kde_bandwidth(ld, w, 7);
+        CHECK_OK(gelos_blink_model_figure(&m, &f), &d);
+        for (i = 0, lines = 0; i < f.n; i++) {
+            const gelos_fig_item *it = &f.items[i];
+            if (it->kind == GELOS_FIG_LINE && it->n == 200 && lines++ == 0) {
+                double area = 0;
+                size_t k;
+                for (k = 1; k < it->n; k++)
+                    area += 0.5 * (it->y[k] + it->y[k - 1]) * (it->x[k] - it->x[k - 1]);
+                CHECK_MSG(area > 0.9 && area <= 1.0 + 1e-6, "log-kernel density holds %.4f",
+                          area);
+            }
+        }
+        gelos_figure_free(&f);
+        m.delay_w = NULL;
+        m.delay_log = 0;
+    }
     m.n_dur = 1;
     CHECK(gelos_blink_model_figure(&m, &f) == GELOS_ERR_INVALID);
     gelos_figure_free(&f);
