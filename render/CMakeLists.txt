@@ -8,7 +8,7 @@ gelos_library(render
   SOURCES cv_loader.c plot.c figure.c face.c mesh.c faces.c video.c ffmpeg.c
   PUBLIC_HEADERS gelos_render.h
   DEPS gelos::io
-  PRIVATE_DEPS ${CMAKE_DL_LIBS})
+  PRIVATE_DEPS ${CMAKE_DL_LIBS} m)
 
 add_library(gelos_opencv MODULE cv_adapter.cc cv_host.c)
 gelos_target_setup(gelos_opencv)
