@@ -467,12 +467,17 @@ static gelos_status h_range(hv *h, unsigned long line, const char *ls, gelos_spa
     return GELOS_OK;
 }
 
-/* The patterns of GV_OFF_CONTEXT: "p1","p2" (quotes optional). */
+/* The patterns of GV_OFF_CONTEXT: "p1","p2" (quotes optional). A key given
+ * again replaces what it gave before, as every header key does. */
 static gelos_status h_gv_off(hv *h, unsigned long line, const char *ls, gelos_span val)
 {
     gelos_voice *v = h->v;
     gelos_cursor c;
     size_t cap = 0;
+    while (v->n_gv_off)
+        gelos_free(v->gv_off[--v->n_gv_off]);
+    gelos_free(v->gv_off);
+    v->gv_off = NULL;
     gelos_cursor_init(&c, val.p, val.n);
     for (;;) {
         gelos_span w;

@@ -740,6 +740,18 @@ static void test_small_and_corrupt(void)
     expect_error(gelos_htsvoice_read_mem, edit(h, nh, "USE_GV[lf0]:0", "USE_GV[lf0]:1"),
                  "USE_GV[lf0] is 1 but GV_PDF[lf0]");
     {
+        /* GV_OFF_CONTEXT given twice (found by fuzz_htsvoice): the second
+         * replaces the first, as for every header key */
+        gelos_voice x;
+        const char *e = edit(h, nh, "[GLOBAL]\n",
+                             "[GLOBAL]\nGV_OFF_CONTEXT:\"a\",\"b\",\"c\",\"d\",\"e\",\"f\",\"g\","
+                             "\"h\",\"i\"\nGV_OFF_CONTEXT:\"*-x+*\",\"*-y+*\"\n");
+        CHECK_OK(gelos_htsvoice_read_mem(e, edited_n, "twice", &x, &d), &d);
+        CHECK(x.n_gv_off == 2 && strcmp(x.gv_off[0], "*-x+*") == 0 &&
+              strcmp(x.gv_off[1], "*-y+*") == 0);
+        gelos_voice_free(&x);
+    }
+    {
         /* a wrong float in [DATA]: a negative duration variance at byte 4 + 8 */
         unsigned char *c = malloc(nh);
         const char *data = strstr((const char *)h, "[DATA]\n");
