@@ -743,12 +743,14 @@ static void test_small_and_corrupt(void)
         /* GV_OFF_CONTEXT given twice (found by fuzz_htsvoice): the second
          * replaces the first, as for every header key */
         gelos_voice x;
-        const char *e = edit(h, nh, "[GLOBAL]\n",
-                             "[GLOBAL]\nGV_OFF_CONTEXT:\"a\",\"b\",\"c\",\"d\",\"e\",\"f\",\"g\","
-                             "\"h\",\"i\"\nGV_OFF_CONTEXT:\"*-x+*\",\"*-y+*\"\n");
+        const char *e = edit(h, nh, "[STREAM]\n",
+                             "GV_OFF_CONTEXT:\"a\",\"b\",\"c\",\"d\",\"e\",\"f\",\"g\","
+                             "\"h\",\"i\"\nGV_OFF_CONTEXT:\"*-x+*\",\"*-y+*\"\n[STREAM]\n");
         CHECK_OK(gelos_htsvoice_read_mem(e, edited_n, "twice", &x, &d), &d);
-        CHECK(x.n_gv_off == 2 && strcmp(x.gv_off[0], "*-x+*") == 0 &&
-              strcmp(x.gv_off[1], "*-y+*") == 0);
+        CHECK_MSG(x.n_gv_off == 2 && strcmp(x.gv_off[0], "*-x+*") == 0 &&
+                      strcmp(x.gv_off[1], "*-y+*") == 0,
+                  "%zu patterns, the first \"%s\"", x.n_gv_off,
+                  x.n_gv_off ? x.gv_off[0] : "");
         gelos_voice_free(&x);
     }
     {
