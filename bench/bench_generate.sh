@@ -42,7 +42,7 @@ p, g = r[0], r[1]
 q = p["mean"] / g["mean"]
 dq = q * math.sqrt((p["stddev"] / p["mean"]) ** 2 + (g["stddev"] / g["mean"]) ** 2)
 print(f"gelos {g['mean']:.4f} s ± {g['stddev']:.4f}, libHTSEngine {p['mean']:.4f} s ± {p['stddev']:.4f} "
-      f"({len(g['times'])} interleaved runs each): gelos {q:.2f} ± {dq:.2f} x as fast")
+      f"({len(g['times'])} runs each, one hyperfine invocation, warm cache): gelos {q:.2f} ± {dq:.2f} x as fast")
 PY
 }
 same() { # a b dims -> largest difference
@@ -106,10 +106,10 @@ line2="$stamp generate, face voice of $corpus, $(wc -l < face.lab) labels, $fram
 
 # 3. the whole laugh path, 200,000 frames
 seq=A; for i in $(seq 1 60); do seq="$seq-B-A"; done
-hyperfine -N --warmup 1 --runs "$((runs < 5 ? runs : 5))" --export-json laugh.json \
+hyperfine -N --warmup 1 --runs "$((runs < 5 ? runs : 5))" --export-json hf-laugh.json \
   "$gelos generate $corpus --face $seq --duration 2000 -o laugh.c3d" \
   "$gelos generate $corpus --face $seq --duration 2000 -o laugh.csv" > laugh.hf 2>&1
-line3=$("$py" - laugh.json "$stamp" <<'PY'
+line3=$("$py" - hf-laugh.json "$stamp" <<'PY'
 import json, sys
 r = json.load(open(sys.argv[1]))["results"]
 parts = []
