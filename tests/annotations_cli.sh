@@ -7,13 +7,7 @@ set -u
 gelos=$1
 tmp=$2/annotations
 rm -rf "$tmp"; mkdir -p "$tmp"
-fails=0; checks=0
-check() { # check DESCRIPTION COMMAND...
-  local what=$1; shift
-  checks=$((checks + 1))
-  if ! "$@"; then echo "FAILED: $what" >&2; fails=$((fails + 1)); fi
-}
-status() { "$@" > "$tmp/out" 2> "$tmp/err"; echo $?; }
+. "$(dirname "$0")/cli_check.sh"
 inode() { stat -c %d:%i "$1"; }
 
 "$gelos" synth --preset small -n 2 -o "$tmp/raw" > /dev/null || exit 1

@@ -8,13 +8,7 @@ set -u
 gelos=$1
 tmp=$2/guard
 rm -rf "$tmp"; mkdir -p "$tmp"
-fails=0; checks=0
-check() { # check DESCRIPTION COMMAND...
-  local what=$1; shift
-  checks=$((checks + 1))
-  if ! "$@"; then echo "FAILED: $what" >&2; fails=$((fails + 1)); fi
-}
-status() { "$@" > "$tmp/out" 2> "$tmp/err"; echo $?; }
+. "$(dirname "$0")/cli_check.sh"
 command -v flock > /dev/null || { echo "flock (util-linux) not found: skipped"; exit 77; }
 
 "$gelos" synth --preset small -n 3 --no-audio -o "$tmp/raw" > /dev/null || exit 1

@@ -6,13 +6,7 @@ set -u
 gelos=$1
 tmp=$2/cli
 rm -rf "$tmp"; mkdir -p "$tmp"
-fails=0; checks=0
-check() { # check DESCRIPTION COMMAND...
-  local what=$1; shift
-  checks=$((checks + 1))
-  if ! "$@"; then echo "FAILED: $what" >&2; fails=$((fails + 1)); fi
-}
-status() { "$@" > "$tmp/out" 2> "$tmp/err"; echo $?; }
+. "$(dirname "$0")/cli_check.sh"
 
 check "no arguments is a usage error" test "$(status "$gelos")" = 2
 check "help exits 0" test "$(status "$gelos" help)" = 0
