@@ -65,6 +65,8 @@ GELOS_API gelos_status gelos_hts_list_write_path(const char *path, const char *c
  * the array with gelos_free); blank lines skipped. */
 GELOS_API gelos_status gelos_hts_list_read_path(const char *path, char ***names, size_t *n,
                                                 gelos_diag *d);
+GELOS_API gelos_status gelos_hts_list_read_mem(const void *data, size_t size, const char *name,
+                                               char ***names, size_t *n, gelos_diag *d);
 
 /* HTS window file for dynamic features: "<n> c1 c2 ... cn" on one line
  * (as the HTS demo's data/win/mgc.win1, ...). */

@@ -56,8 +56,8 @@ static int token_ok(const char *s, size_t n)
         return 0;
     for (i = 0; i < n; i++)
         if (s[i] == '"' || s[i] == ',' || s[i] == '}' || s[i] == '{' || s[i] == ' ' ||
-            s[i] == '\t' || s[i] == '\n' || s[i] == '\r')
-            return 0;
+            s[i] == '\t' || s[i] == '\n' || s[i] == '\r' || s[i] == '\0')
+            return 0; /* a NUL would cut the name short (found by fuzz_hts_question) */
     return 1;
 }
 
@@ -357,17 +357,13 @@ gelos_status gelos_hts_list_write_path(const char *path, const char *const *name
     return gelos_write_atomic(path, list_fn, &l, d);
 }
 
-gelos_status gelos_hts_list_read_path(const char *path, char ***names, size_t *n, gelos_diag *d)
+/* The list from an open source, closed here; `name` for messages. */
+static gelos_status list_read(gelos_src *s, const char *name, char ***names, size_t *n,
+                              gelos_diag *d)
 {
-    gelos_src *s = NULL;
     const char *line;
     size_t len, cap = 0;
     int r;
-    gelos_status st;
-    *names = NULL;
-    *n = 0;
-    if ((st = gelos_src_open_path(&s, path, d)) != GELOS_OK)
-        return st;
     while ((r = gelos_src_getline(s, &line, &len)) == 1) {
         gelos_span w = gelos_span_trim(gelos_span_make(line, len));
         if (w.n == 0)
@@ -392,9 +388,32 @@ gelos_status gelos_hts_list_read_path(const char *path, char ***names, size_t *n
         gelos_free(*names);
         *names = NULL;
         *n = 0;
-        return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory or read error");
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1, "out of memory or read error");
     }
     return GELOS_OK;
+}
+
+gelos_status gelos_hts_list_read_path(const char *path, char ***names, size_t *n, gelos_diag *d)
+{
+    gelos_src *s = NULL;
+    gelos_status st;
+    *names = NULL;
+    *n = 0;
+    if ((st = gelos_src_open_path(&s, path, d)) != GELOS_OK)
+        return st;
+    return list_read(s, path, names, n, d);
+}
+
+gelos_status gelos_hts_list_read_mem(const void *data, size_t size, const char *name,
+                                     char ***names, size_t *n, gelos_diag *d)
+{
+    gelos_src *s = NULL;
+    gelos_status st;
+    *names = NULL;
+    *n = 0;
+    if ((st = gelos_src_open_mem(&s, data, size, name, d)) != GELOS_OK)
+        return st;
+    return list_read(s, name ? name : "", names, n, d);
 }
 
 typedef struct win_ud {

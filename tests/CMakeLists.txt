@@ -247,7 +247,7 @@ set_tests_properties(test_segment_sklearn PROPERTIES SKIP_RETURN_CODE 77)
 
 # Smoke runs of the other parsers' fuzz targets, seeded from the annotated
 # corpus of the annotate_corpus fixture and the shipped marker sets.
-foreach(f textgrid eaf htk_lab htkparam pca wav markerset hts_win)
+foreach(f textgrid eaf htk_lab htkparam pca wav markerset hts_win hts_question hts_list)
   add_executable(fuzz_smoke_${f} fuzz_smoke.c ${PROJECT_SOURCE_DIR}/fuzz/fuzz_${f}.c)
   gelos_target_setup(fuzz_smoke_${f})
   target_link_libraries(fuzz_smoke_${f} PRIVATE gelos::ingest)
@@ -259,11 +259,16 @@ add_test(NAME fuzz_smoke_htk_lab COMMAND fuzz_smoke_htk_lab ${_c}/hts/face/label
 add_test(NAME fuzz_smoke_htkparam COMMAND fuzz_smoke_htkparam ${_c}/hts/face/cmp/s1_u001.cmp)
 add_test(NAME fuzz_smoke_wav COMMAND fuzz_smoke_wav ${_ann}/raw/s1_u001.wav)
 add_test(NAME fuzz_smoke_hts_win COMMAND fuzz_smoke_hts_win ${_c}/hts/face/win/pc.win1 ${_c}/hts/face/win/pc.win2 ${_c}/hts/face/win/pc.win3)
+add_test(NAME fuzz_smoke_hts_question COMMAND fuzz_smoke_hts_question ${_c}/hts/face/questions/questions_qst001.hed
+  ${_c}/hts/head/questions/questions_qst001.hed)
+add_test(NAME fuzz_smoke_hts_list COMMAND fuzz_smoke_hts_list ${_c}/hts/face/lists/full.list
+  ${_c}/hts/head/lists/mono.list)
 add_test(NAME fuzz_smoke_pca COMMAND fuzz_smoke_pca ${_seed}-corpus/segment/pca_face.txt ${_seed}-corpus/segment/pca_head.txt)
 add_test(NAME fuzz_smoke_markerset COMMAND fuzz_smoke_markerset
   ${PROJECT_SOURCE_DIR}/ingest/markersets/avlasyn33.txt ${PROJECT_SOURCE_DIR}/ingest/markersets/arena-facial.txt)
 set_tests_properties(fuzz_smoke_textgrid fuzz_smoke_eaf fuzz_smoke_htk_lab fuzz_smoke_htkparam
-  fuzz_smoke_wav fuzz_smoke_hts_win PROPERTIES FIXTURES_REQUIRED annotate_corpus SKIP_RETURN_CODE 77)
+  fuzz_smoke_wav fuzz_smoke_hts_win fuzz_smoke_hts_question fuzz_smoke_hts_list PROPERTIES
+  FIXTURES_REQUIRED annotate_corpus SKIP_RETURN_CODE 77)
 set_tests_properties(fuzz_smoke_pca PROPERTIES FIXTURES_REQUIRED fuzz_seeds SKIP_RETURN_CODE 77)
 
 # JSON: the reader against Python's json module on random and invalid

@@ -64,7 +64,8 @@ for round in 1 2; do
     end=$(tail -n 1 "$mono" | cut -d' ' -f2)
     size=$(wc -c < "$dir/corpus/hts/face/cmp/$utt.cmp")
     [ "$size" -eq $((12 + end / 100000 * 48)) ] || fail "round $round: cmp of $size bytes, labels end at $end"
-    grep -q "cmp/$utt.cmp" "$dir"/corpus/hts/face/scp/*.scp || true
+    cat "$dir"/corpus/hts/face/scp/*.scp | grep -q "cmp/$utt.cmp" ||
+        fail "round $round: the corrected take is in neither train.scp nor test.scp"
     # the export now shows the correction and is gelos's again
     grep -q "xmax = $(echo "$want_b" | awk '{ printf "%g", $1 / 1e7 }') " "$tg" ||
         fail "round $round: the re-exported TextGrid lost the moved boundary"

@@ -56,8 +56,8 @@ try:
     import numpy as np
     from scipy.stats import gaussian_kde
 except ImportError:
-    print("KDE check skipped: numpy/scipy are not installed (Debian python3-scipy)")
-    sys.exit(1 if failures else 0)
+    print("skipped: the KDE checks need numpy/scipy (Debian python3-scipy)")
+    sys.exit(1 if failures else 77)
 out = dict(l.split(" ", 1) for l in subprocess.run([tool, "model", *files], capture_output=True,
                                                    text=True, check=True).stdout.splitlines())
 vals = {k: np.array([float(x) for x in v.split()]) for k, v in out.items() if k != "plan"}

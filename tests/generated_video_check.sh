@@ -59,4 +59,6 @@ done < "$c/hts/face/scp/test.scp"
 [ $n -gt 0 ] || { echo "FAIL: no test take"; fail=1; }
 ls "$c"/eval/*.tmp-* "$tmp"/*.tmp-* > /dev/null 2>&1 && { echo "FAIL: temporary files left"; fail=1; }
 [ $fail = 0 ] && echo "generated_video_check: every video decodes with its frames ($n test takes)"
+# without ffmpeg the MP4 checks did not run: skipped (77), not passed
+[ $fail = 0 ] && ! command -v ffmpeg > /dev/null 2>&1 && exit 77
 exit $fail
