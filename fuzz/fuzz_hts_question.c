@@ -1,6 +1,9 @@
 /* libFuzzer target: HTS question files through their reader's memory door;
  * what reads is written back out and read again, and every question is
  * asked of a label; a set that writes must read back as as many questions. */
+#ifndef _POSIX_C_SOURCE
+#define _POSIX_C_SOURCE 200809L /* open_memstream */
+#endif
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
