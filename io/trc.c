@@ -361,24 +361,7 @@ fail:
     return st;
 }
 
-gelos_status gelos_trc_read_path(const char *path, gelos_take *t, gelos_diag *d)
-{
-    memset(t, 0, sizeof *t);
-    return gelos_read_path(path, trc_read, t, d);
-}
-
-gelos_status gelos_trc_read_file(FILE *f, const char *name, gelos_take *t, gelos_diag *d)
-{
-    memset(t, 0, sizeof *t);
-    return gelos_read_file(f, name, trc_read, t, d);
-}
-
-gelos_status gelos_trc_read_mem(const void *data, size_t n, const char *name, gelos_take *t,
-                                gelos_diag *d)
-{
-    memset(t, 0, sizeof *t);
-    return gelos_read_mem(data, n, name, trc_read, t, d);
-}
+CAPTURE_TAKE_DOORS(gelos_trc, trc_read)
 
 /* ---- writer -------------------------------------------------------------- */
 
