@@ -28,6 +28,7 @@ struct gelos_src {
     unsigned char *win;
     uint64_t win_start;
     size_t win_len;
+    uint64_t fpos;         /* where the FILE is, UINT64_MAX when not known */
     /* getline's buffer for lines that straddle windows */
     char *line;
     size_t line_cap;
@@ -38,6 +39,7 @@ static gelos_status src_new(gelos_src **out, const char *name, gelos_diag *d)
     gelos_src *s = gelos_calloc(1, sizeof *s);
     if (!s)
         return gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1, "out of memory opening the input");
+    s->fpos = UINT64_MAX;
     s->name = gelos_strdup(name ? name : "<stream>");
     if (!s->name) {
         gelos_free(s);
@@ -184,15 +186,40 @@ static size_t src_fill(gelos_src *s)
         return (size_t)(s->win_start + s->win_len - s->pos);
     if (s->pos >= s->size)
         return 0;
-    if (fseeko(s->f, (off_t)s->pos, SEEK_SET) != 0) {
+    if (s->pos != s->fpos && fseeko(s->f, (off_t)s->pos, SEEK_SET) != 0) {
         s->err = 1;
+        s->fpos = UINT64_MAX;
         return 0;
     }
     got = fread(s->win, 1, SRC_WINDOW, s->f);
     if (got == 0 && ferror(s->f))
         s->err = 1;
+    s->fpos = got ? s->pos + got : UINT64_MAX;
     s->win_start = s->pos;
     s->win_len = got;
+    return got;
+}
+
+/* A read of at least a window's size that starts past the window goes
+ * straight into the caller's buffer (no copy through the window, no seek
+ * when the file is already there). Returns the bytes read. */
+static size_t src_read_direct(gelos_src *s, unsigned char *out, size_t n)
+{
+    size_t got;
+    if (s->pos >= s->size)
+        return 0;
+    if (n > s->size - s->pos)
+        n = (size_t)(s->size - s->pos);
+    if (s->pos != s->fpos && fseeko(s->f, (off_t)s->pos, SEEK_SET) != 0) {
+        s->err = 1;
+        s->fpos = UINT64_MAX;
+        return 0;
+    }
+    got = fread(out, 1, n, s->f);
+    if (got < n && ferror(s->f))
+        s->err = 1;
+    s->fpos = got ? s->pos + got : UINT64_MAX;
+    s->pos += got;
     return got;
 }
 
@@ -209,7 +236,16 @@ size_t gelos_src_read(gelos_src *s, void *buf, size_t n)
         return k;
     }
     while (done < n) {
-        size_t avail = src_fill(s), k;
+        size_t avail, k;
+        if (n - done >= SRC_WINDOW &&
+            !(s->pos >= s->win_start && s->pos < s->win_start + s->win_len)) {
+            k = src_read_direct(s, out + done, n - done);
+            done += k;
+            if (k == 0 || s->err)
+                break;
+            continue;
+        }
+        avail = src_fill(s);
         if (!avail)
             break;
         k = avail < n - done ? avail : n - done;

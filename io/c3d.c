@@ -141,7 +141,6 @@
 #define C3D_RATE_MAX 1e6
 #define C3D_PLAUSIBLE_MM 1e4 /* a capture volume: coordinates within 10 m */
 #define GELOS_GROUP_VERSION 1
-#define C3D_PATH_WHOLE ((uint64_t)256 << 20)
 
 /* ---- byte order ---------------------------------------------------------- */
 
@@ -1392,17 +1391,25 @@ static void decode_frame(gelos_c3d *c, const unsigned char *buf, size_t frame, s
     decode_points(c, buf, c->points + frame * np * 4, c->cameras + frame * np, proc, max_raw);
     if (c->n_analog && c->analog_per_frame) {
         double *a = c->analog + frame * total;
-        for (k = 0; k < total; k++) {
-            size_t ch = k % c->n_analog;
-            double raw;
-            if (c->float_data) {
-                raw = get_f32(q, proc);
-                q += 4;
-            } else {
-                raw = c->analog_unsigned ? (double)get_u16(q, proc) : (double)get_i16(q, proc);
-                q += 2;
+        const double *off = c->analog_offset, *sc = c->analog_scale;
+        double g = c->analog_gen_scale;
+        size_t ch = 0, na = c->n_analog;
+        /* the channel counted along, not k % n_analog: a division per value
+         * was most of the analog decoding's time */
+        if (c->float_data) {
+            for (k = 0; k < total; k++, q += 4) {
+                a[k] = ((double)get_f32(q, proc) - off[ch]) * sc[ch] * g;
+                if (++ch == na)
+                    ch = 0;
             }
-            a[k] = (raw - c->analog_offset[ch]) * c->analog_scale[ch] * c->analog_gen_scale;
+        } else {
+            for (k = 0; k < total; k++, q += 2) {
+                double raw =
+                    c->analog_unsigned ? (double)get_u16(q, proc) : (double)get_i16(q, proc);
+                a[k] = (raw - off[ch]) * sc[ch] * g;
+                if (++ch == na)
+                    ch = 0;
+            }
         }
     }
 }
@@ -1629,31 +1636,11 @@ gelos_status gelos_c3d_read_path_opts(const char *path, const gelos_c3d_read_opt
 {
     gelos_src *s = NULL;
     gelos_status st;
-    FILE *f;
     if (out)
         *out = NULL;
-    /* A file up to C3D_PATH_WHOLE is read whole with one fread and decoded
-     * in place, saving the copy through the source's window. */
-    f = fopen(path, "rb");
-    if (f) {
-        struct stat sb;
-        if (fstat(fileno(f), &sb) == 0 && S_ISREG(sb.st_mode) && sb.st_size > 0 &&
-            (uint64_t)sb.st_size <= C3D_PATH_WHOLE) {
-            size_t n = (size_t)sb.st_size;
-            unsigned char *buf = gelos_malloc(n);
-            if (buf && fread(buf, 1, n, f) == n && getc(f) == EOF && !ferror(f)) {
-                fclose(f);
-                st = gelos_src_open_mem(&s, buf, n, path, d);
-                if (st == GELOS_OK)
-                    st = gelos_c3d_read_src_opts(s, o, out, d);
-                gelos_src_close(s);
-                gelos_free(buf);
-                return st;
-            }
-            gelos_free(buf);
-        }
-        fclose(f);
-    }
+    /* Read through the source: the frames come about 1 MiB at a time
+     * straight into one buffer that stays in the cache, which is faster
+     * than reading the whole file into fresh memory first. */
     if ((st = gelos_src_open_path(&s, path, d)) != GELOS_OK)
         return st;
     st = gelos_c3d_read_src_opts(s, o, out, d);

@@ -130,6 +130,17 @@ add_test(NAME fuzz_smoke_motive_patch COMMAND fuzz_smoke_motive_patch
   ${GELOS_SHARED_DATA}/optitrack/pathviewr_motive_example_rigidbodies_v1.23.csv
   ${CMAKE_CURRENT_BINARY_DIR}/tmp/captures_seeds/jump_cut.csv)
 set_tests_properties(fuzz_smoke_motive_patch PROPERTIES FIXTURES_REQUIRED "captures_seeds;fill_patch_fixtures" SKIP_RETURN_CODE 77)
+# the C3D patch writer of gelos fill: integer files of the three processor
+# types, a float file, one with analog data and events
+add_executable(fuzz_smoke_c3d_patch fuzz_smoke.c ${PROJECT_SOURCE_DIR}/fuzz/fuzz_c3d_patch.c)
+gelos_target_setup(fuzz_smoke_c3d_patch)
+target_link_libraries(fuzz_smoke_c3d_patch PRIVATE gelos::io)
+add_test(NAME fuzz_smoke_c3d_patch COMMAND fuzz_smoke_c3d_patch ${_seed}/c3d/s1_u001.c3d
+  ${CMAKE_CURRENT_BINARY_DIR}/tmp/captures_seeds/scale_disagree.c3d
+  ${GELOS_SHARED_DATA}/c3d/s02_pc_int.c3d ${GELOS_SHARED_DATA}/c3d/s02_dec_real.c3d
+  ${GELOS_SHARED_DATA}/c3d/s02_sgi_int.c3d ${GELOS_SHARED_DATA}/c3d/s16_basketball.c3d
+  ${GELOS_SHARED_DATA}/c3d/s07_16bitanalog.c3d)
+set_tests_properties(fuzz_smoke_c3d_patch PROPERTIES FIXTURES_REQUIRED "fuzz_seeds;captures_seeds" SKIP_RETURN_CODE 77)
 set(_fix ${CMAKE_CURRENT_SOURCE_DIR}/fixtures)
 add_test(NAME fuzz_smoke_trc COMMAND fuzz_smoke_trc ${_fix}/laugh_s2_u014.trc
   ${GELOS_SHARED_DATA}/trc/btkdata_Knee.trc ${GELOS_SHARED_DATA}/trc/pyomeca_markers.trc)
