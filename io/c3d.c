@@ -2699,15 +2699,21 @@ gelos_status gelos_c3d_write_take_file(FILE *f, const gelos_take *t, gelos_diag 
     }
     for (fr = 0; fr < t->n_frames; fr++) {
         unsigned char *q = frame + (fr % per_write) * frame_bytes;
-        for (i = 0; i < t->n_markers; i++) {
-            size_t s = fr * t->n_markers + i;
-            const double *p = t->xyz + s * 3;
-            int ok = t->mask[s] && isfinite(p[0]) && isfinite(p[1]) && isfinite(p[2]);
-            put_f32le(q, ok ? (float)p[0] : 0.0f);
-            put_f32le(q + 4, ok ? (float)p[1] : 0.0f);
-            put_f32le(q + 8, ok ? (float)p[2] : 0.0f);
-            put_f32le(q + 12, ok ? 0.0f : -1.0f);
-            q += 16;
+        const double *p = t->xyz + fr * t->n_markers * 3;
+        const uint8_t *mk = t->mask + fr * t->n_markers;
+        for (i = 0; i < t->n_markers; i++, p += 3, q += 16) {
+            /* (v - v) is 0 for a finite v and NaN otherwise: one test, no
+             * branch per coordinate */
+            int ok = mk[i] && (p[0] - p[0]) + (p[1] - p[1]) + (p[2] - p[2]) == 0.0;
+            float v[4] = {(float)p[0], (float)p[1], (float)p[2], 0.0f};
+            if (!ok) {
+                v[0] = v[1] = v[2] = 0.0f;
+                v[3] = -1.0f;
+            }
+            put_f32le(q, v[0]);
+            put_f32le(q + 4, v[1]);
+            put_f32le(q + 8, v[2]);
+            put_f32le(q + 12, v[3]);
         }
         for (i = 0; i < n_flag_ch; i++) {
             size_t s = fr * t->n_markers + 3 * i, k;
