@@ -4,10 +4,13 @@
  *  2. every missing sample given a value and patched: the same number of
  *     bytes, which read again into a take of the same frames and markers
  *     with every sample the input held unchanged (a value that does not fit
- *     a file of 16-bit words may be refused with GELOS_ERR_RANGE).
+ *     a file of 16-bit words may be refused with GELOS_ERR_RANGE, a sample
+ *     whose record lies in the header or the parameters with
+ *     GELOS_ERR_FORMAT).
  * A broken invariant aborts, so it counts as a crash. */
 #include <math.h>
 #include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -56,16 +59,22 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             }
     gelos_diag_init(&d);
     st = gelos_c3d_patch_mem(data, size, "fuzz.c3d", NULL, &t, &out, &out_n, NULL, &d);
-    if (st == GELOS_ERR_NOMEM || st == GELOS_ERR_RANGE)
-        goto done;
-    if (st != GELOS_OK || out_n != size)
+    if (st == GELOS_ERR_NOMEM || st == GELOS_ERR_RANGE || st == GELOS_ERR_FORMAT)
+        goto done; /* refused: a value beyond 16-bit words, a data section over the parameters */
+    if (st != GELOS_OK || out_n != size) {
+        if (getenv("FUZZ_DEBUG"))
+            fprintf(stderr, "patch: status %d, %zu bytes of %zu: %s\n", (int)st, out_n, size, d.message);
         abort();
+    }
     gelos_diag_init(&d);
     st = gelos_c3d_read_mem(out, out_n, "patched.c3d", &c2, &d);
     if (st == GELOS_ERR_NOMEM)
         goto done;
-    if (st != GELOS_OK)
+    if (st != GELOS_OK) {
+        if (getenv("FUZZ_DEBUG"))
+            fprintf(stderr, "patched file: status %d: %s\n", (int)st, d.message);
         abort();
+    }
     st = gelos_c3d_to_take(c2, &t2, &d);
     if (st == GELOS_ERR_NOMEM)
         goto done;

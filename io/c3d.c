@@ -1306,10 +1306,12 @@ static inline float vax_f_fast(const unsigned char *p)
     return f;
 }
 
+#if !(defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__)
 static inline uint32_t load_u32le(const unsigned char *p)
 {
     return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
 }
+#endif
 
 /* The points of one frame: one loop per storage form, so the byte order
  * and the processor's float format are not decided per value. */
@@ -1592,10 +1594,14 @@ gelos_status gelos_c3d_read_src_opts(gelos_src *s, const gelos_c3d_read_opts *o,
               (unsigned long long)((r.used_end + C3D_BLOCK - 1) / C3D_BLOCK));
     if ((st = reconcile(&r, &data_off, &total)) != GELOS_OK)
         goto fail;
+    c->param_offset = pb_off;
+    c->param_end = pb_off + (r.used_end > r.declared_len ? r.used_end : r.declared_len);
     if (data_off < pb_off + (r.used_end > r.declared_len ? r.used_end : r.declared_len) &&
         data_off + C3D_BLOCK > pb_off)
         rwarn(&r, data_off, "DATA_START block %llu lies inside the parameter section",
               (unsigned long long)(data_off / C3D_BLOCK + 1));
+    else if (data_off < C3D_BLOCK)
+        rwarn(&r, data_off, "DATA_START block 1 is the header");
     settle_scale_sign(&r, data_off, total);
     if ((st = read_analog_params(&r)) != GELOS_OK ||
         (st = read_data(&r, data_off, total)) != GELOS_OK)

@@ -82,6 +82,26 @@ static int gelos_flag_channels(const gelos_c3d *c, size_t *ch)
     return n > 0;
 }
 
+/* A data-section write of len bytes at byte off that would land in the
+ * header or the parameter section: the reader takes a DATA_START that
+ * points there as it comes (with a warning), but a sample written there
+ * would change them. Fills d and returns GELOS_ERR_FORMAT, else GELOS_OK. */
+static gelos_status check_overlap(const gelos_c3d *c, const char *name, uint64_t off,
+                                  uint64_t len, size_t point, size_t frame, gelos_diag *d)
+{
+    int in_header = off < C3D_BLOCK;
+    if (!in_header && !(off < c->param_end && off + len > c->param_offset))
+        return GELOS_OK;
+    return gelos_diag_set(d, GELOS_ERR_FORMAT, name, 0, 0, (long long)off,
+                          "point %zu of frame %zu would be filled inside the %s (bytes "
+                          "%llu-%llu): the data section (block %u) overlaps it",
+                          point, frame, in_header ? "header" : "parameter section",
+                          in_header ? 0ull : (unsigned long long)c->param_offset,
+                          in_header ? (unsigned long long)C3D_BLOCK - 1
+                                    : (unsigned long long)c->param_end - 1,
+                          (unsigned)(off / C3D_BLOCK + 1));
+}
+
 static void put16(unsigned char *p, uint16_t v, int proc)
 {
     if (proc == GELOS_C3D_MIPS) {
@@ -202,6 +222,9 @@ gelos_status gelos_c3d_patch_mem(const void *data, size_t n, const char *name,
             stats->n_missing++;
             if (!t->mask[f * t->n_markers + i])
                 continue;
+            if ((st = check_overlap(c, name, (uint64_t)(rec - buf), 4u * word, i, f, d)) !=
+                GELOS_OK)
+                goto done;
             if (c->float_data) {
                 for (j = 0; j < 3; j++)
                     put_float(rec + 4 * j, (float)(v[j] / unit), c->processor);
@@ -231,6 +254,8 @@ gelos_status gelos_c3d_patch_mem(const void *data, size_t n, const char *name,
                              (uint32_t)q[3] << 24, bits;
                 float fv;
                 unsigned sh = 8u * (unsigned)(i % 3);
+                if ((st = check_overlap(c, name, (uint64_t)(q - buf), 4u, i, f, d)) != GELOS_OK)
+                    goto done;
                 memcpy(&fv, &u, sizeof fv);
                 bits = fv >= 0 && fv < 16777216.0f ? (uint32_t)fv : 0;
                 bits = (bits & ~(0xffu << sh)) | ((uint32_t)t->flags[f * t->n_markers + i] << sh);

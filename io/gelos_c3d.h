@@ -101,6 +101,9 @@ struct gelos_c3d {
     gelos_c3d_header header;
     gelos_c3d_processor processor;
     uint8_t param_blocks;        /* byte 3 of the parameter section header */
+    uint64_t param_offset;       /* first byte of the parameter section */
+    uint64_t param_end;          /* just past it: its declared blocks or the records read,
+                                    whichever reach further */
     int float_data;              /* 1 when POINT:SCALE < 0 */
 
     size_t n_groups;
@@ -231,7 +234,9 @@ typedef struct gelos_c3d_patch_stats {
  * residual word 0 (a calculated point). Every other byte is copied: header,
  * parameters, analog data, events. `t` is the take gelos_c3d_to_take()
  * makes of the file (same points and frames, observed samples unchanged).
- * `stats` may be NULL. Errors: GELOS_ERR_INVALID when `t` is not this
+ * `stats` may be NULL. Errors: GELOS_ERR_FORMAT (with the byte) when a
+ * sample to fill lies in the header or the parameter section (a DATA_START
+ * pointing there); GELOS_ERR_INVALID when `t` is not this
  * file's take; GELOS_ERR_RANGE (with the byte) when a value does not fit
  * the file's 16-bit words; the reader's errors; GELOS_ERR_NOMEM. */
 GELOS_API gelos_status gelos_c3d_patch_mem(const void *data, size_t n, const char *name,

@@ -109,7 +109,7 @@ static const char *pfx = "lib"; /* file names of this run: "lib" or "cli" */
 static unsigned char *cli_fill(const char *path, const char *out_path, const char *extra,
                                size_t *n)
 {
-    char cmd[2048];
+    char cmd[4352]; /* three paths of up to 1 KiB and the options */
     if (!gelos_bin)
         return NULL;
     remove(out_path);
@@ -1468,6 +1468,44 @@ static void test_refusals(void)
     if (probe)
         fclose(probe);
     gelos_take_free(&t);
+    free(c3);
+
+    /* DATA_START (header word 9) pointing at the header itself: the reader
+     * takes the frames from byte 0, where the first record's residual word
+     * is the header's negative scale, so point 0 of frame 0 reads as missing;
+     * filling it would overwrite the header */
+    c3 = build_c3d(GELOS_C3D_INTEL, -0.1, 1, 0, &n);
+    c3[16] = 1;
+    c3[17] = 0;
+    {
+        gelos_c3d *c = NULL;
+        unsigned char *out = NULL;
+        size_t out_n = 0, k;
+        gelos_diag_init(&d);
+        CHECK_OK(gelos_c3d_read_mem(c3, n, "x", &c, &d), &d);
+        {
+            unsigned w, seen = 0;
+            for (w = 0; w < d.n_kept; w++)
+                seen |= strstr(d.warn[w], "DATA_START block 1 is the header") != NULL;
+            CHECK_MSG(seen, "no warning of DATA_START in the header (%u warnings)", d.n_kept);
+        }
+        CHECK_OK(gelos_c3d_to_take(c, &t, &d), &d);
+        gelos_c3d_free(c);
+        CHECK(t.n_frames > 0 && !t.mask[0]);
+        for (f = 0; f < t.n_frames; f++)
+            for (k = 0; k < t.n_markers; k++)
+                if (!t.mask[f * t.n_markers + k]) {
+                    const double p[3] = {1.0, 2.0, 3.0};
+                    gelos_take_set_sample(&t, f, k, p, GELOS_SAMPLE_FILLED);
+                }
+        st = gelos_c3d_patch_mem(c3, n, "hdr.c3d", NULL, &t, &out, &out_n, NULL, &d);
+        CHECK_MSG(st == GELOS_ERR_FORMAT && out == NULL, "status %d", (int)st);
+        CHECK_MSG(strstr(d.message, "point 0 of frame 0 would be filled inside the header") !=
+                      NULL && d.offset == 0,
+                  "%s (byte %lld)", d.message, (long long)d.offset);
+        gelos_free(out);
+        gelos_take_free(&t);
+    }
     free(c3);
 }
 
