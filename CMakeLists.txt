@@ -31,6 +31,7 @@ include(GelosDeps)
 set(GELOS_INSTALL_INCLUDEDIR ${CMAKE_INSTALL_INCLUDEDIR}/gelos)
 
 add_subdirectory(core)
+add_subdirectory(numeric)
 add_subdirectory(io)
 add_subdirectory(corpus)
 add_subdirectory(ingest)

@@ -167,12 +167,10 @@ static gelos_status units_push(gelos_units *u, size_t start, size_t end, int cls
         return GELOS_OK;
     }
     if (u->n == u->cap) {
-        size_t cap = u->cap ? 2 * u->cap : 16;
-        gelos_unit *nu = gelos_reallocarray(u->u, cap, sizeof *nu);
+        gelos_unit *nu = gelos_grow(u->u, &u->cap, u->cap + 1, sizeof *nu, 16);
         if (!nu)
             return GELOS_ERR_NOMEM;
         u->u = nu;
-        u->cap = cap;
     }
     u->u[u->n].start = start;
     u->u[u->n].end = end;

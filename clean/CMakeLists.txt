@@ -3,5 +3,5 @@
 gelos_library(clean
   SOURCES fill.c spline.c model.c donor.c artefacts.c take.c corpus.c ceres_adapter.cc
   PUBLIC_HEADERS gelos_clean.h
-  DEPS gelos::io
-  PRIVATE_DEPS Ceres::ceres gelos_dep_flann gelos_dep_lapack Threads::Threads m)
+  DEPS gelos::io gelos::numeric
+  PRIVATE_DEPS Ceres::ceres gelos_dep_flann Threads::Threads m)

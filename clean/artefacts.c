@@ -44,12 +44,10 @@ gelos_status cl_artefact_push(gelos_artefact_list *l, size_t m1, size_t m2, size
                               size_t len, double mag)
 {
     if (l->n == l->cap) {
-        size_t nc = l->cap ? 2 * l->cap : 16;
-        gelos_artefact_hit *nv = gelos_reallocarray(l->v, nc, sizeof *nv);
+        gelos_artefact_hit *nv = gelos_grow(l->v, &l->cap, l->cap + 1, sizeof *nv, 16);
         if (!nv)
             return GELOS_ERR_NOMEM;
         l->v = nv;
-        l->cap = nc;
     }
     l->v[l->n].marker = m1;
     l->v[l->n].marker2 = m2;
@@ -67,7 +65,7 @@ gelos_status cl_artefact_push(gelos_artefact_list *l, size_t m1, size_t m2, size
 static double poly_fit_eval(const double *ts, const double *ys, size_t n, double tq)
 {
     double a[16], b[4], t0 = tq;
-    size_t deg = n >= 6 ? 3 : (n >= 4 ? 2 : (n >= 2 ? 1 : 0)), p = deg + 1, i, j, r, q;
+    size_t deg = n >= 6 ? 3 : (n >= 4 ? 2 : (n >= 2 ? 1 : 0)), p = deg + 1, i, j, q;
     memset(a, 0, sizeof a);
     memset(b, 0, sizeof b);
     for (q = 0; q < n; q++) {
@@ -81,39 +79,9 @@ static double poly_fit_eval(const double *ts, const double *ys, size_t n, double
                 a[i * p + j] += pw[i] * pw[j];
         }
     }
-    /* Gaussian elimination; the constant term is the value at tq */
-    for (j = 0; j < p; j++) {
-        size_t piv = j;
-        for (r = j + 1; r < p; r++)
-            if (fabs(a[r * p + j]) > fabs(a[piv * p + j]))
-                piv = r;
-        if (fabs(a[piv * p + j]) < 1e-12)
-            return NAN;
-        if (piv != j) {
-            for (i = 0; i < p; i++) {
-                double tmp = a[j * p + i];
-                a[j * p + i] = a[piv * p + i];
-                a[piv * p + i] = tmp;
-            }
-            {
-                double tmp = b[j];
-                b[j] = b[piv];
-                b[piv] = tmp;
-            }
-        }
-        for (r = j + 1; r < p; r++) {
-            double f = a[r * p + j] / a[j * p + j];
-            for (i = j; i < p; i++)
-                a[r * p + i] -= f * a[j * p + i];
-            b[r] -= f * b[j];
-        }
-    }
-    for (j = p; j-- > 0;) {
-        double v = b[j];
-        for (i = j + 1; i < p; i++)
-            v -= a[j * p + i] * b[i];
-        b[j] = v / a[j * p + j];
-    }
+    /* the constant term is the value at tq */
+    if (gelos_la_solve(a, b, p, 1e-12))
+        return NAN;
     return b[0];
 }
 

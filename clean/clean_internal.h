@@ -4,6 +4,7 @@
 #define GELOS_CLEAN_INTERNAL_H
 
 #include "gelos_clean.h"
+#include "gelos_linalg.h"
 
 #define CL_MAX_NEIGHBOURS 8
 

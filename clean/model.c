@@ -4,7 +4,7 @@
  * conditional mean of the hidden coordinates given the visible ones is
  * mu_H + W_H z*, z* = (W_V'W_V + s2 L^-1)^-1 W_V'(x_V - mu_V) (Tipping &
  * Bishop 1999). W and L + s2 come from the eigen-decomposition of the
- * covariance of complete frames (LAPACK dsyevr); s2 is the mean of the
+ * covariance of complete frames (gelos_la_sym_eig); s2 is the mean of the
  * eigenvalues left out.
  *
  * The model also keeps what the filler needs from the same frames: for
@@ -12,7 +12,6 @@
  * the range of that distance, the RMS of 2nd and 3rd differences of
  * observed runs (the smoothness scales), and a pool of donor frames.
  */
-#include <lapacke.h>
 #include <math.h>
 #include <string.h>
 
@@ -21,6 +20,7 @@
 #define LEARN_CAP 20000u  /* complete frames used for the covariance */
 #define RIGID_CAP 4000u   /* frames used for distance ranges */
 #define S2_FLOOR 1e-4     /* mm^2: the model is never more certain than this */
+#define COV_BLOCK 1024u   /* centred rows per step of the covariance sum */
 
 void gelos_face_model_free(gelos_face_model *m)
 {
@@ -46,46 +46,6 @@ size_t gelos_face_model_rank(const gelos_face_model *m)
 size_t gelos_face_model_frames(const gelos_face_model *m)
 {
     return m ? m->n_frames : 0;
-}
-
-/* In-place Cholesky of the k x k SPD matrix a (lower); -1 if not SPD. */
-static int chol(double *a, size_t k)
-{
-    size_t i, j, p;
-    for (j = 0; j < k; j++) {
-        double s = a[j * k + j];
-        for (p = 0; p < j; p++)
-            s -= a[j * k + p] * a[j * k + p];
-        if (!(s > 0))
-            return -1;
-        s = sqrt(s);
-        a[j * k + j] = s;
-        for (i = j + 1; i < k; i++) {
-            double v = a[i * k + j];
-            for (p = 0; p < j; p++)
-                v -= a[i * k + p] * a[j * k + p];
-            a[i * k + j] = v / s;
-        }
-    }
-    return 0;
-}
-
-/* Solve (L L') y = b in place. */
-static void chol_solve(const double *l, size_t k, double *b)
-{
-    size_t i, p;
-    for (i = 0; i < k; i++) {
-        double v = b[i];
-        for (p = 0; p < i; p++)
-            v -= l[i * k + p] * b[p];
-        b[i] = v / l[i * k + i];
-    }
-    for (i = k; i-- > 0;) {
-        double v = b[i];
-        for (p = i + 1; p < k; p++)
-            v -= l[p * k + i] * b[p];
-        b[i] = v / l[i * k + i];
-    }
 }
 
 /* A = W_V'W_V + s2 L^-1 factored into work[0..k*k), z into work[k*k..). */
@@ -130,9 +90,9 @@ static int posterior_z(const gelos_face_model *m, const double *x, const uint8_t
     }
     for (i = 0; i < k; i++)
         a[i * k + i] += m->sigma2 / m->lam[i];
-    if (chol(a, k))
+    if (gelos_la_cholesky(a, k, a))
         return -1;
-    chol_solve(a, k, z);
+    gelos_la_chol_solve(a, k, z);
     return 0;
 }
 
@@ -192,7 +152,7 @@ int cl_model_posterior_w(const gelos_face_model *m, const double *x, const uint8
                 const double *wr = m->w + (s * 3 + c) * k;
                 double q = 0;
                 memcpy(y, wr, k * sizeof *y);
-                chol_solve(a, k, y);
+                gelos_la_chol_solve(a, k, y);
                 for (i = 0; i < k; i++)
                     q += wr[i] * y[i];
                 acc += m->sigma2 * (1.0 + q);
@@ -352,17 +312,232 @@ gelos_status gelos_face_model_learn(const gelos_take *const *takes, size_t n_tak
     return cl_model_learn_use(takes, n_takes, o, NULL, out, d);
 }
 
+/* ---- learning, stage by stage ------------------------------------------------- */
+
+/* The modelled markers: those present in at least model_min_present of
+ * all frames (and allowed by use[], when given), in take order, into
+ * m->mod (model slot -> marker) and m->slot (marker -> slot or -1). */
+static gelos_status model_choose_markers(gelos_face_model *m, const gelos_take *const *takes,
+                                         size_t n_takes, const gelos_clean_opts *o,
+                                         const uint8_t *use, gelos_diag *d)
+{
+    size_t M = m->n_markers, i, f, s, n_total = 0;
+    size_t *present = gelos_calloc(M, sizeof *present);
+    m->slot = gelos_mallocarray(M, sizeof *m->slot);
+    m->mod = gelos_mallocarray(M, sizeof *m->mod);
+    if (!present || !m->slot || !m->mod) {
+        gelos_free(present);
+        return GELOS_ERR_NOMEM;
+    }
+    for (i = 0; i < n_takes; i++) {
+        const gelos_take *t = takes[i];
+        n_total += t->n_frames;
+        for (f = 0; f < t->n_frames; f++)
+            for (s = 0; s < M; s++)
+                present[s] += t->mask[cl_idx(t, f, s)] != 0;
+    }
+    for (s = 0; s < M; s++) {
+        m->slot[s] = -1;
+        if (n_total && (double)present[s] >= o->model_min_present * (double)n_total &&
+            present[s] > 0 && (!use || use[s])) {
+            m->slot[s] = (long)m->n_mod;
+            m->mod[m->n_mod++] = s;
+        }
+    }
+    gelos_free(present);
+    if (m->n_mod == 0)
+        return gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
+                              "no marker is present in %.0f%% of the frames: nothing to model",
+                              100.0 * o->model_min_present);
+    m->dim = 3 * m->n_mod;
+    return GELOS_OK;
+}
+
+/* The complete frames (every modelled marker present), every step-th of
+ * them so at most LEARN_CAP are kept, as rows of *x[*n][dim] in the model's
+ * marker order (the caller frees *x). */
+static gelos_status model_complete_frames(const gelos_face_model *m,
+                                          const gelos_take *const *takes, size_t n_takes,
+                                          double **x, size_t *n, gelos_diag *d)
+{
+    size_t i, f, s, n_complete = 0, step, seen = 0, dim = m->dim, k = 0;
+    double *rows;
+    *x = NULL;
+    *n = 0;
+    for (i = 0; i < n_takes; i++)
+        for (f = 0; f < takes[i]->n_frames; f++)
+            n_complete += (size_t)frame_complete(takes[i], m, f);
+    if (n_complete < 2)
+        return gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
+                              "no complete frame: %s%s has %zu frame%s with all %zu modelled "
+                              "markers present (2 needed to learn the marker model)",
+                              n_takes == 1 ? "take " : "these takes",
+                              n_takes == 1 && takes[0]->name ? takes[0]->name : "", n_complete,
+                              n_complete == 1 ? "" : "s", m->n_mod);
+    step = (n_complete + LEARN_CAP - 1) / LEARN_CAP;
+    if (step == 0)
+        step = 1;
+    rows = gelos_mallocarray(n_complete / step + 1, dim * sizeof *rows);
+    if (!rows)
+        return GELOS_ERR_NOMEM;
+    for (i = 0; i < n_takes; i++) {
+        const gelos_take *t = takes[i];
+        for (f = 0; f < t->n_frames; f++) {
+            if (!frame_complete(t, m, f))
+                continue;
+            if (seen++ % step)
+                continue;
+            for (s = 0; s < m->n_mod; s++)
+                memcpy(rows + k * dim + s * 3, gelos_take_xyz(t, f, m->mod[s]), 3 * sizeof *rows);
+            k++;
+        }
+    }
+    *x = rows;
+    *n = k;
+    return GELOS_OK;
+}
+
+/* Mean and covariance of the rows x[n][dim], and its eigenpairs into
+ * ev[dim] (ascending) and evec[dim*dim] (numeric/'s fixed-order sum and
+ * one-thread eigen solve: the same model on any number of cores). */
+static gelos_status model_covariance_eig(gelos_face_model *m, const double *x, size_t n,
+                                         double *ev, double *evec, gelos_diag *d)
+{
+    size_t dim = m->dim, nb = n < COV_BLOCK ? n : COV_BLOCK, f, c, r0, r;
+    double *cov = gelos_calloc(dim * dim, sizeof *cov), *y = gelos_mallocarray(nb, dim * sizeof *y);
+    gelos_status st;
+    m->mean = gelos_calloc(dim, sizeof *m->mean);
+    if (!cov || !y || !m->mean) {
+        gelos_free(cov);
+        gelos_free(y);
+        return GELOS_ERR_NOMEM;
+    }
+    for (f = 0; f < n; f++)
+        for (c = 0; c < dim; c++)
+            m->mean[c] += x[f * dim + c];
+    for (c = 0; c < dim; c++)
+        m->mean[c] /= (double)n;
+    /* centred rows a block at a time into the sum */
+    for (r0 = 0; r0 < n; r0 += nb) {
+        size_t nr = n - r0 < nb ? n - r0 : nb;
+        for (r = 0; r < nr; r++)
+            for (c = 0; c < dim; c++)
+                y[r * dim + c] = x[(r0 + r) * dim + c] - m->mean[c];
+        gelos_la_cov_add(cov, y, nr, dim);
+    }
+    gelos_la_cov_finish(cov, dim, n);
+    st = gelos_la_sym_eig(cov, dim, ev, evec, NULL);
+    gelos_free(cov);
+    gelos_free(y);
+    if (st && st != GELOS_ERR_NOMEM)
+        st = gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
+                            "the eigen-decomposition of the marker covariance failed");
+    return st;
+}
+
+/* The PPCA from the eigenpairs of model_covariance_eig (ascending): the
+ * rank k (the largest eigenvalues up to model_variance of the total, at
+ * most model_max_rank and n - 1, each above S2_FLOOR), sigma2 the mean of
+ * the others, W[dim][k] the k leading eigenvectors, lam[k] their
+ * eigenvalues less sigma2. */
+static gelos_status model_ppca(gelos_face_model *m, const double *ev, const double *evec,
+                               size_t n, const gelos_clean_opts *o)
+{
+    double total = 0, cum = 0, rest = 0;
+    size_t dim = m->dim, max_k = o->model_max_rank ? o->model_max_rank : 40, k = 0, c, r;
+    for (c = 0; c < dim; c++)
+        total += ev[c] > 0 ? ev[c] : 0;
+    if (max_k > n - 1)
+        max_k = n - 1;
+    if (max_k > dim)
+        max_k = dim;
+    while (k < max_k && (total <= 0 || cum < o->model_variance * total)) {
+        double e = ev[dim - 1 - k];
+        if (!(e > S2_FLOOR))
+            break;
+        cum += e;
+        k++;
+    }
+    for (c = k; c < dim; c++)
+        rest += ev[dim - 1 - c] > 0 ? ev[dim - 1 - c] : 0;
+    m->sigma2 = dim > k ? rest / (double)(dim - k) : S2_FLOOR;
+    if (m->sigma2 < S2_FLOOR)
+        m->sigma2 = S2_FLOOR;
+    m->rank = k;
+    m->w = gelos_calloc(dim * (k ? k : 1), sizeof *m->w);
+    m->lam = gelos_calloc(k ? k : 1, sizeof *m->lam);
+    if (!m->w || !m->lam)
+        return GELOS_ERR_NOMEM;
+    for (r = 0; r < k; r++) {
+        size_t col = dim - 1 - r;
+        double l = ev[col] - m->sigma2;
+        m->lam[r] = l > S2_FLOOR ? l : S2_FLOOR;
+        for (c = 0; c < dim; c++)
+            m->w[c * k + r] = evec[c * dim + col];
+    }
+    return GELOS_OK;
+}
+
+/* m->local_h: 0.35 times the median distance between the mean positions
+ * of two modelled markers (the reach of a missing marker's influence in
+ * cl_model_weights). */
+static gelos_status model_local_scale(gelos_face_model *m)
+{
+    size_t a, b, c, nd = 0, S = m->n_mod, i2, j2;
+    double *dd = gelos_mallocarray(S * S / 2 + 1, sizeof *dd);
+    if (!dd)
+        return GELOS_ERR_NOMEM;
+    for (a = 0; a < S; a++)
+        for (b = a + 1; b < S; b++) {
+            double e = 0;
+            for (c = 0; c < 3; c++) {
+                double v = m->mean[a * 3 + c] - m->mean[b * 3 + c];
+                e += v * v;
+            }
+            dd[nd++] = sqrt(e);
+        }
+    m->local_h = 0;
+    if (nd) {
+        /* a partial selection would do; the sets are small */
+        for (i2 = 1; i2 < nd; i2++)
+            for (j2 = i2; j2 > 0 && dd[j2 - 1] > dd[j2]; j2--) {
+                double tmp = dd[j2];
+                dd[j2] = dd[j2 - 1];
+                dd[j2 - 1] = tmp;
+            }
+        m->local_h = 0.35 * dd[nd / 2];
+    }
+    gelos_free(dd);
+    return GELOS_OK;
+}
+
+/* The donor pool: up to donor_pool (default 6000) of the rows x[n][dim],
+ * evenly spaced, stored as floats. */
+static gelos_status model_donor_pool(gelos_face_model *m, const double *x, size_t n,
+                                     const gelos_clean_opts *o)
+{
+    size_t cap = o->donor_pool ? o->donor_pool : 6000, np = n < cap ? n : cap, p, c, dim = m->dim;
+    m->pool = gelos_mallocarray(np, dim * sizeof *m->pool);
+    if (!m->pool)
+        return GELOS_ERR_NOMEM;
+    for (p = 0; p < np; p++) {
+        size_t src = (size_t)((double)p * (double)n / (double)np);
+        for (c = 0; c < dim; c++)
+            m->pool[p * dim + c] = (float)x[src * dim + c];
+    }
+    m->n_pool = np;
+    return GELOS_OK;
+}
+
 gelos_status cl_model_learn_use(const gelos_take *const *takes, size_t n_takes,
                                 const gelos_clean_opts *o, const uint8_t *use,
                                 gelos_face_model **out, gelos_diag *d)
 {
     gelos_clean_opts def;
     gelos_face_model *m = NULL;
-    size_t M, i, f, s, c, n_complete = 0, n_total = 0, step, n, dim, k, r;
-    size_t *present = NULL;
-    double *x = NULL, *cov = NULL, *ev = NULL, *evec = NULL;
-    lapack_int *isuppz = NULL, n_found = 0;
-    gelos_status st = GELOS_ERR_NOMEM;
+    size_t M, i, n = 0;
+    double *x = NULL, *ev = NULL, *evec = NULL;
+    gelos_status st;
 
     if (!out || !takes || n_takes == 0 || !takes[0])
         return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
@@ -382,212 +557,39 @@ gelos_status cl_model_learn_use(const gelos_take *const *takes, size_t n_takes,
         return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "the take has no marker");
 
     m = gelos_calloc(1, sizeof *m);
-    present = gelos_calloc(M, sizeof *present);
-    if (!m || !present)
-        goto nomem;
+    if (!m) {
+        st = GELOS_ERR_NOMEM;
+        goto fail;
+    }
     m->n_markers = M;
-    m->slot = gelos_mallocarray(M, sizeof *m->slot);
-    m->mod = gelos_mallocarray(M, sizeof *m->mod);
-    if (!m->slot || !m->mod)
-        goto nomem;
-    for (i = 0; i < n_takes; i++) {
-        const gelos_take *t = takes[i];
-        n_total += t->n_frames;
-        for (f = 0; f < t->n_frames; f++)
-            for (s = 0; s < M; s++)
-                present[s] += t->mask[cl_idx(t, f, s)] != 0;
-    }
-    for (s = 0; s < M; s++) {
-        m->slot[s] = -1;
-        if (n_total && (double)present[s] >= o->model_min_present * (double)n_total &&
-            present[s] > 0 && (!use || use[s])) {
-            m->slot[s] = (long)m->n_mod;
-            m->mod[m->n_mod++] = s;
-        }
-    }
-    if (m->n_mod == 0) {
-        st = gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
-                            "no marker is present in %.0f%% of the frames: nothing to model",
-                            100.0 * o->model_min_present);
+    if ((st = model_choose_markers(m, takes, n_takes, o, use, d)) ||
+        (st = model_complete_frames(m, takes, n_takes, &x, &n, d)))
         goto fail;
-    }
-    dim = m->dim = 3 * m->n_mod;
-    for (i = 0; i < n_takes; i++)
-        for (f = 0; f < takes[i]->n_frames; f++)
-            n_complete += (size_t)frame_complete(takes[i], m, f);
-    if (n_complete < 2) {
-        st = gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
-                            "no complete frame: %s%s has %zu frame%s with all %zu modelled "
-                            "markers present (2 needed to learn the marker model)",
-                            n_takes == 1 ? "take " : "these takes",
-                            n_takes == 1 && takes[0]->name ? takes[0]->name : "", n_complete,
-                            n_complete == 1 ? "" : "s", m->n_mod);
-        goto fail;
-    }
-    step = (n_complete + LEARN_CAP - 1) / LEARN_CAP;
-    if (step == 0)
-        step = 1;
-    x = gelos_mallocarray(n_complete / step + 1, dim * sizeof *x);
-    if (!x)
-        goto nomem;
-    n = 0;
-    {
-        size_t seen = 0;
-        for (i = 0; i < n_takes; i++) {
-            const gelos_take *t = takes[i];
-            for (f = 0; f < t->n_frames; f++) {
-                if (!frame_complete(t, m, f))
-                    continue;
-                if (seen++ % step)
-                    continue;
-                for (s = 0; s < m->n_mod; s++)
-                    memcpy(x + n * dim + s * 3, gelos_take_xyz(t, f, m->mod[s]), 3 * sizeof *x);
-                n++;
-            }
-        }
-    }
     m->n_frames = n;
-
-    /* mean and covariance */
-    m->mean = gelos_calloc(dim, sizeof *m->mean);
-    cov = gelos_calloc(dim * dim, sizeof *cov);
-    ev = gelos_mallocarray(dim, sizeof *ev);
-    evec = gelos_mallocarray(dim * dim, sizeof *evec);
-    isuppz = gelos_mallocarray(2 * dim, sizeof *isuppz);
-    if (!m->mean || !cov || !ev || !evec || !isuppz)
-        goto nomem;
-    for (f = 0; f < n; f++)
-        for (c = 0; c < dim; c++)
-            m->mean[c] += x[f * dim + c];
-    for (c = 0; c < dim; c++)
-        m->mean[c] /= (double)n;
-    {
-        double *row = gelos_mallocarray(dim, sizeof *row);
-        size_t a, b;
-        if (!row)
-            goto nomem;
-        for (f = 0; f < n; f++) {
-            for (c = 0; c < dim; c++)
-                row[c] = x[f * dim + c] - m->mean[c];
-            for (a = 0; a < dim; a++) {
-                double ra = row[a];
-                double *ca = cov + a * dim;
-                for (b = 0; b <= a; b++)
-                    ca[b] += ra * row[b];
-            }
-        }
-        gelos_free(row);
-        for (a = 0; a < dim; a++)
-            for (b = 0; b <= a; b++) {
-                cov[a * dim + b] /= (double)(n - 1);
-                cov[b * dim + a] = cov[a * dim + b];
-            }
-    }
-    if (LAPACKE_dsyevr(LAPACK_ROW_MAJOR, 'V', 'A', 'L', (lapack_int)dim, cov, (lapack_int)dim, 0,
-                       0, 0, 0, 0.0, &n_found, ev, evec, (lapack_int)dim, isuppz) != 0 ||
-        (size_t)n_found != dim) {
-        st = gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
-                            "the eigen-decomposition of the marker covariance failed");
+    ev = gelos_mallocarray(m->dim, sizeof *ev);
+    evec = gelos_mallocarray(m->dim * m->dim, sizeof *evec);
+    if (!ev || !evec) {
+        st = GELOS_ERR_NOMEM;
         goto fail;
     }
-    {
-        /* dsyevr sorts ascending; the model wants the largest first */
-        double total = 0, cum = 0, rest = 0;
-        size_t max_k = o->model_max_rank ? o->model_max_rank : 40;
-        for (c = 0; c < dim; c++)
-            total += ev[c] > 0 ? ev[c] : 0;
-        if (max_k > n - 1)
-            max_k = n - 1;
-        if (max_k > dim)
-            max_k = dim;
-        k = 0;
-        while (k < max_k && (total <= 0 || cum < o->model_variance * total)) {
-            double e = ev[dim - 1 - k];
-            if (!(e > S2_FLOOR))
-                break;
-            cum += e;
-            k++;
-        }
-        for (c = k; c < dim; c++)
-            rest += ev[dim - 1 - c] > 0 ? ev[dim - 1 - c] : 0;
-        m->sigma2 = dim > k ? rest / (double)(dim - k) : S2_FLOOR;
-        if (m->sigma2 < S2_FLOOR)
-            m->sigma2 = S2_FLOOR;
-        m->rank = k;
-        m->w = gelos_calloc(dim * (k ? k : 1), sizeof *m->w);
-        m->lam = gelos_calloc(k ? k : 1, sizeof *m->lam);
-        if (!m->w || !m->lam)
-            goto nomem;
-        for (r = 0; r < k; r++) {
-            size_t col = dim - 1 - r;
-            double l = ev[col] - m->sigma2;
-            m->lam[r] = l > S2_FLOOR ? l : S2_FLOOR;
-            for (c = 0; c < dim; c++)
-                m->w[c * k + r] = evec[c * dim + col];
-        }
-    }
-    st = learn_neighbours(m, x, n);
-    if (st)
-        goto nomem;
+    if ((st = model_covariance_eig(m, x, n, ev, evec, d)) || (st = model_ppca(m, ev, evec, n, o)) ||
+        (st = learn_neighbours(m, x, n)))
+        goto fail;
     learn_smoothness(m, takes, n_takes);
-    {
-        /* median distance between mean positions */
-        size_t a, b, nd = 0, S = m->n_mod;
-        double *dd = gelos_mallocarray(S * S / 2 + 1, sizeof *dd);
-        if (!dd)
-            goto nomem;
-        for (a = 0; a < S; a++)
-            for (b = a + 1; b < S; b++) {
-                double e = 0;
-                for (c = 0; c < 3; c++) {
-                    double v = m->mean[a * 3 + c] - m->mean[b * 3 + c];
-                    e += v * v;
-                }
-                dd[nd++] = sqrt(e);
-            }
-        m->local_h = 0;
-        if (nd) {
-            /* a partial selection would do; the sets are small */
-            size_t i2, j2;
-            for (i2 = 1; i2 < nd; i2++)
-                for (j2 = i2; j2 > 0 && dd[j2 - 1] > dd[j2]; j2--) {
-                    double tmp = dd[j2];
-                    dd[j2] = dd[j2 - 1];
-                    dd[j2 - 1] = tmp;
-                }
-            m->local_h = 0.35 * dd[nd / 2];
-        }
-        gelos_free(dd);
-    }
-    {
-        size_t cap = o->donor_pool ? o->donor_pool : 6000, np = n < cap ? n : cap, p;
-        m->pool = gelos_mallocarray(np, dim * sizeof *m->pool);
-        if (!m->pool)
-            goto nomem;
-        for (p = 0; p < np; p++) {
-            size_t src = (size_t)((double)p * (double)n / (double)np);
-            for (c = 0; c < dim; c++)
-                m->pool[p * dim + c] = (float)x[src * dim + c];
-        }
-        m->n_pool = np;
-    }
-    gelos_free(present);
+    if ((st = model_local_scale(m)) || (st = model_donor_pool(m, x, n, o)))
+        goto fail;
     gelos_free(x);
-    gelos_free(cov);
     gelos_free(ev);
     gelos_free(evec);
-    gelos_free(isuppz);
     *out = m;
     return GELOS_OK;
-nomem:
-    st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory learning the marker model");
 fail:
-    gelos_free(present);
+    if (st == GELOS_ERR_NOMEM)
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1,
+                            "out of memory learning the marker model");
     gelos_free(x);
-    gelos_free(cov);
     gelos_free(ev);
     gelos_free(evec);
-    gelos_free(isuppz);
     gelos_face_model_free(m);
     return st;
 }

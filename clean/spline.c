@@ -8,7 +8,7 @@
  * and not-a-knot: S''' continuous at x_1 and x_{n-2},
  *   h_1 M_0 - (h_0 + h_1) M_1 + h_0 M_2 = 0 (and its mirror at the end).
  * The point counts here are small (two short runs of samples), so the
- * system is solved densely with partial pivoting.
+ * system is solved densely with partial pivoting (gelos_la_solve).
  */
 #include <math.h>
 #include <string.h>
@@ -16,46 +16,6 @@
 #include "clean_internal.h"
 
 #define SPLINE_MAX 64
-
-static int solve_dense(double *a, double *b, size_t n)
-{
-    size_t i, j, r, p;
-    for (j = 0; j < n; j++) {
-        p = j;
-        for (r = j + 1; r < n; r++)
-            if (fabs(a[r * n + j]) > fabs(a[p * n + j]))
-                p = r;
-        if (fabs(a[p * n + j]) < 1e-300)
-            return -1;
-        if (p != j) {
-            for (i = 0; i < n; i++) {
-                double t = a[j * n + i];
-                a[j * n + i] = a[p * n + i];
-                a[p * n + i] = t;
-            }
-            {
-                double t = b[j];
-                b[j] = b[p];
-                b[p] = t;
-            }
-        }
-        for (r = j + 1; r < n; r++) {
-            double f = a[r * n + j] / a[j * n + j];
-            if (f == 0)
-                continue;
-            for (i = j; i < n; i++)
-                a[r * n + i] -= f * a[j * n + i];
-            b[r] -= f * b[j];
-        }
-    }
-    for (j = n; j-- > 0;) {
-        double v = b[j];
-        for (i = j + 1; i < n; i++)
-            v -= a[j * n + i] * b[i];
-        b[j] = v / a[j * n + j];
-    }
-    return 0;
-}
 
 int cl_spline_eval(const double *xs, const double *ys, size_t n, const double *xq, size_t nq,
                    double *yq, double *work)
@@ -100,7 +60,7 @@ int cl_spline_eval(const double *xs, const double *ys, size_t n, const double *x
         a[(n - 1) * n + n - 1] = hb;
         mm[n - 1] = 0;
     }
-    if (solve_dense(a, mm, n))
+    if (gelos_la_solve(a, mm, n, 1e-300))
         return -1;
     for (q = 0; q < nq; q++) {
         double x = xq[q], h, u, v;

@@ -367,12 +367,10 @@ static void score(eval_ctx *c, int m, size_t ti, const double *of, const double 
 static gelos_status push_dur(eval_ctx *c, int w, double s)
 {
     if (c->nbdur[w] == c->cap_bdur[w]) {
-        size_t cap = c->cap_bdur[w] ? 2 * c->cap_bdur[w] : 64;
-        double *nb = gelos_reallocarray(c->bdur[w], cap, sizeof *nb);
+        double *nb = gelos_grow(c->bdur[w], &c->cap_bdur[w], c->cap_bdur[w] + 1, sizeof *nb, 64);
         if (!nb)
             return GELOS_ERR_NOMEM;
         c->bdur[w] = nb;
-        c->cap_bdur[w] = cap;
     }
     c->bdur[w][c->nbdur[w]++] = s;
     return GELOS_OK;

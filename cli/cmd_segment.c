@@ -5,6 +5,7 @@
 
 #include "cli.h"
 #include "gelos_render.h"
+#include "gelos_hts.h"
 #include "gelos_json.h"
 #include "gelos_segment.h"
 #include "gelos_text.h"
@@ -28,42 +29,24 @@ const cli_cmd cli_cmd_segment = {
     cmd_segment,
 };
 
-/* Take names from a file, one per line ('#' comments, blanks ignored). */
+/* Take names from a file, one per line ('#' comments, blanks ignored):
+ * io's list reader, its comment lines dropped. */
 static int read_subset(const char *path, char ***names, size_t *n)
 {
-    gelos_src *s;
     gelos_diag d;
-    const char *line;
-    size_t len, cap = 0;
-    int k;
-    *names = NULL;
-    *n = 0;
+    size_t i, kept = 0;
     gelos_diag_init(&d);
-    if (gelos_src_open_path(&s, path, &d)) {
+    if (gelos_hts_list_read_path(path, names, n, &d)) {
         cli_report("segment", d.status, &d);
         return CLI_FAILED;
     }
-    while ((k = gelos_src_getline(s, &line, &len)) > 0) {
-        gelos_span w = gelos_span_trim(gelos_span_make(line, len));
-        if (w.n == 0 || w.p[0] == '#')
-            continue;
-        if (*n == cap) {
-            size_t nc = cap ? cap * 2 : 32;
-            char **nv = gelos_reallocarray(*names, nc, sizeof *nv);
-            if (!nv)
-                break;
-            *names = nv;
-            cap = nc;
-        }
-        if (!((*names)[*n] = gelos_span_dup(w)))
-            break;
-        (*n)++;
+    for (i = 0; i < *n; i++) {
+        if ((*names)[i][0] == '#')
+            gelos_free((*names)[i]);
+        else
+            (*names)[kept++] = (*names)[i];
     }
-    gelos_src_close(s);
-    if (k != 0) {
-        fprintf(stderr, "gelos segment: %s: read failed\n", path);
-        return CLI_FAILED;
-    }
+    *n = kept;
     return 0;
 }
 

@@ -1,6 +1,7 @@
 # Installed components, following DESIGN's arrows, each a shared library
 # made of its folders' objects, with a pkg-config file and a CMake target:
-#   gelos-io      core, io, ingest: C only, at most LAPACK beside libc and libm
+#   gelos-io      core, numeric, io, ingest: C only, at most LAPACK beside libc
+#                 and libm
 #   gelos-clean   clean (Ceres behind its adapter, FLANN), on gelos-io
 #   gelos-render  render (OpenCV behind its adapter, the module
 #                 LIBDIR/gelos/gelos-opencv.so it loads on first use), on gelos-io
@@ -8,7 +9,7 @@
 #                 gelos-io; its pkg-config file and CMake target bring the
 #                 other three, so a program that wants the whole suite names
 #                 only gelos.
-set(GELOS_COMPONENT_io core io ingest)
+set(GELOS_COMPONENT_io core numeric io ingest)
 set(GELOS_COMPONENT_clean clean)
 set(GELOS_COMPONENT_render render)
 set(GELOS_COMPONENT_stages corpus segment annotate hmm serve synth)
@@ -99,7 +100,7 @@ foreach(c IN LISTS _gelos_names)
   set(GELOS_PC_NAME ${_gelos_lib_${c}})
   set(GELOS_PC_LIB ${_gelos_lib_${c}})
   if(c STREQUAL "io")
-    set(GELOS_PC_DESCRIPTION "gelos core, io and ingest: takes, capture and corpus formats (C only)")
+    set(GELOS_PC_DESCRIPTION "gelos core, numeric, io and ingest: takes, capture and corpus formats (C only)")
     set(GELOS_PC_REQUIRES "")
   elseif(c STREQUAL "clean")
     set(GELOS_PC_DESCRIPTION "gelos clean: gap filling, spikes, swaps, neutral face")

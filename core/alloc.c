@@ -72,6 +72,24 @@ void *gelos_reallocarray(void *ptr, size_t count, size_t size)
     return g_alloc.realloc_fn(ptr, total ? total : 1, g_alloc.ud);
 }
 
+void *gelos_grow(void *v, size_t *cap, size_t need, size_t size, size_t first)
+{
+    size_t nc;
+    void *nv;
+    if (need <= *cap)
+        return v;
+    nc = *cap > SIZE_MAX / 2 ? SIZE_MAX : 2 * *cap;
+    if (nc < first)
+        nc = first;
+    if (nc < need)
+        nc = need;
+    nv = gelos_reallocarray(v, nc, size);
+    if (!nv)
+        return NULL;
+    *cap = nc;
+    return nv;
+}
+
 void gelos_free(void *ptr)
 {
     if (ptr)

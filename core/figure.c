@@ -134,14 +134,12 @@ static gelos_fig_item *add(gelos_figure *f, gelos_fig_kind kind)
     if (f->status)
         return NULL;
     if (f->n == f->cap) {
-        size_t cap = f->cap ? 2 * f->cap : 32;
-        gelos_fig_item *ni = gelos_reallocarray(f->items, cap, sizeof *ni);
+        gelos_fig_item *ni = gelos_grow(f->items, &f->cap, f->cap + 1, sizeof *ni, 32);
         if (!ni) {
             fail(f);
             return NULL;
         }
         f->items = ni;
-        f->cap = cap;
     }
     it = &f->items[f->n++];
     memset(it, 0, sizeof *it);

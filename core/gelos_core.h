@@ -131,6 +131,12 @@ GELOS_API void *gelos_calloc(size_t count, size_t size);
 GELOS_API void *gelos_mallocarray(size_t count, size_t size);
 /* Resize to count*size; on failure the old block is untouched and NULL returned. */
 GELOS_API void *gelos_reallocarray(void *ptr, size_t count, size_t size);
+/* Room for `need` elements of `size` bytes in the growable array v of
+ * *cap elements: when need > *cap, v grows to max(first, 2 * *cap, need)
+ * elements (doubling, so n pushes cost O(n)). Returns the array (moved or
+ * not) with *cap updated, or NULL on overflow or failure with v and *cap
+ * untouched; the caller keeps its own count. v may be NULL with *cap 0. */
+GELOS_API void *gelos_grow(void *v, size_t *cap, size_t need, size_t size, size_t first);
 GELOS_API void gelos_free(void *ptr);
 GELOS_API char *gelos_strdup(const char *s);
 GELOS_API char *gelos_strndup(const char *s, size_t n);
@@ -240,6 +246,39 @@ GELOS_API gelos_status gelos_read_file(FILE *f, const char *name, gelos_read_fn 
                                        gelos_diag *d);
 GELOS_API gelos_status gelos_read_mem(const void *data, size_t n, const char *name,
                                       gelos_read_fn fn, void *out, gelos_diag *d);
+
+/* The three doors of a reader of `type` written once: defines
+ * PREFIX_read_path(path, x, d), PREFIX_read_file(f, name, x, d) and
+ * PREFIX_read_mem(data, n, name, x, d), each zeroing *x and running
+ * fn(src, x, d) (a gelos_read_fn) on the opened source. For use in the
+ * reader's .c file (it needs <string.h>); the doors' contracts are the
+ * reader's, in its header. */
+#define GELOS_READER_DOORS(prefix, type, fn)                                                   \
+    gelos_status prefix##_read_path(const char *path, type *x, gelos_diag *d)                  \
+    {                                                                                          \
+        memset(x, 0, sizeof *x);                                                               \
+        return gelos_read_path(path, fn, x, d);                                                \
+    }                                                                                          \
+    gelos_status prefix##_read_file(FILE *f, const char *name, type *x, gelos_diag *d)         \
+    {                                                                                          \
+        memset(x, 0, sizeof *x);                                                               \
+        return gelos_read_file(f, name, fn, x, d);                                             \
+    }                                                                                          \
+    gelos_status prefix##_read_mem(const void *data, size_t n, const char *name, type *x,      \
+                                   gelos_diag *d)                                              \
+    {                                                                                          \
+        memset(x, 0, sizeof *x);                                                               \
+        return gelos_read_mem(data, n, name, fn, x, d);                                        \
+    }
+
+/* The rest of source s, whole, for readers that parse a buffer: *data and
+ * *n point at it (into the source's memory, or into a fresh NUL-terminated
+ * copy in *owned, which the caller frees with gelos_free; *owned is NULL
+ * otherwise). GELOS_ERR_RANGE when it is longer than max bytes (`what`
+ * names the file's kind in the message), GELOS_ERR_NOMEM, GELOS_ERR_IO. */
+GELOS_API gelos_status gelos_src_whole(gelos_src *s, size_t max, const char *what,
+                                       const unsigned char **data, size_t *n,
+                                       unsigned char **owned, gelos_diag *d);
 
 /* ---- atomic output ------------------------------------------------------
  * Every writer writes to "<path>.tmp-<pid>-XXXXXX" in the destination folder and

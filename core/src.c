@@ -345,3 +345,36 @@ gelos_status gelos_read_mem(const void *data, size_t n, const char *name, gelos_
     gelos_status st = gelos_src_open_mem(&s, data, n, name, d);
     return read_with(st, &s, fn, out, d);
 }
+
+gelos_status gelos_src_whole(gelos_src *s, size_t max, const char *what,
+                             const unsigned char **data, size_t *n, unsigned char **owned,
+                             gelos_diag *d)
+{
+    uint64_t pos = gelos_src_tell(s), size = gelos_src_size(s), left = size > pos ? size - pos : 0;
+    const unsigned char *mem = gelos_src_data(s);
+    unsigned char *buf;
+    *data = NULL;
+    *n = 0;
+    *owned = NULL;
+    if (left > (uint64_t)max)
+        return gelos_diag_set(d, GELOS_ERR_RANGE, s->name, 0, 0, -1,
+                              "%llu bytes is too large for %s", (unsigned long long)left, what);
+    if (mem) {
+        *data = mem + pos;
+        *n = (size_t)left;
+        gelos_src_seek(s, pos + left);
+        return GELOS_OK;
+    }
+    buf = gelos_malloc((size_t)left + 1);
+    if (!buf)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, s->name, 0, 0, -1, "out of memory");
+    if (gelos_src_read(s, buf, (size_t)left) != (size_t)left) {
+        gelos_free(buf);
+        return gelos_diag_set(d, GELOS_ERR_IO, s->name, 0, 0, (long long)gelos_src_tell(s),
+                              "read failed");
+    }
+    buf[left] = 0;
+    *data = *owned = buf;
+    *n = (size_t)left;
+    return GELOS_OK;
+}

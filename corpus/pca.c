@@ -6,20 +6,15 @@
  * instead; its explained_variance_ are the same eigenvalues
  * (tests/segment_sklearn.py checks it).
  *
- * The result is the same bytes on any number of cores: a threaded BLAS sums
- * in an order that depends on its thread count (OpenBLAS's dsyrk and the
- * dsymv inside dsyevr's reduction; pca_face.txt differed in 98 % of its
- * numbers, up to 1.1e-8 relative, between one core and two), so the
- * covariance is summed here in a fixed order, and the eigen solve runs with
- * the BLAS held to one thread. */
-#define _GNU_SOURCE
+ * The result is the same bytes on any number of cores: the covariance sum
+ * and the eigen solve are numeric/'s (gelos_la_cov_add, gelos_la_sym_eig),
+ * in a fixed order with the BLAS held to one thread. */
 #include <cblas.h>
-#include <dlfcn.h>
-#include <lapacke.h>
 #include <math.h>
 #include <string.h>
 
 #include "gelos_corpus.h"
+#include "gelos_linalg.h"
 
 #define BLOCK_ROWS 4096
 
@@ -42,66 +37,13 @@ static size_t centred_block(const double *X, size_t r0, size_t nr, size_t dim,
     return m;
 }
 
-/* OpenBLAS's thread count, reached by name so that another BLAS (which
- * has no such call, and no threads to hold) links as well. */
-typedef void (*set_threads_fn)(int);
-typedef int (*get_threads_fn)(void);
-
-/* Hold the BLAS to one thread; returns the count to give back (0: none). */
-static int blas_one_thread(void)
-{
-    set_threads_fn set = (set_threads_fn)(uintptr_t)dlsym(RTLD_DEFAULT, "openblas_set_num_threads");
-    get_threads_fn get = (get_threads_fn)(uintptr_t)dlsym(RTLD_DEFAULT, "openblas_get_num_threads");
-    int was;
-    if (!set || !get)
-        return 0;
-    was = get();
-    if (was > 1)
-        set(1);
-    return was > 1 ? was : 0;
-}
-
-static void blas_threads_back(int was)
-{
-    set_threads_fn set = (set_threads_fn)(uintptr_t)dlsym(RTLD_DEFAULT, "openblas_set_num_threads");
-    if (was > 0 && set)
-        set(was);
-}
-
-/* cov[dim][dim] (upper triangle) += Y[nb][dim]^T Y: every element summed
- * over the rows in their order, four rows at a time, whatever the
- * machine's cores. */
-static void cov_add(double *cov, const double *Y, size_t nb, size_t dim)
-{
-    size_t r = 0, i, j;
-    for (; r + 4 <= nb; r += 4) {
-        const double *y0 = Y + r * dim, *y1 = y0 + dim, *y2 = y1 + dim, *y3 = y2 + dim;
-        for (i = 0; i < dim; i++) {
-            double a0 = y0[i], a1 = y1[i], a2 = y2[i], a3 = y3[i];
-            double *c = cov + i * dim;
-            for (j = i; j < dim; j++)
-                c[j] += (a0 * y0[j] + a1 * y1[j]) + (a2 * y2[j] + a3 * y3[j]);
-        }
-    }
-    for (; r < nb; r++) {
-        const double *y = Y + r * dim;
-        for (i = 0; i < dim; i++) {
-            double a = y[i];
-            double *c = cov + i * dim;
-            for (j = i; j < dim; j++)
-                c[j] += a * y[j];
-        }
-    }
-}
-
 gelos_status gelos_pca_fit(const double *X, size_t n, size_t dim, const uint8_t *use,
                            const double *scale, const char *kind, gelos_pca_model *m,
                            gelos_diag *d)
 {
     double *cov = NULL, *Y = NULL, *w = NULL, *z = NULL;
-    lapack_int *isuppz = NULL, found = 0, info;
+    int info = 0;
     size_t i, j, nu = 0, r0, nb;
-    int threads;
     gelos_status st;
 
     memset(m, 0, sizeof *m);
@@ -120,8 +62,7 @@ gelos_status gelos_pca_fit(const double *X, size_t n, size_t dim, const uint8_t 
     Y = gelos_mallocarray((size_t)BLOCK_ROWS * dim, sizeof *Y);
     w = gelos_mallocarray(dim, sizeof *w);
     z = gelos_mallocarray(dim * dim, sizeof *z);
-    isuppz = gelos_mallocarray(2 * dim, sizeof *isuppz);
-    if (!cov || !Y || !w || !z || !isuppz) {
+    if (!cov || !Y || !w || !z) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
         goto fail;
     }
@@ -145,20 +86,17 @@ gelos_status gelos_pca_fit(const double *X, size_t n, size_t dim, const uint8_t 
     for (r0 = 0; r0 < n; r0 += BLOCK_ROWS) {
         size_t nr = n - r0 < BLOCK_ROWS ? n - r0 : BLOCK_ROWS;
         nb = centred_block(X, r0, nr, dim, use, m->scale, m->mean, Y);
-        cov_add(cov, Y, nb, dim);
+        gelos_la_cov_add(cov, Y, nb, dim);
     }
-    for (i = 0; i < dim; i++)
-        for (j = i; j < dim; j++)
-            cov[i * dim + j] /= (double)(nu - 1);
+    gelos_la_cov_finish(cov, dim, nu);
 
-    threads = blas_one_thread();
-    info = LAPACKE_dsyevr(LAPACK_ROW_MAJOR, 'V', 'A', 'U', (lapack_int)dim, cov, (lapack_int)dim,
-                          0.0, 0.0, 0, 0, 0.0, &found, w, z, (lapack_int)dim, isuppz);
-    blas_threads_back(threads);
-    if (info != 0 || (size_t)found != dim) {
-        st = gelos_diag_set(d, GELOS_ERR_DEPENDENCY, "", 0, 0, -1,
-                            "LAPACK dsyevr failed (info %d, %d of %zu eigenvalues)", (int)info,
-                            (int)found, dim);
+    st = gelos_la_sym_eig(cov, dim, w, z, &info);
+    if (st) {
+        if (st == GELOS_ERR_NOMEM)
+            st = gelos_diag_set(d, st, "", 0, 0, -1, "out of memory");
+        else
+            st = gelos_diag_set(d, st, "", 0, 0, -1,
+                                "LAPACK dsyevr failed (info %d, %zu dimensions)", info, dim);
         goto fail;
     }
     /* ascending -> descending; columns of z are the eigenvectors */
@@ -200,7 +138,6 @@ done:
     gelos_free(Y);
     gelos_free(w);
     gelos_free(z);
-    gelos_free(isuppz);
     return st;
 }
 

@@ -134,14 +134,12 @@ gelos_status gelos_blink_detect(const double *open, size_t n, double rate,
             s = lo;
         if (e - s >= minf && e - s <= maxf) {
             if (nb == cap) {
-                size_t nc = cap ? 2 * cap : 16;
-                gelos_blink *nbuf = gelos_reallocarray(b, nc, sizeof *nbuf);
+                gelos_blink *nbuf = gelos_grow(b, &cap, cap + 1, sizeof *nbuf, 16);
                 if (!nbuf) {
                     st = GELOS_ERR_NOMEM;
                     goto done;
                 }
                 b = nbuf;
-                cap = nc;
             }
             b[nb].start = s;
             b[nb].len = e - s;
@@ -533,15 +531,13 @@ gelos_status gelos_blink_plan(const gelos_blink_model *m, size_t n, uint64_t see
         if (nb && start < b[nb - 1].start + b[nb - 1].len)
             continue; /* overlapping the previous one */
         if (nb == cap) {
-            size_t nc = cap ? 2 * cap : 16;
-            gelos_blink *nbuf = gelos_reallocarray(b, nc, sizeof *nbuf);
+            gelos_blink *nbuf = gelos_grow(b, &cap, cap + 1, sizeof *nbuf, 16);
             if (!nbuf) {
                 gelos_free(b);
                 gelos_free(cdf);
                 return GELOS_ERR_NOMEM;
             }
             b = nbuf;
-            cap = nc;
         }
         b[nb].start = start;
         b[nb].len = len;

@@ -161,31 +161,24 @@ static gelos_status from_tree(const gelos_jvalue *root, const char *name, gelos_
     return GELOS_OK;
 }
 
-static gelos_status read_tree(gelos_status st, gelos_jvalue *root, const char *name,
-                              gelos_blink_model *m, gelos_diag *d)
+static gelos_status blink_tree(const gelos_jvalue *root, const char *name, void *out,
+                               gelos_diag *d)
 {
-    if (!st)
-        st = from_tree(root, name, m, d);
+    return from_tree(root, name, out, d);
+}
+
+static gelos_status blink_read(gelos_src *s, void *out, gelos_diag *d)
+{
+    gelos_status st = gelos_json_read_tree(s, blink_tree, out, d);
     if (st)
-        gelos_blink_model_free(m);
-    gelos_jvalue_free(root);
+        gelos_blink_model_free(out);
     return st;
 }
 
-gelos_status gelos_blink_model_read_path(const char *path, gelos_blink_model *m, gelos_diag *d)
+gelos_status gelos_blink_model_read_src(gelos_src *s, gelos_blink_model *m, gelos_diag *d)
 {
-    gelos_jvalue root;
     memset(m, 0, sizeof *m);
-    gelos_jvalue_init(&root, GELOS_JSON_NULL);
-    return read_tree(gelos_jvalue_read_path(path, &root, d), &root, path, m, d);
+    return blink_read(s, m, d);
 }
 
-gelos_status gelos_blink_model_read_mem(const void *data, size_t n, const char *name,
-                                        gelos_blink_model *m, gelos_diag *d)
-{
-    gelos_jvalue root;
-    memset(m, 0, sizeof *m);
-    gelos_jvalue_init(&root, GELOS_JSON_NULL);
-    return read_tree(gelos_jvalue_read_mem(data, n, name, &root, d), &root, name ? name : "",
-                     m, d);
-}
+GELOS_READER_DOORS(gelos_blink_model, gelos_blink_model, blink_read)

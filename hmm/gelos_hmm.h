@@ -216,7 +216,11 @@ GELOS_API void gelos_blink_apply(const gelos_blink_model *m, const gelos_blink *
  * exactly. The reader names path:line:col of a missing or wrong member. */
 GELOS_API gelos_status gelos_blink_model_write_path(const char *path, const gelos_blink_model *m,
                                                     gelos_diag *d);
+GELOS_API gelos_status gelos_blink_model_read_src(gelos_src *s, gelos_blink_model *m,
+                                                  gelos_diag *d);
 GELOS_API gelos_status gelos_blink_model_read_path(const char *path, gelos_blink_model *m,
+                                                   gelos_diag *d);
+GELOS_API gelos_status gelos_blink_model_read_file(FILE *f, const char *name, gelos_blink_model *m,
                                                    gelos_diag *d);
 GELOS_API gelos_status gelos_blink_model_read_mem(const void *data, size_t n, const char *name,
                                                   gelos_blink_model *m, gelos_diag *d);

@@ -147,12 +147,10 @@ static gelos_status log_iter(trainer *tr, const char *stage, unsigned iter, doub
     if (!l)
         return GELOS_OK;
     if (l->n_iter == l->cap_iter) {
-        size_t cap = l->cap_iter ? 2 * l->cap_iter : 32;
-        gelos_train_iter *p = gelos_reallocarray(l->iter, cap, sizeof *p);
+        gelos_train_iter *p = gelos_grow(l->iter, &l->cap_iter, l->cap_iter + 1, sizeof *p, 32);
         if (!p)
             return GELOS_ERR_NOMEM;
         l->iter = p;
-        l->cap_iter = cap;
     }
     memset(&l->iter[l->n_iter], 0, sizeof l->iter[0]);
     snprintf(l->iter[l->n_iter].stage, sizeof l->iter[0].stage, "%s", stage);
@@ -169,12 +167,10 @@ static gelos_status log_tree(trainer *tr, unsigned pass, const char *name, size_
     if (!l)
         return GELOS_OK;
     if (l->n_tree == l->cap_tree) {
-        size_t cap = l->cap_tree ? 2 * l->cap_tree : 16;
-        gelos_train_tree *p = gelos_reallocarray(l->tree, cap, sizeof *p);
+        gelos_train_tree *p = gelos_grow(l->tree, &l->cap_tree, l->cap_tree + 1, sizeof *p, 16);
         if (!p)
             return GELOS_ERR_NOMEM;
         l->tree = p;
-        l->cap_tree = cap;
     }
     memset(&l->tree[l->n_tree], 0, sizeof l->tree[0]);
     l->tree[l->n_tree].pass = pass;

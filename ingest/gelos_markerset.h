@@ -50,7 +50,9 @@ typedef struct gelos_markerset {
 /* Parse a marker-set file (three doors). Errors give line:column. */
 GELOS_API gelos_status gelos_markerset_read_path(const char *path, gelos_markerset *ms,
                                                  gelos_diag *d);
-GELOS_API gelos_status gelos_markerset_read_mem(const char *text, size_t n, const char *name,
+GELOS_API gelos_status gelos_markerset_read_file(FILE *f, const char *name, gelos_markerset *ms,
+                                                 gelos_diag *d);
+GELOS_API gelos_status gelos_markerset_read_mem(const void *data, size_t n, const char *name,
                                                 gelos_markerset *ms, gelos_diag *d);
 /* One of the shipped sets by name ("avlasyn33", "arena-facial"), or a path. */
 GELOS_API gelos_status gelos_markerset_load(const char *name_or_path, gelos_markerset *ms,

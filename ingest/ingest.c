@@ -187,12 +187,10 @@ static gelos_status found_add(found_list *l, const char *path, int kind, const s
                               int via_link)
 {
     if (l->n == l->cap) {
-        size_t nc = l->cap ? l->cap * 2 : 64;
-        found *nv = gelos_reallocarray(l->v, nc, sizeof *nv);
+        found *nv = gelos_grow(l->v, &l->cap, l->cap + 1, sizeof *nv, 64);
         if (!nv)
             return GELOS_ERR_NOMEM;
         l->v = nv;
-        l->cap = nc;
     }
     l->v[l->n].path = gelos_strdup(path);
     l->v[l->n].stem = stem_of(path);
@@ -257,12 +255,10 @@ static int seen_has(const scan_ctx *c, const struct stat *sb)
 static gelos_status seen_add(scan_ctx *c, const struct stat *sb)
 {
     if (c->n_seen == c->cap_seen) {
-        size_t nc = c->cap_seen ? c->cap_seen * 2 : 32;
-        dev_ino *nv = gelos_reallocarray(c->seen, nc, sizeof *nv);
+        dev_ino *nv = gelos_grow(c->seen, &c->cap_seen, c->cap_seen + 1, sizeof *nv, 32);
         if (!nv)
             return GELOS_ERR_NOMEM;
         c->seen = nv;
-        c->cap_seen = nc;
     }
     c->seen[c->n_seen].dev = sb->st_dev;
     c->seen[c->n_seen].ino = sb->st_ino;

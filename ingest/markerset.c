@@ -67,8 +67,8 @@ static int find_def(const gelos_markerset *ms, gelos_span w)
     return 0;
 }
 
-gelos_status gelos_markerset_read_mem(const char *text, size_t n, const char *name,
-                                      gelos_markerset *ms, gelos_diag *d)
+static gelos_status markerset_parse(const char *text, size_t n, const char *name,
+                                    gelos_markerset *ms, gelos_diag *d)
 {
     gelos_cursor all, c;
     gelos_span line, w;
@@ -192,37 +192,22 @@ fail:
     return st;
 }
 
-gelos_status gelos_markerset_read_path(const char *path, gelos_markerset *ms, gelos_diag *d)
+/* A marker-set file is parsed from one buffer: the source's memory or a
+ * copy of the file (at most 16 MiB). */
+static gelos_status markerset_read(gelos_src *s, void *ms, gelos_diag *d)
 {
-    gelos_src *s;
-    gelos_status st;
-    char *buf = NULL;
-    uint64_t size;
-    memset(ms, 0, sizeof *ms);
-    st = gelos_src_open_path(&s, path, d);
-    if (st)
-        return st;
-    size = gelos_src_size(s);
-    if (size > (1u << 24)) {
-        gelos_src_close(s);
-        return gelos_diag_set(d, GELOS_ERR_RANGE, path, 0, 0, -1,
-                              "%llu bytes is too large for a marker-set file", (unsigned long long)size);
-    }
-    buf = gelos_malloc((size_t)size + 1);
-    if (!buf) {
-        gelos_src_close(s);
-        return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
-    }
-    if (gelos_src_read(s, buf, (size_t)size) != size) {
-        gelos_src_close(s);
-        gelos_free(buf);
-        return gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "read failed");
-    }
-    gelos_src_close(s);
-    st = gelos_markerset_read_mem(buf, (size_t)size, path, ms, d);
-    gelos_free(buf);
+    const unsigned char *data;
+    unsigned char *owned;
+    size_t n;
+    gelos_status st =
+        gelos_src_whole(s, (size_t)1 << 24, "a marker-set file", &data, &n, &owned, d);
+    if (st == GELOS_OK)
+        st = markerset_parse((const char *)data, n, gelos_src_name(s), ms, d);
+    gelos_free(owned);
     return st;
 }
+
+GELOS_READER_DOORS(gelos_markerset, gelos_markerset, markerset_read)
 
 const char *gelos_markerset_builtin(const char *name)
 {

@@ -618,14 +618,12 @@ static gelos_status parse_param_record(c3d_reader *r, const unsigned char *sec, 
         goto fail;
     }
     if (tmp->n == tmp->cap) {
-        size_t nc = tmp->cap ? tmp->cap * 2 : 32;
-        gelos_c3d_param *nv = gelos_reallocarray(tmp->v, nc, sizeof *nv);
+        gelos_c3d_param *nv = gelos_grow(tmp->v, &tmp->cap, tmp->cap + 1, sizeof *nv, 32);
         if (!nv) {
             st = rnomem(r, base + pos);
             goto fail;
         }
         tmp->v = nv;
-        tmp->cap = nc;
     }
     tmp->v[tmp->n++] = p;
     return GELOS_OK;

@@ -164,12 +164,10 @@ gelos_status capture_split(capture_cells *c, const char *line, size_t len, char 
     for (;;) {
         gelos_span w;
         if (c->n == c->cap) {
-            size_t nc = c->cap ? c->cap * 2 : 64;
-            gelos_span *nv = gelos_reallocarray(c->v, nc, sizeof *nv);
+            gelos_span *nv = gelos_grow(c->v, &c->cap, c->cap + 1, sizeof *nv, 64);
             if (!nv)
                 return GELOS_ERR_NOMEM;
             c->v = nv;
-            c->cap = nc;
         }
         gelos_cursor_until(&cur, &w, delim);
         c->v[c->n++] = w;

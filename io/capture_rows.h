@@ -82,22 +82,6 @@ unsigned long capture_col(const capture_lines *r, gelos_span cell);
 /* The three doors of a take reader over one gelos_read_fn, `fn`, which reads
  * into the gelos_take * it is handed: defines PREFIX_read_path, _read_file
  * and _read_mem, each clearing the take first. */
-#define CAPTURE_TAKE_DOORS(prefix, fn)                                                          \
-    gelos_status prefix##_read_path(const char *path, gelos_take *t, gelos_diag *d)             \
-    {                                                                                           \
-        memset(t, 0, sizeof *t);                                                                \
-        return gelos_read_path(path, fn, t, d);                                                 \
-    }                                                                                           \
-    gelos_status prefix##_read_file(FILE *f, const char *name, gelos_take *t, gelos_diag *d)    \
-    {                                                                                           \
-        memset(t, 0, sizeof *t);                                                                \
-        return gelos_read_file(f, name, fn, t, d);                                              \
-    }                                                                                           \
-    gelos_status prefix##_read_mem(const void *data, size_t n, const char *name, gelos_take *t, \
-                                   gelos_diag *d)                                               \
-    {                                                                                           \
-        memset(t, 0, sizeof *t);                                                                \
-        return gelos_read_mem(data, n, name, fn, t, d);                                         \
-    }
+#define CAPTURE_TAKE_DOORS(prefix, fn) GELOS_READER_DOORS(prefix, gelos_take, fn)
 
 #endif

@@ -147,12 +147,10 @@ static gelos_status split(col_rd *r)
     while (more) {
         gelos_span s;
         if (r->n_cells == r->cap) {
-            size_t nc = r->cap ? r->cap * 2 : 64;
-            gelos_span *nv = gelos_reallocarray(r->cells, nc, sizeof *nv);
+            gelos_span *nv = gelos_grow(r->cells, &r->cap, r->cap + 1, sizeof *nv, 64);
             if (!nv)
                 return nomem(r);
             r->cells = nv;
-            r->cap = nc;
         }
         if (gelos_cursor_csv_cell(&c, &s, r->delim, NULL, &more))
             return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no,

@@ -134,12 +134,10 @@ gelos_status gelos_eaf_add_tier(gelos_eaf *e, const char *id, size_t *index)
 {
     gelos_eaf_tier *t;
     if (e->n_tiers == e->cap) {
-        size_t cap = e->cap ? 2 * e->cap : 4;
-        gelos_eaf_tier *nt = gelos_reallocarray(e->tiers, cap, sizeof *nt);
+        gelos_eaf_tier *nt = gelos_grow(e->tiers, &e->cap, e->cap + 1, sizeof *nt, 4);
         if (!nt)
             return GELOS_ERR_NOMEM;
         e->tiers = nt;
-        e->cap = cap;
     }
     t = &e->tiers[e->n_tiers];
     memset(t, 0, sizeof *t);
@@ -154,12 +152,10 @@ gelos_status gelos_eaf_add_tier(gelos_eaf *e, const char *id, size_t *index)
 static gelos_status tier_push(gelos_eaf_tier *t, char *id, double start, double end, char *value)
 {
     if (t->n == t->cap) {
-        size_t cap = t->cap ? 2 * t->cap : 16;
-        gelos_eaf_annotation *na = gelos_reallocarray(t->a, cap, sizeof *na);
+        gelos_eaf_annotation *na = gelos_grow(t->a, &t->cap, t->cap + 1, sizeof *na, 16);
         if (!na)
             return GELOS_ERR_NOMEM;
         t->a = na;
-        t->cap = cap;
     }
     t->a[t->n].id = id;
     t->a[t->n].start = start;
@@ -647,248 +643,308 @@ done:
     return st;
 }
 
+/* Where parse_doc is in the document: the open elements, the tier and the
+ * annotation being read, and its value's text so far. */
+typedef struct doc_state {
+    gelos_span stack[EAF_MAX_DEPTH];
+    size_t depth;
+    long cur_tier;  /* -1 outside a TIER */
+    pending cur;    /* annotation being read */
+    int in_ann, in_value, seen_root;
+    char *value, *ann_id;
+    size_t value_n;
+} doc_state;
+
+static gelos_status doc_nomem(reader *r)
+{
+    return gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->x.name, 0, 0, -1, "out of memory");
+}
+
+/* Text or CDATA inside an ANNOTATION_VALUE, appended to the value. */
+static gelos_status doc_text(reader *r, doc_state *ds, const xev *ev)
+{
+    char *piece, *nv;
+    int bad = 0;
+    size_t pn;
+    if (!ds->in_value)
+        return GELOS_OK;
+    piece = ev->kind == X_CDATA ? gelos_span_dup(ev->text) : x_decode(ev->text, &bad);
+    if (!piece)
+        return bad ? gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->x.name, ev->line, ev->col, -1,
+                                    "malformed character reference")
+                   : doc_nomem(r);
+    pn = strlen(piece);
+    nv = gelos_reallocarray(ds->value, ds->value_n + pn + 1, 1);
+    if (!nv) {
+        gelos_free(piece);
+        return doc_nomem(r);
+    }
+    ds->value = nv;
+    memcpy(ds->value + ds->value_n, piece, pn + 1);
+    ds->value_n += pn;
+    gelos_free(piece);
+    return GELOS_OK;
+}
+
+static gelos_status doc_root(reader *r, doc_state *ds, const xev *ev)
+{
+    char el[64];
+    gelos_status st;
+    if (ds->seen_root || !gelos_span_eq(ev->name, "ANNOTATION_DOCUMENT"))
+        return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->x.name, ev->line, ev->col, -1,
+                              "expected the root element ANNOTATION_DOCUMENT, found <%s>",
+                              gelos_span_show(ev->name, el, sizeof el));
+    ds->seen_root = 1;
+    if ((st = attr_dup(r, ev, "AUTHOR", 0, &r->e->author)) ||
+        (st = attr_dup(r, ev, "DATE", 0, &r->e->date)))
+        return st;
+    return GELOS_OK;
+}
+
+static gelos_status doc_media(reader *r, const xev *ev)
+{
+    char *url, *mime, *rel;
+    gelos_status st;
+    if ((st = attr_dup(r, ev, "MEDIA_URL", 1, &url)) != GELOS_OK)
+        return st;
+    if ((st = attr_dup(r, ev, "MIME_TYPE", 0, &mime)) != GELOS_OK) {
+        gelos_free(url);
+        return st;
+    }
+    if ((st = attr_dup(r, ev, "RELATIVE_MEDIA_URL", 0, &rel)) != GELOS_OK ||
+        (!mime && !(mime = gelos_strdup(""))) ||
+        (st = push_media(r->e, url, mime, rel)) != GELOS_OK) {
+        gelos_free(url);
+        gelos_free(mime);
+        gelos_free(rel);
+        if (st == GELOS_OK)
+            st = GELOS_ERR_NOMEM;
+        if (st == GELOS_ERR_NOMEM)
+            gelos_diag_set(r->d, st, r->x.name, 0, 0, -1, "out of memory");
+        return st;
+    }
+    return GELOS_OK;
+}
+
+static gelos_status doc_slot(reader *r, const xev *ev)
+{
+    const xattr *v = x_attr(ev, "TIME_VALUE");
+    slot s;
+    char el[64];
+    gelos_status st;
+    s.ms = NAN;
+    if (v) {
+        unsigned long ms;
+        if (gelos_span_to_ulong(gelos_span_trim(v->value), &ms, 0xFFFFFFFFul))
+            return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->x.name, ev->line, ev->col, -1,
+                                  "TIME_VALUE \"%s\" is not a whole number of ms",
+                                  gelos_span_show(v->value, el, sizeof el));
+        s.ms = (double)ms;
+    }
+    if ((st = attr_dup(r, ev, "TIME_SLOT_ID", 1, &s.id)) != GELOS_OK)
+        return st;
+    if (r->n_slots == r->cap_slots) {
+        slot *ns = gelos_grow(r->slots, &r->cap_slots, r->cap_slots + 1, sizeof *ns, 64);
+        if (!ns) {
+            gelos_free(s.id);
+            return doc_nomem(r);
+        }
+        r->slots = ns;
+    }
+    r->slots[r->n_slots++] = s;
+    return GELOS_OK;
+}
+
+static gelos_status doc_tier(reader *r, doc_state *ds, const xev *ev)
+{
+    char *id, *parent;
+    size_t idx;
+    gelos_status st;
+    if ((st = attr_dup(r, ev, "TIER_ID", 1, &id)) != GELOS_OK)
+        return st;
+    if ((st = attr_dup(r, ev, "PARENT_REF", 0, &parent)) != GELOS_OK) {
+        gelos_free(id);
+        return st;
+    }
+    st = gelos_eaf_add_tier(r->e, id, &idx);
+    gelos_free(id);
+    if (st != GELOS_OK) {
+        gelos_free(parent);
+        gelos_diag_set(r->d, st, r->x.name, 0, 0, -1, "out of memory");
+        return st;
+    }
+    r->e->tiers[idx].parent = parent;
+    ds->cur_tier = (long)idx;
+    return GELOS_OK;
+}
+
+static int is_annotation(gelos_span name)
+{
+    return gelos_span_eq(name, "ALIGNABLE_ANNOTATION") || gelos_span_eq(name, "REF_ANNOTATION");
+}
+
+/* An annotation opens: its id and its time slots or the annotation it
+ * refers to. */
+static gelos_status doc_annotation_open(reader *r, doc_state *ds, const xev *ev)
+{
+    int align = gelos_span_eq(ev->name, "ALIGNABLE_ANNOTATION");
+    gelos_status st;
+    if (ds->cur_tier < 0 || ds->in_ann)
+        return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->x.name, ev->line, ev->col, -1,
+                              "annotation outside a tier");
+    memset(&ds->cur, 0, sizeof ds->cur);
+    if ((st = attr_dup(r, ev, "ANNOTATION_ID", 1, &ds->ann_id)) ||
+        (align && (st = attr_dup(r, ev, "TIME_SLOT_REF1", 1, &ds->cur.ref1))) ||
+        (align && (st = attr_dup(r, ev, "TIME_SLOT_REF2", 1, &ds->cur.ref2))) ||
+        (!align && (st = attr_dup(r, ev, "ANNOTATION_REF", 1, &ds->cur.ref))))
+        return st;
+    ds->in_ann = 1;
+    gelos_free(ds->value);
+    ds->value = NULL;
+    ds->value_n = 0;
+    return GELOS_OK;
+}
+
+/* An annotation closes: pushed on its tier with its value, its times left
+ * for resolve. */
+static gelos_status doc_annotation_close(reader *r, doc_state *ds)
+{
+    gelos_eaf_tier *t = &r->e->tiers[ds->cur_tier];
+    gelos_status st;
+    if (!ds->value && !(ds->value = gelos_strdup("")))
+        return doc_nomem(r);
+    if (r->n_pend == r->cap_pend) {
+        pending *np = gelos_grow(r->pend, &r->cap_pend, r->cap_pend + 1, sizeof *np, 64);
+        if (!np)
+            return doc_nomem(r);
+        r->pend = np;
+    }
+    if ((st = tier_push(t, ds->ann_id, NAN, NAN, ds->value)) != GELOS_OK) {
+        gelos_diag_set(r->d, st, r->x.name, 0, 0, -1, "out of memory");
+        return st;
+    }
+    ds->ann_id = NULL;
+    ds->value = NULL;
+    ds->value_n = 0;
+    ds->cur.tier = (size_t)ds->cur_tier;
+    ds->cur.index = t->n - 1;
+    r->pend[r->n_pend++] = ds->cur;
+    memset(&ds->cur, 0, sizeof ds->cur);
+    ds->in_ann = 0;
+    return GELOS_OK;
+}
+
+/* A start tag: the element's own work, then it is pushed on the stack.
+ * *closed is set when it also closes at once (an empty annotation). */
+static gelos_status doc_start(reader *r, doc_state *ds, const xev *ev, int *closed)
+{
+    char el[64];
+    gelos_status st = GELOS_OK;
+    *closed = 0;
+    if (ds->depth == 0) {
+        st = doc_root(r, ds, ev);
+    } else if (gelos_span_eq(ev->name, "HEADER")) {
+        const xattr *u = x_attr(ev, "TIME_UNITS");
+        if (u && !gelos_span_eq(u->value, "milliseconds"))
+            return gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->x.name, ev->line, ev->col, -1,
+                                  "TIME_UNITS \"%s\": only milliseconds are supported",
+                                  gelos_span_show(u->value, el, sizeof el));
+    } else if (gelos_span_eq(ev->name, "MEDIA_DESCRIPTOR")) {
+        st = doc_media(r, ev);
+    } else if (gelos_span_eq(ev->name, "TIME_SLOT")) {
+        st = doc_slot(r, ev);
+    } else if (gelos_span_eq(ev->name, "TIER")) {
+        st = doc_tier(r, ds, ev);
+    } else if (is_annotation(ev->name)) {
+        st = doc_annotation_open(r, ds, ev);
+    } else if (gelos_span_eq(ev->name, "ANNOTATION_VALUE") && ds->in_ann) {
+        ds->in_value = 1;
+    }
+    if (st)
+        return st;
+    if (ev->empty && !is_annotation(ev->name)) {
+        ds->in_value = 0;
+        if (ds->depth == 0)
+            return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->x.name, ev->line, ev->col, -1,
+                                  "empty document element");
+        return GELOS_OK;
+    }
+    if (ds->depth == EAF_MAX_DEPTH)
+        return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->x.name, ev->line, ev->col, -1,
+                              "elements nested deeper than %d", EAF_MAX_DEPTH);
+    ds->stack[ds->depth++] = ev->name;
+    if (ev->empty) {
+        ds->depth--; /* an empty annotation element closes at once */
+        *closed = 1;
+    }
+    return GELOS_OK;
+}
+
+/* An element named `name` closed. */
+static gelos_status doc_closed(reader *r, doc_state *ds, gelos_span name)
+{
+    if (gelos_span_eq(name, "ANNOTATION_VALUE"))
+        ds->in_value = 0;
+    else if (is_annotation(name) && ds->in_ann)
+        return doc_annotation_close(r, ds);
+    else if (gelos_span_eq(name, "TIER"))
+        ds->cur_tier = -1;
+    return GELOS_OK;
+}
+
 static gelos_status parse_doc(reader *r)
 {
     xev ev;
-    gelos_span stack[EAF_MAX_DEPTH];
-    size_t depth = 0;
-    long cur_tier = -1;
-    pending cur;           /* annotation being read */
-    int in_ann = 0, in_value = 0, seen_root = 0;
-    char *value = NULL, *ann_id = NULL;
-    size_t value_n = 0;
+    doc_state ds;
     gelos_status st = GELOS_OK;
     char el[64];
 
-    memset(&cur, 0, sizeof cur);
+    memset(&ds, 0, sizeof ds);
+    ds.cur_tier = -1;
     for (;;) {
+        int closed = 1;
         if ((st = x_next(&r->x, &ev)) != GELOS_OK)
             goto fail;
         if (ev.kind == X_EOF)
             break;
         if (ev.kind == X_TEXT || ev.kind == X_CDATA) {
-            char *piece, *nv;
-            int bad = 0;
-            size_t pn;
-            if (!in_value)
-                continue;
-            if (ev.kind == X_CDATA)
-                piece = gelos_span_dup(ev.text);
-            else
-                piece = x_decode(ev.text, &bad);
-            if (!piece) {
-                st = bad ? gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->x.name, ev.line, ev.col, -1,
-                                          "malformed character reference")
-                         : gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->x.name, 0, 0, -1,
-                                          "out of memory");
+            if ((st = doc_text(r, &ds, &ev)) != GELOS_OK)
                 goto fail;
-            }
-            pn = strlen(piece);
-            nv = gelos_reallocarray(value, value_n + pn + 1, 1);
-            if (!nv) {
-                gelos_free(piece);
-                st = gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->x.name, 0, 0, -1, "out of memory");
-                goto fail;
-            }
-            value = nv;
-            memcpy(value + value_n, piece, pn + 1);
-            value_n += pn;
-            gelos_free(piece);
             continue;
         }
         if (ev.kind == X_END) {
-            if (depth == 0 || stack[depth - 1].n != ev.name.n ||
-                memcmp(stack[depth - 1].p, ev.name.p, ev.name.n) != 0) {
+            if (ds.depth == 0 || ds.stack[ds.depth - 1].n != ev.name.n ||
+                memcmp(ds.stack[ds.depth - 1].p, ev.name.p, ev.name.n) != 0) {
                 st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->x.name, ev.line, ev.col, -1,
                                     "end tag </%s> does not close the open element",
                                     gelos_span_show(ev.name, el, sizeof el));
                 goto fail;
             }
-            depth--;
-        } else {
-            /* X_START */
-            if (depth == 0) {
-                if (seen_root || !gelos_span_eq(ev.name, "ANNOTATION_DOCUMENT")) {
-                    st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->x.name, ev.line, ev.col, -1,
-                                        "expected the root element ANNOTATION_DOCUMENT, found <%s>",
-                                        gelos_span_show(ev.name, el, sizeof el));
-                    goto fail;
-                }
-                seen_root = 1;
-                if ((st = attr_dup(r, &ev, "AUTHOR", 0, &r->e->author)) ||
-                    (st = attr_dup(r, &ev, "DATE", 0, &r->e->date)))
-                    goto fail;
-            } else if (gelos_span_eq(ev.name, "HEADER")) {
-                const xattr *u = x_attr(&ev, "TIME_UNITS");
-                if (u && !gelos_span_eq(u->value, "milliseconds")) {
-                    st = gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->x.name, ev.line, ev.col,
-                                        -1, "TIME_UNITS \"%s\": only milliseconds are supported",
-                                        gelos_span_show(u->value, el, sizeof el));
-                    goto fail;
-                }
-            } else if (gelos_span_eq(ev.name, "MEDIA_DESCRIPTOR")) {
-                char *url, *mime, *rel;
-                if ((st = attr_dup(r, &ev, "MEDIA_URL", 1, &url)) != GELOS_OK)
-                    goto fail;
-                if ((st = attr_dup(r, &ev, "MIME_TYPE", 0, &mime)) != GELOS_OK) {
-                    gelos_free(url);
-                    goto fail;
-                }
-                if ((st = attr_dup(r, &ev, "RELATIVE_MEDIA_URL", 0, &rel)) != GELOS_OK ||
-                    (!mime && !(mime = gelos_strdup(""))) ||
-                    (st = push_media(r->e, url, mime, rel)) != GELOS_OK) {
-                    gelos_free(url);
-                    gelos_free(mime);
-                    gelos_free(rel);
-                    if (st == GELOS_OK)
-                        st = GELOS_ERR_NOMEM;
-                    if (st == GELOS_ERR_NOMEM)
-                        gelos_diag_set(r->d, st, r->x.name, 0, 0, -1, "out of memory");
-                    goto fail;
-                }
-            } else if (gelos_span_eq(ev.name, "TIME_SLOT")) {
-                const xattr *v = x_attr(&ev, "TIME_VALUE");
-                slot s;
-                s.ms = NAN;
-                if (v) {
-                    unsigned long ms;
-                    if (gelos_span_to_ulong(gelos_span_trim(v->value), &ms, 0xFFFFFFFFul)) {
-                        st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->x.name, ev.line, ev.col,
-                                            -1, "TIME_VALUE \"%s\" is not a whole number of ms",
-                                            gelos_span_show(v->value, el, sizeof el));
-                        goto fail;
-                    }
-                    s.ms = (double)ms;
-                }
-                if ((st = attr_dup(r, &ev, "TIME_SLOT_ID", 1, &s.id)) != GELOS_OK)
-                    goto fail;
-                if (r->n_slots == r->cap_slots) {
-                    size_t cap = r->cap_slots ? 2 * r->cap_slots : 64;
-                    slot *ns = gelos_reallocarray(r->slots, cap, sizeof *ns);
-                    if (!ns) {
-                        gelos_free(s.id);
-                        st = gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->x.name, 0, 0, -1,
-                                            "out of memory");
-                        goto fail;
-                    }
-                    r->slots = ns;
-                    r->cap_slots = cap;
-                }
-                r->slots[r->n_slots++] = s;
-            } else if (gelos_span_eq(ev.name, "TIER")) {
-                char *id, *parent;
-                size_t idx;
-                if ((st = attr_dup(r, &ev, "TIER_ID", 1, &id)) != GELOS_OK)
-                    goto fail;
-                if ((st = attr_dup(r, &ev, "PARENT_REF", 0, &parent)) != GELOS_OK) {
-                    gelos_free(id);
-                    goto fail;
-                }
-                st = gelos_eaf_add_tier(r->e, id, &idx);
-                gelos_free(id);
-                if (st != GELOS_OK) {
-                    gelos_free(parent);
-                    gelos_diag_set(r->d, st, r->x.name, 0, 0, -1, "out of memory");
-                    goto fail;
-                }
-                r->e->tiers[idx].parent = parent;
-                cur_tier = (long)idx;
-            } else if (gelos_span_eq(ev.name, "ALIGNABLE_ANNOTATION") ||
-                       gelos_span_eq(ev.name, "REF_ANNOTATION")) {
-                int align = gelos_span_eq(ev.name, "ALIGNABLE_ANNOTATION");
-                if (cur_tier < 0 || in_ann) {
-                    st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->x.name, ev.line, ev.col, -1,
-                                        "annotation outside a tier");
-                    goto fail;
-                }
-                memset(&cur, 0, sizeof cur);
-                if ((st = attr_dup(r, &ev, "ANNOTATION_ID", 1, &ann_id)) ||
-                    (align && (st = attr_dup(r, &ev, "TIME_SLOT_REF1", 1, &cur.ref1))) ||
-                    (align && (st = attr_dup(r, &ev, "TIME_SLOT_REF2", 1, &cur.ref2))) ||
-                    (!align && (st = attr_dup(r, &ev, "ANNOTATION_REF", 1, &cur.ref))))
-                    goto fail;
-                in_ann = 1;
-                gelos_free(value);
-                value = NULL;
-                value_n = 0;
-            } else if (gelos_span_eq(ev.name, "ANNOTATION_VALUE") && in_ann) {
-                in_value = 1;
-            }
-            if (ev.empty && !gelos_span_eq(ev.name, "ALIGNABLE_ANNOTATION") &&
-                !gelos_span_eq(ev.name, "REF_ANNOTATION")) {
-                in_value = 0;
-                if (depth == 0) {
-                    st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->x.name, ev.line, ev.col, -1,
-                                        "empty document element");
-                    goto fail;
-                }
-                continue;
-            }
-            if (depth == EAF_MAX_DEPTH) {
-                st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->x.name, ev.line, ev.col, -1,
-                                    "elements nested deeper than %d", EAF_MAX_DEPTH);
-                goto fail;
-            }
-            stack[depth++] = ev.name;
-            if (!ev.empty)
-                continue;
-            depth--; /* an empty annotation element closes at once */
+            ds.depth--;
+        } else if ((st = doc_start(r, &ds, &ev, &closed)) != GELOS_OK) {
+            goto fail;
         }
-        /* an element closed: ev.name */
-        if (gelos_span_eq(ev.name, "ANNOTATION_VALUE")) {
-            in_value = 0;
-        } else if ((gelos_span_eq(ev.name, "ALIGNABLE_ANNOTATION") ||
-                    gelos_span_eq(ev.name, "REF_ANNOTATION")) && in_ann) {
-            gelos_eaf_tier *t = &r->e->tiers[cur_tier];
-            if (!value && !(value = gelos_strdup(""))) {
-                st = gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->x.name, 0, 0, -1, "out of memory");
-                goto fail;
-            }
-            if (r->n_pend == r->cap_pend) {
-                size_t cap = r->cap_pend ? 2 * r->cap_pend : 64;
-                pending *np = gelos_reallocarray(r->pend, cap, sizeof *np);
-                if (!np) {
-                    st = gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->x.name, 0, 0, -1,
-                                        "out of memory");
-                    goto fail;
-                }
-                r->pend = np;
-                r->cap_pend = cap;
-            }
-            if ((st = tier_push(t, ann_id, NAN, NAN, value)) != GELOS_OK) {
-                gelos_diag_set(r->d, st, r->x.name, 0, 0, -1, "out of memory");
-                goto fail;
-            }
-            ann_id = NULL;
-            value = NULL;
-            value_n = 0;
-            cur.tier = (size_t)cur_tier;
-            cur.index = t->n - 1;
-            r->pend[r->n_pend++] = cur;
-            memset(&cur, 0, sizeof cur);
-            in_ann = 0;
-        } else if (gelos_span_eq(ev.name, "TIER")) {
-            cur_tier = -1;
-        }
+        if (closed && (st = doc_closed(r, &ds, ev.name)) != GELOS_OK)
+            goto fail;
     }
-    if (!seen_root) {
+    if (!ds.seen_root) {
         st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->x.name, ev.line, ev.col, -1,
                             "no ANNOTATION_DOCUMENT element");
         goto fail;
     }
-    if (depth) {
+    if (ds.depth) {
         st = gelos_diag_set(r->d, GELOS_ERR_TRUNCATED, r->x.name, ev.line, ev.col, -1,
                             "file ends inside <%s>",
-                            gelos_span_show(stack[depth - 1], el, sizeof el));
+                            gelos_span_show(ds.stack[ds.depth - 1], el, sizeof el));
         goto fail;
     }
     return GELOS_OK;
 fail:
-    gelos_free(value);
-    gelos_free(ann_id);
-    gelos_free(cur.ref1);
-    gelos_free(cur.ref2);
-    gelos_free(cur.ref);
+    gelos_free(ds.value);
+    gelos_free(ds.ann_id);
+    gelos_free(ds.cur.ref1);
+    gelos_free(ds.cur.ref2);
+    gelos_free(ds.cur.ref);
     return st ? st : GELOS_ERR_FORMAT;
 }
 

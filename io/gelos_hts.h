@@ -46,10 +46,13 @@ GELOS_API int gelos_hts_question_match(const gelos_hts_question *q, const char *
  * quoted or not, blank lines and lines of other commands skipped, a
  * question may run over several lines. Errors give line:column.
  * `qs` is overwritten; on failure it is left empty. */
-GELOS_API gelos_status gelos_hts_qset_read_mem(const void *data, size_t n, const char *name,
-                                               gelos_hts_qset *qs, gelos_diag *d);
+GELOS_API gelos_status gelos_hts_qset_read_src(gelos_src *s, gelos_hts_qset *qs, gelos_diag *d);
 GELOS_API gelos_status gelos_hts_qset_read_path(const char *path, gelos_hts_qset *qs,
                                                 gelos_diag *d);
+GELOS_API gelos_status gelos_hts_qset_read_file(FILE *f, const char *name, gelos_hts_qset *qs,
+                                                gelos_diag *d);
+GELOS_API gelos_status gelos_hts_qset_read_mem(const void *data, size_t n, const char *name,
+                                               gelos_hts_qset *qs, gelos_diag *d);
 /* One line per question, `QS "name" { "p1","p2" }` (the form both HHEd and
  * hts_engine's tree parser take). The path variant writes atomically. */
 GELOS_API gelos_status gelos_hts_qset_write_file(FILE *f, const gelos_hts_qset *qs,
@@ -67,6 +70,8 @@ GELOS_API gelos_status gelos_hts_list_read_path(const char *path, char ***names,
                                                 gelos_diag *d);
 GELOS_API gelos_status gelos_hts_list_read_mem(const void *data, size_t size, const char *name,
                                                char ***names, size_t *n, gelos_diag *d);
+GELOS_API gelos_status gelos_hts_list_read_file(FILE *f, const char *name, char ***names,
+                                                size_t *n, gelos_diag *d);
 
 /* HTS window file for dynamic features: "<n> c1 c2 ... cn" on one line
  * (as the HTS demo's data/win/mgc.win1, ...). */
@@ -82,6 +87,8 @@ GELOS_API gelos_status gelos_hts_win_read_path(const char *path, double *coef, s
                                                size_t *n, gelos_diag *d);
 GELOS_API gelos_status gelos_hts_win_read_mem(const void *data, size_t size, const char *name,
                                               double *coef, size_t max, size_t *n, gelos_diag *d);
+GELOS_API gelos_status gelos_hts_win_read_file(FILE *f, const char *name, double *coef,
+                                               size_t max, size_t *n, gelos_diag *d);
 
 #ifdef __cplusplus
 }

@@ -92,6 +92,17 @@ GELOS_API gelos_status gelos_jvalue_read(gelos_src *src, gelos_jvalue *v, gelos_
 GELOS_API gelos_status gelos_jvalue_read_path(const char *path, gelos_jvalue *v, gelos_diag *d);
 GELOS_API gelos_status gelos_jvalue_read_mem(const void *data, size_t n, const char *name,
                                              gelos_jvalue *v, gelos_diag *d);
+
+/* The common form of a reader of a JSON-based file (neutral face, blink
+ * model, ...): the document of source s parsed, then checked and turned
+ * into `out` by from_tree(root, name, out, d) (name the source's, for the
+ * messages); the tree is freed here either way. With
+ * GELOS_READER_DOORS (gelos_core.h) over a gelos_read_fn that calls this,
+ * a reader's three doors are a few lines. */
+typedef gelos_status (*gelos_json_tree_fn)(const gelos_jvalue *root, const char *name, void *out,
+                                           gelos_diag *d);
+GELOS_API gelos_status gelos_json_read_tree(gelos_src *s, gelos_json_tree_fn from_tree, void *out,
+                                            gelos_diag *d);
 /* Release everything below v and make it NULL-typed. NULL is accepted. */
 GELOS_API void gelos_jvalue_free(gelos_jvalue *v);
 

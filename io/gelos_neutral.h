@@ -71,6 +71,8 @@ GELOS_API gelos_status gelos_neutral_file_read_src(gelos_src *s, gelos_neutral_f
                                                    gelos_diag *d);
 GELOS_API gelos_status gelos_neutral_file_read_path(const char *path, gelos_neutral_file *f,
                                                     gelos_diag *d);
+GELOS_API gelos_status gelos_neutral_file_read_file(FILE *fp, const char *name,
+                                                    gelos_neutral_file *f, gelos_diag *d);
 GELOS_API gelos_status gelos_neutral_file_read_mem(const void *data, size_t n, const char *name,
                                                    gelos_neutral_file *f, gelos_diag *d);
 

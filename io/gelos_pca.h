@@ -58,6 +58,8 @@ GELOS_API gelos_status gelos_pca_model_validate(const gelos_pca_model *m, gelos_
 GELOS_API gelos_status gelos_pca_model_read_src(gelos_src *s, gelos_pca_model *m, gelos_diag *d);
 GELOS_API gelos_status gelos_pca_model_read_path(const char *path, gelos_pca_model *m,
                                                  gelos_diag *d);
+GELOS_API gelos_status gelos_pca_model_read_file(FILE *f, const char *name, gelos_pca_model *m,
+                                                 gelos_diag *d);
 GELOS_API gelos_status gelos_pca_model_read_mem(const void *data, size_t n, const char *name,
                                                 gelos_pca_model *m, gelos_diag *d);
 

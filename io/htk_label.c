@@ -52,12 +52,10 @@ static int label_ok(const char *s)
 static gelos_status lab_push(gelos_htk_lab *lab, long long start, long long end, char *label)
 {
     if (lab->n == lab->cap) {
-        size_t cap = lab->cap ? lab->cap * 2 : 16;
-        gelos_htk_seg *ns = gelos_reallocarray(lab->segs, cap, sizeof *ns);
+        gelos_htk_seg *ns = gelos_grow(lab->segs, &lab->cap, lab->cap + 1, sizeof *ns, 16);
         if (!ns)
             return GELOS_ERR_NOMEM;
         lab->segs = ns;
-        lab->cap = cap;
     }
     lab->segs[lab->n].start = start;
     lab->segs[lab->n].end = end;

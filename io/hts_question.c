@@ -64,12 +64,10 @@ static int token_ok(const char *s, size_t n)
 static gelos_status qset_push(gelos_hts_qset *qs, gelos_hts_question *q)
 {
     if (qs->n == qs->cap) {
-        size_t cap = qs->cap ? 2 * qs->cap : 32;
-        gelos_hts_question *nq = gelos_reallocarray(qs->q, cap, sizeof *nq);
+        gelos_hts_question *nq = gelos_grow(qs->q, &qs->cap, qs->cap + 1, sizeof *nq, 32);
         if (!nq)
             return GELOS_ERR_NOMEM;
         qs->q = nq;
-        qs->cap = cap;
     }
     qs->q[qs->n++] = *q;
     return GELOS_OK;
@@ -185,8 +183,8 @@ static unsigned long q_col(const qlex *x)
     return (unsigned long)(x->p - x->ls) + 1;
 }
 
-gelos_status gelos_hts_qset_read_mem(const void *data, size_t n, const char *name,
-                                     gelos_hts_qset *qs, gelos_diag *d)
+static gelos_status qset_parse(const void *data, size_t n, const char *name, gelos_hts_qset *qs,
+                               gelos_diag *d)
 {
     qlex x;
     gelos_hts_question q;
@@ -276,29 +274,27 @@ fail:
     return st;
 }
 
-gelos_status gelos_hts_qset_read_path(const char *path, gelos_hts_qset *qs, gelos_diag *d)
+/* A question file is parsed from one buffer: the source's memory or a
+ * copy of the file (at most 1 GiB). */
+static gelos_status qset_read(gelos_src *s, void *qs, gelos_diag *d)
 {
-    gelos_src *s = NULL;
-    gelos_status st;
-    uint64_t size;
-    char *buf;
-    gelos_hts_qset_init(qs);
-    if ((st = gelos_src_open_path(&s, path, d)) != GELOS_OK)
-        return st;
-    size = gelos_src_size(s);
-    buf = size < ((uint64_t)1 << 30) ? gelos_malloc((size_t)size + 1) : NULL;
-    if (!buf) {
-        gelos_src_close(s);
-        return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
-    }
-    if (gelos_src_read(s, buf, (size_t)size) != (size_t)size)
-        st = gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "read error");
-    else
-        st = gelos_hts_qset_read_mem(buf, (size_t)size, path, qs, d);
-    gelos_free(buf);
-    gelos_src_close(s);
+    const unsigned char *data;
+    unsigned char *owned;
+    size_t n;
+    gelos_status st = gelos_src_whole(s, (size_t)1 << 30, "a question file", &data, &n, &owned, d);
+    if (st == GELOS_OK)
+        st = qset_parse(data, n, gelos_src_name(s), qs, d);
+    gelos_free(owned);
     return st;
 }
+
+gelos_status gelos_hts_qset_read_src(gelos_src *s, gelos_hts_qset *qs, gelos_diag *d)
+{
+    gelos_hts_qset_init(qs);
+    return qset_read(s, qs, d);
+}
+
+GELOS_READER_DOORS(gelos_hts_qset, gelos_hts_qset, qset_read)
 
 /* ---- writing ------------------------------------------------------------------ */
 
@@ -414,6 +410,18 @@ gelos_status gelos_hts_list_read_mem(const void *data, size_t size, const char *
     if ((st = gelos_src_open_mem(&s, data, size, name, d)) != GELOS_OK)
         return st;
     return list_read(s, name ? name : "", names, n, d);
+}
+
+gelos_status gelos_hts_list_read_file(FILE *f, const char *name, char ***names, size_t *n,
+                                      gelos_diag *d)
+{
+    gelos_src *s = NULL;
+    gelos_status st;
+    *names = NULL;
+    *n = 0;
+    if ((st = gelos_src_open_file(&s, f, name, d)) != GELOS_OK)
+        return st;
+    return list_read(s, name ? name : "<stream>", names, n, d);
 }
 
 typedef struct win_ud {
@@ -558,6 +566,19 @@ gelos_status gelos_hts_win_read_mem(const void *data, size_t size, const char *n
 {
     gelos_src *s;
     gelos_status st = gelos_src_open_mem(&s, data, size, name, d);
+    *n = 0;
+    if (st)
+        return st;
+    st = gelos_hts_win_read_src(s, coef, max, n, d);
+    gelos_src_close(s);
+    return st;
+}
+
+gelos_status gelos_hts_win_read_file(FILE *f, const char *name, double *coef, size_t max,
+                                     size_t *n, gelos_diag *d)
+{
+    gelos_src *s;
+    gelos_status st = gelos_src_open_file(&s, f, name, d);
     *n = 0;
     if (st)
         return st;

@@ -153,19 +153,226 @@ typedef struct wstream {
     int has_tree, has_gv;
 } wstream;
 
+/* A voice being laid out: its streams (with the padding stream, index
+ * v->n_streams, when ns is one more), where each blob of [DATA] landed,
+ * and scratch arrays of n_states trees and pdfs. */
+typedef struct vlayout {
+    const gelos_voice *v;
+    size_t ns;
+    wstream *ws; /* [ns] */
+    range dur_pdf, dur_tree;
+    const gelos_tree **trees;
+    const double **pdfs;
+} vlayout;
+
+#define SNAME(L, s) ((s) < (L)->v->n_streams ? (L)->v->streams[s].name : PAD_NAME)
+
+static size_t n_windows(const vlayout *L, size_t s)
+{
+    return s < L->v->n_streams ? L->v->streams[s].n_windows : 1;
+}
+
+/* [DATA], in the order of hts_engine's own voices: the duration pdfs and
+ * tree, */
+static gelos_status data_duration(vlayout *L, gelos_vbuf *data, gelos_diag *d)
+{
+    const gelos_voice *v = L->v;
+    size_t start = data->n;
+    gelos_status st;
+    L->trees[0] = &v->dur_tree;
+    L->pdfs[0] = v->dur_pdf;
+    if ((st = put_pdfs(data, 1, L->trees, L->pdfs, 2 * v->n_states, v->n_states, "duration", d)))
+        return st;
+    L->dur_pdf = blob_end(data, start);
+    start = data->n;
+    put_qs(data, &v->questions);
+    if ((st = gelos_tree_hts_text(data, &v->dur_tree, &v->questions, "{*}[2]", "dur_s2", d)))
+        return st;
+    L->dur_tree = blob_end(data, start);
+    return GELOS_OK;
+}
+
+/* every stream's windows (the padding stream's: the one coefficient 1), */
+static void data_windows(vlayout *L, gelos_vbuf *data)
+{
+    static const double one = 1;
+    size_t s, i;
+    for (s = 0; s < L->ns; s++)
+        for (i = 0; i < n_windows(L, s); i++) {
+            size_t start = data->n;
+            if (s < L->v->n_streams)
+                put_window(data, L->v->streams[s].win[i], L->v->streams[s].win_len[i]);
+            else
+                put_window(data, &one, 1);
+            L->ws[s].win[i] = blob_end(data, start);
+        }
+}
+
+/* every stream's pdfs (the padding stream's: one pdf, mean 0, variance 1,
+ * for every state, no tree), */
+static gelos_status data_stream_pdfs(vlayout *L, gelos_vbuf *data, gelos_diag *d)
+{
+    const gelos_voice *v = L->v;
+    size_t s, i;
+    gelos_status st;
+    for (s = 0; s < L->ns; s++) {
+        size_t start = data->n;
+        if (s < v->n_streams) {
+            const gelos_vstream *vs = &v->streams[s];
+            for (i = 0; i < v->n_states; i++) {
+                L->trees[i] = &vs->trees[i];
+                L->pdfs[i] = vs->pdf[i];
+            }
+            if ((st = put_pdfs(data, v->n_states, L->trees, L->pdfs, gelos_vstream_pdf_size(vs),
+                               vs->vector_length * vs->n_windows, vs->name, d)))
+                return st;
+        } else {
+            put_u32(data, 1);
+            put_f32(data, 0, 0);
+            put_f32(data, 1, 1);
+        }
+        L->ws[s].pdf = blob_end(data, start);
+    }
+    return GELOS_OK;
+}
+
+/* every stream's trees, one per state, */
+static gelos_status data_stream_trees(vlayout *L, gelos_vbuf *data, gelos_diag *d)
+{
+    const gelos_voice *v = L->v;
+    size_t s, i;
+    char pattern[32], prefix[64];
+    gelos_status st;
+    for (s = 0; s < v->n_streams; s++) {
+        const gelos_vstream *vs = &v->streams[s];
+        size_t start = data->n;
+        put_qs(data, &v->questions);
+        for (i = 0; i < v->n_states; i++) {
+            snprintf(pattern, sizeof pattern, "{*}[%zu]", i + 2);
+            snprintf(prefix, sizeof prefix, "%s_s%zu", vs->name, i + 2);
+            if ((st = gelos_tree_hts_text(data, &vs->trees[i], &v->questions, pattern, prefix, d)))
+                return st;
+            gelos_vbuf_str(data, "\n");
+        }
+        L->ws[s].tree = blob_end(data, start);
+        L->ws[s].has_tree = 1;
+    }
+    return GELOS_OK;
+}
+
+/* then the global variance pdfs and trees of the streams that have them. */
+static gelos_status data_gv(vlayout *L, gelos_vbuf *data, gelos_diag *d)
+{
+    const gelos_voice *v = L->v;
+    size_t s;
+    char prefix[64];
+    gelos_status st;
+    for (s = 0; s < v->n_streams; s++) {
+        const gelos_vstream *vs = &v->streams[s];
+        size_t start = data->n;
+        if (!vs->gv_tree.n_pdfs)
+            continue;
+        L->trees[0] = &vs->gv_tree;
+        L->pdfs[0] = vs->gv_pdf;
+        if ((st = put_pdfs(data, 1, L->trees, L->pdfs, 2 * vs->vector_length, vs->vector_length,
+                           "GV", d)))
+            return st;
+        L->ws[s].gv_pdf = blob_end(data, start);
+        L->ws[s].has_gv = 1;
+    }
+    for (s = 0; s < v->n_streams; s++) {
+        const gelos_vstream *vs = &v->streams[s];
+        size_t start = data->n;
+        if (!L->ws[s].has_gv)
+            continue;
+        put_qs(data, &v->questions);
+        snprintf(prefix, sizeof prefix, "gv_%s", vs->name);
+        if ((st = gelos_tree_hts_text(data, &vs->gv_tree, &v->questions, "{*}[2]", prefix, d)))
+            return st;
+        L->ws[s].gv_tree = blob_end(data, start);
+    }
+    return GELOS_OK;
+}
+
+/* The header's [GLOBAL] and [STREAM] sections, */
+static void header_global_stream(const vlayout *L, gelos_vbuf *hdr)
+{
+    const gelos_voice *v = L->v;
+    size_t s, i, ns = L->ns;
+    gelos_vbuf_printf(hdr,
+                      "[GLOBAL]\nHTS_VOICE_VERSION:%s\nSAMPLING_FREQUENCY:%zu\nFRAME_PERIOD:%zu\n"
+                      "NUM_STATES:%zu\nNUM_STREAMS:%zu\nSTREAM_TYPE:",
+                      v->format_version[0] ? v->format_version : "1.0", v->sampling_frequency,
+                      v->frame_period, v->n_states, ns);
+    for (s = 0; s < ns; s++)
+        gelos_vbuf_printf(hdr, "%s%s", s ? "," : "", SNAME(L, s));
+    gelos_vbuf_printf(hdr, "\nFULLCONTEXT_FORMAT:%s\nFULLCONTEXT_VERSION:1.0\n",
+                      v->name[0] ? v->name : "gelos");
+    if (v->n_gv_off) {
+        gelos_vbuf_str(hdr, "GV_OFF_CONTEXT:");
+        for (i = 0; i < v->n_gv_off; i++)
+            gelos_vbuf_printf(hdr, "%s\"%s\"", i ? "," : "", v->gv_off[i]);
+        gelos_vbuf_str(hdr, "\n");
+    }
+    gelos_vbuf_printf(hdr, "COMMENT:%s\n[STREAM]\n", v->comment);
+    for (s = 0; s < ns; s++)
+        gelos_vbuf_printf(hdr, "VECTOR_LENGTH[%s]:%zu\n", SNAME(L, s),
+                          s < v->n_streams ? v->streams[s].vector_length : (size_t)1);
+    for (s = 0; s < ns; s++)
+        gelos_vbuf_printf(hdr, "IS_MSD[%s]:%d\n", SNAME(L, s),
+                          s < v->n_streams && v->streams[s].is_msd ? 1 : 0);
+    for (s = 0; s < ns; s++)
+        gelos_vbuf_printf(hdr, "NUM_WINDOWS[%s]:%zu\n", SNAME(L, s), n_windows(L, s));
+    for (s = 0; s < ns; s++)
+        gelos_vbuf_printf(hdr, "USE_GV[%s]:%d\n", SNAME(L, s),
+                          s < v->n_streams && v->streams[s].use_gv ? 1 : 0);
+    for (s = 0; s < ns; s++)
+        gelos_vbuf_printf(hdr, "OPTION[%s]:\n", SNAME(L, s));
+}
+
+/* and its [POSITION] section: where each blob of [DATA] is. */
+static void header_position(const vlayout *L, gelos_vbuf *hdr)
+{
+    const wstream *ws = L->ws;
+    size_t s, i, ns = L->ns;
+    gelos_vbuf_printf(hdr, "[POSITION]\nDURATION_PDF:%zu-%zu\nDURATION_TREE:%zu-%zu\n",
+                      L->dur_pdf.a, L->dur_pdf.b, L->dur_tree.a, L->dur_tree.b);
+    for (s = 0; s < ns; s++) {
+        gelos_vbuf_printf(hdr, "STREAM_WIN[%s]:", SNAME(L, s));
+        for (i = 0; i < n_windows(L, s); i++)
+            gelos_vbuf_printf(hdr, "%s%zu-%zu", i ? "," : "", ws[s].win[i].a, ws[s].win[i].b);
+        gelos_vbuf_str(hdr, "\n");
+    }
+    for (s = 0; s < ns; s++)
+        gelos_vbuf_printf(hdr, "STREAM_PDF[%s]:%zu-%zu\n", SNAME(L, s), ws[s].pdf.a, ws[s].pdf.b);
+    for (s = 0; s < ns; s++)
+        if (ws[s].has_tree)
+            gelos_vbuf_printf(hdr, "STREAM_TREE[%s]:%zu-%zu\n", SNAME(L, s), ws[s].tree.a,
+                              ws[s].tree.b);
+    for (s = 0; s < ns; s++)
+        if (ws[s].has_gv)
+            gelos_vbuf_printf(hdr, "GV_PDF[%s]:%zu-%zu\n", SNAME(L, s), ws[s].gv_pdf.a,
+                              ws[s].gv_pdf.b);
+    for (s = 0; s < ns; s++)
+        if (ws[s].has_gv)
+            gelos_vbuf_printf(hdr, "GV_TREE[%s]:%zu-%zu\n", SNAME(L, s), ws[s].gv_tree.a,
+                              ws[s].gv_tree.b);
+    gelos_vbuf_str(hdr, "[DATA]\n");
+}
+
+#undef SNAME
+
+/* The voice laid out ([DATA] first, so the header knows where each blob
+ * lands), then the header and the data written. */
 static gelos_status write_voice(FILE *f, const gelos_voice *v, int pad, gelos_diag *d)
 {
     gelos_vbuf data, hdr;
-    wstream *ws = NULL;
-    range dur_pdf, dur_tree;
-    const gelos_tree **trees = NULL;
-    const double **pdfs = NULL;
-    size_t ns, s, i, start;
+    vlayout L;
     gelos_status st;
-    char pattern[32], prefix[64];
 
     memset(&data, 0, sizeof data);
     memset(&hdr, 0, sizeof hdr);
+    memset(&L, 0, sizeof L);
     if ((st = gelos_voice_check(v, d)) != GELOS_OK)
         return st;
     pad = pad && v->n_streams == 1;
@@ -173,151 +380,23 @@ static gelos_status write_voice(FILE *f, const gelos_voice *v, int pad, gelos_di
         return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
                               "the stream is named '" PAD_NAME "', the name of the padding "
                               "stream");
-    ns = v->n_streams + (pad ? 1 : 0);
-    ws = gelos_calloc(ns, sizeof *ws);
-    trees = gelos_calloc(v->n_states, sizeof *trees);
-    pdfs = gelos_calloc(v->n_states, sizeof *pdfs);
-    if (!ws || !trees || !pdfs) {
+    L.v = v;
+    L.ns = v->n_streams + (pad ? 1 : 0);
+    L.ws = gelos_calloc(L.ns, sizeof *L.ws);
+    L.trees = gelos_calloc(v->n_states, sizeof *L.trees);
+    L.pdfs = gelos_calloc(v->n_states, sizeof *L.pdfs);
+    if (!L.ws || !L.trees || !L.pdfs) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
         goto done;
     }
-
-    /* [DATA], in the order of hts_engine's own voices */
-    start = data.n;
-    trees[0] = &v->dur_tree;
-    pdfs[0] = v->dur_pdf;
-    if ((st = put_pdfs(&data, 1, trees, pdfs, 2 * v->n_states, v->n_states, "duration", d)))
+    if ((st = data_duration(&L, &data, d)))
         goto done;
-    dur_pdf = blob_end(&data, start);
-    start = data.n;
-    put_qs(&data, &v->questions);
-    if ((st = gelos_tree_hts_text(&data, &v->dur_tree, &v->questions, "{*}[2]", "dur_s2", d)))
+    data_windows(&L, &data);
+    if ((st = data_stream_pdfs(&L, &data, d)) || (st = data_stream_trees(&L, &data, d)) ||
+        (st = data_gv(&L, &data, d)))
         goto done;
-    dur_tree = blob_end(&data, start);
-    for (s = 0; s < ns; s++)
-        for (i = 0; i < (s < v->n_streams ? v->streams[s].n_windows : 1); i++) {
-            static const double one = 1;
-            start = data.n;
-            if (s < v->n_streams)
-                put_window(&data, v->streams[s].win[i], v->streams[s].win_len[i]);
-            else
-                put_window(&data, &one, 1);
-            ws[s].win[i] = blob_end(&data, start);
-        }
-    for (s = 0; s < ns; s++) {
-        start = data.n;
-        if (s < v->n_streams) {
-            const gelos_vstream *vs = &v->streams[s];
-            for (i = 0; i < v->n_states; i++) {
-                trees[i] = &vs->trees[i];
-                pdfs[i] = vs->pdf[i];
-            }
-            if ((st = put_pdfs(&data, v->n_states, trees, pdfs, gelos_vstream_pdf_size(vs),
-                               vs->vector_length * vs->n_windows, vs->name, d)))
-                goto done;
-        } else {
-            /* no tree: one pdf, mean 0, variance 1, for every state */
-            put_u32(&data, 1);
-            put_f32(&data, 0, 0);
-            put_f32(&data, 1, 1);
-        }
-        ws[s].pdf = blob_end(&data, start);
-    }
-    for (s = 0; s < v->n_streams; s++) {
-        const gelos_vstream *vs = &v->streams[s];
-        start = data.n;
-        put_qs(&data, &v->questions);
-        for (i = 0; i < v->n_states; i++) {
-            snprintf(pattern, sizeof pattern, "{*}[%zu]", i + 2);
-            snprintf(prefix, sizeof prefix, "%s_s%zu", vs->name, i + 2);
-            if ((st = gelos_tree_hts_text(&data, &vs->trees[i], &v->questions, pattern, prefix, d)))
-                goto done;
-            gelos_vbuf_str(&data, "\n");
-        }
-        ws[s].tree = blob_end(&data, start);
-        ws[s].has_tree = 1;
-    }
-    for (s = 0; s < v->n_streams; s++) {
-        const gelos_vstream *vs = &v->streams[s];
-        if (!vs->gv_tree.n_pdfs)
-            continue;
-        start = data.n;
-        trees[0] = &vs->gv_tree;
-        pdfs[0] = vs->gv_pdf;
-        if ((st = put_pdfs(&data, 1, trees, pdfs, 2 * vs->vector_length, vs->vector_length, "GV",
-                           d)))
-            goto done;
-        ws[s].gv_pdf = blob_end(&data, start);
-        ws[s].has_gv = 1;
-    }
-    for (s = 0; s < v->n_streams; s++) {
-        const gelos_vstream *vs = &v->streams[s];
-        if (!ws[s].has_gv)
-            continue;
-        start = data.n;
-        put_qs(&data, &v->questions);
-        snprintf(prefix, sizeof prefix, "gv_%s", vs->name);
-        if ((st = gelos_tree_hts_text(&data, &vs->gv_tree, &v->questions, "{*}[2]", prefix, d)))
-            goto done;
-        ws[s].gv_tree = blob_end(&data, start);
-    }
-
-    /* the header */
-#define SNAME(s) ((s) < v->n_streams ? v->streams[s].name : PAD_NAME)
-    gelos_vbuf_printf(&hdr,
-                      "[GLOBAL]\nHTS_VOICE_VERSION:%s\nSAMPLING_FREQUENCY:%zu\nFRAME_PERIOD:%zu\n"
-                      "NUM_STATES:%zu\nNUM_STREAMS:%zu\nSTREAM_TYPE:",
-                      v->format_version[0] ? v->format_version : "1.0", v->sampling_frequency,
-                      v->frame_period, v->n_states, ns);
-    for (s = 0; s < ns; s++)
-        gelos_vbuf_printf(&hdr, "%s%s", s ? "," : "", SNAME(s));
-    gelos_vbuf_printf(&hdr, "\nFULLCONTEXT_FORMAT:%s\nFULLCONTEXT_VERSION:1.0\n",
-                      v->name[0] ? v->name : "gelos");
-    if (v->n_gv_off) {
-        gelos_vbuf_str(&hdr, "GV_OFF_CONTEXT:");
-        for (i = 0; i < v->n_gv_off; i++)
-            gelos_vbuf_printf(&hdr, "%s\"%s\"", i ? "," : "", v->gv_off[i]);
-        gelos_vbuf_str(&hdr, "\n");
-    }
-    gelos_vbuf_printf(&hdr, "COMMENT:%s\n[STREAM]\n", v->comment);
-    for (s = 0; s < ns; s++)
-        gelos_vbuf_printf(&hdr, "VECTOR_LENGTH[%s]:%zu\n", SNAME(s),
-                          s < v->n_streams ? v->streams[s].vector_length : (size_t)1);
-    for (s = 0; s < ns; s++)
-        gelos_vbuf_printf(&hdr, "IS_MSD[%s]:%d\n", SNAME(s),
-                          s < v->n_streams && v->streams[s].is_msd ? 1 : 0);
-    for (s = 0; s < ns; s++)
-        gelos_vbuf_printf(&hdr, "NUM_WINDOWS[%s]:%zu\n", SNAME(s),
-                          s < v->n_streams ? v->streams[s].n_windows : (size_t)1);
-    for (s = 0; s < ns; s++)
-        gelos_vbuf_printf(&hdr, "USE_GV[%s]:%d\n", SNAME(s),
-                          s < v->n_streams && v->streams[s].use_gv ? 1 : 0);
-    for (s = 0; s < ns; s++)
-        gelos_vbuf_printf(&hdr, "OPTION[%s]:\n", SNAME(s));
-    gelos_vbuf_printf(&hdr, "[POSITION]\nDURATION_PDF:%zu-%zu\nDURATION_TREE:%zu-%zu\n", dur_pdf.a,
-                      dur_pdf.b, dur_tree.a, dur_tree.b);
-    for (s = 0; s < ns; s++) {
-        gelos_vbuf_printf(&hdr, "STREAM_WIN[%s]:", SNAME(s));
-        for (i = 0; i < (s < v->n_streams ? v->streams[s].n_windows : 1); i++)
-            gelos_vbuf_printf(&hdr, "%s%zu-%zu", i ? "," : "", ws[s].win[i].a, ws[s].win[i].b);
-        gelos_vbuf_str(&hdr, "\n");
-    }
-    for (s = 0; s < ns; s++)
-        gelos_vbuf_printf(&hdr, "STREAM_PDF[%s]:%zu-%zu\n", SNAME(s), ws[s].pdf.a, ws[s].pdf.b);
-    for (s = 0; s < ns; s++)
-        if (ws[s].has_tree)
-            gelos_vbuf_printf(&hdr, "STREAM_TREE[%s]:%zu-%zu\n", SNAME(s), ws[s].tree.a,
-                              ws[s].tree.b);
-    for (s = 0; s < ns; s++)
-        if (ws[s].has_gv)
-            gelos_vbuf_printf(&hdr, "GV_PDF[%s]:%zu-%zu\n", SNAME(s), ws[s].gv_pdf.a,
-                              ws[s].gv_pdf.b);
-    for (s = 0; s < ns; s++)
-        if (ws[s].has_gv)
-            gelos_vbuf_printf(&hdr, "GV_TREE[%s]:%zu-%zu\n", SNAME(s), ws[s].gv_tree.a,
-                              ws[s].gv_tree.b);
-    gelos_vbuf_str(&hdr, "[DATA]\n");
-#undef SNAME
+    header_global_stream(&L, &hdr);
+    header_position(&L, &hdr);
     if (hdr.nomem || data.nomem) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
         goto done;
@@ -327,9 +406,9 @@ static gelos_status write_voice(FILE *f, const gelos_voice *v, int pad, gelos_di
 done:
     gelos_vbuf_free(&data);
     gelos_vbuf_free(&hdr);
-    gelos_free(ws);
-    gelos_free(trees);
-    gelos_free(pdfs);
+    gelos_free(L.ws);
+    gelos_free(L.trees);
+    gelos_free(L.pdfs);
     return st;
 }
 
@@ -1191,12 +1270,10 @@ static gelos_status t_trees(hv *h, const blob *b, size_t n_states, rtree **trees
             if ((*trees)[k].state == state)
                 return b_err(h, b, at, GELOS_ERR_FORMAT, "a second tree for state %zu", state);
         if (*n == cap) {
-            size_t nc = cap ? 2 * cap : 8;
-            rtree *nt = gelos_reallocarray(*trees, nc, sizeof *nt);
+            rtree *nt = gelos_grow(*trees, &cap, cap + 1, sizeof *nt, 8);
             if (!nt)
                 return h_nomem(h);
             *trees = nt;
-            cap = nc;
         }
         rt = &(*trees)[(*n)++];
         memset(rt, 0, sizeof *rt);

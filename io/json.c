@@ -980,6 +980,17 @@ gelos_status gelos_jvalue_read_mem(const void *data, size_t n, const char *name,
     return st;
 }
 
+gelos_status gelos_json_read_tree(gelos_src *s, gelos_json_tree_fn from_tree, void *out,
+                                  gelos_diag *d)
+{
+    gelos_jvalue root;
+    gelos_status st = gelos_jvalue_read(s, &root, d);
+    if (st == GELOS_OK)
+        st = from_tree(&root, gelos_src_name(s), out, d);
+    gelos_jvalue_free(&root);
+    return st;
+}
+
 /* ---- trees -------------------------------------------------------------------- */
 
 void gelos_jvalue_free(gelos_jvalue *v)

@@ -464,12 +464,10 @@ static gelos_status asset_new(gelos_motive *m, size_t *cap, gelos_motive_kind ki
 {
     gelos_motive_asset *a;
     if (m->n_assets == *cap) {
-        size_t ncap = *cap ? *cap * 2 : 16;
-        gelos_motive_asset *na = gelos_reallocarray(m->assets, ncap, sizeof *na);
+        gelos_motive_asset *na = gelos_grow(m->assets, cap, *cap + 1, sizeof *na, 16);
         if (!na)
             return GELOS_ERR_NOMEM;
         m->assets = na;
-        *cap = ncap;
     }
     a = &m->assets[m->n_assets];
     memset(a, 0, sizeof *a);
@@ -1845,22 +1843,284 @@ static gelos_status legacy_build(rd *r, legacy_rb *rbs, size_t n_rbs, char **nam
     return GELOS_OK;
 }
 
+/* What read_legacy keeps between rows: the rigid body definitions (their
+ * columns are built at the first frame row) and the current frame's
+ * values. */
+typedef struct legacy_state {
+    legacy_rb *rbs;
+    char **names; /* [n_rbs] */
+    size_t n_rbs;
+    int built;
+    double *vals; /* the current frame's row */
+} legacy_state;
+
+/* The definition of rigid body `id`, or ls->n_rbs. */
+static size_t legacy_find(const legacy_state *ls, long id)
+{
+    size_t j, which = ls->n_rbs;
+    for (j = 0; j < ls->n_rbs; j++)
+        if (ls->rbs[j].id == id)
+            which = j;
+    return which;
+}
+
+/* info,<key>,<value>: kept as a header entry; framecount and version read. */
+static gelos_status legacy_info(rd *r)
+{
+    gelos_motive *m = r->m;
+    gelos_span k, v;
+    if (r->cells.n < 3)
+        return legacy_cells(r, 3);
+    k = gelos_span_trim(r->cells.v[1]);
+    v = gelos_span_trim(r->cells.v[2]);
+    if (header_add(m, k, r->cells.quoted[1], v, r->cells.quoted[2]))
+        return nomem(r);
+    if (gelos_span_ieq(k, "framecount"))
+        return parse_count(r, v, col_of(r, r->cells.v[2].p, 0), &m->total_exported);
+    if (gelos_span_ieq(k, "version") && gelos_span_to_double(v, &m->format_version))
+        return bad_number(r, "a version number", v, col_of(r, r->cells.v[2].p, 0));
+    return GELOS_OK;
+}
+
+/* A definition before the first frame: rigidbody,"name",id,n,x,y,z... */
+static gelos_status legacy_rb_def(rd *r, legacy_state *ls)
+{
+    size_t n;
+    long id;
+    void *p;
+    gelos_span s;
+    gelos_status st;
+    if (r->cells.n < 4)
+        return legacy_cells(r, 4);
+    s = gelos_span_trim(r->cells.v[2]);
+    if (gelos_span_to_long(s, &id, -2147483647L, 2147483647L))
+        return bad_number(r, "a rigid body id", s, col_of(r, r->cells.v[2].p, 0));
+    if ((st = legacy_count(r, 3, "a marker count", r->cells.n, &n)) ||
+        (st = legacy_cells(r, 4 + 3 * n)))
+        return st;
+    p = gelos_reallocarray(ls->rbs, ls->n_rbs + 1, sizeof *ls->rbs);
+    if (!p)
+        return nomem(r);
+    ls->rbs = p;
+    p = gelos_reallocarray(ls->names, ls->n_rbs + 1, sizeof *ls->names);
+    if (!p)
+        return nomem(r);
+    ls->names = p;
+    ls->names[ls->n_rbs] = cell_dup(gelos_span_trim(r->cells.v[1]), r->cells.quoted[1]);
+    if (!ls->names[ls->n_rbs])
+        return nomem(r);
+    ls->rbs[ls->n_rbs].id = id;
+    ls->rbs[ls->n_rbs].n_markers = n;
+    ls->n_rbs++;
+    return GELOS_OK;
+}
+
+/* One rigid body of a frame row, at cell `base`: id, x, y, z, qx, qy, qz,
+ * qw into the frame's values. */
+static gelos_status legacy_frame_rb(rd *r, legacy_state *ls, size_t base)
+{
+    gelos_motive *m = r->m;
+    gelos_span s = gelos_span_trim(r->cells.v[base]);
+    long id;
+    double v[7];
+    size_t which;
+    gelos_status st;
+    const gelos_motive_asset *a;
+    if (gelos_span_to_long(s, &id, -2147483647L, 2147483647L))
+        return bad_number(r, "a rigid body id", s, col_of(r, r->cells.v[base].p, 0));
+    for (int k = 0; k < 7; k++)
+        if ((st = legacy_number(r, base + 1 + (size_t)k, "a number", &v[k])))
+            return st;
+    which = legacy_find(ls, id);
+    if (which == ls->n_rbs) {
+        gelos_diag_warn(r->d, "%s:%lu: rigid body id %ld has no definition; "
+                              "ignored", r->name, r->line_no, id);
+        return GELOS_OK;
+    }
+    a = &m->assets[ls->rbs[which].rb];
+    /* file order x,y,z,qx,qy,qz,qw */
+    ls->vals[a->pos[0]] = v[0] * m->unit_mm;
+    ls->vals[a->pos[1]] = v[1] * m->unit_mm;
+    ls->vals[a->pos[2]] = v[2] * m->unit_mm;
+    ls->vals[a->rot[0]] = v[3];
+    ls->vals[a->rot[1]] = v[4];
+    ls->vals[a->rot[2]] = v[5];
+    ls->vals[a->rot[3]] = v[6];
+    return GELOS_OK;
+}
+
+/* frame,<number>,<time>,<n rigid bodies>,<11 cells each>,<n markers>,
+ * <5 cells each>: a new row (the columns built at the first one). */
+static gelos_status legacy_frame(rd *r, legacy_state *ls)
+{
+    gelos_motive *m = r->m;
+    size_t nrb, nmk, at, want;
+    long frame;
+    double time;
+    gelos_span s;
+    gelos_status st;
+    if (!ls->built) {
+        if ((st = legacy_build(r, ls->rbs, ls->n_rbs, ls->names)))
+            return st;
+        ls->built = 1;
+    }
+    if (r->cells.n < 5)
+        return legacy_cells(r, 5);
+    s = gelos_span_trim(r->cells.v[1]);
+    if (gelos_span_to_long(s, &frame, -2147483647L, 2147483647L))
+        return bad_number(r, "a frame number", s, col_of(r, r->cells.v[1].p, 0));
+    if (m->n_frames && frame <= m->frame[m->n_frames - 1])
+        return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
+                              "frame number %ld does not follow %ld: frame numbers "
+                              "must increase",
+                              frame, m->frame[m->n_frames - 1]);
+    if (m->n_frames && frame > m->frame[m->n_frames - 1] + 1)
+        note_jump(r, m->frame[m->n_frames - 1], frame);
+    if ((st = legacy_number(r, 2, "a time in seconds", &time)) ||
+        (st = legacy_count(r, 3, "a rigid body count", r->cells.n / 11, &nrb)))
+        return st;
+    at = 4 + 11 * nrb;
+    if (at >= r->cells.n)
+        return legacy_cells(r, at + 1);
+    if ((st = legacy_count(r, at, "a marker count", r->cells.n / 5, &nmk)))
+        return st;
+    want = at + 1 + 5 * nmk;
+    if ((st = legacy_cells(r, want)) || (st = row_new(r, frame, time, &ls->vals)))
+        return st;
+    for (size_t b = 0; b < nrb; b++)
+        if ((st = legacy_frame_rb(r, ls, 4 + 11 * b)))
+            return st;
+    for (size_t k = 0; k < nmk; k++) {
+        double v;
+        for (int j = 0; j < 3; j++)
+            if ((st = legacy_number(r, at + 1 + 5 * k + (size_t)j, "a number", &v)))
+                return st;
+    }
+    return GELOS_OK;
+}
+
+/* rigidbody,<frame>,...: the per-frame extension of a rigid body (its
+ * markers, measured and as the body places them, the mean error). */
+static gelos_status legacy_rb_row(rd *r, legacy_state *ls)
+{
+    gelos_motive *m = r->m;
+    size_t nm, which, since;
+    long frame, id;
+    gelos_span s;
+    const gelos_motive_asset *a;
+    gelos_status st;
+    double me;
+    if (r->cells.n < 8)
+        return legacy_cells(r, 8);
+    s = gelos_span_trim(r->cells.v[1]);
+    if (gelos_span_to_long(s, &frame, -2147483647L, 2147483647L))
+        return bad_number(r, "a frame number", s, col_of(r, r->cells.v[1].p, 0));
+    if (!m->n_frames || m->frame[m->n_frames - 1] != frame)
+        return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
+                              "a rigidbody row for frame %ld that does not follow its "
+                              "frame row", frame);
+    s = gelos_span_trim(r->cells.v[4]);
+    if (gelos_span_to_long(s, &id, -2147483647L, 2147483647L))
+        return bad_number(r, "a rigid body id", s, col_of(r, r->cells.v[4].p, 0));
+    if ((st = legacy_count(r, 5, "a frame count", (size_t)-1, &since)) ||
+        (st = legacy_count(r, 6, "a marker count", r->cells.n / 9, &nm)) ||
+        (st = legacy_cells(r, 8 + 9 * nm)))
+        return st;
+    which = legacy_find(ls, id);
+    if (which == ls->n_rbs || ls->rbs[which].n_markers != nm) {
+        gelos_diag_warn(r->d, "%s:%lu: rigidbody row does not match a definition "
+                              "(id %ld, %zu markers); ignored",
+                        r->name, r->line_no, id, nm);
+        return GELOS_OK;
+    }
+    a = &m->assets[ls->rbs[which].rb];
+    if ((st = legacy_number(r, 7 + 9 * nm, "a mean error", &me)))
+        return st;
+    /* Documented as mm/marker, but written in metres like every other
+     * length of the file (values ~0.002). */
+    if (since == 0)
+        ls->vals[a->mean_error] = me * m->unit_mm;
+    for (size_t k = 0; k < nm; k++) {
+        const gelos_motive_asset *rbm = &m->assets[ls->rbs[which].first_rbm + k];
+        const gelos_motive_asset *mk = &m->assets[ls->rbs[which].first_mk + k];
+        double p[3], pc[3], tracked, quality;
+        for (int j = 0; j < 3; j++) {
+            if ((st = legacy_number(r, 7 + 4 * k + (size_t)j, "a number", &p[j])) ||
+                (st = legacy_number(r, 7 + 4 * nm + 3 * k + (size_t)j, "a number", &pc[j])))
+                return st;
+        }
+        if ((st = legacy_number(r, 7 + 7 * nm + k, "0 or 1", &tracked)) ||
+            (st = legacy_number(r, 7 + 8 * nm + k, "a marker quality", &quality)))
+            return st;
+        if (since == 0)
+            for (int j = 0; j < 3; j++)
+                ls->vals[rbm->pos[j]] = p[j] * m->unit_mm;
+        ls->vals[rbm->quality] = quality;
+        if (tracked != 0 && !isnan(pc[0]) && !isnan(pc[1]) && !isnan(pc[2]))
+            for (int j = 0; j < 3; j++)
+                ls->vals[mk->pos[j]] = pc[j] * m->unit_mm;
+    }
+    return GELOS_OK;
+}
+
+/* One row of the file, by its first cell. */
+static gelos_status legacy_row(rd *r, legacy_state *ls, gelos_span c0)
+{
+    gelos_motive *m = r->m;
+    char shown[SHOW_MAX];
+    if (gelos_span_ieq(c0, "comment"))
+        return GELOS_OK;
+    if (gelos_span_ieq(c0, "righthanded") || gelos_span_ieq(c0, "lefthanded")) {
+        if (header_add(m, gelos_span_cstr("Handedness"), 0, c0, 0))
+            return nomem(r);
+        if (gelos_span_ieq(c0, "lefthanded"))
+            gelos_diag_warn(r->d, "%s:%lu: left-handed coordinates are kept as written",
+                            r->name, r->line_no);
+        return GELOS_OK;
+    }
+    if (gelos_span_ieq(c0, "info"))
+        return legacy_info(r);
+    if (gelos_span_ieq(c0, "rigidbody") && !ls->built)
+        return legacy_rb_def(r, ls);
+    if (gelos_span_ieq(c0, "frame"))
+        return legacy_frame(r, ls);
+    if (gelos_span_ieq(c0, "rigidbody"))
+        return legacy_rb_row(r, ls);
+    return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
+                          "expected a comment, info, rigidbody or frame row, found \"%s\"",
+                          gelos_span_show(c0, shown, sizeof shown));
+}
+
+/* No rate in this format: estimated from the time stamps, rounded to
+ * 1/1000 fps when that is what it is (0.00833333 s -> 120). */
+static void legacy_rate(gelos_motive *m)
+{
+    double dt, df;
+    if (m->n_frames < 2)
+        return;
+    dt = m->time[m->n_frames - 1] - m->time[0];
+    df = (double)(m->frame[m->n_frames - 1] - m->frame[0]);
+    if (dt > 0 && df > 0) {
+        double rate = df / dt, rr = floor(rate * 1000 + 0.5) / 1000;
+        if (fabs(rate - rr) < 1e-4 * rate)
+            rate = rr;
+        if (rate >= RATE_MIN && rate <= RATE_MAX)
+            m->export_rate = rate;
+    }
+}
+
 static gelos_status read_legacy(rd *r)
 {
     gelos_motive *m = r->m;
-    legacy_rb *rbs = NULL;
-    char **names = NULL;
-    size_t n_rbs = 0;
-    int built = 0, got;
+    legacy_state ls;
+    int got, first = 1;
     gelos_status st = GELOS_OK;
-    double *vals = NULL;
-    int first = 1;
 
+    memset(&ls, 0, sizeof ls);
     m->legacy = 1;
     m->unit_mm = 1000.0;
     m->format_version = 1.1;
     for (;;) {
-        gelos_span c0;
         if (!first) {
             got = next_line(r);
             if (got < 0) {
@@ -1881,260 +2141,21 @@ static gelos_status read_legacy(rd *r)
                 r->cells.v[0] = gelos_cursor_rest(&bc);
             first = 0;
         }
-        c0 = gelos_span_trim(r->cells.v[0]);
-        if (gelos_span_ieq(c0, "comment")) {
-            continue;
-        } else if (gelos_span_ieq(c0, "righthanded") || gelos_span_ieq(c0, "lefthanded")) {
-            if (header_add(m, gelos_span_cstr("Handedness"), 0, c0, 0)) {
-                st = nomem(r);
-                goto done;
-            }
-            if (gelos_span_ieq(c0, "lefthanded"))
-                gelos_diag_warn(r->d, "%s:%lu: left-handed coordinates are kept as written",
-                                r->name, r->line_no);
-        } else if (gelos_span_ieq(c0, "info")) {
-            gelos_span k, v;
-            if (r->cells.n < 3) {
-                st = legacy_cells(r, 3);
-                goto done;
-            }
-            k = gelos_span_trim(r->cells.v[1]);
-            v = gelos_span_trim(r->cells.v[2]);
-            if (header_add(m, k, r->cells.quoted[1], v, r->cells.quoted[2])) {
-                st = nomem(r);
-                goto done;
-            }
-            if (gelos_span_ieq(k, "framecount") &&
-                (st = parse_count(r, v, col_of(r, r->cells.v[2].p, 0), &m->total_exported)))
-                goto done;
-            if (gelos_span_ieq(k, "version") && gelos_span_to_double(v, &m->format_version)) {
-                st = bad_number(r, "a version number", v, col_of(r, r->cells.v[2].p, 0));
-                goto done;
-            }
-        } else if (gelos_span_ieq(c0, "rigidbody") && !built) {
-            /* definition: rigidbody,"name",id,n,x,y,z... */
-            size_t n;
-            long id;
-            void *p;
-            gelos_span s;
-            if (r->cells.n < 4) {
-                st = legacy_cells(r, 4);
-                goto done;
-            }
-            s = gelos_span_trim(r->cells.v[2]);
-            if (gelos_span_to_long(s, &id, -2147483647L, 2147483647L)) {
-                st = bad_number(r, "a rigid body id", s, col_of(r, r->cells.v[2].p, 0));
-                goto done;
-            }
-            if ((st = legacy_count(r, 3, "a marker count", r->cells.n, &n)))
-                goto done;
-            if ((st = legacy_cells(r, 4 + 3 * n)))
-                goto done;
-            p = gelos_reallocarray(rbs, n_rbs + 1, sizeof *rbs);
-            if (!p) {
-                st = nomem(r);
-                goto done;
-            }
-            rbs = p;
-            p = gelos_reallocarray(names, n_rbs + 1, sizeof *names);
-            if (!p) {
-                st = nomem(r);
-                goto done;
-            }
-            names = p;
-            names[n_rbs] = cell_dup(gelos_span_trim(r->cells.v[1]), r->cells.quoted[1]);
-            if (!names[n_rbs]) {
-                st = nomem(r);
-                goto done;
-            }
-            rbs[n_rbs].id = id;
-            rbs[n_rbs].n_markers = n;
-            n_rbs++;
-        } else if (gelos_span_ieq(c0, "frame")) {
-            size_t nrb, nmk, at, want;
-            long frame;
-            double time;
-            gelos_span s;
-            if (!built) {
-                if ((st = legacy_build(r, rbs, n_rbs, names)))
-                    goto done;
-                built = 1;
-            }
-            if (r->cells.n < 5) {
-                st = legacy_cells(r, 5);
-                goto done;
-            }
-            s = gelos_span_trim(r->cells.v[1]);
-            if (gelos_span_to_long(s, &frame, -2147483647L, 2147483647L)) {
-                st = bad_number(r, "a frame number", s, col_of(r, r->cells.v[1].p, 0));
-                goto done;
-            }
-            if (m->n_frames && frame <= m->frame[m->n_frames - 1]) {
-                st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
-                                    "frame number %ld does not follow %ld: frame numbers "
-                                    "must increase",
-                                    frame, m->frame[m->n_frames - 1]);
-                goto done;
-            }
-            if (m->n_frames && frame > m->frame[m->n_frames - 1] + 1)
-                note_jump(r, m->frame[m->n_frames - 1], frame);
-            if ((st = legacy_number(r, 2, "a time in seconds", &time)))
-                goto done;
-            if ((st = legacy_count(r, 3, "a rigid body count", r->cells.n / 11, &nrb)))
-                goto done;
-            at = 4 + 11 * nrb;
-            if (at >= r->cells.n) {
-                st = legacy_cells(r, at + 1);
-                goto done;
-            }
-            if ((st = legacy_count(r, at, "a marker count", r->cells.n / 5, &nmk)))
-                goto done;
-            want = at + 1 + 5 * nmk;
-            if ((st = legacy_cells(r, want)))
-                goto done;
-            if ((st = row_new(r, frame, time, &vals)))
-                goto done;
-            for (size_t b = 0; b < nrb; b++) {
-                size_t base = 4 + 11 * b;
-                long id;
-                double v[7];
-                size_t which = n_rbs;
-                s = gelos_span_trim(r->cells.v[base]);
-                if (gelos_span_to_long(s, &id, -2147483647L, 2147483647L)) {
-                    st = bad_number(r, "a rigid body id", s, col_of(r, r->cells.v[base].p, 0));
-                    goto done;
-                }
-                for (int k = 0; k < 7; k++)
-                    if ((st = legacy_number(r, base + 1 + (size_t)k, "a number", &v[k])))
-                        goto done;
-                for (size_t j = 0; j < n_rbs; j++)
-                    if (rbs[j].id == id)
-                        which = j;
-                if (which == n_rbs) {
-                    gelos_diag_warn(r->d, "%s:%lu: rigid body id %ld has no definition; "
-                                          "ignored", r->name, r->line_no, id);
-                    continue;
-                }
-                {
-                    const gelos_motive_asset *a = &m->assets[rbs[which].rb];
-                    /* file order x,y,z,qx,qy,qz,qw */
-                    vals[a->pos[0]] = v[0] * m->unit_mm;
-                    vals[a->pos[1]] = v[1] * m->unit_mm;
-                    vals[a->pos[2]] = v[2] * m->unit_mm;
-                    vals[a->rot[0]] = v[3];
-                    vals[a->rot[1]] = v[4];
-                    vals[a->rot[2]] = v[5];
-                    vals[a->rot[3]] = v[6];
-                }
-            }
-            for (size_t k = 0; k < nmk; k++) {
-                double v;
-                for (int j = 0; j < 3; j++)
-                    if ((st = legacy_number(r, at + 1 + 5 * k + (size_t)j, "a number", &v)))
-                        goto done;
-            }
-        } else if (gelos_span_ieq(c0, "rigidbody")) {
-            /* per-frame extension of the rigid body */
-            size_t nm, which = n_rbs, since;
-            long frame, id;
-            gelos_span s;
-            const gelos_motive_asset *a;
-            if (r->cells.n < 8) {
-                st = legacy_cells(r, 8);
-                goto done;
-            }
-            s = gelos_span_trim(r->cells.v[1]);
-            if (gelos_span_to_long(s, &frame, -2147483647L, 2147483647L)) {
-                st = bad_number(r, "a frame number", s, col_of(r, r->cells.v[1].p, 0));
-                goto done;
-            }
-            if (!m->n_frames || m->frame[m->n_frames - 1] != frame) {
-                st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
-                                    "a rigidbody row for frame %ld that does not follow its "
-                                    "frame row", frame);
-                goto done;
-            }
-            s = gelos_span_trim(r->cells.v[4]);
-            if (gelos_span_to_long(s, &id, -2147483647L, 2147483647L)) {
-                st = bad_number(r, "a rigid body id", s, col_of(r, r->cells.v[4].p, 0));
-                goto done;
-            }
-            if ((st = legacy_count(r, 5, "a frame count", (size_t)-1, &since)) ||
-                (st = legacy_count(r, 6, "a marker count", r->cells.n / 9, &nm)) ||
-                (st = legacy_cells(r, 8 + 9 * nm)))
-                goto done;
-            for (size_t j = 0; j < n_rbs; j++)
-                if (rbs[j].id == id)
-                    which = j;
-            if (which == n_rbs || rbs[which].n_markers != nm) {
-                gelos_diag_warn(r->d, "%s:%lu: rigidbody row does not match a definition "
-                                      "(id %ld, %zu markers); ignored",
-                                r->name, r->line_no, id, nm);
-                continue;
-            }
-            a = &m->assets[rbs[which].rb];
-            {
-                double me;
-                if ((st = legacy_number(r, 7 + 9 * nm, "a mean error", &me)))
-                    goto done;
-                /* Documented as mm/marker, but written in metres like every
-                 * other length of the file (values ~0.002). */
-                if (since == 0)
-                    vals[a->mean_error] = me * m->unit_mm;
-            }
-            for (size_t k = 0; k < nm; k++) {
-                const gelos_motive_asset *rbm = &m->assets[rbs[which].first_rbm + k];
-                const gelos_motive_asset *mk = &m->assets[rbs[which].first_mk + k];
-                double p[3], pc[3], tracked, quality;
-                for (int j = 0; j < 3; j++) {
-                    if ((st = legacy_number(r, 7 + 4 * k + (size_t)j, "a number", &p[j])) ||
-                        (st = legacy_number(r, 7 + 4 * nm + 3 * k + (size_t)j, "a number",
-                                            &pc[j])))
-                        goto done;
-                }
-                if ((st = legacy_number(r, 7 + 7 * nm + k, "0 or 1", &tracked)) ||
-                    (st = legacy_number(r, 7 + 8 * nm + k, "a marker quality", &quality)))
-                    goto done;
-                if (since == 0)
-                    for (int j = 0; j < 3; j++)
-                        vals[rbm->pos[j]] = p[j] * m->unit_mm;
-                vals[rbm->quality] = quality;
-                if (tracked != 0 && !isnan(pc[0]) && !isnan(pc[1]) && !isnan(pc[2]))
-                    for (int j = 0; j < 3; j++)
-                        vals[mk->pos[j]] = pc[j] * m->unit_mm;
-            }
-        } else {
-            char shown[SHOW_MAX];
-            st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
-                                "expected a comment, info, rigidbody or frame row, found \"%s\"",
-                                gelos_span_show(c0, shown, sizeof shown));
+        if ((st = legacy_row(r, &ls, gelos_span_trim(r->cells.v[0]))))
             goto done;
-        }
     }
-    if (!built && (st = legacy_build(r, rbs, n_rbs, names)))
+    if (!ls.built && (st = legacy_build(r, ls.rbs, ls.n_rbs, ls.names)))
         goto done;
-    /* No rate in this format: estimate it from the time stamps, rounded to
-     * 1/1000 fps when that is what it is (0.00833333 s -> 120). */
-    if (m->n_frames >= 2) {
-        double dt = m->time[m->n_frames - 1] - m->time[0];
-        double df = (double)(m->frame[m->n_frames - 1] - m->frame[0]);
-        if (dt > 0 && df > 0) {
-            double rate = df / dt, rr = floor(rate * 1000 + 0.5) / 1000;
-            if (fabs(rate - rr) < 1e-4 * rate)
-                rate = rr;
-            if (rate >= RATE_MIN && rate <= RATE_MAX)
-                m->export_rate = rate;
-        }
-    }
+    legacy_rate(m);
     warn_jumps(r);
     if (m->total_exported >= 0 && (size_t)m->total_exported != m->n_frames)
         gelos_diag_warn(r->d, "%s: the header says %ld frames, the file holds %zu", r->name,
                         m->total_exported, m->n_frames);
 done:
-    for (size_t i = 0; i < n_rbs; i++)
-        gelos_free(names[i]);
-    gelos_free(names);
-    gelos_free(rbs);
+    for (size_t i = 0; i < ls.n_rbs; i++)
+        gelos_free(ls.names[i]);
+    gelos_free(ls.names);
+    gelos_free(ls.rbs);
     return st;
 }
 

@@ -209,12 +209,10 @@ static size_t style_fmt(const colstyle *st, double v, char *buf, size_t n)
 static gelos_status add_rep(pscan *s, size_t cell, const patch_want *w)
 {
     if (s->n_reps == s->cap_reps) {
-        size_t nc = s->cap_reps ? 2 * s->cap_reps : 64;
-        patch_rep *r = gelos_reallocarray(s->reps, nc, sizeof *r);
+        patch_rep *r = gelos_grow(s->reps, &s->cap_reps, s->cap_reps + 1, sizeof *r, 64);
         if (!r)
             return pnomem(s);
         s->reps = r;
-        s->cap_reps = nc;
     }
     s->reps[s->n_reps].at = s->cell_at[cell];
     s->reps[s->n_reps].n = s->cell_n[cell];
@@ -552,12 +550,10 @@ gelos_status gelos_motive_patch_mem(const void *data, size_t n, const char *name
                 if (!isnan(gelos_motive_value(m, row, (size_t)a->pos[j])))
                     continue;
                 if (n_w == cap_w) {
-                    size_t nc = cap_w ? 2 * cap_w : 256;
-                    patch_want *nw = gelos_reallocarray(w, nc, sizeof *nw);
+                    patch_want *nw = gelos_grow(w, &cap_w, cap_w + 1, sizeof *nw, 256);
                     if (!nw)
                         goto nomem;
                     w = nw;
-                    cap_w = nc;
                 }
                 w[n_w].row = row;
                 w[n_w].col = (size_t)a->pos[j];

@@ -226,41 +226,27 @@ static gelos_status from_tree(const gelos_jvalue *root, const char *name, gelos_
     return GELOS_OK;
 }
 
-static gelos_status finish(gelos_status st, gelos_jvalue *root, const char *name,
-                           gelos_neutral_file *f, gelos_diag *d)
+static gelos_status neutral_tree(const gelos_jvalue *root, const char *name, void *out,
+                                 gelos_diag *d)
 {
-    if (!st) {
-        st = from_tree(root, name, f, d);
-        if (st == GELOS_ERR_NOMEM)
-            gelos_diag_set(d, st, name, 0, 0, -1, "out of memory");
-    }
+    gelos_status st = from_tree(root, name, out, d);
+    if (st == GELOS_ERR_NOMEM)
+        gelos_diag_set(d, st, name, 0, 0, -1, "out of memory");
+    return st;
+}
+
+static gelos_status neutral_read(gelos_src *s, void *out, gelos_diag *d)
+{
+    gelos_status st = gelos_json_read_tree(s, neutral_tree, out, d);
     if (st)
-        gelos_neutral_file_free(f);
-    gelos_jvalue_free(root);
+        gelos_neutral_file_free(out);
     return st;
 }
 
 gelos_status gelos_neutral_file_read_src(gelos_src *s, gelos_neutral_file *f, gelos_diag *d)
 {
-    gelos_jvalue root;
     memset(f, 0, sizeof *f);
-    gelos_jvalue_init(&root, GELOS_JSON_NULL);
-    return finish(gelos_jvalue_read(s, &root, d), &root, gelos_src_name(s), f, d);
+    return neutral_read(s, f, d);
 }
 
-gelos_status gelos_neutral_file_read_path(const char *path, gelos_neutral_file *f, gelos_diag *d)
-{
-    gelos_jvalue root;
-    memset(f, 0, sizeof *f);
-    gelos_jvalue_init(&root, GELOS_JSON_NULL);
-    return finish(gelos_jvalue_read_path(path, &root, d), &root, path, f, d);
-}
-
-gelos_status gelos_neutral_file_read_mem(const void *data, size_t n, const char *name,
-                                         gelos_neutral_file *f, gelos_diag *d)
-{
-    gelos_jvalue root;
-    memset(f, 0, sizeof *f);
-    gelos_jvalue_init(&root, GELOS_JSON_NULL);
-    return finish(gelos_jvalue_read_mem(data, n, name, &root, d), &root, name ? name : "", f, d);
-}
+GELOS_READER_DOORS(gelos_neutral_file, gelos_neutral_file, neutral_read)

@@ -417,29 +417,9 @@ fail:
     return st;
 }
 
-gelos_status gelos_pca_model_read_path(const char *path, gelos_pca_model *m, gelos_diag *d)
+static gelos_status pca_model_read(gelos_src *s, void *m, gelos_diag *d)
 {
-    gelos_src *s;
-    gelos_status st = gelos_src_open_path(&s, path, d);
-    if (st) {
-        memset(m, 0, sizeof *m);
-        return st;
-    }
-    st = gelos_pca_model_read_src(s, m, d);
-    gelos_src_close(s);
-    return st;
+    return gelos_pca_model_read_src(s, m, d);
 }
 
-gelos_status gelos_pca_model_read_mem(const void *data, size_t n, const char *name,
-                                      gelos_pca_model *m, gelos_diag *d)
-{
-    gelos_src *s;
-    gelos_status st = gelos_src_open_mem(&s, data, n, name, d);
-    if (st) {
-        memset(m, 0, sizeof *m);
-        return st;
-    }
-    st = gelos_pca_model_read_src(s, m, d);
-    gelos_src_close(s);
-    return st;
-}
+GELOS_READER_DOORS(gelos_pca_model, gelos_pca_model, pca_model_read)

@@ -41,8 +41,25 @@
 #include "capture_rows.h"
 #include "gelos_text.h"
 
+typedef struct qtm_event {
+    char *label;
+    double time; /* s, the file's clock */
+} qtm_event;
+
+/* The reader's state, stage by stage: the header's values, the marker
+ * names and rows, the events and the other keys as metadata. */
 typedef struct qtm_rd {
     capture_lines in;
+    int got;                    /* capture_next_line's result for the current line */
+    capture_rows rows;          /* MARKER_NAMES, then the data rows */
+    gelos_take meta;            /* header keys as "qtm.KEY" metadata */
+    qtm_event *evs;             /* EVENT lines */
+    size_t n_ev;
+    double rate;                /* FREQUENCY */
+    long n_frames, n_markers;   /* NO_OF_FRAMES, NO_OF_MARKERS; -1 when absent */
+    int have_names;             /* MARKER_NAMES seen */
+    size_t first;               /* cell of the first coordinate */
+    int has_time;               /* a Time column (cell 1) */
 } qtm_rd;
 
 /* A header key: an upper-case letter, then upper-case letters, digits and
@@ -104,218 +121,239 @@ static gelos_status read_row(qtm_rd *r, capture_rows *rows, size_t first, int ha
     return GELOS_OK;
 }
 
+/* The cell after a header key, or the end of the line when there is none
+ * (for the column of a message). */
+static unsigned long value_col(const qtm_rd *r, size_t cell)
+{
+    return r->in.cells.n <= cell ? (unsigned long)r->in.len + 1
+                                 : capture_col(&r->in, r->in.cells.v[cell]);
+}
+
+static gelos_status header_names(qtm_rd *r)
+{
+    size_t n = r->in.cells.n - 1, i;
+    while (n > 0 && gelos_span_trim(r->in.cells.v[n]).n == 0)
+        n--; /* trailing tabs */
+    capture_rows_free(&r->rows);
+    if (capture_rows_init(&r->rows, n) != GELOS_OK)
+        return nomem(r);
+    for (i = 0; i < n; i++)
+        if (!(r->rows.names[i] = gelos_span_dup(r->in.cells.v[i + 1])))
+            return nomem(r);
+    r->have_names = 1;
+    return GELOS_OK;
+}
+
+static gelos_status header_event(qtm_rd *r, gelos_span rest)
+{
+    double tm;
+    qtm_event *nv;
+    char buf[64];
+    if (r->in.cells.n < 4 || capture_cell_value(r->in.cells.v[3], NULL, &tm) || !isfinite(tm))
+        return gelos_diag_set(r->in.d, GELOS_ERR_FORMAT, r->in.name, r->in.line_no,
+                              value_col(r, 3), -1,
+                              "expected EVENT <label> <frame> <time>, found \"%s\"",
+                              gelos_span_show(rest, buf, sizeof buf));
+    nv = gelos_reallocarray(r->evs, r->n_ev + 1, sizeof *r->evs);
+    if (!nv)
+        return nomem(r);
+    r->evs = nv;
+    r->evs[r->n_ev].time = tm;
+    if (!(r->evs[r->n_ev].label = gelos_span_dup(r->in.cells.v[1])))
+        return nomem(r);
+    r->n_ev++;
+    return GELOS_OK;
+}
+
+/* FREQUENCY, NO_OF_FRAMES, NO_OF_MARKERS and DATA_INCLUDED checked and
+ * kept; every key but TRAJECTORY_TYPES also kept as metadata. */
+static gelos_status header_value(qtm_rd *r, gelos_span key, gelos_span rest)
+{
+    char buf[64];
+    if (gelos_span_eq(key, "FREQUENCY")) {
+        if (r->in.cells.n < 2 ||
+            gelos_span_to_double(gelos_span_trim(r->in.cells.v[1]), &r->rate) || !(r->rate > 0))
+            return gelos_diag_set(r->in.d, GELOS_ERR_FORMAT, r->in.name, r->in.line_no,
+                                  value_col(r, 1), -1,
+                                  "expected a positive FREQUENCY in Hz, found \"%s\"",
+                                  gelos_span_show(rest, buf, sizeof buf));
+    } else if (gelos_span_eq(key, "NO_OF_FRAMES") || gelos_span_eq(key, "NO_OF_MARKERS")) {
+        long v;
+        if (r->in.cells.n < 2 ||
+            gelos_span_to_long(gelos_span_trim(r->in.cells.v[1]), &v, 0, 1000000000L))
+            return gelos_diag_set(r->in.d, GELOS_ERR_FORMAT, r->in.name, r->in.line_no,
+                                  value_col(r, 1), -1, "expected a count after %s, found \"%s\"",
+                                  key.p[6] == 'F' ? "NO_OF_FRAMES" : "NO_OF_MARKERS",
+                                  gelos_span_show(rest, buf, sizeof buf));
+        if (key.p[6] == 'F')
+            r->n_frames = v;
+        else
+            r->n_markers = v;
+    } else if (gelos_span_eq(key, "DATA_INCLUDED")) {
+        if (r->in.cells.n < 2 || !gelos_span_ieq(gelos_span_trim(r->in.cells.v[1]), "3D"))
+            return gelos_diag_set(r->in.d, GELOS_ERR_UNSUPPORTED, r->in.name, r->in.line_no,
+                                  value_col(r, 1), -1,
+                                  "expected DATA_INCLUDED 3D (marker positions), found \"%s\"",
+                                  gelos_span_show(rest, buf, sizeof buf));
+    }
+    if (!gelos_span_eq(key, "TRAJECTORY_TYPES")) {
+        char *k = gelos_asprintf("qtm.%.*s", (int)key.n, key.p);
+        char *v = gelos_span_dup(gelos_span_trim(rest));
+        gelos_status st = !k || !v || gelos_take_set_meta(&r->meta, k, v) ? nomem(r) : GELOS_OK;
+        gelos_free(k);
+        gelos_free(v);
+        return st;
+    }
+    return GELOS_OK;
+}
+
+/* The KEY<TAB>... lines, up to the first line that is not one (it is then
+ * the current line). */
+static gelos_status read_header(qtm_rd *r)
+{
+    gelos_status st = GELOS_OK;
+    for (;;) {
+        gelos_span key, rest;
+        r->got = capture_next_line(&r->in, &st);
+        if (r->got < 0)
+            return st;
+        if (r->got == 0)
+            return gelos_diag_set(r->in.d, r->have_names ? GELOS_ERR_FORMAT : GELOS_ERR_TRUNCATED,
+                                  r->in.name, r->in.line_no + 1, 1, -1,
+                                  "expected %s, found the end of the file",
+                                  r->have_names ? "frames of data" : "a MARKER_NAMES line");
+        key = r->in.cells.v[0];
+        if (r->in.line_no == 1 && key.n >= 3 && (unsigned char)key.p[0] == 0xEF)
+            key = gelos_span_make(key.p + 3, key.n - 3); /* BOM */
+        if (!is_key(key))
+            break;
+        rest = r->in.cells.n > 1
+                   ? gelos_span_make(r->in.cells.v[1].p,
+                                     (size_t)(r->in.line + r->in.len - r->in.cells.v[1].p))
+                   : gelos_span_make(NULL, 0);
+        if (gelos_span_eq(key, "MARKER_NAMES"))
+            st = header_names(r);
+        else if (gelos_span_eq(key, "EVENT"))
+            st = header_event(r, rest);
+        else
+            st = header_value(r, key, rest);
+        if (st)
+            return st;
+    }
+    return GELOS_OK;
+}
+
+/* What the data need from the header: the names and the rate. */
+static gelos_status check_header(qtm_rd *r)
+{
+    char buf[64];
+    if (!r->have_names)
+        return gelos_diag_set(r->in.d, GELOS_ERR_FORMAT, r->in.name, r->in.line_no, 1, -1,
+                              "expected a MARKER_NAMES line before the data, found \"%s\"",
+                              gelos_span_show(r->in.cells.v[0], buf, sizeof buf));
+    if (!(r->rate > 0))
+        return gelos_diag_set(r->in.d, GELOS_ERR_FORMAT, r->in.name, r->in.line_no, 1, -1,
+                              "expected a FREQUENCY line in the header, found none");
+    if (r->n_markers >= 0 && (size_t)r->n_markers != r->rows.n_markers)
+        gelos_diag_warn(r->in.d,
+                        "%s: NO_OF_MARKERS says %ld, MARKER_NAMES names %zu; using the names",
+                        r->in.name, r->n_markers, r->rows.n_markers);
+    return GELOS_OK;
+}
+
+/* The column-header row of newer exports ("Frame", "Time", "<name> X",
+ * ...), when the current line is one: checked, r->first and r->has_time
+ * set, and the next line read. */
+static gelos_status column_header(qtm_rd *r)
+{
+    gelos_status st = GELOS_OK;
+    size_t i;
+    char buf[64];
+    if (!gelos_span_eq(gelos_span_trim(r->in.cells.v[0]), "Frame"))
+        return GELOS_OK;
+    r->first = 1;
+    if (r->in.cells.n > 1 && gelos_span_eq(gelos_span_trim(r->in.cells.v[1]), "Time")) {
+        r->has_time = 1;
+        r->first = 2;
+    }
+    for (i = 0; i < r->rows.n_markers; i++) {
+        size_t c = r->first + 3 * i;
+        gelos_span h =
+            c < r->in.cells.n ? gelos_span_trim(r->in.cells.v[c]) : gelos_span_make(NULL, 0);
+        gelos_span nm = gelos_span_cstr(r->rows.names[i]);
+        if (!(h.n == nm.n + 2 && memcmp(h.p, nm.p, nm.n) == 0 && h.p[nm.n] == ' ' &&
+              h.p[nm.n + 1] == 'X'))
+            return gelos_diag_set(r->in.d, GELOS_ERR_FORMAT, r->in.name, r->in.line_no,
+                                  value_col(r, c), -1, "expected the column \"%s X\", found \"%s\"",
+                                  r->rows.names[i], gelos_span_show(h, buf, sizeof buf));
+    }
+    r->got = capture_next_line(&r->in, &st);
+    return r->got < 0 ? st : GELOS_OK;
+}
+
+/* The data rows, from the current line to the end. */
+static gelos_status read_data(qtm_rd *r)
+{
+    gelos_status st = GELOS_OK;
+    while (r->got > 0) {
+        if (!capture_cells_blank(&r->in.cells) &&
+            (st = read_row(r, &r->rows, r->first, r->has_time)) != GELOS_OK)
+            return st;
+        r->got = capture_next_line(&r->in, &st);
+        if (r->got < 0)
+            return st;
+    }
+    if (r->n_frames >= 0 && (size_t)r->n_frames != r->rows.n_rows)
+        gelos_diag_warn(r->in.d,
+                        "%s: NO_OF_FRAMES says %ld, the file holds %zu rows; using the rows",
+                        r->in.name, r->n_frames, r->rows.n_rows);
+    return GELOS_OK;
+}
+
+/* The rows as a take, with the events (times from the take's start) and
+ * the header's metadata. */
+static gelos_status to_take(qtm_rd *r, gelos_take *t)
+{
+    size_t i;
+    gelos_status st = capture_rows_to_take(&r->rows, r->rate, 1.0, r->in.name, t, r->in.d);
+    if (st)
+        return st;
+    for (i = 0; i < r->n_ev; i++)
+        if (gelos_take_add_event(t, r->evs[i].label, "", r->evs[i].time - t->start_time, 0)) {
+            gelos_take_free(t);
+            return nomem(r);
+        }
+    t->meta = r->meta.meta;
+    t->n_meta = r->meta.n_meta;
+    r->meta.meta = NULL;
+    r->meta.n_meta = 0;
+    return GELOS_OK;
+}
+
 static gelos_status qtm_read(gelos_src *src, void *out, gelos_diag *d)
 {
-    gelos_take *t = out, meta;
+    gelos_take *t = out;
     qtm_rd r;
-    capture_rows rows;
-    gelos_status st = GELOS_OK;
-    double rate = 0;
-    long n_frames = -1, n_markers = -1;
-    int got, have_names = 0, has_frame = 0, has_time = 0;
-    size_t first = 0, i;
-    char buf[64];
-    typedef struct ev {
-        char *label;
-        double time;
-    } ev;
-    ev *evs = NULL;
-    size_t n_ev = 0;
+    gelos_status st;
+    size_t i;
 
     memset(&r, 0, sizeof r);
     r.in.split_delim = '\t';
-    memset(&rows, 0, sizeof rows);
-    memset(&meta, 0, sizeof meta);
+    r.n_frames = r.n_markers = -1;
     memset(t, 0, sizeof *t);
     t->neutral_frame = -1;
     r.in.src = src;
     r.in.d = d;
     r.in.name = gelos_src_name(src);
-    for (;;) {
-        gelos_span key, rest;
-        got = capture_next_line(&r.in, &st);
-        if (got < 0)
-            goto fail;
-        if (got == 0) {
-            st = gelos_diag_set(d, have_names ? GELOS_ERR_FORMAT : GELOS_ERR_TRUNCATED, r.in.name,
-                                r.in.line_no + 1, 1, -1, "expected %s, found the end of the file",
-                                have_names ? "frames of data" : "a MARKER_NAMES line");
-            goto fail;
-        }
-        key = r.in.cells.v[0];
-        if (r.in.line_no == 1 && key.n >= 3 && (unsigned char)key.p[0] == 0xEF)
-            key = gelos_span_make(key.p + 3, key.n - 3); /* BOM */
-        if (!is_key(key))
-            break;
-        rest = r.in.cells.n > 1
-                   ? gelos_span_make(r.in.cells.v[1].p,
-                                     (size_t)(r.in.line + r.in.len - r.in.cells.v[1].p))
-                   : gelos_span_make(NULL, 0);
-        if (gelos_span_eq(key, "MARKER_NAMES")) {
-            size_t n = r.in.cells.n - 1;
-            while (n > 0 && gelos_span_trim(r.in.cells.v[n]).n == 0)
-                n--; /* trailing tabs */
-            capture_rows_free(&rows);
-            if ((st = capture_rows_init(&rows, n)) != GELOS_OK) {
-                st = nomem(&r);
-                goto fail;
-            }
-            for (i = 0; i < n; i++)
-                if (!(rows.names[i] = gelos_span_dup(r.in.cells.v[i + 1]))) {
-                    st = nomem(&r);
-                    goto fail;
-                }
-            have_names = 1;
-            continue;
-        }
-        if (gelos_span_eq(key, "EVENT")) {
-            double tm;
-            ev *nv;
-            if (r.in.cells.n < 4 || capture_cell_value(r.in.cells.v[3], NULL, &tm) ||
-                !isfinite(tm)) {
-                st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.in.name, r.in.line_no,
-                                    r.in.cells.n < 4 ? (unsigned long)r.in.len + 1
-                                                     : capture_col(&r.in, r.in.cells.v[3]),
-                                    -1, "expected EVENT <label> <frame> <time>, found \"%s\"",
-                                    gelos_span_show(rest, buf, sizeof buf));
-                goto fail;
-            }
-            nv = gelos_reallocarray(evs, n_ev + 1, sizeof *evs);
-            if (!nv) {
-                st = nomem(&r);
-                goto fail;
-            }
-            evs = nv;
-            evs[n_ev].time = tm;
-            if (!(evs[n_ev].label = gelos_span_dup(r.in.cells.v[1]))) {
-                st = nomem(&r);
-                goto fail;
-            }
-            n_ev++;
-            continue;
-        }
-        if (gelos_span_eq(key, "FREQUENCY")) {
-            if (r.in.cells.n < 2 || gelos_span_to_double(gelos_span_trim(r.in.cells.v[1]), &rate) ||
-                !(rate > 0)) {
-                st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.in.name, r.in.line_no,
-                                    r.in.cells.n < 2 ? (unsigned long)r.in.len + 1
-                                                     : capture_col(&r.in, r.in.cells.v[1]),
-                                    -1, "expected a positive FREQUENCY in Hz, found \"%s\"",
-                                    gelos_span_show(rest, buf, sizeof buf));
-                goto fail;
-            }
-        } else if (gelos_span_eq(key, "NO_OF_FRAMES") || gelos_span_eq(key, "NO_OF_MARKERS")) {
-            long v;
-            if (r.in.cells.n < 2 ||
-                gelos_span_to_long(gelos_span_trim(r.in.cells.v[1]), &v, 0, 1000000000L)) {
-                st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.in.name, r.in.line_no,
-                                    r.in.cells.n < 2 ? (unsigned long)r.in.len + 1
-                                                     : capture_col(&r.in, r.in.cells.v[1]),
-                                    -1, "expected a count after %s, found \"%s\"",
-                                    key.p[6] == 'F' ? "NO_OF_FRAMES" : "NO_OF_MARKERS",
-                                    gelos_span_show(rest, buf, sizeof buf));
-                goto fail;
-            }
-            if (key.p[6] == 'F')
-                n_frames = v;
-            else
-                n_markers = v;
-        } else if (gelos_span_eq(key, "DATA_INCLUDED")) {
-            if (r.in.cells.n < 2 || !gelos_span_ieq(gelos_span_trim(r.in.cells.v[1]), "3D")) {
-                st =
-                    gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, r.in.name, r.in.line_no,
-                                   r.in.cells.n < 2 ? (unsigned long)r.in.len + 1
-                                                    : capture_col(&r.in, r.in.cells.v[1]),
-                                   -1, "expected DATA_INCLUDED 3D (marker positions), found \"%s\"",
-                                   gelos_span_show(rest, buf, sizeof buf));
-                goto fail;
-            }
-        }
-        if (!gelos_span_eq(key, "TRAJECTORY_TYPES")) {
-            char *k = gelos_asprintf("qtm.%.*s", (int)key.n, key.p);
-            char *v = gelos_span_dup(gelos_span_trim(rest));
-            if (!k || !v || gelos_take_set_meta(&meta, k, v)) {
-                gelos_free(k);
-                gelos_free(v);
-                st = nomem(&r);
-                goto fail;
-            }
-            gelos_free(k);
-            gelos_free(v);
-        }
-    }
-    if (!have_names) {
-        st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.in.name, r.in.line_no, 1, -1,
-                            "expected a MARKER_NAMES line before the data, found \"%s\"",
-                            gelos_span_show(r.in.cells.v[0], buf, sizeof buf));
-        goto fail;
-    }
-    if (!(rate > 0)) {
-        st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.in.name, r.in.line_no, 1, -1,
-                            "expected a FREQUENCY line in the header, found none");
-        goto fail;
-    }
-    if (n_markers >= 0 && (size_t)n_markers != rows.n_markers)
-        gelos_diag_warn(d, "%s: NO_OF_MARKERS says %ld, MARKER_NAMES names %zu; using the names",
-                        r.in.name, n_markers, rows.n_markers);
-    /* the column-header row of newer exports */
-    if (gelos_span_eq(gelos_span_trim(r.in.cells.v[0]), "Frame")) {
-        has_frame = 1;
-        first = 1;
-        if (r.in.cells.n > 1 && gelos_span_eq(gelos_span_trim(r.in.cells.v[1]), "Time")) {
-            has_time = 1;
-            first = 2;
-        }
-        for (i = 0; i < rows.n_markers; i++) {
-            size_t c = first + 3 * i;
-            gelos_span h =
-                c < r.in.cells.n ? gelos_span_trim(r.in.cells.v[c]) : gelos_span_make(NULL, 0);
-            gelos_span nm = gelos_span_cstr(rows.names[i]);
-            if (!(h.n == nm.n + 2 && memcmp(h.p, nm.p, nm.n) == 0 && h.p[nm.n] == ' ' &&
-                  h.p[nm.n + 1] == 'X')) {
-                st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.in.name, r.in.line_no,
-                                    c < r.in.cells.n ? capture_col(&r.in, r.in.cells.v[c])
-                                                     : (unsigned long)r.in.len + 1,
-                                    -1, "expected the column \"%s X\", found \"%s\"", rows.names[i],
-                                    gelos_span_show(h, buf, sizeof buf));
-                goto fail;
-            }
-        }
-        got = capture_next_line(&r.in, &st);
-        if (got < 0)
-            goto fail;
-    }
-    while (got > 0) {
-        if (!capture_cells_blank(&r.in.cells) &&
-            (st = read_row(&r, &rows, first, has_time)) != GELOS_OK)
-            goto fail;
-        got = capture_next_line(&r.in, &st);
-        if (got < 0)
-            goto fail;
-    }
-    (void)has_frame;
-    if (n_frames >= 0 && (size_t)n_frames != rows.n_rows)
-        gelos_diag_warn(d, "%s: NO_OF_FRAMES says %ld, the file holds %zu rows; using the rows",
-                        r.in.name, n_frames, rows.n_rows);
-    if ((st = capture_rows_to_take(&rows, rate, 1.0, r.in.name, t, d)) != GELOS_OK)
-        goto fail;
-    for (i = 0; i < n_ev; i++)
-        if (gelos_take_add_event(t, evs[i].label, "", evs[i].time - t->start_time, 0)) {
-            gelos_take_free(t);
-            st = nomem(&r);
-            goto fail;
-        }
-    t->meta = meta.meta;
-    t->n_meta = meta.n_meta;
-    meta.meta = NULL;
-    meta.n_meta = 0;
-fail:
-    for (i = 0; i < n_ev; i++)
-        gelos_free(evs[i].label);
-    gelos_free(evs);
-    capture_rows_free(&rows);
+    if ((st = read_header(&r)) == GELOS_OK && (st = check_header(&r)) == GELOS_OK &&
+        (st = column_header(&r)) == GELOS_OK && (st = read_data(&r)) == GELOS_OK)
+        st = to_take(&r, t);
+    for (i = 0; i < r.n_ev; i++)
+        gelos_free(r.evs[i].label);
+    gelos_free(r.evs);
+    capture_rows_free(&r.rows);
     capture_cells_free(&r.in.cells);
-    gelos_take_free(&meta);
+    gelos_take_free(&r.meta);
     return st;
 }
 

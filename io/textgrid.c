@@ -66,12 +66,10 @@ gelos_status gelos_textgrid_add_tier(gelos_textgrid *tg, const char *name, int i
 {
     gelos_tg_tier *t;
     if (tg->n_tiers == tg->cap) {
-        size_t cap = tg->cap ? tg->cap * 2 : 4;
-        gelos_tg_tier *nt = gelos_reallocarray(tg->tiers, cap, sizeof *nt);
+        gelos_tg_tier *nt = gelos_grow(tg->tiers, &tg->cap, tg->cap + 1, sizeof *nt, 4);
         if (!nt)
             return GELOS_ERR_NOMEM;
         tg->tiers = nt;
-        tg->cap = cap;
     }
     t = &tg->tiers[tg->n_tiers];
     memset(t, 0, sizeof *t);
@@ -91,12 +89,10 @@ gelos_status gelos_textgrid_add_tier(gelos_textgrid *tg, const char *name, int i
 static gelos_status tier_push(gelos_tg_tier *t, double xmin, double xmax, char *text)
 {
     if (t->n == t->cap) {
-        size_t cap = t->cap ? t->cap * 2 : 16;
-        gelos_tg_item *ni = gelos_reallocarray(t->items, cap, sizeof *ni);
+        gelos_tg_item *ni = gelos_grow(t->items, &t->cap, t->cap + 1, sizeof *ni, 16);
         if (!ni)
             return GELOS_ERR_NOMEM;
         t->items = ni;
-        t->cap = cap;
     }
     t->items[t->n].xmin = xmin;
     t->items[t->n].xmax = xmax;

@@ -52,12 +52,10 @@ static gelos_status push(synth_artefacts *A, synth_art_kind kind, int m1, int m2
                          size_t len, double mag)
 {
     if (A->n == A->cap) {
-        size_t cap = A->cap ? A->cap * 2 : 32;
-        synth_artefact *na = gelos_reallocarray(A->a, cap, sizeof *na);
+        synth_artefact *na = gelos_grow(A->a, &A->cap, A->cap + 1, sizeof *na, 32);
         if (!na)
             return GELOS_ERR_NOMEM;
         A->a = na;
-        A->cap = cap;
     }
     A->a[A->n].kind = kind;
     A->a[A->n].m1 = m1;

@@ -248,42 +248,24 @@ static double plan_laugh(synth_rng *r, synth_laugh *L, double *osc_t)
     return dur;
 }
 
-gelos_status synth_plan_make(synth_plan *p, const gelos_synth_opts *o, gelos_diag *d)
+/* What the planning stages hand on, besides the plan itself. */
+typedef struct plan_work {
+    synth_rng master;   /* the corpus's own draws, in stage order */
+    const char **seqs;  /* [n_utt] sequence of each utterance */
+    unsigned *osc_deck; /* [n_laugh] oscillations of each laugh */
+    double *dur;        /* [n_utt][SYN_MAX_SEG] seconds */
+    double *periods;    /* [n_utt][SYN_MAX_LAUGH][SYN_MAX_OSC + 1] */
+    size_t n_laugh;
+} plan_work;
+
+/* The sequence deck: the small preset's twelve, or the paper's Table 2
+ * counts apportioned to n utterances; shuffled. */
+static void plan_sequences(synth_plan *p, const gelos_synth_opts *o, plan_work *w)
 {
-    synth_rng master;
-    const char **seqs = NULL;
-    unsigned *osc_deck = NULL;
-    double *dur = NULL;      /* [n_utt][SYN_MAX_SEG] seconds */
-    double *periods = NULL;  /* [n_utt][SYN_MAX_LAUGH][SYN_MAX_OSC + 1] */
-    size_t n, i, j, k, n_laugh = 0, per;
-    gelos_status st = GELOS_OK;
-    double laugh_total = 0, neutral_total = 0, target, scale;
-
-    memset(p, 0, sizeof *p);
-    p->opts = *o;
-    synth_face_model_init(&p->model);
-    n = o->n_utterances ? o->n_utterances : (o->preset == GELOS_SYNTH_SMALL ? 12 : 250);
-    if (n > 100000)
-        return gelos_diag_set(d, GELOS_ERR_RANGE, NULL, 0, 0, -1,
-                              "%zu utterances: at most 100000", n);
-    p->n_utt = n;
-    p->n_sessions = o->preset == GELOS_SYNTH_SMALL ? 2 : 5;
-    if (p->n_sessions > n)
-        p->n_sessions = (unsigned)n;
-    p->utt = gelos_calloc(n, sizeof *p->utt);
-    seqs = gelos_calloc(n, sizeof *seqs);
-    dur = gelos_calloc(n * SYN_MAX_SEG, sizeof *dur);
-    periods = gelos_calloc(n * SYN_MAX_LAUGH * (SYN_MAX_OSC + 1), sizeof *periods);
-    if (!p->utt || !seqs || !dur || !periods) {
-        st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory planning %zu utterances", n);
-        goto fail;
-    }
-    synth_rng_seed(&master, o->seed, 0);
-
-    /* sequence deck */
+    size_t i, j, n = p->n_utt;
     if (o->preset == GELOS_SYNTH_SMALL && n == 12) {
         for (i = 0; i < n; i++)
-            seqs[i] = small_deck[i];
+            w->seqs[i] = small_deck[i];
     } else {
         unsigned cm[5], co[sizeof other_deck / sizeof other_deck[0]];
         size_t am[5], ao[sizeof other_deck / sizeof other_deck[0]];
@@ -297,16 +279,19 @@ gelos_status synth_plan_make(synth_plan *p, const gelos_synth_opts *o, gelos_dia
         apportion(co, no, 46, am[4], ao);
         for (i = 0; i < 4; i++)
             for (j = 0; j < am[i]; j++)
-                seqs[pos++] = main_deck[i].seq;
+                w->seqs[pos++] = main_deck[i].seq;
         for (i = 0; i < no; i++)
             for (j = 0; j < ao[i]; j++)
-                seqs[pos++] = other_deck[i].seq;
+                w->seqs[pos++] = other_deck[i].seq;
     }
-    shuffle_ptr(&master, seqs, n);
+    shuffle_ptr(&w->master, w->seqs, n);
+}
 
-    /* sessions: contiguous blocks; each needs an utterance with an A
-     * segment to hold its neutral frame, borrowed from a session with two */
-    per = n / p->n_sessions;
+/* Sessions: contiguous blocks; each needs an utterance with an A segment
+ * to hold its neutral frame, borrowed from a session with two. */
+static void plan_sessions(synth_plan *p, plan_work *w)
+{
+    size_t i, j, k, n = p->n_utt, per = n / p->n_sessions;
     for (i = 0; i < n; i++) {
         size_t s = i / (per ? per : 1);
         p->utt[i].session = (unsigned)(s >= p->n_sessions ? p->n_sessions : s + 1);
@@ -314,128 +299,141 @@ gelos_status synth_plan_make(synth_plan *p, const gelos_synth_opts *o, gelos_dia
     for (k = 1; k <= p->n_sessions; k++) {
         size_t here = n, cnt[SYN_MAX_SESSIONS + 1] = {0};
         for (i = 0; i < n; i++)
-            if (p->utt[i].session == k && seq_has_a(seqs[i]))
+            if (p->utt[i].session == k && seq_has_a(w->seqs[i]))
                 here = i;
         if (here != n)
             continue;
         for (i = 0; i < n; i++)
-            if (seq_has_a(seqs[i]))
+            if (seq_has_a(w->seqs[i]))
                 cnt[p->utt[i].session]++;
         for (i = 0; i < n && here == n; i++)
-            if (seq_has_a(seqs[i]) && cnt[p->utt[i].session] >= 2)
+            if (seq_has_a(w->seqs[i]) && cnt[p->utt[i].session] >= 2)
                 here = i;
         for (j = 0; j < n && here != n; j++)
             if (p->utt[j].session == k) {
-                const char *t = seqs[j];
-                seqs[j] = seqs[here];
-                seqs[here] = t;
+                const char *t = w->seqs[j];
+                w->seqs[j] = w->seqs[here];
+                w->seqs[here] = t;
                 break;
             }
     }
+}
 
-    for (i = 0; i < n; i++) {
+/* Each utterance's name, segments and laughs; w->n_laugh counts them. */
+static gelos_status plan_utterances(synth_plan *p, plan_work *w, gelos_diag *d)
+{
+    size_t i, j;
+    for (i = 0; i < p->n_utt; i++) {
         synth_utt *u = &p->utt[i];
-        snprintf(u->name, sizeof u->name, "s%u_u%03zu", u->session, i + 1);
-        snprintf(u->seq, sizeof u->seq, "%s", seqs[i]);
-        if (parse_seq(seqs[i], u) != GELOS_OK) {
-            st = gelos_diag_set(d, GELOS_ERR_RANGE, NULL, 0, 0, -1, "sequence %s too long", seqs[i]);
-            goto fail;
-        }
+        /* sessions <= SYN_MAX_SESSIONS, utterances <= 100000 (the modulos
+         * only tell the compiler so) */
+        snprintf(u->name, sizeof u->name, "s%u_u%03lu", u->session % 1000u,
+                 (unsigned long)((i + 1) % 1000000u));
+        snprintf(u->seq, sizeof u->seq, "%s", w->seqs[i]);
+        if (parse_seq(w->seqs[i], u) != GELOS_OK)
+            return gelos_diag_set(d, GELOS_ERR_RANGE, NULL, 0, 0, -1, "sequence %s too long",
+                                  w->seqs[i]);
         u->stream = 1000000u + i;
         u->neutral_frame = -1;
         for (j = 0; j < u->n_seg; j++)
             if (u->seg[j].cls == SYN_B) {
-                if (u->n_laugh == SYN_MAX_LAUGH) {
-                    st = gelos_diag_set(d, GELOS_ERR_RANGE, NULL, 0, 0, -1,
-                                        "sequence %s has too many laughs", seqs[i]);
-                    goto fail;
-                }
+                if (u->n_laugh == SYN_MAX_LAUGH)
+                    return gelos_diag_set(d, GELOS_ERR_RANGE, NULL, 0, 0, -1,
+                                          "sequence %s has too many laughs", w->seqs[i]);
                 u->laugh[u->n_laugh++].seg = j;
-                n_laugh++;
+                w->n_laugh++;
             }
     }
+    return GELOS_OK;
+}
 
-    /* oscillation deck over all laughs */
-    if (n_laugh) {
-        static const unsigned osc_counts[5] = {13, 24, 23, 39, 164};
-        size_t ao[5], pos = 0;
-        osc_deck = gelos_calloc(n_laugh, sizeof *osc_deck);
-        if (!osc_deck) {
-            st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
-            goto fail;
+/* The oscillation deck over all laughs: the paper's counts of 1, 2, 3, 4
+ * and >= 5 oscillations, the last 5 + a geometric number. */
+static gelos_status plan_osc_deck(plan_work *w, gelos_diag *d)
+{
+    static const unsigned osc_counts[5] = {13, 24, 23, 39, 164};
+    size_t ao[5], pos = 0, i, j;
+    if (!w->n_laugh)
+        return GELOS_OK;
+    w->osc_deck = gelos_calloc(w->n_laugh, sizeof *w->osc_deck);
+    if (!w->osc_deck)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    apportion(osc_counts, 5, 263, w->n_laugh, ao);
+    for (i = 0; i < 5; i++)
+        for (j = 0; j < ao[i]; j++)
+            w->osc_deck[pos++] = (unsigned)(i + 1);
+    shuffle_uint(&w->master, w->osc_deck, w->n_laugh);
+    for (i = 0; i < w->n_laugh; i++)
+        if (w->osc_deck[i] == 5) {
+            /* 5 + geometric with mean 4, at most SYN_MAX_OSC - 8 */
+            unsigned extra = 0;
+            while (extra < SYN_MAX_OSC - 13 && synth_rng_uniform(&w->master) < 0.8)
+                extra++;
+            w->osc_deck[i] = 5 + extra;
         }
-        apportion(osc_counts, 5, 263, n_laugh, ao);
-        for (i = 0; i < 5; i++)
-            for (j = 0; j < ao[i]; j++)
-                osc_deck[pos++] = (unsigned)(i + 1);
-        shuffle_uint(&master, osc_deck, n_laugh);
-        for (i = 0; i < n_laugh; i++)
-            if (osc_deck[i] == 5) {
-                /* 5 + geometric with mean 4, at most SYN_MAX_OSC - 8 */
-                unsigned extra = 0;
-                while (extra < SYN_MAX_OSC - 13 && synth_rng_uniform(&master) < 0.8)
-                    extra++;
-                osc_deck[i] = 5 + extra;
-            }
-    }
+    return GELOS_OK;
+}
 
-    /* sessions' own parameters */
+/* The sessions' own parameters: marker offsets, noise, head pose. */
+static void plan_session_params(synth_plan *p, plan_work *w)
+{
+    size_t k, m, j;
     for (k = 0; k < p->n_sessions; k++) {
         synth_session *s = &p->sess[k];
-        size_t m;
         for (m = 0; m < GELOS_SYNTH_N_FACE; m++) {
-            double v[3], nrm, len = synth_rng_range(&master, 1.0, 2.0);
+            double v[3], nrm, len = synth_rng_range(&w->master, 1.0, 2.0);
             do {
-                v[0] = synth_rng_normal(&master);
-                v[1] = synth_rng_normal(&master);
-                v[2] = synth_rng_normal(&master);
+                v[0] = synth_rng_normal(&w->master);
+                v[1] = synth_rng_normal(&w->master);
+                v[2] = synth_rng_normal(&w->master);
                 nrm = sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
             } while (nrm < 1e-6);
             for (j = 0; j < 3; j++)
                 s->offset[m][j] = v[j] / nrm * len;
         }
-        s->noise_mm = synth_rng_range(&master, 0.1, 0.3);
-        s->base_pos[0] = 15.0 * synth_rng_normal(&master);
-        s->base_pos[1] = 1200.0 + 10.0 * synth_rng_normal(&master);
-        s->base_pos[2] = 15.0 * synth_rng_normal(&master);
-        s->base_euler[0] = 3.0 * synth_rng_normal(&master);
-        s->base_euler[1] = 2.0 * synth_rng_normal(&master);
-        s->base_euler[2] = 1.5 * synth_rng_normal(&master);
-        s->host = n;
+        s->noise_mm = synth_rng_range(&w->master, 0.1, 0.3);
+        s->base_pos[0] = 15.0 * synth_rng_normal(&w->master);
+        s->base_pos[1] = 1200.0 + 10.0 * synth_rng_normal(&w->master);
+        s->base_pos[2] = 15.0 * synth_rng_normal(&w->master);
+        s->base_euler[0] = 3.0 * synth_rng_normal(&w->master);
+        s->base_euler[1] = 2.0 * synth_rng_normal(&w->master);
+        s->base_euler[2] = 1.5 * synth_rng_normal(&w->master);
+        s->host = p->n_utt;
         s->neutral_frame = -1;
     }
+}
 
-    /* per-utterance draws: laughs and neutral stretches */
-    {
-        size_t li = 0;
-        for (i = 0; i < n; i++) {
-            synth_utt *u = &p->utt[i];
-            synth_rng r;
-            size_t lk = 0;
-            synth_rng_seed(&r, o->seed, 500000u + i);
-            for (j = 0; j < u->n_seg; j++) {
-                double *dj = &dur[i * SYN_MAX_SEG + j];
-                if (u->seg[j].cls == SYN_B) {
-                    synth_laugh *L = &u->laugh[lk];
-                    L->n_osc = osc_deck[li++];
-                    *dj = plan_laugh(&r, L, &periods[(i * SYN_MAX_LAUGH + lk) * (SYN_MAX_OSC + 1)]);
-                    laugh_total += *dj;
-                    lk++;
-                } else {
-                    if (u->n_seg == 1)
-                        *dj = synth_rng_lognormal(&r, 4.5, 0.45);
-                    else if (j == 0 || j + 1 == u->n_seg)
-                        *dj = synth_rng_lognormal(&r, 2.2, 0.5);
-                    else
-                        *dj = synth_rng_lognormal(&r, 1.6, 0.5);
-                    neutral_total += *dj;
-                }
+/* Per-utterance draws of the laughs and neutral stretches (each utterance
+ * its own stream), then the neutral stretches scaled so the corpus lasts
+ * 11.556 s per utterance (250 utterances: 288,900 frames, the paper's N). */
+static void plan_durations(synth_plan *p, const gelos_synth_opts *o, plan_work *w)
+{
+    size_t i, j, li = 0, n = p->n_utt;
+    double laugh_total = 0, neutral_total = 0, target, scale;
+    for (i = 0; i < n; i++) {
+        synth_utt *u = &p->utt[i];
+        synth_rng r;
+        size_t lk = 0;
+        synth_rng_seed(&r, o->seed, 500000u + i);
+        for (j = 0; j < u->n_seg; j++) {
+            double *dj = &w->dur[i * SYN_MAX_SEG + j];
+            if (u->seg[j].cls == SYN_B) {
+                synth_laugh *L = &u->laugh[lk];
+                L->n_osc = w->osc_deck[li++];
+                *dj = plan_laugh(&r, L, &w->periods[(i * SYN_MAX_LAUGH + lk) * (SYN_MAX_OSC + 1)]);
+                laugh_total += *dj;
+                lk++;
+            } else {
+                if (u->n_seg == 1)
+                    *dj = synth_rng_lognormal(&r, 4.5, 0.45);
+                else if (j == 0 || j + 1 == u->n_seg)
+                    *dj = synth_rng_lognormal(&r, 2.2, 0.5);
+                else
+                    *dj = synth_rng_lognormal(&r, 1.6, 0.5);
+                neutral_total += *dj;
             }
         }
     }
-
-    /* scale the neutral stretches so the corpus lasts 11.556 s per utterance
-     * (250 utterances: 288,900 frames, the paper's N) */
     target = 11.556 * (double)n;
     scale = neutral_total > 0 ? (target - laugh_total) / neutral_total : 1.0;
     scale = synth_clamp(scale, 0.4, 2.5);
@@ -443,14 +441,19 @@ gelos_status synth_plan_make(synth_plan *p, const gelos_synth_opts *o, gelos_dia
         synth_utt *u = &p->utt[i];
         for (j = 0; j < u->n_seg; j++)
             if (u->seg[j].cls != SYN_B) {
-                double *dj = &dur[i * SYN_MAX_SEG + j];
+                double *dj = &w->dur[i * SYN_MAX_SEG + j];
                 *dj = *dj * scale;
                 if (*dj < 0.3)
                     *dj = 0.3;
             }
     }
+}
 
-    /* neutral frames: the first long-enough A stretch of each session */
+/* Neutral frames: the first long-enough A stretch of each session (its
+ * segment index for now). */
+static void plan_neutral_stretches(synth_plan *p, plan_work *w)
+{
+    size_t i, j, k, n = p->n_utt;
     for (k = 0; k < p->n_sessions; k++) {
         synth_session *s = &p->sess[k];
         for (i = 0; i < n && s->host == n; i++) {
@@ -459,30 +462,34 @@ gelos_status synth_plan_make(synth_plan *p, const gelos_synth_opts *o, gelos_dia
                 continue;
             for (j = 0; j < u->n_seg; j++)
                 if (u->seg[j].cls == SYN_A) {
-                    double *dj = &dur[i * SYN_MAX_SEG + j];
+                    double *dj = &w->dur[i * SYN_MAX_SEG + j];
                     if (*dj < 1.2)
                         *dj = 1.5;
                     s->host = i;
-                    u->neutral_frame = (long)j; /* segment index for now */
+                    u->neutral_frame = (long)j;
                     break;
                 }
         }
     }
+}
 
-    /* seconds to frames; laugh minima */
+/* Seconds to frames: segment bounds, laugh minima, neutral frames. */
+static void plan_frames(synth_plan *p, const plan_work *w)
+{
+    size_t i, j, k;
     p->total_frames = 0;
-    for (i = 0; i < n; i++) {
+    for (i = 0; i < p->n_utt; i++) {
         synth_utt *u = &p->utt[i];
         double t = 0;
         size_t lk = 0;
         for (j = 0; j < u->n_seg; j++) {
-            double dj = dur[i * SYN_MAX_SEG + j];
+            double dj = w->dur[i * SYN_MAX_SEG + j];
             u->seg[j].start = (size_t)lround(t * SYN_RATE);
             t += dj;
             u->seg[j].end = (size_t)lround(t * SYN_RATE);
             if (u->seg[j].cls == SYN_B) {
                 synth_laugh *L = &u->laugh[lk];
-                const double *per_t = &periods[(i * SYN_MAX_LAUGH + lk) * (SYN_MAX_OSC + 1)];
+                const double *per_t = &w->periods[(i * SYN_MAX_LAUGH + lk) * (SYN_MAX_OSC + 1)];
                 double tb = (double)u->seg[j].start / SYN_RATE + per_t[L->n_osc];
                 L->osc[0] = (size_t)lround(tb * SYN_RATE);
                 for (k = 0; k < L->n_osc; k++) {
@@ -502,23 +509,56 @@ gelos_status synth_plan_make(synth_plan *p, const gelos_synth_opts *o, gelos_dia
         }
         p->total_frames += u->n_frames;
     }
+}
+
+gelos_status synth_plan_make(synth_plan *p, const gelos_synth_opts *o, gelos_diag *d)
+{
+    plan_work w;
+    size_t n, k;
+    gelos_status st = GELOS_OK;
+
+    memset(p, 0, sizeof *p);
+    memset(&w, 0, sizeof w);
+    p->opts = *o;
+    synth_face_model_init(&p->model);
+    n = o->n_utterances ? o->n_utterances : (o->preset == GELOS_SYNTH_SMALL ? 12 : 250);
+    if (n > 100000)
+        return gelos_diag_set(d, GELOS_ERR_RANGE, NULL, 0, 0, -1,
+                              "%zu utterances: at most 100000", n);
+    p->n_utt = n;
+    p->n_sessions = o->preset == GELOS_SYNTH_SMALL ? 2 : 5;
+    if (p->n_sessions > n)
+        p->n_sessions = (unsigned)n;
+    p->utt = gelos_calloc(n, sizeof *p->utt);
+    w.seqs = gelos_calloc(n, sizeof *w.seqs);
+    w.dur = gelos_calloc(n * SYN_MAX_SEG, sizeof *w.dur);
+    w.periods = gelos_calloc(n * SYN_MAX_LAUGH * (SYN_MAX_OSC + 1), sizeof *w.periods);
+    if (!p->utt || !w.seqs || !w.dur || !w.periods) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory planning %zu utterances", n);
+        goto done;
+    }
+    synth_rng_seed(&w.master, o->seed, 0);
+    plan_sequences(p, o, &w);
+    plan_sessions(p, &w);
+    if ((st = plan_utterances(p, &w, d)) || (st = plan_osc_deck(&w, d)))
+        goto done;
+    plan_session_params(p, &w);
+    plan_durations(p, o, &w);
+    plan_neutral_stretches(p, &w);
+    plan_frames(p, &w);
     for (k = 0; k < p->n_sessions; k++)
         if (p->sess[k].host == n) {
             st = gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
                                 "session %zu has no neutral stretch", k + 1);
-            goto fail;
+            break;
         }
-    gelos_free(seqs);
-    gelos_free(osc_deck);
-    gelos_free(dur);
-    gelos_free(periods);
-    return GELOS_OK;
-fail:
-    gelos_free(seqs);
-    gelos_free(osc_deck);
-    gelos_free(dur);
-    gelos_free(periods);
-    synth_plan_free(p);
+done:
+    gelos_free(w.seqs);
+    gelos_free(w.osc_deck);
+    gelos_free(w.dur);
+    gelos_free(w.periods);
+    if (st)
+        synth_plan_free(p);
     return st;
 }
 
@@ -586,12 +626,10 @@ static double drift_at(const drift *dr, double t)
 static gelos_status push_pulse(synth_latents *L, double t, double w, double amp)
 {
     if (L->n_pulse == L->cap_pulse) {
-        size_t cap = L->cap_pulse ? L->cap_pulse * 2 : 64;
-        synth_pulse *np = gelos_reallocarray(L->pulse, cap, sizeof *np);
+        synth_pulse *np = gelos_grow(L->pulse, &L->cap_pulse, L->cap_pulse + 1, sizeof *np, 64);
         if (!np)
             return GELOS_ERR_NOMEM;
         L->pulse = np;
-        L->cap_pulse = cap;
     }
     L->pulse[L->n_pulse].t = t;
     L->pulse[L->n_pulse].width = w;
@@ -603,12 +641,10 @@ static gelos_status push_pulse(synth_latents *L, double t, double w, double amp)
 static gelos_status push_blink(synth_latents *L, size_t onset, size_t len)
 {
     if (L->n_blink == L->cap_blink) {
-        size_t cap = L->cap_blink ? L->cap_blink * 2 : 16;
-        synth_blink *nb = gelos_reallocarray(L->blink, cap, sizeof *nb);
+        synth_blink *nb = gelos_grow(L->blink, &L->cap_blink, L->cap_blink + 1, sizeof *nb, 16);
         if (!nb)
             return GELOS_ERR_NOMEM;
         L->blink = nb;
-        L->cap_blink = cap;
     }
     L->blink[L->n_blink].onset = onset;
     L->blink[L->n_blink].len = len;

@@ -4,7 +4,7 @@
 gelos_library(segment
   SOURCES gmm.c labels.c corpus.c report.c pictures.c
   PUBLIC_HEADERS gelos_segment.h
-  DEPS gelos::corpus
+  DEPS gelos::corpus gelos::numeric
   PRIVATE_DEPS gelos_dep_lapack Threads::Threads m)
 # The EM loops of gmm.c vectorise only when comparisons may be evaluated
 # for both sides of a select; gelos never reads the floating-point

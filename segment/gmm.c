@@ -17,6 +17,7 @@
 #include <string.h>
 #include <unistd.h>
 
+#include "gelos_linalg.h"
 #include "gelos_numeric.h"
 #include "gelos_segment.h"
 #include "segment_internal.h"
@@ -201,31 +202,6 @@ static void gmm_copy(gelos_gmm *dst, const gelos_gmm *src)
     dst->converged = src->converged;
 }
 
-/* Lower Cholesky factor L of the dim x dim matrix S (row-major, upper
- * part 0), by the Cholesky-Banachiewicz recurrence. GELOS_ERR_NUMERIC when
- * S is not positive definite. */
-static gelos_status chol_lower(const double *S, size_t dim, double *L)
-{
-    size_t i, j, q;
-    for (i = 0; i < dim; i++) {
-        for (j = 0; j <= i; j++) {
-            double v = S[i * dim + j];
-            for (q = 0; q < j; q++)
-                v -= L[i * dim + q] * L[j * dim + q];
-            if (i == j) {
-                if (!(v > 0))
-                    return GELOS_ERR_NUMERIC;
-                L[i * dim + i] = sqrt(v);
-            } else {
-                L[i * dim + j] = v / L[j * dim + j];
-            }
-        }
-        for (j = i + 1; j < dim; j++)
-            L[i * dim + j] = 0;
-    }
-    return GELOS_OK;
-}
-
 /* Every covariance's factor. The matrices are at most 64 x 64 and usually
  * 2 x 2, and a LAPACK call here can wake the BLAS's thread pool to spin
  * against the EM's own restart threads. */
@@ -233,14 +209,14 @@ static gelos_status gmm_factor(gelos_gmm *g)
 {
     size_t c, dd = g->dim * g->dim;
     for (c = 0; c < g->k; c++)
-        if (chol_lower(g->covs + c * dd, g->dim, g->chol + c * dd))
+        if (gelos_la_cholesky(g->covs + c * dd, g->dim, g->chol + c * dd))
             return GELOS_ERR_NUMERIC;
     return GELOS_OK;
 }
 
 void gelos_gmm_log_joint(const gelos_gmm *g, const double *X, size_t n, double *out)
 {
-    size_t c, i, j, q, dim = g->dim, k = g->k;
+    size_t c, i, j, dim = g->dim, k = g->k;
     double y[64];
     const double log2pi = log(2.0 * M_PI);
     for (c = 0; c < k; c++) {
@@ -262,14 +238,16 @@ void gelos_gmm_log_joint(const gelos_gmm *g, const double *X, size_t n, double *
         for (i = 0; i < n; i++) {
             const double *x = X + i * dim;
             double m2 = 0;
-            /* forward substitution L y = x - mu */
-            for (j = 0; j < dim && j < 64; j++) {
-                double s = x[j] - mu[j];
-                for (q = 0; q < j; q++)
-                    s -= L[j * dim + q] * y[q];
-                y[j] = s / L[j * dim + j];
-                m2 += y[j] * y[j];
+            /* y = L^-1 (x - mu); a fitted mixture has dim <= 64 */
+            if (dim > 64) {
+                out[i * k + c] = NAN;
+                continue;
             }
+            for (j = 0; j < dim; j++)
+                y[j] = x[j] - mu[j];
+            gelos_la_forward(L, dim, y);
+            for (j = 0; j < dim; j++)
+                m2 += y[j] * y[j];
             out[i * k + c] = base - 0.5 * m2;
         }
     }
@@ -660,19 +638,18 @@ gelos_status gelos_gmm_fit(const double *X, size_t n, size_t dim, const gelos_gm
 
 double gelos_gmm_bhattacharyya(const gelos_gmm *g, size_t a, size_t b)
 {
-    size_t i, q, dim = g->dim, dd = dim * dim;
+    size_t i, dim = g->dim, dd = dim * dim;
     double S[64 * 64], L[64 * 64], y[64], m2 = 0, logdet = 0, lda = 0, ldb = 0;
     if (dim > 64 || a >= g->k || b >= g->k)
         return NAN;
     for (i = 0; i < dd; i++)
         S[i] = 0.5 * (g->covs[a * dd + i] + g->covs[b * dd + i]);
-    if (chol_lower(S, dim, L))
+    if (gelos_la_cholesky(S, dim, L))
         return NAN;
+    for (i = 0; i < dim; i++)
+        y[i] = g->means[a * dim + i] - g->means[b * dim + i];
+    gelos_la_forward(L, dim, y);
     for (i = 0; i < dim; i++) {
-        double v = g->means[a * dim + i] - g->means[b * dim + i];
-        for (q = 0; q < i; q++)
-            v -= L[i * dim + q] * y[q];
-        y[i] = v / L[i * dim + i];
         m2 += y[i] * y[i];
         logdet += 2 * log(L[i * dim + i]);
         lda += 2 * log(g->chol[a * dd + i * dim + i]);

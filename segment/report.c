@@ -112,13 +112,11 @@ static void finding(FILE *f, const seg_result *r)
                         "its own\n");
 }
 
-static void txt_report(FILE *f, const seg_result *r)
+/* The data: takes, frames, markers, where from. */
+static void txt_data(FILE *f, const seg_result *r)
 {
     const gelos_corpus_data *sd = r->sd;
     const gelos_segment_opts *o = r->o;
-    size_t i, k, v, kf = sd->face_dim < SEG_KMAX_FACE ? sd->face_dim : SEG_KMAX_FACE;
-    static const char *const cls = "ABC";
-
     gelos_fprintf_c(f, "gelos segment report: %s\n\n", r->corpus_dir);
     gelos_fprintf_c(
         f, "data: %zu takes, %zu frames (%.1f min), %zu face markers (%zu dims), from %s/\n",
@@ -131,7 +129,13 @@ static void txt_report(FILE *f, const seg_result *r)
                         sd->n_filled);
     gelos_fprintf_c(f, "  models fitted on %zu frames%s\n\n", r->n_fit,
                     o->subset ? " (the given subset)" : " (all)");
+}
 
+/* PCA of the face and of the head: explained variance and RMSE(k). */
+static void txt_pca(FILE *f, const seg_result *r)
+{
+    const gelos_corpus_data *sd = r->sd;
+    size_t k, kf = sd->face_dim < SEG_KMAX_FACE ? sd->face_dim : SEG_KMAX_FACE;
     gelos_fprintf_c(
         f, "PCA of the face (Figs. 4-5): cumulative explained variance and RMSE(k), Eq. (1)\n");
     gelos_fprintf_c(f, "  %3s %10s %10s %10s\n", "k", "var %", "cum %", "RMSE mm");
@@ -152,7 +156,13 @@ static void txt_report(FILE *f, const seg_result *r)
                         100.0 * r->head.variance[k - 1] / r->head.total_variance,
                         100.0 * cumvar(&r->head, k), r->head_rmse[k]);
     gelos_fprintf_c(f, "  paper: 4 PCs ~99 %%\n\n");
+}
 
+/* Per-marker variability with one PC (Fig. 8). */
+static void txt_markers(FILE *f, const seg_result *r)
+{
+    const gelos_corpus_data *sd = r->sd;
+    size_t i, k;
     if (sd->n_markers <= 341) {
         gelos_fprintf_c(
             f, "Per-marker variability with one PC (Fig. 8): round(100 * std of the marker's "
@@ -166,7 +176,14 @@ static void txt_report(FILE *f, const seg_result *r)
         }
         fputc('\n', f);
     }
+}
 
+/* The GMM and its classes (and the refined GMM). */
+static void txt_gmm(FILE *f, const seg_result *r)
+{
+    const gelos_segment_opts *o = r->o;
+    size_t k;
+    static const char *const cls = "ABC";
     gelos_fprintf_c(f,
                     "GMM on face PC1-PC2 (%zu frames): %zu full-covariance components, k-means++, "
                     "%u restarts, tol %g\n",
@@ -204,7 +221,14 @@ static void txt_report(FILE *f, const seg_result *r)
         }
     }
     fputc('\n', f);
+}
 
+/* The labelling variant and the sequences found (Table 2). */
+static void txt_sequences(FILE *f, const seg_result *r)
+{
+    const gelos_corpus_data *sd = r->sd;
+    const gelos_segment_opts *o = r->o;
+    size_t k;
     gelos_fprintf_c(f,
                     "Labelling: %s; minimum class duration %.3g s (%zu frames); switching penalty "
                     "%.3g nats%s",
@@ -229,7 +253,15 @@ static void txt_report(FILE *f, const seg_result *r)
     for (k = 0; k < r->n_distinct; k++)
         gelos_fprintf_c(f, "%s %s %zu", k ? "," : "", r->distinct[k].seq, r->distinct[k].count);
     gelos_fprintf_c(f, "\n\n");
+}
 
+/* Scores against the ground truth, when given. */
+static void txt_truth(FILE *f, const seg_result *r)
+{
+    const gelos_corpus_data *sd = r->sd;
+    const gelos_segment_opts *o = r->o;
+    size_t i, k, v;
+    static const char *const cls = "ABC";
     if (r->n_truth_takes) {
         gelos_fprintf_c(f, "Against the ground truth in %s (%zu takes, %zu frames):\n",
                         o->truth_dir, r->n_truth_takes, r->score[0].n_frames);
@@ -259,7 +291,14 @@ static void txt_report(FILE *f, const seg_result *r)
         }
         fputc('\n', f);
     }
+}
 
+/* The takes flagged for review. */
+static void txt_flagged(FILE *f, const seg_result *r)
+{
+    const gelos_corpus_data *sd = r->sd;
+    const gelos_segment_opts *o = r->o;
+    size_t i;
     gelos_fprintf_c(
         f,
         "Flagged for review: %zu takes (unusual: a sequence other than one neutral class "
@@ -302,7 +341,14 @@ static void txt_report(FILE *f, const seg_result *r)
             caught, wrong);
     }
     fputc('\n', f);
+}
 
+/* The test split, the pictures and the time taken. */
+static void txt_split(FILE *f, const seg_result *r)
+{
+    const gelos_corpus_data *sd = r->sd;
+    const gelos_segment_opts *o = r->o;
+    size_t i;
     gelos_fprintf_c(f,
                     "Test split (\"test_split\" in manifest.json): %zu takes drawn with seed %llu "
                     "among the A-B-A and C-B-C takes:\n ",
@@ -318,6 +364,18 @@ static void txt_report(FILE *f, const seg_result *r)
                         "segmentation_examples.png (Fig. 9)\n");
     gelos_fprintf_c(f, "Time: load %.2f s, PCA %.2f s, GMM %.2f s, labels %.2f s\n", r->seconds[0],
                     r->seconds[1], r->seconds[2], r->seconds[3]);
+}
+
+static void txt_report(FILE *f, const seg_result *r)
+{
+    txt_data(f, r);
+    txt_pca(f, r);
+    txt_markers(f, r);
+    txt_gmm(f, r);
+    txt_sequences(f, r);
+    txt_truth(f, r);
+    txt_flagged(f, r);
+    txt_split(f, r);
 }
 
 /* ---- report.json ------------------------------------------------------------- */

@@ -29,6 +29,8 @@ add_test(NAME layering_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering_check.
 set(_lay ${CMAKE_CURRENT_BINARY_DIR}/tmp/layering_bad)
 add_test(NAME layering_check_catches COMMAND sh -c "rm -rf '${_lay}' && mkdir -p '${_lay}/core' '${_lay}/io' '${_lay}/segment' '${_lay}/annotate' '${_lay}/render' && echo '#include \"gelos_core.h\"' > '${_lay}/core/gelos_core.h' && echo '#include \"gelos_segment.h\"' > '${_lay}/io/gelos_c3d.h' && echo '#include \"gelos_render.h\"' > '${_lay}/segment/gelos_segment.h' && echo '#include \"gelos_segment.h\"' > '${_lay}/annotate/corpus.c' && : > '${_lay}/render/gelos_render.h' && out=$('${CMAKE_CURRENT_SOURCE_DIR}/layering_check.sh' '${_lay}') ; rc=$? ; echo \"$out\" ; [ $rc = 1 ] && echo \"$out\" | grep -q 'io/gelos_c3d.h:1: includes gelos_segment.h' && echo \"$out\" | grep -q 'segment/gelos_segment.h:1: includes gelos_render.h' && echo \"$out\" | grep -q 'annotate/corpus.c:1: includes gelos_segment.h' && echo \"$out\" | grep -q '3 includes'")
 gelos_test(test_core SOURCES test_core.c LIBS gelos::core)
+# The FILE* doors of the readers that had only path and memory ones.
+gelos_test(test_doors SOURCES test_doors.c LIBS gelos::hmm gelos::ingest gelos::io)
 gelos_test(test_json SOURCES test_json.c LIBS gelos::io)
 gelos_test(test_manifest SOURCES test_manifest.c LIBS gelos::io)
 gelos_test(test_ingest SOURCES test_ingest.c LIBS gelos::ingest)
@@ -217,6 +219,15 @@ endif()
 # hmm/: MLPG against numpy (dense solve, every frame) and SPTK's mlpg.
 gelos_test(test_hmm SOURCES test_hmm.c LIBS gelos::hmm gelos::io m)
 gelos_test(test_locale SOURCES test_locale.c LIBS gelos::hmm gelos::io m)
+# numeric/: solve, Cholesky, covariance and eigenpairs against numpy.
+add_executable(linalg_tool linalg_tool.c)
+gelos_target_setup(linalg_tool)
+target_link_libraries(linalg_tool PRIVATE gelos::numeric)
+if(GELOS_PYTHON3)
+  add_test(NAME linalg_check
+           COMMAND ${GELOS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/linalg_check.py $<TARGET_FILE:linalg_tool>)
+  set_tests_properties(linalg_check PROPERTIES SKIP_RETURN_CODE 77)
+endif()
 add_executable(mlpg_tool mlpg_tool.c)
 gelos_target_setup(mlpg_tool)
 target_link_libraries(mlpg_tool PRIVATE gelos::hmm)
@@ -419,3 +430,13 @@ add_test(NAME fill_patch_cli COMMAND test_fill_patch $<TARGET_FILE:gelos_cli>)
 add_test(NAME fill_patch_real COMMAND test_fill_patch --real)
 add_test(NAME fill_patch_real_cli COMMAND test_fill_patch --real $<TARGET_FILE:gelos_cli>)
 set_tests_properties(fill_patch_cli fill_patch_real fill_patch_real_cli PROPERTIES SKIP_RETURN_CODE 77)
+# No function over 100 lines in the files already cleared of them
+# (tests/function_length_check.py lists them); function_length_check_catches
+# shows it fails on a long function in one of them.
+if(GELOS_PYTHON3)
+  add_test(NAME function_length_check
+           COMMAND ${GELOS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/function_length_check.py ${PROJECT_SOURCE_DIR})
+  set(_fl ${CMAKE_CURRENT_BINARY_DIR}/tmp/function_length_bad)
+  add_test(NAME function_length_check_catches
+           COMMAND sh -c "rm -rf '${_fl}' && mkdir -p '${_fl}' && cp -r '${PROJECT_SOURCE_DIR}/core' '${PROJECT_SOURCE_DIR}/numeric' '${PROJECT_SOURCE_DIR}/io' '${PROJECT_SOURCE_DIR}/corpus' '${PROJECT_SOURCE_DIR}/clean' '${PROJECT_SOURCE_DIR}/segment' '${PROJECT_SOURCE_DIR}/annotate' '${PROJECT_SOURCE_DIR}/hmm' '${PROJECT_SOURCE_DIR}/render' '${PROJECT_SOURCE_DIR}/serve' '${PROJECT_SOURCE_DIR}/samples' '${PROJECT_SOURCE_DIR}/cli' '${_fl}/' && { printf 'int long_one(void)\\n{\\n'; i=0; while [ $i -lt 120 ]; do echo '    ;'; i=$((i+1)); done; printf '    return 0;\\n}\\n'; } >> '${_fl}/core/status.c' && out=$('${GELOS_PYTHON3}' '${CMAKE_CURRENT_SOURCE_DIR}/function_length_check.py' '${_fl}'); rc=$?; echo \"$out\"; [ $rc = 1 ] && echo \"$out\" | grep -q 'core/status.c:[0-9]*: long_one is 123 lines'")
+endif()

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The module layering of DESIGN.md, checked on the sources:
-#   core <- io <- corpus <- ingest, clean, segment, annotate, hmm <- render, serve <- cli
+#   core <- numeric, io <- corpus <- ingest, clean, segment, annotate, hmm <- render, serve <- cli
+# (numeric/, the shared linear algebra, uses core alone; io does not need it)
 # A file may include headers of its own folder and of the folders below it,
 # never of a peer or of a folder above: a stage (ingest, clean, segment,
 # annotate, hmm) no render/ header and no other stage's; io and core nothing
@@ -13,17 +14,18 @@ cd "$src" || exit 1
 # What each folder may include besides itself.
 declare -A allowed=(
   [core]=""
+  [numeric]="core"
   [io]="core"
-  [corpus]="core io"
-  [ingest]="core io corpus"
-  [clean]="core io corpus"
-  [segment]="core io corpus"
-  [annotate]="core io corpus"
-  [hmm]="core io corpus"
-  [render]="core io corpus ingest clean segment annotate hmm"
-  [serve]="core io corpus ingest clean segment annotate hmm"
+  [corpus]="core numeric io"
+  [ingest]="core numeric io corpus"
+  [clean]="core numeric io corpus"
+  [segment]="core numeric io corpus"
+  [annotate]="core numeric io corpus"
+  [hmm]="core numeric io corpus"
+  [render]="core numeric io corpus ingest clean segment annotate hmm"
+  [serve]="core numeric io corpus ingest clean segment annotate hmm"
 )
-folders="core io corpus ingest clean segment annotate hmm render serve cli samples"
+folders="core numeric io corpus ingest clean segment annotate hmm render serve cli samples"
 
 # The folder of every header in the tree.
 declare -A owner=()
@@ -69,7 +71,8 @@ for f in "${!allowed[@]}"; do
     for o in $folders; do
       [ "$o" = "$f" ] && continue
       case " ${allowed[$f]} " in *" $o "*) continue ;; esac
-      n=$(grep -n -E "(gelos::|gelos_)$o([^a-z_]|$)" "$f/CMakeLists.txt" | grep -v '^[0-9]*:[[:space:]]*#' | head -1)
+      # (a header's name, gelos_numeric.h of core/, is not a link to numeric/)
+      n=$(grep -n -E "(gelos::|gelos_)$o([^a-z_.]|$)" "$f/CMakeLists.txt" | grep -v '^[0-9]*:[[:space:]]*#' | head -1)
       if [ -n "$n" ]; then
         echo "$f/CMakeLists.txt:${n%%:*}: links $o, which $f/ may not use"
         bad=$((bad + 1))

@@ -130,6 +130,35 @@ static void test_alloc(void)
     gelos_free(p);
     gelos_free(NULL);
     {
+        /* a growable array: first size, then doubling, never below need;
+         * a failed growth leaves the array and its capacity as they were */
+        size_t cap = 0, n, seen_caps[4] = {0, 0, 0, 0}, ns = 0;
+        int *v = NULL, *nv, ok = 1;
+        for (n = 0; n < 100; n++) {
+            nv = gelos_grow(v, &cap, n + 1, sizeof *v, 16);
+            CHECK(nv != NULL);
+            if (!nv)
+                break;
+            if (nv != v || n == 0)
+                if (ns < 4)
+                    seen_caps[ns++] = cap;
+            v = nv;
+            v[n] = (int)n;
+        }
+        CHECK(seen_caps[0] == 16 && seen_caps[1] == 32 && seen_caps[2] == 64 && cap == 128);
+        for (n = 0; n < 100; n++)
+            ok &= v[n] == (int)n;
+        CHECK(ok);
+        CHECK(gelos_grow(v, &cap, 100, sizeof *v, 16) == v && cap == 128);
+        nv = gelos_grow(v, &cap, 1000, sizeof *v, 16);
+        CHECK(nv != NULL && cap == 1000);
+        if (nv)
+            v = nv;
+        CHECK(gelos_grow(v, &cap, SIZE_MAX / 2, sizeof *v, 16) == NULL && cap == 1000);
+        CHECK(v[99] == 99);
+        gelos_free(v);
+    }
+    {
         char *s = gelos_asprintf("%s-%d", "ab", 12);
         CHECK(s && strcmp(s, "ab-12") == 0);
         gelos_free(s);

@@ -1,0 +1,152 @@
+/* numeric/'s calls on matrices read from standard input, for
+ * tests/linalg_check.py, which compares them with numpy.
+ *   linalg_tool solve      n  a[n*n] b[n]      -> x[n]
+ *   linalg_tool chol       n  S[n*n]           -> L[n*n]
+ *   linalg_tool cholsolve  n  S[n*n] b[n]      -> x[n]
+ *   linalg_tool pca        r d  X[r*d] block   -> cov[d*d] (upper mirrored), w[d], z[d*d]
+ * Numbers in and out as text (%.17g, one per line). Exit 3 with "numeric"
+ * on standard output when the call reports GELOS_ERR_NUMERIC. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gelos_linalg.h"
+
+static int read_n(size_t *n)
+{
+    unsigned long v;
+    if (scanf("%lu", &v) != 1 || v == 0 || v > 4096)
+        return -1;
+    *n = (size_t)v;
+    return 0;
+}
+
+static double *read_vec(size_t n)
+{
+    double *v = malloc(n * sizeof *v);
+    size_t i;
+    if (!v)
+        return NULL;
+    for (i = 0; i < n; i++)
+        if (scanf("%lf", &v[i]) != 1) {
+            free(v);
+            return NULL;
+        }
+    return v;
+}
+
+static void print_vec(const double *v, size_t n)
+{
+    size_t i;
+    for (i = 0; i < n; i++)
+        printf("%.17g\n", v[i]);
+}
+
+static int do_solve(int chol)
+{
+    size_t n;
+    double *a, *b;
+    gelos_status st;
+    if (read_n(&n) || !(a = read_vec(n * n)) || !(b = read_vec(n)))
+        return 2;
+    if (chol) {
+        st = gelos_la_cholesky(a, n, a);
+        if (!st)
+            gelos_la_chol_solve(a, n, b);
+    } else {
+        st = gelos_la_solve(a, b, n, 1e-300);
+    }
+    if (st == GELOS_ERR_NUMERIC)
+        printf("numeric\n");
+    else if (!st)
+        print_vec(b, n);
+    free(a);
+    free(b);
+    return st == GELOS_ERR_NUMERIC ? 3 : st ? 1 : 0;
+}
+
+static int do_chol(void)
+{
+    size_t n;
+    double *s, *l;
+    gelos_status st;
+    if (read_n(&n) || !(s = read_vec(n * n)) || !(l = malloc(n * n * sizeof *l)))
+        return 2;
+    /* garbage in the upper triangle must not be read */
+    {
+        size_t i, j;
+        for (i = 0; i < n; i++)
+            for (j = i + 1; j < n; j++)
+                s[i * n + j] = 1e300;
+    }
+    st = gelos_la_cholesky(s, n, l);
+    if (st == GELOS_ERR_NUMERIC)
+        printf("numeric\n");
+    else
+        print_vec(l, n * n);
+    free(s);
+    free(l);
+    return st == GELOS_ERR_NUMERIC ? 3 : 0;
+}
+
+static int do_pca(void)
+{
+    size_t r, d, block, i, j, r0;
+    double *x, *mean, *cov, *w, *z;
+    unsigned long bl;
+    if (read_n(&r) || read_n(&d) || !(x = read_vec(r * d)) || scanf("%lu", &bl) != 1 || bl == 0)
+        return 2;
+    block = (size_t)bl;
+    mean = calloc(d, sizeof *mean);
+    cov = calloc(d * d, sizeof *cov);
+    w = malloc(d * sizeof *w);
+    z = malloc(d * d * sizeof *z);
+    if (!mean || !cov || !w || !z)
+        return 2;
+    for (i = 0; i < r; i++)
+        for (j = 0; j < d; j++)
+            mean[j] += x[i * d + j];
+    for (j = 0; j < d; j++)
+        mean[j] /= (double)r;
+    for (i = 0; i < r; i++)
+        for (j = 0; j < d; j++)
+            x[i * d + j] -= mean[j];
+    /* blocks of `block` rows: the sum must not depend on how rows are split
+     * into calls when the split is a multiple of 4 */
+    for (r0 = 0; r0 < r; r0 += block)
+        gelos_la_cov_add(cov, x + r0 * d, r - r0 < block ? r - r0 : block, d);
+    gelos_la_cov_finish(cov, d, r);
+    for (i = 0; i < d; i++)
+        for (j = 0; j < i; j++)
+            cov[i * d + j] = cov[j * d + i];
+    print_vec(cov, d * d);
+    /* the lower triangle must not be read */
+    for (i = 0; i < d; i++)
+        for (j = 0; j < i; j++)
+            cov[i * d + j] = 1e300;
+    if (gelos_la_sym_eig(cov, d, w, z, NULL))
+        return 1;
+    print_vec(w, d);
+    print_vec(z, d * d);
+    free(x);
+    free(mean);
+    free(cov);
+    free(w);
+    free(z);
+    return 0;
+}
+
+int main(int argc, char **argv)
+{
+    if (argc != 2)
+        return 2;
+    if (!strcmp(argv[1], "solve"))
+        return do_solve(0);
+    if (!strcmp(argv[1], "cholsolve"))
+        return do_solve(1);
+    if (!strcmp(argv[1], "chol"))
+        return do_chol();
+    if (!strcmp(argv[1], "pca"))
+        return do_pca();
+    return 2;
+}
