@@ -48,6 +48,12 @@ int ann_exists(const char *path);
 gelos_status ann_export_take(const ann_corpus *c, ann_take *t, size_t *n_kept, gelos_diag *d);
 /* review/<utt>.png */
 gelos_status ann_review_take(const ann_corpus *c, const ann_take *t, gelos_diag *d);
+/* review/<utt>.png of takes[idx[0..n-1]] on `threads` workers (0: one per
+ * CPU, at most ANN_MAX_THREADS), o->figure_sink called from all of them; the
+ * first failing take in idx's order gives the status and d. */
+#define ANN_MAX_THREADS 16
+gelos_status ann_review_takes(const ann_corpus *c, const size_t *idx, size_t n, unsigned threads,
+                              gelos_progress_fn progress, void *ud, gelos_diag *d);
 /* review/index.html */
 gelos_status ann_review_index(const ann_corpus *c, gelos_diag *d);
 

@@ -349,133 +349,133 @@ static gelos_status write_method2_pca(const ann_corpus *c, const gelos_pca_model
     return st;
 }
 
-/* One stream's tree: labels, cmp, lists, questions, windows, scp, manifest. */
-static gelos_status write_stream(const ann_corpus *c, int stream, gelos_annotate_summary *sum,
-                                 gelos_diag *d)
-{
-    /* 0 face, 1 head, 2 the paper's Method 2 (face labels; one PCA over the
-     * face and the head translations, then the head rotations) */
-    const int head = stream == 1;
-    static const double w1[] = {1}, w2[] = {-0.5, 0, 0.5}, w3[] = {1, -2, 1};
-    static const char *const subs[] = {"labels/mono", "labels/full", "cmp", "lists",
-                                       "questions", "win", "scp"};
-    const char *kind = stream == 2 ? "method2" : head ? "head" : "face";
-    char *root = gelos_asprintf("%s/hts/%s", c->dir, kind);
-    char *p = NULL;
-    gelos_htk_lab *mono = NULL, *full = NULL;
-    const char **names = NULL;
+/* One stream's tree as it is written: 0 face, 1 head, 2 the paper's
+ * Method 2 (face labels; one PCA over the face and the head translations,
+ * then the head rotations). */
+typedef struct stream_out {
+    const ann_corpus *c;
+    int stream, head;
+    const char *kind;
+    char *root;            /* CORPUS/hts/<kind> */
+    size_t k;              /* statics */
+    gelos_htk_lab *mono, *full; /* [n_takes] */
+    const char **names;    /* [n_takes] */
     strset train_full, all_full, monos;
-    gelos_hts_qset qs;
-    gelos_htkparam prm;
-    size_t i, k = stream == 2 ? c->k + 3 : c->k, max_pos = 0;
-    double *stat = NULL;
-    gelos_status st = GELOS_OK;
-    FILE *f;
-    gelos_afile *af = NULL;
-    gelos_json j;
+    size_t max_pos;        /* most oscillations in a laugh */
+} stream_out;
 
-    memset(&train_full, 0, sizeof train_full);
-    memset(&all_full, 0, sizeof all_full);
-    memset(&monos, 0, sizeof monos);
-    memset(&prm, 0, sizeof prm);
-    gelos_hts_qset_init(&qs);
-    if (!root)
+/* root/<rel> into *p (freed first). */
+static gelos_status stream_path(const stream_out *so, const char *rel, char **p, gelos_diag *d)
+{
+    gelos_free(*p);
+    if (!(*p = gelos_asprintf("%s/%s", so->root, rel)))
         return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
-    for (i = 0; i < sizeof subs / sizeof *subs; i++)
-        if ((st = mkdir_under(root, subs[i], d)) != GELOS_OK)
-            goto done;
-    mono = gelos_calloc(c->n_takes + 1, sizeof *mono);
-    full = gelos_calloc(c->n_takes + 1, sizeof *full);
-    names = gelos_calloc(c->n_takes + 1, sizeof *names);
-    if (!mono || !full || !names) {
+    return GELOS_OK;
+}
+
+/* Take i's mono and full labels (kept for the MLFs and lists) and its
+ * cmp: k statics + delta + delta-delta, 32-bit big-endian floats. */
+static gelos_status stream_take(stream_out *so, size_t i, gelos_diag *d)
+{
+    const ann_corpus *c = so->c;
+    const ann_take *t = &c->takes[i];
+    const gelos_units *u = so->head ? &t->head : &t->face;
+    const double *pc = so->stream == 2 ? c->m2 : so->head ? c->head_pc : c->face_pc;
+    const size_t k = so->k;
+    gelos_htkparam prm;
+    double *stat = NULL;
+    char *p = NULL;
+    size_t s;
+    gelos_status st;
+
+    memset(&prm, 0, sizeof prm);
+    so->names[i] = t->name;
+    if ((st = gelos_units_to_lab(u, so->head, 0, t->rate, &so->mono[i])) != GELOS_OK ||
+        (st = gelos_units_to_lab(u, so->head, 1, t->rate, &so->full[i])) != GELOS_OK)
+        return gelos_diag_set(d, st, NULL, 0, 0, -1, "%s: labels of take %s", so->kind, t->name);
+    for (s = 0; s < u->n; s++)
+        if (u->u[s].pos > so->max_pos)
+            so->max_pos = u->u[s].pos;
+    for (s = 0; s < so->full[i].n; s++)
+        if ((st = strset_add(&so->all_full, so->full[i].segs[s].label)) != GELOS_OK ||
+            (t->train && (st = strset_add(&so->train_full, so->full[i].segs[s].label)) != GELOS_OK) ||
+            (st = strset_add(&so->monos, so->mono[i].segs[s].label)) != GELOS_OK)
+            return gelos_diag_set(d, st, NULL, 0, 0, -1, "out of memory");
+    if (!(p = gelos_asprintf("%s/labels/mono/%s.lab", so->root, t->name)) ||
+        (st = gelos_htk_lab_write_path(p, &so->mono[i], d)) != GELOS_OK)
+        goto done;
+    gelos_free(p);
+    if (!(p = gelos_asprintf("%s/labels/full/%s.lab", so->root, t->name)) ||
+        (st = gelos_htk_lab_write_path(p, &so->full[i], d)) != GELOS_OK)
+        goto done;
+    stat = gelos_mallocarray(t->n * k + 1, sizeof *stat);
+    if (!stat || (st = gelos_htkparam_alloc(&prm, t->n, 3 * k, (int32_t)floor(1e7 / t->rate + 0.5),
+                                            GELOS_HTK_USER)) != GELOS_OK) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
         goto done;
     }
-    for (i = 0; i < c->n_takes; i++) {
-        const ann_take *t = &c->takes[i];
-        const gelos_units *u = head ? &t->head : &t->face;
-        size_t s;
-        double *pc = stream == 2 ? c->m2 : head ? c->head_pc : c->face_pc;
-        names[i] = t->name;
-        if ((st = gelos_units_to_lab(u, head, 0, t->rate, &mono[i])) != GELOS_OK ||
-            (st = gelos_units_to_lab(u, head, 1, t->rate, &full[i])) != GELOS_OK) {
-            gelos_diag_set(d, st, NULL, 0, 0, -1, "%s: labels of take %s", kind, t->name);
-            goto done;
-        }
-        for (s = 0; s < u->n; s++)
-            if (u->u[s].pos > max_pos)
-                max_pos = u->u[s].pos;
-        for (s = 0; s < full[i].n; s++) {
-            if ((st = strset_add(&all_full, full[i].segs[s].label)) != GELOS_OK ||
-                (t->train && (st = strset_add(&train_full, full[i].segs[s].label)) != GELOS_OK) ||
-                (st = strset_add(&monos, mono[i].segs[s].label)) != GELOS_OK) {
-                gelos_diag_set(d, st, NULL, 0, 0, -1, "out of memory");
-                goto done;
-            }
-        }
-        gelos_free(p);
-        if (!(p = gelos_asprintf("%s/labels/mono/%s.lab", root, t->name)) ||
-            (st = gelos_htk_lab_write_path(p, &mono[i], d)) != GELOS_OK)
-            goto done;
-        gelos_free(p);
-        if (!(p = gelos_asprintf("%s/labels/full/%s.lab", root, t->name)) ||
-            (st = gelos_htk_lab_write_path(p, &full[i], d)) != GELOS_OK)
-            goto done;
-        /* cmp: k statics + delta + delta-delta, 32-bit big-endian floats */
-        stat = gelos_mallocarray(t->n * k + 1, sizeof *stat);
-        if (!stat || (st = gelos_htkparam_alloc(&prm, t->n, 3 * k,
-                                                (int32_t)floor(1e7 / t->rate + 0.5),
-                                                GELOS_HTK_USER)) != GELOS_OK) {
-            st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
-            goto done;
-        }
-        memcpy(stat, pc + t->off * k, t->n * k * sizeof *stat);
-        gelos_dynamic_features(stat, t->n, k, prm.data);
-        gelos_free(p);
-        if (!(p = gelos_asprintf("%s/cmp/%s.cmp", root, t->name)) ||
-            (st = gelos_htkparam_write_path(p, &prm, d)) != GELOS_OK)
-            goto done;
-        gelos_htkparam_free(&prm);
-        gelos_free(stat);
-        stat = NULL;
-    }
-    strset_unique(&train_full);
-    strset_unique(&all_full);
-    strset_unique(&monos);
-    if (head) {
-        sum->n_full_head = all_full.n;
-    } else {
-        sum->n_full_face = all_full.n;
-    }
-#define WRITE(rel, call)                                                                  \
-    do {                                                                                  \
-        gelos_free(p);                                                                    \
-        if (!(p = gelos_asprintf("%s/%s", root, rel))) {                                  \
-            st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");     \
-            goto done;                                                                    \
-        }                                                                                 \
-        if ((st = (call)) != GELOS_OK)                                                    \
-            goto done;                                                                    \
-    } while (0)
-    WRITE("labels/mono.mlf", gelos_htk_mlf_write_path(p, names, mono, c->n_takes, d));
-    WRITE("labels/full.mlf", gelos_htk_mlf_write_path(p, names, full, c->n_takes, d));
-    WRITE("lists/mono.list",
-          gelos_hts_list_write_path(p, (const char *const *)monos.s, monos.n, d));
-    WRITE("lists/full.list",
-          gelos_hts_list_write_path(p, (const char *const *)train_full.s, train_full.n, d));
-    WRITE("lists/full_all.list",
-          gelos_hts_list_write_path(p, (const char *const *)all_full.s, all_full.n, d));
-    if ((st = head ? gelos_head_questions((unsigned)max_pos, &qs) : gelos_face_questions(&qs))) {
+    memcpy(stat, pc + t->off * k, t->n * k * sizeof *stat);
+    gelos_dynamic_features(stat, t->n, k, prm.data);
+    gelos_free(p);
+    if (!(p = gelos_asprintf("%s/cmp/%s.cmp", so->root, t->name)))
+        goto done;
+    st = gelos_htkparam_write_path(p, &prm, d);
+done:
+    if (!p)
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    gelos_free(p);
+    gelos_free(stat);
+    gelos_htkparam_free(&prm);
+    return st;
+}
+
+/* MLFs, model lists, questions (*n_questions of them), windows and the
+ * train / test scp. */
+static gelos_status stream_lists(stream_out *so, size_t *n_questions, gelos_diag *d)
+{
+    static const double w1[] = {1}, w2[] = {-0.5, 0, 0.5}, w3[] = {1, -2, 1};
+    const ann_corpus *c = so->c;
+    gelos_hts_qset qs;
+    gelos_afile *af = NULL;
+    char *p = NULL;
+    size_t i, t;
+    gelos_status st;
+
+    gelos_hts_qset_init(&qs);
+    if ((st = stream_path(so, "labels/mono.mlf", &p, d)) != GELOS_OK ||
+        (st = gelos_htk_mlf_write_path(p, so->names, so->mono, c->n_takes, d)) != GELOS_OK ||
+        (st = stream_path(so, "labels/full.mlf", &p, d)) != GELOS_OK ||
+        (st = gelos_htk_mlf_write_path(p, so->names, so->full, c->n_takes, d)) != GELOS_OK ||
+        (st = stream_path(so, "lists/mono.list", &p, d)) != GELOS_OK ||
+        (st = gelos_hts_list_write_path(p, (const char *const *)so->monos.s, so->monos.n, d)) !=
+            GELOS_OK ||
+        (st = stream_path(so, "lists/full.list", &p, d)) != GELOS_OK ||
+        (st = gelos_hts_list_write_path(p, (const char *const *)so->train_full.s,
+                                        so->train_full.n, d)) != GELOS_OK ||
+        (st = stream_path(so, "lists/full_all.list", &p, d)) != GELOS_OK ||
+        (st = gelos_hts_list_write_path(p, (const char *const *)so->all_full.s, so->all_full.n,
+                                        d)) != GELOS_OK)
+        goto done;
+    if ((st = so->head ? gelos_head_questions((unsigned)so->max_pos, &qs)
+                       : gelos_face_questions(&qs))) {
         gelos_diag_set(d, st, NULL, 0, 0, -1, "out of memory");
         goto done;
     }
-    WRITE("questions/questions_qst001.hed", gelos_hts_qset_write_path(p, &qs, d));
-    WRITE("win/pc.win1", gelos_hts_win_write_path(p, w1, 1, d));
-    WRITE("win/pc.win2", gelos_hts_win_write_path(p, w2, 3, d));
-    WRITE("win/pc.win3", gelos_hts_win_write_path(p, w3, 3, d));
+    *n_questions = qs.n;
+    if ((st = stream_path(so, "questions/questions_qst001.hed", &p, d)) != GELOS_OK ||
+        (st = gelos_hts_qset_write_path(p, &qs, d)) != GELOS_OK ||
+        (st = stream_path(so, "win/pc.win1", &p, d)) != GELOS_OK ||
+        (st = gelos_hts_win_write_path(p, w1, 1, d)) != GELOS_OK ||
+        (st = stream_path(so, "win/pc.win2", &p, d)) != GELOS_OK ||
+        (st = gelos_hts_win_write_path(p, w2, 3, d)) != GELOS_OK ||
+        (st = stream_path(so, "win/pc.win3", &p, d)) != GELOS_OK ||
+        (st = gelos_hts_win_write_path(p, w3, 3, d)) != GELOS_OK)
+        goto done;
     for (i = 0; i < 2; i++) {
-        size_t t;
-        WRITE(i ? "scp/test.scp" : "scp/train.scp", gelos_afile_open(&af, p, d));
+        FILE *f;
+        if ((st = stream_path(so, i ? "scp/test.scp" : "scp/train.scp", &p, d)) != GELOS_OK ||
+            (st = gelos_afile_open(&af, p, d)) != GELOS_OK)
+            goto done;
         f = gelos_afile_stream(af);
         for (t = 0; t < c->n_takes; t++)
             if (i ? c->takes[t].test : c->takes[t].train)
@@ -485,12 +485,37 @@ static gelos_status write_stream(const ann_corpus *c, int stream, gelos_annotate
         if (st != GELOS_OK)
             goto done;
     }
-    WRITE("manifest.json", gelos_afile_open(&af, p, d));
+    st = GELOS_OK;
+done:
+    if (af)
+        gelos_afile_abort(af);
+    gelos_hts_qset_free(&qs);
+    gelos_free(p);
+    return st;
+}
+
+/* root/manifest.json: the layout, the cmp's shape and every take. */
+static gelos_status stream_manifest(const stream_out *so, size_t n_questions, gelos_diag *d)
+{
+    const ann_corpus *c = so->c;
+    const int head = so->head;
+    gelos_afile *af = NULL;
+    gelos_json j;
+    char *p = NULL;
+    size_t i;
+    FILE *f;
+    gelos_status st;
+
+    if ((st = stream_path(so, "manifest.json", &p, d)) != GELOS_OK ||
+        (st = gelos_afile_open(&af, p, d)) != GELOS_OK) {
+        gelos_free(p);
+        return st;
+    }
     f = gelos_afile_stream(af);
     gelos_json_init(&j, f, 1);
     gelos_json_begin_object(&j, NULL);
     gelos_json_str(&j, "generator", "gelos " GELOS_VERSION_STRING);
-    gelos_json_str(&j, "stream", kind);
+    gelos_json_str(&j, "stream", so->kind);
     gelos_json_str(&j, "layout", "HTS demo (data/): labels/{mono,full}/, labels/{mono,full}.mlf, "
                                  "lists/, questions/, cmp/, win/, scp/");
     gelos_json_str(&j, "label_format", head ? "LL^L-C+R=RR@P_N (annotate/gelos_annotate.h)"
@@ -502,14 +527,14 @@ static gelos_status write_stream(const ann_corpus *c, int stream, gelos_annotate
     gelos_json_str(&j, "parm_kind", "USER");
     gelos_json_int(&j, "parm_kind_code", GELOS_HTK_USER);
     gelos_json_int(&j, "samp_period", c->n_takes ? (long long)floor(1e7 / c->takes[0].rate + 0.5) : 0);
-    gelos_json_int(&j, "statics", (long long)k);
-    gelos_json_int(&j, "vector_size", (long long)(3 * k));
+    gelos_json_int(&j, "statics", (long long)so->k);
+    gelos_json_int(&j, "vector_size", (long long)(3 * so->k));
     gelos_json_str(&j, "statics_are",
-                   stream == 2 ? "PC1..PCk of the face and the head translations "
-                                 "(hts/method2/pca.txt), then head yaw, pitch, roll as clean "
-                                 "scales them"
-                   : head      ? "head PC1..PCk (PC1 oriented with pitch)"
-                               : "face PC1..PCk");
+                   so->stream == 2 ? "PC1..PCk of the face and the head translations "
+                                     "(hts/method2/pca.txt), then head yaw, pitch, roll as clean "
+                                     "scales them"
+                   : head          ? "head PC1..PCk (PC1 oriented with pitch)"
+                                   : "face PC1..PCk");
     gelos_json_begin_array(&j, "windows");
     gelos_json_str(&j, NULL, "win/pc.win1: 1");
     gelos_json_str(&j, NULL, "win/pc.win2: -0.5 0 0.5");
@@ -519,10 +544,10 @@ static gelos_status write_stream(const ann_corpus *c, int stream, gelos_annotate
                                 "(SPTK delta -d convention)");
     gelos_json_end_object(&j);
     gelos_json_int(&j, "n_takes", (long long)c->n_takes);
-    gelos_json_int(&j, "n_mono", (long long)monos.n);
-    gelos_json_int(&j, "n_full_train", (long long)train_full.n);
-    gelos_json_int(&j, "n_full_all", (long long)all_full.n);
-    gelos_json_int(&j, "n_questions", (long long)qs.n);
+    gelos_json_int(&j, "n_mono", (long long)so->monos.n);
+    gelos_json_int(&j, "n_full_train", (long long)so->train_full.n);
+    gelos_json_int(&j, "n_full_all", (long long)so->all_full.n);
+    gelos_json_int(&j, "n_questions", (long long)n_questions);
     gelos_json_begin_array(&j, "takes");
     for (i = 0; i < c->n_takes; i++) {
         const ann_take *t = &c->takes[i];
@@ -539,27 +564,64 @@ static gelos_status write_stream(const ann_corpus *c, int stream, gelos_annotate
     gelos_json_end_array(&j);
     gelos_json_end_object(&j);
     st = gelos_json_commit(&j, af, p, "the manifest", d);
-    af = NULL;
-#undef WRITE
-done:
-    if (af)
-        gelos_afile_abort(af);
-    if (mono)
-        for (i = 0; i < c->n_takes; i++) {
-            gelos_htk_lab_free(&mono[i]);
-            gelos_htk_lab_free(&full[i]);
-        }
-    gelos_free(mono);
-    gelos_free(full);
-    gelos_free(names);
-    gelos_free(stat);
-    gelos_htkparam_free(&prm);
-    gelos_hts_qset_free(&qs);
-    strset_free(&train_full);
-    strset_free(&all_full);
-    strset_free(&monos);
     gelos_free(p);
-    gelos_free(root);
+    return st;
+}
+
+/* One stream's tree: labels, cmp, lists, questions, windows, scp, manifest. */
+static gelos_status write_stream(const ann_corpus *c, int stream, gelos_annotate_summary *sum,
+                                 gelos_diag *d)
+{
+    static const char *const subs[] = {"labels/mono", "labels/full", "cmp", "lists",
+                                       "questions", "win", "scp"};
+    stream_out so;
+    size_t i, n_questions = 0;
+    gelos_status st = GELOS_OK;
+
+    memset(&so, 0, sizeof so);
+    so.c = c;
+    so.stream = stream;
+    so.head = stream == 1;
+    so.kind = stream == 2 ? "method2" : so.head ? "head" : "face";
+    so.k = stream == 2 ? c->k + 3 : c->k;
+    if (!(so.root = gelos_asprintf("%s/hts/%s", c->dir, so.kind)))
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    for (i = 0; i < sizeof subs / sizeof *subs; i++)
+        if ((st = mkdir_under(so.root, subs[i], d)) != GELOS_OK)
+            goto done;
+    so.mono = gelos_calloc(c->n_takes + 1, sizeof *so.mono);
+    so.full = gelos_calloc(c->n_takes + 1, sizeof *so.full);
+    so.names = gelos_calloc(c->n_takes + 1, sizeof *so.names);
+    if (!so.mono || !so.full || !so.names) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    for (i = 0; i < c->n_takes; i++)
+        if ((st = stream_take(&so, i, d)) != GELOS_OK)
+            goto done;
+    strset_unique(&so.train_full);
+    strset_unique(&so.all_full);
+    strset_unique(&so.monos);
+    if (so.head)
+        sum->n_full_head = so.all_full.n;
+    else
+        sum->n_full_face = so.all_full.n;
+    if ((st = stream_lists(&so, &n_questions, d)) != GELOS_OK)
+        goto done;
+    st = stream_manifest(&so, n_questions, d);
+done:
+    if (so.mono)
+        for (i = 0; i < c->n_takes; i++) {
+            gelos_htk_lab_free(&so.mono[i]);
+            gelos_htk_lab_free(&so.full[i]);
+        }
+    gelos_free(so.mono);
+    gelos_free(so.full);
+    gelos_free(so.names);
+    strset_free(&so.train_full);
+    strset_free(&so.all_full);
+    strset_free(&so.monos);
+    gelos_free(so.root);
     return st;
 }
 
@@ -746,6 +808,232 @@ static gelos_status label_take(ann_corpus *c, ann_take *t, const char *corr_dir,
     return GELOS_OK;
 }
 
+/* Face and head PCs of every frame (c->face_pc, c->head_pc), head PC1
+ * oriented to grow with pitch (see gelos_annotate.h), and the pitch itself
+ * (c->pitch). */
+static gelos_status project_frames(ann_corpus *c, const gelos_corpus_data *sd,
+                                   const gelos_pca_model *fm, const gelos_pca_model *hm,
+                                   gelos_annotate_summary *sum, gelos_diag *d)
+{
+    double sxy = 0, sxx = 0, syy = 0, mx = 0, my = 0;
+    size_t r;
+    for (r = 0; r < sd->n; r++) {
+        gelos_pca_model_project(fm, sd->face + r * sd->face_dim, c->k, c->face_pc + r * c->k);
+        gelos_pca_model_project(hm, sd->head + r * 6, c->k, c->head_pc + r * c->k);
+        mx += c->head_pc[r * c->k];
+        my += sd->head[r * 6 + 4];
+    }
+    if (sd->n) {
+        mx /= (double)sd->n;
+        my /= (double)sd->n;
+    }
+    for (r = 0; r < sd->n; r++) {
+        double x = c->head_pc[r * c->k] - mx, y = sd->head[r * 6 + 4] - my;
+        sxy += x * y;
+        sxx += x * x;
+        syy += y * y;
+    }
+    c->head_sign = sxy < 0 ? -1 : 1;
+    sum->head_sign = c->head_sign;
+    sum->head_pitch_corr = sxx > 0 && syy > 0 ? fabs(sxy) / sqrt(sxx * syy) : 0;
+    if (c->head_sign < 0)
+        for (r = 0; r < sd->n; r++)
+            c->head_pc[r * c->k] = -c->head_pc[r * c->k];
+    if (!(c->pitch = gelos_mallocarray(sd->n + 1, sizeof *c->pitch)))
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    for (r = 0; r < sd->n; r++)
+        c->pitch[r] = sd->head[r * 6 + 4];
+    return GELOS_OK;
+}
+
+/* Laughs and oscillations of take t into the summary's Table 3: a laugh
+ * is counted by its first oscillation, or as row 0 when none overlaps it. */
+static void count_laughs(const ann_take *t, gelos_annotate_summary *sum)
+{
+    size_t k, h;
+    sum->n_frames += t->n;
+    for (k = 0; k < t->head.n; k++)
+        if (t->head.u[k].cls == GELOS_HEAD_OSC) {
+            sum->n_osc++;
+            if (t->head.u[k].pos == 1) {
+                sum->n_laughs++;
+                sum->osc_table[t->head.u[k].count < 5 ? t->head.u[k].count : 5]++;
+            }
+        }
+    for (k = 0; k < t->face.n; k++) {
+        const gelos_unit *fu = &t->face.u[k];
+        int any = 0;
+        if (fu->cls != 1)
+            continue;
+        for (h = 0; h < t->head.n && !any; h++)
+            any = t->head.u[h].cls == GELOS_HEAD_OSC && t->head.u[h].end > fu->start &&
+                  t->head.u[h].start < fu->end;
+        if (!any) {
+            sum->n_laughs++;
+            sum->osc_table[0]++;
+        }
+    }
+}
+
+/* Every take's frames, data file and hash, labels (corrections first). */
+static gelos_status label_takes(ann_corpus *c, const gelos_corpus_data *sd, const char *corr_dir,
+                                const char *face_dir, gelos_annotate_summary *sum, gelos_diag *d)
+{
+    size_t i;
+    gelos_status st;
+    c->n_takes = sd->n_takes;
+    for (i = 0; i < sd->n_takes; i++) {
+        ann_take *t = &c->takes[i];
+        char *clean = gelos_asprintf("%s/clean/%s.c3d", c->dir, sd->names[i]);
+        t->name = sd->names[i];
+        t->rate = sd->rates[i];
+        t->off = sd->offset[i];
+        t->n = sd->offset[i + 1] - sd->offset[i];
+        if (!clean)
+            return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+        if (sd->from_clean && ann_exists(clean)) {
+            t->data_path = clean;
+        } else {
+            gelos_free(clean);
+            if (!(t->data_path = gelos_asprintf("%s/takes/%s.c3d", c->dir, sd->names[i])))
+                return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+        }
+        if ((st = gelos_annotate_file_hash(t->data_path, t->data_hash, d)) != GELOS_OK ||
+            (st = label_take(c, t, corr_dir, face_dir, sum, d)) != GELOS_OK) {
+            gelos_diag_prefix(d, "take %s: ", t->name);
+            return st;
+        }
+        count_laughs(t, sum);
+    }
+    return GELOS_OK;
+}
+
+/* The test split: the manifest's, else drawn; every other take trains, as
+ * in the paper (19 of the 147 A-B-A / C-B-C takes held out, the other 231
+ * of 250 trained on). */
+static gelos_status choose_split(ann_corpus *c, gelos_annotate_summary *sum, gelos_diag *d)
+{
+    size_t i;
+    gelos_status st = read_split(c->dir, c->takes, c->n_takes, d);
+    if (st == GELOS_ERR_NOT_FOUND &&
+        (st = draw_split(c->takes, c->n_takes, c->o->n_test, c->o->split_seed)) != GELOS_OK)
+        gelos_diag_set(d, st, NULL, 0, 0, -1, "out of memory");
+    if (st)
+        return st;
+    for (i = 0; i < c->n_takes; i++) {
+        c->takes[i].train = !c->takes[i].test;
+        sum->n_train += (size_t)c->takes[i].train;
+        sum->n_test += (size_t)c->takes[i].test;
+    }
+    sum->n_takes = c->n_takes;
+    return GELOS_OK;
+}
+
+/* Head units of take t against o->truth_dir/<utt>.{head,face}.lab, when
+ * both are there, added to sum->score. */
+static gelos_status score_take(const ann_corpus *c, const ann_take *t,
+                               gelos_annotate_summary *sum, gelos_diag *d)
+{
+    const gelos_annotate_opts *o = c->o;
+    gelos_htk_lab th, tf;
+    gelos_units uh, uf;
+    char *ph = gelos_asprintf("%s/%s.head.lab", o->truth_dir, t->name);
+    char *pf = gelos_asprintf("%s/%s.face.lab", o->truth_dir, t->name);
+    gelos_status st = GELOS_OK;
+    gelos_htk_lab_init(&th);
+    gelos_htk_lab_init(&tf);
+    gelos_units_init(&uh);
+    gelos_units_init(&uf);
+    if (!ph || !pf) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    } else if (ann_exists(ph) && ann_exists(pf)) {
+        if ((st = gelos_htk_lab_read_path(ph, &th, d)) == GELOS_OK &&
+            (st = gelos_htk_lab_read_path(pf, &tf, d)) == GELOS_OK &&
+            (st = gelos_units_from_lab(&th, 1, t->rate, t->n, &uh, d)) == GELOS_OK &&
+            (st = gelos_units_from_lab(&tf, 0, t->rate, t->n, &uf, d)) == GELOS_OK)
+            st = gelos_osc_score_take(&t->head, &uh, &uf, t->rate, 3, o->osc.margin, &sum->score);
+    }
+    gelos_free(ph);
+    gelos_free(pf);
+    gelos_htk_lab_free(&th);
+    gelos_htk_lab_free(&tf);
+    gelos_units_free(&uh);
+    gelos_units_free(&uf);
+    return st;
+}
+
+static gelos_status score_truth(const ann_corpus *c, gelos_annotate_summary *sum, gelos_diag *d)
+{
+    size_t i;
+    gelos_status st;
+    for (i = 0; i < c->n_takes; i++)
+        if ((st = score_take(c, &c->takes[i], sum, d)) != GELOS_OK)
+            return st;
+    gelos_osc_score_finish(&sum->score);
+    sum->scored = sum->score.n_takes > 0;
+    return GELOS_OK;
+}
+
+/* How much a person should look: repaired data, unreliable frames, laughs
+ * without oscillations, rare sequences, stale corrections; a take already
+ * corrected on its data last. */
+static double review_score(const ann_take *t)
+{
+    size_t k, h, n_laugh_no_osc = 0;
+    for (k = 0; k < t->face.n; k++) {
+        int any = 0;
+        if (t->face.u[k].cls != 1)
+            continue;
+        for (h = 0; h < t->head.n && !any; h++)
+            any = t->head.u[h].cls == GELOS_HEAD_OSC && t->head.u[h].end > t->face.u[k].start &&
+                  t->head.u[h].start < t->face.u[k].end;
+        n_laugh_no_osc += !any;
+    }
+    return (double)t->n_filled / (double)(t->n ? t->n : 1) +
+           2.0 * (double)t->n_review / (double)(t->n ? t->n : 1) + 0.5 * (double)n_laugh_no_osc +
+           (gelos_seq_category(t->seq) == GELOS_SEQ_OTHER ? 0.25 : 0) + (t->stale ? 1.0 : 0) -
+           (t->corrected && !t->stale ? 10.0 : 0);
+}
+
+/* annotations/ (TextGrid, EAF) and review/ (pictures on workers, then the
+ * index) of every take, or of o->only. */
+static gelos_status export_and_review(ann_corpus *c, gelos_progress_fn progress, void *ud,
+                                      gelos_annotate_summary *sum, gelos_diag *d)
+{
+    const gelos_annotate_opts *o = c->o;
+    size_t i, n_review = 0, *review_idx = gelos_mallocarray(c->n_takes + 1, sizeof *review_idx);
+    gelos_status st = GELOS_OK;
+    if (!review_idx)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    for (i = 0; i < c->n_takes; i++) {
+        ann_take *t = &c->takes[i];
+        if (o->only && strcmp(o->only, t->name) != 0)
+            continue;
+        if ((st = load_flags(t, d)) != GELOS_OK) {
+            gelos_diag_prefix(d, "take %s: ", t->name);
+            goto done;
+        }
+        t->review_score = review_score(t);
+        if (o->exports && (st = ann_export_take(c, t, &sum->n_edited_kept, d)) != GELOS_OK) {
+            gelos_diag_prefix(d, "take %s: ", t->name);
+            goto done;
+        }
+        if (o->review && o->figure_sink)
+            review_idx[n_review++] = i;
+        if (progress && progress(ud, "annotate", i + 1, c->n_takes)) {
+            st = gelos_diag_set(d, GELOS_ERR_CANCELLED, NULL, 0, 0, -1, "cancelled");
+            goto done;
+        }
+    }
+    if ((st = ann_review_takes(c, review_idx, n_review, o->threads, progress, ud, d)) != GELOS_OK)
+        goto done;
+    if (o->review && !o->only)
+        st = ann_review_index(c, d);
+done:
+    gelos_free(review_idx);
+    return st;
+}
+
 gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_opts *o,
                                    gelos_progress_fn progress, void *ud,
                                    gelos_annotate_summary *summary, gelos_diag *d)
@@ -757,8 +1045,6 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
     ann_corpus c;
     double hscale[6];
     char *corr_dir = NULL, *face_dir = NULL;
-    size_t i, k, r;
-    double sxy = 0, sxx = 0, syy = 0, mx = 0, my = 0;
     gelos_status st;
 
     if (!o) {
@@ -797,195 +1083,21 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
         goto done;
     }
-    for (r = 0; r < sd.n; r++) {
-        gelos_pca_model_project(&fm, sd.face + r * sd.face_dim, c.k, c.face_pc + r * c.k);
-        gelos_pca_model_project(&hm, sd.head + r * 6, c.k, c.head_pc + r * c.k);
-        mx += c.head_pc[r * c.k];
-        my += sd.head[r * 6 + 4];
-    }
-    /* orient head PC1 along pitch (see gelos_annotate.h) */
-    if (sd.n) {
-        mx /= (double)sd.n;
-        my /= (double)sd.n;
-    }
-    for (r = 0; r < sd.n; r++) {
-        double x = c.head_pc[r * c.k] - mx, y = sd.head[r * 6 + 4] - my;
-        sxy += x * y;
-        sxx += x * x;
-        syy += y * y;
-    }
-    c.head_sign = sxy < 0 ? -1 : 1;
-    sum.head_sign = c.head_sign;
-    sum.head_pitch_corr = sxx > 0 && syy > 0 ? fabs(sxy) / sqrt(sxx * syy) : 0;
-    if (c.head_sign < 0)
-        for (r = 0; r < sd.n; r++)
-            c.head_pc[r * c.k] = -c.head_pc[r * c.k];
-    if ((st = method2_features(&c, &sd, &m2, d)) != GELOS_OK)
+    if ((st = project_frames(&c, &sd, &fm, &hm, &sum, d)) != GELOS_OK ||
+        (st = method2_features(&c, &sd, &m2, d)) != GELOS_OK ||
+        (st = label_takes(&c, &sd, corr_dir, face_dir, &sum, d)) != GELOS_OK ||
+        (st = choose_split(&c, &sum, d)) != GELOS_OK ||
+        (o->truth_dir && (st = score_truth(&c, &sum, d)) != GELOS_OK))
         goto done;
-    if (!(c.pitch = gelos_mallocarray(sd.n + 1, sizeof *c.pitch))) {
-        st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    if (o->write_hts &&
+        ((st = write_stream(&c, 0, &sum, d)) != GELOS_OK ||
+         (st = write_stream(&c, 1, &sum, d)) != GELOS_OK ||
+         (st = write_stream(&c, 2, &sum, d)) != GELOS_OK ||
+         (st = write_method2_pca(&c, &m2, d)) != GELOS_OK || (st = write_report(&c, &sum, d)) != GELOS_OK))
         goto done;
-    }
-    for (r = 0; r < sd.n; r++)
-        c.pitch[r] = sd.head[r * 6 + 4];
-
-    c.n_takes = sd.n_takes;
-    for (i = 0; i < sd.n_takes; i++) {
-        ann_take *t = &c.takes[i];
-        char *clean = gelos_asprintf("%s/clean/%s.c3d", corpus_dir, sd.names[i]);
-        t->name = sd.names[i];
-        t->rate = sd.rates[i];
-        t->off = sd.offset[i];
-        t->n = sd.offset[i + 1] - sd.offset[i];
-        if (!clean) {
-            st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
-            goto done;
-        }
-        if (sd.from_clean && ann_exists(clean)) {
-            t->data_path = clean;
-        } else {
-            gelos_free(clean);
-            if (!(t->data_path = gelos_asprintf("%s/takes/%s.c3d", corpus_dir, sd.names[i]))) {
-                st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
-                goto done;
-            }
-        }
-        if ((st = gelos_annotate_file_hash(t->data_path, t->data_hash, d)) != GELOS_OK ||
-            (st = label_take(&c, t, corr_dir, face_dir, &sum, d)) != GELOS_OK) {
-            gelos_diag_prefix(d, "take %s: ", t->name);
-            goto done;
-        }
-        sum.n_frames += t->n;
-        for (k = 0; k < t->head.n; k++)
-            if (t->head.u[k].cls == GELOS_HEAD_OSC) {
-                sum.n_osc++;
-                if (t->head.u[k].pos == 1) {
-                    sum.n_laughs++;
-                    sum.osc_table[t->head.u[k].count < 5 ? t->head.u[k].count : 5]++;
-                }
-            }
-        /* B runs without any oscillation are laughs too (Table 3's row 0) */
-        for (k = 0; k < t->face.n; k++) {
-            const gelos_unit *fu = &t->face.u[k];
-            size_t h;
-            int any = 0;
-            if (fu->cls != 1)
-                continue;
-            for (h = 0; h < t->head.n && !any; h++)
-                any = t->head.u[h].cls == GELOS_HEAD_OSC && t->head.u[h].end > fu->start &&
-                      t->head.u[h].start < fu->end;
-            if (!any) {
-                sum.n_laughs++;
-                sum.osc_table[0]++;
-            }
-        }
-    }
-    st = read_split(corpus_dir, c.takes, c.n_takes, d);
-    if (st == GELOS_ERR_NOT_FOUND &&
-        (st = draw_split(c.takes, c.n_takes, o->n_test, o->split_seed)) != GELOS_OK)
-        gelos_diag_set(d, st, NULL, 0, 0, -1, "out of memory");
-    if (st)
+    if ((o->review || o->exports) &&
+        (st = export_and_review(&c, progress, ud, &sum, d)) != GELOS_OK)
         goto done;
-    /* every take outside the test split trains, as in the paper (19 of the
-     * 147 A-B-A / C-B-C takes held out, the other 231 of 250 trained on) */
-    for (i = 0; i < c.n_takes; i++) {
-        c.takes[i].train = !c.takes[i].test;
-        sum.n_train += (size_t)c.takes[i].train;
-        sum.n_test += (size_t)c.takes[i].test;
-    }
-    sum.n_takes = c.n_takes;
-
-    if (o->truth_dir) {
-        for (i = 0; i < c.n_takes; i++) {
-            ann_take *t = &c.takes[i];
-            gelos_htk_lab th, tf;
-            gelos_units uh, uf;
-            char *ph = gelos_asprintf("%s/%s.head.lab", o->truth_dir, t->name);
-            char *pf = gelos_asprintf("%s/%s.face.lab", o->truth_dir, t->name);
-            gelos_htk_lab_init(&th);
-            gelos_htk_lab_init(&tf);
-            gelos_units_init(&uh);
-            gelos_units_init(&uf);
-            if (!ph || !pf) {
-                gelos_free(ph);
-                gelos_free(pf);
-                st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
-                goto done;
-            }
-            if (ann_exists(ph) && ann_exists(pf)) {
-                if ((st = gelos_htk_lab_read_path(ph, &th, d)) == GELOS_OK &&
-                    (st = gelos_htk_lab_read_path(pf, &tf, d)) == GELOS_OK &&
-                    (st = gelos_units_from_lab(&th, 1, t->rate, t->n, &uh, d)) == GELOS_OK &&
-                    (st = gelos_units_from_lab(&tf, 0, t->rate, t->n, &uf, d)) == GELOS_OK)
-                    st = gelos_osc_score_take(&t->head, &uh, &uf, t->rate, 3, o->osc.margin,
-                                              &sum.score);
-            }
-            gelos_free(ph);
-            gelos_free(pf);
-            gelos_htk_lab_free(&th);
-            gelos_htk_lab_free(&tf);
-            gelos_units_free(&uh);
-            gelos_units_free(&uf);
-            if (st != GELOS_OK)
-                goto done;
-        }
-        gelos_osc_score_finish(&sum.score);
-        sum.scored = sum.score.n_takes > 0;
-    }
-
-    if (o->write_hts) {
-        if ((st = write_stream(&c, 0, &sum, d)) != GELOS_OK ||
-            (st = write_stream(&c, 1, &sum, d)) != GELOS_OK ||
-            (st = write_stream(&c, 2, &sum, d)) != GELOS_OK ||
-            (st = write_method2_pca(&c, &m2, d)) != GELOS_OK ||
-            (st = write_report(&c, &sum, d)) != GELOS_OK)
-            goto done;
-    }
-    if (o->review || o->exports) {
-        for (i = 0; i < c.n_takes; i++) {
-            ann_take *t = &c.takes[i];
-            size_t n_laugh_no_osc = 0;
-            if (o->only && strcmp(o->only, t->name) != 0)
-                continue;
-            if ((st = load_flags(t, d)) != GELOS_OK) {
-                gelos_diag_prefix(d, "take %s: ", t->name);
-                goto done;
-            }
-            for (k = 0; k < t->face.n; k++) {
-                size_t h;
-                int any = 0;
-                if (t->face.u[k].cls != 1)
-                    continue;
-                for (h = 0; h < t->head.n && !any; h++)
-                    any = t->head.u[h].cls == GELOS_HEAD_OSC &&
-                          t->head.u[h].end > t->face.u[k].start &&
-                          t->head.u[h].start < t->face.u[k].end;
-                n_laugh_no_osc += !any;
-            }
-            /* how much a person should look: repaired data, unreliable
-             * frames, laughs without oscillations, rare sequences, stale
-             * corrections; a take already corrected on its data last */
-            t->review_score = (double)t->n_filled / (double)(t->n ? t->n : 1) +
-                              2.0 * (double)t->n_review / (double)(t->n ? t->n : 1) +
-                              0.5 * (double)n_laugh_no_osc +
-                              (gelos_seq_category(t->seq) == GELOS_SEQ_OTHER ? 0.25 : 0) +
-                              (t->stale ? 1.0 : 0) - (t->corrected && !t->stale ? 10.0 : 0);
-            if (o->exports && (st = ann_export_take(&c, t, &sum.n_edited_kept, d)) != GELOS_OK) {
-                gelos_diag_prefix(d, "take %s: ", t->name);
-                goto done;
-            }
-            if (o->review && o->figure_sink && (st = ann_review_take(&c, t, d)) != GELOS_OK) {
-                gelos_diag_prefix(d, "take %s: ", t->name);
-                goto done;
-            }
-            if (progress && progress(ud, "annotate", i + 1, c.n_takes)) {
-                st = gelos_diag_set(d, GELOS_ERR_CANCELLED, NULL, 0, 0, -1, "cancelled");
-                goto done;
-            }
-        }
-        if (o->review && !o->only && (st = ann_review_index(&c, d)) != GELOS_OK)
-            goto done;
-    }
     if (summary)
         *summary = sum;
 done:

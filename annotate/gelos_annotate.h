@@ -211,6 +211,9 @@ typedef struct gelos_annotate_opts {
     const char *only;            /* one take, or NULL for all (exports and review) */
     const char *video_ext;       /* the index shows review/<utt>.<ext>: "mp4" or "webm" played
                                     in the page, "avi" linked; NULL: no videos (default) */
+    unsigned threads;            /* review pictures drawn by this many workers at once (the
+                                    figure sink is called from each), 0 = one per CPU
+                                    (default); the bytes written do not depend on it */
 } gelos_annotate_opts;
 
 GELOS_API void gelos_annotate_opts_default(gelos_annotate_opts *o);

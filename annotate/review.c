@@ -6,8 +6,10 @@
  * the caller's sink to draw. CORPUS/review/index.html lists the takes, the
  * ones needing a look first. */
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "annotate_internal.h"
 #include "gelos_figure.h"
@@ -133,6 +135,102 @@ done:
     gelos_free(path);
     gelos_free(xs);
     gelos_free(ys);
+    return st;
+}
+
+/* The pictures of a corpus are independent and most of their time is the
+ * sink's drawing and PNG encoding, so workers take them in turn; each
+ * picture's bytes depend only on its take. */
+typedef struct review_pool {
+    const ann_corpus *c;
+    const size_t *idx; /* takes to draw */
+    size_t n, next, done;
+    gelos_status *st;  /* [n] */
+    gelos_diag *d;     /* [n] */
+    gelos_progress_fn progress;
+    void *ud;
+    int cancel;
+    pthread_mutex_t mu;
+} review_pool;
+
+static void *review_worker(void *arg)
+{
+    review_pool *p = arg;
+    for (;;) {
+        size_t k;
+        pthread_mutex_lock(&p->mu);
+        if (p->cancel || p->next >= p->n) {
+            pthread_mutex_unlock(&p->mu);
+            return NULL;
+        }
+        k = p->next++;
+        pthread_mutex_unlock(&p->mu);
+        p->st[k] = ann_review_take(p->c, &p->c->takes[p->idx[k]], &p->d[k]);
+        pthread_mutex_lock(&p->mu);
+        p->done++;
+        if (p->st[k] != GELOS_OK ||
+            (p->progress && !p->cancel && p->progress(p->ud, "review pictures", p->done, p->n)))
+            p->cancel = 1;
+        pthread_mutex_unlock(&p->mu);
+    }
+}
+
+gelos_status ann_review_takes(const ann_corpus *c, const size_t *idx, size_t n, unsigned threads,
+                              gelos_progress_fn progress, void *ud, gelos_diag *d)
+{
+    review_pool p;
+    pthread_t th[ANN_MAX_THREADS];
+    unsigned i, started = 0;
+    size_t k;
+    gelos_status st = GELOS_OK;
+
+    if (n == 0)
+        return GELOS_OK;
+    if (threads == 0) {
+        long ncpu = sysconf(_SC_NPROCESSORS_ONLN);
+        threads = ncpu > 0 ? (unsigned)ncpu : 1;
+    }
+    if (threads > ANN_MAX_THREADS)
+        threads = ANN_MAX_THREADS;
+    if (threads > n)
+        threads = (unsigned)n;
+    memset(&p, 0, sizeof p);
+    p.c = c;
+    p.idx = idx;
+    p.n = n;
+    p.progress = progress;
+    p.ud = ud;
+    p.st = gelos_mallocarray(n, sizeof *p.st);
+    p.d = gelos_mallocarray(n, sizeof *p.d);
+    if (!p.st || !p.d || pthread_mutex_init(&p.mu, NULL) != 0) {
+        gelos_free(p.st);
+        gelos_free(p.d);
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    }
+    for (k = 0; k < n; k++) {
+        p.st[k] = GELOS_OK;
+        gelos_diag_init(&p.d[k]);
+    }
+    for (i = 1; i < threads; i++)
+        if (pthread_create(&th[started], NULL, review_worker, &p) == 0)
+            started++;
+    review_worker(&p);
+    for (i = 0; i < started; i++)
+        pthread_join(th[i], NULL);
+    pthread_mutex_destroy(&p.mu);
+    /* the failure of the first take in order, whichever worker met it */
+    for (k = 0; k < n && st == GELOS_OK; k++)
+        if (p.st[k] != GELOS_OK) {
+            st = p.st[k];
+            if (d) {
+                *d = p.d[k];
+                gelos_diag_prefix(d, "take %s: ", c->takes[idx[k]].name);
+            }
+        }
+    if (st == GELOS_OK && p.cancel)
+        st = gelos_diag_set(d, GELOS_ERR_CANCELLED, NULL, 0, 0, -1, "cancelled");
+    gelos_free(p.st);
+    gelos_free(p.d);
     return st;
 }
 

@@ -177,11 +177,13 @@ int cmd_annotate(int argc, char **argv)
         {"no-review", 0, NULL, "do not draw the review pictures", NULL, NULL, 0},
         {"no-export", 0, NULL, "do not write TextGrid / EAF exports", NULL, NULL, 0},
         {"videos", 0, NULL, "render each take's video into the review page", NULL, NULL, 0},
+        {"threads", 'j', "N", "review pictures drawn at once (0: one per CPU)", "0", NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
     const char *pos[1];
     int n_pos, r;
     gelos_annotate_opts o;
+    unsigned long long v = 0;
     r = cli_parse(&cli_cmd_annotate, opts, argc, argv, pos, 1, &n_pos);
     if (r)
         return r < 0 ? CLI_OK : r;
@@ -191,6 +193,9 @@ int cmd_annotate(int argc, char **argv)
         return r;
     o.review = !cli_flag(opts, "no-review");
     o.exports = !cli_flag(opts, "no-export");
+    if (cli_get_u64(&cli_cmd_annotate, opts, "threads", &v))
+        return CLI_USAGE;
+    o.threads = v > 16 ? 16 : (unsigned)v;
     if (cli_flag(opts, "videos") && o.review) {
         o.video_ext = cli_render_review_ext();
         if ((r = cli_run_annotate("annotate", pos[0], &o, cli_flag(opts, "json"), 0)) != CLI_OK)

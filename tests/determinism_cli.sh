@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The same corpus segmented and annotated on one core with one BLAS thread
 # and on two cores with two BLAS threads: every output byte for byte the
-# same (the reports but for their timings).
+# same (the reports but for their timings); the review pictures drawn by
+# one worker and by three.
 # Usage: determinism_cli.sh GELOS TMPDIR
 set -u
 gelos=$1
@@ -44,6 +45,18 @@ check "the same HTS corpus (labels, features, PCA of Method 2) on 1 and 2 cores"
   diff -r "$tmp/one/hts" "$tmp/two/hts"
 check "and with the default threads" diff -r "$tmp/one/hts" "$tmp/dflt/hts"
 check "the face PCA has its 99 dimensions" grep -q "^dim 99" "$tmp/one/pca_face.txt"
+
+# the review pictures drawn by one worker and by three at once
+review() { # review NAME THREADS
+  "$gelos" annotate --no-export --threads "$2" "$c" > /dev/null 2>&1 || return 1
+  rm -rf "$tmp/review-$1"; cp -r "$c/review" "$tmp/review-$1"
+}
+check "review pictures on 1 worker" review one 1
+check "review pictures on 3 workers" review three 3
+check "a picture per take and the index" \
+  test "$(find "$tmp/review-three" -name '*.png' | wc -l)" -eq 8 -a -s "$tmp/review-three/index.html"
+check "the same review pictures and index on 1 and 3 workers" \
+  diff -r "$tmp/review-one" "$tmp/review-three"
 
 echo "$((checks - fails)) of $checks checks passed"
 [ $fails -eq 0 ]
