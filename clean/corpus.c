@@ -215,28 +215,12 @@ static gelos_status neutral_fill(gelos_neutral *nt, const gelos_take *t, const g
     return GELOS_OK;
 }
 
-/* Automatic neutral of the takes jobs[idx[0..n)] (one session). */
-static gelos_status neutral_auto(take_job *jobs, const size_t *idx, size_t n,
-                                 const gelos_face_model *m, const gelos_clean_opts *o,
-                                 gelos_neutral *nt, gelos_diag *d)
+/* Scores on the first P components of every step-th complete frame of
+ * jobs[idx[0..n)], sc[n_s][MODE_PCS]; returns n_s. */
+static size_t mode_scores(const take_job *jobs, const size_t *idx, size_t n,
+                          const gelos_face_model *m, size_t P, size_t step, double *sc)
 {
-    size_t P = m->rank < MODE_PCS ? m->rank : MODE_PCS, i, f, p, c, n_s = 0, cap = 0, it;
-    double *sc = NULL, mode[MODE_PCS] = {0}, *tmp = NULL, *modex = NULL, h2 = 0;
-    double best = HUGE_VAL;
-    size_t best_j = 0, best_f = 0, win;
-    gelos_status st = GELOS_OK;
-    const size_t step = 5;
-
-    for (i = 0; i < n; i++)
-        cap += jobs[idx[i]].t.n_frames / step + 1;
-    sc = gelos_mallocarray(cap, MODE_PCS * sizeof *sc);
-    tmp = gelos_mallocarray(cap, sizeof *tmp);
-    modex = gelos_mallocarray(m->dim, sizeof *modex);
-    if (!sc || !tmp || !modex) {
-        st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
-        goto done;
-    }
-    /* scores on the first P components */
+    size_t i, f, p, c, n_s = 0;
     for (i = 0; i < n; i++) {
         const gelos_take *t = &jobs[idx[i]].t;
         for (f = 0; f < t->n_frames; f += step) {
@@ -252,11 +236,16 @@ static gelos_status neutral_auto(take_job *jobs, const size_t *idx, size_t n,
             n_s++;
         }
     }
-    if (n_s == 0) {
-        st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, "", 0, 0, -1,
-                            "session %s has no complete frame for a neutral face", nt->session);
-        goto done;
-    }
+    return n_s;
+}
+
+/* The densest point of the scores: mean shift with a Gaussian kernel from
+ * the per-component medians (tmp[n_s] scratch), mode[P]. */
+static void mode_of_scores(const gelos_face_model *m, const double *sc, size_t n_s, size_t P,
+                           double *tmp, double mode[MODE_PCS])
+{
+    size_t i, p, it;
+    double h2;
     for (p = 0; p < P; p++) {
         for (i = 0; i < n_s; i++)
             tmp[i] = sc[i * MODE_PCS + p];
@@ -283,71 +272,127 @@ static gelos_status neutral_auto(take_job *jobs, const size_t *idx, size_t n,
         for (p = 0; p < P; p++)
             mode[p] = acc[p] / ws;
     }
+}
+
+/* Per frame of t: dev[f], the mean squared distance of the modelled
+ * markers from the mode face modex, and spd[f], their mean squared step
+ * from the frame before; NaN for a frame not complete. */
+static void frame_dev_speed(const gelos_take *t, const gelos_face_model *m, const double *modex,
+                            double *dev, double *spd)
+{
+    size_t f, s, k;
+    for (f = 0; f < t->n_frames; f++) {
+        double e = 0, v = 0;
+        if (!frame_full(t, m, f)) {
+            dev[f] = NAN;
+            spd[f] = NAN;
+            continue;
+        }
+        for (s = 0; s < m->n_mod; s++)
+            for (k = 0; k < 3; k++) {
+                double x = gelos_take_xyz(t, f, m->mod[s])[k];
+                double q = x - modex[s * 3 + k];
+                e += q * q;
+                if (f > 0 && t->mask[cl_idx(t, f - 1, m->mod[s])]) {
+                    double u = x - gelos_take_xyz(t, f - 1, m->mod[s])[k];
+                    v += u * u;
+                }
+            }
+        dev[f] = e / (double)m->n_mod;
+        spd[f] = f > 0 ? v / (double)m->n_mod : 0;
+    }
+}
+
+/* The quietest complete stretch of win frames of t nearest the mode face
+ * (every second start), when it scores below *best: *best and *best_f set,
+ * 1 returned; 0 when none does, -1 out of memory. */
+static int quietest_stretch(const gelos_take *t, const gelos_face_model *m, const double *modex,
+                            size_t win, double *best, size_t *best_f)
+{
+    double *dev, *spd;
+    size_t f, k;
+    int found = 0;
+    if (t->n_frames < win)
+        return 0;
+    dev = gelos_mallocarray(t->n_frames, sizeof *dev);
+    spd = gelos_mallocarray(t->n_frames, sizeof *spd);
+    if (!dev || !spd) {
+        gelos_free(dev);
+        gelos_free(spd);
+        return -1;
+    }
+    frame_dev_speed(t, m, modex, dev, spd);
+    for (f = 0; f + win <= t->n_frames; f += 2) {
+        double sd = 0, ss = 0, score;
+        int ok = 1;
+        for (k = f; k < f + win; k++) {
+            if (dev[k] != dev[k]) {
+                ok = 0;
+                break;
+            }
+            sd += dev[k];
+            ss += spd[k];
+        }
+        if (!ok)
+            continue;
+        score = sqrt(sd / (double)win) + 10.0 * sqrt(ss / (double)win);
+        if (score < *best) {
+            *best = score;
+            *best_f = f;
+            found = 1;
+        }
+    }
+    gelos_free(dev);
+    gelos_free(spd);
+    return found;
+}
+
+/* Automatic neutral of the takes jobs[idx[0..n)] (one session): the mode
+ * of the frames' scores on the first components, then the quietest
+ * stretch nearest that face. */
+static gelos_status neutral_auto(take_job *jobs, const size_t *idx, size_t n,
+                                 const gelos_face_model *m, const gelos_clean_opts *o,
+                                 gelos_neutral *nt, gelos_diag *d)
+{
+    size_t P = m->rank < MODE_PCS ? m->rank : MODE_PCS, i, p, c, n_s, cap = 0;
+    double *sc = NULL, mode[MODE_PCS] = {0}, *tmp = NULL, *modex = NULL;
+    double best = HUGE_VAL;
+    size_t best_j = 0, best_f = 0, win;
+    gelos_status st = GELOS_OK;
+    const size_t step = 5;
+
+    for (i = 0; i < n; i++)
+        cap += jobs[idx[i]].t.n_frames / step + 1;
+    sc = gelos_mallocarray(cap, MODE_PCS * sizeof *sc);
+    tmp = gelos_mallocarray(cap, sizeof *tmp);
+    modex = gelos_mallocarray(m->dim, sizeof *modex);
+    if (!sc || !tmp || !modex) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+        goto done;
+    }
+    n_s = mode_scores(jobs, idx, n, m, P, step, sc);
+    if (n_s == 0) {
+        st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, "", 0, 0, -1,
+                            "session %s has no complete frame for a neutral face", nt->session);
+        goto done;
+    }
+    mode_of_scores(m, sc, n_s, P, tmp, mode);
     for (c = 0; c < m->dim; c++) {
         modex[c] = m->mean[c];
         for (p = 0; p < P; p++)
             modex[c] += m->w[c * m->rank + p] * mode[p];
     }
-    /* the quietest stretch nearest the mode */
     win = (size_t)(o->neutral_window_s * jobs[idx[0]].t.rate + 0.5);
     if (win < 1)
         win = 1;
     for (i = 0; i < n; i++) {
-        const gelos_take *t = &jobs[idx[i]].t;
-        double *dev = NULL, *spd = NULL;
-        size_t s, k;
-        if (t->n_frames < win)
-            continue;
-        dev = gelos_mallocarray(t->n_frames, sizeof *dev);
-        spd = gelos_mallocarray(t->n_frames, sizeof *spd);
-        if (!dev || !spd) {
-            gelos_free(dev);
-            gelos_free(spd);
+        int r = quietest_stretch(&jobs[idx[i]].t, m, modex, win, &best, &best_f);
+        if (r < 0) {
             st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
             goto done;
         }
-        for (f = 0; f < t->n_frames; f++) {
-            double e = 0, v = 0;
-            if (!frame_full(t, m, f)) {
-                dev[f] = NAN;
-                spd[f] = NAN;
-                continue;
-            }
-            for (s = 0; s < m->n_mod; s++)
-                for (k = 0; k < 3; k++) {
-                    double x = gelos_take_xyz(t, f, m->mod[s])[k];
-                    double q = x - modex[s * 3 + k];
-                    e += q * q;
-                    if (f > 0 && t->mask[cl_idx(t, f - 1, m->mod[s])]) {
-                        double u = x - gelos_take_xyz(t, f - 1, m->mod[s])[k];
-                        v += u * u;
-                    }
-                }
-            dev[f] = e / (double)m->n_mod;
-            spd[f] = f > 0 ? v / (double)m->n_mod : 0;
-        }
-        for (f = 0; f + win <= t->n_frames; f += 2) {
-            double sd = 0, ss = 0, score;
-            int ok = 1;
-            for (k = f; k < f + win; k++) {
-                if (dev[k] != dev[k]) {
-                    ok = 0;
-                    break;
-                }
-                sd += dev[k];
-                ss += spd[k];
-            }
-            if (!ok)
-                continue;
-            score = sqrt(sd / (double)win) + 10.0 * sqrt(ss / (double)win);
-            if (score < best) {
-                best = score;
-                best_j = idx[i];
-                best_f = f;
-            }
-        }
-        gelos_free(dev);
-        gelos_free(spd);
+        if (r)
+            best_j = idx[i];
     }
     if (!(best < HUGE_VAL)) {
         st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, "", 0, 0, -1,
@@ -419,22 +464,17 @@ static void json_hist(gelos_json *j, const char *key, const size_t *h)
     gelos_json_end_array(j);
 }
 
-static gelos_status write_reports(const char *dir, take_job *jobs, size_t n, gelos_neutral *neu,
-                                  size_t n_sess, double rot_scale, double trange, double rrange,
-                                  const gelos_clean_summary *sum, const size_t *hist,
-                                  const gelos_clean_opts *o, gelos_diag *d)
+/* neutral.json: each session's neutral face and head position. */
+static gelos_status write_neutral_json(const char *dir, const take_job *jobs, gelos_neutral *neu,
+                                       size_t n_sess, double rot_scale, double trange,
+                                       double rrange, gelos_diag *d)
 {
-    char *path = NULL;
-    gelos_afile *af = NULL;
-    gelos_json j;
     gelos_neutral_file nf;
     gelos_status st;
-    FILE *fp;
-    size_t i, k, s, q;
+    char *path = gelos_asprintf("%s/neutral.json", dir);
+    size_t s;
 
     memset(&nf, 0, sizeof nf);
-    /* neutral.json */
-    path = gelos_asprintf("%s/neutral.json", dir);
     nf.sessions = gelos_calloc(n_sess ? n_sess : 1, sizeof *nf.sessions);
     if (!path || !nf.sessions) {
         gelos_free(nf.sessions);
@@ -461,12 +501,114 @@ static gelos_status write_reports(const char *dir, take_job *jobs, size_t n, gel
     /* the sessions lend their strings and arrays: only the array is ours */
     st = gelos_neutral_file_write_path(path, &nf, d);
     gelos_free(nf.sessions);
-    if (st != GELOS_OK)
-        goto done;
     gelos_free(path);
+    return st;
+}
 
-    /* report.json */
-    path = gelos_asprintf("%s/report.json", dir);
+/* The gaps of each marker of take jb that had any, and what is left. */
+static void json_take_markers(gelos_json *j, const take_job *jb)
+{
+    size_t k, q;
+    gelos_json_begin_array(j, "markers");
+    for (k = 0; k < jb->t.n_markers; k++) {
+        size_t ng = 0, miss = 0, longest = 0, left = 0, f;
+        for (q = 0; q < jb->n_gaps; q++)
+            if (jb->gaps[q].marker == k) {
+                ng++;
+                miss += jb->gaps[q].len;
+                if (jb->gaps[q].len > longest)
+                    longest = jb->gaps[q].len;
+            }
+        if (!ng)
+            continue;
+        for (f = 0; f < jb->t.n_frames; f++)
+            left += !jb->t.mask[cl_idx(&jb->t, f, k)];
+        gelos_json_begin_object(j, NULL);
+        gelos_json_str(j, "marker", jb->t.marker_names[k]);
+        gelos_json_int(j, "gaps", (long long)ng);
+        gelos_json_int(j, "missing", (long long)miss);
+        gelos_json_int(j, "longest", (long long)longest);
+        gelos_json_int(j, "left", (long long)left);
+        gelos_json_end_object(j);
+    }
+    gelos_json_end_array(j);
+}
+
+/* The spikes and swaps repaired in take jb. */
+static void json_take_artefacts(gelos_json *j, const take_job *jb)
+{
+    size_t k;
+    gelos_json_begin_array(j, "spikes");
+    for (k = 0; k < jb->rep.spikes.n; k++) {
+        const gelos_artefact_hit *h = &jb->rep.spikes.v[k];
+        gelos_json_begin_object(j, NULL);
+        gelos_json_str(j, "marker", jb->t.marker_names[h->marker]);
+        gelos_json_int(j, "first", (long long)h->first);
+        gelos_json_int(j, "length", (long long)h->len);
+        gelos_json_numf(j, "magnitude_mm", h->magnitude, 4);
+        gelos_json_end_object(j);
+    }
+    gelos_json_end_array(j);
+    gelos_json_begin_array(j, "swaps");
+    for (k = 0; k < jb->rep.swaps.n; k++) {
+        const gelos_artefact_hit *h = &jb->rep.swaps.v[k];
+        gelos_json_begin_object(j, NULL);
+        gelos_json_begin_array(j, "markers");
+        gelos_json_str(j, NULL, jb->t.marker_names[h->marker]);
+        gelos_json_str(j, NULL, jb->t.marker_names[h->marker2]);
+        gelos_json_end_array(j);
+        gelos_json_int(j, "first", (long long)h->first);
+        gelos_json_int(j, "length", (long long)h->len);
+        gelos_json_numf(j, "distance_mm", h->magnitude, 4);
+        gelos_json_end_object(j);
+    }
+    gelos_json_end_array(j);
+}
+
+/* One take's entry of report.json. */
+static void json_take(gelos_json *j, const take_job *jb)
+{
+    const gelos_fill_stats *fs = &jb->rep.fill;
+    size_t th[GELOS_GAP_BINS] = {0}, k;
+    gelos_json_begin_object(j, NULL);
+    gelos_json_str(j, "name", jb->t.name);
+    gelos_json_str(j, "session", jb->t.session);
+    gelos_json_int(j, "frames", (long long)jb->t.n_frames);
+    gelos_json_numf(j, "missing_share", jb->rep.missing_before, 6);
+    gelos_json_numf(j, "left_share", jb->rep.missing_after, 6);
+    gelos_json_int(j, "gaps", (long long)jb->n_gaps);
+    for (k = 0; k < jb->n_gaps; k++)
+        th[gelos_gap_bin(jb->gaps[k].len)]++;
+    json_hist(j, "gap_lengths", th);
+    gelos_json_int(j, "to_fill", (long long)fs->n_missing);
+    gelos_json_int(j, "filled", (long long)fs->n_filled);
+    gelos_json_int(j, "filled_spline", (long long)fs->n_filled_spline);
+    gelos_json_int(j, "filled_solve", (long long)fs->n_filled_solve);
+    gelos_json_int(j, "windows", (long long)fs->n_windows);
+    gelos_json_int(j, "left", (long long)fs->n_left);
+    gelos_json_int(j, "left_long", (long long)fs->n_left_long);
+    gelos_json_int(j, "left_face_lost", (long long)fs->n_left_face_lost);
+    gelos_json_int(j, "left_other", (long long)fs->n_left_other);
+    gelos_json_bool(j, "review", jb->rep.review);
+    if (jb->rep.review)
+        gelos_json_str(j, "review_reason", jb->rep.review_reason);
+    json_take_markers(j, jb);
+    json_take_artefacts(j, jb);
+    gelos_json_end_object(j);
+}
+
+/* report.json: the options, totals, gap lengths, takes for review and
+ * every take's repairs. */
+static gelos_status write_report_json(const char *dir, const take_job *jobs, size_t n,
+                                      const gelos_clean_summary *sum, const size_t *hist,
+                                      const gelos_clean_opts *o, gelos_diag *d)
+{
+    char *path = gelos_asprintf("%s/report.json", dir);
+    gelos_afile *af = NULL;
+    gelos_json j;
+    gelos_status st;
+    size_t i;
+
     if (!path)
         return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
     if ((st = gelos_afile_open(&af, path, d)) != GELOS_OK)
@@ -506,90 +648,28 @@ static gelos_status write_reports(const char *dir, take_job *jobs, size_t n, gel
         }
     gelos_json_end_array(&j);
     gelos_json_begin_array(&j, "takes");
-    for (i = 0; i < n; i++) {
-        const take_job *jb = &jobs[i];
-        const gelos_fill_stats *fs = &jb->rep.fill;
-        size_t th[GELOS_GAP_BINS] = {0};
-        gelos_json_begin_object(&j, NULL);
-        gelos_json_str(&j, "name", jb->t.name);
-        gelos_json_str(&j, "session", jb->t.session);
-        gelos_json_int(&j, "frames", (long long)jb->t.n_frames);
-        gelos_json_numf(&j, "missing_share", jb->rep.missing_before, 6);
-        gelos_json_numf(&j, "left_share", jb->rep.missing_after, 6);
-        gelos_json_int(&j, "gaps", (long long)jb->n_gaps);
-        for (k = 0; k < jb->n_gaps; k++)
-            th[gelos_gap_bin(jb->gaps[k].len)]++;
-        json_hist(&j, "gap_lengths", th);
-        gelos_json_int(&j, "to_fill", (long long)fs->n_missing);
-        gelos_json_int(&j, "filled", (long long)fs->n_filled);
-        gelos_json_int(&j, "filled_spline", (long long)fs->n_filled_spline);
-        gelos_json_int(&j, "filled_solve", (long long)fs->n_filled_solve);
-        gelos_json_int(&j, "windows", (long long)fs->n_windows);
-        gelos_json_int(&j, "left", (long long)fs->n_left);
-        gelos_json_int(&j, "left_long", (long long)fs->n_left_long);
-        gelos_json_int(&j, "left_face_lost", (long long)fs->n_left_face_lost);
-        gelos_json_int(&j, "left_other", (long long)fs->n_left_other);
-        gelos_json_bool(&j, "review", jb->rep.review);
-        if (jb->rep.review)
-            gelos_json_str(&j, "review_reason", jb->rep.review_reason);
-        gelos_json_begin_array(&j, "markers");
-        for (k = 0; k < jb->t.n_markers; k++) {
-            size_t ng = 0, miss = 0, longest = 0, left = 0, f;
-            for (q = 0; q < jb->n_gaps; q++)
-                if (jb->gaps[q].marker == k) {
-                    ng++;
-                    miss += jb->gaps[q].len;
-                    if (jb->gaps[q].len > longest)
-                        longest = jb->gaps[q].len;
-                }
-            if (!ng)
-                continue;
-            for (f = 0; f < jb->t.n_frames; f++)
-                left += !jb->t.mask[cl_idx(&jb->t, f, k)];
-            gelos_json_begin_object(&j, NULL);
-            gelos_json_str(&j, "marker", jb->t.marker_names[k]);
-            gelos_json_int(&j, "gaps", (long long)ng);
-            gelos_json_int(&j, "missing", (long long)miss);
-            gelos_json_int(&j, "longest", (long long)longest);
-            gelos_json_int(&j, "left", (long long)left);
-            gelos_json_end_object(&j);
-        }
-        gelos_json_end_array(&j);
-        gelos_json_begin_array(&j, "spikes");
-        for (k = 0; k < jb->rep.spikes.n; k++) {
-            const gelos_artefact_hit *h = &jb->rep.spikes.v[k];
-            gelos_json_begin_object(&j, NULL);
-            gelos_json_str(&j, "marker", jb->t.marker_names[h->marker]);
-            gelos_json_int(&j, "first", (long long)h->first);
-            gelos_json_int(&j, "length", (long long)h->len);
-            gelos_json_numf(&j, "magnitude_mm", h->magnitude, 4);
-            gelos_json_end_object(&j);
-        }
-        gelos_json_end_array(&j);
-        gelos_json_begin_array(&j, "swaps");
-        for (k = 0; k < jb->rep.swaps.n; k++) {
-            const gelos_artefact_hit *h = &jb->rep.swaps.v[k];
-            gelos_json_begin_object(&j, NULL);
-            gelos_json_begin_array(&j, "markers");
-            gelos_json_str(&j, NULL, jb->t.marker_names[h->marker]);
-            gelos_json_str(&j, NULL, jb->t.marker_names[h->marker2]);
-            gelos_json_end_array(&j);
-            gelos_json_int(&j, "first", (long long)h->first);
-            gelos_json_int(&j, "length", (long long)h->len);
-            gelos_json_numf(&j, "distance_mm", h->magnitude, 4);
-            gelos_json_end_object(&j);
-        }
-        gelos_json_end_array(&j);
-        gelos_json_end_object(&j);
-    }
+    for (i = 0; i < n; i++)
+        json_take(&j, &jobs[i]);
     gelos_json_end_array(&j);
     gelos_json_end_object(&j);
-    if ((st = gelos_json_commit(&j, af, path, "the report", d)) != GELOS_OK)
-        goto done;
+    st = gelos_json_commit(&j, af, path, "the report", d);
+done:
     gelos_free(path);
+    return st;
+}
 
-    /* report.txt */
-    path = gelos_asprintf("%s/report.txt", dir);
+/* report.txt: the totals, gap lengths, neutral faces and a line per take. */
+static gelos_status write_report_txt(const char *dir, const take_job *jobs, size_t n,
+                                     const gelos_neutral *neu, size_t n_sess, double rot_scale,
+                                     double trange, double rrange, const gelos_clean_summary *sum,
+                                     const size_t *hist, gelos_diag *d)
+{
+    char *path = gelos_asprintf("%s/report.txt", dir);
+    gelos_afile *af = NULL;
+    gelos_status st;
+    FILE *fp;
+    size_t i, k, s;
+
     if (!path)
         return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
     if ((st = gelos_afile_open(&af, path, d)) != GELOS_OK)
@@ -640,6 +720,19 @@ done:
     return st;
 }
 
+static gelos_status write_reports(const char *dir, take_job *jobs, size_t n, gelos_neutral *neu,
+                                  size_t n_sess, double rot_scale, double trange, double rrange,
+                                  const gelos_clean_summary *sum, const size_t *hist,
+                                  const gelos_clean_opts *o, gelos_diag *d)
+{
+    gelos_status st;
+    if ((st = write_neutral_json(dir, jobs, neu, n_sess, rot_scale, trange, rrange, d)) !=
+            GELOS_OK ||
+        (st = write_report_json(dir, jobs, n, sum, hist, o, d)) != GELOS_OK)
+        return st;
+    return write_report_txt(dir, jobs, n, neu, n_sess, rot_scale, trange, rrange, sum, hist, d);
+}
+
 /* ---- the corpus ---------------------------------------------------------------- */
 
 static double now_s(void)
@@ -666,6 +759,276 @@ static gelos_status first_failure(take_job *jobs, const size_t *order, size_t n,
     return GELOS_OK;
 }
 
+/* Repairs of session s's takes (order[0..n_in)): the face model learnt,
+ * swaps and spikes repaired, the model learnt again on the repaired takes,
+ * gaps filled. */
+static gelos_status repair_session(run *r, size_t s, size_t *order, size_t n_in,
+                                   unsigned n_threads, const char *session, gelos_diag *d)
+{
+    const gelos_take **tk = gelos_mallocarray(n_in ? n_in : 1, sizeof *tk);
+    gelos_status st = GELOS_OK;
+    size_t i;
+    int pass;
+    if (!tk)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory cleaning the corpus");
+    for (pass = 1; pass <= 2 && !st; pass++) {
+        for (i = 0; i < n_in; i++)
+            tk[i] = &r->jobs[order[i]].t;
+        gelos_face_model_free(r->models[s]);
+        r->models[s] = NULL;
+        if ((st = gelos_face_model_learn(tk, n_in, r->o, &r->models[s], d)) != GELOS_OK) {
+            gelos_diag_prefix(d, "session %s: ", session);
+            break;
+        }
+        r->phase = pass;
+        r->order = order;
+        r->n_order = n_in;
+        run_phase(r, n_threads);
+        if (r->cancel)
+            st = gelos_diag_set(d, GELOS_ERR_CANCELLED, "", 0, 0, -1, "cancelled");
+        else
+            st = first_failure(r->jobs, order, n_in, d);
+    }
+    gelos_free(tk);
+    return st;
+}
+
+/* Session s's neutral: the frame o->neutral names for it, else found by
+ * neutral_auto. */
+static gelos_status session_neutral(run *r, size_t s, const size_t *order, size_t n_in,
+                                    gelos_neutral *nt, gelos_diag *d)
+{
+    const gelos_clean_opts *o = r->o;
+    take_job *jobs = r->jobs;
+    char utt[256];
+    long fr = -1;
+    size_t q;
+    int got;
+    if (!o->neutral)
+        return neutral_auto(jobs, order, n_in, r->models[s], o, nt, d);
+    got = neutral_spec(o->neutral, nt->session, utt, sizeof utt, &fr);
+    if (got < 0)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                              "neutral \"%s\": expected SESSION=UTT:FRAME[,...]", o->neutral);
+    if (!got)
+        return neutral_auto(jobs, order, n_in, r->models[s], o, nt, d);
+    for (q = 0; q < n_in; q++)
+        if (jobs[order[q]].t.name && strcmp(jobs[order[q]].t.name, utt) == 0)
+            break;
+    if (q == n_in || (size_t)fr >= jobs[order[q]].t.n_frames)
+        return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, "", 0, 0, -1,
+                              "neutral of session %s: no frame %ld in a take %s", nt->session, fr,
+                              utt);
+    nt->frame = fr;
+    if (!(nt->take = gelos_strdup(utt)))
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory cleaning the corpus");
+    if (neutral_fill(nt, &jobs[order[q]].t, r->models[s], (size_t)fr, (size_t)fr + 1) != GELOS_OK)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                              "neutral of session %s: frame %ld of %s is not complete",
+                              nt->session, fr, utt);
+    jobs[order[q]].t.neutral_frame = fr;
+    return GELOS_OK;
+}
+
+/* Each session in turn: its takes repaired, then its neutral found. */
+static gelos_status clean_sessions(run *r, size_t *order, unsigned n_threads, char **sessions,
+                                   size_t n_sess, gelos_neutral *neu, gelos_diag *d)
+{
+    size_t s, i;
+    gelos_status st;
+    for (s = 0; s < n_sess; s++) {
+        size_t n_in = 0;
+        for (i = 0; i < r->n_jobs; i++)
+            if (r->jobs[i].sess == s)
+                order[n_in++] = i;
+        if ((st = repair_session(r, s, order, n_in, n_threads, sessions[s], d)) != GELOS_OK)
+            return st;
+        if (!(neu[s].session = gelos_strdup(sessions[s])))
+            return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1,
+                                  "out of memory cleaning the corpus");
+        if ((st = session_neutral(r, s, order, n_in, &neu[s], d)) != GELOS_OK)
+            return st;
+    }
+    return GELOS_OK;
+}
+
+/* Ranges of the head translations (from each session's neutral) and of
+ * the rotations over the corpus, per axis. */
+static void head_ranges(const take_job *jobs, size_t n, const gelos_neutral *neu, double tr_lo[3],
+                        double tr_hi[3], double ro_lo[3], double ro_hi[3])
+{
+    size_t i, f, k;
+    for (k = 0; k < 3; k++) {
+        tr_lo[k] = ro_lo[k] = HUGE_VAL;
+        tr_hi[k] = ro_hi[k] = -HUGE_VAL;
+    }
+    for (i = 0; i < n; i++) {
+        const gelos_take *t = &jobs[i].t;
+        if (!t->has_head)
+            continue;
+        for (f = 0; f < t->n_frames; f++) {
+            if (!t->head_mask[f])
+                continue;
+            for (k = 0; k < 3; k++) {
+                double p = t->head_pos[f * 3 + k] - neu[jobs[i].sess].head_pos[k];
+                double e = t->head_euler[f * 3 + k];
+                if (p < tr_lo[k])
+                    tr_lo[k] = p;
+                if (p > tr_hi[k])
+                    tr_hi[k] = p;
+                if (e < ro_lo[k])
+                    ro_lo[k] = e;
+                if (e > ro_hi[k])
+                    ro_hi[k] = e;
+            }
+        }
+    }
+}
+
+/* The rotation scale, once for the corpus: the widest translation range
+ * over the widest rotation range (*trange, *rrange), as the paper does. */
+static double rotation_scale(const take_job *jobs, size_t n, const gelos_neutral *neu,
+                             double *trange, double *rrange, gelos_diag *d)
+{
+    double tr_lo[3], tr_hi[3], ro_lo[3], ro_hi[3], rot_scale, cap = INFINITY;
+    size_t k;
+    head_ranges(jobs, n, neu, tr_lo, tr_hi, ro_lo, ro_hi);
+    *trange = *rrange = 0;
+    for (k = 0; k < 3; k++) {
+        if (tr_hi[k] >= tr_lo[k] && tr_hi[k] - tr_lo[k] > *trange)
+            *trange = tr_hi[k] - tr_lo[k];
+        if (ro_hi[k] >= ro_lo[k] && ro_hi[k] - ro_lo[k] > *rrange)
+            *rrange = ro_hi[k] - ro_lo[k];
+    }
+    rot_scale = *trange > 0 && *rrange > 0 ? *trange / *rrange : 1.0;
+    /* The scaled rotations are kept as rotations (through the quaternion),
+     * so no pitch may reach 90 degrees nor a yaw or roll 180. When the
+     * paper's factor would take one there (a capture with large head
+     * turns), a smaller factor is used: segment and annotate scale the
+     * rotations they read by their own range factor, so they still see the
+     * paper's normalisation. */
+    for (k = 0; k < 3; k++) {
+        double a = fabs(ro_lo[k]) > fabs(ro_hi[k]) ? fabs(ro_lo[k]) : fabs(ro_hi[k]);
+        double lim = k == 1 ? 89.0 : 179.0;
+        if (ro_hi[k] >= ro_lo[k] && a > 0 && lim / a < cap)
+            cap = lim / a;
+    }
+    if (rot_scale > cap) {
+        gelos_diag_warn(d,
+                        "head rotations scaled by %.4g rather than the paper's %.4g (the "
+                        "translation range over the rotation range), so that every angle "
+                        "stays a rotation; segment and annotate rescale by their own ranges",
+                        cap, rot_scale);
+        rot_scale = cap;
+    }
+    return rot_scale;
+}
+
+/* Every take's counts into sum and hist, normalised and written to
+ * out_dir/<name>.c3d. */
+static gelos_status write_takes(const char *out_dir, take_job *jobs, char **names, size_t n,
+                                const gelos_neutral *neu, double rot_scale,
+                                const gelos_clean_opts *o, gelos_progress_fn progress, void *ud,
+                                gelos_clean_summary *sum, size_t *hist, gelos_diag *d)
+{
+    size_t i, k, f, mk;
+    gelos_status st;
+    if ((st = gelos_mkdirs(out_dir, d)) != GELOS_OK)
+        return st;
+    for (i = 0; i < n; i++) {
+        take_job *j = &jobs[i];
+        char *path;
+        sum->n_frames += j->t.n_frames;
+        for (f = 0; f < j->t.n_frames; f++)
+            for (mk = 0; mk < j->t.n_markers; mk++)
+                sum->n_samples++;
+        for (k = 0; k < j->n_gaps; k++) {
+            sum->n_missing += j->gaps[k].len;
+            hist[gelos_gap_bin(j->gaps[k].len)]++;
+        }
+        sum->n_filled += j->rep.fill.n_filled;
+        sum->n_left += gelos_take_count_missing(&j->t);
+        sum->n_spikes += j->rep.spikes.n;
+        sum->n_swaps += j->rep.swaps.n;
+        sum->n_review += (size_t)j->rep.review;
+        if (o->normalize &&
+            (st = gelos_clean_normalize_take(&j->t, &neu[j->sess], rot_scale, d)) != GELOS_OK) {
+            gelos_diag_prefix(d, "take %s: ", j->t.name ? j->t.name : "");
+            return st;
+        }
+        if (!(path = gelos_asprintf("%s/%s.c3d", out_dir, names[i])))
+            return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1,
+                                  "out of memory cleaning the corpus");
+        st = gelos_c3d_write_take_path(path, &j->t, d);
+        gelos_free(path);
+        if (st)
+            return st;
+        if (progress && progress(ud, "writing takes", 3 * n + i + 1, 4 * n))
+            return gelos_diag_set(d, GELOS_ERR_CANCELLED, "", 0, 0, -1, "cancelled");
+    }
+    return GELOS_OK;
+}
+
+/* Load every take (r->phase 0 on the workers), check they share one marker
+ * set, and number their sessions in order of first appearance. */
+static gelos_status load_takes(run *r, size_t *order, unsigned n_threads, char **sessions,
+                               size_t *n_sess, gelos_diag *d)
+{
+    take_job *jobs = r->jobs;
+    size_t i, s, n = r->n_jobs;
+    gelos_status st;
+    r->phase = 0;
+    r->order = order;
+    r->n_order = n;
+    run_phase(r, n_threads);
+    if (r->cancel)
+        return gelos_diag_set(d, GELOS_ERR_CANCELLED, "", 0, 0, -1, "cancelled");
+    if ((st = first_failure(jobs, order, n, d)) != GELOS_OK)
+        return st;
+    for (i = 1; i < n; i++)
+        if (jobs[i].t.n_markers != jobs[0].t.n_markers)
+            return gelos_diag_set(d, GELOS_ERR_INVALID, jobs[i].path, 0, 0, -1,
+                                  "%zu markers where %s has %zu: the takes of a corpus share "
+                                  "one marker set",
+                                  jobs[i].t.n_markers, jobs[0].path, jobs[0].t.n_markers);
+    for (i = 0; i < n; i++) {
+        const char *sid = jobs[i].t.session ? jobs[i].t.session : "";
+        for (s = 0; s < *n_sess; s++)
+            if (strcmp(sessions[s], sid) == 0)
+                break;
+        if (s == *n_sess && !(sessions[(*n_sess)++] = gelos_strdup(sid)))
+            return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1,
+                                  "out of memory cleaning the corpus");
+        jobs[i].sess = s;
+    }
+    return GELOS_OK;
+}
+
+static void free_jobs(take_job *jobs, size_t n)
+{
+    size_t i;
+    for (i = 0; jobs && i < n; i++) {
+        gelos_free(jobs[i].path);
+        gelos_take_free(&jobs[i].t);
+        gelos_free(jobs[i].gaps);
+        gelos_clean_take_report_free(&jobs[i].rep);
+    }
+    gelos_free(jobs);
+}
+
+/* A job per take, takes_dir/<name>.c3d; NULL when out of memory. */
+static take_job *new_jobs(const char *takes_dir, char **names, size_t n)
+{
+    take_job *jobs = gelos_calloc(n, sizeof *jobs);
+    size_t i;
+    for (i = 0; jobs && i < n; i++)
+        if (!(jobs[i].path = gelos_asprintf("%s/%s.c3d", takes_dir, names[i]))) {
+            free_jobs(jobs, n);
+            return NULL;
+        }
+    return jobs;
+}
+
 gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *o,
                                 gelos_progress_fn progress, void *ud, gelos_clean_summary *summary,
                                 gelos_diag *d)
@@ -673,7 +1036,7 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
     gelos_clean_opts def;
     gelos_clean_summary sum;
     char *takes_dir = NULL, *out_dir = NULL, **names = NULL, **sessions = NULL;
-    size_t n_names = 0, i, k, s, n_sess = 0;
+    size_t n_names = 0, i, s, n_sess = 0;
     size_t hist[GELOS_GAP_BINS] = {0};
     take_job *jobs = NULL;
     gelos_neutral *neu = NULL;
@@ -681,8 +1044,7 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
     run r;
     gelos_status st = GELOS_OK;
     unsigned n_threads;
-    double t0 = now_s(), rot_scale = 1, tr_lo[3], tr_hi[3], ro_lo[3], ro_hi[3], trange = 0,
-           rrange = 0;
+    double t0 = now_s(), rot_scale = 1, trange = 0, rrange = 0;
     int mutex_ok = 0;
 
     memset(&sum, 0, sizeof sum);
@@ -705,16 +1067,13 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
                             "no .c3d take found (run 'gelos ingest' first)");
         goto done;
     }
-    jobs = gelos_calloc(n_names, sizeof *jobs);
+    jobs = new_jobs(takes_dir, names, n_names);
     order = gelos_mallocarray(n_names, sizeof *order);
     sessions = gelos_calloc(n_names, sizeof *sessions);
     if (!jobs || !order || !sessions)
         goto nomem;
-    for (i = 0; i < n_names; i++) {
-        if (!(jobs[i].path = gelos_asprintf("%s/%s.c3d", takes_dir, names[i])))
-            goto nomem;
+    for (i = 0; i < n_names; i++)
         order[i] = i;
-    }
     if (pthread_mutex_init(&r.mu, NULL) != 0) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "cannot create a mutex");
         goto done;
@@ -727,214 +1086,18 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
     r.ud = ud;
     r.total = 4 * n_names;
 
-    /* load */
-    r.phase = 0;
-    r.order = order;
-    r.n_order = n_names;
-    run_phase(&r, n_threads);
-    if (r.cancel) {
-        st = gelos_diag_set(d, GELOS_ERR_CANCELLED, "", 0, 0, -1, "cancelled");
+    if ((st = load_takes(&r, order, n_threads, sessions, &n_sess, d)) != GELOS_OK)
         goto done;
-    }
-    if ((st = first_failure(jobs, order, n_names, d)) != GELOS_OK)
-        goto done;
-    for (i = 1; i < n_names; i++)
-        if (jobs[i].t.n_markers != jobs[0].t.n_markers) {
-            st = gelos_diag_set(d, GELOS_ERR_INVALID, jobs[i].path, 0, 0, -1,
-                                "%zu markers where %s has %zu: the takes of a corpus share "
-                                "one marker set",
-                                jobs[i].t.n_markers, jobs[0].path, jobs[0].t.n_markers);
-            goto done;
-        }
-    /* sessions, in order of first appearance */
-    for (i = 0; i < n_names; i++) {
-        const char *sid = jobs[i].t.session ? jobs[i].t.session : "";
-        for (s = 0; s < n_sess; s++)
-            if (strcmp(sessions[s], sid) == 0)
-                break;
-        if (s == n_sess && !(sessions[n_sess++] = gelos_strdup(sid)))
-            goto nomem;
-        jobs[i].sess = s;
-    }
     r.models = gelos_calloc(n_sess, sizeof *r.models);
     neu = gelos_calloc(n_sess, sizeof *neu);
     if (!r.models || !neu)
         goto nomem;
-
-    for (s = 0; s < n_sess; s++) {
-        const gelos_take **tk = NULL;
-        size_t n_in = 0;
-        int pass;
-        for (i = 0; i < n_names; i++)
-            if (jobs[i].sess == s)
-                order[n_in++] = i;
-        tk = gelos_mallocarray(n_in, sizeof *tk);
-        if (!tk)
-            goto nomem;
-        for (pass = 1; pass <= 2; pass++) {
-            for (i = 0; i < n_in; i++)
-                tk[i] = &jobs[order[i]].t;
-            gelos_face_model_free(r.models[s]);
-            r.models[s] = NULL;
-            st = gelos_face_model_learn(tk, n_in, o, &r.models[s], d);
-            if (st) {
-                gelos_diag_prefix(d, "session %s: ", sessions[s]);
-                gelos_free(tk);
-                goto done;
-            }
-            r.phase = pass;
-            r.n_order = n_in;
-            run_phase(&r, n_threads);
-            if (r.cancel) {
-                gelos_free(tk);
-                st = gelos_diag_set(d, GELOS_ERR_CANCELLED, "", 0, 0, -1, "cancelled");
-                goto done;
-            }
-            if ((st = first_failure(jobs, order, n_in, d)) != GELOS_OK) {
-                gelos_free(tk);
-                goto done;
-            }
-        }
-        gelos_free(tk);
-        /* neutral */
-        if (!(neu[s].session = gelos_strdup(sessions[s])))
-            goto nomem;
-        if (o->neutral) {
-            char utt[256];
-            long fr = -1;
-            int got = neutral_spec(o->neutral, sessions[s], utt, sizeof utt, &fr);
-            if (got < 0) {
-                st = gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                                    "neutral \"%s\": expected SESSION=UTT:FRAME[,...]", o->neutral);
-                goto done;
-            }
-            if (got) {
-                size_t q;
-                for (q = 0; q < n_in; q++)
-                    if (jobs[order[q]].t.name && strcmp(jobs[order[q]].t.name, utt) == 0)
-                        break;
-                if (q == n_in || (size_t)fr >= jobs[order[q]].t.n_frames) {
-                    st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, "", 0, 0, -1,
-                                        "neutral of session %s: no frame %ld in a take %s",
-                                        sessions[s], fr, utt);
-                    goto done;
-                }
-                neu[s].take = gelos_strdup(utt);
-                neu[s].frame = fr;
-                if (!neu[s].take)
-                    goto nomem;
-                if (neutral_fill(&neu[s], &jobs[order[q]].t, r.models[s], (size_t)fr,
-                                 (size_t)fr + 1) != GELOS_OK) {
-                    st = gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                                        "neutral of session %s: frame %ld of %s is not complete",
-                                        sessions[s], fr, utt);
-                    goto done;
-                }
-                jobs[order[q]].t.neutral_frame = fr;
-                continue;
-            }
-        }
-        st = neutral_auto(jobs, order, n_in, r.models[s], o, &neu[s], d);
-        if (st)
-            goto done;
-    }
-
-    /* the rotation scale, once for the corpus */
-    for (k = 0; k < 3; k++) {
-        tr_lo[k] = ro_lo[k] = HUGE_VAL;
-        tr_hi[k] = ro_hi[k] = -HUGE_VAL;
-    }
-    for (i = 0; i < n_names; i++) {
-        const gelos_take *t = &jobs[i].t;
-        size_t f;
-        if (!t->has_head)
-            continue;
-        for (f = 0; f < t->n_frames; f++) {
-            if (!t->head_mask[f])
-                continue;
-            for (k = 0; k < 3; k++) {
-                double p = t->head_pos[f * 3 + k] - neu[jobs[i].sess].head_pos[k];
-                double e = t->head_euler[f * 3 + k];
-                if (p < tr_lo[k])
-                    tr_lo[k] = p;
-                if (p > tr_hi[k])
-                    tr_hi[k] = p;
-                if (e < ro_lo[k])
-                    ro_lo[k] = e;
-                if (e > ro_hi[k])
-                    ro_hi[k] = e;
-            }
-        }
-    }
-    for (k = 0; k < 3; k++) {
-        if (tr_hi[k] >= tr_lo[k] && tr_hi[k] - tr_lo[k] > trange)
-            trange = tr_hi[k] - tr_lo[k];
-        if (ro_hi[k] >= ro_lo[k] && ro_hi[k] - ro_lo[k] > rrange)
-            rrange = ro_hi[k] - ro_lo[k];
-    }
-    rot_scale = trange > 0 && rrange > 0 ? trange / rrange : 1.0;
-    /* The scaled rotations are kept as rotations (through the quaternion),
-     * so no pitch may reach 90 degrees nor a yaw or roll 180. When the
-     * paper's factor would take one there (a capture with large head
-     * turns), a smaller factor is used: segment and annotate scale the
-     * rotations they read by their own range factor, so they still see the
-     * paper's normalisation. */
-    {
-        double cap = INFINITY;
-        for (k = 0; k < 3; k++) {
-            double a = fabs(ro_lo[k]) > fabs(ro_hi[k]) ? fabs(ro_lo[k]) : fabs(ro_hi[k]);
-            double lim = k == 1 ? 89.0 : 179.0;
-            if (ro_hi[k] >= ro_lo[k] && a > 0 && lim / a < cap)
-                cap = lim / a;
-        }
-        if (rot_scale > cap) {
-            gelos_diag_warn(d,
-                            "head rotations scaled by %.4g rather than the paper's %.4g (the "
-                            "translation range over the rotation range), so that every angle "
-                            "stays a rotation; segment and annotate rescale by their own ranges",
-                            cap, rot_scale);
-            rot_scale = cap;
-        }
-    }
-
-    if ((st = gelos_mkdirs(out_dir, d)) != GELOS_OK)
+    if ((st = clean_sessions(&r, order, n_threads, sessions, n_sess, neu, d)) != GELOS_OK)
         goto done;
-    for (i = 0; i < n_names; i++) {
-        take_job *j = &jobs[i];
-        char *path;
-        size_t f, mk;
-        sum.n_frames += j->t.n_frames;
-        for (f = 0; f < j->t.n_frames; f++)
-            for (mk = 0; mk < j->t.n_markers; mk++)
-                sum.n_samples++;
-        for (k = 0; k < j->n_gaps; k++) {
-            sum.n_missing += j->gaps[k].len;
-            hist[gelos_gap_bin(j->gaps[k].len)]++;
-        }
-        sum.n_filled += j->rep.fill.n_filled;
-        sum.n_left += gelos_take_count_missing(&j->t);
-        sum.n_spikes += j->rep.spikes.n;
-        sum.n_swaps += j->rep.swaps.n;
-        sum.n_review += (size_t)j->rep.review;
-        if (o->normalize) {
-            st = gelos_clean_normalize_take(&j->t, &neu[j->sess], rot_scale, d);
-            if (st) {
-                gelos_diag_prefix(d, "take %s: ", j->t.name ? j->t.name : "");
-                goto done;
-            }
-        }
-        path = gelos_asprintf("%s/%s.c3d", out_dir, names[i]);
-        if (!path)
-            goto nomem;
-        st = gelos_c3d_write_take_path(path, &j->t, d);
-        gelos_free(path);
-        if (st)
-            goto done;
-        if (progress && progress(ud, "writing takes", 3 * n_names + i + 1, 4 * n_names)) {
-            st = gelos_diag_set(d, GELOS_ERR_CANCELLED, "", 0, 0, -1, "cancelled");
-            goto done;
-        }
-    }
+    rot_scale = rotation_scale(jobs, n_names, neu, &trange, &rrange, d);
+    if ((st = write_takes(out_dir, jobs, names, n_names, neu, rot_scale, o, progress, ud, &sum,
+                          hist, d)) != GELOS_OK)
+        goto done;
     sum.n_takes = n_names;
     sum.n_sessions = n_sess;
     sum.rot_scale = rot_scale;
@@ -952,12 +1115,7 @@ nomem:
 done:
     if (mutex_ok)
         pthread_mutex_destroy(&r.mu);
-    for (i = 0; jobs && i < n_names; i++) {
-        gelos_free(jobs[i].path);
-        gelos_take_free(&jobs[i].t);
-        gelos_free(jobs[i].gaps);
-        gelos_clean_take_report_free(&jobs[i].rep);
-    }
+    free_jobs(jobs, n_names);
     for (s = 0; s < n_sess; s++) {
         if (r.models)
             gelos_face_model_free(r.models[s]);
@@ -969,7 +1127,6 @@ done:
     gelos_free(sessions);
     gelos_free(r.models);
     gelos_free(neu);
-    gelos_free(jobs);
     gelos_free(order);
     gelos_free(takes_dir);
     gelos_free(out_dir);
