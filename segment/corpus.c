@@ -422,6 +422,254 @@ done:
     return st;
 }
 
+static gelos_status seg_nomem(gelos_diag *d)
+{
+    return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+}
+
+/* The rotation scale of the fitting rows (use, n_use of them). */
+static gelos_status fit_rotation_scale(const gelos_corpus_data *sd, const uint8_t *use,
+                                       size_t n_use, double hscale[6])
+{
+    const double *hs = sd->head;
+    size_t nh = sd->n, f, i;
+    double *tmp = NULL;
+    if (use) {
+        if (!(tmp = gelos_mallocarray(n_use * 6, sizeof *tmp)))
+            return GELOS_ERR_NOMEM;
+        for (f = 0, i = 0; f < sd->n; f++)
+            if (use[f])
+                memcpy(tmp + 6 * i++, sd->head + 6 * f, 6 * sizeof *tmp);
+        hs = tmp;
+        nh = n_use;
+    }
+    gelos_head_rotation_scale(hs, nh, hscale);
+    gelos_free(tmp);
+    return GELOS_OK;
+}
+
+/* PCA of face and head on the fitting rows; every frame's face PC1..4
+ * (r->pc) and head PC1..2 (r->head_pc), RMSE(k), per-marker spreads and
+ * the neutral face's PC1-PC2. */
+static gelos_status fit_pca(seg_result *r, const uint8_t *use, size_t n_use, double hscale[6],
+                            gelos_diag *d)
+{
+    const gelos_corpus_data *sd = r->sd;
+    size_t v;
+    gelos_status st;
+    if ((st = gelos_pca_fit(sd->face, sd->n, sd->face_dim, use, NULL, "face", &r->face, d)))
+        return st;
+    name_dims(&r->face, sd, 0);
+    if (fit_rotation_scale(sd, use, n_use, hscale))
+        return seg_nomem(d);
+    if ((st = gelos_pca_fit(sd->head, sd->n, 6, use, hscale, "head", &r->head, d)))
+        return st;
+    name_dims(&r->head, sd, 1);
+    r->pc = gelos_mallocarray(sd->n * 4, sizeof *r->pc);
+    r->head_pc = gelos_mallocarray(sd->n * 2, sizeof *r->head_pc);
+    if (!r->pc || !r->head_pc)
+        return seg_nomem(d);
+    if (gelos_pca_scores(&r->face, sd->face, sd->n, 4, r->pc) ||
+        gelos_pca_scores(&r->head, sd->head, sd->n, 2, r->head_pc))
+        return seg_nomem(d);
+    if (gelos_pca_rmse(&r->face, sd->face, sd->n,
+                       SEG_KMAX_FACE < sd->face_dim ? SEG_KMAX_FACE : sd->face_dim, r->face_rmse) ||
+        gelos_pca_rmse(&r->head, sd->head, sd->n, 6, r->head_rmse))
+        return seg_nomem(d);
+    for (v = 0; v < 4 && v < r->face.n_comp; v++)
+        if (sd->n_markers <= 341 &&
+            gelos_pca_marker_std_scores(&r->face, r->pc, sd->n, 4, v, r->marker_std[v]))
+            return seg_nomem(d);
+    {
+        double zero_pc[4];
+        double *zero = gelos_calloc(sd->face_dim, sizeof *zero);
+        if (!zero)
+            return seg_nomem(d);
+        gelos_pca_model_project(&r->face, zero, 2, zero_pc);
+        gelos_free(zero);
+        r->neutral_pc[0] = zero_pc[0];
+        r->neutral_pc[1] = zero_pc[1];
+    }
+    return GELOS_OK;
+}
+
+/* PC1-PC2 of every frame, all12[n][2]; NULL when out of memory. */
+static double *all_pc12(const seg_result *r)
+{
+    size_t f, n = r->sd->n;
+    double *all12 = gelos_mallocarray(n * 2, sizeof *all12);
+    for (f = 0; all12 && f < n; f++) {
+        all12[2 * f] = r->pc[4 * f];
+        all12[2 * f + 1] = r->pc[4 * f + 1];
+    }
+    return all12;
+}
+
+/* The GMM on PC1-PC2 of the fitting rows (*pc12[n_use][2], kept for the
+ * dumps and the refined model), its components named A, B, C. */
+static gelos_status fit_gmm(seg_result *r, const uint8_t *use, size_t n_use, double **pc12,
+                            gelos_diag *d)
+{
+    const gelos_corpus_data *sd = r->sd;
+    size_t f, i;
+    gelos_status st;
+    if (!(*pc12 = gelos_mallocarray(n_use * 2, sizeof **pc12)))
+        return seg_nomem(d);
+    for (f = 0, i = 0; f < sd->n; f++)
+        if (!use || use[f]) {
+            (*pc12)[2 * i] = r->pc[4 * f];
+            (*pc12)[2 * i + 1] = r->pc[4 * f + 1];
+            i++;
+        }
+    if ((st = gelos_gmm_fit(*pc12, n_use, 2, &r->o->gmm, &r->gmm, d)))
+        return st;
+    return gelos_gmm_map_classes(&r->gmm, r->neutral_pc, r->cls_of);
+}
+
+/* Every frame's log joints reordered by class (score[n][3]), the
+ * posterior of its best component (post[n]) and, for the fitting rows,
+ * that component (comp[n_use]). joint[n][3] is scratch. */
+static gelos_status frame_scores(seg_result *r, const uint8_t *use, double *joint, double *score,
+                                 double *post, uint8_t *comp, gelos_diag *d)
+{
+    const gelos_corpus_data *sd = r->sd;
+    double *all12 = all_pc12(r);
+    size_t f, i;
+    if (!all12)
+        return seg_nomem(d);
+    gelos_gmm_log_joint(&r->gmm, all12, sd->n, joint);
+    gelos_free(all12);
+    for (f = 0; f < sd->n; f++) {
+        int c;
+        for (c = 0; c < 3; c++)
+            score[f * 3 + r->cls_of[c]] = joint[f * 3 + c];
+    }
+    (void)gelos_gmm_posteriors(joint, sd->n, 3);
+    for (f = 0, i = 0; f < sd->n; f++) {
+        int c, best = 0;
+        for (c = 1; c < 3; c++)
+            if (joint[f * 3 + c] > joint[f * 3 + best])
+                best = c;
+        post[f] = joint[f * 3 + best];
+        if (!use || use[f])
+            comp[i++] = (uint8_t)best;
+    }
+    return GELOS_OK;
+}
+
+/* The refined model: more components, named by the "near A" rule, and
+ * every frame's class scores under it (*rscore[n][3]). */
+static gelos_status fit_refined(seg_result *r, const double *pc12, size_t n_use, double **rscore,
+                                gelos_diag *d)
+{
+    const gelos_corpus_data *sd = r->sd;
+    gelos_gmm_opts ro = r->o->gmm;
+    double *all12 = all_pc12(r), *rj = NULL;
+    gelos_status st;
+    ro.k = r->o->refine_k;
+    /* its boundaries matter, not the last digits of its likelihood:
+     * a looser tolerance (1e-4, scikit-learn's default is 1e-3) keeps
+     * the slowly converging 4-component fit cheap */
+    if (ro.tol < 1e-4)
+        ro.tol = 1e-4;
+    if (ro.n_init > 3)
+        ro.n_init = 3;
+    if (ro.max_iter > 200)
+        ro.max_iter = 200;
+    if (!all12)
+        return seg_nomem(d);
+    st = gelos_gmm_fit(pc12, n_use, 2, &ro, &r->gmm_refined, d);
+    if (!st)
+        st = gelos_gmm_map_classes_near(&r->gmm_refined, r->cls_refined);
+    *rscore = gelos_mallocarray(sd->n * 3, sizeof **rscore);
+    rj = gelos_mallocarray(sd->n * ro.k, sizeof *rj);
+    if (!st && (!*rscore || !rj))
+        st = GELOS_ERR_NOMEM;
+    if (!st) {
+        gelos_gmm_log_joint(&r->gmm_refined, all12, sd->n, rj);
+        gelos_gmm_class_scores(rj, sd->n, ro.k, r->cls_refined, *rscore);
+    }
+    gelos_free(all12);
+    gelos_free(rj);
+    return st == GELOS_ERR_NOMEM ? seg_nomem(d) : st;
+}
+
+/* Labels of every take in every variant, the variant chosen, sequence
+ * statistics, the test split, the truth scores, labels/ written. */
+static gelos_status label_corpus(seg_result *r, const double *score, const double *rscore,
+                                 const double *post, gelos_diag *d)
+{
+    const gelos_segment_opts *o = r->o;
+    gelos_status st;
+    if ((st = label_takes(r, score, rscore, post, d)))
+        return st;
+    r->chosen = o->smoothing == GELOS_SMOOTH_REFINED && rscore ? SEG_V_REFINED
+                : o->smoothing != GELOS_SMOOTH_NONE
+                    ? (o->min_duration > 0 ? SEG_V_VITERBI_MIN : SEG_V_VITERBI)
+                    : (o->min_duration > 0 ? SEG_V_GMM_MIN : SEG_V_GMM);
+    r->min_frames = (size_t)llround(o->min_duration * r->rate);
+    if (sequence_stats(r) || make_split(r))
+        return seg_nomem(d);
+    if (o->truth_dir && (st = score_truth(r, d)))
+        return st == GELOS_ERR_NOMEM ? seg_nomem(d) : st;
+    if ((st = gelos_mkdirs(r->out_dir, d)) || (st = write_labels(r, d)))
+        return st;
+    return GELOS_OK;
+}
+
+static void fill_summary(const seg_result *r, const double hscale[6], gelos_segment_summary *s)
+{
+    static const char *const vn[SEG_N_VARIANTS] = {"gmm", "gmm+min", "viterbi", "viterbi+min",
+                                                   "refined"};
+    const gelos_corpus_data *sd = r->sd;
+    double acc = 0;
+    size_t i, v;
+    memset(s, 0, sizeof *s);
+    s->n_takes = sd->n_takes;
+    s->n_frames = sd->n;
+    s->face_dim = sd->face_dim;
+    for (i = 0; i < 10; i++) {
+        if (i < r->face.n_comp)
+            acc += r->face.variance[i];
+        s->face_cumvar[i] = acc / r->face.total_variance;
+    }
+    acc = 0;
+    for (i = 0; i < 6; i++) {
+        acc += r->head.variance[i];
+        s->head_cumvar[i] = acc / r->head.total_variance;
+    }
+    s->head_rot_scale = hscale[3];
+    for (i = 0; i <= 10; i++)
+        s->rmse_face[i] = i <= SEG_KMAX_FACE && i <= sd->face_dim ? r->face_rmse[i] : 0;
+    s->gmm_lower_bound = r->gmm.lower_bound;
+    s->gmm_iter = r->gmm.n_iter;
+    memcpy(s->cls_of, r->cls_of, sizeof r->cls_of);
+    memcpy(s->seq_count, r->seq_count, sizeof r->seq_count);
+    s->n_flagged = r->n_flagged;
+    s->n_test = r->n_test;
+    s->scored = r->o->truth_dir != NULL && r->n_truth_takes > 0;
+    for (v = 0; v < SEG_N_VARIANTS; v++) {
+        s->variants[v].name = vn[v];
+        s->variants[v].frame_agreement = r->score[v].frame_agreement;
+        s->variants[v].sequence_accuracy = r->score[v].sequence_accuracy;
+        s->variants[v].n_seq_correct = r->score[v].n_seq_correct;
+    }
+    s->chosen_variant = r->chosen;
+    s->seconds_load = r->seconds[0];
+    s->seconds_pca = r->seconds[1];
+    s->seconds_gmm = r->seconds[2];
+    s->seconds_label = r->seconds[3];
+    s->seconds_report = r->seconds[4];
+}
+
+/* Seconds since *t0, which moves to now. */
+static double lap(double *t0)
+{
+    double t1 = now_s(), dt = t1 - *t0;
+    *t0 = t1;
+    return dt;
+}
+
 gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_opts *o,
                                   gelos_progress_fn progress, void *ud,
                                   gelos_segment_summary *summary, gelos_diag *d)
@@ -430,10 +678,9 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
     gelos_corpus_data sd;
     seg_result r;
     uint8_t *use = NULL, *comp = NULL;
-    double *pc12 = NULL, *joint = NULL, *score = NULL, *post = NULL, *pc_all6 = NULL;
-    double *rscore = NULL;
-    double hscale[6], t0, t1;
-    size_t i, f, v, n_use;
+    double *pc12 = NULL, *joint = NULL, *score = NULL, *post = NULL, *rscore = NULL;
+    double hscale[6], t0;
+    size_t v, n_use;
     gelos_status st;
 
     if (!o) {
@@ -450,20 +697,15 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
                               "the classes A, B, C need a GMM of 3 components, not %zu",
                               o->gmm.k);
     if (!(r.out_dir = gelos_asprintf("%s/segment", corpus_dir)))
-        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+        return seg_nomem(d);
 
     t0 = now_s();
-    st = gelos_corpus_load(corpus_dir, o->source, NULL, 0, progress, ud, &sd, d);
-    if (st)
+    if ((st = gelos_corpus_load(corpus_dir, o->source, NULL, 0, progress, ud, &sd, d)))
         goto done;
     r.rate = sd.rates[0];
-    t1 = now_s();
-    r.seconds[0] = t1 - t0;
-    t0 = t1;
+    r.seconds[0] = lap(&t0);
     if (progress && progress(ud, "PCA", 0, 3))
         goto cancelled;
-
-    /* PCA of face and head on the fitting rows */
     if ((st = fit_mask(&sd, o, &use, &n_use, d)))
         goto done;
     r.n_fit = n_use;
@@ -472,178 +714,30 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
                             "%zu frames to fit on: too few", n_use);
         goto done;
     }
-    if ((st = gelos_pca_fit(sd.face, sd.n, sd.face_dim, use, NULL, "face", &r.face, d)))
+    if ((st = fit_pca(&r, use, n_use, hscale, d)))
         goto done;
-    name_dims(&r.face, &sd, 0);
-    {
-        /* the rotation scale of the fitting rows */
-        double *hs = sd.head;
-        size_t nh = sd.n;
-        double *tmp = NULL;
-        if (use) {
-            tmp = gelos_mallocarray(n_use * 6, sizeof *tmp);
-            if (!tmp)
-                goto nomem;
-            for (f = 0, i = 0; f < sd.n; f++)
-                if (use[f])
-                    memcpy(tmp + 6 * i++, sd.head + 6 * f, 6 * sizeof *tmp);
-            hs = tmp;
-            nh = n_use;
-        }
-        gelos_head_rotation_scale(hs, nh, hscale);
-        gelos_free(tmp);
-    }
-    if ((st = gelos_pca_fit(sd.head, sd.n, 6, use, hscale, "head", &r.head, d)))
-        goto done;
-    name_dims(&r.head, &sd, 1);
-    r.pc = gelos_mallocarray(sd.n * 4, sizeof *r.pc);
-    pc_all6 = gelos_mallocarray(sd.n * 2, sizeof *pc_all6);
-    if (!r.pc || !pc_all6)
-        goto nomem;
-    if (gelos_pca_scores(&r.face, sd.face, sd.n, 4, r.pc) ||
-        gelos_pca_scores(&r.head, sd.head, sd.n, 2, pc_all6))
-        goto nomem;
-    r.head_pc = pc_all6;
-    pc_all6 = NULL;
-    if (gelos_pca_rmse(&r.face, sd.face, sd.n, SEG_KMAX_FACE < sd.face_dim ? SEG_KMAX_FACE : sd.face_dim,
-                       r.face_rmse) ||
-        gelos_pca_rmse(&r.head, sd.head, sd.n, 6, r.head_rmse))
-        goto nomem;
-    for (v = 0; v < 4 && v < r.face.n_comp; v++)
-        if (sd.n_markers <= 341 &&
-            gelos_pca_marker_std_scores(&r.face, r.pc, sd.n, 4, v, r.marker_std[v]))
-            goto nomem;
-    {
-        double zero_pc[4];
-        double *zero = gelos_calloc(sd.face_dim, sizeof *zero);
-        if (!zero)
-            goto nomem;
-        gelos_pca_model_project(&r.face, zero, 2, zero_pc);
-        gelos_free(zero);
-        r.neutral_pc[0] = zero_pc[0];
-        r.neutral_pc[1] = zero_pc[1];
-    }
-    t1 = now_s();
-    r.seconds[1] = t1 - t0;
-    t0 = t1;
+    r.seconds[1] = lap(&t0);
     if (progress && progress(ud, "GMM", 1, 3))
         goto cancelled;
+    if ((st = fit_gmm(&r, use, n_use, &pc12, d)))
+        goto done;
+    r.seconds[2] = lap(&t0);
 
-    /* GMM on PC1-PC2 of the fitting rows */
-    pc12 = gelos_mallocarray(n_use * 2, sizeof *pc12);
-    if (!pc12)
+    joint = gelos_mallocarray(sd.n * 3, sizeof *joint);
+    score = gelos_mallocarray(sd.n * 3, sizeof *score);
+    post = gelos_mallocarray(sd.n, sizeof *post);
+    comp = gelos_mallocarray(n_use ? n_use : 1, 1);
+    r.takes = gelos_calloc(sd.n_takes, sizeof *r.takes);
+    if (!joint || !score || !post || !comp || !r.takes)
         goto nomem;
-    for (f = 0, i = 0; f < sd.n; f++)
-        if (!use || use[f]) {
-            pc12[2 * i] = r.pc[4 * f];
-            pc12[2 * i + 1] = r.pc[4 * f + 1];
-            i++;
-        }
-    if ((st = gelos_gmm_fit(pc12, n_use, 2, &o->gmm, &r.gmm, d)))
-        goto done;
-    if ((st = gelos_gmm_map_classes(&r.gmm, r.neutral_pc, r.cls_of)))
-        goto done;
-    t1 = now_s();
-    r.seconds[2] = t1 - t0;
-    t0 = t1;
-
-    /* log joints of every frame, reordered by class; posteriors */
-    {
-        double *all12 = gelos_mallocarray(sd.n * 2, sizeof *all12);
-        if (!all12)
-            goto nomem;
-        for (f = 0; f < sd.n; f++) {
-            all12[2 * f] = r.pc[4 * f];
-            all12[2 * f + 1] = r.pc[4 * f + 1];
-        }
-        joint = gelos_mallocarray(sd.n * 3, sizeof *joint);
-        score = gelos_mallocarray(sd.n * 3, sizeof *score);
-        post = gelos_mallocarray(sd.n, sizeof *post);
-        comp = gelos_mallocarray(n_use ? n_use : 1, 1);
-        if (!joint || !score || !post || !comp) {
-            gelos_free(all12);
-            goto nomem;
-        }
-        gelos_gmm_log_joint(&r.gmm, all12, sd.n, joint);
-        gelos_free(all12);
-        for (f = 0; f < sd.n; f++) {
-            int c;
-            for (c = 0; c < 3; c++)
-                score[f * 3 + r.cls_of[c]] = joint[f * 3 + c];
-        }
-        (void)gelos_gmm_posteriors(joint, sd.n, 3);
-        for (f = 0, i = 0; f < sd.n; f++) {
-            int c, best = 0;
-            for (c = 1; c < 3; c++)
-                if (joint[f * 3 + c] > joint[f * 3 + best])
-                    best = c;
-            post[f] = joint[f * 3 + best];
-            if (!use || use[f])
-                comp[i++] = (uint8_t)best;
-        }
-    }
     for (v = 0; v < SEG_N_VARIANTS; v++)
         if (!(r.cls[v] = gelos_mallocarray(sd.n ? sd.n : 1, 1)))
             goto nomem;
-    r.takes = gelos_calloc(sd.n_takes, sizeof *r.takes);
-    if (!r.takes)
-        goto nomem;
-    if (o->refine_k >= 2 && o->refine_k <= 64) {
-        /* the refined model: more components, named by the "near A" rule */
-        gelos_gmm_opts ro = o->gmm;
-        double *all12 = gelos_mallocarray(sd.n * 2, sizeof *all12), *rj;
-        ro.k = o->refine_k;
-        /* its boundaries matter, not the last digits of its likelihood:
-         * a looser tolerance (1e-4, scikit-learn's default is 1e-3) keeps
-         * the slowly converging 4-component fit cheap */
-        if (ro.tol < 1e-4)
-            ro.tol = 1e-4;
-        if (ro.n_init > 3)
-            ro.n_init = 3;
-        if (ro.max_iter > 200)
-            ro.max_iter = 200;
-        if (!all12)
-            goto nomem;
-        st = gelos_gmm_fit(pc12, n_use, 2, &ro, &r.gmm_refined, d);
-        if (!st)
-            st = gelos_gmm_map_classes_near(&r.gmm_refined, r.cls_refined);
-        rscore = gelos_mallocarray(sd.n * 3, sizeof *rscore);
-        rj = gelos_mallocarray(sd.n * ro.k, sizeof *rj);
-        if (!st && (!rscore || !rj))
-            st = GELOS_ERR_NOMEM;
-        if (!st) {
-            for (f = 0; f < sd.n; f++) {
-                all12[2 * f] = r.pc[4 * f];
-                all12[2 * f + 1] = r.pc[4 * f + 1];
-            }
-            gelos_gmm_log_joint(&r.gmm_refined, all12, sd.n, rj);
-            gelos_gmm_class_scores(rj, sd.n, ro.k, r.cls_refined, rscore);
-        }
-        gelos_free(all12);
-        gelos_free(rj);
-        if (st == GELOS_ERR_NOMEM)
-            goto nomem;
-        if (st)
-            goto done;
-    }
-    if ((st = label_takes(&r, score, rscore, post, d)))
+    if ((st = frame_scores(&r, use, joint, score, post, comp, d)) ||
+        (o->refine_k >= 2 && o->refine_k <= 64 && (st = fit_refined(&r, pc12, n_use, &rscore, d))) ||
+        (st = label_corpus(&r, score, rscore, post, d)))
         goto done;
-    r.chosen = o->smoothing == GELOS_SMOOTH_REFINED && rscore ? SEG_V_REFINED
-               : o->smoothing != GELOS_SMOOTH_NONE
-                   ? (o->min_duration > 0 ? SEG_V_VITERBI_MIN : SEG_V_VITERBI)
-                   : (o->min_duration > 0 ? SEG_V_GMM_MIN : SEG_V_GMM);
-    r.min_frames = (size_t)llround(o->min_duration * r.rate);
-    if ((st = sequence_stats(&r)))
-        goto nomem;
-    if ((st = make_split(&r)))
-        goto nomem;
-    if (o->truth_dir && (st = score_truth(&r, d)))
-        goto done;
-    if ((st = gelos_mkdirs(r.out_dir, d)) || (st = write_labels(&r, d)))
-        goto done;
-    t1 = now_s();
-    r.seconds[3] = t1 - t0;
-    t0 = t1;
+    r.seconds[3] = lap(&t0);
     if (progress && progress(ud, "reports", 2, 3))
         goto cancelled;
 
@@ -654,59 +748,15 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
     if (o->pictures && (st = seg_write_pictures(&r, d)))
         goto done;
     r.seconds[4] = now_s() - t0;
-
-    if (summary) {
-        memset(summary, 0, sizeof *summary);
-        summary->n_takes = sd.n_takes;
-        summary->n_frames = sd.n;
-        summary->face_dim = sd.face_dim;
-        {
-            double acc = 0;
-            for (i = 0; i < 10; i++) {
-                if (i < r.face.n_comp)
-                    acc += r.face.variance[i];
-                summary->face_cumvar[i] = acc / r.face.total_variance;
-            }
-            acc = 0;
-            for (i = 0; i < 6; i++) {
-                acc += r.head.variance[i];
-                summary->head_cumvar[i] = acc / r.head.total_variance;
-            }
-        }
-        summary->head_rot_scale = hscale[3];
-        for (i = 0; i <= 10; i++)
-            summary->rmse_face[i] = i <= SEG_KMAX_FACE && i <= sd.face_dim ? r.face_rmse[i] : 0;
-        summary->gmm_lower_bound = r.gmm.lower_bound;
-        summary->gmm_iter = r.gmm.n_iter;
-        memcpy(summary->cls_of, r.cls_of, sizeof r.cls_of);
-        memcpy(summary->seq_count, r.seq_count, sizeof r.seq_count);
-        summary->n_flagged = r.n_flagged;
-        summary->n_test = r.n_test;
-        summary->scored = o->truth_dir != NULL && r.n_truth_takes > 0;
-        {
-            static const char *const vn[SEG_N_VARIANTS] = {"gmm", "gmm+min", "viterbi",
-                                                           "viterbi+min", "refined"};
-            for (v = 0; v < SEG_N_VARIANTS; v++) {
-                summary->variants[v].name = vn[v];
-                summary->variants[v].frame_agreement = r.score[v].frame_agreement;
-                summary->variants[v].sequence_accuracy = r.score[v].sequence_accuracy;
-                summary->variants[v].n_seq_correct = r.score[v].n_seq_correct;
-            }
-        }
-        summary->chosen_variant = r.chosen;
-        summary->seconds_load = r.seconds[0];
-        summary->seconds_pca = r.seconds[1];
-        summary->seconds_gmm = r.seconds[2];
-        summary->seconds_label = r.seconds[3];
-        summary->seconds_report = r.seconds[4];
-    }
+    if (summary)
+        fill_summary(&r, hscale, summary);
     st = GELOS_OK;
     goto done;
 cancelled:
     st = gelos_diag_set(d, GELOS_ERR_CANCELLED, "", 0, 0, -1, "cancelled");
     goto done;
 nomem:
-    st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    st = seg_nomem(d);
 done:
     gelos_free(use);
     gelos_free(comp);
@@ -715,7 +765,6 @@ done:
     gelos_free(score);
     gelos_free(post);
     gelos_free(rscore);
-    gelos_free(pc_all6);
     result_free(&r);
     gelos_corpus_data_free(&sd);
     return st;
