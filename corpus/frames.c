@@ -93,37 +93,49 @@ static double median_of(double *v, size_t n)
     return 0.5 * (lo + hi);
 }
 
-/* Linear interpolation over the NaN samples of one series x[i * stride]
- * (n samples), held at the ends; a series with no value becomes `fallback`.
- * Returns how many samples were filled. */
-static size_t fill_series(double *x, size_t n, size_t stride, double fallback)
+/* Linear interpolation over the NaN samples of each column of the rows
+ * x[n][cols], held at the ends; a column with no value becomes `fallback`.
+ * The rows are walked once in order (a column at a time would stride
+ * through the whole take once per column); last[cols] is scratch. Returns
+ * how many samples were filled. */
+static size_t fill_columns(double *x, size_t n, size_t cols, double fallback, size_t *last)
 {
-    size_t i, filled = 0, last = (size_t)-1;
+    const size_t none = (size_t)-1;
+    size_t i, j, c, filled = 0;
+    for (c = 0; c < cols; c++)
+        last[c] = none;
     for (i = 0; i < n; i++) {
-        if (!isfinite(x[i * stride]))
-            continue;
-        if (last == (size_t)-1) {
-            size_t j;
-            for (j = 0; j < i; j++)
-                x[j * stride] = x[i * stride];
-            filled += i;
-        } else if (i > last + 1) {
-            size_t j;
-            double a = x[last * stride], b = x[i * stride];
-            for (j = last + 1; j < i; j++)
-                x[j * stride] = a + (b - a) * (double)(j - last) / (double)(i - last);
-            filled += i - last - 1;
+        const double *row = x + i * cols;
+        for (c = 0; c < cols; c++) {
+            size_t l = last[c];
+            if (!isfinite(row[c]))
+                continue;
+            if (l == none) {
+                for (j = 0; j < i; j++)
+                    x[j * cols + c] = row[c];
+                filled += i;
+            } else if (i > l + 1) {
+                double a = x[l * cols + c], b = row[c];
+                for (j = l + 1; j < i; j++)
+                    x[j * cols + c] = a + (b - a) * (double)(j - l) / (double)(i - l);
+                filled += i - l - 1;
+            }
+            last[c] = i;
         }
-        last = i;
     }
-    if (last == (size_t)-1) {
-        for (i = 0; i < n; i++)
-            x[i * stride] = fallback;
-        return n;
+    for (c = 0; c < cols; c++) {
+        size_t l = last[c];
+        if (l == none) {
+            for (i = 0; i < n; i++)
+                x[i * cols + c] = fallback;
+            filled += n;
+            continue;
+        }
+        for (i = l + 1; i < n; i++)
+            x[i * cols + c] = x[l * cols + c];
+        filled += n - 1 - l;
     }
-    for (i = last + 1; i < n; i++)
-        x[i * stride] = x[last * stride];
-    return filled + (n - 1 - last);
+    return filled;
 }
 
 /* The matrices are built take by take (so a corpus never has to be in
@@ -291,6 +303,7 @@ static gelos_status builder_finish(builder *b, int neutral_removed)
     size_t i, j, f, q, fd = sd->face_dim, n_sess = 0;
     double *fneu = NULL, *col = NULL;
     double hneu[3];
+    size_t *last = NULL;
     gelos_status st = GELOS_OK;
     sd->from_clean = neutral_removed;
     if (!neutral_removed) {
@@ -327,17 +340,20 @@ static gelos_status builder_finish(builder *b, int neutral_removed)
     }
     /* gaps: per take and coordinate, linear in time; a marker never seen in
      * a take is the neutral face itself (delta 0) */
+    if (!(last = gelos_mallocarray(fd > 6 ? fd : 6, sizeof *last))) {
+        st = GELOS_ERR_NOMEM;
+        goto done;
+    }
     for (i = 0; i < sd->n_takes; i++) {
         size_t len = sd->offset[i + 1] - sd->offset[i];
         if (len == 0)
             continue;
-        for (j = 0; j < fd; j++)
-            sd->n_filled += fill_series(sd->face + sd->offset[i] * fd + j, len, fd, 0.0);
-        for (j = 0; j < 6; j++)
-            (void)fill_series(sd->head + sd->offset[i] * 6 + j, len, 6, 0.0);
+        sd->n_filled += fill_columns(sd->face + sd->offset[i] * fd, len, fd, 0.0, last);
+        (void)fill_columns(sd->head + sd->offset[i] * 6, len, 6, 0.0, last);
     }
     sd->n_filled /= 3;
 done:
+    gelos_free(last);
     gelos_free(fneu);
     gelos_free(col);
     return st;
