@@ -6,6 +6,7 @@
  * samples interpolated (fill_gaps) — both deliberately simple, and kept
  * apart so that clean/ data bypasses them. */
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -408,6 +409,145 @@ static void neutral_from_clean(const char *dir, gelos_corpus_data *sd)
     gelos_free(path);
 }
 
+/* Takes read ahead: a second thread loads the next takes (up to
+ * READ_AHEAD of them) while the matrices are built from the ones before,
+ * handed over strictly in order, so the result and the first failure are
+ * those of reading them one after the other. Without a thread each take
+ * is read when it is asked for. */
+#define READ_AHEAD 3
+
+typedef struct read_slot {
+    gelos_take take;
+    gelos_status st;
+    gelos_diag d;
+} read_slot;
+
+typedef struct take_reader {
+    const char *dir;
+    char *const *stems;
+    const size_t *pick; /* stems to read, in order */
+    size_t n, produced, consumed;
+    int stop, threaded;
+    read_slot slot[READ_AHEAD];
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+    pthread_t th;
+} take_reader;
+
+static void read_one(take_reader *r, size_t k, read_slot *sl)
+{
+    char *path = gelos_asprintf("%s/%s.c3d", r->dir, r->stems[r->pick[k]]);
+    memset(&sl->take, 0, sizeof sl->take);
+    gelos_diag_init(&sl->d);
+    if (!path) {
+        sl->st = gelos_diag_set(&sl->d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+        return;
+    }
+    sl->st = gelos_c3d_load_take(path, &sl->take, &sl->d);
+    if (sl->st == GELOS_OK && !sl->take.name &&
+        gelos_take_set_str(&sl->take.name, r->stems[r->pick[k]]))
+        sl->st = gelos_diag_set(&sl->d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    gelos_free(path);
+}
+
+static void *reader_main(void *arg)
+{
+    take_reader *r = arg;
+    size_t k;
+    for (k = 0; k < r->n; k++) {
+        pthread_mutex_lock(&r->mu);
+        while (!r->stop && r->produced - r->consumed == READ_AHEAD)
+            pthread_cond_wait(&r->cv, &r->mu);
+        if (r->stop) {
+            pthread_mutex_unlock(&r->mu);
+            break;
+        }
+        pthread_mutex_unlock(&r->mu);
+        read_one(r, k, &r->slot[k % READ_AHEAD]);
+        pthread_mutex_lock(&r->mu);
+        r->produced++;
+        pthread_cond_broadcast(&r->cv);
+        pthread_mutex_unlock(&r->mu);
+    }
+    return NULL;
+}
+
+static void reader_start(take_reader *r)
+{
+    r->threaded = 0;
+    if (r->n < 2 || pthread_mutex_init(&r->mu, NULL) != 0)
+        return;
+    if (pthread_cond_init(&r->cv, NULL) != 0) {
+        pthread_mutex_destroy(&r->mu);
+        return;
+    }
+    r->threaded = pthread_create(&r->th, NULL, reader_main, r) == 0;
+    if (!r->threaded) {
+        pthread_cond_destroy(&r->cv);
+        pthread_mutex_destroy(&r->mu);
+    }
+}
+
+/* The k-th take (k counts up from 0, one call each); the caller frees it
+ * with reader_done. */
+static read_slot *reader_get(take_reader *r, size_t k)
+{
+    read_slot *sl = &r->slot[k % READ_AHEAD];
+    if (!r->threaded) {
+        read_one(r, k, sl);
+        return sl;
+    }
+    pthread_mutex_lock(&r->mu);
+    while (r->produced <= k)
+        pthread_cond_wait(&r->cv, &r->mu);
+    pthread_mutex_unlock(&r->mu);
+    return sl;
+}
+
+static void reader_done(take_reader *r, read_slot *sl)
+{
+    gelos_take_free(&sl->take);
+    if (!r->threaded)
+        return;
+    pthread_mutex_lock(&r->mu);
+    r->consumed++;
+    pthread_cond_broadcast(&r->cv);
+    pthread_mutex_unlock(&r->mu);
+}
+
+/* Stops the thread and frees the takes it read ahead. */
+static void reader_stop(take_reader *r)
+{
+    size_t k;
+    if (!r->threaded)
+        return;
+    pthread_mutex_lock(&r->mu);
+    r->stop = 1;
+    pthread_cond_broadcast(&r->cv);
+    pthread_mutex_unlock(&r->mu);
+    pthread_join(r->th, NULL);
+    for (k = r->consumed; k < r->produced; k++)
+        gelos_take_free(&r->slot[k % READ_AHEAD].take);
+    pthread_cond_destroy(&r->cv);
+    pthread_mutex_destroy(&r->mu);
+    r->threaded = 0;
+}
+
+/* d takes sl's warnings, and its failure when it has one. */
+static gelos_status reader_status(const read_slot *sl, gelos_diag *d)
+{
+    gelos_diag_take_warnings(d, &sl->d);
+    if (sl->st != GELOS_OK && d) {
+        d->status = sl->d.status;
+        memcpy(d->path, sl->d.path, sizeof d->path);
+        d->line = sl->d.line;
+        d->column = sl->d.column;
+        d->offset = sl->d.offset;
+        memcpy(d->message, sl->d.message, sizeof d->message);
+    }
+    return sl->st;
+}
+
 gelos_status gelos_corpus_load(const char *corpus_dir, gelos_corpus_source source,
                                const char *const *subset, size_t n_subset,
                                gelos_progress_fn progress, void *ud, gelos_corpus_data *sd,
@@ -416,14 +556,15 @@ gelos_status gelos_corpus_load(const char *corpus_dir, gelos_corpus_source sourc
     char *dir = NULL, *path = NULL;
     char **stems = NULL;
     size_t n_stems = 0, i, k;
-    gelos_take take;
+    take_reader rd;
+    size_t *pick = NULL, n_pick = 0;
     builder b;
     gelos_status st = GELOS_OK;
     int clean = 0;
 
     memset(sd, 0, sizeof *sd);
     memset(&b, 0, sizeof b);
-    memset(&take, 0, sizeof take);
+    memset(&rd, 0, sizeof rd);
     b.sd = sd;
     if (source != GELOS_CORPUS_SOURCE_TAKES) {
         if (!(dir = gelos_asprintf("%s/clean", corpus_dir)))
@@ -458,6 +599,8 @@ gelos_status gelos_corpus_load(const char *corpus_dir, gelos_corpus_source sourc
             goto done;
         }
     }
+    if (!(pick = gelos_mallocarray(n_stems + 1, sizeof *pick)))
+        goto nomem;
     for (i = 0; i < n_stems; i++) {
         if (subset) {
             int found = 0;
@@ -466,18 +609,28 @@ gelos_status gelos_corpus_load(const char *corpus_dir, gelos_corpus_source sourc
             if (!found)
                 continue;
         }
-        gelos_free(path);
-        if (!(path = gelos_asprintf("%s/%s.c3d", dir, stems[i])))
-            goto nomem;
-        st = gelos_c3d_load_take(path, &take, d);
-        if (st)
+        pick[n_pick++] = i;
+    }
+    memset(&rd, 0, sizeof rd);
+    rd.dir = dir;
+    rd.stems = stems;
+    rd.pick = pick;
+    rd.n = n_pick;
+    reader_start(&rd);
+    for (k = 0; k < n_pick; k++) {
+        read_slot *sl = reader_get(&rd, k);
+        i = pick[k];
+        if ((st = reader_status(sl, d)) != GELOS_OK) {
+            reader_done(&rd, sl);
             goto done;
-        if (!take.name && (st = gelos_take_set_str(&take.name, stems[i])))
-            goto nomem;
-        st = builder_add(&b, &take, d);
-        gelos_take_free(&take);
+        }
+        st = builder_add(&b, &sl->take, d);
+        reader_done(&rd, sl);
         if (st) {
             if (st == GELOS_ERR_NOMEM || st == GELOS_ERR_OVERFLOW)
+                goto nomem;
+            gelos_free(path);
+            if (!(path = gelos_asprintf("%s/%s.c3d", dir, stems[i])))
                 goto nomem;
             gelos_diag_prefix(d, "%s: ", path);
             goto done;
@@ -499,7 +652,8 @@ gelos_status gelos_corpus_load(const char *corpus_dir, gelos_corpus_source sourc
 nomem:
     st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
 done:
-    gelos_take_free(&take);
+    reader_stop(&rd);
+    gelos_free(pick);
     gelos_free(b.neutral_frame);
     if (st)
         gelos_corpus_data_free(sd);
