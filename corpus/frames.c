@@ -6,6 +6,7 @@
  * samples interpolated (fill_gaps) — both deliberately simple, and kept
  * apart so that clean/ data bypasses them. */
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -93,37 +94,49 @@ static double median_of(double *v, size_t n)
     return 0.5 * (lo + hi);
 }
 
-/* Linear interpolation over the NaN samples of one series x[i * stride]
- * (n samples), held at the ends; a series with no value becomes `fallback`.
- * Returns how many samples were filled. */
-static size_t fill_series(double *x, size_t n, size_t stride, double fallback)
+/* Linear interpolation over the NaN samples of each column of the rows
+ * x[n][cols], held at the ends; a column with no value becomes `fallback`.
+ * The rows are walked once in order (a column at a time would stride
+ * through the whole take once per column); last[cols] is scratch. Returns
+ * how many samples were filled. */
+static size_t fill_columns(double *x, size_t n, size_t cols, double fallback, size_t *last)
 {
-    size_t i, filled = 0, last = (size_t)-1;
+    const size_t none = (size_t)-1;
+    size_t i, j, c, filled = 0;
+    for (c = 0; c < cols; c++)
+        last[c] = none;
     for (i = 0; i < n; i++) {
-        if (!isfinite(x[i * stride]))
-            continue;
-        if (last == (size_t)-1) {
-            size_t j;
-            for (j = 0; j < i; j++)
-                x[j * stride] = x[i * stride];
-            filled += i;
-        } else if (i > last + 1) {
-            size_t j;
-            double a = x[last * stride], b = x[i * stride];
-            for (j = last + 1; j < i; j++)
-                x[j * stride] = a + (b - a) * (double)(j - last) / (double)(i - last);
-            filled += i - last - 1;
+        const double *row = x + i * cols;
+        for (c = 0; c < cols; c++) {
+            size_t l = last[c];
+            if (!isfinite(row[c]))
+                continue;
+            if (l == none) {
+                for (j = 0; j < i; j++)
+                    x[j * cols + c] = row[c];
+                filled += i;
+            } else if (i > l + 1) {
+                double a = x[l * cols + c], b = row[c];
+                for (j = l + 1; j < i; j++)
+                    x[j * cols + c] = a + (b - a) * (double)(j - l) / (double)(i - l);
+                filled += i - l - 1;
+            }
+            last[c] = i;
         }
-        last = i;
     }
-    if (last == (size_t)-1) {
-        for (i = 0; i < n; i++)
-            x[i * stride] = fallback;
-        return n;
+    for (c = 0; c < cols; c++) {
+        size_t l = last[c];
+        if (l == none) {
+            for (i = 0; i < n; i++)
+                x[i * cols + c] = fallback;
+            filled += n;
+            continue;
+        }
+        for (i = l + 1; i < n; i++)
+            x[i * cols + c] = x[l * cols + c];
+        filled += n - 1 - l;
     }
-    for (i = last + 1; i < n; i++)
-        x[i * stride] = x[last * stride];
-    return filled + (n - 1 - last);
+    return filled;
 }
 
 /* The matrices are built take by take (so a corpus never has to be in
@@ -291,6 +304,7 @@ static gelos_status builder_finish(builder *b, int neutral_removed)
     size_t i, j, f, q, fd = sd->face_dim, n_sess = 0;
     double *fneu = NULL, *col = NULL;
     double hneu[3];
+    size_t *last = NULL;
     gelos_status st = GELOS_OK;
     sd->from_clean = neutral_removed;
     if (!neutral_removed) {
@@ -327,17 +341,20 @@ static gelos_status builder_finish(builder *b, int neutral_removed)
     }
     /* gaps: per take and coordinate, linear in time; a marker never seen in
      * a take is the neutral face itself (delta 0) */
+    if (!(last = gelos_mallocarray(fd > 6 ? fd : 6, sizeof *last))) {
+        st = GELOS_ERR_NOMEM;
+        goto done;
+    }
     for (i = 0; i < sd->n_takes; i++) {
         size_t len = sd->offset[i + 1] - sd->offset[i];
         if (len == 0)
             continue;
-        for (j = 0; j < fd; j++)
-            sd->n_filled += fill_series(sd->face + sd->offset[i] * fd + j, len, fd, 0.0);
-        for (j = 0; j < 6; j++)
-            (void)fill_series(sd->head + sd->offset[i] * 6 + j, len, 6, 0.0);
+        sd->n_filled += fill_columns(sd->face + sd->offset[i] * fd, len, fd, 0.0, last);
+        (void)fill_columns(sd->head + sd->offset[i] * 6, len, 6, 0.0, last);
     }
     sd->n_filled /= 3;
 done:
+    gelos_free(last);
     gelos_free(fneu);
     gelos_free(col);
     return st;
@@ -392,6 +409,145 @@ static void neutral_from_clean(const char *dir, gelos_corpus_data *sd)
     gelos_free(path);
 }
 
+/* Takes read ahead: a second thread loads the next takes (up to
+ * READ_AHEAD of them) while the matrices are built from the ones before,
+ * handed over strictly in order, so the result and the first failure are
+ * those of reading them one after the other. Without a thread each take
+ * is read when it is asked for. */
+#define READ_AHEAD 3
+
+typedef struct read_slot {
+    gelos_take take;
+    gelos_status st;
+    gelos_diag d;
+} read_slot;
+
+typedef struct take_reader {
+    const char *dir;
+    char *const *stems;
+    const size_t *pick; /* stems to read, in order */
+    size_t n, produced, consumed;
+    int stop, threaded;
+    read_slot slot[READ_AHEAD];
+    pthread_mutex_t mu;
+    pthread_cond_t cv;
+    pthread_t th;
+} take_reader;
+
+static void read_one(take_reader *r, size_t k, read_slot *sl)
+{
+    char *path = gelos_asprintf("%s/%s.c3d", r->dir, r->stems[r->pick[k]]);
+    memset(&sl->take, 0, sizeof sl->take);
+    gelos_diag_init(&sl->d);
+    if (!path) {
+        sl->st = gelos_diag_set(&sl->d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+        return;
+    }
+    sl->st = gelos_c3d_load_take(path, &sl->take, &sl->d);
+    if (sl->st == GELOS_OK && !sl->take.name &&
+        gelos_take_set_str(&sl->take.name, r->stems[r->pick[k]]))
+        sl->st = gelos_diag_set(&sl->d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    gelos_free(path);
+}
+
+static void *reader_main(void *arg)
+{
+    take_reader *r = arg;
+    size_t k;
+    for (k = 0; k < r->n; k++) {
+        pthread_mutex_lock(&r->mu);
+        while (!r->stop && r->produced - r->consumed == READ_AHEAD)
+            pthread_cond_wait(&r->cv, &r->mu);
+        if (r->stop) {
+            pthread_mutex_unlock(&r->mu);
+            break;
+        }
+        pthread_mutex_unlock(&r->mu);
+        read_one(r, k, &r->slot[k % READ_AHEAD]);
+        pthread_mutex_lock(&r->mu);
+        r->produced++;
+        pthread_cond_broadcast(&r->cv);
+        pthread_mutex_unlock(&r->mu);
+    }
+    return NULL;
+}
+
+static void reader_start(take_reader *r)
+{
+    r->threaded = 0;
+    if (r->n < 2 || pthread_mutex_init(&r->mu, NULL) != 0)
+        return;
+    if (pthread_cond_init(&r->cv, NULL) != 0) {
+        pthread_mutex_destroy(&r->mu);
+        return;
+    }
+    r->threaded = pthread_create(&r->th, NULL, reader_main, r) == 0;
+    if (!r->threaded) {
+        pthread_cond_destroy(&r->cv);
+        pthread_mutex_destroy(&r->mu);
+    }
+}
+
+/* The k-th take (k counts up from 0, one call each); the caller frees it
+ * with reader_done. */
+static read_slot *reader_get(take_reader *r, size_t k)
+{
+    read_slot *sl = &r->slot[k % READ_AHEAD];
+    if (!r->threaded) {
+        read_one(r, k, sl);
+        return sl;
+    }
+    pthread_mutex_lock(&r->mu);
+    while (r->produced <= k)
+        pthread_cond_wait(&r->cv, &r->mu);
+    pthread_mutex_unlock(&r->mu);
+    return sl;
+}
+
+static void reader_done(take_reader *r, read_slot *sl)
+{
+    gelos_take_free(&sl->take);
+    if (!r->threaded)
+        return;
+    pthread_mutex_lock(&r->mu);
+    r->consumed++;
+    pthread_cond_broadcast(&r->cv);
+    pthread_mutex_unlock(&r->mu);
+}
+
+/* Stops the thread and frees the takes it read ahead. */
+static void reader_stop(take_reader *r)
+{
+    size_t k;
+    if (!r->threaded)
+        return;
+    pthread_mutex_lock(&r->mu);
+    r->stop = 1;
+    pthread_cond_broadcast(&r->cv);
+    pthread_mutex_unlock(&r->mu);
+    pthread_join(r->th, NULL);
+    for (k = r->consumed; k < r->produced; k++)
+        gelos_take_free(&r->slot[k % READ_AHEAD].take);
+    pthread_cond_destroy(&r->cv);
+    pthread_mutex_destroy(&r->mu);
+    r->threaded = 0;
+}
+
+/* d takes sl's warnings, and its failure when it has one. */
+static gelos_status reader_status(const read_slot *sl, gelos_diag *d)
+{
+    gelos_diag_take_warnings(d, &sl->d);
+    if (sl->st != GELOS_OK && d) {
+        d->status = sl->d.status;
+        memcpy(d->path, sl->d.path, sizeof d->path);
+        d->line = sl->d.line;
+        d->column = sl->d.column;
+        d->offset = sl->d.offset;
+        memcpy(d->message, sl->d.message, sizeof d->message);
+    }
+    return sl->st;
+}
+
 gelos_status gelos_corpus_load(const char *corpus_dir, gelos_corpus_source source,
                                const char *const *subset, size_t n_subset,
                                gelos_progress_fn progress, void *ud, gelos_corpus_data *sd,
@@ -400,14 +556,15 @@ gelos_status gelos_corpus_load(const char *corpus_dir, gelos_corpus_source sourc
     char *dir = NULL, *path = NULL;
     char **stems = NULL;
     size_t n_stems = 0, i, k;
-    gelos_take take;
+    take_reader rd;
+    size_t *pick = NULL, n_pick = 0;
     builder b;
     gelos_status st = GELOS_OK;
     int clean = 0;
 
     memset(sd, 0, sizeof *sd);
     memset(&b, 0, sizeof b);
-    memset(&take, 0, sizeof take);
+    memset(&rd, 0, sizeof rd);
     b.sd = sd;
     if (source != GELOS_CORPUS_SOURCE_TAKES) {
         if (!(dir = gelos_asprintf("%s/clean", corpus_dir)))
@@ -442,6 +599,8 @@ gelos_status gelos_corpus_load(const char *corpus_dir, gelos_corpus_source sourc
             goto done;
         }
     }
+    if (!(pick = gelos_mallocarray(n_stems + 1, sizeof *pick)))
+        goto nomem;
     for (i = 0; i < n_stems; i++) {
         if (subset) {
             int found = 0;
@@ -450,18 +609,28 @@ gelos_status gelos_corpus_load(const char *corpus_dir, gelos_corpus_source sourc
             if (!found)
                 continue;
         }
-        gelos_free(path);
-        if (!(path = gelos_asprintf("%s/%s.c3d", dir, stems[i])))
-            goto nomem;
-        st = gelos_c3d_load_take(path, &take, d);
-        if (st)
+        pick[n_pick++] = i;
+    }
+    memset(&rd, 0, sizeof rd);
+    rd.dir = dir;
+    rd.stems = stems;
+    rd.pick = pick;
+    rd.n = n_pick;
+    reader_start(&rd);
+    for (k = 0; k < n_pick; k++) {
+        read_slot *sl = reader_get(&rd, k);
+        i = pick[k];
+        if ((st = reader_status(sl, d)) != GELOS_OK) {
+            reader_done(&rd, sl);
             goto done;
-        if (!take.name && (st = gelos_take_set_str(&take.name, stems[i])))
-            goto nomem;
-        st = builder_add(&b, &take, d);
-        gelos_take_free(&take);
+        }
+        st = builder_add(&b, &sl->take, d);
+        reader_done(&rd, sl);
         if (st) {
             if (st == GELOS_ERR_NOMEM || st == GELOS_ERR_OVERFLOW)
+                goto nomem;
+            gelos_free(path);
+            if (!(path = gelos_asprintf("%s/%s.c3d", dir, stems[i])))
                 goto nomem;
             gelos_diag_prefix(d, "%s: ", path);
             goto done;
@@ -483,7 +652,8 @@ gelos_status gelos_corpus_load(const char *corpus_dir, gelos_corpus_source sourc
 nomem:
     st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
 done:
-    gelos_take_free(&take);
+    reader_stop(&rd);
+    gelos_free(pick);
     gelos_free(b.neutral_frame);
     if (st)
         gelos_corpus_data_free(sd);
