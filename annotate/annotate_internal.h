@@ -3,6 +3,7 @@
 #define GELOS_ANNOTATE_INTERNAL_H
 
 #include "gelos_annotate.h"
+#include "gelos_provenance.h"
 
 /* Per-frame review bits. */
 enum { ANN_FLAG_FILLED = 1, ANN_FLAG_REVIEW = 2 };
@@ -48,6 +49,20 @@ int ann_exists(const char *path);
 gelos_status ann_export_take(const ann_corpus *c, ann_take *t, size_t *n_kept, gelos_diag *d);
 /* review/<utt>.png */
 gelos_status ann_review_take(const ann_corpus *c, const ann_take *t, gelos_diag *d);
+/* hts/inputs.json (io/gelos_provenance.h): begun before the HTS corpus is
+ * written, committed after it, when the HTS files of takes the corpus no
+ * longer has are removed; ann_prov_commit releases p. */
+gelos_status ann_prov_begin(const ann_corpus *c, const char *face_dir, gelos_prov **p,
+                            gelos_diag *d);
+gelos_status ann_prov_commit(const ann_corpus *c, gelos_prov *p, gelos_diag *d);
+/* Remove <dirs[i]>/<x><suffixes[i]> under the corpus for every x that is
+ * not one of its takes. */
+gelos_status ann_prune(const ann_corpus *c, const char *const *dirs, const char *const *suffixes,
+                       size_t n, gelos_diag *d);
+/* The annotations and their records of takes the corpus no longer has,
+ * but for the TextGrid or EAF an annotator edited (kept, counted in
+ * *n_kept). */
+gelos_status ann_export_prune(const ann_corpus *c, size_t *n_kept, gelos_diag *d);
 /* review/index.html */
 gelos_status ann_review_index(const ann_corpus *c, gelos_diag *d);
 

@@ -760,6 +760,9 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
     size_t i, k, r;
     double sxy = 0, sxx = 0, syy = 0, mx = 0, my = 0;
     gelos_status st;
+    gelos_prov *prov = NULL;
+    static const char *const review_dirs[] = {"review", "review", "review", "review"},
+                             *const review_sufs[] = {".png", ".mp4", ".webm", ".avi"};
 
     if (!o) {
         gelos_annotate_opts_default(&def);
@@ -778,7 +781,8 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
         return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
                               "%zu principal components asked, the head has 6", c.k);
 
-    if ((st = gelos_corpus_load(corpus_dir, GELOS_CORPUS_SOURCE_AUTO, NULL, 0, progress, ud, &sd,
+    if ((st = gelos_prov_check(corpus_dir, "annotate", d)) != GELOS_OK ||
+        (st = gelos_corpus_load(corpus_dir, GELOS_CORPUS_SOURCE_AUTO, NULL, 0, progress, ud, &sd,
                                 d)) != GELOS_OK)
         goto done;
     gelos_head_rotation_scale(sd.head, sd.n, hscale);
@@ -894,6 +898,13 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
         sum.n_test += (size_t)c.takes[i].test;
     }
     sum.n_takes = c.n_takes;
+    if (o->write_hts && sum.n_train == 0) {
+        st = gelos_diag_set(d, GELOS_ERR_INVALID, corpus_dir, 0, 0, -1,
+                            "nothing to train on: the test split holds all %zu takes of the "
+                            "corpus (run 'gelos segment' again to draw it, or add takes)",
+                            c.n_takes);
+        goto done;
+    }
 
     if (o->truth_dir) {
         for (i = 0; i < c.n_takes; i++) {
@@ -934,11 +945,16 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
     }
 
     if (o->write_hts) {
-        if ((st = write_stream(&c, 0, &sum, d)) != GELOS_OK ||
+        if ((st = ann_prov_begin(&c, face_dir, &prov, d)) != GELOS_OK ||
+            (st = write_stream(&c, 0, &sum, d)) != GELOS_OK ||
             (st = write_stream(&c, 1, &sum, d)) != GELOS_OK ||
             (st = write_stream(&c, 2, &sum, d)) != GELOS_OK ||
             (st = write_method2_pca(&c, &m2, d)) != GELOS_OK ||
             (st = write_report(&c, &sum, d)) != GELOS_OK)
+            goto done;
+        st = ann_prov_commit(&c, prov, d);
+        prov = NULL;
+        if (st)
             goto done;
     }
     if (o->review || o->exports) {
@@ -985,10 +1001,15 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
         }
         if (o->review && !o->only && (st = ann_review_index(&c, d)) != GELOS_OK)
             goto done;
+        /* the takes the corpus no longer has leave the review and the annotations */
+        if (!o->only && ((o->review && (st = ann_prune(&c, review_dirs, review_sufs, 4, d))) ||
+                         (o->exports && (st = ann_export_prune(&c, &sum.n_edited_kept, d)))))
+            goto done;
     }
     if (summary)
         *summary = sum;
 done:
+    gelos_prov_free(prov);
     free_corpus(&c);
     gelos_pca_model_free(&fm);
     gelos_pca_model_free(&hm);

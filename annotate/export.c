@@ -373,3 +373,55 @@ done:
     gelos_free(abswav);
     return st;
 }
+
+static int is_take(const ann_corpus *c, const char *name)
+{
+    size_t i;
+    for (i = 0; i < c->n_takes; i++)
+        if (strcmp(c->takes[i].name, name) == 0)
+            return 1;
+    return 0;
+}
+
+gelos_status ann_export_prune(const ann_corpus *c, size_t *n_kept, gelos_diag *d)
+{
+    static const char *const exts[] = {".TextGrid", ".eaf", ".wav"};
+    static const char *const recs[] = {".TextGrid.fnv", ".eaf.fnv", ".wav.src"};
+    char *dir = gelos_asprintf("%s/annotations", c->dir);
+    gelos_status st = dir ? GELOS_OK : GELOS_ERR_NOMEM;
+    size_t e, i;
+    for (e = 0; e < 3 && !st; e++) {
+        char **names = NULL;
+        size_t n = 0;
+        if (gelos_list_names(dir, exts[e], &names, &n)) {
+            st = GELOS_ERR_NOMEM;
+            break;
+        }
+        for (i = 0; i < n && !st; i++) {
+            char now[17];
+            char *p, *rec;
+            if (is_take(c, names[i]))
+                continue;
+            p = gelos_asprintf("%s/%s%s", dir, names[i], exts[e]);
+            rec = gelos_asprintf("%s/.gelos/%s%s", dir, names[i], recs[e]);
+            if (!p || !rec)
+                st = GELOS_ERR_NOMEM;
+            else if (e < 2 && !may_write(c->dir, p, rec, names[i], now)) {
+                (*n_kept)++;
+                gelos_diag_warn(d, "%s: take %s is no longer in the corpus, but the file was "
+                                   "edited since gelos wrote it: left as it is",
+                                p, names[i]);
+            } else {
+                remove(p);
+                remove(rec);
+            }
+            gelos_free(p);
+            gelos_free(rec);
+        }
+        gelos_list_free(names, n);
+    }
+    gelos_free(dir);
+    if (st == GELOS_ERR_NOMEM)
+        return gelos_diag_set(d, st, c->dir, 0, 0, -1, "out of memory");
+    return st;
+}

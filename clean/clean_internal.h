@@ -4,6 +4,7 @@
 #define GELOS_CLEAN_INTERNAL_H
 
 #include "gelos_clean.h"
+#include "gelos_provenance.h"
 
 #define CL_MAX_NEIGHBOURS 8
 
@@ -97,5 +98,10 @@ static inline size_t cl_idx(const gelos_take *t, size_t f, size_t m)
 {
     return f * t->n_markers + m;
 }
+
+/* Start clean's record of its inputs (gelos_provenance.h) with the text of
+ * its options. */
+gelos_status cl_prov_begin(const char *corpus_dir, const gelos_clean_opts *o, gelos_prov **p,
+                           gelos_diag *d);
 
 #endif

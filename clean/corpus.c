@@ -684,6 +684,7 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
     double t0 = now_s(), rot_scale = 1, tr_lo[3], tr_hi[3], ro_lo[3], ro_hi[3], trange = 0,
            rrange = 0;
     int mutex_ok = 0;
+    gelos_prov *prov = NULL;
 
     memset(&sum, 0, sizeof sum);
     memset(&r, 0, sizeof r);
@@ -705,6 +706,8 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
                             "no .c3d take found (run 'gelos ingest' first)");
         goto done;
     }
+    if ((st = gelos_prov_check(corpus_dir, "clean", d)) != GELOS_OK)
+        goto done;
     jobs = gelos_calloc(n_names, sizeof *jobs);
     order = gelos_mallocarray(n_names, sizeof *order);
     sessions = gelos_calloc(n_names, sizeof *sessions);
@@ -897,7 +900,7 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
         }
     }
 
-    if ((st = gelos_mkdirs(out_dir, d)) != GELOS_OK)
+    if ((st = gelos_mkdirs(out_dir, d)) != GELOS_OK || (st = cl_prov_begin(corpus_dir, o, &prov, d)))
         goto done;
     for (i = 0; i < n_names; i++) {
         take_job *j = &jobs[i];
@@ -928,6 +931,8 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
             goto nomem;
         st = gelos_c3d_write_take_path(path, &j->t, d);
         gelos_free(path);
+        if (!st)
+            st = gelos_prov_addf(prov, names[i], d, "takes/%s.c3d", names[i]);
         if (st)
             goto done;
         if (progress && progress(ud, "writing takes", 3 * n_names + i + 1, 4 * n_names)) {
@@ -941,6 +946,12 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
     sum.seconds = now_s() - t0;
     st = write_reports(out_dir, jobs, n_names, neu, n_sess, rot_scale, trange, rrange, &sum, hist,
                        o, d);
+    /* clean/ holds the takes of takes/ and nothing else */
+    if (!st)
+        st = gelos_prov_prune(out_dir, ".c3d", (const char *const *)names, n_names, d);
+    if (!st)
+        st = gelos_prov_commit(prov, d);
+    prov = NULL;
     if (st)
         goto done;
     sum.seconds = now_s() - t0;
@@ -950,6 +961,7 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
 nomem:
     st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory cleaning the corpus");
 done:
+    gelos_prov_free(prov);
     if (mutex_ok)
         pthread_mutex_destroy(&r.mu);
     for (i = 0; jobs && i < n_names; i++) {

@@ -61,6 +61,34 @@ void gelos_clean_opts_default(gelos_clean_opts *o)
     o->threads = 0;
 }
 
+char *gelos_clean_opts_text(const gelos_clean_opts *o)
+{
+    /* every option but the thread count, which does not change the output */
+    return gelos_asprintf(
+        "max_gap_s=%.17g short_gap=%zu spline_context=%zu review_missing=%.17g "
+        "review_left=%.17g model_variance=%.17g model_max_rank=%zu model_min_present=%.17g "
+        "donor_k=%zu donor_markers=%zu donor_pool=%zu rigid_neighbours=%zu w_model=%.17g "
+        "w_rigid=%.17g w_smooth=%.17g huber=%.17g max_iterations=%d detect_spikes=%d "
+        "spike_sigma=%.17g spike_min_mm=%.17g spike_max_len=%zu detect_swaps=%d "
+        "swap_min_mm=%.17g swap_min_len=%zu neutral=%s neutral_window_s=%.17g normalize=%d",
+        o->max_gap_s, o->short_gap, o->spline_context, o->review_missing, o->review_left,
+        o->model_variance, o->model_max_rank, o->model_min_present, o->donor_k, o->donor_markers,
+        o->donor_pool, o->rigid_neighbours, o->w_model, o->w_rigid, o->w_smooth, o->huber,
+        o->max_iterations, o->detect_spikes, o->spike_sigma, o->spike_min_mm, o->spike_max_len,
+        o->detect_swaps, o->swap_min_mm, o->swap_min_len, o->neutral ? o->neutral : "auto",
+        o->neutral_window_s, o->normalize);
+}
+
+gelos_status cl_prov_begin(const char *corpus_dir, const gelos_clean_opts *o, gelos_prov **p,
+                           gelos_diag *d)
+{
+    char *text = gelos_clean_opts_text(o);
+    gelos_status st = text ? gelos_prov_begin(corpus_dir, "clean", text, p, d)
+                           : gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
+    gelos_free(text);
+    return st;
+}
+
 static const char *const bin_labels[GELOS_GAP_BINS] = {"1", "2-4", "5-9", "10-24", "25-49",
                                                        "50-99", "100-199", "200-499", "500+"};
 

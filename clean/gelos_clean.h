@@ -94,6 +94,9 @@ typedef struct gelos_clean_opts {
 } gelos_clean_opts;
 
 GELOS_API void gelos_clean_opts_default(gelos_clean_opts *o);
+/* The options that change the output as one line of text (recorded in
+ * clean/inputs.json): a fresh string (gelos_free), NULL when out of memory. */
+GELOS_API char *gelos_clean_opts_text(const gelos_clean_opts *o);
 
 /* ---- gaps ------------------------------------------------------------------- */
 

@@ -129,6 +129,17 @@ gelos_status gelos_write_atomic(const char *path, gelos_write_fn fn, const void 
     return gelos_afile_commit(af, d);
 }
 
+gelos_status gelos_afile_check_writable(const char *path, gelos_diag *d)
+{
+    struct stat sb;
+    if (stat(path, &sb) != 0 || (sb.st_mode & 0222))
+        return GELOS_OK;
+    return gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1,
+                          "the file is read-only (mode %04o), so it is not replaced; make it "
+                          "writable (chmod u+w) to let gelos rewrite it",
+                          (unsigned)(sb.st_mode & 07777));
+}
+
 gelos_status gelos_write_file_atomic(const char *path, const void *data, size_t n, gelos_diag *d)
 {
     gelos_afile *af;
@@ -217,4 +228,29 @@ nomem:
     closedir(dp);
     gelos_list_free(v, m);
     return GELOS_ERR_NOMEM;
+}
+
+gelos_status gelos_file_fnv1a(const char *path, uint64_t *hash, gelos_diag *d)
+{
+    unsigned char buf[65536];
+    uint64_t h = 0xcbf29ce484222325ull; /* the FNV-1a 64 offset basis */
+    size_t n, i;
+    int e = 0;
+    FILE *f = fopen(path, "rb");
+    *hash = 0;
+    if (!f)
+        return gelos_diag_set(d, errno == ENOENT ? GELOS_ERR_NOT_FOUND : GELOS_ERR_IO, path, 0, 0,
+                              -1, "cannot open: %s", strerror(errno));
+    while ((n = fread(buf, 1, sizeof buf, f)) > 0)
+        for (i = 0; i < n; i++) {
+            h ^= buf[i];
+            h *= 0x100000001b3ull;
+        }
+    if (ferror(f))
+        e = errno ? errno : EIO;
+    fclose(f);
+    if (e)
+        return gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "read error: %s", strerror(e));
+    *hash = h;
+    return GELOS_OK;
 }

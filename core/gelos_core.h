@@ -47,11 +47,12 @@ typedef enum gelos_status {
     GELOS_ERR_NUMERIC,     /* a numerical method failed (singular, non-finite) */
     GELOS_ERR_DEPENDENCY,  /* a third-party library reported a failure */
     GELOS_ERR_CANCELLED,   /* a progress callback asked to stop */
-    GELOS_ERR_BUSY         /* another process holds the corpus's writer lock */
+    GELOS_ERR_BUSY,        /* another process holds the corpus's writer lock */
+    GELOS_ERR_STALE        /* an output was made from inputs that have changed since */
 } gelos_status;
 
 /* Number of codes, for tests that walk them all. */
-#define GELOS_STATUS_COUNT 14
+#define GELOS_STATUS_COUNT 15
 
 /* Short English text for a status; never NULL. An out-of-range value gives
  * "unknown status", which the status test treats as a failure. */
@@ -266,6 +267,11 @@ typedef gelos_status (*gelos_write_fn)(FILE *f, const void *ctx, gelos_diag *d);
 GELOS_API gelos_status gelos_write_atomic(const char *path, gelos_write_fn fn, const void *ctx,
                                           gelos_diag *d);
 
+/* GELOS_ERR_IO when `path` exists with no write permission for anyone
+ * (chmod 444): renaming over it would replace it regardless, so a writer of
+ * a file the user protects this way asks first. GELOS_OK otherwise. */
+GELOS_API gelos_status gelos_afile_check_writable(const char *path, gelos_diag *d);
+
 /* Write `n` bytes to `path` atomically. */
 GELOS_API gelos_status gelos_write_file_atomic(const char *path, const void *data, size_t n,
                                                gelos_diag *d);
@@ -280,6 +286,11 @@ GELOS_API gelos_status gelos_mkdirs(const char *path, gelos_diag *d);
 GELOS_API gelos_status gelos_list_names(const char *dir, const char *suffix, char ***names,
                                         size_t *n);
 GELOS_API void gelos_list_free(char **names, size_t n);
+
+/* The 64-bit FNV-1a hash of the bytes of file `path` (what the corpus
+ * records of the files a stage read): GELOS_ERR_NOT_FOUND when there is no
+ * such file, GELOS_ERR_IO on a read error (d says which). */
+GELOS_API gelos_status gelos_file_fnv1a(const char *path, uint64_t *hash, gelos_diag *d);
 
 /* ---- progress -----------------------------------------------------------
  * Long calls take an optional progress callback; returning non-zero cancels

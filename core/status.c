@@ -33,6 +33,8 @@ const char *gelos_status_str(gelos_status st)
         return "cancelled";
     case GELOS_ERR_BUSY:
         return "in use by another process";
+    case GELOS_ERR_STALE:
+        return "made from inputs that have changed";
     }
     return "unknown status";
 }

@@ -7,6 +7,7 @@
 
 #include "gelos_c3d.h"
 #include "gelos_hmm.h"
+#include "gelos_provenance.h"
 #include "gelos_text.h"
 
 typedef struct blink_take {
@@ -167,6 +168,7 @@ gelos_status gelos_blink_corpus(const char *corpus_dir, const gelos_blink_detect
     gelos_blink_model m;
     double rate = 0, onset_sum = 0, len_sum = 0;
     gelos_status st;
+    gelos_prov *prov = NULL;
     memset(s, 0, sizeof *s);
     memset(&m, 0, sizeof m);
     if (!dir)
@@ -178,6 +180,8 @@ gelos_status gelos_blink_corpus(const char *corpus_dir, const gelos_blink_detect
                             "no .c3d take found (run 'gelos ingest' first)");
         goto done;
     }
+    if ((st = gelos_prov_check(corpus_dir, "blinks", d)))
+        goto done;
     t = gelos_calloc(n, sizeof *t);
     opens = gelos_calloc(n, sizeof *opens);
     bls = gelos_calloc(n, sizeof *bls);
@@ -261,6 +265,18 @@ gelos_status gelos_blink_corpus(const char *corpus_dir, const gelos_blink_detect
         goto nomem;
     if ((st = gelos_mkdirs(path, d)))
         goto done;
+    {
+        char *text = o ? gelos_asprintf("window_s=%.17g close=%.17g edge=%.17g min_s=%.17g "
+                                        "max_s=%.17g",
+                                        o->window_s, o->close, o->edge, o->min_s, o->max_s)
+                       : gelos_strdup("defaults");
+        if (!text)
+            goto nomem;
+        st = gelos_prov_begin_takes(corpus_dir, "blinks", text, "takes", names, n, &prov, d);
+        gelos_free(text);
+        if (st)
+            goto done;
+    }
     gelos_free(path);
     if (!(path = gelos_asprintf("%s/models/blinks.json", corpus_dir)))
         goto nomem;
@@ -273,10 +289,14 @@ gelos_status gelos_blink_corpus(const char *corpus_dir, const gelos_blink_detect
         const void *args[3] = {corpus_dir, &m, s};
         st = gelos_write_atomic(path, report_fn, args, d);
     }
+    if (!st)
+        st = gelos_prov_commit(prov, d);
+    prov = NULL;
     goto done;
 nomem:
     st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
 done:
+    gelos_prov_free(prov);
     for (i = 0; t && i < n; i++) {
         gelos_free(t[i].open);
         gelos_free(t[i].b);

@@ -16,6 +16,7 @@
 #include "gelos_htkparam.h"
 #include "gelos_json.h"
 #include "gelos_manifest.h"
+#include "gelos_provenance.h"
 #include "gelos_text.h"
 
 typedef struct loaded {
@@ -808,6 +809,62 @@ static void remove_passes(const char *corpus, const char *stream)
     gelos_free(dir);
 }
 
+/* The record of what training read (io/gelos_provenance.h), begun before
+ * the models are written: per take of scp/train.scp and scp/test.scp its
+ * features and labels, and the lists and questions. */
+static gelos_status prov_begin(const char *corpus, const char *stream, const char *root,
+                               const gelos_train_opts *o, gelos_prov **p, gelos_diag *d)
+{
+    static const char *const lists[] = {"scp/train.scp", "scp/test.scp",
+                                        "questions/questions_qst001.hed", "lists/full_all.list",
+                                        "lists/mono.list"};
+    char *stage = gelos_asprintf("train-%s", stream), *path = NULL;
+    char *text = gelos_asprintf("n_states=%zu mdl_factor=%.17g n_reest=%zu init_iter=%zu "
+                                "rest_iter=%zu var_floor=%.17g min_occ=%.17g min_dur_occ=%.17g "
+                                "second_pass=%d",
+                                o->n_states, o->mdl_factor, o->n_reest, o->init_iter,
+                                o->rest_iter, o->var_floor, o->min_occ, o->min_dur_occ,
+                                o->second_pass);
+    gelos_status st = stage && text ? gelos_prov_begin(corpus, stage, text, p, d)
+                                    : gelos_diag_set(d, GELOS_ERR_NOMEM, corpus, 0, 0, -1,
+                                                     "out of memory");
+    for (size_t k = 0; k < 2 && !st; k++) {
+        char **names = NULL;
+        size_t n = 0;
+        gelos_free(path);
+        if (!(path = gelos_asprintf("%s/%s", root, lists[k]))) {
+            st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus, 0, 0, -1, "out of memory");
+            break;
+        }
+        if (!file_exists(path))
+            continue;
+        if ((st = read_scp(path, &names, &n, d)) != GELOS_OK)
+            break;
+        for (size_t i = 0; i < n && !st; i++)
+            if (!(st = gelos_prov_addf(*p, names[i], d, "hts/%s/cmp/%s.cmp", stream, names[i])))
+                st = gelos_prov_addf(*p, names[i], d, "hts/%s/labels/full/%s.lab", stream,
+                                     names[i]);
+        gelos_list_free(names, n);
+    }
+    for (size_t k = 0; k < sizeof lists / sizeof lists[0] && !st; k++) {
+        gelos_free(path);
+        if (!(path = gelos_asprintf("%s/%s", root, lists[k]))) {
+            st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus, 0, 0, -1, "out of memory");
+            break;
+        }
+        if (file_exists(path))
+            st = gelos_prov_addf(*p, NULL, d, "hts/%s/%s", stream, lists[k]);
+    }
+    if (st) {
+        gelos_prov_free(*p);
+        *p = NULL;
+    }
+    gelos_free(stage);
+    gelos_free(text);
+    gelos_free(path);
+    return st;
+}
+
 gelos_status gelos_train_corpus(const char *corpus, const char *stream, const gelos_train_opts *o,
                                 const gelos_train_corpus_run *run, gelos_train_corpus_summary *s,
                                 gelos_diag *d)
@@ -824,6 +881,7 @@ gelos_status gelos_train_corpus(const char *corpus, const char *stream, const ge
     gelos_status st = GELOS_ERR_NOMEM;
     outputs out;
     struct timespec t0, t1;
+    gelos_prov *prov = NULL;
 
     clock_gettime(CLOCK_MONOTONIC, &t0);
     memset(s, 0, sizeof *s);
@@ -841,7 +899,8 @@ gelos_status gelos_train_corpus(const char *corpus, const char *stream, const ge
                             stream, corpus);
         goto done;
     }
-    if ((st = read_hts_manifest(root, &states, &dim, d)) != GELOS_OK)
+    if ((st = gelos_prov_check(corpus, "train", d)) != GELOS_OK ||
+        (st = read_hts_manifest(root, &states, &dim, d)) != GELOS_OK)
         goto done;
     if (o)
         opts = *o;
@@ -950,8 +1009,13 @@ gelos_status gelos_train_corpus(const char *corpus, const char *stream, const ge
     out.stream = stream;
     out.all = all;
     out.n_all = n_all;
-    if ((st = write_outputs(corpus, &out, run->htsvoice, s->out_dir, sizeof s->out_dir, d)) !=
-        GELOS_OK)
+    if ((st = prov_begin(corpus, stream, root, &opts, &prov, d)) != GELOS_OK ||
+        (st = write_outputs(corpus, &out, run->htsvoice, s->out_dir, sizeof s->out_dir, d)) !=
+            GELOS_OK)
+        goto done;
+    st = gelos_prov_commit(prov, d);
+    prov = NULL;
+    if (st != GELOS_OK)
         goto done;
     if (run->n_merge)
         remove_passes(corpus, stream);
@@ -967,6 +1031,7 @@ summary:
     clock_gettime(CLOCK_MONOTONIC, &t1);
     s->seconds = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
 done:
+    gelos_prov_free(prov);
     if (st != GELOS_OK)
         gelos_train_log_free(&s->log);
     gelos_voice_free(&v);

@@ -556,6 +556,7 @@ typedef struct take_info {
     double rate, duration;
     size_t frames, markers, missing, head_lost;
     int has_head;
+    uint64_t hash;           /* FNV-1a of the take file in takes/ */
     const char *coords;
     char **marker_names;  /* owned */
     size_t *missing_per_marker;
@@ -615,6 +616,37 @@ static gelos_status info_fill(take_info *ti, const gelos_take *t, const gelos_in
     return GELOS_OK;
 }
 
+/* The corpus is what this run's inputs say: a take in takes/ that none of
+ * them made (its capture removed from RAW, or no longer read) is removed,
+ * after the manifest that no longer lists it is in place. */
+static gelos_status prune_takes(const char *dir, const take_info *tis, size_t n, gelos_diag *d)
+{
+    char **names = NULL;
+    size_t n_names = 0, i, k;
+    gelos_status st = GELOS_OK;
+    if (gelos_list_names(dir, ".c3d", &names, &n_names))
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, dir, 0, 0, -1, "out of memory");
+    for (i = 0; i < n_names && !st; i++) {
+        char *p;
+        for (k = 0; k < n && strcmp(tis[k].name, names[i]) != 0; k++)
+            ;
+        if (k < n)
+            continue;
+        if (!(p = gelos_asprintf("%s/%s.c3d", dir, names[i])))
+            st = gelos_diag_set(d, GELOS_ERR_NOMEM, dir, 0, 0, -1, "out of memory");
+        else if (remove(p) != 0 && errno != ENOENT)
+            st = gelos_diag_set(d, GELOS_ERR_IO, p, 0, 0, -1,
+                                "cannot remove the take no input makes any more: %s",
+                                strerror(errno));
+        else
+            gelos_diag_warn(d, "%s: removed (no capture in the input makes take %s any more)", p,
+                            names[i]);
+        gelos_free(p);
+    }
+    gelos_list_free(names, n_names);
+    return st;
+}
+
 /* How the head markers were fitted: the set's own non-rigidity, and which
  * markers were left out of which frames. */
 static void write_head_fit(gelos_json *j, const gelos_headpose_stats *hs, const gelos_markerset *ms)
@@ -658,8 +690,8 @@ static gelos_status write_manifest(const char *path, const take_info *tis, size_
     gelos_afile *af;
     gelos_json j;
     size_t i, m, k;
-    gelos_status st = gelos_afile_open(&af, path, d);
-    if (st)
+    gelos_status st = gelos_afile_check_writable(path, d);
+    if (st || (st = gelos_afile_open(&af, path, d)))
         return st;
     gelos_json_init(&j, gelos_afile_stream(af), 1);
     gelos_json_begin_object(&j, NULL);
@@ -700,6 +732,12 @@ static gelos_status write_manifest(const char *path, const take_info *tis, size_
         gelos_json_str(&j, "audio", ti->audio);
         gelos_json_numf(&j, "rate", ti->rate, 10);
         gelos_json_int(&j, "frames", (long long)ti->frames);
+        {
+            /* what later stages check takes/<utt>.c3d against */
+            char hex[17];
+            snprintf(hex, sizeof hex, "%016llx", (unsigned long long)ti->hash);
+            gelos_json_str(&j, "fnv1a64", hex);
+        }
         gelos_json_numf(&j, "seconds", ti->duration, 6);
         gelos_json_bool(&j, "head_pose", ti->has_head);
         gelos_json_int(&j, "frames_without_head_pose", (long long)ti->head_lost);
@@ -942,8 +980,14 @@ static gelos_status ingest_one(const gelos_ingest_item *it, const char *stage,
         goto done;
     }
     st = gelos_c3d_write_take_path(path, &t, d);
-    if (st)
+    if (st) {
+        /* the staging folder is ours; the user asked for takes/ */
+        const char *slash = strrchr(stage, '/');
+        if (d)
+            snprintf(d->path, sizeof d->path, "%.*s/takes/%s.c3d",
+                     slash ? (int)(slash - stage) : 1, slash ? stage : ".", t.name);
         goto done;
+    }
     st = info_fill(ti, &t, it);
     if (st) {
         remove(path);
@@ -1022,6 +1066,15 @@ gelos_status gelos_ingest_run_opts(const gelos_ingest_list *l, const char *corpu
     st = gelos_mkdirs(corpus_dir, d);
     if (st)
         goto done;
+    /* a manifest that may not be replaced stops the run before any take moves */
+    if (!(path = gelos_asprintf("%s/manifest.json", corpus_dir))) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    if ((st = gelos_afile_check_writable(path, d)))
+        goto done;
+    gelos_free(path);
+    path = NULL;
     /* the pid tells a later run whether this one is gone (gelos_sweep_leftovers) */
     stage = gelos_asprintf("%s/.ingest-%ld-XXXXXX", corpus_dir, (long)getpid());
     if (!stage) {
@@ -1099,8 +1152,11 @@ gelos_status gelos_ingest_run_opts(const gelos_ingest_list *l, const char *corpu
         wrote = 1;
         n_moved = i + 1;
         gelos_commit_note(to);
+        st = gelos_file_fnv1a(to, &tis[i].hash, d);
         gelos_free(from);
         gelos_free(to);
+        if (st)
+            goto done;
     }
     path = gelos_asprintf("%s/manifest.json", corpus_dir);
     if (!path) {
@@ -1117,6 +1173,8 @@ gelos_status gelos_ingest_run_opts(const gelos_ingest_list *l, const char *corpu
         goto done;
     }
     st = write_report(path, tis, n_done, o->ms, d);
+    if (st == GELOS_OK)
+        st = prune_takes(dir, tis, n_done, d);
     if (progress)
         progress(ud, "ingest", l->n, l->n);
     if (st == GELOS_OK && sum.n_failed) {

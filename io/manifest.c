@@ -109,7 +109,7 @@ gelos_status gelos_manifest_set_split(const char *corpus_dir, const gelos_split 
         st = gelos_diag_set(d, st, path, 0, 0, -1, "out of memory");
         goto done;
     }
-    if ((st = gelos_afile_open(&af, path, d)))
+    if ((st = gelos_afile_check_writable(path, d)) || (st = gelos_afile_open(&af, path, d)))
         goto done;
     gelos_json_init(&j, gelos_afile_stream(af), 1);
     gelos_json_value(&j, NULL, &root);

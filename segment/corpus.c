@@ -435,6 +435,7 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
     double hscale[6], t0, t1;
     size_t i, f, v, n_use;
     gelos_status st;
+    gelos_prov *prov = NULL;
 
     if (!o) {
         gelos_segment_opts_default(&def);
@@ -453,6 +454,8 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
         return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
 
     t0 = now_s();
+    if ((st = gelos_prov_check(corpus_dir, "segment", d)))
+        goto done;
     st = gelos_corpus_load(corpus_dir, o->source, NULL, 0, progress, ud, &sd, d);
     if (st)
         goto done;
@@ -639,7 +642,8 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
         goto nomem;
     if (o->truth_dir && (st = score_truth(&r, d)))
         goto done;
-    if ((st = gelos_mkdirs(r.out_dir, d)) || (st = write_labels(&r, d)))
+    if ((st = gelos_mkdirs(r.out_dir, d)) || (st = seg_prov_begin(&r, &prov, d)) ||
+        (st = write_labels(&r, d)))
         goto done;
     t1 = now_s();
     r.seconds[3] = t1 - t0;
@@ -653,6 +657,9 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
         goto done;
     if (o->pictures && (st = seg_write_pictures(&r, d)))
         goto done;
+    if ((st = seg_prov_commit(&r, prov, d)))
+        goto done;
+    prov = NULL;
     r.seconds[4] = now_s() - t0;
 
     if (summary) {
@@ -708,6 +715,7 @@ cancelled:
 nomem:
     st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
 done:
+    gelos_prov_free(prov);
     gelos_free(use);
     gelos_free(comp);
     gelos_free(pc12);

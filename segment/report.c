@@ -571,3 +571,51 @@ gelos_status seg_write_reports(seg_result *r, gelos_diag *d)
         st = record_split(r, d);
     return st;
 }
+
+/* ---- provenance (io/gelos_provenance.h) ------------------------------------ */
+
+gelos_status seg_prov_begin(seg_result *r, gelos_prov **p, gelos_diag *d)
+{
+    const gelos_segment_opts *o = r->o;
+    const gelos_corpus_data *sd = r->sd;
+    gelos_status st;
+    size_t i;
+    /* what changes the labels, the split and the reports; not the threads */
+    char *text = gelos_asprintf(
+        "source=%d gmm.k=%zu gmm.n_init=%u gmm.max_iter=%u gmm.tol=%.17g gmm.reg_covar=%.17g "
+        "gmm.seed=%llu smoothing=%d switch_penalty=%.17g neutral_penalty=%.17g "
+        "min_duration=%.17g refine_k=%zu rare_count=%zu flag_margin=%.17g "
+        "uncertain_posterior=%.17g n_test=%zu split_seed=%llu subset=%zu",
+        (int)o->source, o->gmm.k, o->gmm.n_init, o->gmm.max_iter, o->gmm.tol, o->gmm.reg_covar,
+        (unsigned long long)o->gmm.seed, (int)o->smoothing, o->switch_penalty,
+        o->neutral_penalty, o->min_duration, o->refine_k, o->rare_count, o->flag_margin,
+        o->uncertain_posterior, o->n_test, (unsigned long long)o->split_seed,
+        o->subset ? o->n_subset : 0);
+    for (i = 0; text && o->subset && i < o->n_subset; i++) {
+        char *t = gelos_asprintf("%s%s%s", text, i ? "," : ":", o->subset[i]);
+        gelos_free(text);
+        text = t;
+    }
+    if (!text)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, r->corpus_dir, 0, 0, -1, "out of memory");
+    st = gelos_prov_begin_takes(r->corpus_dir, "segment", text, sd->from_clean ? "clean" : "takes",
+                                sd->names, sd->n_takes, p, d);
+    gelos_free(text);
+    return st;
+}
+
+gelos_status seg_prov_commit(seg_result *r, gelos_prov *p, gelos_diag *d)
+{
+    /* labels/ holds the takes read and nothing else */
+    char *dir = gelos_asprintf("%s/labels", r->out_dir);
+    gelos_status st = dir ? gelos_prov_prune(dir, ".face.lab", (const char *const *)r->sd->names,
+                                             r->sd->n_takes, d)
+                          : gelos_diag_set(d, GELOS_ERR_NOMEM, r->out_dir, 0, 0, -1,
+                                           "out of memory");
+    gelos_free(dir);
+    if (st) {
+        gelos_prov_free(p);
+        return st;
+    }
+    return gelos_prov_commit(p, d);
+}

@@ -3,6 +3,7 @@
 #ifndef GELOS_SEGMENT_INTERNAL_H
 #define GELOS_SEGMENT_INTERNAL_H
 
+#include "gelos_provenance.h"
 #include "gelos_segment.h"
 
 #define SEG_N_VARIANTS 5
@@ -68,5 +69,10 @@ typedef struct seg_result {
 
 gelos_status seg_write_reports(seg_result *r, gelos_diag *d);
 gelos_status seg_write_pictures(seg_result *r, gelos_diag *d);
+/* The record of what segment read (io/gelos_provenance.h): begun before
+ * the labels are written; committed (after labels of takes no longer read
+ * are removed) after the last output. seg_prov_commit releases p. */
+gelos_status seg_prov_begin(seg_result *r, gelos_prov **p, gelos_diag *d);
+gelos_status seg_prov_commit(seg_result *r, gelos_prov *p, gelos_diag *d);
 
 #endif

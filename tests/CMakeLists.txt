@@ -50,6 +50,9 @@ add_test(NAME annotations_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/annotations_cl
 add_test(NAME determinism_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/determinism_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(determinism_cli annotations_cli PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME labels_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/labels_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+# What a corpus records of its inputs and checks (tests/provenance_cli.sh).
+add_test(NAME provenance_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/provenance_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+set_tests_properties(provenance_cli PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME scan_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scan_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 string(REPLACE ";" " " _san "${GELOS_SAN_FLAGS}")
 add_test(NAME test_install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${PROJECT_BINARY_DIR}
