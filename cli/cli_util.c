@@ -63,6 +63,17 @@ int cli_usage_error(const cli_cmd *cmd, const char *fmt, ...)
     return CLI_USAGE;
 }
 
+/* An option naming a file or folder, which an empty string cannot be. */
+static int path_arg(const char *arg)
+{
+    static const char *const kinds[] = {"FILE", "DIR", "CORPUS", "OUT", "PATH", "STATS"};
+    size_t k;
+    for (k = 0; k < sizeof kinds / sizeof kinds[0]; k++)
+        if (strstr(arg, kinds[k]))
+            return 1;
+    return 0;
+}
+
 int cli_parse(const cli_cmd *cmd, cli_opt *opts, int argc, char **argv, const char **pos,
               int max_pos, int *n_pos)
 {
@@ -119,6 +130,11 @@ int cli_parse(const cli_cmd *cmd, cli_opt *opts, int argc, char **argv, const ch
             pos[(*n_pos)++] = a;
             continue;
         }
+        if (o->arg && val && !*val && path_arg(o->arg))
+            return cli_usage_error(cmd,
+                                   "option '--%s' (%s) is an empty string, which names no file or "
+                                   "folder",
+                                   o->name, o->arg);
         o->value = o->arg ? val : "1";
         o->given = 1;
     }

@@ -120,6 +120,7 @@
  * (values are rounded to the nearest float), its strings, flags, masks,
  * rate, start time and events exactly.
  */
+#include <errno.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdio.h>
@@ -2646,8 +2647,10 @@ static gelos_status check_take(const gelos_take *t, gelos_diag *d)
 
 static gelos_status wr(FILE *f, const void *p, size_t n, gelos_diag *d)
 {
-    if (n && fwrite(p, 1, n, f) != n)
-        return gelos_diag_set(d, GELOS_ERR_IO, "", 0, 0, -1, "writing C3D: write failed");
+    if (n && fwrite(p, 1, n, f) != n) {
+        int e = errno ? errno : EIO;
+        return gelos_diag_set(d, GELOS_ERR_IO, "", 0, 0, -1, "writing C3D: %s", strerror(e));
+    }
     return GELOS_OK;
 }
 
@@ -2755,8 +2758,10 @@ gelos_status gelos_c3d_write_take_file(FILE *f, const gelos_take *t, gelos_diag 
         if ((st = wr(f, zero, pad, d)) != GELOS_OK)
             goto done;
     }
-    if (fflush(f) != 0)
-        st = gelos_diag_set(d, GELOS_ERR_IO, "", 0, 0, -1, "writing C3D: flush failed");
+    if (fflush(f) != 0) {
+        int e = errno ? errno : EIO;
+        st = gelos_diag_set(d, GELOS_ERR_IO, "", 0, 0, -1, "writing C3D: %s", strerror(e));
+    }
 done:
     gelos_free(frame);
     gelos_free(ps.w.b);

@@ -53,6 +53,9 @@ add_test(NAME labels_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/labels_cli.sh $<TAR
 # What a corpus records of its inputs and checks (tests/provenance_cli.sh).
 add_test(NAME provenance_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/provenance_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(provenance_cli PROPERTIES SKIP_RETURN_CODE 77)
+# Failed writes say why and where: a full disk, an empty output path (tests/diskfull_cli.sh).
+add_test(NAME diskfull_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/diskfull_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+set_tests_properties(diskfull_cli PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME scan_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scan_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 string(REPLACE ";" " " _san "${GELOS_SAN_FLAGS}")
 add_test(NAME test_install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${PROJECT_BINARY_DIR}
