@@ -17,6 +17,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "cli.h"
 #include "cli_render.h"
@@ -24,9 +25,11 @@
 #include "gelos_c3d.h"
 #include "gelos_eval.h"
 #include "gelos_generate.h"
+#include "gelos_guard.h"
 #include "gelos_hsmm.h"
 #include "gelos_json.h"
 #include "gelos_laugh.h"
+#include "gelos_provenance.h"
 #include "gelos_render.h"
 #include "gelos_segment.h"
 #include "gelos_text.h"
@@ -668,13 +671,19 @@ static int write_video(const eval_ctx *c, size_t ti, const gen_out *g, const gel
     static const char *const tag[4] = {"original", "method2", "method3", "method4"};
     char *paths[4] = {NULL, NULL, NULL, NULL}, *out, *argv[16];
     const int ms[3] = {M_ORIG, M_2, M_3};
+    int slots[4] = {-1, -1, -1, -1};
     size_t i;
     int argc = 0, r = CLI_FAILED;
     gelos_status st = GELOS_OK;
     out = gelos_asprintf("%s/eval/%s.%s", c->corpus, c->test[ti], cli_render_review_ext());
+    /* named as the atomic writer's temporaries (the next writer's sweep
+     * knows them by the pid) and registered, so a signal removes them */
     for (i = 0; i < 4; i++)
-        if (!(paths[i] = gelos_asprintf("%s/eval/%s.tmp-%s.c3d", c->corpus, c->test[ti], tag[i])))
+        if (!(paths[i] = gelos_asprintf("%s/eval/%s.c3d.tmp-%ld-%s.c3d", c->corpus, c->test[ti],
+                                        (long)getpid(), tag[i])))
             st = GELOS_ERR_NOMEM;
+        else
+            slots[i] = gelos_cleanup_add(paths[i], 0);
     if (!out || st) {
         nomem(d);
         goto done;
@@ -707,6 +716,7 @@ done:
     for (i = 0; i < 4; i++) {
         if (paths[i])
             remove(paths[i]);
+        gelos_cleanup_remove(slots[i]);
         gelos_free(paths[i]);
     }
     gelos_free(out);
@@ -1050,7 +1060,8 @@ static int run_eval(const char *cmd, const char *corpus, const cli_eval_opts *o)
     gelos_laugh_models_init(&c.m);
     gelos_voice_init(&c.v2);
     /* everything that can be missing is checked before anything is written */
-    if ((st = gelos_laugh_models_load(corpus, &c.m, &d)) || (st = read_test(&c, &d)) ||
+    if ((st = gelos_prov_check(corpus, "eval", &d)) ||
+        (st = gelos_laugh_models_load(corpus, &c.m, &d)) || (st = read_test(&c, &d)) ||
         (st = gelos_corpus_load(corpus, GELOS_CORPUS_SOURCE_AUTO, NULL, 0, NULL, NULL, &c.sd, &d)))
         goto fail;
     c.fd = c.sd.face_dim;

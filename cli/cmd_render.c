@@ -3,10 +3,12 @@
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "cli.h"
 #include "cli_render.h"
 #include "gelos_c3d.h"
+#include "gelos_guard.h"
 #include "gelos_laugh.h"
 
 const cli_cmd cli_cmd_render = {
@@ -276,6 +278,7 @@ int cmd_render(int argc, char **argv)
     render_job j;
     const char *gen = NULL;
     char *gen_path = NULL, gen_title[160];
+    int slot = -1;
     gelos_laugh_opts lo;
     memset(&j, 0, sizeof j);
     r = cli_parse(&cli_cmd_render, opts, argc, argv, pos, MAX_TAKES + 1, &n_pos);
@@ -343,10 +346,12 @@ int cmd_render(int argc, char **argv)
     if (!gen)
         return render(&j);
     /* the generated laugh goes through a C3D file beside OUT, as any take */
-    if (!(gen_path = gelos_asprintf("%s.tmp-generated.c3d", j.out))) {
+    if (!(gen_path = gelos_asprintf("%s.tmp-%ld-generated.c3d", j.out, (long)getpid()))) {
         fprintf(stderr, "gelos render: out of memory\n");
         return CLI_FAILED;
     }
+    /* a signal removes it (gelos_guard.h) */
+    slot = gelos_cleanup_add(gen_path, 0);
     if ((r = generate_take(gen, cli_get(opts, "face"), &lo, gen_path)) == CLI_OK) {
         pos[n_pos] = gen_path;
         j.n = (size_t)n_pos + 1;
@@ -356,6 +361,7 @@ int cmd_render(int argc, char **argv)
         r = render(&j);
     }
     remove(gen_path);
+    gelos_cleanup_remove(slot);
     gelos_free(gen_path);
     return r;
 }

@@ -8,10 +8,12 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "gelos_guard.h"
 #include "render_internal.h"
 
 struct gelos_video {
     char *path, *tmp;
+    int slot; /* tmp in the cleanup registry, so SIGINT/SIGTERM remove it */
     int width, height;
     gelos_video_kind kind;
     rnd_mjpeg *mjpeg;
@@ -108,8 +110,10 @@ gelos_status gelos_video_open_with(gelos_video **out, const char *path, int widt
     v->width = width;
     v->height = height;
     v->kind = kind;
+    v->slot = -1;
     if (!(v->tmp = temp_beside(path, kind == GELOS_VIDEO_AVI ? ".avi" : "", d, &st)))
         goto fail;
+    v->slot = gelos_cleanup_add(v->tmp, 0);
     if (kind == GELOS_VIDEO_AVI)
         st = rnd_mjpeg_open(&v->mjpeg, v->tmp, path, width, height, fps, d);
     else
@@ -125,6 +129,7 @@ fail:
     if (v) {
         if (v->tmp)
             remove(v->tmp);
+        gelos_cleanup_remove(v->slot);
         gelos_free(v->tmp);
         gelos_free(v->path);
         gelos_free(v);
@@ -156,6 +161,7 @@ gelos_status gelos_video_add(gelos_video *v, const gelos_canvas *c, gelos_diag *
 
 static void video_release(gelos_video *v)
 {
+    gelos_cleanup_remove(v->slot);
     gelos_free(v->tmp);
     gelos_free(v->path);
     gelos_free(v);
@@ -184,6 +190,8 @@ gelos_status gelos_video_close(gelos_video *v, gelos_diag *d)
                             strerror(errno));
     if (st)
         remove(v->tmp);
+    else
+        gelos_commit_note(v->path);
     video_release(v);
     return st;
 }

@@ -56,6 +56,8 @@ set_tests_properties(provenance_cli PROPERTIES SKIP_RETURN_CODE 77)
 # Failed writes say why and where: a full disk, an empty output path (tests/diskfull_cli.sh).
 add_test(NAME diskfull_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/diskfull_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(diskfull_cli PROPERTIES SKIP_RETURN_CODE 77)
+# render's and eval's temporaries removed on SIGTERM (tests/tempfiles_cli.sh).
+add_test(NAME tempfiles_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/tempfiles_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 add_test(NAME scan_cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/scan_cli.sh $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 string(REPLACE ";" " " _san "${GELOS_SAN_FLAGS}")
 add_test(NAME test_install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${PROJECT_BINARY_DIR}
