@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The same corpus segmented and annotated on one core with one BLAS thread
+# The same corpus segmented and annotated (and cleaned, trained and evaluated)
+# on one core with one BLAS thread
 # and on two cores with two BLAS threads: every output byte for byte the
 # same (the reports but for their timings).
 # Usage: determinism_cli.sh GELOS TMPDIR
@@ -44,6 +45,39 @@ check "the same HTS corpus (labels, features, PCA of Method 2) on 1 and 2 cores"
   diff -r "$tmp/one/hts" "$tmp/two/hts"
 check "and with the default threads" diff -r "$tmp/one/hts" "$tmp/dflt/hts"
 check "the face PCA has its 99 dimensions" grep -q "^dim 99" "$tmp/one/pca_face.txt"
+
+# clean, train and eval too: the ingested corpus taken through every later
+# stage in one folder ($tmp/late, so paths in reports agree), on core 0 with
+# one BLAS thread and on both cores with two, outputs kept in $tmp/late-NAME.
+"$gelos" ingest "$tmp/raw" -o "$tmp/ingested" > /dev/null 2>&1 || exit 1
+late() { # late NAME CORES THREADS
+  local k=$tmp/late
+  rm -rf "$k" "$tmp/late-$1"; cp -r "$tmp/ingested" "$k"
+  OPENBLAS_NUM_THREADS=$3 OMP_NUM_THREADS=$3 taskset -c "$2" sh -c "
+    '$gelos' clean '$k' && '$gelos' segment --no-pictures '$k' &&
+    '$gelos' annotate --no-review --no-export '$k' && '$gelos' blinks '$k' &&
+    '$gelos' train '$k' && '$gelos' train --stream method2 '$k' &&
+    '$gelos' eval --no-videos --plots 0 '$k'" > /dev/null 2>&1 || return 1
+  rm -f "$k/.lock"
+  # the timings are the one part that may differ
+  for s in face head method2; do
+    sed -i '/"seconds": {/,/}/d' "$k/models/$s/log.json"
+    sed -i '/^seconds per stage/,$d' "$k/models/$s/log.txt"
+  done
+  sed -i '/^Time: /d' "$k/segment/report.txt"
+  sed -i '/"seconds": {/,/}/d' "$k/segment/report.json"
+  mv "$k" "$tmp/late-$1"
+}
+check "clean to eval on core 0, 1 BLAS thread" late one 0 1
+check "clean to eval on cores 0-1, 2 BLAS threads" late two 0,1 2
+check "the same clean takes, neutral faces and reports on 1 and 2 cores" \
+  diff -r "$tmp/late-one/clean" "$tmp/late-two/clean"
+check "the same models (HSMMs, trees, voices, blinks) on 1 and 2 cores" \
+  diff -r "$tmp/late-one/models" "$tmp/late-two/models"
+check "the same evaluation (scores, generated takes) on 1 and 2 cores" \
+  diff -r "$tmp/late-one/eval" "$tmp/late-two/eval"
+check "the evaluation scored a take" grep -q '"face_rmse_mm"' "$tmp/late-one/eval/report.json"
+check "the training wrote both voices" test -s "$tmp/late-one/models/face.htsvoice" -a -s "$tmp/late-one/models/head.htsvoice"
 
 echo "$((checks - fails)) of $checks checks passed"
 [ $fails -eq 0 ]
