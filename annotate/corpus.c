@@ -926,6 +926,11 @@ static gelos_status choose_split(ann_corpus *c, gelos_annotate_summary *sum, gel
         sum->n_test += (size_t)c->takes[i].test;
     }
     sum->n_takes = c->n_takes;
+    if (c->o->write_hts && sum->n_train == 0)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, c->dir, 0, 0, -1,
+                              "nothing to train on: the test split holds all %zu takes of the "
+                              "corpus (run 'gelos segment' again to draw it, or add takes)",
+                              c->n_takes);
     return GELOS_OK;
 }
 
@@ -995,11 +1000,32 @@ static double review_score(const ann_take *t)
            (t->corrected && !t->stale ? 10.0 : 0);
 }
 
+/* The HTS corpus (face, head and Method 2 streams, Method 2's PCA, the
+ * report) between hts/inputs.json begun and committed. */
+static gelos_status write_hts(const ann_corpus *c, const char *face_dir, const gelos_pca_model *m2,
+                              gelos_annotate_summary *sum, gelos_diag *d)
+{
+    gelos_prov *prov = NULL;
+    gelos_status st;
+    if ((st = ann_prov_begin(c, face_dir, &prov, d)) != GELOS_OK ||
+        (st = write_stream(c, 0, sum, d)) != GELOS_OK ||
+        (st = write_stream(c, 1, sum, d)) != GELOS_OK ||
+        (st = write_stream(c, 2, sum, d)) != GELOS_OK ||
+        (st = write_method2_pca(c, m2, d)) != GELOS_OK || (st = write_report(c, sum, d)) != GELOS_OK) {
+        gelos_prov_free(prov);
+        return st;
+    }
+    return ann_prov_commit(c, prov, d);
+}
+
 /* annotations/ (TextGrid, EAF) and review/ (pictures on workers, then the
- * index) of every take, or of o->only. */
+ * index) of every take, or of o->only; then, for the whole corpus, the
+ * review pictures and annotations of takes it no longer has removed. */
 static gelos_status export_and_review(ann_corpus *c, gelos_progress_fn progress, void *ud,
                                       gelos_annotate_summary *sum, gelos_diag *d)
 {
+    static const char *const review_dirs[] = {"review", "review", "review", "review"},
+                             *const review_sufs[] = {".png", ".mp4", ".webm", ".avi"};
     const gelos_annotate_opts *o = c->o;
     size_t i, n_review = 0, *review_idx = gelos_mallocarray(c->n_takes + 1, sizeof *review_idx);
     gelos_status st = GELOS_OK;
@@ -1027,8 +1053,11 @@ static gelos_status export_and_review(ann_corpus *c, gelos_progress_fn progress,
     }
     if ((st = ann_review_takes(c, review_idx, n_review, o->threads, progress, ud, d)) != GELOS_OK)
         goto done;
-    if (o->review && !o->only)
-        st = ann_review_index(c, d);
+    if (o->review && !o->only && (st = ann_review_index(c, d)) != GELOS_OK)
+        goto done;
+    if (!o->only && ((o->review && (st = ann_prune(c, review_dirs, review_sufs, 4, d))) ||
+                     (o->exports && (st = ann_export_prune(c, &sum->n_edited_kept, d)))))
+        goto done;
 done:
     gelos_free(review_idx);
     return st;
@@ -1064,7 +1093,8 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
         return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
                               "%zu principal components asked, the head has 6", c.k);
 
-    if ((st = gelos_corpus_load(corpus_dir, GELOS_CORPUS_SOURCE_AUTO, NULL, 0, progress, ud, &sd,
+    if ((st = gelos_prov_check(corpus_dir, "annotate", d)) != GELOS_OK ||
+        (st = gelos_corpus_load(corpus_dir, GELOS_CORPUS_SOURCE_AUTO, NULL, 0, progress, ud, &sd,
                                 d)) != GELOS_OK)
         goto done;
     gelos_head_rotation_scale(sd.head, sd.n, hscale);
@@ -1089,11 +1119,7 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
         (st = choose_split(&c, &sum, d)) != GELOS_OK ||
         (o->truth_dir && (st = score_truth(&c, &sum, d)) != GELOS_OK))
         goto done;
-    if (o->write_hts &&
-        ((st = write_stream(&c, 0, &sum, d)) != GELOS_OK ||
-         (st = write_stream(&c, 1, &sum, d)) != GELOS_OK ||
-         (st = write_stream(&c, 2, &sum, d)) != GELOS_OK ||
-         (st = write_method2_pca(&c, &m2, d)) != GELOS_OK || (st = write_report(&c, &sum, d)) != GELOS_OK))
+    if (o->write_hts && (st = write_hts(&c, face_dir, &m2, &sum, d)) != GELOS_OK)
         goto done;
     if ((o->review || o->exports) &&
         (st = export_and_review(&c, progress, ud, &sum, d)) != GELOS_OK)

@@ -925,11 +925,12 @@ static double rotation_scale(const take_job *jobs, size_t n, const gelos_neutral
 }
 
 /* Every take's counts into sum and hist, normalised and written to
- * out_dir/<name>.c3d. */
+ * out_dir/<name>.c3d, the take it was made from recorded in prov. */
 static gelos_status write_takes(const char *out_dir, take_job *jobs, char **names, size_t n,
                                 const gelos_neutral *neu, double rot_scale,
-                                const gelos_clean_opts *o, gelos_progress_fn progress, void *ud,
-                                gelos_clean_summary *sum, size_t *hist, gelos_diag *d)
+                                const gelos_clean_opts *o, gelos_prov *prov,
+                                gelos_progress_fn progress, void *ud, gelos_clean_summary *sum,
+                                size_t *hist, gelos_diag *d)
 {
     size_t i, k, f, mk;
     gelos_status st;
@@ -961,6 +962,8 @@ static gelos_status write_takes(const char *out_dir, take_job *jobs, char **name
                                   "out of memory cleaning the corpus");
         st = gelos_c3d_write_take_path(path, &j->t, d);
         gelos_free(path);
+        if (!st)
+            st = gelos_prov_addf(prov, names[i], d, "takes/%s.c3d", names[i]);
         if (st)
             return st;
         if (progress && progress(ud, "writing takes", 3 * n + i + 1, 4 * n))
@@ -1046,6 +1049,7 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
     unsigned n_threads;
     double t0 = now_s(), rot_scale = 1, trange = 0, rrange = 0;
     int mutex_ok = 0;
+    gelos_prov *prov = NULL;
 
     memset(&sum, 0, sizeof sum);
     memset(&r, 0, sizeof r);
@@ -1067,6 +1071,8 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
                             "no .c3d take found (run 'gelos ingest' first)");
         goto done;
     }
+    if ((st = gelos_prov_check(corpus_dir, "clean", d)) != GELOS_OK)
+        goto done;
     jobs = new_jobs(takes_dir, names, n_names);
     order = gelos_mallocarray(n_names, sizeof *order);
     sessions = gelos_calloc(n_names, sizeof *sessions);
@@ -1095,8 +1101,10 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
     if ((st = clean_sessions(&r, order, n_threads, sessions, n_sess, neu, d)) != GELOS_OK)
         goto done;
     rot_scale = rotation_scale(jobs, n_names, neu, &trange, &rrange, d);
-    if ((st = write_takes(out_dir, jobs, names, n_names, neu, rot_scale, o, progress, ud, &sum,
-                          hist, d)) != GELOS_OK)
+    if ((st = gelos_mkdirs(out_dir, d)) != GELOS_OK ||
+        (st = cl_prov_begin(corpus_dir, o, &prov, d)) != GELOS_OK ||
+        (st = write_takes(out_dir, jobs, names, n_names, neu, rot_scale, o, prov, progress, ud,
+                          &sum, hist, d)) != GELOS_OK)
         goto done;
     sum.n_takes = n_names;
     sum.n_sessions = n_sess;
@@ -1104,6 +1112,12 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
     sum.seconds = now_s() - t0;
     st = write_reports(out_dir, jobs, n_names, neu, n_sess, rot_scale, trange, rrange, &sum, hist,
                        o, d);
+    /* clean/ holds the takes of takes/ and nothing else */
+    if (!st)
+        st = gelos_prov_prune(out_dir, ".c3d", (const char *const *)names, n_names, d);
+    if (!st)
+        st = gelos_prov_commit(prov, d);
+    prov = NULL;
     if (st)
         goto done;
     sum.seconds = now_s() - t0;
@@ -1113,6 +1127,7 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
 nomem:
     st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory cleaning the corpus");
 done:
+    gelos_prov_free(prov);
     if (mutex_ok)
         pthread_mutex_destroy(&r.mu);
     free_jobs(jobs, n_names);

@@ -595,9 +595,10 @@ static gelos_status fit_refined(seg_result *r, const double *pc12, size_t n_use,
 }
 
 /* Labels of every take in every variant, the variant chosen, sequence
- * statistics, the test split, the truth scores, labels/ written. */
+ * statistics, the test split, the truth scores, segment/inputs.json begun
+ * (*prov), labels/ written. */
 static gelos_status label_corpus(seg_result *r, const double *score, const double *rscore,
-                                 const double *post, gelos_diag *d)
+                                 const double *post, gelos_prov **prov, gelos_diag *d)
 {
     const gelos_segment_opts *o = r->o;
     gelos_status st;
@@ -612,7 +613,8 @@ static gelos_status label_corpus(seg_result *r, const double *score, const doubl
         return seg_nomem(d);
     if (o->truth_dir && (st = score_truth(r, d)))
         return st == GELOS_ERR_NOMEM ? seg_nomem(d) : st;
-    if ((st = gelos_mkdirs(r->out_dir, d)) || (st = write_labels(r, d)))
+    if ((st = gelos_mkdirs(r->out_dir, d)) || (st = seg_prov_begin(r, prov, d)) ||
+        (st = write_labels(r, d)))
         return st;
     return GELOS_OK;
 }
@@ -682,6 +684,7 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
     double hscale[6], t0;
     size_t v, n_use;
     gelos_status st;
+    gelos_prov *prov = NULL;
 
     if (!o) {
         gelos_segment_opts_default(&def);
@@ -700,7 +703,8 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
         return seg_nomem(d);
 
     t0 = now_s();
-    if ((st = gelos_corpus_load(corpus_dir, o->source, NULL, 0, progress, ud, &sd, d)))
+    if ((st = gelos_prov_check(corpus_dir, "segment", d)) ||
+        (st = gelos_corpus_load(corpus_dir, o->source, NULL, 0, progress, ud, &sd, d)))
         goto done;
     r.rate = sd.rates[0];
     r.seconds[0] = lap(&t0);
@@ -735,7 +739,7 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
             goto nomem;
     if ((st = frame_scores(&r, use, joint, score, post, comp, d)) ||
         (o->refine_k >= 2 && o->refine_k <= 64 && (st = fit_refined(&r, pc12, n_use, &rscore, d))) ||
-        (st = label_corpus(&r, score, rscore, post, d)))
+        (st = label_corpus(&r, score, rscore, post, &prov, d)))
         goto done;
     r.seconds[3] = lap(&t0);
     if (progress && progress(ud, "reports", 2, 3))
@@ -747,6 +751,9 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
         goto done;
     if (o->pictures && (st = seg_write_pictures(&r, d)))
         goto done;
+    if ((st = seg_prov_commit(&r, prov, d)))
+        goto done;
+    prov = NULL;
     r.seconds[4] = now_s() - t0;
     if (summary)
         fill_summary(&r, hscale, summary);
@@ -758,6 +765,7 @@ cancelled:
 nomem:
     st = seg_nomem(d);
 done:
+    gelos_prov_free(prov);
     gelos_free(use);
     gelos_free(comp);
     gelos_free(pc12);
