@@ -2,7 +2,7 @@
 # review pictures (figures the caller draws through render/) and the
 # TextGrid / EAF round trip.
 gelos_library(annotate
-  SOURCES units.c corpus.c export.c import.c review.c
+  SOURCES units.c corpus.c export.c import.c meta.c review.c
   PUBLIC_HEADERS gelos_annotate.h
   DEPS gelos::corpus
   PRIVATE_DEPS m)

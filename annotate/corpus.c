@@ -189,26 +189,17 @@ static gelos_status read_lab(const char *corr_dir, const char *dir, const char *
     return st;
 }
 
-/* Read corrections/<utt>.meta's data_hash into hex (empty when absent). */
+/* Read corrections/<utt>.meta's data_hash into hex (empty when absent or
+ * unreadable). */
 static void read_meta_hash(const char *corr_dir, const char *utt, char hex[17])
 {
     char *p = gelos_asprintf("%s/%s.meta", corr_dir, utt);
-    gelos_src *s = NULL;
-    const char *line;
-    size_t len;
+    gelos_annotate_meta m;
     hex[0] = 0;
-    if (!p || gelos_src_open_path(&s, p, NULL) != GELOS_OK) {
-        gelos_free(p);
-        return;
+    if (p && gelos_annotate_meta_read_path(p, &m, NULL) == GELOS_OK) {
+        memcpy(hex, m.data_hash, 17);
+        gelos_annotate_meta_free(&m);
     }
-    while (gelos_src_getline(s, &line, &len) == 1) {
-        gelos_span l = gelos_span_make(line, len);
-        if (gelos_span_istarts(l, "data_hash ") && len >= 10 + 16) {
-            memcpy(hex, line + 10, 16);
-            hex[16] = 0;
-        }
-    }
-    gelos_src_close(s);
     gelos_free(p);
 }
 

@@ -94,21 +94,14 @@ static gelos_status eaf_add(void *ud, size_t tier, double t0, double t1, const c
     return gelos_eaf_add_annotation(ud, tier, t0, t1, text);
 }
 
-/* The hashes a record names, one per line (at most 2). */
+/* The hashes a record names (at most 2; none when unreadable). */
 static size_t read_record(const char *rec, char was[2][17])
 {
-    gelos_src *s = NULL;
-    const char *line;
-    size_t len, n = 0;
-    if (gelos_src_open_path(&s, rec, NULL) != GELOS_OK)
+    gelos_annotate_record r;
+    if (gelos_annotate_record_read_path(rec, &r, NULL) != GELOS_OK)
         return 0;
-    while (n < 2 && gelos_src_getline(s, &line, &len) == 1)
-        if (len >= 16) {
-            memcpy(was[n], line, 16);
-            was[n++][16] = 0;
-        }
-    gelos_src_close(s);
-    return n;
+    memcpy(was, r.hash, sizeof r.hash);
+    return r.n;
 }
 
 /* 1 when `path` may be (re)written: absent, one of the versions its record
@@ -118,10 +111,9 @@ static int may_write(const char *corpus, const char *path, const char *rec, cons
                      char now[17])
 {
     char was[2][17], imported[17] = "";
-    gelos_src *s = NULL;
+    gelos_annotate_meta m;
     char *meta;
-    const char *line;
-    size_t len, n, i;
+    size_t n, i;
     now[0] = 0;
     if (!ann_exists(path))
         return 1;
@@ -132,13 +124,9 @@ static int may_write(const char *corpus, const char *path, const char *rec, cons
         if (strcmp(now, was[i]) == 0)
             return 1;
     meta = gelos_asprintf("%s/corrections/%s.meta", corpus, utt);
-    if (meta && gelos_src_open_path(&s, meta, NULL) == GELOS_OK) {
-        while (gelos_src_getline(s, &line, &len) == 1)
-            if (gelos_span_istarts(gelos_span_make(line, len), "source_hash ") && len >= 12 + 16) {
-                memcpy(imported, line + 12, 16);
-                imported[16] = 0;
-            }
-        gelos_src_close(s);
+    if (meta && gelos_annotate_meta_read_path(meta, &m, NULL) == GELOS_OK) {
+        memcpy(imported, m.source_hash, 17);
+        gelos_annotate_meta_free(&m);
     }
     gelos_free(meta);
     return strcmp(now, imported) == 0;

@@ -266,6 +266,48 @@ GELOS_API gelos_status gelos_annotate_import(const char *corpus_dir, const char 
 /* 64-bit FNV-1a hash of a file's bytes as 16 hex digits into hex[17]. */
 GELOS_API gelos_status gelos_annotate_file_hash(const char *path, char hex[17], gelos_diag *d);
 
+/* CORPUS/corrections/<utt>.meta, what gelos_annotate_import records beside
+ * a take's corrections ("key value" lines; format in annotate/meta.c).
+ * Plain struct; release with gelos_annotate_meta_free (NULL accepted). */
+typedef struct gelos_annotate_meta {
+    char data_hash[17];   /* FNV-1a of the take's data when imported; "" absent */
+    char source_hash[17]; /* FNV-1a of the imported file; "" absent */
+    char *data_file;      /* relative to the corpus; owned, NULL absent */
+    char *source;         /* the imported file; owned, NULL absent */
+    int tiers;            /* 1 face, 2 head, 3 both */
+} gelos_annotate_meta;
+
+GELOS_API void gelos_annotate_meta_free(gelos_annotate_meta *m);
+/* The three doors. Errors (GELOS_ERR_FORMAT) give the line and what was
+ * expected: a hash not of 16 hex digits, a key twice, an empty path, an
+ * unknown tier. Unknown keys are skipped. `m` is overwritten; on failure
+ * it is left empty. */
+GELOS_API gelos_status gelos_annotate_meta_read_src(gelos_src *s, gelos_annotate_meta *m,
+                                                    gelos_diag *d);
+GELOS_API gelos_status gelos_annotate_meta_read_path(const char *path, gelos_annotate_meta *m,
+                                                     gelos_diag *d);
+GELOS_API gelos_status gelos_annotate_meta_read_mem(const void *data, size_t n, const char *name,
+                                                    gelos_annotate_meta *m, gelos_diag *d);
+/* The file's text for `m` (hashes lower-case), or NULL when out of memory;
+ * free with gelos_free. Read back it gives `m` again. */
+GELOS_API char *gelos_annotate_meta_format(const gelos_annotate_meta *m);
+
+/* CORPUS/annotations/.gelos/<file>.fnv: the FNV-1a of the version of
+ * <file> gelos writes and of the one it replaces (at most two, one per
+ * line, lower-cased when read). */
+typedef struct gelos_annotate_record {
+    size_t n;
+    char hash[2][17];
+} gelos_annotate_record;
+
+/* `r` is overwritten; left empty (n = 0) on failure (GELOS_ERR_FORMAT with
+ * the line for a line that is not 16 hex digits or a third hash). */
+GELOS_API gelos_status gelos_annotate_record_read_path(const char *path,
+                                                       gelos_annotate_record *r, gelos_diag *d);
+GELOS_API gelos_status gelos_annotate_record_read_mem(const void *data, size_t n,
+                                                      const char *name, gelos_annotate_record *r,
+                                                      gelos_diag *d);
+
 #ifdef __cplusplus
 }
 #endif

@@ -215,10 +215,15 @@ gelos_status gelos_annotate_import(const char *corpus_dir, const char *path, con
         goto done;
     }
     {
-        char *text = gelos_asprintf("data_hash %s\ndata_file %s\nsource %s\nsource_hash %s\n"
-                                    "tiers%s%s\n",
-                                    hash, rel, path, src_hash, found & 1 ? " face" : "",
-                                    found & 2 ? " head" : "");
+        gelos_annotate_meta m;
+        char *text;
+        memset(&m, 0, sizeof m);
+        memcpy(m.data_hash, hash, 17);
+        memcpy(m.source_hash, src_hash, 17);
+        m.data_file = rel;
+        m.source = (char *)path;
+        m.tiers = found;
+        text = gelos_annotate_meta_format(&m);
         if (!text)
             goto nomem;
         st = gelos_write_file_atomic(meta, text, strlen(text), d);

@@ -190,7 +190,7 @@ int cmd_segment(int argc, char **argv)
         {"test-takes", 0, "N", "takes of the test split", "19", NULL, 0},
         {"split-seed", 0, "N", "seed of the test split", "1", NULL, 0},
         {"no-pictures", 0, NULL, "do not draw the PNG pictures", NULL, NULL, 0},
-        {"dump", 0, "DIR", "write the matrices (face, head, PC1-2, GMM components) for other tools", NULL, NULL, 0},
+        {"dump", 0, "DIR", "write the matrices (face, head, PC1-2, GMM components) and the PCA and GMM fits", NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
     const char *pos[1];

@@ -19,9 +19,11 @@
  * statistic of the M-step in double precision. x = m ln 2 + r with
  * |r| <= ln(2)/2 and e^x = 2^m e^r; e^r by the polynomial of degree 11
  * interpolating it at the Chebyshev nodes of [-ln(2)/2, ln(2)/2]
- * (coefficients computed in 80-digit arithmetic; within 0.72 ulp there),
- * 2^m written as exponent bits. No branches and no table, so loops over
- * it vectorise. Checked against libm's exp on [-40, 0] in test_segment. */
+ * (coefficients computed in 80-digit arithmetic; within 0.72 ulp there
+ * in exact arithmetic), 2^m written as exponent bits. Evaluated in doubles
+ * the result is within 1.25 ulp of e^x. No branches and no table, so loops
+ * over it vectorise. Checked against libm's exp and long double expl on
+ * [-40, 0] in test_segment. */
 GELOS_NUM_INLINE double gelos_exp_nonpos(double x)
 {
     const double shift = 0x1.8p52, log2e = 0x1.71547652b82fep0;

@@ -18,3 +18,4 @@ foreach(f textgrid eaf htk_lab htkparam pca wav json hts_win hts_question hts_li
 endforeach()
 gelos_fuzzer(fuzz_markerset SOURCES fuzz_markerset.c LIBS gelos::ingest)
 gelos_fuzzer(fuzz_blink_model SOURCES fuzz_blink_model.c LIBS gelos::hmm)
+gelos_fuzzer(fuzz_corrections SOURCES fuzz_corrections.c LIBS gelos::annotate)

@@ -415,6 +415,15 @@ static gelos_status write_dumps(seg_result *r, const double *pc12, const uint8_t
         tmp[i] = (double)sd->offset[i];
     DUMP("offsets.f64", tmp, sd->n_takes + 1, 1);
     DUMP("pc1_4.f64", r->pc, sd->n, 4);
+    /* the fitted models themselves, so a peer checks more than variances */
+    DUMP("face_components.f64", r->face.components, r->face.n_comp, r->face.dim);
+    DUMP("face_mean.f64", r->face.mean, r->face.dim, 1);
+    DUMP("head_components.f64", r->head.components, r->head.n_comp, r->head.dim);
+    DUMP("head_mean.f64", r->head.mean, r->head.dim, 1);
+    DUMP("gmm_weights.f64", r->gmm.weights, r->gmm.k, 1);
+    DUMP("gmm_means.f64", r->gmm.means, r->gmm.k, r->gmm.dim);
+    DUMP("gmm_covs.f64", r->gmm.covs, r->gmm.k * r->gmm.dim, r->gmm.dim);
+    DUMP("gmm_lower_bound.f64", &r->gmm.lower_bound, 1, 1);
 #undef DUMP
 done:
     gelos_free(p);

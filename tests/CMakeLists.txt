@@ -167,7 +167,8 @@ gelos_test(test_annotate SOURCES test_annotate.c LIBS gelos::annotate m)
 set(_ann ${CMAKE_CURRENT_BINARY_DIR}/tmp/annotate)
 add_test(NAME annotate_corpus COMMAND sh -c "rm -rf '${_ann}' && '$<TARGET_FILE:gelos_cli>' synth --preset small -n 3 --seed 3 --no-c3d -o '${_ann}/raw' > /dev/null && '$<TARGET_FILE:gelos_cli>' ingest '${_ann}/raw' -o '${_ann}/corpus' > /dev/null && '$<TARGET_FILE:gelos_cli>' annotate '${_ann}/corpus' --face-labels '${_ann}/raw/truth' --truth '${_ann}/raw/truth'")
 set_tests_properties(annotate_corpus PROPERTIES FIXTURES_SETUP annotate_corpus)
-add_test(NAME praat_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/praat_check.sh ${_ann}/corpus)
+add_test(NAME praat_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/praat_check.sh $<TARGET_FILE:gelos_cli>
+         ${_ann}/corpus ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 add_test(NAME eaf_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/eaf_check.sh ${_ann}/corpus)
 add_test(NAME sptk_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/sptk_check.sh ${_ann}/corpus)
 set_tests_properties(praat_check eaf_check sptk_check PROPERTIES FIXTURES_REQUIRED annotate_corpus SKIP_RETURN_CODE 77)
@@ -187,6 +188,11 @@ target_link_libraries(laugh_batch PRIVATE gelos::hmm gelos::io)
 add_test(NAME train_full COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/train_full.sh $<TARGET_FILE:gelos_cli>
          ${CMAKE_CURRENT_BINARY_DIR}/tmp $<TARGET_FILE:laugh_batch> $<TARGET_FILE:test_laugh>)
 set_tests_properties(train_full PROPERTIES LABELS slow TIMEOUT 3000)
+# The accuracy figures of README.md and bench/README.md on a full corpus
+# of a seed used nowhere else.
+add_test(NAME headline_full COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/headline_full.sh $<TARGET_FILE:gelos_cli>
+         ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+set_tests_properties(headline_full PROPERTIES LABELS slow TIMEOUT 3000)
 
 # Training spread over shards (files, pass by pass) and over MPI ranks:
 # byte-identical models.
@@ -244,6 +250,21 @@ endif()
 add_test(NAME test_segment_sklearn
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/segment_sklearn.py $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(test_segment_sklearn PROPERTIES SKIP_RETURN_CODE 77)
+# GMM fits: the same bits on 1-8 threads and with or without the AVX2 clone
+# of the EM loop (gmm_bits_noclone compiles segment/gmm.c without it).
+add_executable(gmm_bits gmm_bits.c)
+gelos_target_setup(gmm_bits)
+target_link_libraries(gmm_bits PRIVATE gelos::segment m)
+add_executable(gmm_bits_noclone gmm_bits.c ${PROJECT_SOURCE_DIR}/segment/gmm.c)
+gelos_target_setup(gmm_bits_noclone)
+target_include_directories(gmm_bits_noclone PRIVATE ${PROJECT_SOURCE_DIR}/segment)
+target_compile_definitions(gmm_bits_noclone PRIVATE GELOS_NO_CLONES=1 GELOS_BUILDING=1)
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(${PROJECT_SOURCE_DIR}/segment/gmm.c PROPERTIES COMPILE_OPTIONS -fno-trapping-math)
+endif()
+target_link_libraries(gmm_bits_noclone PRIVATE gelos::corpus Threads::Threads m)
+add_test(NAME gmm_bits COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/gmm_bits_check.sh $<TARGET_FILE:gmm_bits>
+         $<TARGET_FILE:gmm_bits_noclone> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
 # Smoke runs of the other parsers' fuzz targets, seeded from the annotated
 # corpus of the annotate_corpus fixture and the shipped marker sets.
@@ -270,6 +291,18 @@ set_tests_properties(fuzz_smoke_textgrid fuzz_smoke_eaf fuzz_smoke_htk_lab fuzz_
   fuzz_smoke_wav fuzz_smoke_hts_win fuzz_smoke_hts_question fuzz_smoke_hts_list PROPERTIES
   FIXTURES_REQUIRED annotate_corpus SKIP_RETURN_CODE 77)
 set_tests_properties(fuzz_smoke_pca PROPERTIES FIXTURES_REQUIRED fuzz_seeds SKIP_RETURN_CODE 77)
+# The corrections' records: a TextGrid imported into a copy of the
+# annotated corpus gives the seeds (.meta, the corrected labels, the
+# export's .fnv record).
+add_executable(fuzz_smoke_corrections fuzz_smoke.c ${PROJECT_SOURCE_DIR}/fuzz/fuzz_corrections.c)
+gelos_target_setup(fuzz_smoke_corrections)
+target_link_libraries(fuzz_smoke_corrections PRIVATE gelos::annotate)
+set(_corr ${CMAKE_CURRENT_BINARY_DIR}/tmp/corrections_seeds)
+add_test(NAME corrections_seeds COMMAND sh -c "rm -rf '${_corr}' && cp -r '${_c}' '${_corr}' && '$<TARGET_FILE:gelos_cli>' import '${_corr}' '${_corr}/annotations/s1_u001.TextGrid' && test -s '${_corr}/corrections/s1_u001.meta'")
+set_tests_properties(corrections_seeds PROPERTIES FIXTURES_REQUIRED annotate_corpus FIXTURES_SETUP corrections_seeds)
+add_test(NAME fuzz_smoke_corrections COMMAND fuzz_smoke_corrections ${_corr}/corrections/s1_u001.meta
+  ${_corr}/corrections/s1_u001.face.lab ${_corr}/annotations/.gelos/s1_u001.TextGrid.fnv)
+set_tests_properties(fuzz_smoke_corrections PROPERTIES FIXTURES_REQUIRED corrections_seeds SKIP_RETURN_CODE 77)
 
 # JSON: the reader against Python's json module on random and invalid
 # documents (json_echo prints each document back compact; skipped, 77,

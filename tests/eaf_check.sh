@@ -1,6 +1,7 @@
 #!/bin/sh
 # Every EAF gelos exported is well-formed XML with the tiers face, head and
-# flags, one TIME_SLOT per distinct time, annotations referring to existing
+# flags, one TIME_SLOT per distinct time (every slot with a value, no value
+# twice), annotations referring to existing
 # slots, and its media linked; validated against ELAN's schema when a copy
 # of EAFv3.0.xsd is at $GELOS_EAF_XSD or /usr/share/elan/EAFv3.0.xsd.
 # usage: eaf_check.sh CORPUS
@@ -25,7 +26,10 @@ for e in "$corpus"/annotations/*.eaf; do
             xmllint --xpath '//TIER/@TIER_ID' "$e" | tr -d ' ' | sed 's/TIER_ID=//g; s/"//g' | paste -sd, -)
     tiers=$(echo "$tiers" | tr '\n' ',' | sed 's/,*$//')
     slots=$(xmllint --xpath 'count(//TIME_SLOT)' "$e")
-    distinct=$(xmllint --xpath '//TIME_SLOT/@TIME_VALUE' "$e" | tr ' ' '\n' | grep -c TIME_VALUE)
+    valued=$(xmllint --xpath 'count(//TIME_SLOT[@TIME_VALUE])' "$e")
+    # the values themselves, each once: a repeated time is one slot too many
+    distinct=$(xmllint --xpath '//TIME_SLOT/@TIME_VALUE' "$e" | tr ' ' '\n' |
+               sed -n 's/.*TIME_VALUE="\([^"]*\)".*/\1/p' | sort -u | grep -c .)
     face=$(xmllint --xpath 'count(//TIER[@TIER_ID="face"]//ALIGNABLE_ANNOTATION)' "$e")
     head=$(xmllint --xpath 'count(//TIER[@TIER_ID="head"]//ALIGNABLE_ANNOTATION)' "$e")
     bad_refs=0
@@ -38,10 +42,11 @@ for e in "$corpus"/annotations/*.eaf; do
     want_face=$(grep -c . "$corpus/hts/face/labels/mono/$utt.lab")
     want_head=$(grep -c . "$corpus/hts/head/labels/mono/$utt.lab")
     if [ "$tiers" != "face,head,flags" ] || [ "$face" != "$want_face" ] || [ "$head" != "$want_head" ] ||
-       [ "$bad_refs" -ne 0 ] || [ "$slots" != "$distinct" ] || [ "$media" != "./$utt.wav" ] ||
+       [ "$bad_refs" -ne 0 ] || [ "$slots" != "$valued" ] || [ "$slots" != "$distinct" ] ||
+       [ "$media" != "./$utt.wav" ] ||
        [ ! -f "$corpus/annotations/$utt.wav" ]; then
         echo "FAIL $utt: tiers '$tiers', face $face/$want_face, head $head/$want_head, slots $slots" \
-             "(valued $distinct), bad slot refs $bad_refs, media '$media'"
+             "($valued with a value, $distinct distinct values), bad slot refs $bad_refs, media '$media'"
         fail=1
     else
         echo "ok $utt: tiers $tiers, $slots time slots, face $face, head $head, media $media"

@@ -4,10 +4,12 @@
  * duration, runs/labels/scoring, neutral removal and gap filling, the
  * corpus stage on a small synthetic corpus scored against its truth, and
  * the real NaturalPoint facial capture. */
+#include <float.h>
 #include <math.h>
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
 #endif
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -163,6 +165,36 @@ static void test_exp_nonpos(void)
     /* 2 ulp of a double near 1 */
     CHECK(worst <= 4.5e-16);
     printf("# exp_nonpos: largest relative difference to libm on [-40, 0]: %.3g\n", worst);
+#if LDBL_MANT_DIG < 64
+    printf("# exp_nonpos: no long double of 64 bits here, the ulp check is not run\n");
+#else
+    {
+        /* in ulps of the true value (x87 expl, 11 more bits than a double):
+         * the polynomial is within 0.72 ulp of e^r in exact arithmetic, its
+         * evaluation in doubles adds up to about half an ulp (1.2407 at
+         * x = -4.49690716710356 over 6e7 random points) */
+        double wulp = 0, wx = 0;
+        uint64_t z = 1;
+        for (i = 0; i < 2000000; i++) {
+            double x, err;
+            long double want;
+            int e;
+            z ^= z << 13;
+            z ^= z >> 7;
+            z ^= z << 17;
+            x = i == 0 ? -4.4969071671035588 : -40.0 * (double)(z >> 11) / 9007199254740992.0;
+            want = expl((long double)x);
+            (void)frexpl(want, &e);
+            err = (double)(fabsl((long double)seg_exp_nonpos(x) - want) / ldexpl(1.0L, e - 53));
+            if (err > wulp) {
+                wulp = err;
+                wx = x;
+            }
+        }
+        CHECK(wulp <= 1.25);
+        printf("# exp_nonpos: largest error on [-40, 0] %.4f ulp (at %.17g)\n", wulp, wx);
+    }
+#endif
 }
 
 /* RMSE(k) for k well below dim (the one-pass path) against reconstructing
