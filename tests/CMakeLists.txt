@@ -250,6 +250,14 @@ endif()
 add_test(NAME test_segment_sklearn
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/segment_sklearn.py $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 set_tests_properties(test_segment_sklearn PROPERTIES SKIP_RETURN_CODE 77)
+# Allocation failures at every stage entry point (tests/test_stage_alloc.c).
+add_executable(test_stage_alloc test_stage_alloc.c)
+gelos_target_setup(test_stage_alloc)
+target_include_directories(test_stage_alloc PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(test_stage_alloc PRIVATE GELOS_SHARED_DATA="${GELOS_SHARED_DATA}")
+target_link_libraries(test_stage_alloc PRIVATE gelos::clean gelos::segment gelos::annotate gelos::hmm m)
+add_test(NAME test_stage_alloc COMMAND test_stage_alloc $<TARGET_FILE:gelos_cli> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+set_tests_properties(test_stage_alloc PROPERTIES LABELS slow TIMEOUT 3000)
 # GMM fits: the same bits on 1-8 threads and with or without the AVX2 clone
 # of the EM loop (gmm_bits_noclone compiles segment/gmm.c without it).
 add_executable(gmm_bits gmm_bits.c)
