@@ -404,7 +404,14 @@ typedef struct acc {
     size_t nvj;
     double seconds;
     size_t fails;
+    size_t diverged; /* sets left out: an error beyond DIVERGED_MM */
 } acc;
+
+/* A face marker never moves 100 mm from where it truly is within a gap;
+ * a fill that puts one there has diverged (PCA-GF did on some 200-frame
+ * sets, up to 2.2 m off): the set counts as a failure of the method, and
+ * its errors are left out of the method's RMSE and median. */
+#define DIVERGED_MM 100.0
 
 static void acc_add(acc *a, double e)
 {
@@ -567,6 +574,25 @@ static void run_dataset(dataset *ds, size_t sets, FILE *out, acc results[N_LEN][
                                 gelos_take_free(&t);
                                 continue;
                             }
+                            {
+                                double emax = 0;
+                                for (i = 0; i < nm; i++)
+                                    for (f = g0; f < g0 + len; f++) {
+                                        double e = dist3(gelos_take_xyz(&t, f, mk[i]),
+                                                         gelos_take_xyz(full, f + f0, mk[i]));
+                                        if (!(e <= emax))
+                                            emax = e;
+                                    }
+                                if (!(emax <= DIVERGED_MM)) {
+                                    a->fails++;
+                                    if (a->diverged++ < 2)
+                                        fprintf(stderr, "bench_fill: %s, %s, %zu frames x %zu markers: "
+                                                        "diverged, %.0f mm off\n",
+                                                ds->name, method_names[me], len, nm, emax);
+                                    gelos_take_free(&t);
+                                    continue;
+                                }
+                            }
                             for (i = 0; i < nm; i++) {
                                 for (f = g0; f < g0 + len; f++)
                                     acc_add(a, dist3(gelos_take_xyz(&t, f, mk[i]),
@@ -636,10 +662,12 @@ static void report(FILE *fo, const dataset *ds, size_t sets,
                     fprintf(fo, " %s\n", method_names[best]);
                 }
     /* summaries */
-    fprintf(fo, "\nRMSE (mm) by gap length, over markers x selection x position:\n\n%6s", "len");
+    fprintf(fo, "\nRMSE (mm) by gap length, over markers x selection x position; the best\n"
+                "baseline is the one of linear, cubic, PCA-GF and donor with the lowest RMSE:\n\n%6s",
+            "len");
     for (me = 0; me < N_METHOD; me++)
         fprintf(fo, " %9s", method_names[me]);
-    fprintf(fo, "  gelos/cubic  gelos wins\n");
+    fprintf(fo, "  gelos/cubic  best baseline  gelos/best  gelos wins\n");
     for (li = 0; li < N_LEN; li++) {
         double se[N_METHOD] = {0};
         size_t n[N_METHOD] = {0}, wins = 0, buckets = 0;
@@ -660,12 +688,59 @@ static void report(FILE *fo, const dataset *ds, size_t sets,
                     wins += (size_t)win;
                     buckets++;
                 }
+        {
+            size_t bb = 0;
+            for (me = 1; me < 4; me++)
+                if (n[me] && (!n[bb] || se[me] / (double)n[me] < se[bb] / (double)n[bb]))
+                    bb = me;
+            fprintf(fo, "%6zu", lens[li]);
+            for (me = 0; me < N_METHOD; me++)
+                fprintf(fo, " %9.3f", n[me] ? sqrt(se[me] / (double)n[me]) : NAN);
+            fprintf(fo, "  %10.3f  %13s  %10.3f  %4zu/%zu\n",
+                    n[4] && n[1] ? sqrt(se[4] / (double)n[4]) / sqrt(se[1] / (double)n[1]) : NAN,
+                    method_names[bb],
+                    n[4] && n[bb] ? sqrt(se[4] / (double)n[4]) / sqrt(se[bb] / (double)n[bb]) : NAN,
+                    wins, buckets);
+        }
+    }
+    fprintf(fo, "\nmedian error (mm) by gap length (every sample of the length's buckets),\n"
+                "and the sets that diverged (an error beyond %.0f mm, left out above):\n\n%6s",
+            DIVERGED_MM, "len");
+    for (me = 0; me < N_METHOD; me++)
+        fprintf(fo, " %9s", method_names[me]);
+    fprintf(fo, "  diverged sets (per method)\n");
+    for (li = 0; li < N_LEN; li++) {
+        size_t dv[N_METHOD] = {0};
         fprintf(fo, "%6zu", lens[li]);
+        for (me = 0; me < N_METHOD; me++) {
+            size_t tot = 0, k = 0;
+            double *all, med = NAN;
+            for (ni = 0; ni < N_NM; ni++)
+                for (sel = 0; sel < 2; sel++)
+                    for (pos = 0; pos < 2; pos++) {
+                        tot += r[li][ni][sel][pos][me].n;
+                        dv[me] += r[li][ni][sel][pos][me].diverged;
+                    }
+            all = malloc((tot ? tot : 1) * sizeof *all);
+            for (ni = 0; ni < N_NM && all; ni++)
+                for (sel = 0; sel < 2; sel++)
+                    for (pos = 0; pos < 2; pos++) {
+                        acc *a = &r[li][ni][sel][pos][me];
+                        if (a->n)
+                            memcpy(all + k, a->errs, a->n * sizeof *all);
+                        k += a->n;
+                    }
+            if (all && tot) {
+                qsort(all, tot, sizeof *all, cmp_d);
+                med = tot % 2 ? all[tot / 2] : 0.5 * (all[tot / 2 - 1] + all[tot / 2]);
+            }
+            free(all);
+            fprintf(fo, " %9.3f", med);
+        }
+        fprintf(fo, " ");
         for (me = 0; me < N_METHOD; me++)
-            fprintf(fo, " %9.3f", n[me] ? sqrt(se[me] / (double)n[me]) : NAN);
-        fprintf(fo, "  %10.3f  %4zu/%zu\n",
-                n[4] && n[1] ? sqrt(se[4] / (double)n[4]) / sqrt(se[1] / (double)n[1]) : NAN, wins,
-                buckets);
+            fprintf(fo, " %zu", dv[me]);
+        fprintf(fo, "\n");
     }
     fprintf(fo, "\nvelocity jump at gap borders (mean |v_fill - v_true|, mm/s) and time:\n\n%-8s %12s %14s %8s\n",
             "method", "jump mm/s", "us/sample", "fails");
