@@ -197,12 +197,10 @@ gelos_status gelos_list_names(const char *dir, const char *suffix, char ***names
         if (e->d_name[0] == '.' || len <= ls || strcmp(e->d_name + len - ls, suffix) != 0)
             continue;
         if (m == cap) {
-            size_t nc = cap ? cap * 2 : 64;
-            char **nv = gelos_reallocarray(v, nc, sizeof *nv);
+            char **nv = gelos_grow(v, &cap, cap + 1, sizeof *nv, 64);
             if (!nv)
                 goto nomem;
             v = nv;
-            cap = nc;
         }
         if (!(v[m] = gelos_strndup(e->d_name, len - ls)))
             goto nomem;

@@ -73,14 +73,12 @@ static gelos_status truth_blinks(const char *path, const blink_take *t, size_t n
             gelos_span_to_size(fr, &frames, (size_t)1 << 40))
             goto bad;
         if (nw[i] == cap[i]) {
-            size_t nc = cap[i] ? 2 * cap[i] : 16;
-            gelos_blink *nb = gelos_reallocarray(want[i], nc, sizeof *nb);
+            gelos_blink *nb = gelos_grow(want[i], &cap[i], cap[i] + 1, sizeof *nb, 16);
             if (!nb) {
                 st = gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
                 goto done;
             }
             want[i] = nb;
-            cap[i] = nc;
         }
         want[i][nw[i]].start = onset;
         want[i][nw[i]].len = frames;

@@ -303,14 +303,12 @@ static gelos_status scan_dir(scan_ctx *c, const char *dir, int depth)
         if (e->d_name[0] == '.' || strcmp(e->d_name, "truth") == 0)
             continue;
         if (n == cap) {
-            size_t nc = cap ? cap * 2 : 64;
-            char **nv = gelos_reallocarray(names, nc, sizeof *nv);
+            char **nv = gelos_grow(names, &cap, cap + 1, sizeof *nv, 64);
             if (!nv) {
                 st = GELOS_ERR_NOMEM;
                 break;
             }
             names = nv;
-            cap = nc;
         }
         if (!(names[n] = gelos_strdup(e->d_name))) {
             st = GELOS_ERR_NOMEM;

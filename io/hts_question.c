@@ -233,14 +233,12 @@ static gelos_status qset_parse(const void *data, size_t n, const char *name, gel
                 goto fail;
             }
             if (q.n == cap) {
-                size_t nc = cap ? 2 * cap : 8;
-                char **np = gelos_reallocarray(q.patterns, nc, sizeof *np);
+                char **np = gelos_grow(q.patterns, &cap, cap + 1, sizeof *np, 8);
                 if (!np) {
                     st = gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1, "out of memory");
                     goto fail;
                 }
                 q.patterns = np;
-                cap = nc;
             }
             if (!(q.patterns[q.n] = gelos_span_dup(w))) {
                 st = gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1, "out of memory");
@@ -365,12 +363,10 @@ static gelos_status list_read(gelos_src *s, const char *name, char ***names, siz
         if (w.n == 0)
             continue;
         if (*n == cap) {
-            size_t nc = cap ? 2 * cap : 64;
-            char **nn = gelos_reallocarray(*names, nc, sizeof *nn);
+            char **nn = gelos_grow(*names, &cap, cap + 1, sizeof *nn, 64);
             if (!nn)
                 break;
             *names = nn;
-            cap = nc;
         }
         if (!((*names)[*n] = gelos_span_dup(w)))
             break;

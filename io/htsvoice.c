@@ -575,12 +575,10 @@ static gelos_status h_gv_off(hv *h, unsigned long line, const char *ls, gelos_sp
             w = gelos_span_trim(w);
         }
         if (v->n_gv_off == cap) {
-            size_t nc = cap ? 2 * cap : 8;
-            char **np = gelos_reallocarray(v->gv_off, nc, sizeof *np);
+            char **np = gelos_grow(v->gv_off, &cap, cap + 1, sizeof *np, 8);
             if (!np)
                 return h_nomem(h);
             v->gv_off = np;
-            cap = nc;
         }
         if (!(p = gelos_span_dup(w)))
             return h_nomem(h);
@@ -987,14 +985,12 @@ static gelos_status t_question(hv *h, tok *t, size_t qs_at)
             goto done;
         }
         if (n == cap) {
-            size_t nc = cap ? 2 * cap : 16;
-            char **np = gelos_reallocarray(pats, nc, sizeof *np);
+            char **np = gelos_grow(pats, &cap, cap + 1, sizeof *np, 16);
             if (!np) {
                 st = h_nomem(h);
                 goto done;
             }
             pats = np;
-            cap = nc;
         }
         if (!(pats[n] = gelos_span_dup(w))) {
             st = h_nomem(h);

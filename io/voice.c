@@ -774,14 +774,12 @@ static gelos_status rd_question(rd *r, gelos_hts_qset *qs)
             goto done;
         }
         if (n == cap) {
-            size_t nc = cap ? 2 * cap : 8;
-            char **np = gelos_reallocarray(pats, nc, sizeof *np);
+            char **np = gelos_grow(pats, &cap, cap + 1, sizeof *np, 8);
             if (!np) {
                 st = rd_nomem(r);
                 goto done;
             }
             pats = np;
-            cap = nc;
         }
         if (!(pats[n] = gelos_span_dup(w))) {
             st = rd_nomem(r);

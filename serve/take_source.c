@@ -167,12 +167,10 @@ static gelos_status list_takes(const char *dir, char ***names, size_t *n, gelos_
         if (l < 5 || strcmp(e->d_name + l - 4, ".c3d") != 0 || e->d_name[0] == '.')
             continue;
         if (k == cap) {
-            size_t nc = cap ? 2 * cap : 64;
-            char **nv = gelos_reallocarray(v, nc, sizeof *v);
+            char **nv = gelos_grow(v, &cap, cap + 1, sizeof *v, 64);
             if (!nv)
                 goto nomem;
             v = nv;
-            cap = nc;
         }
         if (!(v[k] = gelos_strdup(e->d_name)))
             goto nomem;
