@@ -145,7 +145,25 @@ typedef struct builder {
     gelos_corpus_data *sd;
     size_t cap_takes, cap_frames;
     long *neutral_frame; /* [n_takes] */
+    int fill_on_add;     /* no neutral to remove: each take's gaps filled as it comes,
+                            while its rows are in the cache */
+    size_t *last;        /* fill_columns' scratch */
 } builder;
+
+/* The gaps of take i's rows: per coordinate, linear in time; a marker
+ * never seen in a take is the neutral face itself (delta 0). */
+static gelos_status fill_take(builder *b, size_t i)
+{
+    gelos_corpus_data *sd = b->sd;
+    size_t len = sd->offset[i + 1] - sd->offset[i], fd = sd->face_dim;
+    if (len == 0)
+        return GELOS_OK;
+    if (!b->last && !(b->last = gelos_mallocarray(fd > 6 ? fd : 6, sizeof *b->last)))
+        return GELOS_ERR_NOMEM;
+    sd->n_filled += fill_columns(sd->face + sd->offset[i] * fd, len, fd, 0.0, b->last);
+    (void)fill_columns(sd->head + sd->offset[i] * 6, len, 6, 0.0, b->last);
+    return GELOS_OK;
+}
 
 static gelos_status builder_add(builder *b, const gelos_take *t, gelos_diag *d)
 {
@@ -248,7 +266,7 @@ static gelos_status builder_add(builder *b, const gelos_take *t, gelos_diag *d)
     sd->n = need;
     sd->n_takes = i + 1;
     sd->offset[i + 1] = need;
-    return GELOS_OK;
+    return b->fill_on_add ? fill_take(b, i) : GELOS_OK;
 }
 
 /* Neutral face and head position of one session: the named neutral frame
@@ -304,7 +322,6 @@ static gelos_status builder_finish(builder *b, int neutral_removed)
     size_t i, j, f, q, fd = sd->face_dim, n_sess = 0;
     double *fneu = NULL, *col = NULL;
     double hneu[3];
-    size_t *last = NULL;
     gelos_status st = GELOS_OK;
     sd->from_clean = neutral_removed;
     if (!neutral_removed) {
@@ -339,22 +356,12 @@ static gelos_status builder_finish(builder *b, int neutral_removed)
         for (j = 0; j < fd; j++)
             sd->neutral[j] /= (double)n_sess;
     }
-    /* gaps: per take and coordinate, linear in time; a marker never seen in
-     * a take is the neutral face itself (delta 0) */
-    if (!(last = gelos_mallocarray(fd > 6 ? fd : 6, sizeof *last))) {
-        st = GELOS_ERR_NOMEM;
-        goto done;
-    }
-    for (i = 0; i < sd->n_takes; i++) {
-        size_t len = sd->offset[i + 1] - sd->offset[i];
-        if (len == 0)
-            continue;
-        sd->n_filled += fill_columns(sd->face + sd->offset[i] * fd, len, fd, 0.0, last);
-        (void)fill_columns(sd->head + sd->offset[i] * 6, len, 6, 0.0, last);
-    }
+    /* the gaps after the neutral is removed (when there was one to remove) */
+    for (i = 0; !b->fill_on_add && i < sd->n_takes; i++)
+        if ((st = fill_take(b, i)) != GELOS_OK)
+            goto done;
     sd->n_filled /= 3;
 done:
-    gelos_free(last);
     gelos_free(fneu);
     gelos_free(col);
     return st;
@@ -371,11 +378,13 @@ gelos_status gelos_corpus_data_from_takes(const gelos_take *takes, size_t n, int
     b.sd = sd;
     if (n == 0)
         return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "no takes to segment");
+    b.fill_on_add = neutral_removed;
     for (i = 0; i < n && !st; i++)
         st = builder_add(&b, &takes[i], d);
     if (!st)
         st = builder_finish(&b, neutral_removed);
     gelos_free(b.neutral_frame);
+    gelos_free(b.last);
     if (st) {
         if (st == GELOS_ERR_NOMEM || st == GELOS_ERR_OVERFLOW)
             gelos_diag_set(d, st, "", 0, 0, -1, "out of memory assembling the corpus matrix");
@@ -611,6 +620,7 @@ gelos_status gelos_corpus_load(const char *corpus_dir, gelos_corpus_source sourc
         }
         pick[n_pick++] = i;
     }
+    b.fill_on_add = clean;
     memset(&rd, 0, sizeof rd);
     rd.dir = dir;
     rd.stems = stems;
@@ -655,6 +665,7 @@ done:
     reader_stop(&rd);
     gelos_free(pick);
     gelos_free(b.neutral_frame);
+    gelos_free(b.last);
     if (st)
         gelos_corpus_data_free(sd);
     for (i = 0; i < n_stems; i++)
