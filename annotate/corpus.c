@@ -309,19 +309,25 @@ static gelos_status mkdir_under(const char *base, const char *sub, gelos_diag *d
 
 /* The Method 2 features of the paper's Table 4: one PCA over the face and
  * the head translations (c->k components), then the three head rotations
- * as they are in the data. c->m2[N][k + 3]. */
-static gelos_status method2_features(ann_corpus *c, const gelos_corpus_data *sd, gelos_pca_model *m,
+ * as they are in the data. c->m2[N][k + 3].
+ * The rows [face | head translation] are built in sd->face itself, grown
+ * to N × (face_dim + 3) and filled from the last row back (each row moves
+ * to an offset at or past its own, above every row still to move), so the
+ * corpus is not held twice; sd->face is not the face matrix afterwards. */
+static gelos_status method2_features(ann_corpus *c, gelos_corpus_data *sd, gelos_pca_model *m,
                                      gelos_diag *d)
 {
     const size_t fd = sd->face_dim, D = fd + 3, K = c->k + 3;
-    double *X = gelos_mallocarray(sd->n * D + 1, sizeof *X);
+    double *X = gelos_reallocarray(sd->face, sd->n * D + 1, sizeof *X);
     gelos_status st;
-    if (!X || !(c->m2 = gelos_mallocarray(sd->n * K + 1, sizeof *c->m2))) {
-        gelos_free(X);
+    size_t r;
+    if (!X)
         return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
-    }
-    for (size_t r = 0; r < sd->n; r++) {
-        memcpy(X + r * D, sd->face + r * fd, fd * sizeof *X);
+    sd->face = X;
+    if (!(c->m2 = gelos_mallocarray(sd->n * K + 1, sizeof *c->m2)))
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    for (r = sd->n; r-- > 0;) {
+        memmove(X + r * D, X + r * fd, fd * sizeof *X);
         for (size_t q = 0; q < 3; q++)
             X[r * D + fd + q] = sd->head[r * 6 + q];
     }
@@ -329,12 +335,11 @@ static gelos_status method2_features(ann_corpus *c, const gelos_corpus_data *sd,
     if (st == GELOS_OK && m->n_comp < c->k)
         st = gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
                             "method 2 PCA has %zu components, %zu are needed", m->n_comp, c->k);
-    for (size_t r = 0; st == GELOS_OK && r < sd->n; r++) {
+    for (r = 0; st == GELOS_OK && r < sd->n; r++) {
         gelos_pca_model_project(m, X + r * D, c->k, c->m2 + r * K);
         for (size_t q = 0; q < 3; q++)
             c->m2[r * K + c->k + q] = sd->head[r * 6 + 3 + q];
     }
-    gelos_free(X);
     return st;
 }
 
