@@ -1032,6 +1032,51 @@ static take_job *new_jobs(const char *takes_dir, char **names, size_t n)
     return jobs;
 }
 
+/* The run's mutex and what its workers read; -1 when the mutex cannot be
+ * made. */
+static int run_start(run *r, const gelos_clean_opts *o, take_job *jobs, size_t n,
+                     gelos_progress_fn progress, void *ud)
+{
+    if (pthread_mutex_init(&r->mu, NULL) != 0)
+        return -1;
+    r->o = o;
+    r->jobs = jobs;
+    r->n_jobs = n;
+    r->progress = progress;
+    r->ud = ud;
+    r->total = 4 * n;
+    return 0;
+}
+
+/* 0, 1, ..., n - 1 in a fresh array (gelos_free), NULL when out of memory. */
+static size_t *identity_order(size_t n)
+{
+    size_t i, *order = gelos_mallocarray(n, sizeof *order);
+    for (i = 0; order && i < n; i++)
+        order[i] = i;
+    return order;
+}
+
+/* The reports, the outputs of takes the corpus no longer has removed
+ * (clean/ holds the takes of takes/ and nothing else), and clean/inputs.json
+ * committed; prov is released either way. */
+static gelos_status finish_outputs(const char *out_dir, take_job *jobs, char **names, size_t n,
+                                   gelos_neutral *neu, size_t n_sess, double rot_scale,
+                                   double trange, double rrange, gelos_clean_summary *sum,
+                                   size_t *hist, const gelos_clean_opts *o, gelos_prov *prov,
+                                   gelos_diag *d)
+{
+    gelos_status st = write_reports(out_dir, jobs, n, neu, n_sess, rot_scale, trange, rrange, sum,
+                                    hist, o, d);
+    if (!st)
+        st = gelos_prov_prune(out_dir, ".c3d", (const char *const *)names, n, d);
+    if (st) {
+        gelos_prov_free(prov);
+        return st;
+    }
+    return gelos_prov_commit(prov, d);
+}
+
 gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *o,
                                 gelos_progress_fn progress, void *ud, gelos_clean_summary *summary,
                                 gelos_diag *d)
@@ -1039,7 +1084,7 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
     gelos_clean_opts def;
     gelos_clean_summary sum;
     char *takes_dir = NULL, *out_dir = NULL, **names = NULL, **sessions = NULL;
-    size_t n_names = 0, i, s, n_sess = 0;
+    size_t n_names = 0, s, n_sess = 0;
     size_t hist[GELOS_GAP_BINS] = {0};
     take_job *jobs = NULL;
     gelos_neutral *neu = NULL;
@@ -1074,23 +1119,15 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
     if ((st = gelos_prov_check(corpus_dir, "clean", d)) != GELOS_OK)
         goto done;
     jobs = new_jobs(takes_dir, names, n_names);
-    order = gelos_mallocarray(n_names, sizeof *order);
+    order = identity_order(n_names);
     sessions = gelos_calloc(n_names, sizeof *sessions);
     if (!jobs || !order || !sessions)
         goto nomem;
-    for (i = 0; i < n_names; i++)
-        order[i] = i;
-    if (pthread_mutex_init(&r.mu, NULL) != 0) {
+    if (run_start(&r, o, jobs, n_names, progress, ud) != 0) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "cannot create a mutex");
         goto done;
     }
     mutex_ok = 1;
-    r.o = o;
-    r.jobs = jobs;
-    r.n_jobs = n_names;
-    r.progress = progress;
-    r.ud = ud;
-    r.total = 4 * n_names;
 
     if ((st = load_takes(&r, order, n_threads, sessions, &n_sess, d)) != GELOS_OK)
         goto done;
@@ -1110,13 +1147,8 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
     sum.n_sessions = n_sess;
     sum.rot_scale = rot_scale;
     sum.seconds = now_s() - t0;
-    st = write_reports(out_dir, jobs, n_names, neu, n_sess, rot_scale, trange, rrange, &sum, hist,
-                       o, d);
-    /* clean/ holds the takes of takes/ and nothing else */
-    if (!st)
-        st = gelos_prov_prune(out_dir, ".c3d", (const char *const *)names, n_names, d);
-    if (!st)
-        st = gelos_prov_commit(prov, d);
+    st = finish_outputs(out_dir, jobs, names, n_names, neu, n_sess, rot_scale, trange, rrange,
+                        &sum, hist, o, prov, d);
     prov = NULL;
     if (st)
         goto done;

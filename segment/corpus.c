@@ -681,6 +681,21 @@ static double lap(double *t0)
     return dt;
 }
 
+/* The dumps (--dump), the reports and pictures, then segment/inputs.json
+ * committed; prov is released either way. */
+static gelos_status write_outputs(seg_result *r, double *pc12, uint8_t *comp, gelos_prov *prov,
+                                  gelos_diag *d)
+{
+    const gelos_segment_opts *o = r->o;
+    gelos_status st;
+    if ((o->dump_dir && (st = write_dumps(r, pc12, comp, d))) || (st = seg_write_reports(r, d)) ||
+        (o->pictures && (st = seg_write_pictures(r, d)))) {
+        gelos_prov_free(prov);
+        return st;
+    }
+    return seg_prov_commit(r, prov, d);
+}
+
 gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_opts *o,
                                   gelos_progress_fn progress, void *ud,
                                   gelos_segment_summary *summary, gelos_diag *d)
@@ -754,15 +769,10 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
     if (progress && progress(ud, "reports", 2, 3))
         goto cancelled;
 
-    if (o->dump_dir && (st = write_dumps(&r, pc12, comp, d)))
-        goto done;
-    if ((st = seg_write_reports(&r, d)))
-        goto done;
-    if (o->pictures && (st = seg_write_pictures(&r, d)))
-        goto done;
-    if ((st = seg_prov_commit(&r, prov, d)))
-        goto done;
+    st = write_outputs(&r, pc12, comp, prov, d);
     prov = NULL;
+    if (st)
+        goto done;
     r.seconds[4] = now_s() - t0;
     if (summary)
         fill_summary(&r, hscale, summary);

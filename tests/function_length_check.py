@@ -24,7 +24,7 @@ core/afile.c core/alloc.c core/cleanup.c core/clocale.c core/diag.c core/figure.
 core/numparse.c core/rotation.c core/src.c core/status.c core/take.c core/text.c
 numeric/linalg.c numeric/sym_eig.c io/capture_rows.c io/fullctx.c io/htk_label.c io/htk_param.c
 io/hts_question.c io/json.c io/manifest.c io/neutral.c io/qtm_tsv.c io/textgrid.c io/tree.c
-corpus/classes.c corpus/pca.c corpus/split.c clean/donor.c clean/fill.c clean/model.c
+corpus/classes.c corpus/pca.c corpus/split.c clean/corpus.c segment/corpus.c annotate/corpus.c clean/donor.c clean/fill.c clean/model.c
 clean/spline.c clean/take.c segment/labels.c segment/pictures.c annotate/export.c
 annotate/review.c annotate/units.c hmm/blink.c hmm/blink_figure.c hmm/blink_file.c hmm/cluster.c
 hmm/eval.c hmm/generate.c hmm/mlpg.c hmm/train.c render/cv_adapter.cc render/cv_host.c
