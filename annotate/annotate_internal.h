@@ -12,15 +12,15 @@ enum { ANN_FLAG_FILLED = 1, ANN_FLAG_REVIEW = 2 };
 typedef struct ann_take {
     const char *name;
     double rate;
-    size_t n, off;         /* frames, first row in the corpus matrices */
-    uint8_t *cls;          /* [n] face classes */
+    size_t n, off; /* frames, first row in the corpus matrices */
+    uint8_t *cls;  /* [n] face classes */
     gelos_units face, head;
-    uint8_t *flags;        /* [n] ANN_FLAG_* or NULL when not loaded */
-    char *audio;           /* WAV of the take or NULL */
-    char *data_path;       /* clean/ or takes/ C3D the data came from */
+    uint8_t *flags;  /* [n] ANN_FLAG_* or NULL when not loaded */
+    char *audio;     /* WAV of the take or NULL */
+    char *data_path; /* clean/ or takes/ C3D the data came from */
     char data_hash[17];
-    int corrected;         /* labels from CORPUS/corrections/ */
-    int stale;             /* ... made on other data */
+    int corrected; /* labels from CORPUS/corrections/ */
+    int stale;     /* ... made on other data */
     int test, train;
     char seq[128];
     size_t n_filled, n_review; /* frames */
@@ -33,12 +33,12 @@ typedef struct ann_corpus {
     const gelos_annotate_opts *o;
     size_t n_takes;
     ann_take *takes;
-    size_t k;              /* PCs kept */
-    double *face_pc;       /* [N][k] */
-    double *head_pc;       /* [N][k], PC1 oriented (head_sign applied) */
-    double *pitch;         /* [N] head pitch */
-    double *m2;            /* [N][k + 3]: Method 2 statics (face + head translation PCs,
-                              head rotations) */
+    size_t k;        /* PCs kept */
+    double *face_pc; /* [N][k] */
+    double *head_pc; /* [N][k], PC1 oriented (head_sign applied) */
+    double *pitch;   /* [N] head pitch */
+    double *m2;      /* [N][k + 3]: Method 2 statics (face + head translation PCs,
+                        head rotations) */
     int head_sign;
 } ann_corpus;
 

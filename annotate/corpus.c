@@ -126,8 +126,9 @@ static gelos_status load_model(const char *corpus, const char *file, const doubl
     if (ann_exists(path)) {
         st = gelos_pca_model_read_path(path, m, d);
         if (st == GELOS_OK && (m->dim != dim || m->n_comp < k)) {
-            gelos_diag_warn(d, "%s: %zu dimensions and %zu components, the data has %zu "
-                               "dimensions and %zu are needed; fitting a new model",
+            gelos_diag_warn(d,
+                            "%s: %zu dimensions and %zu components, the data has %zu "
+                            "dimensions and %zu are needed; fitting a new model",
                             path, m->dim, m->n_comp, dim, k);
             gelos_pca_model_free(m);
         } else if (st == GELOS_OK) {
@@ -151,8 +152,8 @@ static gelos_status load_model(const char *corpus, const char *file, const doubl
  * present (*corrected = 1), else `dir`/<utt>.<kind>.lab. NOT_FOUND when
  * neither exists and `required`. */
 static gelos_status read_lab(const char *corr_dir, const char *dir, const char *utt,
-                             const char *kind, int required, const ann_take *t,
-                             gelos_htk_lab *lab, int *corrected, gelos_diag *d)
+                             const char *kind, int required, const ann_take *t, gelos_htk_lab *lab,
+                             int *corrected, gelos_diag *d)
 {
     static const char *const face_names[] = {"A", "B", "C", NULL};
     static const char *const head_names[] = {"neutral", "osc", NULL};
@@ -334,13 +335,11 @@ static gelos_status method2_features(ann_corpus *c, gelos_corpus_data *sd, gelos
     return st;
 }
 
-static gelos_status write_method2_pca(const ann_corpus *c, const gelos_pca_model *m,
-                                      gelos_diag *d)
+static gelos_status write_method2_pca(const ann_corpus *c, const gelos_pca_model *m, gelos_diag *d)
 {
     char *p = gelos_asprintf("%s/hts/method2/pca.txt", c->dir);
-    gelos_status st =
-        p ? gelos_pca_model_write_path(p, m, d) : gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0,
-                                                                 -1, "out of memory");
+    gelos_status st = p ? gelos_pca_model_write_path(p, m, d)
+                        : gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
     gelos_free(p);
     return st;
 }
@@ -352,12 +351,12 @@ typedef struct stream_out {
     const ann_corpus *c;
     int stream, head;
     const char *kind;
-    char *root;            /* CORPUS/hts/<kind> */
-    size_t k;              /* statics */
+    char *root;                 /* CORPUS/hts/<kind> */
+    size_t k;                   /* statics */
     gelos_htk_lab *mono, *full; /* [n_takes] */
-    const char **names;    /* [n_takes] */
+    const char **names;         /* [n_takes] */
     strset train_full, all_full, monos;
-    size_t max_pos;        /* most oscillations in a laugh */
+    size_t max_pos; /* most oscillations in a laugh */
 } stream_out;
 
 /* root/<rel> into *p (freed first). */
@@ -394,7 +393,8 @@ static gelos_status stream_take(stream_out *so, size_t i, gelos_diag *d)
             so->max_pos = u->u[s].pos;
     for (s = 0; s < so->full[i].n; s++)
         if ((st = strset_add(&so->all_full, so->full[i].segs[s].label)) != GELOS_OK ||
-            (t->train && (st = strset_add(&so->train_full, so->full[i].segs[s].label)) != GELOS_OK) ||
+            (t->train &&
+             (st = strset_add(&so->train_full, so->full[i].segs[s].label)) != GELOS_OK) ||
             (st = strset_add(&so->monos, so->mono[i].segs[s].label)) != GELOS_OK)
             return gelos_diag_set(d, st, NULL, 0, 0, -1, "out of memory");
     if (!(p = gelos_asprintf("%s/labels/mono/%s.lab", so->root, t->name)) ||
@@ -446,8 +446,8 @@ static gelos_status stream_lists(stream_out *so, size_t *n_questions, gelos_diag
         (st = gelos_hts_list_write_path(p, (const char *const *)so->monos.s, so->monos.n, d)) !=
             GELOS_OK ||
         (st = stream_path(so, "lists/full.list", &p, d)) != GELOS_OK ||
-        (st = gelos_hts_list_write_path(p, (const char *const *)so->train_full.s,
-                                        so->train_full.n, d)) != GELOS_OK ||
+        (st = gelos_hts_list_write_path(p, (const char *const *)so->train_full.s, so->train_full.n,
+                                        d)) != GELOS_OK ||
         (st = stream_path(so, "lists/full_all.list", &p, d)) != GELOS_OK ||
         (st = gelos_hts_list_write_path(p, (const char *const *)so->all_full.s, so->all_full.n,
                                         d)) != GELOS_OK)
@@ -512,17 +512,20 @@ static gelos_status stream_manifest(const stream_out *so, size_t n_questions, ge
     gelos_json_begin_object(&j, NULL);
     gelos_json_str(&j, "generator", "gelos " GELOS_VERSION_STRING);
     gelos_json_str(&j, "stream", so->kind);
-    gelos_json_str(&j, "layout", "HTS demo (data/): labels/{mono,full}/, labels/{mono,full}.mlf, "
-                                 "lists/, questions/, cmp/, win/, scp/");
-    gelos_json_str(&j, "label_format", head ? "LL^L-C+R=RR@P_N (annotate/gelos_annotate.h)"
-                                            : "L-C+R (annotate/gelos_annotate.h)");
+    gelos_json_str(&j, "layout",
+                   "HTS demo (data/): labels/{mono,full}/, labels/{mono,full}.mlf, "
+                   "lists/, questions/, cmp/, win/, scp/");
+    gelos_json_str(&j, "label_format",
+                   head ? "LL^L-C+R=RR@P_N (annotate/gelos_annotate.h)"
+                        : "L-C+R (annotate/gelos_annotate.h)");
     gelos_json_str(&j, "label_time_units", "100 ns");
     gelos_json_int(&j, "states", head ? 7 : 5);
     gelos_json_begin_object(&j, "cmp");
     gelos_json_str(&j, "byte_order", "big-endian");
     gelos_json_str(&j, "parm_kind", "USER");
     gelos_json_int(&j, "parm_kind_code", GELOS_HTK_USER);
-    gelos_json_int(&j, "samp_period", c->n_takes ? (long long)floor(1e7 / c->takes[0].rate + 0.5) : 0);
+    gelos_json_int(&j, "samp_period",
+                   c->n_takes ? (long long)floor(1e7 / c->takes[0].rate + 0.5) : 0);
     gelos_json_int(&j, "statics", (long long)so->k);
     gelos_json_int(&j, "vector_size", (long long)(3 * so->k));
     gelos_json_str(&j, "statics_are",
@@ -536,8 +539,9 @@ static gelos_status stream_manifest(const stream_out *so, size_t n_questions, ge
     gelos_json_str(&j, NULL, "win/pc.win2: -0.5 0 0.5");
     gelos_json_str(&j, NULL, "win/pc.win3: 1 -2 1");
     gelos_json_end_array(&j);
-    gelos_json_str(&j, "edges", "frames outside the take repeat the first / last frame "
-                                "(SPTK delta -d convention)");
+    gelos_json_str(&j, "edges",
+                   "frames outside the take repeat the first / last frame "
+                   "(SPTK delta -d convention)");
     gelos_json_end_object(&j);
     gelos_json_int(&j, "n_takes", (long long)c->n_takes);
     gelos_json_int(&j, "n_mono", (long long)so->monos.n);
@@ -569,7 +573,7 @@ static gelos_status write_stream(const ann_corpus *c, int stream, gelos_annotate
                                  gelos_diag *d)
 {
     static const char *const subs[] = {"labels/mono", "labels/full", "cmp", "lists",
-                                       "questions", "win", "scp"};
+                                       "questions",   "win",         "scp"};
     stream_out so;
     size_t i, n_questions = 0;
     gelos_status st = GELOS_OK;
@@ -796,8 +800,9 @@ static gelos_status label_take(ann_corpus *c, ann_take *t, const char *corr_dir,
         if (recorded[0] && strcmp(recorded, t->data_hash) != 0) {
             t->stale = 1;
             sum->n_stale++;
-            gelos_diag_warn(d, "take %s: its correction was made on data with hash %s, the data "
-                               "now has %s; the correction is still used, review it",
+            gelos_diag_warn(d,
+                            "take %s: its correction was made on data with hash %s, the data "
+                            "now has %s; the correction is still used, review it",
                             t->name, recorded, t->data_hash);
         }
     }
@@ -932,8 +937,8 @@ static gelos_status choose_split(ann_corpus *c, gelos_annotate_summary *sum, gel
 
 /* Head units of take t against o->truth_dir/<utt>.{head,face}.lab, when
  * both are there, added to sum->score. */
-static gelos_status score_take(const ann_corpus *c, const ann_take *t,
-                               gelos_annotate_summary *sum, gelos_diag *d)
+static gelos_status score_take(const ann_corpus *c, const ann_take *t, gelos_annotate_summary *sum,
+                               gelos_diag *d)
 {
     const gelos_annotate_opts *o = c->o;
     gelos_htk_lab th, tf;
@@ -1007,7 +1012,8 @@ static gelos_status write_hts(const ann_corpus *c, const char *face_dir, const g
         (st = write_stream(c, 0, sum, d)) != GELOS_OK ||
         (st = write_stream(c, 1, sum, d)) != GELOS_OK ||
         (st = write_stream(c, 2, sum, d)) != GELOS_OK ||
-        (st = write_method2_pca(c, m2, d)) != GELOS_OK || (st = write_report(c, sum, d)) != GELOS_OK) {
+        (st = write_method2_pca(c, m2, d)) != GELOS_OK ||
+        (st = write_report(c, sum, d)) != GELOS_OK) {
         gelos_prov_free(prov);
         return st;
     }
@@ -1094,8 +1100,8 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
                                 d)) != GELOS_OK)
         goto done;
     gelos_head_rotation_scale(sd.head, sd.n, hscale);
-    if ((st = load_model(corpus_dir, "pca_face.txt", sd.face, sd.n, sd.face_dim, NULL, "face",
-                         c.k, &fm, &sum.face_model_from_segment, d)) != GELOS_OK ||
+    if ((st = load_model(corpus_dir, "pca_face.txt", sd.face, sd.n, sd.face_dim, NULL, "face", c.k,
+                         &fm, &sum.face_model_from_segment, d)) != GELOS_OK ||
         (st = load_model(corpus_dir, "pca_head.txt", sd.head, sd.n, 6, hscale, "head", c.k, &hm,
                          &sum.head_model_from_segment, d)) != GELOS_OK)
         goto done;

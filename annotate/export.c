@@ -61,11 +61,12 @@ static gelos_status emit_tiers(const ann_take *t, add_fn add, void *ud, int skip
     size_t i;
     gelos_status st;
     for (i = 0; i < t->face.n; i++)
-        if ((st = add(ud, 0, (double)t->face.u[i].start / t->rate, (double)t->face.u[i].end / t->rate,
-                      face_text(t->face.u[i].cls))) != GELOS_OK)
+        if ((st = add(ud, 0, (double)t->face.u[i].start / t->rate,
+                      (double)t->face.u[i].end / t->rate, face_text(t->face.u[i].cls))) != GELOS_OK)
             return st;
     for (i = 0; i < t->head.n; i++)
-        if ((st = add(ud, 1, (double)t->head.u[i].start / t->rate, (double)t->head.u[i].end / t->rate,
+        if ((st = add(ud, 1, (double)t->head.u[i].start / t->rate,
+                      (double)t->head.u[i].end / t->rate,
                       gelos_head_unit_name(t->head.u[i].cls))) != GELOS_OK)
             return st;
     if (!t->flags) {
@@ -302,8 +303,9 @@ gelos_status ann_export_take(const ann_corpus *c, ann_take *t, size_t *n_kept, g
     if (c->o->textgrid) {
         if (!may_write(c->dir, tgp, tgr, t->name, now)) {
             (*n_kept)++;
-            gelos_diag_warn(d, "%s was edited since gelos wrote it and is not imported: left "
-                               "as it is (run 'gelos import' to use it)",
+            gelos_diag_warn(d,
+                            "%s was edited since gelos wrote it and is not imported: left "
+                            "as it is (run 'gelos import' to use it)",
                             tgp);
         } else {
             if ((st = gelos_textgrid_add_tier(&tg, "face", 0, NULL)) != GELOS_OK ||
@@ -320,8 +322,9 @@ gelos_status ann_export_take(const ann_corpus *c, ann_take *t, size_t *n_kept, g
     if (c->o->eaf) {
         if (!may_write(c->dir, eafp, eafr, t->name, now)) {
             (*n_kept)++;
-            gelos_diag_warn(d, "%s was edited since gelos wrote it and is not imported: left "
-                               "as it is (run 'gelos import' to use it)",
+            gelos_diag_warn(d,
+                            "%s was edited since gelos wrote it and is not imported: left "
+                            "as it is (run 'gelos import' to use it)",
                             eafp);
         } else {
             if (!(e.author = gelos_strdup("gelos"))) {
@@ -396,8 +399,9 @@ gelos_status ann_export_prune(const ann_corpus *c, size_t *n_kept, gelos_diag *d
                 st = GELOS_ERR_NOMEM;
             else if (e < 2 && !may_write(c->dir, p, rec, names[i], now)) {
                 (*n_kept)++;
-                gelos_diag_warn(d, "%s: take %s is no longer in the corpus, but the file was "
-                                   "edited since gelos wrote it: left as it is",
+                gelos_diag_warn(d,
+                                "%s: take %s is no longer in the corpus, but the file was "
+                                "edited since gelos wrote it: left as it is",
                                 p, names[i]);
             } else {
                 remove(p);

@@ -174,9 +174,9 @@ typedef struct gelos_osc_score {
     size_t n_takes;
     size_t n_true, n_found, n_match; /* boundaries */
     double precision, recall, f1;
-    size_t n_laughs, n_count_exact;  /* laughs of the truth face labels */
+    size_t n_laughs, n_count_exact; /* laughs of the truth face labels */
     double count_exact_rate;
-    size_t table_found[6];           /* laughs with 0, 1, 2, 3, 4, >=5 oscillations found */
+    size_t table_found[6]; /* laughs with 0, 1, 2, 3, 4, >=5 oscillations found */
     size_t table_true[6];
 } gelos_osc_score;
 
@@ -186,34 +186,34 @@ typedef struct gelos_osc_score {
  * middle lies in it (extended by `margin` seconds each side). Adds to acc;
  * call gelos_osc_score_finish to compute the rates. */
 GELOS_API gelos_status gelos_osc_score_take(const gelos_units *found, const gelos_units *true_head,
-                                            const gelos_units *true_face, double rate,
-                                            size_t tol, double margin, gelos_osc_score *acc);
+                                            const gelos_units *true_face, double rate, size_t tol,
+                                            double margin, gelos_osc_score *acc);
 GELOS_API void gelos_osc_score_finish(gelos_osc_score *acc);
 
 /* ---- the corpus stage ---------------------------------------------------------- */
 
 typedef struct gelos_annotate_opts {
     gelos_osc_opts osc;
-    gelos_osc_signal signal;     /* default GELOS_OSC_PC1_PITCH */
-    const char *face_labels_dir; /* <utt>.face.lab; NULL: CORPUS/segment/labels */
-    const char *truth_dir;       /* score head units against DIR/<utt>.head.lab when set */
-    size_t n_pcs;                /* statics per stream, default 4 */
-    int write_hts;               /* CORPUS/hts/, default 1 */
-    int review;                  /* CORPUS/review/, default 1 */
+    gelos_osc_signal signal;       /* default GELOS_OSC_PC1_PITCH */
+    const char *face_labels_dir;   /* <utt>.face.lab; NULL: CORPUS/segment/labels */
+    const char *truth_dir;         /* score head units against DIR/<utt>.head.lab when set */
+    size_t n_pcs;                  /* statics per stream, default 4 */
+    int write_hts;                 /* CORPUS/hts/, default 1 */
+    int review;                    /* CORPUS/review/, default 1 */
     gelos_figure_sink figure_sink; /* draws the review pictures (render's
                                     * gelos_figure_sink_png); NULL, the default: only
                                     * the index is written */
     void *figure_ud;
-    int exports;                 /* CORPUS/annotations/, default 1 */
-    int textgrid, eaf;           /* export formats, default 1 and 1 */
-    size_t n_test;               /* test takes when the manifest has no test_split, 19 */
-    uint64_t split_seed;         /* default 1 */
-    const char *only;            /* one take, or NULL for all (exports and review) */
-    const char *video_ext;       /* the index shows review/<utt>.<ext>: "mp4" or "webm" played
-                                    in the page, "avi" linked; NULL: no videos (default) */
-    unsigned threads;            /* review pictures drawn by this many workers at once (the
-                                    figure sink is called from each), 0 = one per CPU
-                                    (default); the bytes written do not depend on it */
+    int exports;           /* CORPUS/annotations/, default 1 */
+    int textgrid, eaf;     /* export formats, default 1 and 1 */
+    size_t n_test;         /* test takes when the manifest has no test_split, 19 */
+    uint64_t split_seed;   /* default 1 */
+    const char *only;      /* one take, or NULL for all (exports and review) */
+    const char *video_ext; /* the index shows review/<utt>.<ext>: "mp4" or "webm" played
+                              in the page, "avi" linked; NULL: no videos (default) */
+    unsigned threads;      /* review pictures drawn by this many workers at once (the
+                              figure sink is called from each), 0 = one per CPU
+                              (default); the bytes written do not depend on it */
 } gelos_annotate_opts;
 
 GELOS_API void gelos_annotate_opts_default(gelos_annotate_opts *o);
@@ -221,14 +221,14 @@ GELOS_API void gelos_annotate_opts_default(gelos_annotate_opts *o);
 typedef struct gelos_annotate_summary {
     size_t n_takes, n_frames;
     size_t n_laughs, n_osc;
-    size_t osc_table[6];      /* laughs with 0, 1, 2, 3, 4, >=5 oscillations (paper Table 3) */
+    size_t osc_table[6]; /* laughs with 0, 1, 2, 3, 4, >=5 oscillations (paper Table 3) */
     size_t n_train, n_test;
-    size_t n_corrected;       /* takes whose labels come from imported corrections */
-    size_t n_stale;           /* ... whose data changed since the correction was made */
-    size_t n_edited_kept;     /* exports left alone: edited since written and not imported */
+    size_t n_corrected;              /* takes whose labels come from imported corrections */
+    size_t n_stale;                  /* ... whose data changed since the correction was made */
+    size_t n_edited_kept;            /* exports left alone: edited since written and not imported */
     size_t n_full_face, n_full_head; /* distinct full-context labels */
-    int head_sign;            /* +1 / -1: sign applied to head PC1 (see above) */
-    double head_pitch_corr;   /* correlation of the oriented PC1 with pitch */
+    int head_sign;                   /* +1 / -1: sign applied to head PC1 (see above) */
+    double head_pitch_corr;          /* correlation of the oriented PC1 with pitch */
     int face_model_from_segment, head_model_from_segment;
     int scored;
     gelos_osc_score score;
@@ -305,11 +305,10 @@ typedef struct gelos_annotate_record {
 
 /* `r` is overwritten; left empty (n = 0) on failure (GELOS_ERR_FORMAT with
  * the line for a line that is not 16 hex digits or a third hash). */
-GELOS_API gelos_status gelos_annotate_record_read_path(const char *path,
-                                                       gelos_annotate_record *r, gelos_diag *d);
-GELOS_API gelos_status gelos_annotate_record_read_mem(const void *data, size_t n,
-                                                      const char *name, gelos_annotate_record *r,
-                                                      gelos_diag *d);
+GELOS_API gelos_status gelos_annotate_record_read_path(const char *path, gelos_annotate_record *r,
+                                                       gelos_diag *d);
+GELOS_API gelos_status gelos_annotate_record_read_mem(const void *data, size_t n, const char *name,
+                                                      gelos_annotate_record *r, gelos_diag *d);
 
 #ifdef __cplusplus
 }

@@ -46,8 +46,9 @@ static const char *canon(const char *text, int head, char *buf, size_t n)
             return "osc";
         return NULL;
     }
-    if (s.n == 1 && (toupper((unsigned char)s.p[0]) == 'A' || toupper((unsigned char)s.p[0]) == 'B' ||
-                     toupper((unsigned char)s.p[0]) == 'C')) {
+    if (s.n == 1 &&
+        (toupper((unsigned char)s.p[0]) == 'A' || toupper((unsigned char)s.p[0]) == 'B' ||
+         toupper((unsigned char)s.p[0]) == 'C')) {
         buf[0] = (char)toupper((unsigned char)s.p[0]);
         buf[1] = 0;
         return buf;
@@ -81,8 +82,8 @@ static gelos_status write_tier(const char *corpus, const char *utt, const char *
         }
         if ((st = gelos_htk_lab_add(&lab, (long long)floor(sg[i].t0 * 1e7 + 0.5),
                                     (long long)floor(sg[i].t1 * 1e7 + 0.5), l)) != GELOS_OK) {
-            st = gelos_diag_set(d, st, src, 0, 0, -1, "tier \"%s\", interval %zu: bad times",
-                                tier, i + 1);
+            st = gelos_diag_set(d, st, src, 0, 0, -1, "tier \"%s\", interval %zu: bad times", tier,
+                                i + 1);
             goto done;
         }
     }

@@ -32,10 +32,10 @@ gelos_status ann_prov_begin(const ann_corpus *c, const char *face_dir, gelos_pro
     const gelos_annotate_opts *o = c->o;
     size_t i;
     gelos_status st;
-    char *text = gelos_asprintf("n_pcs=%zu n_test=%zu split_seed=%llu face_labels=%s osc.margin=%.17g",
-                                c->k, o->n_test, (unsigned long long)o->split_seed,
-                                o->face_labels_dir ? o->face_labels_dir : "segment",
-                                o->osc.margin);
+    char *text =
+        gelos_asprintf("n_pcs=%zu n_test=%zu split_seed=%llu face_labels=%s osc.margin=%.17g", c->k,
+                       o->n_test, (unsigned long long)o->split_seed,
+                       o->face_labels_dir ? o->face_labels_dir : "segment", o->osc.margin);
     if (!text)
         return gelos_diag_set(d, GELOS_ERR_NOMEM, c->dir, 0, 0, -1, "out of memory");
     st = gelos_prov_begin(c->dir, "annotate", text, p, d);
@@ -43,8 +43,8 @@ gelos_status ann_prov_begin(const ann_corpus *c, const char *face_dir, gelos_pro
     for (i = 0; i < c->n_takes && !st; i++) {
         const ann_take *t = &c->takes[i];
         if (!(st = add_if(*p, c->dir, t->name, gelos_strdup(t->data_path), d)) &&
-            !(st = add_if(*p, c->dir, t->name,
-                          gelos_asprintf("%s/%s.face.lab", face_dir, t->name), d)) &&
+            !(st = add_if(*p, c->dir, t->name, gelos_asprintf("%s/%s.face.lab", face_dir, t->name),
+                          d)) &&
             !(st = add_if(*p, c->dir, t->name,
                           gelos_asprintf("%s/corrections/%s.face.lab", c->dir, t->name), d)) &&
             !(st = add_if(*p, c->dir, t->name,
@@ -79,8 +79,8 @@ gelos_status ann_prune(const ann_corpus *c, const char *const *dirs, const char 
 {
     const char **names = take_names(c);
     size_t i;
-    gelos_status st = names ? GELOS_OK
-                            : gelos_diag_set(d, GELOS_ERR_NOMEM, c->dir, 0, 0, -1, "out of memory");
+    gelos_status st =
+        names ? GELOS_OK : gelos_diag_set(d, GELOS_ERR_NOMEM, c->dir, 0, 0, -1, "out of memory");
     for (i = 0; i < n && !st; i++) {
         char *dir = gelos_asprintf("%s/%s", c->dir, dirs[i]);
         st = dir ? gelos_prov_prune(dir, suffixes[i], names, c->n_takes, d)
@@ -96,8 +96,8 @@ gelos_status ann_prov_commit(const ann_corpus *c, gelos_prov *p, gelos_diag *d)
     /* the HTS corpus holds the takes read and nothing else (its lists and
      * scp files are written from them) */
     static const char *const dirs[] = {
-        "hts/face/labels/mono", "hts/face/labels/full", "hts/face/cmp",
-        "hts/head/labels/mono", "hts/head/labels/full", "hts/head/cmp",
+        "hts/face/labels/mono",    "hts/face/labels/full",    "hts/face/cmp",
+        "hts/head/labels/mono",    "hts/head/labels/full",    "hts/head/cmp",
         "hts/method2/labels/mono", "hts/method2/labels/full", "hts/method2/cmp"};
     static const char *const sufs[] = {".lab", ".lab", ".cmp", ".lab", ".lab",
                                        ".cmp", ".lab", ".lab", ".cmp"};

@@ -70,9 +70,12 @@ static gelos_status meta_read_src(gelos_src *s, void *out, gelos_diag *d)
         if (memchr(l.p, 0, l.n))
             return gelos_diag_set(d, GELOS_ERR_FORMAT, name, (unsigned long)lineno, 0, -1,
                                   "a NUL byte in the line");
-        bit = gelos_span_ieq(key, "data_hash") ? 1 : gelos_span_ieq(key, "data_file") ? 2
-              : gelos_span_ieq(key, "source")  ? 4 : gelos_span_ieq(key, "source_hash") ? 8
-              : gelos_span_ieq(key, "tiers")   ? 16 : 0;
+        bit = gelos_span_ieq(key, "data_hash")     ? 1
+              : gelos_span_ieq(key, "data_file")   ? 2
+              : gelos_span_ieq(key, "source")      ? 4
+              : gelos_span_ieq(key, "source_hash") ? 8
+              : gelos_span_ieq(key, "tiers")       ? 16
+                                                   : 0;
         if (!bit)
             continue;
         if (seen & bit)
@@ -81,15 +84,17 @@ static gelos_status meta_read_src(gelos_src *s, void *out, gelos_diag *d)
         seen |= bit;
         if (bit == 1 || bit == 8) {
             if (!is_hash(v))
-                return gelos_diag_set(d, GELOS_ERR_FORMAT, name, (unsigned long)lineno, (unsigned long)(sp + 2), -1,
+                return gelos_diag_set(d, GELOS_ERR_FORMAT, name, (unsigned long)lineno,
+                                      (unsigned long)(sp + 2), -1,
                                       "expected 16 hexadecimal digits after '%.*s', found \"%.*s\"",
                                       (int)key.n, key.p, (int)(v.n > 40 ? 40 : v.n), v.p);
             copy_hash(v, bit == 1 ? m->data_hash : m->source_hash);
         } else if (bit == 2 || bit == 4) {
             char **dst = bit == 2 ? &m->data_file : &m->source;
             if (v.n == 0)
-                return gelos_diag_set(d, GELOS_ERR_FORMAT, name, (unsigned long)lineno, (unsigned long)(sp + 1), -1,
-                                      "expected a path after '%.*s'", (int)key.n, key.p);
+                return gelos_diag_set(d, GELOS_ERR_FORMAT, name, (unsigned long)lineno,
+                                      (unsigned long)(sp + 1), -1, "expected a path after '%.*s'",
+                                      (int)key.n, key.p);
             if (!(*dst = gelos_strndup(v.p, v.n)))
                 return gelos_diag_set(d, GELOS_ERR_NOMEM, name, (unsigned long)lineno, 0, -1,
                                       "out of memory");
@@ -133,8 +138,7 @@ gelos_status gelos_annotate_meta_read_src(gelos_src *s, gelos_annotate_meta *m, 
     return meta_door(meta_read_src(s, m, d), m);
 }
 
-gelos_status gelos_annotate_meta_read_path(const char *path, gelos_annotate_meta *m,
-                                           gelos_diag *d)
+gelos_status gelos_annotate_meta_read_path(const char *path, gelos_annotate_meta *m, gelos_diag *d)
 {
     memset(m, 0, sizeof *m);
     return meta_door(gelos_read_path(path, meta_read_src, m, d), m);
@@ -150,16 +154,13 @@ gelos_status gelos_annotate_meta_read_mem(const void *data, size_t n, const char
 char *gelos_annotate_meta_format(const gelos_annotate_meta *m)
 {
     /* absent fields are left out, so the text reads back as `m` */
-    return gelos_asprintf("%s%s%s%s%s%s%s%s%s%s%s%stiers%s%s\n",
-                          m->data_hash[0] ? "data_hash " : "", m->data_hash,
-                          m->data_hash[0] ? "\n" : "",
-                          m->data_file ? "data_file " : "", m->data_file ? m->data_file : "",
-                          m->data_file ? "\n" : "",
-                          m->source ? "source " : "", m->source ? m->source : "",
-                          m->source ? "\n" : "",
-                          m->source_hash[0] ? "source_hash " : "", m->source_hash,
-                          m->source_hash[0] ? "\n" : "",
-                          m->tiers & 1 ? " face" : "", m->tiers & 2 ? " head" : "");
+    return gelos_asprintf(
+        "%s%s%s%s%s%s%s%s%s%s%s%stiers%s%s\n", m->data_hash[0] ? "data_hash " : "", m->data_hash,
+        m->data_hash[0] ? "\n" : "", m->data_file ? "data_file " : "",
+        m->data_file ? m->data_file : "", m->data_file ? "\n" : "", m->source ? "source " : "",
+        m->source ? m->source : "", m->source ? "\n" : "", m->source_hash[0] ? "source_hash " : "",
+        m->source_hash, m->source_hash[0] ? "\n" : "", m->tiers & 1 ? " face" : "",
+        m->tiers & 2 ? " head" : "");
 }
 
 static gelos_status record_read_src(gelos_src *s, void *out, gelos_diag *d)

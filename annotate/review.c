@@ -145,8 +145,8 @@ typedef struct review_pool {
     const ann_corpus *c;
     const size_t *idx; /* takes to draw */
     size_t n, next, done;
-    gelos_status *st;  /* [n] */
-    gelos_diag *d;     /* [n] */
+    gelos_status *st; /* [n] */
+    gelos_diag *d;    /* [n] */
     gelos_progress_fn progress;
     void *ud;
     int cancel;

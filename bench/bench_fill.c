@@ -177,7 +177,8 @@ static void finish_dataset(dataset *ds)
 /* Eigenvectors (columns, descending) and sqrt eigenvalues of Y'Y, Y = X/sqrt(n-1). */
 static int pca_cols(const double *x, size_t n, size_t p, double *vec, double *sqrt_ev)
 {
-    double *c = calloc(p * p, sizeof *c), *ev = malloc(p * sizeof *ev), *v = malloc(p * p * sizeof *v);
+    double *c = calloc(p * p, sizeof *c), *ev = malloc(p * sizeof *ev),
+           *v = malloc(p * p * sizeof *v);
     lapack_int *sup = malloc(2 * p * sizeof *sup), nf = 0;
     size_t i, a, b;
     int r = 0;
@@ -222,7 +223,8 @@ static size_t n_keep(const double *sev, size_t p, double frac)
 static int fill_gf(gelos_take *t, double sigma)
 {
     size_t F = t->n_frames, M = t->n_markers, P = 3 * M, f, m, k, a, b, n_ng = 0, kk;
-    double *B = malloc(F * P * sizeof *B), *mt = calloc(F * 3, sizeof *mt), *w = malloc(M * sizeof *w);
+    double *B = malloc(F * P * sizeof *B), *mt = calloc(F * 3, sizeof *mt),
+           *w = malloc(M * sizeof *w);
     uint8_t *gapm = calloc(M, 1), *rowok = malloc(F);
     double *Nn, *Nz, *mN, *mZ, *sd, *Vn, *Vz, *sn, *sz, *T, *tmp1, *tmp2;
     int r = 0;
@@ -395,12 +397,12 @@ done:
 /* ---- the benchmark -------------------------------------------------------------- */
 
 typedef struct acc {
-    double se;       /* sum of squared errors (mm^2, 3D) */
-    size_t n;        /* samples */
-    double *errs;    /* all sample errors, for P95 */
+    double se;    /* sum of squared errors (mm^2, 3D) */
+    size_t n;     /* samples */
+    double *errs; /* all sample errors, for P95 */
     size_t cap;
     double emax;
-    double vj;       /* sum of velocity jumps at borders, mm/s */
+    double vj; /* sum of velocity jumps at borders, mm/s */
     size_t nvj;
     double seconds;
     size_t fails;
@@ -492,7 +494,8 @@ static void pick_markers(const dataset *ds, size_t nm, int region, size_t *out)
     }
 }
 
-static void run_dataset(dataset *ds, size_t sets, FILE *out, acc results[N_LEN][N_NM][2][2][N_METHOD])
+static void run_dataset(dataset *ds, size_t sets, FILE *out,
+                        acc results[N_LEN][N_NM][2][2][N_METHOD])
 {
     size_t li, ni, sel, pos, set, me;
     double sigma = 0.35 * median_pair_distance(ds);
@@ -501,8 +504,8 @@ static void run_dataset(dataset *ds, size_t sets, FILE *out, acc results[N_LEN][
             for (sel = 0; sel < 2; sel++)
                 for (pos = 0; pos < 2; pos++)
                     for (set = 0; set < sets; set++) {
-                        size_t len = lens[li], nm = nms[ni], mk[16], si = 0, tries = 0, g0, f0,
-                               f1, i, f;
+                        size_t len = lens[li], nm = nms[ni], mk[16], si = 0, tries = 0, g0, f0, f1,
+                               i, f;
                         const gelos_take *full;
                         gelos_take base;
                         /* a stretch long enough: the gap plus 100 frames of context */
@@ -554,7 +557,9 @@ static void run_dataset(dataset *ds, size_t sets, FILE *out, acc results[N_LEN][
                                 st = fill_gf(&t, sigma) ? GELOS_ERR_NUMERIC : GELOS_OK;
                                 break;
                             case 3:
-                                st = gelos_fill_take(&t, &gopts, diag_model ? GELOS_FILL_MODEL : GELOS_FILL_DONOR, NULL, NULL, &d);
+                                st = gelos_fill_take(
+                                    &t, &gopts, diag_model ? GELOS_FILL_MODEL : GELOS_FILL_DONOR,
+                                    NULL, NULL, &d);
                                 break;
                             default:
                                 st = gelos_fill_take(&t, &gopts, GELOS_FILL_AUTO, NULL, &fsx, &d);
@@ -565,11 +570,17 @@ static void run_dataset(dataset *ds, size_t sets, FILE *out, acc results[N_LEN][
                                 if (a->fails++ < 2) {
                                     char buf[1024];
                                     gelos_diag_format(&d, buf, sizeof buf);
-                                    fprintf(stderr, "bench_fill: %s, %s, %zu frames x %zu markers: %s (%zu left)\n",
+                                    fprintf(stderr,
+                                            "bench_fill: %s, %s, %zu frames x %zu markers: %s (%zu "
+                                            "left)\n",
                                             ds->name, method_names[me], len, nm,
                                             st ? buf : "not filled", gelos_take_count_missing(&t));
                                     if (me == 4)
-                                        fprintf(stderr, "  long %zu other %zu lost %zu rate %g F %zu g0 %zu\n", fsx.n_left_long, fsx.n_left_other, fsx.n_left_face_lost, t.rate, t.n_frames, g0);
+                                        fprintf(
+                                            stderr,
+                                            "  long %zu other %zu lost %zu rate %g F %zu g0 %zu\n",
+                                            fsx.n_left_long, fsx.n_left_other, fsx.n_left_face_lost,
+                                            t.rate, t.n_frames, g0);
                                 }
                                 gelos_take_free(&t);
                                 continue;
@@ -586,8 +597,9 @@ static void run_dataset(dataset *ds, size_t sets, FILE *out, acc results[N_LEN][
                                 if (!(emax <= DIVERGED_MM)) {
                                     a->fails++;
                                     if (a->diverged++ < 2)
-                                        fprintf(stderr, "bench_fill: %s, %s, %zu frames x %zu markers: "
-                                                        "diverged, %.0f mm off\n",
+                                        fprintf(stderr,
+                                                "bench_fill: %s, %s, %zu frames x %zu markers: "
+                                                "diverged, %.0f mm off\n",
                                                 ds->name, method_names[me], len, nm, emax);
                                     gelos_take_free(&t);
                                     continue;
@@ -632,11 +644,11 @@ static void run_dataset(dataset *ds, size_t sets, FILE *out, acc results[N_LEN][
     (void)out;
 }
 
-static void report(FILE *fo, const dataset *ds, size_t sets,
-                   acc r[N_LEN][N_NM][2][2][N_METHOD])
+static void report(FILE *fo, const dataset *ds, size_t sets, acc r[N_LEN][N_NM][2][2][N_METHOD])
 {
     size_t li, ni, sel, pos, me;
-    static const char *const sel_n[2] = {"random", "region"}, *const pos_n[2] = {"interior", "edge"};
+    static const char *const sel_n[2] = {"random", "region"}, *const pos_n[2] = {"interior",
+                                                                                 "edge"};
     fprintf(fo, "\n## %s (%zu stretches, %zu face markers, %zu gap sets per bucket)\n\n", ds->name,
             ds->n, ds->n_markers, sets);
     fprintf(fo, "RMSE / P95 / max error (mm) per bucket:\n\n");
@@ -662,8 +674,9 @@ static void report(FILE *fo, const dataset *ds, size_t sets,
                     fprintf(fo, " %s\n", method_names[best]);
                 }
     /* summaries */
-    fprintf(fo, "\nRMSE (mm) by gap length, over markers x selection x position; the best\n"
-                "baseline is the one of linear, cubic, PCA-GF and donor with the lowest RMSE:\n\n%6s",
+    fprintf(fo,
+            "\nRMSE (mm) by gap length, over markers x selection x position; the best\n"
+            "baseline is the one of linear, cubic, PCA-GF and donor with the lowest RMSE:\n\n%6s",
             "len");
     for (me = 0; me < N_METHOD; me++)
         fprintf(fo, " %9s", method_names[me]);
@@ -703,8 +716,9 @@ static void report(FILE *fo, const dataset *ds, size_t sets,
                     wins, buckets);
         }
     }
-    fprintf(fo, "\nmedian error (mm) by gap length (every sample of the length's buckets),\n"
-                "and the sets that diverged (an error beyond %.0f mm, left out above):\n\n%6s",
+    fprintf(fo,
+            "\nmedian error (mm) by gap length (every sample of the length's buckets),\n"
+            "and the sets that diverged (an error beyond %.0f mm, left out above):\n\n%6s",
             DIVERGED_MM, "len");
     for (me = 0; me < N_METHOD; me++)
         fprintf(fo, " %9s", method_names[me]);
@@ -742,7 +756,9 @@ static void report(FILE *fo, const dataset *ds, size_t sets,
             fprintf(fo, " %zu", dv[me]);
         fprintf(fo, "\n");
     }
-    fprintf(fo, "\nvelocity jump at gap borders (mean |v_fill - v_true|, mm/s) and time:\n\n%-8s %12s %14s %8s\n",
+    fprintf(fo,
+            "\nvelocity jump at gap borders (mean |v_fill - v_true|, mm/s) and time:\n\n%-8s %12s "
+            "%14s %8s\n",
             "method", "jump mm/s", "us/sample", "fails");
     for (me = 0; me < N_METHOD; me++) {
         double vj = 0, secs = 0;

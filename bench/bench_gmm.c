@@ -69,8 +69,9 @@ int main(int argc, char **argv)
         return 1;
     }
     t_all = now_s() - t0;
-    printf("fit: %u restarts, %u threads: %.3f s, kept restart %u, lower bound %.12f, %u iterations\n",
-           o.n_init, o.threads, t_all, g.best_init + 1, g.lower_bound, g.n_iter);
+    printf(
+        "fit: %u restarts, %u threads: %.3f s, kept restart %u, lower bound %.12f, %u iterations\n",
+        o.n_init, o.threads, t_all, g.best_init + 1, g.lower_bound, g.n_iter);
     gelos_gmm_free(&g);
     /* each restart alone, one thread */
     for (i = 0; i < o.n_init; i++) {

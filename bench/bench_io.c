@@ -168,7 +168,8 @@ int main(int argc, char **argv)
         argc -= 2;
     }
     if (argc != 3 && !(argc == 4 && strstr(argv[1], "write"))) {
-        fprintf(stderr, "usage: bench_io [--threads N] csv|c3d|raw DIR | c3dwrite|rawwrite DIR [OUT]\n");
+        fprintf(stderr,
+                "usage: bench_io [--threads N] csv|c3d|raw DIR | c3dwrite|rawwrite DIR [OUT]\n");
         return 2;
     }
     mode = argv[1];
@@ -232,8 +233,8 @@ int main(int argc, char **argv)
     }
     t = now() - t0;
     ct = cpu_now() - c0;
-    printf("%s files=%zu bytes=%zu seconds=%.4f cpu=%.4f MBps=%.1f sum=%.10e empty=%zu\n", mode,
-           n, bytes, t, ct, (double)bytes / 1e6 / t, sum, empty);
+    printf("%s files=%zu bytes=%zu seconds=%.4f cpu=%.4f MBps=%.1f sum=%.10e empty=%zu\n", mode, n,
+           bytes, t, ct, (double)bytes / 1e6 / t, sum, empty);
     for (i = 0; i < n; i++)
         free(files[i]);
     free(files);

@@ -26,7 +26,10 @@ static double uniform(void)
     rng ^= rng << 17;
     return ((double)(rng >> 11) + 0.5) * 0x1.0p-53;
 }
-static double gauss(void) { return sqrt(-2 * log(uniform())) * cos(6.283185307179586 * uniform()); }
+static double gauss(void)
+{
+    return sqrt(-2 * log(uniform())) * cos(6.283185307179586 * uniform());
+}
 
 int main(int argc, char **argv)
 {

@@ -27,11 +27,16 @@
 
 #include "ceres_adapter.h"
 
-namespace {
+namespace
+{
 
-class ModelCost final : public ceres::SizedCostFunction<3, 3> {
+class ModelCost final : public ceres::SizedCostFunction<3, 3>
+{
   public:
-    ModelCost(const double *target, double w) : w_(w) { std::memcpy(t_, target, sizeof t_); }
+    ModelCost(const double *target, double w) : w_(w)
+    {
+        std::memcpy(t_, target, sizeof t_);
+    }
     bool Evaluate(double const *const *p, double *r, double **j) const override
     {
         for (int k = 0; k < 3; k++)
@@ -49,11 +54,10 @@ class ModelCost final : public ceres::SizedCostFunction<3, 3> {
 };
 
 // c0 x0 + c1 x1 + ... per axis, for N consecutive samples.
-template <int N>
-class DiffCost;
+template <int N> class DiffCost;
 
-template <>
-class DiffCost<3> final : public ceres::SizedCostFunction<3, 3, 3, 3> {
+template <> class DiffCost<3> final : public ceres::SizedCostFunction<3, 3, 3, 3>
+{
   public:
     explicit DiffCost(double w) : w_(w) {}
     bool Evaluate(double const *const *p, double *r, double **j) const override
@@ -74,8 +78,8 @@ class DiffCost<3> final : public ceres::SizedCostFunction<3, 3, 3, 3> {
     double w_;
 };
 
-template <>
-class DiffCost<4> final : public ceres::SizedCostFunction<3, 3, 3, 3, 3> {
+template <> class DiffCost<4> final : public ceres::SizedCostFunction<3, 3, 3, 3, 3>
+{
   public:
     explicit DiffCost(double w) : w_(w) {}
     bool Evaluate(double const *const *p, double *r, double **j) const override
@@ -97,7 +101,8 @@ class DiffCost<4> final : public ceres::SizedCostFunction<3, 3, 3, 3, 3> {
 };
 
 // Hinge on the distance between two markers.
-class PairCost final : public ceres::SizedCostFunction<1, 3, 3> {
+class PairCost final : public ceres::SizedCostFunction<1, 3, 3>
+{
   public:
     PairCost(double lo, double hi, double w) : lo_(lo), hi_(hi), w_(w) {}
     bool Evaluate(double const *const *p, double *r, double **j) const override
@@ -179,8 +184,8 @@ extern "C" gelos_status cs_solve_window(cs_window *w, char *err, size_t n)
                     continue;
                 n_unknown++;
                 problem.AddResidualBlock(
-                    new ModelCost(w->target + (t * M + m) * 3, w->target_w[t * M + m]),
-                    huber.get(), px(t, m));
+                    new ModelCost(w->target + (t * M + m) * 3, w->target_w[t * M + m]), huber.get(),
+                    px(t, m));
             }
         if (n_unknown == 0)
             return GELOS_OK;

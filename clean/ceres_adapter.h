@@ -21,7 +21,7 @@ enum { CS_ABSENT = 0, CS_FIXED = 1, CS_UNKNOWN = 2 };
 typedef struct cs_pair {
     size_t a, b;
     double lo, hi;
-    double weight;          /* 1 / mm */
+    double weight; /* 1 / mm */
 } cs_pair;
 
 typedef struct cs_window {

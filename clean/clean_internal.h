@@ -12,17 +12,17 @@
 /* The face model (gelos_face_model). Model order: the modelled markers,
  * in take order; dimension D = 3 * n_mod. */
 struct gelos_face_model {
-    size_t n_markers;      /* markers of the takes it was learned from */
-    size_t n_mod;          /* markers modelled */
-    size_t *mod;           /* [n_mod] take index of each modelled marker */
-    long *slot;            /* [n_markers] position in model order, -1 if not modelled */
-    size_t dim;            /* 3 * n_mod */
-    size_t rank;           /* k */
-    double *mean;          /* [dim] */
-    double *w;             /* [dim][k] unit eigenvectors, row-major */
-    double *lam;           /* [k] latent variances (eigenvalue - sigma2) */
-    double sigma2;         /* isotropic residual variance, mm^2 */
-    size_t n_frames;       /* complete frames learned from */
+    size_t n_markers; /* markers of the takes it was learned from */
+    size_t n_mod;     /* markers modelled */
+    size_t *mod;      /* [n_mod] take index of each modelled marker */
+    long *slot;       /* [n_markers] position in model order, -1 if not modelled */
+    size_t dim;       /* 3 * n_mod */
+    size_t rank;      /* k */
+    double *mean;     /* [dim] */
+    double *w;        /* [dim][k] unit eigenvectors, row-major */
+    double *lam;      /* [k] latent variances (eigenvalue - sigma2) */
+    double sigma2;    /* isotropic residual variance, mm^2 */
+    size_t n_frames;  /* complete frames learned from */
     /* quasi-rigid neighbours, per modelled slot */
     size_t n_nb;
     size_t *nb;            /* [n_mod][n_nb] slots */
@@ -33,7 +33,7 @@ struct gelos_face_model {
     double local_h;
     /* donor frames */
     size_t n_pool;
-    float *pool;           /* [n_pool][dim] */
+    float *pool; /* [n_pool][dim] */
 };
 
 /* Posterior of the latent z given the samples of `x` (model order, [dim])
@@ -42,8 +42,8 @@ struct gelos_face_model {
  * var[slot] = mean posterior variance of that marker's coordinates
  * (s2 included). `work` holds k*k + 2k doubles. Returns 0, or -1 when the
  * system is singular (no visible sample). */
-int cl_model_posterior(const gelos_face_model *m, const double *x, const uint8_t *vis,
-                       double *rec, double *var, double *work);
+int cl_model_posterior(const gelos_face_model *m, const double *x, const uint8_t *vis, double *rec,
+                       double *var, double *work);
 /* The same with per-slot weights wv (NULL: all 1) on the visible samples:
  * a weight w divides that sample's noise variance by w, so markers near the
  * gap are trusted more than distant ones (as the distance weighting of
@@ -57,8 +57,8 @@ void cl_model_weights(const gelos_face_model *m, const uint8_t *miss, double flo
 
 /* Sum over visible coordinates of (x - rec)^2 / sigma2 plus the latent
  * prior z'L^-1 z: the frame's cost under the model (swap detection). */
-double cl_model_cost(const gelos_face_model *m, const double *x, const uint8_t *vis,
-                     double *rec, double *work);
+double cl_model_cost(const gelos_face_model *m, const double *x, const uint8_t *vis, double *rec,
+                     double *work);
 
 /* Donor search cache (FLANN indexes keyed by the set of search markers);
  * one per thread. */
@@ -82,8 +82,8 @@ gelos_status cl_model_learn_use(const gelos_take *const *takes, size_t n_takes,
 
 /* Fill with a model and a cache; gelos_fill_take wraps it. */
 gelos_status cl_fill(gelos_take *t, const gelos_clean_opts *o, gelos_fill_method method,
-                     const gelos_face_model *model, cl_donor_cache *cache,
-                     gelos_fill_stats *stats, gelos_diag *d);
+                     const gelos_face_model *model, cl_donor_cache *cache, gelos_fill_stats *stats,
+                     gelos_diag *d);
 
 /* Cubic spline through (xs[i], ys[i]), i < n, xs increasing, with
  * scipy.interpolate.CubicSpline's default ("not-a-knot") end conditions:

@@ -762,15 +762,16 @@ static gelos_status first_failure(take_job *jobs, const size_t *order, size_t n,
 /* Repairs of session s's takes (order[0..n_in)): the face model learnt,
  * swaps and spikes repaired, the model learnt again on the repaired takes,
  * gaps filled. */
-static gelos_status repair_session(run *r, size_t s, size_t *order, size_t n_in,
-                                   unsigned n_threads, const char *session, gelos_diag *d)
+static gelos_status repair_session(run *r, size_t s, size_t *order, size_t n_in, unsigned n_threads,
+                                   const char *session, gelos_diag *d)
 {
     const gelos_take **tk = gelos_mallocarray(n_in ? n_in : 1, sizeof *tk);
     gelos_status st = GELOS_OK;
     size_t i;
     int pass;
     if (!tk)
-        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory cleaning the corpus");
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1,
+                              "out of memory cleaning the corpus");
     for (pass = 1; pass <= 2 && !st; pass++) {
         for (i = 0; i < n_in; i++)
             tk[i] = &r->jobs[order[i]].t;
@@ -821,11 +822,12 @@ static gelos_status session_neutral(run *r, size_t s, const size_t *order, size_
                               utt);
     nt->frame = fr;
     if (!(nt->take = gelos_strdup(utt)))
-        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory cleaning the corpus");
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1,
+                              "out of memory cleaning the corpus");
     if (neutral_fill(nt, &jobs[order[q]].t, r->models[s], (size_t)fr, (size_t)fr + 1) != GELOS_OK)
         return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                              "neutral of session %s: frame %ld of %s is not complete",
-                              nt->session, fr, utt);
+                              "neutral of session %s: frame %ld of %s is not complete", nt->session,
+                              fr, utt);
     jobs[order[q]].t.neutral_frame = fr;
     return GELOS_OK;
 }
@@ -1066,8 +1068,8 @@ static gelos_status finish_outputs(const char *out_dir, take_job *jobs, char **n
                                    size_t *hist, const gelos_clean_opts *o, gelos_prov *prov,
                                    gelos_diag *d)
 {
-    gelos_status st = write_reports(out_dir, jobs, n, neu, n_sess, rot_scale, trange, rrange, sum,
-                                    hist, o, d);
+    gelos_status st =
+        write_reports(out_dir, jobs, n, neu, n_sess, rot_scale, trange, rrange, sum, hist, o, d);
     if (!st)
         st = gelos_prov_prune(out_dir, ".c3d", (const char *const *)names, n, d);
     if (st) {
@@ -1147,8 +1149,8 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
     sum.n_sessions = n_sess;
     sum.rot_scale = rot_scale;
     sum.seconds = now_s() - t0;
-    st = finish_outputs(out_dir, jobs, names, n_names, neu, n_sess, rot_scale, trange, rrange,
-                        &sum, hist, o, prov, d);
+    st = finish_outputs(out_dir, jobs, names, n_names, neu, n_sess, rot_scale, trange, rrange, &sum,
+                        hist, o, prov, d);
     prov = NULL;
     if (st)
         goto done;

@@ -20,7 +20,7 @@ typedef struct donor_index {
     const gelos_face_model *model;
     size_t n_search;
     size_t search[32];
-    float *data;           /* [n_pool][3 * n_search] */
+    float *data; /* [n_pool][3 * n_search] */
     flann_index_t index;
     unsigned long last_use;
 } donor_index;
@@ -134,8 +134,8 @@ gelos_status cl_donor_knn(cl_donor_cache *c, const gelos_face_model *m, const si
     gelos_status st;
     if (n_search == 0 || n_search > 32 || k == 0 || m->n_pool < k)
         return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                              "donor search with %zu markers, %zu neighbours, %zu frames",
-                              n_search, k, m->n_pool);
+                              "donor search with %zu markers, %zu neighbours, %zu frames", n_search,
+                              k, m->n_pool);
     e = lookup(c, m, search, n_search, d, &st);
     if (!e)
         return st;

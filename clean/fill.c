@@ -22,11 +22,11 @@
 #include "ceres_adapter.h"
 #include "clean_internal.h"
 
-#define FILL_TAU_S 0.3       /* decay of a one-sided correction */
-#define FILL_BORDER 3        /* observed frames averaged for a border error */
-#define FILL_CONTEXT 3       /* observed frames each side in a window (3rd differences) */
+#define FILL_TAU_S 0.3 /* decay of a one-sided correction */
+#define FILL_BORDER 3  /* observed frames averaged for a border error */
+#define FILL_CONTEXT 3 /* observed frames each side in a window (3rd differences) */
 #define SPLINE_SIDE_MAX 32
-#define FILL_W_FLOOR 0.05    /* least trust in a distant visible marker */
+#define FILL_W_FLOOR 0.05 /* least trust in a distant visible marker */
 
 void gelos_clean_opts_default(gelos_clean_opts *o)
 {
@@ -83,14 +83,15 @@ gelos_status cl_prov_begin(const char *corpus_dir, const gelos_clean_opts *o, ge
                            gelos_diag *d)
 {
     char *text = gelos_clean_opts_text(o);
-    gelos_status st = text ? gelos_prov_begin(corpus_dir, "clean", text, p, d)
-                           : gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
+    gelos_status st =
+        text ? gelos_prov_begin(corpus_dir, "clean", text, p, d)
+             : gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
     gelos_free(text);
     return st;
 }
 
-static const char *const bin_labels[GELOS_GAP_BINS] = {"1", "2-4", "5-9", "10-24", "25-49",
-                                                       "50-99", "100-199", "200-499", "500+"};
+static const char *const bin_labels[GELOS_GAP_BINS] = {
+    "1", "2-4", "5-9", "10-24", "25-49", "50-99", "100-199", "200-499", "500+"};
 
 const char *gelos_gap_bin_label(size_t bin)
 {
@@ -110,8 +111,7 @@ size_t gelos_gap_bin(size_t len)
 static gelos_status check_take(const gelos_take *t, gelos_diag *d)
 {
     if (!t || (t->n_frames && t->n_markers && (!t->xyz || !t->mask || !t->flags)))
-        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                              "the take has no sample arrays");
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "the take has no sample arrays");
     return GELOS_OK;
 }
 
@@ -161,8 +161,8 @@ gelos_status gelos_gaps_find(const gelos_take *t, gelos_gap **gaps, size_t *n_ga
 enum { P_LEAVE_LONG, P_LEAVE_OTHER, P_SPLINE, P_SOLVE, P_LINEAR, P_HOLD };
 
 typedef struct piece {
-    size_t m, a, b;   /* marker, frames [a, b) */
-    int left, right;  /* observed sample at a-1 / b */
+    size_t m, a, b;  /* marker, frames [a, b) */
+    int left, right; /* observed sample at a-1 / b */
     int kind;
 } piece;
 
@@ -243,11 +243,11 @@ typedef struct fill_ctx {
     const gelos_face_model *m;
     cl_donor_cache *cache;
     gelos_fill_method method;
-    double *work;      /* k*k + 2k + dim */
+    double *work;           /* k*k + 2k + dim */
     double *xm, *rec, *var; /* [dim], [dim], [n_mod] */
-    uint8_t *vis;      /* [n_mod] */
-    uint8_t *miss;     /* [n_mod] */
-    double *wv;        /* [n_mod] */
+    uint8_t *vis;           /* [n_mod] */
+    uint8_t *miss;          /* [n_mod] */
+    double *wv;             /* [n_mod] */
 } fill_ctx;
 
 /* Visible set of frame f in model slots, as `vis`; with `except` (NULL or
@@ -326,11 +326,11 @@ static void correction_weights(const piece *p, size_t f, double rate, int has_l,
 }
 
 typedef struct window {
-    size_t w0, w1;          /* frames of the pieces [w0, w1) */
-    size_t f0, f1;          /* with context */
-    size_t n_loc;           /* local markers */
-    size_t loc[256];        /* take marker of each local marker */
-    size_t n_unk_mk;        /* the first n_unk_mk local markers have unknowns */
+    size_t w0, w1;   /* frames of the pieces [w0, w1) */
+    size_t f0, f1;   /* with context */
+    size_t n_loc;    /* local markers */
+    size_t loc[256]; /* take marker of each local marker */
+    size_t n_unk_mk; /* the first n_unk_mk local markers have unknowns */
 } window;
 
 static long loc_of(const window *w, size_t mk)
@@ -463,8 +463,7 @@ static void window_model_targets(fill_ctx *c, const window *w, window_data *wd)
             if (wd->state[(f - w->f0) * L + i] != CS_UNKNOWN)
                 continue;
             sl = (size_t)m->slot[w->loc[i]];
-            memcpy(wd->target + ((f - w->f0) * L + i) * 3, c->rec + sl * 3,
-                   3 * sizeof *wd->target);
+            memcpy(wd->target + ((f - w->f0) * L + i) * 3, c->rec + sl * 3, 3 * sizeof *wd->target);
             wd->tw[(f - w->f0) * L + i] = c->o->w_model / sqrt(c->var[sl]);
         }
     }
@@ -525,9 +524,9 @@ static size_t donor_search_markers(const fill_ctx *c, const window *w, size_t se
  * the inverse-distance mean of the nk nearest pool frames' marker i, the
  * neighbours found for the search markers' positions (rows r of idx and
  * dist2 are frames qf0 + r). */
-static void donor_average(const fill_ctx *c, const window *w, const size_t *search,
-                          size_t n_search, size_t qf0, size_t qf1, size_t nk, const int *idx,
-                          const float *dist2, window_data *wd)
+static void donor_average(const fill_ctx *c, const window *w, const size_t *search, size_t n_search,
+                          size_t qf0, size_t qf1, size_t nk, const int *idx, const float *dist2,
+                          window_data *wd)
 {
     const gelos_take *t = c->t;
     const gelos_face_model *m = c->m;
@@ -636,8 +635,8 @@ static int donor_border_error(const fill_ctx *c, const window *w, const window_d
 /* Each piece's model estimate and donor fill shifted by their errors at
  * the observed samples on either side, fading in from the borders
  * (correction_weights). */
-static void window_border_corrections(fill_ctx *c, const window *w, const piece *pcs,
-                                      size_t n_pcs, window_data *wd)
+static void window_border_corrections(fill_ctx *c, const window *w, const piece *pcs, size_t n_pcs,
+                                      window_data *wd)
 {
     const gelos_take *t = c->t;
     const gelos_face_model *m = c->m;
@@ -790,8 +789,8 @@ static gelos_status window_write(fill_ctx *c, const window *w, const window_data
  * estimate, the donor frames' (unless GELOS_FILL_MODEL), both corrected at
  * the borders, start values, the solve (GELOS_FILL_AUTO), the result
  * written. */
-static gelos_status solve_window(fill_ctx *c, const piece *pcs, size_t n_pcs, gelos_fill_stats *stats,
-                                 gelos_diag *d)
+static gelos_status solve_window(fill_ctx *c, const piece *pcs, size_t n_pcs,
+                                 gelos_fill_stats *stats, gelos_diag *d)
 {
     window w;
     window_data wd;
@@ -839,8 +838,7 @@ static size_t spline_only_names(const gelos_take *t, const uint8_t *so, char *na
             size_t len = strlen(names);
             if (n_out < 4 && len + 40 < size)
                 gelos_snprintf_c(names + len, size - len, "%s\"%.32s\"", n_out ? ", " : "",
-                                 t->marker_names && t->marker_names[m] ? t->marker_names[m]
-                                                                       : "?");
+                                 t->marker_names && t->marker_names[m] ? t->marker_names[m] : "?");
             else if (n_out == 4 && len + 6 < size)
                 gelos_snprintf_c(names + len, size - len, ", ...");
             n_out++;
@@ -856,8 +854,7 @@ static size_t spline_only_names(const gelos_take *t, const uint8_t *so, char *na
  * spline through the samples around them) and a warning names them. With
  * no subset learnable, every marker is spline only and *out stays NULL. */
 static gelos_status learn_or_fall_back(const gelos_take *t, const gelos_clean_opts *o,
-                                       gelos_face_model **out, uint8_t **spline_only,
-                                       gelos_diag *d)
+                                       gelos_face_model **out, uint8_t **spline_only, gelos_diag *d)
 {
     const gelos_take *one = t;
     gelos_diag ld;
@@ -931,17 +928,19 @@ static gelos_status learn_or_fall_back(const gelos_take *t, const gelos_clean_op
         /* nothing learnable: every marker by spline */
         for (m = 0; m < M; m++)
             so[m] = present[m] > 0;
-        gelos_diag_warn(d, "%s: too few frames with markers present for the marker model; "
-                           "every marker's gaps filled by spline instead",
+        gelos_diag_warn(d,
+                        "%s: too few frames with markers present for the marker model; "
+                        "every marker's gaps filled by spline instead",
                         t->name ? t->name : "take");
         st = GELOS_OK;
     } else if (st) {
         gelos_diag_set(d, st, ld.path, ld.line, ld.column, ld.offset, "%s", ld.message);
         goto done;
     } else {
-        gelos_diag_warn(d, "%s: %zu frames with every marker, too few for the marker model; "
-                           "%zu marker%s (%s) filled by spline instead, the rest modelled "
-                           "from %zu frames",
+        gelos_diag_warn(d,
+                        "%s: %zu frames with every marker, too few for the marker model; "
+                        "%zu marker%s (%s) filled by spline instead, the rest modelled "
+                        "from %zu frames",
                         t->name ? t->name : "take", n_all, n_out, n_out == 1 ? "" : "s", names,
                         n_complete);
     }
@@ -1004,8 +1003,8 @@ static int piece_kind(const gelos_clean_opts *o, gelos_fill_method method, size_
 static gelos_status fill_classify(gelos_take *t, const gelos_clean_opts *o,
                                   gelos_fill_method method, const gelos_face_model *model,
                                   const gelos_gap *gaps, size_t n_gaps, const uint8_t *lost,
-                                  const uint8_t *mask0, const uint8_t *spline_only,
-                                  size_t max_gap, piece_list *pl, gelos_fill_stats *stats)
+                                  const uint8_t *mask0, const uint8_t *spline_only, size_t max_gap,
+                                  piece_list *pl, gelos_fill_stats *stats)
 {
     size_t i;
     for (i = 0; i < n_gaps; i++) {
@@ -1122,11 +1121,10 @@ static void fill_ctx_close(fill_ctx *c)
 /* The solve pieces, compacted to the front of pl and sorted by start,
  * filled a window of overlapping pieces at a time. With no cache given,
  * one is made for the take (*own_cache, freed by the caller). */
-static gelos_status fill_windows(gelos_take *t, const gelos_clean_opts *o,
-                                 gelos_fill_method method, const gelos_face_model *model,
-                                 cl_donor_cache *cache, cl_donor_cache **own_cache,
-                                 piece_list *pl, fill_ctx *c, gelos_fill_stats *stats,
-                                 gelos_diag *d)
+static gelos_status fill_windows(gelos_take *t, const gelos_clean_opts *o, gelos_fill_method method,
+                                 const gelos_face_model *model, cl_donor_cache *cache,
+                                 cl_donor_cache **own_cache, piece_list *pl, fill_ctx *c,
+                                 gelos_fill_stats *stats, gelos_diag *d)
 {
     piece *sv = pl->v;
     size_t n_sv = 0, i, j;
@@ -1181,8 +1179,8 @@ static void fill_count_left(gelos_take *t, const gelos_gap *gaps, size_t n_gaps,
 }
 
 gelos_status cl_fill(gelos_take *t, const gelos_clean_opts *o, gelos_fill_method method,
-                     const gelos_face_model *model, cl_donor_cache *cache,
-                     gelos_fill_stats *stats, gelos_diag *d)
+                     const gelos_face_model *model, cl_donor_cache *cache, gelos_fill_stats *stats,
+                     gelos_diag *d)
 {
     gelos_clean_opts def;
     gelos_fill_stats local;

@@ -62,21 +62,21 @@ typedef enum gelos_fill_method {
 } gelos_fill_method;
 
 typedef struct gelos_clean_opts {
-    double max_gap_s;        /* longer gaps stay missing; default 2.0 s */
-    size_t short_gap;        /* gaps up to this many frames: cubic spline; default 4 */
-    size_t spline_context;   /* samples each side the spline is fitted to; default 10 */
-    double review_missing;   /* take flagged for review above this fraction of
-                              * missing face samples before filling; default 0.2 */
-    double review_left;      /* ... or above this fraction left missing; default 0.01 */
-    double model_variance;   /* variance share the low-rank model keeps; default 0.9999 */
-    size_t model_max_rank;   /* default 60 */
-    double model_min_present;/* a marker present in fewer frames than this share
-                              * is not modelled; default 0.25 */
-    size_t donor_k;          /* nearest complete frames averaged; default 6 */
-    size_t donor_markers;    /* visible markers nearest the gap in the search
-                              * space; default 10 */
-    size_t donor_pool;       /* complete frames kept for the search; default 6000 */
-    size_t rigid_neighbours; /* quasi-rigid neighbours per marker; default 3 */
+    double max_gap_s;                  /* longer gaps stay missing; default 2.0 s */
+    size_t short_gap;                  /* gaps up to this many frames: cubic spline; default 4 */
+    size_t spline_context;             /* samples each side the spline is fitted to; default 10 */
+    double review_missing;             /* take flagged for review above this fraction of
+                                        * missing face samples before filling; default 0.2 */
+    double review_left;                /* ... or above this fraction left missing; default 0.01 */
+    double model_variance;             /* variance share the low-rank model keeps; default 0.9999 */
+    size_t model_max_rank;             /* default 60 */
+    double model_min_present;          /* a marker present in fewer frames than this share
+                                        * is not modelled; default 0.25 */
+    size_t donor_k;                    /* nearest complete frames averaged; default 6 */
+    size_t donor_markers;              /* visible markers nearest the gap in the search
+                                        * space; default 10 */
+    size_t donor_pool;                 /* complete frames kept for the search; default 6000 */
+    size_t rigid_neighbours;           /* quasi-rigid neighbours per marker; default 3 */
     double w_model, w_rigid, w_smooth; /* residual weights; defaults 1, 1, 1 */
     double huber;            /* robust loss scale, in model standard deviations; default 3 */
     int max_iterations;      /* solver iterations per window; default 30 */
@@ -108,7 +108,7 @@ GELOS_API size_t gelos_gap_bin(size_t length);
 
 typedef struct gelos_gap {
     size_t marker;
-    size_t first, len;  /* frames [first, first + len) */
+    size_t first, len; /* frames [first, first + len) */
 } gelos_gap;
 
 /* Every run of missing samples of every marker, ordered by marker then
@@ -119,18 +119,18 @@ GELOS_API gelos_status gelos_gaps_find(const gelos_take *t, gelos_gap **gaps, si
 /* ---- filling ---------------------------------------------------------------- */
 
 typedef struct gelos_fill_stats {
-    size_t n_gaps;            /* gaps before filling */
-    size_t n_missing;         /* missing samples before filling */
-    size_t n_filled;          /* samples filled */
-    size_t n_filled_spline;   /*   by the spline (short gaps) */
-    size_t n_filled_solve;    /*   by the window solve (or the method asked for) */
-    size_t n_left;            /* samples still missing */
-    size_t n_left_long;       /*   in gaps longer than the maximum */
-    size_t n_left_face_lost;  /*   in frames with the whole face lost */
-    size_t n_left_other;      /*   unmodelled markers, no context */
-    size_t n_windows;         /* windows solved */
+    size_t n_gaps;               /* gaps before filling */
+    size_t n_missing;            /* missing samples before filling */
+    size_t n_filled;             /* samples filled */
+    size_t n_filled_spline;      /*   by the spline (short gaps) */
+    size_t n_filled_solve;       /*   by the window solve (or the method asked for) */
+    size_t n_left;               /* samples still missing */
+    size_t n_left_long;          /*   in gaps longer than the maximum */
+    size_t n_left_face_lost;     /*   in frames with the whole face lost */
+    size_t n_left_other;         /*   unmodelled markers, no context */
+    size_t n_windows;            /* windows solved */
     size_t hist[GELOS_GAP_BINS]; /* gap lengths before filling */
-    double solve_seconds;     /* time in the window solves */
+    double solve_seconds;        /* time in the window solves */
 } gelos_fill_stats;
 
 /* Low-rank face model, rigid-neighbour ranges and donor frames learned from
@@ -163,14 +163,14 @@ GELOS_API gelos_status gelos_fill_take(gelos_take *t, const gelos_clean_opts *o,
 /* ---- spikes and swaps ------------------------------------------------------- */
 
 typedef struct gelos_artefact_hit {
-    size_t marker, marker2;   /* marker2: the other marker of a swap, else = marker */
-    size_t first, len;        /* frames */
-    double magnitude;         /* mm: spike jump, or mean swapped distance */
+    size_t marker, marker2; /* marker2: the other marker of a swap, else = marker */
+    size_t first, len;      /* frames */
+    double magnitude;       /* mm: spike jump, or mean swapped distance */
 } gelos_artefact_hit;
 
 typedef struct gelos_artefact_list {
     size_t n, cap;
-    gelos_artefact_hit *v;    /* owned; release with gelos_artefact_list_free */
+    gelos_artefact_hit *v; /* owned; release with gelos_artefact_list_free */
 } gelos_artefact_list;
 
 GELOS_API void gelos_artefact_list_free(gelos_artefact_list *l);
@@ -200,9 +200,9 @@ typedef struct gelos_clean_take_report {
     gelos_fill_stats fill;
     gelos_artefact_list spikes;
     gelos_artefact_list swaps;
-    double missing_before;    /* share of modelled face samples */
+    double missing_before; /* share of modelled face samples */
     double missing_after;
-    int review;               /* 1 when the take needs a human look */
+    int review; /* 1 when the take needs a human look */
     char review_reason[160];
 } gelos_clean_take_report;
 
@@ -215,20 +215,20 @@ GELOS_API void gelos_clean_take_report_free(gelos_clean_take_report *r);
  * gelos_clean_take_report_free. Neutral subtraction is a corpus step
  * (gelos_clean_corpus). Errors as gelos_fill_take. */
 GELOS_API gelos_status gelos_clean_take(gelos_take *t, const gelos_clean_opts *o,
-                                        const gelos_face_model *model,
-                                        gelos_clean_take_report *r, gelos_diag *d);
+                                        const gelos_face_model *model, gelos_clean_take_report *r,
+                                        gelos_diag *d);
 
 /* ---- neutral face and head normalisation ------------------------------------ */
 
 typedef struct gelos_neutral {
-    char *session;            /* owned */
-    char *take;               /* owned: utterance holding the neutral frame */
+    char *session; /* owned */
+    char *take;    /* owned: utterance holding the neutral frame */
     long frame;
-    int automatic;            /* 1 when chosen by gelos, 0 when given */
+    int automatic; /* 1 when chosen by gelos, 0 when given */
     size_t n_markers;
-    double *face;             /* [n_markers][3] mm, owned */
-    double head_pos[3];       /* mm */
-    double score;             /* automatic: deformation + motion of the stretch, mm */
+    double *face;       /* [n_markers][3] mm, owned */
+    double head_pos[3]; /* mm */
+    double score;       /* automatic: deformation + motion of the stretch, mm */
 } gelos_neutral;
 
 GELOS_API void gelos_neutral_free(gelos_neutral *n);
@@ -250,7 +250,7 @@ typedef struct gelos_clean_summary {
     size_t n_spikes, n_swaps;
     size_t n_review;
     double rot_scale;
-    double seconds;           /* wall-clock time of the whole call */
+    double seconds; /* wall-clock time of the whole call */
 } gelos_clean_summary;
 
 /* Clean every CORPUS/takes/<utt>.c3d into CORPUS/clean/ (layout at the top of

@@ -17,10 +17,10 @@
 
 #include "clean_internal.h"
 
-#define LEARN_CAP 20000u  /* complete frames used for the covariance */
-#define RIGID_CAP 4000u   /* frames used for distance ranges */
-#define S2_FLOOR 1e-4     /* mm^2: the model is never more certain than this */
-#define COV_BLOCK 1024u   /* centred rows per step of the covariance sum */
+#define LEARN_CAP 20000u /* complete frames used for the covariance */
+#define RIGID_CAP 4000u  /* frames used for distance ranges */
+#define S2_FLOOR 1e-4    /* mm^2: the model is never more certain than this */
+#define COV_BLOCK 1024u  /* centred rows per step of the covariance sum */
 
 void gelos_face_model_free(gelos_face_model *m)
 {
@@ -96,8 +96,8 @@ static int posterior_z(const gelos_face_model *m, const double *x, const uint8_t
     return 0;
 }
 
-int cl_model_posterior(const gelos_face_model *m, const double *x, const uint8_t *vis,
-                       double *rec, double *var, double *work)
+int cl_model_posterior(const gelos_face_model *m, const double *x, const uint8_t *vis, double *rec,
+                       double *var, double *work)
 {
     return cl_model_posterior_w(m, x, vis, NULL, rec, var, work);
 }
@@ -163,8 +163,8 @@ int cl_model_posterior_w(const gelos_face_model *m, const double *x, const uint8
     return 0;
 }
 
-double cl_model_cost(const gelos_face_model *m, const double *x, const uint8_t *vis,
-                     double *rec, double *work)
+double cl_model_cost(const gelos_face_model *m, const double *x, const uint8_t *vis, double *rec,
+                     double *work)
 {
     size_t k = m->rank, s, c, i;
     double cost = 0, *z = work + k * k;
@@ -356,9 +356,8 @@ static gelos_status model_choose_markers(gelos_face_model *m, const gelos_take *
 /* The complete frames (every modelled marker present), every step-th of
  * them so at most LEARN_CAP are kept, as rows of *x[*n][dim] in the model's
  * marker order (the caller frees *x). */
-static gelos_status model_complete_frames(const gelos_face_model *m,
-                                          const gelos_take *const *takes, size_t n_takes,
-                                          double **x, size_t *n, gelos_diag *d)
+static gelos_status model_complete_frames(const gelos_face_model *m, const gelos_take *const *takes,
+                                          size_t n_takes, double **x, size_t *n, gelos_diag *d)
 {
     size_t i, f, s, n_complete = 0, step, seen = 0, dim = m->dim, k = 0;
     double *rows;
@@ -400,8 +399,8 @@ static gelos_status model_complete_frames(const gelos_face_model *m,
 /* Mean and covariance of the rows x[n][dim], and its eigenpairs into
  * ev[dim] (ascending) and evec[dim*dim] (numeric/'s fixed-order sum and
  * one-thread eigen solve: the same model on any number of cores). */
-static gelos_status model_covariance_eig(gelos_face_model *m, const double *x, size_t n,
-                                         double *ev, double *evec, gelos_diag *d)
+static gelos_status model_covariance_eig(gelos_face_model *m, const double *x, size_t n, double *ev,
+                                         double *evec, gelos_diag *d)
 {
     size_t dim = m->dim, nb = n < COV_BLOCK ? n : COV_BLOCK, f, c, r0, r;
     double *cov = gelos_calloc(dim * dim, sizeof *cov), *y = gelos_mallocarray(nb, dim * sizeof *y);
@@ -440,8 +439,8 @@ static gelos_status model_covariance_eig(gelos_face_model *m, const double *x, s
  * most model_max_rank and n - 1, each above S2_FLOOR), sigma2 the mean of
  * the others, W[dim][k] the k leading eigenvectors, lam[k] their
  * eigenvalues less sigma2. */
-static gelos_status model_ppca(gelos_face_model *m, const double *ev, const double *evec,
-                               size_t n, const gelos_clean_opts *o)
+static gelos_status model_ppca(gelos_face_model *m, const double *ev, const double *evec, size_t n,
+                               const gelos_clean_opts *o)
 {
     double total = 0, cum = 0, rest = 0;
     size_t dim = m->dim, max_k = o->model_max_rank ? o->model_max_rank : 40, k = 0, c, r;

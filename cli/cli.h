@@ -11,20 +11,20 @@ enum { CLI_OK = 0, CLI_FAILED = 1, CLI_USAGE = 2 };
 
 /* One option of a subcommand, for parsing and for --help. */
 typedef struct cli_opt {
-    const char *name;   /* long name without "--" */
-    char short_name;    /* 0 if none */
-    const char *arg;    /* argument name shown in help, NULL for a flag */
-    const char *help;   /* one line; the default is given separately */
-    const char *def;    /* default shown in help, NULL if none */
-    const char *value;  /* parsed value ("1" for a flag), or def */
+    const char *name;  /* long name without "--" */
+    char short_name;   /* 0 if none */
+    const char *arg;   /* argument name shown in help, NULL for a flag */
+    const char *help;  /* one line; the default is given separately */
+    const char *def;   /* default shown in help, NULL if none */
+    const char *value; /* parsed value ("1" for a flag), or def */
     int given;
 } cli_opt;
 
 typedef struct cli_cmd {
     const char *name;
-    const char *usage;    /* "synth [options]" */
-    const char *summary;  /* one line */
-    const char *details;  /* paragraph for --help, may be NULL */
+    const char *usage;   /* "synth [options]" */
+    const char *summary; /* one line */
+    const char *details; /* paragraph for --help, may be NULL */
     int (*run)(int argc, char **argv);
 } cli_cmd;
 
@@ -96,7 +96,7 @@ typedef struct cli_ingest_opts {
     const char *out;
     const char *markerset; /* NULL: raw takes */
     int quiet, keep_going, json;
-    double point_scale; /* 0: the files' own */
+    double point_scale;  /* 0: the files' own */
     const char *columns; /* --columns SPEC, or NULL */
 } cli_ingest_opts;
 int cli_run_ingest_opts(const char *cmd, const char *const *inputs, size_t n,
@@ -108,9 +108,9 @@ int cli_get_point_scale(const cli_cmd *cmd, const cli_opt *opts, double *out);
  * not given); a usage error (exit code 2) naming the bad item otherwise. */
 int cli_get_columns(const cli_cmd *cmd, const cli_opt *opts, const char **out);
 /* The help line of --columns, shared by the commands that read captures. */
-#define CLI_COLUMNS_HELP                                                                        \
-    "read .csv/.txt/.tsv as plain marker columns (Name_x, Name.X or 'Name X' headers) with "    \
-    "these options: rate=HZ,units=mm|cm|m,missing=TOKEN,delim=comma|tab|semicolon,time=COLUMN " \
+#define CLI_COLUMNS_HELP                                                                           \
+    "read .csv/.txt/.tsv as plain marker columns (Name_x, Name.X or 'Name X' headers) with "       \
+    "these options: rate=HZ,units=mm|cm|m,missing=TOKEN,delim=comma|tab|semicolon,time=COLUMN "    \
     "(defaults: rate from the time column, mm, NA)"
 /* ingest -> clean -> segment -> annotate -> blinks from raw_dir into corpus; with
  * truth_dir (a synthetic corpus's truth/) the stages also score themselves.
@@ -170,15 +170,14 @@ struct gelos_annotate_opts;
 int cli_run_annotate(const char *cmd, const char *corpus, const struct gelos_annotate_opts *o,
                      int json, int quiet);
 
-
 /* gelos eval (cli/cmd_eval.c): the Table 4 methods scored on the held-out takes. */
 typedef struct cli_eval_opts {
-    size_t resamples; /* bootstrap resamples, default 2000 */
+    size_t resamples;        /* bootstrap resamples, default 2000 */
     unsigned long long seed; /* default 1 */
-    size_t n_plots;   /* test takes drawn and written as C3D, default 3 */
-    int quiet;        /* 1: print nothing but errors */
-    int videos;       /* 1 (default): CORPUS/eval/<take>.mp4, original and Methods 2-4 */
-    int optional;     /* 1: a corpus without test takes is skipped with a note (the pipeline) */
+    size_t n_plots;          /* test takes drawn and written as C3D, default 3 */
+    int quiet;               /* 1: print nothing but errors */
+    int videos;              /* 1 (default): CORPUS/eval/<take>.mp4, original and Methods 2-4 */
+    int optional; /* 1: a corpus without test takes is skipped with a note (the pipeline) */
 } cli_eval_opts;
 void cli_eval_opts_default(cli_eval_opts *o);
 /* Evaluate CORPUS into CORPUS/eval/; a CLI exit code. */

@@ -54,7 +54,10 @@ static void block(sigset_t *old)
     sigprocmask(SIG_BLOCK, &s, old);
 }
 
-static void unblock(const sigset_t *old) { sigprocmask(SIG_SETMASK, old, NULL); }
+static void unblock(const sigset_t *old)
+{
+    sigprocmask(SIG_SETMASK, old, NULL);
+}
 
 /* ---- the signal handler (async-signal-safe only) ------------------------- */
 
@@ -100,7 +103,8 @@ static void on_signal(int sig)
         n = put(line, n, sizeof line, "; ");
         n = put_ul(line, n, sizeof line, written);
         n = put(line, n, sizeof line, written == 1 ? " file" : " files");
-        n = put(line, n, sizeof line, " committed whole, none half-written; run it again to finish");
+        n = put(line, n, sizeof line,
+                " committed whole, none half-written; run it again to finish");
     }
     n = put(line, n, sizeof line, "; temporary files removed\n");
     if (write(STDERR_FILENO, line, n) < 0) {

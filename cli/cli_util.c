@@ -111,7 +111,8 @@ int cli_parse(const cli_cmd *cmd, cli_opt *opts, int argc, char **argv, const ch
                 else if (i + 1 < argc)
                     val = argv[++i];
                 else
-                    return cli_usage_error(cmd, "option '--%s' needs a value (%s)", o->name, o->arg);
+                    return cli_usage_error(cmd, "option '--%s' needs a value (%s)", o->name,
+                                           o->arg);
             } else if (eq) {
                 return cli_usage_error(cmd, "option '--%s' takes no value", o->name);
             }
@@ -161,7 +162,8 @@ int cli_get_u64(const cli_cmd *cmd, const cli_opt *opts, const char *name, unsig
     char *end;
     unsigned long long x;
     if (!v || !*v || *v == '-')
-        return cli_usage_error(cmd, "--%s expects a non-negative integer, found '%s'", name, v ? v : "");
+        return cli_usage_error(cmd, "--%s expects a non-negative integer, found '%s'", name,
+                               v ? v : "");
     x = strtoull(v, &end, 10);
     if (*end)
         return cli_usage_error(cmd, "--%s expects a non-negative integer, found '%s'", name, v);
@@ -177,8 +179,8 @@ int cli_get_double(const cli_cmd *cmd, const cli_opt *opts, const char *name, do
     if (!v)
         return 0;
     if (gelos_span_to_double(gelos_span_cstr(v), &x) || !(x >= lo && x <= hi))
-        return cli_usage_error(cmd, "--%s: expected a number in [%g, %g], found '%s'", name, lo,
-                               hi, v);
+        return cli_usage_error(cmd, "--%s: expected a number in [%g, %g], found '%s'", name, lo, hi,
+                               v);
     *out = x;
     return 0;
 }

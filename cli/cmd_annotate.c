@@ -10,7 +10,8 @@
 #include "gelos_render.h"
 
 const cli_cmd cli_cmd_annotate = {
-    "annotate", "annotate [options] CORPUS",
+    "annotate",
+    "annotate [options] CORPUS",
     "head-oscillation units, full-context labels, HTS corpus, review, TextGrid/EAF",
     "Reads CORPUS/clean/ (or takes/), the segment stage's PCA models and face\n"
     "labels (CORPUS/segment/) and imported corrections (CORPUS/corrections/), and\n"
@@ -155,19 +156,27 @@ static int cli_annotate_common(const cli_cmd *cmd, const cli_opt *opts, gelos_an
     return 0;
 }
 
-#define ANNOTATE_COMMON_OPTS                                                                    \
-    {"face-labels", 0, "DIR", "face labels DIR/<utt>.face.lab (default CORPUS/segment/labels)", \
-     NULL, NULL, 0},                                                                            \
-        {"truth", 't', "DIR", "score head units against DIR/<utt>.head.lab", NULL, NULL, 0},    \
-        {"min-period", 0, "SEC", "shortest oscillation", "0.2", NULL, 0},                       \
-        {"prominence", 0, "FRAC", "depth of a boundary minimum, share of the laugh's range",    \
-         "0.06", NULL, 0},                                                                      \
-        {"margin", 0, "SEC", "minima this far outside a laugh still count", "0.3", NULL, 0},    \
-        {"smooth", 0, "SEC", "moving average applied to head PC1 first", "0.05", NULL, 0},      \
+#define ANNOTATE_COMMON_OPTS                                                                       \
+    {"face-labels", 0,    "DIR", "face labels DIR/<utt>.face.lab (default CORPUS/segment/labels)", \
+     NULL,          NULL, 0},                                                                      \
+        {"truth", 't', "DIR", "score head units against DIR/<utt>.head.lab", NULL, NULL, 0},       \
+        {"min-period", 0, "SEC", "shortest oscillation", "0.2", NULL, 0},                          \
+        {"prominence", 0,    "FRAC", "depth of a boundary minimum, share of the laugh's range",    \
+         "0.06",       NULL, 0},                                                                   \
+        {"margin", 0, "SEC", "minima this far outside a laugh still count", "0.3", NULL, 0},       \
+        {"smooth", 0, "SEC", "moving average applied to head PC1 first", "0.05", NULL, 0},         \
         {"test-takes", 0, "N", "test takes when the manifest holds no test split", "19", NULL, 0}, \
-        {"signal", 0, "WHICH", "boundaries on 'pc1+pitch' (PC1 minima placed at the pitch "   \
-         "minimum), 'pc1' or 'pitch'", "pc1+pitch", NULL, 0},                                   \
-        {"refine", 0, "SEC", "how far pc1+pitch may move a boundary", "0.08", NULL, 0}
+        {"signal",                                                                                 \
+         0,                                                                                        \
+         "WHICH",                                                                                  \
+         "boundaries on 'pc1+pitch' (PC1 minima placed at the pitch "                              \
+         "minimum), 'pc1' or 'pitch'",                                                             \
+         "pc1+pitch",                                                                              \
+         NULL,                                                                                     \
+         0},                                                                                       \
+    {                                                                                              \
+        "refine", 0, "SEC", "how far pc1+pitch may move a boundary", "0.08", NULL, 0               \
+    }
 
 int cmd_annotate(int argc, char **argv)
 {

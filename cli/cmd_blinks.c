@@ -8,7 +8,8 @@
 #include "gelos_render.h"
 
 const cli_cmd cli_cmd_blinks = {
-    "blinks", "blinks [options] CORPUS",
+    "blinks",
+    "blinks [options] CORPUS",
     "detect the eye blinks of a corpus and fit the blink model (CORPUS/models/blinks.json)",
     "Reads CORPUS/takes/*.c3d (absolute marker positions, as 'gelos ingest' writes\n"
     "them) and measures the eyelid opening (EyelidUpper/EyelidLower, both eyes).\n"
@@ -27,8 +28,10 @@ int cmd_blinks(int argc, char **argv)
 {
     cli_opt opts[] = {
         {"truth", 't', "DIR", "score the detection against DIR/blinks.csv", NULL, NULL, 0},
-        {"close", 0, "SHARE", "a blink closes the eye below this share of its open level", "0.5", NULL, 0},
-        {"window", 0, "SECONDS", "the open level is the median opening over this window", "1", NULL, 0},
+        {"close", 0, "SHARE", "a blink closes the eye below this share of its open level", "0.5",
+         NULL, 0},
+        {"window", 0, "SECONDS", "the open level is the median opening over this window", "1", NULL,
+         0},
         {"min", 0, "SECONDS", "shortest blink", "0.05", NULL, 0},
         {"max", 0, "SECONDS", "longest blink", "0.6", NULL, 0},
         {"json", 0, NULL, "print the summary as JSON", NULL, NULL, 0},

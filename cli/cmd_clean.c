@@ -6,7 +6,8 @@
 #include "gelos_clean.h"
 
 const cli_cmd cli_cmd_clean = {
-    "clean", "clean [options] CORPUS",
+    "clean",
+    "clean [options] CORPUS",
     "fill gaps, repair spikes and swaps, subtract the neutral face (CORPUS/clean/)",
     "Reads CORPUS/takes/*.c3d (written by 'gelos ingest') and writes CORPUS/clean/:\n"
     "one C3D per take (face as deltas from the session's neutral face, head\n"
@@ -40,8 +41,8 @@ static int run_clean(const char *cmd, const char *corpus, const gelos_clean_opts
         printf("{\"takes\": %zu, \"sessions\": %zu, \"frames\": %zu, \"samples\": %zu, "
                "\"missing\": %zu, \"filled\": %zu, \"left\": %zu, \"spikes\": %zu, "
                "\"swaps\": %zu, \"review\": %zu, \"rotation_scale\": %.9g, \"seconds\": %.3f}\n",
-               s.n_takes, s.n_sessions, s.n_frames, s.n_samples, s.n_missing, s.n_filled,
-               s.n_left, s.n_spikes, s.n_swaps, s.n_review, s.rot_scale, s.seconds);
+               s.n_takes, s.n_sessions, s.n_frames, s.n_samples, s.n_missing, s.n_filled, s.n_left,
+               s.n_spikes, s.n_swaps, s.n_review, s.rot_scale, s.seconds);
     } else if (!quiet) {
         printf("clean: %zu takes, %zu session%s, %zu frames in %.1f s\n"
                "  missing %zu of %zu samples (%.3f%%): %zu filled, %zu left missing\n"
@@ -51,8 +52,8 @@ static int run_clean(const char *cmd, const char *corpus, const gelos_clean_opts
                s.n_takes, s.n_sessions, s.n_sessions == 1 ? "" : "s", s.n_frames, s.seconds,
                s.n_missing, s.n_samples,
                s.n_samples ? 100.0 * (double)s.n_missing / (double)s.n_samples : 0.0, s.n_filled,
-               s.n_left, s.n_spikes, s.n_swaps, s.n_review, s.n_review == 1 ? "" : "s",
-               s.rot_scale, corpus, corpus, corpus);
+               s.n_left, s.n_spikes, s.n_swaps, s.n_review, s.n_review == 1 ? "" : "s", s.rot_scale,
+               corpus, corpus, corpus);
     }
     return CLI_OK;
 }
@@ -61,11 +62,14 @@ int cmd_clean(int argc, char **argv)
 {
     cli_opt opts[] = {
         {"max-gap", 0, "SECONDS", "longest gap filled; longer ones stay missing", "2", NULL, 0},
-        {"short-gap", 0, "FRAMES", "gaps up to this length are filled by a cubic spline", "4", NULL, 0},
-        {"neutral", 0, "SPEC", "neutral frames SESSION=UTT:FRAME[,...] (default: automatic)", NULL, NULL, 0},
+        {"short-gap", 0, "FRAMES", "gaps up to this length are filled by a cubic spline", "4", NULL,
+         0},
+        {"neutral", 0, "SPEC", "neutral frames SESSION=UTT:FRAME[,...] (default: automatic)", NULL,
+         NULL, 0},
         {"no-spikes", 0, NULL, "do not look for spikes", NULL, NULL, 0},
         {"no-swaps", 0, NULL, "do not look for marker swaps", NULL, NULL, 0},
-        {"no-normalize", 0, NULL, "keep absolute positions (no neutral subtraction, no rotation scale)", NULL, NULL, 0},
+        {"no-normalize", 0, NULL,
+         "keep absolute positions (no neutral subtraction, no rotation scale)", NULL, NULL, 0},
         {"threads", 'j', "N", "worker threads", "2", NULL, 0},
         {"json", 0, NULL, "print the summary as JSON", NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},

@@ -6,7 +6,8 @@
 #include "gelos_annotate.h"
 
 const cli_cmd cli_cmd_export = {
-    "export", "export [options] CORPUS",
+    "export",
+    "export [options] CORPUS",
     "write Praat TextGrid and ELAN EAF files of the labels for review",
     "Writes CORPUS/annotations/<utt>.TextGrid and <utt>.eaf with the tiers 'face'\n"
     "(A/B/C), 'head' (neutral/osc) and 'flags' (filled / review stretches), and\n"
@@ -19,7 +20,8 @@ const cli_cmd cli_cmd_export = {
 int cmd_export(int argc, char **argv)
 {
     cli_opt opts[] = {
-        {"face-labels", 0, "DIR", "face labels DIR/<utt>.face.lab (default CORPUS/segment/labels)", NULL, NULL, 0},
+        {"face-labels", 0, "DIR", "face labels DIR/<utt>.face.lab (default CORPUS/segment/labels)",
+         NULL, NULL, 0},
         {"format", 'f', "WHICH", "'textgrid', 'eaf' or 'both'", "both", NULL, 0},
         {"take", 0, "UTT", "export this take only", NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},

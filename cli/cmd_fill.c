@@ -12,7 +12,8 @@
 #include "gelos_text.h"
 
 const cli_cmd cli_cmd_fill = {
-    "fill", "fill [options] IN.c3d|IN.csv|IN.trc|IN.tsv -o OUT.c3d|OUT.csv|OUT.trc",
+    "fill",
+    "fill [options] IN.c3d|IN.csv|IN.trc|IN.tsv -o OUT.c3d|OUT.csv|OUT.trc",
     "fill the gaps of a marker file and change nothing else",
     "A Motive CSV into a .csv, or a C3D into a .c3d, comes out as the input file with\n"
     "only its missing marker samples filled and every other byte copied: Motive's\n"
@@ -234,8 +235,8 @@ int cmd_fill(int argc, char **argv)
                "%zu in frames with every marker lost, %zu other); nothing else changed\n",
                pos[0], out, p_written, p_missing, p_missing - p_written, fs.n_filled_spline,
                fs.n_filled_solve, fs.n_windows, fs.n_windows == 1 ? "" : "s",
-               head_filled ? ", head markers placed rigidly" : "", fs.n_left_long,
-               o.max_gap_s, fs.n_left_face_lost, fs.n_left_other);
+               head_filled ? ", head markers placed rigidly" : "", fs.n_left_long, o.max_gap_s,
+               fs.n_left_face_lost, fs.n_left_other);
     else
         printf("fill: %s -> %s: %zu of %zu missing samples filled (%zu by spline, %zu in %zu "
                "window%s%s), %zu left missing (%zu in gaps over %.3g s, %zu in frames with "

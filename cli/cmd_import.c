@@ -6,7 +6,8 @@
 #include "gelos_annotate.h"
 
 const cli_cmd cli_cmd_import = {
-    "import", "import [options] CORPUS FILE...",
+    "import",
+    "import [options] CORPUS FILE...",
     "import corrected TextGrid / EAF files; they become the truth for their takes",
     "Reads the 'face' (A/B/C) and 'head' (neutral/osc) tiers of each FILE\n"
     "(.TextGrid from Praat, long or short text format, UTF-8 or UTF-16; .eaf from\n"
@@ -47,7 +48,9 @@ int cmd_import(int argc, char **argv)
         }
         cli_print_warnings("import", &d);
         printf("import: %s -> %s/corrections/ (%s)\n", pos[i], pos[0],
-               tiers == 3 ? "face and head" : tiers == 1 ? "face" : "head");
+               tiers == 3   ? "face and head"
+               : tiers == 1 ? "face"
+                            : "head");
     }
     cli_corpus_end(pos[0], "import", !failed);
     return failed ? CLI_FAILED : CLI_OK;

@@ -10,7 +10,8 @@
 #include "gelos_motive.h"
 
 const cli_cmd cli_cmd_info = {
-    "info", "info [options] FILE...",
+    "info",
+    "info [options] FILE...",
     "say what a capture file holds (format, version, rate, frames, markers, rigid bodies, "
     "analog, events, dropouts)",
     "Reads Motive CSV exports (format 1.1 legacy and 1.2x), C3D files (Intel, DEC,\n"
@@ -97,7 +98,8 @@ static void json_motive(gelos_json *j, const gelos_motive *m)
     gelos_json_end_array(j);
     gelos_json_int(j, "labelled_markers", (long long)count_kind(m, GELOS_MOTIVE_MARKER, 0));
     gelos_json_int(j, "unlabeled_markers", (long long)count_kind(m, GELOS_MOTIVE_MARKER, 1));
-    gelos_json_int(j, "rigid_body_markers", (long long)count_kind(m, GELOS_MOTIVE_RIGID_BODY_MARKER, -1));
+    gelos_json_int(j, "rigid_body_markers",
+                   (long long)count_kind(m, GELOS_MOTIVE_RIGID_BODY_MARKER, -1));
     gelos_json_int(j, "bones", (long long)count_kind(m, GELOS_MOTIVE_BONE, -1));
     gelos_json_begin_array(j, "header");
     for (i = 0; i < m->n_header; i++) {
@@ -203,10 +205,14 @@ static void text_motive(FILE *out, const gelos_motive *m)
                 gelos_motive_rate(m));
     else
         fprintf(out, "  rates      capture %g Hz, export %g Hz\n", m->capture_rate, m->export_rate);
-    fprintf(out, "  units      %g mm per unit; rotation %s\n", m->unit_mm, rotation_name(m->rotation));
-    fprintf(out, "  assets     %zu rigid bodies, %zu labelled markers, %zu unlabeled, %zu rigid-body markers, %zu bones\n",
+    fprintf(out, "  units      %g mm per unit; rotation %s\n", m->unit_mm,
+            rotation_name(m->rotation));
+    fprintf(out,
+            "  assets     %zu rigid bodies, %zu labelled markers, %zu unlabeled, %zu rigid-body "
+            "markers, %zu bones\n",
             count_kind(m, GELOS_MOTIVE_RIGID_BODY, -1), count_kind(m, GELOS_MOTIVE_MARKER, 0),
-            count_kind(m, GELOS_MOTIVE_MARKER, 1), count_kind(m, GELOS_MOTIVE_RIGID_BODY_MARKER, -1),
+            count_kind(m, GELOS_MOTIVE_MARKER, 1),
+            count_kind(m, GELOS_MOTIVE_RIGID_BODY_MARKER, -1),
             count_kind(m, GELOS_MOTIVE_BONE, -1));
     for (i = 0; i < m->n_assets; i++)
         if (m->assets[i].kind == GELOS_MOTIVE_RIGID_BODY)
@@ -256,7 +262,9 @@ static void print_text(FILE *out, const char *path, gelos_capture_format fmt, co
             t->n_frames, (double)t->n_frames / t->rate, t->start_time);
     fprintf(out, "  head pose  %s\n  markers    %zu\n  dropouts   %zu samples (%.2f%%)\n",
             t->has_head ? "yes (rigid body)" : "no", t->n_markers, miss,
-            t->n_frames && t->n_markers ? 100.0 * (double)miss / (double)(t->n_frames * t->n_markers) : 0.0);
+            t->n_frames && t->n_markers
+                ? 100.0 * (double)miss / (double)(t->n_frames * t->n_markers)
+                : 0.0);
     for (m = 0; m < t->n_markers; m++)
         fprintf(out, "    %-28s %6zu missing\n", t->marker_names[m], marker_missing(t, m));
     if (t->n_events) {

@@ -24,7 +24,8 @@ const cli_cmd cli_cmd_ingest = {
 };
 
 const cli_cmd cli_cmd_pipeline = {
-    "pipeline", "pipeline [options] RAW_DIR -o CORPUS",
+    "pipeline",
+    "pipeline [options] RAW_DIR -o CORPUS",
     "run every stage on a folder of recordings",
     "The stages run in order: ingest, clean, segment, annotate, blinks, train (see each\n"
     "command's help for what it writes into CORPUS). RAW_DIR holds Motive CSV / C3D\n"
@@ -150,9 +151,11 @@ static int run_ingest(const char *cmd, const char *const *inputs, size_t n,
     if (!co->quiet)
         printf("ingest: %zu takes from %zu session%s, %.1f s of capture, %zu with audio; "
                "%.2f%% of marker samples missing\n"
-               "  takes:    %s/takes/\n  manifest: %s/manifest.json\n  report:   %s/ingest_report.txt\n",
+               "  takes:    %s/takes/\n  manifest: %s/manifest.json\n  report:   "
+               "%s/ingest_report.txt\n",
                s.n_takes, s.n_sessions, s.n_sessions == 1 ? "" : "s", s.seconds, s.n_with_audio,
-               s.n_samples ? 100.0 * (double)s.n_missing / (double)s.n_samples : 0.0, out, out, out);
+               s.n_samples ? 100.0 * (double)s.n_missing / (double)s.n_samples : 0.0, out, out,
+               out);
     return s.n_failed ? CLI_FAILED : CLI_OK;
 }
 
@@ -224,8 +227,10 @@ int cmd_pipeline(int argc, char **argv)
 {
     cli_opt opts[] = {
         {"output", 'o', "CORPUS", "corpus folder to write (created)", NULL, NULL, 0},
-        {"markerset", 'm', "NAME|FILE", "marker set: 'avlasyn33', 'arena-facial' or a marker-set file", "avlasyn33", NULL, 0},
-        {"truth", 't', "DIR", "ground truth of a synthetic corpus (RAW_DIR/truth) to score against", NULL, NULL, 0},
+        {"markerset", 'm', "NAME|FILE",
+         "marker set: 'avlasyn33', 'arena-facial' or a marker-set file", "avlasyn33", NULL, 0},
+        {"truth", 't', "DIR", "ground truth of a synthetic corpus (RAW_DIR/truth) to score against",
+         NULL, NULL, 0},
         {"columns", 0, "SPEC", CLI_COLUMNS_HELP, NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
@@ -242,6 +247,5 @@ int cmd_pipeline(int argc, char **argv)
     if ((r = cli_get_columns(&cli_cmd_pipeline, opts, &columns)) != 0)
         return r;
     return cli_run_pipeline_columns("pipeline", pos[0], cli_get(opts, "output"),
-                                    cli_get(opts, "markerset"), cli_get(opts, "truth"), 1,
-                                    columns);
+                                    cli_get(opts, "markerset"), cli_get(opts, "truth"), 1, columns);
 }

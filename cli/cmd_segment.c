@@ -11,7 +11,8 @@
 #include "gelos_text.h"
 
 const cli_cmd cli_cmd_segment = {
-    "segment", "segment [options] CORPUS",
+    "segment",
+    "segment [options] CORPUS",
     "PCA of face and head, GMM segmentation into A/B/C, sequence statistics",
     "Reads CORPUS/clean/ (or CORPUS/takes/, removing a per-session neutral face)\n"
     "and writes CORPUS/segment/: pca_face.txt, pca_head.txt, labels/<utt>.face.lab,\n"
@@ -161,10 +162,14 @@ int cmd_segment(int argc, char **argv)
         {"truth", 't', "DIR", "score the labels against DIR/<utt>.face.lab", NULL, NULL, 0},
         {"json", 0, NULL, "print the summary as JSON", NULL, NULL, 0},
         {"source", 0, "WHICH", "'auto', 'clean' or 'takes'", "auto", NULL, 0},
-        {"fit-on", 0, "FILE", "fit PCA and GMM on the takes named in FILE (one a line)", NULL, NULL, 0},
-        {"smoothing", 0, "WHICH", "'refined', 'viterbi' or 'none' (frame-wise GMM classes, as the paper)", "refined", NULL, 0},
+        {"fit-on", 0, "FILE", "fit PCA and GMM on the takes named in FILE (one a line)", NULL, NULL,
+         0},
+        {"smoothing", 0, "WHICH",
+         "'refined', 'viterbi' or 'none' (frame-wise GMM classes, as the paper)", "refined", NULL,
+         0},
         {"penalty", 0, "NATS", "Viterbi cost of a class change", "300", NULL, 0},
-        {"neutral-penalty", 0, "NATS", "refined labels: cost of a change between A and C", "3000", NULL, 0},
+        {"neutral-penalty", 0, "NATS", "refined labels: cost of a change between A and C", "3000",
+         NULL, 0},
         {"min-duration", 0, "SEC", "minimum class duration (0: none)", "0.3", NULL, 0},
         {"refine-k", 0, "N", "components of the refined GMM (2..64)", "4", NULL, 0},
         {"restarts", 0, "N", "GMM k-means++ restarts", "10", NULL, 0},
@@ -173,7 +178,9 @@ int cmd_segment(int argc, char **argv)
         {"test-takes", 0, "N", "takes of the test split", "19", NULL, 0},
         {"split-seed", 0, "N", "seed of the test split", "1", NULL, 0},
         {"no-pictures", 0, NULL, "do not draw the PNG pictures", NULL, NULL, 0},
-        {"dump", 0, "DIR", "write the matrices (face, head, PC1-2, GMM components) and the PCA and GMM fits", NULL, NULL, 0},
+        {"dump", 0, "DIR",
+         "write the matrices (face, head, PC1-2, GMM components) and the PCA and GMM fits", NULL,
+         NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
     const char *pos[1];

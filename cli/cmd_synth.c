@@ -6,7 +6,8 @@
 #include "gelos_synth.h"
 
 const cli_cmd cli_cmd_synth = {
-    "synth", "synth [options] -o DIR",
+    "synth",
+    "synth [options] -o DIR",
     "write a synthetic laughter corpus (capture files, audio, ground truth)",
     "The corpus imitates AVLASYN: 33 face markers and a headband rigid body at 100 fps,\n"
     "utterances of neutral (A), laughing (B) and shaky-neutral (C) segments, head\n"
@@ -20,7 +21,8 @@ int cmd_synth(int argc, char **argv)
 {
     cli_opt opts[] = {
         {"output", 'o', "DIR", "output folder (created)", NULL, NULL, 0},
-        {"preset", 'p', "NAME", "'small' (12 utterances) or 'full' (250, about 48 min)", "small", NULL, 0},
+        {"preset", 'p', "NAME", "'small' (12 utterances) or 'full' (250, about 48 min)", "small",
+         NULL, 0},
         {"seed", 's', "N", "random seed", "1", NULL, 0},
         {"utterances", 'n', "N", "number of utterances (0 = the preset's)", "0", NULL, 0},
         {"no-csv", 0, NULL, "do not write Motive CSV files", NULL, NULL, 0},
@@ -52,7 +54,8 @@ int cmd_synth(int argc, char **argv)
         cli_get_u64(&cli_cmd_synth, opts, "utterances", &n_utt))
         return CLI_USAGE;
     if (n_utt > 100000)
-        return cli_usage_error(&cli_cmd_synth, "--utterances must be at most 100000, found %llu", n_utt);
+        return cli_usage_error(&cli_cmd_synth, "--utterances must be at most 100000, found %llu",
+                               n_utt);
     gelos_synth_opts_default(&so);
     preset = cli_get(opts, "preset");
     if (strcmp(preset, "small") == 0)
@@ -60,7 +63,8 @@ int cmd_synth(int argc, char **argv)
     else if (strcmp(preset, "full") == 0)
         so.preset = GELOS_SYNTH_FULL;
     else
-        return cli_usage_error(&cli_cmd_synth, "--preset must be 'small' or 'full', found '%s'", preset);
+        return cli_usage_error(&cli_cmd_synth, "--preset must be 'small' or 'full', found '%s'",
+                               preset);
     so.seed = seed;
     so.n_utterances = (unsigned)n_utt;
     so.write_csv = !cli_flag(opts, "no-csv");

@@ -8,7 +8,8 @@
 #include "gelos_json.h"
 
 const cli_cmd cli_cmd_train = {
-    "train", "train [options] CORPUS",
+    "train",
+    "train [options] CORPUS",
     "train the face and head HSMMs of a corpus (CORPUS/models/<stream>/)",
     "Reads CORPUS/hts/<stream>/ as 'gelos annotate' writes it and trains, as the\n"
     "HTS 2.3 demo does: global variance floors, monophones (segmental k-means,\n"
@@ -28,7 +29,8 @@ const cli_cmd cli_cmd_train = {
 };
 
 const cli_cmd cli_cmd_voice = {
-    "voice", "voice [options] CORPUS",
+    "voice",
+    "voice [options] CORPUS",
     "write the trained models of a corpus as .htsvoice files for hts_engine",
     "Reads CORPUS/models/<stream>/voice.gelos and writes CORPUS/models/<stream>.htsvoice\n"
     "(hts_engine API 1.10: SAMPLING_FREQUENCY 100, FRAME_PERIOD 1). /usr/bin/hts_engine\n"
@@ -96,11 +98,11 @@ static int run_train(const char *cmd, const char *corpus, const char *const *str
                 gelos_json_int(&j, "next_iter", s.next_iter);
                 gelos_json_end_object(&j);
             } else if (run->accumulate) {
-                printf("train %s: pass %zu (%s %u): records of %zu takes in %s\n", s.stream,
-                       s.pass, s.next, s.next_iter, s.n_stats_takes, run->stats);
+                printf("train %s: pass %zu (%s %u): records of %zu takes in %s\n", s.stream, s.pass,
+                       s.next, s.next_iter, s.n_stats_takes, run->stats);
             } else {
-                printf("train %s: pass %zu merged from %zu takes; next: %s %u\n", s.stream,
-                       s.pass, s.n_stats_takes, s.next, s.next_iter);
+                printf("train %s: pass %zu merged from %zu takes; next: %s %u\n", s.stream, s.pass,
+                       s.n_stats_takes, s.next, s.next_iter);
             }
             gelos_train_log_free(&s.log);
             continue;
@@ -156,14 +158,22 @@ static int run_train(const char *cmd, const char *corpus, const char *const *str
 int cmd_train(int argc, char **argv)
 {
     cli_opt opts[] = {
-        {"stream", 's', "face|head|method2|all", "which models to train (all: face and head; method2: the paper's Method 2, one model of face and head)", "all", NULL, 0},
-        {"states", 0, "N", "emitting states per model (3..7); default: the corpus's (face 5, head 7)", NULL, NULL, 0},
-        {"mdl-factor", 0, "A", "MDL factor of the tree clustering; default 1 for the face, 4 for the head", NULL, NULL, 0},
+        {"stream", 's', "face|head|method2|all",
+         "which models to train (all: face and head; method2: the paper's Method 2, one model of "
+         "face and head)",
+         "all", NULL, 0},
+        {"states", 0, "N",
+         "emitting states per model (3..7); default: the corpus's (face 5, head 7)", NULL, NULL, 0},
+        {"mdl-factor", 0, "A",
+         "MDL factor of the tree clustering; default 1 for the face, 4 for the head", NULL, NULL,
+         0},
         {"jobs", 'j', "N", "threads", "2", NULL, 0},
         {"no-htsvoice", 0, NULL, "do not write CORPUS/models/<stream>.htsvoice", NULL, NULL, 0},
-        {"accumulate", 0, "SHARD.scp", "sharded: write the records of these takes for the next pass (-o)", NULL, NULL, 0},
+        {"accumulate", 0, "SHARD.scp",
+         "sharded: write the records of these takes for the next pass (-o)", NULL, NULL, 0},
         {"output", 'o', "STATS", "where --accumulate writes", NULL, NULL, 0},
-        {"merge", 0, NULL, "sharded: sum the STATS files given after CORPUS and run the pass", NULL, NULL, 0},
+        {"merge", 0, NULL, "sharded: sum the STATS files given after CORPUS and run the pass", NULL,
+         NULL, 0},
         {"json", 0, NULL, "print the summary as JSON", NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };

@@ -6,9 +6,10 @@
 #include "cli.h"
 
 static const cli_cmd *const commands[] = {
-    &cli_cmd_demo, &cli_cmd_synth, &cli_cmd_info, &cli_cmd_ingest, &cli_cmd_pipeline,
-    &cli_cmd_segment, &cli_cmd_clean, &cli_cmd_fill,
-    &cli_cmd_annotate, &cli_cmd_review, &cli_cmd_export, &cli_cmd_import, &cli_cmd_blinks, &cli_cmd_train, &cli_cmd_voice, &cli_cmd_generate, &cli_cmd_render, &cli_cmd_eval, &cli_cmd_serve, NULL,
+    &cli_cmd_demo,     &cli_cmd_synth,  &cli_cmd_info,   &cli_cmd_ingest,   &cli_cmd_pipeline,
+    &cli_cmd_segment,  &cli_cmd_clean,  &cli_cmd_fill,   &cli_cmd_annotate, &cli_cmd_review,
+    &cli_cmd_export,   &cli_cmd_import, &cli_cmd_blinks, &cli_cmd_train,    &cli_cmd_voice,
+    &cli_cmd_generate, &cli_cmd_render, &cli_cmd_eval,   &cli_cmd_serve,    NULL,
 };
 
 static void print_overview(FILE *f)
@@ -42,7 +43,8 @@ int main(int argc, char **argv)
         print_overview(stderr);
         return CLI_USAGE;
     }
-    if (strcmp(argv[1], "help") == 0 || strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0) {
+    if (strcmp(argv[1], "help") == 0 || strcmp(argv[1], "--help") == 0 ||
+        strcmp(argv[1], "-h") == 0) {
         if (argc > 2) {
             char help[] = "--help";
             char *sub[] = {argv[2], help, NULL};

@@ -45,7 +45,8 @@ static int run_pipeline(const char *cmd, const char *raw_dir, const char *corpus
         return r;
 
     if (step)
-        printf("\n[%d] segment: PCA, GMM into A (neutral) / B (laugh) / C (shaky neutral)\n", step++);
+        printf("\n[%d] segment: PCA, GMM into A (neutral) / B (laugh) / C (shaky neutral)\n",
+               step++);
     gelos_segment_opts_default(&so);
     so.truth_dir = truth_dir;
     r = cli_run_segment(cmd, corpus, &so, 0, 0);
@@ -53,7 +54,8 @@ static int run_pipeline(const char *cmd, const char *raw_dir, const char *corpus
         return r;
 
     if (step)
-        printf("\n[%d] annotate: head oscillations, full-context labels, HTS corpus, review\n", step++);
+        printf("\n[%d] annotate: head oscillations, full-context labels, HTS corpus, review\n",
+               step++);
     gelos_annotate_opts_default(&ao);
     ao.truth_dir = truth_dir;
     r = cli_run_annotate(cmd, corpus, &ao, 0, 0);

@@ -18,8 +18,8 @@ static int allreduce(void *ud, double *buf, size_t n)
     /* in chunks: MPI counts are int */
     for (size_t at = 0; at < n;) {
         size_t k = n - at < (size_t)1 << 28 ? n - at : (size_t)1 << 28;
-        if (MPI_Allreduce(MPI_IN_PLACE, buf + at, (int)k, MPI_DOUBLE, MPI_SUM,
-                          MPI_COMM_WORLD) != MPI_SUCCESS)
+        if (MPI_Allreduce(MPI_IN_PLACE, buf + at, (int)k, MPI_DOUBLE, MPI_SUM, MPI_COMM_WORLD) !=
+            MPI_SUCCESS)
             return 1;
         at += k;
     }
@@ -52,8 +52,7 @@ int main(int argc, char **argv)
             } else if (strcmp(v, "all") != 0) {
                 rc = usage(rank);
             }
-        } else if ((strcmp(argv[i], "--jobs") == 0 || strcmp(argv[i], "-j") == 0) &&
-                   i + 1 < argc) {
+        } else if ((strcmp(argv[i], "--jobs") == 0 || strcmp(argv[i], "-j") == 0) && i + 1 < argc) {
             jobs = (size_t)strtoul(argv[++i], NULL, 10);
             if (jobs < 1 || jobs > 64)
                 rc = usage(rank);

@@ -66,7 +66,10 @@ nomem:
     return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory opening for writing");
 }
 
-FILE *gelos_afile_stream(gelos_afile *af) { return af->f; }
+FILE *gelos_afile_stream(gelos_afile *af)
+{
+    return af->f;
+}
 
 gelos_status gelos_afile_commit(gelos_afile *af, gelos_diag *d)
 {
@@ -86,8 +89,8 @@ gelos_status gelos_afile_commit(gelos_afile *af, gelos_diag *d)
         st = GELOS_ERR_IO;
     }
     if (st != GELOS_OK) {
-        gelos_diag_set(d, st, af->path, 0, 0, -1, "writing failed: %s; the previous file, if any, is unchanged",
-                       strerror(e));
+        gelos_diag_set(d, st, af->path, 0, 0, -1,
+                       "writing failed: %s; the previous file, if any, is unchanged", strerror(e));
         gelos_afile_abort(af);
         return st;
     }
@@ -168,7 +171,8 @@ gelos_status gelos_mkdirs(const char *path, gelos_diag *d)
             p[i] = '\0';
             if (mkdir(p, 0777) != 0 && errno != EEXIST) {
                 int e = errno;
-                gelos_diag_set(d, GELOS_ERR_IO, p, 0, 0, -1, "cannot create folder: %s", strerror(e));
+                gelos_diag_set(d, GELOS_ERR_IO, p, 0, 0, -1, "cannot create folder: %s",
+                               strerror(e));
                 gelos_free(p);
                 return GELOS_ERR_IO;
             }

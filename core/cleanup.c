@@ -97,7 +97,10 @@ size_t gelos_cleanup_run(void)
 static _Atomic(gelos_commit_fn) commit_hook;
 static atomic_ulong n_commits;
 
-void gelos_set_commit_hook(gelos_commit_fn fn) { atomic_store(&commit_hook, fn); }
+void gelos_set_commit_hook(gelos_commit_fn fn)
+{
+    atomic_store(&commit_hook, fn);
+}
 
 void gelos_commit_note(const char *path)
 {
@@ -107,4 +110,7 @@ void gelos_commit_note(const char *path)
         fn(path, n);
 }
 
-unsigned long gelos_commit_count(void) { return atomic_load(&n_commits); }
+unsigned long gelos_commit_count(void)
+{
+    return atomic_load(&n_commits);
+}

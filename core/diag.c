@@ -12,9 +12,8 @@ void gelos_diag_init(gelos_diag *d)
     d->offset = -1;
 }
 
-gelos_status gelos_diag_vset(gelos_diag *d, gelos_status st, const char *path,
-                             unsigned long line, unsigned long column, long long offset,
-                             const char *fmt, va_list ap)
+gelos_status gelos_diag_vset(gelos_diag *d, gelos_status st, const char *path, unsigned long line,
+                             unsigned long column, long long offset, const char *fmt, va_list ap)
 {
     if (!d)
         return st;
@@ -30,9 +29,8 @@ gelos_status gelos_diag_vset(gelos_diag *d, gelos_status st, const char *path,
     return st;
 }
 
-gelos_status gelos_diag_set(gelos_diag *d, gelos_status st, const char *path,
-                            unsigned long line, unsigned long column, long long offset,
-                            const char *fmt, ...)
+gelos_status gelos_diag_set(gelos_diag *d, gelos_status st, const char *path, unsigned long line,
+                            unsigned long column, long long offset, const char *fmt, ...)
 {
     va_list ap;
     va_start(ap, fmt);

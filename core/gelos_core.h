@@ -68,12 +68,12 @@ GELOS_API const char *gelos_status_str(gelos_status st);
 
 typedef struct gelos_diag {
     gelos_status status;
-    char path[512];        /* file concerned, "" if none */
-    unsigned long line;    /* 1-based line, 0 = not applicable */
-    unsigned long column;  /* 1-based column, 0 = not applicable */
-    long long offset;      /* byte offset, -1 = not applicable */
-    char message[1024];    /* what was expected and what was found */
-    unsigned n_warn;       /* warnings issued (may exceed what is kept) */
+    char path[512];       /* file concerned, "" if none */
+    unsigned long line;   /* 1-based line, 0 = not applicable */
+    unsigned long column; /* 1-based column, 0 = not applicable */
+    long long offset;     /* byte offset, -1 = not applicable */
+    char message[1024];   /* what was expected and what was found */
+    unsigned n_warn;      /* warnings issued (may exceed what is kept) */
     char warn[GELOS_DIAG_MAX_WARN][256];
     unsigned n_kept;                          /* distinct texts kept in warn[] */
     unsigned warn_times[GELOS_DIAG_MAX_WARN]; /* issues of each kept text */
@@ -86,13 +86,11 @@ GELOS_API void gelos_diag_init(gelos_diag *d);
  *   return gelos_diag_set(d, GELOS_ERR_FORMAT, path, line, col, -1, "...");
  * Any of line/col may be 0 and offset -1 when unknown. NULL d is accepted. */
 GELOS_API gelos_status gelos_diag_set(gelos_diag *d, gelos_status st, const char *path,
-                                      unsigned long line, unsigned long column,
-                                      long long offset, const char *fmt, ...)
-    GELOS_PRINTF(7, 8);
+                                      unsigned long line, unsigned long column, long long offset,
+                                      const char *fmt, ...) GELOS_PRINTF(7, 8);
 GELOS_API gelos_status gelos_diag_vset(gelos_diag *d, gelos_status st, const char *path,
-                                       unsigned long line, unsigned long column,
-                                       long long offset, const char *fmt, va_list ap)
-    GELOS_PRINTF(7, 0);
+                                       unsigned long line, unsigned long column, long long offset,
+                                       const char *fmt, va_list ap) GELOS_PRINTF(7, 0);
 
 /* Prefix the existing message with context ("take s1_u03: "), keeping the
  * location. Used when a lower layer's error passes up through a higher one. */
@@ -254,22 +252,22 @@ GELOS_API gelos_status gelos_read_mem(const void *data, size_t n, const char *na
  * fn(src, x, d) (a gelos_read_fn) on the opened source. For use in the
  * reader's .c file (it needs <string.h>); the doors' contracts are the
  * reader's, in its header. */
-#define GELOS_READER_DOORS(prefix, type, fn)                                                   \
-    gelos_status prefix##_read_path(const char *path, type *x, gelos_diag *d)                  \
-    {                                                                                          \
-        memset(x, 0, sizeof *x);                                                               \
-        return gelos_read_path(path, fn, x, d);                                                \
-    }                                                                                          \
-    gelos_status prefix##_read_file(FILE *f, const char *name, type *x, gelos_diag *d)         \
-    {                                                                                          \
-        memset(x, 0, sizeof *x);                                                               \
-        return gelos_read_file(f, name, fn, x, d);                                             \
-    }                                                                                          \
-    gelos_status prefix##_read_mem(const void *data, size_t n, const char *name, type *x,      \
-                                   gelos_diag *d)                                              \
-    {                                                                                          \
-        memset(x, 0, sizeof *x);                                                               \
-        return gelos_read_mem(data, n, name, fn, x, d);                                        \
+#define GELOS_READER_DOORS(prefix, type, fn)                                                       \
+    gelos_status prefix##_read_path(const char *path, type *x, gelos_diag *d)                      \
+    {                                                                                              \
+        memset(x, 0, sizeof *x);                                                                   \
+        return gelos_read_path(path, fn, x, d);                                                    \
+    }                                                                                              \
+    gelos_status prefix##_read_file(FILE *f, const char *name, type *x, gelos_diag *d)             \
+    {                                                                                              \
+        memset(x, 0, sizeof *x);                                                                   \
+        return gelos_read_file(f, name, fn, x, d);                                                 \
+    }                                                                                              \
+    gelos_status prefix##_read_mem(const void *data, size_t n, const char *name, type *x,          \
+                                   gelos_diag *d)                                                  \
+    {                                                                                              \
+        memset(x, 0, sizeof *x);                                                                   \
+        return gelos_read_mem(data, n, name, fn, x, d);                                            \
     }
 
 /* The rest of source s, whole, for readers that parse a buffer: *data and
@@ -278,8 +276,8 @@ GELOS_API gelos_status gelos_read_mem(const void *data, size_t n, const char *na
  * otherwise). GELOS_ERR_RANGE when it is longer than max bytes (`what`
  * names the file's kind in the message), GELOS_ERR_NOMEM, GELOS_ERR_IO. */
 GELOS_API gelos_status gelos_src_whole(gelos_src *s, size_t max, const char *what,
-                                       const unsigned char **data, size_t *n,
-                                       unsigned char **owned, gelos_diag *d);
+                                       const unsigned char **data, size_t *n, unsigned char **owned,
+                                       gelos_diag *d);
 
 /* ---- atomic output ------------------------------------------------------
  * Every writer writes to "<path>.tmp-<pid>-XXXXXX" in the destination folder and

@@ -83,20 +83,20 @@ typedef enum gelos_fig_kind {
     GELOS_FIG_AXES,      /* r: xmin, xmax, ymin, ymax; text: x label, y label, title; i[0]: equal */
     GELOS_FIG_AXES_BLANK, /* the same without ticks, numbers or labels (faces) */
     GELOS_FIG_GRID,       /* light lines at the ticks */
-    GELOS_FIG_LINE,    /* x (may be NULL: 0, 1, ...), y [n]; col; size: thickness; i[0]: dashed */
-    GELOS_FIG_SCATTER, /* x, y [n]; colours [n] or col; size: radius */
-    GELOS_FIG_BARS,    /* x [n] left edges, y [n] heights, r[0]: width; col; size: alpha */
-    GELOS_FIG_BAND,    /* r[0..1]: x0, x1 over the panel height; col; size: alpha */
-    GELOS_FIG_RECT,    /* r: x0, y0, x1, y1; col; size: alpha */
-    GELOS_FIG_VLINE,   /* r[0]: x; col; size: thickness */
-    GELOS_FIG_HLINE,   /* r[0]: y; col; size: thickness */
-    GELOS_FIG_TEXT,    /* r[0..1]: x, y; text[0]; col; i[0]: anchor */
-    GELOS_FIG_LEGEND,  /* names [n], colours [n]; i[0]: corner */
-    GELOS_FIG_FACE,    /* x: xyz [n][3] (mm, head frame, seen from the front); colours [n]
-                        * or col; size: radius; names [n] or NULL: labels beside the
-                        * markers; i[0] > 0: a wireframe joining each marker to its
-                        * i[0] nearest neighbours (in y [n][3] when set, else in x) */
-    GELOS_FIG_CROSS,   /* r[0..1]: x, y; col; size: half-length in pixels */
+    GELOS_FIG_LINE,     /* x (may be NULL: 0, 1, ...), y [n]; col; size: thickness; i[0]: dashed */
+    GELOS_FIG_SCATTER,  /* x, y [n]; colours [n] or col; size: radius */
+    GELOS_FIG_BARS,     /* x [n] left edges, y [n] heights, r[0]: width; col; size: alpha */
+    GELOS_FIG_BAND,     /* r[0..1]: x0, x1 over the panel height; col; size: alpha */
+    GELOS_FIG_RECT,     /* r: x0, y0, x1, y1; col; size: alpha */
+    GELOS_FIG_VLINE,    /* r[0]: x; col; size: thickness */
+    GELOS_FIG_HLINE,    /* r[0]: y; col; size: thickness */
+    GELOS_FIG_TEXT,     /* r[0..1]: x, y; text[0]; col; i[0]: anchor */
+    GELOS_FIG_LEGEND,   /* names [n], colours [n]; i[0]: corner */
+    GELOS_FIG_FACE,     /* x: xyz [n][3] (mm, head frame, seen from the front); colours [n]
+                         * or col; size: radius; names [n] or NULL: labels beside the
+                         * markers; i[0] > 0: a wireframe joining each marker to its
+                         * i[0] nearest neighbours (in y [n][3] when set, else in x) */
+    GELOS_FIG_CROSS,    /* r[0..1]: x, y; col; size: half-length in pixels */
     GELOS_FIG_INTEGER_X /* the next axes tick x at whole numbers only */
 } gelos_fig_kind;
 

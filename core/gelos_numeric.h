@@ -51,5 +51,4 @@ GELOS_NUM_INLINE double gelos_exp_nonpos(double x)
     return isless(x, -40.0) ? 0.0 : p * scale;
 }
 
-
 #endif

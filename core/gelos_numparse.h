@@ -17,8 +17,8 @@
 #include <stdint.h>
 #include <string.h>
 
-#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__ && \
-    defined(__GNUC__) && FLT_EVAL_METHOD == 0
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__ && defined(__GNUC__) &&   \
+    FLT_EVAL_METHOD == 0
 #define GELOS_DECIMAL_SWAR 1
 
 static inline uint64_t gelos_decimal_load8(const char *p)
@@ -49,8 +49,7 @@ static inline uint64_t gelos_decimal_digits8(uint64_t v, int run)
     return (v * 10000 + (v >> 32)) & 0xffffffffu;
 }
 
-static inline int gelos_decimal_short(const char *s, const char *end, const char *lim,
-                                      double *out)
+static inline int gelos_decimal_short(const char *s, const char *end, const char *lim, double *out)
 {
     static const uint64_t p10u[8] = {1, 10, 100, 1000, 10000, 100000, 1000000, 10000000};
     static const double p10[9] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8};
@@ -103,8 +102,7 @@ static inline int gelos_decimal_short(const char *s, const char *end, const char
     return 0;
 }
 #else
-static inline int gelos_decimal_short(const char *s, const char *end, const char *lim,
-                                      double *out)
+static inline int gelos_decimal_short(const char *s, const char *end, const char *lim, double *out)
 {
     (void)s, (void)end, (void)lim, (void)out;
     return -1;

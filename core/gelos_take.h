@@ -39,16 +39,13 @@ typedef enum gelos_sample_flag {
     GELOS_SAMPLE_REVIEW = 1u << 4    /* a stage asks for a human look here */
 } gelos_sample_flag;
 
-typedef enum gelos_coords {
-    GELOS_COORDS_LAB = 0,
-    GELOS_COORDS_HEAD = 1
-} gelos_coords;
+typedef enum gelos_coords { GELOS_COORDS_LAB = 0, GELOS_COORDS_HEAD = 1 } gelos_coords;
 
 /* A point event in a take: a blink, a C3D event, an annotator's mark. */
 typedef struct gelos_event {
-    char *label;   /* e.g. "blink", "RHS" */
-    char *context; /* e.g. "Left", or "" */
-    double time;   /* seconds from the first frame */
+    char *label;     /* e.g. "blink", "RHS" */
+    char *context;   /* e.g. "Left", or "" */
+    double time;     /* seconds from the first frame */
     double duration; /* seconds, 0 for an instant */
 } gelos_event;
 
@@ -58,28 +55,28 @@ typedef struct gelos_meta {
 } gelos_meta;
 
 typedef struct gelos_take {
-    char *name;           /* utterance id, e.g. "s1_u003"; owned */
-    char *session;        /* recording-session id, "" if unknown; owned */
-    char *audio_path;     /* synchronised WAV, NULL if none; owned */
-    double rate;          /* frames per second, > 0 */
-    double start_time;    /* seconds of frame 0 in the source file */
-    gelos_coords coords;  /* frame of reference of xyz */
+    char *name;          /* utterance id, e.g. "s1_u003"; owned */
+    char *session;       /* recording-session id, "" if unknown; owned */
+    char *audio_path;    /* synchronised WAV, NULL if none; owned */
+    double rate;         /* frames per second, > 0 */
+    double start_time;   /* seconds of frame 0 in the source file */
+    gelos_coords coords; /* frame of reference of xyz */
     size_t n_frames;
     size_t n_markers;
-    char **marker_names;  /* n_markers owned strings */
-    double *xyz;          /* [n_frames][n_markers][3] mm, NaN when missing */
-    uint8_t *mask;        /* [n_frames][n_markers] 1 when xyz holds a value */
-    uint8_t *flags;       /* [n_frames][n_markers] gelos_sample_flag bits */
-    int has_head;         /* head_* arrays present */
-    double *head_pos;     /* [n_frames][3] mm */
-    double *head_quat;    /* [n_frames][4] w, x, y, z */
-    double *head_euler;   /* [n_frames][3] yaw, pitch, roll in degrees */
-    uint8_t *head_mask;   /* [n_frames] 1 when the pose is known */
-    long neutral_frame;   /* frame of the neutral face, -1 if not chosen */
+    char **marker_names; /* n_markers owned strings */
+    double *xyz;         /* [n_frames][n_markers][3] mm, NaN when missing */
+    uint8_t *mask;       /* [n_frames][n_markers] 1 when xyz holds a value */
+    uint8_t *flags;      /* [n_frames][n_markers] gelos_sample_flag bits */
+    int has_head;        /* head_* arrays present */
+    double *head_pos;    /* [n_frames][3] mm */
+    double *head_quat;   /* [n_frames][4] w, x, y, z */
+    double *head_euler;  /* [n_frames][3] yaw, pitch, roll in degrees */
+    uint8_t *head_mask;  /* [n_frames] 1 when the pose is known */
+    long neutral_frame;  /* frame of the neutral face, -1 if not chosen */
     size_t n_events;
-    gelos_event *events;  /* owned */
+    gelos_event *events; /* owned */
     size_t n_meta;
-    gelos_meta *meta;     /* owned key/value pairs, keys unique */
+    gelos_meta *meta; /* owned key/value pairs, keys unique */
 } gelos_take;
 
 /* Allocate the arrays of an empty take: every sample missing (NaN, mask 0,
@@ -96,8 +93,7 @@ GELOS_API gelos_status gelos_take_copy(gelos_take *dst, const gelos_take *src);
 
 /* Replace a string member (`*field` = copy of value; value may be NULL). */
 GELOS_API gelos_status gelos_take_set_str(char **field, const char *value);
-GELOS_API gelos_status gelos_take_set_marker_name(gelos_take *t, size_t marker,
-                                                  const char *name);
+GELOS_API gelos_status gelos_take_set_marker_name(gelos_take *t, size_t marker, const char *name);
 /* Index of the marker named `name`, or -1. */
 GELOS_API long gelos_take_find_marker(const gelos_take *t, const char *name);
 
@@ -105,13 +101,12 @@ GELOS_API long gelos_take_find_marker(const gelos_take *t, const char *name);
 GELOS_API gelos_status gelos_take_set_meta(gelos_take *t, const char *key, const char *value);
 GELOS_API const char *gelos_take_get_meta(const gelos_take *t, const char *key);
 
-GELOS_API gelos_status gelos_take_add_event(gelos_take *t, const char *label,
-                                            const char *context, double time,
-                                            double duration);
+GELOS_API gelos_status gelos_take_add_event(gelos_take *t, const char *label, const char *context,
+                                            double time, double duration);
 
 /* Store a sample: value, mask 1, flags. */
-GELOS_API void gelos_take_set_sample(gelos_take *t, size_t frame, size_t marker,
-                                     const double p[3], unsigned flags);
+GELOS_API void gelos_take_set_sample(gelos_take *t, size_t frame, size_t marker, const double p[3],
+                                     unsigned flags);
 /* Mark a sample missing: NaN, mask 0, flags 0. */
 GELOS_API void gelos_take_clear_sample(gelos_take *t, size_t frame, size_t marker);
 

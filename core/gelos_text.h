@@ -209,8 +209,8 @@ GELOS_API int gelos_cursor_line(gelos_cursor *c, gelos_span *line);
  * closing quote and the delimiter; the cursor is then left on the
  * offending byte (so gelos_cursor_column points at it). `quoted` and
  * `more` may be NULL. */
-GELOS_API int gelos_cursor_csv_cell(gelos_cursor *c, gelos_span *cell, char delim,
-                                    int *quoted, int *more);
+GELOS_API int gelos_cursor_csv_cell(gelos_cursor *c, gelos_span *cell, char delim, int *quoted,
+                                    int *more);
 
 #ifdef __cplusplus
 }

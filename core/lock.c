@@ -52,8 +52,8 @@ gelos_status gelos_lock_acquire(gelos_lock **out, const char *dir, const char *w
             char holder[256];
             ssize_t n;
             if (e != EWOULDBLOCK) {
-                st = gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "cannot lock: %s",
-                                    strerror(e));
+                st =
+                    gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "cannot lock: %s", strerror(e));
                 goto done;
             }
             n = pread(fd, holder, sizeof holder - 1, 0);

@@ -778,7 +778,8 @@ static int el_bits(uint64_t w, int q, uint64_t *bits)
     }
     mbits += up;
     if (k == 53)
-        *bits = ((uint64_t)(lead + 1023 - 1) << 52) + mbits; /* a carry to 2^53 bumps the exponent */
+        *bits =
+            ((uint64_t)(lead + 1023 - 1) << 52) + mbits; /* a carry to 2^53 bumps the exponent */
     else
         *bits = mbits; /* subnormal; 2^52 after rounding is the least normal */
     if (*bits > 0x7ff0000000000000u)
@@ -825,8 +826,8 @@ static int slow(const char *s, size_t n, double *out)
 /* Digits from p (at most to end, reading no further than lim >= end) into
  * *w (*w * 10^count + digits); returns the end of the run. Counts digits in
  * *nd; the caller checks that at most 19 were taken. */
-static inline const char *take_digits(const char *p, const char *end, const char *lim,
-                                      uint64_t *w, int *nd)
+static inline const char *take_digits(const char *p, const char *end, const char *lim, uint64_t *w,
+                                      int *nd)
 {
 #ifdef NUM_SWAR
     while (p + 8 <= lim) {
@@ -836,8 +837,8 @@ static inline const char *take_digits(const char *p, const char *end, const char
         if (run == 0)
             return p;
         if (*nd + run <= 19) {
-            static const uint64_t p10u[9] = {1, 10, 100, 1000, 10000, 100000, 1000000,
-                                             10000000, 100000000};
+            static const uint64_t p10u[9] = {1,      10,      100,      1000,     10000,
+                                             100000, 1000000, 10000000, 100000000};
             *w = *w * p10u[run] + digits8(load8(p), run);
         }
         *nd += run;
@@ -884,13 +885,13 @@ static void many_digits(const char *p, const char *end, uint64_t *w, long *q, in
     *q = e;
 }
 
-
 /* Everything but the common shape; kept out of line so that the common
  * shape's caller does not pay for this one's registers. */
 #if defined(__GNUC__)
 __attribute__((noinline))
 #endif
-static int general_decimal(const char *s, size_t n, size_t readable, double *out);
+static int
+general_decimal(const char *s, size_t n, size_t readable, double *out);
 
 int gelos_decimal_to_double(const char *s, size_t n, size_t readable, double *out)
 {

@@ -16,19 +16,19 @@
 #define SRC_WINDOW 65536
 
 struct gelos_src {
-    FILE *f;               /* NULL for memory sources */
+    FILE *f; /* NULL for memory sources */
     int owns_file;
     const unsigned char *data; /* memory sources */
-    unsigned char *owned;  /* slurped pipe content, freed at close */
+    unsigned char *owned;      /* slurped pipe content, freed at close */
     uint64_t size;
-    uint64_t pos;          /* logical position */
+    uint64_t pos; /* logical position */
     int err;
     char *name;
     /* window over the file: bytes [win_start, win_start + win_len) */
     unsigned char *win;
     uint64_t win_start;
     size_t win_len;
-    uint64_t fpos;         /* where the FILE is, UINT64_MAX when not known */
+    uint64_t fpos; /* where the FILE is, UINT64_MAX when not known */
     /* getline's buffer for lines that straddle windows */
     char *line;
     size_t line_cap;
@@ -38,12 +38,14 @@ static gelos_status src_new(gelos_src **out, const char *name, gelos_diag *d)
 {
     gelos_src *s = gelos_calloc(1, sizeof *s);
     if (!s)
-        return gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1, "out of memory opening the input");
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1,
+                              "out of memory opening the input");
     s->fpos = UINT64_MAX;
     s->name = gelos_strdup(name ? name : "<stream>");
     if (!s->name) {
         gelos_free(s);
-        return gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1, "out of memory opening the input");
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1,
+                              "out of memory opening the input");
     }
     *out = s;
     return GELOS_OK;
@@ -55,19 +57,22 @@ static gelos_status src_slurp(gelos_src *s, gelos_diag *d)
     size_t cap = SRC_WINDOW, len = 0;
     unsigned char *buf = gelos_malloc(cap);
     if (!buf)
-        return gelos_diag_set(d, GELOS_ERR_NOMEM, s->name, 0, 0, -1, "out of memory reading the input");
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, s->name, 0, 0, -1,
+                              "out of memory reading the input");
     for (;;) {
         size_t got;
         if (len == cap) {
             unsigned char *nb;
             if (cap > SIZE_MAX / 2) {
                 gelos_free(buf);
-                return gelos_diag_set(d, GELOS_ERR_OVERFLOW, s->name, 0, 0, (long long)len, "input too large");
+                return gelos_diag_set(d, GELOS_ERR_OVERFLOW, s->name, 0, 0, (long long)len,
+                                      "input too large");
             }
             nb = gelos_reallocarray(buf, cap, 2);
             if (!nb) {
                 gelos_free(buf);
-                return gelos_diag_set(d, GELOS_ERR_NOMEM, s->name, 0, 0, (long long)len, "out of memory reading the input");
+                return gelos_diag_set(d, GELOS_ERR_NOMEM, s->name, 0, 0, (long long)len,
+                                      "out of memory reading the input");
             }
             buf = nb;
             cap *= 2;
@@ -77,7 +82,8 @@ static gelos_status src_slurp(gelos_src *s, gelos_diag *d)
         if (got == 0) {
             if (ferror(s->f)) {
                 gelos_free(buf);
-                return gelos_diag_set(d, GELOS_ERR_IO, s->name, 0, 0, (long long)len, "read failed: %s", strerror(errno));
+                return gelos_diag_set(d, GELOS_ERR_IO, s->name, 0, 0, (long long)len,
+                                      "read failed: %s", strerror(errno));
             }
             break;
         }
@@ -92,14 +98,16 @@ static gelos_status src_slurp(gelos_src *s, gelos_diag *d)
 static gelos_status src_init_file(gelos_src *s, gelos_diag *d)
 {
     off_t end;
-    if (fseeko(s->f, 0, SEEK_END) != 0 || (end = ftello(s->f)) < 0 || fseeko(s->f, 0, SEEK_SET) != 0) {
+    if (fseeko(s->f, 0, SEEK_END) != 0 || (end = ftello(s->f)) < 0 ||
+        fseeko(s->f, 0, SEEK_SET) != 0) {
         clearerr(s->f);
         return src_slurp(s, d);
     }
     s->size = (uint64_t)end;
     s->win = gelos_malloc(SRC_WINDOW);
     if (!s->win)
-        return gelos_diag_set(d, GELOS_ERR_NOMEM, s->name, 0, 0, -1, "out of memory opening the input");
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, s->name, 0, 0, -1,
+                              "out of memory opening the input");
     return GELOS_OK;
 }
 
@@ -264,11 +272,26 @@ gelos_status gelos_src_seek(gelos_src *s, uint64_t offset)
     return GELOS_OK;
 }
 
-uint64_t gelos_src_tell(const gelos_src *s) { return s->pos; }
-uint64_t gelos_src_size(const gelos_src *s) { return s->size; }
-int gelos_src_error(const gelos_src *s) { return s->err; }
-const char *gelos_src_name(const gelos_src *s) { return s->name; }
-const unsigned char *gelos_src_data(const gelos_src *s) { return s->f ? NULL : s->data; }
+uint64_t gelos_src_tell(const gelos_src *s)
+{
+    return s->pos;
+}
+uint64_t gelos_src_size(const gelos_src *s)
+{
+    return s->size;
+}
+int gelos_src_error(const gelos_src *s)
+{
+    return s->err;
+}
+const char *gelos_src_name(const gelos_src *s)
+{
+    return s->name;
+}
+const unsigned char *gelos_src_data(const gelos_src *s)
+{
+    return s->f ? NULL : s->data;
+}
 
 static int line_reserve(gelos_src *s, size_t need)
 {
@@ -366,8 +389,7 @@ gelos_status gelos_read_path(const char *path, gelos_read_fn fn, void *out, gelo
     return read_with(st, &s, fn, out, d);
 }
 
-gelos_status gelos_read_file(FILE *f, const char *name, gelos_read_fn fn, void *out,
-                             gelos_diag *d)
+gelos_status gelos_read_file(FILE *f, const char *name, gelos_read_fn fn, void *out, gelos_diag *d)
 {
     gelos_src *s = NULL;
     gelos_status st = gelos_src_open_file(&s, f, name, d);
@@ -382,9 +404,8 @@ gelos_status gelos_read_mem(const void *data, size_t n, const char *name, gelos_
     return read_with(st, &s, fn, out, d);
 }
 
-gelos_status gelos_src_whole(gelos_src *s, size_t max, const char *what,
-                             const unsigned char **data, size_t *n, unsigned char **owned,
-                             gelos_diag *d)
+gelos_status gelos_src_whole(gelos_src *s, size_t max, const char *what, const unsigned char **data,
+                             size_t *n, unsigned char **owned, gelos_diag *d)
 {
     uint64_t pos = gelos_src_tell(s), size = gelos_src_size(s), left = size > pos ? size - pos : 0;
     const unsigned char *mem = gelos_src_data(s);

@@ -39,4 +39,7 @@ const char *gelos_status_str(gelos_status st)
     return "unknown status";
 }
 
-const char *gelos_version(void) { return GELOS_VERSION_STRING; }
+const char *gelos_version(void)
+{
+    return GELOS_VERSION_STRING;
+}

@@ -12,8 +12,7 @@ gelos_status gelos_take_alloc(gelos_take *t, size_t n_frames, size_t n_markers, 
     t->neutral_frame = -1;
     t->coords = GELOS_COORDS_LAB;
     if (gelos_mul_overflow(n_frames, n_markers, &n_samples) ||
-        gelos_mul_overflow(n_samples, 3, &n_coords) ||
-        n_coords > SIZE_MAX / sizeof(double))
+        gelos_mul_overflow(n_samples, 3, &n_coords) || n_coords > SIZE_MAX / sizeof(double))
         return GELOS_ERR_OVERFLOW;
     t->n_frames = n_frames;
     t->n_markers = n_markers;
@@ -174,7 +173,8 @@ gelos_status gelos_take_copy(gelos_take *dst, const gelos_take *src)
         memcpy(dst->head_euler, src->head_euler, src->n_frames * 3 * sizeof(double));
         memcpy(dst->head_mask, src->head_mask, src->n_frames);
     }
-    if (gelos_take_set_str(&dst->name, src->name) || gelos_take_set_str(&dst->session, src->session) ||
+    if (gelos_take_set_str(&dst->name, src->name) ||
+        gelos_take_set_str(&dst->session, src->session) ||
         gelos_take_set_str(&dst->audio_path, src->audio_path))
         goto nomem;
     for (i = 0; i < src->n_markers; i++)
@@ -250,7 +250,8 @@ gelos_status gelos_take_validate_range(const gelos_take *t, double max_mm, gelos
     const char *who = t->name ? t->name : "take";
     size_t f, m, i, j;
     if (!(t->rate > 0) || !isfinite(t->rate))
-        return gelos_diag_set(d, GELOS_ERR_INVALID, who, 0, 0, -1, "rate must be a positive number, found %g", t->rate);
+        return gelos_diag_set(d, GELOS_ERR_INVALID, who, 0, 0, -1,
+                              "rate must be a positive number, found %g", t->rate);
     if (t->n_markers && (!t->marker_names || !t->xyz || !t->mask || !t->flags))
         return gelos_diag_set(d, GELOS_ERR_INVALID, who, 0, 0, -1, "marker arrays missing");
     for (m = 0; m < t->n_markers; m++) {
@@ -288,8 +289,8 @@ gelos_status gelos_take_validate_range(const gelos_take *t, double max_mm, gelos
                             f, t->marker_names[m], p[i], max_mm / 1000.0);
             } else if (t->flags[k] & ~(unsigned)(GELOS_SAMPLE_FILLED | GELOS_SAMPLE_REVIEW)) {
                 return gelos_diag_set(d, GELOS_ERR_INVALID, who, 0, 0, -1,
-                                      "frame %zu marker '%s': missing sample carries flags 0x%02x", f,
-                                      t->marker_names[m], t->flags[k]);
+                                      "frame %zu marker '%s': missing sample carries flags 0x%02x",
+                                      f, t->marker_names[m], t->flags[k]);
             }
         }
     }
@@ -312,9 +313,10 @@ gelos_status gelos_take_validate_range(const gelos_take *t, double max_mm, gelos
             if (fabs(e[1]) < 89.0)
                 for (i = 0; i < 3; i++)
                     if (angle_diff(e[i], t->head_euler[f * 3 + i]) > 1e-6)
-                        return gelos_diag_set(d, GELOS_ERR_INVALID, who, 0, 0, -1,
-                                              "frame %zu: head Euler angle %zu is %g, the quaternion gives %g",
-                                              f, i, t->head_euler[f * 3 + i], e[i]);
+                        return gelos_diag_set(
+                            d, GELOS_ERR_INVALID, who, 0, 0, -1,
+                            "frame %zu: head Euler angle %zu is %g, the quaternion gives %g", f, i,
+                            t->head_euler[f * 3 + i], e[i]);
         }
     }
     if (t->neutral_frame < -1 || (t->neutral_frame >= 0 && (size_t)t->neutral_frame >= t->n_frames))
@@ -325,9 +327,10 @@ gelos_status gelos_take_validate_range(const gelos_take *t, double max_mm, gelos
         double end = (double)t->n_frames / t->rate;
         const gelos_event *e = &t->events[i];
         if (!isfinite(e->time) || e->time < -1e-9 || e->time > end + 1e-9 || e->duration < 0)
-            return gelos_diag_set(d, GELOS_ERR_RANGE, who, 0, 0, -1,
-                                  "event %zu '%s' at %g s (duration %g s) lies outside the take (0..%g s)",
-                                  i, e->label, e->time, e->duration, end);
+            return gelos_diag_set(
+                d, GELOS_ERR_RANGE, who, 0, 0, -1,
+                "event %zu '%s' at %g s (duration %g s) lies outside the take (0..%g s)", i,
+                e->label, e->time, e->duration, end);
     }
     return GELOS_OK;
 }

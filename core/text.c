@@ -451,8 +451,7 @@ int gelos_cursor_line(gelos_cursor *c, gelos_span *line)
     return 0;
 }
 
-int gelos_cursor_csv_cell(gelos_cursor *c, gelos_span *cell, char delim, int *quoted,
-                          int *more)
+int gelos_cursor_csv_cell(gelos_cursor *c, gelos_span *cell, char delim, int *quoted, int *more)
 {
     int q = 0, m = 0;
     const char *start = c->p;

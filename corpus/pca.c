@@ -20,9 +20,8 @@
 
 /* Rows [r0, r0 + nr) of X, scaled and centred, into Y[nr][dim]; rows with
  * use == 0 are skipped. Returns how many rows were written. */
-static size_t centred_block(const double *X, size_t r0, size_t nr, size_t dim,
-                            const uint8_t *use, const double *scale, const double *mean,
-                            double *Y)
+static size_t centred_block(const double *X, size_t r0, size_t nr, size_t dim, const uint8_t *use,
+                            const double *scale, const double *mean, double *Y)
 {
     size_t i, j, m = 0;
     for (i = r0; i < r0 + nr; i++) {
@@ -38,8 +37,7 @@ static size_t centred_block(const double *X, size_t r0, size_t nr, size_t dim,
 }
 
 gelos_status gelos_pca_fit(const double *X, size_t n, size_t dim, const uint8_t *use,
-                           const double *scale, const char *kind, gelos_pca_model *m,
-                           gelos_diag *d)
+                           const double *scale, const char *kind, gelos_pca_model *m, gelos_diag *d)
 {
     double *cov = NULL, *Y = NULL, *w = NULL, *z = NULL;
     int info = 0;
@@ -174,7 +172,8 @@ static double sum_squares(const double *y, size_t len)
             part[j] += y[i + j] * y[i + j];
     for (; i < len; i++)
         part[0] += y[i] * y[i];
-    return ((part[0] + part[1]) + (part[2] + part[3])) + ((part[4] + part[5]) + (part[6] + part[7]));
+    return ((part[0] + part[1]) + (part[2] + part[3])) +
+           ((part[4] + part[5]) + (part[6] + part[7]));
 }
 
 /* Rows per block of gelos_pca_rmse: its residual is swept up to kmax + 1
@@ -216,8 +215,8 @@ static gelos_status rmse_sums(const gelos_pca_model *m, const double *X, size_t 
         size_t nr = n - r0 < RMSE_BLOCK_ROWS ? n - r0 : RMSE_BLOCK_ROWS;
         centred_block(X, r0, nr, dim, NULL, m->scale, m->mean, Y);
         if (kmax)
-            cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasTrans, (int)nr, (int)kmax, (int)dim,
-                        1.0, Y, (int)dim, m->components, (int)dim, 0.0, S, (int)kmax);
+            cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasTrans, (int)nr, (int)kmax, (int)dim, 1.0,
+                        Y, (int)dim, m->components, (int)dim, 0.0, S, (int)kmax);
         if (unit && !exact) {
             for (i = 0; i < nr; i++) {
                 double left = sum_squares(Y + i * dim, dim);

@@ -63,7 +63,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
         goto done; /* refused: a value beyond 16-bit words, a data section over the parameters */
     if (st != GELOS_OK || out_n != size) {
         if (getenv("FUZZ_DEBUG"))
-            fprintf(stderr, "patch: status %d, %zu bytes of %zu: %s\n", (int)st, out_n, size, d.message);
+            fprintf(stderr, "patch: status %d, %zu bytes of %zu: %s\n", (int)st, out_n, size,
+                    d.message);
         abort();
     }
     gelos_diag_init(&d);

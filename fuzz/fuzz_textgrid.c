@@ -1,4 +1,5 @@
-/* libFuzzer target: Praat TextGrid files (long and short text, UTF-8 and UTF-16) through its reader's memory door, then free. */
+/* libFuzzer target: Praat TextGrid files (long and short text, UTF-8 and UTF-16) through its
+ * reader's memory door, then free. */
 #include <stdint.h>
 #include <string.h>
 

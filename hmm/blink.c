@@ -78,8 +78,7 @@ static double window_median(const double *v, size_t lo, size_t hi, double *buf)
 }
 
 gelos_status gelos_blink_detect(const double *open, size_t n, double rate,
-                                const gelos_blink_detect_opts *o, gelos_blink **out,
-                                size_t *n_out)
+                                const gelos_blink_detect_opts *o, gelos_blink **out, size_t *n_out)
 {
     gelos_blink_detect_opts def;
     double *level = NULL, *buf = NULL;
@@ -284,7 +283,10 @@ static size_t shape_sum(const double *const *open, const size_t *len,
 
 /* The logarithm of a delay or onset; an onset of 0 s (a blink from the
  * first frame) counts as 5 ms. */
-static double log_s(double v) { return log(v > 0 ? v : 0.005); }
+static double log_s(double v)
+{
+    return log(v > 0 ? v : 0.005);
+}
 
 /* Silverman's bandwidth of the logarithms of v[n] (all > 0 or NaN). */
 static double log_bandwidth(const double *v, const double *w, size_t n)
@@ -302,8 +304,7 @@ static double log_bandwidth(const double *v, const double *w, size_t n)
 
 gelos_status gelos_blink_model_fit(const double *const *open, const size_t *len,
                                    const gelos_blink *const *blinks, const size_t *nb,
-                                   size_t n_takes, double rate, gelos_blink_model *m,
-                                   gelos_diag *d)
+                                   size_t n_takes, double rate, gelos_blink_model *m, gelos_diag *d)
 {
     size_t i, j, k, total = 0, delays = 0, used, longest = 0;
     double mean_len = 0, lo = INFINITY, sw = 0, so = 0, *buf = NULL;
@@ -403,7 +404,10 @@ static uint64_t rng_next(blink_rng *r)
     return z ^ (z >> 31);
 }
 
-static double rng_unit(blink_rng *r) { return ((double)(rng_next(r) >> 11) + 0.5) * 0x1.0p-53; }
+static double rng_unit(blink_rng *r)
+{
+    return ((double)(rng_next(r) >> 11) + 0.5) * 0x1.0p-53;
+}
 
 /* A kernel centre: uniform over n, or by the cumulative weights cdf[n]
  * (cdf[n - 1] = 1) when given. */
@@ -522,8 +526,7 @@ gelos_status gelos_blink_plan(const gelos_blink_model *m, size_t n, uint64_t see
     gelos_free(ocdf);
     for (;; t += kde_draw(m->delay, cdf, m->n_delay, m->delay_bw, m->delay_log, &r)) {
         size_t start = (size_t)llround(t * m->rate);
-        size_t len =
-            (size_t)llround(kde_draw(m->dur, NULL, m->n_dur, m->dur_bw, 0, &r) * m->rate);
+        size_t len = (size_t)llround(kde_draw(m->dur, NULL, m->n_dur, m->dur_bw, 0, &r) * m->rate);
         if (len < 2)
             len = 2;
         if (start + len > n)
@@ -549,18 +552,19 @@ gelos_status gelos_blink_plan(const gelos_blink_model *m, size_t n, uint64_t see
     return GELOS_OK;
 }
 
-void gelos_blink_apply(const gelos_blink_model *m, const gelos_blink *b, size_t nb,
-                       double *upper, const double *lower, size_t n, size_t stride)
+void gelos_blink_apply(const gelos_blink_model *m, const gelos_blink *b, size_t nb, double *upper,
+                       const double *lower, size_t n, size_t stride)
 {
     size_t i, k, j;
     for (i = 0; i < nb; i++)
         for (k = 0; k < b[i].len && b[i].start + k < n; k++) {
             size_t f = b[i].start + k;
-            double x = b[i].len > 1 ? (double)k * (double)(m->shape_len - 1) / (double)(b[i].len - 1)
-                                    : 0.0;
+            double x = b[i].len > 1
+                           ? (double)k * (double)(m->shape_len - 1) / (double)(b[i].len - 1)
+                           : 0.0;
             double s = lerp_at(m->shape, m->shape_len, x);
             for (j = 0; j < 3; j++)
-                upper[f * stride + j] = lower[f * stride + j] +
-                                        s * (upper[f * stride + j] - lower[f * stride + j]);
+                upper[f * stride + j] =
+                    lower[f * stride + j] + s * (upper[f * stride + j] - lower[f * stride + j]);
         }
 }

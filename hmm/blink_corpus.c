@@ -153,8 +153,7 @@ static gelos_status report_fn(FILE *f, const void *ud, gelos_diag *d)
 }
 
 gelos_status gelos_blink_corpus(const char *corpus_dir, const gelos_blink_detect_opts *o,
-                                const char *truth_dir, gelos_blink_corpus_summary *s,
-                                gelos_diag *d)
+                                const char *truth_dir, gelos_blink_corpus_summary *s, gelos_diag *d)
 {
     char *dir = gelos_asprintf("%s/takes", corpus_dir), *path = NULL, *truth = NULL;
     char **names = NULL;

@@ -95,13 +95,12 @@ static gelos_status get_weights(const gelos_jvalue *root, const char *key, const
         return st;
     if (got != n)
         return gelos_diag_set(d, GELOS_ERR_FORMAT, name, v->line, v->column, -1,
-                              "expected %zu numbers in \"%s\" (one per value), found %zu", n,
-                              key, got);
+                              "expected %zu numbers in \"%s\" (one per value), found %zu", n, key,
+                              got);
     for (i = 0; i < n; i++) {
         if (!((*out)[i] > 0))
-            return gelos_diag_set(d, GELOS_ERR_FORMAT, name, v->items[i].line,
-                                  v->items[i].column, -1,
-                                  "expected a positive number in \"%s\"", key);
+            return gelos_diag_set(d, GELOS_ERR_FORMAT, name, v->items[i].line, v->items[i].column,
+                                  -1, "expected a positive number in \"%s\"", key);
         sum += (*out)[i];
     }
     if (!isfinite(sum))
@@ -161,8 +160,7 @@ static gelos_status from_tree(const gelos_jvalue *root, const char *name, gelos_
     return GELOS_OK;
 }
 
-static gelos_status blink_tree(const gelos_jvalue *root, const char *name, void *out,
-                               gelos_diag *d)
+static gelos_status blink_tree(const gelos_jvalue *root, const char *name, void *out, gelos_diag *d)
 {
     return from_tree(root, name, out, d);
 }

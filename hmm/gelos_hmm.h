@@ -33,14 +33,14 @@
 extern "C" {
 #endif
 
-#define GELOS_MAX_WINDOWS 3     /* static, delta, delta-delta */
-#define GELOS_MAX_WIN_HALF 4    /* a window spans at most 2 * 4 + 1 frames */
+#define GELOS_MAX_WINDOWS 3  /* static, delta, delta-delta */
+#define GELOS_MAX_WIN_HALF 4 /* a window spans at most 2 * 4 + 1 frames */
 
 /* Dynamic-feature windows: window w multiplies frame t + k by
  * coef[w][GELOS_MAX_WIN_HALF + k] for k in [-half[w], half[w]]. Window 0
  * is the static one (coefficient 1). Plain struct. */
 typedef struct gelos_windows {
-    size_t n;                                           /* 1..GELOS_MAX_WINDOWS */
+    size_t n; /* 1..GELOS_MAX_WINDOWS */
     int half[GELOS_MAX_WINDOWS];
     double coef[GELOS_MAX_WINDOWS][2 * GELOS_MAX_WIN_HALF + 1];
 } gelos_windows;
@@ -64,9 +64,9 @@ GELOS_API size_t gelos_mlpg_band(const gelos_windows *w);
  * the arrays offset by the dimension). ivar are inverse variances (0: no
  * constraint). wuw[T][band + 1]: row t holds (W' U^-1 W)[t][t + j] for
  * j = 0..band; wum[T]. */
-GELOS_API void gelos_mlpg_normal_eq(const gelos_windows *w, const double *mean,
-                                    const double *ivar, size_t T, size_t stride, size_t kstride,
-                                    double *wuw, double *wum);
+GELOS_API void gelos_mlpg_normal_eq(const gelos_windows *w, const double *mean, const double *ivar,
+                                    size_t T, size_t stride, size_t kstride, double *wuw,
+                                    double *wum);
 
 /* LDL' factorisation of the band matrix wuw[T][band + 1] in place: the
  * diagonal becomes D, the rest L' (unit diagonal implied).
@@ -115,9 +115,9 @@ typedef struct gelos_blink {
 GELOS_API gelos_status gelos_blink_opening(const gelos_take *t, double *open, gelos_diag *d);
 
 typedef struct gelos_blink_detect_opts {
-    double window_s;  /* the open level: median opening over this window, default 1 s */
-    double close;     /* a blink closes the eye below this share of the level, default 0.5 */
-    double edge;      /* and runs while the opening is below this share, default 0.95 */
+    double window_s;     /* the open level: median opening over this window, default 1 s */
+    double close;        /* a blink closes the eye below this share of the level, default 0.5 */
+    double edge;         /* and runs while the opening is below this share, default 0.95 */
     double min_s, max_s; /* blink length bounds, default 0.05 and 0.6 s */
 } gelos_blink_detect_opts;
 
@@ -142,26 +142,26 @@ GELOS_API double gelos_kde_pdf(const double *v, const double *w, size_t n, doubl
 
 /* Blink model. Plain struct; release with gelos_blink_model_free. */
 typedef struct gelos_blink_model {
-    double rate;           /* frames per second */
-    size_t shape_len;      /* frames of the generic blink */
-    double *shape;         /* [shape_len] factor on the opening: 1 the eye's open level
-                              (the detector's), 0 shut; the ends a little below 1 */
-    size_t n_delay;        /* delays between successive blinks of a take, s */
+    double rate;      /* frames per second */
+    size_t shape_len; /* frames of the generic blink */
+    double *shape;    /* [shape_len] factor on the opening: 1 the eye's open level
+                         (the detector's), 0 shut; the ends a little below 1 */
+    size_t n_delay;   /* delays between successive blinks of a take, s */
     double *delay;
-    double *delay_w;       /* [n_delay] their weights, summing to 1 (NULL: equal): a delay
-                              of x s fits whole in a take of L s with odds (L - x), so long
-                              delays are under-seen in short takes; the weight undoes that */
+    double *delay_w; /* [n_delay] their weights, summing to 1 (NULL: equal): a delay
+                        of x s fits whole in a take of L s with odds (L - x), so long
+                        delays are under-seen in short takes; the weight undoes that */
     double delay_bw;
-    int delay_log;         /* the delay and onset kernels are normal in log seconds (their
-                              bandwidths too): delays are positive and skewed; 0 in files
-                              of gelos 0.1, whose kernels are in seconds */
-    size_t n_onset;        /* a take's start to its first blink, s (0: none known; the
-                              first blink then as in a process already running) */
+    int delay_log;  /* the delay and onset kernels are normal in log seconds (their
+                       bandwidths too): delays are positive and skewed; 0 in files
+                       of gelos 0.1, whose kernels are in seconds */
+    size_t n_onset; /* a take's start to its first blink, s (0: none known; the
+                       first blink then as in a process already running) */
     double *onset;
-    double *onset_w;       /* [n_onset] their weights, summing to 1: an onset of x s is
-                              seen only in takes longer than x, the weight undoes that */
+    double *onset_w; /* [n_onset] their weights, summing to 1: an onset of x s is
+                        seen only in takes longer than x, the weight undoes that */
     double onset_bw;
-    size_t n_dur;          /* blink durations, s */
+    size_t n_dur; /* blink durations, s */
     double *dur;
     double dur_bw;
 } gelos_blink_model;
@@ -244,13 +244,13 @@ typedef struct gelos_blink_corpus_summary {
     double mean_delay_s, mean_duration_s;
     size_t shape_len;
     int scored;
-    size_t n_true, n_found_true; /* with truth */
+    size_t n_true, n_found_true;                                   /* with truth */
     double precision, recall, mean_onset_error, mean_length_error; /* frames */
 } gelos_blink_corpus_summary;
 
-GELOS_API gelos_status gelos_blink_corpus(const char *corpus_dir,
-                                          const gelos_blink_detect_opts *o, const char *truth_dir,
-                                          gelos_blink_corpus_summary *s, gelos_diag *d);
+GELOS_API gelos_status gelos_blink_corpus(const char *corpus_dir, const gelos_blink_detect_opts *o,
+                                          const char *truth_dir, gelos_blink_corpus_summary *s,
+                                          gelos_diag *d);
 
 #ifdef __cplusplus
 }

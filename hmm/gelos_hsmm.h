@@ -72,11 +72,11 @@ typedef struct gelos_cluster_info {
  * is not positive and finite, or an option is negative or not finite;
  * GELOS_ERR_NOMEM. On failure `tree` is left empty. */
 GELOS_API gelos_status gelos_cluster_tree(const char *const *labels, size_t n, size_t dim,
-                                          const double *occ, const double *sum,
-                                          const double *sumsq, const double *floor,
-                                          const gelos_hts_qset *qs, const gelos_cluster_opts *o,
-                                          gelos_tree *tree, int32_t *leaf_of,
-                                          gelos_cluster_info *info, gelos_diag *d);
+                                          const double *occ, const double *sum, const double *sumsq,
+                                          const double *floor, const gelos_hts_qset *qs,
+                                          const gelos_cluster_opts *o, gelos_tree *tree,
+                                          int32_t *leaf_of, gelos_cluster_info *info,
+                                          gelos_diag *d);
 
 /* ---- one label's frames (hmm/hsmm.c) ---------------------------------------
  *
@@ -104,9 +104,8 @@ GELOS_API gelos_status gelos_hsmm_segment_fb(const double *e, size_t S, size_t L
 
 /* Log density of n frames under S diagonal Gaussians: e[s * n + t] =
  * log N(obs[t * stride .. + dim]; mean[s * dim ..], var[s * dim ..]). */
-GELOS_API void gelos_hsmm_log_gauss(const double *mean, const double *var, size_t S,
-                                    size_t dim, const float *obs, size_t stride, size_t n,
-                                    double *e);
+GELOS_API void gelos_hsmm_log_gauss(const double *mean, const double *var, size_t S, size_t dim,
+                                    const float *obs, size_t stride, size_t n, double *e);
 
 /* The longest duration a state is given: max(5, mean + 10 sd) frames
  * (HTS's MAXSTDDEVCOEF 10 and MINDUR 5), rounded up. */
@@ -151,9 +150,9 @@ GELOS_API size_t gelos_hsmm_dmax(double dur_mean, double dur_var);
  * process in place (MPI_Allreduce: the other processes' records are 0). */
 
 typedef struct gelos_train_seg {
-    size_t start, end; /* frames [start, end) of the take */
-    const char *mono;  /* class: the mono label */
-    const char *full;  /* full-context label */
+    size_t start, end;  /* frames [start, end) of the take */
+    const char *mono;   /* class: the mono label */
+    const char *full;   /* full-context label */
     unsigned long line; /* line in its label file, for messages (0: unknown) */
 } gelos_train_seg;
 
@@ -166,9 +165,9 @@ typedef struct gelos_train_take {
 } gelos_train_take;
 
 typedef struct gelos_train_data {
-    const char *stream;      /* "face", "head" */
-    double rate;             /* frames per second */
-    size_t dim;              /* features per frame: statics x windows */
+    const char *stream; /* "face", "head" */
+    double rate;        /* frames per second */
+    size_t dim;         /* features per frame: statics x windows */
     size_t n_windows;
     size_t win_len[GELOS_VOICE_MAX_WINDOWS];
     double win[GELOS_VOICE_MAX_WINDOWS][GELOS_VOICE_MAX_WIN_LEN];
@@ -180,17 +179,17 @@ typedef struct gelos_train_data {
 typedef int (*gelos_train_reduce_fn)(void *ud, double *buf, size_t n);
 
 typedef struct gelos_train_opts {
-    size_t n_states;     /* emitting states, default 5 */
-    double mdl_factor;   /* 0 (default): the stream's, gelos_train_mdl_default */
-    size_t n_reest;      /* re-estimations per stage, default 5 */
-    size_t init_iter;    /* HInit passes at most, default 20 */
-    size_t rest_iter;    /* HRest passes, default 5 */
-    double var_floor;    /* default 0.01 */
-    double min_occ;      /* default 10 */
-    double min_dur_occ;  /* default 5 */
-    int second_pass;     /* untie, re-cluster, re-estimate: default 1 */
-    size_t jobs;         /* threads, default 1 */
-    const uint8_t *mine; /* takes this process computes (NULL: all, or by shard) */
+    size_t n_states;                 /* emitting states, default 5 */
+    double mdl_factor;               /* 0 (default): the stream's, gelos_train_mdl_default */
+    size_t n_reest;                  /* re-estimations per stage, default 5 */
+    size_t init_iter;                /* HInit passes at most, default 20 */
+    size_t rest_iter;                /* HRest passes, default 5 */
+    double var_floor;                /* default 0.01 */
+    double min_occ;                  /* default 10 */
+    double min_dur_occ;              /* default 5 */
+    int second_pass;                 /* untie, re-cluster, re-estimate: default 1 */
+    size_t jobs;                     /* threads, default 1 */
+    const uint8_t *mine;             /* takes this process computes (NULL: all, or by shard) */
     size_t shard_index, shard_count; /* without mine: take i is this process's when
                                         i % shard_count == shard_index (count 0: all) */
     gelos_train_reduce_fn reduce;
@@ -273,9 +272,9 @@ typedef struct gelos_train_corpus_summary {
     double seconds;
     char out_dir[512];
     /* sharded runs */
-    int done;            /* the models are written */
-    size_t pass;         /* the pass accumulated or merged, 1-based */
-    char next[16];       /* the next pass's name ("done" when done) and iteration */
+    int done;      /* the models are written */
+    size_t pass;   /* the pass accumulated or merged, 1-based */
+    char next[16]; /* the next pass's name ("done" when done) and iteration */
     unsigned next_iter;
     size_t n_stats_takes; /* takes whose records were written or merged */
 } gelos_train_corpus_summary;

@@ -130,8 +130,8 @@ gelos_status gelos_hsmm_segment_fb(const double *e, size_t S, size_t L, const do
             cs[t + 1] = cs[t] + e[s * L + t];
         lp[s * (dmx + 1)] = -INFINITY;
         for (size_t d = 1; d <= dmx; d++)
-            lp[s * (dmx + 1) + d] = d <= dmax[s] ? dur_logp((double)d, dur_mean[s], dur_var[s])
-                                                 : -INFINITY;
+            lp[s * (dmx + 1) + d] =
+                d <= dmax[s] ? dur_logp((double)d, dur_mean[s], dur_var[s]) : -INFINITY;
     }
 
     /* forward: state s ends at t, s + 1 <= t <= L - (S - 1 - s) */

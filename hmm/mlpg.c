@@ -49,8 +49,8 @@ size_t gelos_mlpg_band(const gelos_windows *w)
     return 2 * (size_t)h;
 }
 
-void gelos_mlpg_normal_eq(const gelos_windows *w, const double *mean, const double *ivar,
-                          size_t T, size_t stride, size_t kstride, double *wuw, double *wum)
+void gelos_mlpg_normal_eq(const gelos_windows *w, const double *mean, const double *ivar, size_t T,
+                          size_t stride, size_t kstride, double *wuw, double *wum)
 {
     size_t band = gelos_mlpg_band(w), t, k;
     memset(wuw, 0, T * (band + 1) * sizeof *wuw);
@@ -118,8 +118,8 @@ void gelos_mlpg_solve_ldl(const double *wuw, size_t T, size_t band, const double
     }
 }
 
-gelos_status gelos_mlpg(const gelos_windows *w, const double *mean, const double *ivar,
-                        size_t T, size_t dim, double *out, gelos_diag *d)
+gelos_status gelos_mlpg(const gelos_windows *w, const double *mean, const double *ivar, size_t T,
+                        size_t dim, double *out, gelos_diag *d)
 {
     size_t band = gelos_mlpg_band(w), q, t;
     double *wuw, *wum;

@@ -30,12 +30,12 @@ typedef struct trainer {
     const gelos_train_data *data;
     gelos_train_opts o;
     size_t S, dim, rec_size, n_seg, n_frames;
-    size_t *seg_base;   /* [n_takes + 1] first global segment of each take */
-    size_t *seg_ctx;    /* [n_seg] context of each segment */
+    size_t *seg_base; /* [n_takes + 1] first global segment of each take */
+    size_t *seg_ctx;  /* [n_seg] context of each segment */
     size_t n_ctx, n_mono;
-    const char **ctx;   /* [n_ctx] sorted unique full labels */
-    size_t *ctx_mono;   /* [n_ctx] */
-    const char **mono;  /* [n_mono] sorted */
+    const char **ctx;  /* [n_ctx] sorted unique full labels */
+    size_t *ctx_mono;  /* [n_ctx] */
+    const char **mono; /* [n_mono] sorted */
     /* the model: per state a pool of Gaussians, one pool of duration models */
     size_t npool[32];
     double *mean[32], *var[32];
@@ -45,8 +45,8 @@ typedef struct trainer {
     int32_t *dmap;        /* [n_ctx] */
     double *vfloor;       /* [dim] */
     double dfloor;
-    double *rec;          /* [n_seg][rec_size] */
-    double *gbuf;         /* [n_takes][1 + 2 dim]: the records of the global pass */
+    double *rec;  /* [n_seg][rec_size] */
+    double *gbuf; /* [n_takes][1 + 2 dim]: the records of the global pass */
     /* [n_seg][S]: the longest durations the E-steps have allowed each
      * label's states so far. They never shrink, so the E-steps sum over a
      * set of segmentations that only grows and EM's likelihood cannot fall
@@ -54,10 +54,10 @@ typedef struct trainer {
      * the last pass gave weight to). */
     uint32_t *seg_dmax;
     gelos_tree trees[32], dtree;
-    int phase;            /* the pass the next records are for */
-    unsigned iter;        /* 1-based within the phase */
+    int phase;     /* the pass the next records are for */
+    unsigned iter; /* 1-based within the phase */
     double prev_ll;
-    double t_phase;       /* when the phase started, for the log */
+    double t_phase; /* when the phase started, for the log */
     gelos_train_log own_log, *log;
     uint8_t *own_mine;
     /* an E-step's shared state */
@@ -198,16 +198,15 @@ static gelos_status index_data(trainer *tr, gelos_diag *d)
         size_t at = 0;
         tr->seg_base[i] = tr->n_seg;
         if (t->n_seg == 0)
-            return gelos_diag_set(d, GELOS_ERR_INVALID, t->name, 0, 0, -1,
-                                  "take %s: no labels", t->name);
+            return gelos_diag_set(d, GELOS_ERR_INVALID, t->name, 0, 0, -1, "take %s: no labels",
+                                  t->name);
         for (size_t k = 0; k < t->n_seg; k++) {
             const gelos_train_seg *s = &t->seg[k];
             if (s->start != at || s->end <= s->start || s->end > t->n_frames)
                 return gelos_diag_set(d, GELOS_ERR_INVALID, t->name, s->line, 0, -1,
                                       "take %s: label %zu (%s) covers frames [%zu, %zu); "
                                       "expected it to start at frame %zu and end by frame %zu",
-                                      t->name, k + 1, s->full, s->start, s->end, at,
-                                      t->n_frames);
+                                      t->name, k + 1, s->full, s->start, s->end, at, t->n_frames);
             if (s->end - s->start < tr->S)
                 return gelos_diag_set(d, GELOS_ERR_INVALID, t->name, s->line, 0, -1,
                                       "take %s: label %zu (%s) lasts %zu frames, fewer than "
@@ -217,8 +216,8 @@ static gelos_status index_data(trainer *tr, gelos_diag *d)
         }
         if (at != t->n_frames)
             return gelos_diag_set(d, GELOS_ERR_INVALID, t->name, 0, 0, -1,
-                                  "take %s: labels end at frame %zu, the features at %zu",
-                                  t->name, at, t->n_frames);
+                                  "take %s: labels end at frame %zu, the features at %zu", t->name,
+                                  at, t->n_frames);
         for (size_t f = 0; f < t->n_frames * D->dim; f++)
             if (!isfinite(t->obs[f]))
                 return gelos_diag_set(d, GELOS_ERR_INVALID, t->name, 0, 0, -1,
@@ -259,8 +258,7 @@ static gelos_status index_data(trainer *tr, gelos_diag *d)
                 st = gelos_diag_set(d, GELOS_ERR_INVALID, D->takes[i].name, s->line, 0, -1,
                                     "take %s: label %s is of class %s here and of class %s "
                                     "elsewhere",
-                                    D->takes[i].name, s->full, s->mono,
-                                    tr->mono[tr->ctx_mono[c]]);
+                                    D->takes[i].name, s->full, s->mono, tr->mono[tr->ctx_mono[c]]);
                 goto fail;
             }
             tr->ctx_mono[c] = m;
@@ -503,8 +501,7 @@ static gelos_status segment_stats(trainer *tr, work *w, size_t ti, size_t k, siz
             if (w->dmax[s] > dcap)
                 dcap = w->dmax[s];
         gelos_hsmm_log_gauss(w->mean, w->var, S, dim, obs, dim, L, w->e);
-        st = gelos_hsmm_segment_fb(w->e, S, L, dmean, dvar, w->dmax, w->gamma, w->dpost, dcap,
-                                   &ll);
+        st = gelos_hsmm_segment_fb(w->e, S, L, dmean, dvar, w->dmax, w->gamma, w->dpost, dcap, &ll);
         if (st != GELOS_OK)
             return gelos_diag_set(d, st, t->name, sg->line, 0, -1,
                                   "take %s: label %zu (%s, frames %zu-%zu): no state sequence "
@@ -743,10 +740,10 @@ static gelos_status heldout_mono(trainer *tr, const gelos_train_data *h, double 
     size_t cap = 0, n = 0;
     gelos_status st = GELOS_OK;
     if (!mean || !var || h->dim != dim) {
-        st = mean && var ? gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                                          "held-out takes have %zu features, training %zu",
-                                          h->dim, dim)
-                         : GELOS_ERR_NOMEM;
+        st = mean && var
+                 ? gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                                  "held-out takes have %zu features, training %zu", h->dim, dim)
+                 : GELOS_ERR_NOMEM;
         goto done;
     }
     for (size_t i = 0; i < h->n_takes && st == GELOS_OK; i++)
@@ -946,8 +943,8 @@ static gelos_status cluster_records(trainer *tr, unsigned pass, gelos_diag *d)
     for (size_t s = 0; s < S; s++)
         dfl[s] = tr->dfloor;
     gelos_tree_free(dtree);
-    st = gelos_cluster_tree(tr->ctx, n, S, occ, sum, sq, dfl, tr->data->qs, &co, dtree, dmap,
-                            &info, d);
+    st = gelos_cluster_tree(tr->ctx, n, S, occ, sum, sq, dfl, tr->data->qs, &co, dtree, dmap, &info,
+                            d);
     if (st != GELOS_OK) {
         gelos_diag_prefix(d, "duration tree: ");
         goto fail;
@@ -974,9 +971,8 @@ static gelos_status copy_qset(gelos_hts_qset *to, const gelos_hts_qset *from)
 {
     gelos_hts_qset_init(to);
     for (size_t i = 0; i < from->n; i++) {
-        gelos_status st = gelos_hts_qset_add(to, from->q[i].name,
-                                             (const char *const *)from->q[i].patterns,
-                                             from->q[i].n);
+        gelos_status st = gelos_hts_qset_add(
+            to, from->q[i].name, (const char *const *)from->q[i].patterns, from->q[i].n);
         if (st != GELOS_OK)
             return st;
     }
@@ -1095,8 +1091,7 @@ static gelos_status enter(trainer *tr, int ph, gelos_diag *d)
     if (ph == PH_UNIFORM) {
         memset(tr->seg_dmax, 0, tr->n_seg * tr->S * sizeof *tr->seg_dmax);
         st = set_mono(tr);
-    }
-    else if (ph == PH_CLONE1 || ph == PH_CLONE2) {
+    } else if (ph == PH_CLONE1 || ph == PH_CLONE2) {
         if (ph == PH_CLONE1 && tr->log && tr->o.heldout)
             st = heldout_mono(tr, tr->o.heldout, &tr->log->heldout_ll_mono,
                               &tr->log->heldout_frames, d);
@@ -1161,8 +1156,7 @@ static gelos_status update_phase(trainer *tr, gelos_diag *d)
     }
     if (st != GELOS_OK)
         return st;
-    if (tr->o.progress &&
-        tr->o.progress(tr->o.progress_ud, phase_names[ph], tr->iter, tr->iter))
+    if (tr->o.progress && tr->o.progress(tr->o.progress_ud, phase_names[ph], tr->iter, tr->iter))
         return GELOS_ERR_CANCELLED;
     if (next == ph) {
         tr->iter++;
@@ -1352,8 +1346,8 @@ gelos_status gelos_trainer_result(gelos_trainer *t, gelos_voice *voice, gelos_tr
     gelos_voice_init(voice);
     if (tr->phase != PH_DONE)
         return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                              "training is not complete: next pass %s %u",
-                              phase_names[tr->phase], tr->iter);
+                              "training is not complete: next pass %s %u", phase_names[tr->phase],
+                              tr->iter);
     if ((st = make_voice(tr, voice)) != GELOS_OK) {
         gelos_voice_free(voice);
         return st;
@@ -1407,8 +1401,7 @@ gelos_status gelos_voice_loglik(const gelos_voice *v, const gelos_train_data *da
     dim = vs->vector_length * vs->n_windows;
     if (dim != data->dim)
         return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                              "the voice has %zu features per frame, the data %zu", dim,
-                              data->dim);
+                              "the voice has %zu features per frame, the data %zu", dim, data->dim);
     mean = gelos_mallocarray(S * dim, sizeof *mean);
     var = gelos_mallocarray(S * dim, sizeof *var);
     if (!mean || !var) {
@@ -1447,16 +1440,16 @@ gelos_status gelos_voice_loglik(const gelos_voice *v, const gelos_train_data *da
                 }
                 cap = S * L;
             }
-            label_dmax(v->dur_pdf + (size_t)dp * 2 * S, v->dur_pdf + (size_t)dp * 2 * S + S, S,
-                       L, dmax);
+            label_dmax(v->dur_pdf + (size_t)dp * 2 * S, v->dur_pdf + (size_t)dp * 2 * S + S, S, L,
+                       dmax);
             gelos_hsmm_log_gauss(mean, var, S, dim, t->obs + sg->start * dim, dim, L, e);
             st = gelos_hsmm_segment_fb(e, S, L, v->dur_pdf + (size_t)dp * 2 * S,
                                        v->dur_pdf + (size_t)dp * 2 * S + S, dmax, NULL, NULL, 0,
                                        &ll);
             if (st != GELOS_OK) {
                 gelos_diag_set(d, st, t->name, sg->line, 0, -1,
-                               "take %s: label %zu (%s) has no finite likelihood", t->name,
-                               k + 1, sg->full);
+                               "take %s: label %zu (%s) has no finite likelihood", t->name, k + 1,
+                               sg->full);
                 break;
             }
             total += ll;

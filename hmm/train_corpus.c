@@ -94,8 +94,8 @@ static gelos_status make_segs(const char *take, const char *full_path, const gel
         return gelos_diag_set(d, GELOS_ERR_FORMAT, full_path, 0, 0, -1, "no labels");
     if (mono->n != full->n)
         return gelos_diag_set(d, GELOS_ERR_FORMAT, full_path, 0, 0, -1,
-                              "%zu full-context labels but %zu mono labels for take %s",
-                              full->n, mono->n, take);
+                              "%zu full-context labels but %zu mono labels for take %s", full->n,
+                              mono->n, take);
     sg = gelos_calloc(full->n, sizeof *sg);
     if (!sg)
         return GELOS_ERR_NOMEM;
@@ -131,8 +131,8 @@ static gelos_status make_segs(const char *take, const char *full_path, const gel
         size_t e = sg[full->n - 1].end;
         gelos_free(sg);
         return gelos_diag_set(d, GELOS_ERR_FORMAT, full_path, (unsigned long)full->n, 1, -1,
-                              "the labels end at frame %zu but cmp/%s.cmp has %zu frames", e,
-                              take, cmp->n_frames);
+                              "the labels end at frame %zu but cmp/%s.cmp has %zu frames", e, take,
+                              cmp->n_frames);
     }
     *out = sg;
     return GELOS_OK;
@@ -164,8 +164,7 @@ static gelos_status load_takes(const char *root, char **names, size_t n, size_t 
                                 l->cmp[i].dim);
         for (size_t f = 0; st == GELOS_OK && f < l->cmp[i].n_frames * l->cmp[i].dim; f++)
             if (!isfinite(l->cmp[i].data[f]))
-                st = gelos_diag_set(d, GELOS_ERR_FORMAT, pc, 0, 0,
-                                    12 + (long long)f * 4,
+                st = gelos_diag_set(d, GELOS_ERR_FORMAT, pc, 0, 0, 12 + (long long)f * 4,
                                     "frame %zu, feature %zu: expected a finite number, found %g",
                                     f / l->cmp[i].dim, f % l->cmp[i].dim + 1,
                                     (double)l->cmp[i].data[f]);
@@ -204,8 +203,7 @@ static gelos_status read_windows(const char *root, gelos_train_data *D, gelos_di
     st = gelos_list_names(dir, "", &names, &n);
     if (st == GELOS_OK && (n < 1 || n > GELOS_VOICE_MAX_WINDOWS))
         st = gelos_diag_set(d, GELOS_ERR_FORMAT, dir, 0, 0, -1,
-                            "expected 1 to %d window files, found %zu", GELOS_VOICE_MAX_WINDOWS,
-                            n);
+                            "expected 1 to %d window files, found %zu", GELOS_VOICE_MAX_WINDOWS, n);
     for (size_t i = 0; st == GELOS_OK && i < n; i++) {
         char *p = gelos_asprintf("%s/%s", dir, names[i]);
         size_t k = 0;
@@ -221,8 +219,7 @@ static gelos_status read_windows(const char *root, gelos_train_data *D, gelos_di
 }
 
 /* "states" and cmp "vector_size" of hts/<stream>/manifest.json. */
-static gelos_status read_hts_manifest(const char *root, size_t *states, size_t *dim,
-                                      gelos_diag *d)
+static gelos_status read_hts_manifest(const char *root, size_t *states, size_t *dim, gelos_diag *d)
 {
     char *p = gelos_asprintf("%s/manifest.json", root);
     gelos_jvalue v;
@@ -286,7 +283,8 @@ static gelos_status write_contexts(FILE *f, const void *ctx, gelos_diag *d)
     (void)d;
     fprintf(f, "# context  duration-pdf  state-pdfs (1-based, as the leaves of trees.inf)\n");
     for (size_t i = 0; i < o->n_all; i++) {
-        fprintf(f, "%s %d", o->all[i], gelos_tree_lookup(&v->dur_tree, &v->questions, o->all[i]) + 1);
+        fprintf(f, "%s %d", o->all[i],
+                gelos_tree_lookup(&v->dur_tree, &v->questions, o->all[i]) + 1);
         for (size_t s = 0; s < v->n_states; s++)
             fprintf(f, " %d",
                     gelos_tree_lookup(&v->streams[0].trees[s], &v->questions, o->all[i]) + 1);
@@ -295,8 +293,8 @@ static gelos_status write_contexts(FILE *f, const void *ctx, gelos_diag *d)
     return ferror(f) ? GELOS_ERR_IO : GELOS_OK;
 }
 
-static const char *const stage_names[8] = {"global", "init",     "rest",     "embedded",
-                                           "cluster", "tied",    "cluster2", "tied2"};
+static const char *const stage_names[8] = {"global",  "init", "rest",     "embedded",
+                                           "cluster", "tied", "cluster2", "tied2"};
 
 static gelos_status write_log_txt(FILE *f, const void *ctx, gelos_diag *d)
 {
@@ -317,14 +315,15 @@ static gelos_status write_log_txt(FILE *f, const void *ctx, gelos_diag *d)
         gelos_fmt_double_g(a, sizeof a, l->tree[i].info.log_lik_root, 10);
         gelos_fmt_double_g(b, sizeof b, l->tree[i].info.log_lik, 10);
         fprintf(f, "  pass %u %-9s %4zu contexts -> %3zu leaves (log-likelihood %s -> %s)\n",
-                l->tree[i].pass, l->tree[i].name, l->tree[i].n_items, l->tree[i].info.n_leaves,
-                a, b);
+                l->tree[i].pass, l->tree[i].name, l->tree[i].n_items, l->tree[i].info.n_leaves, a,
+                b);
     }
     if (l->has_heldout) {
         gelos_fmt_double_g(a, sizeof a, l->heldout_ll_mono, 8);
         gelos_fmt_double_g(b, sizeof b, l->heldout_ll, 8);
-        fprintf(f, "\nheld-out takes (%zu frames), log-likelihood per frame: monophones %s, "
-                   "clustered %s\n",
+        fprintf(f,
+                "\nheld-out takes (%zu frames), log-likelihood per frame: monophones %s, "
+                "clustered %s\n",
                 l->heldout_frames, a, b);
     }
     fprintf(f, "\nseconds per stage\n");
@@ -404,8 +403,8 @@ static void remove_models_dir(const char *dir)
     rmdir(dir);
 }
 
-static gelos_status write_outputs(const char *corpus, const outputs *o, int htsvoice,
-                                  char *out_dir, size_t out_n, gelos_diag *d)
+static gelos_status write_outputs(const char *corpus, const outputs *o, int htsvoice, char *out_dir,
+                                  size_t out_n, gelos_diag *d)
 {
     char *models = gelos_asprintf("%s/models", corpus),
          *final = gelos_asprintf("%s/models/%s", corpus, o->stream),
@@ -424,15 +423,15 @@ static gelos_status write_outputs(const char *corpus, const outputs *o, int htsv
         goto done;
     }
     staged = 1;
-#define OUT(name, call)                                                                      \
-    do {                                                                                     \
-        gelos_free(p);                                                                       \
-        if (!(p = gelos_asprintf("%s/%s", stage, name))) {                                   \
-            st = GELOS_ERR_NOMEM;                                                            \
-            goto done;                                                                       \
-        }                                                                                    \
-        if ((st = (call)) != GELOS_OK)                                                       \
-            goto done;                                                                       \
+#define OUT(name, call)                                                                            \
+    do {                                                                                           \
+        gelos_free(p);                                                                             \
+        if (!(p = gelos_asprintf("%s/%s", stage, name))) {                                         \
+            st = GELOS_ERR_NOMEM;                                                                  \
+            goto done;                                                                             \
+        }                                                                                          \
+        if ((st = (call)) != GELOS_OK)                                                             \
+            goto done;                                                                             \
     } while (0)
     OUT("voice.gelos", gelos_voice_write_path(p, o->v, d));
     OUT("trees.inf", gelos_write_atomic(p, write_trees, o, d));
@@ -554,8 +553,8 @@ static gelos_status write_records(FILE *f, const void *ctx, gelos_diag *d)
     const char *name = gelos_trainer_pass(r->t, &it);
     unsigned char b[8];
     (void)d;
-    fprintf(f, "gelos-train-records 1 %s pass %zu %s %u takes %zu\n", r->stream, r->pass, name,
-            it, r->data->n_takes);
+    fprintf(f, "gelos-train-records 1 %s pass %zu %s %u takes %zu\n", r->stream, r->pass, name, it,
+            r->data->n_takes);
     for (size_t i = 0; i < r->data->n_takes; i++) {
         size_t n;
         const double *x;
@@ -651,10 +650,10 @@ static gelos_status read_records(const char *path, gelos_trainer *t, const gelos
         }
         x = gelos_trainer_records(t, idx, &want_n);
         if (cnt != want_n || n - at < cnt * 8) {
-            st = gelos_diag_set(d, cnt != want_n ? GELOS_ERR_FORMAT : GELOS_ERR_TRUNCATED, path,
-                                0, 0, (long long)line_at,
-                                "take %s: expected %zu records, found %zu%s", D->takes[idx].name,
-                                want_n, cnt, cnt == want_n ? " announced but cut short" : "");
+            st = gelos_diag_set(d, cnt != want_n ? GELOS_ERR_FORMAT : GELOS_ERR_TRUNCATED, path, 0,
+                                0, (long long)line_at, "take %s: expected %zu records, found %zu%s",
+                                D->takes[idx].name, want_n, cnt,
+                                cnt == want_n ? " announced but cut short" : "");
             goto done;
         }
         if (seen[idx]) {
@@ -700,9 +699,9 @@ static gelos_status run_sharded(const char *corpus, const char *stream, gelos_tr
             while (j < D->n_takes && strcmp(D->takes[j].name, names[i]) != 0)
                 j++;
             if (j == D->n_takes)
-                st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, run->accumulate,
-                                    (unsigned long)(i + 1), 1, -1,
-                                    "take %s is not a training take of the corpus", names[i]);
+                st =
+                    gelos_diag_set(d, GELOS_ERR_NOT_FOUND, run->accumulate, (unsigned long)(i + 1),
+                                   1, -1, "take %s is not a training take of the corpus", names[i]);
             else
                 mine[j] = 1;
         }
@@ -822,12 +821,11 @@ static gelos_status prov_begin(const char *corpus, const char *stream, const cha
     char *text = gelos_asprintf("n_states=%zu mdl_factor=%.17g n_reest=%zu init_iter=%zu "
                                 "rest_iter=%zu var_floor=%.17g min_occ=%.17g min_dur_occ=%.17g "
                                 "second_pass=%d",
-                                o->n_states, o->mdl_factor, o->n_reest, o->init_iter,
-                                o->rest_iter, o->var_floor, o->min_occ, o->min_dur_occ,
-                                o->second_pass);
-    gelos_status st = stage && text ? gelos_prov_begin(corpus, stage, text, p, d)
-                                    : gelos_diag_set(d, GELOS_ERR_NOMEM, corpus, 0, 0, -1,
-                                                     "out of memory");
+                                o->n_states, o->mdl_factor, o->n_reest, o->init_iter, o->rest_iter,
+                                o->var_floor, o->min_occ, o->min_dur_occ, o->second_pass);
+    gelos_status st = stage && text
+                          ? gelos_prov_begin(corpus, stage, text, p, d)
+                          : gelos_diag_set(d, GELOS_ERR_NOMEM, corpus, 0, 0, -1, "out of memory");
     for (size_t k = 0; k < 2 && !st; k++) {
         char **names = NULL;
         size_t n = 0;
@@ -842,8 +840,8 @@ static gelos_status prov_begin(const char *corpus, const char *stream, const cha
             break;
         for (size_t i = 0; i < n && !st; i++)
             if (!(st = gelos_prov_addf(*p, names[i], d, "hts/%s/cmp/%s.cmp", stream, names[i])))
-                st = gelos_prov_addf(*p, names[i], d, "hts/%s/labels/full/%s.lab", stream,
-                                     names[i]);
+                st =
+                    gelos_prov_addf(*p, names[i], d, "hts/%s/labels/full/%s.lab", stream, names[i]);
         gelos_list_free(names, n);
     }
     for (size_t k = 0; k < sizeof lists / sizeof lists[0] && !st; k++) {

@@ -32,8 +32,7 @@ GELOS_API gelos_status gelos_rigid_fit(const double *src, const double *dst, con
  * n <= GELOS_HEADPOSE_MAX_MARKERS. */
 GELOS_API gelos_status gelos_rigid_fit_robust(const double *src, const double *dst,
                                               const uint8_t *valid, size_t n, double tol_mm,
-                                              double r[9], double t[3], double *rms,
-                                              long *dropped);
+                                              double r[9], double t[3], double *rms, long *dropped);
 
 /* When head markers are left out of a take's fit. Skin- or headband-mounted
  * markers are never perfectly rigid, so a frame's fit of all of them is bad
@@ -61,13 +60,13 @@ typedef struct gelos_headpose_run {
 } gelos_headpose_run;
 
 typedef struct gelos_headpose_stats {
-    size_t n_solved;        /* frames whose pose was solved from head markers */
-    size_t n_lost;          /* frames without a pose (their face samples are missing) */
-    size_t n_dropped_marker;/* frames where head markers were left out */
-    double rms_sum, rms_max;/* fit residuals, mm */
+    size_t n_solved;           /* frames whose pose was solved from head markers */
+    size_t n_lost;             /* frames without a pose (their face samples are missing) */
+    size_t n_dropped_marker;   /* frames where head markers were left out */
+    double rms_sum, rms_max;   /* fit residuals, mm */
     double residual_median_mm; /* the set's own non-rigidity: median marker residual
                                   of the fit of all markers over the take */
-    double threshold_mm;    /* a residual beyond this makes a frame's fit bad */
+    double threshold_mm;       /* a residual beyond this makes a frame's fit bad */
     size_t n_left_out[GELOS_HEADPOSE_MAX_MARKERS]; /* frames each marker was left out */
     size_t n_runs;
     gelos_headpose_run *runs; /* owned: gelos_headpose_stats_free */

@@ -49,10 +49,10 @@ typedef struct gelos_ingest_opts {
                                 * (gelos_c3d_read_opts) */
     gelos_ingest_file_fn on_file;
     void *on_file_ud;
-    const char *columns;       /* plain columns: the options text of
-                                * gelos_columns_opts_parse ("rate=120,units=m");
-                                * given, .csv files are read as columns, not as
-                                * Motive exports. NULL: not given */
+    const char *columns; /* plain columns: the options text of
+                          * gelos_columns_opts_parse ("rate=120,units=m");
+                          * given, .csv files are read as columns, not as
+                          * Motive exports. NULL: not given */
 } gelos_ingest_opts;
 
 /* gelos_ingest_load with options (NULL = defaults; point_scale and columns
@@ -62,10 +62,10 @@ GELOS_API gelos_status gelos_ingest_load_opts(const char *path, const gelos_inge
 
 /* A capture file found among the inputs. */
 typedef struct gelos_ingest_item {
-    char *path;         /* capture file */
-    char *stem;         /* utterance name */
-    char *audio;        /* WAV with the same stem, or NULL */
-    char *duplicate;    /* same stem in another format (not used), or NULL */
+    char *path;      /* capture file */
+    char *stem;      /* utterance name */
+    char *audio;     /* WAV with the same stem, or NULL */
+    char *duplicate; /* same stem in another format (not used), or NULL */
     gelos_capture_format format;
 } gelos_ingest_item;
 
@@ -95,10 +95,10 @@ GELOS_API void gelos_ingest_list_free(gelos_ingest_list *l);
 typedef struct gelos_ingest_summary {
     size_t n_takes;
     size_t n_sessions;
-    size_t n_frames;      /* over all takes */
-    double seconds;       /* over all takes */
-    size_t n_missing;     /* missing marker samples over all takes */
-    size_t n_samples;     /* marker samples over all takes */
+    size_t n_frames;  /* over all takes */
+    double seconds;   /* over all takes */
+    size_t n_missing; /* missing marker samples over all takes */
+    size_t n_samples; /* marker samples over all takes */
     size_t n_with_audio;
     size_t n_failed; /* input files that could not be read or mapped */
 } gelos_ingest_summary;
@@ -112,9 +112,8 @@ typedef struct gelos_ingest_summary {
  * input has been read.
  * `summary` may be NULL. */
 GELOS_API gelos_status gelos_ingest_run(const gelos_ingest_list *l, const char *corpus_dir,
-                                        const gelos_markerset *ms,
-                                        gelos_progress_fn progress, void *ud,
-                                        gelos_ingest_summary *summary, gelos_diag *d);
+                                        const gelos_markerset *ms, gelos_progress_fn progress,
+                                        void *ud, gelos_ingest_summary *summary, gelos_diag *d);
 
 /* The same with options. Every input is read, whatever fails: each file's
  * outcome goes to o->on_file, and d gets every file's warnings and, when

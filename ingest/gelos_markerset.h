@@ -34,13 +34,13 @@ typedef struct gelos_marker_def {
     char *name;
     size_t n_alias;
     char **alias;
-    int has_ref;       /* head markers: ref holds the head-frame position */
+    int has_ref; /* head markers: ref holds the head-frame position */
     double ref[3];
 } gelos_marker_def;
 
 typedef struct gelos_markerset {
     char *name;
-    char *rigid_body;  /* NULL: the first rigid body of a Motive file */
+    char *rigid_body; /* NULL: the first rigid body of a Motive file */
     size_t n_face;
     gelos_marker_def *face;
     size_t n_head;

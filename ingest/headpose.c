@@ -121,8 +121,8 @@ static double worst_residual(const double *src, const double *dst, const uint8_t
 }
 
 gelos_status gelos_rigid_fit_robust(const double *src, const double *dst, const uint8_t *valid,
-                                    size_t n, double tol_mm, double r[9], double t[3],
-                                    double *rms, long *dropped)
+                                    size_t n, double tol_mm, double r[9], double t[3], double *rms,
+                                    long *dropped)
 {
     uint8_t use[GELOS_HEADPOSE_MAX_MARKERS] = {0};
     size_t i, j, k = 0, which = 0;
@@ -203,7 +203,8 @@ static double residual(const double src[3], const double dst[3], const double r[
     double e2 = 0;
     int a;
     for (a = 0; a < 3; a++) {
-        double p = r[a * 3] * src[0] + r[a * 3 + 1] * src[1] + r[a * 3 + 2] * src[2] + t[a] - dst[a];
+        double p =
+            r[a * 3] * src[0] + r[a * 3 + 1] * src[1] + r[a * 3 + 2] * src[2] + t[a] - dst[a];
         e2 += p * p;
     }
     return sqrt(e2);
@@ -272,8 +273,8 @@ static uint32_t bad_markers(const double *ref, const double *obs, const uint8_t 
 
 /* Whether the markers of `out` can stay left out of a frame: the others
  * still fit within thr without them. */
-static int still_fits_without(const double *ref, const double *obs, const uint8_t *valid,
-                              size_t n, uint32_t out, double thr)
+static int still_fits_without(const double *ref, const double *obs, const uint8_t *valid, size_t n,
+                              uint32_t out, double thr)
 {
     double r[9], t[3], rms, worst, pred;
     return fit_without(ref, obs, valid, n, out, r, t, &rms, &worst, &pred) == GELOS_OK &&
@@ -328,7 +329,8 @@ gelos_status gelos_headpose_fit_take(const double *ref, size_t n, const double *
         size_t k = 0;
         for (j = 0; j < n; j++)
             k += v[j] != 0;
-        have[f] = k >= 3 && gelos_rigid_fit(ref, p, v, n, r + f * 9, t + f * 3, &rms_all[f]) == GELOS_OK;
+        have[f] =
+            k >= 3 && gelos_rigid_fit(ref, p, v, n, r + f * 9, t + f * 3, &rms_all[f]) == GELOS_OK;
         worst[f] = 0;
         if (!have[f])
             continue;
@@ -378,11 +380,12 @@ gelos_status gelos_headpose_fit_take(const double *ref, size_t n, const double *
     /* 4. The chosen frames are fitted without their markers. */
     for (f = 0; f < n_frames; f++) {
         double w, pr;
-        if (lo[f] && fit_without(ref, obs + f * n * 3, valid + f * n, n, lo[f], r + f * 9, t + f * 3,
-                                 &rms_all[f], &w, &pr) != GELOS_OK) {
+        if (lo[f] && fit_without(ref, obs + f * n * 3, valid + f * n, n, lo[f], r + f * 9,
+                                 t + f * 3, &rms_all[f], &w, &pr) != GELOS_OK) {
             /* too few markers left: the plain fit stands */
             lo[f] = 0;
-            gelos_rigid_fit(ref, obs + f * n * 3, valid + f * n, n, r + f * 9, t + f * 3, &rms_all[f]);
+            gelos_rigid_fit(ref, obs + f * n * 3, valid + f * n, n, r + f * 9, t + f * 3,
+                            &rms_all[f]);
         }
         if (!have[f])
             continue;
@@ -438,7 +441,8 @@ done:
  * markers lie furthest from the origin on average — capture volumes put
  * their origin on the floor, so a head is metres up and a few decimetres
  * aside. axis 0..2, sign +1/-1. */
-static void lab_up(const gelos_take *raw, const long *head_idx, size_t n_head, int *axis, double *sign)
+static void lab_up(const gelos_take *raw, const long *head_idx, size_t n_head, int *axis,
+                   double *sign)
 {
     const char *m = gelos_take_get_meta(raw, "lab_up");
     double sum[3] = {0, 0, 0};
@@ -552,9 +556,10 @@ static gelos_status head_reference(const gelos_markerset *ms, const gelos_take *
         }
         return GELOS_OK;
     }
-    return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, raw->name, 0, 0, -1,
-                          "no frame shows every head marker together with the face, so the head "
-                          "frame cannot be set (give their positions in the marker set with '@ X Y Z')");
+    return gelos_diag_set(
+        d, GELOS_ERR_NOT_FOUND, raw->name, 0, 0, -1,
+        "no frame shows every head marker together with the face, so the head "
+        "frame cannot be set (give their positions in the marker set with '@ X Y Z')");
 }
 
 gelos_status gelos_ingest_canonical(const gelos_markerset *ms, const gelos_take *raw,
@@ -563,7 +568,8 @@ gelos_status gelos_ingest_canonical(const gelos_markerset *ms, const gelos_take 
     long *face_idx = NULL, *head_idx = NULL;
     double *ref = NULL, *obs = NULL, *fit_r = NULL, *fit_t = NULL;
     uint8_t *valid = NULL, *fit_have = NULL;
-    size_t i, f, j, n_head_seen = 0, nh = ms->n_head ? ms->n_head : 1, nf = raw->n_frames ? raw->n_frames : 1;
+    size_t i, f, j, n_head_seen = 0, nh = ms->n_head ? ms->n_head : 1,
+                    nf = raw->n_frames ? raw->n_frames : 1;
     gelos_status st;
     gelos_headpose_stats hs;
     int from_rigid_body;
@@ -594,10 +600,11 @@ gelos_status gelos_ingest_canonical(const gelos_markerset *ms, const gelos_take 
     if (!from_rigid_body) {
         size_t nfh;
         if (n_head_seen < 3) {
-            st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, raw->name, 0, 0, -1,
-                                "no head pose: the file has no rigid body and only %zu of the %zu head "
-                                "markers of marker set '%s' (at least 3 are needed)",
-                                n_head_seen, ms->n_head, ms->name);
+            st = gelos_diag_set(
+                d, GELOS_ERR_NOT_FOUND, raw->name, 0, 0, -1,
+                "no head pose: the file has no rigid body and only %zu of the %zu head "
+                "markers of marker set '%s' (at least 3 are needed)",
+                n_head_seen, ms->n_head, ms->name);
             goto fail;
         }
         st = head_reference(ms, raw, head_idx, face_idx, ref, level, d);
@@ -622,12 +629,14 @@ gelos_status gelos_ingest_canonical(const gelos_markerset *ms, const gelos_take 
                 size_t k = f * ms->n_head + j;
                 valid[k] = head_idx[j] >= 0 && raw->mask[f * raw->n_markers + (size_t)head_idx[j]];
                 if (valid[k])
-                    memcpy(obs + k * 3, gelos_take_xyz(raw, f, (size_t)head_idx[j]), 3 * sizeof(double));
+                    memcpy(obs + k * 3, gelos_take_xyz(raw, f, (size_t)head_idx[j]),
+                           3 * sizeof(double));
             }
         st = gelos_headpose_fit_take(ref, ms->n_head, obs, valid, raw->n_frames, NULL, fit_r, fit_t,
                                      NULL, fit_have, NULL, &hs);
         if (st) {
-            gelos_diag_set(d, st, raw->name, 0, 0, -1, "%s", st == GELOS_ERR_NOMEM ? "out of memory" : "head pose fit failed");
+            gelos_diag_set(d, st, raw->name, 0, 0, -1, "%s",
+                           st == GELOS_ERR_NOMEM ? "out of memory" : "head pose fit failed");
             goto fail;
         }
     }
@@ -640,7 +649,8 @@ gelos_status gelos_ingest_canonical(const gelos_markerset *ms, const gelos_take 
     out->start_time = raw->start_time;
     out->coords = GELOS_COORDS_HEAD;
     out->neutral_frame = raw->neutral_frame;
-    if (gelos_take_set_str(&out->name, raw->name) || gelos_take_set_str(&out->session, raw->session) ||
+    if (gelos_take_set_str(&out->name, raw->name) ||
+        gelos_take_set_str(&out->session, raw->session) ||
         gelos_take_set_str(&out->audio_path, raw->audio_path))
         goto nomem;
     for (i = 0; i < ms->n_face; i++)
@@ -705,7 +715,8 @@ gelos_status gelos_ingest_canonical(const gelos_markerset *ms, const gelos_take 
             ph[0] = r[0] * v[0] + r[3] * v[1] + r[6] * v[2];
             ph[1] = r[1] * v[0] + r[4] * v[1] + r[7] * v[2];
             ph[2] = r[2] * v[0] + r[5] * v[1] + r[8] * v[2];
-            gelos_take_set_sample(out, f, i, ph, raw->flags[k] ? raw->flags[k] : GELOS_SAMPLE_OBSERVED);
+            gelos_take_set_sample(out, f, i, ph,
+                                  raw->flags[k] ? raw->flags[k] : GELOS_SAMPLE_OBSERVED);
         }
     }
     if (stats)

@@ -70,7 +70,8 @@ gelos_capture_format gelos_ingest_detect(const char *path)
     /* QTM's exports open with NO_OF_FRAMES (NO_OF_CAMERAS in some
      * versions); any other .tsv is taken as plain columns. */
     if (has_ext(path, ".tsv"))
-        return got >= 6 && memcmp(b, "NO_OF_", 6) == 0 ? GELOS_FORMAT_QTM_TSV : GELOS_FORMAT_COLUMNS;
+        return got >= 6 && memcmp(b, "NO_OF_", 6) == 0 ? GELOS_FORMAT_QTM_TSV
+                                                       : GELOS_FORMAT_COLUMNS;
     if (has_ext(path, ".txt"))
         return GELOS_FORMAT_COLUMNS;
     return GELOS_FORMAT_UNKNOWN;
@@ -124,9 +125,10 @@ gelos_status gelos_ingest_load_opts(const char *path, const gelos_ingest_opts *o
         break;
     case GELOS_FORMAT_UNKNOWN:
     default:
-        return gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, path, 0, 0, -1,
-                              "not a capture file gelos reads (expected a Motive CSV export, a C3D, TRC or "
-                              "QTM TSV file, or columns)");
+        return gelos_diag_set(
+            d, GELOS_ERR_UNSUPPORTED, path, 0, 0, -1,
+            "not a capture file gelos reads (expected a Motive CSV export, a C3D, TRC or "
+            "QTM TSV file, or columns)");
     }
     if (st)
         return st;
@@ -238,7 +240,7 @@ typedef struct scan_ctx {
     const char *root; /* real path of the folder given, no trailing '/' */
     dev_ino *seen;    /* folders read so far */
     size_t n_seen, cap_seen;
-    dev_ino out;      /* the corpus being written */
+    dev_ino out; /* the corpus being written */
     int has_out;
     gelos_diag *d;
 } scan_ctx;
@@ -280,8 +282,8 @@ static int is_corpus(const char *p)
 {
     char *m = gelos_asprintf("%s/manifest.json", p), *t = gelos_asprintf("%s/takes", p);
     struct stat a, b;
-    int r = m && t && stat(m, &a) == 0 && S_ISREG(a.st_mode) && stat(t, &b) == 0 &&
-            S_ISDIR(b.st_mode);
+    int r =
+        m && t && stat(m, &a) == 0 && S_ISREG(a.st_mode) && stat(t, &b) == 0 && S_ISDIR(b.st_mode);
     gelos_free(m);
     gelos_free(t);
     return r;
@@ -349,12 +351,14 @@ static gelos_status scan_dir(scan_ctx *c, const char *dir, int depth)
                     /* the corpus being written: never its own input */
                 } else if (seen_has(c, &sb)) {
                     if (link)
-                        gelos_diag_warn(c->d, "%s: a symbolic link to a folder already read: "
-                                              "skipped",
+                        gelos_diag_warn(c->d,
+                                        "%s: a symbolic link to a folder already read: "
+                                        "skipped",
                                         p);
                 } else if (is_corpus(p)) {
-                    gelos_diag_warn(c->d, "%s: a gelos corpus (manifest.json and takes/), not "
-                                          "captures: skipped",
+                    gelos_diag_warn(c->d,
+                                    "%s: a gelos corpus (manifest.json and takes/), not "
+                                    "captures: skipped",
                                     p);
                     st = seen_add(c, &sb);
                 } else if ((st = seen_add(c, &sb)) == GELOS_OK) {
@@ -442,8 +446,7 @@ gelos_status gelos_ingest_scan(const char *const *inputs, size_t n_inputs, gelos
 }
 
 gelos_status gelos_ingest_scan_excluding(const char *const *inputs, size_t n_inputs,
-                                         const char *exclude, gelos_ingest_list *out,
-                                         gelos_diag *d)
+                                         const char *exclude, gelos_ingest_list *out, gelos_diag *d)
 {
     found_list fl = {0};
     gelos_status st = GELOS_OK;
@@ -463,7 +466,8 @@ gelos_status gelos_ingest_scan_excluding(const char *const *inputs, size_t n_inp
     for (i = 0; i < n_inputs && st == GELOS_OK; i++) {
         struct stat sb;
         if (stat(inputs[i], &sb) != 0) {
-            st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, inputs[i], 0, 0, -1, "no such file or folder");
+            st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, inputs[i], 0, 0, -1,
+                                "no such file or folder");
         } else if (S_ISDIR(sb.st_mode)) {
             char *root = realpath(inputs[i], NULL);
             if (!root) {
@@ -481,7 +485,8 @@ gelos_status gelos_ingest_scan_excluding(const char *const *inputs, size_t n_inp
                 gelos_diag_set(d, st, inputs[i], 0, 0, -1, "out of memory");
             sc.root = NULL;
             free(root);
-        } else if (kind_of(inputs[i]) >= 0 || gelos_ingest_detect(inputs[i]) != GELOS_FORMAT_UNKNOWN) {
+        } else if (kind_of(inputs[i]) >= 0 ||
+                   gelos_ingest_detect(inputs[i]) != GELOS_FORMAT_UNKNOWN) {
             int k = kind_of(inputs[i]);
             st = found_add(&fl, inputs[i], k >= 0 ? k : KIND_C3D, &sb, 0);
             if (st)
@@ -550,11 +555,11 @@ typedef struct take_info {
     double rate, duration;
     size_t frames, markers, missing, head_lost;
     int has_head;
-    uint64_t hash;           /* FNV-1a of the take file in takes/ */
+    uint64_t hash; /* FNV-1a of the take file in takes/ */
     const char *coords;
-    char **marker_names;  /* owned */
+    char **marker_names; /* owned */
     size_t *missing_per_marker;
-    int head_from_markers;   /* the pose was solved from head markers: `head` says how */
+    int head_from_markers;     /* the pose was solved from head markers: `head` says how */
     gelos_headpose_stats head; /* owned */
 } take_info;
 
@@ -789,22 +794,25 @@ static gelos_status write_report(const char *path, const take_info *tis, size_t 
         /* the head markers are never quite rigid: what the fit made of them */
         gelos_headpose_opts ho;
         gelos_headpose_opts_default(&ho);
-        fprintf(f, "\nhead markers left out of the pose (off by more than %g x the set's bound, the "
-                   "larger of %g mm and %g x its median residual over the take)\n",
+        fprintf(f,
+                "\nhead markers left out of the pose (off by more than %g x the set's bound, the "
+                "larger of %g mm and %g x its median residual over the take)\n",
                 ho.decisive, ho.floor_mm, ho.scale_k);
-        fprintf(f, "%-16s %9s %9s %8s  %s\n", "take", "median mm", "bound mm", "frames", "markers (frames), runs");
+        fprintf(f, "%-16s %9s %9s %8s  %s\n", "take", "median mm", "bound mm", "frames",
+                "markers (frames), runs");
         for (i = 0; i < n; i++) {
             const gelos_headpose_stats *hs = &tis[i].head;
             if (!tis[i].head_from_markers || !hs->n_dropped_marker)
                 continue;
-            fprintf(f, "%-16s %9.2f %9.2f %8zu ", tis[i].name, hs->residual_median_mm, hs->threshold_mm,
-                    hs->n_dropped_marker);
+            fprintf(f, "%-16s %9.2f %9.2f %8zu ", tis[i].name, hs->residual_median_mm,
+                    hs->threshold_mm, hs->n_dropped_marker);
             for (m = 0; m < ms->n_head && m < GELOS_HEADPOSE_MAX_MARKERS; m++)
                 if (hs->n_left_out[m])
                     fprintf(f, " %s (%zu)", ms->head[m].name, hs->n_left_out[m]);
             fprintf(f, ",");
             for (r = 0; r < hs->n_runs && r < 8; r++)
-                fprintf(f, " %zu-%zu", hs->runs[r].first, hs->runs[r].first + hs->runs[r].length - 1);
+                fprintf(f, " %zu-%zu", hs->runs[r].first,
+                        hs->runs[r].first + hs->runs[r].length - 1);
             if (hs->n_runs > 8)
                 fprintf(f, " and %zu more", hs->n_runs - 8);
             fprintf(f, "\n");
@@ -827,19 +835,21 @@ static void warn_left_out(gelos_diag *d, const char *path, const gelos_headpose_
     buf[0] = 0;
     for (m = 0; m < ms->n_head && m < GELOS_HEADPOSE_MAX_MARKERS && len < sizeof buf; m++)
         if (hs->n_left_out[m]) {
-            int k = snprintf(buf + len, sizeof buf - len, "%s%s %zu", len ? ", " : "", ms->head[m].name,
-                             hs->n_left_out[m]);
+            int k = snprintf(buf + len, sizeof buf - len, "%s%s %zu", len ? ", " : "",
+                             ms->head[m].name, hs->n_left_out[m]);
             len += k > 0 ? (size_t)k : 0;
         }
     for (r = 0; r < hs->n_runs && r < 4 && len < sizeof buf; r++) {
-        int k = snprintf(buf + len, sizeof buf - len, "%s%zu-%zu", r ? " " : "; frames ", hs->runs[r].first,
-                         hs->runs[r].first + hs->runs[r].length - 1);
+        int k = snprintf(buf + len, sizeof buf - len, "%s%zu-%zu", r ? " " : "; frames ",
+                         hs->runs[r].first, hs->runs[r].first + hs->runs[r].length - 1);
         len += k > 0 ? (size_t)k : 0;
     }
-    gelos_diag_warn(d, "%s: head markers left out of the pose in %zu frames, %zu runs (%s%s); the set's "
-                       "median residual is %.2f mm, its bound %.2f mm",
-                    path, hs->n_dropped_marker, hs->n_runs, buf, hs->n_runs > 4 ? " ..." : "",
-                    hs->residual_median_mm, hs->threshold_mm);
+    gelos_diag_warn(
+        d,
+        "%s: head markers left out of the pose in %zu frames, %zu runs (%s%s); the set's "
+        "median residual is %.2f mm, its bound %.2f mm",
+        path, hs->n_dropped_marker, hs->n_runs, buf, hs->n_runs > 4 ? " ..." : "",
+        hs->residual_median_mm, hs->threshold_mm);
 }
 
 /* Raw takes keep what the file holds: coordinates beyond 10 m (court-scale
@@ -889,13 +899,13 @@ static gelos_status check_take_name(const char *name, const char *path, gelos_di
                               TAKE_NAME_MAX);
     for (i = 0; i < n; i++) {
         unsigned char ch = (unsigned char)name[i];
-        const char *what = ch == ' '    ? "a space"
-                           : ch == '\t' ? "a tab"
-                           : ch == '\n' ? "a newline"
-                           : ch == '\r' ? "a carriage return"
-                           : ch == '"'  ? "a '\"'"
-                           : ch == '*'  ? "a '*'"
-                           : ch == '/'  ? "a '/'"
+        const char *what = ch == ' '                 ? "a space"
+                           : ch == '\t'              ? "a tab"
+                           : ch == '\n'              ? "a newline"
+                           : ch == '\r'              ? "a carriage return"
+                           : ch == '"'               ? "a '\"'"
+                           : ch == '*'               ? "a '*'"
+                           : ch == '/'               ? "a '/'"
                            : ch < 0x20 || ch == 0x7f ? "a control character"
                                                      : NULL;
         if (what) {
@@ -978,8 +988,8 @@ static gelos_status ingest_one(const gelos_ingest_item *it, const char *stage,
         /* the staging folder is ours; the user asked for takes/ */
         const char *slash = strrchr(stage, '/');
         if (d)
-            snprintf(d->path, sizeof d->path, "%.*s/takes/%s.c3d",
-                     slash ? (int)(slash - stage) : 1, slash ? stage : ".", t.name);
+            snprintf(d->path, sizeof d->path, "%.*s/takes/%s.c3d", slash ? (int)(slash - stage) : 1,
+                     slash ? stage : ".", t.name);
         goto done;
     }
     st = info_fill(ti, &t, it);
@@ -1076,8 +1086,8 @@ gelos_status gelos_ingest_run_opts(const gelos_ingest_list *l, const char *corpu
         goto done;
     }
     if (!mkdtemp(stage)) {
-        st = gelos_diag_set(d, GELOS_ERR_IO, corpus_dir, 0, 0, -1, "cannot create a folder here: %s",
-                            strerror(errno));
+        st = gelos_diag_set(d, GELOS_ERR_IO, corpus_dir, 0, 0, -1,
+                            "cannot create a folder here: %s", strerror(errno));
         gelos_free(stage);
         stage = NULL;
         goto done;
@@ -1137,8 +1147,10 @@ gelos_status gelos_ingest_run_opts(const gelos_ingest_list *l, const char *corpu
         char *to = gelos_asprintf("%s/%s.c3d", dir, tis[i].name);
         int e = from && to && rename(from, to) != 0 ? errno : 0;
         if (!from || !to || e) {
-            st = from && to ? gelos_diag_set(d, GELOS_ERR_IO, to, 0, 0, -1, "cannot move the take into place: %s", strerror(e))
-                            : gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
+            st = from && to
+                     ? gelos_diag_set(d, GELOS_ERR_IO, to, 0, 0, -1,
+                                      "cannot move the take into place: %s", strerror(e))
+                     : gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
             gelos_free(from);
             gelos_free(to);
             goto done;

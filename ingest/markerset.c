@@ -92,8 +92,8 @@ static gelos_status markerset_parse(const char *text, size_t n, const char *name
         if (gelos_cursor_eof(&c))
             continue;
         if (gelos_cursor_word(&c, &w, 64)) {
-            st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno, gelos_cursor_column(&c, line.p), -1,
-                                "expected a statement (markerset, rigid_body, face, head)");
+            st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno, gelos_cursor_column(&c, line.p),
+                                -1, "expected a statement (markerset, rigid_body, face, head)");
             goto fail;
         }
         if (gelos_span_eq(w, "markerset") || gelos_span_eq(w, "rigid_body")) {
@@ -101,8 +101,9 @@ static gelos_status markerset_parse(const char *text, size_t n, const char *name
             char **field = is_set ? &ms->name : &ms->rigid_body;
             gelos_cursor_skip_blanks(&c);
             if (gelos_cursor_word(&c, &w, 256)) {
-                st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno, gelos_cursor_column(&c, line.p), -1,
-                                    "expected a name after '%s'", is_set ? "markerset" : "rigid_body");
+                st = gelos_diag_set(
+                    d, GELOS_ERR_FORMAT, where, lineno, gelos_cursor_column(&c, line.p), -1,
+                    "expected a name after '%s'", is_set ? "markerset" : "rigid_body");
                 goto fail;
             }
             if (*field) {
@@ -115,17 +116,20 @@ static gelos_status markerset_parse(const char *text, size_t n, const char *name
         } else if ((is_head = gelos_span_eq(w, "head")) || gelos_span_eq(w, "face")) {
             gelos_cursor_skip_blanks(&c);
             if (gelos_cursor_word(&c, &w, 256)) {
-                st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno, gelos_cursor_column(&c, line.p), -1,
+                st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno,
+                                    gelos_cursor_column(&c, line.p), -1,
                                     "expected a marker name after '%s'", is_head ? "head" : "face");
                 goto fail;
             }
             if (find_def(ms, w)) {
-                st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno, gelos_cursor_column(&c, line.p) - (unsigned long)w.n, -1,
+                st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno,
+                                    gelos_cursor_column(&c, line.p) - (unsigned long)w.n, -1,
                                     "marker '%s' is defined twice",
                                     gelos_span_show(w, shown, sizeof shown));
                 goto fail;
             }
-            if (is_head ? add_def(&ms->head, &ms->n_head, &def) : add_def(&ms->face, &ms->n_face, &def))
+            if (is_head ? add_def(&ms->head, &ms->n_head, &def)
+                        : add_def(&ms->face, &ms->n_face, &def))
                 goto nomem;
             if (!(def->name = gelos_span_dup(w)))
                 goto nomem;
@@ -136,15 +140,17 @@ static gelos_status markerset_parse(const char *text, size_t n, const char *name
                 if (gelos_cursor_char(&c, '@') == 0) {
                     int k;
                     if (!is_head) {
-                        st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno, gelos_cursor_column(&c, line.p) - 1, -1,
-                                            "a position ('@ X Y Z') is only given for head markers");
+                        st = gelos_diag_set(
+                            d, GELOS_ERR_FORMAT, where, lineno, gelos_cursor_column(&c, line.p) - 1,
+                            -1, "a position ('@ X Y Z') is only given for head markers");
                         goto fail;
                     }
                     for (k = 0; k < 3; k++) {
                         unsigned long col;
                         gelos_cursor_skip_blanks(&c);
                         col = gelos_cursor_column(&c, line.p);
-                        if (gelos_cursor_word(&c, &w, 64) || gelos_span_to_double(w, &def->ref[k])) {
+                        if (gelos_cursor_word(&c, &w, 64) ||
+                            gelos_span_to_double(w, &def->ref[k])) {
                             st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno, col, -1,
                                                 "expected three numbers (mm) after '@'");
                             goto fail;
@@ -153,14 +159,16 @@ static gelos_status markerset_parse(const char *text, size_t n, const char *name
                     def->has_ref = 1;
                     gelos_cursor_skip_blanks(&c);
                     if (!gelos_cursor_eof(&c)) {
-                        st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno, gelos_cursor_column(&c, line.p), -1,
+                        st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno,
+                                            gelos_cursor_column(&c, line.p), -1,
                                             "nothing may follow the position");
                         goto fail;
                     }
                     break;
                 }
                 if (gelos_cursor_word(&c, &w, 256)) {
-                    st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno, gelos_cursor_column(&c, line.p), -1,
+                    st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno,
+                                        gelos_cursor_column(&c, line.p), -1,
                                         "alias longer than 256 bytes");
                     goto fail;
                 }
@@ -168,9 +176,10 @@ static gelos_status markerset_parse(const char *text, size_t n, const char *name
                     goto nomem;
             }
         } else {
-            st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno, 1, -1,
-                                "unknown statement '%s' (expected markerset, rigid_body, face or head)",
-                                gelos_span_show(w, shown, sizeof shown));
+            st = gelos_diag_set(
+                d, GELOS_ERR_FORMAT, where, lineno, 1, -1,
+                "unknown statement '%s' (expected markerset, rigid_body, face or head)",
+                gelos_span_show(w, shown, sizeof shown));
             goto fail;
         }
     }
@@ -343,11 +352,11 @@ gelos_status gelos_markerset_map(const gelos_markerset *ms, const gelos_take *t,
     }
     gelos_free(used);
     if (n_missing || n_twice)
-        return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, t->name, 0, 0, -1,
-                              "marker set '%s': %zu face marker%s not found%s%s%s%s%s; labels not mapped: %s",
-                              ms->name, n_missing, n_missing == 1 ? "" : "s",
-                              n_missing ? " (" : "", missing, n_missing ? ")" : "",
-                              n_twice ? "; matched by several labels: " : "", twice,
-                              n_unmapped ? unmapped : "none");
+        return gelos_diag_set(
+            d, GELOS_ERR_NOT_FOUND, t->name, 0, 0, -1,
+            "marker set '%s': %zu face marker%s not found%s%s%s%s%s; labels not mapped: %s",
+            ms->name, n_missing, n_missing == 1 ? "" : "s", n_missing ? " (" : "", missing,
+            n_missing ? ")" : "", n_twice ? "; matched by several labels: " : "", twice,
+            n_unmapped ? unmapped : "none");
     return GELOS_OK;
 }

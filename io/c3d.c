@@ -182,7 +182,8 @@ static float get_f32(const unsigned char *p, int proc)
     if (proc == GELOS_C3D_MIPS)
         u = ((uint32_t)p[0] << 24) | ((uint32_t)p[1] << 16) | ((uint32_t)p[2] << 8) | p[3];
     else
-        u = (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+        u = (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) |
+            ((uint32_t)p[3] << 24);
     memcpy(&f, &u, sizeof f);
     return f;
 }
@@ -305,8 +306,8 @@ static gelos_status read_at(c3d_reader *r, uint64_t off, void *buf, size_t n, co
     if (got != n) {
         if (gelos_src_error(r->s))
             return rfail(r, GELOS_ERR_IO, off + got, "%s: read failed", what);
-        return rfail(r, GELOS_ERR_TRUNCATED, off + got, "%s: expected %zu bytes, found %zu",
-                     what, n, got);
+        return rfail(r, GELOS_ERR_TRUNCATED, off + got, "%s: expected %zu bytes, found %zu", what,
+                     n, got);
     }
     return GELOS_OK;
 }
@@ -370,8 +371,7 @@ const gelos_c3d_group *gelos_c3d_find_group(const gelos_c3d *c, const char *grou
     return NULL;
 }
 
-const gelos_c3d_param *gelos_c3d_find_param(const gelos_c3d *c, const char *group,
-                                            const char *name)
+const gelos_c3d_param *gelos_c3d_find_param(const gelos_c3d *c, const char *group, const char *name)
 {
     const gelos_c3d_group *g = gelos_c3d_find_group(c, group);
     size_t i;
@@ -534,8 +534,8 @@ static void *decode_param_data(int type, const unsigned char *src, size_t n, int
 }
 
 static gelos_status parse_param_record(c3d_reader *r, const unsigned char *sec, size_t len,
-                                       uint64_t base, size_t pos, size_t b, int gid,
-                                       char *name, int locked, param_tmp *tmp)
+                                       uint64_t base, size_t pos, size_t b, int gid, char *name,
+                                       int locked, param_tmp *tmp)
 {
     gelos_c3d_param p;
     size_t nd, i, elems = 1, bytes, at;
@@ -548,22 +548,23 @@ static gelos_status parse_param_record(c3d_reader *r, const unsigned char *sec, 
     p.offset = base + pos;
     if (b + 2 > len) {
         st = rfail(r, GELOS_ERR_TRUNCATED, base + b,
-              "parameter %s: expected its type and dimension count, the parameter section "
-              "ends at byte %llu", name, (unsigned long long)(base + len));
+                   "parameter %s: expected its type and dimension count, the parameter section "
+                   "ends at byte %llu",
+                   name, (unsigned long long)(base + len));
         goto fail;
     }
     type = (int8_t)sec[b];
     if (type != -1 && type != 1 && type != 2 && type != 4) {
         st = rfail(r, GELOS_ERR_FORMAT, base + b,
-              "parameter %s: expected data type -1, 1, 2 or 4, found %d", name, type);
+                   "parameter %s: expected data type -1, 1, 2 or 4, found %d", name, type);
         goto fail;
     }
     p.type = (gelos_c3d_type)type;
     nd = sec[b + 1];
     if (b + 2 + nd > len) {
         st = rfail(r, GELOS_ERR_TRUNCATED, base + b + 1,
-              "parameter %s: expected %zu dimensions, the parameter section ends at byte %llu",
-              name, nd, (unsigned long long)(base + len));
+                   "parameter %s: expected %zu dimensions, the parameter section ends at byte %llu",
+                   name, nd, (unsigned long long)(base + len));
         goto fail;
     }
     if (nd) {
@@ -578,8 +579,9 @@ static gelos_status parse_param_record(c3d_reader *r, const unsigned char *sec, 
         if (gelos_mul_overflow(elems, p.dims[i], &elems) || elems > len) {
             /* An element count beyond the section length cannot fit. */
             st = rfail(r, GELOS_ERR_FORMAT, base + b + 2 + i,
-                  "parameter %s: its dimensions ask for more data than the %zu-byte "
-                  "parameter section holds", name, len);
+                       "parameter %s: its dimensions ask for more data than the %zu-byte "
+                       "parameter section holds",
+                       name, len);
             goto fail;
         }
     }
@@ -588,8 +590,9 @@ static gelos_status parse_param_record(c3d_reader *r, const unsigned char *sec, 
     bytes = elems * (size_t)abs(type);
     if (bytes > len - at) {
         st = rfail(r, GELOS_ERR_TRUNCATED, base + at,
-              "parameter %s: expected %zu bytes of data, the parameter section ends at "
-              "byte %llu", name, bytes, (unsigned long long)(base + len));
+                   "parameter %s: expected %zu bytes of data, the parameter section ends at "
+                   "byte %llu",
+                   name, bytes, (unsigned long long)(base + len));
         goto fail;
     }
     p.n_elems = elems;
@@ -602,8 +605,10 @@ static gelos_status parse_param_record(c3d_reader *r, const unsigned char *sec, 
     if (at < len) {
         size_t dl = sec[at];
         if (dl > len - at - 1) {
-            rwarn(r, base + at, "description of parameter %s runs past the parameter section; "
-                  "cut", name);
+            rwarn(r, base + at,
+                  "description of parameter %s runs past the parameter section; "
+                  "cut",
+                  name);
             dl = len - at - 1;
         }
         p.description = dup_trimmed((const char *)sec + at + 1, dl);
@@ -684,8 +689,10 @@ static gelos_status distribute_params(c3d_reader *r, param_tmp *tmp)
                 st = rnomem(r, tmp->v[i].offset);
                 goto done;
             }
-            rwarn(r, tmp->v[i].offset, "parameter %s belongs to group id %d, which is not "
-                  "defined", tmp->v[i].name, tmp->v[i].group_id);
+            rwarn(r, tmp->v[i].offset,
+                  "parameter %s belongs to group id %d, which is not "
+                  "defined",
+                  tmp->v[i].name, tmp->v[i].group_id);
         }
     }
     for (k = 0; k < c->n_groups; k++) {
@@ -747,8 +754,7 @@ static void demote_error(c3d_reader *r)
 /* Walk the records of the parameter section `sec` (len bytes, starting at
  * file offset base, 4-byte header included; the header declared
  * r->declared_len of them, len may run on to the data). */
-static gelos_status parse_params(c3d_reader *r, const unsigned char *sec, size_t len,
-                                 uint64_t base)
+static gelos_status parse_params(c3d_reader *r, const unsigned char *sec, size_t len, uint64_t base)
 {
     param_tmp tmp = {NULL, 0, 0};
     gelos_status st = GELOS_OK;
@@ -768,8 +774,8 @@ static gelos_status parse_params(c3d_reader *r, const unsigned char *sec, size_t
         if (pos + 4 + n > len) {
             st = rfail(r, GELOS_ERR_TRUNCATED, base + pos,
                        "parameter record: expected a %zu-character name and a 'next' offset, "
-                       "the parameter section ends at byte %llu", n,
-                       (unsigned long long)(base + len));
+                       "the parameter section ends at byte %llu",
+                       n, (unsigned long long)(base + len));
             goto done;
         }
         name = gelos_strndup((const char *)sec + pos + 2, n);
@@ -794,13 +800,17 @@ static gelos_status parse_params(c3d_reader *r, const unsigned char *sec, size_t
         if (next == 0)
             break;
         if (next < 0) {
-            rwarn(r, base + word, "'next' offset %d points backwards; taken as the last "
-                  "parameter", next);
+            rwarn(r, base + word,
+                  "'next' offset %d points backwards; taken as the last "
+                  "parameter",
+                  next);
             break;
         }
         if (word + (size_t)next > len) {
-            rwarn(r, base + word, "'next' offset %d points past the parameter section (%zu "
-                  "blocks); taken as the last parameter", next, len / C3D_BLOCK);
+            rwarn(r, base + word,
+                  "'next' offset %d points past the parameter section (%zu "
+                  "blocks); taken as the last parameter",
+                  next, len / C3D_BLOCK);
             break;
         }
         pos = word + (size_t)next;
@@ -845,8 +855,8 @@ static void parse_header(c3d_reader *r, const unsigned char *h)
         H->event_labels[i][4] = '\0';
     }
     if (H->n_events > GELOS_C3D_HEADER_EVENTS) {
-        rwarn(r, 300, "header word 151: %u events, at most %d fit; the first %d kept",
-              H->n_events, GELOS_C3D_HEADER_EVENTS, GELOS_C3D_HEADER_EVENTS);
+        rwarn(r, 300, "header word 151: %u events, at most %d fit; the first %d kept", H->n_events,
+              GELOS_C3D_HEADER_EVENTS, GELOS_C3D_HEADER_EVENTS);
         H->n_events = GELOS_C3D_HEADER_EVENTS;
     }
 }
@@ -854,8 +864,8 @@ static void parse_header(c3d_reader *r, const unsigned char *h)
 /* ---- strings from parameters --------------------------------------------- */
 
 /* `want` strings from GROUP:BASE, then BASE2, BASE3, ...; "" for missing. */
-static gelos_status collect_strings(c3d_reader *r, const char *group, const char *base,
-                                    size_t want, char ***out)
+static gelos_status collect_strings(c3d_reader *r, const char *group, const char *base, size_t want,
+                                    char ***out)
 {
     char **v = gelos_calloc(want ? want : 1, sizeof *v);
     size_t have = 0, i, k;
@@ -907,15 +917,17 @@ static void reconcile_frames(c3d_reader *r, uint32_t *first, size_t *count)
     const gelos_c3d_param *lf = cfind(c, "POINT", "LONG_FRAMES");
     const gelos_c3d_param *ts = cfind(c, "TRIAL", "ACTUAL_START_FIELD");
     const gelos_c3d_param *te = cfind(c, "TRIAL", "ACTUAL_END_FIELD");
-    uint32_t hdr = H->last_frame >= H->first_frame
-                       ? (uint32_t)H->last_frame - H->first_frame + 1u : 0u;
+    uint32_t hdr =
+        H->last_frame >= H->first_frame ? (uint32_t)H->last_frame - H->first_frame + 1u : 0u;
     uint32_t n = hdr, v, lo, hi, f = H->first_frame;
     uint64_t tstart = 0, tend = 0;
     int have_trial = 0, saturated;
     if (param_count(pf, 0, &v)) {
         if (v != hdr && H->last_frame != 65535u)
-            rwarn(r, pf->offset, "POINT:FRAMES = %lu, the header says frames %u..%u; "
-                  "POINT:FRAMES used", (unsigned long)v, H->first_frame, H->last_frame);
+            rwarn(r, pf->offset,
+                  "POINT:FRAMES = %lu, the header says frames %u..%u; "
+                  "POINT:FRAMES used",
+                  (unsigned long)v, H->first_frame, H->last_frame);
         n = v;
     }
     if (ts && te && ts->n_elems >= 2 && te->n_elems >= 2 && param_count(ts, 0, &lo) &&
@@ -1139,8 +1151,10 @@ static gelos_status reconcile(c3d_reader *r, uint64_t *data_off, size_t *n_analo
             if (v == 0)
                 v = pv;
             else if (pv != v)
-                rwarn(r, p->offset, "POINT:DATA_START = %lu, header word 9 says %lu; the "
-                      "header used", (unsigned long)pv, (unsigned long)v);
+                rwarn(r, p->offset,
+                      "POINT:DATA_START = %lu, header word 9 says %lu; the "
+                      "header used",
+                      (unsigned long)pv, (unsigned long)v);
         }
     }
     if (v == 0)
@@ -1161,14 +1175,19 @@ static gelos_status reconcile(c3d_reader *r, uint64_t *data_off, size_t *n_analo
         if (total % c->n_analog != 0)
             return rfail(r, GELOS_ERR_FORMAT, 4,
                          "header word 3: %zu analog samples per frame is not a multiple of "
-                         "the %zu analog channels (ANALOG:USED)", total, c->n_analog);
+                         "the %zu analog channels (ANALOG:USED)",
+                         total, c->n_analog);
         c->analog_per_frame = total / c->n_analog;
         if (total == 0)
-            rwarn(r, 4, "ANALOG:USED = %zu but header word 3 gives no analog samples per "
-                  "frame; analog data left empty", c->n_analog);
+            rwarn(r, 4,
+                  "ANALOG:USED = %zu but header word 3 gives no analog samples per "
+                  "frame; analog data left empty",
+                  c->n_analog);
     } else if (total > 0) {
-        rwarn(r, 4, "header word 3 gives %zu analog samples per frame but no channels; "
-              "they are skipped", total);
+        rwarn(r, 4,
+              "header word 3 gives %zu analog samples per frame but no channels; "
+              "they are skipped",
+              total);
     }
     c->analog_rate = c->point_rate * (double)c->analog_per_frame;
     p = cfind(c, "ANALOG", "RATE");
@@ -1314,8 +1333,8 @@ static inline uint32_t load_u32le(const unsigned char *p)
 
 /* The points of one frame: one loop per storage form, so the byte order
  * and the processor's float format are not decided per value. */
-static void decode_points(gelos_c3d *c, const unsigned char *q, float *pt, uint8_t *cam,
-                          int proc, long *max_raw)
+static void decode_points(gelos_c3d *c, const unsigned char *q, float *pt, uint8_t *cam, int proc,
+                          long *max_raw)
 {
     size_t i, np = c->n_points;
     double ascale = fabs(c->point_scale);
@@ -1430,8 +1449,7 @@ static gelos_status read_data(c3d_reader *r, uint64_t data_off, size_t total)
 
     if (gelos_mul_overflow(c->n_points, 4, &words) || gelos_add_overflow(words, total, &words) ||
         gelos_mul_overflow(words, wsize, &frame_bytes))
-        return rfail(r, GELOS_ERR_OVERFLOW, 2, "frame size of %zu points overflows",
-                     c->n_points);
+        return rfail(r, GELOS_ERR_OVERFLOW, 2, "frame size of %zu points overflows", c->n_points);
     n = c->n_frames_declared;
     if (frame_bytes == 0 || n == 0) {
         /* Frames without points or analog samples hold nothing to read. */
@@ -1453,7 +1471,8 @@ static gelos_status read_data(c3d_reader *r, uint64_t data_off, size_t total)
     if (avail < n) {
         rwarn(r, data_off + avail * frame_bytes,
               "data section holds %llu complete frames, the parameters declare %zu; %llu "
-              "frames read", (unsigned long long)avail, n, (unsigned long long)avail);
+              "frames read",
+              (unsigned long long)avail, n, (unsigned long long)avail);
         n = (size_t)avail;
     }
     /* n * frame_bytes <= file size, so these products cannot overflow. */
@@ -1526,12 +1545,15 @@ gelos_status gelos_c3d_read_src_opts(gelos_src *s, const gelos_c3d_read_opts *o,
     if ((st = read_at(&r, 0, hdr, C3D_BLOCK, "header block")) != GELOS_OK)
         goto fail;
     if (hdr[1] != C3D_KEY) {
-        st = rfail(&r, GELOS_ERR_FORMAT, 1, "header: expected the C3D key 0x50 in byte 2, "
-                   "found 0x%02x (not a C3D file)", hdr[1]);
+        st = rfail(&r, GELOS_ERR_FORMAT, 1,
+                   "header: expected the C3D key 0x50 in byte 2, "
+                   "found 0x%02x (not a C3D file)",
+                   hdr[1]);
         goto fail;
     }
     if (hdr[0] == 0) {
-        st = rfail(&r, GELOS_ERR_FORMAT, 0, "header: expected the first parameter block "
+        st = rfail(&r, GELOS_ERR_FORMAT, 0,
+                   "header: expected the first parameter block "
                    "(>= 1) in byte 1, found 0");
         goto fail;
     }
@@ -1539,8 +1561,10 @@ gelos_status gelos_c3d_read_src_opts(gelos_src *s, const gelos_c3d_read_opts *o,
     if ((st = read_at(&r, pb_off, ph, 4, "parameter block header")) != GELOS_OK)
         goto fail;
     if (ph[3] != GELOS_C3D_INTEL && ph[3] != GELOS_C3D_DEC && ph[3] != GELOS_C3D_MIPS) {
-        st = rfail(&r, GELOS_ERR_FORMAT, pb_off, "parameter block header: expected processor "
-                   "type 84, 85 or 86, found %u", ph[3]);
+        st = rfail(&r, GELOS_ERR_FORMAT, pb_off,
+                   "parameter block header: expected processor "
+                   "type 84, 85 or 86, found %u",
+                   ph[3]);
         goto fail;
     }
     r.proc = ph[3];
@@ -1550,8 +1574,7 @@ gelos_status gelos_c3d_read_src_opts(gelos_src *s, const gelos_c3d_read_opts *o,
 
     sec_len = (uint64_t)ph[2] * C3D_BLOCK;
     if (sec_len == 0) {
-        uint64_t ds = c->header.data_start ? ((uint64_t)c->header.data_start - 1) * C3D_BLOCK
-                                           : 0;
+        uint64_t ds = c->header.data_start ? ((uint64_t)c->header.data_start - 1) * C3D_BLOCK : 0;
         sec_len = ds > pb_off ? ds - pb_off : C3D_BLOCK;
         rwarn(&r, pb_off + 2, "parameter block header: 0 parameter blocks; read up to %llu",
               (unsigned long long)(pb_off + sec_len));
@@ -1615,10 +1638,9 @@ gelos_status gelos_c3d_read_src_opts(gelos_src *s, const gelos_c3d_read_opts *o,
             goto fail;
         }
     }
-    if ((st = collect_strings(&r, "POINT", "LABELS", c->n_points, &c->point_labels)) !=
+    if ((st = collect_strings(&r, "POINT", "LABELS", c->n_points, &c->point_labels)) != GELOS_OK ||
+        (st = collect_strings(&r, "POINT", "DESCRIPTIONS", c->n_points, &c->point_descriptions)) !=
             GELOS_OK ||
-        (st = collect_strings(&r, "POINT", "DESCRIPTIONS", c->n_points,
-                              &c->point_descriptions)) != GELOS_OK ||
         (st = read_events(&r)) != GELOS_OK)
         goto fail;
     gelos_free(sec);
@@ -1689,9 +1711,9 @@ gelos_status gelos_c3d_read_mem_opts(const void *data, size_t n, const char *nam
 /* ---- to a take ----------------------------------------------------------- */
 
 /* Analog channels of the GELOS scheme (see the top of this file). */
-static const char *const head_labels[8] = {
-    "GELOS_HEAD_VALID", "GELOS_HEAD_TX", "GELOS_HEAD_TY", "GELOS_HEAD_TZ",
-    "GELOS_HEAD_QW",    "GELOS_HEAD_QX", "GELOS_HEAD_QY", "GELOS_HEAD_QZ"};
+static const char *const head_labels[8] = {"GELOS_HEAD_VALID", "GELOS_HEAD_TX", "GELOS_HEAD_TY",
+                                           "GELOS_HEAD_TZ",    "GELOS_HEAD_QW", "GELOS_HEAD_QX",
+                                           "GELOS_HEAD_QY",    "GELOS_HEAD_QZ"};
 
 /* Millimetres per unit of POINT:UNITS, 0 when unknown. */
 static double units_to_mm(const char *u)
@@ -1829,14 +1851,16 @@ static gelos_status restore_text(const gelos_c3d *c, gelos_take *t, const unsign
             if (!du)
                 break;
             if (!parse_double(tm, &et) || !parse_double(du, &ed)) {
-                gelos_diag_warn(d, "%s: byte %llu: GELOS:TEXT: event \"%s\" has a bad time",
-                                name, (unsigned long long)off, v1);
+                gelos_diag_warn(d, "%s: byte %llu: GELOS:TEXT: event \"%s\" has a bad time", name,
+                                (unsigned long long)off, v1);
                 continue;
             }
             st = gelos_take_add_event(t, v1, ctx, et, ed);
         } else {
-            gelos_diag_warn(d, "%s: byte %llu: GELOS:TEXT: unknown entry \"%s\"; the rest is "
-                            "ignored", name, (unsigned long long)off, tag);
+            gelos_diag_warn(d,
+                            "%s: byte %llu: GELOS:TEXT: unknown entry \"%s\"; the rest is "
+                            "ignored",
+                            name, (unsigned long long)off, tag);
             break;
         }
         if (st != GELOS_OK)
@@ -1964,8 +1988,7 @@ gelos_status gelos_c3d_to_take(const gelos_c3d *c, gelos_take *t, gelos_diag *d)
     memset(t, 0, sizeof *t);
     rate_p = cfind(c, "POINT", "RATE");
     if (!(c->point_rate > 0) || !isfinite(c->point_rate))
-        return gelos_diag_set(d, GELOS_ERR_FORMAT, nm, 0, 0,
-                              (long long)param_off(rate_p, 20),
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, nm, 0, 0, (long long)param_off(rate_p, 20),
                               "POINT:RATE: expected a positive frame rate, found %g",
                               c->point_rate);
     if (c->point_units) {
@@ -2196,8 +2219,8 @@ static void ps_group(psec *p, const char *name, int id, const char *desc)
 }
 
 /* `data` is already in file order (little-endian), n_elems * |type| bytes. */
-static void ps_param(psec *p, int gid, const char *name, int type, size_t nd,
-                     const size_t *dims, const void *data, size_t bytes, const char *desc)
+static void ps_param(psec *p, int gid, const char *name, int type, size_t nd, const size_t *dims,
+                     const void *data, size_t bytes, const char *desc)
 {
     size_t i;
     ps_begin_record(p, (int)strlen(name), gid, name);
@@ -2240,8 +2263,8 @@ static void ps_str(psec *p, int gid, const char *name, const char *s, const char
 }
 
 /* Strings as BASE, BASE2, ...: CHAR [len, count], padded with blanks. */
-static gelos_status ps_strings(psec *p, int gid, const char *base, const char *const *v,
-                               size_t n, const char *desc)
+static gelos_status ps_strings(psec *p, int gid, const char *base, const char *const *v, size_t n,
+                               const char *desc)
 {
     size_t len = 1, i, per, at = 0, k = 1;
     unsigned char *blk;
@@ -2430,14 +2453,12 @@ static gelos_status ps_analog(psec *ps, size_t n_flag_ch, size_t n_analog)
     }
     for (i = 0; i < n_pad; i++)
         fv[i] = 1.0f;
-    if ((st = ps_strings(ps, G_ANALOG, "LABELS", alab, n_analog, "Channel names")) !=
-            GELOS_OK ||
+    if ((st = ps_strings(ps, G_ANALOG, "LABELS", alab, n_analog, "Channel names")) != GELOS_OK ||
         (st = ps_strings(ps, G_ANALOG, "DESCRIPTIONS", adesc, n_analog, "")) != GELOS_OK ||
         (st = ps_strings(ps, G_ANALOG, "UNITS", aunit, n_analog, "")) != GELOS_OK)
         goto done;
     ps_floats(ps, G_ANALOG, "SCALE", nd, dims, fv, n_pad, "Channel scales");
-    ps_param(ps, G_ANALOG, "OFFSET", GELOS_C3D_INT16, nd, dims, ob, 2 * n_pad,
-             "Channel offsets");
+    ps_param(ps, G_ANALOG, "OFFSET", GELOS_C3D_INT16, nd, dims, ob, 2 * n_pad, "Channel offsets");
     st = GELOS_OK;
 done:
     if (flag_lab)
@@ -2488,9 +2509,8 @@ done:
 }
 
 /* The whole parameter section, padded to whole blocks; *data_start set. */
-static gelos_status build_params(psec *ps, const gelos_take *t, size_t n_flag_ch,
-                                 size_t n_analog, uint32_t first, unsigned *data_start,
-                                 gelos_diag *d)
+static gelos_status build_params(psec *ps, const gelos_take *t, size_t n_flag_ch, size_t n_analog,
+                                 uint32_t first, unsigned *data_start, gelos_diag *d)
 {
     static const unsigned char zero[C3D_BLOCK];
     unsigned char hdr4[4] = {1, C3D_KEY, 0, GELOS_C3D_INTEL};
@@ -2500,8 +2520,10 @@ static gelos_status build_params(psec *ps, const gelos_take *t, size_t n_flag_ch
     uint32_t last = first + (uint32_t)t->n_frames - 1u; /* first - 1 when empty */
 
     if (t->n_events > 255)
-        gelos_diag_warn(d, "%zu events: the EVENT group holds the first 255 (all are in "
-                        "GELOS:TEXT)", t->n_events);
+        gelos_diag_warn(d,
+                        "%zu events: the EVENT group holds the first 255 (all are in "
+                        "GELOS:TEXT)",
+                        t->n_events);
     descs = gelos_calloc(t->n_markers + 1, sizeof *descs);
     if (!descs)
         return werr(d, GELOS_ERR_NOMEM);
@@ -2520,8 +2542,8 @@ static gelos_status build_params(psec *ps, const gelos_take *t, size_t n_flag_ch
              "Number of frames");
     if (t->n_frames > 65535)
         ps_float(ps, G_POINT, "LONG_FRAMES", (float)t->n_frames, "Number of frames");
-    if ((st = ps_strings(ps, G_POINT, "LABELS", (const char *const *)t->marker_names,
-                         t->n_markers, "Marker names")) != GELOS_OK ||
+    if ((st = ps_strings(ps, G_POINT, "LABELS", (const char *const *)t->marker_names, t->n_markers,
+                         "Marker names")) != GELOS_OK ||
         (st = ps_strings(ps, G_POINT, "DESCRIPTIONS", descs, t->n_markers,
                          "Marker descriptions")) != GELOS_OK)
         goto fail;
@@ -2581,7 +2603,8 @@ static gelos_status build_params(psec *ps, const gelos_take *t, size_t n_flag_ch
     if (nblocks > 255) {
         st = gelos_diag_set(d, GELOS_ERR_RANGE, "", 0, 0, -1,
                             "writing C3D: the parameter section would need %zu blocks, at most "
-                            "255 fit (too much metadata or too many markers)", nblocks);
+                            "255 fit (too much metadata or too many markers)",
+                            nblocks);
         goto done;
     }
     ps->w.b[2] = (unsigned char)nblocks;
@@ -2625,14 +2648,16 @@ static gelos_status check_take(const gelos_take *t, gelos_diag *d)
         if (strlen(t->marker_names[i]) > C3D_MAX_LABEL)
             return gelos_diag_set(d, GELOS_ERR_RANGE, "", 0, 0, -1,
                                   "C3D writer: marker name \"%.40s...\" is longer than 255 "
-                                  "characters", t->marker_names[i]);
+                                  "characters",
+                                  t->marker_names[i]);
     }
     for (i = 0; i < t->n_events; i++)
         if ((t->events[i].label && strlen(t->events[i].label) > C3D_MAX_LABEL) ||
             (t->events[i].context && strlen(t->events[i].context) > C3D_MAX_LABEL))
             return gelos_diag_set(d, GELOS_ERR_RANGE, "", 0, 0, -1,
                                   "C3D writer: event %zu has a label or context longer than "
-                                  "255 characters", i);
+                                  "255 characters",
+                                  i);
     return GELOS_OK;
 }
 

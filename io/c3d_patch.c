@@ -40,9 +40,11 @@
  * an absent or unknown unit (the reader keeps those as stored). */
 static double unit_mm(const char *u)
 {
-    static const struct { const char *name; double mm; } units[] = {
-        {"mm", 1.0}, {"m", 1000.0}, {"cm", 10.0}, {"dm", 100.0},
-        {"in", 25.4}, {"inch", 25.4}, {"inches", 25.4}};
+    static const struct {
+        const char *name;
+        double mm;
+    } units[] = {{"mm", 1.0},  {"m", 1000.0},  {"cm", 10.0},    {"dm", 100.0},
+                 {"in", 25.4}, {"inch", 25.4}, {"inches", 25.4}};
     size_t i, k;
     if (!u)
         return 1.0;
@@ -86,8 +88,8 @@ static int gelos_flag_channels(const gelos_c3d *c, size_t *ch)
  * header or the parameter section: the reader takes a DATA_START that
  * points there as it comes (with a warning), but a sample written there
  * would change them. Fills d and returns GELOS_ERR_FORMAT, else GELOS_OK. */
-static gelos_status check_overlap(const gelos_c3d *c, const char *name, uint64_t off,
-                                  uint64_t len, size_t point, size_t frame, gelos_diag *d)
+static gelos_status check_overlap(const gelos_c3d *c, const char *name, uint64_t off, uint64_t len,
+                                  size_t point, size_t frame, gelos_diag *d)
 {
     int in_header = off < C3D_BLOCK;
     if (!in_header && !(off < c->param_end && off + len > c->param_offset))
@@ -138,8 +140,8 @@ static void put_float(unsigned char *p, float f, int proc)
 
 gelos_status gelos_c3d_patch_mem(const void *data, size_t n, const char *name,
                                  const gelos_c3d_read_opts *o, const gelos_take *t,
-                                 unsigned char **out, size_t *out_n,
-                                 gelos_c3d_patch_stats *stats, gelos_diag *d)
+                                 unsigned char **out, size_t *out_n, gelos_c3d_patch_stats *stats,
+                                 gelos_diag *d)
 {
     gelos_c3d *c = NULL;
     gelos_c3d_patch_stats local;
@@ -214,7 +216,8 @@ gelos_status gelos_c3d_patch_mem(const void *data, size_t n, const char *name,
                 if (!t->mask[f * t->n_markers + i] || j < 3) {
                     st = gelos_diag_set(d, GELOS_ERR_INVALID, name, 0, 0, -1,
                                         "the take's marker %zu at frame %zu differs from the "
-                                        "file's sample", i, f);
+                                        "file's sample",
+                                        i, f);
                     goto done;
                 }
                 continue;
@@ -233,13 +236,12 @@ gelos_status gelos_c3d_patch_mem(const void *data, size_t n, const char *name,
                 for (j = 0; j < 3; j++) {
                     double raw = floor(v[j] / unit / c->point_scale + 0.5);
                     if (!(raw >= -32768.0 && raw <= 32767.0)) {
-                        st = gelos_diag_set(d, GELOS_ERR_RANGE, name, 0, 0,
-                                            (long long)(rec - buf),
+                        st = gelos_diag_set(d, GELOS_ERR_RANGE, name, 0, 0, (long long)(rec - buf),
                                             "the value filled for point %zu at frame %zu "
                                             "(%g %s) does not fit the file's 16-bit words "
                                             "with scale %g",
-                                            i, f, v[j] / unit,
-                                            c->point_units ? c->point_units : "", c->point_scale);
+                                            i, f, v[j] / unit, c->point_units ? c->point_units : "",
+                                            c->point_scale);
                         goto done;
                     }
                     put16(rec + 2 * j, (uint16_t)(int16_t)raw, c->processor);
@@ -251,7 +253,8 @@ gelos_status gelos_c3d_patch_mem(const void *data, size_t n, const char *name,
                 unsigned char *q = buf + data_off + f * frame_bytes +
                                    ((uint64_t)c->n_points * 4u + flag_ch[i / 3]) * word;
                 uint32_t u = (uint32_t)q[0] | (uint32_t)q[1] << 8 | (uint32_t)q[2] << 16 |
-                             (uint32_t)q[3] << 24, bits;
+                             (uint32_t)q[3] << 24,
+                         bits;
                 float fv;
                 unsigned sh = 8u * (unsigned)(i % 3);
                 if ((st = check_overlap(c, name, (uint64_t)(q - buf), 4u, i, f, d)) != GELOS_OK)

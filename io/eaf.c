@@ -74,8 +74,8 @@ void gelos_eaf_free(gelos_eaf *e)
 
 static int unreserved(unsigned char c)
 {
-    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') ||
-           c == '-' || c == '.' || c == '_' || c == '~' || c == '/';
+    return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '-' ||
+           c == '.' || c == '_' || c == '~' || c == '/';
 }
 
 /* Media entry from already-made strings (taken over on success). */
@@ -440,9 +440,10 @@ static char *x_decode(gelos_span s, int *bad)
                 int hexa = ent.p[1] == 'x' || ent.p[1] == 'X';
                 for (m = hexa ? 2 : 1; m < ent.n; m++) {
                     char c = ent.p[m];
-                    int v = (c >= '0' && c <= '9') ? c - '0'
+                    int v = (c >= '0' && c <= '9')           ? c - '0'
                             : (hexa && c >= 'a' && c <= 'f') ? c - 'a' + 10
-                            : (hexa && c >= 'A' && c <= 'F') ? c - 'A' + 10 : -1;
+                            : (hexa && c >= 'A' && c <= 'F') ? c - 'A' + 10
+                                                             : -1;
                     if (v < 0 || u > 0x10FFFF) {
                         *bad = 1;
                         gelos_free(o);
@@ -546,7 +547,8 @@ static const slot *find_slot(const reader *r, const char *id)
 {
     slot key;
     key.id = (char *)id;
-    return r->n_slots == 0 ? NULL : bsearch(&key, r->slots, r->n_slots, sizeof *r->slots, cmp_slot_id);
+    return r->n_slots == 0 ? NULL
+                           : bsearch(&key, r->slots, r->n_slots, sizeof *r->slots, cmp_slot_id);
 }
 
 typedef struct ann_ref {
@@ -574,7 +576,7 @@ static gelos_status resolve(reader *r)
             size_t k;
             for (k = prev + 1; k < i; k++)
                 r->slots[k].ms = r->slots[prev].ms + (r->slots[i].ms - r->slots[prev].ms) *
-                                                        (double)(k - prev) / (double)(i - prev);
+                                                         (double)(k - prev) / (double)(i - prev);
         }
         prev = i;
     }
@@ -633,7 +635,8 @@ static gelos_status resolve(reader *r)
             goto done;
         }
         if (cur != i) {
-            const gelos_eaf_annotation *root = &r->e->tiers[r->pend[cur].tier].a[r->pend[cur].index];
+            const gelos_eaf_annotation *root =
+                &r->e->tiers[r->pend[cur].tier].a[r->pend[cur].index];
             a->start = root->start;
             a->end = root->end;
         }
@@ -648,8 +651,8 @@ done:
 typedef struct doc_state {
     gelos_span stack[EAF_MAX_DEPTH];
     size_t depth;
-    long cur_tier;  /* -1 outside a TIER */
-    pending cur;    /* annotation being read */
+    long cur_tier; /* -1 outside a TIER */
+    pending cur;   /* annotation being read */
     int in_ann, in_value, seen_root;
     char *value, *ann_id;
     size_t value_n;
@@ -1115,7 +1118,8 @@ gelos_status gelos_eaf_write_file(FILE *f, const gelos_eaf *e, gelos_diag *d)
     fputs("\" FORMAT=\"3.0\" VERSION=\"3.0\" "
           "xmlns:xsi=\"http://www.w3.org/2001/XMLSchema-instance\" "
           "xsi:noNamespaceSchemaLocation=\"http://www.mpi.nl/tools/elan/EAFv3.0.xsd\">\n"
-          "    <HEADER MEDIA_FILE=\"\" TIME_UNITS=\"milliseconds\">\n", f);
+          "    <HEADER MEDIA_FILE=\"\" TIME_UNITS=\"milliseconds\">\n",
+          f);
     for (i = 0; i < e->n_media; i++) {
         fputs("        <MEDIA_DESCRIPTOR MEDIA_URL=\"", f);
         put_esc(f, e->media[i].url);
@@ -1149,8 +1153,9 @@ gelos_status gelos_eaf_write_file(FILE *f, const gelos_eaf *e, gelos_diag *d)
                     ++id, slot_of(times, n_times, to_ms(a->start)),
                     slot_of(times, n_times, to_ms(a->end)));
             put_esc(f, a->value);
-            fputs("</ANNOTATION_VALUE>\n            </ALIGNABLE_ANNOTATION>\n        </ANNOTATION>\n",
-                  f);
+            fputs(
+                "</ANNOTATION_VALUE>\n            </ALIGNABLE_ANNOTATION>\n        </ANNOTATION>\n",
+                f);
         }
         if (t->n)
             fputs("    </TIER>\n", f);
@@ -1173,7 +1178,6 @@ gelos_status gelos_eaf_write_file(FILE *f, const gelos_eaf *e, gelos_diag *d)
         return gelos_diag_set(d, GELOS_ERR_IO, NULL, 0, 0, -1, "write error");
     return GELOS_OK;
 }
-
 
 static gelos_status write_cb(FILE *f, const void *ctx, gelos_diag *d)
 {

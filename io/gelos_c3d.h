@@ -39,106 +39,106 @@ typedef enum gelos_c3d_type {
  * 2 * (n - 1); the byte order is the file's (known only from the parameter
  * section's processor byte). */
 typedef struct gelos_c3d_header {
-    uint8_t param_block;         /* byte 1: first block of the parameters (1-based) */
-    uint8_t key;                 /* byte 2: always 0x50 */
-    uint16_t n_points;           /* word 2: 3D points per frame */
-    uint16_t n_analog;           /* word 3: analog samples per 3D frame, all channels */
-    uint16_t first_frame;        /* word 4: first frame number (1-based) */
-    uint16_t last_frame;         /* word 5: last frame number */
-    uint16_t max_gap;            /* word 6: maximum interpolation gap, frames */
-    float scale;                 /* words 7-8: POINT:SCALE; < 0 means float data */
-    uint16_t data_start;         /* word 9: first block of the data (1-based) */
-    uint16_t analog_per_frame;   /* word 10: samples of each analog channel per frame */
-    float frame_rate;            /* words 11-12: 3D frame rate, Hz */
-    uint16_t label_range_key;    /* word 148: 12345 when a label/range section exists */
-    uint16_t label_range_block;  /* word 149: its first block */
-    uint16_t event_key;          /* word 150: 12345 when event labels are 4 characters */
-    uint16_t n_events;           /* word 151: header events used (0..18) */
+    uint8_t param_block;        /* byte 1: first block of the parameters (1-based) */
+    uint8_t key;                /* byte 2: always 0x50 */
+    uint16_t n_points;          /* word 2: 3D points per frame */
+    uint16_t n_analog;          /* word 3: analog samples per 3D frame, all channels */
+    uint16_t first_frame;       /* word 4: first frame number (1-based) */
+    uint16_t last_frame;        /* word 5: last frame number */
+    uint16_t max_gap;           /* word 6: maximum interpolation gap, frames */
+    float scale;                /* words 7-8: POINT:SCALE; < 0 means float data */
+    uint16_t data_start;        /* word 9: first block of the data (1-based) */
+    uint16_t analog_per_frame;  /* word 10: samples of each analog channel per frame */
+    float frame_rate;           /* words 11-12: 3D frame rate, Hz */
+    uint16_t label_range_key;   /* word 148: 12345 when a label/range section exists */
+    uint16_t label_range_block; /* word 149: its first block */
+    uint16_t event_key;         /* word 150: 12345 when event labels are 4 characters */
+    uint16_t n_events;          /* word 151: header events used (0..18) */
     float event_times[GELOS_C3D_HEADER_EVENTS];     /* words 153-188: seconds */
     uint8_t event_display[GELOS_C3D_HEADER_EVENTS]; /* words 189-197: 1 = shown */
     char event_labels[GELOS_C3D_HEADER_EVENTS][5];  /* words 199-234, NUL-terminated */
 } gelos_c3d_header;
 
 typedef struct gelos_c3d_param {
-    char *name;          /* as stored (upper case by convention) */
-    char *description;   /* "" when none */
-    int group_id;        /* id of the owning group, > 0 */
-    int locked;          /* the name length was stored negative */
+    char *name;        /* as stored (upper case by convention) */
+    char *description; /* "" when none */
+    int group_id;      /* id of the owning group, > 0 */
+    int locked;        /* the name length was stored negative */
     gelos_c3d_type type;
-    size_t n_dims;       /* 0 for a scalar */
-    size_t *dims;        /* n_dims sizes (NULL when 0); CHAR: dims[0] = string length */
-    size_t n_elems;      /* product of dims, 1 for a scalar */
+    size_t n_dims;  /* 0 for a scalar */
+    size_t *dims;   /* n_dims sizes (NULL when 0); CHAR: dims[0] = string length */
+    size_t n_elems; /* product of dims, 1 for a scalar */
     /* n_elems values in host form: char (with one NUL added after the
      * last), uint8_t, int16_t or float. Integer counts that the format
      * reads unsigned (USED, FRAMES, DATA_START) are kept as stored: cast the
      * int16_t to uint16_t. */
     void *data;
-    uint64_t offset;     /* byte offset of the record in the file */
+    uint64_t offset; /* byte offset of the record in the file */
 } gelos_c3d_param;
 
 typedef struct gelos_c3d_group {
     char *name;
     char *description;
-    int id;              /* > 0 (stored negative in the file) */
+    int id; /* > 0 (stored negative in the file) */
     int locked;
-    uint64_t offset;     /* byte offset of the record, 0 when the file never defined it */
+    uint64_t offset; /* byte offset of the record, 0 when the file never defined it */
     size_t n_params;
     gelos_c3d_param *params; /* in file order */
 } gelos_c3d_group;
 
 /* One entry of the EVENT group. */
 typedef struct gelos_c3d_event {
-    char *label;         /* EVENT:LABELS */
-    char *context;       /* EVENT:CONTEXTS, "" when absent */
-    char *description;   /* EVENT:DESCRIPTIONS, "" when absent */
-    double time;         /* EVENT:TIMES minutes * 60 + seconds, from the trial start */
-    int icon_id;         /* EVENT:ICON_IDS, 0 when absent */
-    int generic_flag;    /* EVENT:GENERIC_FLAGS, 0 when absent */
+    char *label;       /* EVENT:LABELS */
+    char *context;     /* EVENT:CONTEXTS, "" when absent */
+    char *description; /* EVENT:DESCRIPTIONS, "" when absent */
+    double time;       /* EVENT:TIMES minutes * 60 + seconds, from the trial start */
+    int icon_id;       /* EVENT:ICON_IDS, 0 when absent */
+    int generic_flag;  /* EVENT:GENERIC_FLAGS, 0 when absent */
 } gelos_c3d_event;
 
 struct gelos_c3d {
-    char *name;                  /* source name (the path) used in diagnostics */
+    char *name; /* source name (the path) used in diagnostics */
     gelos_c3d_header header;
     gelos_c3d_processor processor;
-    uint8_t param_blocks;        /* byte 3 of the parameter section header */
-    uint64_t param_offset;       /* first byte of the parameter section */
-    uint64_t param_end;          /* just past it: its declared blocks or the records read,
-                                    whichever reach further */
-    int float_data;              /* 1 when POINT:SCALE < 0 */
+    uint8_t param_blocks;  /* byte 3 of the parameter section header */
+    uint64_t param_offset; /* first byte of the parameter section */
+    uint64_t param_end;    /* just past it: its declared blocks or the records read,
+                              whichever reach further */
+    int float_data;        /* 1 when POINT:SCALE < 0 */
 
     size_t n_groups;
-    gelos_c3d_group *groups;     /* every group and parameter, in file order */
+    gelos_c3d_group *groups; /* every group and parameter, in file order */
 
     /* Points, reconciled from the header and the POINT/TRIAL parameters. */
     size_t n_points;
-    size_t n_frames;             /* frames read: fewer than declared when the data
-                                  * section is short, 0 when frames hold no data */
-    size_t n_frames_declared;    /* what the file says */
-    uint32_t first_frame;        /* 1-based number of frame 0 */
-    double point_rate;           /* Hz */
-    double point_scale;          /* the scale the data were read with (see
-                                  * point_scale_from); < 0 means float data */
-    int point_scale_from;        /* gelos_c3d_scale_from */
-    char *point_units;           /* POINT:UNITS, NULL when absent */
-    char **point_labels;         /* n_points, LABELS + LABELS2 + ..., "" when absent */
-    char **point_descriptions;   /* n_points, "" when absent */
+    size_t n_frames;           /* frames read: fewer than declared when the data
+                                * section is short, 0 when frames hold no data */
+    size_t n_frames_declared;  /* what the file says */
+    uint32_t first_frame;      /* 1-based number of frame 0 */
+    double point_rate;         /* Hz */
+    double point_scale;        /* the scale the data were read with (see
+                                * point_scale_from); < 0 means float data */
+    int point_scale_from;      /* gelos_c3d_scale_from */
+    char *point_units;         /* POINT:UNITS, NULL when absent */
+    char **point_labels;       /* n_points, LABELS + LABELS2 + ..., "" when absent */
+    char **point_descriptions; /* n_points, "" when absent */
     /* [n_frames][n_points][4]: x, y, z as stored (scaled to POINT:UNITS),
      * residual scaled by |POINT:SCALE|; residual -1 marks an invalid sample
      * (its coordinates are kept as stored). */
     float *points;
-    uint8_t *cameras;            /* [n_frames][n_points] camera bit mask */
+    uint8_t *cameras; /* [n_frames][n_points] camera bit mask */
 
     /* Analog. */
-    size_t n_analog;             /* channels (ANALOG:USED) */
-    size_t analog_per_frame;     /* samples of each channel per 3D frame */
-    double analog_rate;          /* Hz */
-    int analog_unsigned;         /* ANALOG:FORMAT "UNSIGNED" */
-    double analog_gen_scale;     /* ANALOG:GEN_SCALE, 1 when absent */
-    double *analog_scale;        /* n_analog, ANALOG:SCALE, 1 when absent */
-    double *analog_offset;       /* n_analog, ANALOG:OFFSET, 0 when absent */
-    char **analog_labels;        /* n_analog, "" when absent */
-    char **analog_descriptions;  /* n_analog */
-    char **analog_units;         /* n_analog */
+    size_t n_analog;            /* channels (ANALOG:USED) */
+    size_t analog_per_frame;    /* samples of each channel per 3D frame */
+    double analog_rate;         /* Hz */
+    int analog_unsigned;        /* ANALOG:FORMAT "UNSIGNED" */
+    double analog_gen_scale;    /* ANALOG:GEN_SCALE, 1 when absent */
+    double *analog_scale;       /* n_analog, ANALOG:SCALE, 1 when absent */
+    double *analog_offset;      /* n_analog, ANALOG:OFFSET, 0 when absent */
+    char **analog_labels;       /* n_analog, "" when absent */
+    char **analog_descriptions; /* n_analog */
+    char **analog_units;        /* n_analog */
     /* [n_frames][analog_per_frame][n_analog]: (raw - OFFSET) * SCALE * GEN_SCALE */
     double *analog;
 

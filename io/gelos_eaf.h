@@ -23,28 +23,28 @@ extern "C" {
 #endif
 
 typedef struct gelos_eaf_annotation {
-    char *id;      /* ANNOTATION_ID, owned ("" when built; the writer numbers them) */
-    double start;  /* seconds */
-    double end;    /* seconds */
-    char *value;   /* owned UTF-8 */
+    char *id;     /* ANNOTATION_ID, owned ("" when built; the writer numbers them) */
+    double start; /* seconds */
+    double end;   /* seconds */
+    char *value;  /* owned UTF-8 */
 } gelos_eaf_annotation;
 
 typedef struct gelos_eaf_tier {
-    char *id;              /* TIER_ID, owned */
-    char *parent;          /* PARENT_REF or NULL, owned */
+    char *id;     /* TIER_ID, owned */
+    char *parent; /* PARENT_REF or NULL, owned */
     size_t n, cap;
     gelos_eaf_annotation *a; /* owned, in time order */
 } gelos_eaf_tier;
 
 typedef struct gelos_eaf_media {
-    char *url;       /* MEDIA_URL (file:///...), owned */
-    char *mime;      /* MIME_TYPE, owned */
-    char *relative;  /* RELATIVE_MEDIA_URL or NULL, owned */
+    char *url;      /* MEDIA_URL (file:///...), owned */
+    char *mime;     /* MIME_TYPE, owned */
+    char *relative; /* RELATIVE_MEDIA_URL or NULL, owned */
 } gelos_eaf_media;
 
 typedef struct gelos_eaf {
-    char *author;  /* owned; "" by default */
-    char *date;    /* xsd:dateTime, owned; the writer uses 1970-01-01T00:00:00+00:00 when NULL */
+    char *author; /* owned; "" by default */
+    char *date;   /* xsd:dateTime, owned; the writer uses 1970-01-01T00:00:00+00:00 when NULL */
     size_t n_media;
     gelos_eaf_media *media;
     size_t n_tiers, cap;
@@ -63,8 +63,8 @@ GELOS_API gelos_status gelos_eaf_add_media(gelos_eaf *e, const char *path, const
 GELOS_API gelos_status gelos_eaf_add_tier(gelos_eaf *e, const char *id, size_t *index);
 /* Annotation [start, end) seconds, start >= 0, end > start, not before the
  * previous annotation's end (GELOS_ERR_INVALID otherwise). */
-GELOS_API gelos_status gelos_eaf_add_annotation(gelos_eaf *e, size_t tier, double start,
-                                                double end, const char *value);
+GELOS_API gelos_status gelos_eaf_add_annotation(gelos_eaf *e, size_t tier, double start, double end,
+                                                const char *value);
 GELOS_API long gelos_eaf_find_tier(const gelos_eaf *e, const char *id);
 
 /* The three doors. A small XML reader (elements, attributes in either
@@ -77,8 +77,7 @@ GELOS_API long gelos_eaf_find_tier(const gelos_eaf *e, const char *id);
  * Annotations keep the file's order within a tier. */
 GELOS_API gelos_status gelos_eaf_read_src(gelos_src *s, gelos_eaf *e, gelos_diag *d);
 GELOS_API gelos_status gelos_eaf_read_path(const char *path, gelos_eaf *e, gelos_diag *d);
-GELOS_API gelos_status gelos_eaf_read_file(FILE *f, const char *name, gelos_eaf *e,
-                                           gelos_diag *d);
+GELOS_API gelos_status gelos_eaf_read_file(FILE *f, const char *name, gelos_eaf *e, gelos_diag *d);
 GELOS_API gelos_status gelos_eaf_read_mem(const void *data, size_t n, const char *name,
                                           gelos_eaf *e, gelos_diag *d);
 

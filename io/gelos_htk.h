@@ -51,8 +51,7 @@ GELOS_API gelos_status gelos_htk_lab_add(gelos_htk_lab *lab, long long start, lo
  * backwards within a line, GELOS_ERR_RANGE for a negative time. `lab` is
  * overwritten; on failure it is left empty. */
 GELOS_API gelos_status gelos_htk_lab_read_src(gelos_src *s, gelos_htk_lab *lab, gelos_diag *d);
-GELOS_API gelos_status gelos_htk_lab_read_path(const char *path, gelos_htk_lab *lab,
-                                               gelos_diag *d);
+GELOS_API gelos_status gelos_htk_lab_read_path(const char *path, gelos_htk_lab *lab, gelos_diag *d);
 GELOS_API gelos_status gelos_htk_lab_read_file(FILE *f, const char *name, gelos_htk_lab *lab,
                                                gelos_diag *d);
 GELOS_API gelos_status gelos_htk_lab_read_mem(const void *data, size_t n, const char *name,
@@ -72,8 +71,7 @@ GELOS_API gelos_status gelos_htk_lab_check_tiling(const gelos_htk_lab *lab, cons
 
 /* Write one "start end label\n" line per segment (only "label\n" when the
  * segment has no times). The path variant writes atomically. */
-GELOS_API gelos_status gelos_htk_lab_write_file(FILE *f, const gelos_htk_lab *lab,
-                                                gelos_diag *d);
+GELOS_API gelos_status gelos_htk_lab_write_file(FILE *f, const gelos_htk_lab *lab, gelos_diag *d);
 GELOS_API gelos_status gelos_htk_lab_write_path(const char *path, const gelos_htk_lab *lab,
                                                 gelos_diag *d);
 
@@ -81,11 +79,9 @@ GELOS_API gelos_status gelos_htk_lab_write_path(const char *path, const gelos_ht
  * pattern line ("*" "/" "<name>.lab", quoted), its segments, and a "." line. names and
  * labs are arrays of n entries. */
 GELOS_API gelos_status gelos_htk_mlf_write_file(FILE *f, const char *const *names,
-                                                const gelos_htk_lab *labs, size_t n,
-                                                gelos_diag *d);
+                                                const gelos_htk_lab *labs, size_t n, gelos_diag *d);
 GELOS_API gelos_status gelos_htk_mlf_write_path(const char *path, const char *const *names,
-                                                const gelos_htk_lab *labs, size_t n,
-                                                gelos_diag *d);
+                                                const gelos_htk_lab *labs, size_t n, gelos_diag *d);
 
 #ifdef __cplusplus
 }

@@ -44,11 +44,11 @@ enum {
 
 typedef struct gelos_htkparam {
     size_t n_frames;
-    size_t dim;            /* floats per frame (sampSize / 4) */
-    int32_t samp_period;   /* 100 ns units */
-    uint16_t parm_kind;    /* basic kind | qualifiers */
-    int swapped;           /* read: the file was little-endian (a non-HTK writer) */
-    float *data;           /* [n_frames][dim], owned */
+    size_t dim;          /* floats per frame (sampSize / 4) */
+    int32_t samp_period; /* 100 ns units */
+    uint16_t parm_kind;  /* basic kind | qualifiers */
+    int swapped;         /* read: the file was little-endian (a non-HTK writer) */
+    float *data;         /* [n_frames][dim], owned */
 } gelos_htkparam;
 
 GELOS_API void gelos_htkparam_free(gelos_htkparam *p);
@@ -67,8 +67,7 @@ GELOS_API gelos_status gelos_htkparam_alloc(gelos_htkparam *p, size_t n_frames, 
  * checksum), GELOS_ERR_TRUNCATED for a short file. `p` is overwritten;
  * on failure it is left empty. */
 GELOS_API gelos_status gelos_htkparam_read_src(gelos_src *s, gelos_htkparam *p, gelos_diag *d);
-GELOS_API gelos_status gelos_htkparam_read_path(const char *path, gelos_htkparam *p,
-                                                gelos_diag *d);
+GELOS_API gelos_status gelos_htkparam_read_path(const char *path, gelos_htkparam *p, gelos_diag *d);
 GELOS_API gelos_status gelos_htkparam_read_file(FILE *f, const char *name, gelos_htkparam *p,
                                                 gelos_diag *d);
 GELOS_API gelos_status gelos_htkparam_read_mem(const void *data, size_t n, const char *name,
@@ -78,8 +77,7 @@ GELOS_API gelos_status gelos_htkparam_read_mem(const void *data, size_t n, const
  * 4 * dim do not fit the header's int32 / int16 fields, GELOS_ERR_INVALID
  * for a non-positive period or a non-finite value. The path variant writes
  * atomically. */
-GELOS_API gelos_status gelos_htkparam_write_file(FILE *f, const gelos_htkparam *p,
-                                                 gelos_diag *d);
+GELOS_API gelos_status gelos_htkparam_write_file(FILE *f, const gelos_htkparam *p, gelos_diag *d);
 GELOS_API gelos_status gelos_htkparam_write_path(const char *path, const gelos_htkparam *p,
                                                  gelos_diag *d);
 

@@ -19,9 +19,9 @@ extern "C" {
 #endif
 
 typedef struct gelos_hts_question {
-    char *name;       /* owned, no '"' nor blank */
-    size_t n;         /* patterns */
-    char **patterns;  /* owned, no '"', ',', '}' nor blank */
+    char *name;      /* owned, no '"' nor blank */
+    size_t n;        /* patterns */
+    char **patterns; /* owned, no '"', ',', '}' nor blank */
 } gelos_hts_question;
 
 typedef struct gelos_hts_qset {
@@ -55,8 +55,7 @@ GELOS_API gelos_status gelos_hts_qset_read_mem(const void *data, size_t n, const
                                                gelos_hts_qset *qs, gelos_diag *d);
 /* One line per question, `QS "name" { "p1","p2" }` (the form both HHEd and
  * hts_engine's tree parser take). The path variant writes atomically. */
-GELOS_API gelos_status gelos_hts_qset_write_file(FILE *f, const gelos_hts_qset *qs,
-                                                 gelos_diag *d);
+GELOS_API gelos_status gelos_hts_qset_write_file(FILE *f, const gelos_hts_qset *qs, gelos_diag *d);
 GELOS_API gelos_status gelos_hts_qset_write_path(const char *path, const gelos_hts_qset *qs,
                                                  gelos_diag *d);
 
@@ -70,8 +69,8 @@ GELOS_API gelos_status gelos_hts_list_read_path(const char *path, char ***names,
                                                 gelos_diag *d);
 GELOS_API gelos_status gelos_hts_list_read_mem(const void *data, size_t size, const char *name,
                                                char ***names, size_t *n, gelos_diag *d);
-GELOS_API gelos_status gelos_hts_list_read_file(FILE *f, const char *name, char ***names,
-                                                size_t *n, gelos_diag *d);
+GELOS_API gelos_status gelos_hts_list_read_file(FILE *f, const char *name, char ***names, size_t *n,
+                                                gelos_diag *d);
 
 /* HTS window file for dynamic features: "<n> c1 c2 ... cn" on one line
  * (as the HTS demo's data/win/mgc.win1, ...). */
@@ -87,8 +86,8 @@ GELOS_API gelos_status gelos_hts_win_read_path(const char *path, double *coef, s
                                                size_t *n, gelos_diag *d);
 GELOS_API gelos_status gelos_hts_win_read_mem(const void *data, size_t size, const char *name,
                                               double *coef, size_t max, size_t *n, gelos_diag *d);
-GELOS_API gelos_status gelos_hts_win_read_file(FILE *f, const char *name, double *coef,
-                                               size_t max, size_t *n, gelos_diag *d);
+GELOS_API gelos_status gelos_hts_win_read_file(FILE *f, const char *name, double *coef, size_t max,
+                                               size_t *n, gelos_diag *d);
 
 #ifdef __cplusplus
 }

@@ -23,7 +23,7 @@ typedef struct gelos_json {
     FILE *f;
     int pretty;
     int depth;
-    int err;                            /* a write failed or nesting was wrong */
+    int err;                                     /* a write failed or nesting was wrong */
     unsigned char n_items[GELOS_JSON_MAX_DEPTH]; /* 0 = nothing written yet at this depth */
 } gelos_json;
 

@@ -32,8 +32,8 @@ typedef struct gelos_split {
     char *stage;      /* which stage drew it, e.g. "segment" */
     char *drawn_from; /* how the candidates were chosen, for people */
     size_t n_test, n_train;
-    char **test;      /* [n_test] take names */
-    char **train;     /* [n_train] */
+    char **test;  /* [n_test] take names */
+    char **train; /* [n_train] */
 } gelos_split;
 
 GELOS_API void gelos_split_free(gelos_split *sp);

@@ -17,12 +17,12 @@ extern "C" {
 
 /* What a column holds, from the Type row. */
 typedef enum gelos_motive_kind {
-    GELOS_MOTIVE_RIGID_BODY = 0,   /* "Rigid Body": rotation, position, mean marker error */
+    GELOS_MOTIVE_RIGID_BODY = 0,    /* "Rigid Body": rotation, position, mean marker error */
     GELOS_MOTIVE_RIGID_BODY_MARKER, /* "Rigid Body Marker": solved position, marker quality */
-    GELOS_MOTIVE_MARKER,           /* "Marker": labelled or "Unlabeled N" measured position */
-    GELOS_MOTIVE_BONE,             /* "Bone": skeleton segment pose */
-    GELOS_MOTIVE_BONE_MARKER,      /* "Bone Marker": solved skeleton marker position */
-    GELOS_MOTIVE_OTHER             /* a Type gelos does not know; kept, not interpreted */
+    GELOS_MOTIVE_MARKER,            /* "Marker": labelled or "Unlabeled N" measured position */
+    GELOS_MOTIVE_BONE,              /* "Bone": skeleton segment pose */
+    GELOS_MOTIVE_BONE_MARKER,       /* "Bone Marker": solved skeleton marker position */
+    GELOS_MOTIVE_OTHER              /* a Type gelos does not know; kept, not interpreted */
 } gelos_motive_kind;
 
 /* "Rotation Type": quaternion, or Euler angles in degrees applied in the
@@ -47,9 +47,9 @@ typedef enum gelos_motive_quantity {
 } gelos_motive_quantity;
 
 typedef struct gelos_motive_column {
-    size_t asset;                   /* index into gelos_motive.assets */
+    size_t asset; /* index into gelos_motive.assets */
     gelos_motive_quantity quantity;
-    char axis;                      /* 'X', 'Y', 'Z', 'W', or 0 */
+    char axis; /* 'X', 'Y', 'Z', 'W', or 0 */
 } gelos_motive_column;
 
 /* One rigid body, marker or bone: the consecutive columns that share Type,
@@ -57,51 +57,51 @@ typedef struct gelos_motive_column {
  * Frame and Time); -1 when absent. */
 typedef struct gelos_motive_asset {
     gelos_motive_kind kind;
-    char *type;         /* Type row text, e.g. "Rigid Body" */
-    char *name;         /* e.g. "Head", "Head:Marker1", "Unlabeled 1036" */
-    char *id;           /* ID row text ("" if none), e.g. "1A2A8F984BAAD11EE" */
-    char *parent;       /* Parent row text ("" if none) */
-    int unlabeled;      /* a Marker named "Unlabeled ..." (legacy: "Marker-N") */
-    long rot[4];        /* rotation X, Y, Z, W (W absent for Euler angles) */
-    long pos[3];        /* position X, Y, Z */
-    long mean_error;    /* Mean Marker Error */
-    long quality;       /* Marker Quality */
+    char *type;      /* Type row text, e.g. "Rigid Body" */
+    char *name;      /* e.g. "Head", "Head:Marker1", "Unlabeled 1036" */
+    char *id;        /* ID row text ("" if none), e.g. "1A2A8F984BAAD11EE" */
+    char *parent;    /* Parent row text ("" if none) */
+    int unlabeled;   /* a Marker named "Unlabeled ..." (legacy: "Marker-N") */
+    long rot[4];     /* rotation X, Y, Z, W (W absent for Euler angles) */
+    long pos[3];     /* position X, Y, Z */
+    long mean_error; /* Mean Marker Error */
+    long quality;    /* Marker Quality */
     size_t first_column;
     size_t n_columns;
-    size_t n_present;   /* frames with a complete position */
+    size_t n_present; /* frames with a complete position */
 } gelos_motive_asset;
 
 /* A Motive CSV export as read: plain data owned by the caller, released
  * with gelos_motive_free(). */
 typedef struct gelos_motive {
-    int legacy;                  /* 1: the pre-1.2 row format ("info,version,1.1") */
-    double format_version;       /* 1.23, 1.1, ...; 0 if not given */
+    int legacy;            /* 1: the pre-1.2 row format ("info,version,1.1") */
+    double format_version; /* 1.23, 1.1, ...; 0 if not given */
     size_t n_header;
-    gelos_meta *header;          /* first-line key/value pairs in file order
-                                  * (legacy: info rows and handedness) */
-    char *take_name;             /* "" when absent */
-    double capture_rate;         /* "Capture Frame Rate", 0 when absent */
-    double export_rate;          /* "Export Frame Rate", 0 when absent (legacy:
-                                  * estimated from the time stamps) */
-    long capture_start_frame;    /* -1 when absent */
-    long total_frames;           /* "Total Frames in Take", -1 when absent */
-    long total_exported;         /* "Total Exported Frames" (legacy framecount), -1 */
+    gelos_meta *header;       /* first-line key/value pairs in file order
+                               * (legacy: info rows and handedness) */
+    char *take_name;          /* "" when absent */
+    double capture_rate;      /* "Capture Frame Rate", 0 when absent */
+    double export_rate;       /* "Export Frame Rate", 0 when absent (legacy:
+                               * estimated from the time stamps) */
+    long capture_start_frame; /* -1 when absent */
+    long total_frames;        /* "Total Frames in Take", -1 when absent */
+    long total_exported;      /* "Total Exported Frames" (legacy framecount), -1 */
     gelos_motive_rotation rotation;
-    double unit_mm;              /* millimetres per file length unit (1000 for Meters) */
-    char capture_start_iso[32];  /* Capture Start Time as "2023-11-28T22:27:58.765"
-                                  * (24 h clock, localised AM/PM resolved), "" when
-                                  * absent or not understood */
-    int local;                   /* "Coordinate Space" Local */
+    double unit_mm;             /* millimetres per file length unit (1000 for Meters) */
+    char capture_start_iso[32]; /* Capture Start Time as "2023-11-28T22:27:58.765"
+                                 * (24 h clock, localised AM/PM resolved), "" when
+                                 * absent or not understood */
+    int local;                  /* "Coordinate Space" Local */
     size_t n_assets;
     gelos_motive_asset *assets;
-    size_t n_columns;            /* data columns after Frame and Time */
+    size_t n_columns; /* data columns after Frame and Time */
     gelos_motive_column *columns;
-    size_t n_frames;             /* data rows */
-    long *frame;                 /* [n_frames] the Frame column */
-    double *time;                /* [n_frames] the Time column as written (rounded) */
-    double *data;                /* [n_frames][n_columns]; lengths in mm, rotations as
-                                  * written (quaternion or degrees); NaN = empty cell */
-    size_t n_empty;              /* empty data cells (dropouts) */
+    size_t n_frames; /* data rows */
+    long *frame;     /* [n_frames] the Frame column */
+    double *time;    /* [n_frames] the Time column as written (rounded) */
+    double *data;    /* [n_frames][n_columns]; lengths in mm, rotations as
+                      * written (quaternion or degrees); NaN = empty cell */
+    size_t n_empty;  /* empty data cells (dropouts) */
 } gelos_motive;
 
 /* Data cell (frame row, column). */
@@ -118,8 +118,7 @@ GELOS_API long gelos_motive_find_asset(const gelos_motive *m, gelos_motive_kind 
  * else one estimated from the Frame and Time columns; 0 if none. */
 GELOS_API double gelos_motive_rate(const gelos_motive *m);
 
-GELOS_API gelos_status gelos_motive_read_path(const char *path, gelos_motive **out,
-                                              gelos_diag *d);
+GELOS_API gelos_status gelos_motive_read_path(const char *path, gelos_motive **out, gelos_diag *d);
 GELOS_API gelos_status gelos_motive_read_file(FILE *f, const char *name, gelos_motive **out,
                                               gelos_diag *d);
 GELOS_API gelos_status gelos_motive_read_mem(const void *data, size_t n, const char *name,
@@ -189,9 +188,9 @@ GELOS_API gelos_status gelos_motive_write_take_file(FILE *f, const gelos_take *t
  * fill writes for a Motive CSV. */
 
 typedef struct gelos_motive_patch_stats {
-    size_t n_missing;  /* marker samples (Marker columns, rows of the file) missing */
-    size_t n_written;  /* of them given a value */
-    size_t n_cells;    /* cells replaced */
+    size_t n_missing; /* marker samples (Marker columns, rows of the file) missing */
+    size_t n_written; /* of them given a value */
+    size_t n_cells;   /* cells replaced */
 } gelos_motive_patch_stats;
 
 /* Copy the Motive CSV `data` (n bytes) into a fresh buffer (*out, *out_n;

@@ -65,8 +65,7 @@ GELOS_API gelos_status gelos_pca_model_read_mem(const void *data, size_t n, cons
 
 /* Write the model (values with 17 significant digits, so it reads back
  * bit for bit). The path variant writes atomically. */
-GELOS_API gelos_status gelos_pca_model_write_file(FILE *f, const gelos_pca_model *m,
-                                                  gelos_diag *d);
+GELOS_API gelos_status gelos_pca_model_write_file(FILE *f, const gelos_pca_model *m, gelos_diag *d);
 GELOS_API gelos_status gelos_pca_model_write_path(const char *path, const gelos_pca_model *m,
                                                   gelos_diag *d);
 

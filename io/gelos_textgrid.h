@@ -26,8 +26,8 @@ typedef struct gelos_tg_item {
 } gelos_tg_item;
 
 typedef struct gelos_tg_tier {
-    char *name;     /* owned */
-    int is_point;   /* 1: TextTier (points), 0: IntervalTier */
+    char *name;   /* owned */
+    int is_point; /* 1: TextTier (points), 0: IntervalTier */
     double xmin, xmax;
     size_t n, cap;
     gelos_tg_item *items; /* owned, in time order */
@@ -46,8 +46,8 @@ GELOS_API void gelos_textgrid_free(gelos_textgrid *tg);
 
 /* Append an empty tier named `name` spanning the grid's domain; *index
  * (may be NULL) receives its position. */
-GELOS_API gelos_status gelos_textgrid_add_tier(gelos_textgrid *tg, const char *name,
-                                               int is_point, size_t *index);
+GELOS_API gelos_status gelos_textgrid_add_tier(gelos_textgrid *tg, const char *name, int is_point,
+                                               size_t *index);
 /* Append an interval / a point to tier `tier` (text copied; NULL = "").
  * GELOS_ERR_INVALID when the tier kind differs, xmin >= xmax, or the item
  * does not start where the previous one ends (intervals) / is earlier than
@@ -83,8 +83,7 @@ GELOS_API gelos_status gelos_textgrid_read_mem(const void *data, size_t n, const
 /* Write the long text format (Praat's "Save as text file"), numbers with
  * up to 17 significant digits so they read back exactly. The grid is
  * validated first. The path variant writes atomically. */
-GELOS_API gelos_status gelos_textgrid_write_file(FILE *f, const gelos_textgrid *tg,
-                                                 gelos_diag *d);
+GELOS_API gelos_status gelos_textgrid_write_file(FILE *f, const gelos_textgrid *tg, gelos_diag *d);
 GELOS_API gelos_status gelos_textgrid_write_path(const char *path, const gelos_textgrid *tg,
                                                  gelos_diag *d);
 

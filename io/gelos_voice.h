@@ -52,36 +52,36 @@ GELOS_API int32_t gelos_tree_lookup(const gelos_tree *t, const gelos_hts_qset *q
 /* One pdf as doubles: mean[len], var[len], then (MSD streams) one weight:
  * the probability of the multi-space "voiced" space. */
 typedef struct gelos_vstream {
-    char name[32];                  /* "face", "head", "mgc", "lf0", ... */
-    size_t vector_length;           /* statics per frame */
-    size_t n_windows;               /* 1..GELOS_VOICE_MAX_WINDOWS (static first) */
+    char name[32];                           /* "face", "head", "mgc", "lf0", ... */
+    size_t vector_length;                    /* statics per frame */
+    size_t n_windows;                        /* 1..GELOS_VOICE_MAX_WINDOWS (static first) */
     size_t win_len[GELOS_VOICE_MAX_WINDOWS]; /* odd */
     double win[GELOS_VOICE_MAX_WINDOWS][GELOS_VOICE_MAX_WIN_LEN]; /* coefficients, centred */
     int is_msd;
     /* one tree per emitting state, trees[s] for state s (0-based) */
-    gelos_tree *trees;              /* [n_states], owned */
+    gelos_tree *trees; /* [n_states], owned */
     /* pdfs of tree s: pdf[s][i * pdf_size(stream) ...]; see gelos_vstream_pdf_size */
-    double **pdf;                   /* [n_states] arrays, owned */
-    int use_gv;                     /* a GV pdf is present and used */
-    gelos_tree gv_tree;             /* GV tree (single leaf when the voice has none) */
-    double *gv_pdf;                 /* gv_tree.n_pdfs x (mean[L], var[L]): L = vector_length */
+    double **pdf;       /* [n_states] arrays, owned */
+    int use_gv;         /* a GV pdf is present and used */
+    gelos_tree gv_tree; /* GV tree (single leaf when the voice has none) */
+    double *gv_pdf;     /* gv_tree.n_pdfs x (mean[L], var[L]): L = vector_length */
 } gelos_vstream;
 
 typedef struct gelos_voice {
-    char format_version[16];  /* "1.0" */
-    char name[64];            /* voice / stream name */
+    char format_version[16]; /* "1.0" */
+    char name[64];           /* voice / stream name */
     char comment[256];
-    double rate;              /* frames per second: SAMPLING_FREQUENCY / FRAME_PERIOD */
+    double rate; /* frames per second: SAMPLING_FREQUENCY / FRAME_PERIOD */
     size_t sampling_frequency, frame_period; /* as the .htsvoice has them (100 and 1 for gelos) */
-    size_t n_states;          /* emitting states per label */
-    gelos_hts_qset questions; /* owned */
-    gelos_tree dur_tree;      /* one tree for the durations */
-    double *dur_pdf;          /* dur_tree.n_pdfs x (mean[n_states], var[n_states]), frames */
+    size_t n_states;                         /* emitting states per label */
+    gelos_hts_qset questions;                /* owned */
+    gelos_tree dur_tree;                     /* one tree for the durations */
+    double *dur_pdf; /* dur_tree.n_pdfs x (mean[n_states], var[n_states]), frames */
     size_t n_streams;
-    gelos_vstream *streams;   /* [n_streams], owned */
+    gelos_vstream *streams; /* [n_streams], owned */
     /* hts_engine's GV_OFF_CONTEXT: labels matching any of these patterns get no GV */
     size_t n_gv_off;
-    char **gv_off;            /* owned patterns */
+    char **gv_off; /* owned patterns */
 } gelos_voice;
 
 /* Doubles per pdf of stream s: 2 * vector_length * n_windows (+ 1 if MSD). */
@@ -124,9 +124,9 @@ GELOS_API gelos_status gelos_voice_read_mem(const void *data, size_t n, const ch
  * .htsvoice): the `{*}[state]` header with `pattern` (e.g. "{*}[2]"),
  * then `{ ... }` of "id question no yes" lines, leaves named
  * "<leaf_prefix>_<1-based pdf>", questions by name, children NO then YES. */
-GELOS_API gelos_status gelos_tree_write_hts(FILE *f, const gelos_tree *t,
-                                            const gelos_hts_qset *qs, const char *pattern,
-                                            const char *leaf_prefix, gelos_diag *d);
+GELOS_API gelos_status gelos_tree_write_hts(FILE *f, const gelos_tree *t, const gelos_hts_qset *qs,
+                                            const char *pattern, const char *leaf_prefix,
+                                            gelos_diag *d);
 
 /* ---- .htsvoice, hts_engine API 1.10 (io/htsvoice.c) ----------------------
  * Writer: the voice as hts_engine_API 1.10 loads it: [GLOBAL], [STREAM],
@@ -139,13 +139,12 @@ GELOS_API gelos_status gelos_tree_write_hts(FILE *f, const gelos_tree *t,
  * Reader: any hts_engine API 1.10 voice (several streams, MSD, GV, GV
  * trees, GV_OFF_CONTEXT); float32 values widened to double. Errors name the
  * header line or the byte of [DATA] at fault. */
-GELOS_API gelos_status gelos_htsvoice_write_file(FILE *f, const gelos_voice *v,
-                                                 int pad_for_program, gelos_diag *d);
+GELOS_API gelos_status gelos_htsvoice_write_file(FILE *f, const gelos_voice *v, int pad_for_program,
+                                                 gelos_diag *d);
 GELOS_API gelos_status gelos_htsvoice_write_path(const char *path, const gelos_voice *v,
                                                  int pad_for_program, gelos_diag *d);
 GELOS_API gelos_status gelos_htsvoice_read_src(gelos_src *s, gelos_voice *v, gelos_diag *d);
-GELOS_API gelos_status gelos_htsvoice_read_path(const char *path, gelos_voice *v,
-                                                gelos_diag *d);
+GELOS_API gelos_status gelos_htsvoice_read_path(const char *path, gelos_voice *v, gelos_diag *d);
 GELOS_API gelos_status gelos_htsvoice_read_file(FILE *f, const char *name, gelos_voice *v,
                                                 gelos_diag *d);
 GELOS_API gelos_status gelos_htsvoice_read_mem(const void *data, size_t n, const char *name,

@@ -19,12 +19,12 @@ extern "C" {
 
 /* Audio as a plain struct the caller owns; release with gelos_wav_free. */
 typedef struct gelos_wav {
-    unsigned rate;       /* samples per second per channel */
-    unsigned channels;   /* >= 1 */
-    unsigned src_bits;   /* bits per sample in the file read (16 for written files) */
-    int src_float;       /* 1 when the file held IEEE float samples */
-    size_t n_frames;     /* samples per channel */
-    int16_t *samples;    /* [n_frames][channels] interleaved; gelos_malloc'd */
+    unsigned rate;     /* samples per second per channel */
+    unsigned channels; /* >= 1 */
+    unsigned src_bits; /* bits per sample in the file read (16 for written files) */
+    int src_float;     /* 1 when the file held IEEE float samples */
+    size_t n_frames;   /* samples per channel */
+    int16_t *samples;  /* [n_frames][channels] interleaved; gelos_malloc'd */
 } gelos_wav;
 
 /* The three doors. `w` is overwritten; on failure it is left empty (nothing
@@ -35,8 +35,7 @@ typedef struct gelos_wav {
  * GELOS_ERR_NOMEM, GELOS_ERR_IO. */
 GELOS_API gelos_status gelos_wav_read_src(gelos_src *s, gelos_wav *w, gelos_diag *d);
 GELOS_API gelos_status gelos_wav_read_path(const char *path, gelos_wav *w, gelos_diag *d);
-GELOS_API gelos_status gelos_wav_read_file(FILE *f, const char *name, gelos_wav *w,
-                                           gelos_diag *d);
+GELOS_API gelos_status gelos_wav_read_file(FILE *f, const char *name, gelos_wav *w, gelos_diag *d);
 GELOS_API gelos_status gelos_wav_read_mem(const void *data, size_t n, const char *name,
                                           gelos_wav *w, gelos_diag *d);
 

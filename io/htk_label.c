@@ -96,9 +96,8 @@ static int is_time_word(gelos_span w)
     return !(w.n == 1 && (w.p[0] == '-' || w.p[0] == '+'));
 }
 
-static gelos_status parse_time(gelos_span w, long long *out, const char *name,
-                               unsigned long lineno, unsigned long col, const char *what,
-                               gelos_diag *d)
+static gelos_status parse_time(gelos_span w, long long *out, const char *name, unsigned long lineno,
+                               unsigned long col, const char *what, gelos_diag *d)
 {
     long v;
     char shown[64];
@@ -116,8 +115,8 @@ static gelos_status parse_time(gelos_span w, long long *out, const char *name,
 }
 
 /* One non-blank line into lab. */
-static gelos_status parse_line(const char *line, size_t len, unsigned long lineno,
-                               const char *name, gelos_htk_lab *lab, gelos_diag *d)
+static gelos_status parse_line(const char *line, size_t len, unsigned long lineno, const char *name,
+                               gelos_htk_lab *lab, gelos_diag *d)
 {
     gelos_cursor c;
     gelos_span w[5];
@@ -253,8 +252,7 @@ gelos_status gelos_htk_lab_read_path(const char *path, gelos_htk_lab *lab, gelos
     return st;
 }
 
-gelos_status gelos_htk_lab_read_file(FILE *f, const char *name, gelos_htk_lab *lab,
-                                     gelos_diag *d)
+gelos_status gelos_htk_lab_read_file(FILE *f, const char *name, gelos_htk_lab *lab, gelos_diag *d)
 {
     gelos_src *s = NULL;
     gelos_status st;
@@ -313,14 +311,13 @@ static gelos_status lab_write_cb(FILE *f, const void *ctx, gelos_diag *d)
     return write_segs(f, ctx, d);
 }
 
-gelos_status gelos_htk_lab_write_path(const char *path, const gelos_htk_lab *lab,
-                                      gelos_diag *d)
+gelos_status gelos_htk_lab_write_path(const char *path, const gelos_htk_lab *lab, gelos_diag *d)
 {
     return gelos_write_atomic(path, lab_write_cb, lab, d);
 }
 
-gelos_status gelos_htk_mlf_write_file(FILE *f, const char *const *names,
-                                      const gelos_htk_lab *labs, size_t n, gelos_diag *d)
+gelos_status gelos_htk_mlf_write_file(FILE *f, const char *const *names, const gelos_htk_lab *labs,
+                                      size_t n, gelos_diag *d)
 {
     size_t i;
     if (fputs("#!MLF!#\n", f) < 0)
@@ -361,11 +358,13 @@ gelos_status gelos_htk_mlf_write_path(const char *path, const char *const *names
 }
 
 /* Seconds of a time in 100 ns units, for messages. */
-static double secs(long long t) { return (double)t / (double)GELOS_HTK_UNITS_PER_SECOND; }
+static double secs(long long t)
+{
+    return (double)t / (double)GELOS_HTK_UNITS_PER_SECOND;
+}
 
-gelos_status gelos_htk_lab_check_tiling(const gelos_htk_lab *lab, const char *name,
-                                        long long end, long long tol, const char *const *allowed,
-                                        gelos_diag *d)
+gelos_status gelos_htk_lab_check_tiling(const gelos_htk_lab *lab, const char *name, long long end,
+                                        long long tol, const char *const *allowed, gelos_diag *d)
 {
     size_t i, k;
     long long prev_start = 0, prev_end = 0;

@@ -114,8 +114,8 @@ gelos_status gelos_htkparam_read_src(gelos_src *s, gelos_htkparam *p, gelos_diag
 
     memset(p, 0, sizeof *p);
     if (gelos_src_read(s, b, 12) != 12)
-        return gelos_diag_set(d, gelos_src_error(s) ? GELOS_ERR_IO : GELOS_ERR_TRUNCATED, name,
-                              0, 0, (long long)gelos_src_tell(s),
+        return gelos_diag_set(d, gelos_src_error(s) ? GELOS_ERR_IO : GELOS_ERR_TRUNCATED, name, 0,
+                              0, (long long)gelos_src_tell(s),
                               "expected a 12-byte HTK header, the file has %llu bytes",
                               (unsigned long long)total);
     decode(b, 0, &h);
@@ -125,8 +125,10 @@ gelos_status gelos_htkparam_read_src(gelos_src *s, gelos_htkparam *p, gelos_diag
         if (plausible(&hs, total)) {
             h = hs;
             swapped = 1;
-            gelos_diag_warn(d, "%s: little-endian HTK header (not HTK's byte order); read "
-                               "byte-swapped", name);
+            gelos_diag_warn(d,
+                            "%s: little-endian HTK header (not HTK's byte order); read "
+                            "byte-swapped",
+                            name);
         }
     }
     basic = h.kind & 077u;
@@ -134,13 +136,14 @@ gelos_status gelos_htkparam_read_src(gelos_src *s, gelos_htkparam *p, gelos_diag
         basic == GELOS_HTK_WAVEFORM)
         return gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, name, 0, 0, 10,
                               "parmKind 0%o (compressed, VQ, discrete or waveform) is not "
-                              "supported; only float frames are", (unsigned)h.kind);
+                              "supported; only float frames are",
+                              (unsigned)h.kind);
     if (h.n < 0)
         return gelos_diag_set(d, GELOS_ERR_FORMAT, name, 0, 0, 0, "negative nSamples %ld",
                               (long)h.n);
     if (h.period <= 0)
-        return gelos_diag_set(d, GELOS_ERR_FORMAT, name, 0, 0, 4,
-                              "sampPeriod %ld is not positive", (long)h.period);
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, name, 0, 0, 4, "sampPeriod %ld is not positive",
+                              (long)h.period);
     if (h.size <= 0 || h.size % 4)
         return gelos_diag_set(d, GELOS_ERR_FORMAT, name, 0, 0, 8,
                               "sampSize %d is not a positive multiple of 4 (float32 values)",
@@ -161,8 +164,7 @@ gelos_status gelos_htkparam_read_src(gelos_src *s, gelos_htkparam *p, gelos_diag
                               (unsigned long long)(total - 12 - nbytes));
     st = gelos_htkparam_alloc(p, n, dim, h.period, h.kind);
     if (st != GELOS_OK)
-        return gelos_diag_set(d, st, name, 0, 0, -1, "out of memory for %zu x %zu floats", n,
-                              dim);
+        return gelos_diag_set(d, st, name, 0, 0, -1, "out of memory for %zu x %zu floats", n, dim);
     p->swapped = swapped;
     raw = gelos_malloc(nbytes ? nbytes : 1);
     if (!raw) {
@@ -170,8 +172,8 @@ gelos_status gelos_htkparam_read_src(gelos_src *s, gelos_htkparam *p, gelos_diag
         goto fail;
     }
     if (gelos_src_read(s, raw, nbytes) != nbytes) {
-        st = gelos_diag_set(d, gelos_src_error(s) ? GELOS_ERR_IO : GELOS_ERR_TRUNCATED, name, 0,
-                            0, (long long)gelos_src_tell(s), "short read of the frames");
+        st = gelos_diag_set(d, gelos_src_error(s) ? GELOS_ERR_IO : GELOS_ERR_TRUNCATED, name, 0, 0,
+                            (long long)gelos_src_tell(s), "short read of the frames");
         goto fail;
     }
     for (i = 0; i < n * dim; i++) {
@@ -200,8 +202,7 @@ gelos_status gelos_htkparam_read_path(const char *path, gelos_htkparam *p, gelos
     return st;
 }
 
-gelos_status gelos_htkparam_read_file(FILE *f, const char *name, gelos_htkparam *p,
-                                      gelos_diag *d)
+gelos_status gelos_htkparam_read_file(FILE *f, const char *name, gelos_htkparam *p, gelos_diag *d)
 {
     gelos_src *s = NULL;
     gelos_status st;
@@ -268,7 +269,6 @@ gelos_status gelos_htkparam_write_file(FILE *f, const gelos_htkparam *p, gelos_d
         return gelos_diag_set(d, GELOS_ERR_IO, NULL, 0, 0, -1, "write error");
     return GELOS_OK;
 }
-
 
 static gelos_status write_cb(FILE *f, const void *ctx, gelos_diag *d)
 {

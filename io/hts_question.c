@@ -73,8 +73,8 @@ static gelos_status qset_push(gelos_hts_qset *qs, gelos_hts_question *q)
     return GELOS_OK;
 }
 
-gelos_status gelos_hts_qset_add(gelos_hts_qset *qs, const char *name,
-                                const char *const *patterns, size_t n)
+gelos_status gelos_hts_qset_add(gelos_hts_qset *qs, const char *name, const char *const *patterns,
+                                size_t n)
 {
     gelos_hts_question q;
     size_t i;
@@ -170,8 +170,8 @@ static int q_token(qlex *x, gelos_span *t)
     }
     {
         const char *q = x->p;
-        while (x->p < x->end && *x->p != ' ' && *x->p != '\t' && *x->p != '\r' &&
-               *x->p != '\n' && *x->p != ',' && *x->p != '}' && *x->p != '{')
+        while (x->p < x->end && *x->p != ' ' && *x->p != '\t' && *x->p != '\r' && *x->p != '\n' &&
+               *x->p != ',' && *x->p != '}' && *x->p != '{')
             x->p++;
         *t = gelos_span_make(q, (size_t)(x->p - q));
         return t->n > 0;
@@ -227,9 +227,9 @@ static gelos_status qset_parse(const void *data, size_t n, const char *name, gel
         x.p++;
         for (;;) {
             if (!q_token(&x, &w) || !token_ok(w.p, w.n)) {
-                st = gelos_diag_set(d, x.p >= x.end ? GELOS_ERR_TRUNCATED : GELOS_ERR_FORMAT,
-                                    name, x.line, q_col(&x), -1,
-                                    "expected a pattern in question \"%s\"", q.name);
+                st = gelos_diag_set(d, x.p >= x.end ? GELOS_ERR_TRUNCATED : GELOS_ERR_FORMAT, name,
+                                    x.line, q_col(&x), -1, "expected a pattern in question \"%s\"",
+                                    q.name);
                 goto fail;
             }
             if (q.n == cap) {
@@ -255,8 +255,8 @@ static gelos_status qset_parse(const void *data, size_t n, const char *name, gel
                 break;
             }
             st = gelos_diag_set(d, x.p >= x.end ? GELOS_ERR_TRUNCATED : GELOS_ERR_FORMAT, name,
-                                x.line, q_col(&x), -1,
-                                "expected ',' or '}' in question \"%s\"", q.name);
+                                x.line, q_col(&x), -1, "expected ',' or '}' in question \"%s\"",
+                                q.name);
             goto fail;
         }
         if ((st = qset_push(qs, &q)) != GELOS_OK) {
@@ -309,8 +309,6 @@ gelos_status gelos_hts_qset_write_file(FILE *f, const gelos_hts_qset *qs, gelos_
         return gelos_diag_set(d, GELOS_ERR_IO, NULL, 0, 0, -1, "write error");
     return GELOS_OK;
 }
-
-
 
 static gelos_status qset_fn(FILE *f, const void *ud, gelos_diag *d)
 {
@@ -396,8 +394,8 @@ gelos_status gelos_hts_list_read_path(const char *path, char ***names, size_t *n
     return list_read(s, path, names, n, d);
 }
 
-gelos_status gelos_hts_list_read_mem(const void *data, size_t size, const char *name,
-                                     char ***names, size_t *n, gelos_diag *d)
+gelos_status gelos_hts_list_read_mem(const void *data, size_t size, const char *name, char ***names,
+                                     size_t *n, gelos_diag *d)
 {
     gelos_src *s = NULL;
     gelos_status st;
@@ -449,8 +447,7 @@ static gelos_status win_fn(FILE *f, const void *ud, gelos_diag *d)
     return GELOS_OK;
 }
 
-gelos_status gelos_hts_win_write_path(const char *path, const double *coef, size_t n,
-                                      gelos_diag *d)
+gelos_status gelos_hts_win_write_path(const char *path, const double *coef, size_t n, gelos_diag *d)
 {
     win_ud w;
     if (n == 0 || n % 2 == 0)
@@ -492,8 +489,8 @@ gelos_status gelos_hts_win_read_src(gelos_src *src, double *coef, size_t max, si
     gelos_cursor_skip_bom(&c);
     for (i = 0;; i++) {
         /* white space, counting lines */
-        while (!gelos_cursor_eof(&c) && (*c.p == ' ' || *c.p == '\t' || *c.p == '\r' ||
-                                         *c.p == '\n')) {
+        while (!gelos_cursor_eof(&c) &&
+               (*c.p == ' ' || *c.p == '\t' || *c.p == '\r' || *c.p == '\n')) {
             if (*c.p == '\n') {
                 line++;
                 line_start = c.p + 1;
@@ -503,7 +500,8 @@ gelos_status gelos_hts_win_read_src(gelos_src *src, double *coef, size_t max, si
         if (i > count)
             break;
         if (gelos_cursor_word(&c, &w, 64) != GELOS_TEXT_OK) {
-            const char *what = gelos_cursor_eof(&c) ? "the end of the file" : "a word over 64 bytes";
+            const char *what =
+                gelos_cursor_eof(&c) ? "the end of the file" : "a word over 64 bytes";
             unsigned long col = (unsigned long)(c.p - line_start) + 1;
             if (i == 0)
                 st = gelos_diag_set(d, GELOS_ERR_FORMAT, name, line, col, (long long)(c.p - base),
@@ -517,8 +515,7 @@ gelos_status gelos_hts_win_read_src(gelos_src *src, double *coef, size_t max, si
             if (gelos_span_to_size(w, &count, 1000) || count == 0 || count % 2 == 0 ||
                 count > max) {
                 st = gelos_diag_set(d, GELOS_ERR_FORMAT, name, line,
-                                    (unsigned long)(w.p - line_start) + 1,
-                                    (long long)(w.p - base),
+                                    (unsigned long)(w.p - line_start) + 1, (long long)(w.p - base),
                                     "expected an odd number of coefficients up to %zu, found "
                                     "'%s'",
                                     max, gelos_span_show(w, shown, sizeof shown));
@@ -527,14 +524,14 @@ gelos_status gelos_hts_win_read_src(gelos_src *src, double *coef, size_t max, si
         } else if (gelos_span_to_double(w, &coef[i - 1])) {
             st = gelos_diag_set(d, GELOS_ERR_FORMAT, name, line,
                                 (unsigned long)(w.p - line_start) + 1, (long long)(w.p - base),
-                                "expected coefficient %zu of %zu as a number, found '%s'", i,
-                                count, gelos_span_show(w, shown, sizeof shown));
+                                "expected coefficient %zu of %zu as a number, found '%s'", i, count,
+                                gelos_span_show(w, shown, sizeof shown));
             break;
         }
     }
     if (!st && !gelos_cursor_eof(&c)) {
-        st = gelos_diag_set(d, GELOS_ERR_FORMAT, name, line,
-                            (unsigned long)(c.p - line_start) + 1, (long long)(c.p - base),
+        st = gelos_diag_set(d, GELOS_ERR_FORMAT, name, line, (unsigned long)(c.p - line_start) + 1,
+                            (long long)(c.p - base),
                             "expected the end of the file after %zu coefficients, found '%s'",
                             count, gelos_span_show(gelos_cursor_rest(&c), shown, 16));
     }
@@ -557,8 +554,8 @@ gelos_status gelos_hts_win_read_path(const char *path, double *coef, size_t max,
     return st;
 }
 
-gelos_status gelos_hts_win_read_mem(const void *data, size_t size, const char *name,
-                                    double *coef, size_t max, size_t *n, gelos_diag *d)
+gelos_status gelos_hts_win_read_mem(const void *data, size_t size, const char *name, double *coef,
+                                    size_t max, size_t *n, gelos_diag *d)
 {
     gelos_src *s;
     gelos_status st = gelos_src_open_mem(&s, data, size, name, d);
@@ -570,8 +567,8 @@ gelos_status gelos_hts_win_read_mem(const void *data, size_t size, const char *n
     return st;
 }
 
-gelos_status gelos_hts_win_read_file(FILE *f, const char *name, double *coef, size_t max,
-                                     size_t *n, gelos_diag *d)
+gelos_status gelos_hts_win_read_file(FILE *f, const char *name, double *coef, size_t max, size_t *n,
+                                     gelos_diag *d)
 {
     gelos_src *s;
     gelos_status st = gelos_src_open_file(&s, f, name, d);

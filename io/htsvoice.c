@@ -1597,7 +1597,7 @@ gelos_status gelos_htsvoice_read_file(FILE *f, const char *name, gelos_voice *v,
 }
 
 gelos_status gelos_htsvoice_read_mem(const void *data, size_t n, const char *name, gelos_voice *v,
-    gelos_diag *d)
+                                     gelos_diag *d)
 {
     gelos_voice_init(v);
     return gelos_read_mem(data, n, name, gelos_htsvoice_src_door, v, d);

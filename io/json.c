@@ -133,10 +133,22 @@ static void close_(gelos_json *j, char c)
         fputc('\n', j->f);
 }
 
-void gelos_json_begin_object(gelos_json *j, const char *key) { open_(j, key, '{'); }
-void gelos_json_end_object(gelos_json *j) { close_(j, '}'); }
-void gelos_json_begin_array(gelos_json *j, const char *key) { open_(j, key, '['); }
-void gelos_json_end_array(gelos_json *j) { close_(j, ']'); }
+void gelos_json_begin_object(gelos_json *j, const char *key)
+{
+    open_(j, key, '{');
+}
+void gelos_json_end_object(gelos_json *j)
+{
+    close_(j, '}');
+}
+void gelos_json_begin_array(gelos_json *j, const char *key)
+{
+    open_(j, key, '[');
+}
+void gelos_json_end_array(gelos_json *j)
+{
+    close_(j, ']');
+}
 
 void gelos_json_str(gelos_json *j, const char *key, const char *value)
 {
@@ -163,7 +175,10 @@ void gelos_json_numf(gelos_json *j, const char *key, double value, int digits)
     }
 }
 
-void gelos_json_num(gelos_json *j, const char *key, double value) { gelos_json_numf(j, key, value, 17); }
+void gelos_json_num(gelos_json *j, const char *key, double value)
+{
+    gelos_json_numf(j, key, value, 17);
+}
 
 void gelos_json_int(gelos_json *j, const char *key, long long value)
 {

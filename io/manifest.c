@@ -92,8 +92,7 @@ static gelos_status split_tree(const gelos_split *sp, gelos_jvalue *obj)
     return st;
 }
 
-gelos_status gelos_manifest_set_split(const char *corpus_dir, const gelos_split *sp,
-                                      gelos_diag *d)
+gelos_status gelos_manifest_set_split(const char *corpus_dir, const gelos_split *sp, gelos_diag *d)
 {
     gelos_jvalue root, member;
     gelos_afile *af = NULL;
@@ -129,10 +128,9 @@ static gelos_status get_names(const gelos_jvalue *obj, const char *key, const ch
     *names = NULL;
     *n = 0;
     if (!a || a->type != GELOS_JSON_ARRAY)
-        return gelos_diag_set(d, GELOS_ERR_FORMAT, path, a ? a->line : obj->line,
-                              a ? a->column : obj->column, -1,
-                              "expected \"%s\" in \"" SPLIT_KEY "\" to be an array of take names",
-                              key);
+        return gelos_diag_set(
+            d, GELOS_ERR_FORMAT, path, a ? a->line : obj->line, a ? a->column : obj->column, -1,
+            "expected \"%s\" in \"" SPLIT_KEY "\" to be an array of take names", key);
     if (a->n && !(*names = gelos_calloc(a->n, sizeof **names)))
         return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
     for (i = 0; i < a->n; i++) {

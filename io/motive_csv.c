@@ -192,7 +192,7 @@ static void fmt6(double v, char *buf, size_t n)
 enum { ROW_TYPE, ROW_NAME, ROW_ID, ROW_PARENT, ROW_QUANTITY, ROW_AXIS, ROW_COUNT };
 
 typedef struct hdrrow {
-    char *text;           /* copy of the line; cells point into it */
+    char *text; /* copy of the line; cells point into it */
     cellvec cells;
     unsigned long line_no;
 } hdrrow;
@@ -205,9 +205,9 @@ typedef struct rd {
     const char *line;
     size_t len;
     unsigned long line_no;
-    cellvec cells;        /* cells of the current line (legacy rows) */
+    cellvec cells; /* cells of the current line (legacy rows) */
     hdrrow rows[ROW_COUNT];
-    size_t cap_rows;      /* capacity of m->frame / time / data */
+    size_t cap_rows; /* capacity of m->frame / time / data */
     size_t time_mismatch;
     unsigned long time_first_line;
     size_t n_jumps;          /* rows whose frame number skips some */
@@ -215,13 +215,12 @@ typedef struct rd {
     long jump_from, jump_to; /* its frame numbers */
     double jump_missing;     /* frame numbers skipped over all jumps */
     unsigned threads;        /* gelos_motive_read_opts.threads */
-    gelos_status line_st; /* why next_line failed */
+    gelos_status line_st;    /* why next_line failed */
 } rd;
 
 static gelos_status nomem(rd *r)
 {
-    return gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->name, r->line_no, 0, -1,
-                          "out of memory");
+    return gelos_diag_set(r->d, GELOS_ERR_NOMEM, r->name, r->line_no, 0, -1, "out of memory");
 }
 
 /* 1: a line, 0: end of input, -1: failure (diagnostic set). */
@@ -230,8 +229,8 @@ static int next_line(rd *r)
     int got = gelos_src_getline(r->src, &r->line, &r->len);
     if (got < 0) {
         if (gelos_src_error(r->src))
-            r->line_st = gelos_diag_set(r->d, GELOS_ERR_IO, r->name, r->line_no + 1, 0, -1,
-                                        "read error");
+            r->line_st =
+                gelos_diag_set(r->d, GELOS_ERR_IO, r->name, r->line_no + 1, 0, -1, "read error");
         else
             r->line_st = nomem(r);
         return -1;
@@ -312,8 +311,8 @@ fail:
 /* Room for `need` rows in the three row arrays (each grown by doubling,
  * from 256). GELOS_OK, GELOS_ERR_OVERFLOW or GELOS_ERR_NOMEM (the arrays
  * that were grown stay valid). */
-static gelos_status grow_rows(long **frame, double **time, double **data, size_t *cap,
-                              size_t need, size_t n_columns)
+static gelos_status grow_rows(long **frame, double **time, double **data, size_t *cap, size_t need,
+                              size_t n_columns)
 {
     size_t ncap, cells;
     long *nf;
@@ -482,9 +481,9 @@ static gelos_status asset_new(gelos_motive *m, size_t *cap, gelos_motive_kind ki
         a->pos[i] = -1;
     a->mean_error = a->quality = -1;
     a->first_column = m->n_columns;
-    a->unlabeled = kind == GELOS_MOTIVE_MARKER &&
-                   (gelos_span_istarts(gelos_span_cstr(name), "Unlabeled") ||
-                    gelos_span_istarts(gelos_span_cstr(name), "Marker-"));
+    a->unlabeled =
+        kind == GELOS_MOTIVE_MARKER && (gelos_span_istarts(gelos_span_cstr(name), "Unlabeled") ||
+                                        gelos_span_istarts(gelos_span_cstr(name), "Marker-"));
     m->n_assets++;
     if (!a->type || !a->name || !a->id || !a->parent)
         return GELOS_ERR_NOMEM;
@@ -536,8 +535,10 @@ static gelos_status build_columns(rd *r)
     if (!m->columns)
         return nomem(r);
     if (!r->rows[ROW_QUANTITY].text && ncols)
-        gelos_diag_warn(r->d, "%s: no Rotation/Position row above the Frame,Time row; "
-                              "columns taken as positions", r->name);
+        gelos_diag_warn(r->d,
+                        "%s: no Rotation/Position row above the Frame,Time row; "
+                        "columns taken as positions",
+                        r->name);
     for (size_t i = 0; i < ncols; i++) {
         int qt, qn, qi, qp, qq, qa, slot;
         gelos_span t = hdr_cell(r, ROW_TYPE, i + 2, &qt);
@@ -546,8 +547,8 @@ static gelos_status build_columns(rd *r)
         gelos_span p = hdr_cell(r, ROW_PARENT, i + 2, &qp);
         gelos_span qs = hdr_cell(r, ROW_QUANTITY, i + 2, &qq);
         gelos_span ax = hdr_cell(r, ROW_AXIS, i + 2, &qa);
-        gelos_motive_quantity quant = r->rows[ROW_QUANTITY].text ? quantity_of(qs)
-                                                                 : GELOS_MOTIVE_Q_POSITION;
+        gelos_motive_quantity quant =
+            r->rows[ROW_QUANTITY].text ? quantity_of(qs) : GELOS_MOTIVE_Q_POSITION;
         char axis = axis_of(ax);
         gelos_motive_kind kind = kind_of(t);
         gelos_motive_asset *cur = m->n_assets ? &m->assets[m->n_assets - 1] : NULL;
@@ -555,16 +556,18 @@ static gelos_status build_columns(rd *r)
 
         if (quant == GELOS_MOTIVE_Q_OTHER && qs.n && !warned_qty) {
             char shown[SHOW_MAX];
-            gelos_diag_warn(r->d, "%s:%lu: column %zu holds '%s', which gelos keeps but does "
-                                  "not interpret",
+            gelos_diag_warn(r->d,
+                            "%s:%lu: column %zu holds '%s', which gelos keeps but does "
+                            "not interpret",
                             r->name, r->rows[ROW_QUANTITY].line_no, i + 3,
                             gelos_span_show(qs, shown, sizeof shown));
             warned_qty = 1;
         }
         if (kind == GELOS_MOTIVE_OTHER && t.n && !warned_type) {
             char shown[SHOW_MAX];
-            gelos_diag_warn(r->d, "%s:%lu: column %zu is of type '%s', which gelos keeps but "
-                                  "does not interpret",
+            gelos_diag_warn(r->d,
+                            "%s:%lu: column %zu is of type '%s', which gelos keeps but "
+                            "does not interpret",
                             r->name, r->rows[ROW_TYPE].line_no, i + 3,
                             gelos_span_show(t, shown, sizeof shown));
             warned_type = 1;
@@ -654,10 +657,18 @@ static gelos_status parse_count(rd *r, gelos_span v, unsigned long col, long *ou
  * taken as 24 h. Returns 0, or -1 when the text is not of that form. */
 static int capture_start_iso(gelos_span s, char out[32])
 {
-    static const char *pm[] = {"PM", "P.M.", "\xE4\xB8\x8B\xE5\x8D\x88", "\xEC\x98\xA4\xED\x9B\x84",
-                               "\xE5\x8D\x88\xE5\xBE\x8C", "DU."};
-    static const char *am[] = {"AM", "A.M.", "\xE4\xB8\x8A\xE5\x8D\x88", "\xEC\x98\xA4\xEC\xA0\x84",
-                               "\xE5\x8D\x88\xE5\x89\x8D", "DE."};
+    static const char *pm[] = {"PM",
+                               "P.M.",
+                               "\xE4\xB8\x8B\xE5\x8D\x88",
+                               "\xEC\x98\xA4\xED\x9B\x84",
+                               "\xE5\x8D\x88\xE5\xBE\x8C",
+                               "DU."};
+    static const char *am[] = {"AM",
+                               "A.M.",
+                               "\xE4\xB8\x8A\xE5\x8D\x88",
+                               "\xEC\x98\xA4\xEC\xA0\x84",
+                               "\xE5\x8D\x88\xE5\x89\x8D",
+                               "DE."};
     gelos_cursor c;
     gelos_span f[6], ms = gelos_span_make("", 0), des;
     long v[6];
@@ -698,8 +709,8 @@ static int capture_start_iso(gelos_span s, char out[32])
         v[3] += 12;
     else if (half == 1 && v[3] == 12)
         v[3] = 0;
-    snprintf(out, 32, "%04ld-%02ld-%02ldT%02ld:%02ld:%02ld%s%.*s", v[0], v[1], v[2], v[3],
-             v[4], v[5], ms.n ? "." : "", (int)ms.n, ms.n ? ms.p : "");
+    snprintf(out, 32, "%04ld-%02ld-%02ldT%02ld:%02ld:%02ld%s%.*s", v[0], v[1], v[2], v[3], v[4],
+             v[5], ms.n ? "." : "", (int)ms.n, ms.n ? ms.p : "");
     return 0;
 }
 
@@ -744,8 +755,9 @@ static gelos_status parse_kv_header(rd *r)
             if (gelos_span_to_double(val, &m->format_version))
                 return bad_number(r, "a format version such as 1.23", val, vcol);
             if (m->format_version < 1.2 - 1e-9 || m->format_version > 1.25 + 1e-9)
-                gelos_diag_warn(r->d, "%s:1: format version %g is outside 1.2-1.25, which "
-                                      "gelos knows; reading it as 1.2x",
+                gelos_diag_warn(r->d,
+                                "%s:1: format version %g is outside 1.2-1.25, which "
+                                "gelos knows; reading it as 1.2x",
                                 r->name, m->format_version);
         } else if (gelos_span_ieq(key, "Take Name")) {
             char *tn = cell_dup(val, vq);
@@ -769,17 +781,16 @@ static gelos_status parse_kv_header(rd *r)
             if ((st = parse_count(r, val, vcol, &m->total_exported)))
                 return st;
         } else if (gelos_span_ieq(key, "Rotation Type")) {
-            static const char *names[] = {"Quaternion", "XYZ", "XZY", "YXZ",
-                                          "YZX",        "ZXY", "ZYX"};
+            static const char *names[] = {"Quaternion", "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"};
             int found = -1;
             for (int i = 0; i < 7; i++)
                 if (gelos_span_ieq(val, names[i]))
                     found = i;
             if (found < 0) {
                 char shown[SHOW_MAX];
-                return gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->name, r->line_no, vcol,
-                                      -1, "expected a Rotation Type (Quaternion, XYZ, XZY, "
-                                          "YXZ, YZX, ZXY, ZYX), found \"%s\"",
+                return gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->name, r->line_no, vcol, -1,
+                                      "expected a Rotation Type (Quaternion, XYZ, XZY, "
+                                      "YXZ, YZX, ZXY, ZYX), found \"%s\"",
                                       gelos_span_show(val, shown, sizeof shown));
             }
             m->rotation = (gelos_motive_rotation)found;
@@ -792,16 +803,18 @@ static gelos_status parse_kv_header(rd *r)
                 m->unit_mm = 1.0;
             else {
                 char shown[SHOW_MAX];
-                return gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->name, r->line_no, vcol,
-                                      -1, "expected Length Units Meters, Centimeters or "
-                                          "Millimeters, found \"%s\"",
+                return gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->name, r->line_no, vcol, -1,
+                                      "expected Length Units Meters, Centimeters or "
+                                      "Millimeters, found \"%s\"",
                                       gelos_span_show(val, shown, sizeof shown));
             }
         } else if (gelos_span_ieq(key, "Capture Start Time")) {
             if (capture_start_iso(val, m->capture_start_iso)) {
                 m->capture_start_iso[0] = '\0';
-                gelos_diag_warn(r->d, "%s:1:%lu: Capture Start Time not understood; kept as "
-                                      "text only", r->name, vcol);
+                gelos_diag_warn(r->d,
+                                "%s:1:%lu: Capture Start Time not understood; kept as "
+                                "text only",
+                                r->name, vcol);
             }
         } else if (gelos_span_ieq(key, "Coordinate Space")) {
             if (gelos_span_ieq(val, "Local"))
@@ -812,8 +825,10 @@ static gelos_status parse_kv_header(rd *r)
         }
     }
     if (m->local)
-        gelos_diag_warn(r->d, "%s: Coordinate Space is Local: positions are relative to each "
-                              "asset's parent, not the lab", r->name);
+        gelos_diag_warn(r->d,
+                        "%s: Coordinate Space is Local: positions are relative to each "
+                        "asset's parent, not the lab",
+                        r->name);
     return GELOS_OK;
 }
 
@@ -829,8 +844,9 @@ static gelos_status keep_row(rd *r, int k)
 {
     hdrrow *h = &r->rows[k];
     if (h->text) {
-        gelos_diag_warn(r->d, "%s:%lu: a second description row of the same kind replaces "
-                              "the one on line %lu",
+        gelos_diag_warn(r->d,
+                        "%s:%lu: a second description row of the same kind replaces "
+                        "the one on line %lu",
                         r->name, r->line_no, h->line_no);
         gelos_free(h->text);
         h->text = NULL;
@@ -890,8 +906,8 @@ static gelos_status read_description(rd *r)
                                                    : -1;
             if (k < 0) {
                 char shown[SHOW_MAX];
-                gelos_diag_warn(r->d, "%s:%lu: unknown description row \"%s\" ignored",
-                                r->name, r->line_no, gelos_span_show(c1, shown, sizeof shown));
+                gelos_diag_warn(r->d, "%s:%lu: unknown description row \"%s\" ignored", r->name,
+                                r->line_no, gelos_span_show(c1, shown, sizeof shown));
                 continue;
             }
             if ((st = keep_row(r, k)))
@@ -993,8 +1009,8 @@ typedef struct rowpart {
     const char *p, *end, *lim; /* whole lines [p, end); bytes up to lim may be read */
     long *frame;
     double *time, *data;
-    size_t n, cap;            /* rows held, room */
-    unsigned long lines;      /* lines read, a failing one included */
+    size_t n, cap;       /* rows held, room */
+    unsigned long lines; /* lines read, a failing one included */
     size_t n_empty;
     size_t n_jumps;
     unsigned long jump_line;
@@ -1002,12 +1018,12 @@ typedef struct rowpart {
     double jump_missing;
     size_t time_mismatch;
     unsigned long time_first_line;
-    int have_first;           /* the first row's frame number was read */
+    int have_first; /* the first row's frame number was read */
     long first_frame;
     unsigned long first_line;
-    gelos_status st;          /* the part stopped at this failure */
+    gelos_status st; /* the part stopped at this failure */
     int row_short;
-    const char *bad_end;      /* just after the failing line */
+    const char *bad_end; /* just after the failing line */
     gelos_diag diag;
 } rowpart;
 
@@ -1022,8 +1038,7 @@ static void part_jump(rowpart *pt, unsigned long line, long from, long to)
     pt->jump_missing += (double)to - (double)from - 1.0;
 }
 
-static void part_time(const rowctx *cx, rowpart *pt, long frame, double time,
-                      unsigned long line)
+static void part_time(const rowctx *cx, rowpart *pt, long frame, double time, unsigned long line)
 {
     /* The Time column is rounded (to 1 ms by NMotive): only a consistency
      * check against frame / rate. */
@@ -1037,8 +1052,7 @@ static void part_time(const rowctx *cx, rowpart *pt, long frame, double time,
     }
 }
 
-static gelos_status part_nomem(const rowctx *cx, rowpart *pt, unsigned long line,
-                               gelos_status st)
+static gelos_status part_nomem(const rowctx *cx, rowpart *pt, unsigned long line, gelos_status st)
 {
     if (st == GELOS_ERR_OVERFLOW)
         return gelos_diag_set(&pt->diag, st, cx->name, line, 0, -1, "too many rows");
@@ -1068,13 +1082,12 @@ static gelos_status row_slow(const rowctx *cx, rowpart *pt, const char *line, si
     long frame = 0;
     double time = 0, *vals = NULL;
     gelos_status st;
-#define COL(p_) ((unsigned long)((p_) - line) + 1 - (q ? 1u : 0u))
+#define COL(p_) ((unsigned long)((p_)-line) + 1 - (q ? 1u : 0u))
 
     pt->row_short = 0;
     if (is_blank_line(line, len))
         return GELOS_OK;
-    if ((st = grow_rows(&pt->frame, &pt->time, &pt->data, &pt->cap, pt->n + 1,
-                        m->n_columns)))
+    if ((st = grow_rows(&pt->frame, &pt->time, &pt->data, &pt->cap, pt->n + 1, m->n_columns)))
         return part_nomem(cx, pt, line_no, st);
     gelos_cursor_init(&c, line, len);
     while (more) {
@@ -1116,16 +1129,14 @@ static gelos_status row_slow(const rowctx *cx, rowpart *pt, const char *line, si
             } else if (gelos_span_to_double(cell, &x)) {
                 char label[300], what[400];
                 column_label(m, k, label, sizeof label);
-                snprintf(what, sizeof what, "a number in column '%s' (column %zu)", label,
-                         i + 1);
+                snprintf(what, sizeof what, "a number in column '%s' (column %zu)", label, i + 1);
                 return part_bad_number(cx, pt, line_no, what, cell, COL(cell.p));
             } else {
                 vals[k] = x * cx->scale[k];
             }
         } else if (cell.n) {
             char shown[SHOW_MAX];
-            return gelos_diag_set(&pt->diag, GELOS_ERR_FORMAT, cx->name, line_no, COL(cell.p),
-                                  -1,
+            return gelos_diag_set(&pt->diag, GELOS_ERR_FORMAT, cx->name, line_no, COL(cell.p), -1,
                                   "the header describes %zu columns, but column %zu holds "
                                   "\"%s\"",
                                   want, i + 1, gelos_span_show(cell, shown, sizeof shown));
@@ -1255,8 +1266,7 @@ static int row_fast(const rowctx *cx, rowpart *pt, sepscan *sc, const char **pp,
     long frame = 0;
     double time = 0, *vals;
 
-    if (pt->n == pt->cap && grow_rows(&pt->frame, &pt->time, &pt->data, &pt->cap, pt->n + 1,
-                                      nc))
+    if (pt->n == pt->cap && grow_rows(&pt->frame, &pt->time, &pt->data, &pt->cap, pt->n + 1, nc))
         return -1;
     vals = pt->data + pt->n * nc;
     for (;;) {
@@ -1383,8 +1393,8 @@ static const char *line_end_at(const char *p, const char *end, unsigned long lin
  * line counted on from r->line_no), *bad_off is the source offset just
  * after the failing line and *row_short whether it had too few cells. */
 static gelos_status rows_block(rd *r, const rowctx *cx, const char *b, const char *be,
-                               const char *lim, unsigned threads, uint64_t off,
-                               uint64_t *bad_off, int *row_short)
+                               const char *lim, unsigned threads, uint64_t off, uint64_t *bad_off,
+                               int *row_short)
 {
     gelos_motive *m = r->m;
     size_t len = (size_t)(be - b), np = threads, k;
@@ -1445,8 +1455,7 @@ static gelos_status rows_block(rd *r, const rowctx *cx, const char *b, const cha
         if (k > 0 && pt->have_first && m->n_frames) {
             long prev = m->frame[m->n_frames - 1];
             if (pt->first_frame <= prev) {
-                st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, base + pt->first_line, 1,
-                                    -1,
+                st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, base + pt->first_line, 1, -1,
                                     "frame number %ld does not follow %ld: frame numbers "
                                     "must increase",
                                     pt->first_frame, prev);
@@ -1541,8 +1550,8 @@ static gelos_status read_rows(rd *r)
         return nomem(r);
     for (size_t k = 0; k < nc; k++) {
         gelos_motive_quantity qt = m->columns[k].quantity;
-        scale[k] = qt == GELOS_MOTIVE_Q_POSITION || qt == GELOS_MOTIVE_Q_MEAN_ERROR ? m->unit_mm
-                                                                                    : 1.0;
+        scale[k] =
+            qt == GELOS_MOTIVE_Q_POSITION || qt == GELOS_MOTIVE_Q_MEAN_ERROR ? m->unit_mm : 1.0;
     }
     cx.m = m;
     cx.name = r->name;
@@ -1588,8 +1597,8 @@ static gelos_status read_rows(rd *r)
                     /* a line longer than the buffer */
                     char *nb;
                     if (cap > SIZE_MAX / 4) {
-                        st = gelos_diag_set(r->d, GELOS_ERR_OVERFLOW, r->name, r->line_no + 1,
-                                            0, -1, "line too long");
+                        st = gelos_diag_set(r->d, GELOS_ERR_OVERFLOW, r->name, r->line_no + 1, 0,
+                                            -1, "line too long");
                         goto done;
                     }
                     nb = gelos_reallocarray(buf, cap * 2 + ROWS_PAD, 1);
@@ -1723,8 +1732,9 @@ static gelos_status read_v12(rd *r, int have_kv)
         return st;
     warn_jumps(r);
     if (r->time_mismatch)
-        gelos_diag_warn(r->d, "%s:%lu: the Time column disagrees with frame / rate on %zu "
-                              "rows; time is taken from the frame numbers",
+        gelos_diag_warn(r->d,
+                        "%s:%lu: the Time column disagrees with frame / rate on %zu "
+                        "rows; time is taken from the frame numbers",
                         r->name, r->time_first_line, r->time_mismatch);
     if (m->total_exported >= 0 && (size_t)m->total_exported != m->n_frames)
         gelos_diag_warn(r->d, "%s: the header says %ld exported frames, the file holds %zu",
@@ -1766,8 +1776,8 @@ static gelos_status legacy_cells(rd *r, size_t want)
 {
     if (r->cells.n != want)
         return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
-                              "expected %zu cells on this row (from its counts), found %zu",
-                              want, r->cells.n);
+                              "expected %zu cells on this row (from its counts), found %zu", want,
+                              r->cells.n);
     return GELOS_OK;
 }
 
@@ -1797,7 +1807,7 @@ static gelos_status legacy_build(rd *r, legacy_rb *rbs, size_t n_rbs, char **nam
         for (int k = 0; k < 8; k++) {
             gelos_motive_asset *a = &m->assets[rbs[i].rb];
             m->columns[col].asset = rbs[i].rb;
-            m->columns[col].quantity = k < 4 ? GELOS_MOTIVE_Q_ROTATION
+            m->columns[col].quantity = k < 4   ? GELOS_MOTIVE_Q_ROTATION
                                        : k < 7 ? GELOS_MOTIVE_Q_POSITION
                                                : GELOS_MOTIVE_Q_MEAN_ERROR;
             m->columns[col].axis = k == 7 ? 0 : "XYZWXYZ"[k];
@@ -1828,8 +1838,8 @@ static gelos_status legacy_build(rd *r, legacy_rb *rbs, size_t n_rbs, char **nam
                 a = &m->assets[m->n_assets - 1];
                 for (int j = 0; j < (pass == 0 ? 4 : 3); j++) {
                     m->columns[col].asset = m->n_assets - 1;
-                    m->columns[col].quantity = j < 3 ? GELOS_MOTIVE_Q_POSITION
-                                                     : GELOS_MOTIVE_Q_QUALITY;
+                    m->columns[col].quantity =
+                        j < 3 ? GELOS_MOTIVE_Q_POSITION : GELOS_MOTIVE_Q_QUALITY;
                     m->columns[col].axis = j < 3 ? "XYZ"[j] : 0;
                     *slot_ptr(a, j < 3 ? 4 + j : 8) = (long)col;
                     a->n_columns++;
@@ -1933,8 +1943,10 @@ static gelos_status legacy_frame_rb(rd *r, legacy_state *ls, size_t base)
             return st;
     which = legacy_find(ls, id);
     if (which == ls->n_rbs) {
-        gelos_diag_warn(r->d, "%s:%lu: rigid body id %ld has no definition; "
-                              "ignored", r->name, r->line_no, id);
+        gelos_diag_warn(r->d,
+                        "%s:%lu: rigid body id %ld has no definition; "
+                        "ignored",
+                        r->name, r->line_no, id);
         return GELOS_OK;
     }
     a = &m->assets[ls->rbs[which].rb];
@@ -2018,7 +2030,8 @@ static gelos_status legacy_rb_row(rd *r, legacy_state *ls)
     if (!m->n_frames || m->frame[m->n_frames - 1] != frame)
         return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
                               "a rigidbody row for frame %ld that does not follow its "
-                              "frame row", frame);
+                              "frame row",
+                              frame);
     s = gelos_span_trim(r->cells.v[4]);
     if (gelos_span_to_long(s, &id, -2147483647L, 2147483647L))
         return bad_number(r, "a rigid body id", s, col_of(r, r->cells.v[4].p, 0));
@@ -2028,8 +2041,9 @@ static gelos_status legacy_rb_row(rd *r, legacy_state *ls)
         return st;
     which = legacy_find(ls, id);
     if (which == ls->n_rbs || ls->rbs[which].n_markers != nm) {
-        gelos_diag_warn(r->d, "%s:%lu: rigidbody row does not match a definition "
-                              "(id %ld, %zu markers); ignored",
+        gelos_diag_warn(r->d,
+                        "%s:%lu: rigidbody row does not match a definition "
+                        "(id %ld, %zu markers); ignored",
                         r->name, r->line_no, id, nm);
         return GELOS_OK;
     }
@@ -2074,8 +2088,8 @@ static gelos_status legacy_row(rd *r, legacy_state *ls, gelos_span c0)
         if (header_add(m, gelos_span_cstr("Handedness"), 0, c0, 0))
             return nomem(r);
         if (gelos_span_ieq(c0, "lefthanded"))
-            gelos_diag_warn(r->d, "%s:%lu: left-handed coordinates are kept as written",
-                            r->name, r->line_no);
+            gelos_diag_warn(r->d, "%s:%lu: left-handed coordinates are kept as written", r->name,
+                            r->line_no);
         return GELOS_OK;
     }
     if (gelos_span_ieq(c0, "info"))
@@ -2189,9 +2203,9 @@ void gelos_motive_free(gelos_motive *m)
  * any order, so "Format Version" need not be first. */
 static int is_kv_header(const cellvec *cv)
 {
-    static const char *keys[] = {"Format Version",     "Take Name",         "Export Frame Rate",
-                                 "Capture Frame Rate", "Capture Start Time", "Rotation Type",
-                                 "Length Units",       "Total Exported Frames"};
+    static const char *keys[] = {
+        "Format Version",     "Take Name",     "Export Frame Rate", "Capture Frame Rate",
+        "Capture Start Time", "Rotation Type", "Length Units",      "Total Exported Frames"};
     for (size_t i = 0; i + 1 < cv->n; i += 2)
         for (size_t k = 0; k < sizeof keys / sizeof keys[0]; k++)
             if (gelos_span_ieq(gelos_span_trim(cv->v[i]), keys[k]))
@@ -2199,8 +2213,8 @@ static int is_kv_header(const cellvec *cv)
     return 0;
 }
 
-static gelos_status motive_read(gelos_src *src, const gelos_motive_read_opts *o,
-                               gelos_motive **out, gelos_diag *d)
+static gelos_status motive_read(gelos_src *src, const gelos_motive_read_opts *o, gelos_motive **out,
+                                gelos_diag *d)
 {
     rd r;
     gelos_motive *m;
@@ -2250,8 +2264,10 @@ static gelos_status motive_read(gelos_src *src, const gelos_motive_read_opts *o,
         st = read_legacy(&r);
     } else if (c0.n == 0 && (gelos_span_ieq(c1, "Type") || gelos_span_ieq(c1, "Name"))) {
         /* exported with the header option off: no key/value line */
-        gelos_diag_warn(d, "%s:1: no \"Format Version\" header line; frame rate and units "
-                           "unknown (taken as millimetres)", r.name);
+        gelos_diag_warn(d,
+                        "%s:1: no \"Format Version\" header line; frame rate and units "
+                        "unknown (taken as millimetres)",
+                        r.name);
         if ((st = keep_row(&r, gelos_span_ieq(c1, "Type") ? ROW_TYPE : ROW_NAME)))
             goto fail;
         st = read_v12(&r, 0);
@@ -2326,9 +2342,8 @@ gelos_status gelos_motive_read_path_opts(const char *path, const gelos_motive_re
     return st;
 }
 
-gelos_status gelos_motive_read_file_opts(FILE *f, const char *name,
-                                         const gelos_motive_read_opts *o, gelos_motive **out,
-                                         gelos_diag *d)
+gelos_status gelos_motive_read_file_opts(FILE *f, const char *name, const gelos_motive_read_opts *o,
+                                         gelos_motive **out, gelos_diag *d)
 {
     gelos_src *s = NULL;
     gelos_status st = gelos_src_open_file(&s, f, name, d);
@@ -2357,14 +2372,13 @@ gelos_status gelos_motive_read_path(const char *path, gelos_motive **out, gelos_
     return gelos_motive_read_path_opts(path, NULL, out, d);
 }
 
-gelos_status gelos_motive_read_file(FILE *f, const char *name, gelos_motive **out,
-                                    gelos_diag *d)
+gelos_status gelos_motive_read_file(FILE *f, const char *name, gelos_motive **out, gelos_diag *d)
 {
     return gelos_motive_read_file_opts(f, name, NULL, out, d);
 }
 
-gelos_status gelos_motive_read_mem(const void *data, size_t n, const char *name,
-                                   gelos_motive **out, gelos_diag *d)
+gelos_status gelos_motive_read_mem(const void *data, size_t n, const char *name, gelos_motive **out,
+                                   gelos_diag *d)
 {
     return gelos_motive_read_mem_opts(data, n, name, NULL, out, d);
 }
@@ -2478,16 +2492,15 @@ gelos_status gelos_motive_to_take(const gelos_motive *m, const char *rigid_body,
     if (rigid_body) {
         head = gelos_motive_find_asset(m, GELOS_MOTIVE_RIGID_BODY, rigid_body);
         if (head < 0)
-            return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, src, 0, 0, -1,
-                                  "no rigid body named '%s'", rigid_body);
+            return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, src, 0, 0, -1, "no rigid body named '%s'",
+                                  rigid_body);
         if (!asset_has_rot(m, &m->assets[head]) || !asset_has_pos(&m->assets[head]))
             return gelos_diag_set(d, GELOS_ERR_FORMAT, src, 0, 0, -1,
-                                  "rigid body '%s' lacks rotation or position columns",
-                                  rigid_body);
+                                  "rigid body '%s' lacks rotation or position columns", rigid_body);
     } else {
         for (size_t i = 0; i < m->n_assets && head < 0; i++)
-            if (m->assets[i].kind == GELOS_MOTIVE_RIGID_BODY &&
-                asset_has_rot(m, &m->assets[i]) && asset_has_pos(&m->assets[i]))
+            if (m->assets[i].kind == GELOS_MOTIVE_RIGID_BODY && asset_has_rot(m, &m->assets[i]) &&
+                asset_has_pos(&m->assets[i]))
                 head = (long)i;
     }
 
@@ -2695,7 +2708,8 @@ gelos_status gelos_motive_write_take_file(FILE *f, const gelos_take *t,
     if (o->n_rigid_body_markers > t->n_markers)
         return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
                               "writing Motive CSV: %zu rigid body markers asked for a take of "
-                              "%zu markers", o->n_rigid_body_markers, t->n_markers);
+                              "%zu markers",
+                              o->n_rigid_body_markers, t->n_markers);
     rb = o->rigid_body_name && o->rigid_body_name[0] ? o->rigid_body_name : "Head";
     tn = o->take_name ? o->take_name : t->name ? t->name : "take";
     cs = o->capture_start ? o->capture_start : "2000-01-01 12.00.00.000 PM";
@@ -2767,7 +2781,8 @@ gelos_status gelos_motive_write_take_file(FILE *f, const gelos_take *t,
     fputs(",", f);
     if (has_head)
         fputs(",Rotation,Rotation,Rotation,Rotation,Position,Position,Position,"
-              "Mean Marker Error", f);
+              "Mean Marker Error",
+              f);
     for (size_t mk = 0; mk < n_rbm; mk++)
         fputs(",Position,Position,Position,Marker Quality", f);
     for (size_t mk = 0; mk < n_face; mk++)

@@ -47,7 +47,7 @@ typedef struct patch_want {
 } patch_want;
 
 typedef struct patch_rep {
-    size_t at, n;    /* bytes replaced */
+    size_t at, n; /* bytes replaced */
     size_t col, sample;
     double v;
 } patch_rep;
@@ -60,17 +60,17 @@ typedef struct colstyle {
 typedef struct pscan {
     const char *name;
     const unsigned char *data;
-    size_t size, pos;         /* next line starts at pos */
+    size_t size, pos; /* next line starts at pos */
     const char *line;
-    size_t line_at, len;      /* line bytes [line_at, line_at + len) */
+    size_t line_at, len; /* line bytes [line_at, line_at + len) */
     unsigned long line_no;
     gelos_span *cells;        /* cells of the current line (content) */
     size_t *cell_at, *cell_n; /* raw span of each cell (quotes included) */
     size_t n_cells, cap_cells;
     patch_rep *reps;
     size_t n_reps, cap_reps;
-    colstyle *style;          /* [n_columns] */
-    uint8_t *patched_col;     /* [n_columns]: a Marker position column */
+    colstyle *style;      /* [n_columns] */
+    uint8_t *patched_col; /* [n_columns]: a Marker position column */
     gelos_diag *d;
 } pscan;
 
@@ -283,10 +283,12 @@ static gelos_status scan_v12(pscan *s, const gelos_motive *m, const patch_want *
  * holds the point-cloud markers of one rigid body. The reader's layout:
  * per defined rigid body (in definition order) a Rigid Body asset, its n
  * Rigid Body Markers, then its n point-cloud Markers. */
-static gelos_status scan_legacy(pscan *s, const gelos_motive *m, const patch_want *w,
-                                size_t n_w)
+static gelos_status scan_legacy(pscan *s, const gelos_motive *m, const patch_want *w, size_t n_w)
 {
-    typedef struct { long id; size_t n, asset; } ldef;
+    typedef struct {
+        long id;
+        size_t n, asset;
+    } ldef;
     ldef *defs = NULL;
     size_t n_defs = 0, a, wi = 0, w_row0 = 0;
     long row = -1;
@@ -320,8 +322,7 @@ static gelos_status scan_legacy(pscan *s, const gelos_motive *m, const patch_wan
             long id;
             size_t n;
             void *p;
-            if (s->n_cells < 4 || gelos_span_to_long(s->cells[2], &id, -2147483647L,
-                                                     2147483647L) ||
+            if (s->n_cells < 4 || gelos_span_to_long(s->cells[2], &id, -2147483647L, 2147483647L) ||
                 gelos_span_to_size(s->cells[3], &n, s->n_cells)) {
                 st = disagree(s, "a rigid body definition the reader did not read");
                 goto done;
@@ -377,7 +378,7 @@ static gelos_status scan_legacy(pscan *s, const gelos_motive *m, const patch_wan
                 if (defs[k].id == id)
                     which = k;
             if (which == n_defs || defs[which].n != nm || s->n_cells != 8 + 9 * nm)
-                continue; /* ignored by the reader too */
+                continue;                      /* ignored by the reader too */
             base = defs[which].asset + 1 + nm; /* first point-cloud Marker */
             for (k = 0; k < nm; k++) {
                 const gelos_motive_asset *mk = &m->assets[base + k];
@@ -599,8 +600,7 @@ gelos_status gelos_motive_patch_mem(const void *data, size_t n, const char *name
             }
         }
         for (i = 0; i < s.n_reps; i++)
-            len += style_fmt(&s.style[s.reps[i].col], s.reps[i].v, txt, sizeof txt) -
-                   s.reps[i].n;
+            len += style_fmt(&s.style[s.reps[i].col], s.reps[i].v, txt, sizeof txt) - s.reps[i].n;
         buf = gelos_malloc(len ? len : 1);
         if (!buf)
             goto nomem;
@@ -668,9 +668,8 @@ gelos_status gelos_patch_slurp(const char *path, unsigned char **data, size_t *n
     return GELOS_OK;
 }
 
-gelos_status gelos_motive_patch_path(const char *in_path, const gelos_take *t,
-                                     const char *out_path, gelos_motive_patch_stats *stats,
-                                     gelos_diag *d)
+gelos_status gelos_motive_patch_path(const char *in_path, const gelos_take *t, const char *out_path,
+                                     gelos_motive_patch_stats *stats, gelos_diag *d)
 {
     unsigned char *in = NULL, *out = NULL;
     size_t n = 0, out_n = 0;

@@ -46,8 +46,7 @@ void gelos_pca_model_free(gelos_pca_model *m)
     memset(m, 0, sizeof *m);
 }
 
-gelos_status gelos_pca_model_alloc(gelos_pca_model *m, const char *kind, size_t dim,
-                                   size_t n_comp)
+gelos_status gelos_pca_model_alloc(gelos_pca_model *m, const char *kind, size_t dim, size_t n_comp)
 {
     size_t i, nc;
     memset(m, 0, sizeof *m);
@@ -162,8 +161,7 @@ gelos_status gelos_pca_model_write_file(FILE *f, const gelos_pca_model *m, gelos
         for (s = m->names[i]; *s; s++)
             if (*s == ' ' || *s == '\t' || *s == '\n' || *s == '\r')
                 return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                                      "PCA model: dimension name '%s' holds a blank",
-                                      m->names[i]);
+                                      "PCA model: dimension name '%s' holds a blank", m->names[i]);
     }
     fprintf(f, "gelos-pca 1\n# pc = components * (x * scale - mean); x = (mean + "
                "components^T pc) / scale\n");
@@ -188,14 +186,12 @@ gelos_status gelos_pca_model_write_file(FILE *f, const gelos_pca_model *m, gelos
     return GELOS_OK;
 }
 
-
 static gelos_status write_cb(FILE *f, const void *ctx, gelos_diag *d)
 {
     return gelos_pca_model_write_file(f, ctx, d);
 }
 
-gelos_status gelos_pca_model_write_path(const char *path, const gelos_pca_model *m,
-                                        gelos_diag *d)
+gelos_status gelos_pca_model_write_path(const char *path, const gelos_pca_model *m, gelos_diag *d)
 {
     return gelos_write_atomic(path, write_cb, m, d);
 }
@@ -336,21 +332,21 @@ gelos_status gelos_pca_model_read_src(gelos_src *s, gelos_pca_model *m, gelos_di
                             "PCA model format version %zu, gelos reads version 1", idx);
         goto fail;
     }
-    if ((st = line_end(&r)) || (st = expect_key(&r, "kind")) ||
-        (st = field_word(&r, &w, "a word")))
+    if ((st = line_end(&r)) || (st = expect_key(&r, "kind")) || (st = field_word(&r, &w, "a word")))
         goto fail;
     if (!(kind = gelos_span_dup(w))) {
         st = GELOS_ERR_NOMEM;
         goto fail;
     }
-    if ((st = line_end(&r)) || (st = expect_key(&r, "dim")) || (st = field_size(&r, &dim, MAX_DIM)) ||
-        (st = line_end(&r)) || (st = expect_key(&r, "components")) ||
-        (st = field_size(&r, &nc, MAX_DIM)) || (st = line_end(&r)))
+    if ((st = line_end(&r)) || (st = expect_key(&r, "dim")) ||
+        (st = field_size(&r, &dim, MAX_DIM)) || (st = line_end(&r)) ||
+        (st = expect_key(&r, "components")) || (st = field_size(&r, &nc, MAX_DIM)) ||
+        (st = line_end(&r)))
         goto fail;
     if (dim == 0 || nc == 0 || nc > dim) {
-        st = gelos_diag_set(d, GELOS_ERR_RANGE, r.name, r.lineno, 0, -1,
-                            "components %zu with dim %zu: expected 1 <= components <= dim", nc,
-                            dim);
+        st =
+            gelos_diag_set(d, GELOS_ERR_RANGE, r.name, r.lineno, 0, -1,
+                           "components %zu with dim %zu: expected 1 <= components <= dim", nc, dim);
         goto fail;
     }
     if ((st = expect_key(&r, "frames")) || (st = field_size(&r, &frames, SIZE_MAX)) ||

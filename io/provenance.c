@@ -221,8 +221,7 @@ gelos_status gelos_prov_add(gelos_prov *p, const char *take, const char *rel, ge
     return add_file(p, take, rel, d);
 }
 
-gelos_status gelos_prov_addf(gelos_prov *p, const char *take, gelos_diag *d, const char *fmt,
-                             ...)
+gelos_status gelos_prov_addf(gelos_prov *p, const char *take, gelos_diag *d, const char *fmt, ...)
 {
     va_list ap;
     char buf[4096];
@@ -243,9 +242,9 @@ gelos_status gelos_prov_add_take(gelos_prov *p, const char *take, gelos_diag *d)
     return add_file(p, take, NULL, d);
 }
 
-gelos_status gelos_prov_begin_takes(const char *corpus_dir, const char *stage,
-                                    const char *options, const char *dir, char *const *names,
-                                    size_t n, gelos_prov **out, gelos_diag *d)
+gelos_status gelos_prov_begin_takes(const char *corpus_dir, const char *stage, const char *options,
+                                    const char *dir, char *const *names, size_t n, gelos_prov **out,
+                                    gelos_diag *d)
 {
     size_t i;
     gelos_status st = gelos_prov_begin(corpus_dir, stage, options, out, d);
@@ -336,7 +335,7 @@ static int parse_hex64(const char *s, uint64_t *h)
         return 0;
     for (i = 0; i < 16; i++) {
         char c = s[i];
-        unsigned x = c >= '0' && c <= '9' ? (unsigned)(c - '0')
+        unsigned x = c >= '0' && c <= '9'   ? (unsigned)(c - '0')
                      : c >= 'a' && c <= 'f' ? (unsigned)(c - 'a' + 10)
                                             : 16;
         if (x > 15)

@@ -50,16 +50,16 @@ typedef struct qtm_event {
  * names and rows, the events and the other keys as metadata. */
 typedef struct qtm_rd {
     capture_lines in;
-    int got;                    /* capture_next_line's result for the current line */
-    capture_rows rows;          /* MARKER_NAMES, then the data rows */
-    gelos_take meta;            /* header keys as "qtm.KEY" metadata */
-    qtm_event *evs;             /* EVENT lines */
+    int got;           /* capture_next_line's result for the current line */
+    capture_rows rows; /* MARKER_NAMES, then the data rows */
+    gelos_take meta;   /* header keys as "qtm.KEY" metadata */
+    qtm_event *evs;    /* EVENT lines */
     size_t n_ev;
-    double rate;                /* FREQUENCY */
-    long n_frames, n_markers;   /* NO_OF_FRAMES, NO_OF_MARKERS; -1 when absent */
-    int have_names;             /* MARKER_NAMES seen */
-    size_t first;               /* cell of the first coordinate */
-    int has_time;               /* a Time column (cell 1) */
+    double rate;              /* FREQUENCY */
+    long n_frames, n_markers; /* NO_OF_FRAMES, NO_OF_MARKERS; -1 when absent */
+    int have_names;           /* MARKER_NAMES seen */
+    size_t first;             /* cell of the first coordinate */
+    int has_time;             /* a Time column (cell 1) */
 } qtm_rd;
 
 /* A header key: an upper-case letter, then upper-case letters, digits and
@@ -150,9 +150,8 @@ static gelos_status header_event(qtm_rd *r, gelos_span rest)
     qtm_event *nv;
     char buf[64];
     if (r->in.cells.n < 4 || capture_cell_value(r->in.cells.v[3], NULL, &tm) || !isfinite(tm))
-        return gelos_diag_set(r->in.d, GELOS_ERR_FORMAT, r->in.name, r->in.line_no,
-                              value_col(r, 3), -1,
-                              "expected EVENT <label> <frame> <time>, found \"%s\"",
+        return gelos_diag_set(r->in.d, GELOS_ERR_FORMAT, r->in.name, r->in.line_no, value_col(r, 3),
+                              -1, "expected EVENT <label> <frame> <time>, found \"%s\"",
                               gelos_span_show(rest, buf, sizeof buf));
     nv = gelos_reallocarray(r->evs, r->n_ev + 1, sizeof *r->evs);
     if (!nv)

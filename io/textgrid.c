@@ -101,8 +101,8 @@ static gelos_status tier_push(gelos_tg_tier *t, double xmin, double xmax, char *
     return GELOS_OK;
 }
 
-static gelos_status add_item(gelos_textgrid *tg, size_t tier, int point, double xmin,
-                             double xmax, const char *text)
+static gelos_status add_item(gelos_textgrid *tg, size_t tier, int point, double xmin, double xmax,
+                             const char *text)
 {
     gelos_tg_tier *t;
     char *copy;
@@ -124,8 +124,8 @@ static gelos_status add_item(gelos_textgrid *tg, size_t tier, int point, double 
     return st;
 }
 
-gelos_status gelos_textgrid_add_interval(gelos_textgrid *tg, size_t tier, double xmin,
-                                         double xmax, const char *text)
+gelos_status gelos_textgrid_add_interval(gelos_textgrid *tg, size_t tier, double xmin, double xmax,
+                                         const char *text)
 {
     return add_item(tg, tier, 0, xmin, xmax, text);
 }
@@ -246,8 +246,8 @@ static gelos_status next_token(lexer *lx, token *t)
             const char *q = ++lx->p;
             for (;;) {
                 if (lx->p >= lx->end)
-                    return gelos_diag_set(lx->d, GELOS_ERR_TRUNCATED, lx->name, t->line, t->col,
-                                          -1, "string not closed before the end of the file");
+                    return gelos_diag_set(lx->d, GELOS_ERR_TRUNCATED, lx->name, t->line, t->col, -1,
+                                          "string not closed before the end of the file");
                 if (*lx->p == '"') {
                     if (lx->p + 1 < lx->end && lx->p[1] == '"') {
                         lx->p += 2;
@@ -273,8 +273,8 @@ static gelos_status next_token(lexer *lx, token *t)
             while (lx->p < lx->end && *lx->p != '>' && *lx->p != '\n')
                 lx->p++;
             if (lx->p >= lx->end || *lx->p != '>')
-                return gelos_diag_set(lx->d, lx->p >= lx->end ? GELOS_ERR_TRUNCATED
-                                                              : GELOS_ERR_FORMAT,
+                return gelos_diag_set(lx->d,
+                                      lx->p >= lx->end ? GELOS_ERR_TRUNCATED : GELOS_ERR_FORMAT,
                                       lx->name, t->line, t->col, -1, "flag not closed by '>'");
             lx->p++;
             t->kind = TOK_FLAG;
@@ -422,8 +422,8 @@ static gelos_status utf16_to_utf8(const unsigned char *b, size_t n, int big, cha
     if (!o)
         return GELOS_ERR_NOMEM;
     for (i = 0; i + 1 < n; i += 2) {
-        unsigned long u = big ? ((unsigned long)b[i] << 8 | b[i + 1])
-                              : ((unsigned long)b[i + 1] << 8 | b[i]);
+        unsigned long u =
+            big ? ((unsigned long)b[i] << 8 | b[i + 1]) : ((unsigned long)b[i + 1] << 8 | b[i]);
         if (u >= 0xD800 && u <= 0xDBFF && i + 3 < n) {
             unsigned long lo = big ? ((unsigned long)b[i + 2] << 8 | b[i + 3])
                                    : ((unsigned long)b[i + 3] << 8 | b[i + 2]);
@@ -460,7 +460,8 @@ static gelos_status parse(lexer *lx, gelos_textgrid *tg)
     if (!str_is(&t, "TextGrid"))
         return gelos_diag_set(lx->d, GELOS_ERR_FORMAT, lx->name, t.line, t.col, -1,
                               "object class is not \"TextGrid\"");
-    if ((st = read_num(lx, "the grid's xmin", &xmin)) || (st = read_num(lx, "the grid's xmax", &xmax)))
+    if ((st = read_num(lx, "the grid's xmin", &xmin)) ||
+        (st = read_num(lx, "the grid's xmax", &xmax)))
         return st;
     gelos_textgrid_init(tg, xmin, xmax);
     if ((st = expect(lx, TOK_FLAG, "<exists> or <absent>", &t)) != GELOS_OK)
@@ -505,7 +506,8 @@ static gelos_status parse(lexer *lx, gelos_textgrid *tg)
         for (k = 0; k < n_items; k++) {
             double a, b;
             char *text;
-            if ((st = read_num(lx, point ? "a point's time" : "an interval's xmin", &a)) != GELOS_OK)
+            if ((st = read_num(lx, point ? "a point's time" : "an interval's xmin", &a)) !=
+                GELOS_OK)
                 return st;
             b = a;
             if (!point && (st = read_num(lx, "an interval's xmax", &b)) != GELOS_OK)
@@ -523,8 +525,8 @@ static gelos_status parse(lexer *lx, gelos_textgrid *tg)
     if ((st = next_token(lx, &t)) != GELOS_OK)
         return st;
     if (t.kind != TOK_END)
-        gelos_diag_warn(lx->d, "%s:%lu:%lu: values after the last tier ignored", lx->name,
-                        t.line, t.col);
+        gelos_diag_warn(lx->d, "%s:%lu:%lu: values after the last tier ignored", lx->name, t.line,
+                        t.col);
     return GELOS_OK;
 }
 
@@ -546,8 +548,8 @@ gelos_status gelos_textgrid_read_src(gelos_src *s, gelos_textgrid *tg, gelos_dia
     if (!raw)
         return gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1, "out of memory");
     if (gelos_src_read(s, raw, n) != n) {
-        st = gelos_diag_set(d, GELOS_ERR_IO, name, 0, 0, (long long)gelos_src_tell(s),
-                            "read error");
+        st =
+            gelos_diag_set(d, GELOS_ERR_IO, name, 0, 0, (long long)gelos_src_tell(s), "read error");
         goto fail;
     }
     if (n >= 12 && memcmp(raw, "ooBinaryFile", 12) == 0) {
@@ -605,8 +607,7 @@ gelos_status gelos_textgrid_read_path(const char *path, gelos_textgrid *tg, gelo
     return st;
 }
 
-gelos_status gelos_textgrid_read_file(FILE *f, const char *name, gelos_textgrid *tg,
-                                      gelos_diag *d)
+gelos_status gelos_textgrid_read_file(FILE *f, const char *name, gelos_textgrid *tg, gelos_diag *d)
 {
     gelos_src *s = NULL;
     gelos_status st;
@@ -684,8 +685,9 @@ gelos_status gelos_textgrid_write_file(FILE *f, const gelos_textgrid *tg, gelos_
                         k + 1, a);
             } else {
                 fmt_num(b, sizeof b, it->xmax);
-                fprintf(f, "        intervals [%zu]:\n            xmin = %s \n            xmax = %s "
-                           "\n            text = ",
+                fprintf(f,
+                        "        intervals [%zu]:\n            xmin = %s \n            xmax = %s "
+                        "\n            text = ",
                         k + 1, a, b);
             }
             put_str(f, it->text);
@@ -697,14 +699,12 @@ gelos_status gelos_textgrid_write_file(FILE *f, const gelos_textgrid *tg, gelos_
     return GELOS_OK;
 }
 
-
 static gelos_status write_cb(FILE *f, const void *ctx, gelos_diag *d)
 {
     return gelos_textgrid_write_file(f, ctx, d);
 }
 
-gelos_status gelos_textgrid_write_path(const char *path, const gelos_textgrid *tg,
-                                       gelos_diag *d)
+gelos_status gelos_textgrid_write_path(const char *path, const gelos_textgrid *tg, gelos_diag *d)
 {
     return gelos_write_atomic(path, write_cb, tg, d);
 }

@@ -1186,7 +1186,7 @@ gelos_status gelos_voice_read_file(FILE *f, const char *name, gelos_voice *v, ge
 }
 
 gelos_status gelos_voice_read_mem(const void *data, size_t n, const char *name, gelos_voice *v,
-    gelos_diag *d)
+                                  gelos_diag *d)
 {
     gelos_voice_init(v);
     return gelos_read_mem(data, n, name, gelos_voice_src_door, v, d);

@@ -111,8 +111,8 @@ typedef struct wav_fmt {
     int seen;
 } wav_fmt;
 
-static gelos_status parse_fmt(const unsigned char *b, uint32_t size, uint64_t at,
-                              const char *name, wav_fmt *f, gelos_diag *d)
+static gelos_status parse_fmt(const unsigned char *b, uint32_t size, uint64_t at, const char *name,
+                              wav_fmt *f, gelos_diag *d)
 {
     if (size < 16)
         return gelos_diag_set(d, GELOS_ERR_FORMAT, name, 0, 0, (long long)at,
@@ -133,11 +133,9 @@ static gelos_status parse_fmt(const unsigned char *b, uint32_t size, uint64_t at
         return gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, name, 0, 0, (long long)at + 8,
                               "audio format 0x%04x: only PCM and IEEE float are read", f->tag);
     if (f->channels == 0)
-        return gelos_diag_set(d, GELOS_ERR_FORMAT, name, 0, 0, (long long)at + 10,
-                              "0 channels");
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, name, 0, 0, (long long)at + 10, "0 channels");
     if (f->rate == 0)
-        return gelos_diag_set(d, GELOS_ERR_FORMAT, name, 0, 0, (long long)at + 12,
-                              "sample rate 0");
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, name, 0, 0, (long long)at + 12, "sample rate 0");
     if (f->tag == FMT_FLOAT ? f->bits != 32
                             : (f->bits != 8 && f->bits != 16 && f->bits != 24 && f->bits != 32))
         return gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, name, 0, 0, (long long)at + 22,
@@ -302,10 +300,10 @@ gelos_status gelos_wav_write_file(FILE *f, const int16_t *samples, size_t n_fram
     size_t n_samp, nbytes, i, k = 0;
 
     if (channels == 0 || channels > 65535u || rate == 0)
-        return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
-                              "WAV with %u channels at %u Hz", channels, rate);
-    if (gelos_mul_overflow(n_frames, channels, &n_samp) ||
-        gelos_mul_overflow(n_samp, 2, &nbytes) || nbytes > 0xFFFFFFFFu - 36u)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1, "WAV with %u channels at %u Hz",
+                              channels, rate);
+    if (gelos_mul_overflow(n_frames, channels, &n_samp) || gelos_mul_overflow(n_samp, 2, &nbytes) ||
+        nbytes > 0xFFFFFFFFu - 36u)
         return gelos_diag_set(d, GELOS_ERR_RANGE, NULL, 0, 0, -1,
                               "%zu frames do not fit a 4 GiB RIFF file", n_frames);
     memcpy(hdr, "RIFF", 4);

@@ -82,8 +82,8 @@ gelos_status gelos_la_sym_eig(double *cov, size_t dim, double *w, double *z, int
     if (!isuppz)
         return GELOS_ERR_NOMEM;
     threads = blas_one_thread();
-    rc = LAPACKE_dsyevr(LAPACK_ROW_MAJOR, 'V', 'A', 'U', (lapack_int)dim, cov, (lapack_int)dim,
-                        0.0, 0.0, 0, 0, 0.0, &found, w, z, (lapack_int)dim, isuppz);
+    rc = LAPACKE_dsyevr(LAPACK_ROW_MAJOR, 'V', 'A', 'U', (lapack_int)dim, cov, (lapack_int)dim, 0.0,
+                        0.0, 0, 0, 0.0, &found, w, z, (lapack_int)dim, isuppz);
     blas_threads_back(threads);
     gelos_free(isuppz);
     if (info)

@@ -496,13 +496,15 @@ gelos_status gelos_video_probe(const char *path, size_t *frames, int *width, int
 void rnd_cv_host_set(const rnd_cv_host *h);
 
 static const rnd_cv_backend kBackend = {
-    GELOS_CV_BACKEND_VERSION, sizeof(rnd_cv_backend), gelos_canvas_new, gelos_canvas_free,
-    gelos_canvas_width, gelos_canvas_height, gelos_canvas_pixel, gelos_canvas_line,
-    gelos_canvas_polyline, gelos_canvas_circle, gelos_canvas_rect, gelos_canvas_text,
-    gelos_canvas_text_extent, gelos_canvas_encode_png, gelos_canvas_write_png,
-    gelos_canvas_copy_rgb, gelos_canvas_triangle, gelos_canvas_ellipse, gelos_canvas_paste,
-    rnd_canvas_bgr, rnd_mjpeg_open, rnd_mjpeg_write, rnd_mjpeg_close, gelos_video_reader_open,
-    gelos_video_reader_next, gelos_video_reader_close, gelos_video_probe};
+    GELOS_CV_BACKEND_VERSION, sizeof(rnd_cv_backend),   gelos_canvas_new,
+    gelos_canvas_free,        gelos_canvas_width,       gelos_canvas_height,
+    gelos_canvas_pixel,       gelos_canvas_line,        gelos_canvas_polyline,
+    gelos_canvas_circle,      gelos_canvas_rect,        gelos_canvas_text,
+    gelos_canvas_text_extent, gelos_canvas_encode_png,  gelos_canvas_write_png,
+    gelos_canvas_copy_rgb,    gelos_canvas_triangle,    gelos_canvas_ellipse,
+    gelos_canvas_paste,       rnd_canvas_bgr,           rnd_mjpeg_open,
+    rnd_mjpeg_write,          rnd_mjpeg_close,          gelos_video_reader_open,
+    gelos_video_reader_next,  gelos_video_reader_close, gelos_video_probe};
 
 __attribute__((visibility("default"))) const rnd_cv_backend *
 gelos_opencv_backend(const rnd_cv_host *host);

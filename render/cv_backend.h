@@ -25,14 +25,12 @@ extern "C" {
 /* What the module calls back into gelos for. */
 typedef struct rnd_cv_host {
     int version;
-    gelos_status (*diag_vset)(gelos_diag *d, gelos_status st, const char *path,
-                              unsigned long line, unsigned long column, long long offset,
-                              const char *fmt, va_list ap);
+    gelos_status (*diag_vset)(gelos_diag *d, gelos_status st, const char *path, unsigned long line,
+                              unsigned long column, long long offset, const char *fmt, va_list ap);
     void *(*malloc_fn)(size_t size);
     void *(*calloc_fn)(size_t count, size_t size);
     void (*free_fn)(void *p);
-    gelos_status (*write_file_atomic)(const char *path, const void *data, size_t n,
-                                      gelos_diag *d);
+    gelos_status (*write_file_atomic)(const char *path, const void *data, size_t n, gelos_diag *d);
     gelos_video_kind (*video_kind_of)(const char *path);
 } rnd_cv_host;
 
@@ -47,14 +45,14 @@ typedef struct rnd_cv_backend {
     int (*canvas_width)(const gelos_canvas *c);
     int (*canvas_height)(const gelos_canvas *c);
     gelos_rgb (*canvas_pixel)(const gelos_canvas *c, int x, int y);
-    void (*canvas_line)(gelos_canvas *c, double x0, double y0, double x1, double y1,
-                        gelos_rgb col, int thickness);
+    void (*canvas_line)(gelos_canvas *c, double x0, double y0, double x1, double y1, gelos_rgb col,
+                        int thickness);
     void (*canvas_polyline)(gelos_canvas *c, const double *xy, size_t n, gelos_rgb col,
                             int thickness);
     void (*canvas_circle)(gelos_canvas *c, double x, double y, double radius, gelos_rgb col,
                           int filled);
-    void (*canvas_rect)(gelos_canvas *c, double x0, double y0, double x1, double y1,
-                        gelos_rgb col, double alpha, int filled);
+    void (*canvas_rect)(gelos_canvas *c, double x0, double y0, double x1, double y1, gelos_rgb col,
+                        double alpha, int filled);
     void (*canvas_text)(gelos_canvas *c, double x, double y, const char *text, double size,
                         gelos_rgb col, int anchor);
     void (*canvas_text_extent)(const char *text, double size, int *w, int *h);

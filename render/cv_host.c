@@ -9,7 +9,10 @@
 static const rnd_cv_host *host;
 
 void rnd_cv_host_set(const rnd_cv_host *h);
-void rnd_cv_host_set(const rnd_cv_host *h) { host = h; }
+void rnd_cv_host_set(const rnd_cv_host *h)
+{
+    host = h;
+}
 
 gelos_status gelos_diag_set(gelos_diag *d, gelos_status st, const char *path, unsigned long line,
                             unsigned long column, long long offset, const char *fmt, ...)
@@ -21,13 +24,25 @@ gelos_status gelos_diag_set(gelos_diag *d, gelos_status st, const char *path, un
     return st;
 }
 
-void *gelos_malloc(size_t size) { return host->malloc_fn(size); }
-void *gelos_calloc(size_t count, size_t size) { return host->calloc_fn(count, size); }
-void gelos_free(void *ptr) { host->free_fn(ptr); }
+void *gelos_malloc(size_t size)
+{
+    return host->malloc_fn(size);
+}
+void *gelos_calloc(size_t count, size_t size)
+{
+    return host->calloc_fn(count, size);
+}
+void gelos_free(void *ptr)
+{
+    host->free_fn(ptr);
+}
 
 gelos_status gelos_write_file_atomic(const char *path, const void *data, size_t n, gelos_diag *d)
 {
     return host->write_file_atomic(path, data, n, d);
 }
 
-gelos_video_kind gelos_video_kind_of(const char *path) { return host->video_kind_of(path); }
+gelos_video_kind gelos_video_kind_of(const char *path)
+{
+    return host->video_kind_of(path);
+}

@@ -24,9 +24,9 @@
 #endif
 #define CV_MODULE_NAME "gelos-opencv.so"
 
-static const rnd_cv_host cv_host = {GELOS_CV_BACKEND_VERSION, gelos_diag_vset, gelos_malloc,
-                                    gelos_calloc,          gelos_free,      gelos_write_file_atomic,
-                                    gelos_video_kind_of};
+static const rnd_cv_host cv_host = {
+    GELOS_CV_BACKEND_VERSION, gelos_diag_vset,    gelos_malloc, gelos_calloc, gelos_free,
+    gelos_write_file_atomic,  gelos_video_kind_of};
 static const rnd_cv_backend *cv;
 static char cv_error[900];
 static pthread_once_t cv_once = PTHREAD_ONCE_INIT;
@@ -41,8 +41,7 @@ static int cv_try(const char *path)
         return 0;
     if (!(h = dlopen(path, RTLD_NOW | RTLD_LOCAL))) {
         const char *e = dlerror();
-        snprintf(cv_error + used, sizeof cv_error - used, "%s%s", used ? "; " : "",
-                 e ? e : path);
+        snprintf(cv_error + used, sizeof cv_error - used, "%s%s", used ? "; " : "", e ? e : path);
         return 0;
     }
     *(void **)(&entry) = dlsym(h, GELOS_CV_BACKEND_SYMBOL);
@@ -67,8 +66,8 @@ static void cv_load(void)
         cv_try(env);
         return;
     }
-    if (GELOS_CV_BUILD_ROOT[0] && strncmp(here, GELOS_CV_BUILD_ROOT "/",
-                                          strlen(GELOS_CV_BUILD_ROOT) + 1) == 0 &&
+    if (GELOS_CV_BUILD_ROOT[0] &&
+        strncmp(here, GELOS_CV_BUILD_ROOT "/", strlen(GELOS_CV_BUILD_ROOT) + 1) == 0 &&
         cv_try(GELOS_CV_BUILD_PATH))
         return;
     if (cv_try(GELOS_CV_INSTALL_PATH))
@@ -108,8 +107,14 @@ void gelos_canvas_free(gelos_canvas *c)
     if (c)
         cv->canvas_free(c);
 }
-int gelos_canvas_width(const gelos_canvas *c) { return cv->canvas_width(c); }
-int gelos_canvas_height(const gelos_canvas *c) { return cv->canvas_height(c); }
+int gelos_canvas_width(const gelos_canvas *c)
+{
+    return cv->canvas_width(c);
+}
+int gelos_canvas_height(const gelos_canvas *c)
+{
+    return cv->canvas_height(c);
+}
 gelos_rgb gelos_canvas_pixel(const gelos_canvas *c, int x, int y)
 {
     return cv->canvas_pixel(c, x, y);
@@ -172,7 +177,10 @@ gelos_status gelos_canvas_paste(gelos_canvas *dst, const gelos_canvas *src, int 
 {
     return cv->canvas_paste(dst, src, x, y);
 }
-const unsigned char *rnd_canvas_bgr(const gelos_canvas *c) { return cv->canvas_bgr(c); }
+const unsigned char *rnd_canvas_bgr(const gelos_canvas *c)
+{
+    return cv->canvas_bgr(c);
+}
 
 gelos_status rnd_mjpeg_open(rnd_mjpeg **out, const char *tmp, const char *path, int width,
                             int height, double fps, gelos_diag *d)
@@ -211,6 +219,5 @@ gelos_status gelos_video_probe(const char *path, size_t *frames, int *width, int
 {
     *frames = 0;
     *width = *height = 0;
-    return backend(d) ? cv->video_probe(path, frames, width, height, fps, d)
-                      : GELOS_ERR_DEPENDENCY;
+    return backend(d) ? cv->video_probe(path, frames, width, height, fps, d) : GELOS_ERR_DEPENDENCY;
 }

@@ -25,15 +25,15 @@ void gelos_plot_face(gelos_plot *p, const double *xyz, size_t n, const size_t (*
         gelos_plot_to_px(p, xyz[3 * i], xyz[3 * i + 1], &px, &py);
         gelos_canvas_circle(c, px, py, radius, colours ? colours[i] : col, 1);
         if (labels && labels[i])
-            gelos_canvas_text(c, px + radius + 2, py, labels[i], 11.0,
-                              gelos_rgb_make(60, 60, 60), GELOS_TEXT_LEFT | GELOS_TEXT_MIDDLE);
+            gelos_canvas_text(c, px + radius + 2, py, labels[i], 11.0, gelos_rgb_make(60, 60, 60),
+                              GELOS_TEXT_LEFT | GELOS_TEXT_MIDDLE);
     }
 }
 
-gelos_status gelos_face_edges_nearest(const double *xyz, size_t n, size_t k,
-                                      size_t (**edges)[2], size_t *n_edges)
+gelos_status gelos_face_edges_nearest(const double *xyz, size_t n, size_t k, size_t (**edges)[2],
+                                      size_t *n_edges)
 {
-    size_t (*e)[2] = NULL;
+    size_t(*e)[2] = NULL;
     size_t ne = 0, i, j, cap;
     size_t *best = NULL;
     double *bd = NULL;

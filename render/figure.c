@@ -110,9 +110,8 @@ static void draw_item(gelos_plot *p, const gelos_fig_item *it)
         if (!it->x)
             break;
         /* without memory for the wireframe the markers are still drawn */
-        if (it->i[0] > 0 &&
-            gelos_face_edges_nearest(it->y ? it->y : it->x, it->n, (size_t)it->i[0], &edges,
-                                     &n_edges))
+        if (it->i[0] > 0 && gelos_face_edges_nearest(it->y ? it->y : it->x, it->n, (size_t)it->i[0],
+                                                     &edges, &n_edges))
             n_edges = 0;
         gelos_plot_face(p, it->x, it->n, (const size_t(*)[2])edges, n_edges, it->colours, it->col,
                         it->size, (const char *const *)it->names);

@@ -15,12 +15,12 @@
 struct gelos_plot {
     gelos_canvas *c;
     int width, height;
-    int top_band;               /* pixels kept free for the suptitle */
-    double ox0, oy0, ox1, oy1;  /* current panel, pixels */
-    double ax0, ay0, ax1, ay1;  /* its plotting area, pixels */
+    int top_band;              /* pixels kept free for the suptitle */
+    double ox0, oy0, ox1, oy1; /* current panel, pixels */
+    double ax0, ay0, ax1, ay1; /* its plotting area, pixels */
     double xmin, xmax, ymin, ymax;
     int has_axes;
-    int integer_x;              /* x ticks at whole numbers only (counts) */
+    int integer_x; /* x ticks at whole numbers only (counts) */
 };
 
 static const gelos_rgb INK = {40, 40, 40};
@@ -65,7 +65,10 @@ static void fitted_text(gelos_plot *p, double x, double y, const char *text, dou
     gelos_canvas_text(p->c, x, y, text, size, INK, GELOS_TEXT_CENTER | GELOS_TEXT_TOP);
 }
 
-gelos_canvas *gelos_plot_canvas(gelos_plot *p) { return p->c; }
+gelos_canvas *gelos_plot_canvas(gelos_plot *p)
+{
+    return p->c;
+}
 
 void gelos_plot_suptitle(gelos_plot *p, const char *title)
 {
@@ -256,7 +259,10 @@ void gelos_plot_axes(gelos_plot *p, double xmin, double xmax, double ymin, doubl
     draw_title(p, title);
 }
 
-void gelos_plot_integer_x(gelos_plot *p) { p->integer_x = 1; }
+void gelos_plot_integer_x(gelos_plot *p)
+{
+    p->integer_x = 1;
+}
 
 void gelos_plot_grid(gelos_plot *p)
 {
@@ -376,7 +382,10 @@ void gelos_plot_scatter(gelos_plot *p, const double *x, const double *y, size_t 
     }
 }
 
-static double clampd(double v, double lo, double hi) { return v < lo ? lo : v > hi ? hi : v; }
+static double clampd(double v, double lo, double hi)
+{
+    return v < lo ? lo : v > hi ? hi : v;
+}
 
 void gelos_plot_band(gelos_plot *p, double x0, double x1, gelos_rgb col, double alpha)
 {
@@ -418,16 +427,15 @@ void gelos_plot_hline(gelos_plot *p, double y, gelos_rgb col, int thickness)
         gelos_canvas_line(p->c, p->ax0, py, p->ax1, py, col, thickness);
 }
 
-void gelos_plot_text(gelos_plot *p, double x, double y, const char *text, gelos_rgb col,
-                     int anchor)
+void gelos_plot_text(gelos_plot *p, double x, double y, const char *text, gelos_rgb col, int anchor)
 {
     double px, py;
     gelos_plot_to_px(p, x, y, &px, &py);
     gelos_canvas_text(p->c, px, py, text, TICK_SIZE, col, anchor);
 }
 
-void gelos_plot_legend(gelos_plot *p, const char *const *names, const gelos_rgb *colours,
-                       size_t n, int corner)
+void gelos_plot_legend(gelos_plot *p, const char *const *names, const gelos_rgb *colours, size_t n,
+                       int corner)
 {
     int wmax = 0, w, h, row = 20;
     size_t i;

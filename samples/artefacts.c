@@ -69,17 +69,34 @@ static gelos_status push(synth_artefacts *A, synth_art_kind kind, int m1, int m2
 
 /* face marker indices (face_model.c order) */
 enum {
-    EYE_UL = 8, EYE_LL = 9, EYE_UR = 10, EYE_LR = 11, NOSTRIL_L = 16, CHEEK_R = 19,
-    NASOLAB_L = 20, NASOLAB_R = 21, LIP_UL = 22, LIP_U = 23, LIP_UR = 24, CORNER_L = 25,
-    CORNER_R = 26, LIP_LL = 27, LIP_L = 28, LIP_LR = 29, CHIN = 31, BROW_IL = 2, BROW_ML = 3
+    EYE_UL = 8,
+    EYE_LL = 9,
+    EYE_UR = 10,
+    EYE_LR = 11,
+    NOSTRIL_L = 16,
+    CHEEK_R = 19,
+    NASOLAB_L = 20,
+    NASOLAB_R = 21,
+    LIP_UL = 22,
+    LIP_U = 23,
+    LIP_UR = 24,
+    CORNER_L = 25,
+    CORNER_R = 26,
+    LIP_LL = 27,
+    LIP_L = 28,
+    LIP_LR = 29,
+    CHIN = 31,
+    BROW_IL = 2,
+    BROW_ML = 3
 };
 
 static const int swap_pairs[][2] = {
-    {LIP_LL, LIP_L},   {LIP_L, LIP_LR},       {LIP_UL, LIP_U},         {CORNER_L, LIP_LL},
-    {EYE_UL, EYE_LL},  {EYE_UR, EYE_LR},      {BROW_IL, BROW_ML},      {NOSTRIL_L, NASOLAB_L},
+    {LIP_LL, LIP_L},      {LIP_L, LIP_LR},   {LIP_UL, LIP_U},    {CORNER_L, LIP_LL},
+    {EYE_UL, EYE_LL},     {EYE_UR, EYE_LR},  {BROW_IL, BROW_ML}, {NOSTRIL_L, NASOLAB_L},
     {CHEEK_R, NASOLAB_R}, {CORNER_R, LIP_UR}};
 
-static const int lip_markers[] = {LIP_UL, LIP_U, LIP_UR, CORNER_L, CORNER_R, LIP_LL, LIP_L, LIP_LR, CHIN};
+static const int lip_markers[] = {LIP_UL, LIP_U, LIP_UR, CORNER_L, CORNER_R,
+                                  LIP_LL, LIP_L, LIP_LR, CHIN};
 static const int lid_markers[] = {EYE_UL, EYE_LL, EYE_UR, EYE_LR};
 
 static int near_neutral(const synth_utt *u, size_t first, size_t len)
@@ -183,7 +200,8 @@ gelos_status synth_observe(const synth_plan *p, size_t ui, const synth_latents *
         double dist = 0;
         if (!near_neutral(u, first, len)) {
             for (f = first; f < first + len; f++) {
-                double *xa = gelos_take_xyz(obs, f, (size_t)a), *xb = gelos_take_xyz(obs, f, (size_t)b);
+                double *xa = gelos_take_xyz(obs, f, (size_t)a),
+                       *xb = gelos_take_xyz(obs, f, (size_t)b);
                 double t[3], dd = 0;
                 memcpy(t, xa, sizeof t);
                 memcpy(xa, xb, sizeof t);
@@ -202,7 +220,8 @@ gelos_status synth_observe(const synth_plan *p, size_t ui, const synth_latents *
     for (f = 0; f < n; f++) {
         const double *lat = &L->lat[f * LAT_COUNT];
         double open = synth_clamp((lat[LAT_JAW] - 0.7) / 0.5, 0.0, 1.0);
-        double squint = synth_clamp((0.5 * (lat[LAT_SMILE_L] + lat[LAT_SMILE_R]) - 0.8) / 0.3, 0.0, 1.0);
+        double squint =
+            synth_clamp((0.5 * (lat[LAT_SMILE_L] + lat[LAT_SMILE_R]) - 0.8) / 0.3, 0.0, 1.0);
         if (open > 0)
             for (k = 0; k < sizeof lip_markers / sizeof lip_markers[0]; k++)
                 if (synth_rng_uniform(&r) < 0.0025 * open) {
@@ -249,7 +268,8 @@ gelos_status synth_observe(const synth_plan *p, size_t ui, const synth_latents *
         }
         while (count--) {
             int mm = (int)synth_rng_below(&r, (size_t)nf);
-            size_t len = 1 + synth_rng_below(&r, 3), first = synth_rng_below(&r, n > len ? n - len : 1);
+            size_t len = 1 + synth_rng_below(&r, 3),
+                   first = synth_rng_below(&r, n > len ? n - len : 1);
             double dir[3], nrm, mag = synth_rng_range(&r, 5.0, 30.0);
             int ok = !near_neutral(u, first, len) && first + len <= n;
             do {

@@ -85,7 +85,8 @@ gelos_status synth_audio(const synth_plan *p, size_t ui, const synth_latents *L,
             ph += 2 * M_PI * fcur / rate;
             if (ph > 2 * M_PI)
                 ph -= 2 * M_PI;
-            /* harmonics by the Chebyshev recurrence sin(h x) = 2 cos x sin((h-1) x) - sin((h-2) x) */
+            /* harmonics by the Chebyshev recurrence sin(h x) = 2 cos x sin((h-1) x) - sin((h-2) x)
+             */
             hs1 = sin(ph);
             c2 = 2 * cos(ph);
             hs2 = 0;
@@ -98,7 +99,8 @@ gelos_status synth_audio(const synth_plan *p, size_t ui, const synth_latents *L,
                 voiced += sh / h;
             }
             breath = synth_rng_normal(&r);
-            x[s] += level * env * ((v < 0.3 ? 1.0 : 0.35) * breath + (v < 0.2 ? 0.2 : 1.0) * voiced);
+            x[s] +=
+                level * env * ((v < 0.3 ? 1.0 : 0.35) * breath + (v < 0.2 ? 0.2 : 1.0) * voiced);
         }
     }
     {

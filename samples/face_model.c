@@ -30,42 +30,79 @@
 #include "synth_internal.h"
 
 static const char *const face_names[GELOS_SYNTH_N_FACE] = {
-    "ForeheadL",    "ForeheadR",    "BrowInnerL",   "BrowMidL",     "BrowOuterL",
-    "BrowInnerR",   "BrowMidR",     "BrowOuterR",   "EyelidUpperL", "EyelidLowerL",
-    "EyelidUpperR", "EyelidLowerR", "CheekboneL",   "CheekboneR",   "NoseBridge",
-    "NoseTip",      "NostrilL",     "NostrilR",     "CheekL",       "CheekR",
-    "NasolabialL",  "NasolabialR",  "LipUpperL",    "LipUpper",     "LipUpperR",
-    "MouthCornerL", "MouthCornerR", "LipLowerL",    "LipLower",     "LipLowerR",
-    "JawL",         "Chin",         "JawR"};
+    "ForeheadL",  "ForeheadR",    "BrowInnerL",   "BrowMidL",     "BrowOuterL",   "BrowInnerR",
+    "BrowMidR",   "BrowOuterR",   "EyelidUpperL", "EyelidLowerL", "EyelidUpperR", "EyelidLowerR",
+    "CheekboneL", "CheekboneR",   "NoseBridge",   "NoseTip",      "NostrilL",     "NostrilR",
+    "CheekL",     "CheekR",       "NasolabialL",  "NasolabialR",  "LipUpperL",    "LipUpper",
+    "LipUpperR",  "MouthCornerL", "MouthCornerR", "LipLowerL",    "LipLower",     "LipLowerR",
+    "JawL",       "Chin",         "JawR"};
 
 static const double face_neutral[GELOS_SYNTH_N_FACE][3] = {
-    {24, 52, 90},   {-24, 52, 90},  {15, 24, 93},   {33, 28, 89},   {50, 23, 77},
-    {-15, 24, 93},  {-33, 28, 89},  {-50, 23, 77},  {32, 9, 86},    {32, -3, 85},
-    {-32, 9, 86},   {-32, -3, 85},  {54, -8, 73},   {-54, -8, 73},  {0, 6, 99},
-    {0, -26, 114},  {14, -36, 99},  {-14, -36, 99}, {44, -30, 80},  {-44, -30, 80},
-    {25, -40, 93},  {-25, -40, 93}, {12, -50, 99},  {0, -48, 104},  {-12, -50, 99},
-    {25, -57, 89},  {-25, -57, 89}, {11, -63, 98},  {0, -65, 101},  {-11, -63, 98},
+    {24, 52, 90},   {-24, 52, 90},  {15, 24, 93},   {33, 28, 89},   {50, 23, 77},  {-15, 24, 93},
+    {-33, 28, 89},  {-50, 23, 77},  {32, 9, 86},    {32, -3, 85},   {-32, 9, 86},  {-32, -3, 85},
+    {54, -8, 73},   {-54, -8, 73},  {0, 6, 99},     {0, -26, 114},  {14, -36, 99}, {-14, -36, 99},
+    {44, -30, 80},  {-44, -30, 80}, {25, -40, 93},  {-25, -40, 93}, {12, -50, 99}, {0, -48, 104},
+    {-12, -50, 99}, {25, -57, 89},  {-25, -57, 89}, {11, -63, 98},  {0, -65, 101}, {-11, -63, 98},
     {46, -74, 66},  {0, -88, 95},   {-46, -74, 66}};
 
 /* Headband: four markers on a band above the brows, deliberately
  * asymmetric so the rigid body's identity is unambiguous (as Motive asks). */
-static const char *const band_names[GELOS_SYNTH_N_HEADBAND] = {
-    "Head:Marker1", "Head:Marker2", "Head:Marker3", "Head:Marker4"};
+static const char *const band_names[GELOS_SYNTH_N_HEADBAND] = {"Head:Marker1", "Head:Marker2",
+                                                               "Head:Marker3", "Head:Marker4"};
 static const double band_pos[GELOS_SYNTH_N_HEADBAND][3] = {
     {-8, 76, 84}, {58, 70, 52}, {-60, 68, 48}, {30, 88, 70}};
 
-const char *const *gelos_synth_face_marker_names(void) { return face_names; }
-const double *gelos_synth_face_neutral(void) { return &face_neutral[0][0]; }
-const char *const *gelos_synth_headband_marker_names(void) { return band_names; }
-const double *gelos_synth_headband_positions(void) { return &band_pos[0][0]; }
+const char *const *gelos_synth_face_marker_names(void)
+{
+    return face_names;
+}
+const double *gelos_synth_face_neutral(void)
+{
+    return &face_neutral[0][0];
+}
+const char *const *gelos_synth_headband_marker_names(void)
+{
+    return band_names;
+}
+const double *gelos_synth_headband_positions(void)
+{
+    return &band_pos[0][0];
+}
 
 enum {
-    M_ForeheadL, M_ForeheadR, M_BrowInnerL, M_BrowMidL, M_BrowOuterL, M_BrowInnerR,
-    M_BrowMidR, M_BrowOuterR, M_EyelidUpperL, M_EyelidLowerL, M_EyelidUpperR,
-    M_EyelidLowerR, M_CheekboneL, M_CheekboneR, M_NoseBridge, M_NoseTip, M_NostrilL,
-    M_NostrilR, M_CheekL, M_CheekR, M_NasolabialL, M_NasolabialR, M_LipUpperL, M_LipUpper,
-    M_LipUpperR, M_MouthCornerL, M_MouthCornerR, M_LipLowerL, M_LipLower, M_LipLowerR, M_JawL,
-    M_Chin, M_JawR
+    M_ForeheadL,
+    M_ForeheadR,
+    M_BrowInnerL,
+    M_BrowMidL,
+    M_BrowOuterL,
+    M_BrowInnerR,
+    M_BrowMidR,
+    M_BrowOuterR,
+    M_EyelidUpperL,
+    M_EyelidLowerL,
+    M_EyelidUpperR,
+    M_EyelidLowerR,
+    M_CheekboneL,
+    M_CheekboneR,
+    M_NoseBridge,
+    M_NoseTip,
+    M_NostrilL,
+    M_NostrilR,
+    M_CheekL,
+    M_CheekR,
+    M_NasolabialL,
+    M_NasolabialR,
+    M_LipUpperL,
+    M_LipUpper,
+    M_LipUpperR,
+    M_MouthCornerL,
+    M_MouthCornerR,
+    M_LipLowerL,
+    M_LipLower,
+    M_LipLowerR,
+    M_JawL,
+    M_Chin,
+    M_JawR
 };
 
 typedef struct handle {

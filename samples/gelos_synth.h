@@ -41,12 +41,12 @@ typedef enum gelos_synth_preset {
 
 typedef struct gelos_synth_opts {
     gelos_synth_preset preset;
-    uint64_t seed;          /* same seed, same bytes */
-    unsigned n_utterances;  /* 0 = the preset's count */
-    int write_csv;          /* default 1 */
-    int write_c3d;          /* default 1 */
-    int write_wav;          /* default 1 */
-    unsigned audio_rate;    /* Hz, default 16000 */
+    uint64_t seed;         /* same seed, same bytes */
+    unsigned n_utterances; /* 0 = the preset's count */
+    int write_csv;         /* default 1 */
+    int write_c3d;         /* default 1 */
+    int write_wav;         /* default 1 */
+    unsigned audio_rate;   /* Hz, default 16000 */
 } gelos_synth_opts;
 
 GELOS_API void gelos_synth_opts_default(gelos_synth_opts *o);
@@ -54,8 +54,7 @@ GELOS_API void gelos_synth_opts_default(gelos_synth_opts *o);
 /* Generate a corpus into `out_dir` (created if needed). `progress` may be
  * NULL. Deterministic for a given opts (including seed). */
 GELOS_API gelos_status gelos_synth_corpus(const char *out_dir, const gelos_synth_opts *o,
-                                          gelos_progress_fn progress, void *ud,
-                                          gelos_diag *d);
+                                          gelos_progress_fn progress, void *ud, gelos_diag *d);
 
 /* Default 33-marker face set: names in gelos_synth_face_marker_names(),
  * neutral positions (mm, head frame) in gelos_synth_face_neutral(). */

@@ -42,7 +42,10 @@ void synth_rng_seed(synth_rng *r, uint64_t seed, uint64_t stream)
         r->s[i] = splitmix64(&x);
 }
 
-static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+static uint64_t rotl(uint64_t x, int k)
+{
+    return (x << k) | (x >> (64 - k));
+}
 
 uint64_t synth_rng_next(synth_rng *r)
 {
@@ -58,7 +61,10 @@ uint64_t synth_rng_next(synth_rng *r)
     return result;
 }
 
-double synth_rng_uniform(synth_rng *r) { return (double)(synth_rng_next(r) >> 11) * 0x1.0p-53; }
+double synth_rng_uniform(synth_rng *r)
+{
+    return (double)(synth_rng_next(r) >> 11) * 0x1.0p-53;
+}
 
 double synth_rng_range(synth_rng *r, double lo, double hi)
 {
@@ -85,7 +91,10 @@ size_t synth_rng_below(synth_rng *r, size_t n)
     return n ? (size_t)(synth_rng_uniform(r) * (double)n) % n : 0;
 }
 
-double synth_clamp(double x, double lo, double hi) { return x < lo ? lo : x > hi ? hi : x; }
+double synth_clamp(double x, double lo, double hi)
+{
+    return x < lo ? lo : x > hi ? hi : x;
+}
 
 static double smoothstep(double u)
 {
@@ -113,29 +122,26 @@ typedef struct deck_entry {
     unsigned count; /* per 250 utterances */
 } deck_entry;
 
-static const deck_entry main_deck[] = {
-    {"A", 36}, {"A-B-A", 124}, {"C", 21}, {"C-B-C", 23}};
+static const deck_entry main_deck[] = {{"A", 36}, {"A-B-A", 124}, {"C", 21}, {"C-B-C", 23}};
 
 /* "Other" sequences: 46 per 250 with 116 laughs between them, so the corpus
  * holds the paper's 263 laughs (147 in A-B-A and C-B-C files). */
-static const deck_entry other_deck[] = {
-    {"B", 3},
-    {"A-B", 3},
-    {"B-A", 3},
-    {"C-B-A", 3},
-    {"A-B-C", 3},
-    {"A-B-A-B-A", 6},
-    {"C-B-C-B-C", 3},
-    {"A-B-C-B-A", 3},
-    {"C-B-A-B-A", 2},
-    {"A-B-A-B-A-B-A", 5},
-    {"A-B-A-B-A-B-A-B-A", 5},
-    {"A-B-A-B-A-B-A-B-A-B-A", 4},
-    {"A-B-A-B-A-B-A-B-A-B-A-B-A", 3}};
+static const deck_entry other_deck[] = {{"B", 3},
+                                        {"A-B", 3},
+                                        {"B-A", 3},
+                                        {"C-B-A", 3},
+                                        {"A-B-C", 3},
+                                        {"A-B-A-B-A", 6},
+                                        {"C-B-C-B-C", 3},
+                                        {"A-B-C-B-A", 3},
+                                        {"C-B-A-B-A", 2},
+                                        {"A-B-A-B-A-B-A", 5},
+                                        {"A-B-A-B-A-B-A-B-A", 5},
+                                        {"A-B-A-B-A-B-A-B-A-B-A", 4},
+                                        {"A-B-A-B-A-B-A-B-A-B-A-B-A", 3}};
 
-static const char *const small_deck[12] = {
-    "A", "A", "A-B-A", "A-B-A", "A-B-A", "A-B-A", "A-B-A", "C", "C-B-C", "A-B-A-B-A", "B-A",
-    "A-B-C"};
+static const char *const small_deck[12] = {"A",     "A", "A-B-A", "A-B-A",     "A-B-A", "A-B-A",
+                                           "A-B-A", "C", "C-B-C", "A-B-A-B-A", "B-A",   "A-B-C"};
 
 /* Largest-remainder apportionment of `total` items over counts scaled from
  * `sum` to `total`; ties go to the earlier entry. */
@@ -182,7 +188,10 @@ static void shuffle_uint(synth_rng *r, unsigned *v, size_t n)
     }
 }
 
-static int seq_has_a(const char *s) { return strchr(s, 'A') != NULL; }
+static int seq_has_a(const char *s)
+{
+    return strchr(s, 'A') != NULL;
+}
 
 /* ---- the plan ---------------------------------------------------------------- */
 
@@ -218,7 +227,8 @@ static double plan_laugh(synth_rng *r, synth_laugh *L, double *osc_t)
     L->smile = synth_rng_range(r, 0.7, 1.2);
     L->jaw_mm = 15.0 + 30.0 * synth_clamp(L->intensity * synth_rng_range(r, 0.85, 1.15), 0.0, 1.0);
     L->asym = synth_rng_range(r, -0.45, 0.45);
-    L->brow = synth_rng_uniform(r) < 0.7 ? synth_rng_range(r, 0.1, 0.9) : -synth_rng_range(r, 0.2, 0.8);
+    L->brow =
+        synth_rng_uniform(r) < 0.7 ? synth_rng_range(r, 0.1, 0.9) : -synth_rng_range(r, 0.2, 0.8);
     L->tilt_deg = 5.0 + 15.0 * synth_clamp(0.3 * synth_rng_uniform(r) + 0.7 * L->intensity, 0, 1);
     L->pulse_hz = synth_rng_range(r, 4.0, 5.0);
     L->on_s = synth_rng_range(r, 0.15, 0.5);
@@ -523,8 +533,8 @@ gelos_status synth_plan_make(synth_plan *p, const gelos_synth_opts *o, gelos_dia
     synth_face_model_init(&p->model);
     n = o->n_utterances ? o->n_utterances : (o->preset == GELOS_SYNTH_SMALL ? 12 : 250);
     if (n > 100000)
-        return gelos_diag_set(d, GELOS_ERR_RANGE, NULL, 0, 0, -1,
-                              "%zu utterances: at most 100000", n);
+        return gelos_diag_set(d, GELOS_ERR_RANGE, NULL, 0, 0, -1, "%zu utterances: at most 100000",
+                              n);
     p->n_utt = n;
     p->n_sessions = o->preset == GELOS_SYNTH_SMALL ? 2 : 5;
     if (p->n_sessions > n)
@@ -534,7 +544,8 @@ gelos_status synth_plan_make(synth_plan *p, const gelos_synth_opts *o, gelos_dia
     w.dur = gelos_calloc(n * SYN_MAX_SEG, sizeof *w.dur);
     w.periods = gelos_calloc(n * SYN_MAX_LAUGH * (SYN_MAX_OSC + 1), sizeof *w.periods);
     if (!p->utt || !w.seqs || !w.dur || !w.periods) {
-        st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory planning %zu utterances", n);
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1,
+                            "out of memory planning %zu utterances", n);
         goto done;
     }
     synth_rng_seed(&w.master, o->seed, 0);
@@ -845,12 +856,13 @@ gelos_status synth_latents_make(const synth_plan *p, size_t ui, synth_latents *L
             sn_init(&sn[k], &r, 0.7);
         for (f = g->start; f < g->end; f++) {
             double tf = (double)f / SYN_RATE;
-            double w = smoothstep((double)(f - g->start) / 20.0) *
-                       smoothstep((double)(g->end - f) / 20.0);
+            double w =
+                smoothstep((double)(f - g->start) / 20.0) * smoothstep((double)(g->end - f) / 20.0);
             double *lat = &L->lat[f * LAT_COUNT];
             double common = sn_next(&sn[0], &r);
             lat[LAT_SMILE_L] += w * fabs(mean_smile + sd[0] * common);
-            lat[LAT_SMILE_R] += w * fabs(mean_smile + sd[1] * (0.7 * common + 0.3 * sn_next(&sn[1], &r)));
+            lat[LAT_SMILE_R] +=
+                w * fabs(mean_smile + sd[1] * (0.7 * common + 0.3 * sn_next(&sn[1], &r)));
             lat[LAT_JAW] += w * (0.02 + sd[2] * fabs(sn_next(&sn[2], &r)) +
                                  0.008 * sin(2 * M_PI * tremor_hz * tf + ph));
             cw[f] = w;

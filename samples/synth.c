@@ -70,7 +70,8 @@ static gelos_status clean_take(const synth_plan *p, size_t ui, synth_utt_data *x
         synth_face_pose(&p->model, &x->lat.lat[f * LAT_COUNT], (const double(*)[3])ss->offset,
                         &x->lat.jitter[f * GELOS_SYNTH_N_FACE * 3], face);
         for (m = 0; m < SYN_N_MARKERS; m++) {
-            const double *ph = m < GELOS_SYNTH_N_FACE ? face[m] : &band[(m - GELOS_SYNTH_N_FACE) * 3];
+            const double *ph =
+                m < GELOS_SYNTH_N_FACE ? face[m] : &band[(m - GELOS_SYNTH_N_FACE) * 3];
             double pl[3];
             gelos_quat_rotate(q, ph, pl);
             for (k = 0; k < 3; k++)
@@ -103,8 +104,8 @@ gelos_status synth_utt_generate(const synth_plan *p, size_t ui, synth_utt_data *
     if (st == GELOS_OK)
         st = synth_observe(p, ui, &x->lat, &x->clean, &x->observed, &x->art);
     if (st == GELOS_OK && p->opts.write_wav)
-        st = synth_audio(p, ui, &x->lat, p->opts.audio_rate ? p->opts.audio_rate : 16000,
-                         &x->audio, &x->n_audio);
+        st = synth_audio(p, ui, &x->lat, p->opts.audio_rate ? p->opts.audio_rate : 16000, &x->audio,
+                         &x->n_audio);
     if (st != GELOS_OK) {
         gelos_diag_set(d, st, NULL, 0, 0, -1, "utterance %s: %s", u->name, gelos_status_str(st));
         synth_utt_data_free(x);
@@ -122,8 +123,8 @@ typedef struct corpus_job {
     synth_utt_summary *sum;
     pthread_mutex_t lock;
     pthread_cond_t cond;
-    size_t next;        /* next utterance to take */
-    size_t *done_flag;  /* [n_utt] 1 when written */
+    size_t next;       /* next utterance to take */
+    size_t *done_flag; /* [n_utt] 1 when written */
     int failed, cancelled;
     gelos_status st;
     gelos_diag diag;

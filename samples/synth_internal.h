@@ -44,9 +44,22 @@ double synth_clamp(double x, double lo, double hi);
 /* ---- latent actions ------------------------------------------------------ */
 
 enum {
-    LAT_SMILE_L, LAT_SMILE_R, LAT_JAW, LAT_BROW_UP, LAT_BROW_DOWN, LAT_STRETCH_L,
-    LAT_STRETCH_R, LAT_FUNNEL, LAT_UPPERLIP, LAT_NOSE, LAT_CHINRAISE, LAT_LIDTIGHT,
-    LAT_DEPRESS_L, LAT_DEPRESS_R, LAT_BLINK, LAT_COUNT
+    LAT_SMILE_L,
+    LAT_SMILE_R,
+    LAT_JAW,
+    LAT_BROW_UP,
+    LAT_BROW_DOWN,
+    LAT_STRETCH_L,
+    LAT_STRETCH_R,
+    LAT_FUNNEL,
+    LAT_UPPERLIP,
+    LAT_NOSE,
+    LAT_CHINRAISE,
+    LAT_LIDTIGHT,
+    LAT_DEPRESS_L,
+    LAT_DEPRESS_R,
+    LAT_BLINK,
+    LAT_COUNT
 };
 
 /* ---- face geometry (face_model.c) ----------------------------------------- */
@@ -78,22 +91,22 @@ typedef struct synth_segment {
 } synth_segment;
 
 typedef struct synth_laugh {
-    size_t seg;           /* index of its B segment */
-    double intensity;     /* 0.35..1: jaw opening, pulse strength, tilt */
-    double smile;         /* smile amplitude factor, 0.7..1.2 (corners 7-12 mm) */
-    double jaw_mm;        /* lower-lip displacement at full opening, 15..45 */
-    double asym;          /* mean left/right smile asymmetry, -0.35..0.35 */
-    double brow;          /* brow raise (>0) or lowering (<0) factor */
-    double tilt_deg;      /* backward head tilt, 5..20 */
-    double pulse_hz;      /* 4..5 */
-    double on_s, off_s;   /* onset and offset ramps, seconds */
-    unsigned n_osc;       /* head oscillations (periods) */
+    size_t seg;                  /* index of its B segment */
+    double intensity;            /* 0.35..1: jaw opening, pulse strength, tilt */
+    double smile;                /* smile amplitude factor, 0.7..1.2 (corners 7-12 mm) */
+    double jaw_mm;               /* lower-lip displacement at full opening, 15..45 */
+    double asym;                 /* mean left/right smile asymmetry, -0.35..0.35 */
+    double brow;                 /* brow raise (>0) or lowering (<0) factor */
+    double tilt_deg;             /* backward head tilt, 5..20 */
+    double pulse_hz;             /* 4..5 */
+    double on_s, off_s;          /* onset and offset ramps, seconds */
+    unsigned n_osc;              /* head oscillations (periods) */
     size_t osc[SYN_MAX_OSC + 1]; /* frames of the n_osc+1 pitch minima */
 } synth_laugh;
 
 typedef struct synth_utt {
     char name[24];
-    char seq[64]; /* "A-B-A" */
+    char seq[64];     /* "A-B-A" */
     unsigned session; /* 1-based */
     size_t n_frames;
     size_t n_seg;
@@ -105,12 +118,12 @@ typedef struct synth_utt {
 } synth_utt;
 
 typedef struct synth_session {
-    size_t host;              /* utterance holding the neutral frame */
+    size_t host; /* utterance holding the neutral frame */
     long neutral_frame;
     double offset[GELOS_SYNTH_N_FACE][3]; /* marker-placement offsets, mm */
-    double noise_mm;          /* sensor noise sigma */
-    double base_pos[3];       /* head rest position in the lab, mm */
-    double base_euler[3];     /* head rest yaw, pitch, roll, degrees */
+    double noise_mm;                      /* sensor noise sigma */
+    double base_pos[3];                   /* head rest position in the lab, mm */
+    double base_euler[3];                 /* head rest yaw, pitch, roll, degrees */
 } synth_session;
 
 typedef struct synth_plan {
@@ -130,7 +143,6 @@ const char *synth_class_name(synth_class c);
 
 /* ---- per-utterance latent trajectories ----------------------------------- */
 
-
 typedef struct synth_pulse {
     double t;     /* seconds of the jaw peak */
     double width; /* seconds */
@@ -138,16 +150,16 @@ typedef struct synth_pulse {
 } synth_pulse;
 
 typedef struct synth_blink {
-    size_t onset;  /* frame */
-    size_t len;    /* frames */
+    size_t onset; /* frame */
+    size_t len;   /* frames */
 } synth_blink;
 
 typedef struct synth_latents {
     size_t n;
-    double *lat;        /* [n][LAT_COUNT] */
-    double *jitter;     /* [n][33][3] mm: soft-tissue motion no action explains */
-    double *euler;      /* [n][3] head yaw, pitch, roll, degrees */
-    double *pos;        /* [n][3] head position in the lab, mm */
+    double *lat;    /* [n][LAT_COUNT] */
+    double *jitter; /* [n][33][3] mm: soft-tissue motion no action explains */
+    double *euler;  /* [n][3] head yaw, pitch, roll, degrees */
+    double *pos;    /* [n][3] head position in the lab, mm */
     size_t n_pulse, cap_pulse;
     synth_pulse *pulse;
     size_t n_blink, cap_blink;
@@ -160,7 +172,11 @@ void synth_latents_free(synth_latents *L);
 /* ---- observation and artefacts (artefacts.c) ------------------------------ */
 
 typedef enum synth_art_kind {
-    ART_NOISE, ART_DROPOUT, ART_SPIKE, ART_SWAP, ART_FACE_LOST
+    ART_NOISE,
+    ART_DROPOUT,
+    ART_SPIKE,
+    ART_SWAP,
+    ART_FACE_LOST
 } synth_art_kind;
 
 typedef struct synth_artefact {
@@ -198,8 +214,7 @@ typedef struct synth_utt_data {
     size_t n_audio;
 } synth_utt_data;
 
-gelos_status synth_utt_generate(const synth_plan *p, size_t u, synth_utt_data *out,
-                                gelos_diag *d);
+gelos_status synth_utt_generate(const synth_plan *p, size_t u, synth_utt_data *out, gelos_diag *d);
 void synth_utt_data_free(synth_utt_data *x);
 
 /* Write the per-utterance files (csv, wav, c3d, labels, clean c3d). */
@@ -209,11 +224,11 @@ gelos_status synth_write_utt(const char *dir, const synth_plan *p, size_t u,
  * summaries collected during generation. */
 typedef struct synth_utt_summary {
     size_t n_blink;
-    synth_blink *blink;   /* owned */
-    synth_artefacts art;  /* owned */
+    synth_blink *blink;  /* owned */
+    synth_artefacts art; /* owned */
 } synth_utt_summary;
-gelos_status synth_write_truth(const char *dir, const synth_plan *p,
-                               const synth_utt_summary *sum, gelos_diag *d);
+gelos_status synth_write_truth(const char *dir, const synth_plan *p, const synth_utt_summary *sum,
+                               gelos_diag *d);
 
 /* Truth label files of one utterance (gelos_htk_lab from io/gelos_htk.h;
  * declared as an incomplete type so this header needs no io include). */

@@ -196,7 +196,8 @@ static gelos_status write_manifest(const char *path, const synth_plan *p,
     gelos_json_int(&j, "total_frames", (long long)p->total_frames);
     gelos_json_numf(&j, "duration_s", (double)p->total_frames / SYN_RATE, 10);
     gelos_json_str(&j, "rigid_body", "Head");
-    gelos_json_str(&j, "head_frame", "origin at the head centre; X subject's left, Y up, Z forward; mm");
+    gelos_json_str(&j, "head_frame",
+                   "origin at the head centre; X subject's left, Y up, Z forward; mm");
     gelos_json_begin_array(&j, "face_markers");
     for (m = 0; m < GELOS_SYNTH_N_FACE; m++) {
         gelos_json_begin_object(&j, NULL);
@@ -370,7 +371,8 @@ static gelos_status write_mlfs(const char *dir, const synth_plan *p, gelos_diag 
     for (pass = 0; pass < 2 && st == GELOS_OK; pass++) {
         for (i = 0; i < p->n_utt && st == GELOS_OK; i++) {
             names[i] = p->utt[i].name;
-            st = pass == 0 ? synth_face_lab(&p->utt[i], &labs[i]) : synth_head_lab(&p->utt[i], &labs[i]);
+            st = pass == 0 ? synth_face_lab(&p->utt[i], &labs[i])
+                           : synth_head_lab(&p->utt[i], &labs[i]);
         }
         if (st != GELOS_OK) {
             st = gelos_diag_set(d, st, dir, 0, 0, -1, "out of memory");
@@ -391,8 +393,8 @@ out:
     return st;
 }
 
-gelos_status synth_write_truth(const char *dir, const synth_plan *p,
-                               const synth_utt_summary *sum, gelos_diag *d)
+gelos_status synth_write_truth(const char *dir, const synth_plan *p, const synth_utt_summary *sum,
+                               gelos_diag *d)
 {
     char *path;
     gelos_status st;

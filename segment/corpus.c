@@ -123,7 +123,7 @@ static gelos_status fit_mask(const gelos_corpus_data *sd, const gelos_segment_op
 
 static void name_dims(gelos_pca_model *m, const gelos_corpus_data *sd, int head)
 {
-    static const char *const hn[6] = {"head.tx", "head.ty", "head.tz",
+    static const char *const hn[6] = {"head.tx",  "head.ty",    "head.tz",
                                       "head.yaw", "head.pitch", "head.roll"};
     size_t j;
     for (j = 0; j < m->dim; j++) {
@@ -381,15 +381,15 @@ static gelos_status write_dumps(seg_result *r, const double *pc12, const uint8_t
     gelos_status st = gelos_mkdirs(dir, d);
     if (st)
         return st;
-#define DUMP(name, X, rows, cols)                                                     \
-    do {                                                                              \
-        gelos_free(p);                                                                \
-        if (!(p = gelos_asprintf("%s/%s", dir, name))) {                              \
-            st = GELOS_ERR_NOMEM;                                                     \
-            goto done;                                                                \
-        }                                                                             \
-        if ((st = gelos_segment_dump(p, X, rows, cols, d)))                           \
-            goto done;                                                                \
+#define DUMP(name, X, rows, cols)                                                                  \
+    do {                                                                                           \
+        gelos_free(p);                                                                             \
+        if (!(p = gelos_asprintf("%s/%s", dir, name))) {                                           \
+            st = GELOS_ERR_NOMEM;                                                                  \
+            goto done;                                                                             \
+        }                                                                                          \
+        if ((st = gelos_segment_dump(p, X, rows, cols, d)))                                        \
+            goto done;                                                                             \
     } while (0)
     DUMP("face.f64", sd->face, sd->n, sd->face_dim);
     DUMP("head.f64", sd->head, sd->n, 6);
@@ -721,8 +721,7 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
     r.sd = &sd;
     if (o->gmm.k != 3)
         return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                              "the classes A, B, C need a GMM of 3 components, not %zu",
-                              o->gmm.k);
+                              "the classes A, B, C need a GMM of 3 components, not %zu", o->gmm.k);
     if (!(r.out_dir = gelos_asprintf("%s/segment", corpus_dir)))
         return seg_nomem(d);
 
@@ -762,7 +761,8 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
         if (!(r.cls[v] = gelos_mallocarray(sd.n ? sd.n : 1, 1)))
             goto nomem;
     if ((st = frame_scores(&r, use, joint, score, post, comp, d)) ||
-        (o->refine_k >= 2 && o->refine_k <= 64 && (st = fit_refined(&r, pc12, n_use, &rscore, d))) ||
+        (o->refine_k >= 2 && o->refine_k <= 64 &&
+         (st = fit_refined(&r, pc12, n_use, &rscore, d))) ||
         (st = label_corpus(&r, score, rscore, post, &prov, d)))
         goto done;
     r.seconds[3] = lap(&t0);

@@ -32,13 +32,13 @@ extern "C" {
 /* ---- GMM ----------------------------------------------------------------- */
 
 typedef struct gelos_gmm_opts {
-    size_t k;           /* components, default 3 */
-    unsigned n_init;    /* restarts, default 10; the best lower bound is kept */
-    unsigned max_iter;  /* EM iterations per restart, default 500 */
-    double tol;         /* stop when the mean log-likelihood gains less, default 1e-6 */
-    double reg_covar;   /* added to covariance diagonals, default 1e-6 */
-    uint64_t seed;      /* default 1 */
-    unsigned threads;   /* restarts run in parallel; 0 = one per core (default) */
+    size_t k;          /* components, default 3 */
+    unsigned n_init;   /* restarts, default 10; the best lower bound is kept */
+    unsigned max_iter; /* EM iterations per restart, default 500 */
+    double tol;        /* stop when the mean log-likelihood gains less, default 1e-6 */
+    double reg_covar;  /* added to covariance diagonals, default 1e-6 */
+    uint64_t seed;     /* default 1 */
+    unsigned threads;  /* restarts run in parallel; 0 = one per core (default) */
 } gelos_gmm_opts;
 
 #define GELOS_GMM_MAX_THREADS 16
@@ -49,14 +49,14 @@ GELOS_API void gelos_gmm_opts_default(gelos_gmm_opts *o);
  * gelos_gmm_free. */
 typedef struct gelos_gmm {
     size_t k, dim;
-    double *weights;     /* [k] */
-    double *means;       /* [k][dim] */
-    double *covs;        /* [k][dim][dim] */
-    double *chol;        /* [k][dim][dim] lower Cholesky factors of covs */
-    double lower_bound;  /* mean log-likelihood per frame of the kept fit */
-    unsigned n_iter;     /* EM iterations of the kept fit */
+    double *weights;    /* [k] */
+    double *means;      /* [k][dim] */
+    double *covs;       /* [k][dim][dim] */
+    double *chol;       /* [k][dim][dim] lower Cholesky factors of covs */
+    double lower_bound; /* mean log-likelihood per frame of the kept fit */
+    unsigned n_iter;    /* EM iterations of the kept fit */
     int converged;
-    unsigned best_init;  /* restart that was kept, 0-based */
+    unsigned best_init; /* restart that was kept, 0-based */
 } gelos_gmm;
 
 GELOS_API void gelos_gmm_free(gelos_gmm *g);
@@ -70,8 +70,8 @@ GELOS_API gelos_status gelos_kmeanspp(const double *X, size_t n, size_t dim, siz
  * reg_covar * I and equal weights (scikit-learn's 'k-means++' start), then
  * EM to tol. Deterministic for a given seed, whatever the number of
  * threads. `g` is overwritten. */
-GELOS_API gelos_status gelos_gmm_fit(const double *X, size_t n, size_t dim,
-                                     const gelos_gmm_opts *o, gelos_gmm *g, gelos_diag *d);
+GELOS_API gelos_status gelos_gmm_fit(const double *X, size_t n, size_t dim, const gelos_gmm_opts *o,
+                                     gelos_gmm *g, gelos_diag *d);
 
 /* log(w_k) + log N(x_i | mu_k, S_k): out[n][k]. */
 GELOS_API void gelos_gmm_log_joint(const gelos_gmm *g, const double *X, size_t n, double *out);
@@ -105,8 +105,8 @@ GELOS_API gelos_status gelos_gmm_map_classes_near(const gelos_gmm *g, int *cls_o
 /* Class scores from component log joints: score[n][3] = log-sum-exp of
  * joint[n][k] over the components of each class (-1e300 for a class with
  * no component). */
-GELOS_API void gelos_gmm_class_scores(const double *joint, size_t n, size_t k,
-                                      const int *cls_of, double *score);
+GELOS_API void gelos_gmm_class_scores(const double *joint, size_t n, size_t k, const int *cls_of,
+                                      double *score);
 
 /* Most probable class path with a penalty (nats) for every change of
  * class: maximises sum_t score[t][cls_t] - penalty * #changes. score is
@@ -115,8 +115,8 @@ GELOS_API gelos_status gelos_seg_viterbi(const double *score, size_t n, double p
                                          uint8_t *path);
 /* The same with a penalty for each change of class: penalty[9], row-major
  * penalty[from * 3 + to] (the diagonal is not used). */
-GELOS_API gelos_status gelos_seg_viterbi_pairs(const double *score, size_t n,
-                                               const double *penalty, uint8_t *path);
+GELOS_API gelos_status gelos_seg_viterbi_pairs(const double *score, size_t n, const double *penalty,
+                                               uint8_t *path);
 
 /* Minimum run length: repeatedly the shortest run under min_frames is
  * given to the neighbour whose class scores it best (score [n][3] of log
@@ -128,11 +128,11 @@ GELOS_API void gelos_seg_min_duration(uint8_t *cls, size_t n, const double *scor
 /* ---- scoring against ground truth ----------------------------------------- */
 
 typedef struct gelos_segment_score_result {
-    size_t n_takes;        /* takes scored (present in both folders) */
-    size_t n_missing;      /* takes of the labels folder with no truth file */
+    size_t n_takes;   /* takes scored (present in both folders) */
+    size_t n_missing; /* takes of the labels folder with no truth file */
     size_t n_frames;
     size_t n_frames_agree;
-    size_t n_seq_correct;  /* takes whose class sequence equals the truth's */
+    size_t n_seq_correct;     /* takes whose class sequence equals the truth's */
     double frame_agreement;   /* n_frames_agree / n_frames */
     double sequence_accuracy; /* n_seq_correct / n_takes */
     size_t confusion[3][3];   /* [truth][found] frames */
@@ -159,19 +159,19 @@ typedef enum gelos_smoothing {
 
 typedef struct gelos_segment_opts {
     gelos_corpus_source source;
-    const char *const *subset;  /* fit PCA and GMM on these takes only (NULL: all) */
+    const char *const *subset; /* fit PCA and GMM on these takes only (NULL: all) */
     size_t n_subset;
     gelos_gmm_opts gmm;
-    gelos_smoothing smoothing;  /* default refined */
-    double switch_penalty;      /* nats per class change, default 300 */
-    double neutral_penalty;     /* nats per change between A and C in the refined
-                                 * labels, default 3000: both are neutral poses, and the
-                                 * paper's sequences (A-B-A, C-B-C, ...) change between
-                                 * them only across a laugh */
-    double min_duration;        /* seconds, default 0.3 (0: no minimum) */
-    size_t refine_k;            /* components of the refined GMM, default 4 (0: off); it
-                                 * is fitted like gmm but with at most 3 restarts,
-                                 * 200 iterations and tol >= 1e-4 */
+    gelos_smoothing smoothing; /* default refined */
+    double switch_penalty;     /* nats per class change, default 300 */
+    double neutral_penalty;    /* nats per change between A and C in the refined
+                                * labels, default 3000: both are neutral poses, and the
+                                * paper's sequences (A-B-A, C-B-C, ...) change between
+                                * them only across a laugh */
+    double min_duration;       /* seconds, default 0.3 (0: no minimum) */
+    size_t refine_k;           /* components of the refined GMM, default 4 (0: off); it
+                                * is fitted like gmm but with at most 3 restarts,
+                                * 200 iterations and tol >= 1e-4 */
     /* Review flags. A take is flagged when its sequence is unusual (not one
      * neutral class alternating with B, as A, A-B-A, C-B-C-B-C, and seen
      * fewer than rare_count times in the corpus) or when one of its
@@ -179,25 +179,25 @@ typedef struct gelos_segment_opts {
      * C below flag_margin nats per frame. On the full synthetic corpus
      * these defaults flag about 1 take in 7 and catch nearly every wrong
      * sequence (bench/README.md). */
-    size_t rare_count;          /* default 10 */
-    double flag_margin;         /* nats per frame, default 3 */
-    double uncertain_posterior; /* for the report: a frame is uncertain below this GMM
-                                 * posterior, default 0.9 */
-    size_t n_test;              /* takes of the test split, default 19 */
-    uint64_t split_seed;        /* default 1 */
-    int pictures;               /* describe the pictures, default 1 */
+    size_t rare_count;             /* default 10 */
+    double flag_margin;            /* nats per frame, default 3 */
+    double uncertain_posterior;    /* for the report: a frame is uncertain below this GMM
+                                    * posterior, default 0.9 */
+    size_t n_test;                 /* takes of the test split, default 19 */
+    uint64_t split_seed;           /* default 1 */
+    int pictures;                  /* describe the pictures, default 1 */
     gelos_figure_sink figure_sink; /* draws them (render's gelos_figure_sink_png writes
                                     * PNGs); NULL, the default: no pictures */
     void *figure_ud;
-    const char *truth_dir;      /* score against DIR/<utt>.face.lab when set */
-    const char *dump_dir;       /* write the matrices (see gelos_segment_dump) when set */
+    const char *truth_dir; /* score against DIR/<utt>.face.lab when set */
+    const char *dump_dir;  /* write the matrices (see gelos_segment_dump) when set */
 } gelos_segment_opts;
 
 GELOS_API void gelos_segment_opts_default(gelos_segment_opts *o);
 
 /* One way of turning GMM classes into labels, scored when truth is given. */
 typedef struct gelos_segment_variant_score {
-    const char *name;            /* "gmm", "gmm+min", "viterbi", "viterbi+min", "refined" */
+    const char *name; /* "gmm", "gmm+min", "viterbi", "viterbi+min", "refined" */
     double frame_agreement;
     double sequence_accuracy;
     size_t n_seq_correct;
@@ -205,19 +205,19 @@ typedef struct gelos_segment_variant_score {
 
 typedef struct gelos_segment_summary {
     size_t n_takes, n_frames, face_dim;
-    double face_cumvar[10];      /* cumulative explained variance, PCs 1..10 */
+    double face_cumvar[10]; /* cumulative explained variance, PCs 1..10 */
     double head_cumvar[6];
     double head_rot_scale;
-    double rmse_face[11];        /* RMSE(0..10), mm */
+    double rmse_face[11]; /* RMSE(0..10), mm */
     double gmm_lower_bound;
     unsigned gmm_iter;
-    int cls_of[3];               /* class of each GMM component */
+    int cls_of[3]; /* class of each GMM component */
     size_t seq_count[GELOS_N_SEQ];
     size_t n_flagged;
     size_t n_test;
-    int scored;                  /* truth was given */
+    int scored; /* truth was given */
     gelos_segment_variant_score variants[5];
-    int chosen_variant;          /* the variant written to labels/ */
+    int chosen_variant; /* the variant written to labels/ */
     double seconds_load, seconds_pca, seconds_gmm, seconds_label, seconds_report;
 } gelos_segment_summary;
 

@@ -44,7 +44,10 @@ static void rng_seed(rng *r, uint64_t seed, uint64_t stream)
         r->s[i] = splitmix64(&x);
 }
 
-static uint64_t rotl(uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+static uint64_t rotl(uint64_t x, int k)
+{
+    return (x << k) | (x >> (64 - k));
+}
 
 static uint64_t rng_next(rng *r)
 {
@@ -58,7 +61,10 @@ static uint64_t rng_next(rng *r)
     return res;
 }
 
-static double rng_uniform(rng *r) { return (double)(rng_next(r) >> 11) * 0x1.0p-53; }
+static double rng_uniform(rng *r)
+{
+    return (double)(rng_next(r) >> 11) * 0x1.0p-53;
+}
 
 /* ---- k-means++ ----------------------------------------------------------- */
 
@@ -87,10 +93,16 @@ static size_t search_cum(const double *cum, size_t n, double v)
     return lo < n ? lo : n - 1;
 }
 
-static size_t kmeanspp_trials(size_t k) { return 2 + (size_t)floor(log((double)k)); }
+static size_t kmeanspp_trials(size_t k)
+{
+    return 2 + (size_t)floor(log((double)k));
+}
 
 /* Doubles of work space kmeanspp_in needs. */
-static size_t kmeanspp_work_size(size_t n, size_t k) { return n * (2 + kmeanspp_trials(k)); }
+static size_t kmeanspp_work_size(size_t n, size_t k)
+{
+    return n * (2 + kmeanspp_trials(k));
+}
 
 /* gelos_kmeanspp in the caller's work space (kmeanspp_work_size doubles),
  * so that restarts do not map and unmap large blocks, whose TLB shootdowns
@@ -297,13 +309,17 @@ double gelos_gmm_posteriors(double *logp, size_t n, size_t k)
 /* The branch-free e^x of core/gelos_numeric.h, inlined into each clone. */
 #define exp_nonpos gelos_exp_nonpos
 
-double seg_exp_nonpos(double x) { return exp_nonpos(x); }
+double seg_exp_nonpos(double x)
+{
+    return exp_nonpos(x);
+}
 
 typedef struct em2d {
     size_t k;
-    double base[EM_FAST_K];               /* log w - log(2 pi) - log det L */
+    double base[EM_FAST_K];                /* log w - log(2 pi) - log det L */
     double mu0[EM_FAST_K], mu1[EM_FAST_K]; /* means */
-    double il00[EM_FAST_K], l10[EM_FAST_K], il11[EM_FAST_K]; /* Cholesky factor, diagonal inverted */
+    double il00[EM_FAST_K], l10[EM_FAST_K],
+        il11[EM_FAST_K]; /* Cholesky factor, diagonal inverted */
 } em2d;
 
 /* nb <= EM_BLOCK frames of X[nb][2]: adds each component's r, r x0, r x1,
@@ -470,7 +486,8 @@ static double em_iteration(gelos_gmm *g, const double *X, size_t n, double reg, 
     }
     for (c = 0; c < k; c++) {
         const double *st = stats + c * per;
-        double nk = st[0] + 10 * DBL_EPSILON, *mu = g->means + c * dim, *S = g->covs + c * dim * dim;
+        double nk = st[0] + 10 * DBL_EPSILON, *mu = g->means + c * dim,
+               *S = g->covs + c * dim * dim;
         for (a = 0; a < dim; a++)
             mu[a] = st[1 + a] / nk;
         for (a = 0; a < dim; a++) {
@@ -502,8 +519,8 @@ typedef struct fit_job {
     const double *X;
     size_t n, dim;
     const gelos_gmm_opts *o;
-    unsigned first, step;  /* restarts first, first + step, ... */
-    gelos_gmm best;        /* the best of this worker's restarts */
+    unsigned first, step; /* restarts first, first + step, ... */
+    gelos_gmm best;       /* the best of this worker's restarts */
     int have;
     gelos_status st;
 } fit_job;

@@ -104,8 +104,10 @@ static void face_box(const double *xyz, size_t n, double box[4])
 static gelos_status modes_picture(const seg_result *r, gelos_diag *d)
 {
     const gelos_corpus_data *sd = r->sd;
-    size_t nm = sd->n_markers, fd = sd->face_dim, n = sd->n, pcs = r->face.n_comp < 4 ? r->face.n_comp : 4;
-    double *tmp = NULL, *faces = NULL, *delta = NULL, q[4][4], box[4] = {INFINITY, -INFINITY, INFINITY, -INFINITY};
+    size_t nm = sd->n_markers, fd = sd->face_dim, n = sd->n,
+           pcs = r->face.n_comp < 4 ? r->face.n_comp : 4;
+    double *tmp = NULL, *faces = NULL, *delta = NULL, q[4][4],
+           box[4] = {INFINITY, -INFINITY, INFINITY, -INFINITY};
     size_t c, j, i;
     gelos_figure f;
     gelos_status st;
@@ -133,7 +135,8 @@ static gelos_status modes_picture(const seg_result *r, gelos_diag *d)
             s[c] = q[c][j];
             /* only component c: x = mean + s_c v_c */
             for (i = 0; i < fd; i++)
-                delta[i] = (r->face.mean[i] + s[c] * r->face.components[c * fd + i]) / r->face.scale[i];
+                delta[i] =
+                    (r->face.mean[i] + s[c] * r->face.components[c * fd + i]) / r->face.scale[i];
             for (i = 0; i < fd; i++)
                 fc[i] = sd->neutral[i] + delta[i];
             {
@@ -266,11 +269,15 @@ static gelos_status gmm_picture(const seg_result *r, gelos_diag *d)
         gelos_free(t);
     }
     if (step > 1)
-        snprintf(title, sizeof title, "GMM on face PC1-PC2: %zu frames (every %zuth shown), "
-                 "frame-wise classes, 2-sd ellipses", n, step);
+        snprintf(title, sizeof title,
+                 "GMM on face PC1-PC2: %zu frames (every %zuth shown), "
+                 "frame-wise classes, 2-sd ellipses",
+                 n, step);
     else
-        snprintf(title, sizeof title, "GMM on face PC1-PC2: %zu frames, frame-wise classes, "
-                 "2-sd ellipses", n);
+        snprintf(title, sizeof title,
+                 "GMM on face PC1-PC2: %zu frames, frame-wise classes, "
+                 "2-sd ellipses",
+                 n);
     {
         double px = 0.05 * (xr[1] - xr[0]), py = 0.05 * (yr[1] - yr[0]);
         gelos_fig_axes(&f, xr[0] - px, xr[1] + px, yr[0] - py, yr[1] + py, "face PC1", "face PC2",
@@ -281,7 +288,8 @@ static gelos_status gmm_picture(const seg_result *r, gelos_diag *d)
     for (k = 0; k < r->gmm.k; k++) {
         const double *S = r->gmm.covs + 4 * k, *mu = r->gmm.means + 2 * k;
         double tr = S[0] + S[3], det = S[0] * S[3] - S[1] * S[2];
-        double l1 = tr / 2 + sqrt(fmax(0, tr * tr / 4 - det)), l2 = tr / 2 - sqrt(fmax(0, tr * tr / 4 - det));
+        double l1 = tr / 2 + sqrt(fmax(0, tr * tr / 4 - det)),
+               l2 = tr / 2 - sqrt(fmax(0, tr * tr / 4 - det));
         double ang = 0.5 * atan2(2 * S[1], S[0] - S[3]), ex[73], ey[73];
         size_t q;
         for (q = 0; q <= 72; q++) {
@@ -324,7 +332,7 @@ static gelos_status examples_picture(const seg_result *r, gelos_diag *d)
         for (i = 0; i < sd->n_takes && np < 4; i++) {
             const seg_take *t = &r->takes[i];
             int cat = gelos_seq_category(t->seq[r->chosen]), want, q, dup = 0;
-            want = pass == 0 ? cat == GELOS_SEQ_ABA
+            want = pass == 0   ? cat == GELOS_SEQ_ABA
                    : pass == 1 ? cat == GELOS_SEQ_CBC
                    : pass == 2 ? (t->has_truth && !t->correct[r->chosen])
                                : (t->flag_rare || t->flag_uncertain);
@@ -344,7 +352,8 @@ static gelos_status examples_picture(const seg_result *r, gelos_diag *d)
     for (i = 0; i < np; i++) {
         size_t a = sd->offset[pick[i]], n = sd->offset[pick[i] + 1] - a, s;
         double rate = sd->rates[pick[i]], lo = INFINITY, hi = -INFINITY;
-        double *tx = gelos_mallocarray(n ? n : 1, sizeof *tx), *y1 = gelos_mallocarray(n ? n : 1, sizeof *y1),
+        double *tx = gelos_mallocarray(n ? n : 1, sizeof *tx),
+               *y1 = gelos_mallocarray(n ? n : 1, sizeof *y1),
                *y2 = gelos_mallocarray(n ? n : 1, sizeof *y2);
         char title[256];
         const seg_take *t = &r->takes[pick[i]];

@@ -8,12 +8,13 @@
 #include "gelos_manifest.h"
 #include "segment_internal.h"
 
-static const char *const variant_name[SEG_N_VARIANTS] = {"gmm", "gmm+min", "viterbi",
-                                                         "viterbi+min", "refined"};
+static const char *const variant_name[SEG_N_VARIANTS] = {"gmm", "gmm+min", "viterbi", "viterbi+min",
+                                                         "refined"};
 static const char *const variant_desc[SEG_N_VARIANTS] = {
     "frame-wise GMM classes (the paper)", "GMM classes + minimum duration (the paper's rule)",
     "Viterbi smoothing (switching penalty)", "Viterbi smoothing + minimum duration",
-    "refined GMM (more components, 'near A' naming) + Viterbi (A-C changes dearer) + minimum duration"};
+    "refined GMM (more components, 'near A' naming) + Viterbi (A-C changes dearer) + minimum "
+    "duration"};
 
 static double cumvar(const gelos_pca_model *m, size_t k)
 {
@@ -39,8 +40,10 @@ static void class_components(const seg_result *r, size_t comp[3])
  * above 0.6 below D = 0.5. */
 static const char *separation_words(double dist)
 {
-    return !(dist == dist) ? "unknown" : dist >= 2.0 ? "well apart" : dist >= 0.5 ? "overlapping"
-                                                                                 : "mixed";
+    return !(dist == dist) ? "unknown"
+           : dist >= 2.0   ? "well apart"
+           : dist >= 0.5   ? "overlapping"
+                           : "mixed";
 }
 
 /* The three markers PC1 moves most (Fig. 8's column), as "a, b, c". */
@@ -589,8 +592,7 @@ static gelos_status record_split(const seg_result *r, gelos_diag *d)
 
 typedef void (*writer_fn)(FILE *f, const seg_result *r);
 
-static gelos_status write_with(const seg_result *r, const char *name, writer_fn fn,
-                               gelos_diag *d)
+static gelos_status write_with(const seg_result *r, const char *name, writer_fn fn, gelos_diag *d)
 {
     gelos_afile *af;
     gelos_status st;
@@ -645,10 +647,9 @@ gelos_status seg_prov_begin(seg_result *r, gelos_prov **p, gelos_diag *d)
         "min_duration=%.17g refine_k=%zu rare_count=%zu flag_margin=%.17g "
         "uncertain_posterior=%.17g n_test=%zu split_seed=%llu subset=%zu",
         (int)o->source, o->gmm.k, o->gmm.n_init, o->gmm.max_iter, o->gmm.tol, o->gmm.reg_covar,
-        (unsigned long long)o->gmm.seed, (int)o->smoothing, o->switch_penalty,
-        o->neutral_penalty, o->min_duration, o->refine_k, o->rare_count, o->flag_margin,
-        o->uncertain_posterior, o->n_test, (unsigned long long)o->split_seed,
-        o->subset ? o->n_subset : 0);
+        (unsigned long long)o->gmm.seed, (int)o->smoothing, o->switch_penalty, o->neutral_penalty,
+        o->min_duration, o->refine_k, o->rare_count, o->flag_margin, o->uncertain_posterior,
+        o->n_test, (unsigned long long)o->split_seed, o->subset ? o->n_subset : 0);
     for (i = 0; text && o->subset && i < o->n_subset; i++) {
         char *t = gelos_asprintf("%s%s%s", text, i ? "," : ":", o->subset[i]);
         gelos_free(text);
@@ -666,10 +667,10 @@ gelos_status seg_prov_commit(seg_result *r, gelos_prov *p, gelos_diag *d)
 {
     /* labels/ holds the takes read and nothing else */
     char *dir = gelos_asprintf("%s/labels", r->out_dir);
-    gelos_status st = dir ? gelos_prov_prune(dir, ".face.lab", (const char *const *)r->sd->names,
-                                             r->sd->n_takes, d)
-                          : gelos_diag_set(d, GELOS_ERR_NOMEM, r->out_dir, 0, 0, -1,
-                                           "out of memory");
+    gelos_status st =
+        dir ? gelos_prov_prune(dir, ".face.lab", (const char *const *)r->sd->names, r->sd->n_takes,
+                               d)
+            : gelos_diag_set(d, GELOS_ERR_NOMEM, r->out_dir, 0, 0, -1, "out of memory");
     gelos_free(dir);
     if (st) {
         gelos_prov_free(p);

@@ -25,6 +25,12 @@ file(MAKE_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR}/tmp)
 
 # The layering of DESIGN.md on the sources (includes and library links);
 # layering_check_catches shows the check fails on a tree that breaks it.
+# The tree is as clang-format (.clang-format) writes it; format_check_catches
+# shows the check fails on a file that is not, and names it.
+add_test(NAME format_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/format_check.sh ${PROJECT_SOURCE_DIR})
+set(_fmt ${CMAKE_CURRENT_BINARY_DIR}/tmp/format_catches)
+add_test(NAME format_check_catches COMMAND sh -c "rm -rf '${_fmt}' && mkdir -p '${_fmt}' && cp '${PROJECT_SOURCE_DIR}/.clang-format' '${_fmt}/' && cd '${_fmt}' && git init -q . && printf 'int  f( void ){return 1;}\\n' > bad.c && printf 'int g(void)\\n{\\n    return 2;\\n}\\n' > good.c && git add . && out=$('${CMAKE_CURRENT_SOURCE_DIR}/format_check.sh' '${_fmt}') ; rc=$? ; echo \"$out\" ; [ $rc = 77 ] && exit 77 ; [ $rc = 1 ] && echo \"$out\" | grep -q 'bad.c is not formatted' && ! echo \"$out\" | grep -q 'good.c' && echo \"$out\" | grep -q '1 of 2 files'")
+set_tests_properties(format_check format_check_catches PROPERTIES SKIP_RETURN_CODE 77)
 add_test(NAME layering_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering_check.sh ${PROJECT_SOURCE_DIR})
 set(_lay ${CMAKE_CURRENT_BINARY_DIR}/tmp/layering_bad)
 add_test(NAME layering_check_catches COMMAND sh -c "rm -rf '${_lay}' && mkdir -p '${_lay}/core' '${_lay}/io' '${_lay}/segment' '${_lay}/annotate' '${_lay}/render' && echo '#include \"gelos_core.h\"' > '${_lay}/core/gelos_core.h' && echo '#include \"gelos_segment.h\"' > '${_lay}/io/gelos_c3d.h' && echo '#include \"gelos_render.h\"' > '${_lay}/segment/gelos_segment.h' && echo '#include \"gelos_segment.h\"' > '${_lay}/annotate/corpus.c' && : > '${_lay}/render/gelos_render.h' && out=$('${CMAKE_CURRENT_SOURCE_DIR}/layering_check.sh' '${_lay}') ; rc=$? ; echo \"$out\" ; [ $rc = 1 ] && echo \"$out\" | grep -q 'io/gelos_c3d.h:1: includes gelos_segment.h' && echo \"$out\" | grep -q 'segment/gelos_segment.h:1: includes gelos_render.h' && echo \"$out\" | grep -q 'annotate/corpus.c:1: includes gelos_segment.h' && echo \"$out\" | grep -q '3 includes'")

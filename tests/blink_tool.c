@@ -46,8 +46,8 @@ int main(int argc, char **argv)
         gelos_blink_model m;
         gelos_blink *plan;
         size_t np;
-        if (gelos_blink_model_fit((const double *const *)open, len,
-                                  (const gelos_blink *const *)bl, nb, n, rate, &m, &d)) {
+        if (gelos_blink_model_fit((const double *const *)open, len, (const gelos_blink *const *)bl,
+                                  nb, n, rate, &m, &d)) {
             fprintf(stderr, "blink_tool: %s\n", d.message);
             return 1;
         }

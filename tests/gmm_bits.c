@@ -24,7 +24,10 @@ static double unif(void)
     return ((double)(z >> 11) + 0.5) * 0x1.0p-53;
 }
 
-static double nrand(void) { return sqrt(-2 * log(unif())) * cos(2 * M_PI * unif()); }
+static double nrand(void)
+{
+    return sqrt(-2 * log(unif())) * cos(2 * M_PI * unif());
+}
 
 /* n points of `dim` dimensions from three overlapping, correlated blobs
  * (the face PC1-PC2 of a corpus look like this: a tight neutral blob, a

@@ -47,7 +47,8 @@ int main(int argc, char **argv)
         return 1;
     }
     f = fopen(argv[2], "wb");
-    if (!f || fwrite(&ll, sizeof ll, 1, f) != 1 || fwrite(gamma, sizeof *gamma, S * L, f) != S * L ||
+    if (!f || fwrite(&ll, sizeof ll, 1, f) != 1 ||
+        fwrite(gamma, sizeof *gamma, S * L, f) != S * L ||
         fwrite(dpost, sizeof *dpost, S * L, f) != S * L || fclose(f)) {
         fprintf(stderr, "hsmm_tool: cannot write %s\n", argv[2]);
         return 1;

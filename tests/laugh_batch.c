@@ -15,8 +15,7 @@
 
 static int fail(const char *what, const gelos_diag *d)
 {
-    fprintf(stderr, "laugh_batch: %s: %s%s%s\n", what, d->path, d->path[0] ? ": " : "",
-            d->message);
+    fprintf(stderr, "laugh_batch: %s: %s%s%s\n", what, d->path, d->path[0] ? ": " : "", d->message);
     return 1;
 }
 

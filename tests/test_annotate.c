@@ -30,7 +30,8 @@ static void make_signal(double *s, double noise)
         else if (t >= 120 && t < 460) {
             for (k = 0; k + 1 < N_MIN; k++)
                 if (t >= minima_true[k] && t < minima_true[k + 1]) {
-                    double ph = (double)(t - minima_true[k]) / (double)(minima_true[k + 1] - minima_true[k]);
+                    double ph = (double)(t - minima_true[k]) /
+                                (double)(minima_true[k + 1] - minima_true[k]);
                     v = -10.0 + 3.0 * (1 - cos(2 * PI * ph)) / 2;
                 }
         }
@@ -210,8 +211,10 @@ static void test_dynamic(void)
 {
     /* same numbers as SPTK `delta -l 2 -d -0.5 0 0.5 -d 1 -2 1` on 5 frames */
     static const double x[10] = {1, 3, 2, 5, 4, 7, 8, 9, 16, 11};
-    static const float want[5][6] = {{1, 3, 0.5f, 1, 1, 2},   {2, 5, 1.5f, 2, 1, 0},
-                                     {4, 7, 3, 2, 2, 0},      {8, 9, 6, 2, 4, 0},
+    static const float want[5][6] = {{1, 3, 0.5f, 1, 1, 2},
+                                     {2, 5, 1.5f, 2, 1, 0},
+                                     {4, 7, 3, 2, 2, 0},
+                                     {8, 9, 6, 2, 4, 0},
                                      {16, 11, 4, 1, -8, -2}};
     float out[30];
     size_t i, j;

@@ -32,8 +32,7 @@ static double an(const gelos_c3d *c, size_t frame, size_t sample, size_t ch)
     return c->analog[(frame * c->analog_per_frame + sample) * c->n_analog + ch];
 }
 
-static int streq_param(const gelos_c3d *c, const char *g, const char *n, size_t i,
-                       const char *want)
+static int streq_param(const gelos_c3d *c, const char *g, const char *n, size_t i, const char *want)
 {
     char buf[256];
     const gelos_c3d_param *p = gelos_c3d_find_param(c, g, n);
@@ -85,9 +84,8 @@ static void check_take(const gelos_c3d *c, const char *file, size_t want_missing
 
 static void test_sample01(void)
 {
-    static const char *const files[6] = {"s01_Eb015pi.c3d", "s01_Eb015pr.c3d",
-                                         "s01_Eb015si.c3d", "s01_Eb015sr.c3d",
-                                         "s01_Eb015vi.c3d", "s01_Eb015vr.c3d"};
+    static const char *const files[6] = {"s01_Eb015pi.c3d", "s01_Eb015pr.c3d", "s01_Eb015si.c3d",
+                                         "s01_Eb015sr.c3d", "s01_Eb015vi.c3d", "s01_Eb015vr.c3d"};
     static const int procs[6] = {84, 84, 86, 86, 85, 85};
     static const double f0[3][5] = {{248.583, 226.833, 37.417, 1.333, 62},
                                     {212.667, 218.333, 88.917, 2.083, 63},
@@ -135,10 +133,12 @@ static void test_sample01(void)
         CHECK(off && sc);
         if (off && sc)
             CHECK_NEAR((2110 - gelos_c3d_param_num(off, 0)) * gelos_c3d_param_num(sc, 0) *
-                           c->analog_gen_scale, -26.66, 1e-3);
+                           c->analog_gen_scale,
+                       -26.66, 1e-3);
         if (!c->float_data)
-            CHECK_NEAR(an(c, 0, 0, 0), (2110 - c->analog_offset[0]) * c->analog_scale[0] *
-                                           c->analog_gen_scale, 1e-9);
+            CHECK_NEAR(an(c, 0, 0, 0),
+                       (2110 - c->analog_offset[0]) * c->analog_scale[0] * c->analog_gen_scale,
+                       1e-9);
         lab = gelos_c3d_find_param(c, "POINT", "LABELS");
         CHECK(lab && lab->n_dims == 2 && lab->dims[1] == 48);
         CHECK(c->header.n_events == 3);
@@ -192,8 +192,8 @@ static void test_sample01(void)
 
 static void test_sample02(void)
 {
-    static const char *const files[4] = {"s02_pc_int.c3d", "s02_dec_int.c3d",
-                                         "s02_dec_real.c3d", "s02_sgi_int.c3d"};
+    static const char *const files[4] = {"s02_pc_int.c3d", "s02_dec_int.c3d", "s02_dec_real.c3d",
+                                         "s02_sgi_int.c3d"};
     static const char *const ev[9] = {"RHS", "STRT", "RMS", "LHS", "RTO",
                                       "LMS", "STOP", "LTO", "EOF"};
     static const double evt[9] = {0.38, 0.68, 0.72, 0.84, 0.92, 1.16, 1.20, 1.40, 1.76};
@@ -391,7 +391,7 @@ static void test_sample16(void)
 
 static void test_sample29(void)
 {
-    static const char *const pts[] = {"section3-1", "section4-1", "section4-2", "section5-1",
+    static const char *const pts[] = {"section3-1", "section4-1",  "section4-2", "section5-1",
                                       "section6-1", "section13-2", "Unlabeled1"};
     static const size_t nbad[] = {33, 42, 110, 254, 257, 55, 2965};
     gelos_diag d;
@@ -602,11 +602,11 @@ static void test_qualisys(void)
 static void test_doors(void)
 {
     static const char *const files[] = {
-        "ezc3d_Qualisys.c3d", "ezc3d_Vicon.c3d",   "s01_Eb015pi.c3d",    "s01_Eb015pr.c3d",
-        "s01_Eb015si.c3d",    "s01_Eb015sr.c3d",   "s01_Eb015vi.c3d",    "s01_Eb015vr.c3d",
-        "s02_dec_int.c3d",    "s02_dec_real.c3d",  "s02_pc_int.c3d",     "s02_sgi_int.c3d",
+        "ezc3d_Qualisys.c3d",  "ezc3d_Vicon.c3d",     "s01_Eb015pi.c3d", "s01_Eb015pr.c3d",
+        "s01_Eb015si.c3d",     "s01_Eb015sr.c3d",     "s01_Eb015vi.c3d", "s01_Eb015vr.c3d",
+        "s02_dec_int.c3d",     "s02_dec_real.c3d",    "s02_pc_int.c3d",  "s02_sgi_int.c3d",
         "s03_gait-pig-nz.c3d", "s07_16bitanalog.c3d", "s08_TESTBPI.c3d", "s08_TESTDPI.c3d",
-        "s16_basketball.c3d", "s29_Facial-Sing.c3d"};
+        "s16_basketball.c3d",  "s29_Facial-Sing.c3d"};
     size_t k;
     for (k = 0; k < sizeof files / sizeof files[0]; k++) {
         char path[1400];

@@ -137,8 +137,8 @@ static unsigned u16(const unsigned char *p)
 
 static float f32(const unsigned char *p)
 {
-    uint32_t u = (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) |
-                 ((uint32_t)p[3] << 24);
+    uint32_t u =
+        (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
     float f;
     memcpy(&f, &u, sizeof f);
     return f;
@@ -173,10 +173,8 @@ static void make_take(gelos_take *t, size_t nf, size_t nm, int with_head, int ri
             p[0] = (rnd_unit() - 0.5) * 2000.0;
             p[1] = (rnd_unit() - 0.5) * 2000.0;
             p[2] = rnd_unit() * 1500.0;
-            gelos_take_set_sample(t, f, m, p,
-                                  rich && rnd_unit() < 0.2
-                                      ? GELOS_SAMPLE_FILLED
-                                      : GELOS_SAMPLE_OBSERVED);
+            gelos_take_set_sample(
+                t, f, m, p, rich && rnd_unit() < 0.2 ? GELOS_SAMPLE_FILLED : GELOS_SAMPLE_OBSERVED);
         }
         if (with_head && rnd_unit() < 0.9) {
             double q[4], pos[3];
@@ -408,8 +406,8 @@ static void round_trip(const char *name, size_t nf, size_t nm, int with_head, in
         for (i = 0; i < nf * nm; i++) {
             const float *q = c->points + 4 * i;
             if (t.mask[i])
-                bad += q[0] != (float)t.xyz[3 * i] || q[2] != (float)t.xyz[3 * i + 2] ||
-                       q[3] != 0.0f;
+                bad +=
+                    q[0] != (float)t.xyz[3 * i] || q[2] != (float)t.xyz[3 * i + 2] || q[3] != 0.0f;
             else
                 bad += q[3] != -1.0f || q[0] != 0.0f;
         }
@@ -551,8 +549,8 @@ static void check_cut(const unsigned char *b, size_t full, size_t cut, size_t da
     } else if (whole < nframes) {
         /* a short data section: what is complete, with a warning */
         CHECK_MSG(r.st == GELOS_OK && r.n_frames == whole && r.n_warn > 0,
-                  "%s cut at %zu: %s, %zu frames (want %zu)", what, cut,
-                  gelos_status_str(r.st), r.n_frames, whole);
+                  "%s cut at %zu: %s, %zu frames (want %zu)", what, cut, gelos_status_str(r.st),
+                  r.n_frames, whole);
     } else {
         CHECK(r.st == GELOS_OK && r.n_frames == nframes);
     }
@@ -611,7 +609,8 @@ static void absurd(const unsigned char *b, size_t n)
     read_one(m, n, "x.c3d", &r);
     CHECK(r.st == GELOS_ERR_FORMAT);
     CHECK_MSG(strcmp(r.msg, "x.c3d: byte 512: parameter block header: expected processor "
-                            "type 84, 85 or 86, found 17") == 0, "%s", r.msg);
+                            "type 84, 85 or 86, found 17") == 0,
+              "%s", r.msg);
 
     memcpy(m, b, n);
     m[1] = 0x51;
@@ -685,8 +684,7 @@ static void absurd(const unsigned char *b, size_t n)
         gelos_c3d_free(c);
         gelos_c3d_free(ref);
     }
-    CHECK_MSG(g_as.max_single <= 8 * n + (1u << 20), "an allocation of %zu bytes",
-              g_as.max_single);
+    CHECK_MSG(g_as.max_single <= 8 * n + (1u << 20), "an allocation of %zu bytes", g_as.max_single);
     alloc_restore();
     CHECK(g_as.live == 0);
     free(m);
@@ -772,7 +770,6 @@ static void alloc_failures(const unsigned char *b, size_t n, const char *what, i
     printf("%s: %ld allocation failures injected\n", what, k - 2);
 }
 
-
 /* ---- a hand-built big-endian integer file -------------------------------- */
 
 typedef struct be_buf {
@@ -838,12 +835,12 @@ static void hand_built(void)
     memset(&w, 0, sizeof w);
     file[0] = 2;
     file[1] = 0x50;
-    be16(file + 2, 2);      /* points */
-    be16(file + 4, 2);      /* analog per frame: 1 channel x 2 */
+    be16(file + 2, 2); /* points */
+    be16(file + 4, 2); /* analog per frame: 1 channel x 2 */
     be16(file + 6, 1);
-    be16(file + 8, 2);      /* frames 1..2 */
+    be16(file + 8, 2); /* frames 1..2 */
     be_f32(file + 12, 0.5f);
-    be16(file + 16, 3);     /* data at block 3 */
+    be16(file + 16, 3); /* data at block 3 */
     be16(file + 18, 2);
     be_f32(file + 20, 10.0f);
     w.b[0] = 1;

@@ -102,7 +102,7 @@ static void test_gaps_and_fill(void)
     gelos_diag_init(&d);
     make_take(&truth, NF);
     CHECK_OK(gelos_take_copy(&t, &truth), &d);
-    cut(&t, 2, 100, 40);  /* interior, 3 markers together */
+    cut(&t, 2, 100, 40); /* interior, 3 markers together */
     cut(&t, 3, 110, 40);
     cut(&t, 7, 95, 60);
     cut(&t, 9, 0, 30);    /* edge at the start */
@@ -169,7 +169,8 @@ static void test_gaps_and_fill(void)
               sqrt(se / (double)n), sqrt(se_lin / (double)n));
     /* edge gaps: one-sided, close to the truth */
     for (f = 0; f < 30; f++)
-        CHECK_MSG(err_at(&t, &truth, f, 9) < 1.5, "edge frame %zu: %.3f", f, err_at(&t, &truth, f, 9));
+        CHECK_MSG(err_at(&t, &truth, f, 9) < 1.5, "edge frame %zu: %.3f", f,
+                  err_at(&t, &truth, f, 9));
     for (f = 570; f < 600; f++)
         CHECK_MSG(err_at(&t, &truth, f, 12) < 1.5, "edge frame %zu: %.3f", f,
                   err_at(&t, &truth, f, 12));

@@ -187,7 +187,8 @@ static void wobble_marker(gelos_take *t, size_t m, double amp, unsigned long lon
         double *p = t->xyz + (f * t->n_markers + m) * 3;
         for (a = 0; a < 3; a++)
             for (i = 0; i < 3; i++)
-                p[a] += c[a][i] * sin(6.283185307179586 * fr[a][i] * (double)f / t->rate + ph[a][i]);
+                p[a] +=
+                    c[a][i] * sin(6.283185307179586 * fr[a][i] * (double)f / t->rate + ph[a][i]);
     }
 }
 

@@ -11,11 +11,10 @@
 int main(void)
 {
     /* samples around a gap, uneven spacing, as the filler sees them */
-    static const double xs[][12] = {
-        {0, 1, 2, 3, 4, 9, 10, 11, 12, 13, 14, 15},
-        {0, 1, 2, 7, 8, 9, 0},
-        {0, 2, 3, 5, 0},
-        {0, 1, 5, 0}};
+    static const double xs[][12] = {{0, 1, 2, 3, 4, 9, 10, 11, 12, 13, 14, 15},
+                                    {0, 1, 2, 7, 8, 9, 0},
+                                    {0, 2, 3, 5, 0},
+                                    {0, 1, 5, 0}};
     static const size_t ns[] = {12, 6, 4, 3};
     char cmd[8192], line[256];
     size_t c, i, q;
@@ -38,9 +37,10 @@ int main(void)
             xq[nq++] = 0.5 * (xs[c][0] + xs[c][1]);
         }
         CHECK(cl_spline_eval(xs[c], ys, n, xq, nq, yq, NULL) == 0);
-        len = (size_t)snprintf(cmd, sizeof cmd,
-                               GELOS_PYTHON " -c \"import sys\ntry:\n from scipy.interpolate import "
-                               "CubicSpline\nexcept Exception:\n sys.exit(77)\nx=[");
+        len =
+            (size_t)snprintf(cmd, sizeof cmd,
+                             GELOS_PYTHON " -c \"import sys\ntry:\n from scipy.interpolate import "
+                                          "CubicSpline\nexcept Exception:\n sys.exit(77)\nx=[");
         for (i = 0; i < n; i++)
             len += (size_t)snprintf(cmd + len, sizeof cmd - len, "%.17g,", xs[c][i]);
         len += (size_t)snprintf(cmd + len, sizeof cmd - len, "]\ny=[");

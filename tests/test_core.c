@@ -65,7 +65,11 @@ static void test_diag(void)
                          "expected a number in column '%s', found \"%s\"", "Face_LipUpper X",
                          "1.2.3") == GELOS_ERR_FORMAT);
     gelos_diag_format(&d, buf, sizeof buf);
-    CHECK(strcmp(buf, "take_07.csv:9:212: expected a number in column 'Face_LipUpper X', found \"1.2.3\"") == 0);
+    CHECK(
+        strcmp(
+            buf,
+            "take_07.csv:9:212: expected a number in column 'Face_LipUpper X', found \"1.2.3\"") ==
+        0);
     gelos_diag_set(&d, GELOS_ERR_TRUNCATED, "a.c3d", 0, 0, 1536, "data block ends early");
     gelos_diag_format(&d, buf, sizeof buf);
     CHECK(strcmp(buf, "a.c3d: byte 1536: data block ends early") == 0);
@@ -358,8 +362,10 @@ static void test_src(void)
         } else
             CHECK_OK(gelos_src_open_mem(&s, text, strlen(text), "m", &d), &d);
         CHECK(gelos_src_size(s) == strlen(text));
-        CHECK(gelos_src_getline(s, &line, &len) == 1 && len == 8 && memcmp(line, "line one", 8) == 0);
-        CHECK(gelos_src_getline(s, &line, &len) == 1 && len == 8 && memcmp(line, "line two", 8) == 0);
+        CHECK(gelos_src_getline(s, &line, &len) == 1 && len == 8 &&
+              memcmp(line, "line one", 8) == 0);
+        CHECK(gelos_src_getline(s, &line, &len) == 1 && len == 8 &&
+              memcmp(line, "line two", 8) == 0);
         CHECK(gelos_src_getline(s, &line, &len) == 1 && len == 0);
         CHECK(gelos_src_getline(s, &line, &len) == 1 && len == 4 && memcmp(line, "last", 4) == 0);
         CHECK(gelos_src_getline(s, &line, &len) == 0);

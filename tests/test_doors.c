@@ -43,17 +43,17 @@ static int file_of(const char *text, const char *name, char *path, size_t size)
 
 /* The stream door refuses a bad document with the name it was handed:
  * `call` reads from the stream sf_ into diagnostic sd_. */
-#define CHECK_STREAM_ERROR(call, bad)                                                          \
-    do {                                                                                       \
-        FILE *sf_ = stream_of(bad, strlen(bad));                                               \
-        gelos_diag sd_;                                                                        \
-        gelos_diag_init(&sd_);                                                                 \
-        CHECK(sf_ != NULL);                                                                    \
-        if (sf_) {                                                                             \
-            CHECK((call) != GELOS_OK);                                                         \
-            CHECK_MSG(strcmp(sd_.path, "stream.in") == 0, "error names '%s'", sd_.path);       \
-            fclose(sf_);                                                                       \
-        }                                                                                      \
+#define CHECK_STREAM_ERROR(call, bad)                                                              \
+    do {                                                                                           \
+        FILE *sf_ = stream_of(bad, strlen(bad));                                                   \
+        gelos_diag sd_;                                                                            \
+        gelos_diag_init(&sd_);                                                                     \
+        CHECK(sf_ != NULL);                                                                        \
+        if (sf_) {                                                                                 \
+            CHECK((call) != GELOS_OK);                                                             \
+            CHECK_MSG(strcmp(sd_.path, "stream.in") == 0, "error names '%s'", sd_.path);           \
+            fclose(sf_);                                                                           \
+        }                                                                                          \
     } while (0)
 
 static void test_pca_model(void)
@@ -83,8 +83,8 @@ static void test_pca_model(void)
     CHECK_OK(gelos_pca_model_read_path(path, &c, &d), &d);
     CHECK(a.dim == 2 && b.dim == 2 && c.dim == 2 && b.n_comp == a.n_comp && c.n_frames == 10);
     for (j = 0; j < 2; j++)
-        CHECK(b.mean[j] == a.mean[j] && c.mean[j] == a.mean[j] &&
-              b.variance[j] == a.variance[j] && strcmp(b.names[j], a.names[j]) == 0);
+        CHECK(b.mean[j] == a.mean[j] && c.mean[j] == a.mean[j] && b.variance[j] == a.variance[j] &&
+              strcmp(b.names[j], a.names[j]) == 0);
     gelos_pca_model_free(&a);
     gelos_pca_model_free(&b);
     gelos_pca_model_free(&c);

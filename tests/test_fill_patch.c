@@ -106,8 +106,7 @@ static const char *pfx = "lib"; /* file names of this run: "lib" or "cli" */
 
 /* Fill `in` (the file at `path`) with `gelos fill` into out_path; the bytes
  * written, NULL when the binary is not given. */
-static unsigned char *cli_fill(const char *path, const char *out_path, const char *extra,
-                               size_t *n)
+static unsigned char *cli_fill(const char *path, const char *out_path, const char *extra, size_t *n)
 {
     char cmd[4352]; /* three paths of up to 1 KiB and the options */
     if (!gelos_bin)
@@ -165,8 +164,8 @@ static size_t v12_columns(v12col *c)
 }
 
 static const gap v12_gaps[] = {
-    {0, 50, 60}, {1, 120, 125}, {2, 300, 330}, {4, 190, 200}, {6, 400, 412},
-    {3, 211, 214}, /* just after the jump */
+    {0, 50, 60},   {1, 120, 125}, {2, 300, 330},
+    {4, 190, 200}, {6, 400, 412}, {3, 211, 214}, /* just after the jump */
 };
 #define V12_RB_LOST_A 500 /* Head and its markers empty, Prop empty too */
 #define V12_RB_LOST_B 505
@@ -177,11 +176,12 @@ static void build_v12(buf *b, int gaps, const char *eol)
     v12col col[64];
     long f;
     nc = v12_columns(col);
-    bprintf(b, "Format Version,1.23,Take Name,patch fixture,Take Notes,,Capture Frame Rate,"
-               "100.000000,Export Frame Rate,100.000000,Capture Start Time,2024-05-06 "
-               "01.02.03.456 PM,Capture Start Frame,1234,Total Frames in Take,%d,Total "
-               "Exported Frames,%d,Rotation Type,Quaternion,Length Units,Millimeters,"
-               "Coordinate Space,Global%s",
+    bprintf(b,
+            "Format Version,1.23,Take Name,patch fixture,Take Notes,,Capture Frame Rate,"
+            "100.000000,Export Frame Rate,100.000000,Capture Start Time,2024-05-06 "
+            "01.02.03.456 PM,Capture Start Frame,1234,Total Frames in Take,%d,Total "
+            "Exported Frames,%d,Rotation Type,Quaternion,Length Units,Millimeters,"
+            "Coordinate Space,Global%s",
             V12_FRAMES - (JUMP_B - JUMP_A), V12_FRAMES - (JUMP_B - JUMP_A), eol);
     bprintf(b, "%s", eol);
     bprintf(b, ",Type");
@@ -554,8 +554,8 @@ static void build_legacy(buf *b, int gaps)
     const char *eol = "\r\n";
     long f;
     int r, k;
-    bprintf(b, "comment,\"OptiTrack Export Data\"%scomment,\"== fixture\"%srighthanded%s", eol,
-            eol, eol);
+    bprintf(b, "comment,\"OptiTrack Export Data\"%scomment,\"== fixture\"%srighthanded%s", eol, eol,
+            eol);
     bprintf(b, "info,version,1.1%sinfo,framecount,%d%sinfo,rigidbodycount,2%s", eol,
             LG_FRAMES - (LG_JUMP_B - LG_JUMP_A), eol, eol);
     bprintf(b, "rigidbody,\"Body A\",1,3,0.01,0.02,0.03,-0.01,0.00,0.02,0.00,0.01,-0.02%s", eol);
@@ -569,8 +569,9 @@ static void build_legacy(buf *b, int gaps)
             nvis += !(gaps && lg_missing(k, f));
         bprintf(b, "frame,%ld,%.8f,2", f, t);
         for (r = 0; r < 2; r++)
-            bprintf(b, ",%d,%.8f,%.8f,%.8f,0.01000000,0.02000000,0.03000000,0.99935000,"
-                       "1.00000000,2.00000000,3.00000000",
+            bprintf(b,
+                    ",%d,%.8f,%.8f,%.8f,0.01000000,0.02000000,0.03000000,0.99935000,"
+                    "1.00000000,2.00000000,3.00000000",
                     r + 1, 0.1 * r, 0.9, 0.7);
         bprintf(b, ",%d", nvis);
         for (k = 0; k < 5; k++)
@@ -586,8 +587,8 @@ static void build_legacy(buf *b, int gaps)
             bprintf(b, "rigidbody,%ld,%.8f,\"Body %c\",%d,%d,%d", f, t, 'A' + r, r + 1, since, nm);
             for (k = 0; k < nm; k++) {
                 truth((size_t)(first + k), since ? t - 0.01 : t, p);
-                bprintf(b, ",%.8f,%.8f,%.8f,%d", p[0] / 1000 + 0.0003, p[1] / 1000,
-                        p[2] / 1000, 2 * (first + k));
+                bprintf(b, ",%.8f,%.8f,%.8f,%d", p[0] / 1000 + 0.0003, p[1] / 1000, p[2] / 1000,
+                        2 * (first + k));
             }
             for (k = 0; k < nm; k++) {
                 if (gaps && lg_missing(first + k, f)) {
@@ -876,8 +877,8 @@ static unsigned char *build_c3d(int proc, double scale, int gaps, int metres, si
         float fv;
         float sc[C3_ANALOG] = {0.5f, 0.01f}, t2[2] = {0.0f, 1.5f}, gain[3] = {1, 2, 3};
         int off[C3_ANALOG] = {0, 2048};
-        const char *units[1] = {metres ? "m" : "mm"}, *ev[1] = {"Foot Strike"},
-                   *ctx[1] = {"Left"}, *serial[1] = {"SN-4711"};
+        const char *units[1] = {metres ? "m" : "mm"}, *ev[1] = {"Foot Strike"}, *ctx[1] = {"Left"},
+                   *serial[1] = {"SN-4711"};
         const char *au[C3_ANALOG] = {"N", "V"};
         pgroup(&w, "POINT", 1, "3D points");
         v = C3_POINTS;
@@ -1031,10 +1032,15 @@ static unsigned char *lib_fill_c3d(const unsigned char *in, size_t n, size_t *ou
 
 static void test_c3d_fixtures(void)
 {
-    static const struct { int proc; double scale; int metres; const char *name; } cases[] = {
-        {GELOS_C3D_INTEL, 0.05, 0, "intel_int"},  {GELOS_C3D_INTEL, -0.1, 0, "intel_float"},
-        {GELOS_C3D_DEC, 0.05, 0, "dec_int"},      {GELOS_C3D_DEC, -0.1, 1, "dec_float_m"},
-        {GELOS_C3D_MIPS, 0.05, 0, "mips_int"},    {GELOS_C3D_MIPS, -0.1, 1, "mips_float_m"},
+    static const struct {
+        int proc;
+        double scale;
+        int metres;
+        const char *name;
+    } cases[] = {
+        {GELOS_C3D_INTEL, 0.05, 0, "intel_int"}, {GELOS_C3D_INTEL, -0.1, 0, "intel_float"},
+        {GELOS_C3D_DEC, 0.05, 0, "dec_int"},     {GELOS_C3D_DEC, -0.1, 1, "dec_float_m"},
+        {GELOS_C3D_MIPS, 0.05, 0, "mips_int"},   {GELOS_C3D_MIPS, -0.1, 1, "mips_float_m"},
     };
     size_t ci;
     for (ci = 0; ci < sizeof cases / sizeof cases[0]; ci++) {
@@ -1073,8 +1079,8 @@ static void test_c3d_fixtures(void)
                           r.residual_bad == 0 && r.far == 0,
                       "%s: %zu bytes changed outside the gaps, %zu of %zu records written, %zu "
                       "residual words not 0, %zu values far (largest error %.3f mm)",
-                      cases[ci].name, r.bytes_outside, r.records_changed, n_missing,
-                      r.residual_bad, r.far, r.max_err);
+                      cases[ci].name, r.bytes_outside, r.records_changed, n_missing, r.residual_bad,
+                      r.far, r.max_err);
             CHECK(ps.n_missing == n_missing && ps.n_written == n_missing);
             printf("c3d %s: %zu of %zu invalid records filled, largest error %.3f mm\n",
                    cases[ci].name, r.records_changed, n_missing, r.max_err);
@@ -1149,10 +1155,10 @@ static int record_invalid(const unsigned char *a, const c3layout *l, size_t rec)
 static void test_real_c3d(int *ran)
 {
     static const char *files[] = {
-        "ezc3d_Qualisys.c3d", "ezc3d_Vicon.c3d", "s01_Eb015pi.c3d", "s01_Eb015pr.c3d",
-        "s01_Eb015vi.c3d", "s01_Eb015vr.c3d", "s02_dec_int.c3d", "s02_dec_real.c3d",
-        "s02_pc_int.c3d", "s02_sgi_int.c3d", "s03_gait-pig-nz.c3d", "s07_16bitanalog.c3d",
-        "s08_TESTBPI.c3d", "s08_TESTDPI.c3d", "s16_basketball.c3d", "s29_Facial-Sing.c3d"};
+        "ezc3d_Qualisys.c3d", "ezc3d_Vicon.c3d", "s01_Eb015pi.c3d",     "s01_Eb015pr.c3d",
+        "s01_Eb015vi.c3d",    "s01_Eb015vr.c3d", "s02_dec_int.c3d",     "s02_dec_real.c3d",
+        "s02_pc_int.c3d",     "s02_sgi_int.c3d", "s03_gait-pig-nz.c3d", "s07_16bitanalog.c3d",
+        "s08_TESTBPI.c3d",    "s08_TESTDPI.c3d", "s16_basketball.c3d",  "s29_Facial-Sing.c3d"};
     size_t fi;
     for (fi = 0; fi < sizeof files / sizeof files[0]; fi++) {
         char path[1024], out_path[1024];
@@ -1165,7 +1171,8 @@ static void test_real_c3d(int *ran)
         (*ran)++;
         CHECK(c3d_layout(in, n, &l) == 0);
         snprintf(out_path, sizeof out_path, "%s/%s_patch_real_%s", GELOS_TEST_TMP, pfx, files[fi]);
-        out = gelos_bin ? cli_fill(path, out_path, NULL, &out_n) : lib_fill_c3d(in, n, &out_n, NULL);
+        out =
+            gelos_bin ? cli_fill(path, out_path, NULL, &out_n) : lib_fill_c3d(in, n, &out_n, NULL);
         if (!out) {
             CHECK_MSG(0, "%s: no output", files[fi]);
             free(in);
@@ -1185,8 +1192,8 @@ static void test_real_c3d(int *ran)
             if (rel >= l.points * 4 * l.word || !record_invalid(in, &l, rec))
                 outside++;
         }
-        CHECK_MSG(outside == 0, "%s: %zu bytes changed outside invalid point records",
-                  files[fi], outside);
+        CHECK_MSG(outside == 0, "%s: %zu bytes changed outside invalid point records", files[fi],
+                  outside);
         printf("real %s: only invalid point records changed\n", files[fi]);
         free(in);
         free(out);
@@ -1256,7 +1263,8 @@ static void test_real_c3d_holes(int *ran)
             (void)n_far;
             CHECK_MSG(max_err <= 1.0 + max_lin,
                       "%s: filled holes up to %.2f mm from the values removed, a straight "
-                      "line %.2f mm", files[fi], max_err, max_lin);
+                      "line %.2f mm",
+                      files[fi], max_err, max_lin);
             printf("real %s: %zu samples removed and filled, largest error %.2f mm (a "
                    "straight line: %.2f mm)\n",
                    files[fi], n_holes, max_err, max_lin);
@@ -1278,7 +1286,10 @@ static int any_cell(const char **cells, size_t n_cells, size_t c, double *tv)
 
 static void test_real_motive(int *ran)
 {
-    static const struct { const char *file, *opts; int dec; } files[] = {
+    static const struct {
+        const char *file, *opts;
+        int dec;
+    } files[] = {
         {"pathviewr_motive_example_rigidbodies_v1.23.csv", "", -1},
         {"ha5dzs_test_default_headeronly_v1.23.csv", "", -1},
         {"ha5dzs_test_markers_enabled_v1.23.csv", "", 6},
@@ -1501,7 +1512,8 @@ static void test_refusals(void)
         st = gelos_c3d_patch_mem(c3, n, "hdr.c3d", NULL, &t, &out, &out_n, NULL, &d);
         CHECK_MSG(st == GELOS_ERR_FORMAT && out == NULL, "status %d", (int)st);
         CHECK_MSG(strstr(d.message, "point 0 of frame 0 would be filled inside the header") !=
-                      NULL && d.offset == 0,
+                          NULL &&
+                      d.offset == 0,
                   "%s (byte %lld)", d.message, (long long)d.offset);
         gelos_free(out);
         gelos_take_free(&t);

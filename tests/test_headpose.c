@@ -186,7 +186,8 @@ static double worst_step_excess(const double *fit, const double *plain, size_t *
     double worst = -HUGE_VAL;
     size_t f;
     for (f = 1; f < N_FRAMES; f++) {
-        double x = rot_angle(fit + f * 9, fit + (f - 1) * 9) - rot_angle(plain + f * 9, plain + (f - 1) * 9);
+        double x = rot_angle(fit + f * 9, fit + (f - 1) * 9) -
+                   rot_angle(plain + f * 9, plain + (f - 1) * 9);
         if (x > worst) {
             worst = x;
             *at = f;
@@ -219,7 +220,8 @@ static void test_wobble(void)
         CHECK_MSG(ex_take <= 0.5, "%zu markers: step %.3f deg beyond the plain fit's", n, ex_take);
         CHECK(x.hs.n_solved == N_FRAMES && x.hs.n_lost == 0);
         /* the fault as it was: the per-frame fit jumped between subsets */
-        CHECK_MSG(ex_before > 0.5, "%zu markers: the fit as before now passes (%.3f deg)", n, ex_before);
+        CHECK_MSG(ex_before > 0.5, "%zu markers: the fit as before now passes (%.3f deg)", n,
+                  ex_before);
         gelos_headpose_stats_free(&x.hs);
     }
 }
@@ -259,8 +261,9 @@ static void test_bad_markers(void)
                 }
             fit_all(n, obs, valid, &x);
             for (f = 0; f < N_FRAMES; f++) {
-                uint32_t want = f >= 1000 && f < 1080 ? 1u << j
-                                : n >= 5 && f >= 2000 && f < 2040 ? (1u << sa) | (1u << sb) : 0;
+                uint32_t want = f >= 1000 && f < 1080             ? 1u << j
+                                : n >= 5 && f >= 2000 && f < 2040 ? (1u << sa) | (1u << sb)
+                                                                  : 0;
                 missed += want && x.left_out[f] != want;
                 wrong += !want && x.left_out[f];
                 if (want) {
@@ -273,7 +276,8 @@ static void test_bad_markers(void)
                    "truth by at most %.3f deg there (the plain fit without the fault: %.3f)\n",
                    n, wobbles[w], n >= 5 ? " and two swapped" : "", x.hs.n_dropped_marker,
                    x.hs.n_runs, missed, wrong, err, err_plain);
-            CHECK_MSG(missed == 0 && wrong == 0, "%zu markers: %zu missed, %zu wrong", n, missed, wrong);
+            CHECK_MSG(missed == 0 && wrong == 0, "%zu markers: %zu missed, %zu wrong", n, missed,
+                      wrong);
             CHECK(x.hs.n_left_out[j] == 80);
             CHECK(x.hs.n_runs == (n >= 5 ? 2u : 1u));
             if (x.hs.n_runs >= 1)
@@ -284,7 +288,8 @@ static void test_bad_markers(void)
              * as without the fault */
             if (w == 0) {
                 CHECK_MSG(err <= 0.5, "%zu markers: %.3f deg off the truth", n, err);
-                CHECK_MSG(err <= err_plain + 0.1, "%zu markers: %.3f deg off, plain %.3f", n, err, err_plain);
+                CHECK_MSG(err <= err_plain + 0.1, "%zu markers: %.3f deg off, plain %.3f", n, err,
+                          err_plain);
             }
             gelos_headpose_stats_free(&x.hs);
         }
@@ -305,7 +310,8 @@ static int test_arena(void)
     gelos_headpose_stats hs, hc;
     long face_idx[64], head_idx[GELOS_HEADPOSE_MAX_MARKERS];
     double *obs = NULL, *take = NULL, *tt = NULL, *before = NULL, *plain = NULL;
-    double ref[GELOS_HEADPOSE_MAX_MARKERS * 3], worst = 0, worst_dropped = 0, worst_dropped_plain = 0;
+    double ref[GELOS_HEADPOSE_MAX_MARKERS * 3], worst = 0, worst_dropped = 0,
+                                                worst_dropped_plain = 0;
     double step_take = 0, step_before = 0, step_plain = 0;
     uint8_t *valid = NULL, *have = NULL;
     size_t f, j, n, n_before = 0, worst_at = 0;
@@ -330,12 +336,13 @@ static int test_arena(void)
     for (f = 0; f < raw.n_frames; f++)
         for (j = 0; j < n; j++) {
             valid[f * n + j] = raw.mask[f * raw.n_markers + (size_t)head_idx[j]];
-            memcpy(obs + (f * n + j) * 3, gelos_take_xyz(&raw, f, (size_t)head_idx[j]), 3 * sizeof(double));
+            memcpy(obs + (f * n + j) * 3, gelos_take_xyz(&raw, f, (size_t)head_idx[j]),
+                   3 * sizeof(double));
             CHECK(valid[f * n + j]); /* the root markers are never lost (SOURCES.md) */
         }
     memcpy(ref, obs, n * 3 * sizeof(double));
-    CHECK(gelos_headpose_fit_take(ref, n, obs, valid, raw.n_frames, NULL, take, tt, NULL, have, NULL,
-                                  &hs) == GELOS_OK);
+    CHECK(gelos_headpose_fit_take(ref, n, obs, valid, raw.n_frames, NULL, take, tt, NULL, have,
+                                  NULL, &hs) == GELOS_OK);
     for (f = 0; f < raw.n_frames; f++) {
         double tb[3], a;
         long dj = fit_before(ref, obs + f * n * 3, valid + f * n, n, GELOS_HEADPOSE_TOL_MM,
@@ -356,15 +363,17 @@ static int test_arena(void)
             step_plain = fmax(step_plain, rot_angle(plain + f * 9, plain + (f - 1) * 9));
         }
     }
-    printf("arena: the take-level fit within %.2g deg of the per-frame fit as before in the %zu "
-           "frames where that left no marker out (worst frame %zu); in the %zu where it did, %.3f "
-           "deg from it and %.2g deg from the plain fit. Markers left out in %zu frames (%zu runs), "
-           "median residual %.3f mm, threshold %.3f mm, mean RMS %.3f mm. Largest rotation step "
-           "from one frame to the next: %.3f deg (as before %.3f, plain fit %.3f)\n",
-           worst, (size_t)raw.n_frames - n_before, worst_at, n_before, worst_dropped,
-           worst_dropped_plain, hs.n_dropped_marker, hs.n_runs, hs.residual_median_mm,
-           hs.threshold_mm, hs.rms_sum / (double)hs.n_solved, step_take, step_before, step_plain);
-    CHECK_MSG(worst <= 0.1, "arena: %.4f deg from the pose as before at frame %zu", worst, worst_at);
+    printf(
+        "arena: the take-level fit within %.2g deg of the per-frame fit as before in the %zu "
+        "frames where that left no marker out (worst frame %zu); in the %zu where it did, %.3f "
+        "deg from it and %.2g deg from the plain fit. Markers left out in %zu frames (%zu runs), "
+        "median residual %.3f mm, threshold %.3f mm, mean RMS %.3f mm. Largest rotation step "
+        "from one frame to the next: %.3f deg (as before %.3f, plain fit %.3f)\n",
+        worst, (size_t)raw.n_frames - n_before, worst_at, n_before, worst_dropped,
+        worst_dropped_plain, hs.n_dropped_marker, hs.n_runs, hs.residual_median_mm, hs.threshold_mm,
+        hs.rms_sum / (double)hs.n_solved, step_take, step_before, step_plain);
+    CHECK_MSG(worst <= 0.1, "arena: %.4f deg from the pose as before at frame %zu", worst,
+              worst_at);
     /* Where the fit as before left a marker out, it switched subsets from
      * frame to frame on residuals of 2-4 mm that are the headband's own
      * (markers 5, 5, 0, 2, 2 over frames 1935-1939): those poses are the
@@ -416,8 +425,9 @@ static char *slurp(const char *path)
  * body whose head marker H4 is 20 mm off in frames 100-139. */
 static void test_report(void)
 {
-    const char *text = "markerset m\nface F1\nface F2\nface F3\n"
-                       "head H1 @ -8 76 84\nhead H2 @ 58 70 52\nhead H3 @ -60 68 48\nhead H4 @ 30 88 70\n";
+    const char *text =
+        "markerset m\nface F1\nface F2\nface F3\n"
+        "head H1 @ -8 76 84\nhead H2 @ 58 70 52\nhead H3 @ -60 68 48\nhead H4 @ 30 88 70\n";
     const char *names[] = {"F1", "F2", "F3", "H1", "H2", "H3", "H4"};
     const double face[3][3] = {{10, -50, 100}, {-10, -50, 100}, {0, -90, 95}};
     const char *dir = GELOS_TEST_TMP "/headpose_report";
@@ -459,11 +469,13 @@ static void test_report(void)
               "warning: %s", d.n_warn ? d.warn[0] : "(none)");
     snprintf(path, sizeof path, "%s/corpus/manifest.json", dir);
     man = slurp(path);
-    CHECK(man && strstr(man, "\"head_marker_fit\"") && strstr(man, "\"frames_with_markers_left_out\": 40") &&
-          strstr(man, "\"first\": 100") && strstr(man, "\"length\": 40"));
+    CHECK(man && strstr(man, "\"head_marker_fit\"") &&
+          strstr(man, "\"frames_with_markers_left_out\": 40") && strstr(man, "\"first\": 100") &&
+          strstr(man, "\"length\": 40"));
     snprintf(path, sizeof path, "%s/corpus/ingest_report.txt", dir);
     rep = slurp(path);
-    CHECK_MSG(rep && strstr(rep, "head markers left out") && strstr(rep, "H4 (40), 100-139"), "%s", rep ? rep : "");
+    CHECK_MSG(rep && strstr(rep, "head markers left out") && strstr(rep, "H4 (40), 100-139"), "%s",
+              rep ? rep : "");
     free(man);
     free(rep);
     gelos_ingest_list_free(&l);

@@ -145,12 +145,11 @@ static void test_win_files(void)
     CHECK_OK(gelos_hts_win_write_path(path, third, 3, &d), &d);
     CHECK_OK(gelos_hts_win_read_path(path, c, 9, &n, &d), &d);
     CHECK(n == 3 && c[0] == 1.0 / 3 && c[1] == -2.0 / 3 && c[2] == 1e-300);
-    CHECK_OK(gelos_hts_win_read_mem("\xef\xbb\xbf 1\r\n  1.0 \r\n", 15, "m.win", c, 9, &n, &d),
-             &d);
+    CHECK_OK(gelos_hts_win_read_mem("\xef\xbb\xbf 1\r\n  1.0 \r\n", 15, "m.win", c, 9, &n, &d), &d);
     CHECK(n == 1 && c[0] == 1.0);
     for (i = 0; i < sizeof bad / sizeof bad[0]; i++) {
-        gelos_status st = gelos_hts_win_read_mem(bad[i].text, strlen(bad[i].text), "b.win", c, 9,
-                                                 &n, &d);
+        gelos_status st =
+            gelos_hts_win_read_mem(bad[i].text, strlen(bad[i].text), "b.win", c, 9, &n, &d);
         CHECK_MSG(st == GELOS_ERR_FORMAT && n == 0, "case %zu: status %d", i, (int)st);
         CHECK_MSG(d.line == bad[i].line && d.column == bad[i].col, "case %zu: %lu:%lu %s", i,
                   d.line, d.column, d.message);
@@ -230,10 +229,21 @@ static void test_blink_file(void)
     double shape[4] = {1.0, 0.1, 0.0, 0.9}, delay[3] = {2.5, 3.25, 0.1 + 0.2}, dur[2] = {0.15, 0.2};
     double w[3] = {0.25, 0.5, 0.25};
     double onset[2] = {0.5, 1.25}, ow[2] = {0.75, 0.25};
-    gelos_blink_model m = {.rate = 100.0, .shape_len = 4, .shape = shape, .n_delay = 3,
-                           .delay = delay, .delay_w = w, .delay_bw = 0.6, .n_onset = 2,
-                           .onset = onset, .onset_w = ow, .onset_bw = 0.2, .n_dur = 2,
-                           .dur = dur, .dur_bw = 0.01}, r;
+    gelos_blink_model m = {.rate = 100.0,
+                           .shape_len = 4,
+                           .shape = shape,
+                           .n_delay = 3,
+                           .delay = delay,
+                           .delay_w = w,
+                           .delay_bw = 0.6,
+                           .n_onset = 2,
+                           .onset = onset,
+                           .onset_w = ow,
+                           .onset_bw = 0.2,
+                           .n_dur = 2,
+                           .dur = dur,
+                           .dur_bw = 0.01},
+                      r;
     char path[512];
     gelos_diag d;
     static const struct {
@@ -245,8 +255,8 @@ static void test_blink_file(void)
         {"{\"stage\": \"segment\"}", 1, "stage"},
         {"{\"stage\": \"blinks\",\n\"rate\": -1}", 2, "rate"},
         {"{\"stage\": \"blinks\", \"rate\": 100,\n\"shape\": [1]}", 2, "shape"},
-        {"{\"stage\": \"blinks\", \"rate\": 100, \"shape\": [1, 0],\n\"delays_s\": [1, -2]}",
-         2, "delays_s"},
+        {"{\"stage\": \"blinks\", \"rate\": 100, \"shape\": [1, 0],\n\"delays_s\": [1, -2]}", 2,
+         "delays_s"},
         {"{\"stage\": \"blinks\", \"rate\": 100, \"shape\": [1, 0], \"delays_s\": [1],\n"
          "\"delay_bandwidth_s\": 0.5, \"durations_s\": [0.2]}",
          1, "duration_bandwidth_s"},
@@ -277,8 +287,8 @@ static void test_blink_file(void)
           r.onset_w && memcmp(r.onset_w, ow, sizeof ow) == 0);
     gelos_blink_model_free(&r);
     for (i = 0; i < sizeof bad / sizeof bad[0]; i++) {
-        gelos_status st = gelos_blink_model_read_mem(bad[i].text, strlen(bad[i].text), "b.json",
-                                                     &r, &d);
+        gelos_status st =
+            gelos_blink_model_read_mem(bad[i].text, strlen(bad[i].text), "b.json", &r, &d);
         CHECK_MSG(st == GELOS_ERR_FORMAT, "case %zu: status %d", i, (int)st);
         CHECK_MSG(d.line == bad[i].line, "case %zu: line %lu: %s", i, d.line, d.message);
         CHECK_MSG(strstr(d.message, bad[i].why) != NULL, "case %zu: %s", i, d.message);

@@ -6,10 +6,10 @@
 #include "testutil.h"
 
 static const unsigned char golden[] = {
-    0x00, 0x00, 0x00, 0x02,             /* nSamples 2 */
-    0x00, 0x01, 0x86, 0xA0,             /* sampPeriod 100000 (10 ms) */
-    0x00, 0x0C,                         /* sampSize 12 */
-    0x00, 0x09,                         /* parmKind USER */
+    0x00, 0x00, 0x00, 0x02, /* nSamples 2 */
+    0x00, 0x01, 0x86, 0xA0, /* sampPeriod 100000 (10 ms) */
+    0x00, 0x0C,             /* sampSize 12 */
+    0x00, 0x09,             /* parmKind USER */
     0x3F, 0x80, 0x00, 0x00, 0x40, 0x00, 0x00, 0x00, 0xBF, 0x00, 0x00, 0x00, /* 1 2 -0.5 */
     0x00, 0x00, 0x00, 0x00, 0x42, 0xC8, 0x00, 0x00, 0x3E, 0x80, 0x00, 0x00, /* 0 100 0.25 */
 };
@@ -78,8 +78,7 @@ static void test_swapped_and_corrupt(void)
 
     gelos_diag_init(&d);
     CHECK(gelos_htkparam_read_mem(golden, 7, "short", &q, &d) == GELOS_ERR_TRUNCATED);
-    CHECK(gelos_htkparam_read_mem(golden, sizeof golden - 4, "cut", &q, &d) ==
-          GELOS_ERR_TRUNCATED);
+    CHECK(gelos_htkparam_read_mem(golden, sizeof golden - 4, "cut", &q, &d) == GELOS_ERR_TRUNCATED);
     CHECK(d.offset == (long long)sizeof golden - 4);
     memcpy(b, golden, sizeof b);
     b[9] = 10; /* sampSize 10 */

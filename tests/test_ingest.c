@@ -70,14 +70,17 @@ static void test_parse_errors(void)
         gelos_markerset ms;
         gelos_diag d;
         gelos_diag_init(&d);
-        CHECK_MSG(gelos_markerset_read_mem(cases[i].text, strlen(cases[i].text), "t.set", &ms, &d) ==
-                      GELOS_ERR_FORMAT, "case %zu", i);
-        CHECK_MSG(d.line == cases[i].line && d.column == cases[i].col && strstr(d.message, cases[i].msg),
+        CHECK_MSG(gelos_markerset_read_mem(cases[i].text, strlen(cases[i].text), "t.set", &ms,
+                                           &d) == GELOS_ERR_FORMAT,
+                  "case %zu", i);
+        CHECK_MSG(d.line == cases[i].line && d.column == cases[i].col &&
+                      strstr(d.message, cases[i].msg),
                   "case %zu: %lu:%lu: %s", i, d.line, d.column, d.message);
         CHECK(ms.face == NULL && ms.name == NULL);
     }
     {
-        const char *ok = "\xef\xbb\xbf# comment\nmarkerset s # trailing\r\nface A  a1 *:Alpha\thead?x\nhead H @ 1 -2 3.5\n";
+        const char *ok = "\xef\xbb\xbf# comment\nmarkerset s # trailing\r\nface A  a1 "
+                         "*:Alpha\thead?x\nhead H @ 1 -2 3.5\n";
         gelos_markerset ms;
         gelos_diag d;
         CHECK_OK(gelos_markerset_read_mem(ok, strlen(ok), "ok.set", &ms, &d), &d);
@@ -167,12 +170,15 @@ static void test_rigid_fit(void)
         for (i = 0, worst = 0; i < n; i++) {
             double p[3];
             apply(rf, tf, src + i * 3, p);
-            worst = fmax(worst, sqrt((p[0] - dst[i * 3]) * (p[0] - dst[i * 3]) + (p[1] - dst[i * 3 + 1]) * (p[1] - dst[i * 3 + 1]) +
+            worst = fmax(worst, sqrt((p[0] - dst[i * 3]) * (p[0] - dst[i * 3]) +
+                                     (p[1] - dst[i * 3 + 1]) * (p[1] - dst[i * 3 + 1]) +
                                      (p[2] - dst[i * 3 + 2]) * (p[2] - dst[i * 3 + 2])));
         }
-        CHECK(gelos_rigid_fit_robust(src, dst, NULL, n, GELOS_HEADPOSE_TOL_MM, rf, tf, &rms, &dropped) == GELOS_OK);
+        CHECK(gelos_rigid_fit_robust(src, dst, NULL, n, GELOS_HEADPOSE_TOL_MM, rf, tf, &rms,
+                                     &dropped) == GELOS_OK);
         if (worst <= GELOS_HEADPOSE_TOL_MM) {
-            CHECK_MSG(dropped == -1, "trial %d: dropped %ld from a fit within tolerance", trial, dropped);
+            CHECK_MSG(dropped == -1, "trial %d: dropped %ld from a fit within tolerance", trial,
+                      dropped);
             n_hidden++;
             continue;
         }
@@ -188,16 +194,19 @@ static void test_rigid_fit(void)
                 CHECK_NEAR(pf[a], pt[a], 2.0); /* three random points may lie close to a line */
         }
     }
-    CHECK_MSG(n_hidden <= 4, "15 mm hidden in the fit of all markers in %d of 200 trials", n_hidden);
+    CHECK_MSG(n_hidden <= 4, "15 mm hidden in the fit of all markers in %d of 200 trials",
+              n_hidden);
     {
         /* wobbling by 1.5 mm without a bad marker: all of them are kept */
-        double src[4 * 3] = {-8, 76, 84, 58, 70, 52, -60, 68, 48, 30, 88, 70}, dst[4 * 3], rf[9], tf[3], rms;
+        double src[4 * 3] = {-8, 76, 84, 58, 70, 52, -60, 68, 48, 30, 88, 70}, dst[4 * 3], rf[9],
+                       tf[3], rms;
         double wob[4 * 3] = {1.5, 0, 0, -1.5, 0.5, 0, 0, -1.5, 1, 0.5, 1.5, -1.5};
         long dropped;
         size_t i;
         for (i = 0; i < 12; i++)
             dst[i] = src[i] + wob[i];
-        CHECK(gelos_rigid_fit_robust(src, dst, NULL, 4, GELOS_HEADPOSE_TOL_MM, rf, tf, &rms, &dropped) == GELOS_OK);
+        CHECK(gelos_rigid_fit_robust(src, dst, NULL, 4, GELOS_HEADPOSE_TOL_MM, rf, tf, &rms,
+                                     &dropped) == GELOS_OK);
         CHECK(dropped == -1);
     }
     {
@@ -211,8 +220,9 @@ static void test_rigid_fit(void)
  * take gives back the head-frame face positions. */
 static void test_canonical(void)
 {
-    const char *text = "markerset m\nface F1\nface F2\nface F3\n"
-                       "head H1 @ 0 80 80\nhead H2 @ 60 70 50\nhead H3 @ -60 70 50\nhead H4 @ 20 90 60\n";
+    const char *text =
+        "markerset m\nface F1\nface F2\nface F3\n"
+        "head H1 @ 0 80 80\nhead H2 @ 60 70 50\nhead H3 @ -60 70 50\nhead H4 @ 20 90 60\n";
     const char *names[] = {"S:F2", "S:F1", "S:F3", "H1", "H2", "H3", "H4"};
     const double face[3][3] = {{10, -50, 100}, {-10, -50, 100}, {0, -90, 95}};
     gelos_markerset ms;
@@ -291,7 +301,8 @@ static void test_arena_file(void)
     /* The headband is not perfectly rigid on a real face: the fit's RMS
      * stays small on average and bounded at worst. */
     CHECK_MSG(hs.rms_sum / (double)hs.n_solved < 1.0 && hs.rms_max < 5.0,
-              "head fit residual mean %g mm, max %g mm", hs.rms_sum / (double)hs.n_solved, hs.rms_max);
+              "head fit residual mean %g mm, max %g mm", hs.rms_sum / (double)hs.n_solved,
+              hs.rms_max);
     printf("arena head fit: mean RMS %.3f mm, max %.3f mm, head markers left out in %zu frames\n",
            hs.rms_sum / (double)hs.n_solved, hs.rms_max, hs.n_dropped_marker);
     gelos_headpose_stats_free(&hs);
@@ -310,15 +321,18 @@ static void test_arena_file(void)
      * subject's left (+X) is where the lab's X x Z... is checked through
      * handedness: the frame is right-handed by construction. */
     {
-        long top = gelos_take_find_marker(&out, "section1-1"), chin = gelos_take_find_marker(&out, "section14-3");
-        const double *pt = gelos_take_xyz(&out, 0, (size_t)top), *pc = gelos_take_xyz(&out, 0, (size_t)chin);
+        long top = gelos_take_find_marker(&out, "section1-1"),
+             chin = gelos_take_find_marker(&out, "section14-3");
+        const double *pt = gelos_take_xyz(&out, 0, (size_t)top),
+                     *pc = gelos_take_xyz(&out, 0, (size_t)chin);
         size_t m;
         double zmean = 0;
         for (m = 0; m < out.n_markers; m++)
             if (out.mask[m])
                 zmean += gelos_take_xyz(&out, 0, m)[2];
         CHECK_MSG(zmean > 0, "face markers behind the head centre (mean Z %g)", zmean);
-        CHECK_MSG(pc[1] < pt[1] - 50, "section14-3 (y %g) not below section1-1 (y %g)", pc[1], pt[1]);
+        CHECK_MSG(pc[1] < pt[1] - 50, "section14-3 (y %g) not below section1-1 (y %g)", pc[1],
+                  pt[1]);
         /* head motion: a singer's head stays within a few tens of degrees */
         for (m = 0; m < out.n_frames; m++)
             if (fabs(out.head_euler[m * 3 + 1]) > 60 || fabs(out.head_euler[m * 3]) > 60)

@@ -70,10 +70,12 @@ static void test_writer(void)
         CHECK(gelos_json_finish(&j) == GELOS_OK);
         fclose(f);
         if (system("python3 -c 'import json' 2>/dev/null") == 0) {
-            snprintf(cmd, sizeof cmd,
-                     "python3 -c 'import json,sys; d=json.load(open(sys.argv[1],encoding=\"utf-8\")); "
-                     "sys.exit(0 if [t[\"i\"] for t in d[\"takes\"]]==[0,1,2] and d[\"takes\"][0][\"name\"]==\"s\\u00e9\" else 1)' %s",
-                     path);
+            snprintf(
+                cmd, sizeof cmd,
+                "python3 -c 'import json,sys; d=json.load(open(sys.argv[1],encoding=\"utf-8\")); "
+                "sys.exit(0 if [t[\"i\"] for t in d[\"takes\"]]==[0,1,2] and "
+                "d[\"takes\"][0][\"name\"]==\"s\\u00e9\" else 1)' %s",
+                path);
             CHECK(system(cmd) == 0);
         } else {
             fprintf(stderr, "python3 not available: the independent JSON parse was skipped\n");

@@ -116,8 +116,8 @@ static void check_same_take(const gelos_take *a, const gelos_take *b, double tol
     if (a->n_frames != b->n_frames || a->n_markers != b->n_markers)
         return;
     for (size_t k = 0; k < a->n_markers; k++)
-        CHECK_MSG(strcmp(a->marker_names[k], b->marker_names[k]) == 0, "line %d: %s vs %s",
-                  line, a->marker_names[k], b->marker_names[k]);
+        CHECK_MSG(strcmp(a->marker_names[k], b->marker_names[k]) == 0, "line %d: %s vs %s", line,
+                  a->marker_names[k], b->marker_names[k]);
     for (size_t s = 0; s < a->n_frames * a->n_markers; s++) {
         if (a->mask[s] != b->mask[s]) {
             bad++;
@@ -314,8 +314,8 @@ static int test_pathviewr(void)
     CHECK(m->n_empty == 1512);
     CHECK_NEAR(gelos_motive_value(m, 0, 0), 0.134648, 1e-12);
     CHECK_NEAR(gelos_motive_value(m, 0, 1), -0.97705, 1e-12);
-    CHECK_NEAR(gelos_motive_value(m, 0, 4), 142.319, 1e-9);   /* metres -> mm */
-    CHECK_NEAR(gelos_motive_value(m, 0, 7), 0.113, 1e-9);     /* mean error in mm */
+    CHECK_NEAR(gelos_motive_value(m, 0, 4), 142.319, 1e-9); /* metres -> mm */
+    CHECK_NEAR(gelos_motive_value(m, 0, 7), 0.113, 1e-9);   /* mean error in mm */
     CHECK_NEAR(gelos_motive_value(m, 933, 22), 430.917, 1e-9);
 
     CHECK_OK(gelos_motive_to_take(m, NULL, &t, &d), &d);
@@ -623,12 +623,16 @@ static void test_variants(void)
 static void test_start_times(void)
 {
     static const char *in[] = {"2019-09-18 12.05.00.100 AM", "2019-09-18 12.05.00.100 下午",
-                               "2019-09-18 07.05.00 上午",    "2019-09-18 11.59.59.999 午後",
-                               "2019-09-18 23.05.00.000",     "2019-09-18 01.00.00.000 오전",
+                               "2019-09-18 07.05.00 上午",   "2019-09-18 11.59.59.999 午後",
+                               "2019-09-18 23.05.00.000",    "2019-09-18 01.00.00.000 오전",
                                "18/09/2019 1:00 PM"};
-    static const char *want[] = {"2019-09-18T00:05:00.100", "2019-09-18T12:05:00.100",
-                                 "2019-09-18T07:05:00",     "2019-09-18T23:59:59.999",
-                                 "2019-09-18T23:05:00.000", "2019-09-18T01:00:00.000", ""};
+    static const char *want[] = {"2019-09-18T00:05:00.100",
+                                 "2019-09-18T12:05:00.100",
+                                 "2019-09-18T07:05:00",
+                                 "2019-09-18T23:59:59.999",
+                                 "2019-09-18T23:05:00.000",
+                                 "2019-09-18T01:00:00.000",
+                                 ""};
     for (int i = 0; i < 7; i++) {
         char txt[512];
         gelos_motive *m = NULL;
@@ -636,7 +640,8 @@ static void test_start_times(void)
         gelos_take t;
         snprintf(txt, sizeof txt,
                  "Format Version,1.23,Export Frame Rate,100,Capture Start Time,%s\n\n,Type\n"
-                 ",Name\n,ID\n,\nFrame,Time (Seconds)\n0,0\n", in[i]);
+                 ",Name\n,ID\n,\nFrame,Time (Seconds)\n0,0\n",
+                 in[i]);
         gelos_diag_init(&d);
         CHECK_OK(gelos_motive_read_mem(txt, strlen(txt), "st.csv", &m, &d), &d);
         if (!m)
@@ -658,11 +663,23 @@ static void axis_matrix(char ax, double deg, double r[9])
     double a = deg * 3.14159265358979323846 / 180.0, c = cos(a), s = sin(a);
     memset(r, 0, 9 * sizeof *r);
     if (ax == 'X') {
-        r[0] = 1; r[4] = c; r[5] = -s; r[7] = s; r[8] = c;
+        r[0] = 1;
+        r[4] = c;
+        r[5] = -s;
+        r[7] = s;
+        r[8] = c;
     } else if (ax == 'Y') {
-        r[4] = 1; r[0] = c; r[2] = s; r[6] = -s; r[8] = c;
+        r[4] = 1;
+        r[0] = c;
+        r[2] = s;
+        r[6] = -s;
+        r[8] = c;
     } else {
-        r[8] = 1; r[0] = c; r[1] = -s; r[3] = s; r[4] = c;
+        r[8] = 1;
+        r[0] = c;
+        r[1] = -s;
+        r[3] = s;
+        r[4] = c;
     }
 }
 
@@ -698,8 +715,8 @@ static void test_euler(void)
             for (int j = 0; j < 3; j++)
                 ang[f][j] = urand(-170, 170);
             ang[f][(o + f) % 3] = urand(-80, 80);
-            k += (size_t)snprintf(txt + k, sizeof txt - k, "%d,%.6f,%.6f,%.6f,%.6f,1,2,3,0\n",
-                                  f, f / 100.0, ang[f][0], ang[f][1], ang[f][2]);
+            k += (size_t)snprintf(txt + k, sizeof txt - k, "%d,%.6f,%.6f,%.6f,%.6f,1,2,3,0\n", f,
+                                  f / 100.0, ang[f][0], ang[f][1], ang[f][2]);
         }
         gelos_diag_init(&d);
         CHECK_OK(gelos_motive_read_mem(txt, k, "euler.csv", &m, &d), &d);
@@ -729,8 +746,8 @@ static void test_euler(void)
 
 /* ---- corrupt input ------------------------------------------------------- */
 
-static void expect_error(const char *txt, gelos_status want, unsigned long line,
-                         unsigned long col, const char *needle, int at)
+static void expect_error(const char *txt, gelos_status want, unsigned long line, unsigned long col,
+                         const char *needle, int at)
 {
     gelos_diag d;
     gelos_motive *m = NULL;
@@ -742,8 +759,8 @@ static void expect_error(const char *txt, gelos_status want, unsigned long line,
     CHECK(m == NULL);
     CHECK_MSG(d.line == line && (col == 0 || d.column == col), "line %d: at %lu:%lu, want %lu:%lu",
               at, d.line, d.column, line, col);
-    CHECK_MSG(!needle || strstr(read_diag_message(&d), needle), "line %d: \"%s\" lacks \"%s\"",
-              at, read_diag_message(&d), needle ? needle : "");
+    CHECK_MSG(!needle || strstr(read_diag_message(&d), needle), "line %d: \"%s\" lacks \"%s\"", at,
+              read_diag_message(&d), needle ? needle : "");
     gelos_motive_free(m);
 }
 
@@ -766,7 +783,8 @@ static void test_corrupt(void)
     t = replace_once(small_csv, "1.7,2.7", "1.2.3,2.7");
     expect_error(t, GELOS_ERR_FORMAT, 10, 33,
                  "bad.csv:10:33: expected a number in column 'Face:LipUpper X' (column 11), "
-                 "found \"1.2.3\"", __LINE__);
+                 "found \"1.2.3\"",
+                 __LINE__);
     free(t);
     t = replace_once(small_csv, "0,0,0,1,10,20,30,0.1,,,", "0,0,0,1,10,20,30,0.1,,,,,");
     free(t);
@@ -788,7 +806,8 @@ static void test_corrupt(void)
     t = replace_once(small_csv, "Export Frame Rate,100.000000", "Export Frame Rate,-100");
     expect_error(t, GELOS_ERR_FORMAT, 1, 0, "found \"-100\"", __LINE__);
     free(t);
-    t = replace_once(small_csv, "Total Exported Frames,3", "Total Exported Frames,99999999999999999999");
+    t = replace_once(small_csv, "Total Exported Frames,3",
+                     "Total Exported Frames,99999999999999999999");
     expect_error(t, GELOS_ERR_FORMAT, 1, 0, "frame count", __LINE__);
     free(t);
     t = replace_once(small_csv, "Rotation Type,Quaternion", "Rotation Type,Axis-Angle");
@@ -829,8 +848,7 @@ static void test_corrupt(void)
             gelos_motive_free(m);
         }
     }
-    expect_error("hello,world\n", GELOS_ERR_FORMAT, 1, 1, "expected a Motive CSV export",
-                 __LINE__);
+    expect_error("hello,world\n", GELOS_ERR_FORMAT, 1, 1, "expected a Motive CSV export", __LINE__);
     expect_error("Format Version,1.23\n\n,Type,Marker\n", GELOS_ERR_TRUNCATED, 4, 0, "Frame,Time",
                  __LINE__);
     expect_error("info,version,1.1\nframe,0,0,5,1\n", GELOS_ERR_FORMAT, 2, 0, "rigid body count",

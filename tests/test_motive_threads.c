@@ -18,7 +18,7 @@
 #define MARKERS 40
 #define ROWS_MAX 8000
 static int ROWS = 1200; /* 1.4 MB: up to 5 parts in memory; 8000 rows (9.6 MB) for two blocks */
-#define HEADER_LINES 7 /* the data row r is on line HEADER_LINES + 1 + r */
+#define HEADER_LINES 7  /* the data row r is on line HEADER_LINES + 1 + r */
 
 typedef struct text {
     char *p;
@@ -148,8 +148,9 @@ static int same(const result *a, const result *b, const char *what)
         ok = !a->m == !b->m;
     }
     if (!ok)
-        fprintf(stderr, "%s: differs: st %d/%d line %lu/%lu col %lu/%lu '%s' / '%s', warnings %u/%u"
-                        " '%s' / '%s'\n",
+        fprintf(stderr,
+                "%s: differs: st %d/%d line %lu/%lu col %lu/%lu '%s' / '%s', warnings %u/%u"
+                " '%s' / '%s'\n",
                 what, a->st, b->st, a->d.line, b->d.line, a->d.column, b->d.column, a->d.message,
                 b->d.message, a->d.n_warn, b->d.n_warn, a->d.n_kept ? a->d.warn[0] : "",
                 b->d.n_kept ? b->d.warn[0] : "");
@@ -267,7 +268,8 @@ int main(void)
         rows[r] = line;
         snprintf(what, sizeof what, "bad number at row %d", r);
         one = check_case(rows, 0, what);
-        CHECK_MSG(one.st == GELOS_ERR_FORMAT && one.d.line == (unsigned long)(HEADER_LINES + 1 + r) &&
+        CHECK_MSG(one.st == GELOS_ERR_FORMAT &&
+                      one.d.line == (unsigned long)(HEADER_LINES + 1 + r) &&
                       strstr(one.d.message, "1.2.3"),
                   "%s: line %lu: %s", what, one.d.line, one.d.message);
         release(&one);
@@ -337,7 +339,8 @@ int main(void)
         snprintf(what, sizeof what, "short row %d", r);
         one = check_case(rows, 0, what);
         if (r == ROWS - 1)
-            CHECK_MSG(one.st == GELOS_OK && one.m && one.m->n_frames == (size_t)ROWS - 1 && one.d.n_warn,
+            CHECK_MSG(one.st == GELOS_OK && one.m && one.m->n_frames == (size_t)ROWS - 1 &&
+                          one.d.n_warn,
                       "%s: the cut last row is dropped with a warning", what);
         else
             CHECK_MSG(one.st == GELOS_ERR_FORMAT &&

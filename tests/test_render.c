@@ -221,8 +221,10 @@ static void test_figure(void)
     h = gelos_canvas_height(gelos_plot_canvas(q));
     CHECK(w == 800 && h == 600);
     for (i = 0; i < (size_t)w * (size_t)h && same; i++) {
-        gelos_rgb a = gelos_canvas_pixel(gelos_plot_canvas(p), (int)(i % (size_t)w), (int)(i / (size_t)w));
-        gelos_rgb b = gelos_canvas_pixel(gelos_plot_canvas(q), (int)(i % (size_t)w), (int)(i / (size_t)w));
+        gelos_rgb a =
+            gelos_canvas_pixel(gelos_plot_canvas(p), (int)(i % (size_t)w), (int)(i / (size_t)w));
+        gelos_rgb b =
+            gelos_canvas_pixel(gelos_plot_canvas(q), (int)(i % (size_t)w), (int)(i / (size_t)w));
         same = a.r == b.r && a.g == b.g && a.b == b.b;
     }
     CHECK_MSG(same, "figure and plot differ at pixel (%zu, %zu)", (i - 1) % (size_t)w,
@@ -354,8 +356,7 @@ static void test_blink_figure(void)
                 size_t k;
                 for (k = 1; k < it->n; k++)
                     area += 0.5 * (it->y[k] + it->y[k - 1]) * (it->x[k] - it->x[k - 1]);
-                CHECK_MSG(area > 0.9 && area <= 1.0 + 1e-6, "log-kernel density holds %.4f",
-                          area);
+                CHECK_MSG(area > 0.9 && area <= 1.0 + 1e-6, "log-kernel density holds %.4f", area);
             }
         }
         gelos_figure_free(&f);

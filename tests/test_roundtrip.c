@@ -88,17 +88,21 @@ int main(void)
         }
         gelos_motive_free(m);
         free(buf);
-        CHECK(from_csv.n_frames == x.observed.n_frames && from_csv.n_markers == x.observed.n_markers);
+        CHECK(from_csv.n_frames == x.observed.n_frames &&
+              from_csv.n_markers == x.observed.n_markers);
         if (from_csv.n_markers != x.observed.n_markers || from_csv.n_frames != x.observed.n_frames)
             goto next;
         for (k = 0; k < from_csv.n_markers; k++)
             CHECK_MSG(strcmp(from_csv.marker_names[k], x.observed.marker_names[k]) == 0,
-                      "marker %zu: %s vs %s", k, from_csv.marker_names[k], x.observed.marker_names[k]);
+                      "marker %zu: %s vs %s", k, from_csv.marker_names[k],
+                      x.observed.marker_names[k]);
         worst = max_coord_diff(&x.observed, &from_csv, &mdiff);
         CHECK_MSG(mdiff == 0, "utterance %zu: %zu samples change presence through CSV", u, mdiff);
-        CHECK_MSG(worst <= 0.5e-3 + 1e-9, "utterance %zu: CSV moves a coordinate by %g mm", u, worst);
+        CHECK_MSG(worst <= 0.5e-3 + 1e-9, "utterance %zu: CSV moves a coordinate by %g mm", u,
+                  worst);
         hw = max_head_diff(&x.observed, &from_csv, &qd);
-        CHECK_MSG(hw <= 0.5e-3 + 1e-9 && qd < 1e-9, "utterance %zu: head %g mm, 1-|q.q'| %g", u, hw, qd);
+        CHECK_MSG(hw <= 0.5e-3 + 1e-9 && qd < 1e-9, "utterance %zu: head %g mm, 1-|q.q'| %g", u, hw,
+                  qd);
         CHECK(from_csv.rate == 100.0);
         CHECK_OK(gelos_take_validate(&from_csv, &d), &d);
         /* then C3D */
@@ -117,7 +121,8 @@ int main(void)
         CHECK_MSG(mdiff == 0, "utterance %zu: %zu samples change presence through C3D", u, mdiff);
         CHECK_MSG(worst <= 2e-4, "utterance %zu: C3D moves a coordinate by %g mm", u, worst);
         worst = max_coord_diff(&x.observed, &from_c3d, &mdiff);
-        CHECK_MSG(mdiff == 0 && worst <= 0.5e-3 + 2e-4, "utterance %zu: end to end %g mm", u, worst);
+        CHECK_MSG(mdiff == 0 && worst <= 0.5e-3 + 2e-4, "utterance %zu: end to end %g mm", u,
+                  worst);
         hw = max_head_diff(&from_csv, &from_c3d, &qd);
         CHECK_MSG(hw <= 2e-4 && qd < 1e-12, "utterance %zu: head through C3D %g mm, %g", u, hw, qd);
         CHECK(memcmp(from_csv.flags, from_c3d.flags, from_csv.n_frames * from_csv.n_markers) == 0);

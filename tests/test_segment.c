@@ -103,7 +103,8 @@ static void test_pca_rmse_identity(void)
     for (i = 0; i < n; i++) {
         double f1 = 5 * nrand(), f2 = 2 * nrand();
         for (j = 0; j < dim; j++)
-            X[i * dim + j] = f1 * sin((double)j) + f2 * cos(2.0 * (double)j) + 0.3 * nrand() + (double)j;
+            X[i * dim + j] =
+                f1 * sin((double)j) + f2 * cos(2.0 * (double)j) + 0.3 * nrand() + (double)j;
     }
     for (j = 0; j < dim; j++)
         scale[j] = j < 6 ? 1.0 : 2.5;
@@ -253,7 +254,8 @@ static void test_pca_model_file(void)
     CHECK_OK(gelos_pca_model_read_path(path, &r, &d), &d);
     CHECK(r.dim == 3 && r.n_comp == 2 && r.n_frames == 77 && strcmp(r.kind, "face") == 0);
     for (i = 0; i < 3; i++)
-        CHECK(r.mean[i] == m.mean[i] && r.scale[i] == m.scale[i] && strcmp(r.names[i], m.names[i]) == 0);
+        CHECK(r.mean[i] == m.mean[i] && r.scale[i] == m.scale[i] &&
+              strcmp(r.names[i], m.names[i]) == 0);
     for (i = 0; i < 6; i++)
         CHECK(r.components[i] == m.components[i]);
     CHECK(r.variance[1] == m.variance[1] && r.total_variance == m.total_variance);
@@ -270,16 +272,21 @@ static void test_pca_model_file(void)
             {"pca 1\n", GELOS_ERR_FORMAT, 1, "'gelos-pca'"},
             {"gelos-pca 1\nkind f\ndim 2\ncomponents 3\n", GELOS_ERR_RANGE, 4, "components 3"},
             {"gelos-pca 1\nkind f\ndim 2\ncomponents 1\nframes 5\ntotal_variance 1\nnames a b\n"
-             "scale 1 1\nmean 0 x\n", GELOS_ERR_FORMAT, 9, "a number"},
+             "scale 1 1\nmean 0 x\n",
+             GELOS_ERR_FORMAT, 9, "a number"},
             {"gelos-pca 1\nkind f\ndim 2\ncomponents 1\nframes 5\ntotal_variance 1\nnames a b\n"
-             "scale 1 1\nmean 0 0\nvariance 1\npc 1 1 0\n", GELOS_ERR_TRUNCATED, 12, "'end'"},
+             "scale 1 1\nmean 0 0\nvariance 1\npc 1 1 0\n",
+             GELOS_ERR_TRUNCATED, 12, "'end'"},
             {"gelos-pca 1\nkind f\ndim 2\ncomponents 1\nframes 5\ntotal_variance 1\nnames a b\n"
-             "scale 1 1\nmean 0 0\nvariance 1\npc 1 1 1\nend\n", GELOS_ERR_INVALID, 0, "norm"},
+             "scale 1 1\nmean 0 0\nvariance 1\npc 1 1 1\nend\n",
+             GELOS_ERR_INVALID, 0, "norm"},
             {"gelos-pca 1\nkind f\ndim 2\ncomponents 1\nframes 5\ntotal_variance 1\nnames a b\n"
-             "scale 1 1 1\n", GELOS_ERR_FORMAT, 8, "end of the line"},
+             "scale 1 1 1\n",
+             GELOS_ERR_FORMAT, 8, "end of the line"},
         };
         for (i = 0; i < sizeof bad / sizeof bad[0]; i++) {
-            gelos_status st = gelos_pca_model_read_mem(bad[i].text, strlen(bad[i].text), "m.txt", &r, &d);
+            gelos_status st =
+                gelos_pca_model_read_mem(bad[i].text, strlen(bad[i].text), "m.txt", &r, &d);
             CHECK_MSG(st == bad[i].st, "case %zu: %s (%s)", i, gelos_status_str(st), d.message);
             CHECK_MSG(d.line == bad[i].line, "case %zu: line %lu", i, d.line);
             CHECK_MSG(strstr(d.message, bad[i].msg) != NULL, "case %zu: %s", i, d.message);
@@ -347,7 +354,9 @@ static void test_gmm(void)
                 if (lj[i * 3 + c] > lj[i * 3 + b])
                     b = (int)c;
             /* truth 0 -> A, 1 -> B (8,1) is furthest? (2,9) is further: C */
-            ok += cls[b] == (truth[i] == 0 ? GELOS_CLASS_A : truth[i] == 2 ? GELOS_CLASS_B : GELOS_CLASS_C);
+            ok += cls[b] == (truth[i] == 0   ? GELOS_CLASS_A
+                             : truth[i] == 2 ? GELOS_CLASS_B
+                                             : GELOS_CLASS_C);
         }
         CHECK_MSG(ok > n * 0.99, "%zu of %zu frames named right", ok, n);
     }
@@ -531,7 +540,8 @@ static void test_runs_and_labels(void)
     CHECK(r.n_frames == 12 && r.n_frames_agree == 11 && r.n_seq_correct == 0);
     CHECK(r.confusion[0][2] == 1);
     gelos_htk_lab_free(&lab);
-    CHECK(gelos_seq_category("A-B-A") == GELOS_SEQ_ABA && gelos_seq_category("B") == GELOS_SEQ_OTHER);
+    CHECK(gelos_seq_category("A-B-A") == GELOS_SEQ_ABA &&
+          gelos_seq_category("B") == GELOS_SEQ_OTHER);
     CHECK(strcmp(gelos_seq_category_name(GELOS_SEQ_CBC), "C-B-C") == 0);
     /* the minimum duration gives a short run to the neighbour scoring it best */
     {
@@ -575,8 +585,8 @@ static void test_data_from_takes(void)
     }
     CHECK_OK(gelos_corpus_data_from_takes(t, 2, 0, &sd, &d), &d);
     CHECK(sd.n == 10 && sd.face_dim == 6 && sd.offset[1] == 5 && sd.n_filled == 2);
-    CHECK_NEAR(sd.face[0], 0.0, 1e-12);          /* median neutral x of M1 is 10 */
-    CHECK_NEAR(sd.face[2 * 6 + 0], 4.0, 1e-12);  /* the deformation at frame 2 */
+    CHECK_NEAR(sd.face[0], 0.0, 1e-12);               /* median neutral x of M1 is 10 */
+    CHECK_NEAR(sd.face[2 * 6 + 0], 4.0, 1e-12);       /* the deformation at frame 2 */
     CHECK_NEAR(sd.face[(5 + 1) * 6 + 3], 1.0, 1e-12); /* gap: 1 -> 4 over 3 frames, minus 1 */
     CHECK_NEAR(sd.face[(5 + 2) * 6 + 3], 2.0, 1e-12);
     CHECK_NEAR(sd.neutral[0], 10.0, 1e-12);
@@ -660,12 +670,17 @@ static void test_corpus(void)
               s.variants[4].frame_agreement);
     CHECK(s.variants[2].frame_agreement > s.variants[0].frame_agreement);
     {
-        static const char *const files[] = {"pca_face.txt", "pca_head.txt", "report.txt",
-                                             "report.json", "face_variance.png",
-                                             "head_variance.png", "face_pc_modes.png",
-                                             "face_pc_markers.png", "gmm_pc12.png",
-                                             "segmentation_examples.png",
-                                             "labels/s1_u001.face.lab"};
+        static const char *const files[] = {"pca_face.txt",
+                                            "pca_head.txt",
+                                            "report.txt",
+                                            "report.json",
+                                            "face_variance.png",
+                                            "head_variance.png",
+                                            "face_pc_modes.png",
+                                            "face_pc_markers.png",
+                                            "gmm_pc12.png",
+                                            "segmentation_examples.png",
+                                            "labels/s1_u001.face.lab"};
         size_t i;
         for (i = 0; i < sizeof files / sizeof files[0]; i++) {
             char p[900];

@@ -260,8 +260,7 @@ static void check_laugh(modbus_t *mb, gelos_serve_source *ref, uint16_t seq, uin
             if (!got) {
                 if (strict_start)
                     CHECK_MSG(lf <= k && (k - lf == first || k - lf + 1 == first),
-                              "laugh frame %zu at frame %u, acknowledged at frame %u", lf, k,
-                              last);
+                              "laugh frame %zu at frame %u, acknowledged at frame %u", lf, k, last);
                 else
                     CHECK(lf <= k && k - lf <= first);
                 first = k - (uint32_t)lf;

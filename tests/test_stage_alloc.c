@@ -379,8 +379,10 @@ static void sweep(const char *name, stage_fn fn, const char *base, const char *w
                 if (snap_has(&s, s1.path[a], s1.hash[a]) != 1 &&
                     snap_has(&s2, s1.path[a], s1.hash[a]) == 1) {
                     if (differ++ < 3)
-                        fprintf(stderr, "%s: allocation %ld of %ld failed, status OK, and %s is not "
-                                        "what a good run writes\n", name, k, n, s1.path[a]);
+                        fprintf(stderr,
+                                "%s: allocation %ld of %ld failed, status OK, and %s is not "
+                                "what a good run writes\n",
+                                name, k, n, s1.path[a]);
                 }
             if (differ) {
                 fprintf(stderr, "  the allocation was asked for in\n");
@@ -407,8 +409,10 @@ static void sweep(const char *name, stage_fn fn, const char *base, const char *w
                 if (volatile_file)
                     continue;
             }
-            fprintf(stderr, "%s: allocation %ld failing leaves %s neither as it was nor as a good "
-                            "run writes it\n", name, k, s.path[j]);
+            fprintf(stderr,
+                    "%s: allocation %ld failing leaves %s neither as it was nor as a good "
+                    "run writes it\n",
+                    name, k, s.path[j]);
             bad_files++;
         }
         snap_free(&s);
@@ -442,10 +446,11 @@ int main(int argc, char **argv)
     snprintf(raw, sizeof raw, "%s/stage_alloc/raw", argv[2]);
     snprintf(a, sizeof a, "%s/stage_alloc/a", argv[2]);
     snprintf(b, sizeof b, "%s/stage_alloc/b", argv[2]);
-    snprintf(cmd, sizeof cmd,
-             "rm -rf '%s/stage_alloc' && '%s' synth --preset small -n 3 --seed 3 --no-audio -o '%s' "
-             "> /dev/null && '%s' ingest '%s' -o '%s' > /dev/null && mkdir -p '%s/gen'",
-             argv[2], argv[1], raw, argv[1], raw, a, a);
+    snprintf(
+        cmd, sizeof cmd,
+        "rm -rf '%s/stage_alloc' && '%s' synth --preset small -n 3 --seed 3 --no-audio -o '%s' "
+        "> /dev/null && '%s' ingest '%s' -o '%s' > /dev/null && mkdir -p '%s/gen'",
+        argv[2], argv[1], raw, argv[1], raw, a, a);
     if (system(cmd) != 0) {
         fprintf(stderr, "FAIL: %s\n", cmd);
         return 1;

@@ -52,9 +52,12 @@ static int progress_cb(void *ud, const char *what, size_t done, size_t total)
     return ud != NULL && done == 3; /* cancel after three when asked */
 }
 
-static const char *const per_utt[][2] = {{"", ".csv"},           {"", ".wav"},
-                                         {"c3d/", ".c3d"},       {"truth/", ".face.lab"},
-                                         {"truth/", ".head.lab"}, {"truth/", ".clean.c3d"}};
+static const char *const per_utt[][2] = {{"", ".csv"},
+                                         {"", ".wav"},
+                                         {"c3d/", ".c3d"},
+                                         {"truth/", ".face.lab"},
+                                         {"truth/", ".head.lab"},
+                                         {"truth/", ".clean.c3d"}};
 static const char *const corpus_files[] = {"truth/manifest.json", "truth/artefacts.json",
                                            "truth/blinks.csv", "truth/face.mlf", "truth/head.mlf"};
 
@@ -82,7 +85,8 @@ static void test_determinism(const synth_plan *p, const char *a, const char *b)
         }
     }
     CHECK(compared == 12 * 6 + 5);
-    CHECK_MSG(differ == 0, "%zu of %zu files differ between two runs with the same seed", differ, compared);
+    CHECK_MSG(differ == 0, "%zu of %zu files differ between two runs with the same seed", differ,
+              compared);
 }
 
 static void test_labels(const synth_plan *p, const char *dir)
@@ -104,7 +108,8 @@ static void test_labels(const synth_plan *p, const char *dir)
             CHECK(lab.segs[0].start == 0);
             CHECK(lab.segs[lab.n - 1].end == (long long)u->n_frames * 100000);
             for (j = 0; j + 1 < lab.n; j++)
-                CHECK(lab.segs[j].end == lab.segs[j + 1].start && lab.segs[j].start < lab.segs[j].end);
+                CHECK(lab.segs[j].end == lab.segs[j + 1].start &&
+                      lab.segs[j].start < lab.segs[j].end);
             if (k == 0) {
                 CHECK(lab.n == u->n_seg);
             } else {
@@ -136,8 +141,11 @@ static void test_plan_250(void)
     for (i = 0; i < p.n_utt; i++) {
         const char *s = p.utt[i].seq;
         size_t q;
-        seq[strcmp(s, "A") == 0 ? 0 : strcmp(s, "A-B-A") == 0 ? 1 : strcmp(s, "C") == 0 ? 2
-            : strcmp(s, "C-B-C") == 0 ? 3 : 4]++;
+        seq[strcmp(s, "A") == 0       ? 0
+            : strcmp(s, "A-B-A") == 0 ? 1
+            : strcmp(s, "C") == 0     ? 2
+            : strcmp(s, "C-B-C") == 0 ? 3
+                                      : 4]++;
         for (q = 0; q < p.utt[i].n_laugh; q++) {
             unsigned n = p.utt[i].laugh[q].n_osc;
             osc[n >= 5 ? 4 : n - 1]++;
@@ -222,13 +230,15 @@ static void test_utterances(const synth_plan *p, const char *dir)
                     if (present && !miss[f * SYN_N_MARKERS + m]) {
                         const double *a = gelos_take_xyz(&csv, f, (size_t)c);
                         const double *b = gelos_take_xyz(&x.observed, f, m);
-                        if (fabs(a[0] - b[0]) > 1e-3 || fabs(a[1] - b[1]) > 1e-3 || fabs(a[2] - b[2]) > 1e-3)
+                        if (fabs(a[0] - b[0]) > 1e-3 || fabs(a[1] - b[1]) > 1e-3 ||
+                            fabs(a[2] - b[2]) > 1e-3)
                             maxerr_cells++;
                     }
                 }
             }
             CHECK_MSG(bad == 0, "%s: %zu cells disagree with the artefact list", u->name, bad);
-            CHECK_MSG(maxerr_cells == 0, "%s: %zu cells differ from the observed take", u->name, maxerr_cells);
+            CHECK_MSG(maxerr_cells == 0, "%s: %zu cells differ from the observed take", u->name,
+                      maxerr_cells);
         }
         free(miss);
         gelos_take_free(&csv);
@@ -243,7 +253,8 @@ static void test_utterances(const synth_plan *p, const char *dir)
             for (f = 0; f < c3d.n_frames && c3d.n_markers == SYN_N_MARKERS; f++)
                 for (m = 0; m < SYN_N_MARKERS; m++)
                     for (k = 0; k < 3; k++)
-                        err = fmax(err, fabs(gelos_take_xyz(&c3d, f, m)[k] - gelos_take_xyz(&x.clean, f, m)[k]));
+                        err = fmax(err, fabs(gelos_take_xyz(&c3d, f, m)[k] -
+                                             gelos_take_xyz(&x.clean, f, m)[k]));
             CHECK_MSG(err < 1e-3, "%s: clean C3D off by %g mm", u->name, err);
         }
         gelos_take_free(&c3d);
@@ -263,11 +274,13 @@ static void test_utterances(const synth_plan *p, const char *dir)
                 }
                 for (k = 0; k < u->n_seg; k++)
                     if (u->seg[k].cls == SYN_A)
-                        for (q = u->seg[k].start * 160; q < u->seg[k].end * 160 && q < w.n_frames; q++, noff++)
+                        for (q = u->seg[k].start * 160; q < u->seg[k].end * 160 && q < w.n_frames;
+                             q++, noff++)
                             off += (double)w.samples[q] * w.samples[q];
                 if (noff && non)
                     CHECK_MSG(on / (double)non > 100.0 * off / (double)noff,
-                              "%s: pulse energy %g vs neutral %g", u->name, on / (double)non, off / (double)noff);
+                              "%s: pulse energy %g vs neutral %g", u->name, on / (double)non,
+                              off / (double)noff);
             }
             gelos_wav_free(&w);
         }

@@ -51,8 +51,7 @@ static void test_doubles(void)
     CHECK(gelos_span_to_double(S("-0"), &v) == 0 && v == 0 && signbit(v));
     CHECK(gelos_span_to_double(S("12345678901234567890123"), &v) == 0 &&
           v == 12345678901234567890123.0);
-    CHECK(gelos_span_to_double(S("0.1000000000000000055511151231257827"), &v) == 0 &&
-          v == 0.1);
+    CHECK(gelos_span_to_double(S("0.1000000000000000055511151231257827"), &v) == 0 && v == 0.1);
     CHECK(gelos_span_to_double(S("1e-400"), &v) == 0 && v == 0);
     CHECK(gelos_span_to_double(S(""), &v) == GELOS_TEXT_EMPTY);
     CHECK(gelos_span_to_double(S("1.2.3"), &v) == GELOS_TEXT_SYNTAX);
@@ -93,8 +92,13 @@ static void test_fmt_double(void)
     static const struct {
         double x;
         const char *text;
-    } known[] = {{0.1, "0.1"}, {-2.5, "-2.5"}, {1e300, "1e+300"}, {5e-324, "5e-324"},
-                 {0.30000000000000004, "0.30000000000000004"}, {100, "100"}, {0, "0"}};
+    } known[] = {{0.1, "0.1"},
+                 {-2.5, "-2.5"},
+                 {1e300, "1e+300"},
+                 {5e-324, "5e-324"},
+                 {0.30000000000000004, "0.30000000000000004"},
+                 {100, "100"},
+                 {0, "0"}};
     char buf[GELOS_FMT_DOUBLE_MAX], ref[64];
     uint64_t r = 0x9e3779b97f4a7c15ULL;
 

@@ -319,8 +319,7 @@ static void test_shards(void)
             CHECK(memcmp(rk[i].v.streams[0].pdf[s], v.streams[0].pdf[s],
                          v.streams[0].trees[s].n_pdfs * 2 * DIM * sizeof(double)) == 0);
         }
-        CHECK(memcmp(rk[i].v.dur_pdf, v.dur_pdf, v.dur_tree.n_pdfs * 2 * S * sizeof(double)) ==
-              0);
+        CHECK(memcmp(rk[i].v.dur_pdf, v.dur_pdf, v.dur_tree.n_pdfs * 2 * S * sizeof(double)) == 0);
         gelos_voice_free(&rk[i].v);
         free(rk[i].mine);
     }

@@ -749,8 +749,7 @@ static void test_small_and_corrupt(void)
         CHECK_OK(gelos_htsvoice_read_mem(e, edited_n, "twice", &x, &d), &d);
         CHECK_MSG(x.n_gv_off == 2 && strcmp(x.gv_off[0], "*-x+*") == 0 &&
                       strcmp(x.gv_off[1], "*-y+*") == 0,
-                  "%zu patterns, the first \"%s\"", x.n_gv_off,
-                  x.n_gv_off ? x.gv_off[0] : "");
+                  "%zu patterns, the first \"%s\"", x.n_gv_off, x.n_gv_off ? x.gv_off[0] : "");
         gelos_voice_free(&x);
     }
     {

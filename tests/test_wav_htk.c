@@ -118,9 +118,15 @@ static void test_wav_tolerant(void)
     memcpy(b + p, "data", 4);
     put32(b + p + 4, 9);
     /* 3 samples: 0x7FFF00 -> 32767, 0x800000 -> -32768, 0x000100 -> 1 */
-    b[p + 8] = 0x00; b[p + 9] = 0xFF; b[p + 10] = 0x7F;
-    b[p + 11] = 0x00; b[p + 12] = 0x00; b[p + 13] = 0x80;
-    b[p + 14] = 0x00; b[p + 15] = 0x01; b[p + 16] = 0x00;
+    b[p + 8] = 0x00;
+    b[p + 9] = 0xFF;
+    b[p + 10] = 0x7F;
+    b[p + 11] = 0x00;
+    b[p + 12] = 0x00;
+    b[p + 13] = 0x80;
+    b[p + 14] = 0x00;
+    b[p + 15] = 0x01;
+    b[p + 16] = 0x00;
     b[p + 17] = 0; /* pad of the odd data chunk */
     p += 18;
     memcpy(b + p, "fact", 4);
@@ -276,7 +282,8 @@ static void test_htk_read_forms(void)
         CHECK(strcmp(lab.segs[0].label, "sil") == 0 && lab.segs[0].end == 100000);
         CHECK(lab.segs[1].has_score && lab.segs[1].score == -12.5);
         CHECK(strcmp(lab.segs[2].label, "b") == 0 && lab.segs[2].start == 250000);
-        CHECK(lab.segs[3].start == -1 && lab.segs[3].end == -1 && strcmp(lab.segs[3].label, "c") == 0);
+        CHECK(lab.segs[3].start == -1 && lab.segs[3].end == -1 &&
+              strcmp(lab.segs[3].label, "c") == 0);
     }
     CHECK(d.n_warn == 1);
     gelos_htk_lab_free(&lab);

@@ -11,49 +11,49 @@
 static int tu_failures = 0;
 static int tu_checks = 0;
 
-#define CHECK(cond)                                                                   \
-    do {                                                                              \
-        tu_checks++;                                                                  \
-        if (!(cond)) {                                                                \
-            tu_failures++;                                                            \
-            fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond);  \
-        }                                                                             \
+#define CHECK(cond)                                                                                \
+    do {                                                                                           \
+        tu_checks++;                                                                               \
+        if (!(cond)) {                                                                             \
+            tu_failures++;                                                                         \
+            fprintf(stderr, "%s:%d: CHECK failed: %s\n", __FILE__, __LINE__, #cond);               \
+        }                                                                                          \
     } while (0)
 
-#define CHECK_MSG(cond, ...)                                                          \
-    do {                                                                              \
-        tu_checks++;                                                                  \
-        if (!(cond)) {                                                                \
-            tu_failures++;                                                            \
-            fprintf(stderr, "%s:%d: CHECK failed: %s: ", __FILE__, __LINE__, #cond);  \
-            fprintf(stderr, __VA_ARGS__);                                             \
-            fputc('\n', stderr);                                                      \
-        }                                                                             \
+#define CHECK_MSG(cond, ...)                                                                       \
+    do {                                                                                           \
+        tu_checks++;                                                                               \
+        if (!(cond)) {                                                                             \
+            tu_failures++;                                                                         \
+            fprintf(stderr, "%s:%d: CHECK failed: %s: ", __FILE__, __LINE__, #cond);               \
+            fprintf(stderr, __VA_ARGS__);                                                          \
+            fputc('\n', stderr);                                                                   \
+        }                                                                                          \
     } while (0)
 
 /* A call returning gelos_status that must succeed; prints the diagnostic. */
-#define CHECK_OK(call, diagp)                                                         \
-    do {                                                                              \
-        tu_checks++;                                                                  \
-        gelos_status tu_st_ = (call);                                                 \
-        if (tu_st_ != GELOS_OK) {                                                     \
-            char tu_buf_[2048];                                                       \
-            tu_failures++;                                                            \
-            gelos_diag_format((diagp), tu_buf_, sizeof tu_buf_);                      \
-            fprintf(stderr, "%s:%d: %s failed: %s: %s\n", __FILE__, __LINE__, #call,  \
-                    gelos_status_str(tu_st_), tu_buf_);                               \
-        }                                                                             \
+#define CHECK_OK(call, diagp)                                                                      \
+    do {                                                                                           \
+        tu_checks++;                                                                               \
+        gelos_status tu_st_ = (call);                                                              \
+        if (tu_st_ != GELOS_OK) {                                                                  \
+            char tu_buf_[2048];                                                                    \
+            tu_failures++;                                                                         \
+            gelos_diag_format((diagp), tu_buf_, sizeof tu_buf_);                                   \
+            fprintf(stderr, "%s:%d: %s failed: %s: %s\n", __FILE__, __LINE__, #call,               \
+                    gelos_status_str(tu_st_), tu_buf_);                                            \
+        }                                                                                          \
     } while (0)
 
-#define CHECK_NEAR(a, b, tol)                                                         \
-    do {                                                                              \
-        double tu_a_ = (a), tu_b_ = (b);                                              \
-        tu_checks++;                                                                  \
-        if (!(fabs(tu_a_ - tu_b_) <= (tol))) {                                        \
-            tu_failures++;                                                            \
-            fprintf(stderr, "%s:%d: CHECK_NEAR failed: %s = %.9g, %s = %.9g (tol %g)\n", \
-                    __FILE__, __LINE__, #a, tu_a_, #b, tu_b_, (double)(tol));         \
-        }                                                                             \
+#define CHECK_NEAR(a, b, tol)                                                                      \
+    do {                                                                                           \
+        double tu_a_ = (a), tu_b_ = (b);                                                           \
+        tu_checks++;                                                                               \
+        if (!(fabs(tu_a_ - tu_b_) <= (tol))) {                                                     \
+            tu_failures++;                                                                         \
+            fprintf(stderr, "%s:%d: CHECK_NEAR failed: %s = %.9g, %s = %.9g (tol %g)\n", __FILE__, \
+                    __LINE__, #a, tu_a_, #b, tu_b_, (double)(tol));                                \
+        }                                                                                          \
     } while (0)
 
 #define TU_SKIP 77
