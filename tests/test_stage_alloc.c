@@ -174,6 +174,25 @@ static void snap_free(snap *s)
     memset(s, 0, sizeof *s);
 }
 
+/* A stage's record of what it read (*inputs.json) marked incomplete: what
+ * a run that failed after its first output leaves by design, so that the
+ * next stage says the last run did not finish. */
+static int incomplete_record(const char *dir, const char *rel)
+{
+    char p[4096], buf[512];
+    size_t n, len = strlen(rel);
+    FILE *f;
+    if (len < 11 || strcmp(rel + len - 11, "inputs.json") != 0)
+        return 0;
+    snprintf(p, sizeof p, "%s%s", dir, rel);
+    if (!(f = fopen(p, "rb")))
+        return 0;
+    n = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[n] = '\0';
+    return strstr(buf, "\"complete\": false") != NULL;
+}
+
 /* 1 found with that hash, 0 found with another, -1 absent */
 static int snap_has(const snap *s, const char *path, uint64_t h)
 {
@@ -395,7 +414,7 @@ static void sweep(const char *name, stage_fn fn, const char *base, const char *w
         for (j = 0; j < s.n; j++) {
             int was = snap_has(&s0, s.path[j], s.hash[j]);
             int good = snap_has(&s1, s.path[j], s.hash[j]);
-            if (was == 1 || good == 1)
+            if (was == 1 || good == 1 || (st != GELOS_OK && incomplete_record(work, s.path[j])))
                 continue;
             /* a file two good runs write differently (timings) */
             {
