@@ -96,6 +96,7 @@ static void print_json(const char *corpus, const gelos_segment_opts *o,
     gelos_json_numf(&j, "pca", s->seconds_pca, 4);
     gelos_json_numf(&j, "gmm", s->seconds_gmm, 4);
     gelos_json_numf(&j, "labels", s->seconds_label, 4);
+    gelos_json_numf(&j, "refine", s->seconds_refine, 4);
     gelos_json_numf(&j, "report", s->seconds_report, 4);
     gelos_json_end_object(&j);
     gelos_json_end_object(&j);

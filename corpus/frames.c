@@ -140,36 +140,48 @@ static size_t fill_columns(double *x, size_t n, size_t cols, double fallback, si
 }
 
 /* The matrices are built take by take (so a corpus never has to be in
- * memory twice), then the neutral is removed and the gaps filled. */
+ * memory twice), then the neutral is removed and the gaps filled. A
+ * stream's builder (one_take) keeps only the take just read, at row 0,
+ * beside the index of every take. */
 typedef struct builder {
     gelos_corpus_data *sd;
     size_t cap_takes, cap_frames;
     long *neutral_frame; /* [n_takes] */
     int fill_on_add;     /* no neutral to remove: each take's gaps filled as it comes,
                             while its rows are in the cache */
+    int one_take;        /* face and head hold the last take, from row 0 */
     size_t *last;        /* fill_columns' scratch */
 } builder;
 
-/* The gaps of take i's rows: per coordinate, linear in time; a marker
- * never seen in a take is the neutral face itself (delta 0). */
-static gelos_status fill_take(builder *b, size_t i)
+/* The gaps of a take's rows face[len][face_dim], head[len][6]: per
+ * coordinate, linear in time; a marker never seen in a take is the
+ * neutral face itself (delta 0). *filled counts the face samples. */
+static gelos_status fill_rows(builder *b, double *face, double *head, size_t len, size_t *filled)
 {
-    gelos_corpus_data *sd = b->sd;
-    size_t len = sd->offset[i + 1] - sd->offset[i], fd = sd->face_dim;
+    size_t fd = b->sd->face_dim;
     if (len == 0)
         return GELOS_OK;
     if (!b->last && !(b->last = gelos_mallocarray(fd > 6 ? fd : 6, sizeof *b->last)))
         return GELOS_ERR_NOMEM;
-    sd->n_filled += fill_columns(sd->face + sd->offset[i] * fd, len, fd, 0.0, b->last);
-    (void)fill_columns(sd->head + sd->offset[i] * 6, len, 6, 0.0, b->last);
+    *filled += fill_columns(face, len, fd, 0.0, b->last);
+    (void)fill_columns(head, len, 6, 0.0, b->last);
     return GELOS_OK;
 }
 
-static gelos_status builder_add(builder *b, const gelos_take *t, gelos_diag *d)
+static gelos_status fill_take(builder *b, size_t i)
 {
     gelos_corpus_data *sd = b->sd;
-    size_t j, f, nm, fd, need, i = sd->n_takes;
-    if (sd->n_takes == 0) {
+    size_t a = sd->offset[i];
+    return fill_rows(b, sd->face + a * sd->face_dim, sd->head + a * 6, sd->offset[i + 1] - a,
+                     &sd->n_filled);
+}
+
+/* The first take sets the face markers; every other must have the same. */
+static gelos_status builder_markers(builder *b, const gelos_take *t, gelos_diag *d)
+{
+    gelos_corpus_data *sd = b->sd;
+    size_t j, nm;
+    if (sd->n_takes == 0 && !sd->marker_names) {
         nm = t->n_markers;
         if (nm == 0)
             return gelos_diag_set(d, GELOS_ERR_INVALID, t->name ? t->name : "", 0, 0, -1,
@@ -186,7 +198,6 @@ static gelos_status builder_add(builder *b, const gelos_take *t, gelos_diag *d)
                 return GELOS_ERR_NOMEM;
     }
     nm = sd->n_markers;
-    fd = sd->face_dim;
     if (t->n_markers != nm)
         return gelos_diag_set(d, GELOS_ERR_INVALID, t->name ? t->name : "", 0, 0, -1,
                               "take has %zu face markers, the first take has %zu", t->n_markers,
@@ -196,53 +207,92 @@ static gelos_status builder_add(builder *b, const gelos_take *t, gelos_diag *d)
             return gelos_diag_set(d, GELOS_ERR_INVALID, t->name ? t->name : "", 0, 0, -1,
                                   "face marker %zu is '%s', the first take's is '%s'", j + 1,
                                   t->marker_names[j], sd->marker_names[j]);
-    if (i == b->cap_takes) {
-        size_t nc = b->cap_takes ? b->cap_takes * 2 : 64;
-        char **nn = gelos_reallocarray(sd->names, nc, sizeof *nn);
-        if (!nn)
-            return GELOS_ERR_NOMEM;
-        sd->names = nn;
-        nn = gelos_reallocarray(sd->sessions, nc, sizeof *nn);
-        if (!nn)
-            return GELOS_ERR_NOMEM;
-        sd->sessions = nn;
-        {
-            double *nr = gelos_reallocarray(sd->rates, nc, sizeof *nr);
-            size_t *no;
-            long *nf;
-            if (!nr)
-                return GELOS_ERR_NOMEM;
-            sd->rates = nr;
-            no = gelos_reallocarray(sd->offset, nc + 1, sizeof *no);
-            if (!no)
-                return GELOS_ERR_NOMEM;
-            sd->offset = no;
-            nf = gelos_reallocarray(b->neutral_frame, nc, sizeof *nf);
-            if (!nf)
-                return GELOS_ERR_NOMEM;
-            b->neutral_frame = nf;
+    return GELOS_OK;
+}
+
+/* Room for one more take in the index. */
+static gelos_status builder_grow_index(builder *b)
+{
+    gelos_corpus_data *sd = b->sd;
+    size_t nc;
+    char **nn;
+    double *nr;
+    size_t *no;
+    long *nf;
+    if (sd->n_takes < b->cap_takes)
+        return GELOS_OK;
+    nc = b->cap_takes ? b->cap_takes * 2 : 64;
+    if (!(nn = gelos_reallocarray(sd->names, nc, sizeof *nn)))
+        return GELOS_ERR_NOMEM;
+    sd->names = nn;
+    if (!(nn = gelos_reallocarray(sd->sessions, nc, sizeof *nn)))
+        return GELOS_ERR_NOMEM;
+    sd->sessions = nn;
+    if (!(nr = gelos_reallocarray(sd->rates, nc, sizeof *nr)))
+        return GELOS_ERR_NOMEM;
+    sd->rates = nr;
+    if (!(no = gelos_reallocarray(sd->offset, nc + 1, sizeof *no)))
+        return GELOS_ERR_NOMEM;
+    sd->offset = no;
+    if (!(nf = gelos_reallocarray(b->neutral_frame, nc, sizeof *nf)))
+        return GELOS_ERR_NOMEM;
+    b->neutral_frame = nf;
+    b->cap_takes = nc;
+    return GELOS_OK;
+}
+
+/* Room for `need` rows in face and head (doubling). */
+static gelos_status builder_grow_rows(builder *b, size_t need)
+{
+    gelos_corpus_data *sd = b->sd;
+    size_t nc = b->cap_frames ? b->cap_frames : 4096, tmp;
+    double *nf, *nh;
+    if (need <= b->cap_frames && sd->face)
+        return GELOS_OK;
+    while (nc < need)
+        nc *= 2;
+    if (gelos_mul_overflow(nc, sd->face_dim, &tmp) || gelos_mul_overflow(nc, 6, &tmp))
+        return GELOS_ERR_OVERFLOW;
+    if (!(nf = gelos_reallocarray(sd->face, nc * sd->face_dim, sizeof *nf)))
+        return GELOS_ERR_NOMEM;
+    sd->face = nf;
+    if (!(nh = gelos_reallocarray(sd->head, nc * 6, sizeof *nh)))
+        return GELOS_ERR_NOMEM;
+    sd->head = nh;
+    b->cap_frames = nc;
+    return GELOS_OK;
+}
+
+/* t's face rows and head pose from row `row0` on (room made already). */
+static void builder_rows(builder *b, const gelos_take *t, size_t row0)
+{
+    gelos_corpus_data *sd = b->sd;
+    size_t f, j, fd = sd->face_dim;
+    memcpy(sd->face + row0 * fd, t->xyz, t->n_frames * fd * sizeof(double));
+    for (f = 0; f < t->n_frames; f++) {
+        double *h = sd->head + (row0 + f) * 6;
+        if (t->has_head && t->head_mask[f]) {
+            memcpy(h, t->head_pos + f * 3, 3 * sizeof(double));
+            memcpy(h + 3, t->head_euler + f * 3, 3 * sizeof(double));
+        } else {
+            for (j = 0; j < 6; j++)
+                h[j] = t->has_head ? NAN : 0.0;
         }
-        b->cap_takes = nc;
     }
+}
+
+static gelos_status builder_add(builder *b, const gelos_take *t, gelos_diag *d)
+{
+    gelos_corpus_data *sd = b->sd;
+    size_t need, row0, i = sd->n_takes;
+    gelos_status st;
+    if ((st = builder_markers(b, t, d)) || (st = builder_grow_index(b)))
+        return st;
     if (gelos_add_overflow(sd->n, t->n_frames, &need))
         return GELOS_ERR_OVERFLOW;
-    if (need > b->cap_frames) {
-        size_t nc = b->cap_frames ? b->cap_frames : 4096, tmp;
-        double *nf, *nh;
-        while (nc < need)
-            nc *= 2;
-        if (gelos_mul_overflow(nc, fd, &tmp) || gelos_mul_overflow(nc, 6, &tmp))
-            return GELOS_ERR_OVERFLOW;
-        nf = gelos_reallocarray(sd->face, nc * fd, sizeof *nf);
-        if (!nf)
-            return GELOS_ERR_NOMEM;
-        sd->face = nf;
-        nh = gelos_reallocarray(sd->head, nc * 6, sizeof *nh);
-        if (!nh)
-            return GELOS_ERR_NOMEM;
-        sd->head = nh;
-        b->cap_frames = nc;
-    }
+    row0 = b->one_take ? 0 : sd->n;
+    if ((st = builder_grow_rows(b, row0 + t->n_frames)))
+        return st;
     sd->names[i] = gelos_strdup(t->name ? t->name : "");
     sd->sessions[i] = gelos_strdup(t->session ? t->session : "");
     if (!sd->names[i] || !sd->sessions[i]) {
@@ -252,21 +302,15 @@ static gelos_status builder_add(builder *b, const gelos_take *t, gelos_diag *d)
     }
     sd->rates[i] = t->rate;
     b->neutral_frame[i] = t->neutral_frame;
-    memcpy(sd->face + sd->n * fd, t->xyz, t->n_frames * fd * sizeof(double));
-    for (f = 0; f < t->n_frames; f++) {
-        double *h = sd->head + (sd->n + f) * 6;
-        if (t->has_head && t->head_mask[f]) {
-            memcpy(h, t->head_pos + f * 3, 3 * sizeof(double));
-            memcpy(h + 3, t->head_euler + f * 3, 3 * sizeof(double));
-        } else {
-            for (j = 0; j < 6; j++)
-                h[j] = t->has_head ? NAN : 0.0;
-        }
-    }
+    builder_rows(b, t, row0);
     sd->n = need;
     sd->n_takes = i + 1;
     sd->offset[i + 1] = need;
-    return b->fill_on_add ? fill_take(b, i) : GELOS_OK;
+    if (!b->fill_on_add)
+        return GELOS_OK;
+    if (b->one_take)
+        return fill_rows(b, sd->face, sd->head, t->n_frames, &sd->n_filled);
+    return fill_take(b, i);
 }
 
 /* Neutral face and head position of one session: the named neutral frame
@@ -557,121 +601,421 @@ static gelos_status reader_status(const read_slot *sl, gelos_diag *d)
     return sl->st;
 }
 
+/* ---- the corpus take by take ---------------------------------------------
+ *
+ * A stream reads the takes of a pass in corpus order (read ahead on the
+ * second thread), each made into the rows gelos_corpus_load would put in
+ * its matrices: the same values, one take in memory. The first full pass
+ * builds the index. Takes from takes/ need their session's neutral face
+ * first: it is found when the stream opens, one session in memory at a
+ * time, as builder_finish finds it. */
+struct gelos_corpus_stream {
+    char *corpus_dir, *dir;
+    char **stems;
+    size_t n_stems, *pick, n_pick;
+    int clean;
+    take_reader rd;
+    int reading; /* rd started for this pass */
+    size_t k;    /* takes of this pass handed out */
+    int indexed; /* the index is complete (a pass is over) */
+    int counted; /* the filled samples are counted (a filling pass is over) */
+    builder b;   /* b.sd = &sd */
+    gelos_corpus_data sd;
+    size_t *take_sess; /* [n_pick] session of each take (takes/) */
+    double *neu_face;  /* [n_sess][face_dim] each session's neutral (takes/) */
+    double *neu_head;  /* [n_sess][3] */
+    gelos_progress_fn progress;
+    void *ud;
+};
+
+const gelos_corpus_data *gelos_corpus_stream_index(const gelos_corpus_stream *s)
+{
+    return &s->sd;
+}
+
+size_t gelos_corpus_stream_takes(const gelos_corpus_stream *s)
+{
+    return s->n_pick;
+}
+
+void gelos_corpus_stream_close(gelos_corpus_stream *s)
+{
+    size_t i;
+    if (!s)
+        return;
+    reader_stop(&s->rd);
+    gelos_corpus_data_free(&s->sd);
+    gelos_free(s->b.neutral_frame);
+    gelos_free(s->b.last);
+    for (i = 0; i < s->n_stems; i++)
+        gelos_free(s->stems[i]);
+    gelos_free(s->stems);
+    gelos_free(s->pick);
+    gelos_free(s->take_sess);
+    gelos_free(s->neu_face);
+    gelos_free(s->neu_head);
+    gelos_free(s->dir);
+    gelos_free(s->corpus_dir);
+    gelos_free(s);
+}
+
+/* The folder (clean/ or takes/) and its takes, sorted by name. */
+static gelos_status stream_list(gelos_corpus_stream *s, gelos_corpus_source source, gelos_diag *d)
+{
+    if (source != GELOS_CORPUS_SOURCE_TAKES) {
+        if (!(s->dir = gelos_asprintf("%s/clean", s->corpus_dir)) ||
+            gelos_list_names(s->dir, ".c3d", &s->stems, &s->n_stems))
+            return GELOS_ERR_NOMEM;
+        s->clean = s->n_stems > 0;
+        if (!s->clean && source == GELOS_CORPUS_SOURCE_CLEAN)
+            return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, s->dir, 0, 0, -1,
+                                  "no clean takes (*.c3d); run 'gelos clean' first");
+    }
+    if (!s->clean) {
+        gelos_free(s->dir);
+        if (!(s->dir = gelos_asprintf("%s/takes", s->corpus_dir)) ||
+            gelos_list_names(s->dir, ".c3d", &s->stems, &s->n_stems))
+            return GELOS_ERR_NOMEM;
+        if (s->n_stems == 0)
+            return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, s->dir, 0, 0, -1,
+                                  "no takes (*.c3d); run 'gelos ingest' first");
+    }
+    return GELOS_OK;
+}
+
+/* The takes to read: all, or those the subset names (each must exist). */
+static gelos_status stream_pick(gelos_corpus_stream *s, const char *const *subset, size_t n_subset,
+                                gelos_diag *d)
+{
+    size_t i, k;
+    for (k = 0; subset && k < n_subset; k++) {
+        for (i = 0; i < s->n_stems && strcmp(subset[k], s->stems[i]) != 0; i++)
+            ;
+        if (i == s->n_stems)
+            return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, s->dir, 0, 0, -1, "no take named '%s'",
+                                  subset[k]);
+    }
+    if (!(s->pick = gelos_mallocarray(s->n_stems + 1, sizeof *s->pick)))
+        return GELOS_ERR_NOMEM;
+    for (i = 0; i < s->n_stems; i++) {
+        int found = !subset;
+        for (k = 0; subset && k < n_subset && !found; k++)
+            found = strcmp(subset[k], s->stems[i]) == 0;
+        if (found)
+            s->pick[s->n_pick++] = i;
+    }
+    if (s->n_pick == 0)
+        return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, s->dir, 0, 0, -1, "no takes selected");
+    return GELOS_OK;
+}
+
+/* A take read again on a later pass: the same take as the index says,
+ * its rows at row 0. */
+static gelos_status builder_again(builder *b, const gelos_take *t, size_t i, gelos_diag *d)
+{
+    gelos_corpus_data *sd = b->sd;
+    gelos_status st;
+    size_t dummy = 0;
+    if ((st = builder_markers(b, t, d)))
+        return st;
+    if (t->n_frames != sd->offset[i + 1] - sd->offset[i])
+        return gelos_diag_set(d, GELOS_ERR_STALE, t->name ? t->name : "", 0, 0, -1,
+                              "take has %zu frames, %zu when it was read before", t->n_frames,
+                              sd->offset[i + 1] - sd->offset[i]);
+    if ((st = builder_grow_rows(b, t->n_frames)))
+        return st;
+    builder_rows(b, t, 0);
+    return b->fill_on_add ? fill_rows(b, sd->face, sd->head, t->n_frames, &dummy) : GELOS_OK;
+}
+
+/* The k-th take of the pass into the builder's rows (the index grown on
+ * the first pass). Errors name the take's file. */
+static gelos_status stream_read(gelos_corpus_stream *s, gelos_diag *d)
+{
+    read_slot *sl;
+    gelos_status st;
+    char *path;
+    if (!s->reading) {
+        memset(&s->rd, 0, sizeof s->rd);
+        s->rd.dir = s->dir;
+        s->rd.stems = s->stems;
+        s->rd.pick = s->pick;
+        s->rd.n = s->n_pick;
+        reader_start(&s->rd);
+        s->reading = 1;
+    }
+    sl = reader_get(&s->rd, s->k);
+    if ((st = reader_status(sl, d)) != GELOS_OK) {
+        reader_done(&s->rd, sl);
+        return st;
+    }
+    st = s->indexed ? builder_again(&s->b, &sl->take, s->k, d) : builder_add(&s->b, &sl->take, d);
+    reader_done(&s->rd, sl);
+    if (st == GELOS_ERR_NOMEM || st == GELOS_ERR_OVERFLOW)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, s->corpus_dir, 0, 0, -1, "out of memory");
+    if (st) {
+        if (!(path = gelos_asprintf("%s/%s.c3d", s->dir, s->stems[s->pick[s->k]])))
+            return gelos_diag_set(d, GELOS_ERR_NOMEM, s->corpus_dir, 0, 0, -1, "out of memory");
+        gelos_diag_prefix(d, "%s: ", path);
+        gelos_free(path);
+    }
+    return st;
+}
+
+/* The end of a pass: the index complete, the filled samples counted. */
+static void stream_pass_done(gelos_corpus_stream *s)
+{
+    reader_stop(&s->rd);
+    s->reading = 0;
+    if (!s->indexed && s->clean)
+        neutral_from_clean(s->dir, &s->sd);
+    s->indexed = 1;
+    if (!s->counted && (s->clean || s->neu_face)) {
+        s->sd.n_filled /= 3;
+        s->counted = 1;
+    }
+}
+
+/* takes/: the session's neutral taken off the take's rows, then its gaps
+ * filled — builder_finish's order. */
+static gelos_status stream_neutral_fill(gelos_corpus_stream *s, size_t len)
+{
+    gelos_corpus_data *sd = &s->sd;
+    size_t f, j, q = s->take_sess[s->k], fd = sd->face_dim, dummy = 0;
+    const double *fneu = s->neu_face + q * fd, *hneu = s->neu_head + q * 3;
+    for (f = 0; f < len; f++) {
+        double *x = sd->face + f * fd, *h = sd->head + f * 6;
+        for (j = 0; j < fd; j++)
+            x[j] -= fneu[j];
+        for (j = 0; j < 3; j++)
+            h[j] -= hneu[j];
+    }
+    return fill_rows(&s->b, sd->face, sd->head, len, s->counted ? &dummy : &sd->n_filled);
+}
+
+gelos_status gelos_corpus_stream_next(gelos_corpus_stream *s, gelos_corpus_take *t, int *got,
+                                      gelos_diag *d)
+{
+    gelos_corpus_data *sd = &s->sd;
+    size_t len;
+    gelos_status st;
+    *got = 0;
+    if (s->k == s->n_pick) {
+        stream_pass_done(s);
+        return GELOS_OK;
+    }
+    if ((st = stream_read(s, d)))
+        return st;
+    len = sd->offset[s->k + 1] - sd->offset[s->k];
+    if (s->neu_face && (st = stream_neutral_fill(s, len)))
+        return gelos_diag_set(d, st, s->corpus_dir, 0, 0, -1, "out of memory");
+    if (!s->indexed && s->progress &&
+        s->progress(s->ud, "loading takes", s->pick[s->k] + 1, s->n_stems))
+        return gelos_diag_set(d, GELOS_ERR_CANCELLED, "", 0, 0, -1, "cancelled");
+    t->index = s->k;
+    t->first = sd->offset[s->k];
+    t->n = len;
+    t->name = sd->names[s->k];
+    t->session = sd->sessions[s->k];
+    t->rate = sd->rates[s->k];
+    t->face = sd->face;
+    t->head = sd->head;
+    s->k++;
+    *got = 1;
+    return GELOS_OK;
+}
+
+gelos_status gelos_corpus_stream_rewind(gelos_corpus_stream *s)
+{
+    if (!s->indexed)
+        return GELOS_ERR_INVALID;
+    reader_stop(&s->rd);
+    s->reading = 0;
+    s->k = 0;
+    return GELOS_OK;
+}
+
+/* One session's neutral (face, head translation) from its takes read
+ * into a whole matrix: neutral_of_session over them. */
+static gelos_status session_neutral(gelos_corpus_stream *s, size_t q, const size_t *sub,
+                                    size_t n_sub, double *col, gelos_diag *d)
+{
+    gelos_corpus_data sd;
+    builder b;
+    take_reader rd;
+    size_t k, fd = s->sd.face_dim;
+    gelos_status st = GELOS_OK;
+    memset(&sd, 0, sizeof sd);
+    memset(&b, 0, sizeof b);
+    memset(&rd, 0, sizeof rd);
+    b.sd = &sd;
+    rd.dir = s->dir;
+    rd.stems = s->stems;
+    rd.pick = sub;
+    rd.n = n_sub;
+    reader_start(&rd);
+    for (k = 0; k < n_sub && !st; k++) {
+        read_slot *sl = reader_get(&rd, k);
+        if (!(st = reader_status(sl, d)))
+            st = builder_add(&b, &sl->take, d);
+        reader_done(&rd, sl);
+    }
+    reader_stop(&rd);
+    if (!st)
+        st = neutral_of_session(&b, sd.sessions[0], col, s->neu_face + q * fd, s->neu_head + q * 3);
+    gelos_free(b.neutral_frame);
+    gelos_free(b.last);
+    gelos_corpus_data_free(&sd);
+    return st;
+}
+
+/* takes/: a pass for the index (sessions, frames), then every session's
+ * neutral, sessions in the order they first appear; the corpus's neutral
+ * their mean. */
+static gelos_status stream_neutrals(gelos_corpus_stream *s, gelos_diag *d)
+{
+    gelos_corpus_data *sd = &s->sd;
+    gelos_corpus_take t;
+    size_t i, q, k, n_sess = 0, n_sub, fd, max_sess = 0, *sub = NULL;
+    double *col = NULL;
+    int got = 1;
+    gelos_status st = GELOS_OK;
+    while (!st && got)
+        st = gelos_corpus_stream_next(s, &t, &got, d);
+    if (st || (st = gelos_corpus_stream_rewind(s)))
+        return st;
+    fd = sd->face_dim;
+    s->take_sess = gelos_mallocarray(s->n_pick, sizeof *s->take_sess);
+    s->neu_face = gelos_calloc(s->n_pick * fd, sizeof *s->neu_face);
+    s->neu_head = gelos_calloc(s->n_pick * 3, sizeof *s->neu_head);
+    sub = gelos_mallocarray(s->n_pick, sizeof *sub);
+    if (!s->take_sess || !s->neu_face || !s->neu_head || !sub)
+        goto nomem;
+    for (i = 0; i < s->n_pick; i++) {
+        for (q = 0; q < i && strcmp(sd->sessions[q], sd->sessions[i]) != 0; q++)
+            ;
+        s->take_sess[i] = q < i ? s->take_sess[q] : n_sess++;
+    }
+    for (q = 0; q < n_sess; q++) {
+        size_t frames = 0;
+        for (i = 0, n_sub = 0; i < s->n_pick; i++)
+            if (s->take_sess[i] == q) {
+                sub[n_sub++] = s->pick[i];
+                frames += sd->offset[i + 1] - sd->offset[i];
+            }
+        if (frames > max_sess) {
+            double *nc = gelos_reallocarray(col, frames, sizeof *nc);
+            if (!nc)
+                goto nomem;
+            col = nc;
+            max_sess = frames;
+        }
+        if (!col && !(col = gelos_mallocarray(1, sizeof *col)))
+            goto nomem;
+        if ((st = session_neutral(s, q, sub, n_sub, col, d)))
+            goto done;
+        for (k = 0; k < fd; k++)
+            sd->neutral[k] += s->neu_face[q * fd + k];
+    }
+    for (k = 0; k < fd; k++)
+        sd->neutral[k] /= (double)n_sess;
+    goto done;
+nomem:
+    st = gelos_diag_set(d, GELOS_ERR_NOMEM, s->corpus_dir, 0, 0, -1, "out of memory");
+done:
+    gelos_free(sub);
+    gelos_free(col);
+    return st;
+}
+
+gelos_status gelos_corpus_stream_open(const char *corpus_dir, gelos_corpus_source source,
+                                      const char *const *subset, size_t n_subset,
+                                      gelos_progress_fn progress, void *ud,
+                                      gelos_corpus_stream **out, gelos_diag *d)
+{
+    gelos_corpus_stream *s;
+    gelos_status st;
+    *out = NULL;
+    if (!(s = gelos_calloc(1, sizeof *s)))
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
+    s->b.sd = &s->sd;
+    s->b.one_take = 1;
+    s->progress = progress;
+    s->ud = ud;
+    if (!(s->corpus_dir = gelos_strdup(corpus_dir)))
+        st = GELOS_ERR_NOMEM;
+    else
+        st = stream_list(s, source, d);
+    if (!st)
+        st = stream_pick(s, subset, n_subset, d);
+    s->b.fill_on_add = s->clean;
+    s->sd.from_clean = s->clean;
+    if (!st && !s->clean)
+        st = stream_neutrals(s, d);
+    if (st == GELOS_ERR_NOMEM)
+        gelos_diag_set(d, st, corpus_dir, 0, 0, -1, "out of memory");
+    if (st) {
+        gelos_corpus_stream_close(s);
+        return st;
+    }
+    *out = s;
+    return GELOS_OK;
+}
+
+/* Rows [n, n + len) of the whole matrices: room (doubling) and a copy. */
+static gelos_status load_append(gelos_corpus_data *all, size_t *cap, const gelos_corpus_take *t,
+                                size_t fd)
+{
+    size_t need = all->n + t->n, nc = *cap ? *cap : 4096, tmp;
+    if (need > *cap || !all->face) {
+        double *nf, *nh;
+        while (nc < need)
+            nc *= 2;
+        if (gelos_mul_overflow(nc, fd, &tmp) || gelos_mul_overflow(nc, 6, &tmp))
+            return GELOS_ERR_OVERFLOW;
+        if (!(nf = gelos_reallocarray(all->face, nc * fd, sizeof *nf)))
+            return GELOS_ERR_NOMEM;
+        all->face = nf;
+        if (!(nh = gelos_reallocarray(all->head, nc * 6, sizeof *nh)))
+            return GELOS_ERR_NOMEM;
+        all->head = nh;
+        *cap = nc;
+    }
+    memcpy(all->face + all->n * fd, t->face, t->n * fd * sizeof *t->face);
+    memcpy(all->head + all->n * 6, t->head, t->n * 6 * sizeof *t->head);
+    all->n = need;
+    return GELOS_OK;
+}
+
 gelos_status gelos_corpus_load(const char *corpus_dir, gelos_corpus_source source,
                                const char *const *subset, size_t n_subset,
                                gelos_progress_fn progress, void *ud, gelos_corpus_data *sd,
                                gelos_diag *d)
 {
-    char *dir = NULL, *path = NULL;
-    char **stems = NULL;
-    size_t n_stems = 0, i, k;
-    take_reader rd;
-    size_t *pick = NULL, n_pick = 0;
-    builder b;
-    gelos_status st = GELOS_OK;
-    int clean = 0;
-
+    gelos_corpus_stream *s = NULL;
+    gelos_corpus_data all;
+    gelos_corpus_take t;
+    size_t cap = 0;
+    int got = 1;
+    gelos_status st;
     memset(sd, 0, sizeof *sd);
-    memset(&b, 0, sizeof b);
-    memset(&rd, 0, sizeof rd);
-    b.sd = sd;
-    if (source != GELOS_CORPUS_SOURCE_TAKES) {
-        if (!(dir = gelos_asprintf("%s/clean", corpus_dir)))
-            goto nomem;
-        if ((st = gelos_list_names(dir, ".c3d", &stems, &n_stems)))
-            goto nomem;
-        clean = n_stems > 0;
-        if (!clean && source == GELOS_CORPUS_SOURCE_CLEAN) {
-            st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, dir, 0, 0, -1,
-                                "no clean takes (*.c3d); run 'gelos clean' first");
-            goto done;
-        }
+    memset(&all, 0, sizeof all);
+    st = gelos_corpus_stream_open(corpus_dir, source, subset, n_subset, progress, ud, &s, d);
+    while (!st && got && !(st = gelos_corpus_stream_next(s, &t, &got, d)) && got)
+        if ((st = load_append(&all, &cap, &t, s->sd.face_dim)))
+            st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
+    if (!st) {
+        /* the index is the stream's, the matrices these */
+        gelos_free(s->sd.face);
+        gelos_free(s->sd.head);
+        *sd = s->sd;
+        sd->face = all.face;
+        sd->head = all.head;
+        memset(&s->sd, 0, sizeof s->sd);
+    } else {
+        gelos_free(all.face);
+        gelos_free(all.head);
     }
-    if (!clean) {
-        gelos_free(dir);
-        if (!(dir = gelos_asprintf("%s/takes", corpus_dir)))
-            goto nomem;
-        if ((st = gelos_list_names(dir, ".c3d", &stems, &n_stems)))
-            goto nomem;
-        if (n_stems == 0) {
-            st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, dir, 0, 0, -1,
-                                "no takes (*.c3d); run 'gelos ingest' first");
-            goto done;
-        }
-    }
-    for (k = 0; subset && k < n_subset; k++) {
-        for (i = 0; i < n_stems && strcmp(subset[k], stems[i]) != 0; i++)
-            ;
-        if (i == n_stems) {
-            st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, dir, 0, 0, -1, "no take named '%s'",
-                                subset[k]);
-            goto done;
-        }
-    }
-    if (!(pick = gelos_mallocarray(n_stems + 1, sizeof *pick)))
-        goto nomem;
-    for (i = 0; i < n_stems; i++) {
-        if (subset) {
-            int found = 0;
-            for (k = 0; k < n_subset && !found; k++)
-                found = strcmp(subset[k], stems[i]) == 0;
-            if (!found)
-                continue;
-        }
-        pick[n_pick++] = i;
-    }
-    b.fill_on_add = clean;
-    memset(&rd, 0, sizeof rd);
-    rd.dir = dir;
-    rd.stems = stems;
-    rd.pick = pick;
-    rd.n = n_pick;
-    reader_start(&rd);
-    for (k = 0; k < n_pick; k++) {
-        read_slot *sl = reader_get(&rd, k);
-        i = pick[k];
-        if ((st = reader_status(sl, d)) != GELOS_OK) {
-            reader_done(&rd, sl);
-            goto done;
-        }
-        st = builder_add(&b, &sl->take, d);
-        reader_done(&rd, sl);
-        if (st) {
-            if (st == GELOS_ERR_NOMEM || st == GELOS_ERR_OVERFLOW)
-                goto nomem;
-            gelos_free(path);
-            if (!(path = gelos_asprintf("%s/%s.c3d", dir, stems[i])))
-                goto nomem;
-            gelos_diag_prefix(d, "%s: ", path);
-            goto done;
-        }
-        if (progress && progress(ud, "loading takes", i + 1, n_stems)) {
-            st = gelos_diag_set(d, GELOS_ERR_CANCELLED, "", 0, 0, -1, "cancelled");
-            goto done;
-        }
-    }
-    if (sd->n_takes == 0) {
-        st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, dir, 0, 0, -1, "no takes selected");
-        goto done;
-    }
-    if ((st = builder_finish(&b, clean)))
-        goto nomem;
-    if (clean)
-        neutral_from_clean(dir, sd);
-    goto done;
-nomem:
-    st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
-done:
-    reader_stop(&rd);
-    gelos_free(pick);
-    gelos_free(b.neutral_frame);
-    gelos_free(b.last);
-    if (st)
-        gelos_corpus_data_free(sd);
-    for (i = 0; i < n_stems; i++)
-        gelos_free(stems[i]);
-    gelos_free(stems);
-    gelos_free(dir);
-    gelos_free(path);
+    gelos_corpus_stream_close(s);
     return st;
 }

@@ -18,84 +18,133 @@
 
 #define BLOCK_ROWS 4096
 
-/* Rows [r0, r0 + nr) of X, scaled and centred, into Y[nr][dim]; rows with
- * use == 0 are skipped. Returns how many rows were written. */
-static size_t centred_block(const double *X, size_t r0, size_t nr, size_t dim, const uint8_t *use,
-                            const double *scale, const double *mean, double *Y)
+/* ---- the covariance, row block by row block ----------------------------
+ *
+ * The accumulator sees the rows in corpus order, a take at a time, and
+ * keeps the blocks of BLOCK_ROWS corpus rows (counting the rows left out)
+ * that one call over the whole matrix would make, so the sums — the mean's
+ * row by row, the covariance's four rows at a time within a block — are
+ * the same operations in the same order, and the model the same bytes. */
+struct gelos_pca_acc {
+    size_t dim, n_used;
+    size_t rows;   /* rows seen in the covariance pass */
+    size_t nb;     /* centred rows waiting in Y */
+    int have_mean; /* the mean pass is over */
+    double *scale; /* [dim] */
+    double *sum;   /* [dim] the mean's sums, then the mean */
+    double *cov;   /* [dim][dim] upper triangle */
+    double *Y;     /* [BLOCK_ROWS][dim] */
+};
+
+void gelos_pca_acc_free(gelos_pca_acc *a)
 {
-    size_t i, j, m = 0;
-    for (i = r0; i < r0 + nr; i++) {
-        const double *x = X + i * dim;
-        double *y = Y + m * dim;
-        if (use && !use[i])
-            continue;
-        for (j = 0; j < dim; j++)
-            y[j] = x[j] * (scale ? scale[j] : 1.0) - mean[j];
-        m++;
-    }
-    return m;
+    if (!a)
+        return;
+    gelos_free(a->scale);
+    gelos_free(a->sum);
+    gelos_free(a->cov);
+    gelos_free(a->Y);
+    gelos_free(a);
 }
 
-gelos_status gelos_pca_fit(const double *X, size_t n, size_t dim, const uint8_t *use,
-                           const double *scale, const char *kind, gelos_pca_model *m, gelos_diag *d)
+gelos_status gelos_pca_acc_new(size_t dim, const double *scale, gelos_pca_acc **out)
 {
-    double *cov = NULL, *Y = NULL, *w = NULL, *z = NULL;
-    int info = 0;
-    size_t i, j, nu = 0, r0, nb;
-    gelos_status st;
-
-    memset(m, 0, sizeof *m);
+    gelos_pca_acc *a;
+    size_t j;
+    *out = NULL;
     if (dim == 0 || dim > 20000)
-        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "PCA of %zu dimensions", dim);
-    for (i = 0; i < n; i++)
-        nu += !use || use[i];
-    if (nu < 2)
-        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                              "PCA needs at least 2 frames, got %zu", nu);
-    st = gelos_pca_model_alloc(m, kind, dim, dim);
-    if (st)
-        return gelos_diag_set(d, st, "", 0, 0, -1, "out of memory");
-    m->n_frames = nu;
-    cov = gelos_calloc(dim * dim, sizeof *cov);
-    Y = gelos_mallocarray((size_t)BLOCK_ROWS * dim, sizeof *Y);
-    w = gelos_mallocarray(dim, sizeof *w);
-    z = gelos_mallocarray(dim * dim, sizeof *z);
-    if (!cov || !Y || !w || !z) {
-        st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
-        goto fail;
+        return GELOS_ERR_INVALID;
+    if (!(a = gelos_calloc(1, sizeof *a)))
+        return GELOS_ERR_NOMEM;
+    a->dim = dim;
+    a->scale = gelos_mallocarray(dim, sizeof *a->scale);
+    a->sum = gelos_calloc(dim, sizeof *a->sum);
+    a->cov = gelos_calloc(dim * dim, sizeof *a->cov);
+    a->Y = gelos_mallocarray((size_t)BLOCK_ROWS * dim, sizeof *a->Y);
+    if (!a->scale || !a->sum || !a->cov || !a->Y) {
+        gelos_pca_acc_free(a);
+        return GELOS_ERR_NOMEM;
     }
     for (j = 0; j < dim; j++)
-        m->scale[j] = scale ? scale[j] : 1.0;
-    /* mean (Kahan-free two-pass: the sums are of moderate size) */
+        a->scale[j] = scale ? scale[j] : 1.0;
+    *out = a;
+    return GELOS_OK;
+}
+
+void gelos_pca_acc_mean(gelos_pca_acc *a, const double *X, size_t n, const uint8_t *use)
+{
+    size_t i, j, dim = a->dim;
     for (i = 0; i < n; i++) {
         if (use && !use[i])
             continue;
         for (j = 0; j < dim; j++)
-            m->mean[j] += X[i * dim + j] * m->scale[j];
+            a->sum[j] += X[i * dim + j] * a->scale[j];
+        a->n_used++;
     }
-    for (j = 0; j < dim; j++)
-        m->mean[j] /= (double)nu;
-    for (j = 0; j < dim; j++)
-        if (!isfinite(m->mean[j])) {
-            st = gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
-                                "PCA: column %zu holds a non-finite value", j + 1);
-            goto fail;
-        }
-    for (r0 = 0; r0 < n; r0 += BLOCK_ROWS) {
-        size_t nr = n - r0 < BLOCK_ROWS ? n - r0 : BLOCK_ROWS;
-        nb = centred_block(X, r0, nr, dim, use, m->scale, m->mean, Y);
-        gelos_la_cov_add(cov, Y, nb, dim);
-    }
-    gelos_la_cov_finish(cov, dim, nu);
+}
 
-    st = gelos_la_sym_eig(cov, dim, w, z, &info);
+/* The mean pass ends: sums -> mean. */
+static gelos_status acc_mean_done(gelos_pca_acc *a, gelos_diag *d)
+{
+    size_t j;
+    if (a->have_mean)
+        return GELOS_OK;
+    if (a->n_used < 2)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                              "PCA needs at least 2 frames, got %zu", a->n_used);
+    for (j = 0; j < a->dim; j++)
+        a->sum[j] /= (double)a->n_used;
+    for (j = 0; j < a->dim; j++)
+        if (!isfinite(a->sum[j]))
+            return gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
+                                  "PCA: column %zu holds a non-finite value", j + 1);
+    a->have_mean = 1;
+    return GELOS_OK;
+}
+
+gelos_status gelos_pca_acc_cov(gelos_pca_acc *a, const double *X, size_t n, const uint8_t *use,
+                               gelos_diag *d)
+{
+    size_t i, j, dim = a->dim;
+    gelos_status st = acc_mean_done(a, d);
+    if (st)
+        return st;
+    for (i = 0; i < n; i++) {
+        if (!use || use[i]) {
+            const double *x = X + i * dim;
+            double *y = a->Y + a->nb * dim;
+            for (j = 0; j < dim; j++)
+                y[j] = x[j] * a->scale[j] - a->sum[j];
+            a->nb++;
+        }
+        if (++a->rows % BLOCK_ROWS == 0) {
+            gelos_la_cov_add(a->cov, a->Y, a->nb, dim);
+            a->nb = 0;
+        }
+    }
+    return GELOS_OK;
+}
+
+/* Eigenpairs of the covariance into m (allocated): components in
+ * decreasing variance, signs as gelos_pca_fit says. */
+static gelos_status acc_eigen(gelos_pca_acc *a, gelos_pca_model *m, gelos_diag *d)
+{
+    size_t i, j, dim = a->dim;
+    double *w = gelos_mallocarray(dim, sizeof *w), *z = gelos_mallocarray(dim * dim, sizeof *z);
+    int info = 0;
+    gelos_status st;
+    if (!w || !z) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+        goto done;
+    }
+    st = gelos_la_sym_eig(a->cov, dim, w, z, &info);
     if (st) {
         if (st == GELOS_ERR_NOMEM)
             st = gelos_diag_set(d, st, "", 0, 0, -1, "out of memory");
         else
             st = gelos_diag_set(d, st, "", 0, 0, -1,
                                 "LAPACK dsyevr failed (info %d, %zu dimensions)", info, dim);
-        goto fail;
+        goto done;
     }
     /* ascending -> descending; columns of z are the eigenvectors */
     m->total_variance = 0;
@@ -127,36 +176,131 @@ gelos_status gelos_pca_fit(const double *X, size_t n, size_t dim, const uint8_t 
                 row[j] = -row[j];
         }
     }
-    st = GELOS_OK;
-    goto done;
-fail:
-    gelos_pca_model_free(m);
 done:
-    gelos_free(cov);
-    gelos_free(Y);
     gelos_free(w);
     gelos_free(z);
     return st;
 }
 
+gelos_status gelos_pca_acc_fit(gelos_pca_acc *a, const char *kind, gelos_pca_model *m,
+                               gelos_diag *d)
+{
+    gelos_status st;
+    memset(m, 0, sizeof *m);
+    if ((st = acc_mean_done(a, d)))
+        return st;
+    if (a->nb) {
+        gelos_la_cov_add(a->cov, a->Y, a->nb, a->dim);
+        a->nb = 0;
+    }
+    if ((st = gelos_pca_model_alloc(m, kind, a->dim, a->dim)))
+        return gelos_diag_set(d, st, "", 0, 0, -1, "out of memory");
+    m->n_frames = a->n_used;
+    memcpy(m->scale, a->scale, a->dim * sizeof *m->scale);
+    memcpy(m->mean, a->sum, a->dim * sizeof *m->mean);
+    gelos_la_cov_finish(a->cov, a->dim, a->n_used);
+    if ((st = acc_eigen(a, m, d)))
+        gelos_pca_model_free(m);
+    return st;
+}
+
+gelos_status gelos_pca_fit(const double *X, size_t n, size_t dim, const uint8_t *use,
+                           const double *scale, const char *kind, gelos_pca_model *m, gelos_diag *d)
+{
+    gelos_pca_acc *a = NULL;
+    size_t i, nu = 0;
+    gelos_status st;
+    memset(m, 0, sizeof *m);
+    if (dim == 0 || dim > 20000)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "PCA of %zu dimensions", dim);
+    for (i = 0; i < n; i++)
+        nu += !use || use[i];
+    if (nu < 2)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                              "PCA needs at least 2 frames, got %zu", nu);
+    if (gelos_pca_acc_new(dim, scale, &a))
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    gelos_pca_acc_mean(a, X, n, use);
+    st = gelos_pca_acc_cov(a, X, n, use, d);
+    if (!st)
+        st = gelos_pca_acc_fit(a, kind, m, d);
+    gelos_pca_acc_free(a);
+    return st;
+}
+
+/* ---- scores, row block by row block ---------------------------------- */
+
+struct gelos_pca_proj {
+    const gelos_pca_model *m;
+    size_t k, rows, nb; /* rows seen; centred rows waiting in Y */
+    double *Y;          /* [BLOCK_ROWS][dim] */
+    double *pc;         /* the caller's [rows][k] */
+};
+
+gelos_status gelos_pca_proj_new(const gelos_pca_model *m, size_t k, double *pc,
+                                gelos_pca_proj **out)
+{
+    gelos_pca_proj *p;
+    *out = NULL;
+    if (k == 0 || k > m->n_comp)
+        return GELOS_ERR_INVALID;
+    if (!(p = gelos_calloc(1, sizeof *p)))
+        return GELOS_ERR_NOMEM;
+    if (!(p->Y = gelos_mallocarray((size_t)BLOCK_ROWS * m->dim, sizeof *p->Y))) {
+        gelos_free(p);
+        return GELOS_ERR_NOMEM;
+    }
+    p->m = m;
+    p->k = k;
+    p->pc = pc;
+    *out = p;
+    return GELOS_OK;
+}
+
+/* The waiting block's scores: pc[r0..][k] = Y (nb x dim) * components^T. */
+static void proj_flush(gelos_pca_proj *p)
+{
+    size_t dim = p->m->dim;
+    if (p->nb)
+        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasTrans, (int)p->nb, (int)p->k, (int)dim, 1.0,
+                    p->Y, (int)dim, p->m->components, (int)dim, 0.0,
+                    p->pc + (p->rows - p->nb) * p->k, (int)p->k);
+    p->nb = 0;
+}
+
+void gelos_pca_proj_add(gelos_pca_proj *p, const double *X, size_t n)
+{
+    size_t i, j, dim = p->m->dim;
+    const double *sc = p->m->scale, *mu = p->m->mean;
+    for (i = 0; i < n; i++) {
+        const double *x = X + i * dim;
+        double *y = p->Y + p->nb * dim;
+        for (j = 0; j < dim; j++)
+            y[j] = x[j] * sc[j] - mu[j];
+        p->nb++;
+        if (++p->rows % BLOCK_ROWS == 0)
+            proj_flush(p);
+    }
+}
+
+void gelos_pca_proj_free(gelos_pca_proj *p)
+{
+    if (!p)
+        return;
+    proj_flush(p);
+    gelos_free(p->Y);
+    gelos_free(p);
+}
+
 gelos_status gelos_pca_scores(const gelos_pca_model *m, const double *X, size_t n, size_t k,
                               double *pc)
 {
-    double *Y;
-    size_t r0, dim = m->dim;
-    if (k == 0 || k > m->n_comp)
-        return GELOS_ERR_INVALID;
-    Y = gelos_mallocarray((size_t)BLOCK_ROWS * dim, sizeof *Y);
-    if (!Y)
-        return GELOS_ERR_NOMEM;
-    for (r0 = 0; r0 < n; r0 += BLOCK_ROWS) {
-        size_t nr = n - r0 < BLOCK_ROWS ? n - r0 : BLOCK_ROWS;
-        centred_block(X, r0, nr, dim, NULL, m->scale, m->mean, Y);
-        /* pc[r0..][k] = Y (nr x dim) * components^T (dim x k) */
-        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasTrans, (int)nr, (int)k, (int)dim, 1.0, Y,
-                    (int)dim, m->components, (int)dim, 0.0, pc + r0 * k, (int)k);
-    }
-    gelos_free(Y);
+    gelos_pca_proj *p;
+    gelos_status st = gelos_pca_proj_new(m, k, pc, &p);
+    if (st)
+        return st;
+    gelos_pca_proj_add(p, X, n);
+    gelos_pca_proj_free(p);
     return GELOS_OK;
 }
 
@@ -185,106 +329,169 @@ static double sum_squares(const double *y, size_t len)
  * the residual itself rather than by the Pythagorean identity. */
 #define RMSE_EXACT_BELOW 1e-6
 
-/* Squared residuals of reconstructing X with k = 0..kmax components,
- * summed: ss[kmax + 1]. With unit scales the components are orthonormal in
- * the units of X, so a row's residual with k components is |y|^2 minus
- * the squares of its first k scores (one pass); with exact, or other
- * scales, the residual is built and measured for every k (kmax + 1
- * passes). */
-static gelos_status rmse_sums(const gelos_pca_model *m, const double *X, size_t n, size_t kmax,
-                              int exact, double *ss)
+/* RMSE(k) in blocks of RMSE_BLOCK_ROWS rows, kept across the calls as
+ * for the covariance, so the sums are those of one call over the matrix.
+ * With unit scales the components are orthonormal in the units of X, so a
+ * row's residual with k components is |y|^2 minus the squares of its first
+ * k scores (one pass); with exact, or other scales, the residual is built
+ * and measured for every k (kmax + 1 sweeps of each block). */
+struct gelos_pca_rmse_acc {
+    const gelos_pca_model *m;
+    size_t kmax, rows, nb;
+    int unit, exact;
+    double *Y;   /* [RMSE_BLOCK_ROWS][dim] centred rows */
+    double *S;   /* [RMSE_BLOCK_ROWS][kmax] their scores */
+    double *inv; /* [dim] 1 / scale */
+    double *row; /* [dim] scratch */
+    double *ss;  /* [kmax + 1] squared residuals summed */
+};
+
+void gelos_pca_rmse_acc_free(gelos_pca_rmse_acc *a)
 {
-    double *Y = NULL, *S = NULL, *inv = NULL, *row = NULL;
-    size_t r0, i, j, k, dim = m->dim;
-    int unit = 1;
-    gelos_status st = GELOS_OK;
-    Y = gelos_mallocarray((size_t)RMSE_BLOCK_ROWS * dim, sizeof *Y);
-    S = gelos_mallocarray((size_t)RMSE_BLOCK_ROWS * (kmax ? kmax : 1), sizeof *S);
-    inv = gelos_mallocarray(dim, sizeof *inv);
-    row = gelos_mallocarray(dim, sizeof *row);
-    if (!Y || !S || !inv || !row) {
-        st = GELOS_ERR_NOMEM;
-        goto done;
+    if (!a)
+        return;
+    gelos_free(a->Y);
+    gelos_free(a->S);
+    gelos_free(a->inv);
+    gelos_free(a->row);
+    gelos_free(a->ss);
+    gelos_free(a);
+}
+
+gelos_status gelos_pca_rmse_acc_new(const gelos_pca_model *m, size_t kmax, gelos_pca_rmse_acc **out)
+{
+    gelos_pca_rmse_acc *a;
+    size_t j, dim = m->dim;
+    *out = NULL;
+    if (kmax > m->n_comp)
+        return GELOS_ERR_INVALID;
+    if (!(a = gelos_calloc(1, sizeof *a)))
+        return GELOS_ERR_NOMEM;
+    a->m = m;
+    a->kmax = kmax;
+    a->Y = gelos_mallocarray((size_t)RMSE_BLOCK_ROWS * dim, sizeof *a->Y);
+    a->S = gelos_mallocarray((size_t)RMSE_BLOCK_ROWS * (kmax ? kmax : 1), sizeof *a->S);
+    a->inv = gelos_mallocarray(dim, sizeof *a->inv);
+    a->row = gelos_mallocarray(dim, sizeof *a->row);
+    a->ss = gelos_calloc(kmax + 1, sizeof *a->ss);
+    if (!a->Y || !a->S || !a->inv || !a->row || !a->ss) {
+        gelos_pca_rmse_acc_free(a);
+        return GELOS_ERR_NOMEM;
     }
+    a->unit = 1;
     for (j = 0; j < dim; j++) {
-        inv[j] = 1.0 / m->scale[j];
-        unit &= m->scale[j] == 1.0;
+        a->inv[j] = 1.0 / m->scale[j];
+        a->unit &= m->scale[j] == 1.0;
     }
-    memset(ss, 0, (kmax + 1) * sizeof *ss);
-    for (r0 = 0; r0 < n; r0 += RMSE_BLOCK_ROWS) {
-        size_t nr = n - r0 < RMSE_BLOCK_ROWS ? n - r0 : RMSE_BLOCK_ROWS;
-        centred_block(X, r0, nr, dim, NULL, m->scale, m->mean, Y);
-        if (kmax)
-            cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasTrans, (int)nr, (int)kmax, (int)dim, 1.0,
-                        Y, (int)dim, m->components, (int)dim, 0.0, S, (int)kmax);
-        if (unit && !exact) {
+    *out = a;
+    return GELOS_OK;
+}
+
+/* The residual's squares of every k, measured (Y is overwritten). */
+static void rmse_block_exact(gelos_pca_rmse_acc *a, size_t nr)
+{
+    const gelos_pca_model *m = a->m;
+    size_t i, j, k, dim = m->dim, kmax = a->kmax;
+    double *Y = a->Y;
+    /* Y becomes the residual of reconstructing with k components; the
+     * error is measured in the units of X (unscaled) */
+    for (k = 0; k <= kmax; k++) {
+        double acc = 0;
+        if (k > 0) {
+            const double *v = m->components + (k - 1) * dim;
             for (i = 0; i < nr; i++) {
-                double left = sum_squares(Y + i * dim, dim);
-                ss[0] += left;
-                for (k = 1; k <= kmax; k++) {
-                    double sc = S[i * kmax + (k - 1)];
-                    left -= sc * sc;
-                    ss[k] += left;
-                }
+                double sc = a->S[i * kmax + (k - 1)];
+                double *y = Y + i * dim;
+                for (j = 0; j < dim; j++)
+                    y[j] -= sc * v[j];
             }
-            continue;
         }
-        /* Y becomes the residual of reconstructing with k components; the
-         * error is measured in the units of X (unscaled) */
-        for (k = 0; k <= kmax; k++) {
-            double acc = 0;
-            if (k > 0) {
-                const double *v = m->components + (k - 1) * dim;
-                for (i = 0; i < nr; i++) {
-                    double sc = S[i * kmax + (k - 1)];
-                    double *y = Y + i * dim;
-                    for (j = 0; j < dim; j++)
-                        y[j] -= sc * v[j];
-                }
+        if (a->unit) {
+            acc = sum_squares(Y, nr * dim);
+        } else {
+            for (i = 0; i < nr; i++) {
+                for (j = 0; j < dim; j++)
+                    a->row[j] = Y[i * dim + j] * a->inv[j];
+                acc += sum_squares(a->row, dim);
             }
-            if (unit) {
-                acc = sum_squares(Y, nr * dim);
-            } else {
-                for (i = 0; i < nr; i++) {
-                    for (j = 0; j < dim; j++)
-                        row[j] = Y[i * dim + j] * inv[j];
-                    acc += sum_squares(row, dim);
-                }
-            }
-            ss[k] += acc;
+        }
+        a->ss[k] += acc;
+    }
+}
+
+static void rmse_flush(gelos_pca_rmse_acc *a)
+{
+    const gelos_pca_model *m = a->m;
+    size_t i, k, nr = a->nb, dim = m->dim, kmax = a->kmax;
+    if (nr == 0)
+        return;
+    a->nb = 0;
+    if (kmax)
+        cblas_dgemm(CblasRowMajor, CblasNoTrans, CblasTrans, (int)nr, (int)kmax, (int)dim, 1.0,
+                    a->Y, (int)dim, m->components, (int)dim, 0.0, a->S, (int)kmax);
+    if (!a->unit || a->exact) {
+        rmse_block_exact(a, nr);
+        return;
+    }
+    for (i = 0; i < nr; i++) {
+        double left = sum_squares(a->Y + i * dim, dim);
+        a->ss[0] += left;
+        for (k = 1; k <= kmax; k++) {
+            double sc = a->S[i * kmax + (k - 1)];
+            left -= sc * sc;
+            a->ss[k] += left;
         }
     }
-done:
-    gelos_free(Y);
-    gelos_free(S);
-    gelos_free(inv);
-    gelos_free(row);
-    return st;
+}
+
+void gelos_pca_rmse_acc_add(gelos_pca_rmse_acc *a, const double *X, size_t n)
+{
+    const gelos_pca_model *m = a->m;
+    size_t i, j, dim = m->dim;
+    for (i = 0; i < n; i++) {
+        const double *x = X + i * dim;
+        double *y = a->Y + a->nb * dim;
+        for (j = 0; j < dim; j++)
+            y[j] = x[j] * m->scale[j] - m->mean[j];
+        a->rows++;
+        if (++a->nb == RMSE_BLOCK_ROWS)
+            rmse_flush(a);
+    }
+}
+
+int gelos_pca_rmse_acc_finish(gelos_pca_rmse_acc *a, double *rmse)
+{
+    size_t k, kmax = a->kmax;
+    rmse_flush(a);
+    /* the identity subtracts: where little is left, its rounding (about
+     * 1e-16 of the total) would show, so those k are measured (other
+     * scales measured them already) */
+    for (k = 1; !a->exact && a->unit && k <= kmax; k++)
+        if (a->ss[k] < RMSE_EXACT_BELOW * a->ss[0]) {
+            a->exact = 1;
+            a->rows = 0;
+            memset(a->ss, 0, (kmax + 1) * sizeof *a->ss);
+            return 1;
+        }
+    for (k = 0; k <= kmax; k++)
+        rmse[k] = sqrt((a->ss[k] > 0 ? a->ss[k] : 0) / ((double)a->m->dim * (double)a->rows));
+    return 0;
 }
 
 gelos_status gelos_pca_rmse(const gelos_pca_model *m, const double *X, size_t n, size_t kmax,
                             double *rmse)
 {
-    double *ss;
-    size_t k;
+    gelos_pca_rmse_acc *a;
     gelos_status st;
     if (kmax > m->n_comp || n == 0)
         return GELOS_ERR_INVALID;
-    if (!(ss = gelos_calloc(kmax + 1, sizeof *ss)))
-        return GELOS_ERR_NOMEM;
-    st = rmse_sums(m, X, n, kmax, 0, ss);
-    /* the identity subtracts: where little is left, its rounding (about
-     * 1e-16 of the total) would show, so those k are measured */
-    if (!st)
-        for (k = 1; k <= kmax; k++)
-            if (ss[k] < RMSE_EXACT_BELOW * ss[0]) {
-                st = rmse_sums(m, X, n, kmax, 1, ss);
-                break;
-            }
-    for (k = 0; !st && k <= kmax; k++)
-        rmse[k] = sqrt((ss[k] > 0 ? ss[k] : 0) / ((double)m->dim * (double)n));
-    gelos_free(ss);
-    return st;
+    if ((st = gelos_pca_rmse_acc_new(m, kmax, &a)))
+        return st;
+    do
+        gelos_pca_rmse_acc_add(a, X, n);
+    while (gelos_pca_rmse_acc_finish(a, rmse));
+    gelos_pca_rmse_acc_free(a);
+    return GELOS_OK;
 }
 
 gelos_status gelos_pca_marker_std_scores(const gelos_pca_model *m, const double *pc, size_t n,
@@ -347,24 +554,35 @@ gelos_status gelos_pca_marker_std(const gelos_pca_model *m, const double *X, siz
     return st;
 }
 
-void gelos_head_rotation_scale(const double *head, size_t n, double scale[6])
+void gelos_head_range_init(double range[12])
 {
-    double lo[6], hi[6], rt = 0, rr = 0;
-    size_t i, j;
+    size_t j;
     for (j = 0; j < 6; j++) {
-        lo[j] = INFINITY;
-        hi[j] = -INFINITY;
+        range[j] = INFINITY;
+        range[6 + j] = -INFINITY;
     }
+}
+
+void gelos_head_range_add(double range[12], const double *head, size_t n)
+{
+    size_t i, j;
     for (i = 0; i < n; i++)
         for (j = 0; j < 6; j++) {
             double v = head[i * 6 + j];
             if (!isfinite(v))
                 continue;
-            if (v < lo[j])
-                lo[j] = v;
-            if (v > hi[j])
-                hi[j] = v;
+            if (v < range[j])
+                range[j] = v;
+            if (v > range[6 + j])
+                range[6 + j] = v;
         }
+}
+
+void gelos_head_range_scale(const double range[12], double scale[6])
+{
+    const double *lo = range, *hi = range + 6;
+    double rt = 0, rr = 0;
+    size_t j;
     for (j = 0; j < 3; j++) {
         if (hi[j] - lo[j] > rt)
             rt = hi[j] - lo[j];
@@ -375,4 +593,12 @@ void gelos_head_rotation_scale(const double *head, size_t n, double scale[6])
         scale[j] = 1.0;
         scale[j + 3] = rt > 0 && rr > 0 ? rt / rr : 1.0;
     }
+}
+
+void gelos_head_rotation_scale(const double *head, size_t n, double scale[6])
+{
+    double range[12];
+    gelos_head_range_init(range);
+    gelos_head_range_add(range, head, n);
+    gelos_head_range_scale(range, scale);
 }

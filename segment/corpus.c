@@ -35,28 +35,34 @@ static double now_s(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-gelos_status gelos_segment_dump(const char *path, const double *X, size_t rows, size_t cols,
-                                gelos_diag *d)
+/* The dump format: "GELOSMAT", rows and columns (u64 little-endian), the
+ * values (f64 little-endian), written through an atomic file. */
+static gelos_status dump_open(const char *path, size_t rows, size_t cols, gelos_afile **af,
+                              gelos_diag *d)
 {
-    gelos_afile *af;
-    FILE *f;
     unsigned char hdr[24];
-    size_t i, n;
-    gelos_status st;
     uint64_t v[2];
+    size_t n;
     int k;
+    gelos_status st;
     if (gelos_mul_overflow(rows, cols, &n))
         return GELOS_ERR_OVERFLOW;
-    st = gelos_afile_open(&af, path, d);
-    if (st)
+    if ((st = gelos_afile_open(af, path, d)))
         return st;
-    f = gelos_afile_stream(af);
     memcpy(hdr, "GELOSMAT", 8);
     v[0] = rows;
     v[1] = cols;
     for (k = 0; k < 16; k++)
         hdr[8 + k] = (unsigned char)(v[k / 8] >> (8 * (k % 8)));
-    fwrite(hdr, 1, sizeof hdr, f);
+    fwrite(hdr, 1, sizeof hdr, gelos_afile_stream(*af));
+    return GELOS_OK;
+}
+
+static void dump_values(gelos_afile *af, const double *X, size_t n)
+{
+    FILE *f = gelos_afile_stream(af);
+    size_t i;
+    int k;
     for (i = 0; i < n; i++) {
         unsigned char b[8];
         uint64_t u;
@@ -65,11 +71,26 @@ gelos_status gelos_segment_dump(const char *path, const double *X, size_t rows, 
             b[k] = (unsigned char)(u >> (8 * k));
         fwrite(b, 1, 8, f);
     }
-    if (ferror(f)) {
+}
+
+static gelos_status dump_close(gelos_afile *af, const char *path, gelos_diag *d)
+{
+    if (ferror(gelos_afile_stream(af))) {
         gelos_afile_abort(af);
         return gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "write failed");
     }
     return gelos_afile_commit(af, d);
+}
+
+gelos_status gelos_segment_dump(const char *path, const double *X, size_t rows, size_t cols,
+                                gelos_diag *d)
+{
+    gelos_afile *af;
+    gelos_status st = dump_open(path, rows, cols, &af, d);
+    if (st)
+        return st;
+    dump_values(af, X, rows * cols);
+    return dump_close(af, path, d);
 }
 
 static void result_free(seg_result *r)
@@ -80,7 +101,6 @@ static void result_free(seg_result *r)
     gelos_gmm_free(&r->gmm);
     gelos_gmm_free(&r->gmm_refined);
     gelos_free(r->pc);
-    gelos_free(r->head_pc);
     for (v = 0; v < SEG_N_VARIANTS; v++)
         gelos_free(r->cls[v]);
     gelos_free(r->truth);
@@ -194,54 +214,54 @@ static double neutral_margin(const uint8_t *cls, size_t n, const double *score)
     return worst;
 }
 
-static gelos_status label_takes(seg_result *r, const double *score, const double *rscore,
-                                const double *post, gelos_diag *d)
+/* Take i's classes in every variant, its sequences and flags, from its
+ * class scores score[n][3], refined scores rscore[n][3] (NULL without the
+ * refined model) and best posteriors post[n] (the take's own rows). */
+static gelos_status label_take(seg_result *r, size_t i, const double *score, const double *rscore,
+                               const double *post, gelos_diag *d)
 {
     const gelos_corpus_data *sd = r->sd;
     const gelos_segment_opts *o = r->o;
-    size_t i, f, v;
-    gelos_status st = GELOS_OK;
-    for (i = 0; i < sd->n_takes; i++) {
-        size_t a = sd->offset[i], n = sd->offset[i + 1] - a, unc = 0;
-        size_t minf = (size_t)llround(o->min_duration * sd->rates[i]);
-        seg_take *t = &r->takes[i];
-        double mp = 0;
-        for (f = a; f < a + n; f++) {
-            int c, best = 0;
-            for (c = 1; c < 3; c++)
-                if (score[f * 3 + c] > score[f * 3 + best])
-                    best = c;
-            r->cls[SEG_V_GMM][f] = (uint8_t)best;
-            r->cls[SEG_V_GMM_MIN][f] = (uint8_t)best;
-            mp += post[f];
-            unc += post[f] < o->uncertain_posterior;
-        }
-        if (minf > 1)
-            gelos_seg_min_duration(r->cls[SEG_V_GMM_MIN] + a, n, score + a * 3, minf);
-        st = gelos_seg_viterbi(score + a * 3, n, o->switch_penalty, r->cls[SEG_V_VITERBI] + a);
+    size_t a = sd->offset[i], n = sd->offset[i + 1] - a, unc = 0, f, v;
+    size_t minf = (size_t)llround(o->min_duration * sd->rates[i]);
+    seg_take *t = &r->takes[i];
+    double mp = 0;
+    gelos_status st;
+    for (f = 0; f < n; f++) {
+        int c, best = 0;
+        for (c = 1; c < 3; c++)
+            if (score[f * 3 + c] > score[f * 3 + best])
+                best = c;
+        r->cls[SEG_V_GMM][a + f] = (uint8_t)best;
+        r->cls[SEG_V_GMM_MIN][a + f] = (uint8_t)best;
+        mp += post[f];
+        unc += post[f] < o->uncertain_posterior;
+    }
+    if (minf > 1)
+        gelos_seg_min_duration(r->cls[SEG_V_GMM_MIN] + a, n, score, minf);
+    st = gelos_seg_viterbi(score, n, o->switch_penalty, r->cls[SEG_V_VITERBI] + a);
+    if (st)
+        return gelos_diag_set(d, st, "", 0, 0, -1, "out of memory");
+    memcpy(r->cls[SEG_V_VITERBI_MIN] + a, r->cls[SEG_V_VITERBI] + a, n);
+    if (minf > 1)
+        gelos_seg_min_duration(r->cls[SEG_V_VITERBI_MIN] + a, n, score, minf);
+    if (rscore) {
+        const double sp = o->switch_penalty, np = o->neutral_penalty;
+        const double pen[9] = {0, sp, np, sp, 0, sp, np, sp, 0};
+        st = gelos_seg_viterbi_pairs(rscore, n, pen, r->cls[SEG_V_REFINED] + a);
         if (st)
             return gelos_diag_set(d, st, "", 0, 0, -1, "out of memory");
-        memcpy(r->cls[SEG_V_VITERBI_MIN] + a, r->cls[SEG_V_VITERBI] + a, n);
         if (minf > 1)
-            gelos_seg_min_duration(r->cls[SEG_V_VITERBI_MIN] + a, n, score + a * 3, minf);
-        if (rscore) {
-            const double sp = o->switch_penalty, np = o->neutral_penalty;
-            const double pen[9] = {0, sp, np, sp, 0, sp, np, sp, 0};
-            st = gelos_seg_viterbi_pairs(rscore + a * 3, n, pen, r->cls[SEG_V_REFINED] + a);
-            if (st)
-                return gelos_diag_set(d, st, "", 0, 0, -1, "out of memory");
-            if (minf > 1)
-                gelos_seg_min_duration(r->cls[SEG_V_REFINED] + a, n, rscore + a * 3, minf);
-            t->neutral_margin = neutral_margin(r->cls[SEG_V_REFINED] + a, n, rscore + a * 3);
-        } else {
-            memcpy(r->cls[SEG_V_REFINED] + a, r->cls[SEG_V_VITERBI_MIN] + a, n);
-        }
-        for (v = 0; v < SEG_N_VARIANTS; v++)
-            gelos_seg_sequence(r->cls[v] + a, n, t->seq[v], sizeof t->seq[v]);
-        t->mean_post = n ? mp / (double)n : 1;
-        t->uncertain = n ? (double)unc / (double)n : 0;
-        t->flag_uncertain = t->neutral_margin < o->flag_margin;
+            gelos_seg_min_duration(r->cls[SEG_V_REFINED] + a, n, rscore, minf);
+        t->neutral_margin = neutral_margin(r->cls[SEG_V_REFINED] + a, n, rscore);
+    } else {
+        memcpy(r->cls[SEG_V_REFINED] + a, r->cls[SEG_V_VITERBI_MIN] + a, n);
     }
+    for (v = 0; v < SEG_N_VARIANTS; v++)
+        gelos_seg_sequence(r->cls[v] + a, n, t->seq[v], sizeof t->seq[v]);
+    t->mean_post = n ? mp / (double)n : 1;
+    t->uncertain = n ? (double)unc / (double)n : 0;
+    t->flag_uncertain = t->neutral_margin < o->flag_margin;
     return GELOS_OK;
 }
 
@@ -378,9 +398,7 @@ static gelos_status write_dumps(seg_result *r, const double *pc12, const uint8_t
     char *p = NULL;
     double *tmp = NULL;
     size_t i;
-    gelos_status st = gelos_mkdirs(dir, d);
-    if (st)
-        return st;
+    gelos_status st = GELOS_OK;
 #define DUMP(name, X, rows, cols)                                                                  \
     do {                                                                                           \
         gelos_free(p);                                                                             \
@@ -391,8 +409,6 @@ static gelos_status write_dumps(seg_result *r, const double *pc12, const uint8_t
         if ((st = gelos_segment_dump(p, X, rows, cols, d)))                                        \
             goto done;                                                                             \
     } while (0)
-    DUMP("face.f64", sd->face, sd->n, sd->face_dim);
-    DUMP("head.f64", sd->head, sd->n, 6);
     DUMP("pc12.f64", pc12, r->n_fit, 2);
     DUMP("face_variance.f64", r->face.variance, r->face.n_comp, 1);
     DUMP("head_variance.f64", r->head.variance, r->head.n_comp, 1);
@@ -436,82 +452,218 @@ static gelos_status seg_nomem(gelos_diag *d)
     return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
 }
 
-/* The rotation scale of the fitting rows (use, n_use of them). */
-static gelos_status fit_rotation_scale(const gelos_corpus_data *sd, const uint8_t *use,
-                                       size_t n_use, double hscale[6])
+/* ---- the passes over the takes -------------------------------------------
+ *
+ * The corpus is read take by take (corpus/gelos_corpus.h's stream), four
+ * times: the face mean and the head's ranges; the face covariance and the
+ * head mean; the face scores and RMSE and the head covariance; the head
+ * RMSE (and the matrices for --dump). What stays is per frame only the
+ * four face PC scores and the classes. The accumulators keep the blocks
+ * of a whole-matrix call, so the models and measures are the same bytes
+ * as fitting the matrices at once. */
+typedef struct seg_pass {
+    gelos_corpus_stream *cs;
+    const uint8_t *use;     /* [n] fitting rows (NULL: all), after the first pass */
+    gelos_pca_acc *fa, *ha; /* face, head PCA */
+    gelos_pca_proj *fp;     /* face PC1..4 into r->pc */
+    gelos_pca_rmse_acc *fr, *hr;
+    int fr_again, hr_again; /* RMSE passes still to make */
+    gelos_afile *dump[2];   /* face.f64, head.f64 */
+    char *dump_path[2];
+    double range[12]; /* head ranges of the fitting rows */
+} seg_pass;
+
+static int in_subset(const gelos_segment_opts *o, const char *name)
 {
-    const double *hs = sd->head;
-    size_t nh = sd->n, f, i;
-    double *tmp = NULL;
-    if (use) {
-        if (!(tmp = gelos_mallocarray(n_use * 6, sizeof *tmp)))
-            return GELOS_ERR_NOMEM;
-        for (f = 0, i = 0; f < sd->n; f++)
-            if (use[f])
-                memcpy(tmp + 6 * i++, sd->head + 6 * f, 6 * sizeof *tmp);
-        hs = tmp;
-        nh = n_use;
-    }
-    gelos_head_rotation_scale(hs, nh, hscale);
-    gelos_free(tmp);
-    return GELOS_OK;
+    size_t k;
+    for (k = 0; o->subset && k < o->n_subset; k++)
+        if (strcmp(o->subset[k], name) == 0)
+            return 1;
+    return !o->subset;
 }
 
-/* PCA of face and head on the fitting rows; every frame's face PC1..4
- * (r->pc) and head PC1..2 (r->head_pc), RMSE(k), per-marker spreads and
- * the neutral face's PC1-PC2. */
-static gelos_status fit_pca(seg_result *r, const uint8_t *use, size_t n_use, double hscale[6],
-                            gelos_diag *d)
+/* What pass `pass` (0..3) does with one take. */
+static gelos_status pass_take(seg_result *r, seg_pass *sp, int pass, const gelos_corpus_take *t,
+                              gelos_diag *d)
+{
+    const uint8_t *use = sp->use ? sp->use + t->first : NULL;
+    size_t fd = r->sd->face_dim;
+    gelos_status st = GELOS_OK;
+    if (pass == 0 && !sp->fa && (st = gelos_pca_acc_new(fd, NULL, &sp->fa)))
+        return st == GELOS_ERR_NOMEM
+                   ? seg_nomem(d)
+                   : gelos_diag_set(d, st, "", 0, 0, -1, "PCA of %zu dimensions", fd);
+    if (pass == 0 && in_subset(r->o, t->name)) {
+        gelos_pca_acc_mean(sp->fa, t->face, t->n, NULL);
+        gelos_head_range_add(sp->range, t->head, t->n);
+    } else if (pass == 1) {
+        st = gelos_pca_acc_cov(sp->fa, t->face, t->n, use, d);
+        gelos_pca_acc_mean(sp->ha, t->head, t->n, use);
+    } else if (pass == 2) {
+        gelos_pca_proj_add(sp->fp, t->face, t->n);
+        gelos_pca_rmse_acc_add(sp->fr, t->face, t->n);
+        st = gelos_pca_acc_cov(sp->ha, t->head, t->n, use, d);
+    } else if (pass == 3) {
+        if (sp->fr_again)
+            gelos_pca_rmse_acc_add(sp->fr, t->face, t->n);
+        if (sp->hr_again)
+            gelos_pca_rmse_acc_add(sp->hr, t->head, t->n);
+        if (sp->dump[0]) {
+            dump_values(sp->dump[0], t->face, t->n * fd);
+            dump_values(sp->dump[1], t->head, t->n * 6);
+        }
+    }
+    return st;
+}
+
+/* One pass over every take; progress as "PCA". */
+static gelos_status run_pass(seg_result *r, seg_pass *sp, int pass, gelos_diag *d)
+{
+    gelos_corpus_take t;
+    int got = 1;
+    double t0 = now_s();
+    gelos_status st;
+    if (pass > 0 && (st = gelos_corpus_stream_rewind(sp->cs)))
+        return st;
+    while (!(st = gelos_corpus_stream_next(sp->cs, &t, &got, d)) && got)
+        if ((st = pass_take(r, sp, pass, &t, d)))
+            break;
+    if (pass == 0)
+        r->seconds[0] = now_s() - t0; /* the first reading of the takes */
+    return st;
+}
+
+static void name_models(seg_result *r)
+{
+    name_dims(&r->face, r->sd, 0);
+    name_dims(&r->head, r->sd, 1);
+}
+
+/* The face model's measures that need only its scores: the per-marker
+ * spreads of PC1..4 and the neutral face's PC1-PC2. */
+static gelos_status face_measures(seg_result *r, gelos_diag *d)
 {
     const gelos_corpus_data *sd = r->sd;
+    double zero_pc[4], *zero;
     size_t v;
-    gelos_status st;
-    if ((st = gelos_pca_fit(sd->face, sd->n, sd->face_dim, use, NULL, "face", &r->face, d)))
-        return st;
-    name_dims(&r->face, sd, 0);
-    if (fit_rotation_scale(sd, use, n_use, hscale))
-        return seg_nomem(d);
-    if ((st = gelos_pca_fit(sd->head, sd->n, 6, use, hscale, "head", &r->head, d)))
-        return st;
-    name_dims(&r->head, sd, 1);
-    r->pc = gelos_mallocarray(sd->n * 4, sizeof *r->pc);
-    r->head_pc = gelos_mallocarray(sd->n * 2, sizeof *r->head_pc);
-    if (!r->pc || !r->head_pc)
-        return seg_nomem(d);
-    if (gelos_pca_scores(&r->face, sd->face, sd->n, 4, r->pc) ||
-        gelos_pca_scores(&r->head, sd->head, sd->n, 2, r->head_pc))
-        return seg_nomem(d);
-    if (gelos_pca_rmse(&r->face, sd->face, sd->n,
-                       SEG_KMAX_FACE < sd->face_dim ? SEG_KMAX_FACE : sd->face_dim, r->face_rmse) ||
-        gelos_pca_rmse(&r->head, sd->head, sd->n, 6, r->head_rmse))
-        return seg_nomem(d);
     for (v = 0; v < 4 && v < r->face.n_comp; v++)
         if (sd->n_markers <= 341 &&
             gelos_pca_marker_std_scores(&r->face, r->pc, sd->n, 4, v, r->marker_std[v]))
             return seg_nomem(d);
-    {
-        double zero_pc[4];
-        double *zero = gelos_calloc(sd->face_dim, sizeof *zero);
-        if (!zero)
+    if (!(zero = gelos_calloc(sd->face_dim, sizeof *zero)))
+        return seg_nomem(d);
+    gelos_pca_model_project(&r->face, zero, 2, zero_pc);
+    gelos_free(zero);
+    r->neutral_pc[0] = zero_pc[0];
+    r->neutral_pc[1] = zero_pc[1];
+    return GELOS_OK;
+}
+
+/* The dumps of the whole face and head matrices, written in the last pass. */
+static gelos_status open_matrix_dumps(seg_result *r, seg_pass *sp, gelos_diag *d)
+{
+    static const char *const name[2] = {"face.f64", "head.f64"};
+    const gelos_corpus_data *sd = r->sd;
+    gelos_status st;
+    int q;
+    if ((st = gelos_mkdirs(r->o->dump_dir, d)))
+        return st;
+    for (q = 0; q < 2; q++) {
+        if (!(sp->dump_path[q] = gelos_asprintf("%s/%s", r->o->dump_dir, name[q])))
             return seg_nomem(d);
-        gelos_pca_model_project(&r->face, zero, 2, zero_pc);
-        gelos_free(zero);
-        r->neutral_pc[0] = zero_pc[0];
-        r->neutral_pc[1] = zero_pc[1];
+        if ((st = dump_open(sp->dump_path[q], sd->n, q ? 6 : sd->face_dim, &sp->dump[q], d)))
+            return st;
     }
     return GELOS_OK;
 }
 
-/* PC1-PC2 of every frame, all12[n][2]; NULL when out of memory. */
-static double *all_pc12(const seg_result *r)
+static gelos_status close_matrix_dumps(seg_pass *sp, gelos_diag *d)
 {
-    size_t f, n = r->sd->n;
-    double *all12 = gelos_mallocarray(n * 2, sizeof *all12);
-    for (f = 0; all12 && f < n; f++) {
-        all12[2 * f] = r->pc[4 * f];
-        all12[2 * f + 1] = r->pc[4 * f + 1];
+    gelos_status st = GELOS_OK;
+    int q;
+    for (q = 0; q < 2; q++) {
+        if (sp->dump[q] && !st)
+            st = dump_close(sp->dump[q], sp->dump_path[q], d);
+        else if (sp->dump[q])
+            gelos_afile_abort(sp->dump[q]);
+        sp->dump[q] = NULL;
     }
-    return all12;
+    return st;
+}
+
+/* Passes 3 and 4: scores, RMSE, the head model, the dumps. */
+static gelos_status fit_scores(seg_result *r, seg_pass *sp, gelos_diag *d)
+{
+    const gelos_corpus_data *sd = r->sd;
+    gelos_status st;
+    size_t kf = SEG_KMAX_FACE < sd->face_dim ? SEG_KMAX_FACE : sd->face_dim;
+    if (!(r->pc = gelos_mallocarray(sd->n * 4, sizeof *r->pc)) ||
+        gelos_pca_proj_new(&r->face, 4, r->pc, &sp->fp) ||
+        gelos_pca_rmse_acc_new(&r->face, kf, &sp->fr))
+        return seg_nomem(d);
+    if ((st = run_pass(r, sp, 2, d)))
+        return st;
+    gelos_pca_proj_free(sp->fp);
+    sp->fp = NULL;
+    if ((st = gelos_pca_acc_fit(sp->ha, "head", &r->head, d)))
+        return st;
+    if (gelos_pca_rmse_acc_new(&r->head, 6, &sp->hr))
+        return seg_nomem(d);
+    sp->fr_again = gelos_pca_rmse_acc_finish(sp->fr, r->face_rmse);
+    sp->hr_again = 1;
+    if (r->o->dump_dir && (st = open_matrix_dumps(r, sp, d)))
+        return st;
+    while (sp->fr_again || sp->hr_again || sp->dump[0]) {
+        if ((st = run_pass(r, sp, 3, d)) || (st = close_matrix_dumps(sp, d)))
+            return st;
+        if (sp->fr_again)
+            sp->fr_again = gelos_pca_rmse_acc_finish(sp->fr, r->face_rmse);
+        if (sp->hr_again)
+            sp->hr_again = gelos_pca_rmse_acc_finish(sp->hr, r->head_rmse);
+    }
+    return face_measures(r, d);
+}
+
+/* PCA of face and head on the fitting rows (the first pass's index gives
+ * *use); every frame's face PC1..4 (r->pc), RMSE(k), per-marker spreads
+ * and the neutral face's PC1-PC2. */
+static gelos_status fit_pca(seg_result *r, seg_pass *sp, uint8_t **use, size_t *n_use,
+                            double hscale[6], gelos_diag *d)
+{
+    gelos_status st;
+    gelos_head_range_init(sp->range);
+    if ((st = run_pass(r, sp, 0, d)) || (st = fit_mask(r->sd, r->o, use, n_use, d)))
+        return st;
+    r->n_fit = *n_use;
+    if (*n_use < 10)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, r->corpus_dir, 0, 0, -1,
+                              "%zu frames to fit on: too few", *n_use);
+    sp->use = *use;
+    gelos_head_range_scale(sp->range, hscale);
+    if (gelos_pca_acc_new(6, hscale, &sp->ha))
+        return seg_nomem(d);
+    if ((st = run_pass(r, sp, 1, d)) || (st = gelos_pca_acc_fit(sp->fa, "face", &r->face, d)))
+        return st;
+    if ((st = fit_scores(r, sp, d)))
+        return st;
+    name_models(r);
+    return GELOS_OK;
+}
+
+static void pass_free(seg_pass *sp)
+{
+    int q;
+    gelos_pca_acc_free(sp->fa);
+    gelos_pca_acc_free(sp->ha);
+    gelos_pca_proj_free(sp->fp);
+    gelos_pca_rmse_acc_free(sp->fr);
+    gelos_pca_rmse_acc_free(sp->hr);
+    for (q = 0; q < 2; q++) {
+        if (sp->dump[q])
+            gelos_afile_abort(sp->dump[q]);
+        gelos_free(sp->dump_path[q]);
+    }
+    gelos_corpus_stream_close(sp->cs);
 }
 
 /* The GMM on PC1-PC2 of the fitting rows (*pc12[n_use][2], kept for the
@@ -535,45 +687,10 @@ static gelos_status fit_gmm(seg_result *r, const uint8_t *use, size_t n_use, dou
     return gelos_gmm_map_classes(&r->gmm, r->neutral_pc, r->cls_of);
 }
 
-/* Every frame's log joints reordered by class (score[n][3]), the
- * posterior of its best component (post[n]) and, for the fitting rows,
- * that component (comp[n_use]). joint[n][3] is scratch. */
-static gelos_status frame_scores(seg_result *r, const uint8_t *use, double *joint, double *score,
-                                 double *post, uint8_t *comp, gelos_diag *d)
+/* The refined model: more components, named by the "near A" rule. */
+static gelos_status fit_refined(seg_result *r, const double *pc12, size_t n_use, gelos_diag *d)
 {
-    const gelos_corpus_data *sd = r->sd;
-    double *all12 = all_pc12(r);
-    size_t f, i;
-    if (!all12)
-        return seg_nomem(d);
-    gelos_gmm_log_joint(&r->gmm, all12, sd->n, joint);
-    gelos_free(all12);
-    for (f = 0; f < sd->n; f++) {
-        int c;
-        for (c = 0; c < 3; c++)
-            score[f * 3 + r->cls_of[c]] = joint[f * 3 + c];
-    }
-    (void)gelos_gmm_posteriors(joint, sd->n, 3);
-    for (f = 0, i = 0; f < sd->n; f++) {
-        int c, best = 0;
-        for (c = 1; c < 3; c++)
-            if (joint[f * 3 + c] > joint[f * 3 + best])
-                best = c;
-        post[f] = joint[f * 3 + best];
-        if (!use || use[f])
-            comp[i++] = (uint8_t)best;
-    }
-    return GELOS_OK;
-}
-
-/* The refined model: more components, named by the "near A" rule, and
- * every frame's class scores under it (*rscore[n][3]). */
-static gelos_status fit_refined(seg_result *r, const double *pc12, size_t n_use, double **rscore,
-                                gelos_diag *d)
-{
-    const gelos_corpus_data *sd = r->sd;
     gelos_gmm_opts ro = r->o->gmm;
-    double *all12 = all_pc12(r), *rj = NULL;
     gelos_status st;
     ro.k = r->o->refine_k;
     /* its boundaries matter, not the last digits of its likelihood:
@@ -585,35 +702,113 @@ static gelos_status fit_refined(seg_result *r, const double *pc12, size_t n_use,
         ro.n_init = 3;
     if (ro.max_iter > 200)
         ro.max_iter = 200;
-    if (!all12)
-        return seg_nomem(d);
     st = gelos_gmm_fit(pc12, n_use, 2, &ro, &r->gmm_refined, d);
     if (!st)
         st = gelos_gmm_map_classes_near(&r->gmm_refined, r->cls_refined);
-    *rscore = gelos_mallocarray(sd->n * 3, sizeof **rscore);
-    rj = gelos_mallocarray(sd->n * ro.k, sizeof *rj);
-    if (!st && (!*rscore || !rj))
-        st = GELOS_ERR_NOMEM;
-    if (!st) {
-        gelos_gmm_log_joint(&r->gmm_refined, all12, sd->n, rj);
-        gelos_gmm_class_scores(rj, sd->n, ro.k, r->cls_refined, *rscore);
-    }
-    gelos_free(all12);
-    gelos_free(rj);
     return st == GELOS_ERR_NOMEM ? seg_nomem(d) : st;
+}
+
+/* Per-take scratch of the label pass, grown to the longest take. */
+typedef struct take_scores {
+    size_t cap;
+    double *x12, *joint, *score, *post, *rj, *rscore;
+} take_scores;
+
+static void take_scores_free(take_scores *ts)
+{
+    gelos_free(ts->x12);
+    gelos_free(ts->joint);
+    gelos_free(ts->score);
+    gelos_free(ts->post);
+    gelos_free(ts->rj);
+    gelos_free(ts->rscore);
+}
+
+static gelos_status take_scores_room(take_scores *ts, size_t n, size_t rk)
+{
+    if (n <= ts->cap)
+        return GELOS_OK;
+    take_scores_free(ts);
+    memset(ts, 0, sizeof *ts);
+    ts->x12 = gelos_mallocarray(n * 2, sizeof *ts->x12);
+    ts->joint = gelos_mallocarray(n * 3, sizeof *ts->joint);
+    ts->score = gelos_mallocarray(n * 3, sizeof *ts->score);
+    ts->post = gelos_mallocarray(n, sizeof *ts->post);
+    ts->rj = gelos_mallocarray(n * (rk ? rk : 1), sizeof *ts->rj);
+    ts->rscore = gelos_mallocarray(n * 3, sizeof *ts->rscore);
+    if (!ts->x12 || !ts->joint || !ts->score || !ts->post || !ts->rj || !ts->rscore)
+        return GELOS_ERR_NOMEM;
+    ts->cap = n;
+    return GELOS_OK;
+}
+
+/* Take i's log joints reordered by class (ts->score), the posterior of
+ * each frame's best component (ts->post), that component for the fitting
+ * rows (comp, from *n_comp on) and the refined class scores (ts->rscore). */
+static void score_take(seg_result *r, size_t i, const uint8_t *use, take_scores *ts, uint8_t *comp,
+                       size_t *n_comp, int refined)
+{
+    const gelos_corpus_data *sd = r->sd;
+    size_t a = sd->offset[i], n = sd->offset[i + 1] - a, f;
+    for (f = 0; f < n; f++) {
+        ts->x12[2 * f] = r->pc[4 * (a + f)];
+        ts->x12[2 * f + 1] = r->pc[4 * (a + f) + 1];
+    }
+    gelos_gmm_log_joint(&r->gmm, ts->x12, n, ts->joint);
+    for (f = 0; f < n; f++) {
+        int c;
+        for (c = 0; c < 3; c++)
+            ts->score[f * 3 + r->cls_of[c]] = ts->joint[f * 3 + c];
+    }
+    (void)gelos_gmm_posteriors(ts->joint, n, 3);
+    for (f = 0; f < n; f++) {
+        int c, best = 0;
+        for (c = 1; c < 3; c++)
+            if (ts->joint[f * 3 + c] > ts->joint[f * 3 + best])
+                best = c;
+        ts->post[f] = ts->joint[f * 3 + best];
+        if (!use || use[a + f])
+            comp[(*n_comp)++] = (uint8_t)best;
+    }
+    if (refined) {
+        gelos_gmm_log_joint(&r->gmm_refined, ts->x12, n, ts->rj);
+        gelos_gmm_class_scores(ts->rj, n, r->gmm_refined.k, r->cls_refined, ts->rscore);
+    }
+}
+
+/* Every take scored and labelled, one take's scores at a time. */
+static gelos_status label_all(seg_result *r, const uint8_t *use, uint8_t *comp, int refined,
+                              gelos_diag *d)
+{
+    const gelos_corpus_data *sd = r->sd;
+    take_scores ts;
+    size_t i, n_comp = 0;
+    gelos_status st = GELOS_OK;
+    memset(&ts, 0, sizeof ts);
+    for (i = 0; i < sd->n_takes && !st; i++) {
+        size_t n = sd->offset[i + 1] - sd->offset[i];
+        if (take_scores_room(&ts, n ? n : 1, refined ? r->gmm_refined.k : 0)) {
+            st = seg_nomem(d);
+            break;
+        }
+        score_take(r, i, use, &ts, comp, &n_comp, refined);
+        st = label_take(r, i, ts.score, refined ? ts.rscore : NULL, ts.post, d);
+    }
+    take_scores_free(&ts);
+    return st;
 }
 
 /* Labels of every take in every variant, the variant chosen, sequence
  * statistics, the test split, the truth scores, segment/inputs.json begun
  * (*prov), labels/ written. */
-static gelos_status label_corpus(seg_result *r, const double *score, const double *rscore,
-                                 const double *post, gelos_prov **prov, gelos_diag *d)
+static gelos_status label_corpus(seg_result *r, const uint8_t *use, uint8_t *comp, int refined,
+                                 gelos_prov **prov, gelos_diag *d)
 {
     const gelos_segment_opts *o = r->o;
     gelos_status st;
-    if ((st = label_takes(r, score, rscore, post, d)))
+    if ((st = label_all(r, use, comp, refined, d)))
         return st;
-    r->chosen = o->smoothing == GELOS_SMOOTH_REFINED && rscore ? SEG_V_REFINED
+    r->chosen = o->smoothing == GELOS_SMOOTH_REFINED && refined ? SEG_V_REFINED
                 : o->smoothing != GELOS_SMOOTH_NONE
                     ? (o->min_duration > 0 ? SEG_V_VITERBI_MIN : SEG_V_VITERBI)
                     : (o->min_duration > 0 ? SEG_V_GMM_MIN : SEG_V_GMM);
@@ -671,6 +866,7 @@ static void fill_summary(const seg_result *r, const double hscale[6], gelos_segm
     s->seconds_gmm = r->seconds[2];
     s->seconds_label = r->seconds[3];
     s->seconds_report = r->seconds[4];
+    s->seconds_refine = r->seconds_refine;
 }
 
 /* Seconds since *t0, which moves to now. */
@@ -696,17 +892,46 @@ static gelos_status write_outputs(seg_result *r, double *pc12, uint8_t *comp, ge
     return seg_prov_commit(r, prov, d);
 }
 
+/* The GMMs on the fitting rows' PC1-PC2 (*pc12), then every take
+ * labelled (comp: the fitting rows' components); seconds[2] the 3-class
+ * fit, seconds[3] the refined fit and the labels. */
+static gelos_status fit_and_label(seg_result *r, const uint8_t *use, double **pc12, uint8_t **comp,
+                                  gelos_prov **prov, double *t0, gelos_diag *d)
+{
+    const gelos_corpus_data *sd = r->sd;
+    const int refined = r->o->refine_k >= 2 && r->o->refine_k <= 64;
+    gelos_status st;
+    size_t v;
+    if ((st = fit_gmm(r, use, r->n_fit, pc12, d)))
+        return st;
+    r->seconds[2] = lap(t0);
+    *comp = gelos_mallocarray(r->n_fit ? r->n_fit : 1, 1);
+    r->takes = gelos_calloc(sd->n_takes, sizeof *r->takes);
+    if (!*comp || !r->takes)
+        return seg_nomem(d);
+    for (v = 0; v < SEG_N_VARIANTS; v++)
+        if (!(r->cls[v] = gelos_mallocarray(sd->n ? sd->n : 1, 1)))
+            return seg_nomem(d);
+    if (refined && (st = fit_refined(r, *pc12, r->n_fit, d)))
+        return st;
+    r->seconds_refine = lap(t0);
+    if ((st = label_corpus(r, use, *comp, refined, prov, d)))
+        return st;
+    r->seconds[3] = r->seconds_refine + lap(t0);
+    return GELOS_OK;
+}
+
 gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_opts *o,
                                   gelos_progress_fn progress, void *ud,
                                   gelos_segment_summary *summary, gelos_diag *d)
 {
     gelos_segment_opts def;
-    gelos_corpus_data sd;
     seg_result r;
+    seg_pass sp;
     uint8_t *use = NULL, *comp = NULL;
-    double *pc12 = NULL, *joint = NULL, *score = NULL, *post = NULL, *rscore = NULL;
+    double *pc12 = NULL;
     double hscale[6], t0;
-    size_t v, n_use;
+    size_t n_use;
     gelos_status st;
     gelos_prov *prov = NULL;
 
@@ -715,10 +940,9 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
         o = &def;
     }
     memset(&r, 0, sizeof r);
-    memset(&sd, 0, sizeof sd);
+    memset(&sp, 0, sizeof sp);
     r.o = o;
     r.corpus_dir = corpus_dir;
-    r.sd = &sd;
     if (o->gmm.k != 3)
         return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
                               "the classes A, B, C need a GMM of 3 components, not %zu", o->gmm.k);
@@ -727,48 +951,19 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
 
     t0 = now_s();
     if ((st = gelos_prov_check(corpus_dir, "segment", d)) ||
-        (st = gelos_corpus_load(corpus_dir, o->source, NULL, 0, progress, ud, &sd, d)))
+        (st = gelos_corpus_stream_open(corpus_dir, o->source, NULL, 0, progress, ud, &sp.cs, d)))
         goto done;
-    r.rate = sd.rates[0];
-    r.seconds[0] = lap(&t0);
-    if (progress && progress(ud, "PCA", 0, 3))
-        goto cancelled;
-    if ((st = fit_mask(&sd, o, &use, &n_use, d)))
+    r.sd = gelos_corpus_stream_index(sp.cs);
+    if ((st = fit_pca(&r, &sp, &use, &n_use, hscale, d)))
         goto done;
-    r.n_fit = n_use;
-    if (n_use < 10) {
-        st = gelos_diag_set(d, GELOS_ERR_INVALID, corpus_dir, 0, 0, -1,
-                            "%zu frames to fit on: too few", n_use);
-        goto done;
-    }
-    if ((st = fit_pca(&r, use, n_use, hscale, d)))
-        goto done;
-    r.seconds[1] = lap(&t0);
+    r.rate = r.sd->rates[0];
+    r.seconds[1] = lap(&t0) - r.seconds[0];
     if (progress && progress(ud, "GMM", 1, 3))
         goto cancelled;
-    if ((st = fit_gmm(&r, use, n_use, &pc12, d)))
+    if ((st = fit_and_label(&r, use, &pc12, &comp, &prov, &t0, d)))
         goto done;
-    r.seconds[2] = lap(&t0);
-
-    joint = gelos_mallocarray(sd.n * 3, sizeof *joint);
-    score = gelos_mallocarray(sd.n * 3, sizeof *score);
-    post = gelos_mallocarray(sd.n, sizeof *post);
-    comp = gelos_mallocarray(n_use ? n_use : 1, 1);
-    r.takes = gelos_calloc(sd.n_takes, sizeof *r.takes);
-    if (!joint || !score || !post || !comp || !r.takes)
-        goto nomem;
-    for (v = 0; v < SEG_N_VARIANTS; v++)
-        if (!(r.cls[v] = gelos_mallocarray(sd.n ? sd.n : 1, 1)))
-            goto nomem;
-    if ((st = frame_scores(&r, use, joint, score, post, comp, d)) ||
-        (o->refine_k >= 2 && o->refine_k <= 64 &&
-         (st = fit_refined(&r, pc12, n_use, &rscore, d))) ||
-        (st = label_corpus(&r, score, rscore, post, &prov, d)))
-        goto done;
-    r.seconds[3] = lap(&t0);
     if (progress && progress(ud, "reports", 2, 3))
         goto cancelled;
-
     st = write_outputs(&r, pc12, comp, prov, d);
     prov = NULL;
     if (st)
@@ -780,19 +975,12 @@ gelos_status gelos_segment_corpus(const char *corpus_dir, const gelos_segment_op
     goto done;
 cancelled:
     st = gelos_diag_set(d, GELOS_ERR_CANCELLED, "", 0, 0, -1, "cancelled");
-    goto done;
-nomem:
-    st = seg_nomem(d);
 done:
     gelos_prov_free(prov);
     gelos_free(use);
     gelos_free(comp);
     gelos_free(pc12);
-    gelos_free(joint);
-    gelos_free(score);
-    gelos_free(post);
-    gelos_free(rscore);
     result_free(&r);
-    gelos_corpus_data_free(&sd);
+    pass_free(&sp);
     return st;
 }

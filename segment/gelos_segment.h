@@ -219,6 +219,7 @@ typedef struct gelos_segment_summary {
     gelos_segment_variant_score variants[5];
     int chosen_variant; /* the variant written to labels/ */
     double seconds_load, seconds_pca, seconds_gmm, seconds_label, seconds_report;
+    double seconds_refine; /* the refined GMM's fit, part of seconds_label */
 } gelos_segment_summary;
 
 /* Run the stage on a corpus folder and write CORPUS/segment/:

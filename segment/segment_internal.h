@@ -39,14 +39,13 @@ typedef struct seg_result {
     const gelos_segment_opts *o;
     const char *corpus_dir;
     char *out_dir;
-    gelos_corpus_data *sd;
-    size_t n_fit; /* frames the models were fitted on */
+    const gelos_corpus_data *sd; /* the index; no matrices */
+    size_t n_fit;                /* frames the models were fitted on */
     gelos_pca_model face, head;
     double face_rmse[SEG_KMAX_FACE + 1];
     double head_rmse[7];
     double marker_std[4][1024 / 3 + 1]; /* per PC 1..4, per marker (<= 341 markers) */
     double *pc;                         /* [n][4] face PC1..PC4 of every frame */
-    double *head_pc;                    /* [n][2] head PC1..PC2 */
     gelos_gmm gmm;
     int cls_of[3];
     gelos_gmm gmm_refined; /* refine_k components (k = 0 when off) */
@@ -62,9 +61,10 @@ typedef struct seg_result {
     size_t n_flagged, n_test;
     gelos_segment_score_result score[SEG_N_VARIANTS];
     size_t n_truth_takes;
-    size_t min_frames; /* minimum duration in frames at the corpus rate */
-    double rate;       /* frames per second of the first take */
-    double seconds[5]; /* load, pca, gmm, label, report */
+    size_t min_frames;     /* minimum duration in frames at the corpus rate */
+    double rate;           /* frames per second of the first take */
+    double seconds[5];     /* load, pca, gmm, label, report */
+    double seconds_refine; /* the refined GMM's fit, part of seconds[3] */
 } seg_result;
 
 gelos_status seg_write_reports(seg_result *r, gelos_diag *d);
