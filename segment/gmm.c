@@ -400,6 +400,36 @@ static double em_block_2d(const em2d *p, const double *X, size_t nb, double acc[
     return total;
 }
 
+/* The M-step from the sufficient statistics stats[k][1 + dim + dim^2]
+ * (sum of r, r x, the lower part of r x x^T): means, covariances (plus
+ * reg on the diagonal), weights. */
+static void m_step(gelos_gmm *g, const double *stats, size_t n, double reg)
+{
+    size_t c, a, b, dim = g->dim, k = g->k, per = 1 + dim + dim * dim;
+    for (c = 0; c < k; c++) {
+        const double *st = stats + c * per;
+        double nk = st[0] + 10 * DBL_EPSILON, *mu = g->means + c * dim,
+               *S = g->covs + c * dim * dim;
+        for (a = 0; a < dim; a++)
+            mu[a] = st[1 + a] / nk;
+        for (a = 0; a < dim; a++) {
+            for (b = 0; b <= a; b++) {
+                S[a * dim + b] = st[1 + dim + a * dim + b] / nk - mu[a] * mu[b];
+                S[b * dim + a] = S[a * dim + b];
+            }
+            S[a * dim + a] += reg;
+        }
+        g->weights[c] = nk / (double)n;
+    }
+    {
+        double ws = 0;
+        for (c = 0; c < k; c++)
+            ws += g->weights[c];
+        for (c = 0; c < k; c++)
+            g->weights[c] /= ws;
+    }
+}
+
 /* One EM iteration in a single pass over the data: the E-step's log
  * joints, log-sum-exp and responsibilities, accumulated straight into the
  * M-step's sufficient statistics (sum of r, r x, r x x^T), so nothing of
@@ -484,28 +514,7 @@ static double em_iteration(gelos_gmm *g, const double *X, size_t n, double reg, 
             }
         }
     }
-    for (c = 0; c < k; c++) {
-        const double *st = stats + c * per;
-        double nk = st[0] + 10 * DBL_EPSILON, *mu = g->means + c * dim,
-               *S = g->covs + c * dim * dim;
-        for (a = 0; a < dim; a++)
-            mu[a] = st[1 + a] / nk;
-        for (a = 0; a < dim; a++) {
-            for (b = 0; b <= a; b++) {
-                S[a * dim + b] = st[1 + dim + a * dim + b] / nk - mu[a] * mu[b];
-                S[b * dim + a] = S[a * dim + b];
-            }
-            S[a * dim + a] += reg;
-        }
-        g->weights[c] = nk / (double)n;
-    }
-    {
-        double ws = 0;
-        for (c = 0; c < k; c++)
-            ws += g->weights[c];
-        for (c = 0; c < k; c++)
-            g->weights[c] /= ws;
-    }
+    m_step(g, stats, n, reg);
     if (gmm_factor(g))
         return -INFINITY;
     return total / (double)n;
