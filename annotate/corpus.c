@@ -114,12 +114,14 @@ static gelos_status draw_split(ann_take *takes, size_t n, size_t n_test, uint64_
     return st;
 }
 
-static gelos_status load_model(const char *corpus, const char *file, const double *X, size_t n,
-                               size_t dim, const double *scale, const char *kind, size_t k,
+/* segment/<file> when it holds a model of `dim` dimensions and at least
+ * k components (*from_segment = 1); else *from_segment = 0 and the model
+ * is to be fitted on the corpus. */
+static gelos_status read_model(const char *corpus, const char *file, size_t dim, size_t k,
                                gelos_pca_model *m, int *from_segment, gelos_diag *d)
 {
     char *path = ann_path(corpus, "segment", file);
-    gelos_status st;
+    gelos_status st = GELOS_OK;
     if (!path)
         return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
     *from_segment = 0;
@@ -133,15 +135,17 @@ static gelos_status load_model(const char *corpus, const char *file, const doubl
             gelos_pca_model_free(m);
         } else if (st == GELOS_OK) {
             *from_segment = 1;
-            gelos_free(path);
-            return GELOS_OK;
-        } else {
-            gelos_free(path);
-            return st;
         }
     }
     gelos_free(path);
-    st = gelos_pca_fit(X, n, dim, NULL, scale, kind, m, d);
+    return st;
+}
+
+/* A model fitted here from its accumulator, with k components at least. */
+static gelos_status fit_model(gelos_pca_acc *a, const char *kind, size_t k, gelos_pca_model *m,
+                              gelos_diag *d)
+{
+    gelos_status st = gelos_pca_acc_fit(a, kind, m, d);
     if (st == GELOS_OK && m->n_comp < k)
         st = gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
                             "%s PCA has %zu components, %zu are needed", kind, m->n_comp, k);
@@ -299,40 +303,111 @@ static gelos_status mkdir_under(const char *base, const char *sub, gelos_diag *d
     return st;
 }
 
-/* The Method 2 features of the paper's Table 4: one PCA over the face and
- * the head translations (c->k components), then the three head rotations
- * as they are in the data. c->m2[N][k + 3].
- * The rows [face | head translation] are built in sd->face itself, grown
- * to N × (face_dim + 3) and filled from the last row back (each row moves
- * to an offset at or past its own, above every row still to move), so the
- * corpus is not held twice; sd->face is not the face matrix afterwards. */
-static gelos_status method2_features(ann_corpus *c, gelos_corpus_data *sd, gelos_pca_model *m,
-                                     gelos_diag *d)
+/* ---- the passes over the takes -------------------------------------------
+ *
+ * The corpus is read take by take (corpus/gelos_corpus.h's stream): the
+ * head's ranges and the means of the models fitted here; their
+ * covariances; the head model's covariance when it is fitted here (its
+ * scale needs the ranges first); every frame's projections. What stays
+ * per frame is the PCs the label files are made of (c->face_pc, head_pc,
+ * m2, pitch). The Method 2 features of the paper's Table 4: one PCA over
+ * the face and the head translations (c->k components), then the three
+ * head rotations as they are in the data: c->m2[N][k + 3]. */
+typedef struct ann_pass {
+    gelos_corpus_stream *cs;
+    gelos_pca_acc *fa, *ha, *ma; /* face, head (NULL: from segment/), method 2 */
+    double range[12];            /* the head's ranges */
+    double *X;                   /* [cap][face_dim + 3] a take's method 2 rows */
+    size_t cap;
+    double mx, my; /* sums of head PC1 and pitch */
+} ann_pass;
+
+/* Take t's rows [face | head translation] into p->X. */
+static gelos_status method2_rows(ann_pass *p, const gelos_corpus_take *t, size_t fd)
 {
-    const size_t fd = sd->face_dim, D = fd + 3, K = c->k + 3;
-    double *X = gelos_reallocarray(sd->face, sd->n * D + 1, sizeof *X);
-    gelos_status st;
+    const size_t D = fd + 3;
     size_t r;
-    if (!X)
-        return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
-    sd->face = X;
-    if (!(c->m2 = gelos_mallocarray(sd->n * K + 1, sizeof *c->m2)))
-        return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
-    for (r = sd->n; r-- > 0;) {
-        memmove(X + r * D, X + r * fd, fd * sizeof *X);
-        for (size_t q = 0; q < 3; q++)
-            X[r * D + fd + q] = sd->head[r * 6 + q];
+    if (t->n > p->cap) {
+        double *nx = gelos_reallocarray(p->X, t->n * D, sizeof *nx);
+        if (!nx)
+            return GELOS_ERR_NOMEM;
+        p->X = nx;
+        p->cap = t->n;
     }
-    st = gelos_pca_fit(X, sd->n, D, NULL, NULL, "method2", m, d);
-    if (st == GELOS_OK && m->n_comp < c->k)
-        st = gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
-                            "method 2 PCA has %zu components, %zu are needed", m->n_comp, c->k);
-    for (r = 0; st == GELOS_OK && r < sd->n; r++) {
-        gelos_pca_model_project(m, X + r * D, c->k, c->m2 + r * K);
+    for (r = 0; r < t->n; r++) {
+        memcpy(p->X + r * D, t->face + r * fd, fd * sizeof *p->X);
         for (size_t q = 0; q < 3; q++)
-            c->m2[r * K + c->k + q] = sd->head[r * 6 + 3 + q];
+            p->X[r * D + fd + q] = t->head[r * 6 + q];
+    }
+    return GELOS_OK;
+}
+
+/* Take t's face and head PCs, pitch and method 2 features; the sums of
+ * head PC1 and pitch. */
+static void project_take(ann_corpus *c, ann_pass *p, const gelos_corpus_take *t, size_t fd,
+                         const gelos_pca_model *fm, const gelos_pca_model *hm,
+                         const gelos_pca_model *m2)
+{
+    const size_t D = fd + 3, K = c->k + 3;
+    size_t r;
+    for (r = 0; r < t->n; r++) {
+        size_t g = t->first + r;
+        gelos_pca_model_project(fm, t->face + r * fd, c->k, c->face_pc + g * c->k);
+        gelos_pca_model_project(hm, t->head + r * 6, c->k, c->head_pc + g * c->k);
+        p->mx += c->head_pc[g * c->k];
+        p->my += t->head[r * 6 + 4];
+        c->pitch[g] = t->head[r * 6 + 4];
+        gelos_pca_model_project(m2, p->X + r * D, c->k, c->m2 + g * K);
+        for (size_t q = 0; q < 3; q++)
+            c->m2[g * K + c->k + q] = t->head[r * 6 + 3 + q];
+    }
+}
+
+/* One pass: 0 ranges and means, 1 covariances, 2 the head's covariance,
+ * 3 the projections (models fm, hm, m2). */
+static gelos_status run_pass(ann_corpus *c, ann_pass *p, int pass, const gelos_pca_model *fm,
+                             const gelos_pca_model *hm, const gelos_pca_model *m2, gelos_diag *d)
+{
+    gelos_corpus_take t;
+    int got = 1;
+    gelos_status st;
+    if (pass > 0 && (st = gelos_corpus_stream_rewind(p->cs)))
+        return st;
+    while (!(st = gelos_corpus_stream_next(p->cs, &t, &got, d)) && got) {
+        size_t fd = gelos_corpus_stream_index(p->cs)->face_dim;
+        if (!p->ma &&
+            (gelos_pca_acc_new(fd + 3, NULL, &p->ma) || gelos_pca_acc_new(fd, NULL, &p->fa)))
+            return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+        if (pass != 2 && method2_rows(p, &t, fd))
+            return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+        if (pass == 0) {
+            gelos_head_range_add(p->range, t.head, t.n);
+            if (p->fa)
+                gelos_pca_acc_mean(p->fa, t.face, t.n, NULL);
+            gelos_pca_acc_mean(p->ma, p->X, t.n, NULL);
+        } else if (pass == 1) {
+            if ((p->fa && (st = gelos_pca_acc_cov(p->fa, t.face, t.n, NULL, d))) ||
+                (st = gelos_pca_acc_cov(p->ma, p->X, t.n, NULL, d)))
+                return st;
+            if (p->ha)
+                gelos_pca_acc_mean(p->ha, t.head, t.n, NULL);
+        } else if (pass == 2) {
+            if ((st = gelos_pca_acc_cov(p->ha, t.head, t.n, NULL, d)))
+                return st;
+        } else {
+            project_take(c, p, &t, fd, fm, hm, m2);
+        }
     }
     return st;
+}
+
+static void pass_free(ann_pass *p)
+{
+    gelos_pca_acc_free(p->fa);
+    gelos_pca_acc_free(p->ha);
+    gelos_pca_acc_free(p->ma);
+    gelos_free(p->X);
+    gelos_corpus_stream_close(p->cs);
 }
 
 static gelos_status write_method2_pca(const ann_corpus *c, const gelos_pca_model *m, gelos_diag *d)
@@ -809,27 +884,18 @@ static gelos_status label_take(ann_corpus *c, ann_take *t, const char *corr_dir,
     return GELOS_OK;
 }
 
-/* Face and head PCs of every frame (c->face_pc, c->head_pc), head PC1
- * oriented to grow with pitch (see gelos_annotate.h), and the pitch itself
- * (c->pitch). */
-static gelos_status project_frames(ann_corpus *c, const gelos_corpus_data *sd,
-                                   const gelos_pca_model *fm, const gelos_pca_model *hm,
-                                   gelos_annotate_summary *sum, gelos_diag *d)
+/* Head PC1 oriented to grow with pitch (see gelos_annotate.h), from the
+ * projections of every frame and the sums of head PC1 and pitch. */
+static void orient_head(ann_corpus *c, const ann_pass *p, size_t n, gelos_annotate_summary *sum)
 {
-    double sxy = 0, sxx = 0, syy = 0, mx = 0, my = 0;
+    double sxy = 0, sxx = 0, syy = 0, mx = p->mx, my = p->my;
     size_t r;
-    for (r = 0; r < sd->n; r++) {
-        gelos_pca_model_project(fm, sd->face + r * sd->face_dim, c->k, c->face_pc + r * c->k);
-        gelos_pca_model_project(hm, sd->head + r * 6, c->k, c->head_pc + r * c->k);
-        mx += c->head_pc[r * c->k];
-        my += sd->head[r * 6 + 4];
+    if (n) {
+        mx /= (double)n;
+        my /= (double)n;
     }
-    if (sd->n) {
-        mx /= (double)sd->n;
-        my /= (double)sd->n;
-    }
-    for (r = 0; r < sd->n; r++) {
-        double x = c->head_pc[r * c->k] - mx, y = sd->head[r * 6 + 4] - my;
+    for (r = 0; r < n; r++) {
+        double x = c->head_pc[r * c->k] - mx, y = c->pitch[r] - my;
         sxy += x * y;
         sxx += x * x;
         syy += y * y;
@@ -838,12 +904,56 @@ static gelos_status project_frames(ann_corpus *c, const gelos_corpus_data *sd,
     sum->head_sign = c->head_sign;
     sum->head_pitch_corr = sxx > 0 && syy > 0 ? fabs(sxy) / sqrt(sxx * syy) : 0;
     if (c->head_sign < 0)
-        for (r = 0; r < sd->n; r++)
+        for (r = 0; r < n; r++)
             c->head_pc[r * c->k] = -c->head_pc[r * c->k];
-    if (!(c->pitch = gelos_mallocarray(sd->n + 1, sizeof *c->pitch)))
+}
+
+/* The face and head models (segment/'s, or fitted here), the Method 2
+ * model, every frame's PCs: the passes. */
+static gelos_status fit_and_project(ann_corpus *c, ann_pass *p, gelos_pca_model *fm,
+                                    gelos_pca_model *hm, gelos_pca_model *m2,
+                                    gelos_annotate_summary *sum, gelos_diag *d)
+{
+    const gelos_corpus_data *sd = gelos_corpus_stream_index(p->cs);
+    size_t fd = 0, n;
+    double hscale[6];
+    gelos_status st;
+    gelos_head_range_init(p->range);
+    /* the face's mean is summed whether or not segment/ has the model: its
+     * dimensions are known only once a take is read */
+    if ((st = run_pass(c, p, 0, NULL, NULL, NULL, d)))
+        return st;
+    fd = sd->face_dim;
+    if ((st = read_model(c->dir, "pca_face.txt", fd, c->k, fm, &sum->face_model_from_segment, d)) ||
+        (st = read_model(c->dir, "pca_head.txt", 6, c->k, hm, &sum->head_model_from_segment, d)))
+        return st;
+    if (sum->face_model_from_segment) {
+        gelos_pca_acc_free(p->fa);
+        p->fa = NULL;
+    }
+    gelos_head_range_scale(p->range, hscale);
+    if (!sum->head_model_from_segment && gelos_pca_acc_new(6, hscale, &p->ha))
         return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
-    for (r = 0; r < sd->n; r++)
-        c->pitch[r] = sd->head[r * 6 + 4];
+    if ((st = run_pass(c, p, 1, NULL, NULL, NULL, d)) ||
+        (p->fa && (st = fit_model(p->fa, "face", c->k, fm, d))) ||
+        (p->ha && ((st = run_pass(c, p, 2, NULL, NULL, NULL, d)) ||
+                   (st = fit_model(p->ha, "head", c->k, hm, d)))))
+        return st;
+    if ((st = gelos_pca_acc_fit(p->ma, "method2", m2, d)))
+        return st;
+    if (m2->n_comp < c->k)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
+                              "method 2 PCA has %zu components, %zu are needed", m2->n_comp, c->k);
+    n = sd->n;
+    c->face_pc = gelos_mallocarray(n * c->k + 1, sizeof *c->face_pc);
+    c->head_pc = gelos_mallocarray(n * c->k + 1, sizeof *c->head_pc);
+    c->pitch = gelos_mallocarray(n + 1, sizeof *c->pitch);
+    c->m2 = gelos_mallocarray(n * (c->k + 3) + 1, sizeof *c->m2);
+    if (!c->face_pc || !c->head_pc || !c->pitch || !c->m2)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+    if ((st = run_pass(c, p, 3, fm, hm, m2, d)))
+        return st;
+    orient_head(c, p, n, sum);
     return GELOS_OK;
 }
 
@@ -1071,10 +1181,10 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
 {
     gelos_annotate_opts def;
     gelos_annotate_summary sum;
-    gelos_corpus_data sd;
+    const gelos_corpus_data *sd;
+    ann_pass ap;
     gelos_pca_model fm, hm, m2;
     ann_corpus c;
-    double hscale[6];
     char *corr_dir = NULL, *face_dir = NULL;
     gelos_status st;
 
@@ -1083,7 +1193,7 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
         o = &def;
     }
     memset(&sum, 0, sizeof sum);
-    memset(&sd, 0, sizeof sd);
+    memset(&ap, 0, sizeof ap);
     memset(&fm, 0, sizeof fm);
     memset(&hm, 0, sizeof hm);
     memset(&m2, 0, sizeof m2);
@@ -1096,28 +1206,20 @@ gelos_status gelos_annotate_corpus(const char *corpus_dir, const gelos_annotate_
                               "%zu principal components asked, the head has 6", c.k);
 
     if ((st = gelos_prov_check(corpus_dir, "annotate", d)) != GELOS_OK ||
-        (st = gelos_corpus_load(corpus_dir, GELOS_CORPUS_SOURCE_AUTO, NULL, 0, progress, ud, &sd,
-                                d)) != GELOS_OK)
+        (st = gelos_corpus_stream_open(corpus_dir, GELOS_CORPUS_SOURCE_AUTO, NULL, 0, progress, ud,
+                                       &ap.cs, d)) != GELOS_OK ||
+        (st = fit_and_project(&c, &ap, &fm, &hm, &m2, &sum, d)) != GELOS_OK)
         goto done;
-    gelos_head_rotation_scale(sd.head, sd.n, hscale);
-    if ((st = load_model(corpus_dir, "pca_face.txt", sd.face, sd.n, sd.face_dim, NULL, "face", c.k,
-                         &fm, &sum.face_model_from_segment, d)) != GELOS_OK ||
-        (st = load_model(corpus_dir, "pca_head.txt", sd.head, sd.n, 6, hscale, "head", c.k, &hm,
-                         &sum.head_model_from_segment, d)) != GELOS_OK)
-        goto done;
-    c.face_pc = gelos_mallocarray(sd.n * c.k + 1, sizeof *c.face_pc);
-    c.head_pc = gelos_mallocarray(sd.n * c.k + 1, sizeof *c.head_pc);
-    c.takes = gelos_calloc(sd.n_takes + 1, sizeof *c.takes);
+    sd = gelos_corpus_stream_index(ap.cs);
+    c.takes = gelos_calloc(sd->n_takes + 1, sizeof *c.takes);
     corr_dir = ann_path(corpus_dir, "corrections", NULL);
     face_dir = o->face_labels_dir ? gelos_strdup(o->face_labels_dir)
                                   : ann_path(corpus_dir, "segment/labels", NULL);
-    if (!c.face_pc || !c.head_pc || !c.takes || !corr_dir || !face_dir) {
+    if (!c.takes || !corr_dir || !face_dir) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
         goto done;
     }
-    if ((st = project_frames(&c, &sd, &fm, &hm, &sum, d)) != GELOS_OK ||
-        (st = method2_features(&c, &sd, &m2, d)) != GELOS_OK ||
-        (st = label_takes(&c, &sd, corr_dir, face_dir, &sum, d)) != GELOS_OK ||
+    if ((st = label_takes(&c, sd, corr_dir, face_dir, &sum, d)) != GELOS_OK ||
         (st = choose_split(&c, &sum, d)) != GELOS_OK ||
         (o->truth_dir && (st = score_truth(&c, &sum, d)) != GELOS_OK))
         goto done;
@@ -1133,7 +1235,7 @@ done:
     gelos_pca_model_free(&fm);
     gelos_pca_model_free(&hm);
     gelos_pca_model_free(&m2);
-    gelos_corpus_data_free(&sd);
+    pass_free(&ap);
     gelos_free(corr_dir);
     gelos_free(face_dir);
     return st;
