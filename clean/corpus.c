@@ -24,6 +24,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 #include "clean_internal.h"
 #include "gelos_c3d.h"
@@ -42,7 +43,21 @@ typedef struct take_job {
     size_t sess;
     gelos_status st;
     gelos_diag d;
+    long long spill_at; /* its arrays' place in the spill file, -1 before */
+    int parked;         /* its arrays are there, not in memory */
 } take_job;
+
+/* The takes wait between their session's repair and the corpus's rotation
+ * scale: their arrays (all but the mask, which the reports read) parked in
+ * an unnamed temporary file (tmpfile: removed when closed or when the
+ * process ends, however it ends), the same bytes read back, so one
+ * session's takes are in memory at a time. Without such a file they stay
+ * in memory. */
+typedef struct spill {
+    FILE *f;
+    long long end; /* bytes handed out */
+    pthread_mutex_t mu;
+} spill;
 
 typedef struct run {
     const gelos_clean_opts *o;
@@ -57,7 +72,115 @@ typedef struct run {
     gelos_progress_fn progress;
     void *ud;
     pthread_mutex_t mu;
+    spill spill_file;
+    spill *sp; /* &spill_file, NULL without one */
 } run;
+
+/* The spill file, NULL when none can be made (the takes stay in memory). */
+static spill *spill_open(spill *sp)
+{
+    if (!(sp->f = tmpfile()))
+        return NULL;
+    if (pthread_mutex_init(&sp->mu, NULL) != 0) {
+        fclose(sp->f);
+        sp->f = NULL;
+        return NULL;
+    }
+    return sp;
+}
+
+static void spill_close(spill *sp)
+{
+    if (!sp)
+        return;
+    pthread_mutex_destroy(&sp->mu);
+    fclose(sp->f);
+}
+
+/* The parked arrays of a take: pointer, bytes. */
+static size_t park_arrays(gelos_take *t, void ***ptr, size_t *len)
+{
+    size_t n = t->n_frames, nm = t->n_markers, k = 0;
+    ptr[k] = (void **)&t->xyz;
+    len[k++] = n * nm * 3 * sizeof(double);
+    ptr[k] = (void **)&t->flags;
+    len[k++] = n * nm;
+    if (t->has_head) {
+        ptr[k] = (void **)&t->head_pos;
+        len[k++] = n * 3 * sizeof(double);
+        ptr[k] = (void **)&t->head_quat;
+        len[k++] = n * 4 * sizeof(double);
+        ptr[k] = (void **)&t->head_euler;
+        len[k++] = n * 3 * sizeof(double);
+        ptr[k] = (void **)&t->head_mask;
+        len[k++] = n;
+    }
+    return k;
+}
+
+/* Take j's arrays to the spill file (its place there kept for the next
+ * time), freed. GELOS_OK and nothing done without a spill file. */
+static gelos_status park(spill *sp, take_job *j, gelos_diag *d)
+{
+    void **ptr[6];
+    size_t len[6], na, a, total = 0;
+    long long at;
+    if (!sp || !sp->f || j->parked)
+        return GELOS_OK;
+    na = park_arrays(&j->t, ptr, len);
+    for (a = 0; a < na; a++)
+        total += len[a];
+    if (j->spill_at < 0) {
+        pthread_mutex_lock(&sp->mu);
+        j->spill_at = sp->end;
+        sp->end += (long long)total;
+        pthread_mutex_unlock(&sp->mu);
+    }
+    for (a = 0, at = j->spill_at; a < na; at += (long long)len[a], a++)
+        if (len[a] && pwrite(fileno(sp->f), *ptr[a], len[a], (off_t)at) != (ssize_t)len[a])
+            return gelos_diag_set(d, GELOS_ERR_IO, "", 0, 0, -1,
+                                  "take %s: the temporary file it waits in: write failed",
+                                  j->t.name ? j->t.name : j->path);
+    for (a = 0; a < na; a++) {
+        gelos_free(*ptr[a]);
+        *ptr[a] = NULL;
+    }
+    j->parked = 1;
+    return GELOS_OK;
+}
+
+/* Take j's arrays back from the spill file. */
+static gelos_status unpark(spill *sp, take_job *j, gelos_diag *d)
+{
+    void **ptr[6];
+    size_t len[6], na, a;
+    long long at;
+    if (!j->parked)
+        return GELOS_OK;
+    na = park_arrays(&j->t, ptr, len);
+    for (a = 0; a < na; a++)
+        if (!(*ptr[a] = gelos_malloc(len[a] ? len[a] : 1)))
+            return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1,
+                                  "out of memory cleaning the corpus");
+    for (a = 0, at = j->spill_at; a < na; at += (long long)len[a], a++)
+        if (len[a] && pread(fileno(sp->f), *ptr[a], len[a], (off_t)at) != (ssize_t)len[a])
+            return gelos_diag_set(d, GELOS_ERR_IO, "", 0, 0, -1,
+                                  "take %s: the temporary file it waits in: read failed",
+                                  j->t.name ? j->t.name : j->path);
+    j->parked = 0;
+    return GELOS_OK;
+}
+
+/* Takes order[0..n) parked (park = 1) or back (0). */
+static gelos_status park_all(spill *sp, take_job *jobs, const size_t *order, size_t n, int in,
+                             gelos_diag *d)
+{
+    size_t i;
+    gelos_status st = GELOS_OK;
+    for (i = 0; i < n && !st; i++)
+        st = in ? park(sp, &jobs[order[i]], d) : unpark(sp, &jobs[order[i]], d);
+    return st;
+}
 
 static void do_job(run *r, take_job *j, cl_donor_cache *cache)
 {
@@ -67,6 +190,8 @@ static void do_job(run *r, take_job *j, cl_donor_cache *cache)
         j->st = gelos_c3d_load_take(j->path, &j->t, &j->d);
         if (j->st == GELOS_OK)
             j->st = gelos_gaps_find(&j->t, &j->gaps, &j->n_gaps, &j->d);
+        if (j->st == GELOS_OK)
+            j->st = park(r->sp, j, &j->d);
         return;
     }
     if (r->phase == 1) {
@@ -832,69 +957,79 @@ static gelos_status session_neutral(run *r, size_t s, const size_t *order, size_
     return GELOS_OK;
 }
 
-/* Each session in turn: its takes repaired, then its neutral found. */
-static gelos_status clean_sessions(run *r, size_t *order, unsigned n_threads, char **sessions,
-                                   size_t n_sess, gelos_neutral *neu, gelos_diag *d)
-{
-    size_t s, i;
-    gelos_status st;
-    for (s = 0; s < n_sess; s++) {
-        size_t n_in = 0;
-        for (i = 0; i < r->n_jobs; i++)
-            if (r->jobs[i].sess == s)
-                order[n_in++] = i;
-        if ((st = repair_session(r, s, order, n_in, n_threads, sessions[s], d)) != GELOS_OK)
-            return st;
-        if (!(neu[s].session = gelos_strdup(sessions[s])))
-            return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1,
-                                  "out of memory cleaning the corpus");
-        if ((st = session_neutral(r, s, order, n_in, &neu[s], d)) != GELOS_OK)
-            return st;
-    }
-    return GELOS_OK;
-}
-
 /* Ranges of the head translations (from each session's neutral) and of
- * the rotations over the corpus, per axis. */
-static void head_ranges(const take_job *jobs, size_t n, const gelos_neutral *neu, double tr_lo[3],
-                        double tr_hi[3], double ro_lo[3], double ro_hi[3])
+ * the rotations, per axis: lo[0..2] translations, lo[3..5] rotations,
+ * widened by takes order[0..n). */
+static void head_ranges(const take_job *jobs, const size_t *order, size_t n,
+                        const gelos_neutral *neu, double lo[6], double hi[6])
 {
     size_t i, f, k;
-    for (k = 0; k < 3; k++) {
-        tr_lo[k] = ro_lo[k] = HUGE_VAL;
-        tr_hi[k] = ro_hi[k] = -HUGE_VAL;
-    }
     for (i = 0; i < n; i++) {
-        const gelos_take *t = &jobs[i].t;
+        const take_job *jb = &jobs[order[i]];
+        const gelos_take *t = &jb->t;
         if (!t->has_head)
             continue;
         for (f = 0; f < t->n_frames; f++) {
             if (!t->head_mask[f])
                 continue;
             for (k = 0; k < 3; k++) {
-                double p = t->head_pos[f * 3 + k] - neu[jobs[i].sess].head_pos[k];
+                double p = t->head_pos[f * 3 + k] - neu[jb->sess].head_pos[k];
                 double e = t->head_euler[f * 3 + k];
-                if (p < tr_lo[k])
-                    tr_lo[k] = p;
-                if (p > tr_hi[k])
-                    tr_hi[k] = p;
-                if (e < ro_lo[k])
-                    ro_lo[k] = e;
-                if (e > ro_hi[k])
-                    ro_hi[k] = e;
+                if (p < lo[k])
+                    lo[k] = p;
+                if (p > hi[k])
+                    hi[k] = p;
+                if (e < lo[3 + k])
+                    lo[3 + k] = e;
+                if (e > hi[3 + k])
+                    hi[3 + k] = e;
             }
         }
     }
 }
 
-/* The rotation scale, once for the corpus: the widest translation range
- * over the widest rotation range (*trange, *rrange), as the paper does. */
-static double rotation_scale(const take_job *jobs, size_t n, const gelos_neutral *neu,
-                             double *trange, double *rrange, gelos_diag *d)
+/* Each session in turn: its takes back in memory, repaired, its neutral
+ * found, the head's ranges widened (lo, hi as head_ranges), the takes
+ * parked again. */
+static gelos_status clean_sessions(run *r, size_t *order, unsigned n_threads, char **sessions,
+                                   size_t n_sess, gelos_neutral *neu, double lo[6], double hi[6],
+                                   gelos_diag *d)
 {
-    double tr_lo[3], tr_hi[3], ro_lo[3], ro_hi[3], rot_scale, cap = INFINITY;
+    size_t s, i;
+    gelos_status st;
+    for (i = 0; i < 6; i++) {
+        lo[i] = HUGE_VAL;
+        hi[i] = -HUGE_VAL;
+    }
+    for (s = 0; s < n_sess; s++) {
+        size_t n_in = 0;
+        for (i = 0; i < r->n_jobs; i++)
+            if (r->jobs[i].sess == s)
+                order[n_in++] = i;
+        if ((st = park_all(r->sp, r->jobs, order, n_in, 0, d)) != GELOS_OK ||
+            (st = repair_session(r, s, order, n_in, n_threads, sessions[s], d)) != GELOS_OK)
+            return st;
+        if (!(neu[s].session = gelos_strdup(sessions[s])))
+            return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1,
+                                  "out of memory cleaning the corpus");
+        if ((st = session_neutral(r, s, order, n_in, &neu[s], d)) != GELOS_OK)
+            return st;
+        head_ranges(r->jobs, order, n_in, neu, lo, hi);
+        if ((st = park_all(r->sp, r->jobs, order, n_in, 1, d)) != GELOS_OK)
+            return st;
+    }
+    return GELOS_OK;
+}
+
+/* The rotation scale, once for the corpus: the widest translation range
+ * over the widest rotation range (*trange, *rrange), as the paper does,
+ * from the ranges lo, hi of head_ranges. */
+static double rotation_scale(const double lo[6], const double hi[6], double *trange, double *rrange,
+                             gelos_diag *d)
+{
+    const double *tr_lo = lo, *tr_hi = hi, *ro_lo = lo + 3, *ro_hi = hi + 3;
+    double rot_scale, cap = INFINITY;
     size_t k;
-    head_ranges(jobs, n, neu, tr_lo, tr_hi, ro_lo, ro_hi);
     *trange = *rrange = 0;
     for (k = 0; k < 3; k++) {
         if (tr_hi[k] >= tr_lo[k] && tr_hi[k] - tr_lo[k] > *trange)
@@ -926,10 +1061,21 @@ static double rotation_scale(const take_job *jobs, size_t n, const gelos_neutral
     return rot_scale;
 }
 
+/* A written take's arrays freed (but the mask). */
+static void drop_arrays(take_job *j)
+{
+    void **ptr[6];
+    size_t len[6], na = park_arrays(&j->t, ptr, len), a;
+    for (a = 0; a < na; a++) {
+        gelos_free(*ptr[a]);
+        *ptr[a] = NULL;
+    }
+}
+
 /* Every take's counts into sum and hist, normalised and written to
  * out_dir/<name>.c3d, the take it was made from recorded in prov. */
-static gelos_status write_takes(const char *out_dir, take_job *jobs, char **names, size_t n,
-                                const gelos_neutral *neu, double rot_scale,
+static gelos_status write_takes(const char *out_dir, spill *sp, take_job *jobs, char **names,
+                                size_t n, const gelos_neutral *neu, double rot_scale,
                                 const gelos_clean_opts *o, gelos_prov *prov,
                                 gelos_progress_fn progress, void *ud, gelos_clean_summary *sum,
                                 size_t *hist, gelos_diag *d)
@@ -941,6 +1087,8 @@ static gelos_status write_takes(const char *out_dir, take_job *jobs, char **name
     for (i = 0; i < n; i++) {
         take_job *j = &jobs[i];
         char *path;
+        if ((st = unpark(sp, j, d)) != GELOS_OK)
+            return st;
         sum->n_frames += j->t.n_frames;
         for (f = 0; f < j->t.n_frames; f++)
             for (mk = 0; mk < j->t.n_markers; mk++)
@@ -968,6 +1116,8 @@ static gelos_status write_takes(const char *out_dir, take_job *jobs, char **name
             st = gelos_prov_addf(prov, names[i], d, "takes/%s.c3d", names[i]);
         if (st)
             return st;
+        if (sp && sp->f)
+            drop_arrays(j); /* written: the reports need only its mask */
         if (progress && progress(ud, "writing takes", 3 * n + i + 1, 4 * n))
             return gelos_diag_set(d, GELOS_ERR_CANCELLED, "", 0, 0, -1, "cancelled");
     }
@@ -1027,6 +1177,8 @@ static take_job *new_jobs(const char *takes_dir, char **names, size_t n)
     take_job *jobs = gelos_calloc(n, sizeof *jobs);
     size_t i;
     for (i = 0; jobs && i < n; i++)
+        jobs[i].spill_at = -1;
+    for (i = 0; jobs && i < n; i++)
         if (!(jobs[i].path = gelos_asprintf("%s/%s.c3d", takes_dir, names[i]))) {
             free_jobs(jobs, n);
             return NULL;
@@ -1047,6 +1199,7 @@ static int run_start(run *r, const gelos_clean_opts *o, take_job *jobs, size_t n
     r->progress = progress;
     r->ud = ud;
     r->total = 4 * n;
+    r->sp = spill_open(&r->spill_file);
     return 0;
 }
 
@@ -1094,7 +1247,7 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
     run r;
     gelos_status st = GELOS_OK;
     unsigned n_threads;
-    double t0 = now_s(), rot_scale = 1, trange = 0, rrange = 0;
+    double t0 = now_s(), rot_scale = 1, trange = 0, rrange = 0, lo[6], hi[6];
     int mutex_ok = 0;
     gelos_prov *prov = NULL;
 
@@ -1137,13 +1290,13 @@ gelos_status gelos_clean_corpus(const char *corpus_dir, const gelos_clean_opts *
     neu = gelos_calloc(n_sess, sizeof *neu);
     if (!r.models || !neu)
         goto nomem;
-    if ((st = clean_sessions(&r, order, n_threads, sessions, n_sess, neu, d)) != GELOS_OK)
+    if ((st = clean_sessions(&r, order, n_threads, sessions, n_sess, neu, lo, hi, d)) != GELOS_OK)
         goto done;
-    rot_scale = rotation_scale(jobs, n_names, neu, &trange, &rrange, d);
+    rot_scale = rotation_scale(lo, hi, &trange, &rrange, d);
     if ((st = gelos_mkdirs(out_dir, d)) != GELOS_OK ||
         (st = cl_prov_begin(corpus_dir, o, &prov, d)) != GELOS_OK ||
-        (st = write_takes(out_dir, jobs, names, n_names, neu, rot_scale, o, prov, progress, ud,
-                          &sum, hist, d)) != GELOS_OK)
+        (st = write_takes(out_dir, r.sp, jobs, names, n_names, neu, rot_scale, o, prov, progress,
+                          ud, &sum, hist, d)) != GELOS_OK)
         goto done;
     sum.n_takes = n_names;
     sum.n_sessions = n_sess;
@@ -1164,6 +1317,7 @@ done:
     gelos_prov_free(prov);
     if (mutex_ok)
         pthread_mutex_destroy(&r.mu);
+    spill_close(r.sp);
     free_jobs(jobs, n_names);
     for (s = 0; s < n_sess; s++) {
         if (r.models)
