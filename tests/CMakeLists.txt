@@ -177,6 +177,7 @@ gelos_test(test_htkparam SOURCES test_htkparam.c LIBS gelos::io)
 gelos_test(test_textgrid SOURCES test_textgrid.c LIBS gelos::io)
 gelos_test(test_eaf SOURCES test_eaf.c LIBS gelos::io)
 gelos_test(test_segment SOURCES test_segment.c LIBS gelos::segment gelos::render gelos::ingest gelos::synth m)
+gelos_test(test_corpus_stream SOURCES test_corpus_stream.c LIBS gelos::segment gelos::clean gelos::ingest gelos::synth m)
 gelos_test(test_render SOURCES test_render.c LIBS gelos::render gelos::hmm)
 # videos decoded by OpenCV and ffprobe; the review page in headless Chromium
 add_executable(render_probe render_probe.c)
