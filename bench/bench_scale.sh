@@ -6,7 +6,8 @@
 # s(5N) through hard links (ingest does not follow links out of its folder),
 # so no two takes share a name. For each
 # corpus and stage: wall, user and sys time and peak RSS (/usr/bin/time),
-# and the wall and CPU time per take against the 1x corpus.
+# and the wall and CPU time per take against the 1x corpus; segment's
+# --json (its own timers) in WORK/segment-F.json.
 # Usage: bench/bench_scale.sh GELOS WORK_DIR [FACTOR...]   (default 1 4 16)
 # Appends to bench/results/scale.txt beside this script.
 set -euo pipefail
@@ -45,7 +46,11 @@ for f in "${factors[@]}"; do
   rm -rf "$c"
   /usr/bin/time -f "$f $takes ingest %e %U %S %M" -a -o "$res" "$gelos" ingest "$raw" -o "$c" > /dev/null
   for s in "${stages[@]}"; do
-    /usr/bin/time -f "$f $takes $s %e %U %S %M" -a -o "$res" "$gelos" "$s" "$c" > /dev/null
+    out=/dev/null
+    json=()
+    # segment's own timers (load, pca, gmm, labels, refine) beside
+    if [ "$s" = segment ]; then out=$work/segment-$f.json; json=(--json); fi
+    /usr/bin/time -f "$f $takes $s %e %U %S %M" -a -o "$res" "$gelos" "$s" "$c" "${json[@]}" > "$out"
   done
   [ "$f" = "${factors[-1]}" ] || rm -rf "$c"
 done
@@ -68,5 +73,14 @@ for f, (n, w, cpu, m) in sorted(tot.items()):
     b = tot[min(tot)]
     print(f"{f:>3}x {n:>5} takes all stages wall {w:7.2f} s  cpu {cpu:7.2f} s  peak RSS {m:6.0f} MiB"
           f"  per take: wall {w / n / (b[1] / b[0]):.2f}x 1x, cpu {cpu / n / (b[2] / b[0]):.2f}x")
+EOF
+python3 - "$work" "${factors[@]}" << 'EOF' | tee -a "$work/scale-table.txt"
+import json, sys
+for f in sys.argv[2:]:
+    try:
+        s = json.load(open(f"{sys.argv[1]}/segment-{f}.json"))["seconds"]
+    except (OSError, KeyError, ValueError):
+        continue
+    print(f"{f:>3}x segment seconds: " + ", ".join(f"{k} {v:.2f}" for k, v in s.items()))
 EOF
 { echo "== $(date -u +%Y-%m-%d) bench_scale"; cat "$work/scale-table.txt"; } >> "$here/results/scale.txt"
