@@ -91,6 +91,8 @@ static void print_json(const char *corpus, const gelos_segment_opts *o,
         }
         gelos_json_end_object(&j);
     }
+    gelos_json_int(&j, "gmm_iterations", (long long)s->gmm_all_iter);
+    gelos_json_int(&j, "refine_iterations", (long long)s->refine_all_iter);
     gelos_json_begin_object(&j, "seconds");
     gelos_json_numf(&j, "load", s->seconds_load, 4);
     gelos_json_numf(&j, "pca", s->seconds_pca, 4);

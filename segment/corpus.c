@@ -867,6 +867,8 @@ static void fill_summary(const seg_result *r, const double hscale[6], gelos_segm
     s->seconds_label = r->seconds[3];
     s->seconds_report = r->seconds[4];
     s->seconds_refine = r->seconds_refine;
+    s->gmm_all_iter = r->gmm.all_iter;
+    s->refine_all_iter = r->gmm_refined.all_iter;
 }
 
 /* Seconds since *t0, which moves to now. */

@@ -57,6 +57,7 @@ typedef struct gelos_gmm {
     unsigned n_iter;    /* EM iterations of the kept fit */
     int converged;
     unsigned best_init; /* restart that was kept, 0-based */
+    unsigned all_iter;  /* EM iterations of every restart, summed (the fit's cost) */
 } gelos_gmm;
 
 GELOS_API void gelos_gmm_free(gelos_gmm *g);
@@ -219,7 +220,8 @@ typedef struct gelos_segment_summary {
     gelos_segment_variant_score variants[5];
     int chosen_variant; /* the variant written to labels/ */
     double seconds_load, seconds_pca, seconds_gmm, seconds_label, seconds_report;
-    double seconds_refine; /* the refined GMM's fit, part of seconds_label */
+    double seconds_refine;                  /* the refined GMM's fit, part of seconds_label */
+    unsigned gmm_all_iter, refine_all_iter; /* EM iterations over all restarts */
 } gelos_segment_summary;
 
 /* Run the stage on a corpus folder and write CORPUS/segment/:

@@ -530,6 +530,7 @@ typedef struct fit_job {
     const gelos_gmm_opts *o;
     unsigned first, step; /* restarts first, first + step, ... */
     gelos_gmm best;       /* the best of this worker's restarts */
+    unsigned iters;       /* EM iterations of its restarts */
     int have;
     gelos_status st;
 } fit_job;
@@ -571,6 +572,7 @@ static void *fit_worker(void *arg)
         for (it = 1; it <= o->max_iter; it++) {
             double prev = lb;
             lb = em_iteration(&cur, jb->X, jb->n, o->reg_covar, work);
+            jb->iters++;
             if (!isfinite(lb))
                 break; /* a collapsed component: this start is lost */
             cur.n_iter = it;
@@ -600,7 +602,7 @@ gelos_status gelos_gmm_fit(const double *X, size_t n, size_t dim, const gelos_gm
     fit_job jobs[GELOS_GMM_MAX_THREADS];
     pthread_t tid[GELOS_GMM_MAX_THREADS];
     int started[GELOS_GMM_MAX_THREADS];
-    unsigned nt, t;
+    unsigned nt, t, all_iter = 0;
     long ncpu;
     size_t k;
     gelos_status st = GELOS_OK;
@@ -638,6 +640,7 @@ gelos_status gelos_gmm_fit(const double *X, size_t n, size_t dim, const gelos_gm
         if (started[t])
             pthread_join(tid[t], NULL);
     for (t = 0; t < nt; t++) {
+        unsigned iters = jobs[t].iters;
         if (jobs[t].st)
             st = jobs[t].st;
         if (jobs[t].have && (!have || jobs[t].best.lower_bound > g->lower_bound ||
@@ -649,6 +652,7 @@ gelos_status gelos_gmm_fit(const double *X, size_t n, size_t dim, const gelos_gm
             have = 1;
         }
         gelos_gmm_free(&jobs[t].best);
+        all_iter += iters;
     }
     if (st) {
         gelos_gmm_free(g);
@@ -659,6 +663,7 @@ gelos_status gelos_gmm_fit(const double *X, size_t n, size_t dim, const gelos_gm
         return gelos_diag_set(d, GELOS_ERR_NUMERIC, "", 0, 0, -1,
                               "GMM: every start collapsed (a covariance not positive definite)");
     }
+    g->all_iter = all_iter;
     return GELOS_OK;
 }
 
