@@ -43,12 +43,13 @@ typedef struct take_job {
     size_t sess;
     gelos_status st;
     gelos_diag d;
+    size_t *left;       /* [n_markers] samples still missing, once written */
     long long spill_at; /* its arrays' place in the spill file, -1 before */
     int parked;         /* its arrays are there, not in memory */
 } take_job;
 
 /* The takes wait between their session's repair and the corpus's rotation
- * scale: their arrays (all but the mask, which the reports read) parked in
+ * scale: their arrays parked in
  * an unnamed temporary file (tmpfile: removed when closed or when the
  * process ends, however it ends), the same bytes read back, so one
  * session's takes are in memory at a time. Without such a file they stay
@@ -103,6 +104,8 @@ static size_t park_arrays(gelos_take *t, void ***ptr, size_t *len)
     size_t n = t->n_frames, nm = t->n_markers, k = 0;
     ptr[k] = (void **)&t->xyz;
     len[k++] = n * nm * 3 * sizeof(double);
+    ptr[k] = (void **)&t->mask;
+    len[k++] = n * nm;
     ptr[k] = (void **)&t->flags;
     len[k++] = n * nm;
     if (t->has_head) {
@@ -122,8 +125,8 @@ static size_t park_arrays(gelos_take *t, void ***ptr, size_t *len)
  * time), freed. GELOS_OK and nothing done without a spill file. */
 static gelos_status park(spill *sp, take_job *j, gelos_diag *d)
 {
-    void **ptr[6];
-    size_t len[6], na, a, total = 0;
+    void **ptr[7];
+    size_t len[7], na, a, total = 0;
     long long at;
     if (!sp || !sp->f || j->parked)
         return GELOS_OK;
@@ -152,8 +155,8 @@ static gelos_status park(spill *sp, take_job *j, gelos_diag *d)
 /* Take j's arrays back from the spill file. */
 static gelos_status unpark(spill *sp, take_job *j, gelos_diag *d)
 {
-    void **ptr[6];
-    size_t len[6], na, a;
+    void **ptr[7];
+    size_t len[7], na, a;
     long long at;
     if (!j->parked)
         return GELOS_OK;
@@ -636,7 +639,7 @@ static void json_take_markers(gelos_json *j, const take_job *jb)
     size_t k, q;
     gelos_json_begin_array(j, "markers");
     for (k = 0; k < jb->t.n_markers; k++) {
-        size_t ng = 0, miss = 0, longest = 0, left = 0, f;
+        size_t ng = 0, miss = 0, longest = 0;
         for (q = 0; q < jb->n_gaps; q++)
             if (jb->gaps[q].marker == k) {
                 ng++;
@@ -646,14 +649,12 @@ static void json_take_markers(gelos_json *j, const take_job *jb)
             }
         if (!ng)
             continue;
-        for (f = 0; f < jb->t.n_frames; f++)
-            left += !jb->t.mask[cl_idx(&jb->t, f, k)];
         gelos_json_begin_object(j, NULL);
         gelos_json_str(j, "marker", jb->t.marker_names[k]);
         gelos_json_int(j, "gaps", (long long)ng);
         gelos_json_int(j, "missing", (long long)miss);
         gelos_json_int(j, "longest", (long long)longest);
-        gelos_json_int(j, "left", (long long)left);
+        gelos_json_int(j, "left", (long long)jb->left[k]);
         gelos_json_end_object(j);
     }
     gelos_json_end_array(j);
@@ -1061,11 +1062,11 @@ static double rotation_scale(const double lo[6], const double hi[6], double *tra
     return rot_scale;
 }
 
-/* A written take's arrays freed (but the mask). */
+/* A written take's arrays freed. */
 static void drop_arrays(take_job *j)
 {
-    void **ptr[6];
-    size_t len[6], na = park_arrays(&j->t, ptr, len), a;
+    void **ptr[7];
+    size_t len[7], na = park_arrays(&j->t, ptr, len), a;
     for (a = 0; a < na; a++) {
         gelos_free(*ptr[a]);
         *ptr[a] = NULL;
@@ -1116,8 +1117,14 @@ static gelos_status write_takes(const char *out_dir, spill *sp, take_job *jobs, 
             st = gelos_prov_addf(prov, names[i], d, "takes/%s.c3d", names[i]);
         if (st)
             return st;
+        if (!(j->left = gelos_calloc(j->t.n_markers + 1, sizeof *j->left)))
+            return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1,
+                                  "out of memory cleaning the corpus");
+        for (f = 0; f < j->t.n_frames; f++)
+            for (mk = 0; mk < j->t.n_markers; mk++)
+                j->left[mk] += !j->t.mask[cl_idx(&j->t, f, mk)];
         if (sp && sp->f)
-            drop_arrays(j); /* written: the reports need only its mask */
+            drop_arrays(j); /* written: the reports need only its counts */
         if (progress && progress(ud, "writing takes", 3 * n + i + 1, 4 * n))
             return gelos_diag_set(d, GELOS_ERR_CANCELLED, "", 0, 0, -1, "cancelled");
     }
@@ -1166,6 +1173,7 @@ static void free_jobs(take_job *jobs, size_t n)
         gelos_free(jobs[i].path);
         gelos_take_free(&jobs[i].t);
         gelos_free(jobs[i].gaps);
+        gelos_free(jobs[i].left);
         gelos_clean_take_report_free(&jobs[i].rep);
     }
     gelos_free(jobs);
