@@ -990,8 +990,8 @@ static void head_ranges(const take_job *jobs, const size_t *order, size_t n,
 }
 
 /* Each session in turn: its takes back in memory, repaired, its neutral
- * found, the head's ranges widened (lo, hi as head_ranges), the takes
- * parked again. */
+ * found, the head's ranges widened (lo, hi as head_ranges), its model
+ * released, the takes parked again. */
 static gelos_status clean_sessions(run *r, size_t *order, unsigned n_threads, char **sessions,
                                    size_t n_sess, gelos_neutral *neu, double lo[6], double hi[6],
                                    gelos_diag *d)
@@ -1016,6 +1016,9 @@ static gelos_status clean_sessions(run *r, size_t *order, unsigned n_threads, ch
         if ((st = session_neutral(r, s, order, n_in, &neu[s], d)) != GELOS_OK)
             return st;
         head_ranges(r->jobs, order, n_in, neu, lo, hi);
+        /* the session's model serves its takes only */
+        gelos_face_model_free(r->models[s]);
+        r->models[s] = NULL;
         if ((st = park_all(r->sp, r->jobs, order, n_in, 1, d)) != GELOS_OK)
             return st;
     }
