@@ -26,10 +26,6 @@
 #include <time.h>
 #include <unistd.h>
 
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
-
 #include "clean_internal.h"
 #include "gelos_c3d.h"
 #include "gelos_json.h"
@@ -80,18 +76,6 @@ typedef struct run {
     spill spill_file;
     spill *sp; /* &spill_file, NULL without one */
 } run;
-
-/* The pages of the blocks freed back to the system (glibc: malloc_trim).
- * A session's takes come and go as blocks of about a megabyte, between
- * the small blocks that stay (names, gaps, reports): their freed pages
- * would stay resident in the holes, and the heap's footprint grow with the
- * sessions. */
-static void release_freed(void)
-{
-#if defined(__GLIBC__)
-    (void)malloc_trim(0);
-#endif
-}
 
 /* The spill file, NULL when none can be made (the takes stay in memory). */
 static spill *spill_open(spill *sp)
@@ -211,8 +195,6 @@ static void do_job(run *r, take_job *j, cl_donor_cache *cache)
             j->st = gelos_gaps_find(&j->t, &j->gaps, &j->n_gaps, &j->d);
         if (j->st == GELOS_OK)
             j->st = park(r->sp, j, &j->d);
-        if (r->sp && (size_t)(j - r->jobs) % 16 == 15)
-            release_freed();
         return;
     }
     if (r->phase == 1) {
@@ -1039,7 +1021,6 @@ static gelos_status clean_sessions(run *r, size_t *order, unsigned n_threads, ch
         r->models[s] = NULL;
         if ((st = park_all(r->sp, r->jobs, order, n_in, 1, d)) != GELOS_OK)
             return st;
-        release_freed();
     }
     return GELOS_OK;
 }
