@@ -4,10 +4,14 @@
  * stage's numerics read as a short driver over them (STYLE habit 11) and
  * each is checked once, against numpy (tests/linalg_check.py):
  *   gelos_la_solve       A x = b, Gaussian elimination, partial pivoting
+ *   gelos_la_lu          the same elimination kept, for many b of one A
+ *   gelos_la_lu_solve    ... applied to one b (gelos_la_solve's bits)
+ *   gelos_la_lu_solve_m  ... to m of them
  *   gelos_la_cholesky    S = L L' (lower), Cholesky-Banachiewicz
  *   gelos_la_forward     L y = b            (forward substitution)
  *   gelos_la_backward_t  L' x = y           (back substitution on L')
  *   gelos_la_chol_solve  L L' x = b         (the two above)
+ *   gelos_la_chol_solve3 the same for three b at once (the same bits)
  *   gelos_la_cov_add     C += Y' Y          (upper triangle, fixed order)
  *   gelos_la_cov_finish  C /= n - 1         (upper triangle)
  *   gelos_la_sym_eig     C = Z diag(w) Z'   (LAPACK dsyevr, one BLAS thread)
@@ -31,6 +35,20 @@ extern "C" {
  * magnitude is below `tiny` (the matrix is singular at that tolerance). */
 GELOS_API gelos_status gelos_la_solve(double *a, double *b, size_t n, double tiny);
 
+/* gelos_la_solve in two halves, for many right-hand sides of one matrix.
+ * gelos_la_lu runs the same elimination on a[n*n] in place (U in its upper
+ * triangle, each row's multipliers below the diagonal, moved with the row
+ * when rows are swapped) and records the pivot row of each column in
+ * piv[n]; GELOS_ERR_NUMERIC (a and piv then unspecified) where
+ * gelos_la_solve reports it. gelos_la_lu_solve then overwrites b[n] with
+ * x, the same bits gelos_la_solve gives for the same a and b: each element
+ * of b sees the same operations in the same order. */
+GELOS_API gelos_status gelos_la_lu(double *a, size_t n, double tiny, size_t *piv);
+GELOS_API void gelos_la_lu_solve(const double *lu, const size_t *piv, size_t n, double *b);
+/* gelos_la_lu_solve on each of the m right-hand sides b[m][n]. */
+GELOS_API void gelos_la_lu_solve_m(const double *lu, const size_t *piv, size_t n, double *b,
+                                   size_t m);
+
 /* Lower Cholesky factor L of the symmetric positive-definite n x n matrix
  * S: only S's lower triangle (diagonal included) is read; L's upper
  * triangle is set to 0. L may be S (factored in place). GELOS_ERR_NUMERIC
@@ -47,6 +65,11 @@ GELOS_API void gelos_la_backward_t(const double *L, size_t n, double *b);
 /* b[n] := (L L')^-1 b: forward then back substitution with the factor of
  * gelos_la_cholesky. */
 GELOS_API void gelos_la_chol_solve(const double *L, size_t n, double *b);
+
+/* gelos_la_chol_solve on b[0..n), b[n..2n) and b[2n..3n) at once, each
+ * with the same operations in the same order, so the same bits; the three
+ * independent chains keep the core busy where one waits on each step. */
+GELOS_API void gelos_la_chol_solve3(const double *L, size_t n, double *b);
 
 /* cov[dim*dim] (upper triangle, j >= i) += Y' Y for the nb x dim rows Y:
  * each element summed over the rows in their order, four rows at a time,

@@ -54,7 +54,43 @@ for n in (1, 2, 3, 4, 7, 16, 40, 64):
         ref = np.linalg.solve(a, b)
         check(f"solve n={n} trial={trial}", rel(x, ref) < 1e-9 * np.linalg.cond(a) ** 0.5 + 1e-12,
               f"relative difference {rel(x, ref):.3g}")
+# the elimination kept (gelos_la_lu) and applied: numpy's x, and the tool
+# itself checks gelos_la_solve's bits (exit 4 "bits" otherwise); the
+# spike fit's normal equations (integer offsets, exact zeros off the
+# pivot) among them
+for n in (1, 2, 3, 4, 7, 16, 40, 64):
+    for trial in range(3):
+        a = rng.normal(size=(n, n))
+        if trial == 1:
+            a *= 10.0 ** rng.integers(-6, 6, size=(n, 1))
+        if trial == 2 and n > 1:
+            a[0, 0] = 0.0
+            if n > 2:
+                a[n - 1, 0] = 0.0  # a zero multiplier
+        b = rng.normal(size=n)
+        x = run("lusolve", [n] + list(a.ravel()) + list(b))
+        ref = np.linalg.solve(a, b)
+        check(f"lusolve n={n} trial={trial}", rel(x, ref) < 1e-9 * np.linalg.cond(a) ** 0.5 + 1e-12,
+              f"relative difference {rel(x, ref):.3g}")
+for offs in ([-4, -3, -2, -1, 1, 2, 3, 4], [-4, -3, -2, -1, 2, 3, 4, 5], [-2, -1, 1, 2],
+             [-3, -2, -1, 3, 4, 5, 6]):
+    u = np.array(offs, dtype=float)
+    p = 4 if len(u) >= 6 else 3
+    v = np.vander(u, p, increasing=True)
+    a = v.T @ v
+    b = v.T @ rng.normal(size=len(u))
+    x = run("lusolve", [p] + list(a.ravel()) + list(b))
+    check(f"lusolve fit {offs}", rel(x, np.linalg.solve(a, b)) < 1e-9, "differs from numpy")
+for n in (1, 2, 5, 17, 40):
+    y = rng.normal(size=(n + 5, n))
+    s = np.cov(y, rowvar=False).reshape(n, n) + 0.1 * np.eye(n)
+    b = rng.normal(size=3 * n)
+    x = run("cholsolve3", [n] + list(s.ravel()) + list(b))
+    ref = np.concatenate([np.linalg.solve(s, b[i * n:(i + 1) * n]) for i in range(3)])
+    check(f"cholsolve3 n={n}", rel(x, ref) < 1e-9, f"relative difference {rel(x, ref):.3g}")
 sing = np.array([[1.0, 2.0], [2.0, 4.0]])
+check("lusolve singular", run("lusolve", [2] + list(sing.ravel()) + [1.0, 1.0], expect_rc=3) == "numeric",
+      "a singular matrix was solved")
 check("solve singular", run("solve", [2] + list(sing.ravel()) + [1.0, 1.0], expect_rc=3) == "numeric",
       "a singular matrix was solved")
 
@@ -106,4 +142,4 @@ for rows, dim in ((2, 1), (5, 3), (37, 6), (403, 12), (1000, 99)):
 if failures:
     print(f"linalg_check: {failures} failures")
     sys.exit(1)
-print("linalg_check: solve, Cholesky, Cholesky solve, covariance and eigenpairs agree with numpy")
+print("linalg_check: solve (also kept and applied), Cholesky, Cholesky solve, covariance and eigenpairs agree with numpy")

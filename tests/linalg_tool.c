@@ -4,8 +4,12 @@
  *   linalg_tool chol       n  S[n*n]           -> L[n*n]
  *   linalg_tool cholsolve  n  S[n*n] b[n]      -> x[n]
  *   linalg_tool pca        r d  X[r*d] block   -> cov[d*d] (upper mirrored), w[d], z[d*d]
+ *   linalg_tool lusolve    n  a[n*n] b[n]      -> x[n] (gelos_la_lu, gelos_la_lu_solve)
+ *   linalg_tool cholsolve3 n  S[n*n] b[3n]     -> x[3n] (gelos_la_chol_solve3)
  * Numbers in and out as text (%.17g, one per line). Exit 3 with "numeric"
- * on standard output when the call reports GELOS_ERR_NUMERIC. */
+ * on standard output when the call reports GELOS_ERR_NUMERIC. lusolve and
+ * cholsolve3 also run the one-at-a-time call they stand for and exit 4
+ * with "bits" when its x or its status is not the same to the bit. */
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -136,6 +140,50 @@ static int do_pca(void)
     return 0;
 }
 
+/* lusolve: x by gelos_la_lu and gelos_la_lu_solve against gelos_la_solve's;
+ * cholsolve3: the three solves at once against one after the other. */
+static int do_bits(int chol3)
+{
+    size_t n, i, nb, *piv;
+    double *a, *a2, *b, *b2;
+    gelos_status st, st2;
+    if (read_n(&n) || !(a = read_vec(n * n)))
+        return 2;
+    nb = chol3 ? 3 * n : n;
+    if (!(b = read_vec(nb)) || !(a2 = malloc(n * n * sizeof *a2)) ||
+        !(b2 = malloc(nb * sizeof *b2)) || !(piv = malloc(n * sizeof *piv)))
+        return 2;
+    memcpy(a2, a, n * n * sizeof *a);
+    memcpy(b2, b, nb * sizeof *b);
+    if (chol3) {
+        st = st2 = gelos_la_cholesky(a, n, a);
+        if (!st) {
+            gelos_la_chol_solve3(a, n, b);
+            for (i = 0; i < 3; i++)
+                gelos_la_chol_solve(a, n, b2 + i * n);
+        }
+    } else {
+        st = gelos_la_lu(a, n, 1e-300, piv);
+        if (!st)
+            gelos_la_lu_solve(a, piv, n, b);
+        st2 = gelos_la_solve(a2, b2, n, 1e-300);
+    }
+    if (st != st2 || (!st && memcmp(b, b2, nb * sizeof *b) != 0)) {
+        printf("bits\n");
+        return 4;
+    }
+    if (st == GELOS_ERR_NUMERIC)
+        printf("numeric\n");
+    else if (!st)
+        print_vec(b, nb);
+    free(a);
+    free(a2);
+    free(b);
+    free(b2);
+    free(piv);
+    return st == GELOS_ERR_NUMERIC ? 3 : st ? 1 : 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 2)
@@ -146,6 +194,10 @@ int main(int argc, char **argv)
         return do_solve(1);
     if (!strcmp(argv[1], "chol"))
         return do_chol();
+    if (!strcmp(argv[1], "lusolve"))
+        return do_bits(0);
+    if (!strcmp(argv[1], "cholsolve3"))
+        return do_bits(1);
     if (!strcmp(argv[1], "pca"))
         return do_pca();
     return 2;
