@@ -60,36 +60,91 @@ gelos_status cl_artefact_push(gelos_artefact_list *l, size_t m1, size_t m2, size
 
 /* ---- spikes -------------------------------------------------------------------- */
 
-/* Least-squares polynomial of degree <= 3 through (ts, ys), evaluated at tq.
- * Degree drops with fewer points. */
-static double poly_fit_eval(const double *ts, const double *ys, size_t n, double tq)
+/* The normal equations of a least-squares polynomial depend on the sample
+ * times relative to the query only, and a spike search asks the same few
+ * patterns (a full context of SPIKE_SIDE a side around each run sample)
+ * again and again: each pattern's elimination is kept, keyed by those
+ * offsets, and applied to each axis's right-hand side. */
+#define FIT_SLOTS 64
+typedef struct fit_entry {
+    int used, ok;
+    size_t n, p;
+    long u[2 * SPIKE_SIDE];
+    double pw[2 * SPIKE_SIDE][4]; /* powers of each offset */
+    double lu[16];
+    size_t piv[4];
+} fit_entry;
+
+typedef struct fit_cache {
+    fit_entry e[FIT_SLOTS];
+} fit_cache;
+
+/* The entry for offsets u[n] (the normal equations built and eliminated
+ * as gelos_la_solve would on a miss). */
+static const fit_entry *fit_lookup(fit_cache *fc, const long *u, size_t n)
 {
-    double a[16], b[4], t0 = tq;
     size_t deg = n >= 6 ? 3 : (n >= 4 ? 2 : (n >= 2 ? 1 : 0)), p = deg + 1, i, j, q;
-    memset(a, 0, sizeof a);
-    memset(b, 0, sizeof b);
+    unsigned long h = n;
+    fit_entry *e;
+    for (q = 0; q < n; q++)
+        h = h * 31u + (unsigned long)(u[q] + 64);
+    e = &fc->e[h % FIT_SLOTS];
+    if (e->used && e->n == n && memcmp(e->u, u, n * sizeof *u) == 0)
+        return e;
+    e->used = 1;
+    e->n = n;
+    e->p = p;
+    memcpy(e->u, u, n * sizeof *u);
+    memset(e->lu, 0, sizeof e->lu);
     for (q = 0; q < n; q++) {
-        double pw[4], u = ts[q] - t0;
+        double *pw = e->pw[q];
         pw[0] = 1;
         for (i = 1; i < p; i++)
-            pw[i] = pw[i - 1] * u;
-        for (i = 0; i < p; i++) {
-            b[i] += pw[i] * ys[q];
+            pw[i] = pw[i - 1] * (double)u[q];
+        for (i = 0; i < p; i++)
             for (j = 0; j < p; j++)
-                a[i * p + j] += pw[i] * pw[j];
-        }
+                e->lu[i * p + j] += pw[i] * pw[j];
     }
+    e->ok = gelos_la_lu(e->lu, p, 1e-12, e->piv) == GELOS_OK;
+    return e;
+}
+
+/* Least-squares polynomial of degree <= 3 through (ts, ys[c]), evaluated
+ * at tq, for the three axes c (NAN where singular). Degree drops with
+ * fewer points. ts and tq are frame numbers, so their differences are
+ * exact. */
+static void poly_fit_eval3(fit_cache *fc, const double *ts, double (*ys)[2 * SPIKE_SIDE], size_t n,
+                           double tq, double out[3])
+{
+    long u[2 * SPIKE_SIDE];
+    const fit_entry *e;
+    double b[12];
+    size_t q, i, c;
+    for (q = 0; q < n; q++)
+        u[q] = (long)(ts[q] - tq);
+    e = fit_lookup(fc, u, n);
+    if (!e->ok) {
+        out[0] = out[1] = out[2] = NAN;
+        return;
+    }
+    for (c = 0; c < 3; c++)
+        for (i = 0; i < e->p; i++) {
+            double v = 0;
+            for (q = 0; q < n; q++)
+                v += e->pw[q][i] * ys[c][q];
+            b[c * e->p + i] = v;
+        }
+    gelos_la_lu_solve_m(e->lu, e->piv, e->p, b, 3);
     /* the constant term is the value at tq */
-    if (gelos_la_solve(a, b, p, 1e-12))
-        return NAN;
-    return b[0];
+    for (c = 0; c < 3; c++)
+        out[c] = b[c * e->p];
 }
 
 /* Deviation of the run [t0, t0+len) of marker m from the cubic through its
  * context: the smallest sample deviation, or -1 when the context is too
  * thin (fewer than 2 samples on a side) or a run sample is missing. */
-static double run_deviation(const gelos_take *t, const uint8_t *bad, size_t m, size_t t0,
-                            size_t len, double *mag)
+static double run_deviation(const gelos_take *t, const uint8_t *bad, fit_cache *fc, size_t m,
+                            size_t t0, size_t len, double *mag)
 {
     double ts[2 * SPIKE_SIDE], ys[3][2 * SPIKE_SIDE], best = HUGE_VAL, sum = 0;
     size_t n = 0, nl = 0, nr = 0, i, c;
@@ -122,11 +177,11 @@ static double run_deviation(const gelos_take *t, const uint8_t *bad, size_t m, s
     if (nl < 2 || nr < 2)
         return -1;
     for (i = 0; i < len; i++) {
-        double e2 = 0;
+        double e2 = 0, pr[3];
+        poly_fit_eval3(fc, ts, ys, n, (double)(t0 + i), pr);
         for (c = 0; c < 3; c++) {
-            double pr = poly_fit_eval(ts, ys[c], n, (double)(t0 + i));
-            double e = gelos_take_xyz(t, t0 + i, m)[c] - pr;
-            if (pr != pr)
+            double e = gelos_take_xyz(t, t0 + i, m)[c] - pr[c];
+            if (pr[c] != pr[c])
                 return -1;
             e2 += e * e;
         }
@@ -138,6 +193,35 @@ static double run_deviation(const gelos_take *t, const uint8_t *bad, size_t m, s
     if (mag)
         *mag = sum / (double)len;
     return best;
+}
+
+/* The k-th smallest of v[n] (k < n; no NaN), v reordered: the value
+ * sorting would put at v[k], found without sorting (Wirth's selection). */
+static double kth_smallest(double *v, size_t n, size_t k)
+{
+    long l = 0, r = (long)n - 1, kk = (long)k;
+    while (l < r) {
+        double x = v[kk];
+        long i = l, j = r;
+        do {
+            while (v[i] < x)
+                i++;
+            while (x < v[j])
+                j--;
+            if (i <= j) {
+                double tmp = v[i];
+                v[i] = v[j];
+                v[j] = tmp;
+                i++;
+                j--;
+            }
+        } while (i <= j);
+        if (j < kk)
+            l = i;
+        if (kk < i)
+            r = j;
+    }
+    return v[kk];
 }
 
 static double accel(const gelos_take *t, size_t m, size_t f)
@@ -164,6 +248,7 @@ gelos_status gelos_spikes_remove(gelos_take *t, const gelos_clean_opts *o,
     gelos_clean_opts def;
     uint8_t *bad = NULL;
     double *devs = NULL;
+    fit_cache *fc = NULL;
     size_t m, f, n_dev, L;
     gelos_status st = GELOS_OK;
     if (!o) {
@@ -178,7 +263,8 @@ gelos_status gelos_spikes_remove(gelos_take *t, const gelos_clean_opts *o,
     L = o->spike_max_len ? o->spike_max_len : 5;
     bad = gelos_calloc(t->n_frames * t->n_markers, 1);
     devs = gelos_mallocarray(t->n_frames, sizeof *devs);
-    if (!bad || !devs) {
+    fc = gelos_calloc(1, sizeof *fc);
+    if (!bad || !devs || !fc) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
         goto done;
     }
@@ -187,14 +273,13 @@ gelos_status gelos_spikes_remove(gelos_take *t, const gelos_clean_opts *o,
         /* robust scale from single-sample deviations (every 3rd frame) */
         n_dev = 0;
         for (f = SPIKE_SIDE; f + SPIKE_SIDE < t->n_frames; f += 3) {
-            double dv = run_deviation(t, bad, m, f, 1, NULL);
+            double dv = run_deviation(t, bad, fc, m, f, 1, NULL);
             if (dv >= 0)
                 devs[n_dev++] = dv;
         }
         if (n_dev < 10)
             continue;
-        gelos_sort_doubles(devs, n_dev);
-        scale = 1.4826 * devs[n_dev / 2];
+        scale = 1.4826 * kth_smallest(devs, n_dev, n_dev / 2);
         thr = o->spike_sigma * scale;
         if (thr < o->spike_min_mm)
             thr = o->spike_min_mm;
@@ -207,7 +292,7 @@ gelos_status gelos_spikes_remove(gelos_take *t, const gelos_clean_opts *o,
              * 2nd difference: every start up to L frames on competes */
             for (start = f; start <= f + L && start < t->n_frames; start++)
                 for (len = 1; len <= L; len++) {
-                    double dv = run_deviation(t, bad, m, start, len, &mag);
+                    double dv = run_deviation(t, bad, fc, m, start, len, &mag);
                     if (dv > best) {
                         best = dv;
                         best_len = len;
@@ -235,6 +320,7 @@ gelos_status gelos_spikes_remove(gelos_take *t, const gelos_clean_opts *o,
 done:
     gelos_free(bad);
     gelos_free(devs);
+    gelos_free(fc);
     return st;
 }
 
@@ -357,41 +443,12 @@ static double run_cost(const gelos_take *t, const gelos_face_model *m, size_t f0
     return c;
 }
 
-gelos_status gelos_swaps_repair(gelos_take *t, const gelos_face_model *model,
-                                const gelos_clean_opts *o, gelos_artefact_list *found,
-                                gelos_diag *d)
+/* The SWAP_NEAR slots nearest each slot in the mean face (near[S][SWAP_NEAR],
+ * nearest first; fewer than SWAP_NEAR others repeat the first): the pairs a
+ * labeller can mix up. */
+static void swap_neighbours(const gelos_face_model *m, size_t *near)
 {
-    gelos_clean_opts def;
-    const gelos_face_model *m = model;
-    size_t S, f, s, k, r, *near = NULL, max_len;
-    double *x = NULL, *rec = NULL, *work = NULL;
-    uint8_t *vis = NULL;
-    gelos_status st = GELOS_OK;
-    if (!o) {
-        gelos_clean_opts_default(&def);
-        o = &def;
-    }
-    if (!t || !m || !found)
-        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                              "gelos_swaps_repair: NULL argument");
-    if (m->n_markers != t->n_markers)
-        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                              "the face model has %zu markers, the take %zu", m->n_markers,
-                              t->n_markers);
-    S = m->n_mod;
-    if (S < 3 || t->n_frames < 4)
-        return GELOS_OK;
-    max_len = (size_t)(2.0 * t->rate);
-    near = gelos_mallocarray(S * SWAP_NEAR, sizeof *near);
-    x = gelos_mallocarray(m->dim, sizeof *x);
-    rec = gelos_mallocarray(m->dim, sizeof *rec);
-    work = gelos_mallocarray(m->rank * m->rank + 2 * m->rank + 4, sizeof *work);
-    vis = gelos_mallocarray(S, 1);
-    if (!near || !x || !rec || !work || !vis) {
-        st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
-        goto done;
-    }
-    /* nearest slots in the mean face: the pairs a labeller can mix up */
+    size_t S = m->n_mod, s, r, k;
     for (s = 0; s < S; s++) {
         double dd[SWAP_NEAR];
         size_t n = 0;
@@ -418,73 +475,128 @@ gelos_status gelos_swaps_repair(gelos_take *t, const gelos_face_model *model,
         for (; n < SWAP_NEAR; n++)
             near[s * SWAP_NEAR + n] = near[s * SWAP_NEAR];
     }
-    for (s = 0; s < S; s++)
-        for (r = 0; r < SWAP_NEAR; r++) {
-            size_t sb = near[s * SWAP_NEAR + r], a = m->mod[s], b, q;
+}
+
+/* The swap back of markers a and b after the swap event at frame f: one
+ * past the last frame still exchanged, seen from the correctly labelled
+ * frames after it, within max_len frames and while both are seen; 0 when
+ * there is none. */
+static size_t swap_end(const gelos_take *t, size_t a, size_t b, size_t f, size_t max_len,
+                       const gelos_clean_opts *o)
+{
+    size_t g;
+    for (g = f; g < t->n_frames && g < f + max_len; g++) {
+        if (!t->mask[cl_idx(t, g, a)] || !t->mask[cl_idx(t, g, b)])
+            break;
+        if (swap_event(t, a, b, g, -1, o))
+            return g + 1;
+    }
+    return 0;
+}
+
+/* Markers a and b exchanged back over [f, end), the swap recorded with the
+ * mean distance between them where both are seen. */
+static gelos_status swap_undo(gelos_take *t, size_t a, size_t b, size_t f, size_t end,
+                              gelos_artefact_list *found)
+{
+    size_t g, n_d = 0;
+    double dist = 0;
+    for (g = f; g < end; g++) {
+        if (t->mask[cl_idx(t, g, a)] && t->mask[cl_idx(t, g, b)]) {
+            dist += sqrt(d2(gelos_take_xyz(t, g, a), gelos_take_xyz(t, g, b)));
+            n_d++;
+        }
+        swap_samples(t, g, a, b);
+    }
+    return cl_artefact_push(found, a < b ? a : b, a < b ? b : a, f, end - f,
+                            n_d ? dist / (double)n_d : 0.0);
+}
+
+typedef struct swap_scratch {
+    double *x, *rec, *work; /* [dim], [dim], k*k + 2k + 4 */
+    uint8_t *vis;           /* [n_mod] */
+} swap_scratch;
+
+/* Every swap of the markers of slots s and sb, from the first frames on,
+ * that the face model also reads as exchanged, exchanged back. */
+static gelos_status swap_pair(gelos_take *t, const gelos_face_model *m, const gelos_clean_opts *o,
+                              size_t s, size_t sb, swap_scratch *w, gelos_artefact_list *found)
+{
+    size_t a = m->mod[s], b = m->mod[sb], f = 2, end, max_len = (size_t)(2.0 * t->rate);
+    gelos_status st;
+    while (f < t->n_frames) {
+        double c0, c1;
+        if (!swap_event(t, a, b, f, +1, o) || !(end = swap_end(t, a, b, f, max_len, o))) {
+            f++;
+            continue;
+        }
+        if (end - f < o->swap_min_len) {
+            f = end;
+            continue;
+        }
+        /* the model must agree that the exchange is the better reading */
+        c0 = run_cost(t, m, f, end, s, sb, 0, w->x, w->rec, w->vis, w->work);
+        c1 = run_cost(t, m, f, end, s, sb, 1, w->x, w->rec, w->vis, w->work);
+        if (!(c1 < c0)) {
+            f++;
+            continue;
+        }
+        if ((st = swap_undo(t, a, b, f, end, found)) != GELOS_OK)
+            return st;
+        f = end;
+    }
+    return GELOS_OK;
+}
+
+gelos_status gelos_swaps_repair(gelos_take *t, const gelos_face_model *model,
+                                const gelos_clean_opts *o, gelos_artefact_list *found,
+                                gelos_diag *d)
+{
+    gelos_clean_opts def;
+    const gelos_face_model *m = model;
+    size_t S, s, r, q, *near = NULL;
+    swap_scratch w = {NULL, NULL, NULL, NULL};
+    gelos_status st = GELOS_OK;
+    if (!o) {
+        gelos_clean_opts_default(&def);
+        o = &def;
+    }
+    if (!t || !m || !found)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                              "gelos_swaps_repair: NULL argument");
+    if (m->n_markers != t->n_markers)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                              "the face model has %zu markers, the take %zu", m->n_markers,
+                              t->n_markers);
+    S = m->n_mod;
+    if (S < 3 || t->n_frames < 4)
+        return GELOS_OK;
+    near = gelos_mallocarray(S * SWAP_NEAR, sizeof *near);
+    w.x = gelos_mallocarray(m->dim, sizeof *w.x);
+    w.rec = gelos_mallocarray(m->dim, sizeof *w.rec);
+    w.work = gelos_mallocarray(m->rank * m->rank + 2 * m->rank + 4, sizeof *w.work);
+    w.vis = gelos_mallocarray(S, 1);
+    if (!near || !w.x || !w.rec || !w.work || !w.vis) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+        goto done;
+    }
+    swap_neighbours(m, near);
+    for (s = 0; s < S && !st; s++)
+        for (r = 0; r < SWAP_NEAR && !st; r++) {
+            size_t sb = near[s * SWAP_NEAR + r];
             int dup = 0;
             if (sb <= s)
                 continue; /* each unordered pair once */
             for (q = 0; q < r; q++)
                 dup |= near[s * SWAP_NEAR + q] == sb;
-            if (dup)
-                continue;
-            b = m->mod[sb];
-            f = 2;
-            while (f < t->n_frames) {
-                size_t g, end;
-                double c0, c1, dist = 0;
-                size_t n_d = 0;
-                if (!swap_event(t, a, b, f, +1, o)) {
-                    f++;
-                    continue;
-                }
-                /* the swap back: the last frame still exchanged, seen from
-                 * the correctly labelled frames after it */
-                end = 0;
-                for (g = f; g < t->n_frames && g < f + max_len; g++) {
-                    if (!t->mask[cl_idx(t, g, a)] || !t->mask[cl_idx(t, g, b)])
-                        break;
-                    if (swap_event(t, a, b, g, -1, o)) {
-                        end = g + 1;
-                        break;
-                    }
-                }
-                if (!end) {
-                    f++;
-                    continue;
-                }
-                if (end - f < o->swap_min_len) {
-                    f = end;
-                    continue;
-                }
-                /* the model must agree that the exchange is the better reading */
-                c0 = run_cost(t, m, f, end, s, sb, 0, x, rec, vis, work);
-                c1 = run_cost(t, m, f, end, s, sb, 1, x, rec, vis, work);
-                if (!(c1 < c0)) {
-                    f++;
-                    continue;
-                }
-                for (g = f; g < end; g++) {
-                    if (t->mask[cl_idx(t, g, a)] && t->mask[cl_idx(t, g, b)]) {
-                        dist += sqrt(d2(gelos_take_xyz(t, g, a), gelos_take_xyz(t, g, b)));
-                        n_d++;
-                    }
-                    swap_samples(t, g, a, b);
-                }
-                st = cl_artefact_push(found, a < b ? a : b, a < b ? b : a, f, end - f,
-                                      n_d ? dist / (double)n_d : 0.0);
-                if (st) {
-                    st = gelos_diag_set(d, st, "", 0, 0, -1, "out of memory");
-                    goto done;
-                }
-                f = end;
-            }
+            if (!dup && (st = swap_pair(t, m, o, s, sb, &w, found)) != GELOS_OK)
+                st = gelos_diag_set(d, st, "", 0, 0, -1, "out of memory");
         }
 done:
     gelos_free(near);
-    gelos_free(x);
-    gelos_free(rec);
-    gelos_free(work);
-    gelos_free(vis);
+    gelos_free(w.x);
+    gelos_free(w.rec);
+    gelos_free(w.work);
+    gelos_free(w.vis);
     return st;
 }

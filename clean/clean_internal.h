@@ -40,8 +40,8 @@ struct gelos_face_model {
  * with vis[slot] != 0: z = (W_V'W_V + s2 L^-1)^-1 W_V'(x_V - mu_V).
  * Writes the reconstruction rec[dim] = mu + W z; when var is not NULL,
  * var[slot] = mean posterior variance of that marker's coordinates
- * (s2 included). `work` holds k*k + 2k doubles. Returns 0, or -1 when the
- * system is singular (no visible sample). */
+ * (s2 included). `work` holds k*k + 2k doubles, k*k + 5k with var.
+ * Returns 0, or -1 when the system is singular (no visible sample). */
 int cl_model_posterior(const gelos_face_model *m, const double *x, const uint8_t *vis, double *rec,
                        double *var, double *work);
 /* The same with per-slot weights wv (NULL: all 1) on the visible samples:
@@ -50,6 +50,16 @@ int cl_model_posterior(const gelos_face_model *m, const double *x, const uint8_t
  * Gloersen & Federolf 2016 does for its regression). */
 int cl_model_posterior_w(const gelos_face_model *m, const double *x, const uint8_t *vis,
                          const double *wv, double *rec, double *var, double *work);
+/* cl_model_posterior_w without the variances, the factor of A left in
+ * work[0..k*k) (k*k + 2k doubles). With reuse != 0 the factor is taken
+ * from work as the call before left it, which must have succeeded with the
+ * same vis and wv (A depends on nothing else): the frames of one gap share
+ * it. The same bits as without. */
+int cl_model_posterior_r(const gelos_face_model *m, const double *x, const uint8_t *vis,
+                         const double *wv, int reuse, double *rec, double *work);
+/* After a successful cl_model_posterior_r: the variance var[s] of
+ * cl_model_posterior_w for slot s alone (work holds k*k + 5k doubles). */
+double cl_model_slot_var(const gelos_face_model *m, size_t s, double *work);
 /* Weights of the visible slots for the slots with miss[s] != 0: exp(-d^2 /
  * (2 local_h^2)), d the distance in the mean face to the nearest missing
  * slot, at least `floor`. */

@@ -243,9 +243,11 @@ typedef struct fill_ctx {
     const gelos_face_model *m;
     cl_donor_cache *cache;
     gelos_fill_method method;
-    double *work;           /* k*k + 2k + dim */
+    double *work;           /* k*k + 5k + dim */
     double *xm, *rec, *var; /* [dim], [dim], [n_mod] */
     uint8_t *vis;           /* [n_mod] */
+    uint8_t *vis_prev;      /* [n_mod], in vis's block: the set work's factor is of */
+    uint8_t *var_ok;        /* [n_mod], in vis's block: var[s] is of that factor */
     uint8_t *miss;          /* [n_mod] */
     double *wv;             /* [n_mod] */
 } fill_ctx;
@@ -280,6 +282,7 @@ static int border_error(fill_ctx *c, size_t s, size_t g, long dir, double err[3]
     size_t mk = c->m->mod[s], q, k, got = 0;
     uint8_t gap_vis[1024];
     long f;
+    int have = 0;
     err[0] = err[1] = err[2] = 0;
     if (c->m->n_mod > sizeof gap_vis)
         return 0;
@@ -288,14 +291,22 @@ static int border_error(fill_ctx *c, size_t s, size_t g, long dir, double err[3]
     gap_vis[s] = 0;
     for (q = 1, f = (long)g + dir; q <= FILL_BORDER && f >= 0 && (size_t)f < t->n_frames;
          q++, f += dir) {
+        int same;
         if (!t->mask[cl_idx(t, (size_t)f, mk)])
             break;
         if (frame_vis(c, (size_t)f, gap_vis, c->vis, c->xm) == 0)
             break;
-        for (k = 0; k < c->m->n_mod; k++)
-            c->miss[k] = !c->vis[k];
-        cl_model_weights(c->m, c->miss, FILL_W_FLOOR, c->wv);
-        if (cl_model_posterior_w(c->m, c->xm, c->vis, c->wv, c->rec, NULL, c->work))
+        /* frames with the visible set of the one before share its weights
+         * and factor (a failed one ended the loop) */
+        same = have && memcmp(c->vis, c->vis_prev, c->m->n_mod) == 0;
+        if (!same) {
+            for (k = 0; k < c->m->n_mod; k++)
+                c->miss[k] = !c->vis[k];
+            cl_model_weights(c->m, c->miss, FILL_W_FLOOR, c->wv);
+            memcpy(c->vis_prev, c->vis, c->m->n_mod);
+            have = 1;
+        }
+        if (cl_model_posterior_r(c->m, c->xm, c->vis, c->wv, same, c->rec, c->work))
             break;
         for (k = 0; k < 3; k++)
             err[k] += gelos_take_xyz(t, (size_t)f, mk)[k] - c->rec[s * 3 + k];
@@ -436,33 +447,50 @@ static gelos_status window_samples(const fill_ctx *c, const window *w, const pie
 }
 
 /* The model's estimate (target) and its weight (tw) of every unknown
- * sample, given the markers visible in its frame. */
+ * sample, given the markers visible in its frame. Frames in a row with the
+ * same visible set (a gap's) share the weights, the factor of the
+ * posterior and the variances, each computed once and only for the slots
+ * with unknowns. */
 static void window_model_targets(fill_ctx *c, const window *w, window_data *wd)
 {
     const gelos_face_model *m = c->m;
     size_t f, i, s, L = wd->L;
+    int have = 0, rc = 0;
     for (f = w->w0; f < w->w1; f++) {
-        int any = 0;
+        int any = 0, same;
         for (i = 0; i < w->n_unk_mk; i++)
             any |= wd->state[(f - w->f0) * L + i] == CS_UNKNOWN;
         if (!any)
             continue;
         frame_vis(c, f, NULL, c->vis, c->xm);
-        for (s = 0; s < m->n_mod; s++)
-            c->miss[s] = !c->vis[s];
-        cl_model_weights(m, c->miss, FILL_W_FLOOR, c->wv);
-        if (cl_model_posterior_w(m, c->xm, c->vis, c->wv, c->rec, c->var, c->work)) {
+        same = have && memcmp(c->vis, c->vis_prev, m->n_mod) == 0;
+        if (!same) {
+            for (s = 0; s < m->n_mod; s++)
+                c->miss[s] = !c->vis[s];
+            cl_model_weights(m, c->miss, FILL_W_FLOOR, c->wv);
+            memcpy(c->vis_prev, c->vis, m->n_mod);
+            memset(c->var_ok, 0, m->n_mod);
+            have = 1;
+        }
+        if (!same || !rc)
+            rc = cl_model_posterior_r(m, c->xm, c->vis, c->wv, same, c->rec, c->work);
+        if (rc) {
             /* nothing visible: the mean face (cannot happen after the
              * face-lost cut, kept for safety) */
             memcpy(c->rec, m->mean, m->dim * sizeof *c->rec);
             for (s = 0; s < m->n_mod; s++)
                 c->var[s] = 1e6;
+            memset(c->var_ok, 1, m->n_mod);
         }
         for (i = 0; i < w->n_unk_mk; i++) {
             size_t sl;
             if (wd->state[(f - w->f0) * L + i] != CS_UNKNOWN)
                 continue;
             sl = (size_t)m->slot[w->loc[i]];
+            if (!c->var_ok[sl]) {
+                c->var[sl] = cl_model_slot_var(m, sl, c->work);
+                c->var_ok[sl] = 1;
+            }
             memcpy(wd->target + ((f - w->f0) * L + i) * 3, c->rec + sl * 3, 3 * sizeof *wd->target);
             wd->tw[(f - w->f0) * L + i] = c->o->w_model / sqrt(c->var[sl]);
         }
@@ -1094,12 +1122,14 @@ static gelos_status fill_ctx_open(fill_ctx *c, gelos_take *t, const gelos_clean_
     c->m = model;
     c->cache = cache;
     c->method = method;
-    c->work = gelos_mallocarray(model->rank * model->rank + 2 * model->rank + model->dim + 4,
+    c->work = gelos_mallocarray(model->rank * model->rank + 5 * model->rank + model->dim + 4,
                                 sizeof *c->work);
     c->xm = gelos_mallocarray(model->dim, sizeof *c->xm);
     c->rec = gelos_mallocarray(model->dim, sizeof *c->rec);
     c->var = gelos_mallocarray(model->n_mod, sizeof *c->var);
-    c->vis = gelos_mallocarray(model->n_mod, 1);
+    c->vis = gelos_mallocarray(model->n_mod, 3);
+    c->vis_prev = c->vis ? c->vis + model->n_mod : NULL;
+    c->var_ok = c->vis ? c->vis + 2 * model->n_mod : NULL;
     c->miss = gelos_mallocarray(model->n_mod, 1);
     c->wv = gelos_mallocarray(model->n_mod, sizeof *c->wv);
     if (!c->work || !c->xm || !c->rec || !c->var || !c->vis || !c->miss || !c->wv)

@@ -48,9 +48,11 @@ size_t gelos_face_model_frames(const gelos_face_model *m)
     return m ? m->n_frames : 0;
 }
 
-/* A = W_V'W_V + s2 L^-1 factored into work[0..k*k), z into work[k*k..). */
+/* A = W_V'W_V + s2 L^-1 factored into work[0..k*k), z into work[k*k..).
+ * With `reuse`, work already holds the factor of A for this vis and wv
+ * (a call before succeeded with them): only z is made. */
 static int posterior_z(const gelos_face_model *m, const double *x, const uint8_t *vis,
-                       const double *wv, double *work)
+                       const double *wv, int reuse, double *work)
 {
     size_t k = m->rank, s, c, i, j, n_vis = 0;
     double *a = work, *z = work + k * k;
@@ -58,7 +60,7 @@ static int posterior_z(const gelos_face_model *m, const double *x, const uint8_t
     memset(z, 0, k * sizeof *z);
     for (s = 0; s < m->n_mod; s++)
         n_vis += vis[s] != 0;
-    all = n_vis == m->n_mod && !wv;
+    all = (n_vis == m->n_mod && !wv) || reuse;
     if (!all)
         memset(a, 0, k * k * sizeof *a);
     for (s = 0; s < m->n_mod; s++) {
@@ -80,18 +82,22 @@ static int posterior_z(const gelos_face_model *m, const double *x, const uint8_t
         return -1;
     if (n_vis == m->n_mod) {
         /* every marker visible: W'W = I, so A is diagonal */
-        memset(a, 0, k * k * sizeof *a);
+        if (!reuse)
+            memset(a, 0, k * k * sizeof *a);
         for (i = 0; i < k; i++) {
             double aii = 1.0 + m->sigma2 / m->lam[i];
-            a[i * k + i] = sqrt(aii);
+            if (!reuse)
+                a[i * k + i] = sqrt(aii);
             z[i] /= aii;
         }
         return 0;
     }
-    for (i = 0; i < k; i++)
-        a[i * k + i] += m->sigma2 / m->lam[i];
-    if (gelos_la_cholesky(a, k, a))
-        return -1;
+    if (!reuse) {
+        for (i = 0; i < k; i++)
+            a[i * k + i] += m->sigma2 / m->lam[i];
+        if (gelos_la_cholesky(a, k, a))
+            return -1;
+    }
     gelos_la_chol_solve(a, k, z);
     return 0;
 }
@@ -124,19 +130,16 @@ void cl_model_weights(const gelos_face_model *m, const uint8_t *miss, double flo
     }
 }
 
-int cl_model_posterior_w(const gelos_face_model *m, const double *x, const uint8_t *vis,
-                         const double *wv, double *rec, double *var, double *work)
+int cl_model_posterior_r(const gelos_face_model *m, const double *x, const uint8_t *vis,
+                         const double *wv, int reuse, double *rec, double *work)
 {
-    size_t k = m->rank, d, s, c, i;
-    double *a = work, *z = work + k * k, *y = work + k * k + k;
+    size_t k = m->rank, d, i;
+    double *z = work + k * k;
     if (k == 0) {
         memcpy(rec, m->mean, m->dim * sizeof *rec);
-        if (var)
-            for (s = 0; s < m->n_mod; s++)
-                var[s] = m->sigma2;
         return 0;
     }
-    if (posterior_z(m, x, vis, wv, work))
+    if (posterior_z(m, x, vis, wv, reuse, work))
         return -1;
     for (d = 0; d < m->dim; d++) {
         const double *wr = m->w + d * k;
@@ -145,21 +148,38 @@ int cl_model_posterior_w(const gelos_face_model *m, const double *x, const uint8
             v += wr[i] * z[i];
         rec[d] = v;
     }
-    if (var) {
-        for (s = 0; s < m->n_mod; s++) {
-            double acc = 0;
-            for (c = 0; c < 3; c++) {
-                const double *wr = m->w + (s * 3 + c) * k;
-                double q = 0;
-                memcpy(y, wr, k * sizeof *y);
-                gelos_la_chol_solve(a, k, y);
-                for (i = 0; i < k; i++)
-                    q += wr[i] * y[i];
-                acc += m->sigma2 * (1.0 + q);
-            }
-            var[s] = acc / 3.0;
-        }
+    return 0;
+}
+
+double cl_model_slot_var(const gelos_face_model *m, size_t s, double *work)
+{
+    size_t k = m->rank, c, i;
+    double acc = 0, *y = work + k * k + 2 * k;
+    if (k == 0)
+        return m->sigma2;
+    /* the slot's three rows of W through A^-1 together: the same bits as
+     * one after the other */
+    memcpy(y, m->w + s * 3 * k, 3 * k * sizeof *y);
+    gelos_la_chol_solve3(work, k, y);
+    for (c = 0; c < 3; c++) {
+        const double *wr = m->w + (s * 3 + c) * k;
+        double q = 0;
+        for (i = 0; i < k; i++)
+            q += wr[i] * y[c * k + i];
+        acc += m->sigma2 * (1.0 + q);
     }
+    return acc / 3.0;
+}
+
+int cl_model_posterior_w(const gelos_face_model *m, const double *x, const uint8_t *vis,
+                         const double *wv, double *rec, double *var, double *work)
+{
+    size_t s;
+    if (cl_model_posterior_r(m, x, vis, wv, 0, rec, work))
+        return -1;
+    if (var)
+        for (s = 0; s < m->n_mod; s++)
+            var[s] = cl_model_slot_var(m, s, work);
     return 0;
 }
 
