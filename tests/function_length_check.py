@@ -36,6 +36,7 @@ cli/cmd_segment.c cli/cmd_synth.c cli/cmd_train.c cli/main.c cli/pipeline.c cli/
 cli/train_mpi.c
 corpus/frames.c
 segment/gmm.c
+clean/artefacts.c
 """.split()
 
 SOURCE_FOLDERS = ("core", "numeric", "io", "corpus", "ingest", "clean", "segment", "annotate",
