@@ -270,132 +270,178 @@ static gelos_status x_err(xml *x, unsigned long line, unsigned long col, const c
     return gelos_diag_set(x->d, GELOS_ERR_FORMAT, x->name, line, col, -1, "%s", msg);
 }
 
+static void x_skip_space(xml *x)
+{
+    while (x->p < x->end && x_space(*x->p))
+        x_adv(x, 1);
+}
+
+/* The name at x->p (possibly empty), consumed. */
+static gelos_span x_name(xml *x)
+{
+    const char *q = x->p;
+    while (x->p < x->end && x_namechar(*x->p))
+        x_adv(x, 1);
+    return gelos_span_make(q, (size_t)(x->p - q));
+}
+
+/* Where x->p stands, 1-based, for a message about the byte there. */
+static unsigned long x_col(const xml *x)
+{
+    return (unsigned long)(x->p - x->line_start) + 1;
+}
+
+/* Skip the processing instruction ("<?...?>"), comment ("<!--...-->") or
+ * declaration ("<!...>", brackets nested as in a DOCTYPE's internal subset)
+ * at x->p; ev says where it started. GELOS_ERR_FORMAT when it is not closed. */
+static gelos_status x_skip_markup(xml *x, const xev *ev)
+{
+    int depth = 0;
+    if (x_starts(x, "<?"))
+        return x_skip_past(x, "?>")
+                   ? GELOS_OK
+                   : x_err(x, ev->line, ev->col, "processing instruction not closed");
+    if (x_starts(x, "<!--"))
+        return x_skip_past(x, "-->") ? GELOS_OK : x_err(x, ev->line, ev->col, "comment not closed");
+    while (x->p < x->end && !(*x->p == '>' && depth == 0)) {
+        if (*x->p == '[')
+            depth++;
+        else if (*x->p == ']')
+            depth--;
+        x_adv(x, 1);
+    }
+    if (x->p >= x->end)
+        return x_err(x, ev->line, ev->col, "declaration not closed");
+    x_adv(x, 1);
+    return GELOS_OK;
+}
+
+/* Character data up to the next '<' or the end: an X_TEXT event. */
+static gelos_status x_text(xml *x, xev *ev)
+{
+    const char *q = x->p;
+    while (x->p < x->end && *x->p != '<')
+        x_adv(x, 1);
+    ev->kind = X_TEXT;
+    ev->text = gelos_span_make(q, (size_t)(x->p - q));
+    return GELOS_OK;
+}
+
+/* "<![CDATA[...]]>" at x->p: an X_CDATA event of what stands inside. */
+static gelos_status x_cdata(xml *x, xev *ev)
+{
+    const char *q;
+    x_adv(x, 9);
+    q = x->p;
+    if (!x_skip_past(x, "]]>"))
+        return x_err(x, ev->line, ev->col, "CDATA section not closed");
+    ev->kind = X_CDATA;
+    ev->text = gelos_span_make(q, (size_t)(x->p - 3 - q));
+    return GELOS_OK;
+}
+
+/* An end tag, x->p at the '/' after its '<': an X_END event. */
+static gelos_status x_end_tag(xml *x, xev *ev)
+{
+    x_adv(x, 1);
+    ev->name = x_name(x);
+    x_skip_space(x);
+    if (ev->name.n == 0 || x->p >= x->end || *x->p != '>')
+        return x_err(x, ev->line, ev->col, "malformed end tag");
+    x_adv(x, 1);
+    ev->kind = X_END;
+    return GELOS_OK;
+}
+
+/* One name="value" (or name='value') of a start tag at x->p into *a, the
+ * value raw. GELOS_ERR_FORMAT, at the byte, when it is not of that form. */
+static gelos_status x_read_attr(xml *x, xattr *a)
+{
+    const char *q;
+    char quote;
+    a->name = x_name(x);
+    x_skip_space(x);
+    if (a->name.n == 0 || x->p >= x->end || *x->p != '=')
+        return x_err(x, x->line, x_col(x), "expected name=\"value\" in a start tag");
+    x_adv(x, 1);
+    x_skip_space(x);
+    if (x->p >= x->end || (*x->p != '"' && *x->p != '\''))
+        return x_err(x, x->line, x_col(x), "expected a quoted attribute value");
+    quote = *x->p;
+    x_adv(x, 1);
+    q = x->p;
+    while (x->p < x->end && *x->p != quote && *x->p != '<')
+        x_adv(x, 1);
+    if (x->p >= x->end || *x->p != quote)
+        return x_err(x, x->line, x_col(x), "attribute value not closed");
+    a->value = gelos_span_make(q, (size_t)(x->p - q));
+    x_adv(x, 1);
+    return GELOS_OK;
+}
+
+/* A start tag, x->p just after its '<': its name and attributes, ended by
+ * '>' or "/>" (ev->empty): an X_START event. GELOS_ERR_TRUNCATED when the
+ * file ends inside it, GELOS_ERR_FORMAT for what is malformed in it or for
+ * more than EAF_MAX_ATTR attributes. */
+static gelos_status x_start_tag(xml *x, xev *ev)
+{
+    gelos_status st;
+    ev->name = x_name(x);
+    if (ev->name.n == 0)
+        return x_err(x, ev->line, ev->col, "expected an element name after '<'");
+    for (;;) {
+        xattr a;
+        x_skip_space(x);
+        if (x->p >= x->end)
+            return gelos_diag_set(x->d, GELOS_ERR_TRUNCATED, x->name, ev->line, ev->col, -1,
+                                  "start tag not closed before the end of the file");
+        if (*x->p == '>') {
+            x_adv(x, 1);
+            break;
+        }
+        if (x_starts(x, "/>")) {
+            x_adv(x, 2);
+            ev->empty = 1;
+            break;
+        }
+        if ((st = x_read_attr(x, &a)) != GELOS_OK)
+            return st;
+        if (ev->n_attr == EAF_MAX_ATTR)
+            return x_err(x, ev->line, ev->col, "more than 32 attributes in one element");
+        ev->attr[ev->n_attr++] = a;
+    }
+    ev->kind = X_START;
+    return GELOS_OK;
+}
+
+/* The next event of the document into *ev (X_EOF at its end), processing
+ * instructions, comments and declarations skipped; ev's spans point into
+ * the input. */
 static gelos_status x_next(xml *x, xev *ev)
 {
     for (;;) {
+        gelos_status st;
         ev->line = x->line;
-        ev->col = (unsigned long)(x->p - x->line_start) + 1;
+        ev->col = x_col(x);
         ev->empty = 0;
         ev->n_attr = 0;
         if (x->p >= x->end) {
             ev->kind = X_EOF;
             return GELOS_OK;
         }
-        if (*x->p != '<') {
-            const char *q = x->p;
-            while (x->p < x->end && *x->p != '<')
-                x_adv(x, 1);
-            ev->kind = X_TEXT;
-            ev->text = gelos_span_make(q, (size_t)(x->p - q));
-            return GELOS_OK;
-        }
-        if (x_starts(x, "<?")) {
-            if (!x_skip_past(x, "?>"))
-                return x_err(x, ev->line, ev->col, "processing instruction not closed");
-            continue;
-        }
-        if (x_starts(x, "<!--")) {
-            if (!x_skip_past(x, "-->"))
-                return x_err(x, ev->line, ev->col, "comment not closed");
-            continue;
-        }
-        if (x_starts(x, "<![CDATA[")) {
-            const char *q;
-            x_adv(x, 9);
-            q = x->p;
-            if (!x_skip_past(x, "]]>"))
-                return x_err(x, ev->line, ev->col, "CDATA section not closed");
-            ev->kind = X_CDATA;
-            ev->text = gelos_span_make(q, (size_t)(x->p - 3 - q));
-            return GELOS_OK;
-        }
-        if (x_starts(x, "<!")) {
-            int depth = 0;
-            while (x->p < x->end && !(*x->p == '>' && depth == 0)) {
-                if (*x->p == '[')
-                    depth++;
-                else if (*x->p == ']')
-                    depth--;
-                x_adv(x, 1);
-            }
-            if (x->p >= x->end)
-                return x_err(x, ev->line, ev->col, "declaration not closed");
-            x_adv(x, 1);
+        if (*x->p != '<')
+            return x_text(x, ev);
+        if (x_starts(x, "<![CDATA["))
+            return x_cdata(x, ev);
+        if (x_starts(x, "<?") || x_starts(x, "<!")) {
+            if ((st = x_skip_markup(x, ev)) != GELOS_OK)
+                return st;
             continue;
         }
         x_adv(x, 1);
-        if (x->p < x->end && *x->p == '/') {
-            const char *q;
-            x_adv(x, 1);
-            q = x->p;
-            while (x->p < x->end && x_namechar(*x->p))
-                x_adv(x, 1);
-            ev->name = gelos_span_make(q, (size_t)(x->p - q));
-            while (x->p < x->end && x_space(*x->p))
-                x_adv(x, 1);
-            if (ev->name.n == 0 || x->p >= x->end || *x->p != '>')
-                return x_err(x, ev->line, ev->col, "malformed end tag");
-            x_adv(x, 1);
-            ev->kind = X_END;
-            return GELOS_OK;
-        }
-        {
-            const char *q = x->p;
-            while (x->p < x->end && x_namechar(*x->p))
-                x_adv(x, 1);
-            ev->name = gelos_span_make(q, (size_t)(x->p - q));
-            if (ev->name.n == 0)
-                return x_err(x, ev->line, ev->col, "expected an element name after '<'");
-        }
-        for (;;) {
-            const char *q;
-            char quote;
-            xattr a;
-            while (x->p < x->end && x_space(*x->p))
-                x_adv(x, 1);
-            if (x->p >= x->end)
-                return gelos_diag_set(x->d, GELOS_ERR_TRUNCATED, x->name, ev->line, ev->col, -1,
-                                      "start tag not closed before the end of the file");
-            if (*x->p == '>') {
-                x_adv(x, 1);
-                break;
-            }
-            if (x_starts(x, "/>")) {
-                x_adv(x, 2);
-                ev->empty = 1;
-                break;
-            }
-            q = x->p;
-            while (x->p < x->end && x_namechar(*x->p))
-                x_adv(x, 1);
-            a.name = gelos_span_make(q, (size_t)(x->p - q));
-            while (x->p < x->end && x_space(*x->p))
-                x_adv(x, 1);
-            if (a.name.n == 0 || x->p >= x->end || *x->p != '=')
-                return x_err(x, x->line, (unsigned long)(x->p - x->line_start) + 1,
-                             "expected name=\"value\" in a start tag");
-            x_adv(x, 1);
-            while (x->p < x->end && x_space(*x->p))
-                x_adv(x, 1);
-            if (x->p >= x->end || (*x->p != '"' && *x->p != '\''))
-                return x_err(x, x->line, (unsigned long)(x->p - x->line_start) + 1,
-                             "expected a quoted attribute value");
-            quote = *x->p;
-            x_adv(x, 1);
-            q = x->p;
-            while (x->p < x->end && *x->p != quote && *x->p != '<')
-                x_adv(x, 1);
-            if (x->p >= x->end || *x->p != quote)
-                return x_err(x, x->line, (unsigned long)(x->p - x->line_start) + 1,
-                             "attribute value not closed");
-            a.value = gelos_span_make(q, (size_t)(x->p - q));
-            x_adv(x, 1);
-            if (ev->n_attr == EAF_MAX_ATTR)
-                return x_err(x, ev->line, ev->col, "more than 32 attributes in one element");
-            ev->attr[ev->n_attr++] = a;
-        }
-        ev->kind = X_START;
-        return GELOS_OK;
+        if (x->p < x->end && *x->p == '/')
+            return x_end_tag(x, ev);
+        return x_start_tag(x, ev);
     }
 }
 

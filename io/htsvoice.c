@@ -644,9 +644,169 @@ static gelos_status h_streams(hv *h, unsigned long line, const char *ls, gelos_s
     return GELOS_OK;
 }
 
-static gelos_status h_header(hv *h)
+/* COMMENT:text, cut (with a warning) to what the voice holds. */
+static void h_comment(hv *h, unsigned long line, gelos_span val)
 {
     gelos_voice *v = h->v;
+    if (val.n >= sizeof v->comment) {
+        gelos_diag_warn(h->d, "%s:%lu: COMMENT cut to %zu bytes", h->name, line,
+                        sizeof v->comment - 1);
+        val.n = sizeof v->comment - 1;
+    }
+    memcpy(v->comment, val.p, val.n);
+    v->comment[val.n] = 0;
+}
+
+/* One KEY:value line of [GLOBAL] (ls its start, for columns) into the
+ * voice and h->ns / h->hs. *have_type is set once STREAM_TYPE was read:
+ * NUM_STREAMS must come before it, and it comes once. Unknown keys are
+ * warned of and ignored. */
+static gelos_status h_global_key(hv *h, unsigned long line, const char *ls, gelos_span key,
+                                 gelos_span val, int *have_type)
+{
+    gelos_voice *v = h->v;
+    char shown[64];
+    if (gelos_span_eq(key, "HTS_VOICE_VERSION"))
+        return h_copy(h, line, ls, val, v->format_version, sizeof v->format_version,
+                      "HTS_VOICE_VERSION");
+    if (gelos_span_eq(key, "SAMPLING_FREQUENCY"))
+        return h_size(h, line, ls, val, &v->sampling_frequency, 1, UINT32_MAX,
+                      "SAMPLING_FREQUENCY");
+    if (gelos_span_eq(key, "FRAME_PERIOD"))
+        return h_size(h, line, ls, val, &v->frame_period, 1, UINT32_MAX, "FRAME_PERIOD");
+    if (gelos_span_eq(key, "NUM_STATES"))
+        return h_size(h, line, ls, val, &v->n_states, 1, 1000, "NUM_STATES");
+    if (gelos_span_eq(key, "NUM_STREAMS")) {
+        if (*have_type)
+            return h_err(h, line, ls, ls, GELOS_ERR_FORMAT,
+                         "expected NUM_STREAMS before STREAM_TYPE");
+        return h_size(h, line, ls, val, &h->ns, 1, 64, "NUM_STREAMS");
+    }
+    if (gelos_span_eq(key, "STREAM_TYPE")) {
+        if (*have_type)
+            return h_err(h, line, ls, ls, GELOS_ERR_FORMAT,
+                         "expected one STREAM_TYPE line, found a second");
+        *have_type = 1;
+        return h_streams(h, line, ls, val);
+    }
+    if (gelos_span_eq(key, "FULLCONTEXT_FORMAT"))
+        return h_copy(h, line, ls, val, v->name, sizeof v->name, "FULLCONTEXT_FORMAT");
+    if (gelos_span_eq(key, "GV_OFF_CONTEXT"))
+        return h_gv_off(h, line, ls, val);
+    if (gelos_span_eq(key, "COMMENT"))
+        h_comment(h, line, val);
+    else if (!gelos_span_eq(key, "FULLCONTEXT_VERSION"))
+        gelos_diag_warn(h->d, "%s:%lu: unknown key '%s' in [GLOBAL], ignored", h->name, line,
+                        gelos_span_show(key, shown, sizeof shown));
+    return GELOS_OK;
+}
+
+/* The stream a key of [STREAM] or [POSITION] is for: "KEY[name]" cut to
+ * KEY in *key and the stream in *hs, or in [POSITION] DURATION_PDF and
+ * DURATION_TREE with *hs NULL. 0 (with a warning) for a line to ignore: an
+ * unknown stream or key. */
+static int h_key_stream(hv *h, unsigned long line, int section, gelos_span *key, hstream **hs)
+{
+    const char *br = memchr(key->p, '[', key->n);
+    char shown[64];
+    *hs = NULL;
+    if (br && key->p[key->n - 1] == ']') {
+        gelos_span sub = gelos_span_make(br + 1, key->n - (size_t)(br - key->p) - 2);
+        key->n = (size_t)(br - key->p);
+        *hs = h_stream(h, sub);
+        return *hs != NULL;
+    }
+    if (section == 2 ||
+        !(gelos_span_eq(*key, "DURATION_PDF") || gelos_span_eq(*key, "DURATION_TREE"))) {
+        gelos_diag_warn(h->d, "%s:%lu: unknown key '%s', ignored", h->name, line,
+                        gelos_span_show(*key, shown, sizeof shown));
+        return 0;
+    }
+    return 1;
+}
+
+/* KEY[stream]:value of [STREAM] into hs; unknown keys (and a non-empty
+ * OPTION, which is not kept) are warned of. */
+static gelos_status h_stream_key(hv *h, unsigned long line, const char *ls, hstream *hs,
+                                 gelos_span key, gelos_span val)
+{
+    char shown[64];
+    if (gelos_span_eq(key, "VECTOR_LENGTH"))
+        return h_size(h, line, ls, val, &hs->vector_length, 1, 100000, "VECTOR_LENGTH");
+    if (gelos_span_eq(key, "IS_MSD"))
+        return h_flag(h, line, ls, val, &hs->is_msd, "IS_MSD");
+    if (gelos_span_eq(key, "NUM_WINDOWS"))
+        return h_size(h, line, ls, val, &hs->n_windows, 1, GELOS_VOICE_MAX_WINDOWS, "NUM_WINDOWS");
+    if (gelos_span_eq(key, "USE_GV"))
+        return h_flag(h, line, ls, val, &hs->use_gv, "USE_GV");
+    if (gelos_span_eq(key, "OPTION")) {
+        if (val.n)
+            gelos_diag_warn(h->d, "%s:%lu: OPTION[%s]:%s is not kept", h->name, line, hs->name,
+                            gelos_span_show(val, shown, sizeof shown));
+    } else
+        gelos_diag_warn(h->d, "%s:%lu: unknown key '%s' in [STREAM], ignored", h->name, line,
+                        gelos_span_show(key, shown, sizeof shown));
+    return GELOS_OK;
+}
+
+/* STREAM_WIN[stream]:a-b,c-d,...: NUM_WINDOWS[stream] byte ranges. */
+static gelos_status h_stream_win(hv *h, unsigned long line, const char *ls, hstream *hs,
+                                 gelos_span val)
+{
+    gelos_cursor c;
+    size_t k;
+    gelos_status st = GELOS_OK;
+    if (!hs->n_windows)
+        return h_err(h, line, ls, ls, GELOS_ERR_FORMAT,
+                     "expected NUM_WINDOWS[%s] in [STREAM] before STREAM_WIN[%s]", hs->name,
+                     hs->name);
+    gelos_cursor_init(&c, val.p, val.n);
+    for (k = 0; k < hs->n_windows && !st; k++) {
+        gelos_span w;
+        gelos_cursor_until(&c, &w, ',');
+        if (k + 1 < hs->n_windows && gelos_cursor_char(&c, ','))
+            return h_err(h, line, ls, c.p, GELOS_ERR_FORMAT,
+                         "expected %zu window ranges (NUM_WINDOWS[%s]), found %zu", hs->n_windows,
+                         hs->name, k + 1);
+        st = h_range(h, line, ls, w, &hs->win[k], "STREAM_WIN");
+    }
+    if (!st && !gelos_cursor_eof(&c))
+        return h_err(h, line, ls, c.p, GELOS_ERR_FORMAT,
+                     "expected %zu window ranges (NUM_WINDOWS[%s]), found more", hs->n_windows,
+                     hs->name);
+    return st;
+}
+
+/* A byte range of [POSITION]: KEY[stream]:a-b into hs, or with hs NULL
+ * DURATION_PDF / DURATION_TREE; unknown keys are warned of. */
+static gelos_status h_position_key(hv *h, unsigned long line, const char *ls, hstream *hs,
+                                   gelos_span key, gelos_span val)
+{
+    char shown[64];
+    if (!hs)
+        return h_range(h, line, ls, val,
+                       gelos_span_eq(key, "DURATION_PDF") ? &h->dur_pdf : &h->dur_tree,
+                       gelos_span_eq(key, "DURATION_PDF") ? "DURATION_PDF" : "DURATION_TREE");
+    if (gelos_span_eq(key, "STREAM_WIN"))
+        return h_stream_win(h, line, ls, hs, val);
+    if (gelos_span_eq(key, "STREAM_PDF"))
+        return h_range(h, line, ls, val, &hs->pdf, "STREAM_PDF");
+    if (gelos_span_eq(key, "STREAM_TREE"))
+        return h_range(h, line, ls, val, &hs->tree, "STREAM_TREE");
+    if (gelos_span_eq(key, "GV_PDF"))
+        return h_range(h, line, ls, val, &hs->gv_pdf, "GV_PDF");
+    if (gelos_span_eq(key, "GV_TREE"))
+        return h_range(h, line, ls, val, &hs->gv_tree, "GV_TREE");
+    gelos_diag_warn(h->d, "%s:%lu: unknown key '%s' in [POSITION], ignored", h->name, line,
+                    gelos_span_show(key, shown, sizeof shown));
+    return GELOS_OK;
+}
+
+/* The header: [GLOBAL], [STREAM] and [POSITION] line by line, each
+ * KEY:value handed to its section's stage, up to [DATA] (h->data0 set to
+ * the byte after its line). */
+static gelos_status h_header(hv *h)
+{
     gelos_cursor all;
     unsigned long line = 0;
     int section = 0; /* 1 GLOBAL, 2 STREAM, 3 POSITION */
@@ -656,8 +816,8 @@ static gelos_status h_header(hv *h)
 
     gelos_cursor_init(&all, (const char *)h->p, h->size);
     for (;;) {
-        gelos_span l, key, val, sub;
-        const char *colon, *br;
+        gelos_span l, key, val;
+        const char *colon;
         hstream *hs = NULL;
         if (gelos_cursor_line(&all, &l) != GELOS_TEXT_OK)
             return gelos_diag_set(h->d, GELOS_ERR_TRUNCATED, h->name, line + 1, 1, -1,
@@ -698,114 +858,14 @@ static gelos_status h_header(hv *h)
                          gelos_span_show(l, shown, sizeof shown));
         key = gelos_span_make(l.p, (size_t)(colon - l.p));
         val = gelos_span_make(colon + 1, l.n - key.n - 1);
-        if (section == 1) {
-            if (gelos_span_eq(key, "HTS_VOICE_VERSION"))
-                st = h_copy(h, line, l.p, val, v->format_version, sizeof v->format_version,
-                            "HTS_VOICE_VERSION");
-            else if (gelos_span_eq(key, "SAMPLING_FREQUENCY"))
-                st = h_size(h, line, l.p, val, &v->sampling_frequency, 1, UINT32_MAX,
-                            "SAMPLING_FREQUENCY");
-            else if (gelos_span_eq(key, "FRAME_PERIOD"))
-                st = h_size(h, line, l.p, val, &v->frame_period, 1, UINT32_MAX, "FRAME_PERIOD");
-            else if (gelos_span_eq(key, "NUM_STATES"))
-                st = h_size(h, line, l.p, val, &v->n_states, 1, 1000, "NUM_STATES");
-            else if (gelos_span_eq(key, "NUM_STREAMS")) {
-                if (have_type)
-                    return h_err(h, line, l.p, l.p, GELOS_ERR_FORMAT,
-                                 "expected NUM_STREAMS before STREAM_TYPE");
-                st = h_size(h, line, l.p, val, &h->ns, 1, 64, "NUM_STREAMS");
-            } else if (gelos_span_eq(key, "STREAM_TYPE")) {
-                if (have_type)
-                    return h_err(h, line, l.p, l.p, GELOS_ERR_FORMAT,
-                                 "expected one STREAM_TYPE line, found a second");
-                st = h_streams(h, line, l.p, val);
-                have_type = 1;
-            } else if (gelos_span_eq(key, "FULLCONTEXT_FORMAT"))
-                st = h_copy(h, line, l.p, val, v->name, sizeof v->name, "FULLCONTEXT_FORMAT");
-            else if (gelos_span_eq(key, "GV_OFF_CONTEXT"))
-                st = h_gv_off(h, line, l.p, val);
-            else if (gelos_span_eq(key, "COMMENT")) {
-                if (val.n >= sizeof v->comment) {
-                    gelos_diag_warn(h->d, "%s:%lu: COMMENT cut to %zu bytes", h->name, line,
-                                    sizeof v->comment - 1);
-                    val.n = sizeof v->comment - 1;
-                }
-                memcpy(v->comment, val.p, val.n);
-                v->comment[val.n] = 0;
-            } else if (!gelos_span_eq(key, "FULLCONTEXT_VERSION"))
-                gelos_diag_warn(h->d, "%s:%lu: unknown key '%s' in [GLOBAL], ignored", h->name,
-                                line, gelos_span_show(key, shown, sizeof shown));
-            if (st)
-                return st;
+        if (section == 1)
+            st = h_global_key(h, line, l.p, key, val, &have_type);
+        else if (!h_key_stream(h, line, section, &key, &hs))
             continue;
-        }
-        /* KEY[stream]:value or, in [POSITION], DURATION_*:value */
-        br = memchr(key.p, '[', key.n);
-        if (br && key.p[key.n - 1] == ']') {
-            sub = gelos_span_make(br + 1, key.n - (size_t)(br - key.p) - 2);
-            key.n = (size_t)(br - key.p);
-            hs = h_stream(h, sub);
-            if (!hs)
-                continue;
-        } else if (section == 2 ||
-                   !(gelos_span_eq(key, "DURATION_PDF") || gelos_span_eq(key, "DURATION_TREE"))) {
-            gelos_diag_warn(h->d, "%s:%lu: unknown key '%s', ignored", h->name, line,
-                            gelos_span_show(key, shown, sizeof shown));
-            continue;
-        }
-        if (section == 2) {
-            if (gelos_span_eq(key, "VECTOR_LENGTH"))
-                st = h_size(h, line, l.p, val, &hs->vector_length, 1, 100000, "VECTOR_LENGTH");
-            else if (gelos_span_eq(key, "IS_MSD"))
-                st = h_flag(h, line, l.p, val, &hs->is_msd, "IS_MSD");
-            else if (gelos_span_eq(key, "NUM_WINDOWS"))
-                st = h_size(h, line, l.p, val, &hs->n_windows, 1, GELOS_VOICE_MAX_WINDOWS,
-                            "NUM_WINDOWS");
-            else if (gelos_span_eq(key, "USE_GV"))
-                st = h_flag(h, line, l.p, val, &hs->use_gv, "USE_GV");
-            else if (gelos_span_eq(key, "OPTION")) {
-                if (val.n)
-                    gelos_diag_warn(h->d, "%s:%lu: OPTION[%s]:%s is not kept", h->name, line,
-                                    hs->name, gelos_span_show(val, shown, sizeof shown));
-            } else
-                gelos_diag_warn(h->d, "%s:%lu: unknown key '%s' in [STREAM], ignored", h->name,
-                                line, gelos_span_show(key, shown, sizeof shown));
-        } else if (!hs) {
-            st = h_range(h, line, l.p, val,
-                         gelos_span_eq(key, "DURATION_PDF") ? &h->dur_pdf : &h->dur_tree,
-                         gelos_span_eq(key, "DURATION_PDF") ? "DURATION_PDF" : "DURATION_TREE");
-        } else if (gelos_span_eq(key, "STREAM_WIN")) {
-            gelos_cursor c;
-            size_t k;
-            if (!hs->n_windows)
-                return h_err(h, line, l.p, l.p, GELOS_ERR_FORMAT,
-                             "expected NUM_WINDOWS[%s] in [STREAM] before STREAM_WIN[%s]", hs->name,
-                             hs->name);
-            gelos_cursor_init(&c, val.p, val.n);
-            for (k = 0; k < hs->n_windows && !st; k++) {
-                gelos_span w;
-                gelos_cursor_until(&c, &w, ',');
-                if (k + 1 < hs->n_windows && gelos_cursor_char(&c, ','))
-                    return h_err(h, line, l.p, c.p, GELOS_ERR_FORMAT,
-                                 "expected %zu window ranges (NUM_WINDOWS[%s]), found %zu",
-                                 hs->n_windows, hs->name, k + 1);
-                st = h_range(h, line, l.p, w, &hs->win[k], "STREAM_WIN");
-            }
-            if (!st && !gelos_cursor_eof(&c))
-                return h_err(h, line, l.p, c.p, GELOS_ERR_FORMAT,
-                             "expected %zu window ranges (NUM_WINDOWS[%s]), found more",
-                             hs->n_windows, hs->name);
-        } else if (gelos_span_eq(key, "STREAM_PDF"))
-            st = h_range(h, line, l.p, val, &hs->pdf, "STREAM_PDF");
-        else if (gelos_span_eq(key, "STREAM_TREE"))
-            st = h_range(h, line, l.p, val, &hs->tree, "STREAM_TREE");
-        else if (gelos_span_eq(key, "GV_PDF"))
-            st = h_range(h, line, l.p, val, &hs->gv_pdf, "GV_PDF");
-        else if (gelos_span_eq(key, "GV_TREE"))
-            st = h_range(h, line, l.p, val, &hs->gv_tree, "GV_TREE");
+        else if (section == 2)
+            st = h_stream_key(h, line, l.p, hs, key, val);
         else
-            gelos_diag_warn(h->d, "%s:%lu: unknown key '%s' in [POSITION], ignored", h->name, line,
-                            gelos_span_show(key, shown, sizeof shown));
+            st = h_position_key(h, line, l.p, hs, key, val);
         if (st)
             return st;
     }
@@ -1301,6 +1361,104 @@ static double get_f32(const unsigned char *p)
     return f;
 }
 
+/* The tree text of a model, when its range is set: *rt gets *n_rt trees,
+ * none (a text without trees) or one per state; the caller frees them
+ * (rtrees_free) on success and failure alike. */
+static gelos_status h_model_trees(hv *h, const hrange *tree_r, const char *what_tree,
+                                  const char *stream, size_t n_states, rtree **rt, size_t *n_rt)
+{
+    blob tb;
+    size_t i, k;
+    gelos_status st;
+    if (!tree_r->set)
+        return GELOS_OK;
+    if ((st = h_blob(h, tree_r, what_tree, stream, &tb)) ||
+        (st = t_trees(h, &tb, n_states, rt, n_rt)))
+        return st;
+    if (*n_rt && *n_rt != n_states) {
+        for (k = 2; k < n_states + 2; k++) {
+            for (i = 0; i < *n_rt && (*rt)[i].state != k; i++)
+                ;
+            if (i == *n_rt)
+                break;
+        }
+        return b_err(h, &tb, tb.n - 1, GELOS_ERR_FORMAT, "no tree for state %zu", k);
+    }
+    return GELOS_OK;
+}
+
+/* The pdf blob's leading uint32 leaf counts, one per tree (ntree), into
+ * counts[ntree]: each at least 1 and at least the largest leaf of its tree
+ * (rt, n_rt; none when n_rt is 0), all their pdfs of `size` float32 within
+ * the blob. Bytes after the last pdf are warned of. */
+static gelos_status h_leaf_counts(hv *h, const blob *pb, const rtree *rt, size_t n_rt, size_t ntree,
+                                  size_t size, uint32_t *counts)
+{
+    size_t i, need;
+    if (pb->n < 4 * ntree)
+        return b_err(h, pb, pb->n - 1, GELOS_ERR_TRUNCATED,
+                     "expected %zu leaf counts (uint32), the range has %zu bytes", ntree, pb->n);
+    need = 4 * ntree;
+    for (i = 0; i < ntree; i++) {
+        counts[i] = get_u32(pb->p + 4 * i);
+        if (counts[i] == 0 || (n_rt && counts[i] < rt[i].max_pdf))
+            return b_err(h, pb, 4 * i, GELOS_ERR_FORMAT,
+                         "tree %zu: %lu pdfs, its leaves need at least %zu (and at least 1)", i + 1,
+                         (unsigned long)counts[i], n_rt ? rt[i].max_pdf : (size_t)1);
+        if (counts[i] > (pb->n - need) / (4 * size))
+            return b_err(h, pb, 4 * i, GELOS_ERR_TRUNCATED,
+                         "tree %zu: %lu pdfs of %zu float32 do not fit the range's %zu bytes",
+                         i + 1, (unsigned long)counts[i], size, pb->n);
+        need += (size_t)counts[i] * 4 * size;
+    }
+    if (need != pb->n)
+        gelos_diag_warn(h->d, "%s: %s: %zu bytes after the last pdf, ignored", h->name, pb->what,
+                        pb->n - need);
+    return GELOS_OK;
+}
+
+/* npdf pdfs of `size` float32 at byte `off` of the pdf blob (tree number
+ * `tree`, 0-based, for the messages) into a fresh array in *out (the
+ * caller's, set before the values are checked): means finite, then
+ * variances positive, then an MSD weight in [0, 1] at 2 * dims. */
+static gelos_status h_pdfs(hv *h, const blob *pb, size_t off, size_t npdf, size_t size, size_t dims,
+                           size_t tree, double **out)
+{
+    double *p;
+    size_t j;
+    if (!(p = gelos_mallocarray(npdf * size, sizeof *p)))
+        return h_nomem(h);
+    *out = p;
+    for (j = 0; j < npdf * size; j++) {
+        size_t m = j % size;
+        p[j] = get_f32(pb->p + off + 4 * j);
+        if (!isfinite(p[j]) || (m >= dims && m < 2 * dims && !(p[j] > 0)) ||
+            (m == 2 * dims && !(p[j] >= 0 && p[j] <= 1)))
+            return b_err(h, pb, off + 4 * j, GELOS_ERR_FORMAT,
+                         "pdf %zu of tree %zu: value %zu is %g, expected %s", j / size + 1,
+                         tree + 1, m, p[j],
+                         m < dims       ? "a finite mean"
+                         : m < 2 * dims ? "a positive variance"
+                                        : "an MSD weight in [0, 1]");
+    }
+    return GELOS_OK;
+}
+
+/* The tree of a model without a tree text: one leaf, pdf 0. */
+static gelos_status h_leaf_tree(hv *h, gelos_tree *out)
+{
+    gelos_tree_node *nd = gelos_malloc(sizeof *nd);
+    if (!nd)
+        return h_nomem(h);
+    nd->question = -1;
+    nd->no = nd->yes = -1;
+    nd->pdf = 0;
+    out->nodes = nd;
+    out->n_nodes = 1;
+    out->n_pdfs = 1;
+    return GELOS_OK;
+}
+
 /* A model: its tree text (optional) and pdfs, into `out_trees[state-2]`
  * and `out_pdf[state-2]` for each of `n_states` states (1 for durations
  * and GV). Without a tree text, one pdf serves every state. */
@@ -1308,9 +1466,9 @@ static gelos_status h_model(hv *h, const hrange *pdf_r, const hrange *tree_r, co
                             const char *stream, size_t n_states, size_t size, size_t dims,
                             gelos_tree *out_trees, double **out_pdf)
 {
-    blob pb, tb;
+    blob pb;
     rtree *rt = NULL;
-    size_t n_rt = 0, ntree, i, k, off, need;
+    size_t n_rt = 0, ntree, i, k, off;
     gelos_status st;
     char what_tree[48];
     uint32_t *counts = NULL;
@@ -1321,98 +1479,33 @@ static gelos_status h_model(hv *h, const hrange *pdf_r, const hrange *tree_r, co
                                             : "STREAM_PDF",
                      stream, &pb)))
         return st;
-    if (tree_r->set) {
-        if ((st = h_blob(h, tree_r, what_tree, stream, &tb)) ||
-            (st = t_trees(h, &tb, n_states, &rt, &n_rt)))
-            goto done;
-        if (n_rt && n_rt != n_states) {
-            for (k = 2; k < n_states + 2; k++) {
-                for (i = 0; i < n_rt && rt[i].state != k; i++)
-                    ;
-                if (i == n_rt)
-                    break;
-            }
-            st = b_err(h, &tb, tb.n - 1, GELOS_ERR_FORMAT, "no tree for state %zu", k);
-            goto done;
-        }
-    }
+    if ((st = h_model_trees(h, tree_r, what_tree, stream, n_states, &rt, &n_rt)))
+        goto done;
     ntree = n_rt ? n_rt : 1;
     if (!(counts = gelos_calloc(ntree, sizeof *counts))) {
         st = h_nomem(h);
         goto done;
     }
-    if (pb.n < 4 * ntree) {
-        st = b_err(h, &pb, pb.n - 1, GELOS_ERR_TRUNCATED,
-                   "expected %zu leaf counts (uint32), the range has %zu bytes", ntree, pb.n);
+    if ((st = h_leaf_counts(h, &pb, rt, n_rt, ntree, size, counts)))
         goto done;
-    }
-    need = 4 * ntree;
-    for (i = 0; i < ntree; i++) {
-        counts[i] = get_u32(pb.p + 4 * i);
-        if (counts[i] == 0 || (n_rt && counts[i] < rt[i].max_pdf)) {
-            st = b_err(h, &pb, 4 * i, GELOS_ERR_FORMAT,
-                       "tree %zu: %lu pdfs, its leaves need at least %zu (and at least 1)", i + 1,
-                       (unsigned long)counts[i], n_rt ? rt[i].max_pdf : (size_t)1);
-            goto done;
-        }
-        if (counts[i] > (pb.n - need) / (4 * size)) {
-            st = b_err(h, &pb, 4 * i, GELOS_ERR_TRUNCATED,
-                       "tree %zu: %lu pdfs of %zu float32 do not fit the range's %zu bytes", i + 1,
-                       (unsigned long)counts[i], size, pb.n);
-            goto done;
-        }
-        need += (size_t)counts[i] * 4 * size;
-    }
-    if (need != pb.n)
-        gelos_diag_warn(h->d, "%s: %s: %zu bytes after the last pdf, ignored", h->name, pb.what,
-                        pb.n - need);
     off = 4 * ntree;
     for (i = 0; i < ntree; i++) {
-        size_t idx = n_rt ? rt[i].state - 2 : 0, npdf = counts[i], j;
+        size_t idx = n_rt ? rt[i].state - 2 : 0, npdf = counts[i];
         if (!n_rt && npdf > 1) {
             gelos_diag_warn(h->d, "%s: %s has no tree: only the first of its %zu pdfs is used",
                             h->name, pb.what, npdf);
             npdf = 1;
         }
         for (k = 0; k < (n_rt ? 1 : n_states); k++) {
-            double *p;
             size_t at = n_rt ? idx : k;
-            if (!(p = gelos_mallocarray(npdf * size, sizeof *p))) {
-                st = h_nomem(h);
+            if ((st = h_pdfs(h, &pb, off, npdf, size, dims, i, &out_pdf[at])))
                 goto done;
-            }
-            out_pdf[at] = p;
-            for (j = 0; j < npdf * size; j++) {
-                size_t m = j % size;
-                p[j] = get_f32(pb.p + off + 4 * j);
-                if (!isfinite(p[j]) || (m >= dims && m < 2 * dims && !(p[j] > 0)) ||
-                    (m == 2 * dims && !(p[j] >= 0 && p[j] <= 1))) {
-                    st = b_err(h, &pb, off + 4 * j, GELOS_ERR_FORMAT,
-                               "pdf %zu of tree %zu: value %zu is %g, expected %s", j / size + 1,
-                               i + 1, m, p[j],
-                               m < dims       ? "a finite mean"
-                               : m < 2 * dims ? "a positive variance"
-                                              : "an MSD weight in [0, 1]");
-                    goto done;
-                }
-            }
             if (n_rt) {
                 out_trees[at] = rt[i].t;
                 memset(&rt[i].t, 0, sizeof rt[i].t);
                 out_trees[at].n_pdfs = npdf;
-            } else {
-                gelos_tree_node *nd = gelos_malloc(sizeof *nd);
-                if (!nd) {
-                    st = h_nomem(h);
-                    goto done;
-                }
-                nd->question = -1;
-                nd->no = nd->yes = -1;
-                nd->pdf = 0;
-                out_trees[at].nodes = nd;
-                out_trees[at].n_nodes = 1;
-                out_trees[at].n_pdfs = 1;
-            }
+            } else if ((st = h_leaf_tree(h, &out_trees[at])))
+                goto done;
         }
         off += (size_t)counts[i] * 4 * size;
     }

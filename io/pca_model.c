@@ -310,14 +310,88 @@ static gelos_status read_vec(reader *r, const char *key, double *v, size_t n)
     return st ? st : line_end(r);
 }
 
+/* The head records, "gelos-pca 1" to "total_variance", into *kind (fresh;
+ * the caller frees it, also on failure), *dim, *nc, *frames and *tv: 1 <=
+ * components <= dim. GELOS_ERR_NOMEM without a message. */
+static gelos_status read_head(reader *r, char **kind, size_t *dim, size_t *nc, size_t *frames,
+                              double *tv)
+{
+    gelos_span w;
+    size_t version;
+    gelos_status st;
+    if ((st = expect_key(r, "gelos-pca")) || (st = field_size(r, &version, 1000)))
+        return st;
+    if (version != 1)
+        return gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->name, r->lineno, 0, -1,
+                              "PCA model format version %zu, gelos reads version 1", version);
+    if ((st = line_end(r)) || (st = expect_key(r, "kind")) || (st = field_word(r, &w, "a word")))
+        return st;
+    if (!(*kind = gelos_span_dup(w)))
+        return GELOS_ERR_NOMEM;
+    if ((st = line_end(r)) || (st = expect_key(r, "dim")) || (st = field_size(r, dim, MAX_DIM)) ||
+        (st = line_end(r)) || (st = expect_key(r, "components")) ||
+        (st = field_size(r, nc, MAX_DIM)) || (st = line_end(r)))
+        return st;
+    if (*dim == 0 || *nc == 0 || *nc > *dim)
+        return gelos_diag_set(r->d, GELOS_ERR_RANGE, r->name, r->lineno, 0, -1,
+                              "components %zu with dim %zu: expected 1 <= components <= dim", *nc,
+                              *dim);
+    if ((st = expect_key(r, "frames")) || (st = field_size(r, frames, SIZE_MAX)) ||
+        (st = line_end(r)) || (st = expect_key(r, "total_variance")) ||
+        (st = field_double(r, tv)) || (st = line_end(r)))
+        return st;
+    return GELOS_OK;
+}
+
+/* The "names" record: one word per dimension into m->names. */
+static gelos_status read_names(reader *r, gelos_pca_model *m)
+{
+    gelos_span w;
+    size_t i;
+    gelos_status st;
+    if ((st = expect_key(r, "names")))
+        return st;
+    for (i = 0; i < m->dim; i++) {
+        char *nm;
+        if ((st = field_word(r, &w, "a dimension name")))
+            return st;
+        if (!(nm = gelos_span_dup(w)))
+            return GELOS_ERR_NOMEM;
+        gelos_free(m->names[i]);
+        m->names[i] = nm;
+    }
+    return line_end(r);
+}
+
+/* The "pc K" records, K from 1 to the number of components, each a row of
+ * m->components. */
+static gelos_status read_components(reader *r, gelos_pca_model *m)
+{
+    size_t i, j, idx;
+    gelos_status st;
+    for (i = 0; i < m->n_comp; i++) {
+        if ((st = expect_key(r, "pc")) || (st = field_size(r, &idx, MAX_DIM)))
+            return st;
+        if (idx != i + 1)
+            return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->lineno, 0, -1,
+                                  "expected component %zu, found component %zu", i + 1, idx);
+        for (j = 0; j < m->dim; j++)
+            if ((st = field_double(r, &m->components[i * m->dim + j])))
+                return st;
+        if ((st = line_end(r)))
+            return st;
+    }
+    return GELOS_OK;
+}
+
 gelos_status gelos_pca_model_read_src(gelos_src *s, gelos_pca_model *m, gelos_diag *d)
 {
     reader r;
-    gelos_span w;
-    size_t dim = 0, nc = 0, frames = 0, i, idx;
+    size_t dim = 0, nc = 0, frames = 0;
     double tv = 0;
     char *kind = NULL;
     gelos_status st;
+    gelos_diag vd;
 
     memset(m, 0, sizeof *m);
     memset(&r, 0, sizeof r);
@@ -325,33 +399,7 @@ gelos_status gelos_pca_model_read_src(gelos_src *s, gelos_pca_model *m, gelos_di
     r.name = gelos_src_name(s);
     r.d = d;
 
-    if ((st = expect_key(&r, "gelos-pca")) || (st = field_size(&r, &idx, 1000)))
-        goto fail;
-    if (idx != 1) {
-        st = gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, r.name, r.lineno, 0, -1,
-                            "PCA model format version %zu, gelos reads version 1", idx);
-        goto fail;
-    }
-    if ((st = line_end(&r)) || (st = expect_key(&r, "kind")) || (st = field_word(&r, &w, "a word")))
-        goto fail;
-    if (!(kind = gelos_span_dup(w))) {
-        st = GELOS_ERR_NOMEM;
-        goto fail;
-    }
-    if ((st = line_end(&r)) || (st = expect_key(&r, "dim")) ||
-        (st = field_size(&r, &dim, MAX_DIM)) || (st = line_end(&r)) ||
-        (st = expect_key(&r, "components")) || (st = field_size(&r, &nc, MAX_DIM)) ||
-        (st = line_end(&r)))
-        goto fail;
-    if (dim == 0 || nc == 0 || nc > dim) {
-        st =
-            gelos_diag_set(d, GELOS_ERR_RANGE, r.name, r.lineno, 0, -1,
-                           "components %zu with dim %zu: expected 1 <= components <= dim", nc, dim);
-        goto fail;
-    }
-    if ((st = expect_key(&r, "frames")) || (st = field_size(&r, &frames, SIZE_MAX)) ||
-        (st = line_end(&r)) || (st = expect_key(&r, "total_variance")) ||
-        (st = field_double(&r, &tv)) || (st = line_end(&r)))
+    if ((st = read_head(&r, &kind, &dim, &nc, &frames, &tv)))
         goto fail;
     st = gelos_pca_model_alloc(m, kind, dim, nc);
     if (st) {
@@ -360,48 +408,17 @@ gelos_status gelos_pca_model_read_src(gelos_src *s, gelos_pca_model *m, gelos_di
     }
     m->n_frames = frames;
     m->total_variance = tv;
-    if ((st = expect_key(&r, "names")))
-        goto fail;
-    for (i = 0; i < dim; i++) {
-        char *nm;
-        if ((st = field_word(&r, &w, "a dimension name")))
-            goto fail;
-        if (!(nm = gelos_span_dup(w))) {
-            st = GELOS_ERR_NOMEM;
-            goto fail;
-        }
-        gelos_free(m->names[i]);
-        m->names[i] = nm;
-    }
-    if ((st = line_end(&r)) || (st = read_vec(&r, "scale", m->scale, dim)) ||
+    if ((st = read_names(&r, m)) || (st = read_vec(&r, "scale", m->scale, dim)) ||
         (st = read_vec(&r, "mean", m->mean, dim)) ||
-        (st = read_vec(&r, "variance", m->variance, nc)))
+        (st = read_vec(&r, "variance", m->variance, nc)) || (st = read_components(&r, m)))
         goto fail;
-    for (i = 0; i < nc; i++) {
-        size_t j;
-        if ((st = expect_key(&r, "pc")) || (st = field_size(&r, &idx, MAX_DIM)))
-            goto fail;
-        if (idx != i + 1) {
-            st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, r.lineno, 0, -1,
-                                "expected component %zu, found component %zu", i + 1, idx);
-            goto fail;
-        }
-        for (j = 0; j < dim; j++)
-            if ((st = field_double(&r, &m->components[i * dim + j])))
-                goto fail;
-        if ((st = line_end(&r)))
-            goto fail;
-    }
     if ((st = expect_key(&r, "end")) || (st = line_end(&r)))
         goto fail;
-    {
-        gelos_diag vd;
-        gelos_diag_init(&vd);
-        st = gelos_pca_model_validate(m, &vd);
-        if (st) {
-            gelos_diag_set(d, st, r.name, 0, 0, -1, "%s", vd.message);
-            goto fail;
-        }
+    gelos_diag_init(&vd);
+    st = gelos_pca_model_validate(m, &vd);
+    if (st) {
+        gelos_diag_set(d, st, r.name, 0, 0, -1, "%s", vd.message);
+        goto fail;
     }
     gelos_free(kind);
     return GELOS_OK;

@@ -251,6 +251,71 @@ static gelos_status read_row(trc_rd *r, capture_rows *rows, size_t *extra)
     return GELOS_OK;
 }
 
+/* Line 1: "PathFileType", a tab or comma, then type 4 (X/Y/Z). */
+static gelos_status read_file_type(trc_rd *r)
+{
+    gelos_status st = GELOS_OK;
+    gelos_cursor c;
+    gelos_span w;
+    char buf[64], sep;
+    unsigned long col;
+    int got = capture_next_line(&r->in, &st);
+    if (got <= 0) {
+        if (got == 0)
+            st = gelos_diag_set(r->in.d, GELOS_ERR_TRUNCATED, r->in.name, 0, 0, 0,
+                                "the file is empty");
+        return st;
+    }
+    gelos_cursor_init(&c, r->in.line, r->in.len);
+    gelos_cursor_skip_bom(&c);
+    if (gelos_cursor_lit(&c, "PathFileType"))
+        return gelos_diag_set(r->in.d, GELOS_ERR_FORMAT, r->in.name, 1,
+                              gelos_cursor_column(&c, r->in.line), -1,
+                              "expected a TRC file starting with \"PathFileType\", found \"%s\"",
+                              gelos_span_show(gelos_cursor_rest(&c), buf, 24));
+    /* The type follows after a tab or comma; the separator of the file
+     * is decided on line 2. */
+    sep = gelos_cursor_char(&c, '\t') == 0 ? '\t' : gelos_cursor_char(&c, ',') == 0 ? ',' : 0;
+    col = gelos_cursor_column(&c, r->in.line);
+    if (!sep)
+        return gelos_diag_set(r->in.d, GELOS_ERR_FORMAT, r->in.name, 1, col, -1,
+                              "expected a tab or comma after PathFileType, found \"%s\"",
+                              gelos_span_show(gelos_cursor_rest(&c), buf, 8));
+    gelos_cursor_until(&c, &w, sep);
+    if (!gelos_span_eq(gelos_span_trim(w), "4"))
+        return gelos_diag_set(r->in.d, GELOS_ERR_UNSUPPORTED, r->in.name, 1, col, -1,
+                              "expected PathFileType 4 (X/Y/Z), found \"%s\"",
+                              gelos_span_show(w, buf, sizeof buf));
+    return GELOS_OK;
+}
+
+/* Line 5 (the axis labels, which some writers leave out) to the end: each
+ * data row into rows, axes rows and lines of separators passed over;
+ * *extra counts the cells beyond the markers' columns. */
+static gelos_status read_rows(trc_rd *r, capture_rows *rows, size_t *extra)
+{
+    gelos_status st;
+    int got;
+    if ((st = need_line(r, "the X1 Y1 Z1 row")) != GELOS_OK)
+        return st;
+    for (;;) {
+        if (capture_cells_blank(&r->in.cells) ||
+            (r->in.cells.n > 2 && gelos_span_trim(r->in.cells.v[0]).n == 0 &&
+             gelos_span_istarts(gelos_span_trim(r->in.cells.v[2]), "X"))) {
+            /* axes row or a line of separators */
+        } else if ((st = read_row(r, rows, extra)) != GELOS_OK) {
+            return st;
+        }
+        got = capture_next_line(&r->in, &st);
+        if (got < 0)
+            return st;
+        if (got == 0)
+            return GELOS_OK;
+        if ((st = split(r)) != GELOS_OK)
+            return st;
+    }
+}
+
 static gelos_status trc_read(gelos_src *src, void *out, gelos_diag *d)
 {
     gelos_take *t = out, meta;
@@ -258,10 +323,7 @@ static gelos_status trc_read(gelos_src *src, void *out, gelos_diag *d)
     trc_head h;
     capture_rows rows;
     gelos_status st = GELOS_OK;
-    gelos_cursor c;
-    gelos_span w;
-    char buf[64];
-    size_t extra = 0, i;
+    size_t extra = 0;
     int got;
 
     memset(&r, 0, sizeof r);
@@ -272,41 +334,8 @@ static gelos_status trc_read(gelos_src *src, void *out, gelos_diag *d)
     r.in.src = src;
     r.in.d = d;
     r.in.name = gelos_src_name(src);
-    got = capture_next_line(&r.in, &st);
-    if (got <= 0) {
-        if (got == 0)
-            st = gelos_diag_set(d, GELOS_ERR_TRUNCATED, r.in.name, 0, 0, 0, "the file is empty");
+    if ((st = read_file_type(&r)) != GELOS_OK)
         goto fail;
-    }
-    gelos_cursor_init(&c, r.in.line, r.in.len);
-    gelos_cursor_skip_bom(&c);
-    if (gelos_cursor_lit(&c, "PathFileType")) {
-        st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.in.name, 1, gelos_cursor_column(&c, r.in.line),
-                            -1, "expected a TRC file starting with \"PathFileType\", found \"%s\"",
-                            gelos_span_show(gelos_cursor_rest(&c), buf, 24));
-        goto fail;
-    }
-    /* The type follows after a tab or comma; the separator of the file
-     * is decided on line 2. */
-    {
-        char sep = gelos_cursor_char(&c, '\t') == 0  ? '\t'
-                   : gelos_cursor_char(&c, ',') == 0 ? ','
-                                                     : 0;
-        unsigned long col = gelos_cursor_column(&c, r.in.line);
-        if (!sep) {
-            st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.in.name, 1, col, -1,
-                                "expected a tab or comma after PathFileType, found \"%s\"",
-                                gelos_span_show(gelos_cursor_rest(&c), buf, 8));
-            goto fail;
-        }
-        gelos_cursor_until(&c, &w, sep);
-        if (!gelos_span_eq(gelos_span_trim(w), "4")) {
-            st = gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, r.in.name, 1, col, -1,
-                                "expected PathFileType 4 (X/Y/Z), found \"%s\"",
-                                gelos_span_show(w, buf, sizeof buf));
-            goto fail;
-        }
-    }
     /* line 2: tab-separated if it holds a tab, else comma (pyomeca) */
     got = capture_next_line(&r.in, &st);
     if (got <= 0) {
@@ -317,27 +346,9 @@ static gelos_status trc_read(gelos_src *src, void *out, gelos_diag *d)
     }
     r.delim = memchr(r.in.line, '\t', r.in.len) ? '\t' : ',';
     if ((st = split(&r)) != GELOS_OK || (st = read_header(&r, &meta, &h)) != GELOS_OK ||
-        (st = read_names(&r, &h, &rows)) != GELOS_OK)
+        (st = read_names(&r, &h, &rows)) != GELOS_OK ||
+        (st = read_rows(&r, &rows, &extra)) != GELOS_OK)
         goto fail;
-    /* line 5: the axis labels; some writers leave it out */
-    if ((st = need_line(&r, "the X1 Y1 Z1 row")) != GELOS_OK)
-        goto fail;
-    for (;;) {
-        if (capture_cells_blank(&r.in.cells) ||
-            (r.in.cells.n > 2 && gelos_span_trim(r.in.cells.v[0]).n == 0 &&
-             gelos_span_istarts(gelos_span_trim(r.in.cells.v[2]), "X"))) {
-            /* axes row or a line of separators */
-        } else if ((st = read_row(&r, &rows, &extra)) != GELOS_OK) {
-            goto fail;
-        }
-        got = capture_next_line(&r.in, &st);
-        if (got < 0)
-            goto fail;
-        if (got == 0)
-            break;
-        if ((st = split(&r)) != GELOS_OK)
-            goto fail;
-    }
     if (h.num_frames >= 0 && (size_t)h.num_frames != rows.n_rows)
         gelos_diag_warn(d, "%s: NumFrames says %ld, the file holds %zu data rows; using the rows",
                         r.in.name, h.num_frames, rows.n_rows);
@@ -353,7 +364,6 @@ static gelos_status trc_read(gelos_src *src, void *out, gelos_diag *d)
     t->n_meta = meta.n_meta;
     meta.meta = NULL;
     meta.n_meta = 0;
-    (void)i;
 fail:
     capture_rows_free(&rows);
     capture_cells_free(&r.in.cells);

@@ -237,13 +237,9 @@ static int pattern_ok(const char *s)
     return 1;
 }
 
-gelos_status gelos_voice_check(const gelos_voice *v, gelos_diag *d)
+/* The voice's texts, rates and number of states. */
+static gelos_status check_header(const gelos_voice *v, gelos_diag *d)
 {
-    size_t i, j, s;
-    gelos_status st;
-    where w;
-    size_t size;
-
     if (!text_ok(v->format_version, sizeof v->format_version) ||
         !text_ok(v->name, sizeof v->name) || !text_ok(v->comment, sizeof v->comment) ||
         strchr(v->format_version, ' '))
@@ -258,6 +254,14 @@ gelos_status gelos_voice_check(const gelos_voice *v, gelos_diag *d)
     if (v->n_states == 0 || v->n_states > 1000)
         return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
                               "%zu states: expected 1 to 1000", v->n_states);
+    return GELOS_OK;
+}
+
+/* The questions' names and patterns and the GV-off patterns, each one
+ * pattern_ok. */
+static gelos_status check_patterns(const gelos_voice *v, gelos_diag *d)
+{
+    size_t i, j;
     for (i = 0; i < v->questions.n; i++) {
         const gelos_hts_question *q = &v->questions.q[i];
         if (!pattern_ok(q->name) || q->n == 0)
@@ -276,6 +280,86 @@ gelos_status gelos_voice_check(const gelos_voice *v, gelos_diag *d)
                                   "GV-off pattern %zu is empty or holds a blank, quote, comma "
                                   "or brace",
                                   i);
+    return GELOS_OK;
+}
+
+/* Stream s's name (distinct from the streams before it), vector length and
+ * windows. */
+static gelos_status check_stream_shape(const gelos_voice *v, size_t s, gelos_diag *d)
+{
+    const gelos_vstream *vs = &v->streams[s];
+    size_t j, k;
+    if (!stream_name_ok(vs->name, sizeof vs->name))
+        return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
+                              "stream %zu: the name is empty or holds a blank, ',', '[', "
+                              "']', ':' or '\"'",
+                              s);
+    for (j = 0; j < s; j++)
+        if (!strcmp(v->streams[j].name, vs->name))
+            return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
+                                  "streams %zu and %zu are both named '%s'", j, s, vs->name);
+    if (vs->vector_length == 0 || vs->vector_length > 100000 || vs->n_windows == 0 ||
+        vs->n_windows > GELOS_VOICE_MAX_WINDOWS)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
+                              "stream '%s': vector length %zu, %zu windows (expected 1..%d)",
+                              vs->name, vs->vector_length, vs->n_windows, GELOS_VOICE_MAX_WINDOWS);
+    for (j = 0; j < vs->n_windows; j++) {
+        if (vs->win_len[j] % 2 == 0 || vs->win_len[j] > GELOS_VOICE_MAX_WIN_LEN)
+            return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
+                                  "stream '%s', window %zu: %zu coefficients (expected an "
+                                  "odd number up to %d)",
+                                  vs->name, j, vs->win_len[j], GELOS_VOICE_MAX_WIN_LEN);
+        for (k = 0; k < vs->win_len[j]; k++)
+            if (!isfinite(vs->win[j][k]))
+                return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
+                                      "stream '%s', window %zu: coefficient %zu is not "
+                                      "finite",
+                                      vs->name, j, k);
+    }
+    return GELOS_OK;
+}
+
+/* Stream vs's trees and pdfs, one per state, and its GV model when it has
+ * one. */
+static gelos_status check_stream_models(const gelos_voice *v, const gelos_vstream *vs,
+                                        gelos_diag *d)
+{
+    size_t i, j, size;
+    gelos_status st;
+    where w;
+    if (!vs->trees || !vs->pdf)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1, "stream '%s': no trees or pdfs",
+                              vs->name);
+    size = gelos_vstream_pdf_size(vs);
+    for (i = 0; i < v->n_states; i++) {
+        snprintf(w.text, sizeof w.text, "stream '%s', state %zu", vs->name, i + 1);
+        if ((st = check_tree(&vs->trees[i], v->questions.n, w.text, d)) != GELOS_OK)
+            return st;
+        if (gelos_mul_overflow(vs->trees[i].n_pdfs, size, &j))
+            return gelos_diag_set(d, GELOS_ERR_OVERFLOW, NULL, 0, 0, -1, "%s: too many pdfs",
+                                  w.text);
+        if ((st = check_pdfs(vs->pdf[i], vs->trees[i].n_pdfs, vs->vector_length * vs->n_windows,
+                             vs->is_msd, w.text, d)) != GELOS_OK)
+            return st;
+    }
+    snprintf(w.text, sizeof w.text, "stream '%s', GV", vs->name);
+    if (vs->use_gv || vs->gv_tree.n_nodes || vs->gv_tree.n_pdfs) {
+        if ((st = check_tree(&vs->gv_tree, v->questions.n, w.text, d)) != GELOS_OK)
+            return st;
+        if ((st = check_pdfs(vs->gv_pdf, vs->gv_tree.n_pdfs, vs->vector_length, 0, w.text, d)) !=
+            GELOS_OK)
+            return st;
+    }
+    return GELOS_OK;
+}
+
+gelos_status gelos_voice_check(const gelos_voice *v, gelos_diag *d)
+{
+    size_t s;
+    gelos_status st;
+
+    if ((st = check_header(v, d)) != GELOS_OK || (st = check_patterns(v, d)) != GELOS_OK)
+        return st;
     if ((st = check_tree(&v->dur_tree, v->questions.n, "duration tree", d)) != GELOS_OK)
         return st;
     if ((st = check_pdfs(v->dur_pdf, v->dur_tree.n_pdfs, v->n_states, 0, "duration", d)) !=
@@ -283,61 +367,10 @@ gelos_status gelos_voice_check(const gelos_voice *v, gelos_diag *d)
         return st;
     if (v->n_streams == 0 || !v->streams)
         return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1, "the voice has no stream");
-    for (s = 0; s < v->n_streams; s++) {
-        const gelos_vstream *vs = &v->streams[s];
-        if (!stream_name_ok(vs->name, sizeof vs->name))
-            return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
-                                  "stream %zu: the name is empty or holds a blank, ',', '[', "
-                                  "']', ':' or '\"'",
-                                  s);
-        for (j = 0; j < s; j++)
-            if (!strcmp(v->streams[j].name, vs->name))
-                return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
-                                      "streams %zu and %zu are both named '%s'", j, s, vs->name);
-        if (vs->vector_length == 0 || vs->vector_length > 100000 || vs->n_windows == 0 ||
-            vs->n_windows > GELOS_VOICE_MAX_WINDOWS)
-            return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
-                                  "stream '%s': vector length %zu, %zu windows (expected 1..%d)",
-                                  vs->name, vs->vector_length, vs->n_windows,
-                                  GELOS_VOICE_MAX_WINDOWS);
-        for (j = 0; j < vs->n_windows; j++) {
-            size_t k;
-            if (vs->win_len[j] % 2 == 0 || vs->win_len[j] > GELOS_VOICE_MAX_WIN_LEN)
-                return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
-                                      "stream '%s', window %zu: %zu coefficients (expected an "
-                                      "odd number up to %d)",
-                                      vs->name, j, vs->win_len[j], GELOS_VOICE_MAX_WIN_LEN);
-            for (k = 0; k < vs->win_len[j]; k++)
-                if (!isfinite(vs->win[j][k]))
-                    return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
-                                          "stream '%s', window %zu: coefficient %zu is not "
-                                          "finite",
-                                          vs->name, j, k);
-        }
-        if (!vs->trees || !vs->pdf)
-            return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1,
-                                  "stream '%s': no trees or pdfs", vs->name);
-        size = gelos_vstream_pdf_size(vs);
-        for (i = 0; i < v->n_states; i++) {
-            snprintf(w.text, sizeof w.text, "stream '%s', state %zu", vs->name, i + 1);
-            if ((st = check_tree(&vs->trees[i], v->questions.n, w.text, d)) != GELOS_OK)
-                return st;
-            if (gelos_mul_overflow(vs->trees[i].n_pdfs, size, &j))
-                return gelos_diag_set(d, GELOS_ERR_OVERFLOW, NULL, 0, 0, -1, "%s: too many pdfs",
-                                      w.text);
-            if ((st = check_pdfs(vs->pdf[i], vs->trees[i].n_pdfs, vs->vector_length * vs->n_windows,
-                                 vs->is_msd, w.text, d)) != GELOS_OK)
-                return st;
-        }
-        snprintf(w.text, sizeof w.text, "stream '%s', GV", vs->name);
-        if (vs->use_gv || vs->gv_tree.n_nodes || vs->gv_tree.n_pdfs) {
-            if ((st = check_tree(&vs->gv_tree, v->questions.n, w.text, d)) != GELOS_OK)
-                return st;
-            if ((st = check_pdfs(vs->gv_pdf, vs->gv_tree.n_pdfs, vs->vector_length, 0, w.text,
-                                 d)) != GELOS_OK)
-                return st;
-        }
-    }
+    for (s = 0; s < v->n_streams; s++)
+        if ((st = check_stream_shape(v, s, d)) != GELOS_OK ||
+            (st = check_stream_models(v, &v->streams[s], d)) != GELOS_OK)
+            return st;
     return GELOS_OK;
 }
 
@@ -821,6 +854,99 @@ static size_t rd_left(const rd *r)
     return gelos_cursor_left(&r->all);
 }
 
+/* The line "tree NODES PDFS" into *n_nodes, *n_pdfs and *total (pdfs times
+ * size numbers), bounded by what input is left. `allow_empty` admits
+ * "tree 0 0"; `at` names the tree. *tree_line is the line's number. */
+static gelos_status rd_tree_head(rd *r, size_t size, int allow_empty, const char *at,
+                                 size_t *n_nodes, size_t *n_pdfs, size_t *total,
+                                 unsigned long *tree_line)
+{
+    gelos_status st;
+    if ((st = rd_line(r, "the line 'tree NODES PDFS'")) || (st = rd_key(r, "tree")))
+        return st;
+    *tree_line = r->line;
+    if ((st = rd_size(r, n_nodes, rd_left(r) / 7 + 1, "the number of nodes")))
+        return st;
+    if ((st = rd_size(r, n_pdfs, *n_nodes, "the number of pdfs (not above the nodes)")) ||
+        (st = rd_eol(r)))
+        return st;
+    if (*n_nodes == 0 && !allow_empty)
+        return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line, 6, -1,
+                              "expected at least one node in the %s tree, found 0", at);
+    if (*n_nodes > INT32_MAX || gelos_mul_overflow(*n_pdfs, size, total) ||
+        *total > rd_left(r) / 2 + 1)
+        return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line, 6, -1,
+                              "%zu nodes and %zu pdfs of %zu numbers do not fit in the %zu "
+                              "bytes left",
+                              *n_nodes, *n_pdfs, size, rd_left(r));
+    return GELOS_OK;
+}
+
+/* Node line i of tree t (its n_nodes and n_pdfs set): "leaf PDF" or
+ * "q QUESTION NO YES", each index in range. */
+static gelos_status rd_node(rd *r, gelos_tree *t, size_t i, size_t n_questions, const char *at)
+{
+    gelos_tree_node *n = &t->nodes[i];
+    gelos_span w;
+    size_t q, no, yes, p;
+    gelos_status st;
+    char what[128];
+    snprintf(what, sizeof what, "node %zu of the %s tree", i, at);
+    if ((st = rd_line(r, what)))
+        return st;
+    if (rd_word(r, &w, 8) || !(gelos_span_eq(w, "q") || gelos_span_eq(w, "leaf"))) {
+        r->c.p = r->ls;
+        return rd_err(r, "'q' or 'leaf'");
+    }
+    if (gelos_span_eq(w, "leaf")) {
+        if (t->n_pdfs == 0)
+            return rd_err(r, "no leaf (the tree has no pdf)");
+        if ((st = rd_size(r, &p, t->n_pdfs - 1, "a pdf index")) || (st = rd_eol(r)))
+            return st;
+        n->question = -1;
+        n->no = n->yes = -1;
+        n->pdf = (int32_t)p;
+        return GELOS_OK;
+    }
+    if (n_questions == 0)
+        return rd_err(r, "no question node (the voice has no question)");
+    if ((st = rd_size(r, &q, n_questions - 1, "a question index")) ||
+        (st = rd_size(r, &no, t->n_nodes - 1, "the NO child's node index")) ||
+        (st = rd_size(r, &yes, t->n_nodes - 1, "the YES child's node index")) || (st = rd_eol(r)))
+        return st;
+    n->question = (int32_t)q;
+    n->no = (int32_t)no;
+    n->yes = (int32_t)yes;
+    n->pdf = -1;
+    return GELOS_OK;
+}
+
+/* Pdf line i of the `at` tree, "pdf" and `size` numbers, into out[size]:
+ * numbers dims..2*dims-1 positive variances, number 2*dims (when size is
+ * odd) an MSD weight in [0, 1]. */
+static gelos_status rd_pdf(rd *r, size_t i, size_t size, const char *at, double *out)
+{
+    size_t k, dims = size / 2;
+    gelos_status st;
+    char what[128];
+    snprintf(what, sizeof what, "pdf %zu of the %s tree", i, at);
+    if ((st = rd_line(r, what)) || (st = rd_key(r, "pdf")))
+        return st;
+    for (k = 0; k < size; k++) {
+        double x;
+        const char *kind = k < dims ? "a mean" : k < 2 * dims ? "a variance" : "an MSD weight";
+        gelos_cursor before = r->c;
+        if ((st = rd_double(r, &x, kind)))
+            return st;
+        if ((k >= dims && k < 2 * dims && !(x > 0)) || (k == 2 * dims && !(x >= 0 && x <= 1))) {
+            r->c = before;
+            return rd_err(r, k < 2 * dims ? "a positive variance" : "an MSD weight in [0, 1]");
+        }
+        out[k] = x;
+    }
+    return rd_eol(r);
+}
+
 /* "tree NODES PDFS", the node lines, then PDFS "pdf" lines of `size`
  * numbers whose numbers dims..2*dims-1 are variances and number 2*dims
  * (when size is odd) an MSD weight. `allow_empty` admits "tree 0 0" (a
@@ -828,71 +954,21 @@ static size_t rd_left(const rd *r)
 static gelos_status rd_tree(rd *r, gelos_tree *t, double **pdf, size_t size, size_t n_questions,
                             int allow_empty, const char *at)
 {
-    size_t n_nodes, n_pdfs, i, k, dims = size / 2, total;
+    size_t n_nodes, n_pdfs, i, total;
     unsigned long tree_line;
     gelos_status st;
-    char what[128];
 
     memset(t, 0, sizeof *t);
     *pdf = NULL;
-    if ((st = rd_line(r, "the line 'tree NODES PDFS'")) || (st = rd_key(r, "tree")))
+    if ((st = rd_tree_head(r, size, allow_empty, at, &n_nodes, &n_pdfs, &total, &tree_line)))
         return st;
-    tree_line = r->line;
-    if ((st = rd_size(r, &n_nodes, rd_left(r) / 7 + 1, "the number of nodes")))
-        return st;
-    if ((st = rd_size(r, &n_pdfs, n_nodes, "the number of pdfs (not above the nodes)")) ||
-        (st = rd_eol(r)))
-        return st;
-    if (n_nodes == 0 && !allow_empty)
-        return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line, 6, -1,
-                              "expected at least one node in the %s tree, found 0", at);
-    if (n_nodes > INT32_MAX || gelos_mul_overflow(n_pdfs, size, &total) ||
-        total > rd_left(r) / 2 + 1)
-        return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line, 6, -1,
-                              "%zu nodes and %zu pdfs of %zu numbers do not fit in the %zu "
-                              "bytes left",
-                              n_nodes, n_pdfs, size, rd_left(r));
     if (n_nodes && !(t->nodes = gelos_calloc(n_nodes, sizeof *t->nodes)))
         return rd_nomem(r);
     t->n_nodes = n_nodes;
     t->n_pdfs = n_pdfs;
-    for (i = 0; i < n_nodes; i++) {
-        gelos_tree_node *n = &t->nodes[i];
-        gelos_span w;
-        size_t q, no, yes, p;
-        snprintf(what, sizeof what, "node %zu of the %s tree", i, at);
-        if ((st = rd_line(r, what)))
+    for (i = 0; i < n_nodes; i++)
+        if ((st = rd_node(r, t, i, n_questions, at)))
             goto fail;
-        if (rd_word(r, &w, 8) || !(gelos_span_eq(w, "q") || gelos_span_eq(w, "leaf"))) {
-            r->c.p = r->ls;
-            st = rd_err(r, "'q' or 'leaf'");
-            goto fail;
-        }
-        if (gelos_span_eq(w, "leaf")) {
-            if (n_pdfs == 0) {
-                st = rd_err(r, "no leaf (the tree has no pdf)");
-                goto fail;
-            }
-            if ((st = rd_size(r, &p, n_pdfs - 1, "a pdf index")) || (st = rd_eol(r)))
-                goto fail;
-            n->question = -1;
-            n->no = n->yes = -1;
-            n->pdf = (int32_t)p;
-            continue;
-        }
-        if (n_questions == 0) {
-            st = rd_err(r, "no question node (the voice has no question)");
-            goto fail;
-        }
-        if ((st = rd_size(r, &q, n_questions - 1, "a question index")) ||
-            (st = rd_size(r, &no, n_nodes - 1, "the NO child's node index")) ||
-            (st = rd_size(r, &yes, n_nodes - 1, "the YES child's node index")) || (st = rd_eol(r)))
-            goto fail;
-        n->question = (int32_t)q;
-        n->no = (int32_t)no;
-        n->yes = (int32_t)yes;
-        n->pdf = -1;
-    }
     if (n_nodes && (st = check_tree(t, n_questions, at, r->d)) != GELOS_OK) {
         if (st != GELOS_ERR_NOMEM) {
             char msg[sizeof r->d->message];
@@ -906,26 +982,9 @@ static gelos_status rd_tree(rd *r, gelos_tree *t, double **pdf, size_t size, siz
         st = rd_nomem(r);
         goto fail;
     }
-    for (i = 0; i < n_pdfs; i++) {
-        snprintf(what, sizeof what, "pdf %zu of the %s tree", i, at);
-        if ((st = rd_line(r, what)) || (st = rd_key(r, "pdf")))
+    for (i = 0; i < n_pdfs; i++)
+        if ((st = rd_pdf(r, i, size, at, *pdf + i * size)))
             goto fail;
-        for (k = 0; k < size; k++) {
-            double x;
-            const char *kind = k < dims ? "a mean" : k < 2 * dims ? "a variance" : "an MSD weight";
-            gelos_cursor before = r->c;
-            if ((st = rd_double(r, &x, kind)))
-                goto fail;
-            if ((k >= dims && k < 2 * dims && !(x > 0)) || (k == 2 * dims && !(x >= 0 && x <= 1))) {
-                r->c = before;
-                st = rd_err(r, k < 2 * dims ? "a positive variance" : "an MSD weight in [0, 1]");
-                goto fail;
-            }
-            (*pdf)[i * size + k] = x;
-        }
-        if ((st = rd_eol(r)))
-            goto fail;
-    }
     return GELOS_OK;
 fail:
     gelos_tree_free(t);
@@ -1021,44 +1080,48 @@ static gelos_status rd_stream(rd *r, gelos_voice *v, gelos_vstream *vs)
     return GELOS_OK;
 }
 
-static gelos_status rd_voice(rd *r, gelos_voice *v)
+/* The first line, "gelos-voice 1", and the optional "version V" line after
+ * it (into v->format_version). */
+static gelos_status rd_magic(rd *r, gelos_voice *v)
 {
     gelos_status st;
-    size_t n, i;
     gelos_span w;
+    gelos_cursor save, peek;
 
     if ((st = rd_line(r, "the line 'gelos-voice 1'")))
         return st;
     gelos_cursor_skip_bom(&r->c);
     if ((st = rd_key(r, "gelos-voice")))
         return st;
-    {
-        gelos_cursor save = r->c;
-        if (rd_word(r, &w, 16) || !gelos_span_eq(w, "1")) {
-            r->c = save;
-            return rd_err(r, "version 1 of the gelos voice format");
-        }
+    save = r->c;
+    if (rd_word(r, &w, 16) || !gelos_span_eq(w, "1")) {
+        r->c = save;
+        return rd_err(r, "version 1 of the gelos voice format");
     }
     if ((st = rd_eol(r)))
         return st;
-    {
-        /* the version line may be absent */
-        gelos_cursor peek = r->all;
-        if (gelos_cursor_lit(&peek, "version ") == GELOS_TEXT_OK) {
-            if ((st = rd_line(r, "the version")) || (st = rd_key(r, "version")))
-                return st;
-            if (rd_word(r, &w, sizeof v->format_version - 1))
-                return rd_err(r, "a version of at most 15 bytes");
-            memcpy(v->format_version, w.p, w.n);
-            v->format_version[w.n] = 0;
-            if (!text_ok(v->format_version, sizeof v->format_version)) {
-                r->c.p = w.p;
-                return rd_err(r, "a printable version");
-            }
-            if ((st = rd_eol(r)))
-                return st;
-        }
+    /* the version line may be absent */
+    peek = r->all;
+    if (gelos_cursor_lit(&peek, "version ") != GELOS_TEXT_OK)
+        return GELOS_OK;
+    if ((st = rd_line(r, "the version")) || (st = rd_key(r, "version")))
+        return st;
+    if (rd_word(r, &w, sizeof v->format_version - 1))
+        return rd_err(r, "a version of at most 15 bytes");
+    memcpy(v->format_version, w.p, w.n);
+    v->format_version[w.n] = 0;
+    if (!text_ok(v->format_version, sizeof v->format_version)) {
+        r->c.p = w.p;
+        return rd_err(r, "a printable version");
     }
+    return rd_eol(r);
+}
+
+/* name, comment, sampling_frequency, frame_period, rate and states: the
+ * rates positive, at least one state. */
+static gelos_status rd_globals(rd *r, gelos_voice *v)
+{
+    gelos_status st;
     if ((st = rd_text(r, "name", v->name, sizeof v->name)) ||
         (st = rd_text(r, "comment", v->comment, sizeof v->comment)) ||
         (st = rd_key_size(r, "sampling_frequency", &v->sampling_frequency, UINT32_MAX)) ||
@@ -1077,11 +1140,16 @@ static gelos_status rd_voice(rd *r, gelos_voice *v)
     if (v->n_states == 0)
         return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line, 8, -1,
                               "expected at least one state, found 0");
-    if ((st = rd_key_size(r, "questions", &n, rd_left(r) / 12)))
-        return st;
-    for (i = 0; i < n; i++)
-        if ((st = rd_question(r, &v->questions)))
-            return st;
+    return GELOS_OK;
+}
+
+/* "gv_off N "p1" ... "pN"" into v->gv_off (v->n_gv_off counting those
+ * read, for the release on failure). */
+static gelos_status rd_gv_off(rd *r, gelos_voice *v)
+{
+    gelos_status st;
+    gelos_span w;
+    size_t n, i;
     if ((st = rd_line(r, "the line 'gv_off N ...'")) || (st = rd_key(r, "gv_off")) ||
         (st = rd_size(r, &n, 1u << 16, "the number of GV-off patterns")))
         return st;
@@ -1098,7 +1166,26 @@ static gelos_status rd_voice(rd *r, gelos_voice *v)
             return rd_err(r, "a pattern without blanks, commas or braces");
         }
     }
-    if ((st = rd_eol(r)) || (st = rd_line(r, "the line 'duration'")) ||
+    return rd_eol(r);
+}
+
+/* The whole file, in its order: the magic line, the globals, the
+ * questions, the GV-off patterns, the duration model, the streams and
+ * "end" as the last line. */
+static gelos_status rd_voice(rd *r, gelos_voice *v)
+{
+    gelos_status st;
+    size_t n, i;
+    gelos_span w;
+
+    if ((st = rd_magic(r, v)) || (st = rd_globals(r, v)))
+        return st;
+    if ((st = rd_key_size(r, "questions", &n, rd_left(r) / 12)))
+        return st;
+    for (i = 0; i < n; i++)
+        if ((st = rd_question(r, &v->questions)))
+            return st;
+    if ((st = rd_gv_off(r, v)) || (st = rd_line(r, "the line 'duration'")) ||
         (st = rd_key(r, "duration")) || (st = rd_eol(r)))
         return st;
     if ((st =

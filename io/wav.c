@@ -149,19 +149,10 @@ static gelos_status parse_fmt(const unsigned char *b, uint32_t size, uint64_t at
     return GELOS_OK;
 }
 
-gelos_status gelos_wav_read_src(gelos_src *s, gelos_wav *w, gelos_diag *d)
+/* The 12-byte RIFF header: "RIFF", a size, "WAVE". */
+static gelos_status read_riff(gelos_src *s, const char *name, uint64_t size, gelos_diag *d)
 {
-    const char *name = gelos_src_name(s);
-    unsigned char hdr[12], fmtbuf[40];
-    unsigned char *raw = NULL;
-    uint64_t size = gelos_src_size(s), pos;
-    wav_fmt fmt;
-    gelos_status st = GELOS_OK;
-    int have_data = 0;
-    uint64_t data_at = 0, data_len = 0;
-
-    memset(w, 0, sizeof *w);
-    memset(&fmt, 0, sizeof fmt);
+    unsigned char hdr[12];
     if (gelos_src_seek(s, 0) != GELOS_OK || gelos_src_read(s, hdr, 12) != 12) {
         if (gelos_src_error(s))
             return gelos_diag_set(d, GELOS_ERR_IO, name, 0, 0, 0, "read error");
@@ -175,7 +166,38 @@ gelos_status gelos_wav_read_src(gelos_src *s, gelos_wav *w, gelos_diag *d)
     if (memcmp(hdr + 8, "WAVE", 4) != 0)
         return gelos_diag_set(d, GELOS_ERR_FORMAT, name, 0, 0, 8,
                               "expected \"WAVE\" after the RIFF size");
-    pos = 12;
+    return GELOS_OK;
+}
+
+/* The fmt chunk whose 8-byte header is at byte pos (csize its declared
+ * size): its first 40 bytes at most, parsed into *fmt; a second one is an
+ * error. */
+static gelos_status read_fmt_chunk(gelos_src *s, const char *name, uint64_t size, uint64_t pos,
+                                   uint32_t csize, wav_fmt *fmt, gelos_diag *d)
+{
+    unsigned char fmtbuf[40];
+    size_t want = csize < sizeof fmtbuf ? csize : sizeof fmtbuf;
+    if (fmt->seen)
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, name, 0, 0, (long long)pos, "second fmt chunk");
+    if (pos + 8 + want > size)
+        return gelos_diag_set(d, GELOS_ERR_TRUNCATED, name, 0, 0, (long long)size,
+                              "file ends inside the fmt chunk at byte %llu",
+                              (unsigned long long)pos);
+    if (gelos_src_read(s, fmtbuf, want) != want)
+        return gelos_diag_set(d, GELOS_ERR_IO, name, 0, 0, (long long)pos + 8, "read error");
+    return parse_fmt(fmtbuf, (uint32_t)want, pos, name, fmt, d);
+}
+
+/* The chunks after the RIFF header, in order: the fmt chunk into *fmt and
+ * the first data chunk's extent into *data_at, *data_len (cut, with a
+ * warning, to what the file holds); other chunks are skipped. Both must be
+ * there. */
+static gelos_status scan_chunks(gelos_src *s, const char *name, uint64_t size, wav_fmt *fmt,
+                                uint64_t *data_at, uint64_t *data_len, gelos_diag *d)
+{
+    uint64_t pos = 12;
+    int have_data = 0;
+    gelos_status st;
     while (pos + 8 <= size) {
         unsigned char ch[8];
         uint32_t csize;
@@ -183,114 +205,93 @@ gelos_status gelos_wav_read_src(gelos_src *s, gelos_wav *w, gelos_diag *d)
             return gelos_diag_set(d, GELOS_ERR_IO, name, 0, 0, (long long)pos, "read error");
         csize = rd_u32(ch + 4);
         if (memcmp(ch, "fmt ", 4) == 0) {
-            size_t want = csize < sizeof fmtbuf ? csize : sizeof fmtbuf;
-            if (fmt.seen)
-                return gelos_diag_set(d, GELOS_ERR_FORMAT, name, 0, 0, (long long)pos,
-                                      "second fmt chunk");
-            if (pos + 8 + want > size)
-                return gelos_diag_set(d, GELOS_ERR_TRUNCATED, name, 0, 0, (long long)size,
-                                      "file ends inside the fmt chunk at byte %llu",
-                                      (unsigned long long)pos);
-            if (gelos_src_read(s, fmtbuf, want) != want)
-                return gelos_diag_set(d, GELOS_ERR_IO, name, 0, 0, (long long)pos + 8,
-                                      "read error");
-            st = parse_fmt(fmtbuf, (uint32_t)want, pos, name, &fmt, d);
-            if (st != GELOS_OK)
+            if ((st = read_fmt_chunk(s, name, size, pos, csize, fmt, d)) != GELOS_OK)
                 return st;
         } else if (memcmp(ch, "data", 4) == 0 && !have_data) {
             have_data = 1;
-            data_at = pos + 8;
-            data_len = csize;
-            if (csize == 0xFFFFFFFFu || data_at + data_len > size) {
+            *data_at = pos + 8;
+            *data_len = csize;
+            if (csize == 0xFFFFFFFFu || *data_at + *data_len > size) {
                 gelos_diag_warn(d, "%s: data chunk at byte %llu declares %lu bytes, %llu present",
                                 name, (unsigned long long)pos, (unsigned long)csize,
-                                (unsigned long long)(size - data_at));
-                data_len = size - data_at;
+                                (unsigned long long)(size - *data_at));
+                *data_len = size - *data_at;
             }
         }
         pos += 8 + (uint64_t)csize + (csize & 1u);
     }
-    if (!fmt.seen)
+    if (!fmt->seen)
         return gelos_diag_set(d, GELOS_ERR_FORMAT, name, 0, 0, 12, "no fmt chunk");
     if (!have_data)
         return gelos_diag_set(d, GELOS_ERR_FORMAT, name, 0, 0, 12, "no data chunk");
-    {
-        size_t n_frames = (size_t)(data_len / fmt.block_align);
-        size_t n_samp, nbytes, i;
-        unsigned bytes = fmt.bits / 8;
-        if ((uint64_t)n_frames != data_len / fmt.block_align ||
-            gelos_mul_overflow(n_frames, fmt.channels, &n_samp) ||
-            gelos_mul_overflow(n_frames, fmt.block_align, &nbytes))
-            return gelos_diag_set(d, GELOS_ERR_OVERFLOW, name, 0, 0, (long long)data_at,
-                                  "data chunk too large for this machine");
-        if (data_len % fmt.block_align)
-            gelos_diag_warn(d, "%s: data chunk ends inside a frame", name);
-        w->samples = gelos_mallocarray(n_samp ? n_samp : 1, sizeof *w->samples);
-        raw = gelos_malloc(nbytes ? nbytes : 1);
-        if (!w->samples || !raw) {
-            st = gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1, "out of memory for %zu samples",
-                                n_samp);
-            goto fail;
-        }
-        if (gelos_src_seek(s, data_at) != GELOS_OK || gelos_src_read(s, raw, nbytes) != nbytes) {
-            st = gelos_diag_set(d, GELOS_ERR_IO, name, 0, 0, (long long)data_at, "read error");
-            goto fail;
-        }
-        for (i = 0; i < n_samp; i++)
-            w->samples[i] = to_s16(raw + i * bytes, bytes, fmt.tag == FMT_FLOAT);
-        w->n_frames = n_frames;
+    return GELOS_OK;
+}
+
+/* The whole frames of the data chunk (data_len bytes at data_at) as 16-bit
+ * samples into w->samples (fresh) and w->n_frames. On failure w->samples
+ * may be set; the caller frees it. */
+static gelos_status read_samples(gelos_src *s, const char *name, const wav_fmt *fmt,
+                                 uint64_t data_at, uint64_t data_len, gelos_wav *w, gelos_diag *d)
+{
+    size_t n_frames = (size_t)(data_len / fmt->block_align);
+    size_t n_samp, nbytes, i;
+    unsigned bytes = fmt->bits / 8;
+    unsigned char *raw;
+    if ((uint64_t)n_frames != data_len / fmt->block_align ||
+        gelos_mul_overflow(n_frames, fmt->channels, &n_samp) ||
+        gelos_mul_overflow(n_frames, fmt->block_align, &nbytes))
+        return gelos_diag_set(d, GELOS_ERR_OVERFLOW, name, 0, 0, (long long)data_at,
+                              "data chunk too large for this machine");
+    if (data_len % fmt->block_align)
+        gelos_diag_warn(d, "%s: data chunk ends inside a frame", name);
+    w->samples = gelos_mallocarray(n_samp ? n_samp : 1, sizeof *w->samples);
+    raw = gelos_malloc(nbytes ? nbytes : 1);
+    if (!w->samples || !raw) {
+        gelos_free(raw);
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1, "out of memory for %zu samples",
+                              n_samp);
+    }
+    if (gelos_src_seek(s, data_at) != GELOS_OK || gelos_src_read(s, raw, nbytes) != nbytes) {
+        gelos_free(raw);
+        return gelos_diag_set(d, GELOS_ERR_IO, name, 0, 0, (long long)data_at, "read error");
+    }
+    for (i = 0; i < n_samp; i++)
+        w->samples[i] = to_s16(raw + i * bytes, bytes, fmt->tag == FMT_FLOAT);
+    w->n_frames = n_frames;
+    gelos_free(raw);
+    return GELOS_OK;
+}
+
+gelos_status gelos_wav_read_src(gelos_src *s, gelos_wav *w, gelos_diag *d)
+{
+    const char *name = gelos_src_name(s);
+    uint64_t size = gelos_src_size(s);
+    wav_fmt fmt;
+    gelos_status st;
+    uint64_t data_at = 0, data_len = 0;
+
+    memset(w, 0, sizeof *w);
+    memset(&fmt, 0, sizeof fmt);
+    if ((st = read_riff(s, name, size, d)) != GELOS_OK ||
+        (st = scan_chunks(s, name, size, &fmt, &data_at, &data_len, d)) != GELOS_OK)
+        return st;
+    if ((st = read_samples(s, name, &fmt, data_at, data_len, w, d)) != GELOS_OK) {
+        gelos_wav_free(w);
+        return st;
     }
     w->rate = fmt.rate;
     w->channels = fmt.channels;
     w->src_bits = fmt.bits;
     w->src_float = fmt.tag == FMT_FLOAT;
-    gelos_free(raw);
     return GELOS_OK;
-fail:
-    gelos_free(raw);
-    gelos_wav_free(w);
-    return st;
 }
 
-gelos_status gelos_wav_read_path(const char *path, gelos_wav *w, gelos_diag *d)
+static gelos_status wav_read(gelos_src *s, void *out, gelos_diag *d)
 {
-    gelos_src *s = NULL;
-    gelos_status st;
-    memset(w, 0, sizeof *w);
-    st = gelos_src_open_path(&s, path, d);
-    if (st != GELOS_OK)
-        return st;
-    st = gelos_wav_read_src(s, w, d);
-    gelos_src_close(s);
-    return st;
+    return gelos_wav_read_src(s, out, d);
 }
 
-gelos_status gelos_wav_read_file(FILE *f, const char *name, gelos_wav *w, gelos_diag *d)
-{
-    gelos_src *s = NULL;
-    gelos_status st;
-    memset(w, 0, sizeof *w);
-    st = gelos_src_open_file(&s, f, name, d);
-    if (st != GELOS_OK)
-        return st;
-    st = gelos_wav_read_src(s, w, d);
-    gelos_src_close(s);
-    return st;
-}
-
-gelos_status gelos_wav_read_mem(const void *data, size_t n, const char *name, gelos_wav *w,
-                                gelos_diag *d)
-{
-    gelos_src *s = NULL;
-    gelos_status st;
-    memset(w, 0, sizeof *w);
-    st = gelos_src_open_mem(&s, data, n, name, d);
-    if (st != GELOS_OK)
-        return st;
-    st = gelos_wav_read_src(s, w, d);
-    gelos_src_close(s);
-    return st;
-}
+GELOS_READER_DOORS(gelos_wav, gelos_wav, wav_read)
 
 gelos_status gelos_wav_write_file(FILE *f, const int16_t *samples, size_t n_frames,
                                   unsigned channels, unsigned rate, gelos_diag *d)
