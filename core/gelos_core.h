@@ -270,6 +270,43 @@ GELOS_API gelos_status gelos_read_mem(const void *data, size_t n, const char *na
         return gelos_read_mem(data, n, name, fn, x, d);                                            \
     }
 
+/* The three doors of a reader that takes options of `opts_type`, written
+ * once: as GELOS_READER_DOORS, with the options after the source's own
+ * arguments, PREFIX_read_path(path, o, x, d), PREFIX_read_file(f, name, o,
+ * x, d) and PREFIX_read_mem(data, n, name, o, x, d), each zeroing *x and
+ * running fn(src, o, x, d) on the opened source, `o` as given (NULL too:
+ * fn picks the defaults). */
+#define GELOS_READER_DOORS_OPTS(prefix, type, opts_type, fn)                                       \
+    typedef struct prefix##_doors {                                                                \
+        const opts_type *o;                                                                        \
+        type *x;                                                                                   \
+    } prefix##_doors;                                                                              \
+    static gelos_status prefix##_doors_read(gelos_src *s, void *out, gelos_diag *d)                \
+    {                                                                                              \
+        prefix##_doors *a = out;                                                                   \
+        return fn(s, a->o, a->x, d);                                                               \
+    }                                                                                              \
+    gelos_status prefix##_read_path(const char *path, const opts_type *o, type *x, gelos_diag *d)  \
+    {                                                                                              \
+        prefix##_doors a = {o, x};                                                                 \
+        memset(x, 0, sizeof *x);                                                                   \
+        return gelos_read_path(path, prefix##_doors_read, &a, d);                                  \
+    }                                                                                              \
+    gelos_status prefix##_read_file(FILE *f, const char *name, const opts_type *o, type *x,        \
+                                    gelos_diag *d)                                                 \
+    {                                                                                              \
+        prefix##_doors a = {o, x};                                                                 \
+        memset(x, 0, sizeof *x);                                                                   \
+        return gelos_read_file(f, name, prefix##_doors_read, &a, d);                               \
+    }                                                                                              \
+    gelos_status prefix##_read_mem(const void *data, size_t n, const char *name,                   \
+                                   const opts_type *o, type *x, gelos_diag *d)                     \
+    {                                                                                              \
+        prefix##_doors a = {o, x};                                                                 \
+        memset(x, 0, sizeof *x);                                                                   \
+        return gelos_read_mem(data, n, name, prefix##_doors_read, &a, d);                          \
+    }
+
 /* The rest of source s, whole, for readers that parse a buffer: *data and
  * *n point at it (into the source's memory, or into a fresh NUL-terminated
  * copy in *owned, which the caller frees with gelos_free; *owned is NULL
