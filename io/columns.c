@@ -125,6 +125,12 @@ typedef struct col_rd {
     char delim;
     gelos_span *cells;
     size_t n_cells, cap;
+    /* the header's columns: what each holds, the coordinate of each COORD
+     * column ([marker][3] index), the markers, the first time column or -1 */
+    size_t n_head;
+    unsigned char *kind;
+    size_t *coord_of;
+    size_t n_markers, time_col;
 } col_rd;
 
 static gelos_status nomem(col_rd *r)
@@ -215,19 +221,154 @@ static int is_time_name(const gelos_columns_opts *o, gelos_span s)
     return gelos_span_ieq(s, "t") || gelos_span_istarts(s, "time");
 }
 
+/* The header line: a UTF-8 byte-order mark skipped, the delimiter (the
+ * options' or, as the line suggests, tab, semicolon or comma) and the
+ * header's cells in r->cells. */
+static gelos_status col_header(col_rd *r)
+{
+    gelos_status st = GELOS_OK;
+    int got = next_line(r, &st);
+    if (got <= 0) {
+        if (got == 0)
+            st = gelos_diag_set(r->d, GELOS_ERR_TRUNCATED, r->name, 0, 0, 0,
+                                "expected a header line of column names, found an empty file");
+        return st;
+    }
+    if (r->line_no == 1 && r->len >= 3 && memcmp(r->line, "\xEF\xBB\xBF", 3) == 0) {
+        r->line += 3;
+        r->len -= 3;
+    }
+    r->delim = r->o->delim;
+    if (!r->delim)
+        r->delim = memchr(r->line, '\t', r->len)                                   ? '\t'
+                   : !memchr(r->line, ',', r->len) && memchr(r->line, ';', r->len) ? ';'
+                                                                                   : ',';
+    return split(r);
+}
+
+/* Whether header cells i, i+1, i+2 name the X, Y and Z of one marker. */
+static int is_xyz(const col_rd *r, size_t i)
+{
+    gelos_span s = gelos_span_trim(r->cells[i]);
+    size_t b0, b1, b2;
+    return i + 2 < r->n_head && axis_of(s, &b0) == 0 &&
+           axis_of(gelos_span_trim(r->cells[i + 1]), &b1) == 1 &&
+           axis_of(gelos_span_trim(r->cells[i + 2]), &b2) == 2 && b0 == b1 && b1 == b2 &&
+           memcmp(s.p, gelos_span_trim(r->cells[i + 1]).p, b0) == 0 &&
+           memcmp(s.p, gelos_span_trim(r->cells[i + 2]).p, b0) == 0;
+}
+
+/* What each header column holds, into r->kind and (coordinates) r->coord_of,
+ * with r->n_markers and r->time_col (the first time column); the others
+ * are warned of as ignored. No coordinate column is an error. */
+static gelos_status col_classify(col_rd *r)
+{
+    size_t i, n_other = 0;
+    for (i = 0; i < r->n_head; i++) {
+        gelos_span s = gelos_span_trim(r->cells[i]);
+        if (is_xyz(r, i)) {
+            r->kind[i] = r->kind[i + 1] = r->kind[i + 2] = COL_COORD;
+            r->coord_of[i] = 3 * r->n_markers;
+            r->coord_of[i + 1] = 3 * r->n_markers + 1;
+            r->coord_of[i + 2] = 3 * r->n_markers + 2;
+            r->n_markers++;
+            i += 2;
+        } else if (gelos_span_ieq(s, "frame") || gelos_span_ieq(s, "frame#")) {
+            r->kind[i] = COL_FRAME;
+        } else if (r->time_col == (size_t)-1 && is_time_name(r->o, s)) {
+            r->kind[i] = COL_TIME;
+            r->time_col = i;
+        } else {
+            n_other++;
+        }
+    }
+    if (r->n_markers == 0)
+        return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->line_no, 1, -1,
+                              "expected coordinate columns named like Name_x, Name.X or \"Name "
+                              "X\" (X, Y, Z adjacent), found none among %zu columns",
+                              r->n_head);
+    if (n_other)
+        gelos_diag_warn(r->d,
+                        "%s:%lu: %zu columns are neither coordinates, frame nor time; ignored",
+                        r->name, r->line_no, n_other);
+    return GELOS_OK;
+}
+
+/* The markers' names, from their X columns less the axis suffix, into
+ * rows (initialised here for r->n_markers). */
+static gelos_status col_names(col_rd *r, capture_rows *rows)
+{
+    size_t i;
+    if (capture_rows_init(rows, r->n_markers) != GELOS_OK)
+        return nomem(r);
+    for (i = 0; i < r->n_head; i++)
+        if (r->kind[i] == COL_COORD && r->coord_of[i] % 3 == 0) {
+            gelos_span s = gelos_span_trim(r->cells[i]);
+            char *nm = gelos_strndup(s.p, s.n - 2);
+            if (!nm)
+                return nomem(r);
+            rows->names[r->coord_of[i] / 3] = nm;
+        }
+    return GELOS_OK;
+}
+
+/* The current data line (split) as a row of rows: its coordinates and
+ * time ("nan", an empty cell or the missing token a missing value), the
+ * markers with only one or two coordinates counted. */
+static gelos_status col_row(col_rd *r, capture_rows *rows)
+{
+    double *xyz;
+    size_t i, m;
+    char buf[64];
+    if (!(xyz = capture_rows_add(rows)))
+        return nomem(r);
+    for (i = 0; i < r->n_head && i < r->n_cells; i++) {
+        double v;
+        gelos_span s = gelos_span_trim(r->cells[i]);
+        unsigned char kind = r->kind[i];
+        if (kind != COL_COORD && kind != COL_TIME)
+            continue;
+        if (gelos_span_ieq(s, "nan"))
+            v = NAN;
+        else if (capture_cell_value(s, r->o->missing, &v))
+            return gelos_diag_set(
+                r->d, GELOS_ERR_FORMAT, r->name, r->line_no, col_of(r, r->cells[i]), -1,
+                "expected a number%s in column '%s', found \"%s\"",
+                kind == COL_TIME ? "" : ", an empty cell or the missing token",
+                rows->names[kind == COL_COORD ? r->coord_of[i] / 3 : 0] && kind == COL_COORD
+                    ? rows->names[r->coord_of[i] / 3]
+                    : "time",
+                gelos_span_show(s, buf, sizeof buf));
+        if (kind == COL_TIME)
+            rows->time[rows->n_rows - 1] = v;
+        else
+            xyz[r->coord_of[i]] = v;
+    }
+    for (m = 0; m < r->n_markers; m++) {
+        int k = isfinite(xyz[3 * m]) + isfinite(xyz[3 * m + 1]) + isfinite(xyz[3 * m + 2]);
+        if (k == 1 || k == 2)
+            rows->n_partial++;
+    }
+    return GELOS_OK;
+}
+
+/* A columns file from src into t, read with options o (NULL: the
+ * defaults): the header classified, every data line a row, then the rows
+ * as a take at the options' rate or the time column's. */
 static gelos_status col_read_src(gelos_src *src, const gelos_columns_opts *o, gelos_take *t,
                                  gelos_diag *d)
 {
     col_rd r;
     capture_rows rows;
+    gelos_columns_opts def;
     gelos_status st = GELOS_OK;
-    unsigned char *kind = NULL;
-    size_t *coord_of = NULL; /* header column -> coordinate index */
-    size_t n_head, i, n_markers = 0, n_other = 0, time_col = (size_t)-1;
-    char buf[64];
     int got;
     double rate;
 
+    if (!o) {
+        gelos_columns_opts_default(&def);
+        o = &def;
+    }
     memset(&r, 0, sizeof r);
     memset(&rows, 0, sizeof rows);
     memset(t, 0, sizeof *t);
@@ -236,117 +377,21 @@ static gelos_status col_read_src(gelos_src *src, const gelos_columns_opts *o, ge
     r.d = d;
     r.o = o;
     r.name = gelos_src_name(src);
-    got = next_line(&r, &st);
-    if (got <= 0) {
-        if (got == 0)
-            st = gelos_diag_set(d, GELOS_ERR_TRUNCATED, r.name, 0, 0, 0,
-                                "expected a header line of column names, found an empty file");
+    r.time_col = (size_t)-1;
+    if ((st = col_header(&r)) != GELOS_OK)
         goto fail;
-    }
-    if (r.line_no == 1 && r.len >= 3 && memcmp(r.line, "\xEF\xBB\xBF", 3) == 0) {
-        r.line += 3;
-        r.len -= 3;
-    }
-    r.delim = o->delim;
-    if (!r.delim)
-        r.delim = memchr(r.line, '\t', r.len)                                 ? '\t'
-                  : !memchr(r.line, ',', r.len) && memchr(r.line, ';', r.len) ? ';'
-                                                                              : ',';
-    if ((st = split(&r)) != GELOS_OK)
-        goto fail;
-    n_head = r.n_cells;
-    kind = gelos_calloc(n_head, 1);
-    coord_of = gelos_calloc(n_head, sizeof *coord_of);
-    if (!kind || !coord_of) {
+    r.n_head = r.n_cells;
+    r.kind = gelos_calloc(r.n_head, 1);
+    r.coord_of = gelos_calloc(r.n_head, sizeof *r.coord_of);
+    if (!r.kind || !r.coord_of) {
         st = nomem(&r);
         goto fail;
     }
-    /* first pass: count the markers */
-    for (i = 0; i < n_head; i++) {
-        gelos_span s = gelos_span_trim(r.cells[i]);
-        size_t b0, b1, b2;
-        if (i + 2 < n_head && axis_of(s, &b0) == 0 &&
-            axis_of(gelos_span_trim(r.cells[i + 1]), &b1) == 1 &&
-            axis_of(gelos_span_trim(r.cells[i + 2]), &b2) == 2 && b0 == b1 && b1 == b2 &&
-            memcmp(s.p, gelos_span_trim(r.cells[i + 1]).p, b0) == 0 &&
-            memcmp(s.p, gelos_span_trim(r.cells[i + 2]).p, b0) == 0) {
-            kind[i] = kind[i + 1] = kind[i + 2] = COL_COORD;
-            coord_of[i] = 3 * n_markers;
-            coord_of[i + 1] = 3 * n_markers + 1;
-            coord_of[i + 2] = 3 * n_markers + 2;
-            n_markers++;
-            i += 2;
-        } else if (gelos_span_ieq(s, "frame") || gelos_span_ieq(s, "frame#")) {
-            kind[i] = COL_FRAME;
-        } else if (time_col == (size_t)-1 && is_time_name(o, s)) {
-            kind[i] = COL_TIME;
-            time_col = i;
-        } else {
-            n_other++;
-        }
-    }
-    if (n_markers == 0) {
-        st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, r.line_no, 1, -1,
-                            "expected coordinate columns named like Name_x, Name.X or \"Name X\" "
-                            "(X, Y, Z adjacent), found none among %zu columns",
-                            n_head);
+    if ((st = col_classify(&r)) != GELOS_OK || (st = col_names(&r, &rows)) != GELOS_OK)
         goto fail;
-    }
-    if (n_other)
-        gelos_diag_warn(d, "%s:%lu: %zu columns are neither coordinates, frame nor time; ignored",
-                        r.name, r.line_no, n_other);
-    if ((st = capture_rows_init(&rows, n_markers)) != GELOS_OK) {
-        st = nomem(&r);
-        goto fail;
-    }
-    for (i = 0; i < n_head; i++)
-        if (kind[i] == COL_COORD && coord_of[i] % 3 == 0) {
-            gelos_span s = gelos_span_trim(r.cells[i]);
-            char *nm = gelos_strndup(s.p, s.n - 2);
-            if (!nm) {
-                st = nomem(&r);
-                goto fail;
-            }
-            rows.names[coord_of[i] / 3] = nm;
-        }
-    while ((got = next_line(&r, &st)) > 0) {
-        double *xyz;
-        size_t m;
-        if ((st = split(&r)) != GELOS_OK)
+    while ((got = next_line(&r, &st)) > 0)
+        if ((st = split(&r)) != GELOS_OK || (st = col_row(&r, &rows)) != GELOS_OK)
             goto fail;
-        if (!(xyz = capture_rows_add(&rows))) {
-            st = nomem(&r);
-            goto fail;
-        }
-        for (i = 0; i < n_head && i < r.n_cells; i++) {
-            double v;
-            gelos_span s = gelos_span_trim(r.cells[i]);
-            if (kind[i] != COL_COORD && kind[i] != COL_TIME)
-                continue;
-            if (gelos_span_ieq(s, "nan"))
-                v = NAN;
-            else if (capture_cell_value(s, o->missing, &v)) {
-                st = gelos_diag_set(
-                    d, GELOS_ERR_FORMAT, r.name, r.line_no, col_of(&r, r.cells[i]), -1,
-                    "expected a number%s in column '%s', found \"%s\"",
-                    kind[i] == COL_TIME ? "" : ", an empty cell or the missing token",
-                    rows.names[kind[i] == COL_COORD ? coord_of[i] / 3 : 0] && kind[i] == COL_COORD
-                        ? rows.names[coord_of[i] / 3]
-                        : "time",
-                    gelos_span_show(s, buf, sizeof buf));
-                goto fail;
-            }
-            if (kind[i] == COL_TIME)
-                rows.time[rows.n_rows - 1] = v;
-            else
-                xyz[coord_of[i]] = v;
-        }
-        for (m = 0; m < n_markers; m++) {
-            int k = isfinite(xyz[3 * m]) + isfinite(xyz[3 * m + 1]) + isfinite(xyz[3 * m + 2]);
-            if (k == 1 || k == 2)
-                rows.n_partial++;
-        }
-    }
     if (got < 0)
         goto fail;
     rate = o->rate > 0 ? o->rate : capture_rows_rate_from_time(&rows);
@@ -354,67 +399,16 @@ static gelos_status col_read_src(gelos_src *src, const gelos_columns_opts *o, ge
         st = gelos_diag_set(d, GELOS_ERR_FORMAT, r.name, 0, 0, -1,
                             "expected a frame rate: give one (--columns rate=HZ) or a time "
                             "column with increasing times, found %s",
-                            time_col == (size_t)-1 ? "no time column" : "no usable times");
+                            r.time_col == (size_t)-1 ? "no time column" : "no usable times");
         goto fail;
     }
     st = capture_rows_to_take(&rows, rate, o->unit_mm > 0 ? o->unit_mm : 1, r.name, t, d);
 fail:
-    gelos_free(kind);
-    gelos_free(coord_of);
+    gelos_free(r.kind);
+    gelos_free(r.coord_of);
     gelos_free(r.cells);
     capture_rows_free(&rows);
     return st;
 }
 
-typedef struct col_ctx {
-    const gelos_columns_opts *o;
-    gelos_take *t;
-} col_ctx;
-
-static gelos_status col_read(gelos_src *src, void *out, gelos_diag *d)
-{
-    col_ctx *c = out;
-    return col_read_src(src, c->o, c->t, d);
-}
-
-static const gelos_columns_opts *opts_or_default(const gelos_columns_opts *o,
-                                                 gelos_columns_opts *def)
-{
-    if (o)
-        return o;
-    gelos_columns_opts_default(def);
-    return def;
-}
-
-gelos_status gelos_columns_read_path(const char *path, const gelos_columns_opts *o, gelos_take *t,
-                                     gelos_diag *d)
-{
-    gelos_columns_opts def;
-    col_ctx c;
-    c.o = opts_or_default(o, &def);
-    c.t = t;
-    memset(t, 0, sizeof *t);
-    return gelos_read_path(path, col_read, &c, d);
-}
-
-gelos_status gelos_columns_read_file(FILE *f, const char *name, const gelos_columns_opts *o,
-                                     gelos_take *t, gelos_diag *d)
-{
-    gelos_columns_opts def;
-    col_ctx c;
-    c.o = opts_or_default(o, &def);
-    c.t = t;
-    memset(t, 0, sizeof *t);
-    return gelos_read_file(f, name, col_read, &c, d);
-}
-
-gelos_status gelos_columns_read_mem(const void *data, size_t n, const char *name,
-                                    const gelos_columns_opts *o, gelos_take *t, gelos_diag *d)
-{
-    gelos_columns_opts def;
-    col_ctx c;
-    c.o = opts_or_default(o, &def);
-    c.t = t;
-    memset(t, 0, sizeof *t);
-    return gelos_read_mem(data, n, name, col_read, &c, d);
-}
+GELOS_READER_DOORS_OPTS(gelos_columns, gelos_take, gelos_columns_opts, col_read_src)
