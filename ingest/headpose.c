@@ -289,6 +289,163 @@ static double median_of(double *v, size_t n)
     return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
+/* The fit of a whole take, stage by stage (gelos_headpose_fit_take): the
+ * caller's inputs and outputs, the work arrays and the statistics so far. */
+typedef struct take_fit {
+    const double *ref, *obs; /* [n][3], [n_frames][n][3] */
+    const uint8_t *valid;    /* [n_frames][n] */
+    size_t n, n_frames;
+    const gelos_headpose_opts *o;
+    double *r, *t; /* [n_frames][9], [n_frames][3] */
+    uint8_t *have; /* [n_frames] */
+    double *pool;  /* [n_frames][n] marker residuals of frames of 4 markers or more */
+    size_t n_pool;
+    double *worst;   /* [n_frames] largest marker residual of the plain fit */
+    double *rms_all; /* [n_frames] */
+    uint32_t *cand;  /* [n_frames] markers that would mend a bad frame */
+    uint32_t *lo;    /* [n_frames] markers left out */
+    gelos_headpose_stats hs;
+} take_fit;
+
+/* Seen markers of frame f. */
+static size_t seen_in(const take_fit *w, size_t f)
+{
+    const uint8_t *v = w->valid + f * w->n;
+    size_t j, k = 0;
+    for (j = 0; j < w->n; j++)
+        k += v[j] != 0;
+    return k;
+}
+
+/* 1. The plain fit of every frame, and how far each marker is from it:
+ * over the take, the median residual is the set's own non-rigidity, which
+ * with the options sets the threshold of a bad fit. */
+static void fit_plain(take_fit *w)
+{
+    size_t f, j, n = w->n;
+    for (f = 0; f < w->n_frames; f++) {
+        const uint8_t *v = w->valid + f * n;
+        const double *p = w->obs + f * n * 3;
+        size_t k = seen_in(w, f);
+        w->have[f] = k >= 3 && gelos_rigid_fit(w->ref, p, v, n, w->r + f * 9, w->t + f * 3,
+                                               &w->rms_all[f]) == GELOS_OK;
+        w->worst[f] = 0;
+        if (!w->have[f])
+            continue;
+        for (j = 0; j < n; j++) {
+            double e;
+            if (!v[j])
+                continue;
+            e = residual(w->ref + j * 3, p + j * 3, w->r + f * 9, w->t + f * 3);
+            w->worst[f] = fmax(w->worst[f], e);
+            if (k >= 4) /* three points are fitted too closely to tell */
+                w->pool[w->n_pool++] = e;
+        }
+    }
+    w->hs.residual_median_mm = median_of(w->pool, w->n_pool);
+    w->hs.threshold_mm = fmax(w->o->floor_mm, w->o->scale_k * w->hs.residual_median_mm);
+}
+
+/* 2. Frames whose fit is bad, and the markers that would mend it. */
+static void find_bad(take_fit *w)
+{
+    size_t f, n = w->n;
+    for (f = 0; f < w->n_frames; f++) {
+        size_t k = seen_in(w, f);
+        if (w->have[f] && k >= 4 && w->worst[f] > w->hs.threshold_mm)
+            w->cand[f] = bad_markers(w->ref, w->obs + f * n * 3, w->valid + f * n, n, k,
+                                     w->hs.threshold_mm, w->o->decisive);
+    }
+}
+
+/* 3. Runs: an exclusion starts at a bad frame and holds while the same
+ * markers still fit without them; good stretches shorter than hold_frames
+ * between its bad frames keep it, a longer one ends it at its last bad
+ * frame. */
+static void hold_runs(take_fit *w)
+{
+    uint32_t held = 0;
+    size_t f, good = 0, pending = 0, n = w->n;
+    for (f = 0; f < w->n_frames; f++) {
+        if (!w->have[f])
+            continue;
+        if (w->cand[f] && held && w->cand[f] != held &&
+            still_fits_without(w->ref, w->obs + f * n * 3, w->valid + f * n, n, held,
+                               w->hs.threshold_mm))
+            w->cand[f] = held;
+        if (w->cand[f]) {
+            if (w->cand[f] == held)
+                for (; pending < f; pending++)
+                    w->lo[pending] = w->have[pending] ? held : 0;
+            held = w->cand[f];
+            w->lo[f] = held;
+            pending = f + 1;
+            good = 0;
+        } else if (held && ++good >= w->o->hold_frames) {
+            held = 0;
+        }
+    }
+}
+
+/* 4. The chosen frames are fitted without their markers (a frame left with
+ * too few keeps its plain fit); the residuals go to rms (may be NULL) and
+ * the counts of solved frames, left-out markers and runs to the stats. */
+static void refit_left_out(take_fit *w, double *rms)
+{
+    size_t f, j, n = w->n;
+    gelos_headpose_stats *hs = &w->hs;
+    uint32_t *lo = w->lo;
+    for (f = 0; f < w->n_frames; f++) {
+        double wst, pr;
+        if (lo[f] &&
+            fit_without(w->ref, w->obs + f * n * 3, w->valid + f * n, n, lo[f], w->r + f * 9,
+                        w->t + f * 3, &w->rms_all[f], &wst, &pr) != GELOS_OK) {
+            /* too few markers left: the plain fit stands */
+            lo[f] = 0;
+            gelos_rigid_fit(w->ref, w->obs + f * n * 3, w->valid + f * n, n, w->r + f * 9,
+                            w->t + f * 3, &w->rms_all[f]);
+        }
+        if (!w->have[f])
+            continue;
+        hs->n_solved++;
+        hs->rms_sum += w->rms_all[f];
+        hs->rms_max = fmax(hs->rms_max, w->rms_all[f]);
+        if (rms)
+            rms[f] = w->rms_all[f];
+        if (!lo[f])
+            continue;
+        hs->n_dropped_marker++;
+        for (j = 0; j < n; j++)
+            hs->n_left_out[j] += (lo[f] >> j) & 1u;
+        if (f == 0 || lo[f - 1] != lo[f])
+            hs->n_runs++;
+    }
+    hs->n_lost = w->n_frames - hs->n_solved;
+}
+
+/* The runs of frames with the same markers left out, hs->n_runs of them,
+ * into hs->runs (fresh). GELOS_ERR_NOMEM. */
+static gelos_status collect_runs(take_fit *w)
+{
+    gelos_headpose_stats *hs = &w->hs;
+    size_t f, i = 0;
+    if (!hs->n_runs)
+        return GELOS_OK;
+    if (!(hs->runs = gelos_calloc(hs->n_runs, sizeof *hs->runs)))
+        return GELOS_ERR_NOMEM;
+    for (f = 0; f < w->n_frames; f++) {
+        if (!w->lo[f])
+            continue;
+        if (f == 0 || w->lo[f - 1] != w->lo[f]) {
+            hs->runs[i].first = f;
+            hs->runs[i].markers = w->lo[f];
+            i++;
+        }
+        hs->runs[i - 1].length++;
+    }
+    return GELOS_OK;
+}
+
 gelos_status gelos_headpose_fit_take(const double *ref, size_t n, const double *obs,
                                      const uint8_t *valid, size_t n_frames,
                                      const gelos_headpose_opts *o, double *r, double *t,
@@ -296,12 +453,10 @@ gelos_status gelos_headpose_fit_take(const double *ref, size_t n, const double *
                                      gelos_headpose_stats *stats)
 {
     gelos_headpose_opts def;
-    gelos_headpose_stats hs;
-    double *pool = NULL, *worst = NULL, *rms_all = NULL;
-    uint32_t *cand = NULL, *lo = NULL, held = 0;
-    size_t f, j, n_pool = 0, good = 0, pending = 0, nn;
+    take_fit w;
+    size_t nn, nf = n_frames ? n_frames : 1;
     gelos_status st = GELOS_OK;
-    memset(&hs, 0, sizeof hs);
+    memset(&w, 0, sizeof w);
     if (stats)
         memset(stats, 0, sizeof *stats);
     if (!o) {
@@ -312,127 +467,42 @@ gelos_status gelos_headpose_fit_take(const double *ref, size_t n, const double *
         return GELOS_ERR_RANGE;
     if (gelos_mul_overflow(n_frames, n, &nn))
         return GELOS_ERR_NOMEM;
-    pool = gelos_mallocarray(nn ? nn : 1, sizeof *pool);
-    worst = gelos_mallocarray(n_frames ? n_frames : 1, sizeof *worst);
-    rms_all = gelos_mallocarray(n_frames ? n_frames : 1, sizeof *rms_all);
-    cand = gelos_calloc(n_frames ? n_frames : 1, sizeof *cand);
-    lo = gelos_calloc(n_frames ? n_frames : 1, sizeof *lo);
-    if (!pool || !worst || !rms_all || !cand || !lo) {
+    w.ref = ref;
+    w.obs = obs;
+    w.valid = valid;
+    w.n = n;
+    w.n_frames = n_frames;
+    w.o = o;
+    w.r = r;
+    w.t = t;
+    w.have = have;
+    w.pool = gelos_mallocarray(nn ? nn : 1, sizeof *w.pool);
+    w.worst = gelos_mallocarray(nf, sizeof *w.worst);
+    w.rms_all = gelos_mallocarray(nf, sizeof *w.rms_all);
+    w.cand = gelos_calloc(nf, sizeof *w.cand);
+    w.lo = gelos_calloc(nf, sizeof *w.lo);
+    if (!w.pool || !w.worst || !w.rms_all || !w.cand || !w.lo) {
         st = GELOS_ERR_NOMEM;
         goto done;
     }
-    /* 1. The plain fit of every frame, and how far each marker is from it:
-     * over the take, the median residual is the set's own non-rigidity. */
-    for (f = 0; f < n_frames; f++) {
-        const uint8_t *v = valid + f * n;
-        const double *p = obs + f * n * 3;
-        size_t k = 0;
-        for (j = 0; j < n; j++)
-            k += v[j] != 0;
-        have[f] =
-            k >= 3 && gelos_rigid_fit(ref, p, v, n, r + f * 9, t + f * 3, &rms_all[f]) == GELOS_OK;
-        worst[f] = 0;
-        if (!have[f])
-            continue;
-        for (j = 0; j < n; j++) {
-            double e;
-            if (!v[j])
-                continue;
-            e = residual(ref + j * 3, p + j * 3, r + f * 9, t + f * 3);
-            worst[f] = fmax(worst[f], e);
-            if (k >= 4) /* three points are fitted too closely to tell */
-                pool[n_pool++] = e;
-        }
-    }
-    hs.residual_median_mm = median_of(pool, n_pool);
-    hs.threshold_mm = fmax(o->floor_mm, o->scale_k * hs.residual_median_mm);
-    /* 2. Frames whose fit is bad, and the markers that would mend it. */
-    for (f = 0; f < n_frames; f++) {
-        const uint8_t *v = valid + f * n;
-        size_t k = 0;
-        for (j = 0; j < n; j++)
-            k += v[j] != 0;
-        if (have[f] && k >= 4 && worst[f] > hs.threshold_mm)
-            cand[f] = bad_markers(ref, obs + f * n * 3, v, n, k, hs.threshold_mm, o->decisive);
-    }
-    /* 3. Runs: an exclusion starts at a bad frame and holds while the same
-     * markers still fit without them; good stretches shorter than
-     * hold_frames between its bad frames keep it, a longer one ends it at
-     * its last bad frame. */
-    for (f = 0; f < n_frames; f++) {
-        if (!have[f])
-            continue;
-        if (cand[f] && held && cand[f] != held &&
-            still_fits_without(ref, obs + f * n * 3, valid + f * n, n, held, hs.threshold_mm))
-            cand[f] = held;
-        if (cand[f]) {
-            if (cand[f] == held)
-                for (; pending < f; pending++)
-                    lo[pending] = have[pending] ? held : 0;
-            held = cand[f];
-            lo[f] = held;
-            pending = f + 1;
-            good = 0;
-        } else if (held && ++good >= o->hold_frames) {
-            held = 0;
-        }
-    }
-    /* 4. The chosen frames are fitted without their markers. */
-    for (f = 0; f < n_frames; f++) {
-        double w, pr;
-        if (lo[f] && fit_without(ref, obs + f * n * 3, valid + f * n, n, lo[f], r + f * 9,
-                                 t + f * 3, &rms_all[f], &w, &pr) != GELOS_OK) {
-            /* too few markers left: the plain fit stands */
-            lo[f] = 0;
-            gelos_rigid_fit(ref, obs + f * n * 3, valid + f * n, n, r + f * 9, t + f * 3,
-                            &rms_all[f]);
-        }
-        if (!have[f])
-            continue;
-        hs.n_solved++;
-        hs.rms_sum += rms_all[f];
-        hs.rms_max = fmax(hs.rms_max, rms_all[f]);
-        if (rms)
-            rms[f] = rms_all[f];
-        if (!lo[f])
-            continue;
-        hs.n_dropped_marker++;
-        for (j = 0; j < n; j++)
-            hs.n_left_out[j] += (lo[f] >> j) & 1u;
-        if (f == 0 || lo[f - 1] != lo[f])
-            hs.n_runs++;
-    }
-    hs.n_lost = n_frames - hs.n_solved;
-    if (hs.n_runs) {
-        size_t i = 0;
-        hs.runs = gelos_calloc(hs.n_runs, sizeof *hs.runs);
-        if (!hs.runs) {
-            st = GELOS_ERR_NOMEM;
-            goto done;
-        }
-        for (f = 0; f < n_frames; f++) {
-            if (!lo[f])
-                continue;
-            if (f == 0 || lo[f - 1] != lo[f]) {
-                hs.runs[i].first = f;
-                hs.runs[i].markers = lo[f];
-                i++;
-            }
-            hs.runs[i - 1].length++;
-        }
-    }
+    fit_plain(&w);
+    find_bad(&w);
+    hold_runs(&w);
+    refit_left_out(&w, rms);
+    if ((st = collect_runs(&w)) != GELOS_OK)
+        goto done;
     if (left_out)
-        memcpy(left_out, lo, n_frames * sizeof *lo);
+        memcpy(left_out, w.lo, n_frames * sizeof *w.lo);
 done:
-    gelos_free(pool);
-    gelos_free(worst);
-    gelos_free(rms_all);
-    gelos_free(cand);
-    gelos_free(lo);
+    gelos_free(w.pool);
+    gelos_free(w.worst);
+    gelos_free(w.rms_all);
+    gelos_free(w.cand);
+    gelos_free(w.lo);
     if (st == GELOS_OK && stats)
-        *stats = hs;
+        *stats = w.hs;
     else
-        gelos_headpose_stats_free(&hs);
+        gelos_headpose_stats_free(&w.hs);
     return st;
 }
 
@@ -562,14 +632,163 @@ static gelos_status head_reference(const gelos_markerset *ms, const gelos_take *
         "frame cannot be set (give their positions in the marker set with '@ X Y Z')");
 }
 
+/* The head pose of every frame solved from the head markers (the file has
+ * no rigid body), all the take at once since which markers to trust is a
+ * take-level choice: the reference positions into ref [n_head][3] and the
+ * levelling turn into level, the poses into fresh *fit_r [n_frames][9],
+ * *fit_t [n_frames][3] and *fit_have [n_frames] (the caller frees them, on
+ * failure too), the fit's statistics into *hs. At least 3 head markers
+ * must be in the file. */
+static gelos_status solve_from_markers(const gelos_markerset *ms, const gelos_take *raw,
+                                       const long *head_idx, const long *face_idx,
+                                       size_t n_head_seen, double *ref, double level[9],
+                                       double **fit_r, double **fit_t, uint8_t **fit_have,
+                                       gelos_headpose_stats *hs, gelos_diag *d)
+{
+    double *obs = NULL;
+    uint8_t *valid = NULL;
+    size_t f, j, nfh, nh = ms->n_head ? ms->n_head : 1, nf = raw->n_frames ? raw->n_frames : 1;
+    gelos_status st;
+    if (n_head_seen < 3)
+        return gelos_diag_set(
+            d, GELOS_ERR_NOT_FOUND, raw->name, 0, 0, -1,
+            "no head pose: the file has no rigid body and only %zu of the %zu head "
+            "markers of marker set '%s' (at least 3 are needed)",
+            n_head_seen, ms->n_head, ms->name);
+    if ((st = head_reference(ms, raw, head_idx, face_idx, ref, level, d)))
+        return st;
+    if (gelos_mul_overflow(nf, nh, &nfh))
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, raw->name, 0, 0, -1, "out of memory");
+    obs = gelos_mallocarray(nfh, 3 * sizeof *obs);
+    valid = gelos_calloc(nfh, sizeof *valid);
+    *fit_r = gelos_mallocarray(nf, 9 * sizeof **fit_r);
+    *fit_t = gelos_mallocarray(nf, 3 * sizeof **fit_t);
+    *fit_have = gelos_calloc(nf, sizeof **fit_have);
+    if (!obs || !valid || !*fit_r || !*fit_t || !*fit_have) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, raw->name, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    for (f = 0; f < raw->n_frames; f++)
+        for (j = 0; j < ms->n_head; j++) {
+            size_t k = f * ms->n_head + j;
+            valid[k] = head_idx[j] >= 0 && raw->mask[f * raw->n_markers + (size_t)head_idx[j]];
+            if (valid[k])
+                memcpy(obs + k * 3, gelos_take_xyz(raw, f, (size_t)head_idx[j]),
+                       3 * sizeof(double));
+        }
+    st = gelos_headpose_fit_take(ref, ms->n_head, obs, valid, raw->n_frames, NULL, *fit_r, *fit_t,
+                                 NULL, *fit_have, NULL, hs);
+    if (st)
+        gelos_diag_set(d, st, raw->name, 0, 0, -1, "%s",
+                       st == GELOS_ERR_NOMEM ? "out of memory" : "head pose fit failed");
+done:
+    gelos_free(obs);
+    gelos_free(valid);
+    return st;
+}
+
+/* The canonical take's arrays (the set's face markers, a head pose) and
+ * what it keeps of the raw take: rate, start, neutral frame, names,
+ * events and metadata, with "markerset" and "head_pose" added.
+ * GELOS_ERR_NOMEM (said in d); out is the caller's to free either way. */
+static gelos_status canonical_take(const gelos_markerset *ms, const gelos_take *raw,
+                                   int from_rigid_body, gelos_take *out, gelos_diag *d)
+{
+    size_t i;
+    gelos_status st = gelos_take_alloc(out, raw->n_frames, ms->n_face, 1);
+    if (st)
+        return gelos_diag_set(d, st, raw->name, 0, 0, -1, "out of memory");
+    out->rate = raw->rate;
+    out->start_time = raw->start_time;
+    out->coords = GELOS_COORDS_HEAD;
+    out->neutral_frame = raw->neutral_frame;
+    if (gelos_take_set_str(&out->name, raw->name) ||
+        gelos_take_set_str(&out->session, raw->session) ||
+        gelos_take_set_str(&out->audio_path, raw->audio_path))
+        goto nomem;
+    for (i = 0; i < ms->n_face; i++)
+        if (gelos_take_set_marker_name(out, i, ms->face[i].name))
+            goto nomem;
+    for (i = 0; i < raw->n_events; i++)
+        if (gelos_take_add_event(out, raw->events[i].label, raw->events[i].context,
+                                 raw->events[i].time, raw->events[i].duration))
+            goto nomem;
+    for (i = 0; i < raw->n_meta; i++)
+        if (gelos_take_set_meta(out, raw->meta[i].key, raw->meta[i].value))
+            goto nomem;
+    if (gelos_take_set_meta(out, "markerset", ms->name) ||
+        gelos_take_set_meta(out, "head_pose", from_rigid_body ? "rigid body" : "head markers"))
+        goto nomem;
+    return GELOS_OK;
+nomem:
+    return gelos_diag_set(d, GELOS_ERR_NOMEM, raw->name, 0, 0, -1, "out of memory");
+}
+
+/* Frame f's head pose in the lab, r (row-major) and t: the rigid body's
+ * when the file has one (fit_* NULL), else the markers' fit. 0 when it is
+ * not known. */
+static int frame_pose(const gelos_take *raw, size_t f, const double *fit_r, const double *fit_t,
+                      const uint8_t *fit_have, double r[9], double t[3])
+{
+    double q[4];
+    if (!fit_have) {
+        if (!raw->head_mask[f])
+            return 0;
+        memcpy(q, raw->head_quat + f * 4, sizeof q);
+        memcpy(t, raw->head_pos + f * 3, 3 * sizeof *t);
+        gelos_quat_to_matrix(q, r);
+        return 1;
+    }
+    if (!fit_have[f])
+        return 0;
+    memcpy(r, fit_r + f * 9, 9 * sizeof *r);
+    memcpy(t, fit_t + f * 3, 3 * sizeof *t);
+    return 1;
+}
+
+/* Frame f of the canonical take from pose (r, t) in the lab: the head pose
+ * in the levelled lab, R' = L R, t' = L t, and each seen face marker in
+ * the head frame, p_head = R^T (p_lab - t), with its flags (observed when
+ * the raw take has none). */
+static void put_frame(const gelos_markerset *ms, const gelos_take *raw, const long *face_idx,
+                      const double level[9], size_t f, const double r[9], const double t[3],
+                      gelos_take *out)
+{
+    double rl[9], tl[3], q[4];
+    size_t i;
+    int a, b;
+    for (a = 0; a < 3; a++) {
+        tl[a] = level[a * 3] * t[0] + level[a * 3 + 1] * t[1] + level[a * 3 + 2] * t[2];
+        for (b = 0; b < 3; b++)
+            rl[a * 3 + b] =
+                level[a * 3] * r[b] + level[a * 3 + 1] * r[3 + b] + level[a * 3 + 2] * r[6 + b];
+    }
+    gelos_matrix_to_quat(rl, q);
+    gelos_take_set_head(out, f, q, tl);
+    for (i = 0; i < ms->n_face; i++) {
+        size_t k = f * raw->n_markers + (size_t)face_idx[i];
+        const double *p;
+        double v[3], ph[3];
+        if (!raw->mask[k])
+            continue;
+        p = raw->xyz + k * 3;
+        v[0] = p[0] - t[0];
+        v[1] = p[1] - t[1];
+        v[2] = p[2] - t[2];
+        ph[0] = r[0] * v[0] + r[3] * v[1] + r[6] * v[2];
+        ph[1] = r[1] * v[0] + r[4] * v[1] + r[7] * v[2];
+        ph[2] = r[2] * v[0] + r[5] * v[1] + r[8] * v[2];
+        gelos_take_set_sample(out, f, i, ph, raw->flags[k] ? raw->flags[k] : GELOS_SAMPLE_OBSERVED);
+    }
+}
+
 gelos_status gelos_ingest_canonical(const gelos_markerset *ms, const gelos_take *raw,
                                     gelos_take *out, gelos_headpose_stats *stats, gelos_diag *d)
 {
     long *face_idx = NULL, *head_idx = NULL;
-    double *ref = NULL, *obs = NULL, *fit_r = NULL, *fit_t = NULL;
-    uint8_t *valid = NULL, *fit_have = NULL;
-    size_t i, f, j, n_head_seen = 0, nh = ms->n_head ? ms->n_head : 1,
-                    nf = raw->n_frames ? raw->n_frames : 1;
+    double *ref = NULL, *fit_r = NULL, *fit_t = NULL;
+    uint8_t *fit_have = NULL;
+    size_t f, j, n_head_seen = 0, nh = ms->n_head ? ms->n_head : 1;
     gelos_status st;
     gelos_headpose_stats hs;
     int from_rigid_body;
@@ -597,127 +816,19 @@ gelos_status gelos_ingest_canonical(const gelos_markerset *ms, const gelos_take 
     for (j = 0; j < ms->n_head; j++)
         n_head_seen += head_idx[j] >= 0;
     from_rigid_body = raw->has_head;
-    if (!from_rigid_body) {
-        size_t nfh;
-        if (n_head_seen < 3) {
-            st = gelos_diag_set(
-                d, GELOS_ERR_NOT_FOUND, raw->name, 0, 0, -1,
-                "no head pose: the file has no rigid body and only %zu of the %zu head "
-                "markers of marker set '%s' (at least 3 are needed)",
-                n_head_seen, ms->n_head, ms->name);
-            goto fail;
-        }
-        st = head_reference(ms, raw, head_idx, face_idx, ref, level, d);
-        if (st)
-            goto fail;
-        /* the whole take at once: which markers to trust is a take-level choice */
-        if (gelos_mul_overflow(nf, nh, &nfh)) {
-            st = gelos_diag_set(d, GELOS_ERR_NOMEM, raw->name, 0, 0, -1, "out of memory");
-            goto fail;
-        }
-        obs = gelos_mallocarray(nfh, 3 * sizeof *obs);
-        valid = gelos_calloc(nfh, sizeof *valid);
-        fit_r = gelos_mallocarray(nf, 9 * sizeof *fit_r);
-        fit_t = gelos_mallocarray(nf, 3 * sizeof *fit_t);
-        fit_have = gelos_calloc(nf, sizeof *fit_have);
-        if (!obs || !valid || !fit_r || !fit_t || !fit_have) {
-            st = gelos_diag_set(d, GELOS_ERR_NOMEM, raw->name, 0, 0, -1, "out of memory");
-            goto fail;
-        }
-        for (f = 0; f < raw->n_frames; f++)
-            for (j = 0; j < ms->n_head; j++) {
-                size_t k = f * ms->n_head + j;
-                valid[k] = head_idx[j] >= 0 && raw->mask[f * raw->n_markers + (size_t)head_idx[j]];
-                if (valid[k])
-                    memcpy(obs + k * 3, gelos_take_xyz(raw, f, (size_t)head_idx[j]),
-                           3 * sizeof(double));
-            }
-        st = gelos_headpose_fit_take(ref, ms->n_head, obs, valid, raw->n_frames, NULL, fit_r, fit_t,
-                                     NULL, fit_have, NULL, &hs);
-        if (st) {
-            gelos_diag_set(d, st, raw->name, 0, 0, -1, "%s",
-                           st == GELOS_ERR_NOMEM ? "out of memory" : "head pose fit failed");
-            goto fail;
-        }
-    }
-    st = gelos_take_alloc(out, raw->n_frames, ms->n_face, 1);
-    if (st) {
-        gelos_diag_set(d, st, raw->name, 0, 0, -1, "out of memory");
+    if (!from_rigid_body && (st = solve_from_markers(ms, raw, head_idx, face_idx, n_head_seen, ref,
+                                                     level, &fit_r, &fit_t, &fit_have, &hs, d)))
         goto fail;
-    }
-    out->rate = raw->rate;
-    out->start_time = raw->start_time;
-    out->coords = GELOS_COORDS_HEAD;
-    out->neutral_frame = raw->neutral_frame;
-    if (gelos_take_set_str(&out->name, raw->name) ||
-        gelos_take_set_str(&out->session, raw->session) ||
-        gelos_take_set_str(&out->audio_path, raw->audio_path))
-        goto nomem;
-    for (i = 0; i < ms->n_face; i++)
-        if (gelos_take_set_marker_name(out, i, ms->face[i].name))
-            goto nomem;
-    for (i = 0; i < raw->n_events; i++)
-        if (gelos_take_add_event(out, raw->events[i].label, raw->events[i].context,
-                                 raw->events[i].time, raw->events[i].duration))
-            goto nomem;
-    for (i = 0; i < raw->n_meta; i++)
-        if (gelos_take_set_meta(out, raw->meta[i].key, raw->meta[i].value))
-            goto nomem;
-    if (gelos_take_set_meta(out, "markerset", ms->name) ||
-        gelos_take_set_meta(out, "head_pose", from_rigid_body ? "rigid body" : "head markers"))
-        goto nomem;
-
+    if ((st = canonical_take(ms, raw, from_rigid_body, out, d)))
+        goto fail;
     for (f = 0; f < raw->n_frames; f++) {
-        double r[9], t[3], q[4];
-        int have = 0;
-        if (from_rigid_body) {
-            if (raw->head_mask[f]) {
-                memcpy(q, raw->head_quat + f * 4, sizeof q);
-                memcpy(t, raw->head_pos + f * 3, sizeof t);
-                gelos_quat_to_matrix(q, r);
-                have = 1;
-            }
-        } else if (fit_have[f]) {
-            memcpy(r, fit_r + f * 9, sizeof r);
-            memcpy(t, fit_t + f * 3, sizeof t);
-            gelos_matrix_to_quat(r, q);
-            have = 1;
-        }
-        if (!have) {
+        double r[9], t[3];
+        if (!frame_pose(raw, f, fit_r, fit_t, fit_have, r, t)) {
             if (from_rigid_body)
                 hs.n_lost++;
             continue; /* pose unknown: the face cannot be put in the head frame */
         }
-        {
-            /* pose in the levelled lab: R' = L R, t' = L t */
-            double rl[9], tl[3];
-            int a, b;
-            for (a = 0; a < 3; a++) {
-                tl[a] = level[a * 3] * t[0] + level[a * 3 + 1] * t[1] + level[a * 3 + 2] * t[2];
-                for (b = 0; b < 3; b++)
-                    rl[a * 3 + b] = level[a * 3] * r[b] + level[a * 3 + 1] * r[3 + b] +
-                                    level[a * 3 + 2] * r[6 + b];
-            }
-            gelos_matrix_to_quat(rl, q);
-            gelos_take_set_head(out, f, q, tl);
-        }
-        for (i = 0; i < ms->n_face; i++) {
-            size_t k = f * raw->n_markers + (size_t)face_idx[i];
-            const double *p;
-            double v[3], ph[3];
-            if (!raw->mask[k])
-                continue;
-            p = raw->xyz + k * 3;
-            v[0] = p[0] - t[0];
-            v[1] = p[1] - t[1];
-            v[2] = p[2] - t[2];
-            /* p_head = R^T (p_lab - t) */
-            ph[0] = r[0] * v[0] + r[3] * v[1] + r[6] * v[2];
-            ph[1] = r[1] * v[0] + r[4] * v[1] + r[7] * v[2];
-            ph[2] = r[2] * v[0] + r[5] * v[1] + r[8] * v[2];
-            gelos_take_set_sample(out, f, i, ph,
-                                  raw->flags[k] ? raw->flags[k] : GELOS_SAMPLE_OBSERVED);
-        }
+        put_frame(ms, raw, face_idx, level, f, r, t, out);
     }
     if (stats)
         *stats = hs;
@@ -725,8 +836,6 @@ gelos_status gelos_ingest_canonical(const gelos_markerset *ms, const gelos_take 
         gelos_headpose_stats_free(&hs);
     st = GELOS_OK;
     goto done;
-nomem:
-    st = gelos_diag_set(d, GELOS_ERR_NOMEM, raw->name, 0, 0, -1, "out of memory");
 fail:
     gelos_take_free(out);
     gelos_headpose_stats_free(&hs);
@@ -734,8 +843,6 @@ done:
     gelos_free(face_idx);
     gelos_free(head_idx);
     gelos_free(ref);
-    gelos_free(obs);
-    gelos_free(valid);
     gelos_free(fit_r);
     gelos_free(fit_t);
     gelos_free(fit_have);

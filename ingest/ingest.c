@@ -1033,143 +1033,222 @@ static void diag_copy_error(gelos_diag *to, const gelos_diag *from)
     memcpy(to->message, from->message, sizeof to->message);
 }
 
-gelos_status gelos_ingest_run_opts(const gelos_ingest_list *l, const char *corpus_dir,
-                                   const gelos_ingest_opts *o, gelos_progress_fn progress, void *ud,
-                                   gelos_ingest_summary *summary, gelos_diag *d)
-{
-    take_info *tis = NULL;
-    size_t i, n_done = 0, n_moved = 0;
-    char *dir = NULL, *path = NULL, *stage = NULL;
-    gelos_status st = GELOS_OK, first_st = GELOS_OK;
+/* One run of gelos_ingest_run_opts, stage by stage: the takes read so far
+ * (tis, n_done), the staging folder they are written to and how many were
+ * moved from it into takes/ (dir), the summary, and the first bad file's
+ * status and diagnostic. */
+typedef struct ingest_run {
+    const gelos_ingest_list *l;
+    const char *corpus_dir;
+    const gelos_ingest_opts *o;
+    take_info *tis; /* [l->n] */
+    size_t n_done, n_moved;
+    char *dir;   /* CORPUS/takes */
+    char *stage; /* CORPUS/.ingest-PID-XXXXXX, NULL until made */
+    int stage_slot, wrote;
     gelos_ingest_summary sum;
-    gelos_ingest_opts defaults;
-    gelos_diag *fd = NULL, *first = NULL;
-    struct stat sb;
-    int created = 0, wrote = 0, stage_slot = -1;
-    memset(&sum, 0, sizeof sum);
-    if (!o) {
-        memset(&defaults, 0, sizeof defaults);
-        o = &defaults;
-    }
-    if (l->n == 0)
-        return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, corpus_dir, 0, 0, -1,
-                              "no capture files (.csv, .c3d, .trc, .tsv) among the inputs");
-    dir = gelos_asprintf("%s/takes", corpus_dir);
-    tis = gelos_calloc(l->n, sizeof *tis);
-    fd = gelos_malloc(sizeof *fd);
-    first = gelos_malloc(sizeof *first);
-    if (!dir || !tis || !fd || !first) {
-        st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
-        goto done;
-    }
-    gelos_diag_init(first);
-    /* Takes are written to a staging folder and moved into takes/ only when
-     * every input has been read: a bad file leaves the corpus as it was (a
-     * corpus folder made here is removed again). */
-    created = stat(corpus_dir, &sb) != 0;
-    st = gelos_mkdirs(corpus_dir, d);
+    gelos_status first_st;
+    gelos_diag *fd, *first; /* the current file's diagnostic, the first bad file's */
+} ingest_run;
+
+/* The corpus folder (made when it is not there), a check that its
+ * manifest may be replaced, and the staging folder, registered for
+ * removal on a signal: a bad file leaves the corpus as it was. */
+static gelos_status open_stage(ingest_run *r, gelos_diag *d)
+{
+    char *path;
+    gelos_status st = gelos_mkdirs(r->corpus_dir, d);
     if (st)
-        goto done;
+        return st;
     /* a manifest that may not be replaced stops the run before any take moves */
-    if (!(path = gelos_asprintf("%s/manifest.json", corpus_dir))) {
-        st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
-        goto done;
-    }
-    if ((st = gelos_afile_check_writable(path, d)))
-        goto done;
+    if (!(path = gelos_asprintf("%s/manifest.json", r->corpus_dir)))
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, r->corpus_dir, 0, 0, -1, "out of memory");
+    st = gelos_afile_check_writable(path, d);
     gelos_free(path);
-    path = NULL;
+    if (st)
+        return st;
     /* the pid tells a later run whether this one is gone (gelos_sweep_leftovers) */
-    stage = gelos_asprintf("%s/.ingest-%ld-XXXXXX", corpus_dir, (long)getpid());
-    if (!stage) {
-        st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
-        goto done;
-    }
-    if (!mkdtemp(stage)) {
-        st = gelos_diag_set(d, GELOS_ERR_IO, corpus_dir, 0, 0, -1,
+    r->stage = gelos_asprintf("%s/.ingest-%ld-XXXXXX", r->corpus_dir, (long)getpid());
+    if (!r->stage)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, r->corpus_dir, 0, 0, -1, "out of memory");
+    if (!mkdtemp(r->stage)) {
+        st = gelos_diag_set(d, GELOS_ERR_IO, r->corpus_dir, 0, 0, -1,
                             "cannot create a folder here: %s", strerror(errno));
-        gelos_free(stage);
-        stage = NULL;
-        goto done;
+        gelos_free(r->stage);
+        r->stage = NULL;
+        return st;
     }
-    stage_slot = gelos_cleanup_add(stage, 1);
-    for (i = 0; i < l->n; i++) {
-        const gelos_ingest_item *it = &l->items[i];
+    r->stage_slot = gelos_cleanup_add(r->stage, 1);
+    return GELOS_OK;
+}
+
+/* Every input read into a take in the staging folder, each one's outcome
+ * handed to o->on_file and counted in the summary; a bad file is reported
+ * and the next read (the first decides the run's status). Fails only when
+ * memory runs out or progress cancels the run. */
+static gelos_status read_inputs(ingest_run *r, gelos_progress_fn progress, void *ud, gelos_diag *d)
+{
+    size_t i;
+    for (i = 0; i < r->l->n; i++) {
+        const gelos_ingest_item *it = &r->l->items[i];
+        take_info *ti = &r->tis[r->n_done];
         gelos_status fst;
-        if (progress && progress(ud, "ingest", i, l->n)) {
-            st = gelos_diag_set(d, GELOS_ERR_CANCELLED, it->path, 0, 0, -1, "cancelled");
-            goto done;
-        }
-        gelos_diag_init(fd);
-        fst = ingest_one(it, stage, o, &tis[n_done], fd);
-        gelos_diag_take_warnings(d, fd);
-        if (o->on_file)
-            o->on_file(o->on_file_ud, it->path, fst, fd);
+        if (progress && progress(ud, "ingest", i, r->l->n))
+            return gelos_diag_set(d, GELOS_ERR_CANCELLED, it->path, 0, 0, -1, "cancelled");
+        gelos_diag_init(r->fd);
+        fst = ingest_one(it, r->stage, r->o, ti, r->fd);
+        gelos_diag_take_warnings(d, r->fd);
+        if (r->o->on_file)
+            r->o->on_file(r->o->on_file_ud, it->path, fst, r->fd);
         if (fst == GELOS_ERR_NOMEM) {
-            diag_copy_error(d, fd);
-            st = fst;
-            goto done;
+            diag_copy_error(d, r->fd);
+            return fst;
         }
         if (fst) {
             /* every bad file is reported; the first decides the status */
-            if (!sum.n_failed) {
-                first_st = fst;
-                diag_copy_error(first, fd);
+            if (!r->sum.n_failed) {
+                r->first_st = fst;
+                diag_copy_error(r->first, r->fd);
             }
-            sum.n_failed++;
+            r->sum.n_failed++;
             continue;
         }
-        sum.n_takes++;
-        sum.n_frames += tis[n_done].frames;
-        sum.seconds += tis[n_done].duration;
-        sum.n_missing += tis[n_done].missing;
-        sum.n_samples += tis[n_done].frames * tis[n_done].markers;
-        sum.n_with_audio += it->audio != NULL;
-        n_done++;
+        r->sum.n_takes++;
+        r->sum.n_frames += ti->frames;
+        r->sum.seconds += ti->duration;
+        r->sum.n_missing += ti->missing;
+        r->sum.n_samples += ti->frames * ti->markers;
+        r->sum.n_with_audio += it->audio != NULL;
+        r->n_done++;
     }
-    if (sum.n_failed && (!o->keep_going || n_done == 0)) {
-        st = first_st;
-        diag_copy_error(d, first);
-        goto done;
-    }
-    for (i = 0; i < n_done; i++) {
-        size_t k;
+    return GELOS_OK;
+}
+
+/* The distinct sessions of the takes read. */
+static size_t count_sessions(const take_info *tis, size_t n)
+{
+    size_t i, k, n_sessions = 0;
+    for (i = 0; i < n; i++) {
         int seen = 0;
         for (k = 0; k < i; k++)
             seen |= strcmp(tis[k].session, tis[i].session) == 0;
-        sum.n_sessions += !seen;
+        n_sessions += !seen;
     }
-    st = gelos_mkdirs(dir, d);
+    return n_sessions;
+}
+
+/* The staged takes moved into takes/ (made here), in order, each one's
+ * hash taken from where it now is; r->n_moved counts those moved. */
+static gelos_status move_takes(ingest_run *r, gelos_diag *d)
+{
+    size_t i;
+    gelos_status st = gelos_mkdirs(r->dir, d);
     if (st)
-        goto done;
-    for (i = 0; i < n_done; i++) {
-        char *from = gelos_asprintf("%s/%s.c3d", stage, tis[i].name);
-        char *to = gelos_asprintf("%s/%s.c3d", dir, tis[i].name);
+        return st;
+    for (i = 0; i < r->n_done; i++) {
+        char *from = gelos_asprintf("%s/%s.c3d", r->stage, r->tis[i].name);
+        char *to = gelos_asprintf("%s/%s.c3d", r->dir, r->tis[i].name);
         int e = from && to && rename(from, to) != 0 ? errno : 0;
         if (!from || !to || e) {
             st = from && to
                      ? gelos_diag_set(d, GELOS_ERR_IO, to, 0, 0, -1,
                                       "cannot move the take into place: %s", strerror(e))
-                     : gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
+                     : gelos_diag_set(d, GELOS_ERR_NOMEM, r->corpus_dir, 0, 0, -1, "out of memory");
             gelos_free(from);
             gelos_free(to);
-            goto done;
+            return st;
         }
-        wrote = 1;
-        n_moved = i + 1;
+        r->wrote = 1;
+        r->n_moved = i + 1;
         gelos_commit_note(to);
-        st = gelos_file_fnv1a(to, &tis[i].hash, d);
+        st = gelos_file_fnv1a(to, &r->tis[i].hash, d);
         gelos_free(from);
         gelos_free(to);
         if (st)
-            goto done;
+            return st;
     }
+    return GELOS_OK;
+}
+
+/* What is left of the staging folder removed (the takes not moved, then
+ * the folder), and the corpus folder too when this run made it and wrote
+ * nothing into it. */
+static void close_stage(ingest_run *r, int created)
+{
+    size_t i;
+    if (r->stage) {
+        /* whatever is still staged was not moved: remove it */
+        for (i = r->n_moved; i < r->n_done; i++) {
+            char *p = r->tis[i].name ? gelos_asprintf("%s/%s.c3d", r->stage, r->tis[i].name) : NULL;
+            if (p)
+                remove(p);
+            gelos_free(p);
+        }
+        rmdir(r->stage);
+        gelos_cleanup_remove(r->stage_slot);
+        gelos_free(r->stage);
+        r->stage = NULL;
+    }
+    if (created && !r->wrote && r->dir) {
+        /* only ever empty here: nothing was moved into them */
+        rmdir(r->dir);
+        rmdir(r->corpus_dir);
+    }
+}
+
+gelos_status gelos_ingest_run_opts(const gelos_ingest_list *l, const char *corpus_dir,
+                                   const gelos_ingest_opts *o, gelos_progress_fn progress, void *ud,
+                                   gelos_ingest_summary *summary, gelos_diag *d)
+{
+    ingest_run r;
+    size_t i;
+    char *path = NULL;
+    gelos_status st = GELOS_OK;
+    gelos_ingest_opts defaults;
+    struct stat sb;
+    int created = 0;
+    memset(&r, 0, sizeof r);
+    r.stage_slot = -1;
+    r.first_st = GELOS_OK;
+    if (!o) {
+        memset(&defaults, 0, sizeof defaults);
+        o = &defaults;
+    }
+    r.l = l;
+    r.corpus_dir = corpus_dir;
+    r.o = o;
+    if (l->n == 0)
+        return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, corpus_dir, 0, 0, -1,
+                              "no capture files (.csv, .c3d, .trc, .tsv) among the inputs");
+    r.dir = gelos_asprintf("%s/takes", corpus_dir);
+    r.tis = gelos_calloc(l->n, sizeof *r.tis);
+    r.fd = gelos_malloc(sizeof *r.fd);
+    r.first = gelos_malloc(sizeof *r.first);
+    if (!r.dir || !r.tis || !r.fd || !r.first) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
+        goto done;
+    }
+    gelos_diag_init(r.first);
+    /* Takes are written to a staging folder and moved into takes/ only when
+     * every input has been read: a bad file leaves the corpus as it was (a
+     * corpus folder made here is removed again). */
+    created = stat(corpus_dir, &sb) != 0;
+    if ((st = open_stage(&r, d)) || (st = read_inputs(&r, progress, ud, d)))
+        goto done;
+    if (r.sum.n_failed && (!o->keep_going || r.n_done == 0)) {
+        st = r.first_st;
+        diag_copy_error(d, r.first);
+        goto done;
+    }
+    r.sum.n_sessions += count_sessions(r.tis, r.n_done);
+    if ((st = move_takes(&r, d)))
+        goto done;
     path = gelos_asprintf("%s/manifest.json", corpus_dir);
     if (!path) {
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
         goto done;
     }
-    st = write_manifest(path, tis, n_done, o->ms, d);
+    st = write_manifest(path, r.tis, r.n_done, o->ms, d);
     if (st)
         goto done;
     gelos_free(path);
@@ -1178,43 +1257,27 @@ gelos_status gelos_ingest_run_opts(const gelos_ingest_list *l, const char *corpu
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, corpus_dir, 0, 0, -1, "out of memory");
         goto done;
     }
-    st = write_report(path, tis, n_done, o->ms, d);
+    st = write_report(path, r.tis, r.n_done, o->ms, d);
     if (st == GELOS_OK)
-        st = prune_takes(dir, tis, n_done, d);
+        st = prune_takes(r.dir, r.tis, r.n_done, d);
     if (progress)
         progress(ud, "ingest", l->n, l->n);
-    if (st == GELOS_OK && sum.n_failed) {
+    if (st == GELOS_OK && r.sum.n_failed) {
         /* --keep-going: the good takes are in place, the run still failed */
-        st = first_st;
-        diag_copy_error(d, first);
+        st = r.first_st;
+        diag_copy_error(d, r.first);
     }
 done:
-    if (stage) {
-        /* whatever is still staged was not moved: remove it */
-        for (i = n_moved; i < n_done; i++) {
-            char *p = tis[i].name ? gelos_asprintf("%s/%s.c3d", stage, tis[i].name) : NULL;
-            if (p)
-                remove(p);
-            gelos_free(p);
-        }
-        rmdir(stage);
-        gelos_cleanup_remove(stage_slot);
-        gelos_free(stage);
-    }
-    if (created && !wrote && dir) {
-        /* only ever empty here: nothing was moved into them */
-        rmdir(dir);
-        rmdir(corpus_dir);
-    }
-    if (tis)
-        for (i = 0; i < n_done; i++)
-            info_free(&tis[i]);
-    gelos_free(tis);
-    gelos_free(dir);
+    close_stage(&r, created);
+    if (r.tis)
+        for (i = 0; i < r.n_done; i++)
+            info_free(&r.tis[i]);
+    gelos_free(r.tis);
+    gelos_free(r.dir);
     gelos_free(path);
-    gelos_free(fd);
-    gelos_free(first);
+    gelos_free(r.fd);
+    gelos_free(r.first);
     if (summary)
-        *summary = sum;
+        *summary = r.sum;
     return st;
 }

@@ -67,135 +67,160 @@ static int find_def(const gelos_markerset *ms, gelos_span w)
     return 0;
 }
 
+/* Where a marker-set statement stands, for its messages. */
+typedef struct ms_line {
+    const char *where; /* the file's name */
+    unsigned long lineno;
+    const char *p; /* the line's first byte */
+    gelos_diag *d;
+} ms_line;
+
+static gelos_status ms_err(const ms_line *l, unsigned long col, const char *msg)
+{
+    return gelos_diag_set(l->d, GELOS_ERR_FORMAT, l->where, l->lineno, col, -1, "%s", msg);
+}
+
+static gelos_status ms_nomem(const ms_line *l)
+{
+    return gelos_diag_set(l->d, GELOS_ERR_NOMEM, l->where, l->lineno, 0, -1, "out of memory");
+}
+
+/* "markerset NAME" (is_set) or "rigid_body NAME", the cursor after the
+ * keyword: each given once. */
+static gelos_status ms_name_stmt(const ms_line *l, gelos_cursor *c, int is_set, gelos_markerset *ms)
+{
+    char **field = is_set ? &ms->name : &ms->rigid_body;
+    gelos_span w;
+    gelos_cursor_skip_blanks(c);
+    if (gelos_cursor_word(c, &w, 256))
+        return gelos_diag_set(l->d, GELOS_ERR_FORMAT, l->where, l->lineno,
+                              gelos_cursor_column(c, l->p), -1, "expected a name after '%s'",
+                              is_set ? "markerset" : "rigid_body");
+    if (*field)
+        return gelos_diag_set(l->d, GELOS_ERR_FORMAT, l->where, l->lineno, 1, -1,
+                              "'%s' given twice", is_set ? "markerset" : "rigid_body");
+    if (!(*field = gelos_span_dup(w)))
+        return ms_nomem(l);
+    return GELOS_OK;
+}
+
+/* A head marker's "@ X Y Z" (mm), the cursor after the '@': three numbers
+ * into def->ref, the end of the line after them. */
+static gelos_status ms_position(const ms_line *l, gelos_cursor *c, gelos_marker_def *def)
+{
+    gelos_span w;
+    int k;
+    for (k = 0; k < 3; k++) {
+        unsigned long col;
+        gelos_cursor_skip_blanks(c);
+        col = gelos_cursor_column(c, l->p);
+        if (gelos_cursor_word(c, &w, 64) || gelos_span_to_double(w, &def->ref[k]))
+            return ms_err(l, col, "expected three numbers (mm) after '@'");
+    }
+    def->has_ref = 1;
+    gelos_cursor_skip_blanks(c);
+    if (!gelos_cursor_eof(c))
+        return ms_err(l, gelos_cursor_column(c, l->p), "nothing may follow the position");
+    return GELOS_OK;
+}
+
+/* "face NAME ALIAS..." or "head NAME ALIAS... [@ X Y Z]" (is_head), the
+ * cursor after the keyword: a marker not defined before, appended to its
+ * list with its aliases. */
+static gelos_status ms_marker_stmt(const ms_line *l, gelos_cursor *c, int is_head,
+                                   gelos_markerset *ms)
+{
+    gelos_marker_def *def;
+    gelos_span w;
+    char shown[80];
+    gelos_cursor_skip_blanks(c);
+    if (gelos_cursor_word(c, &w, 256))
+        return gelos_diag_set(l->d, GELOS_ERR_FORMAT, l->where, l->lineno,
+                              gelos_cursor_column(c, l->p), -1, "expected a marker name after '%s'",
+                              is_head ? "head" : "face");
+    if (find_def(ms, w))
+        return gelos_diag_set(l->d, GELOS_ERR_FORMAT, l->where, l->lineno,
+                              gelos_cursor_column(c, l->p) - (unsigned long)w.n, -1,
+                              "marker '%s' is defined twice",
+                              gelos_span_show(w, shown, sizeof shown));
+    if (is_head ? add_def(&ms->head, &ms->n_head, &def) : add_def(&ms->face, &ms->n_face, &def))
+        return ms_nomem(l);
+    if (!(def->name = gelos_span_dup(w)))
+        return ms_nomem(l);
+    for (;;) {
+        gelos_cursor_skip_blanks(c);
+        if (gelos_cursor_eof(c))
+            return GELOS_OK;
+        if (gelos_cursor_char(c, '@') == 0) {
+            if (!is_head)
+                return ms_err(l, gelos_cursor_column(c, l->p) - 1,
+                              "a position ('@ X Y Z') is only given for head markers");
+            return ms_position(l, c, def);
+        }
+        if (gelos_cursor_word(c, &w, 256))
+            return ms_err(l, gelos_cursor_column(c, l->p), "alias longer than 256 bytes");
+        if (add_alias(def, w))
+            return ms_nomem(l);
+    }
+}
+
+/* One line of a marker-set file: blank, a '#' comment, or a statement
+ * (a comment may end it). */
+static gelos_status ms_statement(const ms_line *l, gelos_span line, gelos_markerset *ms)
+{
+    gelos_cursor c;
+    gelos_span w;
+    char shown[80];
+    int is_head;
+    const char *hash = line.n ? memchr(line.p, '#', line.n) : NULL;
+    if (hash)
+        line.n = (size_t)(hash - line.p);
+    gelos_cursor_init(&c, line.p, line.n);
+    gelos_cursor_skip_blanks(&c);
+    if (gelos_cursor_eof(&c))
+        return GELOS_OK;
+    if (gelos_cursor_word(&c, &w, 64))
+        return ms_err(l, gelos_cursor_column(&c, line.p),
+                      "expected a statement (markerset, rigid_body, face, head)");
+    if (gelos_span_eq(w, "markerset") || gelos_span_eq(w, "rigid_body"))
+        return ms_name_stmt(l, &c, gelos_span_eq(w, "markerset"), ms);
+    if ((is_head = gelos_span_eq(w, "head")) || gelos_span_eq(w, "face"))
+        return ms_marker_stmt(l, &c, is_head, ms);
+    return gelos_diag_set(l->d, GELOS_ERR_FORMAT, l->where, l->lineno, 1, -1,
+                          "unknown statement '%s' (expected markerset, rigid_body, face or head)",
+                          gelos_span_show(w, shown, sizeof shown));
+}
+
 static gelos_status markerset_parse(const char *text, size_t n, const char *name,
                                     gelos_markerset *ms, gelos_diag *d)
 {
-    gelos_cursor all, c;
-    gelos_span line, w;
-    unsigned long lineno = 0;
-    char shown[80];
+    gelos_cursor all;
+    gelos_span line;
+    ms_line l;
     gelos_status st = GELOS_OK;
-    const char *where = name ? name : "<marker set>";
     memset(ms, 0, sizeof *ms);
+    l.where = name ? name : "<marker set>";
+    l.lineno = 0;
+    l.d = d;
     gelos_cursor_init(&all, text, n);
     gelos_cursor_skip_bom(&all);
     while (gelos_cursor_line(&all, &line) == 0) {
-        const char *hash;
-        int is_head;
-        gelos_marker_def *def;
-        lineno++;
-        hash = line.n ? memchr(line.p, '#', line.n) : NULL;
-        if (hash)
-            line.n = (size_t)(hash - line.p);
-        gelos_cursor_init(&c, line.p, line.n);
-        gelos_cursor_skip_blanks(&c);
-        if (gelos_cursor_eof(&c))
-            continue;
-        if (gelos_cursor_word(&c, &w, 64)) {
-            st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno, gelos_cursor_column(&c, line.p),
-                                -1, "expected a statement (markerset, rigid_body, face, head)");
+        l.lineno++;
+        l.p = line.p;
+        if ((st = ms_statement(&l, line, ms)) != GELOS_OK)
             goto fail;
-        }
-        if (gelos_span_eq(w, "markerset") || gelos_span_eq(w, "rigid_body")) {
-            int is_set = gelos_span_eq(w, "markerset");
-            char **field = is_set ? &ms->name : &ms->rigid_body;
-            gelos_cursor_skip_blanks(&c);
-            if (gelos_cursor_word(&c, &w, 256)) {
-                st = gelos_diag_set(
-                    d, GELOS_ERR_FORMAT, where, lineno, gelos_cursor_column(&c, line.p), -1,
-                    "expected a name after '%s'", is_set ? "markerset" : "rigid_body");
-                goto fail;
-            }
-            if (*field) {
-                st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno, 1, -1, "'%s' given twice",
-                                    is_set ? "markerset" : "rigid_body");
-                goto fail;
-            }
-            if (!(*field = gelos_span_dup(w)))
-                goto nomem;
-        } else if ((is_head = gelos_span_eq(w, "head")) || gelos_span_eq(w, "face")) {
-            gelos_cursor_skip_blanks(&c);
-            if (gelos_cursor_word(&c, &w, 256)) {
-                st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno,
-                                    gelos_cursor_column(&c, line.p), -1,
-                                    "expected a marker name after '%s'", is_head ? "head" : "face");
-                goto fail;
-            }
-            if (find_def(ms, w)) {
-                st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno,
-                                    gelos_cursor_column(&c, line.p) - (unsigned long)w.n, -1,
-                                    "marker '%s' is defined twice",
-                                    gelos_span_show(w, shown, sizeof shown));
-                goto fail;
-            }
-            if (is_head ? add_def(&ms->head, &ms->n_head, &def)
-                        : add_def(&ms->face, &ms->n_face, &def))
-                goto nomem;
-            if (!(def->name = gelos_span_dup(w)))
-                goto nomem;
-            for (;;) {
-                gelos_cursor_skip_blanks(&c);
-                if (gelos_cursor_eof(&c))
-                    break;
-                if (gelos_cursor_char(&c, '@') == 0) {
-                    int k;
-                    if (!is_head) {
-                        st = gelos_diag_set(
-                            d, GELOS_ERR_FORMAT, where, lineno, gelos_cursor_column(&c, line.p) - 1,
-                            -1, "a position ('@ X Y Z') is only given for head markers");
-                        goto fail;
-                    }
-                    for (k = 0; k < 3; k++) {
-                        unsigned long col;
-                        gelos_cursor_skip_blanks(&c);
-                        col = gelos_cursor_column(&c, line.p);
-                        if (gelos_cursor_word(&c, &w, 64) ||
-                            gelos_span_to_double(w, &def->ref[k])) {
-                            st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno, col, -1,
-                                                "expected three numbers (mm) after '@'");
-                            goto fail;
-                        }
-                    }
-                    def->has_ref = 1;
-                    gelos_cursor_skip_blanks(&c);
-                    if (!gelos_cursor_eof(&c)) {
-                        st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno,
-                                            gelos_cursor_column(&c, line.p), -1,
-                                            "nothing may follow the position");
-                        goto fail;
-                    }
-                    break;
-                }
-                if (gelos_cursor_word(&c, &w, 256)) {
-                    st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno,
-                                        gelos_cursor_column(&c, line.p), -1,
-                                        "alias longer than 256 bytes");
-                    goto fail;
-                }
-                if (add_alias(def, w))
-                    goto nomem;
-            }
-        } else {
-            st = gelos_diag_set(
-                d, GELOS_ERR_FORMAT, where, lineno, 1, -1,
-                "unknown statement '%s' (expected markerset, rigid_body, face or head)",
-                gelos_span_show(w, shown, sizeof shown));
-            goto fail;
-        }
     }
     if (!ms->name) {
-        st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno ? lineno : 1, 0, -1,
+        st = gelos_diag_set(d, GELOS_ERR_FORMAT, l.where, l.lineno ? l.lineno : 1, 0, -1,
                             "no 'markerset NAME' statement");
         goto fail;
     }
     if (ms->n_face == 0) {
-        st = gelos_diag_set(d, GELOS_ERR_FORMAT, where, lineno ? lineno : 1, 0, -1,
+        st = gelos_diag_set(d, GELOS_ERR_FORMAT, l.where, l.lineno ? l.lineno : 1, 0, -1,
                             "the marker set defines no face marker");
         goto fail;
     }
     return GELOS_OK;
-nomem:
-    st = gelos_diag_set(d, GELOS_ERR_NOMEM, where, lineno, 0, -1, "out of memory");
 fail:
     gelos_markerset_free(ms);
     return st;

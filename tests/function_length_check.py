@@ -36,6 +36,7 @@ cli/cmd_segment.c cli/cmd_synth.c cli/cmd_train.c cli/main.c cli/pipeline.c cli/
 cli/train_mpi.c
 io/eaf.c io/htsvoice.c io/pca_model.c io/trc.c io/voice.c io/wav.c
 io/columns.c
+ingest/headpose.c ingest/ingest.c ingest/markerset.c
 """.split()
 
 SOURCE_FOLDERS = ("core", "numeric", "io", "corpus", "ingest", "clean", "segment", "annotate",
