@@ -498,11 +498,11 @@ add_test(NAME fill_patch_real_cli COMMAND test_fill_patch --real $<TARGET_FILE:g
 set_tests_properties(fill_patch_cli fill_patch_real fill_patch_real_cli PROPERTIES SKIP_RETURN_CODE 77)
 # No function over 100 lines in the files already cleared of them
 # (tests/function_length_check.py lists them); function_length_check_catches
-# shows it fails on a long function in one of them.
+# shows it fails on a long function in one of them, inside a namespace too.
 if(GELOS_PYTHON3)
   add_test(NAME function_length_check
            COMMAND ${GELOS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/function_length_check.py ${PROJECT_SOURCE_DIR})
   set(_fl ${CMAKE_CURRENT_BINARY_DIR}/tmp/function_length_bad)
   add_test(NAME function_length_check_catches
-           COMMAND sh -c "rm -rf '${_fl}' && mkdir -p '${_fl}' && cp -r '${PROJECT_SOURCE_DIR}/core' '${PROJECT_SOURCE_DIR}/numeric' '${PROJECT_SOURCE_DIR}/io' '${PROJECT_SOURCE_DIR}/corpus' '${PROJECT_SOURCE_DIR}/ingest' '${PROJECT_SOURCE_DIR}/clean' '${PROJECT_SOURCE_DIR}/segment' '${PROJECT_SOURCE_DIR}/annotate' '${PROJECT_SOURCE_DIR}/hmm' '${PROJECT_SOURCE_DIR}/render' '${PROJECT_SOURCE_DIR}/serve' '${PROJECT_SOURCE_DIR}/samples' '${PROJECT_SOURCE_DIR}/cli' '${_fl}/' && { printf 'int long_one(void)\\n{\\n'; i=0; while [ $i -lt 120 ]; do echo '    ;'; i=$((i+1)); done; printf '    return 0;\\n}\\n'; } >> '${_fl}/core/status.c' && out=$('${GELOS_PYTHON3}' '${CMAKE_CURRENT_SOURCE_DIR}/function_length_check.py' '${_fl}'); rc=$?; echo \"$out\"; [ $rc = 1 ] && echo \"$out\" | grep -q 'core/status.c:[0-9]*: long_one is 123 lines'")
+           COMMAND sh -c "rm -rf '${_fl}' && mkdir -p '${_fl}' && cp -r '${PROJECT_SOURCE_DIR}/core' '${PROJECT_SOURCE_DIR}/numeric' '${PROJECT_SOURCE_DIR}/io' '${PROJECT_SOURCE_DIR}/corpus' '${PROJECT_SOURCE_DIR}/ingest' '${PROJECT_SOURCE_DIR}/clean' '${PROJECT_SOURCE_DIR}/segment' '${PROJECT_SOURCE_DIR}/annotate' '${PROJECT_SOURCE_DIR}/hmm' '${PROJECT_SOURCE_DIR}/render' '${PROJECT_SOURCE_DIR}/serve' '${PROJECT_SOURCE_DIR}/samples' '${PROJECT_SOURCE_DIR}/cli' '${_fl}/' && { printf 'int long_one(void)\\n{\\n'; i=0; while [ $i -lt 120 ]; do echo '    ;'; i=$((i+1)); done; printf '    return 0;\\n}\\n'; } >> '${_fl}/core/status.c' && { printf 'namespace\\n{\\nint long_two()\\n{\\n'; i=0; while [ $i -lt 120 ]; do echo '    ;'; i=$((i+1)); done; printf '    return 0;\\n}\\n} // namespace\\n'; } >> '${_fl}/render/cv_adapter.cc' && out=$('${GELOS_PYTHON3}' '${CMAKE_CURRENT_SOURCE_DIR}/function_length_check.py' '${_fl}'); rc=$?; echo \"$out\"; [ $rc = 1 ] && echo \"$out\" | grep -q 'core/status.c:[0-9]*: long_one is 123 lines' && echo \"$out\" | grep -q 'render/cv_adapter.cc:[0-9]*: long_two is 123 lines'")
 endif()

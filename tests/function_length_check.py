@@ -10,7 +10,8 @@ first, as what is left to break up.
 A function is a line starting with '{' at column 0 (the house style puts
 a function's brace there and nothing else) up to its matching '}', braces
 in comments and literals not counted; its name is the first identifier
-before '(' on the nearest line above that has one.
+before '(' on the nearest line above that has one. A brace after a line
+"namespace [NAME]" opens no function: the functions inside it are counted.
 Usage: function_length_check.py SOURCE_DIR [--list]"""
 import os
 import re
@@ -80,7 +81,9 @@ def functions(path):
     out = []
     i = 1
     while i < len(lines):
-        if lines[i].startswith("{"):
+        if lines[i].startswith("{") and re.match(r"namespace\b", lines[i - 1].strip()):
+            pass
+        elif lines[i].startswith("{"):
             j = i - 1
             while j > 0 and "(" not in lines[j]:
                 j -= 1
