@@ -108,11 +108,108 @@ done:
     return st;
 }
 
+/* The utterance a file of corrections is for when none is given: its
+ * name without folder and extension, into stem (n bytes). */
+static void utt_of_path(const char *path, char *stem, size_t n)
+{
+    const char *b = strrchr(path, '/'), *dot;
+    b = b ? b + 1 : path;
+    dot = strrchr(b, '.');
+    snprintf(stem, n, "%.*s", (int)(dot ? (size_t)(dot - b) : strlen(b)), b);
+}
+
+/* Whether path is an EAF rather than a TextGrid: by its extension, else by
+ * its first byte after a byte-order mark and blank lines ('<'). */
+static int is_eaf_path(const char *path)
+{
+    FILE *f;
+    int ch;
+    if (ends_with_ci(path, ".eaf"))
+        return 1;
+    if (ends_with_ci(path, ".TextGrid"))
+        return 0;
+    f = fopen(path, "rb");
+    ch = f ? fgetc(f) : EOF;
+    while (ch == 0xEF || ch == 0xBB || ch == 0xBF || ch == ' ' || ch == '\n' || ch == '\r')
+        ch = fgetc(f);
+    if (f)
+        fclose(f);
+    return ch == '<';
+}
+
+/* The take the corrections are for, clean/<utt>.c3d or else
+ * takes/<utt>.c3d: *rel relative to the corpus, *data the whole path
+ * (fresh, the caller frees both; NULL when memory ran out). */
+static void take_of(const char *corpus_dir, const char *utt, char **rel, char **data)
+{
+    *rel = gelos_asprintf("clean/%s.c3d", utt);
+    *data = *rel ? gelos_asprintf("%s/%s", corpus_dir, *rel) : NULL;
+    if (*data && !ann_exists(*data)) {
+        gelos_free(*rel);
+        gelos_free(*data);
+        *rel = gelos_asprintf("takes/%s.c3d", utt);
+        *data = *rel ? gelos_asprintf("%s/%s", corpus_dir, *rel) : NULL;
+    }
+}
+
+/* The intervals of the tier `name` (of the EAF e or the TextGrid tg) into
+ * *sg (fresh, the caller frees it) and *n; *n is 0 when there is no such
+ * tier (or, in a TextGrid, it is a point tier). GELOS_ERR_NOMEM, unsaid. */
+static gelos_status tier_segments(int is_eaf, const gelos_eaf *e, const gelos_textgrid *tg,
+                                  const char *name, seg **sg, size_t *n)
+{
+    size_t i;
+    long ti;
+    *sg = NULL;
+    *n = 0;
+    if (is_eaf) {
+        if ((ti = gelos_eaf_find_tier(e, name)) < 0)
+            return GELOS_OK;
+        if (!(*sg = gelos_calloc(e->tiers[ti].n + 1, sizeof **sg)))
+            return GELOS_ERR_NOMEM;
+        *n = e->tiers[ti].n;
+        for (i = 0; i < *n; i++) {
+            (*sg)[i].t0 = e->tiers[ti].a[i].start;
+            (*sg)[i].t1 = e->tiers[ti].a[i].end;
+            (*sg)[i].text = e->tiers[ti].a[i].value;
+        }
+        return GELOS_OK;
+    }
+    ti = gelos_textgrid_find_tier(tg, name);
+    if (ti < 0 || tg->tiers[ti].is_point)
+        return GELOS_OK;
+    if (!(*sg = gelos_calloc(tg->tiers[ti].n + 1, sizeof **sg)))
+        return GELOS_ERR_NOMEM;
+    *n = tg->tiers[ti].n;
+    for (i = 0; i < *n; i++) {
+        (*sg)[i].t0 = tg->tiers[ti].items[i].xmin;
+        (*sg)[i].t1 = tg->tiers[ti].items[i].xmax;
+        (*sg)[i].text = tg->tiers[ti].items[i].text;
+    }
+    return GELOS_OK;
+}
+
+/* The text of corrections/<utt>.meta: the hashes of the take and of the
+ * source, the take's file, the source and the tiers found. Fresh (the
+ * caller frees it); NULL when memory ran out. */
+static char *meta_text(const char *hash, const char *src_hash, char *rel, const char *path,
+                       int found)
+{
+    gelos_annotate_meta m;
+    memset(&m, 0, sizeof m);
+    memcpy(m.data_hash, hash, 17);
+    memcpy(m.source_hash, src_hash, 17);
+    m.data_file = rel;
+    m.source = (char *)path;
+    m.tiers = found;
+    return gelos_annotate_meta_format(&m);
+}
+
 gelos_status gelos_annotate_import(const char *corpus_dir, const char *path, const char *utt,
                                    int *tiers, gelos_diag *d)
 {
     char stem[512], hash[17], src_hash[17];
-    char *data = NULL, *meta = NULL, *dir = NULL, *rel = NULL;
+    char *data = NULL, *meta = NULL, *dir = NULL, *rel = NULL, *text;
     gelos_take tk;
     gelos_textgrid tg;
     gelos_eaf e;
@@ -126,30 +223,11 @@ gelos_status gelos_annotate_import(const char *corpus_dir, const char *path, con
     if (tiers)
         *tiers = 0;
     if (!utt) {
-        const char *b = strrchr(path, '/'), *dot;
-        b = b ? b + 1 : path;
-        dot = strrchr(b, '.');
-        snprintf(stem, sizeof stem, "%.*s", (int)(dot ? (size_t)(dot - b) : strlen(b)), b);
+        utt_of_path(path, stem, sizeof stem);
         utt = stem;
     }
-    is_eaf = ends_with_ci(path, ".eaf");
-    if (!is_eaf && !ends_with_ci(path, ".TextGrid")) {
-        FILE *f = fopen(path, "rb");
-        int ch = f ? fgetc(f) : EOF;
-        while (ch == 0xEF || ch == 0xBB || ch == 0xBF || ch == ' ' || ch == '\n' || ch == '\r')
-            ch = fgetc(f);
-        is_eaf = ch == '<';
-        if (f)
-            fclose(f);
-    }
-    rel = gelos_asprintf("clean/%s.c3d", utt);
-    data = rel ? gelos_asprintf("%s/%s", corpus_dir, rel) : NULL;
-    if (data && !ann_exists(data)) {
-        gelos_free(rel);
-        gelos_free(data);
-        rel = gelos_asprintf("takes/%s.c3d", utt);
-        data = rel ? gelos_asprintf("%s/%s", corpus_dir, rel) : NULL;
-    }
+    is_eaf = is_eaf_path(path);
+    take_of(corpus_dir, utt, &rel, &data);
     dir = gelos_asprintf("%s/corrections", corpus_dir);
     meta = gelos_asprintf("%s/corrections/%s.meta", corpus_dir, utt);
     if (!data || !dir || !meta) {
@@ -175,33 +253,11 @@ gelos_status gelos_annotate_import(const char *corpus_dir, const char *path, con
         goto done;
     for (pass = 0; pass < 2; pass++) {
         const char *name = pass ? "head" : "face";
-        size_t n = 0, i;
+        size_t n;
         gelos_free(sg);
-        sg = NULL;
-        if (is_eaf) {
-            long ti = gelos_eaf_find_tier(&e, name);
-            if (ti < 0)
-                continue;
-            n = e.tiers[ti].n;
-            if (!(sg = gelos_calloc(n + 1, sizeof *sg)))
-                goto nomem;
-            for (i = 0; i < n; i++) {
-                sg[i].t0 = e.tiers[ti].a[i].start;
-                sg[i].t1 = e.tiers[ti].a[i].end;
-                sg[i].text = e.tiers[ti].a[i].value;
-            }
-        } else {
-            long ti = gelos_textgrid_find_tier(&tg, name);
-            if (ti < 0 || tg.tiers[ti].is_point)
-                continue;
-            n = tg.tiers[ti].n;
-            if (!(sg = gelos_calloc(n + 1, sizeof *sg)))
-                goto nomem;
-            for (i = 0; i < n; i++) {
-                sg[i].t0 = tg.tiers[ti].items[i].xmin;
-                sg[i].t1 = tg.tiers[ti].items[i].xmax;
-                sg[i].text = tg.tiers[ti].items[i].text;
-            }
+        if ((st = tier_segments(is_eaf, &e, &tg, name, &sg, &n)) != GELOS_OK) {
+            st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+            goto done;
         }
         if (n == 0)
             continue;
@@ -215,26 +271,14 @@ gelos_status gelos_annotate_import(const char *corpus_dir, const char *path, con
                             "neither a \"face\" nor a \"head\" interval tier");
         goto done;
     }
-    {
-        gelos_annotate_meta m;
-        char *text;
-        memset(&m, 0, sizeof m);
-        memcpy(m.data_hash, hash, 17);
-        memcpy(m.source_hash, src_hash, 17);
-        m.data_file = rel;
-        m.source = (char *)path;
-        m.tiers = found;
-        text = gelos_annotate_meta_format(&m);
-        if (!text)
-            goto nomem;
-        st = gelos_write_file_atomic(meta, text, strlen(text), d);
-        gelos_free(text);
+    if (!(text = meta_text(hash, src_hash, rel, path, found))) {
+        st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
+        goto done;
     }
+    st = gelos_write_file_atomic(meta, text, strlen(text), d);
+    gelos_free(text);
     if (tiers)
         *tiers = found;
-    goto done;
-nomem:
-    st = gelos_diag_set(d, GELOS_ERR_NOMEM, NULL, 0, 0, -1, "out of memory");
 done:
     gelos_free(sg);
     gelos_free(data);

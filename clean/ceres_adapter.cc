@@ -154,6 +154,131 @@ void set_err(char *err, size_t n, const char *msg)
         std::snprintf(err, n, "%s", msg);
 }
 
+uint8_t state_of(const cs_window *w, size_t t, size_t m)
+{
+    return w->state[t * w->n_markers + m];
+}
+
+double *x_of(cs_window *w, size_t t, size_t m)
+{
+    return w->x + (t * w->n_markers + m) * 3;
+}
+
+// The model residual of every unknown sample (Huber loss when w->huber is
+// set; `huber` stays the caller's). Returns how many samples are unknown.
+size_t add_model_terms(ceres::Problem &problem, cs_window *w, ceres::LossFunction *huber)
+{
+    const size_t T = w->n_frames, M = w->n_markers;
+    size_t n_unknown = 0;
+    for (size_t t = 0; t < T; t++)
+        for (size_t m = 0; m < M; m++) {
+            if (state_of(w, t, m) != CS_UNKNOWN)
+                continue;
+            n_unknown++;
+            problem.AddResidualBlock(
+                new ModelCost(w->target + (t * M + m) * 3, w->target_w[t * M + m]), huber,
+                x_of(w, t, m));
+        }
+    return n_unknown;
+}
+
+// The 2nd and 3rd differences along time of each marker: one term per run
+// of 3 (or 4) consecutive samples with values, at least one unknown.
+void add_smoothness_terms(ceres::Problem &problem, cs_window *w)
+{
+    const size_t T = w->n_frames, M = w->n_markers;
+    for (size_t m = 0; m < M; m++) {
+        for (size_t t = 0; t + 2 < T && w->w_d2 > 0; t++) {
+            int any = 0, ok = 1;
+            for (size_t q = 0; q < 3; q++) {
+                ok &= state_of(w, t + q, m) != CS_ABSENT;
+                any |= state_of(w, t + q, m) == CS_UNKNOWN;
+            }
+            if (ok && any)
+                problem.AddResidualBlock(new DiffCost<3>(w->w_d2), nullptr, x_of(w, t, m),
+                                         x_of(w, t + 1, m), x_of(w, t + 2, m));
+        }
+        for (size_t t = 0; t + 3 < T && w->w_d3 > 0; t++) {
+            int any = 0, ok = 1;
+            for (size_t q = 0; q < 4; q++) {
+                ok &= state_of(w, t + q, m) != CS_ABSENT;
+                any |= state_of(w, t + q, m) == CS_UNKNOWN;
+            }
+            if (ok && any)
+                problem.AddResidualBlock(new DiffCost<4>(w->w_d3), nullptr, x_of(w, t, m),
+                                         x_of(w, t + 1, m), x_of(w, t + 2, m), x_of(w, t + 3, m));
+        }
+    }
+}
+
+// The distance hinge of each pair in every frame where both markers have
+// values and one is unknown; pairs naming no local marker, or one twice,
+// are passed over.
+void add_pair_terms(ceres::Problem &problem, cs_window *w)
+{
+    const size_t T = w->n_frames, M = w->n_markers;
+    for (size_t k = 0; k < w->n_pairs; k++) {
+        const cs_pair *pr = &w->pairs[k];
+        if (pr->a >= M || pr->b >= M || pr->a == pr->b)
+            continue;
+        for (size_t t = 0; t < T; t++) {
+            uint8_t sa = state_of(w, t, pr->a), sb = state_of(w, t, pr->b);
+            if (sa == CS_ABSENT || sb == CS_ABSENT)
+                continue;
+            if (sa != CS_UNKNOWN && sb != CS_UNKNOWN)
+                continue;
+            problem.AddResidualBlock(new PairCost(pr->lo, pr->hi, pr->weight), nullptr,
+                                     x_of(w, t, pr->a), x_of(w, t, pr->b));
+        }
+    }
+}
+
+// Observed context is data, not unknown.
+void fix_context(ceres::Problem &problem, cs_window *w)
+{
+    for (size_t t = 0; t < w->n_frames; t++)
+        for (size_t m = 0; m < w->n_markers; m++)
+            if (state_of(w, t, m) == CS_FIXED && problem.HasParameterBlock(x_of(w, t, m)))
+                problem.SetParameterBlockConstant(x_of(w, t, m));
+}
+
+// The solver's options: a sparse Cholesky when a sparse library is there
+// (else dense QR), one thread so every run gives the same bytes, silent.
+ceres::Solver::Options solver_options(const cs_window *w)
+{
+    ceres::Solver::Options so;
+    if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)) {
+        so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+        so.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+    } else if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)) {
+        so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+        so.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
+    } else {
+        so.linear_solver_type = ceres::DENSE_QR;
+    }
+    so.max_num_iterations = w->max_iterations > 0 ? w->max_iterations : 30;
+    so.num_threads = 1; // same bytes on every run
+    so.minimizer_progress_to_stdout = false;
+    so.logging_type = ceres::SILENT;
+    so.function_tolerance = 1e-8;
+    so.gradient_tolerance = 1e-10;
+    so.parameter_tolerance = 1e-9;
+    return so;
+}
+
+// Whether every unknown sample came back finite.
+bool solution_finite(cs_window *w)
+{
+    for (size_t t = 0; t < w->n_frames; t++)
+        for (size_t m = 0; m < w->n_markers; m++)
+            if (state_of(w, t, m) == CS_UNKNOWN) {
+                const double *v = x_of(w, t, m);
+                if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2]))
+                    return false;
+            }
+    return true;
+}
+
 } // namespace
 
 extern "C" gelos_status cs_solve_window(cs_window *w, char *err, size_t n)
@@ -166,90 +291,19 @@ extern "C" gelos_status cs_solve_window(cs_window *w, char *err, size_t n)
     }
     try {
         quiet_logging();
-        const size_t T = w->n_frames, M = w->n_markers;
-        auto st = [&](size_t t, size_t m) { return w->state[t * M + m]; };
-        auto px = [&](size_t t, size_t m) { return w->x + (t * M + m) * 3; };
-
         ceres::Problem::Options po;
         po.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
         ceres::Problem problem(po);
         std::unique_ptr<ceres::LossFunction> huber;
         if (w->huber > 0)
             huber.reset(new ceres::HuberLoss(w->huber));
-        size_t n_unknown = 0;
-
-        for (size_t t = 0; t < T; t++)
-            for (size_t m = 0; m < M; m++) {
-                if (st(t, m) != CS_UNKNOWN)
-                    continue;
-                n_unknown++;
-                problem.AddResidualBlock(
-                    new ModelCost(w->target + (t * M + m) * 3, w->target_w[t * M + m]), huber.get(),
-                    px(t, m));
-            }
-        if (n_unknown == 0)
+        if (add_model_terms(problem, w, huber.get()) == 0)
             return GELOS_OK;
+        add_smoothness_terms(problem, w);
+        add_pair_terms(problem, w);
+        fix_context(problem, w);
 
-        for (size_t m = 0; m < M; m++) {
-            for (size_t t = 0; t + 2 < T && w->w_d2 > 0; t++) {
-                int any = 0, ok = 1;
-                for (size_t q = 0; q < 3; q++) {
-                    ok &= st(t + q, m) != CS_ABSENT;
-                    any |= st(t + q, m) == CS_UNKNOWN;
-                }
-                if (ok && any)
-                    problem.AddResidualBlock(new DiffCost<3>(w->w_d2), nullptr, px(t, m),
-                                             px(t + 1, m), px(t + 2, m));
-            }
-            for (size_t t = 0; t + 3 < T && w->w_d3 > 0; t++) {
-                int any = 0, ok = 1;
-                for (size_t q = 0; q < 4; q++) {
-                    ok &= st(t + q, m) != CS_ABSENT;
-                    any |= st(t + q, m) == CS_UNKNOWN;
-                }
-                if (ok && any)
-                    problem.AddResidualBlock(new DiffCost<4>(w->w_d3), nullptr, px(t, m),
-                                             px(t + 1, m), px(t + 2, m), px(t + 3, m));
-            }
-        }
-        for (size_t k = 0; k < w->n_pairs; k++) {
-            const cs_pair *pr = &w->pairs[k];
-            if (pr->a >= M || pr->b >= M || pr->a == pr->b)
-                continue;
-            for (size_t t = 0; t < T; t++) {
-                uint8_t sa = st(t, pr->a), sb = st(t, pr->b);
-                if (sa == CS_ABSENT || sb == CS_ABSENT)
-                    continue;
-                if (sa != CS_UNKNOWN && sb != CS_UNKNOWN)
-                    continue;
-                problem.AddResidualBlock(new PairCost(pr->lo, pr->hi, pr->weight), nullptr,
-                                         px(t, pr->a), px(t, pr->b));
-            }
-        }
-        // Observed context is data, not unknown.
-        for (size_t t = 0; t < T; t++)
-            for (size_t m = 0; m < M; m++)
-                if (st(t, m) == CS_FIXED && problem.HasParameterBlock(px(t, m)))
-                    problem.SetParameterBlockConstant(px(t, m));
-
-        ceres::Solver::Options so;
-        if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE)) {
-            so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-            so.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
-        } else if (ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::EIGEN_SPARSE)) {
-            so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
-            so.sparse_linear_algebra_library_type = ceres::EIGEN_SPARSE;
-        } else {
-            so.linear_solver_type = ceres::DENSE_QR;
-        }
-        so.max_num_iterations = w->max_iterations > 0 ? w->max_iterations : 30;
-        so.num_threads = 1; // same bytes on every run
-        so.minimizer_progress_to_stdout = false;
-        so.logging_type = ceres::SILENT;
-        so.function_tolerance = 1e-8;
-        so.gradient_tolerance = 1e-10;
-        so.parameter_tolerance = 1e-9;
-
+        ceres::Solver::Options so = solver_options(w);
         ceres::Solver::Summary sum;
         ceres::Solve(so, &problem, &sum);
         w->iterations = (int)sum.iterations.size();
@@ -259,15 +313,10 @@ extern "C" gelos_status cs_solve_window(cs_window *w, char *err, size_t n)
             set_err(err, n, sum.message.c_str());
             return GELOS_ERR_DEPENDENCY;
         }
-        for (size_t t = 0; t < T; t++)
-            for (size_t m = 0; m < M; m++)
-                if (st(t, m) == CS_UNKNOWN) {
-                    const double *v = px(t, m);
-                    if (!std::isfinite(v[0]) || !std::isfinite(v[1]) || !std::isfinite(v[2])) {
-                        set_err(err, n, "the solver returned a non-finite value");
-                        return GELOS_ERR_NUMERIC;
-                    }
-                }
+        if (!solution_finite(w)) {
+            set_err(err, n, "the solver returned a non-finite value");
+            return GELOS_ERR_NUMERIC;
+        }
         return GELOS_OK;
     } catch (const std::bad_alloc &) {
         set_err(err, n, "out of memory in the solver");

@@ -38,6 +38,7 @@ cli/train_mpi.c
 io/eaf.c io/htsvoice.c io/pca_model.c io/trc.c io/voice.c io/wav.c
 io/columns.c
 ingest/headpose.c ingest/ingest.c ingest/markerset.c
+clean/ceres_adapter.cc annotate/import.c
 """.split()
 
 SOURCE_FOLDERS = ("core", "numeric", "io", "corpus", "ingest", "clean", "segment", "annotate",
