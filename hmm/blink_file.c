@@ -160,23 +160,4 @@ static gelos_status from_tree(const gelos_jvalue *root, const char *name, gelos_
     return GELOS_OK;
 }
 
-static gelos_status blink_tree(const gelos_jvalue *root, const char *name, void *out, gelos_diag *d)
-{
-    return from_tree(root, name, out, d);
-}
-
-static gelos_status blink_read(gelos_src *s, void *out, gelos_diag *d)
-{
-    gelos_status st = gelos_json_read_tree(s, blink_tree, out, d);
-    if (st)
-        gelos_blink_model_free(out);
-    return st;
-}
-
-gelos_status gelos_blink_model_read_src(gelos_src *s, gelos_blink_model *m, gelos_diag *d)
-{
-    memset(m, 0, sizeof *m);
-    return blink_read(s, m, d);
-}
-
-GELOS_READER_DOORS(gelos_blink_model, gelos_blink_model, blink_read)
+GELOS_JSON_READER(gelos_blink_model, gelos_blink_model, from_tree, gelos_blink_model_free)

@@ -96,13 +96,45 @@ GELOS_API gelos_status gelos_jvalue_read_mem(const void *data, size_t n, const c
 /* The common form of a reader of a JSON-based file (neutral face, blink
  * model, ...): the document of source s parsed, then checked and turned
  * into `out` by from_tree(root, name, out, d) (name the source's, for the
- * messages); the tree is freed here either way. With
- * GELOS_READER_DOORS (gelos_core.h) over a gelos_read_fn that calls this,
- * a reader's three doors are a few lines. */
+ * messages); the tree is freed here either way. GELOS_JSON_READER below
+ * writes a reader's source door and its three doors (GELOS_READER_DOORS,
+ * gelos_core.h) over it in one line. */
 typedef gelos_status (*gelos_json_tree_fn)(const gelos_jvalue *root, const char *name, void *out,
                                            gelos_diag *d);
 GELOS_API gelos_status gelos_json_read_tree(gelos_src *s, gelos_json_tree_fn from_tree, void *out,
                                             gelos_diag *d);
+
+/* A JSON-based reader written once, from its from_tree(root, name, x, d)
+ * (x a `type *`, filled in from the document's tree) and its release
+ * free_fn(x): defines PREFIX_read_src(s, x, d) and, through
+ * GELOS_READER_DOORS, PREFIX_read_path, _read_file and _read_mem. Each
+ * zeroes *x and, on any failure, releases what from_tree had filled in; a
+ * GELOS_ERR_NOMEM from from_tree is reported as "out of memory" under the
+ * source's name. For use in the reader's .c file (it needs <string.h>);
+ * the contracts are the reader's, in its header. */
+#define GELOS_JSON_READER(prefix, type, from_tree, free_fn)                                        \
+    static gelos_status prefix##_json_tree(const gelos_jvalue *root, const char *name, void *out,  \
+                                           gelos_diag *d)                                          \
+    {                                                                                              \
+        gelos_status st = from_tree(root, name, (type *)out, d);                                   \
+        if (st == GELOS_ERR_NOMEM)                                                                 \
+            gelos_diag_set(d, st, name, 0, 0, -1, "out of memory");                                \
+        return st;                                                                                 \
+    }                                                                                              \
+    static gelos_status prefix##_json_read(gelos_src *s, void *out, gelos_diag *d)                 \
+    {                                                                                              \
+        gelos_status st = gelos_json_read_tree(s, prefix##_json_tree, out, d);                     \
+        if (st)                                                                                    \
+            free_fn((type *)out);                                                                  \
+        return st;                                                                                 \
+    }                                                                                              \
+    gelos_status prefix##_read_src(gelos_src *s, type *x, gelos_diag *d)                           \
+    {                                                                                              \
+        memset(x, 0, sizeof *x);                                                                   \
+        return prefix##_json_read(s, x, d);                                                        \
+    }                                                                                              \
+    GELOS_READER_DOORS(prefix, type, prefix##_json_read)
+
 /* Release everything below v and make it NULL-typed. NULL is accepted. */
 GELOS_API void gelos_jvalue_free(gelos_jvalue *v);
 

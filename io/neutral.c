@@ -226,27 +226,4 @@ static gelos_status from_tree(const gelos_jvalue *root, const char *name, gelos_
     return GELOS_OK;
 }
 
-static gelos_status neutral_tree(const gelos_jvalue *root, const char *name, void *out,
-                                 gelos_diag *d)
-{
-    gelos_status st = from_tree(root, name, out, d);
-    if (st == GELOS_ERR_NOMEM)
-        gelos_diag_set(d, st, name, 0, 0, -1, "out of memory");
-    return st;
-}
-
-static gelos_status neutral_read(gelos_src *s, void *out, gelos_diag *d)
-{
-    gelos_status st = gelos_json_read_tree(s, neutral_tree, out, d);
-    if (st)
-        gelos_neutral_file_free(out);
-    return st;
-}
-
-gelos_status gelos_neutral_file_read_src(gelos_src *s, gelos_neutral_file *f, gelos_diag *d)
-{
-    memset(f, 0, sizeof *f);
-    return neutral_read(s, f, d);
-}
-
-GELOS_READER_DOORS(gelos_neutral_file, gelos_neutral_file, neutral_read)
+GELOS_JSON_READER(gelos_neutral_file, gelos_neutral_file, from_tree, gelos_neutral_file_free)
