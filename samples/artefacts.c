@@ -138,21 +138,11 @@ static size_t dropout_len(synth_rng *r)
     return (size_t)synth_clamp(floor(l), 1.0, 200.0);
 }
 
-gelos_status synth_observe(const synth_plan *p, size_t ui, const synth_latents *L,
-                           const gelos_take *clean, gelos_take *obs, synth_artefacts *A)
+/* What a capture system knows of a take: no blinks (events), none of the
+ * generator's metadata and no neutral frame. */
+static void strip_metadata(gelos_take *obs)
 {
-    const synth_utt *u = &p->utt[ui];
-    const synth_session *ss = &p->sess[u->session - 1];
-    size_t n = clean->n_frames, nm = clean->n_markers, f, m, k;
-    synth_rng r;
-    gelos_status st;
-    const int nf = GELOS_SYNTH_N_FACE;
-
-    memset(A, 0, sizeof *A);
-    st = gelos_take_copy(obs, clean);
-    if (st != GELOS_OK)
-        return st;
-    /* a capture system knows nothing of blinks or the generator's metadata */
+    size_t k;
     for (k = 0; k < obs->n_events; k++) {
         gelos_free(obs->events[k].label);
         gelos_free(obs->events[k].context);
@@ -168,35 +158,44 @@ gelos_status synth_observe(const synth_plan *p, size_t ui, const synth_latents *
     obs->meta = NULL;
     obs->n_meta = 0;
     obs->neutral_frame = -1;
-    synth_rng_seed(&r, p->opts.seed, u->stream + 0x5A5A0000ull);
+}
 
-    /* 1. noise */
+/* 1. noise: the session's sigma on every marker coordinate, 0.05 mm and
+ * 0.02 degrees on the rigid-body pose; every sample flagged observed. */
+static gelos_status add_noise(const synth_session *ss, const gelos_take *clean, gelos_take *obs,
+                              synth_artefacts *A, synth_rng *r)
+{
+    size_t n = clean->n_frames, nm = clean->n_markers, f, m, k;
     for (f = 0; f < n; f++) {
         double q[4], pos[3], dq[4], qq[4], e[3];
         for (m = 0; m < nm; m++) {
             double *x = gelos_take_xyz(obs, f, m);
             for (k = 0; k < 3; k++)
-                x[k] += ss->noise_mm * synth_rng_normal(&r);
+                x[k] += ss->noise_mm * synth_rng_normal(r);
             obs->flags[f * nm + m] = GELOS_SAMPLE_OBSERVED;
         }
         for (k = 0; k < 3; k++) {
-            pos[k] = clean->head_pos[f * 3 + k] + 0.05 * synth_rng_normal(&r);
-            e[k] = 0.02 * synth_rng_normal(&r);
+            pos[k] = clean->head_pos[f * 3 + k] + 0.05 * synth_rng_normal(r);
+            e[k] = 0.02 * synth_rng_normal(r);
         }
         gelos_euler_to_quat(e, dq);
         memcpy(q, clean->head_quat + f * 4, sizeof q);
         gelos_quat_mul(q, dq, qq);
         gelos_take_set_head(obs, f, qq, pos);
     }
-    st = push(A, ART_NOISE, -1, -1, 0, n, ss->noise_mm);
-    if (st != GELOS_OK)
-        return st;
+    return push(A, ART_NOISE, -1, -1, 0, n, ss->noise_mm);
+}
 
-    /* 2. swaps */
-    if (synth_rng_uniform(&r) < 0.125 && n > 80) {
-        size_t which = synth_rng_below(&r, sizeof swap_pairs / sizeof swap_pairs[0]);
+/* 2. swaps: in ~1 utterance in 8, one neighbouring pair of swap_pairs
+ * trades places for 5-60 frames; the record's magnitude is their mean
+ * distance. */
+static gelos_status add_swap(const synth_utt *u, gelos_take *obs, synth_artefacts *A, synth_rng *r)
+{
+    size_t n = obs->n_frames, f, k;
+    if (synth_rng_uniform(r) < 0.125 && n > 80) {
+        size_t which = synth_rng_below(r, sizeof swap_pairs / sizeof swap_pairs[0]);
         int a = swap_pairs[which][0], b = swap_pairs[which][1];
-        size_t len = 5 + synth_rng_below(&r, 56), first = synth_rng_below(&r, n - len);
+        size_t len = 5 + synth_rng_below(r, 56), first = synth_rng_below(r, n - len);
         double dist = 0;
         if (!near_neutral(u, first, len)) {
             for (f = first; f < first + len; f++) {
@@ -210,13 +209,20 @@ gelos_status synth_observe(const synth_plan *p, size_t ui, const synth_latents *
                     dd += (xa[k] - xb[k]) * (xa[k] - xb[k]);
                 dist += sqrt(dd);
             }
-            st = push(A, ART_SWAP, a, b, first, len, dist / (double)len);
-            if (st != GELOS_OK)
-                return st;
+            return push(A, ART_SWAP, a, b, first, len, dist / (double)len);
         }
     }
+    return GELOS_OK;
+}
 
-    /* 3. dropouts: occlusion while laughing, scattered elsewhere */
+/* 3. dropouts: lips while the jaw latent is open, lids while the smile
+ * latents squint (occlusion while laughing), and scattered short ones on
+ * any face marker. */
+static gelos_status add_dropouts(const synth_utt *u, const synth_latents *L, gelos_take *obs,
+                                 synth_artefacts *A, synth_rng *r)
+{
+    size_t n = obs->n_frames, f, k;
+    gelos_status st;
     for (f = 0; f < n; f++) {
         const double *lat = &L->lat[f * LAT_COUNT];
         double open = synth_clamp((lat[LAT_JAW] - 0.7) / 0.5, 0.0, 1.0);
@@ -224,73 +230,107 @@ gelos_status synth_observe(const synth_plan *p, size_t ui, const synth_latents *
             synth_clamp((0.5 * (lat[LAT_SMILE_L] + lat[LAT_SMILE_R]) - 0.8) / 0.3, 0.0, 1.0);
         if (open > 0)
             for (k = 0; k < sizeof lip_markers / sizeof lip_markers[0]; k++)
-                if (synth_rng_uniform(&r) < 0.0025 * open) {
-                    st = dropout(obs, A, u, lip_markers[k], f, dropout_len(&r));
+                if (synth_rng_uniform(r) < 0.0025 * open) {
+                    st = dropout(obs, A, u, lip_markers[k], f, dropout_len(r));
                     if (st != GELOS_OK)
                         return st;
                 }
         if (squint > 0)
             for (k = 0; k < sizeof lid_markers / sizeof lid_markers[0]; k++)
-                if (synth_rng_uniform(&r) < 0.0015 * squint) {
-                    st = dropout(obs, A, u, lid_markers[k], f, dropout_len(&r));
+                if (synth_rng_uniform(r) < 0.0015 * squint) {
+                    st = dropout(obs, A, u, lid_markers[k], f, dropout_len(r));
                     if (st != GELOS_OK)
                         return st;
                 }
-        if (synth_rng_uniform(&r) < 0.0006) {
-            int mm = (int)synth_rng_below(&r, (size_t)nf);
-            st = dropout(obs, A, u, mm, f, 1 + synth_rng_below(&r, 8));
+        if (synth_rng_uniform(r) < 0.0006) {
+            int mm = (int)synth_rng_below(r, (size_t)GELOS_SYNTH_N_FACE);
+            st = dropout(obs, A, u, mm, f, 1 + synth_rng_below(r, 8));
             if (st != GELOS_OK)
                 return st;
         }
     }
+    return GELOS_OK;
+}
 
-    /* 4. whole face lost */
-    if (synth_rng_uniform(&r) < 0.1 && n > 30) {
-        size_t len = 1 + synth_rng_below(&r, 12), first = synth_rng_below(&r, n - len);
+/* 4. whole face lost: in ~1 utterance in 10, every face marker missing for
+ * 1-12 frames. */
+static gelos_status lose_face(const synth_utt *u, gelos_take *obs, synth_artefacts *A, synth_rng *r)
+{
+    size_t n = obs->n_frames, f, m;
+    if (synth_rng_uniform(r) < 0.1 && n > 30) {
+        size_t len = 1 + synth_rng_below(r, 12), first = synth_rng_below(r, n - len);
         if (!near_neutral(u, first, len)) {
             for (f = first; f < first + len; f++)
-                for (m = 0; m < (size_t)nf; m++)
+                for (m = 0; m < (size_t)GELOS_SYNTH_N_FACE; m++)
                     gelos_take_clear_sample(obs, f, m);
-            st = push(A, ART_FACE_LOST, -1, -1, first, len, 0.0);
-            if (st != GELOS_OK)
-                return st;
+            return push(A, ART_FACE_LOST, -1, -1, first, len, 0.0);
         }
     }
+    return GELOS_OK;
+}
 
-    /* 5. spikes, where the marker is present throughout */
-    {
-        double lambda = 0.6, pk = exp(-lambda), cum = pk, x = synth_rng_uniform(&r);
-        unsigned count = 0;
-        while (x > cum && count < 10) {
-            count++;
-            pk *= lambda / count;
-            cum += pk;
-        }
-        while (count--) {
-            int mm = (int)synth_rng_below(&r, (size_t)nf);
-            size_t len = 1 + synth_rng_below(&r, 3),
-                   first = synth_rng_below(&r, n > len ? n - len : 1);
-            double dir[3], nrm, mag = synth_rng_range(&r, 5.0, 30.0);
-            int ok = !near_neutral(u, first, len) && first + len <= n;
-            do {
-                for (k = 0; k < 3; k++)
-                    dir[k] = synth_rng_normal(&r);
-                nrm = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
-            } while (nrm < 1e-6);
-            for (f = first; ok && f < first + len; f++)
-                if (!obs->mask[f * nm + (size_t)mm])
-                    ok = 0;
-            if (!ok)
-                continue;
-            for (f = first; f < first + len; f++) {
-                double *xx = gelos_take_xyz(obs, f, (size_t)mm);
-                for (k = 0; k < 3; k++)
-                    xx[k] += mag * dir[k] / nrm;
-            }
-            st = push(A, ART_SPIKE, mm, -1, first, len, mag);
-            if (st != GELOS_OK)
-                return st;
-        }
+/* 5. spikes: a Poisson count (mean 0.6, at most 10) of 5-30 mm jumps of
+ * one face marker for 1-3 frames, kept only where the marker is present
+ * throughout. */
+static gelos_status add_spikes(const synth_utt *u, gelos_take *obs, synth_artefacts *A,
+                               synth_rng *r)
+{
+    size_t n = obs->n_frames, nm = obs->n_markers, f, k;
+    double lambda = 0.6, pk = exp(-lambda), cum = pk, x = synth_rng_uniform(r);
+    unsigned count = 0;
+    gelos_status st;
+    while (x > cum && count < 10) {
+        count++;
+        pk *= lambda / count;
+        cum += pk;
     }
+    while (count--) {
+        int mm = (int)synth_rng_below(r, (size_t)GELOS_SYNTH_N_FACE);
+        size_t len = 1 + synth_rng_below(r, 3), first = synth_rng_below(r, n > len ? n - len : 1);
+        double dir[3], nrm, mag = synth_rng_range(r, 5.0, 30.0);
+        int ok = !near_neutral(u, first, len) && first + len <= n;
+        do {
+            for (k = 0; k < 3; k++)
+                dir[k] = synth_rng_normal(r);
+            nrm = sqrt(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+        } while (nrm < 1e-6);
+        for (f = first; ok && f < first + len; f++)
+            if (!obs->mask[f * nm + (size_t)mm])
+                ok = 0;
+        if (!ok)
+            continue;
+        for (f = first; f < first + len; f++) {
+            double *xx = gelos_take_xyz(obs, f, (size_t)mm);
+            for (k = 0; k < 3; k++)
+                xx[k] += mag * dir[k] / nrm;
+        }
+        st = push(A, ART_SPIKE, mm, -1, first, len, mag);
+        if (st != GELOS_OK)
+            return st;
+    }
+    return GELOS_OK;
+}
+
+/* The stages in the order the file's opening comment lists, all drawing
+ * from one random stream per utterance. */
+gelos_status synth_observe(const synth_plan *p, size_t ui, const synth_latents *L,
+                           const gelos_take *clean, gelos_take *obs, synth_artefacts *A)
+{
+    const synth_utt *u = &p->utt[ui];
+    const synth_session *ss = &p->sess[u->session - 1];
+    synth_rng r;
+    gelos_status st;
+
+    memset(A, 0, sizeof *A);
+    st = gelos_take_copy(obs, clean);
+    if (st != GELOS_OK)
+        return st;
+    strip_metadata(obs);
+    synth_rng_seed(&r, p->opts.seed, u->stream + 0x5A5A0000ull);
+    if ((st = add_noise(ss, clean, obs, A, &r)) != GELOS_OK ||
+        (st = add_swap(u, obs, A, &r)) != GELOS_OK ||
+        (st = add_dropouts(u, L, obs, A, &r)) != GELOS_OK ||
+        (st = lose_face(u, obs, A, &r)) != GELOS_OK || (st = add_spikes(u, obs, A, &r)) != GELOS_OK)
+        return st;
     return GELOS_OK;
 }

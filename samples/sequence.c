@@ -695,7 +695,76 @@ static double blink_shape(double u)
 #define ASYM_VAR 0.2
 #endif
 
-/* One laugh: face latents, jaw pulses, head pitch/yaw/roll and bounce. */
+/* A laugh's jaw pulses, appended to L->pulse: from mid-onset to the start
+ * of the offset, in bouts separated by short inhalations. */
+static gelos_status laugh_pulses(const synth_laugh *Lg, synth_rng *r, synth_latents *L, double ts,
+                                 double te)
+{
+    double period = 1.0 / Lg->pulse_hz, t, bout_end;
+    gelos_status st;
+    t = ts + 0.5 * Lg->on_s;
+    bout_end = t + synth_rng_range(r, 1.5, 4.0);
+    while (t < te - 0.6 * Lg->off_s) {
+        double amp = synth_rng_range(r, 0.55, 1.0);
+        st = push_pulse(L, t, 0.85 * period, amp);
+        if (st != GELOS_OK)
+            return st;
+        t += period * (1.0 + 0.08 * synth_rng_normal(r));
+        if (t > bout_end) {
+            t += synth_rng_range(r, 0.2, 0.45);
+            bout_end = t + synth_rng_range(r, 1.5, 4.0);
+        }
+    }
+    return GELOS_OK;
+}
+
+/* A laugh's head motion added to L->euler: pitch down to the first
+ * minimum, one bump per oscillation with minima exactly at osc[k] (with
+ * yaw and roll beside it), back up after the last, by next_start (the next
+ * laugh's start) at the latest. */
+static void laugh_head(const synth_utt *u, const synth_laugh *Lg, synth_rng *r, synth_latents *L,
+                       size_t next_start)
+{
+    size_t s = u->seg[Lg->seg].start, e = u->seg[Lg->seg].end, f, k;
+    unsigned n = Lg->n_osc;
+    double m[SYN_MAX_OSC + 1], T = Lg->tilt_deg;
+    size_t b0 = Lg->osc[0], bn = Lg->osc[n], back_end;
+    double side = synth_rng_uniform(r) < 0.5 ? -1.0 : 1.0;
+    for (k = 0; k <= n; k++)
+        m[k] = -T * (0.75 + 0.25 * sin(M_PI * (double)k / (double)(n ? n : 1)));
+    for (f = s; f < b0; f++) {
+        double uu = (double)(f - s) / (double)(b0 - s);
+        L->euler[f * 3 + 1] += m[0] * smoothstep(uu);
+    }
+    for (k = 0; k < n; k++) {
+        size_t a0 = Lg->osc[k], a1 = Lg->osc[k + 1];
+        double dm = m[k + 1] - m[k];
+        double A = synth_rng_range(r, 1.5, 4.0) * (0.6 + 0.4 * Lg->intensity);
+        if (A < 1.5 * fabs(dm))
+            A = 1.5 * fabs(dm);
+        for (f = a0; f < a1; f++) {
+            double uu = (double)(f - a0) / (double)(a1 - a0), sb = sin(M_PI * uu);
+            L->euler[f * 3 + 1] += m[k] + dm * smoothstep(uu) + A * sb * sb;
+            L->euler[f * 3 + 2] += side * 0.25 * A * sin(2 * M_PI * uu);
+            L->euler[f * 3 + 0] += 0.2 * A * sb * sb * side;
+        }
+    }
+    back_end = e + 40;
+    if (back_end > next_start)
+        back_end = next_start;
+    if (back_end > u->n_frames)
+        back_end = u->n_frames;
+    if (back_end <= bn + 1)
+        back_end = bn + 2 <= u->n_frames ? bn + 2 : u->n_frames;
+    for (f = bn; f < back_end; f++) {
+        double uu = (double)(f - bn) / (double)(back_end - bn);
+        L->euler[f * 3 + 1] += m[n] * (1.0 - smoothstep(uu));
+    }
+}
+
+/* One laugh: face latents, jaw pulses (laugh_pulses), head pitch/yaw/roll
+ * (laugh_head); env and pulse_sig get the laugh's envelope and jaw pulse
+ * signal over its frames. */
 static gelos_status laugh_latents(const synth_utt *u, const synth_laugh *Lg, synth_rng *r,
                                   synth_latents *L, double *env, double *pulse_sig,
                                   size_t next_start)
@@ -703,7 +772,6 @@ static gelos_status laugh_latents(const synth_utt *u, const synth_laugh *Lg, syn
     const synth_segment *g = &u->seg[Lg->seg];
     size_t s = g->start, e = g->end, f, k;
     double ts = (double)s / SYN_RATE, te = (double)e / SYN_RATE;
-    double period = 1.0 / Lg->pulse_hz, t, bout_end;
     smooth_noise n_env, n_asym, n_brow, n_smile, n_ulip;
     double stretch = synth_rng_range(r, 0.0, 0.35), ulip = synth_rng_range(r, 0.0, 0.5);
     double funnel = synth_rng_range(r, 0.0, 0.4);
@@ -721,22 +789,8 @@ static gelos_status laugh_latents(const synth_utt *u, const synth_laugh *Lg, syn
         extra_w[k] = synth_rng_range(r, 0.0, EXTRA_MAX);
         sn_init(&n_extra[k], r, 0.5);
     }
-
-    /* pulses: from mid-onset to the start of the offset, in bouts separated
-     * by short inhalations */
-    t = ts + 0.5 * Lg->on_s;
-    bout_end = t + synth_rng_range(r, 1.5, 4.0);
-    while (t < te - 0.6 * Lg->off_s) {
-        double amp = synth_rng_range(r, 0.55, 1.0);
-        st = push_pulse(L, t, 0.85 * period, amp);
-        if (st != GELOS_OK)
-            return st;
-        t += period * (1.0 + 0.08 * synth_rng_normal(r));
-        if (t > bout_end) {
-            t += synth_rng_range(r, 0.2, 0.45);
-            bout_end = t + synth_rng_range(r, 1.5, 4.0);
-        }
-    }
+    if ((st = laugh_pulses(Lg, r, L, ts, te)) != GELOS_OK)
+        return st;
     for (f = s; f < e; f++) {
         double tf = (double)f / SYN_RATE;
         double w = smoothstep((tf - ts) / Lg->on_s) * smoothstep((te - tf) / Lg->off_s);
@@ -769,48 +823,144 @@ static gelos_status laugh_latents(const synth_utt *u, const synth_laugh *Lg, syn
             lat[LAT_NOSE + k] += en * extra_w[k] * fabs(1 + 0.6 * sn_next(&n_extra[k], r));
         lat[LAT_FUNNEL] += en * funnel * pv;
     }
+    laugh_head(u, Lg, r, L, next_start);
+    return GELOS_OK;
+}
 
-    /* head pitch: down to the first minimum, one bump per oscillation with
-     * minima exactly at osc[k], back up after the last */
-    {
-        unsigned n = Lg->n_osc;
-        double m[SYN_MAX_OSC + 1], T = Lg->tilt_deg;
-        size_t b0 = Lg->osc[0], bn = Lg->osc[n], back_end;
-        double side = synth_rng_uniform(r) < 0.5 ? -1.0 : 1.0;
-        for (k = 0; k <= n; k++)
-            m[k] = -T * (0.75 + 0.25 * sin(M_PI * (double)k / (double)(n ? n : 1)));
-        for (f = s; f < b0; f++) {
-            double uu = (double)(f - s) / (double)(b0 - s);
-            L->euler[f * 3 + 1] += m[0] * smoothstep(uu);
-        }
-        for (k = 0; k < n; k++) {
-            size_t a0 = Lg->osc[k], a1 = Lg->osc[k + 1];
-            double dm = m[k + 1] - m[k];
-            double A = synth_rng_range(r, 1.5, 4.0) * (0.6 + 0.4 * Lg->intensity);
-            if (A < 1.5 * fabs(dm))
-                A = 1.5 * fabs(dm);
-            for (f = a0; f < a1; f++) {
-                double uu = (double)(f - a0) / (double)(a1 - a0), sb = sin(M_PI * uu);
-                L->euler[f * 3 + 1] += m[k] + dm * smoothstep(uu) + A * sb * sb;
-                L->euler[f * 3 + 2] += side * 0.25 * A * sin(2 * M_PI * uu);
-                L->euler[f * 3 + 0] += 0.2 * A * sb * sb * side;
+/* C: shaky neutral — a faint smile, jaw and brow drift and a tremor added
+ * to L->lat over each neutral (C) segment; cw gets each frame's weight of
+ * it (0 outside those segments). */
+static void shaky_neutral(const synth_utt *u, synth_rng *r, synth_latents *L, double *cw)
+{
+    size_t j, f, k;
+    for (j = 0; j < u->n_seg; j++) {
+        const synth_segment *g = &u->seg[j];
+        smooth_noise sn[LAT_BLINK];
+        double mean_smile = synth_rng_range(r, 0.04, 0.12);
+        double tremor_hz = synth_rng_range(r, 5.0, 8.0), ph = synth_rng_range(r, 0, 2 * M_PI);
+        static const double sd[LAT_BLINK] = {0.06, 0.06, 0.03, 0.12, 0.08, 0.08, 0.08,
+                                             0.1,  0.1,  0.08, 0.08, 0.08, 0.08, 0.08};
+        if (g->cls != SYN_C)
+            continue;
+        for (k = 0; k < LAT_BLINK; k++)
+            sn_init(&sn[k], r, 0.7);
+        for (f = g->start; f < g->end; f++) {
+            double tf = (double)f / SYN_RATE;
+            double w =
+                smoothstep((double)(f - g->start) / 20.0) * smoothstep((double)(g->end - f) / 20.0);
+            double *lat = &L->lat[f * LAT_COUNT];
+            double common = sn_next(&sn[0], r);
+            lat[LAT_SMILE_L] += w * fabs(mean_smile + sd[0] * common);
+            lat[LAT_SMILE_R] +=
+                w * fabs(mean_smile + sd[1] * (0.7 * common + 0.3 * sn_next(&sn[1], r)));
+            lat[LAT_JAW] += w * (0.02 + sd[2] * fabs(sn_next(&sn[2], r)) +
+                                 0.008 * sin(2 * M_PI * tremor_hz * tf + ph));
+            cw[f] = w;
+            for (k = LAT_BROW_UP; k < LAT_BLINK; k++) {
+                double v = sd[k] * sn_next(&sn[k], r);
+                lat[k] += w * (k == LAT_BROW_DOWN || k >= LAT_NOSE ? fabs(v) : v);
             }
         }
-        back_end = e + 40;
-        if (back_end > next_start)
-            back_end = next_start;
-        if (back_end > u->n_frames)
-            back_end = u->n_frames;
-        if (back_end <= bn + 1)
-            back_end = bn + 2 <= u->n_frames ? bn + 2 : u->n_frames;
-        for (f = bn; f < back_end; f++) {
-            double uu = (double)(f - bn) / (double)(back_end - bn);
-            L->euler[f * 3 + 1] += m[n] * (1.0 - smoothstep(uu));
+    }
+}
+
+/* soft tissue: every marker coordinate wobbles on its own, most while
+ * laughing (sub-millimetre; what no action of the model explains); fills
+ * L->jitter from the neutral weight cw and the laugh envelope env. */
+static void soft_tissue(synth_rng *r, synth_latents *L, const double *env, const double *cw)
+{
+    smooth_noise jn[GELOS_SYNTH_N_FACE * 3];
+    size_t f, k;
+    for (k = 0; k < GELOS_SYNTH_N_FACE * 3; k++)
+        sn_init(&jn[k], r, 0.25);
+    for (f = 0; f < L->n; f++) {
+        double w = 0.04 + 0.25 * cw[f] + JIT_B * synth_clamp(env[f], 0.0, 1.0);
+        for (k = 0; k < GELOS_SYNTH_N_FACE * 3; k++)
+            L->jitter[f * GELOS_SYNTH_N_FACE * 3 + k] = w * sn_next(&jn[k], r);
+    }
+}
+
+/* the session's neutral frame: no deformation at all there (the face
+ * latents and the jitter fade to 0 within ~15 frames of it) */
+static void still_neutral(const synth_utt *u, synth_latents *L)
+{
+    size_t f, k;
+    if (u->neutral_frame < 0)
+        return;
+    for (f = 0; f < L->n; f++) {
+        double x = ((double)f - (double)u->neutral_frame) / 15.0;
+        double g = 1.0 - exp(-x * x);
+        for (k = 0; k < LAT_BLINK; k++)
+            L->lat[f * LAT_COUNT + k] *= g;
+        for (k = 0; k < GELOS_SYNTH_N_FACE * 3; k++)
+            L->jitter[f * GELOS_SYNTH_N_FACE * 3 + k] *= g;
+    }
+}
+
+/* blinks: a clock that runs slower during strong laughter (env); each
+ * blink recorded in L->blink and its closure written to LAT_BLINK, none
+ * within 40 frames of the neutral frame. */
+static gelos_status blinks(const synth_utt *u, synth_rng *r, synth_latents *L, const double *env)
+{
+    size_t n = L->n, f;
+    double clock = 0, next = synth_rng_lognormal(r, 3.0, 0.55) * synth_rng_range(r, 0.1, 1.0);
+    gelos_status st;
+    for (f = 0; f < n; f++) {
+        clock += (1.0 - 0.65 * synth_clamp(env[f], 0, 1)) / SYN_RATE;
+        if (clock >= next) {
+            double dsec = synth_clamp(synth_rng_lognormal(r, 0.2, 0.3), 0.1, 0.4);
+            size_t len = (size_t)lround(dsec * SYN_RATE), q;
+            long nf = u->neutral_frame;
+            if (nf >= 0 && (long)(f + len) >= nf - 40 && (long)f <= nf + 40)
+                continue; /* keep the neutral frame's eyes open: wait */
+            if (f + len > n)
+                break;
+            st = push_blink(L, f, len);
+            if (st != GELOS_OK)
+                return st;
+            for (q = 0; q < len; q++)
+                L->lat[(f + q) * LAT_COUNT + LAT_BLINK] =
+                    blink_shape(((double)q + 0.5) / (double)len);
+            f += len;
+            clock = 0;
+            next = synth_clamp(synth_rng_lognormal(r, 3.0, 0.55), 0.3, 20.0);
         }
     }
     return GELOS_OK;
 }
 
+/* head pose: rest pose + drift + laugh motion, translation from a
+ * rotation about the neck and the body's bounce with each pulse; L->euler
+ * (the laugh motion on entry) becomes the whole pose's angles. */
+static void head_pose(const synth_session *ss, synth_latents *L, const drift *dr_e,
+                      const drift *dr_p, const double *pulse_sig)
+{
+    size_t f, k;
+    for (f = 0; f < L->n; f++) {
+        double tf = (double)f / SYN_RATE, e[3], e0[3], q[4], q0[4], v[3] = {0, -110, -25};
+        double a[3], b[3];
+        for (k = 0; k < 3; k++) {
+            e[k] = ss->base_euler[k] + drift_at(&dr_e[k], tf) + L->euler[f * 3 + k];
+            e0[k] = ss->base_euler[k];
+        }
+        gelos_euler_to_quat(e, q);
+        gelos_euler_to_quat(e0, q0);
+        /* the head turns about a neck point 110 mm below and 25 mm behind
+         * its centre: centre = neck + R (-v) */
+        gelos_quat_rotate(q, v, a);
+        gelos_quat_rotate(q0, v, b);
+        for (k = 0; k < 3; k++) {
+            L->euler[f * 3 + k] = e[k];
+            L->pos[f * 3 + k] = ss->base_pos[k] + drift_at(&dr_p[k], tf) + (b[k] - a[k]);
+        }
+        L->pos[f * 3 + 1] -= 1.5 * pulse_sig[f];
+        L->pos[f * 3 + 2] += 1.0 * pulse_sig[f];
+    }
+}
+
+/* The stages in order (each drawing from the utterance's one random
+ * stream): micro-motion, shaky neutral, head drift, laughs, soft tissue,
+ * the still neutral frame, blinks, head pose. */
 gelos_status synth_latents_make(const synth_plan *p, size_t ui, synth_latents *L)
 {
     const synth_utt *u = &p->utt[ui];
@@ -841,37 +991,7 @@ gelos_status synth_latents_make(const synth_plan *p, size_t ui, synth_latents *L
     for (f = 0; f < n; f++)
         for (k = 0; k < LAT_BLINK; k++)
             L->lat[f * LAT_COUNT + k] = 0.012 * sn_next(&micro[k], &r);
-
-    /* C: shaky neutral — a faint smile, jaw and brow drift and a tremor */
-    for (j = 0; j < u->n_seg; j++) {
-        const synth_segment *g = &u->seg[j];
-        smooth_noise sn[LAT_BLINK];
-        double mean_smile = synth_rng_range(&r, 0.04, 0.12);
-        double tremor_hz = synth_rng_range(&r, 5.0, 8.0), ph = synth_rng_range(&r, 0, 2 * M_PI);
-        static const double sd[LAT_BLINK] = {0.06, 0.06, 0.03, 0.12, 0.08, 0.08, 0.08,
-                                             0.1,  0.1,  0.08, 0.08, 0.08, 0.08, 0.08};
-        if (g->cls != SYN_C)
-            continue;
-        for (k = 0; k < LAT_BLINK; k++)
-            sn_init(&sn[k], &r, 0.7);
-        for (f = g->start; f < g->end; f++) {
-            double tf = (double)f / SYN_RATE;
-            double w =
-                smoothstep((double)(f - g->start) / 20.0) * smoothstep((double)(g->end - f) / 20.0);
-            double *lat = &L->lat[f * LAT_COUNT];
-            double common = sn_next(&sn[0], &r);
-            lat[LAT_SMILE_L] += w * fabs(mean_smile + sd[0] * common);
-            lat[LAT_SMILE_R] +=
-                w * fabs(mean_smile + sd[1] * (0.7 * common + 0.3 * sn_next(&sn[1], &r)));
-            lat[LAT_JAW] += w * (0.02 + sd[2] * fabs(sn_next(&sn[2], &r)) +
-                                 0.008 * sin(2 * M_PI * tremor_hz * tf + ph));
-            cw[f] = w;
-            for (k = LAT_BROW_UP; k < LAT_BLINK; k++) {
-                double v = sd[k] * sn_next(&sn[k], &r);
-                lat[k] += w * (k == LAT_BROW_DOWN || k >= LAT_NOSE ? fabs(v) : v);
-            }
-        }
-    }
+    shaky_neutral(u, &r, L, cw);
 
     /* head: smooth drift everywhere */
     drift_init(&dr_e[0], &r, 1.5, 0.02, 0.2);
@@ -887,80 +1007,11 @@ gelos_status synth_latents_make(const synth_plan *p, size_t ui, synth_latents *L
         if (st != GELOS_OK)
             goto fail;
     }
-
-    /* soft tissue: every marker coordinate wobbles on its own, most while
-     * laughing (sub-millimetre; what no action of the model explains) */
-    {
-        smooth_noise jn[GELOS_SYNTH_N_FACE * 3];
-        for (k = 0; k < GELOS_SYNTH_N_FACE * 3; k++)
-            sn_init(&jn[k], &r, 0.25);
-        for (f = 0; f < n; f++) {
-            double w = 0.04 + 0.25 * cw[f] + JIT_B * synth_clamp(env[f], 0.0, 1.0);
-            for (k = 0; k < GELOS_SYNTH_N_FACE * 3; k++)
-                L->jitter[f * GELOS_SYNTH_N_FACE * 3 + k] = w * sn_next(&jn[k], &r);
-        }
-    }
-
-    /* the session's neutral frame: no deformation at all there */
-    if (u->neutral_frame >= 0) {
-        for (f = 0; f < n; f++) {
-            double x = ((double)f - (double)u->neutral_frame) / 15.0;
-            double g = 1.0 - exp(-x * x);
-            for (k = 0; k < LAT_BLINK; k++)
-                L->lat[f * LAT_COUNT + k] *= g;
-            for (k = 0; k < GELOS_SYNTH_N_FACE * 3; k++)
-                L->jitter[f * GELOS_SYNTH_N_FACE * 3 + k] *= g;
-        }
-    }
-
-    /* blinks: a clock that runs slower during strong laughter */
-    {
-        double clock = 0, next = synth_rng_lognormal(&r, 3.0, 0.55) * synth_rng_range(&r, 0.1, 1.0);
-        for (f = 0; f < n; f++) {
-            clock += (1.0 - 0.65 * synth_clamp(env[f], 0, 1)) / SYN_RATE;
-            if (clock >= next) {
-                double dsec = synth_clamp(synth_rng_lognormal(&r, 0.2, 0.3), 0.1, 0.4);
-                size_t len = (size_t)lround(dsec * SYN_RATE), q;
-                long nf = u->neutral_frame;
-                if (nf >= 0 && (long)(f + len) >= nf - 40 && (long)f <= nf + 40)
-                    continue; /* keep the neutral frame's eyes open: wait */
-                if (f + len > n)
-                    break;
-                st = push_blink(L, f, len);
-                if (st != GELOS_OK)
-                    goto fail;
-                for (q = 0; q < len; q++)
-                    L->lat[(f + q) * LAT_COUNT + LAT_BLINK] =
-                        blink_shape(((double)q + 0.5) / (double)len);
-                f += len;
-                clock = 0;
-                next = synth_clamp(synth_rng_lognormal(&r, 3.0, 0.55), 0.3, 20.0);
-            }
-        }
-    }
-
-    /* head pose: rest pose + drift + laugh motion, translation from a
-     * rotation about the neck and the body's bounce with each pulse */
-    for (f = 0; f < n; f++) {
-        double tf = (double)f / SYN_RATE, e[3], e0[3], q[4], q0[4], v[3] = {0, -110, -25};
-        double a[3], b[3];
-        for (k = 0; k < 3; k++) {
-            e[k] = ss->base_euler[k] + drift_at(&dr_e[k], tf) + L->euler[f * 3 + k];
-            e0[k] = ss->base_euler[k];
-        }
-        gelos_euler_to_quat(e, q);
-        gelos_euler_to_quat(e0, q0);
-        /* the head turns about a neck point 110 mm below and 25 mm behind
-         * its centre: centre = neck + R (-v) */
-        gelos_quat_rotate(q, v, a);
-        gelos_quat_rotate(q0, v, b);
-        for (k = 0; k < 3; k++) {
-            L->euler[f * 3 + k] = e[k];
-            L->pos[f * 3 + k] = ss->base_pos[k] + drift_at(&dr_p[k], tf) + (b[k] - a[k]);
-        }
-        L->pos[f * 3 + 1] -= 1.5 * pulse_sig[f];
-        L->pos[f * 3 + 2] += 1.0 * pulse_sig[f];
-    }
+    soft_tissue(&r, L, env, cw);
+    still_neutral(u, L);
+    if ((st = blinks(u, &r, L, env)) != GELOS_OK)
+        goto fail;
+    head_pose(ss, L, dr_e, dr_p, pulse_sig);
     gelos_free(env);
     gelos_free(pulse_sig);
     gelos_free(cw);

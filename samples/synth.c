@@ -191,16 +191,86 @@ static void summaries_free(synth_utt_summary *s, size_t n)
     gelos_free(s);
 }
 
+/* The output folder and its truth/ (and c3d/ when C3D files are written)
+ * subfolders; a failure is described in d. */
+static gelos_status make_dirs(const char *out_dir, const gelos_synth_opts *opts, gelos_diag *d)
+{
+    char *sub = NULL;
+    gelos_status st = gelos_mkdirs(out_dir, d);
+    if (st == GELOS_OK) {
+        sub = gelos_asprintf("%s/truth", out_dir);
+        st = sub ? gelos_mkdirs(sub, d) : GELOS_ERR_NOMEM;
+        gelos_free(sub);
+    }
+    if (st == GELOS_OK && opts->write_c3d) {
+        sub = gelos_asprintf("%s/c3d", out_dir);
+        st = sub ? gelos_mkdirs(sub, d) : GELOS_ERR_NOMEM;
+        gelos_free(sub);
+    }
+    if (st == GELOS_ERR_NOMEM)
+        gelos_diag_set(d, st, out_dir, 0, 0, -1, "out of memory");
+    return st;
+}
+
+/* Every utterance of J->plan made by up to N_WORKERS threads (or by the
+ * calling thread when there is one utterance or no thread starts), with
+ * progress reported in utterance order from the calling thread; a progress
+ * callback returning nonzero sets J->cancelled. Returns how many
+ * utterances were reported done; J->failed and J->cancelled say how it
+ * ended. */
+static size_t run_workers(corpus_job *J, gelos_progress_fn progress, void *ud)
+{
+    const synth_plan *plan = J->plan;
+    pthread_t th[N_WORKERS];
+    size_t n_threads = 0, i, reported = 0;
+
+    pthread_mutex_init(&J->lock, NULL);
+    pthread_cond_init(&J->cond, NULL);
+    if (plan->n_utt > 1)
+        for (i = 0; i < N_WORKERS; i++) {
+            if (pthread_create(&th[n_threads], NULL, worker, J) != 0)
+                break;
+            n_threads++;
+        }
+    if (n_threads == 0) {
+        worker(J);
+    }
+    /* progress, in utterance order, from the calling thread */
+    pthread_mutex_lock(&J->lock);
+    while (reported < plan->n_utt) {
+        while (reported < plan->n_utt && J->done_flag[reported]) {
+            const char *name = plan->utt[reported].name;
+            reported++;
+            if (progress && !J->failed && !J->cancelled) {
+                int stop;
+                pthread_mutex_unlock(&J->lock);
+                stop = progress(ud, name, reported, plan->n_utt);
+                pthread_mutex_lock(&J->lock);
+                if (stop)
+                    J->cancelled = 1;
+            }
+        }
+        if (J->failed || J->cancelled)
+            break;
+        if (reported < plan->n_utt)
+            pthread_cond_wait(&J->cond, &J->lock);
+    }
+    pthread_mutex_unlock(&J->lock);
+    for (i = 0; i < n_threads; i++)
+        pthread_join(th[i], NULL);
+    pthread_mutex_destroy(&J->lock);
+    pthread_cond_destroy(&J->cond);
+    return reported;
+}
+
 gelos_status gelos_synth_corpus(const char *out_dir, const gelos_synth_opts *o,
                                 gelos_progress_fn progress, void *ud, gelos_diag *d)
 {
     synth_plan plan;
     gelos_synth_opts opts;
     corpus_job J;
-    pthread_t th[N_WORKERS];
-    size_t n_threads = 0, i, reported = 0;
+    size_t reported;
     gelos_status st;
-    char *sub = NULL;
 
     if (!out_dir || !*out_dir)
         return gelos_diag_set(d, GELOS_ERR_INVALID, NULL, 0, 0, -1, "no output folder");
@@ -229,67 +299,13 @@ gelos_status gelos_synth_corpus(const char *out_dir, const gelos_synth_opts *o,
         st = gelos_diag_set(d, GELOS_ERR_NOMEM, out_dir, 0, 0, -1, "out of memory");
         goto out;
     }
-    st = gelos_mkdirs(out_dir, d);
-    if (st == GELOS_OK) {
-        sub = gelos_asprintf("%s/truth", out_dir);
-        st = sub ? gelos_mkdirs(sub, d) : GELOS_ERR_NOMEM;
-        gelos_free(sub);
-    }
-    if (st == GELOS_OK && opts.write_c3d) {
-        sub = gelos_asprintf("%s/c3d", out_dir);
-        st = sub ? gelos_mkdirs(sub, d) : GELOS_ERR_NOMEM;
-        gelos_free(sub);
-    }
-    if (st != GELOS_OK) {
-        if (st == GELOS_ERR_NOMEM)
-            gelos_diag_set(d, st, out_dir, 0, 0, -1, "out of memory");
+    if ((st = make_dirs(out_dir, &opts, d)) != GELOS_OK)
         goto out;
-    }
-
-    pthread_mutex_init(&J.lock, NULL);
-    pthread_cond_init(&J.cond, NULL);
-    if (plan.n_utt > 1)
-        for (i = 0; i < N_WORKERS; i++) {
-            if (pthread_create(&th[n_threads], NULL, worker, &J) != 0)
-                break;
-            n_threads++;
-        }
-    if (n_threads == 0) {
-        worker(&J);
-    }
-    /* progress, in utterance order, from the calling thread */
-    pthread_mutex_lock(&J.lock);
-    while (reported < plan.n_utt) {
-        while (reported < plan.n_utt && J.done_flag[reported]) {
-            const char *name = plan.utt[reported].name;
-            reported++;
-            if (progress && !J.failed && !J.cancelled) {
-                int stop;
-                pthread_mutex_unlock(&J.lock);
-                stop = progress(ud, name, reported, plan.n_utt);
-                pthread_mutex_lock(&J.lock);
-                if (stop)
-                    J.cancelled = 1;
-            }
-        }
-        if (J.failed || J.cancelled)
-            break;
-        if (reported < plan.n_utt)
-            pthread_cond_wait(&J.cond, &J.lock);
-    }
-    pthread_mutex_unlock(&J.lock);
-    for (i = 0; i < n_threads; i++)
-        pthread_join(th[i], NULL);
-    pthread_mutex_destroy(&J.lock);
-    pthread_cond_destroy(&J.cond);
-
+    reported = run_workers(&J, progress, ud);
     if (J.failed) {
         st = J.st;
-        if (d) {
-            unsigned nw = d->n_warn;
+        if (d)
             *d = J.diag;
-            (void)nw;
-        }
         goto out;
     }
     if (J.cancelled) {

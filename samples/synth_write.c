@@ -171,13 +171,121 @@ static const char *marker_name(int m)
     return gelos_synth_headband_marker_names()[m - GELOS_SYNTH_N_FACE];
 }
 
+/* The manifest's "face_markers" and "headband_markers" arrays: each
+ * marker's name and its place in the head frame. */
+static void json_markers(gelos_json *j)
+{
+    size_t m;
+    gelos_json_begin_array(j, "face_markers");
+    for (m = 0; m < GELOS_SYNTH_N_FACE; m++) {
+        gelos_json_begin_object(j, NULL);
+        gelos_json_str(j, "name", gelos_synth_face_marker_names()[m]);
+        json_vec3(j, "neutral_mm", gelos_synth_face_neutral() + 3 * m, 6);
+        gelos_json_end_object(j);
+    }
+    gelos_json_end_array(j);
+    gelos_json_begin_array(j, "headband_markers");
+    for (m = 0; m < GELOS_SYNTH_N_HEADBAND; m++) {
+        gelos_json_begin_object(j, NULL);
+        gelos_json_str(j, "name", gelos_synth_headband_marker_names()[m]);
+        json_vec3(j, "position_mm", gelos_synth_headband_positions() + 3 * m, 6);
+        gelos_json_end_object(j);
+    }
+    gelos_json_end_array(j);
+}
+
+/* The manifest's "sessions" array: per session its neutral frame, noise,
+ * head rest pose and marker placement offsets. */
+static void json_sessions(gelos_json *j, const synth_plan *p)
+{
+    size_t k, m;
+    char buf[32];
+    gelos_json_begin_array(j, "sessions");
+    for (k = 0; k < p->n_sessions; k++) {
+        const synth_session *s = &p->sess[k];
+        snprintf(buf, sizeof buf, "s%zu", k + 1);
+        gelos_json_begin_object(j, NULL);
+        gelos_json_str(j, "id", buf);
+        gelos_json_begin_object(j, "neutral");
+        gelos_json_str(j, "utterance", p->utt[s->host].name);
+        gelos_json_int(j, "frame", s->neutral_frame);
+        gelos_json_end_object(j);
+        gelos_json_numf(j, "noise_mm", s->noise_mm, 6);
+        json_vec3(j, "head_rest_position_mm", s->base_pos, 8);
+        json_vec3(j, "head_rest_euler_deg", s->base_euler, 6);
+        gelos_json_begin_array(j, "marker_offsets_mm");
+        for (m = 0; m < GELOS_SYNTH_N_FACE; m++)
+            json_vec3(j, NULL, s->offset[m], 6);
+        gelos_json_end_array(j);
+        gelos_json_end_object(j);
+    }
+    gelos_json_end_array(j);
+}
+
+/* One laugh of an utterance as a manifest object: its span, the style
+ * parameters drawn for it and its oscillation minima. */
+static void json_laugh(gelos_json *j, const synth_utt *u, const synth_laugh *L)
+{
+    size_t r2;
+    gelos_json_begin_object(j, NULL);
+    gelos_json_int(j, "start", (long long)u->seg[L->seg].start);
+    gelos_json_int(j, "end", (long long)u->seg[L->seg].end);
+    gelos_json_numf(j, "intensity", L->intensity, 4);
+    gelos_json_numf(j, "smile", L->smile, 4);
+    gelos_json_numf(j, "jaw_mm", L->jaw_mm, 4);
+    gelos_json_numf(j, "asymmetry", L->asym, 4);
+    gelos_json_numf(j, "brow", L->brow, 4);
+    gelos_json_numf(j, "tilt_deg", L->tilt_deg, 4);
+    gelos_json_numf(j, "pulse_hz", L->pulse_hz, 4);
+    gelos_json_int(j, "n_osc", L->n_osc);
+    gelos_json_begin_array(j, "osc_minima");
+    for (r2 = 0; r2 <= L->n_osc; r2++)
+        gelos_json_int(j, NULL, (long long)L->osc[r2]);
+    gelos_json_end_array(j);
+    gelos_json_end_object(j);
+}
+
+/* One utterance as a manifest object: its session, sequence, class
+ * segments, laughs and the counts of blinks and artefacts in sum. */
+static void json_utterance(gelos_json *j, const synth_utt *u, const synth_utt_summary *sum)
+{
+    size_t q, n_osc_total = 0;
+    char buf[32];
+    gelos_json_begin_object(j, NULL);
+    gelos_json_str(j, "name", u->name);
+    snprintf(buf, sizeof buf, "s%u", u->session);
+    gelos_json_str(j, "session", buf);
+    gelos_json_int(j, "frames", (long long)u->n_frames);
+    gelos_json_str(j, "sequence", u->seq);
+    gelos_json_int(j, "neutral_frame", u->neutral_frame);
+    gelos_json_begin_array(j, "segments");
+    for (q = 0; q < u->n_seg; q++) {
+        gelos_json_begin_object(j, NULL);
+        gelos_json_str(j, "class", synth_class_name(u->seg[q].cls));
+        gelos_json_int(j, "start", (long long)u->seg[q].start);
+        gelos_json_int(j, "end", (long long)u->seg[q].end);
+        gelos_json_end_object(j);
+    }
+    gelos_json_end_array(j);
+    gelos_json_begin_array(j, "laughs");
+    for (q = 0; q < u->n_laugh; q++) {
+        json_laugh(j, u, &u->laugh[q]);
+        n_osc_total += u->laugh[q].n_osc;
+    }
+    gelos_json_end_array(j);
+    gelos_json_int(j, "n_osc", (long long)n_osc_total);
+    gelos_json_int(j, "blinks", (long long)sum->n_blink);
+    gelos_json_int(j, "artefacts", (long long)sum->art.n);
+    gelos_json_end_object(j);
+}
+
 static gelos_status write_manifest(const char *path, const synth_plan *p,
                                    const synth_utt_summary *sum, gelos_diag *d)
 {
     gelos_afile *af = NULL;
     gelos_json j;
     gelos_status st;
-    size_t i, k, m;
+    size_t i;
     char buf[32];
 
     st = gelos_afile_open(&af, path, d);
@@ -198,91 +306,11 @@ static gelos_status write_manifest(const char *path, const synth_plan *p,
     gelos_json_str(&j, "rigid_body", "Head");
     gelos_json_str(&j, "head_frame",
                    "origin at the head centre; X subject's left, Y up, Z forward; mm");
-    gelos_json_begin_array(&j, "face_markers");
-    for (m = 0; m < GELOS_SYNTH_N_FACE; m++) {
-        gelos_json_begin_object(&j, NULL);
-        gelos_json_str(&j, "name", gelos_synth_face_marker_names()[m]);
-        json_vec3(&j, "neutral_mm", gelos_synth_face_neutral() + 3 * m, 6);
-        gelos_json_end_object(&j);
-    }
-    gelos_json_end_array(&j);
-    gelos_json_begin_array(&j, "headband_markers");
-    for (m = 0; m < GELOS_SYNTH_N_HEADBAND; m++) {
-        gelos_json_begin_object(&j, NULL);
-        gelos_json_str(&j, "name", gelos_synth_headband_marker_names()[m]);
-        json_vec3(&j, "position_mm", gelos_synth_headband_positions() + 3 * m, 6);
-        gelos_json_end_object(&j);
-    }
-    gelos_json_end_array(&j);
-
-    gelos_json_begin_array(&j, "sessions");
-    for (k = 0; k < p->n_sessions; k++) {
-        const synth_session *s = &p->sess[k];
-        snprintf(buf, sizeof buf, "s%zu", k + 1);
-        gelos_json_begin_object(&j, NULL);
-        gelos_json_str(&j, "id", buf);
-        gelos_json_begin_object(&j, "neutral");
-        gelos_json_str(&j, "utterance", p->utt[s->host].name);
-        gelos_json_int(&j, "frame", s->neutral_frame);
-        gelos_json_end_object(&j);
-        gelos_json_numf(&j, "noise_mm", s->noise_mm, 6);
-        json_vec3(&j, "head_rest_position_mm", s->base_pos, 8);
-        json_vec3(&j, "head_rest_euler_deg", s->base_euler, 6);
-        gelos_json_begin_array(&j, "marker_offsets_mm");
-        for (m = 0; m < GELOS_SYNTH_N_FACE; m++)
-            json_vec3(&j, NULL, s->offset[m], 6);
-        gelos_json_end_array(&j);
-        gelos_json_end_object(&j);
-    }
-    gelos_json_end_array(&j);
-
+    json_markers(&j);
+    json_sessions(&j, p);
     gelos_json_begin_array(&j, "utterances");
-    for (i = 0; i < p->n_utt; i++) {
-        const synth_utt *u = &p->utt[i];
-        size_t q, r2, n_osc_total = 0;
-        gelos_json_begin_object(&j, NULL);
-        gelos_json_str(&j, "name", u->name);
-        snprintf(buf, sizeof buf, "s%u", u->session);
-        gelos_json_str(&j, "session", buf);
-        gelos_json_int(&j, "frames", (long long)u->n_frames);
-        gelos_json_str(&j, "sequence", u->seq);
-        gelos_json_int(&j, "neutral_frame", u->neutral_frame);
-        gelos_json_begin_array(&j, "segments");
-        for (q = 0; q < u->n_seg; q++) {
-            gelos_json_begin_object(&j, NULL);
-            gelos_json_str(&j, "class", synth_class_name(u->seg[q].cls));
-            gelos_json_int(&j, "start", (long long)u->seg[q].start);
-            gelos_json_int(&j, "end", (long long)u->seg[q].end);
-            gelos_json_end_object(&j);
-        }
-        gelos_json_end_array(&j);
-        gelos_json_begin_array(&j, "laughs");
-        for (q = 0; q < u->n_laugh; q++) {
-            const synth_laugh *L = &u->laugh[q];
-            gelos_json_begin_object(&j, NULL);
-            gelos_json_int(&j, "start", (long long)u->seg[L->seg].start);
-            gelos_json_int(&j, "end", (long long)u->seg[L->seg].end);
-            gelos_json_numf(&j, "intensity", L->intensity, 4);
-            gelos_json_numf(&j, "smile", L->smile, 4);
-            gelos_json_numf(&j, "jaw_mm", L->jaw_mm, 4);
-            gelos_json_numf(&j, "asymmetry", L->asym, 4);
-            gelos_json_numf(&j, "brow", L->brow, 4);
-            gelos_json_numf(&j, "tilt_deg", L->tilt_deg, 4);
-            gelos_json_numf(&j, "pulse_hz", L->pulse_hz, 4);
-            gelos_json_int(&j, "n_osc", L->n_osc);
-            gelos_json_begin_array(&j, "osc_minima");
-            for (r2 = 0; r2 <= L->n_osc; r2++)
-                gelos_json_int(&j, NULL, (long long)L->osc[r2]);
-            gelos_json_end_array(&j);
-            gelos_json_end_object(&j);
-            n_osc_total += L->n_osc;
-        }
-        gelos_json_end_array(&j);
-        gelos_json_int(&j, "n_osc", (long long)n_osc_total);
-        gelos_json_int(&j, "blinks", (long long)sum[i].n_blink);
-        gelos_json_int(&j, "artefacts", (long long)sum[i].art.n);
-        gelos_json_end_object(&j);
-    }
+    for (i = 0; i < p->n_utt; i++)
+        json_utterance(&j, &p->utt[i], &sum[i]);
     gelos_json_end_array(&j);
     gelos_json_end_object(&j);
     return gelos_json_commit(&j, af, path, "the manifest", d);

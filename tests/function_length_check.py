@@ -34,6 +34,7 @@ cli/cli_util.c cli/cmd_annotate.c cli/cmd_blinks.c cli/cmd_clean.c cli/cmd_demo.
 cli/cmd_export.c cli/cmd_import.c cli/cmd_info.c cli/cmd_ingest.c cli/cmd_review.c
 cli/cmd_segment.c cli/cmd_synth.c cli/cmd_train.c cli/main.c cli/pipeline.c cli/render_take.c
 cli/train_mpi.c
+samples/artefacts.c samples/sequence.c samples/synth.c samples/synth_write.c
 """.split()
 
 SOURCE_FOLDERS = ("core", "numeric", "io", "corpus", "ingest", "clean", "segment", "annotate",
