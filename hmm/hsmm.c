@@ -89,92 +89,111 @@ static void fwd_base(const double *alpha, const double *cs, size_t s, size_t W, 
     }
 }
 
-gelos_status gelos_hsmm_segment_fb(const double *e, size_t S, size_t L, const double *dur_mean,
-                                   const double *dur_var, const size_t *dmax, double *gamma,
-                                   double *dpost, size_t dcap, double *loglik)
-{
-    gelos_status st = GELOS_ERR_NOMEM;
-    size_t W = L + 1, dsum = 0, dmx = 0, cells;
-    double *alpha = NULL, *beta = NULL, *c = NULL, *lp = NULL, *tmp = NULL, *diff = NULL,
-           *at = NULL, ll;
+/* The arrays of one forward-backward pass (layout at the top of the file),
+ * lp[s][d] the log duration probability of state s (d = 0..dmx), tmp, diff
+ * and at work space; dmx the longest duration any state may take. */
+typedef struct fb_work {
+    size_t S, L, W, dmx, cells;
+    const size_t *dmax;
+    double *alpha, *beta, *c, *lp, *tmp, *diff, *at;
+} fb_work;
 
+/* The longest duration any state may take (at most L) in *dmx, or
+ * GELOS_ERR_INVALID when the arguments cannot make a segmentation: no
+ * state or frames, fewer frames than states, a state with no duration or
+ * no positive variance, durations that cannot cover L. */
+static gelos_status fb_check(size_t S, size_t L, const double *dur_mean, const double *dur_var,
+                             const size_t *dmax, size_t *dmx)
+{
+    size_t dsum = 0;
+    *dmx = 0;
     if (S == 0 || L == 0 || L < S)
         return GELOS_ERR_INVALID;
     for (size_t s = 0; s < S; s++) {
         if (dmax[s] == 0 || !(dur_var[s] > 0) || !isfinite(dur_mean[s]))
             return GELOS_ERR_INVALID;
         dsum += dmax[s] < L ? dmax[s] : L;
-        if (dmax[s] > dmx)
-            dmx = dmax[s];
+        if (dmax[s] > *dmx)
+            *dmx = dmax[s];
     }
     if (dsum < L)
         return GELOS_ERR_INVALID;
-    if (dmx > L)
-        dmx = L;
-    if (gelos_mul_overflow(S, W, &cells))
-        return GELOS_ERR_OVERFLOW;
-    alpha = gelos_mallocarray(cells, sizeof *alpha);
-    beta = gelos_mallocarray(cells, sizeof *beta);
-    c = gelos_mallocarray(cells, sizeof *c);
-    lp = gelos_mallocarray(S * (dmx + 1), sizeof *lp);
-    tmp = gelos_mallocarray(dmx + 1, sizeof *tmp);
-    diff = gelos_mallocarray(W, sizeof *diff);
-    at = gelos_mallocarray(W, sizeof *at);
-    if (!alpha || !beta || !c || !lp || !tmp || !diff || !at)
-        goto fail;
+    if (*dmx > L)
+        *dmx = L;
+    return GELOS_OK;
+}
 
-    for (size_t s = 0; s < S; s++) {
-        double *cs = c + s * W;
+/* c[s][t] (the cumulative emission sums) and lp[s][d] (-inf beyond
+ * dmax[s] and at d = 0). */
+static void fb_tables(fb_work *w, const double *e, const double *dur_mean, const double *dur_var)
+{
+    size_t W = w->W, L = w->L, dmx = w->dmx;
+    for (size_t s = 0; s < w->S; s++) {
+        double *cs = w->c + s * W;
         cs[0] = 0;
         for (size_t t = 0; t < L; t++)
             cs[t + 1] = cs[t] + e[s * L + t];
-        lp[s * (dmx + 1)] = -INFINITY;
+        w->lp[s * (dmx + 1)] = -INFINITY;
         for (size_t d = 1; d <= dmx; d++)
-            lp[s * (dmx + 1) + d] =
-                d <= dmax[s] ? dur_logp((double)d, dur_mean[s], dur_var[s]) : -INFINITY;
+            w->lp[s * (dmx + 1) + d] =
+                d <= w->dmax[s] ? dur_logp((double)d, dur_mean[s], dur_var[s]) : -INFINITY;
     }
+}
 
-    /* forward: state s ends at t, s + 1 <= t <= L - (S - 1 - s) */
+/* forward: state s ends at t, s + 1 <= t <= L - (S - 1 - s); returns the
+ * log likelihood alpha[S-1][L]. */
+static double fb_forward(fb_work *w)
+{
+    size_t S = w->S, L = w->L, W = w->W, dmx = w->dmx;
     for (size_t s = 0; s < S; s++) {
-        const double *cs = c + s * W, *ls = lp + s * (dmx + 1);
-        double *as = alpha + s * W;
-        size_t dm = dmax[s] < dmx ? dmax[s] : dmx;
-        fwd_base(alpha, cs, s, W, at);
+        const double *cs = w->c + s * W, *ls = w->lp + s * (dmx + 1);
+        double *as = w->alpha + s * W;
+        size_t dm = w->dmax[s] < dmx ? w->dmax[s] : dmx;
+        fwd_base(w->alpha, cs, s, W, w->at);
         for (size_t t = 0; t < W; t++)
             as[t] = -INFINITY;
         for (size_t t = s + 1; t + (S - 1 - s) <= L; t++)
-            as[t] = cs[t] + log_sum(at + t, -1, ls, dlo_fwd(s, t, dm), tmp);
+            as[t] = cs[t] + log_sum(w->at + t, -1, ls, dlo_fwd(s, t, dm), w->tmp);
     }
-    ll = alpha[(S - 1) * W + L];
-    if (!isfinite(ll)) {
-        st = GELOS_ERR_NUMERIC;
-        goto fail;
-    }
+    return w->alpha[(S - 1) * W + L];
+}
 
-    /* backward: beta[S-1][L] = 0; beta[s][t] over state s + 1 starting at t */
-    for (size_t i = 0; i < cells; i++)
+/* backward: beta[S-1][L] = 0; beta[s][t] over state s + 1 starting at t */
+static void fb_backward(fb_work *w)
+{
+    size_t S = w->S, L = w->L, W = w->W, dmx = w->dmx;
+    double *beta = w->beta, *at = w->at;
+    for (size_t i = 0; i < w->cells; i++)
         beta[i] = -INFINITY;
     beta[(S - 1) * W + L] = 0;
     for (size_t s = S - 1; s-- > 0;) {
         const size_t n = s + 1; /* the next state */
-        const double *cn = c + n * W, *ln = lp + n * (dmx + 1), *bn = beta + n * W;
-        size_t dm = dmax[n] < dmx ? dmax[n] : dmx;
+        const double *cn = w->c + n * W, *ln = w->lp + n * (dmx + 1), *bn = beta + n * W;
+        size_t dm = w->dmax[n] < dmx ? w->dmax[n] : dmx;
         for (size_t t = 0; t < W; t++)
             at[t] = cn[t] + bn[t];
         for (size_t t = s + 1; t + (S - 1 - s) <= L; t++) {
             size_t k = L - t < dm ? L - t : dm;
-            beta[s * W + t] = log_sum(at + t, 1, ln, k, tmp) - cn[t];
+            beta[s * W + t] = log_sum(at + t, 1, ln, k, w->tmp) - cn[t];
         }
     }
+}
 
-    /* posteriors of (state s, duration d, end t) */
+/* posteriors of (state s, duration d, end t), given the log likelihood
+ * ll: summed over t into dpost[s][d-1] (d <= dcap) and, through the
+ * difference array diff, over the frames each covers into gamma[s][t];
+ * either may be NULL. */
+static void fb_posteriors(fb_work *w, double ll, double *gamma, double *dpost, size_t dcap)
+{
+    size_t S = w->S, L = w->L, W = w->W, dmx = w->dmx;
+    double *at = w->at, *diff = w->diff, *tmp = w->tmp;
     if (dpost)
         memset(dpost, 0, S * dcap * sizeof *dpost);
     for (size_t s = 0; s < S; s++) {
-        const double *cs = c + s * W, *ls = lp + s * (dmx + 1), *bs = beta + s * W;
-        size_t dm = dmax[s] < dmx ? dmax[s] : dmx;
+        const double *cs = w->c + s * W, *ls = w->lp + s * (dmx + 1), *bs = w->beta + s * W;
+        size_t dm = w->dmax[s] < dmx ? w->dmax[s] : dmx;
         double *dp = dpost ? dpost + s * dcap : NULL;
-        fwd_base(alpha, cs, s, W, at);
+        fwd_base(w->alpha, cs, s, W, at);
         memset(diff, 0, W * sizeof *diff);
         for (size_t t = s + 1; t + (S - 1 - s) <= L; t++) {
             size_t dn = dlo_fwd(s, t, dm), dk;
@@ -202,15 +221,54 @@ gelos_status gelos_hsmm_segment_fb(const double *e, size_t S, size_t L, const do
             }
         }
     }
+}
+
+/* The stages: the arguments checked, the tables (fb_tables), forward,
+ * backward, posteriors. */
+gelos_status gelos_hsmm_segment_fb(const double *e, size_t S, size_t L, const double *dur_mean,
+                                   const double *dur_var, const size_t *dmax, double *gamma,
+                                   double *dpost, size_t dcap, double *loglik)
+{
+    gelos_status st;
+    fb_work w;
+    double ll;
+
+    memset(&w, 0, sizeof w);
+    if ((st = fb_check(S, L, dur_mean, dur_var, dmax, &w.dmx)) != GELOS_OK)
+        return st;
+    w.S = S;
+    w.L = L;
+    w.W = L + 1;
+    w.dmax = dmax;
+    if (gelos_mul_overflow(S, w.W, &w.cells))
+        return GELOS_ERR_OVERFLOW;
+    st = GELOS_ERR_NOMEM;
+    w.alpha = gelos_mallocarray(w.cells, sizeof *w.alpha);
+    w.beta = gelos_mallocarray(w.cells, sizeof *w.beta);
+    w.c = gelos_mallocarray(w.cells, sizeof *w.c);
+    w.lp = gelos_mallocarray(S * (w.dmx + 1), sizeof *w.lp);
+    w.tmp = gelos_mallocarray(w.dmx + 1, sizeof *w.tmp);
+    w.diff = gelos_mallocarray(w.W, sizeof *w.diff);
+    w.at = gelos_mallocarray(w.W, sizeof *w.at);
+    if (!w.alpha || !w.beta || !w.c || !w.lp || !w.tmp || !w.diff || !w.at)
+        goto fail;
+    fb_tables(&w, e, dur_mean, dur_var);
+    ll = fb_forward(&w);
+    if (!isfinite(ll)) {
+        st = GELOS_ERR_NUMERIC;
+        goto fail;
+    }
+    fb_backward(&w);
+    fb_posteriors(&w, ll, gamma, dpost, dcap);
     *loglik = ll;
     st = GELOS_OK;
 fail:
-    gelos_free(alpha);
-    gelos_free(beta);
-    gelos_free(c);
-    gelos_free(lp);
-    gelos_free(tmp);
-    gelos_free(diff);
-    gelos_free(at);
+    gelos_free(w.alpha);
+    gelos_free(w.beta);
+    gelos_free(w.c);
+    gelos_free(w.lp);
+    gelos_free(w.tmp);
+    gelos_free(w.diff);
+    gelos_free(w.at);
     return st;
 }

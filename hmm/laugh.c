@@ -530,122 +530,133 @@ static void place_runs(const hunit *u, size_t n, const size_t *model, const span
         }
 }
 
-gelos_status gelos_laugh_head_labels(const gelos_voice *head, const int *face_cls,
-                                     const size_t *face_frames, size_t n_face, unsigned n_osc,
-                                     const gelos_htk_lab *given, gelos_htk_lab *lab, gelos_diag *d)
+static gelos_status out_of_memory(gelos_diag *d)
 {
-    span *sp = NULL;
-    hunit *u = NULL;
-    double *mean = NULL, osc_len = 0;
-    size_t *model = NULL;
-    span *pl = NULL;
-    size_t n_sp, n = 0, cap = 0, i, s, total = 0, ns = head->n_states;
-    int timed = 0;
-    gelos_status st = GELOS_OK;
+    return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+}
 
-    gelos_htk_lab_init(lab);
-    for (i = 0; i < n_face; i++)
-        total += face_frames[i];
-    if (!(sp = gelos_mallocarray(n_face + 1, sizeof *sp))) {
-        st = GELOS_ERR_NOMEM;
-        goto nomem;
-    }
-    n_sp = make_spans(face_cls, face_frames, n_face, sp);
-    if (given) {
-        size_t n_timed = 0;
-        if (!given->n) {
-            st = gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "no head labels");
-            goto done;
-        }
-        if (!(u = gelos_calloc(given->n, sizeof *u))) {
-            st = GELOS_ERR_NOMEM;
-            goto nomem;
-        }
-        n = given->n;
-        if ((st = given_units(given, u, d)))
-            goto done;
-        for (i = 0; i < n; i++)
-            n_timed += given->segs[i].end >= 0;
-        timed = n_timed == n;
-        if (n_timed && !timed) {
-            st = gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
-                                "%zu of %zu head labels have times: give all or none", n_timed, n);
-            goto done;
-        }
-        if (!timed && (st = match_spans(u, n, sp, n_sp, d)))
-            goto done;
-    } else {
-        if (!n_osc && (st = mean_osc(head, &osc_len, d)))
-            goto done;
-        for (s = 0; s < n_sp; s++) {
-            size_t k, m = 1;
-            if (sp[s].laugh) {
-                size_t len = sp[s].end - sp[s].start;
-                m = n_osc;
-                if (!m) {
-                    m = osc_len > 0 ? (size_t)floor((double)len / osc_len + 0.5) : 1;
-                    if (m * ns > len)
-                        m = len / ns;
-                    if (m < 1)
-                        m = 1;
-                }
-            }
-            if (n + m > cap) {
-                size_t nc = cap ? cap * 2 : 16;
-                hunit *nu;
-                while (nc < n + m)
-                    nc *= 2;
-                if (!(nu = gelos_reallocarray(u, nc, sizeof *u))) {
-                    st = GELOS_ERR_NOMEM;
-                    goto nomem;
-                }
-                u = nu;
-                cap = nc;
-            }
-            for (k = 0; k < m; k++) {
-                u[n].cls = sp[s].laugh ? HEAD_OSC : HEAD_NEUTRAL;
-                u[n].span = s;
-                n++;
-            }
-        }
-        number_units(u, n);
-    }
+/* The units of the given head labels (*u, *n; the caller frees *u), and
+ * *timed when every one has times; untimed ones are matched to the face's
+ * spans sp[n_sp]. Some timed and some not is an error. */
+static gelos_status given_plan(const gelos_htk_lab *given, const span *sp, size_t n_sp, hunit **u,
+                               size_t *n, int *timed, gelos_diag *d)
+{
+    size_t n_timed = 0, i;
+    gelos_status st;
+    if (!given->n)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1, "no head labels");
+    if (!(*u = gelos_calloc(given->n, sizeof **u)))
+        return out_of_memory(d);
+    *n = given->n;
+    if ((st = given_units(given, *u, d)))
+        return st;
+    for (i = 0; i < *n; i++)
+        n_timed += given->segs[i].end >= 0;
+    *timed = n_timed == *n;
+    if (n_timed && !*timed)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, "", 0, 0, -1,
+                              "%zu of %zu head labels have times: give all or none", n_timed, *n);
+    if (!*timed && (st = match_spans(*u, *n, sp, n_sp, d)))
+        return st;
+    return GELOS_OK;
+}
 
-    /* the labels: from the units, a given full-context label as it is */
-    if ((st = units_labels(u, n, lab)))
-        goto nomem;
+/* The units when no labels are given (*u, *n; the caller frees *u): one
+ * neutral per neutral span, n_osc oscillations per laugh or, with n_osc 0,
+ * as many as the laugh holds at the model's mean oscillation length (at
+ * least 1, at most one per n_states frames). */
+static gelos_status planned_units(const gelos_voice *head, unsigned n_osc, const span *sp,
+                                  size_t n_sp, hunit **u, size_t *n, gelos_diag *d)
+{
+    size_t cap = 0, s, ns = head->n_states;
+    double osc_len = 0;
+    gelos_status st;
+    if (!n_osc && (st = mean_osc(head, &osc_len, d)))
+        return st;
+    for (s = 0; s < n_sp; s++) {
+        size_t k, m = 1;
+        if (sp[s].laugh) {
+            size_t len = sp[s].end - sp[s].start;
+            m = n_osc;
+            if (!m) {
+                m = osc_len > 0 ? (size_t)floor((double)len / osc_len + 0.5) : 1;
+                if (m * ns > len)
+                    m = len / ns;
+                if (m < 1)
+                    m = 1;
+            }
+        }
+        if (*n + m > cap) {
+            size_t nc = cap ? cap * 2 : 16;
+            hunit *nu;
+            while (nc < *n + m)
+                nc *= 2;
+            if (!(nu = gelos_reallocarray(*u, nc, sizeof **u)))
+                return out_of_memory(d);
+            *u = nu;
+            cap = nc;
+        }
+        for (k = 0; k < m; k++) {
+            (*u)[*n].cls = sp[s].laugh ? HEAD_OSC : HEAD_NEUTRAL;
+            (*u)[*n].span = s;
+            (*n)++;
+        }
+    }
+    number_units(*u, *n);
+    return GELOS_OK;
+}
+
+/* the labels: from the units, a given full-context label as it is */
+static gelos_status unit_labels(const hunit *u, size_t n, const gelos_htk_lab *given,
+                                gelos_htk_lab *lab, gelos_diag *d)
+{
+    size_t i;
+    if (units_labels(u, n, lab))
+        return out_of_memory(d);
     for (i = 0; given && i < n; i++) {
         const char *l = given->segs[i].label;
         char *copy;
         if (gelos_head_ctx_parse(l, strlen(l)) >= 0)
             continue;
-        if (!(copy = gelos_strdup(l))) {
-            st = GELOS_ERR_NOMEM;
-            goto nomem;
-        }
+        if (!(copy = gelos_strdup(l)))
+            return out_of_memory(d);
         gelos_free(lab->segs[i].label);
         lab->segs[i].label = copy;
     }
+    return GELOS_OK;
+}
 
-    if (timed) {
-        double rate = head->rate;
-        for (i = 0; i < n; i++) {
-            lab->segs[i].start = given->segs[i].start;
-            lab->segs[i].end = given->segs[i].end;
-        }
-        if ((size_t)floor((double)given->segs[n - 1].end * rate / 1e7 + 0.5) != total) {
-            st = gelos_diag_set(d, GELOS_ERR_RANGE, "", (unsigned long)n, 0, -1,
-                                "the last head label ends at frame %.0f, the face at frame %zu",
-                                floor((double)given->segs[n - 1].end * rate / 1e7 + 0.5), total);
-            goto done;
-        }
-        goto done;
+/* The given labels' own times on lab's n labels; the last must end with
+ * the face's total frames. */
+static gelos_status timed_labels(const gelos_htk_lab *given, size_t n, size_t total, double rate,
+                                 gelos_htk_lab *lab, gelos_diag *d)
+{
+    size_t i;
+    for (i = 0; i < n; i++) {
+        lab->segs[i].start = given->segs[i].start;
+        lab->segs[i].end = given->segs[i].end;
     }
+    if ((size_t)floor((double)given->segs[n - 1].end * rate / 1e7 + 0.5) != total)
+        return gelos_diag_set(d, GELOS_ERR_RANGE, "", (unsigned long)n, 0, -1,
+                              "the last head label ends at frame %.0f, the face at frame %zu",
+                              floor((double)given->segs[n - 1].end * rate / 1e7 + 0.5), total);
+    return GELOS_OK;
+}
+
+/* Times for lab's n labels from the model: each span's units placed
+ * (place_runs) and shared out by their duration means (fill_span). */
+static gelos_status placed_labels(const gelos_voice *head, hunit *u, size_t n, const span *sp,
+                                  size_t n_sp, gelos_htk_lab *lab, gelos_diag *d)
+{
+    double *mean = NULL;
+    size_t *model = NULL, i, ns = head->n_states;
+    span *pl = NULL;
+    gelos_status st;
     if (!(mean = gelos_mallocarray(n, sizeof *mean)) ||
         !(model = gelos_mallocarray(n, sizeof *model)) ||
         !(pl = gelos_mallocarray(n_sp, sizeof *pl))) {
-        st = GELOS_ERR_NOMEM;
-        goto nomem;
+        st = out_of_memory(d);
+        goto done;
     }
     if ((st = label_means(head, lab, mean, model, d)))
         goto done;
@@ -662,17 +673,46 @@ gelos_status gelos_laugh_head_labels(const gelos_voice *head, const int *face_cl
         lab->segs[i].start = to_htk(u[i].start, head->rate);
         lab->segs[i].end = to_htk(u[i].end, head->rate);
     }
-    goto done;
-nomem:
-    st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+done:
+    gelos_free(mean);
+    gelos_free(model);
+    gelos_free(pl);
+    return st;
+}
+
+/* The stages: the face's spans, the units (given_plan or planned_units),
+ * their labels, then their times (timed_labels or placed_labels). */
+gelos_status gelos_laugh_head_labels(const gelos_voice *head, const int *face_cls,
+                                     const size_t *face_frames, size_t n_face, unsigned n_osc,
+                                     const gelos_htk_lab *given, gelos_htk_lab *lab, gelos_diag *d)
+{
+    span *sp = NULL;
+    hunit *u = NULL;
+    size_t n_sp, n = 0, i, total = 0;
+    int timed = 0;
+    gelos_status st;
+
+    gelos_htk_lab_init(lab);
+    for (i = 0; i < n_face; i++)
+        total += face_frames[i];
+    if (!(sp = gelos_mallocarray(n_face + 1, sizeof *sp))) {
+        st = out_of_memory(d);
+        goto done;
+    }
+    n_sp = make_spans(face_cls, face_frames, n_face, sp);
+    if ((st = given ? given_plan(given, sp, n_sp, &u, &n, &timed, d)
+                    : planned_units(head, n_osc, sp, n_sp, &u, &n, d)) ||
+        (st = unit_labels(u, n, given, lab, d)))
+        goto done;
+    if (timed)
+        st = timed_labels(given, n, total, head->rate, lab, d);
+    else
+        st = placed_labels(head, u, n, sp, n_sp, lab, d);
 done:
     if (st)
         gelos_htk_lab_free(lab);
     gelos_free(sp);
     gelos_free(u);
-    gelos_free(mean);
-    gelos_free(model);
-    gelos_free(pl);
     return st;
 }
 

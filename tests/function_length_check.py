@@ -35,6 +35,7 @@ cli/cmd_export.c cli/cmd_import.c cli/cmd_info.c cli/cmd_ingest.c cli/cmd_review
 cli/cmd_segment.c cli/cmd_synth.c cli/cmd_train.c cli/main.c cli/pipeline.c cli/render_take.c
 cli/train_mpi.c
 samples/artefacts.c samples/sequence.c samples/synth.c samples/synth_write.c
+hmm/hsmm.c hmm/laugh.c
 """.split()
 
 SOURCE_FOLDERS = ("core", "numeric", "io", "corpus", "ingest", "clean", "segment", "annotate",
