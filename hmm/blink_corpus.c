@@ -152,24 +152,155 @@ static gelos_status report_fn(FILE *f, const void *ud, gelos_diag *d)
     return ferror(f) ? gelos_diag_set(d, GELOS_ERR_IO, NULL, 0, 0, -1, "write error") : GELOS_OK;
 }
 
+static gelos_status out_of_memory(gelos_diag *d)
+{
+    return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+}
+
+/* Take `name` of dir read into *t: its eyelid opening and the blinks
+ * found in it; *rate is the corpus's frame rate (set by the first take,
+ * which the others must share). t->name is not set. */
+static gelos_status load_take(const char *dir, const char *name, const gelos_blink_detect_opts *o,
+                              double *rate, blink_take *t, gelos_diag *d)
+{
+    char *path = gelos_asprintf("%s/%s.c3d", dir, name);
+    gelos_take take;
+    gelos_status st;
+    if (!path)
+        return out_of_memory(d);
+    if ((st = gelos_c3d_load_take(path, &take, d)))
+        goto done;
+    if (*rate == 0)
+        *rate = take.rate;
+    if (take.rate != *rate) {
+        st = gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, path, 0, 0, -1,
+                            "%g frames per second where the other takes have %g", take.rate, *rate);
+        gelos_take_free(&take);
+        goto done;
+    }
+    t->n = take.n_frames;
+    if (!(t->open = gelos_mallocarray(take.n_frames + 1, sizeof *t->open))) {
+        gelos_take_free(&take);
+        st = out_of_memory(d);
+        goto done;
+    }
+    st = gelos_blink_opening(&take, t->open, d);
+    gelos_take_free(&take);
+    if (st) {
+        gelos_diag_prefix(d, "%s: ", path);
+        goto done;
+    }
+    if (gelos_blink_detect(t->open, t->n, *rate, o, &t->b, &t->nb))
+        st = out_of_memory(d);
+done:
+    gelos_free(path);
+    return st;
+}
+
+/* The blinks found in the n takes t scored against truth_dir/blinks.csv:
+ * the counts, precision, recall and mean errors of s, s->scored set. */
+static gelos_status score_truth(const char *truth_dir, const blink_take *t, size_t n,
+                                gelos_blink_corpus_summary *s, gelos_diag *d)
+{
+    char *truth = gelos_asprintf("%s/blinks.csv", truth_dir);
+    gelos_blink **want = NULL;
+    size_t *nw = NULL, i, n_found = 0;
+    double onset_sum = 0, len_sum = 0;
+    gelos_status st;
+    if (!truth)
+        return out_of_memory(d);
+    want = gelos_calloc(n, sizeof *want);
+    nw = gelos_calloc(n, sizeof *nw);
+    if (!want || !nw)
+        st = out_of_memory(d);
+    else
+        st = truth_blinks(truth, t, n, want, nw, d);
+    for (i = 0; !st && i < n; i++) {
+        s->n_true += nw[i];
+        n_found += t[i].nb;
+        score(want[i], nw[i], t[i].b, t[i].nb, s, &onset_sum, &len_sum);
+    }
+    for (i = 0; want && i < n; i++)
+        gelos_free(want[i]);
+    gelos_free(want);
+    gelos_free(nw);
+    gelos_free(truth);
+    if (st)
+        return st;
+    s->scored = 1;
+    s->precision = n_found ? (double)s->n_found_true / (double)n_found : 0;
+    s->recall = s->n_true ? (double)s->n_found_true / (double)s->n_true : 0;
+    s->mean_onset_error = s->n_found_true ? onset_sum / (double)s->n_found_true : 0;
+    s->mean_length_error = s->n_found_true ? len_sum / (double)s->n_found_true : 0;
+    return GELOS_OK;
+}
+
+/* models/blinks.json and blinks.txt, then the stage's record of the n
+ * takes it read (names) committed. */
+static gelos_status write_outputs(const char *corpus_dir, const gelos_blink_detect_opts *o,
+                                  char **names, size_t n, const gelos_blink_model *m,
+                                  const gelos_blink_corpus_summary *s, gelos_diag *d)
+{
+    char *path = gelos_asprintf("%s/models", corpus_dir), *text = NULL;
+    gelos_prov *prov = NULL;
+    gelos_status st;
+    if (!path)
+        return out_of_memory(d);
+    if ((st = gelos_mkdirs(path, d)))
+        goto done;
+    text = o ? gelos_asprintf("window_s=%.17g close=%.17g edge=%.17g min_s=%.17g "
+                              "max_s=%.17g",
+                              o->window_s, o->close, o->edge, o->min_s, o->max_s)
+             : gelos_strdup("defaults");
+    if (!text)
+        goto nomem;
+    if ((st = gelos_prov_begin_takes(corpus_dir, "blinks", text, "takes", names, n, &prov, d)))
+        goto done;
+    gelos_free(path);
+    if (!(path = gelos_asprintf("%s/models/blinks.json", corpus_dir)))
+        goto nomem;
+    if ((st = gelos_blink_model_write_path(path, m, d)))
+        goto done;
+    gelos_free(path);
+    if (!(path = gelos_asprintf("%s/models/blinks.txt", corpus_dir)))
+        goto nomem;
+    {
+        const void *args[3] = {corpus_dir, m, s};
+        st = gelos_write_atomic(path, report_fn, args, d);
+    }
+    if (!st)
+        st = gelos_prov_commit(prov, d);
+    prov = NULL;
+    goto done;
+nomem:
+    st = out_of_memory(d);
+done:
+    gelos_prov_free(prov);
+    gelos_free(text);
+    gelos_free(path);
+    return st;
+}
+
+/* The stages: each take's blinks found (load_take), the model fitted,
+ * the detection scored against the truth when there is one, the outputs
+ * written. */
 gelos_status gelos_blink_corpus(const char *corpus_dir, const gelos_blink_detect_opts *o,
                                 const char *truth_dir, gelos_blink_corpus_summary *s, gelos_diag *d)
 {
-    char *dir = gelos_asprintf("%s/takes", corpus_dir), *path = NULL, *truth = NULL;
+    char *dir = gelos_asprintf("%s/takes", corpus_dir);
     char **names = NULL;
-    size_t n = 0, i, n_found = 0;
+    size_t n = 0, i;
     blink_take *t = NULL;
     const double **opens = NULL;
     const gelos_blink **bls = NULL;
     size_t *lens = NULL, *nbs = NULL;
     gelos_blink_model m;
-    double rate = 0, onset_sum = 0, len_sum = 0;
+    double rate = 0;
     gelos_status st;
-    gelos_prov *prov = NULL;
     memset(s, 0, sizeof *s);
     memset(&m, 0, sizeof m);
     if (!dir)
-        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+        return out_of_memory(d);
     if ((st = gelos_list_names(dir, ".c3d", &names, &n)))
         goto nomem;
     if (n == 0) {
@@ -187,35 +318,9 @@ gelos_status gelos_blink_corpus(const char *corpus_dir, const gelos_blink_detect
     if (!t || !opens || !bls || !lens || !nbs)
         goto nomem;
     for (i = 0; i < n; i++) {
-        gelos_take take;
-        gelos_free(path);
-        if (!(path = gelos_asprintf("%s/%s.c3d", dir, names[i])))
-            goto nomem;
-        if ((st = gelos_c3d_load_take(path, &take, d)))
-            goto done;
-        if (rate == 0)
-            rate = take.rate;
-        if (take.rate != rate) {
-            st = gelos_diag_set(d, GELOS_ERR_UNSUPPORTED, path, 0, 0, -1,
-                                "%g frames per second where the other takes have %g", take.rate,
-                                rate);
-            gelos_take_free(&take);
-            goto done;
-        }
         t[i].name = names[i];
-        t[i].n = take.n_frames;
-        if (!(t[i].open = gelos_mallocarray(take.n_frames + 1, sizeof *t[i].open))) {
-            gelos_take_free(&take);
-            goto nomem;
-        }
-        st = gelos_blink_opening(&take, t[i].open, d);
-        gelos_take_free(&take);
-        if (st) {
-            gelos_diag_prefix(d, "%s: ", path);
+        if ((st = load_take(dir, names[i], o, &rate, &t[i], d)))
             goto done;
-        }
-        if ((st = gelos_blink_detect(t[i].open, t[i].n, rate, o, &t[i].b, &t[i].nb)))
-            goto nomem;
         opens[i] = t[i].open;
         bls[i] = t[i].b;
         lens[i] = t[i].n;
@@ -231,69 +336,13 @@ gelos_status gelos_blink_corpus(const char *corpus_dir, const gelos_blink_detect
     for (i = 0; i < m.n_dur; i++)
         s->mean_duration_s += m.dur[i] / (double)m.n_dur;
     s->shape_len = m.shape_len;
-    if (truth_dir) {
-        if (!(truth = gelos_asprintf("%s/blinks.csv", truth_dir)))
-            goto nomem;
-        gelos_blink **want = gelos_calloc(n, sizeof *want);
-        size_t *nw = gelos_calloc(n, sizeof *nw);
-        if (!want || !nw)
-            st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
-        else
-            st = truth_blinks(truth, t, n, want, nw, d);
-        for (i = 0; !st && i < n; i++) {
-            s->n_true += nw[i];
-            n_found += t[i].nb;
-            score(want[i], nw[i], t[i].b, t[i].nb, s, &onset_sum, &len_sum);
-        }
-        for (i = 0; want && i < n; i++)
-            gelos_free(want[i]);
-        gelos_free(want);
-        gelos_free(nw);
-        if (st)
-            goto done;
-        s->scored = 1;
-        s->precision = n_found ? (double)s->n_found_true / (double)n_found : 0;
-        s->recall = s->n_true ? (double)s->n_found_true / (double)s->n_true : 0;
-        s->mean_onset_error = s->n_found_true ? onset_sum / (double)s->n_found_true : 0;
-        s->mean_length_error = s->n_found_true ? len_sum / (double)s->n_found_true : 0;
-    }
-    gelos_free(path);
-    if (!(path = gelos_asprintf("%s/models", corpus_dir)))
-        goto nomem;
-    if ((st = gelos_mkdirs(path, d)))
+    if (truth_dir && (st = score_truth(truth_dir, t, n, s, d)))
         goto done;
-    {
-        char *text = o ? gelos_asprintf("window_s=%.17g close=%.17g edge=%.17g min_s=%.17g "
-                                        "max_s=%.17g",
-                                        o->window_s, o->close, o->edge, o->min_s, o->max_s)
-                       : gelos_strdup("defaults");
-        if (!text)
-            goto nomem;
-        st = gelos_prov_begin_takes(corpus_dir, "blinks", text, "takes", names, n, &prov, d);
-        gelos_free(text);
-        if (st)
-            goto done;
-    }
-    gelos_free(path);
-    if (!(path = gelos_asprintf("%s/models/blinks.json", corpus_dir)))
-        goto nomem;
-    if ((st = gelos_blink_model_write_path(path, &m, d)))
-        goto done;
-    gelos_free(path);
-    if (!(path = gelos_asprintf("%s/models/blinks.txt", corpus_dir)))
-        goto nomem;
-    {
-        const void *args[3] = {corpus_dir, &m, s};
-        st = gelos_write_atomic(path, report_fn, args, d);
-    }
-    if (!st)
-        st = gelos_prov_commit(prov, d);
-    prov = NULL;
+    st = write_outputs(corpus_dir, o, names, n, &m, s, d);
     goto done;
 nomem:
-    st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory");
+    st = out_of_memory(d);
 done:
-    gelos_prov_free(prov);
     for (i = 0; t && i < n; i++) {
         gelos_free(t[i].open);
         gelos_free(t[i].b);
@@ -306,7 +355,5 @@ done:
     gelos_list_free(names, n);
     gelos_blink_model_free(&m);
     gelos_free(dir);
-    gelos_free(path);
-    gelos_free(truth);
     return st;
 }

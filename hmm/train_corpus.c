@@ -675,6 +675,97 @@ done:
     return st;
 }
 
+/* mine[j] = 1 for each take j of D named in the shard list scp; a name
+ * that is no training take of the corpus is an error. */
+static gelos_status shard_takes(const char *scp, const gelos_train_data *D, uint8_t *mine,
+                                gelos_diag *d)
+{
+    char **names = NULL;
+    size_t nn = 0;
+    gelos_status st;
+    if ((st = read_scp(scp, &names, &nn, d)) != GELOS_OK)
+        return st;
+    for (size_t i = 0; i < nn && st == GELOS_OK; i++) {
+        size_t j = 0;
+        while (j < D->n_takes && strcmp(D->takes[j].name, names[i]) != 0)
+            j++;
+        if (j == D->n_takes)
+            st = gelos_diag_set(d, GELOS_ERR_NOT_FOUND, scp, (unsigned long)(i + 1), 1, -1,
+                                "take %s is not a training take of the corpus", names[i]);
+        else
+            mine[j] = 1;
+    }
+    gelos_list_free(names, nn);
+    return st;
+}
+
+/* The passes kept in dir (pass-0001.rec on) read and merged into t in
+ * order; *k is then the first pass with no file and *p (the caller frees
+ * it) its path. A file beyond the recipe's last pass is an error. */
+static gelos_status replay_passes(const char *dir, gelos_trainer *t, const gelos_train_data *D,
+                                  const char *stream, uint8_t *seen, size_t *k, char **p,
+                                  gelos_diag *d)
+{
+    gelos_status st;
+    for (*k = 1;; (*k)++) {
+        size_t got = 0;
+        gelos_free(*p);
+        if (!(*p = gelos_asprintf("%s/pass-%04zu.rec", dir, *k)))
+            return GELOS_ERR_NOMEM;
+        if (!file_exists(*p))
+            return GELOS_OK;
+        if (gelos_trainer_done(t))
+            return gelos_diag_set(d, GELOS_ERR_INVALID, *p, 0, 0, -1,
+                                  "a pass after the last one of the recipe");
+        memset(seen, 0, D->n_takes);
+        if ((st = read_records(*p, t, D, stream, *k, seen, &got, d)) != GELOS_OK ||
+            (st = gelos_trainer_update(t, d)) != GELOS_OK)
+            return st;
+    }
+}
+
+/* Pass rf->pass merged from the stats files of run: every take's records
+ * read (each exactly once), written to path p in dir, and the trainer
+ * updated; with the last pass, the voice v and s->done. */
+static gelos_status merge_pass(const char *dir, const char *p, rec_file *rf,
+                               const gelos_train_corpus_run *run, uint8_t *seen, gelos_voice *v,
+                               gelos_train_corpus_summary *s, gelos_diag *d)
+{
+    gelos_trainer *t = rf->t;
+    const gelos_train_data *D = rf->data;
+    gelos_status st;
+    memset(seen, 0, D->n_takes);
+    for (size_t i = 0; i < D->n_takes; i++) {
+        size_t n;
+        double *x = gelos_trainer_records(t, i, &n);
+        memset(x, 0, n * sizeof *x);
+    }
+    for (size_t i = 0; i < run->n_merge; i++)
+        if ((st = read_records(run->merge[i], t, D, rf->stream, rf->pass, seen, &s->n_stats_takes,
+                               d)) != GELOS_OK)
+            return st;
+    for (size_t i = 0; i < D->n_takes; i++)
+        if (!seen[i])
+            return gelos_diag_set(d, GELOS_ERR_INVALID, run->merge[0], 0, 0, -1,
+                                  "no records of take %s in the %zu files merged", D->takes[i].name,
+                                  run->n_merge);
+    rf->which = NULL;
+    if ((st = gelos_mkdirs(dir, d)) != GELOS_OK ||
+        (st = gelos_write_atomic(p, write_records, rf, d)) != GELOS_OK)
+        return st;
+    if ((st = gelos_trainer_update(t, d)) != GELOS_OK) {
+        unlink(p);
+        return st;
+    }
+    snprintf(s->next, sizeof s->next, "%s", gelos_trainer_pass(t, &s->next_iter));
+    if (gelos_trainer_done(t)) {
+        if ((st = gelos_trainer_result(t, v, &s->log, d)) != GELOS_OK)
+            return st;
+        s->done = 1;
+    }
+    return GELOS_OK;
+}
+
 /* Replay the kept passes, then accumulate a shard or merge a pass. */
 static gelos_status run_sharded(const char *corpus, const char *stream, gelos_train_opts *opts,
                                 const gelos_train_data *D, const gelos_train_corpus_run *run,
@@ -690,47 +781,13 @@ static gelos_status run_sharded(const char *corpus, const char *stream, gelos_tr
     if (!dir || !mine || !seen)
         goto done;
     if (run->accumulate) {
-        char **names = NULL;
-        size_t nn = 0;
-        if ((st = read_scp(run->accumulate, &names, &nn, d)) != GELOS_OK)
-            goto done;
-        for (size_t i = 0; i < nn && st == GELOS_OK; i++) {
-            size_t j = 0;
-            while (j < D->n_takes && strcmp(D->takes[j].name, names[i]) != 0)
-                j++;
-            if (j == D->n_takes)
-                st =
-                    gelos_diag_set(d, GELOS_ERR_NOT_FOUND, run->accumulate, (unsigned long)(i + 1),
-                                   1, -1, "take %s is not a training take of the corpus", names[i]);
-            else
-                mine[j] = 1;
-        }
-        gelos_list_free(names, nn);
-        if (st != GELOS_OK)
+        if ((st = shard_takes(run->accumulate, D, mine, d)) != GELOS_OK)
             goto done;
         opts->mine = mine;
     }
-    if ((st = gelos_trainer_new(&t, D, opts, d)) != GELOS_OK)
+    if ((st = gelos_trainer_new(&t, D, opts, d)) != GELOS_OK ||
+        (st = replay_passes(dir, t, D, stream, seen, &k, &p, d)) != GELOS_OK)
         goto done;
-    for (k = 1;; k++) {
-        size_t got = 0;
-        gelos_free(p);
-        if (!(p = gelos_asprintf("%s/pass-%04zu.rec", dir, k))) {
-            st = GELOS_ERR_NOMEM;
-            goto done;
-        }
-        if (!file_exists(p))
-            break;
-        if (gelos_trainer_done(t)) {
-            st = gelos_diag_set(d, GELOS_ERR_INVALID, p, 0, 0, -1,
-                                "a pass after the last one of the recipe");
-            goto done;
-        }
-        memset(seen, 0, D->n_takes);
-        if ((st = read_records(p, t, D, stream, k, seen, &got, d)) != GELOS_OK ||
-            (st = gelos_trainer_update(t, d)) != GELOS_OK)
-            goto done;
-    }
     s->pass = k;
     if (gelos_trainer_done(t)) {
         st = gelos_diag_set(d, GELOS_ERR_INVALID, dir, 0, 0, -1,
@@ -741,48 +798,18 @@ static gelos_status run_sharded(const char *corpus, const char *stream, gelos_tr
     rf.data = D;
     rf.stream = stream;
     rf.pass = k;
-    if (run->accumulate) {
-        if ((st = gelos_trainer_accumulate(t, d)) != GELOS_OK)
-            goto done;
-        rf.which = mine;
-        if ((st = gelos_write_atomic(run->stats, write_records, &rf, d)) != GELOS_OK)
-            goto done;
-        for (size_t i = 0; i < D->n_takes; i++)
-            s->n_stats_takes += mine[i];
-        snprintf(s->next, sizeof s->next, "%s", gelos_trainer_pass(t, &s->next_iter));
+    if (!run->accumulate) {
+        st = merge_pass(dir, p, &rf, run, seen, v, s, d);
         goto done;
     }
-    memset(seen, 0, D->n_takes);
-    for (size_t i = 0; i < D->n_takes; i++) {
-        size_t n;
-        double *x = gelos_trainer_records(t, i, &n);
-        memset(x, 0, n * sizeof *x);
-    }
-    for (size_t i = 0; i < run->n_merge; i++)
-        if ((st = read_records(run->merge[i], t, D, stream, k, seen, &s->n_stats_takes, d)) !=
-            GELOS_OK)
-            goto done;
+    if ((st = gelos_trainer_accumulate(t, d)) != GELOS_OK)
+        goto done;
+    rf.which = mine;
+    if ((st = gelos_write_atomic(run->stats, write_records, &rf, d)) != GELOS_OK)
+        goto done;
     for (size_t i = 0; i < D->n_takes; i++)
-        if (!seen[i]) {
-            st = gelos_diag_set(d, GELOS_ERR_INVALID, run->merge[0], 0, 0, -1,
-                                "no records of take %s in the %zu files merged", D->takes[i].name,
-                                run->n_merge);
-            goto done;
-        }
-    rf.which = NULL;
-    if ((st = gelos_mkdirs(dir, d)) != GELOS_OK ||
-        (st = gelos_write_atomic(p, write_records, &rf, d)) != GELOS_OK)
-        goto done;
-    if ((st = gelos_trainer_update(t, d)) != GELOS_OK) {
-        unlink(p);
-        goto done;
-    }
+        s->n_stats_takes += mine[i];
     snprintf(s->next, sizeof s->next, "%s", gelos_trainer_pass(t, &s->next_iter));
-    if (gelos_trainer_done(t)) {
-        if ((st = gelos_trainer_result(t, v, &s->log, d)) != GELOS_OK)
-            goto done;
-        s->done = 1;
-    }
 done:
     opts->mine = NULL;
     gelos_trainer_free(t);
@@ -863,29 +890,181 @@ static gelos_status prov_begin(const char *corpus, const char *stream, const cha
     return st;
 }
 
+/* root/scp/train.scp without the takes of the corpus manifest's test
+ * split (which are never trained on) in *train, *n_train; none left is an
+ * error. */
+static gelos_status train_list(const char *corpus, const char *root, char ***train, size_t *n_train,
+                               gelos_diag *d)
+{
+    char *p = gelos_asprintf("%s/scp/train.scp", root);
+    gelos_split split;
+    gelos_status st;
+    if (!p)
+        return GELOS_ERR_NOMEM;
+    memset(&split, 0, sizeof split);
+    if ((st = read_scp(p, train, n_train, d)) != GELOS_OK)
+        goto done;
+    if (gelos_manifest_get_split(corpus, &split, NULL) == GELOS_OK) {
+        char **t = *train;
+        size_t k = 0;
+        for (size_t i = 0; i < *n_train; i++) {
+            int is_test = 0;
+            for (size_t j = 0; j < split.n_test && !is_test; j++)
+                is_test = strcmp(t[i], split.test[j]) == 0;
+            if (is_test)
+                gelos_free(t[i]);
+            else
+                t[k++] = t[i];
+        }
+        if (k != *n_train)
+            gelos_diag_warn(d, "%zu takes of scp/train.scp are in the test split and were left out",
+                            *n_train - k);
+        *n_train = k;
+    }
+    if (*n_train == 0)
+        st = gelos_diag_set(d, GELOS_ERR_INVALID, p, 0, 0, -1,
+                            "no takes to train on (the list is empty or all of it is test data)");
+done:
+    gelos_split_free(&split);
+    gelos_free(p);
+    return st;
+}
+
+/* The training takes (train[n_train], taken over) loaded into tr with
+ * the stream's windows, the question set qs and the frame rate; the
+ * classes checked against lists/mono.list. */
+static gelos_status load_training(const char *root, const char *stream, char **train,
+                                  size_t n_train, size_t dim, size_t n_states, gelos_hts_qset *qs,
+                                  loaded *tr, gelos_diag *d)
+{
+    char *p = gelos_asprintf("%s/questions/questions_qst001.hed", root);
+    gelos_status st;
+    if (!p) {
+        gelos_list_free(train, n_train);
+        return GELOS_ERR_NOMEM;
+    }
+    if ((st = gelos_hts_qset_read_path(p, qs, d)) != GELOS_OK)
+        goto fail;
+    tr->data.stream = stream;
+    if ((st = read_windows(root, &tr->data, d)) != GELOS_OK)
+        goto fail;
+    gelos_free(p);
+    if ((st = load_takes(root, train, n_train, dim, n_states, tr, d)) != GELOS_OK)
+        return st;
+    tr->data.dim = dim;
+    tr->data.qs = qs;
+    tr->data.rate = 1e7 / (double)tr->cmp[0].samp_period;
+    return check_classes(root, &tr->data, d);
+fail:
+    gelos_list_free(train, n_train);
+    gelos_free(p);
+    return st;
+}
+
+/* The held-out takes of root/scp/test.scp, when it exists, loaded into ho
+ * (sharing tr's windows and questions) and set as opts->heldout; their
+ * number in *n_test. */
+static gelos_status load_heldout(const char *root, const loaded *tr, size_t dim,
+                                 gelos_train_opts *opts, loaded *ho, size_t *n_test, gelos_diag *d)
+{
+    char *p = gelos_asprintf("%s/scp/test.scp", root);
+    char **test = NULL;
+    gelos_status st = GELOS_OK;
+    if (!p)
+        return GELOS_ERR_NOMEM;
+    if (!file_exists(p))
+        goto done;
+    if ((st = read_scp(p, &test, n_test, d)) != GELOS_OK)
+        goto done;
+    ho->data = tr->data;
+    if ((st = load_takes(root, test, *n_test, dim, opts->n_states, ho, d)) != GELOS_OK)
+        goto done;
+    ho->data.n_takes = *n_test;
+    ho->data.takes = ho->takes;
+    if (*n_test)
+        opts->heldout = &ho->data;
+done:
+    gelos_free(p);
+    return st;
+}
+
+/* The voice v trained on tr: in one run, or (run->accumulate, run->n_merge)
+ * one shard's statistics or one merged pass; s->done when v is whole. */
+static gelos_status train_stage(const char *corpus, const char *stream, gelos_train_opts *opts,
+                                const loaded *tr, const gelos_train_corpus_run *run, gelos_voice *v,
+                                gelos_train_corpus_summary *s, gelos_diag *d)
+{
+    gelos_status st;
+    if (run->accumulate || run->n_merge) {
+        if ((run->accumulate && (!run->stats || run->n_merge)) || (!run->accumulate && run->stats))
+            return gelos_diag_set(d, GELOS_ERR_INVALID, corpus, 0, 0, -1,
+                                  "accumulate takes a shard and a stats file to write; merge "
+                                  "takes stats files");
+        return run_sharded(corpus, stream, opts, &tr->data, run, v, s, d);
+    }
+    if ((st = gelos_train(&tr->data, opts, v, &s->log, d)) != GELOS_OK)
+        return st;
+    s->done = 1;
+    return GELOS_OK;
+}
+
+/* The models of v written (write_outputs) under the stage's record of
+ * what it read, the contexts of lists/full_all.list with them (*all,
+ * *n_all; the caller frees them); a merge's pass folder removed after. */
+static gelos_status write_stage(const char *corpus, const char *stream, const char *root,
+                                const gelos_train_opts *opts, const gelos_train_corpus_run *run,
+                                const gelos_voice *v, gelos_train_corpus_summary *s, char ***all,
+                                size_t *n_all, gelos_diag *d)
+{
+    char *p = gelos_asprintf("%s/lists/full_all.list", root);
+    gelos_prov *prov = NULL;
+    gelos_status st;
+    outputs out;
+    if (!p)
+        return GELOS_ERR_NOMEM;
+    st = file_exists(p) ? gelos_hts_list_read_path(p, all, n_all, d) : GELOS_OK;
+    gelos_free(p);
+    if (st != GELOS_OK)
+        return st;
+    out.v = v;
+    out.log = &s->log;
+    out.stream = stream;
+    out.all = *all;
+    out.n_all = *n_all;
+    if ((st = prov_begin(corpus, stream, root, opts, &prov, d)) != GELOS_OK ||
+        (st = write_outputs(corpus, &out, run->htsvoice, s->out_dir, sizeof s->out_dir, d)) !=
+            GELOS_OK) {
+        gelos_prov_free(prov);
+        return st;
+    }
+    if ((st = gelos_prov_commit(prov, d)) != GELOS_OK)
+        return st;
+    if (run->n_merge)
+        remove_passes(corpus, stream);
+    return GELOS_OK;
+}
+
+/* The stages: the corpus's HTS folder checked, the training and held-out
+ * takes loaded, the voice trained, the models written. */
 gelos_status gelos_train_corpus(const char *corpus, const char *stream, const gelos_train_opts *o,
                                 const gelos_train_corpus_run *run, gelos_train_corpus_summary *s,
                                 gelos_diag *d)
 {
     static const gelos_train_corpus_run plain = {1, 0, NULL, NULL, NULL, 0};
-    char *root = gelos_asprintf("%s/hts/%s", corpus, stream), *p = NULL;
-    char **train = NULL, **test = NULL, **all = NULL;
+    char *root = gelos_asprintf("%s/hts/%s", corpus, stream);
+    char **train = NULL, **all = NULL;
     size_t n_train = 0, n_test = 0, n_all = 0, states = 5, dim = 0;
     loaded tr, ho;
     gelos_hts_qset qs;
-    gelos_split split;
     gelos_train_opts opts;
     gelos_voice v;
     gelos_status st = GELOS_ERR_NOMEM;
-    outputs out;
     struct timespec t0, t1;
-    gelos_prov *prov = NULL;
 
     clock_gettime(CLOCK_MONOTONIC, &t0);
     memset(s, 0, sizeof *s);
     memset(&tr, 0, sizeof tr);
     memset(&ho, 0, sizeof ho);
-    memset(&split, 0, sizeof split);
     gelos_hts_qset_init(&qs);
     gelos_voice_init(&v);
     snprintf(s->stream, sizeof s->stream, "%s", stream);
@@ -906,118 +1085,19 @@ gelos_status gelos_train_corpus(const char *corpus, const char *stream, const ge
         gelos_train_opts_default(&opts);
     if (opts.n_states == 0)
         opts.n_states = states;
-    st = GELOS_ERR_NOMEM;
-    if (!(p = gelos_asprintf("%s/scp/train.scp", root)))
+    if ((st = train_list(corpus, root, &train, &n_train, d)) != GELOS_OK)
         goto done;
-    if ((st = read_scp(p, &train, &n_train, d)) != GELOS_OK)
+    st = load_training(root, stream, train, n_train, dim, opts.n_states, &qs, &tr, d);
+    train = NULL;
+    if (st != GELOS_OK || (st = load_heldout(root, &tr, dim, &opts, &ho, &n_test, d)) != GELOS_OK)
         goto done;
-    /* the test split of the corpus manifest is never trained on */
-    if (gelos_manifest_get_split(corpus, &split, NULL) == GELOS_OK) {
-        size_t k = 0;
-        for (size_t i = 0; i < n_train; i++) {
-            int is_test = 0;
-            for (size_t j = 0; j < split.n_test && !is_test; j++)
-                is_test = strcmp(train[i], split.test[j]) == 0;
-            if (is_test)
-                gelos_free(train[i]);
-            else
-                train[k++] = train[i];
-        }
-        if (k != n_train)
-            gelos_diag_warn(d, "%zu takes of scp/train.scp are in the test split and were left out",
-                            n_train - k);
-        n_train = k;
-    }
-    if (n_train == 0) {
-        st = gelos_diag_set(d, GELOS_ERR_INVALID, p, 0, 0, -1,
-                            "no takes to train on (the list is empty or all of it is test data)");
-        goto done;
-    }
-    gelos_free(p);
-    if (!(p = gelos_asprintf("%s/questions/questions_qst001.hed", root))) {
-        st = GELOS_ERR_NOMEM;
-        goto done;
-    }
-    if ((st = gelos_hts_qset_read_path(p, &qs, d)) != GELOS_OK)
-        goto done;
-    tr.data.stream = stream;
-    if ((st = read_windows(root, &tr.data, d)) != GELOS_OK)
-        goto done;
-    {
-        char **names = train;
-        train = NULL;
-        if ((st = load_takes(root, names, n_train, dim, opts.n_states, &tr, d)) != GELOS_OK)
-            goto done;
-    }
-    tr.data.dim = dim;
-    tr.data.qs = &qs;
-    tr.data.rate = 1e7 / (double)tr.cmp[0].samp_period;
-    if ((st = check_classes(root, &tr.data, d)) != GELOS_OK)
-        goto done;
-    gelos_free(p);
-    if (!(p = gelos_asprintf("%s/scp/test.scp", root))) {
-        st = GELOS_ERR_NOMEM;
-        goto done;
-    }
-    if (file_exists(p)) {
-        if ((st = read_scp(p, &test, &n_test, d)) != GELOS_OK)
-            goto done;
-        ho.data = tr.data;
-        {
-            char **names = test;
-            test = NULL;
-            if ((st = load_takes(root, names, n_test, dim, opts.n_states, &ho, d)) != GELOS_OK)
-                goto done;
-        }
-        ho.data.n_takes = n_test;
-        ho.data.takes = ho.takes;
-        if (n_test)
-            opts.heldout = &ho.data;
-    }
     if (!run)
         run = &plain;
-    if (run->accumulate || run->n_merge) {
-        if ((run->accumulate && (!run->stats || run->n_merge)) ||
-            (!run->accumulate && run->stats)) {
-            st = gelos_diag_set(d, GELOS_ERR_INVALID, corpus, 0, 0, -1,
-                                "accumulate takes a shard and a stats file to write; merge "
-                                "takes stats files");
-            goto done;
-        }
-        if ((st = run_sharded(corpus, stream, &opts, &tr.data, run, &v, s, d)) != GELOS_OK ||
-            !s->done)
-            goto done;
-    } else {
-        st = gelos_train(&tr.data, &opts, &v, &s->log, d);
-        if (st != GELOS_OK)
-            goto done;
-        s->done = 1;
-    }
-    if (run->no_write)
-        goto summary;
-    gelos_free(p);
-    if (!(p = gelos_asprintf("%s/lists/full_all.list", root))) {
-        st = GELOS_ERR_NOMEM;
+    if ((st = train_stage(corpus, stream, &opts, &tr, run, &v, s, d)) != GELOS_OK || !s->done)
         goto done;
-    }
-    if (file_exists(p) && (st = gelos_hts_list_read_path(p, &all, &n_all, d)) != GELOS_OK)
+    if (!run->no_write &&
+        (st = write_stage(corpus, stream, root, &opts, run, &v, s, &all, &n_all, d)) != GELOS_OK)
         goto done;
-    out.v = &v;
-    out.log = &s->log;
-    out.stream = stream;
-    out.all = all;
-    out.n_all = n_all;
-    if ((st = prov_begin(corpus, stream, root, &opts, &prov, d)) != GELOS_OK ||
-        (st = write_outputs(corpus, &out, run->htsvoice, s->out_dir, sizeof s->out_dir, d)) !=
-            GELOS_OK)
-        goto done;
-    st = gelos_prov_commit(prov, d);
-    prov = NULL;
-    if (st != GELOS_OK)
-        goto done;
-    if (run->n_merge)
-        remove_passes(corpus, stream);
-summary:
     s->n_states = v.n_states;
     s->dim = dim;
     s->n_train = n_train;
@@ -1029,18 +1109,14 @@ summary:
     clock_gettime(CLOCK_MONOTONIC, &t1);
     s->seconds = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
 done:
-    gelos_prov_free(prov);
     if (st != GELOS_OK)
         gelos_train_log_free(&s->log);
     gelos_voice_free(&v);
     loaded_free(&tr);
     loaded_free(&ho);
     gelos_hts_qset_free(&qs);
-    gelos_split_free(&split);
     gelos_list_free(train, n_train);
-    gelos_list_free(test, n_test);
     gelos_list_free(all, n_all);
     gelos_free(root);
-    gelos_free(p);
     return st;
 }

@@ -36,6 +36,7 @@ cli/cmd_segment.c cli/cmd_synth.c cli/cmd_train.c cli/main.c cli/pipeline.c cli/
 cli/train_mpi.c
 samples/artefacts.c samples/sequence.c samples/synth.c samples/synth_write.c
 hmm/hsmm.c hmm/laugh.c
+hmm/blink_corpus.c hmm/train_corpus.c
 """.split()
 
 SOURCE_FOLDERS = ("core", "numeric", "io", "corpus", "ingest", "clean", "segment", "annotate",
