@@ -70,46 +70,14 @@ static void last_line(FILE *log, char *buf, size_t size)
     }
 }
 
-gelos_status rnd_ffmpeg_open(rnd_ffmpeg **out, const char *program, const char *tmp,
-                             const char *path, int webm, int width, int height, double fps,
-                             const char *audio, gelos_diag *d)
+/* ffmpeg's arguments into argv[48] (NULL-terminated): size ("WxH") and
+ * rate frames per second of raw bgr24 on standard input, the WAV audio
+ * when not NULL, encoded as VP9/Opus in WebM (webm) or H.264/AAC in MP4
+ * into tmp. */
+static void ffmpeg_argv(const char **argv, const char *program, const char *tmp, int webm,
+                        const char *audio, const char *size, const char *rate)
 {
-    rnd_ffmpeg *w = NULL;
-    posix_spawn_file_actions_t fa;
-    int have_fa = 0, sv[2] = {-1, -1}, devnull = -1, rc;
-    char size[32], rate[32];
-    const char *argv[48];
     size_t a = 0;
-    gelos_status st;
-
-    *out = NULL;
-    if ((width | height) & 1)
-        return gelos_diag_set(d, GELOS_ERR_RANGE, path, 0, 0, -1,
-                              "a video of %d x %d pixels: H.264 and VP9 need even sides", width,
-                              height);
-    w = gelos_calloc(1, sizeof *w);
-    if (!w)
-        return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
-    w->pid = -1;
-    w->fd = -1;
-    w->width = width;
-    w->height = height;
-    w->frame_bytes = (size_t)width * (size_t)height * 3;
-    w->log = tmpfile();
-    if (!w->log) {
-        st = gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1,
-                            "cannot create a file for ffmpeg's messages: %s", strerror(errno));
-        goto fail;
-    }
-    if (socketpair(AF_UNIX, SOCK_STREAM, 0, sv) != 0 || (devnull = open("/dev/null", O_RDWR)) < 0) {
-        st = gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "cannot connect to ffmpeg: %s",
-                            strerror(errno));
-        goto fail;
-    }
-    /* ours must not stay open in the child, or ffmpeg never sees the end */
-    (void)fcntl(sv[0], F_SETFD, FD_CLOEXEC);
-    snprintf(size, sizeof size, "%dx%d", width, height);
-    gelos_snprintf_c(rate, sizeof rate, "%.9g", fps);
     argv[a++] = program;
     argv[a++] = "-hide_banner";
     argv[a++] = "-loglevel";
@@ -175,34 +143,84 @@ gelos_status rnd_ffmpeg_open(rnd_ffmpeg **out, const char *program, const char *
     }
     argv[a++] = tmp;
     argv[a] = NULL;
+}
 
+/* ffmpeg started as w->pid with child_in (its standard input), /dev/null
+ * (devnull, standard output) and w->log (standard error). Returns 0 or
+ * the posix_spawn error number; w->pid is -1 then. */
+static int ffmpeg_spawn(rnd_ffmpeg *w, const char *program, const char **argv, int child_in,
+                        int devnull)
+{
+    posix_spawn_file_actions_t fa;
+    int rc;
     if ((rc = posix_spawn_file_actions_init(&fa)) != 0)
-        goto spawn_failed;
-    have_fa = 1;
-    if ((rc = posix_spawn_file_actions_adddup2(&fa, sv[1], 0)) != 0 ||
+        return rc;
+    if ((rc = posix_spawn_file_actions_adddup2(&fa, child_in, 0)) != 0 ||
         (rc = posix_spawn_file_actions_adddup2(&fa, devnull, 1)) != 0 ||
         (rc = posix_spawn_file_actions_adddup2(&fa, fileno(w->log), 2)) != 0 ||
-        (rc = posix_spawn_file_actions_addclose(&fa, sv[1])) != 0 ||
-        (rc = posix_spawn_file_actions_addclose(&fa, devnull)) != 0)
-        goto spawn_failed;
-    rc = posix_spawn(&w->pid, program, &fa, NULL, (char *const *)argv, environ);
-    if (rc != 0) {
-        w->pid = -1;
-        goto spawn_failed;
+        (rc = posix_spawn_file_actions_addclose(&fa, child_in)) != 0 ||
+        (rc = posix_spawn_file_actions_addclose(&fa, devnull)) != 0) {
+        posix_spawn_file_actions_destroy(&fa);
+        return rc;
     }
+    rc = posix_spawn(&w->pid, program, &fa, NULL, (char *const *)argv, environ);
+    if (rc != 0)
+        w->pid = -1;
     posix_spawn_file_actions_destroy(&fa);
+    return rc;
+}
+
+gelos_status rnd_ffmpeg_open(rnd_ffmpeg **out, const char *program, const char *tmp,
+                             const char *path, int webm, int width, int height, double fps,
+                             const char *audio, gelos_diag *d)
+{
+    rnd_ffmpeg *w = NULL;
+    int sv[2] = {-1, -1}, devnull = -1, rc;
+    char size[32], rate[32];
+    const char *argv[48];
+    gelos_status st;
+
+    *out = NULL;
+    if ((width | height) & 1)
+        return gelos_diag_set(d, GELOS_ERR_RANGE, path, 0, 0, -1,
+                              "a video of %d x %d pixels: H.264 and VP9 need even sides", width,
+                              height);
+    w = gelos_calloc(1, sizeof *w);
+    if (!w)
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
+    w->pid = -1;
+    w->fd = -1;
+    w->width = width;
+    w->height = height;
+    w->frame_bytes = (size_t)width * (size_t)height * 3;
+    w->log = tmpfile();
+    if (!w->log) {
+        st = gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1,
+                            "cannot create a file for ffmpeg's messages: %s", strerror(errno));
+        goto fail;
+    }
+    if (socketpair(AF_UNIX, SOCK_STREAM, 0, sv) != 0 || (devnull = open("/dev/null", O_RDWR)) < 0) {
+        st = gelos_diag_set(d, GELOS_ERR_IO, path, 0, 0, -1, "cannot connect to ffmpeg: %s",
+                            strerror(errno));
+        goto fail;
+    }
+    /* ours must not stay open in the child, or ffmpeg never sees the end */
+    (void)fcntl(sv[0], F_SETFD, FD_CLOEXEC);
+    snprintf(size, sizeof size, "%dx%d", width, height);
+    gelos_snprintf_c(rate, sizeof rate, "%.9g", fps);
+    ffmpeg_argv(argv, program, tmp, webm, audio, size, rate);
+    if ((rc = ffmpeg_spawn(w, program, argv, sv[1], devnull)) != 0) {
+        st = gelos_diag_set(d, GELOS_ERR_DEPENDENCY, path, 0, 0, -1, "cannot start %s: %s", program,
+                            strerror(rc));
+        goto fail;
+    }
     close(sv[1]);
     close(devnull);
     w->fd = sv[0];
     *out = w;
     return GELOS_OK;
 
-spawn_failed:
-    st = gelos_diag_set(d, GELOS_ERR_DEPENDENCY, path, 0, 0, -1, "cannot start %s: %s", program,
-                        strerror(rc));
 fail:
-    if (have_fa)
-        posix_spawn_file_actions_destroy(&fa);
     if (sv[0] >= 0)
         close(sv[0]);
     if (sv[1] >= 0)

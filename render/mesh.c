@@ -146,25 +146,14 @@ static int name_has(const char *name, const char *part)
     return name && strstr(name, part) != NULL;
 }
 
-gelos_status gelos_face_mesh_build(const double *xyz, size_t n, const char *const *names,
-                                   gelos_face_mesh *out)
+/* pts[n + 3][2]: the frontal projection (X-Y) of the n markers xyz[n][3],
+ * then, when at least 3 of them are finite, the enclosing triangle, far
+ * enough that it never sits on a circumcircle of the points. Returns the
+ * number of finite markers. */
+static size_t frontal_points(const double *xyz, size_t n, double *pts)
 {
-    double *pts = NULL, *len = NULL, lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
-    size_t(*tri)[3] = NULL, (*edges)[2] = NULL, cap, nt = 0, i, k, n_ok = 0;
-    uint8_t *bad = NULL;
-    gelos_status st = GELOS_ERR_NOMEM;
-    memset(out, 0, sizeof *out);
-    out->n_markers = n;
-    if (n < 3)
-        return GELOS_ERR_INVALID;
-    cap = 2 * n + 8;
-    pts = gelos_mallocarray(n + 3, 2 * sizeof *pts);
-    tri = gelos_mallocarray(4 * cap, sizeof *tri);
-    edges = gelos_mallocarray(4 * cap, sizeof *edges);
-    bad = gelos_mallocarray(4 * cap, 1);
-    len = gelos_mallocarray(4 * cap * 3, sizeof *len);
-    if (!pts || !tri || !edges || !bad || !len)
-        goto done;
+    double lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    size_t i, k, n_ok = 0;
     for (i = 0; i < n; i++) {
         pts[2 * i] = xyz[3 * i];
         pts[2 * i + 1] = xyz[3 * i + 1];
@@ -176,13 +165,7 @@ gelos_status gelos_face_mesh_build(const double *xyz, size_t n, const char *cons
             hi[k] = fmax(hi[k], pts[2 * i + k]);
         }
     }
-    if (n_ok < 3) {
-        st = GELOS_ERR_INVALID;
-        goto done;
-    }
-    {
-        /* the enclosing triangle, far enough that it never sits on a
-         * circumcircle of the points */
+    if (n_ok >= 3) {
         double cx = 0.5 * (lo[0] + hi[0]), cy = 0.5 * (lo[1] + hi[1]);
         double r = 20.0 * fmax(fmax(hi[0] - lo[0], hi[1] - lo[1]), 1.0);
         pts[2 * n] = cx - r;
@@ -192,41 +175,51 @@ gelos_status gelos_face_mesh_build(const double *xyz, size_t n, const char *cons
         pts[2 * n + 4] = cx;
         pts[2 * n + 5] = cy + r;
     }
-    if ((st = delaunay(pts, n, tri, 4 * cap, &nt, edges, bad)) != GELOS_OK)
-        goto done;
-    {
-        /* peel the rim: long-edged (beyond 2.2 x the median edge) or
-         * sliver (smallest angle under 12 degrees) triangles on the
-         * boundary, until none is left */
-        double med;
-        size_t m = 0;
-        int changed = 1;
-        for (k = 0; k < nt; k++)
-            for (i = 0; i < 3; i++)
-                len[m++] = sqrt(dist2(pts + 2 * tri[k][i], pts + 2 * tri[k][(i + 1) % 3]));
-        gelos_sort(len, m, sizeof *len, cmp_double);
-        med = m ? len[m / 2] : 0;
-        while (changed) {
-            changed = 0;
-            for (k = 0; k < nt; k++) {
-                const double *a = pts + 2 * tri[k][0], *b = pts + 2 * tri[k][1],
-                             *c = pts + 2 * tri[k][2];
-                double longest = sqrt(fmax(dist2(a, b), fmax(dist2(b, c), dist2(a, c))));
-                if ((longest > 2.2 * med || min_angle(a, b, c) < 12.0) && on_rim(tri, nt, k)) {
-                    memmove(tri[k], tri[nt - 1], sizeof tri[k]);
-                    nt--;
-                    changed = 1;
-                    break;
-                }
+    return n_ok;
+}
+
+/* peel the rim: long-edged (beyond 2.2 x the median edge) or sliver
+ * (smallest angle under 12 degrees) triangles on the boundary, until none
+ * is left. len[3 nt] is work space; returns the triangles kept. */
+static size_t peel_rim(const double *pts, size_t (*tri)[3], size_t nt, double *len)
+{
+    double med;
+    size_t m = 0, i, k;
+    int changed = 1;
+    for (k = 0; k < nt; k++)
+        for (i = 0; i < 3; i++)
+            len[m++] = sqrt(dist2(pts + 2 * tri[k][i], pts + 2 * tri[k][(i + 1) % 3]));
+    gelos_sort(len, m, sizeof *len, cmp_double);
+    med = m ? len[m / 2] : 0;
+    while (changed) {
+        changed = 0;
+        for (k = 0; k < nt; k++) {
+            const double *a = pts + 2 * tri[k][0], *b = pts + 2 * tri[k][1],
+                         *c = pts + 2 * tri[k][2];
+            double longest = sqrt(fmax(dist2(a, b), fmax(dist2(b, c), dist2(a, c))));
+            if ((longest > 2.2 * med || min_angle(a, b, c) < 12.0) && on_rim(tri, nt, k)) {
+                memmove(tri[k], tri[nt - 1], sizeof tri[k]);
+                nt--;
+                changed = 1;
+                break;
             }
         }
     }
+    return nt;
+}
+
+/* out->tri and out->part from the nt triangles: each turned counter-
+ * clockwise, and the mouth's opening told from skin by the markers'
+ * names (NULL: all skin). */
+static gelos_status mesh_triangles(const double *pts, size_t (*tri)[3], size_t nt,
+                                   const char *const *names, gelos_face_mesh *out)
+{
+    size_t i, k;
     out->tri = gelos_mallocarray(nt ? nt : 1, sizeof *out->tri);
     out->part = gelos_mallocarray(nt ? nt : 1, 1);
     if (!out->tri || !out->part) {
         gelos_face_mesh_free(out);
-        st = GELOS_ERR_NOMEM;
-        goto done;
+        return GELOS_ERR_NOMEM;
     }
     for (k = 0; k < nt; k++) {
         int lips = 1, upper = 0, lower = 0;
@@ -247,7 +240,14 @@ gelos_status gelos_face_mesh_build(const double *xyz, size_t n, const char *cons
         out->part[k] = names && lips && upper && lower ? GELOS_FACE_MOUTH : GELOS_FACE_SKIN;
     }
     out->n_tri = nt;
-    /* eyes: EyelidUpper<X> with EyelidLower<X> */
+    return GELOS_OK;
+}
+
+/* eyes: EyelidUpper<X> with EyelidLower<X>, at most 4, into out->eyes;
+ * out->eye_width from the distance between two eyes (24 mm otherwise). */
+static void mesh_eyes(const double *xyz, size_t n, const char *const *names, gelos_face_mesh *out)
+{
+    size_t i, k;
     for (i = 0; names && i < n && out->n_eyes < 4; i++) {
         const char *u = names[i];
         if (u && strncmp(u, "EyelidUpper", 11) == 0 && isfinite(xyz[3 * i]))
@@ -271,7 +271,39 @@ gelos_status gelos_face_mesh_build(const double *xyz, size_t n, const char *cons
             0.5 * (xyz[3 * a[0] + 1] + xyz[3 * a[1] + 1] - xyz[3 * b[0] + 1] - xyz[3 * b[1] + 1]);
         out->eye_width = 0.42 * sqrt(dx * dx + dy * dy);
     }
-    st = GELOS_OK;
+}
+
+/* The stages: the frontal projection, the triangulation, the rim peeled,
+ * the triangles' parts, the eyes. */
+gelos_status gelos_face_mesh_build(const double *xyz, size_t n, const char *const *names,
+                                   gelos_face_mesh *out)
+{
+    double *pts = NULL, *len = NULL;
+    size_t(*tri)[3] = NULL, (*edges)[2] = NULL, cap, nt = 0;
+    uint8_t *bad = NULL;
+    gelos_status st = GELOS_ERR_NOMEM;
+    memset(out, 0, sizeof *out);
+    out->n_markers = n;
+    if (n < 3)
+        return GELOS_ERR_INVALID;
+    cap = 2 * n + 8;
+    pts = gelos_mallocarray(n + 3, 2 * sizeof *pts);
+    tri = gelos_mallocarray(4 * cap, sizeof *tri);
+    edges = gelos_mallocarray(4 * cap, sizeof *edges);
+    bad = gelos_mallocarray(4 * cap, 1);
+    len = gelos_mallocarray(4 * cap * 3, sizeof *len);
+    if (!pts || !tri || !edges || !bad || !len)
+        goto done;
+    if (frontal_points(xyz, n, pts) < 3) {
+        st = GELOS_ERR_INVALID;
+        goto done;
+    }
+    if ((st = delaunay(pts, n, tri, 4 * cap, &nt, edges, bad)) != GELOS_OK)
+        goto done;
+    nt = peel_rim(pts, tri, nt, len);
+    if ((st = mesh_triangles(pts, tri, nt, names, out)) != GELOS_OK)
+        goto done;
+    mesh_eyes(xyz, n, names, out);
 done:
     gelos_free(pts);
     gelos_free(tri);

@@ -414,12 +414,111 @@ static void json_pca(gelos_json *j, const char *key, const gelos_pca_model *m, c
     gelos_json_end_object(j);
 }
 
+/* report.json's "gmm" object: the fit's settings and outcome, the
+ * distances between the classes' components and each cluster. */
+static void json_gmm(gelos_json *j, const seg_result *r)
+{
+    const gelos_segment_opts *o = r->o;
+    size_t i, k;
+    gelos_json_begin_object(j, "gmm");
+    gelos_json_int(j, "components", (long long)r->gmm.k);
+    gelos_json_int(j, "restarts", (long long)o->gmm.n_init);
+    gelos_json_num(j, "tol", o->gmm.tol);
+    gelos_json_int(j, "seed", (long long)o->gmm.seed);
+    gelos_json_int(j, "kept_restart", (long long)r->gmm.best_init);
+    gelos_json_num(j, "lower_bound", r->gmm.lower_bound);
+    gelos_json_int(j, "iterations", (long long)r->gmm.n_iter);
+    gelos_json_bool(j, "converged", r->gmm.converged);
+    if (r->gmm.k == 3) {
+        size_t c[3];
+        class_components(r, c);
+        gelos_json_begin_object(j, "bhattacharyya");
+        gelos_json_num(j, "A-B", gelos_gmm_bhattacharyya(&r->gmm, c[0], c[1]));
+        gelos_json_num(j, "C-B", gelos_gmm_bhattacharyya(&r->gmm, c[2], c[1]));
+        gelos_json_num(j, "A-C", gelos_gmm_bhattacharyya(&r->gmm, c[0], c[2]));
+        gelos_json_end_object(j);
+    }
+    gelos_json_begin_array(j, "neutral_pc12");
+    gelos_json_num(j, NULL, r->neutral_pc[0]);
+    gelos_json_num(j, NULL, r->neutral_pc[1]);
+    gelos_json_end_array(j);
+    gelos_json_begin_array(j, "clusters");
+    for (k = 0; k < r->gmm.k; k++) {
+        gelos_json_begin_object(j, NULL);
+        gelos_json_str(j, "class", gelos_class_name(r->cls_of[k]));
+        gelos_json_num(j, "weight", r->gmm.weights[k]);
+        gelos_json_begin_array(j, "mean");
+        gelos_json_num(j, NULL, r->gmm.means[2 * k]);
+        gelos_json_num(j, NULL, r->gmm.means[2 * k + 1]);
+        gelos_json_end_array(j);
+        gelos_json_begin_array(j, "covariance");
+        for (i = 0; i < 4; i++)
+            gelos_json_num(j, NULL, r->gmm.covs[4 * k + i]);
+        gelos_json_end_array(j);
+        gelos_json_end_object(j);
+    }
+    gelos_json_end_array(j);
+    gelos_json_end_object(j);
+}
+
+/* report.json's "truth" object, when there were truth takes to score
+ * against: each variant's agreement with them. */
+static void json_truth(gelos_json *j, const seg_result *r)
+{
+    size_t v;
+    if (!r->n_truth_takes)
+        return;
+    gelos_json_begin_object(j, "truth");
+    gelos_json_str(j, "dir", r->o->truth_dir);
+    gelos_json_int(j, "takes", (long long)r->n_truth_takes);
+    gelos_json_begin_object(j, "variants");
+    for (v = 0; v < SEG_N_VARIANTS; v++) {
+        gelos_json_begin_object(j, variant_name[v]);
+        gelos_json_num(j, "frame_agreement", r->score[v].frame_agreement);
+        gelos_json_num(j, "sequence_accuracy", r->score[v].sequence_accuracy);
+        gelos_json_int(j, "sequences_right", (long long)r->score[v].n_seq_correct);
+        gelos_json_end_object(j);
+    }
+    gelos_json_end_object(j);
+    gelos_json_end_object(j);
+}
+
+/* report.json's "takes" array: per take its sequence in each variant, its
+ * truth when known, and why it was flagged. */
+static void json_takes(gelos_json *j, const seg_result *r)
+{
+    const gelos_corpus_data *sd = r->sd;
+    size_t i, v;
+    gelos_json_begin_array(j, "takes");
+    for (i = 0; i < sd->n_takes; i++) {
+        const seg_take *t = &r->takes[i];
+        gelos_json_begin_object(j, NULL);
+        gelos_json_str(j, "name", sd->names[i]);
+        gelos_json_int(j, "frames", (long long)(sd->offset[i + 1] - sd->offset[i]));
+        gelos_json_str(j, "sequence", t->seq[r->chosen]);
+        gelos_json_begin_object(j, "variants");
+        for (v = 0; v < SEG_N_VARIANTS; v++)
+            gelos_json_str(j, variant_name[v], t->seq[v]);
+        gelos_json_end_object(j);
+        if (t->has_truth)
+            gelos_json_str(j, "truth", t->truth_seq);
+        gelos_json_numf(j, "uncertain_frames", t->uncertain, 4);
+        gelos_json_numf(j, "mean_posterior", t->mean_post, 4);
+        gelos_json_numf(j, "neutral_margin", t->neutral_margin, 4);
+        gelos_json_bool(j, "flag_rare", t->flag_rare);
+        gelos_json_bool(j, "flag_uncertain", t->flag_uncertain);
+        gelos_json_bool(j, "test", t->test);
+        gelos_json_end_object(j);
+    }
+    gelos_json_end_array(j);
+}
+
 static void json_report(FILE *f, const seg_result *r)
 {
     const gelos_corpus_data *sd = r->sd;
     const gelos_segment_opts *o = r->o;
     gelos_json j;
-    size_t i, k, v, kf = sd->face_dim < SEG_KMAX_FACE ? sd->face_dim : SEG_KMAX_FACE;
+    size_t i, k, kf = sd->face_dim < SEG_KMAX_FACE ? sd->face_dim : SEG_KMAX_FACE;
 
     gelos_json_init(&j, f, 1);
     gelos_json_begin_object(&j, NULL);
@@ -447,45 +546,7 @@ static void json_report(FILE *f, const seg_result *r)
         }
         gelos_json_end_array(&j);
     }
-    gelos_json_begin_object(&j, "gmm");
-    gelos_json_int(&j, "components", (long long)r->gmm.k);
-    gelos_json_int(&j, "restarts", (long long)o->gmm.n_init);
-    gelos_json_num(&j, "tol", o->gmm.tol);
-    gelos_json_int(&j, "seed", (long long)o->gmm.seed);
-    gelos_json_int(&j, "kept_restart", (long long)r->gmm.best_init);
-    gelos_json_num(&j, "lower_bound", r->gmm.lower_bound);
-    gelos_json_int(&j, "iterations", (long long)r->gmm.n_iter);
-    gelos_json_bool(&j, "converged", r->gmm.converged);
-    if (r->gmm.k == 3) {
-        size_t c[3];
-        class_components(r, c);
-        gelos_json_begin_object(&j, "bhattacharyya");
-        gelos_json_num(&j, "A-B", gelos_gmm_bhattacharyya(&r->gmm, c[0], c[1]));
-        gelos_json_num(&j, "C-B", gelos_gmm_bhattacharyya(&r->gmm, c[2], c[1]));
-        gelos_json_num(&j, "A-C", gelos_gmm_bhattacharyya(&r->gmm, c[0], c[2]));
-        gelos_json_end_object(&j);
-    }
-    gelos_json_begin_array(&j, "neutral_pc12");
-    gelos_json_num(&j, NULL, r->neutral_pc[0]);
-    gelos_json_num(&j, NULL, r->neutral_pc[1]);
-    gelos_json_end_array(&j);
-    gelos_json_begin_array(&j, "clusters");
-    for (k = 0; k < r->gmm.k; k++) {
-        gelos_json_begin_object(&j, NULL);
-        gelos_json_str(&j, "class", gelos_class_name(r->cls_of[k]));
-        gelos_json_num(&j, "weight", r->gmm.weights[k]);
-        gelos_json_begin_array(&j, "mean");
-        gelos_json_num(&j, NULL, r->gmm.means[2 * k]);
-        gelos_json_num(&j, NULL, r->gmm.means[2 * k + 1]);
-        gelos_json_end_array(&j);
-        gelos_json_begin_array(&j, "covariance");
-        for (i = 0; i < 4; i++)
-            gelos_json_num(&j, NULL, r->gmm.covs[4 * k + i]);
-        gelos_json_end_array(&j);
-        gelos_json_end_object(&j);
-    }
-    gelos_json_end_array(&j);
-    gelos_json_end_object(&j);
+    json_gmm(&j, r);
 
     gelos_json_begin_object(&j, "labels");
     gelos_json_str(&j, "variant", variant_name[r->chosen]);
@@ -502,45 +563,8 @@ static void json_report(FILE *f, const seg_result *r)
     for (k = 0; k < r->n_distinct; k++)
         gelos_json_int(&j, r->distinct[k].seq, (long long)r->distinct[k].count);
     gelos_json_end_object(&j);
-
-    if (r->n_truth_takes) {
-        gelos_json_begin_object(&j, "truth");
-        gelos_json_str(&j, "dir", o->truth_dir);
-        gelos_json_int(&j, "takes", (long long)r->n_truth_takes);
-        gelos_json_begin_object(&j, "variants");
-        for (v = 0; v < SEG_N_VARIANTS; v++) {
-            gelos_json_begin_object(&j, variant_name[v]);
-            gelos_json_num(&j, "frame_agreement", r->score[v].frame_agreement);
-            gelos_json_num(&j, "sequence_accuracy", r->score[v].sequence_accuracy);
-            gelos_json_int(&j, "sequences_right", (long long)r->score[v].n_seq_correct);
-            gelos_json_end_object(&j);
-        }
-        gelos_json_end_object(&j);
-        gelos_json_end_object(&j);
-    }
-
-    gelos_json_begin_array(&j, "takes");
-    for (i = 0; i < sd->n_takes; i++) {
-        const seg_take *t = &r->takes[i];
-        gelos_json_begin_object(&j, NULL);
-        gelos_json_str(&j, "name", sd->names[i]);
-        gelos_json_int(&j, "frames", (long long)(sd->offset[i + 1] - sd->offset[i]));
-        gelos_json_str(&j, "sequence", t->seq[r->chosen]);
-        gelos_json_begin_object(&j, "variants");
-        for (v = 0; v < SEG_N_VARIANTS; v++)
-            gelos_json_str(&j, variant_name[v], t->seq[v]);
-        gelos_json_end_object(&j);
-        if (t->has_truth)
-            gelos_json_str(&j, "truth", t->truth_seq);
-        gelos_json_numf(&j, "uncertain_frames", t->uncertain, 4);
-        gelos_json_numf(&j, "mean_posterior", t->mean_post, 4);
-        gelos_json_numf(&j, "neutral_margin", t->neutral_margin, 4);
-        gelos_json_bool(&j, "flag_rare", t->flag_rare);
-        gelos_json_bool(&j, "flag_uncertain", t->flag_uncertain);
-        gelos_json_bool(&j, "test", t->test);
-        gelos_json_end_object(&j);
-    }
-    gelos_json_end_array(&j);
+    json_truth(&j, r);
+    json_takes(&j, r);
     gelos_json_begin_object(&j, "seconds");
     gelos_json_numf(&j, "load", r->seconds[0], 4);
     gelos_json_numf(&j, "pca", r->seconds[1], 4);

@@ -706,6 +706,63 @@ void gelos_serve_close(gelos_serve *s)
     gelos_free(s);
 }
 
+/* s->wake, the self-pipe that wakes the server loop, both ends
+ * non-blocking and closed on exec. */
+static gelos_status open_wake(gelos_serve *s, gelos_diag *d)
+{
+    int i;
+    if (pipe(s->wake) < 0) {
+        s->wake[0] = s->wake[1] = -1;
+        return gelos_diag_set(d, GELOS_ERR_IO, NULL, 0, 0, -1, "pipe: %s", strerror(errno));
+    }
+    for (i = 0; i < 2; i++) {
+        (void)fcntl(s->wake[i], F_SETFL, fcntl(s->wake[i], F_GETFL, 0) | O_NONBLOCK);
+        (void)fcntl(s->wake[i], F_SETFD, FD_CLOEXEC);
+    }
+    return GELOS_OK;
+}
+
+/* The libmodbus context and register map, and s->listen_fd listening
+ * (non-blocking, closed on exec) on bind:port; s->port the port it got
+ * (port 0: one the system chose). */
+static gelos_status open_listener(gelos_serve *s, const char *bind, unsigned port, gelos_diag *d)
+{
+    struct sockaddr_in sa;
+    socklen_t sl = sizeof sa;
+    s->ctx = modbus_new_tcp(bind, (int)port);
+    s->map = modbus_mapping_new(0, 0, GELOS_SERVE_HR_COUNT, GELOS_SERVE_IR_COUNT);
+    if (!s->ctx || !s->map)
+        return gelos_diag_set(d, GELOS_ERR_DEPENDENCY, NULL, 0, 0, -1, "libmodbus: %s",
+                              modbus_strerror(errno));
+    /* modbus_reply sleeps for the response timeout before the exceptions it
+     * flushes after; those are answered here, but keep any sleep short. */
+    modbus_set_response_timeout(s->ctx, 0, 1000);
+    s->listen_fd = modbus_tcp_listen(s->ctx, 16);
+    if (s->listen_fd < 0)
+        return gelos_diag_set(d, GELOS_ERR_IO, NULL, 0, 0, -1, "cannot listen on %s:%u: %s", bind,
+                              port, modbus_strerror(errno));
+    (void)fcntl(s->listen_fd, F_SETFD, FD_CLOEXEC);
+    (void)fcntl(s->listen_fd, F_SETFL, fcntl(s->listen_fd, F_GETFL, 0) | O_NONBLOCK);
+    if (getsockname(s->listen_fd, (struct sockaddr *)&sa, &sl) < 0)
+        return gelos_diag_set(d, GELOS_ERR_IO, NULL, 0, 0, -1, "getsockname: %s", strerror(errno));
+    s->port = ntohs(sa.sin_port);
+    return GELOS_OK;
+}
+
+/* The registers a client reads first: blinks on, and the source's shape
+ * and the ring's layout. */
+static void init_registers(gelos_serve *s, const gelos_serve_source *src)
+{
+    uint16_t *ir = s->map->tab_input_registers;
+    s->map->tab_registers[GELOS_SERVE_HR_BLINKS] = 1;
+    ir[GELOS_SERVE_IR_N_MARKERS] = (uint16_t)src->n_markers;
+    ir[GELOS_SERVE_IR_N_PCS] = (uint16_t)src->n_pcs;
+    ir[GELOS_SERVE_IR_RING_LENGTH] = GELOS_SERVE_RING_LENGTH;
+    ir[GELOS_SERVE_IR_RING_STRIDE] = GELOS_SERVE_RING_STRIDE;
+    ir[GELOS_SERVE_IR_RATE] = GELOS_SERVE_RATE;
+    ir[GELOS_SERVE_IR_VERSION] = 1;
+}
+
 gelos_status gelos_serve_open(gelos_serve **out, const gelos_serve_opts *o,
                               const gelos_serve_source *src, gelos_diag *d)
 {
@@ -713,10 +770,7 @@ gelos_status gelos_serve_open(gelos_serve **out, const gelos_serve_opts *o,
     const char *bind = o && o->bind ? o->bind : "127.0.0.1";
     unsigned port = o ? o->port : 0;
     struct in_addr ia;
-    struct sockaddr_in sa;
-    socklen_t sl = sizeof sa;
     gelos_status st;
-    int i;
     *out = NULL;
     if (!src || !src->start || !src->pull || src->n_markers < 1 ||
         src->n_markers > GELOS_SERVE_MAX_MARKERS || src->n_pcs > GELOS_SERVE_MAX_PCS) {
@@ -765,48 +819,9 @@ gelos_status gelos_serve_open(gelos_serve **out, const gelos_serve_opts *o,
                             bind, port);
         goto fail;
     }
-    if (pipe(s->wake) < 0) {
-        s->wake[0] = s->wake[1] = -1;
-        st = gelos_diag_set(d, GELOS_ERR_IO, NULL, 0, 0, -1, "pipe: %s", strerror(errno));
+    if ((st = open_wake(s, d)) != GELOS_OK || (st = open_listener(s, bind, port, d)) != GELOS_OK)
         goto fail;
-    }
-    for (i = 0; i < 2; i++) {
-        (void)fcntl(s->wake[i], F_SETFL, fcntl(s->wake[i], F_GETFL, 0) | O_NONBLOCK);
-        (void)fcntl(s->wake[i], F_SETFD, FD_CLOEXEC);
-    }
-    s->ctx = modbus_new_tcp(bind, (int)port);
-    s->map = modbus_mapping_new(0, 0, GELOS_SERVE_HR_COUNT, GELOS_SERVE_IR_COUNT);
-    if (!s->ctx || !s->map) {
-        st = gelos_diag_set(d, GELOS_ERR_DEPENDENCY, NULL, 0, 0, -1, "libmodbus: %s",
-                            modbus_strerror(errno));
-        goto fail;
-    }
-    /* modbus_reply sleeps for the response timeout before the exceptions it
-     * flushes after; those are answered here, but keep any sleep short. */
-    modbus_set_response_timeout(s->ctx, 0, 1000);
-    s->listen_fd = modbus_tcp_listen(s->ctx, 16);
-    if (s->listen_fd < 0) {
-        st = gelos_diag_set(d, GELOS_ERR_IO, NULL, 0, 0, -1, "cannot listen on %s:%u: %s", bind,
-                            port, modbus_strerror(errno));
-        goto fail;
-    }
-    (void)fcntl(s->listen_fd, F_SETFD, FD_CLOEXEC);
-    (void)fcntl(s->listen_fd, F_SETFL, fcntl(s->listen_fd, F_GETFL, 0) | O_NONBLOCK);
-    if (getsockname(s->listen_fd, (struct sockaddr *)&sa, &sl) < 0) {
-        st = gelos_diag_set(d, GELOS_ERR_IO, NULL, 0, 0, -1, "getsockname: %s", strerror(errno));
-        goto fail;
-    }
-    s->port = ntohs(sa.sin_port);
-    {
-        uint16_t *ir = s->map->tab_input_registers;
-        s->map->tab_registers[GELOS_SERVE_HR_BLINKS] = 1;
-        ir[GELOS_SERVE_IR_N_MARKERS] = (uint16_t)src->n_markers;
-        ir[GELOS_SERVE_IR_N_PCS] = (uint16_t)src->n_pcs;
-        ir[GELOS_SERVE_IR_RING_LENGTH] = GELOS_SERVE_RING_LENGTH;
-        ir[GELOS_SERVE_IR_RING_STRIDE] = GELOS_SERVE_RING_STRIDE;
-        ir[GELOS_SERVE_IR_RATE] = GELOS_SERVE_RATE;
-        ir[GELOS_SERVE_IR_VERSION] = 1;
-    }
+    init_registers(s, src);
     clock_gettime(CLOCK_MONOTONIC, &s->t0);
     *out = s;
     return GELOS_OK;

@@ -37,6 +37,7 @@ cli/train_mpi.c
 samples/artefacts.c samples/sequence.c samples/synth.c samples/synth_write.c
 hmm/hsmm.c hmm/laugh.c
 hmm/blink_corpus.c hmm/train_corpus.c
+segment/report.c render/ffmpeg.c render/mesh.c serve/serve.c
 """.split()
 
 SOURCE_FOLDERS = ("core", "numeric", "io", "corpus", "ingest", "clean", "segment", "annotate",
