@@ -862,25 +862,45 @@ static const char *const metric_key[] = {"face_rmse_mm",   "head_rmse_mm",  "fac
 static const int metric_first[] = {X_FRMSE, X_HRMSE, X_FCORR, X_HCORR, X_FGV, X_HGV, X_OSC};
 static const int metric_n[] = {1, 1, K, K, K, K, 1};
 
-static gelos_status write_reports(eval_ctx *c, gelos_diag *d)
+/* report.txt's blink lines: per side (original, Method 4) the blink rate,
+ * count and the durations' mean and percentiles. */
+static void text_blinks(FILE *f, const eval_ctx *c)
 {
-    char *tp = gelos_asprintf("%s/eval/report.txt", c->corpus);
-    char *jp = gelos_asprintf("%s/eval/report.json", c->corpus);
+    char b[112];
+    size_t k, w;
+    if (!c->has_blinks) {
+        gelos_fprintf_c(f, "\nBlinks: the corpus has no blink model or no eyelid markers\n");
+        return;
+    }
+    gelos_fprintf_c(f, "\nBlinks (gelos_blink_detect on the eyelid opening)\n");
+    for (w = 0; w < 2; w++) {
+        char m1[32], p10[32], p50[32], p90[32];
+        double s = 0;
+        for (k = 0; k < c->nbdur[w]; k++)
+            s += c->bdur[w][k];
+        gelos_fmt_double_g(m1, sizeof m1, c->nbdur[w] ? s / (double)c->nbdur[w] : 0, 3);
+        gelos_fmt_double_g(p10, sizeof p10, pct(c->bdur[w], c->nbdur[w], 10), 3);
+        gelos_fmt_double_g(p50, sizeof p50, pct(c->bdur[w], c->nbdur[w], 50), 3);
+        gelos_fmt_double_g(p90, sizeof p90, pct(c->bdur[w], c->nbdur[w], 90), 3);
+        gelos_fprintf_c(f,
+                        "  %-10s rate %s per minute; %zu blinks, duration mean %s s, "
+                        "10/50/90th percentiles %s / %s / %s s\n",
+                        w ? "Method 4" : "original", fmt(b, interval(c, c->brate[w], c->n_test), 3),
+                        c->nbdur[w], m1, p10, p50, p90);
+    }
+}
+
+/* report.txt at path tp: the methods' metrics with their intervals, per
+ * PC, the blinks and the head oscillations of each test take. */
+static gelos_status write_text(eval_ctx *c, const char *tp, gelos_diag *d)
+{
     gelos_afile *af = NULL;
-    gelos_json j;
     FILE *f;
     char b[7][112];
-    size_t m, k, q, ti, w;
+    size_t m, k, q, ti;
     gelos_status st;
-    static const char *const bw[2] = {"original", "method4"};
-    if (!tp || !jp) {
-        st = nomem(d);
-        goto done;
-    }
-    for (w = 0; w < 2; w++)
-        qsort(c->bdur[w], c->nbdur[w], sizeof *c->bdur[w], cmp_d);
     if ((st = gelos_afile_open(&af, tp, d)))
-        goto done;
+        return st;
     f = gelos_afile_stream(af);
     gelos_fprintf_c(f,
                     "gelos eval: %zu held-out takes, original label times imposed; means over "
@@ -909,38 +929,115 @@ static gelos_status write_reports(eval_ctx *c, gelos_diag *d)
         }
         gelos_fprintf_c(f, "\n");
     }
-    if (c->has_blinks) {
-        gelos_fprintf_c(f, "\nBlinks (gelos_blink_detect on the eyelid opening)\n");
-        for (w = 0; w < 2; w++) {
-            char m1[32], p10[32], p50[32], p90[32];
-            double s = 0;
-            for (k = 0; k < c->nbdur[w]; k++)
-                s += c->bdur[w][k];
-            gelos_fmt_double_g(m1, sizeof m1, c->nbdur[w] ? s / (double)c->nbdur[w] : 0, 3);
-            gelos_fmt_double_g(p10, sizeof p10, pct(c->bdur[w], c->nbdur[w], 10), 3);
-            gelos_fmt_double_g(p50, sizeof p50, pct(c->bdur[w], c->nbdur[w], 50), 3);
-            gelos_fmt_double_g(p90, sizeof p90, pct(c->bdur[w], c->nbdur[w], 90), 3);
-            gelos_fprintf_c(f,
-                            "  %-10s rate %s per minute; %zu blinks, duration mean %s s, "
-                            "10/50/90th percentiles %s / %s / %s s\n",
-                            w ? "Method 4" : "original",
-                            fmt(b[0], interval(c, c->brate[w], c->n_test), 3), c->nbdur[w], m1, p10,
-                            p50, p90);
-        }
-    } else {
-        gelos_fprintf_c(f, "\nBlinks: the corpus has no blink model or no eyelid markers\n");
-    }
+    text_blinks(f, c);
     gelos_fprintf_c(f,
                     "\nHead oscillations (annotate's detector on head PC1), original -> Method 3:");
     for (ti = 0; ti < c->n_test; ti++)
         gelos_fprintf_c(f, " %s %zu->%zu", c->test[ti], c->osc_orig[ti], c->osc_gen[ti]);
     gelos_fprintf_c(f, "\n");
-    if ((st = gelos_afile_commit(af, d)))
-        goto done;
-    af = NULL;
+    return gelos_afile_commit(af, d);
+}
 
+/* report.json's "methods" array: each method's metrics as means with
+ * their bootstrap intervals. */
+static void json_methods(gelos_json *j, eval_ctx *c)
+{
+    size_t m, k, q;
+    gelos_json_begin_array(j, "methods");
+    for (m = 0; m < N_METHODS; m++) {
+        gelos_json_begin_object(j, NULL);
+        gelos_json_str(j, "id", method_id[m]);
+        gelos_json_str(j, "name", method_name[m]);
+        gelos_json_begin_object(j, "metrics");
+        for (k = 0; k < 7; k++) {
+            if (metric_n[k] == 1) {
+                json_ci(j, metric_key[k], interval(c, X(c, (int)m, metric_first[k], 0), c->n_test));
+                continue;
+            }
+            gelos_json_begin_array(j, metric_key[k]);
+            for (q = 0; q < (size_t)metric_n[k]; q++)
+                json_ci(j, NULL, interval(c, X(c, (int)m, metric_first[k] + (int)q, 0), c->n_test));
+            gelos_json_end_array(j);
+        }
+        gelos_json_end_object(j);
+        gelos_json_end_object(j);
+    }
+    gelos_json_end_array(j);
+}
+
+/* report.json's "blinks" object: per side the rate, count, duration
+ * statistics and a histogram of the durations. */
+static void json_blinks(gelos_json *j, const eval_ctx *c)
+{
+    static const char *const bw[2] = {"original", "method4"};
+    size_t k, q, w;
+    gelos_json_begin_object(j, "blinks");
+    gelos_json_bool(j, "available", c->has_blinks);
+    for (w = 0; c->has_blinks && w < 2; w++) {
+        double s = 0;
+        gelos_json_begin_object(j, bw[w]);
+        json_ci(j, "rate_per_min", interval(c, c->brate[w], c->n_test));
+        for (k = 0; k < c->nbdur[w]; k++)
+            s += c->bdur[w][k];
+        gelos_json_int(j, "n", (long long)c->nbdur[w]);
+        gelos_json_num(j, "duration_mean_s", c->nbdur[w] ? s / (double)c->nbdur[w] : 0);
+        gelos_json_num(j, "duration_p10_s", pct(c->bdur[w], c->nbdur[w], 10));
+        gelos_json_num(j, "duration_median_s", pct(c->bdur[w], c->nbdur[w], 50));
+        gelos_json_num(j, "duration_p90_s", pct(c->bdur[w], c->nbdur[w], 90));
+        /* 50 ms bins from 0 to 0.6 s, the detector's longest blink */
+        gelos_json_begin_array(j, "duration_histogram_50ms");
+        for (q = 0; q < 12; q++) {
+            size_t cnt = 0;
+            for (k = 0; k < c->nbdur[w]; k++)
+                cnt += c->bdur[w][k] >= 0.05 * (double)q - 1e-9 &&
+                       c->bdur[w][k] < 0.05 * (double)(q + 1) - 1e-9;
+            gelos_json_int(j, NULL, (long long)cnt);
+        }
+        gelos_json_end_array(j);
+        gelos_json_end_object(j);
+    }
+    gelos_json_end_object(j);
+}
+
+/* report.json's "takes" array: each test take's oscillation counts and
+ * every method's metrics on it. */
+static void json_takes(gelos_json *j, eval_ctx *c)
+{
+    size_t m, k, q, ti;
+    gelos_json_begin_array(j, "takes");
+    for (ti = 0; ti < c->n_test; ti++) {
+        gelos_json_begin_object(j, NULL);
+        gelos_json_str(j, "name", c->test[ti]);
+        gelos_json_int(j, "osc_original", (long long)c->osc_orig[ti]);
+        gelos_json_int(j, "osc_method3", (long long)c->osc_gen[ti]);
+        gelos_json_bool(j, "plotted", ti < c->o->n_plots);
+        for (m = 0; m < N_METHODS; m++) {
+            gelos_json_begin_object(j, method_id[m]);
+            for (k = 0; k < 7; k++) {
+                if (metric_n[k] == 1) {
+                    gelos_json_num(j, metric_key[k], *X(c, (int)m, metric_first[k], ti));
+                    continue;
+                }
+                gelos_json_begin_array(j, metric_key[k]);
+                for (q = 0; q < (size_t)metric_n[k]; q++)
+                    gelos_json_num(j, NULL, *X(c, (int)m, metric_first[k] + (int)q, ti));
+                gelos_json_end_array(j);
+            }
+            gelos_json_end_object(j);
+        }
+        gelos_json_end_object(j);
+    }
+    gelos_json_end_array(j);
+}
+
+/* report.json at path jp, as write_text's report for machines. */
+static gelos_status write_json(eval_ctx *c, const char *jp, gelos_diag *d)
+{
+    gelos_afile *af = NULL;
+    gelos_json j;
+    gelos_status st;
     if ((st = gelos_afile_open(&af, jp, d)))
-        goto done;
+        return st;
     gelos_json_init(&j, gelos_afile_stream(af), 1);
     gelos_json_begin_object(&j, NULL);
     gelos_json_str(&j, "generator", "gelos " GELOS_VERSION_STRING);
@@ -950,84 +1047,30 @@ static gelos_status write_reports(eval_ctx *c, gelos_diag *d)
     gelos_json_int(&j, "resamples", (long long)c->o->resamples);
     gelos_json_int(&j, "seed", (long long)c->o->seed);
     gelos_json_int(&j, "pcs", K);
-    gelos_json_begin_array(&j, "methods");
-    for (m = 0; m < N_METHODS; m++) {
-        gelos_json_begin_object(&j, NULL);
-        gelos_json_str(&j, "id", method_id[m]);
-        gelos_json_str(&j, "name", method_name[m]);
-        gelos_json_begin_object(&j, "metrics");
-        for (k = 0; k < 7; k++) {
-            if (metric_n[k] == 1) {
-                json_ci(&j, metric_key[k],
-                        interval(c, X(c, (int)m, metric_first[k], 0), c->n_test));
-                continue;
-            }
-            gelos_json_begin_array(&j, metric_key[k]);
-            for (q = 0; q < (size_t)metric_n[k]; q++)
-                json_ci(&j, NULL,
-                        interval(c, X(c, (int)m, metric_first[k] + (int)q, 0), c->n_test));
-            gelos_json_end_array(&j);
-        }
-        gelos_json_end_object(&j);
-        gelos_json_end_object(&j);
-    }
-    gelos_json_end_array(&j);
-    gelos_json_begin_object(&j, "blinks");
-    gelos_json_bool(&j, "available", c->has_blinks);
-    for (w = 0; c->has_blinks && w < 2; w++) {
-        double s = 0;
-        gelos_json_begin_object(&j, bw[w]);
-        json_ci(&j, "rate_per_min", interval(c, c->brate[w], c->n_test));
-        for (k = 0; k < c->nbdur[w]; k++)
-            s += c->bdur[w][k];
-        gelos_json_int(&j, "n", (long long)c->nbdur[w]);
-        gelos_json_num(&j, "duration_mean_s", c->nbdur[w] ? s / (double)c->nbdur[w] : 0);
-        gelos_json_num(&j, "duration_p10_s", pct(c->bdur[w], c->nbdur[w], 10));
-        gelos_json_num(&j, "duration_median_s", pct(c->bdur[w], c->nbdur[w], 50));
-        gelos_json_num(&j, "duration_p90_s", pct(c->bdur[w], c->nbdur[w], 90));
-        /* 50 ms bins from 0 to 0.6 s, the detector's longest blink */
-        gelos_json_begin_array(&j, "duration_histogram_50ms");
-        for (q = 0; q < 12; q++) {
-            size_t cnt = 0;
-            for (k = 0; k < c->nbdur[w]; k++)
-                cnt += c->bdur[w][k] >= 0.05 * (double)q - 1e-9 &&
-                       c->bdur[w][k] < 0.05 * (double)(q + 1) - 1e-9;
-            gelos_json_int(&j, NULL, (long long)cnt);
-        }
-        gelos_json_end_array(&j);
-        gelos_json_end_object(&j);
-    }
+    json_methods(&j, c);
+    json_blinks(&j, c);
+    json_takes(&j, c);
     gelos_json_end_object(&j);
-    gelos_json_begin_array(&j, "takes");
-    for (ti = 0; ti < c->n_test; ti++) {
-        gelos_json_begin_object(&j, NULL);
-        gelos_json_str(&j, "name", c->test[ti]);
-        gelos_json_int(&j, "osc_original", (long long)c->osc_orig[ti]);
-        gelos_json_int(&j, "osc_method3", (long long)c->osc_gen[ti]);
-        gelos_json_bool(&j, "plotted", ti < c->o->n_plots);
-        for (m = 0; m < N_METHODS; m++) {
-            gelos_json_begin_object(&j, method_id[m]);
-            for (k = 0; k < 7; k++) {
-                if (metric_n[k] == 1) {
-                    gelos_json_num(&j, metric_key[k], *X(c, (int)m, metric_first[k], ti));
-                    continue;
-                }
-                gelos_json_begin_array(&j, metric_key[k]);
-                for (q = 0; q < (size_t)metric_n[k]; q++)
-                    gelos_json_num(&j, NULL, *X(c, (int)m, metric_first[k] + (int)q, ti));
-                gelos_json_end_array(&j);
-            }
-            gelos_json_end_object(&j);
-        }
-        gelos_json_end_object(&j);
+    return gelos_json_commit(&j, af, jp, "the evaluation report", d);
+}
+
+/* eval/report.txt and eval/report.json, the blink durations sorted
+ * first. */
+static gelos_status write_reports(eval_ctx *c, gelos_diag *d)
+{
+    char *tp = gelos_asprintf("%s/eval/report.txt", c->corpus);
+    char *jp = gelos_asprintf("%s/eval/report.json", c->corpus);
+    gelos_status st;
+    size_t w;
+    if (!tp || !jp) {
+        st = nomem(d);
+        goto done;
     }
-    gelos_json_end_array(&j);
-    gelos_json_end_object(&j);
-    st = gelos_json_commit(&j, af, jp, "the evaluation report", d);
-    af = NULL;
+    for (w = 0; w < 2; w++)
+        qsort(c->bdur[w], c->nbdur[w], sizeof *c->bdur[w], cmp_d);
+    if (!(st = write_text(c, tp, d)))
+        st = write_json(c, jp, d);
 done:
-    if (af)
-        gelos_afile_abort(af);
     gelos_free(tp);
     gelos_free(jp);
     return st;
@@ -1041,6 +1084,64 @@ void cli_eval_opts_default(cli_eval_opts *o)
     o->quiet = 0;
     o->videos = 1;
     o->optional = 0;
+}
+
+/* The context's arrays for the test takes and each test take's index in
+ * the corpus (c->test_take); *dir (the caller frees it) the folder of the
+ * C3D files. A test take the corpus lacks is an error. */
+static gelos_status alloc_eval(eval_ctx *c, char **dir, gelos_diag *d)
+{
+    size_t i;
+    if (!(c->test_take = gelos_mallocarray(c->n_test, sizeof *c->test_take)) ||
+        !(c->x = gelos_calloc(N_METHODS * N_X * c->n_test, sizeof *c->x)) ||
+        !(c->brate[0] = gelos_calloc(2 * c->n_test, sizeof *c->brate[0])) ||
+        !(c->osc_orig = gelos_calloc(2 * c->n_test, sizeof *c->osc_orig)) ||
+        !(*dir = gelos_asprintf("%s/eval/c3d", c->corpus)))
+        return nomem(d);
+    c->brate[1] = c->brate[0] + c->n_test;
+    c->osc_gen = c->osc_orig + c->n_test;
+    for (i = 0; i < c->n_test; i++)
+        if ((c->test_take[i] = take_index(&c->sd, c->test[i])) == (size_t)-1)
+            return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, NULL, 0, 0, -1,
+                                  "test take %s is not among the corpus's takes", c->test[i]);
+    return GELOS_OK;
+}
+
+/* Every test take evaluated (eval_take); a corpus without eyelid markers
+ * scores no blinks rather than failing. */
+static gelos_status eval_takes(eval_ctx *c, gelos_diag *d)
+{
+    gelos_status st;
+    size_t i;
+    for (i = 0; i < c->n_test; i++) {
+        if (c->has_blinks) {
+            gelos_status bs = eval_take(c, i, d);
+            if (bs == GELOS_ERR_NOT_FOUND && i == 0 && strstr(d->message, "yelid")) {
+                c->has_blinks = 0;
+                gelos_diag_init(d);
+                bs = eval_take(c, i, d);
+            }
+            if ((st = bs))
+                return st;
+        } else if ((st = eval_take(c, i, d)))
+            return st;
+    }
+    return GELOS_OK;
+}
+
+/* report.txt on standard output and what else was written. */
+static void show_report(const char *corpus, const cli_eval_opts *o)
+{
+    char *tp = gelos_asprintf("%s/eval/report.txt", corpus);
+    FILE *f = tp ? fopen(tp, "r") : NULL;
+    char line[2048];
+    while (f && fgets(line, sizeof line, f))
+        fputs(line, stdout);
+    if (f)
+        fclose(f);
+    printf("  %s/eval/report.txt, report.json, pcs_*.png, c3d/%s\n", corpus,
+           o->videos ? ", <take>.mp4|avi: original and Methods 2-4 side by side" : "");
+    gelos_free(tp);
 }
 
 static int run_eval(const char *cmd, const char *corpus, const cli_eval_opts *o)
@@ -1070,53 +1171,14 @@ static int run_eval(const char *cmd, const char *corpus, const cli_eval_opts *o)
                            c.m.pca_face.dim, c.fd);
         goto fail;
     }
-    if (!(c.test_take = gelos_mallocarray(c.n_test, sizeof *c.test_take)) ||
-        !(c.x = gelos_calloc(N_METHODS * N_X * c.n_test, sizeof *c.x)) ||
-        !(c.brate[0] = gelos_calloc(2 * c.n_test, sizeof *c.brate[0])) ||
-        !(c.osc_orig = gelos_calloc(2 * c.n_test, sizeof *c.osc_orig)) ||
-        !(dir = gelos_asprintf("%s/eval/c3d", corpus))) {
-        st = nomem(&d);
+    if ((st = alloc_eval(&c, &dir, &d)))
         goto fail;
-    }
-    c.brate[1] = c.brate[0] + c.n_test;
-    c.osc_gen = c.osc_orig + c.n_test;
-    for (i = 0; i < c.n_test; i++)
-        if ((c.test_take[i] = take_index(&c.sd, c.test[i])) == (size_t)-1) {
-            st = gelos_diag_set(&d, GELOS_ERR_NOT_FOUND, NULL, 0, 0, -1,
-                                "test take %s is not among the corpus's takes", c.test[i]);
-            goto fail;
-        }
     c.has_blinks = c.m.has_blinks;
-    if ((st = method2_model(&c, &d)) || (st = class_means(&c, &d)) || (st = gelos_mkdirs(dir, &d)))
+    if ((st = method2_model(&c, &d)) || (st = class_means(&c, &d)) ||
+        (st = gelos_mkdirs(dir, &d)) || (st = eval_takes(&c, &d)) || (st = write_reports(&c, &d)))
         goto fail;
-    for (i = 0; i < c.n_test; i++) {
-        if (c.has_blinks) {
-            /* a corpus without eyelid markers scores no blinks rather than failing */
-            gelos_status bs = eval_take(&c, i, &d);
-            if (bs == GELOS_ERR_NOT_FOUND && i == 0 && strstr(d.message, "yelid")) {
-                c.has_blinks = 0;
-                gelos_diag_init(&d);
-                bs = eval_take(&c, i, &d);
-            }
-            if ((st = bs))
-                goto fail;
-        } else if ((st = eval_take(&c, i, &d)))
-            goto fail;
-    }
-    if ((st = write_reports(&c, &d)))
-        goto fail;
-    if (!o->quiet) {
-        char *tp = gelos_asprintf("%s/eval/report.txt", corpus);
-        FILE *f = tp ? fopen(tp, "r") : NULL;
-        char line[2048];
-        while (f && fgets(line, sizeof line, f))
-            fputs(line, stdout);
-        if (f)
-            fclose(f);
-        printf("  %s/eval/report.txt, report.json, pcs_*.png, c3d/%s\n", corpus,
-               o->videos ? ", <take>.mp4|avi: original and Methods 2-4 side by side" : "");
-        gelos_free(tp);
-    }
+    if (!o->quiet)
+        show_report(corpus, o);
     rc = CLI_OK;
     goto done;
 fail:

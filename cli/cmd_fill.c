@@ -123,6 +123,95 @@ done:
     return st;
 }
 
+/* The --method name as a fill method; -1 for a name not known. */
+static int parse_method(const char *meth, gelos_fill_method *method)
+{
+    if (strcmp(meth, "auto") == 0)
+        *method = GELOS_FILL_AUTO;
+    else if (strcmp(meth, "linear") == 0)
+        *method = GELOS_FILL_LINEAR;
+    else if (strcmp(meth, "cubic") == 0)
+        *method = GELOS_FILL_CUBIC;
+    else if (strcmp(meth, "donor") == 0)
+        *method = GELOS_FILL_DONOR;
+    else if (strcmp(meth, "model") == 0)
+        *method = GELOS_FILL_MODEL;
+    else
+        return -1;
+    return 0;
+}
+
+/* What a patched file says of itself: patched when the input file was
+ * copied with only its missing samples filled, n_missing and n_written its
+ * missing samples and those filled. */
+typedef struct patch_counts {
+    int patched;
+    size_t n_missing, n_written;
+} patch_counts;
+
+/* The filled take t of input file in (format fmt, C3D points read with
+ * point_scale) to out: patched into a copy of the input when the formats
+ * allow (pc->patched), else written anew in out's format. */
+static gelos_status write_filled(const char *in, gelos_capture_format fmt, double point_scale,
+                                 const gelos_take *t, const char *out, patch_counts *pc,
+                                 gelos_diag *d)
+{
+    gelos_status st;
+    memset(pc, 0, sizeof *pc);
+    if (fmt == GELOS_FORMAT_MOTIVE_CSV && ends_with(out, ".csv")) {
+        gelos_motive_patch_stats ps;
+        if ((st = gelos_motive_patch_path(in, t, out, &ps, d)) != GELOS_OK)
+            return st;
+        pc->patched = 1;
+        pc->n_missing = ps.n_missing;
+        pc->n_written = ps.n_written;
+        return GELOS_OK;
+    }
+    if (fmt == GELOS_FORMAT_C3D && !ends_with(out, ".csv") && !ends_with(out, ".trc")) {
+        gelos_c3d_patch_stats ps;
+        gelos_c3d_read_opts co;
+        memset(&co, 0, sizeof co);
+        co.point_scale = point_scale;
+        if ((st = gelos_c3d_patch_path(in, &co, t, out, &ps, d)) != GELOS_OK)
+            return st;
+        pc->patched = 1;
+        pc->n_missing = ps.n_missing;
+        pc->n_written = ps.n_written;
+        return GELOS_OK;
+    }
+    if (ends_with(out, ".csv"))
+        return gelos_motive_write_take_path(out, t, NULL, d);
+    if (ends_with(out, ".trc"))
+        return gelos_trc_write_take_path(out, t, NULL, d);
+    return gelos_c3d_write_take_path(out, t, d);
+}
+
+/* The summary line: what was filled, by what, and what was left. before
+ * and after are the take's missing samples around the fill. */
+static void print_summary(const char *in, const char *out, const patch_counts *pc,
+                          const gelos_fill_stats *fs, const gelos_clean_opts *o, size_t before,
+                          size_t after, size_t head_filled)
+{
+    if (pc->patched)
+        /* the file's own samples: a Motive take also holds rigid-body
+         * markers and the frames of absent frame numbers, never written */
+        printf("fill: %s -> %s: %zu of %zu missing marker samples filled, %zu left missing "
+               "(filler: %zu by spline, %zu in %zu window%s%s; left %zu in gaps over %.3g s, "
+               "%zu in frames with every marker lost, %zu other); nothing else changed\n",
+               in, out, pc->n_written, pc->n_missing, pc->n_missing - pc->n_written,
+               fs->n_filled_spline, fs->n_filled_solve, fs->n_windows,
+               fs->n_windows == 1 ? "" : "s", head_filled ? ", head markers placed rigidly" : "",
+               fs->n_left_long, o->max_gap_s, fs->n_left_face_lost, fs->n_left_other);
+    else
+        printf("fill: %s -> %s: %zu of %zu missing samples filled (%zu by spline, %zu in %zu "
+               "window%s%s), %zu left missing (%zu in gaps over %.3g s, %zu in frames with "
+               "every marker lost, %zu other)\n",
+               in, out, before - after, before, fs->n_filled_spline, fs->n_filled_solve,
+               fs->n_windows, fs->n_windows == 1 ? "" : "s",
+               head_filled ? ", head markers placed rigidly" : "", after, fs->n_left_long,
+               o->max_gap_s, fs->n_left_face_lost, fs->n_left_other);
+}
+
 int cmd_fill(int argc, char **argv)
 {
     cli_opt opts[] = {
@@ -147,9 +236,9 @@ int cmd_fill(int argc, char **argv)
     gelos_fill_method method = GELOS_FILL_AUTO;
     gelos_diag d;
     gelos_status st;
-    size_t before, after, head_filled = 0, p_missing = 0, p_written = 0;
+    size_t before, after, head_filled = 0;
     gelos_capture_format fmt;
-    int patched = 0;
+    patch_counts pc;
     double v;
 
     r = cli_parse(&cli_cmd_fill, opts, argc, argv, pos, 1, &n_pos);
@@ -165,17 +254,7 @@ int cmd_fill(int argc, char **argv)
         return cli_usage_error(&cli_cmd_fill, "--max-gap expects seconds >= 0");
     o.max_gap_s = v;
     meth = cli_get(opts, "method");
-    if (strcmp(meth, "auto") == 0)
-        method = GELOS_FILL_AUTO;
-    else if (strcmp(meth, "linear") == 0)
-        method = GELOS_FILL_LINEAR;
-    else if (strcmp(meth, "cubic") == 0)
-        method = GELOS_FILL_CUBIC;
-    else if (strcmp(meth, "donor") == 0)
-        method = GELOS_FILL_DONOR;
-    else if (strcmp(meth, "model") == 0)
-        method = GELOS_FILL_MODEL;
-    else
+    if (parse_method(meth, &method) != 0)
         return cli_usage_error(&cli_cmd_fill, "unknown --method \"%s\"", meth);
 
     memset(&io, 0, sizeof io);
@@ -200,51 +279,10 @@ int cmd_fill(int argc, char **argv)
         goto fail;
     after = gelos_take_count_missing(&t);
     fmt = io.columns ? GELOS_FORMAT_COLUMNS : gelos_ingest_detect(pos[0]);
-    if (fmt == GELOS_FORMAT_MOTIVE_CSV && ends_with(out, ".csv")) {
-        gelos_motive_patch_stats ps;
-        if ((st = gelos_motive_patch_path(pos[0], &t, out, &ps, &d)) != GELOS_OK)
-            goto fail;
-        patched = 1;
-        p_missing = ps.n_missing;
-        p_written = ps.n_written;
-    } else if (fmt == GELOS_FORMAT_C3D && !ends_with(out, ".csv") && !ends_with(out, ".trc")) {
-        gelos_c3d_patch_stats ps;
-        gelos_c3d_read_opts co;
-        memset(&co, 0, sizeof co);
-        co.point_scale = io.point_scale;
-        if ((st = gelos_c3d_patch_path(pos[0], &co, &t, out, &ps, &d)) != GELOS_OK)
-            goto fail;
-        patched = 1;
-        p_missing = ps.n_missing;
-        p_written = ps.n_written;
-    } else if (ends_with(out, ".csv")) {
-        st = gelos_motive_write_take_path(out, &t, NULL, &d);
-    } else if (ends_with(out, ".trc")) {
-        st = gelos_trc_write_take_path(out, &t, NULL, &d);
-    } else {
-        st = gelos_c3d_write_take_path(out, &t, &d);
-    }
-    if (st)
+    if ((st = write_filled(pos[0], fmt, io.point_scale, &t, out, &pc, &d)))
         goto fail;
     cli_print_warnings("fill", &d);
-    if (patched)
-        /* the file's own samples: a Motive take also holds rigid-body
-         * markers and the frames of absent frame numbers, never written */
-        printf("fill: %s -> %s: %zu of %zu missing marker samples filled, %zu left missing "
-               "(filler: %zu by spline, %zu in %zu window%s%s; left %zu in gaps over %.3g s, "
-               "%zu in frames with every marker lost, %zu other); nothing else changed\n",
-               pos[0], out, p_written, p_missing, p_missing - p_written, fs.n_filled_spline,
-               fs.n_filled_solve, fs.n_windows, fs.n_windows == 1 ? "" : "s",
-               head_filled ? ", head markers placed rigidly" : "", fs.n_left_long, o.max_gap_s,
-               fs.n_left_face_lost, fs.n_left_other);
-    else
-        printf("fill: %s -> %s: %zu of %zu missing samples filled (%zu by spline, %zu in %zu "
-               "window%s%s), %zu left missing (%zu in gaps over %.3g s, %zu in frames with "
-               "every marker lost, %zu other)\n",
-               pos[0], out, before - after, before, fs.n_filled_spline, fs.n_filled_solve,
-               fs.n_windows, fs.n_windows == 1 ? "" : "s",
-               head_filled ? ", head markers placed rigidly" : "", after, fs.n_left_long,
-               o.max_gap_s, fs.n_left_face_lost, fs.n_left_other);
+    print_summary(pos[0], out, &pc, &fs, &o, before, after, head_filled);
     gelos_markerset_free(&ms);
     gelos_take_free(&t);
     return CLI_OK;

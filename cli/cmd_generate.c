@@ -241,6 +241,78 @@ static gelos_status write_take(const char *path, const gelos_take *t, gelos_diag
     return gelos_c3d_write_take_path(path, t, d);
 }
 
+/* The laugh options of generate_laugh's opts (the order it lists them in)
+ * into o, with the output files checked: *out and *head_out (NULL when
+ * not asked for). Returns 0, or CLI_USAGE with the reason said. */
+static int laugh_opts(const cli_opt *opts, gelos_laugh_opts *o, const char **out,
+                      const char **head_out)
+{
+    const char *v;
+    unsigned long long u;
+    int n_excl;
+    if (!cli_get(opts, "face"))
+        return cli_usage_error(&cli_cmd_generate, "--face is needed, e.g. --face A-B-A");
+    if (!(*out = cli_get(opts, "output")))
+        return cli_usage_error(&cli_cmd_generate, "-o OUT.c3d or -o OUT.csv is needed");
+    *head_out = cli_get(opts, "head-frame-out");
+    if (!ends_with(*out, ".c3d") && !ends_with(*out, ".csv"))
+        return cli_usage_error(&cli_cmd_generate, "-o: expected a .c3d or .csv file, found '%s'",
+                               *out);
+    if (*head_out && !ends_with(*head_out, ".c3d") && !ends_with(*head_out, ".csv"))
+        return cli_usage_error(&cli_cmd_generate,
+                               "--head-frame-out: expected a .c3d or .csv file, found '%s'",
+                               *head_out);
+    gelos_laugh_opts_default(o);
+    n_excl = (cli_get(opts, "duration") != NULL) + (cli_get(opts, "label-times") != NULL) +
+             (opts[5].given != 0);
+    if (n_excl > 1)
+        return cli_usage_error(&cli_cmd_generate,
+                               "give one of --duration, --label-times and --speed");
+    if (opts[1].given && cli_get(opts, "head"))
+        return cli_usage_error(&cli_cmd_generate, "give --oscillations or --head, not both");
+    if (cli_get_u64(&cli_cmd_generate, opts, "oscillations", &u))
+        return CLI_USAGE;
+    if (u > 1000)
+        return cli_usage_error(&cli_cmd_generate, "--oscillations: at most 1000");
+    o->n_osc = (unsigned)u;
+    if (cli_get(opts, "duration") &&
+        cli_get_double(&cli_cmd_generate, opts, "duration", 0.01, 86400, &o->duration_s))
+        return CLI_USAGE;
+    if (cli_get_double(&cli_cmd_generate, opts, "speed", 0.01, 100, &o->speed))
+        return CLI_USAGE;
+    v = cli_get(opts, "blinks");
+    if (strcmp(v, "on") != 0 && strcmp(v, "off") != 0)
+        return cli_usage_error(&cli_cmd_generate, "--blinks: expected on or off, found '%s'", v);
+    o->blinks = strcmp(v, "on") == 0;
+    v = cli_get(opts, "gv");
+    if (strcmp(v, "on") != 0 && strcmp(v, "off") != 0)
+        return cli_usage_error(&cli_cmd_generate, "--gv: expected on or off, found '%s'", v);
+    o->use_gv = strcmp(v, "on") == 0;
+    if (cli_get_u64(&cli_cmd_generate, opts, "seed", &u))
+        return CLI_USAGE;
+    o->seed = (uint64_t)u;
+    o->session = opts[9].given ? cli_get(opts, "session") : NULL;
+    o->head_frame = *head_out != NULL;
+    return 0;
+}
+
+/* What was generated and the files written. */
+static void print_laugh(const char *face, const gelos_laugh *g, const gelos_laugh_models *m,
+                        const char *out, const char *json, const char *head_out)
+{
+    char secs[32];
+    size_t i, n_osc = 0;
+    for (i = 0; i < g->head_lab.n; i++)
+        n_osc += strstr(g->head_lab.segs[i].label, "-osc+") != NULL;
+    gelos_fmt_double_g(secs, sizeof secs, (double)g->face.n_frames / m->face.rate, 6);
+    printf("generate: %s, %zu frames (%s s), %zu face labels, %zu head units (%zu "
+           "oscillations), %zu blinks\n",
+           face, g->face.n_frames, secs, g->face_lab.n, g->head_lab.n, n_osc, g->n_blinks);
+    printf("  %s\n  %s\n", out, json);
+    if (head_out)
+        printf("  %s (head frame)\n", head_out);
+}
+
 static int generate_laugh(int argc, char **argv)
 {
     cli_opt opts[] = {
@@ -261,10 +333,9 @@ static int generate_laugh(int argc, char **argv)
         {"output", 'o', "OUT", "OUT.c3d or OUT.csv; OUT.json beside it", NULL, NULL, 0},
         {NULL, 0, NULL, NULL, NULL, NULL, 0},
     };
-    const char *pos[1], *out, *head_out, *v;
+    const char *pos[1], *out = NULL, *head_out = NULL;
     char *json = NULL;
-    int n_pos, r, rc = CLI_FAILED, n_excl;
-    unsigned long long u;
+    int n_pos, r, rc = CLI_FAILED;
     gelos_laugh_opts o;
     gelos_laugh_models m;
     gelos_laugh g;
@@ -278,49 +349,8 @@ static int generate_laugh(int argc, char **argv)
         return r < 0 ? CLI_OK : r;
     if (n_pos != 1)
         return cli_usage_error(&cli_cmd_generate, "exactly one MODELS folder is needed");
-    if (!cli_get(opts, "face"))
-        return cli_usage_error(&cli_cmd_generate, "--face is needed, e.g. --face A-B-A");
-    if (!(out = cli_get(opts, "output")))
-        return cli_usage_error(&cli_cmd_generate, "-o OUT.c3d or -o OUT.csv is needed");
-    head_out = cli_get(opts, "head-frame-out");
-    if (!ends_with(out, ".c3d") && !ends_with(out, ".csv"))
-        return cli_usage_error(&cli_cmd_generate, "-o: expected a .c3d or .csv file, found '%s'",
-                               out);
-    if (head_out && !ends_with(head_out, ".c3d") && !ends_with(head_out, ".csv"))
-        return cli_usage_error(&cli_cmd_generate,
-                               "--head-frame-out: expected a .c3d or .csv file, found '%s'",
-                               head_out);
-    gelos_laugh_opts_default(&o);
-    n_excl = (cli_get(opts, "duration") != NULL) + (cli_get(opts, "label-times") != NULL) +
-             (opts[5].given != 0);
-    if (n_excl > 1)
-        return cli_usage_error(&cli_cmd_generate,
-                               "give one of --duration, --label-times and --speed");
-    if (opts[1].given && cli_get(opts, "head"))
-        return cli_usage_error(&cli_cmd_generate, "give --oscillations or --head, not both");
-    if (cli_get_u64(&cli_cmd_generate, opts, "oscillations", &u))
-        return CLI_USAGE;
-    if (u > 1000)
-        return cli_usage_error(&cli_cmd_generate, "--oscillations: at most 1000");
-    o.n_osc = (unsigned)u;
-    if (cli_get(opts, "duration") &&
-        cli_get_double(&cli_cmd_generate, opts, "duration", 0.01, 86400, &o.duration_s))
-        return CLI_USAGE;
-    if (cli_get_double(&cli_cmd_generate, opts, "speed", 0.01, 100, &o.speed))
-        return CLI_USAGE;
-    v = cli_get(opts, "blinks");
-    if (strcmp(v, "on") != 0 && strcmp(v, "off") != 0)
-        return cli_usage_error(&cli_cmd_generate, "--blinks: expected on or off, found '%s'", v);
-    o.blinks = strcmp(v, "on") == 0;
-    v = cli_get(opts, "gv");
-    if (strcmp(v, "on") != 0 && strcmp(v, "off") != 0)
-        return cli_usage_error(&cli_cmd_generate, "--gv: expected on or off, found '%s'", v);
-    o.use_gv = strcmp(v, "on") == 0;
-    if (cli_get_u64(&cli_cmd_generate, opts, "seed", &u))
-        return CLI_USAGE;
-    o.seed = (uint64_t)u;
-    o.session = opts[9].given ? cli_get(opts, "session") : NULL;
-    o.head_frame = head_out != NULL;
+    if ((r = laugh_opts(opts, &o, &out, &head_out)) != 0)
+        return r;
 
     gelos_diag_init(&d);
     gelos_laugh_models_init(&m);
@@ -361,20 +391,7 @@ static int generate_laugh(int argc, char **argv)
     if ((st = write_summary(json, pos[0], cli_get(opts, "face"), &o, &m, &g, out, head_out, &d)))
         goto fail;
     cli_print_warnings("generate", &d);
-    {
-        char secs[32];
-        size_t i, n_osc = 0;
-        for (i = 0; i < g.head_lab.n; i++)
-            n_osc += strstr(g.head_lab.segs[i].label, "-osc+") != NULL;
-        gelos_fmt_double_g(secs, sizeof secs, (double)g.face.n_frames / m.face.rate, 6);
-        printf("generate: %s, %zu frames (%s s), %zu face labels, %zu head units (%zu "
-               "oscillations), %zu blinks\n",
-               cli_get(opts, "face"), g.face.n_frames, secs, g.face_lab.n, g.head_lab.n, n_osc,
-               g.n_blinks);
-        printf("  %s\n  %s\n", out, json);
-        if (head_out)
-            printf("  %s (head frame)\n", head_out);
-    }
+    print_laugh(cli_get(opts, "face"), &g, &m, out, json, head_out);
     rc = CLI_OK;
     goto done;
 fail:

@@ -114,6 +114,82 @@ static const char *title_of(const char *titles, size_t i, char *buf, size_t size
     return buf;
 }
 
+/* The j->n takes loaded into takes[] (the caller frees them) and their
+ * tracks, titled from j->titles (titles[] holds the text); takes with
+ * different marker sets are refused. Returns 0, or -1 with the reason
+ * said. */
+static int load_takes(render_job *j, cli_render_take *takes, gelos_face_track *tracks,
+                      char (*titles)[128])
+{
+    size_t i;
+    for (i = 0; i < j->n; i++) {
+        const char *title;
+        if (cli_render_take_load("render", j->inputs[i], &j->take_opts, &takes[i]))
+            return -1;
+        if (i > 0 && takes[i].t.n_markers != takes[0].t.n_markers) {
+            fprintf(stderr,
+                    "gelos render: %s has %zu markers and %s %zu: side by side needs "
+                    "one marker set\n",
+                    j->inputs[i], takes[i].t.n_markers, j->inputs[0], takes[0].t.n_markers);
+            return -1;
+        }
+        title = title_of(j->titles, i, titles[i], 128);
+        if (!title && i + 1 == j->n)
+            title = j->last_title;
+        cli_render_track(&takes[i], title, &tracks[i]);
+    }
+    return 0;
+}
+
+/* The file a video goes to: out, or, when out wants ffmpeg and there is
+ * none on PATH, out with .avi for its extension (*fallback, which the
+ * caller frees). NULL, with the reason said, for a name of no video kind
+ * or out of memory. */
+static const char *video_path(const char *out, char **fallback)
+{
+    char *ff;
+    if (gelos_video_kind_of(out) == GELOS_VIDEO_UNKNOWN) {
+        fprintf(stderr, "gelos render: %s: expected a name ending in .mp4, .webm, .avi or .png\n",
+                out);
+        return NULL;
+    }
+    if (gelos_video_kind_of(out) == GELOS_VIDEO_AVI)
+        return out;
+    ff = gelos_ffmpeg_find();
+    if (!ff) {
+        size_t n = strlen(out), dot = n;
+        while (dot > 0 && out[dot - 1] != '.' && out[dot - 1] != '/')
+            dot--;
+        *fallback = gelos_asprintf("%.*savi", (int)dot, out);
+        if (!*fallback) {
+            fprintf(stderr, "gelos render: out of memory\n");
+            return NULL;
+        }
+        fprintf(stderr,
+                "gelos render: ffmpeg (Debian ffmpeg) is not on PATH: writing %s "
+                "(Motion-JPEG, no audio) instead of %s\n",
+                *fallback, out);
+        out = *fallback;
+    }
+    gelos_free(ff);
+    return out;
+}
+
+/* What the video out holds, from the first of the takes. */
+static void print_video(const render_job *j, gelos_faces *f, const char *out,
+                        const cli_render_take *first)
+{
+    printf("render: %s: %zu frames of %d x %d at %g fps (%s%s%s), from %zu frames at %g fps", out,
+           gelos_faces_frame_count(f), gelos_faces_width(f), gelos_faces_height(f), j->fo.fps,
+           kind_name(gelos_video_kind_of(out)),
+           j->fo.audio && gelos_video_kind_of(out) != GELOS_VIDEO_AVI ? ", audio " : "",
+           j->fo.audio && gelos_video_kind_of(out) != GELOS_VIDEO_AVI ? j->fo.audio : "",
+           first->t.n_frames, first->t.rate);
+    if (j->n > 1)
+        printf(" and %zu more takes", j->n - 1);
+    printf("%s\n", first->neutral_added ? "; the neutral face added back" : "");
+}
+
 static int render(render_job *j)
 {
     cli_render_take takes[MAX_TAKES];
@@ -132,24 +208,7 @@ static int render(render_job *j)
     memset(&mesh, 0, sizeof mesh);
     for (i = 0; i < j->n; i++)
         cli_render_take_init(&takes[i]);
-    for (i = 0; i < j->n; i++) {
-        if (cli_render_take_load("render", j->inputs[i], &j->take_opts, &takes[i]))
-            goto done;
-        if (i > 0 && takes[i].t.n_markers != takes[0].t.n_markers) {
-            fprintf(stderr,
-                    "gelos render: %s has %zu markers and %s %zu: side by side needs "
-                    "one marker set\n",
-                    j->inputs[i], takes[i].t.n_markers, j->inputs[0], takes[0].t.n_markers);
-            goto done;
-        }
-        {
-            const char *title = title_of(j->titles, i, titles[i], sizeof titles[i]);
-            if (!title && i + 1 == j->n)
-                title = j->last_title;
-            cli_render_track(&takes[i], title, &tracks[i]);
-        }
-    }
-    if (cli_render_mesh("render", &takes[0], &mesh))
+    if (load_takes(j, takes, tracks, titles) || cli_render_mesh("render", &takes[0], &mesh))
         goto done;
     if (j->audio && takes[0].audio)
         j->fo.audio = takes[0].audio;
@@ -170,45 +229,15 @@ static int render(render_job *j)
         r = CLI_OK;
         goto done;
     }
-    if (gelos_video_kind_of(out) == GELOS_VIDEO_UNKNOWN) {
-        fprintf(stderr, "gelos render: %s: expected a name ending in .mp4, .webm, .avi or .png\n",
-                out);
+    if (!(out = video_path(out, &fallback)))
         goto done;
-    }
-    if (gelos_video_kind_of(out) != GELOS_VIDEO_AVI) {
-        char *ff = gelos_ffmpeg_find();
-        if (!ff) {
-            size_t n = strlen(out), dot = n;
-            while (dot > 0 && out[dot - 1] != '.' && out[dot - 1] != '/')
-                dot--;
-            fallback = gelos_asprintf("%.*savi", (int)dot, out);
-            if (!fallback) {
-                fprintf(stderr, "gelos render: out of memory\n");
-                goto done;
-            }
-            fprintf(stderr,
-                    "gelos render: ffmpeg (Debian ffmpeg) is not on PATH: writing %s "
-                    "(Motion-JPEG, no audio) instead of %s\n",
-                    fallback, out);
-            out = fallback;
-        }
-        gelos_free(ff);
-    }
     st = gelos_faces_write_video(f, out, &d);
     cli_progress_end(&prog);
     if (st) {
         cli_report("render", st, &d);
         goto done;
     }
-    printf("render: %s: %zu frames of %d x %d at %g fps (%s%s%s), from %zu frames at %g fps", out,
-           gelos_faces_frame_count(f), gelos_faces_width(f), gelos_faces_height(f), j->fo.fps,
-           kind_name(gelos_video_kind_of(out)),
-           j->fo.audio && gelos_video_kind_of(out) != GELOS_VIDEO_AVI ? ", audio " : "",
-           j->fo.audio && gelos_video_kind_of(out) != GELOS_VIDEO_AVI ? j->fo.audio : "",
-           takes[0].t.n_frames, takes[0].t.rate);
-    if (j->n > 1)
-        printf(" and %zu more takes", j->n - 1);
-    printf("%s\n", takes[0].neutral_added ? "; the neutral face added back" : "");
+    print_video(j, f, out, &takes[0]);
     r = CLI_OK;
 done:
     gelos_faces_free(f);
@@ -238,6 +267,61 @@ static int generate_take(const char *corpus, const char *face, const gelos_laugh
     gelos_laugh_free(&g);
     gelos_laugh_models_free(&m);
     return st ? CLI_FAILED : CLI_OK;
+}
+
+/* The generated laugh's options (--oscillations, --duration, --speed,
+ * --blinks, --seed) into lo. Returns 0, or CLI_USAGE with the reason
+ * said. */
+static int generated_opts(const cli_opt *opts, gelos_laugh_opts *lo)
+{
+    unsigned long long u;
+    const char *b = cli_get(opts, "blinks");
+    if (cli_get_u64(&cli_cmd_render, opts, "oscillations", &u))
+        return CLI_USAGE;
+    if (u > 1000)
+        return cli_usage_error(&cli_cmd_render, "--oscillations: at most 1000");
+    lo->n_osc = (unsigned)u;
+    if (cli_get(opts, "duration") &&
+        cli_get_double(&cli_cmd_render, opts, "duration", 0.01, 86400, &lo->duration_s))
+        return CLI_USAGE;
+    if (cli_get_double(&cli_cmd_render, opts, "speed", 0.01, 100, &lo->speed))
+        return CLI_USAGE;
+    if (strcmp(b, "on") != 0 && strcmp(b, "off") != 0)
+        return cli_usage_error(&cli_cmd_render, "--blinks: expected on or off, found '%s'", b);
+    lo->blinks = strcmp(b, "on") == 0;
+    if (cli_get_u64(&cli_cmd_render, opts, "seed", &u))
+        return CLI_USAGE;
+    lo->seed = (uint64_t)u;
+    return 0;
+}
+
+/* j's takes and, after them (in pos[n_pos]), a laugh of face sequence
+ * face generated from corpus gen's models, drawn. The laugh goes through
+ * a C3D file beside j->out, as any take, removed after (or by a signal). */
+static int render_generated(render_job *j, const char **pos, int n_pos, const char *gen,
+                            const char *face, const gelos_laugh_opts *lo)
+{
+    char *gen_path = gelos_asprintf("%s.tmp-%ld-generated.c3d", j->out, (long)getpid());
+    char gen_title[160];
+    int slot, r;
+    if (!gen_path) {
+        fprintf(stderr, "gelos render: out of memory\n");
+        return CLI_FAILED;
+    }
+    /* a signal removes it (gelos_guard.h) */
+    slot = gelos_cleanup_add(gen_path, 0);
+    if ((r = generate_take(gen, face, lo, gen_path)) == CLI_OK) {
+        pos[n_pos] = gen_path;
+        j->n = (size_t)n_pos + 1;
+        j->take_opts.no_labels = 1;
+        snprintf(gen_title, sizeof gen_title, "generated %s", face);
+        j->last_title = gen_title;
+        r = render(j);
+    }
+    remove(gen_path);
+    gelos_cleanup_remove(slot);
+    gelos_free(gen_path);
+    return r;
 }
 
 int cmd_render(int argc, char **argv)
@@ -277,8 +361,6 @@ int cmd_render(int argc, char **argv)
     double fps = 25, w = 0, h = 0;
     render_job j;
     const char *gen = NULL;
-    char *gen_path = NULL, gen_title[160];
-    int slot = -1;
     gelos_laugh_opts lo;
     memset(&j, 0, sizeof j);
     r = cli_parse(&cli_cmd_render, opts, argc, argv, pos, MAX_TAKES + 1, &n_pos);
@@ -293,26 +375,8 @@ int cmd_render(int argc, char **argv)
     if (n_pos + (gen != NULL) > MAX_TAKES)
         return cli_usage_error(&cli_cmd_render, "at most %d takes side by side", MAX_TAKES);
     gelos_laugh_opts_default(&lo);
-    if (gen) {
-        unsigned long long u;
-        const char *b = cli_get(opts, "blinks");
-        if (cli_get_u64(&cli_cmd_render, opts, "oscillations", &u))
-            return CLI_USAGE;
-        if (u > 1000)
-            return cli_usage_error(&cli_cmd_render, "--oscillations: at most 1000");
-        lo.n_osc = (unsigned)u;
-        if (cli_get(opts, "duration") &&
-            cli_get_double(&cli_cmd_render, opts, "duration", 0.01, 86400, &lo.duration_s))
-            return CLI_USAGE;
-        if (cli_get_double(&cli_cmd_render, opts, "speed", 0.01, 100, &lo.speed))
-            return CLI_USAGE;
-        if (strcmp(b, "on") != 0 && strcmp(b, "off") != 0)
-            return cli_usage_error(&cli_cmd_render, "--blinks: expected on or off, found '%s'", b);
-        lo.blinks = strcmp(b, "on") == 0;
-        if (cli_get_u64(&cli_cmd_render, opts, "seed", &u))
-            return CLI_USAGE;
-        lo.seed = (uint64_t)u;
-    }
+    if (gen && (r = generated_opts(opts, &lo)) != 0)
+        return r;
     if (!cli_get(opts, "output"))
         return cli_usage_error(&cli_cmd_render, "-o OUT.mp4 is needed");
     gelos_faces_opts_default(&j.fo);
@@ -345,23 +409,5 @@ int cmd_render(int argc, char **argv)
     j.audio = !cli_flag(opts, "no-audio");
     if (!gen)
         return render(&j);
-    /* the generated laugh goes through a C3D file beside OUT, as any take */
-    if (!(gen_path = gelos_asprintf("%s.tmp-%ld-generated.c3d", j.out, (long)getpid()))) {
-        fprintf(stderr, "gelos render: out of memory\n");
-        return CLI_FAILED;
-    }
-    /* a signal removes it (gelos_guard.h) */
-    slot = gelos_cleanup_add(gen_path, 0);
-    if ((r = generate_take(gen, cli_get(opts, "face"), &lo, gen_path)) == CLI_OK) {
-        pos[n_pos] = gen_path;
-        j.n = (size_t)n_pos + 1;
-        j.take_opts.no_labels = 1;
-        snprintf(gen_title, sizeof gen_title, "generated %s", cli_get(opts, "face"));
-        j.last_title = gen_title;
-        r = render(&j);
-    }
-    remove(gen_path);
-    gelos_cleanup_remove(slot);
-    gelos_free(gen_path);
-    return r;
+    return render_generated(&j, pos, n_pos, gen, cli_get(opts, "face"), &lo);
 }

@@ -52,6 +52,44 @@ static int has_models(const char *corpus)
     return 1;
 }
 
+/* The server options of cmd_serve's opts into o (o->bind points into
+ * opts). Returns 0, or CLI_USAGE with the reason said. */
+static int serve_opts(const cli_opt *opts, gelos_serve_opts *o)
+{
+    unsigned long long port = 1502, max_clients = 32;
+    if (cli_get_u64(&cli_cmd_serve, opts, "port", &port) ||
+        cli_get_u64(&cli_cmd_serve, opts, "max-clients", &max_clients))
+        return CLI_USAGE;
+    if (port > 65535)
+        return cli_usage_error(&cli_cmd_serve, "--port: expected 0 to 65535, found %llu", port);
+    if (max_clients < 1 || max_clients > 1000)
+        return cli_usage_error(&cli_cmd_serve, "--max-clients: expected 1 to 1000, found %llu",
+                               max_clients);
+    memset(o, 0, sizeof *o);
+    o->bind = cli_get(opts, "bind");
+    o->port = (unsigned)port;
+    o->max_clients = (size_t)max_clients;
+    if (strcmp(cli_get(opts, "realtime"), "on") == 0)
+        o->realtime = 1;
+    else if (strcmp(cli_get(opts, "realtime"), "off") != 0)
+        return cli_usage_error(&cli_cmd_serve, "--realtime: expected on or off, found '%s'",
+                               cli_get(opts, "realtime"));
+    return 0;
+}
+
+/* What was served, from the server's counters. */
+static void print_stats(const gelos_serve_opts *o, const gelos_serve_stats *stats)
+{
+    if (o->realtime && !stats->realtime)
+        printf("serve: the publisher ran at normal priority (SCHED_FIFO refused)\n");
+    printf("serve: %llu frames (%llu late), %llu requests (%llu exceptions), %llu connections "
+           "(%llu closed by the server), %llu laughs\n",
+           (unsigned long long)stats->frames, (unsigned long long)stats->late,
+           (unsigned long long)stats->requests, (unsigned long long)stats->exceptions,
+           (unsigned long long)stats->clients, (unsigned long long)stats->dropped,
+           (unsigned long long)stats->laughs);
+}
+
 int cmd_serve(int argc, char **argv)
 {
     cli_opt opts[] = {
@@ -68,7 +106,6 @@ int cmd_serve(int argc, char **argv)
     };
     const char *pos[1];
     int n_pos, r, rc = CLI_FAILED;
-    unsigned long long port = 1502, max_clients = 32;
     gelos_serve_source src;
     gelos_serve_opts o;
     gelos_serve *s = NULL;
@@ -83,23 +120,8 @@ int cmd_serve(int argc, char **argv)
         return r < 0 ? CLI_OK : r;
     if (n_pos != 1)
         return cli_usage_error(&cli_cmd_serve, "exactly one CORPUS folder is needed");
-    if (cli_get_u64(&cli_cmd_serve, opts, "port", &port) ||
-        cli_get_u64(&cli_cmd_serve, opts, "max-clients", &max_clients))
-        return CLI_USAGE;
-    if (port > 65535)
-        return cli_usage_error(&cli_cmd_serve, "--port: expected 0 to 65535, found %llu", port);
-    if (max_clients < 1 || max_clients > 1000)
-        return cli_usage_error(&cli_cmd_serve, "--max-clients: expected 1 to 1000, found %llu",
-                               max_clients);
-    memset(&o, 0, sizeof o);
-    o.bind = cli_get(opts, "bind");
-    o.port = (unsigned)port;
-    o.max_clients = (size_t)max_clients;
-    if (strcmp(cli_get(opts, "realtime"), "on") == 0)
-        o.realtime = 1;
-    else if (strcmp(cli_get(opts, "realtime"), "off") != 0)
-        return cli_usage_error(&cli_cmd_serve, "--realtime: expected on or off, found '%s'",
-                               cli_get(opts, "realtime"));
+    if ((r = serve_opts(opts, &o)) != 0)
+        return r;
     source = cli_get(opts, "source");
     if (opts[3].given && strcmp(source, "takes") != 0 && strcmp(source, "models") != 0)
         return cli_usage_error(&cli_cmd_serve, "--source: expected takes or models, found '%s'",
@@ -137,14 +159,7 @@ int cmd_serve(int argc, char **argv)
     fflush(stdout);
     st = gelos_serve_run(s, &d);
     gelos_serve_get_stats(s, &stats);
-    if (o.realtime && !stats.realtime)
-        printf("serve: the publisher ran at normal priority (SCHED_FIFO refused)\n");
-    printf("serve: %llu frames (%llu late), %llu requests (%llu exceptions), %llu connections "
-           "(%llu closed by the server), %llu laughs\n",
-           (unsigned long long)stats.frames, (unsigned long long)stats.late,
-           (unsigned long long)stats.requests, (unsigned long long)stats.exceptions,
-           (unsigned long long)stats.clients, (unsigned long long)stats.dropped,
-           (unsigned long long)stats.laughs);
+    print_stats(&o, &stats);
     if (st)
         goto fail;
     rc = CLI_OK;

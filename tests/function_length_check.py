@@ -38,6 +38,7 @@ samples/artefacts.c samples/sequence.c samples/synth.c samples/synth_write.c
 hmm/hsmm.c hmm/laugh.c
 hmm/blink_corpus.c hmm/train_corpus.c
 segment/report.c render/ffmpeg.c render/mesh.c serve/serve.c
+cli/cmd_eval.c cli/cmd_fill.c cli/cmd_generate.c cli/cmd_render.c cli/cmd_serve.c
 """.split()
 
 SOURCE_FOLDERS = ("core", "numeric", "io", "corpus", "ingest", "clean", "segment", "annotate",
