@@ -9,6 +9,18 @@
  * doubles, one IEEE division), or -1 when the text is of another shape or
  * too near `lim`; gelos_decimal_to_double (gelos_text.h) then reads it.
  * [s, end) is the text; bytes up to lim (>= end) may be read.
+ *
+ * gelos_decimal_back16 (x86-64) reads the same shape in one pass of SSE2
+ * over the 16 bytes that END at `end`, so a parser that knows where a cell
+ * ends needs neither a loop nor a table: the load puts the last digit in
+ * the last lane whatever the length, the point's lane is closed up by one
+ * byte shift, and the digits are weighted 10/100/10^4/10^8 pairwise.
+ * [s, end) is the text, 1 to 16 bytes: [+-]digits[.digits] with at least
+ * one digit on each side of the point (or no point), its digits read as
+ * one integer at most 2^53; bytes [end - 16, end) must be readable.
+ * 0 and the correctly rounded value (an exact integer divided by an exact
+ * power of ten, Clinger's fast path), or -1 for any other text, which
+ * gelos_decimal_to_double then reads or refuses.
  */
 #ifndef GELOS_NUMPARSE_H
 #define GELOS_NUMPARSE_H
@@ -106,6 +118,62 @@ static inline int gelos_decimal_short(const char *s, const char *end, const char
 {
     (void)s, (void)end, (void)lim, (void)out;
     return -1;
+}
+#endif
+
+#if defined(__x86_64__) && defined(__SSE2__) && FLT_EVAL_METHOD == 0
+#include <emmintrin.h>
+#define GELOS_DECIMAL_BACK16 1
+
+static inline int gelos_decimal_back16(const char *s, const char *end, double *out)
+{
+    static const double p10[16] = {1e0, 1e1, 1e2,  1e3,  1e4,  1e5,  1e6,  1e7,
+                                   1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15};
+    static const unsigned char from[32] = {0,    0,    0,    0,    0,    0,    0,    0,
+                                           0,    0,    0,    0,    0,    0,    0,    0,
+                                           0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff,
+                                           0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff, 0xff};
+    __m128i v = _mm_loadu_si128((const __m128i *)(const void *)(end - 16)), d, keep, frac;
+    int sign = *s == '-' || *s == '+', ds = 16 - (int)(end - s) + sign, pp, low;
+    unsigned cell = (0xffffu << ds) & 0xffffu, pm, dig, need;
+    uint64_t hi, lo, w;
+    double x;
+    /* the point: none or one, with a digit on each side */
+    pm = (unsigned)_mm_movemask_epi8(_mm_cmpeq_epi8(v, _mm_set1_epi8('.'))) & cell;
+    if (pm & (pm - 1u))
+        return -1;
+    pp = pm ? __builtin_ctz(pm) : -1;
+    if (pm && (pp == ds || pp == 15))
+        return -1;
+    /* every other byte of the cell a digit, and at least one */
+    d = _mm_sub_epi8(v, _mm_set1_epi8('0'));
+    dig = (unsigned)_mm_movemask_epi8(
+        _mm_cmpeq_epi8(_mm_max_epu8(d, _mm_set1_epi8(9)), _mm_set1_epi8(9)));
+    need = cell & ~pm;
+    if (!need || (dig & need) != need)
+        return -1;
+    /* close up the point: the integer digits one lane up, then only the
+     * digits kept (lanes from i on: the 16 bytes at from + 16 - i) */
+    frac = _mm_loadu_si128((const __m128i *)(const void *)(from + 16 - (pp + 1)));
+    d = _mm_or_si128(_mm_and_si128(frac, d), _mm_andnot_si128(frac, _mm_slli_si128(d, 1)));
+    low = ds + (pm != 0);
+    keep = _mm_loadu_si128((const __m128i *)(const void *)(from + 16 - low));
+    d = _mm_and_si128(d, keep);
+    /* pairs of digits, then fours, then eights */
+    d = _mm_add_epi16(_mm_mullo_epi16(_mm_and_si128(d, _mm_set1_epi16(0xff)), _mm_set1_epi16(10)),
+                      _mm_srli_epi16(d, 8));
+    d = _mm_madd_epi16(d, _mm_setr_epi16(100, 1, 100, 1, 100, 1, 100, 1));
+    d = _mm_add_epi64(_mm_mul_epu32(d, _mm_set1_epi32(10000)), _mm_srli_epi64(d, 32));
+    hi = (uint64_t)_mm_cvtsi128_si64(d);
+    lo = (uint64_t)_mm_cvtsi128_si64(_mm_unpackhi_epi64(d, d));
+    w = hi * 100000000u + lo;
+    if (w > ((uint64_t)1 << 53))
+        return -1;
+    x = (double)w / p10[pm ? 15 - pp : 0];
+    /* the sign without a branch: a random sign is a branch mispredicted
+     * every other cell */
+    *out = *s == '-' ? -x : x;
+    return 0;
 }
 #endif
 

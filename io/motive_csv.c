@@ -63,7 +63,7 @@
  * jump; a rate below 0.001 Hz: refused.
  *
  * Memory: the header lines are streamed through gelos_src_getline, the data
- * rows read in blocks of 8 MiB (see "data rows" below); only the header
+ * rows read in blocks of 256 KiB (see "data rows" below); only the header
  * rows (until the columns are built), one block and the numeric arrays are
  * kept.
  */
@@ -71,8 +71,8 @@
 #include <math.h>
 #include <pthread.h>
 #include <sched.h>
+#include <sys/mman.h>
 #include <string.h>
-#include <sys/stat.h>
 #include <unistd.h>
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -216,6 +216,8 @@ typedef struct rd {
     double jump_missing;     /* frame numbers skipped over all jumps */
     unsigned threads;        /* gelos_motive_read_opts.threads */
     gelos_status line_st;    /* why next_line failed */
+    uint64_t bad_off;        /* a failing data row: the source offset after it */
+    int row_short;           /* ... and whether it had too few cells */
 } rd;
 
 static gelos_status nomem(rd *r)
@@ -343,15 +345,39 @@ static gelos_status grow_rows(long **frame, double **time, double **data, size_t
     return GELOS_OK;
 }
 
+/* The pages of [p, p + n) mapped in one call rather than by a fault per
+ * page as the rows are written: on a virtual machine a page fault is dear
+ * (a tenth of the reading time on the project's machine). A hint: when
+ * the kernel refuses it, nothing changes. */
+static void prefault(void *p, size_t n)
+{
+#if defined(__linux__) && defined(MADV_POPULATE_WRITE)
+    long pg = sysconf(_SC_PAGESIZE);
+    uintptr_t a, e;
+    if (pg <= 0 || n < (size_t)pg * 4)
+        return;
+    a = ((uintptr_t)p + (uintptr_t)pg - 1u) & ~((uintptr_t)pg - 1u);
+    e = ((uintptr_t)p + n) & ~((uintptr_t)pg - 1u);
+    if (e > a)
+        (void)madvise((void *)a, e - a, MADV_POPULATE_WRITE);
+#else
+    (void)p;
+    (void)n;
+#endif
+}
+
 static gelos_status rows_reserve(rd *r, size_t need)
 {
     gelos_motive *m = r->m;
-    gelos_status st = grow_rows(&m->frame, &m->time, &m->data, &r->cap_rows, need, m->n_columns);
+    size_t had = m->n_frames, nc = m->n_columns;
+    gelos_status st = grow_rows(&m->frame, &m->time, &m->data, &r->cap_rows, need, nc);
     if (st == GELOS_ERR_OVERFLOW)
         return gelos_diag_set(r->d, GELOS_ERR_OVERFLOW, r->name, r->line_no, 0, -1,
                               "too many rows");
     if (st)
         return nomem(r);
+    if (need > had)
+        prefault(m->data + had * nc, (need - had) * nc * sizeof *m->data);
     return GELOS_OK;
 }
 
@@ -972,7 +998,9 @@ static int rest_is_blank(rd *r)
  *
  * The rows after "Frame,Time" are most of the file and all of its reading
  * time. They are read in blocks of whole lines (ROWS_BLOCK bytes from a
- * file; a memory source in one block, in place), and a block of at least
+ * file or a path, into one buffer that stays in the cache: a third of the
+ * kernel's time of reading the file whole into fresh memory; a memory
+ * source in one block, in place), and a block of at least
  * two ROWS_PART_MIN is cut at line ends into parts that threads read at
  * once, each into rows of its own (the first part straight into the
  * take's), joined in file order afterwards. Only what a row needs of the
@@ -982,17 +1010,21 @@ static int rest_is_blank(rd *r)
  *
  * A line is split at its commas by a scan of 64 bytes at a time (SSE2, or
  * eight bytes at a time elsewhere) for ',' and '\n', and each cell read by
- * gelos_decimal_to_double. Anything this fast path does not take as it
+ * gelos_decimal_back16 from the 16 bytes that end at its separator (x86-64;
+ * gelos_decimal_short elsewhere), else by gelos_decimal_to_double. The
+ * rows' arrays are mapped in one call when reserved (prefault). Anything
+ * this fast path does not take as it
  * is -- quotes, blanks around a number, "nan", a missing or extra cell, a
  * bad number, a frame number that does not increase -- sends the whole line
  * to row_slow, the reader's original cell-by-cell code, which reads it or
  * says what is wrong exactly as before. */
 
-#define ROWS_BLOCK ((size_t)8 << 20)
+#define ROWS_BLOCK ((size_t)256 << 10)
+#define ROWS_BLOCK_THREAD ((size_t)1 << 20)
 #define ROWS_PART_MIN ((size_t)256 << 10)
 #define ROWS_THREADS_MAX 8
+#define ROWS_FRONT 16
 #define ROWS_PAD 64
-#define PATH_WHOLE ((uint64_t)64 << 20)
 
 typedef struct rowctx {
     const gelos_motive *m;
@@ -1007,6 +1039,7 @@ typedef struct rowctx {
 typedef struct rowpart {
     const rowctx *cx;
     const char *p, *end, *lim; /* whole lines [p, end); bytes up to lim may be read */
+    const char *lo;            /* ... and from lo on */
     long *frame;
     double *time, *data;
     size_t n, cap;       /* rows held, room */
@@ -1160,6 +1193,18 @@ static gelos_status row_slow(const rowctx *cx, rowpart *pt, const char *line, si
     return GELOS_OK;
 }
 
+/* x86-64 machines with AVX2 get a clone of the row loop (part_run, every
+ * step of a row inlined into it) in VEX encoding
+ * (three-operand SSE, no register copies), the rest the SSE2 one; the
+ * values are the same bits (integer steps and one IEEE division each). */
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(GELOS_NO_CLONES)
+#define ROWS_CLONES __attribute__((target_clones("avx2", "default")))
+#define ROWS_INLINE static inline __attribute__((always_inline))
+#else
+#define ROWS_CLONES
+#define ROWS_INLINE static inline
+#endif
+
 /* ---- the separator scan ---- */
 
 typedef struct sepscan {
@@ -1212,7 +1257,7 @@ static void sep_start(sepscan *sc, const char *p, const char *end, const char *l
 }
 
 /* The next ',' or '\n', or end. */
-static inline const char *sep_next(sepscan *sc)
+ROWS_INLINE const char *sep_next(sepscan *sc)
 {
     int i;
     while (!sc->mask) {
@@ -1255,68 +1300,96 @@ static inline int fast_frame(const char *s, size_t n, long *out)
     return 0;
 }
 
-/* One line the fast way; on success *pp moves past it. -1: not taken as it
- * is (the scan is then out of step; the caller restarts it). */
-static int row_fast(const rowctx *cx, rowpart *pt, sepscan *sc, const char **pp,
-                    unsigned long line_no)
+/* A number cell [cs, ce) (not empty) the fast way: the 16 bytes ending at
+ * ce when they may be read (from lo on), else or when of another shape
+ * gelos_decimal_to_double (bytes up to lim may be read). */
+ROWS_INLINE int cell_number(const char *cs, const char *ce, const char *lo, const char *lim,
+                            double *x)
 {
-    const gelos_motive *m = cx->m;
-    const char *cs = *pp, *end = sc->end, *lim = sc->lim;
-    size_t i = 0, want = cx->want, n_empty = 0, nc = m->n_columns;
+#if defined(GELOS_DECIMAL_BACK16)
+    if ((size_t)(ce - cs) <= 16 && ce - lo >= 16 && gelos_decimal_back16(cs, ce, x) == 0)
+        return 0;
+#else
+    (void)lo;
+    if (gelos_decimal_short(cs, ce, lim, x) == 0)
+        return 0;
+#endif
+    return gelos_decimal_to_double(cs, (size_t)(ce - cs), (size_t)(lim - cs), x);
+}
+
+/* One value cell: empty (a dropout), a number, or "nan". 0, or -1 for the
+ * slow path. */
+ROWS_INLINE int value_cell(const char *cs, const char *ce, const char *lo, const char *lim,
+                           double scale, double *val, size_t *n_empty)
+{
+    double x;
+    if (ce == cs) {
+        *val = NAN;
+        (*n_empty)++;
+    } else if (cell_number(cs, ce, lo, lim, &x) == 0) {
+        *val = x * scale;
+    } else if (ce - cs == 3 && (cs[0] | 0x20) == 'n' && (cs[1] | 0x20) == 'a' &&
+               (cs[2] | 0x20) == 'n') {
+        *val = NAN;
+    } else {
+        return -1;
+    }
+    return 0;
+}
+
+/* The end of a row's last cell at separator s: the line's end, a '\r'
+ * before it dropped; NULL when s is a comma (more cells than the header). */
+static inline const char *last_cell_end(const char *cs, const char *s, const char *end)
+{
+    if (s != end && *s != '\n')
+        return NULL;
+    return s > cs && s[-1] == '\r' ? s - 1 : s;
+}
+
+/* One line the fast way: exactly Frame, Time and the columns, each cell
+ * plain; on success *pp moves past it. -1: not taken as it is (the scan
+ * is then out of step; the caller restarts it). */
+ROWS_INLINE int row_fast(const rowctx *cx, rowpart *pt, sepscan *sc, const char **pp,
+                         unsigned long line_no)
+{
+    const char *cs = *pp, *end = sc->end, *lim = sc->lim, *lo = pt->lo, *s, *ce;
+    const double *scale = cx->scale;
+    size_t k, n_empty = 0, nc = cx->m->n_columns;
     long frame = 0;
     double time = 0, *vals;
 
     if (pt->n == pt->cap && grow_rows(&pt->frame, &pt->time, &pt->data, &pt->cap, pt->n + 1, nc))
         return -1;
     vals = pt->data + pt->n * nc;
-    for (;;) {
-        const char *s = sep_next(sc), *ce = s;
-        int eol = s == end || *s == '\n';
-        size_t len;
-        if (eol && ce > cs && ce[-1] == '\r')
-            ce--;
-        len = (size_t)(ce - cs);
-        if (i >= 2 && i < want) {
-            size_t k = i - 2;
-            double x;
-            if (len == 0) {
-                vals[k] = NAN;
-                n_empty++;
-            } else if (gelos_decimal_short(cs, ce, lim, &x) == 0 ||
-                       gelos_decimal_to_double(cs, len, (size_t)(lim - cs), &x) == 0) {
-                vals[k] = x * cx->scale[k];
-            } else if (len == 3 && (cs[0] | 0x20) == 'n' && (cs[1] | 0x20) == 'a' &&
-                       (cs[2] | 0x20) == 'n') {
-                vals[k] = NAN;
-            } else {
-                return -1;
-            }
-        } else if (i == 0) {
-            if (fast_frame(cs, len, &frame))
-                return -1;
-            if (!pt->n && !pt->have_first) {
-                pt->have_first = 1;
-                pt->first_frame = frame;
-                pt->first_line = line_no;
-            }
-            if (pt->n && frame <= pt->frame[pt->n - 1])
-                return -1;
-        } else if (i == 1) {
-            if (len == 0 || (gelos_decimal_short(cs, ce, lim, &time) != 0 &&
-                             gelos_decimal_to_double(cs, len, (size_t)(lim - cs), &time) != 0))
-                return -1;
-        } else if (len) {
-            return -1;
-        }
-        i++;
-        if (eol) {
-            *pp = s < end ? s + 1 : end;
-            break;
-        }
-        cs = s + 1;
-    }
-    if (i < want)
+    s = sep_next(sc);
+    if (s == end || *s != ',' || fast_frame(cs, (size_t)(s - cs), &frame))
         return -1;
+    if (!pt->n && !pt->have_first) {
+        pt->have_first = 1;
+        pt->first_frame = frame;
+        pt->first_line = line_no;
+    }
+    if (pt->n && frame <= pt->frame[pt->n - 1])
+        return -1;
+    cs = s + 1;
+    s = sep_next(sc);
+    ce = nc ? (s != end && *s == ',' ? s : NULL) : last_cell_end(cs, s, end);
+    if (!ce || ce == cs || cell_number(cs, ce, lo, lim, &time))
+        return -1;
+    for (k = 0; k + 1 < nc; k++) {
+        cs = s + 1;
+        s = sep_next(sc);
+        if (s == end || *s != ',' || value_cell(cs, s, lo, lim, scale[k], &vals[k], &n_empty))
+            return -1;
+    }
+    if (nc) {
+        cs = s + 1;
+        s = sep_next(sc);
+        if (!(ce = last_cell_end(cs, s, end)) ||
+            value_cell(cs, ce, lo, lim, scale[k], &vals[k], &n_empty))
+            return -1;
+    }
+    *pp = s < end ? s + 1 : end;
     if (pt->n && frame > pt->frame[pt->n - 1] + 1)
         part_jump(pt, line_no, pt->frame[pt->n - 1], frame);
     part_time(cx, pt, frame, time, line_no);
@@ -1328,7 +1401,7 @@ static int row_fast(const rowctx *cx, rowpart *pt, sepscan *sc, const char **pp,
 }
 
 /* Read every line of a part, stopping at the first failure. */
-static void part_run(const rowctx *cx, rowpart *pt)
+ROWS_CLONES static void part_run(const rowctx *cx, rowpart *pt)
 {
     const char *p = pt->p, *end = pt->end;
     sepscan sc;
@@ -1388,48 +1461,58 @@ static const char *line_end_at(const char *p, const char *end, unsigned long lin
     return p;
 }
 
-/* Read the whole lines [b, be) (bytes up to lim may be read), which start
- * at byte `off` of the source, into r->m. On a failure r->d says where (its
- * line counted on from r->line_no), *bad_off is the source offset just
- * after the failing line and *row_short whether it had too few cells. */
-static gelos_status rows_block(rd *r, const rowctx *cx, const char *b, const char *be,
-                               const char *lim, unsigned threads, uint64_t off, uint64_t *bad_off,
-                               int *row_short)
+/* Frame-number jumps found in a part, counted into the reader's (the
+ * first one kept for the warning). */
+static void add_jumps(rd *r, unsigned long line, long from, long to, size_t n, double missing)
 {
-    gelos_motive *m = r->m;
-    size_t len = (size_t)(be - b), np = threads, k;
-    rowpart *pts;
-    pthread_t tid[ROWS_THREADS_MAX];
-    int started[ROWS_THREADS_MAX] = {0};
-    unsigned long base = r->line_no;
-    gelos_status st = GELOS_OK;
-    const char *at = b;
+    if (!r->n_jumps) {
+        r->jump_line = line;
+        r->jump_from = from;
+        r->jump_to = to;
+    }
+    r->n_jumps += n;
+    r->jump_missing += missing;
+}
 
-    if (len / ROWS_PART_MIN < np)
-        np = len / ROWS_PART_MIN;
-    if (np < 1)
-        np = 1;
-    pts = gelos_calloc(np, sizeof *pts);
-    if (!pts)
-        return nomem(r);
-    for (k = 0; k < np; k++) {
+/* A block of whole lines [b, be) at source offset `off`; bytes [lo, lim)
+ * may be read. */
+typedef struct rowblock {
+    const char *b, *be, *lo, *lim;
+    uint64_t off;
+} rowblock;
+
+/* Cut the block into np parts at line ends. */
+static void parts_split(const rowctx *cx, const rowblock *bk, rowpart *pts, size_t np)
+{
+    size_t len = (size_t)(bk->be - bk->b);
+    const char *at = bk->b;
+    for (size_t k = 0; k < np; k++) {
         rowpart *pt = &pts[k];
-        const char *e = be;
+        const char *e = bk->be;
         if (k + 1 < np) {
-            const char *t = b + len / np * (k + 1), *nl;
+            const char *t = bk->b + len / np * (k + 1), *nl;
             if (t < at)
                 t = at;
-            nl = memchr(t, '\n', (size_t)(be - t));
-            e = nl ? nl + 1 : be;
+            nl = memchr(t, '\n', (size_t)(bk->be - t));
+            e = nl ? nl + 1 : bk->be;
         }
         pt->cx = cx;
         pt->p = at;
         pt->end = e;
-        pt->lim = lim;
+        pt->lo = bk->lo;
+        pt->lim = bk->lim;
         gelos_diag_init(&pt->diag);
         at = e;
     }
-    /* the first part appends to the take's rows */
+}
+
+/* Read the parts, the first on this thread into the take's rows. */
+static void parts_run(rd *r, const rowctx *cx, rowpart *pts, size_t np)
+{
+    gelos_motive *m = r->m;
+    pthread_t tid[ROWS_THREADS_MAX];
+    int started[ROWS_THREADS_MAX] = {0};
+    size_t k;
     pts[0].frame = m->frame;
     pts[0].time = m->time;
     pts[0].data = m->data;
@@ -1449,68 +1532,85 @@ static gelos_status rows_block(rd *r, const rowctx *cx, const char *b, const cha
     m->data = pts[0].data;
     m->n_frames = pts[0].n;
     r->cap_rows = pts[0].cap;
+}
 
-    for (k = 0; k < np; k++) {
-        rowpart *pt = &pts[k];
-        if (k > 0 && pt->have_first && m->n_frames) {
-            long prev = m->frame[m->n_frames - 1];
-            if (pt->first_frame <= prev) {
-                st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, base + pt->first_line, 1, -1,
-                                    "frame number %ld does not follow %ld: frame numbers "
-                                    "must increase",
-                                    pt->first_frame, prev);
-                *row_short = 0;
-                *bad_off = off + (uint64_t)(line_end_at(pt->p, pt->end, pt->first_line) - b);
-                r->line_no = base + pt->first_line;
-                break;
-            }
-            if (pt->n && pt->first_frame > prev + 1) {
-                if (!r->n_jumps) {
-                    r->jump_line = base + pt->first_line;
-                    r->jump_from = prev;
-                    r->jump_to = pt->first_frame;
-                }
-                r->n_jumps++;
-                r->jump_missing += (double)pt->first_frame - (double)prev - 1.0;
-            }
+/* Part pt, read after the rows before it (a later part: its rows are
+ * appended), settled with them: what its first row needs of the row before
+ * it, its counts, its failure. `base` is the line number before the part. */
+static gelos_status join_part(rd *r, const rowblock *bk, const rowpart *pt, int later,
+                              unsigned long base)
+{
+    gelos_motive *m = r->m;
+    gelos_status st;
+    if (later && pt->have_first && m->n_frames) {
+        long prev = m->frame[m->n_frames - 1];
+        if (pt->first_frame <= prev) {
+            r->row_short = 0;
+            r->bad_off = bk->off + (uint64_t)(line_end_at(pt->p, pt->end, pt->first_line) - bk->b);
+            r->line_no = base + pt->first_line;
+            return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, base + pt->first_line, 1, -1,
+                                  "frame number %ld does not follow %ld: frame numbers "
+                                  "must increase",
+                                  pt->first_frame, prev);
         }
-        if (k > 0 && pt->n) {
-            size_t nc = m->n_columns;
-            r->line_no = base + pt->lines;
-            if ((st = rows_reserve(r, m->n_frames + pt->n)))
-                break;
-            memcpy(m->frame + m->n_frames, pt->frame, pt->n * sizeof *m->frame);
-            memcpy(m->time + m->n_frames, pt->time, pt->n * sizeof *m->time);
-            if (nc)
-                memcpy(m->data + m->n_frames * nc, pt->data, pt->n * nc * sizeof *m->data);
-            m->n_frames += pt->n;
-        }
-        m->n_empty += pt->n_empty;
-        if (pt->n_jumps) {
-            if (!r->n_jumps) {
-                r->jump_line = base + pt->jump_line;
-                r->jump_from = pt->jump_from;
-                r->jump_to = pt->jump_to;
-            }
-            r->n_jumps += pt->n_jumps;
-            r->jump_missing += pt->jump_missing;
-        }
-        if (pt->time_mismatch) {
-            if (!r->time_mismatch)
-                r->time_first_line = base + pt->time_first_line;
-            r->time_mismatch += pt->time_mismatch;
-        }
-        if (pt->st) {
-            const gelos_diag *pd = &pt->diag;
-            st = gelos_diag_set(r->d, pd->status, r->name, pd->line ? base + pd->line : 0,
-                                pd->column, pd->offset, "%s", pd->message);
-            *row_short = pt->row_short;
-            *bad_off = off + (uint64_t)(pt->bad_end - b);
-            r->line_no = base + pt->lines;
-            break;
-        }
-        base += pt->lines;
-        r->line_no = base;
+        if (pt->n && pt->first_frame > prev + 1)
+            add_jumps(r, base + pt->first_line, prev, pt->first_frame, 1,
+                      (double)pt->first_frame - (double)prev - 1.0);
+    }
+    if (later && pt->n) {
+        size_t nc = m->n_columns;
+        r->line_no = base + pt->lines;
+        if ((st = rows_reserve(r, m->n_frames + pt->n)))
+            return st;
+        memcpy(m->frame + m->n_frames, pt->frame, pt->n * sizeof *m->frame);
+        memcpy(m->time + m->n_frames, pt->time, pt->n * sizeof *m->time);
+        if (nc)
+            memcpy(m->data + m->n_frames * nc, pt->data, pt->n * nc * sizeof *m->data);
+        m->n_frames += pt->n;
+    }
+    m->n_empty += pt->n_empty;
+    if (pt->n_jumps)
+        add_jumps(r, base + pt->jump_line, pt->jump_from, pt->jump_to, pt->n_jumps,
+                  pt->jump_missing);
+    if (pt->time_mismatch) {
+        if (!r->time_mismatch)
+            r->time_first_line = base + pt->time_first_line;
+        r->time_mismatch += pt->time_mismatch;
+    }
+    r->line_no = base + pt->lines;
+    if (pt->st) {
+        const gelos_diag *pd = &pt->diag;
+        r->row_short = pt->row_short;
+        r->bad_off = bk->off + (uint64_t)(pt->bad_end - bk->b);
+        return gelos_diag_set(r->d, pd->status, r->name, pd->line ? base + pd->line : 0, pd->column,
+                              pd->offset, "%s", pd->message);
+    }
+    return GELOS_OK;
+}
+
+/* Read the block into r->m, in parts on up to `threads` threads. On a
+ * failure r->d says where (its line counted on from r->line_no),
+ * r->bad_off is the source offset just after the failing line and
+ * r->row_short whether it had too few cells. */
+static gelos_status rows_block(rd *r, const rowctx *cx, const rowblock *bk, unsigned threads)
+{
+    size_t np = threads, k;
+    rowpart *pts;
+    unsigned long base = r->line_no;
+    gelos_status st = GELOS_OK;
+
+    if ((size_t)(bk->be - bk->b) / ROWS_PART_MIN < np)
+        np = (size_t)(bk->be - bk->b) / ROWS_PART_MIN;
+    if (np < 1)
+        np = 1;
+    pts = gelos_calloc(np, sizeof *pts);
+    if (!pts)
+        return nomem(r);
+    parts_split(cx, bk, pts, np);
+    parts_run(r, cx, pts, np);
+    for (k = 0; k < np && st == GELOS_OK; k++) {
+        st = join_part(r, bk, &pts[k], k > 0, base);
+        base += pts[k].lines;
     }
     for (k = 1; k < np; k++) {
         gelos_free(pts[k].frame);
@@ -1530,20 +1630,156 @@ static const char *last_newline(const char *p, size_t n)
     return NULL;
 }
 
+/* Room for as many rows as lines like the first of [b, b + n) fit in the
+ * `rest` bytes of rows left. */
+static gelos_status rows_estimate(rd *r, const char *b, size_t n, uint64_t rest)
+{
+    const char *nl = memchr(b, '\n', n);
+    size_t first = nl ? (size_t)(nl - b) + 1 : n ? n : 1;
+    if (first < r->m->n_columns + 4)
+        first = r->m->n_columns + 4; /* the shortest row that reads */
+    return rows_reserve(r, r->m->n_frames + (size_t)(rest / first) + 1);
+}
+
+/* The rows of a source in memory, read in place. */
+static gelos_status rows_mem(rd *r, const rowctx *cx, unsigned threads)
+{
+    const char *mem = (const char *)gelos_src_data(r->src);
+    uint64_t size = gelos_src_size(r->src), off = gelos_src_tell(r->src);
+    rowblock bk;
+    gelos_status st;
+    if (size <= off)
+        return GELOS_OK;
+    if ((st = rows_estimate(r, mem + off, (size_t)(size - off), size - off)))
+        return st;
+    bk.b = mem + off;
+    bk.be = bk.lim = mem + size;
+    bk.lo = mem;
+    bk.off = off;
+    return rows_block(r, cx, &bk, threads);
+}
+
+/* The rows of a stream, read in blocks of whole lines into one buffer
+ * (ROWS_BLOCK, or ROWS_BLOCK_THREAD per thread) that stays in the cache;
+ * ROWS_FRONT bytes before it and ROWS_PAD after it may be read. */
+static gelos_status rows_stream(rd *r, const rowctx *cx, unsigned threads)
+{
+    uint64_t size = gelos_src_size(r->src), buf_off = gelos_src_tell(r->src);
+    size_t cap = threads > 1 ? threads * ROWS_BLOCK_THREAD : ROWS_BLOCK, have = 0;
+    char *alloc, *buf;
+    rowblock bk;
+    gelos_status st = GELOS_OK;
+
+    if (size - buf_off < cap)
+        cap = (size_t)(size - buf_off);
+    alloc = gelos_calloc(ROWS_FRONT + cap + ROWS_PAD, 1);
+    if (!alloc)
+        return nomem(r);
+    buf = alloc + ROWS_FRONT;
+    for (;;) {
+        size_t got = gelos_src_read(r->src, buf + have, cap - have);
+        int eof;
+        if (gelos_src_error(r->src)) {
+            st = gelos_diag_set(r->d, GELOS_ERR_IO, r->name, r->line_no + 1, 0, -1, "read error");
+            break;
+        }
+        have += got;
+        eof = gelos_src_tell(r->src) >= size || got == 0;
+        bk.be = buf + have;
+        if (!eof) {
+            const char *nl = last_newline(buf, have);
+            if (!nl) {
+                /* a line longer than the buffer */
+                char *na;
+                if (cap > SIZE_MAX / 4) {
+                    st = gelos_diag_set(r->d, GELOS_ERR_OVERFLOW, r->name, r->line_no + 1, 0, -1,
+                                        "line too long");
+                    break;
+                }
+                na = gelos_reallocarray(alloc, ROWS_FRONT + cap * 2 + ROWS_PAD, 1);
+                if (!na) {
+                    st = nomem(r);
+                    break;
+                }
+                alloc = na;
+                buf = alloc + ROWS_FRONT;
+                cap *= 2;
+                continue;
+            }
+            bk.be = nl + 1;
+        }
+        memset(buf + have, 0, ROWS_PAD);
+        if (!r->cap_rows && (st = rows_estimate(r, buf, have, size - buf_off)))
+            break;
+        bk.b = buf;
+        bk.lo = alloc;
+        bk.lim = buf + have + ROWS_PAD;
+        bk.off = buf_off;
+        st = rows_block(r, cx, &bk, threads);
+        if (st || eof)
+            break;
+        have = (size_t)(buf + have - bk.be);
+        buf_off += (uint64_t)(bk.be - buf);
+        memmove(buf, bk.be, have);
+    }
+    gelos_free(alloc);
+    return st;
+}
+
+/* After a failing row: when it is the last row, cut by the end of the file
+ * (an export or a copy that stopped early), the complete rows before it are
+ * the take, as for a C3D cut inside its data, with a warning. */
+static gelos_status rows_cut_tail(rd *r, gelos_status st)
+{
+    unsigned long bad_line = r->line_no;
+    char why[300];
+    if (st != GELOS_ERR_FORMAT || !(r->row_short || !ends_in_newline(r)) ||
+        gelos_src_seek(r->src, r->bad_off) != GELOS_OK || !rest_is_blank(r))
+        return st;
+    gelos_diag_format(r->d, why, sizeof why);
+    if (r->d) {
+        r->d->status = GELOS_OK;
+        r->d->message[0] = '\0';
+        r->d->path[0] = '\0';
+        r->d->line = r->d->column = 0;
+    }
+    gelos_diag_warn(r->d,
+                    "%s:%lu: the file ends inside a data row; the %zu complete "
+                    "rows before it are read (%.120s)",
+                    r->name, bad_line, r->m->n_frames, why);
+    return GELOS_OK;
+}
+
+/* An estimate of the rows too generous: the room given back (shrinking
+ * cannot fail in a way that loses rows: on failure the larger arrays stay). */
+static void rows_shrink(rd *r)
+{
+    gelos_motive *m = r->m;
+    size_t n = m->n_frames ? m->n_frames : 1, nc = m->n_columns;
+    long *nf;
+    double *nt, *nd;
+    if (r->cap_rows <= m->n_frames + m->n_frames / 8 + 256)
+        return;
+    nf = gelos_reallocarray(m->frame, n, sizeof *nf);
+    if (nf)
+        m->frame = nf;
+    nt = gelos_reallocarray(m->time, n, sizeof *nt);
+    if (nt)
+        m->time = nt;
+    nd = gelos_reallocarray(m->data, n * (nc ? nc : 1), sizeof *nd);
+    if (nd)
+        m->data = nd;
+}
+
 /* Every data row, from the source's position to its end. */
 static gelos_status read_rows(rd *r)
 {
     gelos_motive *m = r->m;
-    size_t nc = m->n_columns, have = 0, cap = ROWS_BLOCK;
+    size_t nc = m->n_columns;
     unsigned threads = rows_threads(r->threads);
-    uint64_t size = gelos_src_size(r->src), off = gelos_src_tell(r->src), bad_off = 0;
-    const unsigned char *mem = gelos_src_data(r->src);
-    unsigned long bad_line;
     double *scale;
-    char *buf = NULL;
-    int row_short = 0;
     rowctx cx;
-    gelos_status st = GELOS_OK;
+    gelos_status st;
 
     scale = gelos_mallocarray(nc ? nc : 1, sizeof *scale);
     if (!scale)
@@ -1558,119 +1794,13 @@ static gelos_status read_rows(rd *r)
     cx.scale = scale;
     cx.rate = m->export_rate > 0 ? m->export_rate : m->capture_rate;
     cx.want = nc + 2;
-    if (mem && size > off) {
-        /* room for as many rows as lines like the first fit in the rest */
-        const char *b = (const char *)mem + off, *nl = memchr(b, '\n', (size_t)(size - off));
-        size_t first = nl ? (size_t)(nl - b) + 1 : (size_t)(size - off);
-        if (first < nc + 4)
-            first = nc + 4; /* the shortest row that reads */
-        if ((st = rows_reserve(r, m->n_frames + (size_t)(size - off) / first + 1)))
-            goto done;
-    }
-    if (mem) {
-        const char *b = (const char *)mem + off, *e = (const char *)mem + size;
-        st = rows_block(r, &cx, b, e, e, threads, off, &bad_off, &row_short);
-    } else {
-        uint64_t buf_off = off;
-        if (size - off < cap)
-            cap = (size_t)(size - off);
-        buf = gelos_malloc(cap + ROWS_PAD);
-        if (!buf) {
-            st = nomem(r);
-            goto done;
-        }
-        for (;;) {
-            size_t got = gelos_src_read(r->src, buf + have, cap - have);
-            const char *be;
-            int eof;
-            if (gelos_src_error(r->src)) {
-                st = gelos_diag_set(r->d, GELOS_ERR_IO, r->name, r->line_no + 1, 0, -1,
-                                    "read error");
-                goto done;
-            }
-            have += got;
-            eof = gelos_src_tell(r->src) >= size || got == 0;
-            be = buf + have;
-            if (!eof) {
-                const char *nl = last_newline(buf, have);
-                if (!nl) {
-                    /* a line longer than the buffer */
-                    char *nb;
-                    if (cap > SIZE_MAX / 4) {
-                        st = gelos_diag_set(r->d, GELOS_ERR_OVERFLOW, r->name, r->line_no + 1, 0,
-                                            -1, "line too long");
-                        goto done;
-                    }
-                    nb = gelos_reallocarray(buf, cap * 2 + ROWS_PAD, 1);
-                    if (!nb) {
-                        st = nomem(r);
-                        goto done;
-                    }
-                    buf = nb;
-                    cap *= 2;
-                    continue;
-                }
-                be = nl + 1;
-            }
-            memset(buf + have, 0, ROWS_PAD);
-            if (!r->cap_rows) {
-                const char *nl = memchr(buf, '\n', have);
-                size_t first = nl ? (size_t)(nl - buf) + 1 : have ? have : 1;
-                if (first < nc + 4)
-                    first = nc + 4;
-                if ((st = rows_reserve(r, (size_t)(size - off) / first + 1)))
-                    goto done;
-            }
-            st = rows_block(r, &cx, buf, be, buf + have + ROWS_PAD, threads, buf_off, &bad_off,
-                            &row_short);
-            if (st || eof)
-                break;
-            have = (size_t)(buf + have - be);
-            buf_off += (uint64_t)(be - buf);
-            memmove(buf, be, have);
-        }
-    }
+    r->bad_off = 0;
+    r->row_short = 0;
+    st = gelos_src_data(r->src) ? rows_mem(r, &cx, threads) : rows_stream(r, &cx, threads);
+    if (st != GELOS_OK)
+        st = rows_cut_tail(r, st);
     if (st == GELOS_OK)
-        goto done;
-    bad_line = r->line_no;
-    if (st != GELOS_ERR_FORMAT || !(row_short || !ends_in_newline(r)) ||
-        gelos_src_seek(r->src, bad_off) != GELOS_OK || !rest_is_blank(r))
-        goto done;
-    /* The last row is cut (an export or a copy that stopped early): the
-     * complete rows before it are the take, as for a C3D cut inside its
-     * data. */
-    {
-        char why[300];
-        gelos_diag_format(r->d, why, sizeof why);
-        if (r->d) {
-            r->d->status = GELOS_OK;
-            r->d->message[0] = '\0';
-            r->d->path[0] = '\0';
-            r->d->line = r->d->column = 0;
-        }
-        gelos_diag_warn(r->d,
-                        "%s:%lu: the file ends inside a data row; the %zu complete "
-                        "rows before it are read (%.120s)",
-                        r->name, bad_line, m->n_frames, why);
-        st = GELOS_OK;
-    }
-done:
-    if (st == GELOS_OK && r->cap_rows > m->n_frames + m->n_frames / 8 + 256) {
-        /* an estimate too generous: give the room back (shrinking cannot fail
-         * in a way that loses rows: on failure the larger arrays stay) */
-        size_t n = m->n_frames ? m->n_frames : 1;
-        long *nf = gelos_reallocarray(m->frame, n, sizeof *nf);
-        double *nt, *nd;
-        if (nf)
-            m->frame = nf;
-        nt = gelos_reallocarray(m->time, n, sizeof *nt);
-        if (nt)
-            m->time = nt;
-        nd = gelos_reallocarray(m->data, n * (nc ? nc : 1), sizeof *nd);
-        if (nd)
-            m->data = nd;
-    }
-    gelos_free(buf);
+        rows_shrink(r);
     gelos_free(scale);
     return st;
 }
@@ -2309,32 +2439,11 @@ fail:
 gelos_status gelos_motive_read_path_opts(const char *path, const gelos_motive_read_opts *o,
                                          gelos_motive **out, gelos_diag *d)
 {
+    /* Streamed: the rows come ROWS_BLOCK bytes at a time into one buffer
+     * that stays in the cache, which costs a third of reading the whole
+     * file into fresh memory first (the kernel's copy and the new pages). */
     gelos_src *s = NULL;
-    gelos_status st;
-    FILE *f = fopen(path, "rb");
-    /* A file of a take or a few (up to PATH_WHOLE) is read whole with one
-     * fread and parsed in place, saving the copy through the source's
-     * window; a larger one streams in blocks. */
-    if (f) {
-        struct stat sb;
-        if (fstat(fileno(f), &sb) == 0 && S_ISREG(sb.st_mode) && sb.st_size > 0 &&
-            (uint64_t)sb.st_size <= PATH_WHOLE) {
-            size_t n = (size_t)sb.st_size;
-            char *buf = gelos_malloc(n);
-            if (buf && fread(buf, 1, n, f) == n && getc(f) == EOF && !ferror(f)) {
-                fclose(f);
-                st = gelos_src_open_mem(&s, buf, n, path, d);
-                if (!st)
-                    st = motive_read(s, o, out, d);
-                gelos_src_close(s);
-                gelos_free(buf);
-                return st;
-            }
-            gelos_free(buf);
-        }
-        fclose(f);
-    }
-    st = gelos_src_open_path(&s, path, d);
+    gelos_status st = gelos_src_open_path(&s, path, d);
     if (st)
         return st;
     st = motive_read(s, o, out, d);

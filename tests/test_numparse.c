@@ -7,8 +7,10 @@
  * string is parsed twice: with readable == n and with readable == n + 16,
  * the 16 bytes after it being digits or random bytes (so the eight-at-a-
  * time digit reader must stop at n); those gelos_decimal_short takes are
- * checked through it too. Strings outside the grammar are
- * checked against gelos_span_to_double's return code.
+ * checked through it too, and those of at most 16 bytes through
+ * gelos_decimal_back16 after 16 random bytes. Strings outside the grammar
+ * are checked against gelos_span_to_double's return code (and
+ * gelos_decimal_back16 must refuse them).
  *
  * Kinds of strings (the share of each is fixed):
  *   0 random finite doubles (every exponent) as %.{1..17}g, %.{0..25}e,
@@ -62,13 +64,31 @@ static double rnd_double(void)
     }
 }
 
-static unsigned long n_checked, n_bad, n_short;
+static unsigned long n_checked, n_bad, n_short, n_back16;
 
 static void report(const char *s, size_t n, const char *why)
 {
     n_bad++;
     if (n_bad <= 20)
         fprintf(stderr, "mismatch (%s): \"%.*s\"\n", why, (int)n, s);
+}
+
+/* gelos_decimal_back16 on s (at most 16 bytes) placed after random bytes,
+ * as in a row of cells; -1 when it does not take it (or is not built). */
+static int back16(const char *s, size_t n, double *out)
+{
+#if defined(GELOS_DECIMAL_BACK16)
+    char buf[32];
+    if (n == 0 || n > 16)
+        return -1;
+    for (size_t i = 0; i < sizeof buf; i++)
+        buf[i] = rndu(2) ? (char)rnd() : ",.-+0123456789e"[rndu(15)];
+    memcpy(buf + 16, s, n);
+    return gelos_decimal_back16(buf + 16, buf + 16 + n, out);
+#else
+    (void)s, (void)n, (void)out;
+    return -1;
+#endif
 }
 
 /* One string of the grammar: compare with strtod. */
@@ -122,6 +142,12 @@ static void check_valid(const char *s)
         if (br != bv)
             report(s, n, "gelos_decimal_short differs");
     }
+    if (back16(s, n, &v2) == 0) {
+        n_back16++;
+        memcpy(&bv, &v2, 8);
+        if (br != bv)
+            report(s, n, "gelos_decimal_back16 differs");
+    }
 }
 
 /* A string that may be outside the grammar: same return code as
@@ -134,6 +160,9 @@ static void check_any(const char *s, size_t n)
     n_checked++;
     if (ra != rb || (ra == 0 && memcmp(&a, &b, 8) != 0))
         report(s, n, "differs from gelos_span_to_double");
+    /* the 16-byte reader takes only what the grammar takes, as it reads */
+    if (back16(s, n, &b) == 0 && (ra != 0 || memcmp(&a, &b, 8) != 0))
+        report(s, n, "gelos_decimal_back16 takes what gelos_span_to_double does not");
 }
 
 static void kind_printf(char *buf, size_t cap)
@@ -366,8 +395,11 @@ int main(int argc, char **argv)
             check_any(buf, strlen(buf));
     }
     printf("test_numparse: %lu strings checked (seed %lu, %lu of them also by "
-           "gelos_decimal_short), %lu mismatches\n",
-           n_checked, seed, n_short, n_bad);
+           "gelos_decimal_short, %lu by gelos_decimal_back16), %lu mismatches\n",
+           n_checked, seed, n_short, n_back16, n_bad);
+#if defined(GELOS_DECIMAL_BACK16)
+    CHECK(n_back16 > count / 8); /* the Motive cells at least */
+#endif
     CHECK(n_bad == 0);
     return tu_failures ? 1 : 0;
 }
