@@ -130,6 +130,7 @@
 
 #include "gelos_c3d.h"
 #include "gelos_text.h"
+#include "prefault.h"
 
 #define C3D_BLOCK 512u
 #define C3D_KEY 0x50
@@ -1379,23 +1380,22 @@ static void decode_points(gelos_c3d *c, const unsigned char *q, float *pt, uint8
         int be = proc == GELOS_C3D_MIPS;
         double scale = c->point_scale;
         long mr = *max_raw;
+        /* no branch per value: the signed word as (u ^ 0x8000) - 0x8000,
+         * the largest coordinate of a sample with a residual by selects */
         for (i = 0; i < np; i++, q += 8) {
-            uint16_t u[4];
-            long v[4];
+            unsigned u[4];
+            long v[4], m;
             for (int k = 0; k < 4; k++) {
-                u[k] = be ? (uint16_t)((q[2 * k] << 8) | q[2 * k + 1])
-                          : (uint16_t)(q[2 * k] | (q[2 * k + 1] << 8));
-                v[k] = u[k] < 0x8000u ? (long)u[k] : (long)u[k] - 65536;
+                u[k] = be ? (unsigned)((q[2 * k] << 8) | q[2 * k + 1])
+                          : (unsigned)(q[2 * k] | (q[2 * k + 1] << 8));
+                v[k] = (long)(u[k] ^ 0x8000u) - 0x8000;
             }
             pt[4 * i] = (float)(v[0] * scale);
             pt[4 * i + 1] = (float)(v[1] * scale);
             pt[4 * i + 2] = (float)(v[2] * scale);
-            if (v[3] >= 0) {
-                long m = labs(v[0]) > labs(v[1]) ? labs(v[0]) : labs(v[1]);
-                m = labs(v[2]) > m ? labs(v[2]) : m;
-                if (m > mr)
-                    mr = m;
-            }
+            m = labs(v[0]) > labs(v[1]) ? labs(v[0]) : labs(v[1]);
+            m = labs(v[2]) > m ? labs(v[2]) : m;
+            mr = v[3] >= 0 && m > mr ? m : mr;
             cam[i] = (uint8_t)((u[3] >> 8) & 0xffu);
             pt[4 * i + 3] = v[3] < 0 ? -1.0f : (float)((double)(v[3] & 0xff) * ascale);
         }
@@ -1416,16 +1416,32 @@ static void decode_frame(gelos_c3d *c, const unsigned char *buf, size_t frame, s
         size_t ch = 0, na = c->n_analog;
         /* the channel counted along, not k % n_analog: a division per value
          * was most of the analog decoding's time */
-        if (c->float_data) {
+        if (c->float_data && proc == GELOS_C3D_INTEL) {
+            for (k = 0; k < total; k++, q += 4) {
+                float f;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+                memcpy(&f, q, sizeof f);
+#else
+                f = get_f32(q, proc);
+#endif
+                a[k] = ((double)f - off[ch]) * sc[ch] * g;
+                if (++ch == na)
+                    ch = 0;
+            }
+        } else if (c->float_data) {
             for (k = 0; k < total; k++, q += 4) {
                 a[k] = ((double)get_f32(q, proc) - off[ch]) * sc[ch] * g;
                 if (++ch == na)
                     ch = 0;
             }
         } else {
+            /* signed words as (u ^ 0x8000) - 0x8000, unsigned as they are;
+             * the byte order a loop invariant */
+            unsigned flip = c->analog_unsigned ? 0u : 0x8000u;
+            int be = proc == GELOS_C3D_MIPS;
             for (k = 0; k < total; k++, q += 2) {
-                double raw =
-                    c->analog_unsigned ? (double)get_u16(q, proc) : (double)get_i16(q, proc);
+                unsigned u = be ? (unsigned)((q[0] << 8) | q[1]) : (unsigned)(q[0] | (q[1] << 8));
+                double raw = (double)((long)(u ^ flip) - (long)flip);
                 a[k] = (raw - off[ch]) * sc[ch] * g;
                 if (++ch == na)
                     ch = 0;
@@ -1435,8 +1451,11 @@ static void decode_frame(gelos_c3d *c, const unsigned char *buf, size_t frame, s
 }
 
 /* Frames are decoded from the source's memory when it is in memory, else
- * read about 1 MiB at a time. */
-#define C3D_READ_CHUNK ((size_t)1 << 20)
+ * read about 256 KiB at a time into one buffer that stays in the cache
+ * (a third of the kernel's time of larger reads into fresh memory); the
+ * writer fills about 1 MiB of frames per fwrite. */
+#define C3D_READ_CHUNK ((size_t)256 << 10)
+#define C3D_WRITE_CHUNK ((size_t)1 << 20)
 
 static gelos_status read_data(c3d_reader *r, uint64_t data_off, size_t total)
 {
@@ -1489,6 +1508,8 @@ static gelos_status read_data(c3d_reader *r, uint64_t data_off, size_t total)
         st = rnomem(r, data_off);
         goto done;
     }
+    io_prefault(c->points, n * c->n_points * 4 * sizeof *c->points);
+    io_prefault(c->analog, n_vals * sizeof *c->analog);
     for (f = 0; f < n; f += chunk) {
         size_t k = n - f < chunk ? n - f : chunk, j;
         uint64_t at = data_off + (uint64_t)f * frame_bytes;
@@ -2721,7 +2742,7 @@ gelos_status gelos_c3d_write_take_file(FILE *f, const gelos_take *t, gelos_diag 
 
     /* frames are written about 1 MiB at a time */
     frame_bytes = (4 * t->n_markers + n_analog) * 4;
-    per_write = frame_bytes && frame_bytes < C3D_READ_CHUNK ? C3D_READ_CHUNK / frame_bytes : 1;
+    per_write = frame_bytes && frame_bytes < C3D_WRITE_CHUNK ? C3D_WRITE_CHUNK / frame_bytes : 1;
     if (per_write > t->n_frames)
         per_write = t->n_frames ? t->n_frames : 1;
     frame = gelos_mallocarray(per_write, frame_bytes ? frame_bytes : 1);

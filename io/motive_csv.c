@@ -71,7 +71,6 @@
 #include <math.h>
 #include <pthread.h>
 #include <sched.h>
-#include <sys/mman.h>
 #include <string.h>
 #include <unistd.h>
 #if defined(__SSE2__)
@@ -81,6 +80,7 @@
 #include "gelos_motive.h"
 #include "gelos_numparse.h"
 #include "gelos_text.h"
+#include "prefault.h"
 
 #define SHOW_MAX 64
 #define RATE_MAX 1e6
@@ -345,27 +345,6 @@ static gelos_status grow_rows(long **frame, double **time, double **data, size_t
     return GELOS_OK;
 }
 
-/* The pages of [p, p + n) mapped in one call rather than by a fault per
- * page as the rows are written: on a virtual machine a page fault is dear
- * (a tenth of the reading time on the project's machine). A hint: when
- * the kernel refuses it, nothing changes. */
-static void prefault(void *p, size_t n)
-{
-#if defined(__linux__) && defined(MADV_POPULATE_WRITE)
-    long pg = sysconf(_SC_PAGESIZE);
-    uintptr_t a, e;
-    if (pg <= 0 || n < (size_t)pg * 4)
-        return;
-    a = ((uintptr_t)p + (uintptr_t)pg - 1u) & ~((uintptr_t)pg - 1u);
-    e = ((uintptr_t)p + n) & ~((uintptr_t)pg - 1u);
-    if (e > a)
-        (void)madvise((void *)a, e - a, MADV_POPULATE_WRITE);
-#else
-    (void)p;
-    (void)n;
-#endif
-}
-
 static gelos_status rows_reserve(rd *r, size_t need)
 {
     gelos_motive *m = r->m;
@@ -377,7 +356,7 @@ static gelos_status rows_reserve(rd *r, size_t need)
     if (st)
         return nomem(r);
     if (need > had)
-        prefault(m->data + had * nc, (need - had) * nc * sizeof *m->data);
+        io_prefault(m->data + had * nc, (need - had) * nc * sizeof *m->data);
     return GELOS_OK;
 }
 
@@ -1012,7 +991,7 @@ static int rest_is_blank(rd *r)
  * eight bytes at a time elsewhere) for ',' and '\n', and each cell read by
  * gelos_decimal_back16 from the 16 bytes that end at its separator (x86-64;
  * gelos_decimal_short elsewhere), else by gelos_decimal_to_double. The
- * rows' arrays are mapped in one call when reserved (prefault). Anything
+ * rows' arrays are mapped in one call when reserved (io_prefault). Anything
  * this fast path does not take as it
  * is -- quotes, blanks around a number, "nan", a missing or extra cell, a
  * bad number, a frame number that does not increase -- sends the whole line
