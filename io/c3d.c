@@ -1532,13 +1532,125 @@ gelos_status gelos_c3d_read_src(gelos_src *s, gelos_c3d **out, gelos_diag *d)
     return gelos_c3d_read_src_opts(s, NULL, out, d);
 }
 
+/* The header block and the parameter section's 4-byte header: the C3D key,
+ * the first parameter block, the processor type. Sets r->proc and the
+ * header fields of r->c; *pb_off is the section's byte offset. */
+static gelos_status read_headers(c3d_reader *r, unsigned char ph[4], uint64_t *pb_off)
+{
+    gelos_c3d *c = r->c;
+    unsigned char hdr[C3D_BLOCK];
+    gelos_status st;
+    if ((st = read_at(r, 0, hdr, C3D_BLOCK, "header block")) != GELOS_OK)
+        return st;
+    if (hdr[1] != C3D_KEY)
+        return rfail(r, GELOS_ERR_FORMAT, 1,
+                     "header: expected the C3D key 0x50 in byte 2, "
+                     "found 0x%02x (not a C3D file)",
+                     hdr[1]);
+    if (hdr[0] == 0)
+        return rfail(r, GELOS_ERR_FORMAT, 0,
+                     "header: expected the first parameter block "
+                     "(>= 1) in byte 1, found 0");
+    *pb_off = ((uint64_t)hdr[0] - 1u) * C3D_BLOCK;
+    if ((st = read_at(r, *pb_off, ph, 4, "parameter block header")) != GELOS_OK)
+        return st;
+    if (ph[3] != GELOS_C3D_INTEL && ph[3] != GELOS_C3D_DEC && ph[3] != GELOS_C3D_MIPS)
+        return rfail(r, GELOS_ERR_FORMAT, *pb_off,
+                     "parameter block header: expected processor "
+                     "type 84, 85 or 86, found %u",
+                     ph[3]);
+    r->proc = ph[3];
+    c->processor = (gelos_c3d_processor)ph[3];
+    c->param_blocks = ph[2];
+    parse_header(r, hdr);
+    return GELOS_OK;
+}
+
+/* The bytes of the parameter section to read: its declared blocks, cut at
+ * the end of the file, or (0 declared) up to the data. Sets
+ * r->declared_len. */
+static uint64_t param_section_len(c3d_reader *r, const unsigned char ph[4], uint64_t pb_off)
+{
+    const gelos_c3d *c = r->c;
+    uint64_t sec_len = (uint64_t)ph[2] * C3D_BLOCK;
+    uint64_t ds = c->header.data_start ? ((uint64_t)c->header.data_start - 1) * C3D_BLOCK : 0;
+    if (sec_len == 0) {
+        sec_len = ds > pb_off ? ds - pb_off : C3D_BLOCK;
+        rwarn(r, pb_off + 2, "parameter block header: 0 parameter blocks; read up to %llu",
+              (unsigned long long)(pb_off + sec_len));
+    }
+    if (sec_len > r->size - pb_off) {
+        rwarn(r, r->size, "parameter section: %llu bytes declared, the file ends after %llu",
+              (unsigned long long)sec_len, (unsigned long long)(r->size - pb_off));
+        sec_len = r->size - pb_off;
+    }
+    r->declared_len = (size_t)sec_len;
+    /* Writers that miscount the blocks (a '3-block' section whose
+     * parameters run on to block 7) are read as btk reads them: the
+     * records may continue up to the data section, and the blocks
+     * actually used count. */
+    if (ds > pb_off + sec_len) {
+        uint64_t ext = (ds < r->size ? ds : r->size) - pb_off;
+        if (ext > sec_len && ext <= (uint64_t)SIZE_MAX)
+            sec_len = ext;
+    }
+    return sec_len;
+}
+
+/* The parameter section as read, warned about: no parameters, records
+ * past the declared blocks. */
+static void check_params(c3d_reader *r, const unsigned char ph[4], uint64_t pb_off)
+{
+    if (r->c->n_groups == 0)
+        rwarn(r, pb_off + 4, "no parameters; counts, scale and rate from the header");
+    if (r->used_end > r->declared_len)
+        rwarn(r, pb_off + 2,
+              "parameter section header: %u blocks declared, the parameters "
+              "run on to block %llu (byte %llu); read as %llu blocks",
+              ph[2], (unsigned long long)((pb_off + r->used_end - 1) / C3D_BLOCK + 1),
+              (unsigned long long)(pb_off + r->used_end),
+              (unsigned long long)((r->used_end + C3D_BLOCK - 1) / C3D_BLOCK));
+}
+
+/* The parameter section's extent recorded; a DATA_START inside it or on
+ * the header warned about. */
+static void check_data_start(c3d_reader *r, uint64_t pb_off, uint64_t data_off)
+{
+    gelos_c3d *c = r->c;
+    size_t used = r->used_end > r->declared_len ? r->used_end : r->declared_len;
+    c->param_offset = pb_off;
+    c->param_end = pb_off + used;
+    if (data_off < pb_off + used && data_off + C3D_BLOCK > pb_off)
+        rwarn(r, data_off, "DATA_START block %llu lies inside the parameter section",
+              (unsigned long long)(data_off / C3D_BLOCK + 1));
+    else if (data_off < C3D_BLOCK)
+        rwarn(r, data_off, "DATA_START block 1 is the header");
+}
+
+/* POINT:UNITS, the point labels and descriptions, the events. */
+static gelos_status read_names(c3d_reader *r)
+{
+    gelos_c3d *c = r->c;
+    const gelos_c3d_param *u = cfind(c, "POINT", "UNITS");
+    char buf[64];
+    gelos_status st;
+    if (u && gelos_c3d_param_str(u, 0, buf, sizeof buf) == 0 &&
+        !(c->point_units = gelos_strdup(buf)))
+        return rnomem(r, u->offset);
+    if ((st = collect_strings(r, "POINT", "LABELS", c->n_points, &c->point_labels)) != GELOS_OK ||
+        (st = collect_strings(r, "POINT", "DESCRIPTIONS", c->n_points, &c->point_descriptions)) !=
+            GELOS_OK)
+        return st;
+    return read_events(r);
+}
+
 gelos_status gelos_c3d_read_src_opts(gelos_src *s, const gelos_c3d_read_opts *o, gelos_c3d **out,
                                      gelos_diag *d)
 {
     c3d_reader r;
-    unsigned char hdr[C3D_BLOCK], ph[4];
+    unsigned char ph[4];
     unsigned char *sec = NULL;
-    uint64_t pb_off, sec_len, data_off = 0;
+    uint64_t pb_off = 0, sec_len, data_off = 0;
     size_t total = 0;
     gelos_status st;
     gelos_c3d *c;
@@ -1562,62 +1674,9 @@ gelos_status gelos_c3d_read_src_opts(gelos_src *s, const gelos_c3d_read_opts *o,
         gelos_free(c);
         return rnomem(&r, 0);
     }
-
-    if ((st = read_at(&r, 0, hdr, C3D_BLOCK, "header block")) != GELOS_OK)
+    if ((st = read_headers(&r, ph, &pb_off)) != GELOS_OK)
         goto fail;
-    if (hdr[1] != C3D_KEY) {
-        st = rfail(&r, GELOS_ERR_FORMAT, 1,
-                   "header: expected the C3D key 0x50 in byte 2, "
-                   "found 0x%02x (not a C3D file)",
-                   hdr[1]);
-        goto fail;
-    }
-    if (hdr[0] == 0) {
-        st = rfail(&r, GELOS_ERR_FORMAT, 0,
-                   "header: expected the first parameter block "
-                   "(>= 1) in byte 1, found 0");
-        goto fail;
-    }
-    pb_off = ((uint64_t)hdr[0] - 1u) * C3D_BLOCK;
-    if ((st = read_at(&r, pb_off, ph, 4, "parameter block header")) != GELOS_OK)
-        goto fail;
-    if (ph[3] != GELOS_C3D_INTEL && ph[3] != GELOS_C3D_DEC && ph[3] != GELOS_C3D_MIPS) {
-        st = rfail(&r, GELOS_ERR_FORMAT, pb_off,
-                   "parameter block header: expected processor "
-                   "type 84, 85 or 86, found %u",
-                   ph[3]);
-        goto fail;
-    }
-    r.proc = ph[3];
-    c->processor = (gelos_c3d_processor)ph[3];
-    c->param_blocks = ph[2];
-    parse_header(&r, hdr);
-
-    sec_len = (uint64_t)ph[2] * C3D_BLOCK;
-    if (sec_len == 0) {
-        uint64_t ds = c->header.data_start ? ((uint64_t)c->header.data_start - 1) * C3D_BLOCK : 0;
-        sec_len = ds > pb_off ? ds - pb_off : C3D_BLOCK;
-        rwarn(&r, pb_off + 2, "parameter block header: 0 parameter blocks; read up to %llu",
-              (unsigned long long)(pb_off + sec_len));
-    }
-    if (sec_len > r.size - pb_off) {
-        rwarn(&r, r.size, "parameter section: %llu bytes declared, the file ends after %llu",
-              (unsigned long long)sec_len, (unsigned long long)(r.size - pb_off));
-        sec_len = r.size - pb_off;
-    }
-    r.declared_len = (size_t)sec_len;
-    {
-        /* Writers that miscount the blocks (a '3-block' section whose
-         * parameters run on to block 7) are read as btk reads them: the
-         * records may continue up to the data section, and the blocks
-         * actually used count. */
-        uint64_t ds = c->header.data_start ? ((uint64_t)c->header.data_start - 1) * C3D_BLOCK : 0;
-        if (ds > pb_off + sec_len) {
-            uint64_t ext = (ds < r.size ? ds : r.size) - pb_off;
-            if (ext > sec_len && ext <= (uint64_t)SIZE_MAX)
-                sec_len = ext;
-        }
-    }
+    sec_len = param_section_len(&r, ph, pb_off);
     sec = gelos_malloc((size_t)sec_len);
     if (!sec) {
         st = rnomem(&r, pb_off);
@@ -1626,43 +1685,16 @@ gelos_status gelos_c3d_read_src_opts(gelos_src *s, const gelos_c3d_read_opts *o,
     if ((st = read_at(&r, pb_off, sec, (size_t)sec_len, "parameter section")) != GELOS_OK ||
         (st = parse_params(&r, sec, (size_t)sec_len, pb_off)) != GELOS_OK)
         goto fail;
-    if (c->n_groups == 0)
-        rwarn(&r, pb_off + 4, "no parameters; counts, scale and rate from the header");
-    if (r.used_end > r.declared_len)
-        rwarn(&r, pb_off + 2,
-              "parameter section header: %u blocks declared, the parameters "
-              "run on to block %llu (byte %llu); read as %llu blocks",
-              ph[2], (unsigned long long)((pb_off + r.used_end - 1) / C3D_BLOCK + 1),
-              (unsigned long long)(pb_off + r.used_end),
-              (unsigned long long)((r.used_end + C3D_BLOCK - 1) / C3D_BLOCK));
+    check_params(&r, ph, pb_off);
     if ((st = reconcile(&r, &data_off, &total)) != GELOS_OK)
         goto fail;
-    c->param_offset = pb_off;
-    c->param_end = pb_off + (r.used_end > r.declared_len ? r.used_end : r.declared_len);
-    if (data_off < pb_off + (r.used_end > r.declared_len ? r.used_end : r.declared_len) &&
-        data_off + C3D_BLOCK > pb_off)
-        rwarn(&r, data_off, "DATA_START block %llu lies inside the parameter section",
-              (unsigned long long)(data_off / C3D_BLOCK + 1));
-    else if (data_off < C3D_BLOCK)
-        rwarn(&r, data_off, "DATA_START block 1 is the header");
+    check_data_start(&r, pb_off, data_off);
     settle_scale_sign(&r, data_off, total);
     if ((st = read_analog_params(&r)) != GELOS_OK ||
         (st = read_data(&r, data_off, total)) != GELOS_OK)
         goto fail;
     settle_scale_size(&r);
-    {
-        const gelos_c3d_param *u = cfind(c, "POINT", "UNITS");
-        char buf[64];
-        if (u && gelos_c3d_param_str(u, 0, buf, sizeof buf) == 0 &&
-            !(c->point_units = gelos_strdup(buf))) {
-            st = rnomem(&r, u->offset);
-            goto fail;
-        }
-    }
-    if ((st = collect_strings(&r, "POINT", "LABELS", c->n_points, &c->point_labels)) != GELOS_OK ||
-        (st = collect_strings(&r, "POINT", "DESCRIPTIONS", c->n_points, &c->point_descriptions)) !=
-            GELOS_OK ||
-        (st = read_events(&r)) != GELOS_OK)
+    if ((st = read_names(&r)) != GELOS_OK)
         goto fail;
     gelos_free(sec);
     *out = c;
@@ -1991,69 +2023,57 @@ static gelos_status set_marker_names(const gelos_c3d *c, gelos_take *t, gelos_di
     return GELOS_OK;
 }
 
-gelos_status gelos_c3d_to_take(const gelos_c3d *c, gelos_take *t, gelos_diag *d)
+/* Millimetres per unit of the points, warned about when unknown. */
+static double take_unit(const gelos_c3d *c, const char *nm, gelos_diag *d)
 {
-    const char *nm = c && c->name ? c->name : "<c3d>";
-    const gelos_c3d_param *rate_p, *ver;
-    unsigned char *txt = NULL;
-    size_t txt_len = 0, f, i, nflag_ch = 0;
-    long head_ch[8];
-    long *flag_ch = NULL;
-    int with_head = 0;
-    double unit = 1.0;
-    gelos_status st;
-
-    if (!c || !t)
-        return gelos_diag_set(d, GELOS_ERR_INVALID, nm, 0, 0, -1,
-                              "gelos_c3d_to_take: NULL argument");
-    memset(t, 0, sizeof *t);
-    rate_p = cfind(c, "POINT", "RATE");
-    if (!(c->point_rate > 0) || !isfinite(c->point_rate))
-        return gelos_diag_set(d, GELOS_ERR_FORMAT, nm, 0, 0, (long long)param_off(rate_p, 20),
-                              "POINT:RATE: expected a positive frame rate, found %g",
-                              c->point_rate);
-    if (c->point_units) {
-        unit = units_to_mm(c->point_units);
-        if (unit == 0.0) {
-            gelos_diag_warn(d, "%s: POINT:UNITS \"%s\" unknown; coordinates kept as stored", nm,
-                            c->point_units);
-            unit = 1.0;
-        }
-    } else {
+    double unit;
+    if (!c->point_units) {
         gelos_diag_warn(d, "%s: no POINT:UNITS; coordinates kept as stored (taken as mm)", nm);
+        return 1.0;
     }
+    unit = units_to_mm(c->point_units);
+    if (unit == 0.0) {
+        gelos_diag_warn(d, "%s: POINT:UNITS \"%s\" unknown; coordinates kept as stored", nm,
+                        c->point_units);
+        unit = 1.0;
+    }
+    return unit;
+}
 
-    ver = cfind(c, "GELOS", "VERSION");
-    if (ver) {
-        if ((st = gelos_text(c, &txt, &txt_len)) != GELOS_OK)
-            goto nomem;
-        if (c->n_analog && c->analog_per_frame) {
-            int all = 1;
-            for (i = 0; i < 8; i++)
-                all &= (head_ch[i] = analog_channel(c, head_labels[i])) >= 0;
-            with_head = all;
-            nflag_ch = (c->n_points + 2) / 3;
-            flag_ch = gelos_mallocarray(nflag_ch + 1, sizeof *flag_ch);
-            if (!flag_ch)
-                goto nomem;
-            for (i = 0; i < nflag_ch; i++) {
-                char lab[48];
-                snprintf(lab, sizeof lab, "GELOS_FLAGS_%zu", i);
-                if ((flag_ch[i] = analog_channel(c, lab)) < 0) {
-                    nflag_ch = 0;
-                    break;
-                }
-            }
+/* The analog channels of the GELOS scheme: the head's 8 (*with_head when
+ * all are there) and the sample flags' (*flag_ch, owned by the caller,
+ * *nflag_ch = 0 unless all are there). GELOS_ERR_NOMEM. */
+static gelos_status gelos_channels(const gelos_c3d *c, long head_ch[8], int *with_head,
+                                   long **flag_ch, size_t *nflag_ch)
+{
+    int all = 1;
+    size_t i;
+    if (!c->n_analog || !c->analog_per_frame)
+        return GELOS_OK;
+    for (i = 0; i < 8; i++)
+        all &= (head_ch[i] = analog_channel(c, head_labels[i])) >= 0;
+    *with_head = all;
+    *nflag_ch = (c->n_points + 2) / 3;
+    *flag_ch = gelos_mallocarray(*nflag_ch + 1, sizeof **flag_ch);
+    if (!*flag_ch)
+        return GELOS_ERR_NOMEM;
+    for (i = 0; i < *nflag_ch; i++) {
+        char lab[48];
+        snprintf(lab, sizeof lab, "GELOS_FLAGS_%zu", i);
+        if (((*flag_ch)[i] = analog_channel(c, lab)) < 0) {
+            *nflag_ch = 0;
+            break;
         }
     }
+    return GELOS_OK;
+}
 
-    st = gelos_take_alloc(t, c->n_frames, c->n_points, with_head);
-    if (st != GELOS_OK)
-        goto fail;
-    t->rate = c->point_rate;
-    t->start_time = ((double)c->first_frame - 1.0) / c->point_rate;
-    if ((st = set_marker_names(c, t, d)) != GELOS_OK)
-        goto fail;
+/* The points (in mm, with their flags when the file has them) and the head
+ * pose into the take allocated for them. */
+static void take_samples(const gelos_c3d *c, gelos_take *t, double unit, const long *flag_ch,
+                         size_t nflag_ch, const long head_ch[8], int with_head)
+{
+    size_t f, i;
     for (f = 0; f < c->n_frames; f++) {
         for (i = 0; i < c->n_points; i++) {
             const float *p = c->points + (f * c->n_points + i) * 4;
@@ -2084,6 +2104,71 @@ gelos_status gelos_c3d_to_take(const gelos_c3d *c, gelos_take *t, gelos_diag *d)
             gelos_take_set_head(t, f, q, pos);
         }
     }
+}
+
+/* The events of the EVENT group, else of the header, into the take. */
+static gelos_status take_events(const gelos_c3d *c, gelos_take *t)
+{
+    size_t i;
+    gelos_status st;
+    free_take_events(t);
+    if (c->n_events) {
+        for (i = 0; i < c->n_events; i++) {
+            const gelos_c3d_event *e = &c->events[i];
+            st = gelos_take_add_event(t, e->label, e->context, e->time - t->start_time, 0.0);
+            if (st != GELOS_OK)
+                return st;
+        }
+        return GELOS_OK;
+    }
+    for (i = 0; i < c->header.n_events; i++) {
+        char lab[5];
+        size_t n = 4;
+        memcpy(lab, c->header.event_labels[i], 5);
+        while (n > 0 && (lab[n - 1] == ' ' || lab[n - 1] == '\0'))
+            lab[--n] = '\0';
+        st =
+            gelos_take_add_event(t, lab, "", (double)c->header.event_times[i] - t->start_time, 0.0);
+        if (st != GELOS_OK)
+            return st;
+    }
+    return GELOS_OK;
+}
+
+gelos_status gelos_c3d_to_take(const gelos_c3d *c, gelos_take *t, gelos_diag *d)
+{
+    const char *nm = c && c->name ? c->name : "<c3d>";
+    const gelos_c3d_param *rate_p, *ver;
+    unsigned char *txt = NULL;
+    size_t txt_len = 0, nflag_ch = 0;
+    long head_ch[8] = {0};
+    long *flag_ch = NULL;
+    int with_head = 0;
+    double unit;
+    gelos_status st;
+
+    if (!c || !t)
+        return gelos_diag_set(d, GELOS_ERR_INVALID, nm, 0, 0, -1,
+                              "gelos_c3d_to_take: NULL argument");
+    memset(t, 0, sizeof *t);
+    rate_p = cfind(c, "POINT", "RATE");
+    if (!(c->point_rate > 0) || !isfinite(c->point_rate))
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, nm, 0, 0, (long long)param_off(rate_p, 20),
+                              "POINT:RATE: expected a positive frame rate, found %g",
+                              c->point_rate);
+    unit = take_unit(c, nm, d);
+    ver = cfind(c, "GELOS", "VERSION");
+    if (ver && ((st = gelos_text(c, &txt, &txt_len)) != GELOS_OK ||
+                (st = gelos_channels(c, head_ch, &with_head, &flag_ch, &nflag_ch)) != GELOS_OK))
+        goto nomem;
+    st = gelos_take_alloc(t, c->n_frames, c->n_points, with_head);
+    if (st != GELOS_OK)
+        goto fail;
+    t->rate = c->point_rate;
+    t->start_time = ((double)c->first_frame - 1.0) / c->point_rate;
+    if ((st = set_marker_names(c, t, d)) != GELOS_OK)
+        goto fail;
+    take_samples(c, t, unit, flag_ch, nflag_ch, head_ch, with_head);
     if (c->name && c->name[0] != '<') {
         /* A plain file's take is named after the file: "dir/s1_u003.c3d" ->
          * "s1_u003"; the GELOS group, when present, overrides it. */
@@ -2094,33 +2179,10 @@ gelos_status gelos_c3d_to_take(const gelos_c3d *c, gelos_take *t, gelos_diag *d)
         if (!t->name)
             goto nomem;
     }
-    if (txt) {
-        if ((st = restore_text(c, t, txt, txt_len, ver->offset, d)) != GELOS_OK)
-            goto fail;
-    }
-    if (!txt || !text_has_events(txt, txt_len)) {
-        free_take_events(t);
-        if (c->n_events) {
-            for (i = 0; i < c->n_events; i++) {
-                const gelos_c3d_event *e = &c->events[i];
-                st = gelos_take_add_event(t, e->label, e->context, e->time - t->start_time, 0.0);
-                if (st != GELOS_OK)
-                    goto fail;
-            }
-        } else {
-            for (i = 0; i < c->header.n_events; i++) {
-                char lab[5];
-                size_t n = 4;
-                memcpy(lab, c->header.event_labels[i], 5);
-                while (n > 0 && (lab[n - 1] == ' ' || lab[n - 1] == '\0'))
-                    lab[--n] = '\0';
-                st = gelos_take_add_event(t, lab, "",
-                                          (double)c->header.event_times[i] - t->start_time, 0.0);
-                if (st != GELOS_OK)
-                    goto fail;
-            }
-        }
-    }
+    if (txt && (st = restore_text(c, t, txt, txt_len, ver->offset, d)) != GELOS_OK)
+        goto fail;
+    if ((!txt || !text_has_events(txt, txt_len)) && (st = take_events(c, t)) != GELOS_OK)
+        goto fail;
     gelos_free(txt);
     gelos_free(flag_ch);
     return GELOS_OK;
@@ -2530,14 +2592,77 @@ done:
 }
 
 /* The whole parameter section, padded to whole blocks; *data_start set. */
+/* The POINT group; *ds_at is where DATA_START's value goes. */
+static gelos_status ps_point(psec *ps, const gelos_take *t, const char **descs, size_t *ds_at)
+{
+    gelos_status st;
+    ps_group(ps, "POINT", G_POINT, "3-D point parameters");
+    ps_int16(ps, G_POINT, "USED", (unsigned)t->n_markers, "Number of points");
+    ps_float(ps, G_POINT, "SCALE", -1.0f, "Negative: float data");
+    ps_float(ps, G_POINT, "RATE", (float)t->rate, "Frame rate, Hz");
+    *ds_at = ps->w.len + 16; /* 2 + "DATA_START" + next + type + ndims */
+    ps_int16(ps, G_POINT, "DATA_START", 0, "First block of the data");
+    ps_int16(ps, G_POINT, "FRAMES", (unsigned)(t->n_frames > 65535 ? 65535 : t->n_frames),
+             "Number of frames");
+    if (t->n_frames > 65535)
+        ps_float(ps, G_POINT, "LONG_FRAMES", (float)t->n_frames, "Number of frames");
+    if ((st = ps_strings(ps, G_POINT, "LABELS", (const char *const *)t->marker_names, t->n_markers,
+                         "Marker names")) != GELOS_OK ||
+        (st = ps_strings(ps, G_POINT, "DESCRIPTIONS", descs, t->n_markers,
+                         "Marker descriptions")) != GELOS_OK)
+        return st;
+    ps_str(ps, G_POINT, "UNITS", "mm", "Units of the coordinates");
+    ps_str(ps, G_POINT, "X_SCREEN", "+X", "");
+    ps_str(ps, G_POINT, "Y_SCREEN", "+Y", "");
+    return GELOS_OK;
+}
+
+/* The TRIAL group: the first and last frame numbers as two words each. */
+static void ps_trial(psec *ps, uint32_t first, uint32_t last, double rate)
+{
+    unsigned a[2], b[2];
+    a[0] = first & 0xffffu;
+    a[1] = first >> 16;
+    b[0] = last & 0xffffu;
+    b[1] = last >> 16;
+    ps_group(ps, "TRIAL", G_TRIAL, "Trial");
+    ps_int16v(ps, G_TRIAL, "ACTUAL_START_FIELD", a, 2, "First frame (low, high word)");
+    ps_int16v(ps, G_TRIAL, "ACTUAL_END_FIELD", b, 2, "Last frame (low, high word)");
+    ps_float(ps, G_TRIAL, "CAMERA_RATE", (float)rate, "");
+}
+
+/* The section padded to whole blocks, their count in its header and
+ * DATA_START (at ds_at) set; the diagnostic set on failure. */
+static gelos_status ps_close(psec *ps, size_t ds_at, unsigned *data_start, gelos_diag *d)
+{
+    static const unsigned char zero[C3D_BLOCK];
+    size_t nblocks;
+    /* The last record's 'next' stays 0. */
+    if (ps->w.nomem)
+        return werr(d, GELOS_ERR_NOMEM);
+    if (ps->too_big)
+        return gelos_diag_set(d, GELOS_ERR_RANGE, "", 0, 0, -1,
+                              "writing C3D: a parameter would exceed %u bytes", C3D_MAX_RECORD);
+    nblocks = (ps->w.len + C3D_BLOCK - 1) / C3D_BLOCK;
+    if (nblocks > 255)
+        return gelos_diag_set(d, GELOS_ERR_RANGE, "", 0, 0, -1,
+                              "writing C3D: the parameter section would need %zu blocks, at "
+                              "most 255 fit (too much metadata or too many markers)",
+                              nblocks);
+    ps->w.b[2] = (unsigned char)nblocks;
+    *data_start = (unsigned)(2 + nblocks);
+    put_u16le(ps->w.b + ds_at, *data_start);
+    wb_put(&ps->w, zero, nblocks * C3D_BLOCK - ps->w.len);
+    return ps->w.nomem ? werr(d, GELOS_ERR_NOMEM) : GELOS_OK;
+}
+
 static gelos_status build_params(psec *ps, const gelos_take *t, size_t n_flag_ch, size_t n_analog,
                                  uint32_t first, unsigned *data_start, gelos_diag *d)
 {
-    static const unsigned char zero[C3D_BLOCK];
     unsigned char hdr4[4] = {1, C3D_KEY, 0, GELOS_C3D_INTEL};
     const char **descs = NULL;
     gelos_status st = GELOS_OK;
-    size_t i, n_ev = t->n_events < 255 ? t->n_events : 255, nblocks, ds_at;
+    size_t i, n_ev = t->n_events < 255 ? t->n_events : 255, ds_at = 0;
     uint32_t last = first + (uint32_t)t->n_frames - 1u; /* first - 1 when empty */
 
     if (t->n_events > 255)
@@ -2552,25 +2677,8 @@ static gelos_status build_params(psec *ps, const gelos_take *t, size_t n_flag_ch
         descs[i] = "";
     memset(ps, 0, sizeof *ps);
     wb_put(&ps->w, hdr4, 4);
-
-    ps_group(ps, "POINT", G_POINT, "3-D point parameters");
-    ps_int16(ps, G_POINT, "USED", (unsigned)t->n_markers, "Number of points");
-    ps_float(ps, G_POINT, "SCALE", -1.0f, "Negative: float data");
-    ps_float(ps, G_POINT, "RATE", (float)t->rate, "Frame rate, Hz");
-    ds_at = ps->w.len + 16; /* 2 + "DATA_START" + next + type + ndims */
-    ps_int16(ps, G_POINT, "DATA_START", 0, "First block of the data");
-    ps_int16(ps, G_POINT, "FRAMES", (unsigned)(t->n_frames > 65535 ? 65535 : t->n_frames),
-             "Number of frames");
-    if (t->n_frames > 65535)
-        ps_float(ps, G_POINT, "LONG_FRAMES", (float)t->n_frames, "Number of frames");
-    if ((st = ps_strings(ps, G_POINT, "LABELS", (const char *const *)t->marker_names, t->n_markers,
-                         "Marker names")) != GELOS_OK ||
-        (st = ps_strings(ps, G_POINT, "DESCRIPTIONS", descs, t->n_markers,
-                         "Marker descriptions")) != GELOS_OK)
+    if ((st = ps_point(ps, t, descs, &ds_at)) != GELOS_OK)
         goto fail;
-    ps_str(ps, G_POINT, "UNITS", "mm", "Units of the coordinates");
-    ps_str(ps, G_POINT, "X_SCREEN", "+X", "");
-    ps_str(ps, G_POINT, "Y_SCREEN", "+Y", "");
 
     ps_group(ps, "ANALOG", G_ANALOG, "Analog channels");
     ps_int16(ps, G_ANALOG, "USED", (unsigned)n_analog, "Number of channels");
@@ -2583,18 +2691,7 @@ static gelos_status build_params(psec *ps, const gelos_take *t, size_t n_flag_ch
 
     ps_group(ps, "FORCE_PLATFORM", G_FORCE, "Force platforms");
     ps_int16(ps, G_FORCE, "USED", 0, "Number of force platforms");
-
-    ps_group(ps, "TRIAL", G_TRIAL, "Trial");
-    {
-        unsigned a[2], b[2];
-        a[0] = first & 0xffffu;
-        a[1] = first >> 16;
-        b[0] = last & 0xffffu;
-        b[1] = last >> 16;
-        ps_int16v(ps, G_TRIAL, "ACTUAL_START_FIELD", a, 2, "First frame (low, high word)");
-        ps_int16v(ps, G_TRIAL, "ACTUAL_END_FIELD", b, 2, "Last frame (low, high word)");
-        ps_float(ps, G_TRIAL, "CAMERA_RATE", (float)t->rate, "");
-    }
+    ps_trial(ps, first, last, t->rate);
 
     ps_group(ps, "EVENT", G_EVENT, "Events");
     ps_int16(ps, G_EVENT, "USED", (unsigned)n_ev, "Number of events");
@@ -2610,32 +2707,7 @@ static gelos_status build_params(psec *ps, const gelos_take *t, size_t n_flag_ch
     ps_int16(ps, G_GELOS, "VERSION", GELOS_GROUP_VERSION, "");
     if ((st = ps_gelos_text(ps, t)) != GELOS_OK)
         goto fail;
-    /* The last record's 'next' stays 0. */
-    if (ps->w.nomem) {
-        st = GELOS_ERR_NOMEM;
-        goto fail;
-    }
-    if (ps->too_big) {
-        st = gelos_diag_set(d, GELOS_ERR_RANGE, "", 0, 0, -1,
-                            "writing C3D: a parameter would exceed %u bytes", C3D_MAX_RECORD);
-        goto done;
-    }
-    nblocks = (ps->w.len + C3D_BLOCK - 1) / C3D_BLOCK;
-    if (nblocks > 255) {
-        st = gelos_diag_set(d, GELOS_ERR_RANGE, "", 0, 0, -1,
-                            "writing C3D: the parameter section would need %zu blocks, at most "
-                            "255 fit (too much metadata or too many markers)",
-                            nblocks);
-        goto done;
-    }
-    ps->w.b[2] = (unsigned char)nblocks;
-    *data_start = (unsigned)(2 + nblocks);
-    put_u16le(ps->w.b + ds_at, *data_start);
-    wb_put(&ps->w, zero, nblocks * C3D_BLOCK - ps->w.len);
-    if (ps->w.nomem) {
-        st = GELOS_ERR_NOMEM;
-        goto fail;
-    }
+    st = ps_close(ps, ds_at, data_start, d);
     goto done;
 fail:
     werr(d, st);
@@ -2691,12 +2763,76 @@ static gelos_status wr(FILE *f, const void *p, size_t n, gelos_diag *d)
     return GELOS_OK;
 }
 
+/* The header block (Intel, float data, one analog sample per frame). */
+static void header_block(unsigned char hdr[C3D_BLOCK], const gelos_take *t, size_t n_analog,
+                         uint32_t first, unsigned data_start)
+{
+    uint64_t last = (uint64_t)first + t->n_frames - 1u; /* first - 1 when empty */
+    memset(hdr, 0, C3D_BLOCK);
+    hdr[0] = 2;
+    hdr[1] = C3D_KEY;
+    put_u16le(hdr + 2, (unsigned)t->n_markers);
+    put_u16le(hdr + 4, (unsigned)n_analog);
+    put_u16le(hdr + 6, first > 65535 ? 65535u : first);
+    put_u16le(hdr + 8, last > 65535 ? 65535u : (unsigned)last);
+    put_u16le(hdr + 10, 0);
+    put_f32le(hdr + 12, -1.0f);
+    put_u16le(hdr + 16, data_start);
+    put_u16le(hdr + 18, n_analog ? 1u : 0u);
+    put_f32le(hdr + 20, (float)t->rate);
+    put_u16le(hdr + 298, C3D_MAGIC_WORD);
+}
+
+/* Frame fr of the take as stored: the points, the flag channels, the head
+ * channels, into q (its frame's bytes). */
+static void encode_frame(const gelos_take *t, size_t fr, size_t n_flag_ch, unsigned char *q)
+{
+    const double *p = t->xyz + fr * t->n_markers * 3;
+    const uint8_t *mk = t->mask + fr * t->n_markers;
+    size_t i;
+    for (i = 0; i < t->n_markers; i++, p += 3, q += 16) {
+        /* (v - v) is 0 for a finite v and NaN otherwise: one test, no
+         * branch per coordinate */
+        int ok = mk[i] && (p[0] - p[0]) + (p[1] - p[1]) + (p[2] - p[2]) == 0.0;
+        float v[4] = {(float)p[0], (float)p[1], (float)p[2], 0.0f};
+        if (!ok) {
+            v[0] = v[1] = v[2] = 0.0f;
+            v[3] = -1.0f;
+        }
+        put_f32le(q, v[0]);
+        put_f32le(q + 4, v[1]);
+        put_f32le(q + 8, v[2]);
+        put_f32le(q + 12, v[3]);
+    }
+    for (i = 0; i < n_flag_ch; i++) {
+        size_t s = fr * t->n_markers + 3 * i, k;
+        uint32_t bits = 0;
+        for (k = 0; k < 3 && 3 * i + k < t->n_markers; k++)
+            bits |= (uint32_t)t->flags[s + k] << (8 * k);
+        put_f32le(q, (float)bits);
+        q += 4;
+    }
+    if (t->has_head) {
+        int ok = t->head_mask[fr] != 0;
+        float v[8];
+        v[0] = ok ? 1.0f : 0.0f;
+        for (i = 0; i < 3; i++)
+            v[1 + i] = ok ? (float)t->head_pos[fr * 3 + i] : 0.0f;
+        for (i = 0; i < 4; i++)
+            v[4 + i] = ok ? (float)t->head_quat[fr * 4 + i] : (i == 0 ? 1.0f : 0.0f);
+        for (i = 0; i < 8; i++) {
+            put_f32le(q, v[i]);
+            q += 4;
+        }
+    }
+}
+
 gelos_status gelos_c3d_write_take_file(FILE *f, const gelos_take *t, gelos_diag *d)
 {
     psec ps;
     unsigned char hdr[C3D_BLOCK];
     unsigned char *frame = NULL;
-    size_t n_flag_ch, n_analog, fr, i, frame_bytes, per_write;
+    size_t n_flag_ch, n_analog, fr, frame_bytes, per_write;
     unsigned data_start = 3;
     uint32_t first = 1;
     double fs;
@@ -2720,22 +2856,7 @@ gelos_status gelos_c3d_write_take_file(FILE *f, const gelos_take *t, gelos_diag 
     if ((st = build_params(&ps, t, n_flag_ch, n_analog, first, &data_start, d)) != GELOS_OK)
         goto done;
 
-    memset(hdr, 0, sizeof hdr);
-    hdr[0] = 2;
-    hdr[1] = C3D_KEY;
-    put_u16le(hdr + 2, (unsigned)t->n_markers);
-    put_u16le(hdr + 4, (unsigned)n_analog);
-    put_u16le(hdr + 6, first > 65535 ? 65535u : first);
-    {
-        uint64_t last = (uint64_t)first + t->n_frames - 1u; /* first - 1 when empty */
-        put_u16le(hdr + 8, last > 65535 ? 65535u : (unsigned)last);
-    }
-    put_u16le(hdr + 10, 0);
-    put_f32le(hdr + 12, -1.0f);
-    put_u16le(hdr + 16, data_start);
-    put_u16le(hdr + 18, n_analog ? 1u : 0u);
-    put_f32le(hdr + 20, (float)t->rate);
-    put_u16le(hdr + 298, C3D_MAGIC_WORD);
+    header_block(hdr, t, n_analog, first, data_start);
     if ((st = wr(f, hdr, sizeof hdr, d)) != GELOS_OK ||
         (st = wr(f, ps.w.b, ps.w.len, d)) != GELOS_OK)
         goto done;
@@ -2751,44 +2872,7 @@ gelos_status gelos_c3d_write_take_file(FILE *f, const gelos_take *t, gelos_diag 
         goto done;
     }
     for (fr = 0; fr < t->n_frames; fr++) {
-        unsigned char *q = frame + (fr % per_write) * frame_bytes;
-        const double *p = t->xyz + fr * t->n_markers * 3;
-        const uint8_t *mk = t->mask + fr * t->n_markers;
-        for (i = 0; i < t->n_markers; i++, p += 3, q += 16) {
-            /* (v - v) is 0 for a finite v and NaN otherwise: one test, no
-             * branch per coordinate */
-            int ok = mk[i] && (p[0] - p[0]) + (p[1] - p[1]) + (p[2] - p[2]) == 0.0;
-            float v[4] = {(float)p[0], (float)p[1], (float)p[2], 0.0f};
-            if (!ok) {
-                v[0] = v[1] = v[2] = 0.0f;
-                v[3] = -1.0f;
-            }
-            put_f32le(q, v[0]);
-            put_f32le(q + 4, v[1]);
-            put_f32le(q + 8, v[2]);
-            put_f32le(q + 12, v[3]);
-        }
-        for (i = 0; i < n_flag_ch; i++) {
-            size_t s = fr * t->n_markers + 3 * i, k;
-            uint32_t bits = 0;
-            for (k = 0; k < 3 && 3 * i + k < t->n_markers; k++)
-                bits |= (uint32_t)t->flags[s + k] << (8 * k);
-            put_f32le(q, (float)bits);
-            q += 4;
-        }
-        if (t->has_head) {
-            int ok = t->head_mask[fr] != 0;
-            float v[8];
-            v[0] = ok ? 1.0f : 0.0f;
-            for (i = 0; i < 3; i++)
-                v[1 + i] = ok ? (float)t->head_pos[fr * 3 + i] : 0.0f;
-            for (i = 0; i < 4; i++)
-                v[4 + i] = ok ? (float)t->head_quat[fr * 4 + i] : (i == 0 ? 1.0f : 0.0f);
-            for (i = 0; i < 8; i++) {
-                put_f32le(q, v[i]);
-                q += 4;
-            }
-        }
+        encode_frame(t, fr, n_flag_ch, frame + (fr % per_write) * frame_bytes);
         if ((fr % per_write == per_write - 1 || fr + 1 == t->n_frames) &&
             (st = wr(f, frame, (fr % per_write + 1) * frame_bytes, d)) != GELOS_OK)
             goto done;

@@ -138,6 +138,117 @@ static void put_float(unsigned char *p, float f, int proc)
     }
 }
 
+/* What filling one sample needs of the file and the take. */
+typedef struct patch_ctx {
+    const gelos_c3d *c;
+    const gelos_take *t;
+    const char *name;
+    unsigned char *buf; /* the copy being filled */
+    uint64_t data_off, frame_bytes, word;
+    const size_t *flag_ch;
+    int with_flags;
+    double unit;
+    gelos_diag *d;
+} patch_ctx;
+
+/* The reader's DATA_START: header word 9, else POINT:DATA_START. */
+static uint64_t patch_data_off(const gelos_c3d *c)
+{
+    uint32_t v = c->header.data_start;
+    if (v == 0) {
+        const gelos_c3d_param *p = gelos_c3d_find_param(c, "POINT", "DATA_START");
+        double x = gelos_c3d_param_num(p, 0);
+        if (p && x == x)
+            v = (uint16_t)(int16_t)x;
+    }
+    return ((uint64_t)v - 1u) * C3D_BLOCK;
+}
+
+/* The take's coordinates as the file's scaled 16-bit words into rec. */
+static gelos_status put_int_coords(const patch_ctx *px, unsigned char *rec, const double *v,
+                                   size_t i, size_t f)
+{
+    const gelos_c3d *c = px->c;
+    for (size_t j = 0; j < 3; j++) {
+        double raw = floor(v[j] / px->unit / c->point_scale + 0.5);
+        if (!(raw >= -32768.0 && raw <= 32767.0))
+            return gelos_diag_set(
+                px->d, GELOS_ERR_RANGE, px->name, 0, 0, (long long)(rec - px->buf),
+                "the value filled for point %zu at frame %zu "
+                "(%g %s) does not fit the file's 16-bit words "
+                "with scale %g",
+                i, f, v[j] / px->unit, c->point_units ? c->point_units : "", c->point_scale);
+        put16(rec + 2 * j, (uint16_t)(int16_t)raw, c->processor);
+    }
+    put16(rec + 6, 0, c->processor);
+    return GELOS_OK;
+}
+
+/* The take's flags of point i at frame f into the packed flags of points
+ * 3k..3k+2, an Intel float. */
+static gelos_status patch_flag(const patch_ctx *px, size_t f, size_t i)
+{
+    const gelos_c3d *c = px->c;
+    unsigned char *q = px->buf + px->data_off + f * px->frame_bytes +
+                       ((uint64_t)c->n_points * 4u + px->flag_ch[i / 3]) * px->word;
+    uint32_t u = (uint32_t)q[0] | (uint32_t)q[1] << 8 | (uint32_t)q[2] << 16 | (uint32_t)q[3] << 24,
+             bits;
+    float fv;
+    unsigned sh = 8u * (unsigned)(i % 3);
+    gelos_status st;
+    if ((st = check_overlap(c, px->name, (uint64_t)(q - px->buf), 4u, i, f, px->d)) != GELOS_OK)
+        return st;
+    memcpy(&fv, &u, sizeof fv);
+    bits = fv >= 0 && fv < 16777216.0f ? (uint32_t)fv : 0;
+    bits = (bits & ~(0xffu << sh)) | ((uint32_t)px->t->flags[f * px->t->n_markers + i] << sh);
+    put_float(q, (float)bits, GELOS_C3D_INTEL);
+    return GELOS_OK;
+}
+
+/* Point i at frame f: a sample the file has must be the take's; a missing
+ * one the take has is written (with its flags). */
+static gelos_status patch_sample(const patch_ctx *px, size_t f, size_t i,
+                                 gelos_c3d_patch_stats *stats)
+{
+    const gelos_c3d *c = px->c;
+    const gelos_take *t = px->t;
+    const float *pt = c->points + (f * c->n_points + i) * 4;
+    const double *v = gelos_take_xyz(t, f, i);
+    unsigned char *rec = px->buf + px->data_off + f * px->frame_bytes + i * 4u * px->word;
+    int missing = pt[3] < 0 || !isfinite(pt[0]) || !isfinite(pt[1]) || !isfinite(pt[2]);
+    int has = t->mask[f * t->n_markers + i] != 0;
+    size_t j;
+    gelos_status st;
+    if (!missing) {
+        for (j = 0; j < 3 && has; j++)
+            if (v[j] != (double)pt[j] * px->unit)
+                break;
+        if (!has || j < 3)
+            return gelos_diag_set(px->d, GELOS_ERR_INVALID, px->name, 0, 0, -1,
+                                  "the take's marker %zu at frame %zu differs from the "
+                                  "file's sample",
+                                  i, f);
+        return GELOS_OK;
+    }
+    stats->n_missing++;
+    if (!has)
+        return GELOS_OK;
+    if ((st = check_overlap(c, px->name, (uint64_t)(rec - px->buf), 4u * px->word, i, f, px->d)) !=
+        GELOS_OK)
+        return st;
+    if (c->float_data) {
+        for (j = 0; j < 3; j++)
+            put_float(rec + 4 * j, (float)(v[j] / px->unit), c->processor);
+        put_float(rec + 12, 0.0f, c->processor);
+    } else if ((st = put_int_coords(px, rec, v, i, f)) != GELOS_OK) {
+        return st;
+    }
+    if (px->with_flags && (st = patch_flag(px, f, i)) != GELOS_OK)
+        return st;
+    stats->n_written++;
+    return GELOS_OK;
+}
+
 gelos_status gelos_c3d_patch_mem(const void *data, size_t n, const char *name,
                                  const gelos_c3d_read_opts *o, const gelos_take *t,
                                  unsigned char **out, size_t *out_n, gelos_c3d_patch_stats *stats,
@@ -147,10 +258,8 @@ gelos_status gelos_c3d_patch_mem(const void *data, size_t n, const char *name,
     gelos_c3d_patch_stats local;
     gelos_diag rd;
     unsigned char *buf = NULL;
-    uint64_t data_off, frame_bytes, word;
-    size_t f, i, j, *flag_ch = NULL;
-    int with_flags = 0;
-    double unit;
+    size_t f, i, *flag_ch = NULL;
+    patch_ctx px;
     gelos_status st;
 
     if (!stats)
@@ -175,25 +284,21 @@ gelos_status gelos_c3d_patch_mem(const void *data, size_t n, const char *name,
                             t->n_markers, t->n_frames, c->n_points, c->n_frames);
         goto done;
     }
-    {
-        /* the reader's DATA_START: header word 9, else POINT:DATA_START */
-        uint32_t v = c->header.data_start;
-        if (v == 0) {
-            const gelos_c3d_param *p = gelos_c3d_find_param(c, "POINT", "DATA_START");
-            double x = gelos_c3d_param_num(p, 0);
-            if (p && x == x)
-                v = (uint16_t)(int16_t)x;
-        }
-        data_off = ((uint64_t)v - 1u) * C3D_BLOCK;
-    }
-    word = c->float_data ? 4u : 2u;
-    frame_bytes = ((uint64_t)c->n_points * 4u + c->header.n_analog) * word;
-    if (c->n_frames && (data_off > n || (uint64_t)c->n_frames * frame_bytes > n - data_off)) {
-        st = gelos_diag_set(d, GELOS_ERR_INVALID, name, 0, 0, (long long)data_off,
+    memset(&px, 0, sizeof px);
+    px.c = c;
+    px.t = t;
+    px.name = name;
+    px.d = d;
+    px.data_off = patch_data_off(c);
+    px.word = c->float_data ? 4u : 2u;
+    px.frame_bytes = ((uint64_t)c->n_points * 4u + c->header.n_analog) * px.word;
+    if (c->n_frames &&
+        (px.data_off > n || (uint64_t)c->n_frames * px.frame_bytes > n - px.data_off)) {
+        st = gelos_diag_set(d, GELOS_ERR_INVALID, name, 0, 0, (long long)px.data_off,
                             "the data section does not hold the %zu frames read", c->n_frames);
         goto done;
     }
-    unit = unit_mm(c->point_units);
+    px.unit = unit_mm(c->point_units);
     buf = gelos_malloc(n ? n : 1);
     flag_ch = gelos_calloc(c->n_points / 3 + 2, sizeof *flag_ch);
     if (!buf || !flag_ch) {
@@ -202,70 +307,13 @@ gelos_status gelos_c3d_patch_mem(const void *data, size_t n, const char *name,
     }
     if (n)
         memcpy(buf, data, n);
-    with_flags = gelos_flag_channels(c, flag_ch);
+    px.buf = buf;
+    px.flag_ch = flag_ch;
+    px.with_flags = gelos_flag_channels(c, flag_ch);
     for (f = 0; f < c->n_frames; f++)
-        for (i = 0; i < c->n_points; i++) {
-            const float *pt = c->points + (f * c->n_points + i) * 4;
-            const double *v = gelos_take_xyz(t, f, i);
-            unsigned char *rec = buf + data_off + f * frame_bytes + i * 4u * word;
-            int missing = pt[3] < 0 || !isfinite(pt[0]) || !isfinite(pt[1]) || !isfinite(pt[2]);
-            if (!missing) {
-                for (j = 0; j < 3 && t->mask[f * t->n_markers + i]; j++)
-                    if (v[j] != (double)pt[j] * unit)
-                        break;
-                if (!t->mask[f * t->n_markers + i] || j < 3) {
-                    st = gelos_diag_set(d, GELOS_ERR_INVALID, name, 0, 0, -1,
-                                        "the take's marker %zu at frame %zu differs from the "
-                                        "file's sample",
-                                        i, f);
-                    goto done;
-                }
-                continue;
-            }
-            stats->n_missing++;
-            if (!t->mask[f * t->n_markers + i])
-                continue;
-            if ((st = check_overlap(c, name, (uint64_t)(rec - buf), 4u * word, i, f, d)) !=
-                GELOS_OK)
+        for (i = 0; i < c->n_points; i++)
+            if ((st = patch_sample(&px, f, i, stats)) != GELOS_OK)
                 goto done;
-            if (c->float_data) {
-                for (j = 0; j < 3; j++)
-                    put_float(rec + 4 * j, (float)(v[j] / unit), c->processor);
-                put_float(rec + 12, 0.0f, c->processor);
-            } else {
-                for (j = 0; j < 3; j++) {
-                    double raw = floor(v[j] / unit / c->point_scale + 0.5);
-                    if (!(raw >= -32768.0 && raw <= 32767.0)) {
-                        st = gelos_diag_set(d, GELOS_ERR_RANGE, name, 0, 0, (long long)(rec - buf),
-                                            "the value filled for point %zu at frame %zu "
-                                            "(%g %s) does not fit the file's 16-bit words "
-                                            "with scale %g",
-                                            i, f, v[j] / unit, c->point_units ? c->point_units : "",
-                                            c->point_scale);
-                        goto done;
-                    }
-                    put16(rec + 2 * j, (uint16_t)(int16_t)raw, c->processor);
-                }
-                put16(rec + 6, 0, c->processor);
-            }
-            if (with_flags) {
-                /* the packed flags of points 3k..3k+2, an Intel float */
-                unsigned char *q = buf + data_off + f * frame_bytes +
-                                   ((uint64_t)c->n_points * 4u + flag_ch[i / 3]) * word;
-                uint32_t u = (uint32_t)q[0] | (uint32_t)q[1] << 8 | (uint32_t)q[2] << 16 |
-                             (uint32_t)q[3] << 24,
-                         bits;
-                float fv;
-                unsigned sh = 8u * (unsigned)(i % 3);
-                if ((st = check_overlap(c, name, (uint64_t)(q - buf), 4u, i, f, d)) != GELOS_OK)
-                    goto done;
-                memcpy(&fv, &u, sizeof fv);
-                bits = fv >= 0 && fv < 16777216.0f ? (uint32_t)fv : 0;
-                bits = (bits & ~(0xffu << sh)) | ((uint32_t)t->flags[f * t->n_markers + i] << sh);
-                put_float(q, (float)bits, GELOS_C3D_INTEL);
-            }
-            stats->n_written++;
-        }
     *out = buf;
     *out_n = n;
     buf = NULL;

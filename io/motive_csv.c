@@ -517,14 +517,11 @@ static char *cell_dup(gelos_span s, int q)
 
 /* Build assets and columns from the stored Type/Name/ID/Parent/quantity/
  * axis rows. */
-static gelos_status build_columns(rd *r)
+/* Data columns the description rows describe: up to the last non-blank
+ * cell of any of them. */
+static size_t header_columns(const rd *r)
 {
-    gelos_motive *m = r->m;
-    size_t ncols = 0, asset_cap = 0;
-    int warned_type = 0, warned_qty = 0;
-    gelos_status st = GELOS_OK;
-    char *ty = NULL, *na = NULL, *id = NULL, *pa = NULL;
-
+    size_t ncols = 0;
     for (int k = 0; k < ROW_COUNT; k++) {
         const cellvec *cv = &r->rows[k].cells;
         size_t last = 0;
@@ -536,6 +533,47 @@ static gelos_status build_columns(rd *r)
         if (last > ncols)
             ncols = last;
     }
+    return ncols;
+}
+
+/* The first column of a quantity and the first of a type gelos keeps but
+ * does not interpret, warned about once each ("holds" / "is of type"). */
+static void warn_uninterpreted(rd *r, int *warned, int row, size_t i, const char *what,
+                               gelos_span s)
+{
+    char shown[SHOW_MAX];
+    if (*warned)
+        return;
+    gelos_diag_warn(r->d, "%s:%lu: column %zu %s '%s', which gelos keeps but does not interpret",
+                    r->name, r->rows[row].line_no, i + 3, what,
+                    gelos_span_show(s, shown, sizeof shown));
+    *warned = 1;
+}
+
+/* A new asset of column i (data column, 0-based) from its description
+ * cells. */
+static gelos_status column_asset(rd *r, size_t i, size_t *asset_cap, gelos_motive_kind kind)
+{
+    int qt, qn, qi, qp;
+    gelos_span t = hdr_cell(r, ROW_TYPE, i + 2, &qt), n = hdr_cell(r, ROW_NAME, i + 2, &qn);
+    gelos_span d = hdr_cell(r, ROW_ID, i + 2, &qi), p = hdr_cell(r, ROW_PARENT, i + 2, &qp);
+    char *ty = cell_dup(t, qt), *na = cell_dup(n, qn), *id = cell_dup(d, qi), *pa = cell_dup(p, qp);
+    gelos_status st =
+        ty && na && id && pa ? asset_new(r->m, asset_cap, kind, ty, na, id, pa) : GELOS_ERR_NOMEM;
+    gelos_free(ty);
+    gelos_free(na);
+    gelos_free(id);
+    gelos_free(pa);
+    return st ? nomem(r) : GELOS_OK;
+}
+
+static gelos_status build_columns(rd *r)
+{
+    gelos_motive *m = r->m;
+    size_t ncols = header_columns(r), asset_cap = 0;
+    int warned_type = 0, warned_qty = 0;
+    gelos_status st;
+
     m->columns = gelos_calloc(ncols ? ncols : 1, sizeof *m->columns);
     if (!m->columns)
         return nomem(r);
@@ -559,24 +597,10 @@ static gelos_status build_columns(rd *r)
         gelos_motive_asset *cur = m->n_assets ? &m->assets[m->n_assets - 1] : NULL;
         int fresh = 1;
 
-        if (quant == GELOS_MOTIVE_Q_OTHER && qs.n && !warned_qty) {
-            char shown[SHOW_MAX];
-            gelos_diag_warn(r->d,
-                            "%s:%lu: column %zu holds '%s', which gelos keeps but does "
-                            "not interpret",
-                            r->name, r->rows[ROW_QUANTITY].line_no, i + 3,
-                            gelos_span_show(qs, shown, sizeof shown));
-            warned_qty = 1;
-        }
-        if (kind == GELOS_MOTIVE_OTHER && t.n && !warned_type) {
-            char shown[SHOW_MAX];
-            gelos_diag_warn(r->d,
-                            "%s:%lu: column %zu is of type '%s', which gelos keeps but "
-                            "does not interpret",
-                            r->name, r->rows[ROW_TYPE].line_no, i + 3,
-                            gelos_span_show(t, shown, sizeof shown));
-            warned_type = 1;
-        }
+        if (quant == GELOS_MOTIVE_Q_OTHER && qs.n)
+            warn_uninterpreted(r, &warned_qty, ROW_QUANTITY, i, "holds", qs);
+        if (kind == GELOS_MOTIVE_OTHER && t.n)
+            warn_uninterpreted(r, &warned_type, ROW_TYPE, i, "is of type", t);
         slot = slot_of(quant, axis);
         if (cur && i > 0) {
             int pq, same;
@@ -589,34 +613,17 @@ static gelos_status build_columns(rd *r)
              * read as three assets, none would have a position. */
             if (same && sp && *sp >= 0 && quant == GELOS_MOTIVE_Q_POSITION && n.n) {
                 char shown[SHOW_MAX];
-                st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->rows[ROW_AXIS].line_no,
-                                    (unsigned long)i + 3, -1,
-                                    "column %zu: expected the next axis of '%s' (X, Y, Z), "
-                                    "found %c again",
-                                    i + 3, gelos_span_show(n, shown, sizeof shown), axis);
-                goto done;
+                return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->rows[ROW_AXIS].line_no,
+                                      (unsigned long)i + 3, -1,
+                                      "column %zu: expected the next axis of '%s' (X, Y, Z), "
+                                      "found %c again",
+                                      i + 3, gelos_span_show(n, shown, sizeof shown), axis);
             }
             fresh = !same || (sp && *sp >= 0);
         }
         if (fresh) {
-            ty = cell_dup(t, qt);
-            na = cell_dup(n, qn);
-            id = cell_dup(d, qi);
-            pa = cell_dup(p, qp);
-            if (!ty || !na || !id || !pa) {
-                st = nomem(r);
-                goto done;
-            }
-            st = asset_new(m, &asset_cap, kind, ty, na, id, pa);
-            gelos_free(ty);
-            gelos_free(na);
-            gelos_free(id);
-            gelos_free(pa);
-            ty = na = id = pa = NULL;
-            if (st) {
-                st = nomem(r);
-                goto done;
-            }
+            if ((st = column_asset(r, i, &asset_cap, kind)) != GELOS_OK)
+                return st;
             cur = &m->assets[m->n_assets - 1];
         }
         m->columns[i].asset = m->n_assets - 1;
@@ -628,12 +635,7 @@ static gelos_status build_columns(rd *r)
         m->n_columns = i + 1;
     }
     m->n_columns = ncols;
-done:
-    gelos_free(ty);
-    gelos_free(na);
-    gelos_free(id);
-    gelos_free(pa);
-    return st;
+    return GELOS_OK;
 }
 
 /* ---- format 1.2x --------------------------------------------------------- */
@@ -719,6 +721,103 @@ static int capture_start_iso(gelos_span s, char out[32])
     return 0;
 }
 
+/* Rotation Type: Quaternion or an Euler order. */
+static gelos_status kv_rotation(rd *r, gelos_span val, unsigned long vcol)
+{
+    static const char *names[] = {"Quaternion", "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"};
+    char shown[SHOW_MAX];
+    for (int i = 0; i < 7; i++)
+        if (gelos_span_ieq(val, names[i])) {
+            r->m->rotation = (gelos_motive_rotation)i;
+            return GELOS_OK;
+        }
+    return gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->name, r->line_no, vcol, -1,
+                          "expected a Rotation Type (Quaternion, XYZ, XZY, "
+                          "YXZ, YZX, ZXY, ZYX), found \"%s\"",
+                          gelos_span_show(val, shown, sizeof shown));
+}
+
+/* Length Units: millimetres per unit. */
+static gelos_status kv_units(rd *r, gelos_span val, unsigned long vcol)
+{
+    char shown[SHOW_MAX];
+    if (gelos_span_ieq(val, "Meters") || gelos_span_ieq(val, "Metres"))
+        r->m->unit_mm = 1000.0;
+    else if (gelos_span_ieq(val, "Centimeters") || gelos_span_ieq(val, "Centimetres"))
+        r->m->unit_mm = 10.0;
+    else if (gelos_span_ieq(val, "Millimeters") || gelos_span_ieq(val, "Millimetres"))
+        r->m->unit_mm = 1.0;
+    else
+        return gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->name, r->line_no, vcol, -1,
+                              "expected Length Units Meters, Centimeters or "
+                              "Millimeters, found \"%s\"",
+                              gelos_span_show(val, shown, sizeof shown));
+    return GELOS_OK;
+}
+
+/* The field a numeric key names: a frame rate (*rate) or a frame count
+ * or number (*count); 0 for another key. */
+static int kv_number_field(gelos_motive *m, gelos_span key, double **rate, long **count)
+{
+    static const char *const keys[5] = {"Capture Frame Rate", "Export Frame Rate",
+                                        "Capture Start Frame", "Total Frames in Take",
+                                        "Total Exported Frames"};
+    double *rates[2] = {&m->capture_rate, &m->export_rate};
+    long *counts[3] = {&m->capture_start_frame, &m->total_frames, &m->total_exported};
+    for (int i = 0; i < 5; i++)
+        if (gelos_span_ieq(key, keys[i])) {
+            *rate = i < 2 ? rates[i] : NULL;
+            *count = i < 2 ? NULL : counts[i - 2];
+            return 1;
+        }
+    return 0;
+}
+
+/* One key/value pair of the first line, the keys gelos reads settled
+ * (the value at column vcol). */
+static gelos_status kv_value(rd *r, gelos_span key, gelos_span val, int vq, unsigned long vcol)
+{
+    gelos_motive *m = r->m;
+    double *rate;
+    long *count;
+    if (gelos_span_ieq(key, "Format Version")) {
+        if (gelos_span_to_double(val, &m->format_version))
+            return bad_number(r, "a format version such as 1.23", val, vcol);
+        if (m->format_version < 1.2 - 1e-9 || m->format_version > 1.25 + 1e-9)
+            gelos_diag_warn(r->d,
+                            "%s:1: format version %g is outside 1.2-1.25, which "
+                            "gelos knows; reading it as 1.2x",
+                            r->name, m->format_version);
+    } else if (gelos_span_ieq(key, "Take Name")) {
+        char *tn = cell_dup(val, vq);
+        if (!tn)
+            return nomem(r);
+        gelos_free(m->take_name);
+        m->take_name = tn;
+    } else if (kv_number_field(m, key, &rate, &count)) {
+        return rate ? parse_rate(r, val, vcol, rate) : parse_count(r, val, vcol, count);
+    } else if (gelos_span_ieq(key, "Rotation Type")) {
+        return kv_rotation(r, val, vcol);
+    } else if (gelos_span_ieq(key, "Length Units")) {
+        return kv_units(r, val, vcol);
+    } else if (gelos_span_ieq(key, "Capture Start Time")) {
+        if (capture_start_iso(val, m->capture_start_iso)) {
+            m->capture_start_iso[0] = '\0';
+            gelos_diag_warn(r->d,
+                            "%s:1:%lu: Capture Start Time not understood; kept as "
+                            "text only",
+                            r->name, vcol);
+        }
+    } else if (gelos_span_ieq(key, "Coordinate Space")) {
+        if (gelos_span_ieq(val, "Local"))
+            m->local = 1;
+        else if (!gelos_span_ieq(val, "Global"))
+            gelos_diag_warn(r->d, "%s:1:%lu: unknown Coordinate Space; taken as Global", r->name,
+                            vcol);
+    }
+    return GELOS_OK;
+}
+
 static gelos_status parse_kv_header(rd *r)
 {
     gelos_motive *m = r->m;
@@ -756,78 +855,8 @@ static gelos_status parse_kv_header(rd *r)
         }
         if (header_add(m, key, kq, val, vq))
             return nomem(r);
-        if (gelos_span_ieq(key, "Format Version")) {
-            if (gelos_span_to_double(val, &m->format_version))
-                return bad_number(r, "a format version such as 1.23", val, vcol);
-            if (m->format_version < 1.2 - 1e-9 || m->format_version > 1.25 + 1e-9)
-                gelos_diag_warn(r->d,
-                                "%s:1: format version %g is outside 1.2-1.25, which "
-                                "gelos knows; reading it as 1.2x",
-                                r->name, m->format_version);
-        } else if (gelos_span_ieq(key, "Take Name")) {
-            char *tn = cell_dup(val, vq);
-            if (!tn)
-                return nomem(r);
-            gelos_free(m->take_name);
-            m->take_name = tn;
-        } else if (gelos_span_ieq(key, "Capture Frame Rate")) {
-            if ((st = parse_rate(r, val, vcol, &m->capture_rate)))
-                return st;
-        } else if (gelos_span_ieq(key, "Export Frame Rate")) {
-            if ((st = parse_rate(r, val, vcol, &m->export_rate)))
-                return st;
-        } else if (gelos_span_ieq(key, "Capture Start Frame")) {
-            if ((st = parse_count(r, val, vcol, &m->capture_start_frame)))
-                return st;
-        } else if (gelos_span_ieq(key, "Total Frames in Take")) {
-            if ((st = parse_count(r, val, vcol, &m->total_frames)))
-                return st;
-        } else if (gelos_span_ieq(key, "Total Exported Frames")) {
-            if ((st = parse_count(r, val, vcol, &m->total_exported)))
-                return st;
-        } else if (gelos_span_ieq(key, "Rotation Type")) {
-            static const char *names[] = {"Quaternion", "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"};
-            int found = -1;
-            for (int i = 0; i < 7; i++)
-                if (gelos_span_ieq(val, names[i]))
-                    found = i;
-            if (found < 0) {
-                char shown[SHOW_MAX];
-                return gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->name, r->line_no, vcol, -1,
-                                      "expected a Rotation Type (Quaternion, XYZ, XZY, "
-                                      "YXZ, YZX, ZXY, ZYX), found \"%s\"",
-                                      gelos_span_show(val, shown, sizeof shown));
-            }
-            m->rotation = (gelos_motive_rotation)found;
-        } else if (gelos_span_ieq(key, "Length Units")) {
-            if (gelos_span_ieq(val, "Meters") || gelos_span_ieq(val, "Metres"))
-                m->unit_mm = 1000.0;
-            else if (gelos_span_ieq(val, "Centimeters") || gelos_span_ieq(val, "Centimetres"))
-                m->unit_mm = 10.0;
-            else if (gelos_span_ieq(val, "Millimeters") || gelos_span_ieq(val, "Millimetres"))
-                m->unit_mm = 1.0;
-            else {
-                char shown[SHOW_MAX];
-                return gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->name, r->line_no, vcol, -1,
-                                      "expected Length Units Meters, Centimeters or "
-                                      "Millimeters, found \"%s\"",
-                                      gelos_span_show(val, shown, sizeof shown));
-            }
-        } else if (gelos_span_ieq(key, "Capture Start Time")) {
-            if (capture_start_iso(val, m->capture_start_iso)) {
-                m->capture_start_iso[0] = '\0';
-                gelos_diag_warn(r->d,
-                                "%s:1:%lu: Capture Start Time not understood; kept as "
-                                "text only",
-                                r->name, vcol);
-            }
-        } else if (gelos_span_ieq(key, "Coordinate Space")) {
-            if (gelos_span_ieq(val, "Local"))
-                m->local = 1;
-            else if (!gelos_span_ieq(val, "Global"))
-                gelos_diag_warn(r->d, "%s:1:%lu: unknown Coordinate Space; taken as Global",
-                                r->name, vcol);
-        }
+        if ((st = kv_value(r, key, val, vq, vcol)) != GELOS_OK)
+            return st;
     }
     if (m->local)
         gelos_diag_warn(r->d,
@@ -1064,6 +1093,20 @@ static void part_time(const rowctx *cx, rowpart *pt, long frame, double time, un
     }
 }
 
+/* A row read (its values in place, room for it made): its frame number
+ * and time kept, its jump and time checked, its empty cells counted. */
+static inline void part_append(const rowctx *cx, rowpart *pt, long frame, double time,
+                               unsigned long line_no, size_t n_empty)
+{
+    if (pt->n && frame > pt->frame[pt->n - 1] + 1)
+        part_jump(pt, line_no, pt->frame[pt->n - 1], frame);
+    part_time(cx, pt, frame, time, line_no);
+    pt->frame[pt->n] = frame;
+    pt->time[pt->n] = time;
+    pt->n++;
+    pt->n_empty += n_empty;
+}
+
 static gelos_status part_nomem(const rowctx *cx, rowpart *pt, unsigned long line, gelos_status st)
 {
     if (st == GELOS_ERR_OVERFLOW)
@@ -1162,13 +1205,7 @@ static gelos_status row_slow(const rowctx *cx, rowpart *pt, const char *line, si
                               "expected %zu cells (Frame, Time and the %zu columns of the "
                               "header), found %zu",
                               want, m->n_columns, i);
-    if (pt->n && frame > pt->frame[pt->n - 1] + 1)
-        part_jump(pt, line_no, pt->frame[pt->n - 1], frame);
-    part_time(cx, pt, frame, time, line_no);
-    pt->frame[pt->n] = frame;
-    pt->time[pt->n] = time;
-    pt->n++;
-    pt->n_empty += n_empty;
+    part_append(cx, pt, frame, time, line_no, n_empty);
     return GELOS_OK;
 }
 
@@ -1369,13 +1406,7 @@ ROWS_INLINE int row_fast(const rowctx *cx, rowpart *pt, sepscan *sc, const char 
             return -1;
     }
     *pp = s < end ? s + 1 : end;
-    if (pt->n && frame > pt->frame[pt->n - 1] + 1)
-        part_jump(pt, line_no, pt->frame[pt->n - 1], frame);
-    part_time(cx, pt, frame, time, line_no);
-    pt->frame[pt->n] = frame;
-    pt->time[pt->n] = time;
-    pt->n++;
-    pt->n_empty += n_empty;
+    part_append(cx, pt, frame, time, line_no, n_empty);
     return 0;
 }
 
@@ -2555,51 +2586,35 @@ static int row_quat(const gelos_motive *m, size_t row, const gelos_motive_asset 
     }
 }
 
-gelos_status gelos_motive_to_take(const gelos_motive *m, const char *rigid_body, gelos_take *t,
-                                  gelos_diag *d)
+/* The head: the rigid body named, else the first with rotation and
+ * position columns (*head -1 when none). */
+static gelos_status find_head(const gelos_motive *m, const char *rigid_body, long *head,
+                              gelos_diag *d)
 {
-    size_t *sel = NULL, n_sel = 0, n_out_frames = 0;
-    char **names = NULL;
-    nameset ns = {0};
-    long head = -1;
-    long f0 = 0;
-    double rate = gelos_motive_rate(m);
-    gelos_status st = GELOS_OK;
     const char *src = "Motive CSV";
-
-    memset(t, 0, sizeof *t);
-    t->neutral_frame = -1;
-    if (!(rate > 0))
-        return gelos_diag_set(d, GELOS_ERR_FORMAT, src, 0, 0, -1,
-                              "the file gives no frame rate (no Export/Capture Frame Rate and "
-                              "no usable Time column)");
-    if (m->n_frames) {
-        f0 = m->frame[0];
-        n_out_frames = (size_t)(m->frame[m->n_frames - 1] - f0) + 1;
-    }
-    if (rigid_body) {
-        head = gelos_motive_find_asset(m, GELOS_MOTIVE_RIGID_BODY, rigid_body);
-        if (head < 0)
-            return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, src, 0, 0, -1, "no rigid body named '%s'",
-                                  rigid_body);
-        if (!asset_has_rot(m, &m->assets[head]) || !asset_has_pos(&m->assets[head]))
-            return gelos_diag_set(d, GELOS_ERR_FORMAT, src, 0, 0, -1,
-                                  "rigid body '%s' lacks rotation or position columns", rigid_body);
-    } else {
-        for (size_t i = 0; i < m->n_assets && head < 0; i++)
+    *head = -1;
+    if (!rigid_body) {
+        for (size_t i = 0; i < m->n_assets && *head < 0; i++)
             if (m->assets[i].kind == GELOS_MOTIVE_RIGID_BODY && asset_has_rot(m, &m->assets[i]) &&
                 asset_has_pos(&m->assets[i]))
-                head = (long)i;
+                *head = (long)i;
+        return GELOS_OK;
     }
+    *head = gelos_motive_find_asset(m, GELOS_MOTIVE_RIGID_BODY, rigid_body);
+    if (*head < 0)
+        return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, src, 0, 0, -1, "no rigid body named '%s'",
+                              rigid_body);
+    if (!asset_has_rot(m, &m->assets[*head]) || !asset_has_pos(&m->assets[*head]))
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, src, 0, 0, -1,
+                              "rigid body '%s' lacks rotation or position columns", rigid_body);
+    return GELOS_OK;
+}
 
-    /* marker selection: labelled, rigid body markers, bone markers,
-     * unlabeled with data */
-    sel = gelos_calloc(m->n_assets ? m->n_assets : 1, sizeof *sel);
-    names = gelos_calloc(m->n_assets ? m->n_assets : 1, sizeof *names);
-    if (!sel || !names || nameset_init(&ns, m->n_assets)) {
-        st = GELOS_ERR_NOMEM;
-        goto fail;
-    }
+/* The markers of the take, in order: labelled markers, rigid body markers,
+ * bone markers, unlabeled markers with data. Returns their count. */
+static size_t select_markers(const gelos_motive *m, size_t *sel)
+{
+    size_t n_sel = 0;
     for (int pass = 0; pass < 4; pass++) {
         for (size_t i = 0; i < m->n_assets; i++) {
             const gelos_motive_asset *a = &m->assets[i];
@@ -2626,42 +2641,33 @@ gelos_status gelos_motive_to_take(const gelos_motive *m, const char *rigid_body,
                 sel[n_sel++] = i;
         }
     }
+    return n_sel;
+}
+
+/* Unique names for the selected markers ("Name (2)" for a repeat). */
+static gelos_status marker_names(const gelos_motive *m, const size_t *sel, size_t n_sel,
+                                 char **names, nameset *ns)
+{
     for (size_t k = 0; k < n_sel; k++) {
         const char *base = m->assets[sel[k]].name;
         char *nm = gelos_strdup(base[0] ? base : "Marker");
-        for (unsigned dup = 2; nm && nameset_has(&ns, nm); dup++) {
+        for (unsigned dup = 2; nm && nameset_has(ns, nm); dup++) {
             gelos_free(nm);
             nm = gelos_asprintf("%s (%u)", base[0] ? base : "Marker", dup);
         }
-        if (!nm) {
-            st = GELOS_ERR_NOMEM;
-            goto fail;
-        }
+        if (!nm)
+            return GELOS_ERR_NOMEM;
         names[k] = nm;
-        nameset_add(&ns, nm);
+        nameset_add(ns, nm);
     }
+    return GELOS_OK;
+}
 
-    /* Missing frame numbers become missing frames, but not at any cost: a
-     * take mostly made of invented frames is refused. */
-    {
-        double per = 3.0 * (double)n_sel + (head >= 0 ? 10.0 : 1.0);
-        double cost = (double)n_out_frames * per, limit = 64.0 * (double)m->n_frames * per;
-        if (cost > limit && cost > 1048576.0) {
-            st = gelos_diag_set(d, GELOS_ERR_RANGE, src, 0, 0, -1,
-                                "frame numbers run from %ld to %ld over only %zu rows", f0,
-                                m->frame[m->n_frames - 1], m->n_frames);
-            goto fail_quiet;
-        }
-    }
-    if ((st = gelos_take_alloc(t, n_out_frames, n_sel, head >= 0)))
-        goto fail;
-    for (size_t k = 0; k < n_sel; k++) {
-        t->marker_names[k] = names[k];
-        names[k] = NULL;
-    }
-    t->rate = rate;
-    t->start_time = (double)f0 / rate;
-    t->coords = GELOS_COORDS_LAB;
+/* Every row's positions and head pose into the take (frame numbers from
+ * f0 on). */
+static void take_rows(const gelos_motive *m, gelos_take *t, const size_t *sel, size_t n_sel,
+                      long head, long f0)
+{
     for (size_t row = 0; row < m->n_frames; row++) {
         size_t f = (size_t)(m->frame[row] - f0);
         for (size_t k = 0; k < n_sel; k++) {
@@ -2683,18 +2689,83 @@ gelos_status gelos_motive_to_take(const gelos_motive *m, const char *rigid_body,
             }
         }
     }
-    {
-        const char *tn = m->take_name && m->take_name[0] ? m->take_name : "take";
-        if ((st = gelos_take_set_str(&t->name, tn)))
-            goto fail;
-    }
+}
+
+/* The take's name and metadata: the header's keys, the head's rigid body,
+ * the capture start. */
+static gelos_status take_meta(const gelos_motive *m, gelos_take *t, long head)
+{
+    const char *tn = m->take_name && m->take_name[0] ? m->take_name : "take";
+    gelos_status st;
+    if ((st = gelos_take_set_str(&t->name, tn)))
+        return st;
     for (size_t i = 0; i < m->n_header; i++)
         if ((st = gelos_take_set_meta(t, m->header[i].key, m->header[i].value)))
-            goto fail;
+            return st;
     if (head >= 0 && (st = gelos_take_set_meta(t, "gelos.head_rigid_body", m->assets[head].name)))
-        goto fail;
+        return st;
     if (m->capture_start_iso[0] &&
         (st = gelos_take_set_meta(t, "gelos.capture_start", m->capture_start_iso)))
+        return st;
+    return GELOS_OK;
+}
+
+gelos_status gelos_motive_to_take(const gelos_motive *m, const char *rigid_body, gelos_take *t,
+                                  gelos_diag *d)
+{
+    size_t *sel = NULL, n_sel = 0, n_out_frames = 0;
+    char **names = NULL;
+    nameset ns = {0};
+    long head = -1;
+    long f0 = 0;
+    double rate = gelos_motive_rate(m);
+    gelos_status st = GELOS_OK;
+    const char *src = "Motive CSV";
+
+    memset(t, 0, sizeof *t);
+    t->neutral_frame = -1;
+    if (!(rate > 0))
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, src, 0, 0, -1,
+                              "the file gives no frame rate (no Export/Capture Frame Rate and "
+                              "no usable Time column)");
+    if (m->n_frames) {
+        f0 = m->frame[0];
+        n_out_frames = (size_t)(m->frame[m->n_frames - 1] - f0) + 1;
+    }
+    if ((st = find_head(m, rigid_body, &head, d)) != GELOS_OK)
+        return st;
+    sel = gelos_calloc(m->n_assets ? m->n_assets : 1, sizeof *sel);
+    names = gelos_calloc(m->n_assets ? m->n_assets : 1, sizeof *names);
+    if (!sel || !names || nameset_init(&ns, m->n_assets)) {
+        st = GELOS_ERR_NOMEM;
+        goto fail;
+    }
+    n_sel = select_markers(m, sel);
+    if ((st = marker_names(m, sel, n_sel, names, &ns)) != GELOS_OK)
+        goto fail;
+    /* Missing frame numbers become missing frames, but not at any cost: a
+     * take mostly made of invented frames is refused. */
+    {
+        double per = 3.0 * (double)n_sel + (head >= 0 ? 10.0 : 1.0);
+        double cost = (double)n_out_frames * per, limit = 64.0 * (double)m->n_frames * per;
+        if (cost > limit && cost > 1048576.0) {
+            st = gelos_diag_set(d, GELOS_ERR_RANGE, src, 0, 0, -1,
+                                "frame numbers run from %ld to %ld over only %zu rows", f0,
+                                m->frame[m->n_frames - 1], m->n_frames);
+            goto fail_quiet;
+        }
+    }
+    if ((st = gelos_take_alloc(t, n_out_frames, n_sel, head >= 0)))
+        goto fail;
+    for (size_t k = 0; k < n_sel; k++) {
+        t->marker_names[k] = names[k];
+        names[k] = NULL;
+    }
+    t->rate = rate;
+    t->start_time = (double)f0 / rate;
+    t->coords = GELOS_COORDS_LAB;
+    take_rows(m, t, sel, n_sel, head, f0);
+    if ((st = take_meta(m, t, head)) != GELOS_OK)
         goto fail;
     gelos_free(ns.k);
     gelos_free(sel);
@@ -2771,17 +2842,151 @@ static void put_kv(wr *w, const char *k, const char *v, int first)
     put_text(w, v);
 }
 
+/* What the writer's stages share: the stream, the take, the layout (the
+ * head's 8 columns, n_rbm rigid body markers after the n_face face
+ * markers of the take, written first), the length scale. */
+typedef struct wlayout {
+    wr w;
+    const gelos_take *t;
+    const char *rb; /* the head's rigid body name */
+    size_t n_rbm, n_face;
+    int has_head;
+    double scale; /* file units per mm */
+} wlayout;
+
+/* The first line (keys and values) and the empty line after it. */
+static void write_kv_line(const wlayout *l, const gelos_motive_write_opts *o)
+{
+    const gelos_take *t = l->t;
+    const char *tn = o->take_name ? o->take_name : t->name ? t->name : "take";
+    const char *cs = o->capture_start ? o->capture_start : "2000-01-01 12.00.00.000 PM";
+    wr w = l->w;
+    char num[64];
+    put_kv(&w, "Format Version", "1.23", 1);
+    put_kv(&w, "Take Name", tn, 0);
+    put_kv(&w, "Take Notes", "", 0);
+    fmt6(t->rate, num, sizeof num);
+    put_kv(&w, "Capture Frame Rate", num, 0);
+    put_kv(&w, "Export Frame Rate", num, 0);
+    put_kv(&w, "Capture Start Time", cs, 0);
+    snprintf(num, sizeof num, "%zu", t->n_frames);
+    put_kv(&w, "Total Frames in Take", num, 0);
+    put_kv(&w, "Total Exported Frames", num, 0);
+    put_kv(&w, "Rotation Type", "Quaternion", 0);
+    put_kv(&w, "Length Units", o->meters ? "Meters" : "Millimeters", 0);
+    put_kv(&w, "Coordinate Space", "Global", 0);
+    fputs(w.eol, w.f);
+    fputs(w.eol, w.f);
+}
+
+/* One cell of a Type (row 0), Name (1) or ID (2) row. */
+static void put_desc(wr *w, int row, const char *type, const char *name, size_t id)
+{
+    fputc(',', w->f);
+    if (row == 0)
+        fputs(type, w->f);
+    else if (row == 1)
+        put_text(w, name);
+    else
+        fprintf(w->f, "%zu", id);
+}
+
+/* The Type, Name, ID, quantity and axis rows. */
+static void write_desc_rows(const wlayout *l)
+{
+    const gelos_take *t = l->t;
+    wr w = l->w;
+    FILE *f = w.f;
+    for (int row = 0; row < 3; row++) {
+        static const char *heads[] = {",Type", ",Name", ",ID"};
+        size_t idn = 1;
+        fputs(heads[row], f);
+        if (l->has_head) {
+            for (int k = 0; k < 8; k++)
+                put_desc(&w, row, "Rigid Body", l->rb, idn);
+            idn++;
+        }
+        for (size_t mk = l->n_face; mk < t->n_markers; mk++, idn++)
+            for (int k = 0; k < 4; k++)
+                put_desc(&w, row, "Rigid Body Marker",
+                         t->marker_names[mk] ? t->marker_names[mk] : "", idn);
+        for (size_t mk = 0; mk < l->n_face; mk++, idn++)
+            for (int k = 0; k < 3; k++)
+                put_desc(&w, row, "Marker", t->marker_names[mk] ? t->marker_names[mk] : "", idn);
+        fputs(w.eol, f);
+    }
+    fputs(",", f);
+    if (l->has_head)
+        fputs(",Rotation,Rotation,Rotation,Rotation,Position,Position,Position,"
+              "Mean Marker Error",
+              f);
+    for (size_t mk = 0; mk < l->n_rbm; mk++)
+        fputs(",Position,Position,Position,Marker Quality", f);
+    for (size_t mk = 0; mk < l->n_face; mk++)
+        fputs(",Position,Position,Position", f);
+    fputs(w.eol, f);
+    fputs("Frame,Time (Seconds)", f);
+    if (l->has_head)
+        fputs(",X,Y,Z,W,X,Y,Z,", f);
+    for (size_t mk = 0; mk < l->n_rbm; mk++)
+        fputs(",X,Y,Z,", f);
+    for (size_t mk = 0; mk < l->n_face; mk++)
+        fputs(",X,Y,Z", f);
+    fputs(w.eol, f);
+}
+
+/* Data row fr (frame number frame). */
+static void write_row(const wlayout *l, size_t fr, long frame)
+{
+    const gelos_take *t = l->t;
+    wr w = l->w;
+    FILE *f = w.f;
+    fprintf(f, "%ld", frame);
+    put_num(&w, (double)frame / t->rate);
+    if (l->has_head) {
+        if (t->head_mask && t->head_mask[fr]) {
+            const double *q = t->head_quat + fr * 4, *p = t->head_pos + fr * 3;
+            put_num(&w, q[1]);
+            put_num(&w, q[2]);
+            put_num(&w, q[3]);
+            put_num(&w, q[0]);
+            for (int j = 0; j < 3; j++)
+                put_num(&w, p[j] * l->scale);
+        } else {
+            fputs(",,,,,,,", f);
+        }
+        fputc(',', f); /* Mean Marker Error: not known to a take */
+    }
+    for (size_t mk = l->n_face; mk < t->n_markers; mk++) {
+        size_t s = fr * t->n_markers + mk;
+        if (t->mask[s]) {
+            const double *p = t->xyz + s * 3;
+            for (int j = 0; j < 3; j++)
+                put_num(&w, p[j] * l->scale);
+            put_num(&w, 1.0);
+        } else {
+            fputs(",,,,", f);
+        }
+    }
+    for (size_t mk = 0; mk < l->n_face; mk++) {
+        size_t s = fr * t->n_markers + mk;
+        if (t->mask[s]) {
+            const double *p = t->xyz + s * 3;
+            for (int j = 0; j < 3; j++)
+                put_num(&w, p[j] * l->scale);
+        } else {
+            fputs(",,,", f);
+        }
+    }
+    fputs(w.eol, f);
+}
+
 gelos_status gelos_motive_write_take_file(FILE *f, const gelos_take *t,
                                           const gelos_motive_write_opts *o, gelos_diag *d)
 {
     gelos_motive_write_opts def = {0};
-    const char *rb, *tn, *cs;
-    double scale;
-    size_t n_rbm, n_face;
-    char num[64];
-    wr w;
+    wlayout l;
     long f0;
-    int has_head;
 
     if (!o) {
         def.meters = 1;
@@ -2798,134 +3003,19 @@ gelos_status gelos_motive_write_take_file(FILE *f, const gelos_take *t,
                               "writing Motive CSV: %zu rigid body markers asked for a take of "
                               "%zu markers",
                               o->n_rigid_body_markers, t->n_markers);
-    rb = o->rigid_body_name && o->rigid_body_name[0] ? o->rigid_body_name : "Head";
-    tn = o->take_name ? o->take_name : t->name ? t->name : "take";
-    cs = o->capture_start ? o->capture_start : "2000-01-01 12.00.00.000 PM";
-    scale = o->meters ? 0.001 : 1.0;
-    n_rbm = o->n_rigid_body_markers;
-    n_face = t->n_markers - n_rbm;
-    has_head = t->has_head && t->head_quat && t->head_pos;
-    w.f = f;
-    w.eol = o->crlf ? "\r\n" : "\n";
+    l.w.f = f;
+    l.w.eol = o->crlf ? "\r\n" : "\n";
+    l.t = t;
+    l.rb = o->rigid_body_name && o->rigid_body_name[0] ? o->rigid_body_name : "Head";
+    l.n_rbm = o->n_rigid_body_markers;
+    l.n_face = t->n_markers - l.n_rbm;
+    l.has_head = t->has_head && t->head_quat && t->head_pos;
+    l.scale = o->meters ? 0.001 : 1.0;
     f0 = (long)floor(t->start_time * t->rate + 0.5);
-
-    /* key/value line */
-    put_kv(&w, "Format Version", "1.23", 1);
-    put_kv(&w, "Take Name", tn, 0);
-    put_kv(&w, "Take Notes", "", 0);
-    fmt6(t->rate, num, sizeof num);
-    put_kv(&w, "Capture Frame Rate", num, 0);
-    put_kv(&w, "Export Frame Rate", num, 0);
-    put_kv(&w, "Capture Start Time", cs, 0);
-    snprintf(num, sizeof num, "%zu", t->n_frames);
-    put_kv(&w, "Total Frames in Take", num, 0);
-    put_kv(&w, "Total Exported Frames", num, 0);
-    put_kv(&w, "Rotation Type", "Quaternion", 0);
-    put_kv(&w, "Length Units", o->meters ? "Meters" : "Millimeters", 0);
-    put_kv(&w, "Coordinate Space", "Global", 0);
-    fputs(w.eol, f);
-    fputs(w.eol, f);
-
-    /* Type, Name, ID rows */
-    for (int row = 0; row < 3; row++) {
-        static const char *heads[] = {",Type", ",Name", ",ID"};
-        size_t idn = 1;
-        fputs(heads[row], f);
-        if (has_head) {
-            for (int k = 0; k < 8; k++) {
-                fputc(',', f);
-                if (row == 0)
-                    fputs("Rigid Body", f);
-                else if (row == 1)
-                    put_text(&w, rb);
-                else
-                    fprintf(f, "%zu", idn);
-            }
-            idn++;
-        }
-        for (size_t mk = n_face; mk < t->n_markers; mk++, idn++)
-            for (int k = 0; k < 4; k++) {
-                fputc(',', f);
-                if (row == 0)
-                    fputs("Rigid Body Marker", f);
-                else if (row == 1)
-                    put_text(&w, t->marker_names[mk] ? t->marker_names[mk] : "");
-                else
-                    fprintf(f, "%zu", idn);
-            }
-        for (size_t mk = 0; mk < n_face; mk++, idn++)
-            for (int k = 0; k < 3; k++) {
-                fputc(',', f);
-                if (row == 0)
-                    fputs("Marker", f);
-                else if (row == 1)
-                    put_text(&w, t->marker_names[mk] ? t->marker_names[mk] : "");
-                else
-                    fprintf(f, "%zu", idn);
-            }
-        fputs(w.eol, f);
-    }
-    /* quantity and axis rows */
-    fputs(",", f);
-    if (has_head)
-        fputs(",Rotation,Rotation,Rotation,Rotation,Position,Position,Position,"
-              "Mean Marker Error",
-              f);
-    for (size_t mk = 0; mk < n_rbm; mk++)
-        fputs(",Position,Position,Position,Marker Quality", f);
-    for (size_t mk = 0; mk < n_face; mk++)
-        fputs(",Position,Position,Position", f);
-    fputs(w.eol, f);
-    fputs("Frame,Time (Seconds)", f);
-    if (has_head)
-        fputs(",X,Y,Z,W,X,Y,Z,", f);
-    for (size_t mk = 0; mk < n_rbm; mk++)
-        fputs(",X,Y,Z,", f);
-    for (size_t mk = 0; mk < n_face; mk++)
-        fputs(",X,Y,Z", f);
-    fputs(w.eol, f);
-
-    for (size_t fr = 0; fr < t->n_frames; fr++) {
-        long frame = f0 + (long)fr;
-        fprintf(f, "%ld", frame);
-        put_num(&w, (double)frame / t->rate);
-        if (has_head) {
-            if (t->head_mask && t->head_mask[fr]) {
-                const double *q = t->head_quat + fr * 4, *p = t->head_pos + fr * 3;
-                put_num(&w, q[1]);
-                put_num(&w, q[2]);
-                put_num(&w, q[3]);
-                put_num(&w, q[0]);
-                for (int j = 0; j < 3; j++)
-                    put_num(&w, p[j] * scale);
-            } else {
-                fputs(",,,,,,,", f);
-            }
-            fputc(',', f); /* Mean Marker Error: not known to a take */
-        }
-        for (size_t mk = n_face; mk < t->n_markers; mk++) {
-            size_t s = fr * t->n_markers + mk;
-            if (t->mask[s]) {
-                const double *p = t->xyz + s * 3;
-                for (int j = 0; j < 3; j++)
-                    put_num(&w, p[j] * scale);
-                put_num(&w, 1.0);
-            } else {
-                fputs(",,,,", f);
-            }
-        }
-        for (size_t mk = 0; mk < n_face; mk++) {
-            size_t s = fr * t->n_markers + mk;
-            if (t->mask[s]) {
-                const double *p = t->xyz + s * 3;
-                for (int j = 0; j < 3; j++)
-                    put_num(&w, p[j] * scale);
-            } else {
-                fputs(",,,", f);
-            }
-        }
-        fputs(w.eol, f);
-    }
+    write_kv_line(&l, o);
+    write_desc_rows(&l);
+    for (size_t fr = 0; fr < t->n_frames; fr++)
+        write_row(&l, fr, f0 + (long)fr);
     if (fflush(f) != 0 || ferror(f))
         return gelos_diag_set(d, GELOS_ERR_IO, "", 0, 0, -1, "writing Motive CSV failed");
     return GELOS_OK;

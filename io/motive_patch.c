@@ -279,18 +279,103 @@ static gelos_status scan_v12(pscan *s, const gelos_motive *m, const patch_want *
     return GELOS_OK;
 }
 
+/* A legacy rigid body definition and its Rigid Body asset. */
+typedef struct ldef {
+    long id;
+    size_t n, asset;
+} ldef;
+
+/* A `rigidbody` definition row (before the first frame), appended. */
+static gelos_status legacy_def(pscan *s, ldef **defs, size_t *n_defs)
+{
+    long id;
+    size_t n;
+    ldef *p;
+    if (s->n_cells < 4 || gelos_span_to_long(s->cells[2], &id, -2147483647L, 2147483647L) ||
+        gelos_span_to_size(s->cells[3], &n, s->n_cells))
+        return disagree(s, "a rigid body definition the reader did not read");
+    p = gelos_reallocarray(*defs, *n_defs + 1, sizeof *p);
+    if (!p)
+        return pnomem(s);
+    *defs = p;
+    p[*n_defs].id = id;
+    p[*n_defs].n = n;
+    p[*n_defs].asset = (size_t)-1;
+    (*n_defs)++;
+    return GELOS_OK;
+}
+
+/* At the first frame: each definition's assets, which must be laid out as
+ * the reader lays them out. */
+static gelos_status legacy_match(pscan *s, const gelos_motive *m, ldef *defs, size_t n_defs)
+{
+    size_t a, k = 0;
+    for (a = 0; a < m->n_assets && k < n_defs; a++)
+        if (m->assets[a].kind == GELOS_MOTIVE_RIGID_BODY)
+            defs[k++].asset = a;
+    for (k = 0; k < n_defs; k++) {
+        size_t j, r0 = defs[k].asset;
+        int ok = r0 != (size_t)-1 && r0 + 2 * defs[k].n < m->n_assets;
+        for (j = 0; ok && j < defs[k].n; j++)
+            ok = m->assets[r0 + 1 + j].kind == GELOS_MOTIVE_RIGID_BODY_MARKER &&
+                 m->assets[r0 + 1 + defs[k].n + j].kind == GELOS_MOTIVE_MARKER;
+        if (!ok)
+            return disagree(s, "rigid body definitions other than the reader's");
+    }
+    return GELOS_OK;
+}
+
+/* A `rigidbody` row of frame `row`: its point-cloud cells' style noted,
+ * and the wants of this row (from w_row0; *wi moves past them) that fall
+ * in its empty cells queued. */
+static gelos_status legacy_rb_row(pscan *s, const gelos_motive *m, const ldef *defs, size_t n_defs,
+                                  long row, const patch_want *w, size_t n_w, size_t w_row0,
+                                  size_t *wi)
+{
+    long id;
+    size_t nm, which = n_defs, k, j, base;
+    gelos_status st;
+    if (row < 0 || s->n_cells < 8 ||
+        gelos_span_to_long(s->cells[4], &id, -2147483647L, 2147483647L) ||
+        gelos_span_to_size(s->cells[6], &nm, s->n_cells))
+        return disagree(s, "a rigidbody row the reader did not read");
+    for (k = 0; k < n_defs; k++)
+        if (defs[k].id == id)
+            which = k;
+    if (which == n_defs || defs[which].n != nm || s->n_cells != 8 + 9 * nm)
+        return GELOS_OK;               /* ignored by the reader too */
+    base = defs[which].asset + 1 + nm; /* first point-cloud Marker */
+    for (k = 0; k < nm; k++) {
+        const gelos_motive_asset *mk = &m->assets[base + k];
+        for (j = 0; j < 3; j++) {
+            size_t cell = 7 + 4 * nm + 3 * k + j;
+            if (mk->pos[j] >= 0 && s->patched_col[mk->pos[j]])
+                style_add(&s->style[mk->pos[j]], s->cells[cell]);
+        }
+    }
+    for (*wi = w_row0; *wi < n_w && w[*wi].row == (size_t)row; (*wi)++) {
+        size_t col = w[*wi].col;
+        for (k = 0; k < nm; k++) {
+            const gelos_motive_asset *mk = &m->assets[base + k];
+            for (j = 0; j < 3; j++) {
+                size_t cell = 7 + 4 * nm + 3 * k + j;
+                if (mk->pos[j] == (long)col && cell_missing(s->cells[cell]) &&
+                    (st = add_rep(s, cell, &w[*wi])))
+                    return st;
+            }
+        }
+    }
+    return GELOS_OK;
+}
+
 /* Legacy 1.1: `frame` rows are data rows; the `rigidbody` row after each
  * holds the point-cloud markers of one rigid body. The reader's layout:
  * per defined rigid body (in definition order) a Rigid Body asset, its n
  * Rigid Body Markers, then its n point-cloud Markers. */
 static gelos_status scan_legacy(pscan *s, const gelos_motive *m, const patch_want *w, size_t n_w)
 {
-    typedef struct {
-        long id;
-        size_t n, asset;
-    } ldef;
     ldef *defs = NULL;
-    size_t n_defs = 0, a, wi = 0, w_row0 = 0;
+    size_t n_defs = 0, wi = 0, w_row0 = 0;
     long row = -1;
     int built = 0, first = 1;
     gelos_status st = GELOS_OK;
@@ -319,43 +404,12 @@ static gelos_status scan_legacy(pscan *s, const gelos_motive *m, const patch_wan
             goto done;
         c0 = s->cells[0];
         if (gelos_span_ieq(c0, "rigidbody") && !built) {
-            long id;
-            size_t n;
-            void *p;
-            if (s->n_cells < 4 || gelos_span_to_long(s->cells[2], &id, -2147483647L, 2147483647L) ||
-                gelos_span_to_size(s->cells[3], &n, s->n_cells)) {
-                st = disagree(s, "a rigid body definition the reader did not read");
+            if ((st = legacy_def(s, &defs, &n_defs)))
                 goto done;
-            }
-            p = gelos_reallocarray(defs, n_defs + 1, sizeof *defs);
-            if (!p) {
-                st = pnomem(s);
-                goto done;
-            }
-            defs = p;
-            defs[n_defs].id = id;
-            defs[n_defs].n = n;
-            defs[n_defs].asset = (size_t)-1;
-            n_defs++;
         } else if (gelos_span_ieq(c0, "frame")) {
-            if (!built) {
-                size_t k = 0;
-                for (a = 0; a < m->n_assets && k < n_defs; a++)
-                    if (m->assets[a].kind == GELOS_MOTIVE_RIGID_BODY)
-                        defs[k++].asset = a;
-                for (k = 0; k < n_defs; k++) {
-                    size_t j, r0 = defs[k].asset;
-                    int ok = r0 != (size_t)-1 && r0 + 2 * defs[k].n < m->n_assets;
-                    for (j = 0; ok && j < defs[k].n; j++)
-                        ok = m->assets[r0 + 1 + j].kind == GELOS_MOTIVE_RIGID_BODY_MARKER &&
-                             m->assets[r0 + 1 + defs[k].n + j].kind == GELOS_MOTIVE_MARKER;
-                    if (!ok) {
-                        st = disagree(s, "rigid body definitions other than the reader's");
-                        goto done;
-                    }
-                }
-                built = 1;
-            }
+            if (!built && (st = legacy_match(s, m, defs, n_defs)))
+                goto done;
+            built = 1;
             row++;
             if ((size_t)row >= m->n_frames || s->n_cells < 2 ||
                 !frame_is(s->cells[1], m->frame[row])) {
@@ -366,40 +420,8 @@ static gelos_status scan_legacy(pscan *s, const gelos_motive *m, const patch_wan
                 wi++;
             w_row0 = wi;
         } else if (gelos_span_ieq(c0, "rigidbody")) {
-            long id;
-            size_t nm, which = n_defs, k, j, base;
-            if (row < 0 || s->n_cells < 8 ||
-                gelos_span_to_long(s->cells[4], &id, -2147483647L, 2147483647L) ||
-                gelos_span_to_size(s->cells[6], &nm, s->n_cells)) {
-                st = disagree(s, "a rigidbody row the reader did not read");
+            if ((st = legacy_rb_row(s, m, defs, n_defs, row, w, n_w, w_row0, &wi)))
                 goto done;
-            }
-            for (k = 0; k < n_defs; k++)
-                if (defs[k].id == id)
-                    which = k;
-            if (which == n_defs || defs[which].n != nm || s->n_cells != 8 + 9 * nm)
-                continue;                      /* ignored by the reader too */
-            base = defs[which].asset + 1 + nm; /* first point-cloud Marker */
-            for (k = 0; k < nm; k++) {
-                const gelos_motive_asset *mk = &m->assets[base + k];
-                for (j = 0; j < 3; j++) {
-                    size_t cell = 7 + 4 * nm + 3 * k + j;
-                    if (mk->pos[j] >= 0 && s->patched_col[mk->pos[j]])
-                        style_add(&s->style[mk->pos[j]], s->cells[cell]);
-                }
-            }
-            for (wi = w_row0; wi < n_w && w[wi].row == (size_t)row; wi++) {
-                size_t col = w[wi].col;
-                for (k = 0; k < nm; k++) {
-                    const gelos_motive_asset *mk = &m->assets[base + k];
-                    for (j = 0; j < 3; j++) {
-                        size_t cell = 7 + 4 * nm + 3 * k + j;
-                        if (mk->pos[j] == (long)col && cell_missing(s->cells[cell]) &&
-                            (st = add_rep(s, cell, &w[wi])))
-                            goto done;
-                    }
-                }
-            }
         }
         /* comment, info and handedness lines hold no data */
     }
@@ -461,6 +483,133 @@ static int name_matches(const char *take_name, const char *asset_name)
            (take_name[n] == '\0' || (take_name[n] == ' ' && take_name[n + 1] == '('));
 }
 
+/* The take's markers must be the file's, in the reader's order; the
+ * columns of markers (the ones filled) are marked in s->patched_col. */
+static gelos_status check_markers(pscan *s, const gelos_motive *m, const gelos_take *t,
+                                  const size_t *sel, size_t n_sel, const char *name, gelos_diag *d)
+{
+    for (size_t k = 0; k < n_sel; k++) {
+        const gelos_motive_asset *a = &m->assets[sel[k]];
+        if (!name_matches(t->marker_names ? t->marker_names[k] : NULL, a->name))
+            return gelos_diag_set(d, GELOS_ERR_INVALID, name, 0, 0, -1,
+                                  "the take's marker %zu is \"%s\", the file's \"%s\"", k,
+                                  t->marker_names && t->marker_names[k] ? t->marker_names[k] : "",
+                                  a->name);
+        if (a->kind == GELOS_MOTIVE_MARKER)
+            for (size_t j = 0; j < 3; j++)
+                s->patched_col[a->pos[j]] = 1;
+    }
+    return GELOS_OK;
+}
+
+/* The cells to fill: every empty coordinate of a marker the take has at
+ * that frame, in file units (*w grown, *n_w of them); an observed sample
+ * must be the file's own. GELOS_ERR_NOMEM without a diagnostic. */
+static gelos_status collect_wants(const gelos_motive *m, const gelos_take *t, const size_t *sel,
+                                  size_t n_sel, patch_want **w, size_t *n_w,
+                                  gelos_motive_patch_stats *stats, const char *name, gelos_diag *d)
+{
+    size_t cap_w = 0, row, k, j;
+    for (row = 0; row < m->n_frames; row++) {
+        size_t f = (size_t)(m->frame[row] - m->frame[0]);
+        for (k = 0; k < n_sel; k++) {
+            const gelos_motive_asset *a = &m->assets[sel[k]];
+            const double *p = gelos_take_xyz(t, f, k);
+            int have = 1, has = t->mask[f * n_sel + k] != 0;
+            for (j = 0; j < 3; j++)
+                have &= !isnan(gelos_motive_value(m, row, (size_t)a->pos[j]));
+            if (have) {
+                /* an observed sample must be the file's own */
+                for (j = 0; j < 3 && has; j++)
+                    if (p[j] != gelos_motive_value(m, row, (size_t)a->pos[j]))
+                        break;
+                if (!has || j < 3)
+                    return gelos_diag_set(d, GELOS_ERR_INVALID, name, 0, 0, -1,
+                                          "the take's marker \"%s\" at frame %ld differs from "
+                                          "the file's sample",
+                                          a->name, m->frame[row]);
+                continue;
+            }
+            if (a->kind != GELOS_MOTIVE_MARKER)
+                continue;
+            stats->n_missing++;
+            if (!has)
+                continue;
+            for (j = 0; j < 3; j++) {
+                if (!isnan(gelos_motive_value(m, row, (size_t)a->pos[j])))
+                    continue;
+                if (*n_w == cap_w) {
+                    patch_want *nw = gelos_grow(*w, &cap_w, cap_w + 1, sizeof *nw, 256);
+                    if (!nw)
+                        return GELOS_ERR_NOMEM;
+                    *w = nw;
+                }
+                (*w)[*n_w].row = row;
+                (*w)[*n_w].col = (size_t)a->pos[j];
+                (*w)[*n_w].sample = row * n_sel + k;
+                (*w)[*n_w].v = p[j] / m->unit_mm;
+                (*n_w)++;
+            }
+        }
+    }
+    return GELOS_OK;
+}
+
+/* Samples written: distinct (row, marker) among the replacements. */
+static gelos_status count_written(const pscan *s, gelos_motive_patch_stats *stats)
+{
+    size_t i, *ids = gelos_mallocarray(s->n_reps + 1, sizeof *ids);
+    if (!ids)
+        return GELOS_ERR_NOMEM;
+    for (i = 0; i < s->n_reps; i++)
+        ids[i] = s->reps[i].sample;
+    gelos_sort(ids, s->n_reps, sizeof *ids, cmp_size);
+    for (i = 0; i < s->n_reps; i++)
+        stats->n_written += i == 0 || ids[i] != ids[i - 1];
+    gelos_free(ids);
+    return GELOS_OK;
+}
+
+/* The file with the replacements made, into a new buffer *out (*out_n
+ * bytes). GELOS_ERR_NOMEM. */
+static gelos_status apply_reps(pscan *s, const void *data, size_t n, unsigned char **out,
+                               size_t *out_n)
+{
+    /* replacements are in file order (rows, then cells left to right;
+     * a legacy row's cells in the order wanted, so sorted here) */
+    size_t i, from = 0, len = n, at = 0;
+    char txt[GELOS_FMT_DOUBLE_MAX + 32];
+    unsigned char *buf;
+    for (i = 1; i < s->n_reps; i++) {
+        size_t q = i;
+        while (q > 0 && s->reps[q - 1].at > s->reps[q].at) {
+            patch_rep tmp = s->reps[q];
+            s->reps[q] = s->reps[q - 1];
+            s->reps[q - 1] = tmp;
+            q--;
+        }
+    }
+    for (i = 0; i < s->n_reps; i++)
+        len += style_fmt(&s->style[s->reps[i].col], s->reps[i].v, txt, sizeof txt) - s->reps[i].n;
+    buf = gelos_malloc(len ? len : 1);
+    if (!buf)
+        return GELOS_ERR_NOMEM;
+    for (i = 0; i < s->n_reps; i++) {
+        size_t tl = style_fmt(&s->style[s->reps[i].col], s->reps[i].v, txt, sizeof txt);
+        memcpy(buf + at, (const unsigned char *)data + from, s->reps[i].at - from);
+        at += s->reps[i].at - from;
+        memcpy(buf + at, txt, tl);
+        at += tl;
+        from = s->reps[i].at + s->reps[i].n;
+    }
+    if (n > from)
+        memcpy(buf + at, (const unsigned char *)data + from, n - from);
+    at += n - from;
+    *out = buf;
+    *out_n = at;
+    return GELOS_OK;
+}
+
 gelos_status gelos_motive_patch_mem(const void *data, size_t n, const char *name,
                                     const gelos_take *t, unsigned char **out, size_t *out_n,
                                     gelos_motive_patch_stats *stats, gelos_diag *d)
@@ -468,10 +617,9 @@ gelos_status gelos_motive_patch_mem(const void *data, size_t n, const char *name
     gelos_motive *m = NULL;
     gelos_motive_patch_stats local;
     gelos_diag rd;
-    size_t *sel = NULL, n_sel, k, row, j, n_w = 0, cap_w = 0;
+    size_t *sel = NULL, n_sel, n_w = 0;
     patch_want *w = NULL;
     pscan s;
-    unsigned char *buf = NULL;
     gelos_status st;
 
     memset(&s, 0, sizeof s);
@@ -507,62 +655,12 @@ gelos_status gelos_motive_patch_mem(const void *data, size_t n, const char *name
                             m->n_frames ? m->frame[0] : 0L);
         goto done;
     }
-    for (k = 0; k < n_sel; k++) {
-        const gelos_motive_asset *a = &m->assets[sel[k]];
-        if (!name_matches(t->marker_names ? t->marker_names[k] : NULL, a->name)) {
-            st = gelos_diag_set(d, GELOS_ERR_INVALID, name, 0, 0, -1,
-                                "the take's marker %zu is \"%s\", the file's \"%s\"", k,
-                                t->marker_names && t->marker_names[k] ? t->marker_names[k] : "",
-                                a->name);
-            goto done;
-        }
-        if (a->kind == GELOS_MOTIVE_MARKER)
-            for (j = 0; j < 3; j++)
-                s.patched_col[a->pos[j]] = 1;
-    }
-    for (row = 0; row < m->n_frames; row++) {
-        size_t f = (size_t)(m->frame[row] - m->frame[0]);
-        for (k = 0; k < n_sel; k++) {
-            const gelos_motive_asset *a = &m->assets[sel[k]];
-            const double *p = gelos_take_xyz(t, f, k);
-            int have = 1;
-            for (j = 0; j < 3; j++)
-                have &= !isnan(gelos_motive_value(m, row, (size_t)a->pos[j]));
-            if (have) {
-                /* an observed sample must be the file's own */
-                for (j = 0; j < 3 && t->mask[f * n_sel + k]; j++)
-                    if (p[j] != gelos_motive_value(m, row, (size_t)a->pos[j]))
-                        break;
-                if (!t->mask[f * n_sel + k] || j < 3) {
-                    st = gelos_diag_set(d, GELOS_ERR_INVALID, name, 0, 0, -1,
-                                        "the take's marker \"%s\" at frame %ld differs from "
-                                        "the file's sample",
-                                        a->name, m->frame[row]);
-                    goto done;
-                }
-                continue;
-            }
-            if (a->kind != GELOS_MOTIVE_MARKER)
-                continue;
-            stats->n_missing++;
-            if (!t->mask[f * n_sel + k])
-                continue;
-            for (j = 0; j < 3; j++) {
-                if (!isnan(gelos_motive_value(m, row, (size_t)a->pos[j])))
-                    continue;
-                if (n_w == cap_w) {
-                    patch_want *nw = gelos_grow(w, &cap_w, cap_w + 1, sizeof *nw, 256);
-                    if (!nw)
-                        goto nomem;
-                    w = nw;
-                }
-                w[n_w].row = row;
-                w[n_w].col = (size_t)a->pos[j];
-                w[n_w].sample = row * n_sel + k;
-                w[n_w].v = p[j] / m->unit_mm;
-                n_w++;
-            }
-        }
+    if ((st = check_markers(&s, m, t, sel, n_sel, name, d)) != GELOS_OK)
+        goto done;
+    if ((st = collect_wants(m, t, sel, n_sel, &w, &n_w, stats, name, d)) != GELOS_OK) {
+        if (st == GELOS_ERR_NOMEM)
+            goto nomem;
+        goto done;
     }
     gelos_sort(w, n_w, sizeof *w, cmp_want);
 
@@ -573,58 +671,13 @@ gelos_status gelos_motive_patch_mem(const void *data, size_t n, const char *name
     st = m->legacy ? scan_legacy(&s, m, w, n_w) : scan_v12(&s, m, w, n_w);
     if (st)
         goto done;
-    {
-        /* samples written: distinct (row, marker) among the replacements */
-        size_t i, *ids = gelos_mallocarray(s.n_reps + 1, sizeof *ids);
-        if (!ids)
-            goto nomem;
-        for (i = 0; i < s.n_reps; i++)
-            ids[i] = s.reps[i].sample;
-        gelos_sort(ids, s.n_reps, sizeof *ids, cmp_size);
-        for (i = 0; i < s.n_reps; i++)
-            stats->n_written += i == 0 || ids[i] != ids[i - 1];
-        gelos_free(ids);
-    }
-    {
-        /* replacements are in file order (rows, then cells left to right;
-         * a legacy row's cells in the order wanted, so sorted here) */
-        size_t i, from = 0, len = n, at = 0;
-        char txt[GELOS_FMT_DOUBLE_MAX + 32];
-        for (i = 1; i < s.n_reps; i++) {
-            size_t q = i;
-            while (q > 0 && s.reps[q - 1].at > s.reps[q].at) {
-                patch_rep tmp = s.reps[q];
-                s.reps[q] = s.reps[q - 1];
-                s.reps[q - 1] = tmp;
-                q--;
-            }
-        }
-        for (i = 0; i < s.n_reps; i++)
-            len += style_fmt(&s.style[s.reps[i].col], s.reps[i].v, txt, sizeof txt) - s.reps[i].n;
-        buf = gelos_malloc(len ? len : 1);
-        if (!buf)
-            goto nomem;
-        for (i = 0; i < s.n_reps; i++) {
-            size_t tl = style_fmt(&s.style[s.reps[i].col], s.reps[i].v, txt, sizeof txt);
-            memcpy(buf + at, (const unsigned char *)data + from, s.reps[i].at - from);
-            at += s.reps[i].at - from;
-            memcpy(buf + at, txt, tl);
-            at += tl;
-            from = s.reps[i].at + s.reps[i].n;
-        }
-        if (n > from)
-            memcpy(buf + at, (const unsigned char *)data + from, n - from);
-        at += n - from;
-        stats->n_cells = s.n_reps;
-        *out = buf; /* nothing fails after this */
-        *out_n = at;
-        buf = NULL;
-    }
+    if (count_written(&s, stats) != GELOS_OK || apply_reps(&s, data, n, out, out_n) != GELOS_OK)
+        goto nomem;
+    stats->n_cells = s.n_reps; /* nothing fails after this */
     goto done;
 nomem:
     st = gelos_diag_set(d, GELOS_ERR_NOMEM, name, 0, 0, -1, "out of memory patching");
 done:
-    gelos_free(buf);
     gelos_free(sel);
     gelos_free(w);
     gelos_free(s.cells);

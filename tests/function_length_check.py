@@ -34,6 +34,7 @@ cli/cli_util.c cli/cmd_annotate.c cli/cmd_blinks.c cli/cmd_clean.c cli/cmd_demo.
 cli/cmd_export.c cli/cmd_import.c cli/cmd_info.c cli/cmd_ingest.c cli/cmd_review.c
 cli/cmd_segment.c cli/cmd_synth.c cli/cmd_train.c cli/main.c cli/pipeline.c cli/render_take.c
 cli/train_mpi.c
+io/c3d.c io/c3d_patch.c io/motive_csv.c io/motive_patch.c
 """.split()
 
 SOURCE_FOLDERS = ("core", "numeric", "io", "corpus", "ingest", "clean", "segment", "annotate",
