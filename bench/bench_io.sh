@@ -9,8 +9,12 @@
 #   C3D write:  bench_io c3dwrite vs rawwrite (the same bytes, to a file in
 #               /dev/shm), their own timers (loading the takes is not timed);
 #               target <= 1.5x
+#   C3D forms:  with ../shared/data/c3d present, bench_io c3d vs raw on the
+#               six encodings of c3d.org sample 1 (s01_Eb015{p,s,v}{i,r}: Intel,
+#               MIPS, DEC; integer, float), each file 100 times over
 # Every command prints its checksum; the script stops when gelos's and the
-# peer's differ. Ratios: per round, then min-max and median over the rounds.
+# peer's differ. Ratios: per round, then min-max and median over the rounds;
+# the load average is recorded before each round (the machine is shared).
 # Usage: bench/bench_io.sh BUILD_DIR [CORPUS_DIR [ROUNDS]]
 # Appends to bench/results/io.txt.
 set -euo pipefail
@@ -44,6 +48,7 @@ done
 gc=$("$bio" c3d "$corpus/c3d"); gw=$("$bio" c3dwrite "$corpus/c3d" "$out")
 
 for i in $(seq "$rounds"); do
+  cut -d' ' -f1 /proc/loadavg > "$work/load_$i.txt"
   hyperfine --warmup 1 --runs 2 --export-json "$work/csv_$i.json" \
     "$bio --threads 1 csv $corpus" "$bio --threads 0 csv $corpus" \
     "$py $here/csv_pandas.py $corpus" > /dev/null
@@ -58,12 +63,29 @@ for i in $(seq "$rounds"); do
 done
 rm -f "$out"
 
+# the six C3D encodings of one capture, each file 100 times over
+shared="$here/../../shared/data/c3d"
+forms=""
+if [ -f "$shared/s01_Eb015pi.c3d" ]; then
+  for f in pi pr si sr vi vr; do
+    mkdir -p "$work/form_$f"
+    for k in $(seq -w 1 100); do ln -s "$shared/s01_Eb015$f.c3d" "$work/form_$f/x$k.c3d"; done
+    forms="$forms $f"
+  done
+  cut -d' ' -f1 /proc/loadavg > "$work/load_forms.txt"
+  for f in $forms; do
+    hyperfine -N --warmup 1 --runs 5 --export-json "$work/form_$f.json" \
+      "$bio c3d $work/form_$f" "$bio raw $work/form_$f" > /dev/null
+    "$bio" c3d "$work/form_$f" > "$work/form_$f.txt"
+  done
+fi
+
 {
   echo "== $(date -u +%Y-%m-%d) bench_io.sh ($(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)), corpus: $(ls "$corpus"/*.csv | wc -l) takes, $rounds rounds"
   echo "$g1"; echo "$gt"; echo "$pd"; echo "$gc"; echo "$gw"
-  "$py" - "$work" "$rounds" <<'PY'
-import json, re, statistics, sys
-work, rounds = sys.argv[1], int(sys.argv[2])
+  "$py" - "$work" "$rounds" "$forms" <<'PY'
+import json, os, re, statistics, sys
+work, rounds, forms = sys.argv[1], int(sys.argv[2]), sys.argv[3].split()
 def spread(v, fmt="%.2f"):
     return (fmt + "-" + fmt + " (median " + fmt + ")") % (min(v), max(v), statistics.median(v))
 hf = {"csv": [], "c3d": []}
@@ -80,12 +102,21 @@ for i in range(1, rounds + 1):
             name = "csv1" if "csv1" not in d else "csvT"
         d[name] = f
     own.append(d)
+print("load average before each round: " + ", ".join(open(f"{work}/load_{i}.txt").read().strip()
+                                                  for i in range(1, rounds + 1)))
 c = hf["csv"]
 print("hyperfine, whole commands (process start, python and pandas import included):")
 print("  csv: pandas / gelos 1 thread  " + spread([r[2] / r[0] for r in c]) + "x;"
       " pandas / gelos threads " + spread([r[2] / r[1] for r in c]) + "x;"
       " gelos 1 thread " + spread([r[0] for r in c], "%.3f") + " s, pandas "
       + spread([r[2] for r in c], "%.2f") + " s")
+cpu = {"csv": []}
+for i in range(1, rounds + 1):
+    r = json.load(open(f"{work}/csv_{i}.json"))["results"]
+    cpu["csv"].append(r[0]["user"] + r[0]["system"])
+mbytes = float(dict(re.findall(r"(\w+)=(\S+)", open(f"{work}/own_1.txt").readline()))["bytes"]) / 1e6
+print("  csv: gelos 1 thread per CPU second of the whole command (user + system) "
+      + spread([mbytes / x for x in cpu["csv"]], "%.0f") + " MB/s")
 c = hf["c3d"]
 print("  c3d: gelos / raw read " + spread([r[0] / r[1] for r in c]) + "x;"
       " gelos / cat " + spread([r[0] / r[2] for r in c]) + "x;"
@@ -103,6 +134,19 @@ print("  csv MB/s: gelos 1 thread " + spread([mb(d, "csv1") / s(d, "csv1") for d
 print("  c3d read: gelos / raw " + spread([s(d, "c3d") / s(d, "raw") for d in own]) + "x;"
       " write: gelos / raw " + spread([s(d, "c3dwrite") / s(d, "rawwrite") for d in own]) + "x"
       " (CPU " + spread([float(d["c3dwrite"]["cpu"]) / float(d["rawwrite"]["cpu"]) for d in own]) + "x)")
+if forms:
+    print("C3D encodings of c3d.org sample 1, 100 files each (load %s), hyperfine means:"
+          % open(f"{work}/load_forms.txt").read().strip())
+    names = {"pi": "Intel int", "pr": "Intel float", "si": "MIPS int", "sr": "MIPS float",
+             "vi": "DEC int", "vr": "DEC float"}
+    base = None
+    for f in forms:
+        r = json.load(open(f"{work}/form_{f}.json"))["results"]
+        g, raw = r[0]["mean"], r[1]["mean"]
+        base = base or g
+        chk = re.search(r"sum=(\S+) empty=(\S+)", open(f"{work}/form_{f}.txt").read())
+        print("  %-11s gelos %.3f s, raw read %.3f s: %.1fx the raw read, %.2fx Intel int"
+              " (sum %s, %s empty)" % (names[f], g, raw, g / raw, g / base, chk[1], chk[2]))
 PY
 } | tee -a "$here/results/io.txt"
 rm -rf "$work"
