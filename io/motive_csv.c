@@ -63,7 +63,7 @@
  * jump; a rate below 0.001 Hz: refused.
  *
  * Memory: the header lines are streamed through gelos_src_getline, the data
- * rows read in blocks of 8 MiB (see "data rows" below); only the header
+ * rows read in blocks of 256 KiB (see "data rows" below); only the header
  * rows (until the columns are built), one block and the numeric arrays are
  * kept.
  */
@@ -72,7 +72,6 @@
 #include <pthread.h>
 #include <sched.h>
 #include <string.h>
-#include <sys/stat.h>
 #include <unistd.h>
 #if defined(__SSE2__)
 #include <emmintrin.h>
@@ -81,6 +80,7 @@
 #include "gelos_motive.h"
 #include "gelos_numparse.h"
 #include "gelos_text.h"
+#include "prefault.h"
 
 #define SHOW_MAX 64
 #define RATE_MAX 1e6
@@ -216,6 +216,8 @@ typedef struct rd {
     double jump_missing;     /* frame numbers skipped over all jumps */
     unsigned threads;        /* gelos_motive_read_opts.threads */
     gelos_status line_st;    /* why next_line failed */
+    uint64_t bad_off;        /* a failing data row: the source offset after it */
+    int row_short;           /* ... and whether it had too few cells */
 } rd;
 
 static gelos_status nomem(rd *r)
@@ -346,12 +348,15 @@ static gelos_status grow_rows(long **frame, double **time, double **data, size_t
 static gelos_status rows_reserve(rd *r, size_t need)
 {
     gelos_motive *m = r->m;
-    gelos_status st = grow_rows(&m->frame, &m->time, &m->data, &r->cap_rows, need, m->n_columns);
+    size_t had = m->n_frames, nc = m->n_columns;
+    gelos_status st = grow_rows(&m->frame, &m->time, &m->data, &r->cap_rows, need, nc);
     if (st == GELOS_ERR_OVERFLOW)
         return gelos_diag_set(r->d, GELOS_ERR_OVERFLOW, r->name, r->line_no, 0, -1,
                               "too many rows");
     if (st)
         return nomem(r);
+    if (need > had)
+        io_prefault(m->data + had * nc, (need - had) * nc * sizeof *m->data);
     return GELOS_OK;
 }
 
@@ -512,14 +517,11 @@ static char *cell_dup(gelos_span s, int q)
 
 /* Build assets and columns from the stored Type/Name/ID/Parent/quantity/
  * axis rows. */
-static gelos_status build_columns(rd *r)
+/* Data columns the description rows describe: up to the last non-blank
+ * cell of any of them. */
+static size_t header_columns(const rd *r)
 {
-    gelos_motive *m = r->m;
-    size_t ncols = 0, asset_cap = 0;
-    int warned_type = 0, warned_qty = 0;
-    gelos_status st = GELOS_OK;
-    char *ty = NULL, *na = NULL, *id = NULL, *pa = NULL;
-
+    size_t ncols = 0;
     for (int k = 0; k < ROW_COUNT; k++) {
         const cellvec *cv = &r->rows[k].cells;
         size_t last = 0;
@@ -531,6 +533,47 @@ static gelos_status build_columns(rd *r)
         if (last > ncols)
             ncols = last;
     }
+    return ncols;
+}
+
+/* The first column of a quantity and the first of a type gelos keeps but
+ * does not interpret, warned about once each ("holds" / "is of type"). */
+static void warn_uninterpreted(rd *r, int *warned, int row, size_t i, const char *what,
+                               gelos_span s)
+{
+    char shown[SHOW_MAX];
+    if (*warned)
+        return;
+    gelos_diag_warn(r->d, "%s:%lu: column %zu %s '%s', which gelos keeps but does not interpret",
+                    r->name, r->rows[row].line_no, i + 3, what,
+                    gelos_span_show(s, shown, sizeof shown));
+    *warned = 1;
+}
+
+/* A new asset of column i (data column, 0-based) from its description
+ * cells. */
+static gelos_status column_asset(rd *r, size_t i, size_t *asset_cap, gelos_motive_kind kind)
+{
+    int qt, qn, qi, qp;
+    gelos_span t = hdr_cell(r, ROW_TYPE, i + 2, &qt), n = hdr_cell(r, ROW_NAME, i + 2, &qn);
+    gelos_span d = hdr_cell(r, ROW_ID, i + 2, &qi), p = hdr_cell(r, ROW_PARENT, i + 2, &qp);
+    char *ty = cell_dup(t, qt), *na = cell_dup(n, qn), *id = cell_dup(d, qi), *pa = cell_dup(p, qp);
+    gelos_status st =
+        ty && na && id && pa ? asset_new(r->m, asset_cap, kind, ty, na, id, pa) : GELOS_ERR_NOMEM;
+    gelos_free(ty);
+    gelos_free(na);
+    gelos_free(id);
+    gelos_free(pa);
+    return st ? nomem(r) : GELOS_OK;
+}
+
+static gelos_status build_columns(rd *r)
+{
+    gelos_motive *m = r->m;
+    size_t ncols = header_columns(r), asset_cap = 0;
+    int warned_type = 0, warned_qty = 0;
+    gelos_status st;
+
     m->columns = gelos_calloc(ncols ? ncols : 1, sizeof *m->columns);
     if (!m->columns)
         return nomem(r);
@@ -554,24 +597,10 @@ static gelos_status build_columns(rd *r)
         gelos_motive_asset *cur = m->n_assets ? &m->assets[m->n_assets - 1] : NULL;
         int fresh = 1;
 
-        if (quant == GELOS_MOTIVE_Q_OTHER && qs.n && !warned_qty) {
-            char shown[SHOW_MAX];
-            gelos_diag_warn(r->d,
-                            "%s:%lu: column %zu holds '%s', which gelos keeps but does "
-                            "not interpret",
-                            r->name, r->rows[ROW_QUANTITY].line_no, i + 3,
-                            gelos_span_show(qs, shown, sizeof shown));
-            warned_qty = 1;
-        }
-        if (kind == GELOS_MOTIVE_OTHER && t.n && !warned_type) {
-            char shown[SHOW_MAX];
-            gelos_diag_warn(r->d,
-                            "%s:%lu: column %zu is of type '%s', which gelos keeps but "
-                            "does not interpret",
-                            r->name, r->rows[ROW_TYPE].line_no, i + 3,
-                            gelos_span_show(t, shown, sizeof shown));
-            warned_type = 1;
-        }
+        if (quant == GELOS_MOTIVE_Q_OTHER && qs.n)
+            warn_uninterpreted(r, &warned_qty, ROW_QUANTITY, i, "holds", qs);
+        if (kind == GELOS_MOTIVE_OTHER && t.n)
+            warn_uninterpreted(r, &warned_type, ROW_TYPE, i, "is of type", t);
         slot = slot_of(quant, axis);
         if (cur && i > 0) {
             int pq, same;
@@ -584,34 +613,17 @@ static gelos_status build_columns(rd *r)
              * read as three assets, none would have a position. */
             if (same && sp && *sp >= 0 && quant == GELOS_MOTIVE_Q_POSITION && n.n) {
                 char shown[SHOW_MAX];
-                st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->rows[ROW_AXIS].line_no,
-                                    (unsigned long)i + 3, -1,
-                                    "column %zu: expected the next axis of '%s' (X, Y, Z), "
-                                    "found %c again",
-                                    i + 3, gelos_span_show(n, shown, sizeof shown), axis);
-                goto done;
+                return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, r->rows[ROW_AXIS].line_no,
+                                      (unsigned long)i + 3, -1,
+                                      "column %zu: expected the next axis of '%s' (X, Y, Z), "
+                                      "found %c again",
+                                      i + 3, gelos_span_show(n, shown, sizeof shown), axis);
             }
             fresh = !same || (sp && *sp >= 0);
         }
         if (fresh) {
-            ty = cell_dup(t, qt);
-            na = cell_dup(n, qn);
-            id = cell_dup(d, qi);
-            pa = cell_dup(p, qp);
-            if (!ty || !na || !id || !pa) {
-                st = nomem(r);
-                goto done;
-            }
-            st = asset_new(m, &asset_cap, kind, ty, na, id, pa);
-            gelos_free(ty);
-            gelos_free(na);
-            gelos_free(id);
-            gelos_free(pa);
-            ty = na = id = pa = NULL;
-            if (st) {
-                st = nomem(r);
-                goto done;
-            }
+            if ((st = column_asset(r, i, &asset_cap, kind)) != GELOS_OK)
+                return st;
             cur = &m->assets[m->n_assets - 1];
         }
         m->columns[i].asset = m->n_assets - 1;
@@ -623,12 +635,7 @@ static gelos_status build_columns(rd *r)
         m->n_columns = i + 1;
     }
     m->n_columns = ncols;
-done:
-    gelos_free(ty);
-    gelos_free(na);
-    gelos_free(id);
-    gelos_free(pa);
-    return st;
+    return GELOS_OK;
 }
 
 /* ---- format 1.2x --------------------------------------------------------- */
@@ -714,6 +721,103 @@ static int capture_start_iso(gelos_span s, char out[32])
     return 0;
 }
 
+/* Rotation Type: Quaternion or an Euler order. */
+static gelos_status kv_rotation(rd *r, gelos_span val, unsigned long vcol)
+{
+    static const char *names[] = {"Quaternion", "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"};
+    char shown[SHOW_MAX];
+    for (int i = 0; i < 7; i++)
+        if (gelos_span_ieq(val, names[i])) {
+            r->m->rotation = (gelos_motive_rotation)i;
+            return GELOS_OK;
+        }
+    return gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->name, r->line_no, vcol, -1,
+                          "expected a Rotation Type (Quaternion, XYZ, XZY, "
+                          "YXZ, YZX, ZXY, ZYX), found \"%s\"",
+                          gelos_span_show(val, shown, sizeof shown));
+}
+
+/* Length Units: millimetres per unit. */
+static gelos_status kv_units(rd *r, gelos_span val, unsigned long vcol)
+{
+    char shown[SHOW_MAX];
+    if (gelos_span_ieq(val, "Meters") || gelos_span_ieq(val, "Metres"))
+        r->m->unit_mm = 1000.0;
+    else if (gelos_span_ieq(val, "Centimeters") || gelos_span_ieq(val, "Centimetres"))
+        r->m->unit_mm = 10.0;
+    else if (gelos_span_ieq(val, "Millimeters") || gelos_span_ieq(val, "Millimetres"))
+        r->m->unit_mm = 1.0;
+    else
+        return gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->name, r->line_no, vcol, -1,
+                              "expected Length Units Meters, Centimeters or "
+                              "Millimeters, found \"%s\"",
+                              gelos_span_show(val, shown, sizeof shown));
+    return GELOS_OK;
+}
+
+/* The field a numeric key names: a frame rate (*rate) or a frame count
+ * or number (*count); 0 for another key. */
+static int kv_number_field(gelos_motive *m, gelos_span key, double **rate, long **count)
+{
+    static const char *const keys[5] = {"Capture Frame Rate", "Export Frame Rate",
+                                        "Capture Start Frame", "Total Frames in Take",
+                                        "Total Exported Frames"};
+    double *rates[2] = {&m->capture_rate, &m->export_rate};
+    long *counts[3] = {&m->capture_start_frame, &m->total_frames, &m->total_exported};
+    for (int i = 0; i < 5; i++)
+        if (gelos_span_ieq(key, keys[i])) {
+            *rate = i < 2 ? rates[i] : NULL;
+            *count = i < 2 ? NULL : counts[i - 2];
+            return 1;
+        }
+    return 0;
+}
+
+/* One key/value pair of the first line, the keys gelos reads settled
+ * (the value at column vcol). */
+static gelos_status kv_value(rd *r, gelos_span key, gelos_span val, int vq, unsigned long vcol)
+{
+    gelos_motive *m = r->m;
+    double *rate;
+    long *count;
+    if (gelos_span_ieq(key, "Format Version")) {
+        if (gelos_span_to_double(val, &m->format_version))
+            return bad_number(r, "a format version such as 1.23", val, vcol);
+        if (m->format_version < 1.2 - 1e-9 || m->format_version > 1.25 + 1e-9)
+            gelos_diag_warn(r->d,
+                            "%s:1: format version %g is outside 1.2-1.25, which "
+                            "gelos knows; reading it as 1.2x",
+                            r->name, m->format_version);
+    } else if (gelos_span_ieq(key, "Take Name")) {
+        char *tn = cell_dup(val, vq);
+        if (!tn)
+            return nomem(r);
+        gelos_free(m->take_name);
+        m->take_name = tn;
+    } else if (kv_number_field(m, key, &rate, &count)) {
+        return rate ? parse_rate(r, val, vcol, rate) : parse_count(r, val, vcol, count);
+    } else if (gelos_span_ieq(key, "Rotation Type")) {
+        return kv_rotation(r, val, vcol);
+    } else if (gelos_span_ieq(key, "Length Units")) {
+        return kv_units(r, val, vcol);
+    } else if (gelos_span_ieq(key, "Capture Start Time")) {
+        if (capture_start_iso(val, m->capture_start_iso)) {
+            m->capture_start_iso[0] = '\0';
+            gelos_diag_warn(r->d,
+                            "%s:1:%lu: Capture Start Time not understood; kept as "
+                            "text only",
+                            r->name, vcol);
+        }
+    } else if (gelos_span_ieq(key, "Coordinate Space")) {
+        if (gelos_span_ieq(val, "Local"))
+            m->local = 1;
+        else if (!gelos_span_ieq(val, "Global"))
+            gelos_diag_warn(r->d, "%s:1:%lu: unknown Coordinate Space; taken as Global", r->name,
+                            vcol);
+    }
+    return GELOS_OK;
+}
+
 static gelos_status parse_kv_header(rd *r)
 {
     gelos_motive *m = r->m;
@@ -751,78 +855,8 @@ static gelos_status parse_kv_header(rd *r)
         }
         if (header_add(m, key, kq, val, vq))
             return nomem(r);
-        if (gelos_span_ieq(key, "Format Version")) {
-            if (gelos_span_to_double(val, &m->format_version))
-                return bad_number(r, "a format version such as 1.23", val, vcol);
-            if (m->format_version < 1.2 - 1e-9 || m->format_version > 1.25 + 1e-9)
-                gelos_diag_warn(r->d,
-                                "%s:1: format version %g is outside 1.2-1.25, which "
-                                "gelos knows; reading it as 1.2x",
-                                r->name, m->format_version);
-        } else if (gelos_span_ieq(key, "Take Name")) {
-            char *tn = cell_dup(val, vq);
-            if (!tn)
-                return nomem(r);
-            gelos_free(m->take_name);
-            m->take_name = tn;
-        } else if (gelos_span_ieq(key, "Capture Frame Rate")) {
-            if ((st = parse_rate(r, val, vcol, &m->capture_rate)))
-                return st;
-        } else if (gelos_span_ieq(key, "Export Frame Rate")) {
-            if ((st = parse_rate(r, val, vcol, &m->export_rate)))
-                return st;
-        } else if (gelos_span_ieq(key, "Capture Start Frame")) {
-            if ((st = parse_count(r, val, vcol, &m->capture_start_frame)))
-                return st;
-        } else if (gelos_span_ieq(key, "Total Frames in Take")) {
-            if ((st = parse_count(r, val, vcol, &m->total_frames)))
-                return st;
-        } else if (gelos_span_ieq(key, "Total Exported Frames")) {
-            if ((st = parse_count(r, val, vcol, &m->total_exported)))
-                return st;
-        } else if (gelos_span_ieq(key, "Rotation Type")) {
-            static const char *names[] = {"Quaternion", "XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"};
-            int found = -1;
-            for (int i = 0; i < 7; i++)
-                if (gelos_span_ieq(val, names[i]))
-                    found = i;
-            if (found < 0) {
-                char shown[SHOW_MAX];
-                return gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->name, r->line_no, vcol, -1,
-                                      "expected a Rotation Type (Quaternion, XYZ, XZY, "
-                                      "YXZ, YZX, ZXY, ZYX), found \"%s\"",
-                                      gelos_span_show(val, shown, sizeof shown));
-            }
-            m->rotation = (gelos_motive_rotation)found;
-        } else if (gelos_span_ieq(key, "Length Units")) {
-            if (gelos_span_ieq(val, "Meters") || gelos_span_ieq(val, "Metres"))
-                m->unit_mm = 1000.0;
-            else if (gelos_span_ieq(val, "Centimeters") || gelos_span_ieq(val, "Centimetres"))
-                m->unit_mm = 10.0;
-            else if (gelos_span_ieq(val, "Millimeters") || gelos_span_ieq(val, "Millimetres"))
-                m->unit_mm = 1.0;
-            else {
-                char shown[SHOW_MAX];
-                return gelos_diag_set(r->d, GELOS_ERR_UNSUPPORTED, r->name, r->line_no, vcol, -1,
-                                      "expected Length Units Meters, Centimeters or "
-                                      "Millimeters, found \"%s\"",
-                                      gelos_span_show(val, shown, sizeof shown));
-            }
-        } else if (gelos_span_ieq(key, "Capture Start Time")) {
-            if (capture_start_iso(val, m->capture_start_iso)) {
-                m->capture_start_iso[0] = '\0';
-                gelos_diag_warn(r->d,
-                                "%s:1:%lu: Capture Start Time not understood; kept as "
-                                "text only",
-                                r->name, vcol);
-            }
-        } else if (gelos_span_ieq(key, "Coordinate Space")) {
-            if (gelos_span_ieq(val, "Local"))
-                m->local = 1;
-            else if (!gelos_span_ieq(val, "Global"))
-                gelos_diag_warn(r->d, "%s:1:%lu: unknown Coordinate Space; taken as Global",
-                                r->name, vcol);
-        }
+        if ((st = kv_value(r, key, val, vq, vcol)) != GELOS_OK)
+            return st;
     }
     if (m->local)
         gelos_diag_warn(r->d,
@@ -972,7 +1006,9 @@ static int rest_is_blank(rd *r)
  *
  * The rows after "Frame,Time" are most of the file and all of its reading
  * time. They are read in blocks of whole lines (ROWS_BLOCK bytes from a
- * file; a memory source in one block, in place), and a block of at least
+ * file or a path, into one buffer that stays in the cache: a third of the
+ * kernel's time of reading the file whole into fresh memory; a memory
+ * source in one block, in place), and a block of at least
  * two ROWS_PART_MIN is cut at line ends into parts that threads read at
  * once, each into rows of its own (the first part straight into the
  * take's), joined in file order afterwards. Only what a row needs of the
@@ -982,17 +1018,21 @@ static int rest_is_blank(rd *r)
  *
  * A line is split at its commas by a scan of 64 bytes at a time (SSE2, or
  * eight bytes at a time elsewhere) for ',' and '\n', and each cell read by
- * gelos_decimal_to_double. Anything this fast path does not take as it
+ * gelos_decimal_back16 from the 16 bytes that end at its separator (x86-64;
+ * gelos_decimal_short elsewhere), else by gelos_decimal_to_double. The
+ * rows' arrays are mapped in one call when reserved (io_prefault). Anything
+ * this fast path does not take as it
  * is -- quotes, blanks around a number, "nan", a missing or extra cell, a
  * bad number, a frame number that does not increase -- sends the whole line
  * to row_slow, the reader's original cell-by-cell code, which reads it or
  * says what is wrong exactly as before. */
 
-#define ROWS_BLOCK ((size_t)8 << 20)
+#define ROWS_BLOCK ((size_t)256 << 10)
+#define ROWS_BLOCK_THREAD ((size_t)1 << 20)
 #define ROWS_PART_MIN ((size_t)256 << 10)
 #define ROWS_THREADS_MAX 8
+#define ROWS_FRONT 16
 #define ROWS_PAD 64
-#define PATH_WHOLE ((uint64_t)64 << 20)
 
 typedef struct rowctx {
     const gelos_motive *m;
@@ -1007,6 +1047,7 @@ typedef struct rowctx {
 typedef struct rowpart {
     const rowctx *cx;
     const char *p, *end, *lim; /* whole lines [p, end); bytes up to lim may be read */
+    const char *lo;            /* ... and from lo on */
     long *frame;
     double *time, *data;
     size_t n, cap;       /* rows held, room */
@@ -1050,6 +1091,20 @@ static void part_time(const rowctx *cx, rowpart *pt, long frame, double time, un
             pt->time_mismatch++;
         }
     }
+}
+
+/* A row read (its values in place, room for it made): its frame number
+ * and time kept, its jump and time checked, its empty cells counted. */
+static inline void part_append(const rowctx *cx, rowpart *pt, long frame, double time,
+                               unsigned long line_no, size_t n_empty)
+{
+    if (pt->n && frame > pt->frame[pt->n - 1] + 1)
+        part_jump(pt, line_no, pt->frame[pt->n - 1], frame);
+    part_time(cx, pt, frame, time, line_no);
+    pt->frame[pt->n] = frame;
+    pt->time[pt->n] = time;
+    pt->n++;
+    pt->n_empty += n_empty;
 }
 
 static gelos_status part_nomem(const rowctx *cx, rowpart *pt, unsigned long line, gelos_status st)
@@ -1150,15 +1205,21 @@ static gelos_status row_slow(const rowctx *cx, rowpart *pt, const char *line, si
                               "expected %zu cells (Frame, Time and the %zu columns of the "
                               "header), found %zu",
                               want, m->n_columns, i);
-    if (pt->n && frame > pt->frame[pt->n - 1] + 1)
-        part_jump(pt, line_no, pt->frame[pt->n - 1], frame);
-    part_time(cx, pt, frame, time, line_no);
-    pt->frame[pt->n] = frame;
-    pt->time[pt->n] = time;
-    pt->n++;
-    pt->n_empty += n_empty;
+    part_append(cx, pt, frame, time, line_no, n_empty);
     return GELOS_OK;
 }
+
+/* x86-64 machines with AVX2 get a clone of the row loop (part_run, every
+ * step of a row inlined into it) in VEX encoding
+ * (three-operand SSE, no register copies), the rest the SSE2 one; the
+ * values are the same bits (integer steps and one IEEE division each). */
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(GELOS_NO_CLONES)
+#define ROWS_CLONES __attribute__((target_clones("avx2", "default")))
+#define ROWS_INLINE static inline __attribute__((always_inline))
+#else
+#define ROWS_CLONES
+#define ROWS_INLINE static inline
+#endif
 
 /* ---- the separator scan ---- */
 
@@ -1212,7 +1273,7 @@ static void sep_start(sepscan *sc, const char *p, const char *end, const char *l
 }
 
 /* The next ',' or '\n', or end. */
-static inline const char *sep_next(sepscan *sc)
+ROWS_INLINE const char *sep_next(sepscan *sc)
 {
     int i;
     while (!sc->mask) {
@@ -1255,80 +1316,102 @@ static inline int fast_frame(const char *s, size_t n, long *out)
     return 0;
 }
 
-/* One line the fast way; on success *pp moves past it. -1: not taken as it
- * is (the scan is then out of step; the caller restarts it). */
-static int row_fast(const rowctx *cx, rowpart *pt, sepscan *sc, const char **pp,
-                    unsigned long line_no)
+/* A number cell [cs, ce) (not empty) the fast way: the 16 bytes ending at
+ * ce when they may be read (from lo on), else or when of another shape
+ * gelos_decimal_to_double (bytes up to lim may be read). */
+ROWS_INLINE int cell_number(const char *cs, const char *ce, const char *lo, const char *lim,
+                            double *x)
 {
-    const gelos_motive *m = cx->m;
-    const char *cs = *pp, *end = sc->end, *lim = sc->lim;
-    size_t i = 0, want = cx->want, n_empty = 0, nc = m->n_columns;
+#if defined(GELOS_DECIMAL_BACK16)
+    if ((size_t)(ce - cs) <= 16 && ce - lo >= 16 && gelos_decimal_back16(cs, ce, x) == 0)
+        return 0;
+#else
+    (void)lo;
+    if (gelos_decimal_short(cs, ce, lim, x) == 0)
+        return 0;
+#endif
+    return gelos_decimal_to_double(cs, (size_t)(ce - cs), (size_t)(lim - cs), x);
+}
+
+/* One value cell: empty (a dropout), a number, or "nan". 0, or -1 for the
+ * slow path. */
+ROWS_INLINE int value_cell(const char *cs, const char *ce, const char *lo, const char *lim,
+                           double scale, double *val, size_t *n_empty)
+{
+    double x;
+    if (ce == cs) {
+        *val = NAN;
+        (*n_empty)++;
+    } else if (cell_number(cs, ce, lo, lim, &x) == 0) {
+        *val = x * scale;
+    } else if (ce - cs == 3 && (cs[0] | 0x20) == 'n' && (cs[1] | 0x20) == 'a' &&
+               (cs[2] | 0x20) == 'n') {
+        *val = NAN;
+    } else {
+        return -1;
+    }
+    return 0;
+}
+
+/* The end of a row's last cell at separator s: the line's end, a '\r'
+ * before it dropped; NULL when s is a comma (more cells than the header). */
+static inline const char *last_cell_end(const char *cs, const char *s, const char *end)
+{
+    if (s != end && *s != '\n')
+        return NULL;
+    return s > cs && s[-1] == '\r' ? s - 1 : s;
+}
+
+/* One line the fast way: exactly Frame, Time and the columns, each cell
+ * plain; on success *pp moves past it. -1: not taken as it is (the scan
+ * is then out of step; the caller restarts it). */
+ROWS_INLINE int row_fast(const rowctx *cx, rowpart *pt, sepscan *sc, const char **pp,
+                         unsigned long line_no)
+{
+    const char *cs = *pp, *end = sc->end, *lim = sc->lim, *lo = pt->lo, *s, *ce;
+    const double *scale = cx->scale;
+    size_t k, n_empty = 0, nc = cx->m->n_columns;
     long frame = 0;
     double time = 0, *vals;
 
     if (pt->n == pt->cap && grow_rows(&pt->frame, &pt->time, &pt->data, &pt->cap, pt->n + 1, nc))
         return -1;
     vals = pt->data + pt->n * nc;
-    for (;;) {
-        const char *s = sep_next(sc), *ce = s;
-        int eol = s == end || *s == '\n';
-        size_t len;
-        if (eol && ce > cs && ce[-1] == '\r')
-            ce--;
-        len = (size_t)(ce - cs);
-        if (i >= 2 && i < want) {
-            size_t k = i - 2;
-            double x;
-            if (len == 0) {
-                vals[k] = NAN;
-                n_empty++;
-            } else if (gelos_decimal_short(cs, ce, lim, &x) == 0 ||
-                       gelos_decimal_to_double(cs, len, (size_t)(lim - cs), &x) == 0) {
-                vals[k] = x * cx->scale[k];
-            } else if (len == 3 && (cs[0] | 0x20) == 'n' && (cs[1] | 0x20) == 'a' &&
-                       (cs[2] | 0x20) == 'n') {
-                vals[k] = NAN;
-            } else {
-                return -1;
-            }
-        } else if (i == 0) {
-            if (fast_frame(cs, len, &frame))
-                return -1;
-            if (!pt->n && !pt->have_first) {
-                pt->have_first = 1;
-                pt->first_frame = frame;
-                pt->first_line = line_no;
-            }
-            if (pt->n && frame <= pt->frame[pt->n - 1])
-                return -1;
-        } else if (i == 1) {
-            if (len == 0 || (gelos_decimal_short(cs, ce, lim, &time) != 0 &&
-                             gelos_decimal_to_double(cs, len, (size_t)(lim - cs), &time) != 0))
-                return -1;
-        } else if (len) {
-            return -1;
-        }
-        i++;
-        if (eol) {
-            *pp = s < end ? s + 1 : end;
-            break;
-        }
-        cs = s + 1;
-    }
-    if (i < want)
+    s = sep_next(sc);
+    if (s == end || *s != ',' || fast_frame(cs, (size_t)(s - cs), &frame))
         return -1;
-    if (pt->n && frame > pt->frame[pt->n - 1] + 1)
-        part_jump(pt, line_no, pt->frame[pt->n - 1], frame);
-    part_time(cx, pt, frame, time, line_no);
-    pt->frame[pt->n] = frame;
-    pt->time[pt->n] = time;
-    pt->n++;
-    pt->n_empty += n_empty;
+    if (!pt->n && !pt->have_first) {
+        pt->have_first = 1;
+        pt->first_frame = frame;
+        pt->first_line = line_no;
+    }
+    if (pt->n && frame <= pt->frame[pt->n - 1])
+        return -1;
+    cs = s + 1;
+    s = sep_next(sc);
+    ce = nc ? (s != end && *s == ',' ? s : NULL) : last_cell_end(cs, s, end);
+    if (!ce || ce == cs || cell_number(cs, ce, lo, lim, &time))
+        return -1;
+    for (k = 0; k + 1 < nc; k++) {
+        cs = s + 1;
+        s = sep_next(sc);
+        if (s == end || *s != ',' || value_cell(cs, s, lo, lim, scale[k], &vals[k], &n_empty))
+            return -1;
+    }
+    if (nc) {
+        cs = s + 1;
+        s = sep_next(sc);
+        if (!(ce = last_cell_end(cs, s, end)) ||
+            value_cell(cs, ce, lo, lim, scale[k], &vals[k], &n_empty))
+            return -1;
+    }
+    *pp = s < end ? s + 1 : end;
+    part_append(cx, pt, frame, time, line_no, n_empty);
     return 0;
 }
 
 /* Read every line of a part, stopping at the first failure. */
-static void part_run(const rowctx *cx, rowpart *pt)
+ROWS_CLONES static void part_run(const rowctx *cx, rowpart *pt)
 {
     const char *p = pt->p, *end = pt->end;
     sepscan sc;
@@ -1388,48 +1471,58 @@ static const char *line_end_at(const char *p, const char *end, unsigned long lin
     return p;
 }
 
-/* Read the whole lines [b, be) (bytes up to lim may be read), which start
- * at byte `off` of the source, into r->m. On a failure r->d says where (its
- * line counted on from r->line_no), *bad_off is the source offset just
- * after the failing line and *row_short whether it had too few cells. */
-static gelos_status rows_block(rd *r, const rowctx *cx, const char *b, const char *be,
-                               const char *lim, unsigned threads, uint64_t off, uint64_t *bad_off,
-                               int *row_short)
+/* Frame-number jumps found in a part, counted into the reader's (the
+ * first one kept for the warning). */
+static void add_jumps(rd *r, unsigned long line, long from, long to, size_t n, double missing)
 {
-    gelos_motive *m = r->m;
-    size_t len = (size_t)(be - b), np = threads, k;
-    rowpart *pts;
-    pthread_t tid[ROWS_THREADS_MAX];
-    int started[ROWS_THREADS_MAX] = {0};
-    unsigned long base = r->line_no;
-    gelos_status st = GELOS_OK;
-    const char *at = b;
+    if (!r->n_jumps) {
+        r->jump_line = line;
+        r->jump_from = from;
+        r->jump_to = to;
+    }
+    r->n_jumps += n;
+    r->jump_missing += missing;
+}
 
-    if (len / ROWS_PART_MIN < np)
-        np = len / ROWS_PART_MIN;
-    if (np < 1)
-        np = 1;
-    pts = gelos_calloc(np, sizeof *pts);
-    if (!pts)
-        return nomem(r);
-    for (k = 0; k < np; k++) {
+/* A block of whole lines [b, be) at source offset `off`; bytes [lo, lim)
+ * may be read. */
+typedef struct rowblock {
+    const char *b, *be, *lo, *lim;
+    uint64_t off;
+} rowblock;
+
+/* Cut the block into np parts at line ends. */
+static void parts_split(const rowctx *cx, const rowblock *bk, rowpart *pts, size_t np)
+{
+    size_t len = (size_t)(bk->be - bk->b);
+    const char *at = bk->b;
+    for (size_t k = 0; k < np; k++) {
         rowpart *pt = &pts[k];
-        const char *e = be;
+        const char *e = bk->be;
         if (k + 1 < np) {
-            const char *t = b + len / np * (k + 1), *nl;
+            const char *t = bk->b + len / np * (k + 1), *nl;
             if (t < at)
                 t = at;
-            nl = memchr(t, '\n', (size_t)(be - t));
-            e = nl ? nl + 1 : be;
+            nl = memchr(t, '\n', (size_t)(bk->be - t));
+            e = nl ? nl + 1 : bk->be;
         }
         pt->cx = cx;
         pt->p = at;
         pt->end = e;
-        pt->lim = lim;
+        pt->lo = bk->lo;
+        pt->lim = bk->lim;
         gelos_diag_init(&pt->diag);
         at = e;
     }
-    /* the first part appends to the take's rows */
+}
+
+/* Read the parts, the first on this thread into the take's rows. */
+static void parts_run(rd *r, const rowctx *cx, rowpart *pts, size_t np)
+{
+    gelos_motive *m = r->m;
+    pthread_t tid[ROWS_THREADS_MAX];
+    int started[ROWS_THREADS_MAX] = {0};
+    size_t k;
     pts[0].frame = m->frame;
     pts[0].time = m->time;
     pts[0].data = m->data;
@@ -1449,68 +1542,85 @@ static gelos_status rows_block(rd *r, const rowctx *cx, const char *b, const cha
     m->data = pts[0].data;
     m->n_frames = pts[0].n;
     r->cap_rows = pts[0].cap;
+}
 
-    for (k = 0; k < np; k++) {
-        rowpart *pt = &pts[k];
-        if (k > 0 && pt->have_first && m->n_frames) {
-            long prev = m->frame[m->n_frames - 1];
-            if (pt->first_frame <= prev) {
-                st = gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, base + pt->first_line, 1, -1,
-                                    "frame number %ld does not follow %ld: frame numbers "
-                                    "must increase",
-                                    pt->first_frame, prev);
-                *row_short = 0;
-                *bad_off = off + (uint64_t)(line_end_at(pt->p, pt->end, pt->first_line) - b);
-                r->line_no = base + pt->first_line;
-                break;
-            }
-            if (pt->n && pt->first_frame > prev + 1) {
-                if (!r->n_jumps) {
-                    r->jump_line = base + pt->first_line;
-                    r->jump_from = prev;
-                    r->jump_to = pt->first_frame;
-                }
-                r->n_jumps++;
-                r->jump_missing += (double)pt->first_frame - (double)prev - 1.0;
-            }
+/* Part pt, read after the rows before it (a later part: its rows are
+ * appended), settled with them: what its first row needs of the row before
+ * it, its counts, its failure. `base` is the line number before the part. */
+static gelos_status join_part(rd *r, const rowblock *bk, const rowpart *pt, int later,
+                              unsigned long base)
+{
+    gelos_motive *m = r->m;
+    gelos_status st;
+    if (later && pt->have_first && m->n_frames) {
+        long prev = m->frame[m->n_frames - 1];
+        if (pt->first_frame <= prev) {
+            r->row_short = 0;
+            r->bad_off = bk->off + (uint64_t)(line_end_at(pt->p, pt->end, pt->first_line) - bk->b);
+            r->line_no = base + pt->first_line;
+            return gelos_diag_set(r->d, GELOS_ERR_FORMAT, r->name, base + pt->first_line, 1, -1,
+                                  "frame number %ld does not follow %ld: frame numbers "
+                                  "must increase",
+                                  pt->first_frame, prev);
         }
-        if (k > 0 && pt->n) {
-            size_t nc = m->n_columns;
-            r->line_no = base + pt->lines;
-            if ((st = rows_reserve(r, m->n_frames + pt->n)))
-                break;
-            memcpy(m->frame + m->n_frames, pt->frame, pt->n * sizeof *m->frame);
-            memcpy(m->time + m->n_frames, pt->time, pt->n * sizeof *m->time);
-            if (nc)
-                memcpy(m->data + m->n_frames * nc, pt->data, pt->n * nc * sizeof *m->data);
-            m->n_frames += pt->n;
-        }
-        m->n_empty += pt->n_empty;
-        if (pt->n_jumps) {
-            if (!r->n_jumps) {
-                r->jump_line = base + pt->jump_line;
-                r->jump_from = pt->jump_from;
-                r->jump_to = pt->jump_to;
-            }
-            r->n_jumps += pt->n_jumps;
-            r->jump_missing += pt->jump_missing;
-        }
-        if (pt->time_mismatch) {
-            if (!r->time_mismatch)
-                r->time_first_line = base + pt->time_first_line;
-            r->time_mismatch += pt->time_mismatch;
-        }
-        if (pt->st) {
-            const gelos_diag *pd = &pt->diag;
-            st = gelos_diag_set(r->d, pd->status, r->name, pd->line ? base + pd->line : 0,
-                                pd->column, pd->offset, "%s", pd->message);
-            *row_short = pt->row_short;
-            *bad_off = off + (uint64_t)(pt->bad_end - b);
-            r->line_no = base + pt->lines;
-            break;
-        }
-        base += pt->lines;
-        r->line_no = base;
+        if (pt->n && pt->first_frame > prev + 1)
+            add_jumps(r, base + pt->first_line, prev, pt->first_frame, 1,
+                      (double)pt->first_frame - (double)prev - 1.0);
+    }
+    if (later && pt->n) {
+        size_t nc = m->n_columns;
+        r->line_no = base + pt->lines;
+        if ((st = rows_reserve(r, m->n_frames + pt->n)))
+            return st;
+        memcpy(m->frame + m->n_frames, pt->frame, pt->n * sizeof *m->frame);
+        memcpy(m->time + m->n_frames, pt->time, pt->n * sizeof *m->time);
+        if (nc)
+            memcpy(m->data + m->n_frames * nc, pt->data, pt->n * nc * sizeof *m->data);
+        m->n_frames += pt->n;
+    }
+    m->n_empty += pt->n_empty;
+    if (pt->n_jumps)
+        add_jumps(r, base + pt->jump_line, pt->jump_from, pt->jump_to, pt->n_jumps,
+                  pt->jump_missing);
+    if (pt->time_mismatch) {
+        if (!r->time_mismatch)
+            r->time_first_line = base + pt->time_first_line;
+        r->time_mismatch += pt->time_mismatch;
+    }
+    r->line_no = base + pt->lines;
+    if (pt->st) {
+        const gelos_diag *pd = &pt->diag;
+        r->row_short = pt->row_short;
+        r->bad_off = bk->off + (uint64_t)(pt->bad_end - bk->b);
+        return gelos_diag_set(r->d, pd->status, r->name, pd->line ? base + pd->line : 0, pd->column,
+                              pd->offset, "%s", pd->message);
+    }
+    return GELOS_OK;
+}
+
+/* Read the block into r->m, in parts on up to `threads` threads. On a
+ * failure r->d says where (its line counted on from r->line_no),
+ * r->bad_off is the source offset just after the failing line and
+ * r->row_short whether it had too few cells. */
+static gelos_status rows_block(rd *r, const rowctx *cx, const rowblock *bk, unsigned threads)
+{
+    size_t np = threads, k;
+    rowpart *pts;
+    unsigned long base = r->line_no;
+    gelos_status st = GELOS_OK;
+
+    if ((size_t)(bk->be - bk->b) / ROWS_PART_MIN < np)
+        np = (size_t)(bk->be - bk->b) / ROWS_PART_MIN;
+    if (np < 1)
+        np = 1;
+    pts = gelos_calloc(np, sizeof *pts);
+    if (!pts)
+        return nomem(r);
+    parts_split(cx, bk, pts, np);
+    parts_run(r, cx, pts, np);
+    for (k = 0; k < np && st == GELOS_OK; k++) {
+        st = join_part(r, bk, &pts[k], k > 0, base);
+        base += pts[k].lines;
     }
     for (k = 1; k < np; k++) {
         gelos_free(pts[k].frame);
@@ -1530,20 +1640,156 @@ static const char *last_newline(const char *p, size_t n)
     return NULL;
 }
 
+/* Room for as many rows as lines like the first of [b, b + n) fit in the
+ * `rest` bytes of rows left. */
+static gelos_status rows_estimate(rd *r, const char *b, size_t n, uint64_t rest)
+{
+    const char *nl = memchr(b, '\n', n);
+    size_t first = nl ? (size_t)(nl - b) + 1 : n ? n : 1;
+    if (first < r->m->n_columns + 4)
+        first = r->m->n_columns + 4; /* the shortest row that reads */
+    return rows_reserve(r, r->m->n_frames + (size_t)(rest / first) + 1);
+}
+
+/* The rows of a source in memory, read in place. */
+static gelos_status rows_mem(rd *r, const rowctx *cx, unsigned threads)
+{
+    const char *mem = (const char *)gelos_src_data(r->src);
+    uint64_t size = gelos_src_size(r->src), off = gelos_src_tell(r->src);
+    rowblock bk;
+    gelos_status st;
+    if (size <= off)
+        return GELOS_OK;
+    if ((st = rows_estimate(r, mem + off, (size_t)(size - off), size - off)))
+        return st;
+    bk.b = mem + off;
+    bk.be = bk.lim = mem + size;
+    bk.lo = mem;
+    bk.off = off;
+    return rows_block(r, cx, &bk, threads);
+}
+
+/* The rows of a stream, read in blocks of whole lines into one buffer
+ * (ROWS_BLOCK, or ROWS_BLOCK_THREAD per thread) that stays in the cache;
+ * ROWS_FRONT bytes before it and ROWS_PAD after it may be read. */
+static gelos_status rows_stream(rd *r, const rowctx *cx, unsigned threads)
+{
+    uint64_t size = gelos_src_size(r->src), buf_off = gelos_src_tell(r->src);
+    size_t cap = threads > 1 ? threads * ROWS_BLOCK_THREAD : ROWS_BLOCK, have = 0;
+    char *alloc, *buf;
+    rowblock bk;
+    gelos_status st = GELOS_OK;
+
+    if (size - buf_off < cap)
+        cap = (size_t)(size - buf_off);
+    alloc = gelos_calloc(ROWS_FRONT + cap + ROWS_PAD, 1);
+    if (!alloc)
+        return nomem(r);
+    buf = alloc + ROWS_FRONT;
+    for (;;) {
+        size_t got = gelos_src_read(r->src, buf + have, cap - have);
+        int eof;
+        if (gelos_src_error(r->src)) {
+            st = gelos_diag_set(r->d, GELOS_ERR_IO, r->name, r->line_no + 1, 0, -1, "read error");
+            break;
+        }
+        have += got;
+        eof = gelos_src_tell(r->src) >= size || got == 0;
+        bk.be = buf + have;
+        if (!eof) {
+            const char *nl = last_newline(buf, have);
+            if (!nl) {
+                /* a line longer than the buffer */
+                char *na;
+                if (cap > SIZE_MAX / 4) {
+                    st = gelos_diag_set(r->d, GELOS_ERR_OVERFLOW, r->name, r->line_no + 1, 0, -1,
+                                        "line too long");
+                    break;
+                }
+                na = gelos_reallocarray(alloc, ROWS_FRONT + cap * 2 + ROWS_PAD, 1);
+                if (!na) {
+                    st = nomem(r);
+                    break;
+                }
+                alloc = na;
+                buf = alloc + ROWS_FRONT;
+                cap *= 2;
+                continue;
+            }
+            bk.be = nl + 1;
+        }
+        memset(buf + have, 0, ROWS_PAD);
+        if (!r->cap_rows && (st = rows_estimate(r, buf, have, size - buf_off)))
+            break;
+        bk.b = buf;
+        bk.lo = alloc;
+        bk.lim = buf + have + ROWS_PAD;
+        bk.off = buf_off;
+        st = rows_block(r, cx, &bk, threads);
+        if (st || eof)
+            break;
+        have = (size_t)(buf + have - bk.be);
+        buf_off += (uint64_t)(bk.be - buf);
+        memmove(buf, bk.be, have);
+    }
+    gelos_free(alloc);
+    return st;
+}
+
+/* After a failing row: when it is the last row, cut by the end of the file
+ * (an export or a copy that stopped early), the complete rows before it are
+ * the take, as for a C3D cut inside its data, with a warning. */
+static gelos_status rows_cut_tail(rd *r, gelos_status st)
+{
+    unsigned long bad_line = r->line_no;
+    char why[300];
+    if (st != GELOS_ERR_FORMAT || !(r->row_short || !ends_in_newline(r)) ||
+        gelos_src_seek(r->src, r->bad_off) != GELOS_OK || !rest_is_blank(r))
+        return st;
+    gelos_diag_format(r->d, why, sizeof why);
+    if (r->d) {
+        r->d->status = GELOS_OK;
+        r->d->message[0] = '\0';
+        r->d->path[0] = '\0';
+        r->d->line = r->d->column = 0;
+    }
+    gelos_diag_warn(r->d,
+                    "%s:%lu: the file ends inside a data row; the %zu complete "
+                    "rows before it are read (%.120s)",
+                    r->name, bad_line, r->m->n_frames, why);
+    return GELOS_OK;
+}
+
+/* An estimate of the rows too generous: the room given back (shrinking
+ * cannot fail in a way that loses rows: on failure the larger arrays stay). */
+static void rows_shrink(rd *r)
+{
+    gelos_motive *m = r->m;
+    size_t n = m->n_frames ? m->n_frames : 1, nc = m->n_columns;
+    long *nf;
+    double *nt, *nd;
+    if (r->cap_rows <= m->n_frames + m->n_frames / 8 + 256)
+        return;
+    nf = gelos_reallocarray(m->frame, n, sizeof *nf);
+    if (nf)
+        m->frame = nf;
+    nt = gelos_reallocarray(m->time, n, sizeof *nt);
+    if (nt)
+        m->time = nt;
+    nd = gelos_reallocarray(m->data, n * (nc ? nc : 1), sizeof *nd);
+    if (nd)
+        m->data = nd;
+}
+
 /* Every data row, from the source's position to its end. */
 static gelos_status read_rows(rd *r)
 {
     gelos_motive *m = r->m;
-    size_t nc = m->n_columns, have = 0, cap = ROWS_BLOCK;
+    size_t nc = m->n_columns;
     unsigned threads = rows_threads(r->threads);
-    uint64_t size = gelos_src_size(r->src), off = gelos_src_tell(r->src), bad_off = 0;
-    const unsigned char *mem = gelos_src_data(r->src);
-    unsigned long bad_line;
     double *scale;
-    char *buf = NULL;
-    int row_short = 0;
     rowctx cx;
-    gelos_status st = GELOS_OK;
+    gelos_status st;
 
     scale = gelos_mallocarray(nc ? nc : 1, sizeof *scale);
     if (!scale)
@@ -1558,119 +1804,13 @@ static gelos_status read_rows(rd *r)
     cx.scale = scale;
     cx.rate = m->export_rate > 0 ? m->export_rate : m->capture_rate;
     cx.want = nc + 2;
-    if (mem && size > off) {
-        /* room for as many rows as lines like the first fit in the rest */
-        const char *b = (const char *)mem + off, *nl = memchr(b, '\n', (size_t)(size - off));
-        size_t first = nl ? (size_t)(nl - b) + 1 : (size_t)(size - off);
-        if (first < nc + 4)
-            first = nc + 4; /* the shortest row that reads */
-        if ((st = rows_reserve(r, m->n_frames + (size_t)(size - off) / first + 1)))
-            goto done;
-    }
-    if (mem) {
-        const char *b = (const char *)mem + off, *e = (const char *)mem + size;
-        st = rows_block(r, &cx, b, e, e, threads, off, &bad_off, &row_short);
-    } else {
-        uint64_t buf_off = off;
-        if (size - off < cap)
-            cap = (size_t)(size - off);
-        buf = gelos_malloc(cap + ROWS_PAD);
-        if (!buf) {
-            st = nomem(r);
-            goto done;
-        }
-        for (;;) {
-            size_t got = gelos_src_read(r->src, buf + have, cap - have);
-            const char *be;
-            int eof;
-            if (gelos_src_error(r->src)) {
-                st = gelos_diag_set(r->d, GELOS_ERR_IO, r->name, r->line_no + 1, 0, -1,
-                                    "read error");
-                goto done;
-            }
-            have += got;
-            eof = gelos_src_tell(r->src) >= size || got == 0;
-            be = buf + have;
-            if (!eof) {
-                const char *nl = last_newline(buf, have);
-                if (!nl) {
-                    /* a line longer than the buffer */
-                    char *nb;
-                    if (cap > SIZE_MAX / 4) {
-                        st = gelos_diag_set(r->d, GELOS_ERR_OVERFLOW, r->name, r->line_no + 1, 0,
-                                            -1, "line too long");
-                        goto done;
-                    }
-                    nb = gelos_reallocarray(buf, cap * 2 + ROWS_PAD, 1);
-                    if (!nb) {
-                        st = nomem(r);
-                        goto done;
-                    }
-                    buf = nb;
-                    cap *= 2;
-                    continue;
-                }
-                be = nl + 1;
-            }
-            memset(buf + have, 0, ROWS_PAD);
-            if (!r->cap_rows) {
-                const char *nl = memchr(buf, '\n', have);
-                size_t first = nl ? (size_t)(nl - buf) + 1 : have ? have : 1;
-                if (first < nc + 4)
-                    first = nc + 4;
-                if ((st = rows_reserve(r, (size_t)(size - off) / first + 1)))
-                    goto done;
-            }
-            st = rows_block(r, &cx, buf, be, buf + have + ROWS_PAD, threads, buf_off, &bad_off,
-                            &row_short);
-            if (st || eof)
-                break;
-            have = (size_t)(buf + have - be);
-            buf_off += (uint64_t)(be - buf);
-            memmove(buf, be, have);
-        }
-    }
+    r->bad_off = 0;
+    r->row_short = 0;
+    st = gelos_src_data(r->src) ? rows_mem(r, &cx, threads) : rows_stream(r, &cx, threads);
+    if (st != GELOS_OK)
+        st = rows_cut_tail(r, st);
     if (st == GELOS_OK)
-        goto done;
-    bad_line = r->line_no;
-    if (st != GELOS_ERR_FORMAT || !(row_short || !ends_in_newline(r)) ||
-        gelos_src_seek(r->src, bad_off) != GELOS_OK || !rest_is_blank(r))
-        goto done;
-    /* The last row is cut (an export or a copy that stopped early): the
-     * complete rows before it are the take, as for a C3D cut inside its
-     * data. */
-    {
-        char why[300];
-        gelos_diag_format(r->d, why, sizeof why);
-        if (r->d) {
-            r->d->status = GELOS_OK;
-            r->d->message[0] = '\0';
-            r->d->path[0] = '\0';
-            r->d->line = r->d->column = 0;
-        }
-        gelos_diag_warn(r->d,
-                        "%s:%lu: the file ends inside a data row; the %zu complete "
-                        "rows before it are read (%.120s)",
-                        r->name, bad_line, m->n_frames, why);
-        st = GELOS_OK;
-    }
-done:
-    if (st == GELOS_OK && r->cap_rows > m->n_frames + m->n_frames / 8 + 256) {
-        /* an estimate too generous: give the room back (shrinking cannot fail
-         * in a way that loses rows: on failure the larger arrays stay) */
-        size_t n = m->n_frames ? m->n_frames : 1;
-        long *nf = gelos_reallocarray(m->frame, n, sizeof *nf);
-        double *nt, *nd;
-        if (nf)
-            m->frame = nf;
-        nt = gelos_reallocarray(m->time, n, sizeof *nt);
-        if (nt)
-            m->time = nt;
-        nd = gelos_reallocarray(m->data, n * (nc ? nc : 1), sizeof *nd);
-        if (nd)
-            m->data = nd;
-    }
-    gelos_free(buf);
+        rows_shrink(r);
     gelos_free(scale);
     return st;
 }
@@ -2309,32 +2449,11 @@ fail:
 gelos_status gelos_motive_read_path_opts(const char *path, const gelos_motive_read_opts *o,
                                          gelos_motive **out, gelos_diag *d)
 {
+    /* Streamed: the rows come ROWS_BLOCK bytes at a time into one buffer
+     * that stays in the cache, which costs a third of reading the whole
+     * file into fresh memory first (the kernel's copy and the new pages). */
     gelos_src *s = NULL;
-    gelos_status st;
-    FILE *f = fopen(path, "rb");
-    /* A file of a take or a few (up to PATH_WHOLE) is read whole with one
-     * fread and parsed in place, saving the copy through the source's
-     * window; a larger one streams in blocks. */
-    if (f) {
-        struct stat sb;
-        if (fstat(fileno(f), &sb) == 0 && S_ISREG(sb.st_mode) && sb.st_size > 0 &&
-            (uint64_t)sb.st_size <= PATH_WHOLE) {
-            size_t n = (size_t)sb.st_size;
-            char *buf = gelos_malloc(n);
-            if (buf && fread(buf, 1, n, f) == n && getc(f) == EOF && !ferror(f)) {
-                fclose(f);
-                st = gelos_src_open_mem(&s, buf, n, path, d);
-                if (!st)
-                    st = motive_read(s, o, out, d);
-                gelos_src_close(s);
-                gelos_free(buf);
-                return st;
-            }
-            gelos_free(buf);
-        }
-        fclose(f);
-    }
-    st = gelos_src_open_path(&s, path, d);
+    gelos_status st = gelos_src_open_path(&s, path, d);
     if (st)
         return st;
     st = motive_read(s, o, out, d);
@@ -2467,51 +2586,35 @@ static int row_quat(const gelos_motive *m, size_t row, const gelos_motive_asset 
     }
 }
 
-gelos_status gelos_motive_to_take(const gelos_motive *m, const char *rigid_body, gelos_take *t,
-                                  gelos_diag *d)
+/* The head: the rigid body named, else the first with rotation and
+ * position columns (*head -1 when none). */
+static gelos_status find_head(const gelos_motive *m, const char *rigid_body, long *head,
+                              gelos_diag *d)
 {
-    size_t *sel = NULL, n_sel = 0, n_out_frames = 0;
-    char **names = NULL;
-    nameset ns = {0};
-    long head = -1;
-    long f0 = 0;
-    double rate = gelos_motive_rate(m);
-    gelos_status st = GELOS_OK;
     const char *src = "Motive CSV";
-
-    memset(t, 0, sizeof *t);
-    t->neutral_frame = -1;
-    if (!(rate > 0))
-        return gelos_diag_set(d, GELOS_ERR_FORMAT, src, 0, 0, -1,
-                              "the file gives no frame rate (no Export/Capture Frame Rate and "
-                              "no usable Time column)");
-    if (m->n_frames) {
-        f0 = m->frame[0];
-        n_out_frames = (size_t)(m->frame[m->n_frames - 1] - f0) + 1;
-    }
-    if (rigid_body) {
-        head = gelos_motive_find_asset(m, GELOS_MOTIVE_RIGID_BODY, rigid_body);
-        if (head < 0)
-            return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, src, 0, 0, -1, "no rigid body named '%s'",
-                                  rigid_body);
-        if (!asset_has_rot(m, &m->assets[head]) || !asset_has_pos(&m->assets[head]))
-            return gelos_diag_set(d, GELOS_ERR_FORMAT, src, 0, 0, -1,
-                                  "rigid body '%s' lacks rotation or position columns", rigid_body);
-    } else {
-        for (size_t i = 0; i < m->n_assets && head < 0; i++)
+    *head = -1;
+    if (!rigid_body) {
+        for (size_t i = 0; i < m->n_assets && *head < 0; i++)
             if (m->assets[i].kind == GELOS_MOTIVE_RIGID_BODY && asset_has_rot(m, &m->assets[i]) &&
                 asset_has_pos(&m->assets[i]))
-                head = (long)i;
+                *head = (long)i;
+        return GELOS_OK;
     }
+    *head = gelos_motive_find_asset(m, GELOS_MOTIVE_RIGID_BODY, rigid_body);
+    if (*head < 0)
+        return gelos_diag_set(d, GELOS_ERR_NOT_FOUND, src, 0, 0, -1, "no rigid body named '%s'",
+                              rigid_body);
+    if (!asset_has_rot(m, &m->assets[*head]) || !asset_has_pos(&m->assets[*head]))
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, src, 0, 0, -1,
+                              "rigid body '%s' lacks rotation or position columns", rigid_body);
+    return GELOS_OK;
+}
 
-    /* marker selection: labelled, rigid body markers, bone markers,
-     * unlabeled with data */
-    sel = gelos_calloc(m->n_assets ? m->n_assets : 1, sizeof *sel);
-    names = gelos_calloc(m->n_assets ? m->n_assets : 1, sizeof *names);
-    if (!sel || !names || nameset_init(&ns, m->n_assets)) {
-        st = GELOS_ERR_NOMEM;
-        goto fail;
-    }
+/* The markers of the take, in order: labelled markers, rigid body markers,
+ * bone markers, unlabeled markers with data. Returns their count. */
+static size_t select_markers(const gelos_motive *m, size_t *sel)
+{
+    size_t n_sel = 0;
     for (int pass = 0; pass < 4; pass++) {
         for (size_t i = 0; i < m->n_assets; i++) {
             const gelos_motive_asset *a = &m->assets[i];
@@ -2538,42 +2641,33 @@ gelos_status gelos_motive_to_take(const gelos_motive *m, const char *rigid_body,
                 sel[n_sel++] = i;
         }
     }
+    return n_sel;
+}
+
+/* Unique names for the selected markers ("Name (2)" for a repeat). */
+static gelos_status marker_names(const gelos_motive *m, const size_t *sel, size_t n_sel,
+                                 char **names, nameset *ns)
+{
     for (size_t k = 0; k < n_sel; k++) {
         const char *base = m->assets[sel[k]].name;
         char *nm = gelos_strdup(base[0] ? base : "Marker");
-        for (unsigned dup = 2; nm && nameset_has(&ns, nm); dup++) {
+        for (unsigned dup = 2; nm && nameset_has(ns, nm); dup++) {
             gelos_free(nm);
             nm = gelos_asprintf("%s (%u)", base[0] ? base : "Marker", dup);
         }
-        if (!nm) {
-            st = GELOS_ERR_NOMEM;
-            goto fail;
-        }
+        if (!nm)
+            return GELOS_ERR_NOMEM;
         names[k] = nm;
-        nameset_add(&ns, nm);
+        nameset_add(ns, nm);
     }
+    return GELOS_OK;
+}
 
-    /* Missing frame numbers become missing frames, but not at any cost: a
-     * take mostly made of invented frames is refused. */
-    {
-        double per = 3.0 * (double)n_sel + (head >= 0 ? 10.0 : 1.0);
-        double cost = (double)n_out_frames * per, limit = 64.0 * (double)m->n_frames * per;
-        if (cost > limit && cost > 1048576.0) {
-            st = gelos_diag_set(d, GELOS_ERR_RANGE, src, 0, 0, -1,
-                                "frame numbers run from %ld to %ld over only %zu rows", f0,
-                                m->frame[m->n_frames - 1], m->n_frames);
-            goto fail_quiet;
-        }
-    }
-    if ((st = gelos_take_alloc(t, n_out_frames, n_sel, head >= 0)))
-        goto fail;
-    for (size_t k = 0; k < n_sel; k++) {
-        t->marker_names[k] = names[k];
-        names[k] = NULL;
-    }
-    t->rate = rate;
-    t->start_time = (double)f0 / rate;
-    t->coords = GELOS_COORDS_LAB;
+/* Every row's positions and head pose into the take (frame numbers from
+ * f0 on). */
+static void take_rows(const gelos_motive *m, gelos_take *t, const size_t *sel, size_t n_sel,
+                      long head, long f0)
+{
     for (size_t row = 0; row < m->n_frames; row++) {
         size_t f = (size_t)(m->frame[row] - f0);
         for (size_t k = 0; k < n_sel; k++) {
@@ -2595,18 +2689,83 @@ gelos_status gelos_motive_to_take(const gelos_motive *m, const char *rigid_body,
             }
         }
     }
-    {
-        const char *tn = m->take_name && m->take_name[0] ? m->take_name : "take";
-        if ((st = gelos_take_set_str(&t->name, tn)))
-            goto fail;
-    }
+}
+
+/* The take's name and metadata: the header's keys, the head's rigid body,
+ * the capture start. */
+static gelos_status take_meta(const gelos_motive *m, gelos_take *t, long head)
+{
+    const char *tn = m->take_name && m->take_name[0] ? m->take_name : "take";
+    gelos_status st;
+    if ((st = gelos_take_set_str(&t->name, tn)))
+        return st;
     for (size_t i = 0; i < m->n_header; i++)
         if ((st = gelos_take_set_meta(t, m->header[i].key, m->header[i].value)))
-            goto fail;
+            return st;
     if (head >= 0 && (st = gelos_take_set_meta(t, "gelos.head_rigid_body", m->assets[head].name)))
-        goto fail;
+        return st;
     if (m->capture_start_iso[0] &&
         (st = gelos_take_set_meta(t, "gelos.capture_start", m->capture_start_iso)))
+        return st;
+    return GELOS_OK;
+}
+
+gelos_status gelos_motive_to_take(const gelos_motive *m, const char *rigid_body, gelos_take *t,
+                                  gelos_diag *d)
+{
+    size_t *sel = NULL, n_sel = 0, n_out_frames = 0;
+    char **names = NULL;
+    nameset ns = {0};
+    long head = -1;
+    long f0 = 0;
+    double rate = gelos_motive_rate(m);
+    gelos_status st = GELOS_OK;
+    const char *src = "Motive CSV";
+
+    memset(t, 0, sizeof *t);
+    t->neutral_frame = -1;
+    if (!(rate > 0))
+        return gelos_diag_set(d, GELOS_ERR_FORMAT, src, 0, 0, -1,
+                              "the file gives no frame rate (no Export/Capture Frame Rate and "
+                              "no usable Time column)");
+    if (m->n_frames) {
+        f0 = m->frame[0];
+        n_out_frames = (size_t)(m->frame[m->n_frames - 1] - f0) + 1;
+    }
+    if ((st = find_head(m, rigid_body, &head, d)) != GELOS_OK)
+        return st;
+    sel = gelos_calloc(m->n_assets ? m->n_assets : 1, sizeof *sel);
+    names = gelos_calloc(m->n_assets ? m->n_assets : 1, sizeof *names);
+    if (!sel || !names || nameset_init(&ns, m->n_assets)) {
+        st = GELOS_ERR_NOMEM;
+        goto fail;
+    }
+    n_sel = select_markers(m, sel);
+    if ((st = marker_names(m, sel, n_sel, names, &ns)) != GELOS_OK)
+        goto fail;
+    /* Missing frame numbers become missing frames, but not at any cost: a
+     * take mostly made of invented frames is refused. */
+    {
+        double per = 3.0 * (double)n_sel + (head >= 0 ? 10.0 : 1.0);
+        double cost = (double)n_out_frames * per, limit = 64.0 * (double)m->n_frames * per;
+        if (cost > limit && cost > 1048576.0) {
+            st = gelos_diag_set(d, GELOS_ERR_RANGE, src, 0, 0, -1,
+                                "frame numbers run from %ld to %ld over only %zu rows", f0,
+                                m->frame[m->n_frames - 1], m->n_frames);
+            goto fail_quiet;
+        }
+    }
+    if ((st = gelos_take_alloc(t, n_out_frames, n_sel, head >= 0)))
+        goto fail;
+    for (size_t k = 0; k < n_sel; k++) {
+        t->marker_names[k] = names[k];
+        names[k] = NULL;
+    }
+    t->rate = rate;
+    t->start_time = (double)f0 / rate;
+    t->coords = GELOS_COORDS_LAB;
+    take_rows(m, t, sel, n_sel, head, f0);
+    if ((st = take_meta(m, t, head)) != GELOS_OK)
         goto fail;
     gelos_free(ns.k);
     gelos_free(sel);
@@ -2683,17 +2842,151 @@ static void put_kv(wr *w, const char *k, const char *v, int first)
     put_text(w, v);
 }
 
+/* What the writer's stages share: the stream, the take, the layout (the
+ * head's 8 columns, n_rbm rigid body markers after the n_face face
+ * markers of the take, written first), the length scale. */
+typedef struct wlayout {
+    wr w;
+    const gelos_take *t;
+    const char *rb; /* the head's rigid body name */
+    size_t n_rbm, n_face;
+    int has_head;
+    double scale; /* file units per mm */
+} wlayout;
+
+/* The first line (keys and values) and the empty line after it. */
+static void write_kv_line(const wlayout *l, const gelos_motive_write_opts *o)
+{
+    const gelos_take *t = l->t;
+    const char *tn = o->take_name ? o->take_name : t->name ? t->name : "take";
+    const char *cs = o->capture_start ? o->capture_start : "2000-01-01 12.00.00.000 PM";
+    wr w = l->w;
+    char num[64];
+    put_kv(&w, "Format Version", "1.23", 1);
+    put_kv(&w, "Take Name", tn, 0);
+    put_kv(&w, "Take Notes", "", 0);
+    fmt6(t->rate, num, sizeof num);
+    put_kv(&w, "Capture Frame Rate", num, 0);
+    put_kv(&w, "Export Frame Rate", num, 0);
+    put_kv(&w, "Capture Start Time", cs, 0);
+    snprintf(num, sizeof num, "%zu", t->n_frames);
+    put_kv(&w, "Total Frames in Take", num, 0);
+    put_kv(&w, "Total Exported Frames", num, 0);
+    put_kv(&w, "Rotation Type", "Quaternion", 0);
+    put_kv(&w, "Length Units", o->meters ? "Meters" : "Millimeters", 0);
+    put_kv(&w, "Coordinate Space", "Global", 0);
+    fputs(w.eol, w.f);
+    fputs(w.eol, w.f);
+}
+
+/* One cell of a Type (row 0), Name (1) or ID (2) row. */
+static void put_desc(wr *w, int row, const char *type, const char *name, size_t id)
+{
+    fputc(',', w->f);
+    if (row == 0)
+        fputs(type, w->f);
+    else if (row == 1)
+        put_text(w, name);
+    else
+        fprintf(w->f, "%zu", id);
+}
+
+/* The Type, Name, ID, quantity and axis rows. */
+static void write_desc_rows(const wlayout *l)
+{
+    const gelos_take *t = l->t;
+    wr w = l->w;
+    FILE *f = w.f;
+    for (int row = 0; row < 3; row++) {
+        static const char *heads[] = {",Type", ",Name", ",ID"};
+        size_t idn = 1;
+        fputs(heads[row], f);
+        if (l->has_head) {
+            for (int k = 0; k < 8; k++)
+                put_desc(&w, row, "Rigid Body", l->rb, idn);
+            idn++;
+        }
+        for (size_t mk = l->n_face; mk < t->n_markers; mk++, idn++)
+            for (int k = 0; k < 4; k++)
+                put_desc(&w, row, "Rigid Body Marker",
+                         t->marker_names[mk] ? t->marker_names[mk] : "", idn);
+        for (size_t mk = 0; mk < l->n_face; mk++, idn++)
+            for (int k = 0; k < 3; k++)
+                put_desc(&w, row, "Marker", t->marker_names[mk] ? t->marker_names[mk] : "", idn);
+        fputs(w.eol, f);
+    }
+    fputs(",", f);
+    if (l->has_head)
+        fputs(",Rotation,Rotation,Rotation,Rotation,Position,Position,Position,"
+              "Mean Marker Error",
+              f);
+    for (size_t mk = 0; mk < l->n_rbm; mk++)
+        fputs(",Position,Position,Position,Marker Quality", f);
+    for (size_t mk = 0; mk < l->n_face; mk++)
+        fputs(",Position,Position,Position", f);
+    fputs(w.eol, f);
+    fputs("Frame,Time (Seconds)", f);
+    if (l->has_head)
+        fputs(",X,Y,Z,W,X,Y,Z,", f);
+    for (size_t mk = 0; mk < l->n_rbm; mk++)
+        fputs(",X,Y,Z,", f);
+    for (size_t mk = 0; mk < l->n_face; mk++)
+        fputs(",X,Y,Z", f);
+    fputs(w.eol, f);
+}
+
+/* Data row fr (frame number frame). */
+static void write_row(const wlayout *l, size_t fr, long frame)
+{
+    const gelos_take *t = l->t;
+    wr w = l->w;
+    FILE *f = w.f;
+    fprintf(f, "%ld", frame);
+    put_num(&w, (double)frame / t->rate);
+    if (l->has_head) {
+        if (t->head_mask && t->head_mask[fr]) {
+            const double *q = t->head_quat + fr * 4, *p = t->head_pos + fr * 3;
+            put_num(&w, q[1]);
+            put_num(&w, q[2]);
+            put_num(&w, q[3]);
+            put_num(&w, q[0]);
+            for (int j = 0; j < 3; j++)
+                put_num(&w, p[j] * l->scale);
+        } else {
+            fputs(",,,,,,,", f);
+        }
+        fputc(',', f); /* Mean Marker Error: not known to a take */
+    }
+    for (size_t mk = l->n_face; mk < t->n_markers; mk++) {
+        size_t s = fr * t->n_markers + mk;
+        if (t->mask[s]) {
+            const double *p = t->xyz + s * 3;
+            for (int j = 0; j < 3; j++)
+                put_num(&w, p[j] * l->scale);
+            put_num(&w, 1.0);
+        } else {
+            fputs(",,,,", f);
+        }
+    }
+    for (size_t mk = 0; mk < l->n_face; mk++) {
+        size_t s = fr * t->n_markers + mk;
+        if (t->mask[s]) {
+            const double *p = t->xyz + s * 3;
+            for (int j = 0; j < 3; j++)
+                put_num(&w, p[j] * l->scale);
+        } else {
+            fputs(",,,", f);
+        }
+    }
+    fputs(w.eol, f);
+}
+
 gelos_status gelos_motive_write_take_file(FILE *f, const gelos_take *t,
                                           const gelos_motive_write_opts *o, gelos_diag *d)
 {
     gelos_motive_write_opts def = {0};
-    const char *rb, *tn, *cs;
-    double scale;
-    size_t n_rbm, n_face;
-    char num[64];
-    wr w;
+    wlayout l;
     long f0;
-    int has_head;
 
     if (!o) {
         def.meters = 1;
@@ -2710,134 +3003,19 @@ gelos_status gelos_motive_write_take_file(FILE *f, const gelos_take *t,
                               "writing Motive CSV: %zu rigid body markers asked for a take of "
                               "%zu markers",
                               o->n_rigid_body_markers, t->n_markers);
-    rb = o->rigid_body_name && o->rigid_body_name[0] ? o->rigid_body_name : "Head";
-    tn = o->take_name ? o->take_name : t->name ? t->name : "take";
-    cs = o->capture_start ? o->capture_start : "2000-01-01 12.00.00.000 PM";
-    scale = o->meters ? 0.001 : 1.0;
-    n_rbm = o->n_rigid_body_markers;
-    n_face = t->n_markers - n_rbm;
-    has_head = t->has_head && t->head_quat && t->head_pos;
-    w.f = f;
-    w.eol = o->crlf ? "\r\n" : "\n";
+    l.w.f = f;
+    l.w.eol = o->crlf ? "\r\n" : "\n";
+    l.t = t;
+    l.rb = o->rigid_body_name && o->rigid_body_name[0] ? o->rigid_body_name : "Head";
+    l.n_rbm = o->n_rigid_body_markers;
+    l.n_face = t->n_markers - l.n_rbm;
+    l.has_head = t->has_head && t->head_quat && t->head_pos;
+    l.scale = o->meters ? 0.001 : 1.0;
     f0 = (long)floor(t->start_time * t->rate + 0.5);
-
-    /* key/value line */
-    put_kv(&w, "Format Version", "1.23", 1);
-    put_kv(&w, "Take Name", tn, 0);
-    put_kv(&w, "Take Notes", "", 0);
-    fmt6(t->rate, num, sizeof num);
-    put_kv(&w, "Capture Frame Rate", num, 0);
-    put_kv(&w, "Export Frame Rate", num, 0);
-    put_kv(&w, "Capture Start Time", cs, 0);
-    snprintf(num, sizeof num, "%zu", t->n_frames);
-    put_kv(&w, "Total Frames in Take", num, 0);
-    put_kv(&w, "Total Exported Frames", num, 0);
-    put_kv(&w, "Rotation Type", "Quaternion", 0);
-    put_kv(&w, "Length Units", o->meters ? "Meters" : "Millimeters", 0);
-    put_kv(&w, "Coordinate Space", "Global", 0);
-    fputs(w.eol, f);
-    fputs(w.eol, f);
-
-    /* Type, Name, ID rows */
-    for (int row = 0; row < 3; row++) {
-        static const char *heads[] = {",Type", ",Name", ",ID"};
-        size_t idn = 1;
-        fputs(heads[row], f);
-        if (has_head) {
-            for (int k = 0; k < 8; k++) {
-                fputc(',', f);
-                if (row == 0)
-                    fputs("Rigid Body", f);
-                else if (row == 1)
-                    put_text(&w, rb);
-                else
-                    fprintf(f, "%zu", idn);
-            }
-            idn++;
-        }
-        for (size_t mk = n_face; mk < t->n_markers; mk++, idn++)
-            for (int k = 0; k < 4; k++) {
-                fputc(',', f);
-                if (row == 0)
-                    fputs("Rigid Body Marker", f);
-                else if (row == 1)
-                    put_text(&w, t->marker_names[mk] ? t->marker_names[mk] : "");
-                else
-                    fprintf(f, "%zu", idn);
-            }
-        for (size_t mk = 0; mk < n_face; mk++, idn++)
-            for (int k = 0; k < 3; k++) {
-                fputc(',', f);
-                if (row == 0)
-                    fputs("Marker", f);
-                else if (row == 1)
-                    put_text(&w, t->marker_names[mk] ? t->marker_names[mk] : "");
-                else
-                    fprintf(f, "%zu", idn);
-            }
-        fputs(w.eol, f);
-    }
-    /* quantity and axis rows */
-    fputs(",", f);
-    if (has_head)
-        fputs(",Rotation,Rotation,Rotation,Rotation,Position,Position,Position,"
-              "Mean Marker Error",
-              f);
-    for (size_t mk = 0; mk < n_rbm; mk++)
-        fputs(",Position,Position,Position,Marker Quality", f);
-    for (size_t mk = 0; mk < n_face; mk++)
-        fputs(",Position,Position,Position", f);
-    fputs(w.eol, f);
-    fputs("Frame,Time (Seconds)", f);
-    if (has_head)
-        fputs(",X,Y,Z,W,X,Y,Z,", f);
-    for (size_t mk = 0; mk < n_rbm; mk++)
-        fputs(",X,Y,Z,", f);
-    for (size_t mk = 0; mk < n_face; mk++)
-        fputs(",X,Y,Z", f);
-    fputs(w.eol, f);
-
-    for (size_t fr = 0; fr < t->n_frames; fr++) {
-        long frame = f0 + (long)fr;
-        fprintf(f, "%ld", frame);
-        put_num(&w, (double)frame / t->rate);
-        if (has_head) {
-            if (t->head_mask && t->head_mask[fr]) {
-                const double *q = t->head_quat + fr * 4, *p = t->head_pos + fr * 3;
-                put_num(&w, q[1]);
-                put_num(&w, q[2]);
-                put_num(&w, q[3]);
-                put_num(&w, q[0]);
-                for (int j = 0; j < 3; j++)
-                    put_num(&w, p[j] * scale);
-            } else {
-                fputs(",,,,,,,", f);
-            }
-            fputc(',', f); /* Mean Marker Error: not known to a take */
-        }
-        for (size_t mk = n_face; mk < t->n_markers; mk++) {
-            size_t s = fr * t->n_markers + mk;
-            if (t->mask[s]) {
-                const double *p = t->xyz + s * 3;
-                for (int j = 0; j < 3; j++)
-                    put_num(&w, p[j] * scale);
-                put_num(&w, 1.0);
-            } else {
-                fputs(",,,,", f);
-            }
-        }
-        for (size_t mk = 0; mk < n_face; mk++) {
-            size_t s = fr * t->n_markers + mk;
-            if (t->mask[s]) {
-                const double *p = t->xyz + s * 3;
-                for (int j = 0; j < 3; j++)
-                    put_num(&w, p[j] * scale);
-            } else {
-                fputs(",,,", f);
-            }
-        }
-        fputs(w.eol, f);
-    }
+    write_kv_line(&l, o);
+    write_desc_rows(&l);
+    for (size_t fr = 0; fr < t->n_frames; fr++)
+        write_row(&l, fr, f0 + (long)fr);
     if (fflush(f) != 0 || ferror(f))
         return gelos_diag_set(d, GELOS_ERR_IO, "", 0, 0, -1, "writing Motive CSV failed");
     return GELOS_OK;

@@ -47,6 +47,7 @@ hmm/hsmm.c hmm/laugh.c
 hmm/blink_corpus.c hmm/train_corpus.c
 segment/report.c render/ffmpeg.c render/mesh.c serve/serve.c
 cli/cmd_eval.c cli/cmd_fill.c cli/cmd_generate.c cli/cmd_render.c cli/cmd_serve.c
+io/c3d.c io/c3d_patch.c io/motive_csv.c io/motive_patch.c
 """.split()
 
 SOURCE_FOLDERS = ("core", "numeric", "io", "corpus", "ingest", "clean", "segment", "annotate",
