@@ -497,9 +497,9 @@ add_test(NAME fill_patch_cli COMMAND test_fill_patch $<TARGET_FILE:gelos_cli>)
 add_test(NAME fill_patch_real COMMAND test_fill_patch --real)
 add_test(NAME fill_patch_real_cli COMMAND test_fill_patch --real $<TARGET_FILE:gelos_cli>)
 set_tests_properties(fill_patch_cli fill_patch_real fill_patch_real_cli PROPERTIES SKIP_RETURN_CODE 77)
-# No function over 100 lines in the files already cleared of them
-# (tests/function_length_check.py lists them); function_length_check_catches
-# shows it fails on a long function in one of them, inside a namespace too.
+# No function over 100 lines in the library and the CLI
+# (tests/function_length_check.py); function_length_check_catches shows it
+# fails on a long function, inside a namespace too.
 if(GELOS_PYTHON3)
   add_test(NAME function_length_check
            COMMAND ${GELOS_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/function_length_check.py ${PROJECT_SOURCE_DIR})
