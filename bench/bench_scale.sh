@@ -4,7 +4,9 @@
 # holds the takes of seeds 1..F ('gelos synth --preset full --seed N
 # --no-audio --no-csv'), each seed's sessions s1..s5 renamed s(5(N-1)+1)..
 # s(5N) through hard links (ingest does not follow links out of its folder),
-# so no two takes share a name. For each
+# so no two takes share a name and each seed's takes are sessions of their
+# own (ingest takes the session from the file name, not from what the C3D
+# records), 5F sessions of 50 takes. For each
 # corpus and stage: wall, user and sys time and peak RSS (/usr/bin/time),
 # and the wall and CPU time per take against the 1x corpus; segment's
 # --json (its own timers) in WORK/segment-F.json.

@@ -1,6 +1,8 @@
 /* Ingest: find capture files, read them, write canonical takes and a
  * manifest. Sessions are taken from the utterance name: the part before the
- * first '_' ("s1_u003" -> session "s1"); a name without '_' has session "". */
+ * first '_' ("s1_u003" -> session "s1"), whatever session the file itself
+ * records; a name without '_' keeps the file's session, or "" when it has
+ * none. */
 #define _DEFAULT_SOURCE /* realpath */
 #include <dirent.h>
 #include <errno.h>
@@ -141,7 +143,10 @@ gelos_status gelos_ingest_load_opts(const char *path, const gelos_ingest_opts *o
     }
     gelos_free(t->name);
     t->name = stem;
-    if (!t->session || !t->session[0]) {
+    /* The session is the name's part before its first '_', whatever the
+     * file records (a take copied or linked under another session's name
+     * moves to that session); a name without '_' keeps the file's, if any. */
+    if (strchr(stem, '_') || !t->session || !t->session[0]) {
         const char *us = strchr(stem, '_');
         char *sess = gelos_strndup(stem, us ? (size_t)(us - stem) : 0);
         if (!sess) {

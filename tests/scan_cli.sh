@@ -57,5 +57,17 @@ check "ingest with an alias" test "$(status "$gelos" ingest "$tmp/loop/raw" -o "
 check "still 3 takes" test "$(ntakes "$tmp/loop/corpus3")" = 3
 check "the alias read once" grep -q "alias.csv: the same file as" "$tmp/err"
 
+# The session is the file name's: a C3D written by gelos records its
+# session ("s1"), and a copy of it under another session's name moves there.
+mkdir -p "$tmp/sess"
+cp "$tmp/src/c3d/s1_u001.c3d" "$tmp/sess/s7_u001.c3d"
+cp "$tmp/src/c3d/s1_u001.c3d" "$tmp/sess/nosession.c3d"
+check "ingest of renamed C3D" test "$(status "$gelos" ingest "$tmp/sess" -o "$tmp/sess/corpus")" = 0
+check "s7_u001 in session s7" python3 -c "
+import json, sys
+m = json.load(open(sys.argv[1]))
+s = {t['name']: t['session'] for t in m['takes']}
+sys.exit(0 if s == {'s7_u001': 's7', 'nosession': 's1'} else print(s) or 1)" "$tmp/sess/corpus/manifest.json"
+
 echo "$((checks - fails)) of $checks checks passed"
 [ $fails -eq 0 ]
