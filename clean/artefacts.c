@@ -195,35 +195,6 @@ static double run_deviation(const gelos_take *t, const uint8_t *bad, fit_cache *
     return best;
 }
 
-/* The k-th smallest of v[n] (k < n; no NaN), v reordered: the value
- * sorting would put at v[k], found without sorting (Wirth's selection). */
-static double kth_smallest(double *v, size_t n, size_t k)
-{
-    long l = 0, r = (long)n - 1, kk = (long)k;
-    while (l < r) {
-        double x = v[kk];
-        long i = l, j = r;
-        do {
-            while (v[i] < x)
-                i++;
-            while (x < v[j])
-                j--;
-            if (i <= j) {
-                double tmp = v[i];
-                v[i] = v[j];
-                v[j] = tmp;
-                i++;
-                j--;
-            }
-        } while (i <= j);
-        if (j < kk)
-            l = i;
-        if (kk < i)
-            r = j;
-    }
-    return v[kk];
-}
-
 static double accel(const gelos_take *t, size_t m, size_t f)
 {
     const double *a, *b, *c;
@@ -279,7 +250,7 @@ gelos_status gelos_spikes_remove(gelos_take *t, const gelos_clean_opts *o,
         }
         if (n_dev < 10)
             continue;
-        scale = 1.4826 * kth_smallest(devs, n_dev, n_dev / 2);
+        scale = 1.4826 * gelos_la_kth_smallest(devs, n_dev, n_dev / 2);
         thr = o->spike_sigma * scale;
         if (thr < o->spike_min_mm)
             thr = o->spike_min_mm;

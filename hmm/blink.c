@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "gelos_hmm.h"
+#include "gelos_linalg.h"
 
 #ifndef M_PI
 #define M_PI 3.14159265358979323846
@@ -64,35 +65,6 @@ void gelos_blink_detect_opts_default(gelos_blink_detect_opts *o)
     o->max_s = 0.6;
 }
 
-/* The k-th smallest of v[n] (k < n; no NaN), v reordered: the value
- * sorting would put at v[k], found without sorting (Wirth's selection). */
-static double kth_smallest(double *v, size_t n, size_t k)
-{
-    long l = 0, r = (long)n - 1, kk = (long)k;
-    while (l < r) {
-        double x = v[kk];
-        long i = l, j = r;
-        do {
-            while (v[i] < x)
-                i++;
-            while (x < v[j])
-                j--;
-            if (i <= j) {
-                double tmp = v[i];
-                v[i] = v[j];
-                v[j] = tmp;
-                i++;
-                j--;
-            }
-        } while (i <= j);
-        if (j < kk)
-            l = i;
-        if (kk < i)
-            r = j;
-    }
-    return v[kk];
-}
-
 /* Median of the finite values of v[lo, hi) into buf; NaN when none. The
  * middle values by selection: those a sort would give. */
 static double window_median(const double *v, size_t lo, size_t hi, double *buf)
@@ -104,7 +76,7 @@ static double window_median(const double *v, size_t lo, size_t hi, double *buf)
             buf[m++] = v[i];
     if (!m)
         return NAN;
-    upper = kth_smallest(buf, m, m / 2);
+    upper = gelos_la_kth_smallest(buf, m, m / 2);
     if (m % 2)
         return upper;
     /* the selection leaves buf[0, m/2) at most upper: the lower middle

@@ -91,6 +91,10 @@ GELOS_API void gelos_la_cov_finish(double *cov, size_t dim, size_t n);
  * eigenvalues (*info, when not NULL, gets LAPACK's info). */
 GELOS_API gelos_status gelos_la_sym_eig(double *cov, size_t dim, double *w, double *z, int *info);
 
+/* The k-th smallest of v[n] (k < n; no NaN), v reordered: the value
+ * sorting would put at v[k], found without sorting. */
+GELOS_API double gelos_la_kth_smallest(double *v, size_t n, size_t k);
+
 #ifdef __cplusplus
 }
 #endif

@@ -194,3 +194,31 @@ void gelos_la_chol_solve3(const double *L, size_t n, double *b)
         b2[i] = v2 / l;
     }
 }
+
+/* Wirth's selection: partition around v[k] until k is between the parts. */
+double gelos_la_kth_smallest(double *v, size_t n, size_t k)
+{
+    long l = 0, r = (long)n - 1, kk = (long)k;
+    while (l < r) {
+        double x = v[kk];
+        long i = l, j = r;
+        do {
+            while (v[i] < x)
+                i++;
+            while (x < v[j])
+                j--;
+            if (i <= j) {
+                double tmp = v[i];
+                v[i] = v[j];
+                v[j] = tmp;
+                i++;
+                j--;
+            }
+        } while (i <= j);
+        if (j < kk)
+            l = i;
+        if (kk < i)
+            r = j;
+    }
+    return v[kk];
+}

@@ -111,6 +111,20 @@ check("chol indefinite", run("chol", [2] + list(indef.ravel()), expect_rc=3) == 
       "an indefinite matrix was factored")
 check("chol NaN", run("chol", [1, float("nan")], expect_rc=3) == "numeric", "NaN was factored")
 
+# selection: the value a sort puts at k, with ties and sorted or reversed input
+for n in (1, 2, 3, 7, 50, 501):
+    for kind in ("random", "ties", "sorted", "reversed"):
+        v = rng.normal(size=n)
+        if kind == "ties":
+            v = np.round(v * 2) / 2
+        elif kind == "sorted":
+            v = np.sort(v)
+        elif kind == "reversed":
+            v = np.sort(v)[::-1].copy()
+        for k in sorted({0, n // 2, n - 1}):
+            x = run("kth", [n, k] + list(v))
+            check(f"kth n={n} {kind} k={k}", x[0] == np.sort(v)[k], f"{x[0]!r} against {np.sort(v)[k]!r}")
+
 # covariance in a fixed order and the eigen-decomposition
 for rows, dim in ((2, 1), (5, 3), (37, 6), (403, 12), (1000, 99)):
     base = rng.normal(size=(rows, dim)) @ rng.normal(size=(dim, dim)) + rng.normal(size=dim) * 5

@@ -184,6 +184,19 @@ static int do_bits(int chol3)
     return st == GELOS_ERR_NUMERIC ? 3 : st ? 1 : 0;
 }
 
+/* kth: n, k, v[n] -> the k-th smallest of v. */
+static int do_kth(void)
+{
+    size_t n;
+    unsigned long k;
+    double *v;
+    if (read_n(&n) || scanf("%lu", &k) != 1 || k >= n || !(v = read_vec(n)))
+        return 2;
+    print_vec((double[]){gelos_la_kth_smallest(v, n, k)}, 1);
+    free(v);
+    return 0;
+}
+
 int main(int argc, char **argv)
 {
     if (argc != 2)
@@ -200,5 +213,7 @@ int main(int argc, char **argv)
         return do_bits(1);
     if (!strcmp(argv[1], "pca"))
         return do_pca();
+    if (!strcmp(argv[1], "kth"))
+        return do_kth();
     return 2;
 }
