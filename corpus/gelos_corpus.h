@@ -160,8 +160,9 @@ GELOS_API gelos_status gelos_pca_scores(const gelos_pca_model *m, const double *
 /* gelos_pca_scores over rows handed over a take at a time: the scores of
  * the r-th row added go to pc[r][k] (the caller's array, as long as every
  * row added), in the same blocks as one call over the matrix, so the same
- * bytes. The last rows' scores are written by gelos_pca_proj_free. `m`
- * must outlive the projector. gelos_pca_proj_new: INVALID (k), NOMEM. */
+ * bytes. The last rows' scores are written by gelos_pca_proj_free, so `m`
+ * and pc must outlive the projector (free it before them, on an error
+ * path too). gelos_pca_proj_new: INVALID (k), NOMEM. */
 typedef struct gelos_pca_proj gelos_pca_proj;
 GELOS_API gelos_status gelos_pca_proj_new(const gelos_pca_model *m, size_t k, double *pc,
                                           gelos_pca_proj **out);

@@ -982,7 +982,7 @@ done:
     gelos_free(use);
     gelos_free(comp);
     gelos_free(pc12);
+    pass_free(&sp); /* first: a projector still open writes into r.pc with r.face */
     result_free(&r);
-    pass_free(&sp);
     return st;
 }
