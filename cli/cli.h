@@ -43,6 +43,17 @@ int cli_get_u64(const cli_cmd *cmd, const cli_opt *opts, const char *name, unsig
  * no value); a usage error (exit code 2) otherwise. */
 int cli_get_double(const cli_cmd *cmd, const cli_opt *opts, const char *name, double lo, double hi,
                    double *out);
+/* --name as on or off into *out (1 or 0; left alone when the option has no
+ * value); a usage error (exit code 2) naming what was found otherwise. */
+int cli_get_onoff(const cli_cmd *cmd, const cli_opt *opts, const char *name, int *out);
+struct gelos_laugh_opts;
+/* The laugh options gelos generate and gelos render --generated share, in
+ * this order: --oscillations N (at most 1000), --duration SECONDS (0.01 to
+ * 86400), --speed F (0.01 to 100), --blinks on|off, --gv on|off and --seed
+ * N, into o. An option opts does not list, or one with no value, leaves
+ * its field as it is (gelos_laugh_opts_default's, or what the caller set).
+ * Returns 0, or CLI_USAGE with the first bad one said (exit code 2). */
+int cli_get_laugh_opts(const cli_cmd *cmd, const cli_opt *opts, struct gelos_laugh_opts *o);
 
 /* Print "gelos <cmd>: <diag>" to stderr. */
 void cli_report(const char *cmd, gelos_status st, const gelos_diag *d);

@@ -9,6 +9,7 @@
 #include "cli.h"
 #include "gelos_columns.h"
 #include "gelos_json.h"
+#include "gelos_laugh.h"
 #include "gelos_text.h"
 
 int cli_verbose = 0;
@@ -182,6 +183,40 @@ int cli_get_double(const cli_cmd *cmd, const cli_opt *opts, const char *name, do
         return cli_usage_error(cmd, "--%s: expected a number in [%g, %g], found '%s'", name, lo, hi,
                                v);
     *out = x;
+    return 0;
+}
+
+int cli_get_onoff(const cli_cmd *cmd, const cli_opt *opts, const char *name, int *out)
+{
+    const char *v = cli_get(opts, name);
+    if (!v)
+        return 0;
+    if (strcmp(v, "on") != 0 && strcmp(v, "off") != 0)
+        return cli_usage_error(cmd, "--%s: expected on or off, found '%s'", name, v);
+    *out = strcmp(v, "on") == 0;
+    return 0;
+}
+
+int cli_get_laugh_opts(const cli_cmd *cmd, const cli_opt *opts, gelos_laugh_opts *o)
+{
+    unsigned long long u;
+    if (cli_get(opts, "oscillations")) {
+        if (cli_get_u64(cmd, opts, "oscillations", &u))
+            return CLI_USAGE;
+        if (u > 1000)
+            return cli_usage_error(cmd, "--oscillations: at most 1000");
+        o->n_osc = (unsigned)u;
+    }
+    if (cli_get_double(cmd, opts, "duration", 0.01, 86400, &o->duration_s) ||
+        cli_get_double(cmd, opts, "speed", 0.01, 100, &o->speed) ||
+        cli_get_onoff(cmd, opts, "blinks", &o->blinks) ||
+        cli_get_onoff(cmd, opts, "gv", &o->use_gv))
+        return CLI_USAGE;
+    if (cli_get(opts, "seed")) {
+        if (cli_get_u64(cmd, opts, "seed", &u))
+            return CLI_USAGE;
+        o->seed = (uint64_t)u;
+    }
     return 0;
 }
 

@@ -247,8 +247,6 @@ static gelos_status write_take(const char *path, const gelos_take *t, gelos_diag
 static int laugh_opts(const cli_opt *opts, gelos_laugh_opts *o, const char **out,
                       const char **head_out)
 {
-    const char *v;
-    unsigned long long u;
     int n_excl;
     if (!cli_get(opts, "face"))
         return cli_usage_error(&cli_cmd_generate, "--face is needed, e.g. --face A-B-A");
@@ -270,27 +268,8 @@ static int laugh_opts(const cli_opt *opts, gelos_laugh_opts *o, const char **out
                                "give one of --duration, --label-times and --speed");
     if (opts[1].given && cli_get(opts, "head"))
         return cli_usage_error(&cli_cmd_generate, "give --oscillations or --head, not both");
-    if (cli_get_u64(&cli_cmd_generate, opts, "oscillations", &u))
+    if (cli_get_laugh_opts(&cli_cmd_generate, opts, o))
         return CLI_USAGE;
-    if (u > 1000)
-        return cli_usage_error(&cli_cmd_generate, "--oscillations: at most 1000");
-    o->n_osc = (unsigned)u;
-    if (cli_get(opts, "duration") &&
-        cli_get_double(&cli_cmd_generate, opts, "duration", 0.01, 86400, &o->duration_s))
-        return CLI_USAGE;
-    if (cli_get_double(&cli_cmd_generate, opts, "speed", 0.01, 100, &o->speed))
-        return CLI_USAGE;
-    v = cli_get(opts, "blinks");
-    if (strcmp(v, "on") != 0 && strcmp(v, "off") != 0)
-        return cli_usage_error(&cli_cmd_generate, "--blinks: expected on or off, found '%s'", v);
-    o->blinks = strcmp(v, "on") == 0;
-    v = cli_get(opts, "gv");
-    if (strcmp(v, "on") != 0 && strcmp(v, "off") != 0)
-        return cli_usage_error(&cli_cmd_generate, "--gv: expected on or off, found '%s'", v);
-    o->use_gv = strcmp(v, "on") == 0;
-    if (cli_get_u64(&cli_cmd_generate, opts, "seed", &u))
-        return CLI_USAGE;
-    o->seed = (uint64_t)u;
     o->session = opts[9].given ? cli_get(opts, "session") : NULL;
     o->head_frame = *head_out != NULL;
     return 0;
@@ -427,7 +406,7 @@ int cmd_generate(int argc, char **argv)
     char *rest[256];
     stream_out outs[MAX_STREAM_OUT];
     size_t n_outs;
-    const char *pos[1], *gv;
+    const char *pos[1];
     int n_rest, n_pos, r;
     gelos_gen_opts o;
     int i, voice = 0, face = 0;
@@ -450,10 +429,8 @@ int cmd_generate(int argc, char **argv)
     if (!cli_get(opts, "voice"))
         return cli_usage_error(&cli_cmd_generate, "--voice is needed");
     gelos_gen_opts_default(&o);
-    gv = cli_get(opts, "gv");
-    if (strcmp(gv, "on") != 0 && strcmp(gv, "off") != 0)
-        return cli_usage_error(&cli_cmd_generate, "--gv: expected on or off, found '%s'", gv);
-    o.use_gv = strcmp(gv, "on") == 0;
+    if (cli_get_onoff(&cli_cmd_generate, opts, "gv", &o.use_gv))
+        return CLI_USAGE;
     o.label_times = cli_flag(opts, "label-times");
     if (cli_get_double(&cli_cmd_generate, opts, "speed", 0.01, 100, &o.speed))
         return CLI_USAGE;

@@ -269,32 +269,6 @@ static int generate_take(const char *corpus, const char *face, const gelos_laugh
     return st ? CLI_FAILED : CLI_OK;
 }
 
-/* The generated laugh's options (--oscillations, --duration, --speed,
- * --blinks, --seed) into lo. Returns 0, or CLI_USAGE with the reason
- * said. */
-static int generated_opts(const cli_opt *opts, gelos_laugh_opts *lo)
-{
-    unsigned long long u;
-    const char *b = cli_get(opts, "blinks");
-    if (cli_get_u64(&cli_cmd_render, opts, "oscillations", &u))
-        return CLI_USAGE;
-    if (u > 1000)
-        return cli_usage_error(&cli_cmd_render, "--oscillations: at most 1000");
-    lo->n_osc = (unsigned)u;
-    if (cli_get(opts, "duration") &&
-        cli_get_double(&cli_cmd_render, opts, "duration", 0.01, 86400, &lo->duration_s))
-        return CLI_USAGE;
-    if (cli_get_double(&cli_cmd_render, opts, "speed", 0.01, 100, &lo->speed))
-        return CLI_USAGE;
-    if (strcmp(b, "on") != 0 && strcmp(b, "off") != 0)
-        return cli_usage_error(&cli_cmd_render, "--blinks: expected on or off, found '%s'", b);
-    lo->blinks = strcmp(b, "on") == 0;
-    if (cli_get_u64(&cli_cmd_render, opts, "seed", &u))
-        return CLI_USAGE;
-    lo->seed = (uint64_t)u;
-    return 0;
-}
-
 /* j's takes and, after them (in pos[n_pos]), a laugh of face sequence
  * face generated from corpus gen's models, drawn. The laugh goes through
  * a C3D file beside j->out, as any take, removed after (or by a signal). */
@@ -375,8 +349,8 @@ int cmd_render(int argc, char **argv)
     if (n_pos + (gen != NULL) > MAX_TAKES)
         return cli_usage_error(&cli_cmd_render, "at most %d takes side by side", MAX_TAKES);
     gelos_laugh_opts_default(&lo);
-    if (gen && (r = generated_opts(opts, &lo)) != 0)
-        return r;
+    if (gen && cli_get_laugh_opts(&cli_cmd_render, opts, &lo))
+        return CLI_USAGE;
     if (!cli_get(opts, "output"))
         return cli_usage_error(&cli_cmd_render, "-o OUT.mp4 is needed");
     gelos_faces_opts_default(&j.fo);
