@@ -7,9 +7,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fixture_corpus.h"
 #include "gelos_c3d.h"
-#include "gelos_headpose.h"
 #include "gelos_clean.h"
+#include "gelos_headpose.h"
 #include "gelos_ingest.h"
 #include "gelos_synth.h"
 #include "testutil.h"
@@ -34,32 +35,15 @@ static unsigned char *slurp(const char *path, size_t *n)
 
 static void test_corpus(void)
 {
-    const char *root = GELOS_TEST_TMP "/clean_corpus";
-    char raw[1024], corpus[1024], path[1200], copy[1200];
-    const char *in[1];
-    gelos_synth_opts so;
-    gelos_ingest_list l;
-    gelos_markerset ms;
+    fixture_corpus fc;
+    const char *corpus = fc.corpus;
+    char path[1200];
     gelos_clean_opts o;
     gelos_clean_summary s1, s2;
     gelos_diag d;
     gelos_take t;
-    snprintf(raw, sizeof raw, "%s/raw", root);
-    snprintf(corpus, sizeof corpus, "%s/corpus", root);
     gelos_diag_init(&d);
-    gelos_synth_opts_default(&so);
-    so.n_utterances = 4;
-    so.seed = 3;
-    so.write_csv = 0;
-    so.write_wav = 0;
-    CHECK_OK(gelos_synth_corpus(raw, &so, NULL, NULL, &d), &d);
-    in[0] = raw;
-    memset(&ms, 0, sizeof ms);
-    CHECK_OK(gelos_markerset_load("avlasyn33", &ms, &d), &d);
-    CHECK_OK(gelos_ingest_scan(in, 1, &l, &d), &d);
-    CHECK_OK(gelos_ingest_run(&l, corpus, &ms, NULL, NULL, NULL, &d), &d);
-    gelos_ingest_list_free(&l);
-    gelos_markerset_free(&ms);
+    CHECK_OK(fixture_corpus_make("clean_corpus", 4, 3, &fc, &d), &d);
 
     gelos_clean_opts_default(&o);
     o.threads = 2;
@@ -96,7 +80,6 @@ static void test_corpus(void)
     gelos_take_free(&t);
 
     /* one thread gives the same bytes */
-    snprintf(copy, sizeof copy, "%s/first.c3d", root);
     {
         size_t n1, n2;
         unsigned char *a = slurp(path, &n1), *b;

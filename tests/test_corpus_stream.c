@@ -11,12 +11,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fixture_corpus.h"
 #include "gelos_c3d.h"
 #include "gelos_clean.h"
 #include "gelos_corpus.h"
-#include "gelos_ingest.h"
-#include "gelos_markerset.h"
-#include "gelos_synth.h"
 #include "testutil.h"
 
 static unsigned long long rng = 0x9E3779B97F4A7C15ull;
@@ -248,32 +246,14 @@ static void check_stream(const char *corpus, gelos_corpus_source source, const c
 
 static void test_stream(void)
 {
-    char root[512], raw[600], corpus[600];
-    const char *in[1], *sub[2] = {"s1_u001", "nope"};
-    gelos_synth_opts so;
-    gelos_ingest_list l;
-    gelos_markerset ms;
+    fixture_corpus fc;
+    const char *raw = fc.raw, *corpus = fc.corpus, *sub[2] = {"s1_u001", "nope"};
     gelos_clean_opts co;
     gelos_corpus_stream *s = NULL;
     gelos_corpus_data sd;
     gelos_diag d;
-    snprintf(root, sizeof root, "%s/corpus_stream", GELOS_TEST_TMP);
-    snprintf(raw, sizeof raw, "%s/raw", root);
-    snprintf(corpus, sizeof corpus, "%s/corpus", root);
     gelos_diag_init(&d);
-    gelos_synth_opts_default(&so);
-    so.n_utterances = 12;
-    so.seed = 5;
-    so.write_csv = 0;
-    so.write_wav = 0;
-    CHECK_OK(gelos_synth_corpus(raw, &so, NULL, NULL, &d), &d);
-    in[0] = raw;
-    memset(&ms, 0, sizeof ms);
-    CHECK_OK(gelos_markerset_load("avlasyn33", &ms, &d), &d);
-    CHECK_OK(gelos_ingest_scan(in, 1, &l, &d), &d);
-    CHECK_OK(gelos_ingest_run(&l, corpus, &ms, NULL, NULL, NULL, &d), &d);
-    gelos_ingest_list_free(&l);
-    gelos_markerset_free(&ms);
+    CHECK_OK(fixture_corpus_make("corpus_stream", 12, 5, &fc, &d), &d);
     check_stream(corpus, GELOS_CORPUS_SOURCE_TAKES, "takes");
     gelos_clean_opts_default(&co);
     co.threads = 2;

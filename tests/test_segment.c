@@ -15,6 +15,7 @@
 #include <string.h>
 #include <sys/stat.h>
 
+#include "fixture_corpus.h"
 #include "gelos_c3d.h"
 #include "gelos_headpose.h"
 #include "gelos_ingest.h"
@@ -24,7 +25,6 @@
 #include "gelos_render.h"
 #include "segment_internal.h"
 #include "gelos_segment.h"
-#include "gelos_synth.h"
 #include "testutil.h"
 
 static unsigned long long rng = 0x2545F4914F6CDD1Dull;
@@ -627,33 +627,16 @@ static void test_dump(void)
 /* The stage on a small synthetic corpus, scored against its truth. */
 static void test_corpus(void)
 {
-    char root[512], raw[600], corpus[600], path[800];
-    const char *in[1];
-    gelos_synth_opts so;
-    gelos_ingest_list l;
-    gelos_markerset ms;
+    fixture_corpus fc;
+    const char *raw = fc.raw, *corpus = fc.corpus;
+    char path[800];
     gelos_segment_opts o;
     gelos_segment_summary s;
     gelos_segment_score_result sc;
     gelos_pca_model m;
     gelos_diag d;
-    snprintf(root, sizeof root, "%s/segment_corpus", GELOS_TEST_TMP);
-    snprintf(raw, sizeof raw, "%s/raw", root);
-    snprintf(corpus, sizeof corpus, "%s/corpus", root);
     gelos_diag_init(&d);
-    gelos_synth_opts_default(&so);
-    so.n_utterances = 24;
-    so.seed = 7;
-    so.write_csv = 0;
-    so.write_wav = 0;
-    CHECK_OK(gelos_synth_corpus(raw, &so, NULL, NULL, &d), &d);
-    in[0] = raw;
-    memset(&ms, 0, sizeof ms);
-    CHECK_OK(gelos_markerset_load("avlasyn33", &ms, &d), &d);
-    CHECK_OK(gelos_ingest_scan(in, 1, &l, &d), &d);
-    CHECK_OK(gelos_ingest_run(&l, corpus, &ms, NULL, NULL, NULL, &d), &d);
-    gelos_ingest_list_free(&l);
-    gelos_markerset_free(&ms);
+    CHECK_OK(fixture_corpus_make("segment_corpus", 24, 7, &fc, &d), &d);
 
     gelos_segment_opts_default(&o);
     o.source = GELOS_CORPUS_SOURCE_TAKES;
