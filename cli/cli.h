@@ -37,6 +37,8 @@ int cli_parse(const cli_cmd *cmd, cli_opt *opts, int argc, char **argv, const ch
 void cli_print_help(const cli_cmd *cmd, const cli_opt *opts);
 const char *cli_get(const cli_opt *opts, const char *name);
 int cli_flag(const cli_opt *opts, const char *name);
+/* 1 when --name was on the command line (not its default), else 0. */
+int cli_given(const cli_opt *opts, const char *name);
 /* Parse an option as an unsigned integer; prints a usage error on failure. */
 int cli_get_u64(const cli_cmd *cmd, const cli_opt *opts, const char *name, unsigned long long *out);
 /* --name as a number in [lo, hi] into *out (left alone when the option has

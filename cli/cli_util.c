@@ -157,6 +157,14 @@ int cli_flag(const cli_opt *opts, const char *name)
     return v && strcmp(v, "1") == 0;
 }
 
+int cli_given(const cli_opt *opts, const char *name)
+{
+    for (; opts->name; opts++)
+        if (strcmp(opts->name, name) == 0)
+            return opts->given != 0;
+    return 0;
+}
+
 int cli_get_u64(const cli_cmd *cmd, const cli_opt *opts, const char *name, unsigned long long *out)
 {
     const char *v = cli_get(opts, name);

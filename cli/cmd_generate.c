@@ -262,15 +262,15 @@ static int laugh_opts(const cli_opt *opts, gelos_laugh_opts *o, const char **out
                                *head_out);
     gelos_laugh_opts_default(o);
     n_excl = (cli_get(opts, "duration") != NULL) + (cli_get(opts, "label-times") != NULL) +
-             (opts[5].given != 0);
+             cli_given(opts, "speed");
     if (n_excl > 1)
         return cli_usage_error(&cli_cmd_generate,
                                "give one of --duration, --label-times and --speed");
-    if (opts[1].given && cli_get(opts, "head"))
+    if (cli_given(opts, "oscillations") && cli_get(opts, "head"))
         return cli_usage_error(&cli_cmd_generate, "give --oscillations or --head, not both");
     if (cli_get_laugh_opts(&cli_cmd_generate, opts, o))
         return CLI_USAGE;
-    o->session = opts[9].given ? cli_get(opts, "session") : NULL;
+    o->session = cli_given(opts, "session") ? cli_get(opts, "session") : NULL;
     o->head_frame = *head_out != NULL;
     return 0;
 }
