@@ -2,6 +2,8 @@
  *
  *   bench_io [--threads N] csv DIR   parse every *.csv (Motive) in DIR into memory
  *                                    (N threads per file, default 1; 0 = one per CPU)
+ *   bench_io --no-wide [--threads N] csv DIR
+ *                                    the same without the AVX-512 row step
  *   bench_io c3d DIR                 read every *.c3d in DIR (points decoded to floats)
  *   bench_io raw DIR                 only read the bytes of every *.c3d in DIR
  *   bench_io c3dwrite DIR OUT        every *.c3d of DIR read as a take (not timed),
@@ -161,7 +163,12 @@ int main(int argc, char **argv)
     double sum = 0, t0, t, c0, ct;
     char **files;
     const char *mode;
-    gelos_motive_read_opts mo = {1};
+    gelos_motive_read_opts mo = {1, 0};
+    if (argc >= 4 && strcmp(argv[1], "--no-wide") == 0) {
+        mo.no_wide = 1;
+        argv++;
+        argc--;
+    }
     if (argc == 5 && strcmp(argv[1], "--threads") == 0) {
         mo.threads = (unsigned)strtoul(argv[2], NULL, 10);
         argv += 2;
@@ -169,7 +176,8 @@ int main(int argc, char **argv)
     }
     if (argc != 3 && !(argc == 4 && strstr(argv[1], "write"))) {
         fprintf(stderr,
-                "usage: bench_io [--threads N] csv|c3d|raw DIR | c3dwrite|rawwrite DIR [OUT]\n");
+                "usage: bench_io [--no-wide] [--threads N] csv|c3d|raw DIR | c3dwrite|rawwrite DIR "
+                "[OUT]\n");
         return 2;
     }
     mode = argv[1];

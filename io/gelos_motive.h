@@ -131,6 +131,9 @@ typedef struct gelos_motive_read_opts {
                        * 256 KiB each): 0 = one per CPU this process may run on (at most 8),
                        * 1 = the calling thread only. The result, warnings and errors
                        * included, does not depend on it. */
+    int no_wide;      /* 1: read the data rows without the CPU's wide vector instructions
+                       * (AVX-512), as a CPU without them does; the result is the same
+                       * (for comparisons and tests). */
 } gelos_motive_read_opts;
 
 /* The three doors with options; NULL opts = defaults (the calls above). */

@@ -79,6 +79,7 @@
 
 #include "gelos_motive.h"
 #include "gelos_numparse.h"
+#include "csv_wide.h"
 #include "gelos_text.h"
 #include "prefault.h"
 
@@ -215,6 +216,7 @@ typedef struct rd {
     long jump_from, jump_to; /* its frame numbers */
     double jump_missing;     /* frame numbers skipped over all jumps */
     unsigned threads;        /* gelos_motive_read_opts.threads */
+    int no_wide;             /* gelos_motive_read_opts.no_wide */
     gelos_status line_st;    /* why next_line failed */
     uint64_t bad_off;        /* a failing data row: the source offset after it */
     int row_short;           /* ... and whether it had too few cells */
@@ -1016,6 +1018,11 @@ static int rest_is_blank(rd *r)
  * is settled at the joins; counts add up; the first failure in file order
  * is the one reported, with the line it would have had read alone.
  *
+ * On a CPU with AVX-512 (gelos_csv_wide_available), a line's Frame and
+ * Time are read as below and its value cells four at a time by
+ * gelos_csv_cells_wide (csv_wide.h); a line it does not take goes the
+ * way below, which every other CPU takes for every line.
+ *
  * A line is split at its commas by a scan of 64 bytes at a time (SSE2, or
  * eight bytes at a time elsewhere) for ',' and '\n', and each cell read by
  * gelos_decimal_back16 from the 16 bytes that end at its separator (x86-64;
@@ -1040,6 +1047,7 @@ typedef struct rowctx {
     const double *scale; /* [n_columns]: unit_mm for lengths, else 1 */
     double rate;         /* frame rate the Time column is checked against, 0: none */
     size_t want;         /* cells per row: Frame, Time and the columns */
+    int wide;            /* the value cells by gelos_csv_cells_wide */
 } rowctx;
 
 /* One part of a block and what reading it gave. Line numbers are counted
@@ -1410,6 +1418,47 @@ ROWS_INLINE int row_fast(const rowctx *cx, rowpart *pt, sepscan *sc, const char 
     return 0;
 }
 
+/* The end of the cell that starts at cs: its ',' (else -1), within `max`
+ * bytes. */
+ROWS_INLINE const char *comma_within(const char *cs, const char *end, size_t max)
+{
+    const char *s = cs, *stop = (size_t)(end - cs) > max ? cs + max : end;
+    while (s < stop && *s != ',' && *s != '\n')
+        s++;
+    return s < stop && *s == ',' ? s : NULL;
+}
+
+/* One line the wide way: Frame and Time as row_fast reads them, the
+ * value cells by gelos_csv_cells_wide (four at a time); on success *pp
+ * moves past the line. -1: not taken as it is. */
+ROWS_INLINE int row_fast_wide(const rowctx *cx, rowpart *pt, const char **pp, unsigned long line_no)
+{
+    const char *cs = *pp, *end = pt->end, *s, *after;
+    size_t nc = cx->m->n_columns, n_empty = 0;
+    long frame = 0;
+    double time = 0;
+
+    if (pt->n == pt->cap && grow_rows(&pt->frame, &pt->time, &pt->data, &pt->cap, pt->n + 1, nc))
+        return -1;
+    if (!(s = comma_within(cs, end, 12)) || fast_frame(cs, (size_t)(s - cs), &frame))
+        return -1;
+    if (!pt->n && !pt->have_first) {
+        pt->have_first = 1;
+        pt->first_frame = frame;
+        pt->first_line = line_no;
+    }
+    if (pt->n && frame <= pt->frame[pt->n - 1])
+        return -1;
+    cs = s + 1;
+    if (!(s = comma_within(cs, end, 17)) || s == cs || cell_number(cs, s, pt->lo, pt->lim, &time) ||
+        gelos_csv_cells_wide(s + 1, end, pt->lim, nc, cx->scale, pt->data + pt->n * nc, &n_empty,
+                             &after))
+        return -1;
+    *pp = after;
+    part_append(cx, pt, frame, time, line_no, n_empty);
+    return 0;
+}
+
 /* Read every line of a part, stopping at the first failure. */
 ROWS_CLONES static void part_run(const rowctx *cx, rowpart *pt)
 {
@@ -1419,6 +1468,11 @@ ROWS_CLONES static void part_run(const rowctx *cx, rowpart *pt)
     while (p < end) {
         const char *line = p;
         pt->lines++;
+        if (cx->wide) {
+            if (row_fast_wide(cx, pt, &p, pt->lines) == 0)
+                continue;
+            sep_start(&sc, line, end, pt->lim);
+        }
         if (row_fast(cx, pt, &sc, &p, pt->lines) != 0) {
             const char *nl = memchr(line, '\n', (size_t)(end - line));
             size_t len = (size_t)((nl ? nl : end) - line);
@@ -1804,6 +1858,7 @@ static gelos_status read_rows(rd *r)
     cx.scale = scale;
     cx.rate = m->export_rate > 0 ? m->export_rate : m->capture_rate;
     cx.want = nc + 2;
+    cx.wide = nc && !r->no_wide && gelos_csv_wide_available();
     r->bad_off = 0;
     r->row_short = 0;
     st = gelos_src_data(r->src) ? rows_mem(r, &cx, threads) : rows_stream(r, &cx, threads);
@@ -2368,6 +2423,7 @@ static gelos_status motive_read(gelos_src *src, const gelos_motive_read_opts *o,
     r.src = src;
     r.d = d;
     r.threads = o ? o->threads : 0;
+    r.no_wide = o ? o->no_wide : 0;
     r.name = gelos_src_name(src);
     m = r.m = gelos_calloc(1, sizeof *m);
     if (!m)

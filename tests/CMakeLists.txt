@@ -97,6 +97,10 @@ gelos_test(test_c3d SOURCES test_c3d.c LIBS gelos::io)
 gelos_test(test_c3d_corrupt SOURCES test_c3d_corrupt.c LIBS gelos::io)
 gelos_test(test_motive SOURCES test_motive.c LIBS gelos::io)
 gelos_test(test_motive_threads SOURCES test_motive_threads.c LIBS gelos::io m)
+# The Motive reader's four-cells-at-a-time row step against strtod (its
+# source built in: it is internal to io/); skipped without AVX-512.
+gelos_test(test_csv_wide SOURCES test_csv_wide.c ${PROJECT_SOURCE_DIR}/io/csv_wide.c LIBS m)
+target_include_directories(test_csv_wide PRIVATE ${PROJECT_SOURCE_DIR}/io)
 gelos_test(test_trc SOURCES test_trc.c LIBS gelos::io m)
 gelos_test(test_qtm SOURCES test_qtm.c LIBS gelos::io m)
 gelos_test(test_columns SOURCES test_columns.c LIBS gelos::io m)

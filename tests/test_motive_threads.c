@@ -109,17 +109,17 @@ typedef struct result {
 static result read_mem(const text *t, unsigned threads)
 {
     result r;
-    gelos_motive_read_opts o = {threads};
+    gelos_motive_read_opts o = {threads, 0};
     gelos_diag_init(&r.d);
     r.st = gelos_motive_read_mem_opts(t->p, t->n, "case.csv", &o, &r.m, &r.d);
     return r;
 }
 
 /* The FILE* door streams in blocks of 8 MiB. */
-static result read_stream(const text *t, unsigned threads)
+static result read_stream(const text *t, unsigned threads, int no_wide)
 {
     result r;
-    gelos_motive_read_opts o = {threads};
+    gelos_motive_read_opts o = {threads, no_wide};
     FILE *f = tmpfile();
     gelos_diag_init(&r.d);
     fwrite(t->p, 1, t->n, f);
@@ -177,11 +177,14 @@ static result check_case(char **rows, int crlf, const char *what)
         release(&k);
     }
     {
-        result s4 = read_stream(&t, 4);
+        result s4 = read_stream(&t, 4, 0), nw = read_stream(&t, 1, 1);
         char w[160];
         snprintf(w, sizeof w, "%s, stream, 4 threads", what);
         CHECK_MSG(same(&one, &s4, w), "%s", w);
+        snprintf(w, sizeof w, "%s, stream, 1 thread, no AVX-512", what);
+        CHECK_MSG(same(&one, &nw, w), "%s", w);
         release(&s4);
+        release(&nw);
     }
     free(t.p);
     return one;
