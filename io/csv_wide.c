@@ -1,26 +1,28 @@
-/* gelos — the number cells of a CSV row, four at a time (see csv_wide.h).
+/* gelos — the number cells of a CSV row, eight or more at a time (see
+ * csv_wide.h).
  *
- * One step, at the first cell not read yet (p):
- *   - the 64 bytes from p are loaded (masked: only bytes before lim, so
- *     nothing beyond may fault); the ',' and '\n' among them are the
- *     separators (`end`, when it is in these 64 bytes, counts as a '\n');
- *   - the first four separators (fewer at the row's end, or when the cells
- *     are long) end the step's cells: their positions e_j and lengths go
- *     into the bytes of two integers, every 16-byte lane j of a vector gets
- *     e_j in each byte, and one byte permutation puts in lane j the 16
- *     bytes that end at e_j (those before p, which are not the cell's,
- *     come from elsewhere in the 64 and are never looked at);
- *   - lane by lane, the bytes of the cell (its last len_j lanes) are
- *     checked as bit masks: a '-' only first, at most one '.', with a digit
- *     on each side, every other byte a digit;
- *   - the integer digits move up one byte over the point (a shuffle whose
- *     control is i - 1 at and below the point), the digits are weighted
- *     pairwise (10, 100, 10^4, 10^8) into one integer per lane, converted
- *     to double, divided by 10^(digits after the point) (one IEEE division,
- *     so correctly rounded; the same steps as gelos_decimal_back16),
- *     negated, scaled and stored; an empty cell is NaN.
- * A row whose cells are all plain is read without a branch per cell that
- * depends on its digits.
+ * The row is read in steps of 64 bytes from its first cell on, whatever
+ * the cells are, so that the next step's bytes never wait for this step's
+ * (a loop that moved on to the end of its last cell would wait, each step,
+ * for the load, the compare and the bit count before it):
+ *   - the 64 bytes are loaded (masked: only bytes before lim, so nothing
+ *     beyond may fault); the ',' and '\n' among them are the separators
+ *     (`end`, when it is in these 64 bytes, counts as a '\n'), each one the
+ *     end of a cell;
+ *   - one compress packs their positions into bytes; a cell's length is its
+ *     end less the separator before it (for the first, the last one of the
+ *     steps before);
+ *   - four cells at a time: lane j of a vector gets the 16 bytes that end at
+ *     cell j's end, by one byte permutation of these 64 bytes and the 64
+ *     before; the bytes of the cell (its last len_j lanes) are checked as
+ *     bit masks -- a '-' only first, at most one '.', with a digit on each
+ *     side, every other byte a digit; the integer digits move up one byte
+ *     over the point (a shuffle whose control is i - 1 at and below the
+ *     point), the digits are weighted pairwise (10, 100, 10^4, 10^8) into
+ *     one integer per lane, converted to double, divided by 10^(digits
+ *     after the point) (one IEEE division, so correctly rounded; the same
+ *     steps as gelos_decimal_back16), negated, scaled and stored; an empty
+ *     cell is NaN.
  */
 #include "csv_wide.h"
 
@@ -31,8 +33,10 @@
 #include <immintrin.h>
 
 #define WIDE_TARGET                                                                                \
-    __attribute__((target("avx512f,avx512bw,avx512vl,avx512dq,avx512vbmi,avx512bitalg,bmi,bmi2,"   \
-                          "popcnt")))
+    __attribute__((                                                                                \
+        target("avx512f,avx512bw,avx512vl,avx512dq,avx512vbmi,avx512vbmi2,avx512bitalg,bmi,"       \
+               "bmi2,"                                                                             \
+               "popcnt")))
 #define WIDE_INLINE static inline __attribute__((always_inline)) WIDE_TARGET
 
 int gelos_csv_wide_available(void)
@@ -43,9 +47,9 @@ int gelos_csv_wide_available(void)
         __builtin_cpu_init();
         ok = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
              __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq") &&
-             __builtin_cpu_supports("avx512vbmi") && __builtin_cpu_supports("avx512bitalg") &&
-             __builtin_cpu_supports("bmi") && __builtin_cpu_supports("bmi2") &&
-             __builtin_cpu_supports("popcnt");
+             __builtin_cpu_supports("avx512vbmi") && __builtin_cpu_supports("avx512vbmi2") &&
+             __builtin_cpu_supports("avx512bitalg") && __builtin_cpu_supports("bmi") &&
+             __builtin_cpu_supports("bmi2") && __builtin_cpu_supports("popcnt");
         known = ok;
     }
     return ok;
@@ -57,58 +61,113 @@ static inline uint64_t low_bits(ptrdiff_t k)
     return k >= 64 ? ~(uint64_t)0 : k <= 0 ? 0 : ((uint64_t)1 << k) - 1u;
 }
 
-/* The 64 bytes at p, those from lim on zero; the separators among them
- * (before end; end itself, when among them, in both masks). */
+/* The constants of a step, made once per call and kept in registers. */
+typedef struct wide_k {
+    __m512i comma, nl, point, minus, zero_c, nine, sixteen, one, iota, iota64, sel, back16, prev,
+        w10, w100, k4, k8;
+    __m512d p10lo, p10hi;
+} wide_k;
+
+/* GCC would otherwise make each constant again at each use */
+#define WIDE_PIN(v) __asm__("" : "+v"(v))
+
+WIDE_INLINE void wide_k_init(wide_k *k)
+{
+    k->comma = _mm512_set1_epi8(',');
+    k->nl = _mm512_set1_epi8('\n');
+    k->point = _mm512_set1_epi8('.');
+    k->minus = _mm512_set1_epi8('-');
+    k->zero_c = _mm512_set1_epi8('0');
+    k->nine = _mm512_set1_epi8(9);
+    k->sixteen = _mm512_set1_epi8(16);
+    k->one = _mm512_set1_epi8(1);
+    k->iota = _mm512_set4_epi32(0x0f0e0d0c, 0x0b0a0908, 0x07060504, 0x03020100);
+    /* lane j: byte j */
+    k->sel = _mm512_set_epi32(0x03030303, 0x03030303, 0x03030303, 0x03030303, 0x02020202,
+                              0x02020202, 0x02020202, 0x02020202, 0x01010101, 0x01010101,
+                              0x01010101, 0x01010101, 0, 0, 0, 0);
+    /* byte i of lane j: byte 64 + e_j - 16 + i of the step before and this one */
+    k->back16 = _mm512_add_epi8(k->iota, _mm512_set1_epi8(48));
+    k->iota64 = _mm512_set_epi64(0x3f3e3d3c3b3a3938, 0x3736353433323130, 0x2f2e2d2c2b2a2928,
+                                 0x2726252423222120, 0x1f1e1d1c1b1a1918, 0x1716151413121110,
+                                 0x0f0e0d0c0b0a0908, 0x0706050403020100);
+    /* byte j: byte j - 1 (byte 0: byte 63, masked off where used) */
+    k->prev = _mm512_sub_epi8(k->iota64, k->one);
+    k->w10 = _mm512_set1_epi16(0x010a);
+    k->w100 = _mm512_set1_epi32(0x00010064);
+    k->k4 = _mm512_set1_epi64(10000);
+    k->k8 = _mm512_set1_epi64(100000000);
+    k->p10lo = _mm512_setr_pd(1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7);
+    k->p10hi = _mm512_setr_pd(1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15);
+    WIDE_PIN(k->comma);
+    WIDE_PIN(k->nl);
+    WIDE_PIN(k->point);
+    WIDE_PIN(k->minus);
+    WIDE_PIN(k->zero_c);
+    WIDE_PIN(k->nine);
+    WIDE_PIN(k->sixteen);
+    WIDE_PIN(k->one);
+    WIDE_PIN(k->iota);
+    WIDE_PIN(k->iota64);
+    WIDE_PIN(k->sel);
+    WIDE_PIN(k->back16);
+    WIDE_PIN(k->prev);
+    WIDE_PIN(k->w10);
+    WIDE_PIN(k->w100);
+    WIDE_PIN(k->k4);
+    WIDE_PIN(k->k8);
+    WIDE_PIN(k->p10lo);
+    WIDE_PIN(k->p10hi);
+}
+
+/* The 64 bytes at p, those from lim on zero (and the 64 of the step
+ * before); the separators among them (before end; end itself, when among
+ * them, in both masks). */
 typedef struct wide_chunk {
-    __m512i at;
+    __m512i before, at;
     uint64_t sep, nl;
 } wide_chunk;
 
-WIDE_INLINE void wide_load(wide_chunk *c, const char *p, const char *end, const char *lim)
+WIDE_INLINE void wide_load(const wide_k *k, wide_chunk *c, const char *p, const char *end,
+                           const char *lim)
 {
     uint64_t endm = low_bits(end - p);
     c->at = _mm512_maskz_loadu_epi8(low_bits(lim - p), (const void *)p);
-    c->nl = _mm512_mask_cmpeq_epi8_mask(endm, c->at, _mm512_set1_epi8('\n'));
-    c->sep = _mm512_mask_cmpeq_epi8_mask(endm, c->at, _mm512_set1_epi8(',')) | c->nl;
+    c->nl = _mm512_mask_cmpeq_epi8_mask(endm, c->at, k->nl);
+    c->sep = _mm512_mask_cmpeq_epi8_mask(endm, c->at, k->comma) | c->nl;
     if (end - p < 64) {
         c->sep |= (uint64_t)1 << (end - p);
         c->nl |= (uint64_t)1 << (end - p);
     }
 }
 
-/* Up to four cells of one step: e[j] the end of cell j (relative to p),
- * len the lengths in the bytes of one integer (lane j in byte j), `used`
- * the lanes that are cells. The values go to vals[0..4) (the used ones).
- * 0, or -1 when a cell is not plain. */
-WIDE_INLINE int wide_cells(const wide_chunk *c, uint32_t ends, uint32_t lens, unsigned used,
-                           const double *scale, double *vals, size_t *n_empty)
+/* Up to four cells that end in a step: ends and lens hold, byte by byte,
+ * the end (relative to the step) and the length of the step's cells; lane
+ * j of this group is cell 4g + j, `used` the lanes that are cells, `full`
+ * whether vals[0..4) may all be written (else only the used ones). The
+ * values go to vals. 0, or -1 when a cell is not plain. */
+WIDE_INLINE int wide_cells(const wide_k *k, const wide_chunk *c, __m512i ends, __m512i lens, int g,
+                           unsigned used, int full, const double *scale, double *vals,
+                           size_t *n_empty)
 {
-    const __m512i lane_byte =
-        _mm512_set_epi8(3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 2, 2, 2, 2, 2, 2, 2, 2, 2,
-                        2, 2, 2, 2, 2, 2, 2, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1, 0, 0,
-                        0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0);
-    const __m512i iota = _mm512_set4_epi32(0x0f0e0d0c, 0x0b0a0908, 0x07060504, 0x03020100);
-    const __m512d p10lo = _mm512_setr_pd(1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7);
-    const __m512d p10hi = _mm512_setr_pd(1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15);
     const __m128i zero = _mm_setzero_si128(), one = _mm_set1_epi16(1);
-    __m512i idx, w, d, x, l;
+    __m512i w, d, x, l, sel = _mm512_add_epi8(k->sel, _mm512_set1_epi8((char)(4 * g)));
     __m128i pt, va, mi, dv, le, fr;
     __m256i n4;
     __m256d v;
     uint64_t valid, pm, mm, dm, fv, r, bad, lem;
     __mmask8 haspt, neg, empty;
 
-    /* lane j: the 16 bytes that end at e_j (byte e_j - 16 + i, modulo 64) */
-    idx = _mm512_add_epi8(_mm512_shuffle_epi8(_mm512_set1_epi32((int)ends), lane_byte),
-                          _mm512_sub_epi8(iota, _mm512_set1_epi8(16)));
-    w = _mm512_permutexvar_epi8(idx, c->at);
-    l = _mm512_shuffle_epi8(_mm512_set1_epi32((int)lens), lane_byte);
-    valid = _mm512_cmpge_epu8_mask(_mm512_add_epi8(l, iota), _mm512_set1_epi8(16));
+    /* lane j: the 16 bytes that end at its cell's end (of this step and the one before) */
+    w = _mm512_permutex2var_epi8(
+        c->before, _mm512_add_epi8(_mm512_permutexvar_epi8(sel, ends), k->back16), c->at);
+    l = _mm512_permutexvar_epi8(sel, lens);
+    valid = _mm512_cmpge_epu8_mask(_mm512_add_epi8(l, k->iota), k->sixteen);
 
-    pm = _mm512_mask_cmpeq_epi8_mask(valid, w, _mm512_set1_epi8('.'));
-    mm = _mm512_mask_cmpeq_epi8_mask(valid, w, _mm512_set1_epi8('-'));
-    d = _mm512_sub_epi8(w, _mm512_set1_epi8('0'));
-    dm = _mm512_cmple_epu8_mask(d, _mm512_set1_epi8(9));
+    pm = _mm512_mask_cmpeq_epi8_mask(valid, w, k->point);
+    mm = _mm512_mask_cmpeq_epi8_mask(valid, w, k->minus);
+    d = _mm512_sub_epi8(w, k->zero_c);
+    dm = _mm512_cmple_epu8_mask(d, k->nine);
     fv = valid & ~((valid << 1) & 0xfffefffefffefffeu); /* each cell's first byte */
     r = valid & ~pm & ~mm;
     bad = (r & ~dm) | (mm & ~fv) | (pm & (fv | 0x8000800080008000u)) | ((pm << 1) & ~dm) |
@@ -129,53 +188,87 @@ WIDE_INLINE int wide_cells(const wide_chunk *c, uint32_t ends, uint32_t lens, un
     lem = (uint64_t)_mm_cvtsi128_si64(le);
     fr = _mm_maskz_popcnt_epi16(haspt, _mm_andnot_si128(le, _mm_set1_epi16(-1)));
     d = _mm512_maskz_mov_epi8(r, d);
-    d = _mm512_shuffle_epi8(d, _mm512_mask_sub_epi8(iota, lem, iota, _mm512_set1_epi8(1)));
+    d = _mm512_shuffle_epi8(d, _mm512_mask_sub_epi8(k->iota, lem, k->iota, k->one));
 
     /* the digits as one integer per lane: pairs, fours, eights, sixteen */
-    x = _mm512_maddubs_epi16(d, _mm512_set1_epi16(0x010a));
-    x = _mm512_madd_epi16(x, _mm512_set1_epi32(0x00010064));
-    x = _mm512_add_epi64(_mm512_mul_epu32(x, _mm512_set1_epi64(10000)), _mm512_srli_epi64(x, 32));
-    x = _mm512_add_epi64(_mm512_mul_epu32(x, _mm512_set1_epi64(100000000)),
-                         _mm512_bsrli_epi128(x, 8));
+    x = _mm512_maddubs_epi16(d, k->w10);
+    x = _mm512_madd_epi16(x, k->w100);
+    x = _mm512_add_epi64(_mm512_mul_epu32(x, k->k4), _mm512_srli_epi64(x, 32));
+    x = _mm512_add_epi64(_mm512_mul_epu32(x, k->k8), _mm512_bsrli_epi128(x, 8));
     n4 = _mm512_castsi512_si256(
         _mm512_permutexvar_epi64(_mm512_setr_epi64(0, 2, 4, 6, 0, 2, 4, 6), x));
     if (_mm256_mask_cmpgt_epu64_mask((__mmask8)used, n4, _mm256_set1_epi64x((long long)1 << 53)))
         return -1;
 
     v = _mm256_div_pd(_mm256_cvtepu64_pd(n4), _mm512_castpd512_pd256(_mm512_permutex2var_pd(
-                                                  p10lo, _mm512_cvtepu16_epi64(fr), p10hi)));
+                                                  k->p10lo, _mm512_cvtepu16_epi64(fr), k->p10hi)));
     neg = _mm_cmpneq_epi16_mask(mi, zero);
     v = _mm256_mask_xor_pd(v, neg, v, _mm256_set1_pd(-0.0));
-    v = _mm256_mul_pd(v, _mm256_maskz_loadu_pd((__mmask8)used, scale));
     empty = (__mmask8)(_mm_cmpeq_epi16_mask(va, zero) & used);
-    v = _mm256_mask_mov_pd(v, empty, _mm256_set1_pd(NAN));
-    _mm256_mask_storeu_pd(vals, (__mmask8)used, v);
+    if (full) { /* a masked store costs several plain ones */
+        v = _mm256_mask_mov_pd(_mm256_mul_pd(v, _mm256_loadu_pd(scale)), empty,
+                               _mm256_set1_pd(NAN)); /* lanes not used: the next step's */
+        _mm256_storeu_pd(vals, v);
+    } else {
+        v = _mm256_mul_pd(v, _mm256_maskz_loadu_pd((__mmask8)used, scale));
+        v = _mm256_mask_mov_pd(v, empty, _mm256_set1_pd(NAN));
+        _mm256_mask_storeu_pd(vals, (__mmask8)used, v);
+    }
     *n_empty += (size_t)__builtin_popcount(empty);
     return 0;
 }
 
-/* The ends of the first `take` separators of sep (the rest repeat the
- * last), in the bytes of *ends, and the lengths of the cells they end in
- * the bytes of *lens. -1 when a cell is over 16 bytes. */
-WIDE_INLINE int wide_ends(uint64_t sep, int take, int cr, uint32_t *ends, uint32_t *lens)
+/* The ends and lengths of the first `take` (>= 1) cells that end in the
+ * step, in bytes 0..take-1 of *ends, *lens (the last end moved back by
+ * `cr`); `carry` is where the separator before the first is, relative to
+ * the step (-1 .. -128). -1 when a cell is over 16 bytes. */
+WIDE_INLINE int wide_ends(const wide_k *k, const wide_chunk *c, int take, int cr, int carry,
+                          __m512i *ends, __m512i *lens)
 {
-    uint32_t e = 0, s1, used = take >= 4 ? 0xffffffffu : ((uint32_t)1 << (8 * take)) - 1u, l;
-    unsigned last = 0;
-    for (int j = 0; j < 4; j++) {
-        if (j < take) {
-            last = (unsigned)__builtin_ctzll(sep);
-            sep &= sep - 1u;
-            if (j == take - 1 && cr)
-                last--; /* the '\r' before the row's '\n' */
-        }
-        e |= (uint32_t)last << (8 * j);
-    }
-    s1 = e + 0x01010101u;                        /* e_j + 1: no byte carries (e_j < 64) */
-    l = (s1 - (s1 << 8)) - (0x01010101u & used); /* e_j - e_(j-1) - 1, e_(-1) = -1 */
-    if ((l + 0x6f6f6f6fu) & 0x80808080u)
+    uint64_t in = low_bits(take);
+    __m512i e = _mm512_maskz_compress_epi8(c->sep, k->iota64), before, l;
+    if (cr)
+        e = _mm512_mask_sub_epi8(e, (uint64_t)1 << (take - 1), e, k->one);
+    /* len_j = e_j - e_(j-1) - 1, e_(-1) = carry */
+    before =
+        _mm512_mask_mov_epi8(_mm512_permutexvar_epi8(k->prev, e), 1, _mm512_set1_epi8((char)carry));
+    l = _mm512_sub_epi8(e, _mm512_add_epi8(before, k->one));
+    if (_mm512_mask_cmpgt_epu8_mask(in, l, k->sixteen))
         return -1;
     *ends = e;
-    *lens = l;
+    *lens = _mm512_maskz_mov_epi8(in, l); /* the lanes after them: no cell */
+    return 0;
+}
+
+/* The cells that end in one step, the row's last among them when `last`
+ * (then exactly `take` of them, the last at the row's end). 0, or -1. */
+WIDE_INLINE int wide_step(const wide_k *k, const wide_chunk *c, const char *base, int take,
+                          int last, int carry, const double *scale, double *vals, size_t room,
+                          size_t *n_empty, const char **after)
+{
+    __m512i ends, lens;
+    int cr = 0;
+    if (last) {
+        unsigned e_last = (unsigned)__builtin_ctzll(_pdep_u64((uint64_t)1 << (take - 1), c->sep));
+        uint64_t upto = e_last >= 63 ? ~(uint64_t)0 : ((uint64_t)2 << e_last) - 1u;
+        int start =
+            take > 1 ? __builtin_ctzll(_pdep_u64((uint64_t)1 << (take - 2), c->sep)) : carry;
+        /* the row's last cell ends at its line end, and only it */
+        if ((c->nl & upto) != (uint64_t)1 << e_last)
+            return -1;
+        cr = (int)e_last - 1 > start && base[(int)e_last - 1] == '\r';
+        *after = base + e_last + 1;
+    } else if (c->nl) {
+        return -1;
+    }
+    if (wide_ends(k, c, take, cr, carry, &ends, &lens))
+        return -1;
+    for (int g = 0; 4 * g < take; g++) {
+        int nu = take - 4 * g > 4 ? 4 : take - 4 * g;
+        if (wide_cells(k, c, ends, lens, g, (1u << nu) - 1u, (size_t)(4 * g + 4) <= room,
+                       scale + 4 * g, vals + 4 * g, n_empty))
+            return -1;
+    }
     return 0;
 }
 
@@ -184,42 +277,33 @@ WIDE_TARGET int gelos_csv_cells_wide(const char *p, const char *end, const char 
                                      const char **after)
 {
     size_t k = 0, empty = 0;
-    while (k < n) {
-        wide_chunk c;
+    int carry = -1; /* the separator before the step's first cell, relative to the step */
+    const char *base = p, *stop = NULL;
+    wide_k K;
+    wide_chunk c;
+    wide_k_init(&K);
+    c.at = _mm512_setzero_si512();
+    for (;;) {
         size_t left = n - k;
-        int take = left < 4 ? (int)left : 4, have, cr = 0;
-        unsigned e_last;
-        uint64_t upto;
-        uint32_t ends, lens;
-        if (p > end)
-            return -1;
-        wide_load(&c, p, end, lim);
+        int have, take;
+        c.before = c.at;
+        wide_load(&K, &c, base, end, lim);
         have = __builtin_popcountll(c.sep);
-        if (have < take)
-            take = have;
-        if (!take)
-            return -1; /* a cell of 64 bytes or more */
-        e_last = (unsigned)__builtin_ctzll(_pdep_u64((uint64_t)1 << (take - 1), c.sep));
-        upto = e_last >= 63 ? ~(uint64_t)0 : ((uint64_t)2 << e_last) - 1u;
-        if (k + (size_t)take == n) {
-            /* the row's last cell ends at its line end, and only it */
-            unsigned start =
-                take > 1
-                    ? (unsigned)__builtin_ctzll(_pdep_u64((uint64_t)1 << (take - 2), c.sep)) + 1u
-                    : 0u;
-            if ((c.nl & upto) != (uint64_t)1 << e_last)
-                return -1;
-            cr = e_last > start && p[e_last - 1] == '\r';
-        } else if (c.nl & upto) {
-            return -1;
-        }
-        if (wide_ends(c.sep, take, cr, &ends, &lens) ||
-            wide_cells(&c, ends, lens, (1u << take) - 1u, scale + k, vals + k, &empty))
+        take = (size_t)have >= left ? (int)left : have;
+        if (take && wide_step(&K, &c, base, take, (size_t)have >= left, carry, scale + k, vals + k,
+                              n - k, &empty, &stop))
             return -1;
         k += (size_t)take;
-        p += e_last + 1;
+        if (k == n)
+            break;
+        carry = have ? 63 - __builtin_clzll(c.sep) - 64 : carry - 64;
+        if (carry < -128)
+            carry = -128; /* a cell of over 16 bytes, whatever its length */
+        base += 64;
+        if (base > end)
+            return -1;
     }
-    *after = p > end ? end : p;
+    *after = stop > end ? end : stop;
     *n_empty += empty;
     return 0;
 }

@@ -1,13 +1,14 @@
-/* gelos — the number cells of a CSV row, four at a time (AVX-512).
+/* gelos — the number cells of a CSV row, up to eight at a time (AVX-512).
  * Internal to io/: the Motive CSV reader's data rows.
  *
  * A row's value cells are most of a capture export, and almost all of them
  * have one shape: [-]digits[.digits], at most 16 bytes, or nothing (a
- * dropout). gelos_csv_cells_wide reads such cells four per step: the
- * separators of 64 bytes found at once, each cell's 16 bytes (the bytes
- * that END at its separator) gathered into one lane of a vector by one
- * byte permutation, and the four cells checked, their points closed up,
- * their digits weighted and divided by their powers of ten together.
+ * dropout). gelos_csv_cells_wide reads such cells up to eight per step of
+ * 64 bytes: the separators found at once, their positions packed by one
+ * compress, each cell's 16 bytes (the bytes that END at its separator)
+ * gathered into one lane of a vector by one byte permutation, and four
+ * cells at a time checked, their points closed up, their digits weighted
+ * and divided by their powers of ten together.
  *
  * The value of each cell is the value gelos_decimal_back16 gives (its
  * digits as one integer at most 2^53, divided by an exact power of ten:
@@ -22,7 +23,7 @@
 #include <stddef.h>
 
 /* 1 when this build and this CPU can run gelos_csv_cells_wide (x86-64
- * with AVX-512 F, BW, VL, DQ, VBMI and BITALG), else 0. */
+ * with AVX-512 F, BW, VL, DQ, VBMI, VBMI2 and BITALG), else 0. */
 int gelos_csv_wide_available(void);
 
 /* Read the `n` (>= 1) cells that start at p: n - 1 of them end at a ',',

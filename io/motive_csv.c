@@ -2396,6 +2396,24 @@ void gelos_motive_free(gelos_motive *m)
 
 /* The key/value first line: a known key in a key position. Keys come in
  * any order, so "Format Version" need not be first. */
+/* Frames with a complete position, per asset: one pass over the rows in
+ * order (an asset's columns at a time would stride through the whole
+ * table once per asset). */
+static void count_present(gelos_motive *m)
+{
+    for (size_t a = 0; a < m->n_assets; a++)
+        m->assets[a].n_present = 0;
+    for (size_t f = 0; f < m->n_frames; f++) {
+        const double *row = m->data + f * m->n_columns;
+        for (size_t a = 0; a < m->n_assets; a++) {
+            gelos_motive_asset *as = &m->assets[a];
+            if (as->pos[0] >= 0 && as->pos[1] >= 0 && as->pos[2] >= 0)
+                as->n_present +=
+                    !isnan(row[as->pos[0]]) & !isnan(row[as->pos[1]]) & !isnan(row[as->pos[2]]);
+        }
+    }
+}
+
 static int is_kv_header(const cellvec *cv)
 {
     static const char *keys[] = {
@@ -2476,17 +2494,7 @@ static gelos_status motive_read(gelos_src *src, const gelos_motive_read_opts *o,
     }
     if (st)
         goto fail;
-    /* frames with a complete position, per asset */
-    for (size_t a = 0; a < m->n_assets; a++) {
-        gelos_motive_asset *as = &m->assets[a];
-        as->n_present = 0;
-        if (as->pos[0] < 0 || as->pos[1] < 0 || as->pos[2] < 0)
-            continue;
-        for (size_t f = 0; f < m->n_frames; f++)
-            as->n_present += !isnan(gelos_motive_value(m, f, (size_t)as->pos[0])) &&
-                             !isnan(gelos_motive_value(m, f, (size_t)as->pos[1])) &&
-                             !isnan(gelos_motive_value(m, f, (size_t)as->pos[2]));
-    }
+    count_present(m);
     cellvec_free(&r.cells);
     *out = m;
     return GELOS_OK;

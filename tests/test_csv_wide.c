@@ -174,7 +174,8 @@ int main(int argc, char **argv)
         rng = strtoull(argv[2], NULL, 10) * 2654435761u + 1u;
     setlocale(LC_NUMERIC, "C");
     if (!gelos_csv_wide_available()) {
-        printf("test_csv_wide: this CPU lacks AVX-512 (F, BW, VL, DQ, VBMI, BITALG): skipped\n");
+        printf("test_csv_wide: this CPU lacks AVX-512 (F, BW, VL, DQ, VBMI, VBMI2, BITALG): "
+               "skipped\n");
         return 77;
     }
     mem = mmap(NULL, map + (size_t)pg, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
