@@ -64,7 +64,7 @@ static inline uint64_t low_bits(ptrdiff_t k)
 /* The constants of a step, made once per call and kept in registers. */
 typedef struct wide_k {
     __m512i comma, nl, point, minus, zero_c, nine, sixteen, one, iota, iota64, sel, back16, prev,
-        w10, w100, k4, k8;
+        close6, w10, w100, k4, k8;
     __m512d p10lo, p10hi;
 } wide_k;
 
@@ -93,6 +93,8 @@ WIDE_INLINE void wide_k_init(wide_k *k)
                                  0x0f0e0d0c0b0a0908, 0x0706050403020100);
     /* byte j: byte j - 1 (byte 0: byte 63, masked off where used) */
     k->prev = _mm512_sub_epi8(k->iota64, k->one);
+    /* "%.6f" cells: bytes 1..9 take bytes 0..8 (over the point in 9) */
+    k->close6 = _mm512_set4_epi32(0x0f0e0d0c, 0x0b0a0807, 0x06050403, 0x020100ff);
     k->w10 = _mm512_set1_epi16(0x010a);
     k->w100 = _mm512_set1_epi32(0x00010064);
     k->k4 = _mm512_set1_epi64(10000);
@@ -112,6 +114,7 @@ WIDE_INLINE void wide_k_init(wide_k *k)
     WIDE_PIN(k->sel);
     WIDE_PIN(k->back16);
     WIDE_PIN(k->prev);
+    WIDE_PIN(k->close6);
     WIDE_PIN(k->w10);
     WIDE_PIN(k->w100);
     WIDE_PIN(k->k4);
@@ -141,73 +144,31 @@ WIDE_INLINE void wide_load(const wide_k *k, wide_chunk *c, const char *p, const 
     }
 }
 
-/* Up to four cells that end in a step: ends and lens hold, byte by byte,
- * the end (relative to the step) and the length of the step's cells; lane
- * j of this group is cell 4g + j, `used` the lanes that are cells, `full`
- * whether vals[0..4) may all be written (else only the used ones). The
- * values go to vals. 0, or -1 when a cell is not plain. */
-WIDE_INLINE int wide_cells(const wide_k *k, const wide_chunk *c, __m512i ends, __m512i lens, int g,
-                           unsigned used, int full, const double *scale, double *vals,
-                           size_t *n_empty)
+/* The digits of each 16-byte lane of d (values 0..9, zero elsewhere,
+ * right-aligned) as one integer per lane, in 64-bit lanes 0..3:
+ * pairs, fours, eights, sixteen. */
+WIDE_INLINE __m256i wide_digits(const wide_k *k, __m512i d)
 {
-    const __m128i zero = _mm_setzero_si128(), one = _mm_set1_epi16(1);
-    __m512i w, d, x, l, sel = _mm512_add_epi8(k->sel, _mm512_set1_epi8((char)(4 * g)));
-    __m128i pt, va, mi, dv, le, fr;
-    __m256i n4;
-    __m256d v;
-    uint64_t valid, pm, mm, dm, fv, r, bad, lem;
-    __mmask8 haspt, neg, empty;
-
-    /* lane j: the 16 bytes that end at its cell's end (of this step and the one before) */
-    w = _mm512_permutex2var_epi8(
-        c->before, _mm512_add_epi8(_mm512_permutexvar_epi8(sel, ends), k->back16), c->at);
-    l = _mm512_permutexvar_epi8(sel, lens);
-    valid = _mm512_cmpge_epu8_mask(_mm512_add_epi8(l, k->iota), k->sixteen);
-
-    pm = _mm512_mask_cmpeq_epi8_mask(valid, w, k->point);
-    mm = _mm512_mask_cmpeq_epi8_mask(valid, w, k->minus);
-    d = _mm512_sub_epi8(w, k->zero_c);
-    dm = _mm512_cmple_epu8_mask(d, k->nine);
-    fv = valid & ~((valid << 1) & 0xfffefffefffefffeu); /* each cell's first byte */
-    r = valid & ~pm & ~mm;
-    bad = (r & ~dm) | (mm & ~fv) | (pm & (fv | 0x8000800080008000u)) | ((pm << 1) & ~dm) |
-          ((pm >> 1) & ~dm);
-    /* per lane (16-bit lanes of the masks): one point at most, a digit at least */
-    pt = _mm_cvtsi64_si128((long long)pm);
-    va = _mm_cvtsi64_si128((long long)valid);
-    mi = _mm_cvtsi64_si128((long long)mm);
-    dv = _mm_cvtsi64_si128((long long)(dm & valid));
-    if (bad || ((_mm_test_epi16_mask(pt, _mm_sub_epi16(pt, one)) |
-                 (_mm_cmpeq_epi16_mask(dv, zero) & _mm_cmpneq_epi16_mask(va, zero))) &
-                0xfu))
-        return -1;
-
-    /* close up the point: the bytes at and below it take the byte before */
-    haspt = _mm_cmpneq_epi16_mask(pt, zero);
-    le = _mm_maskz_mov_epi16(haspt, _mm_xor_si128(pt, _mm_sub_epi16(pt, one)));
-    lem = (uint64_t)_mm_cvtsi128_si64(le);
-    fr = _mm_maskz_popcnt_epi16(haspt, _mm_andnot_si128(le, _mm_set1_epi16(-1)));
-    d = _mm512_maskz_mov_epi8(r, d);
-    d = _mm512_shuffle_epi8(d, _mm512_mask_sub_epi8(k->iota, lem, k->iota, k->one));
-
-    /* the digits as one integer per lane: pairs, fours, eights, sixteen */
-    x = _mm512_maddubs_epi16(d, k->w10);
+    __m512i x = _mm512_maddubs_epi16(d, k->w10);
     x = _mm512_madd_epi16(x, k->w100);
     x = _mm512_add_epi64(_mm512_mul_epu32(x, k->k4), _mm512_srli_epi64(x, 32));
     x = _mm512_add_epi64(_mm512_mul_epu32(x, k->k8), _mm512_bsrli_epi128(x, 8));
-    n4 = _mm512_castsi512_si256(
+    return _mm512_castsi512_si256(
         _mm512_permutexvar_epi64(_mm512_setr_epi64(0, 2, 4, 6, 0, 2, 4, 6), x));
-    if (_mm256_mask_cmpgt_epu64_mask((__mmask8)used, n4, _mm256_set1_epi64x((long long)1 << 53)))
-        return -1;
+}
 
-    v = _mm256_div_pd(_mm256_cvtepu64_pd(n4), _mm512_castpd512_pd256(_mm512_permutex2var_pd(
-                                                  k->p10lo, _mm512_cvtepu16_epi64(fr), k->p10hi)));
-    neg = _mm_cmpneq_epi16_mask(mi, zero);
+/* The lanes' values n4 / p10, negated where `neg`, scaled, NaN where
+ * `empty`, stored: all four lanes when `full` (those not used are the next
+ * group's, written again then), else the used ones. */
+WIDE_INLINE void wide_store(__m256i n4, __m256d p10, __mmask8 neg, __mmask8 empty, unsigned used,
+                            int full, const double *scale, double *vals, size_t *n_empty)
+{
+    __m256d v = _mm256_div_pd(_mm256_cvtepu64_pd(n4), p10);
     v = _mm256_mask_xor_pd(v, neg, v, _mm256_set1_pd(-0.0));
-    empty = (__mmask8)(_mm_cmpeq_epi16_mask(va, zero) & used);
+    empty &= (__mmask8)used;
     if (full) { /* a masked store costs several plain ones */
         v = _mm256_mask_mov_pd(_mm256_mul_pd(v, _mm256_loadu_pd(scale)), empty,
-                               _mm256_set1_pd(NAN)); /* lanes not used: the next step's */
+                               _mm256_set1_pd(NAN));
         _mm256_storeu_pd(vals, v);
     } else {
         v = _mm256_mul_pd(v, _mm256_maskz_loadu_pd((__mmask8)used, scale));
@@ -215,6 +176,86 @@ WIDE_INLINE int wide_cells(const wide_k *k, const wide_chunk *c, __m512i ends, _
         _mm256_mask_storeu_pd(vals, (__mmask8)used, v);
     }
     *n_empty += (size_t)__builtin_popcount(empty);
+}
+
+/* Cells of any plain shape (w, the masks of their bytes as wide_cells
+ * made them): the point of each found and closed up, the power of ten
+ * looked up. 0, or -1 when a cell is not plain. */
+WIDE_INLINE int wide_any(const wide_k *k, __m512i w, uint64_t valid, uint64_t pm, uint64_t mm,
+                         uint64_t dm, unsigned used, int full, const double *scale, double *vals,
+                         size_t *n_empty)
+{
+    const __m128i zero = _mm_setzero_si128(), one = _mm_set1_epi16(1);
+    uint64_t fv = valid & ~((valid << 1) & 0xfffefffefffefffeu); /* each cell's first byte */
+    uint64_t r = valid & ~pm & ~mm, lem;
+    uint64_t bad = (r & ~dm) | (mm & ~fv) | (pm & (fv | 0x8000800080008000u)) | ((pm << 1) & ~dm) |
+                   ((pm >> 1) & ~dm);
+    /* per lane (16-bit lanes of the masks): one point at most, a digit at least */
+    __m128i pt = _mm_cvtsi64_si128((long long)pm), va = _mm_cvtsi64_si128((long long)valid);
+    __m128i dv = _mm_cvtsi64_si128((long long)(dm & valid)), le, fr;
+    __m512i d;
+    __m256i n4;
+    __mmask8 haspt;
+    if (bad || ((_mm_test_epi16_mask(pt, _mm_sub_epi16(pt, one)) |
+                 (_mm_cmpeq_epi16_mask(dv, zero) & _mm_cmpneq_epi16_mask(va, zero))) &
+                0xfu))
+        return -1;
+    /* close up the point: the bytes at and below it take the byte before */
+    haspt = _mm_cmpneq_epi16_mask(pt, zero);
+    le = _mm_maskz_mov_epi16(haspt, _mm_xor_si128(pt, _mm_sub_epi16(pt, one)));
+    lem = (uint64_t)_mm_cvtsi128_si64(le);
+    fr = _mm_maskz_popcnt_epi16(haspt, _mm_andnot_si128(le, _mm_set1_epi16(-1)));
+    d = _mm512_maskz_sub_epi8(r, w, k->zero_c);
+    d = _mm512_shuffle_epi8(d, _mm512_mask_sub_epi8(k->iota, lem, k->iota, k->one));
+    n4 = wide_digits(k, d);
+    if (_mm256_mask_cmpgt_epu64_mask((__mmask8)used, n4, _mm256_set1_epi64x((long long)1 << 53)))
+        return -1;
+    wide_store(n4,
+               _mm512_castpd512_pd256(
+                   _mm512_permutex2var_pd(k->p10lo, _mm512_cvtepu16_epi64(fr), k->p10hi)),
+               _mm_cmpneq_epi16_mask(_mm_cvtsi64_si128((long long)mm), zero),
+               (__mmask8)_mm_cmpeq_epi16_mask(va, zero), used, full, scale, vals, n_empty);
+    return 0;
+}
+
+/* Up to four cells that end in a step: ends and lens hold, byte by byte,
+ * the end (relative to the step) and the length of the step's cells; lane
+ * j of this group is cell 4g + j, `used` the lanes that are cells, `full`
+ * whether vals[0..4) may all be written (else only the used ones). The
+ * values go to vals. 0, or -1 when a cell is not plain.
+ *
+ * The exports' cells nearly all have six digits after the point
+ * ("%.6f"), or are empty: when every lane is such, the point's place and
+ * the power of ten are known, and the steps that find them are left out
+ * (the same values: the same integer divided by 10^6). */
+WIDE_INLINE int wide_cells(const wide_k *k, const wide_chunk *c, __m512i ends, __m512i lens, int g,
+                           unsigned used, int full, const double *scale, double *vals,
+                           size_t *n_empty)
+{
+    const uint64_t bit8 = 0x0100010001000100u, bit15 = 0x8000800080008000u;
+    __m512i w, l, sel = _mm512_add_epi8(k->sel, _mm512_set1_epi8((char)(4 * g)));
+    uint64_t valid, pm, mm, dm, pm6, fv;
+
+    /* lane j: the 16 bytes that end at its cell's end (of this step and the one before) */
+    w = _mm512_permutex2var_epi8(
+        c->before, _mm512_add_epi8(_mm512_permutexvar_epi8(sel, ends), k->back16), c->at);
+    l = _mm512_permutexvar_epi8(sel, lens);
+    valid = _mm512_cmpge_epu8_mask(_mm512_add_epi8(l, k->iota), k->sixteen);
+    pm = _mm512_mask_cmpeq_epi8_mask(valid, w, k->point);
+    mm = _mm512_mask_cmpeq_epi8_mask(valid, w, k->minus);
+    dm = _mm512_cmple_epu8_mask(_mm512_sub_epi8(w, k->zero_c), k->nine);
+    /* "%.6f": the point in byte 9 of each lane of 8 bytes or more (a digit
+     * in byte 8), no lane of 1 to 7 bytes, a '-' only first, digits else */
+    pm6 = (valid & bit8) << 1;
+    fv = valid & ~((valid << 1) & 0xfffefffefffefffeu);
+    if (pm != pm6 || (valid & bit15 & ~((valid & bit8) << 7)) || ((valid & ~pm & ~mm) & ~dm) ||
+        (mm & ~fv) || ((pm6 >> 1) & ~dm))
+        return wide_any(k, w, valid, pm, mm, dm, used, full, scale, vals, n_empty);
+    wide_store(wide_digits(k, _mm512_shuffle_epi8(_mm512_maskz_sub_epi8(valid & ~mm, w, k->zero_c),
+                                                  k->close6)),
+               _mm256_set1_pd(1e6),
+               _mm_cmpneq_epi16_mask(_mm_cvtsi64_si128((long long)mm), _mm_setzero_si128()),
+               (__mmask8)~_pext_u64(valid, bit15), used, full, scale, vals, n_empty);
     return 0;
 }
 
