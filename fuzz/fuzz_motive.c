@@ -11,14 +11,19 @@
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
+static int same_bytes(const void *a, const void *b, size_t n)
+{
+    return n == 0 || memcmp(a, b, n) == 0;
+}
+
 static int same_rows(const gelos_motive *a, const gelos_motive *b)
 {
     if (!a || !b)
         return !a == !b;
     return a->n_frames == b->n_frames && a->n_columns == b->n_columns && a->n_empty == b->n_empty &&
-           memcmp(a->frame, b->frame, a->n_frames * sizeof *a->frame) == 0 &&
-           memcmp(a->time, b->time, a->n_frames * sizeof *a->time) == 0 &&
-           memcmp(a->data, b->data, a->n_frames * a->n_columns * sizeof *a->data) == 0;
+           same_bytes(a->frame, b->frame, a->n_frames * sizeof *a->frame) &&
+           same_bytes(a->time, b->time, a->n_frames * sizeof *a->time) &&
+           same_bytes(a->data, b->data, a->n_frames * a->n_columns * sizeof *a->data);
 }
 
 /* The portable row loop on the same bytes. */

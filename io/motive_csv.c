@@ -217,9 +217,12 @@ typedef struct rd {
     double jump_missing;     /* frame numbers skipped over all jumps */
     unsigned threads;        /* gelos_motive_read_opts.threads */
     int no_wide;             /* gelos_motive_read_opts.no_wide */
-    gelos_status line_st;    /* why next_line failed */
-    uint64_t bad_off;        /* a failing data row: the source offset after it */
-    int row_short;           /* ... and whether it had too few cells */
+    size_t *present;         /* [n_tri]: per asset with a position, rows that hold it */
+    size_t n_tri;
+    int counted;          /* the assets' n_present set while the rows were read */
+    gelos_status line_st; /* why next_line failed */
+    uint64_t bad_off;     /* a failing data row: the source offset after it */
+    int row_short;        /* ... and whether it had too few cells */
 } rd;
 
 static gelos_status nomem(rd *r)
@@ -1048,6 +1051,8 @@ typedef struct rowctx {
     double rate;         /* frame rate the Time column is checked against, 0: none */
     size_t want;         /* cells per row: Frame, Time and the columns */
     int wide;            /* the value cells by gelos_csv_cells_wide */
+    const size_t *tri;   /* [n_tri][3]: the position columns of the assets that have them */
+    size_t n_tri;
 } rowctx;
 
 /* One part of a block and what reading it gave. Line numbers are counted
@@ -1070,6 +1075,7 @@ typedef struct rowpart {
     int have_first; /* the first row's frame number was read */
     long first_frame;
     unsigned long first_line;
+    size_t *present; /* [cx->n_tri]: rows with a complete position, per asset */
     gelos_status st; /* the part stopped at this failure */
     int row_short;
     const char *bad_end; /* just after the failing line */
@@ -1102,10 +1108,16 @@ static void part_time(const rowctx *cx, rowpart *pt, long frame, double time, un
 }
 
 /* A row read (its values in place, room for it made): its frame number
- * and time kept, its jump and time checked, its empty cells counted. */
+ * and time kept, its jump and time checked, its empty cells counted, and
+ * the assets whose position it holds (while the row is in the cache). */
 static inline void part_append(const rowctx *cx, rowpart *pt, long frame, double time,
                                unsigned long line_no, size_t n_empty)
 {
+    const double *row = pt->data + pt->n * cx->m->n_columns;
+    for (size_t b = 0; b < cx->n_tri; b++) {
+        const size_t *c = cx->tri + 3 * b;
+        pt->present[b] += !isnan(row[c[0]]) & !isnan(row[c[1]]) & !isnan(row[c[2]]);
+    }
     if (pt->n && frame > pt->frame[pt->n - 1] + 1)
         part_jump(pt, line_no, pt->frame[pt->n - 1], frame);
     part_time(cx, pt, frame, time, line_no);
@@ -1631,6 +1643,8 @@ static gelos_status join_part(rd *r, const rowblock *bk, const rowpart *pt, int 
         if (nc)
             memcpy(m->data + m->n_frames * nc, pt->data, pt->n * nc * sizeof *m->data);
         m->n_frames += pt->n;
+        for (size_t b = 0; b < r->n_tri; b++)
+            r->present[b] += pt->present[b];
     }
     m->n_empty += pt->n_empty;
     if (pt->n_jumps)
@@ -1670,6 +1684,15 @@ static gelos_status rows_block(rd *r, const rowctx *cx, const rowblock *bk, unsi
     pts = gelos_calloc(np, sizeof *pts);
     if (!pts)
         return nomem(r);
+    for (k = 0; k < np; k++) {
+        pts[k].present = k ? gelos_calloc(cx->n_tri ? cx->n_tri : 1, sizeof(size_t)) : r->present;
+        if (!pts[k].present) {
+            while (--k > 0)
+                gelos_free(pts[k].present);
+            gelos_free(pts);
+            return nomem(r);
+        }
+    }
     parts_split(cx, bk, pts, np);
     parts_run(r, cx, pts, np);
     for (k = 0; k < np && st == GELOS_OK; k++) {
@@ -1680,6 +1703,7 @@ static gelos_status rows_block(rd *r, const rowctx *cx, const rowblock *bk, unsi
         gelos_free(pts[k].frame);
         gelos_free(pts[k].time);
         gelos_free(pts[k].data);
+        gelos_free(pts[k].present);
     }
     gelos_free(pts);
     return st;
@@ -1836,6 +1860,52 @@ static void rows_shrink(rd *r)
 }
 
 /* Every data row, from the source's position to its end. */
+/* The position columns of the assets that have them (cx->tri) and their
+ * counts (r->present), for part_append to count rows with a position. */
+static gelos_status rows_present_init(rd *r, rowctx *cx)
+{
+    const gelos_motive *m = r->m;
+    size_t n = 0, *tri;
+    for (size_t a = 0; a < m->n_assets; a++)
+        n += m->assets[a].pos[0] >= 0 && m->assets[a].pos[1] >= 0 && m->assets[a].pos[2] >= 0;
+    tri = gelos_mallocarray(3 * n + 1, sizeof *tri);
+    r->present = gelos_calloc(n + 1, sizeof *r->present);
+    if (!tri || !r->present) {
+        gelos_free(tri);
+        gelos_free(r->present);
+        r->present = NULL;
+        return nomem(r);
+    }
+    n = 0;
+    for (size_t a = 0; a < m->n_assets; a++) {
+        const long *pos = m->assets[a].pos;
+        if (pos[0] >= 0 && pos[1] >= 0 && pos[2] >= 0) {
+            for (int x = 0; x < 3; x++)
+                tri[3 * n + (size_t)x] = (size_t)pos[x];
+            n++;
+        }
+    }
+    cx->tri = tri;
+    cx->n_tri = r->n_tri = n;
+    return GELOS_OK;
+}
+
+/* The counts into the assets (when the rows read), and released. */
+static void rows_present_done(rd *r, rowctx *cx, gelos_status st)
+{
+    gelos_motive *m = r->m;
+    size_t b = 0;
+    for (size_t a = 0; st == GELOS_OK && a < m->n_assets; a++) {
+        const long *pos = m->assets[a].pos;
+        m->assets[a].n_present = pos[0] >= 0 && pos[1] >= 0 && pos[2] >= 0 ? r->present[b++] : 0;
+    }
+    r->counted = st == GELOS_OK;
+    gelos_free((void *)cx->tri);
+    gelos_free(r->present);
+    cx->tri = NULL;
+    r->present = NULL;
+}
+
 static gelos_status read_rows(rd *r)
 {
     gelos_motive *m = r->m;
@@ -1859,6 +1929,10 @@ static gelos_status read_rows(rd *r)
     cx.rate = m->export_rate > 0 ? m->export_rate : m->capture_rate;
     cx.want = nc + 2;
     cx.wide = nc && !r->no_wide && gelos_csv_wide_available();
+    if ((st = rows_present_init(r, &cx))) {
+        gelos_free(scale);
+        return st;
+    }
     r->bad_off = 0;
     r->row_short = 0;
     st = gelos_src_data(r->src) ? rows_mem(r, &cx, threads) : rows_stream(r, &cx, threads);
@@ -1866,6 +1940,7 @@ static gelos_status read_rows(rd *r)
         st = rows_cut_tail(r, st);
     if (st == GELOS_OK)
         rows_shrink(r);
+    rows_present_done(r, &cx, st);
     gelos_free(scale);
     return st;
 }
@@ -2396,21 +2471,33 @@ void gelos_motive_free(gelos_motive *m)
 
 /* The key/value first line: a known key in a key position. Keys come in
  * any order, so "Format Version" need not be first. */
-/* Frames with a complete position, per asset: one pass over the rows in
- * order (an asset's columns at a time would stride through the whole
- * table once per asset). */
+/* Frames with a complete position, per asset, for the rows of the legacy
+ * format (the 1.2x rows count theirs as each row is read, part_append):
+ * one pass over the rows in order, for up to 128 assets at a time whose
+ * position columns and counts are kept in local arrays. */
 static void count_present(gelos_motive *m)
 {
-    for (size_t a = 0; a < m->n_assets; a++)
-        m->assets[a].n_present = 0;
-    for (size_t f = 0; f < m->n_frames; f++) {
-        const double *row = m->data + f * m->n_columns;
-        for (size_t a = 0; a < m->n_assets; a++) {
+    enum { BATCH = 128 };
+    size_t col[BATCH][3], cnt[BATCH], who[BATCH];
+    for (size_t a0 = 0; a0 < m->n_assets; a0 += BATCH) {
+        size_t nb = 0;
+        for (size_t a = a0; a < m->n_assets && a < a0 + BATCH; a++) {
             gelos_motive_asset *as = &m->assets[a];
-            if (as->pos[0] >= 0 && as->pos[1] >= 0 && as->pos[2] >= 0)
-                as->n_present +=
-                    !isnan(row[as->pos[0]]) & !isnan(row[as->pos[1]]) & !isnan(row[as->pos[2]]);
+            as->n_present = 0;
+            if (as->pos[0] < 0 || as->pos[1] < 0 || as->pos[2] < 0)
+                continue;
+            for (int x = 0; x < 3; x++)
+                col[nb][x] = (size_t)as->pos[x];
+            cnt[nb] = 0;
+            who[nb++] = a;
         }
+        for (size_t f = 0; f < m->n_frames; f++) {
+            const double *row = m->data + f * m->n_columns;
+            for (size_t b = 0; b < nb; b++)
+                cnt[b] += !isnan(row[col[b][0]]) & !isnan(row[col[b][1]]) & !isnan(row[col[b][2]]);
+        }
+        for (size_t b = 0; b < nb; b++)
+            m->assets[who[b]].n_present = cnt[b];
     }
 }
 
@@ -2494,7 +2581,8 @@ static gelos_status motive_read(gelos_src *src, const gelos_motive_read_opts *o,
     }
     if (st)
         goto fail;
-    count_present(m);
+    if (!r.counted)
+        count_present(m);
     cellvec_free(&r.cells);
     *out = m;
     return GELOS_OK;

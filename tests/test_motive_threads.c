@@ -139,6 +139,8 @@ static int same(const result *a, const result *b, const char *what)
     if (ok && a->m && b->m) {
         ok = a->m->n_frames == b->m->n_frames && a->m->n_columns == b->m->n_columns &&
              a->m->n_empty == b->m->n_empty;
+        for (size_t i = 0; ok && i < a->m->n_assets; i++)
+            ok = i < b->m->n_assets && a->m->assets[i].n_present == b->m->assets[i].n_present;
         if (ok)
             ok = memcmp(a->m->frame, b->m->frame, a->m->n_frames * sizeof(long)) == 0 &&
                  memcmp(a->m->time, b->m->time, a->m->n_frames * sizeof(double)) == 0 &&
