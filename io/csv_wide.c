@@ -218,44 +218,89 @@ WIDE_INLINE int wide_any(const wide_k *k, __m512i w, uint64_t valid, uint64_t pm
     return 0;
 }
 
-/* Up to four cells that end in a step: ends and lens hold, byte by byte,
- * the end (relative to the step) and the length of the step's cells; lane
- * j of this group is cell 4g + j, `used` the lanes that are cells, `full`
- * whether vals[0..4) may all be written (else only the used ones). The
- * values go to vals. 0, or -1 when a cell is not plain.
- *
- * The exports' cells nearly all have six digits after the point
- * ("%.6f"), or are empty: when every lane is such, the point's place and
- * the power of ten are known, and the steps that find them are left out
- * (the same values: the same integer divided by 10^6). */
+typedef struct wide_group {
+    __m512i w;
+    uint64_t valid, pm, mm, dm;
+} wide_group;
+
+WIDE_INLINE void wide_gather(const wide_k *k, const wide_chunk *c, __m512i ends, __m512i lens,
+                             int g, wide_group *o)
+{
+    __m512i sel = _mm512_add_epi8(k->sel, _mm512_set1_epi8((char)(4 * g)));
+    o->w = _mm512_permutex2var_epi8(
+        c->before, _mm512_add_epi8(_mm512_permutexvar_epi8(sel, ends), k->back16), c->at);
+    o->valid = _mm512_cmpge_epu8_mask(_mm512_add_epi8(_mm512_permutexvar_epi8(sel, lens), k->iota),
+                                      k->sixteen);
+    o->pm = _mm512_mask_cmpeq_epi8_mask(o->valid, o->w, k->point);
+    o->mm = _mm512_mask_cmpeq_epi8_mask(o->valid, o->w, k->minus);
+    o->dm = _mm512_cmple_epu8_mask(_mm512_sub_epi8(o->w, k->zero_c), k->nine);
+}
+
+WIDE_INLINE int wide_is6(const wide_group *o)
+{
+    const uint64_t bit8 = 0x0100010001000100u, bit15 = 0x8000800080008000u;
+    uint64_t v = o->valid, pm6 = (v & bit8) << 1;
+    uint64_t fv = v & ~((v << 1) & 0xfffefffefffefffeu);
+    return !((o->pm ^ pm6) | (v & bit15 & ~((v & bit8) << 7)) | ((v & ~o->pm & ~o->mm) & ~o->dm) |
+             (o->mm & ~fv) | ((pm6 >> 1) & ~o->dm));
+}
+
+WIDE_INLINE __m256i wide_int6(const wide_k *k, const wide_group *o, __mmask8 *neg, __mmask8 *empty)
+{
+    *neg = _mm_cmpneq_epi16_mask(_mm_cvtsi64_si128((long long)o->mm), _mm_setzero_si128());
+    *empty = (__mmask8)(~_pext_u64(o->valid, 0x8000800080008000u) & 0xfu);
+    return wide_digits(
+        k,
+        _mm512_shuffle_epi8(_mm512_maskz_sub_epi8(o->valid & ~o->mm, o->w, k->zero_c), k->close6));
+}
+
 WIDE_INLINE int wide_cells(const wide_k *k, const wide_chunk *c, __m512i ends, __m512i lens, int g,
                            unsigned used, int full, const double *scale, double *vals,
                            size_t *n_empty)
 {
-    const uint64_t bit8 = 0x0100010001000100u, bit15 = 0x8000800080008000u;
-    __m512i w, l, sel = _mm512_add_epi8(k->sel, _mm512_set1_epi8((char)(4 * g)));
-    uint64_t valid, pm, mm, dm, pm6, fv;
+    wide_group o;
+    __mmask8 neg, empty;
+    __m256i n4;
+    wide_gather(k, c, ends, lens, g, &o);
+    if (!wide_is6(&o))
+        return wide_any(k, o.w, o.valid, o.pm, o.mm, o.dm, used, full, scale, vals, n_empty);
+    n4 = wide_int6(k, &o, &neg, &empty);
+    wide_store(n4, _mm256_set1_pd(1e6), neg, empty, used, full, scale, vals, n_empty);
+    return 0;
+}
 
-    /* lane j: the 16 bytes that end at its cell's end (of this step and the one before) */
-    w = _mm512_permutex2var_epi8(
-        c->before, _mm512_add_epi8(_mm512_permutexvar_epi8(sel, ends), k->back16), c->at);
-    l = _mm512_permutexvar_epi8(sel, lens);
-    valid = _mm512_cmpge_epu8_mask(_mm512_add_epi8(l, k->iota), k->sixteen);
-    pm = _mm512_mask_cmpeq_epi8_mask(valid, w, k->point);
-    mm = _mm512_mask_cmpeq_epi8_mask(valid, w, k->minus);
-    dm = _mm512_cmple_epu8_mask(_mm512_sub_epi8(w, k->zero_c), k->nine);
-    /* "%.6f": the point in byte 9 of each lane of 8 bytes or more (a digit
-     * in byte 8), no lane of 1 to 7 bytes, a '-' only first, digits else */
-    pm6 = (valid & bit8) << 1;
-    fv = valid & ~((valid << 1) & 0xfffefffefffefffeu);
-    if (pm != pm6 || (valid & bit15 & ~((valid & bit8) << 7)) || ((valid & ~pm & ~mm) & ~dm) ||
-        (mm & ~fv) || ((pm6 >> 1) & ~dm))
-        return wide_any(k, w, valid, pm, mm, dm, used, full, scale, vals, n_empty);
-    wide_store(wide_digits(k, _mm512_shuffle_epi8(_mm512_maskz_sub_epi8(valid & ~mm, w, k->zero_c),
-                                                  k->close6)),
-               _mm256_set1_pd(1e6),
-               _mm_cmpneq_epi16_mask(_mm_cvtsi64_si128((long long)mm), _mm_setzero_si128()),
-               (__mmask8)~_pext_u64(valid, bit15), used, full, scale, vals, n_empty);
+WIDE_INLINE int wide_cells8(const wide_k *k, const wide_chunk *c, __m512i ends, __m512i lens, int g,
+                            unsigned used, int full, const double *scale, double *vals,
+                            size_t *n_empty)
+{
+    wide_group a, b;
+    __mmask8 na, ea, nb, eb, neg, empty;
+    __m512d v;
+    __m512i n8;
+    wide_gather(k, c, ends, lens, g, &a);
+    wide_gather(k, c, ends, lens, g + 1, &b);
+    if (!wide_is6(&a) || !wide_is6(&b)) {
+        if (wide_any(k, a.w, a.valid, a.pm, a.mm, a.dm, 0xfu, 1, scale, vals, n_empty))
+            return -1;
+        return wide_any(k, b.w, b.valid, b.pm, b.mm, b.dm, used >> 4, full, scale + 4, vals + 4,
+                        n_empty);
+    }
+    n8 = _mm512_inserti64x4(_mm512_castsi256_si512(wide_int6(k, &a, &na, &ea)),
+                            wide_int6(k, &b, &nb, &eb), 1);
+    neg = (__mmask8)(na | nb << 4);
+    empty = (__mmask8)((ea | eb << 4) & used);
+    v = _mm512_div_pd(_mm512_cvtepu64_pd(n8), _mm512_set1_pd(1e6));
+    v = _mm512_mask_xor_pd(v, neg, v, _mm512_set1_pd(-0.0));
+    if (full) {
+        v = _mm512_mask_mov_pd(_mm512_mul_pd(v, _mm512_loadu_pd(scale)), empty,
+                               _mm512_set1_pd(NAN));
+        _mm512_storeu_pd(vals, v);
+    } else {
+        v = _mm512_mul_pd(v, _mm512_maskz_loadu_pd((__mmask8)used, scale));
+        v = _mm512_mask_mov_pd(v, empty, _mm512_set1_pd(NAN));
+        _mm512_mask_storeu_pd(vals, (__mmask8)used, v);
+    }
+    *n_empty += (size_t)__builtin_popcount(empty);
     return 0;
 }
 
@@ -304,10 +349,12 @@ WIDE_INLINE int wide_step(const wide_k *k, const wide_chunk *c, const char *base
     }
     if (wide_ends(k, c, take, cr, carry, &ends, &lens))
         return -1;
-    for (int g = 0; 4 * g < take; g++) {
-        int nu = take - 4 * g > 4 ? 4 : take - 4 * g;
-        if (wide_cells(k, c, ends, lens, g, (1u << nu) - 1u, (size_t)(4 * g + 4) <= room,
-                       scale + 4 * g, vals + 4 * g, n_empty))
+    for (int g = 0; 4 * g < take; g += 2) {
+        int nu = take - 4 * g > 8 ? 8 : take - 4 * g;
+        if (nu > 4 ? wide_cells8(k, c, ends, lens, g, (1u << nu) - 1u, (size_t)(4 * g + 8) <= room,
+                                 scale + 4 * g, vals + 4 * g, n_empty)
+                   : wide_cells(k, c, ends, lens, g, (1u << nu) - 1u, (size_t)(4 * g + 4) <= room,
+                                scale + 4 * g, vals + 4 * g, n_empty))
             return -1;
     }
     return 0;
@@ -349,6 +396,20 @@ WIDE_TARGET int gelos_csv_cells_wide(const char *p, const char *end, const char 
     return 0;
 }
 
+WIDE_TARGET void gelos_csv_nan_bits(const double *v, size_t n, uint64_t *bits)
+{
+    for (size_t w = 0; 64 * w < n; w++) {
+        uint64_t x = 0;
+        for (size_t j = 0; j < 8 && 64 * w + 8 * j < n; j++) {
+            size_t i = 64 * w + 8 * j;
+            __mmask8 in = (__mmask8)(n - i >= 8 ? 0xffu : (1u << (n - i)) - 1u);
+            __m512d a = _mm512_maskz_loadu_pd(in, v + i);
+            x |= (uint64_t)_mm512_mask_cmp_pd_mask(in, a, a, _CMP_UNORD_Q) << (8 * j);
+        }
+        bits[w] = x;
+    }
+}
+
 #else
 
 int gelos_csv_wide_available(void)
@@ -362,6 +423,15 @@ int gelos_csv_cells_wide(const char *p, const char *end, const char *lim, size_t
     (void)p, (void)end, (void)lim, (void)n, (void)scale, (void)vals, (void)n_empty;
     (void)after;
     return -1;
+}
+
+void gelos_csv_nan_bits(const double *v, size_t n, uint64_t *bits)
+{
+    for (size_t i = 0; i < n; i++) {
+        if (i % 64 == 0)
+            bits[i / 64] = 0;
+        bits[i / 64] |= (uint64_t)(v[i] != v[i]) << (i % 64);
+    }
 }
 
 #endif

@@ -21,6 +21,7 @@
 #define GELOS_CSV_WIDE_H
 
 #include <stddef.h>
+#include <stdint.h>
 
 /* 1 when this build and this CPU can run gelos_csv_cells_wide (x86-64
  * with AVX-512 F, BW, VL, DQ, VBMI, VBMI2 and BITALG), else 0. */
@@ -35,5 +36,9 @@ int gelos_csv_wide_available(void);
  * -1, with vals[0..n) possibly written and nothing else. */
 int gelos_csv_cells_wide(const char *p, const char *end, const char *lim, size_t n,
                          const double *scale, double *vals, size_t *n_empty, const char **after);
+
+/* bits[i / 64] bit i % 64: v[i] is NaN, for i < n (bits has (n + 63) / 64
+ * words). */
+void gelos_csv_nan_bits(const double *v, size_t n, uint64_t *bits);
 
 #endif

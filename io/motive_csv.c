@@ -211,18 +211,18 @@ typedef struct rd {
     size_t cap_rows; /* capacity of m->frame / time / data */
     size_t time_mismatch;
     unsigned long time_first_line;
-    size_t n_jumps;          /* rows whose frame number skips some */
-    unsigned long jump_line; /* the first such row */
-    long jump_from, jump_to; /* its frame numbers */
-    double jump_missing;     /* frame numbers skipped over all jumps */
-    unsigned threads;        /* gelos_motive_read_opts.threads */
-    int no_wide;             /* gelos_motive_read_opts.no_wide */
-    size_t *present;         /* [n_tri]: per asset with a position, rows that hold it */
-    size_t n_tri;
-    int counted;          /* the assets' n_present set while the rows were read */
-    gelos_status line_st; /* why next_line failed */
-    uint64_t bad_off;     /* a failing data row: the source offset after it */
-    int row_short;        /* ... and whether it had too few cells */
+    size_t n_jumps;             /* rows whose frame number skips some */
+    unsigned long jump_line;    /* the first such row */
+    long jump_from, jump_to;    /* its frame numbers */
+    double jump_missing;        /* frame numbers skipped over all jumps */
+    unsigned threads;           /* gelos_motive_read_opts.threads */
+    int no_wide;                /* gelos_motive_read_opts.no_wide */
+    size_t *present;            /* [n_tri]: per asset with a position, rows that hold it */
+    size_t n_tri, rows_counted; /* (rowpart.present, rows_counted) */
+    int counted;                /* the assets' n_present set while the rows were read */
+    gelos_status line_st;       /* why next_line failed */
+    uint64_t bad_off;           /* a failing data row: the source offset after it */
+    int row_short;              /* ... and whether it had too few cells */
 } rd;
 
 static gelos_status nomem(rd *r)
@@ -1053,6 +1053,10 @@ typedef struct rowctx {
     int wide;            /* the value cells by gelos_csv_cells_wide */
     const size_t *tri;   /* [n_tri][3]: the position columns of the assets that have them */
     size_t n_tri;
+    /* with `wide`: the position columns as bits, and the asset (of tri) of each */
+    const uint64_t *posmask; /* [n_words], or NULL: count through tri */
+    const size_t *owner;     /* [n_columns] */
+    size_t n_words;
 } rowctx;
 
 /* One part of a block and what reading it gave. Line numbers are counted
@@ -1075,12 +1079,22 @@ typedef struct rowpart {
     int have_first; /* the first row's frame number was read */
     long first_frame;
     unsigned long first_line;
-    size_t *present; /* [cx->n_tri]: rows with a complete position, per asset */
+    /* [cx->n_tri] rows with a complete position, per asset (with posmask:
+     * less those without, modulo 2^64, to add rows_counted to), then
+     * [cx->n_tri] stamps and [cx->n_words] bits of a row, for posmask */
+    size_t *present;
+    size_t rows_counted;
     gelos_status st; /* the part stopped at this failure */
     int row_short;
     const char *bad_end; /* just after the failing line */
     gelos_diag diag;
 } rowpart;
+
+/* The size_t's of a part's rowpart.present. */
+static size_t present_size(const rowctx *cx)
+{
+    return 2 * cx->n_tri + cx->n_words + 1;
+}
 
 static void part_jump(rowpart *pt, unsigned long line, long from, long to)
 {
@@ -1114,9 +1128,27 @@ static inline void part_append(const rowctx *cx, rowpart *pt, long frame, double
                                unsigned long line_no, size_t n_empty)
 {
     const double *row = pt->data + pt->n * cx->m->n_columns;
-    for (size_t b = 0; b < cx->n_tri; b++) {
-        const size_t *c = cx->tri + 3 * b;
-        pt->present[b] += !isnan(row[c[0]]) & !isnan(row[c[1]]) & !isnan(row[c[2]]);
+    if (cx->posmask) {
+        /* the row's missing positions are few: find them among its NaN
+         * bits, each asset counted once (its stamp this row's) */
+        size_t *stamp = pt->present + cx->n_tri, tag = pt->n + 1;
+        uint64_t *bits = (uint64_t *)(void *)(stamp + cx->n_tri);
+        gelos_csv_nan_bits(row, cx->m->n_columns, bits);
+        for (size_t w = 0; w < cx->n_words; w++) {
+            for (uint64_t x = bits[w] & cx->posmask[w]; x; x &= x - 1u) {
+                size_t b = cx->owner[64 * w + (size_t)__builtin_ctzll(x)];
+                if (stamp[b] != tag) {
+                    stamp[b] = tag;
+                    pt->present[b]--;
+                }
+            }
+        }
+        pt->rows_counted++;
+    } else {
+        for (size_t b = 0; b < cx->n_tri; b++) {
+            const size_t *c = cx->tri + 3 * b;
+            pt->present[b] += !isnan(row[c[0]]) & !isnan(row[c[1]]) & !isnan(row[c[2]]);
+        }
     }
     if (pt->n && frame > pt->frame[pt->n - 1] + 1)
         part_jump(pt, line_no, pt->frame[pt->n - 1], frame);
@@ -1645,7 +1677,10 @@ static gelos_status join_part(rd *r, const rowblock *bk, const rowpart *pt, int 
         m->n_frames += pt->n;
         for (size_t b = 0; b < r->n_tri; b++)
             r->present[b] += pt->present[b];
+        r->rows_counted += pt->rows_counted;
     }
+    if (!later)
+        r->rows_counted += pt->rows_counted;
     m->n_empty += pt->n_empty;
     if (pt->n_jumps)
         add_jumps(r, base + pt->jump_line, pt->jump_from, pt->jump_to, pt->n_jumps,
@@ -1685,7 +1720,7 @@ static gelos_status rows_block(rd *r, const rowctx *cx, const rowblock *bk, unsi
     if (!pts)
         return nomem(r);
     for (k = 0; k < np; k++) {
-        pts[k].present = k ? gelos_calloc(cx->n_tri ? cx->n_tri : 1, sizeof(size_t)) : r->present;
+        pts[k].present = k ? gelos_calloc(present_size(cx), sizeof(size_t)) : r->present;
         if (!pts[k].present) {
             while (--k > 0)
                 gelos_free(pts[k].present);
@@ -1860,22 +1895,45 @@ static void rows_shrink(rd *r)
 }
 
 /* Every data row, from the source's position to its end. */
+/* With the wide rows: the position columns as bits, and the asset that
+ * owns each (a column of two assets is counted for the first). */
+static gelos_status rows_posmask(rd *r, rowctx *cx, const size_t *tri)
+{
+    size_t nc = r->m->n_columns, nw = (nc + 63) / 64;
+    uint64_t *pm = gelos_calloc(nw + 1, sizeof *pm);
+    size_t *owner = gelos_mallocarray(nc + 1, sizeof *owner);
+    if (!pm || !owner) {
+        gelos_free(pm);
+        gelos_free(owner);
+        return nomem(r);
+    }
+    for (size_t b = cx->n_tri; b-- > 0;) {
+        for (int x = 0; x < 3; x++) {
+            size_t c = tri[3 * b + (size_t)x];
+            pm[c / 64] |= (uint64_t)1 << (c % 64);
+            owner[c] = b;
+        }
+    }
+    cx->posmask = pm;
+    cx->owner = owner;
+    cx->n_words = nw;
+    return GELOS_OK;
+}
+
 /* The position columns of the assets that have them (cx->tri) and their
  * counts (r->present), for part_append to count rows with a position. */
 static gelos_status rows_present_init(rd *r, rowctx *cx)
 {
     const gelos_motive *m = r->m;
     size_t n = 0, *tri;
+    cx->posmask = NULL;
+    cx->owner = NULL;
+    cx->n_words = 0;
     for (size_t a = 0; a < m->n_assets; a++)
         n += m->assets[a].pos[0] >= 0 && m->assets[a].pos[1] >= 0 && m->assets[a].pos[2] >= 0;
     tri = gelos_mallocarray(3 * n + 1, sizeof *tri);
-    r->present = gelos_calloc(n + 1, sizeof *r->present);
-    if (!tri || !r->present) {
-        gelos_free(tri);
-        gelos_free(r->present);
-        r->present = NULL;
+    if (!tri)
         return nomem(r);
-    }
     n = 0;
     for (size_t a = 0; a < m->n_assets; a++) {
         const long *pos = m->assets[a].pos;
@@ -1887,6 +1945,17 @@ static gelos_status rows_present_init(rd *r, rowctx *cx)
     }
     cx->tri = tri;
     cx->n_tri = r->n_tri = n;
+    r->rows_counted = 0;
+    if ((cx->wide && n && rows_posmask(r, cx, tri) != GELOS_OK) ||
+        !(r->present = gelos_calloc(present_size(cx), sizeof *r->present))) {
+        gelos_free(tri);
+        gelos_free((void *)cx->posmask);
+        gelos_free((void *)cx->owner);
+        cx->tri = NULL;
+        cx->posmask = NULL;
+        cx->owner = NULL;
+        return nomem(r);
+    }
     return GELOS_OK;
 }
 
@@ -1897,10 +1966,13 @@ static void rows_present_done(rd *r, rowctx *cx, gelos_status st)
     size_t b = 0;
     for (size_t a = 0; st == GELOS_OK && a < m->n_assets; a++) {
         const long *pos = m->assets[a].pos;
-        m->assets[a].n_present = pos[0] >= 0 && pos[1] >= 0 && pos[2] >= 0 ? r->present[b++] : 0;
+        m->assets[a].n_present =
+            pos[0] >= 0 && pos[1] >= 0 && pos[2] >= 0 ? r->present[b++] + r->rows_counted : 0;
     }
     r->counted = st == GELOS_OK;
     gelos_free((void *)cx->tri);
+    gelos_free((void *)cx->posmask);
+    gelos_free((void *)cx->owner);
     gelos_free(r->present);
     cx->tri = NULL;
     r->present = NULL;
