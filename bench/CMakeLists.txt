@@ -9,6 +9,10 @@ add_custom_target(bench_synth
 add_executable(bench_io bench_io.c)
 gelos_target_setup(bench_io)
 target_link_libraries(bench_io PRIVATE gelos::io)
+# The Motive reader from memory, least of REPS per file: bench_csv_mem [--no-wide] DIR|FILE [REPS].
+add_executable(bench_csv_mem bench_csv_mem.c)
+gelos_target_setup(bench_csv_mem)
+target_link_libraries(bench_csv_mem PRIVATE gelos::io)
 add_custom_target(bench_io_run
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_io.sh ${PROJECT_BINARY_DIR}
   DEPENDS bench_io gelos_cli USES_TERMINAL)
