@@ -79,6 +79,7 @@
 
 #include "gelos_motive.h"
 #include "gelos_numparse.h"
+#include "csv_wide.h"
 #include "gelos_text.h"
 #include "prefault.h"
 
@@ -207,17 +208,24 @@ typedef struct rd {
     unsigned long line_no;
     cellvec cells; /* cells of the current line (legacy rows) */
     hdrrow rows[ROW_COUNT];
-    size_t cap_rows; /* capacity of m->frame / time / data */
+    size_t cap_rows;      /* capacity of m->frame / time / data */
+    size_t row_bytes;     /* the first data line's length (rows_estimate) */
+    const double *mapped; /* m->data as it was when its rows up to mapped_rows were mapped */
+    size_t mapped_rows;
     size_t time_mismatch;
     unsigned long time_first_line;
-    size_t n_jumps;          /* rows whose frame number skips some */
-    unsigned long jump_line; /* the first such row */
-    long jump_from, jump_to; /* its frame numbers */
-    double jump_missing;     /* frame numbers skipped over all jumps */
-    unsigned threads;        /* gelos_motive_read_opts.threads */
-    gelos_status line_st;    /* why next_line failed */
-    uint64_t bad_off;        /* a failing data row: the source offset after it */
-    int row_short;           /* ... and whether it had too few cells */
+    size_t n_jumps;             /* rows whose frame number skips some */
+    unsigned long jump_line;    /* the first such row */
+    long jump_from, jump_to;    /* its frame numbers */
+    double jump_missing;        /* frame numbers skipped over all jumps */
+    unsigned threads;           /* gelos_motive_read_opts.threads */
+    int no_wide;                /* gelos_motive_read_opts.no_wide */
+    size_t *present;            /* [n_tri]: per asset with a position, rows that hold it */
+    size_t n_tri, rows_counted; /* (rowpart.present, rows_counted) */
+    int counted;                /* the assets' n_present set while the rows were read */
+    gelos_status line_st;       /* why next_line failed */
+    uint64_t bad_off;           /* a failing data row: the source offset after it */
+    int row_short;              /* ... and whether it had too few cells */
 } rd;
 
 static gelos_status nomem(rd *r)
@@ -348,16 +356,44 @@ static gelos_status grow_rows(long **frame, double **time, double **data, size_t
 static gelos_status rows_reserve(rd *r, size_t need)
 {
     gelos_motive *m = r->m;
-    size_t had = m->n_frames, nc = m->n_columns;
-    gelos_status st = grow_rows(&m->frame, &m->time, &m->data, &r->cap_rows, need, nc);
+    gelos_status st = grow_rows(&m->frame, &m->time, &m->data, &r->cap_rows, need, m->n_columns);
     if (st == GELOS_ERR_OVERFLOW)
         return gelos_diag_set(r->d, GELOS_ERR_OVERFLOW, r->name, r->line_no, 0, -1,
                               "too many rows");
     if (st)
         return nomem(r);
-    if (need > had)
-        io_prefault(m->data + had * nc, (need - had) * nc * sizeof *m->data);
     return GELOS_OK;
+}
+
+/* Map the pages of the rows a block of `bytes` will fill, just before it
+ * is read: mapped all at once when reserved, the zeroed pages would have
+ * left the cache by the time the rows are written (for a corpus, twice
+ * the memory traffic of the values); a block's worth stays in it. */
+static void rows_map_ahead(rd *r, size_t bytes)
+{
+    gelos_motive *m = r->m;
+    size_t nc = m->n_columns, from, to;
+    long pg = sysconf(_SC_PAGESIZE);
+    uintptr_t a, e, base;
+    if (!m->data || !nc || pg <= 0)
+        return;
+    if (r->mapped != m->data || r->mapped_rows < m->n_frames) {
+        r->mapped = m->data;
+        r->mapped_rows = m->n_frames;
+    }
+    from = r->mapped_rows;
+    to = m->n_frames + bytes / (r->row_bytes ? r->row_bytes : 1) + 2;
+    if (to > r->cap_rows)
+        to = r->cap_rows;
+    if (to <= from)
+        return;
+    /* whole pages, the last one that holds row `to` included, so that
+     * the next block starts on a mapped page */
+    base = (uintptr_t)(m->data + from * nc);
+    a = base & ~((uintptr_t)pg - 1u);
+    e = ((uintptr_t)(m->data + to * nc) + (uintptr_t)pg - 1u) & ~((uintptr_t)pg - 1u);
+    io_prefault((void *)a, e - a);
+    r->mapped_rows = to;
 }
 
 /* Append a row of NaN with its frame number and time; returns its values. */
@@ -1016,11 +1052,17 @@ static int rest_is_blank(rd *r)
  * is settled at the joins; counts add up; the first failure in file order
  * is the one reported, with the line it would have had read alone.
  *
+ * On a CPU with AVX-512 (gelos_csv_wide_available), a line's Frame and
+ * Time are read as below and its value cells four at a time by
+ * gelos_csv_cells_wide (csv_wide.h); a line it does not take goes the
+ * way below, which every other CPU takes for every line.
+ *
  * A line is split at its commas by a scan of 64 bytes at a time (SSE2, or
  * eight bytes at a time elsewhere) for ',' and '\n', and each cell read by
  * gelos_decimal_back16 from the 16 bytes that end at its separator (x86-64;
  * gelos_decimal_short elsewhere), else by gelos_decimal_to_double. The
- * rows' arrays are mapped in one call when reserved (io_prefault). Anything
+ * pages of the rows a block will fill are mapped in one call just before
+ * it is read (rows_map_ahead, io_prefault). Anything
  * this fast path does not take as it
  * is -- quotes, blanks around a number, "nan", a missing or extra cell, a
  * bad number, a frame number that does not increase -- sends the whole line
@@ -1040,6 +1082,13 @@ typedef struct rowctx {
     const double *scale; /* [n_columns]: unit_mm for lengths, else 1 */
     double rate;         /* frame rate the Time column is checked against, 0: none */
     size_t want;         /* cells per row: Frame, Time and the columns */
+    int wide;            /* the value cells by gelos_csv_cells_wide */
+    const size_t *tri;   /* [n_tri][3]: the position columns of the assets that have them */
+    size_t n_tri;
+    /* with `wide`: the position columns as bits, and the asset (of tri) of each */
+    const uint64_t *posmask; /* [n_words], or NULL: count through tri */
+    const size_t *owner;     /* [n_columns] */
+    size_t n_words;
 } rowctx;
 
 /* One part of a block and what reading it gave. Line numbers are counted
@@ -1062,11 +1111,22 @@ typedef struct rowpart {
     int have_first; /* the first row's frame number was read */
     long first_frame;
     unsigned long first_line;
+    /* [cx->n_tri] rows with a complete position, per asset (with posmask:
+     * less those without, modulo 2^64, to add rows_counted to), then
+     * [cx->n_tri] stamps and [cx->n_words] bits of a row, for posmask */
+    size_t *present;
+    size_t rows_counted;
     gelos_status st; /* the part stopped at this failure */
     int row_short;
     const char *bad_end; /* just after the failing line */
     gelos_diag diag;
 } rowpart;
+
+/* The size_t's of a part's rowpart.present. */
+static size_t present_size(const rowctx *cx)
+{
+    return 2 * cx->n_tri + cx->n_words + 1;
+}
 
 static void part_jump(rowpart *pt, unsigned long line, long from, long to)
 {
@@ -1094,10 +1154,34 @@ static void part_time(const rowctx *cx, rowpart *pt, long frame, double time, un
 }
 
 /* A row read (its values in place, room for it made): its frame number
- * and time kept, its jump and time checked, its empty cells counted. */
+ * and time kept, its jump and time checked, its empty cells counted, and
+ * the assets whose position it holds (while the row is in the cache). */
 static inline void part_append(const rowctx *cx, rowpart *pt, long frame, double time,
                                unsigned long line_no, size_t n_empty)
 {
+    const double *row = pt->data + pt->n * cx->m->n_columns;
+    if (cx->posmask) {
+        /* the row's missing positions are few: find them among its NaN
+         * bits, each asset counted once (its stamp this row's) */
+        size_t *stamp = pt->present + cx->n_tri, tag = pt->n + 1;
+        uint64_t *bits = (uint64_t *)(void *)(stamp + cx->n_tri);
+        gelos_csv_nan_bits(row, cx->m->n_columns, bits);
+        for (size_t w = 0; w < cx->n_words; w++) {
+            for (uint64_t x = bits[w] & cx->posmask[w]; x; x &= x - 1u) {
+                size_t b = cx->owner[64 * w + (size_t)__builtin_ctzll(x)];
+                if (stamp[b] != tag) {
+                    stamp[b] = tag;
+                    pt->present[b]--;
+                }
+            }
+        }
+        pt->rows_counted++;
+    } else {
+        for (size_t b = 0; b < cx->n_tri; b++) {
+            const size_t *c = cx->tri + 3 * b;
+            pt->present[b] += !isnan(row[c[0]]) & !isnan(row[c[1]]) & !isnan(row[c[2]]);
+        }
+    }
     if (pt->n && frame > pt->frame[pt->n - 1] + 1)
         part_jump(pt, line_no, pt->frame[pt->n - 1], frame);
     part_time(cx, pt, frame, time, line_no);
@@ -1410,6 +1494,47 @@ ROWS_INLINE int row_fast(const rowctx *cx, rowpart *pt, sepscan *sc, const char 
     return 0;
 }
 
+/* The end of the cell that starts at cs: its ',' (else -1), within `max`
+ * bytes. */
+ROWS_INLINE const char *comma_within(const char *cs, const char *end, size_t max)
+{
+    const char *s = cs, *stop = (size_t)(end - cs) > max ? cs + max : end;
+    while (s < stop && *s != ',' && *s != '\n')
+        s++;
+    return s < stop && *s == ',' ? s : NULL;
+}
+
+/* One line the wide way: Frame and Time as row_fast reads them, the
+ * value cells by gelos_csv_cells_wide (four at a time); on success *pp
+ * moves past the line. -1: not taken as it is. */
+ROWS_INLINE int row_fast_wide(const rowctx *cx, rowpart *pt, const char **pp, unsigned long line_no)
+{
+    const char *cs = *pp, *end = pt->end, *s, *after;
+    size_t nc = cx->m->n_columns, n_empty = 0;
+    long frame = 0;
+    double time = 0;
+
+    if (pt->n == pt->cap && grow_rows(&pt->frame, &pt->time, &pt->data, &pt->cap, pt->n + 1, nc))
+        return -1;
+    if (!(s = comma_within(cs, end, 12)) || fast_frame(cs, (size_t)(s - cs), &frame))
+        return -1;
+    if (!pt->n && !pt->have_first) {
+        pt->have_first = 1;
+        pt->first_frame = frame;
+        pt->first_line = line_no;
+    }
+    if (pt->n && frame <= pt->frame[pt->n - 1])
+        return -1;
+    cs = s + 1;
+    if (!(s = comma_within(cs, end, 17)) || s == cs || cell_number(cs, s, pt->lo, pt->lim, &time) ||
+        gelos_csv_cells_wide(s + 1, end, pt->lim, nc, cx->scale, pt->data + pt->n * nc, &n_empty,
+                             &after))
+        return -1;
+    *pp = after;
+    part_append(cx, pt, frame, time, line_no, n_empty);
+    return 0;
+}
+
 /* Read every line of a part, stopping at the first failure. */
 ROWS_CLONES static void part_run(const rowctx *cx, rowpart *pt)
 {
@@ -1419,6 +1544,11 @@ ROWS_CLONES static void part_run(const rowctx *cx, rowpart *pt)
     while (p < end) {
         const char *line = p;
         pt->lines++;
+        if (cx->wide) {
+            if (row_fast_wide(cx, pt, &p, pt->lines) == 0)
+                continue;
+            sep_start(&sc, line, end, pt->lim);
+        }
         if (row_fast(cx, pt, &sc, &p, pt->lines) != 0) {
             const char *nl = memchr(line, '\n', (size_t)(end - line));
             size_t len = (size_t)((nl ? nl : end) - line);
@@ -1523,6 +1653,7 @@ static void parts_run(rd *r, const rowctx *cx, rowpart *pts, size_t np)
     pthread_t tid[ROWS_THREADS_MAX];
     int started[ROWS_THREADS_MAX] = {0};
     size_t k;
+    rows_map_ahead(r, (size_t)(pts[0].end - pts[0].p));
     pts[0].frame = m->frame;
     pts[0].time = m->time;
     pts[0].data = m->data;
@@ -1577,7 +1708,12 @@ static gelos_status join_part(rd *r, const rowblock *bk, const rowpart *pt, int 
         if (nc)
             memcpy(m->data + m->n_frames * nc, pt->data, pt->n * nc * sizeof *m->data);
         m->n_frames += pt->n;
+        for (size_t b = 0; b < r->n_tri; b++)
+            r->present[b] += pt->present[b];
+        r->rows_counted += pt->rows_counted;
     }
+    if (!later)
+        r->rows_counted += pt->rows_counted;
     m->n_empty += pt->n_empty;
     if (pt->n_jumps)
         add_jumps(r, base + pt->jump_line, pt->jump_from, pt->jump_to, pt->n_jumps,
@@ -1616,6 +1752,15 @@ static gelos_status rows_block(rd *r, const rowctx *cx, const rowblock *bk, unsi
     pts = gelos_calloc(np, sizeof *pts);
     if (!pts)
         return nomem(r);
+    for (k = 0; k < np; k++) {
+        pts[k].present = k ? gelos_calloc(present_size(cx), sizeof(size_t)) : r->present;
+        if (!pts[k].present) {
+            while (--k > 0)
+                gelos_free(pts[k].present);
+            gelos_free(pts);
+            return nomem(r);
+        }
+    }
     parts_split(cx, bk, pts, np);
     parts_run(r, cx, pts, np);
     for (k = 0; k < np && st == GELOS_OK; k++) {
@@ -1626,6 +1771,7 @@ static gelos_status rows_block(rd *r, const rowctx *cx, const rowblock *bk, unsi
         gelos_free(pts[k].frame);
         gelos_free(pts[k].time);
         gelos_free(pts[k].data);
+        gelos_free(pts[k].present);
     }
     gelos_free(pts);
     return st;
@@ -1648,6 +1794,7 @@ static gelos_status rows_estimate(rd *r, const char *b, size_t n, uint64_t rest)
     size_t first = nl ? (size_t)(nl - b) + 1 : n ? n : 1;
     if (first < r->m->n_columns + 4)
         first = r->m->n_columns + 4; /* the shortest row that reads */
+    r->row_bytes = first;
     return rows_reserve(r, r->m->n_frames + (size_t)(rest / first) + 1);
 }
 
@@ -1782,6 +1929,89 @@ static void rows_shrink(rd *r)
 }
 
 /* Every data row, from the source's position to its end. */
+/* With the wide rows: the position columns as bits, and the asset that
+ * owns each (a column of two assets is counted for the first). */
+static gelos_status rows_posmask(rd *r, rowctx *cx, const size_t *tri)
+{
+    size_t nc = r->m->n_columns, nw = (nc + 63) / 64;
+    uint64_t *pm = gelos_calloc(nw + 1, sizeof *pm);
+    size_t *owner = gelos_mallocarray(nc + 1, sizeof *owner);
+    if (!pm || !owner) {
+        gelos_free(pm);
+        gelos_free(owner);
+        return nomem(r);
+    }
+    for (size_t b = cx->n_tri; b-- > 0;) {
+        for (int x = 0; x < 3; x++) {
+            size_t c = tri[3 * b + (size_t)x];
+            pm[c / 64] |= (uint64_t)1 << (c % 64);
+            owner[c] = b;
+        }
+    }
+    cx->posmask = pm;
+    cx->owner = owner;
+    cx->n_words = nw;
+    return GELOS_OK;
+}
+
+/* The position columns of the assets that have them (cx->tri) and their
+ * counts (r->present), for part_append to count rows with a position. */
+static gelos_status rows_present_init(rd *r, rowctx *cx)
+{
+    const gelos_motive *m = r->m;
+    size_t n = 0, *tri;
+    cx->posmask = NULL;
+    cx->owner = NULL;
+    cx->n_words = 0;
+    for (size_t a = 0; a < m->n_assets; a++)
+        n += m->assets[a].pos[0] >= 0 && m->assets[a].pos[1] >= 0 && m->assets[a].pos[2] >= 0;
+    tri = gelos_mallocarray(3 * n + 1, sizeof *tri);
+    if (!tri)
+        return nomem(r);
+    n = 0;
+    for (size_t a = 0; a < m->n_assets; a++) {
+        const long *pos = m->assets[a].pos;
+        if (pos[0] >= 0 && pos[1] >= 0 && pos[2] >= 0) {
+            for (int x = 0; x < 3; x++)
+                tri[3 * n + (size_t)x] = (size_t)pos[x];
+            n++;
+        }
+    }
+    cx->tri = tri;
+    cx->n_tri = r->n_tri = n;
+    r->rows_counted = 0;
+    if ((cx->wide && n && rows_posmask(r, cx, tri) != GELOS_OK) ||
+        !(r->present = gelos_calloc(present_size(cx), sizeof *r->present))) {
+        gelos_free(tri);
+        gelos_free((void *)cx->posmask);
+        gelos_free((void *)cx->owner);
+        cx->tri = NULL;
+        cx->posmask = NULL;
+        cx->owner = NULL;
+        return nomem(r);
+    }
+    return GELOS_OK;
+}
+
+/* The counts into the assets (when the rows read), and released. */
+static void rows_present_done(rd *r, rowctx *cx, gelos_status st)
+{
+    gelos_motive *m = r->m;
+    size_t b = 0;
+    for (size_t a = 0; st == GELOS_OK && a < m->n_assets; a++) {
+        const long *pos = m->assets[a].pos;
+        m->assets[a].n_present =
+            pos[0] >= 0 && pos[1] >= 0 && pos[2] >= 0 ? r->present[b++] + r->rows_counted : 0;
+    }
+    r->counted = st == GELOS_OK;
+    gelos_free((void *)cx->tri);
+    gelos_free((void *)cx->posmask);
+    gelos_free((void *)cx->owner);
+    gelos_free(r->present);
+    cx->tri = NULL;
+    r->present = NULL;
+}
+
 static gelos_status read_rows(rd *r)
 {
     gelos_motive *m = r->m;
@@ -1804,6 +2034,11 @@ static gelos_status read_rows(rd *r)
     cx.scale = scale;
     cx.rate = m->export_rate > 0 ? m->export_rate : m->capture_rate;
     cx.want = nc + 2;
+    cx.wide = nc && !r->no_wide && gelos_csv_wide_available();
+    if ((st = rows_present_init(r, &cx))) {
+        gelos_free(scale);
+        return st;
+    }
     r->bad_off = 0;
     r->row_short = 0;
     st = gelos_src_data(r->src) ? rows_mem(r, &cx, threads) : rows_stream(r, &cx, threads);
@@ -1811,6 +2046,7 @@ static gelos_status read_rows(rd *r)
         st = rows_cut_tail(r, st);
     if (st == GELOS_OK)
         rows_shrink(r);
+    rows_present_done(r, &cx, st);
     gelos_free(scale);
     return st;
 }
@@ -2341,6 +2577,36 @@ void gelos_motive_free(gelos_motive *m)
 
 /* The key/value first line: a known key in a key position. Keys come in
  * any order, so "Format Version" need not be first. */
+/* Frames with a complete position, per asset, for the rows of the legacy
+ * format (the 1.2x rows count theirs as each row is read, part_append):
+ * one pass over the rows in order, for up to 128 assets at a time whose
+ * position columns and counts are kept in local arrays. */
+static void count_present(gelos_motive *m)
+{
+    enum { BATCH = 128 };
+    size_t col[BATCH][3], cnt[BATCH], who[BATCH];
+    for (size_t a0 = 0; a0 < m->n_assets; a0 += BATCH) {
+        size_t nb = 0;
+        for (size_t a = a0; a < m->n_assets && a < a0 + BATCH; a++) {
+            gelos_motive_asset *as = &m->assets[a];
+            as->n_present = 0;
+            if (as->pos[0] < 0 || as->pos[1] < 0 || as->pos[2] < 0)
+                continue;
+            for (int x = 0; x < 3; x++)
+                col[nb][x] = (size_t)as->pos[x];
+            cnt[nb] = 0;
+            who[nb++] = a;
+        }
+        for (size_t f = 0; f < m->n_frames; f++) {
+            const double *row = m->data + f * m->n_columns;
+            for (size_t b = 0; b < nb; b++)
+                cnt[b] += !isnan(row[col[b][0]]) & !isnan(row[col[b][1]]) & !isnan(row[col[b][2]]);
+        }
+        for (size_t b = 0; b < nb; b++)
+            m->assets[who[b]].n_present = cnt[b];
+    }
+}
+
 static int is_kv_header(const cellvec *cv)
 {
     static const char *keys[] = {
@@ -2368,6 +2634,7 @@ static gelos_status motive_read(gelos_src *src, const gelos_motive_read_opts *o,
     r.src = src;
     r.d = d;
     r.threads = o ? o->threads : 0;
+    r.no_wide = o ? o->no_wide : 0;
     r.name = gelos_src_name(src);
     m = r.m = gelos_calloc(1, sizeof *m);
     if (!m)
@@ -2420,17 +2687,8 @@ static gelos_status motive_read(gelos_src *src, const gelos_motive_read_opts *o,
     }
     if (st)
         goto fail;
-    /* frames with a complete position, per asset */
-    for (size_t a = 0; a < m->n_assets; a++) {
-        gelos_motive_asset *as = &m->assets[a];
-        as->n_present = 0;
-        if (as->pos[0] < 0 || as->pos[1] < 0 || as->pos[2] < 0)
-            continue;
-        for (size_t f = 0; f < m->n_frames; f++)
-            as->n_present += !isnan(gelos_motive_value(m, f, (size_t)as->pos[0])) &&
-                             !isnan(gelos_motive_value(m, f, (size_t)as->pos[1])) &&
-                             !isnan(gelos_motive_value(m, f, (size_t)as->pos[2]));
-    }
+    if (!r.counted)
+        count_present(m);
     cellvec_free(&r.cells);
     *out = m;
     return GELOS_OK;

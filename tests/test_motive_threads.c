@@ -109,17 +109,17 @@ typedef struct result {
 static result read_mem(const text *t, unsigned threads)
 {
     result r;
-    gelos_motive_read_opts o = {threads};
+    gelos_motive_read_opts o = {threads, 0};
     gelos_diag_init(&r.d);
     r.st = gelos_motive_read_mem_opts(t->p, t->n, "case.csv", &o, &r.m, &r.d);
     return r;
 }
 
 /* The FILE* door streams in blocks of 8 MiB. */
-static result read_stream(const text *t, unsigned threads)
+static result read_stream(const text *t, unsigned threads, int no_wide)
 {
     result r;
-    gelos_motive_read_opts o = {threads};
+    gelos_motive_read_opts o = {threads, no_wide};
     FILE *f = tmpfile();
     gelos_diag_init(&r.d);
     fwrite(t->p, 1, t->n, f);
@@ -139,6 +139,8 @@ static int same(const result *a, const result *b, const char *what)
     if (ok && a->m && b->m) {
         ok = a->m->n_frames == b->m->n_frames && a->m->n_columns == b->m->n_columns &&
              a->m->n_empty == b->m->n_empty;
+        for (size_t i = 0; ok && i < a->m->n_assets; i++)
+            ok = i < b->m->n_assets && a->m->assets[i].n_present == b->m->assets[i].n_present;
         if (ok)
             ok = memcmp(a->m->frame, b->m->frame, a->m->n_frames * sizeof(long)) == 0 &&
                  memcmp(a->m->time, b->m->time, a->m->n_frames * sizeof(double)) == 0 &&
@@ -177,11 +179,14 @@ static result check_case(char **rows, int crlf, const char *what)
         release(&k);
     }
     {
-        result s4 = read_stream(&t, 4);
+        result s4 = read_stream(&t, 4, 0), nw = read_stream(&t, 1, 1);
         char w[160];
         snprintf(w, sizeof w, "%s, stream, 4 threads", what);
         CHECK_MSG(same(&one, &s4, w), "%s", w);
+        snprintf(w, sizeof w, "%s, stream, 1 thread, no AVX-512", what);
+        CHECK_MSG(same(&one, &nw, w), "%s", w);
         release(&s4);
+        release(&nw);
     }
     free(t.p);
     return one;
