@@ -132,6 +132,31 @@
 #include "gelos_text.h"
 #include "prefault.h"
 
+/* The writer's points and the reader's integer points in SSE2 on
+ * little-endian x86-64 (the bytes of a float are the file's, Intel order). */
+#if defined(__SSE2__) && defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__ &&   \
+    !defined(GELOS_C3D_PORTABLE)
+#include <emmintrin.h>
+#define C3D_SSE2 1
+#else
+#define C3D_SSE2 0
+#endif
+/* and with AVX-512 (eight points a step) when the machine has it, chosen
+ * at run time; GELOS_NO_CLONES builds the SSE2 loop alone, GELOS_C3D_PORTABLE
+ * the portable one (the tests compare the three) */
+#if C3D_SSE2 && defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) &&                \
+    !defined(GELOS_NO_CLONES)
+#include <immintrin.h>
+#define C3D_WRITE_AVX512 1
+#define C3D_HAS_AVX512()                                                                           \
+    (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&                    \
+     __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq") &&                   \
+     __builtin_cpu_supports("bmi2"))
+#else
+#define C3D_WRITE_AVX512 0
+#define C3D_HAS_AVX512() 0
+#endif
+
 #define C3D_BLOCK 512u
 #define C3D_KEY 0x50
 #define C3D_MAGIC_WORD 12345u
@@ -1312,14 +1337,16 @@ static inline void float_residual(float f3, double ascale, float *res, uint8_t *
 }
 
 /* A VAX F float: the IEEE single with the exponent 2 lower, except zero
- * and the two lowest exponents (IEEE subnormals, left to vax_f_to_float). */
+ * (0.0f, as vax_f_to_float gives it) and the two lowest exponents (IEEE
+ * subnormals, left to vax_f_to_float). */
 static inline float vax_f_fast(const unsigned char *p)
 {
     uint32_t bits = ((uint32_t)p[0] << 16) | ((uint32_t)p[1] << 24) | p[2] | ((uint32_t)p[3] << 8);
     uint32_t e = (bits >> 23) & 0xffu;
     float f;
+    /* zero (every present sample's residual word) without the call */
     if (e <= 2)
-        return vax_f_to_float(p);
+        return e == 0 ? 0.0f : vax_f_to_float(p);
     bits -= (uint32_t)2 << 23;
     memcpy(&f, &bits, sizeof f);
     return f;
@@ -1329,6 +1356,57 @@ static inline float vax_f_fast(const unsigned char *p)
 static inline uint32_t load_u32le(const unsigned char *p)
 {
     return (uint32_t)p[0] | ((uint32_t)p[1] << 8) | ((uint32_t)p[2] << 16) | ((uint32_t)p[3] << 24);
+}
+#endif
+
+#if C3D_SSE2
+/* The integer points in SSE2, the same bits as the loop of decode_points:
+ * each word to double, times the scale (the residual byte times |scale|),
+ * to float; the largest |coordinate| of a sample with a residual kept per
+ * 16-bit lane as unsigned (32768 fits), the lanes' largest taken at the
+ * end (max_raw starts at 0 or above, so the zeros of other samples change
+ * nothing). */
+static _Alignas(16) const uint32_t res_keep[2][4] = {{~0u, ~0u, ~0u, ~0u}, {~0u, ~0u, ~0u, 0}};
+static _Alignas(16) const uint32_t res_none[2][4] = {{0, 0, 0, 0}, {0, 0, 0, 0xbf800000u}};
+static _Alignas(16) const uint16_t res_valid[2][8] = {{0xffff, 0xffff, 0xffff, 0, 0, 0, 0, 0},
+                                                      {0, 0, 0, 0, 0, 0, 0, 0}};
+
+static void decode_int_sse2(const unsigned char *q, size_t np, int be, double scale, double ascale,
+                            float *pt, uint8_t *cam, long *max_raw)
+{
+    const __m128i low = _mm_set_epi32(0xff, -1, -1, -1), flip = _mm_set1_epi16(-32768);
+    const __m128d s01 = _mm_set1_pd(scale), s23 = _mm_set_pd(ascale, scale);
+    __m128i acc = flip; /* unsigned 0 */
+    size_t i;
+    long mr = *max_raw;
+    for (i = 0; i < np; i++, q += 8) {
+        __m128i w = _mm_loadl_epi64((const __m128i *)(const void *)q), v, sg;
+        __m128 f;
+        unsigned u3;
+        int neg;
+        if (be)
+            w = _mm_or_si128(_mm_slli_epi16(w, 8), _mm_srli_epi16(w, 8));
+        u3 = (unsigned)_mm_extract_epi16(w, 3);
+        neg = (int)(u3 >> 15);
+        v = _mm_and_si128(_mm_srai_epi32(_mm_unpacklo_epi16(w, w), 16), low);
+        f = _mm_movelh_ps(
+            _mm_cvtpd_ps(_mm_mul_pd(_mm_cvtepi32_pd(v), s01)),
+            _mm_cvtpd_ps(_mm_mul_pd(_mm_cvtepi32_pd(_mm_shuffle_epi32(v, 0xee)), s23)));
+        f = _mm_and_ps(f, _mm_load_ps((const float *)(const void *)res_keep[neg]));
+        f = _mm_or_ps(f, _mm_load_ps((const float *)(const void *)res_none[neg]));
+        _mm_storeu_ps(pt + 4 * i, f);
+        cam[i] = (uint8_t)(u3 >> 8);
+        sg = _mm_srai_epi16(w, 15);
+        w = _mm_sub_epi16(_mm_xor_si128(w, sg), sg);
+        w = _mm_and_si128(w, _mm_load_si128((const __m128i *)(const void *)res_valid[neg]));
+        acc = _mm_max_epi16(acc, _mm_xor_si128(w, flip));
+    }
+    for (i = 0; i < 3; i++) {
+        long m = (long)((unsigned)_mm_extract_epi16(acc, (int)0) ^ 0x8000u);
+        mr = m > mr ? m : mr;
+        acc = _mm_srli_si128(acc, 2);
+    }
+    *max_raw = mr;
 }
 #endif
 
@@ -1380,6 +1458,12 @@ static void decode_points(gelos_c3d *c, const unsigned char *q, float *pt, uint8
         int be = proc == GELOS_C3D_MIPS;
         double scale = c->point_scale;
         long mr = *max_raw;
+#if C3D_SSE2
+        if (mr >= 0) {
+            decode_int_sse2(q, np, be, scale, ascale, pt, cam, max_raw);
+            return;
+        }
+#endif
         /* no branch per value: the signed word as (u ^ 0x8000) - 0x8000,
          * the largest coordinate of a sample with a residual by selects */
         for (i = 0; i < np; i++, q += 8) {
@@ -1455,7 +1539,9 @@ static void decode_frame(gelos_c3d *c, const unsigned char *buf, size_t frame, s
  * (a third of the kernel's time of larger reads into fresh memory); the
  * writer fills about 1 MiB of frames per fwrite. */
 #define C3D_READ_CHUNK ((size_t)256 << 10)
+#ifndef C3D_WRITE_CHUNK
 #define C3D_WRITE_CHUNK ((size_t)1 << 20)
+#endif
 
 static gelos_status read_data(c3d_reader *r, uint64_t data_off, size_t total)
 {
@@ -2447,12 +2533,20 @@ static void build_text(wbuf *w, const gelos_take *t)
     }
 }
 
+/* Whether a sample's flags say more than its mask: 256 samples at a time
+ * without an exit, so the compiler vectorises the inner loop (a test and
+ * branch per sample was a sixth of the writer's time). */
 static int take_needs_flags(const gelos_take *t)
 {
-    size_t i, n = t->n_frames * t->n_markers;
-    for (i = 0; i < n; i++)
-        if (t->flags[i] != (t->mask[i] ? GELOS_SAMPLE_OBSERVED : 0))
+    size_t i, k, m, n = t->n_frames * t->n_markers;
+    for (i = 0; i < n; i += m) {
+        uint8_t acc = 0;
+        m = n - i < 256 ? n - i : 256;
+        for (k = 0; k < m; k++)
+            acc |= (uint8_t)(t->flags[i + k] ^ (t->mask[i + k] ? GELOS_SAMPLE_OBSERVED : 0));
+        if (acc)
             return 1;
+    }
     return 0;
 }
 
@@ -2783,14 +2877,124 @@ static void header_block(unsigned char hdr[C3D_BLOCK], const gelos_take *t, size
     put_u16le(hdr + 298, C3D_MAGIC_WORD);
 }
 
-/* Frame fr of the take as stored: the points, the flag channels, the head
- * channels, into q (its frame's bytes). */
-static void encode_frame(const gelos_take *t, size_t fr, size_t n_flag_ch, unsigned char *q)
+/* The points of n markers of one frame as stored (x, y, z, residual word,
+ * 16 bytes each): a sample is written when its mask is set and its three
+ * coordinates are finite, else as (0, 0, 0, -1). The doubles are rounded
+ * to float as a cast rounds them (round to nearest), so the vector loops
+ * and the portable one write the same bytes. */
+#if C3D_SSE2
+/* a point's lanes kept and the lanes or-ed in, by whether it is written:
+ * [x, y, z, 0] or [0, 0, 0, -1.0f] */
+static _Alignas(16) const uint32_t point_keep[2][4] = {{0, 0, 0, 0}, {~0u, ~0u, ~0u, 0}};
+static _Alignas(16) const uint32_t point_none[2][4] = {{0, 0, 0, 0xbf800000u}, {0, 0, 0, 0}};
+
+static void encode_points_sse2(const double *p, const uint8_t *mk, size_t n, unsigned char *q)
 {
-    const double *p = t->xyz + fr * t->n_markers * 3;
-    const uint8_t *mk = t->mask + fr * t->n_markers;
+    const __m128d zero = _mm_setzero_pd();
     size_t i;
-    for (i = 0; i < t->n_markers; i++, p += 3, q += 16) {
+    for (i = 0; i < n; i++, p += 3, q += 16) {
+        __m128d xy = _mm_loadu_pd(p), z = _mm_load_sd(p + 2);
+        __m128 v = _mm_movelh_ps(_mm_cvtpd_ps(xy), _mm_cvtpd_ps(z));
+        /* (v - v) is 0 for a finite v and NaN otherwise: one compare for
+         * the three, no branch */
+        __m128d fin = _mm_add_pd(_mm_sub_pd(xy, xy), _mm_sub_pd(z, z));
+        int ok = (_mm_movemask_pd(_mm_cmpeq_pd(fin, zero)) == 3) & (mk[i] != 0);
+        v = _mm_and_ps(v, _mm_load_ps((const float *)(const void *)point_keep[ok]));
+        v = _mm_or_ps(v, _mm_load_ps((const float *)(const void *)point_none[ok]));
+        _mm_storeu_ps((float *)(void *)q, v);
+    }
+}
+
+#if C3D_WRITE_AVX512
+/* Eight points a step: their 24 doubles in three loads, rounded to float,
+ * put into place by two permutes; a point's lanes zeroed or set to -1 by
+ * masks (a coordinate not finite by fpclass, then each point's three bits
+ * or-ed and gathered by pext). A frame's last step loads and stores under
+ * masks, so nothing past its points is read or written (masked moves are
+ * slow on cold memory, so only there). */
+#ifndef C3D_PREFETCH
+#define C3D_PREFETCH 1024 /* doubles: 8 KiB, about ten frames of 37 points */
+#endif
+#define C3D_AVX512_TARGET "avx512f,avx512bw,avx512vl,avx512dq,bmi2"
+__attribute__((target(C3D_AVX512_TARGET))) static void
+encode_points_avx512(const double *p, const uint8_t *mk, size_t n, unsigned char *q)
+{
+    const __m512i lo = _mm512_setr_epi32(0, 1, 2, 0, 3, 4, 5, 0, 6, 7, 8, 0, 9, 10, 11, 0);
+    const __m512i hi =
+        _mm512_setr_epi32(12, 13, 14, 0, 15, 16, 17, 0, 18, 19, 20, 0, 21, 22, 23, 0);
+    const __m512 none = _mm512_set1_ps(-1.0f);
+    size_t i;
+    for (i = 0; i < n; i += 8, p += 24, q += 128) {
+        unsigned m = n - i < 8 ? (unsigned)(n - i) : 8u;
+        uint32_t bad, good, kvl, kvh, krl, krh;
+        __m512d A, B, C;
+        __m512 ab, c, ol, oh;
+        __m128i M;
+        /* the doubles of frames ahead asked for now: the loop is bound by
+         * reading them from memory (xyz is 1.5 times the bytes written) */
+        _mm_prefetch((const char *)(p + C3D_PREFETCH), _MM_HINT_T0);
+        _mm_prefetch((const char *)(p + C3D_PREFETCH + 8), _MM_HINT_T0);
+        _mm_prefetch((const char *)(p + C3D_PREFETCH + 16), _MM_HINT_T0);
+        if (m == 8) {
+            A = _mm512_loadu_pd(p);
+            B = _mm512_loadu_pd(p + 8);
+            C = _mm512_loadu_pd(p + 16);
+            M = _mm_loadl_epi64((const __m128i *)(const void *)(mk + i));
+        } else {
+            uint32_t ld = (1u << (3 * m)) - 1;
+            A = _mm512_maskz_loadu_pd((__mmask8)ld, p);
+            B = _mm512_maskz_loadu_pd((__mmask8)(ld >> 8), p + 8);
+            C = _mm512_maskz_loadu_pd((__mmask8)(ld >> 16), p + 16);
+            M = _mm_maskz_loadu_epi8((__mmask16)((1u << m) - 1), mk + i);
+        }
+        /* 0x99: quiet or signalling NaN, +inf, -inf */
+        bad = (uint32_t)_mm512_fpclass_pd_mask(A, 0x99) |
+              (uint32_t)_mm512_fpclass_pd_mask(B, 0x99) << 8 |
+              (uint32_t)_mm512_fpclass_pd_mask(C, 0x99) << 16;
+        good = ~(_pext_u32(bad | bad >> 1 | bad >> 2, 0x249249u) |
+                 (uint32_t)_mm_testn_epi8_mask(M, M));
+        /* lanes 0-2 of a written point kept, lane 3 of a missing one -1 */
+        kvl = _pdep_u32(good, 0x1111u) * 7u;
+        kvh = _pdep_u32(good >> 4, 0x1111u) * 7u;
+        krl = _pdep_u32(~good, 0x8888u);
+        krh = _pdep_u32(~good >> 4, 0x8888u);
+        ab = _mm512_insertf32x8(_mm512_castps256_ps512(_mm512_cvtpd_ps(A)), _mm512_cvtpd_ps(B), 1);
+        c = _mm512_castps256_ps512(_mm512_cvtpd_ps(C));
+        ol = _mm512_mask_mov_ps(_mm512_maskz_permutexvar_ps((__mmask16)kvl, lo, ab), (__mmask16)krl,
+                                none);
+        oh = _mm512_mask_mov_ps(_mm512_maskz_permutex2var_ps((__mmask16)kvh, ab, hi, c),
+                                (__mmask16)krh, none);
+        if (m == 8) {
+            _mm512_storeu_ps(q, ol);
+            _mm512_storeu_ps(q + 64, oh);
+        } else {
+            uint32_t st = (uint32_t)((1ull << (4 * m)) - 1);
+            _mm512_mask_storeu_ps(q, (__mmask16)st, ol);
+            _mm512_mask_storeu_ps(q + 64, (__mmask16)(st >> 16), oh);
+        }
+    }
+}
+#endif
+
+static void encode_points(const double *p, const uint8_t *mk, size_t n, int avx512,
+                          unsigned char *q)
+{
+#if C3D_WRITE_AVX512
+    if (avx512) {
+        encode_points_avx512(p, mk, n, q);
+        return;
+    }
+#endif
+    (void)avx512;
+    encode_points_sse2(p, mk, n, q);
+}
+#else
+static void encode_points(const double *p, const uint8_t *mk, size_t n, int avx512,
+                          unsigned char *q)
+{
+    size_t i;
+    (void)avx512;
+    for (i = 0; i < n; i++, p += 3, q += 16) {
         /* (v - v) is 0 for a finite v and NaN otherwise: one test, no
          * branch per coordinate */
         int ok = mk[i] && (p[0] - p[0]) + (p[1] - p[1]) + (p[2] - p[2]) == 0.0;
@@ -2804,6 +3008,18 @@ static void encode_frame(const gelos_take *t, size_t fr, size_t n_flag_ch, unsig
         put_f32le(q + 8, v[2]);
         put_f32le(q + 12, v[3]);
     }
+}
+#endif
+
+/* Frame fr of the take as stored: the points, the flag channels, the head
+ * channels, into q (its frame's bytes). */
+static void encode_frame(const gelos_take *t, size_t fr, size_t n_flag_ch, int avx512,
+                         unsigned char *q)
+{
+    size_t i;
+    encode_points(t->xyz + fr * t->n_markers * 3, t->mask + fr * t->n_markers, t->n_markers, avx512,
+                  q);
+    q += 16 * t->n_markers;
     for (i = 0; i < n_flag_ch; i++) {
         size_t s = fr * t->n_markers + 3 * i, k;
         uint32_t bits = 0;
@@ -2827,12 +3043,50 @@ static void encode_frame(const gelos_take *t, size_t fr, size_t n_flag_ch, unsig
     }
 }
 
+/* The file's bytes from one buffer: the header block, the parameter
+ * section (`params`, len bytes) and the frames about 1 MiB at a time, the
+ * padding to a whole block after the last; so a take no bigger than that
+ * is one fwrite, as a copy of its bytes would be. */
+static gelos_status write_frames(FILE *f, const gelos_take *t, const unsigned char *hdr,
+                                 const unsigned char *params, size_t len, size_t n_flag_ch,
+                                 size_t frame_bytes, gelos_diag *d)
+{
+    int avx512 = C3D_HAS_AVX512();
+    size_t per_write, fr, cap, used = C3D_BLOCK + len, pad;
+    unsigned char *buf;
+    gelos_status st = GELOS_OK;
+
+    per_write = frame_bytes && frame_bytes < C3D_WRITE_CHUNK ? C3D_WRITE_CHUNK / frame_bytes : 1;
+    if (per_write > t->n_frames)
+        per_write = t->n_frames ? t->n_frames : 1;
+    if (gelos_mul_overflow(per_write, frame_bytes, &cap) ||
+        gelos_add_overflow(cap, len + 2 * C3D_BLOCK, &cap) || !(buf = gelos_malloc(cap)))
+        return gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory writing C3D");
+    memcpy(buf, hdr, C3D_BLOCK);
+    memcpy(buf + C3D_BLOCK, params, len);
+    for (fr = 0; fr < t->n_frames; fr++) {
+        if (used + frame_bytes > cap - C3D_BLOCK) {
+            if ((st = wr(f, buf, used, d)) != GELOS_OK)
+                goto done;
+            used = 0;
+        }
+        encode_frame(t, fr, n_flag_ch, avx512, buf + used);
+        used += frame_bytes;
+    }
+    /* Many readers expect whole blocks. */
+    pad = (size_t)((C3D_BLOCK - ((uint64_t)frame_bytes * t->n_frames) % C3D_BLOCK) % C3D_BLOCK);
+    memset(buf + used, 0, pad);
+    st = wr(f, buf, used + pad, d);
+done:
+    gelos_free(buf);
+    return st;
+}
+
 gelos_status gelos_c3d_write_take_file(FILE *f, const gelos_take *t, gelos_diag *d)
 {
     psec ps;
     unsigned char hdr[C3D_BLOCK];
-    unsigned char *frame = NULL;
-    size_t n_flag_ch, n_analog, fr, frame_bytes, per_write;
+    size_t n_flag_ch, n_analog, frame_bytes;
     unsigned data_start = 3;
     uint32_t first = 1;
     double fs;
@@ -2855,42 +3109,15 @@ gelos_status gelos_c3d_write_take_file(FILE *f, const gelos_take *t, gelos_diag 
 
     if ((st = build_params(&ps, t, n_flag_ch, n_analog, first, &data_start, d)) != GELOS_OK)
         goto done;
-
     header_block(hdr, t, n_analog, first, data_start);
-    if ((st = wr(f, hdr, sizeof hdr, d)) != GELOS_OK ||
-        (st = wr(f, ps.w.b, ps.w.len, d)) != GELOS_OK)
-        goto done;
-
-    /* frames are written about 1 MiB at a time */
     frame_bytes = (4 * t->n_markers + n_analog) * 4;
-    per_write = frame_bytes && frame_bytes < C3D_WRITE_CHUNK ? C3D_WRITE_CHUNK / frame_bytes : 1;
-    if (per_write > t->n_frames)
-        per_write = t->n_frames ? t->n_frames : 1;
-    frame = gelos_mallocarray(per_write, frame_bytes ? frame_bytes : 1);
-    if (!frame) {
-        st = gelos_diag_set(d, GELOS_ERR_NOMEM, "", 0, 0, -1, "out of memory writing C3D");
+    if ((st = write_frames(f, t, hdr, ps.w.b, ps.w.len, n_flag_ch, frame_bytes, d)) != GELOS_OK)
         goto done;
-    }
-    for (fr = 0; fr < t->n_frames; fr++) {
-        encode_frame(t, fr, n_flag_ch, frame + (fr % per_write) * frame_bytes);
-        if ((fr % per_write == per_write - 1 || fr + 1 == t->n_frames) &&
-            (st = wr(f, frame, (fr % per_write + 1) * frame_bytes, d)) != GELOS_OK)
-            goto done;
-    }
-    /* Many readers expect whole blocks. */
-    {
-        static const unsigned char zero[C3D_BLOCK];
-        uint64_t data_bytes = (uint64_t)frame_bytes * t->n_frames;
-        size_t pad = (size_t)((C3D_BLOCK - data_bytes % C3D_BLOCK) % C3D_BLOCK);
-        if ((st = wr(f, zero, pad, d)) != GELOS_OK)
-            goto done;
-    }
     if (fflush(f) != 0) {
         int e = errno ? errno : EIO;
         st = gelos_diag_set(d, GELOS_ERR_IO, "", 0, 0, -1, "writing C3D: %s", strerror(e));
     }
 done:
-    gelos_free(frame);
     gelos_free(ps.w.b);
     return st;
 }
