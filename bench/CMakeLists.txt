@@ -12,6 +12,11 @@ target_link_libraries(bench_io PRIVATE gelos::io)
 add_custom_target(bench_io_run
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/bench_io.sh ${PROJECT_BINARY_DIR}
   DEPENDS bench_io gelos_cli USES_TERMINAL)
+# The C3D storage forms at corpus size: c3d_reencode makes the copies,
+# bench_c3d_enc.sh measures bench_io c3d against raw on each.
+add_executable(c3d_reencode c3d_reencode.c)
+gelos_target_setup(c3d_reencode)
+target_link_libraries(c3d_reencode PRIVATE m)
 
 # Gap filling: bench_fill [--sets N] [--out FILE]; results in bench/results/fill.txt.
 get_filename_component(GELOS_BENCH_SHARED "${PROJECT_SOURCE_DIR}/../shared/data" ABSOLUTE)

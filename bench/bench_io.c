@@ -11,6 +11,12 @@
  *                                    bytes written
  *   bench_io rawwrite DIR OUT        the bytes of every *.c3d (read first, not timed)
  *                                    written to OUT the same way
+ *   bench_io --repeat N c3dwrite|rawwrite DIR OUT
+ *                                    the files written N times over (N = 0: loaded
+ *                                    only); both modes load the takes and the bytes,
+ *                                    so their whole commands differ by the writing
+ *                                    alone (hyperfine of N = 0, c3dwrite and
+ *                                    rawwrite gives the writing's share of each)
  *
  * Prints one line: files, bytes, seconds (wall and CPU of the process), MB/s,
  * and a checksum of the values read (sum of finite data cells, count of
@@ -52,35 +58,37 @@ static uint64_t fnv(uint64_t h, const unsigned char *p, size_t n)
     return h;
 }
 
-/* Writing: takes or bytes prepared untimed, then written to /dev/null. */
-static int bench_write(char **files, size_t n, int raw, const char *out)
+/* Writing: takes and bytes prepared untimed, then one of them written to OUT
+ * (/dev/null by default) `repeat` times over. */
+static int bench_write(char **files, size_t n, int raw, const char *out, unsigned long repeat)
 {
     gelos_take *takes = calloc(n, sizeof *takes);
     unsigned char **bufs = calloc(n, sizeof *bufs);
     size_t *lens = calloc(n, sizeof *lens), bytes = 0, i;
+    unsigned long r;
     uint64_t h = 1469598103934665603ull;
     double t0, t, c0, ct;
     for (i = 0; i < n; i++) {
         gelos_diag d;
+        FILE *f = fopen(files[i], "rb");
+        struct stat sb;
         gelos_diag_init(&d);
-        if (raw) {
-            FILE *f = fopen(files[i], "rb");
-            struct stat sb;
-            stat(files[i], &sb);
-            bufs[i] = malloc((size_t)sb.st_size + 1);
-            lens[i] = f ? fread(bufs[i], 1, (size_t)sb.st_size, f) : 0;
-            if (f)
-                fclose(f);
-        } else if (gelos_c3d_load_take(files[i], &takes[i], &d)) {
+        stat(files[i], &sb);
+        bufs[i] = malloc((size_t)sb.st_size + 1);
+        lens[i] = f ? fread(bufs[i], 1, (size_t)sb.st_size, f) : 0;
+        if (f)
+            fclose(f);
+        if (gelos_c3d_load_take(files[i], &takes[i], &d)) {
             fprintf(stderr, "bench_io: %s: %s\n", files[i], d.message);
             return 1;
         }
     }
     t0 = now();
     c0 = cpu_now();
-    for (i = 0; i < n; i++) {
+    for (r = 0; r < repeat * n; r++) {
         gelos_diag d;
         FILE *dn = fopen(out, "wb");
+        i = r % n;
         gelos_diag_init(&d);
         if (!dn) {
             fprintf(stderr, "bench_io: cannot write %s\n", out);
@@ -88,7 +96,6 @@ static int bench_write(char **files, size_t n, int raw, const char *out)
         }
         if (raw) {
             fwrite(bufs[i], 1, lens[i], dn);
-            bytes += lens[i];
         } else if (gelos_c3d_write_take_file(dn, &takes[i], &d)) {
             fprintf(stderr, "bench_io: writing %s: %s\n", files[i], d.message);
             return 1;
@@ -100,6 +107,7 @@ static int bench_write(char **files, size_t n, int raw, const char *out)
     for (i = 0; i < n; i++) {
         if (raw) {
             h = fnv(h, bufs[i], lens[i]);
+            bytes += lens[i];
         } else {
             char *mb = NULL;
             size_t ml = 0;
@@ -115,9 +123,10 @@ static int bench_write(char **files, size_t n, int raw, const char *out)
         free(bufs[i]);
         gelos_take_free(&takes[i]);
     }
+    bytes *= repeat;
     printf("%s files=%zu bytes=%zu seconds=%.4f cpu=%.4f MBps=%.1f sum=%016llx empty=0\n",
-           raw ? "rawwrite" : "c3dwrite", n, bytes, t, ct, (double)bytes / 1e6 / t,
-           (unsigned long long)h);
+           raw ? "rawwrite" : "c3dwrite", n * repeat, bytes, t, ct,
+           t > 0 ? (double)bytes / 1e6 / t : 0.0, (unsigned long long)h);
     free(takes);
     free(bufs);
     free(lens);
@@ -161,15 +170,20 @@ int main(int argc, char **argv)
     double sum = 0, t0, t, c0, ct;
     char **files;
     const char *mode;
+    unsigned long repeat = 1;
     gelos_motive_read_opts mo = {1};
     if (argc == 5 && strcmp(argv[1], "--threads") == 0) {
         mo.threads = (unsigned)strtoul(argv[2], NULL, 10);
         argv += 2;
         argc -= 2;
+    } else if (argc == 6 && strcmp(argv[1], "--repeat") == 0) {
+        repeat = strtoul(argv[2], NULL, 10);
+        argv += 2;
+        argc -= 2;
     }
     if (argc != 3 && !(argc == 4 && strstr(argv[1], "write"))) {
-        fprintf(stderr,
-                "usage: bench_io [--threads N] csv|c3d|raw DIR | c3dwrite|rawwrite DIR [OUT]\n");
+        fprintf(stderr, "usage: bench_io [--threads N] csv|c3d|raw DIR | [--repeat N] "
+                        "c3dwrite|rawwrite DIR [OUT]\n");
         return 2;
     }
     mode = argv[1];
@@ -180,7 +194,7 @@ int main(int argc, char **argv)
     }
     if (strcmp(mode, "c3dwrite") == 0 || strcmp(mode, "rawwrite") == 0)
         return bench_write(files, n, strcmp(mode, "rawwrite") == 0,
-                           argc == 4 ? argv[3] : "/dev/null");
+                           argc == 4 ? argv[3] : "/dev/null", repeat);
     t0 = now();
     c0 = cpu_now();
     for (i = 0; i < n; i++) {
