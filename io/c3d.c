@@ -1408,6 +1408,35 @@ static void decode_int_sse2(const unsigned char *q, size_t np, int be, double sc
     }
     *max_raw = mr;
 }
+
+/* The VAX F points in SSE2, the same bits as vax_f_fast: a point's four
+ * words with their 16-bit halves swapped, the exponent 2 lower, zero where
+ * the exponent is 0; a point with an exponent of 1 or 2 (IEEE subnormals)
+ * by vax_f_fast. */
+static void decode_vax_sse2(const unsigned char *q, size_t np, double ascale, float *pt,
+                            uint8_t *cam)
+{
+    const __m128i ff = _mm_set1_epi32(0xff), three = _mm_set1_epi32(3);
+    const __m128i two = _mm_set1_epi32(2 << 23), zero = _mm_setzero_si128();
+    size_t i;
+    for (i = 0; i < np; i++, q += 16) {
+        __m128i w = _mm_loadu_si128((const __m128i *)(const void *)q), e, z;
+        __m128 f;
+        w = _mm_shufflehi_epi16(_mm_shufflelo_epi16(w, 0xb1), 0xb1);
+        e = _mm_and_si128(_mm_srli_epi32(w, 23), ff);
+        z = _mm_cmpeq_epi32(e, zero);
+        if (_mm_movemask_epi8(_mm_andnot_si128(z, _mm_cmplt_epi32(e, three)))) {
+            pt[4 * i] = vax_f_fast(q);
+            pt[4 * i + 1] = vax_f_fast(q + 4);
+            pt[4 * i + 2] = vax_f_fast(q + 8);
+            float_residual(vax_f_fast(q + 12), ascale, &pt[4 * i + 3], &cam[i]);
+            continue;
+        }
+        f = _mm_castsi128_ps(_mm_andnot_si128(z, _mm_sub_epi32(w, two)));
+        _mm_storeu_ps(pt + 4 * i, f);
+        float_residual(_mm_cvtss_f32(_mm_shuffle_ps(f, f, 0xff)), ascale, &pt[4 * i + 3], &cam[i]);
+    }
+}
 #endif
 
 /* The points of one frame: one loop per storage form, so the byte order
@@ -1448,6 +1477,10 @@ static void decode_points(gelos_c3d *c, const unsigned char *q, float *pt, uint8
             float_residual(f[3], ascale, &pt[4 * i + 3], &cam[i]);
         }
     } else if (c->float_data) {
+#if C3D_SSE2
+        decode_vax_sse2(q, np, ascale, pt, cam);
+        return;
+#endif
         for (i = 0; i < np; i++, q += 16) {
             pt[4 * i] = vax_f_fast(q);
             pt[4 * i + 1] = vax_f_fast(q + 4);
