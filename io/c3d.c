@@ -132,7 +132,7 @@
 #include "gelos_text.h"
 #include "prefault.h"
 
-/* The writer's points and the reader's integer points in SSE2 on
+/* The writer's points and the reader's integer and VAX points in SSE2 on
  * little-endian x86-64 (the bytes of a float are the file's, Intel order). */
 #if defined(__SSE2__) && defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__ &&   \
     !defined(GELOS_C3D_PORTABLE)
