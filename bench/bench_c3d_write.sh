@@ -69,11 +69,11 @@ for i in range(1, rounds + 1):
     hf.append((a["mean"] - a0["mean"]) / (w["mean"] - w0["mean"]))
 print("in-process timers, %d pairs: c3dwrite / rawwrite CPU %sx, wall %sx"
       % (len(cpu), spread(cpu), spread(wall)))
-print("  CPU per pass of the corpus: c3dwrite %s s, rawwrite %s s"
-      % (spread(t["c3d"], "%.4f"), spread(t["raw"], "%.4f")))
+print("  CPU per pass of the corpus: c3dwrite %s s, rawwrite %s s; the minima's ratio %.2fx"
+      % (spread(t["c3d"], "%.4f"), spread(t["raw"], "%.4f"), min(t["c3d"]) / min(t["raw"])))
 if bcpu:
-    print("  base build's c3dwrite / rawwrite CPU %sx (%s s per pass)"
-          % (spread(bcpu), spread(t["base"], "%.4f")))
+    print("  base build's c3dwrite / rawwrite CPU %sx (%s s per pass; the minima's ratio %.2fx)"
+          % (spread(bcpu), spread(t["base"], "%.4f"), min(t["base"]) / min(t["raw"])))
 print("whole commands (hyperfine means, --repeat 20 less --repeat 0): c3dwrite / rawwrite %sx"
       % spread(hf))
 PY
