@@ -208,10 +208,7 @@ typedef struct rd {
     unsigned long line_no;
     cellvec cells; /* cells of the current line (legacy rows) */
     hdrrow rows[ROW_COUNT];
-    size_t cap_rows;      /* capacity of m->frame / time / data */
-    size_t row_bytes;     /* the first data line's length (rows_estimate) */
-    const double *mapped; /* m->data as it was when its rows up to mapped_rows were mapped */
-    size_t mapped_rows;
+    size_t cap_rows; /* capacity of m->frame / time / data */
     size_t time_mismatch;
     unsigned long time_first_line;
     size_t n_jumps;             /* rows whose frame number skips some */
@@ -356,44 +353,16 @@ static gelos_status grow_rows(long **frame, double **time, double **data, size_t
 static gelos_status rows_reserve(rd *r, size_t need)
 {
     gelos_motive *m = r->m;
-    gelos_status st = grow_rows(&m->frame, &m->time, &m->data, &r->cap_rows, need, m->n_columns);
+    size_t had = m->n_frames, nc = m->n_columns;
+    gelos_status st = grow_rows(&m->frame, &m->time, &m->data, &r->cap_rows, need, nc);
     if (st == GELOS_ERR_OVERFLOW)
         return gelos_diag_set(r->d, GELOS_ERR_OVERFLOW, r->name, r->line_no, 0, -1,
                               "too many rows");
     if (st)
         return nomem(r);
+    if (need > had)
+        io_prefault(m->data + had * nc, (need - had) * nc * sizeof *m->data);
     return GELOS_OK;
-}
-
-/* Map the pages of the rows a block of `bytes` will fill, just before it
- * is read: mapped all at once when reserved, the zeroed pages would have
- * left the cache by the time the rows are written (for a corpus, twice
- * the memory traffic of the values); a block's worth stays in it. */
-static void rows_map_ahead(rd *r, size_t bytes)
-{
-    gelos_motive *m = r->m;
-    size_t nc = m->n_columns, from, to;
-    long pg = sysconf(_SC_PAGESIZE);
-    uintptr_t a, e, base;
-    if (!m->data || !nc || pg <= 0)
-        return;
-    if (r->mapped != m->data || r->mapped_rows < m->n_frames) {
-        r->mapped = m->data;
-        r->mapped_rows = m->n_frames;
-    }
-    from = r->mapped_rows;
-    to = m->n_frames + bytes / (r->row_bytes ? r->row_bytes : 1) + 2;
-    if (to > r->cap_rows)
-        to = r->cap_rows;
-    if (to <= from)
-        return;
-    /* whole pages, the last one that holds row `to` included, so that
-     * the next block starts on a mapped page */
-    base = (uintptr_t)(m->data + from * nc);
-    a = base & ~((uintptr_t)pg - 1u);
-    e = ((uintptr_t)(m->data + to * nc) + (uintptr_t)pg - 1u) & ~((uintptr_t)pg - 1u);
-    io_prefault((void *)a, e - a);
-    r->mapped_rows = to;
 }
 
 /* Append a row of NaN with its frame number and time; returns its values. */
@@ -1061,8 +1030,7 @@ static int rest_is_blank(rd *r)
  * eight bytes at a time elsewhere) for ',' and '\n', and each cell read by
  * gelos_decimal_back16 from the 16 bytes that end at its separator (x86-64;
  * gelos_decimal_short elsewhere), else by gelos_decimal_to_double. The
- * pages of the rows a block will fill are mapped in one call just before
- * it is read (rows_map_ahead, io_prefault). Anything
+ * rows' arrays are mapped in one call when reserved (io_prefault). Anything
  * this fast path does not take as it
  * is -- quotes, blanks around a number, "nan", a missing or extra cell, a
  * bad number, a frame number that does not increase -- sends the whole line
@@ -1653,7 +1621,6 @@ static void parts_run(rd *r, const rowctx *cx, rowpart *pts, size_t np)
     pthread_t tid[ROWS_THREADS_MAX];
     int started[ROWS_THREADS_MAX] = {0};
     size_t k;
-    rows_map_ahead(r, (size_t)(pts[0].end - pts[0].p));
     pts[0].frame = m->frame;
     pts[0].time = m->time;
     pts[0].data = m->data;
@@ -1794,7 +1761,6 @@ static gelos_status rows_estimate(rd *r, const char *b, size_t n, uint64_t rest)
     size_t first = nl ? (size_t)(nl - b) + 1 : n ? n : 1;
     if (first < r->m->n_columns + 4)
         first = r->m->n_columns + 4; /* the shortest row that reads */
-    r->row_bytes = first;
     return rows_reserve(r, r->m->n_frames + (size_t)(rest / first) + 1);
 }
 
