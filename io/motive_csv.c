@@ -1414,6 +1414,18 @@ static inline const char *last_cell_end(const char *cs, const char *s, const cha
     return s > cs && s[-1] == '\r' ? s - 1 : s;
 }
 
+/* A fast row's frame number: the part's first one kept; -1 when it does
+ * not follow the row before (the slow path then says so). */
+ROWS_INLINE int part_frame(rowpart *pt, long frame, unsigned long line_no)
+{
+    if (!pt->n && !pt->have_first) {
+        pt->have_first = 1;
+        pt->first_frame = frame;
+        pt->first_line = line_no;
+    }
+    return pt->n && frame <= pt->frame[pt->n - 1] ? -1 : 0;
+}
+
 /* One line the fast way: exactly Frame, Time and the columns, each cell
  * plain; on success *pp moves past it. -1: not taken as it is (the scan
  * is then out of step; the caller restarts it). */
@@ -1432,12 +1444,7 @@ ROWS_INLINE int row_fast(const rowctx *cx, rowpart *pt, sepscan *sc, const char 
     s = sep_next(sc);
     if (s == end || *s != ',' || fast_frame(cs, (size_t)(s - cs), &frame))
         return -1;
-    if (!pt->n && !pt->have_first) {
-        pt->have_first = 1;
-        pt->first_frame = frame;
-        pt->first_line = line_no;
-    }
-    if (pt->n && frame <= pt->frame[pt->n - 1])
+    if (part_frame(pt, frame, line_no))
         return -1;
     cs = s + 1;
     s = sep_next(sc);
@@ -1473,7 +1480,7 @@ ROWS_INLINE const char *comma_within(const char *cs, const char *end, size_t max
 }
 
 /* One line the wide way: Frame and Time as row_fast reads them, the
- * value cells by gelos_csv_cells_wide (four at a time); on success *pp
+ * value cells by gelos_csv_cells_wide (four or eight at a time); on success *pp
  * moves past the line. -1: not taken as it is. */
 ROWS_INLINE int row_fast_wide(const rowctx *cx, rowpart *pt, const char **pp, unsigned long line_no)
 {
@@ -1486,12 +1493,7 @@ ROWS_INLINE int row_fast_wide(const rowctx *cx, rowpart *pt, const char **pp, un
         return -1;
     if (!(s = comma_within(cs, end, 12)) || fast_frame(cs, (size_t)(s - cs), &frame))
         return -1;
-    if (!pt->n && !pt->have_first) {
-        pt->have_first = 1;
-        pt->first_frame = frame;
-        pt->first_line = line_no;
-    }
-    if (pt->n && frame <= pt->frame[pt->n - 1])
+    if (part_frame(pt, frame, line_no))
         return -1;
     cs = s + 1;
     if (!(s = comma_within(cs, end, 17)) || s == cs || cell_number(cs, s, pt->lo, pt->lim, &time) ||
