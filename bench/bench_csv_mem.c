@@ -8,13 +8,13 @@
  *   bench_csv_mem [--no-wide] DIR|FILE [REPS]
  */
 #define _POSIX_C_SOURCE 200809L
-#include <dirent.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
 #include <time.h>
 
+#include "bench_files.h"
 #include "gelos_motive.h"
 
 static double now(void)
@@ -50,41 +50,18 @@ static int load(const char *path, file *f)
     return 0;
 }
 
-static int cmp_str(const void *a, const void *b)
-{
-    return strcmp(*(const char *const *)a, *(const char *const *)b);
-}
-
-/* The *.csv of dir, sorted, or dir itself when it is a file. */
+/* The *.csv of dir, or dir itself when it is a file. */
 static char **list(const char *dir, size_t *n)
 {
     struct stat sb;
-    DIR *dp;
-    struct dirent *e;
-    char **v = NULL;
-    size_t cap = 0;
-    *n = 0;
+    char **v;
     if (stat(dir, &sb) == 0 && S_ISREG(sb.st_mode)) {
         v = malloc(sizeof *v);
         v[0] = strdup(dir);
         *n = 1;
         return v;
     }
-    if (!(dp = opendir(dir)))
-        return NULL;
-    while ((e = readdir(dp)) != NULL) {
-        size_t len = strlen(e->d_name);
-        if (len < 5 || strcmp(e->d_name + len - 4, ".csv") != 0)
-            continue;
-        if (*n == cap)
-            v = realloc(v, (cap = cap ? 2 * cap : 256) * sizeof *v);
-        v[*n] = malloc(strlen(dir) + len + 2);
-        sprintf(v[*n], "%s/%s", dir, e->d_name);
-        (*n)++;
-    }
-    closedir(dp);
-    qsort(v, *n, sizeof *v, cmp_str);
-    return v;
+    return bench_list_files(dir, ".csv", n);
 }
 
 int main(int argc, char **argv)

@@ -25,15 +25,14 @@
  * empty cells) so a peer reading the same files can show it got the same
  * numbers.
  */
-#include <dirent.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <strings.h>
 #include <sys/stat.h>
 #include <time.h>
 
+#include "bench_files.h"
 #include "gelos_c3d.h"
 #include "gelos_motive.h"
 
@@ -135,37 +134,6 @@ static int bench_write(char **files, size_t n, int raw, const char *out, unsigne
     return 0;
 }
 
-static int cmp_str(const void *a, const void *b)
-{
-    return strcmp(*(const char *const *)a, *(const char *const *)b);
-}
-
-static char **list_files(const char *dir, const char *ext, size_t *n)
-{
-    DIR *dp = opendir(dir);
-    struct dirent *e;
-    char **v = NULL;
-    size_t cap = 0;
-    *n = 0;
-    if (!dp)
-        return NULL;
-    while ((e = readdir(dp)) != NULL) {
-        size_t len = strlen(e->d_name);
-        if (len <= strlen(ext) || strcasecmp(e->d_name + len - strlen(ext), ext) != 0)
-            continue;
-        if (*n == cap) {
-            cap = cap ? cap * 2 : 256;
-            v = realloc(v, cap * sizeof *v);
-        }
-        v[*n] = malloc(strlen(dir) + len + 2);
-        sprintf(v[*n], "%s/%s", dir, e->d_name);
-        (*n)++;
-    }
-    closedir(dp);
-    qsort(v, *n, sizeof *v, cmp_str);
-    return v;
-}
-
 int main(int argc, char **argv)
 {
     size_t n = 0, i, bytes = 0, empty = 0;
@@ -194,7 +162,7 @@ int main(int argc, char **argv)
         return 2;
     }
     mode = argv[1];
-    files = list_files(argv[2], strcmp(mode, "csv") == 0 ? ".csv" : ".c3d", &n);
+    files = bench_list_files(argv[2], strcmp(mode, "csv") == 0 ? ".csv" : ".c3d", &n);
     if (!files || !n) {
         fprintf(stderr, "bench_io: no files in %s\n", argv[2]);
         return 1;
