@@ -114,5 +114,11 @@ int main(int argc, char **argv)
         sum += fs[i].best;
     printf("csvmem files=%zu bytes=%zu reps=%d wide=%d seconds=%.6f MBps=%.1f\n", n, bytes, reps,
            !o.no_wide, sum, (double)bytes / 1e6 / sum);
+    for (size_t i = 0; i < n; i++) {
+        free(fs[i].data);
+        free(names[i]);
+    }
+    free(fs);
+    free(names);
     return 0;
 }
