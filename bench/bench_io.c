@@ -31,6 +31,9 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <time.h>
+#if defined(__SSE2__) && !defined(NOSSE)
+#include <emmintrin.h>
+#endif
 
 #include "bench_files.h"
 #include "gelos_c3d.h"
@@ -61,6 +64,49 @@ static uint64_t fnv(uint64_t h, const unsigned char *p, size_t n)
 
 /* Writing: takes and bytes prepared untimed, then one of them written to OUT
  * (/dev/null by default) `repeat` times over. */
+/* The checksum of a file's points: x + y + z of the points with a sample,
+ * the count of those without. Four running sums (point k in sum k % 4)
+ * and no branch, two points a step in SSE2 where there is SSE2, so that the
+ * sum is not a large part of the reading's time (one running sum waits
+ * for each addition before the next); the same sums either way. */
+static double c3d_sum(const float *p, size_t np, size_t *empty)
+{
+    double s[4] = {0, 0, 0, 0};
+    size_t k = 0, j, e = 0;
+#if defined(__SSE2__) && !defined(NOSSE)
+    __m128d acc[2] = {_mm_setzero_pd(), _mm_setzero_pd()};
+    for (; k + 4 <= np; k += 4, p += 16)
+        for (j = 0; j < 2; j++) {
+            __m128 a = _mm_loadu_ps(p + 8 * j), b = _mm_loadu_ps(p + 8 * j + 4);
+            __m128 xy = _mm_shuffle_ps(a, b, _MM_SHUFFLE(1, 0, 1, 0));   /* x0 y0 x1 y1 */
+            __m128 zr = _mm_shuffle_ps(a, b, _MM_SHUFFLE(3, 2, 3, 2));   /* z0 r0 z1 r1 */
+            __m128 xx = _mm_shuffle_ps(xy, xy, _MM_SHUFFLE(3, 1, 2, 0)); /* x0 x1 y0 y1 */
+            __m128 zz = _mm_shuffle_ps(zr, zr, _MM_SHUFFLE(3, 1, 2, 0)); /* z0 z1 r0 r1 */
+            __m128d x = _mm_cvtps_pd(xx), y = _mm_cvtps_pd(_mm_movehl_ps(xx, xx));
+            __m128d z = _mm_cvtps_pd(zz), r = _mm_cvtps_pd(_mm_movehl_ps(zz, zz));
+            __m128d none = _mm_cmplt_pd(r, _mm_setzero_pd());
+            acc[j] = _mm_add_pd(acc[j], _mm_andnot_pd(none, _mm_add_pd(_mm_add_pd(x, y), z)));
+            e += (size_t)__builtin_popcount((unsigned)_mm_movemask_pd(none));
+        }
+    _mm_storeu_pd(s, acc[0]);
+    _mm_storeu_pd(s + 2, acc[1]);
+#endif
+    for (; k + 4 <= np; k += 4, p += 16)
+        for (j = 0; j < 4; j++) {
+            int none = p[4 * j + 3] < 0;
+            double v = (double)p[4 * j] + p[4 * j + 1] + p[4 * j + 2];
+            s[j] += none ? 0.0 : v;
+            e += (size_t)none;
+        }
+    for (j = 0; k < np; k++, j++, p += 4) {
+        int none = p[3] < 0;
+        s[j] += none ? 0.0 : (double)p[0] + p[1] + p[2];
+        e += (size_t)none;
+    }
+    *empty += e;
+    return (s[0] + s[1]) + (s[2] + s[3]);
+}
+
 static int bench_write(char **files, size_t n, int raw, const char *out, unsigned long repeat)
 {
     gelos_take *takes = calloc(n, sizeof *takes);
@@ -195,18 +241,13 @@ int main(int argc, char **argv)
             gelos_motive_free(m);
         } else if (strcmp(mode, "c3d") == 0) {
             gelos_c3d *c;
-            size_t k, np;
+            size_t np;
             if (gelos_c3d_read_path(files[i], &c, &d)) {
                 fprintf(stderr, "bench_io: %s: %s\n", files[i], d.message);
                 return 1;
             }
             np = c->n_frames * c->n_points;
-            for (k = 0; k < np; k++) {
-                if (c->points[k * 4 + 3] < 0)
-                    empty++;
-                else
-                    sum += (double)c->points[k * 4] + c->points[k * 4 + 1] + c->points[k * 4 + 2];
-            }
+            sum += c3d_sum(c->points, np, &empty);
             gelos_c3d_free(c);
         } else {
             FILE *f = fopen(files[i], "rb");

@@ -147,13 +147,14 @@
 #if C3D_SSE2 && defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) &&                \
     !defined(GELOS_NO_CLONES)
 #include <immintrin.h>
-#define C3D_WRITE_AVX512 1
+#define C3D_AVX512 1
+#define C3D_AVX512_TARGET "avx512f,avx512bw,avx512vl,avx512dq,bmi2"
 #define C3D_HAS_AVX512()                                                                           \
     (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&                    \
      __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("avx512dq") &&                   \
      __builtin_cpu_supports("bmi2"))
 #else
-#define C3D_WRITE_AVX512 0
+#define C3D_AVX512 0
 #define C3D_HAS_AVX512() 0
 #endif
 
@@ -1409,6 +1410,74 @@ static void decode_int_sse2(const unsigned char *q, size_t np, int be, double sc
     *max_raw = mr;
 }
 
+#if C3D_AVX512
+/* The integer points in AVX-512, eight a step (a frame's last step under
+ * masks), the same bits as decode_int_sse2: the 32 words of a step to
+ * 32-bit lanes, the residual lanes to their low byte, to double times the
+ * scale (|scale| for residuals), to float, -1 for the residual of a
+ * sample whose residual word is negative; each point's largest
+ * |coordinate| taken as unsigned 16-bit lanes (the residual word and the
+ * points without a sample zeroed first), the camera byte the top byte of
+ * the point's 64 bits. */
+__attribute__((target(C3D_AVX512_TARGET))) static void
+decode_int_avx512(const unsigned char *q, size_t np, int be, double scale, double ascale, float *pt,
+                  uint8_t *cam, long *max_raw)
+{
+    const __m512i low = _mm512_set4_epi32(0xff, -1, -1, -1);
+    const __m512i xyz = _mm512_set1_epi64(0x0000ffffffffffffll);
+    const __m512i swap = _mm512_set4_epi32(0x0e0f0c0d, 0x0a0b0809, 0x06070405, 0x02030001);
+    const __m512d sc = _mm512_set_pd(ascale, scale, scale, scale, ascale, scale, scale, scale);
+    const __m512 none = _mm512_set1_ps(-1.0f);
+    __m512i acc = _mm512_setzero_si512();
+    size_t i;
+    long m;
+    for (i = 0; i < np; i += 8, q += 64) {
+        unsigned k = np - i < 8 ? (unsigned)(np - i) : 8u;
+        __m512i w, v[2];
+        __m512 f[2];
+        int h;
+        if (k == 8)
+            w = _mm512_loadu_si512((const void *)q);
+        else
+            w = _mm512_maskz_loadu_epi16((__mmask32)((1u << (4 * k)) - 1), q);
+        if (be)
+            w = _mm512_shuffle_epi8(w, swap);
+        acc = _mm512_max_epu16(acc,
+                               _mm512_and_si512(_mm512_andnot_si512(_mm512_srai_epi64(w, 63), xyz),
+                                                _mm512_abs_epi16(w)));
+        v[0] = _mm512_cvtepi16_epi32(_mm512_castsi512_si256(w));
+        v[1] = _mm512_cvtepi16_epi32(_mm512_extracti64x4_epi64(w, 1));
+        for (h = 0; h < 2; h++) {
+            __mmask16 neg = _mm512_cmplt_epi32_mask(v[h], _mm512_setzero_si512()) & 0x8888;
+            __m512i a = _mm512_and_si512(v[h], low);
+            __m256 lo =
+                _mm512_cvtpd_ps(_mm512_mul_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(a)), sc));
+            __m256 hi = _mm512_cvtpd_ps(
+                _mm512_mul_pd(_mm512_cvtepi32_pd(_mm512_extracti64x4_epi64(a, 1)), sc));
+            f[h] = _mm512_mask_mov_ps(_mm512_insertf32x8(_mm512_castps256_ps512(lo), hi, 1), neg,
+                                      none);
+        }
+        if (k == 8) {
+            _mm512_storeu_ps(pt + 4 * i, f[0]);
+            _mm512_storeu_ps(pt + 4 * i + 16, f[1]);
+            _mm_storel_epi64((__m128i *)(void *)(cam + i),
+                             _mm512_cvtepi64_epi8(_mm512_srli_epi64(w, 56)));
+        } else {
+            uint32_t st = (uint32_t)((1ull << (4 * k)) - 1);
+            _mm512_mask_storeu_ps(pt + 4 * i, (__mmask16)st, f[0]);
+            _mm512_mask_storeu_ps(pt + 4 * i + 16, (__mmask16)(st >> 16), f[1]);
+            _mm512_mask_cvtepi64_storeu_epi8(cam + i, (__mmask8)((1u << k) - 1),
+                                             _mm512_srli_epi64(w, 56));
+        }
+    }
+    acc = _mm512_max_epu32(_mm512_cvtepu16_epi32(_mm512_castsi512_si256(acc)),
+                           _mm512_cvtepu16_epi32(_mm512_extracti64x4_epi64(acc, 1)));
+    m = (long)_mm512_reduce_max_epu32(acc);
+    if (m > *max_raw)
+        *max_raw = m;
+}
+#endif
+
 /* The VAX F points in SSE2, the same bits as vax_f_fast: a point's four
  * words with their 16-bit halves swapped, the exponent 2 lower, zero where
  * the exponent is 0; a point with an exponent of 1 or 2 (IEEE subnormals)
@@ -1442,7 +1511,7 @@ static void decode_vax_sse2(const unsigned char *q, size_t np, double ascale, fl
 /* The points of one frame: one loop per storage form, so the byte order
  * and the processor's float format are not decided per value. */
 static void decode_points(gelos_c3d *c, const unsigned char *q, float *pt, uint8_t *cam, int proc,
-                          long *max_raw)
+                          int avx512, long *max_raw)
 {
     size_t i, np = c->n_points;
     double ascale = fabs(c->point_scale);
@@ -1491,6 +1560,13 @@ static void decode_points(gelos_c3d *c, const unsigned char *q, float *pt, uint8
         int be = proc == GELOS_C3D_MIPS;
         double scale = c->point_scale;
         long mr = *max_raw;
+#if C3D_AVX512
+        if (mr >= 0 && avx512) {
+            decode_int_avx512(q, np, be, scale, ascale, pt, cam, max_raw);
+            return;
+        }
+#endif
+        (void)avx512;
 #if C3D_SSE2
         if (mr >= 0) {
             decode_int_sse2(q, np, be, scale, ascale, pt, cam, max_raw);
@@ -1521,11 +1597,12 @@ static void decode_points(gelos_c3d *c, const unsigned char *q, float *pt, uint8
 }
 
 static void decode_frame(gelos_c3d *c, const unsigned char *buf, size_t frame, size_t total,
-                         int proc, long *max_raw)
+                         int proc, int avx512, long *max_raw)
 {
     size_t k, np = c->n_points;
     const unsigned char *q = buf + np * (c->float_data ? 16 : 8);
-    decode_points(c, buf, c->points + frame * np * 4, c->cameras + frame * np, proc, max_raw);
+    decode_points(c, buf, c->points + frame * np * 4, c->cameras + frame * np, proc, avx512,
+                  max_raw);
     if (c->n_analog && c->analog_per_frame) {
         double *a = c->analog + frame * total;
         const double *off = c->analog_offset, *sc = c->analog_scale;
@@ -1584,6 +1661,7 @@ static gelos_status read_data(c3d_reader *r, uint64_t data_off, size_t total)
     unsigned char *buf = NULL;
     const unsigned char *mem = gelos_src_data(r->s);
     gelos_status st = GELOS_OK;
+    int avx512 = C3D_HAS_AVX512();
 
     if (gelos_mul_overflow(c->n_points, 4, &words) || gelos_add_overflow(words, total, &words) ||
         gelos_mul_overflow(words, wsize, &frame_bytes))
@@ -1636,7 +1714,7 @@ static gelos_status read_data(c3d_reader *r, uint64_t data_off, size_t total)
         if (!mem && (st = read_at(r, at, buf, k * frame_bytes, "frame")) != GELOS_OK)
             goto done;
         for (j = 0; j < k; j++)
-            decode_frame(c, src + j * frame_bytes, f + j, total, r->proc, &r->max_raw);
+            decode_frame(c, src + j * frame_bytes, f + j, total, r->proc, avx512, &r->max_raw);
     }
     c->n_frames = n;
 done:
@@ -2938,7 +3016,7 @@ static void encode_points_sse2(const double *p, const uint8_t *mk, size_t n, uns
     }
 }
 
-#if C3D_WRITE_AVX512
+#if C3D_AVX512
 /* Eight points a step: their 24 doubles in three loads, rounded to float,
  * put into place by two permutes; a point's lanes zeroed or set to -1 by
  * masks (a coordinate not finite by fpclass, then each point's three bits
@@ -2948,7 +3026,6 @@ static void encode_points_sse2(const double *p, const uint8_t *mk, size_t n, uns
 #ifndef C3D_PREFETCH
 #define C3D_PREFETCH 1024 /* doubles: 8 KiB, about ten frames of 37 points */
 #endif
-#define C3D_AVX512_TARGET "avx512f,avx512bw,avx512vl,avx512dq,bmi2"
 __attribute__((target(C3D_AVX512_TARGET))) static void
 encode_points_avx512(const double *p, const uint8_t *mk, size_t n, unsigned char *q)
 {
@@ -3012,7 +3089,7 @@ encode_points_avx512(const double *p, const uint8_t *mk, size_t n, unsigned char
 static void encode_points(const double *p, const uint8_t *mk, size_t n, int avx512,
                           unsigned char *q)
 {
-#if C3D_WRITE_AVX512
+#if C3D_AVX512
     if (avx512) {
         encode_points_avx512(p, mk, n, q);
         return;

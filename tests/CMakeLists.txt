@@ -115,16 +115,21 @@ add_test(NAME c3d_write_bits COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/c3d_write_bits_
 set(_cwn ${CMAKE_CURRENT_BINARY_DIR}/tmp/c3d_write_numpy)
 add_test(NAME c3d_write_numpy COMMAND sh -c "rm -rf '${_cwn}' && mkdir -p '${_cwn}' && '$<TARGET_FILE:c3d_write_bits>' '${_cwn}' > /dev/null && '${GELOS_PYTHON3}' '${CMAKE_CURRENT_SOURCE_DIR}/c3d_write_numpy.py' '${_cwn}'")
 set_tests_properties(c3d_write_numpy PROPERTIES SKIP_RETURN_CODE 77)
-# The reader's integer points: the same bits from its SSE2 loop and the
-# plain C one, on c3d.org's samples in every processor type and form.
+# The reader's integer and VAX points: the same bits from its AVX-512 loop
+# (the library's, where the CPU has it), its SSE2 loop (io/c3d.c compiled
+# into c3d_read_bits_noclone) and the plain C one (_portable), on c3d.org's
+# samples in every processor type and form.
 add_executable(c3d_read_bits c3d_read_bits.c)
 gelos_target_setup(c3d_read_bits)
 target_link_libraries(c3d_read_bits PRIVATE gelos::io)
-add_executable(c3d_read_bits_portable c3d_read_bits.c ${PROJECT_SOURCE_DIR}/io/c3d.c)
-gelos_target_setup(c3d_read_bits_portable)
-target_include_directories(c3d_read_bits_portable PRIVATE ${PROJECT_SOURCE_DIR}/io)
+foreach(_v noclone portable)
+  add_executable(c3d_read_bits_${_v} c3d_read_bits.c ${PROJECT_SOURCE_DIR}/io/c3d.c)
+  gelos_target_setup(c3d_read_bits_${_v})
+  target_include_directories(c3d_read_bits_${_v} PRIVATE ${PROJECT_SOURCE_DIR}/io)
+  target_link_libraries(c3d_read_bits_${_v} PRIVATE gelos::io m)
+endforeach()
+target_compile_definitions(c3d_read_bits_noclone PRIVATE GELOS_NO_CLONES=1 GELOS_BUILDING=1)
 target_compile_definitions(c3d_read_bits_portable PRIVATE GELOS_C3D_PORTABLE=1 GELOS_BUILDING=1)
-target_link_libraries(c3d_read_bits_portable PRIVATE gelos::io m)
 set(_crb)
 foreach(_s s01_Eb015pi s01_Eb015pr s01_Eb015si s01_Eb015sr s01_Eb015vi s01_Eb015vr s02_dec_int
         s02_dec_real s02_pc_int s02_sgi_int s03_gait-pig-nz s07_16bitanalog s08_TESTBPI s08_TESTDPI
@@ -132,13 +137,16 @@ foreach(_s s01_Eb015pi s01_Eb015pr s01_Eb015si s01_Eb015sr s01_Eb015vi s01_Eb015
   list(APPEND _crb ${GELOS_SHARED_DATA}/c3d/${_s}.c3d)
 endforeach()
 add_test(NAME c3d_read_bits COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/c3d_read_bits_check.sh
-         $<TARGET_FILE:c3d_read_bits> $<TARGET_FILE:c3d_read_bits_portable>
-         ${CMAKE_CURRENT_BINARY_DIR}/tmp ${_crb})
+         $<TARGET_FILE:c3d_read_bits> $<TARGET_FILE:c3d_read_bits_noclone>
+         $<TARGET_FILE:c3d_read_bits_portable> ${CMAKE_CURRENT_BINARY_DIR}/tmp ${_crb})
 set_tests_properties(c3d_read_bits PROPERTIES SKIP_RETURN_CODE 77)
 gelos_test(test_motive SOURCES test_motive.c LIBS gelos::io)
 gelos_test(test_motive_threads SOURCES test_motive_threads.c LIBS gelos::io m)
 # The Motive reader's four-cells-at-a-time row step against strtod (its
 # source built in: it is internal to io/); skipped without AVX-512.
+# io_prefault: the pages of a range not mapped yet, and only those.
+gelos_test(test_prefault SOURCES test_prefault.c ${PROJECT_SOURCE_DIR}/io/prefault.c)
+target_include_directories(test_prefault PRIVATE ${PROJECT_SOURCE_DIR}/io)
 gelos_test(test_csv_wide SOURCES test_csv_wide.c ${PROJECT_SOURCE_DIR}/io/csv_wide.c LIBS m)
 target_include_directories(test_csv_wide PRIVATE ${PROJECT_SOURCE_DIR}/io)
 gelos_test(test_trc SOURCES test_trc.c LIBS gelos::io m)

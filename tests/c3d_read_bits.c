@@ -1,10 +1,11 @@
 /* The C3D reader's decoded values as bits: for every file named, a line
  * with its point scale and FNV-1a hashes of its points, cameras and analog
  * arrays. c3d_read_bits_check.sh compares the lines of this program built
- * with the library (the SSE2 integer loop on x86-64) and with io/c3d.c
- * compiled with GELOS_C3D_PORTABLE (plain C loops), on c3d.org's samples
- * in every processor type and storage form. Files that are not there are
- * left out; none there is exit 77.
+ * with the library (the AVX-512 integer loop where the CPU has it, SSE2
+ * otherwise on x86-64), with io/c3d.c compiled with GELOS_NO_CLONES (the
+ * SSE2 loops) and with GELOS_C3D_PORTABLE (plain C loops), on c3d.org's
+ * samples in every processor type and storage form. Files that are not
+ * there are left out; none there is exit 77.
  * usage: c3d_read_bits FILE... */
 #include <stdio.h>
 #include <string.h>
