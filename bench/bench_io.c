@@ -31,7 +31,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <time.h>
-#if defined(__SSE2__) && !defined(NOSSE)
+#if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
 
@@ -73,7 +73,7 @@ static double c3d_sum(const float *p, size_t np, size_t *empty)
 {
     double s[4] = {0, 0, 0, 0};
     size_t k = 0, j, e = 0;
-#if defined(__SSE2__) && !defined(NOSSE)
+#if defined(__SSE2__)
     __m128d acc[2] = {_mm_setzero_pd(), _mm_setzero_pd()};
     for (; k + 4 <= np; k += 4, p += 16)
         for (j = 0; j < 2; j++) {
@@ -85,8 +85,9 @@ static double c3d_sum(const float *p, size_t np, size_t *empty)
             __m128d x = _mm_cvtps_pd(xx), y = _mm_cvtps_pd(_mm_movehl_ps(xx, xx));
             __m128d z = _mm_cvtps_pd(zz), r = _mm_cvtps_pd(_mm_movehl_ps(zz, zz));
             __m128d none = _mm_cmplt_pd(r, _mm_setzero_pd());
+            unsigned m = (unsigned)_mm_movemask_pd(none);
             acc[j] = _mm_add_pd(acc[j], _mm_andnot_pd(none, _mm_add_pd(_mm_add_pd(x, y), z)));
-            e += (size_t)__builtin_popcount((unsigned)_mm_movemask_pd(none));
+            e += (m & 1u) + (m >> 1);
         }
     _mm_storeu_pd(s, acc[0]);
     _mm_storeu_pd(s + 2, acc[1]);

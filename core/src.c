@@ -9,6 +9,7 @@
 #include <errno.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <sys/types.h>
 
 #include "gelos_core.h"
@@ -95,15 +96,25 @@ static gelos_status src_slurp(gelos_src *s, gelos_diag *d)
     return GELOS_OK;
 }
 
-static gelos_status src_init_file(gelos_src *s, gelos_diag *d)
+/* The size of a stream that can seek, and its window; a stream that
+ * cannot is read whole. A file this source opened itself is at its start
+ * and has no buffer of its own (the window is the buffer): a regular one
+ * is sized by fstat, without the seeks to its end and back (which the C
+ * library pays for with a read of the file's last block). */
+static gelos_status src_init_file(gelos_src *s, int opened, gelos_diag *d)
 {
     off_t end;
-    if (fseeko(s->f, 0, SEEK_END) != 0 || (end = ftello(s->f)) < 0 ||
-        fseeko(s->f, 0, SEEK_SET) != 0) {
+    struct stat st;
+    if (opened && fstat(fileno(s->f), &st) == 0 && S_ISREG(st.st_mode) && st.st_size >= 0) {
+        s->size = (uint64_t)st.st_size;
+        s->fpos = 0;
+    } else if (fseeko(s->f, 0, SEEK_END) != 0 || (end = ftello(s->f)) < 0 ||
+               fseeko(s->f, 0, SEEK_SET) != 0) {
         clearerr(s->f);
         return src_slurp(s, d);
+    } else {
+        s->size = (uint64_t)end;
     }
-    s->size = (uint64_t)end;
     s->win = gelos_malloc(SRC_WINDOW);
     if (!s->win)
         return gelos_diag_set(d, GELOS_ERR_NOMEM, s->name, 0, 0, -1,
@@ -127,7 +138,8 @@ gelos_status gelos_src_open_path(gelos_src **out, const char *path, gelos_diag *
                               "cannot open for reading: %s", strerror(e));
     }
     s->owns_file = 1;
-    st = src_init_file(s, d);
+    setvbuf(s->f, NULL, _IONBF, 0);
+    st = src_init_file(s, 1, d);
     if (st) {
         gelos_src_close(s);
         return st;
@@ -147,7 +159,7 @@ gelos_status gelos_src_open_file(gelos_src **out, FILE *f, const char *name, gel
     if (st)
         return st;
     s->f = f;
-    st = src_init_file(s, d);
+    st = src_init_file(s, 0, d);
     if (st) {
         gelos_src_close(s);
         return st;
@@ -189,7 +201,7 @@ void gelos_src_close(gelos_src *s)
 /* Make the window cover s->pos; returns the bytes available from pos. */
 static size_t src_fill(gelos_src *s)
 {
-    size_t got;
+    size_t got, want;
     if (s->pos >= s->win_start && s->pos < s->win_start + s->win_len)
         return (size_t)(s->win_start + s->win_len - s->pos);
     if (s->pos >= s->size)
@@ -199,7 +211,10 @@ static size_t src_fill(gelos_src *s)
         s->fpos = UINT64_MAX;
         return 0;
     }
-    got = fread(s->win, 1, SRC_WINDOW, s->f);
+    /* no more than the file holds: the C library would ask again for the
+     * rest, and find the end, with another read */
+    want = s->size - s->pos < SRC_WINDOW ? (size_t)(s->size - s->pos) : SRC_WINDOW;
+    got = fread(s->win, 1, want, s->f);
     if (got == 0 && ferror(s->f))
         s->err = 1;
     s->fpos = got ? s->pos + got : UINT64_MAX;
