@@ -1596,52 +1596,71 @@ static void decode_points(gelos_c3d *c, const unsigned char *q, float *pt, uint8
     }
 }
 
-static void decode_frame(gelos_c3d *c, const unsigned char *buf, size_t frame, size_t total,
-                         int proc, int avx512, long *max_raw)
+/* The analog samples of one frame, a[k] = (raw - offset) * scale * gen
+ * scale as before, with each sample's channel offset and scale looked up
+ * in ko (the offsets of the frame's `total` samples, then their scales;
+ * analog_consts), so the loops carry no channel count and vectorise. */
+static void decode_analog(const gelos_c3d *c, const unsigned char *q, double *a, size_t total,
+                          int proc, const double *ko)
 {
-    size_t k, np = c->n_points;
-    const unsigned char *q = buf + np * (c->float_data ? 16 : 8);
-    decode_points(c, buf, c->points + frame * np * 4, c->cameras + frame * np, proc, avx512,
-                  max_raw);
-    if (c->n_analog && c->analog_per_frame) {
-        double *a = c->analog + frame * total;
-        const double *off = c->analog_offset, *sc = c->analog_scale;
-        double g = c->analog_gen_scale;
-        size_t ch = 0, na = c->n_analog;
-        /* the channel counted along, not k % n_analog: a division per value
-         * was most of the analog decoding's time */
-        if (c->float_data && proc == GELOS_C3D_INTEL) {
-            for (k = 0; k < total; k++, q += 4) {
-                float f;
+    const double *off = ko, *sc = ko + total;
+    double g = c->analog_gen_scale;
+    size_t k;
+    if (c->float_data && proc == GELOS_C3D_INTEL) {
+        for (k = 0; k < total; k++) {
+            float f;
 #if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
-                memcpy(&f, q, sizeof f);
+            memcpy(&f, q + 4 * k, sizeof f);
 #else
-                f = get_f32(q, proc);
+            f = get_f32(q + 4 * k, proc);
 #endif
-                a[k] = ((double)f - off[ch]) * sc[ch] * g;
-                if (++ch == na)
-                    ch = 0;
-            }
-        } else if (c->float_data) {
-            for (k = 0; k < total; k++, q += 4) {
-                a[k] = ((double)get_f32(q, proc) - off[ch]) * sc[ch] * g;
-                if (++ch == na)
-                    ch = 0;
-            }
-        } else {
-            /* signed words as (u ^ 0x8000) - 0x8000, unsigned as they are;
-             * the byte order a loop invariant */
-            unsigned flip = c->analog_unsigned ? 0u : 0x8000u;
-            int be = proc == GELOS_C3D_MIPS;
-            for (k = 0; k < total; k++, q += 2) {
-                unsigned u = be ? (unsigned)((q[0] << 8) | q[1]) : (unsigned)(q[0] | (q[1] << 8));
-                double raw = (double)((long)(u ^ flip) - (long)flip);
-                a[k] = (raw - off[ch]) * sc[ch] * g;
-                if (++ch == na)
-                    ch = 0;
-            }
+            a[k] = ((double)f - off[k]) * sc[k] * g;
+        }
+    } else if (c->float_data) {
+        for (k = 0; k < total; k++)
+            a[k] = ((double)get_f32(q + 4 * k, proc) - off[k]) * sc[k] * g;
+    } else if (proc == GELOS_C3D_MIPS) {
+        /* signed words as (u ^ 0x8000) - 0x8000, unsigned as they are */
+        int flip = c->analog_unsigned ? 0 : 0x8000;
+        for (k = 0; k < total; k++) {
+            int u = (q[2 * k] << 8) | q[2 * k + 1];
+            a[k] = ((double)((u ^ flip) - flip) - off[k]) * sc[k] * g;
+        }
+    } else {
+        int flip = c->analog_unsigned ? 0 : 0x8000;
+        for (k = 0; k < total; k++) {
+            int u = q[2 * k] | (q[2 * k + 1] << 8);
+            a[k] = ((double)((u ^ flip) - flip) - off[k]) * sc[k] * g;
         }
     }
+}
+
+/* The offsets and scales of a frame's analog samples in their order (the
+ * channels in turn), for decode_analog; NULL when out of memory. */
+static double *analog_consts(const gelos_c3d *c, size_t total)
+{
+    double *ko = gelos_mallocarray(2 * total + 1, sizeof *ko);
+    size_t k, ch = 0;
+    if (!ko)
+        return NULL;
+    for (k = 0; k < total; k++) {
+        ko[k] = c->analog_offset[ch];
+        ko[total + k] = c->analog_scale[ch];
+        if (++ch == c->n_analog)
+            ch = 0;
+    }
+    return ko;
+}
+
+static void decode_frame(gelos_c3d *c, const unsigned char *buf, size_t frame, size_t total,
+                         int proc, int avx512, const double *ko, long *max_raw)
+{
+    size_t np = c->n_points;
+    decode_points(c, buf, c->points + frame * np * 4, c->cameras + frame * np, proc, avx512,
+                  max_raw);
+    if (ko)
+        decode_analog(c, buf + np * (c->float_data ? 16 : 8), c->analog + frame * total, total,
+                      proc, ko);
 }
 
 /* Frames are decoded from the source's memory when it is in memory, else
@@ -1659,6 +1678,7 @@ static gelos_status read_data(c3d_reader *r, uint64_t data_off, size_t total)
     size_t words, wsize = c->float_data ? 4 : 2, frame_bytes, n, f, n_vals, chunk;
     uint64_t avail;
     unsigned char *buf = NULL;
+    double *ko = NULL;
     const unsigned char *mem = gelos_src_data(r->s);
     gelos_status st = GELOS_OK;
     int avx512 = C3D_HAS_AVX512();
@@ -1701,7 +1721,9 @@ static gelos_status read_data(c3d_reader *r, uint64_t data_off, size_t total)
     c->analog = gelos_mallocarray(n_vals + 1, sizeof *c->analog);
     if (!mem)
         buf = gelos_malloc(chunk * frame_bytes);
-    if (!c->points || !c->cameras || !c->analog || (!mem && !buf)) {
+    if (n_vals)
+        ko = analog_consts(c, total);
+    if (!c->points || !c->cameras || !c->analog || (!mem && !buf) || (n_vals && !ko)) {
         st = rnomem(r, data_off);
         goto done;
     }
@@ -1714,11 +1736,12 @@ static gelos_status read_data(c3d_reader *r, uint64_t data_off, size_t total)
         if (!mem && (st = read_at(r, at, buf, k * frame_bytes, "frame")) != GELOS_OK)
             goto done;
         for (j = 0; j < k; j++)
-            decode_frame(c, src + j * frame_bytes, f + j, total, r->proc, avx512, &r->max_raw);
+            decode_frame(c, src + j * frame_bytes, f + j, total, r->proc, avx512, ko, &r->max_raw);
     }
     c->n_frames = n;
 done:
     gelos_free(buf);
+    gelos_free(ko);
     return st;
 }
 
