@@ -13,7 +13,11 @@
  *                                    bytes written
  *   bench_io rawwrite DIR OUT        the bytes of every *.c3d (read first, not timed)
  *                                    written to OUT the same way
- *   bench_io --repeat N c3dwrite|rawwrite DIR OUT
+ *   bench_io rawtouch DIR OUT        rawwrite, each take's coordinates read from memory
+ *                                    before its bytes are written: the least any
+ *                                    writer of the takes must do more than rawwrite
+ *                                    (the doubles are 1.5 times the bytes written)
+ *   bench_io --repeat N c3dwrite|rawwrite|rawtouch DIR OUT
  *                                    the files written N times over (N = 0: loaded
  *                                    only); both modes load the takes and the bytes,
  *                                    so their whole commands differ by the writing
@@ -108,8 +112,24 @@ static double c3d_sum(const float *p, size_t np, size_t *empty)
     return (s[0] + s[1]) + (s[2] + s[3]);
 }
 
+/* Every coordinate of a take read, four running sums (rawtouch). */
+static double take_touch(const gelos_take *t)
+{
+    const double *p = t->xyz;
+    size_t k, n = t->n_frames * t->n_markers * 3;
+    double s[4] = {0, 0, 0, 0};
+    for (k = 0; k + 4 <= n; k += 4)
+        for (int j = 0; j < 4; j++)
+            s[j] += p[k + j];
+    for (; k < n; k++)
+        s[0] += p[k];
+    return (s[0] + s[1]) + (s[2] + s[3]);
+}
+
+/* raw: 0 the C3D writer, 1 the bytes, 2 the bytes after take_touch */
 static int bench_write(char **files, size_t n, int raw, const char *out, unsigned long repeat)
 {
+    static volatile double touched;
     gelos_take *takes = calloc(n, sizeof *takes);
     unsigned char **bufs = calloc(n, sizeof *bufs);
     size_t *lens = calloc(n, sizeof *lens), bytes = 0, i;
@@ -143,6 +163,8 @@ static int bench_write(char **files, size_t n, int raw, const char *out, unsigne
             return 1;
         }
         if (raw) {
+            if (raw == 2)
+                touched += take_touch(&takes[i]);
             fwrite(bufs[i], 1, lens[i], dn);
         } else if (gelos_c3d_write_take_file(dn, &takes[i], &d)) {
             fprintf(stderr, "bench_io: writing %s: %s\n", files[i], d.message);
@@ -173,8 +195,10 @@ static int bench_write(char **files, size_t n, int raw, const char *out, unsigne
     }
     bytes *= repeat;
     printf("%s files=%zu bytes=%zu seconds=%.4f cpu=%.4f MBps=%.1f sum=%016llx empty=0\n",
-           raw ? "rawwrite" : "c3dwrite", n * repeat, bytes, t, ct,
-           t > 0 ? (double)bytes / 1e6 / t : 0.0, (unsigned long long)h);
+           raw == 2 ? "rawtouch"
+           : raw    ? "rawwrite"
+                    : "c3dwrite",
+           n * repeat, bytes, t, ct, t > 0 ? (double)bytes / 1e6 / t : 0.0, (unsigned long long)h);
     free(takes);
     free(bufs);
     free(lens);
@@ -203,9 +227,9 @@ int main(int argc, char **argv)
         argv += 2;
         argc -= 2;
     }
-    if (argc != 3 && !(argc == 4 && strstr(argv[1], "write"))) {
+    if (argc != 3 && !(argc == 4 && (strstr(argv[1], "write") || strstr(argv[1], "touch")))) {
         fprintf(stderr, "usage: bench_io [--no-wide] [--threads N] csv|c3d|raw DIR | [--repeat N] "
-                        "c3dwrite|rawwrite DIR [OUT]\n");
+                        "c3dwrite|rawwrite|rawtouch DIR [OUT]\n");
         return 2;
     }
     mode = argv[1];
@@ -214,8 +238,12 @@ int main(int argc, char **argv)
         fprintf(stderr, "bench_io: no files in %s\n", argv[2]);
         return 1;
     }
-    if (strcmp(mode, "c3dwrite") == 0 || strcmp(mode, "rawwrite") == 0)
-        return bench_write(files, n, strcmp(mode, "rawwrite") == 0,
+    if (strcmp(mode, "c3dwrite") == 0 || strcmp(mode, "rawwrite") == 0 ||
+        strcmp(mode, "rawtouch") == 0)
+        return bench_write(files, n,
+                           strcmp(mode, "rawtouch") == 0   ? 2
+                           : strcmp(mode, "rawwrite") == 0 ? 1
+                                                           : 0,
                            argc == 4 ? argv[3] : "/dev/null", repeat);
     t0 = now();
     c0 = cpu_now();

@@ -3059,7 +3059,7 @@ encode_points_avx512(const double *p, const uint8_t *mk, size_t n, unsigned char
     size_t i;
     for (i = 0; i < n; i += 8, p += 24, q += 128) {
         unsigned m = n - i < 8 ? (unsigned)(n - i) : 8u;
-        uint32_t bad, good, kvl, kvh, krl, krh;
+        uint32_t bad, good, zero, kvl, kvh, krl, krh;
         __m512d A, B, C;
         __m512 ab, c, ol, oh;
         __m128i M;
@@ -3084,19 +3084,26 @@ encode_points_avx512(const double *p, const uint8_t *mk, size_t n, unsigned char
         bad = (uint32_t)_mm512_fpclass_pd_mask(A, 0x99) |
               (uint32_t)_mm512_fpclass_pd_mask(B, 0x99) << 8 |
               (uint32_t)_mm512_fpclass_pd_mask(C, 0x99) << 16;
-        good = ~(_pext_u32(bad | bad >> 1 | bad >> 2, 0x249249u) |
-                 (uint32_t)_mm_testn_epi8_mask(M, M));
-        /* lanes 0-2 of a written point kept, lane 3 of a missing one -1 */
-        kvl = _pdep_u32(good, 0x1111u) * 7u;
-        kvh = _pdep_u32(good >> 4, 0x1111u) * 7u;
-        krl = _pdep_u32(~good, 0x8888u);
-        krh = _pdep_u32(~good >> 4, 0x8888u);
+        zero = (uint32_t)_mm_testn_epi8_mask(M, M);
         ab = _mm512_insertf32x8(_mm512_castps256_ps512(_mm512_cvtpd_ps(A)), _mm512_cvtpd_ps(B), 1);
         c = _mm512_castps256_ps512(_mm512_cvtpd_ps(C));
-        ol = _mm512_mask_mov_ps(_mm512_maskz_permutexvar_ps((__mmask16)kvl, lo, ab), (__mmask16)krl,
-                                none);
-        oh = _mm512_mask_mov_ps(_mm512_maskz_permutex2var_ps((__mmask16)kvh, ab, hi, c),
-                                (__mmask16)krh, none);
+        if (m == 8 && !(bad | (zero & 0xffu))) {
+            /* eight points written (most steps): their lanes 0-2 kept,
+             * without working out which are missing */
+            ol = _mm512_maskz_permutexvar_ps(0x7777, lo, ab);
+            oh = _mm512_maskz_permutex2var_ps(0x7777, ab, hi, c);
+        } else {
+            good = ~(_pext_u32(bad | bad >> 1 | bad >> 2, 0x249249u) | zero);
+            /* lanes 0-2 of a written point kept, lane 3 of a missing one -1 */
+            kvl = _pdep_u32(good, 0x1111u) * 7u;
+            kvh = _pdep_u32(good >> 4, 0x1111u) * 7u;
+            krl = _pdep_u32(~good, 0x8888u);
+            krh = _pdep_u32(~good >> 4, 0x8888u);
+            ol = _mm512_mask_mov_ps(_mm512_maskz_permutexvar_ps((__mmask16)kvl, lo, ab),
+                                    (__mmask16)krl, none);
+            oh = _mm512_mask_mov_ps(_mm512_maskz_permutex2var_ps((__mmask16)kvh, ab, hi, c),
+                                    (__mmask16)krh, none);
+        }
         if (m == 8) {
             _mm512_storeu_ps(q, ol);
             _mm512_storeu_ps(q + 64, oh);
