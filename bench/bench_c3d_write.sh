@@ -9,6 +9,8 @@
 #    with R = 20 and with R = 0 (loading and checksumming only: both modes
 #    load the takes and the bytes), the writing's ratio
 #    (c3d_20 - c3d_0) / (raw_20 - raw_0).
+# Each pair also runs `rawtouch` (rawwrite after reading every coordinate of
+# the take: the least any writer of the takes does more than the byte write).
 # With a second build (BASE, e.g. the main branch's), its c3dwrite is run
 # beside in the pairs, for a before/after. Target: <= 1.5x the byte write.
 # Usage: bench/bench_c3d_write.sh BUILD_DIR C3D_DIR [ROUNDS [PAIRS [BASE_BUILD]]]
@@ -34,6 +36,7 @@ for i in $(seq "$rounds"); do
   for k in $(seq "$pairs"); do
     echo "c3d $("$bio" --repeat 3 c3dwrite "$dir" "$out")"
     echo "raw $("$bio" --repeat 3 rawwrite "$dir" "$out")"
+    echo "touch $("$bio" --repeat 3 rawtouch "$dir" "$out")"
     [ -z "$base" ] || echo "base $("$base/bench/bench_io" --repeat 3 c3dwrite "$dir" "$out")"
   done > "$work/own_$i.txt"
   hyperfine -N --warmup 1 --runs 5 --export-json "$work/hf_$i.json" \
@@ -51,12 +54,17 @@ def spread(v, fmt="%.2f"):
     return (fmt + "-" + fmt + " (median " + fmt + ")") % (min(v), max(v), statistics.median(v))
 print("load average before each round: " + ", ".join(open(f"{work}/load_{i}.txt").read().strip()
                                                   for i in range(1, rounds + 1)))
-cpu, wall, bcpu, hf, t = [], [], [], [], {"c3d": [], "raw": [], "base": []}
+cpu, wall, bcpu, tcpu, hf = [], [], [], [], []
+t = {"c3d": [], "raw": [], "base": [], "touch": []}
 for i in range(1, rounds + 1):
     runs = [(l.split()[0], dict(re.findall(r"(\w+)=(\S+)", l))) for l in open(f"{work}/own_{i}.txt")]
     c = [f for k, f in runs if k == "c3d"]
     r = [f for k, f in runs if k == "raw"]
     b = [f for k, f in runs if k == "base"]
+    o = [f for k, f in runs if k == "touch"]
+    for x, y in zip(o, r):
+        tcpu.append(float(x["cpu"]) / float(y["cpu"]))
+        t["touch"].append(float(x["cpu"]) / 3)
     for x, y in zip(c, r):
         cpu.append(float(x["cpu"]) / float(y["cpu"]))
         wall.append(float(x["seconds"]) / float(y["seconds"]))
@@ -71,6 +79,9 @@ print("in-process timers, %d pairs: c3dwrite / rawwrite CPU %sx, wall %sx"
       % (len(cpu), spread(cpu), spread(wall)))
 print("  CPU per pass of the corpus: c3dwrite %s s, rawwrite %s s; the minima's ratio %.2fx"
       % (spread(t["c3d"], "%.4f"), spread(t["raw"], "%.4f"), min(t["c3d"]) / min(t["raw"])))
+print("  the least a writer must do more: rawtouch (the coordinates read, then the bytes written) / "
+      "rawwrite CPU %sx (%s s per pass; the minima's ratio %.2fx)"
+      % (spread(tcpu), spread(t["touch"], "%.4f"), min(t["touch"]) / min(t["raw"])))
 if bcpu:
     print("  base build's c3dwrite / rawwrite CPU %sx (%s s per pass; the minima's ratio %.2fx)"
           % (spread(bcpu), spread(t["base"], "%.4f"), min(t["base"]) / min(t["raw"])))

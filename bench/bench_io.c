@@ -68,6 +68,28 @@ static uint64_t fnv(uint64_t h, const unsigned char *p, size_t n)
 
 /* Writing: takes and bytes prepared untimed, then one of them written to OUT
  * (/dev/null by default) `repeat` times over. */
+/* The checksum of a Motive file's cells: the sum of those with a value, the
+ * count of the empty ones (NaN). Four running sums (cell k in sum k % 4)
+ * and no branch, as c3d_sum. */
+static double csv_sum(const double *v, size_t n, size_t *empty)
+{
+    double s[4] = {0, 0, 0, 0};
+    size_t k, j, e = 0;
+    for (k = 0; k + 4 <= n; k += 4)
+        for (j = 0; j < 4; j++) {
+            int none = isnan(v[k + j]);
+            s[j] += none ? 0.0 : v[k + j];
+            e += (size_t)none;
+        }
+    for (j = 0; k < n; k++, j++) {
+        int none = isnan(v[k]);
+        s[j] += none ? 0.0 : v[k];
+        e += (size_t)none;
+    }
+    *empty += e;
+    return (s[0] + s[1]) + (s[2] + s[3]);
+}
+
 /* The checksum of a file's points: x + y + z of the points with a sample,
  * the count of those without. Four running sums (point k in sum k % 4)
  * and no branch, two points a step in SSE2 where there is SSE2, so that the
@@ -255,18 +277,13 @@ int main(int argc, char **argv)
             bytes += (size_t)sb.st_size;
         if (strcmp(mode, "csv") == 0) {
             gelos_motive *m;
-            size_t k, nc;
+            size_t nc;
             if (gelos_motive_read_path_opts(files[i], &mo, &m, &d)) {
                 fprintf(stderr, "bench_io: %s: %s\n", files[i], d.message);
                 return 1;
             }
             nc = m->n_frames * m->n_columns;
-            for (k = 0; k < nc; k++) {
-                if (isnan(m->data[k]))
-                    empty++;
-                else
-                    sum += m->data[k];
-            }
+            sum += csv_sum(m->data, nc, &empty);
             gelos_motive_free(m);
         } else if (strcmp(mode, "c3d") == 0) {
             gelos_c3d *c;
