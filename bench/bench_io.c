@@ -35,8 +35,9 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <time.h>
+
 #if defined(__SSE2__)
-#include <emmintrin.h>
+#include <immintrin.h>
 #endif
 
 #include "bench_files.h"
@@ -95,12 +96,52 @@ static double csv_sum(const double *v, size_t n, size_t *empty)
  * and no branch, two points a step in SSE2 where there is SSE2, so that the
  * sum is not a large part of the reading's time (one running sum waits
  * for each addition before the next); the same sums either way. */
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define BENCH_AVX512 1
+/* c3d_sum's four sums, four points a step in AVX-512 (lane j of acc is
+ * sum j): the same sums. Returns the points it took (a multiple of 4). */
+__attribute__((target("avx512f,avx512dq,avx512vl,popcnt"))) static size_t
+c3d_sum_avx512(const float *p, size_t np, double s[4], size_t *empty)
+{
+    const __m512i ixy = _mm512_setr_epi64(0, 4, 8, 12, 1, 5, 9, 13);
+    const __m512i izr = _mm512_setr_epi64(2, 6, 10, 14, 3, 7, 11, 15);
+    __m256d acc = _mm256_setzero_pd();
+    size_t k, e = 0;
+    for (k = 0; k + 4 <= np; k += 4, p += 16) {
+        __m512 v = _mm512_loadu_ps(p);
+        __m512d d0 = _mm512_cvtps_pd(_mm512_castps512_ps256(v));
+        __m512d d1 =
+            _mm512_cvtps_pd(_mm256_castpd_ps(_mm512_extractf64x4_pd(_mm512_castps_pd(v), 1)));
+        __m512d xy = _mm512_permutex2var_pd(d0, ixy, d1), zr = _mm512_permutex2var_pd(d0, izr, d1);
+        __m256d sum =
+            _mm256_add_pd(_mm256_add_pd(_mm512_castpd512_pd256(xy), _mm512_extractf64x4_pd(xy, 1)),
+                          _mm512_castpd512_pd256(zr));
+        __mmask8 none =
+            _mm256_cmp_pd_mask(_mm512_extractf64x4_pd(zr, 1), _mm256_setzero_pd(), _CMP_LT_OQ);
+        acc = _mm256_mask_add_pd(acc, (__mmask8)~none, acc, sum);
+        e += (size_t)_mm_popcnt_u32((unsigned)none);
+    }
+    _mm256_storeu_pd(s, acc);
+    *empty += e;
+    return k;
+}
+#else
+#define BENCH_AVX512 0
+#endif
+
 static double c3d_sum(const float *p, size_t np, size_t *empty)
 {
     double s[4] = {0, 0, 0, 0};
     size_t k = 0, j, e = 0;
+#if BENCH_AVX512
+    if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+        __builtin_cpu_supports("avx512vl") && __builtin_cpu_supports("popcnt")) {
+        k = c3d_sum_avx512(p, np, s, &e);
+        p += 4 * k;
+    }
+#endif
 #if defined(__SSE2__)
-    __m128d acc[2] = {_mm_setzero_pd(), _mm_setzero_pd()};
+    __m128d acc[2] = {_mm_loadu_pd(s), _mm_loadu_pd(s + 2)};
     for (; k + 4 <= np; k += 4, p += 16)
         for (j = 0; j < 2; j++) {
             __m128 a = _mm_loadu_ps(p + 8 * j), b = _mm_loadu_ps(p + 8 * j + 4);

@@ -1414,7 +1414,8 @@ static void decode_int_sse2(const unsigned char *q, size_t np, int be, double sc
 /* The integer points in AVX-512, eight a step (a frame's last step under
  * masks), the same bits as decode_int_sse2: the 32 words of a step to
  * 32-bit lanes, the residual lanes to their low byte, to double times the
- * scale (|scale| for residuals), to float, -1 for the residual of a
+ * scale (|scale| for residuals), to float (in float when the scale is one:
+ * the same bits), -1 for the residual of a
  * sample whose residual word is negative; each point's largest
  * |coordinate| taken as unsigned 16-bit lanes (the residual word and the
  * points without a sample zeroed first), the camera byte the top byte of
@@ -1428,6 +1429,11 @@ decode_int_avx512(const unsigned char *q, size_t np, int be, double scale, doubl
     const __m512i swap = _mm512_set4_epi32(0x0e0f0c0d, 0x0a0b0809, 0x06070405, 0x02030001);
     const __m512d sc = _mm512_set_pd(ascale, scale, scale, scale, ascale, scale, scale, scale);
     const __m512 none = _mm512_set1_ps(-1.0f);
+    /* a scale that is a float (as the file stores it): each word times it in
+     * float is the same rounding of the same exact product (at most 40
+     * significant bits) as in double */
+    const __m512 fsc = _mm512_set4_ps((float)ascale, (float)scale, (float)scale, (float)scale);
+    const int single = (double)(float)scale == scale;
     __m512i acc = _mm512_setzero_si512();
     size_t i;
     long m;
@@ -1450,6 +1456,10 @@ decode_int_avx512(const unsigned char *q, size_t np, int be, double scale, doubl
         for (h = 0; h < 2; h++) {
             __mmask16 neg = _mm512_cmplt_epi32_mask(v[h], _mm512_setzero_si512()) & 0x8888;
             __m512i a = _mm512_and_si512(v[h], low);
+            if (single) {
+                f[h] = _mm512_mask_mov_ps(_mm512_mul_ps(_mm512_cvtepi32_ps(a), fsc), neg, none);
+                continue;
+            }
             __m256 lo =
                 _mm512_cvtpd_ps(_mm512_mul_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(a)), sc));
             __m256 hi = _mm512_cvtpd_ps(
