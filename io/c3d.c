@@ -1610,10 +1610,10 @@ static void decode_points(gelos_c3d *c, const unsigned char *q, float *pt, uint8
  * scale as before, with each sample's channel offset and scale looked up
  * in ko (the offsets of the frame's `total` samples, then their scales;
  * analog_consts), so the loops carry no channel count and vectorise. */
-static void decode_analog(const gelos_c3d *c, const unsigned char *q, double *a, size_t total,
-                          int proc, const double *ko)
+static void decode_analog(const gelos_c3d *c, const unsigned char *restrict q, double *restrict a,
+                          size_t total, int proc, const double *ko)
 {
-    const double *off = ko, *sc = ko + total;
+    const double *restrict off = ko, *restrict sc = ko + total;
     double g = c->analog_gen_scale;
     size_t k;
     if (c->float_data && proc == GELOS_C3D_INTEL) {
@@ -1638,7 +1638,22 @@ static void decode_analog(const gelos_c3d *c, const unsigned char *q, double *a,
         }
     } else {
         int flip = c->analog_unsigned ? 0 : 0x8000;
-        for (k = 0; k < total; k++) {
+        k = 0;
+#if C3D_SSE2
+        /* two words a step, the same arithmetic */
+        for (; k + 2 <= total; k += 2) {
+            int32_t two;
+            __m128i w;
+            __m128d v;
+            memcpy(&two, q + 2 * k, sizeof two);
+            w = _mm_cvtsi32_si128(two);
+            w = flip ? _mm_srai_epi32(_mm_unpacklo_epi16(w, w), 16)
+                     : _mm_unpacklo_epi16(w, _mm_setzero_si128());
+            v = _mm_sub_pd(_mm_cvtepi32_pd(w), _mm_loadu_pd(off + k));
+            _mm_storeu_pd(a + k, _mm_mul_pd(_mm_mul_pd(v, _mm_loadu_pd(sc + k)), _mm_set1_pd(g)));
+        }
+#endif
+        for (; k < total; k++) {
             int u = q[2 * k] | (q[2 * k + 1] << 8);
             a[k] = ((double)((u ^ flip) - flip) - off[k]) * sc[k] * g;
         }
