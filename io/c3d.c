@@ -1415,11 +1415,10 @@ static void decode_int_sse2(const unsigned char *q, size_t np, int be, double sc
  * masks), the same bits as decode_int_sse2: the 32 words of a step to
  * 32-bit lanes, the residual lanes to their low byte, to double times the
  * scale (|scale| for residuals), to float (in float when the scale is one:
- * the same bits), -1 for the residual of a
- * sample whose residual word is negative; each point's largest
- * |coordinate| taken as unsigned 16-bit lanes (the residual word and the
- * points without a sample zeroed first), the camera byte the top byte of
- * the point's 64 bits. */
+ * the same bits), -1 for the residual of a sample whose residual word is
+ * negative; each point's largest |coordinate| taken as unsigned 16-bit
+ * lanes (the residual word and the points without a sample zeroed first),
+ * the camera byte the top byte of the point's 64 bits. */
 __attribute__((target(C3D_AVX512_TARGET))) static void
 decode_int_avx512(const unsigned char *q, size_t np, int be, double scale, double ascale, float *pt,
                   uint8_t *cam, long *max_raw)
@@ -1456,13 +1455,13 @@ decode_int_avx512(const unsigned char *q, size_t np, int be, double scale, doubl
         for (h = 0; h < 2; h++) {
             __mmask16 neg = _mm512_cmplt_epi32_mask(v[h], _mm512_setzero_si512()) & 0x8888;
             __m512i a = _mm512_and_si512(v[h], low);
+            __m256 lo, hi;
             if (single) {
                 f[h] = _mm512_mask_mov_ps(_mm512_mul_ps(_mm512_cvtepi32_ps(a), fsc), neg, none);
                 continue;
             }
-            __m256 lo =
-                _mm512_cvtpd_ps(_mm512_mul_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(a)), sc));
-            __m256 hi = _mm512_cvtpd_ps(
+            lo = _mm512_cvtpd_ps(_mm512_mul_pd(_mm512_cvtepi32_pd(_mm512_castsi512_si256(a)), sc));
+            hi = _mm512_cvtpd_ps(
                 _mm512_mul_pd(_mm512_cvtepi32_pd(_mm512_extracti64x4_epi64(a, 1)), sc));
             f[h] = _mm512_mask_mov_ps(_mm512_insertf32x8(_mm512_castps256_ps512(lo), hi, 1), neg,
                                       none);
@@ -1609,7 +1608,7 @@ static void decode_points(gelos_c3d *c, const unsigned char *q, float *pt, uint8
 /* The analog samples of one frame, a[k] = (raw - offset) * scale * gen
  * scale as before, with each sample's channel offset and scale looked up
  * in ko (the offsets of the frame's `total` samples, then their scales;
- * analog_consts), so the loops carry no channel count and vectorise. */
+ * analog_consts), so the loops carry no channel count. */
 static void decode_analog(const gelos_c3d *c, const unsigned char *restrict q, double *restrict a,
                           size_t total, int proc, const double *ko)
 {
