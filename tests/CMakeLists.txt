@@ -98,17 +98,22 @@ gelos_test(test_c3d_corrupt SOURCES test_c3d_corrupt.c LIBS gelos::io)
 # The C3D writer's points: the same bytes from its AVX-512, SSE2 and plain C
 # loops (io/c3d.c compiled into c3d_write_bits_noclone and _portable), and
 # the library's against numpy's float32 of the same doubles.
-add_executable(c3d_write_bits c3d_write_bits.c)
-gelos_target_setup(c3d_write_bits)
-target_link_libraries(c3d_write_bits PRIVATE gelos::io)
-foreach(_v noclone portable)
-  add_executable(c3d_write_bits_${_v} c3d_write_bits.c ${PROJECT_SOURCE_DIR}/io/c3d.c)
-  gelos_target_setup(c3d_write_bits_${_v})
-  target_include_directories(c3d_write_bits_${_v} PRIVATE ${PROJECT_SOURCE_DIR}/io)
-  target_link_libraries(c3d_write_bits_${_v} PRIVATE gelos::io m)
-endforeach()
-target_compile_definitions(c3d_write_bits_noclone PRIVATE GELOS_NO_CLONES=1 GELOS_BUILDING=1)
-target_compile_definitions(c3d_write_bits_portable PRIVATE GELOS_C3D_PORTABLE=1 GELOS_BUILDING=1)
+# NAME (NAME.c with the library) and NAME_noclone, NAME_portable: NAME.c with
+# io/c3d.c compiled in without the AVX-512 clones, and with plain C loops.
+function(gelos_c3d_variants name)
+  add_executable(${name} ${name}.c)
+  gelos_target_setup(${name})
+  target_link_libraries(${name} PRIVATE gelos::io)
+  foreach(_v noclone portable)
+    add_executable(${name}_${_v} ${name}.c ${PROJECT_SOURCE_DIR}/io/c3d.c)
+    gelos_target_setup(${name}_${_v})
+    target_include_directories(${name}_${_v} PRIVATE ${PROJECT_SOURCE_DIR}/io)
+    target_link_libraries(${name}_${_v} PRIVATE gelos::io m)
+  endforeach()
+  target_compile_definitions(${name}_noclone PRIVATE GELOS_NO_CLONES=1 GELOS_BUILDING=1)
+  target_compile_definitions(${name}_portable PRIVATE GELOS_C3D_PORTABLE=1 GELOS_BUILDING=1)
+endfunction()
+gelos_c3d_variants(c3d_write_bits)
 add_test(NAME c3d_write_bits COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/c3d_write_bits_check.sh
          $<TARGET_FILE:c3d_write_bits> $<TARGET_FILE:c3d_write_bits_noclone>
          $<TARGET_FILE:c3d_write_bits_portable> ${CMAKE_CURRENT_BINARY_DIR}/tmp)
@@ -119,17 +124,7 @@ set_tests_properties(c3d_write_numpy PROPERTIES SKIP_RETURN_CODE 77)
 # (the library's, where the CPU has it), its SSE2 loop (io/c3d.c compiled
 # into c3d_read_bits_noclone) and the plain C one (_portable), on c3d.org's
 # samples in every processor type and form.
-add_executable(c3d_read_bits c3d_read_bits.c)
-gelos_target_setup(c3d_read_bits)
-target_link_libraries(c3d_read_bits PRIVATE gelos::io)
-foreach(_v noclone portable)
-  add_executable(c3d_read_bits_${_v} c3d_read_bits.c ${PROJECT_SOURCE_DIR}/io/c3d.c)
-  gelos_target_setup(c3d_read_bits_${_v})
-  target_include_directories(c3d_read_bits_${_v} PRIVATE ${PROJECT_SOURCE_DIR}/io)
-  target_link_libraries(c3d_read_bits_${_v} PRIVATE gelos::io m)
-endforeach()
-target_compile_definitions(c3d_read_bits_noclone PRIVATE GELOS_NO_CLONES=1 GELOS_BUILDING=1)
-target_compile_definitions(c3d_read_bits_portable PRIVATE GELOS_C3D_PORTABLE=1 GELOS_BUILDING=1)
+gelos_c3d_variants(c3d_read_bits)
 set(_crb)
 foreach(_s s01_Eb015pi s01_Eb015pr s01_Eb015si s01_Eb015sr s01_Eb015vi s01_Eb015vr s02_dec_int
         s02_dec_real s02_pc_int s02_sgi_int s03_gait-pig-nz s07_16bitanalog s08_TESTBPI s08_TESTDPI
