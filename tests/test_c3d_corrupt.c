@@ -10,21 +10,18 @@
 #include "gelos_c3d.h"
 #include "testutil.h"
 
-/* ---- a deterministic generator (xorshift64*) ---------------------------- */
+/* ---- a deterministic generator (xorshift64*, not xorshift64) ------------ */
 
 static uint64_t g_rng = 0x9e3779b97f4a7c15ull;
 
 static uint64_t rnd(void)
 {
-    g_rng ^= g_rng >> 12;
-    g_rng ^= g_rng << 25;
-    g_rng ^= g_rng >> 27;
-    return g_rng * 2685821657736338717ull;
+    return tu_xorshift64star(&g_rng);
 }
 
 static double rnd_unit(void)
 {
-    return (double)(rnd() >> 11) / 9007199254740992.0;
+    return tu_xorshift64star_unit(&g_rng);
 }
 
 /* ---- a counting, failing allocator -------------------------------------- */
@@ -109,26 +106,6 @@ static void alloc_restore(void)
 }
 
 /* ---- helpers ------------------------------------------------------------- */
-
-static unsigned char *slurp(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    unsigned char *b;
-    long len;
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    len = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    b = malloc(len > 0 ? (size_t)len : 1);
-    if (b && fread(b, 1, (size_t)len, f) != (size_t)len) {
-        free(b);
-        b = NULL;
-    }
-    fclose(f);
-    *n = (size_t)len;
-    return b;
-}
 
 static unsigned u16(const unsigned char *p)
 {
@@ -437,7 +414,7 @@ static void round_trip(const char *name, size_t nf, size_t nm, int with_head, in
         gelos_c3d_free(c);
     }
 
-    bytes = slurp(path, &n);
+    bytes = tu_slurp_exact(path, &n);
     CHECK(bytes != NULL);
     if (bytes)
         check_layout(bytes, n, &t);
@@ -946,7 +923,7 @@ static void many_points_no_frames(void)
     size_t n, pos = 4;
     int patched = 0;
     tmp_path(path, sizeof path, "rt_empty.c3d");
-    b = slurp(path, &n);
+    b = tu_slurp_exact(path, &n);
     CHECK(b != NULL);
     if (!b)
         return;
@@ -1003,7 +980,7 @@ int main(void)
     many_points_no_frames();
 
     tmp_path(path, sizeof path, "rt_rich.c3d");
-    b = slurp(path, &n);
+    b = tu_slurp_exact(path, &n);
     CHECK(b != NULL);
     if (b) {
         corrupt_suite(b, n, "rt_rich.c3d");
@@ -1014,7 +991,7 @@ int main(void)
     }
     /* a real file more, when the shared data is there */
     if (tu_shared_data("c3d/s02_pc_int.c3d", buf, sizeof buf)) {
-        b = slurp(buf, &n);
+        b = tu_slurp_exact(buf, &n);
         if (b) {
             corrupt_suite(b, n, "s02_pc_int.c3d");
             doors(b, n);
@@ -1023,7 +1000,7 @@ int main(void)
         }
     }
     if (tu_shared_data("c3d/s01_Eb015vr.c3d", buf, sizeof buf)) {
-        b = slurp(buf, &n);
+        b = tu_slurp_exact(buf, &n);
         if (b) {
             corrupt_suite(b, n, "s01_Eb015vr.c3d");
             free(b);

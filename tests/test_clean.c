@@ -15,10 +15,7 @@
 static uint64_t rng_state = 88172645463325252ull;
 static double urand(void)
 {
-    rng_state ^= rng_state << 13;
-    rng_state ^= rng_state >> 7;
-    rng_state ^= rng_state << 17;
-    return (double)(rng_state >> 11) / 9007199254740992.0;
+    return tu_xorshift64_unit(&rng_state);
 }
 
 /* A face-like take: markers on a 3 x 5 grid moved by 3 latent motions

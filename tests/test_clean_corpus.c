@@ -15,24 +15,6 @@
 #include "gelos_synth.h"
 #include "testutil.h"
 
-static unsigned char *slurp(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    unsigned char *b = NULL;
-    long len;
-    *n = 0;
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    len = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    b = malloc((size_t)len + 1);
-    if (b && fread(b, 1, (size_t)len, f) == (size_t)len)
-        *n = (size_t)len;
-    fclose(f);
-    return b;
-}
-
 static void test_corpus(void)
 {
     fixture_corpus fc;
@@ -54,14 +36,14 @@ static void test_corpus(void)
     snprintf(path, sizeof path, "%s/clean/neutral.json", corpus);
     {
         size_t n;
-        unsigned char *b = slurp(path, &n);
+        unsigned char *b = tu_slurp(path, &n);
         CHECK(b && n > 100 && strstr((char *)b, "head_rotation_scale"));
         free(b);
     }
     snprintf(path, sizeof path, "%s/clean/report.txt", corpus);
     {
         size_t n;
-        unsigned char *b = slurp(path, &n);
+        unsigned char *b = tu_slurp(path, &n);
         CHECK(b && strstr((char *)b, "gap lengths"));
         free(b);
     }
@@ -82,10 +64,10 @@ static void test_corpus(void)
     /* one thread gives the same bytes */
     {
         size_t n1, n2;
-        unsigned char *a = slurp(path, &n1), *b;
+        unsigned char *a = tu_slurp(path, &n1), *b;
         o.threads = 1;
         CHECK_OK(gelos_clean_corpus(corpus, &o, NULL, NULL, &s2, &d), &d);
-        b = slurp(path, &n2);
+        b = tu_slurp(path, &n2);
         CHECK(a && b && n1 == n2 && memcmp(a, b, n1) == 0);
         CHECK(s1.n_filled == s2.n_filled && s1.n_spikes == s2.n_spikes && s1.n_swaps == s2.n_swaps);
         free(a);
@@ -142,7 +124,7 @@ static void test_real(void)
 
 /* A headband marker wobbling on its own by up to `amp` mm: three sinusoids
  * of 0.3-3 Hz per coordinate. */
-static void wobble_marker(gelos_take *t, size_t m, double amp, unsigned long long *seed)
+static void wobble_marker(gelos_take *t, size_t m, double amp, uint64_t *seed)
 {
     double fr[3][3], ph[3][3], c[3][3];
     size_t f;
@@ -152,12 +134,8 @@ static void wobble_marker(gelos_take *t, size_t m, double amp, unsigned long lon
         for (i = 0; i < 3; i++) {
             double u[3];
             int k;
-            for (k = 0; k < 3; k++) {
-                *seed ^= *seed << 13;
-                *seed ^= *seed >> 7;
-                *seed ^= *seed << 17;
-                u[k] = (double)(*seed >> 11) / 9007199254740992.0;
-            }
+            for (k = 0; k < 3; k++)
+                u[k] = tu_xorshift64_unit(seed);
             fr[a][i] = 0.3 + 2.7 * u[0];
             ph[a][i] = 6.283185307179586 * u[1];
             c[a][i] = 0.2 + u[2];
@@ -193,7 +171,7 @@ static void test_wobbling_headband(void)
     gelos_markerset ms;
     gelos_clean_opts o;
     gelos_diag d;
-    unsigned long long seed = 0x2545F4914F6CDD1Dull;
+    uint64_t seed = 0x2545F4914F6CDD1Dull;
     int u, w;
     size_t n_spikes[2] = {0, 0}, n_swaps[2] = {0, 0}, n_new = 0, n_left_out = 0, n_frames = 0;
     gelos_diag_init(&d);

@@ -17,13 +17,10 @@
 #include "gelos_corpus.h"
 #include "testutil.h"
 
-static unsigned long long rng = 0x9E3779B97F4A7C15ull;
+static uint64_t rng = 0x9E3779B97F4A7C15ull;
 static double urand(void)
 {
-    rng ^= rng << 13;
-    rng ^= rng >> 7;
-    rng ^= rng << 17;
-    return (double)(rng >> 11) / 9007199254740992.0;
+    return tu_xorshift64_unit(&rng);
 }
 
 static int same_bytes(const double *a, const double *b, size_t n)

@@ -19,13 +19,10 @@
 #define PI 3.14159265358979323846
 #define N_FRAMES 3000
 
-static unsigned long long rng = 0x9E3779B97F4A7C15ull;
+static uint64_t rng = 0x9E3779B97F4A7C15ull;
 static double urand(void)
 {
-    rng ^= rng << 13;
-    rng ^= rng >> 7;
-    rng ^= rng << 17;
-    return (double)(rng >> 11) / 9007199254740992.0;
+    return tu_xorshift64_unit(&rng);
 }
 
 /* The headband of the avlasyn33 set, then a crown and a temple marker. */
@@ -402,25 +399,6 @@ static int test_arena(void)
     return tu_finish("test_headpose arena");
 }
 
-static char *slurp(const char *path)
-{
-    FILE *f = fopen(path, "rb");
-    char *b;
-    long n;
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    b = calloc((size_t)n + 1, 1);
-    if (b && fread(b, 1, (size_t)n, f) != (size_t)n) {
-        free(b);
-        b = NULL;
-    }
-    fclose(f);
-    return b;
-}
-
 /* Ingest says where it left head markers out: a capture without a rigid
  * body whose head marker H4 is 20 mm off in frames 100-139. */
 static void test_report(void)
@@ -468,12 +446,12 @@ static void test_report(void)
     CHECK_MSG(d.n_warn == 1 && strstr(d.warn[0], "H4 40") && strstr(d.warn[0], "frames 100-139"),
               "warning: %s", d.n_warn ? d.warn[0] : "(none)");
     snprintf(path, sizeof path, "%s/corpus/manifest.json", dir);
-    man = slurp(path);
+    man = tu_slurp(path, NULL);
     CHECK(man && strstr(man, "\"head_marker_fit\"") &&
           strstr(man, "\"frames_with_markers_left_out\": 40") && strstr(man, "\"first\": 100") &&
           strstr(man, "\"length\": 40"));
     snprintf(path, sizeof path, "%s/corpus/ingest_report.txt", dir);
-    rep = slurp(path);
+    rep = tu_slurp(path, NULL);
     CHECK_MSG(rep && strstr(rep, "head markers left out") && strstr(rep, "H4 (40), 100-139"), "%s",
               rep ? rep : "");
     free(man);

@@ -12,18 +12,10 @@
 #include "gelos_markerset.h"
 #include "testutil.h"
 
-static unsigned long long rng = 88172645463325252ull;
-static double urand(void)
-{
-    rng ^= rng << 13;
-    rng ^= rng >> 7;
-    rng ^= rng << 17;
-    return (double)(rng >> 11) / 9007199254740992.0;
-}
+static uint64_t rng = 88172645463325252ull;
 static double nrand(void)
 {
-    double u = urand() + 1e-300, v = urand();
-    return sqrt(-2 * log(u)) * cos(2 * 3.14159265358979323846 * v);
+    return tu_xorshift64_normal(&rng);
 }
 
 static void test_builtin_sets(void)

@@ -85,28 +85,6 @@ static int make_comma_locale(void)
 typedef gelos_status (*file_writer)(FILE *f, const void *ctx, gelos_diag *d);
 typedef gelos_status (*path_writer)(const char *path, const void *ctx, gelos_diag *d);
 
-static char *slurp(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    char *b = NULL;
-    long sz;
-    *n = 0;
-    if (!f)
-        return NULL;
-    if (fseek(f, 0, SEEK_END) == 0 && (sz = ftell(f)) >= 0 && fseek(f, 0, SEEK_SET) == 0 &&
-        (b = malloc((size_t)sz + 1)) != NULL) {
-        if (fread(b, 1, (size_t)sz, f) != (size_t)sz) {
-            free(b);
-            b = NULL;
-        } else {
-            b[sz] = 0;
-            *n = (size_t)sz;
-        }
-    }
-    fclose(f);
-    return b;
-}
-
 static char *run_file(file_writer w, const void *ctx, size_t *n)
 {
     char *buf = NULL;
@@ -129,7 +107,7 @@ static char *run_path(path_writer w, const void *ctx, const char *name, size_t *
     gelos_diag_init(&d);
     snprintf(path, sizeof path, "%s/%s", tmp, name);
     CHECK_OK(w(path, ctx, &d), &d);
-    return slurp(path, n);
+    return tu_slurp(path, n);
 }
 
 static int formats = 0;

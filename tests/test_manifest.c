@@ -9,29 +9,6 @@
 #include "gelos_manifest.h"
 #include "testutil.h"
 
-static char *slurp(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    char *b;
-    long sz;
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    sz = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    b = malloc((size_t)sz + 1);
-    if (b && fread(b, 1, (size_t)sz, f) != (size_t)sz) {
-        free(b);
-        b = NULL;
-    }
-    fclose(f);
-    if (b) {
-        b[sz] = 0;
-        *n = (size_t)sz;
-    }
-    return b;
-}
-
 static void put(const char *path, const char *text)
 {
     FILE *f = fopen(path, "wb");
@@ -85,7 +62,7 @@ static void test_set_and_get(const char *dir)
     gelos_diag_init(&d);
     snprintf(path, sizeof path, "%s/manifest.json", dir);
     write_ingest_like(path);
-    before = slurp(path, &n0);
+    before = tu_slurp(path, &n0);
     sp.seed = 9223372036854775809ULL; /* 2^63 + 1: not exact as a double */
     sp.stage = "segment";
     sp.drawn_from = "takes segmented as A-B-A or C-B-C";
@@ -122,7 +99,7 @@ static void test_set_and_get(const char *dir)
     sp.seed = 2;
     sp.n_test = 0;
     CHECK_OK(gelos_manifest_set_split(dir, &sp, &d), &d);
-    after = slurp(path, &n1);
+    after = tu_slurp(path, &n1);
     {
         const char *p = after;
         int count = 0;
@@ -167,7 +144,7 @@ static void test_errors(const char *dir)
     CHECK_MSG(d.line == 3, "line %lu", d.line);
     {
         size_t n;
-        char *b = slurp(path, &n);
+        char *b = tu_slurp(path, &n);
         CHECK(b && strcmp(b, "{\n  \"stage\": \"ingest\",\n  oops\n}\n") == 0);
         free(b);
     }

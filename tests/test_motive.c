@@ -9,14 +9,11 @@
 
 /* ---- helpers ------------------------------------------------------------- */
 
-static unsigned long long rng_state = 0x9E3779B97F4A7C15ull;
+static uint64_t rng_state = 0x9E3779B97F4A7C15ull;
 
 static uint32_t rnd(void)
 {
-    rng_state ^= rng_state << 13;
-    rng_state ^= rng_state >> 7;
-    rng_state ^= rng_state << 17;
-    return (uint32_t)(rng_state >> 16);
+    return (uint32_t)(tu_xorshift64(&rng_state) >> 16); /* bits 16-47 of the state */
 }
 
 static double urand(double lo, double hi)

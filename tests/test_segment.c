@@ -27,18 +27,10 @@
 #include "gelos_segment.h"
 #include "testutil.h"
 
-static unsigned long long rng = 0x2545F4914F6CDD1Dull;
-static double urand(void)
-{
-    rng ^= rng << 13;
-    rng ^= rng >> 7;
-    rng ^= rng << 17;
-    return (double)(rng >> 11) / 9007199254740992.0;
-}
+static uint64_t rng = 0x2545F4914F6CDD1Dull;
 static double nrand(void)
 {
-    double u = urand() + 1e-300, v = urand();
-    return sqrt(-2 * log(u)) * cos(2 * 3.14159265358979323846 * v);
+    return tu_xorshift64_normal(&rng);
 }
 
 static int file_exists(const char *p)
@@ -177,13 +169,10 @@ static void test_exp_nonpos(void)
         double wulp = 0, wx = 0;
         uint64_t z = 1;
         for (i = 0; i < 2000000; i++) {
-            double x, err;
+            double u = tu_xorshift64_unit(&z), x, err; /* drawn at i == 0 too */
             long double want;
             int e;
-            z ^= z << 13;
-            z ^= z >> 7;
-            z ^= z << 17;
-            x = i == 0 ? -4.4969071671035588 : -40.0 * (double)(z >> 11) / 9007199254740992.0;
+            x = i == 0 ? -4.4969071671035588 : -40.0 * u;
             want = expl((long double)x);
             (void)frexpl(want, &e);
             err = (double)(fabsl((long double)seg_exp_nonpos(x) - want) / ldexpl(1.0L, e - 53));

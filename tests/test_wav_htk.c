@@ -19,28 +19,6 @@ static void put32(unsigned char *p, unsigned long v)
     put16(p + 2, (unsigned)(v >> 16));
 }
 
-static char *slurp(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    char *buf;
-    long len;
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    len = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    buf = malloc((size_t)len + 1);
-    if (buf && fread(buf, 1, (size_t)len, f) != (size_t)len) {
-        free(buf);
-        buf = NULL;
-    }
-    fclose(f);
-    if (buf)
-        buf[len] = 0;
-    *n = (size_t)len;
-    return buf;
-}
-
 static void test_wav_roundtrip(void)
 {
     int16_t s[1000];
@@ -56,7 +34,7 @@ static void test_wav_roundtrip(void)
     snprintf(path, sizeof path, "%s/wav_rt.wav", GELOS_TEST_TMP);
     gelos_diag_init(&d);
     CHECK_OK(gelos_wav_write_path(path, s, 500, 2, 22050, &d), &d);
-    bytes = slurp(path, &n);
+    bytes = tu_slurp(path, &n);
     CHECK(bytes && n == 44 + 2000);
     if (bytes) {
         CHECK(memcmp(bytes, "RIFF", 4) == 0 && memcmp(bytes + 8, "WAVEfmt ", 8) == 0);
@@ -193,7 +171,7 @@ static void test_wav_corrupt(void)
 
     snprintf(path, sizeof path, "%s/wav_c.wav", GELOS_TEST_TMP);
     CHECK_OK(gelos_wav_write_path(path, s, 4, 1, 16000, &d), &d);
-    bytes = slurp(path, &n);
+    bytes = tu_slurp(path, &n);
     if (!bytes)
         return;
     /* ADPCM: unsupported, pointing at the format tag */
@@ -241,7 +219,7 @@ static void test_htk_golden(void)
     CHECK(gelos_htk_lab_add(&lab, 0, 1, "") == GELOS_ERR_INVALID);
     snprintf(path, sizeof path, "%s/golden.lab", GELOS_TEST_TMP);
     CHECK_OK(gelos_htk_lab_write_path(path, &lab, &d), &d);
-    bytes = slurp(path, &n);
+    bytes = tu_slurp(path, &n);
     CHECK(bytes && n == strlen(golden_lab) && memcmp(bytes, golden_lab, n) == 0);
     free(bytes);
     CHECK_OK(gelos_htk_lab_read_path(path, &back, &d), &d);
@@ -254,7 +232,7 @@ static void test_htk_golden(void)
     CHECK(gelos_htk_lab_add(&labs[1], 0, 100000, "x^A-B+C=osc@1_2") == GELOS_OK);
     snprintf(path, sizeof path, "%s/golden.mlf", GELOS_TEST_TMP);
     CHECK_OK(gelos_htk_mlf_write_path(path, names, labs, 2, &d), &d);
-    bytes = slurp(path, &n);
+    bytes = tu_slurp(path, &n);
     CHECK(bytes && strcmp(bytes, "#!MLF!#\n\"*/s1_u001.lab\"\n0 3500000 A\n3500000 12000000 B\n"
                                  "12000000 15000000 A\n.\n\"*/s1_u002.lab\"\n0 100000 "
                                  "x^A-B+C=osc@1_2\n.\n") == 0);
