@@ -69,12 +69,7 @@ static int serve_opts(const cli_opt *opts, gelos_serve_opts *o)
     o->bind = cli_get(opts, "bind");
     o->port = (unsigned)port;
     o->max_clients = (size_t)max_clients;
-    if (strcmp(cli_get(opts, "realtime"), "on") == 0)
-        o->realtime = 1;
-    else if (strcmp(cli_get(opts, "realtime"), "off") != 0)
-        return cli_usage_error(&cli_cmd_serve, "--realtime: expected on or off, found '%s'",
-                               cli_get(opts, "realtime"));
-    return 0;
+    return cli_get_onoff(&cli_cmd_serve, opts, "realtime", &o->realtime);
 }
 
 /* What was served, from the server's counters. */
@@ -114,7 +109,7 @@ int cmd_serve(int argc, char **argv)
     gelos_status st;
     struct sigaction sa;
     const char *source;
-    int models;
+    int models, source_given;
     r = cli_parse(&cli_cmd_serve, opts, argc, argv, pos, 1, &n_pos);
     if (r)
         return r < 0 ? CLI_OK : r;
@@ -123,10 +118,11 @@ int cmd_serve(int argc, char **argv)
     if ((r = serve_opts(opts, &o)) != 0)
         return r;
     source = cli_get(opts, "source");
-    if (opts[3].given && strcmp(source, "takes") != 0 && strcmp(source, "models") != 0)
+    source_given = cli_given(opts, "source");
+    if (source_given && strcmp(source, "takes") != 0 && strcmp(source, "models") != 0)
         return cli_usage_error(&cli_cmd_serve, "--source: expected takes or models, found '%s'",
                                source);
-    if (opts[3].given)
+    if (source_given)
         models = strcmp(source, "models") == 0;
     else
         models = has_models(pos[0]);
@@ -148,7 +144,7 @@ int cmd_serve(int argc, char **argv)
             goto fail;
         printf("serve: %zu takes, %zu markers, %zu PCs from %s/takes%s\n",
                gelos_serve_take_source_count(&src), src.n_markers, src.n_pcs, pos[0],
-               opts[3].given ? "" : " (no trained models in models/: replaying takes)");
+               source_given ? "" : " (no trained models in models/: replaying takes)");
     }
     if ((st = gelos_serve_open(&s, &o, &src, &d)))
         goto fail;

@@ -516,6 +516,10 @@ if(GELOS_PYTHON3)
 endif()
 set_tests_properties(test_serve_corpus serve_mbpoll PROPERTIES FIXTURES_REQUIRED serve_corpus
                      SKIP_RETURN_CODE 77 TIMEOUT 120)
+# serve's usage errors (exit 2, their messages) and its start and stop lines.
+add_test(NAME serve_usage COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/serve_usage.sh
+         $<TARGET_FILE:gelos_cli> ${_sv}/corpus ${CMAKE_CURRENT_BINARY_DIR}/tmp)
+set_tests_properties(serve_usage PROPERTIES FIXTURES_REQUIRED serve_corpus TIMEOUT 120)
 # The generator on the trained engine_corpus against the laugh gelos
 # generate writes with the same parameters (test_serve sends them).
 set(_sg ${CMAKE_CURRENT_BINARY_DIR}/tmp/serve_gen)
