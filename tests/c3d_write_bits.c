@@ -17,15 +17,13 @@
 #include <string.h>
 
 #include "gelos_c3d.h"
+#include "testutil.h"
 
 static uint64_t z = 0x9e3779b97f4a7c15ull;
 
 static uint64_t next(void)
 {
-    z ^= z << 13;
-    z ^= z >> 7;
-    z ^= z << 17;
-    return z;
+    return tu_xorshift64(&z);
 }
 
 /* a coordinate: mostly a capture's millimetres, sometimes a value a loop

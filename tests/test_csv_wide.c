@@ -21,15 +21,13 @@
 #include <unistd.h>
 
 #include "csv_wide.h"
+#include "testutil.h"
 
 static uint64_t rng = 88172645463325252u;
 
 static uint64_t next(void)
 {
-    rng ^= rng << 13;
-    rng ^= rng >> 7;
-    rng ^= rng << 17;
-    return rng;
+    return tu_xorshift64(&rng);
 }
 
 static unsigned below(unsigned n)

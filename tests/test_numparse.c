@@ -42,10 +42,7 @@ static uint64_t rng_s = 88172645463325252u;
 
 static uint64_t rnd(void)
 {
-    rng_s ^= rng_s << 13;
-    rng_s ^= rng_s >> 7;
-    rng_s ^= rng_s << 17;
-    return rng_s;
+    return tu_xorshift64(&rng_s);
 }
 
 static unsigned rndu(unsigned n)

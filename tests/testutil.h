@@ -60,6 +60,7 @@ static int tu_checks = 0;
 
 #define TU_SKIP 77
 
+#ifdef GELOS_SHARED_DATA /* tests declared by gelos_test() */
 /* Path of ../shared/data/<sub>, or NULL (and a message) when absent. */
 static inline const char *tu_shared_data(const char *sub, char *buf, size_t n)
 {
@@ -72,6 +73,7 @@ static inline const char *tu_shared_data(const char *sub, char *buf, size_t n)
     fclose(f);
     return buf;
 }
+#endif
 
 /* ---- seeded generators ---------------------------------------------------
  * Each test keeps its own state (and seed), so the numbers it draws do not
