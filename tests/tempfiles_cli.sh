@@ -54,7 +54,9 @@ if first_with 'laugh.avi.tmp-*generated.c3d' "$gelos" render --generated "$c" --
   check "render stopped with its generated take beside the video" true
   term_held
   check "SIGTERM exits 143" test $rc = 143
-  check "and removes it" test -z "$(find "$tmp" -maxdepth 1 -name 'laugh.avi.tmp-*')"
+  left=$(find "$tmp" -maxdepth 1 -name 'laugh.avi.tmp-*')
+  check "and removes it" test -z "$left"
+  [ -z "$left" ] || { echo "left behind:" $left; ls -l "$tmp"; } >&2
 else
   check "render writes its generated take beside the video" false
 fi
@@ -64,7 +66,9 @@ if first_with '*.tmp-*-method2.c3d' "$gelos" eval --plots 1 "$c"; then
   check "eval stopped with the C3D files of a video in eval/" true
   term_held
   check "SIGTERM exits 143" test $rc = 143
-  check "and removes them" test -z "$(find "$c/eval" -name '*.tmp-*')"
+  left=$(find "$c/eval" -name '*.tmp-*')
+  check "and removes them" test -z "$left"
+  [ -z "$left" ] || { echo "left behind (the stopped eval was pid $held):" $left; ls -l "$c/eval"; } >&2
 else
   check "eval writes the C3D files of its videos in eval/" false
 fi
