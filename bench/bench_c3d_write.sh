@@ -4,7 +4,8 @@
 # untimed, then written R times over, each to F) against `rawwrite` (the
 # files' bytes written the same way), two ways, ROUNDS rounds:
 #  - in-process timers: PAIRS alternate runs of the two (R = 3), the ratio of
-#    each pair's CPU time and wall time;
+#    each pair's CPU time and wall time; a pair's runs pinned to one CPU
+#    (taskset), the pairs to each CPU in turn;
 #  - whole commands: one hyperfine invocation (-N, --warmup 1) of the two
 #    with R = 20 and with R = 0 (loading and checksumming only: both modes
 #    load the takes and the bytes), the writing's ratio
@@ -34,10 +35,14 @@ gw=$("$bio" c3dwrite "$dir" "$out")
 for i in $(seq "$rounds"); do
   cut -d' ' -f1 /proc/loadavg > "$work/load_$i.txt"
   for k in $(seq "$pairs"); do
-    echo "c3d $("$bio" --repeat 3 c3dwrite "$dir" "$out")"
-    echo "raw $("$bio" --repeat 3 rawwrite "$dir" "$out")"
-    echo "touch $("$bio" --repeat 3 rawtouch "$dir" "$out")"
-    [ -z "$base" ] || echo "base $("$base/bench/bench_io" --repeat 3 c3dwrite "$dir" "$out")"
+    # a pair's runs on one CPU, the pairs on each CPU in turn (this machine's
+    # virtual CPUs do not always run at the same speed)
+    pin=""
+    command -v taskset > /dev/null && pin="taskset -c $((k % $(nproc)))"
+    echo "c3d $($pin "$bio" --repeat 3 c3dwrite "$dir" "$out")"
+    echo "raw $($pin "$bio" --repeat 3 rawwrite "$dir" "$out")"
+    echo "touch $($pin "$bio" --repeat 3 rawtouch "$dir" "$out")"
+    [ -z "$base" ] || echo "base $($pin "$base/bench/bench_io" --repeat 3 c3dwrite "$dir" "$out")"
   done > "$work/own_$i.txt"
   hyperfine -N --warmup 1 --runs 5 --export-json "$work/hf_$i.json" \
     "$bio --repeat 20 c3dwrite $dir $out" "$bio --repeat 20 rawwrite $dir $out" \

@@ -4,6 +4,7 @@
 # repeated in ROUNDS rounds so that every peer meets the same machine:
 #   Motive CSV: bench_io csv, one thread and one per CPU, vs pandas.read_csv
 #               (bench/csv_pandas.py); targets >= 10x pandas, >= 1 GB/s on one core
+#               (one thread is also run pinned to each CPU in turn, with taskset)
 #   C3D read:   bench_io c3d vs bench_io raw (the bytes into memory) and
 #               cat > /dev/null; target <= 1.5x the byte read
 #   C3D write:  bench_io c3dwrite vs rawwrite (the same bytes, to a file in
@@ -60,6 +61,15 @@ for i in $(seq "$rounds"); do
     "$bio" $c >> "$work/own_$i.txt"
   done
   "$py" "$here/csv_pandas.py" "$corpus" >> "$work/own_$i.txt"
+  # one thread on each CPU in turn: this machine's virtual CPUs do not always
+  # run at the same speed, and "on one core" is each core's own figure
+  if command -v taskset > /dev/null; then
+    for k in 1 2; do
+      for c in $(seq 0 $(($(nproc) - 1))); do
+        echo "cpu$c $(taskset -c "$c" "$bio" --threads 1 csv "$corpus")"
+      done
+    done >> "$work/percpu.txt"
+  fi
 done
 rm -f "$out"
 
@@ -131,8 +141,16 @@ print("  csv MB/s: gelos 1 thread " + spread([mb(d, "csv1") / s(d, "csv1") for d
       + " (per CPU second " + spread([mb(d, "csv1") / float(d["csv1"]["cpu"]) for d in own], "%.0f")
       + "), threads " + spread([mb(d, "csvT") / s(d, "csvT") for d in own], "%.0f")
       + ", pandas " + spread([mb(d, "pandas") / s(d, "pandas") for d in own], "%.0f"))
+if os.path.exists(f"{work}/percpu.txt"):
+    per = {}
+    for line in open(f"{work}/percpu.txt"):
+        f = dict(re.findall(r"(\w+)=(\S+)", line))
+        per.setdefault(line.split()[0], []).append(float(f["bytes"]) / 1e6 / float(f["seconds"]))
+    print("  csv MB/s, gelos 1 thread pinned to each CPU in turn (taskset, %d runs each): " %
+          len(next(iter(per.values()))) + "; ".join("%s %s" % (k, spread(v, "%.0f"))
+                                                   for k, v in sorted(per.items())))
 print("  c3d read: gelos / raw " + spread([s(d, "c3d") / s(d, "raw") for d in own]) + "x;"
-      " write: gelos / raw " + spread([s(d, "c3dwrite") / s(d, "rawwrite") for d in own]) + "x"
+      " write (one pass each; bench_c3d_write.sh repeats them): gelos / raw " + spread([s(d, "c3dwrite") / s(d, "rawwrite") for d in own]) + "x"
       " (CPU " + spread([float(d["c3dwrite"]["cpu"]) / float(d["rawwrite"]["cpu"]) for d in own]) + "x)")
 if forms:
     print("C3D encodings of c3d.org sample 1, 100 files each (load %s), hyperfine means:"
