@@ -20,6 +20,12 @@ struct gelos_afile {
     int slot; /* in the cleanup registry, -1 if not kept there */
 };
 
+static gelos_status stopped(gelos_diag *d, const char *path)
+{
+    return gelos_diag_set(d, GELOS_ERR_CANCELLED, path, 0, 0, -1,
+                          "not written: the program is being stopped by a signal");
+}
+
 gelos_status gelos_afile_open(gelos_afile **out, const char *path, gelos_diag *d)
 {
     gelos_afile *af = NULL;
@@ -35,7 +41,18 @@ gelos_status gelos_afile_open(gelos_afile **out, const char *path, gelos_diag *d
     af->tmp = gelos_asprintf("%s.tmp-%ld-XXXXXX", path, (long)getpid());
     if (!af->path || !af->tmp)
         goto nomem;
+    /* created and registered as one step (a handler on another thread
+     * waits for it, then removes what is registered) */
+    if (!gelos_cleanup_enter()) {
+        gelos_free(af->tmp);
+        af->tmp = NULL;
+        gelos_afile_abort(af);
+        return stopped(d, path);
+    }
     fd = mkstemp(af->tmp);
+    if (fd >= 0)
+        af->slot = gelos_cleanup_add(af->tmp, 0);
+    gelos_cleanup_leave();
     if (fd < 0) {
         int e = errno;
         gelos_free(af->tmp);
@@ -50,7 +67,6 @@ gelos_status gelos_afile_open(gelos_afile **out, const char *path, gelos_diag *d
     if (fchmod(fd, 0666 & ~um) != 0) {
         /* not fatal: the file is still ours */
     }
-    af->slot = gelos_cleanup_add(af->tmp, 0);
     af->f = fdopen(fd, "wb");
     if (!af->f) {
         int e = errno;
@@ -84,9 +100,19 @@ gelos_status gelos_afile_commit(gelos_afile *af, gelos_diag *d)
         st = GELOS_ERR_IO;
     }
     af->f = NULL;
-    if (st == GELOS_OK && rename(af->tmp, af->path) != 0) {
-        e = errno;
-        st = GELOS_ERR_IO;
+    /* renamed as one step: a handler waits for it, so a target that is a
+     * registered temporary itself (eval's C3D files) is removed after */
+    if (st == GELOS_OK && !gelos_cleanup_enter()) {
+        st = stopped(d, af->path);
+        gelos_afile_abort(af);
+        return st;
+    }
+    if (st == GELOS_OK) {
+        if (rename(af->tmp, af->path) != 0) {
+            e = errno;
+            st = GELOS_ERR_IO;
+        }
+        gelos_cleanup_leave();
     }
     if (st != GELOS_OK) {
         gelos_diag_set(d, st, af->path, 0, 0, -1,

@@ -9,6 +9,7 @@
 #include <stdatomic.h>
 #include <string.h>
 #include <sys/syscall.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "gelos_guard.h"
@@ -22,6 +23,28 @@ typedef struct slot {
 } slot;
 
 static slot slots[GELOS_CLEANUP_SLOTS];
+
+/* set by gelos_cleanup_run; the steps (gelos_cleanup_enter) under way */
+static atomic_int stopping;
+static atomic_int in_step;
+
+/* Sequentially consistent: a step that found `stopping` clear had counted
+ * itself in `in_step` before, so the run, which sets `stopping` before it
+ * reads `in_step`, sees it and waits. */
+int gelos_cleanup_enter(void)
+{
+    atomic_fetch_add(&in_step, 1);
+    if (atomic_load(&stopping)) {
+        atomic_fetch_sub(&in_step, 1);
+        return 0;
+    }
+    return 1;
+}
+
+void gelos_cleanup_leave(void)
+{
+    atomic_fetch_sub(&in_step, 1);
+}
 
 int gelos_cleanup_add(const char *path, int is_dir)
 {
@@ -79,8 +102,15 @@ static int remove_folder(const char *path)
 
 size_t gelos_cleanup_run(void)
 {
+    /* nanosleep is a system call here, safe in a handler */
+    const struct timespec ms = {0, 1000000};
     size_t n = 0;
     int i, pass;
+    atomic_store(&stopping, 1);
+    /* the other threads' steps end in microseconds; the step of the thread
+     * the signal interrupted, if any, never does: the wait is bounded */
+    for (i = 0; i < 200 && atomic_load(&in_step) > 0; i++)
+        nanosleep(&ms, NULL);
     for (pass = 0; pass < 2; pass++)
         for (i = 0; i < GELOS_CLEANUP_SLOTS; i++) {
             if (atomic_load(&slots[i].state) != SLOT_LIVE || slots[i].is_dir != pass)

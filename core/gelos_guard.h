@@ -78,8 +78,22 @@ GELOS_API int gelos_cleanup_add(const char *path, int is_dir);
 /* Forget slot `id` (-1 is accepted). */
 GELOS_API void gelos_cleanup_remove(int id);
 /* Remove every registered file, then every registered folder with the files
- * in it. Async-signal-safe. Returns how many entries were removed. */
+ * in it. Async-signal-safe. Returns how many entries were removed.
+ * From its first call on, gelos_cleanup_enter refuses: no thread creates or
+ * commits a temporary any more. It waits first (200 ms at most) for the
+ * steps other threads are in to end, so a temporary one of them has just
+ * made is registered, and removed, before the program exits. */
 GELOS_API size_t gelos_cleanup_run(void);
+
+/* A temporary's creation and registration, or its rename into place, as one
+ * step for gelos_cleanup_run: a thread calls gelos_cleanup_enter before it
+ * and, when that returned 1, gelos_cleanup_leave after. 0 means the program
+ * is being stopped (gelos_cleanup_run has begun): do not start the step. A
+ * signal handler runs on any thread of the process, while the others go on;
+ * without the step, another thread could make a file after the handler
+ * removed what was registered, and leave it when the program exits. */
+GELOS_API int gelos_cleanup_enter(void);
+GELOS_API void gelos_cleanup_leave(void);
 
 /* ---- the commit hook ---------------------------------------------------- */
 

@@ -1076,15 +1076,23 @@ static gelos_status open_stage(ingest_run *r, gelos_diag *d)
     r->stage = gelos_asprintf("%s/.ingest-%ld-XXXXXX", r->corpus_dir, (long)getpid());
     if (!r->stage)
         return gelos_diag_set(d, GELOS_ERR_NOMEM, r->corpus_dir, 0, 0, -1, "out of memory");
-    if (!mkdtemp(r->stage)) {
-        st = gelos_diag_set(d, GELOS_ERR_IO, r->corpus_dir, 0, 0, -1,
-                            "cannot create a folder here: %s", strerror(errno));
+    /* created and registered as one step of the cleanup registry */
+    if (!gelos_cleanup_enter()) {
+        st = gelos_diag_set(d, GELOS_ERR_CANCELLED, r->corpus_dir, 0, 0, -1,
+                            "not written: the program is being stopped by a signal");
+    } else {
+        if (mkdtemp(r->stage))
+            r->stage_slot = gelos_cleanup_add(r->stage, 1);
+        else
+            st = gelos_diag_set(d, GELOS_ERR_IO, r->corpus_dir, 0, 0, -1,
+                                "cannot create a folder here: %s", strerror(errno));
+        gelos_cleanup_leave();
+    }
+    if (st) {
         gelos_free(r->stage);
         r->stage = NULL;
-        return st;
     }
-    r->stage_slot = gelos_cleanup_add(r->stage, 1);
-    return GELOS_OK;
+    return st;
 }
 
 /* Every input read into a take in the staging folder, each one's outcome

@@ -46,9 +46,17 @@ gelos_video_kind gelos_video_kind_of(const char *path)
     return GELOS_VIDEO_UNKNOWN;
 }
 
-/* A fresh empty file path.tmp-<pid>-<n><suffix>; the suffix lets OpenCV
- * pick its container by name. */
-static char *temp_beside(const char *path, const char *suffix, gelos_diag *d, gelos_status *st)
+static gelos_status stopped(gelos_diag *d, const char *path)
+{
+    return gelos_diag_set(d, GELOS_ERR_CANCELLED, path, 0, 0, -1,
+                          "not written: the program is being stopped by a signal");
+}
+
+/* A fresh empty file path.tmp-<pid>-<n><suffix>, created and registered
+ * (its slot in *slot) as one step of the cleanup registry; the suffix lets
+ * OpenCV pick its container by name. */
+static char *temp_beside(const char *path, const char *suffix, int *slot, gelos_diag *d,
+                         gelos_status *st)
 {
     unsigned n;
     for (n = 0; n < 1000; n++) {
@@ -59,9 +67,17 @@ static char *temp_beside(const char *path, const char *suffix, gelos_diag *d, ge
             *st = gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
             return NULL;
         }
+        if (!gelos_cleanup_enter()) {
+            gelos_free(tmp);
+            *st = stopped(d, path);
+            return NULL;
+        }
         um = umask(0);
         umask(um);
         fd = open(tmp, O_WRONLY | O_CREAT | O_EXCL, 0666 & ~um);
+        if (fd >= 0)
+            *slot = gelos_cleanup_add(tmp, 0);
+        gelos_cleanup_leave();
         if (fd >= 0) {
             close(fd);
             return tmp;
@@ -111,9 +127,8 @@ gelos_status gelos_video_open_with(gelos_video **out, const char *path, int widt
     v->height = height;
     v->kind = kind;
     v->slot = -1;
-    if (!(v->tmp = temp_beside(path, kind == GELOS_VIDEO_AVI ? ".avi" : "", d, &st)))
+    if (!(v->tmp = temp_beside(path, kind == GELOS_VIDEO_AVI ? ".avi" : "", &v->slot, d, &st)))
         goto fail;
-    v->slot = gelos_cleanup_add(v->tmp, 0);
     if (kind == GELOS_VIDEO_AVI)
         st = rnd_mjpeg_open(&v->mjpeg, v->tmp, path, width, height, fps, d);
     else
@@ -185,9 +200,14 @@ gelos_status gelos_video_close(gelos_video *v, gelos_diag *d)
         st = rnd_mjpeg_close(v->mjpeg, v->path, d);
     else
         st = rnd_ffmpeg_close(v->ff, v->path, d);
-    if (!st && rename(v->tmp, v->path) != 0)
-        st = gelos_diag_set(d, GELOS_ERR_IO, v->path, 0, 0, -1, "cannot rename %s: %s", v->tmp,
-                            strerror(errno));
+    if (!st && !gelos_cleanup_enter()) {
+        st = stopped(d, v->path);
+    } else if (!st) {
+        if (rename(v->tmp, v->path) != 0)
+            st = gelos_diag_set(d, GELOS_ERR_IO, v->path, 0, 0, -1, "cannot rename %s: %s", v->tmp,
+                                strerror(errno));
+        gelos_cleanup_leave();
+    }
     if (st)
         remove(v->tmp);
     else

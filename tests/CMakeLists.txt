@@ -35,6 +35,9 @@ add_test(NAME layering_check COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layering_check.
 set(_lay ${CMAKE_CURRENT_BINARY_DIR}/tmp/layering_bad)
 add_test(NAME layering_check_catches COMMAND sh -c "rm -rf '${_lay}' && mkdir -p '${_lay}/core' '${_lay}/io' '${_lay}/segment' '${_lay}/annotate' '${_lay}/render' && echo '#include \"gelos_core.h\"' > '${_lay}/core/gelos_core.h' && echo '#include \"gelos_segment.h\"' > '${_lay}/io/gelos_c3d.h' && echo '#include \"gelos_render.h\"' > '${_lay}/segment/gelos_segment.h' && echo '#include \"gelos_segment.h\"' > '${_lay}/annotate/corpus.c' && : > '${_lay}/render/gelos_render.h' && out=$('${CMAKE_CURRENT_SOURCE_DIR}/layering_check.sh' '${_lay}') ; rc=$? ; echo \"$out\" ; [ $rc = 1 ] && echo \"$out\" | grep -q 'io/gelos_c3d.h:1: includes gelos_segment.h' && echo \"$out\" | grep -q 'segment/gelos_segment.h:1: includes gelos_render.h' && echo \"$out\" | grep -q 'annotate/corpus.c:1: includes gelos_segment.h' && echo \"$out\" | grep -q '3 includes'")
 gelos_test(test_core SOURCES test_core.c LIBS gelos::core)
+# gelos_cleanup_run while another thread writes: nothing created or renamed
+# into place after it, what was in flight removed (the registry's steps).
+gelos_test(test_cleanup_race SOURCES test_cleanup_race.c LIBS gelos::core Threads::Threads)
 # The FILE* doors of the readers that had only path and memory ones.
 gelos_test(test_doors SOURCES test_doors.c LIBS gelos::hmm gelos::ingest gelos::io)
 gelos_test(test_json SOURCES test_json.c LIBS gelos::io)

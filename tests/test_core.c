@@ -139,13 +139,14 @@ static void test_alloc(void)
         size_t cap = 0, n, seen_caps[4] = {0, 0, 0, 0}, ns = 0;
         int *v = NULL, *nv, ok = 1;
         for (n = 0; n < 100; n++) {
+            size_t was = cap;
             nv = gelos_grow(v, &cap, n + 1, sizeof *v, 16);
             CHECK(nv != NULL);
             if (!nv)
                 break;
-            if (nv != v || n == 0)
-                if (ns < 4)
-                    seen_caps[ns++] = cap;
+            /* each growth, whether realloc moved the block or grew it in place */
+            if (cap != was && ns < 4)
+                seen_caps[ns++] = cap;
             v = nv;
             v[n] = (int)n;
         }
