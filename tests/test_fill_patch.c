@@ -85,22 +85,6 @@ static int write_file(const char *path, const void *p, size_t n)
     return fclose(f) == 0 && w == n ? 0 : -1;
 }
 
-static unsigned char *read_file(const char *path, size_t *n)
-{
-    FILE *f = fopen(path, "rb");
-    unsigned char *p;
-    long sz;
-    if (!f)
-        return NULL;
-    fseek(f, 0, SEEK_END);
-    sz = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    p = malloc((size_t)sz + 1);
-    *n = fread(p, 1, (size_t)sz, f);
-    fclose(f);
-    return p;
-}
-
 static const char *gelos_bin = NULL;
 static const char *pfx = "lib"; /* file names of this run: "lib" or "cli" */
 
@@ -115,7 +99,7 @@ static unsigned char *cli_fill(const char *path, const char *out_path, const cha
     snprintf(cmd, sizeof cmd, "'%s' fill %s '%s' -o '%s' > /dev/null 2>&1", gelos_bin,
              extra ? extra : "", path, out_path);
     CHECK_MSG(system(cmd) == 0, "%s", cmd);
-    return read_file(out_path, n);
+    return tu_slurp(out_path, n);
 }
 
 /* ---- Motive CSV: fixtures -------------------------------------------------- */
@@ -1166,7 +1150,7 @@ static void test_real_c3d(int *ran)
         unsigned char *in, *out;
         c3layout l;
         snprintf(path, sizeof path, "%s/c3d/%s", GELOS_SHARED_DATA, files[fi]);
-        if (!(in = read_file(path, &n)))
+        if (!(in = tu_slurp(path, &n)))
             continue;
         (*ran)++;
         CHECK(c3d_layout(in, n, &l) == 0);
@@ -1220,7 +1204,7 @@ static void test_real_c3d_holes(int *ran)
         c3layout l;
         double max_err = 0, max_lin = 0;
         snprintf(path, sizeof path, "%s/c3d/%s", GELOS_SHARED_DATA, files[fi]);
-        if (!(in = read_file(path, &n)))
+        if (!(in = tu_slurp(path, &n)))
             continue;
         (*ran)++;
         CHECK(c3d_layout(in, n, &l) == 0);
@@ -1302,7 +1286,7 @@ static void test_real_motive(int *ran)
         unsigned char *in, *out;
         gelos_motive_patch_stats ps;
         snprintf(path, sizeof path, "%s/optitrack/%s", GELOS_SHARED_DATA, files[fi].file);
-        if (!(in = read_file(path, &n)))
+        if (!(in = tu_slurp(path, &n)))
             continue;
         (*ran)++;
         snprintf(out_path, sizeof out_path, "%s/%s_patch_real_%s", GELOS_TEST_TMP, pfx,
@@ -1389,7 +1373,7 @@ static void test_gelos_c3d_flags(void)
         }
     snprintf(path, sizeof path, "%s/%s_gelos_flags.c3d", GELOS_TEST_TMP, pfx);
     CHECK_OK(gelos_c3d_write_take_path(path, &t, &d), &d);
-    in = read_file(path, &n);
+    in = tu_slurp(path, &n);
     CHECK(in != NULL);
     if (!in) {
         gelos_take_free(&t);
