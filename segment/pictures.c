@@ -355,7 +355,7 @@ static gelos_status examples_picture(const seg_result *r, gelos_diag *d)
         double *tx = gelos_mallocarray(n ? n : 1, sizeof *tx),
                *y1 = gelos_mallocarray(n ? n : 1, sizeof *y1),
                *y2 = gelos_mallocarray(n ? n : 1, sizeof *y2);
-        char title[256];
+        char title[512]; /* a name and two sequences (SEG_SEQ_LEN each) */
         const seg_take *t = &r->takes[pick[i]];
         if (!tx || !y1 || !y2) {
             gelos_free(tx);

@@ -108,7 +108,7 @@ static void make_set(dataset *s, size_t n, size_t F, size_t V, size_t dim, uint6
 {
     rng r = {seed, 0, 0};
     size_t i, f, v, k, e;
-    char buf[256], pat[MAX_F][32];
+    char buf[256], pat[MAX_F][48]; /* two numbers of up to 20 digits */
     const char *pp[MAX_F];
     memset(s, 0, sizeof *s);
     s->n = n;

@@ -42,7 +42,7 @@ typedef struct corpus {
     gelos_train_seg *segs;
     float *obs;
     char (*full)[32];
-    char (*names)[16];
+    char (*names)[24]; /* "t" and up to 20 digits */
     gelos_hts_qset qs;
 } corpus;
 
