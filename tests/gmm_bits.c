@@ -13,15 +13,13 @@
 #include <stdlib.h>
 
 #include "gelos_segment.h"
+#include "testutil.h"
 
 static uint64_t z = 0x9e3779b97f4a7c15ull;
 
 static double unif(void)
 {
-    z ^= z << 13;
-    z ^= z >> 7;
-    z ^= z << 17;
-    return ((double)(z >> 11) + 0.5) * 0x1.0p-53;
+    return tu_xorshift64_mid(&z);
 }
 
 static double nrand(void)

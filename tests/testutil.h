@@ -95,6 +95,14 @@ static inline double tu_xorshift64_unit(uint64_t *s)
     return (double)(tu_xorshift64(s) >> 11) / 9007199254740992.0;
 }
 
+/* The next tu_xorshift64 state's top 53 bits and a half, over 2^53: the
+ * middle of one of 2^53 equal steps of (0, 1), so never 0 (a log of it is
+ * finite). */
+static inline double tu_xorshift64_mid(uint64_t *s)
+{
+    return ((double)(tu_xorshift64(s) >> 11) + 0.5) * 0x1.0p-53;
+}
+
 /* A standard normal by Box-Muller from two tu_xorshift64_unit draws (the
  * first moved off 0 by 1e-300 so its log is finite); the cosine half only. */
 static inline double tu_xorshift64_normal(uint64_t *s)
