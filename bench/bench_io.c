@@ -67,8 +67,6 @@ static uint64_t fnv(uint64_t h, const unsigned char *p, size_t n)
     return h;
 }
 
-/* Writing: takes and bytes prepared untimed, then one of them written to OUT
- * (/dev/null by default) `repeat` times over. */
 /* The checksum of a Motive file's cells: the sum of those with a value, the
  * count of the empty ones (NaN). Four running sums (cell k in sum k % 4)
  * and no branch, as c3d_sum. */
@@ -189,7 +187,9 @@ static double take_touch(const gelos_take *t)
     return (s[0] + s[1]) + (s[2] + s[3]);
 }
 
-/* raw: 0 the C3D writer, 1 the bytes, 2 the bytes after take_touch */
+/* Writing: takes and bytes prepared untimed, then one of them written to OUT
+ * (/dev/null by default) `repeat` times over; raw: 0 the C3D writer, 1 the
+ * bytes, 2 the bytes after take_touch. */
 static int bench_write(char **files, size_t n, int raw, const char *out, unsigned long repeat)
 {
     static volatile double touched;

@@ -20,12 +20,6 @@ struct gelos_afile {
     int slot; /* in the cleanup registry, -1 if not kept there */
 };
 
-static gelos_status stopped(gelos_diag *d, const char *path)
-{
-    return gelos_diag_set(d, GELOS_ERR_CANCELLED, path, 0, 0, -1,
-                          "not written: the program is being stopped by a signal");
-}
-
 gelos_status gelos_afile_open(gelos_afile **out, const char *path, gelos_diag *d)
 {
     gelos_afile *af = NULL;
@@ -43,11 +37,11 @@ gelos_status gelos_afile_open(gelos_afile **out, const char *path, gelos_diag *d
         goto nomem;
     /* created and registered as one step (a handler on another thread
      * waits for it, then removes what is registered) */
-    if (!gelos_cleanup_enter()) {
+    if (gelos_cleanup_enter(path, d) != GELOS_OK) {
         gelos_free(af->tmp);
         af->tmp = NULL;
         gelos_afile_abort(af);
-        return stopped(d, path);
+        return GELOS_ERR_CANCELLED;
     }
     fd = mkstemp(af->tmp);
     if (fd >= 0)
@@ -102,12 +96,11 @@ gelos_status gelos_afile_commit(gelos_afile *af, gelos_diag *d)
     af->f = NULL;
     /* renamed as one step: a handler waits for it, so a target that is a
      * registered temporary itself (eval's C3D files) is removed after */
-    if (st == GELOS_OK && !gelos_cleanup_enter()) {
-        st = stopped(d, af->path);
-        gelos_afile_abort(af);
-        return st;
-    }
     if (st == GELOS_OK) {
+        if (gelos_cleanup_enter(af->path, d) != GELOS_OK) {
+            gelos_afile_abort(af);
+            return GELOS_ERR_CANCELLED;
+        }
         if (rename(af->tmp, af->path) != 0) {
             e = errno;
             st = GELOS_ERR_IO;

@@ -31,14 +31,15 @@ static atomic_int in_step;
 /* Sequentially consistent: a step that found `stopping` clear had counted
  * itself in `in_step` before, so the run, which sets `stopping` before it
  * reads `in_step`, sees it and waits. */
-int gelos_cleanup_enter(void)
+gelos_status gelos_cleanup_enter(const char *path, gelos_diag *d)
 {
     atomic_fetch_add(&in_step, 1);
     if (atomic_load(&stopping)) {
         atomic_fetch_sub(&in_step, 1);
-        return 0;
+        return gelos_diag_set(d, GELOS_ERR_CANCELLED, path, 0, 0, -1,
+                              "not written: the program is being stopped by a signal");
     }
-    return 1;
+    return GELOS_OK;
 }
 
 void gelos_cleanup_leave(void)

@@ -87,12 +87,14 @@ GELOS_API size_t gelos_cleanup_run(void);
 
 /* A temporary's creation and registration, or its rename into place, as one
  * step for gelos_cleanup_run: a thread calls gelos_cleanup_enter before it
- * and, when that returned 1, gelos_cleanup_leave after. 0 means the program
- * is being stopped (gelos_cleanup_run has begun): do not start the step. A
- * signal handler runs on any thread of the process, while the others go on;
- * without the step, another thread could make a file after the handler
- * removed what was registered, and leave it when the program exits. */
-GELOS_API int gelos_cleanup_enter(void);
+ * and, when that returned GELOS_OK, gelos_cleanup_leave after. Once
+ * gelos_cleanup_run has begun (the program is being stopped) it returns
+ * GELOS_ERR_CANCELLED with the reason in *d for `path` (the file not
+ * written): do not start the step. A signal handler runs on any thread of
+ * the process, while the others go on; without the step, another thread
+ * could make a file after the handler removed what was registered, and
+ * leave it when the program exits. */
+GELOS_API gelos_status gelos_cleanup_enter(const char *path, gelos_diag *d);
 GELOS_API void gelos_cleanup_leave(void);
 
 /* ---- the commit hook ---------------------------------------------------- */

@@ -1077,10 +1077,7 @@ static gelos_status open_stage(ingest_run *r, gelos_diag *d)
     if (!r->stage)
         return gelos_diag_set(d, GELOS_ERR_NOMEM, r->corpus_dir, 0, 0, -1, "out of memory");
     /* created and registered as one step of the cleanup registry */
-    if (!gelos_cleanup_enter()) {
-        st = gelos_diag_set(d, GELOS_ERR_CANCELLED, r->corpus_dir, 0, 0, -1,
-                            "not written: the program is being stopped by a signal");
-    } else {
+    if ((st = gelos_cleanup_enter(r->corpus_dir, d)) == GELOS_OK) {
         if (mkdtemp(r->stage))
             r->stage_slot = gelos_cleanup_add(r->stage, 1);
         else

@@ -46,12 +46,6 @@ gelos_video_kind gelos_video_kind_of(const char *path)
     return GELOS_VIDEO_UNKNOWN;
 }
 
-static gelos_status stopped(gelos_diag *d, const char *path)
-{
-    return gelos_diag_set(d, GELOS_ERR_CANCELLED, path, 0, 0, -1,
-                          "not written: the program is being stopped by a signal");
-}
-
 /* A fresh empty file path.tmp-<pid>-<n><suffix>, created and registered
  * (its slot in *slot) as one step of the cleanup registry; the suffix lets
  * OpenCV pick its container by name. */
@@ -67,9 +61,8 @@ static char *temp_beside(const char *path, const char *suffix, int *slot, gelos_
             *st = gelos_diag_set(d, GELOS_ERR_NOMEM, path, 0, 0, -1, "out of memory");
             return NULL;
         }
-        if (!gelos_cleanup_enter()) {
+        if ((*st = gelos_cleanup_enter(path, d)) != GELOS_OK) {
             gelos_free(tmp);
-            *st = stopped(d, path);
             return NULL;
         }
         um = umask(0);
@@ -200,9 +193,7 @@ gelos_status gelos_video_close(gelos_video *v, gelos_diag *d)
         st = rnd_mjpeg_close(v->mjpeg, v->path, d);
     else
         st = rnd_ffmpeg_close(v->ff, v->path, d);
-    if (!st && !gelos_cleanup_enter()) {
-        st = stopped(d, v->path);
-    } else if (!st) {
+    if (!st && (st = gelos_cleanup_enter(v->path, d)) == GELOS_OK) {
         if (rename(v->tmp, v->path) != 0)
             st = gelos_diag_set(d, GELOS_ERR_IO, v->path, 0, 0, -1, "cannot rename %s: %s", v->tmp,
                                 strerror(errno));
